@@ -1,0 +1,1 @@
+"""lazyveh-ctrl: vehicle lateral dynamics on python-control."""

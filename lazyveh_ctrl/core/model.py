@@ -1,0 +1,130 @@
+"""Numeric kernels of the linear bicycle model (eqs. 1.7-1.14, 1.69).
+
+Pure numpy. Vehicle parameters travel as an array ``params`` whose last axis
+holds, in this order, the fields named in :data:`PARAM_NAMES` (SI units:
+kg, m, m, kg m^2, N/rad, N/rad). All functions broadcast over leading axes of
+``params`` and over ``v_x``, so one call covers many speeds and many vehicles.
+
+These are hand-written from the chapter's equations on purpose: the symbolic
+layer derives the same expressions with sympy and the tests check that both
+agree, which gives two independent code paths.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "PARAM_NAMES",
+    "force_coefficients",
+    "lateral_acceleration",
+    "state_matrices",
+]
+
+#: Order of the vehicle parameters on the last axis of ``params``.
+PARAM_NAMES = (
+    "mass",
+    "a1",
+    "a2",
+    "yaw_inertia",
+    "cornering_stiffness_front",
+    "cornering_stiffness_rear",
+)
+
+
+def _unpack(params):
+    p = np.asarray(params, dtype=float)
+    return p[..., 0], p[..., 1], p[..., 2], p[..., 3], p[..., 4], p[..., 5]
+
+
+def force_coefficients(params, v_x):
+    r"""Force-system coefficients of eqs. (1.7)-(1.8).
+
+    Parameters
+    ----------
+    params : array_like, shape (..., 6)
+        Vehicle parameters in the order of :data:`PARAM_NAMES`.
+    v_x : array_like
+        Forward speed [m/s], broadcast against ``params[..., 0]``.
+
+    Returns
+    -------
+    dict of ndarray
+        ``C_r, C_beta, C_delta`` [N s/rad, N/rad, N/rad] and
+        ``D_r, D_beta, D_delta`` [N m s/rad, N m/rad, N m/rad].
+
+    Notes
+    -----
+    .. math::
+
+        C_r = \frac{-a_1 C_{\alpha 1} + a_2 C_{\alpha 2}}{v_x},\quad
+        C_\beta = -(C_{\alpha 1} + C_{\alpha 2}),\quad
+        C_\delta = C_{\alpha 1}
+
+        D_r = -\frac{a_1^2 C_{\alpha 1} + a_2^2 C_{\alpha 2}}{v_x},\quad
+        D_\beta = -(a_1 C_{\alpha 1} - a_2 C_{\alpha 2}),\quad
+        D_\delta = a_1 C_{\alpha 1}
+    """
+    m, a1, a2, iz, c1, c2 = _unpack(params)
+    v_x = np.asarray(v_x, dtype=float)
+    return {
+        "C_r": (-a1 * c1 + a2 * c2) / v_x,
+        "C_beta": np.broadcast_to(-(c1 + c2), np.broadcast(c1, v_x).shape),
+        "C_delta": np.broadcast_to(c1, np.broadcast(c1, v_x).shape),
+        "D_r": -(a1**2 * c1 + a2**2 * c2) / v_x,
+        "D_beta": np.broadcast_to(-(a1 * c1 - a2 * c2), np.broadcast(c1, v_x).shape),
+        "D_delta": np.broadcast_to(a1 * c1, np.broadcast(c1, v_x).shape),
+    }
+
+
+def state_matrices(params, v_x):
+    r"""State and input matrices of eq. (1.14), states ``(v_y, r)``.
+
+    Parameters
+    ----------
+    params : array_like, shape (..., 6)
+        Vehicle parameters in the order of :data:`PARAM_NAMES`.
+    v_x : array_like
+        Forward speed [m/s].
+
+    Returns
+    -------
+    A : ndarray, shape (..., 2, 2)
+        State matrix [1/s, m/s per rad/s; rad/s per m/s... see Notes].
+    B : ndarray, shape (..., 2)
+        Input column for the steer angle delta [rad].
+
+    Notes
+    -----
+    .. math::
+
+        A = \begin{bmatrix} \frac{C_\beta}{m v_x} & \frac{C_r}{m} - v_x \\
+        \frac{D_\beta}{I_z v_x} & \frac{D_r}{I_z} \end{bmatrix},\quad
+        B = \begin{bmatrix} \frac{C_\delta}{m} \\ \frac{D_\delta}{I_z}
+        \end{bmatrix}
+    """
+    m, a1, a2, iz, c1, c2 = _unpack(params)
+    v_x = np.asarray(v_x, dtype=float)
+    shape = np.broadcast(m, v_x).shape
+    a = np.empty(shape + (2, 2))
+    a[..., 0, 0] = -(c1 + c2) / (m * v_x)
+    a[..., 0, 1] = (-a1 * c1 + a2 * c2) / (m * v_x) - v_x
+    a[..., 1, 0] = -(a1 * c1 - a2 * c2) / (iz * v_x)
+    a[..., 1, 1] = -(a1**2 * c1 + a2**2 * c2) / (iz * v_x)
+    b = np.empty(shape + (2,))
+    b[..., 0] = np.broadcast_to(c1 / m, shape)
+    b[..., 1] = np.broadcast_to(a1 * c1 / iz, shape)
+    return a, b
+
+
+def lateral_acceleration(params, v_x, v_y, r, delta):
+    r"""Lateral acceleration of the mass centre, eq. (1.69) [m/s^2].
+
+    .. math::
+
+        a_y = \frac{1}{m}\left(\frac{C_\beta}{v_x} v_y + C_r r
+        + C_\delta \delta\right)
+    """
+    m, a1, a2, iz, c1, c2 = _unpack(params)
+    v_x = np.asarray(v_x, dtype=float)
+    return (-(c1 + c2) * v_y / v_x + (-a1 * c1 + a2 * c2) * r / v_x + c1 * delta) / m

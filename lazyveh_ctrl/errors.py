@@ -1,0 +1,76 @@
+"""Exception and warning classes of lazyveh-ctrl.
+
+Every error raised for bad input subclasses :class:`ValueError`, so that
+callers who do not care about the details can catch that one class. The
+message names the argument, its unit, the value received and what is allowed.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "CriticalSpeedError",
+    "CurvatureDiscontinuityWarning",
+    "InfeasibleICRError",
+    "InfeasibleRoadError",
+    "LazyVehError",
+    "LazyVehWarning",
+    "LinearTireWarning",
+    "ManeuverError",
+    "NearCriticalSpeedWarning",
+    "NonMinimumPhaseError",
+    "OperatingPointError",
+    "RoadDefinitionError",
+    "VehicleParameterError",
+]
+
+
+class LazyVehError(ValueError):
+    """Base class of all bad-input errors of lazyveh-ctrl."""
+
+
+class VehicleParameterError(LazyVehError):
+    """A vehicle parameter is missing, of the wrong type, non-finite or <= 0."""
+
+
+class OperatingPointError(LazyVehError):
+    """An operating point (speed v_x, steer delta) is non-finite or out of range."""
+
+
+class CriticalSpeedError(OperatingPointError):
+    """A steady state was asked for at or above the critical speed."""
+
+
+class ManeuverError(LazyVehError):
+    """A maneuver definition is invalid (time grid, speeds, values)."""
+
+
+class InfeasibleICRError(LazyVehError):
+    """No (v_x, delta) in the allowed set gives the wanted steady-state ICR."""
+
+
+class RoadDefinitionError(LazyVehError):
+    """A road definition (file or constructor) is invalid."""
+
+
+class InfeasibleRoadError(LazyVehError):
+    """A road cannot be followed at the given speed within the limits."""
+
+
+class NonMinimumPhaseError(LazyVehError):
+    """A model inversion was asked for where the inverted system is unstable."""
+
+
+class LazyVehWarning(UserWarning):
+    """Base class of all warnings of lazyveh-ctrl."""
+
+
+class NearCriticalSpeedWarning(LazyVehWarning):
+    """The speed is within 2 % of the critical speed."""
+
+
+class LinearTireWarning(LazyVehWarning):
+    """Steer or lateral acceleration beyond the linear-tire range (0.5 g)."""
+
+
+class CurvatureDiscontinuityWarning(LazyVehWarning):
+    """A road has a curvature jump at a join between segments."""
