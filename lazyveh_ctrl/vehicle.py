@@ -1,0 +1,209 @@
+"""The vehicle: bicycle-model parameters, validation, TOML files and presets.
+
+A :class:`Vehicle` holds the parameters of the chapter's linear bicycle model
+(Sect. 1.1.1). It is frozen: derived quantities are properties and changes
+return new objects (:meth:`Vehicle.replace`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .errors import VehicleParameterError
+
+__all__ = ["PARAMETER_UNITS", "Vehicle"]
+
+#: Physical fields of :class:`Vehicle`, in the order of the core's ``params``
+#: arrays, with their SI units.
+PARAMETER_UNITS = {
+    "mass": "kg",
+    "a1": "m",
+    "a2": "m",
+    "yaw_inertia": "kg m^2",
+    "cornering_stiffness_front": "N/rad",
+    "cornering_stiffness_rear": "N/rad",
+}
+_OPTIONAL = ("name", "source")
+
+
+@dataclasses.dataclass(frozen=True)
+class Vehicle:
+    """Parameters of the linear bicycle model.
+
+    Parameters
+    ----------
+    mass : float
+        Mass m [kg].
+    a1 : float
+        Distance from the mass centre to the front axle [m].
+    a2 : float
+        Distance from the mass centre to the rear axle [m].
+    yaw_inertia : float
+        Yaw moment of inertia I_z [kg m^2].
+    cornering_stiffness_front, cornering_stiffness_rear : float
+        Cornering stiffness C_alpha1, C_alpha2 of the whole axle [N/rad].
+    name : str, optional
+        Label used in plots and reports.
+    source : str, optional
+        Where the numbers come from.
+
+    Raises
+    ------
+    VehicleParameterError
+        If a physical field is not a finite number > 0.
+
+    Examples
+    --------
+    >>> car = Vehicle.from_preset("chapter")
+    >>> car.wheelbase
+    2.5
+    >>> round(car.stability_factor, 8)
+    0.00133333
+    """
+
+    mass: float
+    a1: float
+    a2: float
+    yaw_inertia: float
+    cornering_stiffness_front: float
+    cornering_stiffness_rear: float
+    name: str = ""
+    source: str = ""
+
+    def __post_init__(self):
+        for field, unit in PARAMETER_UNITS.items():
+            value = getattr(self, field)
+            if isinstance(value, bool) or not isinstance(value, int | float | np.floating
+                                                         | np.integer):
+                raise VehicleParameterError(
+                    f"{field} must be a number in {unit}, got {value!r} "
+                    f"of type {type(value).__name__}")
+            if not (math.isfinite(value) and value > 0):
+                raise VehicleParameterError(
+                    f"{field} must be finite and > 0 {unit}, got {value!r}")
+            object.__setattr__(self, field, float(value))
+        for field in _OPTIONAL:
+            if not isinstance(getattr(self, field), str):
+                raise VehicleParameterError(
+                    f"{field} must be a string, got {getattr(self, field)!r}")
+
+    # -- derived quantities ------------------------------------------------
+    @property
+    def wheelbase(self) -> float:
+        """Wheelbase l = a1 + a2 [m]."""
+        return self.a1 + self.a2
+
+    @property
+    def stability_factor(self) -> float:
+        r"""Stability factor K [s^2/m^2], eq. (1.31).
+
+        .. math:: K = \frac{m}{l^2}\left(\frac{a_2}{C_{\alpha 1}}
+                  - \frac{a_1}{C_{\alpha 2}}\right)
+
+        This is the hand-written formula; :mod:`lazyveh_ctrl.symbolic`
+        derives the same from the denominator of the steady-state responses.
+        """
+        return (self.mass / self.wheelbase**2
+                * (self.a2 / self.cornering_stiffness_front
+                   - self.a1 / self.cornering_stiffness_rear))
+
+    @property
+    def params(self) -> np.ndarray:
+        """The physical fields as an array in :data:`PARAMETER_UNITS` order."""
+        return np.array([getattr(self, f) for f in PARAMETER_UNITS])
+
+    def replace(self, **changes) -> Vehicle:
+        """Return a copy with some fields changed (validated again)."""
+        unknown = set(changes) - set(PARAMETER_UNITS) - set(_OPTIONAL)
+        if unknown:
+            raise TypeError(f"unknown Vehicle field(s): {', '.join(sorted(unknown))}")
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """The fields as a plain dict (SI units)."""
+        return dataclasses.asdict(self)
+
+    # -- files and presets ---------------------------------------------------
+    @classmethod
+    def from_toml(cls, path) -> Vehicle:
+        """Read a vehicle from a TOML file with a ``[vehicle]`` table.
+
+        The table holds exactly the physical fields of :class:`Vehicle` (SI
+        units) and, optionally, ``name`` and ``source``.
+
+        Raises
+        ------
+        VehicleParameterError
+            On an unreadable file, a missing or unknown key, a wrong type or a
+            non-finite value; the message names the key and the file.
+        """
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise VehicleParameterError(
+                f"vehicle file {str(path)!r} cannot be read: {exc.strerror}") from None
+        return cls._from_toml_text(text, str(path))
+
+    @classmethod
+    def _from_toml_text(cls, text: str, where: str) -> Vehicle:
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise VehicleParameterError(f"{where}: not valid TOML: {exc}") from None
+        table = data.get("vehicle")
+        if not isinstance(table, dict):
+            raise VehicleParameterError(f"{where}: no [vehicle] table")
+        extra = set(data) - {"vehicle"}
+        if extra:
+            raise VehicleParameterError(
+                f"{where}: unknown top-level key(s) {sorted(extra)}; only [vehicle] is allowed")
+        unknown = set(table) - set(PARAMETER_UNITS) - set(_OPTIONAL)
+        if unknown:
+            raise VehicleParameterError(
+                f"{where}: unknown key(s) {sorted(unknown)} in [vehicle]; allowed: "
+                f"{', '.join(list(PARAMETER_UNITS) + list(_OPTIONAL))}")
+        missing = [k for k in PARAMETER_UNITS if k not in table]
+        if missing:
+            raise VehicleParameterError(f"{where}: missing key(s) {missing} in [vehicle]")
+        for key, unit in PARAMETER_UNITS.items():
+            value = table[key]
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise VehicleParameterError(
+                    f"{where}: key {key!r} must be a number in {unit}, got {value!r}")
+            if not math.isfinite(value) or value <= 0:
+                raise VehicleParameterError(
+                    f"{where}: key {key!r} must be finite and > 0 {unit}, got {value!r}")
+        for key in _OPTIONAL:
+            if key in table and not isinstance(table[key], str):
+                raise VehicleParameterError(
+                    f"{where}: key {key!r} must be a string, got {table[key]!r}")
+        return cls(**table)
+
+    @staticmethod
+    def presets() -> list[str]:
+        """Names of the vehicle presets shipped with the package."""
+        folder = resources.files("lazyveh_ctrl") / "presets" / "vehicles"
+        return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+    @classmethod
+    def from_preset(cls, name: str) -> Vehicle:
+        """Load a shipped preset by name (see :meth:`presets`).
+
+        Raises
+        ------
+        VehicleParameterError
+            If there is no preset of that name.
+        """
+        names = cls.presets()
+        if name not in names:
+            raise VehicleParameterError(
+                f"unknown vehicle preset {name!r}; available: {', '.join(names)}")
+        res = resources.files("lazyveh_ctrl") / "presets" / "vehicles" / f"{name}.toml"
+        return cls._from_toml_text(res.read_text(encoding="utf-8"), f"preset {name!r}")
