@@ -1,1 +1,61 @@
-"""lazyveh-ctrl: vehicle lateral dynamics on python-control."""
+"""lazyveh-ctrl: vehicle lateral dynamics on python-control.
+
+The toolbox of the chapter "Vehicles Are Lazy: On Predicting Vehicle
+Transient Dynamics by Steady-State Responses" (Milani, Marzbani, Khazaei,
+Jazar): the sympy-derived linear bicycle model as an LPV family of
+:class:`control.StateSpace` systems, steady-state responses and handling,
+transient vs quasi-steady-state simulation, ICR maps, clothoid roads and
+path following.
+
+Names are loaded on first use, so ``import lazyveh_ctrl`` is fast and does
+not import sympy.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+__version__ = "0.1.0"
+
+_EXPORTS = {
+    "Vehicle": "vehicle",
+    "lateral_plant": "plant",
+    "LateralPlantFamily": "plant",
+    "steady_state_gains": "plant",
+    "steady_state_derivative": "plant",
+    "lag_times": "plant",
+    "handling": "plant",
+    "Handling": "plant",
+    "path_model": "plant",
+    "Maneuver": "maneuvers",
+    "simulate": "simulate",
+    "qss_response": "laziness",
+    "compare_qss": "laziness",
+    "laziness_map": "laziness",
+    "steady_state_map": "maps",
+    "icr_map": "maps",
+    "inverse_icr": "maps",
+    "follow_road": "follow",
+    "sweep": "sweep",
+}
+_SUBMODULES = ("symbolic", "maneuvers", "roads", "errors", "maps", "steering", "plotting",
+               "core")
+
+__all__ = sorted(_EXPORTS) + list(_SUBMODULES)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        module = importlib.import_module(f".{_EXPORTS[name]}", __name__)
+        value = getattr(module, name)
+        globals()[name] = value
+        return value
+    if name in _SUBMODULES:
+        module = importlib.import_module(f".{name}", __name__)
+        globals()[name] = module
+        return module
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return __all__

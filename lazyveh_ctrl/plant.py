@@ -1,0 +1,428 @@
+"""The lateral plant as python-control systems, steady state and handling.
+
+``lateral_plant`` is the linear bicycle model of eq. (1.14) at one speed as a
+:class:`control.StateSpace` with named signals; :class:`LateralPlantFamily`
+is the speed-dependent (LPV) family over a speed grid; ``steady_state_gains``
+is the closed-form DC gain derived in :mod:`lazyveh_ctrl.symbolic`; and
+``handling`` characterises the steer behaviour, with the critical speed
+found on the pole locus.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from collections.abc import Iterator, Sequence
+
+import control as ct
+import numpy as np
+from scipy import optimize
+
+from .errors import CriticalSpeedError, NearCriticalSpeedWarning, OperatingPointError
+from .vehicle import Vehicle
+
+__all__ = [
+    "OUTPUTS",
+    "Handling",
+    "LateralPlantFamily",
+    "check_speed",
+    "handling",
+    "lag_times",
+    "lateral_plant",
+    "steady_state_derivative",
+    "steady_state_gains",
+]
+
+#: Outputs of the lateral plant, in order (also the order of the S_* gains).
+OUTPUTS = ("v_y", "r", "beta", "a_y", "kappa")
+STATES = ("v_y", "r")
+#: Units of the outputs, for labels and reports.
+OUTPUT_UNITS = {"v_y": "m/s", "r": "rad/s", "beta": "rad", "a_y": "m/s^2", "kappa": "1/m"}
+_NEUTRAL_RTOL = 1e-9
+_NEAR_CRITICAL = 0.02
+
+
+def _symbolic():
+    # Imported here so that `import lazyveh_ctrl` does not import sympy.
+    from . import symbolic
+
+    return symbolic
+
+
+def check_speed(v_x, name: str = "v_x") -> np.ndarray:
+    """Validate forward speeds: finite and > 0 [m/s].
+
+    Parameters
+    ----------
+    v_x : float or array_like
+        Forward speed(s) [m/s].
+    name : str
+        Argument name used in the error message.
+
+    Returns
+    -------
+    ndarray
+        ``v_x`` as a float array.
+
+    Raises
+    ------
+    OperatingPointError
+        If any value is not finite or not > 0.
+    """
+    try:
+        arr = np.asarray(v_x, dtype=float)
+    except (TypeError, ValueError):
+        raise OperatingPointError(
+            f"{name} must be a number or array of numbers in m/s, got {v_x!r}") from None
+    bad = ~np.isfinite(arr) | (arr <= 0)
+    if np.any(bad):
+        value = arr[bad].flat[0] if arr.ndim else float(arr)
+        raise OperatingPointError(f"{name} must be finite and > 0 m/s, got {value!r}")
+    return arr
+
+
+def _critical_speed_closed_form(vehicle: Vehicle) -> float | None:
+    k = _stability_factor(vehicle)
+    return math.sqrt(-1.0 / k) if _steer_behaviour(vehicle, k) == "oversteer" else None
+
+
+def _stability_factor(vehicle: Vehicle) -> float:
+    return float(_symbolic().numeric("K")(*vehicle.params, 1.0))
+
+
+def _steer_behaviour(vehicle: Vehicle, k: float) -> str:
+    # Scale of K: the two terms whose difference it is (eq. 1.31).
+    scale = vehicle.mass / vehicle.wheelbase**2 * (
+        vehicle.a2 / vehicle.cornering_stiffness_front
+        + vehicle.a1 / vehicle.cornering_stiffness_rear)
+    if abs(k) <= _NEUTRAL_RTOL * scale:
+        return "neutral"
+    return "understeer" if k > 0 else "oversteer"
+
+
+def _check_below_critical(vehicle: Vehicle, v_x: np.ndarray) -> None:
+    v_c = _critical_speed_closed_form(vehicle)
+    if v_c is None:
+        return
+    if np.any(v_x >= v_c):
+        bad = float(v_x[v_x >= v_c].flat[0]) if v_x.ndim else float(v_x)
+        raise CriticalSpeedError(
+            f"v_x must be below the critical speed {v_c:.6g} m/s of vehicle "
+            f"{vehicle.name or '(unnamed)'} for a steady state to exist, got {bad!r} m/s")
+    if np.any(v_x > (1 - _NEAR_CRITICAL) * v_c):
+        warnings.warn(
+            f"v_x = {float(np.max(v_x)):.6g} m/s is within {100 * _NEAR_CRITICAL:.0f} % of "
+            f"the critical speed {v_c:.6g} m/s: steady-state gains are very large",
+            NearCriticalSpeedWarning, stacklevel=3)
+
+
+def steady_state_gains(vehicle: Vehicle, v_x, output: str | None = None) -> np.ndarray:
+    r"""Steady-state responses S_y, S_r, S_beta, S_a, S_kappa (closed form).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : float or array_like
+        Forward speed(s) [m/s], finite and > 0.
+    output : str, optional
+        One of ``'v_y', 'r', 'beta', 'a_y', 'kappa'`` to get that gain alone.
+
+    Returns
+    -------
+    ndarray
+        Shape ``np.shape(v_x) + (5,)``, last axis in the order of
+        :data:`OUTPUTS`: S_y [m/s/rad], S_r [1/s], S_beta [-], S_a
+        [m/s^2/rad], S_kappa [1/(m rad)]; or ``np.shape(v_x)`` with
+        ``output``. Equals ``ct.dcgain(lateral_plant(vehicle, v_x))``.
+
+    Raises
+    ------
+    OperatingPointError
+        If a speed is not finite and > 0.
+    CriticalSpeedError
+        If a speed is at or above the critical speed (oversteer vehicle).
+
+    Warns
+    -----
+    NearCriticalSpeedWarning
+        Within 2 % of the critical speed.
+
+    Notes
+    -----
+    The expressions are the DC gains :math:`G(0)` of the transfer functions
+    derived by :func:`lazyveh_ctrl.symbolic.derive`, eqs. (1.21)-(1.24) and
+    (1.40); for the chapter's vehicle they reduce to (1.62)-(1.66).
+
+    Examples
+    --------
+    >>> car = Vehicle.from_preset("chapter")
+    >>> S = steady_state_gains(car, 20.0)
+    >>> round(float(S[3]), 2)  # S_a, eq. (1.74)
+    104.35
+    """
+    v = check_speed(v_x)
+    _check_below_critical(vehicle, v)
+    gains = np.stack(np.broadcast_arrays(*_symbolic().numeric("steady_state")(
+        *vehicle.params, v)), axis=-1)
+    if output is None:
+        return gains
+    return gains[..., _output_index(output)]
+
+
+def steady_state_derivative(vehicle: Vehicle, v_x) -> np.ndarray:
+    """Slope G'(0) of each transfer function delta -> output at s = 0.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : float or array_like
+        Forward speed(s) [m/s].
+
+    Returns
+    -------
+    ndarray
+        Shape ``np.shape(v_x) + (5,)`` in :data:`OUTPUTS` order [output unit
+        times s per rad]. Under a steer ramp of rate rho [rad/s] the response
+        settles at the QSS value plus ``rho * G'(0)``.
+    """
+    v = check_speed(v_x)
+    _check_below_critical(vehicle, v)
+    return np.stack(np.broadcast_arrays(*_symbolic().numeric("steady_state_derivative")(
+        *vehicle.params, v)), axis=-1)
+
+
+def lag_times(vehicle: Vehicle, v_x) -> np.ndarray:
+    r"""Lag times :math:`\tau = -G'(0)/G(0)` of each output [s].
+
+    Under a slow ramp input the transient follows the QSS response delayed by
+    ``tau`` (the closed form derived in :mod:`lazyveh_ctrl.symbolic`).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : float or array_like
+        Forward speed(s) [m/s].
+
+    Returns
+    -------
+    ndarray
+        Shape ``np.shape(v_x) + (5,)`` in :data:`OUTPUTS` order. Where a DC
+        gain is exactly zero (``beta`` at the tangent speed) the lag is
+        undefined and that entry is ``nan``, by design; use
+        :func:`steady_state_derivative` there.
+    """
+    v = check_speed(v_x)
+    _check_below_critical(vehicle, v)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tau = np.stack(np.broadcast_arrays(*_symbolic().numeric("lag_times")(
+            *vehicle.params, v)), axis=-1).astype(float)
+    tau[~np.isfinite(tau)] = np.nan
+    return tau
+
+
+def _output_index(output: str) -> int:
+    if output not in OUTPUTS:
+        raise ValueError(f"output must be one of {', '.join(OUTPUTS)}, got {output!r}")
+    return OUTPUTS.index(output)
+
+
+def _state_space_arrays(vehicle: Vehicle, v_x: float):
+    a, b, c, d = _symbolic().numeric("state_space")(*vehicle.params, v_x)
+    return (np.asarray(a, dtype=float), np.asarray(b, dtype=float),
+            np.asarray(c, dtype=float), np.asarray(d, dtype=float))
+
+
+def lateral_plant(vehicle: Vehicle, v_x: float, *, name: str | None = None) -> ct.StateSpace:
+    """Linear bicycle model at one forward speed, eq. (1.14).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : float
+        Forward speed [m/s], finite and > 0. Speeds above the critical speed
+        are allowed: the plant is then unstable.
+    name : str, optional
+        System name (default from the vehicle name and speed).
+
+    Returns
+    -------
+    control.StateSpace
+        Input ``delta`` [rad]; states ``v_y`` [m/s], ``r`` [rad/s]; outputs
+        ``v_y, r, beta, a_y, kappa`` (eqs. 1.19, 1.70, 1.38).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> G = lateral_plant(Vehicle.from_preset("chapter"), 20.0)
+    >>> G.input_labels, G.output_labels
+    (['delta'], ['v_y', 'r', 'beta', 'a_y', 'kappa'])
+    >>> round(float(ct.dcgain(G["r", "delta"])), 4)
+    5.2174
+    """
+    v = float(check_speed(v_x))
+    a, b, c, d = _state_space_arrays(vehicle, v)
+    return ct.ss(a, b, c, d, inputs=["delta"], states=list(STATES), outputs=list(OUTPUTS),
+                 name=name or f"{vehicle.name or 'vehicle'}@{v:g}m/s")
+
+
+class LateralPlantFamily(Sequence):
+    """The LPV family of lateral plants over a speed grid.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : array_like
+        Speed grid [m/s], each finite and > 0.
+
+    Examples
+    --------
+    >>> fam = LateralPlantFamily(Vehicle.from_preset("chapter"), [10.0, 20.0])
+    >>> len(fam), fam.poles().shape
+    (2, (2, 2))
+    """
+
+    def __init__(self, vehicle: Vehicle, v_x):
+        self.vehicle = vehicle
+        self.speeds = np.atleast_1d(check_speed(v_x)).astype(float)
+        self.systems = [lateral_plant(vehicle, v) for v in self.speeds]
+
+    def __len__(self) -> int:
+        return len(self.systems)
+
+    def __getitem__(self, index):
+        return self.systems[index]
+
+    def __iter__(self) -> Iterator[ct.StateSpace]:
+        return iter(self.systems)
+
+    def poles(self) -> np.ndarray:
+        """Poles at each speed (the pole locus), shape (n_speeds, 2), sorted by real part."""
+        return np.array([np.sort_complex(sys.poles()) for sys in self.systems])
+
+    def dcgain(self) -> np.ndarray:
+        """DC gains by python-control, shape (n_speeds, 5), :data:`OUTPUTS` order."""
+        return np.array([np.ravel(ct.dcgain(sys)) for sys in self.systems])
+
+    def frequency_response(self, omega=None, output: str = "r") -> list:
+        """Frequency responses delta -> ``output`` at each speed.
+
+        Returns a list of :class:`control.FrequencyResponseData`, one per
+        speed, ready for :func:`control.bode_plot`.
+        """
+        _output_index(output)
+        return [ct.frequency_response(sys[output, "delta"], omega) for sys in self.systems]
+
+
+@dataclasses.dataclass(frozen=True)
+class Handling:
+    """Steer behaviour of a vehicle (see :func:`handling`).
+
+    Attributes
+    ----------
+    stability_factor : float
+        K [s^2/m^2], eq. (1.31).
+    steer_behaviour : str
+        ``'understeer'`` (K > 0), ``'neutral'`` or ``'oversteer'`` (K < 0).
+    characteristic_speed : float or None
+        sqrt(1/K) [m/s] for understeer, else None.
+    critical_speed : float or None
+        Speed where a pole of the lateral plant crosses zero, found by root
+        finding on the pole locus [m/s]; None if no pole crosses.
+    critical_speed_closed_form : float or None
+        sqrt(-1/K), eq. (1.30) [m/s].
+    tangent_speed : float or None
+        Speed where S_beta = 0 [m/s]; None if it is at or above the critical
+        speed.
+    """
+
+    vehicle: Vehicle
+    stability_factor: float
+    steer_behaviour: str
+    characteristic_speed: float | None
+    critical_speed: float | None
+    critical_speed_closed_form: float | None
+    tangent_speed: float | None
+
+    def tangent_point(self, v_x, delta=None) -> np.ndarray:
+        r"""Longitudinal body coordinate x_0 of the tangent point [m].
+
+        Parameters
+        ----------
+        v_x : float or array_like
+            Speed(s) [m/s], below the critical speed.
+        delta : float or array_like, optional
+            Steer angle [rad]. Without it the small-steer limit is returned.
+
+        Notes
+        -----
+        Eq. (1.78): :math:`x_0 = -\sin(\delta S_\beta)/(\delta S_\kappa)`,
+        whose limit for small steer is :math:`-S_\beta/S_\kappa`.
+        """
+        gains = steady_state_gains(self.vehicle, v_x)
+        s_beta, s_kappa = gains[..., 2], gains[..., 4]
+        if delta is None:
+            return -s_beta / s_kappa
+        delta = np.asarray(delta, dtype=float)
+        return -np.sinc(delta * s_beta / np.pi) * s_beta / s_kappa
+
+
+def _critical_speed_on_locus(vehicle: Vehicle, v_max: float = 1e3) -> float | None:
+    """Root-find the speed where the largest real part of the poles is zero."""
+
+    def top(v):
+        a, _, _, _ = _state_space_arrays(vehicle, v)
+        return float(np.max(np.linalg.eigvals(a).real))
+
+    grid = np.geomspace(0.05, v_max, 400)
+    values = np.array([top(v) for v in grid])
+    sign_change = np.nonzero((values[:-1] < 0) & (values[1:] >= 0))[0]
+    if sign_change.size == 0:
+        return None
+    i = sign_change[0]
+    return float(optimize.brentq(top, grid[i], grid[i + 1], xtol=1e-14, rtol=1e-15))
+
+
+def handling(vehicle: Vehicle) -> Handling:
+    """Stability factor, steer behaviour and the characteristic speeds.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+
+    Returns
+    -------
+    Handling
+        K, understeer/neutral/oversteer (with a relative tolerance of 1e-9 on
+        K so that float noise is not called oversteer), the characteristic
+        speed sqrt(1/K), the critical speed from the pole locus with its
+        closed form sqrt(-1/K) (eqs. 1.29-1.31), and the tangent speed.
+
+    Examples
+    --------
+    >>> h = handling(Vehicle.from_preset("oversteer-demo"))
+    >>> h.steer_behaviour, round(h.critical_speed, 3)
+    ('oversteer', 27.386)
+    """
+    k = _stability_factor(vehicle)
+    behaviour = _steer_behaviour(vehicle, k)
+    v_c_closed = math.sqrt(-1 / k) if behaviour == "oversteer" else None
+    v_c = _critical_speed_on_locus(vehicle)
+    v_t = float(_symbolic().numeric("tangent_speed")(*vehicle.params, 1.0))
+    if v_c_closed is not None and v_t >= v_c_closed:
+        v_t = None
+    return Handling(
+        vehicle=vehicle,
+        stability_factor=k,
+        steer_behaviour=behaviour,
+        characteristic_speed=math.sqrt(1 / k) if behaviour == "understeer" else None,
+        critical_speed=v_c,
+        critical_speed_closed_form=v_c_closed,
+        tangent_speed=v_t,
+    )
