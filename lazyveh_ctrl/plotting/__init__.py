@@ -1,0 +1,33 @@
+"""Matplotlib figures of lazyveh-ctrl (the outside layer).
+
+Every function takes ``ax=None`` (a new figure is made when it is None),
+returns the figure and its artists, and never calls ``show()``. Nothing in
+the core or the systems layer imports this package.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {
+    "plot_pole_locus": "handling",
+    "plot_bode_family": "handling",
+    "plot_steady_state_responses": "handling",
+    "plot_surface_map": "maps",
+    "plot_icr_map": "maps",
+    "plot_tangent_point": "maps",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return __all__
