@@ -1,0 +1,663 @@
+r"""Reference road profiles: lines, arcs and clothoids (Sect. 1.3.3).
+
+A :class:`Road` chains :class:`Line`, :class:`Arc` and :class:`Clothoid`
+segments exactly, end to start, from a :class:`Start` pose. Every query is
+vectorised over the arc length ``s`` [m]. Roads are read from and written to
+TOML files; the chapter's two sample roads are built from their exact
+construction (:func:`chapter_road_1`, :func:`chapter_road_2`, numbers in
+:func:`chapter_construction`) and shipped as presets.
+
+Conventions: heading ``theta`` [rad] is measured from the global x axis,
+counter-clockwise, and is not wrapped (road 2 ends at :math:`2\pi`);
+curvature [1/m] is positive for left turns; at a join the later segment is
+used; outside ``[0, length]`` the road continues along its end tangents.
+
+Examples
+--------
+>>> road = Road([Line(50.0), Arc(100.0, 0.01)])
+>>> float(road.length)
+150.0
+>>> [round(float(v), 6) for v in road.position(50.0)]
+[50.0, 0.0]
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import numbers
+import tomllib
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import cached_property
+from importlib.resources import files
+from pathlib import Path
+from typing import ClassVar, NamedTuple
+
+import numpy as np
+
+from .core import geometry
+from .errors import CurvatureDiscontinuityWarning, RoadDefinitionError
+
+__all__ = [
+    "CHAPTER_PRINTED",
+    "Arc",
+    "Clothoid",
+    "Continuity",
+    "Line",
+    "Projection",
+    "Road",
+    "RoadSamples",
+    "Start",
+    "chapter_construction",
+    "chapter_road_1",
+    "chapter_road_2",
+    "presets",
+]
+
+#: Numbers printed in the chapter, eqs. (1.85)-(1.107), for comparison with
+#: :func:`chapter_construction` (see ERRATA: road 2's are partly misprinted).
+CHAPTER_PRINTED = {
+    1: {
+        "t1": 0.398, "t2": 0.796, "theta1": 0.249, "theta2": 0.995,
+        "X_O1": 39.71, "Y_O1": 161.65, "X_O2": 77.02, "Y_O2": 92.74,
+        "alpha0": -1.82, "beta0": -2.57, "t0": -1.0, "t3": 3.0,
+    },
+    2: {
+        "t_end": 0.64, "X_O": 63.13, "Y_O": 106.23, "phi_0": -0.93,
+        "t_circle_end": 3.14, "t_line": 3.78, "X_end": 126.25,
+    },
+}  # fmt: skip
+
+
+def _real(owner: str, field: str, value, unit: str, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise RoadDefinitionError(
+            f"{owner}: {field} must be a real number [{unit}], got {value!r}"
+        )
+    v = float(value)
+    if not math.isfinite(v) or (positive and v <= 0.0):
+        allowed = "finite and > 0" if positive else "finite"
+        raise RoadDefinitionError(f"{owner}: {field} must be {allowed} {unit}, got {v!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class Line:
+    """Straight segment.
+
+    Parameters
+    ----------
+    length : float
+        Length [m], finite and > 0.
+    """
+
+    length: float
+    kind: ClassVar[str] = "line"
+
+    def __post_init__(self):
+        object.__setattr__(self, "length", _real("Line", "length", self.length, "m", True))
+
+    @property
+    def curvature_start(self) -> float:
+        """Curvature at the start [1/m] (0)."""
+        return 0.0
+
+    @property
+    def curvature_end(self) -> float:
+        """Curvature at the end [1/m] (0)."""
+        return 0.0
+
+
+@dataclass(frozen=True)
+class Arc:
+    """Circular arc of constant curvature (left turn positive).
+
+    Parameters
+    ----------
+    length : float
+        Length [m], finite and > 0.
+    curvature : float
+        Curvature :math:`1/R` [1/m], finite; negative turns right.
+    """
+
+    length: float
+    curvature: float
+    kind: ClassVar[str] = "arc"
+
+    def __post_init__(self):
+        object.__setattr__(self, "length", _real("Arc", "length", self.length, "m", True))
+        object.__setattr__(self, "curvature", _real("Arc", "curvature", self.curvature, "1/m"))
+
+    @property
+    def curvature_start(self) -> float:
+        """Curvature at the start [1/m]."""
+        return self.curvature
+
+    @property
+    def curvature_end(self) -> float:
+        """Curvature at the end [1/m]."""
+        return self.curvature
+
+
+@dataclass(frozen=True)
+class Clothoid:
+    r"""Clothoid (Euler spiral): curvature linear in arc length, eqs. (1.80)-(1.84).
+
+    Parameters
+    ----------
+    length : float
+        Length [m], finite and > 0.
+    curvature_start, curvature_end : float
+        Curvatures at both ends [1/m], finite, any sign.
+    """
+
+    length: float
+    curvature_start: float
+    curvature_end: float
+    kind: ClassVar[str] = "clothoid"
+
+    def __post_init__(self):
+        object.__setattr__(self, "length", _real("Clothoid", "length", self.length, "m", True))
+        for f in ("curvature_start", "curvature_end"):
+            object.__setattr__(self, f, _real("Clothoid", f, getattr(self, f), "1/m"))
+
+    @classmethod
+    def from_parametric(cls, a: float, t_start: float, t_end: float) -> Clothoid:
+        r"""Piece ``t_start <= t <= t_end`` of the chapter's spiral of scale ``a``.
+
+        Parameters
+        ----------
+        a : float
+            Spiral scale [m], > 0.
+        t_start, t_end : float
+            Spiral parameters [-], ``t_end > t_start``.
+
+        Notes
+        -----
+        Eqs. (1.82)-(1.83): :math:`s = a t`, :math:`\kappa = \pi t / a`.
+        Place it with :meth:`start_pose_parametric` to coincide with eqs.
+        (1.80)-(1.81).
+        """
+        a = _real("Clothoid.from_parametric", "a", a, "m", True)
+        t0 = _real("Clothoid.from_parametric", "t_start", t_start, "-")
+        t1 = _real("Clothoid.from_parametric", "t_end", t_end, "-")
+        if t1 <= t0:
+            raise RoadDefinitionError(
+                f"Clothoid.from_parametric: t_end must be > t_start = {t0!r}, got {t1!r}"
+            )
+        return cls(a * (t1 - t0), math.pi * t0 / a, math.pi * t1 / a)
+
+    @staticmethod
+    def start_pose_parametric(a: float, t: float) -> Start:
+        """Pose of the chapter's spiral, eqs. (1.80)-(1.81) and (1.84), at ``t``."""
+        x, y, theta, _ = geometry.fresnel_point(a, t)
+        return Start(float(x), float(y), float(theta))
+
+
+Segment = Line | Arc | Clothoid
+_SEGMENT_TYPES = {cls.kind: cls for cls in (Line, Arc, Clothoid)}
+_SEGMENT_FIELDS = {
+    "line": {"length": "m"},
+    "arc": {"length": "m", "curvature": "1/m"},
+    "clothoid": {"length": "m", "curvature_start": "1/m", "curvature_end": "1/m"},
+}
+
+
+@dataclass(frozen=True)
+class Start:
+    """Start pose of a road: position [m] and heading [rad] from the x axis."""
+
+    x: float = 0.0
+    y: float = 0.0
+    heading: float = 0.0
+
+    def __post_init__(self):
+        units = {"x": "m", "y": "m", "heading": "rad"}
+        for f, unit in units.items():
+            object.__setattr__(self, f, _real("Start", f, getattr(self, f), unit))
+
+
+class RoadSamples(NamedTuple):
+    """Road evaluated at arc lengths ``s`` [m]."""
+
+    s: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    kappa: np.ndarray
+
+
+class Continuity(NamedTuple):
+    """Gaps at the joins between segments (one entry per join)."""
+
+    s: np.ndarray  #: arc length of the join [m]
+    position_gap: np.ndarray  #: G0 gap, distance between both sides [m]
+    heading_gap: np.ndarray  #: G1 gap, wrapped heading difference [rad]
+    curvature_jump: np.ndarray  #: G2 jump, later minus earlier curvature [1/m]
+
+
+class Projection(NamedTuple):
+    """Nearest-point projection onto a road."""
+
+    s: np.ndarray  #: arc length of the nearest road point [m]
+    lateral_offset: np.ndarray  #: offset along the left normal, left positive [m]
+    heading_error: np.ndarray | None  #: psi - road heading in [-pi, pi) [rad]
+
+
+def _scalar(a):
+    a = np.asarray(a)
+    return a[()]
+
+
+@dataclass(frozen=True)
+class Road:
+    """A chain of segments from a start pose.
+
+    Parameters
+    ----------
+    segments : sequence of Line, Arc, Clothoid
+        At least one. Chained exactly (G0 and G1 continuous by construction).
+    start : Start
+        Pose of the road start.
+    name : str
+        Label.
+
+    Warns
+    -----
+    CurvatureDiscontinuityWarning
+        When the curvature jumps at a join (the road is not G2, eq. 1.99's
+        centre of curvature jumps, and the road cannot be followed without a
+        steer step).
+    """
+
+    segments: tuple[Segment, ...]
+    start: Start = Start()
+    name: str = ""
+
+    def __post_init__(self):
+        try:
+            segments = tuple(self.segments)
+        except TypeError:
+            raise RoadDefinitionError(
+                f"Road: segments must be a sequence of Line, Arc, Clothoid, got {self.segments!r}"
+            ) from None
+        if not segments:
+            raise RoadDefinitionError("Road: segments must hold at least one segment, got 0")
+        for i, seg in enumerate(segments):
+            if not isinstance(seg, Line | Arc | Clothoid):
+                raise RoadDefinitionError(
+                    f"Road: segments[{i}] must be a Line, Arc or Clothoid, got {seg!r}"
+                )
+        if not isinstance(self.start, Start):
+            raise RoadDefinitionError(f"Road: start must be a Start, got {self.start!r}")
+        if not isinstance(self.name, str):
+            raise RoadDefinitionError(f"Road: name must be a str, got {self.name!r}")
+        object.__setattr__(self, "segments", segments)
+        kmax = max(max(abs(g.curvature_start), abs(g.curvature_end)) for g in segments)
+        s_join = 0.0
+        for i in range(len(segments) - 1):
+            s_join += segments[i].length
+            k_a, k_b = segments[i].curvature_end, segments[i + 1].curvature_start
+            if abs(k_b - k_a) > 1e-12 + 1e-9 * kmax:
+                warnings.warn(
+                    f"road {self.name!r}: curvature jumps at join {i} (s = {s_join:.6g} m, "
+                    f"segments[{i}] -> segments[{i + 1}]) from {k_a!r} 1/m to {k_b!r} 1/m "
+                    f"(jump {k_b - k_a:.6g} 1/m)",
+                    CurvatureDiscontinuityWarning,
+                    stacklevel=3,
+                )
+
+    # -- geometry ---------------------------------------------------------
+    @cached_property
+    def _pieces(self) -> geometry.Pieces:
+        segs = self.segments
+        return geometry.chain(
+            [g.length for g in segs],
+            [g.curvature_start for g in segs],
+            [g.curvature_end for g in segs],
+            self.start.x,
+            self.start.y,
+            self.start.heading,
+        )
+
+    @cached_property
+    def length(self) -> float:
+        """Total length [m]."""
+        return float(sum(g.length for g in self.segments))
+
+    @cached_property
+    def joins(self) -> np.ndarray:
+        """Arc lengths of the joins between segments [m], shape (n_segments - 1,)."""
+        return self._pieces.s0[1:].copy()
+
+    def evaluate(self, s) -> RoadSamples:
+        """Position [m], heading [rad] and curvature [1/m] at arc lengths ``s`` [m]."""
+        s = np.asarray(s, dtype=float)
+        x, y, th, k = geometry.evaluate(self._pieces, s)
+        return RoadSamples(s, x, y, th, k)
+
+    def position(self, s):
+        r"""Position ``(x, y)`` [m] at arc lengths ``s`` [m], eqs. (1.80)-(1.81), (1.91)-(1.94)."""
+        x, y, _, _ = geometry.evaluate(self._pieces, s)
+        return _scalar(x), _scalar(y)
+
+    def heading(self, s):
+        r"""Heading :math:`\theta` [rad, not wrapped] at ``s`` [m], eq. (1.84)."""
+        return _scalar(geometry.evaluate(self._pieces, s)[2])
+
+    def curvature(self, s):
+        r"""Curvature :math:`\kappa = 1/R` [1/m] at ``s`` [m], eq. (1.83)."""
+        return _scalar(geometry.evaluate(self._pieces, s)[3])
+
+    def center_of_curvature(self, s):
+        r"""Centre of curvature ``(x_O, y_O)`` [m] at ``s`` [m], eq. (1.99).
+
+        .. math::
+
+            X_O = X - R\sin\theta,\qquad Y_O = Y + R\cos\theta,\qquad R = 1/\kappa
+
+        Where :math:`\kappa = 0` (lines, inflection points, the tangent
+        extensions) the centre is at infinity and both coordinates are
+        ``nan`` there, and only there; no warning is raised.
+        """
+        x, y, th, k = geometry.evaluate(self._pieces, s)
+        nz = k != 0.0
+        r = np.divide(1.0, k, out=np.full(np.shape(k), np.nan), where=nz)
+        return _scalar(x - r * np.sin(th)), _scalar(y + r * np.cos(th))
+
+    def continuity(self) -> Continuity:
+        """G0, G1 and G2 gaps at every join, evaluating both sides of it."""
+        p = self._pieces
+        n = p.s0.size
+        left = np.arange(n - 1)
+        s = p.s0[1:]
+        xl, yl, thl, _ = geometry.evaluate(p, s, index=left)
+        kl = p.kappa0[left] + p.rate[left] * p.length[left]
+        xr, yr, thr, kr = geometry.evaluate(p, s, index=left + 1)
+        return Continuity(
+            s.copy(), np.hypot(xr - xl, yr - yl), geometry.wrap_angle(thr - thl), kr - kl
+        )
+
+    def sample(self, ds: float = 1.0) -> RoadSamples:
+        """Road sampled evenly from 0 to :attr:`length`, at most ``ds`` [m] apart."""
+        ds = _real("Road.sample", "ds", ds, "m", True)
+        n = max(2, int(math.ceil(self.length / ds)) + 1)
+        return self.evaluate(np.linspace(0.0, self.length, n))
+
+    def project(self, x, y, s_guess=None, psi=None, window: float = 30.0) -> Projection:
+        """Nearest road point to points ``(x, y)`` [m].
+
+        Parameters
+        ----------
+        x, y : array_like
+            Points [m].
+        s_guess : array_like, optional
+            Expected arc length [m]. The search is then restricted to
+            ``[s_guess - window, s_guess + window]``, which keeps it on the
+            right branch where the road comes back near itself (road 2
+            crosses itself). Without it the whole road is searched.
+        psi : array_like, optional
+            Vehicle heading [rad]; gives ``heading_error``.
+        window : float
+            Half width of the search window [m], > 0.
+
+        Returns
+        -------
+        Projection
+            ``s`` [m], ``lateral_offset`` [m] (left of the road positive) and
+            ``heading_error = wrap(psi - theta(s))`` in [-pi, pi) [rad], or
+            ``None`` when ``psi`` is not given.
+        """
+        if s_guess is None:
+            ds = min(1.0, self.length / 50.0)
+            s, d, th = geometry.project(self._pieces, x, y, ds=ds)
+        else:
+            window = _real("Road.project", "window", window, "m", True)
+            s_guess = np.asarray(s_guess, dtype=float)
+            s, d, th = geometry.project(
+                self._pieces, x, y, s_guess - window, s_guess + window,
+                n_samples=max(65, int(math.ceil(2.0 * window)) + 1),
+            )  # fmt: skip
+        err = None if psi is None else _scalar(geometry.wrap_angle(np.asarray(psi) - th))
+        return Projection(_scalar(s), _scalar(d), err)
+
+    # -- files ------------------------------------------------------------
+    @classmethod
+    def from_dict(cls, data: Mapping, source: str = "<dict>") -> Road:
+        """Road from the mapping of a TOML road file (see :meth:`from_toml`)."""
+        if not isinstance(data, Mapping):
+            raise RoadDefinitionError(f"{source}: a road must be a table, got {data!r}")
+        unknown = set(data) - {"name", "start", "segments"}
+        if unknown:
+            raise RoadDefinitionError(
+                f"{source}: unknown top-level key(s) {sorted(unknown)}; "
+                "allowed: name, start, segments"
+            )
+        name = data.get("name", "")
+        if not isinstance(name, str):
+            raise RoadDefinitionError(f"{source}: name must be a string, got {name!r}")
+        start_data = data.get("start", {})
+        if not isinstance(start_data, Mapping):
+            raise RoadDefinitionError(f"{source}: [start] must be a table, got {start_data!r}")
+        unknown = set(start_data) - {"x", "y", "heading"}
+        if unknown:
+            raise RoadDefinitionError(
+                f"{source}: [start]: unknown key(s) {sorted(unknown)}; allowed: x, y, heading"
+            )
+        try:
+            start = Start(**start_data)
+        except RoadDefinitionError as e:
+            raise RoadDefinitionError(f"{source}: [start]: {e}") from None
+        segs_data = data.get("segments")
+        if not isinstance(segs_data, list) or not segs_data:
+            raise RoadDefinitionError(
+                f"{source}: [[segments]] must hold at least one segment, got {segs_data!r}"
+            )
+        segments = []
+        for i, sd in enumerate(segs_data):
+            where = f"{source}: segments[{i}]"
+            if not isinstance(sd, Mapping):
+                raise RoadDefinitionError(f"{where}: must be a table, got {sd!r}")
+            kind = sd.get("type")
+            if not isinstance(kind, str) or kind not in _SEGMENT_TYPES:
+                raise RoadDefinitionError(
+                    f"{where}: type must be one of {sorted(_SEGMENT_TYPES)}, got {kind!r}"
+                )
+            fields = _SEGMENT_FIELDS[kind]
+            unknown = set(sd) - set(fields) - {"type"}
+            if unknown:
+                raise RoadDefinitionError(
+                    f"{where} ({kind}): unknown key(s) {sorted(unknown)}; "
+                    f"allowed: type, {', '.join(fields)}"
+                )
+            missing = [f for f in fields if f not in sd]
+            if missing:
+                raise RoadDefinitionError(
+                    f"{where} ({kind}): missing field(s) {missing} "
+                    f"[{', '.join(fields[f] for f in missing)}]"
+                )
+            try:
+                segments.append(_SEGMENT_TYPES[kind](**{f: sd[f] for f in fields}))
+            except RoadDefinitionError as e:
+                raise RoadDefinitionError(f"{where}: {e}") from None
+        return cls(tuple(segments), start, name)
+
+    @classmethod
+    def from_toml(cls, path) -> Road:
+        """Read a road file.
+
+        Format (units: m, rad, 1/m)::
+
+            name = "s-curve"
+            [start]              # optional; x, y, heading default to 0
+            x = 0.0
+            y = 0.0
+            heading = 0.0
+            [[segments]]
+            type = "line"        # line | arc | clothoid
+            length = 50.0
+            [[segments]]
+            type = "clothoid"
+            length = 80.0
+            curvature_start = 0.0
+            curvature_end = 0.01
+            [[segments]]
+            type = "arc"
+            length = 120.0
+            curvature = 0.01
+
+        Raises
+        ------
+        RoadDefinitionError
+            Invalid TOML, unknown key or type, missing or mistyped field,
+            non-finite value, length <= 0 or no segments; the message names
+            the file, the segment index and the field.
+        """
+        path = Path(path)
+        try:
+            with path.open("rb") as fh:
+                data = tomllib.load(fh)
+        except tomllib.TOMLDecodeError as e:
+            raise RoadDefinitionError(f"{path}: not valid TOML: {e}") from None
+        return cls.from_dict(data, source=str(path))
+
+    def to_toml(self) -> str:
+        """TOML text of this road; :meth:`from_toml` reads it back exactly."""
+        lines = [f"name = {json.dumps(self.name, ensure_ascii=False)}", "", "[start]"]
+        lines += [
+            f"x = {float(self.start.x)!r}  # m",
+            f"y = {float(self.start.y)!r}  # m",
+            f"heading = {float(self.start.heading)!r}  # rad",
+        ]
+        for seg in self.segments:
+            lines += ["", "[[segments]]", f'type = "{seg.kind}"']
+            for f, unit in _SEGMENT_FIELDS[seg.kind].items():
+                lines.append(f"{f} = {float(getattr(seg, f))!r}  # {unit}")
+        return "\n".join(lines) + "\n"
+
+    def write_toml(self, path) -> Path:
+        """Write :meth:`to_toml` to ``path``; returns the path."""
+        path = Path(path)
+        path.write_text(self.to_toml(), encoding="utf-8")
+        return path
+
+    @classmethod
+    def from_preset(cls, name: str) -> Road:
+        """Shipped road by name, see :func:`presets`."""
+        if name not in presets():
+            raise RoadDefinitionError(f"road preset must be one of {presets()}, got {name!r}")
+        return cls.from_toml(_preset_dir() / f"{name}.toml")
+
+
+def _preset_dir():
+    return files("lazyveh_ctrl") / "presets" / "roads"
+
+
+def presets() -> list[str]:
+    """Names of the shipped road files (``lazyveh_ctrl/presets/roads/*.toml``)."""
+    return sorted(p.name[:-5] for p in _preset_dir().iterdir() if p.name.endswith(".toml"))
+
+
+# -- the chapter's sample roads -----------------------------------------------
+def chapter_construction(which: int) -> dict[str, float]:
+    r"""Exact construction numbers of the chapter's sample road 1 or 2.
+
+    Parameters
+    ----------
+    which : {1, 2}
+
+    Returns
+    -------
+    dict
+        Road 1, eqs. (1.85)-(1.98): ``a, R1, R2, t0, t1, t2, t3, theta1,
+        theta2, X1, Y1, X2, Y2`` (clothoid end points), ``X_O1, Y_O1, X_O2,
+        Y_O2`` (circle centres), ``alpha0, beta0`` and the segment lengths
+        ``L_arc1, L_clothoid, L_arc2`` [m].
+        Road 2, eqs. (1.100)-(1.107): ``a, R, t_end = a/(pi R), theta_end``,
+        clothoid end ``X1, Y1``, circle centre ``X_O, Y_O``, circle start
+        angle ``phi_0 = theta_end - pi/2``, turning angle
+        ``arc_angle = 2 pi - 2 theta_end``, ``t_circle_end``, ``t_line`` and
+        ``X_end = 2 X_O`` where the exit line starts on ``Y = 0``, plus
+        ``L_clothoid, L_arc``.
+
+    Notes
+    -----
+    Road 1: :math:`t_i = a/(\pi R_i)`, :math:`\theta_i = \pi t_i^2/2`,
+    :math:`X_{Oi} = X(t_i) - R_i\sin\theta_i`,
+    :math:`Y_{Oi} = Y(t_i) + R_i\cos\theta_i` (1.89)-(1.90); the circles
+    (1.91)-(1.94) meet the spiral at :math:`t_i` when
+    :math:`\alpha_0 = \theta_1 - \pi/2 - a t_1/R_1` and
+    :math:`\beta_0 = \theta_2 - \pi/2 - a t_2/R_2`.
+    Road 2 is symmetric about :math:`X = X_O`; the circle is
+    :math:`X = X_O + R\cos(a(t - t_{end})/R + \phi_0)`.
+    """
+    pi = math.pi
+    if which == 1:
+        a, r1, r2, t0, t3 = 200.0, 160.0, 80.0, -1.0, 3.0
+        t1, t2 = a / (pi * r1), a / (pi * r2)
+        x1, y1, th1, _ = (float(v) for v in geometry.fresnel_point(a, t1))
+        x2, y2, th2, _ = (float(v) for v in geometry.fresnel_point(a, t2))
+        return {
+            "a": a, "R1": r1, "R2": r2, "t0": t0, "t1": t1, "t2": t2, "t3": t3,
+            "theta1": th1, "theta2": th2, "X1": x1, "Y1": y1, "X2": x2, "Y2": y2,
+            "X_O1": x1 - r1 * math.sin(th1), "Y_O1": y1 + r1 * math.cos(th1),
+            "X_O2": x2 - r2 * math.sin(th2), "Y_O2": y2 + r2 * math.cos(th2),
+            "alpha0": th1 - pi / 2 - a * t1 / r1, "beta0": th2 - pi / 2 - a * t2 / r2,
+            "L_arc1": a * (t1 - t0), "L_clothoid": a * (t2 - t1), "L_arc2": a * (t3 - t2),
+        }  # fmt: skip
+    if which == 2:
+        a, r = 200.0, 100.0
+        t_end = a / (pi * r)
+        x1, y1, th, _ = (float(v) for v in geometry.fresnel_point(a, t_end))
+        x_o = x1 - r * math.sin(th)
+        arc_angle = 2.0 * pi - 2.0 * th
+        t_circle_end = t_end + r * arc_angle / a
+        return {
+            "a": a, "R": r, "t_end": t_end, "theta_end": th, "X1": x1, "Y1": y1,
+            "X_O": x_o, "Y_O": y1 + r * math.cos(th), "phi_0": th - pi / 2,
+            "arc_angle": arc_angle, "t_circle_end": t_circle_end,
+            "t_line": t_circle_end + t_end, "X_end": 2.0 * x_o,
+            "L_clothoid": a * t_end, "L_arc": r * arc_angle,
+        }  # fmt: skip
+    raise RoadDefinitionError(f"chapter_construction: which must be 1 or 2, got {which!r}")
+
+
+def chapter_road_1() -> Road:
+    r"""Sample road 1, eqs. (1.85)-(1.98), from the exact values (see ERRATA).
+
+    Arc :math:`R_1 = 160` m for :math:`a(t_1 - t_0)`, clothoid
+    :math:`t_1 \to t_2`, arc :math:`R_2 = 80` m for :math:`a(t_3 - t_2)`,
+    with :math:`a = 200` m, :math:`t_0 = -1`, :math:`t_3 = 3`. The start pose
+    is found by going back along the first arc from the spiral point at
+    :math:`t_1`, so that the clothoid coincides with eqs. (1.87)-(1.88).
+    """
+    c = chapter_construction(1)
+    k1, k2 = 1.0 / c["R1"], 1.0 / c["R2"]
+    back = -c["L_arc1"]
+    dx, dy = geometry.piece_delta(c["theta1"], k1, 0.0, c["L_arc1"], back)
+    start = Start(c["X1"] + float(dx), c["Y1"] + float(dy), c["theta1"] + k1 * back)
+    segments = (Arc(c["L_arc1"], k1), Clothoid(c["L_clothoid"], k1, k2), Arc(c["L_arc2"], k2))
+    return Road(segments, start, "chapter-road-1")
+
+
+def chapter_road_2(exit_length: float = 200.0) -> Road:
+    r"""Sample road 2, eqs. (1.100)-(1.107), from the exact values (see ERRATA).
+
+    Clothoid :math:`0 \to 1/R` over :math:`a t_{end}`, :math:`t_{end} =
+    a/(\pi R)`; circle :math:`R = 100` m turning :math:`2\pi -
+    2\theta_{end}`; the mirror clothoid :math:`1/R \to 0`; a line of
+    ``exit_length`` [m] on :math:`Y = 0` from :math:`X_{end} = 2 X_O`, heading
+    :math:`2\pi`. Starts at the origin with heading 0. The road crosses itself.
+    """
+    exit_length = _real("chapter_road_2", "exit_length", exit_length, "m", True)
+    c = chapter_construction(2)
+    k = 1.0 / c["R"]
+    segments = (
+        Clothoid(c["L_clothoid"], 0.0, k),
+        Arc(c["L_arc"], k),
+        Clothoid(c["L_clothoid"], k, 0.0),
+        Line(exit_length),
+    )
+    return Road(segments, Start(0.0, 0.0, 0.0), "chapter-road-2")
