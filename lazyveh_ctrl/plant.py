@@ -77,7 +77,7 @@ def check_speed(v_x, name: str = "v_x") -> np.ndarray:
             f"{name} must be a number or array of numbers in m/s, got {v_x!r}") from None
     bad = ~np.isfinite(arr) | (arr <= 0)
     if np.any(bad):
-        value = arr[bad].flat[0] if arr.ndim else float(arr)
+        value = float(arr[bad].flat[0]) if arr.ndim else float(arr)
         raise OperatingPointError(f"{name} must be finite and > 0 m/s, got {value!r}")
     return arr
 
@@ -267,7 +267,7 @@ def lateral_plant(vehicle: Vehicle, v_x: float, *, name: str | None = None) -> c
     v = float(check_speed(v_x))
     a, b, c, d = _state_space_arrays(vehicle, v)
     return ct.ss(a, b, c, d, inputs=["delta"], states=list(STATES), outputs=list(OUTPUTS),
-                 name=name or f"{vehicle.name or 'vehicle'}@{v:g}m/s")
+                 name=name or f"{vehicle.name or 'vehicle'}_vx_{v:g}".replace(".", "p"))
 
 
 class LateralPlantFamily(Sequence):

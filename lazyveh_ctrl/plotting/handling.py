@@ -1,0 +1,150 @@
+"""Handling figures: pole locus over speed, Bode family, steady-state responses."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import control as ct
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..plant import OUTPUTS, LateralPlantFamily, handling, steady_state_gains
+from ..vehicle import Vehicle
+
+__all__ = ["plot_bode_family", "plot_pole_locus", "plot_steady_state_responses"]
+
+_S_LABELS = {
+    "v_y": r"$S_y$ [m/s/rad]", "r": r"$S_r$ [1/s]", "beta": r"$S_\beta$ [-]",
+    "a_y": r"$S_a$ [m/s$^2$/rad]", "kappa": r"$S_\kappa$ [1/(m rad)]",
+}
+
+
+@dataclasses.dataclass
+class PlotResult:
+    """Figure and artists returned by the plot functions."""
+
+    figure: plt.Figure
+    axes: object
+    artists: dict
+
+
+def _axes(ax, **kw):
+    if ax is None:
+        fig, ax = plt.subplots(**kw)
+    return ax.figure, ax
+
+
+def plot_pole_locus(vehicle: Vehicle, v_x=None, ax=None) -> PlotResult:
+    """Pole locus of the lateral plant over speed, coloured by v_x.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : array_like, optional
+        Speed grid [m/s]; default 1-60 m/s (1-1.5 v_c for oversteer cars).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw in.
+
+    Returns
+    -------
+    PlotResult
+        ``artists['locus']`` (scatter) and ``artists['critical']`` (the
+        marker of the critical speed, if there is one).
+    """
+    h = handling(vehicle)
+    if v_x is None:
+        top = 60.0 if h.critical_speed is None else max(60.0, 1.5 * h.critical_speed)
+        v_x = np.linspace(1.0, top, 300)
+    fam = LateralPlantFamily(vehicle, v_x)
+    poles = fam.poles()
+    fig, ax = _axes(ax)
+    speeds = np.repeat(fam.speeds, poles.shape[1])
+    sc = ax.scatter(poles.real.ravel(), poles.imag.ravel(), c=speeds, s=6, cmap="viridis")
+    fig.colorbar(sc, ax=ax, label=r"$v_x$ [m/s]")
+    artists = {"locus": sc}
+    if h.critical_speed is not None:
+        (artists["critical"],) = ax.plot(
+            [0.0], [0.0], "rx", ms=10, mew=2,
+            label=f"pole at 0: $v_c$ = {h.critical_speed:.2f} m/s")
+        ax.legend(loc="best")
+    ax.axvline(0.0, color="0.6", lw=0.8)
+    ax.axhline(0.0, color="0.6", lw=0.8)
+    ax.set_xlabel(r"Re $s$ [1/s]")
+    ax.set_ylabel(r"Im $s$ [rad/s]")
+    ax.set_title(f"Pole locus over speed: {vehicle.name or 'vehicle'}")
+    return PlotResult(fig, ax, artists)
+
+
+def plot_bode_family(vehicle: Vehicle, v_x=(10.0, 15.0, 20.0, 25.0, 30.0), output: str = "r",
+                     omega=None) -> PlotResult:
+    """Bode plots of delta -> ``output`` at several speeds (python-control).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : sequence of float
+        Speeds [m/s].
+    output : str
+        ``'r'`` or ``'a_y'`` (any plant output works).
+    omega : array_like, optional
+        Frequencies [rad/s]; default 0.1-100 rad/s.
+
+    Returns
+    -------
+    PlotResult
+        ``artists['control']`` is python-control's ``ControlPlot``.
+    """
+    omega = np.geomspace(0.1, 100.0, 400) if omega is None else omega
+    fam = LateralPlantFamily(vehicle, v_x)
+    responses = fam.frequency_response(omega, output=output)
+    for resp, v in zip(responses, fam.speeds, strict=True):
+        resp.sysname = f"v_x = {v:g} m/s"
+    cplt = ct.bode_plot(responses, dB=False, deg=True, title=(
+        f"Bode family delta -> {output}: {vehicle.name or 'vehicle'}"))
+    return PlotResult(cplt.figure, cplt.axes, {"control": cplt})
+
+
+def plot_steady_state_responses(vehicle: Vehicle, v_x=None, outputs=OUTPUTS) -> PlotResult:
+    """Steady-state responses S_* against speed (eqs. 1.62-1.66 for the chapter car).
+
+    The characteristic speed (understeer) or critical speed (oversteer) and
+    the tangent speed are marked.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : array_like, optional
+        Speeds [m/s]; default 1-40 m/s, kept 3 % below a critical speed.
+    outputs : sequence of str
+        Which responses to draw.
+
+    Returns
+    -------
+    PlotResult
+        ``artists[name]`` is the line of each response.
+    """
+    h = handling(vehicle)
+    if v_x is None:
+        top = 40.0 if h.critical_speed is None else 0.97 * h.critical_speed
+        v_x = np.linspace(1.0, top, 300)
+    v_x = np.asarray(v_x, dtype=float)
+    gains = steady_state_gains(vehicle, v_x)
+    fig, axes = plt.subplots(len(outputs), 1, sharex=True, figsize=(6, 1.8 * len(outputs)),
+                             squeeze=False)
+    artists = {}
+    for ax, name in zip(axes[:, 0], outputs, strict=True):
+        (artists[name],) = ax.plot(v_x, gains[..., OUTPUTS.index(name)], "b-")
+        ax.set_ylabel(_S_LABELS[name])
+        ax.grid(True, alpha=0.3)
+        marks = [(h.characteristic_speed, "characteristic", "g"),
+                 (h.critical_speed, "critical", "r"), (h.tangent_speed, "tangent", "m")]
+        for speed, label, colour in marks:
+            if speed is not None and v_x.min() <= speed <= v_x.max():
+                ax.axvline(speed, color=colour, ls="--", lw=1, label=f"{label} {speed:.2f} m/s")
+    axes[0, 0].legend(loc="best", fontsize="small")
+    axes[-1, 0].set_xlabel(r"$v_x$ [m/s]")
+    fig.suptitle(f"Steady-state responses: {vehicle.name or 'vehicle'}")
+    return PlotResult(fig, axes, artists)

@@ -1,0 +1,199 @@
+"""Lateral plant, steady-state gains and handling: three independent paths."""
+
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from lazyveh_ctrl import (
+    LateralPlantFamily,
+    Vehicle,
+    handling,
+    lag_times,
+    lateral_plant,
+    steady_state_derivative,
+    steady_state_gains,
+)
+from lazyveh_ctrl.core.model import state_matrices
+from lazyveh_ctrl.errors import (
+    CriticalSpeedError,
+    NearCriticalSpeedWarning,
+    OperatingPointError,
+)
+
+# Chapter (1.71)-(1.74): printed to two decimals.
+CHAPTER_S_A_25 = 136.36
+CHAPTER_S_A_20 = 104.35
+CHAPTER_S_Y_10 = 2.94
+CHAPTER_S_R_10 = 3.53
+
+
+def _minus_a_inv_b(car, v):
+    """Independent path: hand-written core matrices and numpy."""
+    a, b = state_matrices(car.params, v)
+    x = -np.linalg.solve(a, b)
+    v_y, r = x
+    a_y = (-(car.cornering_stiffness_front + car.cornering_stiffness_rear) * v_y / v
+           + (-car.a1 * car.cornering_stiffness_front
+              + car.a2 * car.cornering_stiffness_rear) * r / v
+           + car.cornering_stiffness_front) / car.mass
+    return np.array([v_y, r, v_y / v, a_y, r / v])
+
+
+def test_chapter_printed_gains(chapter_car):
+    s25 = steady_state_gains(chapter_car, 25.0)
+    s20 = steady_state_gains(chapter_car, 20.0)
+    s10 = steady_state_gains(chapter_car, 10.0)
+    assert s25[3] == pytest.approx(CHAPTER_S_A_25, abs=0.005)
+    assert s20[3] == pytest.approx(CHAPTER_S_A_20, abs=0.005)
+    assert s10[0] == pytest.approx(CHAPTER_S_Y_10, abs=0.005)
+    assert s10[1] == pytest.approx(CHAPTER_S_R_10, abs=0.005)
+
+
+def test_three_paths_agree_random_vehicles(random_cars, rng):
+    cars = random_cars(60) + [Vehicle.from_preset(n) for n in Vehicle.presets()]
+    for car in cars:
+        h = handling(car)
+        top = 60.0 if h.critical_speed is None else 0.95 * h.critical_speed
+        speeds = rng.uniform(0.5, top, 5)
+        closed = steady_state_gains(car, speeds)
+        for v, g in zip(speeds, closed, strict=True):
+            dc = np.ravel(ct.dcgain(lateral_plant(car, v)))
+            ref = _minus_a_inv_b(car, v)
+            np.testing.assert_allclose(g, dc, rtol=1e-12, atol=1e-13 * np.abs(dc).max())
+            np.testing.assert_allclose(g, ref, rtol=1e-12, atol=1e-13 * np.abs(ref).max())
+
+
+def test_plant_matrices_match_core(random_cars):
+    for car in random_cars(20):
+        for v in (3.0, 17.0, 41.0):
+            sys = lateral_plant(car, v)
+            a, b = state_matrices(car.params, v)
+            np.testing.assert_allclose(sys.A, a, rtol=1e-14)
+            np.testing.assert_allclose(sys.B[:, 0], b, rtol=1e-14)
+
+
+def test_named_signals(chapter_car):
+    g = lateral_plant(chapter_car, 20.0)
+    assert g.input_labels == ["delta"]
+    assert g.state_labels == ["v_y", "r"]
+    assert g.output_labels == ["v_y", "r", "beta", "a_y", "kappa"]
+    sub = g["a_y", "delta"]
+    assert float(ct.dcgain(sub)) == pytest.approx(steady_state_gains(chapter_car, 20.0)[3])
+
+
+def test_vectorised_shape(chapter_car):
+    v = np.linspace(1, 40, 12).reshape(3, 4)
+    assert steady_state_gains(chapter_car, v).shape == (3, 4, 5)
+    assert steady_state_gains(chapter_car, v, output="kappa").shape == (3, 4)
+    with pytest.raises(ValueError, match="output"):
+        steady_state_gains(chapter_car, 10.0, output="psi")
+
+
+def test_family(chapter_car):
+    fam = LateralPlantFamily(chapter_car, [5.0, 10.0, 20.0])
+    assert len(fam) == 3 and fam[1].nstates == 2
+    np.testing.assert_allclose(fam.dcgain(), steady_state_gains(chapter_car, fam.speeds),
+                               rtol=1e-12)
+    for p, sys in zip(fam.poles(), fam, strict=True):
+        np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(sys.A)), p, rtol=1e-12)
+    resp = fam.frequency_response(np.array([0.1, 1.0]), output="r")
+    assert len(resp) == 3
+
+
+@given(v=st.floats(0.5, 60), d=st.floats(-0.1, 0.1))
+def test_linear_in_delta_and_mirror(v, d):
+    car = Vehicle.from_preset("chapter")
+    g = steady_state_gains(car, v)
+    plant = lateral_plant(car, v)
+    x = -np.linalg.solve(plant.A, plant.B[:, 0] * d)
+    y = plant.C @ x + plant.D[:, 0] * d
+    np.testing.assert_allclose(y, g * d, rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(-(plant.C @ (-x) - plant.D[:, 0] * d), g * d, rtol=1e-10,
+                               atol=1e-14)
+
+
+@given(v=st.floats(0.5, 80), scale=st.floats(0.5, 2.0))
+def test_neutral_steer_gives_kinematic_yaw(v, scale):
+    # a1 C1 = a2 C2 makes K = 0: S_r = v_x / l at every speed.
+    car = Vehicle(1200.0, 1.2, 1.3, 1800.0, 65000.0 * scale, 65000.0 * scale * 1.2 / 1.3)
+    h = handling(car)
+    assert h.steer_behaviour == "neutral"
+    assert steady_state_gains(car, v)[1] == pytest.approx(v / car.wheelbase, rel=1e-9)
+
+
+def test_handling_chapter(chapter_car):
+    h = handling(chapter_car)
+    assert h.steer_behaviour == "understeer"
+    assert h.stability_factor == pytest.approx(chapter_car.stability_factor, rel=1e-14)
+    assert h.characteristic_speed == pytest.approx(np.sqrt(750.0), rel=1e-14)
+    assert h.critical_speed is None
+    assert h.tangent_speed == pytest.approx(15.0, rel=1e-14)  # S_beta = 0 in (1.64)
+    assert steady_state_gains(chapter_car, h.tangent_speed)[2] == pytest.approx(0, abs=1e-14)
+    assert h.tangent_point(0.01) == pytest.approx(-chapter_car.a2, rel=1e-5)
+    assert h.tangent_point(15.0) == pytest.approx(0.0, abs=1e-12)
+    s = steady_state_gains(chapter_car, 20.0)
+    exact = -np.sin(0.03 * s[2]) / (0.03 * s[4])  # eq. (1.78)
+    assert h.tangent_point(20.0, 0.03) == pytest.approx(exact, rel=1e-14)
+
+
+def test_critical_speed_locus_vs_closed_form(random_cars):
+    demo = Vehicle.from_preset("oversteer-demo")
+    cars = [demo] + [c.replace(a1=c.a2 * 1.4) for c in random_cars(20)]
+    for car in cars:
+        h = handling(car)
+        assert h.steer_behaviour == "oversteer"
+        assert h.critical_speed == pytest.approx(np.sqrt(-1 / car.stability_factor),
+                                                 rel=1e-10)
+        assert h.critical_speed == pytest.approx(h.critical_speed_closed_form, rel=1e-10)
+        # The plant exists above v_c and is unstable there.
+        above = lateral_plant(car, 1.05 * h.critical_speed)
+        assert np.max(above.poles().real) > 0
+        below = lateral_plant(car, 0.95 * h.critical_speed)
+        assert np.max(below.poles().real) < 0
+
+
+def test_float_noise_is_not_oversteer():
+    # K is zero up to rounding: a1 C1 == a2 C2 exactly but computed through floats.
+    car = Vehicle(1000.0, 0.1 + 0.2, 0.3, 1500.0, 50000.0, 50000.0)
+    assert handling(car).steer_behaviour == "neutral"
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, np.nan, np.inf, [10.0, 0.0]])
+def test_bad_speed(chapter_car, bad):
+    with pytest.raises(OperatingPointError, match="v_x must be finite and > 0 m/s"):
+        steady_state_gains(chapter_car, bad)
+    with pytest.raises(ValueError):
+        lateral_plant(chapter_car, bad if np.ndim(bad) == 0 else 0.0)
+
+
+def test_critical_speed_errors():
+    demo = Vehicle.from_preset("oversteer-demo")
+    v_c = handling(demo).critical_speed
+    with pytest.raises(CriticalSpeedError, match="critical speed"):
+        steady_state_gains(demo, v_c)
+    with pytest.raises(CriticalSpeedError):
+        steady_state_gains(demo, [10.0, 1.2 * v_c])
+    with pytest.warns(NearCriticalSpeedWarning):
+        steady_state_gains(demo, 0.99 * v_c)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        steady_state_gains(demo, 0.9 * v_c)
+
+
+def test_ramp_slope_and_lag(chapter_car):
+    # G'(0) by finite differences of the frequency response at small s.
+    v = 20.0
+    plant = lateral_plant(chapter_car, v)
+    h = 1e-5
+    g_plus = np.ravel(ct.evalfr(plant, h))
+    g_minus = np.ravel(ct.evalfr(plant, -h))
+    slope = (g_plus - g_minus) / (2 * h)
+    np.testing.assert_allclose(steady_state_derivative(chapter_car, v), slope, rtol=1e-7)
+    g0 = steady_state_gains(chapter_car, v)
+    np.testing.assert_allclose(lag_times(chapter_car, v), -slope / g0, rtol=1e-7)
+    tau15 = lag_times(chapter_car, 15.0)
+    assert np.isnan(tau15[2]) and np.isfinite(tau15[1])

@@ -1,0 +1,139 @@
+"""The sympy derivation against the chapter's printed formulas (identically)."""
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from lazyveh_ctrl import symbolic
+
+
+@pytest.fixture(scope="module")
+def model():
+    return symbolic.derive()
+
+
+@pytest.fixture(scope="module")
+def sym():
+    return symbolic.symbols()
+
+
+def _zero(expr):
+    return sp.simplify(sp.together(expr)) == 0
+
+
+def test_coefficients_eq_1_7_1_8(model, sym):
+    m, a1, a2 = sym["mass"], sym["a1"], sym["a2"]
+    c1, c2, v = sym["cornering_stiffness_front"], sym["cornering_stiffness_rear"], sym["v_x"]
+    del m
+    c = model.coefficients
+    assert _zero(c["C_r"] - (-a1 / v * c1 + a2 / v * c2))
+    assert _zero(c["C_beta"] + (c1 + c2))
+    assert _zero(c["C_delta"] - c1)
+    assert _zero(c["D_r"] - (-(a1**2) / v * c1 - a2**2 / v * c2))
+    assert _zero(c["D_beta"] + (a1 * c1 - a2 * c2))
+    assert _zero(c["D_delta"] - a1 * c1)
+
+
+def test_state_space_eq_1_14(model, sym):
+    m, iz, v = sym["mass"], sym["yaw_inertia"], sym["v_x"]
+    c = model.coefficients
+    a_ref = sp.Matrix([[c["C_beta"] / (m * v), c["C_r"] / m - v],
+                       [c["D_beta"] / (iz * v), c["D_r"] / iz]])
+    b_ref = sp.Matrix([c["C_delta"] / m, c["D_delta"] / iz])
+    assert sp.simplify(model.A - a_ref) == sp.zeros(2, 2)
+    assert sp.simplify(model.B - b_ref) == sp.zeros(2, 1)
+
+
+def test_steady_state_eq_1_17_to_1_24_and_1_40(model, sym):
+    m, v = sym["mass"], sym["v_x"]
+    c = model.coefficients
+    cr, cb, cd = c["C_r"], c["C_beta"], c["C_delta"]
+    dr, db, dd = c["D_r"], c["D_beta"], c["D_delta"]
+    den = dr * cb - cr * db + m * v * db
+    s_y = (dd * (cr - m * v) - dr * cd) / den * v           # (1.21)
+    s_r = (cd * db - cb * dd) / den                         # (1.22)
+    ss = model.steady_state
+    assert _zero(ss["S_y"] - s_y)
+    assert _zero(ss["S_r"] - s_r)
+    assert _zero(ss["S_beta"] - s_y / v)                    # (1.23)
+    assert _zero(ss["S_a"] - s_r * v)                       # (1.24)
+    assert _zero(ss["S_kappa"] - (cd * db - cb * dd) / (den * v))  # (1.40)
+
+
+def test_stability_eq_1_28_to_1_31(model, sym):
+    m, a1, a2 = sym["mass"], sym["a1"], sym["a2"]
+    c1, c2, v = sym["cornering_stiffness_front"], sym["cornering_stiffness_rear"], sym["v_x"]
+    ell = a1 + a2
+    d_128 = m * (c2 * a2 - c1 * a1) * v**2 + ell**2 * c1 * c2
+    assert _zero(model.stability_denominator - d_128)
+    k_131 = m / ell**2 * (a2 / c1 - a1 / c2)
+    assert _zero(model.stability_factor - k_131)
+    assert _zero(model.critical_speed**2 - (-1 / k_131))
+
+
+def test_nominal_closed_forms_eq_1_62_to_1_66(model, sym):
+    """(1.62)-(1.66) for the chapter's car; (1.56) has a sign misprint (ERRATA)."""
+    nominal = {sym["mass"]: 1000, sym["a1"]: 1, sym["a2"]: sp.Rational(3, 2),
+               sym["yaw_inertia"]: 1650, sym["cornering_stiffness_front"]: 60000,
+               sym["cornering_stiffness_rear"]: 60000}
+    v = sym["v_x"]
+    printed = {
+        "S_y": -2 * v * (v**2 - 225) / (v**2 + 750),
+        "S_r": 300 * v / (v**2 + 750),
+        "S_beta": -(2 * v**2 - 450) / (v**2 + 750),
+        "S_a": 300 * v**2 / (v**2 + 750),
+        "S_kappa": 300 / (v**2 + 750),
+    }
+    for name, expr in printed.items():
+        assert _zero(model.steady_state[name].subs(nominal) - expr), name
+    c = {k: e.subs(nominal) for k, e in model.coefficients.items()}
+    assert _zero(c["C_r"] - 30000 / v)  # ERRATA: printed -30,000/v_x
+    assert c["C_beta"] == -120000 and c["C_delta"] == 60000
+    assert _zero(c["D_r"] + 195000 / v)
+    assert c["D_beta"] == 30000 and c["D_delta"] == 60000
+    assert _zero(model.tangent_speed.subs(nominal) - 15)
+
+
+def test_lag_is_minus_slope_over_gain(model, sym):
+    s = sym["s"]
+    for name in symbolic.OUTPUTS:
+        g = model.transfer_functions[name]
+        tau = model.lag_times[name]
+        assert _zero(tau + sp.diff(g, s).subs(s, 0) / g.subs(s, 0))
+
+
+def test_transfer_functions_match_state_space_numerically(model, sym):
+    import control as ct
+
+    from lazyveh_ctrl import Vehicle, lateral_plant
+
+    car = Vehicle.from_preset("bmw-5-series")
+    sub = {sym[k]: getattr(car, k) for k in ("mass", "a1", "a2", "yaw_inertia",
+                                              "cornering_stiffness_front",
+                                              "cornering_stiffness_rear")}
+    sub[sym["v_x"]] = 17.0
+    plant = lateral_plant(car, 17.0)
+    for w in (0.3, 2.0, 11.0):
+        ref = np.ravel(ct.evalfr(plant, 1j * w))
+        got = [complex(model.transfer_functions[n].subs(sub).subs(sym["s"], 1j * w))
+               for n in symbolic.OUTPUTS]
+        np.testing.assert_allclose(got, ref, rtol=1e-12)
+
+
+def test_latex_and_numeric():
+    assert "v_{x}" in symbolic.latex("S_kappa")
+    assert symbolic.latex("A").startswith("\\left[")
+    with pytest.raises(KeyError):
+        symbolic.latex("nope")
+    f = symbolic.numeric("steady_state")
+    assert f is symbolic.numeric("steady_state")  # cached, not rebuilt
+    np.testing.assert_allclose(f(1000, 1, 1.5, 1650, 6e4, 6e4, 25.0)[3], 300 * 625 / 1375)
+
+
+def test_import_does_not_load_sympy():
+    import subprocess
+    import sys
+
+    code = ("import sys, lazyveh_ctrl; from lazyveh_ctrl import Vehicle; "
+            "Vehicle.from_preset('chapter'); assert 'sympy' not in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True)

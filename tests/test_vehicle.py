@@ -1,0 +1,84 @@
+import math
+
+import numpy as np
+import pytest
+
+from lazyveh_ctrl import Vehicle
+from lazyveh_ctrl.errors import VehicleParameterError
+
+FIELDS = ["mass", "a1", "a2", "yaw_inertia", "cornering_stiffness_front",
+          "cornering_stiffness_rear"]
+GOOD = dict(mass=1000.0, a1=1.0, a2=1.5, yaw_inertia=1650.0,
+            cornering_stiffness_front=6e4, cornering_stiffness_rear=6e4)
+
+
+def test_presets():
+    names = Vehicle.presets()
+    assert {"chapter", "oversteer-demo", "cadillac-srx", "bmw-5-series"} <= set(names)
+    car = Vehicle.from_preset("chapter")
+    assert car.params.tolist() == [1000, 1, 1.5, 1650, 60000, 60000]
+    demo = Vehicle.from_preset("oversteer-demo")
+    assert (demo.a1, demo.a2) == (car.a2, car.a1)
+    assert demo.stability_factor < 0 < car.stability_factor
+    srx = Vehicle.from_preset("cadillac-srx")
+    assert "Althoff" in srx.source and srx.mass == 2278
+    bmw = Vehicle.from_preset("bmw-5-series")
+    assert "CarMaker" in bmw.source and bmw.yaw_inertia == 2230
+    with pytest.raises(VehicleParameterError, match="unknown vehicle preset"):
+        Vehicle.from_preset("batmobile")
+
+
+def test_derived_and_replace():
+    car = Vehicle(**GOOD)
+    assert car.wheelbase == 2.5
+    assert car.stability_factor == pytest.approx(1000 / 6.25 * (1.5 / 6e4 - 1 / 6e4))
+    worse = car.replace(cornering_stiffness_rear=0.8 * 6e4)
+    assert worse.cornering_stiffness_rear == 48000 and car.cornering_stiffness_rear == 6e4
+    with pytest.raises(TypeError):
+        car.replace(wheelbase=3.0)
+    with pytest.raises(VehicleParameterError):
+        car.replace(mass=-1.0)
+
+
+@pytest.mark.parametrize("field", FIELDS)
+@pytest.mark.parametrize("value", [0.0, -3.0, math.nan, math.inf, "1000", True, None])
+def test_validation_names_field(field, value):
+    kw = dict(GOOD, **{field: value})
+    with pytest.raises(VehicleParameterError, match=field):
+        Vehicle(**kw)
+
+
+def test_toml_round_and_errors(tmp_path):
+    def write(body):
+        p = tmp_path / "car.toml"
+        p.write_text(body)
+        return p
+
+    lines = "\n".join(f"{k} = {v!r}" for k, v in GOOD.items())
+    car = Vehicle.from_toml(write(f"[vehicle]\nname = 'x'\n{lines}\n"))
+    assert car.params.tolist() == list(GOOD.values())
+    cases = {
+        "missing": ("[vehicle]\nmass = 1.0\n", "missing"),
+        "unknown": (f"[vehicle]\n{lines}\nwheelbase = 2.5\n", "wheelbase"),
+        "type": ("[vehicle]\n" + lines.replace("mass = 1000.0", "mass = '1000'") + "\n", "mass"),
+        "nan": (f"[vehicle]\n{lines.replace('a1 = 1.0', 'a1 = nan')}\n", "a1"),
+        "inf": (f"[vehicle]\n{lines.replace('a2 = 1.5', 'a2 = inf')}\n", "a2"),
+        "negative": (f"[vehicle]\n{lines.replace('a2 = 1.5', 'a2 = -1.5')}\n", "a2"),
+        "no table": (lines, "no \\[vehicle\\] table"),
+        "bad toml": ("[vehicle\n", "not valid TOML"),
+    }
+    for label, (body, pattern) in cases.items():
+        path = write(body)
+        with pytest.raises(VehicleParameterError, match=pattern) as info:
+            Vehicle.from_toml(path)
+        assert str(path) in str(info.value), label
+    with pytest.raises(VehicleParameterError, match="cannot be read"):
+        Vehicle.from_toml(tmp_path / "missing.toml")
+
+
+def test_params_order_matches_core():
+    from lazyveh_ctrl.core.model import PARAM_NAMES
+
+    car = Vehicle(**GOOD)
+    assert tuple(GOOD) == PARAM_NAMES
+    np.testing.assert_array_equal(car.params, [getattr(car, f) for f in PARAM_NAMES])
