@@ -1,0 +1,193 @@
+"""Figures of the steady-state surface maps and the ICR map (Figs. 1.13-1.22).
+
+Steer angles are in radians in every argument and shown in degrees on the
+axes. Each function takes ``ax=None`` and returns a :class:`MapPlot`; none
+calls ``show()``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable, Mapping, Sequence
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..maps import ICRMap, SteadyStateMap, tangent_point_curve
+from ..plant import OUTPUT_UNITS
+from ..vehicle import Vehicle
+
+__all__ = ["MapPlot", "plot_icr_map", "plot_surface_map", "plot_tangent_point"]
+
+_LABELS = {"v_y": "v_y", "r": "r", "beta": r"\beta", "a_y": "a_y", "kappa": r"\kappa"}
+
+
+@dataclasses.dataclass
+class MapPlot:
+    """Figure, axes and artists of a map plot.
+
+    Attributes
+    ----------
+    figure : matplotlib.figure.Figure
+    ax : matplotlib.axes.Axes
+    artists : dict of str to list
+        Artists by role, e.g. ``'surface'``, ``'trajectories'``,
+        ``'constant_speed'``, ``'constant_steer'``, ``'paths'``.
+    """
+
+    figure: object
+    ax: object
+    artists: dict[str, list]
+
+
+def _unpack(item, names: Sequence[str]) -> tuple[list[np.ndarray], dict]:
+    """Split a trajectory given as a dict or a tuple ``(*arrays, label, color)``."""
+    if isinstance(item, Mapping):
+        arrays = [np.asarray(item[n], dtype=float) for n in names]
+        style = {k: item[k] for k in ("label", "color") if k in item}
+    else:
+        item = tuple(item)
+        arrays = [np.asarray(a, dtype=float) for a in item[:len(names)]]
+        style = dict(zip(("label", "color"), item[len(names):], strict=False))
+    return arrays, style
+
+
+def plot_surface_map(result: SteadyStateMap, signal: str, ax=None,
+                     trajectories: Iterable | None = None) -> MapPlot:
+    """3-D steady-state surface of one signal over (v_x, delta), Figs. 1.13-1.16.
+
+    Parameters
+    ----------
+    result : SteadyStateMap
+        From :func:`lazyveh_ctrl.maps.steady_state_map` on a 2-D grid.
+    signal : str
+        ``'v_y', 'r', 'beta', 'a_y'`` or ``'kappa'``.
+    ax : mpl_toolkits.mplot3d.axes3d.Axes3D, optional
+        3-D axes to draw on; a new figure is made if None.
+    trajectories : iterable, optional
+        Transient responses drawn over the surface, each a dict with keys
+        ``v_x`` [m/s], ``delta`` [rad], ``value`` [signal unit] (arrays over
+        time) and optional ``label``, ``color``, or a tuple
+        ``(v_x, delta, value[, label[, color]])``.
+
+    Returns
+    -------
+    MapPlot
+        Artists ``'surface'`` and ``'trajectories'``.
+    """
+    z = result.surface(signal)
+    if ax is None:
+        fig = plt.figure()
+        ax = fig.add_subplot(projection="3d")
+    elif not hasattr(ax, "plot_surface"):
+        raise TypeError("ax must be a 3-D axes (projection='3d')")
+    surface = ax.plot_surface(result.V, np.degrees(result.DELTA), z, cmap="viridis",
+                              alpha=0.6, linewidth=0)
+    lines = []
+    for item in trajectories or ():
+        (v, d, value), style = _unpack(item, ("v_x", "delta", "value"))
+        lines.extend(ax.plot(v, np.degrees(d), value, linewidth=2, **style))
+    ax.set_xlabel(r"$v_x$ [m/s]")
+    ax.set_ylabel(r"$\delta$ [deg]")
+    ax.set_zlabel(f"${_LABELS[signal]}$ [{OUTPUT_UNITS[signal]}]")
+    if any(line.get_label() and not line.get_label().startswith("_") for line in lines):
+        ax.legend()
+    return MapPlot(figure=ax.figure, ax=ax, artists={"surface": [surface], "trajectories": lines})
+
+
+def _split_by_sign(values: np.ndarray) -> list[np.ndarray]:
+    # A constant-speed line through delta = 0 jumps through infinity; draw each side apart.
+    return [mask for mask in (values > 0, values < 0) if np.count_nonzero(mask) > 0]
+
+
+def plot_icr_map(result: ICRMap, ax=None, paths: Iterable | None = None) -> MapPlot:
+    """Plot the ICR map (Fig. 1.17) with optional transient ICR paths (Figs. 1.19-1.22).
+
+    As in the chapter, ``y_0`` is on the horizontal axis and ``x_0`` on the
+    vertical one, so constant-speed lines (black) are nearly horizontal;
+    constant-steer lines are green.
+
+    Parameters
+    ----------
+    result : ICRMap
+        From :func:`lazyveh_ctrl.maps.icr_map` on a 1-D x 1-D grid (axis 0
+        speed, axis 1 steer).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; a new figure is made if None.
+    paths : iterable, optional
+        Transient ICR paths, each a dict with keys ``x_0``, ``y_0`` [m] and
+        optional ``label``, ``color``, or a tuple ``(x_0, y_0[, label[, color]])``.
+
+    Returns
+    -------
+    MapPlot
+        Artists ``'constant_speed'``, ``'constant_steer'`` and ``'paths'``.
+    """
+    if ax is None:
+        _, ax = plt.subplots()
+    x_0, y_0 = np.atleast_2d(result.x_0), np.atleast_2d(result.y_0)
+    V, DELTA = np.atleast_2d(result.V), np.atleast_2d(result.DELTA)
+    speed_lines, steer_lines = [], []
+    for i in range(x_0.shape[0]):
+        for mask in _split_by_sign(DELTA[i]):
+            speed_lines.extend(ax.plot(y_0[i, mask], x_0[i, mask], color="black", lw=1,
+                                       label="_"))
+        ax.annotate(f"{V[i, 0]:g} m/s", (y_0[i, -1], x_0[i, -1]), fontsize=7,
+                    textcoords="offset points", xytext=(3, 0))
+    for j in range(x_0.shape[1]):
+        steer_lines.extend(ax.plot(y_0[:, j], x_0[:, j], color="green", lw=1, label="_"))
+    if speed_lines:
+        speed_lines[0].set_label(r"constant $v_x$")
+    if steer_lines:
+        steer_lines[0].set_label(r"constant $\delta$")
+    path_lines = []
+    for item in paths or ():
+        (px, py), style = _unpack(item, ("x_0", "y_0"))
+        path_lines.extend(ax.plot(py, px, lw=2, **style))
+    ax.set_xlabel(r"$y_0$ [m]")
+    ax.set_ylabel(r"$x_0$ [m]")
+    ax.set_title(r"ICR map, $\delta$ = "
+                 f"{np.degrees(DELTA.min()):.3g} to {np.degrees(DELTA.max()):.3g} deg")
+    ax.legend(fontsize=8)
+    return MapPlot(figure=ax.figure, ax=ax, artists={
+        "constant_speed": speed_lines, "constant_steer": steer_lines, "paths": path_lines})
+
+
+def plot_tangent_point(vehicle: Vehicle, v_x, ax=None) -> MapPlot:
+    """Tangent point x_0 against speed (Fig. 1.18).
+
+    Marks the rear axle ``-a2``, the mass centre (x = 0) and the tangent
+    speed, where the tangent point passes the mass centre.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : array_like
+        Speeds [m/s], > 0 and below any critical speed.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; a new figure is made if None.
+
+    Returns
+    -------
+    MapPlot
+        Artists ``'curve'``, ``'rear_axle'``, ``'cg'`` and ``'tangent_speed'``
+        (empty if the vehicle has no tangent speed).
+    """
+    curve = tangent_point_curve(vehicle, v_x)
+    if ax is None:
+        _, ax = plt.subplots()
+    line = ax.plot(curve.v_x, curve.x_0, color="C0", label="tangent point")
+    rear = [ax.axhline(curve.rear_axle, color="gray", ls="--",
+                       label=f"rear axle $-a_2$ = {curve.rear_axle:g} m")]
+    cg = [ax.axhline(0.0, color="black", ls=":", label="mass centre")]
+    marker = []
+    if curve.tangent_speed is not None and curve.v_x.min() <= curve.tangent_speed \
+            <= curve.v_x.max():
+        marker = ax.plot([curve.tangent_speed], [0.0], "o", color="C3",
+                         label=f"tangent speed {curve.tangent_speed:.3g} m/s")
+    ax.set_xlabel(r"$v_x$ [m/s]")
+    ax.set_ylabel(r"tangent point $x_0$ [m]")
+    ax.legend(fontsize=8)
+    return MapPlot(figure=ax.figure, ax=ax, artists={
+        "curve": line, "rear_axle": rear, "cg": cg, "tangent_speed": marker})
