@@ -1,0 +1,76 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from lazyveh_ctrl import Vehicle, handling, lateral_plant
+from lazyveh_ctrl.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_steady_state_json_matches_independent(capsys, tmp_path):
+    body = ("[vehicle]\nmass = 1400.0\na1 = 1.4\na2 = 1.1\nyaw_inertia = 2100.0\n"
+            "cornering_stiffness_front = 70000.0\ncornering_stiffness_rear = 80000.0\n")
+    path = tmp_path / "over.toml"
+    path.write_text(body)
+    car = Vehicle.from_toml(path)
+    assert car.stability_factor < 0
+    code, out, err = run(capsys, "steady-state", "--vehicle", str(path), "--vx", "5", "12",
+                         "--format", "json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["steer_behaviour"] == "oversteer"
+    assert data["critical_speed"] == pytest.approx(np.sqrt(-1 / car.stability_factor))
+    assert data["characteristic_speed"] is None
+    for row in data["rows"]:
+        plant = lateral_plant(car, row["v_x"])
+        x = -np.linalg.solve(plant.A, plant.B[:, 0])
+        ref = plant.C @ x + plant.D[:, 0]
+        got = [row[k] for k in ("S_y", "S_r", "S_beta", "S_a", "S_kappa")]
+        np.testing.assert_allclose(got, ref, rtol=1e-12)
+        poles = np.sort_complex([complex(*p) for p in row["poles"]])
+        np.testing.assert_allclose(poles, np.sort_complex(np.linalg.eigvals(plant.A)))
+
+
+def test_steady_state_table_and_defaults(capsys):
+    code, out, _ = run(capsys, "steady-state", "--preset", "chapter", "--vx", "10", "15",
+                       "20", "25")
+    assert code == 0
+    assert "understeer" in out and "136.36" in out
+    code, out, _ = run(capsys, "steady-state", "--preset", "oversteer-demo", "--format",
+                       "json")
+    data = json.loads(out)
+    v_c = handling(Vehicle.from_preset("oversteer-demo")).critical_speed
+    assert all(row["v_x"] < v_c for row in data["rows"]) and data["rows"]
+
+
+@pytest.mark.parametrize("argv, pattern", [
+    (["steady-state", "--vx", "0"], "--vx must be finite and > 0 m/s, got 0.0"),
+    (["steady-state", "--vx", "nan"], "finite"),
+    (["steady-state", "--preset", "nope"], "unknown vehicle preset"),
+    (["steady-state", "--vehicle", "/nonexistent.toml"], "cannot be read"),
+    (["steady-state", "--preset", "oversteer-demo", "--vx", "40"], "critical speed"),
+    (["steady-state", "--vx", "abc"], "invalid float"),
+    (["frobnicate"], "invalid choice"),
+])
+def test_bad_input_one_line_exit_2(capsys, argv, pattern):
+    code, out, err = run(capsys, *argv)
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1
+    assert pattern in err
+    assert "Traceback" not in err
+
+
+def test_presets_and_module_entry(capsys):
+    code, out, _ = run(capsys, "presets")
+    assert code == 0 and "cadillac-srx" in out
+    proc = subprocess.run([sys.executable, "-m", "lazyveh_ctrl", "steady-state", "--vx", "-1"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
