@@ -14,9 +14,9 @@ used; outside ``[0, length]`` the road continues along its end tangents.
 
 Examples
 --------
->>> road = Road([Line(50.0), Arc(100.0, 0.01)])
+>>> road = Road([Line(50.0), Clothoid(50.0, 0.0, 0.01), Arc(100.0, 0.01)])
 >>> float(road.length)
-150.0
+200.0
 >>> [round(float(v), 6) for v in road.position(50.0)]
 [50.0, 0.0]
 """

@@ -1,0 +1,462 @@
+"""Tests of lazyveh_ctrl.roads and lazyveh_ctrl.core.geometry (Sect. 1.3.3)."""
+
+import doctest
+import math
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import quad
+from scipy.optimize import brentq
+
+from lazyveh_ctrl import roads
+from lazyveh_ctrl.core import geometry
+from lazyveh_ctrl.errors import CurvatureDiscontinuityWarning, RoadDefinitionError
+from lazyveh_ctrl.roads import (
+    CHAPTER_PRINTED,
+    Arc,
+    Clothoid,
+    Line,
+    Road,
+    Start,
+    chapter_construction,
+    chapter_road_1,
+    chapter_road_2,
+)
+
+HYP = settings(derandomize=True, deadline=None, max_examples=40)
+
+
+def quad_position(theta0, kappa0, rate, u):
+    """Independent path: integrate cos/sin of the heading polynomial."""
+
+    def th(v):
+        return theta0 + kappa0 * v + 0.5 * rate * v * v
+
+    opts = {"epsabs": 1e-12, "epsrel": 1e-12, "limit": 200}
+    return (
+        quad(lambda v: math.cos(th(v)), 0.0, u, **opts)[0],
+        quad(lambda v: math.sin(th(v)), 0.0, u, **opts)[0],
+    )
+
+
+# -- exactness against independent paths ---------------------------------------
+@pytest.mark.parametrize(
+    "k0, k1, length",
+    [(0.0, 0.01, 80.0), (0.00625, 0.0125, 79.6), (-0.02, 0.03, 150.0), (0.05, -0.04, 60.0),
+     (-0.01, -0.03, 200.0)],
+)  # fmt: skip
+def test_clothoid_matches_quad_of_heading(k0, k1, length):
+    start = Start(3.0, -2.0, 0.4)
+    road = Road([Clothoid(length, k0, k1)], start)
+    rate = (k1 - k0) / length
+    for u in (0.0, 0.3 * length, 0.77 * length, length):
+        dx, dy = quad_position(0.4, k0, rate, u)
+        x, y = road.position(u)
+        assert x == pytest.approx(3.0 + dx, abs=1e-10)
+        assert y == pytest.approx(-2.0 + dy, abs=1e-10)
+        assert road.heading(u) == pytest.approx(0.4 + k0 * u + 0.5 * rate * u * u, abs=1e-13)
+        assert road.curvature(u) == pytest.approx(k0 + rate * u, abs=1e-15)
+
+
+@pytest.mark.parametrize("kappa", [0.01, -0.0125, 1e-14, 0.0])
+def test_arc_matches_closed_form_circle(kappa):
+    th0 = 0.7
+    road = Road([Arc(300.0, kappa)], Start(1.0, 2.0, th0))
+    s = np.linspace(0.0, 300.0, 31)
+    x, y = road.position(s)
+    if abs(kappa) < 1e-10:  # the closed form cancels; the line is within kappa s^2 / 2
+        ex, ey = 1.0 + s * math.cos(th0), 2.0 + s * math.sin(th0)
+    else:
+        r = 1.0 / kappa
+        ex = 1.0 + r * (np.sin(th0 + kappa * s) - math.sin(th0))
+        ey = 2.0 - r * (np.cos(th0 + kappa * s) - math.cos(th0))
+    np.testing.assert_allclose(x, ex, atol=1e-9)
+    np.testing.assert_allclose(y, ey, atol=1e-9)
+
+
+@pytest.mark.parametrize("rate", [1e-9, 1e-11, -1e-12, 1e-15])
+def test_tiny_curvature_rate_has_no_cancellation(rate):
+    k0, length = 0.01, 100.0
+    road = Road([Clothoid(length, k0, k0 + rate * length)])
+    for u in (37.0, length):
+        dx, dy = quad_position(0.0, k0, rate, u)
+        x, y = road.position(u)
+        assert x == pytest.approx(dx, abs=1e-10)
+        assert y == pytest.approx(dy, abs=1e-10)
+
+
+@pytest.mark.parametrize("k0, rate, length", [(0.0, 7.85e-5, 80.0), (0.02, -3e-4, 150.0)])
+def test_fresnel_and_quadrature_paths_agree(k0, rate, length):
+    u = np.linspace(0.0, length, 7)
+    fx, fy = geometry.piece_delta(0.3, k0, rate, length, u, method="fresnel")
+    qx, qy = geometry.piece_delta(0.3, k0, rate, length, u, method="quadrature")
+    np.testing.assert_allclose(fx, qx, atol=1e-11)
+    np.testing.assert_allclose(fy, qy, atol=1e-11)
+
+
+def test_parametric_clothoid_eqs_1_80_to_1_84():
+    a, t0, t1 = 200.0, 0.3, 0.9
+    seg = Clothoid.from_parametric(a, t0, t1)
+    assert seg.length == pytest.approx(a * (t1 - t0), rel=1e-15)
+    assert seg.curvature_start == pytest.approx(math.pi * t0 / a, rel=1e-15)
+    assert seg.curvature_end == pytest.approx(math.pi * t1 / a, rel=1e-15)
+    road = Road([seg], Clothoid.start_pose_parametric(a, t0))
+    for t in (0.3, 0.5, 0.9):
+        ex = a * quad(lambda u: math.cos(math.pi * u * u / 2), 0, t, epsabs=1e-14)[0]
+        ey = a * quad(lambda u: math.sin(math.pi * u * u / 2), 0, t, epsabs=1e-14)[0]
+        x, y = road.position(a * (t - t0))
+        assert (x, y) == pytest.approx((ex, ey), abs=1e-10)
+        assert road.heading(a * (t - t0)) == pytest.approx(math.pi * t * t / 2, abs=1e-13)
+    with pytest.raises(RoadDefinitionError, match="t_end"):
+        Clothoid.from_parametric(a, 0.5, 0.5)
+
+
+# -- chapter road 1 -------------------------------------------------------------
+PRINTED_1 = CHAPTER_PRINTED[1]
+
+
+@pytest.mark.parametrize(
+    "key, digits",
+    [("t1", 3), ("t2", 3), ("theta1", 3), ("theta2", 3), ("X_O1", 2), ("Y_O1", 2),
+     ("X_O2", 2), ("Y_O2", 2), ("alpha0", 2), ("beta0", 2)],
+)  # fmt: skip
+def test_chapter_road_1_printed_eqs_1_85_to_1_96(key, digits):
+    exact = chapter_construction(1)[key]
+    assert exact == pytest.approx(PRINTED_1[key], abs=0.5 * 10.0**-digits + 1e-12)
+
+
+def test_chapter_road_1_coincides_with_eqs_1_87_to_1_94():
+    c = chapter_construction(1)
+    road = chapter_road_1()
+    a = c["a"]
+    assert road.length == pytest.approx(a * (c["t3"] - c["t0"]), rel=1e-15)
+    np.testing.assert_allclose(road.joins, [c["L_arc1"], c["L_arc1"] + c["L_clothoid"]])
+    t = np.linspace(c["t1"], c["t2"], 9)
+    x, y = road.position(a * (t - c["t0"]))
+    ex, ey, _, _ = geometry.fresnel_point(a, t)
+    np.testing.assert_allclose(x, ex, atol=1e-10)
+    np.testing.assert_allclose(y, ey, atol=1e-10)
+    for (lo, hi, xo, yo, r, ang0) in [
+        (c["t0"], c["t1"], c["X_O1"], c["Y_O1"], c["R1"], c["alpha0"]),
+        (c["t2"], c["t3"], c["X_O2"], c["Y_O2"], c["R2"], c["beta0"]),
+    ]:
+        t = np.linspace(lo, hi, 11)
+        x, y = road.position(a * (t - c["t0"]))
+        np.testing.assert_allclose(x, xo + r * np.cos(a * t / r + ang0), atol=1e-9)
+        np.testing.assert_allclose(y, yo + r * np.sin(a * t / r + ang0), atol=1e-9)
+        s_mid = a * (0.5 * (lo + hi) - c["t0"])
+        assert road.center_of_curvature(s_mid) == pytest.approx((xo, yo), abs=1e-9)
+
+
+def test_chapter_roads_are_g2_without_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for road in (chapter_road_1(), chapter_road_2(), Road.from_preset("s-curve")):
+            gaps = road.continuity()
+            assert np.all(gaps.position_gap < 1e-9)
+            assert np.all(np.abs(gaps.heading_gap) < 1e-12)
+            assert np.all(np.abs(gaps.curvature_jump) < 1e-15)
+
+
+# -- chapter road 2 -------------------------------------------------------------
+def test_chapter_road_2_returns_to_y0_heading_2pi():
+    c = chapter_construction(2)
+    road = chapter_road_2(exit_length=150.0)
+    x, y = road.position(road.length)
+    assert y == pytest.approx(0.0, abs=1e-9)
+    assert x == pytest.approx(c["X_end"] + 150.0, abs=1e-9)
+    assert road.heading(road.length) == pytest.approx(2 * math.pi, abs=1e-12)
+    assert geometry.wrap_angle(road.heading(road.length)) == pytest.approx(0.0, abs=1e-12)
+    s_line = road.joins[-1]
+    assert road.position(s_line) == pytest.approx((c["X_end"], 0.0), abs=1e-9)
+    assert c["X_end"] == pytest.approx(2 * c["X_O"], rel=1e-15)
+    assert c["t_end"] == pytest.approx(2 / math.pi, rel=1e-15)
+    assert c["t_circle_end"] == pytest.approx(math.pi, rel=1e-14)
+
+
+def test_chapter_road_2_is_mirror_symmetric_about_the_circle_axis():
+    c = chapter_construction(2)
+    road = chapter_road_2()
+    span = 2 * c["L_clothoid"] + c["L_arc"]
+    s = np.linspace(0.0, span, 101)
+    x, y = road.position(s)
+    xm, ym = road.position(span - s)
+    np.testing.assert_allclose(x + xm, 2 * c["X_O"], atol=1e-9)
+    np.testing.assert_allclose(y, ym, atol=1e-9)
+    s_arc = c["L_clothoid"] + np.linspace(0.0, c["L_arc"], 7)
+    xo, yo = road.center_of_curvature(s_arc)
+    np.testing.assert_allclose(xo, c["X_O"], atol=1e-9)
+    np.testing.assert_allclose(yo, c["Y_O"], atol=1e-9)
+
+
+def test_chapter_road_2_printed_centre_is_the_spirals_own_centre_at_t_0_64():
+    # ERRATA: (63.13, 106.23) of eqs. (1.102)-(1.103) follows from eq. (1.99) on the
+    # spiral at the rounded t = 0.64 (radius a / (pi t) = 99.47 m), not from R = 100.
+    a, t = 200.0, CHAPTER_PRINTED[2]["t_end"]
+    x, y, th, k = geometry.fresnel_point(a, t)
+    assert 1 / k == pytest.approx(99.47, abs=0.005)
+    assert x - math.sin(th) / k == pytest.approx(CHAPTER_PRINTED[2]["X_O"], abs=0.005)
+    assert y + math.cos(th) / k == pytest.approx(CHAPTER_PRINTED[2]["Y_O"], abs=0.005)
+    c = chapter_construction(2)
+    assert c["phi_0"] == pytest.approx(CHAPTER_PRINTED[2]["phi_0"], abs=0.005)
+    assert c["t_circle_end"] == pytest.approx(CHAPTER_PRINTED[2]["t_circle_end"], abs=0.005)
+    assert c["t_line"] == pytest.approx(CHAPTER_PRINTED[2]["t_line"], abs=0.005)
+
+
+# -- projection -------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["chapter-road-1", "s-curve"])
+@pytest.mark.parametrize("d", [-4.0, 0.0, 2.5])
+def test_projection_recovers_normal_offset(name, d):
+    road = Road.from_preset(name)
+    s = np.linspace(5.0, road.length - 5.0, 37)
+    x, y = road.position(s)
+    th = road.heading(s)
+    px, py = x - d * np.sin(th), y + d * np.cos(th)
+    p = road.project(px, py, s_guess=s + 7.0, psi=th + 0.1)
+    np.testing.assert_allclose(p.s, s, atol=1e-9)
+    np.testing.assert_allclose(p.lateral_offset, d, atol=1e-9)
+    np.testing.assert_allclose(p.heading_error, 0.1, atol=1e-12)
+    # Without a guess the nearest point wins; road 1's R2 arc comes back within
+    # about 4 m of its clothoid start, so there it may lie on the other branch.
+    g = road.project(px, py)
+    gx, gy = road.position(g.s)
+    dist = np.hypot(px - gx, py - gy)
+    assert np.all(dist <= abs(d) + 1e-9)
+    np.testing.assert_allclose(np.abs(g.lateral_offset), dist, atol=1e-9)
+    same = np.abs(g.s - s) < 1.0
+    assert same.sum() >= len(s) - 1
+    np.testing.assert_allclose(g.lateral_offset[same], d, atol=1e-9)
+
+
+def test_projection_on_road_2_self_crossing_needs_s_guess():
+    c = chapter_construction(2)
+    road = chapter_road_2()
+    span = 2 * c["L_clothoid"] + c["L_arc"]
+    s_in = brentq(lambda s: road.position(s)[0] - c["X_O"], 1.0, c["L_clothoid"])
+    s_out = span - s_in  # the exit clothoid passes the same point
+    assert road.position(s_out) == pytest.approx(road.position(s_in), abs=1e-9)
+    th = road.heading(s_out + 0.5)
+    x, y = road.position(s_out + 0.5)
+    d = 0.8
+    px, py = x - d * math.sin(th), y + d * math.cos(th)
+    p_out = road.project(px, py, s_guess=s_out + 3.0)
+    assert p_out.s == pytest.approx(s_out + 0.5, abs=1e-9)
+    assert p_out.lateral_offset == pytest.approx(d, abs=1e-9)
+    p_in = road.project(px, py, s_guess=s_in)
+    assert abs(p_in.s - s_in) < 5.0  # the other branch, near the entry clothoid
+    assert p_out.heading_error is None
+
+
+def test_projection_past_the_ends_uses_the_tangent_extension():
+    road = Road([Arc(50.0, 0.02)])
+    p = road.project(-3.0, 1.0)
+    assert p.s == pytest.approx(-3.0, abs=1e-12)
+    assert p.lateral_offset == pytest.approx(1.0, abs=1e-12)
+    assert road.curvature(-3.0) == 0.0
+
+
+def test_heading_error_is_wrapped():
+    road = Road([Line(10.0)])
+    p = road.project([5.0], [0.0], psi=[2 * math.pi + 0.2])
+    np.testing.assert_allclose(p.heading_error, 0.2, atol=1e-12)
+
+
+# -- continuity and validation --------------------------------------------------
+def test_curvature_jump_warns_naming_join_and_jump():
+    with pytest.warns(CurvatureDiscontinuityWarning, match=r"join 0 .*s = 10 m.*jump 0\.1"):
+        road = Road([Line(10.0), Arc(10.0, 0.1)])
+    gaps = road.continuity()
+    assert gaps.curvature_jump == pytest.approx([0.1])
+    assert gaps.position_gap == pytest.approx([0.0], abs=1e-12)
+    assert gaps.heading_gap == pytest.approx([0.0], abs=1e-15)
+    xo, yo = road.center_of_curvature([5.0, 15.0])
+    assert np.isnan(xo[0]) and np.isnan(yo[0])
+    assert math.hypot(xo[1] - road.position(15.0)[0], yo[1] - road.position(15.0)[1]) == (
+        pytest.approx(10.0)
+    )
+
+
+@pytest.mark.parametrize(
+    "make, match",
+    [(lambda: Line(0.0), r"length must be finite and > 0 m, got 0\.0"),
+     (lambda: Line(-1.0), "length"),
+     (lambda: Line(float("nan")), "length"),
+     (lambda: Arc(5.0, float("inf")), "curvature must be finite 1/m, got inf"),
+     (lambda: Clothoid(5.0, "0", 0.1), "curvature_start must be a real number"),
+     (lambda: Line(True), "length must be a real number"),
+     (lambda: Start(heading=float("nan")), "heading"),
+     (lambda: Road([]), "at least one segment"),
+     (lambda: Road([Line(1.0), 3.0]), r"segments\[1\]"),
+     (lambda: Road.from_preset("nope"), "road preset"),
+     (lambda: chapter_construction(3), "which")],
+)  # fmt: skip
+def test_invalid_definitions_raise(make, match):
+    with pytest.raises(RoadDefinitionError, match=match):
+        make()
+
+
+GOOD_HEAD = 'name = "x"\n[[segments]]\ntype = "line"\nlength = 10.0\n'
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [(GOOD_HEAD + '[[segments]]\ntype = "spiral"\nlength = 5.0\n', r"segments\[1\]: type"),
+     (GOOD_HEAD + '[[segments]]\ntype = "arc"\nlength = 5.0\ncurvature = 0.1\nfoo = 1\n',
+      r"segments\[1\] \(arc\): unknown key.*foo"),
+     (GOOD_HEAD + '[[segments]]\ntype = "arc"\nlength = -5.0\ncurvature = 0.1\n',
+      r"segments\[1\]: Arc: length must be finite and > 0 m, got -5\.0"),
+     (GOOD_HEAD + '[[segments]]\ntype = "arc"\nlength = 0\ncurvature = 0.1\n',
+      r"segments\[1\]: Arc: length"),
+     (GOOD_HEAD + '[[segments]]\ntype = "arc"\nlength = nan\ncurvature = 0.1\n',
+      r"segments\[1\]: Arc: length must be finite"),
+     (GOOD_HEAD + '[[segments]]\ntype = "arc"\nlength = 5.0\ncurvature = inf\n',
+      r"segments\[1\]: Arc: curvature must be finite 1/m, got inf"),
+     (GOOD_HEAD + '[[segments]]\ntype = "arc"\nlength = "5"\ncurvature = 0.1\n',
+      r"segments\[1\]: Arc: length must be a real number"),
+     (GOOD_HEAD + '[[segments]]\ntype = "arc"\nlength = true\ncurvature = 0.1\n',
+      r"segments\[1\]: Arc: length must be a real number"),
+     (GOOD_HEAD + '[[segments]]\ntype = "clothoid"\nlength = 5.0\ncurvature_start = 0.1\n',
+      r"segments\[1\] \(clothoid\): missing field.*curvature_end"),
+     (GOOD_HEAD + "[[segments]]\nlength = 5.0\n", r"segments\[1\]: type"),
+     ('name = "x"\nsegments = []\n', "at least one segment"),
+     ('name = "x"\n', "at least one segment"),
+     ("segments = [1.0]\n", r"segments\[0\]: must be a table"),
+     ('color = "red"\n' + GOOD_HEAD[11:], "unknown top-level key.*color"),
+     ("name = 3\n" + GOOD_HEAD[11:], "name must be a string"),
+     ("[start]\nz = 1.0\n" + GOOD_HEAD[11:], r"\[start\]: unknown key.*z"),
+     ("[start]\nx = inf\n" + GOOD_HEAD[11:], r"\[start\]: Start: x must be finite"),
+     ("start = 1.0\n" + GOOD_HEAD[11:], r"\[start\] must be a table"),
+     ("name = \n", "not valid TOML")],
+)  # fmt: skip
+def test_bad_toml_files_raise_naming_file_index_field(tmp_path, text, match):
+    path = tmp_path / "bad-road.toml"
+    path.write_text(text)
+    with pytest.raises(RoadDefinitionError, match=match) as info:
+        Road.from_toml(path)
+    assert "bad-road.toml" in str(info.value)
+
+
+def test_good_toml_with_integer_values_and_default_start(tmp_path):
+    path = tmp_path / "r.toml"
+    path.write_text('[[segments]]\ntype = "arc"\nlength = 5\ncurvature = 0\n')
+    road = Road.from_toml(path)
+    assert road == Road([Arc(5.0, 0.0)])
+    assert road.start == Start(0.0, 0.0, 0.0) and road.name == ""
+
+
+# -- files, presets -------------------------------------------------------------
+def test_toml_round_trip_is_exact(tmp_path):
+    for road in (chapter_road_1(), chapter_road_2(), Road([Line(1 / 3)], Start(0.1, -1e-300, 7.0),
+                                                        'q "uoted" \\ ü')):
+        path = road.write_toml(tmp_path / "r.toml")
+        back = Road.from_toml(path)
+        assert back == road
+        assert back.to_toml() == road.to_toml()
+
+
+def fields(road):
+    vals = [road.start.x, road.start.y, road.start.heading]
+    for seg in road.segments:
+        vals += [seg.length, seg.curvature_start, seg.curvature_end]
+    return [type(s).__name__ for s in road.segments], np.array(vals)
+
+
+@pytest.mark.parametrize("name, build", [("chapter-road-1", chapter_road_1),
+                                         ("chapter-road-2", chapter_road_2)])
+def test_shipped_chapter_files_equal_the_builders(name, build):
+    shipped, built = Road.from_preset(name), build()
+    assert shipped.name == built.name == name
+    kinds_a, vals_a = fields(shipped)
+    kinds_b, vals_b = fields(built)
+    assert kinds_a == kinds_b
+    np.testing.assert_allclose(vals_a, vals_b, rtol=1e-13, atol=1e-13)
+
+
+def test_presets_listed_and_loadable():
+    assert {"chapter-road-1", "chapter-road-2", "s-curve"} <= set(roads.presets())
+    for name in roads.presets():
+        assert Road.from_preset(name).length > 0
+
+
+def test_sample_and_vectorisation_shapes():
+    road = chapter_road_1()
+    smp = road.sample(ds=10.0)
+    assert smp.s[0] == 0.0 and smp.s[-1] == road.length
+    assert np.all(np.diff(smp.s) <= 10.0 + 1e-12)
+    assert smp.x.shape == smp.kappa.shape == smp.s.shape
+    s2 = smp.s.reshape(-1, 1)[:10].repeat(3, axis=1)
+    assert road.position(s2)[0].shape == (10, 3)
+    assert np.ndim(road.heading(3.0)) == 0
+
+
+def test_docstring_examples_run():
+    assert doctest.testmod(roads).failed == 0
+
+
+# -- hypothesis invariants ------------------------------------------------------
+curv = st.floats(-0.05, 0.05, allow_nan=False)
+lengths = st.floats(1.0, 150.0, allow_nan=False)
+
+
+@st.composite
+def g2_roads(draw):
+    n = draw(st.integers(1, 4))
+    knots = draw(st.lists(curv, min_size=n + 1, max_size=n + 1))
+    segs = []
+    for i in range(n):
+        length = draw(lengths)
+        if draw(st.booleans()):
+            segs.append(Clothoid(length, knots[i], knots[i + 1]))
+        else:
+            segs.append(Arc(length, knots[i]))
+            knots[i + 1] = knots[i]
+    heading = draw(st.floats(-4.0, 4.0))
+    return Road(segs, Start(draw(st.floats(-100, 100)), draw(st.floats(-100, 100)), heading))
+
+
+@HYP
+@given(road=g2_roads(), frac=st.floats(0.0, 1.0))
+def test_heading_derivative_is_curvature_and_unit_speed(road, frac):
+    h = 1e-4
+    s = h + frac * (road.length - 2 * h)
+    x1, y1 = road.position(s - h)
+    x2, y2 = road.position(s + h)
+    th = road.heading(s)
+    assert (x2 - x1) / (2 * h) == pytest.approx(math.cos(th), abs=2e-7)
+    assert (y2 - y1) / (2 * h) == pytest.approx(math.sin(th), abs=2e-7)
+    assert math.hypot(x2 - x1, y2 - y1) / (2 * h) == pytest.approx(1.0, abs=2e-7)
+    dth = (road.heading(s + h) - road.heading(s - h)) / (2 * h)
+    assert dth == pytest.approx(road.curvature(s), abs=1e-8)
+
+
+@HYP
+@given(road=g2_roads(), frac=st.floats(0.0, 1.0), d=st.floats(-3.0, 3.0))
+def test_projection_inverts_normal_offset(road, frac, d):
+    s = frac * road.length
+    x, y = road.position(s)
+    th = road.heading(s)
+    p = road.project(x - d * math.sin(th), y + d * math.cos(th), s_guess=s + 1.0, window=5.0)
+    assert p.s == pytest.approx(s, abs=1e-8)
+    assert p.lateral_offset == pytest.approx(d, abs=1e-8)
+
+
+@HYP
+@given(road=g2_roads())
+def test_mirrored_curvatures_mirror_the_road(road):
+    def mirror(seg):
+        if isinstance(seg, Clothoid):
+            return Clothoid(seg.length, -seg.curvature_start, -seg.curvature_end)
+        return Arc(seg.length, -seg.curvature)
+
+    start = Start(0.0, 0.0, 0.0)
+    a = Road(road.segments, start)
+    b = Road([mirror(g) for g in road.segments], start)
+    s = np.linspace(0.0, a.length, 23)
+    xa, ya = a.position(s)
+    xb, yb = b.position(s)
+    np.testing.assert_allclose(xa, xb, atol=1e-9)
+    np.testing.assert_allclose(ya, -yb, atol=1e-9)
+    np.testing.assert_allclose(a.heading(s), -b.heading(s), atol=1e-12)
