@@ -139,7 +139,7 @@ def test_chapter_road_1_coincides_with_eqs_1_87_to_1_94():
     ex, ey, _, _ = geometry.fresnel_point(a, t)
     np.testing.assert_allclose(x, ex, atol=1e-10)
     np.testing.assert_allclose(y, ey, atol=1e-10)
-    for (lo, hi, xo, yo, r, ang0) in [
+    for lo, hi, xo, yo, r, ang0 in [
         (c["t0"], c["t1"], c["X_O1"], c["Y_O1"], c["R1"], c["alpha0"]),
         (c["t2"], c["t3"], c["X_O2"], c["Y_O2"], c["R2"], c["beta0"]),
     ]:
@@ -349,8 +349,11 @@ def test_good_toml_with_integer_values_and_default_start(tmp_path):
 
 # -- files, presets -------------------------------------------------------------
 def test_toml_round_trip_is_exact(tmp_path):
-    for road in (chapter_road_1(), chapter_road_2(), Road([Line(1 / 3)], Start(0.1, -1e-300, 7.0),
-                                                        'q "uoted" \\ ü')):
+    for road in (
+        chapter_road_1(),
+        chapter_road_2(),
+        Road([Line(1 / 3)], Start(0.1, -1e-300, 7.0), 'q "uoted" \\ ü'),
+    ):
         path = road.write_toml(tmp_path / "r.toml")
         back = Road.from_toml(path)
         assert back == road
@@ -364,8 +367,9 @@ def fields(road):
     return [type(s).__name__ for s in road.segments], np.array(vals)
 
 
-@pytest.mark.parametrize("name, build", [("chapter-road-1", chapter_road_1),
-                                         ("chapter-road-2", chapter_road_2)])
+@pytest.mark.parametrize(
+    "name, build", [("chapter-road-1", chapter_road_1), ("chapter-road-2", chapter_road_2)]
+)
 def test_shipped_chapter_files_equal_the_builders(name, build):
     shipped, built = Road.from_preset(name), build()
     assert shipped.name == built.name == name
