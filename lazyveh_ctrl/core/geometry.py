@@ -157,11 +157,15 @@ def piece_delta(theta0, kappa0, rate, length, u, method=None):
         is_fresnel = np.full(u.shape, method == "fresnel")
     is_quad = ~is_arc & ~is_fresnel
     out = np.empty(u.shape, dtype=complex)
-    out[is_arc] = _arc_delta(theta0[is_arc], kappa0[is_arc], u[is_arc])
-    m = is_fresnel
-    out[m] = _fresnel_delta(theta0[m], kappa0[m], rate[m], u[m])
-    m = is_quad
-    out[m] = _quadrature_delta(theta0[m], kappa0[m], rate[m], u[m])
+    if is_arc.any():
+        m = is_arc
+        out[m] = _arc_delta(theta0[m], kappa0[m], u[m])
+    if is_fresnel.any():
+        m = is_fresnel
+        out[m] = _fresnel_delta(theta0[m], kappa0[m], rate[m], u[m])
+    if is_quad.any():
+        m = is_quad
+        out[m] = _quadrature_delta(theta0[m], kappa0[m], rate[m], u[m])
     return out.real.reshape(shape), out.imag.reshape(shape)
 
 
@@ -246,7 +250,7 @@ def _refine(pieces, px, py, s, lo, hi, iterations=40):
         safe_fp = np.where(fp > 0.0, fp, 1.0)
         step = np.where(fp > 0.0, -f / safe_fp, -f)
         new = s + step
-        outside = ~((new > lo) & (new < hi))
+        outside = ~((new >= lo) & (new <= hi))
         bracketed = np.isfinite(lo) & np.isfinite(hi)
         new = np.where(outside & bracketed, 0.5 * (lo + hi), new)
         done = np.all(np.abs(new - s) <= tol)
