@@ -1,0 +1,397 @@
+"""Fast simulation kernel of the path-augmented bicycle model, eq. (1.55).
+
+Pure numpy/scipy. The five states are ``(v_y, r, X, Y, psi)``; the inputs
+``v_x(t)`` [m/s] and ``delta(t)`` [rad] are piecewise linear between the
+samples given at ``timepts``, as in python-control's ``input_output_response``.
+
+Method
+------
+The sub-system ``(v_y, r, psi)`` of eqs. (1.14), (1.54) is linear in the state
+and does not depend on ``X, Y``. On each step we append ``delta`` and its
+(constant) slope to the state, which makes the step generator homogeneous,
+
+.. math::
+
+    \\dot w = L(v_x(t))\\, w,\\qquad
+    w = (v_y, r, \\psi, \\delta, \\dot\\delta),
+
+and propagate it with the sixth-order Magnus integrator of Blanes, Casas and
+Ros (three Gauss-Legendre nodes) and a matrix exponential. ``L`` depends on
+time only through ``v_x``, so at constant ``v_x`` the commutator terms vanish
+identically and the step is the exact first-order-hold discretisation. Step
+exponentials are computed once per distinct ``(v_x start, v_x end, step)``
+and vehicle, vectorised. The recursion over steps is a unit lower-triangular
+banded linear system, solved by LAPACK ``dtbtrs`` for many vehicles at once.
+The positions ``X, Y`` (eqs. 1.52-1.53) are integrated with the two-point
+Hermite (Obreshkov) quadrature of order 6, whose end-point derivatives follow
+exactly from the ODE.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+from scipy.linalg import expm, lapack
+
+from lazyveh_ctrl.core.model import PARAM_NAMES, lateral_acceleration, state_matrices
+from lazyveh_ctrl.errors import ManeuverError, OperatingPointError, VehicleParameterError
+
+__all__ = ["outputs_from_states", "simulate_path"]
+
+#: Largest internal step [s] used when ``substeps`` is None.
+MAX_STEP = 0.02
+#: Largest ``h (|A_11| + |A_22|)`` used when ``substeps`` is None (stiffness bound).
+MAX_STIFF_STEP = 0.25
+#: Grid points per batch chunk (bounds memory to roughly 200 MB per chunk).
+_CHUNK_POINTS = 1 << 19
+#: Step lengths equal to this many seconds are treated as one (float noise of grids).
+_STEP_QUANTUM = 1e-13
+
+_GAUSS3 = 0.5 + np.array([-1.0, 0.0, 1.0]) * np.sqrt(15.0) / 10.0
+
+
+def _as_batch(name, value, width, unit):
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise ManeuverError(
+            f"{name} must have shape ({width},) or (n_batch, {width}), got {np.shape(value)}"
+        )
+    if not np.all(np.isfinite(arr)):
+        bad = arr[~np.isfinite(arr)][0]
+        raise ManeuverError(f"{name} must be finite [{unit}], got {bad}")
+    return arr
+
+
+def _validate(params, timepts, v_x, delta, x0):
+    t = np.asarray(timepts, dtype=float)
+    if t.ndim != 1 or t.size < 2:
+        raise ManeuverError(f"timepts must be 1-D with >= 2 points [s], got shape {t.shape}")
+    if not np.all(np.isfinite(t)):
+        raise ManeuverError(f"timepts must be finite [s], got {t[~np.isfinite(t)][0]}")
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        k = int(np.argmax(dt <= 0))
+        raise ManeuverError(
+            f"timepts must be strictly increasing [s], got {t[k]} then {t[k + 1]}"
+        )
+    p = np.asarray(params, dtype=float)
+    p = p[None, :] if p.ndim == 1 else p
+    if p.ndim != 2 or p.shape[1] != len(PARAM_NAMES):
+        raise VehicleParameterError(
+            f"params must have shape (6,) or (n_batch, 6) in the order {PARAM_NAMES}, "
+            f"got {np.shape(params)}"
+        )
+    bad = ~(np.isfinite(p) & (p > 0))
+    if np.any(bad):
+        i, j = np.argwhere(bad)[0]
+        raise VehicleParameterError(
+            f"params[..., {j}] ({PARAM_NAMES[j]}) must be finite and > 0 (SI), got {p[i, j]}"
+        )
+    vx = _as_batch("v_x", v_x, t.size, "m/s")
+    if np.any(vx <= 0):
+        raise OperatingPointError(f"v_x must be finite and > 0 m/s, got {vx[vx <= 0][0]}")
+    de = _as_batch("delta", delta, t.size, "rad")
+    x0 = _as_batch("x0", x0, 5, "SI: m/s, rad/s, m, m, rad")
+    sizes = {a.shape[0] for a in (p, vx, de, x0)} - {1}
+    if len(sizes) > 1:
+        raise ManeuverError(
+            "batched arguments must share n_batch: params, v_x, delta, x0 have "
+            f"{p.shape[0]}, {vx.shape[0]}, {de.shape[0]}, {x0.shape[0]}"
+        )
+    return p, t, vx, de, x0, (sizes.pop() if sizes else 1)
+
+
+def _substeps(p, t, vx, substeps):
+    """Number of internal steps per interval of ``timepts``."""
+    n = t.size - 1
+    if substeps is not None:
+        if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer):
+            raise TypeError(f"substeps must be an int or None, got {type(substeps).__name__}")
+        if substeps < 1:
+            raise ManeuverError(f"substeps must be >= 1, got {substeps}")
+        return np.full(n, int(substeps))
+    m, a1, a2, iz, c1, c2 = p.T
+    # |A_11| + |A_22| = rho / v_x bounds the decay rates of eq. (1.14).
+    rho = np.max((c1 + c2) / m + (a1**2 * c1 + a2**2 * c2) / iz)
+    v_low = np.min(np.minimum(vx[:, :-1], vx[:, 1:]), axis=0)
+    h_max = np.minimum(MAX_STEP, MAX_STIFF_STEP * v_low / rho)
+    return np.maximum(1, np.ceil(np.diff(t) / h_max * (1 - 1e-12)).astype(int))
+
+
+def _refine(t, m, samples):
+    """Fine grid with ``m[k]`` equal steps in interval ``k``; linear resampling."""
+    if np.all(m == 1):
+        return t, samples, np.arange(t.size)
+    k = np.repeat(np.arange(t.size - 1), m)
+    frac = (np.arange(k.size) - np.repeat(np.cumsum(m) - m, m)) / m[k]
+    tf = np.append(t[k] + frac * np.diff(t)[k], t[-1])
+    out = [np.concatenate([s[:, k] + frac * np.diff(s, axis=1)[:, k], s[:, -1:]], axis=1)
+           for s in samples]
+    return tf, out, np.append(0, np.cumsum(m))
+
+
+def _generator(p, v):
+    """Generator ``L(v_x)`` of ``w = (v_y, r, psi, delta, delta_dot)``, shape (..., 5, 5)."""
+    a, b = state_matrices(p, v)
+    g = np.zeros(a.shape[:-2] + (5, 5))
+    g[..., :2, :2] = a
+    g[..., :2, 3] = b
+    g[..., 2, 1] = 1.0
+    g[..., 3, 4] = 1.0
+    return g
+
+
+def _comm(x, y):
+    return x @ y - y @ x
+
+
+def _step_maps(p, va, vb, h):
+    """Transition matrices ``exp(Omega)`` of one step, shape (n, 5, 5).
+
+    Sixth-order Magnus expansion with three Gauss nodes (Blanes, Casas & Ros,
+    BIT 40, 2000). ``p`` is (n, 6), ``va, vb, h`` are (n,).
+    """
+    l1, l2, l3 = (_generator(p, va + c * (vb - va)) for c in _GAUSS3)
+    hh = h[:, None, None]
+    al1 = hh * l2
+    if np.array_equal(va, vb):
+        return expm(al1)
+    al2 = np.sqrt(15.0) / 3.0 * hh * (l3 - l1)
+    al3 = 10.0 / 3.0 * hh * (l3 - 2.0 * l2 + l1)
+    c1 = _comm(al1, al2)
+    c2 = -_comm(al1, 2.0 * al3 + c1) / 60.0
+    omega = al1 + al3 / 12.0 + _comm(-20.0 * al1 - al3 + c1, al2 + c2) / 240.0
+    return expm(omega)
+
+
+def _jobs(p, vx, h, lo, hi):
+    """Step maps for vehicles ``lo:hi``; returns coefficients (nc, n_steps, 3, 5)."""
+    nc = hi - lo
+    pc = p[lo:hi] if p.shape[0] > 1 else p
+    vc = vx[lo:hi] if vx.shape[0] > 1 else vx
+    hq = np.round(h / _STEP_QUANTUM)
+    rows_p, rows_va, rows_vb, rows_h, index = [], [], [], [], []
+    n_jobs = 0
+    for j in range(vc.shape[0]):
+        keys = np.column_stack([vc[j, :-1], vc[j, 1:], hq])
+        _, first, inv = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+        inv = inv.ravel()
+        # one v_x row and several vehicles: every vehicle gets every key
+        owners = np.arange(pc.shape[0]) if vc.shape[0] == 1 else np.array([j])
+        nk = first.size
+        rows_p.append(np.repeat(pc[owners], nk, axis=0))
+        rows_va.append(np.tile(vc[j, first], owners.size))
+        rows_vb.append(np.tile(vc[j, first + 1], owners.size))
+        rows_h.append(np.tile(h[first], owners.size))
+        index.append(n_jobs + owners[:, None] * nk + inv[None, :])
+        n_jobs += nk * owners.size
+    maps = _step_maps(np.concatenate(rows_p), np.concatenate(rows_va),
+                      np.concatenate(rows_vb), np.concatenate(rows_h))[:, :3, :]
+    index = np.concatenate(index, axis=0)
+    return maps[np.broadcast_to(index, (nc, h.size))]
+
+
+def _recursion(coef, x0, de, h):
+    """States ``(v_y, r, psi)`` at all grid points, shape (nc, n_f, 3)."""
+    nc, ns = coef.shape[:2]
+    n_f = ns + 1
+    slope = np.diff(de, axis=1) / h
+    ab_t = np.zeros((nc, n_f, 3, 6))
+    ab_t[..., 0] = 1.0
+    for i in range(3):
+        for j in range(3):
+            ab_t[:, :-1, j, 3 + i - j] = -coef[:, :, i, j]
+    rhs = np.empty((nc, n_f, 3))
+    rhs[:, 0] = x0
+    rhs[:, 1:] = coef[..., 3] * de[:, :-1, None] + coef[..., 4] * slope[..., None]
+    ab = ab_t.reshape(-1, 6).T
+    x, info = lapack.dtbtrs(ab, rhs.reshape(-1, 1), uplo="L", diag="U", overwrite_b=1)
+    if info != 0:  # pragma: no cover - unit diagonal cannot be singular
+        raise RuntimeError(f"dtbtrs failed with info={info}")
+    return x.reshape(nc, n_f, 3)
+
+
+def _positions(p, vx, de, h, x, z0):
+    """``X + iY`` by the order-6 two-point Hermite quadrature of eqs. (1.52)-(1.53)."""
+    pc = p[:, None, :]
+    a, b = state_matrices(pc, vx)
+    m, a1, a2, iz, c1, c2 = (q[:, None] for q in p.T)
+    vy, r, psi = x[..., 0], x[..., 1], x[..., 2]
+    dvy = a[..., 0, 0] * vy + a[..., 0, 1] * r + b[..., 0] * de
+    dr = a[..., 1, 0] * vy + a[..., 1, 1] * r + b[..., 1] * de
+    # dA/dv_x = -P / v_x^2 + Q, with A = P / v_x + v_x Q (Q = [[0, -1], [0, 0]]).
+    d00 = (c1 + c2) / (m * vx**2)
+    d01 = -(-a1 * c1 + a2 * c2) / (m * vx**2) - 1.0
+    e = np.exp(1j * psi)
+    f = (vx + 1j * vy) * e
+    quad = 0.5 * h * (f[:, :-1] + f[:, 1:])
+    sv = np.diff(vx, axis=1) / h
+    sd = np.diff(de, axis=1) / h
+    for end, sign in ((slice(None, -1), 1.0), (slice(1, None), -1.0)):
+        # one-sided derivatives inside the step: slopes of v_x, delta are the step's
+        ddvy = ((d00[:, end] * vy[:, end] + d01[:, end] * r[:, end]) * sv
+                + a[:, end, 0, 0] * dvy[:, end] + a[:, end, 0, 1] * dr[:, end]
+                + b[:, end, 0] * sd)
+        g1 = sv + 1j * dvy[:, end]
+        ir = 1j * r[:, end]
+        f1 = g1 * e[:, end] + ir * f[:, end]
+        f2 = (1j * ddvy + ir * g1) * e[:, end] + 1j * dr[:, end] * f[:, end] + ir * f1
+        quad += sign * h**2 / 10.0 * f1 + h**3 / 120.0 * f2
+    z = np.empty(f.shape, dtype=complex)
+    z[:, 0] = z0
+    np.cumsum(quad, axis=1, out=z[:, 1:])
+    z[:, 1:] += z0[:, None]
+    return z
+
+
+def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarray:
+    r"""Simulate the path-augmented bicycle model, eq. (1.55).
+
+    Parameters
+    ----------
+    params : array_like, shape (6,) or (n_batch, 6)
+        Vehicle parameters in the order of :data:`~lazyveh_ctrl.core.model.PARAM_NAMES`.
+    timepts : array_like, shape (n_t,)
+        Strictly increasing time points [s]. All input breakpoints must be in it.
+    v_x : array_like, shape (n_t,) or (n_batch, n_t)
+        Forward speed [m/s] at ``timepts``, > 0, linear in between.
+    delta : array_like, shape (n_t,) or (n_batch, n_t)
+        Steer angle [rad] at ``timepts``, linear in between.
+    x0 : array_like, shape (5,) or (n_batch, 5)
+        Initial state ``(v_y, r, X, Y, psi)`` [m/s, rad/s, m, m, rad].
+    substeps : int, optional
+        Internal steps per interval of ``timepts``. By default chosen per
+        interval so that the internal step is at most :data:`MAX_STEP` s and at
+        most ``MAX_STIFF_STEP / (|A_11| + |A_22|)``.
+
+    Returns
+    -------
+    ndarray, shape (n_batch, 5, n_t)
+        States ``(v_y, r, X, Y, psi)``; ``n_batch`` is 1 if nothing is batched.
+
+    Raises
+    ------
+    ManeuverError
+        Bad time grid, input or initial-state shape or non-finite values.
+    OperatingPointError
+        ``v_x <= 0``.
+    VehicleParameterError
+        Parameters non-finite or <= 0.
+
+    Notes
+    -----
+    Solves eq. (1.14) with :math:`A(v_x)` and eqs. (1.52)-(1.54):
+
+    .. math::
+
+        \dot X = v_x\cos\psi - v_y\sin\psi,\quad
+        \dot Y = v_x\sin\psi + v_y\cos\psi,\quad \dot\psi = r
+
+    At constant ``v_x`` the ``(v_y, r, psi)`` steps are exact; with ``v_x``
+    ramping they are sixth-order Magnus steps. Against ``solve_ivp`` (DOP853,
+    tolerances 1e-12) the errors are below 1e-9 in ``v_y, r`` and 1e-8 m in
+    ``X, Y`` over 700 m of travel (see ``tests/test_core_integrate.py``).
+
+    Examples
+    --------
+    Straight driving at 20 m/s covers 20 m per second:
+
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 2.0, 3)
+    >>> x = simulate_path([1000, 1, 1.5, 1650, 6e4, 6e4], t, np.full(3, 20.0),
+    ...                   np.zeros(3), np.zeros(5))
+    >>> x.shape, x[0, 2].tolist()
+    ((1, 5, 3), [0.0, 20.0, 40.0])
+    """
+    p, t, vx, de, x0, nb = _validate(params, timepts, v_x, delta, x0)
+    tf, (vx, de), keep = _refine(t, _substeps(p, t, vx, substeps), (vx, de))
+    h = np.diff(tf)
+    out = np.empty((nb, 5, t.size))
+    chunk = max(1, _CHUNK_POINTS // tf.size)
+
+    def run(lo):
+        hi = min(nb, lo + chunk)
+        pick = (lambda a: a[lo:hi] if a.shape[0] > 1 else np.broadcast_to(a, (hi - lo,) + a.shape[1:]))
+        pc, vc, dc, xc = pick(p), pick(vx), pick(de), pick(x0)
+        coef = _jobs(p, vx, h, lo, hi)
+        x = _recursion(coef, xc[:, [0, 1, 4]], dc, h)
+        z = _positions(pc, vc, dc, h, x, xc[:, 2] + 1j * xc[:, 3])
+        out[lo:hi, 0] = x[:, keep, 0]
+        out[lo:hi, 1] = x[:, keep, 1]
+        out[lo:hi, 2] = z.real[:, keep]
+        out[lo:hi, 3] = z.imag[:, keep]
+        out[lo:hi, 4] = x[:, keep, 2]
+
+    starts = range(0, nb, chunk)
+    if len(starts) == 1:
+        run(0)
+    else:
+        with ThreadPoolExecutor(max_workers=min(len(starts), os.cpu_count() or 1)) as pool:
+            list(pool.map(run, starts))
+    return out
+
+
+def outputs_from_states(params, v_x, delta, states) -> dict[str, np.ndarray]:
+    r"""Derived outputs of a simulation: side slip, acceleration, curvature, ICR.
+
+    Parameters
+    ----------
+    params : array_like, shape (6,) or (n_batch, 6)
+        Vehicle parameters in the order of :data:`~lazyveh_ctrl.core.model.PARAM_NAMES`.
+    v_x, delta : array_like, shape (n_t,) or (n_batch, n_t)
+        Forward speed [m/s] and steer angle [rad] at the time points.
+    states : array_like, shape (5, n_t) or (n_batch, 5, n_t)
+        States ``(v_y, r, X, Y, psi)`` as returned by :func:`simulate_path`.
+
+    Returns
+    -------
+    dict of ndarray, each of shape (n_t,) or (n_batch, n_t)
+        ``beta`` [rad], ``a_y`` [m/s^2], ``kappa`` [1/m], body-frame ICR
+        ``x_0, y_0`` [m] and global ICR ``X_0, Y_0`` [m]. Where ``kappa == 0``
+        the ICR is at infinity and all four ICR coordinates are ``np.inf``.
+
+    Notes
+    -----
+    The side-slip angle is the linear-model one of eq. (1.19),
+    :math:`\beta = v_y / v_x` (not :math:`\arctan(v_y/v_x)`); :math:`a_y` is
+    eq. (1.69), :math:`\kappa = r / v_x` eq. (1.38), and with :math:`R = 1/\kappa`
+
+    .. math::
+
+        x_0 = -R\sin\beta,\quad y_0 = R\cos\beta \quad (1.41),\ (1.42)
+
+        X_0 = x_0\cos\psi - y_0\sin\psi + X_C,\quad
+        Y_0 = x_0\sin\psi + y_0\cos\psi + Y_C \quad (1.46),\ (1.47)
+    """
+    s = np.asarray(states, dtype=float)
+    if s.ndim not in (2, 3) or s.shape[-2] != 5:
+        raise ManeuverError(f"states must have shape (5, n_t) or (n_batch, 5, n_t), got {s.shape}")
+    p = np.asarray(params, dtype=float)[..., None, :]
+    v_x = np.asarray(v_x, dtype=float)
+    if np.any(~np.isfinite(v_x) | (v_x <= 0)):
+        raise OperatingPointError(f"v_x must be finite and > 0 m/s, got {np.min(v_x)}")
+    vy, r, xc, yc, psi = (s[..., i, :] for i in range(5))
+    beta = vy / v_x
+    kappa = r / v_x
+    turning = kappa != 0
+    # finite placeholder R = 0 where kappa == 0, replaced by inf below
+    radius = np.divide(1.0, kappa, out=np.zeros(kappa.shape), where=turning)
+    x_0 = -radius * np.sin(beta)
+    y_0 = radius * np.cos(beta)
+    cos_psi, sin_psi = np.cos(psi), np.sin(psi)
+    big_x = x_0 * cos_psi - y_0 * sin_psi + xc
+    big_y = x_0 * sin_psi + y_0 * cos_psi + yc
+    x_0, y_0, big_x, big_y = (np.where(turning, q, np.inf) for q in (x_0, y_0, big_x, big_y))
+    return {
+        "beta": beta,
+        "a_y": lateral_acceleration(p, v_x, vy, r, delta),
+        "kappa": kappa,
+        "x_0": x_0,
+        "y_0": y_0,
+        "X_0": big_x,
+        "Y_0": big_y,
+    }
