@@ -28,7 +28,7 @@ _EXPORTS = {
     "Handling": "plant",
     "path_model": "plant",
     "Maneuver": "maneuvers",
-    "simulate": "simulate",
+    "simulate": "simulation",
     "qss_response": "laziness",
     "compare_qss": "laziness",
     "laziness_map": "laziness",
@@ -36,7 +36,7 @@ _EXPORTS = {
     "icr_map": "maps",
     "inverse_icr": "maps",
     "follow_road": "follow",
-    "sweep": "sweep",
+    "sweep": "robustness",
 }
 _SUBMODULES = ("symbolic", "maneuvers", "roads", "errors", "maps", "steering", "plotting",
                "core")

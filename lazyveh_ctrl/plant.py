@@ -30,6 +30,8 @@ __all__ = [
     "handling",
     "lag_times",
     "lateral_plant",
+    "path_model",
+    "path_outputs",
     "steady_state_derivative",
     "steady_state_gains",
 ]
@@ -426,3 +428,102 @@ def handling(vehicle: Vehicle) -> Handling:
         critical_speed_closed_form=v_c_closed,
         tangent_speed=v_t,
     )
+
+
+#: States of the path model (1.55), in order.
+PATH_STATES = ("v_y", "r", "X", "Y", "psi")
+#: Outputs of the path model, in order.
+PATH_OUTPUTS = PATH_STATES + ("beta", "a_y", "kappa", "x_0", "y_0", "X_0", "Y_0")
+#: Units of every named signal of the path model.
+SIGNAL_UNITS = dict(OUTPUT_UNITS, X="m", Y="m", psi="rad", x_0="m", y_0="m", X_0="m",
+                    Y_0="m", v_x="m/s", delta="rad")
+
+
+def path_outputs(params, v_x, delta, states) -> np.ndarray:
+    """Outputs of the path model from states and inputs (numpy, vectorised).
+
+    Parameters
+    ----------
+    params : array_like, shape (6,) or (..., 6)
+        Vehicle parameters (:data:`lazyveh_ctrl.core.model.PARAM_NAMES`);
+        ``params[..., k]`` must broadcast against each state component, e.g.
+        shape (n_traces, 1, 6) for states of shape (5, n_traces, n_times).
+    v_x, delta : array_like
+        Inputs [m/s], [rad], broadcast against the state components.
+    states : array_like, shape (5, ...)
+        ``(v_y, r, X, Y, psi)``.
+
+    Returns
+    -------
+    ndarray, shape (12, ...)
+        :data:`PATH_OUTPUTS`. The ICR outputs are infinite where the path
+        curvature is exactly zero (straight driving has no ICR).
+    """
+    from .core import kinematics
+    from .core.model import lateral_acceleration
+
+    v_y, r, x, y, psi = np.asarray(states, dtype=float)
+    p = np.asarray(params, dtype=float)
+    beta = v_y / v_x                                     # (1.19)
+    a_y = lateral_acceleration(p, v_x, v_y, r, delta)    # (1.69)
+    kappa = r / v_x                                      # (1.38)
+    x_0, y_0 = kinematics.body_icr(beta, kappa)          # (1.41)-(1.42)
+    with np.errstate(invalid="ignore"):
+        big_x0, big_y0 = kinematics.global_icr(x_0, y_0, psi, x, y)  # (1.46)-(1.47)
+    return np.stack(np.broadcast_arrays(v_y, r, x, y, psi, beta, a_y, kappa, x_0, y_0,
+                                        big_x0, big_y0))
+
+
+def path_model(vehicle: Vehicle, *, name: str | None = None) -> ct.NonlinearIOSystem:
+    r"""The 5-state path model of eq. (1.55) as a python-control system.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    name : str, optional
+        System name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``v_x`` [m/s], ``delta`` [rad]; states ``v_y, r, X, Y, psi``;
+        outputs the states plus ``beta`` (1.19), ``a_y`` (1.69), ``kappa``
+        (1.38), the body-frame ICR ``x_0, y_0`` (1.41-1.42) and the global
+        ICR ``X_0, Y_0`` (1.48-1.49). The lateral coefficients use the
+        instantaneous ``v_x``.
+
+    Notes
+    -----
+    .. math::
+
+        \dot v_y = \frac{C_\beta}{m v_x} v_y + \left(\frac{C_r}{m} - v_x\right) r
+        + \frac{C_\delta}{m}\delta,\quad
+        \dot r = \frac{D_\beta}{I_z v_x} v_y + \frac{D_r}{I_z} r
+        + \frac{D_\delta}{I_z}\delta
+
+        \dot X = v_x\cos\psi - v_y\sin\psi,\quad
+        \dot Y = v_x\sin\psi + v_y\cos\psi,\quad \dot\psi = r
+
+    ``ct.input_output_response`` on this system is the reference engine of
+    :func:`lazyveh_ctrl.simulate`.
+    """
+    from .core.model import state_matrices
+
+    params = vehicle.params
+
+    def updfcn(t, x, u, _params):
+        v_x, delta = u
+        a, b = state_matrices(params, v_x)
+        v_y, r, _, _, psi = x
+        c, s = math.cos(psi), math.sin(psi)
+        return np.array([a[0, 0] * v_y + a[0, 1] * r + b[0] * delta,
+                         a[1, 0] * v_y + a[1, 1] * r + b[1] * delta,
+                         v_x * c - v_y * s, v_x * s + v_y * c, r])
+
+    def outfcn(t, x, u, _params):
+        return path_outputs(params, u[0], u[1], x)
+
+    return ct.nlsys(updfcn, outfcn, inputs=["v_x", "delta"], states=list(PATH_STATES),
+                    outputs=list(PATH_OUTPUTS),
+                    name=name or f"{vehicle.name or 'vehicle'}_path".replace(".", "p"))

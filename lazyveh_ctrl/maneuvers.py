@@ -1,0 +1,408 @@
+"""Maneuvers: speed and steer histories, and the chapter's presets.
+
+A :class:`Maneuver` holds the forward speed v_x(t) [m/s] and the steer angle
+delta(t) [rad] as piecewise-linear breakpoints, an optional initial state and
+its duration. The presets follow the chapter's recipes (Sect. 1.3.1-1.3.2):
+they are computed from the vehicle's steady-state responses, not copied from
+the printed, rounded numbers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+
+import numpy as np
+
+from .errors import LinearTireWarning, ManeuverError
+from .plant import steady_state_gains
+from .vehicle import Vehicle
+
+__all__ = [
+    "A_X_MAX",
+    "A_Y_MAX",
+    "G",
+    "Maneuver",
+    "chapter_merge",
+    "chapter_speed_ramp",
+    "chapter_steer_ramp",
+    "presets",
+    "scenario_pairs",
+    "speed_ramp",
+    "steer_ramp",
+]
+
+#: Gravity used for the linear-tire limit [m/s^2].
+G = 9.81
+#: The chapter's lateral-acceleration limit a_y,max = 0.5 g, as the chapter
+#: sets it (4.91 m/s^2, used in eqs. 1.71 and 1.74).
+A_Y_MAX = 4.91
+#: The chapter's longitudinal-acceleration limit [m/s^2] (Sect. 1.3).
+A_X_MAX = 7.5
+STATE_NAMES = ("v_y", "r", "X", "Y", "psi")
+
+
+def _as_float_array(values, name: str, unit: str) -> np.ndarray:
+    try:
+        arr = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ManeuverError(f"{name} must be numbers in {unit}, got {values!r}") from None
+    if arr.ndim != 1 or arr.size < 2:
+        raise ManeuverError(f"{name} must be a 1-D sequence of at least 2 values in {unit}, "
+                            f"got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        bad = arr[~np.isfinite(arr)][0]
+        raise ManeuverError(f"{name} must be finite {unit}, got {bad!r}")
+    return arr
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Maneuver:
+    """Piecewise-linear speed and steer histories.
+
+    Parameters
+    ----------
+    time : array_like
+        Breakpoint times [s], strictly increasing, starting anywhere.
+    v_x : array_like
+        Forward speed at the breakpoints [m/s], each finite and > 0.
+    delta : array_like
+        Steer angle at the breakpoints [rad], finite.
+    x0 : array_like, optional
+        Initial state ``(v_y, r, X, Y, psi)`` [m/s, rad/s, m, m, rad]. By
+        default the steady state at ``t = time[0]`` at the origin, heading
+        along X, as the chapter does.
+    name : str
+        Label.
+    description : str
+        One line saying what it is.
+
+    Raises
+    ------
+    ManeuverError
+        Times not strictly increasing, arrays of different length, a speed
+        <= 0, or a non-finite value. Nothing is simulated then.
+
+    Examples
+    --------
+    >>> m = Maneuver.from_breakpoints(v_x=[(0, 20.0)], delta=[(0, 0.0), (1, 0.01), (3, 0.01)])
+    >>> m.duration
+    3.0
+    >>> m.inputs([0.5])[1].tolist()
+    [0.005]
+    """
+
+    time: np.ndarray
+    v_x: np.ndarray
+    delta: np.ndarray
+    x0: np.ndarray | None = None
+    name: str = ""
+    description: str = ""
+
+    def __post_init__(self):
+        t = _as_float_array(self.time, "time", "s")
+        v = _as_float_array(self.v_x, "v_x", "m/s")
+        d = _as_float_array(self.delta, "delta", "rad")
+        if not (t.size == v.size == d.size):
+            raise ManeuverError(f"time, v_x and delta must have the same length, got "
+                                f"{t.size}, {v.size}, {d.size}")
+        steps = np.diff(t)
+        if np.any(steps <= 0):
+            i = int(np.argmax(steps <= 0))
+            raise ManeuverError(f"time must be strictly increasing [s], got {t[i]!r} then "
+                                f"{t[i + 1]!r} at index {i + 1}")
+        if np.any(v <= 0):
+            raise ManeuverError(f"v_x must be > 0 m/s everywhere, got {v[v <= 0][0]!r} at "
+                                f"t = {t[v <= 0][0]!r} s")
+        object.__setattr__(self, "time", t)
+        object.__setattr__(self, "v_x", v)
+        object.__setattr__(self, "delta", d)
+        if self.x0 is not None:
+            x0 = np.asarray(self.x0, dtype=float)
+            if x0.shape != (5,) or not np.all(np.isfinite(x0)):
+                raise ManeuverError(f"x0 must be 5 finite values (v_y [m/s], r [rad/s], X [m], "
+                                    f"Y [m], psi [rad]), got {self.x0!r}")
+            object.__setattr__(self, "x0", x0)
+
+    @classmethod
+    def from_breakpoints(cls, *, v_x, delta, x0=None, duration=None, name="",
+                         description="") -> Maneuver:
+        """Build from separate ``(t, value)`` breakpoint lists for v_x and delta.
+
+        Each history is held constant before its first and after its last
+        breakpoint; the two are merged on the union of their times.
+
+        Parameters
+        ----------
+        v_x : sequence of (float, float)
+            ``(t [s], v_x [m/s])`` pairs.
+        delta : sequence of (float, float)
+            ``(t [s], delta [rad])`` pairs.
+        x0 : array_like, optional
+            Initial state, see :class:`Maneuver`.
+        duration : float, optional
+            End time [s]; default the last breakpoint.
+        name, description : str
+            Labels.
+        """
+        pv = np.asarray(v_x, dtype=float).reshape(-1, 2)
+        pd = np.asarray(delta, dtype=float).reshape(-1, 2)
+        for label, p in (("v_x", pv), ("delta", pd)):
+            if np.any(np.diff(p[:, 0]) <= 0) or not np.all(np.isfinite(p)):
+                raise ManeuverError(f"{label} breakpoint times must be finite and strictly "
+                                    f"increasing [s], got {p[:, 0].tolist()}")
+        t0 = min(pv[0, 0], pd[0, 0])
+        t_end = max(pv[-1, 0], pd[-1, 0]) if duration is None else float(duration)
+        times = np.union1d(np.concatenate([pv[:, 0], pd[:, 0]]), [t0, t_end])
+        times = times[(times >= t0) & (times <= t_end)]
+        if times.size < 2:
+            raise ManeuverError(f"duration must be > 0 s, got {t_end - t0!r}")
+        return cls(times, np.interp(times, pv[:, 0], pv[:, 1]),
+                   np.interp(times, pd[:, 0], pd[:, 1]), x0=x0, name=name,
+                   description=description)
+
+    @property
+    def duration(self) -> float:
+        """Length of the maneuver [s]."""
+        return float(self.time[-1] - self.time[0])
+
+    def inputs(self, timepts) -> tuple[np.ndarray, np.ndarray]:
+        """``(v_x, delta)`` at the given times, linear between breakpoints."""
+        t = np.asarray(timepts, dtype=float)
+        return np.interp(t, self.time, self.v_x), np.interp(t, self.time, self.delta)
+
+    def timepts(self, dt: float = 0.01) -> np.ndarray:
+        """A uniform time grid of step ``dt`` [s] that contains every breakpoint."""
+        if not (math.isfinite(dt) and dt > 0):
+            raise ManeuverError(f"dt must be finite and > 0 s, got {dt!r}")
+        n = max(int(round(self.duration / dt)), 1)
+        grid = self.time[0] + self.duration * np.arange(n + 1) / n
+        grid = np.union1d(grid, self.time)
+        # Drop grid points that nearly duplicate a breakpoint.
+        keep = np.concatenate([[True], np.diff(grid) > 1e-9 * max(dt, 1.0)])
+        grid = grid[keep]
+        grid[-1] = self.time[-1]
+        return grid
+
+    def initial_state(self, vehicle: Vehicle) -> np.ndarray:
+        """The initial state: ``x0`` if given, else the steady state at ``time[0]``.
+
+        The default is the chapter's choice (eqs. 1.72-1.73 and 1.76-1.77):
+        ``v_y = S_y delta``, ``r = S_r delta`` at the first speed and steer,
+        at the global origin with heading 0.
+        """
+        if self.x0 is not None:
+            return self.x0.copy()
+        s = steady_state_gains(vehicle, self.v_x[0])
+        return np.array([s[0] * self.delta[0], s[1] * self.delta[0], 0.0, 0.0, 0.0])
+
+    def check(self, vehicle: Vehicle, a_y_max: float = 0.5 * G) -> float:
+        """Warn if the steady-state lateral acceleration leaves the linear-tire range.
+
+        Parameters
+        ----------
+        vehicle : Vehicle
+            The car.
+        a_y_max : float
+            Limit [m/s^2]; default 0.5 g, the chapter's bound (Sect. 1.3).
+
+        Returns
+        -------
+        float
+            The largest QSS ``|a_y|`` at the breakpoints [m/s^2].
+
+        Warns
+        -----
+        LinearTireWarning
+            If that exceeds ``a_y_max`` by more than 0.5 %.
+        """
+        s_a = steady_state_gains(vehicle, self.v_x, output="a_y")
+        peak = float(np.max(np.abs(s_a * self.delta)))
+        if peak > 1.005 * a_y_max:
+            warnings.warn(
+                f"maneuver {self.name or '(unnamed)'}: quasi-steady |a_y| reaches "
+                f"{peak:.3f} m/s^2, beyond the linear-tire limit {a_y_max:.3f} m/s^2 that the "
+                f"chapter assumes", LinearTireWarning, stacklevel=2)
+        return peak
+
+
+def speed_ramp(vehicle: Vehicle, v_start: float, v_end: float, ramp_time: float,
+               delta: float, settle: float = 3.0, name: str = "") -> Maneuver:
+    """A speed ramp at constant steer, from steady state, then held.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car (the initial state is its steady state).
+    v_start, v_end : float
+        Speeds [m/s].
+    ramp_time : float
+        Duration of the ramp [s].
+    delta : float
+        Constant steer angle [rad].
+    settle : float
+        Time held at the end [s].
+    name : str
+        Label.
+    """
+    m = Maneuver([0.0, ramp_time, ramp_time + settle], [v_start, v_end, v_end],
+                 [delta] * 3, name=name,
+                 description=f"v_x {v_start:g} -> {v_end:g} m/s in {ramp_time:g} s at delta "
+                             f"{math.degrees(delta):.3g} deg")
+    m.check(vehicle)
+    return m
+
+
+def steer_ramp(vehicle: Vehicle, v_x: float, delta_start: float, delta_end: float,
+               ramp_time: float, settle: float = 3.0, name: str = "") -> Maneuver:
+    """A steer ramp at constant speed, from steady state, then held.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : float
+        Constant speed [m/s].
+    delta_start, delta_end : float
+        Steer angles [rad].
+    ramp_time : float
+        Duration of the ramp [s].
+    settle : float
+        Time held at the end [s].
+    name : str
+        Label.
+    """
+    m = Maneuver([0.0, ramp_time, ramp_time + settle], [v_x] * 3,
+                 [delta_start, delta_end, delta_end], name=name,
+                 description=f"delta {math.degrees(delta_start):.3g} -> "
+                             f"{math.degrees(delta_end):.3g} deg in {ramp_time:g} s at "
+                             f"{v_x:g} m/s")
+    m.check(vehicle)
+    return m
+
+
+def chapter_speed_ramp(vehicle: Vehicle, a_y_max: float = A_Y_MAX,
+                       a_x: float = A_X_MAX) -> Maneuver:
+    """Maneuver 1 (Sect. 1.3.1): v_x 10 -> 25 -> 10 m/s at constant steer.
+
+    The speed rises at ``a_x`` from 10 to 25 m/s, is held 2 s, falls back at
+    the same rate to 10 m/s and is held to 8 s in the chapter's timing. The
+    steer gives ``a_y_max`` in steady state at 25 m/s, eq. (1.71):
+    ``delta = a_y_max / S_a(25)``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    a_y_max : float
+        Steady-state lateral acceleration at the top speed [m/s^2].
+    a_x : float
+        Longitudinal acceleration of the ramps [m/s^2].
+    """
+    v0, v1 = 10.0, 25.0
+    ramp = (v1 - v0) / a_x
+    delta = a_y_max / float(steady_state_gains(vehicle, v1, output="a_y"))
+    times = [0.0, ramp, ramp + 2.0, 2 * ramp + 2.0, 2 * ramp + 4.0]
+    m = Maneuver(times, [v0, v1, v1, v0, v0], [delta] * 5, name="chapter-speed-ramp",
+                 description="Maneuver 1: v_x 10 -> 25 -> 10 m/s at a_x = 7.5 m/s^2, "
+                             "delta from eq. (1.71)")
+    m.check(vehicle)
+    return m
+
+
+def chapter_steer_ramp(vehicle: Vehicle, a_y_max: float = A_Y_MAX,
+                       rate: float = math.radians(1.0), v_x: float = 20.0) -> Maneuver:
+    """Maneuver 2 (Sect. 1.3.1): steer 0 -> delta_1 at 1 deg/s at 20 m/s, plus 5 s.
+
+    ``delta_1 = a_y_max / S_a(20)`` (eq. 1.74), ``t_1 = delta_1 / rate``
+    (eq. 1.75); the initial state is the steady state at ``delta_0 = 0``
+    (eqs. 1.76-1.77).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    a_y_max : float
+        Final steady-state lateral acceleration [m/s^2].
+    rate : float
+        Steer rate [rad/s].
+    v_x : float
+        Constant speed [m/s].
+    """
+    delta_1 = a_y_max / float(steady_state_gains(vehicle, v_x, output="a_y"))
+    t_1 = delta_1 / rate
+    m = Maneuver([0.0, t_1, t_1 + 5.0], [v_x] * 3, [0.0, delta_1, delta_1],
+                 name="chapter-steer-ramp",
+                 description="Maneuver 2: delta 0 -> delta_1 (eq. 1.74) at 1 deg/s at 20 m/s")
+    m.check(vehicle)
+    return m
+
+
+def chapter_merge(vehicle: Vehicle, settle: float = 2.0) -> Maneuver:
+    """The merge of Fig. 1.16: delta 3 -> 0 deg while v_x 10 -> 30 m/s in 3 s."""
+    m = Maneuver([0.0, 3.0, 3.0 + settle], [10.0, 30.0, 30.0],
+                 [math.radians(3.0), 0.0, 0.0], name="chapter-merge",
+                 description="Fig. 1.16: delta 3 -> 0 deg while v_x 10 -> 30 m/s in 3 s")
+    m.check(vehicle)
+    return m
+
+
+def scenario_pairs(vehicle: Vehicle, settle: float = 3.0) -> dict[str, tuple[Maneuver, ...]]:
+    """The scenario pairs of Figs. 1.16 and 1.19-1.22.
+
+    Returns
+    -------
+    dict
+        ``'fig_1_16_speed'``: 10 -> 25 m/s at delta of eq. (1.71) in 2 s and
+        4 s; ``'fig_1_16_steer'``: 0 -> delta_1 (eq. 1.74) at 20 m/s in 1 s
+        and 2 s; ``'fig_1_19'``: at 2 deg, 10 -> 25 m/s and 10 -> 30 m/s at
+        the same rate 7.5 m/s^2 (2 s and 8/3 s; the chapter prints 2.7 s);
+        ``'fig_1_20'``: 10 -> 25 m/s in 2 s and 1 s; ``'fig_1_21'``: at
+        20 m/s, 1 -> 2 deg in 1 s and 1 -> 3 deg in 2 s; ``'fig_1_22'``:
+        1 -> 2 deg in 1 s and in 0.5 s.
+    """
+    d2 = math.radians(2.0)
+    d_m1 = A_Y_MAX / float(steady_state_gains(vehicle, 25.0, output="a_y"))
+    d_m2 = A_Y_MAX / float(steady_state_gains(vehicle, 20.0, output="a_y"))
+    one, two, three = (math.radians(x) for x in (1.0, 2.0, 3.0))
+    sr, st = speed_ramp, steer_ramp
+    return {
+        "fig_1_16_speed": (sr(vehicle, 10, 25, 2.0, d_m1, settle, "10->25 m/s in 2 s"),
+                           sr(vehicle, 10, 25, 4.0, d_m1, settle, "10->25 m/s in 4 s")),
+        "fig_1_16_steer": (st(vehicle, 20, 0.0, d_m2, 1.0, settle, "0->delta_1 in 1 s"),
+                           st(vehicle, 20, 0.0, d_m2, 2.0, settle, "0->delta_1 in 2 s")),
+        "fig_1_19": (sr(vehicle, 10, 25, 15 / A_X_MAX, d2, settle, "10->25 m/s in 2 s"),
+                     sr(vehicle, 10, 30, 20 / A_X_MAX, d2, settle, "10->30 m/s in 2.67 s")),
+        "fig_1_20": (sr(vehicle, 10, 25, 2.0, d2, settle, "10->25 m/s in 2 s"),
+                     sr(vehicle, 10, 25, 1.0, d2, settle, "10->25 m/s in 1 s")),
+        "fig_1_21": (st(vehicle, 20, one, two, 1.0, settle, "1->2 deg in 1 s"),
+                     st(vehicle, 20, one, three, 2.0, settle, "1->3 deg in 2 s")),
+        "fig_1_22": (st(vehicle, 20, one, two, 1.0, settle, "1->2 deg in 1 s"),
+                     st(vehicle, 20, one, two, 0.5, settle, "1->2 deg in 0.5 s")),
+    }
+
+
+_PRESETS = {
+    "chapter-speed-ramp": chapter_speed_ramp,
+    "chapter-steer-ramp": chapter_steer_ramp,
+    "chapter-merge": chapter_merge,
+}
+
+
+def presets() -> list[str]:
+    """Names of the maneuver presets (for the CLI)."""
+    return sorted(_PRESETS)
+
+
+def from_preset(name: str, vehicle: Vehicle) -> Maneuver:
+    """Build a preset maneuver by name for a vehicle.
+
+    Raises
+    ------
+    ManeuverError
+        If the name is unknown.
+    """
+    if name not in _PRESETS:
+        raise ManeuverError(f"unknown maneuver {name!r}; available: {', '.join(presets())}")
+    return _PRESETS[name](vehicle)

@@ -1,0 +1,213 @@
+"""Transient simulation of the path model (1.55): three engines, one result type.
+
+:func:`simulate` runs one or many (vehicle, maneuver) pairs and returns a
+:class:`control.TimeResponseData` with named signals. The engines are
+
+``"fast"``
+    our exact-discretisation kernel, :func:`lazyveh_ctrl.core.integrate.simulate_path`,
+    vectorised over the batch;
+``"control"``
+    :func:`control.input_output_response` on :func:`lazyveh_ctrl.path_model`
+    (the reference), at tight tolerances by default;
+``"scipy"``
+    :func:`scipy.integrate.solve_ivp` (DOP853) on an independent right-hand
+    side, restarted at every kink of the inputs.
+
+All three see the same inputs: the maneuver sampled at ``timepts`` and linear
+between samples (python-control's convention). The default grid contains
+every breakpoint of the maneuver, so the inputs are then exactly the
+maneuver's.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import control as ct
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .core.integrate import simulate_path
+from .core.model import state_matrices
+from .errors import ManeuverError
+from .maneuvers import Maneuver
+from .plant import PATH_OUTPUTS, PATH_STATES, path_model, path_outputs
+from .vehicle import Vehicle
+
+__all__ = ["ENGINES", "simulate"]
+
+ENGINES = ("fast", "control", "scipy")
+_DEFAULT_DT = 0.01
+_TIGHT = {"rtol": 1e-11, "atol": 1e-12}
+
+
+def _as_list(obj, kind, name):
+    if isinstance(obj, kind):
+        return [obj], False
+    if isinstance(obj, Sequence) and not isinstance(obj, str) and len(obj) > 0 \
+            and all(isinstance(o, kind) for o in obj):
+        return list(obj), True
+    raise TypeError(f"{name} must be a {kind.__name__} or a non-empty sequence of them, "
+                    f"got {type(obj).__name__}")
+
+
+def default_timepts(maneuvers: Sequence[Maneuver], dt: float = _DEFAULT_DT) -> np.ndarray:
+    """A common grid of step ``dt`` [s] holding every breakpoint of every maneuver."""
+    grids = [m.timepts(dt) for m in maneuvers]
+    t0 = min(g[0] for g in grids)
+    t1 = max(g[-1] for g in grids)
+    n = max(int(round((t1 - t0) / dt)), 1)
+    grid = np.union1d(t0 + (t1 - t0) * np.arange(n + 1) / n, np.concatenate(grids))
+    keep = np.concatenate([[True], np.diff(grid) > 1e-9])
+    return grid[keep]
+
+
+def _check_timepts(timepts) -> np.ndarray:
+    try:
+        t = np.asarray(timepts, dtype=float)
+    except (TypeError, ValueError):
+        raise ManeuverError(f"timepts must be numbers in s, got {timepts!r}") from None
+    if t.ndim != 1 or t.size < 2:
+        raise ManeuverError(f"timepts must be a 1-D array of at least 2 times [s], got shape "
+                            f"{t.shape}")
+    if not np.all(np.isfinite(t)):
+        raise ManeuverError("timepts must be finite [s], got a non-finite value")
+    if np.any(np.diff(t) <= 0):
+        raise ManeuverError("timepts must be strictly increasing [s]")
+    return t
+
+
+def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
+             solve_ivp_kwargs: dict | None = None) -> ct.TimeResponseData:
+    """Simulate the path model (1.55) through maneuvers.
+
+    Parameters
+    ----------
+    vehicle : Vehicle or sequence of Vehicle
+        The car(s).
+    maneuver : Maneuver or sequence of Maneuver
+        The input histories. With sequences, vehicles and maneuvers are
+        paired one to one, or one of them is broadcast to the other's length.
+    timepts : array_like, optional
+        Output times [s]. Default: a 0.01 s grid holding every breakpoint.
+    engine : {'fast', 'control', 'scipy'}
+        Which integrator (see the module docstring).
+    solve_ivp_kwargs : dict, optional
+        Options for the ``'control'`` and ``'scipy'`` engines (default
+        DOP853 with ``rtol=1e-11, atol=1e-12``).
+
+    Returns
+    -------
+    control.TimeResponseData
+        Inputs ``v_x, delta``; states ``v_y, r, X, Y, psi``; outputs the
+        states and ``beta, a_y, kappa, x_0, y_0, X_0, Y_0`` (see
+        :func:`lazyveh_ctrl.path_model`). A batch gives multi-trace data with
+        arrays shaped (signal, trace, time); ``resp.outputs["a_y"]`` etc.
+        select by name.
+
+    Raises
+    ------
+    ManeuverError
+        Bad ``timepts``.
+    ValueError
+        Unknown engine, or batch lengths that do not match.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle, maneuvers
+    >>> car = Vehicle.from_preset("chapter")
+    >>> resp = simulate(car, maneuvers.chapter_steer_ramp(car))
+    >>> resp.outputs["a_y"].shape == resp.time.shape
+    True
+    """
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    cars, car_batch = _as_list(vehicle, Vehicle, "vehicle")
+    mans, man_batch = _as_list(maneuver, Maneuver, "maneuver")
+    n = max(len(cars), len(mans))
+    if len(cars) not in (1, n) or len(mans) not in (1, n):
+        raise ValueError(f"vehicle and maneuver batches must have equal length or length 1, "
+                         f"got {len(cars)} and {len(mans)}")
+    cars = cars * (n // len(cars))
+    mans = mans * (n // len(mans))
+    t = default_timepts(mans) if timepts is None else _check_timepts(timepts)
+    params = np.array([c.params for c in cars])
+    v_x = np.empty((n, t.size))
+    delta = np.empty((n, t.size))
+    for i, m in enumerate(mans):
+        v_x[i], delta[i] = m.inputs(t)
+    x0 = np.array([m.initial_state(c) for c, m in zip(cars, mans, strict=True)])
+
+    if engine == "fast":
+        states = simulate_path(params, t, v_x, delta, x0)
+    else:
+        kwargs = dict(_TIGHT) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
+        method = kwargs.pop("method", "DOP853")
+        runner = _run_control if engine == "control" else _run_scipy
+        states = np.array([runner(c, t, v_x[i], delta[i], x0[i], method, kwargs)
+                           for i, c in enumerate(cars)])
+
+    outputs = path_outputs(params[:, None, :], v_x, delta, np.moveaxis(states, 1, 0))
+    multi = car_batch or man_batch
+    labels = [f"{c.name or 'vehicle'}: {m.name or 'maneuver'}" for c, m in
+              zip(cars, mans, strict=True)]
+    inputs = np.stack([v_x, delta])
+    states_out = np.moveaxis(states, 1, 0)
+    if not multi:
+        outputs, states_out, inputs = outputs[:, 0], states_out[:, 0], inputs[:, 0]
+    return ct.TimeResponseData(
+        t, outputs, states_out, inputs, issiso=False,
+        output_labels=list(PATH_OUTPUTS), state_labels=list(PATH_STATES),
+        input_labels=["v_x", "delta"], title=f"simulate ({engine})",
+        sysname=labels[0] if not multi else "batch", multi_trace=multi,
+        trace_labels=labels if multi else None, plot_inputs=True)
+
+
+def _run_control(car, t, v_x, delta, x0, method, kwargs):
+    resp = ct.input_output_response(path_model(car), t, np.vstack([v_x, delta]), x0,
+                                    solve_ivp_method=method, solve_ivp_kwargs=kwargs)
+    if not resp.success:
+        raise RuntimeError(f"python-control integration failed: {resp.message}")
+    return resp.states
+
+
+def _rhs_factory(car):
+    params = car.params
+
+    def rhs(time, x, tk, vk, dk):
+        v = np.interp(time, tk, vk)
+        d = np.interp(time, tk, dk)
+        a, b = state_matrices(params, v)
+        v_y, r, _, _, psi = x
+        c, s = np.cos(psi), np.sin(psi)
+        return [a[0, 0] * v_y + a[0, 1] * r + b[0] * d, a[1, 0] * v_y + a[1, 1] * r + b[1] * d,
+                v * c - v_y * s, v * s + v_y * c, r]
+
+    return rhs
+
+
+def _kinks(t, *signals) -> np.ndarray:
+    """Indices of samples where a piecewise-linear signal changes slope."""
+    idx = {0, t.size - 1}
+    for y in signals:
+        slope = np.diff(y) / np.diff(t)
+        scale = max(np.max(np.abs(slope)), 1e-300)
+        idx.update((np.nonzero(np.abs(np.diff(slope)) > 1e-12 * scale)[0] + 1).tolist())
+    return np.array(sorted(idx))
+
+
+def _run_scipy(car, t, v_x, delta, x0, method, kwargs):
+    rhs = _rhs_factory(car)
+    out = np.empty((5, t.size))
+    out[:, 0] = x0
+    cuts = _kinks(t, v_x, delta)
+    x = np.asarray(x0, dtype=float)
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        sl = slice(a, b + 1)
+        sol = solve_ivp(rhs, (t[a], t[b]), x, method=method, t_eval=t[sl],
+                        args=(t[sl], v_x[sl], delta[sl]), **kwargs)
+        if not sol.success:
+            raise RuntimeError(f"solve_ivp failed: {sol.message}")
+        out[:, sl] = sol.y
+        x = sol.y[:, -1]
+    return out
