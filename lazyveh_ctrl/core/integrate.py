@@ -44,8 +44,9 @@ __all__ = ["outputs_from_states", "simulate_path"]
 MAX_STEP = 0.02
 #: Largest ``h (|A_11| + |A_22|)`` used when ``substeps`` is None (stiffness bound).
 MAX_STIFF_STEP = 0.25
-#: Grid points per batch chunk (bounds memory to roughly 200 MB per chunk).
-_CHUNK_POINTS = 1 << 19
+#: Grid points per batch chunk of the recursion (24 bytes each) and of the quadrature.
+_CHUNK_POINTS = 1 << 23
+_QUAD_POINTS = 1 << 18
 #: Step lengths equal to this many seconds are treated as one (float noise of grids).
 _STEP_QUANTUM = 1e-13
 
@@ -168,83 +169,112 @@ def _step_maps(p, va, vb, h):
     return expm(omega)
 
 
-def _jobs(p, vx, h, lo, hi):
-    """Step maps for vehicles ``lo:hi``; returns coefficients (nc, n_steps, 3, 5)."""
-    nc = hi - lo
-    pc = p[lo:hi] if p.shape[0] > 1 else p
-    vc = vx[lo:hi] if vx.shape[0] > 1 else vx
+def _step_table(p, vx, h):
+    """Step maps of all vehicles; returns ``table`` (n_keys, 3, 5, n) and ``key`` (n_steps,).
+
+    The map of step ``k`` for vehicle ``b`` is ``table[key[k], :, :, b]``: rows
+    ``(v_y, r, psi)``, columns ``(v_y, r, psi, delta_k, delta slope)``. Maps are
+    computed once per distinct ``(v_x start, v_x end, step)``.
+    """
+    n = max(p.shape[0], vx.shape[0])
     hq = np.round(h / _STEP_QUANTUM)
-    rows_p, rows_va, rows_vb, rows_h, index = [], [], [], [], []
-    n_jobs = 0
-    for j in range(vc.shape[0]):
-        keys = np.column_stack([vc[j, :-1], vc[j, 1:], hq])
-        _, first, inv = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-        inv = inv.ravel()
-        # one v_x row and several vehicles: every vehicle gets every key
-        owners = np.arange(pc.shape[0]) if vc.shape[0] == 1 else np.array([j])
+    if vx.shape[0] == 1:
+        keys = np.column_stack([vx[0, :-1], vx[0, 1:], hq])
+        _, first, key = np.unique(keys, axis=0, return_index=True, return_inverse=True)
         nk = first.size
-        rows_p.append(np.repeat(pc[owners], nk, axis=0))
-        rows_va.append(np.tile(vc[j, first], owners.size))
-        rows_vb.append(np.tile(vc[j, first + 1], owners.size))
-        rows_h.append(np.tile(h[first], owners.size))
-        index.append(n_jobs + owners[:, None] * nk + inv[None, :])
-        n_jobs += nk * owners.size
-    maps = _step_maps(np.concatenate(rows_p), np.concatenate(rows_va),
-                      np.concatenate(rows_vb), np.concatenate(rows_h))[:, :3, :]
-    index = np.concatenate(index, axis=0)
-    return maps[np.broadcast_to(index, (nc, h.size))]
+        maps = _step_maps(np.tile(p, (nk, 1)) if p.shape[0] > 1 else np.repeat(p, nk, axis=0),
+                          np.repeat(vx[0, first], p.shape[0]),
+                          np.repeat(vx[0, first + 1], p.shape[0]),
+                          np.repeat(h[first], p.shape[0]))[:, :3, :]
+        table = maps.reshape(nk, p.shape[0], 3, 5).transpose(0, 2, 3, 1)
+        return np.broadcast_to(table, table.shape[:3] + (n,)), key.ravel()
+    table = np.empty((h.size, 3, 5, n))
+    for j in range(n):  # one v_x row per vehicle: each has its own distinct steps
+        keys = np.column_stack([vx[j, :-1], vx[j, 1:], hq])
+        _, first, key = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+        pj = np.repeat(p[min(j, p.shape[0] - 1)][None], first.size, axis=0)
+        maps = _step_maps(pj, vx[j, first], vx[j, first + 1], h[first])[:, :3, :]
+        table[..., j] = maps[key.ravel()]
+    return table, np.arange(h.size)
 
 
-def _recursion(coef, x0, de, h):
-    """States ``(v_y, r, psi)`` at all grid points, shape (nc, n_f, 3)."""
-    nc, ns = coef.shape[:2]
-    n_f = ns + 1
-    slope = np.diff(de, axis=1) / h
-    ab_t = np.zeros((nc, n_f, 3, 6))
-    ab_t[..., 0] = 1.0
-    for i in range(3):
-        for j in range(3):
-            ab_t[:, :-1, j, 3 + i - j] = -coef[:, :, i, j]
-    rhs = np.empty((nc, n_f, 3))
-    rhs[:, 0] = x0
-    rhs[:, 1:] = coef[..., 3] * de[:, :-1, None] + coef[..., 4] * slope[..., None]
-    ab = ab_t.reshape(-1, 6).T
-    x, info = lapack.dtbtrs(ab, rhs.reshape(-1, 1), uplo="L", diag="U", overwrite_b=1)
-    if info != 0:  # pragma: no cover - unit diagonal cannot be singular
-        raise RuntimeError(f"dtbtrs failed with info={info}")
-    return x.reshape(nc, n_f, 3)
+def _recursion(table, key, x0, de, h):
+    """States ``(v_y, r, psi)`` at all grid points, shape (3, n_f, n).
+
+    ``de`` is (n_f, n) or (n_f, 1). The ``psi`` column of every map is
+    ``(0, 0, 1)`` by structure (nothing depends on ``psi``).
+    """
+    n = x0.shape[1]
+    slope = np.diff(de, axis=0) / h[:, None]
+    x = np.empty((3, h.size + 1, n))
+    x[:, 0] = x0
+    if n < 32:
+        # few traces: unit lower-triangular banded system, LAPACK forward substitution
+        coef = table[key]  # (n_steps, 3, 5, n)
+        ab_t = np.zeros((n, h.size + 1, 3, 6))
+        ab_t[..., 0] = 1.0
+        for i in range(3):
+            for j in range(2):
+                ab_t[:, :-1, j, 3 + i - j] = -coef[:, i, j].T
+        ab_t[:, :-1, 2, 3] = -1.0
+        rhs = np.empty((n, h.size + 1, 3))
+        rhs[:, 0] = x0.T
+        rhs[:, 1:] = (coef[:, :, 3] * de[:-1, None] + coef[:, :, 4] * slope[:, None]).transpose(2, 0, 1)
+        sol, info = lapack.dtbtrs(ab_t.reshape(-1, 6).T, rhs.reshape(-1, 1),
+                                  uplo="L", diag="U", overwrite_b=1)
+        if info != 0:  # pragma: no cover - a unit diagonal cannot be singular
+            raise RuntimeError(f"dtbtrs failed with info={info}")
+        x[:] = sol.reshape(n, h.size + 1, 3).transpose(2, 1, 0)
+        return x
+    # many traces: loop over time, numpy over the batch
+    vy, r, psi = x[0, 0], x[1, 0], x[2, 0]
+    for k in range(h.size):
+        c = table[key[k]]
+        d, s = de[k], slope[k]
+        vy, r, psi = (
+            c[0, 0] * vy + c[0, 1] * r + c[0, 3] * d + c[0, 4] * s,
+            c[1, 0] * vy + c[1, 1] * r + c[1, 3] * d + c[1, 4] * s,
+            psi + c[2, 0] * vy + c[2, 1] * r + c[2, 3] * d + c[2, 4] * s,
+        )
+        x[0, k + 1], x[1, k + 1], x[2, k + 1] = vy, r, psi
+    return x
 
 
 def _positions(p, vx, de, h, x, z0):
-    """``X + iY`` by the order-6 two-point Hermite quadrature of eqs. (1.52)-(1.53)."""
-    pc = p[:, None, :]
-    a, b = state_matrices(pc, vx)
-    m, a1, a2, iz, c1, c2 = (q[:, None] for q in p.T)
-    vy, r, psi = x[..., 0], x[..., 1], x[..., 2]
-    dvy = a[..., 0, 0] * vy + a[..., 0, 1] * r + b[..., 0] * de
-    dr = a[..., 1, 0] * vy + a[..., 1, 1] * r + b[..., 1] * de
-    # dA/dv_x = -P / v_x^2 + Q, with A = P / v_x + v_x Q (Q = [[0, -1], [0, 0]]).
-    d00 = (c1 + c2) / (m * vx**2)
-    d01 = -(-a1 * c1 + a2 * c2) / (m * vx**2) - 1.0
+    """``X + iY`` by the order-6 two-point Hermite quadrature of eqs. (1.52)-(1.53).
+
+    Arrays are time-major: ``vx, de`` (n_f, n) or (n_f, 1), ``x`` (3, n_f, n).
+    With :math:`f = (v_x + i v_y) e^{i\psi}` the step integral is
+    :math:`\frac{h}{2}(f_0 + f_1) + \frac{h^2}{10}(f'_0 - f'_1)
+    + \frac{h^3}{120}(f''_0 + f''_1)`, one-sided derivatives inside the step.
+    """
+    m, a1, a2, iz, c1, c2 = p.T
+    cb, cr, db, dr_, b0, b1 = -(c1 + c2) / m, (a2 * c2 - a1 * c1) / m, \
+        (a2 * c2 - a1 * c1) / iz, -(a1**2 * c1 + a2**2 * c2) / iz, c1 / m, a1 * c1 / iz
+    inv_v = 1.0 / vx
+    vy, r, psi = x
+    # eq. (1.14) with A = P / v_x + v_x Q; dA/dv_x = -P / v_x^2 + Q
+    dvy = (cb * vy + cr * r) * inv_v - vx * r + b0 * de
+    dr = (db * vy + dr_ * r) * inv_v + b1 * de
     e = np.exp(1j * psi)
     f = (vx + 1j * vy) * e
-    quad = 0.5 * h * (f[:, :-1] + f[:, 1:])
-    sv = np.diff(vx, axis=1) / h
-    sd = np.diff(de, axis=1) / h
-    for end, sign in ((slice(None, -1), 1.0), (slice(1, None), -1.0)):
-        # one-sided derivatives inside the step: slopes of v_x, delta are the step's
-        ddvy = ((d00[:, end] * vy[:, end] + d01[:, end] * r[:, end]) * sv
-                + a[:, end, 0, 0] * dvy[:, end] + a[:, end, 0, 1] * dr[:, end]
-                + b[:, end, 0] * sd)
-        g1 = sv + 1j * dvy[:, end]
-        ir = 1j * r[:, end]
-        f1 = g1 * e[:, end] + ir * f[:, end]
-        f2 = (1j * ddvy + ir * g1) * e[:, end] + 1j * dr[:, end] * f[:, end] + ir * f1
-        quad += sign * h**2 / 10.0 * f1 + h**3 / 120.0 * f2
+    q = 1j * (dvy * e + r * f)  # f' without the v_x' term
+    a00, a01 = cb * inv_v, cr * inv_v - vx
+    w = a00 * dvy + a01 * dr  # d(v_y')/dt without the v_x', delta' terms
+    dd = -(cb * vy + cr * r) * inv_v**2 - r  # d(v_y')/dv_x
+    c = (1j * w - r * dvy) * e + 1j * (dr * f + r * q)  # f'' without slope terms
+    gv = 1j * (dd + 2.0 * r) * e  # coefficient of the v_x slope in f''
+    sv = np.diff(vx, axis=0) / h[:, None]
+    sd = np.diff(de, axis=0) / h[:, None]
+    h = h[:, None]
+    quad = (0.5 * h * (f[:-1] + f[1:])
+            + h**2 / 10.0 * (sv * (e[:-1] - e[1:]) + q[:-1] - q[1:])
+            + h**3 / 120.0 * (c[:-1] + c[1:] + sv * (gv[:-1] + gv[1:])
+                              + 1j * b0 * sd * (e[:-1] + e[1:])))
     z = np.empty(f.shape, dtype=complex)
-    z[:, 0] = z0
-    np.cumsum(quad, axis=1, out=z[:, 1:])
-    z[:, 1:] += z0[:, None]
+    z[0] = z0
+    np.cumsum(quad, axis=0, out=z[1:])
+    z[1:] += z0
     return z
 
 
@@ -311,20 +341,25 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
     tf, (vx, de), keep = _refine(t, _substeps(p, t, vx, substeps), (vx, de))
     h = np.diff(tf)
     out = np.empty((nb, 5, t.size))
-    chunk = max(1, _CHUNK_POINTS // tf.size)
+    chunk = max(1, min(-(-nb // (os.cpu_count() or 1)), _CHUNK_POINTS // tf.size))
 
     def run(lo):
         hi = min(nb, lo + chunk)
-        pick = (lambda a: a[lo:hi] if a.shape[0] > 1 else np.broadcast_to(a, (hi - lo,) + a.shape[1:]))
-        pc, vc, dc, xc = pick(p), pick(vx), pick(de), pick(x0)
-        coef = _jobs(p, vx, h, lo, hi)
-        x = _recursion(coef, xc[:, [0, 1, 4]], dc, h)
-        z = _positions(pc, vc, dc, h, x, xc[:, 2] + 1j * xc[:, 3])
-        out[lo:hi, 0] = x[:, keep, 0]
-        out[lo:hi, 1] = x[:, keep, 1]
-        out[lo:hi, 2] = z.real[:, keep]
-        out[lo:hi, 3] = z.imag[:, keep]
-        out[lo:hi, 4] = x[:, keep, 2]
+        part = [a[lo:hi] if a.shape[0] > 1 else a for a in (p, vx, de, x0)]
+        pc, vc, dc, xc = part
+        table, key = _step_table(pc, vc, h)
+        xs = np.broadcast_to(xc.T, (5, hi - lo))
+        x = _recursion(table, key, xs[[0, 1, 4]], dc.T, h)
+        for b in range(0, hi - lo, _QUAD_POINTS // tf.size + 1):
+            sl = slice(b, b + _QUAD_POINTS // tf.size + 1)
+            z = _positions(pc[sl] if pc.shape[0] > 1 else pc, vc.T[:, sl] if vc.shape[0] > 1
+                           else vc.T, dc.T[:, sl] if dc.shape[0] > 1 else dc.T,
+                           h, x[:, :, sl], xs[2, sl] + 1j * xs[3, sl])
+            out[lo + b:lo + b + z.shape[1], 2] = z.real[keep].T
+            out[lo + b:lo + b + z.shape[1], 3] = z.imag[keep].T
+        out[lo:hi, 0] = x[0, keep].T
+        out[lo:hi, 1] = x[1, keep].T
+        out[lo:hi, 4] = x[2, keep].T
 
     starts = range(0, nb, chunk)
     if len(starts) == 1:
