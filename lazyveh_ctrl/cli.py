@@ -121,7 +121,123 @@ def _cmd_presets(args):
               f"C2={car.cornering_stiffness_rear:g} N/rad")
 
 
-_COMMANDS = {}
+# -- maneuver ------------------------------------------------------------------
+def _cmd_maneuver(args):
+    from . import maneuvers
+    from .laziness import compare_qss
+    from .simulation import simulate
+
+    car = _vehicle_from_args(args)
+    man = maneuvers.from_preset(args.name, car)
+    resp = simulate(car, man, engine=args.engine)
+    cmp = compare_qss(car, man, resp)
+    x0 = man.initial_state(car)
+    summary = {
+        "maneuver": man.name,
+        "description": man.description,
+        "vehicle": car.to_dict(),
+        "engine": args.engine,
+        "inputs": {
+            "time": man.time.tolist(),
+            "v_x": man.v_x.tolist(),
+            "delta": man.delta.tolist(),
+            "initial_state": dict(zip(("v_y", "r", "X", "Y", "psi"), x0.tolist(),
+                                      strict=True)),
+            "units": {"time": "s", "v_x": "m/s", "delta": "rad", "v_y": "m/s",
+                      "r": "rad/s", "X": "m", "Y": "m", "psi": "rad"},
+        },
+        "signals": cmp.summary(),
+    }
+    if args.plot:
+        _plot_maneuver(cmp, args.plot)
+    if args.format == "json":
+        _print_json(summary)
+        return
+    print(f"{man.name}: {man.description}")
+    print(f"  vehicle {car.name or args.vehicle}, engine {args.engine}")
+    print(f"  delta at breakpoints [deg]: "
+          + ", ".join(f"{math.degrees(d):.4f}" for d in man.delta))
+    print(f"  v_x at breakpoints [m/s]:   " + ", ".join(f"{v:g}" for v in man.v_x))
+    print(f"  initial state: v_y = {x0[0]:.5f} m/s, r = {x0[1]:.5f} rad/s")
+    print(f"{'signal':>7} {'max|err|':>12} {'rel':>8} {'t_max [s]':>10} {'lag_ls [s]':>11} "
+          f"{'lag_an [s]':>11}  unit")
+    for name, rec in summary["signals"].items():
+        def fmt(x, spec):
+            return "-" if x is None else format(x, spec)
+
+        print(f"{name:>7} {fmt(rec['max_abs_error'], '12.5g')} "
+              f"{fmt(rec['max_rel_error'], '8.3%')} {fmt(rec['t_of_max'], '10.3f')} "
+              f"{fmt(rec['lag_ls'], '11.4f')} {fmt(rec['lag_analytic'], '11.4f')}  "
+              f"{rec['unit']}")
+
+
+def _plot_maneuver(cmp, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plotting.transient import plot_qss_comparison
+
+    fig, axes = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
+    for ax, name in zip(axes, ("v_y", "r", "a_y"), strict=True):
+        plot_qss_comparison(cmp, name, ax=ax)
+    fig.tight_layout()
+    try:
+        fig.savefig(path, dpi=120)
+    except OSError as exc:
+        raise LazyVehError(f"--plot: cannot write {path!r}: {exc.strerror}") from None
+    plt.close(fig)
+
+
+# -- icr -------------------------------------------------------------------------
+def _cmd_icr(args):
+    from .maps import inverse_icr
+
+    car = _vehicle_from_args(args)
+    kw = {}
+    if args.vx_range is not None:
+        kw["v_x_range"] = tuple(args.vx_range)
+    if args.ay_max is not None:
+        kw["a_y_max"] = args.ay_max
+    sol = inverse_icr(car, args.x0, args.y0, **kw)
+    out = {"x_0": args.x0, "y_0": args.y0, "v_x": float(sol.v_x), "delta": float(sol.delta),
+           "delta_deg": math.degrees(float(sol.delta)), "a_y": float(sol.a_y),
+           "beta": float(sol.beta), "kappa": float(sol.kappa),
+           "units": {"x_0": "m", "y_0": "m", "v_x": "m/s", "delta": "rad",
+                     "delta_deg": "deg", "a_y": "m/s^2", "beta": "rad", "kappa": "1/m"}}
+    if args.format == "json":
+        _print_json(out)
+        return
+    print(f"ICR (x_0, y_0) = ({args.x0:g}, {args.y0:g}) m  <-  v_x = {out['v_x']:.6g} m/s, "
+          f"delta = {out['delta_deg']:.6g} deg ({out['delta']:.6g} rad)")
+    print(f"  a_y = {out['a_y']:.5g} m/s^2, beta = {out['beta']:.5g} rad, "
+          f"kappa = {out['kappa']:.5g} 1/m")
+
+
+def _register_transient(sub):
+    from .maneuvers import presets
+
+    p = sub.add_parser("maneuver", help="simulate a chapter maneuver and compare with QSS")
+    p.add_argument("--name", required=True, choices=presets())
+    _add_vehicle_flags(p)
+    p.add_argument("--engine", choices=("fast", "control", "scipy"), default="fast")
+    p.add_argument("--format", choices=("table", "json"), default="table")
+    p.add_argument("--plot", metavar="FILE.png", help="write QSS vs transient of v_y, r, a_y")
+    p.set_defaults(func=_cmd_maneuver)
+
+    p = sub.add_parser("icr", help="inverse ICR: the (v_x, delta) giving a body-frame ICR")
+    p.add_argument("--x0", type=float, required=True, help="longitudinal ICR coordinate [m]")
+    p.add_argument("--y0", type=float, required=True, help="lateral ICR coordinate [m]")
+    _add_vehicle_flags(p)
+    p.add_argument("--vx-range", type=float, nargs=2, metavar=("VMIN", "VMAX"),
+                   help="allowed speeds [m/s] (default 1 60)")
+    p.add_argument("--ay-max", type=float, help="lateral-acceleration limit [m/s^2]")
+    p.add_argument("--format", choices=("table", "json"), default="table")
+    p.set_defaults(func=_cmd_icr)
+
+
+_COMMANDS = {"transient": _register_transient}
 
 
 def _build_parser() -> argparse.ArgumentParser:

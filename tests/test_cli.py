@@ -74,3 +74,43 @@ def test_presets_and_module_entry(capsys):
     proc = subprocess.run([sys.executable, "-m", "lazyveh_ctrl", "steady-state", "--vx", "-1"],
                           capture_output=True, text=True)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
+
+
+def test_maneuver_json(capsys, tmp_path):
+    png = tmp_path / "m.png"
+    code, out, err = run(capsys, "maneuver", "--name", "chapter-speed-ramp", "--format", "json",
+                         "--plot", str(png))
+    assert code == 0, err
+    data = json.loads(out)
+    assert set(data["signals"]) == {"v_y", "r", "a_y", "beta", "kappa", "x_0", "y_0"}
+    rec = data["signals"]["a_y"]
+    assert {"max_abs_error", "t_of_max", "lag_ls", "lag_analytic"} <= set(rec)
+    assert np.degrees(data["inputs"]["delta"][0]) == pytest.approx(2.06, abs=0.005)
+    assert data["inputs"]["initial_state"]["v_y"] == pytest.approx(0.11, abs=0.005)
+    assert png.stat().st_size > 10_000
+
+
+def test_maneuver_engines_agree(capsys):
+    outs = []
+    for engine in ("fast", "scipy"):
+        code, out, _ = run(capsys, "maneuver", "--name", "chapter-steer-ramp", "--engine",
+                           engine, "--format", "json")
+        assert code == 0
+        outs.append(json.loads(out)["signals"]["r"]["max_abs_error"])
+    assert outs[0] == pytest.approx(outs[1], abs=1e-8)
+
+
+def test_icr_cli(capsys):
+    from lazyveh_ctrl import steady_state_gains
+
+    code, out, _ = run(capsys, "icr", "--x0", "0.5", "--y0", "60", "--ay-max", "6",
+                       "--format", "json")
+    assert code == 0
+    data = json.loads(out)
+    car = Vehicle.from_preset("chapter")
+    s = steady_state_gains(car, data["v_x"])
+    beta, kappa = data["delta"] * s[2], data["delta"] * s[4]
+    assert -np.sin(beta) / kappa == pytest.approx(0.5, rel=1e-9)
+    assert np.cos(beta) / kappa == pytest.approx(60.0, rel=1e-9)
+    code, _, err = run(capsys, "icr", "--x0", "-5", "--y0", "60")
+    assert code == 2 and "rear axle" in err and len(err.strip().splitlines()) == 1

@@ -16,6 +16,9 @@ _EXPORTS = {
     "plot_surface_map": "maps",
     "plot_icr_map": "maps",
     "plot_tangent_point": "maps",
+    "plot_maneuver_inputs": "transient",
+    "plot_qss_comparison": "transient",
+    "plot_laziness_map": "transient",
 }
 
 __all__ = sorted(_EXPORTS)

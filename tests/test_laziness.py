@@ -1,0 +1,100 @@
+import math
+
+import control as ct
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from lazyveh_ctrl import (
+    Maneuver,
+    Vehicle,
+    compare_qss,
+    lag_times,
+    lateral_plant,
+    maneuvers,
+    qss_response,
+    simulate,
+    steady_state_derivative,
+)
+from lazyveh_ctrl.laziness import laziness_map
+
+
+@pytest.mark.parametrize("name", ["chapter", "cadillac-srx", "bmw-5-series"])
+@pytest.mark.parametrize("v_x", [12.0, 20.0])
+def test_ramp_offset_equals_rho_g_prime(name, v_x):
+    car = Vehicle.from_preset(name)
+    rho = math.radians(1.0)
+    m = maneuvers.steer_ramp(car, v_x, 0.0, rho * 4.0, 4.0, settle=1.0)
+    cmp = compare_qss(car, m)
+    i = int(np.argmin(np.abs(cmp.transient.time - 4.0)))
+    offset = np.array([cmp[k].error[i] for k in ("v_y", "r", "beta", "a_y", "kappa")])
+    expected = rho * steady_state_derivative(car, v_x)
+    np.testing.assert_allclose(offset, expected, rtol=1e-6)
+    # The analytic lag of the QSS comparison is -G'(0)/G(0).
+    tau = lag_times(car, v_x)
+    assert cmp["r"].lag_analytic == pytest.approx(tau[1], rel=1e-9)
+    assert cmp["a_y"].lag_analytic == pytest.approx(tau[3], rel=1e-9)
+    # The least-squares lag sees the same delay (the start transient biases it a little).
+    assert cmp["r"].lag_ls == pytest.approx(tau[1], rel=0.05)
+
+
+def test_qss_response_is_dc_gain_times_delta(chapter_car):
+    m = maneuvers.chapter_speed_ramp(chapter_car)
+    q = qss_response(chapter_car, m)
+    for k in (0, 100, 250, 420, 799):
+        v, d = q.inputs[0, k], q.inputs[1, k]
+        dc = np.ravel(ct.dcgain(lateral_plant(chapter_car, v)))
+        np.testing.assert_allclose([q.outputs[n][k] for n in ("v_y", "r", "beta", "a_y",
+                                                              "kappa")], dc * d, rtol=1e-12)
+        x0 = -math.sin(d * dc[2]) / (d * dc[4])  # (1.78)
+        assert q.outputs["x_0"][k] == pytest.approx(x0, rel=1e-12)
+
+
+def test_chapter_maneuvers_summary(chapter_car):
+    cmp = compare_qss(chapter_car, maneuvers.chapter_speed_ramp(chapter_car))
+    summary = cmp.summary()
+    assert set(summary) == {"v_y", "r", "a_y", "beta", "kappa", "x_0", "y_0"}
+    for rec in summary.values():
+        assert rec["max_abs_error"] is not None and rec["max_abs_error"] >= 0
+    # Transient and QSS coincide before the ramp starts (steady initial state).
+    assert abs(cmp["a_y"].error[0]) < 1e-12
+    cmp2 = compare_qss(chapter_car, maneuvers.chapter_steer_ramp(chapter_car))
+    assert cmp2.summary()["x_0"]["lag_ls"] is None  # tangent point does not move
+
+
+@settings(max_examples=8)
+@given(rate=st.floats(0.1, 8.0))
+def test_qss_error_shrinks_with_rate(rate):
+    car = Vehicle.from_preset("chapter")
+    rho = math.radians(rate)
+    errors = []
+    for factor in (1.0, 0.5):
+        m = maneuvers.steer_ramp(car, 20.0, 0.0, math.radians(1.0), 1.0 / (rate * factor),
+                                 settle=0.5)
+        errors.append(compare_qss(car, m)["a_y"].max_abs_error)
+    assert errors[1] < errors[0]
+    del rho
+
+
+def test_laziness_map_claims(chapter_car):
+    steer = laziness_map(chapter_car, "steer")
+    assert steer.max_error.shape == (4, 4)
+    claims = steer.claims()
+    assert claims["smaller_rate_lazier"]
+    assert claims["smaller_magnitude_shorter"]
+    speed = laziness_map(chapter_car, "speed")
+    assert speed.claims()["smaller_rate_lazier"]
+    # Each entry of the batch map equals a single simulation.
+    m = maneuvers.steer_ramp(chapter_car, 20.0, math.radians(1.0),
+                             math.radians(1.0) + steer.magnitudes[1],
+                             steer.magnitudes[1] / steer.rates[2])
+    single = compare_qss(chapter_car, m, simulate(chapter_car, m, timepts=m.timepts(0.005)))
+    assert steer.max_error[1, 2] == pytest.approx(single["a_y"].max_abs_error, rel=1e-6)
+
+
+def test_straight_maneuver_has_no_icr_error(chapter_car):
+    m = Maneuver([0.0, 2.0], [15.0, 25.0], [0.0, 0.0])
+    cmp = compare_qss(chapter_car, m)
+    assert cmp["a_y"].max_abs_error == 0.0
+    assert math.isnan(cmp["y_0"].max_abs_error)

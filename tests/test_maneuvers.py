@@ -1,0 +1,103 @@
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from lazyveh_ctrl import Maneuver, Vehicle, maneuvers, steady_state_gains
+from lazyveh_ctrl.errors import LinearTireWarning, ManeuverError
+
+# Printed in the chapter, eqs. (1.71)-(1.75), to the printed digits.
+CHAPTER_DELTA_M1_DEG = 2.06
+CHAPTER_VY0_M1 = 0.11
+CHAPTER_R0_M1 = 0.13
+CHAPTER_DELTA1_M2_DEG = 2.70
+CHAPTER_T1_M2 = 2.7
+
+
+def test_maneuver_1_setup(chapter_car):
+    m = maneuvers.chapter_speed_ramp(chapter_car)
+    assert math.degrees(m.delta[0]) == pytest.approx(CHAPTER_DELTA_M1_DEG, abs=0.005)
+    x0 = m.initial_state(chapter_car)
+    assert x0[0] == pytest.approx(CHAPTER_VY0_M1, abs=0.005)
+    assert x0[1] == pytest.approx(CHAPTER_R0_M1, abs=0.005)
+    np.testing.assert_allclose(m.time, [0, 2, 4, 6, 8])
+    np.testing.assert_allclose(m.v_x, [10, 25, 25, 10, 10])
+    s_a = steady_state_gains(chapter_car, 25.0, output="a_y")
+    assert m.delta[0] * s_a == pytest.approx(maneuvers.A_Y_MAX, rel=1e-14)
+
+
+def test_maneuver_2_setup(chapter_car):
+    m = maneuvers.chapter_steer_ramp(chapter_car)
+    assert math.degrees(m.delta[-1]) == pytest.approx(CHAPTER_DELTA1_M2_DEG, abs=0.005)
+    assert m.time[1] == pytest.approx(CHAPTER_T1_M2, abs=0.05)
+    assert m.duration == pytest.approx(m.time[1] + 5.0)
+    np.testing.assert_array_equal(m.initial_state(chapter_car), np.zeros(5))
+    slope = (m.delta[1] - m.delta[0]) / m.time[1]
+    assert slope == pytest.approx(math.radians(1.0), rel=1e-14)
+
+
+def test_merge_and_scenarios(chapter_car):
+    m = maneuvers.chapter_merge(chapter_car)
+    assert m.inputs([0.0, 1.5, 3.0])[0].tolist() == [10.0, 20.0, 30.0]
+    assert math.degrees(m.inputs([1.5])[1][0]) == pytest.approx(1.5)
+    pairs = maneuvers.scenario_pairs(chapter_car)
+    assert set(pairs) == {"fig_1_16_speed", "fig_1_16_steer", "fig_1_19", "fig_1_20",
+                          "fig_1_21", "fig_1_22"}
+    a, b = pairs["fig_1_19"]
+    rate = [(x.v_x[1] - x.v_x[0]) / x.time[1] for x in (a, b)]
+    assert rate[0] == pytest.approx(rate[1]) == pytest.approx(maneuvers.A_X_MAX)
+    a, b = pairs["fig_1_22"]
+    assert b.time[1] == pytest.approx(0.5) and a.time[1] == pytest.approx(1.0)
+    assert maneuvers.from_preset("chapter-merge", chapter_car).name == "chapter-merge"
+    with pytest.raises(ManeuverError, match="unknown maneuver"):
+        maneuvers.from_preset("nope", chapter_car)
+
+
+def test_from_breakpoints_and_grid():
+    m = Maneuver.from_breakpoints(v_x=[(0, 10.0), (2, 20.0)],
+                                  delta=[(0, 0.0), (1.234, 0.02)], duration=4.0)
+    assert m.duration == 4.0
+    np.testing.assert_allclose(m.time, [0, 1.234, 2, 4])
+    grid = m.timepts(0.1)
+    assert set(m.time) <= set(grid)
+    assert np.all(np.diff(grid) > 0)
+    v, d = m.inputs([3.0])
+    assert (v[0], d[0]) == (20.0, 0.02)
+
+
+@pytest.mark.parametrize("kwargs, pattern", [
+    (dict(time=[0, 1, 1], v_x=[10, 10, 10], delta=[0, 0, 0]), "strictly increasing"),
+    (dict(time=[0, 2, 1], v_x=[10, 10, 10], delta=[0, 0, 0]), "strictly increasing"),
+    (dict(time=[0, 1], v_x=[10, 0], delta=[0, 0]), "v_x must be > 0 m/s"),
+    (dict(time=[0, 1], v_x=[10, -3], delta=[0, 0]), "v_x must be > 0 m/s"),
+    (dict(time=[0, 1], v_x=[10, np.nan], delta=[0, 0]), "finite"),
+    (dict(time=[0, np.inf], v_x=[10, 10], delta=[0, 0]), "finite"),
+    (dict(time=[0, 1], v_x=[10, 10], delta=[0, np.inf]), "finite"),
+    (dict(time=[0, 1, 2], v_x=[10, 10], delta=[0, 0, 0]), "same length"),
+    (dict(time=[0], v_x=[10], delta=[0]), "at least 2"),
+    (dict(time=[0, 1], v_x=[10, 10], delta=[0, 0], x0=[0, 0]), "x0 must be 5"),
+])
+def test_bad_maneuvers(kwargs, pattern):
+    with pytest.raises(ManeuverError, match=pattern):
+        Maneuver(**kwargs)
+
+
+def test_linear_tire_warning(chapter_car):
+    with pytest.warns(LinearTireWarning, match="linear-tire"):
+        maneuvers.steer_ramp(chapter_car, 25.0, 0.0, math.radians(4.0), 2.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        maneuvers.chapter_speed_ramp(chapter_car)
+        maneuvers.chapter_steer_ramp(chapter_car)
+
+
+def test_presets_for_other_cars():
+    for name in Vehicle.presets():
+        car = Vehicle.from_preset(name)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if name == "oversteer-demo":  # v_c = 27.4 m/s: 25 m/s is fine
+                pass
+            m = maneuvers.chapter_speed_ramp(car)
+        assert m.delta[0] * steady_state_gains(car, 25.0, output="a_y") == pytest.approx(4.91)

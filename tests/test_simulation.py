@@ -1,0 +1,117 @@
+"""The fast engine against python-control and scipy, on every preset maneuver."""
+
+import math
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+
+from lazyveh_ctrl import Maneuver, Vehicle, maneuvers, path_model, simulate, steady_state_gains
+from lazyveh_ctrl.errors import ManeuverError
+
+POS_TOL = 1e-6   # m (issue 3, part 3)
+VEL_TOL = 1e-8   # m/s and rad/s
+
+
+def _all_presets(car):
+    out = [maneuvers.chapter_speed_ramp(car), maneuvers.chapter_steer_ramp(car),
+           maneuvers.chapter_merge(car)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for pair in maneuvers.scenario_pairs(car).values():
+            out.extend(pair)
+    return out
+
+
+@pytest.fixture(scope="module")
+def presets_chapter():
+    car = Vehicle.from_preset("chapter")
+    return car, _all_presets(car)
+
+
+@pytest.mark.parametrize("reference", ["control", "scipy"])
+def test_fast_agrees_with_references(presets_chapter, reference):
+    car, mans = presets_chapter
+    for m in mans:
+        fast = simulate(car, m, engine="fast")
+        ref = simulate(car, m, engine=reference)
+        np.testing.assert_array_equal(fast.time, ref.time)
+        dx = np.abs(fast.states - ref.states).max(axis=1)
+        assert dx[0] <= VEL_TOL and dx[1] <= VEL_TOL, (m.name, m.description, dx)
+        assert dx[2] <= POS_TOL and dx[3] <= POS_TOL, (m.name, m.description, dx)
+
+
+def test_references_agree_other_vehicles():
+    for name in ("cadillac-srx", "bmw-5-series", "oversteer-demo"):
+        car = Vehicle.from_preset(name)
+        m = maneuvers.chapter_steer_ramp(car, v_x=20.0)
+        a = simulate(car, m, engine="fast").states
+        b = simulate(car, m, engine="scipy").states
+        np.testing.assert_allclose(a[:2], b[:2], atol=VEL_TOL, rtol=0)
+        np.testing.assert_allclose(a[2:4], b[2:4], atol=POS_TOL, rtol=0)
+
+
+def test_straight_driving_exact(chapter_car):
+    m = Maneuver([0.0, 4.0, 10.0], [12.0, 20.0, 20.0], [0.0, 0.0, 0.0])
+    r = simulate(chapter_car, m)
+    t = r.time
+    x_exact = np.where(t <= 4, 12 * t + t**2, 12 * 4 + 16 + 20 * (t - 4))
+    np.testing.assert_allclose(r.outputs["X"], x_exact, rtol=0, atol=1e-9)
+    assert np.max(np.abs(r.outputs["Y"])) == 0.0
+    assert np.all(np.isinf(r.outputs["y_0"]))
+
+
+def test_steady_circle_exact(chapter_car):
+    v, d = 18.0, math.radians(1.5)
+    m = Maneuver([0.0, 20.0], [v, v], [d, d])
+    r = simulate(chapter_car, m)
+    s = steady_state_gains(chapter_car, v)
+    np.testing.assert_allclose(r.outputs["v_y"], s[0] * d, rtol=1e-12)
+    np.testing.assert_allclose(r.outputs["r"], s[1] * d, rtol=1e-12)
+    # The mass centre runs on a circle of radius v / r about the global ICR.
+    speed = math.hypot(v, s[0] * d)
+    radius = speed / (s[1] * d)
+    x0, y0 = r.outputs["X_0"], r.outputs["Y_0"]
+    np.testing.assert_allclose(np.hypot(r.outputs["X"] - x0[0], r.outputs["Y"] - y0[0]),
+                               radius, rtol=1e-9)
+    np.testing.assert_allclose(r.outputs["psi"], s[1] * d * r.time, rtol=1e-12, atol=1e-15)
+
+
+def test_batch_matches_single(chapter_car, random_cars):
+    cars = random_cars(5)
+    m = maneuvers.chapter_speed_ramp(chapter_car)
+    batch = simulate(cars, m)
+    assert batch.outputs.shape == (12, 5, batch.time.size)
+    assert batch.ntraces == 5
+    for i, car in enumerate(cars):
+        one = simulate(car, m)
+        np.testing.assert_allclose(batch.states[:, i], one.states, rtol=0, atol=1e-12)
+    mans = [maneuvers.chapter_steer_ramp(chapter_car), maneuvers.chapter_merge(chapter_car)]
+    both = simulate(chapter_car, mans)
+    assert both.outputs["a_y"].shape == (2, both.time.size)
+
+
+def test_named_signals_and_control_reference(chapter_car):
+    m = maneuvers.chapter_steer_ramp(chapter_car)
+    r = simulate(chapter_car, m)
+    assert r.output_labels[:5] == ["v_y", "r", "X", "Y", "psi"]
+    assert r.input_labels == ["v_x", "delta"]
+    ref = ct.input_output_response(path_model(chapter_car), r.time, r.inputs,
+                                   m.initial_state(chapter_car), solve_ivp_method="DOP853",
+                                   solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-12})
+    np.testing.assert_allclose(r.outputs["a_y"], ref.outputs["a_y"], atol=1e-7)
+
+
+def test_bad_calls(chapter_car):
+    m = maneuvers.chapter_steer_ramp(chapter_car)
+    with pytest.raises(ValueError, match="engine"):
+        simulate(chapter_car, m, engine="euler")
+    with pytest.raises(ValueError, match="equal length"):
+        simulate([chapter_car] * 2, [m] * 3)
+    with pytest.raises(TypeError):
+        simulate("chapter", m)
+    with pytest.raises(ManeuverError, match="strictly increasing"):
+        simulate(chapter_car, m, timepts=[0.0, 1.0, 1.0])
+    with pytest.raises(ManeuverError, match="finite"):
+        simulate(chapter_car, m, timepts=[0.0, np.nan])
