@@ -1,0 +1,271 @@
+"""Sphinx configuration of the lazyveh-ctrl docs.
+
+Build (offline, warnings are errors)::
+
+    python -m sphinx -W --keep-going -b html docs docs/_build/html
+
+Two things are generated here before Sphinx reads the sources, both into
+git-ignored folders:
+
+* ``api/modules/`` -- one page per public module of the package, listing
+  every name of its ``__all__`` (so a new module or a new public name shows
+  up in the API reference without editing the docs). Each object is
+  documented once (by autosummary, in ``api/generated/``), under its
+  shortest public name: ``lazyveh_ctrl.Vehicle``, not
+  ``lazyveh_ctrl.vehicle.Vehicle``; the module page links to it.
+* ``_gallery_src/`` -- a copy of ``../examples`` with the gallery header
+  ``gallery_header.rst``, which sphinx-gallery runs and renders into
+  ``auto_examples/``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import inspect
+import os
+import pkgutil
+import shutil
+import sys
+from pathlib import Path
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(ROOT))
+
+import lazyveh_ctrl  # noqa: E402
+
+# -- project -----------------------------------------------------------------
+project = "lazyveh-ctrl"
+author = "lazyveh-ctrl developers"
+copyright = "lazyveh-ctrl developers"  # noqa: A001
+release = lazyveh_ctrl.__version__
+version = release
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.mathjax",
+    "sphinx.ext.doctest",
+    "numpydoc",
+    "sphinx_gallery.gen_gallery",
+]
+
+templates_path = ["_templates"]
+exclude_patterns = [
+    "_build",
+    "_gallery_src",
+    "_generated",  # fragments pulled in with ``.. include::``
+    "gallery_header.rst",
+    "**.ipynb_checkpoints",
+    "auto_examples/*.ipynb",
+    "auto_examples/*.py",
+    "auto_examples/*.zip",
+    "auto_examples/*.json",
+    "auto_examples/*.md5",
+]
+root_doc = "index"
+default_role = "py:obj"
+nitpicky = False
+
+# -- autodoc / autosummary / numpydoc -----------------------------------------
+autosummary_generate = True
+autosummary_imported_members = False
+autodoc_typehints = "none"  # numpydoc already states the types
+autodoc_member_order = "bysource"
+autodoc_default_options = {"exclude-members": "__init__"}
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+numpydoc_xref_param_type = False
+numpydoc_attributes_as_param_list = True
+numpydoc_validation_checks: set[str] = set()
+
+# -- doctest -------------------------------------------------------------------
+# Only the explicit ``.. doctest::`` blocks of the pages run under
+# ``-b doctest``; the docstring examples run in tests/test_docs.py with the
+# module's own namespace, as pytest would.
+doctest_test_doctest_blocks = ""
+doctest_global_setup = """
+import numpy as np
+import control as ct
+import lazyveh_ctrl
+"""
+
+# -- HTML ------------------------------------------------------------------------
+html_theme = "pydata_sphinx_theme"
+html_title = f"lazyveh-ctrl {release}"
+html_static_path: list[str] = []
+html_show_sourcelink = False
+html_theme_options = {
+    "navigation_with_keys": False,
+    "show_toc_level": 2,
+    "secondary_sidebar_items": ["page-toc"],
+    "footer_start": ["copyright"],
+    "footer_end": ["sphinx-version"],
+}
+html_sidebars = {"**": ["sidebar-nav-bs"]}
+
+# -- sphinx-gallery ------------------------------------------------------------
+
+
+def _stage_gallery() -> Path:
+    """Copy ../examples with the gallery header (examples/ has none of its own)."""
+    src, dst = ROOT / "examples", HERE / "_gallery_src"
+    if dst.exists():
+        shutil.rmtree(dst)
+    shutil.copytree(src, dst, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    has_header = any((dst / f"{stem}.{ext}").exists()
+                     for stem in ("GALLERY_HEADER", "README") for ext in ("rst", "txt"))
+    if not has_header:
+        shutil.copy2(HERE / "gallery_header.rst", dst / "GALLERY_HEADER.rst")
+    return dst
+
+
+sphinx_gallery_conf = {
+    "examples_dirs": str(_stage_gallery()),
+    "gallery_dirs": "auto_examples",
+    "filename_pattern": r"\.py$",  # run every example, not only plot_*.py
+    "ignore_pattern": r"__init__\.py",
+    "within_subsection_order": "FileNameSortKey",
+    "download_all_examples": False,
+    "remove_config_comments": True,
+    "image_scrapers": ("matplotlib",),
+    "matplotlib_animations": False,
+    "show_memory": False,
+    "show_signature": False,
+    "capture_repr": ("_repr_html_", "__repr__"),
+    "reset_modules": ("matplotlib",),
+    "abort_on_example_error": False,
+    "only_warn_on_example_error": False,
+}
+
+# -- API pages, generated from __all__ ---------------------------------------------
+
+API_DIR = HERE / "api" / "modules"  # module pages, written below
+STUB_DIR = HERE / "api" / "generated"  # object pages, written by autosummary
+
+
+def _public_modules() -> list[str]:
+    """Every module of the package except private ones and ``__main__``."""
+    names = ["lazyveh_ctrl"]
+    for info in pkgutil.walk_packages(lazyveh_ctrl.__path__, "lazyveh_ctrl."):
+        leaf = info.name.rsplit(".", 1)[-1]
+        if leaf.startswith("_") or ".presets" in info.name:
+            continue
+        names.append(info.name)
+    return names
+
+
+def _exists(module: str) -> bool:
+    try:
+        return importlib.util.find_spec(module) is not None
+    except ModuleNotFoundError:
+        return False
+
+
+def _public_names(mod) -> list[tuple[str, object]]:
+    """``(name, object)`` for each name of ``__all__`` that can be loaded.
+
+    A lazy export whose module is not written yet (a planned module listed
+    in the package's export table) is left out; any other import error
+    propagates and fails the build.
+    """
+    out = []
+    for name in getattr(mod, "__all__", []):
+        try:
+            obj = getattr(mod, name)
+        except ModuleNotFoundError as exc:
+            if exc.name and exc.name.startswith("lazyveh_ctrl") and not _exists(exc.name):
+                continue
+            raise
+        except AttributeError:
+            target = getattr(mod, "_EXPORTS", {}).get(name)
+            planned = target is not None and not _exists(f"{mod.__name__}.{target}")
+            planned = planned or (name in getattr(mod, "_SUBMODULES", ())
+                                  and not _exists(f"{mod.__name__}.{name}"))
+            if planned:
+                continue
+            raise
+        out.append((name, obj))
+    return out
+
+
+def _title(text: str, char: str = "=") -> str:
+    return f"{text}\n{char * len(text)}\n"
+
+
+def _write_api_pages() -> list[str]:
+    """Write one page per public module; return their docnames in order."""
+    for folder in (API_DIR, STUB_DIR):
+        if folder.exists():
+            shutil.rmtree(folder)
+    API_DIR.mkdir(parents=True)
+    modules = _public_modules()
+    # Namespaces that re-export come first so that their names are canonical.
+    order = (["lazyveh_ctrl", "lazyveh_ctrl.plotting"]
+             + [m for m in modules if m not in ("lazyveh_ctrl", "lazyveh_ctrl.plotting")])
+    canonical: dict[int, str] = {}
+    pages: dict[str, str] = {}
+    for modname in order:
+        mod = importlib.import_module(modname)
+        own, elsewhere, submodules = [], [], []
+        for name, obj in _public_names(mod):
+            if inspect.ismodule(obj):
+                submodules.append(obj.__name__)
+                continue
+            shareable = inspect.isclass(obj) or inspect.isfunction(obj)
+            if shareable and id(obj) in canonical:
+                elsewhere.append(canonical[id(obj)])
+                continue
+            if shareable:
+                canonical[id(obj)] = f"{modname}.{name}"
+            own.append(name)
+        children = sorted(m for m in modules if m.rsplit(".", 1)[0] == modname
+                          and m != modname)
+        submodules = sorted(set(submodules) | set(children))
+        lines = [_title(modname), f".. automodule:: {modname}", "   :no-members:", "",
+                 f".. currentmodule:: {modname}", ""]
+        if own:
+            lines += [".. autosummary::", "   :toctree: ../generated", "   :nosignatures:", ""]
+            lines += [f"   {n}" for n in own] + [""]
+        if elsewhere:
+            lines += ["Also public here, documented under their top-level name:", "",
+                      ".. autosummary::", "   :nosignatures:", ""]
+            lines += [f"   ~{n}" for n in elsewhere] + [""]
+        if submodules:
+            lines += ["Submodules: " + ", ".join(f":mod:`{m}`" for m in submodules), ""]
+        (API_DIR / f"{modname}.rst").write_text("\n".join(lines), encoding="utf-8")
+        pages[modname] = f"modules/{modname}"
+    _avoid_case_collisions(canonical.values())
+    return [pages[m] for m in modules]
+
+
+autosummary_filename_map: dict[str, str] = {}
+
+
+def _avoid_case_collisions(names) -> None:
+    """Give distinct file names to pages that differ only in case.
+
+    ``lazyveh_ctrl.handling`` (a function) and ``lazyveh_ctrl.Handling`` (its
+    result class) would overwrite each other on a case-insensitive disk.
+    """
+    seen: dict[str, str] = {}
+    for name in sorted(names):
+        key = name.lower()
+        if key in seen:
+            autosummary_filename_map[name] = f"{name}-{len(autosummary_filename_map) + 1}"
+        else:
+            seen[key] = name
+
+
+def _write_api_index(docnames: list[str]) -> None:
+    toc = [".. toctree::", "   :maxdepth: 1", ""] + [f"   {d}" for d in docnames]
+    (HERE / "api" / "toc.rst.inc").write_text("\n".join(toc) + "\n", encoding="utf-8")
+
+
+_write_api_index(_write_api_pages())
