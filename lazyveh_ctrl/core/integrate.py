@@ -1,4 +1,4 @@
-"""Fast simulation kernel of the path-augmented bicycle model, eq. (1.55).
+r"""Fast simulation kernel of the path-augmented bicycle model, eq. (1.55).
 
 Pure numpy/scipy. The five states are ``(v_y, r, X, Y, psi)``; the inputs
 ``v_x(t)`` [m/s] and ``delta(t)`` [rad] are piecewise linear between the
@@ -12,8 +12,8 @@ and does not depend on ``X, Y``. On each step we append ``delta`` and its
 
 .. math::
 
-    \\dot w = L(v_x(t))\\, w,\\qquad
-    w = (v_y, r, \\psi, \\delta, \\dot\\delta),
+    \dot w = L(v_x(t))\, w,\qquad
+    w = (v_y, r, \psi, \delta, \dot\delta),
 
 and propagate it with the sixth-order Magnus integrator of Blanes, Casas and
 Ros (three Gauss-Legendre nodes) and a matrix exponential. ``L`` depends on
@@ -23,8 +23,8 @@ exponentials are computed once per distinct ``(v_x start, v_x end, step)``
 and vehicle, vectorised. The recursion over steps is a unit lower-triangular
 banded linear system, solved by LAPACK ``dtbtrs`` for many vehicles at once.
 The positions ``X, Y`` (eqs. 1.52-1.53) are integrated with the two-point
-Hermite (Obreshkov) quadrature of order 6, whose end-point derivatives follow
-exactly from the ODE.
+Hermite (corrected trapezoidal) quadrature of order 4, whose end-point
+derivatives follow exactly from the ODE.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from lazyveh_ctrl.errors import ManeuverError, OperatingPointError, VehicleParam
 __all__ = ["outputs_from_states", "simulate_path"]
 
 #: Largest internal step [s] used when ``substeps`` is None.
-MAX_STEP = 0.02
+MAX_STEP = 0.01
 #: Largest ``h (|A_11| + |A_22|)`` used when ``substeps`` is None (stiffness bound).
 MAX_STIFF_STEP = 0.25
 #: Grid points per batch chunk of the recursion (24 bytes each) and of the quadrature.
@@ -126,7 +126,7 @@ def _substeps(p, t, vx, substeps):
 def _refine(t, m, samples):
     """Fine grid with ``m[k]`` equal steps in interval ``k``; linear resampling."""
     if np.all(m == 1):
-        return t, samples, np.arange(t.size)
+        return t, samples, slice(None)
     k = np.repeat(np.arange(t.size - 1), m)
     frac = (np.arange(k.size) - np.repeat(np.cumsum(m) - m, m)) / m[k]
     tf = np.append(t[k] + frac * np.diff(t)[k], t[-1])
@@ -187,7 +187,7 @@ def _step_table(p, vx, h):
                           np.repeat(vx[0, first + 1], p.shape[0]),
                           np.repeat(h[first], p.shape[0]))[:, :3, :]
         table = maps.reshape(nk, p.shape[0], 3, 5).transpose(0, 2, 3, 1)
-        return np.broadcast_to(table, table.shape[:3] + (n,)), key.ravel()
+        return np.ascontiguousarray(np.broadcast_to(table, table.shape[:3] + (n,))), key.ravel()
     table = np.empty((h.size, 3, 5, n))
     for j in range(n):  # one v_x row per vehicle: each has its own distinct steps
         keys = np.column_stack([vx[j, :-1], vx[j, 1:], hq])
@@ -219,7 +219,8 @@ def _recursion(table, key, x0, de, h):
         ab_t[:, :-1, 2, 3] = -1.0
         rhs = np.empty((n, h.size + 1, 3))
         rhs[:, 0] = x0.T
-        rhs[:, 1:] = (coef[:, :, 3] * de[:-1, None] + coef[:, :, 4] * slope[:, None]).transpose(2, 0, 1)
+        forcing = coef[:, :, 3] * de[:-1, None] + coef[:, :, 4] * slope[:, None]
+        rhs[:, 1:] = forcing.transpose(2, 0, 1)
         sol, info = lapack.dtbtrs(ab_t.reshape(-1, 6).T, rhs.reshape(-1, 1),
                                   uplo="L", diag="U", overwrite_b=1)
         if info != 0:  # pragma: no cover - a unit diagonal cannot be singular
@@ -240,42 +241,35 @@ def _recursion(table, key, x0, de, h):
     return x
 
 
-def _positions(p, vx, de, h, x, z0):
-    """``X + iY`` by the order-6 two-point Hermite quadrature of eqs. (1.52)-(1.53).
+def _positions(p, vx, de, h, x, xy0):
+    r"""``X, Y`` by the order-4 two-point Hermite quadrature of eqs. (1.52)-(1.53).
 
     Arrays are time-major: ``vx, de`` (n_f, n) or (n_f, 1), ``x`` (3, n_f, n).
-    With :math:`f = (v_x + i v_y) e^{i\psi}` the step integral is
-    :math:`\frac{h}{2}(f_0 + f_1) + \frac{h^2}{10}(f'_0 - f'_1)
-    + \frac{h^3}{120}(f''_0 + f''_1)`, one-sided derivatives inside the step.
+    The step integral of :math:`f = \dot X` (and of :math:`\dot Y`) is
+    :math:`\frac{h}{2}(f_0 + f_1) + \frac{h^2}{12}(f'_0 - f'_1)`, with the
+    one-sided derivatives inside the step taken exactly from the ODE.
     """
     m, a1, a2, iz, c1, c2 = p.T
-    cb, cr, db, dr_, b0, b1 = -(c1 + c2) / m, (a2 * c2 - a1 * c1) / m, \
-        (a2 * c2 - a1 * c1) / iz, -(a1**2 * c1 + a2**2 * c2) / iz, c1 / m, a1 * c1 / iz
-    inv_v = 1.0 / vx
     vy, r, psi = x
-    # eq. (1.14) with A = P / v_x + v_x Q; dA/dv_x = -P / v_x^2 + Q
-    dvy = (cb * vy + cr * r) * inv_v - vx * r + b0 * de
-    dr = (db * vy + dr_ * r) * inv_v + b1 * de
-    e = np.exp(1j * psi)
-    f = (vx + 1j * vy) * e
-    q = 1j * (dvy * e + r * f)  # f' without the v_x' term
-    a00, a01 = cb * inv_v, cr * inv_v - vx
-    w = a00 * dvy + a01 * dr  # d(v_y')/dt without the v_x', delta' terms
-    dd = -(cb * vy + cr * r) * inv_v**2 - r  # d(v_y')/dv_x
-    c = (1j * w - r * dvy) * e + 1j * (dr * f + r * q)  # f'' without slope terms
-    gv = 1j * (dd + 2.0 * r) * e  # coefficient of the v_x slope in f''
+    # dv_y/dt of eq. (1.14)
+    dvy = (-(c1 + c2) / m * vy + (a2 * c2 - a1 * c1) / m * r) / vx - vx * r + c1 / m * de
+    cos, sin = np.cos(psi), np.sin(psi)
+    fx = vx * cos - vy * sin
+    fy = vx * sin + vy * cos
+    # derivatives of fx, fy without the v_x' terms (those jump at breakpoints)
+    qx = -r * fy - dvy * sin
+    qy = r * fx + dvy * cos
     sv = np.diff(vx, axis=0) / h[:, None]
-    sd = np.diff(de, axis=0) / h[:, None]
     h = h[:, None]
-    quad = (0.5 * h * (f[:-1] + f[1:])
-            + h**2 / 10.0 * (sv * (e[:-1] - e[1:]) + q[:-1] - q[1:])
-            + h**3 / 120.0 * (c[:-1] + c[1:] + sv * (gv[:-1] + gv[1:])
-                              + 1j * b0 * sd * (e[:-1] + e[1:])))
-    z = np.empty(f.shape, dtype=complex)
-    z[0] = z0
-    np.cumsum(quad, axis=0, out=z[1:])
-    z[1:] += z0
-    return z
+    out = []
+    for f, q, g, g0 in ((fx, qx, cos, xy0[0]), (fy, qy, sin, xy0[1])):
+        quad = 0.5 * h * (f[:-1] + f[1:]) + h**2 / 12.0 * (sv * (g[:-1] - g[1:]) + q[:-1] - q[1:])
+        z = np.empty(f.shape)
+        z[0] = g0
+        np.cumsum(quad, axis=0, out=z[1:])
+        z[1:] += g0
+        out.append(z)
+    return out
 
 
 def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarray:
@@ -334,7 +328,7 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
     >>> t = np.linspace(0.0, 2.0, 3)
     >>> x = simulate_path([1000, 1, 1.5, 1650, 6e4, 6e4], t, np.full(3, 20.0),
     ...                   np.zeros(3), np.zeros(5))
-    >>> x.shape, x[0, 2].tolist()
+    >>> x.shape, np.round(x[0, 2], 9).tolist()
     ((1, 5, 3), [0.0, 20.0, 40.0])
     """
     p, t, vx, de, x0, nb = _validate(params, timepts, v_x, delta, x0)
@@ -350,16 +344,17 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
         table, key = _step_table(pc, vc, h)
         xs = np.broadcast_to(xc.T, (5, hi - lo))
         x = _recursion(table, key, xs[[0, 1, 4]], dc.T, h)
-        for b in range(0, hi - lo, _QUAD_POINTS // tf.size + 1):
-            sl = slice(b, b + _QUAD_POINTS // tf.size + 1)
-            z = _positions(pc[sl] if pc.shape[0] > 1 else pc, vc.T[:, sl] if vc.shape[0] > 1
-                           else vc.T, dc.T[:, sl] if dc.shape[0] > 1 else dc.T,
-                           h, x[:, :, sl], xs[2, sl] + 1j * xs[3, sl])
-            out[lo + b:lo + b + z.shape[1], 2] = z.real[keep].T
-            out[lo + b:lo + b + z.shape[1], 3] = z.imag[keep].T
-        out[lo:hi, 0] = x[0, keep].T
-        out[lo:hi, 1] = x[1, keep].T
-        out[lo:hi, 4] = x[2, keep].T
+        step = _QUAD_POINTS // tf.size + 1
+        for b in range(0, hi - lo, step):
+            sl = slice(b, b + step)
+            big_x, big_y = _positions(
+                pc[sl] if pc.shape[0] > 1 else pc, vc.T[:, sl] if vc.shape[0] > 1 else vc.T,
+                dc.T[:, sl] if dc.shape[0] > 1 else dc.T, h, x[:, :, sl], xs[2:4, sl])
+            # transpose block by block: whole-array transposed copies thrash the cache
+            o = out[lo + b:lo + b + big_x.shape[1]]
+            for i, q in ((0, x[0, :, sl]), (1, x[1, :, sl]), (2, big_x), (3, big_y),
+                         (4, x[2, :, sl])):
+                o[:, i] = q[keep].T
 
     starts = range(0, nb, chunk)
     if len(starts) == 1:

@@ -1,0 +1,190 @@
+"""Tests of the fast engine ``lazyveh_ctrl.core.integrate``.
+
+The independent reference is scipy's DOP853 with rtol = atol = 1e-12 on the
+same piecewise-linear inputs, integrated piece by piece between the input
+breakpoints and with ``max_step = 0.05`` s: without ``max_step`` DOP853 itself
+drifts by ~1.6e-7 m/s in v_y on the speed-ramp maneuver (measured against
+rtol = 1e-13), which is larger than the tolerance checked here.
+"""
+
+import warnings
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from lazyveh_ctrl.core.integrate import outputs_from_states, simulate_path
+from lazyveh_ctrl.core.model import state_matrices
+from lazyveh_ctrl.errors import (
+    ManeuverError,
+    OperatingPointError,
+    VehicleParameterError,
+)
+
+#: Chapter vehicle, Sect. 1.1.1 (m, a1, a2, I_z, C_alpha1, C_alpha2).
+CHAPTER = np.array([1000.0, 1.0, 1.5, 1650.0, 60000.0, 60000.0])
+RANDOM = CHAPTER * np.random.default_rng(20240531).uniform(0.8, 1.2, (2, 6))
+VEHICLES = [CHAPTER, *RANDOM]
+
+
+def reference(params, t, v_x, delta, x0):
+    """DOP853 at 1e-12 between the breakpoints of the piecewise-linear inputs."""
+
+    def rhs(tt, x):
+        v, d = np.interp(tt, t, v_x), np.interp(tt, t, delta)
+        a, b = state_matrices(params, v)
+        vy, r, _, _, psi = x
+        return [a[0, 0] * vy + a[0, 1] * r + b[0] * d, a[1, 0] * vy + a[1, 1] * r + b[1] * d,
+                v * np.cos(psi) - vy * np.sin(psi), v * np.sin(psi) + vy * np.cos(psi), r]
+
+    kinks = np.flatnonzero((np.abs(np.diff(v_x, 2)) > 1e-9) | (np.abs(np.diff(delta, 2)) > 1e-12))
+    edges = np.unique(np.r_[0, kinks + 1, t.size - 1])
+    out = np.empty((5, t.size))
+    out[:, 0] = x = np.asarray(x0, dtype=float)
+    for i, j in zip(edges[:-1], edges[1:], strict=True):
+        sol = solve_ivp(rhs, (t[i], t[j]), x, method="DOP853", rtol=1e-12, atol=1e-12,
+                        t_eval=t[i:j + 1], max_step=0.05)
+        out[:, i:j + 1] = sol.y
+        x = sol.y[:, -1]
+    return out
+
+
+def steer_ramp(dt):
+    """Maneuver 2: 20 m/s, steer 0 -> 2.7 deg at 1 deg/s from t = 1 s, 35 s."""
+    t = np.round(np.arange(0.0, 35.0 + dt / 2, dt), 10)
+    return t, np.full(t.size, 20.0), np.deg2rad(np.clip(t - 1.0, 0.0, 2.7))
+
+
+def speed_ramp(dt):
+    """v_x 10 -> 25 -> 10 m/s at 7.5 m/s^2 with 2 deg steer, 35 s."""
+    t = np.round(np.arange(0.0, 35.0 + dt / 2, dt), 10)
+    v_x = np.interp(t, [0, 5, 7, 20, 22, 35], [10, 10, 25, 25, 10, 10])
+    return t, v_x, np.full(t.size, np.deg2rad(2.0))
+
+
+@pytest.mark.parametrize("params", VEHICLES, ids=["chapter", "random0", "random1"])
+@pytest.mark.parametrize("maneuver", [steer_ramp, speed_ramp])
+@pytest.mark.parametrize("dt", [0.01, 0.1])
+def test_matches_dop853(params, maneuver, dt):
+    t, v_x, delta = maneuver(dt)
+    x0 = np.array([0.0, 0.0, 1.0, -2.0, 0.3])
+    got = simulate_path(params, t, v_x, delta, x0)[0]
+    ref = reference(params, t, v_x, delta, x0)
+    err = np.abs(got - ref).max(axis=1)
+    assert err[[0, 1]].max() <= 1e-8
+    assert err[[2, 3]].max() <= 1e-7
+    assert err[4] <= 1e-8
+
+
+@pytest.mark.parametrize("maneuver", [steer_ramp, speed_ramp])
+def test_straight_driving(maneuver):
+    t, v_x, _ = maneuver(0.05)
+    x = simulate_path(CHAPTER, t, v_x, np.zeros(t.size), np.zeros(5))[0]
+    # exact integral of the piecewise-linear speed
+    distance = np.r_[0.0, np.cumsum(0.5 * np.diff(t) * (v_x[1:] + v_x[:-1]))]
+    np.testing.assert_allclose(x[2], distance, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(x[[0, 1, 3, 4]], 0.0)
+
+
+@pytest.mark.parametrize("params", VEHICLES, ids=["chapter", "random0", "random1"])
+def test_steady_state_circle(params):
+    v_x, delta = 20.0, np.deg2rad(2.0)
+    a, b = state_matrices(params, v_x)
+    vy, r = -np.linalg.solve(a, b * delta)
+    t = np.linspace(0.0, 20.0, 2001)
+    x = simulate_path(params, t, np.full(t.size, v_x), np.full(t.size, delta),
+                      [vy, r, 0.0, 0.0, 0.0])[0]
+    np.testing.assert_allclose(x[0], vy, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(x[1], r, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(x[4], r * t, rtol=1e-10, atol=1e-12)
+    # exact centre: the point 1/r to the left of the velocity (v_x, v_y)
+    centre = np.array([-vy, v_x]) / r
+    radius = np.hypot(x[2] - centre[0], x[3] - centre[1])
+    np.testing.assert_allclose(radius, np.hypot(v_x, vy) / abs(r), rtol=0, atol=1e-8)
+    # the chapter's R = 1/kappa = v_x/r is the same circle up to O(beta^2)
+    out = outputs_from_states(params, v_x, delta, x)
+    beta = vy / v_x
+    np.testing.assert_allclose(radius, 1.0 / out["kappa"], rtol=beta**2)
+    np.testing.assert_allclose(out["X_0"], centre[0], atol=abs(v_x / r) * beta**2)
+    np.testing.assert_allclose(out["Y_0"], centre[1], atol=abs(v_x / r) * beta**2)
+
+
+def test_mirror_symmetry():
+    t, v_x, delta = speed_ramp(0.1)
+    left = simulate_path(CHAPTER, t, v_x, delta, np.zeros(5))[0]
+    right = simulate_path(CHAPTER, t, v_x, -delta, np.zeros(5))[0]
+    np.testing.assert_allclose(right[[0, 1, 3, 4]], -left[[0, 1, 3, 4]], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(right[2], left[2], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("n_batch", [3, 40])  # 40 takes the time-loop recursion
+def test_batch_equals_per_trace(n_batch):
+    rng = np.random.default_rng(7)
+    params = CHAPTER * rng.uniform(0.8, 1.2, (n_batch, 6))
+    t, v_x, delta = speed_ramp(0.1)
+    x0 = rng.normal(0.0, 0.1, (n_batch, 5))
+    # the default substeps follow the stiffest vehicle: fix them to compare exactly
+    batch = simulate_path(params, t, v_x, delta, x0, substeps=10)
+    assert batch.shape == (n_batch, 5, t.size)
+    for i in (0, n_batch - 1):
+        single = simulate_path(params[i], t, v_x, delta, x0[i], substeps=10)[0]
+        np.testing.assert_allclose(batch[i], single, rtol=1e-12, atol=1e-10)
+    # batched inputs and one vehicle
+    scale = np.linspace(0.5, 1.5, n_batch)[:, None]
+    rows = simulate_path(CHAPTER, t, v_x * scale, delta * scale, np.zeros(5), substeps=10)
+    single = simulate_path(CHAPTER, t, v_x * scale[-1], delta * scale[-1], np.zeros(5),
+                           substeps=10)[0]
+    np.testing.assert_allclose(rows[-1], single, rtol=1e-12, atol=1e-10)
+
+
+def test_substeps_consistent():
+    t, v_x, delta = steer_ramp(0.1)
+    coarse = simulate_path(CHAPTER, t, v_x, delta, np.zeros(5), substeps=10)
+    fine = simulate_path(CHAPTER, t, v_x, delta, np.zeros(5), substeps=20)
+    np.testing.assert_allclose(coarse, fine, rtol=0, atol=1e-8)
+
+
+def test_outputs_from_states():
+    t = np.linspace(0.0, 2.0, 21)
+    delta = np.where(t > 1.0, 0.02, 0.0)
+    x = simulate_path(CHAPTER, t, np.full(t.size, 20.0), delta, np.zeros(5))[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = outputs_from_states(CHAPTER, 20.0, delta, x)
+    straight = t <= 1.0
+    for name in ("x_0", "y_0", "X_0", "Y_0"):
+        assert np.all(out[name][straight] == np.inf)
+        assert np.all(np.isfinite(out[name][~straight]))
+    np.testing.assert_array_equal(out["beta"], x[0] / 20.0)
+    np.testing.assert_array_equal(out["kappa"], x[1] / 20.0)
+
+
+@pytest.mark.parametrize(
+    ("change", "error", "match"),
+    [
+        ({"timepts": [0.0, 1.0, 1.0]}, ManeuverError, "strictly increasing"),
+        ({"timepts": [0.0, 1.0, np.nan]}, ManeuverError, "timepts must be finite"),
+        ({"v_x": [20.0, 0.0, 20.0]}, OperatingPointError, "v_x must be finite and > 0 m/s"),
+        ({"v_x": [20.0, np.inf, 20.0]}, ManeuverError, "v_x must be finite"),
+        ({"delta": [0.0, np.nan, 0.0]}, ManeuverError, "delta must be finite"),
+        ({"delta": [0.0, 0.0]}, ManeuverError, r"delta must have shape \(3,\)"),
+        ({"x0": np.zeros(4)}, ManeuverError, r"x0 must have shape \(5,\)"),
+        ({"params": -CHAPTER}, VehicleParameterError, "mass"),
+        ({"params": np.tile(CHAPTER, (2, 1)), "x0": np.zeros((3, 5))}, ManeuverError,
+         "share n_batch"),
+    ],
+)
+def test_bad_inputs_raise(change, error, match):
+    args = {"params": CHAPTER, "timepts": [0.0, 1.0, 2.0], "v_x": [20.0, 20.0, 20.0],
+            "delta": [0.0, 0.01, 0.0], "x0": np.zeros(5)} | change
+    with pytest.raises(error, match=match):
+        simulate_path(**args)
+    assert issubclass(error, ValueError)
+
+
+def test_bad_substeps():
+    args = (CHAPTER, [0.0, 1.0], [20.0, 20.0], [0.0, 0.0], np.zeros(5))
+    with pytest.raises(ManeuverError, match="substeps"):
+        simulate_path(*args, substeps=0)
+    with pytest.raises(TypeError, match="substeps"):
+        simulate_path(*args, substeps=2.5)
