@@ -1,0 +1,98 @@
+"""Benchmark of core.integrate.simulate_path against its peers, measured in the same run.
+
+Peers: scipy solve_ivp (DOP853, rtol = atol = 1e-12, max_step 0.05 s, split at the input
+breakpoints; also the accuracy reference) and python-control input_output_response.
+Run:  /work/venv/bin/python benchmarks/engine_core.py [--batch 10000]
+"""
+
+import argparse
+import time
+
+import control as ct
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from lazyveh_ctrl.core.integrate import simulate_path
+from lazyveh_ctrl.core.model import state_matrices
+
+CHAPTER = np.array([1000.0, 1.0, 1.5, 1650.0, 60000.0, 60000.0])
+
+
+def maneuvers(dt=0.01):
+    t = np.round(np.arange(0.0, 35.0 + dt / 2, dt), 10)
+    yield "steer ramp 0->2.7 deg at 1 deg/s, 20 m/s", t, np.full(t.size, 20.0), \
+        np.deg2rad(np.clip(t - 1.0, 0.0, 2.7))
+    yield "v_x 10->25->10 m/s at 7.5 m/s^2, 2 deg", t, \
+        np.interp(t, [0, 5, 7, 20, 22, 35], [10, 10, 25, 25, 10, 10]), np.full(t.size, 0.035)
+
+
+def rhs(p, t, v_x, delta):
+    def f(tt, x):
+        v, d = np.interp(tt, t, v_x), np.interp(tt, t, delta)
+        a, b = state_matrices(p, v)
+        vy, r, _, _, psi = x
+        return [a[0, 0] * vy + a[0, 1] * r + b[0] * d, a[1, 0] * vy + a[1, 1] * r + b[1] * d,
+                v * np.cos(psi) - vy * np.sin(psi), v * np.sin(psi) + vy * np.cos(psi), r]
+    return f
+
+
+def dop853(p, t, v_x, delta, x0):
+    kinks = np.flatnonzero((np.abs(np.diff(v_x, 2)) > 1e-9) | (np.abs(np.diff(delta, 2)) > 1e-12))
+    edges = np.unique(np.r_[0, kinks + 1, t.size - 1])
+    out = np.empty((5, t.size))
+    out[:, 0] = x = np.asarray(x0, dtype=float)
+    f = rhs(p, t, v_x, delta)
+    for i, j in zip(edges[:-1], edges[1:], strict=True):
+        sol = solve_ivp(f, (t[i], t[j]), x, method="DOP853", rtol=1e-12, atol=1e-12,
+                        t_eval=t[i:j + 1], max_step=0.05)
+        out[:, i:j + 1], x = sol.y, sol.y[:, -1]
+    return out
+
+
+def ioresp(p, t, v_x, delta, x0):
+    def update(tt, x, u, params):
+        a, b = state_matrices(p, u[0])
+        vy, r, _, _, psi = x
+        return [a[0, 0] * vy + a[0, 1] * r + b[0] * u[1], a[1, 0] * vy + a[1, 1] * r + b[1] * u[1],
+                u[0] * np.cos(psi) - vy * np.sin(psi), u[0] * np.sin(psi) + vy * np.cos(psi), r]
+    sys = ct.nlsys(update, None, inputs=["v_x", "delta"], states=5, outputs=5)
+    return ct.input_output_response(sys, t, [v_x, delta], x0).states
+
+
+def best_of(repeat, fun, *args):
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        out = fun(*args)
+        times.append(time.perf_counter() - start)
+    return min(times), out
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--batch", type=int, default=10_000)
+    args = parser.parse_args()
+    x0 = np.zeros(5)
+    for name, t, v_x, delta in maneuvers():
+        t_fast, fast = best_of(20, simulate_path, CHAPTER, t, v_x, delta, x0)
+        t_ref, ref = best_of(1, dop853, CHAPTER, t, v_x, delta, x0)
+        t_ct, _ = best_of(1, ioresp, CHAPTER, t, v_x, delta, x0)
+        err = np.abs(fast[0] - ref).max(axis=1)
+        print(f"{name}  ({t.size} points, dt = 0.01 s)")
+        print(f"  simulate_path {t_fast * 1e3:8.2f} ms")
+        print(f"  solve_ivp DOP853 1e-12 {t_ref * 1e3:8.1f} ms   ratio {t_ref / t_fast:7.0f}x")
+        print(f"  ct.input_output_response {t_ct * 1e3:8.1f} ms   ratio {t_ct / t_fast:7.0f}x")
+        print(f"  max |error| vs DOP853: v_y {err[0]:.1e} m/s, r {err[1]:.1e} rad/s, "
+              f"X {err[2]:.1e} m, Y {err[3]:.1e} m, psi {err[4]:.1e} rad")
+    rng = np.random.default_rng(0)
+    params = CHAPTER * rng.uniform(0.8, 1.2, (args.batch, 6))
+    for name, t, v_x, delta in maneuvers():
+        simulate_path(params[:200], t, v_x, delta, x0)  # warm-up
+        t_batch, out = best_of(1, simulate_path, params, t, v_x, delta, x0)
+        print(f"batch of {args.batch} vehicles (+-20 %), {name}: {t_batch:.2f} s, "
+              f"finite: {bool(np.isfinite(out).all())}")
+        del out
+
+
+if __name__ == "__main__":
+    main()
