@@ -290,7 +290,9 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
     substeps : int, optional
         Internal steps per interval of ``timepts``. By default chosen per
         interval so that the internal step is at most :data:`MAX_STEP` s and at
-        most ``MAX_STIFF_STEP / (|A_11| + |A_22|)``.
+        most ``MAX_STIFF_STEP / (|A_11| + |A_22|)`` for the stiffest vehicle of
+        the batch (so a batch may take finer steps than each trace alone; the
+        results then differ at the 1e-9 level, not more).
 
     Returns
     -------
@@ -332,6 +334,8 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
     ((1, 5, 3), [0.0, 20.0, 40.0])
     """
     p, t, vx, de, x0, nb = _validate(params, timepts, v_x, delta, x0)
+    if vx.shape[0] > 1 and np.all(vx == vx[0]):
+        vx = vx[:1]  # one speed profile: share the step maps over the batch
     tf, (vx, de), keep = _refine(t, _substeps(p, t, vx, substeps), (vx, de))
     h = np.diff(tf)
     out = np.empty((nb, 5, t.size))
