@@ -1,0 +1,654 @@
+r"""Steering laws for road following (Sect. 1.3.4) and path-error feedback.
+
+Feed-forward laws map the road, driven at a constant speed :math:`v_x`, to a
+steer history :math:`\delta(t)`; the reference point moves along the road at
+:math:`s = v_x t`:
+
+``"static"``
+    the chapter's law, :math:`\delta = \kappa(s)/S_\kappa(v_x)` (eq. 1.40);
+``"preview"``
+    the static law read ahead by the lag :math:`\tau` of the path curvature,
+    :math:`\delta(t) = \kappa(s + v_x\tau)/S_\kappa`, so that the car's path
+    curvature (and not its yaw rate) follows the road;
+``"inverse"``
+    the exact dynamic inverse of the biproper transfer function from
+    :math:`\delta` to the path curvature :math:`a_y/v_x^2` (eq. 1.69),
+    driven by the road curvature. It is refused where its zeros are not in
+    the open left half plane (they become poles of the inverse).
+
+Feedback is a linear quadratic regulator on the path errors of the bicycle
+(:func:`path_error_model`, the error-dynamics form of Rajamani, *Vehicle
+Dynamics and Control*, Sect. 2.5/3.2), scheduled over :math:`v_x`
+(:func:`lqr_schedule`), built with :func:`control.create_statefbk_iosystem`
+and closed around the path model (1.55) with :func:`control.interconnect`
+(:func:`closed_loop_system`); :func:`loop_transfer` breaks the loop at
+``delta`` for :func:`control.stability_margins`.
+
+Steer signals are sampled on a time grid and linear between samples (the
+convention of :mod:`lazyveh_ctrl.simulation`); every sample is exact.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import control as ct
+import numpy as np
+
+from .core.closedloop import ERROR_STATES, foh_response, path_errors
+from .errors import NonMinimumPhaseError, OperatingPointError
+from .plant import (
+    OUTPUTS,
+    lag_times,
+    lateral_plant,
+    path_model,
+    steady_state_gains,
+)
+from .roads import Road
+from .vehicle import Vehicle
+
+__all__ = [
+    "ERROR_STATES",
+    "LAGS",
+    "LAWS",
+    "FeedForward",
+    "LQRDesign",
+    "closed_loop_system",
+    "curvature_gain",
+    "feedforward",
+    "inverse_system",
+    "invert_biproper",
+    "loop_transfer",
+    "lqr_gain",
+    "lqr_schedule",
+    "path_curvature_tf",
+    "path_error_model",
+    "preview_time",
+    "road_error_system",
+    "state_feedback",
+]
+
+LAWS = ("static", "preview", "inverse")
+#: Which lag the preview law uses: the path curvature a_y/v_x^2 or the yaw-rate curvature r/v_x.
+LAGS = ("path", "yaw")
+_LAG_OUTPUT = {"path": "a_y", "yaw": "kappa"}
+
+#: Default LQR weights (Bryson's rule): the largest wanted e_y [m], e_y_dot
+#: [m/s], e_psi [rad], e_psi_dot [rad/s] and steer [rad].
+BRYSON_LIMITS = {"e_y": 0.02, "e_y_dot": 0.2, "e_psi": 0.02, "e_psi_dot": 0.2, "delta": 0.01}
+#: Default scheduling grid of the LQR gains [m/s].
+SCHEDULE_SPEEDS = tuple(float(v) for v in np.arange(4.0, 42.0, 2.0))
+
+
+def _speed(v_x) -> float:
+    try:
+        v = float(v_x)
+    except (TypeError, ValueError):
+        raise OperatingPointError(f"v_x must be a number in m/s, got {v_x!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise OperatingPointError(f"v_x must be finite and > 0 m/s, got {v!r}")
+    return v
+
+
+def curvature_gain(vehicle: Vehicle, v_x) -> float:
+    r"""Curvature response :math:`S_\kappa(v_x)` [1/(m rad)], eq. (1.40)."""
+    return float(steady_state_gains(vehicle, _speed(v_x), "kappa"))
+
+
+def preview_time(vehicle: Vehicle, v_x, lag: str = "path") -> float:
+    r"""Preview time :math:`\tau` of the preview law [s].
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model.
+    v_x : float
+        Speed [m/s].
+    lag : {'path', 'yaw'}
+        ``'path'``: the lag :math:`-G'(0)/G(0)` of the path curvature
+        :math:`a_y/v_x^2` (the lag of ``a_y``); ``'yaw'``: that of the
+        yaw-rate curvature :math:`r/v_x` (the plant's ``kappa`` output).
+
+    Returns
+    -------
+    float
+        :math:`\tau` from :func:`lazyveh_ctrl.lag_times` (symbolic model).
+    """
+    if lag not in LAGS:
+        raise ValueError(f"lag must be one of {', '.join(LAGS)}, got {lag!r}")
+    tau = lag_times(vehicle, _speed(v_x))
+    return float(tau[OUTPUTS.index(_LAG_OUTPUT[lag])])
+
+
+def path_curvature_tf(vehicle: Vehicle, v_x) -> ct.TransferFunction:
+    r"""Transfer function from steer to path curvature, :math:`a_y/v_x^2`.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : float
+        Speed [m/s].
+
+    Returns
+    -------
+    control.TransferFunction
+        Input ``delta`` [rad], output ``kappa_path`` [1/m]; biproper (the
+        front tire force reaches :math:`a_y` directly, eq. 1.69), minimal.
+
+    Notes
+    -----
+    At constant :math:`v_x` the curvature of the mass-centre path is
+    :math:`(\dot\psi + \dot\beta)/v_x = (r + \dot v_y/v_x)/v_x = a_y/v_x^2`
+    to first order in the side slip; its DC gain is :math:`S_\kappa`.
+    """
+    v = _speed(v_x)
+    g = lateral_plant(vehicle, v)["a_y", "delta"]
+    p = ct.minreal(ct.tf(g) / v**2, verbose=False)
+    return ct.tf(p.num[0][0], p.den[0][0], inputs="delta", outputs="kappa_path",
+                 name=f"kappa_path_vx_{v:g}".replace(".", "p"))
+
+
+def invert_biproper(sys, *, what: str = "system") -> ct.StateSpace:
+    r"""Exact inverse of a biproper SISO system.
+
+    Parameters
+    ----------
+    sys : control.TransferFunction or control.StateSpace
+        Biproper (nonzero feed-through), SISO.
+    what : str
+        Description used in error messages.
+
+    Returns
+    -------
+    control.StateSpace
+        :math:`A - B D^{-1} C,\ B D^{-1},\ -D^{-1} C,\ D^{-1}`; its poles are
+        the zeros of ``sys``.
+
+    Raises
+    ------
+    ValueError
+        If ``sys`` is not SISO or not biproper.
+    NonMinimumPhaseError
+        If a zero of ``sys`` has real part >= 0: the inverse would be
+        unstable.
+    """
+    s = ct.ss(sys)
+    if s.ninputs != 1 or s.noutputs != 1:
+        raise ValueError(f"{what}: sys must be SISO, got {s.ninputs} inputs, {s.noutputs} "
+                         "outputs")
+    d = float(s.D[0, 0])
+    if d == 0.0:
+        raise ValueError(f"{what}: sys must be biproper (D != 0) to be inverted, got D = 0")
+    zeros = np.atleast_1d(s.zeros())
+    bad = zeros[np.real(zeros) >= 0]
+    if bad.size:
+        raise NonMinimumPhaseError(
+            f"{what} has zero(s) {np.array2string(bad, precision=6)} [1/s] with real part >= 0:"
+            " its inverse is unstable; the inverse feed-forward needs all zeros in Re s < 0")
+    a, b, c = s.A, s.B, s.C
+    return ct.ss(a - b @ c / d, b / d, -c / d, np.array([[1.0 / d]]))
+
+
+def inverse_system(vehicle: Vehicle, v_x) -> ct.StateSpace:
+    r"""Dynamic feed-forward: the inverse of :func:`path_curvature_tf`.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model.
+    v_x : float
+        Speed [m/s].
+
+    Returns
+    -------
+    control.StateSpace
+        Input ``kappa_ref`` [1/m], output ``delta`` [rad], states ``xi[0],
+        xi[1]``; DC gain :math:`1/S_\kappa`.
+
+    Raises
+    ------
+    NonMinimumPhaseError
+        If a zero of :math:`a_y/\delta` at this speed has real part >= 0
+        (message names the speed and the zeros).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from lazyveh_ctrl import Vehicle
+    >>> car = Vehicle.from_preset("chapter")
+    >>> inv = inverse_system(car, 22.0)
+    >>> bool(abs(ct.dcgain(inv) * curvature_gain(car, 22.0) - 1) < 1e-12)
+    True
+    """
+    v = _speed(v_x)
+    inv = invert_biproper(path_curvature_tf(vehicle, v),
+                          what=f"a_y/(v_x^2 delta) of vehicle {vehicle.name or '(unnamed)'} "
+                               f"at v_x = {v:g} m/s")
+    return ct.ss(inv.A, inv.B, inv.C, inv.D, inputs=["kappa_ref"], outputs=["delta"],
+                 states=[f"xi[{i}]" for i in range(inv.nstates)],
+                 name=f"inverse_vx_{v:g}".replace(".", "p"))
+
+
+@dataclasses.dataclass(frozen=True)
+class FeedForward:
+    r"""A feed-forward steer history and the controller model's nominal response.
+
+    Attributes
+    ----------
+    law : str
+        ``'static'``, ``'preview'`` or ``'inverse'``.
+    v_x : float
+        Speed [m/s].
+    time : ndarray
+        Sample times [s]; the signals are linear in between.
+    delta : ndarray
+        Steer [rad], exact at the samples.
+    kappa_ref : ndarray
+        Curvature the law was driven with [1/m] (previewed for ``'preview'``).
+    v_y, r : ndarray
+        The controller model's response to ``delta`` [m/s], [rad/s], from the
+        steady state of the initial road curvature.
+    preview_time : float
+        :math:`\tau` [s] (0 unless ``'preview'``).
+    """
+
+    law: str
+    v_x: float
+    time: np.ndarray
+    delta: np.ndarray
+    kappa_ref: np.ndarray
+    v_y: np.ndarray
+    r: np.ndarray
+    preview_time: float = 0.0
+
+    def error_reference(self, vehicle: Vehicle) -> np.ndarray:
+        r"""Nominal path errors of the model on the road, shape (4, n_t).
+
+        ``e_y = e_y_dot = 0`` and :math:`e_\psi = -\arctan(v_y/v_x)` (course
+        along the road, body rotated by the side slip, Fig. 1.26), with its
+        derivative from eq. (1.14).
+        """
+        a, b = (np.asarray(m) for m in _matrices(vehicle, self.v_x))
+        beta = self.v_y / self.v_x
+        beta_dot = (a[0, 0] * self.v_y + a[0, 1] * self.r + b[0] * self.delta) / self.v_x
+        z = np.zeros_like(beta)
+        return np.array([z, z, -np.arctan(beta), -beta_dot / (1.0 + beta**2)])
+
+
+def _matrices(vehicle: Vehicle, v_x: float):
+    from .core.model import state_matrices
+
+    return state_matrices(vehicle.params, v_x)
+
+
+def steady_state_of_curvature(vehicle: Vehicle, v_x: float, kappa: float) -> np.ndarray:
+    r"""Steady state ``(v_y, r)`` of the model driving at curvature ``kappa`` [1/m].
+
+    :math:`\delta = \kappa/S_\kappa`, :math:`v_y = S_y\delta`, :math:`r = v_x\kappa`.
+    """
+    s = steady_state_gains(vehicle, v_x)
+    delta = kappa / s[4]
+    return np.array([s[0] * delta, s[1] * delta])
+
+
+def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static", *,
+                lag: str = "path") -> FeedForward:
+    r"""Feed-forward steer of a law on a road at constant speed.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model.
+    road : Road
+        The road; the reference point is at :math:`s = v_x t`.
+    v_x : float
+        Speed [m/s].
+    timepts : array_like
+        Sample times [s]. Include the times where the law has kinks (road
+        joins at :math:`t = s_j/v_x`, shifted by :math:`-\tau` for the
+        preview law) to make the linear hold exact.
+    law : {'static', 'preview', 'inverse'}
+        See the module docstring.
+    lag : {'path', 'yaw'}
+        The preview lag (:func:`preview_time`).
+
+    Returns
+    -------
+    FeedForward
+
+    Notes
+    -----
+    Static law, eq. (1.40): :math:`\delta = \kappa(v_x t)/S_\kappa`; preview:
+    :math:`\delta = \kappa(v_x (t + \tau))/S_\kappa`; inverse:
+    :math:`\delta = P^{-1}(s)\,\kappa(v_x t)` with :math:`P` of
+    :func:`path_curvature_tf`, integrated exactly for the piecewise-linear
+    :math:`\kappa(v_x t)` (:func:`lazyveh_ctrl.core.closedloop.foh_response`)
+    from its steady state at :math:`\kappa(0)`.
+    """
+    if law not in LAWS:
+        raise ValueError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
+    v = _speed(v_x)
+    t = np.asarray(timepts, dtype=float)
+    s_kappa = curvature_gain(vehicle, v)
+    tau = preview_time(vehicle, v, lag) if law == "preview" else 0.0
+    # the road's curvature is not known past its end: the last one is held there
+    kappa = np.asarray(road.curvature(np.clip(v * (t + tau), 0.0, road.length)), dtype=float)
+    if law == "inverse":
+        inv = inverse_system(vehicle, v)
+        x0 = -np.linalg.solve(inv.A, inv.B[:, 0] * kappa[0])
+        _, delta = foh_response(inv.A, inv.B, inv.C, inv.D, t, kappa[None], x0)
+        delta = delta[0]
+    else:
+        delta = kappa / s_kappa
+    a, b = _matrices(vehicle, v)
+    x0 = steady_state_of_curvature(vehicle, v, float(road.curvature(0.0)))
+    states, _ = foh_response(a, b[:, None], np.eye(2), np.zeros((2, 1)), t, delta[None], x0)
+    return FeedForward(law, v, t, delta, kappa, states[0], states[1], tau)
+
+
+# -- feedback ---------------------------------------------------------------
+def path_error_model(vehicle: Vehicle, v_x, *, speed_state: bool = False) -> ct.StateSpace:
+    r"""Linear path-error model of the bicycle at one speed (Rajamani form).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : float
+        Speed [m/s].
+    speed_state : bool
+        Append a constant state ``v_x`` (:math:`\dot v_x = 0`), so that a
+        gain-scheduled controller of :func:`control.create_statefbk_iosystem`
+        can schedule on it.
+
+    Returns
+    -------
+    control.StateSpace
+        States and outputs :data:`ERROR_STATES` (``e_y`` [m], ``e_y_dot``
+        [m/s], ``e_psi`` [rad], ``e_psi_dot`` [rad/s]); inputs ``delta`` [rad]
+        and ``r_des`` [rad/s], the yaw rate :math:`v_x\kappa` of the road.
+
+    Notes
+    -----
+    With :math:`v_y = \dot e_y - v_x e_\psi` and :math:`r = \dot e_\psi + r_{des}`
+    substituted in eq. (1.14), for constant :math:`r_{des}`,
+
+    .. math::
+
+        \ddot e_y = A_{11}\dot e_y - A_{11} v_x e_\psi + (A_{12} + v_x)\dot e_\psi
+        + A_{12} r_{des} + B_1\delta
+
+        \ddot e_\psi = A_{21}\dot e_y - A_{21} v_x e_\psi + A_{22}\dot e_\psi
+        + A_{22} r_{des} + B_2\delta
+
+    which is Rajamani's eq. (2.45) with :math:`2C_{\alpha f} = C_{\alpha 1}`.
+    """
+    v = _speed(v_x)
+    a, b = _matrices(vehicle, v)
+    ae = np.zeros((4, 4))
+    ae[0, 1] = 1.0
+    ae[2, 3] = 1.0
+    ae[1] = [0.0, a[0, 0], -a[0, 0] * v, a[0, 1] + v]
+    ae[3] = [0.0, a[1, 0], -a[1, 0] * v, a[1, 1]]
+    be = np.zeros((4, 2))
+    be[1] = [b[0], a[0, 1]]
+    be[3] = [b[1], a[1, 1]]
+    states = list(ERROR_STATES)
+    if speed_state:
+        ae = np.pad(ae, ((0, 1), (0, 1)))
+        be = np.pad(be, ((0, 1), (0, 0)))
+        states.append("v_x")
+    return ct.ss(ae, be, np.eye(len(states)), np.zeros((len(states), 2)),
+                 inputs=["delta", "r_des"], states=states, outputs=states,
+                 name=f"path_errors_vx_{v:g}".replace(".", "p"))
+
+
+def _weights(limits):
+    lim = dict(BRYSON_LIMITS)
+    if limits is not None:
+        unknown = set(limits) - set(lim)
+        if unknown:
+            raise TypeError(f"limits: unknown key(s) {sorted(unknown)}; allowed: {sorted(lim)}")
+        lim.update(limits)
+    for k, val in lim.items():
+        if not (math.isfinite(val) and val > 0):
+            raise ValueError(f"limits[{k!r}] must be finite and > 0 (SI), got {val!r}")
+    q = np.diag([1.0 / lim[k] ** 2 for k in ERROR_STATES])
+    return q, np.array([[1.0 / lim["delta"] ** 2]])
+
+
+def lqr_gain(vehicle: Vehicle, v_x, *, limits: dict | None = None) -> np.ndarray:
+    r"""LQR gain on the path errors at one speed, by :func:`control.lqr`.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model.
+    v_x : float
+        Speed [m/s].
+    limits : dict, optional
+        Bryson's-rule limits overriding :data:`BRYSON_LIMITS`: keys ``e_y``
+        [m], ``e_y_dot`` [m/s], ``e_psi`` [rad], ``e_psi_dot`` [rad/s],
+        ``delta`` [rad]; :math:`Q = \mathrm{diag}(1/e_{max}^2)`,
+        :math:`R = 1/\delta_{max}^2`.
+
+    Returns
+    -------
+    ndarray, shape (4,)
+        :math:`K` with :math:`\delta_{fb} = -K e`, units rad/m, rad s/m,
+        rad/rad, rad s/rad.
+    """
+    q, r = _weights(limits)
+    sys = path_error_model(vehicle, v_x)
+    k, _, _ = ct.lqr(sys.A, sys.B[:, :1], q, r)
+    return np.asarray(k, dtype=float)[0]
+
+
+@dataclasses.dataclass(frozen=True)
+class LQRDesign:
+    """A gain schedule of path-error LQR gains over speed.
+
+    Attributes
+    ----------
+    gains : ndarray, shape (n, 4)
+        Gains at the scheduling speeds (:data:`ERROR_STATES` order).
+    points : ndarray, shape (n,)
+        Scheduling speeds [m/s].
+    limits : dict
+        The Bryson limits used.
+    """
+
+    gains: np.ndarray
+    points: np.ndarray
+    limits: dict
+
+    @property
+    def schedule(self) -> tuple[list[np.ndarray], np.ndarray]:
+        """``(gains, points)`` in python-control's ``gainsched`` format (1 x 5 gains, v_x last)."""
+        return [np.append(k, 0.0)[None, :] for k in self.gains], self.points.copy()
+
+    def gain(self, v_x) -> np.ndarray:
+        """Gain at speed ``v_x`` [m/s], linear between points, constant outside, shape (4,)."""
+        v = float(np.clip(_speed(v_x), self.points[0], self.points[-1]))
+        return np.array([np.interp(v, self.points, col) for col in self.gains.T])
+
+
+def lqr_schedule(vehicle: Vehicle, speeds=SCHEDULE_SPEEDS, *,
+                 limits: dict | None = None) -> LQRDesign:
+    """LQR gains of :func:`lqr_gain` on a grid of speeds (the gain schedule).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model.
+    speeds : array_like
+        Increasing scheduling speeds [m/s] (default 4 to 40 m/s every 2 m/s).
+    limits : dict, optional
+        See :func:`lqr_gain`.
+
+    Returns
+    -------
+    LQRDesign
+    """
+    pts = np.asarray([_speed(v) for v in np.atleast_1d(speeds)])
+    if pts.size < 2 or np.any(np.diff(pts) <= 0):
+        raise ValueError(f"speeds must hold >= 2 increasing values in m/s, got {pts.tolist()}")
+    gains = np.array([lqr_gain(vehicle, v, limits=limits) for v in pts])
+    lim = dict(BRYSON_LIMITS, **(limits or {}))
+    return LQRDesign(gains, pts, lim)
+
+
+def state_feedback(vehicle: Vehicle, design: LQRDesign | None = None, *,
+                   name: str = "controller") -> ct.NonlinearIOSystem:
+    r"""The gain-scheduled path-error controller as a python-control system.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model.
+    design : LQRDesign, optional
+        Default :func:`lqr_schedule` of ``vehicle``.
+    name : str
+        System name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        From :func:`control.create_statefbk_iosystem` with ``(gains,
+        points)`` scheduled on the input ``v_x``. Inputs
+        ``e_y_ref, e_y_dot_ref, e_psi_ref, e_psi_dot_ref, v_x_ref`` (wanted
+        errors), ``delta_ff`` [rad], then the measured
+        ``e_y, e_y_dot, e_psi, e_psi_dot, v_x``; output ``delta`` [rad]:
+
+        .. math:: \delta = \delta_{ff} - K(v_x)(e - e_{ref})
+    """
+    design = design or lqr_schedule(vehicle)
+    full = path_error_model(vehicle, float(design.points[0]), speed_state=True)
+    # only the sizes and names of this model are used: the gains carry the speed
+    model = ct.ss(full.A, full.B[:, :1], full.C, full.D[:, :1], inputs=["delta"],
+                  states=full.state_labels, outputs=full.output_labels)
+    ctrl, _ = ct.create_statefbk_iosystem(
+        model, design.schedule, gainsched_indices=["v_x"],
+        xd_labels=[f"{s}_ref" for s in model.state_labels], ud_labels=["delta_ff"],
+        name=name)
+    return ctrl
+
+
+def road_error_system(road: Road, *, name: str = "road_errors") -> ct.NonlinearIOSystem:
+    r"""Static block: path errors of the car with respect to the reference point.
+
+    Parameters
+    ----------
+    road : Road
+        The road; the reference point is at :math:`s = v_x t` (constant speed).
+    name : str
+        System name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``v_y, r, X, Y, psi, v_x``; outputs :data:`ERROR_STATES` and
+        ``e_x`` (along-track) from
+        :func:`lazyveh_ctrl.core.closedloop.path_errors`.
+    """
+
+    def outfcn(t, x, u, params):
+        v_y, r, big_x, big_y, psi, v_x = u
+        smp = road.evaluate(v_x * t)
+        return path_errors(np.array([v_y, r, big_x, big_y, psi]), v_x,
+                           (smp.x, smp.y, smp.heading, smp.kappa))
+
+    return ct.nlsys(None, outfcn, inputs=["v_y", "r", "X", "Y", "psi", "v_x"],
+                    outputs=list(ERROR_STATES) + ["e_x"], name=name)
+
+
+def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = None,
+                       design: LQRDesign | None = None) -> ct.InterconnectedSystem:
+    r"""Path model (1.55) of the plant with the path-error controller, interconnected.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model.
+    road : Road
+        The road.
+    plant : Vehicle, optional
+        The simulated car (default ``vehicle``).
+    design : LQRDesign, optional
+        Gain schedule (default :func:`lqr_schedule` of ``vehicle``).
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        Inputs ``v_x`` [m/s], ``delta_ff`` [rad] and the wanted errors
+        ``e_y_ref, e_y_dot_ref, e_psi_ref, e_psi_dot_ref``; states those of
+        the plant (``plant.v_y`` ...); outputs ``v_y, r, X, Y, psi, a_y,
+        delta`` and :data:`ERROR_STATES`, ``e_x``. Drive it with
+        :func:`control.input_output_response`.
+    """
+    plant = plant or vehicle
+    ctrl = state_feedback(vehicle, design)
+    car = path_model(plant, name="plant")
+    errs = road_error_system(road)
+    refs = [f"{s}_ref" for s in ERROR_STATES]
+    return ct.interconnect(
+        [car, errs, ctrl],
+        connections=[["road_errors.v_y", "plant.v_y"], ["road_errors.r", "plant.r"],
+                     ["road_errors.X", "plant.X"], ["road_errors.Y", "plant.Y"],
+                     ["road_errors.psi", "plant.psi"]]
+                    + [[f"controller.{s}", f"road_errors.{s}"] for s in ERROR_STATES]
+                    + [["plant.delta", "controller.delta"]],
+        inplist=[["plant.v_x", "road_errors.v_x", "controller.v_x", "controller.v_x_ref"],
+                 "controller.delta_ff"] + [f"controller.{s}" for s in refs],
+        inputs=["v_x", "delta_ff"] + refs,
+        outlist=["plant.v_y", "plant.r", "plant.X", "plant.Y", "plant.psi", "plant.a_y",
+                 "controller.delta"] + [f"road_errors.{s}" for s in ERROR_STATES + ("e_x",)],
+        outputs=["v_y", "r", "X", "Y", "psi", "a_y", "delta"] + list(ERROR_STATES) + ["e_x"],
+        ignore_outputs=[f"plant.{s}" for s in ("beta", "kappa", "x_0", "y_0", "X_0", "Y_0")],
+        name="closed_loop")
+
+
+def loop_transfer(vehicle: Vehicle, v_x, *, plant: Vehicle | None = None,
+                  design: LQRDesign | None = None) -> ct.StateSpace:
+    r"""Loop transfer function at ``delta`` of the linearised closed loop at a speed.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model (gains).
+    v_x : float
+        Speed [m/s].
+    plant : Vehicle, optional
+        The car in the loop (default ``vehicle``).
+    design : LQRDesign, optional
+        Gain schedule (default :func:`lqr_schedule` of ``vehicle``).
+
+    Returns
+    -------
+    control.StateSpace
+        :math:`L(s) = K(v_x)\,(sI - A_e)^{-1} B_e` from ``delta`` to the
+        feedback steer, built with :func:`control.interconnect` on named
+        signals; the loop is :math:`u = -L u`, so
+        ``ct.stability_margins(L)`` gives the margins at the steer input.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from lazyveh_ctrl import Vehicle
+    >>> L = loop_transfer(Vehicle.from_preset("chapter"), 22.0)
+    >>> gm, pm, *_ = ct.stability_margins(L)
+    >>> bool(pm > 45.0)
+    True
+    """
+    v = _speed(v_x)
+    design = design or lqr_schedule(vehicle)
+    err = path_error_model(plant or vehicle, v)[:, "delta"]
+    k = design.gain(v)
+    gain = ct.ss(np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((1, 0)), k[None, :],
+                 inputs=list(ERROR_STATES), outputs=["delta_fb"], name="lqr")
+    loop = ct.interconnect([err, gain], inputs=["delta"], outputs=["delta_fb"],
+                           name=f"loop_vx_{v:g}".replace(".", "p"))
+    return ct.ss(loop.A, loop.B, loop.C, loop.D, inputs=["delta"], outputs=["delta_fb"],
+                 name=loop.name)
