@@ -269,3 +269,29 @@ def _write_api_index(docnames: list[str]) -> None:
 
 
 _write_api_index(_write_api_pages())
+
+# -- reproduction table ------------------------------------------------------------
+# docs/_generated/reproduction_table.rst is written from numbers.json by the
+# reproduce tooling. reproduction.rst includes it through this small file,
+# which says how to make the table while it does not exist yet.
+
+REPRODUCTION_TABLE = HERE / "_generated" / "reproduction_table.rst"
+
+
+def _write_reproduction_include() -> None:
+    if REPRODUCTION_TABLE.is_file():
+        text = ".. include:: /_generated/reproduction_table.rst\n"
+    else:
+        text = (
+            ".. note::\n\n"
+            "   This build has no reproduction table: it is generated from a\n"
+            "   report's ``numbers.json`` into\n"
+            "   ``docs/_generated/reproduction_table.rst`` by the reproduce tooling,\n"
+            "   and included here when that file exists. Run ``lazyveh-ctrl\n"
+            "   reproduce``, then rebuild the docs; the same table is in\n"
+            "   ``lazyveh-report/report.md`` and ``lazyveh-report/index.html``.\n"
+        )
+    (HERE / "reproduction_table.inc").write_text(text, encoding="utf-8")
+
+
+_write_reproduction_include()
