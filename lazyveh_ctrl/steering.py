@@ -37,6 +37,7 @@ import control as ct
 import numpy as np
 
 from .core.closedloop import ERROR_STATES, foh_response, path_errors
+from .core.model import lateral_acceleration
 from .errors import NonMinimumPhaseError, OperatingPointError
 from .plant import (
     OUTPUTS,
@@ -590,7 +591,16 @@ def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = 
     """
     plant = plant or vehicle
     ctrl = state_feedback(vehicle, design)
-    car = path_model(plant, name="plant")
+    full = path_model(plant)
+    params = plant.params
+
+    def outfcn(t, x, u, _params):
+        # the ICR outputs of the full model are infinite on straights, which the
+        # interconnection's algebraic solver cannot carry: keep states and a_y
+        return np.append(x, lateral_acceleration(params, u[0], x[0], x[1], u[1]))
+
+    car = ct.nlsys(full.updfcn, outfcn, inputs=["v_x", "delta"], states=list(full.state_labels),
+                   outputs=list(full.state_labels) + ["a_y"], name="plant")
     errs = road_error_system(road)
     refs = [f"{s}_ref" for s in ERROR_STATES]
     return ct.interconnect(
@@ -606,7 +616,6 @@ def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = 
         outlist=["plant.v_y", "plant.r", "plant.X", "plant.Y", "plant.psi", "plant.a_y",
                  "controller.delta"] + [f"road_errors.{s}" for s in ERROR_STATES + ("e_x",)],
         outputs=["v_y", "r", "X", "Y", "psi", "a_y", "delta"] + list(ERROR_STATES) + ["e_x"],
-        ignore_outputs=[f"plant.{s}" for s in ("beta", "kappa", "x_0", "y_0", "X_0", "Y_0")],
         name="closed_loop")
 
 
