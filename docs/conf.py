@@ -119,8 +119,11 @@ def _stage_gallery() -> Path:
     if dst.exists():
         shutil.rmtree(dst)
     shutil.copytree(src, dst, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-    has_header = any((dst / f"{stem}.{ext}").exists()
-                     for stem in ("GALLERY_HEADER", "README") for ext in ("rst", "txt"))
+    has_header = any(
+        (dst / f"{stem}.{ext}").exists()
+        for stem in ("GALLERY_HEADER", "README")
+        for ext in ("rst", "txt")
+    )
     if not has_header:
         shutil.copy2(HERE / "gallery_header.rst", dst / "GALLERY_HEADER.rst")
     return dst
@@ -186,8 +189,9 @@ def _public_names(mod) -> list[tuple[str, object]]:
         except AttributeError:
             target = getattr(mod, "_EXPORTS", {}).get(name)
             planned = target is not None and not _exists(f"{mod.__name__}.{target}")
-            planned = planned or (name in getattr(mod, "_SUBMODULES", ())
-                                  and not _exists(f"{mod.__name__}.{name}"))
+            planned = planned or (
+                name in getattr(mod, "_SUBMODULES", ()) and not _exists(f"{mod.__name__}.{name}")
+            )
             if planned:
                 continue
             raise
@@ -207,8 +211,9 @@ def _write_api_pages() -> list[str]:
     API_DIR.mkdir(parents=True)
     modules = _public_modules()
     # Namespaces that re-export come first so that their names are canonical.
-    order = (["lazyveh_ctrl", "lazyveh_ctrl.plotting"]
-             + [m for m in modules if m not in ("lazyveh_ctrl", "lazyveh_ctrl.plotting")])
+    order = ["lazyveh_ctrl", "lazyveh_ctrl.plotting"] + [
+        m for m in modules if m not in ("lazyveh_ctrl", "lazyveh_ctrl.plotting")
+    ]
     canonical: dict[int, str] = {}
     pages: dict[str, str] = {}
     for modname in order:
@@ -225,17 +230,27 @@ def _write_api_pages() -> list[str]:
             if shareable:
                 canonical[id(obj)] = f"{modname}.{name}"
             own.append(name)
-        children = sorted(m for m in modules if m.rsplit(".", 1)[0] == modname
-                          and m != modname)
+        children = sorted(m for m in modules if m.rsplit(".", 1)[0] == modname and m != modname)
         submodules = sorted(set(submodules) | set(children))
-        lines = [_title(modname), f".. automodule:: {modname}", "   :no-members:", "",
-                 f".. currentmodule:: {modname}", ""]
+        lines = [
+            _title(modname),
+            f".. automodule:: {modname}",
+            "   :no-members:",
+            "",
+            f".. currentmodule:: {modname}",
+            "",
+        ]
         if own:
             lines += [".. autosummary::", "   :toctree: ../generated", "   :nosignatures:", ""]
             lines += [f"   {n}" for n in own] + [""]
         if elsewhere:
-            lines += ["Also public here, documented under their top-level name:", "",
-                      ".. autosummary::", "   :nosignatures:", ""]
+            lines += [
+                "Also public here, documented under their top-level name:",
+                "",
+                ".. autosummary::",
+                "   :nosignatures:",
+                "",
+            ]
             lines += [f"   ~{n}" for n in elsewhere] + [""]
         if submodules:
             lines += ["Submodules: " + ", ".join(f":mod:`{m}`" for m in submodules), ""]

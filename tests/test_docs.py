@@ -1,0 +1,125 @@
+"""The docs: docstring examples run, and the Sphinx site builds with -W.
+
+The docstring doctests need nothing beyond the test extra. The Sphinx build
+needs the docs extra (``pip install -e ".[docs]"``); without it those tests
+are skipped with the reason. The same build by hand::
+
+    python -m sphinx -W --keep-going -b html docs docs/_build/html
+"""
+
+import doctest
+import importlib
+import importlib.util
+import os
+import pkgutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import lazyveh_ctrl
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = ROOT / "docs"
+DOCS_EXTRA = ("sphinx", "numpydoc", "sphinx_gallery", "pydata_sphinx_theme")
+
+
+def _modules():
+    names = ["lazyveh_ctrl"]
+    for info in pkgutil.walk_packages(lazyveh_ctrl.__path__, "lazyveh_ctrl."):
+        leaf = info.name.rsplit(".", 1)[-1]
+        if not leaf.startswith("_") and ".presets" not in info.name:
+            names.append(info.name)
+    return names
+
+
+MODULES = _modules()
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_docstring_examples(name):
+    module = importlib.import_module(name)
+    finder = doctest.DocTestFinder(exclude_empty=True)
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    for test in finder.find(module, name, globs=dict(vars(module))):
+        runner.run(test)
+    failed, _ = runner.summarize(verbose=False)
+    assert failed == 0, f"{failed} docstring example(s) of {name} failed (see output above)"
+
+
+def _planned(module, public):
+    """A lazy export whose module is not written yet (listed ahead in __init__)."""
+    exports = getattr(module, "_EXPORTS", {})
+    if public in exports:
+        return importlib.util.find_spec(f"{module.__name__}.{exports[public]}") is None
+    if public in getattr(module, "_SUBMODULES", ()):
+        return importlib.util.find_spec(f"{module.__name__}.{public}") is None
+    return False
+
+
+def _missing_docs_extra():
+    return [m for m in DOCS_EXTRA if importlib.util.find_spec(m) is None]
+
+
+needs_sphinx = pytest.mark.skipif(
+    bool(_missing_docs_extra()),
+    reason=f"docs extra not installed (missing {', '.join(_missing_docs_extra())}); "
+    'pip install -e ".[docs]" to build the docs',
+)
+
+
+def _sphinx(builder, tmp_path):
+    env = dict(os.environ, MPLBACKEND="Agg")
+    cmd = [
+        sys.executable,
+        "-m",
+        "sphinx",
+        "-W",
+        "--keep-going",
+        "-q",
+        "-b",
+        builder,
+        "-d",
+        str(tmp_path / "doctrees"),
+        str(DOCS),
+        str(tmp_path / builder),
+    ]
+    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-6000:]
+    return tmp_path / builder
+
+
+@needs_sphinx
+def test_html_builds_with_warnings_as_errors(tmp_path):
+    out = _sphinx("html", tmp_path)
+    for page in (
+        "index",
+        "getting_started",
+        "theory",
+        "tutorials/index",
+        "reproduction",
+        "file_formats",
+        "api/index",
+        "design",
+        "auto_examples/index",
+    ):
+        assert (out / f"{page}.html").is_file(), page
+    # Every example of the gallery ran and has its page.
+    for example in sorted((ROOT / "examples").glob("*.py")):
+        assert (out / "auto_examples" / f"{example.stem}.html").is_file(), example.name
+    # Every public name of every module is on its API page.
+    for name in MODULES:
+        page = (DOCS / "api" / "modules" / f"{name}.rst").read_text(encoding="utf-8")
+        module = importlib.import_module(name)
+        for public in getattr(module, "__all__", []):
+            if _planned(module, public):
+                continue
+            assert public in page, f"{name}.{public} missing from the API reference"
+
+
+@needs_sphinx
+def test_doctest_blocks_of_the_pages_pass(tmp_path):
+    out = _sphinx("doctest", tmp_path)
+    report = (out / "output.txt").read_text(encoding="utf-8")
+    assert "0 failures in tests" in report, report[-3000:]
