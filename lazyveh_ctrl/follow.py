@@ -545,7 +545,9 @@ def follow_road(vehicle: Vehicle, road: Road, v_x, law: str = "static",
                         [Maneuver(t, man.v_x, man.delta, x0=x) for x in x0] if batch
                         else Maneuver(t, man.v_x, man.delta, x0=x0[0]),
                         timepts=t, engine=engine, solve_ivp_kwargs=solve_ivp_kwargs)
-        states = np.asarray(resp.states).reshape(len(plants), 5, t.size)
+        # TimeResponseData holds (state, trace, time) for a batch
+        states = np.moveaxis(np.asarray(resp.states), 1, 0) if batch \
+            else np.asarray(resp.states)[None]
         steer = np.broadcast_to(ff.delta, (len(plants), t.size))
     else:
         if feedback == "lqr":
