@@ -1,0 +1,285 @@
+"""Figures of roads and road following (Figs. 1.23-1.27).
+
+Each function takes ``ax=None`` (a new figure is made when it is None) and
+returns a :class:`RoadPlot`; none calls ``show()``. Angles are radians in the
+arguments and degrees on the axes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..core.geometry import fresnel_point
+from ..follow import FollowResult
+
+__all__ = [
+    "RoadPlot",
+    "plot_clothoid",
+    "plot_cross_track_error",
+    "plot_road_following",
+    "plot_sideslip_detail",
+    "plot_speed_effect",
+]
+
+
+@dataclasses.dataclass
+class RoadPlot:
+    """Figure, axes and artists of a road plot.
+
+    Attributes
+    ----------
+    figure : matplotlib.figure.Figure
+    ax : matplotlib.axes.Axes or ndarray of Axes
+    artists : dict of str to list
+        Artists by role (``'road'``, ``'path'``, ``'icr'``, ``'centers'``,
+        ``'errors'`` ...).
+    """
+
+    figure: object
+    ax: object
+    artists: dict[str, list]
+
+
+def _axes(ax):
+    if ax is None:
+        fig, ax = plt.subplots()
+        return fig, ax
+    return ax.figure, ax
+
+
+def plot_clothoid(a: float = 200.0, t_range: tuple[float, float] = (-5.0, 5.0), ax=None,
+                  n: int = 4001) -> RoadPlot:
+    r"""The Euler spiral of eqs. (1.80)-(1.81), Fig. 1.23.
+
+    Parameters
+    ----------
+    a : float
+        Scale [m] (the chapter: 200).
+    t_range : (float, float)
+        Parameter range (the chapter: -5 < t < 5).
+    ax : matplotlib.axes.Axes, optional
+    n : int
+        Number of points.
+
+    Returns
+    -------
+    RoadPlot
+        Artists ``'clothoid'`` and ``'ends'`` (the asymptotic points
+        :math:`\pm a/2 (1, 1)`).
+    """
+    fig, ax = _axes(ax)
+    t = np.linspace(*t_range, n)
+    x, y, _, _ = fresnel_point(a, t)
+    line = ax.plot(x, y, lw=1.2, label=f"clothoid a = {a:g} m")
+    ends = ax.plot([-a / 2, a / 2], [-a / 2, a / 2], "k+", ms=10, label="limit points")
+    ax.set_aspect("equal")
+    ax.set_xlabel("X [m]")
+    ax.set_ylabel("Y [m]")
+    ax.set_title("Euler spiral (Fig. 1.23)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left")
+    return RoadPlot(fig, ax, {"clothoid": line, "ends": ends})
+
+
+def _trace(a, i: int | None):
+    a = np.asarray(a)
+    return a if i is None or a.ndim == 1 else a[i]
+
+
+def plot_road_following(result: FollowResult, ax=None, *, trace: int | None = None,
+                        icr: bool = True, centers: bool = True) -> RoadPlot:
+    """The road, its centres of curvature, the vehicle path and the global ICR (Figs. 1.24-1.25).
+
+    Parameters
+    ----------
+    result : FollowResult
+        From :func:`lazyveh_ctrl.follow_road`.
+    ax : matplotlib.axes.Axes, optional
+    trace : int, optional
+        Which plant of a batch result (default the first).
+    icr, centers : bool
+        Draw the global ICR path (eqs. 1.48-1.49) and the road's centres of
+        curvature (eq. 1.99).
+
+    Returns
+    -------
+    RoadPlot
+        Artists ``'road'``, ``'path'``, ``'icr'``, ``'centers'``.
+    """
+    fig, ax = _axes(ax)
+    i = 0 if trace is None and np.ndim(result.cross_track_error) == 2 else trace
+    smp = result.road.sample(1.0)
+    art = {"road": ax.plot(smp.x, smp.y, "k-", lw=2.5, alpha=0.35, label="road")}
+    out = result.response.outputs
+    x, y = _trace(out["X"], i), _trace(out["Y"], i)
+    art["path"] = ax.plot(x, y, "C0-", lw=1.0, label=f"path ({result.law})")
+    if centers:
+        xc, yc = result.road_centers
+        art["centers"] = ax.plot(xc, yc, "C2--", lw=1.0, label="road centre of curvature")
+    if icr:
+        xi, yi = _trace(result.icr_path[0], i), _trace(result.icr_path[1], i)
+        ok = np.isfinite(xi) & np.isfinite(yi)
+        xi = np.where(ok, xi, np.nan)
+        yi = np.where(ok, yi, np.nan)
+        art["icr"] = ax.plot(xi, yi, "C3:", lw=1.2, label="global ICR")
+    ax.set_aspect("equal")
+    ax.set_xlabel("X [m]")
+    ax.set_ylabel("Y [m]")
+    ax.set_title(f"{result.road.name or 'road'} at v_x = {result.v_x:g} m/s")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    return RoadPlot(fig, ax, art)
+
+
+def plot_sideslip_detail(result: FollowResult, s: float | None = None, ax=None, *,
+                         exaggerate: float = 10.0, length: float = 15.0,
+                         trace: int | None = None) -> RoadPlot:
+    """Heading of the car against the road tangent at one point, exaggerated (Fig. 1.26).
+
+    Parameters
+    ----------
+    result : FollowResult
+    s : float, optional
+        Arc length [m] of the point (default where the road curvature is
+        largest, at the middle of that stretch).
+    ax : matplotlib.axes.Axes, optional
+    exaggerate : float
+        Factor applied to the heading error and the side slip when drawn.
+    length : float
+        Length of the drawn arrows [m].
+    trace : int, optional
+        Plant of a batch result.
+
+    Returns
+    -------
+    RoadPlot
+        Artists ``'road'``, ``'path'``, ``'tangent'``, ``'heading'``,
+        ``'velocity'``, ``'radii'``.
+    """
+    fig, ax = _axes(ax)
+    i = 0 if trace is None and np.ndim(result.cross_track_error) == 2 else trace
+    t = result.time
+    s_ref = result.v_x * t
+    k = np.asarray(result.road.curvature(s_ref))
+    if s is None:
+        big = np.flatnonzero(np.abs(k) >= 0.999 * np.max(np.abs(k)))
+        j = int(big[big.size // 2])
+    else:
+        j = int(np.argmin(np.abs(s_ref - s)))
+    out = result.response.outputs
+    xc, yc = float(_trace(out["X"], i)[j]), float(_trace(out["Y"], i)[j])
+    psi = float(_trace(out["psi"], i)[j])
+    beta = float(_trace(out["beta"], i)[j])
+    theta = float(result.road.heading(_trace(result.s, i)[j]))
+    lo, hi = max(0.0, s_ref[j] - 3 * length), s_ref[j] + 3 * length
+    ss = np.linspace(lo, hi, 200)
+    rx, ry = result.road.position(ss)
+    art = {"road": ax.plot(rx, ry, "k-", lw=2.5, alpha=0.35, label="road")}
+    near = (s_ref >= lo) & (s_ref <= hi)
+    art["path"] = ax.plot(_trace(out["X"], i)[near], _trace(out["Y"], i)[near], "C0-",
+                          lw=1.0, label="path")
+    psi_d = theta + exaggerate * (psi - theta)
+    vel_d = theta + exaggerate * (psi + beta - theta)
+
+    def arrow(angle, color, label):
+        return [ax.annotate("", xy=(xc + length * np.cos(angle), yc + length * np.sin(angle)),
+                            xytext=(xc, yc), arrowprops={"arrowstyle": "->", "color": color}),
+                ax.plot([], [], color=color, label=label)[0]]
+
+    art["tangent"] = arrow(theta, "k", "road tangent")
+    art["heading"] = arrow(psi_d, "C1", f"body heading (x{exaggerate:g})")
+    art["velocity"] = arrow(vel_d, "C0", f"velocity (x{exaggerate:g})")
+    xo, yo = result.road_centers
+    xi, yi = _trace(result.icr_path[0], i), _trace(result.icr_path[1], i)
+    art["radii"] = []
+    if np.isfinite(xo[j]):
+        art["radii"] += ax.plot([xc, xo[j]], [yc, yo[j]], "C2--", lw=0.8,
+                                label="to road centre")
+    if np.isfinite(xi[j]):
+        art["radii"] += ax.plot([xc, xi[j]], [yc, yi[j]], "C3:", lw=0.8, label="to ICR")
+    ax.set_xlim(xc - 2 * length, xc + 2 * length)
+    ax.set_ylim(yc - 2 * length, yc + 2 * length)
+    ax.set_aspect("equal")
+    ax.set_xlabel("X [m]")
+    ax.set_ylabel("Y [m]")
+    ax.set_title(f"side slip {np.degrees(beta):.2f} deg at s = {s_ref[j]:.0f} m (Fig. 1.26)")
+    ax.legend(loc="best", fontsize="small")
+    return RoadPlot(fig, ax, art)
+
+
+def plot_speed_effect(results: Sequence[FollowResult], axes=None) -> RoadPlot:
+    """Side slip and ICR deviation from the road centre at several speeds (Fig. 1.27).
+
+    Parameters
+    ----------
+    results : sequence of FollowResult
+        Runs of one road at different speeds (the chapter: road 1 at 10, 15,
+        20 m/s).
+    axes : sequence of two matplotlib.axes.Axes, optional
+
+    Returns
+    -------
+    RoadPlot
+        Artists ``'beta'`` and ``'icr_deviation'`` (one line per run).
+    """
+    if axes is None:
+        fig, axes = plt.subplots(2, 1, sharex=True)
+    else:
+        fig = axes[0].figure
+    art = {"beta": [], "icr_deviation": []}
+    for res in results:
+        out = res.response.outputs
+        s = res.v_x * res.time
+        beta = np.asarray(out["beta"])
+        xo, yo = res.road_centers
+        dev = np.hypot(np.asarray(out["X_0"]) - xo, np.asarray(out["Y_0"]) - yo)
+        dev = np.where(np.isfinite(dev), dev, np.nan)
+        lbl = f"v_x = {res.v_x:g} m/s"
+        art["beta"] += axes[0].plot(s, np.degrees(beta), label=lbl)
+        art["icr_deviation"] += axes[1].plot(s, dev, label=lbl)
+    axes[0].set_ylabel(r"$\beta$ [deg]")
+    axes[1].set_ylabel("|ICR - road centre| [m]")
+    axes[1].set_xlabel("s = v_x t [m]")
+    axes[0].set_title("Effect of v_x on side slip and ICR deviation (Fig. 1.27)")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize="small")
+    return RoadPlot(fig, axes, art)
+
+
+def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
+                           labels: Sequence[str] | None = None) -> RoadPlot:
+    """Cross-track error over arc length for several runs (laws, plants).
+
+    Parameters
+    ----------
+    results : sequence of FollowResult
+    ax : matplotlib.axes.Axes, optional
+    labels : sequence of str, optional
+        Default ``law`` (``+ lqr``) and the max error.
+
+    Returns
+    -------
+    RoadPlot
+        Artists ``'errors'`` (one line per run, first trace of a batch).
+    """
+    fig, ax = _axes(ax)
+    art = {"errors": []}
+    for k, res in enumerate(results):
+        e = np.asarray(res.cross_track_error)
+        s = np.asarray(res.s)
+        if e.ndim == 2:
+            e, s = e[0], s[0]
+        name = labels[k] if labels is not None else (
+            res.law + (f" + {res.feedback}" if res.feedback else "")
+            + f" (max {float(np.max(np.abs(e))):.3g} m)")
+        art["errors"] += ax.plot(s, e, label=name)
+    ax.set_xlabel("arc length s [m]")
+    ax.set_ylabel("cross-track error [m] (left +)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    return RoadPlot(fig, ax, art)
