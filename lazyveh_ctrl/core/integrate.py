@@ -166,7 +166,56 @@ def _step_maps(p, va, vb, h):
     c1 = _comm(al1, al2)
     c2 = -_comm(al1, 2.0 * al3 + c1) / 60.0
     omega = al1 + al3 / 12.0 + _comm(-20.0 * al1 - al3 + c1, al2 + c2) / 240.0
-    return expm(omega)
+    return _expm_structured(omega)
+
+
+def _expm_structured(omega, terms=18):
+    r"""``expm`` of generators with the block structure of :func:`_generator`.
+
+    With :math:`\Omega = [[\Omega_2, 0, F], [q, 0, g], [0, 0, cN]]` (blocks
+    ``(v_y, r)``, ``psi``, ``(delta, delta_dot)``; ``N`` nilpotent) the rows
+    ``(v_y, r, psi)`` of the exponential are sums of
+    :math:`\varphi_j(\Omega_2) = \sum_k \Omega_2^k / (k + j)!`, here by
+    Taylor series (vectorised; scipy's ``expm`` loops over a stack).
+    Generators with :math:`\|\Omega_2\|_\infty > 1` go to scipy.
+    """
+    o2 = omega[:, :2, :2]
+    big = np.abs(o2).sum(axis=2).max(axis=1) > 1.0
+    out = np.empty(omega.shape)
+    out[:, 3:] = 0.0
+    if np.any(big):
+        out[big] = expm(omega[big])
+    if np.all(big):
+        return out
+    small = ~big
+    o2, q = o2[small], omega[small, 2, :2]
+    f, g, c = omega[small, :2, 3:], omega[small, 2, 3:], omega[small, 3, 4]
+    fact = np.cumprod(np.r_[1.0, np.arange(1.0, terms + 4)])
+    power = np.broadcast_to(np.eye(2), o2.shape).copy()
+    phi = [power / fact[j] for j in range(4)]
+    for k in range(1, terms):
+        power = power @ o2
+        for j in range(4):
+            phi[j] += power / fact[k + j]
+    rows = np.zeros((o2.shape[0], 3, 5))
+    rows[:, :2, :2] = phi[0]
+    rows[:, 2, :2] = np.einsum("ni,nij->nj", q, phi[1])
+    rows[:, 2, 2] = 1.0
+    p1f = phi[1] @ f
+    rows[:, :2, 3] = p1f[:, :, 0]
+    rows[:, :2, 4] = p1f[:, :, 1] + c[:, None] * (phi[2] @ f[:, :, :1])[:, :, 0]
+    qp2f = np.einsum("ni,nij->nj", q, phi[2] @ f)
+    qp3f0 = np.einsum("ni,ni->n", q, (phi[3] @ f[:, :, :1])[:, :, 0])
+    rows[:, 2, 3] = qp2f[:, 0] + g[:, 0]
+    rows[:, 2, 4] = qp2f[:, 1] + g[:, 1] + c * (qp3f0 + g[:, 0] / 2.0)
+    out[small, :3] = rows
+    return out
+
+
+def _step_maps_blocked(p, va, vb, h, block=4096):
+    """:func:`_step_maps` in blocks: keeps the temporaries in cache."""
+    return np.concatenate([_step_maps(p[i:i + block], va[i:i + block], vb[i:i + block],
+                                      h[i:i + block]) for i in range(0, h.size, block)])
 
 
 def _step_table(p, vx, h):
@@ -182,10 +231,10 @@ def _step_table(p, vx, h):
         keys = np.column_stack([vx[0, :-1], vx[0, 1:], hq])
         _, first, key = np.unique(keys, axis=0, return_index=True, return_inverse=True)
         nk = first.size
-        maps = _step_maps(np.tile(p, (nk, 1)) if p.shape[0] > 1 else np.repeat(p, nk, axis=0),
-                          np.repeat(vx[0, first], p.shape[0]),
-                          np.repeat(vx[0, first + 1], p.shape[0]),
-                          np.repeat(h[first], p.shape[0]))[:, :3, :]
+        maps = _step_maps_blocked(np.tile(p, (nk, 1)),  # key-major, vehicles inner
+                                  np.repeat(vx[0, first], p.shape[0]),
+                                  np.repeat(vx[0, first + 1], p.shape[0]),
+                                  np.repeat(h[first], p.shape[0]))[:, :3, :]
         table = maps.reshape(nk, p.shape[0], 3, 5).transpose(0, 2, 3, 1)
         return np.ascontiguousarray(np.broadcast_to(table, table.shape[:3] + (n,))), key.ravel()
     table = np.empty((h.size, 3, 5, n))
@@ -193,7 +242,7 @@ def _step_table(p, vx, h):
         keys = np.column_stack([vx[j, :-1], vx[j, 1:], hq])
         _, first, key = np.unique(keys, axis=0, return_index=True, return_inverse=True)
         pj = np.repeat(p[min(j, p.shape[0] - 1)][None], first.size, axis=0)
-        maps = _step_maps(pj, vx[j, first], vx[j, first + 1], h[first])[:, :3, :]
+        maps = _step_maps_blocked(pj, vx[j, first], vx[j, first + 1], h[first])[:, :3, :]
         table[..., j] = maps[key.ravel()]
     return table, np.arange(h.size)
 
