@@ -20,7 +20,8 @@ Ros (three Gauss-Legendre nodes) and a matrix exponential. ``L`` depends on
 time only through ``v_x``, so at constant ``v_x`` the commutator terms vanish
 identically and the step is the exact first-order-hold discretisation. Step
 exponentials are computed once per distinct ``(v_x start, v_x end, step)``
-and vehicle, vectorised. The recursion over steps is a unit lower-triangular
+and vehicle, vectorised, from Taylor series of the 2x2 block (the rest of the
+exponential follows from the block structure). The recursion over steps is a unit lower-triangular
 banded linear system, solved by LAPACK ``dtbtrs`` for many vehicles at once.
 The positions ``X, Y`` (eqs. 1.52-1.53) are integrated with the two-point
 Hermite (corrected trapezoidal) quadrature of order 4, whose end-point
@@ -160,7 +161,7 @@ def _step_maps(p, va, vb, h):
     hh = h[:, None, None]
     al1 = hh * l2
     if np.array_equal(va, vb):
-        return expm(al1)
+        return _expm_structured(al1)
     al2 = np.sqrt(15.0) / 3.0 * hh * (l3 - l1)
     al3 = 10.0 / 3.0 * hh * (l3 - 2.0 * l2 + l1)
     c1 = _comm(al1, al2)
