@@ -173,17 +173,12 @@ class Maneuver:
         return np.interp(t, self.time, self.v_x), np.interp(t, self.time, self.delta)
 
     def timepts(self, dt: float = 0.01) -> np.ndarray:
-        """A uniform time grid of step ``dt`` [s] that contains every breakpoint."""
+        """Multiples of ``dt`` [s] from the start, merged with every breakpoint."""
         if not (math.isfinite(dt) and dt > 0):
             raise ManeuverError(f"dt must be finite and > 0 s, got {dt!r}")
-        n = max(int(round(self.duration / dt)), 1)
-        grid = self.time[0] + self.duration * np.arange(n + 1) / n
-        grid = np.union1d(grid, self.time)
-        # Drop grid points that nearly duplicate a breakpoint.
-        keep = np.concatenate([[True], np.diff(grid) > 1e-9 * max(dt, 1.0)])
-        grid = grid[keep]
-        grid[-1] = self.time[-1]
-        return grid
+        from .simulation import _grid
+
+        return _grid(float(self.time[0]), float(self.time[-1]), dt, self.time)
 
     def initial_state(self, vehicle: Vehicle) -> np.ndarray:
         """The initial state: ``x0`` if given, else the steady state at ``time[0]``.

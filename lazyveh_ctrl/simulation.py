@@ -38,7 +38,9 @@ __all__ = ["ENGINES", "simulate"]
 
 ENGINES = ("fast", "control", "scipy")
 _DEFAULT_DT = 0.01
-_TIGHT = {"rtol": 1e-11, "atol": 1e-12}
+# DOP853 at rtol 1e-11 leaves ~3e-8 in v_y over a steer ramp; these settings
+# (with restarts at the input kinks) agree with the fast engine to ~1e-12.
+_TIGHT = {"rtol": 1e-12, "atol": 1e-13, "max_step": 0.05}
 
 
 def _as_list(obj, kind, name):
@@ -53,13 +55,21 @@ def _as_list(obj, kind, name):
 
 def default_timepts(maneuvers: Sequence[Maneuver], dt: float = _DEFAULT_DT) -> np.ndarray:
     """A common grid of step ``dt`` [s] holding every breakpoint of every maneuver."""
-    grids = [m.timepts(dt) for m in maneuvers]
-    t0 = min(g[0] for g in grids)
-    t1 = max(g[-1] for g in grids)
-    n = max(int(round((t1 - t0) / dt)), 1)
-    grid = np.union1d(t0 + (t1 - t0) * np.arange(n + 1) / n, np.concatenate(grids))
+    t0 = min(m.time[0] for m in maneuvers)
+    t1 = max(m.time[-1] for m in maneuvers)
+    return _grid(t0, t1, dt, np.concatenate([m.time for m in maneuvers]))
+
+
+def _grid(t0: float, t1: float, dt: float, breakpoints) -> np.ndarray:
+    """Multiples of ``dt`` from ``t0`` to ``t1``, merged with the breakpoints."""
+    n = int(np.floor((t1 - t0) / dt + 1e-9))
+    grid = np.union1d(t0 + dt * np.arange(n + 1), np.asarray(breakpoints, dtype=float))
+    grid = grid[(grid >= t0) & (grid <= t1)]
+    # Drop uniform points within 1e-9 s of a breakpoint (keep the breakpoint).
     keep = np.concatenate([[True], np.diff(grid) > 1e-9])
-    return grid[keep]
+    grid = grid[keep]
+    grid[-1] = t1
+    return grid
 
 
 def _check_timepts(timepts) -> np.ndarray:
@@ -94,7 +104,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
         Which integrator (see the module docstring).
     solve_ivp_kwargs : dict, optional
         Options for the ``'control'`` and ``'scipy'`` engines (default
-        DOP853 with ``rtol=1e-11, atol=1e-12``).
+        DOP853 with ``rtol=1e-12, atol=1e-13, max_step=0.05``).
 
     Returns
     -------

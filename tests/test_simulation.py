@@ -69,12 +69,21 @@ def test_steady_circle_exact(chapter_car):
     s = steady_state_gains(chapter_car, v)
     np.testing.assert_allclose(r.outputs["v_y"], s[0] * d, rtol=1e-12)
     np.testing.assert_allclose(r.outputs["r"], s[1] * d, rtol=1e-12)
-    # The mass centre runs on a circle of radius v / r about the global ICR.
+    # The mass centre runs on a circle of radius |v| / r about a fixed centre.
+    o = r.outputs
     speed = math.hypot(v, s[0] * d)
-    radius = speed / (s[1] * d)
-    x0, y0 = r.outputs["X_0"], r.outputs["Y_0"]
-    np.testing.assert_allclose(np.hypot(r.outputs["X"] - x0[0], r.outputs["Y"] - y0[0]),
-                               radius, rtol=1e-9)
+    vel_x = v * np.cos(o["psi"]) - o["v_y"] * np.sin(o["psi"])
+    vel_y = v * np.sin(o["psi"]) + o["v_y"] * np.cos(o["psi"])
+    cx, cy = o["X"] - vel_y / o["r"], o["Y"] + vel_x / o["r"]
+    np.testing.assert_allclose(cx, cx[0], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(cy, cy[0], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(np.hypot(o["X"] - cx[0], o["Y"] - cy[0]), speed / (s[1] * d),
+                               rtol=1e-10)
+    # The chapter's ICR (1.48)-(1.49) uses R = v_x / r and beta = v_y / v_x:
+    # it sits within O(beta^2) of that centre.
+    beta = s[0] * d / v
+    np.testing.assert_allclose(np.hypot(o["X_0"] - cx, o["Y_0"] - cy), 0.0,
+                               atol=2 * beta**2 * speed / (s[1] * d))
     np.testing.assert_allclose(r.outputs["psi"], s[1] * d * r.time, rtol=1e-12, atol=1e-15)
 
 
@@ -86,7 +95,9 @@ def test_batch_matches_single(chapter_car, random_cars):
     assert batch.ntraces == 5
     for i, car in enumerate(cars):
         one = simulate(car, m)
-        np.testing.assert_allclose(batch.states[:, i], one.states, rtol=0, atol=1e-12)
+        # Substeps follow the stiffest car of a batch: equal to the engine's accuracy.
+        np.testing.assert_allclose(batch.states[:2, i], one.states[:2], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(batch.states[2:4, i], one.states[2:4], rtol=0, atol=1e-7)
     mans = [maneuvers.chapter_steer_ramp(chapter_car), maneuvers.chapter_merge(chapter_car)]
     both = simulate(chapter_car, mans)
     assert both.outputs["a_y"].shape == (2, both.time.size)

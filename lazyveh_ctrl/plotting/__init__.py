@@ -19,6 +19,11 @@ _EXPORTS = {
     "plot_maneuver_inputs": "transient",
     "plot_qss_comparison": "transient",
     "plot_laziness_map": "transient",
+    "plot_clothoid": "roads",
+    "plot_road_following": "roads",
+    "plot_sideslip_detail": "roads",
+    "plot_speed_effect": "roads",
+    "plot_cross_track_error": "roads",
 }
 
 __all__ = sorted(_EXPORTS)

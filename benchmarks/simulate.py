@@ -1,0 +1,84 @@
+"""Simulation engines compared in one run.
+
+Run: python benchmarks/simulate.py
+
+Times ``simulate(engine="fast")``, ``ct.input_output_response`` at its default
+tolerances and ``solve_ivp`` (RK45) at rtol = atol = 1e-8, on a 35 s maneuver at
+constant speed and on the chapter's Maneuver 1. Errors are measured against
+a DOP853 reference at rtol = atol = 1e-12 that restarts at every input kink.
+It also times a batch of 10,000 vehicles with a seeded +-20 % parameter
+spread on the 35 s maneuver. The targets of issue 3 are goals, not tests.
+"""
+
+import math
+import time
+
+import control as ct
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from lazyveh_ctrl import Maneuver, Vehicle, maneuvers, path_model, simulate
+from lazyveh_ctrl.simulation import _rhs_factory, _run_scipy
+
+
+def constant_speed_35s():
+    d = math.radians(2.0)
+    return Maneuver.from_breakpoints(
+        v_x=[(0.0, 20.0)], delta=[(0, 0), (2, d), (10, d), (14, -d), (22, -d), (24, 0), (35, 0)],
+        name="35 s slalom at 20 m/s")
+
+
+def best(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), out
+
+
+def run_case(car, m):
+    t = simulate(car, m).time
+    x0 = m.initial_state(car)
+    v, d = m.inputs(t)
+    ref = _run_scipy(car, t, v, d, x0, "DOP853", {"rtol": 1e-12, "atol": 1e-12})
+    sys = path_model(car)
+    rhs = _rhs_factory(car)
+    rows = []
+    t_fast, fast = best(lambda: simulate(car, m, engine="fast").states, 20)
+    rows.append(("simulate(engine='fast')", t_fast, fast))
+    t_ct, ctl = best(lambda: ct.input_output_response(sys, t, np.vstack([v, d]), x0).states, 3)
+    rows.append(("ct.input_output_response (default)", t_ct, ctl))
+    t_ivp, ivp = best(lambda: solve_ivp(rhs, (t[0], t[-1]), x0, t_eval=t, args=(t, v, d),
+                                        rtol=1e-8, atol=1e-8).y, 3)
+    rows.append(("solve_ivp RK45 rtol=atol=1e-8", t_ivp, ivp))
+    print(f"\n{m.name or m.description}  ({t.size} samples, {t[-1] - t[0]:g} s)")
+    print(f"{'engine':38s} {'time [ms]':>10} {'pos err [m]':>12} {'v_y,r err':>10} "
+          f"{'fast is x faster':>17}")
+    for label, sec, states in rows:
+        pos = np.max(np.hypot(states[2] - ref[2], states[3] - ref[3]))
+        vel = np.max(np.abs(states[:2] - ref[:2]))
+        print(f"{label:38s} {sec * 1e3:10.2f} {pos:12.2e} {vel:10.2e} {sec / t_fast:17.1f}")
+
+
+def batch(car, m, n=10_000):
+    rng = np.random.default_rng(20261213)
+    cars = [Vehicle(*(car.params * (1 + 0.2 * rng.uniform(-1, 1, 6)))) for _ in range(n)]
+    simulate(cars[:10], m)
+    t_batch, resp = best(lambda: simulate(cars, m), 2)
+    print(f"\nbatch of {n:,} vehicles (+-20 % seeded spread), {m.name}: {t_batch:.2f} s "
+          f"({resp.outputs.shape[1]:,} traces x {resp.time.size} samples)")
+    return t_batch
+
+
+def main():
+    car = Vehicle.from_preset("chapter")
+    m35 = constant_speed_35s()
+    simulate(car, m35)  # warm the caches
+    run_case(car, m35)
+    run_case(car, maneuvers.chapter_speed_ramp(car))
+    batch(car, m35)
+
+
+if __name__ == "__main__":
+    main()
