@@ -237,7 +237,123 @@ def _register_transient(sub):
     p.set_defaults(func=_cmd_icr)
 
 
-_COMMANDS = {"transient": _register_transient}
+# -- roads and path following ----------------------------------------------------
+def _road_from_arg(value: str):
+    from . import roads
+
+    if value in roads.presets():
+        return roads.Road.from_preset(value)
+    if value.endswith(".toml"):
+        return roads.Road.from_toml(value)
+    raise LazyVehError(f"--road must be a preset ({', '.join(roads.presets())}) or a .toml "
+                       f"file, got {value!r}")
+
+
+def _cmd_follow(args):
+    from .errors import InfeasibleRoadError
+    from .follow import follow_road
+    from .plant import check_speed
+    from .vehicle import Vehicle
+
+    car = _vehicle_from_args(args)
+    plant = Vehicle.from_toml(args.plant_vehicle) if args.plant_vehicle else None
+    road = _road_from_arg(args.road)
+    v = float(check_speed(args.vx, "--vx"))
+    feedback = None if args.feedback == "none" else args.feedback
+    try:
+        res = follow_road(car, road, v, law=args.law, feedback=feedback, plant=plant,
+                          check=not args.no_check)
+    except InfeasibleRoadError as exc:
+        raise InfeasibleRoadError(str(exc).replace("pass check=False", "pass --no-check")) \
+            from None
+    out = res.to_dict()
+    if args.plot:
+        _plot_follow(res, args.plot)
+    if args.format == "json":
+        _print_json(out)
+        return
+    print(f"road {road.name or args.road} at v_x = {v:g} m/s, law {args.law}, feedback "
+          f"{args.feedback}, plant {plant.name if plant else car.name}")
+    rows = (("max cross-track error", out["max_cross_track_error"], "m"),
+            ("rms cross-track error", out["rms_cross_track_error"], "m"),
+            ("final heading error", out["final_heading_error"], "rad"),
+            ("max steer", out["max_steer"], "rad"),
+            ("max steer rate", out["max_steer_rate"], "rad/s"),
+            ("max lateral acceleration", out["max_lateral_acceleration"], "m/s^2"))
+    for label, value, unit in rows:
+        print(f"  {label:25s} {'-' if value is None else format(value, '.6g')} {unit}")
+    print(f"  feasible {out['feasible']}")
+    for w in out["warnings"]:
+        print(f"  warning: {w}")
+
+
+def _plot_follow(res, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plotting.roads import plot_road_following
+
+    result = plot_road_following(res)
+    fig = result.figure
+    try:
+        fig.savefig(path, dpi=120)
+    except OSError as exc:
+        raise LazyVehError(f"--plot: cannot write {path!r}: {exc.strerror}") from None
+    plt.close(fig)
+
+
+def _cmd_road_check(args):
+    from .follow import check_feasibility
+    from .plant import check_speed
+
+    car = _vehicle_from_args(args)
+    road = _road_from_arg(args.file)
+    rep = check_feasibility(car, road, float(check_speed(args.vx, "--vx")))
+    out = rep.to_dict()
+    if args.format == "json":
+        _print_json(out)
+        return
+    print(f"road {road.name or args.file} ({road.length:.2f} m) at v_x = {args.vx:g} m/s, "
+          f"vehicle {car.name or args.vehicle}")
+    for key, value in out.items():
+        if key in ("road", "vehicle", "warnings"):
+            continue
+        print(f"  {key:28s} {value}")
+    for w in out["warnings"]:
+        print(f"  warning: {w}")
+    if not out["feasible"]:
+        print("  NOT FEASIBLE at this speed")
+
+
+def _register_roads(sub):
+    p = sub.add_parser("follow", help="follow a road with a steering law (and feedback)")
+    p.add_argument("--road", required=True,
+                   help="chapter-road-1, chapter-road-2, s-curve or a road TOML file")
+    p.add_argument("--vx", type=float, required=True, help="constant speed [m/s]")
+    p.add_argument("--law", choices=("static", "preview", "inverse"), default="static")
+    p.add_argument("--feedback", choices=("none", "lqr"), default="none")
+    _add_vehicle_flags(p)
+    p.add_argument("--plant-vehicle", metavar="FILE.toml",
+                   help="simulate this car instead of the controller's model")
+    p.add_argument("--no-check", action="store_true",
+                   help="simulate even if the road is infeasible at this speed")
+    p.add_argument("--format", choices=("table", "json"), default="table")
+    p.add_argument("--plot", metavar="FILE.png", help="write the road, path and ICR figure")
+    p.set_defaults(func=_cmd_follow)
+
+    p = sub.add_parser("road", help="road tools")
+    road_sub = p.add_subparsers(dest="road_command", required=True, parser_class=_Parser)
+    q = road_sub.add_parser("check", help="feasibility of a road at a constant speed")
+    q.add_argument("file", help="road TOML file or preset name")
+    q.add_argument("--vx", type=float, required=True, help="constant speed [m/s]")
+    _add_vehicle_flags(q)
+    q.add_argument("--format", choices=("table", "json"), default="table")
+    q.set_defaults(func=_cmd_road_check)
+
+
+_COMMANDS = {"transient": _register_transient, "roads": _register_roads}
 
 
 def _build_parser() -> argparse.ArgumentParser:

@@ -511,9 +511,9 @@ class Road:
         Raises
         ------
         RoadDefinitionError
-            Invalid TOML, unknown key or type, missing or mistyped field,
-            non-finite value, length <= 0 or no segments; the message names
-            the file, the segment index and the field.
+            Unreadable file, invalid TOML, unknown key or type, missing or
+            mistyped field, non-finite value, length <= 0 or no segments; the
+            message names the file, the segment index and the field.
         """
         path = Path(path)
         try:
@@ -521,6 +521,9 @@ class Road:
                 data = tomllib.load(fh)
         except tomllib.TOMLDecodeError as e:
             raise RoadDefinitionError(f"{path}: not valid TOML: {e}") from None
+        except OSError as e:
+            raise RoadDefinitionError(f"road file {str(path)!r} cannot be read: "
+                                      f"{e.strerror}") from None
         return cls.from_dict(data, source=str(path))
 
     def to_toml(self) -> str:

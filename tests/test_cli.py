@@ -114,3 +114,53 @@ def test_icr_cli(capsys):
     assert np.cos(beta) / kappa == pytest.approx(60.0, rel=1e-9)
     code, _, err = run(capsys, "icr", "--x0", "-5", "--y0", "60")
     assert code == 2 and "rear axle" in err and len(err.strip().splitlines()) == 1
+
+
+def test_follow_json_matches_library(capsys):
+    from lazyveh_ctrl import follow_road, roads
+
+    code, out, err = run(capsys, "follow", "--road", "chapter-road-2", "--vx", "22", "--law",
+                         "inverse", "--format", "json")
+    assert code == 0, err
+    data = json.loads(out)
+    for key in ("max_cross_track_error", "rms_cross_track_error", "final_heading_error",
+                "max_steer", "max_steer_rate", "max_lateral_acceleration", "feasible",
+                "warnings"):
+        assert key in data
+    ref = follow_road(Vehicle.from_preset("chapter"), roads.chapter_road_2(), 22.0,
+                      law="inverse")
+    assert data["max_cross_track_error"] == pytest.approx(ref.max_cross_track_error,
+                                                          rel=1e-12)
+    assert data["feasible"] is True
+
+
+def test_follow_with_plant_file_and_feedback(capsys, tmp_path):
+    car = Vehicle.from_preset("chapter")
+    worn = car.replace(cornering_stiffness_rear=0.8 * car.cornering_stiffness_rear,
+                       cornering_stiffness_front=1.2 * car.cornering_stiffness_front)
+    body = "[vehicle]\n" + "\n".join(
+        f"{k} = {getattr(worn, k)!r}" for k in ("mass", "a1", "a2", "yaw_inertia",
+                                                "cornering_stiffness_front",
+                                                "cornering_stiffness_rear")) + "\n"
+    path = tmp_path / "worn.toml"
+    path.write_text(body)
+    code, out, err = run(capsys, "follow", "--road", "chapter-road-2", "--vx", "22", "--law",
+                         "inverse", "--feedback", "lqr", "--plant-vehicle", str(path),
+                         "--format", "json")
+    assert code == 0, err
+    assert json.loads(out)["max_cross_track_error"] <= 0.1
+
+
+def test_road_check_and_refusal(capsys):
+    code, out, _ = run(capsys, "road", "check", "chapter-road-1", "--vx", "20", "--format",
+                       "json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["feasible"] is False
+    assert data["max_speed"] == pytest.approx(np.sqrt(0.5 * 9.81 * 80.0), rel=1e-9)
+    code, _, err = run(capsys, "follow", "--road", "chapter-road-1", "--vx", "20")
+    assert code == 2 and "--no-check" in err and len(err.strip().splitlines()) == 1
+    code, _, err = run(capsys, "follow", "--road", "nowhere", "--vx", "20")
+    assert code == 2 and "--road must be" in err
+    code, _, err = run(capsys, "road", "check", "/missing.toml", "--vx", "20")
+    assert code == 2 and "Traceback" not in err
