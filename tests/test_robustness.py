@@ -1,0 +1,154 @@
+"""sweep: records against individual follow_road calls, determinism, executors, bad input."""
+
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+import pytest
+
+from lazyveh_ctrl import Vehicle, follow_road, maneuvers, roads, simulate, sweep
+from lazyveh_ctrl.errors import LazyVehError
+from lazyveh_ctrl.robustness import FOLLOW_METRICS, SweepDefinitionError
+
+CAR = Vehicle.from_preset("chapter")
+ROAD = roads.chapter_road_2()
+FOLLOW = {"road": ROAD, "v_x": 22.0, "law": "inverse", "feedback": "lqr"}
+SPREAD = {"cornering_stiffness_front": 0.2, "cornering_stiffness_rear": 0.2, "mass": 0.1,
+          "yaw_inertia": 0.1}
+# the kernel (RK4 in road-frame error coordinates) and follow_road (RK4 in the global
+# frame, exact projection) differ by their truncation errors only
+TOL = {"max_cross_track_error": 1e-8, "rms_cross_track_error": 1e-8,
+       "final_heading_error": 1e-9, "max_steer": 1e-8, "max_steer_rate": 1e-8,
+       "max_lateral_acceleration": 1e-6}
+
+
+def _assert_matches_follow_road(res, fields):
+    for rec in res.records:
+        plant = CAR.replace(**{f: rec[f] for f in fields})
+        one = follow_road(CAR, ROAD, 22.0, law="inverse", feedback="lqr", plant=plant)
+        for k in FOLLOW_METRICS:
+            assert rec[k] == pytest.approx(getattr(one, k), abs=TOL[k]), k
+
+
+@pytest.fixture(scope="module")
+def mc_serial():
+    return sweep("follow", CAR, spread=SPREAD, n=6, seed=7, chunk_size=4, **FOLLOW)
+
+
+def test_grid_records_equal_individual_follow_road_calls():
+    grid = {"cornering_stiffness_front": [60000.0, 72000.0],
+            "cornering_stiffness_rear": [48000.0, 60000.0]}
+    res = sweep("follow", CAR, grid=grid, **FOLLOW)
+    assert [(r["cornering_stiffness_front"], r["cornering_stiffness_rear"])
+            for r in res.records] == [(6e4, 4.8e4), (6e4, 6e4), (7.2e4, 4.8e4), (7.2e4, 6e4)]
+    assert res.seed is None and res.parameters == tuple(grid)
+    _assert_matches_follow_road(res, grid)
+
+
+def test_monte_carlo_records_equal_individual_follow_road_calls(mc_serial):
+    _assert_matches_follow_road(mc_serial, SPREAD)
+
+
+def test_monte_carlo_draws_uniform_within_the_spread(mc_serial):
+    u = np.random.default_rng(7).uniform(-1.0, 1.0, size=(6, 4))
+    for k, f in enumerate(SPREAD):
+        expected = getattr(CAR, f) * (1.0 + SPREAD[f] * u[:, k])
+        np.testing.assert_allclose(mc_serial.column(f), expected, rtol=1e-15)
+
+
+def test_kernel_and_follow_road_backend_agree(mc_serial):
+    slow = sweep("follow", CAR, spread=SPREAD, n=6, seed=7, backend="follow_road", **FOLLOW)
+    for a, b in zip(mc_serial.records, slow.records, strict=True):
+        for k in FOLLOW_METRICS:
+            assert a[k] == pytest.approx(b[k], abs=TOL[k]), k
+
+
+def test_open_loop_goes_through_follow_road_batch():
+    res = sweep("follow", CAR, grid={"cornering_stiffness_rear": [48000.0, 60000.0]},
+                road=ROAD, v_x=22.0, law="inverse")
+    batch = follow_road(CAR, ROAD, 22.0, law="inverse",
+                        plant=[CAR.replace(cornering_stiffness_rear=c) for c in (4.8e4, 6e4)])
+    np.testing.assert_array_equal(res.column("max_cross_track_error"),
+                                  batch.max_cross_track_error)
+
+
+def test_same_seed_same_result_across_chunks_and_processes(mc_serial):
+    other_chunks = sweep("follow", CAR, spread=SPREAD, n=6, seed=7, chunk_size=1, **FOLLOW)
+    with ProcessPoolExecutor(max_workers=2) as ex:
+        pooled = sweep("follow", CAR, spread=SPREAD, n=6, seed=7, chunk_size=2, executor=ex,
+                       **FOLLOW)
+    assert other_chunks.records == mc_serial.records
+    assert pooled.records == mc_serial.records
+    different = sweep("follow", CAR, spread=SPREAD, n=6, seed=8, **FOLLOW)
+    assert different.records != mc_serial.records
+
+
+def test_summary_and_table(mc_serial):
+    col = mc_serial.column("max_cross_track_error")
+    s = mc_serial.summary["max_cross_track_error"]
+    assert s["max"] == col.max() and s["mean"] == pytest.approx(col.mean())
+    assert s["min"] <= s["p95"] <= s["max"]
+    assert len(mc_serial) == 6
+    try:
+        import pandas  # noqa: F401
+    except ImportError:
+        with pytest.raises(ImportError, match="pandas"):
+            mc_serial.to_pandas()
+    else:
+        assert mc_serial.to_pandas().shape == (6, 4 + len(FOLLOW_METRICS))
+
+
+def test_simulate_study_matches_simulate():
+    man = maneuvers.chapter_steer_ramp(CAR)
+    res = sweep("simulate", CAR, grid={"mass": [900.0, 1100.0]}, maneuver=man)
+    for rec in res.records:
+        resp = simulate(CAR.replace(mass=rec["mass"]), man)
+        assert rec["max_lateral_acceleration"] == pytest.approx(
+            np.max(np.abs(resp.outputs["a_y"])), rel=1e-12)
+        assert rec["final_X"] == pytest.approx(resp.states["X"][-1], rel=1e-12)
+        assert rec["max_qss_error_a_y"] >= 0.0
+
+
+def _count(vehicles, scale=1.0):
+    return [{"mass_t": scale * v.mass / 1000.0} for v in vehicles]
+
+
+def test_callable_study_gets_the_varied_cars():
+    res = sweep(_count, CAR, grid={"mass": [800.0, 1200.0]}, scale=2.0)
+    assert res.column("mass_t").tolist() == [1.6, 2.4]
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"spread": {"wheel_count": 0.1}, "n": 3}, "unknown parameter field"),
+    ({"spread": {"mass": -0.1}, "n": 3}, r"\[0, 1\)"),
+    ({"spread": {"mass": 1.5}, "n": 3}, r"\[0, 1\)"),
+    ({"spread": {"mass": 0.1}, "n": 0}, "n must be"),
+    ({"spread": {"mass": 0.1}}, "n must be"),
+    ({"grid": {"mass": []}}, "non-empty"),
+    ({"grid": {"mass": [-1.0]}}, "> 0"),
+    ({"grid": {"mass": [1000.0]}, "spread": {"mass": 0.1}, "n": 2}, "exactly one"),
+    ({}, "exactly one"),
+    ({"spread": {"mass": 0.1}, "n": 2, "chunk_size": 0}, "chunk_size"),
+])
+def test_bad_definitions_raise(kwargs, match):
+    with pytest.raises(SweepDefinitionError, match=match) as info:
+        sweep("follow", CAR, **kwargs, **FOLLOW)
+    assert isinstance(info.value, LazyVehError) and isinstance(info.value, ValueError)
+
+
+def test_bad_study_and_keywords():
+    with pytest.raises(SweepDefinitionError, match="study"):
+        sweep("drive", CAR, grid={"mass": [1000.0]})
+    with pytest.raises(TypeError, match="road"):
+        sweep("follow", CAR, grid={"mass": [1000.0]}, v_x=22.0)
+    with pytest.raises(TypeError, match="unknown"):
+        sweep("follow", CAR, grid={"mass": [1000.0]}, colour="red", **FOLLOW)
+
+
+def test_dask_local_cluster(mc_serial):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        res = sweep("follow", CAR, spread=SPREAD, n=6, seed=7, chunk_size=3,
+                    executor=client.get_executor(), **FOLLOW)
+    assert res.records == mc_serial.records
