@@ -332,14 +332,14 @@ class FollowResult:
     s : ndarray
         Projected arc length [m].
     max_cross_track_error, rms_cross_track_error : float or ndarray
-        Max of |error| and its time-weighted RMS [m].
+        Max of ``|error|`` and its time-weighted RMS [m].
     final_heading_error : float or ndarray
         Heading error at the end [rad].
     max_steer, max_steer_rate : float or ndarray
-        Max |delta| [rad] and |d delta/dt| [rad/s] of the applied (linearly
-        held) steer.
+        Max ``|delta|`` [rad] and ``|d delta/dt|`` [rad/s] of the applied
+        (linearly held) steer.
     max_lateral_acceleration : float or ndarray
-        Max |a_y| [m/s^2].
+        Max ``|a_y|`` [m/s^2].
     icr_path : (ndarray, ndarray)
         Global ICR ``(X_0, Y_0)`` [m] (inf on straights), eqs. (1.48)-(1.49).
     road_centers : (ndarray, ndarray)

@@ -338,7 +338,9 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
         Steer ramps at constant ``v_x`` from ``delta_start``, or speed ramps
         at constant ``delta`` from ``v_start``.
     magnitudes : sequence of float, optional
-        Ramp sizes [rad or m/s]; default 0.5-2 deg or 5-20 m/s.
+        Ramp sizes [rad or m/s]; default 0.25-1 deg (from 1 deg at 20 m/s) or
+        3.75-15 m/s (from 10 m/s at 2 deg), which keep the chapter's car
+        within a_y <= 0.5 g.
     rates : sequence of float, optional
         Ramp rates [rad/s or m/s^2]; default 0.5-4 deg/s or 2-15 m/s^2.
     signal : str
@@ -365,12 +367,12 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
     if signal not in COMPARED_SIGNALS:
         raise ValueError(f"signal must be one of {', '.join(COMPARED_SIGNALS)}, got {signal!r}")
     if kind == "steer":
-        mags = np.radians([0.5, 1.0, 1.5, 2.0]) if magnitudes is None else magnitudes
+        mags = np.radians([0.25, 0.5, 0.75, 1.0]) if magnitudes is None else magnitudes
         rts = np.radians([0.5, 1.0, 2.0, 4.0]) if rates is None else rates
         build = [[steer_ramp(vehicle, v_x, delta_start, delta_start + mg, mg / rt, settle)
                   for rt in rts] for mg in mags]
     else:
-        mags = np.array([5.0, 10.0, 15.0, 20.0]) if magnitudes is None else magnitudes
+        mags = np.array([3.75, 7.5, 11.25, 15.0]) if magnitudes is None else magnitudes
         rts = np.array([2.0, 4.0, A_X_MAX, 15.0]) if rates is None else rates
         build = [[speed_ramp(vehicle, v_start, v_start + mg, mg / rt, delta, settle)
                   for rt in rts] for mg in mags]

@@ -24,7 +24,7 @@ from lazyveh_ctrl.laziness import laziness_map
 @pytest.mark.parametrize("v_x", [12.0, 20.0])
 def test_ramp_offset_equals_rho_g_prime(name, v_x):
     car = Vehicle.from_preset(name)
-    rho = math.radians(1.0)
+    rho = math.radians(0.5)  # 2 deg after 4 s keeps every preset below 0.5 g
     m = maneuvers.steer_ramp(car, v_x, 0.0, rho * 4.0, 4.0, settle=1.0)
     cmp = compare_qss(car, m)
     i = int(np.argmin(np.abs(cmp.transient.time - 4.0)))

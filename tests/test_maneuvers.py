@@ -41,7 +41,11 @@ def test_merge_and_scenarios(chapter_car):
     m = maneuvers.chapter_merge(chapter_car)
     assert m.inputs([0.0, 1.5, 3.0])[0].tolist() == [10.0, 20.0, 30.0]
     assert math.degrees(m.inputs([1.5])[1][0]) == pytest.approx(1.5)
-    pairs = maneuvers.scenario_pairs(chapter_car)
+    # The chapter's own Fig. 1.19 and 1.21 scenarios go beyond 0.5 g.
+    with pytest.warns(LinearTireWarning) as record:
+        pairs = maneuvers.scenario_pairs(chapter_car)
+    assert {str(w.message).split(":")[0] for w in record} == {
+        "maneuver 10->30 m/s in 2.67 s", "maneuver 1->3 deg in 2 s"}
     assert set(pairs) == {"fig_1_16_speed", "fig_1_16_steer", "fig_1_19", "fig_1_20",
                           "fig_1_21", "fig_1_22"}
     a, b = pairs["fig_1_19"]
