@@ -86,6 +86,9 @@ CHAPTER_FIGURES = {
 }
 
 _SEED = 20240501  # Monte Carlo seed
+# Output step of the Monte Carlo runs [s]: the road projection of every sample
+# dominates the cost, and at 0.05 s the max errors agree with 0.01 s to 4 digits.
+_MC_DT = 0.05
 _ABOUT = 0.25  # "about x" in the chapter is read as within +-25 % of x
 _DPI = 90
 _DOCS = Path(__file__).resolve().parents[1] / "docs"
@@ -474,25 +477,25 @@ def _rows(st: dict) -> list[TableRow]:
                              ("beta0", "Road 1 beta0, eq. (1.96)", "rad")):
         add(f"road1_{key}", label, _printed_text(p_1[key]), c_1[key], unit, "digits", exact)
     c_2, p_2 = st["road2_construction"], _printed(2)
-    add("road2_t_end", "Road 2 clothoid end t, eq. (1.100)", "0.64", c_2["t_end"], "",
-        "digits", "t = a/(pi R) = 2/pi exactly; the road uses 2/pi, not 0.64 (ERRATA).")
-    add("road2_X_O", "Road 2 circle centre X, eq. (1.102)", "63.13", c_2["X_O"], "m",
-        "misprint", "63.13 is the clothoid's own centre of curvature at t = 0.64 (radius "
-        "99.47 m); with R = 100 m the centre follows from the clothoid end at t = 2/pi "
-        "(ERRATA).")
-    add("road2_Y_O", "Road 2 circle centre Y, eq. (1.103)", "106.23", c_2["Y_O"], "m",
-        "misprint", "See the X row (ERRATA).")
-    add("road2_phi_0", "Road 2 circle start angle, eq. (1.102)", "-0.93", c_2["phi_0"], "rad",
-        "digits", "-0.93 is the start angle, so the angle must be 2(t - t_end) + phi_0; with "
-        "2t - 0.93 as printed the road jumps by about 119 m (ERRATA).")
-    add("road2_t_circle_end", "Road 2 circle end t, eq. (1.102)", "3.14",
-        c_2["t_circle_end"], "", "digits")
-    add("road2_t_line", "Road 2 exit clothoid end t, eq. (1.104)", "3.78", c_2["t_line"], "",
-        "digits")
-    add("road2_X_end", "Road 2 exit line start X, eqs. (1.104)-(1.106)", "126.25",
-        c_2["X_end"], "m", "misprint",
-        "X_end = 2 X_O of the circle centre; 126.25 = 2 x 63.13 carries the centre's "
-        "misprint, and X = 200t + 126.25 must be X_end + 200(t - t_line) (ERRATA).")
+
+    def road2(key, label, unit, kind, note=""):
+        add(f"road2_{key}", label, _printed_text(p_2[key]), c_2[key], unit, kind, note)
+
+    road2("t_end", "Road 2 clothoid end t, eq. (1.100)", "", "digits",
+          "t = a/(pi R) = 2/pi exactly; the road uses 2/pi, not 0.64 (ERRATA).")
+    road2("X_O", "Road 2 circle centre X, eq. (1.102)", "m", "misprint",
+          "63.13 is the clothoid's own centre of curvature at t = 0.64 (radius 99.47 m); "
+          "with R = 100 m the centre follows from the clothoid end at t = 2/pi (ERRATA).")
+    road2("Y_O", "Road 2 circle centre Y, eq. (1.103)", "m", "misprint",
+          "See the X row (ERRATA).")
+    road2("phi_0", "Road 2 circle start angle, eq. (1.102)", "rad", "digits",
+          "-0.93 is the start angle, so the angle must be 2(t - t_end) + phi_0; with "
+          "2t - 0.93 as printed the road jumps by about 119 m (ERRATA).")
+    road2("t_circle_end", "Road 2 circle end t, eq. (1.102)", "", "digits")
+    road2("t_line", "Road 2 exit clothoid end t, eq. (1.104)", "", "digits")
+    road2("X_end", "Road 2 exit line start X, eqs. (1.104)-(1.106)", "m", "misprint",
+          "X_end = 2 X_O of the circle centre; 126.25 = 2 x 63.13 carries the centre's "
+          "misprint, and X = 200t + 126.25 must be X_end + 200(t - t_line) (ERRATA).")
     # path following
     f1, f1b, f2 = st["follow1"], st["follow1_body"], st["follow2"]
     ct_conv = ("Static law delta = kappa(v_x t)/S_kappa(v_x) on the exact road; cross-track "
@@ -861,14 +864,14 @@ def _figure_jobs(st: dict, quick: bool, numbers: dict, log: list) -> list:
         fig.tight_layout()
         return fig
 
-    n_mc = 16 if quick else 200
+    n_mc = 16 if quick else 100
     robust = _robustness_sweep()
     how = ("lazyveh_ctrl.robustness.sweep" if robust is not None else
            "one vectorised follow_road batch per controller")
 
     @job("extra_monte_carlo.png", f"Monte Carlo ({n_mc} plants, seed {_SEED}, {how}): max "
          "cross-track error on road 2 at 22 m/s with m, I_z uniform +-10 % and C_a1, C_a2 "
-         "uniform +-15 %, static law alone and with LQR.")
+         f"uniform +-15 %, static law alone and with LQR, sampled every {_MC_DT:g} s.")
     def _mc():
         rng = np.random.default_rng(_SEED)
         f = rng.uniform(size=(n_mc, 4))
@@ -882,10 +885,10 @@ def _figure_jobs(st: dict, quick: bool, numbers: dict, log: list) -> list:
         res = {}
         for fb in (None, "lqr"):
             r = follow_road(car, st["road2"], 22.0, feedback=fb, plant=plants, check=False,
-                            design=design() if fb else None)
+                            design=design() if fb else None, dt=_MC_DT)
             res["static" + (" + lqr" if fb else "")] = np.asarray(r.max_cross_track_error)
         numbers["monte_carlo"] = {
-            "n": n_mc, "seed": _SEED, "method": how, "unit": "m",
+            "n": n_mc, "seed": _SEED, "method": how, "unit": "m", "dt": _MC_DT,
             **{k: {"mean": float(np.mean(e)), "p95": float(np.percentile(e, 95)),
                    "max": float(np.max(e)), "samples": e} for k, e in res.items()}}
         fig, axes = plt.subplots(1, 2, figsize=(10, 4))
@@ -1109,7 +1112,7 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
         are overwritten.
     quick : bool
         Coarse run: coarser map grids, smaller laziness maps, 16 Monte Carlo
-        samples instead of 200. The table is the same.
+        samples instead of 100. The table is the same.
     progress : bool, optional
         Show a tqdm progress bar on stderr; default only when stderr is a
         terminal.
