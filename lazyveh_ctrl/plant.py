@@ -116,7 +116,7 @@ def _check_below_critical(vehicle: Vehicle, v_x: np.ndarray) -> None:
         warnings.warn(
             f"v_x = {float(np.max(v_x)):.6g} m/s is within {100 * _NEAR_CRITICAL:.0f} % of "
             f"the critical speed {v_c:.6g} m/s: steady-state gains are very large",
-            NearCriticalSpeedWarning, stacklevel=3)
+            NearCriticalSpeedWarning, stacklevel=4)
 
 
 def steady_state_gains(vehicle: Vehicle, v_x, output: str | None = None) -> np.ndarray:
@@ -164,10 +164,7 @@ def steady_state_gains(vehicle: Vehicle, v_x, output: str | None = None) -> np.n
     >>> round(float(S[3]), 2)  # S_a, eq. (1.74)
     104.35
     """
-    v = check_speed(v_x)
-    _check_below_critical(vehicle, v)
-    gains = np.stack(np.broadcast_arrays(*_symbolic().numeric("steady_state")(
-        *vehicle.params, v)), axis=-1)
+    gains = _steady_kernel("steady_state", vehicle, v_x)
     if output is None:
         return gains
     return gains[..., _output_index(output)]
@@ -190,10 +187,7 @@ def steady_state_derivative(vehicle: Vehicle, v_x) -> np.ndarray:
         times s per rad]. Under a steer ramp of rate rho [rad/s] the response
         settles at the QSS value plus ``rho * G'(0)``.
     """
-    v = check_speed(v_x)
-    _check_below_critical(vehicle, v)
-    return np.stack(np.broadcast_arrays(*_symbolic().numeric("steady_state_derivative")(
-        *vehicle.params, v)), axis=-1)
+    return _steady_kernel("steady_state_derivative", vehicle, v_x)
 
 
 def lag_times(vehicle: Vehicle, v_x) -> np.ndarray:
@@ -217,13 +211,18 @@ def lag_times(vehicle: Vehicle, v_x) -> np.ndarray:
         undefined and that entry is ``nan``, by design; use
         :func:`steady_state_derivative` there.
     """
-    v = check_speed(v_x)
-    _check_below_critical(vehicle, v)
     with np.errstate(divide="ignore", invalid="ignore"):
-        tau = np.stack(np.broadcast_arrays(*_symbolic().numeric("lag_times")(
-            *vehicle.params, v)), axis=-1).astype(float)
+        tau = _steady_kernel("lag_times", vehicle, v_x)
     tau[~np.isfinite(tau)] = np.nan
     return tau
+
+
+def _steady_kernel(name: str, vehicle: Vehicle, v_x) -> np.ndarray:
+    """Evaluate a cached symbolic kernel below the critical speed, outputs last."""
+    v = check_speed(v_x)
+    _check_below_critical(vehicle, v)
+    values = _symbolic().numeric(name)(*vehicle.params, v)
+    return np.stack(np.broadcast_arrays(*values), axis=-1).astype(float)
 
 
 def _output_index(output: str) -> int:
