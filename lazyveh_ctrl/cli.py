@@ -353,7 +353,42 @@ def _register_roads(sub):
     q.set_defaults(func=_cmd_road_check)
 
 
-_COMMANDS = {"transient": _register_transient, "roads": _register_roads}
+# -- reproduce -------------------------------------------------------------------
+def _cmd_reproduce(args):
+    from .report import reproduce
+
+    car = _vehicle_from_args(args)
+    result = reproduce(car, out=args.out, quick=args.quick)
+    if args.format == "json":
+        _print_json(result.summary())
+        return
+    print(f"wrote {len(result.figures)} figures, numbers.json, report.md and index.html to "
+          f"{result.out} in {result.wall_time:.1f} s")
+    for fig in result.figures:
+        if fig.skipped:
+            print(f"  skipped {fig.file}: {fig.skipped}")
+    verdicts = [r.verdict for r in result.rows]
+    print("  " + ", ".join(f"{v}: {verdicts.count(v)}" for v in dict.fromkeys(verdicts)))
+    print(f"{'quantity':58s} {'chapter':>16s} {'computed':>20s} {'rel. diff':>10s}  verdict")
+    for row in result.rows:
+        quantity, chapter, computed, rel, _ = row.cells()
+        print(f"{quantity[:58]:58s} {chapter:>16s} {computed:>20s} {rel:>10s}  {row.verdict}")
+
+
+def _register_report(sub):
+    p = sub.add_parser("reproduce", help="run every study of the chapter and write a report "
+                                         "(figures, numbers.json, report.md, index.html)")
+    _add_vehicle_flags(p)
+    p.add_argument("--out", default="lazyveh-report", metavar="DIR",
+                   help="output folder (default: ./lazyveh-report/)")
+    p.add_argument("--quick", action="store_true",
+                   help="coarse run: coarser grids, fewer Monte Carlo samples")
+    p.add_argument("--format", choices=("table", "json"), default="table")
+    p.set_defaults(func=_cmd_reproduce)
+
+
+_COMMANDS = {"transient": _register_transient, "roads": _register_roads,
+             "report": _register_report}
 
 
 def _build_parser() -> argparse.ArgumentParser:
