@@ -20,6 +20,7 @@ __all__ = [
     "NonMinimumPhaseError",
     "OperatingPointError",
     "RoadDefinitionError",
+    "SweepDefinitionError",
     "VehicleParameterError",
 ]
 
@@ -58,6 +59,10 @@ class InfeasibleRoadError(LazyVehError):
 
 class NonMinimumPhaseError(LazyVehError):
     """A model inversion was asked for where the inverted system is unstable."""
+
+
+class SweepDefinitionError(LazyVehError):
+    """A sweep definition is invalid (study, field, grid, spread, n, chunk size)."""
 
 
 class LazyVehWarning(UserWarning):

@@ -44,7 +44,7 @@ from concurrent.futures import Executor
 
 import numpy as np
 
-from .errors import LazyVehError
+from .errors import SweepDefinitionError
 from .vehicle import PARAMETER_UNITS, Vehicle
 
 __all__ = ["FOLLOW_METRICS", "SIMULATE_METRICS", "SweepDefinitionError", "SweepResult",
@@ -65,10 +65,6 @@ _DEFAULT_CHUNK = 2500
 #: the car is run again through :func:`lazyveh_ctrl.follow_road`.
 KERNEL_MAX_ALONG_TRACK = 2.0
 _JOIN_MARGIN = 0.05  # m: rows whose foot point may cross a road join are projected exactly
-
-
-class SweepDefinitionError(LazyVehError):
-    """A sweep definition is invalid (study, field, grid, spread, n, chunk size)."""
 
 
 @dataclasses.dataclass(frozen=True)
