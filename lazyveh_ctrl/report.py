@@ -269,8 +269,8 @@ def _num(x):
 def _fmt(x: float) -> str:
     if x == 0:
         return "0"
-    if abs(x) >= 1e5 or abs(x) < 1e-3:
-        return f"{x:.4e}"
+    if abs(x) >= 1e4:
+        return f"{x:.0f}"
     return f"{x:.5g}"
 
 
