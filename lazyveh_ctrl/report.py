@@ -685,7 +685,11 @@ def _figure_jobs(st: dict, quick: bool, numbers: dict, log: list) -> list:
                     traj.append({"v_x": r.inputs[0], "delta": r.inputs[1],
                                  "value": r.outputs[sig], "label": m.description or m.name,
                                  "color": col})
-            return plotting.plot_surface_map(surface_map(), sig, trajectories=traj).figure
+            fig = plt.figure(figsize=(7.5, 6.5))
+            ax = fig.add_subplot(projection="3d")
+            plotting.plot_surface_map(surface_map(), sig, ax=ax, trajectories=traj)
+            ax.legend(loc="upper left", fontsize="small")
+            return fig
 
     @job(CHAPTER_FIGURES["1.16"],
          "The merge of Fig. 1.16 (delta 3 -> 0 deg while v_x 10 -> 30 m/s in 3 s): its "
