@@ -89,6 +89,9 @@ _SEED = 20240501  # Monte Carlo seed
 # Output step of the Monte Carlo runs [s]: the road projection of every sample
 # dominates the cost, and at 0.05 s the max errors agree with 0.01 s to 4 digits.
 _MC_DT = 0.05
+#: Relative half-widths of the Monte Carlo spread.
+_MC_SPREAD = {"mass": 0.1, "yaw_inertia": 0.1, "cornering_stiffness_front": 0.15,
+              "cornering_stiffness_rear": 0.15}
 _ABOUT = 0.25  # "about x" in the chapter is read as within +-25 % of x
 _DPI = 90
 _DOCS = Path(__file__).resolve().parents[1] / "docs"
@@ -871,28 +874,28 @@ def _figure_jobs(st: dict, quick: bool, numbers: dict, log: list) -> list:
     n_mc = 16 if quick else 100
     robust = _robustness_sweep()
     how = ("lazyveh_ctrl.robustness.sweep" if robust is not None else
-           "one vectorised follow_road batch per controller")
+           "a seeded batch of follow_road plants per controller")
 
     @job("extra_monte_carlo.png", f"Monte Carlo ({n_mc} plants, seed {_SEED}, {how}): max "
          "cross-track error on road 2 at 22 m/s with m, I_z uniform +-10 % and C_a1, C_a2 "
          f"uniform +-15 %, static law alone and with LQR, sampled every {_MC_DT:g} s.")
     def _mc():
-        rng = np.random.default_rng(_SEED)
-        f = rng.uniform(size=(n_mc, 4))
-        plants = [car.replace(mass=car.mass * (0.9 + 0.2 * a),
-                              yaw_inertia=car.yaw_inertia * (0.9 + 0.2 * b),
-                              cornering_stiffness_front=car.cornering_stiffness_front
-                              * (0.85 + 0.3 * c),
-                              cornering_stiffness_rear=car.cornering_stiffness_rear
-                              * (0.85 + 0.3 * d), name=f"sample {i}")
-                  for i, (a, b, c, d) in enumerate(f)]
         res = {}
         for fb in (None, "lqr"):
-            r = follow_road(car, st["road2"], 22.0, feedback=fb, plant=plants, check=False,
-                            design=design() if fb else None, dt=_MC_DT)
-            res["static" + (" + lqr" if fb else "")] = np.asarray(r.max_cross_track_error)
+            kw = {"road": st["road2"], "v_x": 22.0, "law": "static", "feedback": fb,
+                  "check": False, "dt": _MC_DT}
+            if fb:
+                kw["design"] = design()
+            name = "static" + (" + lqr" if fb else "")
+            if robust is not None:
+                res[name] = robust("follow", car, spread=_MC_SPREAD, n=n_mc, seed=_SEED,
+                                   **kw).column("max_cross_track_error")
+            else:
+                res[name] = np.asarray(follow_road(car, plant=_mc_plants(car, n_mc),
+                                                   **kw).max_cross_track_error)
         numbers["monte_carlo"] = {
             "n": n_mc, "seed": _SEED, "method": how, "unit": "m", "dt": _MC_DT,
+            "spread": _MC_SPREAD,
             **{k: {"mean": float(np.mean(e)), "p95": float(np.percentile(e, 95)),
                    "max": float(np.max(e)), "samples": e} for k, e in res.items()}}
         fig, axes = plt.subplots(1, 2, figsize=(10, 4))
@@ -906,6 +909,16 @@ def _figure_jobs(st: dict, quick: bool, numbers: dict, log: list) -> list:
         return fig
 
     return jobs
+
+
+def _mc_plants(car: Vehicle, n: int) -> list[Vehicle]:
+    """Seeded plants, each field uniform in nominal * [1 - w, 1 + w] (w of _MC_SPREAD)."""
+    rng = np.random.default_rng(_SEED)
+    u = rng.uniform(-1.0, 1.0, size=(n, len(_MC_SPREAD)))
+    return [car.replace(name=f"sample {i}", **{f: getattr(car, f) * (1.0 + w * x)
+                                               for (f, w), x in zip(_MC_SPREAD.items(), row,
+                                                                    strict=True)})
+            for i, row in enumerate(u)]
 
 
 def _robustness_sweep():

@@ -148,3 +148,13 @@ def test_cli_reproduce_bad_vehicle(tmp_path, capsys):
     assert len(err.strip().splitlines()) == 1
     assert str(bad) in err
     assert not (tmp_path / "x").exists()
+
+
+def test_monte_carlo_fallback_plants_are_seeded_and_in_spread(chapter_car):
+    a = report._mc_plants(chapter_car, 8)
+    b = report._mc_plants(chapter_car, 8)
+    assert [p.params.tolist() for p in a] == [p.params.tolist() for p in b]
+    for p in a:
+        for field, w in report._MC_SPREAD.items():
+            ratio = getattr(p, field) / getattr(chapter_car, field)
+            assert 1 - w <= ratio <= 1 + w
