@@ -155,9 +155,9 @@ def _cmd_maneuver(args):
         return
     print(f"{man.name}: {man.description}")
     print(f"  vehicle {car.name or args.vehicle}, engine {args.engine}")
-    print(f"  delta at breakpoints [deg]: "
+    print("  delta at breakpoints [deg]: "
           + ", ".join(f"{math.degrees(d):.4f}" for d in man.delta))
-    print(f"  v_x at breakpoints [m/s]:   " + ", ".join(f"{v:g}" for v in man.v_x))
+    print("  v_x at breakpoints [m/s]:   " + ", ".join(f"{v:g}" for v in man.v_x))
     print(f"  initial state: v_y = {x0[0]:.5f} m/s, r = {x0[1]:.5f} rad/s")
     print(f"{'signal':>7} {'max|err|':>12} {'rel':>8} {'t_max [s]':>10} {'lag_ls [s]':>11} "
           f"{'lag_an [s]':>11}  unit")

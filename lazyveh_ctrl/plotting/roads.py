@@ -122,11 +122,18 @@ def plot_road_following(result: FollowResult, ax=None, *, trace: int | None = No
         art["centers"] = ax.plot(xc, yc, "C2--", lw=1.0, label="road centre of curvature")
     if icr:
         xi, yi = _trace(result.icr_path[0], i), _trace(result.icr_path[1], i)
-        ok = np.isfinite(xi) & np.isfinite(yi)
+        # The ICR runs off to infinity on straights: draw it where the car
+        # turns at least a tenth as tightly as the road's tightest curve.
+        k_car = np.abs(_trace(out["kappa"], i))
+        k_road = np.max(np.abs(smp.kappa)) if smp.kappa.size else 0.0
+        ok = np.isfinite(xi) & np.isfinite(yi) & (k_car >= 0.1 * k_road)
         xi = np.where(ok, xi, np.nan)
         yi = np.where(ok, yi, np.nan)
         art["icr"] = ax.plot(xi, yi, "C3:", lw=1.2, label="global ICR")
     ax.set_aspect("equal")
+    pad = 0.05 * max(np.ptp(smp.x), np.ptp(smp.y), 1.0)
+    ax.set_xlim(min(smp.x.min(), np.nanmin(x)) - pad, max(smp.x.max(), np.nanmax(x)) + pad)
+    ax.set_ylim(min(smp.y.min(), np.nanmin(y)) - pad, max(smp.y.max(), np.nanmax(y)) + pad)
     ax.set_xlabel("X [m]")
     ax.set_ylabel("Y [m]")
     ax.set_title(f"{result.road.name or 'road'} at v_x = {result.v_x:g} m/s")
