@@ -20,8 +20,9 @@ Conventions
   :math:`\psi_0 = \theta_0`, which starts the car with a course error of
   :math:`\beta_0`. On roads that start straight (road 2) both are the same.
 * Cross-track error is the signed distance of the mass centre from the
-  nearest road point (left positive), searched around :math:`s = v_x t`
-  (:meth:`lazyveh_ctrl.roads.Road.project`); heading error is
+  nearest road point (left positive), searched within 30 m of :math:`s = v_x t`
+  (the window of :meth:`lazyveh_ctrl.roads.Road.project`, solved by Newton steps
+  from :math:`v_x t`, :func:`lazyveh_ctrl.core.geometry.project_near`); heading error is
   :math:`\psi - \theta` there, which includes the side slip.
 """
 
@@ -35,6 +36,7 @@ import control as ct
 import numpy as np
 
 from . import steering
+from .core import geometry
 from .core.closedloop import simulate_closed_loop
 from .errors import (
     CriticalSpeedError,
@@ -587,10 +589,10 @@ def _result(vehicle, plants, batch, road, v, law, feedback, engine, t, states, s
     outs = path_outputs(params[:, None, :], v, steer, np.moveaxis(states, 1, 0))
     x, y, psi = states[:, 2], states[:, 3], states[:, 4]
     s_ref = v * t
-    proj = road.project(x, y, s_guess=np.broadcast_to(s_ref, x.shape), psi=psi)
-    e = np.asarray(proj.lateral_offset, dtype=float).reshape(x.shape)
-    he = np.asarray(proj.heading_error, dtype=float).reshape(x.shape)
-    s_proj = np.asarray(proj.s, dtype=float).reshape(x.shape)
+    # the foot point near s_ref (the window of Road.project), by Newton steps on the exact
+    # geometry: O(n) memory for a batch (the sampled window held 65 samples a point)
+    s_proj, e, th = geometry.project_near(road._pieces, x, y, np.broadcast_to(s_ref, x.shape))
+    he = geometry.wrap_angle(psi - th)
     k_road = np.asarray(road.curvature(s_proj), dtype=float)
     duration = t[-1] - t[0]
     rms = np.sqrt(np.trapezoid(e**2, t, axis=-1) / duration)

@@ -197,3 +197,24 @@ def test_road_plots_run_headless(car, road2):
     assert rp.plot_speed_effect(runs).artists
     laws = [follow_road(car, road2, V2, law=law) for law in ("static", "preview", "inverse")]
     assert rp.plot_cross_track_error(laws).artists
+
+
+def test_newton_projection_matches_sampled_window(road2):
+    from lazyveh_ctrl.core import geometry
+
+    rng = np.random.default_rng(4)
+    s = np.linspace(-5.0, road2.length + 5.0, 4001)
+    smp = road2.evaluate(s)
+    d = rng.uniform(-3.0, 3.0, s.size)
+    px, py = smp.x - d * np.sin(smp.heading), smp.y + d * np.cos(smp.heading)
+    guess = s + rng.uniform(-2.0, 2.0, s.size)
+    near = geometry.project_near(road2._pieces, px, py, guess)
+    ref = road2.project(px, py, s_guess=guess)
+    np.testing.assert_allclose(near[0], ref.s, atol=1e-9)
+    np.testing.assert_allclose(near[1], ref.lateral_offset, atol=1e-9)
+    inside = (s >= 0.0) & (s <= road2.length)
+    np.testing.assert_allclose(near[1][inside], d[inside], atol=1e-9)
+    # far from the road (beyond half the smallest radius) it falls back to the window search
+    far = geometry.project_near(road2._pieces, px + 80.0, py, guess)
+    ref = road2.project(px + 80.0, py, s_guess=guess)
+    np.testing.assert_allclose(far[1], ref.lateral_offset, atol=1e-9)

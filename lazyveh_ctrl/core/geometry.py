@@ -39,6 +39,7 @@ __all__ = [
     "fresnel_point",
     "piece_delta",
     "project",
+    "project_near",
     "wrap_angle",
 ]
 
@@ -308,4 +309,99 @@ def project(pieces: Pieces, px, py, s_lo=None, s_hi=None, n_samples=65, ds=1.0):
         lo = np.where(i > 0, grid[rows, np.maximum(i - 1, 0)], -np.inf)
         hi = np.where(i < n_samples - 1, grid[rows, np.minimum(i + 1, n_samples - 1)], np.inf)
     s, d, th = _refine(pieces, px, py, s, lo, hi)
+    return s.reshape(shape), d.reshape(shape), th.reshape(shape)
+
+
+#: Points per block of :func:`project_near` (bounds its temporaries).
+_NEAR_BLOCK = 1 << 17
+
+
+def _near_block(pieces, px, py, s_guess, window, kappa_max, iterations):
+    total = float(pieces.s0[-1] + pieces.length[-1])
+    tol = 1e-12 * max(total, 1.0)
+    s = s_guess.copy()
+    lo, hi = s_guess - window, s_guess + window
+    active = np.arange(px.size)
+    converged = np.zeros(px.size, dtype=bool)
+    for _ in range(iterations):
+        sa, pxa, pya = s[active], px[active], py[active]
+        x, y, th, k = evaluate(pieces, sa)
+        cos, sin = np.cos(th), np.sin(th)
+        f = (x - pxa) * cos + (y - pya) * sin
+        d = (pya - y) * cos - (pxa - x) * sin
+        fp = 1.0 - k * d
+        la = np.where(f < 0.0, sa, lo[active])
+        ha = np.where(f > 0.0, sa, hi[active])
+        lo[active], hi[active] = la, ha
+        new = sa - f / np.where(fp > 0.0, fp, 1.0)
+        new = np.where((fp > 0.0) & (new >= la) & (new <= ha), new, 0.5 * (la + ha))
+        done = np.abs(new - sa) <= tol
+        s[active] = new
+        converged[active[done]] = True
+        active = active[~done]
+        if active.size == 0:
+            break
+    x, y, th, _ = evaluate(pieces, s)
+    d = (py - y) * np.cos(th) - (px - x) * np.sin(th)
+    # The squared distance g(s) = |P(s) - p|^2 / 2 has g'' = 1 - kappa (p - P).N >=
+    # 1 - kappa_max |p - P(s)|, and |p - P(s)| <= |d| + 2 window over the window: below
+    # that bound g is strictly convex there and the Newton root is the window's minimum.
+    ok = converged & (np.abs(s - s_guess) < window - 1e-6) \
+        & ((np.abs(d) + 2.0 * window) * kappa_max < 1.0)
+    bad = np.nonzero(~ok)[0]
+    n_samples = max(65, int(np.ceil(2.0 * window)) + 1)
+    for i in range(0, bad.size, _NEAR_BLOCK // n_samples):
+        b = bad[i:i + _NEAR_BLOCK // n_samples]
+        s[b], d[b], th[b] = project(pieces, px[b], py[b], s_guess[b] - window,
+                                    s_guess[b] + window, n_samples=n_samples)
+    return s, d, th
+
+
+def project_near(pieces: Pieces, px, py, s_guess, window=30.0, iterations=50):
+    r"""Nearest road point to points near an expected arc length, by Newton steps.
+
+    Parameters
+    ----------
+    pieces : Pieces
+    px, py : array_like
+        Points [m].
+    s_guess : array_like
+        Expected arc length of the foot point [m], broadcast against the
+        points; the foot point is searched in ``[s_guess - window, s_guess +
+        window]``.
+    window : float
+        Half width of the search window [m].
+    iterations : int
+        Most Newton steps.
+
+    Returns
+    -------
+    s, d, theta : ndarray
+        As :func:`project` with the window ``s_guess -+ window``.
+
+    Notes
+    -----
+    Safeguarded Newton on :math:`f(s) = (P(s) - p)\cdot T(s)`, :math:`f'(s) =
+    1 - \kappa d`, on the exact geometry of :func:`evaluate`, starting from
+    ``s_guess`` and bisecting inside the bracket of the window where a step
+    leaves it (joins, where :math:`\kappa` jumps, only change :math:`f'`).
+    Memory is O(n) in the number of points (blocks of a fixed size). Where
+    :math:`(|d| + 2w)\kappa_{max} < 1` (:math:`w` the window) the squared
+    distance is strictly convex over the window, so the root is the window's
+    nearest point, the one :func:`project` finds; a point that does not meet
+    this, does not converge or leaves the window is projected by the sampled
+    search of :func:`project` instead.
+    """
+    px, py, sg = np.broadcast_arrays(np.asarray(px, dtype=float), np.asarray(py, dtype=float),
+                                     np.asarray(s_guess, dtype=float))
+    shape = px.shape
+    px, py, sg = px.ravel(), py.ravel(), sg.ravel()
+    window = float(window)
+    k_end = pieces.kappa0 + pieces.rate * pieces.length
+    kappa_max = float(max(np.max(np.abs(pieces.kappa0)), np.max(np.abs(k_end))))
+    s, d, th = np.empty(px.size), np.empty(px.size), np.empty(px.size)
+    for i in range(0, px.size, _NEAR_BLOCK):
+        sl = slice(i, i + _NEAR_BLOCK)
+        s[sl], d[sl], th[sl] = _near_block(pieces, px[sl], py[sl], sg[sl], window, kappa_max,
+                                           iterations)
     return s.reshape(shape), d.reshape(shape), th.reshape(shape)
