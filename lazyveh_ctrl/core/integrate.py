@@ -48,6 +48,11 @@ MAX_STIFF_STEP = 0.25
 #: Grid points per batch chunk of the recursion (24 bytes each) and of the quadrature.
 _CHUNK_POINTS = 1 << 23
 _QUAD_POINTS = 1 << 18
+#: Grid points per batch chunk of the blocked scan.
+_SCAN_POINTS = 1 << 17
+#: Largest ``|Phi^B| |Phi^-B|`` of a scan block (rounding amplification) and block length.
+_SCAN_GROWTH = 1e3
+_SCAN_MAX_BLOCK = 512
 #: Step lengths equal to this many seconds are treated as one (float noise of grids).
 _STEP_QUANTUM = 1e-13
 
@@ -291,35 +296,221 @@ def _recursion(table, key, x0, de, h):
     return x
 
 
-def _positions(p, vx, de, h, x, xy0):
+def _positions(p, vx, de, h, vy, r, psi, xy0, out_x, out_y):
     r"""``X, Y`` by the order-4 two-point Hermite quadrature of eqs. (1.52)-(1.53).
 
-    Arrays are time-major: ``vx, de`` (n_f, n) or (n_f, 1), ``x`` (3, n_f, n).
-    The step integral of :math:`f = \dot X` (and of :math:`\dot Y`) is
+    Arrays are vehicle-major, (n, n_f); ``vx, de`` may be (1, n_f) or
+    ``vx`` (n, 1) (constant speed), ``h`` is (n_f - 1,) or a scalar, ``xy0``
+    (2, n). Results go to ``out_x, out_y`` (n, n_f). The step integral of
+    :math:`f = \dot X` (and of :math:`\dot Y`) is
     :math:`\frac{h}{2}(f_0 + f_1) + \frac{h^2}{12}(f'_0 - f'_1)`, with the
     one-sided derivatives inside the step taken exactly from the ODE.
     """
-    m, a1, a2, iz, c1, c2 = p.T
-    vy, r, psi = x
+    m, a1, a2, iz, c1, c2 = (q[:, None] for q in p.T)
     # dv_y/dt of eq. (1.14)
-    dvy = (-(c1 + c2) / m * vy + (a2 * c2 - a1 * c1) / m * r) / vx - vx * r + c1 / m * de
+    dvy = (-(c1 + c2) / m / vx) * vy
+    dvy += ((a2 * c2 - a1 * c1) / m / vx - vx) * r
+    dvy += c1 / m * de
     cos, sin = np.cos(psi), np.sin(psi)
-    fx = vx * cos - vy * sin
-    fy = vx * sin + vy * cos
+    fx = vx * cos
+    fx -= vy * sin
+    fy = vx * sin
+    fy += vy * cos
     # derivatives of fx, fy without the v_x' terms (those jump at breakpoints)
-    qx = -r * fy - dvy * sin
-    qy = r * fx + dvy * cos
-    sv = np.diff(vx, axis=0) / h[:, None]
-    h = h[:, None]
-    out = []
-    for f, q, g, g0 in ((fx, qx, cos, xy0[0]), (fy, qy, sin, xy0[1])):
-        quad = 0.5 * h * (f[:-1] + f[1:]) + h**2 / 12.0 * (sv * (g[:-1] - g[1:]) + q[:-1] - q[1:])
-        z = np.empty(f.shape)
-        z[0] = g0
-        np.cumsum(quad, axis=0, out=z[1:])
-        z[1:] += g0
-        out.append(z)
-    return out
+    qx = r * fy
+    qx += dvy * sin
+    qx *= -1.0
+    qy = r * fx
+    qy += dvy * cos
+    sv = None if vx.shape[1] == 1 else np.diff(vx, axis=1) / h
+    for f, q, g, z0, z in ((fx, qx, cos, xy0[0], out_x), (fy, qy, sin, xy0[1], out_y)):
+        quad = q[:, :-1] - q[:, 1:]
+        if sv is not None:
+            quad += sv * (g[:, :-1] - g[:, 1:])
+        quad *= h**2 / 12.0
+        quad += (f[:, :-1] + f[:, 1:]) * (0.5 * h)
+        z[:, 0] = z0
+        np.cumsum(quad, axis=1, out=z[:, 1:])
+        z[:, 1:] += z0[:, None]
+
+
+def _uniform_step(t):
+    """Step of ``t`` if it is uniform up to rounding, else None."""
+    h = (t[-1] - t[0]) / (t.size - 1)
+    dev = np.abs(t - (t[0] + h * np.arange(t.size))).max()
+    return h if dev <= 64 * np.finfo(float).eps * np.abs(t).max() else None
+
+
+def _growth(fwd, bwd):
+    """Largest ``|fwd|_inf |bwd|_inf`` over a stack of 2x2 matrices."""
+    return np.max(np.abs(fwd).sum(axis=2).max(axis=1) * np.abs(bwd).sum(axis=2).max(axis=1))
+
+
+def _scan_tables(p, v, h, n_f):
+    r"""Tables of the blocked scan at constant ``v_x``, or None if it would lose accuracy.
+
+    ``p`` is (m, 6), ``v`` (m,). Returns the step map rows ``maps`` (m, 3, 5)
+    of :func:`_step_maps`, the block length ``block`` (a power of two),
+    ``power`` :math:`= \Phi^i` (m, 2, 2, block) for ``i < block``, ``force``
+    :math:`= \Phi^{-j-1} [c_\delta, c_{\dot\delta}]` (m, 2 inputs, 2 states,
+    block) and ``power_block`` :math:`= \Phi^{block}` (m, 2, 2). The block is
+    the longest with :math:`\|\Phi^B\|\,\|\Phi^{-B}\| \le` ``_SCAN_GROWTH``,
+    which bounds the rounding of the scan to about that factor times the unit
+    roundoff; None if already one step exceeds it (stiff steps).
+    """
+    maps = _step_maps_blocked(p, v, v, np.full(v.size, h))[:, :3]
+    phi = maps[:, :2, :2]
+    det = phi[:, 0, 0] * phi[:, 1, 1] - phi[:, 0, 1] * phi[:, 1, 0]
+    inv = np.empty_like(phi)
+    inv[:, 0, 0], inv[:, 1, 1] = phi[:, 1, 1] / det, phi[:, 0, 0] / det
+    inv[:, 0, 1], inv[:, 1, 0] = -phi[:, 0, 1] / det, -phi[:, 1, 0] / det
+    if not _growth(phi, inv) <= _SCAN_GROWTH:
+        return None
+    power = [np.broadcast_to(np.eye(2), phi.shape)[:, None]]
+    force = [(inv @ maps[:, :2, 3:])[:, None]]
+    fwd, bwd, block = phi, inv, 1
+    while 2 * block <= min(_SCAN_MAX_BLOCK, n_f):
+        fwd2, bwd2 = fwd @ fwd, bwd @ bwd
+        if not _growth(fwd2, bwd2) <= _SCAN_GROWTH:
+            break
+        # Phi^(i + B) = Phi^i Phi^B and Phi^(-j-1-B) = Phi^-B Phi^(-j-1) for i, j < B
+        power.append(np.concatenate(power, axis=1) @ fwd[:, None])
+        force.append(bwd[:, None] @ np.concatenate(force, axis=1))
+        fwd, bwd, block = fwd2, bwd2, 2 * block
+    return {"maps": maps, "block": block, "power_block": fwd,
+            "power": np.concatenate(power, axis=1).transpose(0, 2, 3, 1).copy(),
+            "force": np.concatenate(force, axis=1).transpose(0, 3, 2, 1).copy()}
+
+
+def _scan_inputs(de, h, nbk, block):
+    """``delta`` and its slope of every step, zero-padded: (n or 1, 2, nbk, block)."""
+    n_f = de.shape[1]
+    u = np.zeros((de.shape[0], 2, nbk * block))
+    u[:, 0, :n_f - 1] = de[:, :-1]
+    u[:, 1, :n_f - 1] = np.diff(de, axis=1) / h
+    return u.reshape(de.shape[0], 2, nbk, block)
+
+
+def _block_forcing(force, inputs):
+    """Forcing of whole blocks, ``sum_j Phi^(-j-1) g_j``: (n, 2, n_blocks)."""
+    return np.einsum("...csj,...cbj->...sb", force, inputs, optimize=True)
+
+
+def _scan_carry(power_block, x0, whole):
+    """States ``(v_y, r)`` at the block starts, (n, 2, n_blocks), from ``x0`` (n, 2)."""
+    n, nbk = x0.shape[0], whole.shape[2]
+    whole = np.broadcast_to(whole, (n,) + whole.shape[1:])
+    start = np.empty((n, 2, nbk))
+    start[:, :, 0] = x0
+    for b in range(nbk - 1):
+        start[:, :, b + 1] = (power_block @ (start[:, :, b] + whole[:, :, b])[..., None])[..., 0]
+    return start
+
+
+def _scan_states(tab, start, inputs, psi0, n_f):
+    """States ``(v_y, r, psi)`` of a chunk of vehicles, each (n, n_f).
+
+    Within block ``b`` the state at step ``i`` is
+    ``Phi^i (start_b + sum_{j<i} Phi^(-j-1) g_j)``: one ``cumsum`` for all blocks.
+    """
+    power, force, maps = tab["power"], tab["force"], tab["maps"]
+    n, nbk, block = start.shape[0], start.shape[2], tab["block"]
+    w = np.empty((n, 2, nbk, block))
+    w[..., 0] = start
+    np.multiply(force[:, 0, :, None, :-1], inputs[:, 0, None, :, :-1], out=w[..., 1:])
+    w[..., 1:] += force[:, 1, :, None, :-1] * inputs[:, 1, None, :, :-1]
+    np.cumsum(w, axis=-1, out=w)
+    vy = (power[:, 0, 0, None] * w[:, 0] + power[:, 0, 1, None] * w[:, 1]).reshape(n, -1)
+    r = (power[:, 1, 0, None] * w[:, 0] + power[:, 1, 1, None] * w[:, 1]).reshape(n, -1)
+    vy, r = vy[:, :n_f], r[:, :n_f]
+    # psi_{k+1} = psi_k + (row psi of the step map) . (v_y, r, delta_k, slope_k)
+    c = maps[:, 2]
+    d = inputs.reshape(inputs.shape[0], 2, -1)[:, :, :n_f - 1]
+    incr = c[:, 0, None] * vy[:, :-1]
+    incr += c[:, 1, None] * r[:, :-1]
+    incr += c[:, 3, None] * d[:, 0]
+    incr += c[:, 4, None] * d[:, 1]
+    psi = np.empty((n, n_f))
+    psi[:, 0] = psi0
+    np.cumsum(incr, axis=1, out=psi[:, 1:])
+    psi[:, 1:] += psi0[:, None]
+    return vy, r, psi
+
+
+def _parallel(run, n, chunk):
+    """``run(lo)`` for the chunks ``lo = 0, chunk, ...`` of ``n`` vehicles, on all cores."""
+    starts = range(0, n, chunk)
+    if len(starts) == 1:
+        run(0)
+        return
+    with ThreadPoolExecutor(max_workers=min(len(starts), os.cpu_count() or 1)) as pool:
+        list(pool.map(run, starts))
+
+
+def _rows(a, lo, hi):
+    """Rows ``lo:hi`` of a batched array; unbatched (one row) arrays as they are."""
+    return a[lo:hi] if a.shape[0] > 1 else a
+
+
+def _simulate_scan(tab, p, vx, de, x0, h, keep, out):
+    """Constant ``v_x``, uniform grid: blocked scan, vehicle-major, into ``out``."""
+    nb, n_f, block = out.shape[0], de.shape[1], tab["block"]
+    nbk = -(-n_f // block)
+    chunk = max(1, min(-(-nb // (os.cpu_count() or 1)), _SCAN_POINTS // (nbk * block)))
+    shared = _scan_inputs(de, h, nbk, block) if de.shape[0] == 1 else None
+    if shared is not None:
+        whole = _block_forcing(tab["force"], shared)
+    else:
+        whole = np.concatenate([
+            _block_forcing(_rows(tab["force"], lo, lo + chunk),
+                           _scan_inputs(de[lo:lo + chunk], h, nbk, block))
+            for lo in range(0, nb, chunk)])
+    start = _scan_carry(tab["power_block"], x0[:, :2], whole)
+    full = isinstance(keep, slice)
+
+    def run(lo):
+        hi = min(nb, lo + chunk)
+        part = {k: _rows(a, lo, hi) for k, a in tab.items() if k != "block"}
+        part["block"] = block
+        dc = _rows(de, lo, hi)
+        inputs = shared if shared is not None else _scan_inputs(dc, h, nbk, block)
+        vy, r, psi = _scan_states(part, start[lo:hi], inputs, x0[lo:hi, 4], n_f)
+        o = out[lo:hi]
+        big_x, big_y = (o[:, 2], o[:, 3]) if full else np.empty((2, hi - lo, n_f))
+        _positions(_rows(p, lo, hi), _rows(vx, lo, hi)[:, :1], dc, h, vy, r, psi,
+                   x0[lo:hi, 2:4].T, big_x, big_y)
+        o[:, 0], o[:, 1], o[:, 4] = vy[:, keep], r[:, keep], psi[:, keep]
+        if not full:
+            o[:, 2], o[:, 3] = big_x[:, keep], big_y[:, keep]
+
+    _parallel(run, nb, chunk)
+
+
+def _simulate_steps(p, vx, de, x0, tf, keep, out):
+    """General inputs: step maps and the recursion over steps, into ``out``."""
+    nb, h = out.shape[0], np.diff(tf)
+    chunk = max(1, min(-(-nb // (os.cpu_count() or 1)), _CHUNK_POINTS // tf.size))
+    full = isinstance(keep, slice)
+
+    def run(lo):
+        hi = min(nb, lo + chunk)
+        pc, vc, dc, xc = (_rows(a, lo, hi) for a in (p, vx, de, x0))
+        table, key = _step_table(pc, vc, h)
+        x = _recursion(table, key, xc[:, [0, 1, 4]].T, dc.T, h)
+        step = _QUAD_POINTS // tf.size + 1
+        for b in range(0, hi - lo, step):
+            # vehicle-major blocks: whole-array transposed copies thrash the cache
+            vy, r, psi = np.ascontiguousarray(x[:, :, b:b + step].transpose(0, 2, 1))
+            o = out[lo + b:lo + b + vy.shape[0]]
+            big_x, big_y = (o[:, 2], o[:, 3]) if full else np.empty((2,) + vy.shape)
+            _positions(_rows(pc, b, b + step), _rows(vc, b, b + step),
+                       _rows(dc, b, b + step), h, vy, r, psi, xc[b:b + step, 2:4].T,
+                       big_x, big_y)
+            o[:, 0], o[:, 1], o[:, 4] = vy[:, keep], r[:, keep], psi[:, keep]
+            if not full:
+                o[:, 2], o[:, 3] = big_x[:, keep], big_y[:, keep]
+
+    _parallel(run, nb, chunk)
 
 
 def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarray:
@@ -387,35 +578,18 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
     if vx.shape[0] > 1 and np.all(vx == vx[0]):
         vx = vx[:1]  # one speed profile: share the step maps over the batch
     tf, (vx, de), keep = _refine(t, _substeps(p, t, vx, substeps), (vx, de))
-    h = np.diff(tf)
+    x0 = np.broadcast_to(x0, (nb, 5))
     out = np.empty((nb, 5, t.size))
-    chunk = max(1, min(-(-nb // (os.cpu_count() or 1)), _CHUNK_POINTS // tf.size))
-
-    def run(lo):
-        hi = min(nb, lo + chunk)
-        part = [a[lo:hi] if a.shape[0] > 1 else a for a in (p, vx, de, x0)]
-        pc, vc, dc, xc = part
-        table, key = _step_table(pc, vc, h)
-        xs = np.broadcast_to(xc.T, (5, hi - lo))
-        x = _recursion(table, key, xs[[0, 1, 4]], dc.T, h)
-        step = _QUAD_POINTS // tf.size + 1
-        for b in range(0, hi - lo, step):
-            sl = slice(b, b + step)
-            big_x, big_y = _positions(
-                pc[sl] if pc.shape[0] > 1 else pc, vc.T[:, sl] if vc.shape[0] > 1 else vc.T,
-                dc.T[:, sl] if dc.shape[0] > 1 else dc.T, h, x[:, :, sl], xs[2:4, sl])
-            # transpose block by block: whole-array transposed copies thrash the cache
-            o = out[lo + b:lo + b + big_x.shape[1]]
-            for i, q in ((0, x[0, :, sl]), (1, x[1, :, sl]), (2, big_x), (3, big_y),
-                         (4, x[2, :, sl])):
-                o[:, i] = q[keep].T
-
-    starts = range(0, nb, chunk)
-    if len(starts) == 1:
-        run(0)
+    h = _uniform_step(tf)
+    tab = None
+    if h is not None and np.all(vx == vx[:, :1]):
+        m = max(p.shape[0], vx.shape[0])
+        tab = _scan_tables(np.broadcast_to(p, (m, 6)), np.broadcast_to(vx[:, 0], m),
+                           h, tf.size)
+    if tab is not None:
+        _simulate_scan(tab, p, vx, de, x0, h, keep, out)
     else:
-        with ThreadPoolExecutor(max_workers=min(len(starts), os.cpu_count() or 1)) as pool:
-            list(pool.map(run, starts))
+        _simulate_steps(p, vx, de, x0, tf, keep, out)
     return out
 
 
