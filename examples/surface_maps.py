@@ -3,36 +3,37 @@ Steady-state surface maps
 =========================
 
 The steady-state responses of the chapter's car over a grid of forward
-speeds and steer angles (Figs. 1.13-1.15), with transient steer ramps at
-20 m/s drawn over the yaw-rate surface: the faster the ramp, the further the
-transient lifts off the steady-state surface (Sect. 1.3.1).
+speeds and steer angles (Figs. 1.13-1.15), with the transient trajectories of
+Fig. 1.16 drawn over them: speed ramps 10 -> 25 m/s at the steer of eq.
+(1.71) in 2 s and 4 s (blue), and steer ramps 0 -> delta_1 at 20 m/s in 1 s
+and 2 s (red). The faster the ramp, the further the transient lifts off the
+steady-state surface (Sect. 1.3.1).
 """
 
-import control as ct
+import matplotlib.pyplot as plt
 import numpy as np
 
-from lazyveh_ctrl import Vehicle, lateral_plant, steady_state_map
+from lazyveh_ctrl import Vehicle, maneuvers, simulate, steady_state_map
 from lazyveh_ctrl.plotting import plot_surface_map
 
 car = Vehicle.from_preset("chapter")
 result = steady_state_map(car, np.linspace(5.0, 30.0, 26), np.radians(np.linspace(0, 3, 16)))
 
 # %%
-# Steer ramps 0 -> 2.7 deg at 20 m/s in 1 s and 2 s (the red curves of Fig. 1.14).
-v_x, delta_1 = 20.0, np.radians(2.7)
-plant = lateral_plant(car, v_x)
-trajectories = []
-for duration, color in ((1.0, "red"), (2.0, "darkred")):
-    t = np.linspace(0.0, duration + 1.0, 301)
-    delta = delta_1 * np.clip(t / duration, 0.0, 1.0)
-    response = ct.forced_response(plant, t, delta)
-    trajectories.append({"v_x": np.full_like(t, v_x), "delta": delta,
-                         "value": response.outputs[plant.output_labels.index("r")],
-                         "label": f"ramp in {duration:g} s", "color": color})
+# The scenario pairs of Fig. 1.16, simulated by the fast engine.
+pairs = maneuvers.scenario_pairs(car)
+runs = [(m, color) for m, color in zip(pairs["fig_1_16_speed"], ("tab:blue", "navy"),
+                                       strict=True)]
+runs += [(m, color) for m, color in zip(pairs["fig_1_16_steer"], ("tab:red", "darkred"),
+                                        strict=True)]
 
-plot_surface_map(result, "r", trajectories=trajectories)
+for signal in ("v_y", "r", "a_y"):
+    trajectories = []
+    for m, color in runs:
+        resp = simulate(car, m)
+        trajectories.append({"v_x": resp.inputs[0], "delta": resp.inputs[1],
+                             "value": resp.outputs[signal], "label": m.description,
+                             "color": color})
+    plot_surface_map(result, signal, trajectories=trajectories)
 
-# %%
-# The lateral-acceleration surface (Fig. 1.15); 0.5 g is reached at 2.7 deg
-# at 20 m/s, eq. (1.74).
-plot_surface_map(result, "a_y")
+plt.show()
