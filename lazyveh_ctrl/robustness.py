@@ -316,6 +316,21 @@ def _local_offset(e_x, e_y, e_psi, kappa, rate):
     return d, e_psi - th
 
 
+def _arc_offset(e_x, e_y, kappa):
+    r"""Exact lateral offset from a line or an arc of curvature ``kappa`` through the origin.
+
+    The arc of radius :math:`1/\kappa` has its centre at :math:`(0, 1/\kappa)` in the road
+    frame, so :math:`d = 1/\kappa - \sqrt{e_x^2 + (1/\kappa - e_y)^2}`, written without
+    cancellation (and valid for :math:`\kappa = 0`) as
+
+    .. math:: d = \frac{2 e_y - \kappa (e_x^2 + e_y^2)}
+                       {1 + \sqrt{(\kappa e_x)^2 + (1 - \kappa e_y)^2}}.
+    """
+    ke = kappa * e_x
+    q = 1.0 - kappa * e_y
+    return (2.0 * e_y - kappa * (e_x * e_x + e_y * e_y)) / (1.0 + np.sqrt(ke * ke + q * q))
+
+
 def _follow_kernel(setup: _FollowSetup, params: np.ndarray) -> dict:
     """Metrics of a batch of plants under the nominal design (see the module docstring)."""
     from .core import geometry
@@ -339,25 +354,70 @@ def _follow_kernel(setup: _FollowSetup, params: np.ndarray) -> dict:
     ex, ey = np.zeros(p.shape[0]), np.zeros(p.shape[0])
     ep = -np.arctan2(vy, v) if setup.heading == "course" else np.zeros(p.shape[0])
 
-    def rhs(vy, r, ex, ey, ep, j):
-        se, ce = np.sin(ep), np.cos(ep)
-        vk = v * kst[j]
-        eyd = v * se + vy * ce - vk * ex
-        d = cst[j] - g0 * ey - g1 * eyd - g2 * ep - g3 * r
-        return (a00 * vy + a01 * r + b0 * d, a10 * vy + a11 * r + b1 * d,
-                v * ce - vy * se - v + vk * ey, eyd, r - vk)
-
-    def steer(vy, r, ex, ey, ep, j):
-        eyd = v * np.sin(ep) + vy * np.cos(ep) - v * kst[j] * ex
-        return cst[j] - g0 * ey - g1 * eyd - g2 * ep - g3 * r
-
     t = setup.t
     m = setup.substeps
     nb = p.shape[0]
+    vks = (v * kst).tolist()
+    csts = cst.tolist()
+    # State rows: v_y, r, e_y, e_psi, e_x and cos e_psi, sin e_psi carried as states
+    # (d/dt (cos, sin) = (-sin, cos) e_psi_dot): the RK4 stages need no trigonometry,
+    # and the unit vector is integrated to O(h^5 |e_psi_dot|^5) per step (round-off).
+    x = np.empty((7, nb))
+    x[0], x[1], x[2], x[3], x[4] = vy, r, ey, ep, ex
+    x[5], x[6] = np.cos(ep), np.sin(ep)
+    a_col0 = np.stack([a00, a10])  # (2, nb): d(v_y, r)/dt = a_col0 v_y + a_col1 r + b d
+    a_col1 = np.stack([a01, a11])
+    b_col = np.stack([b0, b1])
+    tmp = np.empty(nb)
+    tmp2 = np.empty((2, nb))
+    dlt = np.empty(nb)
+
+    def rhs(z, j, k):
+        # k <- dz/dt at stage j; returns the steer there (a view of a scratch row)
+        vk = vks[j]
+        vy_, r_, ey_, ep_, ex_, ce, se = z
+        np.subtract(r_, vk, out=k[3])  # e_psi_dot
+        np.multiply(z[6:4:-1], k[3], out=k[5:7])  # (sin, cos) e_psi_dot
+        np.negative(k[5], out=k[5])
+        eyd = k[2]
+        np.multiply(se, v, out=eyd)
+        np.multiply(vy_, ce, out=tmp)
+        eyd += tmp
+        np.multiply(ex_, vk, out=tmp)
+        eyd -= tmp
+        exd = k[4]
+        np.subtract(ce, 1.0, out=exd)
+        exd *= v
+        np.multiply(vy_, se, out=tmp)
+        exd -= tmp
+        np.multiply(ey_, vk, out=tmp)
+        exd += tmp
+        # d = C_j - K0 e_y - K1 e_y_dot - K2 e_psi - K3 r
+        d = dlt
+        np.multiply(ey_, -g0, out=d)
+        np.multiply(eyd, g1, out=tmp)
+        d -= tmp
+        np.multiply(ep_, g2, out=tmp)
+        d -= tmp
+        np.multiply(r_, g3, out=tmp)
+        d -= tmp
+        d += csts[j]
+        np.multiply(a_col0, vy_, out=k[:2])
+        np.multiply(a_col1, r_, out=tmp2)
+        k[:2] += tmp2
+        np.multiply(b_col, d, out=tmp2)
+        k[:2] += tmp2
+        return d
+
+    def steer(z, j):
+        vy_, r_, ey_, ep_, ex_, ce, se = z
+        eyd = v * se + vy_ * ce - vks[j] * ex_
+        return csts[j] - g0 * ey_ - g1 * eyd - g2 * ep_ - g3 * r_
+
     max_e = np.zeros(nb)
     sq = np.zeros(nb)
     max_ex = np.zeros(nb)
-    d_prev = steer(vy, r, ex, ey, ep, 0)
+    d_prev = steer(x, 0)
     max_d, max_rate = np.abs(d_prev), np.zeros(nb)
     max_ay = np.abs(ay_vy * vy + ay_r * r + ay_d * d_prev)
 
@@ -365,38 +425,45 @@ def _follow_kernel(setup: _FollowSetup, params: np.ndarray) -> dict:
         gap = setup.join_gap[n]
         crosses = abs(gap) <= np.max(np.abs(ex)) + _JOIN_MARGIN
         if not crosses and n != t.size - 1:
+            if setup.c_out[n] == 0.0:
+                return _arc_offset(ex, ey, setup.k_out[n]), None
             return _local_offset(ex, ey, ep, setup.k_out[n], setup.c_out[n])[0], None
         # near a join, and at the end (heading error): project exactly
         c, s = math.cos(setup.th_out[n]), math.sin(setup.th_out[n])
         px = setup.x_out[n] + ex * c - ey * s
         py = setup.y_out[n] + ex * s + ey * c
         s_ref = v * t[n]
-        s_f, d, th = geometry.project(setup.pieces, px, py, s_ref + ex - 1.0, s_ref + ex + 1.0,
-                                      n_samples=5)
+        _, d, th = geometry.project_near(setup.pieces, px, py, s_ref + ex, window=1.0)
         return d, geometry.wrap_angle(ep + setup.th_out[n] - th)
 
-    e_prev, _ = offset(0, ex, ey, ep)
+    e_prev, _ = offset(0, x[4], x[2], x[3])
     max_e = np.abs(e_prev)
-    for i in range(setup.h.size):
-        j, h = 2 * i, setup.h[i]
-        k1 = rhs(vy, r, ex, ey, ep, j)
+    k1, k2, k3, k4 = (np.empty((7, nb)) for _ in range(4))
+    y = np.empty((7, nb))
+    for i, h in enumerate(setup.h.tolist()):
+        j = 2 * i
         hh = 0.5 * h
-        k2 = rhs(vy + hh * k1[0], r + hh * k1[1], ex + hh * k1[2], ey + hh * k1[3],
-                 ep + hh * k1[4], j + 1)
-        k3 = rhs(vy + hh * k2[0], r + hh * k2[1], ex + hh * k2[2], ey + hh * k2[3],
-                 ep + hh * k2[4], j + 1)
-        k4 = rhs(vy + h * k3[0], r + h * k3[1], ex + h * k3[2], ey + h * k3[3],
-                 ep + h * k3[4], j + 2)
-        h6 = h / 6.0
-        vy = vy + h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
-        r = r + h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
-        ex = ex + h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
-        ey = ey + h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
-        ep = ep + h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4])
+        rhs(x, j, k1)
+        np.multiply(k1, hh, out=y)
+        y += x
+        rhs(y, j + 1, k2)
+        np.multiply(k2, hh, out=y)
+        y += x
+        rhs(y, j + 1, k3)
+        np.multiply(k3, h, out=y)
+        y += x
+        rhs(y, j + 2, k4)
+        np.add(k2, k3, out=y)
+        y *= 2.0
+        y += k1
+        y += k4
+        y *= h / 6.0
+        x += y
         if (i + 1) % m == 0:
             n = (i + 1) // m
             dt_n = t[n] - t[n - 1]
-            d_n = steer(vy, r, ex, ey, ep, j + 2)
+            vy, r, ey, ep, ex = x[0], x[1], x[2], x[3], x[4]
+            d_n = steer(x, j + 2)
             np.maximum(max_d, np.abs(d_n), out=max_d)
             np.maximum(max_rate, np.abs(d_n - d_prev) / dt_n, out=max_rate)
             np.maximum(max_ay, np.abs(ay_vy * vy + ay_r * r + ay_d * d_n), out=max_ay)

@@ -31,6 +31,7 @@ convention of :mod:`lazyveh_ctrl.simulation`); every sample is exact.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import control as ct
@@ -326,12 +327,27 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     :math:`\delta = P^{-1}(s)\,\kappa(v_x t)` with :math:`P` of
     :func:`path_curvature_tf`, integrated exactly for the piecewise-linear
     :math:`\kappa(v_x t)` (:func:`lazyveh_ctrl.core.closedloop.foh_response`)
-    from its steady state at :math:`\kappa(0)`.
+    from its steady state at :math:`\kappa(0)`. Results are cached per
+    ``(vehicle, road, v_x, timepts, law, lag)``; a call returns fresh arrays.
     """
     if law not in LAWS:
         raise ValueError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
+    if lag not in LAGS:
+        raise ValueError(f"lag must be one of {', '.join(LAGS)}, got {lag!r}")
     v = _speed(v_x)
-    t = np.asarray(timepts, dtype=float)
+    t = np.ascontiguousarray(timepts, dtype=float)
+    ff = _feedforward_cached(vehicle, road, v, t.tobytes(), law, lag)
+    # fresh arrays: the cached ones must not be changed by a caller
+    return dataclasses.replace(ff, time=ff.time.copy(), delta=ff.delta.copy(),
+                               kappa_ref=ff.kappa_ref.copy(), v_y=ff.v_y.copy(),
+                               r=ff.r.copy())
+
+
+@functools.lru_cache(maxsize=32)
+def _feedforward_cached(vehicle: Vehicle, road: Road, v: float, t_bytes: bytes, law: str,
+                        lag: str) -> FeedForward:
+    # a pure function of hashable inputs (frozen Vehicle and Road, the grid's bytes)
+    t = np.frombuffer(t_bytes, dtype=float).copy()
     s_kappa = curvature_gain(vehicle, v)
     tau = preview_time(vehicle, v, lag) if law == "preview" else 0.0
     # the road's curvature is not known past its end: the last one is held there
@@ -492,13 +508,27 @@ def lqr_schedule(vehicle: Vehicle, speeds=SCHEDULE_SPEEDS, *,
     Returns
     -------
     LQRDesign
+        A fresh copy of a design cached per ``(vehicle, speeds, limits)``
+        (all hashable: :class:`Vehicle` is a frozen dataclass), so repeated
+        runs with the same controller model solve the Riccati equations once.
     """
     pts = np.asarray([_speed(v) for v in np.atleast_1d(speeds)])
     if pts.size < 2 or np.any(np.diff(pts) <= 0):
         raise ValueError(f"speeds must hold >= 2 increasing values in m/s, got {pts.tolist()}")
-    gains = np.array([lqr_gain(vehicle, v, limits=limits) for v in pts])
-    lim = dict(BRYSON_LIMITS, **(limits or {}))
-    return LQRDesign(gains, pts, lim)
+    _weights(limits)  # validate before the cache sees the key
+    design = _lqr_schedule_cached(vehicle, tuple(pts.tolist()),
+                                  tuple(sorted((limits or {}).items())))
+    # a fresh copy: the cached arrays must not be changed by a caller
+    return LQRDesign(design.gains.copy(), design.points.copy(), dict(design.limits))
+
+
+@functools.lru_cache(maxsize=64)
+def _lqr_schedule_cached(vehicle: Vehicle, speeds: tuple, limits: tuple) -> LQRDesign:
+    # Vehicle is a frozen dataclass (hashable); the schedule depends on these inputs only
+    lim = dict(limits) or None
+    pts = np.array(speeds)
+    gains = np.array([lqr_gain(vehicle, v, limits=lim) for v in pts])
+    return LQRDesign(gains, pts, dict(BRYSON_LIMITS, **(lim or {})))
 
 
 def state_feedback(vehicle: Vehicle, design: LQRDesign | None = None, *,

@@ -16,6 +16,9 @@ Pure numpy/scipy, SI units.
 
 from __future__ import annotations
 
+import math
+from typing import NamedTuple
+
 import numpy as np
 from scipy.linalg import expm
 
@@ -81,11 +84,16 @@ def foh_response(a, b, c, d, timepts, u, x0):
     _, first, key = np.unique(np.round(h / _STEP_QUANTUM), return_index=True,
                               return_inverse=True)
     maps = np.array([expm(gen * h[i])[:n] for i in first])
-    x = np.empty((n, t.size))
-    x[:, 0] = np.asarray(x0, dtype=float)
-    for k in range(h.size):
-        e = maps[key[k]]
-        x[:, k + 1] = e[:, :n] @ x[:, k] + e[:, n:n + m] @ u[:, k] + e[:, n + m:] @ slope[:, k]
+    # the input terms of every step at once; only the state recursion is sequential
+    drive = np.einsum("kij,jk->ki", maps[key][:, :, n:], np.vstack([u[:, :-1], slope]))
+    phis = list(maps[:, :, :n])
+    x = np.empty((t.size, n))
+    x[0] = np.asarray(x0, dtype=float)
+    xk = x[0]
+    for k, q in enumerate(key.tolist()):
+        xk = phis[q] @ xk + drive[k]
+        x[k + 1] = xk
+    x = x.T
     return x, c @ x + d @ u
 
 
@@ -192,9 +200,11 @@ def simulate_closed_loop(params, timepts, v_x, x0, ref, delta_ff, gain, error_re
     x0 = np.atleast_2d(np.asarray(x0, dtype=float))
     k_fb = np.atleast_2d(np.asarray(gain, dtype=float))
     nb = max(p.shape[0], x0.shape[0], k_fb.shape[0])
-    a, b = state_matrices(p, float(v_x))
+    v = float(v_x)
+    a, b = state_matrices(p, v)
     a, b = np.broadcast_to(a, (nb, 2, 2)), np.broadcast_to(b, (nb, 2))
-    k_fb = np.broadcast_to(k_fb, (nb, 4)).T  # (4, nb)
+    k_fb = np.broadcast_to(k_fb, (nb, 4))
+    x0 = np.broadcast_to(x0, (nb, 5))
     m = int(substeps)
     # fine grid with m equal steps per interval and the stage midpoints
     frac = np.arange(2 * m) / (2 * m)
@@ -206,41 +216,169 @@ def simulate_closed_loop(params, timepts, v_x, x0, ref, delta_ff, gain, error_re
     else:
         er = np.asarray(error_ref, dtype=float)
         eref = np.array([np.interp(tf, t, row) for row in er])
-    hf = np.diff(tf)[::2] * 2.0
-
-    s_ref = float(v_x) * tf
-
-    def law(x, j):
-        e = path_errors(x, v_x, (x_r[j], y_r[j], th_r[j], k_r[j]))
-        if steer_of_s is None:
-            ff = dff[j]
-        else:
-            # first-order arc-length offset of the nearest road point (|kappa e_y| << 1)
-            ff = np.interp(s_ref[j] + e[4] / (1.0 - k_r[j] * e[0]), *steer_of_s)
-        return ff - np.einsum("in,in->n", k_fb, e[:4] - eref[:, j, None])
-
-    def rhs(x, j):
-        d = law(x, j)
-        v_y, r, _, _, psi = x
-        c, s = np.cos(psi), np.sin(psi)
-        return np.stack([a[:, 0, 0] * v_y + a[:, 0, 1] * r + b[:, 0] * d,
-                         a[:, 1, 0] * v_y + a[:, 1, 1] * r + b[:, 1] * d,
-                         v_x * c - v_y * s, v_x * s + v_y * c, r])
-
+    stage = _Stages(x_r, y_r, np.cos(th_r), np.sin(th_r), th_r, k_r, v * k_r, dff, eref,
+                    np.diff(tf)[::2] * 2.0, float(v) * tf)
     out = np.empty((nb, 5, t.size))
     steer = np.empty((nb, t.size))
-    x = np.array(np.broadcast_to(x0.T, (5, nb)))
+    if nb <= _SCALAR_BATCH:
+        # a few cars: plain floats beat numpy's per-call overhead on length-1 arrays
+        for i in range(nb):
+            out[i], steer[i] = _rk4_scalar(a[i], b[i], k_fb[i], x0[i], v, m, stage,
+                                           steer_of_s, t.size)
+    else:
+        out[:], steer[:] = _rk4_batch(a, b, k_fb, x0, v, m, stage, steer_of_s, t.size)
+    return out, steer
+
+
+#: Batches up to this size run car by car on floats (:func:`_rk4_scalar`).
+_SCALAR_BATCH = 8
+
+
+class _Stages(NamedTuple):
+    """Reference and feed-forward at every RK4 stage time of the fine grid."""
+
+    x: np.ndarray
+    y: np.ndarray
+    cos: np.ndarray
+    sin: np.ndarray
+    theta: np.ndarray
+    kappa: np.ndarray
+    vk: np.ndarray  # v_x kappa_r, the reference yaw rate
+    dff: np.ndarray
+    eref: np.ndarray  # (4, n)
+    h: np.ndarray  # RK4 step lengths
+    s_ref: np.ndarray
+
+
+def _rk4_scalar(a, b, k, x0, v, m, st, steer_of_s, n_t):
+    # the law of _rk4_batch, term by term, on Python floats
+    a00, a01, a10, a11 = (float(q) for q in a.ravel())
+    b0, b1 = (float(q) for q in b)
+    g0, g1, g2, g3 = (float(q) for q in k)
+    # every car-independent term of the law in one number per stage
+    base = (st.dff + k @ st.eref + g3 * st.vk).tolist()
+    xr, yr, cr, sr, thr, vkr = (q.tolist() for q in (st.x, st.y, st.cos, st.sin, st.theta,
+                                                      st.vk))
+    if steer_of_s is not None:
+        kr, sref = st.kappa.tolist(), st.s_ref.tolist()
+        fb_ref = (k @ st.eref + g3 * st.vk).tolist()
+        knots, values = (np.asarray(q, dtype=float) for q in steer_of_s)
+    sin, cos = math.sin, math.cos
+
+    def law(vy, r, big_x, big_y, psi, j):
+        dx, dy = big_x - xr[j], big_y - yr[j]
+        c, s = cr[j], sr[j]
+        ex = dx * c + dy * s
+        ey = dy * c - dx * s
+        ep = psi - thr[j]
+        eyd = v * sin(ep) + vy * cos(ep) - vkr[j] * ex
+        fb = g0 * ey + g1 * eyd + g2 * ep + g3 * r
+        if steer_of_s is None:
+            return base[j] - fb
+        ff = float(np.interp(sref[j] + ex / (1.0 - kr[j] * ey), knots, values))
+        return ff + fb_ref[j] - fb
+
+    def rhs(vy, r, big_x, big_y, psi, j):
+        d = law(vy, r, big_x, big_y, psi, j)
+        c, s = cos(psi), sin(psi)
+        return (a00 * vy + a01 * r + b0 * d, a10 * vy + a11 * r + b1 * d, v * c - vy * s,
+                v * s + vy * c, r, d)
+
+    out = np.empty((5, n_t))
+    steer = np.empty(n_t)
+    vy, r, big_x, big_y, psi = (float(q) for q in x0)
+    out[:, 0] = vy, r, big_x, big_y, psi
+    hs = st.h.tolist()
+    k1 = rhs(vy, r, big_x, big_y, psi, 0)
+    steer[0] = k1[5]
+    for i, h in enumerate(hs):
+        j = 2 * i
+        hh = 0.5 * h
+        k2 = rhs(vy + hh * k1[0], r + hh * k1[1], big_x + hh * k1[2], big_y + hh * k1[3],
+                 psi + hh * k1[4], j + 1)
+        k3 = rhs(vy + hh * k2[0], r + hh * k2[1], big_x + hh * k2[2], big_y + hh * k2[3],
+                 psi + hh * k2[4], j + 1)
+        k4 = rhs(vy + h * k3[0], r + h * k3[1], big_x + h * k3[2], big_y + h * k3[3],
+                 psi + h * k3[4], j + 2)
+        h6 = h / 6.0
+        vy += h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
+        r += h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
+        big_x += h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
+        big_y += h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
+        psi += h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4])
+        # the first stage of the next step is the law at the end of this one
+        k1 = rhs(vy, r, big_x, big_y, psi, j + 2)
+        if (i + 1) % m == 0:
+            n = (i + 1) // m
+            out[:, n] = vy, r, big_x, big_y, psi
+            steer[n] = k1[5]
+    return out, steer
+
+
+def _rk4_batch(a, b, k, x0, v, m, st, steer_of_s, n_t):
+    nb = a.shape[0]
+    a0, a1 = np.ascontiguousarray(a[:, :, 0].T), np.ascontiguousarray(a[:, :, 1].T)  # (2, nb)
+    bm = np.ascontiguousarray(b.T)  # (2, nb)
+    g0, g1, g2, g3 = (np.ascontiguousarray(q) for q in k.T)
+    # car-dependent part of K e_ref + K3 v_x kappa_r: (n, nb)
+    fb_ref = st.eref.T @ k.T + st.vk[:, None] * g3[None, :]
+    base = st.dff[:, None] + fb_ref
+    xr, yr, cr, sr, thr, vkr = (q.tolist() for q in (st.x, st.y, st.cos, st.sin, st.theta,
+                                                      st.vk))
+    if steer_of_s is not None:
+        kr, sref = st.kappa.tolist(), st.s_ref.tolist()
+        knots, values = (np.asarray(q, dtype=float) for q in steer_of_s)
+
+    def rhs(x, j, out):
+        vy, r, big_x, big_y, psi = x
+        dx, dy = big_x - xr[j], big_y - yr[j]
+        c, s = cr[j], sr[j]
+        ex = dx * c + dy * s
+        ey = dy * c - dx * s
+        ep = psi - thr[j]
+        eyd = v * np.sin(ep) + vy * np.cos(ep) - vkr[j] * ex
+        fb = g0 * ey + g1 * eyd + g2 * ep + g3 * r
+        if steer_of_s is None:
+            d = base[j] - fb
+        else:
+            d = np.interp(sref[j] + ex / (1.0 - kr[j] * ey), knots, values) + fb_ref[j] - fb
+        np.multiply(a0, vy, out=out[:2])
+        out[:2] += a1 * r
+        out[:2] += bm * d
+        c, s = np.cos(psi), np.sin(psi)
+        np.subtract(v * c, vy * s, out=out[2])
+        np.add(v * s, vy * c, out=out[3])
+        out[4] = r
+        return d
+
+    out = np.empty((nb, 5, n_t))
+    steer = np.empty((nb, n_t))
+    x = np.array(x0.T)  # (5, nb)
     out[:, :, 0] = x.T
-    steer[:, 0] = law(x, 0)
-    for i in range(hf.size):
-        j, h = 2 * i, hf[i]
-        k1 = rhs(x, j)
-        k2 = rhs(x + 0.5 * h * k1, j + 1)
-        k3 = rhs(x + 0.5 * h * k2, j + 1)
-        k4 = rhs(x + h * k3, j + 2)
-        x = x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    k1_, k2_, k3_, k4_ = (np.empty((5, nb)) for _ in range(4))
+    y = np.empty((5, nb))
+    steer[:, 0] = rhs(x, 0, k1_)
+    for i, h in enumerate(st.h.tolist()):
+        j = 2 * i
+        hh = 0.5 * h
+        np.multiply(k1_, hh, out=y)
+        y += x
+        rhs(y, j + 1, k2_)
+        np.multiply(k2_, hh, out=y)
+        y += x
+        rhs(y, j + 1, k3_)
+        np.multiply(k3_, h, out=y)
+        y += x
+        rhs(y, j + 2, k4_)
+        np.add(k2_, k3_, out=y)
+        y *= 2.0
+        y += k1_
+        y += k4_
+        y *= h / 6.0
+        x += y
+        d = rhs(x, j + 2, k1_)
         if (i + 1) % m == 0:
             n = (i + 1) // m
             out[:, :, n] = x.T
-            steer[:, n] = law(x, j + 2)
+            steer[:, n] = d
     return out, steer
