@@ -14,7 +14,12 @@ Studies
     scheme and grid as :func:`lazyveh_ctrl.core.closedloop.simulate_closed_loop`
     written in road-frame error coordinates, with the metrics accumulated
     on the fly (no time series are kept, so memory does not grow with the
-    number of cars). Every other case, and every car whose along-track error
+    number of cars). The model is the same nonlinear one: the cosine and sine
+    of the heading error are carried as two more states (their exact
+    derivatives), so the RK4 stages need no trigonometry; the cross-track
+    error is exact in closed form on lines and arcs, by Newton steps on the
+    local clothoid, and by :func:`lazyveh_ctrl.core.geometry.project_near`
+    near joins. Every other case, and every car whose along-track error
     leaves the range where the kernel's local road expansion holds, runs
     through the batch mode of :func:`lazyveh_ctrl.follow_road`.
 ``"simulate"``

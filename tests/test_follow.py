@@ -218,3 +218,17 @@ def test_newton_projection_matches_sampled_window(road2):
     far = geometry.project_near(road2._pieces, px + 80.0, py, guess)
     ref = road2.project(px + 80.0, py, s_guess=guess)
     np.testing.assert_allclose(far[1], ref.lateral_offset, atol=1e-9)
+
+
+def test_numpy_batch_path_matches_float_path(car, worse, short_road):
+    # more plants than closedloop._SCALAR_BATCH run on the numpy RK4, fewer on floats:
+    # two code paths of the same scheme
+    from lazyveh_ctrl.core import closedloop
+
+    n = closedloop._SCALAR_BATCH + 1
+    batch = follow_road(car, short_road, V2, law="inverse", feedback="lqr",
+                        plant=[car] * (n - 1) + [worse])
+    one = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=worse)
+    np.testing.assert_allclose(batch.cross_track_error[-1], one.cross_track_error, atol=1e-12)
+    np.testing.assert_allclose(batch.delta[-1], one.delta, atol=1e-12)
+    assert one.max_cross_track_error > 1e-4

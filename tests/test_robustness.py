@@ -152,3 +152,19 @@ def test_dask_local_cluster(mc_serial):
         res = sweep("follow", CAR, spread=SPREAD, n=6, seed=7, chunk_size=3,
                     executor=client.get_executor(), **FOLLOW)
     assert res.records == mc_serial.records
+
+
+def test_kernel_arc_offset_matches_exact_projection():
+    from lazyveh_ctrl.core import geometry
+    from lazyveh_ctrl.robustness import _arc_offset
+
+    pieces = ROAD._pieces
+    rng = np.random.default_rng(3)
+    for i in np.nonzero(pieces.rate == 0.0)[0]:
+        s_ref = pieces.s0[i] + 0.5 * pieces.length[i]
+        smp = ROAD.evaluate(s_ref)
+        ex, ey = rng.uniform(-2.0, 2.0, 50), rng.uniform(-0.5, 0.5, 50)
+        c, s = np.cos(smp.heading), np.sin(smp.heading)
+        px, py = smp.x + ex * c - ey * s, smp.y + ex * s + ey * c
+        _, d, _ = geometry.project_near(pieces, px, py, s_ref + ex)
+        np.testing.assert_allclose(_arc_offset(ex, ey, float(smp.kappa)), d, atol=1e-12)

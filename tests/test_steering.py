@@ -177,3 +177,19 @@ def test_laws_validated():
     car = Vehicle.from_preset("chapter")
     with pytest.raises(ValueError, match="law"):
         steering.feedforward(car, roads.chapter_road_2(), 22.0, [0.0, 1.0], "magic")
+
+
+def test_cached_schedule_and_feedforward_are_fresh_copies(chapter_car):
+    a = steering.lqr_schedule(chapter_car)
+    a.gains[:] = 0.0
+    b = steering.lqr_schedule(chapter_car)
+    np.testing.assert_allclose(b.gain(22.0), steering.lqr_gain(chapter_car, 22.0), rtol=1e-12)
+    # a different controller model is a different key
+    other = chapter_car.replace(mass=1.1 * chapter_car.mass)
+    assert not np.allclose(steering.lqr_schedule(other).gain(22.0), b.gain(22.0))
+    road = roads.chapter_road_2()
+    t = np.linspace(0.0, 5.0, 51)
+    ff = steering.feedforward(chapter_car, road, 22.0, t, "inverse")
+    ff.delta[:] = 0.0
+    again = steering.feedforward(chapter_car, road, 22.0, t, "inverse")
+    assert np.max(np.abs(again.delta)) > 0.0
