@@ -52,7 +52,10 @@ _QUAD_POINTS = 1 << 18
 _SCAN_POINTS = 1 << 17
 #: Largest ``|Phi^B| |Phi^-B|`` of a scan block (rounding amplification) and block length.
 _SCAN_GROWTH = 1e3
-_SCAN_MAX_BLOCK = 512
+_SCAN_MAX_BLOCK = 16
+#: Largest ``m n k`` of one matrix product in the worker threads (OpenBLAS runs
+#: smaller products on one thread).
+_GEMM_SIZE = 1 << 18
 #: Step lengths equal to this many seconds are treated as one (float noise of grids).
 _STEP_QUANTUM = 1e-13
 
@@ -342,32 +345,31 @@ def _uniform_step(t):
 
 
 def _growth(fwd, bwd):
-    """Largest ``|fwd|_inf |bwd|_inf`` over a stack of 2x2 matrices."""
+    """Largest ``|fwd|_inf |bwd|_inf`` over a stack of matrices."""
     return np.max(np.abs(fwd).sum(axis=2).max(axis=1) * np.abs(bwd).sum(axis=2).max(axis=1))
 
 
 def _scan_tables(p, v, h, n_f):
     r"""Tables of the blocked scan at constant ``v_x``, or None if it would lose accuracy.
 
-    ``p`` is (m, 6), ``v`` (m,). Returns the step map rows ``maps`` (m, 3, 5)
-    of :func:`_step_maps`, the block length ``block`` (a power of two),
-    ``power`` :math:`= \Phi^i` (m, 2, 2, block) for ``i < block``, ``force``
-    :math:`= \Phi^{-j-1} [c_\delta, c_{\dot\delta}]` (m, 2 inputs, 2 states,
-    block) and ``power_block`` :math:`= \Phi^{block}` (m, 2, 2). The block is
-    the longest with :math:`\|\Phi^B\|\,\|\Phi^{-B}\| \le` ``_SCAN_GROWTH``,
-    which bounds the rounding of the scan to about that factor times the unit
-    roundoff; None if already one step exceeds it (stiff steps).
+    ``p`` is (m, 6), ``v`` (m,); :math:`\Phi` is the exact step map of
+    ``(v_y, r, psi)`` and :math:`G` its input columns for ``delta_k`` and the
+    slope (:func:`_step_maps`). Returns the block length ``block`` (a power of
+    two), ``power`` :math:`= \Phi^i` (m, 3, 2, block) for ``i < block``
+    (columns ``v_y, r``; the ``psi`` column is ``(0, 0, 1)``), ``force``
+    :math:`= \Phi^{-j-1} G` (m, 3, 2 block), ordered (input, j), and
+    ``power_block`` :math:`= \Phi^{block}` (m, 3, 3). The block is the longest
+    up to ``_SCAN_MAX_BLOCK`` with :math:`\|\Phi^B\|\,\|\Phi^{-B}\| \le`
+    ``_SCAN_GROWTH``, which bounds the rounding of the scan to about that
+    factor times the unit roundoff; None if one step already exceeds it.
     """
     maps = _step_maps_blocked(p, v, v, np.full(v.size, h))[:, :3]
-    phi = maps[:, :2, :2]
-    det = phi[:, 0, 0] * phi[:, 1, 1] - phi[:, 0, 1] * phi[:, 1, 0]
-    inv = np.empty_like(phi)
-    inv[:, 0, 0], inv[:, 1, 1] = phi[:, 1, 1] / det, phi[:, 0, 0] / det
-    inv[:, 0, 1], inv[:, 1, 0] = -phi[:, 0, 1] / det, -phi[:, 1, 0] / det
+    phi = maps[:, :, :3]
+    inv = np.linalg.inv(phi)
     if not _growth(phi, inv) <= _SCAN_GROWTH:
         return None
-    power = [np.broadcast_to(np.eye(2), phi.shape)[:, None]]
-    force = [(inv @ maps[:, :2, 3:])[:, None]]
+    power = [np.broadcast_to(np.eye(3), phi.shape)[:, None]]
+    force = [(inv @ maps[:, :, 3:])[:, None]]
     fwd, bwd, block = phi, inv, 1
     while 2 * block <= min(_SCAN_MAX_BLOCK, n_f):
         fwd2, bwd2 = fwd @ fwd, bwd @ bwd
@@ -377,64 +379,116 @@ def _scan_tables(p, v, h, n_f):
         power.append(np.concatenate(power, axis=1) @ fwd[:, None])
         force.append(bwd[:, None] @ np.concatenate(force, axis=1))
         fwd, bwd, block = fwd2, bwd2, 2 * block
-    return {"maps": maps, "block": block, "power_block": fwd,
-            "power": np.concatenate(power, axis=1).transpose(0, 2, 3, 1).copy(),
-            "force": np.concatenate(force, axis=1).transpose(0, 3, 2, 1).copy()}
+    force = np.concatenate(force, axis=1).transpose(0, 2, 3, 1)
+    return {"block": block, "power_block": fwd,
+            "power": np.concatenate(power, axis=1)[:, :, :, :2].transpose(0, 2, 3, 1).copy(),
+            "force": force.reshape(v.size, 3, 2 * block)}
 
 
 def _scan_inputs(de, h, nbk, block):
-    """``delta`` and its slope of every step, zero-padded: (n or 1, 2, nbk, block)."""
+    """``delta`` and slope of every step, zero-padded, (n or 1, 2 block, nbk), rows (input, j)."""
     n_f = de.shape[1]
     u = np.zeros((de.shape[0], 2, nbk * block))
     u[:, 0, :n_f - 1] = de[:, :-1]
     u[:, 1, :n_f - 1] = np.diff(de, axis=1) / h
-    return u.reshape(de.shape[0], 2, nbk, block)
+    return u.reshape(-1, 2, nbk, block).transpose(0, 1, 3, 2).reshape(-1, 2 * block, nbk)
 
 
-def _block_forcing(force, inputs):
-    """Forcing of whole blocks, ``sum_j Phi^(-j-1) g_j``: (n, 2, n_blocks)."""
-    return np.einsum("...csj,...cbj->...sb", force, inputs, optimize=True)
+def _scan_matrix(inputs):
+    """Inputs ``[j < i] g_(b B + j)``: (n or 1, 2 block, nbk block), columns (b, i)."""
+    nu, rows, nbk = inputs.shape
+    block = rows // 2
+    tri = np.tri(block, k=-1).T  # tri[j, i] = j < i
+    mat = inputs.reshape(nu, 2, block, nbk)[..., None] * tri[:, None, :]
+    return mat.reshape(nu, rows, nbk * block)
 
 
 def _scan_carry(power_block, x0, whole):
-    """States ``(v_y, r)`` at the block starts, (n, 2, n_blocks), from ``x0`` (n, 2)."""
+    """States at the block starts, (n, 3, nbk), from ``x0`` (n, 3)."""
     n, nbk = x0.shape[0], whole.shape[2]
     whole = np.broadcast_to(whole, (n,) + whole.shape[1:])
-    start = np.empty((n, 2, nbk))
+    start = np.empty((n, 3, nbk))
     start[:, :, 0] = x0
     for b in range(nbk - 1):
         start[:, :, b + 1] = (power_block @ (start[:, :, b] + whole[:, :, b])[..., None])[..., 0]
     return start
 
 
-def _scan_states(tab, start, inputs, psi0, n_f):
-    """States ``(v_y, r, psi)`` of a chunk of vehicles, each (n, n_f).
+def _small_gemm(a, b):
+    """``a @ b`` by column panels small enough for a single-threaded BLAS call.
 
-    Within block ``b`` the state at step ``i`` is
-    ``Phi^i (start_b + sum_{j<i} Phi^(-j-1) g_j)``: one ``cumsum`` for all blocks.
+    The caller already runs on all cores; multithreaded BLAS calls from the
+    worker threads would oversubscribe them (OpenBLAS threads busy-wait).
     """
-    power, force, maps = tab["power"], tab["force"], tab["maps"]
-    n, nbk, block = start.shape[0], start.shape[2], tab["block"]
-    w = np.empty((n, 2, nbk, block))
-    w[..., 0] = start
-    np.multiply(force[:, 0, :, None, :-1], inputs[:, 0, None, :, :-1], out=w[..., 1:])
-    w[..., 1:] += force[:, 1, :, None, :-1] * inputs[:, 1, None, :, :-1]
-    np.cumsum(w, axis=-1, out=w)
-    vy = (power[:, 0, 0, None] * w[:, 0] + power[:, 0, 1, None] * w[:, 1]).reshape(n, -1)
-    r = (power[:, 1, 0, None] * w[:, 0] + power[:, 1, 1, None] * w[:, 1]).reshape(n, -1)
-    vy, r = vy[:, :n_f], r[:, :n_f]
-    # psi_{k+1} = psi_k + (row psi of the step map) . (v_y, r, delta_k, slope_k)
-    c = maps[:, 2]
-    d = inputs.reshape(inputs.shape[0], 2, -1)[:, :, :n_f - 1]
-    incr = c[:, 0, None] * vy[:, :-1]
-    incr += c[:, 1, None] * r[:, :-1]
-    incr += c[:, 3, None] * d[:, 0]
-    incr += c[:, 4, None] * d[:, 1]
-    psi = np.empty((n, n_f))
-    psi[:, 0] = psi0
-    np.cumsum(incr, axis=1, out=psi[:, 1:])
-    psi[:, 1:] += psi0[:, None]
-    return vy, r, psi
+    out = np.empty((a.shape[0], b.shape[1]))
+    width = max(1, _GEMM_SIZE // (a.shape[0] * a.shape[1]))
+    for j in range(0, b.shape[1], width):
+        np.matmul(a, b[:, j:j + width], out=out[:, j:j + width])
+    return out
+
+
+def _scan_states(power, force, start, mat):
+    r"""States ``(v_y, r, psi)`` of a chunk of vehicles, each (n, nbk block).
+
+    Within block ``b`` the state ``i`` steps in is
+    :math:`\Phi^i (s_b + \sum_{j<i} \Phi^{-j-1} G g_{bB+j})`; the sums of all
+    blocks are one matrix product of ``force`` with the input matrix ``mat``.
+    """
+    n, nbk = start.shape[0], start.shape[2]
+    if mat.shape[0] == 1:  # shared inputs: one matrix product for all vehicles
+        y = _small_gemm(force.reshape(-1, force.shape[2]), mat[0])
+    else:
+        force = np.broadcast_to(force, (n,) + force.shape[1:])
+        y = np.stack([_small_gemm(f, m) for f, m in zip(force, mat, strict=True)])
+    y = y.reshape(-1, 3, nbk, mat.shape[2] // nbk)
+    y = np.add(y, start[..., None], out=y if y.shape[0] == n else None)
+    p = power[:, :, :, None, :]
+    vy = p[:, 0, 0] * y[:, 0]
+    vy += p[:, 0, 1] * y[:, 1]
+    r = p[:, 1, 0] * y[:, 0]
+    r += p[:, 1, 1] * y[:, 1]
+    psi = y[:, 2]
+    psi += p[:, 2, 0] * y[:, 0]
+    psi += p[:, 2, 1] * y[:, 1]
+    return vy.reshape(n, -1), r.reshape(n, -1), psi.reshape(n, -1)
+
+
+def _positions_uniform(p, vx, de, h, vy, r, psi, xy0, out_x, out_y):
+    r"""``X, Y`` of :func:`_positions` for a constant ``v_x`` (n or 1, 1) and a uniform step.
+
+    The Hermite sums telescope: with :math:`E = e^{i\psi}`, :math:`F = \dot X
+    + i\dot Y = E(v_x + i v_y)` and :math:`a = \frac h2 (v_x + i v_y) +
+    \frac{h^2}{12} w`, :math:`\dot F = E w`,
+
+    .. math:: Z_K = Z_0 - h F_0 + E_0 a_0 + h \sum_{k \le K} F_k - E_K a_K.
+    """
+    m, a1, a2, iz, c1, c2 = (q[:, None] for q in p.T)
+    cos, sin = np.cos(psi), np.sin(psi)
+    hvy = h * vy
+    hvx = h * vx
+    f = np.empty(vy.shape, dtype=complex)
+    np.multiply(hvx, cos, out=f.real)
+    f.real -= hvy * sin
+    np.multiply(hvx, sin, out=f.imag)
+    f.imag += hvy * cos
+    # a = h/2 v_x - h^2/12 r v_y + i (h/2 v_y + h^2/12 (r v_x + dv_y/dt)), eq. (1.14)
+    ar = r * vy
+    ar *= -h**2 / 12.0
+    ar += 0.5 * hvx
+    ai = (0.5 - h * (c1 + c2) / (12.0 * m * vx)) * hvy
+    ai += h**2 / 12.0 * ((a2 * c2 - a1 * c1) / (m * vx)) * r
+    ai += h**2 / 12.0 * c1 / m * de
+    ea_r = cos * ar
+    ea_r -= sin * ai
+    ea_i = sin * ar
+    ea_i += cos * ai
+    z0_r = xy0[0] - f.real[:, 0] + ea_r[:, 0]
+    z0_i = xy0[1] - f.imag[:, 0] + ea_i[:, 0]
+    np.cumsum(f, axis=1, out=f)
+    np.subtract(f.real, ea_r, out=out_x)
+    out_x += z0_r[:, None]
+    np.subtract(f.imag, ea_i, out=out_y)
+    out_y += z0_i[:, None]
 
 
 def _parallel(run, n, chunk):
@@ -457,28 +511,22 @@ def _simulate_scan(tab, p, vx, de, x0, h, keep, out):
     nb, n_f, block = out.shape[0], de.shape[1], tab["block"]
     nbk = -(-n_f // block)
     chunk = max(1, min(-(-nb // (os.cpu_count() or 1)), _SCAN_POINTS // (nbk * block)))
-    shared = _scan_inputs(de, h, nbk, block) if de.shape[0] == 1 else None
-    if shared is not None:
-        whole = _block_forcing(tab["force"], shared)
-    else:
-        whole = np.concatenate([
-            _block_forcing(_rows(tab["force"], lo, lo + chunk),
-                           _scan_inputs(de[lo:lo + chunk], h, nbk, block))
-            for lo in range(0, nb, chunk)])
-    start = _scan_carry(tab["power_block"], x0[:, :2], whole)
+    inputs = _scan_inputs(de, h, nbk, block)  # (n or 1, 2 block, nbk)
+    start = _scan_carry(tab["power_block"], x0[:, [0, 1, 4]], tab["force"] @ inputs)
+    shared = _scan_matrix(inputs) if de.shape[0] == 1 else None
     full = isinstance(keep, slice)
 
     def run(lo):
         hi = min(nb, lo + chunk)
-        part = {k: _rows(a, lo, hi) for k, a in tab.items() if k != "block"}
-        part["block"] = block
         dc = _rows(de, lo, hi)
-        inputs = shared if shared is not None else _scan_inputs(dc, h, nbk, block)
-        vy, r, psi = _scan_states(part, start[lo:hi], inputs, x0[lo:hi, 4], n_f)
+        mat = shared if shared is not None else _scan_matrix(inputs[lo:hi])
+        vy, r, psi = _scan_states(_rows(tab["power"], lo, hi), _rows(tab["force"], lo, hi),
+                                  start[lo:hi], mat)
+        vy, r, psi = vy[:, :n_f], r[:, :n_f], psi[:, :n_f]
         o = out[lo:hi]
         big_x, big_y = (o[:, 2], o[:, 3]) if full else np.empty((2, hi - lo, n_f))
-        _positions(_rows(p, lo, hi), _rows(vx, lo, hi)[:, :1], dc, h, vy, r, psi,
-                   x0[lo:hi, 2:4].T, big_x, big_y)
+        _positions_uniform(_rows(p, lo, hi), _rows(vx, lo, hi)[:, :1], dc, h, vy, r, psi,
+                           x0[lo:hi, 2:4].T, big_x, big_y)
         o[:, 0], o[:, 1], o[:, 4] = vy[:, keep], r[:, keep], psi[:, keep]
         if not full:
             o[:, 2], o[:, 3] = big_x[:, keep], big_y[:, keep]
