@@ -12,7 +12,7 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-from lazyveh_ctrl import Vehicle, follow_road, roads, sweep
+from lazyveh_ctrl import Vehicle, follow_road, roads, steering, sweep
 
 SPREAD = {"cornering_stiffness_front": 0.2, "cornering_stiffness_rear": 0.2, "mass": 0.1,
           "yaw_inertia": 0.1}
@@ -28,7 +28,10 @@ def main():
     car = Vehicle.from_preset("chapter")
     road = roads.chapter_road_2()
     kw = {"road": road, "v_x": 22.0, "law": "inverse", "feedback": "lqr"}
-    follow_road(car, road, 22.0, law="inverse", feedback="lqr")  # warm the imports and caches
+    follow_road(car, road, 22.0, law="inverse", feedback="lqr")  # warm the imports, sympy model
+    # the nominal setup (LQR schedule, feed-forward) is part of the timed sweep
+    steering._lqr_schedule_cached.cache_clear()
+    steering._feedforward_cached.cache_clear()
 
     chunk = -(-args.n // max(args.workers, 1))
     t0 = time.perf_counter()
