@@ -188,3 +188,45 @@ def test_bad_substeps():
         simulate_path(*args, substeps=0)
     with pytest.raises(TypeError, match="substeps"):
         simulate_path(*args, substeps=2.5)
+
+
+def test_scan_batch_equals_steps_and_per_trace(monkeypatch):
+    """The blocked scan (constant v_x, uniform grid) against the step recursion and DOP853.
+
+    The speeds per vehicle span oscillatory, overdamped and (for the chapter
+    vehicle at its critical damping speed) repeated-eigenvalue modes.
+    """
+    from lazyveh_ctrl.core import integrate
+
+    rng = np.random.default_rng(11)
+    n = 48
+    params = CHAPTER * rng.uniform(0.8, 1.2, (n, 6))
+    params[0] = CHAPTER
+    # chapter vehicle: (tr A / 2)^2 = det A at v^2 = ((k / 2)^2 - c) / d with
+    # tr A = -k / v and det A = c / v^2 + d
+    a_1, a_2 = state_matrices(CHAPTER, 1.0)[0], state_matrices(CHAPTER, 2.0)[0]
+    k = -np.trace(a_1)
+    d = (4.0 * np.linalg.det(a_2) - np.linalg.det(a_1)) / 3.0
+    c = np.linalg.det(a_1) - d
+    v_double = np.sqrt((k**2 / 4.0 - c) / d)
+    a_double = state_matrices(CHAPTER, v_double)[0]
+    assert np.trace(a_double) ** 2 / 4.0 - np.linalg.det(a_double) == pytest.approx(0.0, abs=1e-9)
+    speeds = np.r_[v_double, rng.uniform(4.0, 35.0, n - 1)]
+    t, _, delta = steer_ramp(0.01)
+    v_x = np.repeat(speeds[:, None], t.size, axis=1)
+    x0 = rng.normal(0.0, 0.05, (n, 5))
+    scan = simulate_path(params, t, v_x, delta, x0, substeps=2)
+    singles = [simulate_path(params[i], t, v_x[i], delta, x0[i], substeps=2)[0]
+               for i in (0, 1, n - 1)]
+    with monkeypatch.context() as patch:
+        patch.setattr(integrate, "_uniform_step", lambda tt: None)  # force the step recursion
+        steps = simulate_path(params, t, v_x, delta, x0, substeps=2)
+    # X, Y [m]: the two quadratures round differently over ~700 m (seen: 2e-10 m)
+    scale = np.array([1.0, 1.0, 10.0, 10.0, 1.0])[:, None]
+    np.testing.assert_array_less(np.abs(scan - steps) / scale, 1e-10)
+    for i, single in zip((0, 1, n - 1), singles, strict=True):
+        np.testing.assert_array_less(np.abs(scan[i] - single) / scale, 1e-10)
+    for i in (0, n - 1):
+        err = np.abs(scan[i] - reference(params[i], t, v_x[i], delta, x0[i])).max(axis=1)
+        assert err[[0, 1, 4]].max() <= 1e-9
+        assert err[[2, 3]].max() <= 1e-8

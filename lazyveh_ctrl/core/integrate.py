@@ -30,7 +30,9 @@ derivatives follow exactly from the ODE.
 
 from __future__ import annotations
 
+import math
 import os
+import queue
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -414,46 +416,67 @@ def _scan_carry(power_block, x0, whole):
     return start
 
 
-def _small_gemm(a, b):
-    """``a @ b`` by column panels small enough for a single-threaded BLAS call.
+class _Workspace:
+    """Scratch arrays of one worker thread, reused over its chunks.
+
+    Fresh memory is slow to fault in (and freed chunks go back to the system),
+    so the chunk loops draw their temporaries from here.
+    """
+
+    def __init__(self):
+        self._bufs = {}
+
+    def get(self, name, shape, dtype=float):
+        """A scratch array ``name`` of ``shape``; its previous content is garbage."""
+        size = math.prod(shape)
+        buf = self._bufs.get(name)
+        if buf is None or buf.size < size or buf.dtype != dtype:
+            buf = self._bufs[name] = np.empty(size, dtype)
+        return buf[:size].reshape(shape)
+
+
+def _small_gemm(a, b, out):
+    """``a @ b`` into ``out`` by column panels small enough for single-threaded BLAS.
 
     The caller already runs on all cores; multithreaded BLAS calls from the
     worker threads would oversubscribe them (OpenBLAS threads busy-wait).
     """
-    out = np.empty((a.shape[0], b.shape[1]))
     width = max(1, _GEMM_SIZE // (a.shape[0] * a.shape[1]))
     for j in range(0, b.shape[1], width):
         np.matmul(a, b[:, j:j + width], out=out[:, j:j + width])
     return out
 
 
-def _scan_states(power, force, start, mat):
+def _scan_states(power, force, start, mat, ws):
     r"""States ``(v_y, r, psi)`` of a chunk of vehicles, each (n, nbk block).
 
     Within block ``b`` the state ``i`` steps in is
     :math:`\Phi^i (s_b + \sum_{j<i} \Phi^{-j-1} G g_{bB+j})`; the sums of all
     blocks are one matrix product of ``force`` with the input matrix ``mat``.
     """
-    n, nbk = start.shape[0], start.shape[2]
-    if mat.shape[0] == 1:  # shared inputs: one matrix product for all vehicles
-        y = _small_gemm(force.reshape(-1, force.shape[2]), mat[0])
+    n, nbk, cols = start.shape[0], start.shape[2], mat.shape[2]
+    y = ws.get("y", (n, 3, cols))
+    if mat.shape[0] == 1 and force.shape[0] == n:  # shared inputs: one product for all
+        _small_gemm(force.reshape(-1, force.shape[2]), mat[0], y.reshape(3 * n, cols))
     else:
         force = np.broadcast_to(force, (n,) + force.shape[1:])
-        y = np.stack([_small_gemm(f, m) for f, m in zip(force, mat, strict=True)])
-    y = y.reshape(-1, 3, nbk, mat.shape[2] // nbk)
-    y = np.add(y, start[..., None], out=y if y.shape[0] == n else None)
+        mat = np.broadcast_to(mat, (n,) + mat.shape[1:])
+        for i in range(n):
+            _small_gemm(force[i], mat[i], y[i])
+    y = y.reshape(n, 3, nbk, -1)
+    y += start[..., None]
     p = power[:, :, :, None, :]
-    vy = p[:, 0, 0] * y[:, 0]
-    vy += p[:, 0, 1] * y[:, 1]
-    r = p[:, 1, 0] * y[:, 0]
-    r += p[:, 1, 1] * y[:, 1]
+    vy, r, tmp = (ws.get(k, y.shape[:1] + y.shape[2:]) for k in ("vy", "r", "tmp"))
+    for out, i in ((vy, 0), (r, 1)):
+        np.multiply(p[:, i, 0], y[:, 0], out=out)
+        out += np.multiply(p[:, i, 1], y[:, 1], out=tmp)
     psi = y[:, 2]
-    psi += p[:, 2, 0] * y[:, 0]
-    psi += p[:, 2, 1] * y[:, 1]
+    psi += np.multiply(p[:, 2, 0], y[:, 0], out=tmp)
+    psi += np.multiply(p[:, 2, 1], y[:, 1], out=tmp)
     return vy.reshape(n, -1), r.reshape(n, -1), psi.reshape(n, -1)
 
 
-def _positions_uniform(p, vx, de, h, vy, r, psi, xy0, out_x, out_y):
+def _positions_uniform(p, vx, de, h, vy, r, psi, xy0, out_x, out_y, ws):
     r"""``X, Y`` of :func:`_positions` for a constant ``v_x`` (n or 1, 1) and a uniform step.
 
     The Hermite sums telescope: with :math:`E = e^{i\psi}`, :math:`F = \dot X
@@ -463,25 +486,27 @@ def _positions_uniform(p, vx, de, h, vy, r, psi, xy0, out_x, out_y):
     .. math:: Z_K = Z_0 - h F_0 + E_0 a_0 + h \sum_{k \le K} F_k - E_K a_K.
     """
     m, a1, a2, iz, c1, c2 = (q[:, None] for q in p.T)
-    cos, sin = np.cos(psi), np.sin(psi)
-    hvy = h * vy
+    cos, sin, hvy, ar, ai, tmp = (ws.get(k, vy.shape) for k in
+                                  ("cos", "sin", "hvy", "ar", "ai", "tmp"))
+    f = ws.get("f", vy.shape, complex)
+    np.cos(psi, out=cos)
+    np.sin(psi, out=sin)
+    np.multiply(vy, h, out=hvy)
     hvx = h * vx
-    f = np.empty(vy.shape, dtype=complex)
     np.multiply(hvx, cos, out=f.real)
-    f.real -= hvy * sin
+    f.real -= np.multiply(hvy, sin, out=tmp)
     np.multiply(hvx, sin, out=f.imag)
-    f.imag += hvy * cos
+    f.imag += np.multiply(hvy, cos, out=tmp)
     # a = h/2 v_x - h^2/12 r v_y + i (h/2 v_y + h^2/12 (r v_x + dv_y/dt)), eq. (1.14)
-    ar = r * vy
+    np.multiply(r, vy, out=ar)
     ar *= -h**2 / 12.0
     ar += 0.5 * hvx
-    ai = (0.5 - h * (c1 + c2) / (12.0 * m * vx)) * hvy
-    ai += h**2 / 12.0 * ((a2 * c2 - a1 * c1) / (m * vx)) * r
-    ai += h**2 / 12.0 * c1 / m * de
-    ea_r = cos * ar
-    ea_r -= sin * ai
-    ea_i = sin * ar
-    ea_i += cos * ai
+    np.multiply(hvy, 0.5 - h * (c1 + c2) / (12.0 * m * vx), out=ai)
+    ai += np.multiply(r, h**2 / 12.0 * (a2 * c2 - a1 * c1) / (m * vx), out=tmp)
+    ai += np.multiply(de, h**2 / 12.0 * c1 / m, out=tmp)
+    ea_r, ea_i = np.multiply(cos, ar, out=out_x), np.multiply(sin, ar, out=hvy)
+    ea_r -= np.multiply(sin, ai, out=tmp)
+    ea_i += np.multiply(cos, ai, out=tmp)
     z0_r = xy0[0] - f.real[:, 0] + ea_r[:, 0]
     z0_i = xy0[1] - f.imag[:, 0] + ea_i[:, 0]
     np.cumsum(f, axis=1, out=f)
@@ -518,19 +543,25 @@ def _simulate_scan(tab, p, vx, de, x0, h, keep, out):
 
     def run(lo):
         hi = min(nb, lo + chunk)
+        ws = pool.get()
         dc = _rows(de, lo, hi)
         mat = shared if shared is not None else _scan_matrix(inputs[lo:hi])
         vy, r, psi = _scan_states(_rows(tab["power"], lo, hi), _rows(tab["force"], lo, hi),
-                                  start[lo:hi], mat)
+                                  start[lo:hi], mat, ws)
         vy, r, psi = vy[:, :n_f], r[:, :n_f], psi[:, :n_f]
         o = out[lo:hi]
-        big_x, big_y = (o[:, 2], o[:, 3]) if full else np.empty((2, hi - lo, n_f))
+        big_x, big_y = ((o[:, 2], o[:, 3]) if full else
+                        (ws.get("big_x", (hi - lo, n_f)), ws.get("big_y", (hi - lo, n_f))))
         _positions_uniform(_rows(p, lo, hi), _rows(vx, lo, hi)[:, :1], dc, h, vy, r, psi,
-                           x0[lo:hi, 2:4].T, big_x, big_y)
+                           x0[lo:hi, 2:4].T, big_x, big_y, ws)
         o[:, 0], o[:, 1], o[:, 4] = vy[:, keep], r[:, keep], psi[:, keep]
         if not full:
             o[:, 2], o[:, 3] = big_x[:, keep], big_y[:, keep]
+        pool.put(ws)
 
+    pool = queue.SimpleQueue()
+    for _ in range(os.cpu_count() or 1):
+        pool.put(_Workspace())
     _parallel(run, nb, chunk)
 
 
