@@ -2,10 +2,14 @@
 
 Peers: scipy solve_ivp (DOP853, rtol = atol = 1e-12, max_step 0.05 s, split at the input
 breakpoints; also the accuracy reference) and python-control input_output_response.
-Run:  /work/venv/bin/python benchmarks/engine_core.py [--batch 10000]
+The batch runs report the best wall time of ``--repeat`` runs (the machine is shared) and
+the CPU time (user + system) of that run; the first touch of the 1.4 GB result of a
+10,000-car run alone can take seconds of system time on a virtual machine.
+Run:  /work/venv/bin/python benchmarks/engine_core.py [--batch 10000] [--repeat 3]
 """
 
 import argparse
+import resource
 import time
 
 import control as ct
@@ -68,9 +72,29 @@ def best_of(repeat, fun, *args):
     return min(times), out
 
 
+def cpu_time():
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def best_batch(repeat, *args):
+    """Best wall time of ``repeat`` runs, the CPU time of that run and its result's finiteness."""
+    best = (np.inf, np.nan, False)
+    for _ in range(repeat):
+        cpu, start = cpu_time(), time.perf_counter()
+        out = simulate_path(*args)
+        wall, cpu = time.perf_counter() - start, cpu_time() - cpu
+        if wall < best[0]:
+            best = (wall, cpu, bool(np.isfinite(out).all()))
+        del out
+    return best
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--batch", type=int, default=10_000)
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="batch runs at constant v_x (the speed-ramp batch runs once)")
     args = parser.parse_args()
     x0 = np.zeros(5)
     for name, t, v_x, delta in maneuvers():
@@ -86,12 +110,12 @@ def main():
               f"X {err[2]:.1e} m, Y {err[3]:.1e} m, psi {err[4]:.1e} rad")
     rng = np.random.default_rng(0)
     params = CHAPTER * rng.uniform(0.8, 1.2, (args.batch, 6))
-    for name, t, v_x, delta in maneuvers():
+    for i, (name, t, v_x, delta) in enumerate(maneuvers()):
         simulate_path(params[:200], t, v_x, delta, x0)  # warm-up
-        t_batch, out = best_of(1, simulate_path, params, t, v_x, delta, x0)
-        print(f"batch of {args.batch} vehicles (+-20 %), {name}: {t_batch:.2f} s, "
-              f"finite: {bool(np.isfinite(out).all())}")
-        del out
+        repeat = args.repeat if i == 0 else 1
+        wall, cpu, finite = best_batch(repeat, params, t, v_x, delta, x0)
+        print(f"batch of {args.batch} vehicles (+-20 %), {name}: {wall:.2f} s "
+              f"(best of {repeat}; CPU {cpu:.2f} s), finite: {finite}")
 
 
 if __name__ == "__main__":
