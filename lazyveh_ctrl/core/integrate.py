@@ -21,11 +21,34 @@ time only through ``v_x``, so at constant ``v_x`` the commutator terms vanish
 identically and the step is the exact first-order-hold discretisation. Step
 exponentials are computed once per distinct ``(v_x start, v_x end, step)``
 and vehicle, vectorised, from Taylor series of the 2x2 block (the rest of the
-exponential follows from the block structure). The recursion over steps is a unit lower-triangular
-banded linear system, solved by LAPACK ``dtbtrs`` for many vehicles at once.
+exponential follows from the block structure).
+
+*Constant* ``v_x`` *per vehicle on a uniform grid* (the usual batch): every
+step has the same map, :math:`x_{k+1} = \Phi x_k + G g_k` with
+:math:`g_k = (\delta_k, \dot\delta_k)`. The recursion runs as a blocked
+scan: within blocks of :math:`B \le 16` steps
+
+.. math::
+
+    x_{bB+i} = \Phi^i \Bigl(s_b + \sum_{j<i} \Phi^{-j-1} G\, g_{bB+j}\Bigr),
+
+where the sums of all blocks (and, for a shared steer input, all vehicles)
+are one matrix product with the inputs, and the block starts :math:`s_b`
+follow from a short recursion over the blocks. :math:`B` is the longest block
+with :math:`\|\Phi^B\|\,\|\Phi^{-B}\| \le 10^3`, which bounds the
+amplification of rounding; no eigen-decomposition is used, so oscillatory,
+overdamped and repeated-eigenvalue vehicles are one case. If already one step
+exceeds the bound (very stiff steps), the general recursion below is used.
+
+*Otherwise* (``v_x`` ramps, non-uniform grids) the recursion over steps is a
+unit lower-triangular banded linear system, solved by LAPACK ``dtbtrs`` for a
+few traces, and a loop over time vectorised over the batch for many.
+
 The positions ``X, Y`` (eqs. 1.52-1.53) are integrated with the two-point
 Hermite (corrected trapezoidal) quadrature of order 4, whose end-point
-derivatives follow exactly from the ODE.
+derivatives follow exactly from the ODE; at constant ``v_x`` and a uniform
+step its sums telescope to one cumulative sum of :math:`\dot X + i \dot Y`
+and an end-point term. Batches run in vehicle-major chunks on all cores.
 """
 
 from __future__ import annotations
