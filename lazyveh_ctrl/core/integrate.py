@@ -429,14 +429,23 @@ def _scan_matrix(inputs):
 
 
 def _scan_carry(power_block, x0, whole):
-    """States at the block starts, (n, 3, nbk), from ``x0`` (n, 3)."""
+    """States at the block starts, (n, 3, nbk), from ``x0`` (n, 3).
+
+    ``s_(b+1) = Phi^B (s_b + whole_b)``; time-major inside, so that every step
+    works on contiguous rows.
+    """
     n, nbk = x0.shape[0], whole.shape[2]
-    whole = np.broadcast_to(whole, (n,) + whole.shape[1:])
-    start = np.empty((n, 3, nbk))
-    start[:, :, 0] = x0
+    whole = np.ascontiguousarray(whole.transpose(2, 1, 0))  # (nbk, 3, n or 1)
+    step = np.ascontiguousarray(power_block.transpose(1, 2, 0))  # (3, 3, n or 1)
+    start = np.empty((nbk, 3, n))
+    start[0] = x0.T
+    y = np.empty((3, n))
     for b in range(nbk - 1):
-        start[:, :, b + 1] = (power_block @ (start[:, :, b] + whole[:, :, b])[..., None])[..., 0]
-    return start
+        np.add(start[b], whole[b], out=y)
+        nxt = np.multiply(step[:, 0], y[0], out=start[b + 1])
+        nxt += step[:, 1] * y[1]
+        nxt += step[:, 2] * y[2]
+    return start.transpose(2, 1, 0)
 
 
 class _Workspace:
@@ -509,17 +518,17 @@ def _positions_uniform(p, vx, de, h, vy, r, psi, xy0, out_x, out_y, ws):
     .. math:: Z_K = Z_0 - h F_0 + E_0 a_0 + h \sum_{k \le K} F_k - E_K a_K.
     """
     m, a1, a2, iz, c1, c2 = (q[:, None] for q in p.T)
-    cos, sin, hvy, ar, ai, tmp = (ws.get(k, vy.shape) for k in
-                                  ("cos", "sin", "hvy", "ar", "ai", "tmp"))
-    f = ws.get("f", vy.shape, complex)
+    cos, sin, hvy, fx, fy, ar, ai, tmp = (
+        ws.get(k, vy.shape) for k in ("cos", "sin", "hvy", "fx", "fy", "ar", "ai", "tmp"))
     np.cos(psi, out=cos)
     np.sin(psi, out=sin)
     np.multiply(vy, h, out=hvy)
     hvx = h * vx
-    np.multiply(hvx, cos, out=f.real)
-    f.real -= np.multiply(hvy, sin, out=tmp)
-    np.multiply(hvx, sin, out=f.imag)
-    f.imag += np.multiply(hvy, cos, out=tmp)
+    # h F: real and imaginary parts apart (strided complex views are slow)
+    np.multiply(hvx, cos, out=fx)
+    fx -= np.multiply(hvy, sin, out=tmp)
+    np.multiply(hvx, sin, out=fy)
+    fy += np.multiply(hvy, cos, out=tmp)
     # a = h/2 v_x - h^2/12 r v_y + i (h/2 v_y + h^2/12 (r v_x + dv_y/dt)), eq. (1.14)
     np.multiply(r, vy, out=ar)
     ar *= -h**2 / 12.0
@@ -527,16 +536,15 @@ def _positions_uniform(p, vx, de, h, vy, r, psi, xy0, out_x, out_y, ws):
     np.multiply(hvy, 0.5 - h * (c1 + c2) / (12.0 * m * vx), out=ai)
     ai += np.multiply(r, h**2 / 12.0 * (a2 * c2 - a1 * c1) / (m * vx), out=tmp)
     ai += np.multiply(de, h**2 / 12.0 * c1 / m, out=tmp)
+    # E a, real part into out_x, imaginary part into hvy (dead)
     ea_r, ea_i = np.multiply(cos, ar, out=out_x), np.multiply(sin, ar, out=hvy)
     ea_r -= np.multiply(sin, ai, out=tmp)
     ea_i += np.multiply(cos, ai, out=tmp)
-    z0_r = xy0[0] - f.real[:, 0] + ea_r[:, 0]
-    z0_i = xy0[1] - f.imag[:, 0] + ea_i[:, 0]
-    np.cumsum(f, axis=1, out=f)
-    np.subtract(f.real, ea_r, out=out_x)
-    out_x += z0_r[:, None]
-    np.subtract(f.imag, ea_i, out=out_y)
-    out_y += z0_i[:, None]
+    for f, ea, z0, z in ((fx, ea_r, xy0[0], out_x), (fy, ea_i, xy0[1], out_y)):
+        z0 = (z0 - f[:, 0] + ea[:, 0])[:, None]
+        np.cumsum(f, axis=1, out=f)
+        np.subtract(f, ea, out=z)
+        z += z0
 
 
 def _parallel(run, n, chunk):
