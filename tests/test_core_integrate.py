@@ -230,3 +230,24 @@ def test_scan_batch_equals_steps_and_per_trace(monkeypatch):
         err = np.abs(scan[i] - reference(params[i], t, v_x[i], delta, x0[i])).max(axis=1)
         assert err[[0, 1, 4]].max() <= 1e-9
         assert err[[2, 3]].max() <= 1e-8
+    # one vehicle, shared inputs, batched initial states; batched steer inputs
+    rows = simulate_path(CHAPTER, t, v_x[1], delta, x0, substeps=2)
+    np.testing.assert_array_less(np.abs(rows[-1] - simulate_path(
+        CHAPTER, t, v_x[1], delta, x0[-1], substeps=2)[0]) / scale, 1e-10)
+    steer = delta * np.linspace(-1.0, 1.0, n)[:, None]
+    rows = simulate_path(params, t, v_x, steer, x0, substeps=2)
+    np.testing.assert_array_less(np.abs(rows[-1] - simulate_path(
+        params[-1], t, v_x[-1], steer[-1], x0[-1], substeps=2)[0]) / scale, 1e-10)
+
+
+def test_stiff_steps_leave_the_scan():
+    """Steps too stiff for the blocked scan (one step amplifies rounding > 1e3) stay exact."""
+    from lazyveh_ctrl.core import integrate
+
+    t = np.linspace(0.0, 10.0, 11)
+    v_x, delta = np.full(t.size, 3.0), np.deg2rad(np.clip(t - 1.0, 0.0, 2.0))
+    h = integrate._uniform_step(t)
+    assert integrate._scan_tables(CHAPTER[None], np.array([3.0]), h, t.size) is None
+    got = simulate_path(CHAPTER, t, v_x, delta, np.zeros(5), substeps=1)[0]
+    ref = reference(CHAPTER, t, v_x, delta, np.zeros(5))
+    np.testing.assert_allclose(got[[0, 1, 4]], ref[[0, 1, 4]], rtol=0, atol=1e-9)

@@ -488,15 +488,15 @@ def _scan_states(power, force, start, mat, ws):
     """
     n, nbk, cols = start.shape[0], start.shape[2], mat.shape[2]
     y = ws.get("y", (n, 3, cols))
-    if mat.shape[0] == 1 and force.shape[0] == n:  # shared inputs: one product for all
-        _small_gemm(force.reshape(-1, force.shape[2]), mat[0], y.reshape(3 * n, cols))
+    if mat.shape[0] == 1:  # shared inputs: one product for all vehicles
+        rows = force.shape[0]
+        _small_gemm(force.reshape(-1, force.shape[2]), mat[0], y[:rows].reshape(-1, cols))
     else:
-        force = np.broadcast_to(force, (n,) + force.shape[1:])
-        mat = np.broadcast_to(mat, (n,) + mat.shape[1:])
+        rows, force = n, np.broadcast_to(force, (n,) + force.shape[1:])
         for i in range(n):
             _small_gemm(force[i], mat[i], y[i])
     y = y.reshape(n, 3, nbk, -1)
-    y += start[..., None]
+    np.add(y[:rows], start[..., None], out=y)
     p = power[:, :, :, None, :]
     vy, r, tmp = (ws.get(k, y.shape[:1] + y.shape[2:]) for k in ("vy", "r", "tmp"))
     for out, i in ((vy, 0), (r, 1)):
