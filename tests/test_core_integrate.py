@@ -247,7 +247,7 @@ def test_stiff_steps_leave_the_scan():
     t = np.linspace(0.0, 10.0, 11)
     v_x, delta = np.full(t.size, 3.0), np.deg2rad(np.clip(t - 1.0, 0.0, 2.0))
     h = integrate._uniform_step(t)
-    assert integrate._scan_tables(CHAPTER[None], np.array([3.0]), h, t.size) is None
+    assert integrate._scan_tables(CHAPTER[None], np.array([3.0]), h, t.size, 64) is None
     got = simulate_path(CHAPTER, t, v_x, delta, np.zeros(5), substeps=1)[0]
     ref = reference(CHAPTER, t, v_x, delta, np.zeros(5))
     np.testing.assert_allclose(got[[0, 1, 4]], ref[[0, 1, 4]], rtol=0, atol=1e-9)

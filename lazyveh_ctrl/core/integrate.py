@@ -26,7 +26,7 @@ exponential follows from the block structure).
 *Constant* ``v_x`` *per vehicle on a uniform grid* (the usual batch): every
 step has the same map, :math:`x_{k+1} = \Phi x_k + G g_k` with
 :math:`g_k = (\delta_k, \dot\delta_k)`. The recursion runs as a blocked
-scan: within blocks of :math:`B \le 16` steps
+scan: within blocks of :math:`B \le 16` steps (32 for a few traces)
 
 .. math::
 
@@ -77,7 +77,11 @@ _QUAD_POINTS = 1 << 18
 _SCAN_POINTS = 1 << 17
 #: Largest ``|Phi^B| |Phi^-B|`` of a scan block (rounding amplification) and block length.
 _SCAN_GROWTH = 1e3
+#: Longest scan block for many traces and for fewer than ``_SCAN_FEW``: the block
+#: sums cost ~12 B flops a point, the recursion over the blocks n_f / B numpy steps.
 _SCAN_MAX_BLOCK = 16
+_SCAN_MAX_BLOCK_FEW = 32
+_SCAN_FEW = 32
 #: Largest ``m n k`` of one matrix product in the worker threads (OpenBLAS runs
 #: smaller products on one thread).
 _GEMM_SIZE = 1 << 18
@@ -374,7 +378,7 @@ def _growth(fwd, bwd):
     return np.max(np.abs(fwd).sum(axis=2).max(axis=1) * np.abs(bwd).sum(axis=2).max(axis=1))
 
 
-def _scan_tables(p, v, h, n_f):
+def _scan_tables(p, v, h, n_f, max_block):
     r"""Tables of the blocked scan at constant ``v_x``, or None if it would lose accuracy.
 
     ``p`` is (m, 6), ``v`` (m,); :math:`\Phi` is the exact step map of
@@ -384,7 +388,7 @@ def _scan_tables(p, v, h, n_f):
     (columns ``v_y, r``; the ``psi`` column is ``(0, 0, 1)``), ``force``
     :math:`= \Phi^{-j-1} G` (m, 3, 2 block), ordered (input, j), and
     ``power_block`` :math:`= \Phi^{block}` (m, 3, 3). The block is the longest
-    up to ``_SCAN_MAX_BLOCK`` with :math:`\|\Phi^B\|\,\|\Phi^{-B}\| \le`
+    up to ``max_block`` with :math:`\|\Phi^B\|\,\|\Phi^{-B}\| \le`
     ``_SCAN_GROWTH``, which bounds the rounding of the scan to about that
     factor times the unit roundoff; None if one step already exceeds it.
     """
@@ -396,7 +400,7 @@ def _scan_tables(p, v, h, n_f):
     power = [np.broadcast_to(np.eye(3), phi.shape)[:, None]]
     force = [(inv @ maps[:, :, 3:])[:, None]]
     fwd, bwd, block = phi, inv, 1
-    while 2 * block <= min(_SCAN_MAX_BLOCK, n_f):
+    while 2 * block <= min(max_block, n_f):
         fwd2, bwd2 = fwd @ fwd, bwd @ bwd
         if not _growth(fwd2, bwd2) <= _SCAN_GROWTH:
             break
@@ -694,8 +698,8 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
     tab = None
     if h is not None and np.all(vx == vx[:, :1]):
         m = max(p.shape[0], vx.shape[0])
-        tab = _scan_tables(np.broadcast_to(p, (m, 6)), np.broadcast_to(vx[:, 0], m),
-                           h, tf.size)
+        tab = _scan_tables(np.broadcast_to(p, (m, 6)), np.broadcast_to(vx[:, 0], m), h,
+                           tf.size, _SCAN_MAX_BLOCK if nb >= _SCAN_FEW else _SCAN_MAX_BLOCK_FEW)
     if tab is not None:
         _simulate_scan(tab, p, vx, de, x0, h, keep, out)
     else:
