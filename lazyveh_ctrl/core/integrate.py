@@ -331,9 +331,9 @@ def _recursion(table, key, x0, de, h):
 def _positions(p, vx, de, h, vy, r, psi, xy0, out_x, out_y):
     r"""``X, Y`` by the order-4 two-point Hermite quadrature of eqs. (1.52)-(1.53).
 
-    Arrays are vehicle-major, (n, n_f); ``vx, de`` may be (1, n_f) or
-    ``vx`` (n, 1) (constant speed), ``h`` is (n_f - 1,) or a scalar, ``xy0``
-    (2, n). Results go to ``out_x, out_y`` (n, n_f). The step integral of
+    Arrays are vehicle-major, (n, n_f); ``vx, de`` may be (1, n_f), ``h`` is
+    (n_f - 1,) and ``xy0`` (2, n). Results go to ``out_x, out_y`` (n, n_f).
+    The step integral of
     :math:`f = \dot X` (and of :math:`\dot Y`) is
     :math:`\frac{h}{2}(f_0 + f_1) + \frac{h^2}{12}(f'_0 - f'_1)`, with the
     one-sided derivatives inside the step taken exactly from the ODE.
@@ -354,11 +354,10 @@ def _positions(p, vx, de, h, vy, r, psi, xy0, out_x, out_y):
     qx *= -1.0
     qy = r * fx
     qy += dvy * cos
-    sv = None if vx.shape[1] == 1 else np.diff(vx, axis=1) / h
+    sv = np.diff(vx, axis=1) / h
     for f, q, g, z0, z in ((fx, qx, cos, xy0[0], out_x), (fy, qy, sin, xy0[1], out_y)):
         quad = q[:, :-1] - q[:, 1:]
-        if sv is not None:
-            quad += sv * (g[:, :-1] - g[:, 1:])
+        quad += sv * (g[:, :-1] - g[:, 1:])
         quad *= h**2 / 12.0
         quad += (f[:, :-1] + f[:, 1:]) * (0.5 * h)
         z[:, 0] = z0
