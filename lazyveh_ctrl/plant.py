@@ -455,8 +455,8 @@ def path_outputs(params, v_x, delta, states) -> np.ndarray:
     Returns
     -------
     ndarray, shape (12, ...)
-        :data:`PATH_OUTPUTS`. The ICR outputs are infinite where the path
-        curvature is exactly zero (straight driving has no ICR).
+        :data:`PATH_OUTPUTS`. Where the path curvature is exactly zero
+        (straight driving has no ICR) all four ICR outputs are ``+inf``.
     """
     from .core import kinematics
     from .core.model import lateral_acceleration
@@ -466,9 +466,13 @@ def path_outputs(params, v_x, delta, states) -> np.ndarray:
     beta = v_y / v_x                                     # (1.19)
     a_y = lateral_acceleration(p, v_x, v_y, r, delta)    # (1.69)
     kappa = r / v_x                                      # (1.38)
-    x_0, y_0 = kinematics.body_icr(beta, kappa)          # (1.41)-(1.42)
-    with np.errstate(invalid="ignore"):
+    turning = kappa != 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_0, y_0 = kinematics.body_icr(beta, kappa)          # (1.41)-(1.42)
         big_x0, big_y0 = kinematics.global_icr(x_0, y_0, psi, x, y)  # (1.46)-(1.47)
+    # Straight driving has no ICR: all four coordinates are +inf there (never nan).
+    x_0, y_0, big_x0, big_y0 = (np.where(turning, q, np.inf)
+                                for q in (x_0, y_0, big_x0, big_y0))
     return np.stack(np.broadcast_arrays(v_y, r, x, y, psi, beta, a_y, kappa, x_0, y_0,
                                         big_x0, big_y0))
 

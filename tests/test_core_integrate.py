@@ -13,13 +13,14 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from lazyveh_ctrl.core.integrate import outputs_from_states, simulate_path
+from lazyveh_ctrl.core.integrate import simulate_path
 from lazyveh_ctrl.core.model import state_matrices
 from lazyveh_ctrl.errors import (
     ManeuverError,
     OperatingPointError,
     VehicleParameterError,
 )
+from lazyveh_ctrl.plant import PATH_OUTPUTS, path_outputs
 
 #: Chapter vehicle, Sect. 1.1.1 (m, a1, a2, I_z, C_alpha1, C_alpha2).
 CHAPTER = np.array([1000.0, 1.0, 1.5, 1650.0, 60000.0, 60000.0])
@@ -142,6 +143,10 @@ def test_substeps_consistent():
     coarse = simulate_path(CHAPTER, t, v_x, delta, np.zeros(5), substeps=10)
     fine = simulate_path(CHAPTER, t, v_x, delta, np.zeros(5), substeps=20)
     np.testing.assert_allclose(coarse, fine, rtol=0, atol=1e-8)
+
+
+def outputs_from_states(params, v_x, delta, states):
+    return dict(zip(PATH_OUTPUTS, path_outputs(params, v_x, delta, states), strict=True))
 
 
 def test_outputs_from_states():

@@ -61,10 +61,10 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from scipy.linalg import expm, lapack
 
-from lazyveh_ctrl.core.model import PARAM_NAMES, lateral_acceleration, state_matrices
+from lazyveh_ctrl.core.model import PARAM_NAMES, state_matrices
 from lazyveh_ctrl.errors import ManeuverError, OperatingPointError, VehicleParameterError
 
-__all__ = ["outputs_from_states", "simulate_path"]
+__all__ = ["simulate_path"]
 
 #: Largest internal step [s] used when ``substeps`` is None.
 MAX_STEP = 0.01
@@ -704,65 +704,3 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
     else:
         _simulate_steps(p, vx, de, x0, tf, keep, out)
     return out
-
-
-def outputs_from_states(params, v_x, delta, states) -> dict[str, np.ndarray]:
-    r"""Derived outputs of a simulation: side slip, acceleration, curvature, ICR.
-
-    Parameters
-    ----------
-    params : array_like, shape (6,) or (n_batch, 6)
-        Vehicle parameters in the order of :data:`~lazyveh_ctrl.core.model.PARAM_NAMES`.
-    v_x, delta : array_like, shape (n_t,) or (n_batch, n_t)
-        Forward speed [m/s] and steer angle [rad] at the time points.
-    states : array_like, shape (5, n_t) or (n_batch, 5, n_t)
-        States ``(v_y, r, X, Y, psi)`` as returned by :func:`simulate_path`.
-
-    Returns
-    -------
-    dict of ndarray, each of shape (n_t,) or (n_batch, n_t)
-        ``beta`` [rad], ``a_y`` [m/s^2], ``kappa`` [1/m], body-frame ICR
-        ``x_0, y_0`` [m] and global ICR ``X_0, Y_0`` [m]. Where ``kappa == 0``
-        the ICR is at infinity and all four ICR coordinates are ``np.inf``.
-
-    Notes
-    -----
-    The side-slip angle is the linear-model one of eq. (1.19),
-    :math:`\beta = v_y / v_x` (not :math:`\arctan(v_y/v_x)`); :math:`a_y` is
-    eq. (1.69), :math:`\kappa = r / v_x` eq. (1.38), and with :math:`R = 1/\kappa`
-
-    .. math::
-
-        x_0 = -R\sin\beta,\quad y_0 = R\cos\beta \quad (1.41),\ (1.42)
-
-        X_0 = x_0\cos\psi - y_0\sin\psi + X_C,\quad
-        Y_0 = x_0\sin\psi + y_0\cos\psi + Y_C \quad (1.46),\ (1.47)
-    """
-    s = np.asarray(states, dtype=float)
-    if s.ndim not in (2, 3) or s.shape[-2] != 5:
-        raise ManeuverError(f"states must have shape (5, n_t) or (n_batch, 5, n_t), got {s.shape}")
-    p = np.asarray(params, dtype=float)[..., None, :]
-    v_x = np.asarray(v_x, dtype=float)
-    if np.any(~np.isfinite(v_x) | (v_x <= 0)):
-        raise OperatingPointError(f"v_x must be finite and > 0 m/s, got {np.min(v_x)}")
-    vy, r, xc, yc, psi = (s[..., i, :] for i in range(5))
-    beta = vy / v_x
-    kappa = r / v_x
-    turning = kappa != 0
-    # finite placeholder R = 0 where kappa == 0, replaced by inf below
-    radius = np.divide(1.0, kappa, out=np.zeros(kappa.shape), where=turning)
-    x_0 = -radius * np.sin(beta)
-    y_0 = radius * np.cos(beta)
-    cos_psi, sin_psi = np.cos(psi), np.sin(psi)
-    big_x = x_0 * cos_psi - y_0 * sin_psi + xc
-    big_y = x_0 * sin_psi + y_0 * cos_psi + yc
-    x_0, y_0, big_x, big_y = (np.where(turning, q, np.inf) for q in (x_0, y_0, big_x, big_y))
-    return {
-        "beta": beta,
-        "a_y": lateral_acceleration(p, v_x, vy, r, delta),
-        "kappa": kappa,
-        "x_0": x_0,
-        "y_0": y_0,
-        "X_0": big_x,
-        "Y_0": big_y,
-    }
