@@ -34,6 +34,7 @@ __all__ = [
     "path_outputs",
     "steady_state_derivative",
     "steady_state_gains",
+    "steady_state_gains_batch",
 ]
 
 #: Outputs of the lateral plant, in order (also the order of the S_* gains).
@@ -222,6 +223,44 @@ def _steady_kernel(name: str, vehicle: Vehicle, v_x) -> np.ndarray:
     v = check_speed(v_x)
     _check_below_critical(vehicle, v)
     values = _symbolic().numeric(name)(*vehicle.params, v)
+    return np.stack(np.broadcast_arrays(*values), axis=-1).astype(float)
+
+
+def steady_state_gains_batch(params, v_x) -> np.ndarray:
+    """Steady-state gains of many vehicles at once (closed form, vectorised).
+
+    Parameters
+    ----------
+    params : array_like, shape (n, 6)
+        Vehicle parameters (:data:`lazyveh_ctrl.core.model.PARAM_NAMES`),
+        e.g. ``np.array([car.params for car in cars])``.
+    v_x : array_like, shape (n,)
+        One speed per vehicle [m/s].
+
+    Returns
+    -------
+    ndarray, shape (n, 5)
+        As :func:`steady_state_gains`, one row per vehicle.
+
+    Raises
+    ------
+    OperatingPointError, CriticalSpeedError
+        As :func:`steady_state_gains`, naming the first offending row.
+    """
+    p = np.asarray(params, dtype=float)
+    v = np.broadcast_to(check_speed(v_x), p.shape[:1])
+    sym = _symbolic()
+    k = np.asarray(sym.numeric("K")(*p.T, 1.0), dtype=float)
+    scale = p[:, 0] / (p[:, 1] + p[:, 2]) ** 2 * (p[:, 2] / p[:, 4] + p[:, 1] / p[:, 5])
+    over = k < -_NEUTRAL_RTOL * scale
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v_c = np.where(over, np.sqrt(-1.0 / k), np.inf)
+    if np.any(v >= v_c):
+        i = int(np.argmax(v >= v_c))
+        raise CriticalSpeedError(
+            f"v_x must be below the critical speed {v_c[i]:.6g} m/s of vehicle {i} for a "
+            f"steady state to exist, got {float(v[i])!r} m/s")
+    values = sym.numeric("steady_state")(*p.T, v)
     return np.stack(np.broadcast_arrays(*values), axis=-1).astype(float)
 
 
@@ -463,18 +502,22 @@ def path_outputs(params, v_x, delta, states) -> np.ndarray:
 
     v_y, r, x, y, psi = np.asarray(states, dtype=float)
     p = np.asarray(params, dtype=float)
-    beta = v_y / v_x                                     # (1.19)
-    a_y = lateral_acceleration(p, v_x, v_y, r, delta)    # (1.69)
-    kappa = r / v_x                                      # (1.38)
-    turning = kappa != 0
+    shape = np.broadcast_shapes(np.shape(v_y), np.shape(v_x), np.shape(delta),
+                                np.shape(p[..., 0]))
+    # Filled row by row: no stacked temporaries (batches can be GBs).
+    out = np.empty((len(PATH_OUTPUTS),) + shape)
+    for i, state in enumerate((v_y, r, x, y, psi)):
+        out[i] = state
+    out[5] = v_y / v_x                                                  # beta (1.19)
+    out[6] = lateral_acceleration(p, v_x, v_y, r, delta)                # a_y (1.69)
+    out[7] = r / v_x                                                    # kappa (1.38)
+    turning = out[7] != 0
     with np.errstate(divide="ignore", invalid="ignore"):
-        x_0, y_0 = kinematics.body_icr(beta, kappa)          # (1.41)-(1.42)
-        big_x0, big_y0 = kinematics.global_icr(x_0, y_0, psi, x, y)  # (1.46)-(1.47)
+        out[8], out[9] = kinematics.body_icr(out[5], out[7])           # (1.41)-(1.42)
+        out[10], out[11] = kinematics.global_icr(out[8], out[9], psi, x, y)  # (1.46)-(1.47)
     # Straight driving has no ICR: all four coordinates are +inf there (never nan).
-    x_0, y_0, big_x0, big_y0 = (np.where(turning, q, np.inf)
-                                for q in (x_0, y_0, big_x0, big_y0))
-    return np.stack(np.broadcast_arrays(v_y, r, x, y, psi, beta, a_y, kappa, x_0, y_0,
-                                        big_x0, big_y0))
+    np.copyto(out[8:12], np.inf, where=~turning)
+    return out
 
 
 def path_model(vehicle: Vehicle, *, name: str | None = None) -> ct.NonlinearIOSystem:

@@ -31,7 +31,7 @@ from .core.integrate import simulate_path
 from .core.model import state_matrices
 from .errors import ManeuverError
 from .maneuvers import Maneuver
-from .plant import PATH_OUTPUTS, PATH_STATES, path_model, path_outputs
+from .plant import PATH_OUTPUTS, PATH_STATES, path_model, path_outputs, steady_state_gains_batch
 from .vehicle import Vehicle
 
 __all__ = ["ENGINES", "simulate"]
@@ -142,11 +142,8 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
     mans = mans * (n // len(mans))
     t = default_timepts(mans) if timepts is None else _check_timepts(timepts)
     params = np.array([c.params for c in cars])
-    v_x = np.empty((n, t.size))
-    delta = np.empty((n, t.size))
-    for i, m in enumerate(mans):
-        v_x[i], delta[i] = m.inputs(t)
-    x0 = np.array([m.initial_state(c) for c, m in zip(cars, mans, strict=True)])
+    v_x, delta = _inputs(mans, t)
+    x0 = _initial_states(cars, mans, params)
 
     if engine == "fast":
         states = simulate_path(params, t, v_x, delta, x0)
@@ -171,6 +168,35 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
         input_labels=["v_x", "delta"], title=f"simulate ({engine})",
         sysname=labels[0] if not multi else "batch", multi_trace=multi,
         trace_labels=labels if multi else None, plot_inputs=True)
+
+
+def _inputs(mans: list[Maneuver], t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sampled inputs, shape (n, n_t); one evaluation per distinct maneuver."""
+    first = {}
+    for m in mans:
+        first.setdefault(id(m), m)
+    if len(first) == 1:
+        v, d = mans[0].inputs(t)
+        return (np.broadcast_to(v, (len(mans), t.size)),
+                np.broadcast_to(d, (len(mans), t.size)))
+    cache = {key: m.inputs(t) for key, m in first.items()}
+    return (np.array([cache[id(m)][0] for m in mans]),
+            np.array([cache[id(m)][1] for m in mans]))
+
+
+def _initial_states(cars, mans, params: np.ndarray) -> np.ndarray:
+    """Initial states; the steady-state defaults of a batch in one vectorised call."""
+    x0 = np.zeros((len(mans), 5))
+    default = np.array([m.x0 is None for m in mans])
+    for i in np.nonzero(~default)[0]:
+        x0[i] = mans[i].x0
+    if default.any():
+        v0 = np.array([m.v_x[0] for m in mans])[default]
+        d0 = np.array([m.delta[0] for m in mans])[default]
+        s = steady_state_gains_batch(params[default], v0)
+        x0[default, 0] = s[:, 0] * d0
+        x0[default, 1] = s[:, 1] * d0
+    return x0
 
 
 def _run_control(car, t, v_x, delta, x0, method, kwargs):
