@@ -5,7 +5,8 @@ Run: python benchmarks/simulate.py
 Times ``simulate(engine="fast")``, ``ct.input_output_response`` at its default
 tolerances and ``solve_ivp`` (RK45) at rtol = atol = 1e-8, on a 35 s maneuver at
 constant speed and on the chapter's Maneuver 1. Errors are measured against
-a DOP853 reference at rtol = atol = 1e-12 that restarts at every input kink.
+a DOP853 reference (rtol 1e-13, atol 1e-14, max_step 0.05 s) that restarts at
+every input kink.
 It also times a batch of 10,000 vehicles with a seeded +-20 % parameter
 spread on the 35 s maneuver. The targets of issue 3 are goals, not tests.
 """
@@ -18,6 +19,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from lazyveh_ctrl import Maneuver, Vehicle, maneuvers, path_model, simulate
+from lazyveh_ctrl.core.integrate import simulate_path
 from lazyveh_ctrl.simulation import _rhs_factory, _run_scipy
 
 
@@ -41,7 +43,9 @@ def run_case(car, m):
     t = simulate(car, m).time
     x0 = m.initial_state(car)
     v, d = m.inputs(t)
-    ref = _run_scipy(car, t, v, d, x0, "DOP853", {"rtol": 1e-12, "atol": 1e-12})
+    # DOP853 needs restarts at the kinks and a bounded step to be a 1e-10 reference.
+    ref = _run_scipy(car, t, v, d, x0, "DOP853", {"rtol": 1e-13, "atol": 1e-14,
+                                                  "max_step": 0.05})
     sys = path_model(car)
     rhs = _rhs_factory(car)
     rows = []
@@ -63,12 +67,19 @@ def run_case(car, m):
 
 def batch(car, m, n=10_000):
     rng = np.random.default_rng(20261213)
-    cars = [Vehicle(*(car.params * (1 + 0.2 * rng.uniform(-1, 1, 6)))) for _ in range(n)]
+    params = car.params * (1 + 0.2 * rng.uniform(-1, 1, (n, 6)))
+    cars = [Vehicle(*p) for p in params]
     simulate(cars[:10], m)
-    t_batch, resp = best(lambda: simulate(cars, m), 2)
-    print(f"\nbatch of {n:,} vehicles (+-20 % seeded spread), {m.name}: {t_batch:.2f} s "
-          f"({resp.outputs.shape[1]:,} traces x {resp.time.size} samples)")
-    return t_batch
+    t = simulate(car, m).time
+    v, d = m.inputs(t)
+    x0 = np.zeros((n, 5))
+    t_core, _ = best(lambda: simulate_path(params, t, v, d, x0), 3)
+    print(f"\nbatch of {n:,} vehicles (+-20 % seeded spread), {m.name}, {t.size} samples:")
+    print(f"  engine kernel core.integrate.simulate_path: {t_core:.2f} s (best of 3)")
+    t_batch, resp = best(lambda: simulate(cars, m), 1)
+    print(f"  simulate() -> TimeResponseData with 12 outputs: {t_batch:.2f} s "
+          f"({resp.outputs.nbytes / 1e9:.1f} GB of outputs; python-control copies them)")
+    return t_core
 
 
 def main():
