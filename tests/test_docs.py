@@ -1,8 +1,8 @@
 """The docs: docstring examples run, and the Sphinx site builds with -W.
 
-The docstring doctests need nothing beyond the test extra. The Sphinx build
-needs the docs extra (``pip install -e ".[docs]"``); without it those tests
-are skipped with the reason. The same build by hand::
+The test extra installs the docs extra, so the Sphinx builds always run; a
+missing Sphinx package fails with the command that installs it. The same
+build by hand::
 
     python -m sphinx -W --keep-going -b html docs docs/_build/html
 """
@@ -62,14 +62,10 @@ def _missing_docs_extra():
     return [m for m in DOCS_EXTRA if importlib.util.find_spec(m) is None]
 
 
-needs_sphinx = pytest.mark.skipif(
-    bool(_missing_docs_extra()),
-    reason=f"docs extra not installed (missing {', '.join(_missing_docs_extra())}); "
-    'pip install -e ".[docs]" to build the docs',
-)
-
-
 def _sphinx(builder, tmp_path):
+    missing = _missing_docs_extra()
+    assert not missing, (f"docs extra not installed (missing {', '.join(missing)}); "
+                         'pip install ".[test]" installs it')
     env = dict(os.environ, MPLBACKEND="Agg")
     cmd = [
         sys.executable,
@@ -90,7 +86,6 @@ def _sphinx(builder, tmp_path):
     return tmp_path / builder
 
 
-@needs_sphinx
 def test_html_builds_with_warnings_as_errors(tmp_path):
     out = _sphinx("html", tmp_path)
     for page in (
@@ -118,7 +113,6 @@ def test_html_builds_with_warnings_as_errors(tmp_path):
             assert public in page, f"{name}.{public} missing from the API reference"
 
 
-@needs_sphinx
 def test_doctest_blocks_of_the_pages_pass(tmp_path):
     out = _sphinx("doctest", tmp_path)
     report = (out / "output.txt").read_text(encoding="utf-8")
