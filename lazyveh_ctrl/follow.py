@@ -38,6 +38,7 @@ import numpy as np
 from . import steering
 from .core import geometry
 from .core.closedloop import simulate_closed_loop
+from .core.model import LINEAR_TIRE_A_Y
 from .errors import (
     CriticalSpeedError,
     InfeasibleICRError,
@@ -63,7 +64,7 @@ __all__ = [
 ]
 
 #: Default lateral-acceleration limit, 0.5 g [m/s^2] (the chapter's limit).
-A_Y_MAX = 0.5 * 9.81
+A_Y_MAX = LINEAR_TIRE_A_Y
 #: Default steer limit [rad]: 30 deg, a road-car steer lock (not from the chapter).
 DELTA_MAX = math.radians(30.0)
 #: Default steer-rate limit [rad/s]: 30 deg/s at the road wheels, about

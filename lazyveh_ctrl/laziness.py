@@ -26,7 +26,7 @@ from scipy import optimize
 
 from .core import kinematics
 from .core.model import state_matrices
-from .maneuvers import A_X_MAX, Maneuver, speed_ramp, steer_ramp
+from .maneuvers import A_X_MAX, A_Y_MAX, Maneuver, speed_ramp, steer_ramp
 from .plant import SIGNAL_UNITS, steady_state_gains
 from .simulation import default_timepts, simulate
 from .vehicle import Vehicle
@@ -388,7 +388,7 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
         errors.append(np.abs(y - q))
         changes.append(float(np.ptp(q)))
     if threshold is None:
-        threshold = 0.01 * 4.91 if signal == "a_y" else 0.01 * max(changes)
+        threshold = 0.01 * A_Y_MAX if signal == "a_y" else 0.01 * max(changes)
     dts = np.diff(t)
     max_err = np.array([np.nanmax(e) for e in errors]).reshape(mags.size, rts.size)
     dev = np.array([float(np.sum(dts[(e[:-1] > threshold) | (e[1:] > threshold)]))

@@ -15,6 +15,7 @@ import warnings
 
 import numpy as np
 
+from .core.model import GRAVITY, LINEAR_TIRE_A_Y
 from .errors import LinearTireWarning, ManeuverError
 from .plant import steady_state_gains
 from .vehicle import Vehicle
@@ -34,7 +35,7 @@ __all__ = [
 ]
 
 #: Gravity used for the linear-tire limit [m/s^2].
-G = 9.81
+G = GRAVITY
 #: The chapter's lateral-acceleration limit a_y,max = 0.5 g, as the chapter
 #: sets it (4.91 m/s^2, used in eqs. 1.71 and 1.74).
 A_Y_MAX = 4.91
@@ -192,7 +193,7 @@ class Maneuver:
         s = steady_state_gains(vehicle, self.v_x[0])
         return np.array([s[0] * self.delta[0], s[1] * self.delta[0], 0.0, 0.0, 0.0])
 
-    def check(self, vehicle: Vehicle, a_y_max: float = 0.5 * G) -> float:
+    def check(self, vehicle: Vehicle, a_y_max: float = LINEAR_TIRE_A_Y) -> float:
         """Warn if the steady-state lateral acceleration leaves the linear-tire range.
 
         Parameters

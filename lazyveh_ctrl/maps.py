@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from .core import kinematics
+from .core.model import LINEAR_TIRE_A_Y
 from .errors import InfeasibleICRError, OperatingPointError
 from .plant import OUTPUTS, check_speed, handling, steady_state_gains
 from .vehicle import Vehicle
@@ -34,7 +35,6 @@ __all__ = [
     "tangent_point_curve",
 ]
 
-_G = 9.81
 
 
 @dataclasses.dataclass(frozen=True)
@@ -314,7 +314,7 @@ def _fail(mask: np.ndarray, reason: str, **values) -> None:
 
 
 def inverse_icr(vehicle: Vehicle, x_0, y_0, *, v_x_range: tuple[float, float] = (1.0, 60.0),
-                a_y_max: float = 0.5 * _G, delta_max: float = math.radians(30.0)
+                a_y_max: float = LINEAR_TIRE_A_Y, delta_max: float = math.radians(30.0)
                 ) -> ICRInverse:
     r"""Speed and steer angle that put the steady-state ICR at (x_0, y_0).
 

@@ -15,11 +15,19 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
+    "GRAVITY",
+    "LINEAR_TIRE_A_Y",
     "PARAM_NAMES",
     "force_coefficients",
     "lateral_acceleration",
     "state_matrices",
 ]
+
+#: Standard gravity used for acceleration limits [m/s^2].
+GRAVITY = 9.81
+#: Lateral-acceleration bound of the linear tire law that the chapter keeps
+#: to, 0.5 g [m/s^2] (Sect. 1.3).
+LINEAR_TIRE_A_Y = 0.5 * GRAVITY
 
 #: Order of the vehicle parameters on the last axis of ``params``.
 PARAM_NAMES = (
