@@ -20,6 +20,7 @@ def test_example_runs(path, tmp_path):
     proc = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env,
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
+    assert not any(tmp_path.iterdir()), "examples must not write files"
     text = path.read_text()
     assert text.startswith('"""'), "gallery item needs a docstring title"
     assert "\n====" in text.split('"""')[1], "gallery title must be underlined"

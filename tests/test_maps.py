@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
-import runpy
 from pathlib import Path
 
 import control as ct
@@ -375,15 +373,4 @@ def test_plot_tangent_point_marks():
     p = pmaps.plot_tangent_point(CHAPTER, np.linspace(0.5, 30.0, 30))
     assert p.artists["rear_axle"][0].get_ydata()[0] == -CHAPTER.a2
     assert p.artists["tangent_speed"][0].get_xdata()[0] == pytest.approx(15.0)
-    plt.close("all")
-
-
-@pytest.mark.parametrize("name", ["surface_maps.py", "icr_map.py"])
-def test_examples_run_headless(name, monkeypatch, tmp_path):
-    monkeypatch.setenv("MPLBACKEND", "Agg")
-    monkeypatch.chdir(tmp_path)
-    before = set(os.listdir(tmp_path))
-    runpy.run_path(str(EXAMPLES / name), run_name="__main__")
-    assert set(os.listdir(tmp_path)) == before
-    assert plt.get_fignums()
     plt.close("all")
