@@ -42,6 +42,7 @@ from .core.model import lateral_acceleration
 from .errors import NonMinimumPhaseError, OperatingPointError
 from .plant import (
     OUTPUTS,
+    check_speed,
     lag_times,
     lateral_plant,
     path_model,
@@ -84,13 +85,11 @@ SCHEDULE_SPEEDS = tuple(float(v) for v in np.arange(4.0, 42.0, 2.0))
 
 
 def _speed(v_x) -> float:
-    try:
-        v = float(v_x)
-    except (TypeError, ValueError):
-        raise OperatingPointError(f"v_x must be a number in m/s, got {v_x!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise OperatingPointError(f"v_x must be finite and > 0 m/s, got {v!r}")
-    return v
+    """One forward speed [m/s], validated by :func:`lazyveh_ctrl.plant.check_speed`."""
+    v = check_speed(v_x)
+    if v.ndim:
+        raise OperatingPointError(f"v_x must be a single speed in m/s, got shape {v.shape}")
+    return float(v)
 
 
 def curvature_gain(vehicle: Vehicle, v_x) -> float:
