@@ -532,7 +532,30 @@ def _rows(st: dict) -> list[TableRow]:
                 beta = 0.0
         add(f"road1_beta_end_{v:g}", f"Road 1 side slip on the R2 arc at {v:g} m/s (Fig. 1.27)",
             sign, beta, "rad", "sign", "Side slip at the end of the run (steady on the arc).")
+    dev = {v: None if se[v] is None else _icr_deviation_end(se[v]) for v in se}
+    least = None
+    if all(d is not None for d in dev.values()):
+        least = dev[15.0] - min(dev[10.0], dev[20.0])
+    add("road1_icr_deviation_least_at_15",
+        "Road 1 ICR deviation from the road centre, least at the zero-side-slip speed "
+        "(Fig. 1.27): deviation(15 m/s) - min(deviation(10), deviation(20))", "< 0", least,
+        "m", "sign",
+        "Deviation |(X_0, Y_0) - road centre| at the end of the run on the R2 arc: "
+        + ", ".join(f"{_fmt(d)} m at {v:g} m/s" for v, d in dev.items() if d is not None)
+        + ". By eqs. (1.48)-(1.49) the steady-state ICR is the centre of the car's own path "
+        "circle (to O(beta^2)), so the deviation measures how far that circle is off the "
+        "road's, i.e. the path error the transient left, not the side slip; it grows with "
+        "speed here.")
     return rows
+
+
+def _icr_deviation_end(res) -> float:
+    """Distance of the global ICR from the road's centre of curvature at the end [m]."""
+    x0, y0 = (np.asarray(a, dtype=float) for a in res.icr_path)
+    xc, yc = (np.asarray(a, dtype=float) for a in res.road_centers)
+    d = np.hypot(x0 - xc, y0 - yc)
+    finite = np.isfinite(d)
+    return float(d[finite][-1]) if finite.any() else None
 
 
 def _printed(which: int) -> dict:
