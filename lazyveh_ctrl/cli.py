@@ -171,23 +171,35 @@ def _cmd_maneuver(args):
               f"{rec['unit']}")
 
 
-def _plot_maneuver(cmp, path):
+def _save_figure(draw, path):
+    """Draw a figure with ``draw()`` under the Agg backend and write it to ``path``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .plotting.transient import plot_qss_comparison
-
-    fig, axes = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
-    for ax, name in zip(axes, ("v_y", "r", "a_y"), strict=True):
-        plot_qss_comparison(cmp, name, ax=ax)
-    fig.tight_layout()
+    fig = draw()
     try:
         fig.savefig(path, dpi=120)
     except OSError as exc:
         raise LazyVehError(f"--plot: cannot write {path!r}: {exc.strerror}") from None
-    plt.close(fig)
+    finally:
+        plt.close(fig)
+
+
+def _plot_maneuver(cmp, path):
+    def draw():
+        import matplotlib.pyplot as plt
+
+        from .plotting.transient import plot_qss_comparison
+
+        fig, axes = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
+        for ax, name in zip(axes, ("v_y", "r", "a_y"), strict=True):
+            plot_qss_comparison(cmp, name, ax=ax)
+        fig.tight_layout()
+        return fig
+
+    _save_figure(draw, path)
 
 
 # -- icr -------------------------------------------------------------------------
@@ -288,20 +300,12 @@ def _cmd_follow(args):
 
 
 def _plot_follow(res, path):
-    import matplotlib
+    def draw():
+        from .plotting.roads import plot_road_following
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+        return plot_road_following(res).figure
 
-    from .plotting.roads import plot_road_following
-
-    result = plot_road_following(res)
-    fig = result.figure
-    try:
-        fig.savefig(path, dpi=120)
-    except OSError as exc:
-        raise LazyVehError(f"--plot: cannot write {path!r}: {exc.strerror}") from None
-    plt.close(fig)
+    _save_figure(draw, path)
 
 
 def _cmd_road_check(args):

@@ -26,7 +26,7 @@ from scipy import optimize
 
 from .core import kinematics
 from .core.model import state_matrices
-from .maneuvers import A_X_MAX, A_Y_MAX, Maneuver, speed_ramp, steer_ramp
+from .maneuvers import A_X_MAX, A_Y_MAX, Maneuver, check_time_grid, speed_ramp, steer_ramp
 from .plant import SIGNAL_UNITS, steady_state_gains
 from .simulation import default_timepts, simulate
 from .vehicle import Vehicle
@@ -75,7 +75,7 @@ def qss_response(vehicle: Vehicle, maneuver: Maneuver, *, timepts=None) -> ct.Ti
         S_kappa delta`` (eqs. 1.21-1.24, 1.40) and the ICR ``x_0, y_0`` of
         eqs. (1.78)-(1.79) (infinite where delta = 0); inputs ``v_x, delta``.
     """
-    t = default_timepts([maneuver]) if timepts is None else np.asarray(timepts, dtype=float)
+    t = default_timepts([maneuver]) if timepts is None else check_time_grid(timepts)
     v_x, delta = maneuver.inputs(t)
     sig = _qss_signals(vehicle, v_x, delta)
     return ct.TimeResponseData(

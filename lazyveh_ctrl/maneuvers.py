@@ -26,6 +26,7 @@ __all__ = [
     "G",
     "Maneuver",
     "chapter_merge",
+    "check_time_grid",
     "chapter_speed_ramp",
     "chapter_steer_ramp",
     "presets",
@@ -56,6 +57,23 @@ def _as_float_array(values, name: str, unit: str) -> np.ndarray:
         bad = arr[~np.isfinite(arr)][0]
         raise ManeuverError(f"{name} must be finite {unit}, got {bad!r}")
     return arr
+
+
+def check_time_grid(values, name: str = "timepts") -> np.ndarray:
+    """Validate a time grid: 1-D, at least 2 finite times, strictly increasing [s].
+
+    Raises
+    ------
+    ManeuverError
+        Naming ``name``, the unit and the offending values.
+    """
+    t = _as_float_array(values, name, "s")
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        i = int(np.argmax(steps <= 0))
+        raise ManeuverError(f"{name} must be strictly increasing [s], got {t[i]!r} then "
+                            f"{t[i + 1]!r} at index {i + 1}")
+    return t
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -102,17 +120,12 @@ class Maneuver:
     description: str = ""
 
     def __post_init__(self):
-        t = _as_float_array(self.time, "time", "s")
+        t = check_time_grid(self.time, "time")
         v = _as_float_array(self.v_x, "v_x", "m/s")
         d = _as_float_array(self.delta, "delta", "rad")
         if not (t.size == v.size == d.size):
             raise ManeuverError(f"time, v_x and delta must have the same length, got "
                                 f"{t.size}, {v.size}, {d.size}")
-        steps = np.diff(t)
-        if np.any(steps <= 0):
-            i = int(np.argmax(steps <= 0))
-            raise ManeuverError(f"time must be strictly increasing [s], got {t[i]!r} then "
-                                f"{t[i + 1]!r} at index {i + 1}")
         if np.any(v <= 0):
             raise ManeuverError(f"v_x must be > 0 m/s everywhere, got {v[v <= 0][0]!r} at "
                                 f"t = {t[v <= 0][0]!r} s")

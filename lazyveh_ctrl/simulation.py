@@ -29,8 +29,7 @@ from scipy.integrate import solve_ivp
 
 from .core.integrate import simulate_path
 from .core.model import state_matrices
-from .errors import ManeuverError
-from .maneuvers import Maneuver
+from .maneuvers import Maneuver, check_time_grid
 from .plant import PATH_OUTPUTS, PATH_STATES, path_model, path_outputs, steady_state_gains_batch
 from .vehicle import Vehicle
 
@@ -70,21 +69,6 @@ def _grid(t0: float, t1: float, dt: float, breakpoints) -> np.ndarray:
     grid = grid[keep]
     grid[-1] = t1
     return grid
-
-
-def _check_timepts(timepts) -> np.ndarray:
-    try:
-        t = np.asarray(timepts, dtype=float)
-    except (TypeError, ValueError):
-        raise ManeuverError(f"timepts must be numbers in s, got {timepts!r}") from None
-    if t.ndim != 1 or t.size < 2:
-        raise ManeuverError(f"timepts must be a 1-D array of at least 2 times [s], got shape "
-                            f"{t.shape}")
-    if not np.all(np.isfinite(t)):
-        raise ManeuverError("timepts must be finite [s], got a non-finite value")
-    if np.any(np.diff(t) <= 0):
-        raise ManeuverError("timepts must be strictly increasing [s]")
-    return t
 
 
 def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
@@ -140,7 +124,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
                          f"got {len(cars)} and {len(mans)}")
     cars = cars * (n // len(cars))
     mans = mans * (n // len(mans))
-    t = default_timepts(mans) if timepts is None else _check_timepts(timepts)
+    t = default_timepts(mans) if timepts is None else check_time_grid(timepts)
     params = np.array([c.params for c in cars])
     v_x, delta = _inputs(mans, t)
     x0 = _initial_states(cars, mans, params)
