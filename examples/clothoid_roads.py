@@ -12,7 +12,7 @@ the chapter's speed against the 0.5 g limit of the linear model.
 import matplotlib.pyplot as plt
 
 from lazyveh_ctrl import Vehicle, roads
-from lazyveh_ctrl.follow import check_feasibility
+from lazyveh_ctrl.feasibility import check_feasibility
 from lazyveh_ctrl.plotting.roads import plot_clothoid
 
 car = Vehicle.from_preset("chapter")

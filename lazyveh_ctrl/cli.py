@@ -309,7 +309,7 @@ def _plot_follow(res, path):
 
 
 def _cmd_road_check(args):
-    from .follow import check_feasibility
+    from .feasibility import check_feasibility
     from .plant import check_speed
 
     car = _vehicle_from_args(args)

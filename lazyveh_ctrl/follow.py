@@ -1,10 +1,10 @@
-r"""Road following: feasibility, feed-forward laws, feedback and a mismatched plant.
+r"""Road following: feed-forward laws, feedback and a mismatched plant.
 
-:func:`check_feasibility` reports whether a road can be driven at a constant
-speed within the limits of the linear model (Sect. 1.3.3-1.3.4);
-:func:`follow_road` drives a plant along the road with one of the laws of
-:mod:`lazyveh_ctrl.steering`, optionally with LQR feedback on the path
-errors, and measures how far it leaves the road.
+:func:`follow_road` checks the road first
+(:func:`lazyveh_ctrl.feasibility.check_feasibility`), then drives a plant
+along the road with one of the laws of :mod:`lazyveh_ctrl.steering`,
+optionally with LQR feedback on the path errors, and measures how far it
+leaves the road.
 
 Conventions
 -----------
@@ -38,258 +38,31 @@ import numpy as np
 from . import steering
 from .core import geometry
 from .core.closedloop import simulate_closed_loop
-from .core.model import LINEAR_TIRE_A_Y
-from .errors import (
-    CriticalSpeedError,
-    InfeasibleICRError,
-    InfeasibleRoadError,
+from .errors import InfeasibleRoadError
+from .feasibility import (
+    A_Y_MAX,
+    DELTA_MAX,
+    DELTA_RATE_MAX,
+    FeasibilityReport,
+    _positive,
+    check_feasibility,
 )
 from .maneuvers import Maneuver
-from .maps import inverse_icr
-from .plant import PATH_OUTPUTS, PATH_STATES, path_outputs, steady_state_gains
+from .plant import PATH_OUTPUTS, PATH_STATES, check_speed, path_outputs
 from .roads import Road
 from .simulation import ENGINES, simulate
 from .vehicle import Vehicle
 
 __all__ = [
-    "A_Y_MAX",
-    "DELTA_MAX",
-    "DELTA_RATE_MAX",
     "FEEDBACKS",
-    "FeasibilityReport",
     "FollowResult",
-    "check_feasibility",
     "follow_road",
     "road_timepts",
 ]
 
-#: Default lateral-acceleration limit, 0.5 g [m/s^2] (the chapter's limit).
-A_Y_MAX = LINEAR_TIRE_A_Y
-#: Default steer limit [rad]: 30 deg, a road-car steer lock (not from the chapter).
-DELTA_MAX = math.radians(30.0)
-#: Default steer-rate limit [rad/s]: 30 deg/s at the road wheels, about
-#: 500 deg/s at a 16:1 hand wheel (not from the chapter).
-DELTA_RATE_MAX = math.radians(30.0)
-#: Speed range of the ICR map the needed ICR must stay in [m/s] (that of
-#: :func:`lazyveh_ctrl.inverse_icr`).
-ICR_SPEED_RANGE = (1.0, 60.0)
 FEEDBACKS = (None, "lqr")
 _INITIAL_HEADINGS = ("course", "body")
 _S_SOURCES = ("time", "projection")
-_G2_TOL = 1e-9
-
-
-def _positive(name: str, value, unit: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number in {unit}, got {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be finite and > 0 {unit}, got {v!r}")
-    return v
-
-
-@dataclasses.dataclass(frozen=True)
-class FeasibilityReport:
-    r"""Whether a road can be driven at a constant speed (see :func:`check_feasibility`).
-
-    Attributes
-    ----------
-    road_name, vehicle_name : str
-    v_x : float
-        Speed [m/s].
-    s : ndarray
-        Arc lengths sampled [m].
-    kappa : ndarray
-        Road curvature there [1/m].
-    lateral_acceleration : ndarray
-        Required :math:`a_y = v_x^2\kappa` [m/s^2].
-    steer : ndarray
-        Static steer :math:`\kappa/S_\kappa` [rad] (nan above the critical speed).
-    steer_rate : ndarray
-        Its rate :math:`v_x\,\kappa'(s)/S_\kappa` [rad/s] (inf at curvature jumps).
-    max_speed : float
-        Highest constant speed with :math:`|a_y| \le` ``a_y_max`` [m/s] (inf for a straight road).
-    max_steer, max_steer_rate, max_lateral_acceleration : float
-        Maxima of the absolute values [rad, rad/s, m/s^2].
-    icr_within_map : bool
-        The steady-state ICR needed at every curved point is reachable in
-        the ICR map (:func:`lazyveh_ctrl.inverse_icr`) within the limits.
-    curvature_continuous : bool
-        No curvature jump at a join (G2).
-    max_curvature_jump : float
-        Largest jump [1/m].
-    limits : dict
-        ``a_y_max`` [m/s^2], ``delta_max`` [rad], ``delta_rate_max`` [rad/s].
-    feasible : bool
-    warnings : list of str
-    """
-
-    road_name: str
-    vehicle_name: str
-    v_x: float
-    s: np.ndarray
-    kappa: np.ndarray
-    lateral_acceleration: np.ndarray
-    steer: np.ndarray
-    steer_rate: np.ndarray
-    max_speed: float
-    max_steer: float
-    max_steer_rate: float
-    max_lateral_acceleration: float
-    icr_within_map: bool
-    curvature_continuous: bool
-    max_curvature_jump: float
-    limits: dict
-    feasible: bool
-    warnings: list
-
-    def to_dict(self) -> dict:
-        """JSON-ready summary in SI units (no arrays; inf as None)."""
-
-        def num(x):
-            x = float(x)
-            return x if math.isfinite(x) else None
-
-        return {
-            "road": self.road_name, "vehicle": self.vehicle_name, "v_x": self.v_x,
-            "max_speed": num(self.max_speed), "max_steer": num(self.max_steer),
-            "max_steer_rate": num(self.max_steer_rate),
-            "max_lateral_acceleration": num(self.max_lateral_acceleration),
-            "icr_within_map": bool(self.icr_within_map),
-            "curvature_continuous": bool(self.curvature_continuous),
-            "max_curvature_jump": num(self.max_curvature_jump),
-            "limits": {k: num(v) for k, v in self.limits.items()},
-            "feasible": bool(self.feasible), "warnings": list(self.warnings),
-        }  # fmt: skip
-
-
-def _road_samples_s(road: Road, ds: float) -> np.ndarray:
-    n = max(2, int(math.ceil(road.length / ds)) + 1)
-    s = np.union1d(np.linspace(0.0, road.length, n), road.joins)
-    # both sides of each join
-    return np.union1d(s, np.concatenate([road.joins - 1e-9, road.joins + 1e-9]))
-
-
-def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float = A_Y_MAX,
-                      delta_max: float = DELTA_MAX, delta_rate_max: float = DELTA_RATE_MAX,
-                      ds: float = 0.5) -> FeasibilityReport:
-    r"""Check a road at a constant speed against the limits of the linear model.
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The car.
-    road : Road
-        The road.
-    v_x : float
-        Constant speed [m/s], finite and > 0.
-    a_y_max : float
-        Lateral-acceleration limit [m/s^2]; default 0.5 g (the chapter's).
-    delta_max : float
-        Steer limit [rad]; default :data:`DELTA_MAX`.
-    delta_rate_max : float
-        Steer-rate limit [rad/s]; default :data:`DELTA_RATE_MAX`.
-    ds : float
-        Sampling step along the road [m].
-
-    Returns
-    -------
-    FeasibilityReport
-        Infeasible speeds (above the critical speed, or beyond a limit) are
-        reported with ``feasible = False`` and a warning each, not raised.
-
-    Raises
-    ------
-    OperatingPointError
-        If ``v_x`` is not finite and > 0.
-    ValueError
-        If a limit is not finite and > 0.
-
-    Notes
-    -----
-    Required :math:`a_y = v_x^2\kappa(s)` (Sect. 1.3.4, :math:`a_c \approx
-    v_x^2/R`); static steer :math:`\delta = \kappa/S_\kappa(v_x)` (eq. 1.40)
-    and its rate :math:`\dot\delta = v_x\kappa'(s)/S_\kappa`; highest speed
-    :math:`\sqrt{a_{y,max}/\max|\kappa|}`. The ICR needed in steady state,
-    :math:`x_0 = -R\sin\beta`, :math:`y_0 = R\cos\beta` with :math:`\beta =
-    S_\beta\delta` (eqs. 1.78-1.79), must be reachable in the ICR map
-    (Fig. 1.17) with speeds in :data:`ICR_SPEED_RANGE` and the limits above.
-    """
-    v = steering._speed(v_x)
-    a_y_max = _positive("a_y_max", a_y_max, "m/s^2")
-    delta_max = _positive("delta_max", delta_max, "rad")
-    delta_rate_max = _positive("delta_rate_max", delta_rate_max, "rad/s")
-    ds = _positive("ds", ds, "m")
-    s = _road_samples_s(road, ds)
-    smp = road.evaluate(s)
-    kappa = np.asarray(smp.kappa, dtype=float)
-    k_abs = float(np.max(np.abs(kappa)))
-    max_speed = math.sqrt(a_y_max / k_abs) if k_abs > 0 else math.inf
-    a_y = v**2 * kappa
-    warnings_: list[str] = []
-    cont = road.continuity()
-    jumps = np.abs(np.asarray(cont.curvature_jump, dtype=float))
-    kscale = max(k_abs, 1e-300)
-    g2 = bool(np.all(jumps <= _G2_TOL * kscale + 1e-12))
-    max_jump = float(np.max(jumps)) if jumps.size else 0.0
-    if not g2:
-        for sj, jump in zip(cont.s, cont.curvature_jump, strict=True):
-            if abs(jump) > _G2_TOL * kscale + 1e-12:
-                warnings_.append(f"curvature jumps by {float(jump):.6g} 1/m at the join at "
-                                 f"s = {float(sj):.6g} m: the steer must step there")
-    if np.any(np.asarray(cont.position_gap) > 1e-6):
-        warnings_.append(f"position gap of {float(np.max(cont.position_gap)):.3g} m at a join")
-    rate_s = np.array([seg.curvature_end - seg.curvature_start for seg in road.segments]) \
-        / np.array([seg.length for seg in road.segments])
-    seg_index = np.clip(np.searchsorted(np.append(0.0, np.cumsum(
-        [seg.length for seg in road.segments])), s, side="right") - 1, 0, len(road.segments) - 1)
-    kappa_prime = rate_s[seg_index]
-    kappa_prime[(s < 0) | (s > road.length)] = 0.0
-    try:
-        s_kappa = float(steady_state_gains(vehicle, v, "kappa"))
-        steer = kappa / s_kappa
-        steer_rate = v * kappa_prime / s_kappa
-        max_steer = float(np.max(np.abs(steer)))
-        max_rate = math.inf if not g2 else float(np.max(np.abs(steer_rate)))
-    except CriticalSpeedError as e:
-        steer = np.full_like(kappa, np.nan)
-        steer_rate = np.full_like(kappa, np.nan)
-        max_steer = max_rate = math.nan
-        warnings_.append(str(e))
-    max_ay = float(np.max(np.abs(a_y)))
-    if max_ay > a_y_max:
-        warnings_.append(f"required |a_y| = {max_ay:.4g} m/s^2 exceeds a_y_max = "
-                         f"{a_y_max:.4g} m/s^2; highest constant speed {max_speed:.4g} m/s")
-    if max_steer > delta_max:
-        warnings_.append(f"static steer {max_steer:.4g} rad exceeds delta_max = "
-                         f"{delta_max:.4g} rad")
-    if max_rate > delta_rate_max:
-        warnings_.append(f"static steer rate {max_rate:.4g} rad/s exceeds delta_rate_max = "
-                         f"{delta_rate_max:.4g} rad/s")
-    icr_ok = False
-    if math.isfinite(max_steer):
-        curved = kappa != 0.0
-        if not np.any(curved):
-            icr_ok = True
-        else:
-            beta = steady_state_gains(vehicle, v, "beta") * steer[curved]
-            radius = 1.0 / kappa[curved]
-            try:
-                inverse_icr(vehicle, -radius * np.sin(beta), radius * np.cos(beta),
-                            v_x_range=ICR_SPEED_RANGE, a_y_max=a_y_max, delta_max=delta_max)
-                icr_ok = True
-            except InfeasibleICRError as e:
-                warnings_.append(f"needed ICR outside the ICR map: {e}")
-    feasible = (max_ay <= a_y_max and math.isfinite(max_steer) and max_steer <= delta_max
-                and max_rate <= delta_rate_max and icr_ok and g2)
-    return FeasibilityReport(
-        road_name=road.name, vehicle_name=vehicle.name, v_x=v, s=s, kappa=kappa,
-        lateral_acceleration=a_y, steer=steer, steer_rate=steer_rate, max_speed=max_speed,
-        max_steer=max_steer, max_steer_rate=max_rate, max_lateral_acceleration=max_ay,
-        icr_within_map=icr_ok, curvature_continuous=g2, max_curvature_jump=max_jump,
-        limits={"a_y_max": a_y_max, "delta_max": delta_max, "delta_rate_max": delta_rate_max},
-        feasible=bool(feasible), warnings=warnings_)
 
 
 def road_timepts(road: Road, v_x: float, dt: float = 0.01, shift: float = 0.0) -> np.ndarray:
@@ -523,7 +296,7 @@ def follow_road(vehicle: Vehicle, road: Road, v_x, law: str = "static",
     if initial_heading not in _INITIAL_HEADINGS:
         raise ValueError(f"initial_heading must be one of {', '.join(_INITIAL_HEADINGS)}, "
                          f"got {initial_heading!r}")
-    v = steering._speed(v_x)
+    v = check_speed(v_x, single=True)
     batch = plant is not None and not isinstance(plant, Vehicle)
     plants = list(plant) if batch else [plant or vehicle]
     if not plants or not all(isinstance(p, Vehicle) for p in plants):

@@ -6,21 +6,30 @@ is the speed-dependent (LPV) family over a speed grid; ``steady_state_gains``
 is the closed-form DC gain derived in :mod:`lazyveh_ctrl.symbolic`; and
 ``handling`` characterises the steer behaviour, with the critical speed
 found on the pole locus.
+
+The closed forms come from :mod:`lazyveh_ctrl.core.derived`, the numpy
+module generated from the sympy derivation, so no call here imports sympy.
+python-control is imported only by the functions that return its systems:
+steady-state gains and handling need numpy alone.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import warnings
 from collections.abc import Iterator, Sequence
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
-from scipy import optimize
 
+from .core import derived
 from .errors import CriticalSpeedError, NearCriticalSpeedWarning, OperatingPointError
 from .vehicle import Vehicle
+
+if TYPE_CHECKING:
+    import control as ct
 
 __all__ = [
     "OUTPUTS",
@@ -46,14 +55,7 @@ _NEUTRAL_RTOL = 1e-9
 _NEAR_CRITICAL = 0.02
 
 
-def _symbolic():
-    # Imported here so that `import lazyveh_ctrl` does not import sympy.
-    from . import symbolic
-
-    return symbolic
-
-
-def check_speed(v_x, name: str = "v_x") -> np.ndarray:
+def check_speed(v_x, name: str = "v_x", *, single: bool = False):
     """Validate forward speeds: finite and > 0 [m/s].
 
     Parameters
@@ -62,16 +64,19 @@ def check_speed(v_x, name: str = "v_x") -> np.ndarray:
         Forward speed(s) [m/s].
     name : str
         Argument name used in the error message.
+    single : bool
+        Require one speed and return it as a float.
 
     Returns
     -------
-    ndarray
-        ``v_x`` as a float array.
+    ndarray or float
+        ``v_x`` as a float array; a float with ``single=True``.
 
     Raises
     ------
     OperatingPointError
-        If any value is not finite or not > 0.
+        If any value is not finite or not > 0, or if ``single`` and ``v_x``
+        is not a scalar.
     """
     try:
         arr = np.asarray(v_x, dtype=float)
@@ -82,6 +87,11 @@ def check_speed(v_x, name: str = "v_x") -> np.ndarray:
     if np.any(bad):
         value = float(arr[bad].flat[0]) if arr.ndim else float(arr)
         raise OperatingPointError(f"{name} must be finite and > 0 m/s, got {value!r}")
+    if single:
+        if arr.ndim:
+            raise OperatingPointError(
+                f"{name} must be a single speed in m/s, got shape {arr.shape}")
+        return float(arr)
     return arr
 
 
@@ -91,7 +101,7 @@ def _critical_speed_closed_form(vehicle: Vehicle) -> float | None:
 
 
 def _stability_factor(vehicle: Vehicle) -> float:
-    return float(_symbolic().numeric("K")(*vehicle.params, 1.0))
+    return float(derived.stability_factor(*vehicle.params))
 
 
 def _steer_behaviour(vehicle: Vehicle, k: float) -> str:
@@ -219,11 +229,10 @@ def lag_times(vehicle: Vehicle, v_x) -> np.ndarray:
 
 
 def _steady_kernel(name: str, vehicle: Vehicle, v_x) -> np.ndarray:
-    """Evaluate a cached symbolic kernel below the critical speed, outputs last."""
+    """Evaluate a generated closed form below the critical speed, outputs last."""
     v = check_speed(v_x)
     _check_below_critical(vehicle, v)
-    values = _symbolic().numeric(name)(*vehicle.params, v)
-    return np.stack(np.broadcast_arrays(*values), axis=-1).astype(float)
+    return getattr(derived, name)(*vehicle.params, v)
 
 
 def steady_state_gains_batch(params, v_x) -> np.ndarray:
@@ -249,8 +258,7 @@ def steady_state_gains_batch(params, v_x) -> np.ndarray:
     """
     p = np.asarray(params, dtype=float)
     v = np.broadcast_to(check_speed(v_x), p.shape[:1])
-    sym = _symbolic()
-    k = np.asarray(sym.numeric("K")(*p.T, 1.0), dtype=float)
+    k = derived.stability_factor(*p.T)
     scale = p[:, 0] / (p[:, 1] + p[:, 2]) ** 2 * (p[:, 2] / p[:, 4] + p[:, 1] / p[:, 5])
     over = k < -_NEUTRAL_RTOL * scale
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -260,8 +268,7 @@ def steady_state_gains_batch(params, v_x) -> np.ndarray:
         raise CriticalSpeedError(
             f"v_x must be below the critical speed {v_c[i]:.6g} m/s of vehicle {i} for a "
             f"steady state to exist, got {float(v[i])!r} m/s")
-    values = sym.numeric("steady_state")(*p.T, v)
-    return np.stack(np.broadcast_arrays(*values), axis=-1).astype(float)
+    return derived.steady_state(*p.T, v)
 
 
 def _output_index(output: str) -> int:
@@ -271,9 +278,7 @@ def _output_index(output: str) -> int:
 
 
 def _state_space_arrays(vehicle: Vehicle, v_x: float):
-    a, b, c, d = _symbolic().numeric("state_space")(*vehicle.params, v_x)
-    return (np.asarray(a, dtype=float), np.asarray(b, dtype=float),
-            np.asarray(c, dtype=float), np.asarray(d, dtype=float))
+    return derived.state_space(*vehicle.params, v_x)
 
 
 def lateral_plant(vehicle: Vehicle, v_x: float, *, name: str | None = None) -> ct.StateSpace:
@@ -304,6 +309,8 @@ def lateral_plant(vehicle: Vehicle, v_x: float, *, name: str | None = None) -> c
     >>> round(float(ct.dcgain(G["r", "delta"])), 4)
     5.2174
     """
+    import control as ct
+
     v = float(check_speed(v_x))
     a, b, c, d = _state_space_arrays(vehicle, v)
     return ct.ss(a, b, c, d, inputs=["delta"], states=list(STATES), outputs=list(OUTPUTS),
@@ -330,10 +337,14 @@ class LateralPlantFamily(Sequence):
     def __init__(self, vehicle: Vehicle, v_x):
         self.vehicle = vehicle
         self.speeds = np.atleast_1d(check_speed(v_x)).astype(float)
-        self.systems = [lateral_plant(vehicle, v) for v in self.speeds]
+
+    @functools.cached_property
+    def systems(self) -> list[ct.StateSpace]:
+        """The :func:`lateral_plant` at each speed (built on first use)."""
+        return [lateral_plant(self.vehicle, v) for v in self.speeds]
 
     def __len__(self) -> int:
-        return len(self.systems)
+        return len(self.speeds)
 
     def __getitem__(self, index):
         return self.systems[index]
@@ -342,11 +353,18 @@ class LateralPlantFamily(Sequence):
         return iter(self.systems)
 
     def poles(self) -> np.ndarray:
-        """Poles at each speed (the pole locus), shape (n_speeds, 2), sorted by real part."""
-        return np.array([np.sort_complex(sys.poles()) for sys in self.systems])
+        """Poles at each speed (the pole locus), shape (n_speeds, 2), sorted by real part.
+
+        The eigenvalues of the state matrices, computed by numpy without
+        building the python-control systems.
+        """
+        a, _, _, _ = _state_space_arrays(self.vehicle, self.speeds)
+        return np.sort_complex(np.linalg.eigvals(a).astype(complex))
 
     def dcgain(self) -> np.ndarray:
         """DC gains by python-control, shape (n_speeds, 5), :data:`OUTPUTS` order."""
+        import control as ct
+
         return np.array([np.ravel(ct.dcgain(sys)) for sys in self.systems])
 
     def frequency_response(self, omega=None, output: str = "r") -> list:
@@ -355,6 +373,8 @@ class LateralPlantFamily(Sequence):
         Returns a list of :class:`control.FrequencyResponseData`, one per
         speed, ready for :func:`control.bode_plot`.
         """
+        import control as ct
+
         _output_index(output)
         return [ct.frequency_response(sys[output, "delta"], omega) for sys in self.systems]
 
@@ -417,14 +437,17 @@ def _critical_speed_on_locus(vehicle: Vehicle, v_max: float = 1e3) -> float | No
 
     def top(v):
         a, _, _, _ = _state_space_arrays(vehicle, v)
-        return float(np.max(np.linalg.eigvals(a).real))
+        return np.max(np.linalg.eigvals(a).real, axis=-1)
 
     grid = np.geomspace(0.05, v_max, 400)
-    values = np.array([top(v) for v in grid])
+    values = top(grid)
     sign_change = np.nonzero((values[:-1] < 0) & (values[1:] >= 0))[0]
     if sign_change.size == 0:
         return None
     i = sign_change[0]
+    # Only an oversteer car gets here: scipy.optimize is not paid otherwise.
+    from scipy import optimize
+
     return float(optimize.brentq(top, grid[i], grid[i + 1], xtol=1e-14, rtol=1e-15))
 
 
@@ -454,7 +477,7 @@ def handling(vehicle: Vehicle) -> Handling:
     behaviour = _steer_behaviour(vehicle, k)
     v_c_closed = math.sqrt(-1 / k) if behaviour == "oversteer" else None
     v_c = _critical_speed_on_locus(vehicle)
-    v_t = float(_symbolic().numeric("tangent_speed")(*vehicle.params, 1.0))
+    v_t = float(derived.tangent_speed(*vehicle.params))
     if v_c_closed is not None and v_t >= v_c_closed:
         v_t = None
     return Handling(
@@ -554,6 +577,8 @@ def path_model(vehicle: Vehicle, *, name: str | None = None) -> ct.NonlinearIOSy
     ``ct.input_output_response`` on this system is the reference engine of
     :func:`lazyveh_ctrl.simulate`.
     """
+    import control as ct
+
     from .core.model import state_matrices
 
     params = vehicle.params

@@ -238,7 +238,8 @@ def _kernel_applies(kw) -> bool:
 
 
 def _follow_setup(vehicle, road, v_x, kw) -> _FollowSetup:
-    from . import follow, steering
+    from . import feasibility, follow, steering
+    from .plant import check_speed
 
     law = kw.get("law", "static")
     if law not in steering.LAWS:
@@ -246,11 +247,11 @@ def _follow_setup(vehicle, road, v_x, kw) -> _FollowSetup:
     heading = kw.get("initial_heading", "course")
     if heading not in ("course", "body"):
         raise ValueError(f"initial_heading must be 'course' or 'body', got {heading!r}")
-    v = steering._speed(v_x)
-    report = follow.check_feasibility(
-        vehicle, road, v, a_y_max=kw.get("a_y_max", follow.A_Y_MAX),
-        delta_max=kw.get("delta_max", follow.DELTA_MAX),
-        delta_rate_max=kw.get("delta_rate_max", follow.DELTA_RATE_MAX))
+    v = check_speed(v_x, single=True)
+    report = feasibility.check_feasibility(
+        vehicle, road, v, a_y_max=kw.get("a_y_max", feasibility.A_Y_MAX),
+        delta_max=kw.get("delta_max", feasibility.DELTA_MAX),
+        delta_rate_max=kw.get("delta_rate_max", feasibility.DELTA_RATE_MAX))
     if kw.get("check", True) and not report.feasible:
         from .errors import InfeasibleRoadError
 

@@ -39,7 +39,7 @@ import numpy as np
 
 from .core.closedloop import ERROR_STATES, foh_response, path_errors
 from .core.model import lateral_acceleration
-from .errors import NonMinimumPhaseError, OperatingPointError
+from .errors import NonMinimumPhaseError
 from .plant import (
     OUTPUTS,
     check_speed,
@@ -84,17 +84,9 @@ BRYSON_LIMITS = {"e_y": 0.02, "e_y_dot": 0.2, "e_psi": 0.02, "e_psi_dot": 0.2, "
 SCHEDULE_SPEEDS = tuple(float(v) for v in np.arange(4.0, 42.0, 2.0))
 
 
-def _speed(v_x) -> float:
-    """One forward speed [m/s], validated by :func:`lazyveh_ctrl.plant.check_speed`."""
-    v = check_speed(v_x)
-    if v.ndim:
-        raise OperatingPointError(f"v_x must be a single speed in m/s, got shape {v.shape}")
-    return float(v)
-
-
 def curvature_gain(vehicle: Vehicle, v_x) -> float:
     r"""Curvature response :math:`S_\kappa(v_x)` [1/(m rad)], eq. (1.40)."""
-    return float(steady_state_gains(vehicle, _speed(v_x), "kappa"))
+    return float(steady_state_gains(vehicle, check_speed(v_x, single=True), "kappa"))
 
 
 def preview_time(vehicle: Vehicle, v_x, lag: str = "path") -> float:
@@ -118,7 +110,7 @@ def preview_time(vehicle: Vehicle, v_x, lag: str = "path") -> float:
     """
     if lag not in LAGS:
         raise ValueError(f"lag must be one of {', '.join(LAGS)}, got {lag!r}")
-    tau = lag_times(vehicle, _speed(v_x))
+    tau = lag_times(vehicle, check_speed(v_x, single=True))
     return float(tau[OUTPUTS.index(_LAG_OUTPUT[lag])])
 
 
@@ -144,7 +136,7 @@ def path_curvature_tf(vehicle: Vehicle, v_x) -> ct.TransferFunction:
     :math:`(\dot\psi + \dot\beta)/v_x = (r + \dot v_y/v_x)/v_x = a_y/v_x^2`
     to first order in the side slip; its DC gain is :math:`S_\kappa`.
     """
-    v = _speed(v_x)
+    v = check_speed(v_x, single=True)
     g = lateral_plant(vehicle, v)["a_y", "delta"]
     p = ct.minreal(ct.tf(g) / v**2, verbose=False)
     return ct.tf(p.num[0][0], p.den[0][0], inputs="delta", outputs="kappa_path",
@@ -223,7 +215,7 @@ def inverse_system(vehicle: Vehicle, v_x) -> ct.StateSpace:
     >>> bool(abs(ct.dcgain(inv) * curvature_gain(car, 22.0) - 1) < 1e-12)
     True
     """
-    v = _speed(v_x)
+    v = check_speed(v_x, single=True)
     inv = invert_biproper(path_curvature_tf(vehicle, v),
                           what=f"a_y/(v_x^2 delta) of vehicle {vehicle.name or '(unnamed)'} "
                                f"at v_x = {v:g} m/s")
@@ -333,7 +325,7 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
         raise ValueError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
     if lag not in LAGS:
         raise ValueError(f"lag must be one of {', '.join(LAGS)}, got {lag!r}")
-    v = _speed(v_x)
+    v = check_speed(v_x, single=True)
     t = np.ascontiguousarray(timepts, dtype=float)
     ff = _feedforward_cached(vehicle, road, v, t.tobytes(), law, lag)
     # fresh arrays: the cached ones must not be changed by a caller
@@ -401,7 +393,7 @@ def path_error_model(vehicle: Vehicle, v_x, *, speed_state: bool = False) -> ct.
 
     which is Rajamani's eq. (2.45) with :math:`2C_{\alpha f} = C_{\alpha 1}`.
     """
-    v = _speed(v_x)
+    v = check_speed(v_x, single=True)
     a, b = _matrices(vehicle, v)
     ae = np.zeros((4, 4))
     ae[0, 1] = 1.0
@@ -487,7 +479,7 @@ class LQRDesign:
 
     def gain(self, v_x) -> np.ndarray:
         """Gain at speed ``v_x`` [m/s], linear between points, constant outside, shape (4,)."""
-        v = float(np.clip(_speed(v_x), self.points[0], self.points[-1]))
+        v = float(np.clip(check_speed(v_x, single=True), self.points[0], self.points[-1]))
         return np.array([np.interp(v, self.points, col) for col in self.gains.T])
 
 
@@ -511,7 +503,7 @@ def lqr_schedule(vehicle: Vehicle, speeds=SCHEDULE_SPEEDS, *,
         (all hashable: :class:`Vehicle` is a frozen dataclass), so repeated
         runs with the same controller model solve the Riccati equations once.
     """
-    pts = np.asarray([_speed(v) for v in np.atleast_1d(speeds)])
+    pts = np.asarray([check_speed(v, single=True) for v in np.atleast_1d(speeds)])
     if pts.size < 2 or np.any(np.diff(pts) <= 0):
         raise ValueError(f"speeds must hold >= 2 increasing values in m/s, got {pts.tolist()}")
     _weights(limits)  # validate before the cache sees the key
@@ -680,7 +672,7 @@ def loop_transfer(vehicle: Vehicle, v_x, *, plant: Vehicle | None = None,
     >>> bool(pm > 45.0)
     True
     """
-    v = _speed(v_x)
+    v = check_speed(v_x, single=True)
     design = design or lqr_schedule(vehicle)
     err = path_error_model(plant or vehicle, v)[:, "delta"]
     k = design.gain(v)

@@ -15,9 +15,16 @@ as a finished formula:
    speed (where :math:`S_\beta = 0`) and the lag times
    :math:`\tau = -G'(0)/G(0)`.
 
-sympy is imported by this module only; the package does not import this
-module until it is first used, so ``import lazyveh_ctrl`` stays fast. The
-numeric kernels are made once with ``lambdify(..., cse=True)`` and cached.
+sympy is imported by this module only, and no numeric path imports this
+module. The derivation is written out once, at development time, as the
+plain-numpy module :mod:`lazyveh_ctrl.core.derived` (common subexpressions,
+one function per quantity, vectorised) by::
+
+    python -m lazyveh_ctrl.symbolic generate
+
+That module is committed; :func:`check_generated` (run by the tests) proves
+that it still matches this derivation. :func:`numeric` lambdifies the same
+expressions for scripts, and is the tests' independent path.
 
 Examples
 --------
@@ -29,16 +36,24 @@ Examples
 
 from __future__ import annotations
 
+import argparse
+import ast
 import dataclasses
 import functools
+import sys
+from pathlib import Path
 
 import sympy as sp
 
 __all__ = [
     "OUTPUTS",
     "BicycleModel",
+    "GENERATED_PATH",
+    "check_generated",
     "derive",
+    "generate",
     "latex",
+    "main",
     "numeric",
     "symbols",
 ]
@@ -311,3 +326,316 @@ def numeric(name: str):
         if symbols()["s"] in expr.free_symbols:
             raise KeyError(f"{name!r} depends on s; use transfer functions via the plant")
     return sp.lambdify(args, expr, modules="numpy", cse=True)
+
+
+# -- the generated numeric module ----------------------------------------------------
+
+#: Where :func:`generate` writes the numeric model (committed with the package).
+GENERATED_PATH = Path(__file__).resolve().parent / "core" / "derived.py"
+_COMMAND = "python -m lazyveh_ctrl.symbolic generate"
+#: Order of the force-system coefficients in the generated ``force_coefficients``.
+COEFFICIENT_NAMES = ("C_r", "C_beta", "C_delta", "D_r", "D_beta", "D_delta")
+# Optional arguments after the vehicle parameters, in this order, where used.
+_OPTIONAL_ARGS = ("v_x", "v_y", "r", "delta")
+_ARG_DOCS = {
+    "v_x": "v_x : array_like\n        Forward speed [m/s], > 0.",
+    "v_y": "v_y : array_like\n        Lateral velocity of the mass centre [m/s].",
+    "r": "r : array_like\n        Yaw rate [rad/s].",
+    "delta": "delta : array_like\n        Steer angle of the front wheel [rad].",
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class _Quantity:
+    """One function of the generated module."""
+
+    kind: str  # "scalar", "vector" or "matrices"
+    summary: str
+    returns: str
+    notes: str
+    exprs: tuple  # sympy expressions (scalar: one; matrices: sympy Matrices)
+
+
+def _quantities(model: BicycleModel) -> dict[str, _Quantity]:
+    """The quantities written to :mod:`lazyveh_ctrl.core.derived`, by function name."""
+    out = ", ".join(OUTPUTS)
+    return {
+        "tire_forces": _Quantity(
+            "vector", "Lateral tire forces of the linear tire law.",
+            "ndarray, shape (..., 2)\n        ``F_y1, F_y2`` [N], front and rear axle.",
+            "Eqs. (1.2)-(1.3), (1.6): :math:`F_{yi} = -C_{\\alpha i}\\alpha_i`.",
+            tuple(model.tire_forces[k] for k in ("F_y1", "F_y2"))),
+        "force_system": _Quantity(
+            "vector", "Force system at the mass centre.",
+            "ndarray, shape (..., 2)\n        ``F_y`` [N], ``M_z`` [N m].",
+            "Eqs. (1.4)-(1.5).",
+            tuple(model.force_system[k] for k in ("F_y", "M_z"))),
+        "force_coefficients": _Quantity(
+            "vector", "Force-system coefficients.",
+            "ndarray, shape (..., 6)\n        ``C_r, C_beta, C_delta, D_r, D_beta, D_delta`` "
+            "[N s/rad, N/rad, N/rad,\n        N m s/rad, N m/rad, N m/rad].",
+            "Eqs. (1.7)-(1.8).",
+            tuple(model.coefficients[k] for k in COEFFICIENT_NAMES)),
+        "state_space": _Quantity(
+            "matrices", "State-space matrices of the lateral plant.",
+            "A, B, C, D : ndarray\n        Shapes (..., 2, 2), (..., 2, 1), (..., 5, 2), "
+            f"(..., 5, 1); states ``v_y, r``,\n        input ``delta``, outputs ``{out}``.",
+            "Eq. (1.14), outputs eqs. (1.19), (1.70), (1.38).",
+            (model.A, model.B, model.C, model.D)),
+        "steady_state": _Quantity(
+            "vector", "Steady-state responses G(0) of the five outputs.",
+            "ndarray, shape (..., 5)\n        ``S_y`` [m/s/rad], ``S_r`` [1/s], ``S_beta`` "
+            "[-], ``S_a`` [m/s^2/rad],\n        ``S_kappa`` [1/(m rad)].",
+            "Eqs. (1.21)-(1.24), (1.40).",
+            tuple(model.steady_state[k] for k in STEADY_STATE_NAMES)),
+        "steady_state_derivative": _Quantity(
+            "vector", "Slopes G'(0) of the transfer functions from delta.",
+            f"ndarray, shape (..., 5)\n        In the order ``{out}`` [output unit s/rad].",
+            "The derivative in s at s = 0 of :math:`G(s) = C(sI - A)^{-1}B + D`.",
+            tuple(model.steady_state_derivative[k] for k in OUTPUTS)),
+        "lag_times": _Quantity(
+            "vector", "Lag times tau = -G'(0)/G(0).",
+            f"ndarray, shape (..., 5)\n        In the order ``{out}`` [s]; infinite or nan "
+            "where G(0) = 0.",
+            "The first-order lag of each output under a slow steer ramp.",
+            tuple(model.lag_times[k] for k in OUTPUTS)),
+        "stability_denominator": _Quantity(
+            "scalar", "Denominator D of the steady-state responses.",
+            "ndarray\n        D [N^2/rad^2 m^2]; it vanishes at the critical speed.",
+            "Eq. (1.28).", (model.stability_denominator,)),
+        "stability_factor": _Quantity(
+            "scalar", "Stability factor K.",
+            "ndarray\n        K [s^2/m^2].", "Eq. (1.31).", (model.stability_factor,)),
+        "critical_speed": _Quantity(
+            "scalar", "Critical speed sqrt(-1/K) of an oversteer vehicle.",
+            "ndarray\n        [m/s]; nan where K >= 0 (no critical speed).",
+            "Eq. (1.30).", (model.critical_speed,)),
+        "characteristic_speed": _Quantity(
+            "scalar", "Characteristic speed sqrt(1/K) of an understeer vehicle.",
+            "ndarray\n        [m/s]; nan where K <= 0.",
+            "Sect. 1.1, with eq. (1.31).", (model.characteristic_speed,)),
+        "tangent_speed": _Quantity(
+            "scalar", "Tangent speed, where S_beta = 0.",
+            "ndarray\n        [m/s].",
+            "The positive root in v_x of the numerator of S_beta, eq. (1.23).",
+            (model.tangent_speed,)),
+    }
+
+
+def _flat(q: _Quantity) -> list:
+    if q.kind == "matrices":
+        return [e for m in q.exprs for e in m]
+    return list(q.exprs)
+
+
+def _code_symbols() -> dict:
+    """Model symbol -> plain symbol named as the code argument."""
+    y = symbols()
+    return {y[k]: sp.Symbol(k) for k in _PARAMS + _OPTIONAL_ARGS}
+
+
+def _arguments(q: _Quantity) -> list[str]:
+    y = symbols()
+    free = set().union(*(sp.sympify(e).free_symbols for e in _flat(q)))
+    return list(_PARAMS) + [k for k in _OPTIONAL_ARGS if y[k] in free]
+
+
+_HEADER = '''\
+# GENERATED FILE: DO NOT EDIT. Written by `{command}`
+# from the sympy derivation lazyveh_ctrl.symbolic.derive() with sympy {version}.
+# Change the derivation, then run the command again; tests/test_symbolic.py
+# checks that this file matches the derivation.
+r"""The linear bicycle model as plain numpy code, generated from the sympy derivation.
+
+Each function evaluates one derived quantity of :func:`lazyveh_ctrl.symbolic.derive`
+with its common subexpressions eliminated. The arguments are the vehicle
+parameters in the order of :data:`lazyveh_ctrl.core.model.PARAM_NAMES` (SI
+units), then the operating point where the quantity depends on it; all
+broadcast against each other as numpy arrays. Nothing here is checked: the
+callers validate their inputs.
+
+This module imports numpy only, so a numeric path never pays for sympy.
+"""
+
+import numpy
+
+__all__ = {names!r}
+
+#: sympy version that wrote this file.
+SYMPY_VERSION = {version!r}
+
+
+def _vector(*entries):
+    """Entries broadcast against each other, stacked on a new last axis."""
+    arrays = numpy.broadcast_arrays(*(numpy.asarray(e, dtype=float) for e in entries))
+    return numpy.stack(arrays, axis=-1)
+
+
+def _matrix(rows, cols, *entries):
+    """Entries in row-major order as an array of shape (..., rows, cols)."""
+    flat = _vector(*entries)
+    return flat.reshape(flat.shape[:-1] + (rows, cols))
+'''
+
+_PARAMS_DOC = ("mass, a1, a2, yaw_inertia, cornering_stiffness_front, "
+               "cornering_stiffness_rear : array_like\n"
+               "        Vehicle parameters [kg, m, m, kg m^2, N/rad, N/rad].")
+
+
+def _function_source(name: str, q: _Quantity) -> str:
+    from sympy.printing.numpy import NumPyPrinter
+
+    printer = NumPyPrinter({"fully_qualified_modules": True, "allow_unknown_functions": False})
+    sub = _code_symbols()
+    exprs = [sp.sympify(e).xreplace(sub) for e in _flat(q)]
+    replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_x"))
+    args = _arguments(q)
+    doc_args = "\n    ".join([_PARAMS_DOC] + [_ARG_DOCS[a] for a in args[len(_PARAMS):]])
+    lines = [f"def {name}({', '.join(args)}):",
+             f'    r"""{q.summary}',
+             "",
+             "    Parameters",
+             "    ----------",
+             f"    {doc_args}",
+             "",
+             "    Returns",
+             "    -------",
+             f"    {q.returns}",
+             "",
+             "    Notes",
+             "    -----",
+             f"    {q.notes}",
+             '    """']
+    lines += [f"    {sym} = {printer.doprint(e)}" for sym, e in replacements]
+    code = [printer.doprint(e) for e in reduced]
+    if q.kind == "scalar":
+        lines.append(f"    return numpy.asarray({code[0]}, dtype=float)")
+    elif q.kind == "vector":
+        lines.append("    return _vector(")
+        lines += [f"        {c}," for c in code]
+        lines.append("    )")
+    else:
+        parts, i = [], 0
+        for m in q.exprs:
+            n = m.rows * m.cols
+            parts.append(f"_matrix({m.rows}, {m.cols}, " + ", ".join(code[i:i + n]) + ")")
+            i += n
+        lines.append("    return (")
+        lines += [f"        {p}," for p in parts]
+        lines.append("    )")
+    return "\n".join(lines) + "\n"
+
+
+def generate() -> str:
+    """Source text of :mod:`lazyveh_ctrl.core.derived` from the derivation now.
+
+    Returns
+    -------
+    str
+        A plain-numpy Python module: one function per quantity of
+        :func:`derive` that does not contain ``s`` (tire and force system,
+        coefficients, state space, steady state, its slope, lag times, K
+        and the speeds), with common subexpressions eliminated, and a
+        ``SOURCE`` table of each quantity's sympy ``srepr`` so that
+        :func:`check_generated` can compare it with a later derivation
+        symbolically.
+    """
+    quantities = _quantities(derive())
+    parts = [_HEADER.format(command=_COMMAND, version=sp.__version__,
+                            names=sorted(quantities) + ["ARGUMENTS", "SOURCE", "SYMPY_VERSION"])]
+    for name, q in quantities.items():
+        parts.append("\n\n" + _function_source(name, q))
+    parts.append("\n\n#: Arguments of each function, in order.\nARGUMENTS = {\n")
+    parts += [f"    {name!r}: {tuple(_arguments(q))!r},\n" for name, q in quantities.items()]
+    parts.append("}\n\n#: sympy ``srepr`` of each function's source expressions "
+                 "(row-major for matrices).\nSOURCE = {\n")
+    for name, q in quantities.items():
+        parts.append(f"    {name!r}: (\n")
+        parts += [f"        {sp.srepr(e)!r},\n" for e in _flat(q)]
+        parts.append("    ),\n")
+    parts.append("}\n")
+    return "".join(parts)
+
+
+def _literal(tree: ast.Module, target: str):
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(
+                isinstance(t, ast.Name) and t.id == target for t in node.targets):
+            return ast.literal_eval(node.value)
+    raise KeyError(target)
+
+
+def check_generated(text: str | None = None) -> list[str]:
+    """Differences between a generated module and the derivation now.
+
+    Parameters
+    ----------
+    text : str, optional
+        Source of the generated module; default the committed
+        :data:`GENERATED_PATH`.
+
+    Returns
+    -------
+    list of str
+        Empty if the module matches. With the sympy version that wrote the
+        file, the text must equal :func:`generate` exactly. With another
+        sympy version, which may print the same mathematics differently,
+        each stored source expression (its ``srepr``) must equal the fresh
+        derivation symbolically (their difference simplifies to 0), and the
+        functions and their arguments must be the same.
+    """
+    if text is None:
+        text = GENERATED_PATH.read_text(encoding="utf-8")
+    fresh = generate()
+    if text == fresh:
+        return []
+    problems = []
+    tree = ast.parse(text)
+    version = _literal(tree, "SYMPY_VERSION")
+    if version == sp.__version__:
+        problems.append(f"the text differs from what `{_COMMAND}` writes now with the same "
+                        f"sympy {version}")
+    stored_args, stored_src = _literal(tree, "ARGUMENTS"), _literal(tree, "SOURCE")
+    quantities = _quantities(derive())
+    if set(stored_src) != set(quantities):
+        problems.append(f"functions differ: file has {sorted(stored_src)}, derivation "
+                        f"{sorted(quantities)}")
+    for name, q in quantities.items():
+        if name not in stored_src:
+            continue
+        if tuple(stored_args.get(name, ())) != tuple(_arguments(q)):
+            problems.append(f"{name}: arguments {stored_args.get(name)} != {_arguments(q)}")
+        new = _flat(q)
+        if len(stored_src[name]) != len(new):
+            problems.append(f"{name}: {len(stored_src[name])} expressions, derivation has "
+                            f"{len(new)}")
+            continue
+        for i, (old_text, expr) in enumerate(zip(stored_src[name], new, strict=True)):
+            old = sp.sympify(old_text)
+            if sp.simplify(sp.together(old - expr)) != 0:
+                problems.append(f"{name}[{i}] differs from the derivation: {old} != {expr}")
+    return problems
+
+
+def main(argv=None) -> int:
+    """``python -m lazyveh_ctrl.symbolic generate [--check] [--out FILE]``."""
+    parser = argparse.ArgumentParser(prog="python -m lazyveh_ctrl.symbolic",
+                                     description="Write the derived model as numpy code.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("generate", help=f"write {GENERATED_PATH.name} from the derivation")
+    p.add_argument("--check", action="store_true",
+                   help="only check that the committed file matches; exit 1 if not")
+    p.add_argument("--out", type=Path, default=GENERATED_PATH, help="output file")
+    args = parser.parse_args(argv)
+    if args.check:
+        problems = check_generated(args.out.read_text(encoding="utf-8"))
+        for line in problems:
+            print(line, file=sys.stderr)
+        return 1 if problems else 0
+    args.out.write_text(generate(), encoding="utf-8")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

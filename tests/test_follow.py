@@ -7,7 +7,8 @@ import pytest
 
 from lazyveh_ctrl import Vehicle, roads
 from lazyveh_ctrl.errors import InfeasibleRoadError
-from lazyveh_ctrl.follow import check_feasibility, follow_road
+from lazyveh_ctrl.feasibility import check_feasibility
+from lazyveh_ctrl.follow import follow_road
 from lazyveh_ctrl.roads import Arc, Clothoid, Line, Road
 
 V2 = 22.0  # the chapter's speed on road 2 [m/s]
