@@ -164,3 +164,41 @@ def test_road_check_and_refusal(capsys):
     assert code == 2 and "--road must be" in err
     code, _, err = run(capsys, "road", "check", "/missing.toml", "--vx", "20")
     assert code == 2 and "Traceback" not in err
+
+
+HEAVY = ("control", "matplotlib", "sympy")  # and scipy.signal
+LEAN_COMMANDS = [
+    ("--help",),
+    ("presets",),
+    ("steady-state", "--preset", "chapter", "--vx", "20"),
+    ("steady-state", "--preset", "oversteer-demo", "--format", "json"),
+    ("icr", "--x0", "0.5", "--y0", "80"),
+    ("road", "check", "chapter-road-2", "--vx", "18"),
+]
+
+
+def _imported(argv):
+    """Modules a whole CLI process imports, from `python -X importtime`."""
+    proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "lazyveh_ctrl", *argv],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    names = set()
+    for line in proc.stderr.splitlines():
+        if line.startswith("import time:") and "|" in line:
+            names.add(line.rsplit("|", 1)[1].strip())
+    assert "lazyveh_ctrl.cli" in names  # the parse found the import lines
+    return names
+
+
+@pytest.mark.parametrize("argv", LEAN_COMMANDS, ids=" ".join)
+def test_lean_commands_import_no_heavy_package(argv):
+    names = _imported(argv)
+    heavy = sorted(n for n in names if n.split(".")[0] in HEAVY
+                   or n == "scipy.signal" or n.startswith("scipy.signal."))
+    assert not heavy, f"lazyveh-ctrl {' '.join(argv)} imports {heavy}"
+
+
+def test_simulating_commands_do_import_control():
+    """The check above can fail: a command that simulates shows python-control."""
+    names = _imported(["follow", "--road", "chapter-road-2", "--vx", "22", "--law", "static"])
+    assert "control" in names and "sympy" not in names

@@ -137,3 +137,113 @@ def test_import_does_not_load_sympy():
     code = ("import sys, lazyveh_ctrl; from lazyveh_ctrl import Vehicle; "
             "Vehicle.from_preset('chapter'); assert 'sympy' not in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# -- the generated numeric module (core/derived.py) against the derivation --------------
+
+def test_generated_module_matches_the_derivation():
+    """The committed core/derived.py is what `generate` writes now (or equal symbolically)."""
+    assert symbolic.check_generated() == []
+
+
+def test_check_generated_catches_a_changed_term():
+    text = symbolic.GENERATED_PATH.read_text(encoding="utf-8")
+    # A scratch copy whose stored source of S_kappa has the front stiffness doubled,
+    # as if the derivation had changed and the file were not regenerated.
+    start = text.index("    'steady_state': (\n")
+    entry_start = text.index("'", text.index("\n", start) + 1)
+    entry_end = text.index("\n", entry_start)
+    entries = text[entry_start:entry_end]
+    assert "Symbol('C_alpha1', positive=True)" in entries
+    changed = entries.replace("Symbol('C_alpha1', positive=True)",
+                              "Mul(Integer(2), Symbol('C_alpha1', positive=True))", 1)
+    scratch = text[:entry_start] + changed + text[entry_end:]
+    problems = symbolic.check_generated(scratch)
+    assert any(p.startswith("steady_state[0] differs") for p in problems), problems
+    # Under another sympy version the text may differ, but the mathematics may not.
+    import sympy
+
+    foreign = scratch.replace(f"SYMPY_VERSION = {sympy.__version__!r}",
+                              "SYMPY_VERSION = '0.0.0'")
+    problems = symbolic.check_generated(foreign)
+    assert problems and not any("same sympy" in p for p in problems)
+    assert symbolic.check_generated(text.replace(
+        f"SYMPY_VERSION = {sympy.__version__!r}", "SYMPY_VERSION = '0.0.0'")) == []
+    # An edited body with the same sympy version is caught by the text comparison.
+    edited = text.replace("return numpy.asarray(", "return 2 * numpy.asarray(", 1)
+    assert any("same sympy" in p for p in symbolic.check_generated(edited))
+
+
+def test_generator_command_writes_the_committed_file(tmp_path):
+    out = tmp_path / "derived.py"
+    assert symbolic.main(["generate", "--out", str(out)]) == 0
+    assert out.read_text(encoding="utf-8") == symbolic.generate()
+    assert symbolic.main(["generate", "--check", "--out", str(out)]) == 0
+    out.write_text(out.read_text(encoding="utf-8").replace("_x0 = ", "_x0 = 1 + ", 1))
+    assert symbolic.main(["generate", "--check", "--out", str(out)]) == 1
+
+
+def _reference(model):
+    """Each generated function's expressions, taken from the derivation directly."""
+    return {
+        "tire_forces": list(model.tire_forces.values()),
+        "force_system": list(model.force_system.values()),
+        "force_coefficients": [model.coefficients[k] for k in
+                               ("C_r", "C_beta", "C_delta", "D_r", "D_beta", "D_delta")],
+        "state_space": [e for m in (model.A, model.B, model.C, model.D) for e in m],
+        "steady_state": [model.steady_state[k] for k in
+                         ("S_y", "S_r", "S_beta", "S_a", "S_kappa")],
+        "steady_state_derivative": [model.steady_state_derivative[k]
+                                    for k in symbolic.OUTPUTS],
+        "lag_times": [model.lag_times[k] for k in symbolic.OUTPUTS],
+        "stability_denominator": [model.stability_denominator],
+        "stability_factor": [model.stability_factor],
+        "critical_speed": [model.critical_speed],
+        "characteristic_speed": [model.characteristic_speed],
+        "tangent_speed": [model.tangent_speed],
+    }
+
+
+def test_generated_functions_equal_the_lambdified_expressions(model, sym, rng):
+    """core/derived.py against sympy's lambdify on seeded random vehicles and speeds."""
+    from lazyveh_ctrl.core import derived
+
+    n = 64
+    base = np.array([1000.0, 1.0, 1.5, 1650.0, 6e4, 6e4])
+    params = base * rng.uniform(0.5, 1.5, (n, 6))
+    point = {"v_x": rng.uniform(1.0, 40.0, n), "v_y": rng.normal(0.0, 1.0, n),
+             "r": rng.normal(0.0, 0.3, n), "delta": rng.normal(0.0, 0.05, n)}
+    k = derived.stability_factor(*params.T)
+    reference = _reference(model)
+    assert sorted(reference) == sorted(n for n in derived.__all__ if not n.isupper())
+    for name, exprs in reference.items():
+        arg_names = derived.ARGUMENTS[name]
+        values = list(params.T) + [point[a] for a in arg_names[6:]]
+        keep = {"critical_speed": k < 0, "characteristic_speed": k > 0}.get(name)
+        if keep is not None:
+            values = [v[keep] for v in values]
+        ref = sp.lambdify([sym[a] for a in arg_names], exprs, modules="numpy")(*values)
+        ref = np.stack(np.broadcast_arrays(*[np.asarray(r, dtype=float) for r in ref]), -1)
+        got = getattr(derived, name)(*values)
+        if name == "state_space":
+            got = np.concatenate([g.reshape(g.shape[:1] + (-1,)) for g in got], axis=-1)
+        got = np.reshape(got, ref.shape)
+        assert np.all(np.isfinite(got)), name
+        np.testing.assert_allclose(got, ref, rtol=1e-11, atol=1e-300, err_msg=name)
+
+
+def test_numeric_paths_do_not_import_sympy():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from lazyveh_ctrl import Vehicle, handling, lateral_plant, steady_state_gains, "
+        "lag_times, simulate, maneuvers\n"
+        "car = Vehicle.from_preset('chapter')\n"
+        "steady_state_gains(car, 20.0); lag_times(car, [10.0, 20.0]); lateral_plant(car, 20.0)\n"
+        "handling(car); handling(Vehicle.from_preset('oversteer-demo'))\n"
+        "simulate(car, maneuvers.chapter_steer_ramp(car))\n"
+        "assert 'sympy' not in sys.modules, 'a numeric path imported sympy'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
