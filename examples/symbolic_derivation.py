@@ -5,10 +5,13 @@ Symbolic derivation of the bicycle model
 sympy derives the linear bicycle model from the tire law up: the force-system
 coefficients (eqs. 1.7-1.8), the state space (1.14), the transfer functions
 from the steer angle to each output, and the steady-state responses as their
-DC gains (1.21-1.24, 1.40). This script prints them in LaTeX and checks them
-against the chapter's nominal closed forms (1.62)-(1.66).
+DC gains (1.21-1.24, 1.40). This script prints them in LaTeX, checks them
+against the chapter's nominal closed forms (1.62)-(1.66), and draws the pole
+locus over speed from the derived characteristic polynomial.
 """
 
+import matplotlib.pyplot as plt
+import numpy as np
 import sympy as sp
 
 from lazyveh_ctrl import symbolic
@@ -41,3 +44,22 @@ for name, expr in printed.items():
     same = sp.simplify(derived - expr) == 0
     print(f"{name}: derived {sp.factor(derived)}  chapter {expr}  identical: {same}")
     assert same
+
+# %%
+# The pole locus over speed, from the derived characteristic polynomial
+# det(sI - A(v_x)) of the chapter's vehicle: two real poles at low speed that
+# meet and become a complex pair as v_x grows.
+s = sym["s"]
+poly = sp.Poly(model.characteristic_polynomial.subs(nominal), s)
+coefficients = sp.lambdify(v, poly.all_coeffs(), modules="numpy")
+speeds = np.linspace(3.0, 40.0, 75)
+poles = np.array([np.roots(np.array(coefficients(x), dtype=float)) for x in speeds])
+fig, ax = plt.subplots(figsize=(6, 4))
+for k in range(poles.shape[1]):
+    points = ax.scatter(poles[:, k].real, poles[:, k].imag, c=speeds, s=12, cmap="viridis")
+fig.colorbar(points, ax=ax, label="$v_x$ [m/s]")
+ax.set_xlabel("real part [1/s]")
+ax.set_ylabel("imaginary part [rad/s]")
+ax.set_title("Poles of the derived model, chapter vehicle")
+ax.grid(True, alpha=0.3)
+plt.show()

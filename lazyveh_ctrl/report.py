@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import base64
+import contextlib
 import dataclasses
 import html
 import json
@@ -1139,6 +1140,51 @@ def _write_report(out: Path, car: Vehicle, figures: list, rows: list, numbers: d
 
 
 # -- the entry point ------------------------------------------------------------------
+def _isatty(stream) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, OSError, ValueError):  # no isatty, or a closed stream
+        return False
+
+
+class _Progress:
+    """Stage progress of :func:`reproduce` on ``stream``: a tqdm bar, lines or nothing.
+
+    ``mode`` is ``"bar"``, ``"lines"`` or ``None`` (silent). The number of
+    stages is known up front, so the bar moves from the first stage; in
+    ``"lines"`` mode each finished stage prints one flushed line
+    ``reproduce: [i/n] name (stage time, total elapsed)``.
+    """
+
+    def __init__(self, total: int, mode: str | None, stream):
+        self.total, self.mode, self.stream = total, mode, stream
+        self.done = 0
+        self._start = time.perf_counter()
+        self._bar = None
+        if mode == "bar":
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=total, desc="reproduce", unit="stage", file=stream)
+
+    @contextlib.contextmanager
+    def stage(self, name: str):
+        if self._bar is not None:
+            self._bar.set_postfix_str(name)
+        began = time.perf_counter()
+        yield
+        now = time.perf_counter()
+        self.done += 1
+        if self._bar is not None:
+            self._bar.update(1)
+        elif self.mode == "lines":
+            print(f"reproduce: [{self.done}/{self.total}] {name} ({now - began:.1f} s, "
+                  f"{now - self._start:.1f} s total)", file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
 def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report",
               quick: bool = False, progress: bool | None = None) -> ReproductionResult:
     """Run every study of the chapter and write figures, numbers and the report.
@@ -1153,9 +1199,16 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
     quick : bool
         Coarse run: coarser map grids, smaller laziness maps, 16 Monte Carlo
         samples instead of 100. The table is the same.
-    progress : bool, optional
-        Show a tqdm progress bar on stderr; default only when stderr is a
-        terminal.
+    progress : bool or None, optional
+        Progress on stderr, stage by stage: the table studies, each figure,
+        then writing ``numbers.json``, ``report.md`` and ``index.html``
+        (stage ``report files``); the number of stages is known from the
+        start. ``None`` (default) chooses: a tqdm bar when stderr is a
+        terminal, otherwise (logs, CI) one plain line per finished stage,
+        flushed at once, with the stage count, the stage's time and the
+        total elapsed time, e.g.
+        ``reproduce: [4/33] fig_1_07_r_maneuver_1.png (2.4 s, 10.3 s total)``.
+        ``True`` forces the tqdm bar, ``False`` prints nothing.
 
     Returns
     -------
@@ -1176,7 +1229,6 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
     """
     import matplotlib
     import matplotlib.pyplot as plt
-    from tqdm import tqdm
 
     start = time.perf_counter()
     car = Vehicle.from_preset("chapter") if vehicle is None else vehicle
@@ -1184,60 +1236,64 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
         raise TypeError(f"vehicle must be a Vehicle or None, got {type(vehicle).__name__}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    show = sys.stderr.isatty() if progress is None else bool(progress)
+    stream = sys.stderr
+    if progress is None:
+        mode = "bar" if _isatty(stream) else "lines"
+    else:
+        mode = "bar" if progress else None
     log: list[str] = []
     numbers: dict = {}
+    # The figure jobs read the studies from ``st`` only when they draw, so the
+    # list (and with it the stage count) is known before the studies run.
+    st: dict = {"vehicle": car}
+    jobs = _figure_jobs(st, quick, numbers, log)
+    stages = _Progress(1 + len(jobs) + 1, mode, stream)
     previous = matplotlib.get_backend()
     plt.switch_backend("Agg")
-    bar = tqdm(total=1, desc="reproduce", unit="step", file=sys.stderr, disable=not show)
     try:
-        bar.set_postfix_str("chapter studies")
-        st = _studies(car, log)
-        rows = _rows(st)
-        bar.update(1)
-        jobs = _figure_jobs(st, quick, numbers, log)
-        bar.total = 1 + len(jobs)
-        bar.refresh()
+        with stages.stage("studies"):
+            st.update(_studies(car, log))
+            rows = _rows(st)
         figures = []
         for file, caption, chapter, draw in jobs:
-            bar.set_postfix_str(file)
-            skipped = ""
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                try:
-                    fig = draw()
-                except (_Skip, LazyVehError) as exc:
-                    skipped = str(exc)
-                    log.append(f"{file}: skipped: {exc}")
-                    fig = _placeholder(skipped)
-            log.extend(f"{file}: warning: {w.message}" for w in caught)
-            fig.savefig(out / file, dpi=_DPI, bbox_inches="tight")
-            plt.close(fig)
-            figures.append(FigureRecord(file, caption, chapter, skipped))
-            bar.update(1)
+            with stages.stage(file):
+                skipped = ""
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    try:
+                        fig = draw()
+                    except (_Skip, LazyVehError) as exc:
+                        skipped = str(exc)
+                        log.append(f"{file}: skipped: {exc}")
+                        fig = _placeholder(skipped)
+                log.extend(f"{file}: warning: {w.message}" for w in caught)
+                fig.savefig(out / file, dpi=_DPI, bbox_inches="tight")
+                plt.close(fig)
+                figures.append(FigureRecord(file, caption, chapter, skipped))
+        with stages.stage("report files"):
+            wall = time.perf_counter() - start
+            numbers = {
+                "vehicle": car.to_dict(),
+                "quick": quick,
+                "wall_time": wall,
+                "units": "SI (m, s, rad, kg, N) unless a field says otherwise",
+                "table": [r.to_dict() for r in rows],
+                "figures": [f.to_dict() for f in figures],
+                "studies": _study_numbers(st),
+                **numbers,
+                "log": log,
+            }
+            numbers = _jsonable(numbers)
+            (out / "numbers.json").write_text(
+                json.dumps(numbers, indent=1, allow_nan=False), encoding="utf-8")
+            _write_report(out, car, figures, rows, numbers, quick, wall)
     finally:
-        bar.close()
+        stages.close()
         plt.close("all")
         try:
             plt.switch_backend(previous)
         except Exception:  # noqa: BLE001 - an unusable previous backend is not our failure
             pass
-    wall = time.perf_counter() - start
-    numbers = {
-        "vehicle": car.to_dict(),
-        "quick": quick,
-        "wall_time": wall,
-        "units": "SI (m, s, rad, kg, N) unless a field says otherwise",
-        "table": [r.to_dict() for r in rows],
-        "figures": [f.to_dict() for f in figures],
-        "studies": _study_numbers(st),
-        **numbers,
-        "log": log,
-    }
-    numbers = _jsonable(numbers)
-    (out / "numbers.json").write_text(json.dumps(numbers, indent=1, allow_nan=False),
-                                      encoding="utf-8")
-    _write_report(out, car, figures, rows, numbers, quick, wall)
     return ReproductionResult(out, car, quick, figures, rows, numbers, wall)
 
 

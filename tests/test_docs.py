@@ -74,6 +74,9 @@ def _sphinx(builder, tmp_path):
         "-W",
         "--keep-going",
         "-q",
+        # The examples run once per test run, in tests/test_examples.py.
+        "-D",
+        "plot_gallery=0",
         "-b",
         builder,
         "-d",

@@ -1,10 +1,16 @@
-"""Every example runs headless (as python-control's run_examples.sh does)."""
+"""Every example runs headless, once per test run (as python-control's run_examples.sh).
 
-import os
+The examples run here, in this process (``runpy``, as sphinx-gallery runs
+them), each in an empty working directory. The Sphinx builds of
+``tests/test_docs.py`` render the gallery without running them again
+(``plot_gallery=0``); a docs build by hand runs them for their figures.
+"""
+
 import pathlib
-import subprocess
+import runpy
 import sys
 
+import matplotlib.pyplot as plt
 import pytest
 
 EXAMPLES = sorted((pathlib.Path(__file__).parent.parent / "examples").glob("*.py"))
@@ -15,12 +21,13 @@ def test_there_are_examples():
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
-def test_example_runs(path, tmp_path):
-    env = dict(os.environ, MPLBACKEND="Agg")
-    proc = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env,
-                          capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    assert not any(tmp_path.iterdir()), "examples must not write files"
+def test_example_runs(path, tmp_path, monkeypatch):
     text = path.read_text()
     assert text.startswith('"""'), "gallery item needs a docstring title"
     assert "\n====" in text.split('"""')[1], "gallery title must be underlined"
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", [str(path)])
+    plt.close("all")
+    runpy.run_path(str(path), run_name="__main__")
+    assert plt.get_fignums(), "a gallery example draws at least one figure"
+    assert not any(tmp_path.iterdir()), "examples must not write files"

@@ -73,13 +73,19 @@ def test_goal_inverse_lqr_under_mismatch(car, worse, road2):
     assert open_loop.max_cross_track_error > 10.0  # it leaves the road
 
 
-def test_fast_engine_matches_control_closed_loop(car, worse, short_road):
-    fast = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=worse)
-    ref = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=worse,
-                      engine="control", solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-10})
-    np.testing.assert_allclose(fast.cross_track_error, ref.cross_track_error, atol=1e-7)
-    np.testing.assert_allclose(fast.delta, ref.delta, atol=1e-8)
-    assert fast.max_cross_track_error > 1e-4  # the comparison is not trivially zero
+def test_fast_engine_matches_control_closed_loop(car, worse):
+    # Road 2's shape at half the length. python-control's interconnect costs 5 s at
+    # rtol 1e-8 and 20 s at 1e-10, where the two agree to about 2e-9 m; at 1e-8 the
+    # reference's own error, up to about 1.5e-7 m, bounds the agreement.
+    road = Road([Line(10.0), Clothoid(30.0, 0.0, 0.01), Arc(40.0, 0.01),
+                 Clothoid(30.0, 0.01, 0.0), Line(15.0)], name="short closed loop")
+    fast = follow_road(car, road, V2, law="inverse", feedback="lqr", plant=worse)
+    ref = follow_road(car, road, V2, law="inverse", feedback="lqr", plant=worse,
+                      engine="control", solve_ivp_kwargs={"rtol": 1e-8, "atol": 1e-8})
+    np.testing.assert_allclose(fast.cross_track_error, ref.cross_track_error, rtol=0,
+                               atol=3e-7)
+    np.testing.assert_allclose(fast.delta, ref.delta, rtol=0, atol=3e-7)
+    assert fast.max_cross_track_error > 1e-3  # the comparison is not trivially zero
 
 
 @pytest.mark.parametrize("engine", ["control", "scipy"])

@@ -5,8 +5,11 @@ One quick reproduction runs per module (about 15 s); the CLI runs once more.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -18,9 +21,18 @@ DOCS = Path(__file__).resolve().parents[1] / "docs"
 
 
 @pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
+def _quick(tmp_path_factory):
+    """The one quick reproduction, default ``progress`` with stderr not a terminal."""
     out = tmp_path_factory.mktemp("report")
-    return report.reproduce(out=out, quick=True, progress=False)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        result = report.reproduce(out=out, quick=True)
+    return result, err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def quick_run(_quick):
+    return _quick[0]
 
 
 @pytest.fixture(scope="module")
@@ -158,3 +170,85 @@ def test_monte_carlo_fallback_plants_are_seeded_and_in_spread(chapter_car):
         for field, w in report._MC_SPREAD.items():
             ratio = getattr(p, field) / getattr(chapter_car, field)
             assert 1 - w <= ratio <= 1 + w
+
+
+_LINE = re.compile(r"reproduce: \[(\d+)/(\d+)\] (.+) \((\d+\.\d) s, (\d+\.\d) s total\)")
+
+
+def test_progress_lines_when_stderr_is_not_a_terminal(_quick):
+    """One flushed plain line per stage, in order, counting 1..n; no tqdm output."""
+    result, err = _quick
+    assert "\r" not in err and "%|" not in err
+    lines = err.splitlines()
+    names = ["studies", *[f.file for f in result.figures], "report files"]
+    assert len(lines) == len(names)
+    n = len(names)
+    seen, totals = [], []
+    for i, line in enumerate(lines, start=1):
+        m = _LINE.fullmatch(line)
+        assert m, line
+        assert (int(m[1]), int(m[2])) == (i, n)
+        seen.append(m[3])
+        assert float(m[4]) <= float(m[5])
+        totals.append(float(m[5]))
+    assert seen == names
+    assert totals == sorted(totals)
+    assert totals[-1] <= result.wall_time + 1.0
+
+
+def _stub_reproduce(monkeypatch, n_figures=3):
+    """``reproduce`` with trivial studies and ``n_figures`` tiny figures (fast)."""
+    import matplotlib.pyplot as plt
+
+    def jobs(st, quick, numbers, log):
+        def draw():
+            assert st["studied"], "a figure drew before the studies ran"
+            fig, ax = plt.subplots(figsize=(1, 1))
+            ax.plot([0, 1])
+            return fig
+        return [(f"stub_{i}.png", "stub", None, draw) for i in range(n_figures)]
+
+    monkeypatch.setattr(report, "_figure_jobs", jobs)
+    monkeypatch.setattr(report, "_studies", lambda car, log: {"vehicle": car, "studied": True})
+    monkeypatch.setattr(report, "_rows", lambda st: [])
+    monkeypatch.setattr(report, "_study_numbers", lambda st: {})
+    return n_figures + 2
+
+
+def test_progress_false_prints_nothing(tmp_path, capsys, monkeypatch):
+    _stub_reproduce(monkeypatch)
+    report.reproduce(out=tmp_path, progress=False)
+    assert capsys.readouterr() == ("", "")
+    assert (tmp_path / "index.html").exists()
+
+
+def test_progress_default_lines_on_stubs(tmp_path, capsys, monkeypatch):
+    n = _stub_reproduce(monkeypatch)
+    report.reproduce(out=tmp_path)
+    cap = capsys.readouterr()
+    assert cap.out == ""
+    lines = cap.err.splitlines()
+    assert [_LINE.fullmatch(x).groups()[:3] for x in lines] == [
+        (str(i), str(n), name) for i, name in
+        enumerate(["studies", "stub_0.png", "stub_1.png", "stub_2.png", "report files"], 1)]
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+@pytest.mark.parametrize("on_terminal, progress", [(True, None), (False, True)])
+def test_progress_bar_knows_its_total_from_the_start(tmp_path, monkeypatch, on_terminal,
+                                                     progress):
+    """A terminal (or ``progress=True``) gets the tqdm bar, total counted up front."""
+    n = _stub_reproduce(monkeypatch)
+    err = _Terminal() if on_terminal else io.StringIO()
+    with contextlib.redirect_stderr(err):
+        report.reproduce(out=tmp_path, progress=progress)
+    text = err.getvalue()
+    assert "reproduce: [" not in text
+    frames = [f for f in text.split("\r") if f.strip()]
+    assert f"0/{n}" in frames[0]
+    assert f"{n}/{n}" in frames[-1]
+    assert "100%" in frames[-1]

@@ -29,7 +29,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.spatial import cKDTree
 from scipy.special import fresnel
 
 __all__ = [
@@ -286,6 +285,9 @@ def project(pieces: Pieces, px, py, s_lo=None, s_hi=None, n_samples=65, ds=1.0):
         Arc length [m] of the foot point, offset [m] along the left normal
         (left positive) and road heading there [rad].
     """
+    # Imported here: road checks and evaluation need no KD-tree (a fast CLI start).
+    from scipy.spatial import cKDTree
+
     px, py = np.broadcast_arrays(np.asarray(px, dtype=float), np.asarray(py, dtype=float))
     shape = px.shape
     px, py = px.ravel(), py.ravel()
