@@ -612,9 +612,23 @@ def check_generated(text: str | None = None) -> list[str]:
             continue
         for i, (old_text, expr) in enumerate(zip(stored_src[name], new, strict=True)):
             old = sp.sympify(old_text)
-            if sp.simplify(sp.together(old - expr)) != 0:
+            if not _same(old, expr):
                 problems.append(f"{name}[{i}] differs from the derivation: {old} != {expr}")
     return problems
+
+
+def _same(a, b) -> bool:
+    """Whether two expressions are equal identically (a quick numeric test first)."""
+    y = symbols()
+    point = {y[k]: sp.Rational(v) for k, v in zip(
+        _PARAMS + _OPTIONAL_ARGS, ("1201", "11/10", "3/2", "1703", "61007", "58999",
+                                   "97/7", "3/10", "1/7", "1/50"), strict=True)}
+    diff = sp.sympify(a - b)
+    at = complex(diff.evalf(30, subs=point))
+    scale = 1 + abs(complex(sp.sympify(a).evalf(30, subs=point)))
+    if abs(at) > 1e-20 * scale:
+        return False
+    return sp.cancel(sp.together(diff)) == 0 or sp.simplify(diff) == 0
 
 
 def main(argv=None) -> int:
