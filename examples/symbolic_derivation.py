@@ -15,15 +15,16 @@ import numpy as np
 import sympy as sp
 
 from lazyveh_ctrl import symbolic
+from lazyveh_ctrl.core.conventions import OUTPUTS, STEADY_STATE_NAMES
 
 model = symbolic.derive()
 sym = symbolic.symbols()
 v = sym["v_x"]
 
 print("A(v_x) =", symbolic.latex("A"))
-for name in symbolic.OUTPUTS:
+for name in OUTPUTS:
     print(f"G_{name}(s) =", symbolic.latex(f"G_{name}"))
-for name in symbolic.STEADY_STATE_NAMES:
+for name in STEADY_STATE_NAMES:
     print(f"{name} =", symbolic.latex(name))
 print("K =", symbolic.latex("K"))
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 __all__ = [
     "CriticalSpeedError",
+    "check_option",
     "CurvatureDiscontinuityWarning",
     "InfeasibleICRError",
     "InfeasibleRoadError",
@@ -19,6 +20,7 @@ __all__ = [
     "NearCriticalSpeedWarning",
     "NonMinimumPhaseError",
     "OperatingPointError",
+    "OptionError",
     "RoadDefinitionError",
     "SweepDefinitionError",
     "VehicleParameterError",
@@ -27,6 +29,43 @@ __all__ = [
 
 class LazyVehError(ValueError):
     """Base class of all bad-input errors of lazyveh-ctrl."""
+
+
+class OptionError(LazyVehError):
+    """A bad option value (a law, feedback, engine, signal or weight name).
+
+    The message names the option, the value received and the allowed set.
+    """
+
+
+def check_option(name: str, value, allowed) -> None:
+    """Raise :class:`OptionError` unless ``value`` is one of ``allowed``.
+
+    Parameters
+    ----------
+    name : str
+        The option, as the user writes it (``"law"``, ``"engine"``).
+    value : object
+        The value received.
+    allowed : iterable
+        The allowed values.
+
+    Examples
+    --------
+    >>> check_option("engine", "fast", ("fast", "control"))
+    >>> check_option("engine", "slow", ("fast", "control"))
+    Traceback (most recent call last):
+    ...
+    lazyveh_ctrl.errors.OptionError: engine must be one of 'fast', 'control'; got 'slow'
+    """
+    allowed = tuple(allowed)
+    try:
+        ok = value in allowed
+    except TypeError:  # an unhashable or incomparable value is not an option
+        ok = False
+    if not ok:
+        raise OptionError(f"{name} must be one of {', '.join(map(repr, allowed))}; "
+                          f"got {value!r}")
 
 
 class VehicleParameterError(LazyVehError):

@@ -24,7 +24,6 @@ from .roads import Road
 from .vehicle import Vehicle
 
 __all__ = [
-    "A_Y_MAX",
     "DELTA_MAX",
     "DELTA_RATE_MAX",
     "ICR_SPEED_RANGE",
@@ -32,8 +31,6 @@ __all__ = [
     "check_feasibility",
 ]
 
-#: Default lateral-acceleration limit, 0.5 g [m/s^2] (the chapter's limit).
-A_Y_MAX = LINEAR_TIRE_A_Y
 #: Default steer limit [rad]: 30 deg, a road-car steer lock (not from the chapter).
 DELTA_MAX = math.radians(30.0)
 #: Default steer-rate limit [rad/s]: 30 deg/s at the road wheels, about
@@ -137,7 +134,7 @@ def _road_samples_s(road: Road, ds: float) -> np.ndarray:
     return np.union1d(s, np.concatenate([road.joins - 1e-9, road.joins + 1e-9]))
 
 
-def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float = A_Y_MAX,
+def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float = LINEAR_TIRE_A_Y,
                       delta_max: float = DELTA_MAX, delta_rate_max: float = DELTA_RATE_MAX,
                       ds: float = 0.5) -> FeasibilityReport:
     r"""Check a road at a constant speed against the limits of the linear model.

@@ -38,9 +38,10 @@ import numpy as np
 from . import steering
 from .core import geometry
 from .core.closedloop import simulate_closed_loop
+from .core.conventions import PATH_OUTPUTS, PATH_STATES
+from .core.model import LINEAR_TIRE_A_Y
 from .errors import InfeasibleRoadError
 from .feasibility import (
-    A_Y_MAX,
     DELTA_MAX,
     DELTA_RATE_MAX,
     FeasibilityReport,
@@ -48,7 +49,7 @@ from .feasibility import (
     check_feasibility,
 )
 from .maneuvers import Maneuver
-from .plant import PATH_OUTPUTS, PATH_STATES, check_speed, path_outputs
+from .plant import check_speed, path_outputs
 from .roads import Road
 from .simulation import ENGINES, simulate
 from .vehicle import Vehicle
@@ -209,7 +210,7 @@ def follow_road(vehicle: Vehicle, road: Road, v_x, law: str = "static",
                 engine: str = "fast", check: bool = True, *, dt: float = 0.01,
                 lag: str = "path", s_source: str = "time", initial_heading: str = "course",
                 design: steering.LQRDesign | None = None, limits: dict | None = None,
-                a_y_max: float = A_Y_MAX, delta_max: float = DELTA_MAX,
+                a_y_max: float = LINEAR_TIRE_A_Y, delta_max: float = DELTA_MAX,
                 delta_rate_max: float = DELTA_RATE_MAX, substeps: int = 2,
                 solve_ivp_kwargs: dict | None = None) -> FollowResult:
     r"""Drive a plant along a road at constant speed with a steering law.
@@ -365,7 +366,7 @@ def _result(vehicle, plants, batch, road, v, law, feedback, engine, t, states, s
     s_ref = v * t
     # the foot point near s_ref (the window of Road.project), by Newton steps on the exact
     # geometry: O(n) memory for a batch (the sampled window held 65 samples a point)
-    s_proj, e, th = geometry.project_near(road._pieces, x, y, np.broadcast_to(s_ref, x.shape))
+    s_proj, e, th = geometry.project_near(road.pieces, x, y, np.broadcast_to(s_ref, x.shape))
     he = geometry.wrap_angle(psi - th)
     k_road = np.asarray(road.curvature(s_proj), dtype=float)
     duration = t[-1] - t[0]

@@ -25,10 +25,19 @@ import numpy as np
 from scipy import optimize
 
 from .core import kinematics
+from .core.conventions import SIGNAL_UNITS
 from .core.model import state_matrices
-from .maneuvers import A_X_MAX, A_Y_MAX, Maneuver, check_time_grid, speed_ramp, steer_ramp
-from .plant import SIGNAL_UNITS, steady_state_gains
-from .simulation import default_timepts, simulate
+from .maneuvers import (
+    A_X_MAX,
+    CHAPTER_A_Y_MAX,
+    Maneuver,
+    check_time_grid,
+    speed_ramp,
+    steer_ramp,
+    time_grid,
+)
+from .plant import steady_state_gains
+from .simulation import simulate
 from .vehicle import Vehicle
 
 __all__ = [
@@ -75,7 +84,7 @@ def qss_response(vehicle: Vehicle, maneuver: Maneuver, *, timepts=None) -> ct.Ti
         S_kappa delta`` (eqs. 1.21-1.24, 1.40) and the ICR ``x_0, y_0`` of
         eqs. (1.78)-(1.79) (infinite where delta = 0); inputs ``v_x, delta``.
     """
-    t = default_timepts([maneuver]) if timepts is None else check_time_grid(timepts)
+    t = time_grid([maneuver]) if timepts is None else check_time_grid(timepts)
     v_x, delta = maneuver.inputs(t)
     sig = _qss_signals(vehicle, v_x, delta)
     return ct.TimeResponseData(
@@ -378,7 +387,7 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
                   for rt in rts] for mg in mags]
     mags, rts = np.asarray(mags, dtype=float), np.asarray(rts, dtype=float)
     flat = [m for row in build for m in row]
-    t = default_timepts(flat, dt)
+    t = time_grid(flat, dt)
     resp = simulate(vehicle, flat, timepts=t)
     errors, changes = [], []
     for i, m in enumerate(flat):
@@ -388,7 +397,7 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
         errors.append(np.abs(y - q))
         changes.append(float(np.ptp(q)))
     if threshold is None:
-        threshold = 0.01 * A_Y_MAX if signal == "a_y" else 0.01 * max(changes)
+        threshold = 0.01 * CHAPTER_A_Y_MAX if signal == "a_y" else 0.01 * max(changes)
     dts = np.diff(t)
     max_err = np.array([np.nanmax(e) for e in errors]).reshape(mags.size, rts.size)
     dev = np.array([float(np.sum(dts[(e[:-1] > threshold) | (e[1:] > threshold)]))

@@ -15,15 +15,14 @@ import warnings
 
 import numpy as np
 
-from .core.model import GRAVITY, LINEAR_TIRE_A_Y
+from .core.model import LINEAR_TIRE_A_Y
 from .errors import LinearTireWarning, ManeuverError
 from .plant import steady_state_gains
 from .vehicle import Vehicle
 
 __all__ = [
     "A_X_MAX",
-    "A_Y_MAX",
-    "G",
+    "CHAPTER_A_Y_MAX",
     "Maneuver",
     "chapter_merge",
     "check_time_grid",
@@ -33,16 +32,56 @@ __all__ = [
     "scenario_pairs",
     "speed_ramp",
     "steer_ramp",
+    "time_grid",
 ]
 
-#: Gravity used for the linear-tire limit [m/s^2].
-G = GRAVITY
-#: The chapter's lateral-acceleration limit a_y,max = 0.5 g, as the chapter
-#: sets it (4.91 m/s^2, used in eqs. 1.71 and 1.74).
-A_Y_MAX = 4.91
+#: The chapter's printed recipe value of a_y,max = 0.5 g, 4.91 m/s^2 (eqs. 1.71
+#: and 1.74). The linear-tire bound itself is
+#: :data:`lazyveh_ctrl.core.model.LINEAR_TIRE_A_Y` (0.5 g = 4.905 m/s^2).
+CHAPTER_A_Y_MAX = 4.91
 #: The chapter's longitudinal-acceleration limit [m/s^2] (Sect. 1.3).
 A_X_MAX = 7.5
-STATE_NAMES = ("v_y", "r", "X", "Y", "psi")
+
+
+def time_grid(maneuvers, dt: float = 0.01) -> np.ndarray:
+    """A common time grid of step ``dt`` holding every breakpoint of every maneuver.
+
+    Parameters
+    ----------
+    maneuvers : sequence of Maneuver
+        One or more maneuvers.
+    dt : float
+        Step [s], finite and > 0.
+
+    Returns
+    -------
+    ndarray
+        Multiples of ``dt`` from the earliest start to the latest end [s],
+        merged with every breakpoint (uniform points within 1e-9 s of a
+        breakpoint give way to it), so that inputs that are linear between
+        breakpoints are held exactly by a first-order hold.
+
+    Raises
+    ------
+    ManeuverError
+        If ``dt`` is not finite and > 0.
+    """
+    try:
+        step = float(dt)
+    except (TypeError, ValueError):
+        raise ManeuverError(f"dt must be a number in s, got {dt!r}") from None
+    if not (math.isfinite(step) and step > 0):
+        raise ManeuverError(f"dt must be finite and > 0 s, got {dt!r}")
+    t0 = min(float(m.time[0]) for m in maneuvers)
+    t1 = max(float(m.time[-1]) for m in maneuvers)
+    n = int(np.floor((t1 - t0) / step + 1e-9))
+    breakpoints = np.concatenate([m.time for m in maneuvers])
+    grid = np.union1d(t0 + step * np.arange(n + 1), breakpoints)
+    grid = grid[(grid >= t0) & (grid <= t1)]
+    keep = np.concatenate([[True], np.diff(grid) > 1e-9])
+    grid = grid[keep]
+    grid[-1] = t1
+    return grid
 
 
 def _as_float_array(values, name: str, unit: str) -> np.ndarray:
@@ -188,11 +227,7 @@ class Maneuver:
 
     def timepts(self, dt: float = 0.01) -> np.ndarray:
         """Multiples of ``dt`` [s] from the start, merged with every breakpoint."""
-        if not (math.isfinite(dt) and dt > 0):
-            raise ManeuverError(f"dt must be finite and > 0 s, got {dt!r}")
-        from .simulation import _grid
-
-        return _grid(float(self.time[0]), float(self.time[-1]), dt, self.time)
+        return time_grid([self], dt)
 
     def initial_state(self, vehicle: Vehicle) -> np.ndarray:
         """The initial state: ``x0`` if given, else the steady state at ``time[0]``.
@@ -291,7 +326,7 @@ def steer_ramp(vehicle: Vehicle, v_x: float, delta_start: float, delta_end: floa
     return m
 
 
-def chapter_speed_ramp(vehicle: Vehicle, a_y_max: float = A_Y_MAX,
+def chapter_speed_ramp(vehicle: Vehicle, a_y_max: float = CHAPTER_A_Y_MAX,
                        a_x: float = A_X_MAX) -> Maneuver:
     """Maneuver 1 (Sect. 1.3.1): v_x 10 -> 25 -> 10 m/s at constant steer.
 
@@ -320,7 +355,7 @@ def chapter_speed_ramp(vehicle: Vehicle, a_y_max: float = A_Y_MAX,
     return m
 
 
-def chapter_steer_ramp(vehicle: Vehicle, a_y_max: float = A_Y_MAX,
+def chapter_steer_ramp(vehicle: Vehicle, a_y_max: float = CHAPTER_A_Y_MAX,
                        rate: float = math.radians(1.0), v_x: float = 20.0) -> Maneuver:
     """Maneuver 2 (Sect. 1.3.1): steer 0 -> delta_1 at 1 deg/s at 20 m/s, plus 5 s.
 
@@ -372,8 +407,8 @@ def scenario_pairs(vehicle: Vehicle, settle: float = 3.0) -> dict[str, tuple[Man
         1 -> 2 deg in 1 s and in 0.5 s.
     """
     d2 = math.radians(2.0)
-    d_m1 = A_Y_MAX / float(steady_state_gains(vehicle, 25.0, output="a_y"))
-    d_m2 = A_Y_MAX / float(steady_state_gains(vehicle, 20.0, output="a_y"))
+    d_m1 = CHAPTER_A_Y_MAX / float(steady_state_gains(vehicle, 25.0, output="a_y"))
+    d_m2 = CHAPTER_A_Y_MAX / float(steady_state_gains(vehicle, 20.0, output="a_y"))
     one, two, three = (math.radians(x) for x in (1.0, 2.0, 3.0))
     sr, st = speed_ramp, steer_ramp
     return {

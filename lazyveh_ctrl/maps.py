@@ -19,9 +19,10 @@ import math
 import numpy as np
 
 from .core import kinematics
+from .core.conventions import OUTPUTS
 from .core.model import LINEAR_TIRE_A_Y
 from .errors import InfeasibleICRError, OperatingPointError
-from .plant import OUTPUTS, check_speed, handling, steady_state_gains
+from .plant import check_speed, handling, steady_state_gains
 from .vehicle import Vehicle
 
 __all__ = [

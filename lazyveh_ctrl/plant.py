@@ -25,6 +25,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .core import derived
+from .core.conventions import (
+    OUTPUT_UNITS,  # noqa: F401 (re-exported for the plots)
+    OUTPUTS,
+    PATH_OUTPUTS,
+    PATH_STATES,
+    SIGNAL_UNITS,  # noqa: F401 (re-exported for the studies)
+    STATES,
+)
 from .errors import CriticalSpeedError, NearCriticalSpeedWarning, OperatingPointError
 from .vehicle import Vehicle
 
@@ -32,7 +40,6 @@ if TYPE_CHECKING:
     import control as ct
 
 __all__ = [
-    "OUTPUTS",
     "Handling",
     "LateralPlantFamily",
     "check_speed",
@@ -46,11 +53,6 @@ __all__ = [
     "steady_state_gains_batch",
 ]
 
-#: Outputs of the lateral plant, in order (also the order of the S_* gains).
-OUTPUTS = ("v_y", "r", "beta", "a_y", "kappa")
-STATES = ("v_y", "r")
-#: Units of the outputs, for labels and reports.
-OUTPUT_UNITS = {"v_y": "m/s", "r": "rad/s", "beta": "rad", "a_y": "m/s^2", "kappa": "1/m"}
 _NEUTRAL_RTOL = 1e-9
 _NEAR_CRITICAL = 0.02
 
@@ -241,7 +243,7 @@ def steady_state_gains_batch(params, v_x) -> np.ndarray:
     Parameters
     ----------
     params : array_like, shape (n, 6)
-        Vehicle parameters (:data:`lazyveh_ctrl.core.model.PARAM_NAMES`),
+        Vehicle parameters (:data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`),
         e.g. ``np.array([car.params for car in cars])``.
     v_x : array_like, shape (n,)
         One speed per vehicle [m/s].
@@ -491,13 +493,6 @@ def handling(vehicle: Vehicle) -> Handling:
     )
 
 
-#: States of the path model (1.55), in order.
-PATH_STATES = ("v_y", "r", "X", "Y", "psi")
-#: Outputs of the path model, in order.
-PATH_OUTPUTS = PATH_STATES + ("beta", "a_y", "kappa", "x_0", "y_0", "X_0", "Y_0")
-#: Units of every named signal of the path model.
-SIGNAL_UNITS = dict(OUTPUT_UNITS, X="m", Y="m", psi="rad", x_0="m", y_0="m", X_0="m",
-                    Y_0="m", v_x="m/s", delta="rad")
 
 
 def path_outputs(params, v_x, delta, states) -> np.ndarray:
@@ -506,7 +501,7 @@ def path_outputs(params, v_x, delta, states) -> np.ndarray:
     Parameters
     ----------
     params : array_like, shape (6,) or (..., 6)
-        Vehicle parameters (:data:`lazyveh_ctrl.core.model.PARAM_NAMES`);
+        Vehicle parameters (:data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`);
         ``params[..., k]`` must broadcast against each state component, e.g.
         shape (n_traces, 1, 6) for states of shape (5, n_traces, n_times).
     v_x, delta : array_like

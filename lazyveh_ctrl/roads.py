@@ -311,9 +311,14 @@ class Road:
 
     # -- geometry ---------------------------------------------------------
     @cached_property
-    def _pieces(self) -> geometry.Pieces:
+    def pieces(self) -> geometry.Pieces:
+        """The road as the core's geometry pieces, one per segment (read-only arrays).
+
+        What :mod:`lazyveh_ctrl.core.geometry` evaluates and projects on; for
+        batch kernels that work on the core directly.
+        """
         segs = self.segments
-        return geometry.chain(
+        pieces = geometry.chain(
             [g.length for g in segs],
             [g.curvature_start for g in segs],
             [g.curvature_end for g in segs],
@@ -321,6 +326,9 @@ class Road:
             self.start.y,
             self.start.heading,
         )
+        for array in pieces:
+            array.setflags(write=False)
+        return pieces
 
     @cached_property
     def length(self) -> float:
@@ -330,26 +338,26 @@ class Road:
     @cached_property
     def joins(self) -> np.ndarray:
         """Arc lengths of the joins between segments [m], shape (n_segments - 1,)."""
-        return self._pieces.s0[1:].copy()
+        return self.pieces.s0[1:].copy()
 
     def evaluate(self, s) -> RoadSamples:
         """Position [m], heading [rad] and curvature [1/m] at arc lengths ``s`` [m]."""
         s = np.asarray(s, dtype=float)
-        x, y, th, k = geometry.evaluate(self._pieces, s)
+        x, y, th, k = geometry.evaluate(self.pieces, s)
         return RoadSamples(s, x, y, th, k)
 
     def position(self, s):
         r"""Position ``(x, y)`` [m] at arc lengths ``s`` [m], eqs. (1.80)-(1.81), (1.91)-(1.94)."""
-        x, y, _, _ = geometry.evaluate(self._pieces, s)
+        x, y, _, _ = geometry.evaluate(self.pieces, s)
         return _scalar(x), _scalar(y)
 
     def heading(self, s):
         r"""Heading :math:`\theta` [rad, not wrapped] at ``s`` [m], eq. (1.84)."""
-        return _scalar(geometry.evaluate(self._pieces, s)[2])
+        return _scalar(geometry.evaluate(self.pieces, s)[2])
 
     def curvature(self, s):
         r"""Curvature :math:`\kappa = 1/R` [1/m] at ``s`` [m], eq. (1.83)."""
-        return _scalar(geometry.evaluate(self._pieces, s)[3])
+        return _scalar(geometry.evaluate(self.pieces, s)[3])
 
     def center_of_curvature(self, s):
         r"""Centre of curvature ``(x_O, y_O)`` [m] at ``s`` [m], eq. (1.99).
@@ -362,14 +370,14 @@ class Road:
         extensions) the centre is at infinity and both coordinates are
         ``nan`` there, and only there; no warning is raised.
         """
-        x, y, th, k = geometry.evaluate(self._pieces, s)
+        x, y, th, k = geometry.evaluate(self.pieces, s)
         nz = k != 0.0
         r = np.divide(1.0, k, out=np.full(np.shape(k), np.nan), where=nz)
         return _scalar(x - r * np.sin(th)), _scalar(y + r * np.cos(th))
 
     def continuity(self) -> Continuity:
         """G0, G1 and G2 gaps at every join, evaluating both sides of it."""
-        p = self._pieces
+        p = self.pieces
         n = p.s0.size
         left = np.arange(n - 1)
         s = p.s0[1:]
@@ -412,12 +420,12 @@ class Road:
         """
         if s_guess is None:
             ds = min(1.0, self.length / 50.0)
-            s, d, th = geometry.project(self._pieces, x, y, ds=ds)
+            s, d, th = geometry.project(self.pieces, x, y, ds=ds)
         else:
             window = _real("Road.project", "window", window, "m", True)
             s_guess = np.asarray(s_guess, dtype=float)
             s, d, th = geometry.project(
-                self._pieces, x, y, s_guess - window, s_guess + window,
+                self.pieces, x, y, s_guess - window, s_guess + window,
                 n_samples=max(65, int(math.ceil(2.0 * window)) + 1),
             )  # fmt: skip
         err = None if psi is None else _scalar(geometry.wrap_angle(np.asarray(psi) - th))

@@ -49,8 +49,9 @@ from concurrent.futures import Executor
 
 import numpy as np
 
+from .core.conventions import PARAMETER_UNITS
 from .errors import SweepDefinitionError
-from .vehicle import PARAMETER_UNITS, Vehicle
+from .vehicle import Vehicle
 
 __all__ = ["FOLLOW_METRICS", "SIMULATE_METRICS", "SweepDefinitionError", "SweepResult",
            "sweep"]
@@ -239,6 +240,7 @@ def _kernel_applies(kw) -> bool:
 
 def _follow_setup(vehicle, road, v_x, kw) -> _FollowSetup:
     from . import feasibility, follow, steering
+    from .core.model import LINEAR_TIRE_A_Y
     from .plant import check_speed
 
     law = kw.get("law", "static")
@@ -249,7 +251,7 @@ def _follow_setup(vehicle, road, v_x, kw) -> _FollowSetup:
         raise ValueError(f"initial_heading must be 'course' or 'body', got {heading!r}")
     v = check_speed(v_x, single=True)
     report = feasibility.check_feasibility(
-        vehicle, road, v, a_y_max=kw.get("a_y_max", feasibility.A_Y_MAX),
+        vehicle, road, v, a_y_max=kw.get("a_y_max", LINEAR_TIRE_A_Y),
         delta_max=kw.get("delta_max", feasibility.DELTA_MAX),
         delta_rate_max=kw.get("delta_rate_max", feasibility.DELTA_RATE_MAX))
     if kw.get("check", True) and not report.feasible:
@@ -280,7 +282,7 @@ def _follow_setup(vehicle, road, v_x, kw) -> _FollowSetup:
     c_stage = dff + gain @ er + gain[3] * v * k_stage
     s_out = v * t
     smp = road.evaluate(s_out)
-    pieces = road._pieces
+    pieces = road.pieces
     idx = np.clip(np.searchsorted(pieces.s0, s_out, side="right") - 1, 0, pieces.s0.size - 1)
     joins = road.joins
     if joins.size:

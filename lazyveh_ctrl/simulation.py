@@ -27,16 +27,16 @@ import control as ct
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .core.conventions import PATH_OUTPUTS, PATH_STATES
 from .core.integrate import simulate_path
 from .core.model import state_matrices
-from .maneuvers import Maneuver, check_time_grid
-from .plant import PATH_OUTPUTS, PATH_STATES, path_model, path_outputs, steady_state_gains_batch
+from .maneuvers import Maneuver, check_time_grid, time_grid
+from .plant import path_model, path_outputs, steady_state_gains_batch
 from .vehicle import Vehicle
 
 __all__ = ["ENGINES", "simulate"]
 
 ENGINES = ("fast", "control", "scipy")
-_DEFAULT_DT = 0.01
 # DOP853 at rtol 1e-11 leaves ~3e-8 in v_y over a steer ramp; these settings
 # (with restarts at the input kinks) agree with the fast engine to ~1e-12.
 _TIGHT = {"rtol": 1e-12, "atol": 1e-13, "max_step": 0.05}
@@ -50,25 +50,6 @@ def _as_list(obj, kind, name):
         return list(obj), True
     raise TypeError(f"{name} must be a {kind.__name__} or a non-empty sequence of them, "
                     f"got {type(obj).__name__}")
-
-
-def default_timepts(maneuvers: Sequence[Maneuver], dt: float = _DEFAULT_DT) -> np.ndarray:
-    """A common grid of step ``dt`` [s] holding every breakpoint of every maneuver."""
-    t0 = min(m.time[0] for m in maneuvers)
-    t1 = max(m.time[-1] for m in maneuvers)
-    return _grid(t0, t1, dt, np.concatenate([m.time for m in maneuvers]))
-
-
-def _grid(t0: float, t1: float, dt: float, breakpoints) -> np.ndarray:
-    """Multiples of ``dt`` from ``t0`` to ``t1``, merged with the breakpoints."""
-    n = int(np.floor((t1 - t0) / dt + 1e-9))
-    grid = np.union1d(t0 + dt * np.arange(n + 1), np.asarray(breakpoints, dtype=float))
-    grid = grid[(grid >= t0) & (grid <= t1)]
-    # Drop uniform points within 1e-9 s of a breakpoint (keep the breakpoint).
-    keep = np.concatenate([[True], np.diff(grid) > 1e-9])
-    grid = grid[keep]
-    grid[-1] = t1
-    return grid
 
 
 def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
@@ -124,7 +105,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
                          f"got {len(cars)} and {len(mans)}")
     cars = cars * (n // len(cars))
     mans = mans * (n // len(mans))
-    t = default_timepts(mans) if timepts is None else check_time_grid(timepts)
+    t = time_grid(mans) if timepts is None else check_time_grid(timepts)
     params = np.array([c.params for c in cars])
     v_x, delta = _inputs(mans, t)
     x0 = _initial_states(cars, mans, params)

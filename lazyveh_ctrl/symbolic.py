@@ -45,8 +45,9 @@ from pathlib import Path
 
 import sympy as sp
 
+from .core.conventions import COEFFICIENT_NAMES, OUTPUTS, PARAM_NAMES, STEADY_STATE_NAMES
+
 __all__ = [
-    "OUTPUTS",
     "BicycleModel",
     "GENERATED_PATH",
     "check_generated",
@@ -58,10 +59,6 @@ __all__ = [
     "symbols",
 ]
 
-#: Output signals of the lateral plant, in order.
-OUTPUTS = ("v_y", "r", "beta", "a_y", "kappa")
-#: Names of the steady-state responses, in the order of :data:`OUTPUTS`.
-STEADY_STATE_NAMES = ("S_y", "S_r", "S_beta", "S_a", "S_kappa")
 
 
 @functools.cache
@@ -91,8 +88,6 @@ def symbols() -> dict[str, sp.Symbol]:
     }
 
 
-_PARAMS = ("mass", "a1", "a2", "yaw_inertia",
-           "cornering_stiffness_front", "cornering_stiffness_rear")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -286,7 +281,7 @@ def latex(name: str) -> str:
 
 def _argument_symbols():
     y = symbols()
-    return [y[p] for p in _PARAMS] + [y["v_x"]]
+    return [y[p] for p in PARAM_NAMES] + [y["v_x"]]
 
 
 @functools.cache
@@ -333,8 +328,6 @@ def numeric(name: str):
 #: Where :func:`generate` writes the numeric model (committed with the package).
 GENERATED_PATH = Path(__file__).resolve().parent / "core" / "derived.py"
 _COMMAND = "python -m lazyveh_ctrl.symbolic generate"
-#: Order of the force-system coefficients in the generated ``force_coefficients``.
-COEFFICIENT_NAMES = ("C_r", "C_beta", "C_delta", "D_r", "D_beta", "D_delta")
 # Optional arguments after the vehicle parameters, in this order, where used.
 _OPTIONAL_ARGS = ("v_x", "v_y", "r", "delta")
 _ARG_DOCS = {
@@ -431,13 +424,13 @@ def _flat(q: _Quantity) -> list:
 def _code_symbols() -> dict:
     """Model symbol -> plain symbol named as the code argument."""
     y = symbols()
-    return {y[k]: sp.Symbol(k) for k in _PARAMS + _OPTIONAL_ARGS}
+    return {y[k]: sp.Symbol(k) for k in PARAM_NAMES + _OPTIONAL_ARGS}
 
 
 def _arguments(q: _Quantity) -> list[str]:
     y = symbols()
     free = set().union(*(sp.sympify(e).free_symbols for e in _flat(q)))
-    return list(_PARAMS) + [k for k in _OPTIONAL_ARGS if y[k] in free]
+    return list(PARAM_NAMES) + [k for k in _OPTIONAL_ARGS if y[k] in free]
 
 
 _HEADER = '''\
@@ -449,7 +442,7 @@ r"""The linear bicycle model as plain numpy code, generated from the sympy deriv
 
 Each function evaluates one derived quantity of :func:`lazyveh_ctrl.symbolic.derive`
 with its common subexpressions eliminated. The arguments are the vehicle
-parameters in the order of :data:`lazyveh_ctrl.core.model.PARAM_NAMES` (SI
+parameters in the order of :data:`lazyveh_ctrl.core.conventions.PARAM_NAMES` (SI
 units), then the operating point where the quantity depends on it; all
 broadcast against each other as numpy arrays. Nothing here is checked: the
 callers validate their inputs.
@@ -490,7 +483,7 @@ def _function_source(name: str, q: _Quantity) -> str:
     exprs = [sp.sympify(e).xreplace(sub) for e in _flat(q)]
     replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_x"))
     args = _arguments(q)
-    doc_args = "\n    ".join([_PARAMS_DOC] + [_ARG_DOCS[a] for a in args[len(_PARAMS):]])
+    doc_args = "\n    ".join([_PARAMS_DOC] + [_ARG_DOCS[a] for a in args[len(PARAM_NAMES):]])
     lines = [f"def {name}({', '.join(args)}):",
              f'    r"""{q.summary}',
              "",
@@ -621,7 +614,7 @@ def _same(a, b) -> bool:
     """Whether two expressions are equal identically (a quick numeric test first)."""
     y = symbols()
     point = {y[k]: sp.Rational(v) for k, v in zip(
-        _PARAMS + _OPTIONAL_ARGS, ("1201", "11/10", "3/2", "1703", "61007", "58999",
+        PARAM_NAMES + _OPTIONAL_ARGS, ("1201", "11/10", "3/2", "1703", "61007", "58999",
                                    "97/7", "3/10", "1/7", "1/50"), strict=True)}
     diff = sp.sympify(a - b)
     at = complex(diff.evalf(30, subs=point))

@@ -15,20 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .core.conventions import PARAMETER_UNITS
 from .errors import VehicleParameterError
 
-__all__ = ["PARAMETER_UNITS", "Vehicle"]
+__all__ = ["Vehicle"]
 
-#: Physical fields of :class:`Vehicle`, in the order of the core's ``params``
-#: arrays, with their SI units.
-PARAMETER_UNITS = {
-    "mass": "kg",
-    "a1": "m",
-    "a2": "m",
-    "yaw_inertia": "kg m^2",
-    "cornering_stiffness_front": "N/rad",
-    "cornering_stiffness_rear": "N/rad",
-}
 _OPTIONAL = ("name", "source")
 
 

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from lazyveh_ctrl.core.conventions import PATH_OUTPUTS
 from lazyveh_ctrl.core.integrate import simulate_path
 from lazyveh_ctrl.core.model import state_matrices
 from lazyveh_ctrl.errors import (
@@ -20,7 +21,7 @@ from lazyveh_ctrl.errors import (
     OperatingPointError,
     VehicleParameterError,
 )
-from lazyveh_ctrl.plant import PATH_OUTPUTS, path_outputs
+from lazyveh_ctrl.plant import path_outputs
 
 #: Chapter vehicle, Sect. 1.1.1 (m, a1, a2, I_z, C_alpha1, C_alpha2).
 CHAPTER = np.array([1000.0, 1.0, 1.5, 1650.0, 60000.0, 60000.0])

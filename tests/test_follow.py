@@ -215,14 +215,14 @@ def test_newton_projection_matches_sampled_window(road2):
     d = rng.uniform(-3.0, 3.0, s.size)
     px, py = smp.x - d * np.sin(smp.heading), smp.y + d * np.cos(smp.heading)
     guess = s + rng.uniform(-2.0, 2.0, s.size)
-    near = geometry.project_near(road2._pieces, px, py, guess)
+    near = geometry.project_near(road2.pieces, px, py, guess)
     ref = road2.project(px, py, s_guess=guess)
     np.testing.assert_allclose(near[0], ref.s, atol=1e-9)
     np.testing.assert_allclose(near[1], ref.lateral_offset, atol=1e-9)
     inside = (s >= 0.0) & (s <= road2.length)
     np.testing.assert_allclose(near[1][inside], d[inside], atol=1e-9)
     # far from the road (beyond half the smallest radius) it falls back to the window search
-    far = geometry.project_near(road2._pieces, px + 80.0, py, guess)
+    far = geometry.project_near(road2.pieces, px + 80.0, py, guess)
     ref = road2.project(px + 80.0, py, s_guess=guess)
     np.testing.assert_allclose(far[1], ref.lateral_offset, atol=1e-9)
 

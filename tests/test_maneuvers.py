@@ -24,7 +24,7 @@ def test_maneuver_1_setup(chapter_car):
     np.testing.assert_allclose(m.time, [0, 2, 4, 6, 8])
     np.testing.assert_allclose(m.v_x, [10, 25, 25, 10, 10])
     s_a = steady_state_gains(chapter_car, 25.0, output="a_y")
-    assert m.delta[0] * s_a == pytest.approx(maneuvers.A_Y_MAX, rel=1e-14)
+    assert m.delta[0] * s_a == pytest.approx(maneuvers.CHAPTER_A_Y_MAX, rel=1e-14)
 
 
 def test_maneuver_2_setup(chapter_car):

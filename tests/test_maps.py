@@ -15,8 +15,9 @@ from scipy import optimize
 
 from lazyveh_ctrl import Vehicle, maps
 from lazyveh_ctrl.core import kinematics
+from lazyveh_ctrl.core.conventions import OUTPUTS
 from lazyveh_ctrl.errors import CriticalSpeedError, InfeasibleICRError, OperatingPointError
-from lazyveh_ctrl.plant import OUTPUTS, handling, lateral_plant, steady_state_gains
+from lazyveh_ctrl.plant import handling, lateral_plant, steady_state_gains
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

@@ -158,7 +158,7 @@ def test_kernel_arc_offset_matches_exact_projection():
     from lazyveh_ctrl.core import geometry
     from lazyveh_ctrl.robustness import _arc_offset
 
-    pieces = ROAD._pieces
+    pieces = ROAD.pieces
     rng = np.random.default_rng(3)
     for i in np.nonzero(pieces.rate == 0.0)[0]:
         s_ref = pieces.s0[i] + 0.5 * pieces.length[i]

@@ -76,7 +76,8 @@ def test_foh_response_matches_forced_response(chapter_car):
 
 
 def test_preview_time_is_the_path_curvature_lag(chapter_car):
-    from lazyveh_ctrl.plant import OUTPUTS, lag_times
+    from lazyveh_ctrl.core.conventions import OUTPUTS
+    from lazyveh_ctrl.plant import lag_times
 
     tau = lag_times(chapter_car, 22.0)
     assert steering.preview_time(chapter_car, 22.0) == tau[OUTPUTS.index("a_y")]

@@ -5,6 +5,7 @@ import pytest
 import sympy as sp
 
 from lazyveh_ctrl import symbolic
+from lazyveh_ctrl.core.conventions import OUTPUTS
 
 
 @pytest.fixture(scope="module")
@@ -96,7 +97,7 @@ def test_nominal_closed_forms_eq_1_62_to_1_66(model, sym):
 
 def test_lag_is_minus_slope_over_gain(model, sym):
     s = sym["s"]
-    for name in symbolic.OUTPUTS:
+    for name in OUTPUTS:
         g = model.transfer_functions[name]
         tau = model.lag_times[name]
         assert _zero(tau + sp.diff(g, s).subs(s, 0) / g.subs(s, 0))
@@ -116,7 +117,7 @@ def test_transfer_functions_match_state_space_numerically(model, sym):
     for w in (0.3, 2.0, 11.0):
         ref = np.ravel(ct.evalfr(plant, 1j * w))
         got = [complex(model.transfer_functions[n].subs(sub).subs(sym["s"], 1j * w))
-               for n in symbolic.OUTPUTS]
+               for n in OUTPUTS]
         np.testing.assert_allclose(got, ref, rtol=1e-12)
 
 
@@ -194,8 +195,8 @@ def _reference(model):
         "steady_state": [model.steady_state[k] for k in
                          ("S_y", "S_r", "S_beta", "S_a", "S_kappa")],
         "steady_state_derivative": [model.steady_state_derivative[k]
-                                    for k in symbolic.OUTPUTS],
-        "lag_times": [model.lag_times[k] for k in symbolic.OUTPUTS],
+                                    for k in OUTPUTS],
+        "lag_times": [model.lag_times[k] for k in OUTPUTS],
         "stability_denominator": [model.stability_denominator],
         "stability_factor": [model.stability_factor],
         "critical_speed": [model.critical_speed],

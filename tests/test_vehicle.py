@@ -77,7 +77,7 @@ def test_toml_round_and_errors(tmp_path):
 
 
 def test_params_order_matches_core():
-    from lazyveh_ctrl.core.model import PARAM_NAMES
+    from lazyveh_ctrl.core.conventions import PARAM_NAMES
 
     car = Vehicle(**GOOD)
     assert tuple(GOOD) == PARAM_NAMES

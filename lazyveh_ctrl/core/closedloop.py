@@ -150,7 +150,7 @@ def simulate_closed_loop(params, timepts, v_x, x0, ref, delta_ff, gain, error_re
     Parameters
     ----------
     params : array_like, shape (6,) or (n_batch, 6)
-        Plant parameters (:data:`lazyveh_ctrl.core.model.PARAM_NAMES`).
+        Plant parameters (:data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`).
     timepts : array_like, shape (n_t,)
         Output grid [s], strictly increasing.
     v_x : float

@@ -6,7 +6,7 @@ r"""The linear bicycle model as plain numpy code, generated from the sympy deriv
 
 Each function evaluates one derived quantity of :func:`lazyveh_ctrl.symbolic.derive`
 with its common subexpressions eliminated. The arguments are the vehicle
-parameters in the order of :data:`lazyveh_ctrl.core.model.PARAM_NAMES` (SI
+parameters in the order of :data:`lazyveh_ctrl.core.conventions.PARAM_NAMES` (SI
 units), then the operating point where the quantity depends on it; all
 broadcast against each other as numpy arrays. Nothing here is checked: the
 callers validate their inputs.

@@ -61,7 +61,8 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from scipy.linalg import expm, lapack
 
-from lazyveh_ctrl.core.model import PARAM_NAMES, state_matrices
+from lazyveh_ctrl.core.conventions import PARAM_NAMES
+from lazyveh_ctrl.core.model import state_matrices
 from lazyveh_ctrl.errors import ManeuverError, OperatingPointError, VehicleParameterError
 
 __all__ = ["simulate_path"]
@@ -632,7 +633,7 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
     Parameters
     ----------
     params : array_like, shape (6,) or (n_batch, 6)
-        Vehicle parameters in the order of :data:`~lazyveh_ctrl.core.model.PARAM_NAMES`.
+        Vehicle parameters in the order of :data:`~lazyveh_ctrl.core.conventions.PARAM_NAMES`.
     timepts : array_like, shape (n_t,)
         Strictly increasing time points [s]. All input breakpoints must be in it.
     v_x : array_like, shape (n_t,) or (n_batch, n_t)

@@ -167,7 +167,7 @@ def sideslip_curvature_ratio(params, v_x):
     ----------
     params : array_like, shape (..., 6)
         Vehicle parameters in the order of
-        :data:`lazyveh_ctrl.core.model.PARAM_NAMES`.
+        :data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`.
     v_x : array_like
         Forward speed [m/s].
 

@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from .conventions import PARAM_NAMES  # noqa: F401 (the order of params)
+
 __all__ = [
     "GRAVITY",
     "LINEAR_TIRE_A_Y",
-    "PARAM_NAMES",
     "force_coefficients",
     "lateral_acceleration",
     "state_matrices",
@@ -29,15 +30,6 @@ GRAVITY = 9.81
 #: to, 0.5 g [m/s^2] (Sect. 1.3).
 LINEAR_TIRE_A_Y = 0.5 * GRAVITY
 
-#: Order of the vehicle parameters on the last axis of ``params``.
-PARAM_NAMES = (
-    "mass",
-    "a1",
-    "a2",
-    "yaw_inertia",
-    "cornering_stiffness_front",
-    "cornering_stiffness_rear",
-)
 
 
 def _unpack(params):

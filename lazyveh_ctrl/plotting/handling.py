@@ -8,7 +8,8 @@ import control as ct
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..plant import OUTPUTS, LateralPlantFamily, handling, steady_state_gains
+from ..core.conventions import OUTPUTS
+from ..plant import LateralPlantFamily, handling, steady_state_gains
 from ..vehicle import Vehicle
 
 __all__ = ["plot_bode_family", "plot_pole_locus", "plot_steady_state_responses"]

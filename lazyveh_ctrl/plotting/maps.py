@@ -13,8 +13,8 @@ from collections.abc import Iterable, Mapping, Sequence
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..core.conventions import OUTPUT_UNITS
 from ..maps import ICRMap, SteadyStateMap, tangent_point_curve
-from ..plant import OUTPUT_UNITS
 from ..vehicle import Vehicle
 
 __all__ = ["MapPlot", "plot_icr_map", "plot_surface_map", "plot_tangent_point"]

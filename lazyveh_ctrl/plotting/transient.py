@@ -7,9 +7,9 @@ import dataclasses
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..core.conventions import SIGNAL_UNITS
 from ..laziness import LazinessMap, QSSComparison
 from ..maneuvers import Maneuver
-from ..plant import SIGNAL_UNITS
 
 __all__ = ["plot_laziness_map", "plot_maneuver_inputs", "plot_qss_comparison"]
 

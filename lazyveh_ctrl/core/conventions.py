@@ -1,0 +1,90 @@
+"""Names, units and number conventions of the model: the one home of each.
+
+Every layer imports these; nothing else defines them. Signals are addressed by
+these names outside the core (``'v_y'``, ``'r'``, ``'a_y'``), and every unit
+is SI.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = [
+    "COEFFICIENT_NAMES",
+    "OUTPUTS",
+    "OUTPUT_UNITS",
+    "PARAMETER_UNITS",
+    "PARAM_NAMES",
+    "PATH_OUTPUTS",
+    "PATH_STATES",
+    "SIGNAL_UNITS",
+    "STATES",
+    "STEADY_STATE_NAMES",
+    "STEADY_STATE_UNITS",
+    "finite_or_none",
+]
+
+#: Physical fields of a vehicle, in the order of the last axis of the core's
+#: ``params`` arrays, with their SI units.
+PARAMETER_UNITS = {
+    "mass": "kg",
+    "a1": "m",
+    "a2": "m",
+    "yaw_inertia": "kg m^2",
+    "cornering_stiffness_front": "N/rad",
+    "cornering_stiffness_rear": "N/rad",
+}
+#: Order of the vehicle parameters on the last axis of ``params``.
+PARAM_NAMES = tuple(PARAMETER_UNITS)
+
+#: States of the lateral plant, eq. (1.14).
+STATES = ("v_y", "r")
+#: Outputs of the lateral plant, in order (also the order of the S_* gains).
+OUTPUTS = ("v_y", "r", "beta", "a_y", "kappa")
+#: Units of the outputs.
+OUTPUT_UNITS = {"v_y": "m/s", "r": "rad/s", "beta": "rad", "a_y": "m/s^2", "kappa": "1/m"}
+#: Steady-state responses G(0) of :data:`OUTPUTS`, eqs. (1.21)-(1.24), (1.40).
+STEADY_STATE_NAMES = ("S_y", "S_r", "S_beta", "S_a", "S_kappa")
+#: Units of the steady-state responses (per rad of steer).
+STEADY_STATE_UNITS = {"S_y": "m/s/rad", "S_r": "1/s", "S_beta": "1", "S_a": "m/s^2/rad",
+                      "S_kappa": "1/(m rad)"}
+#: Force-system coefficients, eqs. (1.7)-(1.8).
+COEFFICIENT_NAMES = ("C_r", "C_beta", "C_delta", "D_r", "D_beta", "D_delta")
+
+#: States of the path model (1.55), in order.
+PATH_STATES = ("v_y", "r", "X", "Y", "psi")
+#: Outputs of the path model, in order.
+PATH_OUTPUTS = PATH_STATES + ("beta", "a_y", "kappa", "x_0", "y_0", "X_0", "Y_0")
+#: Units of every named signal of the path model and its inputs.
+SIGNAL_UNITS = dict(OUTPUT_UNITS, X="m", Y="m", psi="rad", x_0="m", y_0="m", X_0="m",
+                    Y_0="m", v_x="m/s", delta="rad")
+
+
+def finite_or_none(x):
+    """A number for JSON: a float, or None where it is missing or not finite.
+
+    Parameters
+    ----------
+    x : float, array_like or None
+        A scalar, or an array (converted element by element to nested lists).
+
+    Returns
+    -------
+    float, list or None
+        ``None`` for ``None``, inf and nan (JSON has no inf), else the value
+        as float (or a nested list of them for an array).
+
+    Examples
+    --------
+    >>> finite_or_none(2), finite_or_none(float("inf")), finite_or_none([1.0, float("nan")])
+    (2.0, None, [1.0, None])
+    """
+    if x is None:
+        return None
+    a = np.asarray(x, dtype=float)
+    if a.ndim:
+        return [finite_or_none(v) for v in a]
+    v = float(a)
+    return v if math.isfinite(v) else None
