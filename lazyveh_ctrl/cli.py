@@ -15,6 +15,7 @@ import warnings
 
 import numpy as np
 
+from .core.conventions import ENGINES, FEEDBACKS, LAWS
 from .errors import LazyVehError, LazyVehWarning
 
 __all__ = ["main"]
@@ -233,7 +234,8 @@ def _register_transient(sub):
     p = sub.add_parser("maneuver", help="simulate a chapter maneuver and compare with QSS")
     p.add_argument("--name", required=True, choices=presets())
     _add_vehicle_flags(p)
-    p.add_argument("--engine", choices=("fast", "control", "scipy"), default="fast")
+    p.add_argument("--engine", choices=ENGINES, default="fast",
+                   help="simulation engine (default: fast)")
     p.add_argument("--format", choices=("table", "json"), default="table")
     p.add_argument("--plot", metavar="FILE.png", help="write QSS vs transient of v_y, r, a_y")
     p.set_defaults(func=_cmd_maneuver)
@@ -336,8 +338,10 @@ def _register_roads(sub):
     p.add_argument("--road", required=True,
                    help="chapter-road-1, chapter-road-2, s-curve or a road TOML file")
     p.add_argument("--vx", type=float, required=True, help="constant speed [m/s]")
-    p.add_argument("--law", choices=("static", "preview", "inverse"), default="static")
-    p.add_argument("--feedback", choices=("none", "lqr"), default="none")
+    p.add_argument("--law", choices=LAWS, default="static",
+                   help="feed-forward steering law (default: static)")
+    p.add_argument("--feedback", choices=[f or "none" for f in FEEDBACKS], default="none",
+                   help="feedback on the path errors (default: none)")
     _add_vehicle_flags(p)
     p.add_argument("--plant-vehicle", metavar="FILE.toml",
                    help="simulate this car instead of the controller's model")

@@ -38,7 +38,7 @@ import numpy as np
 from . import steering
 from .core import geometry
 from .core.closedloop import simulate_closed_loop
-from .core.conventions import PATH_OUTPUTS, PATH_STATES
+from .core.conventions import ENGINES, FEEDBACKS, PATH_OUTPUTS, PATH_STATES
 from .core.model import LINEAR_TIRE_A_Y
 from .errors import InfeasibleRoadError
 from .feasibility import (
@@ -51,17 +51,15 @@ from .feasibility import (
 from .maneuvers import Maneuver
 from .plant import check_speed, path_outputs
 from .roads import Road
-from .simulation import ENGINES, simulate
+from .simulation import simulate
 from .vehicle import Vehicle
 
 __all__ = [
-    "FEEDBACKS",
     "FollowResult",
     "follow_road",
     "road_timepts",
 ]
 
-FEEDBACKS = (None, "lqr")
 _INITIAL_HEADINGS = ("course", "body")
 _S_SOURCES = ("time", "projection")
 

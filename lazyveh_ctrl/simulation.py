@@ -27,16 +27,15 @@ import control as ct
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .core.conventions import PATH_OUTPUTS, PATH_STATES
+from .core.conventions import ENGINES, PATH_OUTPUTS, PATH_STATES
 from .core.integrate import simulate_path
 from .core.model import state_matrices
 from .maneuvers import Maneuver, check_time_grid, time_grid
 from .plant import path_model, path_outputs, steady_state_gains_batch
 from .vehicle import Vehicle
 
-__all__ = ["ENGINES", "simulate"]
+__all__ = ["simulate"]
 
-ENGINES = ("fast", "control", "scipy")
 # DOP853 at rtol 1e-11 leaves ~3e-8 in v_y over a steer ramp; these settings
 # (with restarts at the input kinks) agree with the fast engine to ~1e-12.
 _TIGHT = {"rtol": 1e-12, "atol": 1e-13, "max_step": 0.05}

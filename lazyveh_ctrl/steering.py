@@ -38,6 +38,7 @@ import control as ct
 import numpy as np
 
 from .core.closedloop import ERROR_STATES, foh_response, path_errors
+from .core.conventions import LAWS
 from .core.model import lateral_acceleration
 from .errors import NonMinimumPhaseError
 from .plant import (
@@ -54,7 +55,6 @@ from .vehicle import Vehicle
 __all__ = [
     "ERROR_STATES",
     "LAGS",
-    "LAWS",
     "FeedForward",
     "LQRDesign",
     "closed_loop_system",
@@ -72,7 +72,6 @@ __all__ = [
     "state_feedback",
 ]
 
-LAWS = ("static", "preview", "inverse")
 #: Which lag the preview law uses: the path curvature a_y/v_x^2 or the yaw-rate curvature r/v_x.
 LAGS = ("path", "yaw")
 _LAG_OUTPUT = {"path": "a_y", "yaw": "kappa"}

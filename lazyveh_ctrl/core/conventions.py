@@ -13,6 +13,9 @@ import numpy as np
 
 __all__ = [
     "COEFFICIENT_NAMES",
+    "ENGINES",
+    "FEEDBACKS",
+    "LAWS",
     "OUTPUTS",
     "OUTPUT_UNITS",
     "PARAMETER_UNITS",
@@ -60,6 +63,14 @@ PATH_OUTPUTS = PATH_STATES + ("beta", "a_y", "kappa", "x_0", "y_0", "X_0", "Y_0"
 #: Units of every named signal of the path model and its inputs.
 SIGNAL_UNITS = dict(OUTPUT_UNITS, X="m", Y="m", psi="rad", x_0="m", y_0="m", X_0="m",
                     Y_0="m", v_x="m/s", delta="rad")
+
+
+#: Engines of :func:`lazyveh_ctrl.simulate` and :func:`lazyveh_ctrl.follow_road`.
+ENGINES = ("fast", "control", "scipy")
+#: Feed-forward steering laws of :mod:`lazyveh_ctrl.steering`.
+LAWS = ("static", "preview", "inverse")
+#: Feedback designs of :func:`lazyveh_ctrl.follow_road` (None: open loop).
+FEEDBACKS = (None, "lqr")
 
 
 def finite_or_none(x):
