@@ -18,9 +18,45 @@ import numpy as np
 from .core.conventions import PARAMETER_UNITS
 from .errors import VehicleParameterError
 
-__all__ = ["Vehicle"]
+__all__ = ["PARAMETER_RANGES", "Vehicle"]
 
 _OPTIONAL = ("name", "source")
+#: Plausible range of each physical field, closed, in SI units: from a 1:10
+#: model car to a heavy road train, wide enough for any road vehicle and
+#: narrow enough that the model's arithmetic stays far from overflow and
+#: underflow (every derived quantity is a product of a few of them).
+PARAMETER_RANGES = {
+    "mass": (1.0, 1e6),
+    "a1": (0.01, 50.0),
+    "a2": (0.01, 50.0),
+    "yaw_inertia": (0.01, 1e9),
+    "cornering_stiffness_front": (10.0, 1e8),
+    "cornering_stiffness_rear": (10.0, 1e8),
+}
+
+
+def _check_field(field: str, value) -> float:
+    """One physical field as a float, or :class:`VehicleParameterError`."""
+    unit = PARAMETER_UNITS[field]
+    low, high = PARAMETER_RANGES[field]
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating
+                                                 | np.integer):
+        raise VehicleParameterError(
+            f"{field} must be a number in {unit}, got {value!r} of type "
+            f"{type(value).__name__}")
+    try:
+        number = float(value)
+    except OverflowError:  # an int beyond the float range
+        raise VehicleParameterError(
+            f"{field} must be between {low:g} and {high:g} {unit}, got an integer of "
+            f"{len(str(abs(value)))} digits") from None
+    if not (math.isfinite(number) and number > 0):
+        raise VehicleParameterError(f"{field} must be finite and > 0 {unit}, got {value!r}")
+    if not (low <= number <= high):
+        raise VehicleParameterError(
+            f"{field} must be between {low:g} and {high:g} {unit} (the plausible range of "
+            f"a road vehicle), got {number:g} {unit}")
+    return number
 
 
 @dataclasses.dataclass(frozen=True)
@@ -47,7 +83,9 @@ class Vehicle:
     Raises
     ------
     VehicleParameterError
-        If a physical field is not a finite number > 0.
+        If a physical field is not a number (bools and strings are refused),
+        not finite and > 0, or outside its plausible range
+        :data:`PARAMETER_RANGES`, or ``name`` or ``source`` is not a string.
 
     Examples
     --------
@@ -68,17 +106,8 @@ class Vehicle:
     source: str = ""
 
     def __post_init__(self):
-        for field, unit in PARAMETER_UNITS.items():
-            value = getattr(self, field)
-            if isinstance(value, bool) or not isinstance(value, int | float | np.floating
-                                                         | np.integer):
-                raise VehicleParameterError(
-                    f"{field} must be a number in {unit}, got {value!r} "
-                    f"of type {type(value).__name__}")
-            if not (math.isfinite(value) and value > 0):
-                raise VehicleParameterError(
-                    f"{field} must be finite and > 0 {unit}, got {value!r}")
-            object.__setattr__(self, field, float(value))
+        for field in PARAMETER_UNITS:
+            object.__setattr__(self, field, _check_field(field, getattr(self, field)))
         for field in _OPTIONAL:
             if not isinstance(getattr(self, field), str):
                 raise VehicleParameterError(
@@ -163,19 +192,10 @@ class Vehicle:
         missing = [k for k in PARAMETER_UNITS if k not in table]
         if missing:
             raise VehicleParameterError(f"{where}: missing key(s) {missing} in [vehicle]")
-        for key, unit in PARAMETER_UNITS.items():
-            value = table[key]
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise VehicleParameterError(
-                    f"{where}: key {key!r} must be a number in {unit}, got {value!r}")
-            if not math.isfinite(value) or value <= 0:
-                raise VehicleParameterError(
-                    f"{where}: key {key!r} must be finite and > 0 {unit}, got {value!r}")
-        for key in _OPTIONAL:
-            if key in table and not isinstance(table[key], str):
-                raise VehicleParameterError(
-                    f"{where}: key {key!r} must be a string, got {table[key]!r}")
-        return cls(**table)
+        try:
+            return cls(**table)
+        except VehicleParameterError as exc:  # the same checks, with the file named
+            raise VehicleParameterError(f"{where}: [vehicle] {exc}") from None
 
     @staticmethod
     def presets() -> list[str]:

@@ -5,6 +5,7 @@ import pytest
 
 from lazyveh_ctrl import Vehicle
 from lazyveh_ctrl.errors import VehicleParameterError
+from lazyveh_ctrl.vehicle import PARAMETER_RANGES
 
 FIELDS = ["mass", "a1", "a2", "yaw_inertia", "cornering_stiffness_front",
           "cornering_stiffness_rear"]
@@ -31,7 +32,9 @@ def test_presets():
 def test_derived_and_replace():
     car = Vehicle(**GOOD)
     assert car.wheelbase == 2.5
-    assert car.stability_factor == pytest.approx(1000 / 6.25 * (1.5 / 6e4 - 1 / 6e4))
+    # The chapter prints S_kappa = 300/(v_x^2 + 750), eq. (1.66): 1/K = 750 m^2/s^2.
+    CHAPTER_ONE_OVER_K = 750.0
+    assert 1 / car.stability_factor == pytest.approx(CHAPTER_ONE_OVER_K, rel=1e-12)
     worse = car.replace(cornering_stiffness_rear=0.8 * 6e4)
     assert worse.cornering_stiffness_rear == 48000 and car.cornering_stiffness_rear == 6e4
     with pytest.raises(TypeError):
@@ -46,6 +49,19 @@ def test_validation_names_field(field, value):
     kw = dict(GOOD, **{field: value})
     with pytest.raises(VehicleParameterError, match=field):
         Vehicle(**kw)
+
+
+@pytest.mark.parametrize(("field", "value"), [
+    ("mass", 1e-300), ("mass", 1e308), ("mass", 10**400), ("a1", 5e-324), ("a2", 5e-324),
+    ("yaw_inertia", 1e300), ("cornering_stiffness_front", 1e300),
+    ("cornering_stiffness_rear", 1e-300), ("a1", 1e3)])
+def test_implausible_values_are_refused(field, value):
+    with pytest.raises(VehicleParameterError, match=f"{field} must be between") as info:
+        Vehicle(**dict(GOOD, **{field: value}))
+    low, high = PARAMETER_RANGES[field]
+    assert f"{low:g} and {high:g}" in str(info.value)
+    Vehicle(**dict(GOOD, **{field: low}))  # the bounds themselves are allowed
+    Vehicle(**dict(GOOD, **{field: high}))
 
 
 def test_toml_round_and_errors(tmp_path):
@@ -64,6 +80,8 @@ def test_toml_round_and_errors(tmp_path):
         "nan": (f"[vehicle]\n{lines.replace('a1 = 1.0', 'a1 = nan')}\n", "a1"),
         "inf": (f"[vehicle]\n{lines.replace('a2 = 1.5', 'a2 = inf')}\n", "a2"),
         "negative": (f"[vehicle]\n{lines.replace('a2 = 1.5', 'a2 = -1.5')}\n", "a2"),
+        "implausible": (f"[vehicle]\n{lines.replace('a2 = 1.5', 'a2 = 500.0')}\n",
+                        "a2 must be between"),
         "no table": (lines, "no \\[vehicle\\] table"),
         "bad toml": ("[vehicle\n", "not valid TOML"),
     }
