@@ -22,7 +22,7 @@ from .core import kinematics
 from .core.conventions import OUTPUTS
 from .core.model import LINEAR_TIRE_A_Y
 from .errors import InfeasibleICRError, OperatingPointError
-from .plant import check_speed, handling, steady_state_gains
+from .plant import CRITICAL_MARGIN, check_speed, critical_speeds, handling, steady_state_gains
 from .vehicle import Vehicle
 
 __all__ = [
@@ -395,11 +395,10 @@ def inverse_icr(vehicle: Vehicle, x_0, y_0, *, v_x_range: tuple[float, float] = 
     v = np.sqrt(v2)
     _fail((v < low) | (v > high), f"speed outside v_x_range = [{low:g}, {high:g}] m/s",
           x_0=x, y_0=y, v_x=v)
-    k = vehicle.stability_factor
-    if k < 0:
-        v_c = math.sqrt(-1 / k)
-        _fail(v >= v_c, f"speed at or above the critical speed {v_c:.6g} m/s",
-              x_0=x, y_0=y, v_x=v)
+    v_c = float(critical_speeds(vehicle.params))
+    if math.isfinite(v_c):
+        _fail(v >= (1 - CRITICAL_MARGIN) * v_c,
+              f"speed at or above the critical speed {v_c:.6g} m/s", x_0=x, y_0=y, v_x=v)
     a_y = v2 * kappa
     _fail(np.abs(a_y) > a_y_max, f"|a_y| above a_y_max = {a_y_max:g} m/s^2",
           x_0=x, y_0=y, v_x=v, a_y=a_y)

@@ -40,9 +40,12 @@ if TYPE_CHECKING:
     import control as ct
 
 __all__ = [
+    "CRITICAL_MARGIN",
     "Handling",
     "LateralPlantFamily",
+    "SPEED_RANGE",
     "check_speed",
+    "critical_speeds",
     "handling",
     "lag_times",
     "lateral_plant",
@@ -55,10 +58,18 @@ __all__ = [
 
 _NEUTRAL_RTOL = 1e-9
 _NEAR_CRITICAL = 0.02
+#: Relative margin below the critical speed v_c inside which no steady state is
+#: given. The steady-state gains scale as 1/(1 - v_x^2/v_c^2), so a relative
+#: rounding error eps in v_x or in the parameters becomes about
+#: eps v_c/(2 (v_c - v_x)) in the gains: with v_x <= (1 - 1e-8) v_c that is at
+#: most 5e7 eps, about 1e-8 relative, and never inf.
+CRITICAL_MARGIN = 1e-8
+#: Physical range of forward speeds [m/s], closed: 1 mm/s to 1 km/s.
+SPEED_RANGE = (1e-3, 1e3)
 
 
 def check_speed(v_x, name: str = "v_x", *, single: bool = False):
-    """Validate forward speeds: finite and > 0 [m/s].
+    """Validate forward speeds: finite and within :data:`SPEED_RANGE` [m/s].
 
     Parameters
     ----------
@@ -77,18 +88,21 @@ def check_speed(v_x, name: str = "v_x", *, single: bool = False):
     Raises
     ------
     OperatingPointError
-        If any value is not finite or not > 0, or if ``single`` and ``v_x``
-        is not a scalar.
+        If a value is not a number (strings and bools are refused), not
+        finite, or outside :data:`SPEED_RANGE` (1e-3 to 1e3 m/s), or if
+        ``single`` and ``v_x`` is not a scalar.
     """
-    try:
-        arr = np.asarray(v_x, dtype=float)
-    except (TypeError, ValueError):
+    kind = np.asarray(v_x).dtype.kind if not isinstance(v_x, str | bytes | bool) else "U"
+    if kind not in "iuf":
         raise OperatingPointError(
-            f"{name} must be a number or array of numbers in m/s, got {v_x!r}") from None
-    bad = ~np.isfinite(arr) | (arr <= 0)
+            f"{name} must be a number or array of numbers in m/s, got {v_x!r}")
+    arr = np.asarray(v_x, dtype=float)
+    low, high = SPEED_RANGE
+    bad = ~np.isfinite(arr) | (arr < low) | (arr > high)
     if np.any(bad):
         value = float(arr[bad].flat[0]) if arr.ndim else float(arr)
-        raise OperatingPointError(f"{name} must be finite and > 0 m/s, got {value!r}")
+        raise OperatingPointError(
+            f"{name} must be finite, between {low:g} and {high:g} m/s, got {value!r}")
     if single:
         if arr.ndim:
             raise OperatingPointError(
@@ -97,34 +111,76 @@ def check_speed(v_x, name: str = "v_x", *, single: bool = False):
     return arr
 
 
+def _stability(params) -> tuple[np.ndarray, np.ndarray]:
+    """K [s^2/m^2] of each vehicle and its behaviour: +1 understeer, 0 neutral, -1 oversteer.
+
+    K within a relative 1e-9 of the two terms whose difference it is (eq.
+    1.31) is neutral, so that float noise is not called oversteer.
+    """
+    p = np.asarray(params, dtype=float)
+    m, a1, a2, _, c1, c2 = np.moveaxis(p, -1, 0)
+    k = derived.stability_factor(*np.moveaxis(p, -1, 0))
+    scale = m / (a1 + a2) ** 2 * (a2 / c1 + a1 / c2)
+    return k, np.where(np.abs(k) <= _NEUTRAL_RTOL * scale, 0, np.sign(k)).astype(int)
+
+
+def critical_speeds(params) -> np.ndarray:
+    r"""Critical speed :math:`v_c = \sqrt{-1/K}` of each vehicle [m/s], eq. (1.30).
+
+    The one closed form of the package (the pole locus of :func:`handling`
+    checks it independently).
+
+    Parameters
+    ----------
+    params : array_like, shape (..., 6)
+        Vehicle parameters (:data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`),
+        e.g. ``car.params`` or ``np.array([c.params for c in cars])``.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        :math:`v_c` of each oversteer vehicle; ``inf`` for an understeer or
+        neutral one (no critical speed), however large :math:`v_c` is.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle
+    >>> float(critical_speeds(Vehicle.from_preset("oversteer-demo").params)).__round__(4)
+    27.3861
+    """
+    p = np.asarray(params, dtype=float)
+    _, code = _stability(p)
+    out = np.full(np.shape(code), np.inf)
+    over = code < 0
+    if np.any(over):
+        out[over] = derived.critical_speed(*np.moveaxis(p[over], -1, 0))
+    return out
+
+
 def _critical_speed_closed_form(vehicle: Vehicle) -> float | None:
-    k = _stability_factor(vehicle)
-    return math.sqrt(-1.0 / k) if _steer_behaviour(vehicle, k) == "oversteer" else None
+    v_c = float(critical_speeds(vehicle.params))
+    return v_c if math.isfinite(v_c) else None
 
 
-def _stability_factor(vehicle: Vehicle) -> float:
-    return float(derived.stability_factor(*vehicle.params))
-
-
-def _steer_behaviour(vehicle: Vehicle, k: float) -> str:
-    # Scale of K: the two terms whose difference it is (eq. 1.31).
-    scale = vehicle.mass / vehicle.wheelbase**2 * (
-        vehicle.a2 / vehicle.cornering_stiffness_front
-        + vehicle.a1 / vehicle.cornering_stiffness_rear)
-    if abs(k) <= _NEUTRAL_RTOL * scale:
-        return "neutral"
-    return "understeer" if k > 0 else "oversteer"
+def _refuse_at_critical(v_x, v_c, who) -> None:
+    """CriticalSpeedError where v_x is within :data:`CRITICAL_MARGIN` of v_c or above."""
+    shape = np.broadcast_shapes(np.shape(v_x), np.shape(v_c))
+    bad = np.broadcast_to(v_x >= (1 - CRITICAL_MARGIN) * v_c, shape)
+    if np.any(bad):
+        i = int(np.flatnonzero(bad)[0])
+        v_bad = float(np.broadcast_to(v_x, shape).flat[i])
+        v_crit = float(np.broadcast_to(v_c, shape).flat[i])
+        raise CriticalSpeedError(
+            f"v_x must be below the critical speed {v_crit:.6g} m/s of {who(i)} by a relative "
+            f"{CRITICAL_MARGIN:g} for a steady state to exist, got {v_bad!r} m/s")
 
 
 def _check_below_critical(vehicle: Vehicle, v_x: np.ndarray) -> None:
     v_c = _critical_speed_closed_form(vehicle)
     if v_c is None:
         return
-    if np.any(v_x >= v_c):
-        bad = float(v_x[v_x >= v_c].flat[0]) if v_x.ndim else float(v_x)
-        raise CriticalSpeedError(
-            f"v_x must be below the critical speed {v_c:.6g} m/s of vehicle "
-            f"{vehicle.name or '(unnamed)'} for a steady state to exist, got {bad!r} m/s")
+    _refuse_at_critical(v_x, np.float64(v_c),
+                        lambda i: f"vehicle {vehicle.name or '(unnamed)'}")
     if np.any(v_x > (1 - _NEAR_CRITICAL) * v_c):
         warnings.warn(
             f"v_x = {float(np.max(v_x)):.6g} m/s is within {100 * _NEAR_CRITICAL:.0f} % of "
@@ -157,7 +213,9 @@ def steady_state_gains(vehicle: Vehicle, v_x, output: str | None = None) -> np.n
     OperatingPointError
         If a speed is not finite and > 0.
     CriticalSpeedError
-        If a speed is at or above the critical speed (oversteer vehicle).
+        If a speed is at or above the critical speed of an oversteer
+        vehicle, or within a relative :data:`CRITICAL_MARGIN` (1e-8) below
+        it, where the gains lose their accuracy (never inf).
 
     Warns
     -----
@@ -260,16 +318,7 @@ def steady_state_gains_batch(params, v_x) -> np.ndarray:
     """
     p = np.asarray(params, dtype=float)
     v = np.broadcast_to(check_speed(v_x), p.shape[:1])
-    k = derived.stability_factor(*p.T)
-    scale = p[:, 0] / (p[:, 1] + p[:, 2]) ** 2 * (p[:, 2] / p[:, 4] + p[:, 1] / p[:, 5])
-    over = k < -_NEUTRAL_RTOL * scale
-    with np.errstate(divide="ignore", invalid="ignore"):
-        v_c = np.where(over, np.sqrt(-1.0 / k), np.inf)
-    if np.any(v >= v_c):
-        i = int(np.argmax(v >= v_c))
-        raise CriticalSpeedError(
-            f"v_x must be below the critical speed {v_c[i]:.6g} m/s of vehicle {i} for a "
-            f"steady state to exist, got {float(v[i])!r} m/s")
+    _refuse_at_critical(v, critical_speeds(p), lambda i: f"vehicle {i}")
     return derived.steady_state(*p.T, v)
 
 
@@ -426,12 +475,12 @@ class Handling:
         Eq. (1.78): :math:`x_0 = -\sin(\delta S_\beta)/(\delta S_\kappa)`,
         whose limit for small steer is :math:`-S_\beta/S_\kappa`.
         """
+        from .core.kinematics import steady_state_icr
+
         gains = steady_state_gains(self.vehicle, v_x)
-        s_beta, s_kappa = gains[..., 2], gains[..., 4]
-        if delta is None:
-            return -s_beta / s_kappa
-        delta = np.asarray(delta, dtype=float)
-        return -np.sinc(delta * s_beta / np.pi) * s_beta / s_kappa
+        x_0, _ = steady_state_icr(0.0 if delta is None else delta, gains[..., 2],
+                                  gains[..., 4])
+        return x_0
 
 
 def _critical_speed_on_locus(vehicle: Vehicle, v_max: float = 1e3) -> float | None:
@@ -475,10 +524,12 @@ def handling(vehicle: Vehicle) -> Handling:
     >>> h.steer_behaviour, round(h.critical_speed, 3)
     ('oversteer', 27.386)
     """
-    k = _stability_factor(vehicle)
-    behaviour = _steer_behaviour(vehicle, k)
-    v_c_closed = math.sqrt(-1 / k) if behaviour == "oversteer" else None
-    v_c = _critical_speed_on_locus(vehicle)
+    k, code = _stability(vehicle.params)
+    k = float(k)
+    behaviour = {1: "understeer", 0: "neutral", -1: "oversteer"}[int(code)]
+    v_c_closed = _critical_speed_closed_form(vehicle)
+    # The locus is searched up to 1 km/s, or 10 times the closed form if that is higher.
+    v_c = _critical_speed_on_locus(vehicle, max(1e3, 10 * (v_c_closed or 0.0)))
     v_t = float(derived.tangent_speed(*vehicle.params))
     if v_c_closed is not None and v_t >= v_c_closed:
         v_t = None

@@ -52,7 +52,7 @@ def test_steady_state_table_and_defaults(capsys):
 
 
 @pytest.mark.parametrize("argv, pattern", [
-    (["steady-state", "--vx", "0"], "--vx must be finite and > 0 m/s, got 0.0"),
+    (["steady-state", "--vx", "0"], "--vx must be finite, between 0.001 and 1000 m/s, got 0.0"),
     (["steady-state", "--vx", "nan"], "finite"),
     (["steady-state", "--preset", "nope"], "unknown vehicle preset"),
     (["steady-state", "--vehicle", "/nonexistent.toml"], "cannot be read"),

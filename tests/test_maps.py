@@ -103,7 +103,7 @@ def test_straight_driving_gives_zero_surfaces():
 
 
 @pytest.mark.parametrize(("v_x", "delta", "error", "match"), [
-    (0.0, 0.01, OperatingPointError, "v_x must be finite and > 0"),
+    (0.0, 0.01, OperatingPointError, "v_x must be finite, between 0.001 and 1000 m/s"),
     (10.0, np.nan, OperatingPointError, "delta must be finite"),
     (10.0, "left", OperatingPointError, "delta must be a number"),
     ([[10.0, 20.0]], [[0.01, 0.02, 0.03]], OperatingPointError, "broadcastable"),
@@ -204,7 +204,7 @@ def test_chapter_ratio_closed_form():
 @VEHICLES
 def test_tangent_point_rear_axle_to_cg(car):
     h = handling(car)
-    curve = maps.tangent_point_curve(car, [1e-4, h.tangent_speed])
+    curve = maps.tangent_point_curve(car, [1e-3, h.tangent_speed])  # the lowest speed
     assert curve.x_0[0] == pytest.approx(-car.a2, abs=1e-7)  # kinematic turning
     assert curve.x_0[1] == pytest.approx(0.0, abs=1e-12)
     assert curve.rear_axle == -car.a2 and curve.front_axle == car.a1

@@ -23,6 +23,12 @@ from lazyveh_ctrl.errors import (
     NearCriticalSpeedWarning,
     OperatingPointError,
 )
+from lazyveh_ctrl.plant import (
+    CRITICAL_MARGIN,
+    SPEED_RANGE,
+    critical_speeds,
+    steady_state_gains_batch,
+)
 
 # Chapter (1.71)-(1.74): printed to two decimals.
 CHAPTER_S_A_25 = 136.36
@@ -162,12 +168,54 @@ def test_float_noise_is_not_oversteer():
     assert handling(car).steer_behaviour == "neutral"
 
 
-@pytest.mark.parametrize("bad", [0.0, -1.0, np.nan, np.inf, [10.0, 0.0]])
+@pytest.mark.parametrize("bad", [0.0, -1.0, np.nan, np.inf, -np.inf, [10.0, 0.0], 1e-320,
+                                 1.3e154, 1e200, 9e-4, 1000.5])
 def test_bad_speed(chapter_car, bad):
-    with pytest.raises(OperatingPointError, match="v_x must be finite and > 0 m/s"):
+    pattern = r"v_x must be finite, between 0.001 and 1000 m/s, got"
+    with pytest.raises(OperatingPointError, match=pattern):
         steady_state_gains(chapter_car, bad)
-    with pytest.raises(ValueError):
+    with pytest.raises(OperatingPointError, match=pattern):
         lateral_plant(chapter_car, bad if np.ndim(bad) == 0 else 0.0)
+
+
+@pytest.mark.parametrize("bad", ["20", b"20", True, np.array([True]), None, [20.0, "x"]])
+def test_speed_must_be_a_number(chapter_car, bad):
+    with pytest.raises(OperatingPointError, match="v_x must be a number"):
+        steady_state_gains(chapter_car, bad)
+    with pytest.raises(OperatingPointError, match="v_x must be a number"):
+        lateral_plant(chapter_car, bad)
+
+
+def test_speed_range_bounds_are_allowed(chapter_car):
+    low, high = SPEED_RANGE
+    assert np.all(np.isfinite(steady_state_gains(chapter_car, [low, high])))
+
+
+def test_one_float_step_below_the_critical_speed_is_refused():
+    """Within CRITICAL_MARGIN of v_c the gains would blow up: refused, never inf."""
+    demo = Vehicle.from_preset("oversteer-demo")
+    v_c = float(critical_speeds(demo.params))
+    assert v_c == pytest.approx(np.sqrt(-1 / demo.stability_factor), rel=1e-15)
+    for v in (np.nextafter(v_c, 0.0), v_c * (1 - 0.5 * CRITICAL_MARGIN)):
+        with pytest.raises(CriticalSpeedError, match="by a relative 1e-08"):
+            steady_state_gains(demo, v)
+        with pytest.raises(CriticalSpeedError):
+            steady_state_gains_batch(demo.params[None], [v])
+    v = v_c * (1 - 2 * CRITICAL_MARGIN)
+    with pytest.warns(NearCriticalSpeedWarning):
+        gains = steady_state_gains(demo, v)
+    # Finite and as accurate as the margin promises (1e-8 relative): against -A^-1 B.
+    assert np.all(np.isfinite(gains))
+    np.testing.assert_allclose(gains, _minus_a_inv_b(demo, v), rtol=1e-6)
+
+
+def test_near_neutral_oversteer_critical_speed_beyond_1000_m_s():
+    # K < 0 but tiny: the closed form gives about 1.7 km/s; the locus must find it too.
+    car = Vehicle(1000.0, 1.25, 1.25, 1650.0, 60000.0, 60000.0 * (1 - 1.3e-4))
+    h = handling(car)
+    assert h.steer_behaviour == "oversteer"
+    assert h.critical_speed_closed_form > 1000.0
+    assert h.critical_speed == pytest.approx(h.critical_speed_closed_form, rel=1e-10)
 
 
 def test_critical_speed_errors():
