@@ -25,8 +25,8 @@ import numpy as np
 from scipy import optimize
 
 from .core import kinematics
-from .core.conventions import SIGNAL_UNITS
-from .core.model import state_matrices
+from .core.conventions import SIGNAL_UNITS, finite_or_none
+from .core.model import lateral_acceleration, state_matrices
 from .maneuvers import (
     A_X_MAX,
     CHAPTER_A_Y_MAX,
@@ -102,11 +102,8 @@ def _predicted_offsets(vehicle: Vehicle, t, v_x, delta) -> dict[str, np.ndarray]
     a, _ = state_matrices(vehicle.params, v_x)
     e = np.linalg.solve(a, xs_dot[..., None])[..., 0]                 # A^-1 dx_ss/dt
     x = xs + e
-    c1, c2 = vehicle.cornering_stiffness_front, vehicle.cornering_stiffness_rear
-    a1, a2, m = vehicle.a1, vehicle.a2, vehicle.mass
     pred = {"v_y": x[:, 0], "r": x[:, 1], "beta": x[:, 0] / v_x,
-            "a_y": (-(c1 + c2) * x[:, 0] / v_x + (-a1 * c1 + a2 * c2) * x[:, 1] / v_x
-                    + c1 * delta) / m,
+            "a_y": lateral_acceleration(vehicle.params, v_x, x[:, 0], x[:, 1], delta),
             "kappa": x[:, 1] / v_x}
     pred["x_0"], pred["y_0"] = kinematics.body_icr(pred["beta"], pred["kappa"])
     qss = _qss_signals(vehicle, v_x, delta)
@@ -156,9 +153,7 @@ class SignalComparison:
 
     def summary(self) -> dict:
         """The scalar fields, JSON-ready (nan becomes None)."""
-        def num(x):
-            return None if not math.isfinite(x) else float(x)
-
+        num = finite_or_none
         return {"max_abs_error": num(self.max_abs_error),
                 "max_rel_error": num(self.max_rel_error), "t_of_max": num(self.t_of_max),
                 "lag_ls": num(self.lag_ls), "lag_analytic": num(self.lag_analytic),

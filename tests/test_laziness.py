@@ -16,6 +16,7 @@ from lazyveh_ctrl import (
     qss_response,
     simulate,
     steady_state_derivative,
+    steady_state_gains,
 )
 from lazyveh_ctrl.laziness import laziness_map
 
@@ -55,8 +56,16 @@ def test_chapter_maneuvers_summary(chapter_car):
     cmp = compare_qss(chapter_car, maneuvers.chapter_speed_ramp(chapter_car))
     summary = cmp.summary()
     assert set(summary) == {"v_y", "r", "a_y", "beta", "kappa", "x_0", "y_0"}
-    for rec in summary.values():
-        assert rec["max_abs_error"] is not None and rec["max_abs_error"] >= 0
+    # Independent path: the scipy engine minus the closed-form QSS S_a(v_x(t)) delta.
+    man = maneuvers.chapter_speed_ramp(chapter_car)
+    ref = simulate(chapter_car, man, engine="scipy", timepts=cmp.transient.time)
+    v_x, delta = man.inputs(ref.time)
+    qss_a_y = steady_state_gains(chapter_car, v_x, output="a_y") * delta
+    err = ref.outputs["a_y"] - qss_a_y
+    assert summary["a_y"]["max_abs_error"] == pytest.approx(np.max(np.abs(err)), rel=1e-6)
+    assert summary["a_y"]["t_of_max"] == pytest.approx(ref.time[np.argmax(np.abs(err))],
+                                                       abs=0.011)
+    assert summary["a_y"]["unit"] == "m/s^2"
     # Transient and QSS coincide before the ramp starts (steady initial state).
     assert abs(cmp["a_y"].error[0]) < 1e-12
     cmp2 = compare_qss(chapter_car, maneuvers.chapter_steer_ramp(chapter_car))

@@ -96,12 +96,22 @@ def test_linear_tire_warning(chapter_car):
         maneuvers.chapter_steer_ramp(chapter_car)
 
 
-def test_presets_for_other_cars():
-    for name in Vehicle.presets():
-        car = Vehicle.from_preset(name)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            if name == "oversteer-demo":  # v_c = 27.4 m/s: 25 m/s is fine
-                pass
-            m = maneuvers.chapter_speed_ramp(car)
-        assert m.delta[0] * steady_state_gains(car, 25.0, output="a_y") == pytest.approx(4.91)
+@pytest.mark.parametrize("name", ["chapter", "cadillac-srx", "bmw-5-series", "oversteer-demo"])
+def test_presets_for_other_cars_reach_the_steady_state_a_y(name):
+    """Maneuver 1 for any car: after the 2 s hold at 25 m/s, a simulation (scipy)
+    reaches the a_y the recipe asks of the steady state, 4.91 m/s^2, unless the car
+    is near its critical speed and so is not lazy."""
+    from lazyveh_ctrl import handling, simulate
+
+    car = Vehicle.from_preset(name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LinearTireWarning)
+        m = maneuvers.chapter_speed_ramp(car)
+    end_of_hold = m.time[2]
+    resp = simulate(car, m, engine="scipy", timepts=m.timepts(0.01))
+    a_y = resp.outputs["a_y"][np.argmin(np.abs(resp.time - end_of_hold))]
+    v_c = handling(car).critical_speed
+    if v_c is None:
+        assert a_y == pytest.approx(maneuvers.CHAPTER_A_Y_MAX, rel=2e-5)
+    else:  # v_c = 27.4 m/s: at 25 m/s the slow pole has not settled in 2 s
+        assert v_c < 1.1 * 25.0 and a_y < 0.8 * maneuvers.CHAPTER_A_Y_MAX
