@@ -21,6 +21,7 @@ __all__ = [
     "NonMinimumPhaseError",
     "OperatingPointError",
     "OptionError",
+    "ResultSizeError",
     "RoadDefinitionError",
     "SweepDefinitionError",
     "VehicleParameterError",
@@ -98,6 +99,10 @@ class InfeasibleRoadError(LazyVehError):
 
 class NonMinimumPhaseError(LazyVehError):
     """A model inversion was asked for where the inverted system is unstable."""
+
+
+class ResultSizeError(LazyVehError):
+    """A result would be larger than the memory limit asked for (``max_bytes``)."""
 
 
 class SweepDefinitionError(LazyVehError):

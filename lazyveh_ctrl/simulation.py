@@ -17,6 +17,18 @@ All three see the same inputs: the maneuver sampled at ``timepts`` and linear
 between samples (python-control's convention). The default grid contains
 every breakpoint of the maneuver, so the inputs are then exactly the
 maneuver's.
+
+Large batches
+-------------
+A full result holds 19 arrays of shape (trace, time) (12 outputs, 5 states,
+2 inputs): 10,000 cars on a 35 s maneuver sampled at 0.01 s are 5.3 GB, and
+python-control copies them once more. Ask for the signals you need
+(``signals=["a_y"]``: a light result with those outputs only), and the fast
+engine runs the batch in chunks of :data:`CHUNK_TRACES` traces into that
+result, so memory is bounded by the result and one chunk. ``max_bytes``
+refuses a result larger than the limit before anything is allocated. For
+metrics of very many cars (no time series), use
+:func:`lazyveh_ctrl.sweep` with ``study="simulate"``.
 """
 
 from __future__ import annotations
@@ -30,11 +42,12 @@ from scipy.integrate import solve_ivp
 from .core.conventions import ENGINES, PATH_OUTPUTS, PATH_STATES
 from .core.integrate import simulate_path
 from .core.model import state_matrices
+from .errors import OptionError, ResultSizeError, check_option
 from .maneuvers import Maneuver, check_time_grid, time_grid
 from .plant import path_model, path_outputs, steady_state_gains_batch
 from .vehicle import Vehicle
 
-__all__ = ["simulate"]
+__all__ = ["CHUNK_TRACES", "MAX_BYTES", "simulate"]
 
 # DOP853 at rtol 1e-11 leaves ~3e-8 in v_y over a steer ramp; these settings
 # (with restarts at the input kinks) agree with the fast engine to ~1e-12.
@@ -51,8 +64,15 @@ def _as_list(obj, kind, name):
                     f"got {type(obj).__name__}")
 
 
+#: Traces per chunk of the fast engine in a large batch.
+CHUNK_TRACES = 1024
+#: Default limit of a result's size [bytes] (1 GiB).
+MAX_BYTES = 2**30
+
+
 def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
-             solve_ivp_kwargs: dict | None = None) -> ct.TimeResponseData:
+             solve_ivp_kwargs: dict | None = None, signals=None,
+             max_bytes: int | None = MAX_BYTES) -> ct.TimeResponseData:
     """Simulate the path model (1.55) through maneuvers.
 
     Parameters
@@ -69,22 +89,34 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
     solve_ivp_kwargs : dict, optional
         Options for the ``'control'`` and ``'scipy'`` engines (default
         DOP853 with ``rtol=1e-12, atol=1e-13, max_step=0.05``).
+    signals : sequence of str, optional
+        Outputs to keep (names of :data:`lazyveh_ctrl.core.conventions.PATH_OUTPUTS`).
+        Default: all outputs, the states and the inputs. With ``signals``
+        the result is light: those outputs only, no states and no inputs.
+        Use it for large batches (see the module docstring).
+    max_bytes : int or None
+        Refuse a result larger than this [bytes], before allocating it
+        (default :data:`MAX_BYTES`, 1 GiB); None for no limit.
 
     Returns
     -------
     control.TimeResponseData
         Inputs ``v_x, delta``; states ``v_y, r, X, Y, psi``; outputs the
         states and ``beta, a_y, kappa, x_0, y_0, X_0, Y_0`` (see
-        :func:`lazyveh_ctrl.path_model`). A batch gives multi-trace data with
-        arrays shaped (signal, trace, time); ``resp.outputs["a_y"]`` etc.
-        select by name.
+        :func:`lazyveh_ctrl.path_model`), or the ``signals`` asked for. A
+        batch gives multi-trace data with arrays shaped (signal, trace,
+        time); ``resp.outputs["a_y"]`` etc. select by name.
 
     Raises
     ------
     ManeuverError
         Bad ``timepts``.
+    OptionError
+        Unknown engine or signal name.
+    ResultSizeError
+        The result would exceed ``max_bytes``.
     ValueError
-        Unknown engine, or batch lengths that do not match.
+        Batch lengths that do not match.
 
     Examples
     --------
@@ -94,8 +126,8 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
     >>> resp.outputs["a_y"].shape == resp.time.shape
     True
     """
-    if engine not in ENGINES:
-        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    check_option("engine", engine, ENGINES)
+    keep = _signal_indices(signals)
     cars, car_batch = _as_list(vehicle, Vehicle, "vehicle")
     mans, man_batch = _as_list(maneuver, Maneuver, "maneuver")
     n = max(len(cars), len(mans))
@@ -105,33 +137,64 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
     cars = cars * (n // len(cars))
     mans = mans * (n // len(mans))
     t = time_grid(mans) if timepts is None else check_time_grid(timepts)
+    light = keep is not None
+    n_arrays = len(keep) if light else len(PATH_OUTPUTS) + len(PATH_STATES) + 2
+    size = 8 * n * t.size * n_arrays
+    if max_bytes is not None and size > max_bytes:
+        raise ResultSizeError(
+            f"the result would hold {size / 2**30:.3g} GiB ({n} traces x {t.size} samples x "
+            f"{n_arrays} signals), above max_bytes = {max_bytes / 2**30:.3g} GiB; keep fewer "
+            "signals (signals=['a_y']), raise max_bytes, or use sweep('simulate', ...) for "
+            "metrics without time series")
     params = np.array([c.params for c in cars])
     v_x, delta = _inputs(mans, t)
     x0 = _initial_states(cars, mans, params)
-
-    if engine == "fast":
-        states = simulate_path(params, t, v_x, delta, x0)
-    else:
-        kwargs = dict(_TIGHT) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
-        method = kwargs.pop("method", "DOP853")
-        runner = _run_control if engine == "control" else _run_scipy
-        states = np.array([runner(c, t, v_x[i], delta[i], x0[i], method, kwargs)
-                           for i, c in enumerate(cars)])
-
-    outputs = path_outputs(params[:, None, :], v_x, delta, np.moveaxis(states, 1, 0))
+    kept = keep if light else list(range(len(PATH_OUTPUTS)))
+    outputs = np.empty((len(kept), n, t.size))
+    states = None if light else np.empty((len(PATH_STATES), n, t.size))
+    step = CHUNK_TRACES if engine == "fast" else 1
+    for lo in range(0, n, step):
+        sl = slice(lo, min(lo + step, n))
+        if engine == "fast":
+            chunk = simulate_path(params[sl], t, v_x[sl], delta[sl], x0[sl])
+        else:
+            kwargs = dict(_TIGHT) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
+            method = kwargs.pop("method", "DOP853")
+            runner = _run_control if engine == "control" else _run_scipy
+            chunk = np.array([runner(cars[i], t, v_x[i], delta[i], x0[i], method, kwargs)
+                              for i in range(sl.start, sl.stop)])
+        chunk = np.moveaxis(chunk, 1, 0)                                  # (5, k, n_t)
+        outs = path_outputs(params[sl, None, :], v_x[sl], delta[sl], chunk)
+        outputs[:, sl] = outs[kept]
+        if states is not None:
+            states[:, sl] = chunk
     multi = car_batch or man_batch
     labels = [f"{c.name or 'vehicle'}: {m.name or 'maneuver'}" for c, m in
               zip(cars, mans, strict=True)]
-    inputs = np.stack([v_x, delta])
-    states_out = np.moveaxis(states, 1, 0)
+    inputs = None if light else np.stack([v_x, delta])
     if not multi:
-        outputs, states_out, inputs = outputs[:, 0], states_out[:, 0], inputs[:, 0]
+        outputs = outputs[:, 0]
+        states = None if states is None else states[:, 0]
+        inputs = None if inputs is None else inputs[:, 0]
     return ct.TimeResponseData(
-        t, outputs, states_out, inputs, issiso=False,
-        output_labels=list(PATH_OUTPUTS), state_labels=list(PATH_STATES),
-        input_labels=["v_x", "delta"], title=f"simulate ({engine})",
+        t, outputs, states, inputs, issiso=False,
+        output_labels=[PATH_OUTPUTS[i] for i in kept],
+        state_labels=None if light else list(PATH_STATES),
+        input_labels=None if light else ["v_x", "delta"], title=f"simulate ({engine})",
         sysname=labels[0] if not multi else "batch", multi_trace=multi,
-        trace_labels=labels if multi else None, plot_inputs=True)
+        trace_labels=labels if multi else None, plot_inputs=not light)
+
+
+def _signal_indices(signals) -> list[int] | None:
+    """Indices in :data:`PATH_OUTPUTS` of the signals asked for (None: all)."""
+    if signals is None:
+        return None
+    names = [signals] if isinstance(signals, str) else list(signals)
+    if not names:
+        raise OptionError(f"signals must name at least one of {', '.join(PATH_OUTPUTS)}")
+    for name in names:
+        check_option("signals", name, PATH_OUTPUTS)
+    return [PATH_OUTPUTS.index(name) for name in dict.fromkeys(names)]
 
 
 def _inputs(mans: list[Maneuver], t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from lazyveh_ctrl import Maneuver, Vehicle, maneuvers, path_model, simulate, steady_state_gains
-from lazyveh_ctrl.errors import ManeuverError
+from lazyveh_ctrl import simulation
+from lazyveh_ctrl.errors import ManeuverError, OptionError, ResultSizeError
 
 POS_TOL = 1e-6   # m (issue 3, part 3)
 VEL_TOL = 1e-8   # m/s and rad/s
@@ -116,8 +117,13 @@ def test_named_signals_and_control_reference(chapter_car):
 
 def test_bad_calls(chapter_car):
     m = maneuvers.chapter_steer_ramp(chapter_car)
-    with pytest.raises(ValueError, match="engine"):
+    with pytest.raises(OptionError, match="engine must be one of 'fast', 'control', 'scipy'; "
+                                          "got 'euler'"):
         simulate(chapter_car, m, engine="euler")
+    with pytest.raises(OptionError, match="signals must be one of"):
+        simulate(chapter_car, m, signals=["yaw"])
+    with pytest.raises(OptionError, match="at least one"):
+        simulate(chapter_car, m, signals=[])
     with pytest.raises(ValueError, match="equal length"):
         simulate([chapter_car] * 2, [m] * 3)
     with pytest.raises(TypeError):
@@ -126,3 +132,59 @@ def test_bad_calls(chapter_car):
         simulate(chapter_car, m, timepts=[0.0, 1.0, 1.0])
     with pytest.raises(ManeuverError, match="finite"):
         simulate(chapter_car, m, timepts=[0.0, np.nan])
+
+
+def _slalom_35s():
+    d = math.radians(2.0)
+    return Maneuver.from_breakpoints(
+        v_x=[(0.0, 20.0)], delta=[(0, 0), (2, d), (10, d), (14, -d), (22, -d), (24, 0), (35, 0)],
+        name="35 s slalom")
+
+
+def test_light_result_keeps_only_the_signals_asked(chapter_car, random_cars):
+    cars = random_cars(5)
+    m = maneuvers.chapter_steer_ramp(chapter_car)
+    full = simulate(cars, m)
+    light = simulate(cars, m, signals=["a_y", "psi"])
+    assert light.output_labels == ["a_y", "psi"]
+    # No state or input arrays at all (python-control's .states property needs them).
+    assert light.x is None and light.u is None
+    np.testing.assert_array_equal(light.outputs["a_y"], full.outputs["a_y"])
+    np.testing.assert_array_equal(light.outputs["psi"], full.states["psi"])
+
+
+def test_batch_runs_in_chunks_with_the_same_result(chapter_car, random_cars, monkeypatch):
+    cars = random_cars(7)
+    m = maneuvers.chapter_speed_ramp(chapter_car)
+    whole = simulate(cars, m)
+    monkeypatch.setattr(simulation, "CHUNK_TRACES", 3)
+    chunked = simulate(cars, m)
+    # A chunk may choose other internal steps (its stiffest car): equal to 1e-9.
+    np.testing.assert_allclose(chunked.states, whole.states, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(chunked.outputs, whole.outputs, rtol=1e-9, atol=1e-9)
+
+
+def test_too_large_a_result_is_refused_before_allocating(chapter_car):
+    m = _slalom_35s()
+    with pytest.raises(ResultSizeError, match=r"4.96 GiB \(10000 traces x 3501 samples x 19 "
+                                              r"signals\), above max_bytes = 1 GiB"):
+        simulate([chapter_car] * 10_000, m)
+    with pytest.raises(ResultSizeError, match="signals=\\['a_y'\\]"):
+        simulate([chapter_car] * 10_000, m, signals=["a_y"], max_bytes=10**8)
+
+
+def test_memory_is_bounded_by_the_result_and_one_chunk(chapter_car, monkeypatch):
+    """Peak memory beyond the light result itself does not grow with the batch."""
+    import tracemalloc
+
+    m = maneuvers.chapter_steer_ramp(chapter_car)
+    monkeypatch.setattr(simulation, "CHUNK_TRACES", 16)
+    overhead = []
+    for n in (32, 256):
+        tracemalloc.start()
+        resp = simulate([chapter_car] * n, m, signals=["a_y"])
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        # python-control holds one copy of the outputs and we hold one while it copies.
+        overhead.append(peak - 2 * resp.outputs.nbytes)
+    assert overhead[1] < 1.3 * overhead[0], overhead
