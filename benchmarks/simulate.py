@@ -8,10 +8,13 @@ constant speed and on the chapter's Maneuver 1. Errors are measured against
 a DOP853 reference (rtol 1e-13, atol 1e-14, max_step 0.05 s) that restarts at
 every input kink.
 It also times a batch of 10,000 vehicles with a seeded +-20 % parameter
-spread on the 35 s maneuver. The targets of issue 3 are goals, not tests.
+spread on the 35 s maneuver, at the kernel and through ``simulate(signals=["a_y"])``
+(the light result; the full result of 19 signals is refused by ``max_bytes``).
+The goals are goals, not tests.
 """
 
 import math
+import resource
 import time
 
 import control as ct
@@ -20,6 +23,7 @@ from scipy.integrate import solve_ivp
 
 from lazyveh_ctrl import Maneuver, Vehicle, maneuvers, path_model, simulate
 from lazyveh_ctrl.core.integrate import simulate_path
+from lazyveh_ctrl.errors import ResultSizeError
 from lazyveh_ctrl.simulation import _rhs_factory, _run_scipy
 
 
@@ -76,9 +80,15 @@ def batch(car, m, n=10_000):
     t_core, _ = best(lambda: simulate_path(params, t, v, d, x0), 3)
     print(f"\nbatch of {n:,} vehicles (+-20 % seeded spread), {m.name}, {t.size} samples:")
     print(f"  engine kernel core.integrate.simulate_path: {t_core:.2f} s (best of 3)")
-    t_batch, resp = best(lambda: simulate(cars, m), 1)
-    print(f"  simulate() -> TimeResponseData with 12 outputs: {t_batch:.2f} s "
-          f"({resp.outputs.nbytes / 1e9:.1f} GB of outputs; python-control copies them)")
+    try:
+        simulate(cars, m)
+    except ResultSizeError as exc:
+        print(f"  simulate() full result: refused by max_bytes ({exc})"[:160] + "...")
+    t_batch, resp = best(lambda: simulate(cars, m, signals=["a_y"]), 1)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
+    print(f"  simulate(signals=['a_y']) -> light TimeResponseData: {t_batch:.2f} s "
+          f"({resp.outputs.nbytes / 2**30:.2f} GiB of outputs; peak RSS of this process so "
+          f"far {peak:.2f} GiB)")
     return t_core
 
 

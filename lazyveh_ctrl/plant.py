@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .core import derived
+from .core import derived, kinematics
 from .core.conventions import (
     OUTPUT_UNITS,  # noqa: F401 (re-exported for the plots)
     OUTPUTS,
@@ -33,6 +33,7 @@ from .core.conventions import (
     SIGNAL_UNITS,  # noqa: F401 (re-exported for the studies)
     STATES,
 )
+from .core.model import lateral_acceleration
 from .errors import CriticalSpeedError, NearCriticalSpeedWarning, OperatingPointError
 from .vehicle import Vehicle
 
@@ -475,10 +476,8 @@ class Handling:
         Eq. (1.78): :math:`x_0 = -\sin(\delta S_\beta)/(\delta S_\kappa)`,
         whose limit for small steer is :math:`-S_\beta/S_\kappa`.
         """
-        from .core.kinematics import steady_state_icr
-
         gains = steady_state_gains(self.vehicle, v_x)
-        x_0, _ = steady_state_icr(0.0 if delta is None else delta, gains[..., 2],
+        x_0, _ = kinematics.steady_state_icr(0.0 if delta is None else delta, gains[..., 2],
                                   gains[..., 4])
         return x_0
 
@@ -546,7 +545,7 @@ def handling(vehicle: Vehicle) -> Handling:
 
 
 
-def path_outputs(params, v_x, delta, states) -> np.ndarray:
+def path_outputs(params, v_x, delta, states, signals=None) -> np.ndarray:
     """Outputs of the path model from states and inputs (numpy, vectorised).
 
     Parameters
@@ -559,33 +558,49 @@ def path_outputs(params, v_x, delta, states) -> np.ndarray:
         Inputs [m/s], [rad], broadcast against the state components.
     states : array_like, shape (5, ...)
         ``(v_y, r, X, Y, psi)``.
+    signals : sequence of str, optional
+        The outputs to compute, in this order (names of :data:`PATH_OUTPUTS`);
+        default all. Only what they need is computed.
 
     Returns
     -------
-    ndarray, shape (12, ...)
-        :data:`PATH_OUTPUTS`. Where the path curvature is exactly zero
-        (straight driving has no ICR) all four ICR outputs are ``+inf``.
+    ndarray, shape (len(signals), ...)
+        :data:`PATH_OUTPUTS` (or ``signals``). Where the path curvature is
+        exactly zero (straight driving has no ICR) all four ICR outputs are
+        ``+inf``.
     """
-    from .core import kinematics
-    from .core.model import lateral_acceleration
-
+    names = PATH_OUTPUTS if signals is None else tuple(signals)
+    rows = {name: i for i, name in enumerate(names)}
     v_y, r, x, y, psi = np.asarray(states, dtype=float)
     p = np.asarray(params, dtype=float)
     shape = np.broadcast_shapes(np.shape(v_y), np.shape(v_x), np.shape(delta),
                                 np.shape(p[..., 0]))
     # Filled row by row: no stacked temporaries (batches can be GBs).
-    out = np.empty((len(PATH_OUTPUTS),) + shape)
-    for i, state in enumerate((v_y, r, x, y, psi)):
-        out[i] = state
-    out[5] = v_y / v_x                                                  # beta (1.19)
-    out[6] = lateral_acceleration(p, v_x, v_y, r, delta)                # a_y (1.69)
-    out[7] = r / v_x                                                    # kappa (1.38)
-    turning = out[7] != 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        out[8], out[9] = kinematics.body_icr(out[5], out[7])           # (1.41)-(1.42)
-        out[10], out[11] = kinematics.global_icr(out[8], out[9], psi, x, y)  # (1.46)-(1.47)
-    # Straight driving has no ICR: all four coordinates are +inf there (never nan).
-    np.copyto(out[8:12], np.inf, where=~turning)
+    out = np.empty((len(names),) + shape)
+    for name, state in zip(PATH_STATES, (v_y, r, x, y, psi), strict=True):
+        if name in rows:
+            out[rows[name]] = state
+    icr = [n for n in ("x_0", "y_0", "X_0", "Y_0") if n in rows]
+    if "a_y" in rows:
+        out[rows["a_y"]] = lateral_acceleration(p, v_x, v_y, r, delta)     # (1.69)
+    if "beta" in rows or icr:
+        beta = v_y / v_x                                                    # (1.19)
+        if "beta" in rows:
+            out[rows["beta"]] = beta
+    if "kappa" in rows or icr:
+        kappa = r / v_x                                                     # (1.38)
+        if "kappa" in rows:
+            out[rows["kappa"]] = kappa
+    if icr:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x_0, y_0 = kinematics.body_icr(beta, kappa)                     # (1.41)-(1.42)
+            values = dict(zip(("x_0", "y_0"), (x_0, y_0), strict=True))
+            if "X_0" in rows or "Y_0" in rows:                              # (1.46)-(1.47)
+                values["X_0"], values["Y_0"] = kinematics.global_icr(x_0, y_0, psi, x, y)
+        straight = kappa == 0
+        for name in icr:
+            # Straight driving has no ICR: +inf there (never nan).
+            out[rows[name]] = np.where(straight, np.inf, values[name])
     return out
 
 

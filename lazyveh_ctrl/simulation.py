@@ -156,7 +156,10 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
     for lo in range(0, n, step):
         sl = slice(lo, min(lo + step, n))
         if engine == "fast":
-            chunk = simulate_path(params[sl], t, v_x[sl], delta[sl], x0[sl])
+            # One shared maneuver: 1-D inputs take the kernel's faster shared path.
+            shared = v_x.strides[0] == 0 and delta.strides[0] == 0
+            chunk = simulate_path(params[sl], t, v_x[0] if shared else v_x[sl],
+                                  delta[0] if shared else delta[sl], x0[sl])
         else:
             kwargs = dict(_TIGHT) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
             method = kwargs.pop("method", "DOP853")
@@ -164,8 +167,8 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
             chunk = np.array([runner(cars[i], t, v_x[i], delta[i], x0[i], method, kwargs)
                               for i in range(sl.start, sl.stop)])
         chunk = np.moveaxis(chunk, 1, 0)                                  # (5, k, n_t)
-        outs = path_outputs(params[sl, None, :], v_x[sl], delta[sl], chunk)
-        outputs[:, sl] = outs[kept]
+        outputs[:, sl] = path_outputs(params[sl, None, :], v_x[sl], delta[sl], chunk,
+                                      [PATH_OUTPUTS[i] for i in kept])
         if states is not None:
             states[:, sl] = chunk
     multi = car_batch or man_batch
