@@ -27,6 +27,7 @@ from scipy import optimize
 from .core import kinematics
 from .core.conventions import SIGNAL_UNITS, finite_or_none
 from .core.model import lateral_acceleration, state_matrices
+from .errors import check_option
 from .maneuvers import (
     A_X_MAX,
     CHAPTER_A_Y_MAX,
@@ -366,10 +367,8 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
         The maps and the threshold; :meth:`LazinessMap.claims` checks the
         chapter's claims.
     """
-    if kind not in ("steer", "speed"):
-        raise ValueError(f"kind must be 'steer' or 'speed', got {kind!r}")
-    if signal not in COMPARED_SIGNALS:
-        raise ValueError(f"signal must be one of {', '.join(COMPARED_SIGNALS)}, got {signal!r}")
+    check_option("kind", kind, ("steer", "speed"))
+    check_option("signal", signal, COMPARED_SIGNALS)
     if kind == "steer":
         mags = np.radians([0.25, 0.5, 0.75, 1.0]) if magnitudes is None else magnitudes
         rts = np.radians([0.5, 1.0, 2.0, 4.0]) if rates is None else rates

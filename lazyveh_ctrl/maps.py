@@ -21,7 +21,7 @@ import numpy as np
 from .core import kinematics
 from .core.conventions import OUTPUTS
 from .core.model import LINEAR_TIRE_A_Y
-from .errors import InfeasibleICRError, OperatingPointError
+from .errors import InfeasibleICRError, OperatingPointError, check_option
 from .plant import CRITICAL_MARGIN, check_speed, critical_speeds, handling, steady_state_gains
 from .vehicle import Vehicle
 
@@ -64,8 +64,7 @@ class SteadyStateMap:
 
     def surface(self, signal: str) -> np.ndarray:
         """Return the surface of one signal by name (``'v_y', 'r', 'beta', 'a_y', 'kappa'``)."""
-        if signal not in OUTPUTS:
-            raise ValueError(f"signal must be one of {', '.join(OUTPUTS)}, got {signal!r}")
+        check_option("signal", signal, OUTPUTS)
         return getattr(self, signal)
 
 

@@ -34,7 +34,12 @@ from .core.conventions import (
     STATES,
 )
 from .core.model import lateral_acceleration
-from .errors import CriticalSpeedError, NearCriticalSpeedWarning, OperatingPointError
+from .errors import (
+    CriticalSpeedError,
+    NearCriticalSpeedWarning,
+    OperatingPointError,
+    check_option,
+)
 from .vehicle import Vehicle
 
 if TYPE_CHECKING:
@@ -324,8 +329,7 @@ def steady_state_gains_batch(params, v_x) -> np.ndarray:
 
 
 def _output_index(output: str) -> int:
-    if output not in OUTPUTS:
-        raise ValueError(f"output must be one of {', '.join(OUTPUTS)}, got {output!r}")
+    check_option("output", output, OUTPUTS)
     return OUTPUTS.index(output)
 
 

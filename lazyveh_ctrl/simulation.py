@@ -132,8 +132,8 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
     mans, man_batch = _as_list(maneuver, Maneuver, "maneuver")
     n = max(len(cars), len(mans))
     if len(cars) not in (1, n) or len(mans) not in (1, n):
-        raise ValueError(f"vehicle and maneuver batches must have equal length or length 1, "
-                         f"got {len(cars)} and {len(mans)}")
+        raise OptionError(f"vehicle and maneuver batches must have equal length or length 1, "
+                          f"got {len(cars)} and {len(mans)}")
     cars = cars * (n // len(cars))
     mans = mans * (n // len(mans))
     t = time_grid(mans) if timepts is None else check_time_grid(timepts)

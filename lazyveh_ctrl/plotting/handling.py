@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import control as ct
 import matplotlib.pyplot as plt
 import numpy as np
 
 from ..core.conventions import OUTPUTS
-from ..plant import LateralPlantFamily, handling, steady_state_gains
+from ..plant import Handling, LateralPlantFamily, handling, steady_state_gains
 from ..vehicle import Vehicle
+from .base import PlotResult, new_axes
 
 __all__ = ["plot_bode_family", "plot_pole_locus", "plot_steady_state_responses"]
 
@@ -20,30 +19,17 @@ _S_LABELS = {
 }
 
 
-@dataclasses.dataclass
-class PlotResult:
-    """Figure and artists returned by the plot functions."""
-
-    figure: plt.Figure
-    axes: object
-    artists: dict
-
-
-def _axes(ax, **kw):
-    if ax is None:
-        fig, ax = plt.subplots(**kw)
-    return ax.figure, ax
-
-
-def plot_pole_locus(vehicle: Vehicle, v_x=None, ax=None) -> PlotResult:
+def plot_pole_locus(family: LateralPlantFamily | Vehicle, v_x=None, ax=None) -> PlotResult:
     """Pole locus of the lateral plant over speed, coloured by v_x.
 
     Parameters
     ----------
-    vehicle : Vehicle
-        The car.
+    family : LateralPlantFamily or Vehicle
+        The LPV family to draw (its speed grid); a Vehicle is drawn on
+        ``v_x``.
     v_x : array_like, optional
-        Speed grid [m/s]; default 1-60 m/s (1-1.5 v_c for oversteer cars).
+        Speed grid [m/s] for a Vehicle; default 1-60 m/s (1-1.5 v_c for
+        oversteer cars).
     ax : matplotlib.axes.Axes, optional
         Axes to draw in.
 
@@ -53,13 +39,18 @@ def plot_pole_locus(vehicle: Vehicle, v_x=None, ax=None) -> PlotResult:
         ``artists['locus']`` (scatter) and ``artists['critical']`` (the
         marker of the critical speed, if there is one).
     """
-    h = handling(vehicle)
-    if v_x is None:
-        top = 60.0 if h.critical_speed is None else max(60.0, 1.5 * h.critical_speed)
-        v_x = np.linspace(1.0, top, 300)
-    fam = LateralPlantFamily(vehicle, v_x)
+    if isinstance(family, LateralPlantFamily):
+        fam, vehicle = family, family.vehicle
+        h = handling(vehicle)
+    else:
+        vehicle = family
+        h = handling(vehicle)
+        if v_x is None:
+            top = 60.0 if h.critical_speed is None else max(60.0, 1.5 * h.critical_speed)
+            v_x = np.linspace(1.0, top, 300)
+        fam = LateralPlantFamily(vehicle, v_x)
     poles = fam.poles()
-    fig, ax = _axes(ax)
+    fig, ax = new_axes(ax)
     speeds = np.repeat(fam.speeds, poles.shape[1])
     sc = ax.scatter(poles.real.ravel(), poles.imag.ravel(), c=speeds, s=6, cmap="viridis")
     fig.colorbar(sc, ax=ax, label=r"$v_x$ [m/s]")
@@ -77,20 +68,22 @@ def plot_pole_locus(vehicle: Vehicle, v_x=None, ax=None) -> PlotResult:
     return PlotResult(fig, ax, artists)
 
 
-def plot_bode_family(vehicle: Vehicle, v_x=(10.0, 15.0, 20.0, 25.0, 30.0), output: str = "r",
-                     omega=None) -> PlotResult:
+def plot_bode_family(family: LateralPlantFamily | Vehicle, v_x=(10.0, 15.0, 20.0, 25.0, 30.0),
+                     output: str = "r", omega=None, ax=None) -> PlotResult:
     """Bode plots of delta -> ``output`` at several speeds (python-control).
 
     Parameters
     ----------
-    vehicle : Vehicle
-        The car.
+    family : LateralPlantFamily or Vehicle
+        The LPV family (its speeds); a Vehicle is drawn at ``v_x``.
     v_x : sequence of float
-        Speeds [m/s].
+        Speeds [m/s] for a Vehicle.
     output : str
         ``'r'`` or ``'a_y'`` (any plant output works).
     omega : array_like, optional
         Frequencies [rad/s]; default 0.1-100 rad/s.
+    ax : array of matplotlib.axes.Axes, shape (2, 1), optional
+        Magnitude and phase axes (python-control's ``ax`` of ``bode_plot``).
 
     Returns
     -------
@@ -98,16 +91,18 @@ def plot_bode_family(vehicle: Vehicle, v_x=(10.0, 15.0, 20.0, 25.0, 30.0), outpu
         ``artists['control']`` is python-control's ``ControlPlot``.
     """
     omega = np.geomspace(0.1, 100.0, 400) if omega is None else omega
-    fam = LateralPlantFamily(vehicle, v_x)
+    fam = family if isinstance(family, LateralPlantFamily) else LateralPlantFamily(family, v_x)
+    vehicle = fam.vehicle
     responses = fam.frequency_response(omega, output=output)
     for resp, v in zip(responses, fam.speeds, strict=True):
         resp.sysname = f"v_x = {v:g} m/s"
-    cplt = ct.bode_plot(responses, dB=False, deg=True, title=(
+    cplt = ct.bode_plot(responses, dB=False, deg=True, ax=ax, title=(
         f"Bode family delta -> {output}: {vehicle.name or 'vehicle'}"))
     return PlotResult(cplt.figure, cplt.axes, {"control": cplt})
 
 
-def plot_steady_state_responses(vehicle: Vehicle, v_x=None, outputs=OUTPUTS) -> PlotResult:
+def plot_steady_state_responses(vehicle: Handling | Vehicle, v_x=None, outputs=OUTPUTS,
+                                axes=None) -> PlotResult:
     """Steady-state responses S_* against speed (eqs. 1.62-1.66 for the chapter car).
 
     The characteristic speed (understeer) or critical speed (oversteer) and
@@ -115,26 +110,34 @@ def plot_steady_state_responses(vehicle: Vehicle, v_x=None, outputs=OUTPUTS) -> 
 
     Parameters
     ----------
-    vehicle : Vehicle
-        The car.
+    vehicle : Handling or Vehicle
+        The car's handling (:func:`lazyveh_ctrl.handling`, whose speeds are
+        marked), or the car.
     v_x : array_like, optional
         Speeds [m/s]; default 1-40 m/s, kept 3 % below a critical speed.
     outputs : sequence of str
         Which responses to draw.
+    axes : sequence of matplotlib.axes.Axes, optional
+        One axes per output; default a new figure with one row each.
 
     Returns
     -------
     PlotResult
         ``artists[name]`` is the line of each response.
     """
-    h = handling(vehicle)
+    h = vehicle if isinstance(vehicle, Handling) else handling(vehicle)
+    vehicle = h.vehicle
     if v_x is None:
         top = 40.0 if h.critical_speed is None else 0.97 * h.critical_speed
         v_x = np.linspace(1.0, top, 300)
     v_x = np.asarray(v_x, dtype=float)
     gains = steady_state_gains(vehicle, v_x)
-    fig, axes = plt.subplots(len(outputs), 1, sharex=True, figsize=(6, 1.8 * len(outputs)),
-                             squeeze=False)
+    if axes is None:
+        fig, axes = plt.subplots(len(outputs), 1, sharex=True,
+                                 figsize=(6, 1.8 * len(outputs)), squeeze=False)
+    else:
+        axes = np.asarray(axes, dtype=object).reshape(-1, 1)
+        fig = axes[0, 0].figure
     artists = {}
     for ax, name in zip(axes[:, 0], outputs, strict=True):
         (artists[name],) = ax.plot(v_x, gains[..., OUTPUTS.index(name)], "b-")

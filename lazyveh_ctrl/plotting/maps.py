@@ -1,13 +1,12 @@
 """Figures of the steady-state surface maps and the ICR map (Figs. 1.13-1.22).
 
 Steer angles are in radians in every argument and shown in degrees on the
-axes. Each function takes ``ax=None`` and returns a :class:`MapPlot`; none
-calls ``show()``.
+axes. Each function takes ``ax=None`` and returns a
+:class:`~lazyveh_ctrl.plotting.base.PlotResult`; none calls ``show()``.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Iterable, Mapping, Sequence
 
 import matplotlib.pyplot as plt
@@ -16,28 +15,11 @@ import numpy as np
 from ..core.conventions import OUTPUT_UNITS
 from ..maps import ICRMap, SteadyStateMap, tangent_point_curve
 from ..vehicle import Vehicle
+from .base import PlotResult
 
-__all__ = ["MapPlot", "plot_icr_map", "plot_surface_map", "plot_tangent_point"]
+__all__ = ["plot_icr_map", "plot_surface_map", "plot_tangent_point"]
 
 _LABELS = {"v_y": "v_y", "r": "r", "beta": r"\beta", "a_y": "a_y", "kappa": r"\kappa"}
-
-
-@dataclasses.dataclass
-class MapPlot:
-    """Figure, axes and artists of a map plot.
-
-    Attributes
-    ----------
-    figure : matplotlib.figure.Figure
-    ax : matplotlib.axes.Axes
-    artists : dict of str to list
-        Artists by role, e.g. ``'surface'``, ``'trajectories'``,
-        ``'constant_speed'``, ``'constant_steer'``, ``'paths'``.
-    """
-
-    figure: object
-    ax: object
-    artists: dict[str, list]
 
 
 def _unpack(item, names: Sequence[str]) -> tuple[list[np.ndarray], dict]:
@@ -53,7 +35,7 @@ def _unpack(item, names: Sequence[str]) -> tuple[list[np.ndarray], dict]:
 
 
 def plot_surface_map(result: SteadyStateMap, signal: str, ax=None,
-                     trajectories: Iterable | None = None) -> MapPlot:
+                     trajectories: Iterable | None = None) -> PlotResult:
     """3-D steady-state surface of one signal over (v_x, delta), Figs. 1.13-1.16.
 
     Parameters
@@ -72,7 +54,7 @@ def plot_surface_map(result: SteadyStateMap, signal: str, ax=None,
 
     Returns
     -------
-    MapPlot
+    PlotResult
         Artists ``'surface'`` and ``'trajectories'``.
     """
     z = result.surface(signal)
@@ -92,7 +74,8 @@ def plot_surface_map(result: SteadyStateMap, signal: str, ax=None,
     ax.set_zlabel(f"${_LABELS[signal]}$ [{OUTPUT_UNITS[signal]}]")
     if any(line.get_label() and not line.get_label().startswith("_") for line in lines):
         ax.legend()
-    return MapPlot(figure=ax.figure, ax=ax, artists={"surface": [surface], "trajectories": lines})
+    return PlotResult(figure=ax.figure, axes=ax,
+                      artists={"surface": [surface], "trajectories": lines})
 
 
 def _split_by_sign(values: np.ndarray) -> list[np.ndarray]:
@@ -100,7 +83,7 @@ def _split_by_sign(values: np.ndarray) -> list[np.ndarray]:
     return [mask for mask in (values > 0, values < 0) if np.count_nonzero(mask) > 0]
 
 
-def plot_icr_map(result: ICRMap, ax=None, paths: Iterable | None = None) -> MapPlot:
+def plot_icr_map(result: ICRMap, ax=None, paths: Iterable | None = None) -> PlotResult:
     """Plot the ICR map (Fig. 1.17) with optional transient ICR paths (Figs. 1.19-1.22).
 
     As in the chapter, ``y_0`` is on the horizontal axis and ``x_0`` on the
@@ -120,7 +103,7 @@ def plot_icr_map(result: ICRMap, ax=None, paths: Iterable | None = None) -> MapP
 
     Returns
     -------
-    MapPlot
+    PlotResult
         Artists ``'constant_speed'``, ``'constant_steer'`` and ``'paths'``.
     """
     if ax is None:
@@ -149,11 +132,11 @@ def plot_icr_map(result: ICRMap, ax=None, paths: Iterable | None = None) -> MapP
     ax.set_title(r"ICR map, $\delta$ = "
                  f"{np.degrees(DELTA.min()):.3g} to {np.degrees(DELTA.max()):.3g} deg")
     ax.legend(fontsize=8)
-    return MapPlot(figure=ax.figure, ax=ax, artists={
+    return PlotResult(figure=ax.figure, axes=ax, artists={
         "constant_speed": speed_lines, "constant_steer": steer_lines, "paths": path_lines})
 
 
-def plot_tangent_point(vehicle: Vehicle, v_x, ax=None) -> MapPlot:
+def plot_tangent_point(vehicle: Vehicle, v_x, ax=None) -> PlotResult:
     """Tangent point x_0 against speed (Fig. 1.18).
 
     Marks the rear axle ``-a2``, the mass centre (x = 0) and the tangent
@@ -170,7 +153,7 @@ def plot_tangent_point(vehicle: Vehicle, v_x, ax=None) -> MapPlot:
 
     Returns
     -------
-    MapPlot
+    PlotResult
         Artists ``'curve'``, ``'rear_axle'``, ``'cg'`` and ``'tangent_speed'``
         (empty if the vehicle has no tangent speed).
     """
@@ -189,5 +172,5 @@ def plot_tangent_point(vehicle: Vehicle, v_x, ax=None) -> MapPlot:
     ax.set_xlabel(r"$v_x$ [m/s]")
     ax.set_ylabel(r"tangent point $x_0$ [m]")
     ax.legend(fontsize=8)
-    return MapPlot(figure=ax.figure, ax=ax, artists={
+    return PlotResult(figure=ax.figure, axes=ax, artists={
         "curve": line, "rear_axle": rear, "cg": cg, "tangent_speed": marker})

@@ -1,13 +1,13 @@
 """Figures of roads and road following (Figs. 1.23-1.27).
 
 Each function takes ``ax=None`` (a new figure is made when it is None) and
-returns a :class:`RoadPlot`; none calls ``show()``. Angles are radians in the
-arguments and degrees on the axes.
+returns a :class:`~lazyveh_ctrl.plotting.base.PlotResult`; none calls
+``show()``. Angles are radians in the arguments and degrees on the axes. Every
+ICR is drawn where :func:`~lazyveh_ctrl.plotting.base.drawable_icr` says.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 
 import matplotlib.pyplot as plt
@@ -15,9 +15,9 @@ import numpy as np
 
 from ..core.geometry import fresnel_point
 from ..follow import FollowResult
+from .base import PlotResult, drawable_icr, new_axes
 
 __all__ = [
-    "RoadPlot",
     "plot_clothoid",
     "plot_cross_track_error",
     "plot_road_following",
@@ -26,33 +26,9 @@ __all__ = [
 ]
 
 
-@dataclasses.dataclass
-class RoadPlot:
-    """Figure, axes and artists of a road plot.
-
-    Attributes
-    ----------
-    figure : matplotlib.figure.Figure
-    ax : matplotlib.axes.Axes or ndarray of Axes
-    artists : dict of str to list
-        Artists by role (``'road'``, ``'path'``, ``'icr'``, ``'centers'``,
-        ``'errors'`` ...).
-    """
-
-    figure: object
-    ax: object
-    artists: dict[str, list]
-
-
-def _axes(ax):
-    if ax is None:
-        fig, ax = plt.subplots()
-        return fig, ax
-    return ax.figure, ax
-
 
 def plot_clothoid(a: float = 200.0, t_range: tuple[float, float] = (-5.0, 5.0), ax=None,
-                  n: int = 4001) -> RoadPlot:
+                  n: int = 4001) -> PlotResult:
     r"""The Euler spiral of eqs. (1.80)-(1.81), Fig. 1.23.
 
     Parameters
@@ -67,11 +43,11 @@ def plot_clothoid(a: float = 200.0, t_range: tuple[float, float] = (-5.0, 5.0), 
 
     Returns
     -------
-    RoadPlot
+    PlotResult
         Artists ``'clothoid'`` and ``'ends'`` (the asymptotic points
         :math:`\pm a/2 (1, 1)`).
     """
-    fig, ax = _axes(ax)
+    fig, ax = new_axes(ax)
     t = np.linspace(*t_range, n)
     x, y, _, _ = fresnel_point(a, t)
     line = ax.plot(x, y, lw=1.2, label=f"clothoid a = {a:g} m")
@@ -82,7 +58,13 @@ def plot_clothoid(a: float = 200.0, t_range: tuple[float, float] = (-5.0, 5.0), 
     ax.set_title("Euler spiral (Fig. 1.23)")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper left")
-    return RoadPlot(fig, ax, {"clothoid": line, "ends": ends})
+    return PlotResult(fig, ax, {"clothoid": line, "ends": ends})
+
+
+def _road_kappa_scale(road) -> float:
+    """The road's tightest curvature [1/m] (the scale of :func:`drawable_icr`)."""
+    kappa = road.sample(1.0).kappa
+    return float(np.max(np.abs(kappa))) if kappa.size else 0.0
 
 
 def _trace(a, i: int | None):
@@ -91,7 +73,7 @@ def _trace(a, i: int | None):
 
 
 def plot_road_following(result: FollowResult, ax=None, *, trace: int | None = None,
-                        icr: bool = True, centers: bool = True) -> RoadPlot:
+                        icr: bool = True, centers: bool = True) -> PlotResult:
     """The road, its centres of curvature, the vehicle path and the global ICR (Figs. 1.24-1.25).
 
     Parameters
@@ -107,10 +89,10 @@ def plot_road_following(result: FollowResult, ax=None, *, trace: int | None = No
 
     Returns
     -------
-    RoadPlot
+    PlotResult
         Artists ``'road'``, ``'path'``, ``'icr'``, ``'centers'``.
     """
-    fig, ax = _axes(ax)
+    fig, ax = new_axes(ax)
     i = 0 if trace is None and np.ndim(result.cross_track_error) == 2 else trace
     smp = result.road.sample(1.0)
     art = {"road": ax.plot(smp.x, smp.y, "k-", lw=2.5, alpha=0.35, label="road")}
@@ -121,14 +103,8 @@ def plot_road_following(result: FollowResult, ax=None, *, trace: int | None = No
         xc, yc = result.road_centers
         art["centers"] = ax.plot(xc, yc, "C2--", lw=1.0, label="road centre of curvature")
     if icr:
-        xi, yi = _trace(result.icr_path[0], i), _trace(result.icr_path[1], i)
-        # The ICR runs off to infinity on straights: draw it where the car
-        # turns at least a tenth as tightly as the road's tightest curve.
-        k_car = np.abs(_trace(out["kappa"], i))
-        k_road = np.max(np.abs(smp.kappa)) if smp.kappa.size else 0.0
-        ok = np.isfinite(xi) & np.isfinite(yi) & (k_car >= 0.1 * k_road)
-        xi = np.where(ok, xi, np.nan)
-        yi = np.where(ok, yi, np.nan)
+        xi, yi = drawable_icr(_trace(result.icr_path[0], i), _trace(result.icr_path[1], i),
+                              _trace(out["kappa"], i), _road_kappa_scale(result.road))
         art["icr"] = ax.plot(xi, yi, "C3:", lw=1.2, label="global ICR")
     ax.set_aspect("equal")
     pad = 0.05 * max(np.ptp(smp.x), np.ptp(smp.y), 1.0)
@@ -139,12 +115,12 @@ def plot_road_following(result: FollowResult, ax=None, *, trace: int | None = No
     ax.set_title(f"{result.road.name or 'road'} at v_x = {result.v_x:g} m/s")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize="small")
-    return RoadPlot(fig, ax, art)
+    return PlotResult(fig, ax, art)
 
 
 def plot_sideslip_detail(result: FollowResult, s: float | None = None, ax=None, *,
                          exaggerate: float = 10.0, length: float = 15.0,
-                         trace: int | None = None) -> RoadPlot:
+                         trace: int | None = None) -> PlotResult:
     """Heading of the car against the road tangent at one point, exaggerated (Fig. 1.26).
 
     Parameters
@@ -163,11 +139,11 @@ def plot_sideslip_detail(result: FollowResult, s: float | None = None, ax=None, 
 
     Returns
     -------
-    RoadPlot
+    PlotResult
         Artists ``'road'``, ``'path'``, ``'tangent'``, ``'heading'``,
         ``'velocity'``, ``'radii'``.
     """
-    fig, ax = _axes(ax)
+    fig, ax = new_axes(ax)
     i = 0 if trace is None and np.ndim(result.cross_track_error) == 2 else trace
     t = result.time
     s_ref = result.v_x * t
@@ -201,7 +177,9 @@ def plot_sideslip_detail(result: FollowResult, s: float | None = None, ax=None, 
     art["heading"] = arrow(psi_d, "C1", f"body heading (x{exaggerate:g})")
     art["velocity"] = arrow(vel_d, "C0", f"velocity (x{exaggerate:g})")
     xo, yo = result.road_centers
-    xi, yi = _trace(result.icr_path[0], i), _trace(result.icr_path[1], i)
+    xi, yi = drawable_icr(_trace(result.icr_path[0], i), _trace(result.icr_path[1], i),
+                          _trace(result.response.outputs["kappa"], i),
+                          _road_kappa_scale(result.road))
     art["radii"] = []
     if np.isfinite(xo[j]):
         art["radii"] += ax.plot([xc, xo[j]], [yc, yo[j]], "C2--", lw=0.8,
@@ -215,10 +193,10 @@ def plot_sideslip_detail(result: FollowResult, s: float | None = None, ax=None, 
     ax.set_ylabel("Y [m]")
     ax.set_title(f"side slip {np.degrees(beta):.2f} deg at s = {s_ref[j]:.0f} m (Fig. 1.26)")
     ax.legend(loc="best", fontsize="small")
-    return RoadPlot(fig, ax, art)
+    return PlotResult(fig, ax, art)
 
 
-def plot_speed_effect(results: Sequence[FollowResult], axes=None) -> RoadPlot:
+def plot_speed_effect(results: Sequence[FollowResult], axes=None) -> PlotResult:
     """Side slip and ICR deviation from the road centre at several speeds (Fig. 1.27).
 
     Parameters
@@ -230,7 +208,7 @@ def plot_speed_effect(results: Sequence[FollowResult], axes=None) -> RoadPlot:
 
     Returns
     -------
-    RoadPlot
+    PlotResult
         Artists ``'beta'`` and ``'icr_deviation'`` (one line per run).
     """
     if axes is None:
@@ -243,8 +221,9 @@ def plot_speed_effect(results: Sequence[FollowResult], axes=None) -> RoadPlot:
         s = res.v_x * res.time
         beta = np.asarray(out["beta"])
         xo, yo = res.road_centers
-        dev = np.hypot(np.asarray(out["X_0"]) - xo, np.asarray(out["Y_0"]) - yo)
-        dev = np.where(np.isfinite(dev), dev, np.nan)
+        x_0, y_0 = drawable_icr(out["X_0"], out["Y_0"], out["kappa"],
+                                _road_kappa_scale(res.road))
+        dev = np.hypot(x_0 - xo, y_0 - yo)
         lbl = f"v_x = {res.v_x:g} m/s"
         art["beta"] += axes[0].plot(s, np.degrees(beta), label=lbl)
         art["icr_deviation"] += axes[1].plot(s, dev, label=lbl)
@@ -255,11 +234,11 @@ def plot_speed_effect(results: Sequence[FollowResult], axes=None) -> RoadPlot:
     for a in axes:
         a.grid(True, alpha=0.3)
         a.legend(fontsize="small")
-    return RoadPlot(fig, axes, art)
+    return PlotResult(fig, axes, art)
 
 
 def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
-                           labels: Sequence[str] | None = None) -> RoadPlot:
+                           labels: Sequence[str] | None = None) -> PlotResult:
     """Cross-track error over arc length for several runs (laws, plants).
 
     Parameters
@@ -271,10 +250,10 @@ def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
 
     Returns
     -------
-    RoadPlot
+    PlotResult
         Artists ``'errors'`` (one line per run, first trace of a batch).
     """
-    fig, ax = _axes(ax)
+    fig, ax = new_axes(ax)
     art = {"errors": []}
     for k, res in enumerate(results):
         e = np.asarray(res.cross_track_error)
@@ -289,4 +268,4 @@ def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
     ax.set_ylabel("cross-track error [m] (left +)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
-    return RoadPlot(fig, ax, art)
+    return PlotResult(fig, ax, art)

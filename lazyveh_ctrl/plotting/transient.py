@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import matplotlib.pyplot as plt
 import numpy as np
 
 from ..core.conventions import SIGNAL_UNITS
 from ..laziness import LazinessMap, QSSComparison
 from ..maneuvers import Maneuver
+from .base import PlotResult
 
 __all__ = ["plot_laziness_map", "plot_maneuver_inputs", "plot_qss_comparison"]
 
@@ -17,16 +16,7 @@ _LABELS = {"v_y": r"$v_y$", "r": r"$r$", "a_y": r"$a_y$", "beta": r"$\beta$",
            "kappa": r"$\kappa$", "x_0": r"$x_0$", "y_0": r"$y_0$"}
 
 
-@dataclasses.dataclass
-class TransientPlot:
-    """Figure, axes and artists of a transient plot."""
-
-    figure: plt.Figure
-    axes: object
-    artists: dict
-
-
-def plot_maneuver_inputs(maneuver: Maneuver, timepts=None, axes=None) -> TransientPlot:
+def plot_maneuver_inputs(maneuver: Maneuver, timepts=None, axes=None) -> PlotResult:
     """Steer and speed inputs of a maneuver against time (Figs. 1.5, 1.9).
 
     Parameters
@@ -40,7 +30,7 @@ def plot_maneuver_inputs(maneuver: Maneuver, timepts=None, axes=None) -> Transie
 
     Returns
     -------
-    TransientPlot
+    PlotResult
         ``artists['delta']``, ``artists['v_x']``.
     """
     t = maneuver.timepts() if timepts is None else np.asarray(timepts, dtype=float)
@@ -56,11 +46,11 @@ def plot_maneuver_inputs(maneuver: Maneuver, timepts=None, axes=None) -> Transie
     for ax in axes:
         ax.grid(True, alpha=0.3)
     axes[0].set_title(f"Inputs: {maneuver.description or maneuver.name}")
-    return TransientPlot(fig, axes, {"delta": ld, "v_x": lv})
+    return PlotResult(fig, axes, {"delta": ld, "v_x": lv})
 
 
 def plot_qss_comparison(comparison: QSSComparison, signal: str = "a_y",
-                        ax=None) -> TransientPlot:
+                        ax=None) -> PlotResult:
     """QSS against transient response of one signal, with the error.
 
     The layout of Figs. 1.6-1.8 and 1.10-1.12: QSS and transient on the
@@ -77,7 +67,7 @@ def plot_qss_comparison(comparison: QSSComparison, signal: str = "a_y",
 
     Returns
     -------
-    TransientPlot
+    PlotResult
         ``artists['qss']``, ``artists['transient']``, ``artists['error']``.
     """
     sc = comparison[signal]
@@ -98,10 +88,10 @@ def plot_qss_comparison(comparison: QSSComparison, signal: str = "a_y",
     ax.legend(loc="best", fontsize="small")
     ax.set_title(f"{_LABELS[signal]}: max |error| {sc.max_abs_error:.3g} {unit} at "
                  f"t = {sc.t_of_max:.2f} s")
-    return TransientPlot(fig, ax, {"qss": lq, "transient": lt, "error": le})
+    return PlotResult(fig, ax, {"qss": lq, "transient": lt, "error": le})
 
 
-def plot_laziness_map(lmap: LazinessMap, axes=None) -> TransientPlot:
+def plot_laziness_map(lmap: LazinessMap, axes=None) -> PlotResult:
     """The laziness map: max QSS deviation and deviation time over magnitude x rate.
 
     Parameters
@@ -113,7 +103,7 @@ def plot_laziness_map(lmap: LazinessMap, axes=None) -> TransientPlot:
 
     Returns
     -------
-    TransientPlot
+    PlotResult
         ``artists['max_error']`` and ``artists['deviation_time']`` (meshes).
     """
     if axes is None:
@@ -141,4 +131,4 @@ def plot_laziness_map(lmap: LazinessMap, axes=None) -> TransientPlot:
                  f"smaller rate lazier: {claims['smaller_rate_lazier']}; "
                  f"smaller magnitude shorter: {claims['smaller_magnitude_shorter']}",
                  fontsize="medium")
-    return TransientPlot(fig, axes, artists)
+    return PlotResult(fig, axes, artists)

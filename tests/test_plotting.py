@@ -1,0 +1,66 @@
+"""The plotting layer: one result type, ax= everywhere, plots of data objects."""
+
+import control as ct
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from lazyveh_ctrl import LateralPlantFamily, Vehicle, handling, steady_state_gains
+from lazyveh_ctrl.errors import OptionError
+from lazyveh_ctrl.plotting import (
+    plot_bode_family,
+    plot_pole_locus,
+    plot_steady_state_responses,
+)
+from lazyveh_ctrl.plotting.base import PlotResult, drawable_icr
+
+CAR = Vehicle.from_preset("chapter")
+
+
+def test_pole_locus_of_a_family_draws_its_poles():
+    fam = LateralPlantFamily(CAR, [5.0, 10.0, 20.0])
+    res = plot_pole_locus(fam)
+    assert isinstance(res, PlotResult) and res.ax is res.axes
+    drawn = res.artists["locus"].get_offsets()
+    poles = fam.poles().ravel()
+    np.testing.assert_allclose(drawn[:, 0], poles.real)
+    np.testing.assert_allclose(drawn[:, 1], poles.imag)
+    # ... and they are python-control's poles of each plant.
+    ref = np.concatenate([np.sort_complex(sys.poles()) for sys in fam])
+    np.testing.assert_allclose(np.sort_complex(poles), np.sort_complex(ref), rtol=1e-12)
+
+
+def test_steady_state_responses_into_given_axes():
+    fig, axes = plt.subplots(2, 1)
+    v = np.linspace(2.0, 30.0, 15)
+    res = plot_steady_state_responses(handling(CAR), v_x=v, outputs=("r", "kappa"), axes=axes)
+    assert res.figure is fig and res.axes[0, 0] is axes[0]
+    np.testing.assert_allclose(res.artists["kappa"].get_ydata(),
+                               steady_state_gains(CAR, v, output="kappa"))
+    # The tangent speed (15 m/s, S_beta = 0) is marked.
+    labels = [line.get_label() for line in axes[0].get_lines()]
+    assert "tangent 15.00 m/s" in labels
+
+
+def test_bode_family_into_given_axes_matches_evalfr():
+    fig, axes = plt.subplots(2, 1, squeeze=False)
+    fam = LateralPlantFamily(CAR, [10.0, 25.0])
+    omega = np.geomspace(0.5, 50.0, 40)
+    res = plot_bode_family(fam, output="a_y", omega=omega, ax=axes)
+    assert res.figure is fig
+    mag = axes[0, 0].get_lines()[1].get_ydata()  # the 25 m/s trace
+    ref = np.abs([ct.evalfr(fam[1]["a_y", "delta"], 1j * w) for w in omega])
+    np.testing.assert_allclose(mag, ref, rtol=1e-10)
+
+
+def test_drawable_icr_hides_straights_and_gentle_turns():
+    x, y = drawable_icr([1.0, np.inf, 3.0, 4.0], [1.0, 2.0, 3.0, 4.0],
+                        [0.01, 0.0, 0.0005, -0.002], 0.01)
+    np.testing.assert_array_equal(np.isnan(x), [False, True, True, False])
+    assert x[3] == 4.0 and np.isnan(y[1])
+
+
+@pytest.mark.parametrize("bad", ["a_yy", "delta"])
+def test_bode_family_names_a_plant_output(bad):
+    with pytest.raises(OptionError, match="output must be one of 'v_y', 'r', 'beta'"):
+        plot_bode_family(CAR, output=bad)
