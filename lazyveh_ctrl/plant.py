@@ -28,6 +28,7 @@ from .core import derived, kinematics
 from .core.conventions import (
     OUTPUT_UNITS,  # noqa: F401 (re-exported for the plots)
     OUTPUTS,
+    PARAM_NAMES,
     PATH_OUTPUTS,
     PATH_STATES,
     SIGNAL_UNITS,  # noqa: F401 (re-exported for the studies)
@@ -38,6 +39,7 @@ from .errors import (
     CriticalSpeedError,
     NearCriticalSpeedWarning,
     OperatingPointError,
+    VehicleParameterError,
     check_option,
 )
 from .vehicle import Vehicle
@@ -56,10 +58,12 @@ __all__ = [
     "lag_times",
     "lateral_plant",
     "path_model",
+    "params_array",
     "path_outputs",
     "steady_state_derivative",
     "steady_state_gains",
     "steady_state_gains_batch",
+    "vehicle_params",
 ]
 
 _NEUTRAL_RTOL = 1e-9
@@ -641,25 +645,73 @@ def path_model(vehicle: Vehicle, *, name: str | None = None) -> ct.NonlinearIOSy
 
     ``ct.input_output_response`` on this system is the reference engine of
     :func:`lazyveh_ctrl.simulate`.
+
+    The vehicle travels as python-control's ``params`` (the physical keys
+    of :meth:`Vehicle.to_dict`), as in python-control's
+    ``steering-gainsched.py``: ``ct.input_output_response(sys, T, U, X0,
+    params={"mass": 1200.0})`` simulates another car with the same system.
+    The update and output functions read every parameter from ``params``;
+    none has a default of its own.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> sys = path_model(Vehicle.from_preset("chapter"))
+    >>> sys.params["cornering_stiffness_rear"]
+    60000.0
     """
     import control as ct
 
     from .core.model import state_matrices
 
-    params = vehicle.params
-
-    def updfcn(t, x, u, _params):
+    def updfcn(t, x, u, params):
         v_x, delta = u
-        a, b = state_matrices(params, v_x)
+        a, b = state_matrices(params_array(params), v_x)
         v_y, r, _, _, psi = x
         c, s = math.cos(psi), math.sin(psi)
         return np.array([a[0, 0] * v_y + a[0, 1] * r + b[0] * delta,
                          a[1, 0] * v_y + a[1, 1] * r + b[1] * delta,
                          v_x * c - v_y * s, v_x * s + v_y * c, r])
 
-    def outfcn(t, x, u, _params):
-        return path_outputs(params, u[0], u[1], x)
+    def outfcn(t, x, u, params):
+        return path_outputs(params_array(params), u[0], u[1], x)
 
     return ct.nlsys(updfcn, outfcn, inputs=["v_x", "delta"], states=list(PATH_STATES),
-                    outputs=list(PATH_OUTPUTS),
+                    outputs=list(PATH_OUTPUTS), params=vehicle_params(vehicle),
                     name=name or f"{vehicle.name or 'vehicle'}_path".replace(".", "p"))
+
+
+def vehicle_params(vehicle: Vehicle) -> dict[str, float]:
+    """The physical parameters of a vehicle as python-control ``params`` [SI units].
+
+    The keys of :meth:`Vehicle.to_dict` that are physical
+    (:data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`).
+    """
+    return {k: float(getattr(vehicle, k)) for k in PARAM_NAMES}
+
+
+def params_array(params) -> np.ndarray:
+    """python-control ``params`` as the core's parameter array, every key required.
+
+    Parameters
+    ----------
+    params : mapping
+        Holds every key of :data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`
+        (other keys, e.g. ``name``, are ignored).
+
+    Returns
+    -------
+    ndarray, shape (6,)
+
+    Raises
+    ------
+    VehicleParameterError
+        If a key is missing (there are no defaults).
+    """
+    try:
+        return np.array([params[k] for k in PARAM_NAMES], dtype=float)
+    except KeyError as exc:
+        missing = [k for k in PARAM_NAMES if k not in params]
+        raise VehicleParameterError(
+            f"params must hold every vehicle parameter ({', '.join(PARAM_NAMES)}); "
+            f"missing {missing}") from exc

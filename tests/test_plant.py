@@ -22,12 +22,16 @@ from lazyveh_ctrl.errors import (
     CriticalSpeedError,
     NearCriticalSpeedWarning,
     OperatingPointError,
+    VehicleParameterError,
 )
 from lazyveh_ctrl.plant import (
     CRITICAL_MARGIN,
     SPEED_RANGE,
     critical_speeds,
+    params_array,
+    path_model,
     steady_state_gains_batch,
+    vehicle_params,
 )
 
 # Chapter (1.71)-(1.74): printed to two decimals.
@@ -245,3 +249,26 @@ def test_ramp_slope_and_lag(chapter_car):
     np.testing.assert_allclose(lag_times(chapter_car, v), -slope / g0, rtol=1e-7)
     tau15 = lag_times(chapter_car, 15.0)
     assert np.isnan(tau15[2]) and np.isfinite(tau15[1])
+
+
+def test_path_model_honours_params(chapter_car):
+    """python-control's params= swaps the car, as in steering-gainsched.py."""
+    worse = chapter_car.replace(cornering_stiffness_rear=48000.0, mass=1200.0)
+    t = np.linspace(0.0, 3.0, 61)
+    u = np.vstack([np.full(t.size, 20.0), np.radians(1.0) * np.minimum(t, 1.0)])
+    x0 = np.zeros(5)
+    kw = {"solve_ivp_method": "DOP853", "solve_ivp_kwargs": {"rtol": 1e-10, "atol": 1e-12}}
+    swapped = ct.input_output_response(path_model(chapter_car), t, u, x0,
+                                       params={"cornering_stiffness_rear": 48000.0,
+                                               "mass": 1200.0}, **kw)
+    ref = ct.input_output_response(path_model(worse), t, u, x0, **kw)
+    nominal = ct.input_output_response(path_model(chapter_car), t, u, x0, **kw)
+    np.testing.assert_allclose(swapped.outputs["a_y"], ref.outputs["a_y"], rtol=1e-12, atol=0)
+    assert np.max(np.abs(nominal.outputs["a_y"] - ref.outputs["a_y"])) > 1e-3
+    assert path_model(chapter_car).params == vehicle_params(chapter_car)
+
+
+def test_params_without_defaults():
+    with pytest.raises(VehicleParameterError, match=r"missing \['yaw_inertia'\]"):
+        params_array({"mass": 1.0, "a1": 1.0, "a2": 1.0, "cornering_stiffness_front": 1.0,
+                      "cornering_stiffness_rear": 1.0})
