@@ -19,7 +19,7 @@ plot_bode_family(car, v_x=(10, 15, 20, 25, 30), output="r")
 plot_bode_family(car, v_x=(10, 15, 20, 25, 30), output="a_y")
 
 fam = LateralPlantFamily(car, np.linspace(5, 40, 8))
-for v, sys in zip(fam.speeds, fam, strict=True):
+for v, sys in zip(fam.v_x, fam, strict=True):
     wn, zeta, _ = ct.damp(sys, doprint=False)
     print(f"v_x = {v:5.1f} m/s  wn = {wn[0]:6.3f} rad/s  zeta = {zeta[0]:.3f}")
 plt.show()

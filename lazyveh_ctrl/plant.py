@@ -385,7 +385,13 @@ class LateralPlantFamily(Sequence):
     vehicle : Vehicle
         The car.
     v_x : array_like
-        Speed grid [m/s], each finite and > 0.
+        Speed grid [m/s], each within :data:`SPEED_RANGE`.
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+    v_x : ndarray
+        The speed grid [m/s].
 
     Examples
     --------
@@ -396,15 +402,15 @@ class LateralPlantFamily(Sequence):
 
     def __init__(self, vehicle: Vehicle, v_x):
         self.vehicle = vehicle
-        self.speeds = np.atleast_1d(check_speed(v_x)).astype(float)
+        self.v_x = np.atleast_1d(check_speed(v_x)).astype(float)
 
     @functools.cached_property
     def systems(self) -> list[ct.StateSpace]:
         """The :func:`lateral_plant` at each speed (built on first use)."""
-        return [lateral_plant(self.vehicle, v) for v in self.speeds]
+        return [lateral_plant(self.vehicle, v) for v in self.v_x]
 
     def __len__(self) -> int:
-        return len(self.speeds)
+        return len(self.v_x)
 
     def __getitem__(self, index):
         return self.systems[index]
@@ -418,7 +424,7 @@ class LateralPlantFamily(Sequence):
         The eigenvalues of the state matrices, computed by numpy without
         building the python-control systems.
         """
-        a, _, _, _ = _state_space_arrays(self.vehicle, self.speeds)
+        a, _, _, _ = _state_space_arrays(self.vehicle, self.v_x)
         return np.sort_complex(np.linalg.eigvals(a).astype(complex))
 
     def dcgain(self) -> np.ndarray:

@@ -106,7 +106,7 @@ def test_vectorised_shape(chapter_car):
 def test_family(chapter_car):
     fam = LateralPlantFamily(chapter_car, [5.0, 10.0, 20.0])
     assert len(fam) == 3 and fam[1].nstates == 2
-    np.testing.assert_allclose(fam.dcgain(), steady_state_gains(chapter_car, fam.speeds),
+    np.testing.assert_allclose(fam.dcgain(), steady_state_gains(chapter_car, fam.v_x),
                                rtol=1e-12)
     for p, sys in zip(fam.poles(), fam, strict=True):
         np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(sys.A)), p, rtol=1e-12)

@@ -51,7 +51,7 @@ def plot_pole_locus(family: LateralPlantFamily | Vehicle, v_x=None, ax=None) -> 
         fam = LateralPlantFamily(vehicle, v_x)
     poles = fam.poles()
     fig, ax = new_axes(ax)
-    speeds = np.repeat(fam.speeds, poles.shape[1])
+    speeds = np.repeat(fam.v_x, poles.shape[1])
     sc = ax.scatter(poles.real.ravel(), poles.imag.ravel(), c=speeds, s=6, cmap="viridis")
     fig.colorbar(sc, ax=ax, label=r"$v_x$ [m/s]")
     artists = {"locus": sc}
@@ -94,7 +94,7 @@ def plot_bode_family(family: LateralPlantFamily | Vehicle, v_x=(10.0, 15.0, 20.0
     fam = family if isinstance(family, LateralPlantFamily) else LateralPlantFamily(family, v_x)
     vehicle = fam.vehicle
     responses = fam.frequency_response(omega, output=output)
-    for resp, v in zip(responses, fam.speeds, strict=True):
+    for resp, v in zip(responses, fam.v_x, strict=True):
         resp.sysname = f"v_x = {v:g} m/s"
     cplt = ct.bode_plot(responses, dB=False, deg=True, ax=ax, title=(
         f"Bode family delta -> {output}: {vehicle.name or 'vehicle'}"))
