@@ -11,6 +11,7 @@ __all__ = [
     "CriticalSpeedError",
     "check_option",
     "CurvatureDiscontinuityWarning",
+    "DivergenceError",
     "InfeasibleICRError",
     "InfeasibleRoadError",
     "LazyVehError",
@@ -99,6 +100,10 @@ class InfeasibleRoadError(LazyVehError):
 
 class NonMinimumPhaseError(LazyVehError):
     """A model inversion was asked for where the inverted system is unstable."""
+
+
+class DivergenceError(LazyVehError):
+    """A simulation diverged (the car is above its critical speed): its states passed a bound."""
 
 
 class ResultSizeError(LazyVehError):

@@ -42,12 +42,12 @@ from scipy.integrate import solve_ivp
 from .core.conventions import ENGINES, PATH_OUTPUTS, PATH_STATES
 from .core.integrate import simulate_path
 from .core.model import state_matrices
-from .errors import OptionError, ResultSizeError, check_option
+from .errors import DivergenceError, OptionError, ResultSizeError, check_option
 from .maneuvers import Maneuver, check_time_grid, time_grid
 from .plant import path_model, path_outputs, steady_state_gains_batch
 from .vehicle import Vehicle
 
-__all__ = ["CHUNK_TRACES", "MAX_BYTES", "simulate"]
+__all__ = ["CHUNK_TRACES", "DIVERGENCE_BOUND", "MAX_BYTES", "simulate"]
 
 # DOP853 at rtol 1e-11 leaves ~3e-8 in v_y over a steer ramp; these settings
 # (with restarts at the input kinks) agree with the fast engine to ~1e-12.
@@ -64,6 +64,10 @@ def _as_list(obj, kind, name):
                     f"got {type(obj).__name__}")
 
 
+#: Bound on |v_y| [m/s] and |r| [rad/s]: a run that passes it has diverged
+#: (above the critical speed the lateral plant is unstable) and raises
+#: DivergenceError; every engine stops there, so none runs on for minutes.
+DIVERGENCE_BOUND = 1e3
 #: Traces per chunk of the fast engine in a large batch.
 CHUNK_TRACES = 1024
 #: Default limit of a result's size [bytes] (1 GiB).
@@ -115,6 +119,10 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
         Unknown engine or signal name.
     ResultSizeError
         The result would exceed ``max_bytes``.
+    DivergenceError
+        ``|v_y|`` or ``|r|`` passed :data:`DIVERGENCE_BOUND` (1e3 m/s, rad/s):
+        the car is above its critical speed. The message names the signal,
+        the trace and the time.
     ValueError
         Batch lengths that do not match.
 
@@ -152,28 +160,29 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
     kept = keep if light else list(range(len(PATH_OUTPUTS)))
     outputs = np.empty((len(kept), n, t.size))
     states = None if light else np.empty((len(PATH_STATES), n, t.size))
+    labels = labels_of(cars, mans)
     step = CHUNK_TRACES if engine == "fast" else 1
     for lo in range(0, n, step):
         sl = slice(lo, min(lo + step, n))
         if engine == "fast":
             # One shared maneuver: 1-D inputs take the kernel's faster shared path.
             shared = v_x.strides[0] == 0 and delta.strides[0] == 0
-            chunk = simulate_path(params[sl], t, v_x[0] if shared else v_x[sl],
-                                  delta[0] if shared else delta[sl], x0[sl])
+            with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+                chunk = simulate_path(params[sl], t, v_x[0] if shared else v_x[sl],
+                                      delta[0] if shared else delta[sl], x0[sl])
+            _check_divergence(t, chunk, sl.start, labels)
         else:
             kwargs = dict(_TIGHT) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
             method = kwargs.pop("method", "DOP853")
             runner = _run_control if engine == "control" else _run_scipy
-            chunk = np.array([runner(cars[i], t, v_x[i], delta[i], x0[i], method, kwargs)
-                              for i in range(sl.start, sl.stop)])
+            chunk = np.array([runner(cars[i], t, v_x[i], delta[i], x0[i], method, kwargs,
+                                     labels[i]) for i in range(sl.start, sl.stop)])
         chunk = np.moveaxis(chunk, 1, 0)                                  # (5, k, n_t)
         outputs[:, sl] = path_outputs(params[sl, None, :], v_x[sl], delta[sl], chunk,
                                       [PATH_OUTPUTS[i] for i in kept])
         if states is not None:
             states[:, sl] = chunk
     multi = car_batch or man_batch
-    labels = [f"{c.name or 'vehicle'}: {m.name or 'maneuver'}" for c, m in
-              zip(cars, mans, strict=True)]
     inputs = None if light else np.stack([v_x, delta])
     if not multi:
         outputs = outputs[:, 0]
@@ -229,11 +238,50 @@ def _initial_states(cars, mans, params: np.ndarray) -> np.ndarray:
     return x0
 
 
-def _run_control(car, t, v_x, delta, x0, method, kwargs):
+def labels_of(cars, mans) -> list[str]:
+    """Trace labels ``"vehicle: maneuver"`` of a batch."""
+    return [f"{c.name or 'vehicle'}: {m.name or 'maneuver'}"
+            for c, m in zip(cars, mans, strict=True)]
+
+
+def _diverged(time, x, *args):
+    """Event of solve_ivp: crosses zero where |v_y| or |r| reaches the bound."""
+    return DIVERGENCE_BOUND - max(abs(x[0]), abs(x[1]))
+
+
+_diverged.terminal = True
+
+
+def _divergence_error(label: str, t: float, states) -> DivergenceError:
+    name = "v_y" if abs(states[0]) >= abs(states[1]) else "r"
+    unit = "m/s" if name == "v_y" else "rad/s"
+    return DivergenceError(
+        f"{label}: {name} passed {DIVERGENCE_BOUND:g} {unit} at t = {t:.6g} s; the motion "
+        "diverges (is v_x above the critical speed of the car?)")
+
+
+def _check_divergence(t, states, first: int, labels) -> None:
+    """DivergenceError at the first sample where a trace passes the bound."""
+    lateral = np.abs(states[:, :2, :])
+    bad = ~(lateral <= DIVERGENCE_BOUND)  # nan and inf too
+    if not bad.any():
+        return
+    hit = bad.any(axis=1)                                              # (k, n_t)
+    k_first = np.where(hit.any(axis=1), hit.argmax(axis=1), t.size)
+    i = int(np.argmin(k_first))
+    k = int(k_first[i])
+    raise _divergence_error(labels[first + i], float(t[k]), states[i, :2, k])
+
+
+def _run_control(car, t, v_x, delta, x0, method, kwargs, label="vehicle"):
     resp = ct.input_output_response(path_model(car), t, np.vstack([v_x, delta]), x0,
-                                    solve_ivp_method=method, solve_ivp_kwargs=kwargs)
+                                    solve_ivp_method=method,
+                                    solve_ivp_kwargs=dict(kwargs, events=_diverged))
     if not resp.success:
         raise RuntimeError(f"python-control integration failed: {resp.message}")
+    if resp.time.size < t.size:  # the divergence event ended the run
+        raise _divergence_error(label, float(resp.time[-1]),
+                                resp.states[:2, -1])
     return resp.states
 
 
@@ -262,7 +310,7 @@ def _kinks(t, *signals) -> np.ndarray:
     return np.array(sorted(idx))
 
 
-def _run_scipy(car, t, v_x, delta, x0, method, kwargs):
+def _run_scipy(car, t, v_x, delta, x0, method, kwargs, label="vehicle"):
     rhs = _rhs_factory(car)
     out = np.empty((5, t.size))
     out[:, 0] = x0
@@ -271,9 +319,12 @@ def _run_scipy(car, t, v_x, delta, x0, method, kwargs):
     for a, b in zip(cuts[:-1], cuts[1:], strict=True):
         sl = slice(a, b + 1)
         sol = solve_ivp(rhs, (t[a], t[b]), x, method=method, t_eval=t[sl],
-                        args=(t[sl], v_x[sl], delta[sl]), **kwargs)
+                        args=(t[sl], v_x[sl], delta[sl]), events=_diverged, **kwargs)
         if not sol.success:
             raise RuntimeError(f"solve_ivp failed: {sol.message}")
+        if sol.status == 1:  # the divergence event ended the run
+            raise _divergence_error(label, float(sol.t_events[0][0]),
+                                    sol.y_events[0][0])
         out[:, sl] = sol.y
         x = sol.y[:, -1]
     return out

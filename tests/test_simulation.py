@@ -9,7 +9,7 @@ import pytest
 
 from lazyveh_ctrl import Maneuver, Vehicle, maneuvers, path_model, simulate, steady_state_gains
 from lazyveh_ctrl import simulation
-from lazyveh_ctrl.errors import ManeuverError, OptionError, ResultSizeError
+from lazyveh_ctrl.errors import DivergenceError, ManeuverError, OptionError, ResultSizeError
 
 POS_TOL = 1e-6   # m (issue 3, part 3)
 VEL_TOL = 1e-8   # m/s and rad/s
@@ -188,3 +188,26 @@ def test_memory_is_bounded_by_the_result_and_one_chunk(chapter_car, monkeypatch)
         # python-control holds one copy of the outputs and we hold one while it copies.
         overhead.append(peak - 2 * resp.outputs.nbytes)
     assert overhead[1] < 1.3 * overhead[0], overhead
+
+
+@pytest.mark.parametrize("engine", ["fast", "control", "scipy"])
+def test_every_engine_stops_a_diverging_run(engine):
+    """Above the critical speed (27.4 m/s) every engine raises, naming signal and time."""
+    import time
+
+    car = Vehicle.from_preset("oversteer-demo")
+    m = Maneuver([0.0, 1.0, 200.0], [40.0] * 3, [0.0, 0.01, 0.01], x0=np.zeros(5),
+                 name="above v_c")
+    start = time.perf_counter()
+    with pytest.raises(DivergenceError, match=r"oversteer-demo: above v_c: v_y passed 1000 m/s "
+                                              r"at t = 5\.2\d* s"):
+        simulate(car, m, engine=engine)
+    assert time.perf_counter() - start < 30.0  # stops at the bound, not after 200 s
+
+
+def test_below_the_bound_a_fast_unstable_run_is_returned(chapter_car):
+    # Above v_c but short: the states stay below the bound, nothing is refused.
+    car = Vehicle.from_preset("oversteer-demo")
+    m = Maneuver([0.0, 1.0, 2.0], [40.0] * 3, [0.0, 0.01, 0.01], x0=np.zeros(5))
+    resp = simulate(car, m)
+    assert 0 < np.max(np.abs(resp.states["v_y"])) < simulation.DIVERGENCE_BOUND
