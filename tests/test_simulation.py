@@ -7,8 +7,15 @@ import control as ct
 import numpy as np
 import pytest
 
-from lazyveh_ctrl import Maneuver, Vehicle, maneuvers, path_model, simulate, steady_state_gains
-from lazyveh_ctrl import simulation
+from lazyveh_ctrl import (
+    Maneuver,
+    Vehicle,
+    maneuvers,
+    path_model,
+    simulate,
+    simulation,
+    steady_state_gains,
+)
 from lazyveh_ctrl.errors import DivergenceError, ManeuverError, OptionError, ResultSizeError
 
 POS_TOL = 1e-6   # m (issue 3, part 3)
