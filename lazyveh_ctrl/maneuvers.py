@@ -23,6 +23,7 @@ from .vehicle import Vehicle
 __all__ = [
     "A_X_MAX",
     "CHAPTER_A_Y_MAX",
+    "MAX_SAMPLES",
     "Maneuver",
     "chapter_merge",
     "check_time_grid",
@@ -41,6 +42,10 @@ __all__ = [
 CHAPTER_A_Y_MAX = 4.91
 #: The chapter's longitudinal-acceleration limit [m/s^2] (Sect. 1.3).
 A_X_MAX = 7.5
+
+
+#: Most samples of a time grid (80 MB per signal): a finer grid is refused.
+MAX_SAMPLES = 10**7
 
 
 def time_grid(maneuvers, dt: float = 0.01) -> np.ndarray:
@@ -64,7 +69,8 @@ def time_grid(maneuvers, dt: float = 0.01) -> np.ndarray:
     Raises
     ------
     ManeuverError
-        If ``dt`` is not finite and > 0.
+        If ``dt`` is not finite and > 0, or the grid would have more than
+        :data:`MAX_SAMPLES` samples (checked before anything is allocated).
     """
     try:
         step = float(dt)
@@ -74,7 +80,12 @@ def time_grid(maneuvers, dt: float = 0.01) -> np.ndarray:
         raise ManeuverError(f"dt must be finite and > 0 s, got {dt!r}")
     t0 = min(float(m.time[0]) for m in maneuvers)
     t1 = max(float(m.time[-1]) for m in maneuvers)
-    n = int(np.floor((t1 - t0) / step + 1e-9))
+    n_float = (t1 - t0) / step
+    if not n_float < MAX_SAMPLES:
+        raise ManeuverError(
+            f"a time grid of step dt = {step:g} s over {t1 - t0:g} s would have {n_float:.3g} "
+            f"samples, above the limit of {MAX_SAMPLES:g}; use a larger dt")
+    n = int(np.floor(n_float + 1e-9))
     breakpoints = np.concatenate([m.time for m in maneuvers])
     grid = np.union1d(t0 + step * np.arange(n + 1), breakpoints)
     grid = grid[(grid >= t0) & (grid <= t1)]

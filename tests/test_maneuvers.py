@@ -115,3 +115,11 @@ def test_presets_for_other_cars_reach_the_steady_state_a_y(name):
         assert a_y == pytest.approx(maneuvers.CHAPTER_A_Y_MAX, rel=2e-5)
     else:  # v_c = 27.4 m/s: at 25 m/s the slow pole has not settled in 2 s
         assert v_c < 1.1 * 25.0 and a_y < 0.8 * maneuvers.CHAPTER_A_Y_MAX
+
+
+def test_too_fine_a_time_grid_is_refused_before_allocating(chapter_car):
+    m = maneuvers.chapter_speed_ramp(chapter_car)
+    with pytest.raises(ManeuverError, match=r"dt = 1e-09 s over 8 s would have 8e\+09 samples, "
+                                            r"above the limit of 1e\+07; use a larger dt"):
+        m.timepts(1e-9)
+    assert m.timepts(1e-5).size > 8e5  # a fine grid below the limit is fine
