@@ -620,7 +620,7 @@ def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = 
         return np.append(x, lateral_acceleration(params, u[0], x[0], x[1], u[1]))
 
     car = ct.nlsys(full.updfcn, outfcn, inputs=["v_x", "delta"], states=list(full.state_labels),
-                   outputs=list(full.state_labels) + ["a_y"], name="plant")
+                   outputs=list(full.state_labels) + ["a_y"], params=full.params, name="plant")
     errs = road_error_system(road)
     refs = [f"{s}_ref" for s in ERROR_STATES]
     return ct.interconnect(
