@@ -29,6 +29,7 @@ from .core.conventions import (
     OUTPUT_UNITS,  # noqa: F401 (re-exported for the plots)
     OUTPUTS,
     PARAM_NAMES,
+    PARAMETER_UNITS,
     PATH_OUTPUTS,
     PATH_STATES,
     SIGNAL_UNITS,  # noqa: F401 (re-exported for the studies)
@@ -42,7 +43,7 @@ from .errors import (
     VehicleParameterError,
     check_option,
 )
-from .vehicle import Vehicle
+from .vehicle import PARAMETER_RANGES, Vehicle
 
 if TYPE_CHECKING:
     import control as ct
@@ -323,13 +324,39 @@ def steady_state_gains_batch(params, v_x) -> np.ndarray:
 
     Raises
     ------
+    VehicleParameterError
+        A row with a field outside its plausible range
+        (:data:`lazyveh_ctrl.vehicle.PARAMETER_RANGES`), naming row and field.
     OperatingPointError, CriticalSpeedError
         As :func:`steady_state_gains`, naming the first offending row.
     """
-    p = np.asarray(params, dtype=float)
+    p = _check_params_rows(params)
     v = np.broadcast_to(check_speed(v_x), p.shape[:1])
     _refuse_at_critical(v, critical_speeds(p), lambda i: f"vehicle {i}")
     return derived.steady_state(*p.T, v)
+
+
+def _check_params_rows(params) -> np.ndarray:
+    """Rows of vehicle parameters as floats, each field in PARAMETER_RANGES, or an error."""
+    try:
+        p = np.asarray(params, dtype=float)
+    except (TypeError, ValueError):
+        raise VehicleParameterError(
+            f"params must be an array of numbers, shape (n, 6), got {params!r}") from None
+    if p.ndim != 2 or p.shape[1] != len(PARAM_NAMES):
+        raise VehicleParameterError(
+            f"params must have shape (n, {len(PARAM_NAMES)}) in the order {PARAM_NAMES}, "
+            f"got shape {p.shape}")
+    low = np.array([PARAMETER_RANGES[k][0] for k in PARAM_NAMES])
+    high = np.array([PARAMETER_RANGES[k][1] for k in PARAM_NAMES])
+    bad = ~((p >= low) & (p <= high))  # nan too
+    if bad.any():
+        i, j = (int(k[0]) for k in np.nonzero(bad))
+        field = PARAM_NAMES[j]
+        raise VehicleParameterError(
+            f"params[{i}]: {field} must be between {low[j]:g} and {high[j]:g} "
+            f"{PARAMETER_UNITS[field]}, got {float(p[i, j])!r}")
+    return p
 
 
 def _output_index(output: str) -> int:

@@ -272,3 +272,15 @@ def test_params_without_defaults():
     with pytest.raises(VehicleParameterError, match=r"missing \['yaw_inertia'\]"):
         params_array({"mass": 1.0, "a1": 1.0, "a2": 1.0, "cornering_stiffness_front": 1.0,
                       "cornering_stiffness_rear": 1.0})
+
+
+@pytest.mark.parametrize(("row", "col", "value", "field"), [
+    (0, 0, -1000.0, "mass"), (2, 4, 0.0, "cornering_stiffness_front"),
+    (1, 3, np.nan, "yaw_inertia")])
+def test_batch_validates_its_rows(chapter_car, row, col, value, field):
+    p = np.array([chapter_car.params] * 3)
+    p[row, col] = value
+    with pytest.raises(VehicleParameterError, match=rf"params\[{row}\]: {field} must be between"):
+        steady_state_gains_batch(p, 20.0)
+    with pytest.raises(VehicleParameterError, match=r"shape \(n, 6\)"):
+        steady_state_gains_batch(chapter_car.params, 20.0)
