@@ -64,7 +64,7 @@ def _as_list(obj, kind, name):
                     f"got {type(obj).__name__}")
 
 
-#: Bound on |v_y| [m/s] and |r| [rad/s]: a run that passes it has diverged
+#: Bound on the magnitudes of v_y [m/s] and r [rad/s]: a run that passes it has diverged
 #: (above the critical speed the lateral plant is unstable) and raises
 #: DivergenceError; every engine stops there, so none runs on for minutes.
 DIVERGENCE_BOUND = 1e3
