@@ -24,6 +24,7 @@ from scipy.integrate import solve_ivp
 from lazyveh_ctrl import Maneuver, Vehicle, maneuvers, path_model, simulate
 from lazyveh_ctrl.core.integrate import simulate_path
 from lazyveh_ctrl.errors import ResultSizeError
+from lazyveh_ctrl.plant import path_outputs
 from lazyveh_ctrl.simulation import _rhs_factory, _run_scipy
 
 
@@ -67,6 +68,18 @@ def run_case(car, m):
         pos = np.max(np.hypot(states[2] - ref[2], states[3] - ref[3]))
         vel = np.max(np.abs(states[:2] - ref[:2]))
         print(f"{label:38s} {sec * 1e3:10.2f} {pos:12.2e} {vel:10.2e} {sec / t_fast:17.1f}")
+    # What bounds the ratio: simulate() = grid and inputs + kernel + outputs + the
+    # TimeResponseData python-control builds (best of 20 each, same process).
+    params = car.params[None]
+    t_grid, _ = best(lambda: (m.timepts(), m.inputs(t)), 20)
+    t_kernel, states = best(lambda: simulate_path(params, t, v, d, x0[None]), 20)
+    t_out, _ = best(lambda: path_outputs(params[:, None, :], v, d,
+                                         np.moveaxis(states, 1, 0)), 20)
+    rest = t_fast - t_grid - t_kernel - t_out
+    print(f"  simulate(engine='fast') {t_fast * 1e3:.2f} ms = grid and inputs "
+          f"{t_grid * 1e3:.2f} + kernel {t_kernel * 1e3:.2f} + 12 outputs {t_out * 1e3:.2f} + "
+          f"TimeResponseData and checks {rest * 1e3:.2f} ms; python-control is "
+          f"{t_ct / t_kernel:.0f}x the kernel alone")
 
 
 def batch(car, m, n=10_000):
