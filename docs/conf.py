@@ -286,9 +286,12 @@ def _write_api_index(docnames: list[str]) -> None:
 _write_api_index(_write_api_pages())
 
 # -- reproduction table ------------------------------------------------------------
-# docs/_generated/reproduction_table.rst is written from numbers.json by the
-# reproduce tooling. reproduction.rst includes it through this small file,
-# which says how to make the table while it does not exist yet.
+# docs/_generated/reproduction_table.rst (and docs/reproduction.md) are written
+# by ``lazyveh-ctrl reproduction-docs docs`` from the report's table of the
+# chapter's vehicle; the printed values come from
+# lazyveh_ctrl/presets/chapter_printed.toml. reproduction.rst includes the
+# table through this small file, which says how to make it while it does not
+# exist yet.
 
 REPRODUCTION_TABLE = HERE / "_generated" / "reproduction_table.rst"
 
@@ -299,12 +302,12 @@ def _write_reproduction_include() -> None:
     else:
         text = (
             ".. note::\n\n"
-            "   This build has no reproduction table: it is generated from a\n"
-            "   report's ``numbers.json`` into\n"
-            "   ``docs/_generated/reproduction_table.rst`` by the reproduce tooling,\n"
-            "   and included here when that file exists. Run ``lazyveh-ctrl\n"
-            "   reproduce``, then rebuild the docs; the same table is in\n"
-            "   ``lazyveh-report/report.md`` and ``lazyveh-report/index.html``.\n"
+            "   This build has no reproduction table: it is written into\n"
+            "   ``docs/_generated/reproduction_table.rst`` by ``lazyveh-ctrl\n"
+            "   reproduction-docs docs`` and included here when that file exists.\n"
+            "   Run it, then rebuild the docs; the same table is in\n"
+            "   ``lazyveh-report/report.md`` and ``lazyveh-report/index.html``\n"
+            "   written by ``lazyveh-ctrl reproduce``.\n"
         )
     (HERE / "reproduction_table.inc").write_text(text, encoding="utf-8")
 

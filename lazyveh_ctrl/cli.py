@@ -383,6 +383,17 @@ def _cmd_reproduce(args):
         print(f"{quantity[:58]:58s} {chapter:>16s} {computed:>20s} {rel:>10s}  {row.verdict}")
 
 
+def _cmd_reproduction_docs(args):
+    from pathlib import Path
+
+    from .report import reproduction_table, write_docs
+
+    if not Path(args.docs).is_dir():
+        raise LazyVehError(f"reproduction-docs: the docs folder {args.docs!r} does not exist")
+    for path in write_docs(reproduction_table(), args.docs):
+        print(path)
+
+
 def _register_report(sub):
     p = sub.add_parser("reproduce", help="run every study of the chapter and write a report "
                                          "(figures, numbers.json, report.md, index.html)")
@@ -393,6 +404,12 @@ def _register_report(sub):
                    help="coarse run: coarser grids, fewer Monte Carlo samples")
     p.add_argument("--format", choices=("table", "json"), default="table")
     p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("reproduction-docs",
+                       help="write the docs' reproduction notes for the chapter's vehicle: "
+                            "DOCS/reproduction.md and DOCS/_generated/reproduction_table.rst")
+    p.add_argument("docs", metavar="DOCS", help="the docs folder (docs/ of the repository)")
+    p.set_defaults(func=_cmd_reproduction_docs)
 
 
 _COMMANDS = {"transient": _register_transient, "roads": _register_roads,

@@ -41,7 +41,6 @@ from .core import geometry
 from .errors import CurvatureDiscontinuityWarning, RoadDefinitionError
 
 __all__ = [
-    "CHAPTER_PRINTED",
     "Arc",
     "Clothoid",
     "Continuity",
@@ -55,20 +54,6 @@ __all__ = [
     "chapter_road_2",
     "presets",
 ]
-
-#: Numbers printed in the chapter, eqs. (1.85)-(1.107), for comparison with
-#: :func:`chapter_construction` (see ERRATA: road 2's are partly misprinted).
-CHAPTER_PRINTED = {
-    1: {
-        "t1": 0.398, "t2": 0.796, "theta1": 0.249, "theta2": 0.995,
-        "X_O1": 39.71, "Y_O1": 161.65, "X_O2": 77.02, "Y_O2": 92.74,
-        "alpha0": -1.82, "beta0": -2.57, "t0": -1.0, "t3": 3.0,
-    },
-    2: {
-        "t_end": 0.64, "X_O": 63.13, "Y_O": 106.23, "phi_0": -0.93,
-        "t_circle_end": 3.14, "t_line": 3.78, "X_end": 126.25,
-    },
-}  # fmt: skip
 
 
 def _real(owner: str, field: str, value, unit: str, positive: bool = False) -> float:

@@ -1,23 +1,40 @@
 """Tests for ``lazyveh_ctrl.report`` and ``lazyveh-ctrl reproduce``.
 
-One quick reproduction runs per module (about 15 s); the CLI runs once more.
+One quick reproduction runs per module (about 5 s) and the table once more
+on its own; everything else runs on stubs.
+
+The printed values come from the report's data file
+(``lazyveh_ctrl/presets/chapter_printed.toml``); the computed values are
+checked against independent paths (``ct.dcgain`` of the plant, the built
+road's geometry, another simulation engine), never against a copy of the
+code that computes them.
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import json
 import math
 import re
 from pathlib import Path
 
+import control as ct
+import numpy as np
 import pytest
 
-from lazyveh_ctrl import Vehicle, report
+from lazyveh_ctrl import Vehicle, lateral_plant, report, roads, simulate
 from lazyveh_ctrl.cli import main
+from lazyveh_ctrl.errors import LazyVehError
+from lazyveh_ctrl.report import figures, numbers, studies, table
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
+PRINTED = report.chapter_printed()
+# ERRATA, "claims to check, not to match": the model does not give these.
+NOT_REPRODUCED = {"m1_ay_error_acceleration", "m1_ay_error_max", "m1_ay_error_relative",
+                  "m1_vy_shift", "road1_max_error", "road2_max_error",
+                  "road1_icr_deviation_least_at_15"}
 
 
 @pytest.fixture(scope="module")
@@ -40,11 +57,23 @@ def rows():
     return report.reproduction_table()
 
 
+@pytest.fixture(scope="module")
+def by_key(rows):
+    return {r.key: r for r in rows}
+
+
+def dcgain(car, v_x):
+    """Independent path: G(0) of the lateral plant, by output name."""
+    plant = lateral_plant(car, v_x)
+    return dict(zip(plant.output_labels, np.ravel(ct.dcgain(plant)), strict=True))
+
+
+# -- the run ---------------------------------------------------------------------------
 def test_every_chapter_figure_is_written(quick_run):
     files = {f.file for f in quick_run.figures}
     assert set(report.CHAPTER_FIGURES.values()) <= files
-    numbers = sorted(float(n.split(".")[1]) for n in report.CHAPTER_FIGURES)
-    assert numbers == list(range(5, 28))
+    numbers_ = sorted(float(n.split(".")[1]) for n in report.CHAPTER_FIGURES)
+    assert numbers_ == list(range(5, 28))
     for f in quick_run.figures:
         path = quick_run.out / f.file
         assert path.stat().st_size > 1000, f.file
@@ -56,20 +85,24 @@ def test_every_chapter_figure_is_written(quick_run):
         assert any(word in f.file for f in extras), word
 
 
-def test_numbers_json_holds_the_table(quick_run):
+def test_numbers_json_holds_the_table_and_every_study(quick_run, rows):
     data = json.loads((quick_run.out / "numbers.json").read_text())
+    assert data == quick_run.numbers
     assert data["quick"] is True
     assert data["vehicle"]["mass"] == 1000.0
-    keys = {r["key"] for r in data["table"]}
-    for key in ("S_a_25", "S_a_20", "S_y_10", "S_r_10", "C_r_times_vx", "m1_delta",
-                "m2_t_1", "road1_alpha0", "road2_X_O", "m1_ay_error_max", "m1_vy_shift",
-                "road1_max_error", "road2_max_error", "tangent_speed", "road2_a_c"):
-        assert key in keys, key
-    assert len(data["table"]) == len(quick_run.rows)
-    assert {f["file"] for f in data["figures"]} == {f.file for f in quick_run.figures}
+    assert "figures" not in data and "wall_time" not in data  # not numbers of the car
+    assert data["table"] == [r.to_dict() for r in rows]  # the table does not depend on quick
     mc = data["monte_carlo"]
     assert mc["n"] == 16 and len(mc["static"]["samples"]) == 16
+    assert mc["static + lqr"]["max"] < mc["static"]["max"]
     assert data["studies"]["handling"]["tangent_speed"] == pytest.approx(15.0)
+    for key in ("merge_qss", "scenario_pairs_qss", "laziness_maps", "feedforward_laws",
+                "feedback_mismatch"):
+        assert data[key], key
+    assert set(data["scenario_pairs_qss"]) == {"fig_1_19", "fig_1_20", "fig_1_21", "fig_1_22"}
+    # The shared road runs are one study: the Fig. 1.24 run is the 20 m/s speed-effect run.
+    assert data["studies"]["follow1"] == data["studies"]["speed_effect_road1"]["20"]
+    assert data["feedforward_laws"]["chapter-road-2"]["static"] == data["studies"]["follow2"]
 
 
 def test_report_pages_reference_every_figure(quick_run):
@@ -83,24 +116,103 @@ def test_report_pages_reference_every_figure(quick_run):
         assert header in md and header in page
 
 
-def test_table_values_come_from_the_library(rows):
-    by_key = {r.key: r for r in rows}
-    # printed to the digits of the chapter, eqs. (1.71)-(1.74)
-    assert by_key["S_a_25"].computed == pytest.approx(136.36, abs=0.005)
-    assert by_key["S_a_20"].computed == pytest.approx(104.35, abs=0.005)
-    assert by_key["m1_delta_deg"].computed == pytest.approx(2.06, abs=0.005)
-    # ERRATA: (1.56) sign; road 2 centre
-    assert by_key["C_r_times_vx"].computed == pytest.approx(30000.0)
-    assert by_key["C_r_times_vx"].verdict == "misprint"
-    assert by_key["road2_X_O"].verdict == "misprint"
-    assert by_key["road1_X_O1"].verdict == "reproduces"
+# -- the table against independent paths and the printed values ------------------------
+def test_table_rows_are_the_data_file_rows(rows):
+    assert [r.key for r in rows] == list(PRINTED)
     for r in rows:
-        if r.relative_difference is not None:
-            assert r.relative_difference == pytest.approx(
-                (r.computed - r.chapter_value) / abs(r.chapter_value))
-        assert r.verdict in ("reproduces", "does not reproduce", "misprint", "computed only")
+        p = PRINTED[r.key]
+        assert (r.quantity, r.chapter, r.unit, r.kind) == (p.quantity, p.printed, p.unit,
+                                                            p.kind)
+        assert p.reference and "{" not in r.note, r.key
+
+
+def test_printed_digits_agree_with_the_computed_values(rows):
+    """Each 'digits' row equals its printed value to half a unit of the last printed digit."""
+    for r in rows:
+        p = PRINTED[r.key]
+        if p.kind == "digits":
+            assert r.computed == pytest.approx(p.value, abs=p.half_unit * (1 + 1e-9)), r.key
+        elif p.kind == "misprint":  # the library keeps the computed value
+            assert abs(r.computed - p.value) > p.half_unit, r.key
+
+
+def test_verdicts_of_the_chapter_car(rows):
+    for r in rows:
+        expected = {"info": "computed only", "misprint": "misprint"}.get(
+            r.kind, "does not reproduce" if r.key in NOT_REPRODUCED else "reproduces")
+        assert r.verdict == expected, (r.key, r.computed, r.chapter)
         if r.verdict == "does not reproduce":
             assert r.note, r.key
+
+
+def test_steady_state_rows_match_the_dc_gain_of_the_plant(by_key, chapter_car):
+    for key, v, name in (("S_a_25", 25.0, "a_y"), ("S_a_20", 20.0, "a_y"),
+                         ("S_y_10", 10.0, "v_y"), ("S_r_10", 10.0, "r")):
+        assert by_key[key].computed == pytest.approx(dcgain(chapter_car, v)[name],
+                                                     rel=1e-12), key
+    # S_kappa = 1 / (l (1 + K v^2)), eq. (1.40): K from the plant at 20 m/s
+    g = dcgain(chapter_car, 20.0)
+    k = (1.0 / (chapter_car.wheelbase * g["kappa"]) - 1.0) / 20.0**2
+    assert by_key["stability_factor"].computed == pytest.approx(k, rel=1e-10)
+    assert by_key["inverse_K"].computed == pytest.approx(1.0 / k, rel=1e-10)
+    v_t = by_key["tangent_speed"].computed
+    assert dcgain(chapter_car, v_t)["beta"] == pytest.approx(0.0, abs=1e-12)
+    assert by_key["tangent_speed_squared"].computed == pytest.approx(v_t**2, rel=1e-12)
+
+
+def test_maneuver_rows_follow_the_recipe_through_the_plant(by_key, chapter_car):
+    a_y_max = PRINTED["a_y_max"].value  # the chapter's recipe value, eqs. (1.71), (1.74)
+    d1, d2 = by_key["m1_delta"].computed, by_key["m2_delta_1"].computed
+    assert d1 * dcgain(chapter_car, 25.0)["a_y"] == pytest.approx(a_y_max, rel=1e-12)
+    assert d2 * dcgain(chapter_car, 20.0)["a_y"] == pytest.approx(a_y_max, rel=1e-12)
+    g10 = dcgain(chapter_car, 10.0)
+    assert by_key["m1_v_y0"].computed == pytest.approx(g10["v_y"] * d1, rel=1e-12)
+    assert by_key["m1_r0"].computed == pytest.approx(g10["r"] * d1, rel=1e-12)
+    assert by_key["m1_delta_deg"].computed == pytest.approx(math.degrees(d1), rel=1e-14)
+    assert by_key["m2_t_1"].computed == pytest.approx(d2 / math.radians(1.0), rel=1e-12)
+
+
+def test_a_y_max_row_is_the_simulated_a_y_not_the_recipe_constant(by_key, chapter_car):
+    """The row is what the transient reaches (another engine agrees), compared with 4.91."""
+    from lazyveh_ctrl.maneuvers import chapter_speed_ramp
+
+    row = by_key["a_y_max"]
+    m = chapter_speed_ramp(chapter_car)
+    r = simulate(chapter_car, m, engine="scipy")
+    assert row.computed == pytest.approx(np.interp(m.time[2], r.time, r.outputs["a_y"]),
+                                         abs=1e-6)
+    assert row.computed != PRINTED["a_y_max"].value  # not the constant itself
+    assert row.computed == pytest.approx(0.5 * 9.81, abs=PRINTED["a_y_max"].half_unit * 2)
+    assert row.verdict == "reproduces"
+
+
+def test_road_rows_match_the_built_roads(by_key):
+    """The construction rows are where the shipped road files put the joins and centres."""
+    r1, r2 = roads.Road.from_preset("chapter-road-1"), roads.Road.from_preset("chapter-road-2")
+    a, t0 = 200.0, -1.0  # eqs. (1.85)-(1.87): s = a (t - t0)
+    assert r1.joins / a + t0 == pytest.approx(
+        [by_key["road1_t1"].computed, by_key["road1_t2"].computed], abs=1e-9)
+    assert r1.heading(r1.joins) == pytest.approx(
+        [by_key["road1_theta1"].computed, by_key["road1_theta2"].computed], abs=1e-9)
+    for i, s in enumerate((0.5 * r1.joins[0], r1.joins[1] + 1.0), start=1):
+        assert r1.center_of_curvature(s) == pytest.approx(
+            (by_key[f"road1_X_O{i}"].computed, by_key[f"road1_Y_O{i}"].computed), abs=1e-9)
+    s_arc = 0.5 * (r2.joins[0] + r2.joins[1])
+    assert r2.center_of_curvature(s_arc) == pytest.approx(
+        (by_key["road2_X_O"].computed, by_key["road2_Y_O"].computed), abs=1e-9)
+    assert r2.position(r2.joins[-1]) == pytest.approx((by_key["road2_X_end"].computed, 0.0),
+                                                       abs=1e-9)
+    assert by_key["road2_a_c"].computed == pytest.approx(22.0**2 * r2.curvature(s_arc))
+
+
+def test_side_slip_rows_are_the_steady_state_on_the_arc(by_key, chapter_car):
+    """At the end of road 1 (R2 = 80 m) the car is steady: beta = S_beta / S_kappa / R2."""
+    for v in (10, 15, 20):
+        g = dcgain(chapter_car, float(v))
+        assert by_key[f"road1_beta_end_{v}"].computed == pytest.approx(
+            g["beta"] / g["kappa"] / 80.0, rel=1e-6, abs=1e-12), v
+    assert by_key["road2_max_a_y"].computed == pytest.approx(
+        by_key["road2_a_c"].computed, rel=0.01)
 
 
 def test_row_verdicts_follow_the_printed_digits():
@@ -109,18 +221,44 @@ def test_row_verdicts_follow_the_printed_digits():
     assert not report.TableRow("x", "x", "0.036", 0.03651, "rad", "digits").reproduces
     assert report.TableRow("x", "x", "0.2", 0.19, "m", "bound").reproduces
     assert not report.TableRow("x", "x", "1", 1.3, "m", "about").reproduces
+    assert report.TableRow("x", "x", "1", 1.2, "m", "about").reproduces
     assert report.TableRow("x", "x", "< 0", -0.1, "rad", "sign").reproduces
     assert report.TableRow("x", "x", "0", 0.0, "m/s", "digits").relative_difference is None
+    skipped = report.TableRow("x", "x", "1", None, "m", "digits", "a note", "road 1: too fast")
+    assert skipped.verdict == "skipped"
+    assert skipped.cells()[4] == "skipped. road 1: too fast. a note"
 
 
+def test_rows_sections_and_figures_name_known_studies():
+    known = set(studies.STUDIES) | set(studies.BASE_INPUTS)
+    names = ([r.study for r in table.ROWS] + [i for s in numbers.SECTIONS for i in s.inputs]
+             + [n for f in figures.FIGURES for n in f.needs])
+    assert set(names) <= known
+    used = set(names) | {i for s in studies.STUDIES.values() for i in s.inputs}
+    assert set(studies.STUDIES) <= used  # no study runs for nothing
+    assert len({f.file for f in figures.FIGURES}) == len(figures.FIGURES)
+
+
+def test_the_table_does_not_depend_on_quick():
+    """No study a row reads takes ``quick``; the Monte Carlo does (the check can fail)."""
+    def takes_quick(name):
+        s = studies.STUDIES[name]
+        return "quick" in s.inputs or any(takes_quick(i) for i in s.inputs
+                                          if i in studies.STUDIES)
+
+    assert not [r.key for r in table.ROWS if takes_quick(r.study)]
+    assert takes_quick("monte_carlo") and takes_quick("laziness_map_steer")
+
+
+# -- docs ----------------------------------------------------------------------------------
 def test_doc_table_is_in_sync(rows):
     """docs/reproduction.md and the reST fragment are generated from the same rows.
 
-    Regenerate them with ``python -m lazyveh_ctrl.report --write-docs``.
+    Regenerate them with ``lazyveh-ctrl reproduction-docs docs``.
     """
     md = (DOCS / "reproduction.md").read_text(encoding="utf-8")
     assert md == report.render_markdown_page(rows), (
-        "docs/reproduction.md is stale: run `python -m lazyveh_ctrl.report --write-docs`")
+        "docs/reproduction.md is stale: run `lazyveh-ctrl reproduction-docs docs`")
     rst = DOCS / "_generated" / "reproduction_table.rst"
     assert rst.read_text(encoding="utf-8") == report.render_rst_table(rows)
     assert not rst.read_text().lstrip().startswith(("=", "-"))  # no section title
@@ -132,24 +270,144 @@ def test_write_docs(tmp_path, rows):
     assert rst.read_text().startswith(".. list-table::")
 
 
-def test_other_vehicle_table(tmp_path):
-    """An oversteer car: studies above its critical speed are not computable, not a crash."""
+def test_cli_reproduction_docs(tmp_path, capsys, monkeypatch, rows):
+    monkeypatch.setattr(report, "reproduction_table", lambda: rows)
+    assert main(["reproduction-docs", str(tmp_path)]) == 0
+    written = capsys.readouterr().out.split()
+    assert written == [str(tmp_path / "reproduction.md"),
+                       str(tmp_path / "_generated" / "reproduction_table.rst")]
+    assert (tmp_path / "reproduction.md").read_text() == report.render_markdown_page(rows)
+    assert main(["reproduction-docs", str(tmp_path / "nowhere")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "nowhere" in err
+    assert not (tmp_path / "nowhere").exists()
+
+
+# -- other vehicles and failing studies --------------------------------------------------
+def test_other_vehicle_table():
+    """An oversteer car: studies above its critical speed are skipped, not a crash."""
     car = Vehicle.from_preset("oversteer-demo")
-    rows = report.reproduction_table(car)
-    assert any(r.computed is None for r in rows)
-    assert all(math.isfinite(r.computed) for r in rows if r.computed is not None)
+    rows = {r.key: r for r in report.reproduction_table(car)}
+    pairs = rows["fig_1_19_ramp_time"]
+    assert pairs.verdict == "skipped" and pairs.computed is None
+    assert pairs.skipped.startswith("scenario pairs: ") and "critical speed" in pairs.skipped
+    assert rows["characteristic_speed"].verdict == "not computable"  # K < 0: none
+    assert all(math.isfinite(r.computed) for r in rows.values() if r.computed is not None)
+    assert all("for the chapter's vehicle" in r.note for r in rows.values())
 
 
-def test_cli_reproduce_json(tmp_path, capsys):
-    out = tmp_path / "cli"
-    assert main(["reproduce", "--quick", "--out", str(out), "--format", "json"]) == 0
+def test_a_failing_study_skips_the_rows_that_depend_on_it(monkeypatch, by_key):
+    def boom(vehicle):
+        raise LazyVehError("no maneuver 1 for this car")
+
+    monkeypatch.setitem(studies.STUDIES, "maneuver_1",
+                        dataclasses.replace(studies.STUDIES["maneuver_1"], func=boom))
+    rows = {r.key: r for r in report.reproduction_table()}
+    for key in ("m1_delta", "m1_v_y0", "a_y_max", "m1_ay_error_max", "m1_vy_shift"):
+        assert rows[key].verdict == "skipped", key
+        assert rows[key].skipped == "maneuver 1: no maneuver 1 for this car"
+        assert rows[key].computed is None and "{" not in rows[key].note
+    for key in ("m2_delta_1", "m2_vy_lag", "S_a_25", "road1_max_error"):
+        assert rows[key] == by_key[key], key
+
+
+def _stub_studies(fail=""):
+    """Two cheap studies, ``good`` and ``bad`` (``bad`` raises ``fail`` if given)."""
+    def good(vehicle):
+        return {"mass": vehicle.mass, "samples": [1.0, 2.0]}
+
+    def bad(vehicle, good):
+        if fail:
+            raise LazyVehError(fail)
+        return {"twice": 2 * good["mass"]}
+
+    return {"good": studies.Study("good", good, ("vehicle",), "the good study"),
+            "bad": studies.Study("bad", bad, ("vehicle", "good"), "the bad study")}
+
+
+def _stub_figure(file, needs, plot=None):
+    import matplotlib.pyplot as plt
+
+    def draw(*values):
+        fig, ax = plt.subplots(figsize=(1, 1))
+        ax.plot([0, 1])
+        return fig
+
+    return figures.Figure(file, f"stub {file}", None, needs, plot or draw)
+
+
+def _stub_reproduce(monkeypatch, n_figures=3, fail="", figure_list=None):
+    """``reproduce`` with two trivial studies and ``n_figures`` tiny figures (fast)."""
+    monkeypatch.setattr(studies, "STUDIES", _stub_studies(fail))
+    monkeypatch.setattr(table, "ROWS", ())
+    monkeypatch.setattr(numbers, "SECTIONS", (
+        numbers.Section(("good",), ("good",), lambda v: v),
+        numbers.Section(("bad",), ("bad",), lambda v: v)))
+    if figure_list is None:
+        figure_list = tuple(_stub_figure(f"stub_{i}.png", ("good",)) for i in range(n_figures))
+    monkeypatch.setattr(figures, "FIGURES", tuple(figure_list))
+    return 2 + len(figure_list) + 1
+
+
+def test_a_failing_study_skips_its_figures_with_the_reason(tmp_path, monkeypatch):
+    _stub_reproduce(monkeypatch, fail="no steady state at 99 m/s", figure_list=(
+        _stub_figure("needs_bad.png", ("bad",)), _stub_figure("needs_good.png", ("good",))))
+    result = report.reproduce(out=tmp_path, progress=False)
+    reason = "the bad study: no steady state at 99 m/s"
+    assert [(f.file, f.skipped) for f in result.figures] == [("needs_bad.png", reason),
+                                                             ("needs_good.png", "")]
+    assert (tmp_path / "needs_bad.png").read_bytes()[:4] == b"\x89PNG"  # a placeholder
+    data = json.loads((tmp_path / "numbers.json").read_text())
+    assert data["bad"] is None and data["good"]["mass"] == 1000.0
+    assert data["log"] == [reason]
+    md = (tmp_path / "report.md").read_text()
+    assert f"*Not available for this vehicle: {reason}*" in md
+    assert "Traceback" not in md
+
+
+def test_numbers_json_is_the_same_with_and_without_figures(tmp_path, monkeypatch):
+    """numbers.json is made from the studies before any figure draws, even one that mutates."""
+    def meddle(good):
+        good["samples"].append(99.0)
+        good["mass"] = -1.0
+        return _stub_figure("x", ()).plot()
+
+    _stub_reproduce(monkeypatch, figure_list=(_stub_figure("meddle.png", ("good",), meddle),
+                                              _stub_figure("plain.png", ("vehicle", "good"))))
+    report.reproduce(out=tmp_path / "with", progress=False)
+    _stub_reproduce(monkeypatch, figure_list=())
+    report.reproduce(out=tmp_path / "without", progress=False)
+    with_ = (tmp_path / "with" / "numbers.json").read_bytes()
+    assert with_ == (tmp_path / "without" / "numbers.json").read_bytes()
+    assert json.loads(with_)["good"] == {"mass": 1000.0, "samples": [1.0, 2.0]}
+
+
+# -- the CLI -----------------------------------------------------------------------------------
+def test_cli_reproduce(monkeypatch, capsys, quick_run):
+    """The CLI passes its flags to ``reproduce`` and prints its result (the module's run)."""
+    calls = []
+
+    def fake(car, out, quick):
+        calls.append((car, out, quick))
+        return quick_run
+
+    monkeypatch.setattr(report, "reproduce", fake)
+    assert main(["reproduce", "--quick", "--out", "somewhere", "--format", "json"]) == 0
+    assert calls == [(Vehicle.from_preset("chapter"), "somewhere", True)]
     summary = json.loads(capsys.readouterr().out)
-    assert summary["out"] == str(out)
+    assert summary == json.loads(json.dumps(quick_run.summary()))
     assert set(report.CHAPTER_FIGURES.values()) <= set(summary["figures"])
     assert summary["wall_time"] > 0
-    assert {"quantity", "chapter", "computed", "relative_difference", "note"} <= set(
-        summary["table"][0])
-    assert (out / "index.html").exists()
+    assert {"quantity", "chapter", "computed", "relative_difference", "note",
+            "skipped"} <= set(summary["table"][0])
+    assert main(["reproduce", "--preset", "oversteer-demo"]) == 0
+    assert calls[-1] == (Vehicle.from_preset("oversteer-demo"), "lazyveh-report", False)
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith(f"wrote 31 figures, numbers.json, report.md and index.html to "
+                               f"{quick_run.out} in ")
+    assert lines[1] == "  reproduces: 45, misprint: 4, computed only: 4, does not reproduce: 7"
+    assert len(lines) == 3 + len(quick_run.rows)
+    assert lines[3].split()[-1] == "reproduces" and "S_a1 at v_x = 25 m/s" in lines[3]
 
 
 def test_cli_reproduce_bad_vehicle(tmp_path, capsys):
@@ -162,16 +420,7 @@ def test_cli_reproduce_bad_vehicle(tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
-def test_monte_carlo_fallback_plants_are_seeded_and_in_spread(chapter_car):
-    a = report._mc_plants(chapter_car, 8)
-    b = report._mc_plants(chapter_car, 8)
-    assert [p.params.tolist() for p in a] == [p.params.tolist() for p in b]
-    for p in a:
-        for field, w in report._MC_SPREAD.items():
-            ratio = getattr(p, field) / getattr(chapter_car, field)
-            assert 1 - w <= ratio <= 1 + w
-
-
+# -- progress ------------------------------------------------------------------------------
 _LINE = re.compile(r"reproduce: \[(\d+)/(\d+)\] (.+) \((\d+\.\d) s, (\d+\.\d) s total\)")
 
 
@@ -180,7 +429,7 @@ def test_progress_lines_when_stderr_is_not_a_terminal(_quick):
     result, err = _quick
     assert "\r" not in err and "%|" not in err
     lines = err.splitlines()
-    names = ["studies", *[f.file for f in result.figures], "report files"]
+    names = [*studies.STUDIES, *[f.file for f in result.figures], "report files"]
     assert len(lines) == len(names)
     n = len(names)
     seen, totals = [], []
@@ -194,25 +443,6 @@ def test_progress_lines_when_stderr_is_not_a_terminal(_quick):
     assert seen == names
     assert totals == sorted(totals)
     assert totals[-1] <= result.wall_time + 1.0
-
-
-def _stub_reproduce(monkeypatch, n_figures=3):
-    """``reproduce`` with trivial studies and ``n_figures`` tiny figures (fast)."""
-    import matplotlib.pyplot as plt
-
-    def jobs(st, quick, numbers, log):
-        def draw():
-            assert st["studied"], "a figure drew before the studies ran"
-            fig, ax = plt.subplots(figsize=(1, 1))
-            ax.plot([0, 1])
-            return fig
-        return [(f"stub_{i}.png", "stub", None, draw) for i in range(n_figures)]
-
-    monkeypatch.setattr(report, "_figure_jobs", jobs)
-    monkeypatch.setattr(report, "_studies", lambda car, log: {"vehicle": car, "studied": True})
-    monkeypatch.setattr(report, "_rows", lambda st: [])
-    monkeypatch.setattr(report, "_study_numbers", lambda st: {})
-    return n_figures + 2
 
 
 def test_progress_false_prints_nothing(tmp_path, capsys, monkeypatch):
@@ -230,7 +460,8 @@ def test_progress_default_lines_on_stubs(tmp_path, capsys, monkeypatch):
     lines = cap.err.splitlines()
     assert [_LINE.fullmatch(x).groups()[:3] for x in lines] == [
         (str(i), str(n), name) for i, name in
-        enumerate(["studies", "stub_0.png", "stub_1.png", "stub_2.png", "report files"], 1)]
+        enumerate(["good", "bad", "stub_0.png", "stub_1.png", "stub_2.png", "report files"],
+                  1)]
 
 
 class _Terminal(io.StringIO):

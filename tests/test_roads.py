@@ -14,8 +14,8 @@ from scipy.optimize import brentq
 from lazyveh_ctrl import roads
 from lazyveh_ctrl.core import geometry
 from lazyveh_ctrl.errors import CurvatureDiscontinuityWarning, RoadDefinitionError
+from lazyveh_ctrl.report import chapter_printed
 from lazyveh_ctrl.roads import (
-    CHAPTER_PRINTED,
     Arc,
     Clothoid,
     Line,
@@ -115,17 +115,19 @@ def test_parametric_clothoid_eqs_1_80_to_1_84():
 
 
 # -- chapter road 1 -------------------------------------------------------------
-PRINTED_1 = CHAPTER_PRINTED[1]
+# The chapter's printed numbers, from the report's data file; each is compared to
+# half a unit of its last printed digit.
+PRINTED = chapter_printed()
 
 
 @pytest.mark.parametrize(
-    "key, digits",
-    [("t1", 3), ("t2", 3), ("theta1", 3), ("theta2", 3), ("X_O1", 2), ("Y_O1", 2),
-     ("X_O2", 2), ("Y_O2", 2), ("alpha0", 2), ("beta0", 2)],
+    "key",
+    ["t1", "t2", "theta1", "theta2", "X_O1", "Y_O1", "X_O2", "Y_O2", "alpha0", "beta0"],
 )  # fmt: skip
-def test_chapter_road_1_printed_eqs_1_85_to_1_96(key, digits):
+def test_chapter_road_1_printed_eqs_1_85_to_1_96(key):
+    printed = PRINTED[f"road1_{key}"]
     exact = chapter_construction(1)[key]
-    assert exact == pytest.approx(PRINTED_1[key], abs=0.5 * 10.0**-digits + 1e-12)
+    assert exact == pytest.approx(printed.value, abs=printed.half_unit + 1e-12)
 
 
 def test_chapter_road_1_coincides_with_eqs_1_87_to_1_94():
@@ -195,15 +197,22 @@ def test_chapter_road_2_is_mirror_symmetric_about_the_circle_axis():
 def test_chapter_road_2_printed_centre_is_the_spirals_own_centre_at_t_0_64():
     # ERRATA: (63.13, 106.23) of eqs. (1.102)-(1.103) follows from eq. (1.99) on the
     # spiral at the rounded t = 0.64 (radius a / (pi t) = 99.47 m), not from R = 100.
-    a, t = 200.0, CHAPTER_PRINTED[2]["t_end"]
+    def close(x, key):
+        printed = PRINTED[f"road2_{key}"]
+        return x == pytest.approx(printed.value, abs=printed.half_unit + 1e-12)
+
+    a, t = 200.0, PRINTED["road2_t_end"].value
     x, y, th, k = geometry.fresnel_point(a, t)
     assert 1 / k == pytest.approx(99.47, abs=0.005)
-    assert x - math.sin(th) / k == pytest.approx(CHAPTER_PRINTED[2]["X_O"], abs=0.005)
-    assert y + math.cos(th) / k == pytest.approx(CHAPTER_PRINTED[2]["Y_O"], abs=0.005)
+    assert close(x - math.sin(th) / k, "X_O")
+    assert close(y + math.cos(th) / k, "Y_O")
     c = chapter_construction(2)
-    assert c["phi_0"] == pytest.approx(CHAPTER_PRINTED[2]["phi_0"], abs=0.005)
-    assert c["t_circle_end"] == pytest.approx(CHAPTER_PRINTED[2]["t_circle_end"], abs=0.005)
-    assert c["t_line"] == pytest.approx(CHAPTER_PRINTED[2]["t_line"], abs=0.005)
+    for key in ("t_end", "phi_0", "t_circle_end", "t_line"):
+        assert close(c[key], key), key
+    # The construction is not the print where the print is a misprint.
+    for key in ("X_O", "Y_O", "X_end"):
+        assert PRINTED[f"road2_{key}"].kind == "misprint"
+        assert not close(c[key], key), key
 
 
 # -- projection -------------------------------------------------------------------

@@ -1,0 +1,350 @@
+"""The report's figures: each names the studies it draws and a plotting function.
+
+:data:`FIGURES` lists every figure in report order: the chapter's Figs.
+1.5-1.27 (file names in :data:`CHAPTER_FIGURES`), then figures beyond the
+chapter. A figure's ``plot`` is called with the values of its ``needs``, in
+order, and returns a matplotlib figure; it computes nothing that goes into
+``numbers.json``. If a study it needs failed, the figure is skipped with the
+reason.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from functools import partial
+
+import numpy as np
+
+from .studies import MC_DT, MC_SEED, monte_carlo_samples, speed_top
+
+__all__ = ["CHAPTER_FIGURES", "FIGURES", "Figure", "placeholder"]
+
+#: File name of each chapter figure, by figure number.
+CHAPTER_FIGURES = {
+    "1.5": "fig_1_05_inputs_maneuver_1.png",
+    "1.6": "fig_1_06_vy_maneuver_1.png",
+    "1.7": "fig_1_07_r_maneuver_1.png",
+    "1.8": "fig_1_08_ay_maneuver_1.png",
+    "1.9": "fig_1_09_inputs_maneuver_2.png",
+    "1.10": "fig_1_10_vy_maneuver_2.png",
+    "1.11": "fig_1_11_r_maneuver_2.png",
+    "1.12": "fig_1_12_ay_maneuver_2.png",
+    "1.13": "fig_1_13_surface_vy.png",
+    "1.14": "fig_1_14_surface_r.png",
+    "1.15": "fig_1_15_surface_ay.png",
+    "1.16": "fig_1_16_merge_surface.png",
+    "1.17": "fig_1_17_icr_map.png",
+    "1.18": "fig_1_18_tangent_point.png",
+    "1.19": "fig_1_19_icr_speed_magnitude.png",
+    "1.20": "fig_1_20_icr_speed_rate.png",
+    "1.21": "fig_1_21_icr_steer_magnitude.png",
+    "1.22": "fig_1_22_icr_steer_rate.png",
+    "1.23": "fig_1_23_clothoid.png",
+    "1.24": "fig_1_24_road_1.png",
+    "1.25": "fig_1_25_road_2.png",
+    "1.26": "fig_1_26_sideslip_detail.png",
+    "1.27": "fig_1_27_speed_effect_sideslip.png",
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class Figure:
+    """A figure of the report.
+
+    Attributes
+    ----------
+    file : str
+        File name in the output folder.
+    caption : str or callable
+        What it shows; a callable gets ``quick`` and returns the caption.
+    chapter : str or None
+        Chapter figure number (``'1.5'`` ...), None beyond the chapter.
+    needs : tuple of str
+        The studies it draws (or ``'vehicle'``, ``'quick'``).
+    plot : callable
+        ``plot(*values) -> matplotlib.figure.Figure``.
+    """
+
+    file: str
+    caption: str | Callable
+    chapter: str | None
+    needs: tuple[str, ...]
+    plot: Callable
+
+    def caption_text(self, quick: bool) -> str:
+        """The caption for a run with this ``quick``."""
+        return self.caption(quick) if callable(self.caption) else self.caption
+
+
+def placeholder(message: str):
+    """A small figure saying why the real one is not available."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 2))
+    ax.axis("off")
+    ax.text(0.5, 0.5, "not available for this vehicle:\n" + message, ha="center",
+            va="center", wrap=True, fontsize=9)
+    return fig
+
+
+# -- the plotting functions -------------------------------------------------------------
+def _inputs(maneuver):
+    from ..plotting import plot_maneuver_inputs
+
+    return plot_maneuver_inputs(maneuver).figure
+
+
+def _qss(comparison, signal):
+    from ..plotting import plot_qss_comparison
+
+    return plot_qss_comparison(comparison, signal).figure
+
+
+_PAIR_COLOURS = {"fig_1_16_speed": ("tab:blue", "navy"), "fig_1_16_steer": ("tab:red", "darkred")}
+
+
+def _surface(surface_map, scenario_pairs, pair_responses, signal):
+    import matplotlib.pyplot as plt
+
+    from ..plotting import plot_surface_map
+
+    traj = [{"v_x": r.inputs[0], "delta": r.inputs[1], "value": r.outputs[signal],
+             "label": m.description or m.name, "color": col}
+            for name, colours in _PAIR_COLOURS.items()
+            for m, r, col in zip(scenario_pairs[name], pair_responses[name], colours,
+                                 strict=True)]
+    fig = plt.figure(figsize=(7.5, 6.5))
+    ax = fig.add_subplot(projection="3d")
+    plot_surface_map(surface_map, signal, ax=ax, trajectories=traj)
+    ax.legend(loc="upper left", fontsize="small")
+    return fig
+
+
+def _merge(surface_map, merge_response):
+    import matplotlib.pyplot as plt
+
+    from ..plotting import plot_surface_map
+
+    r = merge_response
+    fig = plt.figure(figsize=(13, 4.2))
+    for i, sig in enumerate(("v_y", "r", "a_y")):
+        ax = fig.add_subplot(1, 3, i + 1, projection="3d")
+        plot_surface_map(surface_map, sig, ax=ax, trajectories=[
+            {"v_x": r.inputs[0], "delta": r.inputs[1], "value": r.outputs[sig],
+             "label": "merge", "color": "tab:red"}])
+    return fig
+
+
+def _icr(icr_map):
+    from ..plotting import plot_icr_map
+
+    return plot_icr_map(icr_map).figure
+
+
+def _tangent(vehicle, handling):
+    from ..plotting import plot_tangent_point
+
+    return plot_tangent_point(vehicle, np.linspace(0.2, speed_top(handling, 30.0), 200)).figure
+
+
+def _pair(icr_map, scenario_pairs, pair_responses, name):
+    from ..plotting import plot_icr_map
+
+    paths = []
+    for m, r, col in zip(scenario_pairs[name], pair_responses[name], ("tab:blue", "tab:red"),
+                         strict=True):
+        x0, y0 = np.asarray(r.outputs["x_0"]), np.asarray(r.outputs["y_0"])
+        ok = np.isfinite(x0) & np.isfinite(y0)
+        paths.append({"x_0": x0[ok], "y_0": y0[ok], "label": m.description, "color": col})
+    return plot_icr_map(icr_map, paths=paths).figure
+
+
+def _clothoid():
+    from ..plotting import plot_clothoid
+
+    return plot_clothoid(200.0, (-5.0, 5.0)).figure
+
+
+def _road(result):
+    from ..plotting import plot_road_following
+
+    return plot_road_following(result).figure
+
+
+def _sideslip(result):
+    import matplotlib.pyplot as plt
+
+    from ..plotting import plot_sideslip_detail
+
+    fig, ax = plt.subplots(figsize=(6, 6))
+    plot_sideslip_detail(result, ax=ax)
+    return fig
+
+
+def _speed_effect(*runs):
+    import matplotlib.pyplot as plt
+
+    from ..plotting import plot_speed_effect
+
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
+    plot_speed_effect(list(runs), axes=axes)
+    return fig
+
+
+def _steady_state_responses(vehicle):
+    from ..plotting import plot_steady_state_responses
+
+    return plot_steady_state_responses(vehicle).figure
+
+
+def _pole_locus(vehicle, quick):
+    from ..plotting import plot_pole_locus
+
+    return plot_pole_locus(vehicle, np.linspace(1.0, 60.0, 80) if quick else None).figure
+
+
+def _bode(vehicle, handling):
+    from ..plotting import plot_bode_family
+
+    top = speed_top(handling, 30.0)
+    return plot_bode_family(vehicle, [v for v in (10.0, 15.0, 20.0, 25.0, 30.0) if v <= top],
+                            "r").figure
+
+
+def _laziness(lmap):
+    from ..plotting import plot_laziness_map
+
+    return plot_laziness_map(lmap).figure
+
+
+def _laws(feedforward_laws):
+    import matplotlib.pyplot as plt
+
+    from ..plotting import plot_cross_track_error
+
+    fig, axes = plt.subplots(2, 1, figsize=(8, 7))
+    for ax, (road, runs) in zip(axes, feedforward_laws.items(), strict=True):
+        plot_cross_track_error(list(runs.values()), ax=ax)
+        ax.set_title(f"{road} at {runs['static'].v_x:g} m/s")
+    fig.tight_layout()
+    return fig
+
+
+def _mismatch(feedback_mismatch):
+    import matplotlib.pyplot as plt
+
+    from ..plotting import plot_cross_track_error
+
+    runs = feedback_mismatch["runs"]
+    fig, axes = plt.subplots(2, 1, figsize=(8, 7))
+    plot_cross_track_error(runs[0::2], ax=axes[0])
+    axes[0].set_title("feed-forward alone")
+    plot_cross_track_error(runs[1::2], ax=axes[1])
+    axes[1].set_title("feed-forward + LQR")
+    fig.tight_layout()
+    return fig
+
+
+def _monte_carlo(quick, monte_carlo):
+    import matplotlib.pyplot as plt
+
+    n = monte_carlo_samples(quick)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, (k, e) in zip(axes, monte_carlo.items(), strict=True):
+        ax.hist(e, bins=max(5, n // 10), color="tab:blue" if "lqr" not in k else "tab:green")
+        ax.set_title(f"{k}: mean {np.mean(e):.3g} m, max {np.max(e):.3g} m")
+        ax.set_xlabel("max cross-track error [m]")
+        ax.set_ylabel("plants")
+    fig.tight_layout()
+    return fig
+
+
+def _monte_carlo_caption(quick: bool) -> str:
+    return (f"Monte Carlo ({monte_carlo_samples(quick)} plants, seed {MC_SEED}, "
+            "lazyveh_ctrl.robustness.sweep): max cross-track error on road 2 at 22 m/s with "
+            "m, I_z uniform +-10 % and C_a1, C_a2 uniform +-15 %, static law alone and with "
+            f"LQR, sampled every {MC_DT:g} s.")
+
+
+# -- the list ---------------------------------------------------------------------------
+def _chapter(number: str, caption: str, needs: tuple[str, ...], plot: Callable) -> Figure:
+    return Figure(CHAPTER_FIGURES[number], caption, number, needs, plot)
+
+
+_MANEUVERS = (("maneuver 1", "v_x 10 -> 25 -> 10 m/s at constant delta (eq. 1.71)"),
+              ("maneuver 2", "delta 0 -> delta_1 at 1 deg/s at 20 m/s (eq. 1.74)"))
+_SURFACE = ("with the transient responses of Fig. 1.16's scenarios: 10 -> 25 m/s at delta of "
+            "eq. (1.71) in 2 s and 4 s (blue), 0 -> delta_1 at 20 m/s in 1 s and 2 s (red).")
+_PAIRS = {
+    "1.19": ("fig_1_19", "effect of the magnitude of Delta v_x at constant delta = 2 deg "
+             "(10 -> 25 m/s in 2 s, 10 -> 30 m/s in 8/3 s)"),
+    "1.20": ("fig_1_20", "effect of the rate Delta v_x/Delta t at delta = 2 deg "
+             "(10 -> 25 m/s in 2 s and in 1 s)"),
+    "1.21": ("fig_1_21", "effect of the magnitude of Delta delta at v_x = 20 m/s "
+             "(1 -> 2 deg in 1 s, 1 -> 3 deg in 2 s)"),
+    "1.22": ("fig_1_22", "effect of the rate Delta delta/Delta t at v_x = 20 m/s "
+             "(1 -> 2 deg in 1 s and in 0.5 s)"),
+}
+_LAZINESS = ("Laziness map of {kind} ramps: max |a_y - a_y,QSS| and the time it exceeds 1 % of "
+             "a_y,max, over ramp magnitude x rate (the claims of Figs. 1.19-1.22 as numbers).")
+
+#: Every figure of the report, in order.
+FIGURES: tuple[Figure, ...] = (
+    # Figs. 1.5-1.12: the two chapter maneuvers
+    *(fig for n, (label, what) in enumerate(_MANEUVERS, start=1) for fig in (
+        _chapter(f"1.{1 + 4 * n}", f"Steer and speed inputs of {label}: {what}.",
+                 (f"maneuver_{n}",), _inputs),
+        *(_chapter(f"1.{2 + 4 * n + k}", f"QSS against transient {sig} in {label}, with the "
+                   "error (transient - QSS).", (f"maneuver_{n}_qss",), partial(_qss, signal=sig))
+          for k, sig in enumerate(("v_y", "r", "a_y"))))),
+    # Figs. 1.13-1.16: steady-state surfaces
+    *(_chapter(num, f"Steady-state surface map of {sig} over (v_x, delta), {_SURFACE}",
+               ("surface_map", "scenario_pairs", "pair_responses"),
+               partial(_surface, signal=sig))
+      for sig, num in (("v_y", "1.13"), ("r", "1.14"), ("a_y", "1.15"))),
+    _chapter("1.16", "The merge of Fig. 1.16 (delta 3 -> 0 deg while v_x 10 -> 30 m/s in 3 s): "
+             "its transient v_y, r and a_y over the steady-state surfaces.",
+             ("surface_map", "merge_response"), _merge),
+    # Figs. 1.17-1.22: the ICR map and the scenario pairs on it
+    _chapter("1.17", "ICR map: steady-state ICR (x_0, y_0) in the body frame, eqs. "
+             "(1.78)-(1.79); black lines constant v_x, green lines constant delta.",
+             ("icr_map",), _icr),
+    _chapter("1.18", "Tangent point x_0 against speed: on the rear axle at low speed, at the "
+             "mass centre at the tangent speed.", ("vehicle", "handling"), _tangent),
+    *(_chapter(num, f"Transient ICR paths over the ICR map: {text}.",
+               ("icr_map", "scenario_pairs", "pair_responses"), partial(_pair, name=name))
+      for num, (name, text) in _PAIRS.items()),
+    # Figs. 1.23-1.27: roads
+    _chapter("1.23", "Euler spiral (clothoid) of eqs. (1.80)-(1.81), a = 200 m, -5 < t < 5.",
+             (), _clothoid),
+    _chapter("1.24", "Road 1 at 20 m/s with the static law delta = kappa/S_kappa: road, path, "
+             "road centres of curvature and global ICR.", ("road1_at_20",), _road),
+    _chapter("1.25", "Road 2 at 22 m/s with the static law: road, path, road centres of "
+             "curvature and global ICR.", ("road2_at_22",), _road),
+    _chapter("1.26", "Side slip on road 1 at 20 m/s, exaggerated 10x: road tangent, body "
+             "heading and velocity, radii to the road centre and the ICR.", ("road1_at_20",),
+             _sideslip),
+    _chapter("1.27", "Road 1 at 10, 15 and 20 m/s: side slip and distance of the global ICR "
+             "from the road centre of curvature.", ("road1_at_10", "road1_at_15", "road1_at_20"),
+             _speed_effect),
+    # beyond the chapter
+    Figure("extra_steady_state_responses.png", "Steady-state responses S_y, S_r, S_beta, S_a, "
+           "S_kappa against speed (eqs. 1.62-1.66 for the chapter car).", None, ("vehicle",),
+           _steady_state_responses),
+    Figure("extra_pole_locus.png", "Pole locus of the lateral plant (1.14) over speed.", None,
+           ("vehicle", "quick"), _pole_locus),
+    Figure("extra_bode_family.png", "Bode family delta -> r at 10-30 m/s (python-control "
+           "bode_plot on the LPV family).", None, ("vehicle", "handling"), _bode),
+    *(Figure(f"extra_laziness_map_{kind}.png", _LAZINESS.format(kind=kind), None,
+             (f"laziness_map_{kind}",), _laziness) for kind in ("steer", "speed")),
+    Figure("extra_feedforward_laws.png", "Feed-forward laws compared on the nominal plant: "
+           "cross-track error of the static (chapter), preview and inverse laws on road 1 at "
+           "20 m/s and road 2 at 22 m/s.", None, ("feedforward_laws",), _laws),
+    Figure("extra_feedback_mismatch.png", "Feedback under mismatch on road 2 at 22 m/s: the "
+           "plant has C_a1 20 % high and C_a2 20 % low; static and inverse feed-forward alone "
+           "and with the scheduled LQR on the path errors.", None, ("feedback_mismatch",),
+           _mismatch),
+    Figure("extra_monte_carlo.png", _monte_carlo_caption, None, ("quick", "monte_carlo"),
+           _monte_carlo),
+)
