@@ -41,6 +41,10 @@ from .core import geometry
 from .errors import CurvatureDiscontinuityWarning, RoadDefinitionError
 
 __all__ = [
+    "LENGTH_RANGE",
+    "MAX_CURVATURE",
+    "MAX_ROAD_LENGTH",
+    "MAX_START",
     "Arc",
     "Clothoid",
     "Continuity",
@@ -56,16 +60,41 @@ __all__ = [
 ]
 
 
-def _real(owner: str, field: str, value, unit: str, positive: bool = False) -> float:
+#: Length of one segment [m], closed range: 1 mm to 1000 km.
+LENGTH_RANGE = (1e-3, 1e6)
+#: Longest road [m] (sum of its segments): 10,000 km.
+MAX_ROAD_LENGTH = 1e7
+#: Largest curvature magnitude [1/m] (a radius of 1 mm).
+MAX_CURVATURE = 1e3
+#: Largest start coordinate magnitude [m] (1e6 km) and heading magnitude [rad].
+MAX_START = {"x": 1e9, "y": 1e9, "heading": 1e3}
+
+
+def _real(owner: str, field: str, value, unit: str, positive: bool = False,
+          bound=None) -> float:
+    """A finite real number (> 0, within ``bound``), or :class:`RoadDefinitionError`."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise RoadDefinitionError(
             f"{owner}: {field} must be a real number [{unit}], got {value!r}"
         )
-    v = float(value)
-    if not math.isfinite(v) or (positive and v <= 0.0):
-        allowed = "finite and > 0" if positive else "finite"
-        raise RoadDefinitionError(f"{owner}: {field} must be {allowed} {unit}, got {v!r}")
+    try:
+        v = float(value)
+    except OverflowError:  # an int beyond the float range
+        v = math.inf
+    low, high = bound if bound is not None else (-math.inf, math.inf)
+    if not (math.isfinite(v) and low <= v <= high and (v > 0 or not positive)):
+        allowed = (f"between {low:g} and {high:g} {unit}" if bound is not None else
+                   f"finite and > 0 {unit}" if positive else f"finite {unit}")
+        raise RoadDefinitionError(f"{owner}: {field} must be {allowed}, got {value!r}")
     return v
+
+
+def _length(owner: str, value) -> float:
+    return _real(owner, "length", value, "m", bound=LENGTH_RANGE)
+
+
+def _curvature(owner: str, field: str, value) -> float:
+    return _real(owner, field, value, "1/m", bound=(-MAX_CURVATURE, MAX_CURVATURE))
 
 
 @dataclass(frozen=True)
@@ -82,7 +111,7 @@ class Line:
     kind: ClassVar[str] = "line"
 
     def __post_init__(self):
-        object.__setattr__(self, "length", _real("Line", "length", self.length, "m", True))
+        object.__setattr__(self, "length", _length("Line", self.length))
 
     @property
     def curvature_start(self) -> float:
@@ -112,8 +141,8 @@ class Arc:
     kind: ClassVar[str] = "arc"
 
     def __post_init__(self):
-        object.__setattr__(self, "length", _real("Arc", "length", self.length, "m", True))
-        object.__setattr__(self, "curvature", _real("Arc", "curvature", self.curvature, "1/m"))
+        object.__setattr__(self, "length", _length("Arc", self.length))
+        object.__setattr__(self, "curvature", _curvature("Arc", "curvature", self.curvature))
 
     @property
     def curvature_start(self) -> float:
@@ -144,9 +173,9 @@ class Clothoid:
     kind: ClassVar[str] = "clothoid"
 
     def __post_init__(self):
-        object.__setattr__(self, "length", _real("Clothoid", "length", self.length, "m", True))
+        object.__setattr__(self, "length", _length("Clothoid", self.length))
         for f in ("curvature_start", "curvature_end"):
-            object.__setattr__(self, f, _real("Clothoid", f, getattr(self, f), "1/m"))
+            object.__setattr__(self, f, _curvature("Clothoid", f, getattr(self, f)))
 
     @classmethod
     def from_parametric(cls, a: float, t_start: float, t_end: float) -> Clothoid:
@@ -201,7 +230,8 @@ class Start:
     def __post_init__(self):
         units = {"x": "m", "y": "m", "heading": "rad"}
         for f, unit in units.items():
-            object.__setattr__(self, f, _real("Start", f, getattr(self, f), unit))
+            bound = (-MAX_START[f], MAX_START[f])
+            object.__setattr__(self, f, _real("Start", f, getattr(self, f), unit, bound=bound))
 
 
 class RoadSamples(NamedTuple):
@@ -280,19 +310,27 @@ class Road:
         if not isinstance(self.name, str):
             raise RoadDefinitionError(f"Road: name must be a str, got {self.name!r}")
         object.__setattr__(self, "segments", segments)
+        total = math.fsum(g.length for g in segments)
+        if total > MAX_ROAD_LENGTH:
+            raise RoadDefinitionError(
+                f"Road: the segments add up to {total:.6g} m, above the longest road "
+                f"{MAX_ROAD_LENGTH:g} m")
         kmax = max(max(abs(g.curvature_start), abs(g.curvature_end)) for g in segments)
-        s_join = 0.0
-        for i in range(len(segments) - 1):
-            s_join += segments[i].length
-            k_a, k_b = segments[i].curvature_end, segments[i + 1].curvature_start
-            if abs(k_b - k_a) > 1e-12 + 1e-9 * kmax:
-                warnings.warn(
-                    f"road {self.name!r}: curvature jumps at join {i} (s = {s_join:.6g} m, "
-                    f"segments[{i}] -> segments[{i + 1}]) from {k_a!r} 1/m to {k_b!r} 1/m "
-                    f"(jump {k_b - k_a:.6g} 1/m)",
-                    CurvatureDiscontinuityWarning,
-                    stacklevel=3,
-                )
+        ends = np.array([g.curvature_end for g in segments[:-1]])
+        starts = np.array([g.curvature_start for g in segments[1:]])
+        jumps = np.nonzero(np.abs(starts - ends) > 1e-12 + 1e-9 * kmax)[0]
+        if jumps.size:
+            # One warning for the road, however many joins jump.
+            i = int(jumps[0])
+            s_join = math.fsum(g.length for g in segments[:i + 1])
+            more = f" and {jumps.size - 1:,} more joins" if jumps.size > 1 else ""
+            warnings.warn(
+                f"road {self.name!r}: curvature jumps at join {i} (s = {s_join:.6g} m, "
+                f"segments[{i}] -> segments[{i + 1}]) from {ends[i]!r} 1/m to {starts[i]!r} "
+                f"1/m (jump {starts[i] - ends[i]:.6g} 1/m){more}",
+                CurvatureDiscontinuityWarning,
+                stacklevel=3,
+            )
 
     # -- geometry ---------------------------------------------------------
     @cached_property
@@ -514,6 +552,9 @@ class Road:
                 data = tomllib.load(fh)
         except tomllib.TOMLDecodeError as e:
             raise RoadDefinitionError(f"{path}: not valid TOML: {e}") from None
+        except UnicodeDecodeError as e:
+            raise RoadDefinitionError(f"road file {str(path)!r} is not UTF-8 text (byte "
+                                      f"{e.start}); TOML files are UTF-8") from None
         except OSError as e:
             raise RoadDefinitionError(f"road file {str(path)!r} cannot be read: "
                                       f"{e.strerror}") from None

@@ -169,6 +169,10 @@ class Vehicle:
         except OSError as exc:
             raise VehicleParameterError(
                 f"vehicle file {str(path)!r} cannot be read: {exc.strerror}") from None
+        except UnicodeDecodeError as exc:
+            raise VehicleParameterError(
+                f"vehicle file {str(path)!r} is not UTF-8 text (byte {exc.start}); TOML files "
+                "are UTF-8") from None
         return cls._from_toml_text(text, str(path))
 
     @classmethod

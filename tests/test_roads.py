@@ -290,17 +290,23 @@ def test_curvature_jump_warns_naming_join_and_jump():
 
 @pytest.mark.parametrize(
     "make, match",
-    [(lambda: Line(0.0), r"length must be finite and > 0 m, got 0\.0"),
+    [(lambda: Line(0.0), r"length must be between 0.001 and 1e\+06 m, got 0\.0"),
      (lambda: Line(-1.0), "length"),
      (lambda: Line(float("nan")), "length"),
-     (lambda: Arc(5.0, float("inf")), "curvature must be finite 1/m, got inf"),
+     (lambda: Arc(5.0, float("inf")), "curvature must be between -1000 and 1000 1/m, got inf"),
      (lambda: Clothoid(5.0, "0", 0.1), "curvature_start must be a real number"),
      (lambda: Line(True), "length must be a real number"),
      (lambda: Start(heading=float("nan")), "heading"),
      (lambda: Road([]), "at least one segment"),
      (lambda: Road([Line(1.0), 3.0]), r"segments\[1\]"),
      (lambda: Road.from_preset("nope"), "road preset"),
-     (lambda: chapter_construction(3), "which")],
+     (lambda: chapter_construction(3), "which"),
+     (lambda: Line(1e308), r"length must be between 0.001 and 1e\+06 m, got 1e\+308"),
+     (lambda: Line(1e12), "length must be between"),
+     (lambda: Line(10**400), "length must be between"),
+     (lambda: Arc(5.0, 1e300), "curvature must be between -1000 and 1000 1/m"),
+     (lambda: Start(x=1e308), "x must be between -1e\\+09 and 1e\\+09 m"),
+     (lambda: Road([Line(1e6)] * 11), r"add up to 1.1e\+07 m, above the longest road 1e\+07 m")],
 )  # fmt: skip
 def test_invalid_definitions_raise(make, match):
     with pytest.raises(RoadDefinitionError, match=match):
@@ -316,13 +322,13 @@ GOOD_HEAD = 'name = "x"\n[[segments]]\ntype = "line"\nlength = 10.0\n'
      (GOOD_HEAD + '[[segments]]\ntype = "arc"\nlength = 5.0\ncurvature = 0.1\nfoo = 1\n',
       r"segments\[1\] \(arc\): unknown key.*foo"),
      (GOOD_HEAD + '[[segments]]\ntype = "arc"\nlength = -5.0\ncurvature = 0.1\n',
-      r"segments\[1\]: Arc: length must be finite and > 0 m, got -5\.0"),
+      r"segments\[1\]: Arc: length must be between 0.001 and 1e\+06 m, got -5\.0"),
      (GOOD_HEAD + '[[segments]]\ntype = "arc"\nlength = 0\ncurvature = 0.1\n',
       r"segments\[1\]: Arc: length"),
      (GOOD_HEAD + '[[segments]]\ntype = "arc"\nlength = nan\ncurvature = 0.1\n',
-      r"segments\[1\]: Arc: length must be finite"),
+      r"segments\[1\]: Arc: length must be between"),
      (GOOD_HEAD + '[[segments]]\ntype = "arc"\nlength = 5.0\ncurvature = inf\n',
-      r"segments\[1\]: Arc: curvature must be finite 1/m, got inf"),
+      r"segments\[1\]: Arc: curvature must be between -1000 and 1000 1/m, got inf"),
      (GOOD_HEAD + '[[segments]]\ntype = "arc"\nlength = "5"\ncurvature = 0.1\n',
       r"segments\[1\]: Arc: length must be a real number"),
      (GOOD_HEAD + '[[segments]]\ntype = "arc"\nlength = true\ncurvature = 0.1\n',
@@ -336,7 +342,7 @@ GOOD_HEAD = 'name = "x"\n[[segments]]\ntype = "line"\nlength = 10.0\n'
      ('color = "red"\n' + GOOD_HEAD[11:], "unknown top-level key.*color"),
      ("name = 3\n" + GOOD_HEAD[11:], "name must be a string"),
      ("[start]\nz = 1.0\n" + GOOD_HEAD[11:], r"\[start\]: unknown key.*z"),
-     ("[start]\nx = inf\n" + GOOD_HEAD[11:], r"\[start\]: Start: x must be finite"),
+     ("[start]\nx = inf\n" + GOOD_HEAD[11:], r"\[start\]: Start: x must be between -1e\+09 and 1e\+09 m"),
      ("start = 1.0\n" + GOOD_HEAD[11:], r"\[start\] must be a table"),
      ("name = \n", "not valid TOML")],
 )  # fmt: skip
@@ -473,3 +479,24 @@ def test_mirrored_curvatures_mirror_the_road(road):
     np.testing.assert_allclose(xa, xb, atol=1e-9)
     np.testing.assert_allclose(ya, -yb, atol=1e-9)
     np.testing.assert_allclose(a.heading(s), -b.heading(s), atol=1e-12)
+
+
+def test_many_curvature_jumps_give_one_warning():
+    segs = [Arc(1.0, 0.01 * (1 + (i % 2))) for i in range(10_000)]
+    with pytest.warns(CurvatureDiscontinuityWarning) as record:
+        Road(segs, name="bumpy")
+    assert len(record) == 1
+    assert "at join 0 (s = 1 m" in str(record[0].message)
+    assert "and 9,998 more joins" in str(record[0].message)
+
+
+def test_non_utf8_files_are_refused(tmp_path):
+    from lazyveh_ctrl import Vehicle
+    from lazyveh_ctrl.errors import VehicleParameterError
+
+    bad = tmp_path / "latin1.toml"
+    bad.write_bytes('name = "Stra\u00dfe"\n'.encode("latin-1"))
+    with pytest.raises(RoadDefinitionError, match="is not UTF-8 text"):
+        Road.from_toml(bad)
+    with pytest.raises(VehicleParameterError, match="is not UTF-8 text"):
+        Vehicle.from_toml(bad)
