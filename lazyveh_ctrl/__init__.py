@@ -20,6 +20,7 @@ __version__ = "0.1.0"
 _EXPORTS = {
     "Vehicle": "vehicle",
     "lateral_plant": "plant",
+    "lateral_plant_lpv": "plant",
     "LateralPlantFamily": "plant",
     "steady_state_gains": "plant",
     "steady_state_derivative": "plant",

@@ -58,6 +58,7 @@ __all__ = [
     "handling",
     "lag_times",
     "lateral_plant",
+    "lateral_plant_lpv",
     "path_model",
     "params_array",
     "path_outputs",
@@ -398,10 +399,68 @@ def lateral_plant(vehicle: Vehicle, v_x: float, *, name: str | None = None) -> c
     """
     import control as ct
 
-    v = float(check_speed(v_x))
+    v = check_speed(v_x)
+    if v.ndim:
+        raise OperatingPointError(
+            f"lateral_plant takes one speed v_x [m/s], got {v.size} speeds; for a speed "
+            "grid use LateralPlantFamily(vehicle, v_x), the LPV family")
+    v = float(v)
     a, b, c, d = _state_space_arrays(vehicle, v)
     return ct.ss(a, b, c, d, inputs=["delta"], states=list(STATES), outputs=list(OUTPUTS),
-                 name=name or f"{vehicle.name or 'vehicle'}_vx_{v:g}".replace(".", "p"))
+                 name=name or _system_name(vehicle, v))
+
+
+def _system_name(vehicle: Vehicle, v_x: float) -> str:
+    """``"chapter @ v_x=10 m/s"``: how python-control's plots label the system.
+
+    python-control forbids ``.`` in system names, so a decimal point is
+    written ``p``: ``"chapter @ v_x=12p5 m/s"``.
+    """
+    label = f"{vehicle.name or 'vehicle'} @ v_x={v_x:.6g} m/s"
+    return label.replace(".", "p")
+
+
+def lateral_plant_lpv(vehicle: Vehicle, *, name: str | None = None) -> ct.NonlinearIOSystem:
+    r"""The lateral plant as one LPV system, with v_x a scheduling input.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    name : str, optional
+        System name (default ``"<vehicle> LPV"``).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``delta`` [rad] and ``v_x`` [m/s]; states ``v_y, r``; outputs
+        ``v_y, r, beta, a_y, kappa``. At each instant it is eq. (1.14) with
+        :math:`A(v_x)`, :math:`B`, :math:`C(v_x)`, :math:`D`; frozen at a
+        speed (``ct.linearize`` at ``u = (0, v_x)``) it is
+        :func:`lateral_plant` there. The vehicle travels as ``params``
+        (:func:`vehicle_params`).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> lpv = lateral_plant_lpv(Vehicle.from_preset("chapter"))
+    >>> frozen = ct.linearize(lpv, [0.0, 0.0], [0.0, 20.0], copy_names=True)
+    >>> frozen.input_labels, frozen.output_labels[:2]
+    (['delta', 'v_x'], ['v_y', 'r'])
+    """
+    import control as ct
+
+    def updfcn(t, x, u, params):
+        a, b, _, _ = derived.state_space(*params_array(params), u[1])
+        return a @ x + b[:, 0] * u[0]
+
+    def outfcn(t, x, u, params):
+        _, _, c, d = derived.state_space(*params_array(params), u[1])
+        return c @ x + d[:, 0] * u[0]
+
+    return ct.nlsys(updfcn, outfcn, inputs=["delta", "v_x"], states=list(STATES),
+                    outputs=list(OUTPUTS), params=vehicle_params(vehicle),
+                    name=name or f"{vehicle.name or 'vehicle'} LPV")
 
 
 class LateralPlantFamily(Sequence):
@@ -436,6 +495,10 @@ class LateralPlantFamily(Sequence):
         """The :func:`lateral_plant` at each speed (built on first use)."""
         return [lateral_plant(self.vehicle, v) for v in self.v_x]
 
+    def __call__(self, v_x) -> ct.StateSpace:
+        """The plant at any speed [m/s], exactly (the model is closed-form in v_x)."""
+        return lateral_plant(self.vehicle, v_x)
+
     def __len__(self) -> int:
         return len(self.v_x)
 
@@ -460,6 +523,13 @@ class LateralPlantFamily(Sequence):
 
         return np.array([np.ravel(ct.dcgain(sys)) for sys in self.systems])
 
+    def steady_state_gains(self) -> np.ndarray:
+        """Closed-form steady-state gains at each speed, shape (n_speeds, 5).
+
+        :func:`steady_state_gains` on the grid; equal to :meth:`dcgain`.
+        """
+        return steady_state_gains(self.vehicle, self.v_x)
+
     def frequency_response(self, omega=None, output: str = "r") -> list:
         """Frequency responses delta -> ``output`` at each speed.
 
@@ -469,7 +539,12 @@ class LateralPlantFamily(Sequence):
         import control as ct
 
         _output_index(output)
-        return [ct.frequency_response(sys[output, "delta"], omega) for sys in self.systems]
+        out = []
+        for sys in self.systems:
+            sub = sys[output, "delta"]
+            sub.name = sys.name  # not python-control's "<name>$indexed", for the legends
+            out.append(ct.frequency_response(sub, omega))
+        return out
 
 
 @dataclasses.dataclass(frozen=True)

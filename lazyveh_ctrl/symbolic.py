@@ -56,7 +56,9 @@ __all__ = [
     "latex",
     "main",
     "numeric",
+    "substitute",
     "symbols",
+    "to_tf",
 ]
 
 
@@ -255,8 +257,32 @@ def derive() -> BicycleModel:
     )
 
 
+def _latex_names() -> dict:
+    """How the chapter writes the symbols whose code names differ."""
+    y = symbols()
+    return {y["cornering_stiffness_front"]: r"C_{\alpha 1}",
+            y["cornering_stiffness_rear"]: r"C_{\alpha 2}"}
+
+
+def _collected_in_s(expr) -> str:
+    """LaTeX of a polynomial in ``s``: descending powers, each coefficient factored."""
+    s = symbols()["s"]
+    poly = sp.Poly(sp.expand(expr), s)
+    terms = []
+    for (k,), coeff in sorted(poly.terms(), reverse=True):
+        c = sp.latex(sp.factor(coeff), symbol_names=_latex_names())
+        power = "" if k == 0 else " s" if k == 1 else f" s^{{{k}}}"
+        if k == 0:
+            terms.append(c)
+        elif coeff == 1:
+            terms.append(power.strip())
+        else:
+            terms.append(rf"\left({c}\right){power}")
+    return " + ".join(terms).replace("+ -", "- ")
+
+
 def latex(name: str) -> str:
-    r"""LaTeX of a derived expression.
+    r"""LaTeX of a derived expression, in the chapter's symbols.
 
     Parameters
     ----------
@@ -268,15 +294,126 @@ def latex(name: str) -> str:
     Returns
     -------
     str
-        The LaTeX source.
+        The LaTeX source. Cornering stiffnesses print as
+        :math:`C_{\alpha 1}, C_{\alpha 2}`; a transfer function ``G_*`` prints
+        as a fraction whose numerator and denominator are collected in
+        powers of :math:`s`.
+
+    Examples
+    --------
+    >>> print(latex("K"))  # doctest: +ELLIPSIS
+    - \frac{m \left(C_{\alpha 1} a_{1} - C_{\alpha 2} a_{2}\right)}{C_{\alpha 1} ...}
     """
     model = derive()
     if name in ("A", "B", "C", "D"):
-        return sp.latex(getattr(model, name))
+        return sp.latex(getattr(model, name), symbol_names=_latex_names())
     exprs = model.expressions()
     if name not in exprs:
         raise KeyError(f"unknown expression {name!r}; known: {', '.join(exprs)}")
-    return sp.latex(exprs[name])
+    expr = exprs[name]
+    if name.startswith("G_"):
+        num, den = sp.fraction(sp.cancel(sp.together(expr)))
+        return rf"\frac{{{_collected_in_s(num)}}}{{{_collected_in_s(den)}}}"
+    return sp.latex(expr, symbol_names=_latex_names())
+
+
+def substitute(expr, vehicle, v_x=None):
+    """A derived expression with a vehicle's parameters (and a speed) put in, exactly.
+
+    Parameters
+    ----------
+    expr : sympy.Expr or str
+        An expression in the symbols of :func:`symbols`, or the name of one
+        (a key of :meth:`BicycleModel.expressions`).
+    vehicle : Vehicle
+        Its physical parameters replace ``m, a_1, a_2, I_z, C_alpha1,
+        C_alpha2``, as the exact rationals of their float values.
+    v_x : float, optional
+        Forward speed [m/s] to put in too.
+
+    Returns
+    -------
+    sympy.Expr
+        What is left: an expression in ``s`` (a transfer function), in the
+        operating point ``v_y, r, delta``, or a number.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle
+    >>> substitute("S_kappa", Vehicle.from_preset("chapter"), 25.0)
+    12/55
+    """
+    if isinstance(expr, str):
+        exprs = derive().expressions()
+        if expr not in exprs:
+            raise KeyError(f"unknown expression {expr!r}; known: {', '.join(exprs)}")
+        expr = exprs[expr]
+    y = symbols()
+    values = {y[k]: sp.Rational(float(getattr(vehicle, k))) for k in PARAM_NAMES}
+    if v_x is not None:
+        values[y["v_x"]] = sp.Rational(_speed_value(v_x))
+    return sp.cancel(sp.sympify(expr).xreplace(values))
+
+
+def _speed_value(v_x) -> float:
+    """A forward speed for a substitution: a finite number > 0 [m/s]."""
+    from .errors import OperatingPointError
+
+    try:
+        v = float(v_x)
+    except (TypeError, ValueError):
+        raise OperatingPointError(f"v_x must be a number in m/s, got {v_x!r}") from None
+    if isinstance(v_x, bool | str) or not (v > 0 and v < float("inf")):
+        raise OperatingPointError(f"v_x must be a finite number > 0 m/s, got {v_x!r}")
+    return v
+
+
+def to_tf(name: str, vehicle, v_x):
+    """A transfer function from delta as a :class:`control.TransferFunction`.
+
+    Parameters
+    ----------
+    name : str
+        An output (``'v_y', 'r', 'beta', 'a_y', 'kappa'``) or its transfer
+        function's name (``'G_r'``).
+    vehicle : Vehicle
+        The car.
+    v_x : float
+        Forward speed [m/s].
+
+    Returns
+    -------
+    control.TransferFunction
+        From the derived rational function, with the exact coefficients of
+        :func:`substitute` rounded once to floats; input ``delta``, output
+        ``name``. It equals ``lateral_plant(vehicle, v_x)[name, "delta"]``.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from lazyveh_ctrl import Vehicle
+    >>> G = to_tf("r", Vehicle.from_preset("chapter"), 20.0)
+    >>> round(float(ct.dcgain(G)), 4)
+    5.2174
+    """
+    import control as ct
+
+    output = name[2:] if name.startswith("G_") else name
+    if output not in OUTPUTS:
+        from .errors import OptionError
+
+        raise OptionError(f"name must be one of {', '.join(OUTPUTS)} (or G_<output>); "
+                          f"got {name!r}")
+    s = symbols()["s"]
+    expr = substitute(derive().transfer_functions[output], vehicle, v_x)
+    num, den = sp.fraction(sp.cancel(expr))
+    num_c = sp.Poly(num, s).all_coeffs()
+    den_c = sp.Poly(den, s).all_coeffs()
+    lead = den_c[0]
+    return ct.tf([float(c / lead) for c in num_c], [float(c / lead) for c in den_c],
+                 inputs=["delta"], outputs=[output],
+                 name=f"G_{output} {vehicle.name or 'vehicle'} @ v_x={float(v_x):.6g} m/s"
+                 .replace(".", "p"))
 
 
 def _argument_symbols():

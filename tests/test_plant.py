@@ -14,6 +14,7 @@ from lazyveh_ctrl import (
     handling,
     lag_times,
     lateral_plant,
+    lateral_plant_lpv,
     steady_state_derivative,
     steady_state_gains,
 )
@@ -284,3 +285,55 @@ def test_batch_validates_its_rows(chapter_car, row, col, value, field):
         steady_state_gains_batch(p, 20.0)
     with pytest.raises(VehicleParameterError, match=r"shape \(n, 6\)"):
         steady_state_gains_batch(chapter_car.params, 20.0)
+
+
+def test_family_is_callable_iterable_and_names_its_systems(chapter_car):
+    fam = LateralPlantFamily(chapter_car, [10.0, 20.0, 30.0])
+    assert [sys.name for sys in fam] == ["chapter @ v_x=10 m/s", "chapter @ v_x=20 m/s",
+                                         "chapter @ v_x=30 m/s"]
+    g = fam(12.5)  # any speed, not only the grid: exact, no interpolation
+    assert g.name == "chapter @ v_x=12p5 m/s"  # python-control forbids '.' in names
+    _, b = state_matrices(chapter_car.params, 12.5)
+    np.testing.assert_allclose(g.B[:, 0], b, rtol=1e-15)
+    np.testing.assert_allclose(fam.steady_state_gains(), fam.dcgain(), rtol=1e-12)
+    # python-control's own Bode plot labels each speed by its system name.
+    cplt = ct.bode_plot(fam.frequency_response(np.geomspace(0.1, 10.0, 20)))
+    legend = cplt.axes[0, 0].get_legend()
+    assert [t.get_text() for t in legend.get_texts()] == [sys.name for sys in fam]
+
+
+def test_lateral_plant_points_a_speed_grid_to_the_family(chapter_car):
+    with pytest.raises(OperatingPointError, match=r"for a speed grid use LateralPlantFamily"):
+        lateral_plant(chapter_car, [10.0, 20.0, 30.0])
+
+
+@pytest.mark.parametrize("v_x", [5.0, 17.0, 33.0])
+def test_lpv_system_frozen_at_a_speed_is_the_lateral_plant(chapter_car, v_x):
+    lpv = lateral_plant_lpv(chapter_car)
+    frozen = ct.linearize(lpv, [0.0, 0.0], [0.0, v_x], copy_names=True)
+    ref = lateral_plant(chapter_car, v_x)
+    assert frozen.state_labels == ["v_y", "r"] and frozen.input_labels == ["delta", "v_x"]
+    np.testing.assert_allclose(frozen.A, ref.A, rtol=1e-7)
+    np.testing.assert_allclose(frozen.B[:, :1], ref.B, rtol=1e-7)
+    np.testing.assert_allclose(frozen.C, ref.C, rtol=1e-7)
+    np.testing.assert_allclose(frozen.D[:, :1], ref.D, atol=1e-7)
+
+
+def test_lpv_system_with_a_speed_ramp_matches_solve_ivp(chapter_car):
+    """The scheduling input at work: v_x 10 -> 25 m/s, against the hand-written core."""
+    from scipy.integrate import solve_ivp
+
+    t = np.linspace(0.0, 4.0, 201)
+    v = 10.0 + 3.75 * t
+    delta = np.radians(1.0) * np.minimum(t, 1.0)
+    resp = ct.input_output_response(lateral_plant_lpv(chapter_car), t, np.vstack([delta, v]),
+                                    [0.0, 0.0], solve_ivp_method="DOP853",
+                                    solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-13})
+
+    def rhs(tt, x):
+        a, b = state_matrices(chapter_car.params, 10.0 + 3.75 * tt)
+        return a @ x + b * np.radians(1.0) * min(tt, 1.0)
+
+    ref = solve_ivp(rhs, (0.0, 4.0), [0.0, 0.0], method="DOP853", t_eval=t, rtol=1e-11,
+                    atol=1e-13)
+    np.testing.assert_allclose(resp.states, ref.y, atol=1e-8)

@@ -248,3 +248,42 @@ def test_numeric_paths_do_not_import_sympy():
         "assert 'sympy' not in sys.modules, 'a numeric path imported sympy'\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+@pytest.mark.parametrize("name", ["chapter", "bmw-5-series", "oversteer-demo"])
+@pytest.mark.parametrize("output", OUTPUTS)
+def test_to_tf_equals_the_lateral_plant(name, output):
+    import control as ct
+
+    from lazyveh_ctrl import Vehicle, lateral_plant
+
+    car = Vehicle.from_preset(name)
+    g = symbolic.to_tf(output, car, 17.0)
+    assert g.input_labels == ["delta"] and g.output_labels == [output]
+    ref = lateral_plant(car, 17.0)[output, "delta"]
+    for w in (0.0, 0.3, 3.0, 30.0):
+        np.testing.assert_allclose(complex(ct.evalfr(g, 1j * w)), complex(ct.evalfr(ref, 1j * w)),
+                                   rtol=1e-12)
+    np.testing.assert_allclose(np.sort_complex(g.poles()), np.sort_complex(ref.poles()),
+                               rtol=1e-12)
+
+
+def test_substitute_is_exact():
+    from lazyveh_ctrl import Vehicle
+
+    car = Vehicle.from_preset("chapter")
+    assert symbolic.substitute("S_kappa", car, 25.0) == sp.Rational(300, 625 + 750)  # (1.66)
+    assert symbolic.substitute("tangent_speed", car) == 15                          # Sect. 1.3.2
+    s = symbolic.symbols()["s"]
+    g = symbolic.substitute(symbolic.derive().transfer_functions["r"], car)
+    assert g.free_symbols == {s, symbolic.symbols()["v_x"]}
+
+
+def test_latex_in_the_chapters_symbols_collected_in_s():
+    text = symbolic.latex("G_r")
+    assert r"C_{\alpha 1}" in text and r"C_{\alpha 2}" in text and "alpha1" not in text
+    num, den = text[len(r"\frac{"):].split("}{", 1)
+    # numerator: a first-order polynomial in s, the s-term first; denominator second order
+    assert num.index(") s") < num.index(" + ")
+    assert den.startswith(r"\left(I_{z} m v_{x}^{2}\right) s^{2} + ")
+    assert r"C_{\alpha 1}" in symbolic.latex("A")
