@@ -720,13 +720,21 @@ def path_outputs(params, v_x, delta, states, signals=None) -> np.ndarray:
     return out
 
 
-def path_model(vehicle: Vehicle, *, name: str | None = None) -> ct.NonlinearIOSystem:
+def path_model(vehicle: Vehicle, *, icr: bool = False,
+               name: str | None = None) -> ct.NonlinearIOSystem:
     r"""The 5-state path model of eq. (1.55) as a python-control system.
 
     Parameters
     ----------
     vehicle : Vehicle
         The car.
+    icr : bool
+        Also output the body-frame ICR ``x_0, y_0`` (1.41-1.42) and the
+        global ICR ``X_0, Y_0`` (1.48-1.49). They are infinite when the car
+        drives straight (no ICR), which python-control's interconnections and
+        ``ct.linearize`` cannot carry (0 * inf is nan); so they are off by
+        default, and every output is then finite for every finite state and
+        every input with ``v_x > 0``.
     name : str, optional
         System name.
 
@@ -735,9 +743,8 @@ def path_model(vehicle: Vehicle, *, name: str | None = None) -> ct.NonlinearIOSy
     control.NonlinearIOSystem
         Inputs ``v_x`` [m/s], ``delta`` [rad]; states ``v_y, r, X, Y, psi``;
         outputs the states plus ``beta`` (1.19), ``a_y`` (1.69), ``kappa``
-        (1.38), the body-frame ICR ``x_0, y_0`` (1.41-1.42) and the global
-        ICR ``X_0, Y_0`` (1.48-1.49). The lateral coefficients use the
-        instantaneous ``v_x``.
+        (1.38) and, with ``icr``, ``x_0, y_0, X_0, Y_0``. The lateral
+        coefficients use the instantaneous ``v_x``.
 
     Notes
     -----
@@ -781,11 +788,13 @@ def path_model(vehicle: Vehicle, *, name: str | None = None) -> ct.NonlinearIOSy
                          a[1, 0] * v_y + a[1, 1] * r + b[1] * delta,
                          v_x * c - v_y * s, v_x * s + v_y * c, r])
 
+    outputs = PATH_OUTPUTS if icr else PATH_OUTPUTS[:-4]
+
     def outfcn(t, x, u, params):
-        return path_outputs(params_array(params), u[0], u[1], x)
+        return path_outputs(params_array(params), u[0], u[1], x, outputs)
 
     return ct.nlsys(updfcn, outfcn, inputs=["v_x", "delta"], states=list(PATH_STATES),
-                    outputs=list(PATH_OUTPUTS), params=vehicle_params(vehicle),
+                    outputs=list(outputs), params=vehicle_params(vehicle),
                     name=name or f"{vehicle.name or 'vehicle'}_path".replace(".", "p"))
 
 

@@ -18,6 +18,7 @@ from lazyveh_ctrl import (
     steady_state_derivative,
     steady_state_gains,
 )
+from lazyveh_ctrl.core.conventions import PATH_OUTPUTS
 from lazyveh_ctrl.core.model import state_matrices
 from lazyveh_ctrl.errors import (
     CriticalSpeedError,
@@ -337,3 +338,31 @@ def test_lpv_system_with_a_speed_ramp_matches_solve_ivp(chapter_car):
     ref = solve_ivp(rhs, (0.0, 4.0), [0.0, 0.0], method="DOP853", t_eval=t, rtol=1e-11,
                     atol=1e-13)
     np.testing.assert_allclose(resp.states, ref.y, atol=1e-8)
+
+
+def test_path_model_in_an_interconnect_from_rest(chapter_car):
+    """A PI yaw-rate loop around the path model, from the zero state: all finite."""
+    pi = ct.tf2ss(ct.tf([0.05, 0.5], [1, 0]), inputs="e", outputs="delta", name="pi")
+    error = ct.summing_junction(inputs=["r_ref", "-r"], output="e", name="error")
+    names = ["r", "a_y", "beta", "kappa", "delta"]
+    loop = ct.interconnect([path_model(chapter_car), pi, error], inplist=["v_x", "r_ref"],
+                           inputs=["v_x", "r_ref"], outlist=names, outputs=names,
+                           check_unused=False)
+    t = np.linspace(0.0, 5.0, 251)
+    u = np.vstack([np.full(t.size, 20.0), np.where(t > 1.0, 0.1, 0.0)])
+    resp = ct.input_output_response(loop, t, u, 0.0)
+    assert np.all(np.isfinite(resp.outputs))
+    assert resp.outputs["r"][-1] == pytest.approx(0.1, rel=0.02)  # the PI loop tracks it
+
+
+def test_path_model_linearizes_to_finite_matrices(chapter_car):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning from 0 * inf
+        lin = ct.linearize(path_model(chapter_car), np.zeros(5), [20.0, 0.0], copy_names=True)
+    assert np.all(np.isfinite(lin.C)) and np.all(np.isfinite(lin.D))
+    assert lin.output_labels == list(PATH_OUTPUTS[:-4])
+    g = lateral_plant(chapter_car, 20.0)
+    np.testing.assert_allclose(lin.A[:2, :2], g.A, rtol=1e-6)
+    # the ICR, where wanted, is an option (inf on straights)
+    full = path_model(chapter_car, icr=True)
+    assert full.output_labels[-4:] == ["x_0", "y_0", "X_0", "Y_0"]
