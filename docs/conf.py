@@ -90,11 +90,7 @@ numpydoc_validation_checks: set[str] = set()
 # ``-b doctest``; the docstring examples run in tests/test_docs.py with the
 # module's own namespace, as pytest would.
 doctest_test_doctest_blocks = ""
-doctest_global_setup = """
-import numpy as np
-import control as ct
-import lazyveh_ctrl
-"""
+# No doctest_global_setup: every block shows its own imports (copy-pasteable).
 
 # -- HTML ------------------------------------------------------------------------
 html_theme = "pydata_sphinx_theme"
