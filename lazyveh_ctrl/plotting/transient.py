@@ -107,20 +107,28 @@ def plot_laziness_map(lmap: LazinessMap, axes=None) -> PlotResult:
         ``artists['max_error']`` and ``artists['deviation_time']`` (meshes).
     """
     if axes is None:
-        fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
     fig = axes[0].figure
     steer = lmap.kind == "steer"
     mags = np.degrees(lmap.magnitudes) if steer else lmap.magnitudes
     rates = np.degrees(lmap.rates) if steer else lmap.rates
-    unit = SIGNAL_UNITS[lmap.signal]
+    unit = SIGNAL_UNITS[lmap.signal].replace("^2", "$^2$")
+    name = _LABELS[lmap.signal]
     artists = {}
-    for ax, field, label in ((axes[0], "max_error", f"max |error| [{unit}]"),
-                             (axes[1], "deviation_time", "deviation time [s]")):
+    panels = ((axes[0], "max_error", f"max |error| [{unit}]",
+               f"largest QSS error of {name}"),
+              (axes[1], "deviation_time", "deviation time [s]",
+               f"time {name} stays off its QSS"))
+    for ax, field, label, title in panels:
         data = getattr(lmap, field)
         mesh = ax.imshow(data, origin="lower", aspect="auto", cmap="magma_r")
-        fig.colorbar(mesh, ax=ax, label=label)
+        fig.colorbar(mesh, ax=ax, label=label, pad=0.02)
+        ax.set_title(title, fontsize="medium")
+        # Cell numbers in black on light cells and white on dark ones.
+        shade = mesh.norm(data)
         for (i, j), val in np.ndenumerate(data):
-            ax.text(j, i, f"{val:.3g}", ha="center", va="center", fontsize=7, color="tab:blue")
+            ax.text(j, i, f"{val:.3g}", ha="center", va="center", fontsize=8,
+                    color="white" if shade[i, j] > 0.55 else "black")
         ax.set_xticks(range(rates.size), [f"{x:.3g}" for x in rates])
         ax.set_yticks(range(mags.size), [f"{x:.3g}" for x in mags])
         ax.set_xlabel("ramp rate " + ("[deg/s]" if steer else "[m/s$^2$]"))
