@@ -22,22 +22,27 @@ _S_LABELS = {
 def plot_pole_locus(family: LateralPlantFamily | Vehicle, v_x=None, ax=None) -> PlotResult:
     """Pole locus of the lateral plant over speed, coloured by v_x.
 
+    The colour scale spans the plotted speeds; labels at round speeds and an
+    arrow show which way the poles move as :math:`v_x` grows, and a cross
+    marks the pole at the origin at the critical speed of an oversteer car.
+
     Parameters
     ----------
     family : LateralPlantFamily or Vehicle
         The LPV family to draw (its speed grid); a Vehicle is drawn on
         ``v_x``.
     v_x : array_like, optional
-        Speed grid [m/s] for a Vehicle; default 1-60 m/s (1-1.5 v_c for
-        oversteer cars).
+        Speed grid [m/s] for a Vehicle; default 5-40 m/s (5 m/s to 1.3 v_c
+        for an oversteer car).
     ax : matplotlib.axes.Axes, optional
         Axes to draw in.
 
     Returns
     -------
     PlotResult
-        ``artists['locus']`` (scatter) and ``artists['critical']`` (the
-        marker of the critical speed, if there is one).
+        ``artists['locus']`` (scatter), ``artists['labels']`` (the speed
+        labels), ``artists['direction']`` (the arrow) and
+        ``artists['critical']`` (the marker of the critical speed, if any).
     """
     if isinstance(family, LateralPlantFamily):
         fam, vehicle = family, family.vehicle
@@ -46,15 +51,30 @@ def plot_pole_locus(family: LateralPlantFamily | Vehicle, v_x=None, ax=None) -> 
         vehicle = family
         h = handling(vehicle)
         if v_x is None:
-            top = 60.0 if h.critical_speed is None else max(60.0, 1.5 * h.critical_speed)
-            v_x = np.linspace(1.0, top, 300)
+            top = 40.0 if h.critical_speed is None else 1.3 * h.critical_speed
+            v_x = np.linspace(5.0, top, 300)
         fam = LateralPlantFamily(vehicle, v_x)
     poles = fam.poles()
     fig, ax = new_axes(ax)
     speeds = np.repeat(fam.v_x, poles.shape[1])
-    sc = ax.scatter(poles.real.ravel(), poles.imag.ravel(), c=speeds, s=6, cmap="viridis")
+    sc = ax.scatter(poles.real.ravel(), poles.imag.ravel(), c=speeds, s=6, cmap="viridis",
+                    vmin=fam.v_x.min(), vmax=fam.v_x.max())
     fig.colorbar(sc, ax=ax, label=r"$v_x$ [m/s]")
-    artists = {"locus": sc}
+    artists = {"locus": sc, "labels": []}
+    # The pole that moves most (the upper one of a pair, else the rightmost).
+    lead = poles[np.arange(len(poles)), np.argmax(poles.imag + 1e-9 * poles.real, axis=1)]
+    span = np.ptp(fam.v_x)
+    step = 10.0 if span > 20 else 5.0 if span > 8 else 1.0
+    for mark in np.arange(np.ceil(fam.v_x.min() / step) * step, fam.v_x.max() + 1e-9, step):
+        k = int(np.argmin(np.abs(fam.v_x - mark)))
+        artists["labels"].append(ax.annotate(
+            f"{mark:g} m/s", (lead[k].real, lead[k].imag), xytext=(4, 4),
+            textcoords="offset points", fontsize="x-small", color="0.25"))
+    k0 = len(lead) // 4
+    k1 = min(len(lead) - 1, k0 + max(1, len(lead) // 20))
+    artists["direction"] = ax.annotate(
+        "", xy=(lead[k1].real, lead[k1].imag), xytext=(lead[k0].real, lead[k0].imag),
+        arrowprops={"arrowstyle": "->", "color": "C3", "lw": 1.5})
     if h.critical_speed is not None:
         (artists["critical"],) = ax.plot(
             [0.0], [0.0], "rx", ms=10, mew=2,
@@ -64,7 +84,8 @@ def plot_pole_locus(family: LateralPlantFamily | Vehicle, v_x=None, ax=None) -> 
     ax.axhline(0.0, color="0.6", lw=0.8)
     ax.set_xlabel(r"Re $s$ [1/s]")
     ax.set_ylabel(r"Im $s$ [rad/s]")
-    ax.set_title(f"Pole locus over speed: {vehicle.name or 'vehicle'}")
+    ax.set_title(f"Pole locus over speed: {vehicle.name or 'vehicle'} "
+                 f"(arrow: increasing $v_x$)", fontsize="medium")
     return PlotResult(fig, ax, artists)
 
 
