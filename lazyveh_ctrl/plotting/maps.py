@@ -104,36 +104,84 @@ def plot_icr_map(result: ICRMap, ax=None, paths: Iterable | None = None) -> Plot
     Returns
     -------
     PlotResult
-        Artists ``'constant_speed'``, ``'constant_steer'`` and ``'paths'``.
+        Artists ``'constant_speed'``, ``'constant_steer'``, ``'paths'``,
+        ``'labels'`` (speeds and steer angles) and ``'zoom'`` (the inset
+        axes that shows the paths at their own scale, when there are paths).
     """
-    if ax is None:
-        _, ax = plt.subplots()
+    zoom = None
+    if ax is None and paths:
+        # The transient ICR paths are small at map scale: a second panel shows them.
+        _, (ax, zoom) = plt.subplots(1, 2, figsize=(12, 5), layout="constrained",
+                                     width_ratios=(3, 2))
+    elif ax is None:
+        _, ax = plt.subplots(figsize=(7, 5), layout="constrained")
     x_0, y_0 = np.atleast_2d(result.x_0), np.atleast_2d(result.y_0)
     V, DELTA = np.atleast_2d(result.V), np.atleast_2d(result.DELTA)
-    speed_lines, steer_lines = [], []
+    speed_lines, steer_lines, labels = [], [], []
+
+    def draw_map(target):
+        speeds, steers = [], []
+        for i in range(x_0.shape[0]):
+            for mask in _split_by_sign(DELTA[i]):
+                speeds.extend(target.plot(y_0[i, mask], x_0[i, mask], color="black", lw=1,
+                                          label="_"))
+        for j in range(x_0.shape[1]):
+            steers.extend(target.plot(y_0[:, j], x_0[:, j], color="green", lw=1, label="_"))
+        return speeds, steers
+
+    speed_lines, steer_lines = draw_map(ax)
+    # Speed labels at the open (small-steer) end of each line, steer labels at the
+    # top (fastest) end of each constant-steer line: away from the crowded corner.
+    k_far = int(np.argmax(np.abs(y_0[0])))
     for i in range(x_0.shape[0]):
-        for mask in _split_by_sign(DELTA[i]):
-            speed_lines.extend(ax.plot(y_0[i, mask], x_0[i, mask], color="black", lw=1,
-                                       label="_"))
-        ax.annotate(f"{V[i, 0]:g} m/s", (y_0[i, -1], x_0[i, -1]), fontsize=7,
-                    textcoords="offset points", xytext=(3, 0))
-    for j in range(x_0.shape[1]):
-        steer_lines.extend(ax.plot(y_0[:, j], x_0[:, j], color="green", lw=1, label="_"))
+        labels.append(ax.annotate(f"{V[i, 0]:g} m/s", (y_0[i, k_far], x_0[i, k_far]),
+                                  fontsize=7, textcoords="offset points", xytext=(4, -3)))
+    top = int(np.argmax(V[:, 0]))
+    # Steer labels from the open end inwards, each at least 6 % of the width apart.
+    spacing = 0.06 * np.ptp(y_0[np.isfinite(y_0)])
+    placed: list[float] = []
+    for j in np.argsort(-np.abs(y_0[top])):
+        here = y_0[top, j]
+        if np.isfinite(here) and all(abs(here - q) >= spacing for q in placed):
+            placed.append(here)
+            labels.append(ax.annotate(f"{np.degrees(DELTA[top, j]):.2g}°", (here, x_0[top, j]),
+                                      fontsize=7, color="green", textcoords="offset points",
+                                      xytext=(0, 4), ha="center"))
     if speed_lines:
         speed_lines[0].set_label(r"constant $v_x$")
     if steer_lines:
-        steer_lines[0].set_label(r"constant $\delta$")
+        steer_lines[0].set_label(r"constant $\delta$ (label: $\delta$)")
     path_lines = []
-    for item in paths or ():
-        (px, py), style = _unpack(item, ("x_0", "y_0"))
+    items = [_unpack(item, ("x_0", "y_0")) for item in paths or ()]
+    for (px, py), style in items:
         path_lines.extend(ax.plot(py, px, lw=2, **style))
+    if items:
+        px = np.concatenate([np.asarray(a[0][0], dtype=float) for a in items])
+        py = np.concatenate([np.asarray(a[0][1], dtype=float) for a in items])
+        ok = np.isfinite(px) & np.isfinite(py)
+        if ok.any():
+            if zoom is None:  # axes given: a zoomed inset instead of a panel
+                zoom = ax.inset_axes([0.58, 0.06, 0.4, 0.4])
+                zoom.tick_params(labelsize=6)
+            draw_map(zoom)
+            for (qx, qy), style in items:
+                zoom.plot(qy, qx, lw=2, **{k: v for k, v in style.items() if k != "label"})
+            pad_x = 0.15 * max(np.ptp(py[ok]), 1.0)
+            pad_y = 0.15 * max(np.ptp(px[ok]), 0.05)
+            zoom.set_xlim(py[ok].min() - pad_x, py[ok].max() + pad_x)
+            zoom.set_ylim(px[ok].min() - pad_y, px[ok].max() + pad_y)
+            zoom.set_title("transient ICR paths (zoom)", fontsize="small")
+            zoom.set_xlabel(r"$y_0$ [m]")
+            zoom.set_ylabel(r"$x_0$ [m]")
+            ax.indicate_inset_zoom(zoom, edgecolor="0.4")
     ax.set_xlabel(r"$y_0$ [m]")
     ax.set_ylabel(r"$x_0$ [m]")
     ax.set_title(r"ICR map, $\delta$ = "
                  f"{np.degrees(DELTA.min()):.3g} to {np.degrees(DELTA.max()):.3g} deg")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="lower right")
     return PlotResult(figure=ax.figure, axes=ax, artists={
-        "constant_speed": speed_lines, "constant_steer": steer_lines, "paths": path_lines})
+        "constant_speed": speed_lines, "constant_steer": steer_lines, "paths": path_lines,
+        "labels": labels, "zoom": [zoom] if zoom is not None and items else []})
 
 
 def plot_tangent_point(vehicle: Vehicle, v_x, ax=None) -> PlotResult:
