@@ -40,7 +40,7 @@ _EXPORTS = {
     "sweep": "robustness",
 }
 _SUBMODULES = ("symbolic", "maneuvers", "roads", "errors", "maps", "steering", "plotting",
-               "core")
+               "core", "speed_profile")
 
 __all__ = sorted(_EXPORTS) + list(_SUBMODULES)
 

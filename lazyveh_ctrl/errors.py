@@ -24,6 +24,7 @@ __all__ = [
     "OptionError",
     "ResultSizeError",
     "RoadDefinitionError",
+    "SpeedProfileError",
     "SweepDefinitionError",
     "VehicleParameterError",
 ]
@@ -108,6 +109,10 @@ class DivergenceError(LazyVehError):
 
 class ResultSizeError(LazyVehError):
     """A result would be larger than the memory limit asked for (``max_bytes``)."""
+
+
+class SpeedProfileError(LazyVehError):
+    """A speed profile that cannot be used: bad knots, limits, or too short a profile."""
 
 
 class SweepDefinitionError(LazyVehError):
