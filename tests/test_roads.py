@@ -342,7 +342,8 @@ GOOD_HEAD = 'name = "x"\n[[segments]]\ntype = "line"\nlength = 10.0\n'
      ('color = "red"\n' + GOOD_HEAD[11:], "unknown top-level key.*color"),
      ("name = 3\n" + GOOD_HEAD[11:], "name must be a string"),
      ("[start]\nz = 1.0\n" + GOOD_HEAD[11:], r"\[start\]: unknown key.*z"),
-     ("[start]\nx = inf\n" + GOOD_HEAD[11:], r"\[start\]: Start: x must be between -1e\+09 and 1e\+09 m"),
+     ("[start]\nx = inf\n" + GOOD_HEAD[11:],
+      r"\[start\]: Start: x must be between -1e\+09 and 1e\+09 m"),
      ("start = 1.0\n" + GOOD_HEAD[11:], r"\[start\] must be a table"),
      ("name = \n", "not valid TOML")],
 )  # fmt: skip
