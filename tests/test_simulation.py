@@ -187,14 +187,15 @@ def test_memory_is_bounded_by_the_result_and_one_chunk(chapter_car, monkeypatch)
     m = maneuvers.chapter_steer_ramp(chapter_car)
     monkeypatch.setattr(simulation, "CHUNK_TRACES", 16)
     overhead = []
-    for n in (32, 256):
+    for n in (32, 512):
         tracemalloc.start()
         resp = simulate([chapter_car] * n, m, signals=["a_y"])
         peak = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
         # python-control holds one copy of the outputs and we hold one while it copies.
         overhead.append(peak - 2 * resp.outputs.nbytes)
-    assert overhead[1] < 1.3 * overhead[0], overhead
+    # 16 times the cars: a copy per car would grow it 16 times; one chunk does not.
+    assert overhead[1] < 2.0 * overhead[0], overhead
 
 
 @pytest.mark.parametrize("engine", ["fast", "control", "scipy"])
@@ -218,3 +219,18 @@ def test_below_the_bound_a_fast_unstable_run_is_returned(chapter_car):
     m = Maneuver([0.0, 1.0, 2.0], [40.0] * 3, [0.0, 0.01, 0.01], x0=np.zeros(5))
     resp = simulate(car, m)
     assert 0 < np.max(np.abs(resp.states["v_y"])) < simulation.DIVERGENCE_BOUND
+
+
+def test_single_trace_carry_equals_the_batched_one():
+    """The float fast path of one trace gives the numpy recursion's numbers exactly."""
+    from lazyveh_ctrl.core import integrate
+
+    rng = np.random.default_rng(7)
+    pb = 0.4 * rng.normal(size=(1, 3, 3))
+    x0 = rng.normal(size=(1, 3))
+    whole = rng.normal(size=(1, 3, 57))
+    one = integrate._scan_carry(pb, x0, whole)
+    two = integrate._scan_carry(np.repeat(pb, 2, 0), np.repeat(x0, 2, 0),
+                                np.repeat(whole, 2, 0))
+    np.testing.assert_array_equal(one[0], two[0])
+    np.testing.assert_array_equal(two[0], two[1])

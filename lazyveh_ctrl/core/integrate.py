@@ -439,6 +439,8 @@ def _scan_carry(power_block, x0, whole):
     works on contiguous rows.
     """
     n, nbk = x0.shape[0], whole.shape[2]
+    if n == 1 and power_block.shape[0] == 1 and whole.shape[0] == 1:
+        return _scan_carry_one(power_block[0], x0[0], whole[0])
     whole = np.ascontiguousarray(whole.transpose(2, 1, 0))  # (nbk, 3, n or 1)
     step = np.ascontiguousarray(power_block.transpose(1, 2, 0))  # (3, 3, n or 1)
     start = np.empty((nbk, 3, n))
@@ -450,6 +452,22 @@ def _scan_carry(power_block, x0, whole):
         nxt += step[:, 1] * y[1]
         nxt += step[:, 2] * y[2]
     return start.transpose(2, 1, 0)
+
+
+def _scan_carry_one(power_block, x0, whole):
+    """:func:`_scan_carry` of one trace, on Python floats.
+
+    numpy's per-call cost is several times the arithmetic of a 3x3 step; these
+    are the same operations in the same order, so the same rounding.
+    """
+    (a, b, c), (d, e, f), (g, h, i) = power_block.tolist()
+    y0, y1, y2 = x0.tolist()
+    out = [(y0, y1, y2)]
+    for w0, w1, w2 in whole.T[:-1].tolist():
+        u0, u1, u2 = y0 + w0, y1 + w1, y2 + w2
+        y0, y1, y2 = a * u0 + b * u1 + c * u2, d * u0 + e * u1 + f * u2, g * u0 + h * u1 + i * u2
+        out.append((y0, y1, y2))
+    return np.array(out).T[None]
 
 
 class _Workspace:
