@@ -64,3 +64,17 @@ def test_drawable_icr_hides_straights_and_gentle_turns():
 def test_bode_family_names_a_plant_output(bad):
     with pytest.raises(OptionError, match="output must be one of 'v_y', 'r', 'beta'"):
         plot_bode_family(CAR, output=bad)
+
+
+def test_speed_profile_plot_draws_the_profile_and_its_limit():
+    from lazyveh_ctrl import roads, speed_profile
+    from lazyveh_ctrl.plotting import plot_speed_profile
+
+    road = roads.chapter_road_2()
+    prof = speed_profile.limit(CAR, road, a_y_max=4.0, a_x_min=-3.0, a_x_max=2.0, v_max=30.0)
+    res = plot_speed_profile(prof, road, a_y_max=4.0)
+    s, v = res.artists["v_x"][0].get_data()
+    np.testing.assert_allclose(v, prof(s))
+    _, a_y = res.artists["a_y"][0].get_data()
+    assert a_y.max() <= 4.0 * 1.01 and a_y.max() > 3.9  # the profile rides the limit
+    assert res.axes[0].get_ylabel() == "$v_x$ [m/s]"

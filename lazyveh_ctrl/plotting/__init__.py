@@ -24,6 +24,7 @@ _EXPORTS = {
     "plot_sideslip_detail": "roads",
     "plot_speed_effect": "roads",
     "plot_cross_track_error": "roads",
+    "plot_speed_profile": "roads",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -22,6 +22,7 @@ __all__ = [
     "plot_cross_track_error",
     "plot_road_following",
     "plot_sideslip_detail",
+    "plot_speed_profile",
     "plot_speed_effect",
 ]
 
@@ -269,3 +270,68 @@ def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
     return PlotResult(fig, ax, art)
+
+
+def plot_speed_profile(profile, road, *, a_y_max: float | None = None,
+                       results: Sequence[FollowResult] = (), axes=None) -> PlotResult:
+    r"""A speed profile over the road, its lateral-acceleration limit, and path errors.
+
+    Parameters
+    ----------
+    profile : lazyveh_ctrl.speed_profile.SpeedProfile
+        The profile :math:`v_x(s)`.
+    road : Road
+        The road it drives.
+    a_y_max : float, optional
+        Lateral-acceleration limit [m/s^2]: draws the speed it allows,
+        :math:`\sqrt{a_{y,max}/|\kappa(s)|}`, and the profile's
+        :math:`|a_y| = v_x^2|\kappa|` against it.
+    results : sequence of FollowResult, optional
+        Runs along the profile (or at constant speed): their cross-track
+        errors over arc length go in the lowest panel.
+    axes : sequence of matplotlib.axes.Axes, optional
+        Two axes (speed, a_y), or three with ``results`` (speed, a_y, error).
+
+    Returns
+    -------
+    PlotResult
+        Artists ``'v_x'``, ``'v_limit'``, ``'a_y'``, ``'a_y_max'``, ``'errors'``.
+    """
+    rows = 3 if results else 2
+    if axes is None:
+        fig, axes = plt.subplots(rows, 1, sharex=True, figsize=(7, 2.4 * rows),
+                                 layout="constrained")
+    fig = axes[0].figure
+    s = np.linspace(0.0, min(road.length, profile.length), 2001)
+    v = profile(s)
+    kappa = np.abs(road.evaluate(s).kappa)
+    art = {"v_x": axes[0].plot(s, v, "C0-", label=f"profile: {profile.name or 'v_x(s)'}"),
+           "v_limit": [], "a_y": [], "a_y_max": [], "errors": []}
+    art["a_y"] = axes[1].plot(s, v**2 * kappa, "C0-", label=r"$v_x^2|\kappa|$")
+    if a_y_max is not None:
+        with np.errstate(divide="ignore"):
+            v_lim = np.sqrt(a_y_max / kappa)
+        top = 1.15 * float(np.max(v))
+        art["v_limit"] = axes[0].plot(s, np.where(v_lim <= top, v_lim, np.nan), "C3--",
+                                      lw=1, label=r"$\sqrt{a_{y,max}/|\kappa|}$")
+        art["a_y_max"] = [axes[1].axhline(a_y_max, color="C3", ls="--", lw=1,
+                                          label=f"a_y_max = {a_y_max:g} m/s$^2$")]
+    axes[0].set_ylabel(r"$v_x$ [m/s]")
+    axes[1].set_ylabel(r"$|a_y|$ [m/s$^2$]")
+    axes[1].set_ylim(0.0, 1.15 * max(float(np.max(v**2 * kappa)), a_y_max or 0.0, 1e-9))
+    for res in results:
+        e, s_run = np.asarray(res.cross_track_error), np.asarray(res.s)
+        if e.ndim == 2:
+            e, s_run = e[0], s_run[0]
+        label = res.law + (f" + {res.feedback}" if res.feedback else "")
+        art["errors"] += axes[2].plot(s_run, e, label=f"{label} (max "
+                                                      f"{float(np.max(np.abs(e))):.3g} m)")
+    if results:
+        axes[2].set_ylabel("cross-track error [m]")
+    axes[-1].set_xlabel("arc length s [m]")
+    axes[0].set_title(f"{road.name or 'road'}: speed profile and its limits",
+                      fontsize="medium")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small", loc="best")
+    return PlotResult(fig, np.asarray(axes), art)
