@@ -57,7 +57,7 @@ def test_steady_state_table_and_defaults(capsys):
     (["steady-state", "--preset", "nope"], "unknown vehicle preset"),
     (["steady-state", "--vehicle", "/nonexistent.toml"], "cannot be read"),
     (["steady-state", "--preset", "oversteer-demo", "--vx", "40"], "critical speed"),
-    (["steady-state", "--vx", "abc"], "invalid float"),
+    (["steady-state", "--vx", "abc"], "argument --vx: expected a number"),
     (["frobnicate"], "invalid choice"),
 ])
 def test_bad_input_one_line_exit_2(capsys, argv, pattern):

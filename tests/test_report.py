@@ -265,9 +265,29 @@ def test_doc_table_is_in_sync(rows):
 
 
 def test_write_docs(tmp_path, rows):
+    (tmp_path / "reproduction.md").symlink_to(tmp_path / "elsewhere.md")
+    (tmp_path / "elsewhere.md").write_text("not the docs'")
     md, rst = report.write_docs(rows, tmp_path)
     assert md.read_text() == report.render_markdown_page(rows)
     assert rst.read_text().startswith(".. list-table::")
+    # written whole beside the target, then renamed: a symlink is replaced, not followed
+    assert not md.is_symlink() and (tmp_path / "elsewhere.md").read_text() == "not the docs'"
+    assert sorted(p.name for p in tmp_path.rglob("*")) == [
+        "_generated", "elsewhere.md", "reproduction.md", "reproduction_table.rst"]
+
+
+def test_report_pages_escape_control_characters_in_the_name(rows):
+    """A name holding a bidi override or a newline is shown escaped, never acted on."""
+    from types import SimpleNamespace
+
+    from lazyveh_ctrl.report.render import render_html, render_markdown
+
+    car = SimpleNamespace(name="evil\u202eraC\n# not a heading")
+    md = render_markdown(car, rows[:1], [], [], True, 1.0)
+    assert md.splitlines()[0] == ("# lazyveh-ctrl reproduction report: "
+                                  "'evil\\u202eraC\\n# not a heading'")
+    page = render_html(car, rows[:1], [], [], True, 1.0, ".")
+    assert "\u202e" not in md + page and "evil\\u202eraC" in page
 
 
 def test_cli_reproduction_docs(tmp_path, capsys, monkeypatch, rows):

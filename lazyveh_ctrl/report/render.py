@@ -10,6 +10,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import os
 from pathlib import Path
 
 from .printed import about_tolerance
@@ -139,13 +140,30 @@ def write_docs(rows: list[TableRow], docs: Path | str) -> list[Path]:
     docs = Path(docs)
     (docs / "_generated").mkdir(parents=True, exist_ok=True)
     md, rst = docs / "reproduction.md", docs / "_generated" / "reproduction_table.rst"
-    md.write_text(render_markdown_page(rows), encoding="utf-8")
-    rst.write_text(render_rst_table(rows), encoding="utf-8")
+    _write_text(md, render_markdown_page(rows))
+    _write_text(rst, render_rst_table(rows))
     return [md, rst]
 
 
+def _write_text(path: Path, text: str) -> None:
+    """Write ``path`` whole or not at all: a temporary file beside it, then a rename."""
+    part = path.with_name(f".{path.name}.{os.getpid()}.part")
+    try:
+        with open(part, "x", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(part, path)
+    finally:
+        if part.exists():
+            part.unlink()
+
+
+def _printable(text: str) -> str:
+    """``text``, or its ``repr`` if it holds control characters (a bidi override, a newline)."""
+    return text if text.isprintable() else repr(text)
+
+
 def _title(vehicle) -> str:
-    return f"lazyveh-ctrl reproduction report: {vehicle.name or 'vehicle'}"
+    return f"lazyveh-ctrl reproduction report: {_printable(vehicle.name or 'vehicle')}"
 
 
 def _mode(quick: bool) -> str:

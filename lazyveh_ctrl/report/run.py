@@ -5,13 +5,26 @@ once (one progress stage each), makes the table and ``numbers.json`` from
 them, then draws each figure of :data:`~lazyveh_ctrl.report.figures.FIGURES`
 from the studies it names (one stage each), and writes ``numbers.json``,
 ``report.md`` and ``index.html`` (stage ``report files``).
+
+Writing is safe. The output folder is checked and locked before any study
+runs; everything is written into a staging folder inside it, and the
+finished files replace the previous report's only when all of them are
+complete. A run that is interrupted or killed leaves the previous report as
+it was.
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
+import errno
+import json
+import os
+import shutil
+import signal
 import sys
+import tempfile
+import threading
 import time
 import warnings
 from pathlib import Path
@@ -24,9 +37,35 @@ from .numbers import numbers as _numbers
 from .render import render_html, render_json, render_markdown
 from .table import TableRow, table
 
-__all__ = ["FigureRecord", "ReproductionResult", "reproduce"]
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - Windows: byte-range locks instead of flock
+    fcntl = None
+    import msvcrt
+
+__all__ = ["LOCK_NAME", "REPORT_FILES", "FigureRecord", "ReportOutputError",
+           "ReproductionResult", "reproduce"]
 
 _DPI = 90
+#: The lock file a run holds in its output folder (it holds the run's pid).
+LOCK_NAME = ".lazyveh-report.lock"
+#: The report's own files besides its figures; only these and the figures of
+#: :data:`~lazyveh_ctrl.report.figures.FIGURES` are ever replaced in the folder.
+REPORT_FILES = ("numbers.json", "report.md", "index.html")
+_STAGING_PREFIX = ".lazyveh-report-staging-"
+_SWAP_NAME = ".lazyveh-report.swap"
+# What a study or a figure may raise on a car for which its numerics break down
+# (``math domain error``, ``LinAlgError``, overflow): the report marks it failed.
+# LazyVehError is a ValueError too; anything else is a bug and propagates.
+_NUMERICAL_ERRORS = (ArithmeticError, ValueError)
+
+
+class ReportOutputError(LazyVehError):
+    """The output folder of :func:`reproduce` cannot hold the report.
+
+    It is a file or under one, cannot be created or written, holds a folder
+    where a report file goes, or another run is writing into it.
+    """
 
 
 @dataclasses.dataclass(frozen=True)
@@ -136,6 +175,253 @@ class _Progress:
             self._bar.close()
 
 
+class _NumericalFailure(LazyVehError):
+    """A study's numerics broke down for this car (raised in place of the original error)."""
+
+
+def _reason(exc: BaseException) -> str:
+    """The reason a study or figure failed, one line: the library's message, or the error."""
+    if isinstance(exc, LazyVehError):
+        return str(exc)
+    return f"numerical failure for this vehicle ({type(exc).__name__}: {exc})"
+
+
+def _guarded(study: _studies.Study) -> _studies.Study:
+    """``study`` whose numerical failures are bad-input failures, so its dependents skip."""
+    def func(*values):
+        try:
+            return study.func(*values)
+        except LazyVehError:
+            raise
+        except _NUMERICAL_ERRORS as exc:
+            raise _NumericalFailure(_reason(exc)) from exc
+
+    return dataclasses.replace(study, func=func)
+
+
+# -- the output folder -----------------------------------------------------------------
+def _output_folder(out) -> tuple[Path, bool]:
+    """Check ``out`` and create it if missing: (folder, whether this run created it)."""
+    text = os.fspath(out)
+    if not text.strip():
+        raise ReportOutputError(f"output folder must be a folder name, got {text!r}")
+    folder = Path(text)
+    shown = repr(text)
+    try:
+        exists = folder.exists()
+    except (OSError, ValueError) as exc:  # a name too long, a NUL byte
+        raise ReportOutputError(f"output folder {shown} is not a usable name: {exc}") from None
+    if exists and not folder.is_dir():
+        raise ReportOutputError(f"output folder {shown} is a file; give a folder (it is "
+                                "created if missing)")
+    if not exists and folder.is_symlink():
+        raise ReportOutputError(f"output folder {shown} is a symlink to nowhere")
+    created = not exists
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise ReportOutputError(f"output folder {shown} is under a file, not a folder") \
+            from None
+    except OSError as exc:
+        raise ReportOutputError(f"output folder {shown} cannot be created: "
+                                f"{exc.strerror or exc}") from None
+    return folder, created
+
+
+def _check_targets(folder: Path, names: list[str]) -> None:
+    """Refuse a folder where a report file would replace a folder."""
+    for name in names:
+        target = folder / name
+        if target.is_dir() and not target.is_symlink():
+            raise ReportOutputError(f"output folder {str(folder)!r} holds a folder {name!r} "
+                                    "where the report writes a file; move it away")
+
+
+class _Lock:
+    """The one-writer lock of an output folder: ``LOCK_NAME`` holding the writer's pid.
+
+    The file is locked with ``flock`` (a byte-range lock on Windows), which the
+    system releases when its process dies, so the lock of a killed run is taken
+    over by the next one. The holder removes the file when it is done; a
+    taker checks that the file it locked is still the one in the folder.
+    """
+
+    def __init__(self, folder: Path):
+        self.folder, self.path = folder, folder / LOCK_NAME
+        self._fd: int | None = None
+
+    def _refuse(self, why: str) -> ReportOutputError:
+        return ReportOutputError(f"output folder {str(self.folder)!r} {why}")
+
+    def acquire(self) -> None:
+        flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(
+            os, "O_CLOEXEC", 0)
+        for _ in range(20):
+            try:
+                fd = os.open(self.path, flags, 0o644)
+            except OSError as exc:
+                if exc.errno == errno.ELOOP:
+                    raise self._refuse(f"cannot be written: its {LOCK_NAME} is a symlink; "
+                                       "remove it") from None
+                raise self._refuse(f"cannot be written: {exc.strerror or exc}") from None
+            try:
+                locked = _try_lock(fd)
+            except OSError as exc:
+                os.close(fd)
+                raise self._refuse(f"cannot be locked: {exc.strerror or exc}") from None
+            if not locked:
+                pid = _read_pid(fd)
+                os.close(fd)
+                raise self._refuse(f"is being written by another run (pid {pid}); wait for "
+                                   "it to finish or choose another --out")
+            try:
+                same = os.path.samestat(os.fstat(fd), os.stat(self.path, follow_symlinks=False))
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)  # its holder removed it between our open and our lock: again
+        else:  # pragma: no cover - twenty lost races in a row
+            raise self._refuse("is being written by another run; wait for it to finish")
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode("ascii"))
+        self._fd = fd
+
+    def release(self) -> None:
+        if self._fd is None:
+            return
+        fd, self._fd = self._fd, None
+        if fcntl is not None:  # unlink while locked, so no one locks a removed file
+            with contextlib.suppress(OSError):
+                os.unlink(self.path)
+            os.close(fd)
+        else:  # pragma: no cover - Windows cannot remove an open file
+            os.close(fd)
+            with contextlib.suppress(OSError):
+                os.unlink(self.path)
+
+
+def _try_lock(fd: int) -> bool:
+    """Lock ``fd`` without waiting: False if another process holds it.
+
+    Any other failure (a file system without locks) raises :class:`OSError`.
+    """
+    if fcntl is None:  # pragma: no cover - Windows: a failed byte-range lock is a holder
+        try:
+            msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
+        except OSError:
+            return False
+        return True
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return False
+    return True
+
+
+def _read_pid(fd: int) -> str:
+    try:
+        text = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+    except (OSError, AttributeError):  # no pread on Windows
+        text = ""
+    return text if text.isdigit() else "unknown"
+
+
+def _fsync_dir(folder: Path) -> None:
+    with contextlib.suppress(OSError, AttributeError):  # not every system syncs folders
+        fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def _write_bytes(path: Path, data: bytes) -> None:
+    """Write a new file in the staging folder and flush it to disk."""
+    with open(path, "xb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def _save_figure(fig, path: Path) -> None:
+    with open(path, "xb") as fh:
+        fig.savefig(fh, format=path.suffix[1:] or "png", dpi=_DPI, bbox_inches="tight")
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def _is_plain_name(name) -> bool:
+    return (isinstance(name, str) and bool(name) and Path(name).name == name
+            and not name.startswith(".") and name not in ("..", "."))
+
+
+def _recover(folder: Path) -> None:
+    """Finish the swap of a run killed while swapping, then remove dead runs' staging.
+
+    Called with the lock held, so every staging folder present is a dead run's.
+    """
+    journal = folder / _SWAP_NAME
+    if journal.is_file() and not journal.is_symlink():
+        try:
+            plan = json.loads(journal.read_text(encoding="utf-8"))
+            staging, names = plan["staging"], list(plan["files"])
+        except (OSError, ValueError, KeyError, TypeError):
+            staging, names = "", []
+        if (isinstance(staging, str) and staging.startswith(_STAGING_PREFIX)
+                and Path(staging).name == staging):
+            for name in filter(_is_plain_name, names):
+                src = folder / staging / name
+                if src.is_file() and not src.is_symlink():
+                    os.replace(src, folder / name)
+            _fsync_dir(folder)
+        journal.unlink()
+    for path in folder.glob(_STAGING_PREFIX + "*"):
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def _sigint_deferred():
+    """Hold back SIGINT (in the main thread) until the block is done.
+
+    If one came, raise ``KeyboardInterrupt`` after the block, saying that the
+    new report was written (a non-default SIGINT handler gets the signal again).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:  # a handler not set from Python (None) cannot be put back: the default then
+        signal.signal(signal.SIGINT, signal.SIG_DFL if previous is None else previous)
+    if caught:
+        if previous is signal.default_int_handler:
+            raise KeyboardInterrupt("the new report was written")
+        signal.raise_signal(signal.SIGINT)
+
+
+def _swap(folder: Path, staging: Path, names: list[str]) -> None:
+    """Move the finished files from ``staging`` over the report in ``folder``.
+
+    Each file is replaced with :func:`os.replace` (a symlink in the folder is
+    replaced, never written through). A journal written first names the set,
+    so that a run killed in the middle of the renames is finished by the next.
+    """
+    plan = staging / "swap.json"
+    _write_bytes(plan, json.dumps({"staging": staging.name, "files": names}).encode())
+    with _sigint_deferred():
+        os.replace(plan, folder / _SWAP_NAME)
+        _fsync_dir(folder)
+        for name in names:
+            os.replace(staging / name, folder / name)
+        _fsync_dir(folder)
+        os.unlink(folder / _SWAP_NAME)
+    staging.rmdir()
+
+
 def _draw(fig: _figures.Figure, results: _studies.Results, log: list[str]):
     """Draw one figure: (matplotlib figure, skip reason)."""
     reason = results.failure([n for n in fig.needs if n not in _studies.BASE_INPUTS])
@@ -145,12 +431,22 @@ def _draw(fig: _figures.Figure, results: _studies.Results, log: list[str]):
         warnings.simplefilter("always")
         try:
             drawn, skipped = fig.plot(*(results[n] for n in fig.needs)), ""
-        except LazyVehError as exc:
-            skipped = str(exc)
-            log.append(f"{fig.file}: skipped: {exc}")
+        except _NUMERICAL_ERRORS as exc:
+            skipped = _reason(exc)
+            log.append(f"{fig.file}: skipped: {skipped}")
             drawn = _figures.placeholder(skipped)
     log.extend(f"{fig.file}: warning: {w.message}" for w in caught)
     return drawn, skipped
+
+
+@contextlib.contextmanager
+def _writing(folder: Path):
+    """Report a failed write (disk full, folder removed) as the folder's problem."""
+    try:
+        yield
+    except OSError as exc:
+        raise ReportOutputError(f"cannot write the report into {str(folder)!r}: "
+                                f"{exc.strerror or exc}") from None
 
 
 def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report",
@@ -162,8 +458,9 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
     vehicle : Vehicle, optional
         The car; default the chapter's (``Vehicle.from_preset("chapter")``).
     out : path
-        Output folder, created if missing; existing files of the same name
-        are overwritten.
+        Output folder, created if missing. The report's files (the figures
+        and :data:`REPORT_FILES`) replace those of a previous report; other
+        files in the folder are left alone.
     quick : bool
         Coarse run: coarser map grids, smaller laziness maps, 16 Monte Carlo
         samples instead of 100. The table is the same.
@@ -184,36 +481,79 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
 
     Raises
     ------
-    OSError
-        If the output folder cannot be written.
+    ReportOutputError
+        Before any study runs, if ``out`` is empty, a file, under a file,
+        cannot be created or written, holds a folder where a report file
+        goes, or another run is writing into it; later, if a write fails
+        (the previous report is then kept).
 
     Notes
     -----
-    A study that cannot run for the vehicle (e.g. a speed above its critical
-    speed) raises one of the library's bad-input errors; every table row and
-    figure that needs it is then skipped: the figure is written as a
-    placeholder naming the reason, the table cell is ``-`` with the reason in
-    its note, and the reason is logged in ``numbers.json``. Any other
-    exception is a real failure and propagates. ``numbers.json`` is made
-    from the studies before any figure is drawn, so it does not depend on the
+    **Safe writing.** The run takes the folder's lock (:data:`LOCK_NAME`,
+    with its pid; the lock of a dead run is taken over), then writes every
+    file into a staging folder inside ``out`` and, only when all of them are
+    complete and flushed to disk, replaces the report's files with
+    :func:`os.replace`: a symlink in ``out`` is replaced by the new file,
+    never written through. A run interrupted (``KeyboardInterrupt``) or
+    killed before that leaves the previous report byte for byte; the staging
+    folder of a killed run is removed by the next run. The renames are named
+    in a journal first, so a run killed among them is completed by the next
+    run; a SIGINT during the renames is held until they are done.
+
+    **Failing studies.** A study that cannot run for the vehicle (e.g. a
+    speed above its critical speed) raises one of the library's bad-input
+    errors; one whose numerics break down for the car (an
+    :class:`ArithmeticError` or :class:`ValueError`, such as ``math domain
+    error``) counts as failed in the same way. Every table row and figure
+    that needs it is then skipped: the figure is written as a placeholder
+    naming the reason, the table cell is ``-`` with the reason in its note,
+    and the reason is logged in ``numbers.json``. A figure whose drawing
+    fails so is a placeholder too. Any other exception is a real failure and
+    propagates (and nothing is written). ``numbers.json`` is made from the
+    studies before any figure is drawn, so it does not depend on the
     figures. Figures use the Agg backend.
     """
-    import matplotlib
-    import matplotlib.pyplot as plt
-
     start = time.perf_counter()
     car = Vehicle.from_preset("chapter") if vehicle is None else vehicle
     if not isinstance(car, Vehicle):
         raise TypeError(f"vehicle must be a Vehicle or None, got {type(vehicle).__name__}")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    specs = tuple(_figures.FIGURES)
+    names = [spec.file for spec in specs] + list(REPORT_FILES)
+    folder, created = _output_folder(out)
+    lock = _Lock(folder)
+    staging, finished = None, False
+    try:
+        lock.acquire()
+        _check_targets(folder, names)
+        with _writing(folder):
+            _recover(folder)
+            staging = Path(tempfile.mkdtemp(prefix=f"{_STAGING_PREFIX}{os.getpid()}-",
+                                            dir=folder))
+        result = _run(car, quick, progress, specs, folder, staging, names, start)
+        finished = True
+        return result
+    finally:
+        if staging is not None and staging.exists():
+            shutil.rmtree(staging, ignore_errors=True)
+        lock.release()
+        if created and not finished:
+            with contextlib.suppress(OSError):  # only if it is still empty
+                folder.rmdir()
+
+
+def _run(car: Vehicle, quick: bool, progress: bool | None, specs: tuple, folder: Path,
+         staging: Path, names: list[str], start: float) -> ReproductionResult:
+    """The studies, the figures and the report files of :func:`reproduce`, swapped in."""
+    import matplotlib
+    import matplotlib.pyplot as plt
+
     stream = sys.stderr
     if progress is None:
         mode = "bar" if _isatty(stream) else "lines"
     else:
         mode = "bar" if progress else None
-    results = _studies.Results(car, quick)
-    specs = _figures.FIGURES
+    results = _studies.Results(car, quick, {name: _guarded(study)
+                                            for name, study in _studies.STUDIES.items()})
     stages = _Progress(len(results.studies) + len(specs) + 1, mode, stream)
     previous = matplotlib.get_backend()
     plt.switch_backend("Agg")
@@ -228,18 +568,24 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
         for spec in specs:
             with stages.stage(spec.file):
                 fig, skipped = _draw(spec, results, figure_log)
-                fig.savefig(out / spec.file, dpi=_DPI, bbox_inches="tight")
-                plt.close(fig)
+                try:
+                    with _writing(folder):
+                        _save_figure(fig, staging / spec.file)
+                finally:
+                    plt.close(fig)
                 figures.append(FigureRecord(spec.file, spec.caption_text(quick), spec.chapter,
                                             skipped))
         with stages.stage("report files"):
             wall = time.perf_counter() - start
             log = numbers["log"] + figure_log
-            (out / "numbers.json").write_text(numbers_text, encoding="utf-8")
-            (out / "report.md").write_text(
-                render_markdown(car, rows, figures, log, quick, wall), encoding="utf-8")
-            (out / "index.html").write_text(
-                render_html(car, rows, figures, log, quick, wall, out), encoding="utf-8")
+            pages = {"numbers.json": numbers_text,
+                     "report.md": render_markdown(car, rows, figures, log, quick, wall),
+                     "index.html": render_html(car, rows, figures, log, quick, wall, staging)}
+            with _writing(folder):
+                for name, text in pages.items():
+                    _write_bytes(staging / name, text.encode("utf-8"))
+                _fsync_dir(staging)
+                _swap(folder, staging, names)
     finally:
         stages.close()
         plt.close("all")
@@ -247,4 +593,4 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
             plt.switch_backend(previous)
         except Exception:  # noqa: BLE001 - an unusable previous backend is not our failure
             pass
-    return ReproductionResult(out, car, quick, figures, rows, numbers, wall)
+    return ReproductionResult(folder, car, quick, figures, rows, numbers, wall)

@@ -1,0 +1,642 @@
+"""Adversarial input at the CLI, and ``reproduce`` writing safely (issue 10, parts 1, 4, 5).
+
+Every bad input is a case: the arguments (and the files they name, written to
+``tmp_path``), the exit status, exactly one line on stderr and the words that
+line must hold. Each case runs in-process under ``np.errstate`` that raises on
+overflow, division by zero and invalid operations, and with RuntimeWarning an
+error, so a numpy warning that would reach the user fails its case.
+
+The ``reproduce`` tests run one quick report (module scope), then start other
+runs into its folder and kill them (SIGKILL, SIGINT) or meet their lock; the
+rest of the writing rules run on stub studies, in well under a second each.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
+import json
+import os
+import queue
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lazyveh_ctrl import cli
+from lazyveh_ctrl.cli import main
+from lazyveh_ctrl.report import figures, numbers, run, studies, table
+
+
+def _vehicle_toml(name: str = "test car", **fields) -> str:
+    values = {"mass": 1000.0, "a1": 1.0, "a2": 1.5, "yaw_inertia": 1650.0,
+              "cornering_stiffness_front": 60000.0, "cornering_stiffness_rear": 60000.0}
+    values.update(fields)
+    return (f"[vehicle]\nname = {json.dumps(name, ensure_ascii=False)}\n"
+            + "".join(f"{k} = {v!r}\n" for k, v in values.items()))
+
+
+def _zigzag_road(n: int) -> str:
+    """``n`` arcs of 1 m, curvature alternating +-0.001 1/m: ``n - 1`` curvature jumps."""
+    parts = ['name = "zigzag"']
+    for i in range(n):
+        parts.append(f'[[segments]]\ntype = "arc"\nlength = 1.0\n'
+                     f"curvature = {0.001 if i % 2 else -0.001}")
+    return "\n".join(parts) + "\n"
+
+
+LATIN1_VEHICLE = _vehicle_toml("café").encode("latin-1")
+LATIN1_ROAD = 'name = "route à côté"\n[[segments]]\ntype = "line"\nlength = 50.0\n'.encode(
+    "latin-1")
+ZIGZAG = _zigzag_road(10_000)
+NOT_TOML = "this is not = = TOML\n"
+
+# (argv, files written to tmp_path, words the one stderr line must hold). Every
+# case exits 2. "{tmp}" in an argument is tmp_path.
+BAD_INPUT = [
+    # negative numbers are numbers, refused as speeds by the library's check
+    pytest.param(["steady-state", "--vx", "-inf"], {}, ["--vx", "-inf", "0.001", "1000 m/s"],
+                 id="steady-state --vx -inf"),
+    pytest.param(["steady-state", "--vx", "10", "-1e3"], {}, ["--vx", "-1000"],
+                 id="steady-state --vx 10 -1e3"),
+    pytest.param(["follow", "--road", "chapter-road-2", "--vx", "-inf"], {}, ["--vx", "-inf"],
+                 id="follow --vx -inf"),
+    pytest.param(["road", "check", "chapter-road-2", "--vx", "-.5"], {}, ["--vx", "-0.5"],
+                 id="road check --vx -.5"),
+    pytest.param(["steady-state", "--vx", "1e400"], {}, ["--vx", "inf"], id="--vx 1e400"),
+    pytest.param(["steady-state", "--vx", "1e-320"], {}, ["--vx", "1e-320"], id="--vx 1e-320"),
+    pytest.param(["steady-state", "--preset", "oversteer-demo", "--vx", "27.386127875258303"],
+                 {}, ["--vx must be below the critical speed", "27.3861"],
+                 id="one float step below the critical speed"),
+    # numbers: what float() reads, except underscores; the flag is named
+    pytest.param(["steady-state", "--vx", "1_0"], {}, ["argument --vx", "underscores", "'1_0'"],
+                 id="--vx 1_0"),
+    pytest.param(["icr", "--x0", "0.5", "--y0", "6_0"], {}, ["argument --y0", "underscores"],
+                 id="--y0 6_0"),
+    pytest.param(["icr", "--x0", "0.5", "--y0", "60", "--ay-max", "0x5"], {},
+                 ["argument --ay-max", "expected a number", "'0x5'"], id="--ay-max 0x5"),
+    pytest.param(["follow", "--road", "chapter-road-2", "--vx", ""], {},
+                 ["argument --vx", "expected a number", "''"], id="follow --vx ''"),
+    # the library's argument names become the CLI's flags
+    pytest.param(["icr", "--x0", "0.5", "--y0", "60", "--vx-range", "5", "1"], {},
+                 ["--vx-range must be", "(5.0, 1.0)"], id="icr --vx-range 5 1"),
+    pytest.param(["icr", "--x0", "0.5", "--y0", "60", "--ay-max", "-1"], {},
+                 ["--ay-max must be > 0", "-1"], id="icr --ay-max -1"),
+    # an empty string is refused, never a silent default
+    pytest.param(["steady-state", "--vehicle", ""], {}, ["argument --vehicle", "empty"],
+                 id="--vehicle ''"),
+    pytest.param(["steady-state", "--preset", ""], {}, ["argument --preset", "empty"],
+                 id="--preset ''"),
+    pytest.param(["follow", "--road", "chapter-road-2", "--vx", "22", "--plant-vehicle", ""],
+                 {}, ["argument --plant-vehicle", "empty"], id="--plant-vehicle ''"),
+    pytest.param(["maneuver", "--name", "chapter-steer-ramp", "--plot", ""], {},
+                 ["argument --plot", "empty"], id="--plot ''"),
+    pytest.param(["reproduce", "--out", ""], {}, ["argument --out", "empty"], id="--out ''"),
+    pytest.param(["follow", "--road", "", "--vx", "22"], {}, ["argument --road", "empty"],
+                 id="--road ''"),
+    pytest.param(["road", "check", " ", "--vx", "22"], {}, ["argument FILE", "empty"],
+                 id="road check ' '"),
+    pytest.param(["reproduction-docs", ""], {}, ["argument DOCS", "empty"],
+                 id="reproduction-docs ''"),
+    # --plot: a format matplotlib writes, in a folder that exists
+    pytest.param(["maneuver", "--name", "chapter-steer-ramp", "--plot", "{tmp}/x.foo"], {},
+                 ["argument --plot", "'.foo'", ".png", ".pdf", ".svg"], id="--plot x.foo"),
+    pytest.param(["follow", "--road", "chapter-road-2", "--vx", "22", "--plot",
+                  "{tmp}/x.toml"], {}, ["argument --plot", "'.toml'", ".png"],
+                 id="--plot x.toml"),
+    pytest.param(["maneuver", "--name", "chapter-steer-ramp", "--plot", "{tmp}/figure"], {},
+                 ["argument --plot", "no suffix"], id="--plot without suffix"),
+    pytest.param(["maneuver", "--name", "chapter-steer-ramp", "--plot",
+                  "{tmp}/missing/x.png"], {}, ["argument --plot", "does not exist"],
+                 id="--plot in a missing folder"),
+    pytest.param(["maneuver", "--name", "chapter-steer-ramp", "--plot", "{tmp}/d.png"],
+                 {"d.png/keep": ""}, ["argument --plot", "is a folder"], id="--plot a folder"),
+    # files that are not UTF-8, not TOML, not files, or out of range
+    pytest.param(["steady-state", "--vehicle", "{tmp}/car.toml"], {"car.toml": LATIN1_VEHICLE},
+                 ["car.toml", "UTF-8"], id="non-UTF-8 --vehicle"),
+    pytest.param(["follow", "--road", "chapter-road-2", "--vx", "22", "--plant-vehicle",
+                  "{tmp}/car.toml"], {"car.toml": LATIN1_VEHICLE}, ["car.toml", "UTF-8"],
+                 id="non-UTF-8 --plant-vehicle"),
+    pytest.param(["follow", "--road", "{tmp}/road.toml", "--vx", "22"],
+                 {"road.toml": LATIN1_ROAD}, ["road.toml", "UTF-8"], id="non-UTF-8 --road"),
+    pytest.param(["road", "check", "{tmp}/road.toml", "--vx", "22"], {"road.toml": LATIN1_ROAD},
+                 ["road.toml", "UTF-8"], id="non-UTF-8 road check"),
+    pytest.param(["steady-state", "--vehicle", "{tmp}/car.toml"], {"car.toml": NOT_TOML},
+                 ["car.toml", "TOML"], id="--vehicle not TOML"),
+    pytest.param(["steady-state", "--vehicle", "{tmp}"], {}, ["cannot be read"],
+                 id="--vehicle a folder"),
+    pytest.param(["steady-state", "--vehicle", "{tmp}/car.toml"],
+                 {"car.toml": _vehicle_toml(cornering_stiffness_front=1e300)},
+                 ["cornering_stiffness_front", "N/rad"], id="C1 = 1e300"),
+    pytest.param(["steady-state", "--vehicle", "{tmp}/car.toml"],
+                 {"car.toml": _vehicle_toml(mass=1e308)}, ["mass", "kg"], id="mass = 1e308"),
+    pytest.param(["road", "check", "{tmp}/road", "--vx", "22"], {}, ["FILE must be a preset"],
+                 id="road check not a .toml"),
+    # a road of 10,000 joins: one line, the 9,999 jumps summarised
+    pytest.param(["follow", "--road", "{tmp}/zig.toml", "--vx", "10"], {"zig.toml": ZIGZAG},
+                 ["infeasible", "9,999 joins with curvature jumps; first at s = 1 m",
+                  "--no-check"], id="follow a road of 10,000 joins"),
+    # --out: a file, under a file (read-only folders: test_out_read_only)
+    pytest.param(["reproduce", "--out", "{tmp}/afile"], {"afile": "x"},
+                 ["'", "afile", "is a file"], id="--out a file"),
+    pytest.param(["reproduce", "--out", "{tmp}/afile/report"], {"afile": "x"},
+                 ["afile/report", "under a file"], id="--out under a file"),
+    pytest.param(["reproduce", "--out", "{tmp}/out"], {"out/numbers.json/x": ""},
+                 ["numbers.json", "folder"], id="--out holding a folder numbers.json"),
+    pytest.param(["frobnicate"], {}, ["invalid choice", "'frobnicate'"], id="unknown command"),
+]
+# Internal names a message must not show (the user gave flags and files).
+INTERNAL = ("Traceback", "timepts", "x0 must", "index (", "np.float64", "v_x_range",
+            "a_y_max must")
+
+
+def _write_files(tmp_path: Path, files: dict) -> None:
+    for name, body in files.items():
+        path = tmp_path / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if isinstance(body, bytes):
+            path.write_bytes(body)
+        else:
+            path.write_text(body, encoding="utf-8")
+
+
+def _run_cli(capsys, argv, tmp_path):
+    """``main(argv)`` with "{tmp}" filled in; numpy floating-point warnings raise."""
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    with np.errstate(over="raise", divide="raise", invalid="raise"), \
+            warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("argv, files, words", BAD_INPUT)
+def test_bad_input_one_line_exit_2(capsys, tmp_path, argv, files, words):
+    _write_files(tmp_path, files)
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    code, out, err = _run_cli(capsys, argv, tmp_path)
+    lines = err.splitlines()
+    assert code == 2, err
+    assert len(lines) == 1, err
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+    for name in INTERNAL:
+        assert name not in lines[0]
+    assert out == ""
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before  # no writes
+
+
+@pytest.mark.parametrize("argv, body", [
+    (["steady-state", "--vehicle"], LATIN1_VEHICLE),
+    (["road", "check", "--vx", "20"], LATIN1_ROAD),
+], ids=["vehicle", "road"])
+def test_non_utf8_file_end_to_end(tmp_path, argv, body):
+    """The installed command, in its own process: one line, exit 2, no traceback."""
+    path = tmp_path / "file.toml"
+    path.write_bytes(body)
+    proc = subprocess.run([sys.executable, "-m", "lazyveh_ctrl", *argv[:2], str(path),
+                           *argv[2:]], capture_output=True, text=True)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.splitlines() == [proc.stderr.strip()]
+    assert "UTF-8" in proc.stderr and str(path) in proc.stderr and proc.stdout == ""
+
+
+@pytest.mark.parametrize("flag", ["--vehicle", "--plant-vehicle"])
+def test_undecodable_file_is_one_line_even_if_the_library_lets_it_through(
+        capsys, monkeypatch, tmp_path, flag):
+    from lazyveh_ctrl import Vehicle
+
+    def raw(path):
+        raise UnicodeDecodeError("utf-8", b"\xe9", 0, 1, "invalid continuation byte")
+
+    monkeypatch.setattr(Vehicle, "from_toml", staticmethod(raw))
+    argv = ["follow", "--road", "chapter-road-2", "--vx", "22", flag, "x.toml"]
+    code, out, err = _run_cli(capsys, argv, tmp_path)
+    assert code == 2 and err.splitlines() == [
+        f"lazyveh-ctrl: error: {flag}: vehicle file 'x.toml' is not UTF-8 text (byte 0); "
+        "TOML files are UTF-8"]
+
+
+# -- what a successful command prints -------------------------------------------------
+def test_a_road_of_10000_joins_warns_once(capsys, tmp_path):
+    (tmp_path / "zig.toml").write_text(ZIGZAG)
+    code, out, err = _run_cli(capsys, ["road", "check", str(tmp_path / "zig.toml"), "--vx",
+                                       "10"], tmp_path)
+    assert code == 0, err
+    jumps = [line for line in out.splitlines() if "curvature jump" in line]
+    assert jumps == ["  warning: 9,999 joins with curvature jumps; first at s = 1 m "
+                     "(by 0.002 1/m): the steer must step there"]
+    assert len(err.splitlines()) <= 1  # the road's own warning, once
+    assert all(len(line) < 400 for line in (out + err).splitlines())
+
+
+def test_repeated_python_warnings_are_summarised(capsys, monkeypatch):
+    from lazyveh_ctrl.errors import CurvatureDiscontinuityWarning
+
+    def noisy(args):
+        for i in range(9_999):
+            warnings.warn(f"curvature jumps at join {i} (s = {i + 1} m)",
+                          CurvatureDiscontinuityWarning, stacklevel=1)
+        for _ in range(3):
+            warnings.warn("overflow encountered in multiply", RuntimeWarning, stacklevel=1)
+            warnings.warn("the same\nwarning", CurvatureDiscontinuityWarning, stacklevel=1)
+
+    monkeypatch.setattr(cli, "_cmd_presets", noisy)
+    assert main(["presets"]) == 0
+    assert capsys.readouterr().err.splitlines() == [
+        "lazyveh-ctrl: warning: curvature jumps at join 0 (s = 1 m) (and 9,998 more like it)",
+        "lazyveh-ctrl: warning: the same\\nwarning"]
+
+
+def test_no_negative_zero(capsys, tmp_path):
+    """a1 = a2, C1 = C2 gives K = -0.0 in floating point; S_y is -0.0 at the tangent speed."""
+    (tmp_path / "car.toml").write_text(_vehicle_toml("neutral", a2=1.0))
+    code, out, err = _run_cli(capsys, ["steady-state", "--vehicle", str(tmp_path / "car.toml"),
+                                       "--vx", "10"], tmp_path)
+    assert code == 0, err
+    assert "K = 0 s^2/m^2 (neutral)" in out
+    code, out, _ = _run_cli(capsys, ["steady-state", "--vx", "15"], tmp_path)
+    assert code == 0
+    row = out.splitlines()[-1].split()
+    assert row[0] == "15" and row[1] == "0"
+    assert not re.search(r"(?<![\w.])-0(?:\.0*)?(?![\w.])", out)
+
+
+def test_speeds_print_with_at_most_6_significant_digits(capsys, tmp_path):
+    """A near-neutral oversteer car: critical speed near 1937 m/s; a speed of 9 digits."""
+    (tmp_path / "car.toml").write_text(_vehicle_toml("near-neutral", a1=1.2501, a2=1.25))
+    code, out, err = _run_cli(capsys, ["steady-state", "--vehicle", str(tmp_path / "car.toml"),
+                                       "--vx", "12.3456789"], tmp_path)
+    assert code == 0, err
+    critical = re.search(r"critical speed +(\S+) m/s", out)
+    assert critical and critical[1] == "1936.57"
+    assert out.splitlines()[-1].split()[0] == "12.3457"
+    code, out, _ = _run_cli(capsys, ["follow", "--road", "chapter-road-2", "--vx",
+                                     "21.98765432"], tmp_path)
+    assert code == 0 and "at v_x = 21.9877 m/s" in out.splitlines()[0]
+
+
+def test_names_with_control_characters_are_escaped(capsys, tmp_path):
+    (tmp_path / "car.toml").write_text(_vehicle_toml("evil\u202eraC"))
+    code, out, err = _run_cli(capsys, ["steady-state", "--vehicle", str(tmp_path / "car.toml"),
+                                       "--vx", "20"], tmp_path)
+    assert code == 0, err
+    assert "\u202e" not in out
+    assert out.splitlines()[0].startswith("vehicle 'evil\\u202eraC': K = ")
+
+
+def test_help_documents_the_exit_statuses(capsys):
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    for status, words in (("0", "success"), ("1", "internal failure"), ("2", "bad input"),
+                          ("130", "interrupted")):
+        assert re.search(rf"^  {status} +{words}", out, re.MULTILINE), status
+    assert main(["reproduce", "--help"]) == 0
+    assert "130  interrupted" in capsys.readouterr().out
+
+
+def test_ctrl_c_in_any_command_is_one_line_and_130(capsys, monkeypatch):
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_cmd_presets", interrupted)
+    assert main(["presets"]) == 130
+    assert capsys.readouterr().err == "lazyveh-ctrl: interrupted\n"
+
+
+def test_plot_is_written_whole(capsys, tmp_path):
+    """--plot replaces a symlink rather than writing through it, and leaves no part file."""
+    elsewhere = tmp_path / "elsewhere.png"
+    elsewhere.write_bytes(b"keep me")
+    (tmp_path / "m.svg").symlink_to(elsewhere)
+    code, _, err = _run_cli(capsys, ["maneuver", "--name", "chapter-steer-ramp", "--plot",
+                                     str(tmp_path / "m.svg")], tmp_path)
+    assert code == 0, err
+    assert elsewhere.read_bytes() == b"keep me"
+    assert not (tmp_path / "m.svg").is_symlink()
+    assert (tmp_path / "m.svg").read_text().lstrip().startswith("<?xml")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["elsewhere.png", "m.svg"]
+
+
+# -- reproduce: staged, locked, swapped ------------------------------------------------
+def _snapshot(folder: Path) -> dict[str, bytes]:
+    """The visible files of a folder and their bytes (not a lock or staging a kill left)."""
+    return {p.name: p.read_bytes() for p in folder.iterdir()
+            if p.is_file() and not p.name.startswith(".")}
+
+
+@pytest.fixture(scope="module")
+def first_report(tmp_path_factory):
+    """One quick report of the chapter's car, written by the CLI, and its bytes."""
+    folder = tmp_path_factory.mktemp("report") / "out"
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        assert main(["reproduce", "--quick", "--out", str(folder)]) == 0, err.getvalue()
+    files = _snapshot(folder)
+    assert len(files) == len(figures.FIGURES) + len(run.REPORT_FILES)
+    return folder, files
+
+
+class _Run:
+    """``lazyveh-ctrl reproduce --quick`` in a subprocess; its stderr read line by line."""
+
+    def __init__(self, folder: Path, preset: str):
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "lazyveh_ctrl", "reproduce", "--quick", "--out",
+             str(folder), "--preset", preset], stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE, text=True)
+        self.lines: list[str] = []
+        self._queue: queue.Queue = queue.Queue()
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self):
+        for line in self.proc.stderr:
+            self._queue.put(line.rstrip("\n"))
+        self._queue.put(None)
+
+    def wait_for(self, pattern: str, timeout: float = 60.0) -> str:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            try:
+                line = self._queue.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            if line is None:
+                break
+            self.lines.append(line)
+            if re.search(pattern, line):
+                return line
+        self.proc.kill()
+        raise AssertionError(f"no line matching {pattern!r}: {self.lines[-5:]}")
+
+    def finish(self, timeout: float = 60.0) -> int:
+        code = self.proc.wait(timeout)
+        while (line := self._queue.get(timeout=timeout)) is not None:
+            self.lines.append(line)
+        return code
+
+
+def _staging(folder: Path) -> list[Path]:
+    return sorted(folder.glob(".lazyveh-report-staging-*"))
+
+
+def test_sigkill_leaves_the_previous_report_byte_identical(first_report):
+    folder, files = first_report
+    other = _Run(folder, "oversteer-demo")  # another car: every figure differs
+    other.wait_for(r"\[\d+/\d+\] fig_1_1\d_\w+\.png")  # studies done, figures under way
+    staged = [p for s in _staging(folder) for p in s.iterdir()]
+    assert len(staged) >= 5  # it was writing, but not into the report
+    other.proc.send_signal(signal.SIGKILL)
+    assert other.finish() == -signal.SIGKILL
+    assert _snapshot(folder) == files
+    left = {p.name for p in folder.iterdir()} - set(files)
+    assert all(n.startswith(".lazyveh-report") for n in left), left
+
+
+def test_sigint_is_one_line_130_and_keeps_the_previous_report(first_report):
+    folder, files = first_report
+    other = _Run(folder, "bmw-5-series")
+    other.wait_for(r"\[\d+/\d+\] fig_1_1\d_\w+\.png")
+    assert _staging(folder)
+    other.proc.send_signal(signal.SIGINT)
+    assert other.finish() == 130
+    not_progress = [x for x in other.lines if not x.startswith("reproduce: [")]
+    assert not_progress == ["lazyveh-ctrl: interrupted; previous report kept"]
+    assert _snapshot(folder) == files
+    assert not _staging(folder)  # its own staging, and any a killed run left, are gone
+    assert not (folder / run.LOCK_NAME).exists()
+
+
+def test_a_second_run_while_one_writes_exits_2(first_report, capsys):
+    folder, files = first_report
+    other = _Run(folder, "cadillac-srx")
+    try:
+        other.wait_for(r"^reproduce: \[1/")  # it holds the lock from before its first study
+        assert (folder / run.LOCK_NAME).read_text().strip() == str(other.proc.pid)
+        assert main(["reproduce", "--quick", "--out", str(folder)]) == 2
+        err = capsys.readouterr().err
+        assert err.splitlines() == [
+            f"lazyveh-ctrl: error: output folder {str(folder)!r} is being written by another "
+            f"run (pid {other.proc.pid}); wait for it to finish or choose another --out"]
+    finally:
+        other.proc.kill()
+        other.finish()
+    assert _snapshot(folder) == files
+
+
+# stubs: two studies, tiny figures, no rows (the writing rules, fast)
+def _stub(monkeypatch, fail: BaseException | None = None, n_figures: int = 2) -> list[str]:
+    import matplotlib.pyplot as plt
+
+    def good(vehicle):
+        return {"mass": vehicle.mass}
+
+    def bad(vehicle, good):
+        if fail is not None:
+            raise fail
+        return {"twice": 2 * good["mass"]}
+
+    def draw(*values):
+        fig, ax = plt.subplots(figsize=(1, 1))
+        ax.plot([0, 1])
+        return fig
+
+    monkeypatch.setattr(studies, "STUDIES", {
+        "good": studies.Study("good", good, ("vehicle",), "the good study"),
+        "bad": studies.Study("bad", bad, ("vehicle", "good"), "the bad study")})
+    monkeypatch.setattr(table, "ROWS", ())
+    monkeypatch.setattr(numbers, "SECTIONS", (
+        numbers.Section(("good",), ("good",), lambda v: v),
+        numbers.Section(("bad",), ("bad",), lambda v: v)))
+    specs = [figures.Figure(f"stub_{i}.png", "stub", None, ("bad",) if i == 0 else ("good",),
+                            draw) for i in range(n_figures)]
+    monkeypatch.setattr(figures, "FIGURES", tuple(specs))
+    return [s.file for s in specs] + list(run.REPORT_FILES)
+
+
+def _reproduce(capsys, folder, *flags):
+    code = main(["reproduce", "--out", str(folder), "--format", "json", *flags])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_symlinked_report_files_are_replaced_not_followed(capsys, monkeypatch, tmp_path):
+    names = _stub(monkeypatch)
+    folder, outside = tmp_path / "out", tmp_path / "outside"
+    folder.mkdir()
+    outside.mkdir()
+    for name in names:
+        (outside / name).write_bytes(b"not yours")
+        (folder / name).symlink_to(outside / name)
+    (folder / "notes.txt").write_text("mine")
+    code, _, err = _reproduce(capsys, folder)
+    assert code == 0, err
+    assert all((outside / n).read_bytes() == b"not yours" for n in names)
+    assert not any((folder / n).is_symlink() for n in names)
+    assert json.loads((folder / "numbers.json").read_text())["good"] == {"mass": 1000.0}
+    assert (folder / "notes.txt").read_text() == "mine"
+    assert sorted(p.name for p in folder.iterdir()) == sorted([*names, "notes.txt"])
+
+
+def test_a_symlinked_lock_is_refused(capsys, monkeypatch, tmp_path):
+    _stub(monkeypatch)
+    folder = tmp_path / "out"
+    folder.mkdir()
+    (tmp_path / "target").write_text("x")
+    (folder / run.LOCK_NAME).symlink_to(tmp_path / "target")
+    code, _, err = _reproduce(capsys, folder)
+    assert code == 2 and len(err.splitlines()) == 1 and "is a symlink; remove it" in err
+    assert (tmp_path / "target").read_text() == "x"
+
+
+def test_a_stale_lock_of_a_dead_run_is_taken_over(capsys, monkeypatch, tmp_path):
+    names = _stub(monkeypatch)
+    folder = tmp_path / "out"
+    folder.mkdir()
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True).stdout.strip()
+    (folder / run.LOCK_NAME).write_text(f"{dead}\n")
+    stale = folder / ".lazyveh-report-staging-1-dead"
+    stale.mkdir()
+    (stale / "stub_0.png").write_bytes(b"half")
+    code, _, err = _reproduce(capsys, folder)
+    assert code == 0, err
+    assert sorted(p.name for p in folder.iterdir()) == sorted(names)  # lock and staging gone
+
+
+def test_a_numerical_failure_marks_the_study_failed(capsys, monkeypatch, tmp_path):
+    """A study that raises ``math domain error`` for the car: a report, the study failed."""
+    _stub(monkeypatch, fail=ValueError("math domain error"))
+    code, out, err = _reproduce(capsys, tmp_path / "out")
+    assert code == 0, err
+    reason = ("the bad study: numerical failure for this vehicle (ValueError: math domain "
+              "error)")
+    assert json.loads(out)["skipped"] == {"stub_0.png": reason}
+    data = json.loads((tmp_path / "out" / "numbers.json").read_text())
+    assert data["bad"] is None and data["log"] == [reason]
+    assert f"Not available for this vehicle: {reason}" in (tmp_path / "out" /
+                                                            "report.md").read_text()
+
+
+def test_a_bug_writes_nothing_and_keeps_the_previous_report(capsys, monkeypatch, tmp_path):
+    folder = tmp_path / "out"
+    _stub(monkeypatch)
+    assert _reproduce(capsys, folder)[0] == 0
+    before = _snapshot(folder)
+    _stub(monkeypatch, fail=TypeError("a bug"))
+    with pytest.raises(TypeError, match="a bug"):
+        main(["reproduce", "--out", str(folder), "--preset", "oversteer-demo"])
+    assert _snapshot(folder) == before
+    assert sorted(folder.iterdir()) == sorted(folder / n for n in before)
+
+
+def test_a_failed_run_into_a_new_folder_leaves_no_folder(capsys, monkeypatch, tmp_path):
+    _stub(monkeypatch, fail=KeyboardInterrupt())
+    assert main(["reproduce", "--out", str(tmp_path / "new")]) == 130
+    err = capsys.readouterr().err.splitlines()
+    assert [x for x in err if not x.startswith("reproduce: [")] == [
+        "lazyveh-ctrl: interrupted; previous report kept"]
+    assert not (tmp_path / "new").exists()
+
+
+def test_a_run_killed_among_the_renames_is_finished_by_the_next(tmp_path):
+    """The swap journal: the next run moves the rest of the new files in, then cleans up."""
+    folder = tmp_path / "out"
+    staging = folder / ".lazyveh-report-staging-7-abc"
+    staging.mkdir(parents=True)
+    for name in ("a.png", "numbers.json", "report.md"):
+        (folder / name).write_text("old")
+        (staging / name).write_text("new")
+    os.replace(staging / "a.png", folder / "a.png")  # the kill came after the first rename
+    (folder / ".lazyveh-report.swap").write_text(json.dumps(
+        {"staging": staging.name, "files": ["a.png", "numbers.json", "report.md",
+                                            "../escape"]}))
+    (folder / "notes.txt").write_text("mine")
+    run._recover(folder)
+    assert _snapshot(folder) == {"a.png": b"new", "numbers.json": b"new", "report.md": b"new",
+                                 "notes.txt": b"mine"}
+    assert sorted(p.name for p in folder.iterdir()) == ["a.png", "notes.txt", "numbers.json",
+                                                         "report.md"]
+
+
+def test_sigint_during_the_renames_waits_for_them():
+    with pytest.raises(KeyboardInterrupt, match="the new report was written"):
+        with run._sigint_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.01)
+            done = True
+    assert done
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+@contextlib.contextmanager
+def _unprivileged():
+    """Run the block as ``nobody`` if we are root (root writes into read-only folders)."""
+    if os.geteuid() != 0:
+        yield
+        return
+    os.seteuid(65534)
+    try:
+        yield
+    finally:
+        os.seteuid(0)
+
+
+@pytest.fixture
+def open_tmp():
+    """A folder that ``nobody`` can enter (pytest's tmp_path is private to its user)."""
+    path = Path(tempfile.mkdtemp(prefix="lazyveh-ro-"))
+    path.chmod(0o755)
+    yield path
+    for p in [path, *path.rglob("*")]:
+        if p.is_dir() and not p.is_symlink():
+            p.chmod(0o755)
+    shutil.rmtree(path)
+
+
+@pytest.mark.parametrize("where, words", [
+    ("ro", ["'{dir}/ro'", "cannot be written", "Permission denied"]),
+    ("ro/new", ["'{dir}/ro/new'", "cannot be created", "Permission denied"]),
+    ("rw", []),  # the control: the same user can write a writable folder
+], ids=["read-only", "under a read-only parent", "writable"])
+def test_out_read_only(capsys, monkeypatch, open_tmp, where, words):
+    names = _stub(monkeypatch)
+    (open_tmp / "ro").mkdir(mode=0o555)
+    (open_tmp / "ro").chmod(0o555)
+    (open_tmp / "rw").mkdir()
+    (open_tmp / "rw").chmod(0o777)
+    # Once as ourselves, so that every module the run needs is imported before the
+    # switch to nobody (who cannot read root's Python installation).
+    assert main(["reproduce", "--out", str(open_tmp / "warm-up")]) == 0
+    shutil.rmtree(open_tmp / "warm-up")
+    capsys.readouterr()
+    if words:  # bad folders are refused before any study runs
+        monkeypatch.setattr(studies, "STUDIES", {
+            n: dataclasses.replace(s, func=_fails_if_run) for n, s in studies.STUDIES.items()})
+    with _unprivileged():
+        code = main(["reproduce", "--out", str(open_tmp / where)])
+    err = capsys.readouterr().err
+    if not words:
+        assert code == 0, err
+        assert sorted(p.name for p in (open_tmp / "rw").iterdir()) == sorted(names)
+        return
+    assert code == 2 and len(err.splitlines()) == 1, err
+    for word in words:
+        assert word.format(dir=open_tmp) in err
+    assert list((open_tmp / "ro").iterdir()) == []
+
+
+def _fails_if_run(*values):
+    raise AssertionError("a study ran before the output folder was checked")
+
