@@ -261,6 +261,25 @@ class Projection(NamedTuple):
     heading_error: np.ndarray | None  #: psi - road heading in [-pi, pi) [rad]
 
 
+#: Largest vehicle, road or profile file read [bytes] (16 MiB).
+MAX_FILE_BYTES = 1 << 24
+
+
+def _check_regular_file(path: Path, what: str, error) -> None:
+    """Refuse what is not a regular file of at most :data:`MAX_FILE_BYTES` (a FIFO, a device)."""
+    import stat
+
+    try:
+        info = path.stat()
+    except OSError as exc:
+        raise error(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise error(f"{what} {str(path)!r} is not a regular file")
+    if info.st_size > MAX_FILE_BYTES:
+        raise error(f"{what} {str(path)!r} has {info.st_size:,} bytes, above the limit "
+                    f"{MAX_FILE_BYTES:,} of a TOML file here")
+
+
 def _scalar(a):
     a = np.asarray(a)
     return a[()]
@@ -326,8 +345,8 @@ class Road:
             more = f" and {jumps.size - 1:,} more joins" if jumps.size > 1 else ""
             warnings.warn(
                 f"road {self.name!r}: curvature jumps at join {i} (s = {s_join:.6g} m, "
-                f"segments[{i}] -> segments[{i + 1}]) from {ends[i]!r} 1/m to {starts[i]!r} "
-                f"1/m (jump {starts[i] - ends[i]:.6g} 1/m){more}",
+                f"segments[{i}] -> segments[{i + 1}]) from {float(ends[i])!r} 1/m to "
+                f"{float(starts[i])!r} 1/m (jump {float(starts[i] - ends[i]):.6g} 1/m){more}",
                 CurvatureDiscontinuityWarning,
                 stacklevel=3,
             )
@@ -547,6 +566,7 @@ class Road:
             message names the file, the segment index and the field.
         """
         path = Path(path)
+        _check_regular_file(path, "road file", RoadDefinitionError)
         try:
             with path.open("rb") as fh:
                 data = tomllib.load(fh)

@@ -501,3 +501,14 @@ def test_non_utf8_files_are_refused(tmp_path):
         Road.from_toml(bad)
     with pytest.raises(VehicleParameterError, match="is not UTF-8 text"):
         Vehicle.from_toml(bad)
+
+
+def test_road_file_must_be_a_regular_small_file(tmp_path):
+    with pytest.raises(RoadDefinitionError, match="is not a regular file"):
+        Road.from_toml("/dev/zero")
+    with pytest.raises(RoadDefinitionError, match="is not a regular file"):
+        Road.from_toml(tmp_path)
+    big = tmp_path / "big.toml"
+    big.write_bytes(b"#" * (roads.MAX_FILE_BYTES + 1))
+    with pytest.raises(RoadDefinitionError, match="above the limit"):
+        Road.from_toml(big)

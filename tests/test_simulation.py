@@ -234,3 +234,16 @@ def test_single_trace_carry_equals_the_batched_one():
                                 np.repeat(whole, 2, 0))
     np.testing.assert_array_equal(one[0], two[0])
     np.testing.assert_array_equal(two[0], two[1])
+
+
+def test_an_implausibly_stiff_car_is_refused_not_ground_through(chapter_car):
+    import time
+
+    from lazyveh_ctrl.core import integrate
+
+    stiff = chapter_car.replace(yaw_inertia=0.01)  # in range, but 1e5 times too light in yaw
+    start = time.perf_counter()
+    with pytest.raises(ManeuverError, match=r"internal steps for this run, above the limit"):
+        simulate(stiff, maneuvers.chapter_speed_ramp(chapter_car))
+    assert time.perf_counter() - start < 5.0
+    assert integrate.MAX_INTERNAL_STEPS == 10**7

@@ -71,6 +71,8 @@ __all__ = ["simulate_path"]
 MAX_STEP = 0.01
 #: Largest ``h (|A_11| + |A_22|)`` used when ``substeps`` is None (stiffness bound).
 MAX_STIFF_STEP = 0.25
+#: Most internal steps of one trace: a stiffer car (or a finer grid) is refused.
+MAX_INTERNAL_STEPS = 10**7
 #: Grid points per batch chunk of the recursion (24 bytes each) and of the quadrature.
 _CHUNK_POINTS = 1 << 23
 _QUAD_POINTS = 1 << 18
@@ -159,7 +161,16 @@ def _substeps(p, t, vx, substeps):
     rho = np.max((c1 + c2) / m + (a1**2 * c1 + a2**2 * c2) / iz)
     v_low = np.min(np.minimum(vx[:, :-1], vx[:, 1:]), axis=0)
     h_max = np.minimum(MAX_STEP, MAX_STIFF_STEP * v_low / rho)
-    return np.maximum(1, np.ceil(np.diff(t) / h_max * (1 - 1e-12)).astype(int))
+    steps = np.ceil(np.diff(t) / h_max * (1 - 1e-12))
+    total = float(np.sum(steps))
+    if not total <= MAX_INTERNAL_STEPS:
+        raise ManeuverError(
+            f"the fast engine would take {total:.3g} internal steps for this run, above the "
+            f"limit {MAX_INTERNAL_STEPS:g}: the car's yaw and side-slip modes decay at up to "
+            f"{rho / float(np.min(v_low)):.3g} 1/s, which needs steps of "
+            f"{float(np.min(h_max)):.3g} s; check the vehicle (its yaw inertia against its "
+            "mass and cornering stiffness)")
+    return np.maximum(1, steps.astype(int))
 
 
 def _refine(t, m, samples):
