@@ -2,9 +2,10 @@
 
 Each sub-command parses its flags, converts degrees to radians at once,
 calls the library and prints a table or JSON on stdout. Bad input prints a
-single line on stderr and exits with status 2, without a traceback; Ctrl-C
-prints one line and exits with 130. Warnings are printed once the command has
-succeeded, one line each, repeated ones summarised.
+single line on stderr and exits with status 2, without a traceback; a
+completed check that says "not feasible" exits with 3; Ctrl-C prints one line
+and exits with 130. Warnings are printed once the command has succeeded, one
+line each, repeated ones summarised.
 """
 
 from __future__ import annotations
@@ -16,15 +17,28 @@ import math
 import os
 import re
 import sys
+import textwrap
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-from .core.conventions import ENGINES, FEEDBACKS, LAWS
-from .errors import LazyVehError, LazyVehWarning, RoadDefinitionError, VehicleParameterError
+from . import __version__
+from .core.conventions import ENGINES, FEEDBACKS, LAWS, SIGNAL_UNITS, finite_or_none
+from .core.model import LINEAR_TIRE_A_Y
+from .errors import (
+    LazyVehError,
+    LazyVehWarning,
+    ManeuverError,
+    OperatingPointError,
+    RoadDefinitionError,
+    VehicleParameterError,
+)
 
-__all__ = ["main"]
+__all__ = ["EXIT_NOT_FEASIBLE", "main"]
+
+#: Exit status of a completed check that says "not feasible".
+EXIT_NOT_FEASIBLE = 3
 
 #: The exit statuses, as ``--help`` lists them.
 EXIT_STATUS = """\
@@ -32,7 +46,18 @@ exit status:
   0    success
   1    internal failure (a bug: the traceback is printed; please report it)
   2    bad input or unusable output: one line on stderr, nothing written
+  3    not feasible: a completed check says so (road check; follow unless --no-check;
+       steady-state at or above the critical speed)
   130  interrupted (Ctrl-C): one line on stderr; reproduce keeps the previous report"""
+
+#: Defaults of the limit flags, in the CLI's units; the library's defaults are
+#: the same in SI (``feasibility.DELTA_MAX`` etc.; a test keeps them equal).
+AY_MAX_DEFAULT = LINEAR_TIRE_A_Y  # [m/s^2], 0.5 g
+STEER_MAX_DEFAULT_DEG = 30.0  # [deg]
+STEER_RATE_MAX_DEFAULT_DEG = 30.0  # [deg/s]
+#: Default bound on the max cross-track error beyond which ``follow`` says the
+#: car left the road [m]: half a 3.5 m lane plus a 0.25 m margin.
+LANE_HALF_WIDTH_DEFAULT = 2.0
 
 # A negative number literal, as float() reads it (underscores too, so that the
 # number check refuses them by name): argparse then takes "--vx -inf" or
@@ -40,6 +65,18 @@ exit status:
 _NEGATIVE_NUMBER = re.compile(
     r"-(?:(?:[\d_]+\.?[\d_]*|\.[\d_]+)(?:e[-+]?[\d_]+)?|inf(?:inity)?|nan)\Z", re.IGNORECASE)
 _LONGEST_LINE = 2000  # characters of one stderr line; the rest is counted, not printed
+_MAX_FILE_BYTES = 1 << 24  # a maneuver file, as roads.MAX_FILE_BYTES for road files
+
+FORMAT_HELP = ("output format: 'table' (rounded, units in the labels) or 'json' (SI units, "
+               "full precision) (default: table)")
+#: The footnote under the ``maneuver`` table (also in its ``--help``).
+LAG_NOTES = (
+    "err = transient - QSS; rel = max|err| / max|QSS|; t_max = time of max|err| [s]",
+    "lag_ls: least-squares time shift tau that best fits transient(t) ~ QSS(t - tau) [s]",
+    "lag_an: the lag the adiabatic correction predicts during the ramps, -offset / (dQSS/dt) "
+    "[s]",
+    "lags > 0: the transient lags the quasi-steady state (QSS); '-': the QSS signal "
+    "hardly changes (no lag)")
 
 
 class _UsageError(Exception):
@@ -50,10 +87,15 @@ class _Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):
         kwargs.setdefault("epilog", EXIT_STATUS)
         kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        if kwargs.get("description"):  # raw (the epilog's table is), so wrapped here
+            kwargs["description"] = "\n\n".join(
+                textwrap.fill(par, 79) for par in kwargs["description"].split("\n\n"))
         super().__init__(*args, **kwargs)
         # argparse's own pattern takes only "-1" and "-1.5" as numbers; there is no
         # public hook for it, and it has had this name since Python 3.2.
         self._negative_number_matcher = _NEGATIVE_NUMBER
+        # a command given without its sub-command prints this parser's help
+        self.set_defaults(func=None, help_parser=self)
 
     def error(self, message):  # one line on stderr, exit 2 (raised to main)
         raise _UsageError(f"{self.prog}: {message}")
@@ -82,6 +124,18 @@ def _nonempty(text: str) -> str:
     return text
 
 
+def _writable_file(text: str) -> Path:
+    """A file name to write: not empty, not a folder, in a folder that exists."""
+    _nonempty(text)
+    path = Path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is a folder; give a file name")
+    if not path.parent.is_dir():
+        raise argparse.ArgumentTypeError(
+            f"the folder of {text!r} ({str(path.parent)!r}) does not exist")
+    return path
+
+
 def _plot_file(text: str) -> str:
     """The type of ``--plot``: a file in an existing folder, of a format matplotlib writes."""
     from matplotlib.backend_bases import FigureCanvasBase
@@ -95,11 +149,13 @@ def _plot_file(text: str) -> str:
         got = f"'.{path.suffix[1:]}'" if suffix else "no suffix"
         raise argparse.ArgumentTypeError(
             f"the file name {text!r} must end in an image format ({allowed}); got {got}")
-    if path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r} is a folder; give a file name")
-    if not path.parent.is_dir():
-        raise argparse.ArgumentTypeError(
-            f"the folder of {text!r} ({str(path.parent)!r}) does not exist")
+    _writable_file(text)
+    return text
+
+
+def _csv_file(text: str) -> str:
+    """The type of ``--csv``: a file in an existing folder."""
+    _writable_file(text)
     return text
 
 
@@ -217,9 +273,31 @@ def _load(kind: str, flag: str, path: str, loader):
     try:
         return loader(path)
     except UnicodeDecodeError as exc:
-        error = VehicleParameterError if kind == "vehicle" else RoadDefinitionError
+        error = {"vehicle": VehicleParameterError,
+                 "maneuver": ManeuverError}.get(kind, RoadDefinitionError)
         raise error(f"{flag}: {kind} file {path!r} is not UTF-8 text (byte {exc.start}); "
                     "TOML files are UTF-8") from None
+
+
+def _write_staged(flag: str, path, write) -> None:
+    """``write(binary file)`` into a part file, moved into place when complete.
+
+    An interrupted run leaves no half-written file, and a symlink at ``path``
+    is replaced rather than written through.
+    """
+    target = Path(path)
+    part = target.with_name(f".{target.name}.{os.getpid()}.part")
+    try:
+        try:
+            with open(part, "xb") as fh:
+                write(fh)
+            os.replace(part, target)
+        except OSError as exc:
+            raise LazyVehError(f"{flag}: cannot write {str(path)!r}: "
+                               f"{exc.strerror or exc}") from None
+    finally:
+        if part.exists():
+            part.unlink()
 
 
 def _vehicle_file(flag: str, path: str):
@@ -240,16 +318,69 @@ def _vehicle_label(car, args) -> str:
     return _show(car.name or args.vehicle)
 
 
-def _add_vehicle_flags(p):
+def _vehicle_source(args) -> str:
+    """Where the controller's vehicle came from: ``--preset NAME`` or ``--vehicle FILE``."""
+    if getattr(args, "vehicle", None) is not None:
+        return f"--vehicle {_show(args.vehicle)}"
+    return f"--preset {_show(args.preset)}"
+
+
+def _add_vehicle_flags(p, role: str = "vehicle"):
     group = p.add_mutually_exclusive_group()
     group.add_argument("--preset", default="chapter", type=_nonempty,
-                       help="vehicle preset name (default: chapter); see `lazyveh-ctrl presets`")
+                       help=f"{role}: a preset name (default: chapter); see "
+                            "`lazyveh-ctrl presets`")
     group.add_argument("--vehicle", metavar="FILE.toml", type=_nonempty,
-                       help="vehicle TOML file")
+                       help=f"{role}: a vehicle TOML file (SI units; default: the preset)")
 
 
-def _add_format_flag(p):
-    p.add_argument("--format", choices=("table", "json"), default="table")
+def _add_format_flag(p, series: bool = False):
+    p.add_argument("--format", choices=("table", "json"), default="table", help=FORMAT_HELP)
+    if series:
+        p.add_argument("--series", action="store_true",
+                       help="with --format json: include the time series (lists, SI units; "
+                            "null where not finite, e.g. the ICR on straights) "
+                            "(default: off)")
+
+
+def _add_csv_flag(p):
+    p.add_argument("--csv", metavar="FILE.csv", type=_csv_file,
+                   help="write the time series: one column per named signal, SI units in "
+                        "the header (e.g. 'time [s],v_y [m/s],...'); 'inf' where a signal "
+                        "is infinite (the ICR on straights) (default: none)")
+
+
+def _check_series_flags(args) -> None:
+    if args.series and args.format != "json":
+        raise _UsageError(f"lazyveh-ctrl {args.command}: argument --series: needs "
+                          "--format json (use --csv FILE for a table of the series)")
+
+
+# -- time series -----------------------------------------------------------------------
+def _columns(time, signals, units) -> dict[str, tuple[np.ndarray, str]]:
+    """``{name: (values, unit)}`` with time first; a name without a known unit gets '?'."""
+    cols = {"time": (np.asarray(time, dtype=float), "s")}
+    for name, values in signals:
+        cols[name] = (np.asarray(values, dtype=float), units.get(name.removesuffix("_qss"), "?"))
+    return cols
+
+
+def _write_csv(path: str, columns: dict[str, tuple[np.ndarray, str]]) -> None:
+    """The series as CSV: a header ``name [unit]`` per column, one row per time."""
+    header = ",".join(f"{name} [{unit}]" for name, (_, unit) in columns.items())
+    data = (np.vstack([values for values, _ in columns.values()]).T + 0.0).tolist()
+
+    def write(fh):
+        fh.write((header + "\n").encode())
+        fh.write("".join(",".join(map(repr, row)) + "\n" for row in data).encode())
+
+    _write_staged("--csv", path, write)
+
+
+def _series_json(columns) -> dict:
+    """The series for JSON: lists (None where not finite) and their units."""
+    return {"series": {name: finite_or_none(values) for name, (values, _) in columns.items()},
+            "series_units": {name: unit for name, (_, unit) in columns.items()}}
 
 
 # -- steady-state ------------------------------------------------------------------
@@ -265,18 +396,23 @@ def _cmd_steady_state(args):
             speeds = speeds[speeds < 0.98 * h.critical_speed]
     else:
         speeds = np.atleast_1d(check_speed(args.vx, "--vx"))
-    try:
-        gains = steady_state_gains(car, speeds)
-    except CriticalSpeedError as exc:
-        raise _in_flags(exc, {"v_x": "--vx"}) from None
+    # the poles exist at every speed; the gains only below the critical speed
     poles = LateralPlantFamily(car, speeds).poles()
     names = ("S_y", "S_r", "S_beta", "S_a", "S_kappa")
-    rows = []
-    for v, g, p in zip(speeds, gains, poles, strict=True):
-        row = {"v_x": float(v)}
-        row.update({n: float(x) + 0.0 for n, x in zip(names, g, strict=True)})
+    rows, reasons = [], []
+    for v, p in zip(speeds, poles, strict=True):
+        row = {"v_x": float(v), "steady_state": True}
+        try:
+            g = steady_state_gains(car, float(v))
+        except CriticalSpeedError as exc:
+            reasons.append(str(_in_flags(exc, {"v_x": "--vx"})))
+            row["steady_state"] = False
+            row.update(dict.fromkeys(names))
+        else:
+            row.update({n: float(x) + 0.0 for n, x in zip(names, g, strict=True)})
         row["poles"] = [[float(z.real) + 0.0, float(z.imag) + 0.0] for z in p]
         rows.append(row)
+    status = EXIT_NOT_FEASIBLE if reasons else 0
     summary = {
         "vehicle": car.to_dict(),
         "stability_factor": float(h.stability_factor) + 0.0,
@@ -288,10 +424,11 @@ def _cmd_steady_state(args):
                   "S_a": "m/s^2/rad", "S_kappa": "1/(m rad)", "poles": "1/s",
                   "stability_factor": "s^2/m^2", "speeds": "m/s"},
         "rows": rows,
+        "warnings": list(dict.fromkeys(reasons)),
     }
     if args.format == "json":
         _print_json(summary)
-        return
+        return status
     print(f"vehicle {_vehicle_label(car, args)}: K = {_fmt(h.stability_factor, '.6g')} "
           f"s^2/m^2 ({h.steer_behaviour})")
     for label, value in (("characteristic speed", h.characteristic_speed),
@@ -300,11 +437,22 @@ def _cmd_steady_state(args):
         print(f"  {label:21s} {'-' if value is None else _speed(value)}")
     header = f"{'v_x [m/s]':>10} " + " ".join(f"{n:>11}" for n in names) + "   poles [1/s]"
     print(header)
+    gains_width = 12 * len(names) - 1
     for row in rows:
         pole_text = ", ".join(f"{_fmt(re_, '.3f')}{_fmt(im, '+.3f')}j"
                               for re_, im in row["poles"])
-        print(f"{_fmt(row['v_x'], '10.6g')} " + " ".join(_fmt(row[n], "11.5g") for n in names)
-              + f"   {pole_text}")
+        if row["steady_state"]:
+            gains = " ".join(_fmt(row[n], "11.5g") for n in names)
+        else:
+            unstable = " (unstable)" if max(re_ for re_, _ in row["poles"]) >= 0 else ""
+            text = f"no steady state: at or above the critical speed{unstable}"
+            gains = f"{text:^{gains_width}}"
+        print(f"{_fmt(row['v_x'], '10.6g')} {gains}   {pole_text}")
+    if reasons:
+        print(f"  no steady state at {sum(not r['steady_state'] for r in rows)} of "
+              f"{len(rows)} speeds: a pole >= 0 (or at 0 at the critical speed) means the "
+              "response grows instead of settling")
+    return status
 
 
 def _cmd_presets(args):
@@ -322,16 +470,124 @@ def _cmd_presets(args):
 
 
 # -- maneuver ------------------------------------------------------------------------
+_MANEUVER_KEYS = {"time": "s", "v_x": "m/s", "delta": "rad"}
+_MANEUVER_OPTIONAL = ("name", "description", "x0")
+
+
+def _numbers(flag: str, key: str, value, unit: str, size: int | None = None) -> list[float]:
+    """A TOML array of plain numbers (no booleans, no strings)."""
+    if not isinstance(value, list) or not all(
+            isinstance(x, int | float) and not isinstance(x, bool) for x in value):
+        raise ManeuverError(f"{flag}: [maneuver] {key}: expected an array of numbers in "
+                            f"{unit}, got {_one_line(repr(value))[:200]}")
+    if size is not None and len(value) != size:
+        raise ManeuverError(f"{flag}: [maneuver] {key}: expected {size} numbers ({unit}), "
+                            f"got {len(value)}")
+    return [float(x) for x in value]
+
+
+def _maneuver_file(flag: str, path: str):
+    """A :class:`~lazyveh_ctrl.maneuvers.Maneuver` from a TOML file's ``[maneuver]`` table.
+
+    Parameters
+    ----------
+    flag : str
+        The flag that named the file (for the messages).
+    path : str
+        The file: ``time = [...]`` [s], ``v_x = [...]`` [m/s], ``delta = [...]``
+        [rad] breakpoints, and optional ``name``, ``description`` and ``x0``
+        (``v_y`` [m/s], ``r`` [rad/s], ``X`` [m], ``Y`` [m], ``psi`` [rad]).
+
+    Returns
+    -------
+    Maneuver
+        Validated by the :class:`Maneuver` constructor.
+
+    Raises
+    ------
+    ManeuverError
+        A file that cannot be read, is not TOML, or holds a bad maneuver.
+    """
+    import stat
+    import tomllib
+
+    from .maneuvers import Maneuver
+
+    p = Path(path)
+    try:
+        info = p.stat()
+    except OSError as exc:
+        raise ManeuverError(f"{flag}: maneuver file {path!r} cannot be read: "
+                            f"{exc.strerror}") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise ManeuverError(f"{flag}: maneuver file {path!r} is not a regular file")
+    if info.st_size > _MAX_FILE_BYTES:
+        raise ManeuverError(f"{flag}: maneuver file {path!r} has {info.st_size:,} bytes, above "
+                            f"the limit {_MAX_FILE_BYTES:,} of a TOML file here")
+
+    def read(name):
+        with open(name, "rb") as fh:
+            return tomllib.loads(fh.read().decode("utf-8"))
+
+    try:
+        doc = _load("maneuver", flag, path, read)
+    except tomllib.TOMLDecodeError as exc:
+        raise ManeuverError(f"{flag}: maneuver file {path!r} is not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise ManeuverError(f"{flag}: maneuver file {path!r} cannot be read: "
+                            f"{exc.strerror}") from None
+    table = doc.get("maneuver")
+    if not isinstance(table, dict) or set(doc) != {"maneuver"}:
+        raise ManeuverError(f"{flag}: maneuver file {path!r} must hold one [maneuver] table "
+                            f"(and nothing else), got {sorted(doc) or 'an empty file'}")
+    unknown = sorted(set(table) - set(_MANEUVER_KEYS) - set(_MANEUVER_OPTIONAL))
+    if unknown:
+        raise ManeuverError(f"{flag}: [maneuver] has unknown keys {unknown}; allowed: "
+                            f"{', '.join([*_MANEUVER_KEYS, *_MANEUVER_OPTIONAL])}")
+    missing = [k for k in _MANEUVER_KEYS if k not in table]
+    if missing:
+        raise ManeuverError(f"{flag}: [maneuver] is missing {', '.join(missing)} (breakpoints "
+                            "of time [s], v_x [m/s] and delta [rad])")
+    values = {k: _numbers(flag, k, table[k], unit) for k, unit in _MANEUVER_KEYS.items()}
+    kw = {}
+    for key in ("name", "description"):
+        if key in table:
+            if not isinstance(table[key], str):
+                raise ManeuverError(f"{flag}: [maneuver] {key}: expected a string, got "
+                                    f"{_one_line(repr(table[key]))[:200]}")
+            kw[key] = table[key]
+    if "x0" in table:
+        kw["x0"] = _numbers(flag, "x0", table["x0"],
+                            "v_y [m/s], r [rad/s], X [m], Y [m], psi [rad]", size=5)
+    kw.setdefault("name", p.stem)
+    kw.setdefault("description", f"breakpoints from {p.name}")
+    try:
+        return Maneuver(values["time"], values["v_x"], values["delta"], **kw)
+    except ManeuverError as exc:  # its values as the file had them, not numpy's repr
+        text = re.sub(r"np\.float64\(([^()]*)\)", r"\1", str(exc))
+        text = text.replace("x0 must be", "x0 (the initial state) must be")
+        raise ManeuverError(f"{flag}: [maneuver] {text}") from None
+
+
 def _cmd_maneuver(args):
     from . import maneuvers
     from .laziness import compare_qss
     from .simulation import simulate
 
+    _check_series_flags(args)
     car = _vehicle_from_args(args)
-    man = maneuvers.from_preset(args.name, car)
+    if args.file is not None:
+        man = _maneuver_file("--file", args.file)
+        man.check(car)
+    else:
+        man = maneuvers.from_preset(args.name, car)
     resp = simulate(car, man, engine=args.engine)
     cmp = compare_qss(car, man, resp)
     x0 = man.initial_state(car)
+    cols = _columns(resp.time, [*((n, resp.inputs[n]) for n in resp.input_labels),
+                                *((n, resp.outputs[n]) for n in resp.output_labels),
+                                *((f"{n}_qss", cmp.qss.outputs[n])
+                                  for n in cmp.qss.output_labels)], SIGNAL_UNITS)
     summary = {
         "maneuver": man.name,
         "description": man.description,
@@ -347,13 +603,22 @@ def _cmd_maneuver(args):
                       "r": "rad/s", "X": "m", "Y": "m", "psi": "rad"},
         },
         "signals": cmp.summary(),
+        "units": {"max_abs_error": "the signal's unit", "max_rel_error": "1",
+                  "t_of_max": "s", "lag_ls": "s", "lag_analytic": "s"},
+        "notes": {"lag_ls": LAG_NOTES[1].removeprefix("lag_ls: "),
+                  "lag_analytic": LAG_NOTES[2].removeprefix("lag_an: ") + "; "
+                                  + LAG_NOTES[3]},
     }
+    if args.series:
+        summary.update(_series_json(cols))
+    if args.csv:
+        _write_csv(args.csv, cols)
     if args.plot:
         _plot_maneuver(cmp, args.plot)
     if args.format == "json":
         _print_json(summary)
         return
-    print(f"{man.name}: {man.description}")
+    print(f"{_show(man.name)}: {_show(man.description)}")
     print(f"  vehicle {_vehicle_label(car, args)}, engine {args.engine}")
     print("  delta at breakpoints [deg]: "
           + ", ".join(_fmt(math.degrees(d), ".4f") for d in man.delta))
@@ -363,21 +628,22 @@ def _cmd_maneuver(args):
           f"{'lag_an [s]':>11}  unit")
 
     def fmt(x, spec):
-        return "-" if x is None else _fmt(x, spec)
+        return "-".rjust(int(re.match(r"\d*", spec)[0] or 0)) if x is None else _fmt(x, spec)
 
     for name, rec in summary["signals"].items():
         print(f"{name:>7} {fmt(rec['max_abs_error'], '12.5g')} "
               f"{fmt(rec['max_rel_error'], '8.3%')} {fmt(rec['t_of_max'], '10.3f')} "
               f"{fmt(rec['lag_ls'], '11.4f')} {fmt(rec['lag_analytic'], '11.4f')}  "
               f"{rec['unit']}")
+    for note in LAG_NOTES:
+        print(f"  {note}")
 
 
 def _save_figure(draw, path):
     """Draw a figure with ``draw()`` under the Agg backend and write it to ``path``.
 
     The file is written beside ``path`` under a temporary name and renamed
-    into place when complete, so an interrupted run leaves no half-written
-    figure (and replaces a symlink rather than writing through it).
+    into place when complete (:func:`_write_staged`).
     """
     import matplotlib
 
@@ -385,18 +651,11 @@ def _save_figure(draw, path):
     import matplotlib.pyplot as plt
 
     fig = draw()
-    target = Path(path)
-    part = target.with_name(f".{target.name}.{os.getpid()}.part")
     try:
-        with open(part, "xb") as fh:
-            fig.savefig(fh, format=target.suffix[1:].lower(), dpi=120)
-        os.replace(part, target)
-    except OSError as exc:
-        raise LazyVehError(f"--plot: cannot write {path!r}: {exc.strerror or exc}") from None
+        _write_staged("--plot", path, lambda fh: fig.savefig(
+            fh, format=Path(path).suffix[1:].lower(), dpi=120))
     finally:
         plt.close(fig)
-        if part.exists():
-            part.unlink()
 
 
 def _plot_maneuver(cmp, path):
@@ -443,26 +702,57 @@ def _cmd_icr(args):
           f"kappa = {_fmt(out['kappa'], '.5g')} 1/m")
 
 
+MANEUVER_FILE_HELP = """\
+maneuver file (TOML, SI units), for --file:
+  [maneuver]
+  name = "my-ramp"                  # optional (default: the file name)
+  time = [0.0, 1.0, 4.0]            # breakpoint times [s], strictly increasing
+  v_x = [20.0, 20.0, 25.0]          # forward speed [m/s], > 0
+  delta = [0.0, 0.02, 0.02]         # steer angle [rad]
+  x0 = [0.0, 0.0, 0.0, 0.0, 0.0]    # optional initial state v_y [m/s], r [rad/s], X [m],
+                                    # Y [m], psi [rad] (default: the steady state at t[0])
+  both inputs are linear between the breakpoints."""
+
+
 def _register_transient(sub):
     from .maneuvers import presets
 
-    p = sub.add_parser("maneuver", help="simulate a chapter maneuver and compare with QSS")
-    p.add_argument("--name", required=True, choices=presets())
+    p = sub.add_parser(
+        "maneuver", help="simulate a maneuver and compare it with the quasi-steady state (QSS)",
+        description="Simulate a chapter maneuver (--name) or your own (--file) and compare "
+                    "the transient with the quasi-steady state (QSS), signal by signal."
+                    "\n\ntable columns:\n\n" + "\n\n".join(LAG_NOTES),
+        epilog=f"{MANEUVER_FILE_HELP}\n\n{EXIT_STATUS}")
+    which = p.add_mutually_exclusive_group(required=True)
+    which.add_argument("--name", choices=presets(),
+                       help="a chapter maneuver, built for the vehicle (no default)")
+    which.add_argument("--file", metavar="M.toml", type=_nonempty,
+                       help="your own maneuver: breakpoints of time [s], v_x [m/s] and "
+                            "delta [rad] (format below; no default)")
     _add_vehicle_flags(p)
     p.add_argument("--engine", choices=ENGINES, default="fast",
-                   help="simulation engine (default: fast)")
-    _add_format_flag(p)
+                   help="simulation engine: 'fast' (exact discretisation in numpy), "
+                        "'control' (python-control input_output_response) or 'scipy' "
+                        "(solve_ivp) (default: fast)")
+    _add_format_flag(p, series=True)
+    _add_csv_flag(p)
     p.add_argument("--plot", metavar="FILE.png", type=_plot_file,
-                   help="write QSS vs transient of v_y, r, a_y (png, pdf, svg ...)")
+                   help="write QSS vs transient of v_y, r, a_y (png, pdf, svg ...) "
+                        "(default: none)")
     p.set_defaults(func=_cmd_maneuver)
 
     p = sub.add_parser("icr", help="inverse ICR: the (v_x, delta) giving a body-frame ICR")
-    p.add_argument("--x0", type=_number, required=True, help="longitudinal ICR coordinate [m]")
-    p.add_argument("--y0", type=_number, required=True, help="lateral ICR coordinate [m]")
+    p.add_argument("--x0", type=_number, required=True,
+                   help="longitudinal ICR coordinate x_0 [m], forward of the mass centre "
+                        "(no default)")
+    p.add_argument("--y0", type=_number, required=True,
+                   help="lateral ICR coordinate y_0 [m], > 0 a left turn (no default)")
     _add_vehicle_flags(p)
     p.add_argument("--vx-range", type=_number, nargs=2, metavar=("VMIN", "VMAX"),
-                   help="allowed speeds [m/s] (default 1 60)")
-    p.add_argument("--ay-max", type=_number, help="lateral-acceleration limit [m/s^2]")
+                   help="allowed speeds [m/s] (default: 1 60)")
+    p.add_argument("--ay-max", type=_number,
+                   help=f"lateral-acceleration limit [m/s^2] (default: 0.5 g = "
+                        f"{AY_MAX_DEFAULT:g})")
     _add_format_flag(p)
     p.set_defaults(func=_cmd_icr)
 
@@ -479,22 +769,118 @@ def _road_from_arg(flag: str, value: str):
                               f".toml file, got {value!r}")
 
 
-def _infeasible(car, road, v, exc):
+def _add_limit_flags(p, whose: str):
+    p.add_argument("--ay-max", type=_number, metavar="A",
+                   help=f"lateral-acceleration limit of {whose} [m/s^2] (default: 0.5 g = "
+                        f"{AY_MAX_DEFAULT:g}, the linear-tire range)")
+    p.add_argument("--steer-max", type=_number, metavar="DEG",
+                   help=f"steer limit of {whose} [deg] (default: "
+                        f"{STEER_MAX_DEFAULT_DEG:g})")
+    p.add_argument("--steer-rate-max", type=_number, metavar="DEG_S",
+                   help=f"steer-rate limit of {whose} [deg/s] at the road wheels (default: "
+                        f"{STEER_RATE_MAX_DEFAULT_DEG:g})")
+
+
+def _positive_flag(flag: str, value: float, unit: str) -> float:
+    if not (math.isfinite(value) and value > 0):
+        raise OperatingPointError(f"{flag} must be finite and > 0 {unit}, got {value!r}")
+    return value
+
+
+def _limits(args) -> dict:
+    """The feasibility limits given as flags, in SI (degrees converted at once)."""
+    out = {}
+    if args.ay_max is not None:
+        out["a_y_max"] = _positive_flag("--ay-max", args.ay_max, "m/s^2")
+    if args.steer_max is not None:
+        out["delta_max"] = math.radians(_positive_flag("--steer-max", args.steer_max, "deg"))
+    if args.steer_rate_max is not None:
+        out["delta_rate_max"] = math.radians(
+            _positive_flag("--steer-rate-max", args.steer_rate_max, "deg/s"))
+    return out
+
+
+_ICR_INDEX = re.compile(r" at index \((\d+),?\)")
+_RAD = r"(\S+) rad"
+
+
+def _deg(match_text: str) -> str:
+    """A number in rad (or rad/s) as printed by the library, in deg (deg/s)."""
+    try:
+        value = float(match_text)
+    except ValueError:
+        return match_text
+    return "unbounded" if math.isinf(value) else _fmt(math.degrees(value), ".4g")
+
+
+def _cli_words(message: str, report=None) -> str:
+    """A feasibility message in the CLI's words: its flags, degrees, and s along the road.
+
+    The library names its arguments (``a_y_max``, ``delta_max``) in SI and
+    locates an unreachable ICR by its index among the curved samples; the
+    user gave flags in degrees and thinks in arc length s.
+    """
+    text = str(message)
+    found = _ICR_INDEX.search(text)
+    if found:
+        where = ""
+        if report is not None:
+            curved = np.asarray(report.s)[np.asarray(report.kappa) != 0.0]
+            i = int(found[1])
+            if i < curved.size:
+                where = f" at s = {_fmt(curved[i], '.6g')} m"
+        text = text[:found.start()] + where + text[found.end():]
+    lim = dict(report.limits) if report is not None else {}
+
+    def limit(name, printed):  # the exact limit if known: the message rounds it
+        return _fmt(math.degrees(lim[name]), ".4g") if name in lim else _deg(printed)
+
+    text = re.sub(r"static steer rate (\S+) rad/s exceeds delta_rate_max = (\S+) rad/s",
+                  lambda m: ("static steer rate is unbounded: the steer must step at a "
+                             "curvature jump" if _deg(m[1]) == "unbounded"
+                             else f"static steer rate {_deg(m[1])} deg/s exceeds")
+                  + f" (--steer-rate-max {limit('delta_rate_max', m[2])} deg/s)", text)
+    text = re.sub(rf"static steer {_RAD} exceeds delta_max = {_RAD}",
+                  lambda m: f"static steer {_deg(m[1])} deg exceeds --steer-max "
+                            f"{limit('delta_max', m[2])} deg", text)
+    text = re.sub(rf"delta_max = {_RAD}",
+                  lambda m: f"--steer-max {limit('delta_max', m[1])} deg", text)
+    text = re.sub(r"a_y_max = (\S+) m/s\^2", r"--ay-max \1 m/s^2", text)
+    return text
+
+
+def _not_feasible(car, road, v, limits):
     """``follow``'s refusal of an infeasible road in one line, its reasons summarised.
 
     The library's message lists every reason (a road of 10,000 joins gives
     9,999); the CLI summarises them and names its own flag.
     """
-    from .errors import InfeasibleRoadError
     from .feasibility import check_feasibility
 
-    rep = check_feasibility(car, road, v)
-    if rep.feasible or not rep.warnings:  # refused for another reason: keep its words
-        return InfeasibleRoadError(str(exc).replace("pass check=False", "pass --no-check"))
-    return InfeasibleRoadError(
-        f"road {road.name!r} is infeasible at v_x = {_speed(v)} for vehicle "
-        f"{car.name or '(unnamed)'}: {'; '.join(_summarise(rep.warnings))} "
+    rep = check_feasibility(car, road, v, **limits)
+    reasons = "; ".join(_summarise(_cli_words(w, rep) for w in rep.warnings)) or "see road check"
+    return _NotFeasible(
+        f"nominal road check: road {_show(road.name)!s} is not feasible at v_x = {_speed(v)} "
+        f"for the controller model {_show(car.name or '(unnamed)')}: {reasons} "
         "(pass --no-check to simulate anyway)")
+
+
+class _NotFeasible(Exception):
+    """A completed check says "not feasible": one line on stderr, exit 3."""
+
+
+_FOLLOW_UNITS = dict(SIGNAL_UNITS, cross_track_error="m", heading_error="rad", s="m",
+                     s_ref="m", kappa_road="1/m")
+_FOLLOW_METRIC_UNITS = {"max_cross_track_error": "m", "rms_cross_track_error": "m",
+                        "final_heading_error": "rad", "max_steer": "rad",
+                        "max_steer_rate": "rad/s", "max_lateral_acceleration": "m/s^2"}
+_LIMIT_UNITS = {"a_y_max": "m/s^2", "delta_max": "rad", "delta_rate_max": "rad/s"}
+
+
+def _limits_text(limits: dict) -> str:
+    return (f"--ay-max {_fmt(limits['a_y_max'], '.4g')} m/s^2, --steer-max "
+            f"{_fmt(math.degrees(limits['delta_max']), '.4g')} deg, --steer-rate-max "
+            f"{_fmt(math.degrees(limits['delta_rate_max']), '.4g')} deg/s")
 
 
 def _cmd_follow(args):
@@ -502,25 +888,71 @@ def _cmd_follow(args):
     from .follow import follow_road
     from .plant import check_speed
 
+    _check_series_flags(args)
     car = _vehicle_from_args(args)
     plant = (_vehicle_file("--plant-vehicle", args.plant_vehicle)
              if args.plant_vehicle is not None else None)
     road = _road_from_arg("--road", args.road)
     v = float(check_speed(args.vx, "--vx"))
+    limits = _limits(args)
+    bound = _positive_flag("--lane-half-width", args.lane_half_width, "m")
     feedback = None if args.feedback == "none" else args.feedback
     try:
         res = follow_road(car, road, v, law=args.law, feedback=feedback, plant=plant,
-                          check=not args.no_check)
-    except InfeasibleRoadError as exc:
-        raise _infeasible(car, road, v, exc) from None
+                          check=not args.no_check, **limits)
+    except InfeasibleRoadError:
+        raise _not_feasible(car, road, v, limits) from None
     out = res.to_dict()
+    nominal = res.feasibility
+    error = np.abs(np.asarray(res.cross_track_error, dtype=float))
+    off = ~(error <= bound)  # nan (a diverged run) is off the road too
+    left_at = None
+    if off.any():
+        i = int(np.argmax(off))
+        left_at = {"time": float(res.time[i]) + 0.0, "s_ref": v * float(res.time[i]) + 0.0}
+    model_name = car.name or "(unnamed)"
+    plant_name = (plant.name or "(unnamed)") if plant is not None else model_name
+    out.pop("vehicle", None)
+    feasible = bool(out.pop("feasible", nominal.feasible))
+    check_warnings = out.pop("warnings", list(nominal.warnings))
+    out.update({
+        "controller_model": model_name, "controller_model_source": _vehicle_source(args),
+        "plant": plant_name,
+        "plant_source": (f"--plant-vehicle {args.plant_vehicle}" if plant is not None
+                         else "the controller model"),
+        "left_road": left_at is not None, "lane_half_width": bound, "left_road_at": left_at,
+        "nominal_road_check": {
+            "feasible": feasible, "vehicle": model_name, "enforced": not args.no_check,
+            "limits": {k: finite_or_none(x) for k, x in nominal.limits.items()},
+            "warnings": [_cli_words(w, nominal) for w in check_warnings]},
+        "units": {"v_x": "m/s", **_FOLLOW_METRIC_UNITS, "preview_time": "s",
+                  "lane_half_width": "m", "left_road_at": {"time": "s", "s_ref": "m"},
+                  "gain": "LQR gain on e_y [m], e_y_dot [m/s], e_psi [rad], e_psi_dot "
+                          "[rad/s]: rad per unit of each",
+                  "limits": _LIMIT_UNITS},
+    })
+    cols = _columns(res.time, [(n, res.response.outputs[n])
+                               for n in res.response.output_labels], _FOLLOW_UNITS)
+    if args.series:
+        out.update(_series_json(cols))
+    if args.csv:
+        _write_csv(args.csv, cols)
     if args.plot:
         _plot_follow(res, args.plot)
     if args.format == "json":
         _print_json(out)
         return
     print(f"road {_show(road.name or args.road)} at v_x = {_speed(v)}, law {args.law}, "
-          f"feedback {args.feedback}, plant {_show(plant.name if plant else car.name)}")
+          f"feedback {args.feedback}")
+    print(f"  controller model   {_show(model_name)} ({_vehicle_source(args)}): the "
+          "feed-forward and the LQR use it")
+    print(f"  plant (simulated)  {_show(plant_name)}: "
+          + (f"from {_show(out['plant_source'])}" if plant is not None
+             else "the controller model itself (no --plant-vehicle)"))
+    state = "feasible" if feasible else "NOT feasible"
+    enforced = "" if not args.no_check else " (not enforced: --no-check)"
+    print(f"  nominal road check: {state}{enforced}, for the controller model within "
+          f"{_limits_text(nominal.limits)}")
     rows = (("max cross-track error", out["max_cross_track_error"], "m"),
             ("rms cross-track error", out["rms_cross_track_error"], "m"),
             ("final heading error", out["final_heading_error"], "rad"),
@@ -529,9 +961,15 @@ def _cmd_follow(args):
             ("max lateral acceleration", out["max_lateral_acceleration"], "m/s^2"))
     for label, value, unit in rows:
         print(f"  {label:25s} {'-' if value is None else _fmt(value, '.6g')} {unit}")
-    print(f"  feasible {out['feasible']}")
-    for w in _summarise(out["warnings"]):
-        print(f"  warning: {w}")
+    if left_at is None:
+        print(f"  on the road: max cross-track error within --lane-half-width "
+              f"{_fmt(bound, 'g')} m")
+    else:
+        print(f"  LEFT THE ROAD: cross-track error beyond --lane-half-width {_fmt(bound, 'g')} "
+              f"m from t = {_fmt(left_at['time'], '.4g')} s (s_ref = v_x t = "
+              f"{_fmt(left_at['s_ref'], '.5g')} m)")
+    for w in _summarise(out["nominal_road_check"]["warnings"]):
+        print(f"  warning (nominal road check): {w}")
 
 
 def _plot_follow(res, path):
@@ -543,6 +981,11 @@ def _plot_follow(res, path):
     _save_figure(draw, path)
 
 
+_ROAD_CHECK_UNITS = {"v_x": "m/s", "road_length": "m", "max_speed": "m/s", "max_steer": "rad",
+                     "max_steer_rate": "rad/s", "max_lateral_acceleration": "m/s^2",
+                     "max_curvature_jump": "1/m", "limits": _LIMIT_UNITS}
+
+
 def _cmd_road_check(args):
     from .feasibility import check_feasibility
     from .plant import check_speed
@@ -550,50 +993,103 @@ def _cmd_road_check(args):
     car = _vehicle_from_args(args)
     road = _road_from_arg("FILE", args.file)
     v = float(check_speed(args.vx, "--vx"))
-    rep = check_feasibility(car, road, v)
+    rep = check_feasibility(car, road, v, **_limits(args))
     out = rep.to_dict()
+    out["warnings"] = [_cli_words(w, rep) for w in rep.warnings]
+    out["road_length"] = float(road.length)
+    out["units"] = _ROAD_CHECK_UNITS
+    status = 0 if rep.feasible else EXIT_NOT_FEASIBLE
     if args.format == "json":
         _print_json(out)
-        return
+        return status
+    lim = rep.limits
     print(f"road {_show(road.name or args.file)} ({_fmt(road.length, '.2f')} m) at "
           f"v_x = {_speed(v)}, vehicle {_vehicle_label(car, args)}")
-    for key, value in out.items():
-        if key in ("road", "vehicle", "warnings"):
-            continue
-        shown = _fmt(value, ".6g") if isinstance(value, float) else _show(value)
-        print(f"  {key:28s} {shown}")
+
+    def num(x, spec=".4g"):
+        return None if x is None or not math.isfinite(x) else _fmt(x, spec)
+
+    def deg(x):
+        return None if x is None or not math.isfinite(x) else _fmt(math.degrees(x), ".4g")
+
+    no_ss = "- (no steady state)"
+    rate = ("inf (curvature jump)" if math.isinf(rep.max_steer_rate)
+            else deg(rep.max_steer_rate) or no_ss)
+    rows = [
+        ("highest constant speed", num(rep.max_speed) or "inf (straight road)", "m/s",
+         "by --ay-max"),
+        ("max lateral acceleration", num(rep.max_lateral_acceleration), "m/s^2",
+         f"{_fmt(lim['a_y_max'], '.4g')} (--ay-max)"),
+        ("max static steer", deg(rep.max_steer) or no_ss, "deg",
+         f"{deg(lim['delta_max'])} (--steer-max)"),
+        ("max static steer rate", rate, "deg/s",
+         f"{deg(lim['delta_rate_max'])} (--steer-rate-max)"),
+        ("needed ICR within the ICR map", "yes" if rep.icr_within_map else "no", "", ""),
+        ("curvature continuous (G2)", "yes" if rep.curvature_continuous else "no", "", ""),
+        ("max curvature jump", num(rep.max_curvature_jump), "1/m", ""),
+    ]
+    print(f"  {'quantity':30s} {'value':>20s}  {'unit':6s} limit")
+    for label, value, unit, limit in rows:
+        print(f"  {label:30s} {value:>20s}  {unit:6s} {limit}".rstrip())
     for w in _summarise(out["warnings"]):
         print(f"  warning: {w}")
-    if not out["feasible"]:
-        print("  NOT FEASIBLE at this speed")
+    print("  feasible at this speed" if rep.feasible else "  NOT FEASIBLE at this speed")
+    return status
 
 
 def _register_roads(sub):
-    p = sub.add_parser("follow", help="follow a road with a steering law (and feedback)")
+    p = sub.add_parser(
+        "follow", help="follow a road with a steering law (and feedback)",
+        description="Drive a road at a constant speed: the steering law uses the "
+                    "controller's model (--preset/--vehicle), the simulation the plant "
+                    "(--plant-vehicle, default the same car). Before it simulates, the "
+                    "nominal road check (road check, on the controller's model) must say "
+                    "feasible, unless --no-check; it says nothing about the plant.")
     p.add_argument("--road", required=True, type=_nonempty,
-                   help="chapter-road-1, chapter-road-2, s-curve or a road TOML file")
-    p.add_argument("--vx", type=_number, required=True, help="constant speed [m/s]")
+                   help="chapter-road-1, chapter-road-2, s-curve or a road TOML file "
+                        "(no default)")
+    p.add_argument("--vx", type=_number, required=True, help="constant speed [m/s] (no default)")
     p.add_argument("--law", choices=LAWS, default="static",
-                   help="feed-forward steering law (default: static)")
+                   help="feed-forward steering law: 'static' delta = kappa/S_kappa (eq. 1.40), "
+                        "'preview' (the same, looked ahead by the lag), 'inverse' (model "
+                        "inversion) (default: static)")
     p.add_argument("--feedback", choices=[f or "none" for f in FEEDBACKS], default="none",
-                   help="feedback on the path errors (default: none)")
-    _add_vehicle_flags(p)
+                   help="feedback on the path errors: 'lqr' (gain-scheduled LQR) or 'none' "
+                        "(open loop) (default: none)")
+    _add_vehicle_flags(p, role="controller's model")
     p.add_argument("--plant-vehicle", metavar="FILE.toml", type=_nonempty,
-                   help="simulate this car instead of the controller's model")
+                   help="simulate this car instead of the controller's model (default: the "
+                        "controller's model)")
+    _add_limit_flags(p, "the nominal road check")
     p.add_argument("--no-check", action="store_true",
-                   help="simulate even if the road is infeasible at this speed")
-    _add_format_flag(p)
+                   help="simulate even if the nominal road check says not feasible (default: "
+                        "check, and exit 3 if not feasible)")
+    p.add_argument("--lane-half-width", type=_number, default=LANE_HALF_WIDTH_DEFAULT,
+                   metavar="M",
+                   help="the car has left the road when its max cross-track error passes "
+                        f"this bound [m] (default: {LANE_HALF_WIDTH_DEFAULT:g}: half a 3.5 m "
+                        "lane + 0.25 m margin)")
+    _add_format_flag(p, series=True)
+    _add_csv_flag(p)
     p.add_argument("--plot", metavar="FILE.png", type=_plot_file,
-                   help="write the road, path and ICR figure (png, pdf, svg ...)")
+                   help="write the road, path and ICR figure (png, pdf, svg ...) "
+                        "(default: none)")
     p.set_defaults(func=_cmd_follow)
 
     p = sub.add_parser("road", help="road tools")
-    road_sub = p.add_subparsers(dest="road_command", required=True, parser_class=_Parser)
-    q = road_sub.add_parser("check", help="feasibility of a road at a constant speed")
+    road_sub = p.add_subparsers(dest="road_command", parser_class=_Parser,
+                                title="road commands")
+    q = road_sub.add_parser(
+        "check", help="feasibility of a road at a constant speed",
+        description="Whether a road can be driven at a constant speed within the limits of "
+                    "the linear model: lateral acceleration, static steer and its rate, "
+                    "curvature continuity, and the ICR map. Exit 3 if not feasible.")
     q.add_argument("file", metavar="FILE", type=_nonempty,
-                   help="road TOML file or preset name")
-    q.add_argument("--vx", type=_number, required=True, help="constant speed [m/s]")
+                   help="road TOML file or preset name (chapter-road-1, chapter-road-2, "
+                        "s-curve)")
+    q.add_argument("--vx", type=_number, required=True, help="constant speed [m/s] (no default)")
     _add_vehicle_flags(q)
+    _add_limit_flags(q, "the check")
     _add_format_flag(q)
     q.set_defaults(func=_cmd_road_check)
 
@@ -642,7 +1138,8 @@ def _register_report(sub):
                    help="output folder (default: ./lazyveh-report/); the report's files "
                         "are replaced only when the new report is complete")
     p.add_argument("--quick", action="store_true",
-                   help="coarse run: coarser grids, fewer Monte Carlo samples")
+                   help="coarse run: coarser grids, fewer Monte Carlo samples (default: off, "
+                        "the full run)")
     _add_format_flag(p)
     p.set_defaults(func=_cmd_reproduce)
 
@@ -660,12 +1157,24 @@ _COMMANDS = {"transient": _register_transient, "roads": _register_roads,
 
 def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="lazyveh-ctrl",
-                     description="Vehicle lateral dynamics: the lazy-vehicle chapter as a toolbox")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+                     description="Vehicle lateral dynamics: the lazy-vehicle chapter as a "
+                                 "toolbox. Units are SI (m, s, rad, kg, N) except the flags "
+                                 "that say [deg]. `lazyveh-ctrl COMMAND --help` lists a "
+                                 "command's options.")
+    parser.add_argument("--version", action="version", version=f"lazyveh-ctrl {__version__}",
+                        help="print the version and exit")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser, title="commands",
+                                metavar="COMMAND")
 
-    p = sub.add_parser("steady-state", help="steady-state responses, handling and poles")
+    p = sub.add_parser(
+        "steady-state", help="steady-state responses, handling and poles",
+        description="Steady-state responses (gains per rad of steer), handling numbers and "
+                    "poles. At or above the critical speed (an oversteer car) there is no "
+                    "steady state: the row shows the poles (one >= 0) and the exit status is 3.")
     _add_vehicle_flags(p)
-    p.add_argument("--vx", type=_number, nargs="+", metavar="V", help="speeds [m/s]")
+    p.add_argument("--vx", type=_number, nargs="+", metavar="V",
+                   help="speeds [m/s] (default: 5 10 ... 30, those below 0.98 of the "
+                        "critical speed)")
     _add_format_flag(p)
     p.set_defaults(func=_cmd_steady_state)
 
@@ -697,26 +1206,35 @@ def main(argv=None) -> int:
     Returns
     -------
     int
-        0 on success, 2 on bad input (one line on stderr), 130 when
-        interrupted (Ctrl-C; one line on stderr). An internal failure (a
-        bug) raises, which Python reports with a traceback and status 1.
+        0 on success; 2 on bad input (one line on stderr) or a command given
+        without its sub-command (its usage on stderr); 3 when a completed
+        check says "not feasible"; 130 when interrupted (Ctrl-C; one line on
+        stderr). An internal failure (a bug) raises, which Python reports
+        with a traceback and status 1.
     """
     log, command = _Warnings(), None
     try:
         parser = _build_parser()
         try:
-            args = parser.parse_args(argv)
-        except SystemExit as exc:  # --help
+            args = parser.parse_args(sys.argv[1:] if argv is None else list(argv))
+        except SystemExit as exc:  # --help, --version
             return exc.code if isinstance(exc.code, int) else 0
+        if args.func is None:  # no command (or ``road`` alone): the full usage
+            print(args.help_parser.format_help(), end="", file=sys.stderr)
+            return 2
         command = args.command
         with warnings.catch_warnings():
             warnings.simplefilter("always", LazyVehWarning)
             warnings.showwarning = log.showwarning
-            args.func(args)
+            status = args.func(args) or 0
         log.print()
+        return status
     except _UsageError as exc:
         print(_one_line(exc), file=sys.stderr)
         return 2
+    except _NotFeasible as exc:
+        print(f"lazyveh-ctrl: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_NOT_FEASIBLE
     except LazyVehError as exc:
         print(f"lazyveh-ctrl: error: {_one_line(exc)}", file=sys.stderr)
         return 2
@@ -729,7 +1247,6 @@ def main(argv=None) -> int:
         with contextlib.suppress(OSError, ValueError):  # no real stdout (a test's capture)
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

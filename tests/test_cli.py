@@ -1,4 +1,5 @@
 import json
+import re
 import subprocess
 import sys
 
@@ -56,7 +57,6 @@ def test_steady_state_table_and_defaults(capsys):
     (["steady-state", "--vx", "nan"], "finite"),
     (["steady-state", "--preset", "nope"], "unknown vehicle preset"),
     (["steady-state", "--vehicle", "/nonexistent.toml"], "cannot be read"),
-    (["steady-state", "--preset", "oversteer-demo", "--vx", "40"], "critical speed"),
     (["steady-state", "--vx", "abc"], "argument --vx: expected a number"),
     (["frobnicate"], "invalid choice"),
 ])
@@ -124,14 +124,14 @@ def test_follow_json_matches_library(capsys):
     assert code == 0, err
     data = json.loads(out)
     for key in ("max_cross_track_error", "rms_cross_track_error", "final_heading_error",
-                "max_steer", "max_steer_rate", "max_lateral_acceleration", "feasible",
-                "warnings"):
+                "max_steer", "max_steer_rate", "max_lateral_acceleration",
+                "nominal_road_check", "left_road", "units", "controller_model", "plant"):
         assert key in data
     ref = follow_road(Vehicle.from_preset("chapter"), roads.chapter_road_2(), 22.0,
                       law="inverse")
     assert data["max_cross_track_error"] == pytest.approx(ref.max_cross_track_error,
                                                           rel=1e-12)
-    assert data["feasible"] is True
+    assert data["nominal_road_check"]["feasible"] is True and data["left_road"] is False
 
 
 def test_follow_with_plant_file_and_feedback(capsys, tmp_path):
@@ -154,12 +154,16 @@ def test_follow_with_plant_file_and_feedback(capsys, tmp_path):
 def test_road_check_and_refusal(capsys):
     code, out, _ = run(capsys, "road", "check", "chapter-road-1", "--vx", "20", "--format",
                        "json")
-    assert code == 0
+    assert code == 3  # a completed check that says "not feasible"
     data = json.loads(out)
     assert data["feasible"] is False
     assert data["max_speed"] == pytest.approx(np.sqrt(0.5 * 9.81 * 80.0), rel=1e-9)
-    code, _, err = run(capsys, "follow", "--road", "chapter-road-1", "--vx", "20")
-    assert code == 2 and "--no-check" in err and len(err.strip().splitlines()) == 1
+    code, out, err = run(capsys, "follow", "--road", "chapter-road-1", "--vx", "20")
+    assert code == 3 and "--no-check" in err and len(err.strip().splitlines()) == 1
+    assert out == "" and "nominal road check" in err
+    code, out, err = run(capsys, "follow", "--road", "chapter-road-1", "--vx", "20",
+                         "--no-check")
+    assert code == 0 and "nominal road check: NOT feasible (not enforced: --no-check)" in out
     code, _, err = run(capsys, "follow", "--road", "nowhere", "--vx", "20")
     assert code == 2 and "--road must be" in err
     code, _, err = run(capsys, "road", "check", "/missing.toml", "--vx", "20")
@@ -174,14 +178,21 @@ LEAN_COMMANDS = [
     ("steady-state", "--preset", "oversteer-demo", "--format", "json"),
     ("icr", "--x0", "0.5", "--y0", "80"),
     ("road", "check", "chapter-road-2", "--vx", "18"),
+    ("--version",),
+    ("steady-state", "--preset", "oversteer-demo", "--vx", "27", "30"),  # exit 3
+    ("road", "check", "chapter-road-1", "--vx", "20", "--steer-max", "2"),  # exit 3
+    ("road", "check", "--help"),
+    (),  # the usage, exit 2
 ]
+LEAN_CODES = {(): 2, ("steady-state", "--preset", "oversteer-demo", "--vx", "27", "30"): 3,
+              ("road", "check", "chapter-road-1", "--vx", "20", "--steer-max", "2"): 3}
 
 
-def _imported(argv):
+def _imported(argv, code=0):
     """Modules a whole CLI process imports, from `python -X importtime`."""
     proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "lazyveh_ctrl", *argv],
                           capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.returncode == code, proc.stderr[-2000:]
     names = set()
     for line in proc.stderr.splitlines():
         if line.startswith("import time:") and "|" in line:
@@ -190,9 +201,9 @@ def _imported(argv):
     return names
 
 
-@pytest.mark.parametrize("argv", LEAN_COMMANDS, ids=" ".join)
+@pytest.mark.parametrize("argv", LEAN_COMMANDS, ids=lambda a: " ".join(a) or "(none)")
 def test_lean_commands_import_no_heavy_package(argv):
-    names = _imported(argv)
+    names = _imported(argv, LEAN_CODES.get(argv, 0))
     heavy = sorted(n for n in names if n.split(".")[0] in HEAVY
                    or n == "scipy.signal" or n.startswith("scipy.signal."))
     assert not heavy, f"lazyveh-ctrl {' '.join(argv)} imports {heavy}"
@@ -202,3 +213,308 @@ def test_simulating_commands_do_import_control():
     """The check above can fail: a command that simulates shows python-control."""
     names = _imported(["follow", "--road", "chapter-road-2", "--vx", "22", "--law", "static"])
     assert "control" in names and "sympy" not in names
+
+
+# -- issue 12, part 3: a CLI that explains itself ----------------------------------------
+def _parsers(parser):
+    """The parser and every sub-command's parser, recursively."""
+    import argparse
+
+    yield parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in dict.fromkeys(action.choices.values()):
+                yield from _parsers(sub)
+
+
+def test_no_arguments_prints_the_full_usage(capsys):
+    code, out, err = run(capsys)
+    assert code == 2 and out == ""
+    assert err.startswith("usage: lazyveh-ctrl")
+    for command in ("steady-state", "presets", "maneuver", "icr", "follow", "road",
+                    "reproduce", "exit status:", "3    not feasible"):
+        assert command in err, command
+    code, _, err = run(capsys, "road")
+    assert code == 2 and err.startswith("usage: lazyveh-ctrl road") and "check" in err
+
+
+def test_version(capsys):
+    import lazyveh_ctrl
+
+    code, out, _ = run(capsys, "--version")
+    assert code == 0 and out == f"lazyveh-ctrl {lazyveh_ctrl.__version__}\n"
+
+
+def test_every_option_has_help_with_its_default_and_unit():
+    import argparse
+
+    from lazyveh_ctrl import cli
+
+    seen = set()
+    for parser in _parsers(cli._build_parser()):
+        for action in parser._actions:
+            if not action.option_strings or isinstance(
+                    action, argparse._HelpAction | argparse._VersionAction):
+                continue
+            where = f"{parser.prog} {action.option_strings[0]}"
+            seen.add(action.option_strings[0])
+            assert action.help and action.help.strip(), where
+            if action.default not in (None, False):
+                assert "(default: " in action.help, where
+                assert str(action.default) in action.help or action.type is cli._number, where
+            else:
+                assert "default" in action.help, where  # what happens without it
+            if action.type is cli._number:
+                assert re.search(r"\[(m|m/s|m/s\^2|deg|deg/s)\]", action.help), where
+    assert {"--law", "--feedback", "--format", "--engine", "--ay-max", "--steer-max",
+            "--steer-rate-max", "--lane-half-width", "--csv", "--series", "--file"} <= seen
+
+
+def test_limit_defaults_are_the_library_defaults(capsys):
+    import math
+
+    from lazyveh_ctrl import cli, feasibility
+    from lazyveh_ctrl.core.model import LINEAR_TIRE_A_Y
+
+    assert cli.AY_MAX_DEFAULT == LINEAR_TIRE_A_Y
+    assert math.radians(cli.STEER_MAX_DEFAULT_DEG) == pytest.approx(feasibility.DELTA_MAX)
+    assert math.radians(cli.STEER_RATE_MAX_DEFAULT_DEG) == pytest.approx(
+        feasibility.DELTA_RATE_MAX)
+    assert main(["road", "check", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert f"[m/s^2] (default: 0.5 g = {LINEAR_TIRE_A_Y:g}" in text
+    assert "[deg] (default: 30)" in text and "[deg/s] at the road wheels (default: 30)" in text
+
+
+def test_maneuver_lag_columns_are_explained(capsys):
+    assert main(["maneuver", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "lag_ls: least-squares time shift" in text and "lag_an: the lag the adiabatic" in text
+    code, out, _ = run(capsys, "maneuver", "--name", "chapter-steer-ramp")
+    assert code == 0
+    lines = out.splitlines()
+    header = next(i for i, line in enumerate(lines) if "lag_ls [s]" in line)
+    notes = [line.strip() for line in lines[header + 8:]]
+    assert any(n.startswith("lag_ls: ") for n in notes)
+    assert any(n.startswith("lag_an: ") for n in notes)
+
+
+def test_road_check_table_has_units_and_rounded_values(capsys):
+    from lazyveh_ctrl import roads
+
+    code, out, _ = run(capsys, "road", "check", "chapter-road-1", "--vx", "20")
+    assert code == 3
+    assert "{" not in out and "'a_y_max'" not in out and "index (" not in out
+    assert re.search(r"highest constant speed +19\.81 +m/s", out)
+    assert re.search(r"max static steer +2\.745 +deg +30 \(--steer-max\)", out)
+    assert re.search(r"max lateral acceleration +5 +m/s\^2 +4\.905 \(--ay-max\)", out)
+    assert not re.search(r"\d\.\d{6,}", out)  # rounded: no raw floats
+    assert out.rstrip().endswith("NOT FEASIBLE at this speed")
+    # the unreachable ICR is located by its arc length: there, y_0 = cos(beta)/kappa
+    icr = re.search(r"ICR at s = (\S+) m \(x_0 = \S+, y_0 = ([^,]+),", out)
+    assert icr, out
+    kappa = float(roads.chapter_road_1().curvature(float(icr[1])))
+    assert 1 / kappa == pytest.approx(float(icr[2]), rel=2e-3)
+
+
+ROAD_WITH_A_JUMP = ('name = "jump"\n[[segments]]\ntype = "line"\nlength = 50.0\n'
+                    '[[segments]]\ntype = "arc"\nlength = 100.0\ncurvature = 0.01\n')
+
+
+def test_road_check_steer_rate_at_a_curvature_jump(capsys, tmp_path):
+    path = tmp_path / "jump.toml"
+    path.write_text(ROAD_WITH_A_JUMP)
+    code, out, _ = run(capsys, "road", "check", str(path), "--vx", "15")
+    assert code == 3
+    assert re.search(r"max static steer rate +inf \(curvature jump\) +deg/s", out)
+    assert "None" not in out and "inf rad/s" not in out
+    code, out, _ = run(capsys, "road", "check", str(path), "--vx", "15", "--format", "json")
+    data = json.loads(out)
+    assert code == 3 and data["max_steer_rate"] is None
+    assert data["units"]["max_steer_rate"] == "rad/s"
+    assert any("unbounded" in w and "curvature jump" in w for w in data["warnings"])
+    assert not any("inf" in w.split() for w in data["warnings"])
+
+
+def test_limit_flags_in_degrees(capsys):
+    import math
+
+    code, out, _ = run(capsys, "road", "check", "chapter-road-2", "--vx", "22", "--format",
+                       "json")
+    assert code == 0 and json.loads(out)["feasible"] is True
+    code, out, _ = run(capsys, "road", "check", "chapter-road-2", "--vx", "22", "--steer-max",
+                       "2", "--steer-rate-max", "10", "--ay-max", "6", "--format", "json")
+    data = json.loads(out)
+    assert code == 3 and data["feasible"] is False
+    assert data["limits"] == pytest.approx({"a_y_max": 6.0, "delta_max": math.radians(2),
+                                            "delta_rate_max": math.radians(10)})
+    assert any("exceeds --steer-max 2 deg" in w for w in data["warnings"])
+    code, out, err = run(capsys, "follow", "--road", "chapter-road-2", "--vx", "22",
+                         "--ay-max", "4")
+    assert code == 3 and out == "" and len(err.splitlines()) == 1
+    assert "exceeds --ay-max 4 m/s^2" in err
+    code, out, _ = run(capsys, "follow", "--road", "chapter-road-2", "--vx", "22",
+                       "--steer-max", "2", "--no-check", "--format", "json")
+    check = json.loads(out)["nominal_road_check"]
+    assert code == 0 and check["feasible"] is False and check["enforced"] is False
+    assert check["limits"]["delta_max"] == pytest.approx(math.radians(2))
+
+
+def test_exit_statuses_in_help_and_readme(capsys):
+    from pathlib import Path
+
+    assert main(["road", "check", "--help"]) == 0
+    assert re.search(r"^  3 +not feasible", capsys.readouterr().out, re.MULTILINE)
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    section = readme.split("## Command line", 1)[1].split("\n## ", 1)[0]
+    text = " ".join(section.split())
+    for status, words in (("0", "ok"), ("1", "internal failure"), ("2", "bad input"),
+                          ("3", "not feasible"), ("130", "interrupted")):
+        assert re.search(rf"\b{status}\b[^;.]*{words}", text), status
+
+
+def test_steady_state_at_and_above_the_critical_speed(capsys):
+    from lazyveh_ctrl import LateralPlantFamily, steady_state_gains
+    from lazyveh_ctrl.errors import NearCriticalSpeedWarning
+
+    car = Vehicle.from_preset("oversteer-demo")
+    code, out, _ = run(capsys, "steady-state", "--preset", "oversteer-demo", "--vx", "27", "30")
+    assert code == 3
+    rows = [line for line in out.splitlines() if re.match(r" *\d+ ", line)]
+    assert [r.split()[0] for r in rows] == ["27", "30"]
+    assert "no steady state" not in rows[0] and "no steady state" in rows[1]
+    unstable = max(LateralPlantFamily(car, [30.0]).poles()[0].real)
+    assert unstable > 0 and f"{unstable:.3f}+0.000j" in rows[1]
+    code, out, _ = run(capsys, "steady-state", "--preset", "oversteer-demo", "--vx", "27", "30",
+                       "40", "--format", "json")
+    data = json.loads(out)
+    assert code == 3 and [r["steady_state"] for r in data["rows"]] == [True, False, False]
+    with pytest.warns(NearCriticalSpeedWarning):
+        ref = steady_state_gains(car, 27.0)
+    np.testing.assert_allclose([data["rows"][0][k] for k in ("S_y", "S_r", "S_beta", "S_a",
+                                                             "S_kappa")], ref, rtol=1e-12)
+    for row, v in zip(data["rows"][1:], (30.0, 40.0), strict=True):
+        assert row["S_y"] is None and row["S_kappa"] is None
+        np.testing.assert_allclose([complex(*p) for p in row["poles"]],
+                                   LateralPlantFamily(car, [v]).poles()[0])
+    assert data["warnings"] and "critical speed" in data["warnings"][0]
+
+
+@pytest.fixture
+def worn_car(tmp_path):
+    car = Vehicle.from_preset("chapter")
+    worn = car.replace(cornering_stiffness_rear=0.8 * car.cornering_stiffness_rear,
+                       cornering_stiffness_front=1.2 * car.cornering_stiffness_front)
+    body = '[vehicle]\nname = "worn"\n' + "\n".join(
+        f"{k} = {getattr(worn, k)!r}" for k in ("mass", "a1", "a2", "yaw_inertia",
+                                                "cornering_stiffness_front",
+                                                "cornering_stiffness_rear")) + "\n"
+    path = tmp_path / "worn.toml"
+    path.write_text(body)
+    return path
+
+
+def test_follow_names_model_and_plant_and_says_it_left_the_road(capsys, worn_car):
+    argv = ["follow", "--road", "chapter-road-2", "--vx", "22", "--law", "inverse",
+            "--plant-vehicle", str(worn_car)]
+    code, out, err = run(capsys, *argv)
+    assert code == 0, err
+    assert re.search(r"controller model +chapter \(--preset chapter\)", out)
+    assert re.search(r"plant \(simulated\) +worn: from --plant-vehicle .*worn\.toml", out)
+    assert "nominal road check: feasible" in out and "feasible True" not in out
+    assert "LEFT THE ROAD" in out and "--lane-half-width 2 m" in out
+    code, out, _ = run(capsys, *argv, "--format", "json")
+    data = json.loads(out)
+    assert data["max_cross_track_error"] > 2.0
+    assert data["left_road"] is True and data["lane_half_width"] == 2.0
+    assert data["left_road_at"]["time"] > 0
+    assert data["controller_model"] == "chapter" and data["plant"] == "worn"
+    assert data["nominal_road_check"] | {"warnings": []} == {
+        "feasible": True, "vehicle": "chapter", "enforced": True, "warnings": [],
+        "limits": data["nominal_road_check"]["limits"]}
+    code, out, _ = run(capsys, *argv, "--format", "json", "--lane-half-width", "1000")
+    assert code == 0 and json.loads(out)["left_road"] is False
+
+
+def test_follow_json_has_units_for_every_number(capsys):
+    code, out, _ = run(capsys, "follow", "--road", "chapter-road-2", "--vx", "22", "--law",
+                       "inverse", "--feedback", "lqr", "--format", "json")
+    data = json.loads(out)
+    assert code == 0 and "units" in data
+    numbers = {k for k, v in data.items() if isinstance(v, float | int | list)
+               and not isinstance(v, bool) and k != "units"}
+    assert numbers and numbers <= set(data["units"]), numbers - set(data["units"])
+
+
+def _read_csv(path):
+    lines = path.read_text().splitlines()
+    names = lines[0].split(",")
+    values = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+    return names, values
+
+
+def test_maneuver_csv_and_series(capsys, tmp_path):
+    from lazyveh_ctrl import maneuvers, simulate
+
+    path = tmp_path / "m.csv"
+    code, out, err = run(capsys, "maneuver", "--name", "chapter-steer-ramp", "--csv",
+                         str(path), "--format", "json", "--series")
+    assert code == 0, err
+    names, values = _read_csv(path)
+    assert names[:4] == ["time [s]", "v_x [m/s]", "delta [rad]", "v_y [m/s]"]
+    assert "a_y [m/s^2]" in names and "a_y_qss [m/s^2]" in names
+    assert all(re.fullmatch(r"\w+ \[[^?\]]+\]", n) for n in names), names
+    car = Vehicle.from_preset("chapter")
+    ref = simulate(car, maneuvers.from_preset("chapter-steer-ramp", car))
+    np.testing.assert_array_equal(values[:, names.index("time [s]")], ref.time)
+    np.testing.assert_allclose(values[:, names.index("r [rad/s]")], ref.outputs["r"],
+                               rtol=0, atol=0)
+    series = json.loads(out)["series"]
+    assert list(series) == [n.split(" [")[0] for n in names]
+    assert series["v_y"] == values[:, names.index("v_y [m/s]")].tolist()
+    assert series["X_0"][0] is None  # inf on the straight start: null in JSON
+    assert np.isinf(values[0, names.index("X_0 [m]")])
+
+
+def test_follow_csv_and_series(capsys, tmp_path):
+    path = tmp_path / "f.csv"
+    code, out, err = run(capsys, "follow", "--road", "chapter-road-2", "--vx", "22", "--law",
+                         "inverse", "--csv", str(path), "--format", "json", "--series")
+    assert code == 0, err
+    data = json.loads(out)
+    names, values = _read_csv(path)
+    assert names[0] == "time [s]" and "cross_track_error [m]" in names
+    assert all(re.fullmatch(r"\w+ \[[^?\]]+\]", n) for n in names), names
+    e = values[:, names.index("cross_track_error [m]")]
+    assert np.max(np.abs(e)) == pytest.approx(data["max_cross_track_error"], rel=1e-12)
+    assert data["series"]["cross_track_error"] == e.tolist()
+    assert data["series_units"]["cross_track_error"] == "m"
+
+
+def test_series_needs_json(capsys):
+    code, out, err = run(capsys, "maneuver", "--name", "chapter-steer-ramp", "--series")
+    assert code == 2 and out == "" and len(err.splitlines()) == 1 and "--format json" in err
+
+
+MANEUVER_TOML = ('[maneuver]\nname = "my-ramp"\ntime = [0.0, 1.0, 4.0]\n'
+                 'v_x = [20.0, 20.0, 25.0]\ndelta = [0.0, 0.02, 0.02]\n')
+
+
+def test_maneuver_from_a_file(capsys, tmp_path):
+    from lazyveh_ctrl import compare_qss
+    from lazyveh_ctrl.maneuvers import Maneuver
+
+    path = tmp_path / "m.toml"
+    path.write_text(MANEUVER_TOML)
+    code, out, err = run(capsys, "maneuver", "--file", str(path), "--format", "json")
+    assert code == 0, err
+    data = json.loads(out)
+    car = Vehicle.from_preset("chapter")
+    ref = compare_qss(car, Maneuver([0.0, 1.0, 4.0], [20.0, 20.0, 25.0], [0.0, 0.02, 0.02]))
+    assert data["maneuver"] == "my-ramp" and data["inputs"]["v_x"] == [20.0, 20.0, 25.0]
+    assert data["signals"]["a_y"]["lag_ls"] == pytest.approx(ref["a_y"].lag_ls, rel=1e-9)
+    assert data["signals"]["r"]["max_abs_error"] == pytest.approx(ref["r"].max_abs_error,
+                                                                  rel=1e-12)
+    path.write_text(MANEUVER_TOML + "x0 = [0.1, 0.0, 0.0, 0.0, 0.0]\n")
+    code, out, _ = run(capsys, "maneuver", "--file", str(path), "--format", "json")
+    assert code == 0 and json.loads(out)["inputs"]["initial_state"]["v_y"] == 0.1

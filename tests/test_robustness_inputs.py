@@ -60,6 +60,8 @@ LATIN1_ROAD = 'name = "route à côté"\n[[segments]]\ntype = "line"\nlength = 5
     "latin-1")
 ZIGZAG = _zigzag_road(10_000)
 NOT_TOML = "this is not = = TOML\n"
+MANEUVER = ('[maneuver]\nname = "my-ramp"\ntime = [0.0, 1.0, 4.0]\nv_x = [20.0, 20.0, 25.0]\n'
+            'delta = [0.0, 0.02, 0.02]\n')
 
 # (argv, files written to tmp_path, words the one stderr line must hold). Every
 # case exits 2. "{tmp}" in an argument is tmp_path.
@@ -75,9 +77,6 @@ BAD_INPUT = [
                  id="road check --vx -.5"),
     pytest.param(["steady-state", "--vx", "1e400"], {}, ["--vx", "inf"], id="--vx 1e400"),
     pytest.param(["steady-state", "--vx", "1e-320"], {}, ["--vx", "1e-320"], id="--vx 1e-320"),
-    pytest.param(["steady-state", "--preset", "oversteer-demo", "--vx", "27.386127875258303"],
-                 {}, ["--vx must be below the critical speed", "27.3861"],
-                 id="one float step below the critical speed"),
     # numbers: what float() reads, except underscores; the flag is named
     pytest.param(["steady-state", "--vx", "1_0"], {}, ["argument --vx", "underscores", "'1_0'"],
                  id="--vx 1_0"),
@@ -142,10 +141,75 @@ BAD_INPUT = [
                  {"car.toml": _vehicle_toml(mass=1e308)}, ["mass", "kg"], id="mass = 1e308"),
     pytest.param(["road", "check", "{tmp}/road", "--vx", "22"], {}, ["FILE must be a preset"],
                  id="road check not a .toml"),
-    # a road of 10,000 joins: one line, the 9,999 jumps summarised
-    pytest.param(["follow", "--road", "{tmp}/zig.toml", "--vx", "10"], {"zig.toml": ZIGZAG},
-                 ["infeasible", "9,999 joins with curvature jumps; first at s = 1 m",
-                  "--no-check"], id="follow a road of 10,000 joins"),
+    # the limits, in the CLI's units (degrees for the steer)
+    pytest.param(["road", "check", "chapter-road-2", "--vx", "22", "--steer-max", "-1"], {},
+                 ["--steer-max must be finite and > 0 deg", "-1"], id="--steer-max -1"),
+    pytest.param(["follow", "--road", "chapter-road-2", "--vx", "22", "--steer-rate-max", "0"],
+                 {}, ["--steer-rate-max must be finite and > 0 deg/s"],
+                 id="--steer-rate-max 0"),
+    pytest.param(["road", "check", "chapter-road-2", "--vx", "22", "--ay-max", "nan"], {},
+                 ["--ay-max must be finite and > 0 m/s^2", "nan"], id="road check --ay-max nan"),
+    pytest.param(["follow", "--road", "chapter-road-2", "--vx", "22", "--lane-half-width",
+                  "-inf"], {}, ["--lane-half-width must be finite and > 0 m"],
+                 id="--lane-half-width -inf"),
+    # time series out: a file in a folder that exists, JSON for --series
+    pytest.param(["maneuver", "--name", "chapter-steer-ramp", "--csv", "{tmp}/no/m.csv"], {},
+                 ["argument --csv", "does not exist"], id="--csv in a missing folder"),
+    pytest.param(["follow", "--road", "chapter-road-2", "--vx", "22", "--csv", "{tmp}"], {},
+                 ["argument --csv", "is a folder"], id="--csv a folder"),
+    pytest.param(["follow", "--road", "chapter-road-2", "--vx", "22", "--series"], {},
+                 ["--series", "--format json"], id="--series without json"),
+    # maneuver files: validated as Maneuver is, one line each
+    pytest.param(["maneuver"], {}, ["one of the arguments --name --file is required"],
+                 id="maneuver without --name or --file"),
+    pytest.param(["maneuver", "--name", "chapter-steer-ramp", "--file", "{tmp}/m.toml"], {},
+                 ["--file", "not allowed with argument --name"], id="--name and --file"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"], {}, ["m.toml", "cannot be read"],
+                 id="--file missing"),
+    pytest.param(["maneuver", "--file", "{tmp}"], {}, ["not a regular file"],
+                 id="--file a folder"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"], {"m.toml": NOT_TOML},
+                 ["m.toml", "not valid TOML"], id="--file not TOML"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
+                 {"m.toml": b'[maneuver]\nname = "\xe9"\ntime = [0.0, 1.0]\n'},
+                 ["m.toml", "UTF-8"], id="--file not UTF-8"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"], {"m.toml": "time = [0, 1]\n"},
+                 ["one [maneuver] table", "['time']"], id="--file without [maneuver]"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
+                 {"m.toml": MANEUVER.replace("delta", "steer")},
+                 ["unknown keys ['steer']", "allowed: time, v_x, delta"],
+                 id="--file unknown key"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
+                 {"m.toml": MANEUVER.replace("delta = [0.0, 0.02, 0.02]\n", "")},
+                 ["missing delta", "[rad]"], id="--file without delta"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
+                 {"m.toml": MANEUVER.replace("[20.0, 20.0, 25.0]", "[20.0, 0.0, 25.0]")},
+                 ["[maneuver] v_x must be > 0 m/s", "got 0.0 at t = 1.0 s"], id="--file v_x 0"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
+                 {"m.toml": MANEUVER.replace("[0.0, 1.0, 4.0]", "[0.0, 4.0, 1.0]")},
+                 ["[maneuver] time must be strictly increasing"], id="--file time backwards"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
+                 {"m.toml": MANEUVER.replace("[0.0, 0.02, 0.02]", "[0.0, 0.02]")},
+                 ["same length", "3, 3, 2"], id="--file lengths differ"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
+                 {"m.toml": MANEUVER.replace("[0.0, 0.02, 0.02]", "[0.0, true, 0.02]")},
+                 ["[maneuver] delta: expected an array of numbers in rad"],
+                 id="--file a boolean"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
+                 {"m.toml": MANEUVER.replace("[0.0, 0.02, 0.02]", "[0.0, nan, 0.02]")},
+                 ["[maneuver] delta must be finite rad", "nan"], id="--file nan"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
+                 {"m.toml": MANEUVER + "x0 = [0.0, 0.0, 0.0, 0.0]\n"},
+                 ["[maneuver] x0: expected 5 numbers", "v_y [m/s]", "got 4"], id="--file x0 4"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
+                 {"m.toml": MANEUVER + "x0 = [inf, 0.0, 0.0, 0.0, 0.0]\n"},
+                 ["x0 (the initial state) must be 5 finite values"], id="--file x0 inf"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
+                 {"m.toml": MANEUVER.replace('"my-ramp"', "3")},
+                 ["[maneuver] name: expected a string"], id="--file name not a string"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
+                 {"m.toml": MANEUVER.replace("4.0]", "4.0e9]")},
+                 ["samples", "above the limit"], id="--file of 4e9 s"),
     # --out: a file, under a file (read-only folders: test_out_read_only)
     pytest.param(["reproduce", "--out", "{tmp}/afile"], {"afile": "x"},
                  ["'", "afile", "is a file"], id="--out a file"),
@@ -154,6 +218,18 @@ BAD_INPUT = [
     pytest.param(["reproduce", "--out", "{tmp}/out"], {"out/numbers.json/x": ""},
                  ["numbers.json", "folder"], id="--out holding a folder numbers.json"),
     pytest.param(["frobnicate"], {}, ["invalid choice", "'frobnicate'"], id="unknown command"),
+]
+# Completed checks that say "not feasible": exit 3, one line on stderr, nothing on stdout.
+NOT_FEASIBLE = [
+    # a road of 10,000 joins: one line, the 9,999 jumps summarised
+    pytest.param(["follow", "--road", "{tmp}/zig.toml", "--vx", "10"], {"zig.toml": ZIGZAG},
+                 ["not feasible", "9,999 joins with curvature jumps; first at s = 1 m",
+                  "--no-check"], id="follow a road of 10,000 joins"),
+    pytest.param(["follow", "--road", "chapter-road-1", "--vx", "20"], {},
+                 ["nominal road check", "--ay-max 4.905 m/s^2", "ICR at s = 356.5 m"],
+                 id="follow chapter-road-1 at 20 m/s"),
+    pytest.param(["follow", "--road", "chapter-road-2", "--vx", "22", "--steer-max", "2"], {},
+                 ["exceeds --steer-max 2 deg"], id="follow --steer-max 2"),
 ]
 # Internal names a message must not show (the user gave flags and files).
 INTERNAL = ("Traceback", "timepts", "x0 must", "index (", "np.float64", "v_x_range",
@@ -197,6 +273,29 @@ def test_bad_input_one_line_exit_2(capsys, tmp_path, argv, files, words):
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before  # no writes
 
 
+@pytest.mark.parametrize("argv, files, words", NOT_FEASIBLE)
+def test_not_feasible_one_line_exit_3(capsys, tmp_path, argv, files, words):
+    _write_files(tmp_path, files)
+    code, out, err = _run_cli(capsys, argv, tmp_path)
+    lines = err.splitlines()
+    assert code == 3, err
+    assert len(lines) == 1, err
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+    for name in INTERNAL:
+        assert name not in lines[0]
+    assert out == ""
+
+
+def test_one_float_step_below_the_critical_speed_has_no_steady_state(capsys, tmp_path):
+    code, out, err = _run_cli(capsys, ["steady-state", "--preset", "oversteer-demo", "--vx",
+                                       "27.386127875258303", "--format", "json"], tmp_path)
+    assert code == 3, err
+    row = json.loads(out)["rows"][0]
+    assert row["steady_state"] is False and row["S_a"] is None and len(row["poles"]) == 2
+    assert "--vx must be below the critical speed" in json.loads(out)["warnings"][0]
+
+
 @pytest.mark.parametrize("argv, body", [
     (["steady-state", "--vehicle"], LATIN1_VEHICLE),
     (["road", "check", "--vx", "20"], LATIN1_ROAD),
@@ -233,10 +332,13 @@ def test_a_road_of_10000_joins_warns_once(capsys, tmp_path):
     (tmp_path / "zig.toml").write_text(ZIGZAG)
     code, out, err = _run_cli(capsys, ["road", "check", str(tmp_path / "zig.toml"), "--vx",
                                        "10"], tmp_path)
-    assert code == 0, err
-    jumps = [line for line in out.splitlines() if "curvature jump" in line]
+    assert code == 3, err  # curvature jumps: not feasible
+    jumps = [line for line in out.splitlines()
+             if "curvature jump" in line and line.startswith("  warning:")]
     assert jumps == ["  warning: 9,999 joins with curvature jumps; first at s = 1 m "
-                     "(by 0.002 1/m): the steer must step there"]
+                     "(by 0.002 1/m): the steer must step there",
+                     "  warning: static steer rate is unbounded: the steer must step at a "
+                     "curvature jump (--steer-rate-max 30 deg/s)"]
     assert len(err.splitlines()) <= 1  # the road's own warning, once
     assert all(len(line) < 400 for line in (out + err).splitlines())
 
@@ -300,7 +402,7 @@ def test_help_documents_the_exit_statuses(capsys):
     assert main(["--help"]) == 0
     out = capsys.readouterr().out
     for status, words in (("0", "success"), ("1", "internal failure"), ("2", "bad input"),
-                          ("130", "interrupted")):
+                          ("3", "not feasible"), ("130", "interrupted")):
         assert re.search(rf"^  {status} +{words}", out, re.MULTILINE), status
     assert main(["reproduce", "--help"]) == 0
     assert "130  interrupted" in capsys.readouterr().out
