@@ -37,10 +37,15 @@ _EXPORTS = {
     "icr_map": "maps",
     "inverse_icr": "maps",
     "follow_road": "follow",
+    "Tire": "tires",
+    "handling_diagram": "nonlinear",
+    "nonlinear_steady_state": "nonlinear",
+    "nonlinear_path_model": "nonlinear",
+    "simulate_nonlinear": "nonlinear",
     "sweep": "robustness",
 }
 _SUBMODULES = ("symbolic", "maneuvers", "roads", "errors", "maps", "steering", "plotting",
-               "core", "speed_profile")
+               "core", "speed_profile", "tires", "nonlinear")
 
 __all__ = sorted(_EXPORTS) + list(_SUBMODULES)
 

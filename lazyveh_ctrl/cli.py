@@ -65,7 +65,6 @@ LANE_HALF_WIDTH_DEFAULT = 2.0
 _NEGATIVE_NUMBER = re.compile(
     r"-(?:(?:[\d_]+\.?[\d_]*|\.[\d_]+)(?:e[-+]?[\d_]+)?|inf(?:inity)?|nan)\Z", re.IGNORECASE)
 _LONGEST_LINE = 2000  # characters of one stderr line; the rest is counted, not printed
-_MAX_FILE_BYTES = 1 << 24  # a maneuver file, as roads.MAX_FILE_BYTES for road files
 
 FORMAT_HELP = ("output format: 'table' (rounded, units in the labels) or 'json' (SI units, "
                "full precision) (default: table)")
@@ -508,22 +507,13 @@ def _maneuver_file(flag: str, path: str):
     ManeuverError
         A file that cannot be read, is not TOML, or holds a bad maneuver.
     """
-    import stat
     import tomllib
 
+    from .errors import check_regular_file
     from .maneuvers import Maneuver
 
     p = Path(path)
-    try:
-        info = p.stat()
-    except OSError as exc:
-        raise ManeuverError(f"{flag}: maneuver file {path!r} cannot be read: "
-                            f"{exc.strerror}") from None
-    if not stat.S_ISREG(info.st_mode):
-        raise ManeuverError(f"{flag}: maneuver file {path!r} is not a regular file")
-    if info.st_size > _MAX_FILE_BYTES:
-        raise ManeuverError(f"{flag}: maneuver file {path!r} has {info.st_size:,} bytes, above "
-                            f"the limit {_MAX_FILE_BYTES:,} of a TOML file here")
+    check_regular_file(p, f"{flag}: maneuver file", ManeuverError)
 
     def read(name):
         with open(name, "rb") as fh:

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 __all__ = [
     "CriticalSpeedError",
+    "MAX_FILE_BYTES",
     "check_option",
+    "check_regular_file",
     "CurvatureDiscontinuityWarning",
     "DivergenceError",
     "InfeasibleICRError",
@@ -19,6 +21,7 @@ __all__ = [
     "LinearTireWarning",
     "ManeuverError",
     "NearCriticalSpeedWarning",
+    "NoSteadyStateError",
     "NonMinimumPhaseError",
     "OperatingPointError",
     "OptionError",
@@ -39,6 +42,39 @@ class OptionError(LazyVehError):
 
     The message names the option, the value received and the allowed set.
     """
+
+
+#: Largest vehicle, road, profile or maneuver file read [bytes] (16 MiB).
+MAX_FILE_BYTES = 1 << 24
+
+
+def check_regular_file(path, what: str, error) -> None:
+    """Raise ``error`` unless ``path`` is a regular file of at most :data:`MAX_FILE_BYTES`.
+
+    A FIFO would block a read forever and a device (``/dev/zero``) never
+    ends: both are refused before they are opened.
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    what : str
+        What it is, for the message (``"road file"``).
+    error : type
+        The exception class to raise (a :class:`LazyVehError`).
+    """
+    import os
+    import stat
+
+    try:
+        info = os.stat(path)
+    except OSError as exc:
+        raise error(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise error(f"{what} {str(path)!r} is not a regular file")
+    if info.st_size > MAX_FILE_BYTES:
+        raise error(f"{what} {str(path)!r} has {info.st_size:,} bytes, above the limit "
+                    f"{MAX_FILE_BYTES:,} of a TOML file here")
 
 
 def check_option(name: str, value, allowed) -> None:
@@ -85,6 +121,15 @@ class CriticalSpeedError(OperatingPointError):
 
 class ManeuverError(LazyVehError):
     """A maneuver definition is invalid (time grid, speeds, values)."""
+
+
+class NoSteadyStateError(OperatingPointError):
+    """No steady state exists at the operating point: it lies beyond the tires' limit.
+
+    The message names the speed, the steer or lateral acceleration asked for
+    and the limit (the largest steady-state lateral acceleration, or the
+    largest steer with a steady state).
+    """
 
 
 class InfeasibleICRError(LazyVehError):

@@ -38,7 +38,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 
 from .core import geometry
-from .errors import CurvatureDiscontinuityWarning, RoadDefinitionError
+from .errors import CurvatureDiscontinuityWarning, RoadDefinitionError, check_regular_file
 
 __all__ = [
     "LENGTH_RANGE",
@@ -259,25 +259,6 @@ class Projection(NamedTuple):
     s: np.ndarray  #: arc length of the nearest road point [m]
     lateral_offset: np.ndarray  #: offset along the left normal, left positive [m]
     heading_error: np.ndarray | None  #: psi - road heading in [-pi, pi) [rad]
-
-
-#: Largest vehicle, road or profile file read [bytes] (16 MiB).
-MAX_FILE_BYTES = 1 << 24
-
-
-def _check_regular_file(path: Path, what: str, error) -> None:
-    """Refuse what is not a regular file of at most :data:`MAX_FILE_BYTES` (a FIFO, a device)."""
-    import stat
-
-    try:
-        info = path.stat()
-    except OSError as exc:
-        raise error(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
-    if not stat.S_ISREG(info.st_mode):
-        raise error(f"{what} {str(path)!r} is not a regular file")
-    if info.st_size > MAX_FILE_BYTES:
-        raise error(f"{what} {str(path)!r} has {info.st_size:,} bytes, above the limit "
-                    f"{MAX_FILE_BYTES:,} of a TOML file here")
 
 
 def _scalar(a):
@@ -566,7 +547,7 @@ class Road:
             message names the file, the segment index and the field.
         """
         path = Path(path)
-        _check_regular_file(path, "road file", RoadDefinitionError)
+        check_regular_file(path, "road file", RoadDefinitionError)
         try:
             with path.open("rb") as fh:
                 data = tomllib.load(fh)

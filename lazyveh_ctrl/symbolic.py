@@ -13,7 +13,11 @@ as a finished formula:
 5. the steady-state responses :math:`S = G(0)` (eqs. 1.21-1.24, 1.40), the
    stability factor :math:`K` and critical speed (eqs. 1.28-1.31), the tangent
    speed (where :math:`S_\beta = 0`) and the lag times
-   :math:`\tau = -G'(0)/G(0)`.
+   :math:`\tau = -G'(0)/G(0)`;
+6. beyond the linear law (:func:`derive_tires`), the lateral force of one
+   axle for the Fiala tire, the brush model integrated over the contact
+   patch, and for the Magic Formula with :math:`B` solved from
+   :math:`BCD = C_\alpha`: their slopes at zero slip are the linear law's.
 
 sympy is imported by this module only, and no numeric path imports this
 module. The derivation is written out once, at development time, as the
@@ -50,8 +54,10 @@ from .core.conventions import COEFFICIENT_NAMES, OUTPUTS, PARAM_NAMES, STEADY_ST
 __all__ = [
     "BicycleModel",
     "GENERATED_PATH",
+    "TireLaws",
     "check_generated",
     "derive",
+    "derive_tires",
     "generate",
     "latex",
     "main",
@@ -72,7 +78,12 @@ def symbols() -> dict[str, sp.Symbol]:
     dict
         ``mass, a1, a2, yaw_inertia, cornering_stiffness_front,
         cornering_stiffness_rear`` (positive parameters), ``v_x`` (positive
-        speed), ``v_y, r, delta`` (real) and ``s`` (Laplace variable).
+        speed), ``v_y, r, delta`` (real) and ``s`` (Laplace variable); for
+        one axle's tire law (:func:`derive_tires`) the slip angle ``alpha``
+        (real), the load ``F_z``, the friction ``mu``, the cornering
+        stiffness ``cornering_stiffness`` (positive) and the Magic Formula's
+        ``pacejka_B, pacejka_C, pacejka_D`` (positive) and ``pacejka_E``
+        (real).
     """
     pos = {"positive": True}
     return {
@@ -87,6 +98,15 @@ def symbols() -> dict[str, sp.Symbol]:
         "r": sp.Symbol("r", real=True),
         "delta": sp.Symbol("delta", real=True),
         "s": sp.Symbol("s"),
+        # One axle's tire (derive_tires): slip angle, load, friction, stiffness, shape.
+        "alpha": sp.Symbol("alpha", real=True),
+        "F_z": sp.Symbol("F_z", **pos),
+        "mu": sp.Symbol("mu", **pos),
+        "cornering_stiffness": sp.Symbol("C_alpha", **pos),
+        "pacejka_B": sp.Symbol("B", **pos),
+        "pacejka_C": sp.Symbol("C", **pos),
+        "pacejka_D": sp.Symbol("D", **pos),
+        "pacejka_E": sp.Symbol("E", real=True),
     }
 
 
@@ -255,6 +275,131 @@ def derive() -> BicycleModel:
         characteristic_speed=v_char,
         tangent_speed=v_tan,
     )
+
+
+# -- the tire laws: where the linear law ends --------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class TireLaws:
+    r"""The lateral force laws of one axle, derived (all sympy).
+
+    Every law has the chapter's sign (eq. 1.3): a positive slip angle
+    :math:`\alpha` gives a negative force, and its slope at zero slip is
+    :math:`-C_\alpha`, the cornering stiffness of the linear model.
+
+    Attributes
+    ----------
+    forces : dict
+        ``"linear"``, ``"fiala"``, ``"pacejka"`` -> :math:`F_y` [N] in
+        ``alpha`` [rad], ``F_z`` [N], ``mu`` [-], ``cornering_stiffness``
+        [N/rad] and, for Pacejka, the shape factors ``pacejka_C`` and
+        ``pacejka_E``.
+    slopes : dict
+        The same keys -> :math:`\partial F_y/\partial\alpha` [N/rad].
+    cornering_stiffness : dict
+        The same keys -> :math:`-\partial F_y/\partial\alpha` at
+        :math:`\alpha = 0`; each equals ``cornering_stiffness``.
+    brush_force : sympy.Expr
+        The brush model's force magnitude for :math:`0 \le \tan\alpha \le
+        \tan\alpha_{sl}`, integrated over a parabolic pressure distribution
+        (in ``z`` = :math:`\tan\alpha`).
+    sliding_angle : sympy.Expr
+        Fiala's :math:`\alpha_{sl} = \arctan(3\mu F_z/C_\alpha)` [rad], where
+        the whole contact patch slides.
+    magic_formula : sympy.Expr
+        Pacejka's :math:`D\sin(C\arctan(B\alpha - E(B\alpha - \arctan
+        B\alpha)))` in ``pacejka_B, pacejka_C, pacejka_D, pacejka_E``.
+    pacejka_stiffness_factor : sympy.Expr
+        :math:`B = C_\alpha/(C D)` with :math:`D = \mu F_z`: the B that gives
+        the cornering stiffness (:math:`BCD = C_\alpha`).
+    """
+
+    forces: dict
+    slopes: dict
+    cornering_stiffness: dict
+    brush_force: sp.Expr
+    sliding_angle: sp.Expr
+    magic_formula: sp.Expr
+    pacejka_stiffness_factor: sp.Expr
+
+
+def _odd_extension(poly, u, z):
+    """The odd extension to all real ``z`` of a polynomial ``poly(u)`` given for u >= 0."""
+    out = 0
+    for (k,), c in sp.Poly(poly, u).terms():
+        out += c * z**k if k % 2 else c * sp.Abs(z) * z ** (k - 1)
+    return sp.expand(out)
+
+
+@functools.cache
+def derive_tires() -> TireLaws:
+    r"""Derive the lateral tire laws of one axle (cached).
+
+    Returns
+    -------
+    TireLaws
+        The linear law (1.3), the Fiala brush model and the Magic Formula,
+        their slopes, and their cornering stiffness at zero slip.
+
+    Notes
+    -----
+    *Linear*: :math:`F_y = -C_\alpha\alpha`, eq. (1.3).
+
+    *Fiala* (brush model): bristles of stiffness :math:`c_p` per length
+    deflect by :math:`(a - x)\tan\alpha` from the leading edge :math:`x = a`
+    of a contact patch of half-length :math:`a`; they stick while that stress
+    is below :math:`\mu q(x)`, with the parabolic pressure :math:`q(x) =
+    \tfrac{3F_z}{4a}(1 - x^2/a^2)`, and slide behind. Integrating both
+    regions and writing :math:`c_p = C_\alpha/(2a^2)` (the slope at zero
+    slip) gives, with :math:`z = \tan\alpha`,
+
+    .. math::
+
+        F_y = -C_\alpha z + \frac{C_\alpha^2}{3\mu F_z}|z|z
+              - \frac{C_\alpha^3}{27\mu^2F_z^2}z^3,\quad
+        |\alpha| < \alpha_{sl} = \arctan\frac{3\mu F_z}{C_\alpha},
+
+    and :math:`F_y = -\mu F_z\,\mathrm{sign}\,\alpha` beyond, where the whole
+    patch slides. The patch length :math:`a` drops out.
+
+    *Pacejka* (Magic Formula): :math:`F_y = -D\sin(C\arctan(B\alpha -
+    E(B\alpha - \arctan B\alpha)))` with :math:`D = \mu F_z` and :math:`B`
+    solved from :math:`BCD = C_\alpha`.
+    """
+    y = symbols()
+    alpha, f_z, mu, c_alpha = y["alpha"], y["F_z"], y["mu"], y["cornering_stiffness"]
+    b, c, d, e = y["pacejka_B"], y["pacejka_C"], y["pacejka_D"], y["pacejka_E"]
+
+    # Brush model: stick from the leading edge back to x_s, slide behind it.
+    x = sp.Symbol("x", real=True)
+    half, c_p, z = sp.symbols("a c_p z", positive=True)
+    pressure = sp.Rational(3, 4) * f_z / half * (1 - x**2 / half**2)
+    stick = c_p * (half - x) * z
+    (x_s,) = [s for s in sp.solve(sp.Eq(stick, mu * pressure), x) if s != half]
+    brush = sp.integrate(stick, (x, x_s, half)) + sp.integrate(mu * pressure, (x, -half, x_s))
+    brush = sp.expand(brush.subs(c_p, c_alpha / (2 * half**2)))
+    if half in brush.free_symbols:  # pragma: no cover - a derivation that went wrong
+        raise RuntimeError("the brush force depends on the patch length")
+    (z_sl,) = sp.solve(sp.Eq(x_s.subs(c_p, c_alpha / (2 * half**2)), half), z)
+    alpha_sl = sp.atan(z_sl)
+    cubic = -_odd_extension(brush, z, sp.tan(alpha))
+    fiala = sp.Piecewise((cubic, sp.Abs(alpha) < alpha_sl),
+                         (-mu * f_z * sp.sign(alpha), True))
+    # The slope piece by piece: the sliding force is constant.
+    fiala_slope = sp.Piecewise((sp.diff(cubic, alpha), sp.Abs(alpha) < alpha_sl), (0, True))
+
+    magic = d * sp.sin(c * sp.atan(b * alpha - e * (b * alpha - sp.atan(b * alpha))))
+    (b_of_c,) = sp.solve(sp.Eq(sp.diff(magic, alpha).subs(alpha, 0), c_alpha), b)
+    pacejka = -magic.subs(b, b_of_c).subs(d, mu * f_z)
+
+    linear = -c_alpha * alpha
+    forces = {"linear": linear, "fiala": fiala, "pacejka": pacejka}
+    slopes = {"linear": sp.diff(linear, alpha), "fiala": fiala_slope,
+              "pacejka": sp.diff(pacejka, alpha)}
+    stiffness = {k: sp.simplify(-v.subs(alpha, 0)) for k, v in slopes.items()}
+    return TireLaws(forces=forces, slopes=slopes, cornering_stiffness=stiffness,
+                    brush_force=brush, sliding_angle=alpha_sl, magic_formula=magic,
+                    pacejka_stiffness_factor=b_of_c.subs(d, mu * f_z))
 
 
 def _latex_names() -> dict:
@@ -472,7 +617,16 @@ _ARG_DOCS = {
     "v_y": "v_y : array_like\n        Lateral velocity of the mass centre [m/s].",
     "r": "r : array_like\n        Yaw rate [rad/s].",
     "delta": "delta : array_like\n        Steer angle of the front wheel [rad].",
+    "alpha": "alpha : array_like\n        Tire side-slip angle of the axle [rad], eq. (1.2).",
+    "F_z": "F_z : array_like\n        Normal load of the axle [N], > 0.",
+    "mu": "mu : array_like\n        Friction coefficient [-], > 0.",
+    "cornering_stiffness": ("cornering_stiffness : array_like\n        Cornering stiffness "
+                            "of the axle at the load F_z [N/rad], > 0."),
+    "pacejka_C": "pacejka_C : array_like\n        Magic Formula shape factor C [-].",
+    "pacejka_E": "pacejka_E : array_like\n        Magic Formula curvature factor E [-].",
 }
+# Arguments of the tire laws (one axle), in this order, where used.
+_TIRE_ARGS = ("alpha", "F_z", "mu", "cornering_stiffness", "pacejka_C", "pacejka_E")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -484,10 +638,48 @@ class _Quantity:
     returns: str
     notes: str
     exprs: tuple  # sympy expressions (scalar: one; matrices: sympy Matrices)
+    tire: bool = False  # a law of one axle: arguments from _TIRE_ARGS, no vehicle
+
+
+def _tire_quantities() -> dict[str, _Quantity]:
+    """The tire laws of :func:`derive_tires` for the generated module, by function name."""
+    laws = derive_tires()
+    notes = {
+        "linear": "Eq. (1.3): :math:`F_y = -C_\\alpha\\alpha`.",
+        "fiala": ("The brush model (:func:`lazyveh_ctrl.symbolic.derive_tires`): a cubic in "
+                  ":math:`\\tan\\alpha`\n    below :math:`\\alpha_{sl} = "
+                  "\\arctan(3\\mu F_z/C_\\alpha)`, :math:`-\\mu F_z\\,"
+                  "\\mathrm{sign}\\,\\alpha` beyond."),
+        "pacejka": ("The Magic Formula with :math:`D = \\mu F_z` and :math:`B = "
+                    "C_\\alpha/(C D)`."),
+    }
+    title = {"linear": "the linear tire law", "fiala": "the Fiala tire (brush model)",
+             "pacejka": "the Pacejka tire (Magic Formula)"}
+    out = {}
+    for law in laws.forces:
+        out[f"tire_force_{law}"] = _Quantity(
+            "scalar", f"Lateral force of one axle, {title[law]}.",
+            "ndarray\n        F_y [N]; its slope at alpha = 0 is -cornering_stiffness.",
+            notes[law], (laws.forces[law],), tire=True)
+        out[f"tire_slope_{law}"] = _Quantity(
+            "scalar", f"Slope dF_y/dalpha of one axle, {title[law]}.",
+            "ndarray\n        [N/rad]; -cornering_stiffness at alpha = 0.",
+            notes[law], (laws.slopes[law],), tire=True)
+    out["fiala_sliding_angle"] = _Quantity(
+        "scalar", "Slip angle where the whole contact patch of a Fiala tire slides.",
+        "ndarray\n        alpha_sl [rad].",
+        ":math:`\\alpha_{sl} = \\arctan(3\\mu F_z/C_\\alpha)`.", (laws.sliding_angle,),
+        tire=True)
+    return out
 
 
 def _quantities(model: BicycleModel) -> dict[str, _Quantity]:
     """The quantities written to :mod:`lazyveh_ctrl.core.derived`, by function name."""
+    return dict(_vehicle_quantities(model), **_tire_quantities())
+
+
+def _vehicle_quantities(model: BicycleModel) -> dict[str, _Quantity]:
+    """The quantities of the bicycle model, functions of the vehicle parameters."""
     out = ", ".join(OUTPUTS)
     return {
         "tire_forces": _Quantity(
@@ -561,28 +753,34 @@ def _flat(q: _Quantity) -> list:
 def _code_symbols() -> dict:
     """Model symbol -> plain symbol named as the code argument."""
     y = symbols()
-    return {y[k]: sp.Symbol(k) for k in PARAM_NAMES + _OPTIONAL_ARGS}
+    return {y[k]: sp.Symbol(k) for k in PARAM_NAMES + _OPTIONAL_ARGS + _TIRE_ARGS}
 
 
 def _arguments(q: _Quantity) -> list[str]:
     y = symbols()
     free = set().union(*(sp.sympify(e).free_symbols for e in _flat(q)))
+    if q.tire:
+        return [k for k in _TIRE_ARGS if y[k] in free]
     return list(PARAM_NAMES) + [k for k in _OPTIONAL_ARGS if y[k] in free]
 
 
 _HEADER = '''\
 # GENERATED FILE: DO NOT EDIT. Written by `{command}`
-# from the sympy derivation lazyveh_ctrl.symbolic.derive() with sympy {version}.
+# from the sympy derivations lazyveh_ctrl.symbolic.derive() and derive_tires()
+# with sympy {version}.
 # Change the derivation, then run the command again; tests/test_symbolic.py
 # checks that this file matches the derivation.
-r"""The linear bicycle model as plain numpy code, generated from the sympy derivation.
+r"""The bicycle model and its tire laws as plain numpy code, generated from sympy.
 
 Each function evaluates one derived quantity of :func:`lazyveh_ctrl.symbolic.derive`
-with its common subexpressions eliminated. The arguments are the vehicle
-parameters in the order of :data:`lazyveh_ctrl.core.conventions.PARAM_NAMES` (SI
-units), then the operating point where the quantity depends on it; all
-broadcast against each other as numpy arrays. Nothing here is checked: the
-callers validate their inputs.
+or :func:`lazyveh_ctrl.symbolic.derive_tires` with its common subexpressions
+eliminated. The bicycle model's arguments are the vehicle parameters in the
+order of :data:`lazyveh_ctrl.core.conventions.PARAM_NAMES` (SI units), then the
+operating point where the quantity depends on it; a tire law (``tire_force_*``,
+``tire_slope_*``, ``fiala_sliding_angle``) takes one axle's slip angle, load,
+friction, cornering stiffness and shape factors. All broadcast against each
+other as numpy arrays. Nothing here is checked: the callers validate their
+inputs.
 
 This module imports numpy only, so a numeric path never pays for sympy.
 """
@@ -620,7 +818,9 @@ def _function_source(name: str, q: _Quantity) -> str:
     exprs = [sp.sympify(e).xreplace(sub) for e in _flat(q)]
     replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_x"))
     args = _arguments(q)
-    doc_args = "\n    ".join([_PARAMS_DOC] + [_ARG_DOCS[a] for a in args[len(PARAM_NAMES):]])
+    docs = [_ARG_DOCS[a] for a in args] if q.tire else (
+        [_PARAMS_DOC] + [_ARG_DOCS[a] for a in args[len(PARAM_NAMES):]])
+    doc_args = "\n    ".join(docs)
     lines = [f"def {name}({', '.join(args)}):",
              f'    r"""{q.summary}',
              "",
@@ -750,9 +950,11 @@ def check_generated(text: str | None = None) -> list[str]:
 def _same(a, b) -> bool:
     """Whether two expressions are equal identically (a quick numeric test first)."""
     y = symbols()
+    # The tire point lies below Fiala's sliding angle (atan(3 mu F_z / C_alpha) = 0.18).
     point = {y[k]: sp.Rational(v) for k, v in zip(
-        PARAM_NAMES + _OPTIONAL_ARGS, ("1201", "11/10", "3/2", "1703", "61007", "58999",
-                                   "97/7", "3/10", "1/7", "1/50"), strict=True)}
+        PARAM_NAMES + _OPTIONAL_ARGS + _TIRE_ARGS,
+        ("1201", "11/10", "3/2", "1703", "61007", "58999", "97/7", "3/10", "1/7", "1/50",
+         "3/100", "4001", "9/10", "60013", "13/10", "-1/2"), strict=True)}
     diff = sp.sympify(a - b)
     at = complex(diff.evalf(30, subs=point))
     scale = 1 + abs(complex(sp.sympify(a).evalf(30, subs=point)))

@@ -1,8 +1,9 @@
 """The vehicle: bicycle-model parameters, validation, TOML files and presets.
 
 A :class:`Vehicle` holds the parameters of the chapter's linear bicycle model
-(Sect. 1.1.1). It is frozen: derived quantities are properties and changes
-return new objects (:meth:`Vehicle.replace`).
+(Sect. 1.1.1) and its :class:`~lazyveh_ctrl.tires.Tire` (the linear law by
+default). It is frozen: derived quantities are properties and changes return
+new objects (:meth:`Vehicle.replace`).
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from .core.conventions import PARAMETER_UNITS
-from .errors import VehicleParameterError
+from .errors import LazyVehError, VehicleParameterError, check_regular_file
+from .tires import Tire
 
 __all__ = ["PARAMETER_RANGES", "Vehicle"]
 
@@ -59,6 +61,24 @@ def _check_field(field: str, value) -> float:
     return number
 
 
+_TIRE_KEYS = tuple(f.name for f in dataclasses.fields(Tire))
+
+
+def _as_tire(value) -> Tire:
+    """A :class:`Tire`, from itself or from a mapping of its fields (a ``[tire]`` table)."""
+    if isinstance(value, Tire):
+        return value
+    if not isinstance(value, dict):
+        raise VehicleParameterError(
+            f"tire must be a Tire or a table of its fields, got {value!r} of type "
+            f"{type(value).__name__}")
+    unknown = set(value) - set(_TIRE_KEYS)
+    if unknown:
+        raise VehicleParameterError(
+            f"unknown tire key(s) {sorted(unknown)}; allowed: {', '.join(_TIRE_KEYS)}")
+    return Tire(**value)
+
+
 @dataclasses.dataclass(frozen=True)
 class Vehicle:
     """Parameters of the linear bicycle model.
@@ -79,13 +99,21 @@ class Vehicle:
         Label used in plots and reports.
     source : str, optional
         Where the numbers come from.
+    tire : Tire or mapping, optional
+        The tire law of the axles (:class:`~lazyveh_ctrl.tires.Tire`, or the
+        keyword arguments of one); default the chapter's linear law,
+        ``Tire()``. The cornering stiffnesses above are its slopes at zero
+        slip, whichever the law.
 
     Raises
     ------
     VehicleParameterError
         If a physical field is not a number (bools and strings are refused),
         not finite and > 0, or outside its plausible range
-        :data:`PARAMETER_RANGES`, or ``name`` or ``source`` is not a string.
+        :data:`PARAMETER_RANGES`, or ``name`` or ``source`` is not a string,
+        or ``tire`` is not a Tire (or its keywords), or a stated Pacejka
+        ``B`` does not give the cornering stiffness
+        (:meth:`~lazyveh_ctrl.tires.Tire.check_vehicle`).
 
     Examples
     --------
@@ -94,6 +122,11 @@ class Vehicle:
     2.5
     >>> round(car.stability_factor, 8)
     0.00133333
+    >>> car.tire.model
+    'linear'
+    >>> from lazyveh_ctrl.tires import Tire
+    >>> car.replace(tire=Tire("fiala", mu=0.9)).tire.mu
+    0.9
     """
 
     mass: float
@@ -104,6 +137,7 @@ class Vehicle:
     cornering_stiffness_rear: float
     name: str = ""
     source: str = ""
+    tire: Tire = Tire()
 
     def __post_init__(self):
         for field in PARAMETER_UNITS:
@@ -112,6 +146,8 @@ class Vehicle:
             if not isinstance(getattr(self, field), str):
                 raise VehicleParameterError(
                     f"{field} must be a string, got {getattr(self, field)!r}")
+        object.__setattr__(self, "tire", _as_tire(self.tire))
+        self.tire.check_vehicle(self.params)
 
     # -- derived quantities ------------------------------------------------
     @property
@@ -140,13 +176,16 @@ class Vehicle:
 
     def replace(self, **changes) -> Vehicle:
         """Return a copy with some fields changed (validated again)."""
-        unknown = set(changes) - set(PARAMETER_UNITS) - set(_OPTIONAL)
+        unknown = set(changes) - set(PARAMETER_UNITS) - set(_OPTIONAL) - {"tire"}
         if unknown:
             raise TypeError(f"unknown Vehicle field(s): {', '.join(sorted(unknown))}")
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict:
-        """The fields as a plain dict (SI units)."""
+        """The fields as a plain dict (SI units); ``tire`` as the dict of its fields.
+
+        ``Vehicle(**car.to_dict())`` is ``car`` again.
+        """
         return dataclasses.asdict(self)
 
     # -- files and presets ---------------------------------------------------
@@ -155,15 +194,21 @@ class Vehicle:
         """Read a vehicle from a TOML file with a ``[vehicle]`` table.
 
         The table holds exactly the physical fields of :class:`Vehicle` (SI
-        units) and, optionally, ``name`` and ``source``.
+        units) and, optionally, ``name`` and ``source``. An optional
+        ``[tire]`` table holds the fields of :class:`~lazyveh_ctrl.tires.Tire`
+        (``model``, ``mu``, ``cg_height``, ``B_front``, ``C_front``,
+        ``E_front``, ``B_rear``, ``C_rear``, ``E_rear``); without it the tire
+        law is the linear one.
 
         Raises
         ------
         VehicleParameterError
             On an unreadable file, a missing or unknown key, a wrong type or a
-            non-finite value; the message names the key and the file.
+            non-finite value, in either table; the message names the key, the
+            table and the file.
         """
         path = Path(path)
+        check_regular_file(path, "vehicle file", VehicleParameterError)
         try:
             text = path.read_text(encoding="utf-8")
         except OSError as exc:
@@ -184,10 +229,11 @@ class Vehicle:
         table = data.get("vehicle")
         if not isinstance(table, dict):
             raise VehicleParameterError(f"{where}: no [vehicle] table")
-        extra = set(data) - {"vehicle"}
+        extra = set(data) - {"vehicle", "tire"}
         if extra:
             raise VehicleParameterError(
-                f"{where}: unknown top-level key(s) {sorted(extra)}; only [vehicle] is allowed")
+                f"{where}: unknown top-level key(s) {sorted(extra)}; only [vehicle] and [tire] "
+                "are allowed")
         unknown = set(table) - set(PARAMETER_UNITS) - set(_OPTIONAL)
         if unknown:
             raise VehicleParameterError(
@@ -196,8 +242,14 @@ class Vehicle:
         missing = [k for k in PARAMETER_UNITS if k not in table]
         if missing:
             raise VehicleParameterError(f"{where}: missing key(s) {missing} in [vehicle]")
+        tire = Tire()
+        if "tire" in data:
+            try:
+                tire = _as_tire(data["tire"])
+            except LazyVehError as exc:  # the same checks, with the file named
+                raise VehicleParameterError(f"{where}: [tire] {exc}") from None
         try:
-            return cls(**table)
+            return cls(**table, tire=tire)
         except VehicleParameterError as exc:  # the same checks, with the file named
             raise VehicleParameterError(f"{where}: [vehicle] {exc}") from None
 

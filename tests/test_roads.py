@@ -509,6 +509,16 @@ def test_road_file_must_be_a_regular_small_file(tmp_path):
     with pytest.raises(RoadDefinitionError, match="is not a regular file"):
         Road.from_toml(tmp_path)
     big = tmp_path / "big.toml"
-    big.write_bytes(b"#" * (roads.MAX_FILE_BYTES + 1))
+    from lazyveh_ctrl.errors import MAX_FILE_BYTES
+
+    big.write_bytes(b"#" * (MAX_FILE_BYTES + 1))
     with pytest.raises(RoadDefinitionError, match="above the limit"):
         Road.from_toml(big)
+
+
+def test_vehicle_file_must_be_a_regular_file():
+    from lazyveh_ctrl import Vehicle
+    from lazyveh_ctrl.errors import VehicleParameterError
+
+    with pytest.raises(VehicleParameterError, match="is not a regular file"):
+        Vehicle.from_toml("/dev/zero")

@@ -205,6 +205,15 @@ def _reference(model):
     }
 
 
+def _tire_reference():
+    laws = symbolic.derive_tires()
+    out = {"fiala_sliding_angle": [laws.sliding_angle]}
+    for law in laws.forces:
+        out[f"tire_force_{law}"] = [laws.forces[law]]
+        out[f"tire_slope_{law}"] = [laws.slopes[law]]
+    return out
+
+
 def test_generated_functions_equal_the_lambdified_expressions(model, sym, rng):
     """core/derived.py against sympy's lambdify on seeded random vehicles and speeds."""
     from lazyveh_ctrl.core import derived
@@ -213,13 +222,19 @@ def test_generated_functions_equal_the_lambdified_expressions(model, sym, rng):
     base = np.array([1000.0, 1.0, 1.5, 1650.0, 6e4, 6e4])
     params = base * rng.uniform(0.5, 1.5, (n, 6))
     point = {"v_x": rng.uniform(1.0, 40.0, n), "v_y": rng.normal(0.0, 1.0, n),
-             "r": rng.normal(0.0, 0.3, n), "delta": rng.normal(0.0, 0.05, n)}
+             "r": rng.normal(0.0, 0.3, n), "delta": rng.normal(0.0, 0.05, n),
+             "alpha": rng.uniform(-0.5, 0.5, n), "F_z": rng.uniform(1e3, 9e3, n),
+             "mu": rng.uniform(0.2, 1.4, n), "cornering_stiffness": rng.uniform(2e4, 2e5, n),
+             "pacejka_C": rng.uniform(1.05, 1.95, n), "pacejka_E": rng.uniform(-2.0, 0.95, n)}
     k = derived.stability_factor(*params.T)
-    reference = _reference(model)
+    reference = dict(_reference(model), **_tire_reference())
     assert sorted(reference) == sorted(n for n in derived.__all__ if not n.isupper())
     for name, exprs in reference.items():
         arg_names = derived.ARGUMENTS[name]
-        values = list(params.T) + [point[a] for a in arg_names[6:]]
+        if arg_names[:1] == ("mass",):
+            values = list(params.T) + [point[a] for a in arg_names[6:]]
+        else:  # a tire law of one axle
+            values = [point[a] for a in arg_names]
         keep = {"critical_speed": k < 0, "characteristic_speed": k > 0}.get(name)
         if keep is not None:
             values = [v[keep] for v in values]

@@ -1,22 +1,26 @@
 # GENERATED FILE: DO NOT EDIT. Written by `python -m lazyveh_ctrl.symbolic generate`
-# from the sympy derivation lazyveh_ctrl.symbolic.derive() with sympy 1.14.0.
+# from the sympy derivations lazyveh_ctrl.symbolic.derive() and derive_tires()
+# with sympy 1.14.0.
 # Change the derivation, then run the command again; tests/test_symbolic.py
 # checks that this file matches the derivation.
-r"""The linear bicycle model as plain numpy code, generated from the sympy derivation.
+r"""The bicycle model and its tire laws as plain numpy code, generated from sympy.
 
 Each function evaluates one derived quantity of :func:`lazyveh_ctrl.symbolic.derive`
-with its common subexpressions eliminated. The arguments are the vehicle
-parameters in the order of :data:`lazyveh_ctrl.core.conventions.PARAM_NAMES` (SI
-units), then the operating point where the quantity depends on it; all
-broadcast against each other as numpy arrays. Nothing here is checked: the
-callers validate their inputs.
+or :func:`lazyveh_ctrl.symbolic.derive_tires` with its common subexpressions
+eliminated. The bicycle model's arguments are the vehicle parameters in the
+order of :data:`lazyveh_ctrl.core.conventions.PARAM_NAMES` (SI units), then the
+operating point where the quantity depends on it; a tire law (``tire_force_*``,
+``tire_slope_*``, ``fiala_sliding_angle``) takes one axle's slip angle, load,
+friction, cornering stiffness and shape factors. All broadcast against each
+other as numpy arrays. Nothing here is checked: the callers validate their
+inputs.
 
 This module imports numpy only, so a numeric path never pays for sympy.
 """
 
 import numpy
 
-__all__ = ['characteristic_speed', 'critical_speed', 'force_coefficients', 'force_system', 'lag_times', 'stability_denominator', 'stability_factor', 'state_space', 'steady_state', 'steady_state_derivative', 'tangent_speed', 'tire_forces', 'ARGUMENTS', 'SOURCE', 'SYMPY_VERSION']
+__all__ = ['characteristic_speed', 'critical_speed', 'fiala_sliding_angle', 'force_coefficients', 'force_system', 'lag_times', 'stability_denominator', 'stability_factor', 'state_space', 'steady_state', 'steady_state_derivative', 'tangent_speed', 'tire_force_fiala', 'tire_force_linear', 'tire_force_pacejka', 'tire_forces', 'tire_slope_fiala', 'tire_slope_linear', 'tire_slope_pacejka', 'ARGUMENTS', 'SOURCE', 'SYMPY_VERSION']
 
 #: sympy version that wrote this file.
 SYMPY_VERSION = '1.14.0'
@@ -422,6 +426,200 @@ def tangent_speed(mass, a1, a2, yaw_inertia, cornering_stiffness_front, cornerin
     return numpy.asarray(numpy.sqrt(a2)*numpy.sqrt(cornering_stiffness_rear)*numpy.sqrt(a1 + a2)/(numpy.sqrt(a1)*numpy.sqrt(mass)), dtype=float)
 
 
+def tire_force_linear(alpha, cornering_stiffness):
+    r"""Lateral force of one axle, the linear tire law.
+
+    Parameters
+    ----------
+    alpha : array_like
+        Tire side-slip angle of the axle [rad], eq. (1.2).
+    cornering_stiffness : array_like
+        Cornering stiffness of the axle at the load F_z [N/rad], > 0.
+
+    Returns
+    -------
+    ndarray
+        F_y [N]; its slope at alpha = 0 is -cornering_stiffness.
+
+    Notes
+    -----
+    Eq. (1.3): :math:`F_y = -C_\alpha\alpha`.
+    """
+    return numpy.asarray(-alpha*cornering_stiffness, dtype=float)
+
+
+def tire_slope_linear(cornering_stiffness):
+    r"""Slope dF_y/dalpha of one axle, the linear tire law.
+
+    Parameters
+    ----------
+    cornering_stiffness : array_like
+        Cornering stiffness of the axle at the load F_z [N/rad], > 0.
+
+    Returns
+    -------
+    ndarray
+        [N/rad]; -cornering_stiffness at alpha = 0.
+
+    Notes
+    -----
+    Eq. (1.3): :math:`F_y = -C_\alpha\alpha`.
+    """
+    return numpy.asarray(-cornering_stiffness, dtype=float)
+
+
+def tire_force_fiala(alpha, F_z, mu, cornering_stiffness):
+    r"""Lateral force of one axle, the Fiala tire (brush model).
+
+    Parameters
+    ----------
+    alpha : array_like
+        Tire side-slip angle of the axle [rad], eq. (1.2).
+    F_z : array_like
+        Normal load of the axle [N], > 0.
+    mu : array_like
+        Friction coefficient [-], > 0.
+    cornering_stiffness : array_like
+        Cornering stiffness of the axle at the load F_z [N/rad], > 0.
+
+    Returns
+    -------
+    ndarray
+        F_y [N]; its slope at alpha = 0 is -cornering_stiffness.
+
+    Notes
+    -----
+    The brush model (:func:`lazyveh_ctrl.symbolic.derive_tires`): a cubic in :math:`\tan\alpha`
+    below :math:`\alpha_{sl} = \arctan(3\mu F_z/C_\alpha)`, :math:`-\mu F_z\,\mathrm{sign}\,\alpha` beyond.
+    """
+    _x0 = numpy.tan(alpha)
+    _x1 = F_z*mu
+    return numpy.asarray(numpy.select([numpy.less(abs(alpha), numpy.arctan(3*_x1/cornering_stiffness)),True], [-_x0*cornering_stiffness + (1/3)*_x0*cornering_stiffness**2*abs(_x0)/(F_z*mu) - 1/27*_x0**3*cornering_stiffness**3/(F_z**2*mu**2),-_x1*numpy.sign(alpha)], default=numpy.nan), dtype=float)
+
+
+def tire_slope_fiala(alpha, F_z, mu, cornering_stiffness):
+    r"""Slope dF_y/dalpha of one axle, the Fiala tire (brush model).
+
+    Parameters
+    ----------
+    alpha : array_like
+        Tire side-slip angle of the axle [rad], eq. (1.2).
+    F_z : array_like
+        Normal load of the axle [N], > 0.
+    mu : array_like
+        Friction coefficient [-], > 0.
+    cornering_stiffness : array_like
+        Cornering stiffness of the axle at the load F_z [N/rad], > 0.
+
+    Returns
+    -------
+    ndarray
+        [N/rad]; -cornering_stiffness at alpha = 0.
+
+    Notes
+    -----
+    The brush model (:func:`lazyveh_ctrl.symbolic.derive_tires`): a cubic in :math:`\tan\alpha`
+    below :math:`\alpha_{sl} = \arctan(3\mu F_z/C_\alpha)`, :math:`-\mu F_z\,\mathrm{sign}\,\alpha` beyond.
+    """
+    _x0 = numpy.tan(alpha)
+    _x1 = _x0**2
+    _x2 = _x1 + 1
+    _x3 = F_z**(-1.0)
+    _x4 = cornering_stiffness**2
+    _x5 = mu**(-1.0)
+    return numpy.asarray(numpy.select([numpy.less(abs(alpha), numpy.arctan(3*F_z*mu/cornering_stiffness)),True], [(1/3)*_x0*_x2*_x3*_x4*_x5*numpy.sign(_x0) + (1/3)*_x2*_x3*_x4*_x5*abs(_x0) - _x2*cornering_stiffness - 1/27*_x1*cornering_stiffness**3*(3*_x1 + 3)/(F_z**2*mu**2),0], default=numpy.nan), dtype=float)
+
+
+def tire_force_pacejka(alpha, F_z, mu, cornering_stiffness, pacejka_C, pacejka_E):
+    r"""Lateral force of one axle, the Pacejka tire (Magic Formula).
+
+    Parameters
+    ----------
+    alpha : array_like
+        Tire side-slip angle of the axle [rad], eq. (1.2).
+    F_z : array_like
+        Normal load of the axle [N], > 0.
+    mu : array_like
+        Friction coefficient [-], > 0.
+    cornering_stiffness : array_like
+        Cornering stiffness of the axle at the load F_z [N/rad], > 0.
+    pacejka_C : array_like
+        Magic Formula shape factor C [-].
+    pacejka_E : array_like
+        Magic Formula curvature factor E [-].
+
+    Returns
+    -------
+    ndarray
+        F_y [N]; its slope at alpha = 0 is -cornering_stiffness.
+
+    Notes
+    -----
+    The Magic Formula with :math:`D = \mu F_z` and :math:`B = C_\alpha/(C D)`.
+    """
+    _x0 = alpha*cornering_stiffness/(F_z*mu*pacejka_C)
+    _x1 = -_x0
+    return numpy.asarray(F_z*mu*numpy.sin(pacejka_C*numpy.arctan(_x1 + pacejka_E*(-_x1 - numpy.arctan(_x0)))), dtype=float)
+
+
+def tire_slope_pacejka(alpha, F_z, mu, cornering_stiffness, pacejka_C, pacejka_E):
+    r"""Slope dF_y/dalpha of one axle, the Pacejka tire (Magic Formula).
+
+    Parameters
+    ----------
+    alpha : array_like
+        Tire side-slip angle of the axle [rad], eq. (1.2).
+    F_z : array_like
+        Normal load of the axle [N], > 0.
+    mu : array_like
+        Friction coefficient [-], > 0.
+    cornering_stiffness : array_like
+        Cornering stiffness of the axle at the load F_z [N/rad], > 0.
+    pacejka_C : array_like
+        Magic Formula shape factor C [-].
+    pacejka_E : array_like
+        Magic Formula curvature factor E [-].
+
+    Returns
+    -------
+    ndarray
+        [N/rad]; -cornering_stiffness at alpha = 0.
+
+    Notes
+    -----
+    The Magic Formula with :math:`D = \mu F_z` and :math:`B = C_\alpha/(C D)`.
+    """
+    _x0 = cornering_stiffness/(F_z*mu*pacejka_C)
+    _x1 = _x0*alpha
+    _x2 = -_x1
+    _x3 = _x2 + pacejka_E*(-_x2 - numpy.arctan(_x1))
+    return numpy.asarray(F_z*mu*pacejka_C*(-_x0 + pacejka_E*(_x0 - _x0/(1 + alpha**2*cornering_stiffness**2/(F_z**2*mu**2*pacejka_C**2))))*numpy.cos(pacejka_C*numpy.arctan(_x3))/(_x3**2 + 1), dtype=float)
+
+
+def fiala_sliding_angle(F_z, mu, cornering_stiffness):
+    r"""Slip angle where the whole contact patch of a Fiala tire slides.
+
+    Parameters
+    ----------
+    F_z : array_like
+        Normal load of the axle [N], > 0.
+    mu : array_like
+        Friction coefficient [-], > 0.
+    cornering_stiffness : array_like
+        Cornering stiffness of the axle at the load F_z [N/rad], > 0.
+
+    Returns
+    -------
+    ndarray
+        alpha_sl [rad].
+
+    Notes
+    -----
+    :math:`\alpha_{sl} = \arctan(3\mu F_z/C_\alpha)`.
+    """
+    return numpy.asarray(numpy.arctan(3*F_z*mu/cornering_stiffness), dtype=float)
+
+
 #: Arguments of each function, in order.
 ARGUMENTS = {
     'tire_forces': ('mass', 'a1', 'a2', 'yaw_inertia', 'cornering_stiffness_front', 'cornering_stiffness_rear', 'v_x', 'v_y', 'r', 'delta'),
@@ -436,6 +634,13 @@ ARGUMENTS = {
     'critical_speed': ('mass', 'a1', 'a2', 'yaw_inertia', 'cornering_stiffness_front', 'cornering_stiffness_rear'),
     'characteristic_speed': ('mass', 'a1', 'a2', 'yaw_inertia', 'cornering_stiffness_front', 'cornering_stiffness_rear'),
     'tangent_speed': ('mass', 'a1', 'a2', 'yaw_inertia', 'cornering_stiffness_front', 'cornering_stiffness_rear'),
+    'tire_force_linear': ('alpha', 'cornering_stiffness'),
+    'tire_slope_linear': ('cornering_stiffness',),
+    'tire_force_fiala': ('alpha', 'F_z', 'mu', 'cornering_stiffness'),
+    'tire_slope_fiala': ('alpha', 'F_z', 'mu', 'cornering_stiffness'),
+    'tire_force_pacejka': ('alpha', 'F_z', 'mu', 'cornering_stiffness', 'pacejka_C', 'pacejka_E'),
+    'tire_slope_pacejka': ('alpha', 'F_z', 'mu', 'cornering_stiffness', 'pacejka_C', 'pacejka_E'),
+    'fiala_sliding_angle': ('F_z', 'mu', 'cornering_stiffness'),
 }
 
 #: sympy ``srepr`` of each function's source expressions (row-major for matrices).
@@ -514,5 +719,26 @@ SOURCE = {
     ),
     'tangent_speed': (
         "Mul(Pow(Symbol('C_alpha2', positive=True), Rational(1, 2)), Pow(Symbol('a_1', positive=True), Rational(-1, 2)), Pow(Symbol('a_2', positive=True), Rational(1, 2)), Pow(Symbol('m', positive=True), Rational(-1, 2)), Pow(Add(Symbol('a_1', positive=True), Symbol('a_2', positive=True)), Rational(1, 2)))",
+    ),
+    'tire_force_linear': (
+        "Mul(Integer(-1), Symbol('C_alpha', positive=True), Symbol('alpha', real=True))",
+    ),
+    'tire_slope_linear': (
+        "Mul(Integer(-1), Symbol('C_alpha', positive=True))",
+    ),
+    'tire_force_fiala': (
+        "Piecewise(ExprCondPair(Add(Mul(Integer(-1), Rational(1, 27), Pow(Symbol('C_alpha', positive=True), Integer(3)), Pow(Symbol('F_z', positive=True), Integer(-2)), Pow(Symbol('mu', positive=True), Integer(-2)), Pow(tan(Symbol('alpha', real=True)), Integer(3))), Mul(Rational(1, 3), Pow(Symbol('C_alpha', positive=True), Integer(2)), Pow(Symbol('F_z', positive=True), Integer(-1)), Pow(Symbol('mu', positive=True), Integer(-1)), tan(Symbol('alpha', real=True)), Abs(tan(Symbol('alpha', real=True)))), Mul(Integer(-1), Symbol('C_alpha', positive=True), tan(Symbol('alpha', real=True)))), StrictLessThan(Abs(Symbol('alpha', real=True)), atan(Mul(Integer(3), Pow(Symbol('C_alpha', positive=True), Integer(-1)), Symbol('F_z', positive=True), Symbol('mu', positive=True))))), ExprCondPair(Mul(Integer(-1), Symbol('F_z', positive=True), Symbol('mu', positive=True), sign(Symbol('alpha', real=True))), true))",
+    ),
+    'tire_slope_fiala': (
+        "Piecewise(ExprCondPair(Add(Mul(Integer(-1), Rational(1, 27), Pow(Symbol('C_alpha', positive=True), Integer(3)), Pow(Symbol('F_z', positive=True), Integer(-2)), Pow(Symbol('mu', positive=True), Integer(-2)), Add(Mul(Integer(3), Pow(tan(Symbol('alpha', real=True)), Integer(2))), Integer(3)), Pow(tan(Symbol('alpha', real=True)), Integer(2))), Mul(Rational(1, 3), Pow(Symbol('C_alpha', positive=True), Integer(2)), Pow(Symbol('F_z', positive=True), Integer(-1)), Pow(Symbol('mu', positive=True), Integer(-1)), Add(Pow(tan(Symbol('alpha', real=True)), Integer(2)), Integer(1)), tan(Symbol('alpha', real=True)), sign(tan(Symbol('alpha', real=True)))), Mul(Rational(1, 3), Pow(Symbol('C_alpha', positive=True), Integer(2)), Pow(Symbol('F_z', positive=True), Integer(-1)), Pow(Symbol('mu', positive=True), Integer(-1)), Add(Pow(tan(Symbol('alpha', real=True)), Integer(2)), Integer(1)), Abs(tan(Symbol('alpha', real=True)))), Mul(Integer(-1), Symbol('C_alpha', positive=True), Add(Pow(tan(Symbol('alpha', real=True)), Integer(2)), Integer(1)))), StrictLessThan(Abs(Symbol('alpha', real=True)), atan(Mul(Integer(3), Pow(Symbol('C_alpha', positive=True), Integer(-1)), Symbol('F_z', positive=True), Symbol('mu', positive=True))))), ExprCondPair(Integer(0), true))",
+    ),
+    'tire_force_pacejka': (
+        "Mul(Symbol('F_z', positive=True), Symbol('mu', positive=True), sin(Mul(Symbol('C', positive=True), atan(Add(Mul(Symbol('E', real=True), Add(Mul(Integer(-1), atan(Mul(Pow(Symbol('C', positive=True), Integer(-1)), Symbol('C_alpha', positive=True), Pow(Symbol('F_z', positive=True), Integer(-1)), Symbol('alpha', real=True), Pow(Symbol('mu', positive=True), Integer(-1))))), Mul(Pow(Symbol('C', positive=True), Integer(-1)), Symbol('C_alpha', positive=True), Pow(Symbol('F_z', positive=True), Integer(-1)), Symbol('alpha', real=True), Pow(Symbol('mu', positive=True), Integer(-1))))), Mul(Integer(-1), Pow(Symbol('C', positive=True), Integer(-1)), Symbol('C_alpha', positive=True), Pow(Symbol('F_z', positive=True), Integer(-1)), Symbol('alpha', real=True), Pow(Symbol('mu', positive=True), Integer(-1))))))))",
+    ),
+    'tire_slope_pacejka': (
+        "Mul(Symbol('C', positive=True), Symbol('F_z', positive=True), Symbol('mu', positive=True), Add(Mul(Symbol('E', real=True), Add(Mul(Pow(Symbol('C', positive=True), Integer(-1)), Symbol('C_alpha', positive=True), Pow(Symbol('F_z', positive=True), Integer(-1)), Pow(Symbol('mu', positive=True), Integer(-1))), Mul(Integer(-1), Pow(Symbol('C', positive=True), Integer(-1)), Symbol('C_alpha', positive=True), Pow(Symbol('F_z', positive=True), Integer(-1)), Pow(Symbol('mu', positive=True), Integer(-1)), Pow(Add(Integer(1), Mul(Pow(Symbol('C', positive=True), Integer(-2)), Pow(Symbol('C_alpha', positive=True), Integer(2)), Pow(Symbol('F_z', positive=True), Integer(-2)), Pow(Symbol('alpha', real=True), Integer(2)), Pow(Symbol('mu', positive=True), Integer(-2)))), Integer(-1))))), Mul(Integer(-1), Pow(Symbol('C', positive=True), Integer(-1)), Symbol('C_alpha', positive=True), Pow(Symbol('F_z', positive=True), Integer(-1)), Pow(Symbol('mu', positive=True), Integer(-1)))), Pow(Add(Pow(Add(Mul(Symbol('E', real=True), Add(Mul(Integer(-1), atan(Mul(Pow(Symbol('C', positive=True), Integer(-1)), Symbol('C_alpha', positive=True), Pow(Symbol('F_z', positive=True), Integer(-1)), Symbol('alpha', real=True), Pow(Symbol('mu', positive=True), Integer(-1))))), Mul(Pow(Symbol('C', positive=True), Integer(-1)), Symbol('C_alpha', positive=True), Pow(Symbol('F_z', positive=True), Integer(-1)), Symbol('alpha', real=True), Pow(Symbol('mu', positive=True), Integer(-1))))), Mul(Integer(-1), Pow(Symbol('C', positive=True), Integer(-1)), Symbol('C_alpha', positive=True), Pow(Symbol('F_z', positive=True), Integer(-1)), Symbol('alpha', real=True), Pow(Symbol('mu', positive=True), Integer(-1)))), Integer(2)), Integer(1)), Integer(-1)), cos(Mul(Symbol('C', positive=True), atan(Add(Mul(Symbol('E', real=True), Add(Mul(Integer(-1), atan(Mul(Pow(Symbol('C', positive=True), Integer(-1)), Symbol('C_alpha', positive=True), Pow(Symbol('F_z', positive=True), Integer(-1)), Symbol('alpha', real=True), Pow(Symbol('mu', positive=True), Integer(-1))))), Mul(Pow(Symbol('C', positive=True), Integer(-1)), Symbol('C_alpha', positive=True), Pow(Symbol('F_z', positive=True), Integer(-1)), Symbol('alpha', real=True), Pow(Symbol('mu', positive=True), Integer(-1))))), Mul(Integer(-1), Pow(Symbol('C', positive=True), Integer(-1)), Symbol('C_alpha', positive=True), Pow(Symbol('F_z', positive=True), Integer(-1)), Symbol('alpha', real=True), Pow(Symbol('mu', positive=True), Integer(-1))))))))",
+    ),
+    'fiala_sliding_angle': (
+        "atan(Mul(Integer(3), Pow(Symbol('C_alpha', positive=True), Integer(-1)), Symbol('F_z', positive=True), Symbol('mu', positive=True)))",
     ),
 }

@@ -1,0 +1,978 @@
+r"""Beyond the linear tire: the nonlinear path model, its steady state and the handling diagram.
+
+The chapter's path model (1.55) with the vehicle's tire law
+(:class:`~lazyveh_ctrl.tires.Tire`: linear, Fiala or Pacejka) in place of the
+linear forces (1.3):
+
+.. math::
+
+    m(\dot v_y + r v_x) = F_{y1}(\alpha_1) + F_{y2}(\alpha_2),\quad
+    I_z\dot r = a_1F_{y1}(\alpha_1) - a_2F_{y2}(\alpha_2),
+
+    \alpha_1 = \frac{v_y + a_1 r}{v_x} - \delta,\quad
+    \alpha_2 = \frac{v_y - a_2 r}{v_x},
+
+and :math:`\dot X, \dot Y, \dot\psi` as in (1.55). The slip angles keep the
+chapter's small-angle form (1.2), (1.6), not :math:`\arctan(v_{yi}/v_x)`: so
+with the linear law this *is* the linear path model, to rounding, and for
+every law its linearisation at zero slip is :func:`~lazyveh_ctrl.lateral_plant`
+exactly (each law has the slope :math:`-C_\alpha` there). The lateral
+acceleration is :math:`a_y = (F_{y1} + F_{y2})/m`, eq. (1.10).
+
+:func:`nonlinear_path_model` is the python-control system;
+:func:`simulate_nonlinear` runs it through a maneuver with
+:func:`scipy.integrate.solve_ivp` or :func:`control.input_output_response`;
+:func:`nonlinear_steady_state` solves the steady state for a speed and a steer
+or a wanted :math:`a_y`; :func:`handling_diagram` gives
+:math:`\delta - l\kappa` and the understeer gradient against :math:`a_y`, the
+limit :math:`a_y` and the limit behaviour.
+
+Steady state
+------------
+In a steady turn :math:`\dot v_y = \dot r = 0`, so :math:`a_y = r v_x` and
+the axles carry :math:`F_{y1} = m a_y a_2/l`, :math:`F_{y2} = m a_y a_1/l`.
+For a wanted :math:`a_y` each axle's slip follows by inverting its law on the
+rising branch (:func:`lazyveh_ctrl.tires.slip_for_force`), and then
+
+.. math::
+
+    \delta - l\kappa = |\alpha_1| - |\alpha_2|,\quad \kappa = a_y/v_x^2,\quad
+    v_y = a_2 r - v_x|\alpha_2|
+
+(for a left turn). The steady states form a branch from straight driving up to
+the limit :math:`a_{y,lim} = \min_i F_{yi,peak}\,l/(m\,a_{\bar\imath})`, where
+the first axle reaches its peak force; with static loads and Fiala or
+Pacejka tires of one friction coefficient both axles reach it together, at
+:math:`\mu g`. For a given steer the branch is solved for :math:`a_y` by
+:func:`scipy.optimize.brentq`, bracketed in :math:`[0, a_{y,lim})`. Beyond the
+peaks lie drift equilibria (both axles sliding, large body slip); they are
+not returned.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .core.conventions import PATH_OUTPUTS, PATH_STATES, finite_or_none
+from .core.model import LINEAR_TIRE_A_Y
+from .errors import (
+    CriticalSpeedError,
+    DivergenceError,
+    NoSteadyStateError,
+    OperatingPointError,
+    VehicleParameterError,
+    check_option,
+)
+from .maneuvers import Maneuver, check_time_grid, time_grid
+from .plant import (
+    CRITICAL_MARGIN,
+    check_speed,
+    critical_speeds,
+    params_array,
+    path_outputs,
+    vehicle_params,
+)
+from .tires import (
+    axle_forces,
+    axle_loads,
+    axle_peak_forces,
+    axle_slips_for_forces,
+    axle_slopes,
+    axle_stiffness,
+    check_longitudinal_acceleration,
+)
+from .vehicle import Vehicle
+
+if TYPE_CHECKING:
+    import control as ct
+
+__all__ = [
+    "DIVERGENCE_BOUND",
+    "ENGINES",
+    "HandlingDiagram",
+    "NonlinearSteadyState",
+    "handling_diagram",
+    "nonlinear_path_model",
+    "nonlinear_path_outputs",
+    "nonlinear_rhs",
+    "nonlinear_steady_state",
+    "simulate_nonlinear",
+    "tire_params",
+]
+
+#: Engines of :func:`simulate_nonlinear`.
+ENGINES = ("scipy", "control")
+#: Bound on the magnitudes of v_y [m/s] and r [rad/s] past which a run has diverged;
+#: the bound of :data:`lazyveh_ctrl.simulation.DIVERGENCE_BOUND` (a test keeps them equal).
+DIVERGENCE_BOUND = 1e3
+# DOP853 at these tolerances, restarted at the input kinks, agrees with the fast
+# engine of the linear model to ~1e-11 (the settings of lazyveh_ctrl.simulate).
+_TIGHT = {"rtol": 1e-12, "atol": 1e-13, "max_step": 0.05}
+_BEHAVIOUR_RTOL = 1e-9
+_TIRE_KEYS = {"linear": (), "fiala": ("mu",),
+              "pacejka": ("mu", "C_front", "E_front", "C_rear", "E_rear")}
+
+
+# -- the plant -----------------------------------------------------------------------------
+
+def tire_params(vehicle: Vehicle) -> dict[str, float]:
+    r"""The tire's numbers as python-control ``params`` (only those its law uses).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+
+    Returns
+    -------
+    dict
+        ``mu`` (Fiala, Pacejka), ``C_front, E_front, C_rear, E_rear``
+        (Pacejka), ``cg_height`` [m] (with load transfer). The Pacejka B is
+        not a parameter: it follows from the cornering stiffness,
+        :math:`B = C_\alpha/(C\mu F_z)`, so the slope at zero slip stays the
+        vehicle's.
+    """
+    tire = vehicle.tire
+    keys = _TIRE_KEYS[tire.model] + (("cg_height",) if tire.load_transfer else ())
+    return {k: float(getattr(tire, k)) for k in keys}
+
+
+def _law_kwargs(model: str, load_transfer: bool, params) -> dict:
+    """Keyword arguments of the axle functions from python-control ``params``."""
+    keys = _TIRE_KEYS[model] + (("cg_height",) if load_transfer else ())
+    missing = [k for k in keys if k not in params]
+    if missing:
+        raise VehicleParameterError(
+            f"params must hold every tire parameter of the {model} law "
+            f"({', '.join(keys)}); missing {missing}")
+    out = {"mu": params.get("mu") if model != "linear" else None,
+           "cg_height": params["cg_height"] if load_transfer else None,
+           "shape_c": None, "shape_e": None}
+    if model == "pacejka":
+        out["shape_c"] = (params["C_front"], params["C_rear"])
+        out["shape_e"] = (params["E_front"], params["E_rear"])
+    return out
+
+
+def _slips(p, v_x, v_y, r, delta):
+    """Slip angles of eqs. (1.2), (1.6), small-angle form, stacked on a last axis."""
+    return np.stack(np.broadcast_arrays((v_y + p[1] * r) / v_x - delta,
+                                        (v_y - p[2] * r) / v_x), axis=-1)
+
+
+def nonlinear_rhs(model: str, params, law: dict, states, v_x, delta, a_x=0.0) -> np.ndarray:
+    r"""Right-hand side of the nonlinear path model (numpy, vectorised).
+
+    Parameters
+    ----------
+    model : {'linear', 'fiala', 'pacejka'}
+        Tire law.
+    params : array_like, shape (6,)
+        Vehicle parameters (:data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`).
+    law : dict
+        The keywords of :func:`lazyveh_ctrl.tires.axle_forces`
+        (:meth:`lazyveh_ctrl.tires.Tire.law_params`).
+    states : array_like, shape (5, ...)
+        ``(v_y, r, X, Y, psi)``.
+    v_x, delta, a_x : array_like
+        Inputs [m/s], [rad], [m/s^2].
+
+    Returns
+    -------
+    ndarray, shape (5, ...)
+        :math:`(\dot v_y, \dot r, \dot X, \dot Y, \dot\psi)`.
+    """
+    p = np.asarray(params, dtype=float)
+    v_y, r, _, _, psi = states
+    forces = axle_forces(model, p, _slips(p, v_x, v_y, r, delta), a_x=a_x, **law)
+    f1, f2 = forces[..., 0], forces[..., 1]
+    c, s = np.cos(psi), np.sin(psi)
+    return np.array([(f1 + f2) / p[0] - r * v_x,
+                     (p[1] * f1 - p[2] * f2) / p[3],
+                     v_x * c - v_y * s, v_x * s + v_y * c, r * np.ones_like(c)])
+
+
+def nonlinear_path_outputs(model: str, params, law: dict, v_x, delta, states, a_x=0.0,
+                           signals=None) -> np.ndarray:
+    """Outputs of the nonlinear path model from states and inputs (numpy, vectorised).
+
+    As :func:`lazyveh_ctrl.plant.path_outputs`, with the lateral acceleration
+    of the tire law, :math:`a_y = (F_{y1} + F_{y2})/m` (eq. 1.10), in place of
+    the linear (1.69).
+
+    Parameters
+    ----------
+    model, params, law
+        As :func:`nonlinear_rhs`.
+    v_x, delta, a_x : array_like
+        Inputs [m/s], [rad], [m/s^2], broadcast against the state components.
+    states : array_like, shape (5, ...)
+        ``(v_y, r, X, Y, psi)``.
+    signals : sequence of str, optional
+        Names of :data:`lazyveh_ctrl.core.conventions.PATH_OUTPUTS`; default all.
+
+    Returns
+    -------
+    ndarray, shape (len(signals), ...)
+    """
+    names = PATH_OUTPUTS if signals is None else tuple(signals)
+    rest = [n for n in names if n != "a_y"]
+    x = np.asarray(states, dtype=float)
+    p = np.asarray(params, dtype=float)
+    out = np.empty((len(names),) + np.broadcast_shapes(x[0].shape, np.shape(v_x),
+                                                       np.shape(delta)))
+    if rest:
+        part = path_outputs(p, v_x, delta, x, rest)
+        for i, name in enumerate(rest):
+            out[names.index(name)] = part[i]
+    if "a_y" in names:
+        forces = axle_forces(model, p, _slips(p, v_x, x[0], x[1], delta), a_x=a_x, **law)
+        out[names.index("a_y")] = (forces[..., 0] + forces[..., 1]) / p[0]
+    return out
+
+
+def nonlinear_path_model(vehicle: Vehicle, *, icr: bool = False,
+                         name: str | None = None) -> ct.NonlinearIOSystem:
+    r"""The path model (1.55) with the vehicle's tire law, as a python-control system.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car; its :attr:`~lazyveh_ctrl.Vehicle.tire` gives the law.
+    icr : bool
+        Also output the ICR ``x_0, y_0, X_0, Y_0`` (see
+        :func:`lazyveh_ctrl.path_model`).
+    name : str, optional
+        System name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The signals of :func:`lazyveh_ctrl.path_model`: inputs ``v_x`` [m/s],
+        ``delta`` [rad] and, if the tire has a ``cg_height`` (load transfer),
+        ``a_x`` [m/s^2]; states ``v_y, r, X, Y, psi``; outputs the states,
+        ``beta, a_y, kappa`` (and the ICR). ``params`` are the vehicle's
+        (:func:`lazyveh_ctrl.plant.vehicle_params`) and its tire's
+        (:func:`tire_params`); the update and output functions read every one
+        from ``params`` (no defaults), so ``params={"mu": 0.5}`` in
+        ``ct.input_output_response`` drives the same car on a wetter road.
+        The tire law itself is fixed when the system is built.
+
+    Notes
+    -----
+    See the module docstring for the equations. At zero slip
+    (:math:`v_y = r = \delta = 0`) its linearisation is
+    :func:`~lazyveh_ctrl.lateral_plant` for every law. ``ct.linearize`` takes
+    forward differences of step ``eps`` (1e-6 by default); the Fiala law has
+    a :math:`|\tan\alpha|\tan\alpha` term, whose difference quotient is off
+    by about :math:`C_\alpha\,\varepsilon/(3\mu F_z v_x)` relative, so pass
+    ``eps=1e-10`` for agreement to 1e-9.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from lazyveh_ctrl import Vehicle, lateral_plant
+    >>> from lazyveh_ctrl.tires import Tire
+    >>> car = Vehicle.from_preset("chapter").replace(tire=Tire("fiala", mu=0.9))
+    >>> sys = nonlinear_path_model(car)
+    >>> sys.input_labels, sys.params["mu"]
+    (['v_x', 'delta'], 0.9)
+    >>> lin = ct.linearize(sys, [0, 0, 0, 0, 0], [20.0, 0.0], eps=1e-10)
+    >>> bool(abs(lin.A[:2, :2] - lateral_plant(car, 20.0).A).max() < 1e-5)
+    True
+    """
+    import control as ct
+
+    model = vehicle.tire.model
+    transfer = vehicle.tire.load_transfer
+    inputs = ["v_x", "delta"] + (["a_x"] if transfer else [])
+    outputs = PATH_OUTPUTS if icr else PATH_OUTPUTS[:-4]
+
+    def updfcn(t, x, u, params):
+        a_x = u[2] if transfer else 0.0
+        return nonlinear_rhs(model, params_array(params), _law_kwargs(model, transfer, params),
+                             x, u[0], u[1], a_x)
+
+    def outfcn(t, x, u, params):
+        a_x = u[2] if transfer else 0.0
+        return nonlinear_path_outputs(model, params_array(params),
+                                      _law_kwargs(model, transfer, params), u[0], u[1], x,
+                                      a_x, outputs)
+
+    label = f"{vehicle.name or 'vehicle'}_{model}_path".replace(".", "p")
+    return ct.nlsys(updfcn, outfcn, inputs=inputs, states=list(PATH_STATES),
+                    outputs=list(outputs), params=dict(vehicle_params(vehicle),
+                                                       **tire_params(vehicle)),
+                    name=name or label)
+
+
+# -- simulation ----------------------------------------------------------------------------
+
+def _kinks(t, *signals) -> np.ndarray:
+    """Indices of samples where a piecewise-linear signal changes slope (and the ends)."""
+    idx = {0, t.size - 1}
+    for y in signals:
+        slope = np.diff(y) / np.diff(t)
+        scale = max(float(np.max(np.abs(slope))), 1e-300)
+        idx.update((np.nonzero(np.abs(np.diff(slope)) > 1e-12 * scale)[0] + 1).tolist())
+    return np.array(sorted(idx))
+
+
+def _divergence(label: str, t: float, states) -> DivergenceError:
+    name = "v_y" if abs(states[0]) >= abs(states[1]) else "r"
+    unit = "m/s" if name == "v_y" else "rad/s"
+    return DivergenceError(
+        f"{label}: {name} passed {DIVERGENCE_BOUND:g} {unit} at t = {t:.6g} s; the motion "
+        "diverges (is v_x above the critical speed of the car?)")
+
+
+def _diverged(time, x, *args):
+    """Event of solve_ivp: crosses zero where |v_y| or |r| reaches the bound."""
+    return DIVERGENCE_BOUND - max(abs(x[0]), abs(x[1]))
+
+
+_diverged.terminal = True
+
+
+def simulate_nonlinear(vehicle: Vehicle, maneuver: Maneuver, *, timepts=None,
+                       engine: str = "scipy", solve_ivp_kwargs: dict | None = None,
+                       signals=None) -> ct.TimeResponseData:
+    r"""Simulate the nonlinear path model through a maneuver.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car, with its tire law.
+    maneuver : Maneuver
+        The speed and steer histories. Its initial state, if not given, is
+        the nonlinear steady state (:func:`nonlinear_steady_state`) at the
+        first speed and steer, at the origin with heading 0.
+    timepts : array_like, optional
+        Output times [s]. Default: a 0.01 s grid holding every breakpoint.
+        The inputs are the maneuver sampled there and linear in between, as
+        in :func:`lazyveh_ctrl.simulate`.
+    engine : {'scipy', 'control'}
+        :func:`scipy.integrate.solve_ivp` on :func:`nonlinear_rhs`, restarted
+        at every kink of the inputs; or :func:`control.input_output_response`
+        on :func:`nonlinear_path_model`.
+    solve_ivp_kwargs : dict, optional
+        Integrator options (default DOP853 with ``rtol=1e-12, atol=1e-13,
+        max_step=0.05``).
+    signals : sequence of str, optional
+        Outputs to keep; default all of :func:`nonlinear_path_model`'s.
+
+    Returns
+    -------
+    control.TimeResponseData
+        Inputs ``v_x, delta`` (and ``a_x`` with load transfer), states
+        ``v_y, r, X, Y, psi``, outputs the states and ``beta, a_y, kappa`` (or
+        ``signals``), with ``a_y`` of the tire law.
+
+    Raises
+    ------
+    OptionError
+        Unknown engine or signal.
+    NoSteadyStateError, CriticalSpeedError
+        No steady state to start from (give the maneuver an ``x0``).
+    DivergenceError
+        ``|v_y|`` or ``|r|`` passed :data:`DIVERGENCE_BOUND`.
+
+    Notes
+    -----
+    With load transfer the input :math:`a_x` is the slope of the speed
+    history :math:`\dot v_x`, constant between breakpoints; the
+    :math:`-r v_y` of eq. (1.26) is left out, as in CommonRoad's single-track
+    models, which load the axles with the acceleration input. The
+    ``'control'`` engine receives :math:`a_x` as samples, linear in between,
+    so it differs from ``'scipy'`` on the sample interval before a change of
+    slope of :math:`v_x`. The fast engine of :func:`lazyveh_ctrl.simulate`
+    is for the linear model only; with the linear law this function equals
+    it to about 1e-10.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle, maneuvers
+    >>> from lazyveh_ctrl.tires import Tire
+    >>> car = Vehicle.from_preset("chapter").replace(tire=Tire("fiala", mu=0.9))
+    >>> ramp = Maneuver([0.0, 2.0], [20.0, 20.0], [0.0, 0.02])
+    >>> resp = simulate_nonlinear(car, ramp)
+    >>> resp.outputs["a_y"].shape == resp.time.shape
+    True
+    """
+    check_option("engine", engine, ENGINES)
+    if not isinstance(vehicle, Vehicle) or not isinstance(maneuver, Maneuver):
+        raise TypeError("simulate_nonlinear takes one Vehicle and one Maneuver, got "
+                        f"{type(vehicle).__name__} and {type(maneuver).__name__}")
+    outputs = PATH_OUTPUTS[:-4]
+    names = list(outputs) if signals is None else (
+        [signals] if isinstance(signals, str) else list(signals))
+    for n in names:
+        check_option("signals", n, outputs)
+    t = time_grid([maneuver]) if timepts is None else check_time_grid(timepts)
+    v_x, delta = maneuver.inputs(t)
+    tire = vehicle.tire
+    model, law, p = tire.model, tire.law_params(), vehicle.params
+    cuts = _kinks(t, v_x, delta)
+    # a_x: the slope of v_x on each kink-free piece (piecewise constant).
+    piece = np.searchsorted(t[cuts], t, side="right") - 1
+    piece = np.minimum(piece, cuts.size - 2)
+    slopes = (v_x[cuts[1:]] - v_x[cuts[:-1]]) / (t[cuts[1:]] - t[cuts[:-1]])
+    a_x = slopes[piece] if tire.load_transfer else np.zeros_like(t)
+    if tire.load_transfer:
+        check_longitudinal_acceleration(p, a_x, tire.cg_height, "a_x (the slope of v_x)")
+    if maneuver.x0 is not None:
+        x0 = maneuver.x0.copy()
+    else:
+        ss = nonlinear_steady_state(vehicle, float(v_x[0]), float(delta[0]),
+                                    a_x=float(a_x[0]))
+        x0 = np.array([ss.v_y, ss.r, 0.0, 0.0, 0.0])
+    label = f"{vehicle.name or 'vehicle'}: {maneuver.name or 'maneuver'}"
+    kwargs = dict(_TIGHT) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
+    method = kwargs.pop("method", "DOP853")
+    if engine == "scipy":
+        states = _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs,
+                            label)
+    else:
+        states = _run_control(vehicle, t, v_x, delta, a_x, x0, method, kwargs, label)
+    out = nonlinear_path_outputs(model, p, law, v_x, delta, states, a_x, names)
+    inputs = [v_x, delta] + ([a_x] if tire.load_transfer else [])
+    import control as ct
+
+    return ct.TimeResponseData(
+        t, out, states, np.array(inputs), issiso=False, output_labels=names,
+        state_labels=list(PATH_STATES),
+        input_labels=["v_x", "delta"] + (["a_x"] if tire.load_transfer else []),
+        title=f"simulate_nonlinear ({engine}, {model} tire)", sysname=label)
+
+
+def _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs, label):
+    from scipy.integrate import solve_ivp
+
+    def rhs(time, x, tk, vk, dk, ax):
+        return nonlinear_rhs(model, p, law, x, np.interp(time, tk, vk),
+                             np.interp(time, tk, dk), ax)
+
+    out = np.empty((5, t.size))
+    out[:, 0] = x0
+    x = np.asarray(x0, dtype=float)
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        sl = slice(a, b + 1)
+        sol = solve_ivp(rhs, (t[a], t[b]), x, method=method, t_eval=t[sl],
+                        args=(t[sl], v_x[sl], delta[sl], a_x[a]), events=_diverged, **kwargs)
+        if not sol.success:
+            raise RuntimeError(f"solve_ivp failed: {sol.message}")
+        if sol.status == 1:
+            raise _divergence(label, float(sol.t_events[0][0]), sol.y_events[0][0])
+        out[:, sl] = sol.y
+        x = sol.y[:, -1]
+    return out
+
+
+def _run_control(vehicle, t, v_x, delta, a_x, x0, method, kwargs, label):
+    import control as ct
+
+    sys = nonlinear_path_model(vehicle)
+    u = np.vstack([v_x, delta] + ([a_x] if vehicle.tire.load_transfer else []))
+    resp = ct.input_output_response(sys, t, u, x0, solve_ivp_method=method,
+                                    solve_ivp_kwargs=dict(kwargs, events=_diverged))
+    if not resp.success:
+        raise RuntimeError(f"python-control integration failed: {resp.message}")
+    if resp.time.size < t.size:
+        raise _divergence(label, float(resp.time[-1]), resp.states[:2, -1])
+    return resp.states
+
+
+# -- steady state --------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class NonlinearSteadyState:
+    r"""A steady turn of the nonlinear model (see :func:`nonlinear_steady_state`).
+
+    Every array has the shape of the steer or lateral acceleration asked for
+    (a float for a scalar); per-axle arrays add a last axis (front, rear).
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+    v_x : float
+        Forward speed [m/s].
+    a_x : float
+        Longitudinal acceleration of the load transfer [m/s^2].
+    delta : ndarray
+        Steer angle [rad].
+    v_y : ndarray
+        Lateral velocity [m/s].
+    r : ndarray
+        Yaw rate [rad/s].
+    beta : ndarray
+        Side-slip :math:`v_y/v_x` [rad], eq. (1.19).
+    a_y : ndarray
+        Lateral acceleration :math:`r v_x` [m/s^2], eq. (1.20).
+    kappa : ndarray
+        Path curvature :math:`r/v_x` [1/m], eq. (1.38).
+    alpha : ndarray, shape (..., 2)
+        Slip angles of the axles [rad], eq. (1.2).
+    F_y : ndarray, shape (..., 2)
+        Lateral forces of the axles [N].
+    F_z : ndarray, shape (2,)
+        Axle loads [N].
+    A : ndarray, shape (..., 2, 2)
+        State matrix of the lateral states ``(v_y, r)`` linearised at this
+        steady state (the local tire slopes in place of :math:`-C_\alpha`).
+    B : ndarray, shape (..., 2)
+        Its input column for :math:`\delta`.
+    stable : ndarray of bool
+        Whether both eigenvalues of ``A`` have a negative real part.
+    """
+
+    vehicle: Vehicle
+    v_x: float
+    a_x: float
+    delta: np.ndarray
+    v_y: np.ndarray
+    r: np.ndarray
+    beta: np.ndarray
+    a_y: np.ndarray
+    kappa: np.ndarray
+    alpha: np.ndarray
+    F_y: np.ndarray
+    F_z: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    stable: np.ndarray
+
+
+def _setup(vehicle: Vehicle, v_x, a_x):
+    v = check_speed(v_x, single=True)
+    tire = vehicle.tire
+    a = float(check_longitudinal_acceleration(vehicle.params, a_x, tire.cg_height))
+    law = tire.law_params()
+    return v, a, tire.model, law
+
+
+def _limits(vehicle: Vehicle, model: str, law: dict, a_x: float):
+    """Limit a_y of each axle [m/s^2] (inf for the linear law) and the peak forces."""
+    m, a1, a2 = vehicle.params[:3]
+    ell = a1 + a2
+    peaks = axle_peak_forces(model, vehicle.params, a_x=a_x, **law)
+    return peaks * ell / (m * np.array([a2, a1])), peaks
+
+
+def _branch(vehicle: Vehicle, model: str, law: dict, a_x: float, a_y_abs):
+    r"""Slip magnitudes, slopes and :math:`d(\delta - l\kappa)/da_y` on the grip branch."""
+    m, a1, a2 = vehicle.params[:3]
+    ell = a1 + a2
+    a = np.asarray(a_y_abs, dtype=float)
+    share = m * np.array([a2, a1]) / ell                     # dF_yi/da_y
+    _, peaks = _limits(vehicle, model, law, a_x)
+    need = a[..., None] * share
+    # A demand within rounding of the peak is the peak (the inverse's cube root would
+    # magnify the rounding).
+    need = np.where(need >= peaks * (1 - 1e-14), peaks, need)
+    slips = axle_slips_for_forces(model, vehicle.params, need, a_x=a_x, **law)
+    slopes = axle_slopes(model, vehicle.params, -slips, a_x=a_x, **law)
+    with np.errstate(divide="ignore", invalid="ignore"):    # inf (nan) at the peak(s)
+        rate = share / -slopes                                # d|alpha_i|/da_y
+        gradient = rate[..., 0] - rate[..., 1]
+    return slips, slopes, gradient
+
+
+def _critical_check(vehicle: Vehicle, v: float, a_x: float) -> None:
+    """CriticalSpeedError at or above the small-slip critical speed (at the loads of a_x)."""
+    p = vehicle.params.copy()
+    p[4:6] = axle_stiffness(p, a_x, vehicle.tire.cg_height)
+    v_c = float(critical_speeds(p))
+    if v >= (1 - CRITICAL_MARGIN) * v_c:
+        raise CriticalSpeedError(
+            f"v_x must be below the critical speed {v_c:.6g} m/s of vehicle "
+            f"{vehicle.name or '(unnamed)'} by a relative {CRITICAL_MARGIN:g} for a steady "
+            f"state at a given steer, got {v!r} m/s")
+
+
+def _fold(vehicle, model, law, a_x, v, a_lim):
+    r"""Where the branch's :math:`d\delta/da_y = l/v_x^2 + UG` first falls to 0 (or a_lim)."""
+    ell = vehicle.wheelbase
+    u = np.concatenate([np.linspace(0.0, 1.0, 401)[1:-1], 1 - np.geomspace(1e-3, 1e-13, 21)])
+    grid = a_lim * u
+    _, _, gradient = _branch(vehicle, model, law, a_x, grid)
+    slope = ell / v**2 + gradient
+    down = np.nonzero(~(slope > 0))[0]
+    if down.size == 0:
+        return a_lim
+    k = int(down[0])
+    lo = 0.0 if k == 0 else float(grid[k - 1])
+    from scipy.optimize import brentq
+
+    def f(a):
+        return ell / v**2 + float(_branch(vehicle, model, law, a_x, a)[2])
+
+    return brentq(f, lo, float(grid[k]), xtol=1e-14 * a_lim, rtol=4 * np.finfo(float).eps)
+
+
+def _steer_limit(vehicle, model, law, a_x, v, a_lim) -> tuple[float, float]:
+    """The a_y [m/s^2] and steer [rad] of the largest steady-state steer at v (below v_c)."""
+    if not math.isfinite(a_lim):
+        return math.inf, math.inf
+    a_top = _fold(vehicle, model, law, a_x, v, a_lim)
+    return a_top, float(_states(vehicle, model, law, a_x, v, a_top).delta)
+
+
+def _states(vehicle, model, law, a_x, v, a_y):
+    """The steady state at signed lateral accelerations on the grip branch."""
+    m, a1, a2, iz = vehicle.params[:4]
+    ell = a1 + a2
+    a = np.asarray(a_y, dtype=float)
+    sign = np.where(a < 0, -1.0, 1.0)
+    slips, slopes, _ = _branch(vehicle, model, law, a_x, np.abs(a))
+    alpha = -sign[..., None] * slips
+    r = a / v
+    v_y = v * alpha[..., 1] + a2 * r
+    delta = ell * r / v + sign * (slips[..., 0] - slips[..., 1])
+    forces = axle_forces(model, vehicle.params, alpha, a_x=a_x, **law)
+    s1, s2 = slopes[..., 0], slopes[..., 1]
+    mat = np.empty(a.shape + (2, 2))
+    mat[..., 0, 0] = (s1 + s2) / (m * v)
+    mat[..., 0, 1] = (a1 * s1 - a2 * s2) / (m * v) - v
+    mat[..., 1, 0] = (a1 * s1 - a2 * s2) / (iz * v)
+    mat[..., 1, 1] = (a1**2 * s1 + a2**2 * s2) / (iz * v)
+    col = np.stack([-s1 / m, -a1 * s1 / iz], axis=-1)
+    trace = mat[..., 0, 0] + mat[..., 1, 1]
+    det = mat[..., 0, 0] * mat[..., 1, 1] - mat[..., 0, 1] * mat[..., 1, 0]
+    loads = axle_loads(vehicle.params, a_x, vehicle.tire.cg_height)
+    scalar = a.ndim == 0
+    pick = (lambda x: float(x)) if scalar else (lambda x: x)
+    return NonlinearSteadyState(
+        vehicle=vehicle, v_x=v, a_x=a_x, delta=pick(delta), v_y=pick(v_y), r=pick(r),
+        beta=pick(v_y / v), a_y=pick(a), kappa=pick(r / v), alpha=alpha, F_y=forces,
+        F_z=loads, A=mat, B=col, stable=(trace < 0) & (det > 0) if not scalar
+        else bool((trace < 0) & (det > 0)))
+
+
+def _as_array(value, name: str, unit: str) -> np.ndarray:
+    if isinstance(value, bool | str):
+        raise OperatingPointError(f"{name} must be a number or array in {unit}, got {value!r}")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise OperatingPointError(
+            f"{name} must be a number or array in {unit}, got {value!r}") from None
+    if not np.all(np.isfinite(arr)):
+        raise OperatingPointError(f"{name} must be finite {unit}, got {value!r}")
+    return arr
+
+
+def nonlinear_steady_state(vehicle: Vehicle, v_x, delta=None, *, a_y=None,
+                           a_x=0.0) -> NonlinearSteadyState:
+    r"""The steady turn of the nonlinear model at a speed and a steer, or a wanted a_y.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car, with its tire law.
+    v_x : float
+        Forward speed [m/s], within :data:`lazyveh_ctrl.plant.SPEED_RANGE`.
+    delta : float or array_like, optional
+        Steer angle(s) [rad]. Give this or ``a_y``.
+    a_y : float or array_like, optional
+        Wanted lateral acceleration(s) [m/s^2], :math:`|a_y| < a_{y,lim}`.
+    a_x : float
+        Longitudinal acceleration [m/s^2] that moves load between the axles
+        (needs the tire's ``cg_height``; default 0, the static loads). With
+        it the result is the quasi-steady state at that instant.
+
+    Returns
+    -------
+    NonlinearSteadyState
+        On the grip branch (both axles below their peak force), the one
+        reached from straight driving: for a steer, the smallest
+        :math:`|a_y|` that gives it.
+
+    Raises
+    ------
+    NoSteadyStateError
+        For a steer beyond the largest one the branch reaches (the limit, or
+        the fold of an oversteering car where the steady state turns
+        unstable), or an :math:`|a_y|` at or beyond :math:`a_{y,lim}`; the
+        message names the speed and the limit.
+    CriticalSpeedError
+        For a steer at or above the small-slip critical speed (the branch
+        then starts with the wrong sign). A wanted ``a_y`` is solved at any
+        speed (the steady state is then unstable).
+    OperatingPointError
+        A bad speed, steer, a_y or a_x, or both or neither of delta and a_y.
+
+    Notes
+    -----
+    See the module docstring. With the linear law the branch is the
+    straight line :math:`\delta = (l/v_x^2 + K l)\,a_y` and the result equals
+    :func:`~lazyveh_ctrl.steady_state_gains` times :math:`\delta`; for the
+    other laws :math:`a_y` is solved by :func:`scipy.optimize.brentq` in
+    :math:`[0, a_{y,fold}]`, where :math:`a_{y,fold} \le a_{y,lim}` is where
+    :math:`d\delta/da_y` first vanishes (:math:`\det A = 0`).
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle, steady_state_gains
+    >>> from lazyveh_ctrl.tires import Tire
+    >>> car = Vehicle.from_preset("chapter").replace(tire=Tire("fiala", mu=0.9))
+    >>> ss = nonlinear_steady_state(car, 20.0, a_y=8.0)
+    >>> round(ss.delta, 4), ss.stable
+    (0.0975, True)
+    >>> round(8.0 / float(steady_state_gains(car, 20.0, "a_y")), 4)  # the linear tire's steer
+    0.0767
+    >>> nonlinear_steady_state(car, 20.0, a_y=9.0)
+    Traceback (most recent call last):
+    ...
+    lazyveh_ctrl.errors.NoSteadyStateError: a_y = 9 m/s^2 at v_x = 20 m/s is beyond the limit: ...
+    """
+    if (delta is None) == (a_y is None):
+        raise OperatingPointError("give one of delta [rad] or a_y [m/s^2], not "
+                                  f"{'both' if delta is not None else 'neither'}")
+    v, a_x, model, law = _setup(vehicle, v_x, a_x)
+    limits, _ = _limits(vehicle, model, law, a_x)
+    a_lim = float(np.min(limits))
+    if a_y is not None:
+        a = _as_array(a_y, "a_y", "m/s^2")
+        bad = ~(np.abs(a) < a_lim)
+        if np.any(bad):
+            raise NoSteadyStateError(
+                f"a_y = {float(a[bad].flat[0]):.6g} m/s^2 at v_x = {v:.6g} m/s is beyond the "
+                f"limit: the largest steady-state |a_y| is {a_lim:.6g} m/s^2, where the "
+                f"{_AXLE_WORDS[_limit_axle(limits)]} reaches its peak force")
+        return _states(vehicle, model, law, a_x, v, a)
+    d = _as_array(delta, "delta", "rad")
+    _critical_check(vehicle, v, a_x)
+    if not math.isfinite(a_lim):
+        _, _, ug0 = _branch(vehicle, model, law, a_x, 0.0)
+        return _states(vehicle, model, law, a_x, v, d / (vehicle.wheelbase / v**2 + float(ug0)))
+    a_top, d_top = _steer_limit(vehicle, model, law, a_x, v, a_lim)
+    bad = ~(np.abs(d) <= d_top)
+    if np.any(bad):
+        where = (f"at the limit a_y = {a_lim:.6g} m/s^2" if a_top == a_lim else
+                 f"at a_y = {a_top:.6g} m/s^2, where the steady state turns unstable (the "
+                 f"limit is {a_lim:.6g} m/s^2)")
+        raise NoSteadyStateError(
+            f"delta = {float(d[bad].flat[0]):.6g} rad at v_x = {v:.6g} m/s is beyond the "
+            f"limit: the largest steer with a steady state is {d_top:.6g} rad, {where}")
+    from scipy.optimize import brentq
+
+    def solve(target):
+        if target == 0:
+            return 0.0
+        if target == d_top:
+            return a_top
+
+        def f(a):
+            return float(_states(vehicle, model, law, a_x, v, a).delta) - target
+
+        return brentq(f, 0.0, a_top, xtol=1e-14 * a_lim, rtol=4 * np.finfo(float).eps)
+
+    magnitude = np.vectorize(solve, otypes=[float])(np.abs(d))
+    return _states(vehicle, model, law, a_x, v, np.sign(d) * magnitude)
+
+
+# -- the handling diagram -------------------------------------------------------------------
+
+_AXLE_WORDS = {"front": "front axle", "rear": "rear axle", "both": "front and rear axle each"}
+
+
+def _limit_axle(limits) -> str:
+    """Which axle limits a_y: 'front', 'rear' or 'both' (within a relative 1e-9)."""
+    front, rear = limits
+    if abs(front - rear) <= _BEHAVIOUR_RTOL * min(front, rear):
+        return "both"
+    return "front" if front < rear else "rear"
+
+
+@dataclasses.dataclass(frozen=True)
+class HandlingDiagram:
+    r"""The handling diagram of a vehicle (see :func:`handling_diagram`).
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+    v_x : float
+        Forward speed of ``delta`` [m/s].
+    a_x : float
+        Longitudinal acceleration of the loads [m/s^2].
+    a_y : ndarray
+        Steady-state lateral acceleration [m/s^2], the abscissa.
+    delta : ndarray
+        Steady-state steer angle at ``v_x`` [rad].
+    delta_minus_l_kappa : ndarray
+        :math:`\delta - l\kappa = |\alpha_1| - |\alpha_2|` [rad], the same at
+        every speed.
+    understeer_gradient : ndarray
+        :math:`d(\delta - l\kappa)/da_y` [rad/(m/s^2)]; :math:`K l` at small
+        :math:`a_y` (eq. 1.31), positive when understeering.
+    stable : ndarray of bool
+        Whether the steady state at ``v_x`` is stable.
+    a_y_limit : float
+        The largest steady-state :math:`|a_y|` [m/s^2], where the first axle
+        reaches its peak force; inf for the linear law.
+    limit_axle : str
+        ``'front'``, ``'rear'``, ``'both'`` (they peak at the same
+        :math:`a_y`) or ``'none'`` (the linear law).
+    limit_behaviour : str
+        ``'understeer'`` if the front axle saturates first, ``'oversteer'``
+        if the rear does. When both peak at the same :math:`a_y` (equal
+        friction and static loads, the usual case) the axle that needs the
+        larger slip angle there counts as first: :math:`\delta - l\kappa >
+        0` at the limit is understeer. For the linear law, the sign of
+        :math:`K`. ``'neutral'`` only for an exact balance.
+    delta_minus_l_kappa_at_limit : float
+        :math:`|\alpha_{1}| - |\alpha_{2}|` at :math:`a_{y,lim}` [rad] (nan
+        for the linear law).
+    delta_max : float
+        The largest steer with a steady state at ``v_x`` [rad]: at the
+        limit, or at the fold where an oversteering car's steady state turns
+        unstable; inf for the linear law, nan at or above the small-slip
+        critical speed.
+    a_y_at_delta_max : float
+        The lateral acceleration there [m/s^2].
+    """
+
+    vehicle: Vehicle
+    v_x: float
+    a_x: float
+    a_y: np.ndarray
+    delta: np.ndarray
+    delta_minus_l_kappa: np.ndarray
+    understeer_gradient: np.ndarray
+    stable: np.ndarray
+    a_y_limit: float
+    limit_axle: str
+    limit_behaviour: str
+    delta_minus_l_kappa_at_limit: float
+    delta_max: float
+    a_y_at_delta_max: float
+
+    def to_dict(self) -> dict:
+        """Plain numbers for JSON (SI units; inf and nan become None)."""
+        return {
+            "vehicle": self.vehicle.name, "tire": self.vehicle.tire.model, "v_x": self.v_x,
+            "a_x": self.a_x, "a_y": finite_or_none(self.a_y),
+            "delta": finite_or_none(self.delta),
+            "delta_minus_l_kappa": finite_or_none(self.delta_minus_l_kappa),
+            "understeer_gradient": finite_or_none(self.understeer_gradient),
+            "stable": [bool(s) for s in self.stable],
+            "a_y_limit": finite_or_none(self.a_y_limit), "limit_axle": self.limit_axle,
+            "limit_behaviour": self.limit_behaviour,
+            "delta_minus_l_kappa_at_limit": finite_or_none(self.delta_minus_l_kappa_at_limit),
+            "delta_max": finite_or_none(self.delta_max),
+            "a_y_at_delta_max": finite_or_none(self.a_y_at_delta_max),
+            "units": {"v_x": "m/s", "a_x": "m/s^2", "a_y": "m/s^2", "delta": "rad",
+                      "delta_minus_l_kappa": "rad", "understeer_gradient": "rad/(m/s^2)",
+                      "a_y_limit": "m/s^2", "delta_minus_l_kappa_at_limit": "rad",
+                      "delta_max": "rad", "a_y_at_delta_max": "m/s^2"},
+        }
+
+
+def handling_diagram(vehicle: Vehicle, v_x, *, a_y=None, n: int = 101,
+                     a_x=0.0) -> HandlingDiagram:
+    r"""The handling diagram: steer and understeer gradient against lateral acceleration.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car, with its tire law.
+    v_x : float
+        Forward speed [m/s] for the steer angle ``delta`` (the rest of the
+        diagram does not depend on it).
+    a_y : array_like, optional
+        Lateral accelerations [m/s^2], each :math:`|a_y| < a_{y,lim}`.
+        Default ``n`` points from 0 to 0.999 :math:`a_{y,lim}`, or to the
+        chapter's 0.5 g for the linear law (which has no limit).
+    n : int
+        Number of default points (>= 2).
+    a_x : float
+        Longitudinal acceleration of the loads [m/s^2] (needs ``cg_height``).
+
+    Returns
+    -------
+    HandlingDiagram
+
+    Raises
+    ------
+    NoSteadyStateError
+        An ``a_y`` at or beyond the limit.
+    OperatingPointError
+        A bad speed, ``a_y``, ``a_x`` or ``n``.
+
+    Notes
+    -----
+    From the steady state (module docstring): :math:`\delta - l\kappa =
+    |\alpha_1| - |\alpha_2|` and, with the local tire slopes :math:`k_i =
+    -\partial F_{yi}/\partial\alpha_i`,
+
+    .. math::
+
+        \frac{d(\delta - l\kappa)}{da_y} = \frac{m a_2}{l k_1}
+        - \frac{m a_1}{l k_2} \;\to\; \frac{m}{l}\left(\frac{a_2}{C_{\alpha 1}}
+        - \frac{a_1}{C_{\alpha 2}}\right) = K l \quad (a_y \to 0),
+
+    the chapter's stability factor (1.31) times the wheelbase: the linear
+    steady state :math:`\delta = l\kappa(1 + K v_x^2)` of (1.40) with
+    :math:`a_y = v_x^2\kappa` is :math:`\delta - l\kappa = K l\,a_y`.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle
+    >>> from lazyveh_ctrl.tires import Tire
+    >>> car = Vehicle.from_preset("chapter").replace(tire=Tire("fiala", mu=0.9))
+    >>> hd = handling_diagram(car, 20.0)
+    >>> round(hd.a_y_limit, 6), hd.limit_behaviour   # mu g
+    (8.829, 'understeer')
+    >>> round(float(hd.understeer_gradient[0] / (car.stability_factor * car.wheelbase)), 12)
+    1.0
+    """
+    v, a_x, model, law = _setup(vehicle, v_x, a_x)
+    limits, _ = _limits(vehicle, model, law, a_x)
+    a_lim = float(np.min(limits))
+    if a_y is None:
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 2:
+            raise OperatingPointError(f"n must be an integer >= 2 (points), got {n!r}")
+        top = LINEAR_TIRE_A_Y if not math.isfinite(a_lim) else 0.999 * a_lim
+        grid = np.linspace(0.0, top, int(n))
+    else:
+        grid = np.atleast_1d(_as_array(a_y, "a_y", "m/s^2"))
+        if grid.ndim != 1:
+            raise OperatingPointError(f"a_y must be 1-D [m/s^2], got shape {grid.shape}")
+    ss = nonlinear_steady_state(vehicle, v, a_y=grid, a_x=a_x)
+    _, _, gradient = _branch(vehicle, model, law, a_x, np.abs(grid))
+    slips = np.abs(ss.alpha)
+    if math.isfinite(a_lim):
+        front, rear = _branch(vehicle, model, law, a_x, a_lim)[0]
+        at_limit = float(front - rear)
+        axle = _limit_axle(limits)
+        behaviour = {"front": "understeer", "rear": "oversteer"}.get(axle) or _sign_word(
+            at_limit, float(front + rear))
+    else:
+        axle, at_limit = "none", math.nan
+        p = vehicle.params.copy()
+        p[4:6] = axle_stiffness(p, a_x, vehicle.tire.cg_height)
+        m, a1, a2, _, c1, c2 = p
+        ell = a1 + a2
+        behaviour = _sign_word(m / ell * (a2 / c1 - a1 / c2), m / ell * (a2 / c1 + a1 / c2))
+    try:
+        _critical_check(vehicle, v, a_x)
+        a_top, d_top = _steer_limit(vehicle, model, law, a_x, v, a_lim)
+    except CriticalSpeedError:
+        a_top = d_top = math.nan
+    return HandlingDiagram(
+        vehicle=vehicle, v_x=v, a_x=a_x, a_y=grid, delta=np.asarray(ss.delta),
+        delta_minus_l_kappa=np.sign(grid) * (slips[..., 0] - slips[..., 1]),
+        understeer_gradient=gradient, stable=np.asarray(ss.stable), a_y_limit=a_lim,
+        limit_axle=axle, limit_behaviour=behaviour, delta_minus_l_kappa_at_limit=at_limit,
+        delta_max=d_top, a_y_at_delta_max=a_top)
+
+
+def _sign_word(value: float, scale: float) -> str:
+    """'understeer' (> 0), 'oversteer' (< 0) or 'neutral' within a relative 1e-9 of scale."""
+    if abs(value) <= _BEHAVIOUR_RTOL * abs(scale):
+        return "neutral"
+    return "understeer" if value > 0 else "oversteer"
