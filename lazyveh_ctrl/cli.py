@@ -1141,8 +1141,97 @@ def _register_report(sub):
     p.set_defaults(func=_cmd_reproduction_docs)
 
 
+# -- handling diagram (saturating tires) ---------------------------------------------
+def _car_with_tire(args):
+    """The vehicle of the flags, its tire law changed by ``--tire`` and ``--mu``."""
+    import dataclasses
+
+    from .tires import Tire
+
+    car = _vehicle_from_args(args)
+    if args.tire is None and args.mu is None:
+        return car
+    old = car.tire
+    model = args.tire or old.model
+    fields = {"model": model, "mu": args.mu if args.mu is not None else old.mu,
+              "cg_height": old.cg_height}
+    if model == "linear":
+        if args.mu is not None:
+            raise LazyVehError("--mu: the linear tire has no friction limit; give --tire "
+                               "fiala or --tire pacejka with --mu")
+        fields["mu"] = None
+    if model == "pacejka":
+        if old.model != "pacejka":
+            raise LazyVehError("--tire pacejka needs the Magic Formula shapes C and E of "
+                               "both axles: give them in the vehicle file's [tire] table")
+        fields.update({k: getattr(old, k) for k in ("C_front", "E_front", "C_rear",
+                                                     "E_rear")})
+    return dataclasses.replace(car, tire=Tire(**fields))
+
+
+def _cmd_handling_diagram(args):
+    from .nonlinear import handling_diagram
+    from .plant import check_speed
+
+    car = _car_with_tire(args)
+    v = float(check_speed(args.vx, "--vx"))
+    d = handling_diagram(car, v)
+    limit = float(d.a_y_limit)
+    out = {"vehicle": car.to_dict(), "v_x": v, "tire": car.tire.model,
+           "a_y": d.a_y.tolist(), "delta": d.delta.tolist(),
+           "delta_minus_l_kappa": d.delta_minus_l_kappa.tolist(),
+           "understeer_gradient": d.understeer_gradient.tolist(),
+           "a_y_limit": limit if math.isfinite(limit) else None,
+           "limit_behaviour": d.limit_behaviour,
+           "units": {"v_x": "m/s", "a_y": "m/s^2", "delta": "rad",
+                     "delta_minus_l_kappa": "rad", "understeer_gradient": "rad/(m/s^2)",
+                     "a_y_limit": "m/s^2"}}
+    if args.plot:
+        def draw():
+            from .plotting.handling import plot_handling_diagram
+
+            return plot_handling_diagram(d).figure
+
+        _save_figure(draw, args.plot)
+    if args.format == "json":
+        _print_json(out)
+        return
+    print(f"handling diagram of {_vehicle_label(car, args)}, {car.tire.model} tire, "
+          f"v_x = {_fmt(v, '.6g')} m/s")
+    print(f"  limit a_y {'-' if out['a_y_limit'] is None else _fmt(limit, '.5g') + ' m/s^2'}"
+          f" ({d.limit_behaviour})")
+    print(f"{'a_y [m/s^2]':>12} {'delta [deg]':>12} {'delta-l*kappa [deg]':>20} "
+          f"{'gradient [deg/(m/s^2)]':>23}")
+    for k in np.linspace(0, d.a_y.size - 1, min(11, d.a_y.size)).astype(int):
+        print(f"{_fmt(d.a_y[k], '12.4f')} {_fmt(math.degrees(d.delta[k]), '12.4f')} "
+              f"{_fmt(math.degrees(d.delta_minus_l_kappa[k]), '20.4f')} "
+              f"{_fmt(math.degrees(d.understeer_gradient[k]), '23.5f')}")
+
+
+def _register_tires(sub):
+    from .tires import TIRE_MODELS
+
+    p = sub.add_parser(
+        "handling-diagram", help="handling diagram with a saturating tire law",
+        description="Steady-state steer (delta - l kappa) and understeer gradient against "
+                    "lateral acceleration, the limit a_y and whether the car ends in limit "
+                    "understeer or oversteer, for the vehicle's tire law or --tire/--mu.")
+    _add_vehicle_flags(p)
+    p.add_argument("--tire", choices=TIRE_MODELS,
+                   help="tire law (default: the vehicle's, linear without a [tire] table)")
+    p.add_argument("--mu", type=_number, metavar="MU",
+                   help="friction coefficient [-] for fiala or pacejka (default: the "
+                        "vehicle's)")
+    p.add_argument("--vx", type=_number, default=20.0, metavar="V",
+                   help="forward speed [m/s] for the steer angle (default: 20)")
+    _add_format_flag(p)
+    p.add_argument("--plot", metavar="FILE.png", type=_plot_file,
+                   help="write the diagram (png, pdf, svg ...) (default: none)")
+    p.set_defaults(func=_cmd_handling_diagram)
+
+
 _COMMANDS = {"transient": _register_transient, "roads": _register_roads,
-             "report": _register_report}
+             "report": _register_report, "tires": _register_tires}
 
 
 def _build_parser() -> argparse.ArgumentParser:

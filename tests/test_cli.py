@@ -518,3 +518,27 @@ def test_maneuver_from_a_file(capsys, tmp_path):
     path.write_text(MANEUVER_TOML + "x0 = [0.1, 0.0, 0.0, 0.0, 0.0]\n")
     code, out, _ = run(capsys, "maneuver", "--file", str(path), "--format", "json")
     assert code == 0 and json.loads(out)["inputs"]["initial_state"]["v_y"] == 0.1
+
+
+def test_handling_diagram_command(capsys, tmp_path):
+    code, out, err = run(capsys, "handling-diagram", "--preset", "chapter", "--tire", "fiala",
+                         "--mu", "0.8", "--format", "json")
+    assert code == 0, err
+    data = json.loads(out)
+    # Fiala with static loads: both axles saturate at mu F_z, so the limit is mu g.
+    assert data["a_y_limit"] == pytest.approx(0.8 * 9.81, rel=5e-3)
+    assert data["limit_behaviour"] in ("understeer", "oversteer")
+    assert data["units"]["understeer_gradient"] == "rad/(m/s^2)"
+    a_y, grad = np.array(data["a_y"]), np.array(data["understeer_gradient"])
+    car = Vehicle.from_preset("chapter")
+    assert grad[0] == pytest.approx(car.stability_factor * car.wheelbase, rel=1e-6)  # K l
+    assert np.all(np.diff(a_y) > 0) and a_y[-1] < data["a_y_limit"]
+    plot = tmp_path / "hd.png"
+    code, out, err = run(capsys, "handling-diagram", "--tire", "fiala", "--mu", "0.8",
+                         "--plot", str(plot))
+    assert code == 0 and plot.stat().st_size > 1000 and "limit a_y 7.848 m/s^2" in out
+    for argv, words in ((["--mu", "0.8"], "linear tire has no friction limit"),
+                        (["--tire", "pacejka", "--mu", "0.8"], "Magic Formula shapes"),
+                        (["--tire", "fiala"], "mu")):
+        code, out, err = run(capsys, "handling-diagram", *argv)
+        assert code == 2 and words in err and len(err.strip().splitlines()) == 1, err

@@ -13,6 +13,7 @@ _EXPORTS = {
     "plot_pole_locus": "handling",
     "plot_bode_family": "handling",
     "plot_steady_state_responses": "handling",
+    "plot_handling_diagram": "handling",
     "plot_surface_map": "maps",
     "plot_icr_map": "maps",
     "plot_tangent_point": "maps",

@@ -11,7 +11,8 @@ from ..plant import Handling, LateralPlantFamily, handling, steady_state_gains
 from ..vehicle import Vehicle
 from .base import PlotResult, new_axes
 
-__all__ = ["plot_bode_family", "plot_pole_locus", "plot_steady_state_responses"]
+__all__ = ["plot_bode_family", "plot_handling_diagram", "plot_pole_locus",
+           "plot_steady_state_responses"]
 
 _S_LABELS = {
     "v_y": r"$S_y$ [m/s/rad]", "r": r"$S_r$ [1/s]", "beta": r"$S_\beta$ [-]",
@@ -173,3 +174,47 @@ def plot_steady_state_responses(vehicle: Handling | Vehicle, v_x=None, outputs=O
     axes[-1, 0].set_xlabel(r"$v_x$ [m/s]")
     fig.suptitle(f"Steady-state responses: {vehicle.name or 'vehicle'}")
     return PlotResult(fig, axes, artists)
+
+
+def plot_handling_diagram(diagram, axes=None) -> PlotResult:
+    r"""The handling diagram: :math:`\delta - l\kappa` and the understeer gradient over a_y.
+
+    Parameters
+    ----------
+    diagram : lazyveh_ctrl.nonlinear.HandlingDiagram
+        From :func:`lazyveh_ctrl.handling_diagram`.
+    axes : pair of matplotlib.axes.Axes, optional
+        Axes for the two panels.
+
+    Returns
+    -------
+    PlotResult
+        ``artists['steer']``, ``artists['gradient']`` (lines) and
+        ``artists['limit']`` (the limit a_y, where there is one).
+    """
+    if axes is None:
+        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(6.5, 5.5), layout="constrained")
+    fig = axes[0].figure
+    car = diagram.vehicle
+    art = {"steer": axes[0].plot(diagram.a_y, np.degrees(diagram.delta_minus_l_kappa), "C0-",
+                                 label=r"$\delta - l\kappa$"),
+           "gradient": axes[1].plot(diagram.a_y, np.degrees(diagram.understeer_gradient),
+                                    "C1-", label="understeer gradient"),
+           "limit": []}
+    k_l = np.degrees(car.stability_factor * car.wheelbase)
+    axes[1].axhline(k_l, color="0.5", ls=":", lw=1, label=f"linear tire: K l = {k_l:.3g}")
+    limit = diagram.a_y_limit
+    if np.isfinite(limit):
+        for ax in axes:
+            art["limit"].append(ax.axvline(limit, color="C3", ls="--", lw=1,
+                                           label=f"limit {limit:.3g} m/s$^2$ "
+                                                 f"({diagram.limit_behaviour})"))
+    axes[0].set_ylabel(r"$\delta - l\kappa$ [deg]")
+    axes[1].set_ylabel("gradient [deg/(m/s$^2$)]")
+    axes[1].set_xlabel(r"$a_y$ [m/s$^2$]")
+    axes[0].set_title(f"Handling diagram: {car.name or 'vehicle'} ({car.tire.model} tire)",
+                      fontsize="medium")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small", loc="upper left")
+    return PlotResult(fig, np.asarray(axes), art)
