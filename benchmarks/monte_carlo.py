@@ -1,21 +1,46 @@
 """Seeded 10,000-car Monte Carlo on chapter road 2 at 22 m/s through sweep.
 
-Law "inverse" + LQR feedback, spread C +-20 %, m +-10 %, Iz +-10 %. The peer
-is a loop of single follow_road calls on the first ``--loop`` cars of the same
-draw, measured in the same run and extrapolated per car.
+Law "inverse" + LQR feedback, spread C +-20 %, m +-10 %, Iz +-10 %. The sweep
+runs the metrics-only mode of the closed-loop kernel
+(``lazyveh_ctrl.core.closedloop.closed_loop_metrics``); the nominal setup (the
+road check, the LQR schedule, the feed-forward) is part of the timed sweep. The
+peer is a loop of single follow_road calls on the first ``--loop`` cars of the
+same draw, measured in the same run and extrapolated per car. The worst and
+95th-percentile cross-track errors are printed to all their digits, and the peak
+memory of this process and of its largest worker (``resource.getrusage``). The
+CPU time of the sweep (this process, and its workers together) is printed next
+to the wall time: on a machine that other work shares, it says what the sweep
+costs, and wall time on idle cores is about the parent's CPU time plus the
+largest worker's.
 
     python benchmarks/monte_carlo.py [--n 10000] [--workers 2] [--loop 50]
 """
 
 import argparse
 import os
+import resource
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
 
 from lazyveh_ctrl import Vehicle, follow_road, roads, steering, sweep
 
 SPREAD = {"cornering_stiffness_front": 0.2, "cornering_stiffness_rear": 0.2, "mass": 0.1,
           "yaw_inertia": 0.1}
+
+
+def _peak_mib(who) -> float:
+    """Peak resident memory [MiB] (Linux reports ru_maxrss in KiB, macOS in bytes)."""
+    rss = resource.getrusage(who).ru_maxrss
+    return rss / 2**20 if sys.platform == "darwin" else rss / 2**10
+
+
+def _cpu(who) -> float:
+    """User + system CPU time [s] of this process or of its ended children."""
+    use = resource.getrusage(who)
+    return use.ru_utime + use.ru_stime
 
 
 def main():
@@ -28,12 +53,12 @@ def main():
     car = Vehicle.from_preset("chapter")
     road = roads.chapter_road_2()
     kw = {"road": road, "v_x": 22.0, "law": "inverse", "feedback": "lqr"}
-    follow_road(car, road, 22.0, law="inverse", feedback="lqr")  # warm the imports, sympy model
+    follow_road(car, road, 22.0, law="inverse", feedback="lqr")  # warm the imports
     # the nominal setup (LQR schedule, feed-forward) is part of the timed sweep
-    steering._lqr_schedule_cached.cache_clear()
-    steering._feedforward_cached.cache_clear()
+    steering.clear_caches()
 
     chunk = -(-args.n // max(args.workers, 1))
+    cpu0, kids0 = time.process_time(), _cpu(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     if args.workers > 1:
         with ProcessPoolExecutor(max_workers=args.workers) as ex:
@@ -43,6 +68,10 @@ def main():
         res = sweep("follow", car, spread=SPREAD, n=args.n, seed=args.seed, chunk_size=chunk,
                     **kw)
     t_sweep = time.perf_counter() - t0
+    cpu_parent = time.process_time() - cpu0
+    cpu_workers = _cpu(resource.RUSAGE_CHILDREN) - kids0  # counted once the workers exit
+    mem_sweep = _peak_mib(resource.RUSAGE_SELF)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
 
     t0 = time.perf_counter()
     for rec in res.records[:args.loop]:
@@ -52,6 +81,9 @@ def main():
 
     print(f"sweep: {args.n} cars, {args.workers} worker(s), chunk {chunk}: {t_sweep:.2f} s "
           f"({1e3 * t_sweep / args.n:.3f} ms/car)")
+    per_worker = cpu_workers / max(args.workers, 1) if args.workers > 1 else 0.0
+    print(f"sweep CPU: this process {cpu_parent:.2f} s, workers {cpu_workers:.2f} s together "
+          f"({per_worker:.2f} s each); load average {load:.2f} on {os.cpu_count()} cores")
     print(f"loop of follow_road: {args.loop} cars, {1e3 * t_loop:.1f} ms/car, "
           f"extrapolated to {args.n} cars: {t_loop * args.n:.0f} s")
     print(f"ratio loop/sweep: {t_loop * args.n / t_sweep:.0f}x; goal <= 5 s: "
@@ -59,6 +91,12 @@ def main():
     print(f"{'metric':28s} {'mean':>12s} {'p95':>12s} {'max':>12s}")
     for k, s in res.summary.items():
         print(f"{k:28s} {s['mean']:12.5g} {s['p95']:12.5g} {s['max']:12.5g}")
+    e = res.column("max_cross_track_error")
+    print(f"cross-track error, all digits [m]: worst {float(np.max(e))!r}, "
+          f"p95 {float(np.percentile(e, 95))!r}")
+    print(f"peak memory: this process {mem_sweep:.0f} MiB after the sweep, "
+          f"{_peak_mib(resource.RUSAGE_SELF):.0f} MiB at the end; largest worker "
+          f"{_peak_mib(resource.RUSAGE_CHILDREN):.0f} MiB")
 
 
 if __name__ == "__main__":

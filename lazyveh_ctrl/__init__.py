@@ -37,6 +37,8 @@ _EXPORTS = {
     "icr_map": "maps",
     "inverse_icr": "maps",
     "follow_road": "follow",
+    "FollowOptions": "follow",
+    "Limits": "feasibility",
     "Tire": "tires",
     "handling_diagram": "nonlinear",
     "nonlinear_steady_state": "nonlinear",

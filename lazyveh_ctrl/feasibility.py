@@ -6,7 +6,7 @@ lateral acceleration, the static steer and its rate, the curvature
 continuity of the joins, and whether the needed ICR lies in the ICR map.
 It needs numpy and the steady-state closed forms only (no python-control),
 so ``lazyveh-ctrl road check`` starts fast; :func:`lazyveh_ctrl.follow.follow_road`
-calls it before it simulates.
+calls it before it simulates, with the limits of a :class:`Limits`.
 """
 
 from __future__ import annotations
@@ -16,8 +16,9 @@ import math
 
 import numpy as np
 
+from .core.conventions import finite_or_none
 from .core.model import LINEAR_TIRE_A_Y
-from .errors import CriticalSpeedError, InfeasibleICRError
+from .errors import CriticalSpeedError, InfeasibleICRError, LazyVehError, OperatingPointError
 from .maps import inverse_icr
 from .plant import check_speed, steady_state_gains
 from .roads import Road
@@ -26,8 +27,9 @@ from .vehicle import Vehicle
 __all__ = [
     "DELTA_MAX",
     "DELTA_RATE_MAX",
-    "ICR_SPEED_RANGE",
+    "ICR_V_X_RANGE",
     "FeasibilityReport",
+    "Limits",
     "check_feasibility",
 ]
 
@@ -36,20 +38,59 @@ DELTA_MAX = math.radians(30.0)
 #: Default steer-rate limit [rad/s]: 30 deg/s at the road wheels, about
 #: 500 deg/s at a 16:1 hand wheel (not from the chapter).
 DELTA_RATE_MAX = math.radians(30.0)
-#: Speed range of the ICR map the needed ICR must stay in [m/s] (that of
-#: :func:`lazyveh_ctrl.inverse_icr`).
-ICR_SPEED_RANGE = (1.0, 60.0)
+#: Range of v_x of the ICR map the needed ICR must stay in [m/s] (the
+#: ``v_x_range`` of :func:`lazyveh_ctrl.inverse_icr`).
+ICR_V_X_RANGE = (1.0, 60.0)
 _G2_TOL = 1e-9
 
 
-def _positive(name: str, value, unit: str) -> float:
+def _positive(name: str, value, unit: str, error: type[LazyVehError] = OperatingPointError
+              ) -> float:
+    if isinstance(value, bool | str | bytes):
+        raise error(f"{name} must be a number in {unit}, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number in {unit}, got {value!r}") from None
+        raise error(f"{name} must be a number in {unit}, got {value!r}") from None
     if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be finite and > 0 {unit}, got {v!r}")
+        raise error(f"{name} must be finite and > 0 {unit}, got {v!r}")
     return v
+
+
+@dataclasses.dataclass(frozen=True)
+class Limits:
+    """Limits of the linear model that a road must stay within (:func:`check_feasibility`).
+
+    Attributes
+    ----------
+    a_y_max : float
+        Lateral-acceleration limit [m/s^2]; default
+        :data:`lazyveh_ctrl.core.model.LINEAR_TIRE_A_Y` (0.5 g, the chapter's
+        linear-tire range).
+    delta_max : float
+        Steer limit [rad]; default :data:`DELTA_MAX`.
+    delta_rate_max : float
+        Steer-rate limit [rad/s]; default :data:`DELTA_RATE_MAX`.
+
+    Raises
+    ------
+    OperatingPointError
+        A limit that is not a finite number > 0 (the message names it and its unit).
+
+    Examples
+    --------
+    >>> Limits(a_y_max=3.0).a_y_max
+    3.0
+    """
+
+    a_y_max: float = LINEAR_TIRE_A_Y
+    delta_max: float = DELTA_MAX
+    delta_rate_max: float = DELTA_RATE_MAX
+
+    def __post_init__(self):
+        for name, unit in (("a_y_max", "m/s^2"), ("delta_max", "rad"),
+                           ("delta_rate_max", "rad/s")):
+            object.__setattr__(self, name, _positive(name, getattr(self, name), unit))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -109,11 +150,7 @@ class FeasibilityReport:
 
     def to_dict(self) -> dict:
         """JSON-ready summary in SI units (no arrays; inf as None)."""
-
-        def num(x):
-            x = float(x)
-            return x if math.isfinite(x) else None
-
+        num = finite_or_none
         return {
             "road": self.road_name, "vehicle": self.vehicle_name, "v_x": self.v_x,
             "max_speed": num(self.max_speed), "max_steer": num(self.max_steer),
@@ -165,9 +202,9 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float = LIN
     Raises
     ------
     OperatingPointError
-        If ``v_x`` is not finite and > 0.
-    ValueError
-        If a limit is not finite and > 0.
+        If ``v_x`` is not finite and > 0, or a limit is not (:class:`Limits`).
+    LazyVehError
+        If ``ds`` is not finite and > 0.
 
     Notes
     -----
@@ -177,13 +214,12 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float = LIN
     :math:`\sqrt{a_{y,max}/\max|\kappa|}`. The ICR needed in steady state,
     :math:`x_0 = -R\sin\beta`, :math:`y_0 = R\cos\beta` with :math:`\beta =
     S_\beta\delta` (eqs. 1.78-1.79), must be reachable in the ICR map
-    (Fig. 1.17) with speeds in :data:`ICR_SPEED_RANGE` and the limits above.
+    (Fig. 1.17) with speeds in :data:`ICR_V_X_RANGE` and the limits above.
     """
     v = check_speed(v_x, single=True)
-    a_y_max = _positive("a_y_max", a_y_max, "m/s^2")
-    delta_max = _positive("delta_max", delta_max, "rad")
-    delta_rate_max = _positive("delta_rate_max", delta_rate_max, "rad/s")
-    ds = _positive("ds", ds, "m")
+    limits = Limits(a_y_max, delta_max, delta_rate_max)
+    a_y_max, delta_max, delta_rate_max = limits.a_y_max, limits.delta_max, limits.delta_rate_max
+    ds = _positive("ds", ds, "m", LazyVehError)
     s = _road_samples_s(road, ds)
     smp = road.evaluate(s)
     kappa = np.asarray(smp.kappa, dtype=float)
@@ -240,7 +276,7 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float = LIN
             radius = 1.0 / kappa[curved]
             try:
                 inverse_icr(vehicle, -radius * np.sin(beta), radius * np.cos(beta),
-                            v_x_range=ICR_SPEED_RANGE, a_y_max=a_y_max, delta_max=delta_max)
+                            v_x_range=ICR_V_X_RANGE, a_y_max=a_y_max, delta_max=delta_max)
                 icr_ok = True
             except InfeasibleICRError as e:
                 warnings_.append(f"needed ICR outside the ICR map: {e}")
@@ -251,5 +287,5 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float = LIN
         lateral_acceleration=a_y, steer=steer, steer_rate=steer_rate, max_speed=max_speed,
         max_steer=max_steer, max_steer_rate=max_rate, max_lateral_acceleration=max_ay,
         icr_within_map=icr_ok, curvature_continuous=g2, max_curvature_jump=max_jump,
-        limits={"a_y_max": a_y_max, "delta_max": delta_max, "delta_rate_max": delta_rate_max},
+        limits=dataclasses.asdict(limits),
         feasible=bool(feasible), warnings=warnings_)

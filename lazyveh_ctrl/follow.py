@@ -4,7 +4,19 @@ r"""Road following: feed-forward laws, feedback and a mismatched plant.
 (:func:`lazyveh_ctrl.feasibility.check_feasibility`), then drives a plant
 along the road with one of the laws of :mod:`lazyveh_ctrl.steering`,
 optionally with LQR feedback on the path errors, and measures how far it
-leaves the road.
+leaves the road. It runs in three steps, each public for callers that run
+many plants on one setup (:func:`lazyveh_ctrl.sweep` does):
+
+1. :func:`prepare_follow` validates the :class:`FollowOptions`, checks the
+   road, and builds what every plant shares (:class:`RunSetup`: the time grid,
+   the feed-forward, the LQR gain, the closed-loop kernel's setup);
+2. :func:`run_follow` simulates plants on it: open loop through
+   :func:`lazyveh_ctrl.simulate`, closed loop through the RK4 kernel of
+   :mod:`lazyveh_ctrl.core.closedloop` (``engine="fast"``) or
+   :func:`control.input_output_response` on
+   :func:`lazyveh_ctrl.steering.closed_loop_system` (``engine="control"``);
+3. it measures the trajectories against the road into a :class:`FollowResult`:
+   the :class:`control.TimeResponseData` and the :class:`FollowMetrics`.
 
 Conventions
 -----------
@@ -12,56 +24,70 @@ Conventions
   :math:`s = v_x t` (as in the chapter); the run lasts ``road.length / v_x``.
 * The car starts on the road, at the start point, in the plant's steady
   state of the initial road curvature :math:`\kappa_0` (:math:`r = v_x
-  \kappa_0`, :math:`v_y = (S_y/S_\kappa)\kappa_0`), heading along the road.
-  "Along the road" means by default (``initial_heading="course"``) that the
-  velocity of the mass centre is tangent to the road, so the body axis is
-  rotated by the side slip, :math:`\psi_0 = \theta_0 - \arctan(v_{y0}/v_x)`
-  (Fig. 1.26); ``initial_heading="body"`` puts the body axis on the tangent,
+  \kappa_0`, :math:`v_y = (S_y/S_\kappa)\kappa_0`, eqs. (1.21), (1.40)),
+  heading along the road. "Along the road" means by default
+  (``initial_heading="course"``) that the velocity of the mass centre is
+  tangent to the road, so the body axis is rotated by the side slip,
+  :math:`\psi_0 = \theta_0 - \arctan(v_{y0}/v_x)` (Fig. 1.26);
+  ``initial_heading="body"`` puts the body axis on the tangent,
   :math:`\psi_0 = \theta_0`, which starts the car with a course error of
   :math:`\beta_0`. On roads that start straight (road 2) both are the same.
 * Cross-track error is the signed distance of the mass centre from the
   nearest road point (left positive), searched within 30 m of :math:`s = v_x t`
   (the window of :meth:`lazyveh_ctrl.roads.Road.project`, solved by Newton steps
-  from :math:`v_x t`, :func:`lazyveh_ctrl.core.geometry.project_near`); heading error is
-  :math:`\psi - \theta` there, which includes the side slip.
+  from :math:`v_x t`, :func:`lazyveh_ctrl.core.closedloop.track_errors`); heading
+  error is :math:`\psi - \theta` there, which includes the side slip.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import control as ct
 import numpy as np
 
 from . import steering
-from .core import geometry
-from .core.closedloop import simulate_closed_loop
-from .core.conventions import ENGINES, FEEDBACKS, PATH_OUTPUTS, PATH_STATES
-from .core.model import LINEAR_TIRE_A_Y
-from .errors import InfeasibleRoadError
-from .feasibility import (
-    DELTA_MAX,
-    DELTA_RATE_MAX,
-    FeasibilityReport,
-    _positive,
-    check_feasibility,
+from .core import closedloop
+from .core.closedloop import FollowMetrics
+from .core.conventions import (
+    ENGINES,
+    FEEDBACKS,
+    LAWS,
+    PATH_OUTPUTS,
+    PATH_STATES,
+    finite_or_none,
 )
+from .core.model import LINEAR_TIRE_A_Y
+from .errors import InfeasibleRoadError, ManeuverError, check_option
+from .feasibility import DELTA_MAX, DELTA_RATE_MAX, FeasibilityReport, Limits, check_feasibility
 from .maneuvers import Maneuver
-from .plant import check_speed, path_outputs
+from .plant import check_speed, path_outputs, steady_state_gains_batch, vehicle_params
 from .roads import Road
 from .simulation import simulate
 from .vehicle import Vehicle
 
 __all__ = [
+    "INITIAL_HEADINGS",
+    "S_SOURCES",
+    "FollowMetrics",
+    "FollowOptions",
     "FollowResult",
+    "Limits",
+    "RunSetup",
+    "follow_options",
     "follow_road",
+    "prepare_follow",
     "road_timepts",
+    "run_follow",
 ]
 
-_INITIAL_HEADINGS = ("course", "body")
-_S_SOURCES = ("time", "projection")
+#: How the car starts (module docstring): velocity or body axis along the road.
+INITIAL_HEADINGS = ("course", "body")
+#: Arc length the static and preview laws read the road at: ``v_x t`` or the car's own.
+S_SOURCES = ("time", "projection")
 
 
 def road_timepts(road: Road, v_x: float, dt: float = 0.01, shift: float = 0.0) -> np.ndarray:
@@ -70,12 +96,34 @@ def road_timepts(road: Road, v_x: float, dt: float = 0.01, shift: float = 0.0) -
     It holds the times :math:`s_j/v_x` of the road joins and, with
     ``shift`` [s] (the preview time), :math:`s_j/v_x - \tau`, so that a
     feed-forward that is linear in time between them is held exactly.
+
+    Parameters
+    ----------
+    road : Road
+        The road.
+    v_x : float
+        Speed [m/s].
+    dt : float
+        Largest step [s], finite and > 0.
+    shift : float
+        Preview time :math:`\tau` [s].
+
+    Returns
+    -------
+    ndarray
+        Strictly increasing times [s].
+
+    Raises
+    ------
+    ManeuverError
+        If ``dt`` is not finite and > 0.
     """
-    dt = _positive("dt", dt, "s")
-    t_end = road.length / v_x
+    dt = _positive_step(dt)
+    v = check_speed(v_x, single=True)
+    t_end = road.length / v
     n = max(int(math.ceil(t_end / dt - 1e-9)), 1)
     t = np.linspace(0.0, t_end, n + 1)
-    kinks = road.joins / v_x
+    kinks = road.joins / v
     kinks = np.concatenate([kinks, kinks - shift]) if shift else kinks
     t = np.union1d(t, kinks[(kinks > 0) & (kinks < t_end)])
     keep = np.concatenate([np.diff(t) > 1e-9, [True]])
@@ -85,12 +133,487 @@ def road_timepts(road: Road, v_x: float, dt: float = 0.01, shift: float = 0.0) -
     return t
 
 
+def _positive_step(dt) -> float:
+    if isinstance(dt, bool | str | bytes):
+        raise ManeuverError(f"dt must be a number in s, got {dt!r}")
+    try:
+        value = float(dt)
+    except (TypeError, ValueError):
+        raise ManeuverError(f"dt must be a number in s, got {dt!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise ManeuverError(f"dt must be finite and > 0 s, got {value!r}")
+    return value
+
+
+# -- options ------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class FollowOptions:
+    r"""How :func:`follow_road` drives and measures (its keywords, as one value).
+
+    Attributes
+    ----------
+    law : {'static', 'preview', 'inverse'}
+        Feed-forward law (:mod:`lazyveh_ctrl.steering`); ``'static'`` is the
+        chapter's :math:`\delta = \kappa(s)/S_\kappa(v_x)`, eq. (1.40).
+    feedback : {None, 'lqr'}
+        Add gain-scheduled LQR feedback on the path errors.
+    engine : {'fast', 'control', 'scipy'}
+        Open loop: the engine of :func:`lazyveh_ctrl.simulate`. Closed loop
+        (``feedback='lqr'`` or ``s_source='projection'``): ``'fast'`` is the
+        RK4 kernel :func:`lazyveh_ctrl.core.closedloop.simulate_closed_loop`,
+        ``'control'`` is :func:`control.input_output_response` on
+        :func:`lazyveh_ctrl.steering.closed_loop_system` (``feedback='lqr'``
+        and ``s_source='time'`` only).
+    check : bool
+        Refuse infeasible roads and speeds (:func:`check_feasibility` on the
+        controller's model).
+    dt : float
+        Output step [s]; join times are added to the grid.
+    lag : {'path', 'yaw'}
+        Preview lag, see :func:`lazyveh_ctrl.steering.preview_time`.
+    s_source : {'time', 'projection'}
+        Arc length the static and preview laws read the curvature at:
+        :math:`v_x t` (the chapter) or the car's own projected arc length
+        (then the law depends on the state and runs closed loop).
+    initial_heading : {'course', 'body'}
+        See the module docstring.
+    design : LQRDesign or None
+        Gain schedule; default :func:`lazyveh_ctrl.steering.lqr_schedule` of
+        the controller's model with ``lqr_limits``.
+    lqr_limits : dict or None
+        Bryson limits of the LQR (:func:`lazyveh_ctrl.steering.lqr_gain`;
+        the ``limits`` keyword of :func:`follow_road`).
+    limits : Limits
+        Limits of the feasibility check (``a_y_max``, ``delta_max``,
+        ``delta_rate_max`` [m/s^2, rad, rad/s]).
+    substeps : int
+        RK4 steps per output step (closed loop, fast engine).
+    solve_ivp_kwargs : dict or None
+        Options of the ``'control'`` and ``'scipy'`` engines (default DOP853,
+        ``rtol=1e-10, atol=1e-10`` closed loop).
+    squeeze : bool or None
+        python-control's ``squeeze`` for the metrics of :class:`FollowResult`:
+        ``None`` gives one value for one plant and arrays for a sequence,
+        ``True`` one value whenever there is one plant, ``False`` arrays always.
+
+    Raises
+    ------
+    OptionError
+        A name outside its allowed set, or a combination that does not run
+        (``s_source='projection'`` with ``law='inverse'``; the closed loop on
+        ``engine='scipy'``; ``engine='control'`` without LQR or with
+        ``s_source='projection'``); the message names the allowed values.
+    ManeuverError
+        ``dt`` not finite and > 0, ``substeps < 1``.
+    TypeError
+        A value of the wrong type (``check``, ``squeeze``, ``design``,
+        ``limits``, ``substeps``).
+
+    Examples
+    --------
+    >>> FollowOptions(law="inverse", feedback="lqr").closed_loop
+    True
+    """
+
+    law: str = "static"
+    feedback: str | None = None
+    engine: str = "fast"
+    check: bool = True
+    dt: float = 0.01
+    lag: str = "path"
+    s_source: str = "time"
+    initial_heading: str = "course"
+    design: steering.LQRDesign | None = None
+    lqr_limits: Mapping | None = None
+    limits: Limits = Limits()
+    substeps: int = 2
+    solve_ivp_kwargs: Mapping | None = None
+    squeeze: bool | None = None
+
+    def __post_init__(self):
+        check_option("law", self.law, LAWS)
+        check_option("feedback", self.feedback, FEEDBACKS)
+        check_option("engine", self.engine, ENGINES)
+        check_option("lag", self.lag, steering.LAGS)
+        check_option("s_source", self.s_source, S_SOURCES)
+        check_option("initial_heading", self.initial_heading, INITIAL_HEADINGS)
+        if not isinstance(self.check, bool):
+            raise TypeError(f"check must be a bool, got {self.check!r}")
+        if self.squeeze is not None and not isinstance(self.squeeze, bool):
+            raise TypeError(f"squeeze must be None, True or False, got {self.squeeze!r}")
+        if self.design is not None and not isinstance(self.design, steering.LQRDesign):
+            raise TypeError(f"design must be an LQRDesign or None, got "
+                            f"{type(self.design).__name__}")
+        if not isinstance(self.limits, Limits):
+            raise TypeError(f"limits must be a Limits, got {type(self.limits).__name__}")
+        object.__setattr__(self, "dt", _positive_step(self.dt))
+        if isinstance(self.substeps, bool) or not isinstance(self.substeps, int | np.integer):
+            raise TypeError(f"substeps must be an int, got {self.substeps!r}")
+        if self.substeps < 1:
+            raise ManeuverError(f"substeps must be >= 1, got {self.substeps}")
+        if self.lqr_limits is not None:
+            if not isinstance(self.lqr_limits, Mapping):
+                raise TypeError(f"limits (of the LQR) must be a dict, got "
+                                f"{type(self.lqr_limits).__name__}")
+            for key in self.lqr_limits:
+                check_option("limits key", key, tuple(steering.BRYSON_LIMITS))
+            object.__setattr__(self, "lqr_limits", dict(self.lqr_limits))
+        if self.solve_ivp_kwargs is not None:
+            object.__setattr__(self, "solve_ivp_kwargs", dict(self.solve_ivp_kwargs))
+        if self.law == "inverse":
+            check_option("s_source with law 'inverse'", self.s_source, ("time",))
+        if self.closed_loop:
+            check_option("engine in closed loop", self.engine, ("fast", "control"))
+            if self.engine == "control":
+                check_option("feedback with engine 'control'", self.feedback, ("lqr",))
+                check_option("s_source with engine 'control'", self.s_source, ("time",))
+
+    @property
+    def closed_loop(self) -> bool:
+        """Whether the steer depends on the state (LQR feedback or the car's own arc length)."""
+        return self.feedback == "lqr" or self.s_source == "projection"
+
+
+#: follow_road's option keywords and their defaults.
+_KEYWORDS = {"law": "static", "feedback": None, "engine": "fast", "check": True, "dt": 0.01,
+             "lag": "path", "s_source": "time", "initial_heading": "course", "design": None,
+             "limits": None, "a_y_max": LINEAR_TIRE_A_Y, "delta_max": DELTA_MAX,
+             "delta_rate_max": DELTA_RATE_MAX, "substeps": 2, "solve_ivp_kwargs": None,
+             "squeeze": None}
+
+
+def follow_options(**keywords) -> FollowOptions:
+    """A :class:`FollowOptions` from :func:`follow_road`'s option keywords.
+
+    Parameters
+    ----------
+    **keywords
+        ``law, feedback, engine, check, dt, lag, s_source, initial_heading,
+        design, limits`` (the LQR's Bryson limits), ``a_y_max, delta_max,
+        delta_rate_max`` (the feasibility :class:`Limits`), ``substeps,
+        solve_ivp_kwargs, squeeze``; the others keep their defaults.
+
+    Returns
+    -------
+    FollowOptions
+
+    Raises
+    ------
+    TypeError
+        An unknown keyword.
+
+    Examples
+    --------
+    >>> follow_options(law="preview", a_y_max=3.0).limits.a_y_max
+    3.0
+    """
+    unknown = sorted(set(keywords) - set(_KEYWORDS))
+    if unknown:
+        raise TypeError(f"unknown follow option(s) {unknown}; allowed: {', '.join(_KEYWORDS)}")
+    kw = {**_KEYWORDS, **keywords}
+    return FollowOptions(
+        law=kw["law"], feedback=kw["feedback"], engine=kw["engine"], check=kw["check"],
+        dt=kw["dt"], lag=kw["lag"], s_source=kw["s_source"],
+        initial_heading=kw["initial_heading"], design=kw["design"], lqr_limits=kw["limits"],
+        limits=Limits(kw["a_y_max"], kw["delta_max"], kw["delta_rate_max"]),
+        substeps=kw["substeps"], solve_ivp_kwargs=kw["solve_ivp_kwargs"],
+        squeeze=kw["squeeze"])
+
+
+# -- step 1: prepare ------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class RunSetup:
+    """What every plant of a run shares: the result of :func:`prepare_follow`.
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+        The controller's model.
+    road : Road
+        The road.
+    v_x : float
+        Speed [m/s].
+    options : FollowOptions
+        The options.
+    feasibility : FeasibilityReport
+        The road checked at ``v_x`` on ``vehicle``.
+    timepts : ndarray
+        Output times [s] (:func:`road_timepts`).
+    feedforward : lazyveh_ctrl.steering.FeedForward
+        The feed-forward steer and the model's nominal response.
+    design : LQRDesign or None
+        The gain schedule (feedback only).
+    gain : ndarray or None
+        The LQR gain at ``v_x`` (:data:`lazyveh_ctrl.steering.ERROR_STATES` order).
+    error_ref : ndarray or None
+        The model's nominal path errors, shape (4, n_t) (closed loop only).
+    kernel : lazyveh_ctrl.core.closedloop.ClosedLoopSetup or None
+        The closed-loop kernel's setup (closed loop on the fast engine only).
+    """
+
+    vehicle: Vehicle
+    road: Road
+    v_x: float
+    options: FollowOptions
+    feasibility: FeasibilityReport
+    timepts: np.ndarray
+    feedforward: steering.FeedForward
+    design: steering.LQRDesign | None
+    gain: np.ndarray | None
+    error_ref: np.ndarray | None
+    kernel: closedloop.ClosedLoopSetup | None
+
+    def initial_errors(self, params) -> np.ndarray:
+        r"""Initial path errors ``(v_y, r, e_y, e_psi, e_x)`` of plants, shape (n, 5).
+
+        The plant's steady state of the initial road curvature
+        :math:`\kappa_0` (eqs. (1.21), (1.40), from
+        :func:`lazyveh_ctrl.plant.steady_state_gains_batch`; zero on a road
+        that starts straight, at any speed), on the road, and :math:`e_\psi =
+        -\arctan(v_y/v_x)` or 0 by ``options.initial_heading``.
+
+        Parameters
+        ----------
+        params : array_like, shape (n, 6)
+            Plant parameters (:data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`).
+
+        Returns
+        -------
+        ndarray, shape (n, 5)
+            [m/s, rad/s, m, rad, m].
+
+        Raises
+        ------
+        CriticalSpeedError
+            A plant at or above its critical speed on a road that starts curved.
+        """
+        p = np.atleast_2d(np.asarray(params, dtype=float))
+        v = self.v_x
+        k0 = float(self.road.curvature(0.0))
+        out = np.zeros((p.shape[0], 5))
+        if k0 != 0.0:
+            gains = steady_state_gains_batch(p, np.full(p.shape[0], v))
+            delta = k0 / gains[:, 4]
+            out[:, 0], out[:, 1] = gains[:, 0] * delta, gains[:, 1] * delta
+        if self.options.initial_heading == "course":
+            out[:, 3] = -np.arctan2(out[:, 0], v)
+        return out
+
+    def initial_states(self, params) -> np.ndarray:
+        """Initial states ``(v_y, r, X, Y, psi)`` of plants on the road, shape (n, 5).
+
+        Parameters
+        ----------
+        params : array_like, shape (n, 6)
+            Plant parameters.
+
+        Returns
+        -------
+        ndarray, shape (n, 5)
+            [m/s, rad/s, m, m, rad], see :meth:`initial_errors`.
+        """
+        err = self.initial_errors(params)
+        x0, y0 = self.road.position(0.0)
+        out = np.empty_like(err)
+        out[:, :2] = err[:, :2]
+        out[:, 2], out[:, 3] = float(x0), float(y0)
+        out[:, 4] = float(self.road.heading(0.0)) + err[:, 3]
+        return out
+
+
+def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | None = None
+                   ) -> RunSetup:
+    r"""Step 1 of :func:`follow_road`: check the road and build what every plant shares.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model: the feed-forward and the LQR gains use it.
+    road : Road
+        The road.
+    v_x : float
+        Constant speed [m/s].
+    options : FollowOptions, optional
+        Default ``FollowOptions()``.
+
+    Returns
+    -------
+    RunSetup
+
+    Raises
+    ------
+    InfeasibleRoadError
+        If ``options.check`` and the road is infeasible at ``v_x`` (the
+        message lists the reasons).
+    OperatingPointError
+        A bad ``v_x``.
+    TypeError
+        ``vehicle``, ``road`` or ``options`` of the wrong type.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle, roads
+    >>> setup = prepare_follow(Vehicle.from_preset("chapter"), roads.chapter_road_2(), 22.0,
+    ...                        FollowOptions(law="inverse", feedback="lqr"))
+    >>> setup.kernel is not None, float(setup.timepts[-1]) == roads.chapter_road_2().length / 22
+    (True, True)
+    """
+    if not isinstance(vehicle, Vehicle):
+        raise TypeError(f"vehicle must be a Vehicle, got {type(vehicle).__name__}")
+    if not isinstance(road, Road):
+        raise TypeError(f"road must be a Road, got {type(road).__name__}")
+    opts = FollowOptions() if options is None else options
+    if not isinstance(opts, FollowOptions):
+        raise TypeError(f"options must be a FollowOptions, got {type(opts).__name__}")
+    v = check_speed(v_x, single=True)
+    report = check_feasibility(vehicle, road, v, **dataclasses.asdict(opts.limits))
+    if opts.check and not report.feasible:
+        raise InfeasibleRoadError(
+            f"road {road.name!r} is infeasible at v_x = {v:g} m/s for vehicle "
+            f"{vehicle.name or '(unnamed)'}: " + "; ".join(report.warnings)
+            + " (pass check=False to simulate anyway)")
+    tau = steering.preview_time(vehicle, v, opts.lag) if opts.law == "preview" else 0.0
+    t = road_timepts(road, v, opts.dt, tau)
+    ff = steering.feedforward(vehicle, road, v, t, opts.law, lag=opts.lag)
+    design = gain = eref = kernel = None
+    if opts.feedback == "lqr":
+        design = opts.design or steering.lqr_schedule(vehicle, limits=opts.lqr_limits)
+        gain = design.gain(v)
+    if opts.closed_loop:
+        eref = ff.error_reference(vehicle)
+        if opts.engine == "fast":
+            steer_of_s = None
+            if opts.s_source == "projection":
+                s_knots = np.union1d(np.linspace(0.0, road.length, 2001), road.joins)
+                s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
+                k_knots = np.asarray(road.curvature(np.clip(s_knots + v * ff.preview_time, 0.0,
+                                                            road.length)))
+                steer_of_s = (s_knots, k_knots / steering.curvature_gain(vehicle, v))
+            kernel = closedloop.closed_loop_setup(road.pieces, v, t, ff.delta, gain, eref,
+                                                  steer_of_s=steer_of_s,
+                                                  substeps=int(opts.substeps))
+    return RunSetup(vehicle=vehicle, road=road, v_x=v, options=opts, feasibility=report,
+                    timepts=t, feedforward=ff, design=design, gain=gain, error_ref=eref,
+                    kernel=kernel)
+
+
+# -- step 2: run ----------------------------------------------------------------------
+
+def _plants(plant, vehicle) -> tuple[bool, list]:
+    batch = plant is not None and not isinstance(plant, Vehicle)
+    plants = list(plant) if batch else [plant or vehicle]
+    if not plants or not all(isinstance(p, Vehicle) for p in plants):
+        raise TypeError("plant must be a Vehicle or a non-empty sequence of Vehicle")
+    return batch, plants
+
+
+def _run_open_loop(setup: RunSetup, plants, batch, params):
+    t, v, opts = setup.timepts, setup.v_x, setup.options
+    x0 = setup.initial_states(params)
+    vx = np.full(t.size, v)
+    delta = setup.feedforward.delta
+    maneuver = ([Maneuver(t, vx, delta, x0=x) for x in x0] if batch
+                else Maneuver(t, vx, delta, x0=x0[0]))
+    # only the states: the outputs are computed once, from them, in the metrics step
+    resp = simulate(plants if batch else plants[0], maneuver, timepts=t, engine=opts.engine,
+                    solve_ivp_kwargs=opts.solve_ivp_kwargs, signals=list(PATH_STATES))
+    y = np.asarray(resp.y)  # (state, trace, time) for a batch
+    states = np.moveaxis(y, 1, 0) if batch else y[None]
+    return states, np.broadcast_to(delta, (len(plants), t.size))
+
+
+def _run_control(setup: RunSetup, plants, params):
+    t, v = setup.timepts, setup.v_x
+    kwargs = dict(setup.options.solve_ivp_kwargs or {"rtol": 1e-10, "atol": 1e-10})
+    method = kwargs.pop("method", "DOP853")
+    # one interconnection; each plant enters as python-control params
+    cl = steering.closed_loop_system(setup.vehicle, setup.road, design=setup.design)
+    u = np.vstack([np.full(t.size, v), setup.feedforward.delta, setup.error_ref])
+    states, steer = [], []
+    for p, x in zip(plants, setup.initial_states(params), strict=True):
+        resp = ct.input_output_response(cl, t, u, x, params=vehicle_params(p),
+                                        solve_ivp_method=method, solve_ivp_kwargs=kwargs)
+        if not resp.success:
+            raise RuntimeError(f"python-control integration failed: {resp.message}")
+        states.append(np.asarray(resp.states))
+        steer.append(np.asarray(resp.outputs["delta"]))
+    return np.array(states), np.array(steer)
+
+
+def run_follow(setup: RunSetup, plant: Vehicle | Sequence[Vehicle] | None = None
+               ) -> FollowResult:
+    """Steps 2 and 3 of :func:`follow_road`: simulate plants on a setup and measure them.
+
+    Parameters
+    ----------
+    setup : RunSetup
+        From :func:`prepare_follow`.
+    plant : Vehicle or sequence of Vehicle, optional
+        The simulated car(s); default the controller's model. A sequence runs
+        as one vectorised batch.
+
+    Returns
+    -------
+    FollowResult
+
+    Raises
+    ------
+    TypeError
+        ``plant`` of the wrong type.
+    """
+    if not isinstance(setup, RunSetup):
+        raise TypeError(f"setup must be a RunSetup (prepare_follow), got "
+                        f"{type(setup).__name__}")
+    batch, plants = _plants(plant, setup.vehicle)
+    params = np.array([p.params for p in plants])
+    opts = setup.options
+    if not opts.closed_loop:
+        states, steer = _run_open_loop(setup, plants, batch, params)
+    elif opts.engine == "fast":
+        states, steer = closedloop.simulate_closed_loop(setup.kernel, params,
+                                                        setup.initial_errors(params))
+    else:
+        states, steer = _run_control(setup, plants, params)
+    return _measure(setup, plants, batch, params, states, np.asarray(steer))
+
+
+# -- step 3: metrics --------------------------------------------------------------------
+
+_EXTRA_OUTPUTS = ("delta", "cross_track_error", "heading_error", "s", "s_ref", "kappa_road")
+
+
+def _measure(setup: RunSetup, plants, batch, params, states, steer) -> FollowResult:
+    t, v, road = setup.timepts, setup.v_x, setup.road
+    outs = path_outputs(params[:, None, :], v, steer, np.moveaxis(states, 1, 0))
+    s_proj, e, he = closedloop.track_errors(road.pieces, v, t, states[:, 2], states[:, 3],
+                                            states[:, 4])
+    s_ref = np.broadcast_to(v * t, e.shape)
+    k_road = np.asarray(road.curvature(s_proj), dtype=float)
+    metrics = FollowMetrics.from_series(t, e, he, steer, outs[PATH_OUTPUTS.index("a_y")])
+    outputs = np.concatenate([outs, np.stack([steer, e, he, s_proj, s_ref, k_road])])
+    st, inputs = np.moveaxis(states, 1, 0), steer[None]
+    if not batch:
+        outputs, st, inputs = outputs[:, 0], st[:, 0], inputs[:, 0]
+    opts = setup.options
+    resp = ct.TimeResponseData(
+        t, outputs, st, inputs, issiso=False, output_labels=list(PATH_OUTPUTS + _EXTRA_OUTPUTS),
+        state_labels=list(PATH_STATES), input_labels=["delta"],
+        title=f"follow_road {road.name} at {v:g} m/s: {opts.law}"
+              + (f" + {opts.feedback}" if opts.feedback else ""),
+        sysname=plants[0].name or "plant", multi_trace=batch, plot_inputs=True,
+        squeeze=opts.squeeze,
+        trace_labels=[p.name or f"plant {i}" for i, p in enumerate(plants)] if batch else None)
+    return FollowResult(response=resp, metrics=metrics, vehicle=setup.vehicle,
+                        plant=plants if batch else plants[0], road=road, v_x=v, options=opts,
+                        feasibility=setup.feasibility, feedforward=setup.feedforward,
+                        gain=setup.gain)
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class FollowResult:
-    """Outcome of :func:`follow_road`.
-
-    For a batch of plants the series have a leading trace axis and the
-    metrics are arrays, one per plant.
+    """Outcome of :func:`follow_road`: the time response and the metrics.
 
     Attributes
     ----------
@@ -99,119 +622,171 @@ class FollowResult:
         (``v_y, r, X, Y, psi, beta, a_y, kappa, x_0, y_0, X_0, Y_0``) and
         ``delta`` [rad], ``cross_track_error`` [m], ``heading_error`` [rad],
         ``s`` [m] (projected arc length), ``s_ref = v_x t`` [m],
-        ``kappa_road`` [1/m] at ``s``; input ``delta``.
-    time : ndarray
-        [s].
-    cross_track_error, heading_error, delta : ndarray
-        [m], [rad], [rad].
-    s : ndarray
-        Projected arc length [m].
-    max_cross_track_error, rms_cross_track_error : float or ndarray
-        Max of ``|error|`` and its time-weighted RMS [m].
-    final_heading_error : float or ndarray
-        Heading error at the end [rad].
-    max_steer, max_steer_rate : float or ndarray
-        Max ``|delta|`` [rad] and ``|d delta/dt|`` [rad/s] of the applied
-        (linearly held) steer.
-    max_lateral_acceleration : float or ndarray
-        Max ``|a_y|`` [m/s^2].
-    icr_path : (ndarray, ndarray)
-        Global ICR ``(X_0, Y_0)`` [m] (inf on straights), eqs. (1.48)-(1.49).
-    road_centers : (ndarray, ndarray)
-        Road centres of curvature at ``s_ref`` [m] (nan on straights), eq. (1.99).
+        ``kappa_road`` [1/m] at ``s``; input ``delta``. For a batch of plants
+        the series have a trace axis (python-control's multi-trace data).
+    metrics : FollowMetrics
+        One value per plant, arrays of shape (n_traces,). The properties
+        ``max_cross_track_error``, ``rms_cross_track_error``,
+        ``final_heading_error``, ``max_steer``, ``max_steer_rate`` and
+        ``max_lateral_acceleration`` give them with ``options.squeeze``
+        applied (one value for one plant by default).
+    vehicle : Vehicle
+        The controller's model.
+    plant : Vehicle or list of Vehicle
+        The simulated car(s).
+    road : Road
+    v_x : float
+        Speed [m/s].
+    options : FollowOptions
     feasibility : FeasibilityReport
     feedforward : lazyveh_ctrl.steering.FeedForward
     gain : ndarray or None
         LQR gain at ``v_x`` (:data:`lazyveh_ctrl.steering.ERROR_STATES` order).
     """
 
+    response: ct.TimeResponseData
+    metrics: FollowMetrics
     vehicle: Vehicle
     plant: Vehicle | list
     road: Road
     v_x: float
-    law: str
-    feedback: str | None
-    engine: str
-    response: ct.TimeResponseData
-    time: np.ndarray
-    cross_track_error: np.ndarray
-    heading_error: np.ndarray
-    delta: np.ndarray
-    s: np.ndarray
-    max_cross_track_error: float | np.ndarray
-    rms_cross_track_error: float | np.ndarray
-    final_heading_error: float | np.ndarray
-    max_steer: float | np.ndarray
-    max_steer_rate: float | np.ndarray
-    max_lateral_acceleration: float | np.ndarray
-    icr_path: tuple
-    road_centers: tuple
+    options: FollowOptions
     feasibility: FeasibilityReport
     feedforward: steering.FeedForward
     gain: np.ndarray | None = None
 
+    # settings
+    @property
+    def law(self) -> str:
+        """The feed-forward law."""
+        return self.options.law
+
+    @property
+    def feedback(self) -> str | None:
+        """``'lqr'`` or None."""
+        return self.options.feedback
+
+    @property
+    def engine(self) -> str:
+        """The engine."""
+        return self.options.engine
+
+    @property
+    def batch(self) -> bool:
+        """Whether the plant was a sequence (multi-trace series, metric arrays)."""
+        return not isinstance(self.plant, Vehicle)
+
+    # series
+    @property
+    def time(self) -> np.ndarray:
+        """Sample times [s]."""
+        return self.response.time
+
+    def _signal(self, name):
+        return np.asarray(self.response.outputs[name])
+
+    @property
+    def cross_track_error(self) -> np.ndarray:
+        """Cross-track error [m], shape (n_t,) or (n_traces, n_t)."""
+        return self._signal("cross_track_error")
+
+    @property
+    def heading_error(self) -> np.ndarray:
+        """Heading error [rad] at the projected point."""
+        return self._signal("heading_error")
+
+    @property
+    def delta(self) -> np.ndarray:
+        """Applied steer [rad] (linear between samples)."""
+        return self._signal("delta")
+
+    @property
+    def s(self) -> np.ndarray:
+        """Projected arc length [m]."""
+        return self._signal("s")
+
+    @property
+    def icr_path(self) -> tuple:
+        """Global ICR ``(X_0, Y_0)`` [m] (inf on straights), eqs. (1.48)-(1.49)."""
+        return self._signal("X_0"), self._signal("Y_0")
+
+    @functools.cached_property
+    def road_centers(self) -> tuple:
+        """Road centres of curvature at ``s_ref = v_x t`` [m] (nan on straights), eq. (1.99)."""
+        x, y = self.road.center_of_curvature(self.v_x * self.time)
+        return np.asarray(x), np.asarray(y)
+
+    # metrics, squeezed
+    def _metric(self, name):
+        return self.metrics.squeezed(name, self.options.squeeze, multi_trace=self.batch)
+
+    @property
+    def max_cross_track_error(self):
+        """Max of ``|cross_track_error|`` [m]."""
+        return self._metric("max_cross_track_error")
+
+    @property
+    def rms_cross_track_error(self):
+        """Time-weighted RMS of the cross-track error [m]."""
+        return self._metric("rms_cross_track_error")
+
+    @property
+    def final_heading_error(self):
+        """Heading error at the end [rad]."""
+        return self._metric("final_heading_error")
+
+    @property
+    def max_steer(self):
+        """Max ``|delta|`` [rad]."""
+        return self._metric("max_steer")
+
+    @property
+    def max_steer_rate(self):
+        """Max ``|d delta/dt|`` of the linearly held steer [rad/s]."""
+        return self._metric("max_steer_rate")
+
+    @property
+    def max_lateral_acceleration(self):
+        """Max ``|a_y|`` [m/s^2], eq. (1.69)."""
+        return self._metric("max_lateral_acceleration")
+
     def to_dict(self) -> dict:
-        """JSON-ready summary in SI units (metrics and settings, no series)."""
+        """JSON-ready summary in SI units (metrics and settings, no series).
 
-        def num(x):
-            a = np.asarray(x, dtype=float)
-            return float(a) if a.ndim == 0 else a.tolist()
-
+        Metrics are numbers for one plant and lists for a batch (None where
+        not finite), as :func:`lazyveh_ctrl.core.conventions.finite_or_none`.
+        """
+        metrics = {f.name: finite_or_none(self._metric(f.name))
+                   for f in dataclasses.fields(FollowMetrics)}
         return {
             "road": self.road.name, "vehicle": self.vehicle.name,
             "plant": self.plant.name if isinstance(self.plant, Vehicle)
             else [p.name for p in self.plant],
             "v_x": self.v_x, "law": self.law, "feedback": self.feedback or "none",
-            "engine": self.engine,
-            "max_cross_track_error": num(self.max_cross_track_error),
-            "rms_cross_track_error": num(self.rms_cross_track_error),
-            "final_heading_error": num(self.final_heading_error),
-            "max_steer": num(self.max_steer), "max_steer_rate": num(self.max_steer_rate),
-            "max_lateral_acceleration": num(self.max_lateral_acceleration),
+            "engine": self.engine, **metrics,
             "preview_time": self.feedforward.preview_time,
             "gain": None if self.gain is None else self.gain.tolist(),
             "feasible": self.feasibility.feasible, "warnings": list(self.feasibility.warnings),
         }  # fmt: skip
 
 
-def _initial_states(plants, road: Road, v: float, heading: str) -> np.ndarray:
-    k0 = float(road.curvature(0.0))
-    x0, y0 = road.position(0.0)
-    th0 = float(road.heading(0.0))
-    out = []
-    for p in plants:
-        v_y, r = steering.steady_state_of_curvature(p, v, k0)
-        psi = th0 - math.atan2(v_y, v) if heading == "course" else th0
-        out.append([v_y, r, float(x0), float(y0), psi])
-    return np.array(out)
-
-
-def _run_control(vehicle, road, plants, design, t, v, ff, eref, x0, steer_of_s, kwargs):
-    if steer_of_s is not None:
-        raise ValueError("engine='control' supports s_source='time' only, got 'projection'")
-    states, steer = [], []
-    for p, x in zip(plants, x0, strict=True):
-        cl = steering.closed_loop_system(vehicle, road, plant=p, design=design)
-        u = np.vstack([np.full(t.size, v), ff.delta, eref])
-        resp = ct.input_output_response(cl, t, u, x, solve_ivp_method=kwargs.get(
-            "method", "DOP853"), solve_ivp_kwargs={k: w for k, w in kwargs.items()
-                                                  if k != "method"})
-        if not resp.success:
-            raise RuntimeError(f"python-control integration failed: {resp.message}")
-        states.append(resp.states)
-        steer.append(resp.outputs[6])
-    return np.array(states), np.array(steer)
-
+# -- the convenient form --------------------------------------------------------------
 
 def follow_road(vehicle: Vehicle, road: Road, v_x, law: str = "static",
                 feedback: str | None = None, plant: Vehicle | Sequence[Vehicle] | None = None,
-                engine: str = "fast", check: bool = True, *, dt: float = 0.01,
-                lag: str = "path", s_source: str = "time", initial_heading: str = "course",
+                engine: str = "fast", check: bool = True, *,
+                options: FollowOptions | None = None, dt: float = 0.01, lag: str = "path",
+                s_source: str = "time", initial_heading: str = "course",
                 design: steering.LQRDesign | None = None, limits: dict | None = None,
                 a_y_max: float = LINEAR_TIRE_A_Y, delta_max: float = DELTA_MAX,
                 delta_rate_max: float = DELTA_RATE_MAX, substeps: int = 2,
-                solve_ivp_kwargs: dict | None = None) -> FollowResult:
+                solve_ivp_kwargs: dict | None = None, squeeze: bool | None = None
+                ) -> FollowResult:
     r"""Drive a plant along a road at constant speed with a steering law.
+
+    :func:`prepare_follow` then :func:`run_follow`. The options come either
+    as keywords (the fields of :class:`FollowOptions`, below) or as
+    ``options``, not both.
 
     Parameters
     ----------
@@ -223,43 +798,27 @@ def follow_road(vehicle: Vehicle, road: Road, v_x, law: str = "static",
         Constant speed [m/s].
     law : {'static', 'preview', 'inverse'}
         Feed-forward law (:mod:`lazyveh_ctrl.steering`); ``'static'`` is the
-        chapter's :math:`\delta = \kappa(s)/S_\kappa(v_x)`.
+        chapter's :math:`\delta = \kappa(s)/S_\kappa(v_x)`, eq. (1.40).
     feedback : {None, 'lqr'}
         Add gain-scheduled LQR feedback on the path errors.
     plant : Vehicle or sequence of Vehicle, optional
         The simulated car(s); default ``vehicle``. A sequence runs as one
         vectorised batch.
     engine : {'fast', 'control', 'scipy'}
-        Open loop: the engine of :func:`lazyveh_ctrl.simulate`. Closed loop
-        (``feedback='lqr'`` or ``s_source='projection'``): ``'fast'`` is the
-        RK4 kernel :func:`lazyveh_ctrl.core.closedloop.simulate_closed_loop`,
-        ``'control'`` is :func:`control.input_output_response` on
-        :func:`lazyveh_ctrl.steering.closed_loop_system`.
+        See :class:`FollowOptions`.
     check : bool
         Refuse infeasible roads and speeds (:func:`check_feasibility` on
         ``vehicle``).
-    dt : float
-        Output step [s]; join times are added to the grid.
-    lag : {'path', 'yaw'}
-        Preview lag, see :func:`lazyveh_ctrl.steering.preview_time`.
-    s_source : {'time', 'projection'}
-        Arc length the static and preview laws read the curvature at:
-        :math:`v_x t` (the chapter) or the car's own projected arc length
-        (then the law depends on the state and runs closed loop).
-    initial_heading : {'course', 'body'}
-        See the module docstring.
-    design : LQRDesign, optional
-        Gain schedule; default :func:`lazyveh_ctrl.steering.lqr_schedule` of
-        ``vehicle`` with ``limits``.
+    options : FollowOptions, optional
+        All the options at once, instead of the keywords.
+    dt, lag, s_source, initial_heading, design, substeps, solve_ivp_kwargs, squeeze
+        See :class:`FollowOptions`.
     limits : dict, optional
-        Bryson limits of the LQR (:func:`lazyveh_ctrl.steering.lqr_gain`).
+        Bryson limits of the LQR (:func:`lazyveh_ctrl.steering.lqr_gain`),
+        :attr:`FollowOptions.lqr_limits`.
     a_y_max, delta_max, delta_rate_max : float
-        Limits for the feasibility check [m/s^2, rad, rad/s].
-    substeps : int
-        RK4 steps per output step (closed loop, fast engine).
-    solve_ivp_kwargs : dict, optional
-        Options of the ``'control'`` and ``'scipy'`` engines (default DOP853,
-        ``rtol=1e-10, atol=1e-10`` closed loop).
+        Limits for the feasibility check [m/s^2, rad, rad/s],
+        :attr:`FollowOptions.limits`.
 
     Returns
     -------
@@ -270,8 +829,12 @@ def follow_road(vehicle: Vehicle, road: Road, v_x, law: str = "static",
     InfeasibleRoadError
         If ``check`` and the road is infeasible at ``v_x`` (message lists the
         reasons).
-    ValueError
-        Unknown ``law``, ``feedback``, ``engine`` or option.
+    OptionError
+        An unknown ``law``, ``feedback``, ``engine``, ``lag``, ``s_source``,
+        ``initial_heading`` or ``limits`` key, or options that do not run
+        together (:class:`FollowOptions`).
+    TypeError
+        ``options`` together with option keywords.
 
     Examples
     --------
@@ -281,124 +844,18 @@ def follow_road(vehicle: Vehicle, road: Road, v_x, law: str = "static",
     >>> bool(res.max_cross_track_error < 0.05)
     True
     """
-    if law not in steering.LAWS:
-        raise ValueError(f"law must be one of {', '.join(steering.LAWS)}, got {law!r}")
-    if feedback not in FEEDBACKS:
-        raise ValueError(f"feedback must be None or 'lqr', got {feedback!r}")
-    if engine not in ENGINES:
-        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
-    if s_source not in _S_SOURCES:
-        raise ValueError(f"s_source must be one of {', '.join(_S_SOURCES)}, got {s_source!r}")
-    if s_source == "projection" and law == "inverse":
-        raise ValueError("s_source='projection' applies to the static and preview laws, "
-                         "got law='inverse'")
-    if initial_heading not in _INITIAL_HEADINGS:
-        raise ValueError(f"initial_heading must be one of {', '.join(_INITIAL_HEADINGS)}, "
-                         f"got {initial_heading!r}")
-    v = check_speed(v_x, single=True)
-    batch = plant is not None and not isinstance(plant, Vehicle)
-    plants = list(plant) if batch else [plant or vehicle]
-    if not plants or not all(isinstance(p, Vehicle) for p in plants):
-        raise TypeError("plant must be a Vehicle or a non-empty sequence of Vehicle")
-    report = check_feasibility(vehicle, road, v, a_y_max=a_y_max, delta_max=delta_max,
-                               delta_rate_max=delta_rate_max)
-    if check and not report.feasible:
-        raise InfeasibleRoadError(
-            f"road {road.name!r} is infeasible at v_x = {v:g} m/s for vehicle "
-            f"{vehicle.name or '(unnamed)'}: " + "; ".join(report.warnings)
-            + " (pass check=False to simulate anyway)")
-    tau = steering.preview_time(vehicle, v, lag) if law == "preview" else 0.0
-    t = road_timepts(road, v, dt, tau)
-    ff = steering.feedforward(vehicle, road, v, t, law, lag=lag)
-    x0 = _initial_states(plants, road, v, initial_heading)
-    params = np.array([p.params for p in plants])
-    closed = feedback == "lqr" or s_source == "projection"
-    gain = None
-    if not closed:
-        man = Maneuver(t, np.full(t.size, v), ff.delta, name=f"{law} on {road.name}")
-        resp = simulate(plants if batch else plants[0],
-                        [Maneuver(t, man.v_x, man.delta, x0=x) for x in x0] if batch
-                        else Maneuver(t, man.v_x, man.delta, x0=x0[0]),
-                        timepts=t, engine=engine, solve_ivp_kwargs=solve_ivp_kwargs)
-        # TimeResponseData holds (state, trace, time) for a batch
-        states = np.moveaxis(np.asarray(resp.states), 1, 0) if batch \
-            else np.asarray(resp.states)[None]
-        steer = np.broadcast_to(ff.delta, (len(plants), t.size))
+    keywords = {"law": law, "feedback": feedback, "engine": engine, "check": check, "dt": dt,
+                "lag": lag, "s_source": s_source, "initial_heading": initial_heading,
+                "design": design, "limits": limits, "a_y_max": a_y_max,
+                "delta_max": delta_max, "delta_rate_max": delta_rate_max,
+                "substeps": substeps, "solve_ivp_kwargs": solve_ivp_kwargs,
+                "squeeze": squeeze}
+    if options is None:
+        options = follow_options(**keywords)
     else:
-        if feedback == "lqr":
-            design = design or steering.lqr_schedule(vehicle, limits=limits)
-            gain = design.gain(v)
-        eref = ff.error_reference(vehicle)
-        steer_of_s = None
-        if s_source == "projection":
-            s_knots = np.union1d(np.linspace(0.0, road.length, 2001), road.joins)
-            s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
-            k_knots = np.asarray(road.curvature(np.clip(s_knots + v * ff.preview_time, 0.0,
-                                                        road.length)))
-            steer_of_s = (s_knots, k_knots / steering.curvature_gain(vehicle, v))
-        if engine == "fast":
-
-            def ref(tt):
-                smp = road.evaluate(v * tt)
-                return smp.x, smp.y, smp.heading, smp.kappa
-
-            states, steer = simulate_closed_loop(
-                params, t, v, x0, ref, ff.delta, gain if gain is not None else np.zeros(4),
-                eref, steer_of_s=steer_of_s, substeps=substeps)
-        elif engine == "control":
-            if gain is None:
-                raise ValueError("engine='control' runs closed loop with feedback='lqr' only")
-            kwargs = dict(solve_ivp_kwargs or {"rtol": 1e-10, "atol": 1e-10})
-            states, steer = _run_control(vehicle, road, plants, design, t, v, ff, eref, x0,
-                                         steer_of_s, kwargs)
-        else:
-            raise ValueError("closed loop runs on engine 'fast' or 'control', got 'scipy'")
-    return _result(vehicle, plants, batch, road, v, law, feedback, engine, t, states,
-                   np.asarray(steer), params, report, ff, gain)
-
-
-def _result(vehicle, plants, batch, road, v, law, feedback, engine, t, states, steer, params,
-            report, ff, gain) -> FollowResult:
-    outs = path_outputs(params[:, None, :], v, steer, np.moveaxis(states, 1, 0))
-    x, y, psi = states[:, 2], states[:, 3], states[:, 4]
-    s_ref = v * t
-    # the foot point near s_ref (the window of Road.project), by Newton steps on the exact
-    # geometry: O(n) memory for a batch (the sampled window held 65 samples a point)
-    s_proj, e, th = geometry.project_near(road.pieces, x, y, np.broadcast_to(s_ref, x.shape))
-    he = geometry.wrap_angle(psi - th)
-    k_road = np.asarray(road.curvature(s_proj), dtype=float)
-    duration = t[-1] - t[0]
-    rms = np.sqrt(np.trapezoid(e**2, t, axis=-1) / duration)
-    rate = np.max(np.abs(np.diff(steer, axis=-1) / np.diff(t)), axis=-1)
-    extra = np.stack([steer, e, he, s_proj, np.broadcast_to(s_ref, x.shape), k_road])
-    labels = list(PATH_OUTPUTS) + ["delta", "cross_track_error", "heading_error", "s",
-                                   "s_ref", "kappa_road"]
-    outputs = np.concatenate([outs, extra])
-    st = np.moveaxis(states, 1, 0)
-    inputs = steer[None]
-    if not batch:
-        outputs, st, inputs = outputs[:, 0], st[:, 0], inputs[:, 0]
-    resp = ct.TimeResponseData(
-        t, outputs, st, inputs, issiso=False, output_labels=labels,
-        state_labels=list(PATH_STATES), input_labels=["delta"],
-        title=f"follow_road {road.name} at {v:g} m/s: {law}"
-              + (f" + {feedback}" if feedback else ""),
-        sysname=plants[0].name or "plant", multi_trace=batch, plot_inputs=True,
-        trace_labels=[p.name or f"plant {i}" for i, p in enumerate(plants)] if batch else None)
-
-    def pick(a):
-        a = np.asarray(a)
-        return a if batch else (float(a[0]) if a.ndim == 1 else a[0])
-
-    centres = road.center_of_curvature(s_ref)
-    return FollowResult(
-        vehicle=vehicle, plant=plants if batch else plants[0], road=road, v_x=v, law=law,
-        feedback=feedback, engine=engine, response=resp, time=t,
-        cross_track_error=pick(e), heading_error=pick(he), delta=pick(steer), s=pick(s_proj),
-        max_cross_track_error=pick(np.max(np.abs(e), axis=-1)), rms_cross_track_error=pick(rms),
-        final_heading_error=pick(he[:, -1]), max_steer=pick(np.max(np.abs(steer), axis=-1)),
-        max_steer_rate=pick(rate),
-        max_lateral_acceleration=pick(np.max(np.abs(outs[PATH_OUTPUTS.index("a_y")]), axis=-1)),
-        icr_path=(pick(outs[PATH_OUTPUTS.index("X_0")]), pick(outs[PATH_OUTPUTS.index("Y_0")])),
-        road_centers=(np.asarray(centres[0]), np.asarray(centres[1])),
-        feasibility=report, feedforward=ff, gain=gain)
+        given = sorted(k for k, val in keywords.items()
+                       if val is not _KEYWORDS[k] and val != _KEYWORDS[k])
+        if given:
+            raise TypeError(f"give the options either as options= or as keywords, not both; "
+                            f"got options and {given}")
+    return run_follow(prepare_follow(vehicle, road, v_x, options), plant)

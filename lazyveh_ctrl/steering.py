@@ -38,16 +38,23 @@ import control as ct
 import numpy as np
 
 from .core.closedloop import ERROR_STATES, foh_response, path_errors
-from .core.conventions import LAWS
+from .core.conventions import LAWS, OUTPUTS
 from .core.model import lateral_acceleration
-from .errors import NonMinimumPhaseError
+from .errors import (
+    LazyVehError,
+    NonMinimumPhaseError,
+    OperatingPointError,
+    OptionError,
+    check_option,
+)
 from .plant import (
-    OUTPUTS,
     check_speed,
     lag_times,
     lateral_plant,
+    params_array,
     path_model,
     steady_state_gains,
+    vehicle_params,
 )
 from .roads import Road
 from .vehicle import Vehicle
@@ -57,6 +64,7 @@ __all__ = [
     "LAGS",
     "FeedForward",
     "LQRDesign",
+    "clear_caches",
     "closed_loop_system",
     "curvature_gain",
     "feedforward",
@@ -80,7 +88,7 @@ _LAG_OUTPUT = {"path": "a_y", "yaw": "kappa"}
 #: [m/s], e_psi [rad], e_psi_dot [rad/s] and steer [rad].
 BRYSON_LIMITS = {"e_y": 0.02, "e_y_dot": 0.2, "e_psi": 0.02, "e_psi_dot": 0.2, "delta": 0.01}
 #: Default scheduling grid of the LQR gains [m/s].
-SCHEDULE_SPEEDS = tuple(float(v) for v in np.arange(4.0, 42.0, 2.0))
+SCHEDULE_V_X = tuple(float(v) for v in np.arange(4.0, 42.0, 2.0))
 
 
 def curvature_gain(vehicle: Vehicle, v_x) -> float:
@@ -106,9 +114,13 @@ def preview_time(vehicle: Vehicle, v_x, lag: str = "path") -> float:
     -------
     float
         :math:`\tau` from :func:`lazyveh_ctrl.lag_times` (symbolic model).
+
+    Raises
+    ------
+    OptionError
+        An unknown ``lag``.
     """
-    if lag not in LAGS:
-        raise ValueError(f"lag must be one of {', '.join(LAGS)}, got {lag!r}")
+    check_option("lag", lag, LAGS)
     tau = lag_times(vehicle, check_speed(v_x, single=True))
     return float(tau[OUTPUTS.index(_LAG_OUTPUT[lag])])
 
@@ -160,7 +172,7 @@ def invert_biproper(sys, *, what: str = "system") -> ct.StateSpace:
 
     Raises
     ------
-    ValueError
+    LazyVehError
         If ``sys`` is not SISO or not biproper.
     NonMinimumPhaseError
         If a zero of ``sys`` has real part >= 0: the inverse would be
@@ -168,11 +180,11 @@ def invert_biproper(sys, *, what: str = "system") -> ct.StateSpace:
     """
     s = ct.ss(sys)
     if s.ninputs != 1 or s.noutputs != 1:
-        raise ValueError(f"{what}: sys must be SISO, got {s.ninputs} inputs, {s.noutputs} "
-                         "outputs")
+        raise LazyVehError(f"{what}: sys must be SISO, got {s.ninputs} inputs, {s.noutputs} "
+                           "outputs")
     d = float(s.D[0, 0])
     if d == 0.0:
-        raise ValueError(f"{what}: sys must be biproper (D != 0) to be inverted, got D = 0")
+        raise LazyVehError(f"{what}: sys must be biproper (D != 0) to be inverted, got D = 0")
     zeros = np.atleast_1d(s.zeros())
     bad = zeros[np.real(zeros) >= 0]
     if bad.size:
@@ -319,11 +331,14 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     :math:`\kappa(v_x t)` (:func:`lazyveh_ctrl.core.closedloop.foh_response`)
     from its steady state at :math:`\kappa(0)`. Results are cached per
     ``(vehicle, road, v_x, timepts, law, lag)``; a call returns fresh arrays.
+
+    Raises
+    ------
+    OptionError
+        An unknown ``law`` or ``lag``.
     """
-    if law not in LAWS:
-        raise ValueError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
-    if lag not in LAGS:
-        raise ValueError(f"lag must be one of {', '.join(LAGS)}, got {lag!r}")
+    check_option("law", law, LAWS)
+    check_option("lag", lag, LAGS)
     v = check_speed(v_x, single=True)
     t = np.ascontiguousarray(timepts, dtype=float)
     ff = _feedforward_cached(vehicle, road, v, t.tobytes(), law, lag)
@@ -331,6 +346,16 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     return dataclasses.replace(ff, time=ff.time.copy(), delta=ff.delta.copy(),
                                kappa_ref=ff.kappa_ref.copy(), v_y=ff.v_y.copy(),
                                r=ff.r.copy())
+
+
+def clear_caches() -> None:
+    """Forget the cached gain schedules and feed-forward histories.
+
+    :func:`lqr_schedule` and :func:`feedforward` compute each result once per
+    input; a benchmark that times the nominal setup of a run clears them first.
+    """
+    _lqr_schedule_cached.cache_clear()
+    _feedforward_cached.cache_clear()
 
 
 @functools.lru_cache(maxsize=32)
@@ -412,16 +437,21 @@ def path_error_model(vehicle: Vehicle, v_x, *, speed_state: bool = False) -> ct.
                  name=f"path_errors_vx_{v:g}".replace(".", "p"))
 
 
+_LIMIT_UNITS = {"e_y": "m", "e_y_dot": "m/s", "e_psi": "rad", "e_psi_dot": "rad/s",
+                "delta": "rad"}
+
+
 def _weights(limits):
     lim = dict(BRYSON_LIMITS)
     if limits is not None:
-        unknown = set(limits) - set(lim)
-        if unknown:
-            raise TypeError(f"limits: unknown key(s) {sorted(unknown)}; allowed: {sorted(lim)}")
+        for key in limits:
+            check_option("limits key", key, tuple(BRYSON_LIMITS))
         lim.update(limits)
     for k, val in lim.items():
-        if not (math.isfinite(val) and val > 0):
-            raise ValueError(f"limits[{k!r}] must be finite and > 0 (SI), got {val!r}")
+        ok = not isinstance(val, bool) and isinstance(val, int | float | np.integer | np.floating)
+        if not (ok and math.isfinite(val) and val > 0):
+            raise OptionError(f"limits[{k!r}] must be finite and > 0 {_LIMIT_UNITS[k]}, "
+                              f"got {val!r}")
     q = np.diag([1.0 / lim[k] ** 2 for k in ERROR_STATES])
     return q, np.array([[1.0 / lim["delta"] ** 2]])
 
@@ -446,6 +476,11 @@ def lqr_gain(vehicle: Vehicle, v_x, *, limits: dict | None = None) -> np.ndarray
     ndarray, shape (4,)
         :math:`K` with :math:`\delta_{fb} = -K e`, units rad/m, rad s/m,
         rad/rad, rad s/rad.
+
+    Raises
+    ------
+    OptionError
+        An unknown ``limits`` key, or a limit that is not finite and > 0.
     """
     q, r = _weights(limits)
     sys = path_error_model(vehicle, v_x)
@@ -482,7 +517,7 @@ class LQRDesign:
         return np.array([np.interp(v, self.points, col) for col in self.gains.T])
 
 
-def lqr_schedule(vehicle: Vehicle, speeds=SCHEDULE_SPEEDS, *,
+def lqr_schedule(vehicle: Vehicle, v_x=SCHEDULE_V_X, *,
                  limits: dict | None = None) -> LQRDesign:
     """LQR gains of :func:`lqr_gain` on a grid of speeds (the gain schedule).
 
@@ -490,21 +525,30 @@ def lqr_schedule(vehicle: Vehicle, speeds=SCHEDULE_SPEEDS, *,
     ----------
     vehicle : Vehicle
         The controller's model.
-    speeds : array_like
-        Increasing scheduling speeds [m/s] (default 4 to 40 m/s every 2 m/s).
+    v_x : array_like
+        Increasing scheduling speeds [m/s] (default :data:`SCHEDULE_V_X`, 4 to
+        40 m/s every 2 m/s).
     limits : dict, optional
         See :func:`lqr_gain`.
 
     Returns
     -------
     LQRDesign
-        A fresh copy of a design cached per ``(vehicle, speeds, limits)``
+        A fresh copy of a design cached per ``(vehicle, v_x, limits)``
         (all hashable: :class:`Vehicle` is a frozen dataclass), so repeated
         runs with the same controller model solve the Riccati equations once.
+
+    Raises
+    ------
+    OperatingPointError
+        Fewer than two speeds, speeds not increasing, or a bad speed.
+    OptionError
+        A bad ``limits`` key or value.
     """
-    pts = np.asarray([check_speed(v, single=True) for v in np.atleast_1d(speeds)])
+    pts = np.asarray([check_speed(v, single=True) for v in np.atleast_1d(v_x)])
     if pts.size < 2 or np.any(np.diff(pts) <= 0):
-        raise ValueError(f"speeds must hold >= 2 increasing values in m/s, got {pts.tolist()}")
+        raise OperatingPointError(f"v_x must hold >= 2 increasing speeds in m/s, got "
+                                  f"{pts.tolist()}")
     _weights(limits)  # validate before the cache sees the key
     design = _lqr_schedule_cached(vehicle, tuple(pts.tolist()),
                                   tuple(sorted((limits or {}).items())))
@@ -513,10 +557,10 @@ def lqr_schedule(vehicle: Vehicle, speeds=SCHEDULE_SPEEDS, *,
 
 
 @functools.lru_cache(maxsize=64)
-def _lqr_schedule_cached(vehicle: Vehicle, speeds: tuple, limits: tuple) -> LQRDesign:
+def _lqr_schedule_cached(vehicle: Vehicle, v_x: tuple, limits: tuple) -> LQRDesign:
     # Vehicle is a frozen dataclass (hashable); the schedule depends on these inputs only
     lim = dict(limits) or None
-    pts = np.array(speeds)
+    pts = np.array(v_x)
     gains = np.array([lqr_gain(vehicle, v, limits=lim) for v in pts])
     return LQRDesign(gains, pts, dict(BRYSON_LIMITS, **(lim or {})))
 
@@ -592,11 +636,11 @@ def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = 
     Parameters
     ----------
     vehicle : Vehicle
-        The controller's model.
+        The controller's model (the gains).
     road : Road
         The road.
     plant : Vehicle, optional
-        The simulated car (default ``vehicle``).
+        The simulated car (default ``vehicle``): the default ``params``.
     design : LQRDesign, optional
         Gain schedule (default :func:`lqr_schedule` of ``vehicle``).
 
@@ -608,19 +652,39 @@ def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = 
         the plant (``plant.v_y`` ...); outputs ``v_y, r, X, Y, psi, a_y,
         delta`` and :data:`ERROR_STATES`, ``e_x``. Drive it with
         :func:`control.input_output_response`.
+
+    Notes
+    -----
+    The plant travels as python-control's ``params``, as in python-control's
+    ``steering-gainsched.py``: the keys are the physical fields of
+    :meth:`Vehicle.to_dict` (:func:`lazyveh_ctrl.plant.vehicle_params`), the
+    system's defaults are those of ``plant``, and
+    ``ct.input_output_response(sys, T, U, X0, params=vehicle_params(other))``
+    simulates another plant under the same controller without a new system.
+    The plant's update and output functions read every key from ``params``
+    (:func:`lazyveh_ctrl.plant.params_array`); none has a default of its own.
+    The controller's gains do not depend on ``params``.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle, roads
+    >>> car = Vehicle.from_preset("chapter")
+    >>> sys = closed_loop_system(car, roads.chapter_road_2())
+    >>> sys.params["mass"] == car.mass
+    True
     """
     plant = plant or vehicle
     ctrl = state_feedback(vehicle, design)
     full = path_model(plant)
-    params = plant.params
+    defaults = vehicle_params(plant)
 
-    def outfcn(t, x, u, _params):
+    def outfcn(t, x, u, params):
         # the ICR outputs of the full model are infinite on straights, which the
         # interconnection's algebraic solver cannot carry: keep states and a_y
-        return np.append(x, lateral_acceleration(params, u[0], x[0], x[1], u[1]))
+        return np.append(x, lateral_acceleration(params_array(params), u[0], x[0], x[1], u[1]))
 
     car = ct.nlsys(full.updfcn, outfcn, inputs=["v_x", "delta"], states=list(full.state_labels),
-                   outputs=list(full.state_labels) + ["a_y"], params=full.params, name="plant")
+                   outputs=list(full.state_labels) + ["a_y"], params=defaults, name="plant")
     errs = road_error_system(road)
     refs = [f"{s}_ref" for s in ERROR_STATES]
     return ct.interconnect(
@@ -636,7 +700,7 @@ def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = 
         outlist=["plant.v_y", "plant.r", "plant.X", "plant.Y", "plant.psi", "plant.a_y",
                  "controller.delta"] + [f"road_errors.{s}" for s in ERROR_STATES + ("e_x",)],
         outputs=["v_y", "r", "X", "Y", "psi", "a_y", "delta"] + list(ERROR_STATES) + ["e_x"],
-        name="closed_loop")
+        params=defaults, name="closed_loop")
 
 
 def loop_transfer(vehicle: Vehicle, v_x, *, plant: Vehicle | None = None,

@@ -196,14 +196,16 @@ def test_bad_substeps():
         simulate_path(*args, substeps=2.5)
 
 
-def test_scan_batch_equals_steps_and_per_trace(monkeypatch):
+def test_scan_batch_equals_steps_and_per_trace():
     """The blocked scan (constant v_x, uniform grid) against the step recursion and DOP853.
 
-    The speeds per vehicle span oscillatory, overdamped and (for the chapter
-    vehicle at its critical damping speed) repeated-eigenvalue modes.
+    A uniform grid at constant speed takes the scan; the same grid with half a step more at
+    its end is not uniform and takes the step recursion, with the same internal steps up
+    to the common end. Both are the exact first-order hold of the same piecewise-linear
+    input, so they must agree to round-off at the common samples. The speeds per vehicle span
+    oscillatory, overdamped and (for the chapter vehicle at its critical damping speed)
+    repeated-eigenvalue modes.
     """
-    from lazyveh_ctrl.core import integrate
-
     rng = np.random.default_rng(11)
     n = 48
     params = CHAPTER * rng.uniform(0.8, 1.2, (n, 6))
@@ -224,9 +226,10 @@ def test_scan_batch_equals_steps_and_per_trace(monkeypatch):
     scan = simulate_path(params, t, v_x, delta, x0, substeps=2)
     singles = [simulate_path(params[i], t, v_x[i], delta, x0[i], substeps=2)[0]
                for i in (0, 1, n - 1)]
-    with monkeypatch.context() as patch:
-        patch.setattr(integrate, "_uniform_step", lambda tt: None)  # force the step recursion
-        steps = simulate_path(params, t, v_x, delta, x0, substeps=2)
+    # the step recursion: a non-uniform grid holding the same input (constant at the end)
+    t_steps = np.append(t, t[-1] + 0.5 * (t[-1] - t[-2]))
+    steps = simulate_path(params, t_steps, np.c_[v_x, v_x[:, -1]], np.append(delta, delta[-1]),
+                          x0, substeps=2)[:, :, :-1]
     # X, Y [m]: the two quadratures round differently over ~700 m (seen: 2e-10 m)
     scale = np.array([1.0, 1.0, 10.0, 10.0, 1.0])[:, None]
     np.testing.assert_array_less(np.abs(scan - steps) / scale, 1e-10)
@@ -246,14 +249,10 @@ def test_scan_batch_equals_steps_and_per_trace(monkeypatch):
         params[-1], t, v_x[-1], steer[-1], x0[-1], substeps=2)[0]) / scale, 1e-10)
 
 
-def test_stiff_steps_leave_the_scan():
-    """Steps too stiff for the blocked scan (one step amplifies rounding > 1e3) stay exact."""
-    from lazyveh_ctrl.core import integrate
-
+def test_stiff_steps_stay_exact():
+    """At 3 m/s a 1 s step amplifies rounding far beyond what a blocked scan may: exact still."""
     t = np.linspace(0.0, 10.0, 11)
     v_x, delta = np.full(t.size, 3.0), np.deg2rad(np.clip(t - 1.0, 0.0, 2.0))
-    h = integrate._uniform_step(t)
-    assert integrate._scan_tables(CHAPTER[None], np.array([3.0]), h, t.size, 64) is None
     got = simulate_path(CHAPTER, t, v_x, delta, np.zeros(5), substeps=1)[0]
     ref = reference(CHAPTER, t, v_x, delta, np.zeros(5))
     np.testing.assert_allclose(got[[0, 1, 4]], ref[[0, 1, 4]], rtol=0, atol=1e-9)

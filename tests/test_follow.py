@@ -1,14 +1,29 @@
-"""follow_road and check_feasibility: engines agree, goals of issue 4, plots."""
+"""follow_road and check_feasibility: engines agree, goals of issue 4, options, plots."""
 
 import json
 
+import control as ct
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 from lazyveh_ctrl import Vehicle, roads
-from lazyveh_ctrl.errors import InfeasibleRoadError
-from lazyveh_ctrl.feasibility import check_feasibility
-from lazyveh_ctrl.follow import follow_road
+from lazyveh_ctrl.errors import (
+    CurvatureDiscontinuityWarning,
+    InfeasibleRoadError,
+    ManeuverError,
+    OperatingPointError,
+    OptionError,
+)
+from lazyveh_ctrl.feasibility import Limits, check_feasibility
+from lazyveh_ctrl.follow import (
+    FollowOptions,
+    follow_options,
+    follow_road,
+    prepare_follow,
+    run_follow,
+)
+from lazyveh_ctrl.plant import lateral_plant
 from lazyveh_ctrl.roads import Arc, Clothoid, Line, Road
 
 V2 = 22.0  # the chapter's speed on road 2 [m/s]
@@ -37,6 +52,25 @@ def short_road():
     # straight, clothoid into an arc and out again: the shape of road 2, 250 m
     return Road([Line(20.0), Clothoid(60.0, 0.0, 0.01), Arc(80.0, 0.01),
                  Clothoid(60.0, 0.01, 0.0), Line(30.0)], name="short")
+
+
+def _s_kappa(car, v_x):
+    """S_kappa by python-control's DC gain of the state-space plant (an independent path)."""
+    g = lateral_plant(car, v_x)
+    return float(np.ravel(ct.dcgain(g))[g.output_labels.index("kappa")])
+
+
+def _a_y(car, v_x, v_y, r, delta):
+    """Eq. (1.69) from the chapter: m a_y = C_beta v_y / v_x + C_r r + C_delta delta."""
+    c1, c2 = car.cornering_stiffness_front, car.cornering_stiffness_rear
+    return (-(c1 + c2) * v_y / v_x + (car.a2 * c2 - car.a1 * c1) * r / v_x + c1 * delta) / car.mass
+
+
+def _global_icr(v_x, v_y, r, x, y, psi):
+    """Eqs. (1.41)-(1.42), (1.46)-(1.47): x_0 = -R sin beta, y_0 = R cos beta, rotated by psi."""
+    radius, beta = v_x / r, v_y / v_x
+    x0, y0 = -radius * np.sin(beta), radius * np.cos(beta)
+    return x + x0 * np.cos(psi) - y0 * np.sin(psi), y + x0 * np.sin(psi) + y0 * np.cos(psi)
 
 
 def test_straight_road_gives_zero_error(car):
@@ -95,12 +129,39 @@ def test_open_loop_engines_agree(car, short_road, engine):
     np.testing.assert_allclose(fast.cross_track_error, other.cross_track_error, atol=1e-7)
 
 
-def test_projection_source_close_to_time_source(car, short_road):
-    # the static law read at the car's own arc length runs on the RK4 kernel (no
-    # feedback): an independent path from the fast engine, and nearly the same law
-    a = follow_road(car, short_road, V2, law="static")
-    b = follow_road(car, short_road, V2, law="static", s_source="projection")
-    assert abs(a.max_cross_track_error - b.max_cross_track_error) < 0.2 * a.max_cross_track_error
+def test_projection_source_matches_an_independent_integration(car, short_road):
+    # The static law read at the car's own arc length s* = v_x t + e_x / (1 - kappa e_y)
+    # runs on the RK4 kernel. The reference is DOP853 at 1e-11 in the global frame with
+    # the law written out here (S_kappa from python-control's DC gain); it is converged
+    # (the same to 1e-10 m with max_step 0.05, 0.01 and 0.002 s). The law has slope kinks
+    # where s* crosses a join, at times the grid does not hold (it holds v_x t = s_j), so
+    # on those steps RK4 loses its order: 1.6e-6 m measured at dt = 0.01 s, against
+    # 0.2 m between the two arc-length sources. 5e-6 m bounds it.
+    v = V2
+    proj = follow_road(car, short_road, v, law="static", s_source="projection")
+    g = lateral_plant(car, v)
+    a, b = g.A, g.B[:, 0]
+    s_kappa = _s_kappa(car, v)
+
+    def rhs(t, x):
+        v_y, r, big_x, big_y, psi = x
+        ref = short_road.evaluate(v * t)
+        c, s = np.cos(ref.heading), np.sin(ref.heading)
+        e_x = (big_x - ref.x) * c + (big_y - ref.y) * s
+        e_y = -(big_x - ref.x) * s + (big_y - ref.y) * c
+        s_star = v * t + e_x / (1.0 - ref.kappa * e_y)
+        delta = float(short_road.curvature(np.clip(s_star, 0.0, short_road.length))) / s_kappa
+        dvy, dr = a @ [v_y, r] + b * delta
+        return [dvy, dr, v * np.cos(psi) - v_y * np.sin(psi), v * np.sin(psi) + v_y * np.cos(psi),
+                r]
+
+    t = proj.time
+    sol = solve_ivp(rhs, (t[0], t[-1]), np.asarray(proj.response.states)[:, 0],
+                    method="DOP853", rtol=1e-11, atol=1e-11, t_eval=t)
+    ref = short_road.project(sol.y[2], sol.y[3], s_guess=v * t)
+    np.testing.assert_allclose(proj.cross_track_error, ref.lateral_offset, rtol=0, atol=5e-6)
+    time_source = follow_road(car, short_road, v, law="static")
+    assert abs(time_source.max_cross_track_error - proj.max_cross_track_error) > 0.1
 
 
 def test_batch_matches_single(car, worse, short_road):
@@ -114,17 +175,46 @@ def test_batch_matches_single(car, worse, short_road):
 
 
 def test_response_signals_and_dict(car, road2):
+    # every signal and metric against an independent computation from the states
     res = follow_road(car, road2, V2, law="preview")
     out = res.response.outputs
-    for name in ("delta", "cross_track_error", "heading_error", "s", "a_y", "X_0", "Y_0"):
-        assert out[name].shape == res.time.shape
-    d = res.to_dict()
-    json.dumps(d)
-    for key in ("max_cross_track_error", "rms_cross_track_error", "final_heading_error",
-                "max_steer", "max_steer_rate", "max_lateral_acceleration", "feasible",
-                "warnings"):
-        assert key in d
-    assert d["max_cross_track_error"] == res.max_cross_track_error
+    t = res.time
+    v_y, r, x, y, psi = (np.asarray(res.response.states[k]) for k in ("v_y", "r", "X", "Y", "psi"))
+    tau = res.feedforward.preview_time
+    assert tau > 0
+    # the preview law, eq. (1.40) read ahead by tau
+    delta = road2.curvature(np.clip(V2 * (t + tau), 0.0, road2.length)) / _s_kappa(car, V2)
+    np.testing.assert_allclose(out["delta"], delta, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(out["a_y"], _a_y(car, V2, v_y, r, delta), rtol=1e-12,
+                               atol=1e-12)
+    turning = r != 0
+    x_0, y_0 = _global_icr(V2, v_y[turning], r[turning], x[turning], y[turning],
+                           psi[turning])
+    np.testing.assert_allclose(np.asarray(out["X_0"])[turning], x_0, rtol=1e-9)
+    np.testing.assert_allclose(np.asarray(out["Y_0"])[turning], y_0, rtol=1e-9)
+    # the projection: the sampled-window search of Road.project, not the Newton one used
+    proj = road2.project(x, y, s_guess=V2 * t, psi=psi)
+    np.testing.assert_allclose(out["cross_track_error"], proj.lateral_offset, atol=1e-9)
+    np.testing.assert_allclose(out["s"], proj.s, atol=1e-9)
+    np.testing.assert_allclose(out["heading_error"], proj.heading_error, atol=1e-9)
+    np.testing.assert_allclose(out["s_ref"], V2 * t, rtol=1e-15)
+    np.testing.assert_allclose(out["kappa_road"], road2.curvature(proj.s), atol=1e-12)
+    d = json.loads(json.dumps(res.to_dict()))
+    e = proj.lateral_offset
+    expected = {
+        "max_cross_track_error": np.max(np.abs(e)),
+        "rms_cross_track_error": np.sqrt(np.sum(np.diff(t) * (e[1:] ** 2 + e[:-1] ** 2) / 2)
+                                         / t[-1]),
+        "final_heading_error": proj.heading_error[-1],
+        "max_steer": np.max(np.abs(delta)),
+        "max_steer_rate": np.max(np.abs(np.diff(delta) / np.diff(t))),
+        "max_lateral_acceleration": np.max(np.abs(_a_y(car, V2, v_y, r, delta))),
+    }
+    for key, value in expected.items():
+        assert d[key] == pytest.approx(value, rel=1e-9, abs=1e-9), key
+        assert getattr(res, key) == d[key], key
+    assert d["law"] == "preview" and d["feedback"] == "none" and d["v_x"] == V2
+    assert d["preview_time"] == tau and d["feasible"] is True and d["warnings"] == []
     assert res.rms_cross_track_error < res.max_cross_track_error
 
 
@@ -160,7 +250,7 @@ def test_feasibility_too_fast(car, road2):
 
 
 def test_feasibility_curvature_jump(car):
-    with pytest.warns(Warning):
+    with pytest.warns(CurvatureDiscontinuityWarning, match="curvature jumps"):
         road = Road([Line(50.0), Arc(100.0, 0.01)])
     rep = check_feasibility(car, road, 15.0)
     assert not rep.curvature_continuous and not rep.feasible
@@ -181,29 +271,147 @@ def test_feasibility_above_critical_speed():
 
 
 def test_bad_arguments(car, road2):
-    with pytest.raises(ValueError, match="law"):
+    with pytest.raises(OptionError, match="law must be one of 'static', 'preview', 'inverse'; "
+                                          "got 'magic'"):
         follow_road(car, road2, V2, law="magic")
-    with pytest.raises(ValueError, match="feedback"):
+    with pytest.raises(OptionError, match="feedback must be one of None, 'lqr'; got 'pid'"):
         follow_road(car, road2, V2, feedback="pid")
-    with pytest.raises(ValueError, match="a_y_max"):
+    with pytest.raises(OptionError, match="engine must be one of"):
+        follow_road(car, road2, V2, engine="euler")
+    with pytest.raises(OptionError, match="initial_heading must be one of 'course', 'body'"):
+        follow_road(car, road2, V2, initial_heading="sideways")
+    with pytest.raises(OptionError, match="s_source must be one of 'time', 'projection'"):
+        follow_road(car, road2, V2, s_source="gps")
+    with pytest.raises(OptionError, match="lag must be one of 'path', 'yaw'"):
+        follow_road(car, road2, V2, law="preview", lag="roll")
+    with pytest.raises(OptionError, match="limits key must be one of .*; got 'e_z'"):
+        follow_road(car, road2, V2, feedback="lqr", limits={"e_z": 0.1})
+    with pytest.raises(OptionError, match="s_source with law 'inverse' must be one of 'time'"):
+        follow_road(car, road2, V2, law="inverse", s_source="projection")
+    with pytest.raises(OptionError, match="engine in closed loop must be one of 'fast', "
+                                          "'control'; got 'scipy'"):
+        follow_road(car, road2, V2, feedback="lqr", engine="scipy")
+    with pytest.raises(OptionError, match="feedback with engine 'control'"):
+        follow_road(car, road2, V2, s_source="projection", engine="control")
+    with pytest.raises(OperatingPointError, match="a_y_max must be finite and > 0 m/s"):
         check_feasibility(car, road2, V2, a_y_max=-1.0)
+    with pytest.raises(OperatingPointError, match="delta_max"):
+        follow_road(car, road2, V2, delta_max=0.0)
+    with pytest.raises(ManeuverError, match="dt must be finite and > 0 s"):
+        follow_road(car, road2, V2, dt=-0.01)
+    with pytest.raises(ManeuverError, match="substeps"):
+        follow_road(car, road2, V2, feedback="lqr", substeps=0)
+    with pytest.raises(TypeError, match="plant"):
+        follow_road(car, road2, V2, plant="worse")
+
+
+def test_options_are_the_keywords(car, worse, short_road):
+    opts = FollowOptions(law="inverse", feedback="lqr", limits=Limits(a_y_max=4.9),
+                         lqr_limits={"e_y": 0.05})
+    assert follow_options(law="inverse", feedback="lqr", a_y_max=4.9,
+                          limits={"e_y": 0.05}) == opts
+    a = follow_road(car, short_road, V2, plant=worse, options=opts)
+    b = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=worse,
+                    a_y_max=4.9, limits={"e_y": 0.05})
+    np.testing.assert_array_equal(a.cross_track_error, b.cross_track_error)
+    assert a.options == b.options == opts
+    assert a.feasibility.limits["a_y_max"] == 4.9
+    # run_follow on a prepared setup is follow_road
+    c = run_follow(prepare_follow(car, short_road, V2, opts), worse)
+    np.testing.assert_array_equal(c.delta, a.delta)
+    with pytest.raises(TypeError, match="not both"):
+        follow_road(car, short_road, V2, law="static", options=FollowOptions(law="inverse"),
+                    dt=0.02)
+    with pytest.raises(TypeError, match="unknown follow option"):
+        follow_options(colour="red")
+
+
+def test_metrics_have_one_type_for_one_plant_and_a_batch(car, worse, short_road):
+    one = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=worse)
+    batch = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=[car, worse])
+    for res, n in ((one, 1), (batch, 2)):
+        for field in ("max_cross_track_error", "rms_cross_track_error", "final_heading_error",
+                      "max_steer", "max_steer_rate", "max_lateral_acceleration"):
+            value = getattr(res.metrics, field)
+            assert isinstance(value, np.ndarray) and value.shape == (n,), field
+    # python-control's squeeze: a value for one plant by default, arrays for a batch
+    assert np.ndim(one.max_cross_track_error) == 0
+    assert one.max_cross_track_error == one.metrics.max_cross_track_error[0]
+    assert batch.max_cross_track_error.shape == (2,)
+    kept = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=worse,
+                       squeeze=False)
+    np.testing.assert_array_equal(kept.max_cross_track_error, one.metrics.max_cross_track_error)
+    single = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=[worse],
+                         squeeze=True)
+    assert single.max_cross_track_error == one.max_cross_track_error
+    assert one.cross_track_error.shape == one.time.shape
+    assert batch.cross_track_error.shape == (2, batch.time.size)
 
 
 def test_road_plots_run_headless(car, road2):
+    # every plotted line against an independent computation of what it shows
     import matplotlib
+    from scipy.special import fresnel
 
     matplotlib.use("Agg")
     from lazyveh_ctrl.plotting import roads as rp
 
+    clothoid = rp.plot_clothoid(a=200.0, t_range=(-5.0, 5.0), n=101)
+    line = clothoid.artists["clothoid"][0]
+    s_int, c_int = fresnel(np.linspace(-5.0, 5.0, 101))  # eqs. (1.80)-(1.81)
+    np.testing.assert_allclose(line.get_xdata(), 200.0 * c_int, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(line.get_ydata(), 200.0 * s_int, rtol=1e-9, atol=1e-9)
+
     r1 = roads.chapter_road_1()
     res = follow_road(car, r1, 20.0, check=False)
-    assert rp.plot_clothoid().artists
-    assert rp.plot_road_following(res).artists
-    assert rp.plot_sideslip_detail(res).artists
+    states = res.response.states
+    v_y, r, x, y, psi = (np.asarray(states[k]) for k in ("v_y", "r", "X", "Y", "psi"))
+    follow = rp.plot_road_following(res)
+    path = follow.artists["path"][0]
+    np.testing.assert_array_equal(path.get_xdata(), x)
+    np.testing.assert_array_equal(path.get_ydata(), y)
+    # road centres of curvature, eq. (1.99), from the road's pose at s = v_x t
+    ref = r1.evaluate(20.0 * res.time)
+    curved = ref.kappa != 0
+    centers = follow.artists["centers"][0]
+    np.testing.assert_allclose(np.asarray(centers.get_xdata())[curved],
+                               (ref.x - np.sin(ref.heading) / ref.kappa)[curved], rtol=1e-12)
+    np.testing.assert_allclose(np.asarray(centers.get_ydata())[curved],
+                               (ref.y + np.cos(ref.heading) / ref.kappa)[curved], rtol=1e-12)
+    icr = follow.artists["icr"][0]
+    drawn = np.isfinite(np.asarray(icr.get_xdata(), dtype=float))
+    assert drawn.sum() > 0.5 * drawn.size
+    x_0, y_0 = _global_icr(20.0, v_y, r, x, y, psi)
+    np.testing.assert_allclose(np.asarray(icr.get_xdata(), dtype=float)[drawn], x_0[drawn],
+                               rtol=1e-9)
+    np.testing.assert_allclose(np.asarray(icr.get_ydata(), dtype=float)[drawn], y_0[drawn],
+                               rtol=1e-9)
+
+    # Fig. 1.26 at the middle of the arc: the side slip beta = v_y / v_x there (1.19)
+    detail = rp.plot_sideslip_detail(res)
+    on_arc = np.flatnonzero(np.abs(ref.kappa) >= 0.999 * np.max(np.abs(ref.kappa)))
+    j = on_arc[on_arc.size // 2]
+    assert f"side slip {np.degrees(v_y[j] / 20.0):.2f} deg" in detail.ax.get_title()
+    # the tangent arrow points along the road at the car's projected point
+    tip = np.subtract(detail.artists["tangent"][0].xy, (x[j], y[j]))
+    theta = r1.heading(r1.project(x[j], y[j], s_guess=20.0 * res.time[j]).s)
+    np.testing.assert_allclose(tip / np.hypot(*tip), [np.cos(theta), np.sin(theta)], atol=1e-9)
+
     runs = [follow_road(car, r1, v, check=False) for v in (10.0, 15.0, 20.0)]
-    assert rp.plot_speed_effect(runs).artists
+    speed = rp.plot_speed_effect(runs)
+    for line, run in zip(speed.artists["beta"], runs, strict=True):
+        vy_run = np.asarray(run.response.states["v_y"])
+        np.testing.assert_allclose(line.get_ydata(), np.degrees(vy_run / run.v_x), rtol=1e-12)
+        np.testing.assert_allclose(line.get_xdata(), run.v_x * run.time, rtol=1e-12)
+
     laws = [follow_road(car, road2, V2, law=law) for law in ("static", "preview", "inverse")]
-    assert rp.plot_cross_track_error(laws).artists
+    errors = rp.plot_cross_track_error(laws)
+    for line, run in zip(errors.artists["errors"], laws, strict=True):
+        st = run.response.states
+        proj = road2.project(np.asarray(st["X"]), np.asarray(st["Y"]), s_guess=V2 * run.time)
+        np.testing.assert_allclose(line.get_ydata(), proj.lateral_offset, atol=1e-9)
+        np.testing.assert_allclose(line.get_xdata(), proj.s, atol=1e-9)
+        assert f"max {np.max(np.abs(proj.lateral_offset)):.3g} m" in line.get_label()
 
 
 def test_newton_projection_matches_sampled_window(road2):
@@ -227,15 +435,15 @@ def test_newton_projection_matches_sampled_window(road2):
     np.testing.assert_allclose(far[1], ref.lateral_offset, atol=1e-9)
 
 
-def test_numpy_batch_path_matches_float_path(car, worse, short_road):
-    # more plants than closedloop._SCALAR_BATCH run on the numpy RK4, fewer on floats:
-    # two code paths of the same scheme
-    from lazyveh_ctrl.core import closedloop
-
-    n = closedloop._SCALAR_BATCH + 1
+def test_a_plant_runs_the_same_alone_and_in_a_batch(car, worse, short_road):
+    # one plant runs the kernel on Python floats, a batch on numpy arrays: the same
+    # operations, so the same trajectory to the last bit
     batch = follow_road(car, short_road, V2, law="inverse", feedback="lqr",
-                        plant=[car] * (n - 1) + [worse])
+                        plant=[car] * 9 + [worse])
     one = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=worse)
-    np.testing.assert_allclose(batch.cross_track_error[-1], one.cross_track_error, atol=1e-12)
-    np.testing.assert_allclose(batch.delta[-1], one.delta, atol=1e-12)
+    np.testing.assert_array_equal(np.asarray(batch.response.states)[:, -1],
+                                  np.asarray(one.response.states))
+    np.testing.assert_array_equal(batch.delta[-1], one.delta)
+    np.testing.assert_allclose(batch.cross_track_error[-1], one.cross_track_error, rtol=0,
+                               atol=1e-12)
     assert one.max_cross_track_error > 1e-4

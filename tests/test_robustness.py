@@ -2,11 +2,15 @@
 
 from concurrent.futures import ProcessPoolExecutor
 
+import control as ct
+import dask.distributed as distributed
 import numpy as np
 import pytest
 
 from lazyveh_ctrl import Vehicle, follow_road, maneuvers, roads, simulate, sweep
-from lazyveh_ctrl.errors import LazyVehError
+from lazyveh_ctrl.errors import InfeasibleRoadError, LazyVehError, OptionError
+from lazyveh_ctrl.follow import FollowOptions
+from lazyveh_ctrl.plant import lateral_plant
 from lazyveh_ctrl.robustness import FOLLOW_METRICS, SweepDefinitionError
 
 CAR = Vehicle.from_preset("chapter")
@@ -14,11 +18,10 @@ ROAD = roads.chapter_road_2()
 FOLLOW = {"road": ROAD, "v_x": 22.0, "law": "inverse", "feedback": "lqr"}
 SPREAD = {"cornering_stiffness_front": 0.2, "cornering_stiffness_rear": 0.2, "mass": 0.1,
           "yaw_inertia": 0.1}
-# the kernel (RK4 in road-frame error coordinates) and follow_road (RK4 in the global
-# frame, exact projection) differ by their truncation errors only
-TOL = {"max_cross_track_error": 1e-8, "rms_cross_track_error": 1e-8,
-       "final_heading_error": 1e-9, "max_steer": 1e-8, "max_steer_rate": 1e-8,
-       "max_lateral_acceleration": 1e-6}
+# The sweep runs the metrics-only mode of the one closed-loop kernel, follow_road its full
+# mode: the same trajectories, measured on the fly by closed forms of the road (exact to
+# about 1e-14 m) against afterwards by the exact projection. Round-off apart they agree.
+TOL = dict.fromkeys(FOLLOW_METRICS, 1e-12)
 
 
 def _assert_matches_follow_road(res, fields):
@@ -98,14 +101,31 @@ def test_summary_and_table(mc_serial):
 
 
 def test_simulate_study_matches_simulate():
+    # every metric against simulate() and, for the quasi-steady state, python-control's
+    # DC gain of the state-space plant (an independent path from the closed form)
     man = maneuvers.chapter_steer_ramp(CAR)
     res = sweep("simulate", CAR, grid={"mass": [900.0, 1100.0]}, maneuver=man)
+    v_x = 20.0  # maneuver 2 is at constant speed
     for rec in res.records:
-        resp = simulate(CAR.replace(mass=rec["mass"]), man)
-        assert rec["max_lateral_acceleration"] == pytest.approx(
-            np.max(np.abs(resp.outputs["a_y"])), rel=1e-12)
-        assert rec["final_X"] == pytest.approx(resp.states["X"][-1], rel=1e-12)
-        assert rec["max_qss_error_a_y"] >= 0.0
+        car = CAR.replace(mass=rec["mass"])
+        resp = simulate(car, man)
+        out = resp.outputs
+        _, delta = man.inputs(resp.time)
+        g = lateral_plant(car, v_x)
+        gain = dict(zip(g.output_labels, np.ravel(ct.dcgain(g)), strict=True))
+        expected = {
+            "max_lateral_acceleration": np.max(np.abs(out["a_y"])),
+            "max_yaw_rate": np.max(np.abs(out["r"])),
+            "max_side_slip": np.max(np.abs(out["beta"])),
+            "final_X": resp.states["X"][-1], "final_Y": resp.states["Y"][-1],
+            "final_psi": resp.states["psi"][-1],
+            "max_qss_error_a_y": np.max(np.abs(out["a_y"] - gain["a_y"] * delta)),
+            "max_qss_error_r": np.max(np.abs(out["r"] - gain["r"] * delta)),
+        }
+        for key, value in expected.items():
+            assert rec[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+        # the steer ramp lags its steady state: the gap is real, not round-off
+        assert rec["max_qss_error_a_y"] > 1e-3
 
 
 def _count(vehicles, scale=1.0):
@@ -145,7 +165,6 @@ def test_bad_study_and_keywords():
 
 
 def test_dask_local_cluster(mc_serial):
-    distributed = pytest.importorskip("dask.distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
@@ -154,17 +173,28 @@ def test_dask_local_cluster(mc_serial):
     assert res.records == mc_serial.records
 
 
-def test_kernel_arc_offset_matches_exact_projection():
-    from lazyveh_ctrl.core import geometry
-    from lazyveh_ctrl.robustness import _arc_offset
+def test_follow_metrics_are_the_kernels():
+    import dataclasses
 
-    pieces = ROAD.pieces
-    rng = np.random.default_rng(3)
-    for i in np.nonzero(pieces.rate == 0.0)[0]:
-        s_ref = pieces.s0[i] + 0.5 * pieces.length[i]
-        smp = ROAD.evaluate(s_ref)
-        ex, ey = rng.uniform(-2.0, 2.0, 50), rng.uniform(-0.5, 0.5, 50)
-        c, s = np.cos(smp.heading), np.sin(smp.heading)
-        px, py = smp.x + ex * c - ey * s, smp.y + ex * s + ey * c
-        _, d, _ = geometry.project_near(pieces, px, py, s_ref + ex)
-        np.testing.assert_allclose(_arc_offset(ex, ey, float(smp.kappa)), d, atol=1e-12)
+    from lazyveh_ctrl.core.closedloop import FollowMetrics
+
+    assert FOLLOW_METRICS == tuple(f.name for f in dataclasses.fields(FollowMetrics))
+
+
+def test_options_object_and_backends():
+    base = sweep("follow", CAR, grid={"mass": [900.0, 1100.0]}, **FOLLOW)
+    opts = FollowOptions(law="inverse", feedback="lqr")
+    same = sweep("follow", CAR, grid={"mass": [900.0, 1100.0]}, road=ROAD, v_x=22.0,
+                 options=opts)
+    assert same.records == base.records
+    with pytest.raises(TypeError, match="not both"):
+        sweep("follow", CAR, grid={"mass": [900.0]}, road=ROAD, v_x=22.0, options=opts,
+              law="static")
+    with pytest.raises(SweepDefinitionError, match="backend='kernel' needs a closed loop"):
+        sweep("follow", CAR, grid={"mass": [900.0]}, backend="kernel", road=ROAD, v_x=22.0,
+              law="inverse")
+    with pytest.raises(OptionError, match="backend must be one of 'auto', 'kernel', "
+                                          "'follow_road'; got 'gpu'"):
+        sweep("follow", CAR, grid={"mass": [900.0]}, backend="gpu", **FOLLOW)
+    with pytest.raises(InfeasibleRoadError, match="pass check=False"):
+        sweep("follow", CAR, grid={"mass": [900.0]}, road=ROAD, v_x=30.0, law="inverse")

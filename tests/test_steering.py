@@ -6,8 +6,13 @@ import pytest
 
 from lazyveh_ctrl import Vehicle, roads, steering
 from lazyveh_ctrl.core.closedloop import foh_response, path_errors
-from lazyveh_ctrl.errors import NonMinimumPhaseError, OperatingPointError
-from lazyveh_ctrl.plant import lateral_plant, steady_state_gains
+from lazyveh_ctrl.errors import (
+    LazyVehError,
+    NonMinimumPhaseError,
+    OperatingPointError,
+    OptionError,
+)
+from lazyveh_ctrl.plant import lateral_plant, steady_state_gains, vehicle_params
 
 
 def test_path_curvature_tf_is_biproper_with_dc_gain_s_kappa(chapter_car):
@@ -36,7 +41,7 @@ def test_non_minimum_phase_is_refused():
     nmp = ct.tf([1.0, -2.0], [1.0, 3.0])
     with pytest.raises(NonMinimumPhaseError, match=r"2\."):
         steering.invert_biproper(nmp)
-    with pytest.raises(ValueError, match="biproper"):
+    with pytest.raises(LazyVehError, match="biproper"):
         steering.invert_biproper(ct.tf([1.0], [1.0, 1.0]))
 
 
@@ -82,7 +87,7 @@ def test_preview_time_is_the_path_curvature_lag(chapter_car):
     tau = lag_times(chapter_car, 22.0)
     assert steering.preview_time(chapter_car, 22.0) == tau[OUTPUTS.index("a_y")]
     assert steering.preview_time(chapter_car, 22.0, "yaw") == tau[OUTPUTS.index("kappa")]
-    with pytest.raises(ValueError, match="lag"):
+    with pytest.raises(OptionError, match="lag must be one of 'path', 'yaw'; got 'nope'"):
         steering.preview_time(chapter_car, 22.0, "nope")
 
 
@@ -169,15 +174,51 @@ def test_state_feedback_controller_matches_gain(chapter_car):
     assert float(out[0]) == pytest.approx(0.02 - design.gain(22.0) @ (e - ref), rel=1e-9)
 
 
-def test_unknown_limit_key_raises(chapter_car):
-    with pytest.raises(TypeError, match="unknown"):
+def test_bad_limits_and_schedule_raise(chapter_car):
+    with pytest.raises(OptionError, match="limits key must be one of 'e_y', 'e_y_dot', "
+                                          "'e_psi', 'e_psi_dot', 'delta'; got 'e_z'"):
         steering.lqr_gain(chapter_car, 20.0, limits={"e_z": 1.0})
+    with pytest.raises(OptionError, match=r"limits\['delta'\] must be finite and > 0 rad"):
+        steering.lqr_schedule(chapter_car, limits={"delta": -0.01})
+    with pytest.raises(OperatingPointError, match="increasing"):
+        steering.lqr_schedule(chapter_car, v_x=[20.0, 10.0])
 
 
 def test_laws_validated():
     car = Vehicle.from_preset("chapter")
-    with pytest.raises(ValueError, match="law"):
+    with pytest.raises(OptionError, match="law must be one of 'static', 'preview', 'inverse'; "
+                                          "got 'magic'"):
         steering.feedforward(car, roads.chapter_road_2(), 22.0, [0.0, 1.0], "magic")
+    with pytest.raises(OptionError, match="lag must be one of"):
+        steering.feedforward(car, roads.chapter_road_2(), 22.0, [0.0, 1.0], "preview",
+                             lag="roll")
+
+
+def test_closed_loop_system_takes_the_plant_as_params(chapter_car):
+    # one interconnection, the plant as python-control params (steering-gainsched.py):
+    # the same response as a system built for that plant, and every key is required
+    road = roads.chapter_road_2()
+    worse = chapter_car.replace(cornering_stiffness_rear=0.8 * 60000.0,
+                                cornering_stiffness_front=1.2 * 60000.0)
+    design = steering.lqr_schedule(chapter_car)
+    nominal = steering.closed_loop_system(chapter_car, road, design=design)
+    built = steering.closed_loop_system(chapter_car, road, plant=worse, design=design)
+    assert nominal.params == vehicle_params(chapter_car)
+    assert built.params == vehicle_params(worse)
+    # the same equations through the same solver: equal whatever the tolerances
+    t = np.linspace(0.0, 4.0, 41)
+    v = 22.0
+    u = np.vstack([np.full(t.size, v), np.full(t.size, 0.004), np.zeros((4, t.size))])
+    x0 = [0.1, 0.0, 0.0, 0.5, 0.0]
+    kw = {"solve_ivp_method": "RK45", "solve_ivp_kwargs": {"rtol": 1e-6, "atol": 1e-8}}
+    via_params = ct.input_output_response(nominal, t, u, x0, params=vehicle_params(worse), **kw)
+    own = ct.input_output_response(built, t, u, x0, **kw)
+    default = ct.input_output_response(nominal, t, u, x0, **kw)
+    np.testing.assert_allclose(via_params.states, own.states, rtol=0, atol=1e-12)
+    assert np.max(np.abs(np.asarray(via_params.states) - np.asarray(default.states))) > 1e-3
+    # the outputs read params too: a_y of the plant, eq. (1.69)
+    np.testing.assert_allclose(via_params.outputs["a_y"], own.outputs["a_y"], rtol=0,
+                               atol=1e-12)
 
 
 def test_cached_schedule_and_feedforward_are_fresh_copies(chapter_car):

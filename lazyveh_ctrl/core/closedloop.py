@@ -1,4 +1,4 @@
-r"""Kernels for path following: exact first-order-hold response and a closed loop.
+r"""Kernels for path following: exact first-order-hold response and the closed loop.
 
 Pure numpy/scipy, SI units.
 
@@ -8,27 +8,90 @@ Pure numpy/scipy, SI units.
   the augmented generator. It is the discretisation that python-control's
   ``forced_response`` and the fast engine (:mod:`lazyveh_ctrl.core.integrate`)
   use, so a signal computed here and handed to them is exact at the samples.
-* :func:`simulate_closed_loop` integrates the nonlinear path model (1.55)
-  with a steer law that depends on the state (state feedback on the path
-  errors), by the classical fourth-order Runge-Kutta method on a fixed grid,
-  vectorised over a batch of plants.
+* :func:`simulate_closed_loop` and :func:`closed_loop_metrics` integrate the
+  nonlinear path model (1.55) under a steer law that depends on the state
+  (feed-forward plus state feedback on the path errors) with one kernel: the
+  classical fourth-order Runge-Kutta method on a fixed grid, vectorised over
+  a batch of plants. :func:`simulate_closed_loop` keeps the time series;
+  :func:`closed_loop_metrics` keeps none and accumulates the metrics of
+  :class:`FollowMetrics` on the fly, so its memory does not grow with the
+  run (the mode for Monte Carlo batches).
+* :func:`closed_loop_setup` gathers what a run shares across the plants (the
+  grid, the reference and the law at every Runge-Kutta stage, the road at
+  the samples), and :func:`track_errors` measures a trajectory against the
+  road exactly.
+
+The kernel
+----------
+The state is written in the frame of the reference point, which moves along
+the road at :math:`s_{ref} = v_x t` with heading :math:`\theta_r(t)` and
+yaw rate :math:`v_x\kappa_r`: the along- and cross-track offsets of the mass
+centre :math:`(e_x, e_y)`, the heading error :math:`e_\psi = \psi -
+\theta_r`, and :math:`v_y, r`. Eqs. (1.52)-(1.54) become
+
+.. math::
+
+    \dot e_x = v_x(\cos e_\psi - 1) - v_y\sin e_\psi + v_x\kappa_r e_y,\qquad
+    \dot e_y = v_x\sin e_\psi + v_y\cos e_\psi - v_x\kappa_r e_x,\qquad
+    \dot e_\psi = r - v_x\kappa_r,
+
+exactly, with eq. (1.14) for :math:`(v_y, r)`. :math:`\cos e_\psi` and
+:math:`\sin e_\psi` are carried as two more states with their exact
+derivatives :math:`\mp(\sin, \cos)\,\dot e_\psi`, so that no Runge-Kutta
+stage needs trigonometry. The steer law is
+
+.. math::
+
+    \delta = \delta_{ff} - K\,(\tilde e - \tilde e_{ref}),\qquad
+    \tilde e = (e_y, \dot e_y, e_\psi, \dot e_\psi)
+
+(:data:`ERROR_STATES`, the path errors of Rajamani, *Vehicle Dynamics and
+Control*, Sect. 3.2, as :func:`path_errors` computes them in the global
+frame). The global pose at a sample is
+:math:`(X, Y) = (X_r, Y_r) + R(\theta_r)(e_x, e_y)`, :math:`\psi = \theta_r
++ e_\psi`.
+
+The law, the dynamics and the scheme are written once. One car runs them on
+Python floats (numpy's per-call cost would dominate), a batch on numpy arrays
+(with the stages combined as whole arrays); the operations and their order are
+the same, and numpy's loops and Python's floats round each alike, so a car's
+trajectory does not depend on the batch it runs in, to the last bit.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from typing import NamedTuple
 
 import numpy as np
 from scipy.linalg import expm
 
-from lazyveh_ctrl.core.model import state_matrices
-from lazyveh_ctrl.errors import ManeuverError
+from lazyveh_ctrl.core import geometry
+from lazyveh_ctrl.core.conventions import finite_or_none
+from lazyveh_ctrl.core.model import lateral_acceleration, state_matrices
+from lazyveh_ctrl.errors import ManeuverError, OperatingPointError
 
-__all__ = ["ERROR_STATES", "foh_response", "path_errors", "simulate_closed_loop"]
+__all__ = [
+    "ERROR_STATES",
+    "LOCAL_OFFSET_RANGE",
+    "ClosedLoopSetup",
+    "FollowMetrics",
+    "closed_loop_metrics",
+    "closed_loop_setup",
+    "foh_response",
+    "path_errors",
+    "simulate_closed_loop",
+    "stage_times",
+    "track_errors",
+]
 
 #: Path-error states fed back, in order (Rajamani, Vehicle Dynamics and Control, Sect. 3.2).
 ERROR_STATES = ("e_y", "e_y_dot", "e_psi", "e_psi_dot")
+#: Largest along-track offset [m] for which :func:`closed_loop_metrics` measures the
+#: cross-track error by the local expansion of the road about :math:`s_{ref} = v_x t`;
+#: beyond it (and near joins, and at the end) the exact projection is used.
+LOCAL_OFFSET_RANGE = 2.0
+_JOIN_MARGIN = 0.05  # m: samples whose foot point may cross a join are projected exactly
 _STEP_QUANTUM = 1e-13
 
 
@@ -143,242 +206,650 @@ def path_errors(states, v_x, ref):
     return np.stack(np.broadcast_arrays(e_y, e_y_dot, e_psi, r - v_x * k, e_x))
 
 
-def simulate_closed_loop(params, timepts, v_x, x0, ref, delta_ff, gain, error_ref=None,
-                         *, steer_of_s=None, substeps: int = 2):
-    r"""Path model (1.55) under feed-forward plus state feedback, by RK4.
+def _check_timepts(timepts) -> np.ndarray:
+    t = np.asarray(timepts, dtype=float)
+    if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise ManeuverError("timepts must be a finite, strictly increasing 1-D array of >= 2 "
+                            "times [s]")
+    return t
+
+
+def _check_substeps(substeps) -> int:
+    if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer):
+        raise TypeError(f"substeps must be an int, got {type(substeps).__name__}")
+    if substeps < 1:
+        raise ManeuverError(f"substeps must be >= 1, got {substeps}")
+    return int(substeps)
+
+
+def stage_times(timepts, substeps: int = 2) -> np.ndarray:
+    r"""Times of the Runge-Kutta stages of a run on an output grid.
 
     Parameters
     ----------
-    params : array_like, shape (6,) or (n_batch, 6)
-        Plant parameters (:data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`).
     timepts : array_like, shape (n_t,)
-        Output grid [s], strictly increasing.
+        Output times [s], strictly increasing.
+    substeps : int
+        RK4 steps per interval of ``timepts``, >= 1.
+
+    Returns
+    -------
+    ndarray, shape (2 substeps (n_t - 1) + 1,)
+        Every step's start and midpoint, and the end [s]: step :math:`i`
+        runs from ``tf[2 i]`` over its midpoint ``tf[2 i + 1]`` to
+        ``tf[2 i + 2]``, so the reference and the law are evaluated once,
+        exactly, at every stage.
+
+    Examples
+    --------
+    >>> stage_times([0.0, 1.0], substeps=2).tolist()
+    [0.0, 0.25, 0.5, 0.75, 1.0]
+    """
+    t = _check_timepts(timepts)
+    m = _check_substeps(substeps)
+    frac = np.arange(2 * m) / (2 * m)
+    return np.append((t[:-1, None] + frac * np.diff(t)[:, None]).ravel(), t[-1])
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ClosedLoopSetup:
+    r"""What a closed-loop run shares across the plants of a batch (:func:`closed_loop_setup`).
+
+    Attributes
+    ----------
+    pieces : lazyveh_ctrl.core.geometry.Pieces
+        The road.
     v_x : float
-        Constant forward speed [m/s], > 0.
-    x0 : array_like, shape (5,) or (n_batch, 5)
-        Initial state ``(v_y, r, X, Y, psi)``.
-    ref : callable
-        ``ref(t) -> (X_r, Y_r, theta_r, kappa_r)`` for an array of times
-        [s]; the reference pose (evaluated exactly, once, at all stage times).
+        Constant speed [m/s]; the reference point is at :math:`s_{ref} = v_x t`.
+    timepts : ndarray, shape (n_t,)
+        Output times [s].
+    substeps : int
+        RK4 steps per output interval.
+    steps : ndarray, shape (substeps (n_t - 1),)
+        RK4 step lengths [s].
+    gain : ndarray, shape (4,)
+        State-feedback gain :math:`K` on :data:`ERROR_STATES` [rad/m, rad s/m,
+        rad/rad, rad s/rad] (zeros: open loop).
+    yaw_rate_ref : ndarray, shape (n_f,)
+        :math:`v_x\kappa_r` at the stage times of :func:`stage_times` [rad/s].
+    steer_ref : ndarray, shape (n_f,)
+        The part of the steer law that does not depend on the plant, at the
+        stage times [rad]: :math:`\delta_{ff} + K\tilde e_{ref} + K_4 v_x
+        \kappa_r` (without :math:`\delta_{ff}` when ``steer_of_s`` is set).
+    steer_of_s : tuple of ndarray or None
+        ``(s_ref, kappa_ref, s_knots, delta_knots)``: the feed-forward read at
+        the car's own arc length :math:`s_{ref} + e_x/(1 - \kappa_r e_y)` [m],
+        linear between the knots ([m], [rad]); ``s_ref`` and ``kappa_ref`` at
+        the stage times.
+    road_x, road_y, road_heading, road_kappa, road_rate : ndarray, shape (n_t,)
+        The reference pose [m, m, rad] and the road's curvature [1/m] and
+        curvature rate [1/m^2] at the samples.
+    join_gap : ndarray, shape (n_t,)
+        Signed distance from :math:`s_{ref}` to the nearest join [m] (inf
+        without joins).
+    """
+
+    pieces: geometry.Pieces
+    v_x: float
+    timepts: np.ndarray
+    substeps: int
+    steps: np.ndarray
+    gain: np.ndarray
+    yaw_rate_ref: np.ndarray
+    steer_ref: np.ndarray
+    steer_of_s: tuple | None
+    road_x: np.ndarray
+    road_y: np.ndarray
+    road_heading: np.ndarray
+    road_kappa: np.ndarray
+    road_rate: np.ndarray
+    join_gap: np.ndarray
+
+
+def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None,
+                      error_ref=None, *, steer_of_s=None, substeps: int = 2) -> ClosedLoopSetup:
+    r"""Gather what a closed-loop run on a road shares across plants.
+
+    Parameters
+    ----------
+    pieces : lazyveh_ctrl.core.geometry.Pieces
+        The road (``Road.pieces``).
+    v_x : float
+        Constant speed [m/s], finite and > 0.
+    timepts : array_like, shape (n_t,)
+        Output times [s], strictly increasing; put the kinks of the
+        feed-forward and of the road (joins at :math:`s_j/v_x`) on it.
     delta_ff : array_like, shape (n_t,)
         Feed-forward steer [rad] at ``timepts``, linear in between.
-    gain : array_like, shape (4,) or (n_batch, 4)
+    gain : array_like, shape (4,), optional
         State-feedback gain on :data:`ERROR_STATES` [rad/m, rad s/m, rad/rad,
-        rad s/rad]; zeros for open loop.
+        rad s/rad]; default zeros (open loop).
     error_ref : array_like, shape (4, n_t), optional
-        Wanted error states (the controller model's nominal ones), linear
+        Wanted path errors (the controller model's nominal ones), linear
         between samples; default zero.
     steer_of_s : (array_like, array_like), optional
-        ``(s_knots, delta_knots)``: replaces ``delta_ff`` by a feed-forward
-        read at the car's own arc length,
-        :math:`\delta_{ff} = \delta(s_r + e_x/(1 - \kappa_r e_y))`, linear
-        between knots (the static law with the travelled arc length).
+        ``(s_knots, delta_knots)`` [m], [rad]: replaces ``delta_ff`` by a
+        feed-forward read at the car's own arc length,
+        :math:`\delta_{ff} = \delta(s_{ref} + e_x/(1 - \kappa_r e_y))`, linear
+        between knots.
     substeps : int
         RK4 steps per interval of ``timepts``.
 
     Returns
     -------
-    states : ndarray, shape (n_batch, 5, n_t)
-        ``(v_y, r, X, Y, psi)`` at ``timepts``.
-    delta : ndarray, shape (n_batch, n_t)
-        Steer [rad] applied at ``timepts``.
+    ClosedLoopSetup
 
-    Notes
-    -----
-    The steer law is :math:`\delta = \delta_{ff}(t) - K(\tilde e - \tilde e_{ref}(t))`
-    with :math:`\tilde e` from :func:`path_errors`. The plant is eq. (1.14)
-    with eqs. (1.52)-(1.54). RK4's local error is :math:`O(h^5)`; at the
-    default 0.01 s grid and two substeps it agrees with a tight
-    ``solve_ivp`` to well below a millimetre (``tests/test_follow.py``).
+    Raises
+    ------
+    ManeuverError
+        Bad ``timepts``, shapes of ``delta_ff``, ``error_ref`` or ``gain``, or
+        ``substeps < 1``.
+    OperatingPointError
+        ``v_x`` not finite and > 0.
+    TypeError
+        ``substeps`` not an int.
     """
-    p = np.atleast_2d(np.asarray(params, dtype=float))
-    t = np.asarray(timepts, dtype=float)
-    if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
-        raise ManeuverError("timepts must be a strictly increasing 1-D array of >= 2 times [s]")
-    if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
-        raise ManeuverError(f"substeps must be an int >= 1, got {substeps!r}")
-    x0 = np.atleast_2d(np.asarray(x0, dtype=float))
-    k_fb = np.atleast_2d(np.asarray(gain, dtype=float))
-    nb = max(p.shape[0], x0.shape[0], k_fb.shape[0])
     v = float(v_x)
-    a, b = state_matrices(p, v)
-    a, b = np.broadcast_to(a, (nb, 2, 2)), np.broadcast_to(b, (nb, 2))
-    k_fb = np.broadcast_to(k_fb, (nb, 4))
-    x0 = np.broadcast_to(x0, (nb, 5))
-    m = int(substeps)
-    # fine grid with m equal steps per interval and the stage midpoints
-    frac = np.arange(2 * m) / (2 * m)
-    tf = np.append((t[:-1, None] + frac * np.diff(t)[:, None]).ravel(), t[-1])
-    x_r, y_r, th_r, k_r = (np.asarray(q, dtype=float) for q in ref(tf))
-    dff = np.interp(tf, t, np.asarray(delta_ff, dtype=float))
+    if not (math.isfinite(v) and v > 0):
+        raise OperatingPointError(f"v_x must be finite and > 0 m/s, got {v_x!r}")
+    t = _check_timepts(timepts)
+    m = _check_substeps(substeps)
+    tf = stage_times(t, m)
+    dff = np.asarray(delta_ff, dtype=float)
+    if dff.shape != t.shape:
+        raise ManeuverError(f"delta_ff must have shape {t.shape}, got {dff.shape}")
+    k = np.zeros(4) if gain is None else np.asarray(gain, dtype=float)
+    if k.shape != (4,):
+        raise ManeuverError(f"gain must have shape (4,), got {k.shape}")
     if error_ref is None:
         eref = np.zeros((4, tf.size))
     else:
         er = np.asarray(error_ref, dtype=float)
+        if er.shape != (4, t.size):
+            raise ManeuverError(f"error_ref must have shape (4, {t.size}), got {er.shape}")
         eref = np.array([np.interp(tf, t, row) for row in er])
-    stage = _Stages(x_r, y_r, np.cos(th_r), np.sin(th_r), th_r, k_r, v * k_r, dff, eref,
-                    np.diff(tf)[::2] * 2.0, float(v) * tf)
-    out = np.empty((nb, 5, t.size))
-    steer = np.empty((nb, t.size))
-    if nb <= _SCALAR_BATCH:
-        # a few cars: plain floats beat numpy's per-call overhead on length-1 arrays
-        for i in range(nb):
-            out[i], steer[i] = _rk4_scalar(a[i], b[i], k_fb[i], x0[i], v, m, stage,
-                                           steer_of_s, t.size)
+    kappa_f = np.asarray(geometry.evaluate(pieces, v * tf)[3], dtype=float)
+    # delta = C_j - K0 e_y - K1 e_y_dot - K2 e_psi - K3 r, every plant-independent term in C_j
+    law = None
+    if steer_of_s is None:
+        steer_ref = np.interp(tf, t, dff) + k @ eref + k[3] * v * kappa_f
     else:
-        out[:], steer[:] = _rk4_batch(a, b, k_fb, x0, v, m, stage, steer_of_s, t.size)
-    return out, steer
-
-
-#: Batches up to this size run car by car on floats (:func:`_rk4_scalar`).
-_SCALAR_BATCH = 8
-
-
-class _Stages(NamedTuple):
-    """Reference and feed-forward at every RK4 stage time of the fine grid."""
-
-    x: np.ndarray
-    y: np.ndarray
-    cos: np.ndarray
-    sin: np.ndarray
-    theta: np.ndarray
-    kappa: np.ndarray
-    vk: np.ndarray  # v_x kappa_r, the reference yaw rate
-    dff: np.ndarray
-    eref: np.ndarray  # (4, n)
-    h: np.ndarray  # RK4 step lengths
-    s_ref: np.ndarray
-
-
-def _rk4_scalar(a, b, k, x0, v, m, st, steer_of_s, n_t):
-    # the law of _rk4_batch, term by term, on Python floats
-    a00, a01, a10, a11 = (float(q) for q in a.ravel())
-    b0, b1 = (float(q) for q in b)
-    g0, g1, g2, g3 = (float(q) for q in k)
-    # every car-independent term of the law in one number per stage
-    base = (st.dff + k @ st.eref + g3 * st.vk).tolist()
-    xr, yr, cr, sr, thr, vkr = (q.tolist() for q in (st.x, st.y, st.cos, st.sin, st.theta,
-                                                      st.vk))
-    if steer_of_s is not None:
-        kr, sref = st.kappa.tolist(), st.s_ref.tolist()
-        fb_ref = (k @ st.eref + g3 * st.vk).tolist()
         knots, values = (np.asarray(q, dtype=float) for q in steer_of_s)
-    sin, cos = math.sin, math.cos
-
-    def law(vy, r, big_x, big_y, psi, j):
-        dx, dy = big_x - xr[j], big_y - yr[j]
-        c, s = cr[j], sr[j]
-        ex = dx * c + dy * s
-        ey = dy * c - dx * s
-        ep = psi - thr[j]
-        eyd = v * sin(ep) + vy * cos(ep) - vkr[j] * ex
-        fb = g0 * ey + g1 * eyd + g2 * ep + g3 * r
-        if steer_of_s is None:
-            return base[j] - fb
-        ff = float(np.interp(sref[j] + ex / (1.0 - kr[j] * ey), knots, values))
-        return ff + fb_ref[j] - fb
-
-    def rhs(vy, r, big_x, big_y, psi, j):
-        d = law(vy, r, big_x, big_y, psi, j)
-        c, s = cos(psi), sin(psi)
-        return (a00 * vy + a01 * r + b0 * d, a10 * vy + a11 * r + b1 * d, v * c - vy * s,
-                v * s + vy * c, r, d)
-
-    out = np.empty((5, n_t))
-    steer = np.empty(n_t)
-    vy, r, big_x, big_y, psi = (float(q) for q in x0)
-    out[:, 0] = vy, r, big_x, big_y, psi
-    hs = st.h.tolist()
-    k1 = rhs(vy, r, big_x, big_y, psi, 0)
-    steer[0] = k1[5]
-    for i, h in enumerate(hs):
-        j = 2 * i
-        hh = 0.5 * h
-        k2 = rhs(vy + hh * k1[0], r + hh * k1[1], big_x + hh * k1[2], big_y + hh * k1[3],
-                 psi + hh * k1[4], j + 1)
-        k3 = rhs(vy + hh * k2[0], r + hh * k2[1], big_x + hh * k2[2], big_y + hh * k2[3],
-                 psi + hh * k2[4], j + 1)
-        k4 = rhs(vy + h * k3[0], r + h * k3[1], big_x + h * k3[2], big_y + h * k3[3],
-                 psi + h * k3[4], j + 2)
-        h6 = h / 6.0
-        vy += h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
-        r += h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
-        big_x += h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
-        big_y += h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
-        psi += h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4])
-        # the first stage of the next step is the law at the end of this one
-        k1 = rhs(vy, r, big_x, big_y, psi, j + 2)
-        if (i + 1) % m == 0:
-            n = (i + 1) // m
-            out[:, n] = vy, r, big_x, big_y, psi
-            steer[n] = k1[5]
-    return out, steer
+        steer_ref = k @ eref + k[3] * v * kappa_f
+        law = (v * tf, kappa_f, knots, values)
+    s_out = v * t
+    x_out, y_out, th_out, k_out = geometry.evaluate(pieces, s_out)
+    idx = np.clip(np.searchsorted(pieces.s0, s_out, side="right") - 1, 0, pieces.s0.size - 1)
+    joins = pieces.s0[1:]
+    if joins.size:
+        gaps = joins[None, :] - s_out[:, None]
+        join_gap = gaps[np.arange(s_out.size), np.argmin(np.abs(gaps), axis=1)]
+    else:
+        join_gap = np.full(s_out.size, np.inf)
+    return ClosedLoopSetup(
+        pieces=pieces, v_x=v, timepts=t, substeps=m, steps=np.diff(tf)[::2] * 2.0, gain=k,
+        yaw_rate_ref=v * kappa_f, steer_ref=steer_ref, steer_of_s=law,
+        road_x=np.asarray(x_out, dtype=float), road_y=np.asarray(y_out, dtype=float),
+        road_heading=np.asarray(th_out, dtype=float), road_kappa=np.asarray(k_out, dtype=float),
+        road_rate=np.asarray(pieces.rate[idx], dtype=float), join_gap=join_gap)
 
 
-def _rk4_batch(a, b, k, x0, v, m, st, steer_of_s, n_t):
-    nb = a.shape[0]
-    a0, a1 = np.ascontiguousarray(a[:, :, 0].T), np.ascontiguousarray(a[:, :, 1].T)  # (2, nb)
-    bm = np.ascontiguousarray(b.T)  # (2, nb)
-    g0, g1, g2, g3 = (np.ascontiguousarray(q) for q in k.T)
-    # car-dependent part of K e_ref + K3 v_x kappa_r: (n, nb)
-    fb_ref = st.eref.T @ k.T + st.vk[:, None] * g3[None, :]
-    base = st.dff[:, None] + fb_ref
-    xr, yr, cr, sr, thr, vkr = (q.tolist() for q in (st.x, st.y, st.cos, st.sin, st.theta,
-                                                      st.vk))
-    if steer_of_s is not None:
-        kr, sref = st.kappa.tolist(), st.s_ref.tolist()
-        knots, values = (np.asarray(q, dtype=float) for q in steer_of_s)
+@dataclasses.dataclass(frozen=True)
+class FollowMetrics:
+    r"""How closely a run followed the road, one value per plant.
 
-    def rhs(x, j, out):
-        vy, r, big_x, big_y, psi = x
-        dx, dy = big_x - xr[j], big_y - yr[j]
-        c, s = cr[j], sr[j]
-        ex = dx * c + dy * s
-        ey = dy * c - dx * s
-        ep = psi - thr[j]
-        eyd = v * np.sin(ep) + vy * np.cos(ep) - vkr[j] * ex
-        fb = g0 * ey + g1 * eyd + g2 * ep + g3 * r
-        if steer_of_s is None:
-            d = base[j] - fb
+    Every field is an ndarray of shape ``(n_traces,)``, for one plant as for a
+    batch; :meth:`squeezed` drops the trace axis as python-control's
+    ``squeeze`` does.
+
+    Attributes
+    ----------
+    max_cross_track_error : ndarray
+        :math:`\max_t |e|` of the cross-track error [m].
+    rms_cross_track_error : ndarray
+        :math:`\sqrt{\int e^2\,dt / T}`, trapezoidal on the samples [m].
+    final_heading_error : ndarray
+        Heading error :math:`\psi - \theta` at the end [rad].
+    max_steer : ndarray
+        :math:`\max_t |\delta|` [rad].
+    max_steer_rate : ndarray
+        Largest :math:`|\Delta\delta/\Delta t|` between samples (the steer is
+        held linearly) [rad/s].
+    max_lateral_acceleration : ndarray
+        :math:`\max_t |a_y|` at the samples, eq. (1.69) [m/s^2].
+    """
+
+    max_cross_track_error: np.ndarray
+    rms_cross_track_error: np.ndarray
+    final_heading_error: np.ndarray
+    max_steer: np.ndarray
+    max_steer_rate: np.ndarray
+    max_lateral_acceleration: np.ndarray
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name, np.atleast_1d(np.asarray(getattr(self, f.name),
+                                                                      dtype=float)))
+
+    @classmethod
+    def from_series(cls, timepts, cross_track_error, heading_error, delta, a_y) -> FollowMetrics:
+        """The metrics of sampled series, shape ``(n_traces, n_t)`` or ``(n_t,)``.
+
+        Parameters
+        ----------
+        timepts : array_like, shape (n_t,)
+            Sample times [s].
+        cross_track_error, heading_error, delta, a_y : array_like
+            The series [m], [rad], [rad], [m/s^2] at ``timepts``.
+
+        Returns
+        -------
+        FollowMetrics
+        """
+        t = np.asarray(timepts, dtype=float)
+        e, he, d, ay = (np.atleast_2d(np.asarray(q, dtype=float))
+                        for q in (cross_track_error, heading_error, delta, a_y))
+        return cls(
+            max_cross_track_error=np.max(np.abs(e), axis=-1),
+            rms_cross_track_error=np.sqrt(np.trapezoid(e**2, t, axis=-1) / (t[-1] - t[0])),
+            final_heading_error=he[:, -1],
+            max_steer=np.max(np.abs(d), axis=-1),
+            max_steer_rate=np.max(np.abs(np.diff(d, axis=-1) / np.diff(t)), axis=-1),
+            max_lateral_acceleration=np.max(np.abs(ay), axis=-1))
+
+    def __len__(self) -> int:
+        return self.max_cross_track_error.size
+
+    def squeezed(self, name: str, squeeze: bool | None = None, multi_trace: bool = True):
+        """One metric with python-control's ``squeeze`` rule applied.
+
+        Parameters
+        ----------
+        name : str
+            A field name.
+        squeeze : bool or None
+            ``True``: a single trace gives its value; ``False``: the array of
+            shape ``(n_traces,)``; ``None``: the value for a single-trace run
+            (``multi_trace=False``), else the array.
+        multi_trace : bool
+            Whether the run was a batch.
+
+        Returns
+        -------
+        numpy.float64 or ndarray
+        """
+        a = getattr(self, name)
+        one = squeeze is True and a.size == 1 or squeeze is None and not multi_trace
+        return a[0] if one else a
+
+    def to_dict(self) -> dict:
+        """The metrics as JSON numbers (lists, None for inf or nan)."""
+        return {f.name: finite_or_none(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+
+def track_errors(pieces: geometry.Pieces, v_x, timepts, x, y, psi):
+    r"""Cross-track and heading errors of a trajectory, by exact projection on the road.
+
+    Parameters
+    ----------
+    pieces : lazyveh_ctrl.core.geometry.Pieces
+        The road.
+    v_x : float
+        Speed [m/s]; the foot point is searched within 30 m of :math:`v_x t`.
+    timepts : array_like, shape (n_t,)
+        Times [s].
+    x, y, psi : array_like, shape (..., n_t)
+        Position of the mass centre [m] and heading [rad].
+
+    Returns
+    -------
+    s, e, heading_error : ndarray, shape (..., n_t)
+        Arc length of the nearest road point [m], signed distance from it
+        (left positive) [m], and :math:`\psi - \theta(s)` wrapped to
+        :math:`[-\pi, \pi)` [rad] (it includes the side slip).
+    """
+    x = np.asarray(x, dtype=float)
+    s_ref = float(v_x) * np.asarray(timepts, dtype=float)
+    s, e, th = geometry.project_near(pieces, x, y, np.broadcast_to(s_ref, x.shape))
+    return s, e, geometry.wrap_angle(np.asarray(psi) - th)
+
+
+def _local_offset(e_x, e_y, kappa, rate):
+    r"""Lateral offset of a point from the road point near :math:`s_{ref} + e_x`.
+
+    The road about :math:`s_{ref}` is :math:`\theta(\sigma) = \kappa\sigma +
+    c\sigma^2/2` (exact inside a piece); its position is the Taylor series of
+    the Fresnel integrals to fifth order in :math:`\theta`. The offset is
+    stationary in :math:`\sigma` at the foot point, so one Newton step from
+    :math:`\sigma = e_x` makes the offset at the new point exact to
+    :math:`O(\kappa\,\Delta\sigma^2)`.
+    """
+    s = e_x
+    for newton in (True, False):
+        th = s * (kappa + 0.5 * rate * s)
+        s2 = s * s
+        k2 = kappa * kappa
+        x = s - s2 * s * (k2 / 6.0 + kappa * rate * s / 8.0 + rate * rate * s2 / 40.0
+                          - k2 * k2 * s2 / 120.0)
+        y = s2 * (kappa / 2.0 + rate * s / 6.0 - k2 * kappa * s2 / 24.0
+                  - k2 * rate * s2 * s / 20.0)
+        ct, st = np.cos(th), np.sin(th)
+        dx, dy = e_x - x, e_y - y
+        d = dy * ct - dx * st
+        if newton:
+            f = dx * ct + dy * st
+            s = s + f / (1.0 - (kappa + rate * s) * d)
+    return d
+
+
+def _arc_offset(e_x, e_y, kappa):
+    r"""Exact lateral offset from a line or an arc of curvature ``kappa`` through the origin.
+
+    The arc of radius :math:`1/\kappa` has its centre at :math:`(0, 1/\kappa)` in the road
+    frame, so :math:`d = 1/\kappa - \sqrt{e_x^2 + (1/\kappa - e_y)^2}`, written without
+    cancellation (and valid for :math:`\kappa = 0`) as
+
+    .. math:: d = \frac{2 e_y - \kappa (e_x^2 + e_y^2)}
+                       {1 + \sqrt{(\kappa e_x)^2 + (1 - \kappa e_y)^2}}.
+    """
+    ke = kappa * e_x
+    q = 1.0 - kappa * e_y
+    return (2.0 * e_y - kappa * (e_x * e_x + e_y * e_y)) / (1.0 + np.sqrt(ke * ke + q * q))
+
+
+def _plant_rows(params):
+    p = np.atleast_2d(np.asarray(params, dtype=float))
+    if p.ndim != 2 or p.shape[1] != 6 or p.shape[0] < 1:
+        raise ManeuverError(f"params must have shape (6,) or (n_batch, 6), got "
+                            f"{np.shape(params)}")
+    return p
+
+
+def _initial_rows(x0, nb):
+    x = np.atleast_2d(np.asarray(x0, dtype=float))
+    if x.ndim != 2 or x.shape[1] != 5 or x.shape[0] not in (1, nb):
+        raise ManeuverError(f"x0 must have shape (5,) or ({nb}, 5) (v_y, r, e_y, e_psi, e_x), "
+                            f"got {np.shape(x0)}")
+    vy, r, ey, ep, ex = (np.array(np.broadcast_to(q, (nb,))) for q in x.T)
+    return [vy, r, ey, ep, ex, np.cos(ep), np.sin(ep)]
+
+
+def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample) -> None:
+    """The closed-loop RK4 kernel; ``on_sample(n, rows, delta)`` at every output sample.
+
+    ``rows`` are the seven states (v_y, r, e_y, e_psi, e_x, cos e_psi, sin e_psi):
+    a list of Python floats for one plant, an array of shape (7, n_batch) for a
+    batch. The law, the dynamics and the scheme are written once; for a batch the
+    first operation of each derivative writes into a preallocated row and the
+    stages combine whole arrays, for one plant the same operations run on floats.
+    Either way every result is the same IEEE operation on the same operands.
+    """
+    v = setup.v_x
+    a, b = state_matrices(params, v)
+    coef = tuple(np.ascontiguousarray(q) for q in (a[:, 0, 0], a[:, 0, 1], a[:, 1, 0],
+                                                    a[:, 1, 1], b[:, 0], b[:, 1]))
+    batch = isinstance(rows, np.ndarray)
+    a00, a01, a10, a11, b0, b1 = coef if batch else (float(q[0]) for q in coef)
+    g0, g1, g2, g3 = (float(g) for g in setup.gain)
+    mg0 = -g0
+    vks = setup.yaw_rate_ref.tolist()
+    cs = setup.steer_ref.tolist()
+    law = setup.steer_of_s
+    if law is not None:
+        s_f, k_f = law[0].tolist(), law[1].tolist()
+        knots, values = law[2], law[3]
+
+        def interp(s):
+            return np.interp(s, knots, values) if batch else float(np.interp(s, knots, values))
+
+    def rhs(z, j, out):
+        # derivatives of the seven states (into out for a batch) and the steer, at stage j
+        vy, r, ey, ep, ex, ce, se = z
+        vk = vks[j]
+        if batch:
+            w = np.subtract(r, vk, out=out[3])
+            eyd = np.multiply(se, v, out=out[2])
+            exd = np.subtract(ce, 1.0, out=out[4])
+            vyd = np.multiply(a00, vy, out=out[0])
+            rd = np.multiply(a10, vy, out=out[1])
+            dce = np.multiply(se, w, out=out[5])
+            dse = np.multiply(ce, w, out=out[6])
         else:
-            d = np.interp(sref[j] + ex / (1.0 - kr[j] * ey), knots, values) + fb_ref[j] - fb
-        np.multiply(a0, vy, out=out[:2])
-        out[:2] += a1 * r
-        out[:2] += bm * d
-        c, s = np.cos(psi), np.sin(psi)
-        np.subtract(v * c, vy * s, out=out[2])
-        np.add(v * s, vy * c, out=out[3])
-        out[4] = r
-        return d
+            w = r - vk
+            eyd = se * v
+            exd = ce - 1.0
+            vyd = a00 * vy
+            rd = a10 * vy
+            dce = se * w
+            dse = ce * w
+        dce *= -1.0
+        eyd += vy * ce
+        eyd -= ex * vk
+        exd *= v
+        exd -= vy * se
+        exd += ey * vk
+        d = ey * mg0
+        d -= eyd * g1
+        d -= ep * g2
+        d -= r * g3
+        d += cs[j]
+        if law is not None:
+            d += interp(s_f[j] + ex / (1.0 - k_f[j] * ey))
+        vyd += a01 * r
+        vyd += b0 * d
+        rd += a11 * r
+        rd += b1 * d
+        return (out if batch else (vyd, rd, eyd, w, exd, dce, dse)), d
 
-    out = np.empty((nb, 5, n_t))
-    steer = np.empty((nb, n_t))
-    x = np.array(x0.T)  # (5, nb)
-    out[:, :, 0] = x.T
-    k1_, k2_, k3_, k4_ = (np.empty((5, nb)) for _ in range(4))
-    y = np.empty((5, nb))
-    steer[:, 0] = rhs(x, 0, k1_)
-    for i, h in enumerate(st.h.tolist()):
+    if batch:
+        bufs = [np.empty_like(rows) for _ in range(4)]
+        y = np.empty_like(rows)
+
+        def stage(x, k, c):
+            np.multiply(k, c, out=y)
+            np.add(y, x, out=y)
+            return y
+
+        def advance(x, k1, k2, k3, k4, h6):
+            np.add(k2, k3, out=y)
+            np.multiply(y, 2.0, out=y)
+            np.add(y, k1, out=y)
+            np.add(y, k4, out=y)
+            np.multiply(y, h6, out=y)
+            np.add(x, y, out=x)
+            return x
+    else:
+        bufs = [None] * 4
+
+        # written out: a list comprehension over zip costs three times as much per step
+        def stage(x, k, c):
+            x0, x1, x2, x3, x4, x5, x6 = x
+            k0, k1, k2, k3, k4, k5, k6 = k
+            return (x0 + k0 * c, x1 + k1 * c, x2 + k2 * c, x3 + k3 * c, x4 + k4 * c,
+                    x5 + k5 * c, x6 + k6 * c)
+
+        def advance(x, k1, k2, k3, k4, h6):
+            # the operations of the batch branch, in its order, row by row
+            x0, x1, x2, x3, x4, x5, x6 = x
+            a0, a1, a2, a3, a4, a5, a6 = k1
+            b0, b1, b2, b3, b4, b5, b6 = k2
+            c0, c1, c2, c3, c4, c5, c6 = k3
+            d0, d1, d2, d3, d4, d5, d6 = k4
+            return (((b0 + c0) * 2.0 + a0 + d0) * h6 + x0, ((b1 + c1) * 2.0 + a1 + d1) * h6 + x1,
+                    ((b2 + c2) * 2.0 + a2 + d2) * h6 + x2, ((b3 + c3) * 2.0 + a3 + d3) * h6 + x3,
+                    ((b4 + c4) * 2.0 + a4 + d4) * h6 + x4, ((b5 + c5) * 2.0 + a5 + d5) * h6 + x5,
+                    ((b6 + c6) * 2.0 + a6 + d6) * h6 + x6)
+
+    m = setup.substeps
+    x = rows
+    k1, d = rhs(x, 0, bufs[0])
+    on_sample(0, x, d)
+    for i, h in enumerate(setup.steps.tolist()):
         j = 2 * i
         hh = 0.5 * h
-        np.multiply(k1_, hh, out=y)
-        y += x
-        rhs(y, j + 1, k2_)
-        np.multiply(k2_, hh, out=y)
-        y += x
-        rhs(y, j + 1, k3_)
-        np.multiply(k3_, h, out=y)
-        y += x
-        rhs(y, j + 2, k4_)
-        np.add(k2_, k3_, out=y)
-        y *= 2.0
-        y += k1_
-        y += k4_
-        y *= h / 6.0
-        x += y
-        d = rhs(x, j + 2, k1_)
+        k2, _ = rhs(stage(x, k1, hh), j + 1, bufs[1])
+        k3, _ = rhs(stage(x, k2, hh), j + 1, bufs[2])
+        k4, _ = rhs(stage(x, k3, h), j + 2, bufs[3])
+        x = advance(x, k1, k2, k3, k4, h / 6.0)
+        # the first stage of the next step is the law at the end of this one
+        k1, d = rhs(x, j + 2, bufs[0])
         if (i + 1) % m == 0:
-            n = (i + 1) // m
-            out[:, :, n] = x.T
-            steer[:, n] = d
-    return out, steer
+            on_sample((i + 1) // m, x, d)
+
+
+def simulate_closed_loop(setup: ClosedLoopSetup, params, x0) -> tuple[np.ndarray, np.ndarray]:
+    r"""Path model (1.55) under feed-forward plus state feedback, by RK4: the time series.
+
+    Parameters
+    ----------
+    setup : ClosedLoopSetup
+        The road, the grid and the law (:func:`closed_loop_setup`).
+    params : array_like, shape (6,) or (n_batch, 6)
+        Plant parameters (:data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`).
+    x0 : array_like, shape (5,) or (n_batch, 5)
+        Initial path errors ``(v_y, r, e_y, e_psi, e_x)`` [m/s, rad/s, m,
+        rad, m] relative to the reference point at :math:`t_0`.
+
+    Returns
+    -------
+    states : ndarray, shape (n_batch, 5, n_t)
+        ``(v_y, r, X, Y, psi)`` at ``setup.timepts`` [m/s, rad/s, m, m, rad].
+    delta : ndarray, shape (n_batch, n_t)
+        Steer applied at the samples [rad].
+
+    Notes
+    -----
+    The kernel of the module docstring. RK4's local error is
+    :math:`O(h^5)`; at the default 0.01 s grid and two substeps it agrees
+    with ``control.input_output_response`` on
+    :func:`lazyveh_ctrl.steering.closed_loop_system` to below a micrometre
+    (``tests/test_follow.py``). One plant runs on Python floats, a batch on
+    arrays, with the same result for the same plant.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lazyveh_ctrl.core import geometry
+    >>> line = geometry.chain([100.0], [0.0], [0.0])
+    >>> t = np.linspace(0.0, 5.0, 51)
+    >>> setup = closed_loop_setup(line, 20.0, t, np.zeros(t.size))
+    >>> car = [1000.0, 1.0, 1.5, 1650.0, 60000.0, 60000.0]
+    >>> states, delta = simulate_closed_loop(setup, car, np.zeros(5))
+    >>> float(states[0, 2, -1]), float(np.max(np.abs(states[0, 3])))
+    (100.0, 0.0)
+    """
+    p = _plant_rows(params)
+    nb = p.shape[0]
+    rows = _initial_rows(x0, nb)
+    n_t = setup.timepts.size
+    if nb == 1:
+        rows = [float(q[0]) for q in rows]
+        rec = np.empty((n_t, 6))
+    else:
+        rows = np.array(rows)
+        rec = np.empty((n_t, 6, nb))
+
+    def record(n, x, d):
+        row = rec[n]
+        for q in range(5):
+            row[q] = x[q]
+        row[5] = d
+
+    _rk4(setup, p, rows, record)
+    rec = rec[:, :, None] if nb == 1 else rec
+    vy, r, ey, ep, ex, delta = (np.ascontiguousarray(rec[:, q].T) for q in range(6))
+    c, s = np.cos(setup.road_heading), np.sin(setup.road_heading)
+    states = np.stack([vy, r, setup.road_x + ex * c - ey * s, setup.road_y + ex * s + ey * c,
+                       setup.road_heading + ep], axis=1)
+    return states, delta
+
+
+def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
+    r"""The kernel of :func:`simulate_closed_loop` with the metrics only, no time series.
+
+    Parameters
+    ----------
+    setup : ClosedLoopSetup
+        The road, the grid and the law (:func:`closed_loop_setup`).
+    params : array_like, shape (6,) or (n_batch, 6)
+        Plant parameters (:data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`).
+    x0 : array_like, shape (5,) or (n_batch, 5)
+        Initial path errors ``(v_y, r, e_y, e_psi, e_x)``.
+
+    Returns
+    -------
+    FollowMetrics
+        One value per plant; the same as :meth:`FollowMetrics.from_series`
+        of :func:`simulate_closed_loop` and :func:`track_errors` to round-off
+        (``tests/test_follow.py`` checks 1e-12).
+
+    Notes
+    -----
+    Memory is O(n_batch): running maxima, the trapezoidal sum of
+    :math:`e^2` and the previous sample. The cross-track error at a sample is
+    exact in closed form on lines and arcs (the offset from the circle,
+    written without cancellation), by two Newton steps on the local
+    clothoid :math:`\theta(\sigma) = \kappa\sigma + c\sigma^2/2` elsewhere,
+    and by :func:`lazyveh_ctrl.core.geometry.project_near` near joins, at the
+    end (with the heading error) and for plants whose along-track offset
+    exceeds :data:`LOCAL_OFFSET_RANGE`. :math:`a_y` is eq. (1.69)
+    (:func:`lazyveh_ctrl.core.model.lateral_acceleration`), linear in
+    :math:`(v_y, r, \delta)`, evaluated by its coefficients.
+    """
+    p = _plant_rows(params)
+    nb = p.shape[0]
+    rows = np.array(_initial_rows(x0, nb))
+    v = setup.v_x
+    t = setup.timepts
+    last = t.size - 1
+    one, zero = np.ones(nb), np.zeros(nb)
+    ay_vy = lateral_acceleration(p, v, one, zero, zero)
+    ay_r = lateral_acceleration(p, v, zero, one, zero)
+    ay_d = lateral_acceleration(p, v, zero, zero, one)
+    pieces = setup.pieces
+
+    def exact(n, ex, ey, ep):
+        c, s = math.cos(setup.road_heading[n]), math.sin(setup.road_heading[n])
+        px = setup.road_x[n] + ex * c - ey * s
+        py = setup.road_y[n] + ex * s + ey * c
+        _, d, th = geometry.project_near(pieces, px, py, v * t[n] + ex, window=1.0)
+        return d, geometry.wrap_angle(ep + setup.road_heading[n] - th)
+
+    def offset(n, ex, ey, ep):
+        ax = np.abs(ex)
+        ex_max = float(np.max(ax))
+        if n == last or abs(setup.join_gap[n]) <= ex_max + _JOIN_MARGIN:
+            return exact(n, ex, ey, ep)
+        if setup.road_rate[n] == 0.0:
+            d = _arc_offset(ex, ey, setup.road_kappa[n])
+        else:
+            d = _local_offset(ex, ey, setup.road_kappa[n], setup.road_rate[n])
+        if ex_max > LOCAL_OFFSET_RANGE:
+            far = ax > LOCAL_OFFSET_RANGE
+            d[far] = exact(n, ex[far], ey[far], ep[far])[0]
+        return d, None
+
+    acc = {}
+
+    def accumulate(n, x, d):
+        vy, r, ey, ep, ex = x[:5]
+        a_y = np.abs(ay_vy * vy + ay_r * r + ay_d * d)
+        e_n, he = offset(n, ex, ey, ep)
+        if n == 0:
+            acc.update(max_e=np.abs(e_n), sq=np.zeros(nb), max_d=np.abs(d),
+                       max_rate=np.zeros(nb), max_ay=a_y)
+        else:
+            dt = t[n] - t[n - 1]
+            np.maximum(acc["max_d"], np.abs(d), out=acc["max_d"])
+            np.maximum(acc["max_rate"], np.abs(d - acc["d"]) / dt, out=acc["max_rate"])
+            np.maximum(acc["max_ay"], a_y, out=acc["max_ay"])
+            np.maximum(acc["max_e"], np.abs(e_n), out=acc["max_e"])
+            acc["sq"] += 0.5 * dt * (acc["e"] * acc["e"] + e_n * e_n)
+        acc.update(d=d, e=e_n, he=he)
+
+    _rk4(setup, p, rows, accumulate)
+    return FollowMetrics(
+        max_cross_track_error=acc["max_e"],
+        rms_cross_track_error=np.sqrt(acc["sq"] / (t[-1] - t[0])),
+        final_heading_error=acc["he"], max_steer=acc["max_d"],
+        max_steer_rate=acc["max_rate"], max_lateral_acceleration=acc["max_ay"])

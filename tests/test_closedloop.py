@@ -1,0 +1,184 @@
+"""The one closed-loop kernel (core.closedloop): metrics-only mode against the full mode.
+
+The full mode keeps the time series and is measured afterwards by the exact
+projection on the road (``track_errors``); the metrics-only mode keeps nothing
+and measures each sample on the fly by closed forms of the road near the
+reference point. Both run the same integration, so they must agree to
+round-off: 1e-12 here, where the closed forms are exact to about 1e-14.
+"""
+
+import numpy as np
+import pytest
+
+from lazyveh_ctrl import Vehicle, roads, steering
+from lazyveh_ctrl.core import closedloop
+from lazyveh_ctrl.core.closedloop import (
+    LOCAL_OFFSET_RANGE,
+    FollowMetrics,
+    closed_loop_metrics,
+    closed_loop_setup,
+    simulate_closed_loop,
+    stage_times,
+    track_errors,
+)
+from lazyveh_ctrl.core.model import lateral_acceleration
+from lazyveh_ctrl.errors import CurvatureDiscontinuityWarning, ManeuverError, OperatingPointError
+from lazyveh_ctrl.follow import FollowOptions, prepare_follow, run_follow
+from lazyveh_ctrl.roads import Arc, Clothoid, Line, Road
+
+CAR = Vehicle.from_preset("chapter")
+V = 22.0
+FIELDS = ("mass", "a1", "a2", "yaw_inertia", "cornering_stiffness_front",
+          "cornering_stiffness_rear")
+
+
+def _plants(n, spread, seed):
+    rng = np.random.default_rng(seed)
+    return CAR.params * (1.0 + spread * rng.uniform(-1.0, 1.0, (n, 6)))
+
+
+def _full_mode_metrics(setup, params, x0):
+    states, delta = simulate_closed_loop(setup, params, x0)
+    _, e, he = track_errors(setup.pieces, setup.v_x, setup.timepts, states[:, 2],
+                            states[:, 3], states[:, 4])
+    a_y = lateral_acceleration(np.atleast_2d(params)[:, None, :], setup.v_x, states[:, 0],
+                               states[:, 1], delta)
+    return FollowMetrics.from_series(setup.timepts, e, he, delta, a_y), states
+
+
+def _assert_metrics_equal(a, b, atol=1e-12):
+    for f in FIELDS_METRICS:
+        np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=0, atol=atol, err_msg=f)
+
+
+FIELDS_METRICS = ("max_cross_track_error", "rms_cross_track_error", "final_heading_error",
+                  "max_steer", "max_steer_rate", "max_lateral_acceleration")
+
+
+def test_metrics_only_mode_matches_full_mode_on_road_2():
+    # road 2: lines, clothoids and an arc; the LQR loop under mismatch (the Monte Carlo case)
+    setup = prepare_follow(CAR, roads.chapter_road_2(), V,
+                           FollowOptions(law="inverse", feedback="lqr"))
+    params = _plants(12, 0.2, 5)
+    x0 = setup.initial_errors(params)
+    fast = closed_loop_metrics(setup.kernel, params, x0)
+    full, _ = _full_mode_metrics(setup.kernel, params, x0)
+    _assert_metrics_equal(fast, full)
+    assert np.min(fast.max_cross_track_error) > 1e-4  # not trivially zero
+
+
+def test_metrics_only_mode_matches_full_mode_off_the_local_range():
+    # open loop through the kernel (zero gain, the law read at the car's own arc length):
+    # the static law leaves this road by metres, and the along-track offset passes
+    # LOCAL_OFFSET_RANGE, so those samples take the exact projection
+    road = Road([Line(40.0), Clothoid(60.0, 0.0, 0.01), Arc(120.0, 0.01),
+                 Clothoid(60.0, 0.01, 0.0), Line(60.0)], name="open")
+    setup = prepare_follow(CAR, road, V, FollowOptions(law="static", s_source="projection"))
+    params = CAR.params * np.array([[1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+                                    [1.05, 1.0, 1.0, 1.05, 1.0, 1.0]])
+    x0 = setup.initial_errors(params)
+    fast = closed_loop_metrics(setup.kernel, params, x0)
+    full, states = _full_mode_metrics(setup.kernel, params, x0)
+    _assert_metrics_equal(fast, full)
+    # the along-track offset exceeds the local range, for both plants
+    k = setup.kernel
+    c, s = np.cos(k.road_heading), np.sin(k.road_heading)
+    e_x = (states[:, 2] - k.road_x) * c + (states[:, 3] - k.road_y) * s
+    assert np.all(np.max(np.abs(e_x), axis=1) > LOCAL_OFFSET_RANGE)
+    assert np.all(fast.max_cross_track_error > 1.0)
+
+
+def test_metrics_only_mode_matches_full_mode_on_lines_and_arcs():
+    # the closed form of the offset from a circle (and a line), with curvature jumps at joins
+    with pytest.warns(CurvatureDiscontinuityWarning, match="curvature jumps"):
+        road = Road([Line(30.0), Arc(90.0, 0.008), Line(20.0), Arc(70.0, -0.01), Line(30.0)],
+                    name="arcs")
+    setup = prepare_follow(CAR, road, V, FollowOptions(law="static", feedback="lqr",
+                                                       check=False))
+    params = _plants(5, 0.2, 9)
+    x0 = setup.initial_errors(params)
+    _assert_metrics_equal(closed_loop_metrics(setup.kernel, params, x0),
+                          _full_mode_metrics(setup.kernel, params, x0)[0])
+
+
+def test_a_plant_gives_the_same_trajectory_alone_and_in_any_batch():
+    # one plant runs on Python floats, a batch on arrays: the same IEEE operations
+    setup = prepare_follow(CAR, roads.chapter_road_2(), V,
+                           FollowOptions(law="inverse", feedback="lqr"))
+    params = _plants(7, 0.2, 3)
+    x0 = setup.initial_errors(params)
+    states, delta = simulate_closed_loop(setup.kernel, params, x0)
+    one_states, one_delta = simulate_closed_loop(setup.kernel, params[4], x0[4])
+    np.testing.assert_array_equal(states[4], one_states[0])
+    np.testing.assert_array_equal(delta[4], one_delta[0])
+    fast = closed_loop_metrics(setup.kernel, params, x0)
+    alone = closed_loop_metrics(setup.kernel, params[4:5], x0[4:5])
+    for f in FIELDS_METRICS:
+        assert getattr(fast, f)[4] == getattr(alone, f)[0], f
+
+
+def test_straight_line_exact():
+    line = Road([Line(200.0)])
+    t = np.linspace(0.0, 10.0, 101)
+    setup = closed_loop_setup(line.pieces, 20.0, t, np.zeros(t.size),
+                              steering.lqr_schedule(CAR).gain(20.0))
+    states, delta = simulate_closed_loop(setup, CAR.params, np.zeros(5))
+    np.testing.assert_array_equal(states[0, 2], 20.0 * t)
+    np.testing.assert_array_equal(states[0, [0, 1, 3, 4]], 0.0)
+    np.testing.assert_array_equal(delta, 0.0)
+
+
+def test_full_mode_series_are_the_follow_road_series():
+    # run_follow on the fast engine is this kernel: same states, same steer
+    setup = prepare_follow(CAR, roads.chapter_road_1(), 20.0,
+                           FollowOptions(law="static", feedback="lqr", check=False))
+    res = run_follow(setup)
+    states, delta = simulate_closed_loop(setup.kernel, CAR.params,
+                                         setup.initial_errors(CAR.params[None]))
+    np.testing.assert_array_equal(np.asarray(res.response.states), states[0])
+    np.testing.assert_array_equal(res.delta, delta[0])
+
+
+def test_stage_times():
+    tf = stage_times([0.0, 0.1, 0.3], substeps=2)
+    np.testing.assert_allclose(tf, [0.0, 0.025, 0.05, 0.075, 0.1, 0.15, 0.2, 0.25, 0.3],
+                               rtol=0, atol=1e-16)
+    with pytest.raises(ManeuverError, match="substeps"):
+        stage_times([0.0, 1.0], substeps=0)
+    with pytest.raises(TypeError, match="substeps"):
+        stage_times([0.0, 1.0], substeps=1.5)
+    with pytest.raises(ManeuverError, match="strictly increasing"):
+        stage_times([0.0, 1.0, 1.0])
+
+
+def test_bad_inputs():
+    line = Road([Line(100.0)])
+    t = np.linspace(0.0, 5.0, 11)
+    with pytest.raises(OperatingPointError, match="v_x"):
+        closed_loop_setup(line.pieces, 0.0, t, np.zeros(t.size))
+    with pytest.raises(ManeuverError, match="delta_ff"):
+        closed_loop_setup(line.pieces, 20.0, t, np.zeros(3))
+    with pytest.raises(ManeuverError, match="gain"):
+        closed_loop_setup(line.pieces, 20.0, t, np.zeros(t.size), np.zeros(3))
+    with pytest.raises(ManeuverError, match="error_ref"):
+        closed_loop_setup(line.pieces, 20.0, t, np.zeros(t.size), None, np.zeros((4, 3)))
+    setup = closed_loop_setup(line.pieces, 20.0, t, np.zeros(t.size))
+    with pytest.raises(ManeuverError, match="x0"):
+        simulate_closed_loop(setup, CAR.params, np.zeros(4))
+    with pytest.raises(ManeuverError, match="params"):
+        closed_loop_metrics(setup, CAR.params[:5], np.zeros(5))
+
+
+def test_metrics_squeeze_and_json():
+    m = FollowMetrics.from_series([0.0, 1.0, 2.0], [0.0, 0.3, -0.4], [0.0, 0.1, 0.2],
+                                  [0.0, 0.01, 0.0], [0.0, 1.0, 2.0])
+    assert m.max_cross_track_error.shape == (1,) and len(m) == 1
+    assert m.max_cross_track_error[0] == 0.4
+    # trapezoid by hand: (0.3^2/2 + (0.3^2 + 0.4^2)/2) / 2
+    assert m.rms_cross_track_error[0] == pytest.approx(np.sqrt((0.045 + 0.125) / 2.0),
+                                                       rel=1e-15)
+    assert m.max_steer_rate[0] == pytest.approx(0.01)
+    assert m.squeezed("max_steer", None, multi_trace=False) == 0.01
+    assert m.squeezed("max_steer", False, multi_trace=False).shape == (1,)
+    assert m.to_dict()["final_heading_error"] == [0.2]
+    assert closedloop.ERROR_STATES == ("e_y", "e_y_dot", "e_psi", "e_psi_dot")
