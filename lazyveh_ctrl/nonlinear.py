@@ -58,10 +58,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .core.conventions import PATH_OUTPUTS, PATH_STATES, finite_or_none
+from .core.integrate import DIVERGENCE_BOUND, diverged, divergence_error, input_kinks
 from .core.model import LINEAR_TIRE_A_Y
 from .errors import (
     CriticalSpeedError,
-    DivergenceError,
     NoSteadyStateError,
     OperatingPointError,
     VehicleParameterError,
@@ -91,7 +91,6 @@ if TYPE_CHECKING:
     import control as ct
 
 __all__ = [
-    "DIVERGENCE_BOUND",
     "ENGINES",
     "HandlingDiagram",
     "NonlinearSteadyState",
@@ -106,9 +105,6 @@ __all__ = [
 
 #: Engines of :func:`simulate_nonlinear`.
 ENGINES = ("scipy", "control")
-#: Bound on the magnitudes of v_y [m/s] and r [rad/s] past which a run has diverged;
-#: the bound of :data:`lazyveh_ctrl.simulation.DIVERGENCE_BOUND` (a test keeps them equal).
-DIVERGENCE_BOUND = 1e3
 # DOP853 at these tolerances, restarted at the input kinks, agrees with the fast
 # engine of the linear model to ~1e-11 (the settings of lazyveh_ctrl.simulate).
 _TIGHT = {"rtol": 1e-12, "atol": 1e-13, "max_step": 0.05}
@@ -312,30 +308,6 @@ def nonlinear_path_model(vehicle: Vehicle, *, icr: bool = False,
 
 # -- simulation ----------------------------------------------------------------------------
 
-def _kinks(t, *signals) -> np.ndarray:
-    """Indices of samples where a piecewise-linear signal changes slope (and the ends)."""
-    idx = {0, t.size - 1}
-    for y in signals:
-        slope = np.diff(y) / np.diff(t)
-        scale = max(float(np.max(np.abs(slope))), 1e-300)
-        idx.update((np.nonzero(np.abs(np.diff(slope)) > 1e-12 * scale)[0] + 1).tolist())
-    return np.array(sorted(idx))
-
-
-def _divergence(label: str, t: float, states) -> DivergenceError:
-    name = "v_y" if abs(states[0]) >= abs(states[1]) else "r"
-    unit = "m/s" if name == "v_y" else "rad/s"
-    return DivergenceError(
-        f"{label}: {name} passed {DIVERGENCE_BOUND:g} {unit} at t = {t:.6g} s; the motion "
-        "diverges (is v_x above the critical speed of the car?)")
-
-
-def _diverged(time, x, *args):
-    """Event of solve_ivp: crosses zero where |v_y| or |r| reaches the bound."""
-    return DIVERGENCE_BOUND - max(abs(x[0]), abs(x[1]))
-
-
-_diverged.terminal = True
 
 
 def simulate_nonlinear(vehicle: Vehicle, maneuver: Maneuver, *, timepts=None,
@@ -379,7 +351,7 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver: Maneuver, *, timepts=None,
     NoSteadyStateError, CriticalSpeedError
         No steady state to start from (give the maneuver an ``x0``).
     DivergenceError
-        ``|v_y|`` or ``|r|`` passed :data:`DIVERGENCE_BOUND`.
+        ``|v_y|`` or ``|r|`` passed :data:`~lazyveh_ctrl.core.integrate.DIVERGENCE_BOUND`.
 
     Notes
     -----
@@ -416,7 +388,7 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver: Maneuver, *, timepts=None,
     v_x, delta = maneuver.inputs(t)
     tire = vehicle.tire
     model, law, p = tire.model, tire.law_params(), vehicle.params
-    cuts = _kinks(t, v_x, delta)
+    cuts = input_kinks(t, v_x, delta)
     # a_x: the slope of v_x on each kink-free piece (piecewise constant).
     piece = np.searchsorted(t[cuts], t, side="right") - 1
     piece = np.minimum(piece, cuts.size - 2)
@@ -462,11 +434,11 @@ def _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs, labe
     for a, b in zip(cuts[:-1], cuts[1:], strict=True):
         sl = slice(a, b + 1)
         sol = solve_ivp(rhs, (t[a], t[b]), x, method=method, t_eval=t[sl],
-                        args=(t[sl], v_x[sl], delta[sl], a_x[a]), events=_diverged, **kwargs)
+                        args=(t[sl], v_x[sl], delta[sl], a_x[a]), events=diverged, **kwargs)
         if not sol.success:
             raise RuntimeError(f"solve_ivp failed: {sol.message}")
         if sol.status == 1:
-            raise _divergence(label, float(sol.t_events[0][0]), sol.y_events[0][0])
+            raise divergence_error(label, float(sol.t_events[0][0]), sol.y_events[0][0])
         out[:, sl] = sol.y
         x = sol.y[:, -1]
     return out
@@ -478,11 +450,11 @@ def _run_control(vehicle, t, v_x, delta, a_x, x0, method, kwargs, label):
     sys = nonlinear_path_model(vehicle)
     u = np.vstack([v_x, delta] + ([a_x] if vehicle.tire.load_transfer else []))
     resp = ct.input_output_response(sys, t, u, x0, solve_ivp_method=method,
-                                    solve_ivp_kwargs=dict(kwargs, events=_diverged))
+                                    solve_ivp_kwargs=dict(kwargs, events=diverged))
     if not resp.success:
         raise RuntimeError(f"python-control integration failed: {resp.message}")
     if resp.time.size < t.size:
-        raise _divergence(label, float(resp.time[-1]), resp.states[:2, -1])
+        raise divergence_error(label, float(resp.time[-1]), resp.states[:2, -1])
     return resp.states
 
 

@@ -40,14 +40,20 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .core.conventions import ENGINES, PATH_OUTPUTS, PATH_STATES
-from .core.integrate import simulate_path
+from .core.integrate import (
+    DIVERGENCE_BOUND,
+    diverged,
+    divergence_error,
+    input_kinks,
+    simulate_path,
+)
 from .core.model import state_matrices
-from .errors import DivergenceError, OptionError, ResultSizeError, check_option
+from .errors import OptionError, ResultSizeError, check_option
 from .maneuvers import Maneuver, check_time_grid, time_grid
 from .plant import path_model, path_outputs, steady_state_gains_batch
 from .vehicle import Vehicle
 
-__all__ = ["CHUNK_TRACES", "DIVERGENCE_BOUND", "MAX_BYTES", "simulate"]
+__all__ = ["CHUNK_TRACES", "MAX_BYTES", "simulate"]
 
 # DOP853 at rtol 1e-11 leaves ~3e-8 in v_y over a steer ramp; these settings
 # (with restarts at the input kinks) agree with the fast engine to ~1e-12.
@@ -64,10 +70,6 @@ def _as_list(obj, kind, name):
                     f"got {type(obj).__name__}")
 
 
-#: Bound on the magnitudes of v_y [m/s] and r [rad/s]: a run that passes it has diverged
-#: (above the critical speed the lateral plant is unstable) and raises
-#: DivergenceError; every engine stops there, so none runs on for minutes.
-DIVERGENCE_BOUND = 1e3
 #: Traces per chunk of the fast engine in a large batch.
 CHUNK_TRACES = 1024
 #: Default limit of a result's size [bytes] (1 GiB).
@@ -120,7 +122,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
     ResultSizeError
         The result would exceed ``max_bytes``.
     DivergenceError
-        ``|v_y|`` or ``|r|`` passed :data:`DIVERGENCE_BOUND` (1e3 m/s, rad/s):
+        ``|v_y|`` or ``|r|`` passed :data:`~lazyveh_ctrl.core.integrate.DIVERGENCE_BOUND` (1e3 m/s, rad/s):
         the car is above its critical speed. The message names the signal,
         the trace and the time.
     ValueError
@@ -244,22 +246,6 @@ def labels_of(cars, mans) -> list[str]:
             for c, m in zip(cars, mans, strict=True)]
 
 
-def _diverged(time, x, *args):
-    """Event of solve_ivp: crosses zero where |v_y| or |r| reaches the bound."""
-    return DIVERGENCE_BOUND - max(abs(x[0]), abs(x[1]))
-
-
-_diverged.terminal = True
-
-
-def _divergence_error(label: str, t: float, states) -> DivergenceError:
-    name = "v_y" if abs(states[0]) >= abs(states[1]) else "r"
-    unit = "m/s" if name == "v_y" else "rad/s"
-    return DivergenceError(
-        f"{label}: {name} passed {DIVERGENCE_BOUND:g} {unit} at t = {t:.6g} s; the motion "
-        "diverges (is v_x above the critical speed of the car?)")
-
-
 def _check_divergence(t, states, first: int, labels) -> None:
     """DivergenceError at the first sample where a trace passes the bound."""
     lateral = np.abs(states[:, :2, :])
@@ -270,17 +256,17 @@ def _check_divergence(t, states, first: int, labels) -> None:
     k_first = np.where(hit.any(axis=1), hit.argmax(axis=1), t.size)
     i = int(np.argmin(k_first))
     k = int(k_first[i])
-    raise _divergence_error(labels[first + i], float(t[k]), states[i, :2, k])
+    raise divergence_error(labels[first + i], float(t[k]), states[i, :2, k])
 
 
 def _run_control(car, t, v_x, delta, x0, method, kwargs, label="vehicle"):
     resp = ct.input_output_response(path_model(car), t, np.vstack([v_x, delta]), x0,
                                     solve_ivp_method=method,
-                                    solve_ivp_kwargs=dict(kwargs, events=_diverged))
+                                    solve_ivp_kwargs=dict(kwargs, events=diverged))
     if not resp.success:
         raise RuntimeError(f"python-control integration failed: {resp.message}")
     if resp.time.size < t.size:  # the divergence event ended the run
-        raise _divergence_error(label, float(resp.time[-1]),
+        raise divergence_error(label, float(resp.time[-1]),
                                 resp.states[:2, -1])
     return resp.states
 
@@ -300,30 +286,20 @@ def _rhs_factory(car):
     return rhs
 
 
-def _kinks(t, *signals) -> np.ndarray:
-    """Indices of samples where a piecewise-linear signal changes slope."""
-    idx = {0, t.size - 1}
-    for y in signals:
-        slope = np.diff(y) / np.diff(t)
-        scale = max(np.max(np.abs(slope)), 1e-300)
-        idx.update((np.nonzero(np.abs(np.diff(slope)) > 1e-12 * scale)[0] + 1).tolist())
-    return np.array(sorted(idx))
-
-
 def _run_scipy(car, t, v_x, delta, x0, method, kwargs, label="vehicle"):
     rhs = _rhs_factory(car)
     out = np.empty((5, t.size))
     out[:, 0] = x0
-    cuts = _kinks(t, v_x, delta)
+    cuts = input_kinks(t, v_x, delta)
     x = np.asarray(x0, dtype=float)
     for a, b in zip(cuts[:-1], cuts[1:], strict=True):
         sl = slice(a, b + 1)
         sol = solve_ivp(rhs, (t[a], t[b]), x, method=method, t_eval=t[sl],
-                        args=(t[sl], v_x[sl], delta[sl]), events=_diverged, **kwargs)
+                        args=(t[sl], v_x[sl], delta[sl]), events=diverged, **kwargs)
         if not sol.success:
             raise RuntimeError(f"solve_ivp failed: {sol.message}")
         if sol.status == 1:  # the divergence event ended the run
-            raise _divergence_error(label, float(sol.t_events[0][0]),
+            raise divergence_error(label, float(sol.t_events[0][0]),
                                     sol.y_events[0][0])
         out[:, sl] = sol.y
         x = sol.y[:, -1]

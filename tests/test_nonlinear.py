@@ -24,7 +24,6 @@ from lazyveh_ctrl.errors import (
 )
 from lazyveh_ctrl.maneuvers import Maneuver
 from lazyveh_ctrl.nonlinear import (
-    DIVERGENCE_BOUND,
     handling_diagram,
     nonlinear_path_model,
     nonlinear_rhs,
@@ -146,9 +145,7 @@ def test_load_transfer_input_from_the_speed_history():
 
 
 def test_divergence_and_bad_arguments():
-    from lazyveh_ctrl import simulation
 
-    assert DIVERGENCE_BOUND == simulation.DIVERGENCE_BOUND
     demo = Vehicle.from_preset("oversteer-demo")
     spin = Maneuver([0.0, 30.0], [40.0, 40.0], [0.001, 0.001], x0=[0, 0, 0, 0, 0])
     with pytest.raises(DivergenceError, match="passed 1000"):

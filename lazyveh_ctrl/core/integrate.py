@@ -63,9 +63,52 @@ from scipy.linalg import expm, lapack
 
 from lazyveh_ctrl.core.conventions import PARAM_NAMES
 from lazyveh_ctrl.core.model import state_matrices
-from lazyveh_ctrl.errors import ManeuverError, OperatingPointError, VehicleParameterError
+from lazyveh_ctrl.errors import (
+    DivergenceError,
+    ManeuverError,
+    OperatingPointError,
+    VehicleParameterError,
+)
 
-__all__ = ["simulate_path"]
+__all__ = ["DIVERGENCE_BOUND", "divergence_error", "diverged", "input_kinks", "simulate_path"]
+
+#: Bound on the magnitudes of v_y [m/s] and r [rad/s]: a run that passes it has diverged
+#: (above the critical speed the lateral plant is unstable) and raises
+#: DivergenceError; every engine (linear or nonlinear) stops there.
+DIVERGENCE_BOUND = 1e3
+
+
+def diverged(time, x, *args):
+    """Terminal event of ``solve_ivp``: zero where abs(v_y) or abs(r) reaches the bound."""
+    return DIVERGENCE_BOUND - max(abs(x[0]), abs(x[1]))
+
+
+diverged.terminal = True
+
+
+def divergence_error(label: str, t: float, states) -> DivergenceError:
+    """The error of a run that passed :data:`DIVERGENCE_BOUND` at time ``t`` [s].
+
+    ``states`` holds ``(v_y, r)`` there; the message names the larger.
+    """
+    name = "v_y" if abs(states[0]) >= abs(states[1]) else "r"
+    unit = "m/s" if name == "v_y" else "rad/s"
+    return DivergenceError(
+        f"{label}: {name} passed {DIVERGENCE_BOUND:g} {unit} at t = {t:.6g} s; the motion "
+        "diverges (is v_x above the critical speed of the car?)")
+
+
+def input_kinks(t, *signals) -> np.ndarray:
+    """Indices of the samples where piecewise-linear signals change slope, and the ends.
+
+    An integrator restarted there sees smooth inputs on every piece.
+    """
+    idx = {0, t.size - 1}
+    for y in signals:
+        slope = np.diff(y) / np.diff(t)
+        scale = max(float(np.max(np.abs(slope))), 1e-300)
+        idx.update((np.nonzero(np.abs(np.diff(slope)) > 1e-12 * scale)[0] + 1).tolist())
+    return np.array(sorted(idx))
 
 #: Largest internal step [s] used when ``substeps`` is None.
 MAX_STEP = 0.01
