@@ -223,7 +223,18 @@ def _follow_chunk(setup, params, backend) -> dict:
 
 # -- the simulate study ---------------------------------------------------------------
 
+#: Cars per block inside a chunk of the simulate study: its memory is that of one
+#: block's time series (about 60 MB on a 35 s maneuver), however large the chunk.
+_SIMULATE_BLOCK = 256
+
+
 def _simulate_chunk(params, maneuver, kw):
+    parts = [_simulate_block(params[i:i + _SIMULATE_BLOCK], maneuver, kw)
+             for i in range(0, params.shape[0], _SIMULATE_BLOCK)]
+    return {k: np.concatenate([part[k] for part in parts]) for k in parts[0]}
+
+
+def _simulate_block(params, maneuver, kw):
     from .core import derived
     from .plant import CRITICAL_MARGIN, critical_speeds
     from .simulation import simulate
@@ -242,7 +253,9 @@ def _simulate_chunk(params, maneuver, kw):
     return {"max_lateral_acceleration": np.max(np.abs(a_y), axis=-1),
             "max_yaw_rate": np.max(np.abs(r), axis=-1),
             "max_side_slip": np.max(np.abs(beta), axis=-1),
-            "final_X": x[:, -1], "final_Y": y[:, -1], "final_psi": psi[:, -1],
+            # copies: views would keep the block's whole time series alive
+            "final_X": x[:, -1].copy(), "final_Y": y[:, -1].copy(),
+            "final_psi": psi[:, -1].copy(),
             "max_qss_error_a_y": np.max(np.abs(a_y - s_a * delta), axis=-1),
             "max_qss_error_r": np.max(np.abs(r - s_r * delta), axis=-1)}
 

@@ -198,3 +198,23 @@ def test_options_object_and_backends():
         sweep("follow", CAR, grid={"mass": [900.0]}, backend="gpu", **FOLLOW)
     with pytest.raises(InfeasibleRoadError, match="pass check=False"):
         sweep("follow", CAR, grid={"mass": [900.0]}, road=ROAD, v_x=30.0, law="inverse")
+
+
+def test_simulate_sweep_memory_does_not_grow_with_the_cars(monkeypatch):
+    """Peak memory is one block's time series: 8 times the cars, about the same peak."""
+    import tracemalloc
+
+    from lazyveh_ctrl import Maneuver, robustness
+
+    monkeypatch.setattr(robustness, "_SIMULATE_BLOCK", 16)
+    m = Maneuver.from_breakpoints(v_x=[(0.0, 20.0)], delta=[(0, 0), (1, 0.02), (5, 0.02)])
+    car = Vehicle.from_preset("chapter")
+    peaks = []
+    for n in (64, 512):
+        tracemalloc.start()
+        res = sweep("simulate", car, spread={"mass": 0.1}, n=n, seed=3, chunk_size=64,
+                    maneuver=m)
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+        assert len(res) == n
+    assert peaks[1] < 2.0 * peaks[0], peaks
