@@ -9,6 +9,7 @@ new objects (:meth:`Vehicle.replace`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import tomllib
 from importlib import resources
@@ -256,21 +257,33 @@ class Vehicle:
     @staticmethod
     def presets() -> list[str]:
         """Names of the vehicle presets shipped with the package."""
-        folder = resources.files("lazyveh_ctrl") / "presets" / "vehicles"
-        return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+        return list(_preset_names())
 
     @classmethod
     def from_preset(cls, name: str) -> Vehicle:
         """Load a shipped preset by name (see :meth:`presets`).
+
+        The shipped files are read once per process (a Vehicle is immutable).
 
         Raises
         ------
         VehicleParameterError
             If there is no preset of that name.
         """
-        names = cls.presets()
-        if name not in names:
+        names = _preset_names()
+        if not isinstance(name, str) or name not in names:
             raise VehicleParameterError(
                 f"unknown vehicle preset {name!r}; available: {', '.join(names)}")
-        res = resources.files("lazyveh_ctrl") / "presets" / "vehicles" / f"{name}.toml"
-        return cls._from_toml_text(res.read_text(encoding="utf-8"), f"preset {name!r}")
+        return _preset(cls, name)
+
+
+@functools.cache
+def _preset_names() -> tuple[str, ...]:
+    folder = resources.files("lazyveh_ctrl") / "presets" / "vehicles"
+    return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml")))
+
+
+@functools.cache
+def _preset(cls, name: str) -> Vehicle:
+    res = resources.files("lazyveh_ctrl") / "presets" / "vehicles" / f"{name}.toml"
+    return cls._from_toml_text(res.read_text(encoding="utf-8"), f"preset {name!r}")
