@@ -24,7 +24,14 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .core.conventions import ENGINES, FEEDBACKS, LAWS, SIGNAL_UNITS, finite_or_none
+from .core.conventions import (
+    ENGINES,
+    FEEDBACKS,
+    LANE_HALF_WIDTH,
+    LAWS,
+    SIGNAL_UNITS,
+    finite_or_none,
+)
 from .core.model import LINEAR_TIRE_A_Y
 from .errors import (
     LazyVehError,
@@ -56,8 +63,8 @@ AY_MAX_DEFAULT = LINEAR_TIRE_A_Y  # [m/s^2], 0.5 g
 STEER_MAX_DEFAULT_DEG = 30.0  # [deg]
 STEER_RATE_MAX_DEFAULT_DEG = 30.0  # [deg/s]
 #: Default bound on the max cross-track error beyond which ``follow`` says the
-#: car left the road [m]: half a 3.5 m lane plus a 0.25 m margin.
-LANE_HALF_WIDTH_DEFAULT = 2.0
+#: car left the road [m] (the package's convention).
+LANE_HALF_WIDTH_DEFAULT = LANE_HALF_WIDTH
 
 # A negative number literal, as float() reads it (underscores too, so that the
 # number check refuses them by name): argparse then takes "--vx -inf" or

@@ -58,7 +58,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .core.conventions import PATH_OUTPUTS, PATH_STATES, finite_or_none
-from .core.integrate import DIVERGENCE_BOUND, diverged, divergence_error, input_kinks
+from .core.integrate import diverged, divergence_error, input_kinks
 from .core.model import LINEAR_TIRE_A_Y
 from .errors import (
     CriticalSpeedError,

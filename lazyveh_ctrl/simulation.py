@@ -122,9 +122,10 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
     ResultSizeError
         The result would exceed ``max_bytes``.
     DivergenceError
-        ``|v_y|`` or ``|r|`` passed :data:`~lazyveh_ctrl.core.integrate.DIVERGENCE_BOUND` (1e3 m/s, rad/s):
-        the car is above its critical speed. The message names the signal,
-        the trace and the time.
+        ``|v_y|`` or ``|r|`` passed
+        :data:`~lazyveh_ctrl.core.integrate.DIVERGENCE_BOUND` (1e3 m/s,
+        rad/s): the car is above its critical speed. The message names the
+        signal, the trace and the time.
     ValueError
         Batch lengths that do not match.
 

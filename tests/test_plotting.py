@@ -78,3 +78,18 @@ def test_speed_profile_plot_draws_the_profile_and_its_limit():
     _, a_y = res.artists["a_y"][0].get_data()
     assert a_y.max() <= 4.0 * 1.01 and a_y.max() > 3.9  # the profile rides the limit
     assert res.axes[0].get_ylabel() == "$v_x$ [m/s]"
+
+
+def test_cross_track_error_stops_where_the_car_left_the_road():
+    from types import SimpleNamespace
+
+    from lazyveh_ctrl.plotting import plot_cross_track_error
+
+    s = np.linspace(0.0, 100.0, 101)
+    e = np.where(s < 40.0, 0.01 * s, 0.4 * (s - 40.0) + 0.4)  # leaves +-2 m at s = 44
+    run = SimpleNamespace(cross_track_error=e, s=s, law="static", feedback=None)
+    res = plot_cross_track_error([run], lane_half_width=2.0)
+    x, y = res.artists["errors"][0].get_data()
+    assert x[-1] == 45.0 and abs(y[-1]) > 2.0 and np.all(np.abs(y[:-1]) <= 2.0)
+    assert "left the road at s = 45 m" in res.artists["errors"][0].get_label()
+    assert len(res.artists["left_road"]) == 1

@@ -15,6 +15,7 @@ __all__ = [
     "COEFFICIENT_NAMES",
     "ENGINES",
     "FEEDBACKS",
+    "LANE_HALF_WIDTH",
     "LAWS",
     "OUTPUTS",
     "OUTPUT_UNITS",
@@ -71,6 +72,11 @@ ENGINES = ("fast", "control", "scipy")
 LAWS = ("static", "preview", "inverse")
 #: Feedback designs of :func:`lazyveh_ctrl.follow_road` (None: open loop).
 FEEDBACKS = (None, "lqr")
+
+
+#: Half a lane [m]: a car whose cross-track error passes it has left the road
+#: (half of a 3.5 m lane plus a 0.25 m margin).
+LANE_HALF_WIDTH = 2.0
 
 
 def finite_or_none(x):

@@ -239,7 +239,8 @@ def plot_speed_effect(results: Sequence[FollowResult], axes=None) -> PlotResult:
 
 
 def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
-                           labels: Sequence[str] | None = None) -> PlotResult:
+                           labels: Sequence[str] | None = None,
+                           lane_half_width: float | None = None) -> PlotResult:
     """Cross-track error over arc length for several runs (laws, plants).
 
     Parameters
@@ -248,14 +249,19 @@ def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
     ax : matplotlib.axes.Axes, optional
     labels : sequence of str, optional
         Default ``law`` (``+ lqr``) and the max error.
+    lane_half_width : float, optional
+        [m] A run whose error passes it has left the road: its line stops
+        there, with a cross and "left the road at s = ..." (past that point
+        the nearest road point, and so the error, mean nothing).
 
     Returns
     -------
     PlotResult
-        Artists ``'errors'`` (one line per run, first trace of a batch).
+        Artists ``'errors'`` (one line per run, first trace of a batch) and
+        ``'left_road'`` (the crosses).
     """
     fig, ax = new_axes(ax)
-    art = {"errors": []}
+    art = {"errors": [], "left_road": []}
     for k, res in enumerate(results):
         e = np.asarray(res.cross_track_error)
         s = np.asarray(res.s)
@@ -264,7 +270,20 @@ def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
         name = labels[k] if labels is not None else (
             res.law + (f" + {res.feedback}" if res.feedback else "")
             + f" (max {float(np.max(np.abs(e))):.3g} m)")
-        art["errors"] += ax.plot(s, e, label=name)
+        off = (np.nonzero(np.abs(e) > lane_half_width)[0] if lane_half_width is not None
+               else np.array([], dtype=int))
+        if off.size:
+            j = int(off[0])
+            name += f", left the road at s = {s[j]:.0f} m"
+            line = ax.plot(s[:j + 1], e[:j + 1], label=name)
+            art["left_road"] += ax.plot(s[j], e[j], "x", color=line[0].get_color(), ms=9,
+                                        mew=2)
+            art["errors"] += line
+        else:
+            art["errors"] += ax.plot(s, e, label=name)
+    if lane_half_width is not None:
+        for sign in (-1, 1):
+            ax.axhline(sign * lane_half_width, color="0.6", ls=":", lw=1)
     ax.set_xlabel("arc length s [m]")
     ax.set_ylabel("cross-track error [m] (left +)")
     ax.grid(True, alpha=0.3)

@@ -16,6 +16,7 @@ from functools import partial
 
 import numpy as np
 
+from ..core.conventions import LANE_HALF_WIDTH
 from .studies import MC_DT, MC_SEED, monte_carlo_samples, speed_top
 
 __all__ = ["CHAPTER_FIGURES", "FIGURES", "Figure", "placeholder"]
@@ -238,9 +239,9 @@ def _mismatch(feedback_mismatch):
 
     runs = feedback_mismatch["runs"]
     fig, axes = plt.subplots(2, 1, figsize=(8, 7))
-    plot_cross_track_error(runs[0::2], ax=axes[0])
-    axes[0].set_title("feed-forward alone")
-    plot_cross_track_error(runs[1::2], ax=axes[1])
+    plot_cross_track_error(runs[0::2], ax=axes[0], lane_half_width=LANE_HALF_WIDTH)
+    axes[0].set_title(f"feed-forward alone (dotted: the lane, +-{LANE_HALF_WIDTH:g} m)")
+    plot_cross_track_error(runs[1::2], ax=axes[1], lane_half_width=LANE_HALF_WIDTH)
     axes[1].set_title("feed-forward + LQR")
     fig.tight_layout()
     return fig
@@ -252,8 +253,19 @@ def _monte_carlo(quick, monte_carlo):
     n = monte_carlo_samples(quick)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ax, (k, e) in zip(axes, monte_carlo.items(), strict=True):
-        ax.hist(e, bins=max(5, n // 10), color="tab:blue" if "lqr" not in k else "tab:green")
-        ax.set_title(f"{k}: mean {np.mean(e):.3g} m, max {np.max(e):.3g} m")
+        e = np.asarray(e, dtype=float)
+        on = e[e <= LANE_HALF_WIDTH]  # the distribution of the cars that stay on the road
+        if on.size:
+            ax.hist(on, bins=max(5, n // 10),
+                    color="tab:blue" if "lqr" not in k else "tab:green")
+        left = e.size - on.size
+        title = f"{k}: {on.size} of {e.size} on the road"
+        if on.size:
+            title += f", mean {np.mean(on):.3g} m, max {np.max(on):.3g} m"
+        ax.set_title(title, fontsize="medium")
+        if left:
+            ax.text(0.98, 0.95, f"{left} left the road (> {LANE_HALF_WIDTH:g} m)",
+                    transform=ax.transAxes, ha="right", va="top", color="tab:red")
         ax.set_xlabel("max cross-track error [m]")
         ax.set_ylabel("plants")
     fig.tight_layout()
