@@ -1,4 +1,4 @@
-"""The docs: docstring examples run, and the Sphinx site builds with -W.
+"""The docs: docstring and page examples run, and the Sphinx site builds with -W.
 
 The test extra installs the docs extra, so the Sphinx builds always run; a
 missing Sphinx package fails with the command that installs it. The same
@@ -116,7 +116,21 @@ def test_html_builds_with_warnings_as_errors(tmp_path):
             assert public in page, f"{name}.{public} missing from the API reference"
 
 
-def test_doctest_blocks_of_the_pages_pass(tmp_path):
-    out = _sphinx("doctest", tmp_path)
-    report = (out / "output.txt").read_text(encoding="utf-8")
-    assert "0 failures in tests" in report, report[-3000:]
+PAGES = sorted(p.relative_to(DOCS).as_posix() for p in
+               [*DOCS.glob("*.rst"), *DOCS.glob("tutorials/*.rst")])
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_doctest_blocks_of_the_pages_pass(page):
+    """Every ``>>>`` block of a page runs, in one namespace per page, with its own imports.
+
+    Python's doctest on the page's text (what ``sphinx -b doctest`` runs, in a
+    fraction of the time): the pages have no ``testsetup`` and no global setup,
+    so each block is copy-pasteable as shown.
+    """
+    path = DOCS / page
+    result = doctest.testfile(str(path), module_relative=False, report=False,
+                              optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert result.failed == 0, f"{result.failed} example(s) of {page} failed (see output)"
+    if ".. doctest::" in path.read_text(encoding="utf-8"):
+        assert result.attempted > 0, f"{page} has doctest blocks but none ran"
