@@ -7,10 +7,13 @@ message names the argument, its unit, the value received and what is allowed.
 
 from __future__ import annotations
 
+import math
+
 __all__ = [
     "CriticalSpeedError",
     "MAX_FILE_BYTES",
     "check_option",
+    "check_positive",
     "check_regular_file",
     "CurvatureDiscontinuityWarning",
     "DivergenceError",
@@ -75,6 +78,38 @@ def check_regular_file(path, what: str, error) -> None:
     if info.st_size > MAX_FILE_BYTES:
         raise error(f"{what} {str(path)!r} has {info.st_size:,} bytes, above the limit "
                     f"{MAX_FILE_BYTES:,} of a TOML file here")
+
+
+def check_positive(name: str, value, unit: str, error: type | None = None) -> float:
+    """A finite number > 0 as a float, or ``error`` naming the argument, unit and value.
+
+    Parameters
+    ----------
+    name : str
+        The argument, as the user writes it (``"dt"``, ``"a_y_max"``).
+    value : object
+        What was given; strings and bools are refused as numbers.
+    unit : str
+        Its SI unit.
+    error : type, optional
+        The exception class (a :class:`LazyVehError`); default
+        :class:`OperatingPointError`.
+
+    Examples
+    --------
+    >>> check_positive("dt", 0.01, "s")
+    0.01
+    """
+    error = OperatingPointError if error is None else error
+    if isinstance(value, bool | str | bytes):
+        raise error(f"{name} must be a number in {unit}, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise error(f"{name} must be a number in {unit}, got {value!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise error(f"{name} must be finite and > 0 {unit}, got {v!r}")
+    return v
 
 
 def check_option(name: str, value, allowed) -> None:

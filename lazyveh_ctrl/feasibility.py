@@ -18,7 +18,12 @@ import numpy as np
 
 from .core.conventions import finite_or_none
 from .core.model import LINEAR_TIRE_A_Y
-from .errors import CriticalSpeedError, InfeasibleICRError, LazyVehError, OperatingPointError
+from .errors import (
+    CriticalSpeedError,
+    InfeasibleICRError,
+    LazyVehError,
+    check_positive,
+)
 from .maps import inverse_icr
 from .plant import check_speed, steady_state_gains
 from .roads import Road
@@ -42,19 +47,6 @@ DELTA_RATE_MAX = math.radians(30.0)
 #: ``v_x_range`` of :func:`lazyveh_ctrl.inverse_icr`).
 ICR_V_X_RANGE = (1.0, 60.0)
 _G2_TOL = 1e-9
-
-
-def _positive(name: str, value, unit: str, error: type[LazyVehError] = OperatingPointError
-              ) -> float:
-    if isinstance(value, bool | str | bytes):
-        raise error(f"{name} must be a number in {unit}, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise error(f"{name} must be a number in {unit}, got {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise error(f"{name} must be finite and > 0 {unit}, got {v!r}")
-    return v
 
 
 @dataclasses.dataclass(frozen=True)
@@ -90,7 +82,7 @@ class Limits:
     def __post_init__(self):
         for name, unit in (("a_y_max", "m/s^2"), ("delta_max", "rad"),
                            ("delta_rate_max", "rad/s")):
-            object.__setattr__(self, name, _positive(name, getattr(self, name), unit))
+            object.__setattr__(self, name, check_positive(name, getattr(self, name), unit))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -219,7 +211,7 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float = LIN
     v = check_speed(v_x, single=True)
     limits = Limits(a_y_max, delta_max, delta_rate_max)
     a_y_max, delta_max, delta_rate_max = limits.a_y_max, limits.delta_max, limits.delta_rate_max
-    ds = _positive("ds", ds, "m", LazyVehError)
+    ds = check_positive("ds", ds, "m", LazyVehError)
     s = _road_samples_s(road, ds)
     smp = road.evaluate(s)
     kappa = np.asarray(smp.kappa, dtype=float)

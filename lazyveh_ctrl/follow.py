@@ -61,7 +61,7 @@ from .core.conventions import (
     finite_or_none,
 )
 from .core.model import LINEAR_TIRE_A_Y
-from .errors import InfeasibleRoadError, ManeuverError, check_option
+from .errors import InfeasibleRoadError, ManeuverError, check_option, check_positive
 from .feasibility import DELTA_MAX, DELTA_RATE_MAX, FeasibilityReport, Limits, check_feasibility
 from .maneuvers import Maneuver
 from .plant import check_speed, path_outputs, steady_state_gains_batch, vehicle_params
@@ -118,7 +118,7 @@ def road_timepts(road: Road, v_x: float, dt: float = 0.01, shift: float = 0.0) -
     ManeuverError
         If ``dt`` is not finite and > 0.
     """
-    dt = _positive_step(dt)
+    dt = check_positive("dt", dt, "s", ManeuverError)
     v = check_speed(v_x, single=True)
     t_end = road.length / v
     n = max(int(math.ceil(t_end / dt - 1e-9)), 1)
@@ -131,18 +131,6 @@ def road_timepts(road: Road, v_x: float, dt: float = 0.01, shift: float = 0.0) -
     t = t[keep]
     t[-1] = t_end
     return t
-
-
-def _positive_step(dt) -> float:
-    if isinstance(dt, bool | str | bytes):
-        raise ManeuverError(f"dt must be a number in s, got {dt!r}")
-    try:
-        value = float(dt)
-    except (TypeError, ValueError):
-        raise ManeuverError(f"dt must be a number in s, got {dt!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise ManeuverError(f"dt must be finite and > 0 s, got {value!r}")
-    return value
 
 
 # -- options ------------------------------------------------------------------------
@@ -247,7 +235,7 @@ class FollowOptions:
                             f"{type(self.design).__name__}")
         if not isinstance(self.limits, Limits):
             raise TypeError(f"limits must be a Limits, got {type(self.limits).__name__}")
-        object.__setattr__(self, "dt", _positive_step(self.dt))
+        object.__setattr__(self, "dt", check_positive("dt", self.dt, "s", ManeuverError))
         if isinstance(self.substeps, bool) or not isinstance(self.substeps, int | np.integer):
             raise TypeError(f"substeps must be an int, got {self.substeps!r}")
         if self.substeps < 1:
