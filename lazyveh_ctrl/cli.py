@@ -39,6 +39,7 @@ from .errors import (
     ManeuverError,
     OperatingPointError,
     RoadDefinitionError,
+    SpeedProfileError,
     VehicleParameterError,
 )
 
@@ -65,6 +66,8 @@ STEER_RATE_MAX_DEFAULT_DEG = 30.0  # [deg/s]
 #: Default bound on the max cross-track error beyond which ``follow`` says the
 #: car left the road [m] (the package's convention).
 LANE_HALF_WIDTH_DEFAULT = LANE_HALF_WIDTH
+#: Defaults of --speed-profile limit [m/s^2, m/s^2, m/s] (not from the chapter).
+AX_MIN_DEFAULT, AX_MAX_DEFAULT, V_MAX_DEFAULT = -3.0, 2.0, 30.0
 
 # A negative number literal, as float() reads it (underscores too, so that the
 # number check refuses them by name): argparse then takes "--vx -inf" or
@@ -279,8 +282,8 @@ def _load(kind: str, flag: str, path: str, loader):
     try:
         return loader(path)
     except UnicodeDecodeError as exc:
-        error = {"vehicle": VehicleParameterError,
-                 "maneuver": ManeuverError}.get(kind, RoadDefinitionError)
+        error = {"vehicle": VehicleParameterError, "maneuver": ManeuverError,
+                 "speed profile": SpeedProfileError}.get(kind, RoadDefinitionError)
         raise error(f"{flag}: {kind} file {path!r} is not UTF-8 text (byte {exc.start}); "
                     "TOML files are UTF-8") from None
 
@@ -797,6 +800,63 @@ def _limits(args) -> dict:
     return out
 
 
+def _add_speed_flags(p, whose: str):
+    speed = p.add_mutually_exclusive_group(required=True)
+    speed.add_argument("--vx", type=_number, metavar="V",
+                       help="constant speed [m/s] (no default; or --speed-profile)")
+    speed.add_argument("--speed-profile", metavar="limit|FILE.toml", type=_nonempty,
+                       help="speed along the road instead of --vx: 'limit' (the fastest "
+                            "within --ay-max, --ax-min, --ax-max and --vmax) or a profile "
+                            "TOML file ([profile] s = [...] m, v_x = [...] m/s) (no default; "
+                            "or --vx)")
+    p.add_argument("--ax-min", type=_number, metavar="A",
+                   help=f"braking limit of --speed-profile limit [m/s^2] (default: "
+                        f"{AX_MIN_DEFAULT:g})")
+    p.add_argument("--ax-max", type=_number, metavar="A",
+                   help=f"driving limit of --speed-profile limit [m/s^2] (default: "
+                        f"{AX_MAX_DEFAULT:g})")
+    p.add_argument("--vmax", type=_number, metavar="V",
+                   help=f"top speed of --speed-profile limit [m/s] (default: "
+                        f"{V_MAX_DEFAULT:g})")
+
+
+def _speed_from_args(args, car, road):
+    """The constant speed [m/s] or the SpeedProfile the flags ask for."""
+    from . import speed_profile
+    from .plant import check_speed
+
+    shape = {"--ax-min": args.ax_min, "--ax-max": args.ax_max, "--vmax": args.vmax}
+    given = [flag for flag, value in shape.items() if value is not None]
+    if args.speed_profile is None:
+        if given:
+            raise SpeedProfileError(f"{', '.join(given)} shape(s) --speed-profile limit; "
+                                    "give --speed-profile limit, or drop them")
+        return float(check_speed(args.vx, "--vx"))
+    if args.speed_profile != "limit":
+        if given:
+            raise SpeedProfileError(f"{', '.join(given)} shape(s) --speed-profile limit, not "
+                                    f"a profile file ({args.speed_profile!r})")
+        return _load("speed profile", "--speed-profile", args.speed_profile,
+                     speed_profile.SpeedProfile.from_toml)
+    a_y = AY_MAX_DEFAULT if args.ay_max is None else args.ay_max
+    values = {"a_y_max": a_y, "a_x_min": AX_MIN_DEFAULT if args.ax_min is None else args.ax_min,
+              "a_x_max": AX_MAX_DEFAULT if args.ax_max is None else args.ax_max,
+              "v_max": V_MAX_DEFAULT if args.vmax is None else args.vmax}
+    try:
+        return speed_profile.limit(car, road, **values)
+    except SpeedProfileError as exc:
+        raise _in_flags(exc, {"a_y_max": "--ay-max", "a_x_min": "--ax-min",
+                              "a_x_max": "--ax-max", "v_max": "--vmax"}) from None
+
+
+def _speed_words(speed) -> str:
+    if isinstance(speed, float):
+        return f"v_x = {_speed(speed)}"
+    v = speed.v_x
+    return (f"the speed profile {_show(speed.name or '(unnamed)')} "
+            f"({_fmt(float(v.min()), '.4g')} to {_fmt(float(v.max()), '.4g')} m/s)")
+
+
 _ICR_INDEX = re.compile(r" at index \((\d+),?\)")
 _RAD = r"(\S+) rad"
 
@@ -857,7 +917,7 @@ def _not_feasible(car, road, v, limits):
     rep = check_feasibility(car, road, v, **limits)
     reasons = "; ".join(_summarise(_cli_words(w, rep) for w in rep.warnings)) or "see road check"
     return _NotFeasible(
-        f"nominal road check: road {_show(road.name)!s} is not feasible at v_x = {_speed(v)} "
+        f"nominal road check: road {_show(road.name)!s} is not feasible at {_speed_words(v)} "
         f"for the controller model {_show(car.name or '(unnamed)')}: {reasons} "
         "(pass --no-check to simulate anyway)")
 
@@ -883,15 +943,14 @@ def _limits_text(limits: dict) -> str:
 def _cmd_follow(args):
     from .errors import InfeasibleRoadError
     from .follow import follow_road
-    from .plant import check_speed
 
     _check_series_flags(args)
     car = _vehicle_from_args(args)
     plant = (_vehicle_file("--plant-vehicle", args.plant_vehicle)
              if args.plant_vehicle is not None else None)
     road = _road_from_arg("--road", args.road)
-    v = float(check_speed(args.vx, "--vx"))
     limits = _limits(args)
+    v = _speed_from_args(args, car, road)
     bound = _positive_flag("--lane-half-width", args.lane_half_width, "m")
     feedback = None if args.feedback == "none" else args.feedback
     try:
@@ -906,7 +965,8 @@ def _cmd_follow(args):
     left_at = None
     if off.any():
         i = int(np.argmax(off))
-        left_at = {"time": float(res.time[i]) + 0.0, "s_ref": v * float(res.time[i]) + 0.0}
+        s_ref = np.asarray(res.s_ref, dtype=float)
+        left_at = {"time": float(res.time[i]) + 0.0, "s_ref": float(s_ref[i]) + 0.0}
     model_name = car.name or "(unnamed)"
     plant_name = (plant.name or "(unnamed)") if plant is not None else model_name
     out.pop("vehicle", None)
@@ -922,7 +982,9 @@ def _cmd_follow(args):
             "feasible": feasible, "vehicle": model_name, "enforced": not args.no_check,
             "limits": {k: finite_or_none(x) for k, x in nominal.limits.items()},
             "warnings": [_cli_words(w, nominal) for w in check_warnings]},
-        "units": {"v_x": "m/s", **_FOLLOW_METRIC_UNITS, "preview_time": "s",
+        "units": {"v_x": "m/s", "speed": "m/s (mean: road length / duration)",
+                  "duration": "s", "max_longitudinal_acceleration": "m/s^2",
+                  **_FOLLOW_METRIC_UNITS, "preview_time": "s",
                   "lane_half_width": "m", "left_road_at": {"time": "s", "s_ref": "m"},
                   "gain": "LQR gain on e_y [m], e_y_dot [m/s], e_psi [rad], e_psi_dot "
                           "[rad/s]: rad per unit of each",
@@ -939,7 +1001,7 @@ def _cmd_follow(args):
     if args.format == "json":
         _print_json(out)
         return
-    print(f"road {_show(road.name or args.road)} at v_x = {_speed(v)}, law {args.law}, "
+    print(f"road {_show(road.name or args.road)} at {_speed_words(v)}, law {args.law}, "
           f"feedback {args.feedback}")
     print(f"  controller model   {_show(model_name)} ({_vehicle_source(args)}): the "
           "feed-forward and the LQR use it")
@@ -950,20 +1012,23 @@ def _cmd_follow(args):
     enforced = "" if not args.no_check else " (not enforced: --no-check)"
     print(f"  nominal road check: {state}{enforced}, for the controller model within "
           f"{_limits_text(nominal.limits)}")
-    rows = (("max cross-track error", out["max_cross_track_error"], "m"),
+    rows = (("duration", out["duration"], "s"),
+            ("mean speed", out["speed"]["mean"], "m/s"),
+            ("max longitudinal acceleration", out["max_longitudinal_acceleration"], "m/s^2"),
+            ("max cross-track error", out["max_cross_track_error"], "m"),
             ("rms cross-track error", out["rms_cross_track_error"], "m"),
             ("final heading error", out["final_heading_error"], "rad"),
             ("max steer", out["max_steer"], "rad"),
             ("max steer rate", out["max_steer_rate"], "rad/s"),
             ("max lateral acceleration", out["max_lateral_acceleration"], "m/s^2"))
     for label, value, unit in rows:
-        print(f"  {label:25s} {'-' if value is None else _fmt(value, '.6g')} {unit}")
+        print(f"  {label:29s} {'-' if value is None else _fmt(value, '.6g')} {unit}")
     if left_at is None:
         print(f"  on the road: max cross-track error within --lane-half-width "
               f"{_fmt(bound, 'g')} m")
     else:
         print(f"  LEFT THE ROAD: cross-track error beyond --lane-half-width {_fmt(bound, 'g')} "
-              f"m from t = {_fmt(left_at['time'], '.4g')} s (s_ref = v_x t = "
+              f"m from t = {_fmt(left_at['time'], '.4g')} s (s_ref = "
               f"{_fmt(left_at['s_ref'], '.5g')} m)")
     for w in _summarise(out["nominal_road_check"]["warnings"]):
         print(f"  warning (nominal road check): {w}")
@@ -978,18 +1043,18 @@ def _plot_follow(res, path):
     _save_figure(draw, path)
 
 
-_ROAD_CHECK_UNITS = {"v_x": "m/s", "road_length": "m", "max_speed": "m/s", "max_steer": "rad",
+_ROAD_CHECK_UNITS = {"v_x": "m/s", "road_length": "m", "limiting_segment": {"s": "m"},
+                     "max_speed": "m/s", "max_steer": "rad",
                      "max_steer_rate": "rad/s", "max_lateral_acceleration": "m/s^2",
                      "max_curvature_jump": "1/m", "limits": _LIMIT_UNITS}
 
 
 def _cmd_road_check(args):
     from .feasibility import check_feasibility
-    from .plant import check_speed
 
     car = _vehicle_from_args(args)
     road = _road_from_arg("FILE", args.file)
-    v = float(check_speed(args.vx, "--vx"))
+    v = _speed_from_args(args, car, road)
     rep = check_feasibility(car, road, v, **_limits(args))
     out = rep.to_dict()
     out["warnings"] = [_cli_words(w, rep) for w in rep.warnings]
@@ -1001,7 +1066,7 @@ def _cmd_road_check(args):
         return status
     lim = rep.limits
     print(f"road {_show(road.name or args.file)} ({_fmt(road.length, '.2f')} m) at "
-          f"v_x = {_speed(v)}, vehicle {_vehicle_label(car, args)}")
+          f"{_speed_words(v)}, vehicle {_vehicle_label(car, args)}")
 
     def num(x, spec=".4g"):
         return None if x is None or not math.isfinite(x) else _fmt(x, spec)
@@ -1024,20 +1089,24 @@ def _cmd_road_check(args):
         ("needed ICR within the ICR map", "yes" if rep.icr_within_map else "no", "", ""),
         ("curvature continuous (G2)", "yes" if rep.curvature_continuous else "no", "", ""),
         ("max curvature jump", num(rep.max_curvature_jump), "1/m", ""),
+        (f"closest to a limit ({rep.limiting_quantity})",
+         f"s = {_fmt(rep.limiting_s, '.6g')}", "m", f"segment {rep.limiting_segment}"),
     ]
     print(f"  {'quantity':30s} {'value':>20s}  {'unit':6s} limit")
     for label, value, unit, limit in rows:
         print(f"  {label:30s} {value:>20s}  {unit:6s} {limit}".rstrip())
     for w in _summarise(out["warnings"]):
         print(f"  warning: {w}")
-    print("  feasible at this speed" if rep.feasible else "  NOT FEASIBLE at this speed")
+    where = "at this speed" if isinstance(v, float) else "along this speed profile"
+    print(f"  feasible {where}" if rep.feasible else f"  NOT FEASIBLE {where}")
     return status
 
 
 def _register_roads(sub):
     p = sub.add_parser(
         "follow", help="follow a road with a steering law (and feedback)",
-        description="Drive a road at a constant speed: the steering law uses the "
+        description="Drive a road at a constant speed (--vx) or along a speed profile "
+                    "(--speed-profile): the steering law uses the "
                     "controller's model (--preset/--vehicle), the simulation the plant "
                     "(--plant-vehicle, default the same car). Before it simulates, the "
                     "nominal road check (road check, on the controller's model) must say "
@@ -1045,7 +1114,7 @@ def _register_roads(sub):
     p.add_argument("--road", required=True, type=_nonempty,
                    help="chapter-road-1, chapter-road-2, s-curve or a road TOML file "
                         "(no default)")
-    p.add_argument("--vx", type=_number, required=True, help="constant speed [m/s] (no default)")
+    _add_speed_flags(p, "the run")
     p.add_argument("--law", choices=LAWS, default="static",
                    help="feed-forward steering law: 'static' delta = kappa/S_kappa (eq. 1.40), "
                         "'preview' (the same, looked ahead by the lag), 'inverse' (model "
@@ -1077,14 +1146,15 @@ def _register_roads(sub):
     road_sub = p.add_subparsers(dest="road_command", parser_class=_Parser,
                                 title="road commands")
     q = road_sub.add_parser(
-        "check", help="feasibility of a road at a constant speed",
-        description="Whether a road can be driven at a constant speed within the limits of "
+        "check", help="feasibility of a road at a constant speed or along a speed profile",
+        description="Whether a road can be driven at a constant speed (or along a speed "
+                    "profile) within the limits of "
                     "the linear model: lateral acceleration, static steer and its rate, "
                     "curvature continuity, and the ICR map. Exit 3 if not feasible.")
     q.add_argument("file", metavar="FILE", type=_nonempty,
                    help="road TOML file or preset name (chapter-road-1, chapter-road-2, "
                         "s-curve)")
-    q.add_argument("--vx", type=_number, required=True, help="constant speed [m/s] (no default)")
+    _add_speed_flags(q, "the check")
     _add_vehicle_flags(q)
     _add_limit_flags(q, "the check")
     _add_format_flag(q)

@@ -64,13 +64,21 @@ from .core.model import LINEAR_TIRE_A_Y
 from .errors import InfeasibleRoadError, ManeuverError, check_option, check_positive
 from .feasibility import DELTA_MAX, DELTA_RATE_MAX, FeasibilityReport, Limits, check_feasibility
 from .maneuvers import Maneuver
-from .plant import check_speed, path_outputs, steady_state_gains_batch, vehicle_params
+from .plant import (
+    check_speed,
+    path_outputs,
+    steady_state_gains,
+    steady_state_gains_batch,
+    vehicle_params,
+)
 from .roads import Road
 from .simulation import simulate
+from .speed_profile import SpeedProfile
 from .vehicle import Vehicle
 
 __all__ = [
     "INITIAL_HEADINGS",
+    "KINK_ACCELERATION",
     "S_SOURCES",
     "FollowMetrics",
     "FollowOptions",
@@ -88,25 +96,37 @@ __all__ = [
 INITIAL_HEADINGS = ("course", "body")
 #: Arc length the static and preview laws read the road at: ``v_x t`` or the car's own.
 S_SOURCES = ("time", "projection")
+#: Jump of a_x [m/s^2] at a speed-profile knot above which the knot's time is put on
+#: the time grid of a run (:func:`road_timepts`).
+KINK_ACCELERATION = 0.01
 
 
-def road_timepts(road: Road, v_x: float, dt: float = 0.01, shift: float = 0.0) -> np.ndarray:
-    r"""Time grid [s] of a run: step about ``dt`` from 0 to ``road.length / v_x``.
+def road_timepts(road: Road, v_x, dt: float = 0.01, shift: float = 0.0) -> np.ndarray:
+    r"""Time grid [s] of a run: step about ``dt`` from 0 to the end of the road.
 
-    It holds the times :math:`s_j/v_x` of the road joins and, with
-    ``shift`` [s] (the preview time), :math:`s_j/v_x - \tau`, so that a
-    feed-forward that is linear in time between them is held exactly.
+    At a constant speed the run lasts ``road.length / v_x`` and the grid holds
+    the times :math:`s_j/v_x` of the road joins and, with ``shift`` [s] (the
+    preview time), :math:`s_j/v_x - \tau`, so that a feed-forward that is
+    linear in time between them is held exactly. Along a speed profile the
+    run lasts :meth:`SpeedProfile.time` ``(road.length)`` and the grid holds
+    the times the reference point passes the joins and the profile's knots
+    where :math:`a_x` jumps by more than :data:`KINK_ACCELERATION` (smaller
+    kinks, as between the dense knots of a ``limit`` profile, fall inside a
+    step: their effect on the path is below 1e-7 m on the chapter's roads).
 
     Parameters
     ----------
     road : Road
         The road.
-    v_x : float
-        Speed [m/s].
+    v_x : float or SpeedProfile
+        Speed [m/s], or the speed along the road.
     dt : float
         Largest step [s], finite and > 0.
-    shift : float
-        Preview time :math:`\tau` [s].
+    shift : float or callable
+        Preview time :math:`\tau` [s]; along a profile a function
+        :math:`\tau(v_x)` of the speed [m/s] -> [s], and the grid also holds
+        the times :math:`t_k` with :math:`t_k + \tau(v_x(t_k)) = t_j` at
+        which the previewed road passes a join (by fixed-point iteration).
 
     Returns
     -------
@@ -117,14 +137,29 @@ def road_timepts(road: Road, v_x: float, dt: float = 0.01, shift: float = 0.0) -
     ------
     ManeuverError
         If ``dt`` is not finite and > 0.
+    SpeedProfileError
+        A profile that ends before the road.
     """
     dt = check_positive("dt", dt, "s", ManeuverError)
-    v = check_speed(v_x, single=True)
-    t_end = road.length / v
+    if isinstance(v_x, SpeedProfile):
+        v_x.check_covers(road)
+        t_end = float(v_x.time(road.length))
+        knots = v_x.kinks(KINK_ACCELERATION)
+        knots = knots[knots < road.length]
+        t_joins = np.asarray(v_x.time(road.joins))
+        kinks = np.concatenate([t_joins, np.asarray(v_x.time(knots))])
+        if callable(shift):
+            t_k = t_joins.copy()
+            for _ in range(4):  # tau changes slowly with the speed: a contraction
+                t_k = t_joins - shift(v_x(v_x.arc_length(np.clip(t_k, 0.0, t_end))))
+            kinks = np.concatenate([kinks, t_k])
+    else:
+        v = check_speed(v_x, single=True)
+        t_end = road.length / v
+        kinks = road.joins / v
+        kinks = np.concatenate([kinks, kinks - shift]) if shift else kinks
     n = max(int(math.ceil(t_end / dt - 1e-9)), 1)
     t = np.linspace(0.0, t_end, n + 1)
-    kinks = road.joins / v
-    kinks = np.concatenate([kinks, kinks - shift]) if shift else kinks
     t = np.union1d(t, kinks[(kinks > 0) & (kinks < t_end)])
     keep = np.concatenate([np.diff(t) > 1e-9, [True]])
     keep[-1] = True
@@ -338,7 +373,15 @@ class RunSetup:
     error_ref : ndarray or None
         The model's nominal path errors, shape (4, n_t) (closed loop only).
     kernel : lazyveh_ctrl.core.closedloop.ClosedLoopSetup or None
-        The closed-loop kernel's setup (closed loop on the fast engine only).
+        The closed-loop kernel's setup (closed loop on the fast engine, and
+        every run along a speed profile on the fast engine).
+    profile : SpeedProfile or None
+        The speed profile (None at constant speed; then ``v_x`` is the speed,
+        else the speed at the start).
+    s_ref : ndarray
+        The reference point's arc length at ``timepts`` [m].
+    speed : ndarray
+        :math:`v_x` at ``timepts`` [m/s].
     """
 
     vehicle: Vehicle
@@ -352,6 +395,18 @@ class RunSetup:
     gain: np.ndarray | None
     error_ref: np.ndarray | None
     kernel: closedloop.ClosedLoopSetup | None
+    profile: SpeedProfile | None = None
+    s_ref: np.ndarray | None = None
+    speed: np.ndarray | None = None
+
+    @property
+    def sampled_feedforward(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """The feed-forward steer [rad] and the error reference at ``timepts``."""
+        if self.profile is None:
+            return self.feedforward.delta, self.error_ref
+        every = 2 * self.options.substeps
+        eref = None if self.error_ref is None else self.error_ref[:, ::every]
+        return self.feedforward.delta[::every], eref
 
     def initial_errors(self, params) -> np.ndarray:
         r"""Initial path errors ``(v_y, r, e_y, e_psi, e_x)`` of plants, shape (n, 5).
@@ -455,13 +510,11 @@ def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | N
     opts = FollowOptions() if options is None else options
     if not isinstance(opts, FollowOptions):
         raise TypeError(f"options must be a FollowOptions, got {type(opts).__name__}")
+    if isinstance(v_x, SpeedProfile):
+        return _prepare_profile(vehicle, road, v_x, opts)
     v = check_speed(v_x, single=True)
     report = check_feasibility(vehicle, road, v, **dataclasses.asdict(opts.limits))
-    if opts.check and not report.feasible:
-        raise InfeasibleRoadError(
-            f"road {road.name!r} is infeasible at v_x = {v:g} m/s for vehicle "
-            f"{vehicle.name or '(unnamed)'}: " + "; ".join(report.warnings)
-            + " (pass check=False to simulate anyway)")
+    _refuse_infeasible(opts, report, vehicle, road, f"v_x = {v:g} m/s")
     tau = steering.preview_time(vehicle, v, opts.lag) if opts.law == "preview" else 0.0
     t = road_timepts(road, v, opts.dt, tau)
     ff = steering.feedforward(vehicle, road, v, t, opts.law, lag=opts.lag)
@@ -484,7 +537,63 @@ def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | N
                                                   substeps=int(opts.substeps))
     return RunSetup(vehicle=vehicle, road=road, v_x=v, options=opts, feasibility=report,
                     timepts=t, feedforward=ff, design=design, gain=gain, error_ref=eref,
-                    kernel=kernel)
+                    kernel=kernel, s_ref=v * t, speed=np.full(t.size, v))
+
+
+def _refuse_infeasible(opts, report, vehicle, road, where: str) -> None:
+    if opts.check and not report.feasible:
+        raise InfeasibleRoadError(
+            f"road {road.name!r} is infeasible at {where} for vehicle "
+            f"{vehicle.name or '(unnamed)'}: " + "; ".join(report.warnings)
+            + " (pass check=False to simulate anyway)")
+
+
+def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
+                     opts: FollowOptions) -> RunSetup:
+    """:func:`prepare_follow` along a speed profile: every law on the closed-loop kernel."""
+    profile.check_covers(road)
+    profile.check_below_critical(vehicle)
+    report = check_feasibility(vehicle, road, profile, **dataclasses.asdict(opts.limits))
+    _refuse_infeasible(opts, report, vehicle, road,
+                       f"the speed profile {profile.name or '(unnamed)'}")
+    shift = 0.0
+    if opts.law == "preview":
+        def shift(v):
+            return steering.preview_time(vehicle, v, opts.lag)
+    t = road_timepts(road, profile, opts.dt, shift)
+    tf = closedloop.stage_times(t, int(opts.substeps))
+    # the law, the schedule and the reference at every Runge-Kutta stage, exactly
+    ff = steering.feedforward(vehicle, road, profile, tf, opts.law, lag=opts.lag)
+    s_f = np.minimum(profile.arc_length(np.minimum(tf, tf[-1])), road.length)
+    design = gain = gains = None
+    if opts.feedback == "lqr":
+        design = opts.design or steering.lqr_schedule(vehicle, limits=opts.lqr_limits)
+        gains = design.gain(ff.v_x)
+        gain = gains[0]
+    eref = ff.error_reference(vehicle)
+    kernel = None
+    if opts.engine == "fast":
+        steer_of_s = None
+        if opts.s_source == "projection":
+            s_knots = np.union1d(np.linspace(0.0, road.length, 2001), road.joins)
+            tau = 0.0
+            if opts.law == "preview":
+                tau = steering.preview_time(vehicle, profile(s_knots), opts.lag)
+            end = float(profile.time(road.length))
+            ahead = np.minimum(profile.arc_length(np.minimum(profile.time(s_knots) + tau, end)),
+                               road.length)
+            d_knots = (np.asarray(road.curvature(ahead))
+                       / steady_state_gains(vehicle, profile(ahead), "kappa"))
+            s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
+            steer_of_s = (s_knots, np.concatenate([d_knots[:1], d_knots, d_knots[-1:]]))
+        kernel = closedloop.closed_loop_setup(
+            road.pieces, ff.v_x, t, ff.delta, gains, eref, steer_of_s=steer_of_s,
+            substeps=int(opts.substeps), arc_length=s_f)
+    every = 2 * int(opts.substeps)
+    return RunSetup(vehicle=vehicle, road=road, v_x=float(ff.v_x[0]), options=opts,
+                    feasibility=report, timepts=t, feedforward=ff, design=design, gain=gain,
+                    error_ref=eref, kernel=kernel, profile=profile, s_ref=s_f[::every],
+                    speed=ff.v_x[::every].copy())
 
 
 # -- step 2: run ----------------------------------------------------------------------
@@ -498,10 +607,10 @@ def _plants(plant, vehicle) -> tuple[bool, list]:
 
 
 def _run_open_loop(setup: RunSetup, plants, batch, params):
-    t, v, opts = setup.timepts, setup.v_x, setup.options
+    t, opts = setup.timepts, setup.options
     x0 = setup.initial_states(params)
-    vx = np.full(t.size, v)
-    delta = setup.feedforward.delta
+    vx = setup.speed
+    delta = setup.sampled_feedforward[0]
     maneuver = ([Maneuver(t, vx, delta, x0=x) for x in x0] if batch
                 else Maneuver(t, vx, delta, x0=x0[0]))
     # only the states: the outputs are computed once, from them, in the metrics step
@@ -513,19 +622,21 @@ def _run_open_loop(setup: RunSetup, plants, batch, params):
 
 
 def _run_control(setup: RunSetup, plants, params):
-    t, v = setup.timepts, setup.v_x
+    t = setup.timepts
     kwargs = dict(setup.options.solve_ivp_kwargs or {"rtol": 1e-10, "atol": 1e-10})
     method = kwargs.pop("method", "DOP853")
     # one interconnection; each plant enters as python-control params
     cl = steering.closed_loop_system(setup.vehicle, setup.road, design=setup.design)
-    u = np.vstack([np.full(t.size, v), setup.feedforward.delta, setup.error_ref])
+    delta, eref = setup.sampled_feedforward
+    u = np.vstack([setup.speed, delta, eref])
     states, steer = [], []
     for p, x in zip(plants, setup.initial_states(params), strict=True):
-        resp = ct.input_output_response(cl, t, u, x, params=vehicle_params(p),
+        # the plant's states, then the reference point's arc length (road_errors.s_ref)
+        resp = ct.input_output_response(cl, t, u, np.append(x, 0.0), params=vehicle_params(p),
                                         solve_ivp_method=method, solve_ivp_kwargs=kwargs)
         if not resp.success:
             raise RuntimeError(f"python-control integration failed: {resp.message}")
-        states.append(np.asarray(resp.states))
+        states.append(np.asarray(resp.states)[:5])
         steer.append(np.asarray(resp.outputs["delta"]))
     return np.array(states), np.array(steer)
 
@@ -557,7 +668,7 @@ def run_follow(setup: RunSetup, plant: Vehicle | Sequence[Vehicle] | None = None
     batch, plants = _plants(plant, setup.vehicle)
     params = np.array([p.params for p in plants])
     opts = setup.options
-    if not opts.closed_loop:
+    if setup.kernel is None and not opts.closed_loop:
         states, steer = _run_open_loop(setup, plants, batch, params)
     elif opts.engine == "fast":
         states, steer = closedloop.simulate_closed_loop(setup.kernel, params,
@@ -569,18 +680,20 @@ def run_follow(setup: RunSetup, plant: Vehicle | Sequence[Vehicle] | None = None
 
 # -- step 3: metrics --------------------------------------------------------------------
 
-_EXTRA_OUTPUTS = ("delta", "cross_track_error", "heading_error", "s", "s_ref", "kappa_road")
+_EXTRA_OUTPUTS = ("delta", "cross_track_error", "heading_error", "s", "s_ref", "kappa_road",
+                  "v_x")
 
 
 def _measure(setup: RunSetup, plants, batch, params, states, steer) -> FollowResult:
     t, v, road = setup.timepts, setup.v_x, setup.road
-    outs = path_outputs(params[:, None, :], v, steer, np.moveaxis(states, 1, 0))
+    outs = path_outputs(params[:, None, :], setup.speed, steer, np.moveaxis(states, 1, 0))
     s_proj, e, he = closedloop.track_errors(road.pieces, v, t, states[:, 2], states[:, 3],
-                                            states[:, 4])
-    s_ref = np.broadcast_to(v * t, e.shape)
+                                            states[:, 4], s_ref=setup.s_ref)
+    s_ref = np.broadcast_to(setup.s_ref, e.shape)
+    speed = np.broadcast_to(setup.speed, e.shape)
     k_road = np.asarray(road.curvature(s_proj), dtype=float)
     metrics = FollowMetrics.from_series(t, e, he, steer, outs[PATH_OUTPUTS.index("a_y")])
-    outputs = np.concatenate([outs, np.stack([steer, e, he, s_proj, s_ref, k_road])])
+    outputs = np.concatenate([outs, np.stack([steer, e, he, s_proj, s_ref, k_road, speed])])
     st, inputs = np.moveaxis(states, 1, 0), steer[None]
     if not batch:
         outputs, st, inputs = outputs[:, 0], st[:, 0], inputs[:, 0]
@@ -588,15 +701,18 @@ def _measure(setup: RunSetup, plants, batch, params, states, steer) -> FollowRes
     resp = ct.TimeResponseData(
         t, outputs, st, inputs, issiso=False, output_labels=list(PATH_OUTPUTS + _EXTRA_OUTPUTS),
         state_labels=list(PATH_STATES), input_labels=["delta"],
-        title=f"follow_road {road.name} at {v:g} m/s: {opts.law}"
+        title=f"follow_road {road.name} at "
+              + (f"{v:g} m/s" if setup.profile is None else
+                 f"speed profile {setup.profile.name or '(unnamed)'}") + f": {opts.law}"
               + (f" + {opts.feedback}" if opts.feedback else ""),
         sysname=plants[0].name or "plant", multi_trace=batch, plot_inputs=True,
         squeeze=opts.squeeze,
         trace_labels=[p.name or f"plant {i}" for i, p in enumerate(plants)] if batch else None)
     return FollowResult(response=resp, metrics=metrics, vehicle=setup.vehicle,
-                        plant=plants if batch else plants[0], road=road, v_x=v, options=opts,
+                        plant=plants if batch else plants[0], road=road,
+                        v_x=v if setup.profile is None else None, options=opts,
                         feasibility=setup.feasibility, feedforward=setup.feedforward,
-                        gain=setup.gain)
+                        gain=setup.gain, profile=setup.profile)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -609,8 +725,10 @@ class FollowResult:
         Signals by name: the plant outputs of :func:`lazyveh_ctrl.path_model`
         (``v_y, r, X, Y, psi, beta, a_y, kappa, x_0, y_0, X_0, Y_0``) and
         ``delta`` [rad], ``cross_track_error`` [m], ``heading_error`` [rad],
-        ``s`` [m] (projected arc length), ``s_ref = v_x t`` [m],
-        ``kappa_road`` [1/m] at ``s``; input ``delta``. For a batch of plants
+        ``s`` [m] (projected arc length), ``s_ref`` [m] (the reference
+        point's arc length: :math:`v_x t`, or the profile's :math:`s(t)`),
+        ``kappa_road`` [1/m] at ``s``, and ``v_x`` [m/s] (the plant's
+        speed); input ``delta``. For a batch of plants
         the series have a trace axis (python-control's multi-trace data).
     metrics : FollowMetrics
         One value per plant, arrays of shape (n_traces,). The properties
@@ -623,13 +741,16 @@ class FollowResult:
     plant : Vehicle or list of Vehicle
         The simulated car(s).
     road : Road
-    v_x : float
-        Speed [m/s].
+    v_x : float or None
+        Speed [m/s]; None along a speed profile (then see ``speed``).
     options : FollowOptions
     feasibility : FeasibilityReport
     feedforward : lazyveh_ctrl.steering.FeedForward
     gain : ndarray or None
-        LQR gain at ``v_x`` (:data:`lazyveh_ctrl.steering.ERROR_STATES` order).
+        LQR gain at ``v_x`` (:data:`lazyveh_ctrl.steering.ERROR_STATES` order;
+        at the start along a profile).
+    profile : SpeedProfile or None
+        The speed profile driven (None at constant speed).
     """
 
     response: ct.TimeResponseData
@@ -642,6 +763,7 @@ class FollowResult:
     feasibility: FeasibilityReport
     feedforward: steering.FeedForward
     gain: np.ndarray | None = None
+    profile: SpeedProfile | None = None
 
     # settings
     @property
@@ -694,14 +816,30 @@ class FollowResult:
         return self._signal("s")
 
     @property
+    def s_ref(self) -> np.ndarray:
+        """The reference point's arc length [m]: :math:`v_x t`, or :math:`s(t)` of the profile."""
+        return self._signal("s_ref")
+
+    @property
+    def speed(self) -> np.ndarray:
+        """The plant's forward speed :math:`v_x(t)` [m/s]."""
+        return self._signal("v_x")
+
+    @property
+    def duration(self) -> float:
+        """Length of the run [s]."""
+        return float(self.time[-1] - self.time[0])
+
+    @property
     def icr_path(self) -> tuple:
         """Global ICR ``(X_0, Y_0)`` [m] (inf on straights), eqs. (1.48)-(1.49)."""
         return self._signal("X_0"), self._signal("Y_0")
 
     @functools.cached_property
     def road_centers(self) -> tuple:
-        """Road centres of curvature at ``s_ref = v_x t`` [m] (nan on straights), eq. (1.99)."""
-        x, y = self.road.center_of_curvature(self.v_x * self.time)
+        """Road centres of curvature at ``s_ref`` [m] (nan on straights), eq. (1.99)."""
+        s_ref = self.s_ref if self.s_ref.ndim == 1 else self.s_ref[0]
+        x, y = self.road.center_of_curvature(s_ref)
         return np.asarray(x), np.asarray(y)
 
     # metrics, squeezed
@@ -746,13 +884,25 @@ class FollowResult:
         """
         metrics = {f.name: finite_or_none(self._metric(f.name))
                    for f in dataclasses.fields(FollowMetrics)}
+        speed = self.speed if self.speed.ndim == 1 else self.speed[0]
+        tau = self.feedforward.preview_time
+        if np.ndim(tau):
+            tau = {"min": float(np.min(tau)), "max": float(np.max(tau))}
+        a_x = (0.0 if self.profile is None else
+               float(np.max(np.abs(self.profile.acceleration(self.s_ref if self.s_ref.ndim == 1
+                                                             else self.s_ref[0])))))
         return {
             "road": self.road.name, "vehicle": self.vehicle.name,
             "plant": self.plant.name if isinstance(self.plant, Vehicle)
             else [p.name for p in self.plant],
-            "v_x": self.v_x, "law": self.law, "feedback": self.feedback or "none",
+            "v_x": self.v_x,
+            "speed_profile": None if self.profile is None else self.profile.name,
+            "speed": {"min": float(np.min(speed)), "max": float(np.max(speed)),
+                      "mean": float(self.road.length / self.duration)},
+            "duration": self.duration, "max_longitudinal_acceleration": a_x,
+            "law": self.law, "feedback": self.feedback or "none",
             "engine": self.engine, **metrics,
-            "preview_time": self.feedforward.preview_time,
+            "preview_time": tau,
             "gain": None if self.gain is None else self.gain.tolist(),
             "feasible": self.feasibility.feasible, "warnings": list(self.feasibility.warnings),
         }  # fmt: skip

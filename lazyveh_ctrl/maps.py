@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from .core import kinematics
-from .core.conventions import OUTPUTS
+from .core.conventions import LIMIT_RTOL, OUTPUTS
 from .core.model import LINEAR_TIRE_A_Y
 from .errors import InfeasibleICRError, OperatingPointError, check_option
 from .plant import CRITICAL_MARGIN, check_speed, critical_speeds, handling, steady_state_gains
@@ -399,10 +399,11 @@ def inverse_icr(vehicle: Vehicle, x_0, y_0, *, v_x_range: tuple[float, float] = 
         _fail(v >= (1 - CRITICAL_MARGIN) * v_c,
               f"speed at or above the critical speed {v_c:.6g} m/s", x_0=x, y_0=y, v_x=v)
     a_y = v2 * kappa
-    _fail(np.abs(a_y) > a_y_max, f"|a_y| above a_y_max = {a_y_max:g} m/s^2",
+    _fail(np.abs(a_y) > a_y_max * (1 + LIMIT_RTOL), f"|a_y| above a_y_max = {a_y_max:g} m/s^2",
           x_0=x, y_0=y, v_x=v, a_y=a_y)
     delta = kappa / steady_state_gains(vehicle, v, "kappa")
-    _fail(np.abs(delta) > delta_max, f"|delta| above delta_max = {delta_max:g} rad",
+    _fail(np.abs(delta) > delta_max * (1 + LIMIT_RTOL),
+          f"|delta| above delta_max = {delta_max:g} rad",
           x_0=x, y_0=y, v_x=v, delta=delta)
     out = {"v_x": v, "delta": delta, "a_y": a_y, "beta": beta, "kappa": kappa}
     if x.ndim == 0:

@@ -152,6 +152,21 @@ class SpeedProfile:
             return self(s) * (self.v_x[i + 1] - self.v_x[i]) / ds
         return (self.v_x[i + 1] ** 2 - self.v_x[i] ** 2) / (2 * ds)
 
+    def kinks(self, min_jump: float = 0.0) -> np.ndarray:
+        r"""Interior knots [m] where :math:`a_x` jumps by more than ``min_jump`` [m/s^2].
+
+        :math:`v_x(s)` is continuous at every knot; its derivative, and so
+        :math:`a_x = v_x\,dv_x/ds`, may jump there. A solver that puts these
+        knots on its grid integrates smooth pieces.
+        """
+        ds = np.diff(self.s)
+        if self.interpolation == "linear":
+            slope = np.diff(self.v_x) / ds
+            jump = self.v_x[1:-1] * np.diff(slope)
+        else:
+            jump = np.diff(np.diff(self.v_x**2) / (2 * ds))
+        return self.s[1:-1][np.abs(jump) > min_jump]
+
     def _piece_times(self) -> np.ndarray:
         """Travel time of each piece [s] (exact for either interpolation)."""
         ds = np.diff(self.s)
@@ -330,9 +345,8 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
     -------
     SpeedProfile
         ``constant-acceleration`` interpolation: :math:`a_x` is constant on
-        every piece and within the limits exactly; :math:`|a_y| \le`
-        ``a_y_max`` at every knot, and between knots to the curvature change
-        over one piece (far below 1 % at the default spacing).
+        every piece and within the limits exactly, and :math:`|a_y| \le`
+        ``a_y_max`` everywhere (not only at the knots).
 
     Raises
     ------
@@ -343,7 +357,12 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
     Notes
     -----
     The classic forward-backward pass: :math:`v_i \le \min(v_{max},
-    \sqrt{a_{y,max}/|\kappa_i|})`; forward,
+    \sqrt{a_{y,max}/\bar\kappa_i})` with :math:`\bar\kappa_i` the largest
+    :math:`|\kappa|` of the two pieces that meet at knot :math:`i` (on a piece
+    both :math:`v^2` and :math:`|\kappa|` are linear in :math:`s`, so
+    :math:`v^2|\kappa| \le \max(v_i^2, v_{i+1}^2)\bar\kappa \le a_{y,max}`;
+    the cost is the curvature change over one piece, below 1 % of the speed
+    at the default spacing); forward,
     :math:`v_{i+1}^2 \le v_i^2 + 2 a_{x,max}\Delta s`; backward,
     :math:`v_i^2 \le v_{i+1}^2 - 2 a_{x,min}\Delta s`. At a curvature jump the
     larger curvature of the two sides limits the join.
@@ -370,6 +389,9 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
         lo = np.abs(road.evaluate(np.maximum(road.joins - 1e-9, 0.0)).kappa)
         at = np.searchsorted(s, road.joins)
         kappa[at] = np.maximum(kappa[at], lo)
+    # the largest |kappa| of the two pieces that meet at a knot: |kappa| is linear on a
+    # piece and v^2 too, so v_i^2 max|kappa| <= a_y_max bounds v^2 |kappa| on the whole piece
+    kappa = np.maximum(kappa, np.maximum(np.append(kappa[1:], 0.0), np.append(0.0, kappa[:-1])))
     with np.errstate(divide="ignore"):
         v_lat = np.sqrt(a_y_max / kappa)
     v = np.minimum(v_top, v_lat)

@@ -37,7 +37,7 @@ import math
 import control as ct
 import numpy as np
 
-from .core.closedloop import ERROR_STATES, foh_response, path_errors
+from .core.closedloop import ERROR_STATES, foh_response, lpv_response, path_errors, stage_times
 from .core.conventions import LAWS, OUTPUTS
 from .core.model import lateral_acceleration
 from .errors import (
@@ -57,6 +57,7 @@ from .plant import (
     vehicle_params,
 )
 from .roads import Road
+from .speed_profile import SpeedProfile
 from .vehicle import Vehicle
 
 __all__ = [
@@ -103,8 +104,8 @@ def preview_time(vehicle: Vehicle, v_x, lag: str = "path") -> float:
     ----------
     vehicle : Vehicle
         The controller's model.
-    v_x : float
-        Speed [m/s].
+    v_x : float or array_like
+        Speed(s) [m/s].
     lag : {'path', 'yaw'}
         ``'path'``: the lag :math:`-G'(0)/G(0)` of the path curvature
         :math:`a_y/v_x^2` (the lag of ``a_y``); ``'yaw'``: that of the
@@ -112,8 +113,9 @@ def preview_time(vehicle: Vehicle, v_x, lag: str = "path") -> float:
 
     Returns
     -------
-    float
-        :math:`\tau` from :func:`lazyveh_ctrl.lag_times` (symbolic model).
+    float or ndarray
+        :math:`\tau` from :func:`lazyveh_ctrl.lag_times` (symbolic model), one
+        per speed.
 
     Raises
     ------
@@ -121,8 +123,10 @@ def preview_time(vehicle: Vehicle, v_x, lag: str = "path") -> float:
         An unknown ``lag``.
     """
     check_option("lag", lag, LAGS)
-    tau = lag_times(vehicle, check_speed(v_x, single=True))
-    return float(tau[OUTPUTS.index(_LAG_OUTPUT[lag])])
+    if np.ndim(v_x) == 0:
+        tau = lag_times(vehicle, check_speed(v_x, single=True))
+        return float(tau[OUTPUTS.index(_LAG_OUTPUT[lag])])
+    return lag_times(vehicle, check_speed(v_x))[..., OUTPUTS.index(_LAG_OUTPUT[lag])]
 
 
 def path_curvature_tf(vehicle: Vehicle, v_x) -> ct.TransferFunction:
@@ -243,10 +247,12 @@ class FeedForward:
     ----------
     law : str
         ``'static'``, ``'preview'`` or ``'inverse'``.
-    v_x : float
-        Speed [m/s].
+    v_x : float or ndarray
+        Speed [m/s]; along a speed profile, :math:`v_x(t)` at ``time``.
     time : ndarray
-        Sample times [s]; the signals are linear in between.
+        Sample times [s]; the signals are linear in between (along a speed
+        profile, the stage times of the closed-loop kernel, where the law
+        is exact).
     delta : ndarray
         Steer [rad], exact at the samples.
     kappa_ref : ndarray
@@ -254,8 +260,12 @@ class FeedForward:
     v_y, r : ndarray
         The controller model's response to ``delta`` [m/s], [rad/s], from the
         steady state of the initial road curvature.
-    preview_time : float
-        :math:`\tau` [s] (0 unless ``'preview'``).
+    preview_time : float or ndarray
+        :math:`\tau` [s] (0 unless ``'preview'``); along a speed profile
+        :math:`\tau(v_x(t))` at ``time``.
+    a_x : float or ndarray
+        Longitudinal acceleration :math:`\dot v_x` at ``time`` [m/s^2] (0 at
+        constant speed).
     """
 
     law: str
@@ -265,18 +275,21 @@ class FeedForward:
     kappa_ref: np.ndarray
     v_y: np.ndarray
     r: np.ndarray
-    preview_time: float = 0.0
+    preview_time: float | np.ndarray = 0.0
+    a_x: float | np.ndarray = 0.0
 
     def error_reference(self, vehicle: Vehicle) -> np.ndarray:
         r"""Nominal path errors of the model on the road, shape (4, n_t).
 
         ``e_y = e_y_dot = 0`` and :math:`e_\psi = -\arctan(v_y/v_x)` (course
         along the road, body rotated by the side slip, Fig. 1.26), with its
-        derivative from eq. (1.14).
+        derivative from eq. (1.14) (with :math:`\dot\beta = (\dot v_y - \beta
+        a_x)/v_x` along a speed profile).
         """
         a, b = (np.asarray(m) for m in _matrices(vehicle, self.v_x))
         beta = self.v_y / self.v_x
-        beta_dot = (a[0, 0] * self.v_y + a[0, 1] * self.r + b[0] * self.delta) / self.v_x
+        beta_dot = (a[..., 0, 0] * self.v_y + a[..., 0, 1] * self.r
+                    + b[..., 0] * self.delta - beta * self.a_x) / self.v_x
         z = np.zeros_like(beta)
         return np.array([z, z, -np.arctan(beta), -beta_dot / (1.0 + beta**2)])
 
@@ -339,6 +352,9 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     """
     check_option("law", law, LAWS)
     check_option("lag", lag, LAGS)
+    if isinstance(v_x, SpeedProfile):
+        return _profile_feedforward(vehicle, road, v_x, np.asarray(timepts, dtype=float),
+                                    law, lag)
     v = check_speed(v_x, single=True)
     t = np.ascontiguousarray(timepts, dtype=float)
     ff = _feedforward_cached(vehicle, road, v, t.tobytes(), law, lag)
@@ -346,6 +362,35 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     return dataclasses.replace(ff, time=ff.time.copy(), delta=ff.delta.copy(),
                                kappa_ref=ff.kappa_ref.copy(), v_y=ff.v_y.copy(),
                                r=ff.r.copy())
+
+
+def _profile_feedforward(vehicle: Vehicle, road: Road, profile: SpeedProfile, t: np.ndarray,
+                         law: str, lag: str) -> FeedForward:
+    # every input at the output times and their midpoints: RK4 reads each at its own stages
+    tq = stage_times(t, 1)
+    end = float(profile.time(road.length))
+    tq = np.minimum(tq, end)
+    s_q = np.minimum(profile.arc_length(tq), road.length)
+    v_q = np.asarray(profile(s_q), dtype=float)
+    kappa_q = np.asarray(road.curvature(s_q), dtype=float)
+    a_q = np.asarray(profile.acceleration(s_q), dtype=float)
+    v_y0, r0 = steady_state_of_curvature(vehicle, float(v_q[0]), float(kappa_q[0]))
+    tau = preview_time(vehicle, v_q, lag) if law == "preview" else np.zeros_like(tq)
+    if law == "inverse":
+        # the exact inverse of the LPV path-curvature dynamics along v_x(t)
+        v_y, r, delta = lpv_response(vehicle.params, tq, v_q, (v_y0, r0),
+                                     path_curvature=kappa_q, a_x=a_q)
+        kappa_ref = kappa_q[::2]
+    else:
+        # read the road where the reference point will be a lag later (held past the end)
+        s_ahead = np.minimum(profile.arc_length(np.minimum(tq + tau, end)), road.length)
+        k_ahead = np.asarray(road.curvature(s_ahead), dtype=float)
+        d_q = k_ahead / steady_state_gains(vehicle, np.asarray(profile(s_ahead)), "kappa")
+        v_y, r, delta = lpv_response(vehicle.params, tq, v_q, (v_y0, r0), delta=d_q)
+        kappa_ref = k_ahead[::2]
+    v_t = v_q[::2]
+    return FeedForward(law, v_t, t.copy(), delta, kappa_ref, v_y, r,
+                       tau[::2] if law == "preview" else 0.0, a_q[::2])
 
 
 def clear_caches() -> None:
@@ -512,9 +557,18 @@ class LQRDesign:
         return [np.append(k, 0.0)[None, :] for k in self.gains], self.points.copy()
 
     def gain(self, v_x) -> np.ndarray:
-        """Gain at speed ``v_x`` [m/s], linear between points, constant outside, shape (4,)."""
-        v = float(np.clip(check_speed(v_x, single=True), self.points[0], self.points[-1]))
-        return np.array([np.interp(v, self.points, col) for col in self.gains.T])
+        """Gain at speed(s) ``v_x`` [m/s], linear between points, constant outside.
+
+        The interpolation of python-control's ``gainsched`` in one scheduling
+        variable (:func:`control.create_statefbk_iosystem`). Shape (4,) for
+        one speed, ``np.shape(v_x) + (4,)`` for an array (the schedule along
+        a speed profile).
+        """
+        if np.ndim(v_x) == 0:
+            v = float(np.clip(check_speed(v_x, single=True), self.points[0], self.points[-1]))
+            return np.array([np.interp(v, self.points, col) for col in self.gains.T])
+        v = np.clip(check_speed(v_x), self.points[0], self.points[-1])
+        return np.stack([np.interp(v, self.points, col) for col in self.gains.T], axis=-1)
 
 
 def lqr_schedule(vehicle: Vehicle, v_x=SCHEDULE_V_X, *,
@@ -607,26 +661,32 @@ def road_error_system(road: Road, *, name: str = "road_errors") -> ct.NonlinearI
     Parameters
     ----------
     road : Road
-        The road; the reference point is at :math:`s = v_x t` (constant speed).
+        The road.
     name : str
         System name.
 
     Returns
     -------
     control.NonlinearIOSystem
-        Inputs ``v_y, r, X, Y, psi, v_x``; outputs :data:`ERROR_STATES` and
-        ``e_x`` (along-track) from
+        Inputs ``v_y, r, X, Y, psi, v_x``; state ``s_ref`` [m], the reference
+        point's arc length, :math:`\dot s_{ref} = v_x` (so :math:`s_{ref} =
+        v_x t` at constant speed, and the profile's :math:`s(t)` when
+        ``v_x`` follows a speed profile; start it at 0); outputs
+        :data:`ERROR_STATES` and ``e_x`` (along-track) from
         :func:`lazyveh_ctrl.core.closedloop.path_errors`.
     """
 
+    def updfcn(t, x, u, params):
+        return np.array([u[5]])
+
     def outfcn(t, x, u, params):
         v_y, r, big_x, big_y, psi, v_x = u
-        smp = road.evaluate(v_x * t)
+        smp = road.evaluate(x[0])
         return path_errors(np.array([v_y, r, big_x, big_y, psi]), v_x,
                            (smp.x, smp.y, smp.heading, smp.kappa))
 
-    return ct.nlsys(None, outfcn, inputs=["v_y", "r", "X", "Y", "psi", "v_x"],
-                    outputs=list(ERROR_STATES) + ["e_x"], name=name)
+    return ct.nlsys(updfcn, outfcn, inputs=["v_y", "r", "X", "Y", "psi", "v_x"],
+                    states=["s_ref"], outputs=list(ERROR_STATES) + ["e_x"], name=name)
 
 
 def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = None,
@@ -649,7 +709,9 @@ def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = 
     control.InterconnectedSystem
         Inputs ``v_x`` [m/s], ``delta_ff`` [rad] and the wanted errors
         ``e_y_ref, e_y_dot_ref, e_psi_ref, e_psi_dot_ref``; states those of
-        the plant (``plant.v_y`` ...); outputs ``v_y, r, X, Y, psi, a_y,
+        the plant (``plant.v_y`` ...) and the reference point's arc length
+        ``road_errors.s_ref`` [m] (:func:`road_error_system`, start it at 0);
+        outputs ``v_y, r, X, Y, psi, a_y,
         delta`` and :data:`ERROR_STATES`, ``e_x``. Drive it with
         :func:`control.input_output_response`.
 

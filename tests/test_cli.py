@@ -542,3 +542,49 @@ def test_handling_diagram_command(capsys, tmp_path):
                         (["--tire", "fiala"], "mu")):
         code, out, err = run(capsys, "handling-diagram", *argv)
         assert code == 2 and words in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_follow_along_the_limit_profile(capsys):
+    from lazyveh_ctrl import follow_road, roads, speed_profile
+
+    flags = ("--ay-max", "4", "--ax-min", "-3", "--ax-max", "2", "--vmax", "30")
+    code, out, err = run(capsys, "follow", "--road", "chapter-road-1", "--speed-profile",
+                         "limit", *flags, "--law", "inverse", "--feedback", "lqr",
+                         "--format", "json")
+    assert code == 0, err
+    data = json.loads(out)
+    car, road = Vehicle.from_preset("chapter"), roads.chapter_road_1()
+    prof = speed_profile.limit(car, road, a_y_max=4.0, a_x_min=-3.0, a_x_max=2.0, v_max=30.0)
+    lib = follow_road(car, road, prof, law="inverse", feedback="lqr", a_y_max=4.0)
+    assert data["max_cross_track_error"] == pytest.approx(lib.max_cross_track_error, rel=1e-12)
+    assert data["duration"] == pytest.approx(float(prof.time(road.length)), rel=1e-12)
+    assert data["speed"]["max"] == pytest.approx(float(prof.v_x.max()), rel=1e-12)
+    assert data["max_longitudinal_acceleration"] == pytest.approx(3.0, rel=1e-9)
+    assert data["units"]["duration"] == "s" and data["v_x"] is None
+    assert data["nominal_road_check"]["feasible"] is True
+
+
+def test_road_check_along_a_profile_file(capsys, tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text("[profile]\ns = [0.0, 400.0, 800.0]\nv_x = [15.0, 25.0, 15.0]\n")
+    code, out, err = run(capsys, "road", "check", "chapter-road-1", "--speed-profile",
+                         str(path), "--ay-max", "4", "--format", "json")
+    assert code == 3, err  # 25 m/s on the 80 m arc is 7.8 m/s^2
+    data = json.loads(out)
+    assert data["speed_profile"] == "p" and not data["feasible"]
+    assert data["limiting_segment"]["index"] == 2  # the arc of radius 80 m
+    assert any("segment 2" in w for w in data["warnings"])
+    code, out, err = run(capsys, "road", "check", "chapter-road-1", "--speed-profile",
+                         "limit", "--ay-max", "4")
+    assert code == 0 and "feasible along this speed profile" in out
+
+
+@pytest.mark.parametrize("argv, words", [
+    (("--vx", "20", "--ax-min", "-3"), "--ax-min shape(s) --speed-profile limit"),
+    (("--speed-profile", "limit", "--ax-min", "2"), "--ax-min must be finite and < 0"),
+    (("--speed-profile", "limit", "--vx", "20"), "not allowed with argument"),
+    (("--speed-profile", "nothere.toml"), "cannot be read"),
+])
+def test_bad_speed_flags_are_one_line_errors(capsys, argv, words):
+    code, out, err = run(capsys, "follow", "--road", "chapter-road-1", *argv)
+    assert code == 2 and words in err and len(err.strip().splitlines()) == 1, err

@@ -23,7 +23,8 @@ def test_limit_holds_every_limit_to_one_percent(road_and_profile):
     s = np.linspace(0.0, road.length, 400_001)  # far finer than the knots
     v = prof(s)
     a_y = v**2 * np.abs(road.evaluate(s).kappa)
-    assert a_y.max() <= 1.01 * LIMITS["a_y_max"]
+    assert a_y.max() <= LIMITS["a_y_max"] * (1 + 1e-12)  # everywhere, not only at knots
+    assert a_y.max() >= 0.999 * LIMITS["a_y_max"]
     a_x = prof.acceleration(s[:-1])
     assert a_x.min() >= 1.01 * LIMITS["a_x_min"] and a_x.max() <= 1.01 * LIMITS["a_x_max"]
     assert v.max() <= LIMITS["v_max"] * (1 + 1e-12)
@@ -36,7 +37,9 @@ def test_limit_is_the_fastest(road_and_profile):
     kappa = np.abs(road.evaluate(s).kappa)
     a = (v[1:] ** 2 - v[:-1] ** 2) / (2 * np.diff(s))
     tight = np.isclose(v, LIMITS["v_max"], rtol=1e-9)
-    tight |= np.isclose(v**2 * kappa, LIMITS["a_y_max"], rtol=1e-6)
+    # the lateral limit of a knot is the sharpest curvature of the two pieces that meet there
+    kbar = np.maximum(kappa, np.maximum(np.append(kappa[1:], 0), np.append(0, kappa[:-1])))
+    tight |= np.isclose(v**2 * kbar, LIMITS["a_y_max"], rtol=1e-6)
     tight[1:] |= np.isclose(a, LIMITS["a_x_max"], rtol=1e-6)   # arrived accelerating fully
     tight[:-1] |= np.isclose(a, LIMITS["a_x_min"], rtol=1e-6)  # leaving braking fully
     join = np.isin(s, road.joins)  # a join is limited by the sharper side

@@ -68,7 +68,7 @@ from scipy.linalg import expm
 
 from lazyveh_ctrl.core import geometry
 from lazyveh_ctrl.core.conventions import finite_or_none
-from lazyveh_ctrl.core.model import lateral_acceleration, state_matrices
+from lazyveh_ctrl.core.model import lateral_acceleration, speed_coefficients, state_matrices
 from lazyveh_ctrl.errors import ManeuverError, OperatingPointError
 
 __all__ = [
@@ -79,6 +79,7 @@ __all__ = [
     "closed_loop_metrics",
     "closed_loop_setup",
     "foh_response",
+    "lpv_response",
     "path_errors",
     "simulate_closed_loop",
     "stage_times",
@@ -158,6 +159,100 @@ def foh_response(a, b, c, d, timepts, u, x0):
         x[k + 1] = xk
     x = x.T
     return x, c @ x + d @ u
+
+
+def lpv_response(params, timepts, v_x, x0, *, delta=None, path_curvature=None, a_x=None):
+    r"""Response of the LPV bicycle (1.14) along a speed history, forced or inverted, by RK4.
+
+    Parameters
+    ----------
+    params : array_like, shape (6,)
+        Vehicle parameters (:data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`).
+    timepts : array_like, shape (2 n + 1,)
+        Times [s]: the even entries are the output times, each odd entry the
+        midpoint of its neighbours (:func:`stage_times` ``(t, 1)``), so that
+        every RK4 step reads its inputs at its own stages, exactly.
+    v_x : array_like, shape (2 n + 1,)
+        Speed :math:`v_x(t)` at ``timepts`` [m/s], > 0.
+    x0 : array_like, shape (2,)
+        Initial ``(v_y, r)`` [m/s, rad/s].
+    delta : array_like, shape (2 n + 1,), optional
+        Forced: the steer at ``timepts`` [rad].
+    path_curvature : array_like, shape (2 n + 1,), optional
+        Inverted: the wanted path curvature :math:`\kappa_p` at ``timepts``
+        [1/m]; the steer is solved for, exactly, at every stage.
+    a_x : array_like, shape (2 n + 1,), optional
+        :math:`\dot v_x` at ``timepts`` [m/s^2] (default 0), for the path
+        curvature of a changing speed.
+
+    Returns
+    -------
+    v_y, r, delta : ndarray, shape (n + 1,)
+        At the output times ``timepts[::2]`` [m/s, rad/s, rad].
+
+    Notes
+    -----
+    The state equation is :math:`\dot x = A(v_x(t))x + B\delta` with
+    :math:`A` of :func:`lazyveh_ctrl.core.model.speed_coefficients`. The path
+    curvature of the mass centre is the course rate over the speed,
+    :math:`\kappa_p = (r + \dot\beta)/v_x` with :math:`\beta = v_y/v_x`
+    (linear in the states, as the chapter's model), so with eq. (1.69)
+
+    .. math::
+
+        \kappa_p = \frac{a_y - \beta a_x}{v_x^2}
+        = \frac{P_{11} v_y + P_{12} r - a_x v_y}{v_x^3} + \frac{B_1}{v_x^2}\delta,
+
+    (:math:`a_y/v_x^2` at a constant speed). The exact inverse of the LPV
+    system from :math:`\delta` to :math:`\kappa_p` is :math:`\delta =
+    (v_x^2\kappa_p - (P_{11}v_y + P_{12}r - a_x v_y)/v_x)/B_1`, applied at
+    every stage: its zero dynamics are the plant's states under that steer.
+    At a constant speed it is the inverse of
+    :func:`lazyveh_ctrl.steering.path_curvature_tf`.
+    """
+    t = np.asarray(timepts, dtype=float)
+    if t.ndim != 1 or t.size < 3 or t.size % 2 == 0 or np.any(np.diff(t) <= 0):
+        raise ManeuverError("timepts must be an increasing 1-D array of 2 n + 1 >= 3 times [s] "
+                            "(output times and midpoints)")
+    v = np.asarray(v_x, dtype=float)
+    if v.shape != t.shape or not np.all(np.isfinite(v) & (v > 0)):
+        raise OperatingPointError(f"v_x must be finite and > 0 m/s with shape {t.shape}")
+    if (delta is None) == (path_curvature is None):
+        raise ManeuverError("give exactly one of delta and path_curvature")
+    u = np.asarray(delta if path_curvature is None else path_curvature, dtype=float)
+    if u.shape != t.shape:
+        raise ManeuverError(f"delta or path_curvature must have shape {t.shape}, got {u.shape}")
+    p00, p01, p10, p11, b0, b1 = (float(q) for q in speed_coefficients(
+        np.asarray(params, dtype=float)))
+    inverse = path_curvature is not None
+    ax = np.zeros(t.size) if a_x is None else np.asarray(a_x, dtype=float)
+    if ax.shape != t.shape or not np.all(np.isfinite(ax)):
+        raise ManeuverError(f"a_x must be finite m/s^2 with shape {t.shape}")
+    vs, us, axs = v.tolist(), u.tolist(), ax.tolist()
+
+    def rhs(vy, r, j):
+        vj, uj = vs[j], us[j]
+        iv = 1.0 / vj
+        d = (vj * vj * uj - (p00 * vy + p01 * r - axs[j] * vy) * iv) / b0 if inverse else uj
+        return (p00 * vy + p01 * r) * iv - vj * r + b0 * d, (p10 * vy + p11 * r) * iv + b1 * d, d
+
+    n = (t.size - 1) // 2
+    out = np.empty((3, n + 1))
+    vy, r = (float(q) for q in x0)
+    f1 = rhs(vy, r, 0)
+    out[:, 0] = vy, r, f1[2]
+    tl = t.tolist()
+    for i in range(n):
+        j = 2 * i
+        h = tl[j + 2] - tl[j]
+        f2 = rhs(vy + 0.5 * h * f1[0], r + 0.5 * h * f1[1], j + 1)
+        f3 = rhs(vy + 0.5 * h * f2[0], r + 0.5 * h * f2[1], j + 1)
+        f4 = rhs(vy + h * f3[0], r + h * f3[1], j + 2)
+        vy += h / 6.0 * (f1[0] + 2.0 * (f2[0] + f3[0]) + f4[0])
+        r += h / 6.0 * (f1[1] + 2.0 * (f2[1] + f3[1]) + f4[1])
+        f1 = rhs(vy, r, j + 2)
+        out[:, i + 1] = vy, r, f1[2]
+    return out[0], out[1], out[2]
 
 
 def path_errors(states, v_x, ref):
@@ -260,7 +355,16 @@ class ClosedLoopSetup:
     pieces : lazyveh_ctrl.core.geometry.Pieces
         The road.
     v_x : float
-        Constant speed [m/s]; the reference point is at :math:`s_{ref} = v_x t`.
+        Constant speed [m/s]; the reference point is at :math:`s_{ref} = v_x t`
+        (the first stage speed along a profile).
+    speed : ndarray, shape (n_f,) or None
+        Along a speed profile: :math:`v_x(t)` at the stage times [m/s], the
+        plant's speed and the reference point's; None at constant speed.
+    gains : ndarray, shape (n_f, 4) or None
+        Along a speed profile: the scheduled gain :math:`K(v_x(t))` at the
+        stage times; None at constant speed (``gain``).
+    s_ref : ndarray, shape (n_t,)
+        Arc length of the reference point at the samples [m].
     timepts : ndarray, shape (n_t,)
         Output times [s].
     substeps : int
@@ -291,6 +395,9 @@ class ClosedLoopSetup:
 
     pieces: geometry.Pieces
     v_x: float
+    speed: np.ndarray | None
+    gains: np.ndarray | None
+    s_ref: np.ndarray
     timepts: np.ndarray
     substeps: int
     steps: np.ndarray
@@ -307,26 +414,33 @@ class ClosedLoopSetup:
 
 
 def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None,
-                      error_ref=None, *, steer_of_s=None, substeps: int = 2) -> ClosedLoopSetup:
+                      error_ref=None, *, steer_of_s=None, substeps: int = 2,
+                      arc_length=None) -> ClosedLoopSetup:
     r"""Gather what a closed-loop run on a road shares across plants.
 
     Parameters
     ----------
     pieces : lazyveh_ctrl.core.geometry.Pieces
         The road (``Road.pieces``).
-    v_x : float
-        Constant speed [m/s], finite and > 0.
+    v_x : float or array_like, shape (n_f,)
+        Constant speed [m/s], finite and > 0; or, along a speed profile, the
+        speed :math:`v_x(t)` at the stage times :func:`stage_times` ``(timepts,
+        substeps)`` (then ``arc_length`` is required, and every per-time
+        argument below is given at the stage times too, exactly: the law is
+        evaluated at every Runge-Kutta stage).
     timepts : array_like, shape (n_t,)
         Output times [s], strictly increasing; put the kinks of the
         feed-forward and of the road (joins at :math:`s_j/v_x`) on it.
-    delta_ff : array_like, shape (n_t,)
-        Feed-forward steer [rad] at ``timepts``, linear in between.
-    gain : array_like, shape (4,), optional
+    delta_ff : array_like, shape (n_t,) or (n_f,)
+        Feed-forward steer [rad] at ``timepts``, linear in between (at the
+        stage times along a profile).
+    gain : array_like, shape (4,) or (n_f, 4), optional
         State-feedback gain on :data:`ERROR_STATES` [rad/m, rad s/m, rad/rad,
-        rad s/rad]; default zeros (open loop).
-    error_ref : array_like, shape (4, n_t), optional
+        rad s/rad]; default zeros (open loop). Along a profile it may be
+        scheduled: one gain per stage time.
+    error_ref : array_like, shape (4, n_t) or (4, n_f), optional
         Wanted path errors (the controller model's nominal ones), linear
-        between samples; default zero.
+        between samples (at the stage times along a profile); default zero.
     steer_of_s : (array_like, array_like), optional
         ``(s_knots, delta_knots)`` [m], [rad]: replaces ``delta_ff`` by a
         feed-forward read at the car's own arc length,
@@ -334,6 +448,10 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
         between knots.
     substeps : int
         RK4 steps per interval of ``timepts``.
+    arc_length : array_like, shape (n_f,), optional
+        Along a speed profile: the reference point's arc length
+        :math:`s_{ref}(t)` at the stage times [m], with :math:`\dot s_{ref} =
+        v_x(s_{ref})`.
 
     Returns
     -------
@@ -342,42 +460,76 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
     Raises
     ------
     ManeuverError
-        Bad ``timepts``, shapes of ``delta_ff``, ``error_ref`` or ``gain``, or
-        ``substeps < 1``.
+        Bad ``timepts``, shapes of ``delta_ff``, ``error_ref``, ``gain`` or
+        ``arc_length``, or ``substeps < 1``.
     OperatingPointError
         ``v_x`` not finite and > 0.
     TypeError
         ``substeps`` not an int.
+
+    Notes
+    -----
+    Along a profile the kernel's equations are those of the module
+    docstring with :math:`v_x` and :math:`K` replaced by their values at each
+    stage, and the plant's :math:`A(v_x(t))` from
+    :func:`lazyveh_ctrl.core.model.speed_coefficients`: the LPV model (1.14)
+    along :math:`v_x(t)`, which has no :math:`a_x` term.
     """
-    v = float(v_x)
-    if not (math.isfinite(v) and v > 0):
-        raise OperatingPointError(f"v_x must be finite and > 0 m/s, got {v_x!r}")
     t = _check_timepts(timepts)
     m = _check_substeps(substeps)
     tf = stage_times(t, m)
+    speeds = np.asarray(v_x, dtype=float)
+    varying = speeds.ndim == 1
+    if varying:
+        if speeds.shape != tf.shape or arc_length is None:
+            raise ManeuverError(f"a varying v_x must have the shape {tf.shape} of the stage "
+                                f"times, with arc_length, got {speeds.shape}")
+        s_f = np.asarray(arc_length, dtype=float)
+        if s_f.shape != tf.shape or not np.all(np.isfinite(s_f)):
+            raise ManeuverError(f"arc_length must be finite with shape {tf.shape} [m], got "
+                                f"{s_f.shape}")
+        at = tf
+    else:
+        if arc_length is not None:
+            raise ManeuverError("arc_length goes with a varying v_x only")
+        speeds = speeds[()]
+        at = t
+    if not np.all(np.isfinite(speeds) & (speeds > 0)):
+        raise OperatingPointError(f"v_x must be finite and > 0 m/s, got {v_x!r}")
+    v = float(speeds[0]) if varying else float(speeds)
+    if not varying:
+        s_f = v * tf
     dff = np.asarray(delta_ff, dtype=float)
-    if dff.shape != t.shape:
-        raise ManeuverError(f"delta_ff must have shape {t.shape}, got {dff.shape}")
+    if dff.shape != at.shape:
+        raise ManeuverError(f"delta_ff must have shape {at.shape}, got {dff.shape}")
     k = np.zeros(4) if gain is None else np.asarray(gain, dtype=float)
-    if k.shape != (4,):
-        raise ManeuverError(f"gain must have shape (4,), got {k.shape}")
+    scheduled = k.ndim == 2
+    if k.shape != (4,) and not (varying and k.shape == (tf.size, 4)):
+        raise ManeuverError("gain must have shape (4,)"
+                            + (f" or ({tf.size}, 4)" if varying else "") + f", got {k.shape}")
+    k_f = k if scheduled else np.broadcast_to(k, (tf.size, 4))
     if error_ref is None:
         eref = np.zeros((4, tf.size))
     else:
         er = np.asarray(error_ref, dtype=float)
-        if er.shape != (4, t.size):
-            raise ManeuverError(f"error_ref must have shape (4, {t.size}), got {er.shape}")
-        eref = np.array([np.interp(tf, t, row) for row in er])
-    kappa_f = np.asarray(geometry.evaluate(pieces, v * tf)[3], dtype=float)
+        if er.shape != (4, at.size):
+            raise ManeuverError(f"error_ref must have shape (4, {at.size}), got {er.shape}")
+        eref = er if varying else np.array([np.interp(tf, t, row) for row in er])
+    kappa_f = np.asarray(geometry.evaluate(pieces, s_f)[3], dtype=float)
+    v_f = speeds if varying else v
     # delta = C_j - K0 e_y - K1 e_y_dot - K2 e_psi - K3 r, every plant-independent term in C_j
     law = None
+    if varying:
+        feedback_ref = np.einsum("ij,ji->i", k_f, eref) + k_f[:, 3] * v_f * kappa_f
+    else:
+        feedback_ref = k @ eref + k[3] * v * kappa_f
     if steer_of_s is None:
-        steer_ref = np.interp(tf, t, dff) + k @ eref + k[3] * v * kappa_f
+        steer_ref = (dff if varying else np.interp(tf, t, dff)) + feedback_ref
     else:
         knots, values = (np.asarray(q, dtype=float) for q in steer_of_s)
-        steer_ref = k @ eref + k[3] * v * kappa_f
-        law = (v * tf, kappa_f, knots, values)
-    s_out = v * t
+        steer_ref = feedback_ref
+        law = (s_f, kappa_f, knots, values)
+    s_out = s_f[::2 * m]
     x_out, y_out, th_out, k_out = geometry.evaluate(pieces, s_out)
     idx = np.clip(np.searchsorted(pieces.s0, s_out, side="right") - 1, 0, pieces.s0.size - 1)
     joins = pieces.s0[1:]
@@ -387,8 +539,10 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
     else:
         join_gap = np.full(s_out.size, np.inf)
     return ClosedLoopSetup(
-        pieces=pieces, v_x=v, timepts=t, substeps=m, steps=np.diff(tf)[::2] * 2.0, gain=k,
-        yaw_rate_ref=v * kappa_f, steer_ref=steer_ref, steer_of_s=law,
+        pieces=pieces, v_x=v, speed=speeds if varying else None,
+        gains=k_f.copy() if varying else None, s_ref=s_out, timepts=t, substeps=m,
+        steps=np.diff(tf)[::2] * 2.0, gain=k if not scheduled else k[0],
+        yaw_rate_ref=v_f * kappa_f, steer_ref=steer_ref, steer_of_s=law,
         road_x=np.asarray(x_out, dtype=float), road_y=np.asarray(y_out, dtype=float),
         road_heading=np.asarray(th_out, dtype=float), road_kappa=np.asarray(k_out, dtype=float),
         road_rate=np.asarray(pieces.rate[idx], dtype=float), join_gap=join_gap)
@@ -487,7 +641,7 @@ class FollowMetrics:
         return {f.name: finite_or_none(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
 
-def track_errors(pieces: geometry.Pieces, v_x, timepts, x, y, psi):
+def track_errors(pieces: geometry.Pieces, v_x, timepts, x, y, psi, *, s_ref=None):
     r"""Cross-track and heading errors of a trajectory, by exact projection on the road.
 
     Parameters
@@ -498,6 +652,9 @@ def track_errors(pieces: geometry.Pieces, v_x, timepts, x, y, psi):
         Speed [m/s]; the foot point is searched within 30 m of :math:`v_x t`.
     timepts : array_like, shape (n_t,)
         Times [s].
+    s_ref : array_like, shape (n_t,), optional
+        The reference point's arc length at ``timepts`` [m] (along a speed
+        profile), searched about instead of :math:`v_x t`.
     x, y, psi : array_like, shape (..., n_t)
         Position of the mass centre [m] and heading [rad].
 
@@ -509,7 +666,8 @@ def track_errors(pieces: geometry.Pieces, v_x, timepts, x, y, psi):
         :math:`[-\pi, \pi)` [rad] (it includes the side slip).
     """
     x = np.asarray(x, dtype=float)
-    s_ref = float(v_x) * np.asarray(timepts, dtype=float)
+    if s_ref is None:
+        s_ref = float(v_x) * np.asarray(timepts, dtype=float)
     s, e, th = geometry.project_near(pieces, x, y, np.broadcast_to(s_ref, x.shape))
     return s, e, geometry.wrap_angle(np.asarray(psi) - th)
 
@@ -585,13 +743,23 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample) -> None:
     Either way every result is the same IEEE operation on the same operands.
     """
     v = setup.v_x
-    a, b = state_matrices(params, v)
-    coef = tuple(np.ascontiguousarray(q) for q in (a[:, 0, 0], a[:, 0, 1], a[:, 1, 0],
-                                                    a[:, 1, 1], b[:, 0], b[:, 1]))
     batch = isinstance(rows, np.ndarray)
-    a00, a01, a10, a11, b0, b1 = coef if batch else (float(q[0]) for q in coef)
-    g0, g1, g2, g3 = (float(g) for g in setup.gain)
-    mg0 = -g0
+    varying = setup.speed is not None
+    if varying:
+        # A(v_x(t)) = P/v_x - [[0, v_x], [0, 0]] at every stage (core.model.speed_coefficients)
+        coef = tuple(np.ascontiguousarray(q) for q in speed_coefficients(params))
+        p00, p01, p10, p11, b0, b1 = coef if batch else (float(q[0]) for q in coef)
+        vs = setup.speed.tolist()
+        ivs = (1.0 / setup.speed).tolist()
+        gs = setup.gains.tolist()
+        if batch:
+            ca = np.empty((4,) + np.shape(p00))
+    else:
+        a, b = state_matrices(params, v)
+        coef = tuple(np.ascontiguousarray(q) for q in (a[:, 0, 0], a[:, 0, 1], a[:, 1, 0],
+                                                        a[:, 1, 1], b[:, 0], b[:, 1]))
+        a00, a01, a10, a11, b0, b1 = coef if batch else (float(q[0]) for q in coef)
+        fixed = (v, a00, a01, a10, a11, *(float(g) for g in setup.gain))
     vks = setup.yaw_rate_ref.tolist()
     cs = setup.steer_ref.tolist()
     law = setup.steer_of_s
@@ -606,6 +774,19 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample) -> None:
         # derivatives of the seven states (into out for a batch) and the steer, at stage j
         vy, r, ey, ep, ex, ce, se = z
         vk = vks[j]
+        if varying:
+            v, iv = vs[j], ivs[j]
+            g0, g1, g2, g3 = gs[j]
+            if batch:
+                a00 = np.multiply(p00, iv, out=ca[0])
+                a01 = np.multiply(p01, iv, out=ca[1])
+                a01 -= v
+                a10 = np.multiply(p10, iv, out=ca[2])
+                a11 = np.multiply(p11, iv, out=ca[3])
+            else:
+                a00, a01, a10, a11 = p00 * iv, p01 * iv - v, p10 * iv, p11 * iv
+        else:
+            v, a00, a01, a10, a11, g0, g1, g2, g3 = fixed
         if batch:
             w = np.subtract(r, vk, out=out[3])
             eyd = np.multiply(se, v, out=out[2])
@@ -628,7 +809,7 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample) -> None:
         exd *= v
         exd -= vy * se
         exd += ey * vk
-        d = ey * mg0
+        d = ey * -g0
         d -= eyd * g1
         d -= ep * g2
         d -= r * g3
@@ -799,20 +980,26 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
     p = _plant_rows(params)
     nb = p.shape[0]
     rows = np.array(_initial_rows(x0, nb))
-    v = setup.v_x
     t = setup.timepts
     last = t.size - 1
     one, zero = np.ones(nb), np.zeros(nb)
-    ay_vy = lateral_acceleration(p, v, one, zero, zero)
-    ay_r = lateral_acceleration(p, v, zero, one, zero)
-    ay_d = lateral_acceleration(p, v, zero, zero, one)
+    # a_y = (P11 v_y + P12 r)/v_x + B1 delta (eq. 1.69): the speed enters as 1/v_x only
+    if setup.speed is None:
+        ay_vy = lateral_acceleration(p, setup.v_x, one, zero, zero)
+        ay_r = lateral_acceleration(p, setup.v_x, zero, one, zero)
+    else:
+        ay_vy1 = lateral_acceleration(p, 1.0, one, zero, zero)
+        ay_r1 = lateral_acceleration(p, 1.0, zero, one, zero)
+        v_out = setup.speed[::2 * setup.substeps].tolist()
+    ay_d = lateral_acceleration(p, 1.0, zero, zero, one)
     pieces = setup.pieces
+    s_ref = setup.s_ref
 
     def exact(n, ex, ey, ep):
         c, s = math.cos(setup.road_heading[n]), math.sin(setup.road_heading[n])
         px = setup.road_x[n] + ex * c - ey * s
         py = setup.road_y[n] + ex * s + ey * c
-        _, d, th = geometry.project_near(pieces, px, py, v * t[n] + ex, window=1.0)
+        _, d, th = geometry.project_near(pieces, px, py, s_ref[n] + ex, window=1.0)
         return d, geometry.wrap_angle(ep + setup.road_heading[n] - th)
 
     def offset(n, ex, ey, ep):
@@ -833,7 +1020,10 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
 
     def accumulate(n, x, d):
         vy, r, ey, ep, ex = x[:5]
-        a_y = np.abs(ay_vy * vy + ay_r * r + ay_d * d)
+        if setup.speed is None:
+            a_y = np.abs(ay_vy * vy + ay_r * r + ay_d * d)
+        else:
+            a_y = np.abs((ay_vy1 * vy + ay_r1 * r) / v_out[n] + ay_d * d)
         e_n, he = offset(n, ex, ey, ep)
         if n == 0:
             acc.update(max_e=np.abs(e_n), sq=np.zeros(nb), max_d=np.abs(d),

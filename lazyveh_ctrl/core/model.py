@@ -21,6 +21,7 @@ __all__ = [
     "LINEAR_TIRE_A_Y",
     "force_coefficients",
     "lateral_acceleration",
+    "speed_coefficients",
     "state_matrices",
 ]
 
@@ -75,6 +76,38 @@ def force_coefficients(params, v_x):
         "D_beta": np.broadcast_to(-(a1 * c1 - a2 * c2), np.broadcast(c1, v_x).shape),
         "D_delta": np.broadcast_to(a1 * c1, np.broadcast(c1, v_x).shape),
     }
+
+
+def speed_coefficients(params):
+    r"""The speed-free coefficients of eq. (1.14): :math:`A(v_x)` and :math:`B` from one set.
+
+    Parameters
+    ----------
+    params : array_like, shape (..., 6)
+        Vehicle parameters in the order of :data:`PARAM_NAMES`.
+
+    Returns
+    -------
+    tuple of 6 ndarray, shape (...,)
+        :math:`(P_{11}, P_{12}, P_{21}, P_{22}, B_1, B_2)` with
+
+        .. math::
+
+            A(v_x) = \frac{1}{v_x}\begin{bmatrix} P_{11} & P_{12} \\ P_{21} & P_{22}
+            \end{bmatrix} - \begin{bmatrix} 0 & v_x \\ 0 & 0 \end{bmatrix},\qquad
+            P = \begin{bmatrix} \frac{C_\beta v_x}{m} & \frac{C_r v_x}{m} \\
+            \frac{D_\beta v_x}{I_z} & \frac{D_r v_x}{I_z} \end{bmatrix}
+
+        (:math:`C_\beta, C_r, D_\beta, D_r` of eqs. (1.9)-(1.12) are
+        :math:`\propto 1/v_x`, so :math:`P` does not depend on the speed).
+        :math:`P_{1j}` and :math:`B_1` are in N/(rad kg), :math:`P_{2j}` and
+        :math:`B_2` in N m/(rad kg m^2). A varying speed (the LPV model along
+        a speed profile) changes only the :math:`1/v_x` factor and the
+        :math:`-v_x` term.
+    """
+    m, a1, a2, iz, c1, c2 = _unpack(params)
+    return (-(c1 + c2) / m, (-a1 * c1 + a2 * c2) / m, -(a1 * c1 - a2 * c2) / iz,
+            -(a1**2 * c1 + a2**2 * c2) / iz, c1 / m, a1 * c1 / iz)
 
 
 def state_matrices(params, v_x):

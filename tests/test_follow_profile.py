@@ -1,0 +1,211 @@
+"""Road following along a speed profile: the LPV laws, the kernel and the outputs."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from lazyveh_ctrl import Vehicle, follow_road, roads, speed_profile, steering
+from lazyveh_ctrl.core.closedloop import lpv_response, stage_times
+from lazyveh_ctrl.core.model import speed_coefficients, state_matrices
+from lazyveh_ctrl.errors import OperatingPointError, SpeedProfileError
+from lazyveh_ctrl.feasibility import check_feasibility
+from lazyveh_ctrl.plant import steady_state_gains
+from lazyveh_ctrl.roads import Arc, Clothoid, Line, Road
+
+CAR = Vehicle.from_preset("chapter")
+ROAD_1 = roads.chapter_road_1()
+LIMITS = {"a_y_max": 4.0, "a_x_min": -3.0, "a_x_max": 2.0, "v_max": 30.0}
+# the runs reach a_y_max to the 1 % of the profile's knots, and the transient a little more
+CHECK = {"a_y_max": 1.05 * LIMITS["a_y_max"]}
+
+
+@pytest.fixture(scope="module")
+def limit_profile():
+    return speed_profile.limit(CAR, ROAD_1, **LIMITS)
+
+
+def test_speed_coefficients_give_the_state_matrices():
+    params = np.array([CAR.params, 1.3 * CAR.params])
+    p00, p01, p10, p11, b0, b1 = speed_coefficients(params)
+    for v in (3.0, 17.5, 41.0):
+        a, b = state_matrices(params, v)
+        rebuilt = np.stack([np.stack([p00 / v, p01 / v - v], -1),
+                            np.stack([p10 / v, p11 / v], -1)], -2)
+        np.testing.assert_allclose(a, rebuilt, rtol=1e-14)
+        np.testing.assert_allclose(b, np.stack([b0, b1], -1), rtol=1e-15)
+
+
+@pytest.mark.parametrize("road", [roads.chapter_road_1(), roads.chapter_road_2()],
+                         ids=lambda r: r.name)
+@pytest.mark.parametrize("law", ["static", "preview"])
+def test_constant_profile_is_the_constant_speed_run(road, law):
+    """The profile path (RK4 kernel, law at every stage) against today's exact FOH run."""
+    at_speed = follow_road(CAR, road, 18.0, law=law)
+    along = follow_road(CAR, road, speed_profile.constant(18.0), law=law)
+    np.testing.assert_array_equal(at_speed.time, along.time)
+    for name in ("cross_track_error", "X", "Y", "psi", "delta"):
+        np.testing.assert_allclose(along.response.outputs[name], at_speed.response.outputs[name],
+                                   rtol=0, atol=1e-9, err_msg=name)
+    np.testing.assert_allclose(along.speed, 18.0, rtol=1e-15)
+    np.testing.assert_allclose(along.s_ref, 18.0 * along.time, rtol=1e-12, atol=1e-9)
+
+
+@pytest.mark.parametrize("law, feedback", [("inverse", None), ("inverse", "lqr"),
+                                           ("static", "lqr")])
+def test_constant_profile_matches_the_closed_loop_laws(law, feedback):
+    # at constant speed the inverse steer and the nominal errors are held linearly between
+    # samples; along a profile they are exact at every stage: the runs differ by that hold,
+    # O(dt^2), which a finer grid makes 4x smaller
+    gaps = []
+    for dt in (0.02, 0.01):
+        a = follow_road(CAR, ROAD_1, 18.0, law=law, feedback=feedback, dt=dt)
+        b = follow_road(CAR, ROAD_1, speed_profile.constant(18.0), law=law,
+                        feedback=feedback, dt=dt)
+        gaps.append(np.max(np.abs(a.cross_track_error - b.cross_track_error)))
+    assert gaps[1] <= 5e-5
+    assert gaps[1] <= 0.3 * gaps[0]
+
+
+def test_static_law_against_solve_ivp_on_a_table():
+    """Independent path: the plant with ds/dt = v_x(s) in the global frame, by DOP853."""
+    road = roads.chapter_road_2()
+    prof = speed_profile.table([0.0, 150.0, 400.0, road.length + 1.0],
+                               [14.0, 22.0, 16.0, 20.0], name="table")
+    res = follow_road(CAR, road, prof, law="static", dt=0.005, substeps=2)
+    p = CAR.params
+
+    def rhs(t, z):
+        v_y, r, x, y, psi, s = z
+        v = float(prof(min(s, road.length)))
+        kappa = float(road.curvature(min(s, road.length)))
+        delta = kappa / float(steady_state_gains(CAR, v, "kappa"))
+        a, b = state_matrices(p, v)
+        return [a[0, 0] * v_y + a[0, 1] * r + b[0] * delta,
+                a[1, 0] * v_y + a[1, 1] * r + b[1] * delta,
+                v * np.cos(psi) - v_y * np.sin(psi), v * np.sin(psi) + v_y * np.cos(psi), r, v]
+
+    x0 = res.response.states[:, 0]
+    # the plant's states are continuous but their derivatives kink at the knots and joins
+    cuts = np.union1d(prof.time(prof.s[1:-1]), prof.time(road.joins))
+    edges = np.concatenate([[0.0], cuts[cuts < res.time[-1]], [res.time[-1]]])
+    z, out = np.append(x0, 0.0), []
+    for t0, t1 in zip(edges[:-1], edges[1:], strict=True):
+        pts = res.time[(res.time >= t0) & (res.time < t1)]
+        sol = solve_ivp(rhs, (t0, t1), z, method="DOP853", rtol=1e-12, atol=1e-12,
+                        t_eval=pts)
+        out.append(sol.y)
+        z = solve_ivp(rhs, (t0, t1), z, method="DOP853", rtol=1e-12, atol=1e-12).y[:, -1]
+    ref = np.concatenate(out + [z[:, None]], axis=1)
+    np.testing.assert_allclose(res.response.states[2:4], ref[2:4], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(res.s_ref, ref[5], rtol=0, atol=1e-6)
+
+
+def test_lpv_inverse_holds_the_path_curvature():
+    t_out = np.linspace(0.0, 4.0, 401)
+    tq = stage_times(t_out, 1)
+    v = 15.0 + 2.0 * tq
+    a_x = np.full(tq.size, 2.0)
+    kappa = 0.01 * np.sin(tq)
+    v_y, r, delta = lpv_response(CAR.params, tq, v, (0.0, 0.0), path_curvature=kappa, a_x=a_x)
+    # the forced response to that steer, integrated independently, has that path curvature
+    p00, p01, p10, p11, b0, b1 = speed_coefficients(CAR.params)
+    d_of_t = np.interp(tq, t_out, delta)
+
+    def rhs(t, x):
+        vt = 15.0 + 2.0 * t
+        d = np.interp(t, t_out, delta)
+        return [(p00 * x[0] + p01 * x[1]) / vt - vt * x[1] + b0 * d,
+                (p10 * x[0] + p11 * x[1]) / vt + b1 * d]
+
+    sol = solve_ivp(rhs, (0.0, 4.0), [0.0, 0.0], t_eval=t_out, rtol=1e-11, atol=1e-12,
+                    method="DOP853")
+    np.testing.assert_allclose(sol.y[0], v_y, atol=2e-5)
+    np.testing.assert_allclose(sol.y[1], r, atol=2e-5)
+    vt, at = v[::2], a_x[::2]
+    path = ((p00 * v_y + p01 * r - at * v_y) / vt + b0 * d_of_t[::2]) / vt**2
+    np.testing.assert_allclose(path, kappa[::2], rtol=0, atol=1e-12)
+
+
+def test_goals_on_road_1_at_the_limit_profile(limit_profile):
+    inverse = follow_road(CAR, ROAD_1, limit_profile, law="inverse", **CHECK)
+    assert inverse.max_cross_track_error <= 0.05
+    # the run's |a_y| is the profile's limit (the steady state of each curvature)
+    assert abs(inverse.max_lateral_acceleration - 4.0) <= 0.02 * 4.0
+    worse = CAR.replace(cornering_stiffness_front=1.2 * CAR.cornering_stiffness_front,
+                        cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
+    closed = follow_road(CAR, ROAD_1, limit_profile, law="inverse", feedback="lqr",
+                         plant=worse, **CHECK)
+    assert closed.max_cross_track_error <= 0.1
+    open_loop = follow_road(CAR, ROAD_1, limit_profile, law="inverse", plant=worse, **CHECK)
+    assert open_loop.max_cross_track_error > 10 * closed.max_cross_track_error
+    # the scheduled gain follows the speed
+    k_start = steering.lqr_schedule(CAR).gain(float(limit_profile(0.0)))
+    np.testing.assert_allclose(closed.gain, k_start, rtol=1e-12)
+
+
+def test_profile_run_series_and_json(limit_profile):
+    res = follow_road(CAR, ROAD_1, limit_profile, law="static", **CHECK)
+    t_end = float(limit_profile.time(ROAD_1.length))
+    assert res.time[-1] == pytest.approx(t_end, rel=1e-12)
+    np.testing.assert_allclose(res.s_ref, limit_profile.arc_length(res.time), rtol=0,
+                               atol=1e-9)
+    np.testing.assert_allclose(res.speed, limit_profile(res.s_ref), rtol=1e-12)
+    d = res.to_dict()
+    assert d["v_x"] is None and d["speed_profile"] == limit_profile.name
+    assert d["duration"] == pytest.approx(t_end, rel=1e-12)
+    assert d["speed"]["min"] == pytest.approx(limit_profile.v_x.min(), rel=1e-9)
+    assert d["speed"]["mean"] == pytest.approx(ROAD_1.length / t_end, rel=1e-12)
+    assert d["max_longitudinal_acceleration"] == pytest.approx(3.0, rel=1e-6)
+
+
+def test_engines_agree_along_a_profile():
+    # a short road (python-control's interconnect costs seconds per simulated second) and a
+    # profile that brakes into the bend and drives out of it
+    road = Road([Line(10.0), Clothoid(30.0, 0.0, 0.01), Arc(40.0, 0.01),
+                 Clothoid(30.0, 0.01, 0.0), Line(15.0)], name="short")
+    prof = speed_profile.limit(CAR, road, a_y_max=3.0, a_x_min=-3.0, a_x_max=2.0, v_max=25.0)
+    worse = CAR.replace(cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
+    fast = follow_road(CAR, road, prof, law="inverse", feedback="lqr", plant=worse, dt=0.02)
+    ctrl = follow_road(CAR, road, prof, law="inverse", feedback="lqr", plant=worse, dt=0.02,
+                       engine="control", solve_ivp_kwargs={"rtol": 1e-7, "atol": 1e-8})
+    assert fast.max_cross_track_error > 1e-3  # not trivially zero
+    # python-control and scipy hold v_x and delta_ff linearly between samples, the kernel
+    # reads them at every stage: the hold differs by O(dt^2) (the small a_x kinks of the
+    # limit profile fall between samples), some micrometres on this road
+    np.testing.assert_allclose(ctrl.cross_track_error, fast.cross_track_error, atol=5e-5)
+    opened = follow_road(CAR, road, prof, law="static", engine="scipy")
+    static = follow_road(CAR, road, prof, law="static")
+    assert static.max_cross_track_error > 1e-2
+    bound = 1e-4 * np.max(np.abs(static.cross_track_error))  # the hold of v_x, relative
+    np.testing.assert_allclose(opened.cross_track_error, static.cross_track_error, atol=bound)
+
+
+def test_feasibility_along_a_profile(limit_profile):
+    ok = check_feasibility(CAR, ROAD_1, limit_profile, **CHECK)
+    assert ok.feasible and ok.v_x is None
+    np.testing.assert_allclose(ok.lateral_acceleration,
+                               limit_profile(ok.s) ** 2 * ok.kappa, rtol=1e-12)
+    assert ok.limiting_quantity == "a_y"
+    fast = speed_profile.constant(30.0)
+    bad = check_feasibility(CAR, ROAD_1, fast, a_y_max=4.0)
+    assert not bad.feasible
+    seg = bad.limiting_segment
+    start = sum(s.length for s in ROAD_1.segments[:seg])
+    assert start <= bad.limiting_s <= start + ROAD_1.segments[seg].length
+    assert any(f"(segment {seg})" in w for w in bad.warnings)
+    # the steer rate along a profile: v_x d(kappa/S_kappa)/ds, against a difference quotient
+    i = np.argsort(ok.s)
+    s, steer = ok.s[i], ok.steer[i]
+    inner = (s > 1.0) & (s < ROAD_1.length - 1.0)
+    fd = np.gradient(steer, s) * limit_profile(s)
+    mid = inner & (np.abs(np.gradient(np.gradient(steer, s), s)) < 1e-7)
+    np.testing.assert_allclose(ok.steer_rate[i][mid], fd[mid], rtol=2e-2, atol=1e-5)
+
+
+def test_bad_profiles_are_refused(limit_profile):
+    short = speed_profile.table([0.0, 100.0], [20.0, 20.0])
+    with pytest.raises(SpeedProfileError, match="shorter than the road"):
+        follow_road(CAR, ROAD_1, short)
+    demo = Vehicle.from_preset("oversteer-demo")
+    with pytest.raises(OperatingPointError, match="critical speed"):
+        follow_road(demo, ROAD_1, speed_profile.constant(60.0), check=False)
