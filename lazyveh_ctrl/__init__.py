@@ -33,6 +33,7 @@ _EXPORTS = {
     "qss_response": "laziness",
     "compare_qss": "laziness",
     "laziness_map": "laziness",
+    "laziness_limit": "laziness",
     "steady_state_map": "maps",
     "icr_map": "maps",
     "inverse_icr": "maps",

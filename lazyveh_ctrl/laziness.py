@@ -12,6 +12,15 @@ order by the adiabatic correction
 which for a steer ramp of rate :math:`\rho` at constant speed is exactly
 the offset :math:`\rho\,G'(0)` the transient settles at, i.e. a lag
 :math:`\tau = -G'(0)/G(0)` (:func:`lazyveh_ctrl.lag_times`).
+
+Where laziness ends
+-------------------
+The chapter's claims hold for its linear tire. :func:`laziness_limit` runs its
+maneuvers on the nonlinear plant (:mod:`lazyveh_ctrl.nonlinear`, a saturating
+tire law) at lateral accelerations up to close to the steady-state limit,
+predicts them by the linear S-gains and by the nonlinear steady state, and
+reports the level at which each prediction's error passes 5 % and 10 % of
+the signal's peak: the *laziness limit* (:class:`LazinessLimit`).
 """
 
 from __future__ import annotations
@@ -25,28 +34,50 @@ import numpy as np
 from scipy import optimize
 
 from .core import kinematics
-from .core.conventions import SIGNAL_UNITS, finite_or_none
-from .core.model import lateral_acceleration, state_matrices
-from .errors import check_option
+from .core.conventions import OUTPUTS, SIGNAL_UNITS, finite_or_none
+from .core.integrate import input_kinks
+from .core.model import GRAVITY, lateral_acceleration, state_matrices
+from .errors import (
+    CriticalSpeedError,
+    NoSteadyStateError,
+    OperatingPointError,
+    OptionError,
+    VehicleParameterError,
+    check_option,
+    check_positive,
+)
 from .maneuvers import (
     A_X_MAX,
     CHAPTER_A_Y_MAX,
     Maneuver,
+    chapter_speed_ramp,
+    chapter_steer_ramp,
     check_time_grid,
     speed_ramp,
     steer_ramp,
     time_grid,
 )
+from .nonlinear import handling_diagram, nonlinear_steady_state, simulate_nonlinear
 from .plant import steady_state_gains
 from .simulation import simulate
+from .tires import TIRE_MODELS, TIRE_RANGES, Tire
 from .vehicle import Vehicle
 
 __all__ = [
     "COMPARED_SIGNALS",
+    "LIMIT_KINDS",
+    "LIMIT_LEVELS",
+    "LIMIT_SIGNALS",
+    "LIMIT_THRESHOLDS",
+    "LazinessCrossing",
+    "LazinessLimit",
     "LazinessMap",
     "QSSComparison",
+    "QSS_PREDICTIONS",
     "SignalComparison",
+    "WORST",
     "compare_qss",
+    "laziness_limit",
     "laziness_map",
     "qss_response",
 ]
@@ -397,3 +428,464 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
     dev = np.array([float(np.sum(dts[(e[:-1] > threshold) | (e[1:] > threshold)]))
                     for e in errors]).reshape(mags.size, rts.size)
     return LazinessMap(kind, mags, rts, signal, max_err, dev, float(threshold))
+
+
+# -- where laziness ends: the laziness limit on a saturating tire ---------------------------
+
+#: The two QSS predictions of :func:`laziness_limit`: ``'linear'``, the
+#: chapter's linear S-gains times the steer (:func:`qss_response`), and
+#: ``'nonlinear'``, the nonlinear steady state at each instant's speed and
+#: steer (:func:`lazyveh_ctrl.nonlinear_steady_state`).
+QSS_PREDICTIONS = ("linear", "nonlinear")
+#: Signals :func:`laziness_limit` can measure.
+LIMIT_SIGNALS = ("v_y", "r", "beta", "a_y", "kappa")
+#: Maneuver kinds of :func:`laziness_limit` (those of :func:`laziness_map`).
+LIMIT_KINDS = ("steer", "speed")
+#: Default a_y levels of :func:`laziness_limit`: 0.10, 0.15, ..., 0.95 of the limit.
+LIMIT_LEVELS = tuple(round(0.1 + 0.05 * k, 2) for k in range(18))
+#: Default thresholds of :func:`laziness_limit`: 5 % and 10 % of the signal's peak.
+LIMIT_THRESHOLDS = (0.05, 0.10)
+#: Name of the worst of the measured signals in :attr:`LazinessLimit.errors`.
+WORST = "worst"
+# One stacked DOP853 run of all levels: in a batch solve_ivp controls the RMS
+# error over the traces, so a little tighter than one trace needs; the max
+# relative errors then agree with single tight runs to ~1e-8.
+_LIMIT_SOLVER = {"rtol": 1e-10, "atol": 1e-12, "max_step": 0.05}
+_CROSSING_STATUS = ("crossed", "never", "from_start")
+
+
+@dataclasses.dataclass(frozen=True)
+class LazinessCrossing:
+    """Where one prediction's error on one signal first reaches a threshold.
+
+    Attributes
+    ----------
+    prediction : str
+        ``'linear'`` or ``'nonlinear'`` (:data:`QSS_PREDICTIONS`).
+    signal : str
+        A signal of :data:`LIMIT_SIGNALS`, or ``'worst'`` (the largest error
+        of the measured signals at each level).
+    threshold : float
+        Max error relative to the signal's peak [-], e.g. 0.05.
+    status : str
+        ``'crossed'``: the error reaches the threshold inside the sweep, at
+        ``level``. ``'never'``: it stays below the threshold at every level
+        swept (``level`` and ``a_y`` are inf: the limit is not reached up to
+        the largest level). ``'from_start'``: it is at or above the
+        threshold already at the lowest level (``level`` is that level, an
+        upper bound of the crossing).
+    level : float
+        The crossing as a fraction of :attr:`LazinessLimit.a_y_limit` [-].
+    a_y : float
+        The crossing as a lateral acceleration, ``level * a_y_limit`` [m/s^2].
+    """
+
+    prediction: str
+    signal: str
+    threshold: float
+    status: str
+    level: float
+    a_y: float
+
+    def to_dict(self) -> dict:
+        """Plain numbers for JSON (inf becomes None; ``status`` says why)."""
+        return {"prediction": self.prediction, "signal": self.signal,
+                "threshold": self.threshold, "status": self.status,
+                "level": finite_or_none(self.level), "a_y": finite_or_none(self.a_y)}
+
+
+@dataclasses.dataclass(frozen=True)
+class LazinessLimit:
+    r"""The laziness limit of a vehicle (see :func:`laziness_limit`).
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+        The car, with the tire law of the plant.
+    kind : str
+        ``'steer'`` or ``'speed'`` (:data:`LIMIT_KINDS`).
+    a_y_limit : float
+        The lateral acceleration the levels are fractions of [m/s^2]: the
+        steady-state limit of the handling diagram, or :math:`\mu g` for the
+        linear tire (which has none).
+    limit_basis : str
+        ``'steady state'`` or ``'mu g'`` (the linear tire).
+    mu : float or None
+        Friction coefficient [-] of the tire, or the one whose :math:`\mu g`
+        scales the linear tire's levels.
+    v_ref : float
+        Speed at which a level's steady state is set [m/s]: 20 m/s (steer
+        ramp), 25 m/s (the top of the speed ramp).
+    levels : ndarray
+        The a_y levels, fractions of ``a_y_limit`` [-].
+    a_y : ndarray
+        The levels as steady-state lateral accelerations at ``v_ref`` [m/s^2].
+    delta : ndarray
+        The steer that gives each level in steady state at ``v_ref`` [rad]
+        (the final steer of the ramp, or the constant steer of the speed
+        ramp).
+    signals : tuple of str
+        The signals measured.
+    thresholds : tuple of float
+        The thresholds [-].
+    errors : dict
+        ``errors[prediction][signal]``: the max ``|transient - QSS|`` over
+        the maneuver relative to the peak ``|transient|``, one per level
+        [-]; ``signal`` is one of ``signals`` or ``'worst'``.
+    crossings : tuple of LazinessCrossing
+        One per prediction, signal (and ``'worst'``) and threshold.
+    """
+
+    vehicle: Vehicle
+    kind: str
+    a_y_limit: float
+    limit_basis: str
+    mu: float | None
+    v_ref: float
+    levels: np.ndarray
+    a_y: np.ndarray
+    delta: np.ndarray
+    signals: tuple
+    thresholds: tuple
+    errors: dict
+    crossings: tuple
+
+    def crossing(self, prediction: str, threshold: float,
+                 signal: str = WORST) -> LazinessCrossing:
+        """The crossing of one prediction, threshold and signal (default the worst).
+
+        Raises
+        ------
+        OptionError
+            A prediction, threshold or signal that was not measured.
+        """
+        check_option("prediction", prediction, QSS_PREDICTIONS)
+        check_option("signal", signal, self.signals + (WORST,))
+        check_option("threshold", threshold, self.thresholds)
+        return next(c for c in self.crossings if (c.prediction, c.signal, c.threshold)
+                    == (prediction, signal, threshold))
+
+    def to_dict(self) -> dict:
+        """Plain numbers for JSON (SI units; inf becomes None)."""
+        tire = self.vehicle.tire
+        return {
+            "vehicle": self.vehicle.name, "tire": tire.model, "mu": self.mu,
+            "kind": self.kind, "a_y_limit": self.a_y_limit, "limit_basis": self.limit_basis,
+            "v_ref": self.v_ref, "levels": self.levels.tolist(), "a_y": self.a_y.tolist(),
+            "delta": self.delta.tolist(), "signals": list(self.signals),
+            "thresholds": list(self.thresholds),
+            "errors": {p: {s: e.tolist() for s, e in by.items()}
+                       for p, by in self.errors.items()},
+            "crossings": [c.to_dict() for c in self.crossings],
+            "units": {"a_y_limit": "m/s^2", "v_ref": "m/s", "a_y": "m/s^2", "delta": "rad",
+                      "levels": "-", "errors": "-", "thresholds": "-"},
+        }
+
+
+def _limit_vehicle(vehicle: Vehicle, tire, mu) -> tuple[Vehicle, float | None]:
+    """The car with the plant's tire, and the friction coefficient of the levels."""
+    if not isinstance(vehicle, Vehicle):
+        raise TypeError(f"vehicle must be a Vehicle, got {type(vehicle).__name__}")
+    if mu is not None:
+        low, high, _ = TIRE_RANGES["mu"]
+        value = check_positive("mu", mu, "[-]", VehicleParameterError)
+        if not low <= value <= high:
+            raise VehicleParameterError(
+                f"mu must be >= {low:g} and <= {high:g} [-] (ice to a racing slick), got "
+                f"{value!r}")
+        mu = value
+    own = vehicle.tire
+    if tire is None:
+        base = own
+    elif isinstance(tire, Tire):
+        base = tire
+    elif isinstance(tire, str) and tire in TIRE_MODELS:
+        if tire == "linear":
+            base = Tire(cg_height=own.cg_height)
+        elif tire == own.model:
+            base = own
+        elif tire == "pacejka":
+            raise VehicleParameterError(
+                "tire 'pacejka' needs the Magic Formula shapes C and E of both axles: give "
+                "a Tire('pacejka', mu=..., C_front=..., E_front=..., C_rear=..., E_rear=...) "
+                "or a vehicle whose tire is one")
+        else:
+            if mu is None and own.mu is None:
+                raise VehicleParameterError(
+                    f"tire {tire!r} needs mu [-], the friction coefficient (>= 0.01 and <= 3)")
+            base = Tire(tire, mu=mu if mu is not None else own.mu, cg_height=own.cg_height)
+    else:
+        raise OptionError(f"tire must be None (the vehicle's), a Tire or one of "
+                          f"{', '.join(map(repr, TIRE_MODELS))}; got {tire!r}")
+    if base.model == "linear":
+        if mu is None:
+            raise VehicleParameterError(
+                "the linear tire has no a_y limit: give mu [-] (>= 0.01 and <= 3), and the "
+                "levels are fractions of mu g")
+        return vehicle.replace(tire=base), mu
+    if mu is not None and mu != base.mu:
+        base = dataclasses.replace(base, mu=mu)
+    return vehicle.replace(tire=base), base.mu
+
+
+def _check_levels(levels) -> np.ndarray:
+    text = "levels must be a 1-D increasing sequence of at least 2 fractions of the a_y limit"
+    try:
+        arr = np.asarray(levels, dtype=float)
+    except (TypeError, ValueError):
+        raise OperatingPointError(f"{text} [-], got {levels!r}") from None
+    if isinstance(levels, str | bytes) or arr.ndim != 1 or arr.size < 2:
+        raise OperatingPointError(f"{text} [-], got {levels!r}")
+    bad = ~((arr > 0) & (arr < 1))
+    if np.any(bad):
+        raise OperatingPointError(
+            f"{text}, each > 0 and < 1 [-] (at 1 and beyond there is no steady state), got "
+            f"{float(arr[bad][0])!r}")
+    if np.any(np.diff(arr) <= 0):
+        raise OperatingPointError(f"{text}, strictly increasing [-], got {arr.tolist()}")
+    return arr
+
+
+def _check_thresholds(thresholds) -> tuple:
+    text = "thresholds must be increasing relative errors, each > 0 and < 10 [-]"
+    try:
+        arr = np.atleast_1d(np.asarray(thresholds, dtype=float))
+    except (TypeError, ValueError):
+        raise OperatingPointError(f"{text}, got {thresholds!r}") from None
+    if (isinstance(thresholds, str | bytes) or arr.ndim != 1 or arr.size == 0
+            or not np.all((arr > 0) & (arr < 10)) or np.any(np.diff(arr) <= 0)):
+        raise OperatingPointError(f"{text}, got {thresholds!r}")
+    return tuple(float(x) for x in arr)
+
+
+def _check_signals(signals) -> tuple:
+    names = (signals,) if isinstance(signals, str) else tuple(signals)
+    if not names:
+        raise OptionError(f"signals must name at least one of {', '.join(LIMIT_SIGNALS)}")
+    for name in names:
+        check_option("signals", name, LIMIT_SIGNALS)
+    if len(set(names)) != len(names):
+        raise OptionError(f"signals must not repeat a name, got {list(names)}")
+    return names
+
+
+def _crossing(levels, errors, threshold) -> tuple[str, float]:
+    """Status and level where ``errors`` first reaches ``threshold`` (linear interpolation)."""
+    above = np.nonzero(errors >= threshold)[0]
+    if above.size == 0:
+        return "never", math.inf
+    k = int(above[0])
+    if k == 0:
+        return "from_start", float(levels[0])
+    e0, e1 = errors[k - 1], errors[k]
+    return "crossed", float(levels[k - 1] + (threshold - e0) / (e1 - e0)
+                            * (levels[k] - levels[k - 1]))
+
+
+def _template(car: Vehicle, kind: str) -> tuple[Maneuver, float]:
+    """The chapter's maneuver of ``kind`` (its timing) and the speed its level is set at."""
+    if kind == "steer":
+        return chapter_steer_ramp(car), 20.0
+    return chapter_speed_ramp(car), 25.0
+
+
+def _piecewise_a_x(t, v_x) -> np.ndarray:
+    """The slope of v_x on each kink-free piece (as :func:`simulate_nonlinear` loads the axles)."""
+    cuts = input_kinks(t, v_x)
+    piece = np.minimum(np.searchsorted(t[cuts], t, side="right") - 1, cuts.size - 2)
+    slopes = (v_x[cuts[1:]] - v_x[cuts[:-1]]) / (t[cuts[1:]] - t[cuts[:-1]])
+    return slopes[piece]
+
+
+def _nonlinear_qss(car: Vehicle, t, v_x, delta, a_x, names, levels, a_y):
+    """Nonlinear steady state at every (v_x, delta) of the batch, per signal (level, time)."""
+    out = {n: np.empty(delta.shape) for n in names}
+    for a in np.unique(a_x):
+        cols = np.nonzero(a_x == a)[0]
+        try:
+            ss = nonlinear_steady_state(car, v_x[cols], delta[:, cols], a_x=float(a))
+        except (NoSteadyStateError, CriticalSpeedError) as exc:
+            for i, level in enumerate(levels):   # name the first level that has none
+                try:
+                    nonlinear_steady_state(car, v_x[cols], delta[i, cols], a_x=float(a))
+                except (NoSteadyStateError, CriticalSpeedError):
+                    raise NoSteadyStateError(
+                        f"level {level:.6g} (a_y = {a_y[i]:.6g} m/s^2): the maneuver has no "
+                        f"steady state at some instant (a_x = {a:.6g} m/s^2): {exc}") from None
+            raise
+        for n in names:
+            out[n][:, cols] = getattr(ss, n)
+    return out
+
+
+def laziness_limit(vehicle: Vehicle, *, tire: Tire | str | None = None,
+                   mu: float | None = None, kind: str = "steer", levels=None,
+                   thresholds=LIMIT_THRESHOLDS, signals=("r", "v_y", "a_y"),
+                   dt: float = 0.01) -> LazinessLimit:
+    r"""The laziness limit: the a_y level at which QSS predictions stop being good.
+
+    The chapter's maneuver of ``kind`` is scaled to lateral accelerations
+    from a small fraction of the car's steady-state limit up to close to it
+    and run on the nonlinear plant (:func:`lazyveh_ctrl.simulate_nonlinear`,
+    with the tire law); each run is predicted by quasi-steady states in two
+    ways, and each prediction's max error is measured relative to the
+    signal's peak. The laziness limit is the level at which that error
+    first passes each threshold (5 % and 10 % by default).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    tire : Tire or {'linear', 'fiala', 'pacejka'}, optional
+        The plant's tire law; default the vehicle's. A name keeps the
+        vehicle's CG height (and, for its own law, its numbers); ``'fiala'``
+        needs ``mu``, ``'pacejka'`` a vehicle or ``Tire`` with the Magic
+        Formula shapes.
+    mu : float, optional
+        Friction coefficient [-], 0.01 to 3: replaces the tire's. The linear
+        tire has no limit and needs it: its levels are fractions of
+        :math:`\mu g`.
+    kind : {'steer', 'speed'}
+        ``'steer'``: maneuver 2 of Sect. 1.3.1 (a steer ramp from 0 at
+        20 m/s in the chapter's time :math:`t_1` of eq. (1.75), held 5 s);
+        ``'speed'``: maneuver 1 (10 -> 25 -> 10 m/s at 7.5 m/s^2 at a
+        constant steer). Their timing is kept and the steer scaled: a level
+        is the steady-state :math:`a_y` at 20 m/s after the ramp, or at the
+        top speed 25 m/s, as in eqs. (1.71) and (1.74).
+    levels : sequence of float, optional
+        Increasing a_y levels, fractions of the limit, each in (0, 1);
+        default :data:`LIMIT_LEVELS` (0.1 to 0.95 in steps of 0.05).
+    thresholds : sequence of float
+        Increasing relative errors [-]; default (0.05, 0.10).
+    signals : sequence of str
+        Signals measured, of :data:`LIMIT_SIGNALS`; default ``r, v_y, a_y``.
+    dt : float
+        Time step of the output grid [s] on which the errors are taken.
+
+    Returns
+    -------
+    LazinessLimit
+        The errors of both predictions per level and signal, and the
+        crossings (:meth:`LazinessLimit.crossing`).
+
+    Raises
+    ------
+    NoSteadyStateError
+        A level (or an instant of its maneuver) without a steady state:
+        beyond the fold of an oversteering car, where the steady state
+        turns unstable before the limit, or a speed ramp that passes the
+        critical speed. The message names the level and the largest one
+        with a steady state. No level is left out silently.
+    VehicleParameterError
+        A bad ``mu`` (or none for the linear tire), or a tire law without
+        its numbers.
+    OperatingPointError
+        Bad ``levels``, ``thresholds`` or ``dt``.
+    OptionError
+        An unknown ``kind``, ``tire`` or signal.
+
+    Notes
+    -----
+    The predictions, for the signals :math:`y \in \{v_y, r, \beta, a_y,
+    \kappa\}` at the instantaneous :math:`(v_x(t), \delta(t))`:
+
+    .. math::
+
+        y_{lin}(t) = S_y(v_x(t))\,\delta(t)
+        \quad\text{(eqs. 1.21-1.24, 1.40)},\qquad
+        y_{nl}(t) = y_{ss}(v_x(t), \delta(t)),
+
+    the linear S-gains (the chapter's QSS, :func:`qss_response`) and the
+    steady turn of the tire law (:func:`lazyveh_ctrl.nonlinear_steady_state`,
+    which solves :math:`l a_y/v_x^2 + |\alpha_1|(a_y) - |\alpha_2|(a_y) =
+    \delta`). Their error at a level is
+
+    .. math::
+
+        e = \frac{\max_t |y(t) - y_{pred}(t)|}{\max_t |y(t)|},
+
+    with :math:`y` the nonlinear plant's response (the same denominator for
+    both predictions). :math:`e_{lin}` holds the tire's nonlinearity and the
+    transient lag; :math:`e_{nl}` the lag alone, which grows near the limit
+    as the tires' local slopes fall. On the linear tire both are the same
+    and do not depend on the level: the plant and both predictions are
+    linear in the steer scale.
+
+    The crossing of a threshold :math:`e^*` is found on the sweep: the first
+    level :math:`\ell_k` with :math:`e(\ell_k) \ge e^*`, linearly
+    interpolated between :math:`(\ell_{k-1}, e_{k-1})` and
+    :math:`(\ell_k, e_k)`:
+    :math:`\ell^* = \ell_{k-1} + (e^* - e_{k-1})(\ell_k - \ell_{k-1})/(e_k -
+    e_{k-1})`. So a smaller threshold never crosses later. ``'never'`` and
+    ``'from_start'`` (:class:`LazinessCrossing`) say the crossing lies
+    beyond the sweep.
+
+    All levels run as one stacked :func:`scipy.integrate.solve_ivp` system
+    (DOP853, ``rtol=1e-10``) and the nonlinear steady states are solved
+    vectorised over every sample, so the chapter car takes well under a
+    second per kind.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle
+    >>> from lazyveh_ctrl.laziness import laziness_limit
+    >>> car = Vehicle.from_preset("chapter")
+    >>> lim = laziness_limit(car, tire="fiala", mu=0.9, levels=[0.2, 0.5, 0.8])
+    >>> round(lim.a_y_limit, 3), lim.limit_basis
+    (8.829, 'steady state')
+    >>> c = lim.crossing("linear", 0.10, "r")
+    >>> c.status, 0.2 < c.level < 0.8
+    ('crossed', True)
+    """
+    check_option("kind", kind, LIMIT_KINDS)
+    names = _check_signals(signals)
+    ths = _check_thresholds(thresholds)
+    fractions = _check_levels(LIMIT_LEVELS if levels is None else levels)
+    step = check_positive("dt", dt, "s", OperatingPointError)
+    car, friction = _limit_vehicle(vehicle, tire, mu)
+    template, v_ref = _template(car, kind)
+    if car.tire.model == "linear":
+        a_lim, basis = friction * GRAVITY, "mu g"
+    else:
+        diagram = handling_diagram(car, v_ref, n=2)
+        a_lim, basis = float(diagram.a_y_limit), "steady state"
+        reach = diagram.a_y_at_delta_max / a_lim
+        if fractions[-1] * a_lim > diagram.a_y_at_delta_max:
+            bad = float(fractions[fractions * a_lim > diagram.a_y_at_delta_max][0])
+            raise NoSteadyStateError(
+                f"level {bad:.6g} (a_y = {bad * a_lim:.6g} m/s^2) has no stable steady state "
+                f"at v_x = {v_ref:g} m/s: the {car.name or 'vehicle'}'s steady state turns "
+                f"unstable at a_y = {diagram.a_y_at_delta_max:.6g} m/s^2, level "
+                f"{reach:.6g} of the limit {a_lim:.6g} m/s^2; give levels below {reach:.6g}")
+    a_y = fractions * a_lim
+    delta_ref = np.asarray(nonlinear_steady_state(car, v_ref, a_y=a_y).delta)
+    unit = template.delta / template.delta[-1]
+    mans = [Maneuver(template.time, template.v_x, unit * d, name=f"{template.name} at level "
+                     f"{f:.3g}") for f, d in zip(fractions, delta_ref, strict=True)]
+    t = time_grid([template], step)
+    v_x = np.interp(t, template.time, template.v_x)
+    delta = delta_ref[:, None] * np.interp(t, template.time, unit)[None, :]
+    a_x = _piecewise_a_x(t, v_x) if car.tire.load_transfer else np.zeros_like(t)
+    predictions = {"nonlinear": _nonlinear_qss(car, t, v_x, delta, a_x, names, fractions, a_y)}
+    gains = steady_state_gains(car, v_x)                                  # (time, 5)
+    predictions["linear"] = {n: gains[:, OUTPUTS.index(n)] * delta for n in names}
+    resp = simulate_nonlinear(car, mans, timepts=t, signals=list(names),
+                              solve_ivp_kwargs=_LIMIT_SOLVER)
+    errors = {}
+    for p in QSS_PREDICTIONS:
+        errors[p] = {}
+        for n in names:
+            y = resp.outputs[n]
+            errors[p][n] = (np.max(np.abs(y - predictions[p][n]), axis=1)
+                            / np.max(np.abs(y), axis=1))
+        errors[p][WORST] = np.max([errors[p][n] for n in names], axis=0)
+    crossings = []
+    for p in QSS_PREDICTIONS:
+        for n in names + (WORST,):
+            for th in ths:
+                status, level = _crossing(fractions, errors[p][n], th)
+                crossings.append(LazinessCrossing(p, n, th, status, level, level * a_lim))
+    return LazinessLimit(
+        vehicle=car, kind=kind, a_y_limit=float(a_lim), limit_basis=basis, mu=friction,
+        v_ref=v_ref, levels=fractions, a_y=a_y, delta=delta_ref, signals=names,
+        thresholds=ths, errors=errors, crossings=tuple(crossings))

@@ -44,9 +44,10 @@ the limit :math:`a_{y,lim} = \min_i F_{yi,peak}\,l/(m\,a_{\bar\imath})`, where
 the first axle reaches its peak force; with static loads and Fiala or
 Pacejka tires of one friction coefficient both axles reach it together, at
 :math:`\mu g`. For a given steer the branch is solved for :math:`a_y` by
-:func:`scipy.optimize.brentq`, bracketed in :math:`[0, a_{y,lim})`. Beyond the
-peaks lie drift equilibria (both axles sliding, large body slip); they are
-not returned.
+safeguarded Newton steps, bracketed in :math:`[0, a_{y,lim})` and vectorised
+over any array of speeds and steers (the quasi-steady states along a whole
+maneuver in one call). Beyond the peaks lie drift equilibria (both axles
+sliding, large body slip); they are not returned.
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .core.conventions import PATH_OUTPUTS, PATH_STATES, finite_or_none
-from .core.integrate import diverged, divergence_error, input_kinks
+from .core.integrate import DIVERGENCE_BOUND, diverged, divergence_error, input_kinks
 from .core.model import LINEAR_TIRE_A_Y
 from .errors import (
     CriticalSpeedError,
@@ -308,29 +309,30 @@ def nonlinear_path_model(vehicle: Vehicle, *, icr: bool = False,
 
 # -- simulation ----------------------------------------------------------------------------
 
-
-
-def simulate_nonlinear(vehicle: Vehicle, maneuver: Maneuver, *, timepts=None,
+def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
                        engine: str = "scipy", solve_ivp_kwargs: dict | None = None,
                        signals=None) -> ct.TimeResponseData:
-    r"""Simulate the nonlinear path model through a maneuver.
+    r"""Simulate the nonlinear path model through a maneuver, or a batch of them.
 
     Parameters
     ----------
     vehicle : Vehicle
         The car, with its tire law.
-    maneuver : Maneuver
-        The speed and steer histories. Its initial state, if not given, is
-        the nonlinear steady state (:func:`nonlinear_steady_state`) at the
-        first speed and steer, at the origin with heading 0.
+    maneuver : Maneuver or sequence of Maneuver
+        The speed and steer histories. The initial state of each, if not
+        given, is the nonlinear steady state (:func:`nonlinear_steady_state`)
+        at its first speed and steer, at the origin with heading 0.
     timepts : array_like, optional
-        Output times [s]. Default: a 0.01 s grid holding every breakpoint.
-        The inputs are the maneuver sampled there and linear in between, as
-        in :func:`lazyveh_ctrl.simulate`.
+        Output times [s]. Default: a 0.01 s grid holding every breakpoint of
+        every maneuver. The inputs are the maneuvers sampled there and linear
+        in between, as in :func:`lazyveh_ctrl.simulate`.
     engine : {'scipy', 'control'}
         :func:`scipy.integrate.solve_ivp` on :func:`nonlinear_rhs`, restarted
-        at every kink of the inputs; or :func:`control.input_output_response`
-        on :func:`nonlinear_path_model`.
+        at every kink of the inputs, with a batch integrated as one stacked
+        system (one step sequence for all, so a batch that differs only in
+        the scale of its inputs stays exactly scaled on the linear law); or
+        :func:`control.input_output_response` on :func:`nonlinear_path_model`,
+        one maneuver at a time.
     solve_ivp_kwargs : dict, optional
         Integrator options (default DOP853 with ``rtol=1e-12, atol=1e-13,
         max_step=0.05``).
@@ -342,7 +344,8 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver: Maneuver, *, timepts=None,
     control.TimeResponseData
         Inputs ``v_x, delta`` (and ``a_x`` with load transfer), states
         ``v_y, r, X, Y, psi``, outputs the states and ``beta, a_y, kappa`` (or
-        ``signals``), with ``a_y`` of the tire law.
+        ``signals``), with ``a_y`` of the tire law. A sequence of maneuvers
+        gives multi-trace data, arrays shaped (signal, trace, time).
 
     Raises
     ------
@@ -363,7 +366,9 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver: Maneuver, *, timepts=None,
     so it differs from ``'scipy'`` on the sample interval before a change of
     slope of :math:`v_x`. The fast engine of :func:`lazyveh_ctrl.simulate`
     is for the linear model only; with the linear law this function equals
-    it to about 1e-10.
+    it to about 1e-10. In a batch the integrator controls the root mean
+    square of the error over all traces, so pass a ``rtol`` a little
+    tighter than for one trace.
 
     Examples
     --------
@@ -374,72 +379,112 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver: Maneuver, *, timepts=None,
     >>> resp = simulate_nonlinear(car, ramp)
     >>> resp.outputs["a_y"].shape == resp.time.shape
     True
+    >>> twice = Maneuver([0.0, 2.0], [20.0, 20.0], [0.0, 0.04])
+    >>> simulate_nonlinear(car, [ramp, twice], signals=["a_y"]).outputs["a_y"].shape
+    (2, 201)
     """
     check_option("engine", engine, ENGINES)
-    if not isinstance(vehicle, Vehicle) or not isinstance(maneuver, Maneuver):
-        raise TypeError("simulate_nonlinear takes one Vehicle and one Maneuver, got "
-                        f"{type(vehicle).__name__} and {type(maneuver).__name__}")
+    if isinstance(maneuver, Maneuver):
+        mans, multi = [maneuver], False
+    elif (isinstance(maneuver, list | tuple) and maneuver
+          and all(isinstance(m, Maneuver) for m in maneuver)):
+        mans, multi = list(maneuver), True
+    else:
+        mans, multi = None, False
+    if not isinstance(vehicle, Vehicle) or mans is None:
+        raise TypeError("simulate_nonlinear takes one Vehicle and a Maneuver or a non-empty "
+                        f"list of them, got {type(vehicle).__name__} and "
+                        f"{type(maneuver).__name__}")
     outputs = PATH_OUTPUTS[:-4]
     names = list(outputs) if signals is None else (
         [signals] if isinstance(signals, str) else list(signals))
     for n in names:
         check_option("signals", n, outputs)
-    t = time_grid([maneuver]) if timepts is None else check_time_grid(timepts)
-    v_x, delta = maneuver.inputs(t)
+    t = time_grid(mans) if timepts is None else check_time_grid(timepts)
+    sampled = [m.inputs(t) for m in mans]
+    v_x = np.array([s[0] for s in sampled])
+    delta = np.array([s[1] for s in sampled])                     # (trace, time)
     tire = vehicle.tire
     model, law, p = tire.model, tire.law_params(), vehicle.params
-    cuts = input_kinks(t, v_x, delta)
+    cuts = input_kinks(t, *v_x, *delta)
     # a_x: the slope of v_x on each kink-free piece (piecewise constant).
     piece = np.searchsorted(t[cuts], t, side="right") - 1
     piece = np.minimum(piece, cuts.size - 2)
-    slopes = (v_x[cuts[1:]] - v_x[cuts[:-1]]) / (t[cuts[1:]] - t[cuts[:-1]])
-    a_x = slopes[piece] if tire.load_transfer else np.zeros_like(t)
+    slopes = (v_x[:, cuts[1:]] - v_x[:, cuts[:-1]]) / (t[cuts[1:]] - t[cuts[:-1]])
+    a_x = slopes[:, piece] if tire.load_transfer else np.zeros_like(v_x)
     if tire.load_transfer:
         check_longitudinal_acceleration(p, a_x, tire.cg_height, "a_x (the slope of v_x)")
-    if maneuver.x0 is not None:
-        x0 = maneuver.x0.copy()
-    else:
-        ss = nonlinear_steady_state(vehicle, float(v_x[0]), float(delta[0]),
-                                    a_x=float(a_x[0]))
-        x0 = np.array([ss.v_y, ss.r, 0.0, 0.0, 0.0])
-    label = f"{vehicle.name or 'vehicle'}: {maneuver.name or 'maneuver'}"
+    x0 = _initial_states(vehicle, mans, v_x[:, 0], delta[:, 0], a_x[:, 0])
+    labels = [f"{vehicle.name or 'vehicle'}: {m.name or 'maneuver'}" for m in mans]
     kwargs = dict(_TIGHT) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
     method = kwargs.pop("method", "DOP853")
     if engine == "scipy":
         states = _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs,
-                            label)
+                            labels)
     else:
-        states = _run_control(vehicle, t, v_x, delta, a_x, x0, method, kwargs, label)
+        states = np.stack([_run_control(vehicle, t, v_x[i], delta[i], a_x[i], x0[i], method,
+                                        kwargs, labels[i]) for i in range(len(mans))],
+                          axis=1)
     out = nonlinear_path_outputs(model, p, law, v_x, delta, states, a_x, names)
-    inputs = [v_x, delta] + ([a_x] if tire.load_transfer else [])
+    inputs = np.array([v_x, delta] + ([a_x] if tire.load_transfer else []))
+    if not multi:
+        out, states, inputs = out[:, 0], states[:, 0], inputs[:, 0]
     import control as ct
 
     return ct.TimeResponseData(
-        t, out, states, np.array(inputs), issiso=False, output_labels=names,
+        t, out, states, inputs, issiso=False, output_labels=names,
         state_labels=list(PATH_STATES),
         input_labels=["v_x", "delta"] + (["a_x"] if tire.load_transfer else []),
-        title=f"simulate_nonlinear ({engine}, {model} tire)", sysname=label)
+        title=f"simulate_nonlinear ({engine}, {model} tire)",
+        sysname=labels[0] if not multi else "batch", multi_trace=multi,
+        trace_labels=labels if multi else None)
 
 
-def _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs, label):
+def _initial_states(vehicle, mans, v0, d0, a0) -> np.ndarray:
+    """Initial states (trace, 5): each maneuver's x0, else its nonlinear steady state."""
+    x0 = np.zeros((len(mans), 5))
+    default = np.array([m.x0 is None for m in mans])
+    for i in np.nonzero(~default)[0]:
+        x0[i] = mans[i].x0
+    for a in np.unique(a0[default]):                 # one vectorised solve per load state
+        idx = np.nonzero(default & (a0 == a))[0]
+        ss = nonlinear_steady_state(vehicle, v0[idx], d0[idx], a_x=float(a))
+        x0[idx, 0], x0[idx, 1] = ss.v_y, ss.r
+    return x0
+
+
+def _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs, labels):
+    """States (5, trace, time) of the batch, integrated as one stacked system."""
     from scipy.integrate import solve_ivp
 
-    def rhs(time, x, tk, vk, dk, ax):
-        return nonlinear_rhs(model, p, law, x, np.interp(time, tk, vk),
-                             np.interp(time, tk, dk), ax)
+    n = v_x.shape[0]
 
-    out = np.empty((5, t.size))
-    out[:, 0] = x0
-    x = np.asarray(x0, dtype=float)
+    def rhs(time, x, t_a, v_a, v_s, d_a, d_s, ax):
+        # Inputs are linear on a kink-free piece: value at its start plus slope.
+        return nonlinear_rhs(model, p, law, x.reshape(5, n), v_a + v_s * (time - t_a),
+                             d_a + d_s * (time - t_a), ax).ravel()
+
+    def event(time, x, *args):
+        return DIVERGENCE_BOUND - np.max(np.abs(x[:2 * n]))
+
+    event.terminal = True
+    out = np.empty((5, n, t.size))
+    out[:, :, 0] = x0.T
+    x = x0.T.ravel()
     for a, b in zip(cuts[:-1], cuts[1:], strict=True):
         sl = slice(a, b + 1)
-        sol = solve_ivp(rhs, (t[a], t[b]), x, method=method, t_eval=t[sl],
-                        args=(t[sl], v_x[sl], delta[sl], a_x[a]), events=diverged, **kwargs)
+        span = t[b] - t[a]
+        args = (t[a], v_x[:, a], (v_x[:, b] - v_x[:, a]) / span, delta[:, a],
+                (delta[:, b] - delta[:, a]) / span, a_x[:, a])
+        sol = solve_ivp(rhs, (t[a], t[b]), x, method=method, t_eval=t[sl], args=args,
+                        events=event, **kwargs)
         if not sol.success:
             raise RuntimeError(f"solve_ivp failed: {sol.message}")
         if sol.status == 1:
-            raise divergence_error(label, float(sol.t_events[0][0]), sol.y_events[0][0])
-        out[:, sl] = sol.y
+            hit = sol.y_events[0][0].reshape(5, n)[:2]
+            i = int(np.argmax(np.max(np.abs(hit), axis=0)))
+            raise divergence_error(labels[i], float(sol.t_events[0][0]), hit[:, i])
+        out[:, :, sl] = sol.y.reshape(5, n, -1)
         x = sol.y[:, -1]
     return out
 
@@ -470,8 +515,9 @@ class NonlinearSteadyState:
     Attributes
     ----------
     vehicle : Vehicle
-    v_x : float
-        Forward speed [m/s].
+    v_x : float or ndarray
+        Forward speed [m/s] (an array, of the shape of the others, when
+        speeds were given as one).
     a_x : float
         Longitudinal acceleration of the load transfer [m/s^2].
     delta : ndarray
@@ -502,7 +548,7 @@ class NonlinearSteadyState:
     """
 
     vehicle: Vehicle
-    v_x: float
+    v_x: float | np.ndarray
     a_x: float
     delta: np.ndarray
     v_y: np.ndarray
@@ -518,8 +564,10 @@ class NonlinearSteadyState:
     stable: np.ndarray
 
 
-def _setup(vehicle: Vehicle, v_x, a_x):
-    v = check_speed(v_x, single=True)
+def _setup(vehicle: Vehicle, v_x, a_x, *, single: bool = True):
+    v = check_speed(v_x, single=single)
+    if not single and np.ndim(v) == 0:
+        v = float(v)
     tire = vehicle.tire
     a = float(check_longitudinal_acceleration(vehicle.params, a_x, tire.cg_height))
     law = tire.law_params()
@@ -565,32 +613,102 @@ def _critical_check(vehicle: Vehicle, v: float, a_x: float) -> None:
             f"state at a given steer, got {v!r} m/s")
 
 
-def _fold(vehicle, model, law, a_x, v, a_lim):
-    r"""Where the branch's :math:`d\delta/da_y = l/v_x^2 + UG` first falls to 0 (or a_lim)."""
+def _folds(vehicle, model, law, a_x, v, a_lim) -> np.ndarray:
+    r"""Where the branch's :math:`d\delta/da_y = l/v_x^2 + UG` first falls to 0, per speed.
+
+    ``v`` is an array of speeds [m/s]; the result has its shape, ``a_lim`` where
+    the slope stays positive up to the limit (an understeering car). The
+    understeer gradient does not depend on the speed, so it is tabulated
+    once; each speed's first sign change is then bisected to 1e-14 a_lim.
+    """
     ell = vehicle.wheelbase
+    speeds, where = np.unique(np.asarray(v, dtype=float), return_inverse=True)
     u = np.concatenate([np.linspace(0.0, 1.0, 401)[1:-1], 1 - np.geomspace(1e-3, 1e-13, 21)])
     grid = a_lim * u
     _, _, gradient = _branch(vehicle, model, law, a_x, grid)
-    slope = ell / v**2 + gradient
-    down = np.nonzero(~(slope > 0))[0]
-    if down.size == 0:
-        return a_lim
-    k = int(down[0])
-    lo = 0.0 if k == 0 else float(grid[k - 1])
-    from scipy.optimize import brentq
+    k_v = ell / speeds**2
+    # First grid point where l/v^2 + UG is not > 0 (nan counts): where the running
+    # minimum of UG (nan as -inf) first reaches -l/v^2, found for all speeds at once.
+    running = np.minimum.accumulate(np.where(np.isnan(gradient), -np.inf, gradient))
+    first = np.searchsorted(-running, k_v, side="left")
+    folds = np.full(speeds.shape, a_lim)
+    has = first < grid.size
+    if has.any():
+        k = first[has]
+        lo = np.where(k == 0, 0.0, grid[np.maximum(k - 1, 0)])
+        hi = grid[k]
+        c = k_v[has]
+        for _ in range(200):
+            if np.all(hi - lo <= 1e-14 * a_lim):
+                break
+            mid = 0.5 * (lo + hi)
+            rising = c + _branch(vehicle, model, law, a_x, mid)[2] > 0
+            lo, hi = np.where(rising, mid, lo), np.where(rising, hi, mid)
+        folds[has] = 0.5 * (lo + hi)
+    return folds[where].reshape(np.shape(v))
 
-    def f(a):
-        return ell / v**2 + float(_branch(vehicle, model, law, a_x, a)[2])
 
-    return brentq(f, lo, float(grid[k]), xtol=1e-14 * a_lim, rtol=4 * np.finfo(float).eps)
+def _steer_limits(vehicle, model, law, a_x, v, a_lim) -> tuple[np.ndarray, np.ndarray]:
+    """The a_y [m/s^2] and steer [rad] of the largest steady-state steer at each speed v."""
+    v = np.asarray(v, dtype=float)
+    if not math.isfinite(a_lim):
+        return np.full(v.shape, math.inf), np.full(v.shape, math.inf)
+    a_top = _folds(vehicle, model, law, a_x, v, a_lim)
+    slips = _branch(vehicle, model, law, a_x, a_top)[0]
+    return a_top, vehicle.wheelbase * a_top / v**2 + slips[..., 0] - slips[..., 1]
 
 
 def _steer_limit(vehicle, model, law, a_x, v, a_lim) -> tuple[float, float]:
     """The a_y [m/s^2] and steer [rad] of the largest steady-state steer at v (below v_c)."""
-    if not math.isfinite(a_lim):
-        return math.inf, math.inf
-    a_top = _fold(vehicle, model, law, a_x, v, a_lim)
-    return a_top, float(_states(vehicle, model, law, a_x, v, a_top).delta)
+    a_top, d_top = _steer_limits(vehicle, model, law, a_x, v, a_lim)
+    return float(a_top), float(d_top)
+
+
+def _solve_steer(vehicle, model, law, a_x, v, d_abs, a_top, d_top, a_lim) -> np.ndarray:
+    r"""The :math:`|a_y|` on the grip branch that each steer magnitude needs at its speed.
+
+    Solves :math:`l a/v_x^2 + |\alpha_1|(a) - |\alpha_2|(a) = |\delta|` on
+    :math:`[0, a_{top}]`, where the left side rises. The branch does not
+    depend on the speed, so it is tabulated once on a grid dense near the
+    limit; a vectorised bisection on the interpolated table gives a start
+    within a grid cell, and Newton steps on the exact branch (with the
+    understeer gradient as the slope, kept inside the bracket, else
+    bisection) end it to 1e-14 :math:`a_{lim}`. Arrays broadcast; every
+    :math:`|\delta| \le \delta_{top}`.
+    """
+    ell = vehicle.wheelbase
+    k_v = ell / v**2
+    u = np.concatenate([np.linspace(0.0, 1.0, 2001)[:-1], 1 - np.geomspace(1e-4, 1e-14, 41)])
+    grid = a_lim * u
+    slips = _branch(vehicle, model, law, a_x, grid)[0]
+    table = slips[:, 0] - slips[:, 1]
+    lo, hi = np.zeros(d_abs.shape), np.broadcast_to(a_top, d_abs.shape).astype(float)
+    # The table only gives the start (2^-40 of the bracket, below its interpolation error).
+    t_lo, t_hi = lo.copy(), hi.copy()
+    for _ in range(40):
+        mid = 0.5 * (t_lo + t_hi)
+        low = k_v * mid + np.interp(mid, grid, table) < d_abs
+        t_lo, t_hi = np.where(low, mid, t_lo), np.where(low, t_hi, mid)
+    a = 0.5 * (t_lo + t_hi)
+    active = np.ones(d_abs.shape, dtype=bool)
+    for _ in range(100):
+        slips, _, gradient = _branch(vehicle, model, law, a_x, a)
+        f = k_v * a + slips[..., 0] - slips[..., 1] - d_abs
+        # Done where the residual is at rounding level: near an oversteering car's fold
+        # the slope vanishes and rounding alone would keep the steps above the tolerance.
+        noise = 8 * np.finfo(float).eps * (k_v * a + slips[..., 0] + slips[..., 1] + d_abs)
+        active &= np.abs(f) > noise
+        lo, hi = np.where(f < 0, a, lo), np.where(f > 0, a, hi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            new = a - f / (k_v + gradient)
+        # Closed bounds: a converged step that rounds onto a bound is kept, not bisected.
+        new = np.where((new >= lo) & (new <= hi), new, 0.5 * (lo + hi))
+        active &= ~(np.abs(new - a) <= 1e-14 * a_lim)
+        a = np.where(active, new, a)
+        if not active.any():
+            break
+    a = np.where(d_abs == 0, 0.0, a)
+    return np.where(d_abs == d_top, a_top, a)
 
 
 def _states(vehicle, model, law, a_x, v, a_y):
@@ -645,8 +763,10 @@ def nonlinear_steady_state(vehicle: Vehicle, v_x, delta=None, *, a_y=None,
     ----------
     vehicle : Vehicle
         The car, with its tire law.
-    v_x : float
-        Forward speed [m/s], within :data:`lazyveh_ctrl.plant.SPEED_RANGE`.
+    v_x : float or array_like
+        Forward speed(s) [m/s], within :data:`lazyveh_ctrl.plant.SPEED_RANGE`;
+        an array broadcasts against ``delta`` or ``a_y`` (one steady state
+        per pair, e.g. the quasi-steady states along a maneuver).
     delta : float or array_like, optional
         Steer angle(s) [rad]. Give this or ``a_y``.
     a_y : float or array_like, optional
@@ -661,7 +781,9 @@ def nonlinear_steady_state(vehicle: Vehicle, v_x, delta=None, *, a_y=None,
     NonlinearSteadyState
         On the grip branch (both axles below their peak force), the one
         reached from straight driving: for a steer, the smallest
-        :math:`|a_y|` that gives it.
+        :math:`|a_y|` that gives it. Its arrays have the broadcast shape of
+        ``v_x`` and ``delta`` (or ``a_y``); its ``v_x`` is a float for a
+        scalar speed.
 
     Raises
     ------
@@ -669,22 +791,27 @@ def nonlinear_steady_state(vehicle: Vehicle, v_x, delta=None, *, a_y=None,
         For a steer beyond the largest one the branch reaches (the limit, or
         the fold of an oversteering car where the steady state turns
         unstable), or an :math:`|a_y|` at or beyond :math:`a_{y,lim}`; the
-        message names the speed and the limit.
+        message names the speed and the limit (of the first such pair).
     CriticalSpeedError
         For a steer at or above the small-slip critical speed (the branch
         then starts with the wrong sign). A wanted ``a_y`` is solved at any
         speed (the steady state is then unstable).
     OperatingPointError
-        A bad speed, steer, a_y or a_x, or both or neither of delta and a_y.
+        A bad speed, steer, a_y or a_x, both or neither of delta and a_y, or
+        shapes of ``v_x`` and ``delta``/``a_y`` that do not broadcast.
 
     Notes
     -----
     See the module docstring. With the linear law the branch is the
     straight line :math:`\delta = (l/v_x^2 + K l)\,a_y` and the result equals
-    :func:`~lazyveh_ctrl.steady_state_gains` times :math:`\delta`; for the
-    other laws :math:`a_y` is solved by :func:`scipy.optimize.brentq` in
-    :math:`[0, a_{y,fold}]`, where :math:`a_{y,fold} \le a_{y,lim}` is where
-    :math:`d\delta/da_y` first vanishes (:math:`\det A = 0`).
+    :func:`~lazyveh_ctrl.steady_state_gains` times :math:`\delta`. For the
+    other laws :math:`|a_y|` solves :math:`l|a_y|/v_x^2 + |\alpha_1| -
+    |\alpha_2| = |\delta|` in :math:`[0, a_{y,fold}]`, where
+    :math:`a_{y,fold} \le a_{y,lim}` is where :math:`d\delta/da_y` first
+    vanishes (:math:`\det A = 0`) and the left side rises: the branch, which
+    does not depend on the speed, is tabulated once, and safeguarded Newton
+    steps on the exact branch, vectorised over every pair, end the solve to
+    1e-14 :math:`a_{y,lim}`.
 
     Examples
     --------
@@ -696,6 +823,8 @@ def nonlinear_steady_state(vehicle: Vehicle, v_x, delta=None, *, a_y=None,
     (0.0975, True)
     >>> round(8.0 / float(steady_state_gains(car, 20.0, "a_y")), 4)  # the linear tire's steer
     0.0767
+    >>> nonlinear_steady_state(car, [10.0, 20.0], 0.05).a_y.round(3).tolist()  # two speeds
+    [1.749, 4.778]
     >>> nonlinear_steady_state(car, 20.0, a_y=9.0)
     Traceback (most recent call last):
     ...
@@ -704,47 +833,57 @@ def nonlinear_steady_state(vehicle: Vehicle, v_x, delta=None, *, a_y=None,
     if (delta is None) == (a_y is None):
         raise OperatingPointError("give one of delta [rad] or a_y [m/s^2], not "
                                   f"{'both' if delta is not None else 'neither'}")
-    v, a_x, model, law = _setup(vehicle, v_x, a_x)
+    v, a_x, model, law = _setup(vehicle, v_x, a_x, single=False)
     limits, _ = _limits(vehicle, model, law, a_x)
     a_lim = float(np.min(limits))
     if a_y is not None:
         a = _as_array(a_y, "a_y", "m/s^2")
+        v_b, a = _broadcast(v, a, "a_y")
         bad = ~(np.abs(a) < a_lim)
         if np.any(bad):
             raise NoSteadyStateError(
-                f"a_y = {float(a[bad].flat[0]):.6g} m/s^2 at v_x = {v:.6g} m/s is beyond the "
-                f"limit: the largest steady-state |a_y| is {a_lim:.6g} m/s^2, where the "
+                f"a_y = {float(a[bad].flat[0]):.6g} m/s^2 at v_x = "
+                f"{float(v_b[bad].flat[0]):.6g} m/s is beyond the limit: the largest "
+                f"steady-state |a_y| is {a_lim:.6g} m/s^2, where the "
                 f"{_AXLE_WORDS[_limit_axle(limits)]} reaches its peak force")
-        return _states(vehicle, model, law, a_x, v, a)
+        return _states(vehicle, model, law, a_x, _speed_of(v, v_b), a)
     d = _as_array(delta, "delta", "rad")
-    _critical_check(vehicle, v, a_x)
+    v_b, d = _broadcast(v, d, "delta")
+    if v_b.size:
+        _critical_check(vehicle, float(np.max(v_b)), a_x)
     if not math.isfinite(a_lim):
         _, _, ug0 = _branch(vehicle, model, law, a_x, 0.0)
-        return _states(vehicle, model, law, a_x, v, d / (vehicle.wheelbase / v**2 + float(ug0)))
-    a_top, d_top = _steer_limit(vehicle, model, law, a_x, v, a_lim)
+        return _states(vehicle, model, law, a_x, _speed_of(v, v_b),
+                       d / (vehicle.wheelbase / v_b**2 + float(ug0)))
+    a_top, d_top = _steer_limits(vehicle, model, law, a_x, v_b, a_lim)
     bad = ~(np.abs(d) <= d_top)
     if np.any(bad):
-        where = (f"at the limit a_y = {a_lim:.6g} m/s^2" if a_top == a_lim else
-                 f"at a_y = {a_top:.6g} m/s^2, where the steady state turns unstable (the "
+        i = np.unravel_index(int(np.argmax(bad)), bad.shape)
+        top_a, top_d, speed = float(a_top[i]), float(d_top[i]), float(v_b[i])
+        where = (f"at the limit a_y = {a_lim:.6g} m/s^2" if top_a == a_lim else
+                 f"at a_y = {top_a:.6g} m/s^2, where the steady state turns unstable (the "
                  f"limit is {a_lim:.6g} m/s^2)")
         raise NoSteadyStateError(
-            f"delta = {float(d[bad].flat[0]):.6g} rad at v_x = {v:.6g} m/s is beyond the "
-            f"limit: the largest steer with a steady state is {d_top:.6g} rad, {where}")
-    from scipy.optimize import brentq
+            f"delta = {float(d[i]):.6g} rad at v_x = {speed:.6g} m/s is beyond the "
+            f"limit: the largest steer with a steady state is {top_d:.6g} rad, {where}")
+    magnitude = _solve_steer(vehicle, model, law, a_x, v_b, np.abs(d), a_top, d_top, a_lim)
+    return _states(vehicle, model, law, a_x, _speed_of(v, v_b), np.sign(d) * magnitude)
 
-    def solve(target):
-        if target == 0:
-            return 0.0
-        if target == d_top:
-            return a_top
 
-        def f(a):
-            return float(_states(vehicle, model, law, a_x, v, a).delta) - target
+def _broadcast(v, values, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Speeds and steers (or a_y) broadcast to one shape, or OperatingPointError."""
+    try:
+        v_b, out = np.broadcast_arrays(np.asarray(v, dtype=float), values)
+    except ValueError:
+        raise OperatingPointError(
+            f"v_x of shape {np.shape(v)} and {name} of shape {np.shape(values)} must "
+            "broadcast to one shape") from None
+    return v_b, np.array(out, dtype=float)
 
-        return brentq(f, 0.0, a_top, xtol=1e-14 * a_lim, rtol=4 * np.finfo(float).eps)
 
-    magnitude = np.vectorize(solve, otypes=[float])(np.abs(d))
-    return _states(vehicle, model, law, a_x, v, np.sign(d) * magnitude)
+def _speed_of(v, v_b):
+    """The speed a :class:`NonlinearSteadyState` carries: a float if one was given."""
+    return v if isinstance(v, float) else np.array(v_b)
 
 
 # -- the handling diagram -------------------------------------------------------------------

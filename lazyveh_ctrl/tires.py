@@ -417,7 +417,7 @@ def _magic_argument_inverse(x, b, e):
         step = g / ((1 - e) + e / (1 + u * u))
         new = u - step
         new = np.where((new >= lo) & (new <= hi), new, 0.5 * (lo + hi))
-        if np.all(np.abs(new - u) <= 4e-16 * np.abs(new)):
+        if np.all(np.abs(new - u) <= 4 * np.finfo(float).eps * np.abs(new)):
             u = new
             break
         u = new

@@ -128,6 +128,33 @@ def test_scipy_and_control_engines_agree_on_a_saturating_plant():
     assert a.output_labels == ["v_y", "r", "X", "Y", "psi", "beta", "a_y", "kappa"]
 
 
+def test_a_batch_of_maneuvers_is_the_single_runs():
+    """One stacked solve_ivp for a batch: each trace as its own run, and exact scaling."""
+    car = car_with("cadillac-srx", "pacejka", mu=0.9)
+    ramps = [Maneuver([0.0, 1.0, 2.5], [18.0, 18.0, 22.0], [0.0, d, d], name=f"{d}")
+             for d in (0.01, 0.03)]
+    ramps.append(Maneuver([0.0, 0.5, 2.5], [15.0, 15.0, 15.0], [0.02, 0.04, 0.04]))
+    batch = simulate_nonlinear(car, ramps, signals=["r", "a_y"])
+    assert batch.outputs["r"].shape == (3, batch.time.size)
+    assert batch.trace_labels == ["cadillac-srx: 0.01", "cadillac-srx: 0.03",
+                                  "cadillac-srx: maneuver"]
+    for i, man in enumerate(ramps):
+        one = simulate_nonlinear(car, man, timepts=batch.time, signals=["r", "a_y"])
+        for name in ("r", "a_y"):
+            scale = np.max(np.abs(one.outputs[name]))
+            np.testing.assert_allclose(batch.outputs[name][i], one.outputs[name], rtol=0,
+                                       atol=1e-9 * scale, err_msg=f"{i} {name}")
+    # the linear law, inputs that differ only in scale: one step sequence, exactly scaled
+    linear = Vehicle.from_preset("cadillac-srx")
+    scaled = simulate_nonlinear(linear, ramps[:2], signals=["v_y", "r"],
+                                solve_ivp_kwargs={"rtol": 1e-6, "atol": 1e-9})
+    for name in ("v_y", "r"):
+        np.testing.assert_allclose(scaled.outputs[name][1], 3 * scaled.outputs[name][0],
+                                   rtol=1e-12, atol=1e-15)
+    with pytest.raises(TypeError, match="a Maneuver or a non-empty list"):
+        simulate_nonlinear(car, [])
+
+
 def test_load_transfer_input_from_the_speed_history():
     car = car_with("chapter", "fiala", mu=0.9, cg_height=0.55)
     braking = Maneuver([0.0, 4.0], [25.0, 15.0], [0.01, 0.01])
@@ -265,6 +292,29 @@ def test_no_steady_state_and_critical_speed_errors():
             nonlinear_steady_state(car, 20.0, **kwargs)
     with pytest.raises(OperatingPointError, match="v_x"):
         nonlinear_steady_state(car, -1.0, 0.01)
+
+
+@pytest.mark.parametrize("name", ["chapter", "oversteer-demo"])
+def test_steady_state_over_an_array_of_speeds_is_the_scalar_one(name):
+    """Quasi-steady states along a maneuver: one call over (v_x, delta) pairs."""
+    car = car_with(name, "fiala", mu=0.8)
+    v_x = np.linspace(6.0, 22.0, 9)
+    delta = 0.5 * min(handling_diagram(car, v).delta_max for v in v_x)
+    arr = nonlinear_steady_state(car, v_x[:, None], [[delta, -0.3 * delta]])
+    assert arr.a_y.shape == arr.r.shape == (9, 2) and arr.v_x.shape == (9, 2)
+    for i, v in enumerate(v_x):
+        one = nonlinear_steady_state(car, v, [delta, -0.3 * delta])
+        for field in ("v_y", "r", "a_y", "delta"):
+            np.testing.assert_allclose(getattr(arr, field)[i], getattr(one, field),
+                                       rtol=1e-13, atol=1e-15, err_msg=field)
+        np.testing.assert_allclose(arr.A[i], one.A, rtol=1e-13)
+    wanted = nonlinear_steady_state(car, v_x, a_y=2.0)
+    np.testing.assert_allclose(wanted.r, 2.0 / v_x, rtol=1e-14)
+    top = [handling_diagram(car, v).delta_max for v in (8.0, 20.0)]
+    with pytest.raises(NoSteadyStateError, match=r"at v_x = 20 m/s is beyond the limit"):
+        nonlinear_steady_state(car, [8.0, 20.0], 1.01 * top[1])
+    with pytest.raises(OperatingPointError, match="must broadcast"):
+        nonlinear_steady_state(car, [10.0, 20.0], [0.01, 0.02, 0.03])
 
 
 @settings(max_examples=25)

@@ -14,6 +14,7 @@ _EXPORTS = {
     "plot_bode_family": "handling",
     "plot_steady_state_responses": "handling",
     "plot_handling_diagram": "handling",
+    "plot_laziness_limit": "handling",
     "plot_surface_map": "maps",
     "plot_icr_map": "maps",
     "plot_tangent_point": "maps",

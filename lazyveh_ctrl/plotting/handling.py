@@ -1,18 +1,20 @@
-"""Handling figures: pole locus over speed, Bode family, steady-state responses."""
+"""Handling figures: pole locus, Bode family, steady-state responses, the laziness limit."""
 
 from __future__ import annotations
 
 import control as ct
 import matplotlib.pyplot as plt
+import matplotlib.ticker as mticker
 import numpy as np
 
 from ..core.conventions import OUTPUTS
+from ..errors import OptionError
 from ..plant import Handling, LateralPlantFamily, handling, steady_state_gains
 from ..vehicle import Vehicle
 from .base import PlotResult, new_axes
 
-__all__ = ["plot_bode_family", "plot_handling_diagram", "plot_pole_locus",
-           "plot_steady_state_responses"]
+__all__ = ["plot_bode_family", "plot_handling_diagram", "plot_laziness_limit",
+           "plot_pole_locus", "plot_steady_state_responses"]
 
 _S_LABELS = {
     "v_y": r"$S_y$ [m/s/rad]", "r": r"$S_r$ [1/s]", "beta": r"$S_\beta$ [-]",
@@ -218,3 +220,111 @@ def plot_handling_diagram(diagram, axes=None) -> PlotResult:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small", loc="upper left")
     return PlotResult(fig, np.asarray(axes), art)
+
+
+_LIMIT_SIGNAL_LABELS = {"v_y": "$v_y$", "r": "$r$", "beta": r"$\beta$", "a_y": "$a_y$",
+                        "kappa": r"$\kappa$"}
+_PREDICTION_LABELS = {"linear": "linear S-gains", "nonlinear": "nonlinear steady state"}
+_PREDICTION_STYLES = {"linear": "-", "nonlinear": "--"}
+_THRESHOLD_MARKERS = (("o", "circles"), ("s", "squares"), ("^", "triangles"),
+                      ("D", "diamonds"))
+
+
+def _crossing_text(crossing) -> str:
+    """'0.42', 'never' or '<= 0.10' for a legend entry."""
+    if crossing.status == "crossed":
+        return f"{crossing.level:.2f}"
+    return "never" if crossing.status == "never" else f"$\\leq$ {crossing.level:.2f}"
+
+
+def plot_laziness_limit(result, ax=None, *, signals=None) -> PlotResult:
+    r"""The laziness limit: each QSS prediction's max error against the a_y level.
+
+    One line per prediction (solid: the linear S-gains, dashed: the
+    nonlinear steady state) and signal (a colour each), the thresholds as
+    horizontal lines, and the crossings marked on the lines (one marker
+    shape per threshold, filled for the linear prediction, open for the
+    nonlinear one). The crossing levels are written in the legend, which
+    sits outside the axes so that no text covers the curves. The bottom
+    axis is the level (a fraction of the limit), the top axis the same in
+    m/s^2.
+
+    Parameters
+    ----------
+    result : lazyveh_ctrl.laziness.LazinessLimit
+        From :func:`lazyveh_ctrl.laziness.laziness_limit`.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw in; default a new figure.
+    signals : sequence of str, optional
+        Which of ``result.signals`` to draw (default all); ``'worst'`` draws
+        the largest error of the signals.
+
+    Returns
+    -------
+    PlotResult
+        ``artists['lines']`` (a dict by ``(prediction, signal)``),
+        ``artists['thresholds']`` (the horizontal lines),
+        ``artists['crossings']`` (one marker per crossing inside the sweep)
+        and ``artists['top_axis']`` (the a_y axis).
+    """
+    names = list(result.signals if signals is None else
+                 ([signals] if isinstance(signals, str) else signals))
+    for name in names:
+        if name not in result.signals + ("worst",):
+            raise OptionError(f"signals must be among {', '.join(result.signals)} or "
+                              f"'worst'; got {name!r}")
+    if len(result.thresholds) > len(_THRESHOLD_MARKERS):
+        raise OptionError(f"plot_laziness_limit marks at most {len(_THRESHOLD_MARKERS)} "
+                          f"thresholds, got {len(result.thresholds)}")
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(9.0, 4.8), layout="constrained")
+    else:
+        fig = ax.figure
+    levels = result.levels
+    art = {"lines": {}, "thresholds": [], "crossings": []}
+    colours = {name: f"C{i}" for i, name in enumerate(names)}
+    for pred in ("linear", "nonlinear"):
+        for name in names:
+            cross = [result.crossing(pred, th, name) for th in result.thresholds]
+            summary = ", ".join(f"{th:.0%}: {_crossing_text(c)}"
+                                for th, c in zip(result.thresholds, cross, strict=True))
+            label = (f"{_LIMIT_SIGNAL_LABELS.get(name, name)}, {_PREDICTION_LABELS[pred]} "
+                     f"({summary})")
+            (line,) = ax.plot(levels, 100 * result.errors[pred][name],
+                              _PREDICTION_STYLES[pred], color=colours[name], lw=1.5,
+                              label=label)
+            art["lines"][(pred, name)] = line
+            for (marker, _), c in zip(_THRESHOLD_MARKERS, cross, strict=False):
+                if c.status != "crossed":
+                    continue
+                (dot,) = ax.plot([c.level], [100 * c.threshold], marker, ms=7, mew=1.5,
+                                 color=colours[name],
+                                 mfc=colours[name] if pred == "linear" else "white",
+                                 zorder=4)
+                art["crossings"].append(dot)
+    styles = (":", "-.", (0, (5, 1)), (0, (1, 3)))
+    for (_, word), th, ls in zip(_THRESHOLD_MARKERS, result.thresholds, styles,
+                                      strict=False):
+        art["thresholds"].append(ax.axhline(
+            100 * th, color="0.3", ls=ls, lw=1,
+            label=f"{th:.0%} of the peak (crossings: {word})"))
+    ax.set_yscale("log")
+    # Plain numbers at 1, 2, 5 x 10^k %: the thresholds read directly off the axis.
+    ax.yaxis.set_major_locator(mticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+    ax.yaxis.set_major_formatter(mticker.FuncFormatter(lambda y, _: f"{y:g}"))
+    ax.yaxis.set_minor_formatter(mticker.NullFormatter())
+    ax.set_xlim(0.0, 1.0)
+    ax.set_xlabel(r"$a_y$ level [fraction of the $a_y$ limit]")
+    ax.set_ylabel(r"max $|y - y_{QSS}|$ / max $|y|$ [%]")
+    a_lim = result.a_y_limit
+    top = ax.secondary_xaxis("top", functions=(lambda f: f * a_lim, lambda a: a / a_lim))
+    basis = "limit" if result.limit_basis == "steady state" else r"$\mu g$"
+    top.set_xlabel(f"$a_y$ [m/s$^2$] ({basis} {a_lim:.3g} m/s$^2$)")
+    art["top_axis"] = top
+    ax.grid(True, which="both", alpha=0.25)
+    car = result.vehicle
+    ax.set_title(f"Laziness limit: {car.name or 'vehicle'}, {car.tire.model} tire, "
+                 f"{result.kind} maneuver", fontsize="medium")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small",
+              borderaxespad=0.0)
+    return PlotResult(fig, ax, art)
