@@ -325,8 +325,9 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
         ``'kernel'`` insists on the former, ``'follow_road'`` always takes the
         latter (the time series, and the exact projection at every sample).
     **study_kwargs
-        ``'follow'``: ``road``, ``v_x`` [m/s] and the option keywords of
-        :func:`lazyveh_ctrl.follow_road` (``law``, ``feedback``, ...) or
+        ``'follow'``: ``road``, ``v_x`` [m/s] (or a
+        :class:`~lazyveh_ctrl.speed_profile.SpeedProfile`) and the option
+        keywords of :func:`lazyveh_ctrl.follow_road` (``law``, ``feedback``, ...) or
         ``options`` (a :class:`lazyveh_ctrl.follow.FollowOptions`).
         ``'simulate'``: ``maneuver`` (a :class:`lazyveh_ctrl.Maneuver`) and
         the keywords of :func:`lazyveh_ctrl.simulate`. A callable: its own.

@@ -209,3 +209,53 @@ def test_bad_profiles_are_refused(limit_profile):
     demo = Vehicle.from_preset("oversteer-demo")
     with pytest.raises(OperatingPointError, match="critical speed"):
         follow_road(demo, ROAD_1, speed_profile.constant(60.0), check=False)
+
+
+def test_static_law_error_is_the_lazy_drift(limit_profile):
+    """The chapter's mechanism explains the static law's error along the profile.
+
+    The car is lazy: its state is the steady state of the moment plus the
+    first-order lag correction :math:`A^{-1}\\dot x_{ss}` (the QSS prediction of
+    Sect. 1.3, with the speed now changing too). Each change of curvature or of
+    speed leaves a course offset of about :math:`\\Delta\\beta_{ss} - \\tau_r\\Delta
+    r_{ss} = \\Delta\\delta(S_\\beta - \\tau S_r)` at a constant speed, and on the arcs the
+    path radius is :math:`\\sqrt{1 + \\beta^2}/\\kappa`. Integrating that predicted
+    course gives the path the static law drives, without simulating the plant.
+    """
+    from scipy.integrate import cumulative_trapezoid
+
+    res = follow_road(CAR, ROAD_1, limit_profile, law="static", **CHECK)
+    t, v = res.time, res.speed
+    delta = ROAD_1.curvature(res.s_ref) / steady_state_gains(CAR, v, "kappa")
+    gains = steady_state_gains(CAR, v)
+    x_ss = np.stack([gains[:, 0] * delta, gains[:, 1] * delta], axis=-1)
+    a, _ = state_matrices(CAR.params, v)
+    x = x_ss + np.linalg.solve(a, np.gradient(x_ss, t, axis=0)[..., None])[..., 0]
+    beta = x[:, 0] / v
+    course = res.response.states[4, 0] + cumulative_trapezoid(x[:, 1], t, initial=0.0) \
+        + np.arctan(beta)
+    speed = v * np.sqrt(1.0 + beta**2)
+    px = res.response.states[2, 0] + cumulative_trapezoid(speed * np.cos(course), t, initial=0)
+    py = res.response.states[3, 0] + cumulative_trapezoid(speed * np.sin(course), t, initial=0)
+    predicted = ROAD_1.project(px, py, s_guess=res.s_ref).lateral_offset
+    peak = res.max_cross_track_error
+    assert 0.2 < peak < 0.4  # tens of centimetres, against 0.04 m for the inverse law
+    assert abs(np.max(np.abs(predicted)) - peak) <= 0.1 * peak
+    np.testing.assert_allclose(predicted, res.cross_track_error, rtol=0, atol=0.15 * peak)
+
+
+def test_monte_carlo_along_a_profile(limit_profile):
+    from lazyveh_ctrl import sweep
+
+    spread = {"cornering_stiffness_front": 0.2, "cornering_stiffness_rear": 0.2}
+    res = sweep("follow", CAR, spread=spread, n=6, seed=7, road=ROAD_1, v_x=limit_profile,
+                law="inverse", feedback="lqr", dt=0.02, **CHECK)
+    for rec in res.records[:3]:
+        plant = CAR.replace(**{f: rec[f] for f in spread})
+        one = follow_road(CAR, ROAD_1, limit_profile, law="inverse", feedback="lqr",
+                          plant=plant, dt=0.02, **CHECK)
+        # the metrics-only kernel against the full series of one run
+        assert rec["max_cross_track_error"] == pytest.approx(one.max_cross_track_error,
+                                                             rel=1e-9)
+        assert rec["max_lateral_acceleration"] == pytest.approx(
+            one.max_lateral_acceleration, rel=1e-9)
