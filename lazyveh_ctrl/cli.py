@@ -38,6 +38,7 @@ from .errors import (
     LazyVehWarning,
     ManeuverError,
     OperatingPointError,
+    OptionError,
     RoadDefinitionError,
     SpeedProfileError,
     VehicleParameterError,
@@ -576,12 +577,23 @@ def _cmd_maneuver(args):
 
     _check_series_flags(args)
     car = _vehicle_from_args(args)
+    plant = _car_with_tire(args, car)
     if args.file is not None:
         man = _maneuver_file("--file", args.file)
         man.check(car)
     else:
         man = maneuvers.from_preset(args.name, car)
-    resp = simulate(car, man, engine=args.engine)
+    engine = args.engine or ("fast" if plant.tire.model == "linear" else "scipy")
+    if plant.tire.model == "linear":
+        resp = simulate(car, man, engine=engine)
+    else:
+        from .nonlinear import simulate_nonlinear
+
+        if engine == "fast":
+            raise OptionError(f"--engine fast is the linear model's; the {plant.tire.model} "
+                              "tire runs on --engine scipy (the default with --tire) or control")
+        resp = simulate_nonlinear(plant, man, engine=engine)
+    # the chapter's prediction: QSS by the linear S-gains of the car
     cmp = compare_qss(car, man, resp)
     x0 = man.initial_state(car)
     cols = _columns(resp.time, [*((n, resp.inputs[n]) for n in resp.input_labels),
@@ -592,7 +604,8 @@ def _cmd_maneuver(args):
         "maneuver": man.name,
         "description": man.description,
         "vehicle": car.to_dict(),
-        "engine": args.engine,
+        "tire": plant.tire.model, "mu": plant.tire.mu,
+        "engine": engine,
         "inputs": {
             "time": man.time.tolist(),
             "v_x": man.v_x.tolist(),
@@ -619,7 +632,10 @@ def _cmd_maneuver(args):
         _print_json(summary)
         return
     print(f"{_show(man.name)}: {_show(man.description)}")
-    print(f"  vehicle {_vehicle_label(car, args)}, engine {args.engine}")
+    tire = ("" if plant.tire.model == "linear" else
+            f", simulated with the {plant.tire.model} tire (mu {plant.tire.mu:g}); QSS by the "
+            "linear S-gains")
+    print(f"  vehicle {_vehicle_label(car, args)}, engine {engine}{tire}")
     print("  delta at breakpoints [deg]: "
           + ", ".join(_fmt(math.degrees(d), ".4f") for d in man.delta))
     print("  v_x at breakpoints [m/s]:   " + ", ".join(_fmt(v, "g") for v in man.v_x))
@@ -730,10 +746,12 @@ def _register_transient(sub):
                        help="your own maneuver: breakpoints of time [s], v_x [m/s] and "
                             "delta [rad] (format below; no default)")
     _add_vehicle_flags(p)
-    p.add_argument("--engine", choices=ENGINES, default="fast",
-                   help="simulation engine: 'fast' (exact discretisation in numpy), "
-                        "'control' (python-control input_output_response) or 'scipy' "
-                        "(solve_ivp) (default: fast)")
+    p.add_argument("--engine", choices=ENGINES, default=None,
+                   help="simulation engine: 'fast' (exact discretisation in numpy, the "
+                        "linear tire only), 'control' (python-control "
+                        "input_output_response) or 'scipy' (solve_ivp) (default: fast; "
+                        "scipy with a saturating --tire)")
+    _add_tire_flags(p, "the simulated car; the QSS prediction stays the linear S-gains")
     _add_format_flag(p, series=True)
     _add_csv_flag(p)
     p.add_argument("--plot", metavar="FILE.png", type=_plot_file,
@@ -948,6 +966,8 @@ def _cmd_follow(args):
     car = _vehicle_from_args(args)
     plant = (_vehicle_file("--plant-vehicle", args.plant_vehicle)
              if args.plant_vehicle is not None else None)
+    if args.tire is not None or args.mu is not None:
+        plant = _car_with_tire(args, plant or car)
     road = _road_from_arg("--road", args.road)
     limits = _limits(args)
     v = _speed_from_args(args, car, road)
@@ -975,8 +995,12 @@ def _cmd_follow(args):
     out.update({
         "controller_model": model_name, "controller_model_source": _vehicle_source(args),
         "plant": plant_name,
-        "plant_source": (f"--plant-vehicle {args.plant_vehicle}" if plant is not None
-                         else "the controller model"),
+        "plant_source": (f"--plant-vehicle {args.plant_vehicle}" if args.plant_vehicle
+                         else "the controller model")
+                        + (f" with --tire {plant.tire.model}" + (f" --mu {plant.tire.mu:g}"
+                                                                  if plant.tire.mu else "")
+                           if args.tire is not None or args.mu is not None else ""),
+        "plant_tire": (plant or car).tire.model,
         "left_road": left_at is not None, "lane_half_width": bound, "left_road_at": left_at,
         "nominal_road_check": {
             "feasible": feasible, "vehicle": model_name, "enforced": not args.no_check,
@@ -1126,6 +1150,7 @@ def _register_roads(sub):
     p.add_argument("--plant-vehicle", metavar="FILE.toml", type=_nonempty,
                    help="simulate this car instead of the controller's model (default: the "
                         "controller's model)")
+    _add_tire_flags(p, "the plant (the simulated car); the controller's model stays linear")
     _add_limit_flags(p, "the nominal road check")
     p.add_argument("--no-check", action="store_true",
                    help="simulate even if the nominal road check says not feasible (default: "
@@ -1219,13 +1244,13 @@ def _register_report(sub):
 
 
 # -- handling diagram (saturating tires) ---------------------------------------------
-def _car_with_tire(args):
-    """The vehicle of the flags, its tire law changed by ``--tire`` and ``--mu``."""
+def _car_with_tire(args, car=None):
+    """The vehicle of the flags (or ``car``), its tire law changed by ``--tire`` and ``--mu``."""
     import dataclasses
 
     from .tires import Tire
 
-    car = _vehicle_from_args(args)
+    car = _vehicle_from_args(args) if car is None else car
     if args.tire is None and args.mu is None:
         return car
     old = car.tire
@@ -1283,6 +1308,17 @@ def _cmd_handling_diagram(args):
         print(f"{_fmt(d.a_y[k], '12.4f')} {_fmt(math.degrees(d.delta[k]), '12.4f')} "
               f"{_fmt(math.degrees(d.delta_minus_l_kappa[k]), '20.4f')} "
               f"{_fmt(math.degrees(d.understeer_gradient[k]), '23.5f')}")
+
+
+def _add_tire_flags(p, whose: str):
+    from .tires import TIRE_MODELS
+
+    p.add_argument("--tire", choices=TIRE_MODELS,
+                   help=f"tire law of {whose} (default: the vehicle's, linear without a "
+                        "[tire] table)")
+    p.add_argument("--mu", type=_number, metavar="MU",
+                   help=f"friction coefficient of the tire law of {whose} [-] (default: the "
+                        "vehicle's [tire] mu; needed by fiala and pacejka)")
 
 
 def _register_tires(sub):

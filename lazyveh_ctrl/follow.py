@@ -55,13 +55,20 @@ from .core.closedloop import FollowMetrics
 from .core.conventions import (
     ENGINES,
     FEEDBACKS,
+    LANE_HALF_WIDTH,
     LAWS,
     PATH_OUTPUTS,
     PATH_STATES,
     finite_or_none,
 )
 from .core.model import LINEAR_TIRE_A_Y
-from .errors import InfeasibleRoadError, ManeuverError, check_option, check_positive
+from .errors import (
+    InfeasibleRoadError,
+    LazyVehError,
+    ManeuverError,
+    check_option,
+    check_positive,
+)
 from .feasibility import DELTA_MAX, DELTA_RATE_MAX, FeasibilityReport, Limits, check_feasibility
 from .maneuvers import Maneuver
 from .plant import (
@@ -77,15 +84,18 @@ from .speed_profile import SpeedProfile
 from .vehicle import Vehicle
 
 __all__ = [
+    "FAILURE_KINDS",
     "INITIAL_HEADINGS",
     "KINK_ACCELERATION",
     "S_SOURCES",
     "FollowMetrics",
     "FollowOptions",
+    "FailureLevel",
     "FollowResult",
     "Limits",
     "RunSetup",
     "follow_options",
+    "failure_level",
     "follow_road",
     "prepare_follow",
     "road_timepts",
@@ -641,6 +651,66 @@ def _run_control(setup: RunSetup, plants, params):
     return np.array(states), np.array(steer)
 
 
+def _tire_rhs(plant: Vehicle, row, a_x):
+    r"""Eq. (1.14) with the plant's tire law: ``(v_y, r, delta, v_x, j) -> (dv_y, dr)``.
+
+    The axle loads and stiffnesses are those of :func:`lazyveh_ctrl.tires.axle_forces`
+    (:func:`lazyveh_ctrl.nonlinear.nonlinear_rhs`), computed once per distinct
+    :math:`a_x`; the slips are eqs. (1.2), (1.6) in their small-angle form.
+    """
+    from . import tires
+
+    m, a1, a2, iz = (float(q) for q in row[:4])
+    tire, model = plant.tire, plant.tire.model
+    shape_c = None if tire.shape_c is None else np.asarray(tire.shape_c, dtype=float)
+    shape_e = None if tire.shape_e is None else np.asarray(tire.shape_e, dtype=float)
+    axles = {}
+    for ax in set(a_x):
+        axles[ax] = (tires.axle_loads(row, ax, tire.cg_height),
+                     tires.axle_stiffness(row, ax, tire.cg_height))
+
+    def rhs(v_y, r, delta, v_x, j):
+        loads, stiffness = axles[a_x[j]]
+        alpha = np.array([(v_y + a1 * r) / v_x - delta, (v_y - a2 * r) / v_x])
+        f1, f2 = tires.lateral_force(model, alpha, loads, tire.mu, stiffness, shape_c,
+                                     shape_e).tolist()
+        return (f1 + f2) / m - r * v_x, (a1 * f1 - a2 * f2) / iz
+
+    return rhs
+
+
+def _run_saturating(setup: RunSetup, plants, params):
+    """Plants with a saturating tire: the kernel with the tire law for eq. (1.14)."""
+    from .nonlinear import nonlinear_steady_state
+
+    opts = setup.options
+    check_option("engine with a saturating-tire plant", opts.engine, ("fast",))
+    kernel = setup.kernel
+    if kernel is None:  # open loop at a constant speed: the feed-forward on the kernel
+        kernel = closedloop.closed_loop_setup(setup.road.pieces, setup.v_x, setup.timepts,
+                                              setup.feedforward.delta,
+                                              substeps=int(opts.substeps))
+    n_f = 2 * int(opts.substeps) * (setup.timepts.size - 1) + 1
+    a_x = np.broadcast_to(np.asarray(setup.feedforward.a_x, dtype=float), (n_f,)).tolist() \
+        if setup.profile is not None else [0.0] * n_f
+    k0 = float(setup.road.curvature(0.0))
+    states, steer = [], []
+    for p, row in zip(plants, params, strict=True):
+        x0 = setup.initial_errors(row[None])[0]
+        if p.tire.model != "linear" and k0 != 0.0:
+            # the saturating plant's own steady turn at kappa(0), a_y = v_x^2 kappa
+            ss = nonlinear_steady_state(p, setup.v_x, a_y=setup.v_x**2 * k0, a_x=a_x[0])
+            x0[0], x0[1] = float(ss.v_y), float(ss.r)
+            if opts.initial_heading == "course":
+                x0[3] = -math.atan2(x0[0], setup.v_x)
+        rhs = _tire_rhs(p, row, a_x)
+
+        x, d = closedloop.simulate_closed_loop(kernel, row, x0, plant_rhs=rhs)
+        states.append(x[0])
+        steer.append(d[0])
+    return np.array(states), np.array(steer)
+
+
 def run_follow(setup: RunSetup, plant: Vehicle | Sequence[Vehicle] | None = None
                ) -> FollowResult:
     """Steps 2 and 3 of :func:`follow_road`: simulate plants on a setup and measure them.
@@ -668,7 +738,9 @@ def run_follow(setup: RunSetup, plant: Vehicle | Sequence[Vehicle] | None = None
     batch, plants = _plants(plant, setup.vehicle)
     params = np.array([p.params for p in plants])
     opts = setup.options
-    if setup.kernel is None and not opts.closed_loop:
+    if any(p.tire.model != "linear" for p in plants):
+        states, steer = _run_saturating(setup, plants, params)
+    elif setup.kernel is None and not opts.closed_loop:
         states, steer = _run_open_loop(setup, plants, batch, params)
     elif opts.engine == "fast":
         states, steer = closedloop.simulate_closed_loop(setup.kernel, params,
@@ -687,6 +759,15 @@ _EXTRA_OUTPUTS = ("delta", "cross_track_error", "heading_error", "s", "s_ref", "
 def _measure(setup: RunSetup, plants, batch, params, states, steer) -> FollowResult:
     t, v, road = setup.timepts, setup.v_x, setup.road
     outs = path_outputs(params[:, None, :], setup.speed, steer, np.moveaxis(states, 1, 0))
+    for i, p in enumerate(plants):
+        if p.tire.model != "linear":  # a_y of the tire law, (F_y1 + F_y2)/m (eq. 1.10)
+            from .nonlinear import nonlinear_path_outputs
+
+            a_x = (np.asarray(setup.feedforward.a_x)[::2 * setup.options.substeps]
+                   if setup.profile is not None else 0.0)
+            outs[PATH_OUTPUTS.index("a_y"), i] = nonlinear_path_outputs(
+                p.tire.model, params[i], p.tire.law_params(), setup.speed, steer[i],
+                states[i], a_x, signals=["a_y"])[0]
     s_proj, e, he = closedloop.track_errors(road.pieces, v, t, states[:, 2], states[:, 3],
                                             states[:, 4], s_ref=setup.s_ref)
     s_ref = np.broadcast_to(setup.s_ref, e.shape)
@@ -997,3 +1078,192 @@ def follow_road(vehicle: Vehicle, road: Road, v_x, law: str = "static",
             raise TypeError(f"give the options either as options= or as keywords, not both; "
                             f"got options and {given}")
     return run_follow(prepare_follow(vehicle, road, v_x, options), plant)
+
+
+# -- where a law stops following ---------------------------------------------------------
+
+#: The kinds of level :func:`failure_level` raises: a constant speed [m/s], or the
+#: ``a_y_max`` [m/s^2] of a ``limit`` speed profile.
+FAILURE_KINDS = ("speed", "a_y_max")
+
+
+@dataclasses.dataclass(frozen=True)
+class FailureLevel:
+    r"""Where a steering law stops following a road (:func:`failure_level`).
+
+    Attributes
+    ----------
+    law : str
+    feedback : str or None
+    kind : {'speed', 'a_y_max'}
+        What was raised: a constant speed [m/s], or the ``a_y_max`` [m/s^2] of
+        the ``limit`` profile.
+    levels : ndarray
+        The levels run, increasing [m/s or m/s^2].
+    max_cross_track_error : ndarray
+        The run's max :math:`|e|` at each level [m] (inf where the run left
+        every bound: a spin or an overflow).
+    lane_half_width : float
+        The bound [m] past which the car has left the road.
+    failed_at : float or None
+        The lowest level run whose error passes the bound (refined by
+        bisection to ``tolerance``); None if the car stays on the road at
+        every level.
+    on_road_up_to : float
+        The highest level below ``failed_at`` (or the highest run) at which
+        the car stays on the road.
+    predicted : float
+        The linear model's prediction: the highest level at which the nominal
+        road check (:func:`lazyveh_ctrl.feasibility.check_feasibility` on the
+        controller's model, default limits, so :math:`a_{y,max}` = 0.5 g) passes.
+    """
+
+    law: str
+    feedback: str | None
+    kind: str
+    levels: np.ndarray
+    max_cross_track_error: np.ndarray
+    lane_half_width: float
+    failed_at: float | None
+    on_road_up_to: float
+    predicted: float
+
+    def to_dict(self) -> dict:
+        """The levels and the verdict as JSON numbers (SI units)."""
+        return {"law": self.law, "feedback": self.feedback or "none", "kind": self.kind,
+                "levels": self.levels.tolist(),
+                "max_cross_track_error": finite_or_none(self.max_cross_track_error),
+                "lane_half_width": self.lane_half_width, "failed_at": self.failed_at,
+                "on_road_up_to": self.on_road_up_to, "predicted": self.predicted}
+
+
+def _level_run(vehicle, road, plant, kind, level, law, feedback, dt, profile_limits):
+    from . import speed_profile
+
+    if kind == "speed":
+        v = level
+    else:
+        v = speed_profile.limit(vehicle, road, a_y_max=level, **profile_limits)
+    res = follow_road(vehicle, road, v, law=law, feedback=feedback, plant=plant,
+                      check=False, dt=dt)
+    e = float(res.max_cross_track_error)
+    return e if math.isfinite(e) else math.inf
+
+
+def failure_level(vehicle: Vehicle, road: Road, levels, *, plant: Vehicle | None = None,
+                  law: str = "static", feedback: str | None = None, kind: str = "speed",
+                  lane_half_width: float = LANE_HALF_WIDTH, tolerance: float = 0.1,
+                  dt: float = 0.02, a_x_min: float = -3.0, a_x_max: float = 2.0,
+                  v_max: float = 40.0) -> FailureLevel:
+    r"""Raise the speed, or the a_y of a speed profile, until a law drives the car off the road.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model (linear: the laws and the LQR use it).
+    road : Road
+        The road.
+    levels : array_like
+        Increasing levels to run: constant speeds [m/s] (``kind='speed'``) or
+        ``a_y_max`` values [m/s^2] of the ``limit`` profile (``kind='a_y_max'``).
+    plant : Vehicle, optional
+        The simulated car, typically with a saturating tire (``Vehicle.tire``);
+        default ``vehicle``.
+    law, feedback
+        As :func:`follow_road`.
+    kind : {'speed', 'a_y_max'}
+        What the levels are.
+    lane_half_width : float
+        The car has left the road when its max cross-track error passes this
+        bound [m] (default :data:`lazyveh_ctrl.core.conventions.LANE_HALF_WIDTH`).
+    tolerance : float
+        Bisection between the last level on the road and the first off it,
+        down to this width [m/s or m/s^2].
+    dt : float
+        Output step of the runs [s].
+    a_x_min, a_x_max, v_max : float
+        The other limits of the ``limit`` profile [m/s^2, m/s^2, m/s]
+        (``kind='a_y_max'``).
+
+    Returns
+    -------
+    FailureLevel
+
+    Raises
+    ------
+    OptionError
+        An unknown ``kind``, ``law`` or ``feedback``.
+    ManeuverError
+        Levels that are not finite, > 0 and increasing, or a bad ``tolerance``.
+
+    Notes
+    -----
+    Every run skips the nominal road check (it is the prediction compared
+    with). The prediction is the highest level at which the check passes on
+    the controller's model, by bisection to ``tolerance``: at a constant speed
+    this is about :math:`\sqrt{a_{y,max}/\max|\kappa|}` with
+    :math:`a_{y,max}` = 0.5 g; along the profile it is 0.5 g itself.
+    """
+    check_option("kind", kind, FAILURE_KINDS)
+    check_option("law", law, LAWS)
+    check_option("feedback", feedback, FEEDBACKS)
+    lv = np.asarray(levels, dtype=float)
+    unit = "m/s" if kind == "speed" else "m/s^2"
+    if lv.ndim != 1 or lv.size < 1 or not np.all(np.isfinite(lv) & (lv > 0)) \
+            or np.any(np.diff(lv) <= 0):
+        raise ManeuverError(f"levels must be finite, > 0 and increasing {unit}, got "
+                            f"{np.asarray(levels).tolist()!r}")
+    tol = check_positive("tolerance", tolerance, unit, ManeuverError)
+    bound = check_positive("lane_half_width", lane_half_width, "m", ManeuverError)
+    prof = {"a_x_min": a_x_min, "a_x_max": a_x_max, "v_max": v_max}
+    run = functools.partial(_level_run, vehicle, road, plant, kind, law=law,
+                            feedback=feedback, dt=dt, profile_limits=prof)
+    tried, errors = [], []
+    failed = None
+    for level in lv.tolist():
+        tried.append(level)
+        errors.append(run(level=level))
+        if not errors[-1] <= bound:
+            failed = level
+            break
+    on_road = [lvl for lvl, e in zip(tried, errors, strict=True) if e <= bound]
+    low = on_road[-1] if on_road else None
+    if failed is not None and low is not None:
+        high = failed
+        while high - low > tol:
+            mid = 0.5 * (low + high)
+            tried.append(mid)
+            errors.append(run(level=mid))
+            if errors[-1] <= bound:
+                low = mid
+            else:
+                high = mid
+        failed = high
+    order = np.argsort(tried)
+
+    def feasible(level):
+        from . import speed_profile
+
+        v = level if kind == "speed" else speed_profile.limit(vehicle, road, a_y_max=level,
+                                                              **prof)
+        try:
+            return check_feasibility(vehicle, road, v).feasible
+        except LazyVehError:
+            return False
+
+    lo_p, hi_p = 0.0, float(lv[-1])
+    if feasible(hi_p):
+        predicted = hi_p
+    else:
+        lo_p = next((x for x in lv[::-1] if feasible(float(x))), 0.0)
+        hi_p = float(lv[lv > lo_p][0]) if np.any(lv > lo_p) else hi_p
+        while hi_p - lo_p > tol:
+            mid = 0.5 * (lo_p + hi_p)
+            lo_p, hi_p = (mid, hi_p) if feasible(mid) else (lo_p, mid)
+        predicted = lo_p
+    return FailureLevel(law=law, feedback=feedback, kind=kind,
+                        levels=np.asarray(tried)[order],
+                        max_cross_track_error=np.asarray(errors)[order],
+                        lane_half_width=bound, failed_at=failed,
+                        on_road_up_to=float(low) if low is not None else 0.0,
+                        predicted=float(predicted))

@@ -268,7 +268,8 @@ def compare_qss(vehicle: Vehicle, maneuver: Maneuver,
         least-squares time shift and the analytic lag. The ICR errors are
         ``nan`` where the QSS path curvature is below a tenth of its peak
         (the ICR goes to infinity in straight driving), and are measured on
-        the rest.
+        the rest. A signal the response does not carry (the ICR outputs of
+        :func:`lazyveh_ctrl.nonlinear.simulate_nonlinear`) is left out.
 
     Examples
     --------
@@ -287,6 +288,8 @@ def compare_qss(vehicle: Vehicle, maneuver: Maneuver,
     icr_valid = kappa_q >= 0.1 * np.max(kappa_q) if np.max(kappa_q) > 0 else kappa_q > 0
     signals = {}
     for i, name in enumerate(COMPARED_SIGNALS):
+        if name not in resp.output_labels:  # a response without the ICR outputs
+            continue
         y = np.asarray(resp.outputs[name], dtype=float)
         q = qss.outputs[i]
         with np.errstate(invalid="ignore"):

@@ -588,3 +588,35 @@ def test_road_check_along_a_profile_file(capsys, tmp_path):
 def test_bad_speed_flags_are_one_line_errors(capsys, argv, words):
     code, out, err = run(capsys, "follow", "--road", "chapter-road-1", *argv)
     assert code == 2 and words in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_tire_flags_on_follow_and_maneuver(capsys):
+    import dataclasses
+
+    from lazyveh_ctrl import Tire, follow_road, maneuvers, roads
+    from lazyveh_ctrl.laziness import compare_qss
+    from lazyveh_ctrl.nonlinear import simulate_nonlinear
+
+    code, out, err = run(capsys, "follow", "--road", "chapter-road-2", "--vx", "22", "--law",
+                         "inverse", "--feedback", "lqr", "--tire", "fiala", "--mu", "0.9",
+                         "--format", "json")
+    assert code == 0, err
+    data = json.loads(out)
+    car = Vehicle.from_preset("chapter")
+    fiala = dataclasses.replace(car, tire=Tire("fiala", mu=0.9))
+    lib = follow_road(car, roads.chapter_road_2(), 22.0, law="inverse", feedback="lqr",
+                      plant=fiala)
+    assert data["plant_tire"] == "fiala"
+    assert data["max_cross_track_error"] == pytest.approx(lib.max_cross_track_error, rel=1e-12)
+    code, out, err = run(capsys, "maneuver", "--name", "chapter-steer-ramp", "--tire",
+                         "fiala", "--mu", "0.9", "--format", "json")
+    assert code == 0, err
+    data = json.loads(out)
+    m = maneuvers.chapter_steer_ramp(car)
+    ref = compare_qss(car, m, simulate_nonlinear(fiala, m))
+    assert data["engine"] == "scipy" and data["tire"] == "fiala"
+    assert data["signals"]["r"]["max_abs_error"] == pytest.approx(ref["r"].max_abs_error,
+                                                                  rel=1e-9)
+    code, _, err = run(capsys, "maneuver", "--name", "chapter-steer-ramp", "--tire", "fiala",
+                       "--mu", "0.9", "--engine", "fast")
+    assert code == 2 and "--engine fast is the linear model's" in err

@@ -732,8 +732,8 @@ def _initial_rows(x0, nb):
     return [vy, r, ey, ep, ex, np.cos(ep), np.sin(ep)]
 
 
-def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample) -> None:
-    """The closed-loop RK4 kernel; ``on_sample(n, rows, delta)`` at every output sample.
+def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=None) -> None:
+    r"""The closed-loop RK4 kernel; ``on_sample(n, rows, delta)`` at every output sample.
 
     ``rows`` are the seven states (v_y, r, e_y, e_psi, e_x, cos e_psi, sin e_psi):
     a list of Python floats for one plant, an array of shape (7, n_batch) for a
@@ -741,6 +741,9 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample) -> None:
     first operation of each derivative writes into a preallocated row and the
     stages combine whole arrays, for one plant the same operations run on floats.
     Either way every result is the same IEEE operation on the same operands.
+    ``plant_rhs(v_y, r, delta, v_x, j)``, if given, replaces eq. (1.14) by a
+    plant of its own (a saturating tire), returning :math:`(\dot v_y, \dot r)`
+    at stage ``j``.
     """
     v = setup.v_x
     batch = isinstance(rows, np.ndarray)
@@ -816,10 +819,16 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample) -> None:
         d += cs[j]
         if law is not None:
             d += interp(s_f[j] + ex / (1.0 - k_f[j] * ey))
-        vyd += a01 * r
-        vyd += b0 * d
-        rd += a11 * r
-        rd += b1 * d
+        if plant_rhs is not None:
+            vyd, rd = plant_rhs(vy, r, d, v, j)
+            if batch:
+                out[0][...] = vyd
+                out[1][...] = rd
+        else:
+            vyd += a01 * r
+            vyd += b0 * d
+            rd += a11 * r
+            rd += b1 * d
         return (out if batch else (vyd, rd, eyd, w, exd, dce, dse)), d
 
     if batch:
@@ -878,7 +887,8 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample) -> None:
             on_sample((i + 1) // m, x, d)
 
 
-def simulate_closed_loop(setup: ClosedLoopSetup, params, x0) -> tuple[np.ndarray, np.ndarray]:
+def simulate_closed_loop(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None
+                         ) -> tuple[np.ndarray, np.ndarray]:
     r"""Path model (1.55) under feed-forward plus state feedback, by RK4: the time series.
 
     Parameters
@@ -890,6 +900,11 @@ def simulate_closed_loop(setup: ClosedLoopSetup, params, x0) -> tuple[np.ndarray
     x0 : array_like, shape (5,) or (n_batch, 5)
         Initial path errors ``(v_y, r, e_y, e_psi, e_x)`` [m/s, rad/s, m,
         rad, m] relative to the reference point at :math:`t_0`.
+    plant_rhs : callable, optional
+        ``plant_rhs(v_y, r, delta, v_x, j) -> (dv_y/dt, dr/dt)`` at stage
+        ``j`` of :func:`stage_times`: a plant other than eq. (1.14), e.g. a
+        saturating tire law (:func:`lazyveh_ctrl.nonlinear.nonlinear_rhs`);
+        Python floats for one plant, arrays for a batch.
 
     Returns
     -------
@@ -936,7 +951,7 @@ def simulate_closed_loop(setup: ClosedLoopSetup, params, x0) -> tuple[np.ndarray
             row[q] = x[q]
         row[5] = d
 
-    _rk4(setup, p, rows, record)
+    _rk4(setup, p, rows, record, plant_rhs)
     rec = rec[:, :, None] if nb == 1 else rec
     vy, r, ey, ep, ex, delta = (np.ascontiguousarray(rec[:, q].T) for q in range(6))
     c, s = np.cos(setup.road_heading), np.sin(setup.road_heading)

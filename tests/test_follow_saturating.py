@@ -1,0 +1,84 @@
+"""Road following on a plant with a saturating tire, and where each law fails."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from lazyveh_ctrl import Tire, Vehicle, follow_road
+from lazyveh_ctrl.core.model import GRAVITY
+from lazyveh_ctrl.errors import ManeuverError, OptionError
+from lazyveh_ctrl.follow import failure_level
+from lazyveh_ctrl.nonlinear import nonlinear_rhs
+from lazyveh_ctrl.roads import Arc, Clothoid, Line, Road
+
+CAR = Vehicle.from_preset("chapter")
+FIALA = dataclasses.replace(CAR, tire=Tire("fiala", mu=0.9))
+SHORT = Road([Line(10.0), Clothoid(30.0, 0.0, 0.02), Arc(40.0, 0.02),
+              Clothoid(30.0, 0.02, 0.0), Line(15.0)], name="short bend")
+
+
+def test_saturating_plant_against_solve_ivp():
+    """Independent path: nonlinear_rhs in the global frame under the same static steer."""
+    res = follow_road(CAR, SHORT, 15.0, law="static", plant=FIALA, dt=0.005)
+    t = res.time
+    delta = res.delta
+    law = FIALA.tire.law_params()
+
+    def rhs(time, z):
+        d = np.interp(time, t, delta)  # the static law is linear in t between samples
+        return nonlinear_rhs("fiala", FIALA.params, law, z, 15.0, d)
+
+    cuts = SHORT.joins / 15.0
+    edges = np.concatenate([[0.0], cuts, [t[-1]]])
+    z, out = res.response.states[:, 0], []
+    for t0, t1 in zip(edges[:-1], edges[1:], strict=True):
+        pts = t[(t >= t0) & (t < t1)]
+        out.append(solve_ivp(rhs, (t0, t1), z, method="DOP853", rtol=1e-12, atol=1e-12,
+                             t_eval=pts).y)
+        z = solve_ivp(rhs, (t0, t1), z, method="DOP853", rtol=1e-12, atol=1e-12).y[:, -1]
+    ref = np.concatenate(out + [z[:, None]], axis=1)
+    np.testing.assert_allclose(res.response.states, ref, rtol=0, atol=1e-7)
+    # the tire law's a_y, (F_y1 + F_y2)/m, not the linear eq. (1.69)
+    a_y = np.array([nonlinear_rhs("fiala", FIALA.params, law, ref[:, i], 15.0, delta[i])[0]
+                    + ref[1, i] * 15.0 for i in range(t.size)])
+    np.testing.assert_allclose(res.response.outputs["a_y"], a_y, rtol=0, atol=1e-6)
+
+
+def test_a_grippy_tire_is_the_linear_plant_at_small_slip():
+    # a_y 0.6 m/s^2 against mu g = 29 m/s^2: the Fiala deficit ~ C alpha/(3 mu F_z) < 0.5 %
+    grippy = dataclasses.replace(CAR, tire=Tire("fiala", mu=3.0))
+    lin = follow_road(CAR, SHORT, 5.5, law="inverse", feedback="lqr")
+    sat = follow_road(CAR, SHORT, 5.5, law="inverse", feedback="lqr", plant=grippy)
+    gap = np.max(np.abs(sat.cross_track_error - lin.cross_track_error))
+    assert 0 < gap <= 1e-3
+
+
+def test_saturating_plant_needs_the_fast_engine():
+    with pytest.raises(OptionError, match="engine with a saturating-tire plant"):
+        follow_road(CAR, SHORT, 15.0, law="inverse", feedback="lqr", plant=FIALA,
+                    engine="control")
+
+
+def test_failure_level_of_the_lqr_is_near_the_friction_limit():
+    low_mu = dataclasses.replace(CAR, tire=Tire("fiala", mu=0.4))
+    kappa = 0.02
+    res = failure_level(CAR, SHORT, [8.0, 12.0, 16.0, 20.0], plant=low_mu, law="inverse",
+                        feedback="lqr", tolerance=0.25)
+    assert res.failed_at is not None and res.on_road_up_to < res.failed_at
+    assert res.failed_at - res.on_road_up_to <= 0.25
+    # the car leaves where the arc asks about the tires' limit, mu g
+    assert 0.7 <= res.failed_at**2 * kappa / (0.4 * GRAVITY) <= 1.3
+    # the linear check's prediction is its 0.5 g speed on the arc
+    assert res.predicted == pytest.approx(np.sqrt(0.5 * GRAVITY / kappa), abs=0.25)
+    on = res.levels <= res.on_road_up_to
+    assert np.all(res.max_cross_track_error[on] <= res.lane_half_width)
+    assert np.all(res.max_cross_track_error[~on] > res.lane_half_width)
+
+
+def test_failure_level_inputs():
+    with pytest.raises(ManeuverError, match="increasing"):
+        failure_level(CAR, SHORT, [10.0, 8.0])
+    with pytest.raises(OptionError, match="kind"):
+        failure_level(CAR, SHORT, [10.0], kind="mu")
