@@ -10,9 +10,15 @@ every input kink.
 It also times a batch of 10,000 vehicles with a seeded +-20 % parameter
 spread on the 35 s maneuver, at the kernel and through ``simulate(signals=["a_y"])``
 (the light result; the full result of 19 signals is refused by ``max_bytes``).
+Last, the saturating tires: ``simulate_nonlinear`` (its engines are scipy's
+``solve_ivp``, the default, and python-control; the fast engine is the linear
+model's) on the chapter's Maneuver 2 against the linear fast engine, and
+``follow_road`` on road 2 with a Fiala or Pacejka plant (the closed-loop RK4
+kernel with the tire law in place of eq. 1.14) against the linear plant.
 The goals are goals, not tests.
 """
 
+import dataclasses
 import math
 import resource
 import time
@@ -21,9 +27,19 @@ import control as ct
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from lazyveh_ctrl import Maneuver, Vehicle, maneuvers, path_model, simulate
+from lazyveh_ctrl import (
+    Maneuver,
+    Tire,
+    Vehicle,
+    follow_road,
+    maneuvers,
+    path_model,
+    roads,
+    simulate,
+)
 from lazyveh_ctrl.core.integrate import simulate_path
 from lazyveh_ctrl.errors import ResultSizeError
+from lazyveh_ctrl.nonlinear import simulate_nonlinear
 from lazyveh_ctrl.plant import path_outputs
 from lazyveh_ctrl.simulation import _rhs_factory, _run_scipy
 
@@ -105,6 +121,25 @@ def batch(car, m, n=10_000):
     return t_core
 
 
+def saturating(car):
+    shape = {"C_front": 1.3507, "E_front": -0.0074722, "C_rear": 1.3507, "E_rear": -0.0074722}
+    m2 = maneuvers.chapter_steer_ramp(car)
+    t_lin, _ = best(lambda: simulate(car, m2), 10)
+    road = roads.chapter_road_2()
+    t_follow, _ = best(lambda: follow_road(car, road, 22.0, law="inverse", feedback="lqr"), 3)
+    print(f"\nsaturating tires (mu 0.9); linear: simulate fast {t_lin * 1e3:.1f} ms on "
+          f"{m2.name}, follow_road inverse + lqr on road 2 at 22 m/s {t_follow * 1e3:.0f} ms")
+    for tire in (Tire("fiala", mu=0.9), Tire("pacejka", mu=0.9, **shape)):
+        sat = dataclasses.replace(car, tire=tire)
+        t_sc, _ = best(lambda sat=sat: simulate_nonlinear(sat, m2), 3)
+        t_ct, _ = best(lambda sat=sat: simulate_nonlinear(sat, m2, engine="control"), 1)
+        t_fl, _ = best(lambda sat=sat: follow_road(car, road, 22.0, law="inverse",
+                                                   feedback="lqr", plant=sat), 1)
+        print(f"  {tire.model:8s} simulate_nonlinear scipy {t_sc * 1e3:7.0f} ms "
+              f"({t_sc / t_lin:5.0f}x the linear fast engine), control {t_ct * 1e3:7.0f} ms; "
+              f"follow_road kernel {t_fl * 1e3:6.0f} ms ({t_fl / t_follow:4.1f}x linear)")
+
+
 def main():
     car = Vehicle.from_preset("chapter")
     m35 = constant_speed_35s()
@@ -112,6 +147,7 @@ def main():
     run_case(car, m35)
     run_case(car, maneuvers.chapter_speed_ramp(car))
     batch(car, m35)
+    saturating(car)
 
 
 if __name__ == "__main__":
