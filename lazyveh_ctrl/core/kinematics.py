@@ -47,7 +47,8 @@ def body_icr(beta, kappa):
     """
     beta = np.asarray(beta, dtype=float)
     kappa = np.asarray(kappa, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    # a curvature so small that 1/kappa overflows is straight driving: inf, as kappa == 0
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         return -np.sin(beta) / kappa, np.cos(beta) / kappa
 
 
