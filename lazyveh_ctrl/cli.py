@@ -1191,7 +1191,8 @@ def _cmd_reproduce(args):
     from .report import reproduce
 
     car = _vehicle_from_args(args)
-    result = reproduce(car, out=args.out, quick=args.quick)
+    result = reproduce(car, out=args.out, quick=args.quick,
+                       compare_chapter=args.compare_chapter)
     if args.format == "json":
         _print_json(result.summary())
         return
@@ -1200,6 +1201,16 @@ def _cmd_reproduce(args):
     for fig in result.figures:
         if fig.skipped:
             print(f"  skipped {fig.file}: {_one_line(fig.skipped)}")
+    if result.basis == "car":
+        for note in result.speeds.notes:
+            print(f"  {note}")
+        extra = f" {'chapter car':>28s}" if args.compare_chapter else ""
+        print(f"{'quantity':58s} {'this car':>22s}{extra}")
+        for row in result.car_rows:
+            cells = row.cells()
+            extra = f" {cells[2]:>28s}" if row.compared else ""
+            print(f"{cells[0][:58]:58s} {cells[1]:>22s}{extra}")
+        return
     verdicts = [r.verdict for r in result.rows]
     print("  " + ", ".join(f"{v}: {verdicts.count(v)}" for v in dict.fromkeys(verdicts)))
     print(f"{'quantity':58s} {'chapter':>16s} {'computed':>20s} {'rel. diff':>10s}  verdict")
@@ -1232,6 +1243,10 @@ def _register_report(sub):
     p.add_argument("--quick", action="store_true",
                    help="coarse run: coarser grids, fewer Monte Carlo samples (default: off, "
                         "the full run)")
+    p.add_argument("--compare-chapter", action="store_true",
+                   help="for a car other than the chapter's: add a column with the chapter "
+                        "car's value of each row (its studies run once more, about 1 s; "
+                        "default: off); no effect for the chapter's car")
     _add_format_flag(p)
     p.set_defaults(func=_cmd_reproduce)
 

@@ -1,7 +1,9 @@
 """Tests for ``lazyveh_ctrl.report`` and ``lazyveh-ctrl reproduce``.
 
-One quick reproduction runs per module (about 5 s) and the table once more
-on its own; everything else runs on stubs.
+One quick reproduction runs per module (about 10 s), with the layout of each
+figure checked as it is saved, and the table once more on its own;
+everything else runs on stubs. The report of another car is tested in
+``tests/test_report_car.py``.
 
 The printed values come from the report's data file
 (``lazyveh_ctrl/presets/chapter_printed.toml``); the computed values are
@@ -18,6 +20,7 @@ import io
 import json
 import math
 import re
+from html.parser import HTMLParser
 from pathlib import Path
 
 import control as ct
@@ -37,14 +40,154 @@ NOT_REPRODUCED = {"m1_ay_error_acceleration", "m1_ay_error_max", "m1_ay_error_re
                   "road1_icr_deviation_least_at_15"}
 
 
+# -- layout checks of a drawn figure ------------------------------------------------------
+# A unit in brackets ("[m/s]", "[-]"), or in parentheses made of unit symbols only ("(m/s)").
+_UNIT = re.compile(r"\[[^\]]+\]|\((?:\s|\d|[-/^*.]|m|s|rad|deg|N|kg|Hz)+\)")
+
+
+def _shown(text) -> bool:
+    return text.get_visible() and bool(text.get_text().strip())
+
+
+def _corners(text, renderer) -> np.ndarray:
+    """The corners (4 x 2, display pixels) of a text's box, rotated with the text.
+
+    The window extent of a rotated text is the upright box around it, which
+    overlaps its neighbours where the text does not; the box has the same
+    centre, so the rotated one is the unrotated size turned about it.
+    """
+    box = text.get_window_extent(renderer)
+    angle = math.radians(text.get_rotation())
+    if abs(math.sin(angle)) < 1e-9:
+        return np.array([[box.x0, box.y0], [box.x1, box.y0], [box.x1, box.y1],
+                         [box.x0, box.y1]])
+    rotation = text.get_rotation()
+    text.set_rotation(0.0)
+    flat = text.get_window_extent(renderer)
+    text.set_rotation(rotation)
+    w, h, c, s = flat.width / 2, flat.height / 2, math.cos(angle), math.sin(angle)
+    centre = np.array([(box.x0 + box.x1) / 2, (box.y0 + box.y1) / 2])
+    return centre + np.array([[dx * c - dy * s, dx * s + dy * c]
+                              for dx, dy in ((-w, -h), (w, -h), (w, h), (-w, h))])
+
+
+def _upright(box) -> np.ndarray:
+    return np.array([[box.x0, box.y0], [box.x1, box.y0], [box.x1, box.y1], [box.x0, box.y1]])
+
+
+def _intersect(p, q, pad: float = 1.0) -> bool:
+    """Whether two convex quadrilaterals overlap by more than ``pad`` pixels (separating axes)."""
+    for poly in (p, q):
+        for i in range(4):
+            edge = poly[(i + 1) % 4] - poly[i]
+            normal = np.array([-edge[1], edge[0]]) / max(np.hypot(*edge), 1e-12)
+            a, b = p @ normal, q @ normal
+            if min(a.max(), b.max()) - max(a.min(), b.min()) <= pad:
+                return False
+    return True
+
+
+def _text_boxes(fig, renderer) -> list:
+    """(name, corners) of every text drawn: tick labels, axis labels, titles, texts, legends."""
+    out = []
+    for k, ax in enumerate(fig.axes):
+        if not ax.get_visible():
+            continue
+        name = f"axes {k}"
+        for axis in (ax.xaxis, ax.yaxis, getattr(ax, "zaxis", None)):
+            if axis is None or not axis.get_visible():
+                continue
+            lo, hi = sorted(axis.get_view_interval())
+            tol = 1e-9 * max(abs(lo), abs(hi), 1e-300)
+            # the Tick objects as the draw left them (asking the axis for its labels
+            # would place them again, off their 3D positions); only those in view
+            for tick in axis.majorTicks + axis.minorTicks:
+                if lo - tol <= tick.get_loc() <= hi + tol:
+                    out += [(f"{name}: tick {t.get_text()!r}", _corners(t, renderer))
+                            for t in (tick.label1, tick.label2) if _shown(t)]
+            for kind, t in (("label", axis.label), ("offset", axis.get_offset_text())):
+                if _shown(t):
+                    out.append((f"{name}: {kind} {t.get_text()!r}", _corners(t, renderer)))
+        for t in (ax.title, ax._left_title, ax._right_title, *ax.texts):
+            if _shown(t):
+                out.append((f"{name}: {t.get_text()!r}", _corners(t, renderer)))
+        legend = ax.get_legend()
+        if legend is not None and legend.get_visible():
+            out.append((f"{name}: legend", _upright(legend.get_window_extent(renderer))))
+    out += [(f"figure: {t.get_text()!r}", _corners(t, renderer)) for t in fig.texts
+            if _shown(t)]
+    out += [("figure legend", _upright(leg.get_window_extent(renderer))) for leg in fig.legends]
+    return out
+
+
+def _overlapping_texts(fig, renderer) -> list:
+    boxes = _text_boxes(fig, renderer)
+    return [(a, b) for i, (a, pa) in enumerate(boxes) for b, pb in boxes[i + 1:]
+            if _intersect(pa, pb)]
+
+
+def _labels_without_units(fig) -> list:
+    """Axes with data whose x, y (or z) label names no unit; a shared axis is labelled once."""
+    out = []
+    for k, ax in enumerate(fig.axes):
+        if not (ax.get_visible() and ax.axison
+                and (ax.lines or ax.collections or ax.images or ax.patches)):
+            continue
+        colorbar = getattr(ax, "_colorbar", None)
+        if colorbar is not None:  # only its long axis is labelled
+            axis = ax.yaxis if colorbar.orientation == "vertical" else ax.xaxis
+            if not _UNIT.search(axis.get_label_text()):
+                out.append(f"axes {k}: colorbar label {axis.get_label_text()!r}")
+            continue
+        for which in ("x", "y", "z"):
+            axis = getattr(ax, f"{which}axis", None)
+            if axis is None:
+                continue
+            text = axis.get_label_text()
+            if not text and which != "z":
+                shared = getattr(ax, f"get_shared_{which}_axes")().get_siblings(ax)
+                if any(_UNIT.search(getattr(o, f"{which}axis").get_label_text())
+                       for o in shared if o is not ax):
+                    continue
+            if not _UNIT.search(text):
+                out.append(f"axes {k}: {which} label {text!r}")
+    return out
+
+
+def _layout_problems(fig, renderer) -> list:
+    return [f"{a} overlaps {b}" for a, b in _overlapping_texts(fig, renderer)] + [
+        f"no unit: {x}" for x in _labels_without_units(fig)]
+
+
 @pytest.fixture(scope="module")
 def _quick(tmp_path_factory):
-    """The one quick reproduction, default ``progress`` with stderr not a terminal."""
+    """The one quick reproduction, default ``progress`` with stderr not a terminal.
+
+    Each figure's layout is checked as it is saved, on the renderer of its
+    final draw (so no figure is drawn twice): ``layout[file]`` lists its
+    overlapping texts and its axis labels without a unit.
+    """
+    from lazyveh_ctrl.report import run
+
     out = tmp_path_factory.mktemp("report")
     err = io.StringIO()
-    with contextlib.redirect_stderr(err):
+    layout = {}
+    save = run._save_figure
+
+    def checked(fig, path):
+        def on_draw(event):  # the last draw of savefig is the one in the file
+            layout[path.name] = _layout_problems(fig, event.renderer)
+
+        cid = fig.canvas.mpl_connect("draw_event", on_draw)
+        try:
+            save(fig, path)
+        finally:
+            fig.canvas.mpl_disconnect(cid)
+
+    with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stderr(err):
+        mp.setattr(run, "_save_figure", checked)
         result = report.reproduce(out=out, quick=True)
-    return result, err.getvalue()
+    return result, err.getvalue(), layout
 
 
 @pytest.fixture(scope="module")
@@ -85,6 +228,36 @@ def test_every_chapter_figure_is_written(quick_run):
         assert any(word in f.file for f in extras), word
 
 
+def test_no_text_overlaps_and_every_axis_names_its_unit(_quick):
+    """Every figure of the report as saved: no two texts overlap, every axis has a unit."""
+    result, _, layout = _quick
+    assert set(layout) == {f.file for f in result.figures}
+    assert {f: p for f, p in layout.items() if p} == {}
+
+
+def test_the_layout_check_finds_overlaps_and_missing_units():
+    """The check above can fail: crowded texts, a rotated label, an axis with no unit."""
+    import matplotlib.pyplot as plt
+
+    fig, (ax, other) = plt.subplots(1, 2, sharey=True, figsize=(12.8, 4.8))
+    ax.plot([0, 1], [0, 1])
+    other.plot([0, 1], [1, 0])
+    ax.set_xlabel("speed")
+    ax.set_ylabel("y [m]")
+    other.set_xlabel("x (m/s)")  # its y axis is shared, labelled on the left
+    ax.text(0.5, 0.5, "first label")
+    ax.text(0.55, 0.5, "second label")
+    ax.text(0.1, 0.1, "a long rotated text here", rotation=30, fontsize=14)
+    ax.text(0.45, 0.12, "beside", fontsize=8)  # off the rotated box, inside its upright box
+    found = {}
+    fig.canvas.mpl_connect("draw_event",
+                           lambda event: found.update(p=_layout_problems(fig, event.renderer)))
+    fig.savefig(io.BytesIO(), dpi=90, bbox_inches="tight")
+    assert found["p"] == ["axes 0: 'first label' overlaps axes 0: 'second label'",
+                          "no unit: axes 0: x label 'speed'"]
+    assert not _UNIT.search("cross-track error (left +)") and _UNIT.search("beta [-]")
+
+
 def test_numbers_json_holds_the_table_and_every_study(quick_run, rows):
     data = json.loads((quick_run.out / "numbers.json").read_text())
     assert data == quick_run.numbers
@@ -114,6 +287,104 @@ def test_report_pages_reference_every_figure(quick_run):
     assert page.count("data:image/png;base64,") == len(quick_run.figures)
     for header in ("quantity", "chapter value", "computed", "relative difference", "note"):
         assert header in md and header in page
+
+
+class _Page(HTMLParser):
+    """The structure of a report page: anchors, links, sections, contents, images."""
+
+    def __init__(self, text: str):
+        super().__init__()
+        self.ids, self.links, self.nav_links, self.sections, self.tables = [], [], [], [], []
+        self.images, self.scripts, self.figures = [], 0, []
+        self._open: list[tuple[str, str]] = []  # (tag, id) of the open sections, nav, a
+        self.feed(text)
+
+    def _inside(self, tag):
+        return [i for t, i in self._open if t == tag]
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if "id" in a:
+            self.ids.append(a["id"])
+        if tag == "script":
+            self.scripts += 1
+        if tag == "section":
+            self.sections.append(a.get("id"))
+        if tag == "figure":
+            self.figures.append(a.get("id"))
+        if tag == "table":
+            self.tables.append((self._inside("section") or [None])[-1])
+        if tag == "a" and "href" in a:
+            self.links.append(a["href"])
+            if self._inside("nav"):
+                self.nav_links.append(a["href"])
+        if tag == "img":
+            self.images.append((a.get("src", ""), (self._inside("a") or [None])[-1]))
+        if tag in ("section", "nav", "a"):
+            self._open.append((tag, a.get("href") if tag == "a" else a.get("id")))
+
+    def handle_endtag(self, tag):
+        if tag in ("section", "nav", "a"):
+            for k in range(len(self._open) - 1, -1, -1):
+                if self._open[k][0] == tag:
+                    del self._open[k]
+                    break
+
+
+def check_page(out: Path, figure_files) -> _Page:
+    """``index.html`` in ``out``: anchors resolve, contents list every section, no script."""
+    page = _Page((out / "index.html").read_text(encoding="utf-8"))
+    assert len(page.ids) == len(set(page.ids))
+    assert [h for h in page.links if h.startswith("#") and h[1:] not in page.ids] == []
+    # the contents list every section and every figure, in page order
+    assert [h[1:] for h in page.nav_links if h[1:] in page.sections] == page.sections
+    assert [h[1:] for h in page.nav_links if h[1:] in page.figures] == page.figures
+    assert len(page.figures) == len(figure_files)
+    # the number table first
+    assert page.sections[0] == "numbers" and page.tables == ["numbers"]
+    # every figure embedded, and linked to its full-size file, which exists
+    assert len(page.images) == len(figure_files)
+    assert all(src.startswith("data:image/png;base64,") for src, _ in page.images)
+    assert sorted(link for _, link in page.images) == sorted(figure_files)
+    files = [h for h in page.links if not h.startswith("#")]
+    assert all((out / h).is_file() for h in files), files
+    assert set(figure_files) <= set(files)
+    # plain HTML and CSS: nothing from the network, no script
+    assert page.scripts == 0 and not any("//" in h for h in files)
+    return page
+
+
+def test_report_page_has_contents_and_a_section_per_part(quick_run):
+    page = check_page(quick_run.out, [f.file for f in quick_run.figures])
+    parts = [anchor for anchor, _ in figures.PARTS]
+    assert page.sections == ["numbers", "verdicts", *parts] + (
+        ["log"] if quick_run.numbers["log"] else [])
+    # each figure sits in the part of the chapter it belongs to, parts in the chapter's order
+    by_part = {f.file: f.part for f in quick_run.figures}
+    shown = [link for _, link in page.images]
+    assert [by_part[f] for f in shown] == sorted((by_part[f] for f in shown), key=parts.index)
+    assert by_part["fig_1_05_inputs_maneuver_1.png"] == "maneuvers"
+    assert by_part["fig_1_13_surface_vy.png"] == "maps"
+    assert by_part["fig_1_22_icr_steer_rate.png"] == "icr"
+    assert by_part["fig_1_27_speed_effect_sideslip.png"] == "roads"
+    assert by_part["extra_steady_state_responses.png"] == "steady-state"
+    assert by_part["extra_monte_carlo.png"] == "beyond"
+
+
+def test_the_page_check_can_fail(tmp_path):
+    """A broken anchor, a missing figure file and a script are each caught."""
+    (tmp_path / "a.png").write_bytes(b"png")
+    good = ("<nav><a href='#numbers'>n</a><a href='#fig-a'>a</a></nav><section id='numbers'>"
+            "<table></table></section><figure id='fig-a'><a href='a.png'>"
+            "<img src='data:image/png;base64,AA'></a></figure>")
+    for page in (good, good.replace("#fig-a'", "#fig-b'"), good.replace("a.png", "b.png"),
+                 good + "<script>1</script>"):
+        (tmp_path / "index.html").write_text(page)
+        if page is good:
+            check_page(tmp_path, ["a.png"])
+        else:
+            with pytest.raises(AssertionError):
+                check_page(tmp_path, ["a.png" if "b.png" not in page else "b.png"])
 
 
 # -- the table against independent paths and the printed values ------------------------
@@ -231,7 +502,8 @@ def test_row_verdicts_follow_the_printed_digits():
 
 def test_rows_sections_and_figures_name_known_studies():
     known = set(studies.STUDIES) | set(studies.BASE_INPUTS)
-    names = ([r.study for r in table.ROWS] + [i for s in numbers.SECTIONS for i in s.inputs]
+    names = ([r.study for r in table.ROWS + table.CAR_ROWS]
+             + [i for s in numbers.SECTIONS for i in s.inputs]
              + [n for f in figures.FIGURES for n in f.needs])
     assert set(names) <= known
     used = set(names) | {i for s in studies.STUDIES.values() for i in s.inputs}
@@ -246,7 +518,7 @@ def test_the_table_does_not_depend_on_quick():
         return "quick" in s.inputs or any(takes_quick(i) for i in s.inputs
                                           if i in studies.STUDIES)
 
-    assert not [r.key for r in table.ROWS if takes_quick(r.study)]
+    assert not [r.key for r in table.ROWS + table.CAR_ROWS if takes_quick(r.study)]
     assert takes_quick("monte_carlo") and takes_quick("laziness_map_steer")
 
 
@@ -317,7 +589,7 @@ def test_other_vehicle_table():
 
 
 def test_a_failing_study_skips_the_rows_that_depend_on_it(monkeypatch, by_key):
-    def boom(vehicle):
+    def boom(*inputs):
         raise LazyVehError("no maneuver 1 for this car")
 
     monkeypatch.setitem(studies.STUDIES, "maneuver_1",
@@ -407,7 +679,7 @@ def test_cli_reproduce(monkeypatch, capsys, quick_run):
     """The CLI passes its flags to ``reproduce`` and prints its result (the module's run)."""
     calls = []
 
-    def fake(car, out, quick):
+    def fake(car, out, quick, **options):  # options: compare_chapter, once the CLI has it
         calls.append((car, out, quick))
         return quick_run
 
@@ -446,7 +718,7 @@ _LINE = re.compile(r"reproduce: \[(\d+)/(\d+)\] (.+) \((\d+\.\d) s, (\d+\.\d) s 
 
 def test_progress_lines_when_stderr_is_not_a_terminal(_quick):
     """One flushed plain line per stage, in order, counting 1..n; no tqdm output."""
-    result, err = _quick
+    result, err, _ = _quick
     assert "\r" not in err and "%|" not in err
     lines = err.splitlines()
     names = [*studies.STUDIES, *[f.file for f in result.figures], "report files"]

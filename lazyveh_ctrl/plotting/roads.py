@@ -27,7 +27,6 @@ __all__ = [
 ]
 
 
-
 def plot_clothoid(a: float = 200.0, t_range: tuple[float, float] = (-5.0, 5.0), ax=None,
                   n: int = 4001) -> PlotResult:
     r"""The Euler spiral of eqs. (1.80)-(1.81), Fig. 1.23.
@@ -74,28 +73,52 @@ def _trace(a, i: int | None):
 
 
 def plot_road_following(result: FollowResult, ax=None, *, trace: int | None = None,
-                        icr: bool = True, centers: bool = True) -> PlotResult:
-    """The road, its centres of curvature, the vehicle path and the global ICR (Figs. 1.24-1.25).
+                        icr: bool = True, centers: bool = True, error_ax=None,
+                        margin: float = 0.08) -> PlotResult:
+    """Road, centres of curvature, path, global ICR and path error (Figs. 1.24-1.25).
+
+    A path error of a few metres cannot be seen at the scale of a road of
+    hundreds, so a second panel gives the cross-track error over arc
+    length. The map is framed on the road: the centres of curvature and the
+    ICR, which run off to infinity where the road straightens, are cut at
+    the frame instead of stretching it.
 
     Parameters
     ----------
     result : FollowResult
         From :func:`lazyveh_ctrl.follow_road`.
     ax : matplotlib.axes.Axes, optional
+        Axes of the map. Without it a new figure holds the map and, below
+        it, the error panel.
     trace : int, optional
         Which plant of a batch result (default the first).
     icr, centers : bool
         Draw the global ICR path (eqs. 1.48-1.49) and the road's centres of
         curvature (eq. 1.99).
+    error_ax : matplotlib.axes.Axes, optional
+        Axes of the cross-track error panel when ``ax`` is given (none is
+        drawn without it).
+    margin : float
+        Margin around the road's extent, as a fraction of its larger side
+        (at least 5 m).
 
     Returns
     -------
     PlotResult
-        Artists ``'road'``, ``'path'``, ``'icr'``, ``'centers'``.
+        ``axes`` is the map's axes, or the array ``[map, error]`` with an
+        error panel. Artists ``'road'``, ``'path'``, ``'icr'``, ``'centers'``
+        and ``'errors'`` (the error line, if drawn).
     """
-    fig, ax = new_axes(ax)
-    i = 0 if trace is None and np.ndim(result.cross_track_error) == 2 else trace
     smp = result.road.sample(1.0)
+    pad = max(margin * max(np.ptp(smp.x), np.ptp(smp.y)), 5.0)
+    if ax is None:  # the map's height from the road's aspect, the error panel below
+        width, height = np.ptp(smp.x) + 2 * pad, np.ptp(smp.y) + 2 * pad
+        map_h = float(np.clip(6.5 * height / width, 2.5, 7.0))
+        fig, (ax, error_ax) = plt.subplots(2, 1, figsize=(7.0, map_h + 3.2),
+                                           layout="constrained", height_ratios=(map_h + 0.6, 1.8))
+    else:
+        fig = ax.figure
+    i = 0 if trace is None and np.ndim(result.cross_track_error) == 2 else trace
     art = {"road": ax.plot(smp.x, smp.y, "k-", lw=2.5, alpha=0.35, label="road")}
     out = result.response.outputs
     x, y = _trace(out["X"], i), _trace(out["Y"], i)
@@ -108,14 +131,25 @@ def plot_road_following(result: FollowResult, ax=None, *, trace: int | None = No
                               _trace(out["kappa"], i), _road_kappa_scale(result.road))
         art["icr"] = ax.plot(xi, yi, "C3:", lw=1.2, label="global ICR")
     ax.set_aspect("equal")
-    pad = 0.05 * max(np.ptp(smp.x), np.ptp(smp.y), 1.0)
-    ax.set_xlim(min(smp.x.min(), np.nanmin(x)) - pad, max(smp.x.max(), np.nanmax(x)) + pad)
-    ax.set_ylim(min(smp.y.min(), np.nanmin(y)) - pad, max(smp.y.max(), np.nanmax(y)) + pad)
+    ax.set_xlim(smp.x.min() - pad, smp.x.max() + pad)
+    ax.set_ylim(smp.y.min() - pad, smp.y.max() + pad)
     ax.set_xlabel("X [m]")
     ax.set_ylabel("Y [m]")
     ax.set_title(f"{result.road.name or 'road'} at v_x = {result.v_x:g} m/s")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
+    # below the map, off the road and the traces
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize="small")
+    art["errors"] = []
+    if error_ax is not None:
+        e, s = _trace(result.cross_track_error, i), _trace(result.s, i)
+        art["errors"] = error_ax.plot(s, e, "C0-", lw=1.0, label="cross-track error")
+        error_ax.axhline(0.0, color="0.6", lw=0.8)
+        error_ax.set_xlabel("arc length s [m]")
+        error_ax.set_ylabel("cross-track\nerror [m]")
+        error_ax.set_title(f"cross-track error (left +), max |error| "
+                           f"{float(np.nanmax(np.abs(e))):.3g} m", fontsize="medium")
+        error_ax.grid(True, alpha=0.3)
+        return PlotResult(fig, np.array([ax, error_ax]), art)
     return PlotResult(fig, ax, art)
 
 
@@ -197,7 +231,8 @@ def plot_sideslip_detail(result: FollowResult, s: float | None = None, ax=None, 
     return PlotResult(fig, ax, art)
 
 
-def plot_speed_effect(results: Sequence[FollowResult], axes=None) -> PlotResult:
+def plot_speed_effect(results: Sequence[FollowResult], axes=None, *,
+                      tangent_speed: float | None = None) -> PlotResult:
     """Side slip and ICR deviation from the road centre at several speeds (Fig. 1.27).
 
     Parameters
@@ -206,6 +241,9 @@ def plot_speed_effect(results: Sequence[FollowResult], axes=None) -> PlotResult:
         Runs of one road at different speeds (the chapter: road 1 at 10, 15,
         20 m/s).
     axes : sequence of two matplotlib.axes.Axes, optional
+    tangent_speed : float, optional
+        The car's tangent speed [m/s]: the run at it (to 1e-6 relative) is
+        labelled ``= v_t``.
 
     Returns
     -------
@@ -225,7 +263,9 @@ def plot_speed_effect(results: Sequence[FollowResult], axes=None) -> PlotResult:
         x_0, y_0 = drawable_icr(out["X_0"], out["Y_0"], out["kappa"],
                                 _road_kappa_scale(res.road))
         dev = np.hypot(x_0 - xo, y_0 - yo)
-        lbl = f"v_x = {res.v_x:g} m/s"
+        lbl = f"v_x = {res.v_x:.4g} m/s"
+        if tangent_speed is not None and np.isclose(res.v_x, tangent_speed, rtol=1e-6):
+            lbl += " = v_t"
         art["beta"] += axes[0].plot(s, np.degrees(beta), label=lbl)
         art["icr_deviation"] += axes[1].plot(s, dev, label=lbl)
     axes[0].set_ylabel(r"$\beta$ [deg]")
@@ -234,7 +274,7 @@ def plot_speed_effect(results: Sequence[FollowResult], axes=None) -> PlotResult:
     axes[0].set_title("Effect of v_x on side slip and ICR deviation (Fig. 1.27)")
     for a in axes:
         a.grid(True, alpha=0.3)
-        a.legend(fontsize="small")
+    axes[0].legend(fontsize="small")  # the same runs in both panels
     return PlotResult(fig, axes, art)
 
 

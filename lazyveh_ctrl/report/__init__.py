@@ -12,6 +12,16 @@ default) and writes into one folder
   captions and the table **quantity | chapter value | computed | relative
   difference | note** of every number the chapter prints.
 
+That is the reproduction, for the chapter's car. For any other car the
+report is a study of that car instead: the same studies and figures at the
+speeds its own numbers call for (the Fig. 1.27 runs about its own tangent
+speed, the maneuvers' steers from its own S_a, every run of an oversteer car
+below 95 % of its critical speed, which the report says), and the table
+**quantity | this car | note** of its handling, gains, lags, maneuvers and
+road runs (:func:`car_table`), judged against nothing; with
+``compare_chapter=True`` a column **chapter car** gives the chapter car's
+value of each row beside it.
+
 The report is data over a few small parts:
 
 * :mod:`~lazyveh_ctrl.report.printed`: the chapter's printed values, read
@@ -47,13 +57,15 @@ from .figures import CHAPTER_FIGURES
 from .printed import chapter_printed
 from .render import render_markdown_page, render_rst_table, write_docs
 from .run import FigureRecord, ReproductionResult, reproduce
-from .table import TableRow, reproduction_table
+from .table import StudyRow, TableRow, car_table, reproduction_table
 
 __all__ = [
     "CHAPTER_FIGURES",
     "FigureRecord",
     "ReproductionResult",
+    "StudyRow",
     "TableRow",
+    "car_table",
     "chapter_printed",
     "render_markdown_page",
     "render_rst_table",

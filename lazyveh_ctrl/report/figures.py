@@ -5,7 +5,10 @@
 chapter. A figure's ``plot`` is called with the values of its ``needs``, in
 order, and returns a matplotlib figure; it computes nothing that goes into
 ``numbers.json``. If a study it needs failed, the figure is skipped with the
-reason.
+reason. A caption names the speeds of the run: it is a template whose
+``{s.<role>}`` fields are filled from the run's
+:class:`~lazyveh_ctrl.report.studies.Speeds`, or a function of ``quick`` and
+the speeds.
 """
 
 from __future__ import annotations
@@ -17,9 +20,17 @@ from functools import partial
 import numpy as np
 
 from ..core.conventions import LANE_HALF_WIDTH
-from .studies import MC_DT, MC_SEED, monte_carlo_samples, speed_top
+from .studies import (
+    CHAPTER_TOP_SPEED,
+    MC_DT,
+    MC_SEED,
+    Speeds,
+    chapter_speeds,
+    monte_carlo_samples,
+    speed_top,
+)
 
-__all__ = ["CHAPTER_FIGURES", "FIGURES", "Figure", "placeholder"]
+__all__ = ["CHAPTER_FIGURES", "FIGURES", "PARTS", "Figure", "part_of", "placeholder"]
 
 #: File name of each chapter figure, by figure number.
 CHAPTER_FIGURES = {
@@ -49,6 +60,47 @@ CHAPTER_FIGURES = {
 }
 
 
+#: The parts of the report, in page order: ``(anchor, title)``. Each figure
+#: belongs to one (:func:`part_of`), as the chapter orders its sections.
+PARTS = (
+    ("steady-state", "Steady state (Sects. 1.1-1.2)"),
+    ("maneuvers", "Maneuvers (Sect. 1.3.1, Figs. 1.5-1.12)"),
+    ("maps", "Steady-state surface maps (Sect. 1.3.1, Figs. 1.13-1.16)"),
+    ("icr", "ICR map (Sect. 1.3.2, Figs. 1.17-1.22)"),
+    ("roads", "Roads and path following (Sects. 1.3.3-1.3.4, Figs. 1.23-1.27)"),
+    ("beyond", "Beyond the chapter"),
+)
+# The first chapter figure of each chapter part.
+_PART_STARTS = ((5, "maneuvers"), (13, "maps"), (17, "icr"), (23, "roads"))
+# Beyond-chapter figures that draw the chapter's own equations.
+_STEADY_STATE_FILES = ("extra_steady_state_responses.png",)
+
+
+def part_of(figure) -> str:
+    """The anchor of the part of :data:`PARTS` a figure belongs to.
+
+    Parameters
+    ----------
+    figure : Figure or FigureRecord
+        Anything with ``file`` and ``chapter``.
+
+    Returns
+    -------
+    str
+        A chapter figure goes to its section of the chapter; a figure
+        beyond it to ``'beyond'``, except the steady-state responses
+        (eqs. 1.62-1.66), which go to ``'steady-state'``.
+    """
+    if figure.chapter is None:
+        return "steady-state" if figure.file in _STEADY_STATE_FILES else "beyond"
+    number = int(figure.chapter.split(".")[1])
+    part = "steady-state"
+    for start, name in _PART_STARTS:
+        if number >= start:
+            part = name
+    return part
+
+
 @dataclasses.dataclass(frozen=True)
 class Figure:
     """A figure of the report.
@@ -58,7 +110,9 @@ class Figure:
     file : str
         File name in the output folder.
     caption : str or callable
-        What it shows; a callable gets ``quick`` and returns the caption.
+        What it shows: a template with ``{s.<role>}`` fields of the run's
+        :class:`~lazyveh_ctrl.report.studies.Speeds` (``'Road 1 at
+        {s.road1:.3g} m/s'``), or ``caption(quick, speeds) -> str``.
     chapter : str or None
         Chapter figure number (``'1.5'`` ...), None beyond the chapter.
     needs : tuple of str
@@ -73,9 +127,23 @@ class Figure:
     needs: tuple[str, ...]
     plot: Callable
 
-    def caption_text(self, quick: bool) -> str:
-        """The caption for a run with this ``quick``."""
-        return self.caption(quick) if callable(self.caption) else self.caption
+    def caption_text(self, quick: bool, speeds: Speeds | None = None) -> str:
+        """The caption for a run with this ``quick`` and these speeds.
+
+        Parameters
+        ----------
+        quick : bool
+        speeds : Speeds, optional
+            Default the chapter's (:func:`~lazyveh_ctrl.report.studies.chapter_speeds`).
+
+        Returns
+        -------
+        str
+        """
+        speeds = chapter_speeds() if speeds is None else speeds
+        if callable(self.caption):
+            return self.caption(quick, speeds)
+        return self.caption.format(s=speeds)
 
 
 def placeholder(message: str):
@@ -124,6 +192,7 @@ def _surface(surface_map, scenario_pairs, pair_responses, signal):
 
 def _merge(surface_map, merge_response):
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     from ..plotting import plot_surface_map
 
@@ -134,19 +203,23 @@ def _merge(surface_map, merge_response):
         plot_surface_map(surface_map, sig, ax=ax, trajectories=[
             {"v_x": r.inputs[0], "delta": r.inputs[1], "value": r.outputs[sig],
              "label": "merge", "color": "tab:red"}])
+        ax.yaxis.set_major_locator(MaxNLocator(4))  # the steer axis is short in three panels
     return fig
 
 
 def _icr(icr_map):
     from ..plotting import plot_icr_map
 
-    return plot_icr_map(icr_map).figure
+    res = plot_icr_map(icr_map)
+    _legend_below(res.axes)
+    return res.figure
 
 
 def _tangent(vehicle, handling):
     from ..plotting import plot_tangent_point
 
-    return plot_tangent_point(vehicle, np.linspace(0.2, speed_top(handling, 30.0), 200)).figure
+    return plot_tangent_point(vehicle, np.linspace(0.2, speed_top(handling, CHAPTER_TOP_SPEED),
+                                                   200)).figure
 
 
 def _pair(icr_map, scenario_pairs, pair_responses, name):
@@ -158,7 +231,30 @@ def _pair(icr_map, scenario_pairs, pair_responses, name):
         x0, y0 = np.asarray(r.outputs["x_0"]), np.asarray(r.outputs["y_0"])
         ok = np.isfinite(x0) & np.isfinite(y0)
         paths.append({"x_0": x0[ok], "y_0": y0[ok], "label": m.description, "color": col})
-    return plot_icr_map(icr_map, paths=paths).figure
+    res = plot_icr_map(icr_map, paths=paths)
+    _legend_below(res.axes)  # the legend's corner holds the speed labels
+    return res.figure
+
+
+def _legend_below(ax, ncol: int = 2) -> None:
+    """Move the legend of ``ax`` below the figure's panels, off the data and the labels."""
+    handles, labels = ax.get_legend_handles_labels()
+    if ax.get_legend() is not None:
+        ax.get_legend().remove()
+    ax.figure.legend(handles, labels, loc="outside lower center", ncol=ncol, fontsize=8)
+
+
+def _declutter(fig, texts) -> None:
+    """Hide each text that overlaps one shown before it (labels crowded along a line)."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    shown = []
+    for text in texts:
+        box = text.get_window_extent(renderer)
+        if any(box.overlaps(other) for other in shown):
+            text.set_visible(False)
+        else:
+            shown.append(box)
 
 
 def _clothoid():
@@ -183,13 +279,13 @@ def _sideslip(result):
     return fig
 
 
-def _speed_effect(*runs):
+def _speed_effect(runs, handling):
     import matplotlib.pyplot as plt
 
     from ..plotting import plot_speed_effect
 
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
-    plot_speed_effect(list(runs), axes=axes)
+    plot_speed_effect(list(runs), axes=axes, tangent_speed=handling.tangent_speed)
     return fig
 
 
@@ -200,17 +296,35 @@ def _steady_state_responses(vehicle):
 
 
 def _pole_locus(vehicle, quick):
+    from ..plant import handling
     from ..plotting import plot_pole_locus
 
-    return plot_pole_locus(vehicle, np.linspace(1.0, 60.0, 80) if quick else None).figure
+    h = handling(vehicle)
+    top = 40.0 if h.critical_speed is None else 1.3 * h.critical_speed
+    # quick: the default range of plot_pole_locus on a coarser grid
+    res = plot_pole_locus(vehicle, np.linspace(5.0, top, 80) if quick else None)
+    _declutter(res.figure, res.artists["labels"])  # the poles crowd at high speed
+    return res.figure
+
+
+_BODE_SPEEDS = (10.0, 15.0, 20.0, 25.0, 30.0)
 
 
 def _bode(vehicle, handling):
     from ..plotting import plot_bode_family
 
-    top = speed_top(handling, 30.0)
-    return plot_bode_family(vehicle, [v for v in (10.0, 15.0, 20.0, 25.0, 30.0) if v <= top],
-                            "r").figure
+    top = speed_top(handling, CHAPTER_TOP_SPEED)
+    res = plot_bode_family(vehicle, [v for v in _BODE_SPEEDS if v <= top], "r")
+    for ax in np.ravel(res.axes):
+        if ax.get_ylabel() == "Magnitude":  # |r/delta|: (rad/s) per rad
+            ax.set_ylabel("|r / delta| [1/s]")
+    return res.figure
+
+
+def _bode_caption(quick: bool, speeds: Speeds) -> str:
+    shown = [v for v in _BODE_SPEEDS if v <= speeds.top] or [_BODE_SPEEDS[0]]
+    return (f"Bode family delta -> r at {shown[0]:g}-{shown[-1]:g} m/s (python-control "
+            "bode_plot on the LPV family).")
 
 
 def _laziness(lmap):
@@ -267,14 +381,15 @@ def _monte_carlo(quick, monte_carlo):
             ax.text(0.98, 0.95, f"{left} left the road (> {LANE_HALF_WIDTH:g} m)",
                     transform=ax.transAxes, ha="right", va="top", color="tab:red")
         ax.set_xlabel("max cross-track error [m]")
-        ax.set_ylabel("plants")
+        ax.set_ylabel("plants [-]")
     fig.tight_layout()
     return fig
 
 
-def _monte_carlo_caption(quick: bool) -> str:
+def _monte_carlo_caption(quick: bool, speeds: Speeds) -> str:
     return (f"Monte Carlo ({monte_carlo_samples(quick)} plants, seed {MC_SEED}, "
-            "lazyveh_ctrl.robustness.sweep): max cross-track error on road 2 at 22 m/s with "
+            "lazyveh_ctrl.robustness.sweep): max cross-track error on road 2 at "
+            f"{speeds.monte_carlo:.3g} m/s with "
             "m, I_z uniform +-10 % and C_a1, C_a2 uniform +-15 %, static law alone and with "
             f"LQR, sampled every {MC_DT:g} s.")
 
@@ -284,20 +399,29 @@ def _chapter(number: str, caption: str, needs: tuple[str, ...], plot: Callable) 
     return Figure(CHAPTER_FIGURES[number], caption, number, needs, plot)
 
 
-_MANEUVERS = (("maneuver 1", "v_x 10 -> 25 -> 10 m/s at constant delta (eq. 1.71)"),
-              ("maneuver 2", "delta 0 -> delta_1 at 1 deg/s at 20 m/s (eq. 1.74)"))
-_SURFACE = ("with the transient responses of Fig. 1.16's scenarios: 10 -> 25 m/s at delta of "
-            "eq. (1.71) in 2 s and 4 s (blue), 0 -> delta_1 at 20 m/s in 1 s and 2 s (red).")
+_V0, _V1 = "{s.maneuver_1[0]:.3g}", "{s.maneuver_1[1]:.3g}"
+_MANEUVERS = (("maneuver 1", f"v_x {_V0} -> {_V1} -> {_V0} m/s at constant delta (eq. 1.71)"),
+              ("maneuver 2", "delta 0 -> delta_1 at 1 deg/s at {s.maneuver_2:.3g} m/s "
+                             "(eq. 1.74)"))
+_SURFACE = (f"with the transient responses of Fig. 1.16's scenarios: {_V0} -> {_V1} m/s at "
+            "delta of eq. (1.71) in 2 s and 4 s (blue), 0 -> delta_1 at {s.maneuver_2:.3g} m/s "
+            "in 1 s and 2 s (red).")
 _PAIRS = {
     "1.19": ("fig_1_19", "effect of the magnitude of Delta v_x at constant delta = 2 deg "
-             "(10 -> 25 m/s in 2 s, 10 -> 30 m/s in 8/3 s)"),
+             f"({_V0} -> {_V1} m/s and {_V0} -> {{s.top:.3g}} m/s, both at 7.5 m/s^2)"),
     "1.20": ("fig_1_20", "effect of the rate Delta v_x/Delta t at delta = 2 deg "
-             "(10 -> 25 m/s in 2 s and in 1 s)"),
-    "1.21": ("fig_1_21", "effect of the magnitude of Delta delta at v_x = 20 m/s "
-             "(1 -> 2 deg in 1 s, 1 -> 3 deg in 2 s)"),
-    "1.22": ("fig_1_22", "effect of the rate Delta delta/Delta t at v_x = 20 m/s "
-             "(1 -> 2 deg in 1 s and in 0.5 s)"),
+             f"({_V0} -> {_V1} m/s in 2 s and in 1 s)"),
+    "1.21": ("fig_1_21", "effect of the magnitude of Delta delta at v_x = {s.maneuver_2:.3g} "
+             "m/s (1 -> 2 deg in 1 s, 1 -> 3 deg in 2 s)"),
+    "1.22": ("fig_1_22", "effect of the rate Delta delta/Delta t at v_x = {s.maneuver_2:.3g} "
+             "m/s (1 -> 2 deg in 1 s and in 0.5 s)"),
 }
+
+
+def _speed_effect_caption(quick: bool, speeds: Speeds) -> str:
+    v = [f"{x:.3g}" for x in speeds.road1_effect]
+    return (f"Road 1 at {', '.join(v[:-1])} and {v[-1]} m/s: side slip and distance of the "
+            "global ICR from the road centre of curvature.")
 _LAZINESS = ("Laziness map of {kind} ramps: max |a_y - a_y,QSS| and the time it exceeds 1 % of "
              "a_y,max, over ramp magnitude x rate (the claims of Figs. 1.19-1.22 as numbers).")
 
@@ -315,8 +439,9 @@ FIGURES: tuple[Figure, ...] = (
                ("surface_map", "scenario_pairs", "pair_responses"),
                partial(_surface, signal=sig))
       for sig, num in (("v_y", "1.13"), ("r", "1.14"), ("a_y", "1.15"))),
-    _chapter("1.16", "The merge of Fig. 1.16 (delta 3 -> 0 deg while v_x 10 -> 30 m/s in 3 s): "
-             "its transient v_y, r and a_y over the steady-state surfaces.",
+    _chapter("1.16", f"The merge of Fig. 1.16 (delta 3 -> 0 deg while v_x {_V0} -> "
+             "{s.top:.3g} m/s in 3 s): its transient v_y, r and a_y over the steady-state "
+             "surfaces.",
              ("surface_map", "merge_response"), _merge),
     # Figs. 1.17-1.22: the ICR map and the scenario pairs on it
     _chapter("1.17", "ICR map: steady-state ICR (x_0, y_0) in the body frame, eqs. "
@@ -330,30 +455,31 @@ FIGURES: tuple[Figure, ...] = (
     # Figs. 1.23-1.27: roads
     _chapter("1.23", "Euler spiral (clothoid) of eqs. (1.80)-(1.81), a = 200 m, -5 < t < 5.",
              (), _clothoid),
-    _chapter("1.24", "Road 1 at 20 m/s with the static law delta = kappa/S_kappa: road, path, "
-             "road centres of curvature and global ICR.", ("road1_at_20",), _road),
-    _chapter("1.25", "Road 2 at 22 m/s with the static law: road, path, road centres of "
-             "curvature and global ICR.", ("road2_at_22",), _road),
-    _chapter("1.26", "Side slip on road 1 at 20 m/s, exaggerated 10x: road tangent, body "
-             "heading and velocity, radii to the road centre and the ICR.", ("road1_at_20",),
+    _chapter("1.24", "Road 1 at {s.road1:.3g} m/s with the static law delta = kappa/S_kappa: "
+             "road, path, road centres of curvature and global ICR; below, the cross-track "
+             "error over arc length.", ("road1_run",), _road),
+    _chapter("1.25", "Road 2 at {s.road2:.3g} m/s with the static law: road, path, road centres "
+             "of curvature and global ICR; below, the cross-track error over arc length.",
+             ("road2_run",), _road),
+    _chapter("1.26", "Side slip on road 1 at {s.road1:.3g} m/s, exaggerated 10x: road tangent, "
+             "body heading and velocity, radii to the road centre and the ICR.", ("road1_run",),
              _sideslip),
-    _chapter("1.27", "Road 1 at 10, 15 and 20 m/s: side slip and distance of the global ICR "
-             "from the road centre of curvature.", ("road1_at_10", "road1_at_15", "road1_at_20"),
-             _speed_effect),
+    _chapter("1.27", _speed_effect_caption, ("road1_speed_runs", "handling"), _speed_effect),
     # beyond the chapter
     Figure("extra_steady_state_responses.png", "Steady-state responses S_y, S_r, S_beta, S_a, "
            "S_kappa against speed (eqs. 1.62-1.66 for the chapter car).", None, ("vehicle",),
            _steady_state_responses),
     Figure("extra_pole_locus.png", "Pole locus of the lateral plant (1.14) over speed.", None,
            ("vehicle", "quick"), _pole_locus),
-    Figure("extra_bode_family.png", "Bode family delta -> r at 10-30 m/s (python-control "
-           "bode_plot on the LPV family).", None, ("vehicle", "handling"), _bode),
+    Figure("extra_bode_family.png", _bode_caption, None, ("vehicle", "handling"), _bode),
     *(Figure(f"extra_laziness_map_{kind}.png", _LAZINESS.format(kind=kind), None,
              (f"laziness_map_{kind}",), _laziness) for kind in ("steer", "speed")),
     Figure("extra_feedforward_laws.png", "Feed-forward laws compared on the nominal plant: "
            "cross-track error of the static (chapter), preview and inverse laws on road 1 at "
-           "20 m/s and road 2 at 22 m/s.", None, ("feedforward_laws",), _laws),
-    Figure("extra_feedback_mismatch.png", "Feedback under mismatch on road 2 at 22 m/s: the "
+           "{s.road1:.3g} m/s and road 2 at {s.road2:.3g} m/s.", None, ("feedforward_laws",),
+           _laws),
+    Figure("extra_feedback_mismatch.png", "Feedback under mismatch on road 2 at "
+           "{s.mismatch:.3g} m/s: the "
            "plant has C_a1 20 % high and C_a2 20 % low; static and inverse feed-forward alone "
            "and with the scheduled LQR on the path errors.", None, ("feedback_mismatch",),
            _mismatch),

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..core.conventions import SIGNAL_UNITS, STEADY_STATE_UNITS, finite_or_none
 from .studies import MC_DT, MC_SEED, MC_SPREAD, Results, monte_carlo_samples
-from .table import TableRow
+from .table import StudyRow, TableRow
 
 __all__ = ["SECTIONS", "Section", "jsonable", "numbers"]
 
@@ -65,12 +65,17 @@ def _laziness_map(lm) -> dict:
                       "max_error": SIGNAL_UNITS[lm.signal], "deviation_time": "s"}}
 
 
-def _monte_carlo(quick, errors) -> dict:
+def _monte_carlo(quick, errors, speeds) -> dict:
     return {"n": monte_carlo_samples(quick), "seed": MC_SEED,
             "method": "lazyveh_ctrl.robustness.sweep", "unit": "m", "dt": MC_DT,
-            "spread": MC_SPREAD,
+            "spread": MC_SPREAD, "v_x": speeds.monte_carlo,
             **{k: {"mean": float(np.mean(e)), "p95": float(np.percentile(e, 95)),
                    "max": float(np.max(e)), "samples": e} for k, e in errors.items()}}
+
+
+def _by_speed(values: dict) -> dict:
+    """A mapping keyed by speed [m/s] with the speeds as JSON keys (``'10'``)."""
+    return {f"{v:g}": x for v, x in values.items()}
 
 
 def _to_dict(result) -> dict:
@@ -89,10 +94,12 @@ def _same(value):
 #: ``table``, in order (``log`` closes the file).
 SECTIONS: tuple[Section, ...] = (
     Section(("studies", "handling"), ("handling",), _handling),
-    *(Section(("studies", "steady_state_gains", f"{v:g}"), (f"steady_state_{v:g}",), _same)
-      for v in (10.0, 15.0, 20.0, 25.0)),
+    Section(("studies", "speeds"), ("speeds",), lambda s: s.to_dict()),
+    Section(("studies", "steady_state_gains"), ("steady_state",), _by_speed),
     Section(("studies", "steady_state_gains_units"), (),
             lambda: {**STEADY_STATE_UNITS, "keys": "v_x [m/s]"}),
+    Section(("studies", "lag_times"), ("lags",),
+            lambda lags: {**_by_speed(lags), "units": "s", "keys": "v_x [m/s]"}),
     Section(("studies", "force_coefficients_at_1_m_per_s"), ("force_coefficients",), _same),
     Section(("studies", "road1_construction"), ("road1_construction",), _same),
     Section(("studies", "road2_construction"), ("road2_construction",), _same),
@@ -100,11 +107,11 @@ SECTIONS: tuple[Section, ...] = (
     Section(("studies", "maneuver_2"), ("maneuver_2", "maneuver_2_start"), _maneuver),
     Section(("studies", "maneuver_1_qss"), ("maneuver_1_qss",), _summary),
     Section(("studies", "maneuver_2_qss"), ("maneuver_2_qss",), _summary),
-    Section(("studies", "follow1"), ("road1_at_20",), _to_dict),
-    Section(("studies", "follow1_body"), ("road1_at_20_body",), _to_dict),
-    Section(("studies", "follow2"), ("road2_at_22",), _to_dict),
-    *(Section(("studies", "speed_effect_road1", f"{v:g}"), (f"road1_at_{v:g}",), _to_dict)
-      for v in (10, 15, 20)),
+    Section(("studies", "follow1"), ("road1_run",), _to_dict),
+    Section(("studies", "follow1_body"), ("road1_run_body",), _to_dict),
+    Section(("studies", "follow2"), ("road2_run",), _to_dict),
+    Section(("studies", "speed_effect_road1"), ("road1_speed_runs",),
+            lambda runs: {f"{r.v_x:g}": r.to_dict() for r in runs}),
     Section(("merge_qss",), ("merge_qss",), _summary),
     Section(("scenario_pairs_qss",), ("scenario_pairs_qss",), _same),
     *(Section(("laziness_maps", kind), (f"laziness_map_{kind}",), _laziness_map)
@@ -115,7 +122,7 @@ SECTIONS: tuple[Section, ...] = (
     Section(("feedback_mismatch",), ("feedback_mismatch",),
             lambda fm: {"plant": fm["plant"].to_dict(),
                         "runs": [r.to_dict() for r in fm["runs"]]}),
-    Section(("monte_carlo",), ("quick", "monte_carlo"), _monte_carlo),
+    Section(("monte_carlo",), ("quick", "monte_carlo", "speeds"), _monte_carlo),
 )
 
 
@@ -147,7 +154,7 @@ def jsonable(obj):
     return obj
 
 
-def numbers(results: Results, rows: list[TableRow],
+def numbers(results: Results, rows: list[TableRow] | list[StudyRow],
             sections: tuple[Section, ...] | None = None) -> dict:
     """Everything ``numbers.json`` holds, JSON-ready.
 
@@ -155,19 +162,20 @@ def numbers(results: Results, rows: list[TableRow],
     ----------
     results : Results
         The run's studies; every study a section reads is evaluated.
-    rows : list of TableRow
-        The table of the same run.
+    rows : list of TableRow or of StudyRow
+        The table of the same run: the reproduction table (``'chapter'``
+        basis) or the study table of the car (``'car'`` basis).
     sections : tuple of Section, optional
         Default :data:`SECTIONS`.
 
     Returns
     -------
     dict
-        ``vehicle``, ``quick``, ``units``, ``table``, the sections, and
-        ``log`` (failures and warnings of the studies).
+        ``vehicle``, ``quick``, ``basis``, ``units``, ``table``, the
+        sections, and ``log`` (failures and warnings of the studies).
     """
     out: dict = {"vehicle": results.vehicle.to_dict(), "quick": results.quick,
-                 "units": _UNITS, "table": [r.to_dict() for r in rows]}
+                 "basis": results.basis, "units": _UNITS, "table": [r.to_dict() for r in rows]}
     for section in SECTIONS if sections is None else sections:
         *parents, leaf = section.path
         node = out

@@ -11,10 +11,12 @@ import base64
 import html
 import json
 import os
+from collections.abc import Sequence
 from pathlib import Path
 
+from .figures import PARTS, part_of
 from .printed import about_tolerance
-from .table import VERDICTS, TableRow
+from .table import VERDICTS, StudyRow, TableRow
 
 __all__ = ["DOCS_COMMAND", "HEADER", "render_html", "render_json", "render_markdown",
            "render_markdown_page", "render_rst_table", "write_docs"]
@@ -27,11 +29,21 @@ _TABLE_END = "<!-- reproduction-table:end -->"
 DOCS_COMMAND = "lazyveh-ctrl reproduction-docs docs"
 
 
-def _md_table(rows: list[TableRow]) -> str:
+def _is_study(rows) -> bool:
+    """Whether ``rows`` are the study table of a car (not the reproduction table)."""
+    return bool(rows) and isinstance(rows[0], StudyRow)
+
+
+def _header(rows) -> list[str]:
+    return rows[0].header() if _is_study(rows) else HEADER
+
+
+def _md_table(rows: list[TableRow] | list[StudyRow]) -> str:
     def cell(x):
         return x.replace("|", "\\|")
 
-    lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
+    header = _header(rows)
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(cell(c) for c in r.cells()) + " |" for r in rows]
     return "\n".join(lines) + "\n"
 
@@ -57,12 +69,17 @@ def render_rst_table(rows: list[TableRow]) -> str:
     return "\n".join(out) + "\n"
 
 
-def _verdict_lists(rows: list[TableRow]) -> str:
+def _verdict_groups(rows: list[TableRow]) -> list[tuple[str, list[str]]]:
+    """``(verdict, quantities)`` for each verdict of :data:`VERDICTS` that rows have."""
     groups: dict[str, list[str]] = {}
     for r in rows:
         groups.setdefault(r.verdict, []).append(r.quantity)
-    parts = [f"- **{v}** ({len(groups[v])}): " + "; ".join(groups[v]) + "."
-             for v in VERDICTS if v in groups]
+    return [(v, groups[v]) for v in VERDICTS if v in groups]
+
+
+def _verdict_lists(rows: list[TableRow]) -> str:
+    parts = [f"- **{v}** ({len(names)}): " + "; ".join(names) + "."
+             for v, names in _verdict_groups(rows)]
     return "\n".join(parts) + "\n"
 
 
@@ -162,55 +179,168 @@ def _printable(text: str) -> str:
     return text if text.isprintable() else repr(text)
 
 
-def _title(vehicle) -> str:
-    return f"lazyveh-ctrl reproduction report: {_printable(vehicle.name or 'vehicle')}"
+def _title(vehicle, study: bool = False) -> str:
+    name = _printable(vehicle.name or "vehicle")
+    return (f"lazyveh-ctrl study of a car: {name}" if study
+            else f"lazyveh-ctrl reproduction report: {name}")
+
+
+_STUDY_INTRO = ("A study of this car, not a reproduction: the chapter's maneuvers and roads "
+                "at the speeds its own numbers call for. No number is judged against the "
+                "chapter's, which are for the chapter's vehicle.")
 
 
 def _mode(quick: bool) -> str:
     return "quick (coarse grids, few Monte Carlo samples)" if quick else "full"
 
 
-def render_markdown(vehicle, rows: list[TableRow], figures: list, log: list[str], quick: bool,
-                    wall_time: float) -> str:
-    """``report.md``: the table, the verdicts, the figures with captions and the log.
+def _figure_title(f) -> str:
+    """``'Fig. 1.5'``, or the name of a figure beyond the chapter (``'pole locus'``)."""
+    if f.chapter:
+        return f"Fig. {f.chapter}"
+    stem = f.file.rsplit(".", 1)[0]
+    return stem.removeprefix("extra_").replace("_", " ")
+
+
+def _figure_entry(f) -> str:
+    """The contents entry of a figure: ``'Fig. 1.5 inputs maneuver 1'`` (from its file name)."""
+    if not f.chapter:
+        return _figure_title(f)
+    words = f.file.rsplit(".", 1)[0].split("_")
+    # fig_1_05_inputs_maneuver_1: the words after the figure number
+    return " ".join([_figure_title(f), *words[3:]]) if words[:1] == ["fig"] else \
+        _figure_title(f)
+
+
+def _figure_id(f) -> str:
+    """The HTML anchor of a figure: ``'fig-1-05-inputs-maneuver-1'`` from its file name."""
+    stem = f.file.rsplit(".", 1)[0]
+    return "fig-" + "".join(c if c.isalnum() else "-" for c in stem.removeprefix("fig_"))
+
+
+def _by_part(figures: list) -> list[tuple[str, str, list]]:
+    """``(anchor, title, figures)`` of each part of the report that has figures, in order."""
+    known = {anchor for anchor, _ in PARTS}
+    groups: dict[str, list] = {}
+    for f in figures:
+        part = getattr(f, "part", "") or part_of(f)
+        groups.setdefault(part if part in known else "beyond", []).append(f)
+    return [(anchor, title, groups[anchor]) for anchor, title in PARTS if anchor in groups]
+
+
+def _sections(rows, notes) -> list[tuple[str, str]]:
+    """``(anchor, title)`` of the sections before and after the figures' parts."""
+    study = _is_study(rows)
+    head = [("numbers", "The car's numbers" if study else "The chapter's numbers")]
+    if study and notes:
+        head.append(("speeds", "Speeds of this study"))
+    if not study:
+        head.append(("verdicts", "Verdicts"))
+    return head
+
+
+def render_markdown(vehicle, rows: list[TableRow] | list[StudyRow], figures: list,
+                    log: list[str], quick: bool, wall_time: float, *,
+                    notes: Sequence[str] = ()) -> str:
+    """``report.md``: the table, the verdicts, the figures by part with captions, the log.
 
     Parameters
     ----------
     vehicle : Vehicle
         The car of the run.
-    rows : list of TableRow
+    rows : list of TableRow or of StudyRow
+        The reproduction table, or the study table of another car (then the
+        page has no verdicts).
     figures : list of FigureRecord
     log : list of str
         Failures and warnings of the studies and the figures.
     quick : bool
     wall_time : float
         Seconds the run took.
+    notes : sequence of str, optional
+        Why the run uses its speeds (``Speeds.notes``), for a study of a car.
 
     Returns
     -------
     str
     """
-    md = [f"# {_title(vehicle)}", "",
+    study = _is_study(rows)
+    md = [f"# {_title(vehicle, study)}", "",
           f"Mode: {_mode(quick)}. Wall time {wall_time:.1f} s. Every number is in "
-          "`numbers.json` (SI).", "", "## The chapter's numbers", "", _md_table(rows),
-          "## Verdicts", "", _verdict_lists(rows), "## Figures", ""]
-    for f in figures:
-        head = f"Fig. {f.chapter}" if f.chapter else "Beyond the chapter"
-        skip = f" *Not available for this vehicle: {f.skipped}*" if f.skipped else ""
-        md += [f"### {head}: {f.file}", "", f"![{f.file}]({f.file})", "",
-               f"{f.caption}{skip}", ""]
+          "`numbers.json` (SI).", ""]
+    if study:
+        md += [_STUDY_INTRO, ""] + ([notes[0], ""] if notes else [])
+    md += [f"## {'The car' if study else 'The chapter'}'s numbers", "", _md_table(rows)]
+    if study and notes:
+        md += ["## Speeds of this study", ""] + [f"- {n}" for n in notes] + [""]
+    if not study:
+        md += ["## Verdicts", "", _verdict_lists(rows)]
+    for _, title, group in _by_part(figures):
+        md += [f"## {title}", ""]
+        for f in group:
+            head = f"Fig. {f.chapter}" if f.chapter else "Beyond the chapter"
+            skip = f" *Not available for this vehicle: {f.skipped}*" if f.skipped else ""
+            md += [f"### {head}: {f.file}", "", f"![{f.file}]({f.file})", "",
+                   f"{f.caption}{skip}", ""]
     if log:
         md += ["## Log", ""] + [f"- {line}" for line in log] + [""]
     return "\n".join(md)
 
 
-def render_html(vehicle, rows: list[TableRow], figures: list, log: list[str], quick: bool,
-                wall_time: float, out: Path | str) -> str:
+# A figure wider than this over its height takes a whole row of the page.
+_WIDE = 2.0
+
+
+def _png_size(data: bytes) -> tuple[int, int]:
+    """Width and height [px] of a PNG from its header; (0, 0) if it is not one."""
+    if data[:8] != b"\x89PNG\r\n\x1a\n" or len(data) < 24:
+        return 0, 0
+    return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+
+
+_CSS = (
+    "body{margin:0;font-family:system-ui,sans-serif;line-height:1.4;color:#222;"
+    "display:grid;grid-template-columns:17em minmax(0,1fr)}"
+    "nav{position:sticky;top:0;height:100vh;overflow-y:auto;box-sizing:border-box;"
+    "padding:1em;background:#f4f5f7;border-right:1px solid #ddd;font-size:0.9em}"
+    "nav h2{font-size:1.1em;margin:0 0 0.5em}nav ol{padding-left:1.2em;margin:0}"
+    "nav ol ol{font-size:0.9em;color:#555}nav a{text-decoration:none}"
+    "nav a:hover{text-decoration:underline}"
+    "main{padding:1em 2em 4em;max-width:120em;box-sizing:border-box}"
+    "section{scroll-margin-top:0.5em}h2{border-bottom:1px solid #ccc;padding-bottom:0.2em}"
+    "h2 a.top{font-size:0.6em;font-weight:normal;float:right}"
+    ".scroll{overflow-x:auto}"
+    "table{border-collapse:collapse;font-size:0.85em}"
+    "td,th{border:1px solid #bbb;padding:3px 6px;vertical-align:top;text-align:left}"
+    "th{background:#eef0f3;position:sticky;top:0}"
+    ".figures{display:grid;grid-template-columns:repeat(auto-fill,minmax(28em,1fr));"
+    "gap:1.5em 2em;align-items:start}"
+    "figure{margin:0;scroll-margin-top:0.5em}figure.wide{grid-column:1/-1}"
+    "figure img{display:block;max-width:100%;height:auto;margin:0 auto;"
+    "border:1px solid #ddd;background:#fff}figure a:hover img{border-color:#36c}"
+    "figcaption{font-size:0.9em;margin-top:0.4em}"
+    ".bad{background:#fde8e8}.ok{background:#eaf7ea}.mis{background:#fff4d6}"
+    "@media (max-width:60em){body{display:block}"
+    "nav{position:static;height:auto;border-right:0;border-bottom:1px solid #ddd}"
+    ".figures{grid-template-columns:1fr}}"
+)
+
+
+def render_html(vehicle, rows: list[TableRow] | list[StudyRow], figures: list,
+                log: list[str], quick: bool, wall_time: float, out: Path | str, *,
+                notes: Sequence[str] = ()) -> str:
     """``index.html``: as :func:`render_markdown`, self-contained (figures embedded).
+
+    A contents list (kept in view at the side) links to each section: the
+    table first, then the verdicts (or, for a study of a car, its speeds),
+    then one section per part of the chapter (steady state, maneuvers, maps,
+    ICR, roads) and the figures beyond it, and the log. Figures sit two to a
+    row at readable width; each links to its full-size file (click to
+    enlarge). Plain HTML and CSS: no script, nothing from the network.
 
     Parameters
     ----------
-    vehicle, rows, figures, log, quick, wall_time
+    vehicle, rows, figures, log, quick, wall_time, notes
         As for :func:`render_markdown`.
     out : path
         The folder holding the figure files, which are embedded.
@@ -220,38 +350,74 @@ def render_html(vehicle, rows: list[TableRow], figures: list, log: list[str], qu
     str
     """
     esc, out = html.escape, Path(out)
-    title = _title(vehicle)
-    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
-             f"<title>{esc(title)}</title><style>"
-             "body{font-family:sans-serif;max-width:70em;margin:auto;padding:1em}"
-             "table{border-collapse:collapse;font-size:0.85em}"
-             "td,th{border:1px solid #bbb;padding:3px 6px;vertical-align:top}"
-             "figure{margin:2em 0}img{max-width:100%}"
-             ".bad{background:#fde8e8}.ok{background:#eaf7ea}.mis{background:#fff4d6}"
-             "</style></head><body>",
-             f"<h1>{esc(title)}</h1><p>Mode: {esc(_mode(quick))}. Wall time {wall_time:.1f} s. "
-             "Every number is in <a href='numbers.json'>numbers.json</a> (SI).</p>",
-             "<h2>The chapter's numbers</h2><table><tr>"
-             + "".join(f"<th>{esc(h)}</th>" for h in HEADER) + "</tr>"]
+    study = _is_study(rows)
+    title = _title(vehicle, study)
+    parts_ = _by_part(figures)
+    head = _sections(rows, notes)
+    tail = [("log", "Log")] if log else []
+
+    def heading(text):
+        return (f"<h2>{esc(text)} <a class='top' href='#contents' "
+                "title='back to the contents'>contents</a></h2>")
+
+    toc = ["<nav id='contents' aria-label='Contents'><h2>Contents</h2><ol>"]
+    toc += [f"<li><a href='#{a}'>{esc(t)}</a></li>" for a, t in head]
+    for anchor, text, group in parts_:
+        toc.append(f"<li><a href='#{anchor}'>{esc(text)}</a><ol>"
+                   + "".join(f"<li><a href='#{_figure_id(f)}'>{esc(_figure_entry(f))}</a>"
+                             "</li>" for f in group) + "</ol></li>")
+    toc += [f"<li><a href='#{a}'>{esc(t)}</a></li>" for a, t in tail]
+    toc.append("</ol></nav>")
+
+    body = [f"<main><header><h1>{esc(title)}</h1><p>Mode: {esc(_mode(quick))}. Wall time "
+            f"{wall_time:.1f} s. Every number is in <a href='numbers.json'>numbers.json</a> "
+            "(SI); click a figure to open it at full size.</p>"
+            + (f"<p>{esc(_STUDY_INTRO)}</p>" if study else "")
+            + (f"<p>{esc(notes[0])} <a href='#speeds'>Speeds of this study</a>.</p>"
+               if study and notes else "") + "</header>"]
     css = {"reproduces": "ok", "does not reproduce": "bad", "misprint": "mis"}
+    table = ["<div class='scroll'><table><thead><tr>"
+             + "".join(f"<th>{esc(h)}</th>" for h in _header(rows)) + "</tr></thead><tbody>"]
     for r in rows:
-        parts.append(f"<tr class='{css.get(r.verdict, '')}'>"
+        table.append(f"<tr class='{'' if study else css.get(r.verdict, '')}'>"
                      + "".join(f"<td>{esc(c)}</td>" for c in r.cells()) + "</tr>")
-    parts.append("</table><h2>Figures</h2>")
-    for f in figures:
-        data = base64.b64encode((out / f.file).read_bytes()).decode("ascii")
-        head = f"Fig. {f.chapter}" if f.chapter else "Beyond the chapter"
-        skip = (f" <em>Not available for this vehicle: {esc(f.skipped)}</em>" if f.skipped
-                else "")
-        parts.append(f"<figure id='{esc(f.file)}'><img alt='{esc(f.file)}' "
-                     f"src='data:image/png;base64,{data}'><figcaption><b>{esc(head)}</b> "
-                     f"(<a href='{esc(f.file)}'>{esc(f.file)}</a>): {esc(f.caption)}{skip}"
-                     "</figcaption></figure>")
+    table.append("</tbody></table></div>")
+    for anchor, text in head:
+        body.append(f"<section id='{anchor}'>{heading(text)}")
+        if anchor == "numbers":
+            body += table
+        elif anchor == "speeds":
+            body.append("<ul>" + "".join(f"<li>{esc(n)}</li>" for n in notes) + "</ul>")
+        else:
+            body.append("<ul>" + "".join(
+                f"<li><b>{esc(v)}</b> ({len(names)}): {esc('; '.join(names))}.</li>"
+                for v, names in _verdict_groups(rows)) + "</ul>")
+        body.append("</section>")
+    for anchor, text, group in parts_:
+        body.append(f"<section id='{anchor}'>{heading(text)}<div class='figures'>")
+        for f in group:
+            raw = (out / f.file).read_bytes()
+            data = base64.b64encode(raw).decode("ascii")
+            skip = (f" <em>Not available for this vehicle: {esc(f.skipped)}</em>"
+                    if f.skipped else "")
+            width, height = _png_size(raw)
+            wide = " class='wide'" if width > _WIDE * height else ""
+            body.append(
+                f"<figure id='{_figure_id(f)}'{wide}><a href='{esc(f.file)}' title='full size'>"
+                f"<img alt='{esc(_figure_title(f))}: {esc(f.caption)}'"
+                f"src='data:image/png;base64,{data}'></a><figcaption><b>"
+                f"{esc(_figure_title(f))}</b> (<a href='{esc(f.file)}'>{esc(f.file)}</a>): "
+                f"{esc(f.caption)}{skip}</figcaption></figure>")
+        body.append("</div></section>")
     if log:
-        parts.append("<h2>Log</h2><ul>" + "".join(f"<li>{esc(x)}</li>" for x in log)
-                     + "</ul>")
-    parts.append("</body></html>")
-    return "\n".join(parts)
+        body.append(f"<section id='log'>{heading('Log')}<ul>"
+                    + "".join(f"<li>{esc(x)}</li>" for x in log) + "</ul></section>")
+    body.append("</main>")
+    page = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+            "<meta name='viewport' content='width=device-width, initial-scale=1'>"
+            f"<title>{esc(title)}</title><style>{_CSS}</style></head><body>",
+            *toc, *body, "</body></html>"]
+    return "\n".join(page)
 
 
 def render_json(numbers: dict) -> str:

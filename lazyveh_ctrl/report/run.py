@@ -29,13 +29,13 @@ import time
 import warnings
 from pathlib import Path
 
-from ..errors import LazyVehError
+from ..errors import LazyVehError, check_option
 from ..vehicle import Vehicle
 from . import figures as _figures
 from . import studies as _studies
 from .numbers import numbers as _numbers
 from .render import render_html, render_json, render_markdown
-from .table import TableRow, table
+from .table import StudyRow, TableRow, study_table, table
 
 try:
     import fcntl
@@ -83,12 +83,21 @@ class FigureRecord:
     skipped : str
         Empty, or why the study could not run for this vehicle (the file then
         holds that message).
+    part : str
+        The part of the report it is shown in (an anchor of
+        :data:`~lazyveh_ctrl.report.figures.PARTS`); ``""``: found from
+        ``file`` and ``chapter`` (:func:`~lazyveh_ctrl.report.figures.part_of`).
     """
 
     file: str
     caption: str
     chapter: str | None
     skipped: str = ""
+    part: str = ""
+
+    def __post_init__(self):
+        if not self.part:
+            object.__setattr__(self, "part", _figures.part_of(self))
 
     def to_dict(self) -> dict:
         """JSON-ready record."""
@@ -107,10 +116,19 @@ class ReproductionResult:
     quick : bool
     figures : list of FigureRecord
     rows : list of TableRow
+        The reproduction table (the chapter's car); empty for a study of
+        another car.
     numbers : dict
         Everything in ``numbers.json``.
     wall_time : float
         Seconds spent in :func:`reproduce`.
+    basis : str
+        ``'chapter'`` (the reproduction: the chapter's car at the chapter's
+        speeds) or ``'car'`` (a study of another car at its own speeds).
+    car_rows : list of StudyRow
+        The study table of the car (basis ``'car'``); empty for the chapter's.
+    speeds : Speeds or None
+        The speeds of the run, with the reasons in ``speeds.notes``.
     """
 
     out: Path
@@ -120,13 +138,22 @@ class ReproductionResult:
     rows: list[TableRow]
     numbers: dict
     wall_time: float
+    basis: str = "chapter"
+    car_rows: list[StudyRow] = dataclasses.field(default_factory=list)
+    speeds: _studies.Speeds | None = None
+
+    @property
+    def table(self) -> list[TableRow] | list[StudyRow]:
+        """The table of the report: :attr:`rows` or, for another car, :attr:`car_rows`."""
+        return self.rows if self.basis == "chapter" else self.car_rows
 
     def summary(self) -> dict:
-        """JSON-ready summary: output folder, figures, table rows, wall time."""
+        """JSON-ready summary: output folder, basis, figures, table rows, wall time."""
         return {"out": str(self.out), "vehicle": self.vehicle.name, "quick": self.quick,
+                "basis": self.basis,
                 "figures": [f.file for f in self.figures],
                 "skipped": {f.file: f.skipped for f in self.figures if f.skipped},
-                "table": [r.to_dict() for r in self.rows],
+                "table": [r.to_dict() for r in self.table],
                 "wall_time": self.wall_time}
 
 
@@ -450,13 +477,27 @@ def _writing(folder: Path):
 
 
 def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report",
-              quick: bool = False, progress: bool | None = None) -> ReproductionResult:
+              quick: bool = False, progress: bool | None = None, *,
+              compare_chapter: bool = False) -> ReproductionResult:
     """Run every study of the chapter and write figures, numbers and the report.
+
+    For the chapter's car (default) the report is the reproduction: every
+    study at the chapter's speeds, and the table of the numbers the chapter
+    prints with a verdict on each. For any other car it is a study of that
+    car: its handling, gains and lags, the chapter's maneuvers and roads at
+    the speeds its own numbers call for
+    (:func:`~lazyveh_ctrl.report.studies.car_speeds`: Fig. 1.27 about its own
+    tangent speed, steers from its own S_a, every run of an oversteer car
+    below 95 % of its critical speed), every figure, and the table
+    :func:`~lazyveh_ctrl.report.table.car_table` with no verdict against the
+    chapter.
 
     Parameters
     ----------
     vehicle : Vehicle, optional
         The car; default the chapter's (``Vehicle.from_preset("chapter")``).
+        A car with the chapter's parameters and tire counts as the chapter's
+        whatever its name (:func:`~lazyveh_ctrl.report.studies.is_chapter_vehicle`).
     out : path
         Output folder, created if missing. The report's files (the figures
         and :data:`REPORT_FILES`) replace those of a previous report; other
@@ -474,6 +515,10 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
         time, e.g.
         ``reproduce: [42/71] fig_1_07_r_maneuver_1.png (0.1 s, 4.3 s total)``.
         ``True`` forces the tqdm bar, ``False`` prints nothing.
+    compare_chapter : bool, optional
+        For another car: add a column with the chapter car's value of each
+        row (its studies at the chapter's speeds run once more, about a
+        second, once per process). No effect for the chapter's car.
 
     Returns
     -------
@@ -481,6 +526,8 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
 
     Raises
     ------
+    OptionError
+        If ``compare_chapter`` is not True or False (before anything runs).
     ReportOutputError
         Before any study runs, if ``out`` is empty, a file, under a file,
         cannot be created or written, holds a folder where a report file
@@ -517,6 +564,7 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
     car = Vehicle.from_preset("chapter") if vehicle is None else vehicle
     if not isinstance(car, Vehicle):
         raise TypeError(f"vehicle must be a Vehicle or None, got {type(vehicle).__name__}")
+    check_option("compare_chapter", compare_chapter, (False, True))
     specs = tuple(_figures.FIGURES)
     names = [spec.file for spec in specs] + list(REPORT_FILES)
     folder, created = _output_folder(out)
@@ -529,7 +577,8 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
             _recover(folder)
             staging = Path(tempfile.mkdtemp(prefix=f"{_STAGING_PREFIX}{os.getpid()}-",
                                             dir=folder))
-        result = _run(car, quick, progress, specs, folder, staging, names, start)
+        result = _run(car, quick, progress, specs, folder, staging, names, start,
+                      compare_chapter)
         finished = True
         return result
     finally:
@@ -542,7 +591,8 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
 
 
 def _run(car: Vehicle, quick: bool, progress: bool | None, specs: tuple, folder: Path,
-         staging: Path, names: list[str], start: float) -> ReproductionResult:
+         staging: Path, names: list[str], start: float,
+         compare_chapter: bool = False) -> ReproductionResult:
     """The studies, the figures and the report files of :func:`reproduce`, swapped in."""
     import matplotlib
     import matplotlib.pyplot as plt
@@ -552,8 +602,10 @@ def _run(car: Vehicle, quick: bool, progress: bool | None, specs: tuple, folder:
         mode = "bar" if _isatty(stream) else "lines"
     else:
         mode = "bar" if progress else None
+    basis = "chapter" if _studies.is_chapter_vehicle(car) else "car"
     results = _studies.Results(car, quick, {name: _guarded(study)
-                                            for name, study in _studies.STUDIES.items()})
+                                            for name, study in _studies.STUDIES.items()},
+                               basis=basis)
     stages = _Progress(len(results.studies) + len(specs) + 1, mode, stream)
     previous = matplotlib.get_backend()
     plt.switch_backend("Agg")
@@ -561,8 +613,11 @@ def _run(car: Vehicle, quick: bool, progress: bool | None, specs: tuple, folder:
         for name in results.studies:
             with stages.stage(name):
                 results.evaluate(name)
-        rows = table(results)
-        numbers = _numbers(results, rows)
+        rows = table(results) if basis == "chapter" else []
+        car_rows = study_table(results, compare_chapter) if basis == "car" else []
+        speeds = (results["speeds"] if "speeds" in results.studies
+                  and not results.failure("speeds") else None)
+        numbers = _numbers(results, rows or car_rows)
         numbers_text = render_json(numbers)
         figures, figure_log = [], []
         for spec in specs:
@@ -573,14 +628,17 @@ def _run(car: Vehicle, quick: bool, progress: bool | None, specs: tuple, folder:
                         _save_figure(fig, staging / spec.file)
                 finally:
                     plt.close(fig)
-                figures.append(FigureRecord(spec.file, spec.caption_text(quick), spec.chapter,
-                                            skipped))
+                figures.append(FigureRecord(spec.file, spec.caption_text(quick, speeds),
+                                            spec.chapter, skipped))
         with stages.stage("report files"):
             wall = time.perf_counter() - start
             log = numbers["log"] + figure_log
+            notes = speeds.notes if basis == "car" and speeds is not None else ()
             pages = {"numbers.json": numbers_text,
-                     "report.md": render_markdown(car, rows, figures, log, quick, wall),
-                     "index.html": render_html(car, rows, figures, log, quick, wall, staging)}
+                     "report.md": render_markdown(car, rows or car_rows, figures, log, quick,
+                                                  wall, notes=notes),
+                     "index.html": render_html(car, rows or car_rows, figures, log, quick, wall,
+                                               staging, notes=notes)}
             with _writing(folder):
                 for name, text in pages.items():
                     _write_bytes(staging / name, text.encode("utf-8"))
@@ -593,4 +651,5 @@ def _run(car: Vehicle, quick: bool, progress: bool | None, specs: tuple, folder:
             plt.switch_backend(previous)
         except Exception:  # noqa: BLE001 - an unusable previous backend is not our failure
             pass
-    return ReproductionResult(folder, car, quick, figures, rows, numbers, wall)
+    return ReproductionResult(folder, car, quick, figures, rows, numbers, wall, basis, car_rows,
+                              speeds)

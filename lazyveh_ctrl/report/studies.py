@@ -1,7 +1,7 @@
 """The studies of the report: pure functions with declared inputs, memoised per run.
 
-A :class:`Study` names a function and its inputs: ``vehicle``, ``quick`` or
-other studies, by name (the function's parameters). :data:`STUDIES` holds
+A :class:`Study` names a function and its inputs: ``vehicle``, ``quick``,
+``basis`` or other studies, by name (the function's parameters). :data:`STUDIES` holds
 them all, in an order where every input comes before the studies that use
 it. :class:`Results` evaluates them for one vehicle and one ``quick``, each at
 most once. A study that raises one of the library's bad-input errors
@@ -13,27 +13,42 @@ its log.
 
 Only studies with a ``quick`` input depend on it (map grids, Monte Carlo
 samples); the table's studies do not.
+
+Every speed a study runs at comes from one study, ``speeds`` (a
+:class:`Speeds`), by role: the start and top of maneuver 1, the road 1 run
+of Figs. 1.24 and 1.26, the Fig. 1.27 runs and so on. On the ``'chapter'``
+basis they are the chapter's (:func:`chapter_speeds`), whatever the car: the
+reproduction judges the car against the printed numbers at the printed
+speeds. On the ``'car'`` basis (a study of another car) they are the ones
+the car's own numbers call for (:func:`car_speeds`): the Fig. 1.27 runs
+around its own tangent speed, and every run of an oversteer car below 95 %
+of its critical speed (and of that of every varied plant it drives).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import inspect
+import math
 import warnings
 from collections.abc import Callable, Iterable
 from functools import partial
 
 import numpy as np
 
-from ..core.conventions import PATH_STATES, STEADY_STATE_NAMES
-from ..errors import LazyVehError
+from ..core.conventions import OUTPUTS, PATH_STATES, STEADY_STATE_NAMES
+from ..errors import LazyVehError, check_option
 from ..vehicle import Vehicle
 
-__all__ = ["BASE_INPUTS", "MC_DT", "MC_SEED", "MC_SPREAD", "STUDIES", "Results", "Study",
+__all__ = ["BASES", "BASE_INPUTS", "CHAPTER_TOP_SPEED", "CRITICAL_FRACTION", "MC_DT",
+           "MC_SEED", "MC_SPREAD", "MISMATCH", "STUDIES", "TANGENT_RATIOS", "Results", "Speeds",
+           "Study", "car_speeds", "chapter_speeds", "is_chapter_vehicle", "mismatched_plant",
            "monte_carlo_samples", "speed_top"]
 
-#: Inputs every run provides: the car and the ``quick`` flag.
-BASE_INPUTS = ("vehicle", "quick")
+#: Inputs every run provides: the car, the ``quick`` flag and the speed basis.
+BASE_INPUTS = ("vehicle", "quick", "basis")
+#: The speed bases of a run: the chapter's speeds, or those of the car itself.
+BASES = ("chapter", "car")
 #: Seed of the Monte Carlo study.
 MC_SEED = 20240501
 #: Output step of the Monte Carlo runs [s]: the road projection of every sample
@@ -42,7 +57,15 @@ MC_DT = 0.05
 #: Relative half-widths of the Monte Carlo spread.
 MC_SPREAD = {"mass": 0.1, "yaw_inertia": 0.1, "cornering_stiffness_front": 0.15,
              "cornering_stiffness_rear": 0.15}
-_MISMATCH = {"cornering_stiffness_front": 1.2, "cornering_stiffness_rear": 0.8}
+#: Factors of the mismatched plant of the feedback study.
+MISMATCH = {"cornering_stiffness_front": 1.2, "cornering_stiffness_rear": 0.8}
+#: Fraction of the critical speed that no run of an oversteer car reaches.
+CRITICAL_FRACTION = 0.95
+#: The chapter's highest speed [m/s]: the merge, Fig. 1.19 and the maps run to it.
+CHAPTER_TOP_SPEED = 30.0
+#: Speeds of the Fig. 1.27 runs over the tangent speed: the chapter's 10, 15 and
+#: 20 m/s about its v_t = 15 m/s (below, at and above it, Sect. 1.3.4).
+TANGENT_RATIOS = (2.0 / 3.0, 1.0, 4.0 / 3.0)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -99,13 +122,22 @@ class Results:
         Coarse grids and few Monte Carlo samples for the studies that take it.
     studies : dict of str to Study, optional
         Default :data:`STUDIES`.
+    basis : {'chapter', 'car'}
+        The speeds of the studies (see the module docstring): the chapter's
+        (default), or those the car's own numbers call for.
+
+    Raises
+    ------
+    OptionError
+        If ``basis`` is not one of :data:`BASES`.
     """
 
     def __init__(self, vehicle: Vehicle, quick: bool = False,
-                 studies: dict[str, Study] | None = None):
-        self.vehicle, self.quick = vehicle, bool(quick)
+                 studies: dict[str, Study] | None = None, basis: str = "chapter"):
+        check_option("basis", basis, BASES)
+        self.vehicle, self.quick, self.basis = vehicle, bool(quick), basis
         self.studies = STUDIES if studies is None else studies
-        self._values: dict = {"vehicle": vehicle, "quick": self.quick}
+        self._values: dict = {"vehicle": vehicle, "quick": self.quick, "basis": basis}
         self._failures: dict[str, str] = {}
         self._logs: dict[str, list[str]] = {}
 
@@ -171,14 +203,233 @@ class Results:
 
 
 def speed_top(handling, top: float) -> float:
-    """``top`` [m/s], or 95 % of the critical speed if that is lower."""
+    """``top`` [m/s], or :data:`CRITICAL_FRACTION` (95 %) of the critical speed if lower."""
     v_c = handling.critical_speed
-    return top if v_c is None else min(top, 0.95 * v_c)
+    return top if v_c is None else min(top, CRITICAL_FRACTION * v_c)
 
 
 def monte_carlo_samples(quick: bool) -> int:
     """Number of Monte Carlo plants: 16 when ``quick``, else 100."""
     return 16 if quick else 100
+
+
+def is_chapter_vehicle(vehicle: Vehicle) -> bool:
+    """Whether a car is the chapter's: its parameters and tire law, whatever its name.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+
+    Returns
+    -------
+    bool
+        True for ``Vehicle.from_preset("chapter")`` and any car with the same
+        six parameters and tire (a renamed copy of its TOML file).
+    """
+    chapter = Vehicle.from_preset("chapter")
+    return bool(np.array_equal(vehicle.params, chapter.params)) and vehicle.tire == chapter.tire
+
+
+@dataclasses.dataclass(frozen=True)
+class Speeds:
+    """The forward speeds of a run, by role [m/s].
+
+    Attributes
+    ----------
+    basis : str
+        ``'chapter'`` (:func:`chapter_speeds`) or ``'car'`` (:func:`car_speeds`).
+    scale : float
+        Factor on the chapter's speeds [-]: 1, unless an oversteer car's
+        critical speed asks for less.
+    steady_state : tuple of float
+        Steady-state gains and lags (the chapter: 10, 15, 20, 25).
+    maneuver_1 : tuple of (float, float)
+        Start and top of maneuver 1, and of the speed ramps of Figs. 1.16,
+        1.20 and of the speed laziness map (the chapter: 10, 25).
+    maneuver_2 : float
+        Maneuver 2, the steer ramps of Figs. 1.16, 1.21, 1.22 and of the
+        steer laziness map (the chapter: 20).
+    top : float
+        The highest ramp end: the second ramp of Fig. 1.19 and the merge of
+        Fig. 1.16 (the chapter: 30).
+    road1 : float
+        Road 1 in Figs. 1.24, 1.26 and the feed-forward laws (the chapter:
+        20, maneuver 2's speed, Sect. 1.3.4).
+    road1_effect : tuple of float
+        Road 1 in Fig. 1.27, below, at and above the tangent speed (the
+        chapter: 10, 15, 20).
+    road2 : float
+        Road 2 in Fig. 1.25 and the feed-forward laws (the chapter: 22, for
+        a_c = 4.84 m/s^2 on the 100 m arc).
+    mismatch : float
+        Road 2 in the feedback-under-mismatch study.
+    monte_carlo : float
+        Road 2 in the Monte Carlo study.
+    notes : tuple of str
+        Why these speeds, in sentences for the report.
+    """
+
+    basis: str
+    scale: float
+    steady_state: tuple[float, ...]
+    maneuver_1: tuple[float, float]
+    maneuver_2: float
+    top: float
+    road1: float
+    road1_effect: tuple[float, ...]
+    road2: float
+    mismatch: float
+    monte_carlo: float
+    notes: tuple[str, ...] = ()
+
+    def all(self) -> tuple[float, ...]:
+        """Every speed of the run, sorted, each once [m/s]."""
+        return tuple(sorted({*self.steady_state, *self.maneuver_1, self.maneuver_2, self.top,
+                             self.road1, *self.road1_effect, self.road2, self.mismatch,
+                             self.monte_carlo}))
+
+    def to_dict(self) -> dict:
+        """JSON-ready, with the unit."""
+        return {**dataclasses.asdict(self), "unit": "m/s"}
+
+
+def chapter_speeds() -> Speeds:
+    """The chapter's speeds (Sects. 1.3.1-1.3.4), for the reproduction.
+
+    Returns
+    -------
+    Speeds
+        Basis ``'chapter'``, scale 1.
+    """
+    return Speeds("chapter", 1.0, steady_state=(10.0, 15.0, 20.0, 25.0),
+                  maneuver_1=(10.0, 25.0), maneuver_2=20.0, top=CHAPTER_TOP_SPEED,
+                  road1=20.0, road1_effect=(10.0, 15.0, 20.0), road2=22.0, mismatch=22.0,
+                  monte_carlo=22.0, notes=("The chapter's speeds (Sects. 1.3.1-1.3.4).",))
+
+
+def _lowest_critical_speed(params) -> float:
+    """The lowest critical speed of a set of cars [m/s] (inf if none has one)."""
+    from ..plant import critical_speeds
+
+    return float(np.min(critical_speeds(params)))
+
+
+def _spread_corners(vehicle: Vehicle) -> np.ndarray:
+    """Parameters of every corner of the Monte Carlo box (K is monotone in each)."""
+    from itertools import product
+
+    fields = list(MC_SPREAD)
+    rows = []
+    for signs in product((-1.0, 1.0), repeat=len(fields)):
+        car = vehicle.replace(**{f: getattr(vehicle, f) * (1 + s * MC_SPREAD[f])
+                                 for f, s in zip(fields, signs, strict=True)})
+        rows.append(car.params)
+    return np.array(rows)
+
+
+def mismatched_plant(vehicle: Vehicle) -> Vehicle:
+    """The plant of the feedback study: :data:`MISMATCH` applied to the car."""
+    return vehicle.replace(**{f: w * getattr(vehicle, f) for f, w in MISMATCH.items()},
+                           name=f"{vehicle.name or 'vehicle'} mismatched")
+
+
+def car_speeds(vehicle: Vehicle, handling) -> Speeds:
+    r"""The speeds the car's own numbers call for: a study of that car.
+
+    * An understeer or neutral car has no critical speed: the chapter's
+      speeds (the maneuvers' steers still come from the car's own
+      :math:`S_a`, eqs. 1.71 and 1.74).
+    * An oversteer car runs below :data:`CRITICAL_FRACTION` of its critical
+      speed :math:`v_c`: the chapter's speeds are scaled by
+      :math:`\min(1, 0.95\,v_c / 30)`, so that its highest, 30 m/s, stays
+      below :math:`0.95\,v_c`.
+    * Fig. 1.27 runs road 1 at :data:`TANGENT_RATIOS` times the car's
+      tangent speed :math:`v_t` (the chapter's 10, 15, 20 m/s about its
+      15 m/s), the highest capped at :math:`0.95\,v_c`; with no tangent
+      speed below :math:`v_c`, at a third, two thirds and all of the top
+      speed.
+    * The feedback and Monte Carlo studies drive other plants (the
+      mismatched one, the corners of the spread): road 2 below 95 % of
+      their critical speeds too.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    handling : Handling
+        Its :func:`lazyveh_ctrl.plant.handling`.
+
+    Returns
+    -------
+    Speeds
+        Basis ``'car'``, with the reasons in ``notes``.
+    """
+    ch = chapter_speeds()
+    name = vehicle.name or "the car"
+    v_c = handling.critical_speed
+    limit = math.inf if v_c is None else CRITICAL_FRACTION * v_c
+    top = speed_top(handling, ch.top)
+    f = top / ch.top
+
+    def scaled(v):
+        return tuple(f * x for x in v) if isinstance(v, tuple) else f * v
+
+    k = handling.stability_factor + 0.0  # no "-0" in the notes
+    if v_c is None:
+        verb = "understeers" if handling.steer_behaviour == "understeer" else "is neutral"
+        notes = [f"{name} {verb} (K = {k:.4g} s^2/m^2"
+                 + (f", characteristic speed {handling.characteristic_speed:.4g} m/s"
+                    if handling.characteristic_speed else "")
+                 + "): it has no critical speed, so the maneuvers and roads run at the "
+                 "chapter's speeds, with steer angles from its own S_a (eqs. 1.71, 1.74)."]
+    elif f < 1.0:
+        notes = [f"{name} oversteers (K = {k:.4g} s^2/m^2): its critical speed is v_c = "
+                 f"{v_c:.4g} m/s. Every run stays below {100 * CRITICAL_FRACTION:g} % of v_c: "
+                 f"the chapter's speeds are scaled by {f:.4g}, so that its highest, "
+                 f"{ch.top:g} m/s, becomes {top:.4g} m/s; the maneuvers' steer angles come "
+                 "from its own S_a (eqs. 1.71, 1.74)."]
+    else:
+        notes = [f"{name} oversteers (K = {k:.4g} s^2/m^2): its critical speed is v_c = "
+                 f"{v_c:.4g} m/s. The chapter's speeds, up to {ch.top:g} m/s, all stay below "
+                 f"{100 * CRITICAL_FRACTION:g} % of v_c and are kept; the maneuvers' steer "
+                 "angles come from its own S_a (eqs. 1.71, 1.74)."]
+    v_t = handling.tangent_speed
+    if v_t is not None and v_t < limit:
+        effect = tuple(dict.fromkeys(min(r * v_t, limit) for r in TANGENT_RATIOS))
+        notes.append("Fig. 1.27 runs road 1 at " + _listed(effect) + " m/s: "
+                     + _listed(TANGENT_RATIOS, fractions=True)
+                     + f" times its tangent speed v_t = {v_t:.4g} m/s (the chapter: 10, 15 "
+                     "and 20 m/s about its v_t = 15 m/s)"
+                     + (f", the highest capped at {100 * CRITICAL_FRACTION:g} % of v_c"
+                        if TANGENT_RATIOS[-1] * v_t > limit else "") + ".")
+    else:
+        effect = tuple(top * i / 3 for i in (1, 2, 3))
+        notes.append("It has no tangent speed below its critical speed (S_beta does not "
+                     "change sign): Fig. 1.27 runs road 1 at " + _listed(effect) + " m/s, a "
+                     "third, two thirds and all of the top speed.")
+    road2 = scaled(ch.road2)
+    mismatch = min(road2, CRITICAL_FRACTION * _lowest_critical_speed(
+        mismatched_plant(vehicle).params))
+    monte_carlo = min(road2, CRITICAL_FRACTION * _lowest_critical_speed(
+        _spread_corners(vehicle)))
+    for what, v in (("the mismatched plant of the feedback study (C_a1 +20 %, C_a2 -20 %)",
+                     mismatch), ("a plant of the Monte Carlo spread", monte_carlo)):
+        if v < road2:
+            notes.append(f"{what[0].upper()}{what[1:]} has a lower critical speed: that study "
+                         f"runs road 2 at {v:.4g} m/s, {100 * CRITICAL_FRACTION:g} % of it.")
+    return Speeds("car", f, steady_state=scaled(ch.steady_state),
+                  maneuver_1=scaled(ch.maneuver_1), maneuver_2=scaled(ch.maneuver_2), top=top,
+                  road1=scaled(ch.road1), road1_effect=effect, road2=road2, mismatch=mismatch,
+                  monte_carlo=monte_carlo, notes=tuple(notes))
+
+
+def _listed(values, fractions: bool = False) -> str:
+    """``'10, 15 and 20'``: numbers in words, 4 digits (or as fractions: ``'2/3, 1 and 4/3'``)."""
+    from fractions import Fraction
+
+    text = [str(Fraction(v).limit_denominator(12)) if fractions else f"{v:.4g}"
+            for v in values]
+    return text[0] if len(text) == 1 else ", ".join(text[:-1]) + " and " + text[-1]
 
 
 # -- steady state and handling -------------------------------------------------
@@ -190,16 +441,30 @@ def handling(vehicle):
     return handling(vehicle)
 
 
-def _steady_state(vehicle, v_x):
+@_study("speeds")
+def speeds(vehicle, basis, handling):
+    """The run's :class:`Speeds`: :func:`chapter_speeds` or :func:`car_speeds`."""
+    return chapter_speeds() if basis == "chapter" else car_speeds(vehicle, handling)
+
+
+@_study("steady state")
+def steady_state(vehicle, speeds):
+    """Steady-state gains by name at each speed of ``speeds.steady_state``, by speed."""
     from ..plant import steady_state_gains
 
-    gains = np.asarray(steady_state_gains(vehicle, v_x), dtype=float)
-    return dict(zip(STEADY_STATE_NAMES, gains.tolist(), strict=True))
+    gains = np.asarray(steady_state_gains(vehicle, list(speeds.steady_state)), dtype=float)
+    return {v: dict(zip(STEADY_STATE_NAMES, g.tolist(), strict=True))
+            for v, g in zip(speeds.steady_state, gains, strict=True)}
 
 
-for _v in (10.0, 15.0, 20.0, 25.0):
-    _register(f"steady_state_{_v:g}", f"steady state at {_v:g} m/s",
-              partial(_steady_state, v_x=_v), ("vehicle",))
+@_study("lag times")
+def lags(vehicle, speeds):
+    """Lag times -G'(0)/G(0) [s] by output at each speed of ``speeds.steady_state``."""
+    from ..plant import lag_times
+
+    tau = np.asarray(lag_times(vehicle, list(speeds.steady_state)), dtype=float)
+    return {v: dict(zip(OUTPUTS, t.tolist(), strict=True))
+            for v, t in zip(speeds.steady_state, tau, strict=True)}
 
 
 @_study("characteristic numbers")
@@ -209,7 +474,9 @@ def characteristic_numbers(vehicle, handling):
     return {"K": k, "inverse_K": 1.0 / k if k else None,
             "inverse_K_l": 1.0 / (k * vehicle.wheelbase) if k else None,
             "tangent_speed": v_t, "tangent_speed_squared": None if v_t is None else v_t**2,
-            "characteristic_speed": handling.characteristic_speed}
+            "characteristic_speed": handling.characteristic_speed,
+            "critical_speed": handling.critical_speed,
+            "steer_behaviour": handling.steer_behaviour}
 
 
 @_study("force-system coefficients")
@@ -221,20 +488,46 @@ def force_coefficients(vehicle):
 
 
 # -- the chapter maneuvers ---------------------------------------------------------
-@_study("maneuver 1")
-def maneuver_1(vehicle):
-    """Maneuver 1, :func:`lazyveh_ctrl.maneuvers.chapter_speed_ramp`."""
-    from ..maneuvers import chapter_speed_ramp
+def _steer_for(vehicle, v_x: float) -> float:
+    """The steer that gives the chapter's a_y,max in steady state at ``v_x`` [rad]."""
+    from ..maneuvers import CHAPTER_A_Y_MAX
+    from ..plant import steady_state_gains
 
-    return chapter_speed_ramp(vehicle)
+    return CHAPTER_A_Y_MAX / float(steady_state_gains(vehicle, v_x, output="a_y"))
+
+
+@_study("maneuver 1")
+def maneuver_1(vehicle, speeds):
+    """Maneuver 1, :func:`lazyveh_ctrl.maneuvers.chapter_speed_ramp`, at ``speeds.maneuver_1``.
+
+    At other speeds than the chapter's the same recipe: up at a_x,max, held
+    2 s, down at the same rate, held 2 s, delta from eq. (1.71) at the top.
+    """
+    from ..maneuvers import A_X_MAX, Maneuver, chapter_speed_ramp
+
+    if speeds.scale == 1.0:
+        return chapter_speed_ramp(vehicle)
+    v0, v1 = speeds.maneuver_1
+    ramp = (v1 - v0) / A_X_MAX
+    m = Maneuver([0.0, ramp, ramp + 2.0, 2 * ramp + 2.0, 2 * ramp + 4.0],
+                 [v0, v1, v1, v0, v0], [_steer_for(vehicle, v1)] * 5,
+                 name="chapter-speed-ramp",
+                 description=f"Maneuver 1: v_x {v0:.3g} -> {v1:.3g} -> {v0:.3g} m/s at a_x = "
+                             f"{A_X_MAX:g} m/s^2, delta from eq. (1.71)")
+    m.check(vehicle)
+    return m
 
 
 @_study("maneuver 2")
-def maneuver_2(vehicle):
-    """Maneuver 2, :func:`lazyveh_ctrl.maneuvers.chapter_steer_ramp`."""
+def maneuver_2(vehicle, speeds):
+    """Maneuver 2, :func:`lazyveh_ctrl.maneuvers.chapter_steer_ramp`, at ``speeds.maneuver_2``."""
     from ..maneuvers import chapter_steer_ramp
 
-    return chapter_steer_ramp(vehicle)
+    m = chapter_steer_ramp(vehicle, v_x=speeds.maneuver_2)
+    if speeds.scale == 1.0:
+        return m
+    return dataclasses.replace(m, description="Maneuver 2: delta 0 -> delta_1 (eq. 1.74) at "
+                                              f"1 deg/s at {speeds.maneuver_2:.3g} m/s")
 
 
 @_study("maneuver 1 initial state")
@@ -269,9 +562,10 @@ def maneuver_2_qss(vehicle, maneuver_2):
 def maneuver_1_claims(maneuver_1, maneuver_1_qss):
     """The numbers behind the chapter's claims on maneuver 1 (Figs. 1.6-1.8).
 
-    The a_y the maneuver reaches at the end of its 25 m/s hold, the largest
-    |a_y error| while accelerating and over the whole run, its time, the
-    relative error, the v_y lags and the time of the largest r error.
+    The a_y the maneuver reaches at the end of its hold at the top speed,
+    the largest |a_y error| while accelerating and over the whole run, its
+    time, the relative error, the v_y lags and the time of the largest r
+    error.
     """
     cmp, m = maneuver_1_qss, maneuver_1
     t = np.asarray(cmp.transient.time, dtype=float)
@@ -288,12 +582,44 @@ def maneuver_1_claims(maneuver_1, maneuver_1_qss):
             "r_error_t_of_max": cmp["r"].t_of_max}
 
 
+def _scaled_pairs(vehicle, speeds, settle: float) -> dict:
+    """:func:`lazyveh_ctrl.maneuvers.scenario_pairs` at the run's speeds.
+
+    The ramp times of the chapter are kept, except where it ties them to
+    a_x,max (the two ramps of Fig. 1.19): there the rate is kept.
+    """
+    from ..maneuvers import A_X_MAX, speed_ramp, steer_ramp
+
+    (v0, v1), vs, vt = speeds.maneuver_1, speeds.maneuver_2, speeds.top
+    one, two, three = (math.radians(x) for x in (1.0, 2.0, 3.0))
+    d_m1, d_m2 = _steer_for(vehicle, v1), _steer_for(vehicle, vs)
+
+    def sr(v_end, t, d):
+        return speed_ramp(vehicle, v0, v_end, t, d, settle,
+                          f"{v0:.3g}->{v_end:.3g} m/s in {t:.3g} s")
+
+    def st(d0, d1, t, label):
+        return steer_ramp(vehicle, vs, d0, d1, t, settle, label)
+
+    return {
+        "fig_1_16_speed": (sr(v1, 2.0, d_m1), sr(v1, 4.0, d_m1)),
+        "fig_1_16_steer": (st(0.0, d_m2, 1.0, "0->delta_1 in 1 s"),
+                           st(0.0, d_m2, 2.0, "0->delta_1 in 2 s")),
+        "fig_1_19": (sr(v1, (v1 - v0) / A_X_MAX, two), sr(vt, (vt - v0) / A_X_MAX, two)),
+        "fig_1_20": (sr(v1, 2.0, two), sr(v1, 1.0, two)),
+        "fig_1_21": (st(one, two, 1.0, "1->2 deg in 1 s"), st(one, three, 2.0, "1->3 deg in 2 s")),
+        "fig_1_22": (st(one, two, 1.0, "1->2 deg in 1 s"), st(one, two, 0.5, "1->2 deg in 0.5 s")),
+    }
+
+
 @_study("scenario pairs")
-def scenario_pairs(vehicle):
-    """The scenario pairs of Figs. 1.16 and 1.19-1.22."""
+def scenario_pairs(vehicle, speeds):
+    """The scenario pairs of Figs. 1.16 and 1.19-1.22 at the run's speeds."""
     from ..maneuvers import scenario_pairs
 
-    return scenario_pairs(vehicle)
+    if speeds.scale == 1.0:
+        return scenario_pairs(vehicle)
+    return _scaled_pairs(vehicle, speeds, settle=3.0)
 
 
 @_study("scenario pair responses")
@@ -315,11 +641,22 @@ def scenario_pairs_qss(vehicle, scenario_pairs, pair_responses):
 
 
 @_study("merge maneuver")
-def merge(vehicle):
-    """The merge of Fig. 1.16, :func:`lazyveh_ctrl.maneuvers.chapter_merge`."""
-    from ..maneuvers import chapter_merge
+def merge(vehicle, speeds):
+    """The merge of Fig. 1.16, :func:`lazyveh_ctrl.maneuvers.chapter_merge`, at the run's speeds.
 
-    return chapter_merge(vehicle)
+    delta 3 -> 0 deg while v_x rises from the start of maneuver 1 to the top
+    speed in 3 s, then held 2 s.
+    """
+    from ..maneuvers import Maneuver, chapter_merge
+
+    if speeds.scale == 1.0:
+        return chapter_merge(vehicle)
+    v0, vt = speeds.maneuver_1[0], speeds.top
+    m = Maneuver([0.0, 3.0, 5.0], [v0, vt, vt], [math.radians(3.0), 0.0, 0.0],
+                 name="chapter-merge", description=f"Fig. 1.16: delta 3 -> 0 deg while v_x "
+                                                   f"{v0:.3g} -> {vt:.3g} m/s in 3 s")
+    m.check(vehicle)
+    return m
 
 
 @_study("merge response")
@@ -345,7 +682,7 @@ def surface_map(vehicle, quick, handling):
     from ..maps import steady_state_map
 
     n = 11 if quick else 31
-    top = speed_top(handling, 30.0)
+    top = speed_top(handling, CHAPTER_TOP_SPEED)
     return steady_state_map(vehicle, np.linspace(min(5.0, 0.5 * top), top, n),
                             np.radians(np.linspace(0.0, 3.0, n)))
 
@@ -355,24 +692,35 @@ def icr_map(vehicle, quick, handling):
     """Body-frame ICR map (Figs. 1.17, 1.19-1.22)."""
     from ..maps import icr_map
 
-    top = speed_top(handling, 30.0)
+    top = speed_top(handling, CHAPTER_TOP_SPEED)
     return icr_map(vehicle, np.arange(5.0, top + 1e-9, 5.0 if quick else 2.5),
                    np.radians(np.linspace(0.5, 3.0, 6 if quick else 11)))
 
 
-def _laziness_map(vehicle, quick, kind):
+# The speed ramps of the laziness map, from the start of maneuver 1 (10 m/s in the
+# chapter): laziness_map's own default, and the quick run's, over the chapter's speeds.
+_SPEED_RAMPS = np.array([3.75, 7.5, 11.25, 15.0])
+_SPEED_RAMPS_QUICK = np.array([10.0, 20.0])
+
+
+def _laziness_map(vehicle, quick, speeds, kind):
     from ..laziness import laziness_map
 
     kw = {}
     if quick:
         kw = ({"magnitudes": np.radians([1.0, 2.0]), "rates": np.radians([1.0, 4.0])}
-              if kind == "steer" else {"magnitudes": [10.0, 20.0], "rates": [4.0, 15.0]})
+              if kind == "steer" else {"magnitudes": _SPEED_RAMPS_QUICK, "rates": [4.0, 15.0]})
+    if speeds.scale != 1.0:  # the chapter's operating points, scaled
+        kw["v_x" if kind == "steer" else "v_start"] = (speeds.maneuver_2 if kind == "steer"
+                                                       else speeds.maneuver_1[0])
+        if kind == "speed":
+            kw["magnitudes"] = speeds.scale * (_SPEED_RAMPS_QUICK if quick else _SPEED_RAMPS)
     return laziness_map(vehicle, kind, **kw)
 
 
 for _kind in ("steer", "speed"):
     _register(f"laziness_map_{_kind}", f"laziness map of {_kind} ramps",
-              partial(_laziness_map, kind=_kind), ("vehicle", "quick"))
+              partial(_laziness_map, kind=_kind), ("vehicle", "quick", "speeds"))
 
 
 # -- roads and path following -------------------------------------------------------
@@ -414,18 +762,36 @@ def _follow(vehicle, road, v_x, **kw):
     return follow_road(vehicle, road, v_x, check=False, **kw)
 
 
-for _road, _v in (("road1", 10.0), ("road1", 15.0), ("road1", 20.0), ("road2", 22.0)):
-    _register(f"{_road}_at_{_v:g}", f"road {_road[-1]} at {_v:g} m/s (static law)",
-              partial(_follow, v_x=_v), ("vehicle", _road))
-_register("road1_at_20_body", "road 1 at 20 m/s (static law, initial_heading='body')",
-          partial(_follow, v_x=20.0, initial_heading="body"), ("vehicle", "road1"))
+@_study("road 1 run")
+def road1_run(vehicle, road1, speeds):
+    """Road 1 at ``speeds.road1`` with the static law (Figs. 1.24, 1.26)."""
+    return _follow(vehicle, road1, speeds.road1)
+
+
+@_study("road 1 run, initial_heading='body'")
+def road1_run_body(vehicle, road1, speeds):
+    """Road 1 at ``speeds.road1``, starting with the body axis on the road tangent."""
+    return _follow(vehicle, road1, speeds.road1, initial_heading="body")
+
+
+@_study("road 1 speed runs")
+def road1_speed_runs(vehicle, road1, speeds, road1_run):
+    """Road 1 at each of ``speeds.road1_effect`` (Fig. 1.27); the road 1 run is reused."""
+    return tuple(road1_run if v == speeds.road1 else _follow(vehicle, road1, v)
+                 for v in speeds.road1_effect)
+
+
+@_study("road 2 run")
+def road2_run(vehicle, road2, speeds):
+    """Road 2 at ``speeds.road2`` with the static law (Fig. 1.25)."""
+    return _follow(vehicle, road2, speeds.road2)
 
 
 @_study("road 1 path error")
-def road1_path_error(road1_at_20, road1_at_20_body):
-    """Max cross-track error on road 1 at 20 m/s for both initial-heading conventions."""
-    return {"course": road1_at_20.max_cross_track_error,
-            "body": road1_at_20_body.max_cross_track_error}
+def road1_path_error(road1_run, road1_run_body):
+    """Max cross-track error of the road 1 run for both initial-heading conventions."""
+    return {"course": road1_run.max_cross_track_error,
+            "body": road1_run_body.max_cross_track_error}
 
 
 def _icr_deviation_end(res) -> float | None:
@@ -438,23 +804,27 @@ def _icr_deviation_end(res) -> float | None:
 
 
 @_study("road 1 ICR deviation")
-def road1_icr_deviation(road1_at_10, road1_at_15, road1_at_20):
-    """ICR deviation from the road centre at the end of road 1, at 10, 15 and 20 m/s.
+def road1_icr_deviation(road1_speed_runs):
+    """ICR deviation from the road centre at the end of road 1, for each Fig. 1.27 run.
 
-    ``least_at_15`` is deviation(15) - min(deviation(10), deviation(20)) [m].
+    ``deviations`` in the order of the runs, ``deviation_<v>`` by speed, and
+    ``least_at_tangent``: deviation(middle run) - min(deviation(first),
+    deviation(last)) [m] (the middle run is at the tangent speed).
     """
-    dev = {v: _icr_deviation_end(r) for v, r in ((10, road1_at_10), (15, road1_at_15),
-                                                 (20, road1_at_20))}
-    least = None if None in dev.values() else dev[15] - min(dev[10], dev[20])
-    return {**{f"deviation_{v}": d for v, d in dev.items()}, "least_at_15": least}
+    speeds_ = [r.v_x for r in road1_speed_runs]
+    dev = [_icr_deviation_end(r) for r in road1_speed_runs]
+    least = (None if None in dev or len(dev) != 3 else dev[1] - min(dev[0], dev[2]))
+    return {"speeds": speeds_, "deviations": dev,
+            **{f"deviation_{v:g}": d for v, d in zip(speeds_, dev, strict=True)},
+            "least_at_tangent": least}
 
 
 @_study("feed-forward laws")
-def feedforward_laws(vehicle, road1, road2, road1_at_20, road2_at_22):
-    """Static, preview and inverse laws on road 1 at 20 m/s and road 2 at 22 m/s."""
-    return {road.name: {"static": static, **{law: _follow(vehicle, road, v_x, law=law)
-                                             for law in ("preview", "inverse")}}
-            for road, v_x, static in ((road1, 20.0, road1_at_20), (road2, 22.0, road2_at_22))}
+def feedforward_laws(vehicle, road1, road2, road1_run, road2_run):
+    """Static, preview and inverse laws on the road 1 and road 2 runs' roads and speeds."""
+    return {run.road.name: {"static": run, **{law: _follow(vehicle, run.road, run.v_x, law=law)
+                                              for law in ("preview", "inverse")}}
+            for run in (road1_run, road2_run)}
 
 
 @_study("LQR schedule")
@@ -466,22 +836,21 @@ def lqr_design(vehicle):
 
 
 @_study("feedback under mismatch")
-def feedback_mismatch(vehicle, road2, lqr_design):
-    """Road 2 at 22 m/s on a plant with C_a1 20 % high and C_a2 20 % low.
+def feedback_mismatch(vehicle, road2, lqr_design, speeds):
+    """Road 2 at ``speeds.mismatch`` on a plant with C_a1 20 % high and C_a2 20 % low.
 
     Static and inverse feed-forward, each alone and with the scheduled LQR.
     """
-    plant = vehicle.replace(**{f: w * getattr(vehicle, f) for f, w in _MISMATCH.items()},
-                            name=f"{vehicle.name or 'vehicle'} mismatched")
-    runs = [_follow(vehicle, road2, 22.0, law=law, feedback=fb, plant=plant,
+    plant = mismatched_plant(vehicle)
+    runs = [_follow(vehicle, road2, speeds.mismatch, law=law, feedback=fb, plant=plant,
                     design=lqr_design if fb else None)
             for law in ("static", "inverse") for fb in (None, "lqr")]
     return {"plant": plant, "runs": runs}
 
 
 @_study("Monte Carlo")
-def monte_carlo(vehicle, quick, road2, lqr_design):
-    """Seeded Monte Carlo on road 2 at 22 m/s: max cross-track error per plant [m].
+def monte_carlo(vehicle, quick, road2, lqr_design, speeds):
+    """Seeded Monte Carlo on road 2 at ``speeds.monte_carlo``: max cross-track error per plant [m].
 
     :data:`MC_SPREAD` around the car, :func:`monte_carlo_samples` plants,
     static law alone and with the LQR, via :func:`lazyveh_ctrl.robustness.sweep`.
@@ -491,8 +860,8 @@ def monte_carlo(vehicle, quick, road2, lqr_design):
     n = monte_carlo_samples(quick)
     out = {}
     for fb in (None, "lqr"):
-        kw = {"road": road2, "v_x": 22.0, "law": "static", "feedback": fb, "check": False,
-              "dt": MC_DT}
+        kw = {"road": road2, "v_x": speeds.monte_carlo, "law": "static", "feedback": fb,
+              "check": False, "dt": MC_DT}
         if fb:
             kw["design"] = lqr_design
         out["static" + (" + lqr" if fb else "")] = sweep(
@@ -501,4 +870,4 @@ def monte_carlo(vehicle, quick, road2, lqr_design):
     return out
 
 
-del _v, _kind, _road
+del _kind
