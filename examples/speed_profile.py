@@ -1,22 +1,22 @@
-r"""
+"""
 Speed profiles: slow into the bend, speed up out of it
 ======================================================
 
 The chapter drives its roads at one constant speed. A driver brakes before a
 bend and accelerates out of it. ``speed_profile.limit`` builds the fastest
-speed along the road that keeps :math:`|a_y| = v_x^2|\kappa(s)|` within 4 m/s^2
-and :math:`a_x` within [-3, 2] m/s^2 (the classic forward-backward pass), and
-``follow_road`` drives it: the reference point moves at :math:`ds/dt = v_x(s)`, the
-plant is the LPV bicycle at :math:`v_x(t)`, the feed-forward laws and the LQR gains
+speed along the road that keeps ``|a_y| = v_x^2 |kappa(s)|`` within 4 m/s^2
+and ``a_x`` within [-3, 2] m/s^2 (the classic forward-backward pass), and
+``follow_road`` drives it: the reference point moves at ``ds/dt = v_x(s)``, the
+plant is the LPV bicycle at ``v_x(t)``, the feed-forward laws and the LQR gains
 are scheduled on the instantaneous speed.
 
-The static law :math:`\kappa/S_\kappa(v_x)` now misses the road by tens of
+The static law ``kappa / S_kappa(v_x)`` now misses the road by tens of
 centimetres: every change of curvature, and every change of speed on a bend,
-changes the steady side slip :math:`S_\beta\delta` at once while the yaw rate
-lags by :math:`\tau S_r\delta`, and the course drifts by about
-:math:`\Delta\delta\,(S_\beta - \tau S_r)`. The exact inverse
-of the LPV path-curvature dynamics keeps the car within centimetres, and LQR
-feedback holds it there on a car whose tires differ by 20 %.
+changes the steady side slip ``S_beta delta`` at once while the yaw rate lags
+by ``tau S_r delta``, and the course drifts by about
+``Delta delta (S_beta - tau S_r)``. The exact inverse of the LPV
+path-curvature dynamics keeps the car within centimetres, and LQR feedback
+holds it there on a car whose tires differ by 20 %.
 """
 
 import matplotlib.pyplot as plt

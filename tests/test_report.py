@@ -695,9 +695,10 @@ def test_cli_reproduce(monkeypatch, capsys, quick_run):
     assert main(["reproduce", "--preset", "oversteer-demo"]) == 0
     assert calls[-1] == (Vehicle.from_preset("oversteer-demo"), "lazyveh-report", False)
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0].startswith(f"wrote 31 figures, numbers.json, report.md and index.html to "
+    assert lines[0].startswith(f"wrote {len(quick_run.figures)} figures, numbers.json, report.md "
+                               f"and index.html to "
                                f"{quick_run.out} in ")
-    assert lines[1] == "  reproduces: 45, misprint: 4, computed only: 4, does not reproduce: 7"
+    assert lines[1] == "  reproduces: 45, misprint: 4, computed only: 11, does not reproduce: 7"
     assert len(lines) == 3 + len(quick_run.rows)
     assert lines[3].split()[-1] == "reproduces" and "S_a1 at v_x = 25 m/s" in lines[3]
 

@@ -383,6 +383,8 @@ def plot_speed_profile(profile, road, *, a_y_max: float | None = None,
         if e.ndim == 2:
             e, s_run = e[0], s_run[0]
         label = res.law + (f" + {res.feedback}" if res.feedback else "")
+        label += (f" at {res.v_x:.4g} m/s" if getattr(res, "profile", None) is None
+                  else " along the profile")
         art["errors"] += axes[2].plot(s_run, e, label=f"{label} (max "
                                                       f"{float(np.max(np.abs(e))):.3g} m)")
     if results:

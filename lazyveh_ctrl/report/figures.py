@@ -386,6 +386,22 @@ def _monte_carlo(quick, monte_carlo):
     return fig
 
 
+def _speed_profile(speed_profile_runs):
+    from ..plotting import plot_speed_profile
+
+    runs = speed_profile_runs
+    return plot_speed_profile(runs["profile"], runs["static"].road,
+                              a_y_max=runs["limits"]["a_y_max"],
+                              results=[runs["constant"], runs["static"],
+                                       runs["inverse"]]).figure
+
+
+def _laziness_limit(laziness_limit):
+    from ..plotting import plot_laziness_limit
+
+    return plot_laziness_limit(laziness_limit).figure
+
+
 def _monte_carlo_caption(quick: bool, speeds: Speeds) -> str:
     return (f"Monte Carlo ({monte_carlo_samples(quick)} plants, seed {MC_SEED}, "
             "lazyveh_ctrl.robustness.sweep): max cross-track error on road 2 at "
@@ -485,4 +501,14 @@ FIGURES: tuple[Figure, ...] = (
            _mismatch),
     Figure("extra_monte_carlo.png", _monte_carlo_caption, None, ("quick", "monte_carlo"),
            _monte_carlo),
+    Figure("extra_speed_profile.png", "Road 1 along the limit speed profile (a_y 4 m/s^2, "
+           "a_x in [-3, 2] m/s^2): v_x(s) under the lateral limit, the a_y it asks for, and "
+           "the cross-track error of the static law at the profile's mean speed (constant) "
+           "and of the static and inverse laws along the profile.", None,
+           ("speed_profile_runs",), _speed_profile),
+    Figure("extra_laziness_limit.png", "Where the car stops being lazy: the QSS error of "
+           "the yaw rate, side slip and a_y against the a_y level of maneuver 2's ramp on a "
+           "Fiala tire (mu 0.9), predicted by the linear S-gains and by the nonlinear "
+           "steady state; the 5 % and 10 % crossings.", None, ("laziness_limit",),
+           _laziness_limit),
 )

@@ -73,6 +73,15 @@ def _monte_carlo(quick, errors, speeds) -> dict:
                    "max": float(np.max(e)), "samples": e} for k, e in errors.items()}}
 
 
+def _speed_profile(runs) -> dict:
+    prof = runs["profile"]
+    return {"profile": prof.to_dict(), "limits": runs["limits"],
+            "mean_speed": runs["mean_speed"],
+            **{k: runs[k].to_dict() for k in ("static", "inverse", "constant")},
+            "units": {"limits": "m/s^2 (a_y_max, a_x_min, a_x_max), m/s (v_max)",
+                      "mean_speed": "m/s", "profile": "s [m], v_x [m/s]"}}
+
+
 def _by_speed(values: dict) -> dict:
     """A mapping keyed by speed [m/s] with the speeds as JSON keys (``'10'``)."""
     return {f"{v:g}": x for v, x in values.items()}
@@ -123,6 +132,8 @@ SECTIONS: tuple[Section, ...] = (
             lambda fm: {"plant": fm["plant"].to_dict(),
                         "runs": [r.to_dict() for r in fm["runs"]]}),
     Section(("monte_carlo",), ("quick", "monte_carlo", "speeds"), _monte_carlo),
+    Section(("speed_profile_road1",), ("speed_profile_runs",), _speed_profile),
+    Section(("laziness_limit",), ("laziness_limit",), _to_dict),
 )
 
 

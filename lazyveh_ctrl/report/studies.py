@@ -870,4 +870,41 @@ def monte_carlo(vehicle, quick, road2, lqr_design, speeds):
     return out
 
 
+#: The ``limit`` speed profile of the beyond-chapter road 1 study: a_y_max [m/s^2],
+#: a_x_min, a_x_max [m/s^2], v_max [m/s] (capped below an oversteer car's critical speed).
+PROFILE_LIMITS = {"a_y_max": 4.0, "a_x_min": -3.0, "a_x_max": 2.0, "v_max": 30.0}
+#: The saturating tire of the beyond-chapter laziness limit: Fiala, friction 0.9.
+LAZINESS_TIRE_MU = 0.9
+
+
+@_study("road 1 along the limit speed profile")
+def speed_profile_runs(vehicle, road1, handling):
+    """Road 1 along the ``limit`` profile of :data:`PROFILE_LIMITS`, and at its mean speed.
+
+    The static and inverse laws along the profile; the static law at the
+    profile's mean speed (road length over its duration), the constant-speed
+    run of the same duration.
+    """
+    from .. import speed_profile
+
+    limits = dict(PROFILE_LIMITS)
+    v_c = handling.critical_speed
+    if v_c is not None and math.isfinite(v_c):
+        limits["v_max"] = min(limits["v_max"], CRITICAL_FRACTION * v_c)
+    prof = speed_profile.limit(vehicle, road1, **limits)
+    mean = road1.length / float(prof.time(road1.length))
+    runs = {law: _follow(vehicle, road1, prof, law=law) for law in ("static", "inverse")}
+    return {"profile": prof, "limits": limits, "mean_speed": mean, **runs,
+            "constant": _follow(vehicle, road1, mean)}
+
+
+@_study("laziness limit")
+def laziness_limit(vehicle):
+    """:func:`lazyveh_ctrl.laziness_limit` of the car on the Fiala tire, maneuver 2's ramp."""
+    from ..laziness import laziness_limit as limit
+    from ..tires import Tire
+
+    return limit(vehicle, tire=Tire("fiala", mu=LAZINESS_TIRE_MU), kind="steer")
+
+
 del _kind

@@ -195,6 +195,30 @@ _ROAD_1 = ("t1", "t2", "theta1", "theta2", "X_O1", "Y_O1", "X_O2", "Y_O2", "alph
 _ROAD_2 = ("t_end", "X_O", "Y_O", "phi_0", "t_circle_end", "t_line", "X_end")
 
 #: The rows of the reproduction table, in order.
+def _crossing(prediction: str, threshold: float):
+    def read(limit):
+        return limit.crossing(prediction, threshold, "r").a_y
+    return read
+
+
+def _profile_error(run: str):
+    return lambda runs: runs[run].max_cross_track_error
+
+
+#: Beyond the chapter: road 1 along a speed profile, and where the car stops being lazy.
+_BEYOND_ROWS = (
+    Row("beyond_profile_static_max_error", "speed_profile_runs", _profile_error("static")),
+    Row("beyond_profile_inverse_max_error", "speed_profile_runs", _profile_error("inverse")),
+    Row("beyond_profile_inverse_max_a_y", "speed_profile_runs",
+        lambda runs: runs["inverse"].max_lateral_acceleration),
+    Row("beyond_profile_constant_max_error", "speed_profile_runs",
+        _profile_error("constant")),
+    Row("beyond_laziness_r_linear_5", "laziness_limit", _crossing("linear", 0.05)),
+    Row("beyond_laziness_r_linear_10", "laziness_limit", _crossing("linear", 0.10)),
+    Row("beyond_laziness_r_nonlinear_5", "laziness_limit", _crossing("nonlinear", 0.05)),
+)
+
+
 ROWS: tuple[Row, ...] = (
     Row("S_a_25", "steady_state", _gain(25.0, "S_a")),
     Row("S_a_20", "steady_state", _gain(20.0, "S_a")),
@@ -241,6 +265,7 @@ ROWS: tuple[Row, ...] = (
     Row("road1_beta_end_15", "road1_speed_runs", lambda runs: _final_beta(runs[1], snap=True)),
     Row("road1_beta_end_20", "road1_speed_runs", lambda runs: _final_beta(runs[2])),
     Row("road1_icr_deviation_least_at_15", "road1_icr_deviation", "least_at_tangent"),
+    *_BEYOND_ROWS,
 )
 
 
@@ -540,6 +565,18 @@ CAR_ROWS: tuple[CarRow, ...] = (
              lambda fm, k=k: fm["runs"][k].max_cross_track_error, lambda s: s.mismatch,
              "The plant has C_a1 20 % high and C_a2 20 % low." if k == 0 else "")
       for k, law in ((0, "static law"), (1, "static law + LQR"))),
+    CarRow("beyond_profile_static_max_error", "max cross-track error, road 1 along the "
+           "limit speed profile (a_y 4 m/s^2, a_x in [-3, 2] m/s^2), static law", "m",
+           "speed_profile_runs", _profile_error("static"),
+           note="v_max 30 m/s, or 95 % of an oversteer car's critical speed."),
+    CarRow("beyond_profile_inverse_max_error", "the same, inverse law", "m",
+           "speed_profile_runs", _profile_error("inverse")),
+    CarRow("beyond_laziness_r_linear_10", "a_y where the linear S-gains' QSS yaw rate "
+           "misses by 10 % (Fiala, mu 0.9)", "m/s^2", "laziness_limit",
+           _crossing("linear", 0.10), note="'-' if never within 0.95 of the limit."),
+    CarRow("beyond_laziness_r_nonlinear_5", "a_y where the nonlinear steady state's QSS yaw "
+           "rate misses by 5 % (Fiala, mu 0.9)", "m/s^2", "laziness_limit",
+           _crossing("nonlinear", 0.05)),
 )
 
 
