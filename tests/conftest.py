@@ -48,3 +48,42 @@ def _close_figures():
 @pytest.fixture
 def random_cars(rng):
     return lambda n, spread=0.2: random_vehicles(rng, n, spread)
+
+
+@pytest.fixture(scope="session")
+def quick_report(tmp_path_factory):
+    """The session's one quick reproduction, default ``progress``, stderr not a terminal.
+
+    Shared by the report tests and the interrupted-run tests (which copy its
+    folder as "the previous report"). Each figure's layout is checked as it is
+    saved, on the renderer of its final draw (so no figure is drawn twice):
+    ``layout[file]`` lists its overlapping texts and its axis labels without a
+    unit. Returns ``(result, stderr, layout)``.
+    """
+    import contextlib
+    import io
+
+    from _layout import _layout_problems
+
+    from lazyveh_ctrl import report
+    from lazyveh_ctrl.report import run
+
+    out = tmp_path_factory.mktemp("report")
+    err = io.StringIO()
+    layout = {}
+    save = run._save_figure
+
+    def checked(fig, path):
+        def on_draw(event):  # the last draw of savefig is the one in the file
+            layout[path.name] = _layout_problems(fig, event.renderer)
+
+        cid = fig.canvas.mpl_connect("draw_event", on_draw)
+        try:
+            save(fig, path)
+        finally:
+            fig.canvas.mpl_disconnect(cid)
+
+    with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stderr(err):
+        mp.setattr(run, "_save_figure", checked)
+        result = report.reproduce(out=out, quick=True)
+    return result, err.getvalue(), layout

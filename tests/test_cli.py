@@ -590,22 +590,26 @@ def test_bad_speed_flags_are_one_line_errors(capsys, argv, words):
     assert code == 2 and words in err and len(err.strip().splitlines()) == 1, err
 
 
-def test_tire_flags_on_follow_and_maneuver(capsys):
+def test_tire_flags_on_follow_and_maneuver(capsys, tmp_path):
     import dataclasses
 
     from lazyveh_ctrl import Tire, follow_road, maneuvers, roads
     from lazyveh_ctrl.laziness import compare_qss
     from lazyveh_ctrl.nonlinear import simulate_nonlinear
 
-    code, out, err = run(capsys, "follow", "--road", "chapter-road-2", "--vx", "22", "--law",
+    bend = tmp_path / "bend.toml"
+    bend.write_text('name = "bend"\n[[segments]]\ntype = "clothoid"\nlength = 30.0\n'
+                    'curvature_start = 0.0\ncurvature_end = 0.02\n[[segments]]\n'
+                    'type = "arc"\nlength = 40.0\ncurvature = 0.02\n')
+    code, out, err = run(capsys, "follow", "--road", str(bend), "--vx", "13", "--law",
                          "inverse", "--feedback", "lqr", "--tire", "fiala", "--mu", "0.9",
                          "--format", "json")
     assert code == 0, err
     data = json.loads(out)
     car = Vehicle.from_preset("chapter")
     fiala = dataclasses.replace(car, tire=Tire("fiala", mu=0.9))
-    lib = follow_road(car, roads.chapter_road_2(), 22.0, law="inverse", feedback="lqr",
-                      plant=fiala)
+    lib = follow_road(car, roads.Road.from_toml(bend), 13.0, law="inverse",
+                      feedback="lqr", plant=fiala)
     assert data["plant_tire"] == "fiala"
     assert data["max_cross_track_error"] == pytest.approx(lib.max_cross_track_error, rel=1e-12)
     code, out, err = run(capsys, "maneuver", "--name", "chapter-steer-ramp", "--tire",

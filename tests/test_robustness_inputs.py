@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import io
 import json
 import os
 import queue
@@ -441,12 +440,12 @@ def _snapshot(folder: Path) -> dict[str, bytes]:
 
 
 @pytest.fixture(scope="module")
-def first_report(tmp_path_factory):
-    """One quick report of the chapter's car, written by the CLI, and its bytes."""
+def first_report(tmp_path_factory, quick_report):
+    """A copy of the session's quick report of the chapter's car, and its bytes."""
+    import shutil
+
     folder = tmp_path_factory.mktemp("report") / "out"
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        assert main(["reproduce", "--quick", "--out", str(folder)]) == 0, err.getvalue()
+    shutil.copytree(quick_report[0].out, folder)
     files = _snapshot(folder)
     assert len(files) == len(figures.FIGURES) + len(run.REPORT_FILES)
     return folder, files
