@@ -372,7 +372,11 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
     Parameters
     ----------
     vehicle : Vehicle
-        The car.
+        The car. With a saturating ``vehicle.tire`` (Fiala, Pacejka) the ramps
+        run on the nonlinear plant (:func:`lazyveh_ctrl.nonlinear.simulate_nonlinear`,
+        one stacked ``solve_ivp`` batch) and the QSS stays the chapter's, the
+        linear S-gains: the map then shows where the saturating car stops
+        being lazy. The ICR signals need the linear tire.
     kind : {'steer', 'speed'}
         Steer ramps at constant ``v_x`` from ``delta_start``, or speed ramps
         at constant ``delta`` from ``v_start``.
@@ -416,7 +420,14 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
     mags, rts = np.asarray(mags, dtype=float), np.asarray(rts, dtype=float)
     flat = [m for row in build for m in row]
     t = time_grid(flat, dt)
-    resp = simulate(vehicle, flat, timepts=t)
+    if vehicle.tire.model == "linear":
+        resp = simulate(vehicle, flat, timepts=t)
+    else:
+        from .nonlinear import simulate_nonlinear
+
+        check_option(f"signal of a {vehicle.tire.model} tire", signal,
+                     tuple(s for s in COMPARED_SIGNALS if s not in ("x_0", "y_0")))
+        resp = simulate_nonlinear(vehicle, flat, timepts=t, signals=[signal])
     errors, changes = [], []
     for i, m in enumerate(flat):
         v, d = m.inputs(t)

@@ -107,3 +107,25 @@ def test_straight_maneuver_has_no_icr_error(chapter_car):
     cmp = compare_qss(chapter_car, m)
     assert cmp["a_y"].max_abs_error == 0.0
     assert math.isnan(cmp["y_0"].max_abs_error)
+
+
+def test_laziness_map_on_a_saturating_tire():
+    import dataclasses
+
+    from lazyveh_ctrl import Tire
+    from lazyveh_ctrl.errors import OptionError
+
+    car = Vehicle.from_preset("chapter")
+    lin = laziness_map(car)
+    grippy = laziness_map(dataclasses.replace(car, tire=Tire("fiala", mu=3.0)))
+    half = laziness_map(dataclasses.replace(car, tire=Tire("fiala", mu=1.5)))
+    worn = laziness_map(dataclasses.replace(car, tire=Tire("fiala", mu=0.9)))
+    # the small-slip limit: the Fiala force falls short of the linear one by about
+    # C alpha / (3 mu F_z), so the map approaches the linear one as 1/mu
+    gap_3, gap_15 = grippy.max_error - lin.max_error, half.max_error - lin.max_error
+    np.testing.assert_allclose(gap_3, 0.5 * gap_15, rtol=0.25)
+    # mu 0.9: the QSS of the linear S-gains misses the saturating car by more, everywhere
+    assert np.all(worn.max_error > lin.max_error)
+    assert np.all(worn.max_error > grippy.max_error)
+    with pytest.raises(OptionError, match="signal of a fiala tire"):
+        laziness_map(dataclasses.replace(car, tire=Tire("fiala", mu=0.9)), signal="x_0")

@@ -506,6 +506,10 @@ FIGURES: tuple[Figure, ...] = (
            "the cross-track error of the static law at the profile's mean speed (constant) "
            "and of the static and inverse laws along the profile.", None,
            ("speed_profile_runs",), _speed_profile),
+    Figure("extra_laziness_map_steer_fiala.png", "Laziness map of steer ramps on a Fiala "
+           "tire (mu 0.9): the ramps of the steer map run on the saturating plant, the QSS "
+           "is still the linear S-gains; compare with the linear tire's map above.", None,
+           ("laziness_map_fiala",), _laziness),
     Figure("extra_laziness_limit.png", "Where the car stops being lazy: the QSS error of "
            "the yaw rate, side slip and a_y against the a_y level of maneuver 2's ramp on a "
            "Fiala tire (mu 0.9), predicted by the linear S-gains and by the nonlinear "

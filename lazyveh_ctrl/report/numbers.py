@@ -134,6 +134,7 @@ SECTIONS: tuple[Section, ...] = (
     Section(("monte_carlo",), ("quick", "monte_carlo", "speeds"), _monte_carlo),
     Section(("speed_profile_road1",), ("speed_profile_runs",), _speed_profile),
     Section(("laziness_limit",), ("laziness_limit",), _to_dict),
+    Section(("laziness_maps", "steer_fiala"), ("laziness_map_fiala",), _laziness_map),
 )
 
 

@@ -898,6 +898,18 @@ def speed_profile_runs(vehicle, road1, handling):
             "constant": _follow(vehicle, road1, mean)}
 
 
+@_study("laziness map of steer ramps on a Fiala tire")
+def laziness_map_fiala(vehicle, quick, speeds):
+    """The steer-ramp laziness map of the car on the Fiala tire (mu :data:`LAZINESS_TIRE_MU`).
+
+    The ramps run on the nonlinear plant; the QSS is still the linear S-gains.
+    """
+    from ..tires import Tire
+
+    fiala = dataclasses.replace(vehicle, tire=Tire("fiala", mu=LAZINESS_TIRE_MU))
+    return _laziness_map(fiala, quick, speeds, "steer")
+
+
 @_study("laziness limit")
 def laziness_limit(vehicle):
     """:func:`lazyveh_ctrl.laziness_limit` of the car on the Fiala tire, maneuver 2's ramp."""
