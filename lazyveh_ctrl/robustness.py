@@ -50,7 +50,7 @@ from concurrent.futures import Executor
 import numpy as np
 
 from .core.conventions import PARAMETER_UNITS
-from .errors import SweepDefinitionError, check_option
+from .errors import OptionError, SweepDefinitionError, check_option
 from .vehicle import Vehicle
 
 __all__ = ["BACKENDS", "FOLLOW_METRICS", "SIMULATE_METRICS", "SweepDefinitionError",
@@ -214,7 +214,13 @@ def _follow_chunk(setup, params, backend) -> dict:
     from . import follow
     from .core.closedloop import closed_loop_metrics
 
-    if backend != "follow_road" and setup.kernel is not None:
+    base = setup.vehicle
+    if base.tire.model != "linear":
+        # every plant keeps the car's saturating tire: the kernel with its tire law, per plant
+        plants = [base.replace(**dict(zip(PARAMETER_UNITS, map(float, row), strict=True)))
+                  for row in params]
+        metrics = follow.run_follow(setup, plants).metrics
+    elif backend != "follow_road" and setup.kernel is not None:
         metrics = closed_loop_metrics(setup.kernel, params, setup.initial_errors(params))
     else:
         metrics = follow.run_follow(setup, [Vehicle(*row) for row in params]).metrics
@@ -392,6 +398,10 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
         if unknown:
             raise TypeError(f"unknown keyword argument(s) for sweep('simulate'): "
                             f"{sorted(unknown)}")
+        if vehicle.tire.model != "linear":
+            raise OptionError(f"sweep('simulate', ...) runs the linear model; the vehicle's "
+                              f"tire is {vehicle.tire.model}: use sweep('follow', ...) or a "
+                              "study callable with lazyveh_ctrl.simulate_nonlinear")
     if study == "follow":
         setup = _follow_setup(vehicle, study_kwargs)
         if backend == "kernel" and setup.kernel is None:

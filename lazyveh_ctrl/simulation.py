@@ -121,6 +121,10 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
         Unknown engine or signal name.
     ResultSizeError
         The result would exceed ``max_bytes``.
+    OptionError
+        A vehicle with a saturating tire (``vehicle.tire`` Fiala or Pacejka):
+        this is the linear model's simulation; the message points to
+        :func:`lazyveh_ctrl.nonlinear.simulate_nonlinear`.
     DivergenceError
         ``|v_y|`` or ``|r|`` passed
         :data:`~lazyveh_ctrl.core.integrate.DIVERGENCE_BOUND` (1e3 m/s,
@@ -140,6 +144,12 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
     check_option("engine", engine, ENGINES)
     keep = _signal_indices(signals)
     cars, car_batch = _as_list(vehicle, Vehicle, "vehicle")
+    saturating = sorted({c.tire.model for c in cars} - {"linear"})
+    if saturating:
+        raise OptionError(
+            f"simulate runs the linear model (eq. 1.14) and the vehicle's tire is "
+            f"{saturating[0]}; simulate it with lazyveh_ctrl.simulate_nonlinear, or give "
+            "the vehicle the linear tire (dataclasses.replace(car, tire=Tire()))")
     mans, man_batch = _as_list(maneuver, Maneuver, "maneuver")
     n = max(len(cars), len(mans))
     if len(cars) not in (1, n) or len(mans) not in (1, n):

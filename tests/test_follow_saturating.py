@@ -82,3 +82,22 @@ def test_failure_level_inputs():
         failure_level(CAR, SHORT, [10.0, 8.0])
     with pytest.raises(OptionError, match="kind"):
         failure_level(CAR, SHORT, [10.0], kind="mu")
+
+
+def test_sweeps_and_simulate_keep_the_tire():
+    from lazyveh_ctrl import maneuvers, simulate, sweep
+
+    spread = {"cornering_stiffness_rear": 0.1}
+    res = sweep("follow", FIALA, spread=spread, n=2, seed=3, road=SHORT, v_x=15.0,
+                law="inverse", feedback="lqr", dt=0.02)
+    for rec in res.records:
+        plant = FIALA.replace(**{f: rec[f] for f in spread})  # the Fiala tire kept
+        one = follow_road(FIALA, SHORT, 15.0, law="inverse", feedback="lqr", plant=plant,
+                          dt=0.02)
+        assert rec["max_cross_track_error"] == pytest.approx(one.max_cross_track_error,
+                                                             rel=1e-12)
+    m = maneuvers.chapter_steer_ramp(CAR)
+    with pytest.raises(OptionError, match="simulate_nonlinear"):
+        simulate(FIALA, m)
+    with pytest.raises(OptionError, match="runs the linear model"):
+        sweep("simulate", FIALA, spread=spread, n=2, seed=3, maneuver=m)
