@@ -20,8 +20,24 @@ many plants on one setup (:func:`lazyveh_ctrl.sweep` does):
 
 Conventions
 -----------
-* The speed :math:`v_x` is constant and the reference point is at
-  :math:`s = v_x t` (as in the chapter); the run lasts ``road.length / v_x``.
+* At a constant speed :math:`v_x` the reference point is at :math:`s = v_x t`
+  (as in the chapter); the run lasts ``road.length / v_x``.
+* Along a speed profile (``v_x`` a :class:`~lazyveh_ctrl.speed_profile.SpeedProfile`)
+  the reference point moves along the road at the profile speed,
+  :math:`ds/dt = v_x(s)`, :math:`s(0) = 0`; the plant's forward speed is
+  :math:`v_x(t) = v_x(s(t))`; the run ends when :math:`s` reaches the end of
+  the road. The chapter's lateral model, eq. (1.14), has no :math:`a_x` term
+  and keeps none: the profile changes the speed the LPV model sees, nothing
+  else. Every law then runs on the closed-loop kernel, evaluated at every
+  Runge-Kutta stage: the static law :math:`\kappa(s(t))/S_\kappa(v_x(t))`,
+  the preview law read where the reference point will be one lag later, the
+  exact inverse of the LPV path-curvature dynamics
+  (:func:`lazyveh_ctrl.core.closedloop.lpv_response`), and the LQR gains
+  scheduled on :math:`v_x(t)` (python-control's ``gainsched`` on the
+  ``'control'`` engine).
+* A plant with a saturating tire (``plant.tire`` Fiala or Pacejka) runs on
+  the same kernel with its tire law in place of eq. (1.14), from its own
+  steady turn at :math:`\kappa_0`; the laws still use the linear model.
 * The car starts on the road, at the start point, in the plant's steady
   state of the initial road curvature :math:`\kappa_0` (:math:`r = v_x
   \kappa_0`, :math:`v_y = (S_y/S_\kappa)\kappa_0`, eqs. (1.21), (1.40)),
@@ -486,8 +502,8 @@ def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | N
         The controller's model: the feed-forward and the LQR gains use it.
     road : Road
         The road.
-    v_x : float
-        Constant speed [m/s].
+    v_x : float or SpeedProfile
+        Constant speed [m/s], or the speed along the road.
     options : FollowOptions, optional
         Default ``FollowOptions()``.
 
@@ -1001,7 +1017,7 @@ def follow_road(vehicle: Vehicle, road: Road, v_x, law: str = "static",
                 delta_rate_max: float = DELTA_RATE_MAX, substeps: int = 2,
                 solve_ivp_kwargs: dict | None = None, squeeze: bool | None = None
                 ) -> FollowResult:
-    r"""Drive a plant along a road at constant speed with a steering law.
+    r"""Drive a plant along a road, at a constant speed or along a speed profile.
 
     :func:`prepare_follow` then :func:`run_follow`. The options come either
     as keywords (the fields of :class:`FollowOptions`, below) or as
@@ -1013,8 +1029,9 @@ def follow_road(vehicle: Vehicle, road: Road, v_x, law: str = "static",
         The controller's model: the feed-forward and the LQR gains use it.
     road : Road
         The road.
-    v_x : float
-        Constant speed [m/s].
+    v_x : float or SpeedProfile
+        Constant speed [m/s], or the speed along the road (see the module
+        docstring's conventions).
     law : {'static', 'preview', 'inverse'}
         Feed-forward law (:mod:`lazyveh_ctrl.steering`); ``'static'`` is the
         chapter's :math:`\delta = \kappa(s)/S_\kappa(v_x)`, eq. (1.40).
@@ -1022,7 +1039,7 @@ def follow_road(vehicle: Vehicle, road: Road, v_x, law: str = "static",
         Add gain-scheduled LQR feedback on the path errors.
     plant : Vehicle or sequence of Vehicle, optional
         The simulated car(s); default ``vehicle``. A sequence runs as one
-        vectorised batch.
+        vectorised batch (plants with a saturating tire one by one).
     engine : {'fast', 'control', 'scipy'}
         See :class:`FollowOptions`.
     check : bool
@@ -1048,6 +1065,11 @@ def follow_road(vehicle: Vehicle, road: Road, v_x, law: str = "static",
     InfeasibleRoadError
         If ``check`` and the road is infeasible at ``v_x`` (message lists the
         reasons).
+    SpeedProfileError
+        A profile that ends before the road.
+    OperatingPointError
+        A bad speed, or a profile that reaches the critical speed of an
+        oversteer ``vehicle``.
     OptionError
         An unknown ``law``, ``feedback``, ``engine``, ``lag``, ``s_source``,
         ``initial_heading`` or ``limits`` key, or options that do not run

@@ -319,9 +319,13 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     vehicle : Vehicle
         The controller's model.
     road : Road
-        The road; the reference point is at :math:`s = v_x t`.
-    v_x : float
-        Speed [m/s].
+        The road; the reference point is at :math:`s = v_x t`, or at the
+        profile's :math:`s(t)`, :math:`ds/dt = v_x(s)`.
+    v_x : float or SpeedProfile
+        Speed [m/s], or the speed along the road: then every law is
+        scheduled on :math:`v_x(t)` and evaluated exactly at ``timepts``
+        (the closed-loop kernel's stage times, :func:`lazyveh_ctrl.core.closedloop.stage_times`),
+        and the result carries :math:`v_x(t)` and :math:`a_x(t)`.
     timepts : array_like
         Sample times [s]. Include the times where the law has kinks (road
         joins at :math:`t = s_j/v_x`, shifted by :math:`-\tau` for the
@@ -342,7 +346,13 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     :math:`\delta = P^{-1}(s)\,\kappa(v_x t)` with :math:`P` of
     :func:`path_curvature_tf`, integrated exactly for the piecewise-linear
     :math:`\kappa(v_x t)` (:func:`lazyveh_ctrl.core.closedloop.foh_response`)
-    from its steady state at :math:`\kappa(0)`. Results are cached per
+    from its steady state at :math:`\kappa(0)`. Along a speed profile:
+    static :math:`\kappa(s(t))/S_\kappa(v_x(t))`; preview
+    :math:`\kappa(s(t + \tau))/S_\kappa(v_x(t + \tau))` with :math:`\tau =
+    \tau(v_x(t))`; inverse, the exact inverse of the LPV dynamics from
+    :math:`\delta` to the path curvature :math:`(a_y - \beta a_x)/v_x^2`
+    (:func:`lazyveh_ctrl.core.closedloop.lpv_response`); the nominal
+    :math:`v_y, r` by RK4 on the LPV model. Results are cached per
     ``(vehicle, road, v_x, timepts, law, lag)``; a call returns fresh arrays.
 
     Raises
