@@ -167,12 +167,13 @@ def test_engines_agree_along_a_profile():
     worse = CAR.replace(cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
     fast = follow_road(CAR, road, prof, law="inverse", feedback="lqr", plant=worse, dt=0.02)
     ctrl = follow_road(CAR, road, prof, law="inverse", feedback="lqr", plant=worse, dt=0.02,
-                       engine="control", solve_ivp_kwargs={"rtol": 1e-7, "atol": 1e-8})
+                       engine="control",
+                       solve_ivp_kwargs={"method": "RK45", "rtol": 1e-6, "atol": 1e-8})
     assert fast.max_cross_track_error > 1e-3  # not trivially zero
     # python-control and scipy hold v_x and delta_ff linearly between samples, the kernel
     # reads them at every stage: the hold differs by O(dt^2) (the small a_x kinks of the
     # limit profile fall between samples), some micrometres on this road
-    np.testing.assert_allclose(ctrl.cross_track_error, fast.cross_track_error, atol=5e-5)
+    np.testing.assert_allclose(ctrl.cross_track_error, fast.cross_track_error, atol=2e-5)
     opened = follow_road(CAR, road, prof, law="static", engine="scipy")
     static = follow_road(CAR, road, prof, law="static")
     assert static.max_cross_track_error > 1e-2
