@@ -1176,7 +1176,7 @@ def failure_level(vehicle: Vehicle, road: Road, levels, *, plant: Vehicle | None
                   law: str = "static", feedback: str | None = None, kind: str = "speed",
                   lane_half_width: float = LANE_HALF_WIDTH, tolerance: float = 0.1,
                   dt: float = 0.02, a_x_min: float = -3.0, a_x_max: float = 2.0,
-                  v_max: float = 40.0) -> FailureLevel:
+                  v_max: float | None = None) -> FailureLevel:
     r"""Raise the speed, or the a_y of a speed profile, until a law drives the car off the road.
 
     Parameters
@@ -1205,7 +1205,8 @@ def failure_level(vehicle: Vehicle, road: Road, levels, *, plant: Vehicle | None
         Output step of the runs [s].
     a_x_min, a_x_max, v_max : float
         The other limits of the ``limit`` profile [m/s^2, m/s^2, m/s]
-        (``kind='a_y_max'``).
+        (``kind='a_y_max'``); ``v_max`` defaults to 40 m/s, or 95 % of an
+        oversteer ``vehicle``'s critical speed if lower.
 
     Returns
     -------
@@ -1237,6 +1238,10 @@ def failure_level(vehicle: Vehicle, road: Road, levels, *, plant: Vehicle | None
                             f"{np.asarray(levels).tolist()!r}")
     tol = check_positive("tolerance", tolerance, unit, ManeuverError)
     bound = check_positive("lane_half_width", lane_half_width, "m", ManeuverError)
+    if v_max is None:
+        from .plant import critical_speeds
+
+        v_max = min(40.0, 0.95 * float(critical_speeds(vehicle.params)))
     prof = {"a_x_min": a_x_min, "a_x_max": a_x_max, "v_max": v_max}
     run = functools.partial(_level_run, vehicle, road, plant, kind, law=law,
                             feedback=feedback, dt=dt, profile_limits=prof)

@@ -544,14 +544,17 @@ def test_handling_diagram_command(capsys, tmp_path):
         assert code == 2 and words in err and len(err.strip().splitlines()) == 1, err
 
 
-def test_follow_along_the_limit_profile(capsys):
+def test_follow_along_the_limit_profile(capsys, tmp_path):
     from lazyveh_ctrl import follow_road, roads, speed_profile
 
     flags = ("--ay-max", "4", "--ax-min", "-3", "--ax-max", "2", "--vmax", "30")
+    png, csv = tmp_path / "run.png", tmp_path / "run.csv"
     code, out, err = run(capsys, "follow", "--road", "chapter-road-1", "--speed-profile",
                          "limit", *flags, "--law", "inverse", "--feedback", "lqr",
-                         "--format", "json")
+                         "--format", "json", "--plot", str(png), "--csv", str(csv))
     assert code == 0, err
+    assert png.stat().st_size > 10_000
+    names, values = _read_csv(csv)
     data = json.loads(out)
     car, road = Vehicle.from_preset("chapter"), roads.chapter_road_1()
     prof = speed_profile.limit(car, road, a_y_max=4.0, a_x_min=-3.0, a_x_max=2.0, v_max=30.0)
@@ -562,6 +565,9 @@ def test_follow_along_the_limit_profile(capsys):
     assert data["max_longitudinal_acceleration"] == pytest.approx(3.0, rel=1e-9)
     assert data["units"]["duration"] == "s" and data["v_x"] is None
     assert data["nominal_road_check"]["feasible"] is True
+    speed = values[:, names.index("v_x [m/s]")]
+    np.testing.assert_allclose(speed, np.asarray(lib.speed), rtol=1e-9)
+    assert speed.min() < speed.max()
 
 
 def test_road_check_along_a_profile_file(capsys, tmp_path):

@@ -72,6 +72,13 @@ def _trace(a, i: int | None):
     return a if i is None or a.ndim == 1 else a[i]
 
 
+def _speed_words(result) -> str:
+    """``'at v_x = 22 m/s'`` or ``'along the speed profile NAME'``."""
+    if getattr(result, "profile", None) is None:
+        return f"at v_x = {result.v_x:.4g} m/s"
+    return f"along the speed profile {result.profile.name or '(unnamed)'}"
+
+
 def plot_road_following(result: FollowResult, ax=None, *, trace: int | None = None,
                         icr: bool = True, centers: bool = True, error_ax=None,
                         margin: float = 0.08) -> PlotResult:
@@ -135,7 +142,7 @@ def plot_road_following(result: FollowResult, ax=None, *, trace: int | None = No
     ax.set_ylim(smp.y.min() - pad, smp.y.max() + pad)
     ax.set_xlabel("X [m]")
     ax.set_ylabel("Y [m]")
-    ax.set_title(f"{result.road.name or 'road'} at v_x = {result.v_x:g} m/s")
+    ax.set_title(f"{result.road.name or 'road'} {_speed_words(result)}")
     ax.grid(True, alpha=0.3)
     # below the map, off the road and the traces
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize="small")
@@ -180,8 +187,7 @@ def plot_sideslip_detail(result: FollowResult, s: float | None = None, ax=None, 
     """
     fig, ax = new_axes(ax)
     i = 0 if trace is None and np.ndim(result.cross_track_error) == 2 else trace
-    t = result.time
-    s_ref = result.v_x * t
+    s_ref = np.asarray(_trace(result.s_ref, 0 if i is None else i))
     k = np.asarray(result.road.curvature(s_ref))
     if s is None:
         big = np.flatnonzero(np.abs(k) >= 0.999 * np.max(np.abs(k)))
@@ -257,14 +263,15 @@ def plot_speed_effect(results: Sequence[FollowResult], axes=None, *,
     art = {"beta": [], "icr_deviation": []}
     for res in results:
         out = res.response.outputs
-        s = res.v_x * res.time
+        s = np.asarray(res.s_ref)
         beta = np.asarray(out["beta"])
         xo, yo = res.road_centers
         x_0, y_0 = drawable_icr(out["X_0"], out["Y_0"], out["kappa"],
                                 _road_kappa_scale(res.road))
         dev = np.hypot(x_0 - xo, y_0 - yo)
-        lbl = f"v_x = {res.v_x:.4g} m/s"
-        if tangent_speed is not None and np.isclose(res.v_x, tangent_speed, rtol=1e-6):
+        lbl = _speed_words(res).removeprefix("at ")
+        if tangent_speed is not None and res.v_x is not None \
+                and np.isclose(res.v_x, tangent_speed, rtol=1e-6):
             lbl += " = v_t"
         art["beta"] += axes[0].plot(s, np.degrees(beta), label=lbl)
         art["icr_deviation"] += axes[1].plot(s, dev, label=lbl)
@@ -383,8 +390,7 @@ def plot_speed_profile(profile, road, *, a_y_max: float | None = None,
         if e.ndim == 2:
             e, s_run = e[0], s_run[0]
         label = res.law + (f" + {res.feedback}" if res.feedback else "")
-        label += (f" at {res.v_x:.4g} m/s" if getattr(res, "profile", None) is None
-                  else " along the profile")
+        label += " " + _speed_words(res)
         art["errors"] += axes[2].plot(s_run, e, label=f"{label} (max "
                                                       f"{float(np.max(np.abs(e))):.3g} m)")
     if results:
