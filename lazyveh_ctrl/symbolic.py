@@ -810,10 +810,30 @@ _PARAMS_DOC = ("mass, a1, a2, yaw_inertia, cornering_stiffness_front, "
                "        Vehicle parameters [kg, m, m, kg m^2, N/rad, N/rad].")
 
 
-def _function_source(name: str, q: _Quantity) -> str:
+def _printer():
+    """The NumPy printer of sympy, with a Piecewise as nested ``numpy.where``.
+
+    ``numpy.select`` (sympy's form) costs about 15 us a call on a scalar, ten
+    times ``numpy.where``; the tire laws run once per Runge-Kutta stage of a
+    saturating plant.
+    """
     from sympy.printing.numpy import NumPyPrinter
 
-    printer = NumPyPrinter({"fully_qualified_modules": True, "allow_unknown_functions": False})
+    class Printer(NumPyPrinter):
+        def _print_Piecewise(self, expr):
+            *pairs, (last, cond) = expr.args
+            if cond != sp.true:
+                return super()._print_Piecewise(expr)
+            out = self._print(last)
+            for value, test in reversed(pairs):
+                out = f"numpy.where({self._print(test)}, {self._print(value)}, {out})"
+            return out
+
+    return Printer({"fully_qualified_modules": True, "allow_unknown_functions": False})
+
+
+def _function_source(name: str, q: _Quantity) -> str:
+    printer = _printer()
     sub = _code_symbols()
     exprs = [sp.sympify(e).xreplace(sub) for e in _flat(q)]
     replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_x"))

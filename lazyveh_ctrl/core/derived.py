@@ -494,7 +494,7 @@ def tire_force_fiala(alpha, F_z, mu, cornering_stiffness):
     """
     _x0 = numpy.tan(alpha)
     _x1 = F_z*mu
-    return numpy.asarray(numpy.select([numpy.less(abs(alpha), numpy.arctan(3*_x1/cornering_stiffness)),True], [-_x0*cornering_stiffness + (1/3)*_x0*cornering_stiffness**2*abs(_x0)/(F_z*mu) - 1/27*_x0**3*cornering_stiffness**3/(F_z**2*mu**2),-_x1*numpy.sign(alpha)], default=numpy.nan), dtype=float)
+    return numpy.asarray(numpy.where(numpy.less(abs(alpha), numpy.arctan(3*_x1/cornering_stiffness)), -_x0*cornering_stiffness + (1/3)*_x0*cornering_stiffness**2*abs(_x0)/(F_z*mu) - 1/27*_x0**3*cornering_stiffness**3/(F_z**2*mu**2), -_x1*numpy.sign(alpha)), dtype=float)
 
 
 def tire_slope_fiala(alpha, F_z, mu, cornering_stiffness):
@@ -527,7 +527,7 @@ def tire_slope_fiala(alpha, F_z, mu, cornering_stiffness):
     _x3 = F_z**(-1.0)
     _x4 = cornering_stiffness**2
     _x5 = mu**(-1.0)
-    return numpy.asarray(numpy.select([numpy.less(abs(alpha), numpy.arctan(3*F_z*mu/cornering_stiffness)),True], [(1/3)*_x0*_x2*_x3*_x4*_x5*numpy.sign(_x0) + (1/3)*_x2*_x3*_x4*_x5*abs(_x0) - _x2*cornering_stiffness - 1/27*_x1*cornering_stiffness**3*(3*_x1 + 3)/(F_z**2*mu**2),0], default=numpy.nan), dtype=float)
+    return numpy.asarray(numpy.where(numpy.less(abs(alpha), numpy.arctan(3*F_z*mu/cornering_stiffness)), (1/3)*_x0*_x2*_x3*_x4*_x5*numpy.sign(_x0) + (1/3)*_x2*_x3*_x4*_x5*abs(_x0) - _x2*cornering_stiffness - 1/27*_x1*cornering_stiffness**3*(3*_x1 + 3)/(F_z**2*mu**2), 0), dtype=float)
 
 
 def tire_force_pacejka(alpha, F_z, mu, cornering_stiffness, pacejka_C, pacejka_E):
