@@ -818,7 +818,7 @@ def _limits(args) -> dict:
     return out
 
 
-def _add_speed_flags(p, whose: str):
+def _add_speed_flags(p):
     speed = p.add_mutually_exclusive_group(required=True)
     speed.add_argument("--vx", type=_number, metavar="V",
                        help="constant speed [m/s] (no default; or --speed-profile)")
@@ -1138,7 +1138,7 @@ def _register_roads(sub):
     p.add_argument("--road", required=True, type=_nonempty,
                    help="chapter-road-1, chapter-road-2, s-curve or a road TOML file "
                         "(no default)")
-    _add_speed_flags(p, "the run")
+    _add_speed_flags(p)
     p.add_argument("--law", choices=LAWS, default="static",
                    help="feed-forward steering law: 'static' delta = kappa/S_kappa (eq. 1.40), "
                         "'preview' (the same, looked ahead by the lag), 'inverse' (model "
@@ -1179,7 +1179,7 @@ def _register_roads(sub):
     q.add_argument("file", metavar="FILE", type=_nonempty,
                    help="road TOML file or preset name (chapter-road-1, chapter-road-2, "
                         "s-curve)")
-    _add_speed_flags(q, "the check")
+    _add_speed_flags(q)
     _add_vehicle_flags(q)
     _add_limit_flags(q, "the check")
     _add_format_flag(q)
