@@ -260,3 +260,27 @@ def test_monte_carlo_along_a_profile(limit_profile):
                                                              rel=1e-9)
         assert rec["max_lateral_acceleration"] == pytest.approx(
             one.max_lateral_acceleration, rel=1e-9)
+
+
+def test_a_plant_runs_the_same_alone_and_in_a_batch_along_a_profile(limit_profile):
+    cars = [CAR, CAR.replace(mass=1.1 * CAR.mass),
+            CAR.replace(cornering_stiffness_rear=0.9 * CAR.cornering_stiffness_rear)]
+    batch = follow_road(CAR, ROAD_1, limit_profile, law="inverse", feedback="lqr", plant=cars,
+                        dt=0.02, **CHECK)
+    for i, car in enumerate(cars):
+        alone = follow_road(CAR, ROAD_1, limit_profile, law="inverse", feedback="lqr",
+                            plant=car, dt=0.02, **CHECK)
+        # the same IEEE operations on floats and on arrays: equal to the last bit
+        np.testing.assert_array_equal(batch.cross_track_error[i], alone.cross_track_error)
+    assert batch.max_cross_track_error[1] != batch.max_cross_track_error[0]
+
+
+def test_the_static_law_at_the_cars_own_arc_length_along_a_profile(limit_profile):
+    by_time = follow_road(CAR, ROAD_1, limit_profile, law="static", **CHECK)
+    own = follow_road(CAR, ROAD_1, limit_profile, law="static", s_source="projection",
+                      **CHECK)
+    # reading the road where the car is, not where the reference point is, changes the
+    # error by the lazy drift's along-track part only: the same tens of centimetres
+    assert 0.5 * by_time.max_cross_track_error <= own.max_cross_track_error \
+        <= 1.5 * by_time.max_cross_track_error
+    assert not np.array_equal(own.delta, by_time.delta)
