@@ -1133,7 +1133,8 @@ class FailureLevel:
         every level.
     on_road_up_to : float
         The highest level below ``failed_at`` (or the highest run) at which
-        the car stays on the road.
+        the car stays on the road; 0 if it leaves the road already at the
+        lowest level run (then ``failed_at`` is that level, an upper bound).
     predicted : float
         The linear model's prediction: the highest level at which the nominal
         road check (:func:`lazyveh_ctrl.feasibility.check_feasibility` on the
