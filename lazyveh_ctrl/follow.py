@@ -28,8 +28,10 @@ Conventions
   :math:`v_x(t) = v_x(s(t))`; the run ends when :math:`s` reaches the end of
   the road. The chapter's lateral model, eq. (1.14), has no :math:`a_x` term
   and keeps none: the profile changes the speed the LPV model sees, nothing
-  else. Every law then runs on the closed-loop kernel, evaluated at every
-  Runge-Kutta stage: the static law :math:`\kappa(s(t))/S_\kappa(v_x(t))`,
+  else. Every law then runs on the closed-loop kernel, with the speed and
+  the scheduled gain at every Runge-Kutta stage and the feed-forward held
+  linearly between samples (as at a constant speed): the static law
+  :math:`\kappa(s(t))/S_\kappa(v_x(t))`,
   the preview law read where the reference point will be one lag later, the
   exact inverse of the LPV path-curvature dynamics
   (:func:`lazyveh_ctrl.core.closedloop.lpv_response`), and the LQR gains
@@ -425,15 +427,6 @@ class RunSetup:
     s_ref: np.ndarray | None = None
     speed: np.ndarray | None = None
 
-    @property
-    def sampled_feedforward(self) -> tuple[np.ndarray, np.ndarray | None]:
-        """The feed-forward steer [rad] and the error reference at ``timepts``."""
-        if self.profile is None:
-            return self.feedforward.delta, self.error_ref
-        every = 2 * self.options.substeps
-        eref = None if self.error_ref is None else self.error_ref[:, ::every]
-        return self.feedforward.delta[::every], eref
-
     def initial_errors(self, params) -> np.ndarray:
         r"""Initial path errors ``(v_y, r, e_y, e_psi, e_x)`` of plants, shape (n, 5).
 
@@ -587,14 +580,18 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
         def shift(v):
             return steering.preview_time(vehicle, v, opts.lag)
     t = road_timepts(road, profile, opts.dt, shift)
+    every = 2 * int(opts.substeps)
     tf = closedloop.stage_times(t, int(opts.substeps))
-    # the law, the schedule and the reference at every Runge-Kutta stage, exactly
-    ff = steering.feedforward(vehicle, road, profile, tf, opts.law, lag=opts.lag)
+    # the law held linearly between the output samples, as at a constant speed; the speed
+    # and the scheduled gain at every stage
+    ff = steering.feedforward(vehicle, road, profile, t, opts.law, lag=opts.lag,
+                              substeps=int(opts.substeps))
     s_f = np.minimum(profile.arc_length(np.minimum(tf, tf[-1])), road.length)
+    v_f = np.asarray(profile(s_f), dtype=float)
     design = gain = gains = None
     if opts.feedback == "lqr":
         design = opts.design or steering.lqr_schedule(vehicle, limits=opts.lqr_limits)
-        gains = design.gain(ff.v_x)
+        gains = design.gain(v_f)
         gain = gains[0]
     eref = ff.error_reference(vehicle)
     kernel = None
@@ -613,13 +610,12 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
             s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
             steer_of_s = (s_knots, np.concatenate([d_knots[:1], d_knots, d_knots[-1:]]))
         kernel = closedloop.closed_loop_setup(
-            road.pieces, ff.v_x, t, ff.delta, gains, eref, steer_of_s=steer_of_s,
+            road.pieces, v_f, t, ff.delta, gains, eref, steer_of_s=steer_of_s,
             substeps=int(opts.substeps), arc_length=s_f)
-    every = 2 * int(opts.substeps)
     return RunSetup(vehicle=vehicle, road=road, v_x=float(ff.v_x[0]), options=opts,
                     feasibility=report, timepts=t, feedforward=ff, design=design, gain=gain,
                     error_ref=eref, kernel=kernel, profile=profile, s_ref=s_f[::every],
-                    speed=ff.v_x[::every].copy())
+                    speed=ff.v_x.copy())
 
 
 # -- step 2: run ----------------------------------------------------------------------
@@ -636,7 +632,7 @@ def _run_open_loop(setup: RunSetup, plants, batch, params):
     t, opts = setup.timepts, setup.options
     x0 = setup.initial_states(params)
     vx = setup.speed
-    delta = setup.sampled_feedforward[0]
+    delta = setup.feedforward.delta
     maneuver = ([Maneuver(t, vx, delta, x0=x) for x in x0] if batch
                 else Maneuver(t, vx, delta, x0=x0[0]))
     # only the states: the outputs are computed once, from them, in the metrics step
@@ -653,8 +649,7 @@ def _run_control(setup: RunSetup, plants, params):
     method = kwargs.pop("method", "DOP853")
     # one interconnection; each plant enters as python-control params
     cl = steering.closed_loop_system(setup.vehicle, setup.road, design=setup.design)
-    delta, eref = setup.sampled_feedforward
-    u = np.vstack([setup.speed, delta, eref])
+    u = np.vstack([setup.speed, setup.feedforward.delta, setup.error_ref])
     states, steer = [], []
     for p, x in zip(plants, setup.initial_states(params), strict=True):
         # the plant's states, then the reference point's arc length (road_errors.s_ref)
@@ -706,9 +701,12 @@ def _run_saturating(setup: RunSetup, plants, params):
         kernel = closedloop.closed_loop_setup(setup.road.pieces, setup.v_x, setup.timepts,
                                               setup.feedforward.delta,
                                               substeps=int(opts.substeps))
-    n_f = 2 * int(opts.substeps) * (setup.timepts.size - 1) + 1
-    a_x = np.broadcast_to(np.asarray(setup.feedforward.a_x, dtype=float), (n_f,)).tolist() \
-        if setup.profile is not None else [0.0] * n_f
+    tf = closedloop.stage_times(setup.timepts, int(opts.substeps))
+    a_x = [0.0] * tf.size
+    if setup.profile is not None:  # a_x at every stage, for the load transfer
+        prof = setup.profile
+        s_f = np.minimum(prof.arc_length(tf), setup.road.length)
+        a_x = np.asarray(prof.acceleration(s_f), dtype=float).tolist()
     k0 = float(setup.road.curvature(0.0))
     states, steer = [], []
     for p, row in zip(plants, params, strict=True):
@@ -779,8 +777,7 @@ def _measure(setup: RunSetup, plants, batch, params, states, steer) -> FollowRes
         if p.tire.model != "linear":  # a_y of the tire law, (F_y1 + F_y2)/m (eq. 1.10)
             from .nonlinear import nonlinear_path_outputs
 
-            a_x = (np.asarray(setup.feedforward.a_x)[::2 * setup.options.substeps]
-                   if setup.profile is not None else 0.0)
+            a_x = setup.feedforward.a_x
             outs[PATH_OUTPUTS.index("a_y"), i] = nonlinear_path_outputs(
                 p.tire.model, params[i], p.tire.law_params(), setup.speed, steer[i],
                 states[i], a_x, signals=["a_y"])[0]

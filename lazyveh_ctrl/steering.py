@@ -250,9 +250,7 @@ class FeedForward:
     v_x : float or ndarray
         Speed [m/s]; along a speed profile, :math:`v_x(t)` at ``time``.
     time : ndarray
-        Sample times [s]; the signals are linear in between (along a speed
-        profile, the stage times of the closed-loop kernel, where the law
-        is exact).
+        Sample times [s]; the signals are linear in between.
     delta : ndarray
         Steer [rad], exact at the samples.
     kappa_ref : ndarray
@@ -311,7 +309,7 @@ def steady_state_of_curvature(vehicle: Vehicle, v_x: float, kappa: float) -> np.
 
 
 def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static", *,
-                lag: str = "path") -> FeedForward:
+                lag: str = "path", substeps: int = 2) -> FeedForward:
     r"""Feed-forward steer of a law on a road at constant speed.
 
     Parameters
@@ -323,9 +321,8 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
         profile's :math:`s(t)`, :math:`ds/dt = v_x(s)`.
     v_x : float or SpeedProfile
         Speed [m/s], or the speed along the road: then every law is
-        scheduled on :math:`v_x(t)` and evaluated exactly at ``timepts``
-        (the closed-loop kernel's stage times, :func:`lazyveh_ctrl.core.closedloop.stage_times`),
-        and the result carries :math:`v_x(t)` and :math:`a_x(t)`.
+        scheduled on :math:`v_x(t)`, and the result carries :math:`v_x(t)`
+        and :math:`a_x(t)` at ``timepts``.
     timepts : array_like
         Sample times [s]. Include the times where the law has kinks (road
         joins at :math:`t = s_j/v_x`, shifted by :math:`-\tau` for the
@@ -334,6 +331,11 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
         See the module docstring.
     lag : {'path', 'yaw'}
         The preview lag (:func:`preview_time`).
+    substeps : int
+        Along a speed profile: the law is evaluated (the inverse integrated)
+        on the stage grid of ``substeps`` RK4 steps per interval of
+        ``timepts`` and its midpoints, the kernel's, and sampled at
+        ``timepts``.
 
     Returns
     -------
@@ -352,7 +354,8 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     \tau(v_x(t))`; inverse, the exact inverse of the LPV dynamics from
     :math:`\delta` to the path curvature :math:`(a_y - \beta a_x)/v_x^2`
     (:func:`lazyveh_ctrl.core.closedloop.lpv_response`); the nominal
-    :math:`v_y, r` by RK4 on the LPV model. Results are cached per
+    :math:`v_y, r` by RK4 on the LPV model under the steer held linearly
+    between the samples, as the plant receives it. At a constant speed results are cached per
     ``(vehicle, road, v_x, timepts, law, lag)``; a call returns fresh arrays.
 
     Raises
@@ -363,8 +366,11 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     check_option("law", law, LAWS)
     check_option("lag", lag, LAGS)
     if isinstance(v_x, SpeedProfile):
+        if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer) \
+                or substeps < 1:
+            raise OptionError(f"substeps must be an int >= 1, got {substeps!r}")
         return _profile_feedforward(vehicle, road, v_x, np.asarray(timepts, dtype=float),
-                                    law, lag)
+                                    law, lag, substeps)
     v = check_speed(v_x, single=True)
     t = np.ascontiguousarray(timepts, dtype=float)
     ff = _feedforward_cached(vehicle, road, v, t.tobytes(), law, lag)
@@ -375,32 +381,36 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
 
 
 def _profile_feedforward(vehicle: Vehicle, road: Road, profile: SpeedProfile, t: np.ndarray,
-                         law: str, lag: str) -> FeedForward:
-    # every input at the output times and their midpoints: RK4 reads each at its own stages
-    tq = stage_times(t, 1)
+                         law: str, lag: str, substeps: int) -> FeedForward:
+    # the law on the kernel's stage grid and its midpoints (RK4 reads every input at its own
+    # stages), sampled at t; the nominal response to that steer held linearly between the
+    # samples, as the plant receives it
+    m = int(substeps)
+    tq = stage_times(stage_times(t, m), 1)
     end = float(profile.time(road.length))
     tq = np.minimum(tq, end)
     s_q = np.minimum(profile.arc_length(tq), road.length)
     v_q = np.asarray(profile(s_q), dtype=float)
     kappa_q = np.asarray(road.curvature(s_q), dtype=float)
     a_q = np.asarray(profile.acceleration(s_q), dtype=float)
-    v_y0, r0 = steady_state_of_curvature(vehicle, float(v_q[0]), float(kappa_q[0]))
+    x0 = steady_state_of_curvature(vehicle, float(v_q[0]), float(kappa_q[0]))
     tau = preview_time(vehicle, v_q, lag) if law == "preview" else np.zeros_like(tq)
+    every = 4 * m  # t = tq[::4 m]
     if law == "inverse":
         # the exact inverse of the LPV path-curvature dynamics along v_x(t)
-        v_y, r, delta = lpv_response(vehicle.params, tq, v_q, (v_y0, r0),
-                                     path_curvature=kappa_q, a_x=a_q)
-        kappa_ref = kappa_q[::2]
+        _, _, delta = lpv_response(vehicle.params, tq, v_q, x0, path_curvature=kappa_q,
+                                   a_x=a_q)
+        delta, kappa_ref = delta[::every // 2], kappa_q[::every]
     else:
         # read the road where the reference point will be a lag later (held past the end)
         s_ahead = np.minimum(profile.arc_length(np.minimum(tq + tau, end)), road.length)
         k_ahead = np.asarray(road.curvature(s_ahead), dtype=float)
         d_q = k_ahead / steady_state_gains(vehicle, np.asarray(profile(s_ahead)), "kappa")
-        v_y, r, delta = lpv_response(vehicle.params, tq, v_q, (v_y0, r0), delta=d_q)
-        kappa_ref = k_ahead[::2]
-    v_t = v_q[::2]
-    return FeedForward(law, v_t, t.copy(), delta, kappa_ref, v_y, r,
-                       tau[::2] if law == "preview" else 0.0, a_q[::2])
+        delta, kappa_ref = d_q[::every], k_ahead[::every]
+    v_y, r, _ = lpv_response(vehicle.params, tq, v_q, x0, delta=np.interp(tq, t, delta))
+    return FeedForward(law, v_q[::every].copy(), t.copy(), delta.copy(), kappa_ref.copy(),
+                       v_y[::every // 2].copy(), r[::every // 2].copy(),
+                       tau[::every].copy() if law == "preview" else 0.0, a_q[::every].copy())
 
 
 def clear_caches() -> None:

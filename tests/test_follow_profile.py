@@ -37,11 +37,18 @@ def test_speed_coefficients_give_the_state_matrices():
 
 @pytest.mark.parametrize("road", [roads.chapter_road_1(), roads.chapter_road_2()],
                          ids=lambda r: r.name)
-@pytest.mark.parametrize("law", ["static", "preview"])
-def test_constant_profile_is_the_constant_speed_run(road, law):
-    """The profile path (RK4 kernel, law at every stage) against today's exact FOH run."""
-    at_speed = follow_road(CAR, road, 18.0, law=law)
-    along = follow_road(CAR, road, speed_profile.constant(18.0), law=law)
+@pytest.mark.parametrize("law, feedback", [("static", None), ("preview", None),
+                                           ("inverse", None), ("static", "lqr"),
+                                           ("inverse", "lqr")])
+def test_constant_profile_is_the_constant_speed_run(road, law, feedback):
+    """The profile path (the LPV kernel, the LPV laws by RK4) against today's constant speed.
+
+    At a constant speed the inverse law and the nominal response are exact (first-order
+    hold); along the profile they come from RK4 on the LPV model. Both hold the steer and
+    the wanted errors linearly between samples.
+    """
+    at_speed = follow_road(CAR, road, 18.0, law=law, feedback=feedback)
+    along = follow_road(CAR, road, speed_profile.constant(18.0), law=law, feedback=feedback)
     np.testing.assert_array_equal(at_speed.time, along.time)
     for name in ("cross_track_error", "X", "Y", "psi", "delta"):
         np.testing.assert_allclose(along.response.outputs[name], at_speed.response.outputs[name],
@@ -50,35 +57,23 @@ def test_constant_profile_is_the_constant_speed_run(road, law):
     np.testing.assert_allclose(along.s_ref, 18.0 * along.time, rtol=1e-12, atol=1e-9)
 
 
-@pytest.mark.parametrize("law, feedback", [("inverse", None), ("inverse", "lqr"),
-                                           ("static", "lqr")])
-def test_constant_profile_matches_the_closed_loop_laws(law, feedback):
-    # at constant speed the inverse steer and the nominal errors are held linearly between
-    # samples; along a profile they are exact at every stage: the runs differ by that hold,
-    # O(dt^2), which a finer grid makes 4x smaller
-    gaps = []
-    for dt in (0.02, 0.01):
-        a = follow_road(CAR, ROAD_1, 18.0, law=law, feedback=feedback, dt=dt)
-        b = follow_road(CAR, ROAD_1, speed_profile.constant(18.0), law=law,
-                        feedback=feedback, dt=dt)
-        gaps.append(np.max(np.abs(a.cross_track_error - b.cross_track_error)))
-    assert gaps[1] <= 5e-5
-    assert gaps[1] <= 0.3 * gaps[0]
-
-
 def test_static_law_against_solve_ivp_on_a_table():
-    """Independent path: the plant with ds/dt = v_x(s) in the global frame, by DOP853."""
+    """Independent path: the plant with ds/dt = v_x(s) in the global frame, by DOP853.
+
+    The steer is the package's convention, sampled and held linearly between samples;
+    the samples are checked against the static law at solve_ivp's own s(t).
+    """
     road = roads.chapter_road_2()
     prof = speed_profile.table([0.0, 150.0, 400.0, road.length + 1.0],
                                [14.0, 22.0, 16.0, 20.0], name="table")
     res = follow_road(CAR, road, prof, law="static", dt=0.005, substeps=2)
     p = CAR.params
+    held = np.asarray(res.delta)
 
     def rhs(t, z):
         v_y, r, x, y, psi, s = z
         v = float(prof(min(s, road.length)))
-        kappa = float(road.curvature(min(s, road.length)))
-        delta = kappa / float(steady_state_gains(CAR, v, "kappa"))
+        delta = np.interp(t, res.time, held)
         a, b = state_matrices(p, v)
         return [a[0, 0] * v_y + a[0, 1] * r + b[0] * delta,
                 a[1, 0] * v_y + a[1, 1] * r + b[1] * delta,
@@ -98,6 +93,9 @@ def test_static_law_against_solve_ivp_on_a_table():
     ref = np.concatenate(out + [z[:, None]], axis=1)
     np.testing.assert_allclose(res.response.states[2:4], ref[2:4], rtol=0, atol=1e-6)
     np.testing.assert_allclose(res.s_ref, ref[5], rtol=0, atol=1e-6)
+    s_ivp = np.minimum(ref[5], road.length)
+    law = road.curvature(s_ivp) / steady_state_gains(CAR, prof(s_ivp), "kappa")
+    np.testing.assert_allclose(held, law, rtol=0, atol=1e-9)
 
 
 def test_lpv_inverse_holds_the_path_curvature():

@@ -425,22 +425,20 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
     v_x : float or array_like, shape (n_f,)
         Constant speed [m/s], finite and > 0; or, along a speed profile, the
         speed :math:`v_x(t)` at the stage times :func:`stage_times` ``(timepts,
-        substeps)`` (then ``arc_length`` is required, and every per-time
-        argument below is given at the stage times too, exactly: the law is
-        evaluated at every Runge-Kutta stage).
+        substeps)`` (then ``arc_length`` is required, and a scheduled ``gain``
+        is given at the stage times too).
     timepts : array_like, shape (n_t,)
         Output times [s], strictly increasing; put the kinks of the
         feed-forward and of the road (joins at :math:`s_j/v_x`) on it.
-    delta_ff : array_like, shape (n_t,) or (n_f,)
-        Feed-forward steer [rad] at ``timepts``, linear in between (at the
-        stage times along a profile).
+    delta_ff : array_like, shape (n_t,)
+        Feed-forward steer [rad] at ``timepts``, linear in between.
     gain : array_like, shape (4,) or (n_f, 4), optional
         State-feedback gain on :data:`ERROR_STATES` [rad/m, rad s/m, rad/rad,
         rad s/rad]; default zeros (open loop). Along a profile it may be
         scheduled: one gain per stage time.
-    error_ref : array_like, shape (4, n_t) or (4, n_f), optional
+    error_ref : array_like, shape (4, n_t), optional
         Wanted path errors (the controller model's nominal ones), linear
-        between samples (at the stage times along a profile); default zero.
+        between samples; default zero.
     steer_of_s : (array_like, array_like), optional
         ``(s_knots, delta_knots)`` [m], [rad]: replaces ``delta_ff`` by a
         feed-forward read at the car's own arc length,
@@ -488,20 +486,18 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
         if s_f.shape != tf.shape or not np.all(np.isfinite(s_f)):
             raise ManeuverError(f"arc_length must be finite with shape {tf.shape} [m], got "
                                 f"{s_f.shape}")
-        at = tf
     else:
         if arc_length is not None:
             raise ManeuverError("arc_length goes with a varying v_x only")
         speeds = speeds[()]
-        at = t
     if not np.all(np.isfinite(speeds) & (speeds > 0)):
         raise OperatingPointError(f"v_x must be finite and > 0 m/s, got {v_x!r}")
     v = float(speeds[0]) if varying else float(speeds)
     if not varying:
         s_f = v * tf
     dff = np.asarray(delta_ff, dtype=float)
-    if dff.shape != at.shape:
-        raise ManeuverError(f"delta_ff must have shape {at.shape}, got {dff.shape}")
+    if dff.shape != t.shape:
+        raise ManeuverError(f"delta_ff must have shape {t.shape}, got {dff.shape}")
     k = np.zeros(4) if gain is None else np.asarray(gain, dtype=float)
     scheduled = k.ndim == 2
     if k.shape != (4,) and not (varying and k.shape == (tf.size, 4)):
@@ -512,9 +508,9 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
         eref = np.zeros((4, tf.size))
     else:
         er = np.asarray(error_ref, dtype=float)
-        if er.shape != (4, at.size):
-            raise ManeuverError(f"error_ref must have shape (4, {at.size}), got {er.shape}")
-        eref = er if varying else np.array([np.interp(tf, t, row) for row in er])
+        if er.shape != (4, t.size):
+            raise ManeuverError(f"error_ref must have shape (4, {t.size}), got {er.shape}")
+        eref = np.array([np.interp(tf, t, row) for row in er])
     kappa_f = np.asarray(geometry.evaluate(pieces, s_f)[3], dtype=float)
     v_f = speeds if varying else v
     # delta = C_j - K0 e_y - K1 e_y_dot - K2 e_psi - K3 r, every plant-independent term in C_j
@@ -524,7 +520,7 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
     else:
         feedback_ref = k @ eref + k[3] * v * kappa_f
     if steer_of_s is None:
-        steer_ref = (dff if varying else np.interp(tf, t, dff)) + feedback_ref
+        steer_ref = np.interp(tf, t, dff) + feedback_ref
     else:
         knots, values = (np.asarray(q, dtype=float) for q in steer_of_s)
         steer_ref = feedback_ref
