@@ -1215,7 +1215,8 @@ def failure_level(vehicle: Vehicle, road: Road, levels, *, plant: Vehicle | None
     OptionError
         An unknown ``kind``, ``law`` or ``feedback``.
     ManeuverError
-        Levels that are not finite, > 0 and increasing, or a bad ``tolerance``.
+        Levels that are not finite, > 0 and increasing (or speeds at or above
+        the critical speed of an oversteer ``vehicle``), or a bad ``tolerance``.
 
     Notes
     -----
@@ -1236,10 +1237,16 @@ def failure_level(vehicle: Vehicle, road: Road, levels, *, plant: Vehicle | None
                             f"{np.asarray(levels).tolist()!r}")
     tol = check_positive("tolerance", tolerance, unit, ManeuverError)
     bound = check_positive("lane_half_width", lane_half_width, "m", ManeuverError)
-    if v_max is None:
-        from .plant import critical_speeds
+    from .plant import CRITICAL_MARGIN, critical_speeds
 
-        v_max = min(40.0, 0.95 * float(critical_speeds(vehicle.params)))
+    v_c = float(critical_speeds(vehicle.params))
+    if kind == "speed" and lv[-1] >= (1 - CRITICAL_MARGIN) * v_c:
+        raise ManeuverError(
+            f"levels must stay below the critical speed {v_c:.6g} m/s of the controller's "
+            f"model {vehicle.name or '(unnamed)'} (the laws need its steady state), got "
+            f"{lv[-1]:g} m/s")
+    if v_max is None:
+        v_max = min(40.0, 0.95 * v_c)
     prof = {"a_x_min": a_x_min, "a_x_max": a_x_max, "v_max": v_max}
     run = functools.partial(_level_run, vehicle, road, plant, kind, law=law,
                             feedback=feedback, dt=dt, profile_limits=prof)

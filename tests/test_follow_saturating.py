@@ -82,6 +82,8 @@ def test_failure_level_inputs():
         failure_level(CAR, SHORT, [10.0, 8.0])
     with pytest.raises(OptionError, match="kind"):
         failure_level(CAR, SHORT, [10.0], kind="mu")
+    with pytest.raises(ManeuverError, match="below the critical speed 27.3861 m/s"):
+        failure_level(Vehicle.from_preset("oversteer-demo"), SHORT, [10.0, 30.0])
 
 
 def test_sweeps_and_simulate_keep_the_tire():
