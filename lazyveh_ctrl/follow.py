@@ -662,36 +662,42 @@ def _run_control(setup: RunSetup, plants, params):
     return np.array(states), np.array(steer)
 
 
-def _tire_rhs(plant: Vehicle, row, a_x):
-    r"""Eq. (1.14) with the plant's tire law: ``(v_y, r, delta, v_x, j) -> (dv_y, dr)``.
+def _tire_rhs(tire, rows, a_x):
+    r"""Eq. (1.14) with a tire law: ``(v_y, r, delta, v_x, j) -> (dv_y, dr)``.
 
-    The axle loads and stiffnesses are those of :func:`lazyveh_ctrl.tires.axle_forces`
+    ``rows`` are the plants' parameters, shape (6,) (Python floats in and out)
+    or (n, 6) (arrays of n plants, one tire law). The axle loads and
+    stiffnesses are those of :func:`lazyveh_ctrl.tires.axle_forces`
     (:func:`lazyveh_ctrl.nonlinear.nonlinear_rhs`), computed once per distinct
     :math:`a_x`; the slips are eqs. (1.2), (1.6) in their small-angle form.
     """
     from . import tires
 
-    m, a1, a2, iz = (float(q) for q in row[:4])
-    tire, model = plant.tire, plant.tire.model
+    rows = np.asarray(rows, dtype=float)
+    one = rows.ndim == 1
+    m, a1, a2, iz = ((float(q) for q in rows[:4]) if one else
+                     (np.ascontiguousarray(rows[:, k]) for k in range(4)))
+    model = tire.model
     shape_c = None if tire.shape_c is None else np.asarray(tire.shape_c, dtype=float)
     shape_e = None if tire.shape_e is None else np.asarray(tire.shape_e, dtype=float)
-    axles = {}
-    for ax in set(a_x):
-        axles[ax] = (tires.axle_loads(row, ax, tire.cg_height),
-                     tires.axle_stiffness(row, ax, tire.cg_height))
+    axles = {ax: (tires.axle_loads(rows, ax, tire.cg_height),
+                  tires.axle_stiffness(rows, ax, tire.cg_height)) for ax in set(a_x)}
 
     def rhs(v_y, r, delta, v_x, j):
         loads, stiffness = axles[a_x[j]]
-        alpha = np.array([(v_y + a1 * r) / v_x - delta, (v_y - a2 * r) / v_x])
-        f1, f2 = tires.lateral_force(model, alpha, loads, tire.mu, stiffness, shape_c,
-                                     shape_e).tolist()
+        alpha = np.stack([(v_y + a1 * r) / v_x - delta, (v_y - a2 * r) / v_x], axis=-1)
+        f = tires.lateral_force(model, alpha, loads, tire.mu, stiffness, shape_c, shape_e)
+        f1, f2 = f.tolist() if one else (f[:, 0], f[:, 1])
         return (f1 + f2) / m - r * v_x, (a1 * f1 - a2 * f2) / iz
 
     return rhs
 
 
 def _run_saturating(setup: RunSetup, plants, params):
-    """Plants with a saturating tire: the kernel with the tire law for eq. (1.14)."""
+    """Plants with a saturating tire: the kernel with the tire law for eq. (1.14).
+
+    The plants of one tire law run as one batch.
+    """
     from .nonlinear import nonlinear_steady_state
 
     opts = setup.options
@@ -708,21 +714,26 @@ def _run_saturating(setup: RunSetup, plants, params):
         s_f = np.minimum(prof.arc_length(tf), setup.road.length)
         a_x = np.asarray(prof.acceleration(s_f), dtype=float).tolist()
     k0 = float(setup.road.curvature(0.0))
-    states, steer = [], []
-    for p, row in zip(plants, params, strict=True):
-        x0 = setup.initial_errors(row[None])[0]
+    x0 = setup.initial_errors(params)
+    for i, p in enumerate(plants):
         if p.tire.model != "linear" and k0 != 0.0:
             # the saturating plant's own steady turn at kappa(0), a_y = v_x^2 kappa
             ss = nonlinear_steady_state(p, setup.v_x, a_y=setup.v_x**2 * k0, a_x=a_x[0])
-            x0[0], x0[1] = float(ss.v_y), float(ss.r)
+            x0[i, 0], x0[i, 1] = float(ss.v_y), float(ss.r)
             if opts.initial_heading == "course":
-                x0[3] = -math.atan2(x0[0], setup.v_x)
-        rhs = _tire_rhs(p, row, a_x)
-
-        x, d = closedloop.simulate_closed_loop(kernel, row, x0, plant_rhs=rhs)
-        states.append(x[0])
-        steer.append(d[0])
-    return np.array(states), np.array(steer)
+                x0[i, 3] = -math.atan2(x0[i, 0], setup.v_x)
+    n_t = setup.timepts.size
+    states, steer = np.empty((len(plants), 5, n_t)), np.empty((len(plants), n_t))
+    groups: dict = {}
+    for i, p in enumerate(plants):
+        groups.setdefault(p.tire, []).append(i)
+    for tire, idx in groups.items():
+        rows = params[idx] if len(idx) > 1 else params[idx[0]]
+        # linear-tire plants of a mixed batch: eq. (1.14) itself, as they run alone
+        rhs = None if tire.model == "linear" else _tire_rhs(tire, rows, a_x)
+        x, d = closedloop.simulate_closed_loop(kernel, rows, x0[idx], plant_rhs=rhs)
+        states[idx], steer[idx] = x, d
+    return states, steer
 
 
 def run_follow(setup: RunSetup, plant: Vehicle | Sequence[Vehicle] | None = None

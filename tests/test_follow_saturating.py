@@ -10,7 +10,7 @@ from lazyveh_ctrl import Tire, Vehicle, follow_road
 from lazyveh_ctrl.core.model import GRAVITY
 from lazyveh_ctrl.errors import ManeuverError, OptionError
 from lazyveh_ctrl.follow import failure_level
-from lazyveh_ctrl.nonlinear import nonlinear_rhs
+from lazyveh_ctrl.nonlinear import nonlinear_rhs, nonlinear_steady_state
 from lazyveh_ctrl.roads import Arc, Clothoid, Line, Road
 
 CAR = Vehicle.from_preset("chapter")
@@ -103,3 +103,30 @@ def test_sweeps_and_simulate_keep_the_tire():
         simulate(FIALA, m)
     with pytest.raises(OptionError, match="runs the linear model"):
         sweep("simulate", FIALA, spread=spread, n=2, seed=3, maneuver=m)
+
+
+def test_saturating_plants_run_the_same_alone_and_in_a_batch():
+    # a road that starts on an arc: each plant starts in its own nonlinear steady turn
+    road = Road([Arc(40.0, 0.02), Clothoid(30.0, 0.02, 0.0), Line(20.0)], name="arc first")
+    plants = [FIALA.replace(mass=m) for m in (900.0, 1100.0)] + [CAR]
+    batch = follow_road(CAR, road, 12.0, law="inverse", feedback="lqr", plant=plants)
+    for i, plant in enumerate(plants):
+        alone = follow_road(CAR, road, 12.0, law="inverse", feedback="lqr", plant=plant)
+        # the kernel's states to the last bit (the projection's Newton steps on the road
+        # run to the batch's largest residual, so the measured error only to round-off)
+        np.testing.assert_array_equal(np.asarray(batch.response.states)[:, i],
+                                      alone.response.states)
+        np.testing.assert_allclose(batch.cross_track_error[i], alone.cross_track_error,
+                                   rtol=0, atol=1e-12)
+    # each saturating plant starts in its own steady turn of the arc, r = v_x kappa, with
+    # the side slip its tires need (more than the linear model's)
+    r0 = np.asarray(batch.response.outputs["r"])[:, 0]
+    np.testing.assert_allclose(r0, 12.0 * 0.02, rtol=1e-12)
+    v_y0 = np.asarray(batch.response.outputs["v_y"])[:, 0]
+    for i, plant in enumerate(plants[:2]):
+        # an equilibrium of the tire law: both derivatives vanish under the turn's own steer
+        delta = nonlinear_steady_state(plant, 12.0, a_y=12.0**2 * 0.02).delta
+        x = (v_y0[i], r0[i], 0.0, 0.0, 0.0)
+        d = nonlinear_rhs("fiala", plant.params, plant.tire.law_params(), x, 12.0, delta)
+        np.testing.assert_allclose(d[:2], 0.0, atol=1e-9)
+    assert not np.isclose(v_y0[1], v_y0[2], rtol=1e-3)  # not the linear model's state
