@@ -1047,7 +1047,7 @@ def follow_road(vehicle: Vehicle, road: Road, v_x, law: str = "static",
         Add gain-scheduled LQR feedback on the path errors.
     plant : Vehicle or sequence of Vehicle, optional
         The simulated car(s); default ``vehicle``. A sequence runs as one
-        vectorised batch (plants with a saturating tire one by one).
+        vectorised batch (plants with a saturating tire in one batch per tire law).
     engine : {'fast', 'control', 'scipy'}
         See :class:`FollowOptions`.
     check : bool

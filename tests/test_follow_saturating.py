@@ -119,7 +119,7 @@ def test_saturating_plants_run_the_same_alone_and_in_a_batch():
         np.testing.assert_allclose(batch.cross_track_error[i], alone.cross_track_error,
                                    rtol=0, atol=1e-12)
     # each saturating plant starts in its own steady turn of the arc, r = v_x kappa, with
-    # the side slip its tires need (more than the linear model's)
+    # the side slip its tires need
     r0 = np.asarray(batch.response.outputs["r"])[:, 0]
     np.testing.assert_allclose(r0, 12.0 * 0.02, rtol=1e-12)
     v_y0 = np.asarray(batch.response.outputs["v_y"])[:, 0]
