@@ -593,7 +593,7 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
         design = opts.design or steering.lqr_schedule(vehicle, limits=opts.lqr_limits)
         gains = design.gain(v_f)
         gain = gains[0]
-    eref = ff.error_reference(vehicle)
+    eref = ff.error_reference(vehicle) if opts.closed_loop else None
     kernel = None
     if opts.engine == "fast":
         steer_of_s = None
@@ -989,13 +989,13 @@ class FollowResult:
         """
         metrics = {f.name: finite_or_none(self._metric(f.name))
                    for f in dataclasses.fields(FollowMetrics)}
-        speed = self.speed if self.speed.ndim == 1 else self.speed[0]
+        # one plant's series: the speed and the reference are the same for every plant
+        speed, s_ref = (q if q.ndim == 1 else q[0] for q in (self.speed, self.s_ref))
         tau = self.feedforward.preview_time
         if np.ndim(tau):
             tau = {"min": float(np.min(tau)), "max": float(np.max(tau))}
         a_x = (0.0 if self.profile is None else
-               float(np.max(np.abs(self.profile.acceleration(self.s_ref if self.s_ref.ndim == 1
-                                                             else self.s_ref[0])))))
+               float(np.max(np.abs(self.profile.acceleration(s_ref)))))
         return {
             "road": self.road.name, "vehicle": self.vehicle.name,
             "plant": self.plant.name if isinstance(self.plant, Vehicle)

@@ -365,10 +365,7 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     """
     check_option("law", law, LAWS)
     check_option("lag", lag, LAGS)
-    if isinstance(v_x, SpeedProfile):
-        if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer) \
-                or substeps < 1:
-            raise OptionError(f"substeps must be an int >= 1, got {substeps!r}")
+    if isinstance(v_x, SpeedProfile):  # stage_times checks substeps
         return _profile_feedforward(vehicle, road, v_x, np.asarray(timepts, dtype=float),
                                     law, lag, substeps)
     v = check_speed(v_x, single=True)
