@@ -29,7 +29,10 @@ from .core.conventions import (
     FEEDBACKS,
     LANE_HALF_WIDTH,
     LAWS,
+    PARAMETER_UNITS,
     SIGNAL_UNITS,
+    STEADY_STATE_NAMES,
+    STEADY_STATE_UNITS,
     finite_or_none,
 )
 from .core.model import LINEAR_TIRE_A_Y
@@ -58,6 +61,15 @@ exit status:
   3    not feasible: a completed check says so (road check; follow unless --no-check;
        steady-state at or above the critical speed)
   130  interrupted (Ctrl-C): one line on stderr; reproduce keeps the previous report"""
+
+#: The one unit convention of every command, as ``--help`` states it.
+UNITS_HELP = """\
+units:
+  tables print steer angles in deg (their rates in deg/s) and everything else in
+  SI units (m, s, rad, kg, N), each with its unit in its header or beside it;
+  gains per steer angle are per rad, as in the chapter. JSON and CSV are SI
+  throughout (JSON with a 'units' key). Flags are SI except --steer-max [deg]
+  and --steer-rate-max [deg/s]."""
 
 #: Defaults of the limit flags, in the CLI's units; the library's defaults are
 #: the same in SI (``feasibility.DELTA_MAX`` etc.; a test keeps them equal).
@@ -95,7 +107,7 @@ class _UsageError(Exception):
 
 class _Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):
-        kwargs.setdefault("epilog", EXIT_STATUS)
+        kwargs.setdefault("epilog", f"{UNITS_HELP}\n\n{EXIT_STATUS}")
         kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
         if kwargs.get("description"):  # raw (the epilog's table is), so wrapped here
             kwargs["description"] = "\n\n".join(
@@ -163,9 +175,14 @@ def _plot_file(text: str) -> str:
     return text
 
 
+#: The ``--csv`` value that means standard output.
+STDOUT = "-"
+
+
 def _csv_file(text: str) -> str:
-    """The type of ``--csv``: a file in an existing folder."""
-    _writable_file(text)
+    """The type of ``--csv``: a file in an existing folder, or ``-`` for stdout."""
+    if text != STDOUT:
+        _writable_file(text)
     return text
 
 
@@ -194,6 +211,16 @@ def _fmt(x, spec: str) -> str:
         sign = "+" if "+" in spec else " " if text.startswith(" ") else ""
         text = text.replace("-", sign, 1)
     return text
+
+
+def _unit(unit: str) -> str:
+    """A unit as a table header prints it: ``1`` (a ratio) as ``-``."""
+    return "-" if unit == "1" else unit
+
+
+def _degrees(x):
+    """An angle [rad] (or a rate [rad/s]) in deg (deg/s) for a table; None stays None."""
+    return None if x is None else math.degrees(x)
 
 
 def _speed(v) -> str:
@@ -353,11 +380,24 @@ def _add_format_flag(p, series: bool = False):
                             "(default: off)")
 
 
-def _add_csv_flag(p):
-    p.add_argument("--csv", metavar="FILE.csv", type=_csv_file,
-                   help="write the time series: one column per named signal, SI units in "
-                        "the header (e.g. 'time [s],v_y [m/s],...'); 'inf' where a signal "
-                        "is infinite (the ICR on straights) (default: none)")
+CSV_HELP = ("; '-' writes it on stdout instead of the table (not with --format json) "
+            "(default: none)")
+
+
+def _add_csv_flag(p, what: str | None = None):
+    what = what or ("the time series: one column per named signal, SI units in the header "
+                    "(e.g. 'time [s],v_y [m/s],...'; the time to 15 digits, so that the grid "
+                    "reads as asked: 0.0, 0.01, ...); 'inf' where a signal is infinite (the "
+                    "ICR on straights)")
+    p.add_argument("--csv", metavar="FILE.csv|-", type=_csv_file,
+                   help=f"write {what}{CSV_HELP}")
+
+
+def _check_output_flags(args) -> None:
+    """Refuse two outputs on stdout: ``--csv -`` takes the table's place, not the JSON's."""
+    if getattr(args, "csv", None) == STDOUT and getattr(args, "format", None) == "json":
+        raise _UsageError(f"lazyveh-ctrl {args.command}: argument --csv: '-' (stdout) "
+                          "replaces the table; with --format json give a file name")
 
 
 def _check_series_flags(args) -> None:
@@ -375,16 +415,32 @@ def _columns(time, signals, units) -> dict[str, tuple[np.ndarray, str]]:
     return cols
 
 
-def _write_csv(path: str, columns: dict[str, tuple[np.ndarray, str]]) -> None:
-    """The series as CSV: a header ``name [unit]`` per column, one row per time."""
+#: Significant digits of the ``time`` column of a CSV: the grid as asked for,
+#: ``k dt`` without the noise of its last binary digit (0.35 rather than
+#: 0.35000000000000003); 15 digits survive a round trip through a float.
+TIME_DIGITS = 15
+
+
+def _csv_text(columns: dict[str, tuple[np.ndarray, str]]) -> str:
+    """The columns as CSV: a header ``name [unit]`` per column, one row per sample.
+
+    Every number is written in full precision (``repr``), except the
+    ``time`` column, rounded to :data:`TIME_DIGITS` significant digits.
+    """
     header = ",".join(f"{name} [{unit}]" for name, (_, unit) in columns.items())
-    data = (np.vstack([values for values, _ in columns.values()]).T + 0.0).tolist()
+    cols = [[float(f"{t:.{TIME_DIGITS}g}") for t in values] if name == "time" else values
+            for name, (values, _) in columns.items()]
+    data = (np.vstack(cols).T + 0.0).tolist()
+    return header + "\n" + "".join(",".join(map(repr, row)) + "\n" for row in data)
 
-    def write(fh):
-        fh.write((header + "\n").encode())
-        fh.write("".join(",".join(map(repr, row)) + "\n" for row in data).encode())
 
-    _write_staged("--csv", path, write)
+def _write_csv(path: str, columns: dict[str, tuple[np.ndarray, str]]) -> None:
+    """Write :func:`_csv_text` of the columns to ``path``, or to stdout if it is ``-``."""
+    text = _csv_text(columns)
+    if path == STDOUT:
+        sys.stdout.write(text)
+        return
+    _write_staged("--csv", path, lambda fh: fh.write(text.encode()))
 
 
 def _series_json(columns) -> dict:
@@ -408,7 +464,7 @@ def _cmd_steady_state(args):
         speeds = np.atleast_1d(check_speed(args.vx, "--vx"))
     # the poles exist at every speed; the gains only below the critical speed
     poles = LateralPlantFamily(car, speeds).poles()
-    names = ("S_y", "S_r", "S_beta", "S_a", "S_kappa")
+    names = STEADY_STATE_NAMES
     rows, reasons = [], []
     for v, p in zip(speeds, poles, strict=True):
         row = {"v_x": float(v), "steady_state": True}
@@ -430,12 +486,16 @@ def _cmd_steady_state(args):
         "critical_speed": _json_number(h.critical_speed),
         "characteristic_speed": _json_number(h.characteristic_speed),
         "tangent_speed": _json_number(h.tangent_speed),
-        "units": {"v_x": "m/s", "S_y": "m/s/rad", "S_r": "1/s", "S_beta": "1",
-                  "S_a": "m/s^2/rad", "S_kappa": "1/(m rad)", "poles": "1/s",
-                  "stability_factor": "s^2/m^2", "speeds": "m/s"},
+        "units": {"v_x": "m/s", **STEADY_STATE_UNITS, "poles": "1/s",
+                  "stability_factor": "s^2/m^2", "critical_speed": "m/s",
+                  "characteristic_speed": "m/s", "tangent_speed": "m/s"},
         "rows": rows,
         "warnings": list(dict.fromkeys(reasons)),
     }
+    if args.csv:
+        _write_csv(args.csv, _steady_state_columns(rows, poles))
+        if args.csv == STDOUT:
+            return status
     if args.format == "json":
         _print_json(summary)
         return status
@@ -445,14 +505,18 @@ def _cmd_steady_state(args):
                          ("critical speed", h.critical_speed),
                          ("tangent speed", h.tangent_speed)):
         print(f"  {label:21s} {'-' if value is None else _speed(value)}")
-    header = f"{'v_x [m/s]':>10} " + " ".join(f"{n:>11}" for n in names) + "   poles [1/s]"
-    print(header)
-    gains_width = 12 * len(names) - 1
+    labels = [f"{n} [{_unit(STEADY_STATE_UNITS[n])}]" for n in names]
+    widths = [max(11, len(label)) for label in labels]
+    print(f"{'v_x [m/s]':>10} "
+          + " ".join(f"{label:>{w}}" for label, w in zip(labels, widths, strict=True))
+          + "   poles [1/s]")
+    gains_width = sum(widths) + len(widths) - 1
     for row in rows:
         pole_text = ", ".join(f"{_fmt(re_, '.3f')}{_fmt(im, '+.3f')}j"
                               for re_, im in row["poles"])
         if row["steady_state"]:
-            gains = " ".join(_fmt(row[n], "11.5g") for n in names)
+            gains = " ".join(_fmt(row[n], f"{w}.5g") for n, w in zip(names, widths,
+                                                                      strict=True))
         else:
             unstable = " (unstable)" if max(re_ for re_, _ in row["poles"]) >= 0 else ""
             text = f"no steady state: at or above the critical speed{unstable}"
@@ -465,12 +529,30 @@ def _cmd_steady_state(args):
     return status
 
 
+def _steady_state_columns(rows, poles) -> dict[str, tuple[np.ndarray, str]]:
+    """The ``steady-state`` rows as CSV columns, in SI units.
+
+    v_x, the gains (nan without a steady state) and each pole's real and
+    imaginary parts.
+    """
+    cols = {"v_x": (np.array([row["v_x"] for row in rows]), "m/s")}
+    for name in STEADY_STATE_NAMES:
+        cols[name] = (np.array([math.nan if row[name] is None else row[name]
+                                for row in rows]), STEADY_STATE_UNITS[name])
+    p = np.asarray(poles)
+    for k in range(p.shape[1]):
+        cols[f"pole_{k + 1}_real"] = (p[:, k].real, "1/s")
+        cols[f"pole_{k + 1}_imag"] = (p[:, k].imag, "1/s")
+    return cols
+
+
 def _cmd_presets(args):
     from .vehicle import Vehicle
 
     if args.format == "json":
         _print_json({"vehicles": {n: Vehicle.from_preset(n).to_dict()
-                                  for n in Vehicle.presets()}})
+                                  for n in Vehicle.presets()},
+                     "units": PARAMETER_UNITS})
         return
     for name in Vehicle.presets():
         car = Vehicle.from_preset(name)
@@ -628,6 +710,8 @@ def _cmd_maneuver(args):
         _write_csv(args.csv, cols)
     if args.plot:
         _plot_maneuver(cmp, args.plot)
+    if args.csv == STDOUT:
+        return
     if args.format == "json":
         _print_json(summary)
         return
@@ -738,7 +822,7 @@ def _register_transient(sub):
         description="Simulate a chapter maneuver (--name) or your own (--file) and compare "
                     "the transient with the quasi-steady state (QSS), signal by signal."
                     "\n\ntable columns:\n\n" + "\n\n".join(LAG_NOTES),
-        epilog=f"{MANEUVER_FILE_HELP}\n\n{EXIT_STATUS}")
+        epilog=f"{MANEUVER_FILE_HELP}\n\n{UNITS_HELP}\n\n{EXIT_STATUS}")
     which = p.add_mutually_exclusive_group(required=True)
     which.add_argument("--name", choices=presets(),
                        help="a chapter maneuver, built for the vehicle (no default)")
@@ -1022,6 +1106,8 @@ def _cmd_follow(args):
         _write_csv(args.csv, cols)
     if args.plot:
         _plot_follow(res, args.plot)
+    if args.csv == STDOUT:
+        return
     if args.format == "json":
         _print_json(out)
         return
@@ -1042,8 +1128,8 @@ def _cmd_follow(args):
             ("max cross-track error", out["max_cross_track_error"], "m"),
             ("rms cross-track error", out["rms_cross_track_error"], "m"),
             ("final heading error", out["final_heading_error"], "rad"),
-            ("max steer", out["max_steer"], "rad"),
-            ("max steer rate", out["max_steer_rate"], "rad/s"),
+            ("max steer", _degrees(out["max_steer"]), "deg"),
+            ("max steer rate", _degrees(out["max_steer_rate"]), "deg/s"),
             ("max lateral acceleration", out["max_lateral_acceleration"], "m/s^2"))
     for label, value, unit in rows:
         print(f"  {label:29s} {'-' if value is None else _fmt(value, '.6g')} {unit}")
@@ -1073,6 +1159,13 @@ _ROAD_CHECK_UNITS = {"v_x": "m/s", "road_length": "m", "limiting_segment": {"s":
                      "max_curvature_jump": "1/m", "limits": _LIMIT_UNITS}
 
 
+def _road_check_columns(rep) -> dict[str, tuple[np.ndarray, str]]:
+    """The samples of a road check as CSV columns, in SI units."""
+    return {"s": (rep.s, "m"), "kappa": (rep.kappa, "1/m"), "v_x": (rep.speed, "m/s"),
+            "a_y": (rep.lateral_acceleration, "m/s^2"), "delta": (rep.steer, "rad"),
+            "delta_rate": (rep.steer_rate, "rad/s")}
+
+
 def _cmd_road_check(args):
     from .feasibility import check_feasibility
 
@@ -1085,6 +1178,10 @@ def _cmd_road_check(args):
     out["road_length"] = float(road.length)
     out["units"] = _ROAD_CHECK_UNITS
     status = 0 if rep.feasible else EXIT_NOT_FEASIBLE
+    if args.csv:
+        _write_csv(args.csv, _road_check_columns(rep))
+        if args.csv == STDOUT:
+            return status
     if args.format == "json":
         _print_json(out)
         return status
@@ -1183,6 +1280,10 @@ def _register_roads(sub):
     _add_vehicle_flags(q)
     _add_limit_flags(q, "the check")
     _add_format_flag(q)
+    _add_csv_flag(q, "the road's samples: one row per arc length s, one column per quantity "
+                     "(s, kappa, v_x, a_y, the static steer delta and its rate), SI units in "
+                     "the header; 'nan' steer above the critical speed, 'inf' rate at a "
+                     "curvature jump")
     q.set_defaults(func=_cmd_road_check)
 
 
@@ -1365,9 +1466,10 @@ _COMMANDS = {"transient": _register_transient, "roads": _register_roads,
 def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="lazyveh-ctrl",
                      description="Vehicle lateral dynamics: the lazy-vehicle chapter as a "
-                                 "toolbox. Units are SI (m, s, rad, kg, N) except the flags "
-                                 "that say [deg]. `lazyveh-ctrl COMMAND --help` lists a "
-                                 "command's options.")
+                                 "toolbox. Units are SI (m, s, rad, kg, N), except steer "
+                                 "angles in tables and the steer flags, in deg (see 'units' "
+                                 "below). `lazyveh-ctrl COMMAND --help` lists a command's "
+                                 "options.")
     parser.add_argument("--version", action="version", version=f"lazyveh-ctrl {__version__}",
                         help="print the version and exit")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser, title="commands",
@@ -1383,6 +1485,9 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="speeds [m/s] (default: 5 10 ... 30, those below 0.98 of the "
                         "critical speed)")
     _add_format_flag(p)
+    _add_csv_flag(p, "the table: one row per speed, one column per quantity (v_x, the "
+                     "gains, each pole's real and imaginary part), SI units in the header; "
+                     "'nan' for the gains where there is no steady state")
     p.set_defaults(func=_cmd_steady_state)
 
     p = sub.add_parser("presets", help="list the vehicle presets")
@@ -1430,6 +1535,7 @@ def main(argv=None) -> int:
             print(args.help_parser.format_help(), end="", file=sys.stderr)
             return 2
         command = args.command
+        _check_output_flags(args)
         with warnings.catch_warnings():
             warnings.simplefilter("always", LazyVehWarning)
             warnings.showwarning = log.showwarning

@@ -466,7 +466,8 @@ def test_maneuver_csv_and_series(capsys, tmp_path):
     assert all(re.fullmatch(r"\w+ \[[^?\]]+\]", n) for n in names), names
     car = Vehicle.from_preset("chapter")
     ref = simulate(car, maneuvers.from_preset("chapter-steer-ramp", car))
-    np.testing.assert_array_equal(values[:, names.index("time [s]")], ref.time)
+    np.testing.assert_allclose(values[:, names.index("time [s]")], ref.time, rtol=1e-14,
+                               atol=0)
     np.testing.assert_allclose(values[:, names.index("r [rad/s]")], ref.outputs["r"],
                                rtol=0, atol=0)
     series = json.loads(out)["series"]
@@ -630,3 +631,119 @@ def test_tire_flags_on_follow_and_maneuver(capsys, tmp_path):
     code, _, err = run(capsys, "maneuver", "--name", "chapter-steer-ramp", "--tire", "fiala",
                        "--mu", "0.9", "--engine", "fast")
     assert code == 2 and "--engine fast is the linear model's" in err
+
+
+# -- issue 17: one unit convention, --csv everywhere, the grid as asked for -------------
+def _csv_rows(text):
+    lines = text.splitlines()
+    return lines[0].split(","), [line.split(",") for line in lines[1:]]
+
+
+def test_csv_dash_is_stdout_instead_of_the_table(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, "maneuver", "--name", "chapter-steer-ramp", "--csv", "-")
+    assert code == 0, err
+    assert not (tmp_path / "-").exists() and list(tmp_path.iterdir()) == []
+    names, rows = _csv_rows(out)
+    assert names[:3] == ["time [s]", "v_x [m/s]", "delta [rad]"]
+    assert all(len(row) == len(names) for row in rows) and len(rows) > 100
+    assert "lag_ls" not in out  # the CSV takes the table's place
+    file = tmp_path / "m.csv"
+    assert main(["maneuver", "--name", "chapter-steer-ramp", "--csv", str(file)]) == 0
+    capsys.readouterr()
+    assert file.read_text() == out
+    code, out, err = run(capsys, "maneuver", "--name", "chapter-steer-ramp", "--csv", "-",
+                         "--format", "json")
+    assert code == 2 and out == "" and len(err.splitlines()) == 1 and "--csv" in err
+
+
+def test_steady_state_csv(capsys, tmp_path):
+    from lazyveh_ctrl import LateralPlantFamily, steady_state_gains
+
+    car = Vehicle.from_preset("oversteer-demo")
+    code, out, err = run(capsys, "steady-state", "--preset", "oversteer-demo", "--vx", "10",
+                         "20", "30", "--csv", "-")
+    assert code == 3, err  # 30 m/s is above the critical speed
+    names, rows = _csv_rows(out)
+    assert names[:6] == ["v_x [m/s]", "S_y [m/s/rad]", "S_r [1/s]", "S_beta [1]",
+                         "S_a [m/s^2/rad]", "S_kappa [1/(m rad)]"]
+    values = np.array(rows, dtype=float)
+    np.testing.assert_array_equal(values[:, 0], [10.0, 20.0, 30.0])
+    np.testing.assert_allclose(values[:2, 1:6], [steady_state_gains(car, v) for v in (10, 20)],
+                               rtol=1e-15)
+    assert np.isnan(values[2, 1:6]).all()
+    poles = LateralPlantFamily(car, [10.0, 20.0, 30.0]).poles()
+    got = values[:, 6::2] + 1j * values[:, 7::2]
+    np.testing.assert_allclose(got, poles, rtol=1e-15)
+    path = tmp_path / "ss.csv"
+    code, out, _ = run(capsys, "steady-state", "--vx", "20", "--csv", str(path))
+    assert code == 0 and "S_a [m/s^2/rad]" in out and path.read_text().startswith("v_x [m/s],")
+
+
+def test_road_check_csv(capsys, tmp_path):
+    from lazyveh_ctrl import roads, steady_state_gains
+
+    path = tmp_path / "rc.csv"
+    code, out, err = run(capsys, "road", "check", "chapter-road-2", "--vx", "20", "--csv",
+                         str(path))
+    assert code == 0, err and "feasible at this speed" in out
+    names, values = _read_csv(path)
+    assert names == ["s [m]", "kappa [1/m]", "v_x [m/s]", "a_y [m/s^2]", "delta [rad]",
+                     "delta_rate [rad/s]"]
+    s, kappa = values[:, 0], values[:, 1]
+    np.testing.assert_allclose(kappa, roads.chapter_road_2().curvature(s), rtol=1e-12)
+    s_kappa = steady_state_gains(Vehicle.from_preset("chapter"), 20.0)[4]
+    np.testing.assert_allclose(values[:, 4], kappa / s_kappa, rtol=1e-12)
+    np.testing.assert_allclose(values[:, 3], 20.0**2 * kappa, rtol=1e-12)
+    code, out, _ = run(capsys, "road", "check", "chapter-road-2", "--vx", "20", "--csv", "-")
+    assert code == 0 and out == path.read_text()
+
+
+def test_csv_time_columns_read_as_the_grid_asked_for(capsys, tmp_path):
+    code, out, err = run(capsys, "maneuver", "--name", "chapter-steer-ramp", "--csv", "-")
+    assert code == 0, err
+    times = [row[0] for row in _csv_rows(out)[1]]
+    assert times[:40] == [repr(k / 100) for k in range(40)]  # 0.35, not 0.35000000000000003
+    # a road that lasts a whole number of steps at 22 m/s, its join on a step
+    road = tmp_path / "r.toml"
+    road.write_text('name = "r"\n[[segments]]\ntype = "line"\nlength = 110.0\n'
+                    '[[segments]]\ntype = "clothoid"\nlength = 110.0\n'
+                    'curvature_start = 0.0\ncurvature_end = 0.002\n')
+    code, out, err = run(capsys, "follow", "--road", str(road), "--vx", "22", "--csv", "-")
+    assert code == 0, err
+    times = [row[0] for row in _csv_rows(out)[1]]
+    assert times == [repr(k / 100) for k in range(1001)]
+
+
+def test_every_table_states_its_units(capsys):
+    code, out, _ = run(capsys, "steady-state", "--vx", "20")
+    header = next(line for line in out.splitlines() if line.lstrip().startswith("v_x"))
+    for name in ("S_y [m/s/rad]", "S_r [1/s]", "S_beta [-]", "S_a [m/s^2/rad]",
+                 "S_kappa [1/(m rad)]", "poles [1/s]"):
+        assert name in header
+    argv = ["follow", "--road", "chapter-road-2", "--vx", "22", "--law", "inverse"]
+    code, out, _ = run(capsys, *argv)
+    assert code == 0
+    steer = re.search(r"max steer +(\S+) deg\n", out)
+    rate = re.search(r"max steer rate +(\S+) deg/s\n", out)
+    code, data, _ = run(capsys, *argv, "--format", "json")
+    data = json.loads(data)
+    assert data["units"]["max_steer"] == "rad"
+    assert float(steer[1]) == pytest.approx(np.degrees(data["max_steer"]), rel=1e-5)
+    assert float(rate[1]) == pytest.approx(np.degrees(data["max_steer_rate"]), rel=1e-5)
+    assert " rad\n" not in out.split("max steer", 1)[1]
+
+
+def test_the_unit_convention_is_in_every_help(capsys):
+    from lazyveh_ctrl import cli
+
+    for parser in _parsers(cli._build_parser()):
+        text = parser.format_help()
+        assert "units:\n  tables print steer angles in deg" in text, parser.prog
+
+
+def test_presets_json_has_units(capsys):
+    code, out, _ = run(capsys, "presets", "--format", "json")
+    data = json.loads(out)
+    assert code == 0 and data["units"]["mass"] == "kg"
+    assert set(data["units"]) <= set(data["vehicles"]["chapter"])
