@@ -29,7 +29,6 @@ from .core.conventions import (
     OUTPUT_UNITS,  # noqa: F401 (re-exported for the plots)
     OUTPUTS,
     PARAM_NAMES,
-    PARAMETER_UNITS,
     PATH_OUTPUTS,
     PATH_STATES,
     SIGNAL_UNITS,  # noqa: F401 (re-exported for the studies)
@@ -43,7 +42,7 @@ from .errors import (
     VehicleParameterError,
     check_option,
 )
-from .vehicle import PARAMETER_RANGES, Vehicle
+from .vehicle import PARAMETER_RANGES, Vehicle, _range_message
 
 if TYPE_CHECKING:
     import control as ct
@@ -353,10 +352,7 @@ def _check_params_rows(params) -> np.ndarray:
     bad = ~((p >= low) & (p <= high))  # nan too
     if bad.any():
         i, j = (int(k[0]) for k in np.nonzero(bad))
-        field = PARAM_NAMES[j]
-        raise VehicleParameterError(
-            f"params[{i}]: {field} must be between {low[j]:g} and {high[j]:g} "
-            f"{PARAMETER_UNITS[field]}, got {float(p[i, j])!r}")
+        raise VehicleParameterError(f"params[{i}]: {_range_message(PARAM_NAMES[j], p[i, j])}")
     return p
 
 

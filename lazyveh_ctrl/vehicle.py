@@ -24,18 +24,80 @@ from .tires import Tire
 __all__ = ["PARAMETER_RANGES", "Vehicle"]
 
 _OPTIONAL = ("name", "source")
-#: Plausible range of each physical field, closed, in SI units: from a 1:10
-#: model car to a heavy road train, wide enough for any road vehicle and
-#: narrow enough that the model's arithmetic stays far from overflow and
-#: underflow (every derived quantity is a product of a few of them).
+#: Plausible range of each physical field, closed, in SI units: from a light
+#: quadricycle or a Formula Student car to a heavy truck, so that a value
+#: typed in a common wrong unit falls outside it.
+#:
+#: - ``mass`` 100 kg (a Formula Student car is ~200 kg) to 2e5 kg (a road
+#:   train); a mass in tonnes (1.5) is refused.
+#: - ``a1``, ``a2`` 0.05 m to 10 m (a bus has a wheelbase of 6 to 8 m); a
+#:   length in mm or cm is refused.
+#: - ``yaw_inertia`` 10 kg m^2 to 1e7 kg m^2 (a loaded heavy truck is
+#:   ~1e5 to 1e6); an inertia in t m^2 (1.65) is refused.
+#: - ``cornering_stiffness_front``, ``cornering_stiffness_rear``, per axle,
+#:   1e4 N/rad to 1e7 N/rad: a passenger-car tire has ~3e4 to 1e5 N/rad, a
+#:   truck tire ~1e5 to 3e5 N/rad, and a lumped tandem axle of eight truck
+#:   tires ~2e6 N/rad; a stiffness in kN/rad (80) or N/deg is refused.
+#:
+#: A refused value that a unit conversion would bring into the range is named
+#: in the message ("looks like kN/rad: did you mean 80000 N/rad?").
 PARAMETER_RANGES = {
-    "mass": (1.0, 1e6),
-    "a1": (0.01, 50.0),
-    "a2": (0.01, 50.0),
-    "yaw_inertia": (0.01, 1e9),
-    "cornering_stiffness_front": (10.0, 1e8),
-    "cornering_stiffness_rear": (10.0, 1e8),
+    "mass": (100.0, 2e5),
+    "a1": (0.05, 10.0),
+    "a2": (0.05, 10.0),
+    "yaw_inertia": (10.0, 1e7),
+    "cornering_stiffness_front": (1e4, 1e7),
+    "cornering_stiffness_rear": (1e4, 1e7),
 }
+
+_STIFFNESS_SLIPS = (("kN/rad", 1e3), ("N/deg", 180.0 / math.pi))
+#: The wrong units a value is likely typed in, each with its factor to SI.
+_LIKELY_UNIT_SLIPS = {
+    "mass": (("t", 1e3),),
+    "a1": (("mm", 1e-3), ("cm", 1e-2)),
+    "a2": (("mm", 1e-3), ("cm", 1e-2)),
+    "yaw_inertia": (("t m^2", 1e3),),
+    "cornering_stiffness_front": _STIFFNESS_SLIPS,
+    "cornering_stiffness_rear": _STIFFNESS_SLIPS,
+}
+
+
+def _range_message(field: str, value: float) -> str:
+    """Why ``value`` of ``field`` is outside :data:`PARAMETER_RANGES`, with the likely unit slip.
+
+    The one wording of the range rule, used for one vehicle and for batches of
+    parameter rows (:func:`lazyveh_ctrl.plant.steady_state_gains_batch`).
+
+    Parameters
+    ----------
+    field : str
+        A physical field of :class:`Vehicle`.
+    value : float
+        The value got, in the field's SI unit.
+
+    Returns
+    -------
+    str
+        ``"<field> must be between <low> and <high> <unit> (...), got <value>"``,
+        followed by ``"; looks like <unit>: did you mean <v> <SI unit>?"`` (joined
+        by "or") for every likely wrong unit that would bring the value into
+        the range.
+
+    Examples
+    --------
+    >>> _range_message("cornering_stiffness_front", 80.0)  # doctest: +NORMALIZE_WHITESPACE
+    'cornering_stiffness_front must be between 10000 and 1e+07 N/rad (the plausible
+    range of a road vehicle, per axle), got 80 N/rad; looks like kN/rad: did you mean
+    80000 N/rad?'
+    """
+    unit = PARAMETER_UNITS[field]
+    low, high = PARAMETER_RANGES[field]
+    per_axle = ", per axle" if field.startswith("cornering_stiffness") else ""
+    text = (f"{field} must be between {low:g} and {high:g} {unit} (the plausible range of "
+            f"a road vehicle{per_axle}), got {value:g} {unit}")
+    hints = [f"looks like {slip}: did you mean {value * factor:.6g} {unit}?"
+             for slip, factor in _LIKELY_UNIT_SLIPS[field] if low <= value * factor <= high]
+    return f"{text}; {' or '.join(hints)}" if hints else text
 
 
 def _check_field(field: str, value) -> float:
@@ -56,9 +118,7 @@ def _check_field(field: str, value) -> float:
     if not (math.isfinite(number) and number > 0):
         raise VehicleParameterError(f"{field} must be finite and > 0 {unit}, got {value!r}")
     if not (low <= number <= high):
-        raise VehicleParameterError(
-            f"{field} must be between {low:g} and {high:g} {unit} (the plausible range of "
-            f"a road vehicle), got {number:g} {unit}")
+        raise VehicleParameterError(_range_message(field, number))
     return number
 
 

@@ -240,8 +240,12 @@ def test_an_implausibly_stiff_car_is_refused_not_ground_through(chapter_car):
     import time
 
     from lazyveh_ctrl.core import integrate
+    from lazyveh_ctrl.vehicle import PARAMETER_RANGES
 
-    stiff = chapter_car.replace(yaw_inertia=0.01)  # in range, but 1e5 times too light in yaw
+    # Every field inside its range, at its stiff end: far too light in yaw for its size.
+    edge = {f: PARAMETER_RANGES[f][1] for f in ("a1", "a2", "cornering_stiffness_front",
+                                                 "cornering_stiffness_rear")}
+    stiff = chapter_car.replace(yaw_inertia=PARAMETER_RANGES["yaw_inertia"][0], **edge)
     start = time.perf_counter()
     with pytest.raises(ManeuverError, match=r"internal steps for this run, above the limit"):
         simulate(stiff, maneuvers.chapter_speed_ramp(chapter_car))

@@ -64,6 +64,51 @@ def test_implausible_values_are_refused(field, value):
     Vehicle(**dict(GOOD, **{field: high}))
 
 
+@pytest.mark.parametrize(("field", "typed", "hint"), [
+    ("cornering_stiffness_front", 80.0, "looks like kN/rad: did you mean 80000 N/rad?"),
+    ("cornering_stiffness_rear", 1047.0, "looks like N/deg: did you mean 59988.7 N/rad?"),
+    ("mass", 1.5, "looks like t: did you mean 1500 kg?"),
+    ("a1", 1268.0, "looks like mm: did you mean 1.268 m?"),
+    ("a2", 150.0, "looks like cm: did you mean 1.5 m?"),
+    ("yaw_inertia", 1.65, "looks like t m^2: did you mean 1650 kg m^2?")])
+def test_a_value_in_a_wrong_unit_is_refused_naming_the_unit(field, typed, hint):
+    # The new user's car: 80 (kN/rad) per axle gave a 0.54 m/s tangent speed, silently.
+    with pytest.raises(VehicleParameterError, match=f"{field} must be between") as info:
+        Vehicle(**dict(GOOD, **{field: typed}))
+    assert hint in str(info.value)
+    assert f"got {typed:g} " in str(info.value)
+
+
+def test_no_unit_hint_when_no_unit_fits():
+    with pytest.raises(VehicleParameterError) as info:
+        Vehicle(**dict(GOOD, mass=1e-300))
+    assert "looks like" not in str(info.value)
+
+
+def test_the_batch_check_is_the_vehicle_check(chapter_car):
+    from lazyveh_ctrl.plant import steady_state_gains_batch
+
+    p = np.array([chapter_car.params] * 2)
+    p[1, 4] = 80.0
+    with pytest.raises(VehicleParameterError, match=r"params\[1\]: cornering_stiffness_front "
+                       r"must be between .*did you mean 80000 N/rad\?"):
+        steady_state_gains_batch(p, 20.0)
+
+
+def test_shipped_and_test_vehicles_are_inside_the_ranges(random_cars):
+    # The presets (the oversteer demo among them) spread by the widest Monte Carlo
+    # spread of the tests, benchmarks and report, and the seeded +-20 % cars.
+    from lazyveh_ctrl.report.studies import MC_SPREAD
+
+    widest = max([*MC_SPREAD.values(), 0.2])
+    presets = [Vehicle.from_preset(n) for n in Vehicle.presets()]
+    assert "oversteer-demo" in [car.name for car in presets]
+    for factor in (1 - widest, 1 + widest):
+        for car in presets:
+            Vehicle(*(car.params * factor))
+    assert len(random_cars(200)) == 200
+
+
 def test_toml_round_and_errors(tmp_path):
     def write(body):
         p = tmp_path / "car.toml"
