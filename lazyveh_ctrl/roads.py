@@ -11,6 +11,9 @@ Conventions: heading ``theta`` [rad] is measured from the global x axis,
 counter-clockwise, and is not wrapped (road 2 ends at :math:`2\pi`);
 curvature [1/m] is positive for left turns; at a join the later segment is
 used; outside ``[0, length]`` the road continues along its end tangents.
+Segments are counted from 0, as in ``road.segments[i]``, wherever an index is
+shown (error messages, :meth:`Road.segment_index`, the feasibility findings,
+``road check``).
 
 Examples
 --------
@@ -143,6 +146,32 @@ class Arc:
     def __post_init__(self):
         object.__setattr__(self, "length", _length("Arc", self.length))
         object.__setattr__(self, "curvature", _curvature("Arc", "curvature", self.curvature))
+
+    @classmethod
+    def from_radius(cls, length: float, radius: float) -> Arc:
+        r"""An arc from its signed radius: ``Arc(length, 1 / radius)``.
+
+        Parameters
+        ----------
+        length : float
+            Length [m], finite and > 0.
+        radius : float
+            Signed radius :math:`R` [m]: positive turns left, negative turns
+            right (the sign of the curvature); finite, with
+            :math:`|R| \ge` 1 mm (1 / :data:`MAX_CURVATURE`). A straight is
+            a :class:`Line`.
+
+        Examples
+        --------
+        >>> Arc.from_radius(100.0, -250.0)
+        Arc(length=100.0, curvature=-0.004)
+        """
+        r = _real("Arc", "radius", radius, "m")
+        if not abs(r) >= 1.0 / MAX_CURVATURE:
+            raise RoadDefinitionError(
+                f"Arc: radius must be finite with magnitude >= {1.0 / MAX_CURVATURE:g} m "
+                f"(negative turns right; a straight is a line), got {radius!r}")
+        return cls(length, 1.0 / r)
 
     @property
     def curvature_start(self) -> float:
@@ -363,6 +392,21 @@ class Road:
         """Arc lengths of the joins between segments [m], shape (n_segments - 1,)."""
         return self.pieces.s0[1:].copy()
 
+    def segment_index(self, s):
+        """Index of the segment holding arc length ``s`` [m], counted from 0.
+
+        ``road.segments[road.segment_index(s)]`` is the segment that
+        :meth:`evaluate` uses at ``s``: at a join the later one, before the
+        start the first and beyond the end the last.
+
+        Examples
+        --------
+        >>> road = Road([Line(50.0), Line(100.0)])
+        >>> road.segment_index([0.0, 49.9, 50.0, 150.0, 200.0]).tolist()
+        [0, 0, 1, 1, 1]
+        """
+        return _scalar(geometry.piece_index(self.pieces, s))
+
     def evaluate(self, s) -> RoadSamples:
         """Position [m], heading [rad] and curvature [1/m] at arc lengths ``s`` [m]."""
         s = np.asarray(s, dtype=float)
@@ -497,20 +541,31 @@ class Road:
                     f"{where}: type must be one of {sorted(_SEGMENT_TYPES)}, got {kind!r}"
                 )
             fields = _SEGMENT_FIELDS[kind]
+            make = _SEGMENT_TYPES[kind]
+            if kind == "arc" and "radius" in sd:  # the arc's other spelling
+                if "curvature" in sd:
+                    raise RoadDefinitionError(
+                        f"{where} (arc): give exactly one of curvature [1/m] and radius [m], "
+                        f"got both (curvature = {sd['curvature']!r}, radius = {sd['radius']!r})"
+                    )
+                fields = {"length": "m", "radius": "m"}
+                make = Arc.from_radius
             unknown = set(sd) - set(fields) - {"type"}
             if unknown:
+                also = " (or radius [m] instead of curvature)" if "curvature" in fields else ""
                 raise RoadDefinitionError(
                     f"{where} ({kind}): unknown key(s) {sorted(unknown)}; "
-                    f"allowed: type, {', '.join(fields)}"
+                    f"allowed: type, {', '.join(fields)}{also}"
                 )
             missing = [f for f in fields if f not in sd]
             if missing:
+                either = " (or radius [m])" if kind == "arc" and "curvature" in missing else ""
                 raise RoadDefinitionError(
                     f"{where} ({kind}): missing field(s) {missing} "
-                    f"[{', '.join(fields[f] for f in missing)}]"
+                    f"[{', '.join(fields[f] for f in missing)}]{either}"
                 )
             try:
-                segments.append(_SEGMENT_TYPES[kind](**{f: sd[f] for f in fields}))
+                segments.append(make(**{f: sd[f] for f in fields}))
             except RoadDefinitionError as e:
                 raise RoadDefinitionError(f"{where}: {e}") from None
         return cls(tuple(segments), start, name)
@@ -537,7 +592,12 @@ class Road:
             [[segments]]
             type = "arc"
             length = 120.0
-            curvature = 0.01
+            curvature = 0.01     # or: radius = 100.0 (m, negative turns right)
+
+        An arc takes exactly one of ``curvature`` [1/m] and ``radius`` [m],
+        both signed: positive turns left, negative turns right
+        (:meth:`Arc.from_radius`). Segments are counted from 0:
+        ``segments[1]`` in a message is the second ``[[segments]]`` table.
 
         Raises
         ------

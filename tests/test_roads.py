@@ -363,6 +363,49 @@ def test_good_toml_with_integer_values_and_default_start(tmp_path):
     assert road.start == Start(0.0, 0.0, 0.0) and road.name == ""
 
 
+def test_an_arc_in_a_file_takes_its_signed_radius(tmp_path):
+    # The new user's file: a 250 m right-hand bend, then an 80 m left-hander, as radii.
+    path = tmp_path / "r.toml"
+    path.write_text('[[segments]]\ntype = "arc"\nlength = 100.0\nradius = -250.0\n'
+                    '[[segments]]\ntype = "clothoid"\nlength = 20.0\n'
+                    'curvature_start = -0.004\ncurvature_end = 0.0125\n'
+                    '[[segments]]\ntype = "arc"\nlength = 50\nradius = 80\n')
+    road = Road.from_toml(path)
+    assert road.segments[::2] == (Arc(100.0, -1 / 250.0), Arc(50.0, 1 / 80.0))
+    assert road.segments[0] == Arc.from_radius(100.0, -250.0)
+    assert float(road.heading(100.0)) == pytest.approx(-100.0 / 250.0, rel=1e-14)  # turns right
+    assert Road.from_toml(road.write_toml(tmp_path / "back.toml")) == road  # written as curvature
+
+
+@pytest.mark.parametrize(
+    "arc, match",
+    [("curvature = 0.01\nradius = 100.0", r"segments\[1\] \(arc\): give exactly one of "
+      r"curvature \[1/m\] and radius \[m\], got both"),
+     ("radius = 0.0", r"segments\[1\]: Arc: radius must be finite with magnitude >= 0.001 m "
+      r"\(negative turns right; a straight is a line\), got 0\.0"),
+     ("radius = 1e-4", r"radius must be finite with magnitude >= 0.001 m"),
+     ("radius = inf", r"radius must be finite"),
+     ('radius = "100"', r"radius must be a real number \[m\]"),
+     ("", r"missing field\(s\) \['curvature'\] \[1/m\] \(or radius \[m\]\)"),
+     ("radius = 100.0\nfoo = 1", r"unknown key.*foo.*allowed: type, length, radius$")],
+)  # fmt: skip
+def test_an_arc_needs_exactly_one_of_curvature_and_radius(tmp_path, arc, match):
+    path = tmp_path / "bad-road.toml"
+    path.write_text(GOOD_HEAD + f'[[segments]]\ntype = "arc"\nlength = 5.0\n{arc}\n')
+    with pytest.raises(RoadDefinitionError, match=match):
+        Road.from_toml(path)
+
+
+def test_segments_count_from_0_in_messages_and_lookups(tmp_path):
+    road = Road([Line(50.0), Clothoid(100.0, 0.0, 0.01), Arc(10.0, 0.01)])
+    assert road.segment_index([-1.0, 0.0, 49.999, 50.0, 150.0, 155.0, 999.0]).tolist() == [
+        0, 0, 0, 1, 2, 2, 2]
+    assert road.segment_index(50.0) == 1 and np.ndim(road.segment_index(50.0)) == 0
+    with pytest.warns(roads.CurvatureDiscontinuityWarning,
+                      match=r"join 1 \(s = 150 m, segments\[1\] -> segments\[2\]\)"):
+        Road([Line(50.0), Line(100.0), Arc(10.0, 0.01)])
+
+
 # -- files, presets -------------------------------------------------------------
 def test_toml_round_trip_is_exact(tmp_path):
     for road in (

@@ -37,6 +37,7 @@ __all__ = [
     "evaluate",
     "fresnel_point",
     "piece_delta",
+    "piece_index",
     "project",
     "project_near",
     "wrap_angle",
@@ -199,6 +200,16 @@ def chain(length, kappa_start, kappa_end, x0=0.0, y0=0.0, theta0=0.0) -> Pieces:
     return Pieces(s0, xs, ys, ths, k0, rate, length)
 
 
+def piece_index(pieces: Pieces, s):
+    """Index of the piece holding arc length ``s`` [m], counted from 0.
+
+    At a join the later piece (right-continuous), before the start the first
+    and beyond the end the last: the piece :func:`evaluate` uses.
+    """
+    index = np.searchsorted(pieces.s0, np.asarray(s, dtype=float), side="right") - 1
+    return np.clip(index, 0, pieces.s0.size - 1)
+
+
 def evaluate(pieces: Pieces, s, index=None):
     """Pose and curvature of a chain at arc lengths ``s``.
 
@@ -220,7 +231,7 @@ def evaluate(pieces: Pieces, s, index=None):
     """
     s = np.asarray(s, dtype=float)
     if index is None:
-        index = np.searchsorted(pieces.s0, s, side="right") - 1
+        index = piece_index(pieces, s)
     index = np.clip(np.broadcast_to(index, s.shape), 0, pieces.s0.size - 1)
     s0, x0, y0, th0, k0, c, ln = (p[index] for p in pieces)
     u_raw = s - s0
