@@ -1305,19 +1305,43 @@ def _cmd_reproduce(args):
     if result.basis == "car":
         for note in result.speeds.notes:
             print(f"  {note}")
-        extra = f" {'chapter car':>28s}" if args.compare_chapter else ""
-        print(f"{'quantity':58s} {'this car':>22s}{extra}")
+        extra = ["chapter car"] if args.compare_chapter else []
+        rows = []
         for row in result.car_rows:
             cells = row.cells()
-            extra = f" {cells[2]:>28s}" if row.compared else ""
-            print(f"{cells[0][:58]:58s} {cells[1]:>22s}{extra}")
+            rows.append([*cells[:2], *([cells[2] if row.compared else ""] if extra else [])])
+        _print_table(["quantity", "this car", *extra], rows,
+                     [(">", 22), (">", 28)][:1 + len(extra)])
         return
     verdicts = [r.verdict for r in result.rows]
     print("  " + ", ".join(f"{v}: {verdicts.count(v)}" for v in dict.fromkeys(verdicts)))
-    print(f"{'quantity':58s} {'chapter':>16s} {'computed':>20s} {'rel. diff':>10s}  verdict")
-    for row in result.rows:
-        quantity, chapter, computed, rel, _ = row.cells()
-        print(f"{quantity[:58]:58s} {chapter:>16s} {computed:>20s} {rel:>10s}  {row.verdict}")
+    _print_table(["quantity", "chapter", "computed", "rel. diff", " verdict"],
+                 [[*row.cells()[:4], f" {row.verdict}"] for row in result.rows],
+                 [(">", 16), (">", 20), (">", 10), ("<", 0)])
+
+
+#: Width of a table's first column (the names; longer ones wrap).
+NAME_WIDTH = 58
+
+
+def _print_table(header, rows, columns) -> None:
+    """A table with its names in full: each first cell wrapped to :data:`NAME_WIDTH`.
+
+    The other cells stand on the name's first line, aligned and padded as
+    ``columns`` says (``(align, width)`` each); a long name goes on over
+    indented lines below, so that no two rows read the same.
+    """
+    def line(name, cells):
+        rest = " ".join(f"{c:{a}{w}s}" for c, (a, w) in zip(cells, columns, strict=True))
+        return f"{name:{NAME_WIDTH}s} {rest}".rstrip()
+
+    print(line(header[0], header[1:]))
+    for name, *cells in rows:
+        first, *more = textwrap.wrap(_show(name), NAME_WIDTH, subsequent_indent="  ",
+                                      break_on_hyphens=False) or [""]
+        print(line(first, cells))
+        for text in more:
+            print(text)
 
 
 def _cmd_reproduction_docs(args):

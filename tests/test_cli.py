@@ -747,3 +747,45 @@ def test_presets_json_has_units(capsys):
     data = json.loads(out)
     assert code == 0 and data["units"]["mass"] == "kg"
     assert set(data["units"]) <= set(data["vehicles"]["chapter"])
+
+
+def _printed_labels(out: str, header: str) -> list[str]:
+    """The row labels of a printed table, a wrapped one joined again."""
+    lines = out.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(header)) + 1
+    labels = []
+    for line in lines[start:]:
+        if line.startswith("  "):
+            labels[-1] += " " + line.strip()
+        else:
+            labels.append(line[:58].strip())
+    return labels
+
+
+def test_reproduce_prints_every_name_in_full_and_once(capsys, monkeypatch):
+    import types
+
+    from lazyveh_ctrl import report
+    from lazyveh_ctrl.report import TableRow, chapter_printed
+
+    rows = [TableRow(p.key, p.quantity, p.printed, 1.0, p.unit, p.kind)
+            for p in chapter_printed().values()]
+    fake = types.SimpleNamespace(figures=[], out="x", wall_time=1.0, basis="chapter",
+                                 rows=rows)
+    monkeypatch.setattr(report, "reproduce", lambda *a, **k: fake)
+    assert main(["reproduce"]) == 0
+    labels = _printed_labels(capsys.readouterr().out, "quantity")
+    assert len(labels) == len(rows) == len(set(labels))
+    assert labels == [" ".join(r.quantity.split()) for r in rows]
+    assert any(len(label) > 100 for label in labels)  # long ones are wrapped, not cut
+    from lazyveh_ctrl.report.table import CAR_ROWS, StudyRow
+
+    rows = [StudyRow(r.key, r.quantity.format(v=f"{10 + k:.3g}"), 1.0, r.unit, compared=True,
+                     chapter_car=2.0) for k, r in enumerate(CAR_ROWS)]
+    fake = types.SimpleNamespace(figures=[], out="x", wall_time=1.0, basis="car",
+                                 speeds=types.SimpleNamespace(notes=[]), car_rows=rows)
+    assert main(["reproduce", "--compare-chapter"]) == 0
+    out = capsys.readouterr().out
+    labels = _printed_labels(out, "quantity")
+    assert labels == [r.quantity for r in rows] and len(set(labels)) == len(rows)
+    assert re.search(r"^quantity +this car +chapter car$", out, re.MULTILINE)
