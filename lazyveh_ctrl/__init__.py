@@ -7,8 +7,9 @@ Jazar): the sympy-derived linear bicycle model as an LPV family of
 transient vs quasi-steady-state simulation, ICR maps, clothoid roads and
 path following.
 
-Names are loaded on first use, so ``import lazyveh_ctrl`` is fast and does
-not import sympy.
+Names and submodules are loaded on first use (a module ``__getattr__``), so
+``import lazyveh_ctrl`` is fast and imports neither python-control nor sympy;
+``__init__.pyi`` states the same names for type checkers and IDEs.
 """
 
 from __future__ import annotations
@@ -47,8 +48,12 @@ _EXPORTS = {
     "simulate_nonlinear": "nonlinear",
     "sweep": "robustness",
 }
-_SUBMODULES = ("symbolic", "maneuvers", "roads", "errors", "maps", "steering", "plotting",
-               "core", "speed_profile", "tires", "nonlinear")
+#: Every submodule, loaded on first attribute access as the names above
+#: (``lazyveh_ctrl.plant`` works after ``import lazyveh_ctrl``);
+#: tests/test_namespace.py checks that the list is the package's modules.
+_SUBMODULES = ("cli", "core", "errors", "feasibility", "follow", "laziness", "maneuvers",
+               "maps", "nonlinear", "plant", "plotting", "report", "roads", "robustness",
+               "simulation", "speed_profile", "steering", "symbolic", "tires", "vehicle")
 
 __all__ = sorted(_EXPORTS) + list(_SUBMODULES)
 
