@@ -443,7 +443,8 @@ def _feedforward_cached(vehicle: Vehicle, road: Road, v: float, t_bytes: bytes, 
 
 
 # -- feedback ---------------------------------------------------------------
-def path_error_model(vehicle: Vehicle, v_x, *, speed_state: bool = False) -> ct.StateSpace:
+def path_error_model(vehicle: Vehicle, v_x, *, speed_state: bool = False,
+                     road_input: bool = False) -> ct.StateSpace:
     r"""Linear path-error model of the bicycle at one speed (Rajamani form).
 
     Parameters
@@ -456,13 +457,29 @@ def path_error_model(vehicle: Vehicle, v_x, *, speed_state: bool = False) -> ct.
         Append a constant state ``v_x`` (:math:`\dot v_x = 0`), so that a
         gain-scheduled controller of :func:`control.create_statefbk_iosystem`
         can schedule on it.
+    road_input : bool
+        Append the exogenous input ``r_des`` [rad/s], the yaw rate
+        :math:`v_x\kappa` of the road. Without it the steer is the only
+        input, so python-control's designs apply as they are
+        (``ct.lqr(E, Q, R)`` with a 1 x 1 ``R``); with it, ``E[:, 'delta']``
+        is the steer's system.
 
     Returns
     -------
     control.StateSpace
         States and outputs :data:`ERROR_STATES` (``e_y`` [m], ``e_y_dot``
         [m/s], ``e_psi`` [rad], ``e_psi_dot`` [rad/s]); inputs ``delta`` [rad]
-        and ``r_des`` [rad/s], the yaw rate :math:`v_x\kappa` of the road.
+        (and ``r_des`` [rad/s] if ``road_input``).
+
+    Examples
+    --------
+    >>> import control as ct, numpy as np
+    >>> from lazyveh_ctrl import Vehicle, steering
+    >>> car = Vehicle.from_preset("chapter")
+    >>> E = steering.path_error_model(car, 20.0)
+    >>> K, _, _ = ct.lqr(E, np.diag([2500.0, 25.0, 2500.0, 25.0]), 1e4)
+    >>> np.allclose(K, steering.lqr_gain(car, 20.0))
+    True
 
     Notes
     -----
@@ -489,13 +506,15 @@ def path_error_model(vehicle: Vehicle, v_x, *, speed_state: bool = False) -> ct.
     be = np.zeros((4, 2))
     be[1] = [b[0], a[0, 1]]
     be[3] = [b[1], a[1, 1]]
+    inputs = ["delta", "r_des"] if road_input else ["delta"]
+    be = be[:, :len(inputs)]
     states = list(ERROR_STATES)
     if speed_state:
         ae = np.pad(ae, ((0, 1), (0, 1)))
         be = np.pad(be, ((0, 1), (0, 0)))
         states.append("v_x")
-    return ct.ss(ae, be, np.eye(len(states)), np.zeros((len(states), 2)),
-                 inputs=["delta", "r_des"], states=states, outputs=states,
+    return ct.ss(ae, be, np.eye(len(states)), np.zeros((len(states), len(inputs))),
+                 inputs=inputs, states=states, outputs=states,
                  name=f"path_errors_vx_{v:g}".replace(".", "p"))
 
 
@@ -535,9 +554,9 @@ def lqr_gain(vehicle: Vehicle, v_x, *, limits: dict | None = None) -> np.ndarray
 
     Returns
     -------
-    ndarray, shape (4,)
+    ndarray, shape (1, 4)
         :math:`K` with :math:`\delta_{fb} = -K e`, units rad/m, rad s/m,
-        rad/rad, rad s/rad.
+        rad/rad, rad s/rad: ``ct.lqr(path_error_model(vehicle, v_x), Q, R)[0]``.
 
     Raises
     ------
@@ -545,9 +564,8 @@ def lqr_gain(vehicle: Vehicle, v_x, *, limits: dict | None = None) -> np.ndarray
         An unknown ``limits`` key, or a limit that is not finite and > 0.
     """
     q, r = _weights(limits)
-    sys = path_error_model(vehicle, v_x)
-    k, _, _ = ct.lqr(sys.A, sys.B[:, :1], q, r)
-    return np.asarray(k, dtype=float)[0]
+    k, _, _ = ct.lqr(path_error_model(vehicle, v_x), q, r)
+    return np.asarray(k, dtype=float)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -632,7 +650,7 @@ def _lqr_schedule_cached(vehicle: Vehicle, v_x: tuple, limits: tuple) -> LQRDesi
     # Vehicle is a frozen dataclass (hashable); the schedule depends on these inputs only
     lim = dict(limits) or None
     pts = np.array(v_x)
-    gains = np.array([lqr_gain(vehicle, v, limits=lim) for v in pts])
+    gains = np.array([lqr_gain(vehicle, v, limits=lim)[0] for v in pts])
     return LQRDesign(gains, pts, dict(BRYSON_LIMITS, **(lim or {})))
 
 
@@ -661,13 +679,11 @@ def state_feedback(vehicle: Vehicle, design: LQRDesign | None = None, *,
         .. math:: \delta = \delta_{ff} - K(v_x)(e - e_{ref})
     """
     design = design or lqr_schedule(vehicle)
-    full = path_error_model(vehicle, float(design.points[0]), speed_state=True)
     # only the sizes and names of this model are used: the gains carry the speed
-    model = ct.ss(full.A, full.B[:, :1], full.C, full.D[:, :1], inputs=["delta"],
-                  states=full.state_labels, outputs=full.output_labels)
+    full = path_error_model(vehicle, float(design.points[0]), speed_state=True)
     ctrl, _ = ct.create_statefbk_iosystem(
-        model, design.schedule, gainsched_indices=["v_x"],
-        xd_labels=[f"{s}_ref" for s in model.state_labels], ud_labels=["delta_ff"],
+        full, design.schedule, gainsched_indices=["v_x"],
+        xd_labels=[f"{s}_ref" for s in full.state_labels], ud_labels=["delta_ff"],
         name=name)
     return ctrl
 
@@ -816,7 +832,7 @@ def loop_transfer(vehicle: Vehicle, v_x, *, plant: Vehicle | None = None,
     """
     v = check_speed(v_x, single=True)
     design = design or lqr_schedule(vehicle)
-    err = path_error_model(plant or vehicle, v)[:, "delta"]
+    err = path_error_model(plant or vehicle, v)
     k = design.gain(v)
     gain = ct.ss(np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((1, 0)), k[None, :],
                  inputs=list(ERROR_STATES), outputs=["delta_fb"], name="lqr")

@@ -114,7 +114,8 @@ def test_inverse_feedforward_drives_model_curvature_to_road(chapter_car):
 def test_path_error_model_matches_rajamani(chapter_car):
     m, a1, a2, iz, c1, c2 = chapter_car.params
     v = 22.0
-    sys = steering.path_error_model(chapter_car, v)
+    sys = steering.path_error_model(chapter_car, v, road_input=True)
+    assert sys.input_labels == ["delta", "r_des"]
     # Rajamani (2.45) with 2 C_alpha_f = C1, 2 C_alpha_r = C2
     a = np.array([
         [0, 1, 0, 0],
@@ -130,6 +131,26 @@ def test_path_error_model_matches_rajamani(chapter_car):
     np.testing.assert_allclose(sys.B[:, 0], b1, rtol=1e-12)
     np.testing.assert_allclose(sys.B[:, 1], b2, rtol=1e-12)
     assert sys.state_labels == list(steering.ERROR_STATES)
+
+
+def test_ct_lqr_on_the_error_model_gives_lqr_gain(chapter_car):
+    # python-control's own design on the model as returned: the steer is its only input
+    q = np.diag([1 / 0.02**2, 1 / 0.2**2, 1 / 0.02**2, 1 / 0.2**2])  # BRYSON_LIMITS
+    r = 1 / 0.01**2
+    e = steering.path_error_model(chapter_car, 22.0)
+    assert e.input_labels == ["delta"]
+    k, _, _ = ct.lqr(e, q, r)
+    gain = steering.lqr_gain(chapter_car, 22.0)
+    assert gain.shape == (1, 4)
+    np.testing.assert_allclose(gain, k, rtol=1e-12)
+    # with the road's yaw rate as a second input, the steer's column is its system
+    full = steering.path_error_model(chapter_car, 22.0, road_input=True)
+    k_col, _, _ = ct.lqr(full[:, "delta"], q, r)
+    np.testing.assert_allclose(gain, k_col, rtol=1e-12)
+    # other weights change it: the gain is the design, not a constant
+    other = steering.lqr_gain(chapter_car, 22.0, limits={"e_y": 0.2})
+    np.testing.assert_allclose(other, ct.lqr(e, np.diag([25.0, 25, 2500, 25]), r)[0],
+                               rtol=1e-12)
 
 
 def test_path_errors_on_road_are_zero():
@@ -158,7 +179,8 @@ def test_lqr_closed_loop_is_stable_and_margins(chapter_car):
 
 def test_gain_schedule_interpolates(chapter_car):
     design = steering.lqr_schedule(chapter_car, [10.0, 20.0, 30.0])
-    np.testing.assert_allclose(design.gain(20.0), steering.lqr_gain(chapter_car, 20.0))
+    np.testing.assert_allclose(design.gain(20.0), steering.lqr_gain(chapter_car, 20.0)[0],
+                               strict=True)
     np.testing.assert_allclose(design.gain(15.0), 0.5 * (design.gains[0] + design.gains[1]))
     gains, points = design.schedule
     assert len(gains) == 3 and gains[0].shape == (1, 5)
@@ -225,7 +247,8 @@ def test_cached_schedule_and_feedforward_are_fresh_copies(chapter_car):
     a = steering.lqr_schedule(chapter_car)
     a.gains[:] = 0.0
     b = steering.lqr_schedule(chapter_car)
-    np.testing.assert_allclose(b.gain(22.0), steering.lqr_gain(chapter_car, 22.0), rtol=1e-12)
+    np.testing.assert_allclose(b.gain(22.0), steering.lqr_gain(chapter_car, 22.0)[0],
+                               rtol=1e-12)
     # a different controller model is a different key
     other = chapter_car.replace(mass=1.1 * chapter_car.mass)
     assert not np.allclose(steering.lqr_schedule(other).gain(22.0), b.gain(22.0))
