@@ -22,7 +22,7 @@ plot_maneuver_inputs(m1)
 for signal in ("v_y", "r", "a_y"):
     plot_qss_comparison(cmp, signal)
 
-for name, rec in cmp.summary().items():
+for name, rec in cmp.summary.items():
     print(f"{name:6s} max |transient - QSS| = {rec['max_abs_error']:.4g} {rec['unit']}"
           f" at t = {rec['t_of_max']:.2f} s")
 plt.show()

@@ -697,7 +697,7 @@ def _cmd_maneuver(args):
             "units": {"time": "s", "v_x": "m/s", "delta": "rad", "v_y": "m/s",
                       "r": "rad/s", "X": "m", "Y": "m", "psi": "rad"},
         },
-        "signals": cmp.summary(),
+        "signals": cmp.summary,
         "units": {"max_abs_error": "the signal's unit", "max_rel_error": "1",
                   "t_of_max": "s", "lag_ls": "s", "lag_analytic": "s"},
         "notes": {"lag_ls": LAG_NOTES[1].removeprefix("lag_ls: "),
@@ -1295,7 +1295,7 @@ def _cmd_reproduce(args):
     result = reproduce(car, out=args.out, quick=args.quick,
                        compare_chapter=args.compare_chapter)
     if args.format == "json":
-        _print_json(result.summary())
+        _print_json(result.summary)
         return
     print(f"wrote {len(result.figures)} figures, numbers.json, report.md and index.html to "
           f"{_show(result.out)} in {result.wall_time:.1f} s")

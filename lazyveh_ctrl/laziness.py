@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Mapping, Sequence
 
 import control as ct
 import numpy as np
@@ -37,6 +37,7 @@ from .core import kinematics
 from .core.conventions import OUTPUTS, SIGNAL_UNITS, finite_or_none
 from .core.integrate import input_kinks
 from .core.model import GRAVITY, lateral_acceleration, state_matrices
+from .core.reprs import short_repr
 from .errors import (
     CriticalSpeedError,
     NoSteadyStateError,
@@ -183,6 +184,11 @@ class SignalComparison:
     lag_analytic: float
     predicted_offset: np.ndarray
 
+    def __repr__(self) -> str:
+        return short_repr(self, "name", "max_abs_error", "max_rel_error", "t_of_max",
+                          "lag_ls", "lag_analytic", unit=SIGNAL_UNITS[self.name])
+
+    @property
     def summary(self) -> dict:
         """The scalar fields, JSON-ready (nan becomes None)."""
         num = finite_or_none
@@ -193,8 +199,24 @@ class SignalComparison:
 
 
 @dataclasses.dataclass(frozen=True)
-class QSSComparison:
-    """Result of :func:`compare_qss`: per-signal comparisons and the responses."""
+class QSSComparison(Mapping):
+    """Result of :func:`compare_qss`: per-signal comparisons and the responses.
+
+    A read-only mapping from a signal name to its :class:`SignalComparison`
+    (``cmp["r"]``, ``list(cmp)``, ``cmp.items()``), in the order of
+    :data:`COMPARED_SIGNALS`.
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+        The car.
+    maneuver : Maneuver
+        The maneuver.
+    transient, qss : control.TimeResponseData
+        The transient and the QSS response.
+    signals : dict
+        The comparisons, the mapping's items.
+    """
 
     vehicle: Vehicle
     maneuver: Maneuver
@@ -205,9 +227,20 @@ class QSSComparison:
     def __getitem__(self, name: str) -> SignalComparison:
         return self.signals[name]
 
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.signals)
+
+    def __len__(self) -> int:
+        return len(self.signals)
+
+    def __repr__(self) -> str:
+        return short_repr(self, "vehicle", "maneuver",
+                          lag_analytic={k: c.lag_analytic for k, c in self.items()})
+
+    @property
     def summary(self) -> dict:
         """Per-signal scalar results, JSON-ready."""
-        return {k: v.summary() for k, v in self.signals.items()}
+        return {k: v.summary for k, v in self.items()}
 
 
 def _changes(q) -> bool:
@@ -344,6 +377,10 @@ class LazinessMap:
     max_error: np.ndarray
     deviation_time: np.ndarray
     threshold: float
+
+    def __repr__(self) -> str:
+        return short_repr(self, "kind", "signal", "magnitudes", "rates", "max_error",
+                          "deviation_time", "threshold")
 
     def claims(self) -> dict[str, bool]:
         """The chapter's two claims (Figs. 1.19-1.22), checked on the map.
@@ -501,6 +538,9 @@ class LazinessCrossing:
     level: float
     a_y: float
 
+    def __repr__(self) -> str:
+        return short_repr(self, "prediction", "signal", "threshold", "status", "level", "a_y")
+
     def to_dict(self) -> dict:
         """Plain numbers for JSON (inf becomes None; ``status`` says why)."""
         return {"prediction": self.prediction, "signal": self.signal,
@@ -563,6 +603,13 @@ class LazinessLimit:
     thresholds: tuple
     errors: dict
     crossings: tuple
+
+    def __repr__(self) -> str:
+        # the key numbers: where the worst signal's error passes each threshold [m/s^2]
+        worst = {f"{p}_a_y": tuple(self.crossing(p, th).a_y for th in self.thresholds)
+                 for p in QSS_PREDICTIONS}
+        return short_repr(self, "vehicle", "kind", "a_y_limit", "limit_basis", "thresholds",
+                          **worst)
 
     def crossing(self, prediction: str, threshold: float,
                  signal: str = WORST) -> LazinessCrossing:

@@ -54,7 +54,7 @@ def test_qss_response_is_dc_gain_times_delta(chapter_car):
 
 def test_chapter_maneuvers_summary(chapter_car):
     cmp = compare_qss(chapter_car, maneuvers.chapter_speed_ramp(chapter_car))
-    summary = cmp.summary()
+    summary = cmp.summary
     assert set(summary) == {"v_y", "r", "a_y", "beta", "kappa", "x_0", "y_0"}
     # Independent path: the scipy engine minus the closed-form QSS S_a(v_x(t)) delta.
     man = maneuvers.chapter_speed_ramp(chapter_car)
@@ -69,7 +69,7 @@ def test_chapter_maneuvers_summary(chapter_car):
     # Transient and QSS coincide before the ramp starts (steady initial state).
     assert abs(cmp["a_y"].error[0]) < 1e-12
     cmp2 = compare_qss(chapter_car, maneuvers.chapter_steer_ramp(chapter_car))
-    assert cmp2.summary()["x_0"]["lag_ls"] is None  # tangent point does not move
+    assert cmp2.summary["x_0"]["lag_ls"] is None  # tangent point does not move
 
 
 @settings(max_examples=8)
@@ -129,3 +129,37 @@ def test_laziness_map_on_a_saturating_tire():
     assert np.all(worn.max_error > grippy.max_error)
     with pytest.raises(OptionError, match="signal of a fiala tire"):
         laziness_map(dataclasses.replace(car, tire=Tire("fiala", mu=0.9)), signal="x_0")
+
+
+def test_comparison_is_a_mapping_with_short_reprs(chapter_car):
+    m = maneuvers.chapter_steer_ramp(chapter_car)
+    cmp = compare_qss(chapter_car, m)
+    names = ["v_y", "r", "a_y", "beta", "kappa", "x_0", "y_0"]
+    # the Mapping protocol: iteration gives the names, in their order
+    assert list(cmp) == names and len(cmp) == 7 and "r" in cmp and "delta" not in cmp
+    assert list(cmp.keys()) == names
+    assert [c.name for c in cmp.values()] == names
+    assert dict(cmp.items())["r"] is cmp["r"] and cmp.get("delta") is None
+    with pytest.raises(KeyError):
+        cmp["delta"]
+    # a few hundred characters, naming the key numbers (not 30k of arrays)
+    text = repr(cmp)
+    assert len(text) <= 300
+    assert text.startswith("QSSComparison(vehicle=Vehicle('chapter'), maneuver=Maneuver(")
+    assert f"'r': {cmp['r'].lag_analytic:.4g}" in text
+    one = repr(cmp["a_y"])
+    assert len(one) <= 300 and f"max_abs_error={cmp['a_y'].max_abs_error:.4g}" in one
+    assert "unit='m/s^2'" in one
+    # summary is a property, as the rest of the result's attributes
+    assert cmp.summary["r"] == cmp["r"].summary
+    assert cmp.summary["r"]["lag_analytic"] == pytest.approx(cmp["r"].lag_analytic)
+
+
+def test_laziness_map_repr_is_short(chapter_car):
+    lmap = laziness_map(chapter_car, "steer", magnitudes=[0.01, 0.02], rates=[0.01, 0.02],
+                        dt=0.01)
+    text = repr(lmap)
+    assert len(text) <= 300
+    lo, hi = np.min(lmap.max_error), np.max(lmap.max_error)
+    assert f"max_error=array(2x2, {lo:.4g}..{hi:.4g})" in text
+    assert "kind='steer'" in text

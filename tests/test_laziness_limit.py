@@ -302,3 +302,13 @@ def test_plot_marks_the_crossings_without_overlapping_text(fiala_steer):
     plt.close(fig)
     with pytest.raises(OptionError, match="signals"):
         plot_laziness_limit(fiala_steer, signals=["kappa"])
+
+
+def test_result_reprs_are_short_and_name_the_limits(fiala_steer):
+    text = repr(fiala_steer)
+    assert len(text) <= 300
+    assert f"a_y_limit={fiala_steer.a_y_limit:.4g}" in text
+    worst = fiala_steer.crossing("linear", 0.05)
+    assert f"linear_a_y=({worst.a_y:.4g}, " in text
+    one = repr(worst)
+    assert len(one) <= 300 and f"status='{worst.status}'" in one

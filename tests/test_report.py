@@ -546,7 +546,7 @@ def test_cli_reproduce(monkeypatch, capsys, quick_run):
     assert main(["reproduce", "--quick", "--out", "somewhere", "--format", "json"]) == 0
     assert calls == [(Vehicle.from_preset("chapter"), "somewhere", True)]
     summary = json.loads(capsys.readouterr().out)
-    assert summary == json.loads(json.dumps(quick_run.summary()))
+    assert summary == json.loads(json.dumps(quick_run.summary))
     assert set(report.CHAPTER_FIGURES.values()) <= set(summary["figures"])
     assert summary["wall_time"] > 0
     assert {"quantity", "chapter", "computed", "relative_difference", "note",

@@ -95,7 +95,7 @@ def test_the_report_of_another_car_judges_nothing_against_the_chapter(run):
     assert header == ["quantity", "this car", "chapter car", "note"]
     assert "| " + " | ".join(header) + " |" in md
     assert all(len(r.cells()) == len(header) for r in run.car_rows)
-    summary = run.summary()
+    summary = run.summary
     assert summary["basis"] == "car"
     assert summary["table"] == [r.to_dict() for r in run.car_rows]
     for r in summary["table"] + run.numbers["table"]:

@@ -92,7 +92,7 @@ def _to_dict(result) -> dict:
 
 
 def _summary(result) -> dict:
-    return result.summary()
+    return result.summary
 
 
 def _same(value):

@@ -147,6 +147,7 @@ class ReproductionResult:
         """The table of the report: :attr:`rows` or, for another car, :attr:`car_rows`."""
         return self.rows if self.basis == "chapter" else self.car_rows
 
+    @property
     def summary(self) -> dict:
         """JSON-ready summary: output folder, basis, figures, table rows, wall time."""
         return {"out": str(self.out), "vehicle": self.vehicle.name, "quick": self.quick,

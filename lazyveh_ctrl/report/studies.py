@@ -635,7 +635,7 @@ def scenario_pairs_qss(vehicle, scenario_pairs, pair_responses):
     """QSS comparison summaries of the pairs of Figs. 1.19-1.22, by maneuver description."""
     from ..laziness import compare_qss
 
-    return {name: {m.description: compare_qss(vehicle, m, r).summary()
+    return {name: {m.description: compare_qss(vehicle, m, r).summary
                    for m, r in zip(scenario_pairs[name], pair_responses[name], strict=True)}
             for name in ("fig_1_19", "fig_1_20", "fig_1_21", "fig_1_22")}
 
