@@ -46,6 +46,7 @@ from .errors import (
     SpeedProfileError,
     VehicleParameterError,
 )
+from .plant import CRITICAL_FRACTION
 
 __all__ = ["EXIT_NOT_FEASIBLE", "main"]
 
@@ -458,8 +459,7 @@ def _cmd_steady_state(args):
     h = handling(car)
     if args.vx is None:
         speeds = np.arange(5.0, 35.0, 5.0)
-        if h.critical_speed is not None:
-            speeds = speeds[speeds < 0.98 * h.critical_speed]
+        speeds = speeds[speeds < CRITICAL_FRACTION * h.critical_speed]
     else:
         speeds = np.atleast_1d(check_speed(args.vx, "--vx"))
     # the poles exist at every speed; the gains only below the critical speed
@@ -483,7 +483,7 @@ def _cmd_steady_state(args):
         "vehicle": car.to_dict(),
         "stability_factor": float(h.stability_factor) + 0.0,
         "steer_behaviour": h.steer_behaviour,
-        "critical_speed": _json_number(h.critical_speed),
+        "critical_speed": finite_or_none(h.critical_speed),  # inf (none) is null
         "characteristic_speed": _json_number(h.characteristic_speed),
         "tangent_speed": _json_number(h.tangent_speed),
         "units": {"v_x": "m/s", **STEADY_STATE_UNITS, "poles": "1/s",
@@ -502,7 +502,7 @@ def _cmd_steady_state(args):
     print(f"vehicle {_vehicle_label(car, args)}: K = {_fmt(h.stability_factor, '.6g')} "
           f"s^2/m^2 ({h.steer_behaviour})")
     for label, value in (("characteristic speed", h.characteristic_speed),
-                         ("critical speed", h.critical_speed),
+                         ("critical speed", finite_or_none(h.critical_speed)),
                          ("tangent speed", h.tangent_speed)):
         print(f"  {label:21s} {'-' if value is None else _speed(value)}")
     labels = [f"{n} [{_unit(STEADY_STATE_UNITS[n])}]" for n in names]
@@ -1506,8 +1506,8 @@ def _build_parser() -> argparse.ArgumentParser:
                     "steady state: the row shows the poles (one >= 0) and the exit status is 3.")
     _add_vehicle_flags(p)
     p.add_argument("--vx", type=_number, nargs="+", metavar="V",
-                   help="speeds [m/s] (default: 5 10 ... 30, those below 0.98 of the "
-                        "critical speed)")
+                   help="speeds [m/s] (default: 5 10 ... 30, those below "
+                        f"{CRITICAL_FRACTION:g} of the critical speed)")
     _add_format_flag(p)
     _add_csv_flag(p, "the table: one row per speed, one column per quantity (v_x, the "
                      "gains, each pole's real and imaginary part), SI units in the header; "

@@ -1248,16 +1248,15 @@ def failure_level(vehicle: Vehicle, road: Road, levels, *, plant: Vehicle | None
                             f"{np.asarray(levels).tolist()!r}")
     tol = check_positive("tolerance", tolerance, unit, ManeuverError)
     bound = check_positive("lane_half_width", lane_half_width, "m", ManeuverError)
-    from .plant import CRITICAL_MARGIN, critical_speeds
+    from .plant import CRITICAL_FRACTION, check_below_critical, critical_speeds
 
     v_c = float(critical_speeds(vehicle.params))
-    if kind == "speed" and lv[-1] >= (1 - CRITICAL_MARGIN) * v_c:
-        raise ManeuverError(
-            f"levels must stay below the critical speed {v_c:.6g} m/s of the controller's "
-            f"model {vehicle.name or '(unnamed)'} (the laws need its steady state), got "
-            f"{lv[-1]:g} m/s")
+    if kind == "speed":
+        check_below_critical(lv[-1], v_c, name="levels",
+                             who=f"the controller's model {vehicle.name or '(unnamed)'}",
+                             why="(the laws need its steady state)")
     if v_max is None:
-        v_max = min(40.0, 0.95 * v_c)
+        v_max = min(40.0, CRITICAL_FRACTION * v_c)
     prof = {"a_x_min": a_x_min, "a_x_max": a_x_max, "v_max": v_max}
     run = functools.partial(_level_run, vehicle, road, plant, kind, law=law,
                             feedback=feedback, dt=dt, profile_limits=prof)

@@ -22,7 +22,7 @@ from .core import kinematics
 from .core.conventions import LIMIT_RTOL, OUTPUTS
 from .core.model import LINEAR_TIRE_A_Y
 from .errors import InfeasibleICRError, OperatingPointError, check_option
-from .plant import CRITICAL_MARGIN, check_speed, critical_speeds, handling, steady_state_gains
+from .plant import below_critical, check_speed, critical_speeds, handling, steady_state_gains
 from .vehicle import Vehicle
 
 __all__ = [
@@ -395,9 +395,8 @@ def inverse_icr(vehicle: Vehicle, x_0, y_0, *, v_x_range: tuple[float, float] = 
     _fail((v < low) | (v > high), f"speed outside v_x_range = [{low:g}, {high:g}] m/s",
           x_0=x, y_0=y, v_x=v)
     v_c = float(critical_speeds(vehicle.params))
-    if math.isfinite(v_c):
-        _fail(v >= (1 - CRITICAL_MARGIN) * v_c,
-              f"speed at or above the critical speed {v_c:.6g} m/s", x_0=x, y_0=y, v_x=v)
+    _fail(~below_critical(v, v_c),
+          f"speed at or above the critical speed {v_c:.6g} m/s", x_0=x, y_0=y, v_x=v)
     a_y = v2 * kappa
     _fail(np.abs(a_y) > a_y_max * (1 + LIMIT_RTOL), f"|a_y| above a_y_max = {a_y_max:g} m/s^2",
           x_0=x, y_0=y, v_x=v, a_y=a_y)

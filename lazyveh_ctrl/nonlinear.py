@@ -70,7 +70,7 @@ from .errors import (
 )
 from .maneuvers import Maneuver, check_time_grid, time_grid
 from .plant import (
-    CRITICAL_MARGIN,
+    check_below_critical,
     check_speed,
     critical_speeds,
     params_array,
@@ -605,12 +605,8 @@ def _critical_check(vehicle: Vehicle, v: float, a_x: float) -> None:
     """CriticalSpeedError at or above the small-slip critical speed (at the loads of a_x)."""
     p = vehicle.params.copy()
     p[4:6] = axle_stiffness(p, a_x, vehicle.tire.cg_height)
-    v_c = float(critical_speeds(p))
-    if v >= (1 - CRITICAL_MARGIN) * v_c:
-        raise CriticalSpeedError(
-            f"v_x must be below the critical speed {v_c:.6g} m/s of vehicle "
-            f"{vehicle.name or '(unnamed)'} by a relative {CRITICAL_MARGIN:g} for a steady "
-            f"state at a given steer, got {v!r} m/s")
+    check_below_critical(v, critical_speeds(p), who=f"vehicle {vehicle.name or '(unnamed)'}",
+                         why="for a steady state at a given steer")
 
 
 def _folds(vehicle, model, law, a_x, v, a_lim) -> np.ndarray:

@@ -48,11 +48,15 @@ if TYPE_CHECKING:
     import control as ct
 
 __all__ = [
+    "CRITICAL_FRACTION",
     "CRITICAL_MARGIN",
     "Handling",
     "LateralPlantFamily",
     "SPEED_RANGE",
+    "below_critical",
+    "check_below_critical",
     "check_speed",
+    "critical_speed_on_locus",
     "critical_speeds",
     "handling",
     "lag_times",
@@ -75,6 +79,11 @@ _NEAR_CRITICAL = 0.02
 #: eps v_c/(2 (v_c - v_x)) in the gains: with v_x <= (1 - 1e-8) v_c that is at
 #: most 5e7 eps, about 1e-8 relative, and never inf.
 CRITICAL_MARGIN = 1e-8
+#: The one fraction of an oversteer car's critical speed up to which the
+#: studies, the plots, the CLI's default speed lists and the report run it:
+#: below it the steady-state gains are at most 1/(1 - 0.95^2), about 10 times
+#: their low-speed values, so the runs stay in the chapter's lazy regime.
+CRITICAL_FRACTION = 0.95
 #: Physical range of forward speeds [m/s], closed: 1 mm/s to 1 km/s.
 SPEED_RANGE = (1e-3, 1e3)
 
@@ -168,30 +177,79 @@ def critical_speeds(params) -> np.ndarray:
     return out
 
 
-def _critical_speed_closed_form(vehicle: Vehicle) -> float | None:
-    v_c = float(critical_speeds(vehicle.params))
-    return v_c if math.isfinite(v_c) else None
+def below_critical(v_x, v_c) -> np.ndarray:
+    """Whether each speed is below its critical speed by :data:`CRITICAL_MARGIN`.
+
+    The one comparison of the package against the critical speed: every guard
+    and every mask (the Monte Carlo's "no steady state here") calls it.
+
+    Parameters
+    ----------
+    v_x : float or array_like
+        Forward speed(s) [m/s].
+    v_c : float or array_like
+        Critical speed(s) [m/s], ``inf`` for a car without one; broadcast
+        against ``v_x``.
+
+    Returns
+    -------
+    ndarray of bool
+        ``v_x < (1 - CRITICAL_MARGIN) v_c``, broadcast.
+    """
+    return np.asarray(v_x) < (1 - CRITICAL_MARGIN) * np.asarray(v_c)
 
 
-def _refuse_at_critical(v_x, v_c, who) -> None:
-    """CriticalSpeedError where v_x is within :data:`CRITICAL_MARGIN` of v_c or above."""
-    shape = np.broadcast_shapes(np.shape(v_x), np.shape(v_c))
-    bad = np.broadcast_to(v_x >= (1 - CRITICAL_MARGIN) * v_c, shape)
-    if np.any(bad):
-        i = int(np.flatnonzero(bad)[0])
-        v_bad = float(np.broadcast_to(v_x, shape).flat[i])
-        v_crit = float(np.broadcast_to(v_c, shape).flat[i])
-        raise CriticalSpeedError(
-            f"v_x must be below the critical speed {v_crit:.6g} m/s of {who(i)} by a relative "
-            f"{CRITICAL_MARGIN:g} for a steady state to exist, got {v_bad!r} m/s")
+def check_below_critical(v_x, v_c, *, name: str = "v_x", who="the vehicle",
+                         why: str = "for a steady state to exist") -> None:
+    """Refuse speeds at, above or within :data:`CRITICAL_MARGIN` of the critical speed.
+
+    The one critical-speed guard: the plant, the maps, the saturating plant,
+    the speed profiles, the follow runs and the studies all call it, and it
+    raises one error type.
+
+    Parameters
+    ----------
+    v_x : float or array_like
+        Forward speed(s) [m/s].
+    v_c : float or array_like
+        Critical speed(s) [m/s] (:func:`critical_speeds`), ``inf`` for a car
+        without one; broadcast against ``v_x``.
+    name : str
+        The argument the speeds came from, for the message.
+    who : str or callable
+        The car, for the message; a callable gets the flat index of the first
+        offending entry (a batch of cars) and returns its description.
+    why : str
+        Why the speed must stay below, for the message.
+
+    Raises
+    ------
+    CriticalSpeedError
+        Naming the argument, the offending speed, the critical speed and the
+        margin.
+    """
+    ok = below_critical(v_x, v_c)
+    if np.all(ok):
+        return
+    shape = ok.shape
+    i = int(np.flatnonzero(~ok)[0])
+    v_bad = float(np.broadcast_to(np.asarray(v_x, dtype=float), shape).flat[i])
+    v_crit = float(np.broadcast_to(np.asarray(v_c, dtype=float), shape).flat[i])
+    car = who(i) if callable(who) else who
+    raise CriticalSpeedError(
+        f"{name} must be below the critical speed {v_crit:.6g} m/s of {car} by a relative "
+        f"{CRITICAL_MARGIN:g} {why}, got {v_bad!r} m/s")
+
+
+def _vehicle_label(vehicle: Vehicle) -> str:
+    return f"vehicle {vehicle.name or '(unnamed)'}"
 
 
 def _check_below_critical(vehicle: Vehicle, v_x: np.ndarray) -> None:
-    v_c = _critical_speed_closed_form(vehicle)
-    if v_c is None:
+    v_c = float(critical_speeds(vehicle.params))
+    if not math.isfinite(v_c):
         return
-    _refuse_at_critical(v_x, np.float64(v_c),
-                        lambda i: f"vehicle {vehicle.name or '(unnamed)'}")
+    check_below_critical(v_x, v_c, who=_vehicle_label(vehicle))
     if np.any(v_x > (1 - _NEAR_CRITICAL) * v_c):
         warnings.warn(
             f"v_x = {float(np.max(v_x)):.6g} m/s is within {100 * _NEAR_CRITICAL:.0f} % of "
@@ -332,7 +390,7 @@ def steady_state_gains_batch(params, v_x) -> np.ndarray:
     """
     p = _check_params_rows(params)
     v = np.broadcast_to(check_speed(v_x), p.shape[:1])
-    _refuse_at_critical(v, critical_speeds(p), lambda i: f"vehicle {i}")
+    check_below_critical(v, critical_speeds(p), who=lambda i: f"vehicle {i}")
     return derived.steady_state(*p.T, v)
 
 
@@ -555,11 +613,11 @@ class Handling:
         ``'understeer'`` (K > 0), ``'neutral'`` or ``'oversteer'`` (K < 0).
     characteristic_speed : float or None
         sqrt(1/K) [m/s] for understeer, else None.
-    critical_speed : float or None
-        Speed where a pole of the lateral plant crosses zero, found by root
-        finding on the pole locus [m/s]; None if no pole crosses.
-    critical_speed_closed_form : float or None
-        sqrt(-1/K), eq. (1.30) [m/s].
+    critical_speed : float
+        sqrt(-1/K), eq. (1.30) [m/s], where a pole of the lateral plant
+        crosses zero (:func:`critical_speeds`); ``inf`` for an understeer or
+        neutral car, which has none. :func:`critical_speed_on_locus` finds the
+        same speed on the pole locus, independently.
     tangent_speed : float or None
         Speed where S_beta = 0 [m/s]; None if it is at or above the critical
         speed.
@@ -569,8 +627,7 @@ class Handling:
     stability_factor: float
     steer_behaviour: str
     characteristic_speed: float | None
-    critical_speed: float | None
-    critical_speed_closed_form: float | None
+    critical_speed: float
     tangent_speed: float | None
 
     def tangent_point(self, v_x, delta=None) -> np.ndarray:
@@ -594,8 +651,35 @@ class Handling:
         return x_0
 
 
-def _critical_speed_on_locus(vehicle: Vehicle, v_max: float = 1e3) -> float | None:
-    """Root-find the speed where the largest real part of the poles is zero."""
+def critical_speed_on_locus(vehicle: Vehicle, v_max: float | None = None) -> float:
+    """The speed where the largest real part of the plant's poles crosses zero [m/s].
+
+    The pole-locus route to the critical speed, independent of the closed
+    form :func:`critical_speeds` (eq. 1.30) that the package uses as the
+    value; the tests compare the two.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_max : float, optional
+        Top of the searched range [m/s]; default 1 km/s, or 10 times the
+        closed form if that is higher.
+
+    Returns
+    -------
+    float
+        The crossing speed, found by Brent's method on a 400-point geometric
+        grid from 0.05 m/s; ``inf`` if no pole crosses zero in the range.
+
+    Examples
+    --------
+    >>> round(critical_speed_on_locus(Vehicle.from_preset("oversteer-demo")), 6)
+    27.386128
+    """
+    if v_max is None:
+        v_c = float(critical_speeds(vehicle.params))
+        v_max = max(1e3, 10 * v_c) if math.isfinite(v_c) else 1e3
 
     def top(v):
         a, _, _, _ = _state_space_arrays(vehicle, v)
@@ -605,7 +689,7 @@ def _critical_speed_on_locus(vehicle: Vehicle, v_max: float = 1e3) -> float | No
     values = top(grid)
     sign_change = np.nonzero((values[:-1] < 0) & (values[1:] >= 0))[0]
     if sign_change.size == 0:
-        return None
+        return math.inf
     i = sign_change[0]
     # Only an oversteer car gets here: scipy.optimize is not paid otherwise.
     from scipy import optimize
@@ -626,8 +710,9 @@ def handling(vehicle: Vehicle) -> Handling:
     Handling
         K, understeer/neutral/oversteer (with a relative tolerance of 1e-9 on
         K so that float noise is not called oversteer), the characteristic
-        speed sqrt(1/K), the critical speed from the pole locus with its
-        closed form sqrt(-1/K) (eqs. 1.29-1.31), and the tangent speed.
+        speed sqrt(1/K), the critical speed sqrt(-1/K) (``inf`` if none;
+        eqs. 1.29-1.31), and the tangent speed (None if at or above the
+        critical speed).
 
     Examples
     --------
@@ -638,11 +723,9 @@ def handling(vehicle: Vehicle) -> Handling:
     k, code = _stability(vehicle.params)
     k = float(k)
     behaviour = {1: "understeer", 0: "neutral", -1: "oversteer"}[int(code)]
-    v_c_closed = _critical_speed_closed_form(vehicle)
-    # The locus is searched up to 1 km/s, or 10 times the closed form if that is higher.
-    v_c = _critical_speed_on_locus(vehicle, max(1e3, 10 * (v_c_closed or 0.0)))
+    v_c = float(critical_speeds(vehicle.params))
     v_t = float(derived.tangent_speed(*vehicle.params))
-    if v_c_closed is not None and v_t >= v_c_closed:
+    if not below_critical(v_t, v_c):
         v_t = None
     return Handling(
         vehicle=vehicle,
@@ -650,7 +733,6 @@ def handling(vehicle: Vehicle) -> Handling:
         steer_behaviour=behaviour,
         characteristic_speed=math.sqrt(1 / k) if behaviour == "understeer" else None,
         critical_speed=v_c,
-        critical_speed_closed_form=v_c_closed,
         tangent_speed=v_t,
     )
 

@@ -242,7 +242,7 @@ def _simulate_chunk(params, maneuver, kw):
 
 def _simulate_block(params, maneuver, kw):
     from .core import derived
-    from .plant import CRITICAL_MARGIN, critical_speeds
+    from .plant import below_critical, critical_speeds
     from .simulation import simulate
 
     cars = [Vehicle(*row) for row in params]
@@ -253,7 +253,7 @@ def _simulate_block(params, maneuver, kw):
     # the quasi-steady state G(0) delta at the instantaneous speed (eqs. 1.21-1.24), nan at
     # and above the critical speed, where it does not exist
     gains = derived.steady_state(*params.T[:, :, None], v_x[None, :])
-    below = v_x[None, :] < (1.0 - CRITICAL_MARGIN) * critical_speeds(params)[:, None]
+    below = below_critical(v_x[None, :], critical_speeds(params)[:, None])
     gains = np.where(below[..., None], gains, np.nan)
     s_r, s_a = gains[..., 1], gains[..., 3]
     return {"max_lateral_acceleration": np.max(np.abs(a_y), axis=-1),

@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import OperatingPointError, SpeedProfileError, check_option
-from .plant import CRITICAL_MARGIN, SPEED_RANGE, check_speed, critical_speeds
+from .plant import SPEED_RANGE, check_below_critical, check_speed, critical_speeds
 from .roads import MAX_ROAD_LENGTH, Road
 from .vehicle import Vehicle
 
@@ -235,13 +235,10 @@ class SpeedProfile:
                 f"shorter than the road {road.name or '(unnamed)'} ({road.length:.6g} m)")
 
     def check_below_critical(self, vehicle: Vehicle) -> None:
-        """Raise :class:`OperatingPointError` if a speed reaches the car's critical speed."""
-        v_c = float(critical_speeds(vehicle.params))
-        top = float(np.max(self.v_x))
-        if top >= (1 - CRITICAL_MARGIN) * v_c:
-            raise OperatingPointError(
-                f"the speed profile reaches {top:.6g} m/s, at or above the critical speed "
-                f"{v_c:.6g} m/s of vehicle {vehicle.name or '(unnamed)'}")
+        """Raise :class:`CriticalSpeedError` if a speed reaches the car's critical speed."""
+        check_below_critical(np.max(self.v_x), critical_speeds(vehicle.params),
+                             name=f"the speed profile {self.name or '(unnamed)'}'s v_x",
+                             who=f"vehicle {vehicle.name or '(unnamed)'}")
 
     # -- files -------------------------------------------------------------------
     @classmethod
@@ -374,11 +371,9 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
         v_top = check_speed(v_max, "v_max", single=True)
     except OperatingPointError as exc:
         raise SpeedProfileError(str(exc)) from None
-    v_c = float(critical_speeds(vehicle.params))
-    if v_top >= (1 - CRITICAL_MARGIN) * v_c:
-        raise SpeedProfileError(
-            f"v_max = {v_top:g} m/s is at or above the critical speed {v_c:.6g} m/s of "
-            f"vehicle {vehicle.name or '(unnamed)'}; choose v_max below it")
+    check_below_critical(v_top, critical_speeds(vehicle.params), name="v_max",
+                         who=f"vehicle {vehicle.name or '(unnamed)'}",
+                         why="for the laws to have a steady state")
     if ds is None:
         ds = min(0.5, road.length / 2000)
     ds = _limit("ds", ds, "m")

@@ -7,7 +7,7 @@ from scipy.integrate import solve_ivp
 from lazyveh_ctrl import Vehicle, follow_road, roads, speed_profile, steering
 from lazyveh_ctrl.core.closedloop import lpv_response, stage_times
 from lazyveh_ctrl.core.model import speed_coefficients, state_matrices
-from lazyveh_ctrl.errors import OperatingPointError, SpeedProfileError
+from lazyveh_ctrl.errors import CriticalSpeedError, SpeedProfileError
 from lazyveh_ctrl.feasibility import check_feasibility
 from lazyveh_ctrl.plant import steady_state_gains
 from lazyveh_ctrl.roads import Arc, Clothoid, Line, Road
@@ -206,7 +206,7 @@ def test_bad_profiles_are_refused(limit_profile):
     with pytest.raises(SpeedProfileError, match="shorter than the road"):
         follow_road(CAR, ROAD_1, short)
     demo = Vehicle.from_preset("oversteer-demo")
-    with pytest.raises(OperatingPointError, match="critical speed"):
+    with pytest.raises(CriticalSpeedError, match="v_x must be below the critical speed"):
         follow_road(demo, ROAD_1, speed_profile.constant(60.0), check=False)
 
 

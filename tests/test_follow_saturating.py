@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 
 from lazyveh_ctrl import Tire, Vehicle, follow_road
 from lazyveh_ctrl.core.model import GRAVITY
-from lazyveh_ctrl.errors import ManeuverError, OptionError
+from lazyveh_ctrl.errors import CriticalSpeedError, ManeuverError, OptionError
 from lazyveh_ctrl.follow import failure_level
 from lazyveh_ctrl.nonlinear import nonlinear_rhs, nonlinear_steady_state
 from lazyveh_ctrl.roads import Arc, Clothoid, Line, Road
@@ -82,7 +82,8 @@ def test_failure_level_inputs():
         failure_level(CAR, SHORT, [10.0, 8.0])
     with pytest.raises(OptionError, match="kind"):
         failure_level(CAR, SHORT, [10.0], kind="mu")
-    with pytest.raises(ManeuverError, match="below the critical speed 27.3861 m/s"):
+    with pytest.raises(CriticalSpeedError,
+                       match="levels must be below the critical speed 27.3861"):
         failure_level(Vehicle.from_preset("oversteer-demo"), SHORT, [10.0, 30.0])
 
 

@@ -27,8 +27,10 @@ from lazyveh_ctrl.errors import (
     VehicleParameterError,
 )
 from lazyveh_ctrl.plant import (
+    CRITICAL_FRACTION,
     CRITICAL_MARGIN,
     SPEED_RANGE,
+    critical_speed_on_locus,
     critical_speeds,
     params_array,
     path_model,
@@ -69,7 +71,7 @@ def test_three_paths_agree_random_vehicles(random_cars, rng):
     cars = random_cars(60) + [Vehicle.from_preset(n) for n in Vehicle.presets()]
     for car in cars:
         h = handling(car)
-        top = 60.0 if h.critical_speed is None else 0.95 * h.critical_speed
+        top = min(60.0, CRITICAL_FRACTION * h.critical_speed)
         speeds = rng.uniform(0.5, top, 5)
         closed = steady_state_gains(car, speeds)
         for v, g in zip(speeds, closed, strict=True):
@@ -142,7 +144,8 @@ def test_handling_chapter(chapter_car):
     assert h.steer_behaviour == "understeer"
     assert h.stability_factor == pytest.approx(chapter_car.stability_factor, rel=1e-14)
     assert h.characteristic_speed == pytest.approx(np.sqrt(750.0), rel=1e-14)
-    assert h.critical_speed is None
+    assert h.critical_speed == np.inf  # the one sentinel: no critical speed
+    assert critical_speed_on_locus(chapter_car) == np.inf
     assert h.tangent_speed == pytest.approx(15.0, rel=1e-14)  # S_beta = 0 in (1.64)
     assert steady_state_gains(chapter_car, h.tangent_speed)[2] == pytest.approx(0, abs=1e-14)
     assert h.tangent_point(0.01) == pytest.approx(-chapter_car.a2, rel=1e-5)
@@ -160,7 +163,8 @@ def test_critical_speed_locus_vs_closed_form(random_cars):
         assert h.steer_behaviour == "oversteer"
         assert h.critical_speed == pytest.approx(np.sqrt(-1 / car.stability_factor),
                                                  rel=1e-10)
-        assert h.critical_speed == pytest.approx(h.critical_speed_closed_form, rel=1e-10)
+        # the pole locus, an independent path to the same speed
+        assert critical_speed_on_locus(car) == pytest.approx(h.critical_speed, rel=1e-10)
         # The plant exists above v_c and is unstable there.
         above = lateral_plant(car, 1.05 * h.critical_speed)
         assert np.max(above.poles().real) > 0
@@ -220,8 +224,8 @@ def test_near_neutral_oversteer_critical_speed_beyond_1000_m_s():
     car = Vehicle(1000.0, 1.25, 1.25, 1650.0, 60000.0, 60000.0 * (1 - 1.3e-4))
     h = handling(car)
     assert h.steer_behaviour == "oversteer"
-    assert h.critical_speed_closed_form > 1000.0
-    assert h.critical_speed == pytest.approx(h.critical_speed_closed_form, rel=1e-10)
+    assert h.critical_speed > 1000.0
+    assert critical_speed_on_locus(car) == pytest.approx(h.critical_speed, rel=1e-10)
 
 
 def test_critical_speed_errors():
@@ -366,3 +370,48 @@ def test_path_model_linearizes_to_finite_matrices(chapter_car):
     # the ICR, where wanted, is an option (inf on straights)
     full = path_model(chapter_car, icr=True)
     assert full.output_labels[-4:] == ["x_0", "y_0", "X_0", "Y_0"]
+
+
+def test_one_critical_speed_guard_for_every_caller():
+    # Every entry that needs a steady state refuses v_c with the one error type,
+    # naming the argument the speed came from.
+    from lazyveh_ctrl import roads, speed_profile
+    from lazyveh_ctrl.follow import failure_level  # moves with follow.py's split
+    from lazyveh_ctrl.nonlinear import nonlinear_steady_state
+
+    demo = Vehicle.from_preset("oversteer-demo")
+    v_c = handling(demo).critical_speed
+    road = roads.Road([roads.Line(50.0)])
+    calls = {
+        "v_x": lambda: steady_state_gains(demo, v_c),
+        "v_max": lambda: speed_profile.limit(demo, road, a_y_max=4.0, a_x_min=-3.0,
+                                             a_x_max=2.0, v_max=v_c),
+        "levels": lambda: failure_level(demo, road, [10.0, v_c]),
+        "v_x ": lambda: nonlinear_steady_state(demo, v_c, 0.01),
+    }
+    for name, call in calls.items():
+        with pytest.raises(CriticalSpeedError, match=rf"^{name.strip()} must be below the "
+                           rf"critical speed 27.3861 m/s of .* by a relative 1e-08"):
+            call()
+    below = (1 - 2 * CRITICAL_MARGIN) * v_c
+    with pytest.warns(NearCriticalSpeedWarning):  # just inside the margin: no error
+        steady_state_gains(demo, below)
+    with pytest.raises(CriticalSpeedError):
+        steady_state_gains(demo, (1 - 0.5 * CRITICAL_MARGIN) * v_c)
+
+
+def test_the_critical_comparison_is_written_once():
+    import ast
+    import pathlib
+
+    import lazyveh_ctrl
+
+    root = pathlib.Path(lazyveh_ctrl.__file__).parent
+    hits = []
+    for path in root.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
+            if isinstance(node, ast.Compare) and "CRITICAL_MARGIN" in names:
+                hits.append((path.name, node.lineno))
+    assert len(hits) == 1, hits
+    assert hits[0][0] == "plant.py"

@@ -5,7 +5,12 @@ import pytest
 from scipy.integrate import quad, solve_ivp
 
 from lazyveh_ctrl import Vehicle, roads, speed_profile
-from lazyveh_ctrl.errors import OperatingPointError, OptionError, SpeedProfileError
+from lazyveh_ctrl.errors import (
+    CriticalSpeedError,
+    OperatingPointError,
+    OptionError,
+    SpeedProfileError,
+)
 from lazyveh_ctrl.speed_profile import SpeedProfile
 
 CAR = Vehicle.from_preset("chapter")
@@ -93,7 +98,8 @@ def test_constant_and_table():
     (lambda: speed_profile.limit(CAR, roads.chapter_road_1(), **dict(LIMITS, a_y_max=0.0)),
      SpeedProfileError, "a_y_max must be finite and > 0"),
     (lambda: speed_profile.limit(Vehicle.from_preset("oversteer-demo"), roads.chapter_road_1(),
-                                 **LIMITS), SpeedProfileError, "critical speed 27.3861"),
+                                 **LIMITS), CriticalSpeedError,
+     "v_max must be below the critical speed 27.3861"),
 ])
 def test_bad_profiles_are_refused(make, error, words):
     with pytest.raises(error, match=words):

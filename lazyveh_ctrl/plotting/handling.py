@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import control as ct
 import matplotlib.pyplot as plt
 import matplotlib.ticker as mticker
@@ -9,7 +11,7 @@ import numpy as np
 
 from ..core.conventions import OUTPUTS
 from ..errors import OptionError
-from ..plant import Handling, LateralPlantFamily, handling, steady_state_gains
+from ..plant import CRITICAL_FRACTION, Handling, LateralPlantFamily, handling, steady_state_gains
 from ..vehicle import Vehicle
 from .base import PlotResult, new_axes
 
@@ -54,7 +56,7 @@ def plot_pole_locus(family: LateralPlantFamily | Vehicle, v_x=None, ax=None) -> 
         vehicle = family
         h = handling(vehicle)
         if v_x is None:
-            top = 40.0 if h.critical_speed is None else 1.3 * h.critical_speed
+            top = 1.3 * h.critical_speed if math.isfinite(h.critical_speed) else 40.0
             v_x = np.linspace(5.0, top, 300)
         fam = LateralPlantFamily(vehicle, v_x)
     poles = fam.poles()
@@ -78,7 +80,7 @@ def plot_pole_locus(family: LateralPlantFamily | Vehicle, v_x=None, ax=None) -> 
     artists["direction"] = ax.annotate(
         "", xy=(lead[k1].real, lead[k1].imag), xytext=(lead[k0].real, lead[k0].imag),
         arrowprops={"arrowstyle": "->", "color": "C3", "lw": 1.5})
-    if h.critical_speed is not None:
+    if math.isfinite(h.critical_speed):
         (artists["critical"],) = ax.plot(
             [0.0], [0.0], "rx", ms=10, mew=2,
             label=f"pole at 0: $v_c$ = {h.critical_speed:.2f} m/s")
@@ -152,7 +154,8 @@ def plot_steady_state_responses(vehicle: Handling | Vehicle, v_x=None, outputs=O
     h = vehicle if isinstance(vehicle, Handling) else handling(vehicle)
     vehicle = h.vehicle
     if v_x is None:
-        top = 40.0 if h.critical_speed is None else 0.97 * h.critical_speed
+        v_c = h.critical_speed
+        top = CRITICAL_FRACTION * v_c if math.isfinite(v_c) else 40.0
         v_x = np.linspace(1.0, top, 300)
     v_x = np.asarray(v_x, dtype=float)
     gains = steady_state_gains(vehicle, v_x)
@@ -170,7 +173,7 @@ def plot_steady_state_responses(vehicle: Handling | Vehicle, v_x=None, outputs=O
         marks = [(h.characteristic_speed, "characteristic", "g"),
                  (h.critical_speed, "critical", "r"), (h.tangent_speed, "tangent", "m")]
         for speed, label, colour in marks:
-            if speed is not None and v_x.min() <= speed <= v_x.max():
+            if speed is not None and v_x.min() <= speed <= v_x.max():  # never inf
                 ax.axvline(speed, color=colour, ls="--", lw=1, label=f"{label} {speed:.2f} m/s")
     axes[0, 0].legend(loc="best", fontsize="small")
     axes[-1, 0].set_xlabel(r"$v_x$ [m/s]")

@@ -14,6 +14,7 @@ the speeds.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 from functools import partial
 
@@ -300,7 +301,7 @@ def _pole_locus(vehicle, quick):
     from ..plotting import plot_pole_locus
 
     h = handling(vehicle)
-    top = 40.0 if h.critical_speed is None else 1.3 * h.critical_speed
+    top = 1.3 * h.critical_speed if math.isfinite(h.critical_speed) else 40.0
     # quick: the default range of plot_pole_locus on a coarser grid
     res = plot_pole_locus(vehicle, np.linspace(5.0, top, 80) if quick else None)
     _declutter(res.figure, res.artists["labels"])  # the poles crowd at high speed

@@ -15,6 +15,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..core.conventions import SIGNAL_UNITS, STEADY_STATE_UNITS, finite_or_none
+from ..plant import critical_speed_on_locus
 from .studies import MC_DT, MC_SEED, MC_SPREAD, Results, monte_carlo_samples
 from .table import StudyRow, TableRow
 
@@ -46,7 +47,7 @@ def _handling(h) -> dict:
     return {"stability_factor": h.stability_factor, "steer_behaviour": h.steer_behaviour,
             "characteristic_speed": h.characteristic_speed,
             "critical_speed": h.critical_speed,
-            "critical_speed_closed_form": h.critical_speed_closed_form,
+            "critical_speed_on_locus": critical_speed_on_locus(h.vehicle),
             "tangent_speed": h.tangent_speed,
             "units": {"stability_factor": "s^2/m^2", "speeds": "m/s"}}
 

@@ -36,11 +36,12 @@ from functools import partial
 
 import numpy as np
 
-from ..core.conventions import OUTPUTS, PATH_STATES, STEADY_STATE_NAMES
+from ..core.conventions import OUTPUTS, PATH_STATES, STEADY_STATE_NAMES, finite_or_none
 from ..errors import LazyVehError, check_option
+from ..plant import CRITICAL_FRACTION
 from ..vehicle import Vehicle
 
-__all__ = ["BASES", "BASE_INPUTS", "CHAPTER_TOP_SPEED", "CRITICAL_FRACTION", "MC_DT",
+__all__ = ["BASES", "BASE_INPUTS", "CHAPTER_TOP_SPEED", "MC_DT",
            "MC_SEED", "MC_SPREAD", "MISMATCH", "STUDIES", "TANGENT_RATIOS", "Results", "Speeds",
            "Study", "car_speeds", "chapter_speeds", "is_chapter_vehicle", "mismatched_plant",
            "monte_carlo_samples", "speed_top"]
@@ -59,8 +60,6 @@ MC_SPREAD = {"mass": 0.1, "yaw_inertia": 0.1, "cornering_stiffness_front": 0.15,
              "cornering_stiffness_rear": 0.15}
 #: Factors of the mismatched plant of the feedback study.
 MISMATCH = {"cornering_stiffness_front": 1.2, "cornering_stiffness_rear": 0.8}
-#: Fraction of the critical speed that no run of an oversteer car reaches.
-CRITICAL_FRACTION = 0.95
 #: The chapter's highest speed [m/s]: the merge, Fig. 1.19 and the maps run to it.
 CHAPTER_TOP_SPEED = 30.0
 #: Speeds of the Fig. 1.27 runs over the tangent speed: the chapter's 10, 15 and
@@ -205,7 +204,7 @@ class Results:
 def speed_top(handling, top: float) -> float:
     """``top`` [m/s], or :data:`CRITICAL_FRACTION` (95 %) of the critical speed if lower."""
     v_c = handling.critical_speed
-    return top if v_c is None else min(top, CRITICAL_FRACTION * v_c)
+    return min(top, CRITICAL_FRACTION * v_c)
 
 
 def monte_carlo_samples(quick: bool) -> int:
@@ -367,7 +366,7 @@ def car_speeds(vehicle: Vehicle, handling) -> Speeds:
     ch = chapter_speeds()
     name = vehicle.name or "the car"
     v_c = handling.critical_speed
-    limit = math.inf if v_c is None else CRITICAL_FRACTION * v_c
+    limit = CRITICAL_FRACTION * v_c
     top = speed_top(handling, ch.top)
     f = top / ch.top
 
@@ -375,7 +374,7 @@ def car_speeds(vehicle: Vehicle, handling) -> Speeds:
         return tuple(f * x for x in v) if isinstance(v, tuple) else f * v
 
     k = handling.stability_factor + 0.0  # no "-0" in the notes
-    if v_c is None:
+    if not math.isfinite(v_c):
         verb = "understeers" if handling.steer_behaviour == "understeer" else "is neutral"
         notes = [f"{name} {verb} (K = {k:.4g} s^2/m^2"
                  + (f", characteristic speed {handling.characteristic_speed:.4g} m/s"
@@ -475,7 +474,7 @@ def characteristic_numbers(vehicle, handling):
             "inverse_K_l": 1.0 / (k * vehicle.wheelbase) if k else None,
             "tangent_speed": v_t, "tangent_speed_squared": None if v_t is None else v_t**2,
             "characteristic_speed": handling.characteristic_speed,
-            "critical_speed": handling.critical_speed,
+            "critical_speed": finite_or_none(handling.critical_speed),
             "steer_behaviour": handling.steer_behaviour}
 
 
@@ -889,7 +888,7 @@ def speed_profile_runs(vehicle, road1, handling):
 
     limits = dict(PROFILE_LIMITS)
     v_c = handling.critical_speed
-    if v_c is not None and math.isfinite(v_c):
+    if math.isfinite(v_c):
         limits["v_max"] = min(limits["v_max"], CRITICAL_FRACTION * v_c)
     prof = speed_profile.limit(vehicle, road1, **limits)
     mean = road1.length / float(prof.time(road1.length))

@@ -509,8 +509,8 @@ CAR_ROWS: tuple[CarRow, ...] = (
            note="Only an understeer car has one."),
     CarRow("critical_speed", "critical speed v_c, eq. (1.30)", "m/s", "characteristic_numbers",
            "critical_speed",
-           note="Where a pole of the lateral plant crosses zero (on the pole locus; "
-                "sqrt(-1/K) in closed form). Only an oversteer car has one."),
+           note="sqrt(-1/K), where a pole of the lateral plant crosses zero (the pole "
+                "locus gives the same speed). Only an oversteer car has one."),
     CarRow("tangent_speed", "tangent speed v_t (S_beta = 0, Sect. 1.3.2)", "m/s",
            "characteristic_numbers", "tangent_speed",
            note="Below it the side slip is positive, above it negative; none if it is not "
