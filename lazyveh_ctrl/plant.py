@@ -487,32 +487,33 @@ def lateral_plant_lpv(vehicle: Vehicle, *, name: str | None = None) -> ct.Nonlin
     Returns
     -------
     control.NonlinearIOSystem
-        Inputs ``delta`` [rad] and ``v_x`` [m/s]; states ``v_y, r``; outputs
-        ``v_y, r, beta, a_y, kappa``. At each instant it is eq. (1.14) with
-        :math:`A(v_x)`, :math:`B`, :math:`C(v_x)`, :math:`D`; frozen at a
-        speed (``ct.linearize`` at ``u = (0, v_x)``) it is
-        :func:`lateral_plant` there. The vehicle travels as ``params``
+        Inputs ``v_x`` [m/s] and ``delta`` [rad] (the order of every
+        system of the package, as :func:`path_model`); states ``v_y, r``;
+        outputs ``v_y, r, beta, a_y, kappa``. At each instant it is eq.
+        (1.14) with :math:`A(v_x)`, :math:`B`, :math:`C(v_x)`, :math:`D`;
+        frozen at a speed (``ct.linearize`` at ``u = (v_x, 0)``), its
+        ``delta`` column is :func:`lateral_plant` there. The vehicle travels as ``params``
         (:func:`vehicle_params`).
 
     Examples
     --------
     >>> import control as ct
     >>> lpv = lateral_plant_lpv(Vehicle.from_preset("chapter"))
-    >>> frozen = ct.linearize(lpv, [0.0, 0.0], [0.0, 20.0], copy_names=True)
+    >>> frozen = ct.linearize(lpv, [0.0, 0.0], [20.0, 0.0], copy_names=True)
     >>> frozen.input_labels, frozen.output_labels[:2]
-    (['delta', 'v_x'], ['v_y', 'r'])
+    (['v_x', 'delta'], ['v_y', 'r'])
     """
     import control as ct
 
     def updfcn(t, x, u, params):
-        a, b, _, _ = derived.state_space(*params_array(params), u[1])
-        return a @ x + b[:, 0] * u[0]
+        a, b, _, _ = derived.state_space(*params_array(params), u[0])
+        return a @ x + b[:, 0] * u[1]
 
     def outfcn(t, x, u, params):
-        _, _, c, d = derived.state_space(*params_array(params), u[1])
-        return c @ x + d[:, 0] * u[0]
+        _, _, c, d = derived.state_space(*params_array(params), u[0])
+        return c @ x + d[:, 0] * u[1]
 
-    return ct.nlsys(updfcn, outfcn, inputs=["delta", "v_x"], states=list(STATES),
+    return ct.nlsys(updfcn, outfcn, inputs=["v_x", "delta"], states=list(STATES),
                     outputs=list(OUTPUTS), params=vehicle_params(vehicle),
                     name=name or f"{vehicle.name or 'vehicle'} LPV")
 

@@ -315,13 +315,13 @@ def test_lateral_plant_points_a_speed_grid_to_the_family(chapter_car):
 @pytest.mark.parametrize("v_x", [5.0, 17.0, 33.0])
 def test_lpv_system_frozen_at_a_speed_is_the_lateral_plant(chapter_car, v_x):
     lpv = lateral_plant_lpv(chapter_car)
-    frozen = ct.linearize(lpv, [0.0, 0.0], [0.0, v_x], copy_names=True)
+    frozen = ct.linearize(lpv, [0.0, 0.0], [v_x, 0.0], copy_names=True)
     ref = lateral_plant(chapter_car, v_x)
-    assert frozen.state_labels == ["v_y", "r"] and frozen.input_labels == ["delta", "v_x"]
+    assert frozen.state_labels == ["v_y", "r"] and frozen.input_labels == ["v_x", "delta"]
     np.testing.assert_allclose(frozen.A, ref.A, rtol=1e-7)
-    np.testing.assert_allclose(frozen.B[:, :1], ref.B, rtol=1e-7)
+    np.testing.assert_allclose(frozen[:, "delta"].B, ref.B, rtol=1e-7)
     np.testing.assert_allclose(frozen.C, ref.C, rtol=1e-7)
-    np.testing.assert_allclose(frozen.D[:, :1], ref.D, atol=1e-7)
+    np.testing.assert_allclose(frozen[:, "delta"].D, ref.D, atol=1e-7)
 
 
 def test_lpv_system_with_a_speed_ramp_matches_solve_ivp(chapter_car):
@@ -331,7 +331,7 @@ def test_lpv_system_with_a_speed_ramp_matches_solve_ivp(chapter_car):
     t = np.linspace(0.0, 4.0, 201)
     v = 10.0 + 3.75 * t
     delta = np.radians(1.0) * np.minimum(t, 1.0)
-    resp = ct.input_output_response(lateral_plant_lpv(chapter_car), t, np.vstack([delta, v]),
+    resp = ct.input_output_response(lateral_plant_lpv(chapter_car), t, np.vstack([v, delta]),
                                     [0.0, 0.0], solve_ivp_method="DOP853",
                                     solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-13})
 
@@ -415,3 +415,30 @@ def test_the_critical_comparison_is_written_once():
                 hits.append((path.name, node.lineno))
     assert len(hits) == 1, hits
     assert hits[0][0] == "plant.py"
+
+
+def test_every_system_takes_the_speed_before_the_steer(chapter_car):
+    # one signal order for the package (python-control's steering-gainsched.py and
+    # Maneuver(time, v_x, delta)): v_x first, then the steer, then any other input
+    from lazyveh_ctrl import Tire, roads, steering
+    from lazyveh_ctrl.nonlinear import nonlinear_path_model
+    from lazyveh_ctrl.plant import lateral_plant_lpv as lpv
+
+    fiala = chapter_car.replace(tire=Tire("fiala", mu=0.9, cg_height=0.5))
+    systems = {
+        "lateral_plant_lpv": lpv(chapter_car),
+        "path_model": path_model(chapter_car),
+        "path_model icr": path_model(chapter_car, icr=True),
+        "nonlinear_path_model": nonlinear_path_model(fiala),
+        "closed_loop_system": steering.closed_loop_system(chapter_car, roads.chapter_road_2()),
+    }
+    for name, sys in systems.items():
+        assert sys.input_labels[0] == "v_x", name
+        assert sys.input_labels[1] in ("delta", "delta_ff"), name
+    assert systems["nonlinear_path_model"].input_labels == ["v_x", "delta", "a_x"]
+    # the same order in the numbers: u = (v_x, delta) drives the LPV plant at v_x
+    u = [20.0, 0.01]
+    x = [0.1, 0.05]
+    a, b = state_matrices(chapter_car.params, 20.0)
+    np.testing.assert_allclose(systems["lateral_plant_lpv"].dynamics(0.0, x, u),
+                               a @ x + b * 0.01, rtol=1e-12)
