@@ -16,6 +16,7 @@ import warnings
 import numpy as np
 
 from .core.model import LINEAR_TIRE_A_Y
+from .core.reprs import short_repr
 from .errors import LinearTireWarning, ManeuverError
 from .plant import steady_state_gains
 from .vehicle import Vehicle
@@ -280,6 +281,9 @@ class Maneuver:
                 f"{peak:.3f} m/s^2, beyond the linear-tire limit {a_y_max:.3f} m/s^2 that the "
                 f"chapter assumes", LinearTireWarning, stacklevel=2)
         return peak
+
+    def __repr__(self) -> str:
+        return short_repr(self, "name", "time", "v_x", "delta", duration=self.duration)
 
 
 def speed_ramp(vehicle: Vehicle, v_start: float, v_end: float, ramp_time: float,

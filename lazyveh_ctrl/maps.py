@@ -21,6 +21,7 @@ import numpy as np
 from .core import kinematics
 from .core.conventions import LIMIT_RTOL, OUTPUTS
 from .core.model import LINEAR_TIRE_A_Y
+from .core.reprs import short_repr
 from .errors import InfeasibleICRError, OperatingPointError, check_option
 from .plant import below_critical, check_speed, critical_speeds, handling, steady_state_gains
 from .vehicle import Vehicle
@@ -67,6 +68,9 @@ class SteadyStateMap:
         check_option("signal", signal, OUTPUTS)
         return getattr(self, signal)
 
+    def __repr__(self) -> str:
+        return short_repr(self, "vehicle", "V", "DELTA", "a_y", "kappa")
+
 
 @dataclasses.dataclass(frozen=True)
 class ICRMap:
@@ -91,6 +95,9 @@ class ICRMap:
     y_0: np.ndarray
     beta: np.ndarray
     kappa: np.ndarray
+
+    def __repr__(self) -> str:
+        return short_repr(self, "vehicle", "V", "DELTA", "x_0", "y_0")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -118,6 +125,9 @@ class TangentPointCurve:
     rear_axle: float
     front_axle: float
 
+    def __repr__(self) -> str:
+        return short_repr(self, "vehicle", "v_x", "x_0", "tangent_speed")
+
 
 @dataclasses.dataclass(frozen=True)
 class ICRInverse:
@@ -142,6 +152,9 @@ class ICRInverse:
     a_y: float | np.ndarray
     beta: float | np.ndarray
     kappa: float | np.ndarray
+
+    def __repr__(self) -> str:
+        return short_repr(self, "v_x", "delta", "a_y", "beta", "kappa")
 
 
 def _grid(v_x, delta) -> tuple[np.ndarray, np.ndarray]:

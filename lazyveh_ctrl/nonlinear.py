@@ -61,6 +61,7 @@ import numpy as np
 from .core.conventions import PATH_OUTPUTS, PATH_STATES, finite_or_none
 from .core.integrate import DIVERGENCE_BOUND, diverged, divergence_error, input_kinks
 from .core.model import LINEAR_TIRE_A_Y
+from .core.reprs import short_repr
 from .errors import (
     CriticalSpeedError,
     NoSteadyStateError,
@@ -563,6 +564,9 @@ class NonlinearSteadyState:
     B: np.ndarray
     stable: np.ndarray
 
+    def __repr__(self) -> str:
+        return short_repr(self, "vehicle", "v_x", "a_x", "delta", "a_y", "beta", "stable")
+
 
 def _setup(vehicle: Vehicle, v_x, a_x, *, single: bool = True):
     v = check_speed(v_x, single=single)
@@ -977,6 +981,10 @@ class HandlingDiagram:
                       "a_y_limit": "m/s^2", "delta_minus_l_kappa_at_limit": "rad",
                       "delta_max": "rad", "a_y_at_delta_max": "m/s^2"},
         }
+
+    def __repr__(self) -> str:
+        return short_repr(self, "vehicle", "v_x", "a_y_limit", "limit_axle", "limit_behaviour",
+                          "delta_max", "a_y_at_delta_max")
 
 
 def handling_diagram(vehicle: Vehicle, v_x, *, a_y=None, n: int = 101,

@@ -35,6 +35,7 @@ from .core.conventions import (
     STATES,
 )
 from .core.model import lateral_acceleration
+from .core.reprs import short_repr
 from .errors import (
     CriticalSpeedError,
     NearCriticalSpeedWarning,
@@ -601,6 +602,9 @@ class LateralPlantFamily(Sequence):
             out.append(ct.frequency_response(sub, omega))
         return out
 
+    def __repr__(self) -> str:
+        return short_repr(self, "vehicle", "v_x")
+
 
 @dataclasses.dataclass(frozen=True)
 class Handling:
@@ -650,6 +654,10 @@ class Handling:
         x_0, _ = kinematics.steady_state_icr(0.0 if delta is None else delta, gains[..., 2],
                                   gains[..., 4])
         return x_0
+
+    def __repr__(self) -> str:
+        return short_repr(self, "vehicle", "stability_factor", "steer_behaviour",
+                          "characteristic_speed", "critical_speed", "tangent_speed")
 
 
 def critical_speed_on_locus(vehicle: Vehicle, v_max: float | None = None) -> float:

@@ -50,6 +50,7 @@ from concurrent.futures import Executor
 import numpy as np
 
 from .core.conventions import PARAMETER_UNITS
+from .core.reprs import short_repr
 from .errors import OptionError, SweepDefinitionError, check_option
 from .vehicle import Vehicle
 
@@ -115,6 +116,9 @@ class SweepResult:
                               ) from None
         return pd.DataFrame.from_records(self.records,
                                          columns=list(self.parameters) + list(self.metrics))
+
+    def __repr__(self) -> str:
+        return short_repr(self, "parameters", "metrics", "seed", "summary", n=len(self))
 
 
 def _summary(columns: dict) -> dict:

@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .core.reprs import short_repr
 from .errors import OperatingPointError, SpeedProfileError, check_option
 from .plant import SPEED_RANGE, check_below_critical, check_speed, critical_speeds
 from .roads import MAX_ROAD_LENGTH, Road
@@ -285,6 +286,9 @@ class SpeedProfile:
         """The knots and settings as plain lists (SI units)."""
         return {"name": self.name, "interpolation": self.interpolation,
                 "s": self.s.tolist(), "v_x": self.v_x.tolist()}
+
+    def __repr__(self) -> str:
+        return short_repr(self, "name", "interpolation", "s", "v_x")
 
 
 def constant(v_x: float, length: float = MAX_ROAD_LENGTH) -> SpeedProfile:

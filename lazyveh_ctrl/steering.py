@@ -40,6 +40,7 @@ import numpy as np
 from .core.closedloop import ERROR_STATES, foh_response, lpv_response, path_errors, stage_times
 from .core.conventions import LAWS, OUTPUTS
 from .core.model import lateral_acceleration
+from .core.reprs import short_repr
 from .errors import (
     LazyVehError,
     NonMinimumPhaseError,
@@ -290,6 +291,9 @@ class FeedForward:
                     + b[..., 0] * self.delta - beta * self.a_x) / self.v_x
         z = np.zeros_like(beta)
         return np.array([z, z, -np.arctan(beta), -beta_dot / (1.0 + beta**2)])
+
+    def __repr__(self) -> str:
+        return short_repr(self, "law", "v_x", "time", "delta", "preview_time")
 
 
 def _matrices(vehicle: Vehicle, v_x: float):
@@ -604,6 +608,9 @@ class LQRDesign:
             return np.array([np.interp(v, self.points, col) for col in self.gains.T])
         v = np.clip(check_speed(v_x), self.points[0], self.points[-1])
         return np.stack([np.interp(v, self.points, col) for col in self.gains.T], axis=-1)
+
+    def __repr__(self) -> str:
+        return short_repr(self, "points", "gains", "limits")
 
 
 def lqr_schedule(vehicle: Vehicle, v_x=SCHEDULE_V_X, *,

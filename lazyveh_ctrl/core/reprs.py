@@ -22,6 +22,10 @@ _MAX_TEXT = 40  # characters of a string shown
 _MAX_ITEMS = 4  # items of a sequence or array shown in full
 
 
+def _scalar(value) -> bool:
+    return value is None or isinstance(value, bool | int | float | str | np.generic)
+
+
 def brief(value) -> str:
     """A value in a few characters.
 
@@ -57,15 +61,17 @@ def brief(value) -> str:
                 return f"array({shape}, {brief(finite.min())}..{brief(finite.max())})"
         return f"array({shape})"
     if isinstance(value, dict):
-        if len(value) <= 2 * _MAX_ITEMS and all(np.ndim(v) == 0 for v in value.values()):
+        if len(value) <= 2 * _MAX_ITEMS and all(_scalar(v) for v in value.values()):
             return "{" + ", ".join(f"{brief(k)}: {brief(v)}" for k, v in value.items()) + "}"
         keys = list(value)
         shown = ", ".join(brief(k) for k in keys[:_MAX_ITEMS])
         return "{" + shown + (", ..." if len(keys) > _MAX_ITEMS else "") + "}"
     if isinstance(value, list | tuple):
-        if len(value) <= _MAX_ITEMS and all(np.ndim(v) == 0 for v in value):
+        if len(value) <= _MAX_ITEMS and all(_scalar(v) for v in value):
             inner = ", ".join(brief(v) for v in value)
-            return f"({inner})" if isinstance(value, tuple) else f"[{inner}]"
+            if isinstance(value, list):
+                return f"[{inner}]"
+            return f"({inner},)" if len(value) == 1 else f"({inner})"
         return f"<{len(value)} {type(value).__name__}>"
     name = getattr(value, "name", None)
     if isinstance(name, str):
