@@ -360,8 +360,8 @@ class LazinessMap:
         Ramp magnitudes [m/s or rad].
     rates : ndarray
         Ramp rates [m/s^2 or rad/s].
-    signal : str
-        The signal measured.
+    output : str
+        The output measured.
     max_error : ndarray, shape (n_magnitudes, n_rates)
         Max ``|transient - QSS|`` [signal unit].
     deviation_time : ndarray, shape (n_magnitudes, n_rates)
@@ -373,13 +373,13 @@ class LazinessMap:
     kind: str
     magnitudes: np.ndarray
     rates: np.ndarray
-    signal: str
+    output: str
     max_error: np.ndarray
     deviation_time: np.ndarray
     threshold: float
 
     def __repr__(self) -> str:
-        return short_repr(self, "kind", "signal", "magnitudes", "rates", "max_error",
+        return short_repr(self, "kind", "output", "magnitudes", "rates", "max_error",
                           "deviation_time", "threshold")
 
     def claims(self) -> dict[str, bool]:
@@ -397,7 +397,7 @@ class LazinessMap:
 
 
 def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[float] | None = None,
-                 rates: Sequence[float] | None = None, *, signal: str = "a_y",
+                 rates: Sequence[float] | None = None, *, output: str = "a_y",
                  threshold: float | None = None, v_x: float = 20.0, v_start: float = 10.0,
                  delta: float = math.radians(2.0), delta_start: float = math.radians(1.0),
                  settle: float = 3.0, dt: float = 0.005) -> LazinessMap:
@@ -423,10 +423,10 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
         within a_y <= 0.5 g.
     rates : sequence of float, optional
         Ramp rates [rad/s or m/s^2]; default 0.5-4 deg/s or 2-15 m/s^2.
-    signal : str
-        One of :data:`COMPARED_SIGNALS`.
+    output : str
+        The output measured, one of :data:`COMPARED_SIGNALS`.
     threshold : float, optional
-        Threshold for the deviation time [signal unit]; default 1 % of the
+        Threshold for the deviation time [output unit]; default 1 % of the
         chapter's a_y,max (0.0491 m/s^2) for ``a_y``, else 1 % of the largest
         QSS change over the grid.
     v_x, v_start, delta, delta_start : float
@@ -443,7 +443,7 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
         chapter's claims.
     """
     check_option("kind", kind, ("steer", "speed"))
-    check_option("signal", signal, COMPARED_SIGNALS)
+    check_option("output", output, COMPARED_SIGNALS)
     if kind == "steer":
         mags = np.radians([0.25, 0.5, 0.75, 1.0]) if magnitudes is None else magnitudes
         rts = np.radians([0.5, 1.0, 2.0, 4.0]) if rates is None else rates
@@ -462,23 +462,23 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
     else:
         from .nonlinear import simulate_nonlinear
 
-        check_option(f"signal of a {vehicle.tire.model} tire", signal,
+        check_option(f"output of a {vehicle.tire.model} tire", output,
                      tuple(s for s in COMPARED_SIGNALS if s not in ("x_0", "y_0")))
-        resp = simulate_nonlinear(vehicle, flat, timepts=t, signals=[signal])
+        resp = simulate_nonlinear(vehicle, flat, timepts=t, signals=[output])
     errors, changes = [], []
     for i, m in enumerate(flat):
         v, d = m.inputs(t)
-        q = _qss_signals(vehicle, v, d)[signal]
-        y = resp.outputs[signal][i]
+        q = _qss_signals(vehicle, v, d)[output]
+        y = resp.outputs[output][i]
         errors.append(np.abs(y - q))
         changes.append(float(np.ptp(q)))
     if threshold is None:
-        threshold = 0.01 * CHAPTER_A_Y_MAX if signal == "a_y" else 0.01 * max(changes)
+        threshold = 0.01 * CHAPTER_A_Y_MAX if output == "a_y" else 0.01 * max(changes)
     dts = np.diff(t)
     max_err = np.array([np.nanmax(e) for e in errors]).reshape(mags.size, rts.size)
     dev = np.array([float(np.sum(dts[(e[:-1] > threshold) | (e[1:] > threshold)]))
                     for e in errors]).reshape(mags.size, rts.size)
-    return LazinessMap(kind, mags, rts, signal, max_err, dev, float(threshold))
+    return LazinessMap(kind, mags, rts, output, max_err, dev, float(threshold))
 
 
 # -- where laziness ends: the laziness limit on a saturating tire ---------------------------
@@ -513,9 +513,9 @@ class LazinessCrossing:
     ----------
     prediction : str
         ``'linear'`` or ``'nonlinear'`` (:data:`QSS_PREDICTIONS`).
-    signal : str
-        A signal of :data:`LIMIT_SIGNALS`, or ``'worst'`` (the largest error
-        of the measured signals at each level).
+    output : str
+        An output of :data:`LIMIT_SIGNALS`, or ``'worst'`` (the largest error
+        of the measured outputs at each level).
     threshold : float
         Max error relative to the signal's peak [-], e.g. 0.05.
     status : str
@@ -532,18 +532,18 @@ class LazinessCrossing:
     """
 
     prediction: str
-    signal: str
+    output: str
     threshold: float
     status: str
     level: float
     a_y: float
 
     def __repr__(self) -> str:
-        return short_repr(self, "prediction", "signal", "threshold", "status", "level", "a_y")
+        return short_repr(self, "prediction", "output", "threshold", "status", "level", "a_y")
 
     def to_dict(self) -> dict:
         """Plain numbers for JSON (inf becomes None; ``status`` says why)."""
-        return {"prediction": self.prediction, "signal": self.signal,
+        return {"prediction": self.prediction, "output": self.output,
                 "threshold": self.threshold, "status": self.status,
                 "level": finite_or_none(self.level), "a_y": finite_or_none(self.a_y)}
 
@@ -578,16 +578,16 @@ class LazinessLimit:
         The steer that gives each level in steady state at ``v_ref`` [rad]
         (the final steer of the ramp, or the constant steer of the speed
         ramp).
-    signals : tuple of str
-        The signals measured.
+    outputs : tuple of str
+        The outputs measured.
     thresholds : tuple of float
         The thresholds [-].
     errors : dict
-        ``errors[prediction][signal]``: the max ``|transient - QSS|`` over
+        ``errors[prediction][output]``: the max ``|transient - QSS|`` over
         the maneuver relative to the peak ``|transient|``, one per level
-        [-]; ``signal`` is one of ``signals`` or ``'worst'``.
+        [-]; ``output`` is one of ``outputs`` or ``'worst'``.
     crossings : tuple of LazinessCrossing
-        One per prediction, signal (and ``'worst'``) and threshold.
+        One per prediction, output (and ``'worst'``) and threshold.
     """
 
     vehicle: Vehicle
@@ -599,7 +599,7 @@ class LazinessLimit:
     levels: np.ndarray
     a_y: np.ndarray
     delta: np.ndarray
-    signals: tuple
+    outputs: tuple
     thresholds: tuple
     errors: dict
     crossings: tuple
@@ -612,19 +612,19 @@ class LazinessLimit:
                           **worst)
 
     def crossing(self, prediction: str, threshold: float,
-                 signal: str = WORST) -> LazinessCrossing:
-        """The crossing of one prediction, threshold and signal (default the worst).
+                 output: str = WORST) -> LazinessCrossing:
+        """The crossing of one prediction, threshold and output (default the worst).
 
         Raises
         ------
         OptionError
-            A prediction, threshold or signal that was not measured.
+            A prediction, threshold or output that was not measured.
         """
         check_option("prediction", prediction, QSS_PREDICTIONS)
-        check_option("signal", signal, self.signals + (WORST,))
+        check_option("output", output, self.outputs + (WORST,))
         check_option("threshold", threshold, self.thresholds)
-        return next(c for c in self.crossings if (c.prediction, c.signal, c.threshold)
-                    == (prediction, signal, threshold))
+        return next(c for c in self.crossings if (c.prediction, c.output, c.threshold)
+                    == (prediction, output, threshold))
 
     def to_dict(self) -> dict:
         """Plain numbers for JSON (SI units; inf becomes None)."""
@@ -633,7 +633,7 @@ class LazinessLimit:
             "vehicle": self.vehicle.name, "tire": tire.model, "mu": self.mu,
             "kind": self.kind, "a_y_limit": self.a_y_limit, "limit_basis": self.limit_basis,
             "v_ref": self.v_ref, "levels": self.levels.tolist(), "a_y": self.a_y.tolist(),
-            "delta": self.delta.tolist(), "signals": list(self.signals),
+            "delta": self.delta.tolist(), "outputs": list(self.outputs),
             "thresholds": list(self.thresholds),
             "errors": {p: {s: e.tolist() for s, e in by.items()}
                        for p, by in self.errors.items()},
@@ -719,14 +719,14 @@ def _check_thresholds(thresholds) -> tuple:
     return tuple(float(x) for x in arr)
 
 
-def _check_signals(signals) -> tuple:
-    names = (signals,) if isinstance(signals, str) else tuple(signals)
+def _check_outputs(outputs) -> tuple:
+    names = (outputs,) if isinstance(outputs, str) else tuple(outputs)
     if not names:
-        raise OptionError(f"signals must name at least one of {', '.join(LIMIT_SIGNALS)}")
+        raise OptionError(f"outputs must name at least one of {', '.join(LIMIT_SIGNALS)}")
     for name in names:
-        check_option("signals", name, LIMIT_SIGNALS)
+        check_option("outputs", name, LIMIT_SIGNALS)
     if len(set(names)) != len(names):
-        raise OptionError(f"signals must not repeat a name, got {list(names)}")
+        raise OptionError(f"outputs must not repeat a name, got {list(names)}")
     return names
 
 
@@ -781,7 +781,7 @@ def _nonlinear_qss(car: Vehicle, t, v_x, delta, a_x, names, levels, a_y):
 
 def laziness_limit(vehicle: Vehicle, *, tire: Tire | str | None = None,
                    mu: float | None = None, kind: str = "steer", levels=None,
-                   thresholds=LIMIT_THRESHOLDS, signals=("r", "v_y", "a_y"),
+                   thresholds=LIMIT_THRESHOLDS, outputs=("r", "v_y", "a_y"),
                    dt: float = 0.01) -> LazinessLimit:
     r"""The laziness limit: the a_y level at which QSS predictions stop being good.
 
@@ -818,8 +818,8 @@ def laziness_limit(vehicle: Vehicle, *, tire: Tire | str | None = None,
         default :data:`LIMIT_LEVELS` (0.1 to 0.95 in steps of 0.05).
     thresholds : sequence of float
         Increasing relative errors [-]; default (0.05, 0.10).
-    signals : sequence of str
-        Signals measured, of :data:`LIMIT_SIGNALS`; default ``r, v_y, a_y``.
+    outputs : sequence of str
+        Outputs measured, of :data:`LIMIT_SIGNALS`; default ``r, v_y, a_y``.
     dt : float
         Time step of the output grid [s] on which the errors are taken.
 
@@ -899,7 +899,7 @@ def laziness_limit(vehicle: Vehicle, *, tire: Tire | str | None = None,
     ('crossed', True)
     """
     check_option("kind", kind, LIMIT_KINDS)
-    names = _check_signals(signals)
+    names = _check_outputs(outputs)
     ths = _check_thresholds(thresholds)
     fractions = _check_levels(LIMIT_LEVELS if levels is None else levels)
     step = check_positive("dt", dt, "s", OperatingPointError)
@@ -948,5 +948,5 @@ def laziness_limit(vehicle: Vehicle, *, tire: Tire | str | None = None,
                 crossings.append(LazinessCrossing(p, n, th, status, level, level * a_lim))
     return LazinessLimit(
         vehicle=car, kind=kind, a_y_limit=float(a_lim), limit_basis=basis, mu=friction,
-        v_ref=v_ref, levels=fractions, a_y=a_y, delta=delta_ref, signals=names,
+        v_ref=v_ref, levels=fractions, a_y=a_y, delta=delta_ref, outputs=names,
         thresholds=ths, errors=errors, crossings=tuple(crossings))

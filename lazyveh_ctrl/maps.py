@@ -63,10 +63,10 @@ class SteadyStateMap:
     a_y: np.ndarray
     kappa: np.ndarray
 
-    def surface(self, signal: str) -> np.ndarray:
-        """Return the surface of one signal by name (``'v_y', 'r', 'beta', 'a_y', 'kappa'``)."""
-        check_option("signal", signal, OUTPUTS)
-        return getattr(self, signal)
+    def surface(self, output: str) -> np.ndarray:
+        """Return the surface of one output by name (``'v_y', 'r', 'beta', 'a_y', 'kappa'``)."""
+        check_option("output", output, OUTPUTS)
+        return getattr(self, output)
 
     def __repr__(self) -> str:
         return short_repr(self, "vehicle", "V", "DELTA", "a_y", "kappa")

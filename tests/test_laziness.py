@@ -127,8 +127,8 @@ def test_laziness_map_on_a_saturating_tire():
     # mu 0.9: the QSS of the linear S-gains misses the saturating car by more, everywhere
     assert np.all(worn.max_error > lin.max_error)
     assert np.all(worn.max_error > grippy.max_error)
-    with pytest.raises(OptionError, match="signal of a fiala tire"):
-        laziness_map(dataclasses.replace(car, tire=Tire("fiala", mu=0.9)), signal="x_0")
+    with pytest.raises(OptionError, match="output of a fiala tire"):
+        laziness_map(dataclasses.replace(car, tire=Tire("fiala", mu=0.9)), output="x_0")
 
 
 def test_comparison_is_a_mapping_with_short_reprs(chapter_car):

@@ -46,11 +46,11 @@ def test_linear_tire_error_does_not_depend_on_the_level(kind):
     lim = laziness_limit(car, tire="linear", mu=MU, kind=kind, levels=[0.1, 0.5, 0.95])
     assert lim.limit_basis == "mu g" and lim.a_y_limit == pytest.approx(MU * GRAVITY, rel=1e-15)
     for pred in QSS_PREDICTIONS:
-        for name in lim.signals:
+        for name in lim.outputs:
             e = lim.errors[pred][name]
             assert np.ptp(e) <= 1e-9 * e[0], (pred, name, e)
     # the nonlinear steady state of the linear law is the S-gain one
-    for name in lim.signals:
+    for name in lim.outputs:
         np.testing.assert_allclose(lim.errors["nonlinear"][name], lim.errors["linear"][name],
                                    rtol=1e-12)
     # a level-independent error never crosses inside the sweep: below a threshold it is
@@ -75,7 +75,7 @@ def test_linear_tire_error_against_the_fast_engine():
     scaled = Maneuver(recipe.time, recipe.v_x, recipe.delta * delta_1 / recipe.delta[-1])
     resp = simulate(car, scaled, engine="fast")
     qss = qss_response(car, scaled, timepts=resp.time)
-    for name in lim.signals:
+    for name in lim.outputs:
         y = resp.outputs[name]
         expected = np.max(np.abs(y - qss.outputs[name])) / np.max(np.abs(y))
         assert lim.errors["linear"][name][1] == pytest.approx(expected, rel=1e-7), name
@@ -122,7 +122,7 @@ def test_crossings_are_monotone_and_interpolated(fiala_steer):
     np.testing.assert_array_equal(lim.levels, LIMIT_LEVELS)
     crossed = 0
     for pred in QSS_PREDICTIONS:
-        for name in lim.signals + ("worst",):
+        for name in lim.outputs + ("worst",):
             low, high = (lim.crossing(pred, th, name) for th in lim.thresholds)
             assert low.level <= high.level, (pred, name, low, high)
             for c in (low, high):
@@ -139,7 +139,7 @@ def test_crossings_are_monotone_and_interpolated(fiala_steer):
     # the worst signal is the largest error of the signals
     np.testing.assert_array_equal(
         lim.errors["linear"]["worst"],
-        np.max([lim.errors["linear"][n] for n in lim.signals], axis=0))
+        np.max([lim.errors["linear"][n] for n in lim.outputs], axis=0))
     # the linear prediction degrades with the level; the nonlinear one is better everywhere
     # above the lowest levels for r, the signal the tire's saturation acts on first
     assert np.all(np.diff(lim.errors["linear"]["r"]) > 0)
@@ -150,7 +150,7 @@ def test_one_level_against_an_independent_solve_ivp_run():
     """A separate solve_ivp of nonlinear_rhs and root-solved steady states, level 0.8."""
     car = Vehicle.from_preset("chapter")
     fiala = car.replace(tire=Tire("fiala", mu=MU))
-    lim = laziness_limit(fiala, levels=[0.5, 0.8], signals=("r", "v_y", "beta", "a_y"))
+    lim = laziness_limit(fiala, levels=[0.5, 0.8], outputs=("r", "v_y", "beta", "a_y"))
     # the maneuver from the chapter's recipe, eqs. (1.74)-(1.75), scaled to the level
     t_1 = 4.91 / float(steady_state_gains(car, 20.0, "a_y")) / math.radians(1.0)
     delta_1 = nonlinear_steady_state(fiala, 20.0, a_y=0.8 * lim.a_y_limit).delta
@@ -197,7 +197,7 @@ def test_one_level_against_an_independent_solve_ivp_run():
            "linear": {n: gains[i] * delta for n, i in (("v_y", 0), ("r", 1), ("beta", 2),
                                                      ("a_y", 3))}}
     for pred in QSS_PREDICTIONS:
-        for name in lim.signals:
+        for name in lim.outputs:
             expected = np.max(np.abs(signal[name] - qss[pred][name])) / np.max(
                 np.abs(signal[name]))
             # reached: 1e-11 (the integrators' tolerances)
@@ -246,8 +246,8 @@ def test_levels_beyond_the_fold_raise():
     ({"tire": 3, "mu": 0.9}, OptionError, "tire must be None .* a Tire or one of 'linear'"),
     ({"tire": "brush", "mu": 0.9}, OptionError, "got 'brush'"),
     ({"kind": "sine", "mu": 0.9}, OptionError, "kind must be one of 'steer', 'speed'"),
-    ({"signals": ["x_0"], "mu": 0.9}, OptionError, "signals must be one of"),
-    ({"signals": [], "mu": 0.9}, OptionError, "at least one"),
+    ({"outputs": ["x_0"], "mu": 0.9}, OptionError, "outputs must be one of"),
+    ({"outputs": [], "mu": 0.9}, OptionError, "at least one"),
 ])
 def test_bad_input_is_refused(kwargs, error, pattern):
     car = Vehicle.from_preset("chapter")
@@ -279,7 +279,7 @@ def _overlaps(boxes):
 def test_plot_marks_the_crossings_without_overlapping_text(fiala_steer):
     res = plot_laziness_limit(fiala_steer)
     fig, ax = res.figure, res.ax
-    crossed = [c for c in fiala_steer.crossings if c.status == "crossed" and c.signal != "worst"]
+    crossed = [c for c in fiala_steer.crossings if c.status == "crossed" and c.output != "worst"]
     assert len(res.artists["crossings"]) == len(crossed)
     for dot, c in zip(res.artists["crossings"], crossed, strict=True):
         assert dot.get_xdata()[0] == c.level and dot.get_ydata()[0] == 100 * c.threshold
@@ -300,8 +300,8 @@ def test_plot_marks_the_crossings_without_overlapping_text(fiala_steer):
     assert not ax.get_legend().get_window_extent(renderer).overlaps(
         ax.get_window_extent(renderer))
     plt.close(fig)
-    with pytest.raises(OptionError, match="signals"):
-        plot_laziness_limit(fiala_steer, signals=["kappa"])
+    with pytest.raises(OptionError, match="outputs must be among"):
+        plot_laziness_limit(fiala_steer, outputs=["kappa"])
 
 
 def test_result_reprs_are_short_and_name_the_limits(fiala_steer):

@@ -80,7 +80,7 @@ def test_grid_conventions():
     same = maps.steady_state_map(CHAPTER, V, D)
     np.testing.assert_array_equal(same.a_y, maps.steady_state_map(CHAPTER, SPEEDS, STEERS).a_y)
     assert maps.steady_state_map(CHAPTER, 20.0, STEERS).r.shape == STEERS.shape
-    with pytest.raises(ValueError, match="signal must be one of"):
+    with pytest.raises(ValueError, match="output must be one of"):
         m.surface("psi")
 
 

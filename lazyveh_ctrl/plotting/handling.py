@@ -240,7 +240,7 @@ def _crossing_text(crossing) -> str:
     return "never" if crossing.status == "never" else f"$\\leq$ {crossing.level:.2f}"
 
 
-def plot_laziness_limit(result, ax=None, *, signals=None) -> PlotResult:
+def plot_laziness_limit(result, ax=None, *, outputs=None) -> PlotResult:
     r"""The laziness limit: each QSS prediction's max error against the a_y level.
 
     One line per prediction (solid: the linear S-gains, dashed: the
@@ -258,23 +258,23 @@ def plot_laziness_limit(result, ax=None, *, signals=None) -> PlotResult:
         From :func:`lazyveh_ctrl.laziness.laziness_limit`.
     ax : matplotlib.axes.Axes, optional
         Axes to draw in; default a new figure.
-    signals : sequence of str, optional
-        Which of ``result.signals`` to draw (default all); ``'worst'`` draws
-        the largest error of the signals.
+    outputs : sequence of str, optional
+        Which of ``result.outputs`` to draw (default all); ``'worst'`` draws
+        the largest error of the outputs.
 
     Returns
     -------
     PlotResult
-        ``artists['lines']`` (a dict by ``(prediction, signal)``),
+        ``artists['lines']`` (a dict by ``(prediction, output)``),
         ``artists['thresholds']`` (the horizontal lines),
         ``artists['crossings']`` (one marker per crossing inside the sweep)
         and ``artists['top_axis']`` (the a_y axis).
     """
-    names = list(result.signals if signals is None else
-                 ([signals] if isinstance(signals, str) else signals))
+    names = list(result.outputs if outputs is None else
+                 ([outputs] if isinstance(outputs, str) else outputs))
     for name in names:
-        if name not in result.signals + ("worst",):
-            raise OptionError(f"signals must be among {', '.join(result.signals)} or "
+        if name not in result.outputs + ("worst",):
+            raise OptionError(f"outputs must be among {', '.join(result.outputs)} or "
                               f"'worst'; got {name!r}")
     if len(result.thresholds) > len(_THRESHOLD_MARKERS):
         raise OptionError(f"plot_laziness_limit marks at most {len(_THRESHOLD_MARKERS)} "

@@ -34,21 +34,21 @@ def _unpack(item, names: Sequence[str]) -> tuple[list[np.ndarray], dict]:
     return arrays, style
 
 
-def plot_surface_map(result: SteadyStateMap, signal: str, ax=None,
+def plot_surface_map(result: SteadyStateMap, output: str, ax=None,
                      trajectories: Iterable | None = None) -> PlotResult:
-    """3-D steady-state surface of one signal over (v_x, delta), Figs. 1.13-1.16.
+    """3-D steady-state surface of one output over (v_x, delta), Figs. 1.13-1.16.
 
     Parameters
     ----------
     result : SteadyStateMap
         From :func:`lazyveh_ctrl.maps.steady_state_map` on a 2-D grid.
-    signal : str
+    output : str
         ``'v_y', 'r', 'beta', 'a_y'`` or ``'kappa'``.
     ax : mpl_toolkits.mplot3d.axes3d.Axes3D, optional
         3-D axes to draw on; a new figure is made if None.
     trajectories : iterable, optional
         Transient responses drawn over the surface, each a dict with keys
-        ``v_x`` [m/s], ``delta`` [rad], ``value`` [signal unit] (arrays over
+        ``v_x`` [m/s], ``delta`` [rad], ``value`` [output unit] (arrays over
         time) and optional ``label``, ``color``, or a tuple
         ``(v_x, delta, value[, label[, color]])``.
 
@@ -57,7 +57,7 @@ def plot_surface_map(result: SteadyStateMap, signal: str, ax=None,
     PlotResult
         Artists ``'surface'`` and ``'trajectories'``.
     """
-    z = result.surface(signal)
+    z = result.surface(output)
     if ax is None:
         fig = plt.figure()
         ax = fig.add_subplot(projection="3d")
@@ -71,7 +71,7 @@ def plot_surface_map(result: SteadyStateMap, signal: str, ax=None,
         lines.extend(ax.plot(v, np.degrees(d), value, linewidth=2, **style))
     ax.set_xlabel(r"$v_x$ [m/s]")
     ax.set_ylabel(r"$\delta$ [deg]")
-    ax.set_zlabel(f"${_LABELS[signal]}$ [{OUTPUT_UNITS[signal]}]")
+    ax.set_zlabel(f"${_LABELS[output]}$ [{OUTPUT_UNITS[output]}]")
     if any(line.get_label() and not line.get_label().startswith("_") for line in lines):
         ax.legend()
     return PlotResult(figure=ax.figure, axes=ax,

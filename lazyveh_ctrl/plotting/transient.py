@@ -49,7 +49,7 @@ def plot_maneuver_inputs(maneuver: Maneuver, timepts=None, axes=None) -> PlotRes
     return PlotResult(fig, axes, {"delta": ld, "v_x": lv})
 
 
-def plot_qss_comparison(comparison: QSSComparison, signal: str = "a_y",
+def plot_qss_comparison(comparison: QSSComparison, output: str = "a_y",
                         ax=None) -> PlotResult:
     """QSS against transient response of one signal, with the error.
 
@@ -60,7 +60,7 @@ def plot_qss_comparison(comparison: QSSComparison, signal: str = "a_y",
     ----------
     comparison : QSSComparison
         From :func:`lazyveh_ctrl.compare_qss`.
-    signal : str
+    output : str
         ``'v_y', 'r', 'a_y', 'beta', 'kappa', 'x_0'`` or ``'y_0'``.
     ax : matplotlib.axes.Axes, optional
         Axes to draw in.
@@ -70,23 +70,23 @@ def plot_qss_comparison(comparison: QSSComparison, signal: str = "a_y",
     PlotResult
         ``artists['qss']``, ``artists['transient']``, ``artists['error']``.
     """
-    sc = comparison[signal]
+    sc = comparison[output]
     t = np.asarray(comparison.transient.time)
-    y = np.asarray(comparison.transient.outputs[signal])
-    q = np.asarray(comparison.qss.outputs[signal])
+    y = np.asarray(comparison.transient.outputs[output])
+    q = np.asarray(comparison.qss.outputs[output])
     if ax is None:
         fig, ax = plt.subplots(figsize=(6, 3.5))
     fig = ax.figure
-    unit = SIGNAL_UNITS[signal]
+    unit = SIGNAL_UNITS[output]
     (lq,) = ax.plot(t, q, "b--", label="QSS")
     (lt,) = ax.plot(t, y, "r-", label="transient")
     (le,) = ax.plot(t, sc.error, "k:", label="error (transient - QSS)")
     ax.axhline(0.0, color="0.7", lw=0.6)
     ax.set_xlabel("t [s]")
-    ax.set_ylabel(f"{_LABELS[signal]} [{unit}]")
+    ax.set_ylabel(f"{_LABELS[output]} [{unit}]")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize="small")
-    ax.set_title(f"{_LABELS[signal]}: max |error| {sc.max_abs_error:.3g} {unit} at "
+    ax.set_title(f"{_LABELS[output]}: max |error| {sc.max_abs_error:.3g} {unit} at "
                  f"t = {sc.t_of_max:.2f} s")
     return PlotResult(fig, ax, {"qss": lq, "transient": lt, "error": le})
 
@@ -112,8 +112,8 @@ def plot_laziness_map(lmap: LazinessMap, axes=None) -> PlotResult:
     steer = lmap.kind == "steer"
     mags = np.degrees(lmap.magnitudes) if steer else lmap.magnitudes
     rates = np.degrees(lmap.rates) if steer else lmap.rates
-    unit = SIGNAL_UNITS[lmap.signal].replace("^2", "$^2$")
-    name = _LABELS[lmap.signal]
+    unit = SIGNAL_UNITS[lmap.output].replace("^2", "$^2$")
+    name = _LABELS[lmap.output]
     artists = {}
     panels = ((axes[0], "max_error", f"max |error| [{unit}]",
                f"largest QSS error of {name}"),
@@ -135,7 +135,7 @@ def plot_laziness_map(lmap: LazinessMap, axes=None) -> PlotResult:
         ax.set_ylabel("ramp magnitude " + ("[deg]" if steer else "[m/s]"))
         artists[field] = mesh
     claims = lmap.claims()
-    fig.suptitle(f"Laziness map ({lmap.kind} ramps, {_LABELS[lmap.signal]}): "
+    fig.suptitle(f"Laziness map ({lmap.kind} ramps, {_LABELS[lmap.output]}): "
                  f"smaller rate lazier: {claims['smaller_rate_lazier']}; "
                  f"smaller magnitude shorter: {claims['smaller_magnitude_shorter']}",
                  fontsize="medium")

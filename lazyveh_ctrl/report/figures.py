@@ -165,28 +165,28 @@ def _inputs(maneuver):
     return plot_maneuver_inputs(maneuver).figure
 
 
-def _qss(comparison, signal):
+def _qss(comparison, output):
     from ..plotting import plot_qss_comparison
 
-    return plot_qss_comparison(comparison, signal).figure
+    return plot_qss_comparison(comparison, output).figure
 
 
 _PAIR_COLOURS = {"fig_1_16_speed": ("tab:blue", "navy"), "fig_1_16_steer": ("tab:red", "darkred")}
 
 
-def _surface(surface_map, scenario_pairs, pair_responses, signal):
+def _surface(surface_map, scenario_pairs, pair_responses, output):
     import matplotlib.pyplot as plt
 
     from ..plotting import plot_surface_map
 
-    traj = [{"v_x": r.inputs[0], "delta": r.inputs[1], "value": r.outputs[signal],
+    traj = [{"v_x": r.inputs[0], "delta": r.inputs[1], "value": r.outputs[output],
              "label": m.description or m.name, "color": col}
             for name, colours in _PAIR_COLOURS.items()
             for m, r, col in zip(scenario_pairs[name], pair_responses[name], colours,
                                  strict=True)]
     fig = plt.figure(figsize=(7.5, 6.5))
     ax = fig.add_subplot(projection="3d")
-    plot_surface_map(surface_map, signal, ax=ax, trajectories=traj)
+    plot_surface_map(surface_map, output, ax=ax, trajectories=traj)
     ax.legend(loc="upper left", fontsize="small")
     return fig
 
@@ -449,12 +449,12 @@ FIGURES: tuple[Figure, ...] = (
         _chapter(f"1.{1 + 4 * n}", f"Steer and speed inputs of {label}: {what}.",
                  (f"maneuver_{n}",), _inputs),
         *(_chapter(f"1.{2 + 4 * n + k}", f"QSS against transient {sig} in {label}, with the "
-                   "error (transient - QSS).", (f"maneuver_{n}_qss",), partial(_qss, signal=sig))
+                   "error (transient - QSS).", (f"maneuver_{n}_qss",), partial(_qss, output=sig))
           for k, sig in enumerate(("v_y", "r", "a_y"))))),
     # Figs. 1.13-1.16: steady-state surfaces
     *(_chapter(num, f"Steady-state surface map of {sig} over (v_x, delta), {_SURFACE}",
                ("surface_map", "scenario_pairs", "pair_responses"),
-               partial(_surface, signal=sig))
+               partial(_surface, output=sig))
       for sig, num in (("v_y", "1.13"), ("r", "1.14"), ("a_y", "1.15"))),
     _chapter("1.16", f"The merge of Fig. 1.16 (delta 3 -> 0 deg while v_x {_V0} -> "
              "{s.top:.3g} m/s in 3 s): its transient v_y, r and a_y over the steady-state "
