@@ -41,6 +41,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 
 from .core import geometry
+from .core.reprs import short_repr
 from .errors import CurvatureDiscontinuityWarning, RoadDefinitionError, check_regular_file
 
 __all__ = [
@@ -272,6 +273,9 @@ class RoadSamples(NamedTuple):
     heading: np.ndarray
     kappa: np.ndarray
 
+    def __repr__(self) -> str:
+        return short_repr(self, "s", "x", "y", "heading", "kappa")
+
 
 class Continuity(NamedTuple):
     """Gaps at the joins between segments (one entry per join)."""
@@ -281,6 +285,9 @@ class Continuity(NamedTuple):
     heading_gap: np.ndarray  #: G1 gap, wrapped heading difference [rad]
     curvature_jump: np.ndarray  #: G2 jump, later minus earlier curvature [1/m]
 
+    def __repr__(self) -> str:
+        return short_repr(self, "s", "position_gap", "heading_gap", "curvature_jump")
+
 
 class Projection(NamedTuple):
     """Nearest-point projection onto a road."""
@@ -288,6 +295,9 @@ class Projection(NamedTuple):
     s: np.ndarray  #: arc length of the nearest road point [m]
     lateral_offset: np.ndarray  #: offset along the left normal, left positive [m]
     heading_error: np.ndarray | None  #: psi - road heading in [-pi, pi) [rad]
+
+    def __repr__(self) -> str:
+        return short_repr(self, "s", "lateral_offset", "heading_error")
 
 
 def _scalar(a):

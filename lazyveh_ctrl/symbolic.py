@@ -50,6 +50,7 @@ from pathlib import Path
 import sympy as sp
 
 from .core.conventions import COEFFICIENT_NAMES, OUTPUTS, PARAM_NAMES, STEADY_STATE_NAMES
+from .core.reprs import short_repr
 
 __all__ = [
     "BicycleModel",
@@ -187,6 +188,10 @@ class BicycleModel:
         })
         return out
 
+    def __repr__(self) -> str:
+        return short_repr(self, "transfer_functions", "steady_state", "lag_times",
+                          stability_factor=str(self.stability_factor))
+
 
 @functools.cache
 def derive() -> BicycleModel:
@@ -321,6 +326,9 @@ class TireLaws:
     sliding_angle: sp.Expr
     magic_formula: sp.Expr
     pacejka_stiffness_factor: sp.Expr
+
+    def __repr__(self) -> str:
+        return short_repr(self, "forces", "slopes", "cornering_stiffness")
 
 
 def _odd_extension(poly, u, z):

@@ -55,7 +55,21 @@ RESULTS = {
                                                  a_x_max=2.0, v_max=30.0), None),
     "Maneuver": (lambda: maneuvers.chapter_speed_ramp(CAR), "duration"),
     "SweepResult": (_sweep, "seed"),
+    "RoadSamples": (lambda: ROAD.evaluate(np.linspace(0.0, 900.0, 901)), None),
+    "Continuity": (lambda: ROAD.continuity(), None),
+    "Projection": (lambda: ROAD.project(np.linspace(0, 90, 10), np.linspace(0, 9, 10)), None),
+    "ReproductionResult": (lambda: _reproduction(), "wall_time"),
 }
+
+
+def _reproduction():
+    from pathlib import Path
+
+    from lazyveh_ctrl.report import ReproductionResult, TableRow
+
+    rows = [TableRow("k", "quantity", "1.0", 1.0, "m", "reproduced")] * 40
+    return ReproductionResult(out=Path("lazyveh-report"), vehicle=CAR, quick=True, figures=[],
+                              rows=rows, numbers={"a": 1.0}, wall_time=12.5)
 
 
 @pytest.mark.parametrize("name", sorted(RESULTS))

@@ -29,6 +29,7 @@ import time
 import warnings
 from pathlib import Path
 
+from ..core.reprs import short_repr
 from ..errors import LazyVehError, check_option
 from ..vehicle import Vehicle
 from . import figures as _figures
@@ -156,6 +157,10 @@ class ReproductionResult:
                 "skipped": {f.file: f.skipped for f in self.figures if f.skipped},
                 "table": [r.to_dict() for r in self.table],
                 "wall_time": self.wall_time}
+
+    def __repr__(self) -> str:
+        return short_repr(self, "vehicle", "basis", "quick", "wall_time", out=str(self.out),
+                          figures=len(self.figures), rows=len(self.table))
 
 
 def _isatty(stream) -> bool:
