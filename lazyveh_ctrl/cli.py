@@ -27,7 +27,6 @@ from . import __version__
 from .core.conventions import (
     ENGINES,
     FEEDBACKS,
-    LANE_HALF_WIDTH,
     LAWS,
     PARAMETER_UNITS,
     SIGNAL_UNITS,
@@ -77,9 +76,6 @@ units:
 AY_MAX_DEFAULT = LINEAR_TIRE_A_Y  # [m/s^2], 0.5 g
 STEER_MAX_DEFAULT_DEG = 30.0  # [deg]
 STEER_RATE_MAX_DEFAULT_DEG = 30.0  # [deg/s]
-#: Default bound on the max cross-track error beyond which ``follow`` says the
-#: car left the road [m] (the package's convention).
-LANE_HALF_WIDTH_DEFAULT = LANE_HALF_WIDTH
 #: Defaults of --speed-profile limit [m/s^2, m/s^2, m/s] (not from the chapter).
 AX_MIN_DEFAULT, AX_MAX_DEFAULT, V_MAX_DEFAULT = -3.0, 2.0, 30.0
 
@@ -1044,7 +1040,7 @@ def _limits_text(limits: dict) -> str:
 
 def _cmd_follow(args):
     from .errors import InfeasibleRoadError
-    from .follow import follow_road
+    from .follow import LANE_HALF_WIDTH, follow_options, follow_road
 
     _check_series_flags(args)
     car = _vehicle_from_args(args)
@@ -1055,22 +1051,20 @@ def _cmd_follow(args):
     road = _road_from_arg("--road", args.road)
     limits = _limits(args)
     v = _speed_from_args(args, car, road)
-    bound = _positive_flag("--lane-half-width", args.lane_half_width, "m")
-    feedback = None if args.feedback == "none" else args.feedback
+    bound = (LANE_HALF_WIDTH if args.lane_half_width is None
+             else _positive_flag("--lane-half-width", args.lane_half_width, "m"))
+    # the flags given, over the library's defaults (FollowOptions, feasibility.Limits)
+    options = follow_options(law=args.law, check=not args.no_check, **limits,
+                             feedback=None if args.feedback == "none" else args.feedback)
     try:
-        res = follow_road(car, road, v, law=args.law, feedback=feedback, plant=plant,
-                          check=not args.no_check, **limits)
+        res = follow_road(car, road, v, plant=plant, options=options)
     except InfeasibleRoadError:
         raise _not_feasible(car, road, v, limits) from None
     out = res.to_dict()
     nominal = res.feasibility
-    error = np.abs(np.asarray(res.cross_track_error, dtype=float))
-    off = ~(error <= bound)  # nan (a diverged run) is off the road too
-    left_at = None
-    if off.any():
-        i = int(np.argmax(off))
-        s_ref = np.asarray(res.s_ref, dtype=float)
-        left_at = {"time": float(res.time[i]) + 0.0, "s_ref": float(s_ref[i]) + 0.0}
+    i = res.departure(bound)
+    left_at = None if i is None else {"time": float(res.time[i]) + 0.0,
+                                      "s_ref": float(res.s_ref[i]) + 0.0}
     model_name = car.name or "(unnamed)"
     plant_name = (plant.name or "(unnamed)") if plant is not None else model_name
     out.pop("vehicle", None)
@@ -1252,11 +1246,10 @@ def _register_roads(sub):
     p.add_argument("--no-check", action="store_true",
                    help="simulate even if the nominal road check says not feasible (default: "
                         "check, and exit 3 if not feasible)")
-    p.add_argument("--lane-half-width", type=_number, default=LANE_HALF_WIDTH_DEFAULT,
-                   metavar="M",
-                   help="the car has left the road when its max cross-track error passes "
-                        f"this bound [m] (default: {LANE_HALF_WIDTH_DEFAULT:g}: half a 3.5 m "
-                        "lane + 0.25 m margin)")
+    p.add_argument("--lane-half-width", type=_number, metavar="M",
+                   help="the car has left the road when its cross-track error passes this "
+                        "bound [m] (default: the library's lazyveh_ctrl.follow.LANE_HALF_WIDTH, "
+                        "2 m: half a 3.5 m lane + 0.25 m margin)")
     _add_format_flag(p, series=True)
     _add_csv_flag(p)
     p.add_argument("--plot", metavar="FILE.png", type=_plot_file,

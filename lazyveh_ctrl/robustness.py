@@ -204,12 +204,7 @@ def _follow_setup(vehicle, study_kwargs):
     if missing:
         raise TypeError(f"sweep('follow', ...) needs the keyword argument(s) {missing}")
     road, v_x = kw.pop("road"), kw.pop("v_x")
-    options = kw.pop("options", None)
-    if options is None:
-        options = follow.follow_options(**kw)
-    elif kw:
-        raise TypeError(f"sweep('follow', ...): give options= or the follow keywords, not "
-                        f"both; got options and {sorted(kw)}")
+    options = follow.follow_options(kw.pop("options", None), **kw)
     return follow.prepare_follow(vehicle, road, v_x, options)
 
 
@@ -337,8 +332,9 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
     **study_kwargs
         ``'follow'``: ``road``, ``v_x`` [m/s] (or a
         :class:`~lazyveh_ctrl.speed_profile.SpeedProfile`) and the option
-        keywords of :func:`lazyveh_ctrl.follow_road` (``law``, ``feedback``, ...) or
-        ``options`` (a :class:`lazyveh_ctrl.follow.FollowOptions`).
+        keywords of :func:`lazyveh_ctrl.follow_road` (``law``, ``feedback``, ...) and
+        ``options`` (a :class:`lazyveh_ctrl.follow.FollowOptions`), each option
+        given once (:func:`lazyveh_ctrl.follow.follow_options`).
         ``'simulate'``: ``maneuver`` (a :class:`lazyveh_ctrl.Maneuver`) and
         the keywords of :func:`lazyveh_ctrl.simulate`. A callable: its own.
 

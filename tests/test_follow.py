@@ -285,7 +285,7 @@ def test_bad_arguments(car, road2):
     with pytest.raises(OptionError, match="lag must be one of 'path', 'yaw'"):
         follow_road(car, road2, V2, law="preview", lag="roll")
     with pytest.raises(OptionError, match="limits key must be one of .*; got 'e_z'"):
-        follow_road(car, road2, V2, feedback="lqr", limits={"e_z": 0.1})
+        follow_road(car, road2, V2, feedback="lqr", lqr_limits={"e_z": 0.1})
     with pytest.raises(OptionError, match="s_source with law 'inverse' must be one of 'time'"):
         follow_road(car, road2, V2, law="inverse", s_source="projection")
     with pytest.raises(OptionError, match="engine in closed loop must be one of 'fast', "
@@ -309,21 +309,53 @@ def test_options_are_the_keywords(car, worse, short_road):
     opts = FollowOptions(law="inverse", feedback="lqr", limits=Limits(a_y_max=4.9),
                          lqr_limits={"e_y": 0.05})
     assert follow_options(law="inverse", feedback="lqr", a_y_max=4.9,
-                          limits={"e_y": 0.05}) == opts
+                          lqr_limits={"e_y": 0.05}) == opts
     a = follow_road(car, short_road, V2, plant=worse, options=opts)
     b = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=worse,
-                    a_y_max=4.9, limits={"e_y": 0.05})
+                    a_y_max=4.9, lqr_limits={"e_y": 0.05})
     np.testing.assert_array_equal(a.cross_track_error, b.cross_track_error)
     assert a.options == b.options == opts
     assert a.feasibility.limits["a_y_max"] == 4.9
     # run_follow on a prepared setup is follow_road
     c = run_follow(prepare_follow(car, short_road, V2, opts), worse)
     np.testing.assert_array_equal(c.delta, a.delta)
-    with pytest.raises(TypeError, match="not both"):
-        follow_road(car, short_road, V2, law="static", options=FollowOptions(law="inverse"),
-                    dt=0.02)
     with pytest.raises(TypeError, match="unknown follow option"):
         follow_options(colour="red")
+    with pytest.raises(TypeError, match="unknown follow option"):
+        follow_road(car, short_road, V2, colour="red")
+
+
+def test_follow_options_is_the_one_home_of_the_defaults():
+    import inspect
+
+    sig = inspect.signature(follow_road)
+    named = [p for p in sig.parameters.values() if p.kind is not p.VAR_KEYWORD]
+    assert [p.name for p in named] == ["vehicle", "road", "v_x", "plant", "options"]
+    # no default but None in the signature: every option's default is FollowOptions'
+    assert all(p.default in (p.empty, None) for p in named)
+    assert follow_options() == FollowOptions()
+
+
+def test_an_option_given_twice_must_agree(car, short_road):
+    opts = FollowOptions(law="inverse", dt=0.02)
+    # the same value twice is one option; the keyword equal to a default is no exception
+    assert follow_options(opts, law="inverse", dt=0.02) is opts
+    with pytest.raises(OptionError, match="follow option law = 'static' conflicts with "
+                                          "options.law = 'inverse'"):
+        follow_road(car, short_road, V2, law="static", options=opts)
+    with pytest.raises(OptionError, match="follow option dt = 0.01 conflicts with "
+                                          "options.dt = 0.02"):
+        follow_road(car, short_road, V2, dt=0.01, options=opts)
+    with pytest.raises(OptionError, match="a_y_max = 3.0 conflicts with "
+                                          r"options.limits.a_y_max = 4.905"):
+        follow_options(opts, a_y_max=3.0)
+    with pytest.raises(OptionError, match="a_y_max = 3.0 conflicts with limits.a_y_max = 4.0"):
+        follow_options(limits=Limits(a_y_max=4.0), a_y_max=3.0)
+    assert follow_options(limits=Limits(a_y_max=4.0), a_y_max=4.0).limits == Limits(4.0)
+    with pytest.raises(TypeError, match="options must be a FollowOptions"):
+        follow_options({"law": "inverse"})
+    with pytest.raises(TypeError):
+        follow_road(car, short_road, V2, "inverse")  # law is a keyword
 
 
 def test_metrics_have_one_type_for_one_plant_and_a_batch(car, worse, short_road):

@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 from lazyveh_ctrl import Tire, Vehicle, follow_road
 from lazyveh_ctrl.core.model import GRAVITY
 from lazyveh_ctrl.errors import CriticalSpeedError, ManeuverError, OptionError
-from lazyveh_ctrl.follow import failure_level
+from lazyveh_ctrl.failure import failure_level
 from lazyveh_ctrl.nonlinear import nonlinear_rhs, nonlinear_steady_state
 from lazyveh_ctrl.roads import Arc, Clothoid, Line, Road
 

@@ -187,7 +187,12 @@ def test_options_object_and_backends():
     same = sweep("follow", CAR, grid={"mass": [900.0, 1100.0]}, road=ROAD, v_x=22.0,
                  options=opts)
     assert same.records == base.records
-    with pytest.raises(TypeError, match="not both"):
+    # an option given twice must agree: the same value is accepted, another is refused
+    again = sweep("follow", CAR, grid={"mass": [900.0, 1100.0]}, road=ROAD, v_x=22.0,
+                  options=opts, law="inverse")
+    assert again.records == base.records
+    with pytest.raises(OptionError, match="follow option law = 'static' conflicts with "
+                                          "options.law = 'inverse'"):
         sweep("follow", CAR, grid={"mass": [900.0]}, road=ROAD, v_x=22.0, options=opts,
               law="static")
     with pytest.raises(SweepDefinitionError, match="backend='kernel' needs a closed loop"):

@@ -15,7 +15,6 @@ __all__ = [
     "COEFFICIENT_NAMES",
     "ENGINES",
     "FEEDBACKS",
-    "LANE_HALF_WIDTH",
     "LIMIT_RTOL",
     "LAWS",
     "OUTPUTS",
@@ -75,9 +74,6 @@ LAWS = ("static", "preview", "inverse")
 FEEDBACKS = (None, "lqr")
 
 
-#: Half a lane [m]: a car whose cross-track error passes it has left the road
-#: (half of a 3.5 m lane plus a 0.25 m margin).
-LANE_HALF_WIDTH = 2.0
 #: Relative round-off allowed at a limit: a value that is at its limit (an
 #: ``a_y`` of exactly ``a_y_max`` computed as :math:`v_x^2\kappa` from
 #: :math:`v_x = \sqrt{a_{y,max}/\kappa}`) is within it.

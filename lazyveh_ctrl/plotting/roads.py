@@ -297,7 +297,8 @@ def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
     labels : sequence of str, optional
         Default ``law`` (``+ lqr``) and the max error.
     lane_half_width : float, optional
-        [m] A run whose error passes it has left the road: its line stops
+        [m] A run whose error passes it has left the road
+        (:meth:`~lazyveh_ctrl.follow.FollowResult.departure`): its line stops
         there, with a cross and "left the road at s = ..." (past that point
         the nearest road point, and so the error, mean nothing).
 
@@ -317,10 +318,9 @@ def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
         name = labels[k] if labels is not None else (
             res.law + (f" + {res.feedback}" if res.feedback else "")
             + f" (max {float(np.max(np.abs(e))):.3g} m)")
-        off = (np.nonzero(np.abs(e) > lane_half_width)[0] if lane_half_width is not None
-               else np.array([], dtype=int))
-        if off.size:
-            j = int(off[0])
+        j = None if lane_half_width is None else res.departure(lane_half_width)
+        j = j[0] if isinstance(j, list) else j  # the first trace of a batch
+        if j is not None:
             name += f", left the road at s = {s[j]:.0f} m"
             line = ax.plot(s[:j + 1], e[:j + 1], label=name)
             art["left_road"] += ax.plot(s[j], e[j], "x", color=line[0].get_color(), ms=9,

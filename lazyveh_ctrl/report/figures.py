@@ -20,7 +20,6 @@ from functools import partial
 
 import numpy as np
 
-from ..core.conventions import LANE_HALF_WIDTH
 from .studies import (
     CHAPTER_TOP_SPEED,
     MC_DT,
@@ -350,6 +349,7 @@ def _laws(feedforward_laws):
 def _mismatch(feedback_mismatch):
     import matplotlib.pyplot as plt
 
+    from ..follow import LANE_HALF_WIDTH
     from ..plotting import plot_cross_track_error
 
     runs = feedback_mismatch["runs"]
@@ -365,11 +365,13 @@ def _mismatch(feedback_mismatch):
 def _monte_carlo(quick, monte_carlo):
     import matplotlib.pyplot as plt
 
+    from ..follow import LANE_HALF_WIDTH, off_road
+
     n = monte_carlo_samples(quick)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ax, (k, e) in zip(axes, monte_carlo.items(), strict=True):
         e = np.asarray(e, dtype=float)
-        on = e[e <= LANE_HALF_WIDTH]  # the distribution of the cars that stay on the road
+        on = e[~off_road(e)]  # the distribution of the cars that stay on the road
         if on.size:
             ax.hist(on, bins=max(5, n // 10),
                     color="tab:blue" if "lqr" not in k else "tab:green")

@@ -1,0 +1,231 @@
+"""The options of a road-following run: :class:`FollowOptions`, the one home of the defaults.
+
+:func:`follow_options` resolves ``options=`` and keyword overrides into one
+:class:`FollowOptions` (the rule of :func:`lazyveh_ctrl.follow_road` and
+:func:`lazyveh_ctrl.sweep`): each option is given once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+
+import numpy as np
+
+from .. import steering
+from ..core.conventions import ENGINES, FEEDBACKS, LAWS
+from ..errors import ManeuverError, OptionError, check_option, check_positive
+from ..feasibility import Limits
+
+__all__ = ["INITIAL_HEADINGS", "LIMIT_KEYWORDS", "S_SOURCES", "FollowOptions", "follow_options"]
+
+#: How the car starts (:mod:`lazyveh_ctrl.follow`): velocity or body axis along the road.
+INITIAL_HEADINGS = ("course", "body")
+#: Arc length the static and preview laws read the road at: ``v_x t`` or the car's own.
+S_SOURCES = ("time", "projection")
+
+@dataclasses.dataclass(frozen=True)
+class FollowOptions:
+    r"""How :func:`~lazyveh_ctrl.follow_road` drives and measures: every option and its default.
+
+    Attributes
+    ----------
+    law : {'static', 'preview', 'inverse'}
+        Feed-forward law (:mod:`lazyveh_ctrl.steering`); ``'static'`` is the
+        chapter's :math:`\delta = \kappa(s)/S_\kappa(v_x)`, eq. (1.40).
+    feedback : {None, 'lqr'}
+        Add gain-scheduled LQR feedback on the path errors.
+    engine : {'fast', 'control', 'scipy'}
+        Open loop: the engine of :func:`lazyveh_ctrl.simulate`. Closed loop
+        (``feedback='lqr'`` or ``s_source='projection'``): ``'fast'`` is the
+        RK4 kernel :func:`lazyveh_ctrl.core.closedloop.simulate_closed_loop`,
+        ``'control'`` is :func:`control.input_output_response` on
+        :func:`lazyveh_ctrl.steering.closed_loop_system` (``feedback='lqr'``
+        and ``s_source='time'`` only).
+    check : bool
+        Refuse infeasible roads and speeds (:func:`check_feasibility` on the
+        controller's model).
+    dt : float
+        Output step [s]; join times are added to the grid.
+    lag : {'path', 'yaw'}
+        Preview lag, see :func:`lazyveh_ctrl.steering.preview_time`.
+    s_source : {'time', 'projection'}
+        Arc length the static and preview laws read the curvature at:
+        :math:`v_x t` (the chapter) or the car's own projected arc length
+        (then the law depends on the state and runs closed loop).
+    initial_heading : {'course', 'body'}
+        See :mod:`lazyveh_ctrl.follow`.
+    design : LQRDesign or None
+        Gain schedule; default :func:`lazyveh_ctrl.steering.lqr_schedule` of
+        the controller's model with ``lqr_limits``.
+    lqr_limits : dict or None
+        Bryson limits of the LQR (:func:`lazyveh_ctrl.steering.lqr_gain`).
+    limits : Limits
+        Limits of the feasibility check (``a_y_max``, ``delta_max``,
+        ``delta_rate_max`` [m/s^2, rad, rad/s]; their defaults are those of
+        :class:`~lazyveh_ctrl.feasibility.Limits`).
+    substeps : int
+        RK4 steps per output step (closed loop, fast engine).
+    solve_ivp_kwargs : dict or None
+        Options of the ``'control'`` and ``'scipy'`` engines (default DOP853,
+        ``rtol=1e-10, atol=1e-10`` closed loop).
+    squeeze : bool or None
+        python-control's ``squeeze`` for the metrics of :class:`FollowResult`:
+        ``None`` gives one value for one plant and arrays for a sequence,
+        ``True`` one value whenever there is one plant, ``False`` arrays always.
+
+    Raises
+    ------
+    OptionError
+        A name outside its allowed set, or a combination that does not run
+        (``s_source='projection'`` with ``law='inverse'``; the closed loop on
+        ``engine='scipy'``; ``engine='control'`` without LQR or with
+        ``s_source='projection'``); the message names the allowed values.
+    ManeuverError
+        ``dt`` not finite and > 0, ``substeps < 1``.
+    TypeError
+        A value of the wrong type (``check``, ``squeeze``, ``design``,
+        ``limits``, ``substeps``).
+
+    Examples
+    --------
+    >>> FollowOptions(law="inverse", feedback="lqr").closed_loop
+    True
+    """
+
+    law: str = "static"
+    feedback: str | None = None
+    engine: str = "fast"
+    check: bool = True
+    dt: float = 0.01
+    lag: str = "path"
+    s_source: str = "time"
+    initial_heading: str = "course"
+    design: steering.LQRDesign | None = None
+    lqr_limits: Mapping | None = None
+    limits: Limits = Limits()
+    substeps: int = 2
+    solve_ivp_kwargs: Mapping | None = None
+    squeeze: bool | None = None
+
+    def __post_init__(self):
+        check_option("law", self.law, LAWS)
+        check_option("feedback", self.feedback, FEEDBACKS)
+        check_option("engine", self.engine, ENGINES)
+        check_option("lag", self.lag, steering.LAGS)
+        check_option("s_source", self.s_source, S_SOURCES)
+        check_option("initial_heading", self.initial_heading, INITIAL_HEADINGS)
+        if not isinstance(self.check, bool):
+            raise TypeError(f"check must be a bool, got {self.check!r}")
+        if self.squeeze is not None and not isinstance(self.squeeze, bool):
+            raise TypeError(f"squeeze must be None, True or False, got {self.squeeze!r}")
+        if self.design is not None and not isinstance(self.design, steering.LQRDesign):
+            raise TypeError(f"design must be an LQRDesign or None, got "
+                            f"{type(self.design).__name__}")
+        if not isinstance(self.limits, Limits):
+            raise TypeError(f"limits must be a Limits, got {type(self.limits).__name__}")
+        object.__setattr__(self, "dt", check_positive("dt", self.dt, "s", ManeuverError))
+        if isinstance(self.substeps, bool) or not isinstance(self.substeps, int | np.integer):
+            raise TypeError(f"substeps must be an int, got {self.substeps!r}")
+        if self.substeps < 1:
+            raise ManeuverError(f"substeps must be >= 1, got {self.substeps}")
+        if self.lqr_limits is not None:
+            if not isinstance(self.lqr_limits, Mapping):
+                raise TypeError(f"lqr_limits must be a dict, got "
+                                f"{type(self.lqr_limits).__name__}")
+            for key in self.lqr_limits:
+                check_option("lqr_limits key", key, tuple(steering.BRYSON_LIMITS))
+            object.__setattr__(self, "lqr_limits", dict(self.lqr_limits))
+        if self.solve_ivp_kwargs is not None:
+            object.__setattr__(self, "solve_ivp_kwargs", dict(self.solve_ivp_kwargs))
+        if self.law == "inverse":
+            check_option("s_source with law 'inverse'", self.s_source, ("time",))
+        if self.closed_loop:
+            check_option("engine in closed loop", self.engine, ("fast", "control"))
+            if self.engine == "control":
+                check_option("feedback with engine 'control'", self.feedback, ("lqr",))
+                check_option("s_source with engine 'control'", self.s_source, ("time",))
+
+    @property
+    def closed_loop(self) -> bool:
+        """Whether the steer depends on the state (LQR feedback or the car's own arc length)."""
+        return self.feedback == "lqr" or self.s_source == "projection"
+
+
+#: Keywords of :func:`follow_options` for the fields of :attr:`FollowOptions.limits`.
+LIMIT_KEYWORDS = tuple(f.name for f in dataclasses.fields(Limits))
+
+
+def _agree(keyword: str, value, where: str, given) -> None:
+    """Refuse a keyword that gives an option a value other than the one already given."""
+    if value is given:
+        return
+    try:
+        same = bool(value == given)
+    except (TypeError, ValueError):  # arrays, designs: only the same object agrees
+        same = False
+    if not same:
+        raise OptionError(f"follow option {keyword} = {value!r} conflicts with {where} = "
+                          f"{given!r}: give each option once, in options= or as a keyword")
+
+
+def follow_options(options: FollowOptions | None = None, **overrides) -> FollowOptions:
+    """The :class:`FollowOptions` of ``options`` and keyword overrides, each option given once.
+
+    Parameters
+    ----------
+    options : FollowOptions, optional
+        Options given as one value; default ``FollowOptions()`` updated by
+        the keywords.
+    **overrides
+        Fields of :class:`FollowOptions` (``law, feedback, engine, check, dt,
+        lag, s_source, initial_heading, design, lqr_limits, limits, substeps,
+        solve_ivp_kwargs, squeeze``) and, for the fields of its ``limits``,
+        ``a_y_max, delta_max, delta_rate_max`` (:data:`LIMIT_KEYWORDS`,
+        [m/s^2, rad, rad/s]).
+
+    Returns
+    -------
+    FollowOptions
+        ``options`` itself when given (every keyword must then agree with
+        it), else a new one.
+
+    Raises
+    ------
+    OptionError
+        A keyword whose value differs from the one in ``options`` (or a limit
+        keyword that differs from ``limits``), naming the keyword; and the
+        errors of :class:`FollowOptions`.
+    TypeError
+        An unknown keyword, or ``options`` that is not a :class:`FollowOptions`.
+
+    Examples
+    --------
+    >>> follow_options(law="preview", a_y_max=3.0).limits.a_y_max
+    3.0
+    >>> opts = FollowOptions(law="inverse")
+    >>> follow_options(opts, law="inverse") is opts
+    True
+    """
+    fields = tuple(f.name for f in dataclasses.fields(FollowOptions))
+    unknown = sorted(set(overrides) - set(fields) - set(LIMIT_KEYWORDS))
+    if unknown:
+        raise TypeError(f"unknown follow option(s) {unknown}; allowed: "
+                        f"{', '.join(fields + LIMIT_KEYWORDS)}")
+    given = {k: val for k, val in overrides.items() if k in fields}
+    limit_kw = {k: val for k, val in overrides.items() if k in LIMIT_KEYWORDS}
+    if options is not None:
+        if not isinstance(options, FollowOptions):
+            raise TypeError(f"options must be a FollowOptions, got {type(options).__name__}")
+        for k, val in given.items():
+            _agree(k, val, f"options.{k}", getattr(options, k))
+        for k, val in limit_kw.items():
+            _agree(k, val, f"options.limits.{k}", getattr(options.limits, k))
+        return options
+    if limit_kw:
+        if "limits" not in given:
+            given["limits"] = Limits(**limit_kw)
+        elif isinstance(given["limits"], Limits):  # else FollowOptions refuses its type
+            for k, val in limit_kw.items():
+                _agree(k, val, f"limits.{k}", getattr(given["limits"], k))
+    return FollowOptions(**given)

@@ -1,0 +1,149 @@
+"""Step 2 of a road-following run: the four ways to simulate plants on a :class:`RunSetup`.
+
+Each path takes the setup, the plants and their parameters (shape (n, 6))
+and returns the states ``(v_y, r, X, Y, psi)``, shape (n, 5, n_t), and the
+applied steer, shape (n, n_t):
+
+* :func:`run_open_loop`: the feed-forward alone through :func:`lazyveh_ctrl.simulate`;
+* :func:`run_kernel`: the closed-loop RK4 kernel of :mod:`lazyveh_ctrl.core.closedloop`
+  (``engine='fast'``, every closed loop and every run along a speed profile);
+* :func:`run_control`: :func:`control.input_output_response` on
+  :func:`lazyveh_ctrl.steering.closed_loop_system` (``engine='control'``);
+* :func:`run_saturating`: plants with a saturating tire, the kernel with the
+  tire law in place of eq. (1.14).
+"""
+
+from __future__ import annotations
+
+import math
+
+import control as ct
+import numpy as np
+
+from .. import steering
+from ..core import closedloop
+from ..core.conventions import PATH_STATES
+from ..errors import check_option
+from ..maneuvers import Maneuver
+from ..plant import vehicle_params
+from ..simulation import simulate
+from .setup import RunSetup
+
+__all__ = ["run_control", "run_kernel", "run_open_loop", "run_saturating"]
+
+
+def run_open_loop(setup: RunSetup, plants, batch: bool, params):
+    """The feed-forward alone, through :func:`lazyveh_ctrl.simulate` (``setup.options.engine``)."""
+    t, opts = setup.timepts, setup.options
+    x0 = setup.initial_states(params)
+    vx = setup.speed
+    delta = setup.feedforward.delta
+    maneuver = ([Maneuver(t, vx, delta, x0=x) for x in x0] if batch
+                else Maneuver(t, vx, delta, x0=x0[0]))
+    # only the states: the outputs are computed once, from them, in the metrics step
+    resp = simulate(plants if batch else plants[0], maneuver, timepts=t, engine=opts.engine,
+                    solve_ivp_kwargs=opts.solve_ivp_kwargs, signals=list(PATH_STATES))
+    y = np.asarray(resp.y)  # (state, trace, time) for a batch
+    states = np.moveaxis(y, 1, 0) if batch else y[None]
+    return states, np.broadcast_to(delta, (len(plants), t.size))
+
+
+def run_control(setup: RunSetup, plants, params):
+    """The closed loop on :func:`control.input_output_response`, one plant at a time."""
+    t = setup.timepts
+    kwargs = dict(setup.options.solve_ivp_kwargs or {"rtol": 1e-10, "atol": 1e-10})
+    method = kwargs.pop("method", "DOP853")
+    # one interconnection; each plant enters as python-control params
+    cl = steering.closed_loop_system(setup.vehicle, setup.road, design=setup.design)
+    u = np.vstack([setup.speed, setup.feedforward.delta, setup.error_ref])
+    states, steer = [], []
+    for p, x in zip(plants, setup.initial_states(params), strict=True):
+        # the plant's states, then the reference point's arc length (road_errors.s_ref)
+        resp = ct.input_output_response(cl, t, u, np.append(x, 0.0), params=vehicle_params(p),
+                                        solve_ivp_method=method, solve_ivp_kwargs=kwargs)
+        if not resp.success:
+            raise RuntimeError(f"python-control integration failed: {resp.message}")
+        states.append(np.asarray(resp.states)[:5])
+        steer.append(np.asarray(resp.outputs["delta"]))
+    return np.array(states), np.array(steer)
+
+
+def _tire_rhs(tire, rows, a_x):
+    r"""Eq. (1.14) with a tire law: ``(v_y, r, delta, v_x, j) -> (dv_y, dr)``.
+
+    ``rows`` are the plants' parameters, shape (6,) (Python floats in and out)
+    or (n, 6) (arrays of n plants, one tire law). The axle loads and
+    stiffnesses are those of :func:`lazyveh_ctrl.tires.axle_forces`
+    (:func:`lazyveh_ctrl.nonlinear.nonlinear_rhs`), computed once per distinct
+    :math:`a_x`; the slips are eqs. (1.2), (1.6) in their small-angle form.
+    """
+    from .. import tires
+
+    rows = np.asarray(rows, dtype=float)
+    one = rows.ndim == 1
+    m, a1, a2, iz = ((float(q) for q in rows[:4]) if one else
+                     (np.ascontiguousarray(rows[:, k]) for k in range(4)))
+    model = tire.model
+    shape_c = None if tire.shape_c is None else np.asarray(tire.shape_c, dtype=float)
+    shape_e = None if tire.shape_e is None else np.asarray(tire.shape_e, dtype=float)
+    axles = {ax: (tires.axle_loads(rows, ax, tire.cg_height),
+                  tires.axle_stiffness(rows, ax, tire.cg_height)) for ax in set(a_x)}
+
+    def rhs(v_y, r, delta, v_x, j):
+        loads, stiffness = axles[a_x[j]]
+        alpha = np.stack([(v_y + a1 * r) / v_x - delta, (v_y - a2 * r) / v_x], axis=-1)
+        f = tires.lateral_force(model, alpha, loads, tire.mu, stiffness, shape_c, shape_e)
+        f1, f2 = f.tolist() if one else (f[:, 0], f[:, 1])
+        return (f1 + f2) / m - r * v_x, (a1 * f1 - a2 * f2) / iz
+
+    return rhs
+
+
+def run_saturating(setup: RunSetup, plants, params):
+    """Plants with a saturating tire: the kernel with the tire law for eq. (1.14).
+
+    The plants of one tire law run as one batch.
+    """
+    from ..nonlinear import nonlinear_steady_state
+
+    opts = setup.options
+    check_option("engine with a saturating-tire plant", opts.engine, ("fast",))
+    kernel = setup.kernel
+    if kernel is None:  # open loop at a constant speed: the feed-forward on the kernel
+        kernel = closedloop.closed_loop_setup(setup.road.pieces, setup.v_x, setup.timepts,
+                                              setup.feedforward.delta,
+                                              substeps=int(opts.substeps))
+    tf = closedloop.stage_times(setup.timepts, int(opts.substeps))
+    a_x = [0.0] * tf.size
+    if setup.profile is not None:  # a_x at every stage, for the load transfer
+        prof = setup.profile
+        s_f = np.minimum(prof.arc_length(tf), setup.road.length)
+        a_x = np.asarray(prof.acceleration(s_f), dtype=float).tolist()
+    k0 = float(setup.road.curvature(0.0))
+    x0 = setup.initial_errors(params)
+    for i, p in enumerate(plants):
+        if p.tire.model != "linear" and k0 != 0.0:
+            # the saturating plant's own steady turn at kappa(0), a_y = v_x^2 kappa
+            ss = nonlinear_steady_state(p, setup.v_x, a_y=setup.v_x**2 * k0, a_x=a_x[0])
+            x0[i, 0], x0[i, 1] = float(ss.v_y), float(ss.r)
+            if opts.initial_heading == "course":
+                x0[i, 3] = -math.atan2(x0[i, 0], setup.v_x)
+    n_t = setup.timepts.size
+    states, steer = np.empty((len(plants), 5, n_t)), np.empty((len(plants), n_t))
+    groups: dict = {}
+    for i, p in enumerate(plants):
+        groups.setdefault(p.tire, []).append(i)
+    for tire, idx in groups.items():
+        rows = params[idx] if len(idx) > 1 else params[idx[0]]
+        # linear-tire plants of a mixed batch: eq. (1.14) itself, as they run alone
+        rhs = None if tire.model == "linear" else _tire_rhs(tire, rows, a_x)
+        x, d = closedloop.simulate_closed_loop(kernel, rows, x0[idx], plant_rhs=rhs)
+        states[idx], steer[idx] = x, d
+    return states, steer
+
+
+
+
+def run_kernel(setup: RunSetup, plants, params):
+    """The closed loop on the fast RK4 kernel, the plants as one batch."""
+    return closedloop.simulate_closed_loop(setup.kernel, params, setup.initial_errors(params))

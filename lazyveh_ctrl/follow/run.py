@@ -1,0 +1,132 @@
+"""The entry of a road-following run: :func:`follow_road` = prepare, run, measure.
+
+:func:`follow_road` resolves the options (:func:`~lazyveh_ctrl.follow.follow_options`),
+validates the speed once and calls :func:`~lazyveh_ctrl.follow.prepare_follow`
+(step 1, :mod:`lazyveh_ctrl.follow.setup`) and :func:`run_follow`, which picks one of the run
+paths of :mod:`lazyveh_ctrl.follow.paths` (step 2) and measures the series
+(:func:`~lazyveh_ctrl.follow.result.measure`, step 3).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..vehicle import Vehicle
+from .options import FollowOptions, follow_options
+from .paths import run_control, run_kernel, run_open_loop, run_saturating
+from .result import FollowResult, measure
+from .setup import RunSetup, prepare_follow
+
+__all__ = ["follow_road", "run_follow"]
+
+
+def _plants(plant, vehicle) -> tuple[bool, list]:
+    batch = plant is not None and not isinstance(plant, Vehicle)
+    plants = list(plant) if batch else [plant or vehicle]
+    if not plants or not all(isinstance(p, Vehicle) for p in plants):
+        raise TypeError("plant must be a Vehicle or a non-empty sequence of Vehicle")
+    return batch, plants
+
+
+def run_follow(setup: RunSetup, plant: Vehicle | Sequence[Vehicle] | None = None
+               ) -> FollowResult:
+    """Steps 2 and 3 of :func:`follow_road`: simulate plants on a setup and measure them.
+
+    Parameters
+    ----------
+    setup : RunSetup
+        From :func:`~lazyveh_ctrl.follow.prepare_follow`.
+    plant : Vehicle or sequence of Vehicle, optional
+        The simulated car(s); default the controller's model. A sequence runs
+        as one vectorised batch.
+
+    Returns
+    -------
+    FollowResult
+
+    Raises
+    ------
+    TypeError
+        ``plant`` of the wrong type.
+    """
+    if not isinstance(setup, RunSetup):
+        raise TypeError(f"setup must be a RunSetup (prepare_follow), got "
+                        f"{type(setup).__name__}")
+    batch, plants = _plants(plant, setup.vehicle)
+    params = np.array([p.params for p in plants])
+    opts = setup.options
+    if any(p.tire.model != "linear" for p in plants):
+        states, steer = run_saturating(setup, plants, params)
+    elif setup.kernel is None and not opts.closed_loop:
+        states, steer = run_open_loop(setup, plants, batch, params)
+    elif opts.engine == "fast":
+        states, steer = run_kernel(setup, plants, params)
+    else:
+        states, steer = run_control(setup, plants, params)
+    return measure(setup, plants, batch, params, states, np.asarray(steer))
+
+
+def follow_road(vehicle: Vehicle, road, v_x, *, plant: Vehicle | Sequence[Vehicle] | None = None,
+                options: FollowOptions | None = None, **overrides) -> FollowResult:
+    r"""Drive a plant along a road, at a constant speed or along a speed profile.
+
+    :func:`~lazyveh_ctrl.follow.prepare_follow` then :func:`run_follow`. The
+    options and their defaults are those of :class:`FollowOptions`; give them
+    as ``options``, as keywords, or both, each option once
+    (:func:`~lazyveh_ctrl.follow.follow_options`).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model: the feed-forward and the LQR gains use it.
+    road : Road
+        The road.
+    v_x : float or SpeedProfile
+        Constant speed [m/s], or the speed along the road (see the
+        conventions of :mod:`lazyveh_ctrl.follow`).
+    plant : Vehicle or sequence of Vehicle, optional
+        The simulated car(s); default ``vehicle``. A sequence runs as one
+        vectorised batch (plants with a saturating tire in one batch per tire law).
+    options : FollowOptions, optional
+        The options as one value.
+    **overrides
+        Options as keywords: the fields of :class:`FollowOptions` (``law``,
+        ``feedback``, ``engine``, ``check``, ``dt``, ``lag``, ``s_source``,
+        ``initial_heading``, ``design``, ``lqr_limits``, ``limits``,
+        ``substeps``, ``solve_ivp_kwargs``, ``squeeze``) and ``a_y_max``,
+        ``delta_max``, ``delta_rate_max`` [m/s^2, rad, rad/s] for the fields
+        of its ``limits``.
+
+    Returns
+    -------
+    FollowResult
+
+    Raises
+    ------
+    InfeasibleRoadError
+        If ``check`` and the road is infeasible at ``v_x`` (message lists the
+        reasons).
+    SpeedProfileError
+        A profile that ends before the road.
+    OperatingPointError
+        A bad speed, or a profile that reaches the critical speed of an
+        oversteer ``vehicle``.
+    OptionError
+        An option outside its allowed set or options that do not run together
+        (:class:`FollowOptions`), or a keyword that conflicts with ``options``
+        (the message names the keyword).
+    TypeError
+        An unknown keyword.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle, roads
+    >>> car = Vehicle.from_preset("chapter")
+    >>> res = follow_road(car, roads.chapter_road_2(), 22.0, law="inverse")
+    >>> bool(res.max_cross_track_error < 0.05), res.left_road()
+    (True, False)
+    """
+    opts = follow_options(options, **overrides)
+    return run_follow(prepare_follow(vehicle, road, v_x, opts), plant)

@@ -1,0 +1,349 @@
+"""Step 1 of a road-following run: the time grid and what every plant shares.
+
+:func:`prepare_follow` checks the road once (:func:`lazyveh_ctrl.feasibility.check_feasibility`
+on the controller's model) and builds a :class:`RunSetup`: the time grid
+(:func:`road_timepts`), the feed-forward, the LQR gain and the closed-loop
+kernel's setup, at a constant speed or along a speed profile.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .. import steering
+from ..core import closedloop
+from ..errors import InfeasibleRoadError, ManeuverError, check_positive
+from ..feasibility import FeasibilityReport, check_feasibility
+from ..plant import check_speed, steady_state_gains, steady_state_gains_batch
+from ..roads import Road
+from ..speed_profile import SpeedProfile
+from ..vehicle import Vehicle
+from .options import FollowOptions
+
+__all__ = ["KINK_ACCELERATION", "RunSetup", "prepare_follow", "road_timepts"]
+
+#: Jump of a_x [m/s^2] at a speed-profile knot above which the knot's time is put on
+#: the time grid of a run (:func:`road_timepts`).
+KINK_ACCELERATION = 0.01
+
+
+def road_timepts(road: Road, v_x, dt: float = 0.01, shift: float = 0.0) -> np.ndarray:
+    r"""Time grid [s] of a run: step about ``dt`` from 0 to the end of the road.
+
+    At a constant speed the run lasts ``road.length / v_x`` and the grid holds
+    the times :math:`s_j/v_x` of the road joins and, with ``shift`` [s] (the
+    preview time), :math:`s_j/v_x - \tau`, so that a feed-forward that is
+    linear in time between them is held exactly. Along a speed profile the
+    run lasts :meth:`SpeedProfile.time` ``(road.length)`` and the grid holds
+    the times the reference point passes the joins and the profile's knots
+    where :math:`a_x` jumps by more than :data:`KINK_ACCELERATION` (smaller
+    kinks, as between the dense knots of a ``limit`` profile, fall inside a
+    step: their effect on the path is below 1e-7 m on the chapter's roads).
+
+    Parameters
+    ----------
+    road : Road
+        The road.
+    v_x : float or SpeedProfile
+        Speed [m/s], or the speed along the road.
+    dt : float
+        Largest step [s], finite and > 0.
+    shift : float or callable
+        Preview time :math:`\tau` [s]; along a profile a function
+        :math:`\tau(v_x)` of the speed [m/s] -> [s], and the grid also holds
+        the times :math:`t_k` with :math:`t_k + \tau(v_x(t_k)) = t_j` at
+        which the previewed road passes a join (by fixed-point iteration).
+
+    Returns
+    -------
+    ndarray
+        Strictly increasing times [s].
+
+    Raises
+    ------
+    ManeuverError
+        If ``dt`` is not finite and > 0.
+    SpeedProfileError
+        A profile that ends before the road.
+    """
+    dt = check_positive("dt", dt, "s", ManeuverError)
+    if isinstance(v_x, SpeedProfile):
+        v_x.check_covers(road)
+    else:
+        v_x = check_speed(v_x, single=True)
+    return _timepts(road, v_x, dt, shift)
+
+
+def _timepts(road: Road, v_x, dt: float, shift) -> np.ndarray:
+    """:func:`road_timepts` of a validated speed [m/s] (or a profile) and step [s]."""
+    if isinstance(v_x, SpeedProfile):
+        t_end = float(v_x.time(road.length))
+        knots = v_x.kinks(KINK_ACCELERATION)
+        knots = knots[knots < road.length]
+        t_joins = np.asarray(v_x.time(road.joins))
+        kinks = np.concatenate([t_joins, np.asarray(v_x.time(knots))])
+        if callable(shift):
+            t_k = t_joins.copy()
+            for _ in range(4):  # tau changes slowly with the speed: a contraction
+                t_k = t_joins - shift(v_x(v_x.arc_length(np.clip(t_k, 0.0, t_end))))
+            kinks = np.concatenate([kinks, t_k])
+    else:
+        v = v_x
+        t_end = road.length / v
+        kinks = road.joins / v
+        kinks = np.concatenate([kinks, kinks - shift]) if shift else kinks
+    n = max(int(math.ceil(t_end / dt - 1e-9)), 1)
+    t = np.linspace(0.0, t_end, n + 1)
+    t = np.union1d(t, kinks[(kinks > 0) & (kinks < t_end)])
+    keep = np.concatenate([np.diff(t) > 1e-9, [True]])
+    keep[-1] = True
+    t = t[keep]
+    t[-1] = t_end
+    return t
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class RunSetup:
+    """What every plant of a run shares: the result of :func:`prepare_follow`.
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+        The controller's model.
+    road : Road
+        The road.
+    v_x : float
+        Speed [m/s].
+    options : FollowOptions
+        The options.
+    feasibility : FeasibilityReport
+        The road checked at ``v_x`` on ``vehicle``.
+    timepts : ndarray
+        Output times [s] (:func:`road_timepts`).
+    feedforward : lazyveh_ctrl.steering.FeedForward
+        The feed-forward steer and the model's nominal response.
+    design : LQRDesign or None
+        The gain schedule (feedback only).
+    gain : ndarray or None
+        The LQR gain at ``v_x`` (:data:`lazyveh_ctrl.steering.ERROR_STATES` order).
+    error_ref : ndarray or None
+        The model's nominal path errors, shape (4, n_t) (closed loop only).
+    kernel : lazyveh_ctrl.core.closedloop.ClosedLoopSetup or None
+        The closed-loop kernel's setup (closed loop on the fast engine, and
+        every run along a speed profile on the fast engine).
+    profile : SpeedProfile or None
+        The speed profile (None at constant speed; then ``v_x`` is the speed,
+        else the speed at the start).
+    s_ref : ndarray
+        The reference point's arc length at ``timepts`` [m].
+    speed : ndarray
+        :math:`v_x` at ``timepts`` [m/s].
+    """
+
+    vehicle: Vehicle
+    road: Road
+    v_x: float
+    options: FollowOptions
+    feasibility: FeasibilityReport
+    timepts: np.ndarray
+    feedforward: steering.FeedForward
+    design: steering.LQRDesign | None
+    gain: np.ndarray | None
+    error_ref: np.ndarray | None
+    kernel: closedloop.ClosedLoopSetup | None
+    profile: SpeedProfile | None = None
+    s_ref: np.ndarray | None = None
+    speed: np.ndarray | None = None
+
+    def initial_errors(self, params) -> np.ndarray:
+        r"""Initial path errors ``(v_y, r, e_y, e_psi, e_x)`` of plants, shape (n, 5).
+
+        The plant's steady state of the initial road curvature
+        :math:`\kappa_0` (eqs. (1.21), (1.40), from
+        :func:`lazyveh_ctrl.plant.steady_state_gains_batch`; zero on a road
+        that starts straight, at any speed), on the road, and :math:`e_\psi =
+        -\arctan(v_y/v_x)` or 0 by ``options.initial_heading``.
+
+        Parameters
+        ----------
+        params : array_like, shape (n, 6)
+            Plant parameters (:data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`).
+
+        Returns
+        -------
+        ndarray, shape (n, 5)
+            [m/s, rad/s, m, rad, m].
+
+        Raises
+        ------
+        CriticalSpeedError
+            A plant at or above its critical speed on a road that starts curved.
+        """
+        p = np.atleast_2d(np.asarray(params, dtype=float))
+        v = self.v_x
+        k0 = float(self.road.curvature(0.0))
+        out = np.zeros((p.shape[0], 5))
+        if k0 != 0.0:
+            gains = steady_state_gains_batch(p, np.full(p.shape[0], v))
+            delta = k0 / gains[:, 4]
+            out[:, 0], out[:, 1] = gains[:, 0] * delta, gains[:, 1] * delta
+        if self.options.initial_heading == "course":
+            out[:, 3] = -np.arctan2(out[:, 0], v)
+        return out
+
+    def initial_states(self, params) -> np.ndarray:
+        """Initial states ``(v_y, r, X, Y, psi)`` of plants on the road, shape (n, 5).
+
+        Parameters
+        ----------
+        params : array_like, shape (n, 6)
+            Plant parameters.
+
+        Returns
+        -------
+        ndarray, shape (n, 5)
+            [m/s, rad/s, m, m, rad], see :meth:`initial_errors`.
+        """
+        err = self.initial_errors(params)
+        x0, y0 = self.road.position(0.0)
+        out = np.empty_like(err)
+        out[:, :2] = err[:, :2]
+        out[:, 2], out[:, 3] = float(x0), float(y0)
+        out[:, 4] = float(self.road.heading(0.0)) + err[:, 3]
+        return out
+
+
+def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | None = None
+                   ) -> RunSetup:
+    r"""Step 1 of :func:`follow_road`: check the road and build what every plant shares.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model: the feed-forward and the LQR gains use it.
+    road : Road
+        The road.
+    v_x : float or SpeedProfile
+        Constant speed [m/s], or the speed along the road.
+    options : FollowOptions, optional
+        Default ``FollowOptions()``.
+
+    Returns
+    -------
+    RunSetup
+
+    Raises
+    ------
+    InfeasibleRoadError
+        If ``options.check`` and the road is infeasible at ``v_x`` (the
+        message lists the reasons).
+    OperatingPointError
+        A bad ``v_x``.
+    TypeError
+        ``vehicle``, ``road`` or ``options`` of the wrong type.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle, roads
+    >>> setup = prepare_follow(Vehicle.from_preset("chapter"), roads.chapter_road_2(), 22.0,
+    ...                        FollowOptions(law="inverse", feedback="lqr"))
+    >>> setup.kernel is not None, float(setup.timepts[-1]) == roads.chapter_road_2().length / 22
+    (True, True)
+    """
+    if not isinstance(vehicle, Vehicle):
+        raise TypeError(f"vehicle must be a Vehicle, got {type(vehicle).__name__}")
+    if not isinstance(road, Road):
+        raise TypeError(f"road must be a Road, got {type(road).__name__}")
+    opts = FollowOptions() if options is None else options
+    if not isinstance(opts, FollowOptions):
+        raise TypeError(f"options must be a FollowOptions, got {type(opts).__name__}")
+    if isinstance(v_x, SpeedProfile):
+        return _prepare_profile(vehicle, road, v_x, opts)
+    v = check_speed(v_x, single=True)
+    report = check_feasibility(vehicle, road, v, **dataclasses.asdict(opts.limits))
+    _refuse_infeasible(opts, report, vehicle, road, f"v_x = {v:g} m/s")
+    tau = steering.preview_time(vehicle, v, opts.lag) if opts.law == "preview" else 0.0
+    t = _timepts(road, v, opts.dt, tau)
+    ff = steering.feedforward(vehicle, road, v, t, opts.law, lag=opts.lag)
+    design = gain = eref = kernel = None
+    if opts.feedback == "lqr":
+        design = opts.design or steering.lqr_schedule(vehicle, limits=opts.lqr_limits)
+        gain = design.gain(v)
+    if opts.closed_loop:
+        eref = ff.error_reference(vehicle)
+        if opts.engine == "fast":
+            steer_of_s = None
+            if opts.s_source == "projection":
+                s_knots = np.union1d(np.linspace(0.0, road.length, 2001), road.joins)
+                s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
+                k_knots = np.asarray(road.curvature(np.clip(s_knots + v * ff.preview_time, 0.0,
+                                                            road.length)))
+                steer_of_s = (s_knots, k_knots / steering.curvature_gain(vehicle, v))
+            kernel = closedloop.closed_loop_setup(road.pieces, v, t, ff.delta, gain, eref,
+                                                  steer_of_s=steer_of_s,
+                                                  substeps=int(opts.substeps))
+    return RunSetup(vehicle=vehicle, road=road, v_x=v, options=opts, feasibility=report,
+                    timepts=t, feedforward=ff, design=design, gain=gain, error_ref=eref,
+                    kernel=kernel, s_ref=v * t, speed=np.full(t.size, v))
+
+
+def _refuse_infeasible(opts, report, vehicle, road, where: str) -> None:
+    if opts.check and not report.feasible:
+        raise InfeasibleRoadError(
+            f"road {road.name!r} is infeasible at {where} for vehicle "
+            f"{vehicle.name or '(unnamed)'}: " + "; ".join(report.warnings)
+            + " (pass check=False to simulate anyway)")
+
+
+def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
+                     opts: FollowOptions) -> RunSetup:
+    """:func:`prepare_follow` along a speed profile: every law on the closed-loop kernel."""
+    profile.check_covers(road)
+    profile.check_below_critical(vehicle)
+    report = check_feasibility(vehicle, road, profile, **dataclasses.asdict(opts.limits))
+    _refuse_infeasible(opts, report, vehicle, road,
+                       f"the speed profile {profile.name or '(unnamed)'}")
+    shift = 0.0
+    if opts.law == "preview":
+        def shift(v):
+            return steering.preview_time(vehicle, v, opts.lag)
+    t = _timepts(road, profile, opts.dt, shift)
+    every = 2 * int(opts.substeps)
+    tf = closedloop.stage_times(t, int(opts.substeps))
+    # the law held linearly between the output samples, as at a constant speed; the speed
+    # and the scheduled gain at every stage
+    ff = steering.feedforward(vehicle, road, profile, t, opts.law, lag=opts.lag,
+                              substeps=int(opts.substeps))
+    s_f = np.minimum(profile.arc_length(np.minimum(tf, tf[-1])), road.length)
+    v_f = np.asarray(profile(s_f), dtype=float)
+    design = gain = gains = None
+    if opts.feedback == "lqr":
+        design = opts.design or steering.lqr_schedule(vehicle, limits=opts.lqr_limits)
+        gains = design.gain(v_f)
+        gain = gains[0]
+    eref = ff.error_reference(vehicle) if opts.closed_loop else None
+    kernel = None
+    if opts.engine == "fast":
+        steer_of_s = None
+        if opts.s_source == "projection":
+            s_knots = np.union1d(np.linspace(0.0, road.length, 2001), road.joins)
+            tau = 0.0
+            if opts.law == "preview":
+                tau = steering.preview_time(vehicle, profile(s_knots), opts.lag)
+            end = float(profile.time(road.length))
+            ahead = np.minimum(profile.arc_length(np.minimum(profile.time(s_knots) + tau, end)),
+                               road.length)
+            d_knots = (np.asarray(road.curvature(ahead))
+                       / steady_state_gains(vehicle, profile(ahead), "kappa"))
+            s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
+            steer_of_s = (s_knots, np.concatenate([d_knots[:1], d_knots, d_knots[-1:]]))
+        kernel = closedloop.closed_loop_setup(
+            road.pieces, v_f, t, ff.delta, gains, eref, steer_of_s=steer_of_s,
+            substeps=int(opts.substeps), arc_length=s_f)
+    return RunSetup(vehicle=vehicle, road=road, v_x=float(ff.v_x[0]), options=opts,
+                    feasibility=report, timepts=t, feedforward=ff, design=design, gain=gain,
+                    error_ref=eref, kernel=kernel, profile=profile, s_ref=s_f[::every],
+                    speed=ff.v_x.copy())
