@@ -7,6 +7,7 @@ Keep it equal to ``_EXPORTS`` and ``_SUBMODULES`` in ``__init__.py``
 from . import cli as cli
 from . import core as core
 from . import errors as errors
+from . import failure as failure
 from . import feasibility as feasibility
 from . import follow as follow
 from . import laziness as laziness
@@ -24,10 +25,13 @@ from . import steering as steering
 from . import symbolic as symbolic
 from . import tires as tires
 from . import vehicle as vehicle
+from .failure import FailureLevel as FailureLevel
+from .failure import failure_level as failure_level
 from .feasibility import (
     Limits as Limits,
 )
 from .follow import FollowOptions as FollowOptions
+from .follow import FollowResult as FollowResult
 from .follow import follow_road as follow_road
 from .laziness import compare_qss as compare_qss
 from .laziness import laziness_limit as laziness_limit
