@@ -111,7 +111,7 @@ def test_presets_for_other_cars_reach_the_steady_state_a_y(name):
     resp = simulate(car, m, engine="scipy", timepts=m.timepts(0.01))
     a_y = resp.outputs["a_y"][np.argmin(np.abs(resp.time - end_of_hold))]
     v_c = handling(car).critical_speed
-    if v_c is None:
+    if v_c == np.inf:  # no critical speed
         assert a_y == pytest.approx(maneuvers.CHAPTER_A_Y_MAX, rel=2e-5)
     else:  # v_c = 27.4 m/s: at 25 m/s the slow pole has not settled in 2 s
         assert v_c < 1.1 * 25.0 and a_y < 0.8 * maneuvers.CHAPTER_A_Y_MAX

@@ -558,8 +558,9 @@ def test_cli_reproduce(monkeypatch, capsys, quick_run):
                                f"and index.html to "
                                f"{quick_run.out} in ")
     assert lines[1] == "  reproduces: 45, misprint: 4, computed only: 11, does not reproduce: 7"
-    assert len(lines) == 3 + len(quick_run.rows)
-    assert lines[3].split()[-1] == "reproduces" and "S_a1 at v_x = 25 m/s" in lines[3]
+    rows = [line for line in lines[3:] if not line.startswith("  ")]  # long names wrap
+    assert len(rows) == len(quick_run.rows)
+    assert rows[0].split()[-1] == "reproduces" and "S_a1 at v_x = 25 m/s" in rows[0]
 
 
 def test_cli_reproduce_bad_vehicle(tmp_path, capsys):
