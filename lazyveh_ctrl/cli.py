@@ -39,11 +39,11 @@ from .errors import (
     LazyVehError,
     LazyVehWarning,
     ManeuverError,
-    OperatingPointError,
     OptionError,
     RoadDefinitionError,
     SpeedProfileError,
     VehicleParameterError,
+    check_positive,
 )
 from .plant import CRITICAL_FRACTION
 
@@ -260,21 +260,29 @@ def _summarise(messages) -> list[str]:
 class _Warnings:
     """The warnings of one command, kept to be printed (summarised) if it succeeds.
 
+    Warnings from one line of code (category, file, line: Python's own notion
+    of "the same warning") print as one line, the first message with a count
+    of the others.
+
     numpy's floating-point ``RuntimeWarning`` is not shown: the inputs that
     would cause one are refused before (one that comes through is a missing
     input check, and a test's ``np.errstate`` finds it).
     """
 
     def __init__(self):
-        self.messages: list[str] = []
+        self.messages: dict[tuple, dict[str, None]] = {}
 
     def showwarning(self, message, category, filename, lineno, file=None, line=None):
         if not issubclass(category, RuntimeWarning):
-            self.messages.append(str(message))
+            where = (category, filename, lineno)
+            self.messages.setdefault(where, {})[_one_line(message)] = None
 
     def print(self) -> None:
-        for line in _summarise(self.messages):
-            print(f"lazyveh-ctrl: warning: {line}", file=sys.stderr)
+        """One line per line of code that warned: its first message, and how many more."""
+        for lines in self.messages.values():
+            first, *more = lines
+            rest = f" (and {len(more):,} more like it)" if more else ""
+            print(f"lazyveh-ctrl: warning: {first}{rest}", file=sys.stderr)
 
 
 def _in_flags(exc: LazyVehError, flags: dict[str, str]) -> LazyVehError:
@@ -642,10 +650,8 @@ def _maneuver_file(flag: str, path: str):
     kw.setdefault("description", f"breakpoints from {p.name}")
     try:
         return Maneuver(values["time"], values["v_x"], values["delta"], **kw)
-    except ManeuverError as exc:  # its values as the file had them, not numpy's repr
-        text = re.sub(r"np\.float64\(([^()]*)\)", r"\1", str(exc))
-        text = text.replace("x0 must be", "x0 (the initial state) must be")
-        raise ManeuverError(f"{flag}: [maneuver] {text}") from None
+    except ManeuverError as exc:
+        raise ManeuverError(f"{flag}: [maneuver] {exc}") from None
 
 
 def _cmd_maneuver(args):
@@ -723,13 +729,13 @@ def _cmd_maneuver(args):
     print(f"{'signal':>7} {'max|err|':>12} {'rel':>8} {'t_max [s]':>10} {'lag_ls [s]':>11} "
           f"{'lag_an [s]':>11}  unit")
 
-    def fmt(x, spec):
-        return "-".rjust(int(re.match(r"\d*", spec)[0] or 0)) if x is None else _fmt(x, spec)
+    def fmt(x, width, spec):
+        return "-".rjust(width) if x is None else _fmt(x, f"{width}{spec}")
 
     for name, rec in summary["signals"].items():
-        print(f"{name:>7} {fmt(rec['max_abs_error'], '12.5g')} "
-              f"{fmt(rec['max_rel_error'], '8.3%')} {fmt(rec['t_of_max'], '10.3f')} "
-              f"{fmt(rec['lag_ls'], '11.4f')} {fmt(rec['lag_analytic'], '11.4f')}  "
+        print(f"{name:>7} {fmt(rec['max_abs_error'], 12, '.5g')} "
+              f"{fmt(rec['max_rel_error'], 8, '.3%')} {fmt(rec['t_of_max'], 10, '.3f')} "
+              f"{fmt(rec['lag_ls'], 11, '.4f')} {fmt(rec['lag_analytic'], 11, '.4f')}  "
               f"{rec['unit']}")
     for note in LAG_NOTES:
         print(f"  {note}")
@@ -879,22 +885,16 @@ def _add_limit_flags(p, whose: str):
                         f"{STEER_RATE_MAX_DEFAULT_DEG:g})")
 
 
-def _positive_flag(flag: str, value: float, unit: str) -> float:
-    if not (math.isfinite(value) and value > 0):
-        raise OperatingPointError(f"{flag} must be finite and > 0 {unit}, got {value!r}")
-    return value
-
-
 def _limits(args) -> dict:
     """The feasibility limits given as flags, in SI (degrees converted at once)."""
     out = {}
     if args.ay_max is not None:
-        out["a_y_max"] = _positive_flag("--ay-max", args.ay_max, "m/s^2")
+        out["a_y_max"] = check_positive("--ay-max", args.ay_max, "m/s^2")
     if args.steer_max is not None:
-        out["delta_max"] = math.radians(_positive_flag("--steer-max", args.steer_max, "deg"))
+        out["delta_max"] = math.radians(check_positive("--steer-max", args.steer_max, "deg"))
     if args.steer_rate_max is not None:
         out["delta_rate_max"] = math.radians(
-            _positive_flag("--steer-rate-max", args.steer_rate_max, "deg/s"))
+            check_positive("--steer-rate-max", args.steer_rate_max, "deg/s"))
     return out
 
 
@@ -1052,7 +1052,7 @@ def _cmd_follow(args):
     limits = _limits(args)
     v = _speed_from_args(args, car, road)
     bound = (LANE_HALF_WIDTH if args.lane_half_width is None
-             else _positive_flag("--lane-half-width", args.lane_half_width, "m"))
+             else check_positive("--lane-half-width", args.lane_half_width, "m"))
     # the flags given, over the library's defaults (FollowOptions, feasibility.Limits)
     options = follow_options(law=args.law, check=not args.no_check, **limits,
                              feedback=None if args.feedback == "none" else args.feedback)

@@ -106,7 +106,7 @@ def _as_float_array(values, name: str, unit: str) -> np.ndarray:
                             f"got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         bad = arr[~np.isfinite(arr)][0]
-        raise ManeuverError(f"{name} must be finite {unit}, got {bad!r}")
+        raise ManeuverError(f"{name} must be finite {unit}, got {float(bad)!r}")
     return arr
 
 
@@ -122,8 +122,8 @@ def check_time_grid(values, name: str = "timepts") -> np.ndarray:
     steps = np.diff(t)
     if np.any(steps <= 0):
         i = int(np.argmax(steps <= 0))
-        raise ManeuverError(f"{name} must be strictly increasing [s], got {t[i]!r} then "
-                            f"{t[i + 1]!r} at index {i + 1}")
+        raise ManeuverError(f"{name} must be strictly increasing [s], got {float(t[i])!r} "
+                            f"then {float(t[i + 1])!r} at index {i + 1}")
     return t
 
 
@@ -178,16 +178,17 @@ class Maneuver:
             raise ManeuverError(f"time, v_x and delta must have the same length, got "
                                 f"{t.size}, {v.size}, {d.size}")
         if np.any(v <= 0):
-            raise ManeuverError(f"v_x must be > 0 m/s everywhere, got {v[v <= 0][0]!r} at "
-                                f"t = {t[v <= 0][0]!r} s")
+            raise ManeuverError(f"v_x must be > 0 m/s everywhere, got {float(v[v <= 0][0])!r} "
+                                f"at t = {float(t[v <= 0][0])!r} s")
         object.__setattr__(self, "time", t)
         object.__setattr__(self, "v_x", v)
         object.__setattr__(self, "delta", d)
         if self.x0 is not None:
             x0 = np.asarray(self.x0, dtype=float)
             if x0.shape != (5,) or not np.all(np.isfinite(x0)):
-                raise ManeuverError(f"x0 must be 5 finite values (v_y [m/s], r [rad/s], X [m], "
-                                    f"Y [m], psi [rad]), got {self.x0!r}")
+                raise ManeuverError(f"x0 (the initial state) must be 5 finite values (v_y "
+                                    f"[m/s], r [rad/s], X [m], Y [m], psi [rad]), got "
+                                    f"{np.asarray(self.x0).tolist()!r}")
             object.__setattr__(self, "x0", x0)
 
     @classmethod
@@ -222,7 +223,7 @@ class Maneuver:
         times = np.union1d(np.concatenate([pv[:, 0], pd[:, 0]]), [t0, t_end])
         times = times[(times >= t0) & (times <= t_end)]
         if times.size < 2:
-            raise ManeuverError(f"duration must be > 0 s, got {t_end - t0!r}")
+            raise ManeuverError(f"duration must be > 0 s, got {float(t_end - t0)!r}")
         return cls(times, np.interp(times, pv[:, 0], pv[:, 1]),
                    np.interp(times, pd[:, 0], pd[:, 1]), x0=x0, name=name,
                    description=description)

@@ -1,4 +1,5 @@
 import json
+import math
 import re
 import subprocess
 import sys
@@ -789,3 +790,26 @@ def test_reproduce_prints_every_name_in_full_and_once(capsys, monkeypatch):
     labels = _printed_labels(out, "quantity")
     assert labels == [r.quantity for r in rows] and len(set(labels)) == len(rows)
     assert re.search(r"^quantity +this car +chapter car$", out, re.MULTILINE)
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    (dict(time=[0.0, 1.0], v_x=[10.0, -1.0], delta=[0.0, 0.0]), "got -1.0 at t = 1.0 s"),
+    (dict(time=[0.0, 2.0, 1.0], v_x=[10.0] * 3, delta=[0.0] * 3), "got 2.0 then 1.0"),
+    (dict(time=[0.0, math.nan], v_x=[10.0] * 2, delta=[0.0] * 2), "finite s, got nan"),
+    (dict(time=[0.0, 1.0], v_x=[10.0] * 2, delta=[0.0] * 2, x0=[0.0]),
+     "x0 (the initial state) must be 5 finite values"),
+])
+def test_library_messages_are_right_at_their_source(capsys, tmp_path, kwargs, words):
+    """No numpy reprs in a maneuver's messages, in the library and through the CLI."""
+    from lazyveh_ctrl.errors import ManeuverError
+    from lazyveh_ctrl.maneuvers import Maneuver
+
+    with pytest.raises(ManeuverError) as info:
+        Maneuver(**kwargs)
+    assert words in str(info.value) and "np." not in str(info.value)
+    if math.isnan(kwargs["time"][-1]) or "x0" in kwargs:
+        return  # the file below writes no nan; the CLI reads x0's length itself
+    body = "[maneuver]\n" + "".join(f"{k} = {v!r}\n" for k, v in kwargs.items())
+    (tmp_path / "m.toml").write_text(body)
+    code, out, err = run(capsys, "maneuver", "--file", str(tmp_path / "m.toml"))
+    assert code == 2 and words in err and "np." not in err

@@ -80,7 +80,8 @@ def test_from_breakpoints_and_grid():
     (dict(time=[0, 1], v_x=[10, 10], delta=[0, np.inf]), "finite"),
     (dict(time=[0, 1, 2], v_x=[10, 10], delta=[0, 0, 0]), "same length"),
     (dict(time=[0], v_x=[10], delta=[0]), "at least 2"),
-    (dict(time=[0, 1], v_x=[10, 10], delta=[0, 0], x0=[0, 0]), "x0 must be 5"),
+    (dict(time=[0, 1], v_x=[10, 10], delta=[0, 0], x0=[0, 0]),
+     r"x0 \(the initial state\) must be 5"),
 ])
 def test_bad_maneuvers(kwargs, pattern):
     with pytest.raises(ManeuverError, match=pattern):
