@@ -45,7 +45,9 @@ from .errors import (
     VehicleParameterError,
     check_positive,
 )
+from .feasibility import DELTA_MAX, DELTA_RATE_MAX
 from .plant import CRITICAL_FRACTION
+from .speed_profile import LONGITUDINAL_LIMITS
 
 __all__ = ["EXIT_NOT_FEASIBLE", "main"]
 
@@ -71,13 +73,15 @@ units:
   throughout (JSON with a 'units' key). Flags are SI except --steer-max [deg]
   and --steer-rate-max [deg/s]."""
 
-#: Defaults of the limit flags, in the CLI's units; the library's defaults are
-#: the same in SI (``feasibility.DELTA_MAX`` etc.; a test keeps them equal).
+#: The flag of each library argument that a flag gives as is (same name, same unit):
+#: an error about the argument names the flag (:meth:`LazyVehError.named`).
+FLAGS = {"v_x": "--vx", "v_x_range": "--vx-range", "a_y_max": "--ay-max",
+         "a_x_min": "--ax-min", "a_x_max": "--ax-max", "v_max": "--vmax"}
+
+#: The library's default limits, as the help texts print them (in the flags' units).
 AY_MAX_DEFAULT = LINEAR_TIRE_A_Y  # [m/s^2], 0.5 g
-STEER_MAX_DEFAULT_DEG = 30.0  # [deg]
-STEER_RATE_MAX_DEFAULT_DEG = 30.0  # [deg/s]
-#: Defaults of --speed-profile limit [m/s^2, m/s^2, m/s] (not from the chapter).
-AX_MIN_DEFAULT, AX_MAX_DEFAULT, V_MAX_DEFAULT = -3.0, 2.0, 30.0
+STEER_MAX_DEFAULT_DEG = math.degrees(DELTA_MAX)  # [deg]
+STEER_RATE_MAX_DEFAULT_DEG = math.degrees(DELTA_RATE_MAX)  # [deg/s]
 
 # A negative number literal, as float() reads it (underscores too, so that the
 # number check refuses them by name): argparse then takes "--vx -inf" or
@@ -285,17 +289,6 @@ class _Warnings:
             print(f"lazyveh-ctrl: warning: {first}{rest}", file=sys.stderr)
 
 
-def _in_flags(exc: LazyVehError, flags: dict[str, str]) -> LazyVehError:
-    """``exc`` with the library's argument names replaced by the CLI's flags.
-
-    ``{"v_x": "--vx"}`` turns "v_x must be below ..." into "--vx must be below ...".
-    """
-    text = str(exc)
-    for name, flag in flags.items():
-        text = re.sub(rf"(?<![\w-]){re.escape(name)} must\b", f"{flag} must", text)
-    return type(exc)(text)
-
-
 def _json_number(x):
     if x is None:
         return None
@@ -475,7 +468,7 @@ def _cmd_steady_state(args):
         try:
             g = steady_state_gains(car, float(v))
         except CriticalSpeedError as exc:
-            reasons.append(str(_in_flags(exc, {"v_x": "--vx"})))
+            reasons.append(str(exc.named(FLAGS)))
             row["steady_state"] = False
             row.update(dict.fromkeys(names))
         else:
@@ -788,7 +781,7 @@ def _cmd_icr(args):
     try:
         sol = inverse_icr(car, args.x0, args.y0, **kw)
     except LazyVehError as exc:
-        raise _in_flags(exc, {"v_x_range": "--vx-range", "a_y_max": "--ay-max"}) from None
+        raise exc.named(FLAGS) from None
     out = {"x_0": args.x0, "y_0": args.y0, "v_x": float(sol.v_x), "delta": float(sol.delta),
            "delta_deg": math.degrees(float(sol.delta)), "a_y": float(sol.a_y),
            "beta": float(sol.beta), "kappa": float(sol.kappa),
@@ -908,14 +901,14 @@ def _add_speed_flags(p):
                             "TOML file ([profile] s = [...] m, v_x = [...] m/s) (no default; "
                             "or --vx)")
     p.add_argument("--ax-min", type=_number, metavar="A",
-                   help=f"braking limit of --speed-profile limit [m/s^2] (default: "
-                        f"{AX_MIN_DEFAULT:g})")
+                   help=f"braking limit of --speed-profile limit, < 0 [m/s^2] (default: "
+                        f"{LONGITUDINAL_LIMITS['a_x_min']:g})")
     p.add_argument("--ax-max", type=_number, metavar="A",
                    help=f"driving limit of --speed-profile limit [m/s^2] (default: "
-                        f"{AX_MAX_DEFAULT:g})")
+                        f"{LONGITUDINAL_LIMITS['a_x_max']:g})")
     p.add_argument("--vmax", type=_number, metavar="V",
                    help=f"top speed of --speed-profile limit [m/s] (default: "
-                        f"{V_MAX_DEFAULT:g})")
+                        f"{LONGITUDINAL_LIMITS['v_max']:g})")
 
 
 def _speed_from_args(args, car, road):
@@ -936,15 +929,14 @@ def _speed_from_args(args, car, road):
                                     f"a profile file ({args.speed_profile!r})")
         return _load("speed profile", "--speed-profile", args.speed_profile,
                      speed_profile.SpeedProfile.from_toml)
-    a_y = AY_MAX_DEFAULT if args.ay_max is None else args.ay_max
-    values = {"a_y_max": a_y, "a_x_min": AX_MIN_DEFAULT if args.ax_min is None else args.ax_min,
-              "a_x_max": AX_MAX_DEFAULT if args.ax_max is None else args.ax_max,
-              "v_max": V_MAX_DEFAULT if args.vmax is None else args.vmax}
+    given = {"a_y_max": args.ay_max, "a_x_min": args.ax_min, "a_x_max": args.ax_max,
+             "v_max": args.vmax}
+    defaults = {"a_y_max": AY_MAX_DEFAULT, **LONGITUDINAL_LIMITS}
+    values = {k: defaults[k] if x is None else x for k, x in given.items()}
     try:
         return speed_profile.limit(car, road, **values)
-    except SpeedProfileError as exc:
-        raise _in_flags(exc, {"a_y_max": "--ay-max", "a_x_min": "--ax-min",
-                              "a_x_max": "--ax-max", "v_max": "--vmax"}) from None
+    except LazyVehError as exc:
+        raise exc.named(FLAGS) from None
 
 
 def _speed_words(speed) -> str:

@@ -37,7 +37,50 @@ __all__ = [
 
 
 class LazyVehError(ValueError):
-    """Base class of all bad-input errors of lazyveh-ctrl."""
+    """Base class of all bad-input errors of lazyveh-ctrl.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong; when ``argument`` is given it starts with that name.
+    argument : str, optional
+        The argument the message is about, as the library names it
+        (``"a_y_max"``). A caller that took the value under another name (a
+        CLI flag) words the message with its own through :meth:`named`.
+
+    Examples
+    --------
+    >>> exc = LazyVehError("a_y_max must be finite and > 0 m/s^2, got 0.0",
+    ...                    argument="a_y_max")
+    >>> str(exc.named({"a_y_max": "--ay-max"}))
+    '--ay-max must be finite and > 0 m/s^2, got 0.0'
+    """
+
+    def __init__(self, *args, argument: str | None = None):
+        super().__init__(*args)
+        if argument is not None and not str(self).startswith(argument):
+            raise TypeError(f"the message of an error about {argument!r} must start with it, "
+                            f"got {str(self)!r}")
+        self.argument = argument
+
+    def named(self, names) -> LazyVehError:
+        """The same error with its argument called ``names[argument]``.
+
+        Parameters
+        ----------
+        names : mapping of str to str
+            The caller's name of each library argument (``{"v_x": "--vx"}``).
+
+        Returns
+        -------
+        LazyVehError
+            A new error of the same type, or this one if its argument is not
+            in ``names``.
+        """
+        name = names.get(self.argument) if self.argument is not None else None
+        if name is None:
+            return self
+        return type(self)(name + str(self)[len(self.argument):], argument=name)
 
 
 class OptionError(LazyVehError):
@@ -102,13 +145,15 @@ def check_positive(name: str, value, unit: str, error: type | None = None) -> fl
     """
     error = OperatingPointError if error is None else error
     if isinstance(value, bool | str | bytes):
-        raise error(f"{name} must be a number in {unit}, got {value!r}")
+        raise error(f"{name} must be a number in {unit}, got {value!r}",
+                    argument=name)
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise error(f"{name} must be a number in {unit}, got {value!r}") from None
+        raise error(f"{name} must be a number in {unit}, got {value!r}",
+                    argument=name) from None
     if not (math.isfinite(v) and v > 0):
-        raise error(f"{name} must be finite and > 0 {unit}, got {v!r}")
+        raise error(f"{name} must be finite and > 0 {unit}, got {v!r}", argument=name)
     return v
 
 

@@ -393,10 +393,11 @@ def inverse_icr(vehicle: Vehicle, x_0, y_0, *, v_x_range: tuple[float, float] = 
     low, high = (float(b) for b in v_x_range)
     if not (math.isfinite(high) and 0 < low < high):
         raise OperatingPointError(
-            f"v_x_range must be (low, high) m/s with 0 < low < high, got {v_x_range!r}")
+            f"v_x_range must be (low, high) m/s with 0 < low < high, got {v_x_range!r}",
+            argument="v_x_range")
     for name, value in (("a_y_max", a_y_max), ("delta_max", delta_max)):
         if not (value > 0):
-            raise OperatingPointError(f"{name} must be > 0, got {value!r}")
+            raise OperatingPointError(f"{name} must be > 0, got {value!r}", argument=name)
     x, y = np.broadcast_arrays(np.asarray(x_0, dtype=float), np.asarray(y_0, dtype=float))
     _fail(~(np.isfinite(x) & np.isfinite(y)), "x_0 and y_0 must be finite m", x_0=x, y_0=y)
     _fail(y == 0, "y_0 = 0 needs |beta| = 90 deg (or R = 0)", x_0=x, y_0=y)

@@ -116,18 +116,19 @@ def check_speed(v_x, name: str = "v_x", *, single: bool = False):
     kind = np.asarray(v_x).dtype.kind if not isinstance(v_x, str | bytes | bool) else "U"
     if kind not in "iuf":
         raise OperatingPointError(
-            f"{name} must be a number or array of numbers in m/s, got {v_x!r}")
+            f"{name} must be a number or array of numbers in m/s, got {v_x!r}", argument=name)
     arr = np.asarray(v_x, dtype=float)
     low, high = SPEED_RANGE
     bad = ~np.isfinite(arr) | (arr < low) | (arr > high)
     if np.any(bad):
         value = float(arr[bad].flat[0]) if arr.ndim else float(arr)
         raise OperatingPointError(
-            f"{name} must be finite, between {low:g} and {high:g} m/s, got {value!r}")
+            f"{name} must be finite, between {low:g} and {high:g} m/s, got {value!r}",
+            argument=name)
     if single:
         if arr.ndim:
             raise OperatingPointError(
-                f"{name} must be a single speed in m/s, got shape {arr.shape}")
+                f"{name} must be a single speed in m/s, got shape {arr.shape}", argument=name)
         return float(arr)
     return arr
 
@@ -239,7 +240,7 @@ def check_below_critical(v_x, v_c, *, name: str = "v_x", who="the vehicle",
     car = who(i) if callable(who) else who
     raise CriticalSpeedError(
         f"{name} must be below the critical speed {v_crit:.6g} m/s of {car} by a relative "
-        f"{CRITICAL_MARGIN:g} {why}, got {v_bad!r} m/s")
+        f"{CRITICAL_MARGIN:g} {why}, got {v_bad!r} m/s", argument=name)
 
 
 def _vehicle_label(vehicle: Vehicle) -> str:

@@ -44,10 +44,15 @@ from .plant import SPEED_RANGE, check_below_critical, check_speed, critical_spee
 from .roads import MAX_ROAD_LENGTH, Road
 from .vehicle import Vehicle
 
-__all__ = ["INTERPOLATIONS", "SpeedProfile", "constant", "limit", "table"]
+__all__ = ["INTERPOLATIONS", "LONGITUDINAL_LIMITS", "SpeedProfile", "constant", "limit",
+           "table"]
 
 #: Interpolations between the knots of a profile.
 INTERPOLATIONS = ("linear", "constant-acceleration")
+#: The package's longitudinal limits of :func:`limit` (not from the chapter): braking
+#: ``a_x_min`` = -3 m/s^2 (signed: braking is negative), driving ``a_x_max`` = 2 m/s^2
+#: and ``v_max`` = 30 m/s, the chapter's top speed. The CLI's and the report's defaults.
+LONGITUDINAL_LIMITS = {"a_x_min": -3.0, "a_x_max": 2.0, "v_max": 30.0}
 # A profile that covers a road may end short of it by this relative rounding.
 _COVER_RTOL = 1e-9
 
@@ -311,14 +316,17 @@ def table(s, v_x, *, name: str = "") -> SpeedProfile:
 def _limit(name: str, value, unit: str, sign: int = 1) -> float:
     """A finite number of the given sign, or :class:`SpeedProfileError`."""
     if isinstance(value, bool | str | bytes) or value is None:
-        raise SpeedProfileError(f"{name} must be a number in {unit}, got {value!r}")
+        raise SpeedProfileError(f"{name} must be a number in {unit}, got {value!r}",
+                                argument=name)
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise SpeedProfileError(f"{name} must be a number in {unit}, got {value!r}") from None
+        raise SpeedProfileError(f"{name} must be a number in {unit}, got {value!r}",
+                                argument=name) from None
     if not (math.isfinite(v) and v * sign > 0):
         allowed = "> 0" if sign > 0 else "< 0"
-        raise SpeedProfileError(f"{name} must be finite and {allowed} {unit}, got {value!r}")
+        raise SpeedProfileError(f"{name} must be finite and {allowed} {unit}, got {value!r}",
+                                argument=name)
     return v
 
 
@@ -374,7 +382,7 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
     try:
         v_top = check_speed(v_max, "v_max", single=True)
     except OperatingPointError as exc:
-        raise SpeedProfileError(str(exc)) from None
+        raise SpeedProfileError(str(exc), argument=exc.argument) from None
     check_below_critical(v_top, critical_speeds(vehicle.params), name="v_max",
                          who=f"vehicle {vehicle.name or '(unnamed)'}",
                          why="for the laws to have a steady state")

@@ -272,19 +272,44 @@ def test_every_option_has_help_with_its_default_and_unit():
 
 
 def test_limit_defaults_are_the_library_defaults(capsys):
-    import math
-
-    from lazyveh_ctrl import cli, feasibility
     from lazyveh_ctrl.core.model import LINEAR_TIRE_A_Y
 
-    assert cli.AY_MAX_DEFAULT == LINEAR_TIRE_A_Y
-    assert math.radians(cli.STEER_MAX_DEFAULT_DEG) == pytest.approx(feasibility.DELTA_MAX)
-    assert math.radians(cli.STEER_RATE_MAX_DEFAULT_DEG) == pytest.approx(
-        feasibility.DELTA_RATE_MAX)
     assert main(["road", "check", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
     assert f"[m/s^2] (default: 0.5 g = {LINEAR_TIRE_A_Y:g}" in text
     assert "[deg] (default: 30)" in text and "[deg/s] at the road wheels (default: 30)" in text
+
+
+@pytest.fixture
+def reloaded_cli():
+    """``reload(cli)`` after the test changed a library default; the real one afterwards."""
+    import importlib
+
+    from lazyveh_ctrl import cli
+
+    yield lambda: importlib.reload(cli)
+    importlib.reload(cli)
+
+
+def test_the_cli_takes_its_defaults_from_the_library(capsys, monkeypatch, reloaded_cli):
+    """Change a library default and the CLI's help and behaviour follow it."""
+    from lazyveh_ctrl import feasibility, roads, speed_profile
+
+    monkeypatch.setattr(feasibility, "DELTA_MAX", math.radians(12.5))
+    monkeypatch.setattr(feasibility, "DELTA_RATE_MAX", math.radians(7.25))
+    monkeypatch.setitem(speed_profile.LONGITUDINAL_LIMITS, "a_x_min", -1.5)
+    cli = reloaded_cli()
+    assert cli.main(["follow", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "[deg] (default: 12.5)" in text and "at the road wheels (default: 7.25)" in text
+    assert "< 0 [m/s^2] (default: -1.5)" in text
+    code, out, err = run(capsys, "road", "check", "chapter-road-1", "--speed-profile", "limit",
+                         "--format", "json")
+    assert code == 0, err  # the profile brakes at -1.5 m/s^2
+    car, road = Vehicle.from_preset("chapter"), roads.chapter_road_1()
+    prof = speed_profile.limit(car, road, a_y_max=0.5 * 9.81, a_x_min=-1.5, a_x_max=2.0,
+                               v_max=30.0)
+    assert json.loads(out)["speed_profile"] == prof.name
 
 
 def test_maneuver_lag_columns_are_explained(capsys):
@@ -813,3 +838,33 @@ def test_library_messages_are_right_at_their_source(capsys, tmp_path, kwargs, wo
     (tmp_path / "m.toml").write_text(body)
     code, out, err = run(capsys, "maneuver", "--file", str(tmp_path / "m.toml"))
     assert code == 2 and words in err and "np." not in err
+
+
+def test_a_library_error_names_its_argument_and_the_cli_its_flag(capsys):
+    import pickle
+
+    from lazyveh_ctrl.errors import LazyVehError, OperatingPointError, check_positive
+
+    with pytest.raises(OperatingPointError) as info:
+        check_positive("a_y_max", -1.0, "m/s^2")
+    exc = info.value
+    assert exc.argument == "a_y_max"
+    flagged = exc.named({"a_y_max": "--ay-max"})
+    assert type(flagged) is OperatingPointError and flagged.argument == "--ay-max"
+    assert str(flagged) == "--ay-max must be finite and > 0 m/s^2, got -1.0"
+    assert exc.named({"v_x": "--vx"}) is exc
+    assert pickle.loads(pickle.dumps(exc)).argument == "a_y_max"  # from a worker process
+    with pytest.raises(TypeError, match="must start with it"):
+        LazyVehError("the speed is wrong", argument="v_x")
+    for argv, words in ((["icr", "--x0", "1", "--y0", "50", "--vx-range", "5", "2"],
+                         "error: --vx-range must be (low, high) m/s"),
+                        (["road", "check", "chapter-road-1", "--speed-profile", "limit",
+                          "--preset", "oversteer-demo"], "error: --vmax must be below the "
+                                                         "critical speed 27.3861 m/s"),
+                        (["road", "check", "chapter-road-1", "--speed-profile", "limit",
+                          "--ax-max=-1"], "error: --ax-max must be finite and > 0 m/s^2")):
+        code, out, err = run(capsys, *argv)
+        assert code == 2 and words in err and len(err.splitlines()) == 1, err
+    code, out, _ = run(capsys, "steady-state", "--preset", "oversteer-demo", "--vx", "30",
+                       "--format", "json")
+    assert json.loads(out)["warnings"][0].startswith("--vx must be below the critical speed")

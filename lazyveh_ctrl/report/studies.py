@@ -39,6 +39,7 @@ import numpy as np
 from ..core.conventions import OUTPUTS, PATH_STATES, STEADY_STATE_NAMES, finite_or_none
 from ..errors import LazyVehError, check_option
 from ..plant import CRITICAL_FRACTION
+from ..speed_profile import LONGITUDINAL_LIMITS
 from ..vehicle import Vehicle
 
 __all__ = ["BASES", "BASE_INPUTS", "CHAPTER_TOP_SPEED", "MC_DT",
@@ -871,7 +872,7 @@ def monte_carlo(vehicle, quick, road2, lqr_design, speeds):
 
 #: The ``limit`` speed profile of the beyond-chapter road 1 study: a_y_max [m/s^2],
 #: a_x_min, a_x_max [m/s^2], v_max [m/s] (capped below an oversteer car's critical speed).
-PROFILE_LIMITS = {"a_y_max": 4.0, "a_x_min": -3.0, "a_x_max": 2.0, "v_max": 30.0}
+PROFILE_LIMITS = {"a_y_max": 4.0, **LONGITUDINAL_LIMITS}
 #: The saturating tire of the beyond-chapter laziness limit: Fiala, friction 0.9.
 LAZINESS_TIRE_MU = 0.9
 
