@@ -86,9 +86,10 @@ __all__ = [
 LAGS = ("path", "yaw")
 _LAG_OUTPUT = {"path": "a_y", "yaw": "kappa"}
 
-#: Default LQR weights (Bryson's rule): the largest wanted e_y [m], e_y_dot
-#: [m/s], e_psi [rad], e_psi_dot [rad/s] and steer [rad].
-BRYSON_LIMITS = {"e_y": 0.02, "e_y_dot": 0.2, "e_psi": 0.02, "e_psi_dot": 0.2, "delta": 0.01}
+#: Default LQR weights by Bryson's rule (the ``bryson=`` of :func:`lqr_gain`):
+#: the largest wanted e_y [m], e_y_dot [m/s], e_psi [rad], e_psi_dot [rad/s]
+#: and steer delta [rad].
+BRYSON = {"e_y": 0.02, "e_y_dot": 0.2, "e_psi": 0.02, "e_psi_dot": 0.2, "delta": 0.01}
 #: Default scheduling grid of the LQR gains [m/s].
 SCHEDULE_V_X = tuple(float(v) for v in np.arange(4.0, 42.0, 2.0))
 
@@ -522,26 +523,26 @@ def path_error_model(vehicle: Vehicle, v_x, *, speed_state: bool = False,
                  name=f"path_errors_vx_{v:g}".replace(".", "p"))
 
 
-_LIMIT_UNITS = {"e_y": "m", "e_y_dot": "m/s", "e_psi": "rad", "e_psi_dot": "rad/s",
-                "delta": "rad"}
+_BRYSON_UNITS = {"e_y": "m", "e_y_dot": "m/s", "e_psi": "rad", "e_psi_dot": "rad/s",
+                 "delta": "rad"}
 
 
-def _weights(limits):
-    lim = dict(BRYSON_LIMITS)
-    if limits is not None:
-        for key in limits:
-            check_option("limits key", key, tuple(BRYSON_LIMITS))
-        lim.update(limits)
+def _weights(bryson):
+    lim = dict(BRYSON)
+    if bryson is not None:
+        for key in bryson:
+            check_option("bryson key", key, tuple(BRYSON))
+        lim.update(bryson)
     for k, val in lim.items():
         ok = not isinstance(val, bool) and isinstance(val, int | float | np.integer | np.floating)
         if not (ok and math.isfinite(val) and val > 0):
-            raise OptionError(f"limits[{k!r}] must be finite and > 0 {_LIMIT_UNITS[k]}, "
+            raise OptionError(f"bryson[{k!r}] must be finite and > 0 {_BRYSON_UNITS[k]}, "
                               f"got {val!r}")
     q = np.diag([1.0 / lim[k] ** 2 for k in ERROR_STATES])
     return q, np.array([[1.0 / lim["delta"] ** 2]])
 
 
-def lqr_gain(vehicle: Vehicle, v_x, *, limits: dict | None = None) -> np.ndarray:
+def lqr_gain(vehicle: Vehicle, v_x, *, bryson: dict | None = None) -> np.ndarray:
     r"""LQR gain on the path errors at one speed, by :func:`control.lqr`.
 
     Parameters
@@ -550,8 +551,8 @@ def lqr_gain(vehicle: Vehicle, v_x, *, limits: dict | None = None) -> np.ndarray
         The controller's model.
     v_x : float
         Speed [m/s].
-    limits : dict, optional
-        Bryson's-rule limits overriding :data:`BRYSON_LIMITS`: keys ``e_y``
+    bryson : dict, optional
+        Bryson's-rule bounds overriding :data:`BRYSON`: keys ``e_y``
         [m], ``e_y_dot`` [m/s], ``e_psi`` [rad], ``e_psi_dot`` [rad/s],
         ``delta`` [rad]; :math:`Q = \mathrm{diag}(1/e_{max}^2)`,
         :math:`R = 1/\delta_{max}^2`.
@@ -565,9 +566,9 @@ def lqr_gain(vehicle: Vehicle, v_x, *, limits: dict | None = None) -> np.ndarray
     Raises
     ------
     OptionError
-        An unknown ``limits`` key, or a limit that is not finite and > 0.
+        An unknown ``bryson`` key, or a bound that is not finite and > 0.
     """
-    q, r = _weights(limits)
+    q, r = _weights(bryson)
     k, _, _ = ct.lqr(path_error_model(vehicle, v_x), q, r)
     return np.asarray(k, dtype=float)
 
@@ -582,13 +583,13 @@ class LQRDesign:
         Gains at the scheduling speeds (:data:`ERROR_STATES` order).
     points : ndarray, shape (n,)
         Scheduling speeds [m/s].
-    limits : dict
-        The Bryson limits used.
+    bryson : dict
+        The Bryson's-rule bounds used (:data:`BRYSON` updated by ``bryson=``).
     """
 
     gains: np.ndarray
     points: np.ndarray
-    limits: dict
+    bryson: dict
 
     @property
     def schedule(self) -> tuple[list[np.ndarray], np.ndarray]:
@@ -610,11 +611,11 @@ class LQRDesign:
         return np.stack([np.interp(v, self.points, col) for col in self.gains.T], axis=-1)
 
     def __repr__(self) -> str:
-        return short_repr(self, "points", "gains", "limits")
+        return short_repr(self, "points", "gains", "bryson")
 
 
 def lqr_schedule(vehicle: Vehicle, v_x=SCHEDULE_V_X, *,
-                 limits: dict | None = None) -> LQRDesign:
+                 bryson: dict | None = None) -> LQRDesign:
     """LQR gains of :func:`lqr_gain` on a grid of speeds (the gain schedule).
 
     Parameters
@@ -624,13 +625,13 @@ def lqr_schedule(vehicle: Vehicle, v_x=SCHEDULE_V_X, *,
     v_x : array_like
         Increasing scheduling speeds [m/s] (default :data:`SCHEDULE_V_X`, 4 to
         40 m/s every 2 m/s).
-    limits : dict, optional
+    bryson : dict, optional
         See :func:`lqr_gain`.
 
     Returns
     -------
     LQRDesign
-        A fresh copy of a design cached per ``(vehicle, v_x, limits)``
+        A fresh copy of a design cached per ``(vehicle, v_x, bryson)``
         (all hashable: :class:`Vehicle` is a frozen dataclass), so repeated
         runs with the same controller model solve the Riccati equations once.
 
@@ -639,26 +640,26 @@ def lqr_schedule(vehicle: Vehicle, v_x=SCHEDULE_V_X, *,
     OperatingPointError
         Fewer than two speeds, speeds not increasing, or a bad speed.
     OptionError
-        A bad ``limits`` key or value.
+        A bad ``bryson`` key or value.
     """
     pts = np.asarray([check_speed(v, single=True) for v in np.atleast_1d(v_x)])
     if pts.size < 2 or np.any(np.diff(pts) <= 0):
         raise OperatingPointError(f"v_x must hold >= 2 increasing speeds in m/s, got "
                                   f"{pts.tolist()}")
-    _weights(limits)  # validate before the cache sees the key
+    _weights(bryson)  # validate before the cache sees the key
     design = _lqr_schedule_cached(vehicle, tuple(pts.tolist()),
-                                  tuple(sorted((limits or {}).items())))
+                                  tuple(sorted((bryson or {}).items())))
     # a fresh copy: the cached arrays must not be changed by a caller
-    return LQRDesign(design.gains.copy(), design.points.copy(), dict(design.limits))
+    return LQRDesign(design.gains.copy(), design.points.copy(), dict(design.bryson))
 
 
 @functools.lru_cache(maxsize=64)
-def _lqr_schedule_cached(vehicle: Vehicle, v_x: tuple, limits: tuple) -> LQRDesign:
+def _lqr_schedule_cached(vehicle: Vehicle, v_x: tuple, bryson: tuple) -> LQRDesign:
     # Vehicle is a frozen dataclass (hashable); the schedule depends on these inputs only
-    lim = dict(limits) or None
+    bounds = dict(bryson) or None
     pts = np.array(v_x)
-    gains = np.array([lqr_gain(vehicle, v, limits=lim)[0] for v in pts])
-    return LQRDesign(gains, pts, dict(BRYSON_LIMITS, **(lim or {})))
+    gains = np.array([lqr_gain(vehicle, v, bryson=bounds)[0] for v in pts])
+    return LQRDesign(gains, pts, dict(BRYSON, **(bounds or {})))
 
 
 def state_feedback(vehicle: Vehicle, design: LQRDesign | None = None, *,

@@ -284,8 +284,8 @@ def test_bad_arguments(car, road2):
         follow_road(car, road2, V2, s_source="gps")
     with pytest.raises(OptionError, match="lag must be one of 'path', 'yaw'"):
         follow_road(car, road2, V2, law="preview", lag="roll")
-    with pytest.raises(OptionError, match="limits key must be one of .*; got 'e_z'"):
-        follow_road(car, road2, V2, feedback="lqr", lqr_limits={"e_z": 0.1})
+    with pytest.raises(OptionError, match="bryson key must be one of .*; got 'e_z'"):
+        follow_road(car, road2, V2, feedback="lqr", bryson={"e_z": 0.1})
     with pytest.raises(OptionError, match="s_source with law 'inverse' must be one of 'time'"):
         follow_road(car, road2, V2, law="inverse", s_source="projection")
     with pytest.raises(OptionError, match="engine in closed loop must be one of 'fast', "
@@ -307,12 +307,12 @@ def test_bad_arguments(car, road2):
 
 def test_options_are_the_keywords(car, worse, short_road):
     opts = FollowOptions(law="inverse", feedback="lqr", limits=Limits(a_y_max=4.9),
-                         lqr_limits={"e_y": 0.05})
+                         bryson={"e_y": 0.05})
     assert follow_options(law="inverse", feedback="lqr", a_y_max=4.9,
-                          lqr_limits={"e_y": 0.05}) == opts
+                          bryson={"e_y": 0.05}) == opts
     a = follow_road(car, short_road, V2, plant=worse, options=opts)
     b = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=worse,
-                    a_y_max=4.9, lqr_limits={"e_y": 0.05})
+                    a_y_max=4.9, bryson={"e_y": 0.05})
     np.testing.assert_array_equal(a.cross_track_error, b.cross_track_error)
     assert a.options == b.options == opts
     assert a.feasibility.limits["a_y_max"] == 4.9

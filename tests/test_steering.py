@@ -135,7 +135,7 @@ def test_path_error_model_matches_rajamani(chapter_car):
 
 def test_ct_lqr_on_the_error_model_gives_lqr_gain(chapter_car):
     # python-control's own design on the model as returned: the steer is its only input
-    q = np.diag([1 / 0.02**2, 1 / 0.2**2, 1 / 0.02**2, 1 / 0.2**2])  # BRYSON_LIMITS
+    q = np.diag([1 / 0.02**2, 1 / 0.2**2, 1 / 0.02**2, 1 / 0.2**2])  # steering.BRYSON
     r = 1 / 0.01**2
     e = steering.path_error_model(chapter_car, 22.0)
     assert e.input_labels == ["delta"]
@@ -148,7 +148,7 @@ def test_ct_lqr_on_the_error_model_gives_lqr_gain(chapter_car):
     k_col, _, _ = ct.lqr(full[:, "delta"], q, r)
     np.testing.assert_allclose(gain, k_col, rtol=1e-12)
     # other weights change it: the gain is the design, not a constant
-    other = steering.lqr_gain(chapter_car, 22.0, limits={"e_y": 0.2})
+    other = steering.lqr_gain(chapter_car, 22.0, bryson={"e_y": 0.2})
     np.testing.assert_allclose(other, ct.lqr(e, np.diag([25.0, 25, 2500, 25]), r)[0],
                                rtol=1e-12)
 
@@ -196,12 +196,12 @@ def test_state_feedback_controller_matches_gain(chapter_car):
     assert float(out[0]) == pytest.approx(0.02 - design.gain(22.0) @ (e - ref), rel=1e-9)
 
 
-def test_bad_limits_and_schedule_raise(chapter_car):
-    with pytest.raises(OptionError, match="limits key must be one of 'e_y', 'e_y_dot', "
+def test_bad_bryson_bounds_and_schedule_raise(chapter_car):
+    with pytest.raises(OptionError, match="bryson key must be one of 'e_y', 'e_y_dot', "
                                           "'e_psi', 'e_psi_dot', 'delta'; got 'e_z'"):
-        steering.lqr_gain(chapter_car, 20.0, limits={"e_z": 1.0})
-    with pytest.raises(OptionError, match=r"limits\['delta'\] must be finite and > 0 rad"):
-        steering.lqr_schedule(chapter_car, limits={"delta": -0.01})
+        steering.lqr_gain(chapter_car, 20.0, bryson={"e_z": 1.0})
+    with pytest.raises(OptionError, match=r"bryson\['delta'\] must be finite and > 0 rad"):
+        steering.lqr_schedule(chapter_car, bryson={"delta": -0.01})
     with pytest.raises(OperatingPointError, match="increasing"):
         steering.lqr_schedule(chapter_car, v_x=[20.0, 10.0])
 

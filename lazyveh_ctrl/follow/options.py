@@ -57,9 +57,10 @@ class FollowOptions:
         See :mod:`lazyveh_ctrl.follow`.
     design : LQRDesign or None
         Gain schedule; default :func:`lazyveh_ctrl.steering.lqr_schedule` of
-        the controller's model with ``lqr_limits``.
-    lqr_limits : dict or None
-        Bryson limits of the LQR (:func:`lazyveh_ctrl.steering.lqr_gain`).
+        the controller's model with ``bryson``.
+    bryson : dict or None
+        Bryson's-rule bounds of the LQR (``bryson=`` of
+        :func:`lazyveh_ctrl.steering.lqr_gain`).
     limits : Limits
         Limits of the feasibility check (``a_y_max``, ``delta_max``,
         ``delta_rate_max`` [m/s^2, rad, rad/s]; their defaults are those of
@@ -102,7 +103,7 @@ class FollowOptions:
     s_source: str = "time"
     initial_heading: str = "course"
     design: steering.LQRDesign | None = None
-    lqr_limits: Mapping | None = None
+    bryson: Mapping | None = None
     limits: Limits = Limits()
     substeps: int = 2
     solve_ivp_kwargs: Mapping | None = None
@@ -129,13 +130,12 @@ class FollowOptions:
             raise TypeError(f"substeps must be an int, got {self.substeps!r}")
         if self.substeps < 1:
             raise ManeuverError(f"substeps must be >= 1, got {self.substeps}")
-        if self.lqr_limits is not None:
-            if not isinstance(self.lqr_limits, Mapping):
-                raise TypeError(f"lqr_limits must be a dict, got "
-                                f"{type(self.lqr_limits).__name__}")
-            for key in self.lqr_limits:
-                check_option("lqr_limits key", key, tuple(steering.BRYSON_LIMITS))
-            object.__setattr__(self, "lqr_limits", dict(self.lqr_limits))
+        if self.bryson is not None:
+            if not isinstance(self.bryson, Mapping):
+                raise TypeError(f"bryson must be a dict, got {type(self.bryson).__name__}")
+            for key in self.bryson:
+                check_option("bryson key", key, tuple(steering.BRYSON))
+            object.__setattr__(self, "bryson", dict(self.bryson))
         if self.solve_ivp_kwargs is not None:
             object.__setattr__(self, "solve_ivp_kwargs", dict(self.solve_ivp_kwargs))
         if self.law == "inverse":
@@ -179,7 +179,7 @@ def follow_options(options: FollowOptions | None = None, **overrides) -> FollowO
         the keywords.
     **overrides
         Fields of :class:`FollowOptions` (``law, feedback, engine, check, dt,
-        lag, s_source, initial_heading, design, lqr_limits, limits, substeps,
+        lag, s_source, initial_heading, design, bryson, limits, substeps,
         solve_ivp_kwargs, squeeze``) and, for the fields of its ``limits``,
         ``a_y_max, delta_max, delta_rate_max`` (:data:`LIMIT_KEYWORDS`,
         [m/s^2, rad, rad/s]).

@@ -94,7 +94,7 @@ def follow_road(vehicle: Vehicle, road, v_x, *, plant: Vehicle | Sequence[Vehicl
     **overrides
         Options as keywords: the fields of :class:`FollowOptions` (``law``,
         ``feedback``, ``engine``, ``check``, ``dt``, ``lag``, ``s_source``,
-        ``initial_heading``, ``design``, ``lqr_limits``, ``limits``,
+        ``initial_heading``, ``design``, ``bryson``, ``limits``,
         ``substeps``, ``solve_ivp_kwargs``, ``squeeze``) and ``a_y_max``,
         ``delta_max``, ``delta_rate_max`` [m/s^2, rad, rad/s] for the fields
         of its ``limits``.

@@ -270,7 +270,7 @@ def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | N
     ff = steering.feedforward(vehicle, road, v, t, opts.law, lag=opts.lag)
     design = gain = eref = kernel = None
     if opts.feedback == "lqr":
-        design = opts.design or steering.lqr_schedule(vehicle, limits=opts.lqr_limits)
+        design = opts.design or steering.lqr_schedule(vehicle, bryson=opts.bryson)
         gain = design.gain(v)
     if opts.closed_loop:
         eref = ff.error_reference(vehicle)
@@ -321,7 +321,7 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
     v_f = np.asarray(profile(s_f), dtype=float)
     design = gain = gains = None
     if opts.feedback == "lqr":
-        design = opts.design or steering.lqr_schedule(vehicle, limits=opts.lqr_limits)
+        design = opts.design or steering.lqr_schedule(vehicle, bryson=opts.bryson)
         gains = design.gain(v_f)
         gain = gains[0]
     eref = ff.error_reference(vehicle) if opts.closed_loop else None
