@@ -59,7 +59,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .core.conventions import PATH_OUTPUTS, PATH_STATES, finite_or_none
-from .core.integrate import DIVERGENCE_BOUND, diverged, divergence_error, input_kinks
+from .core.integrate import (
+    DIVERGENCE_BOUND,
+    diverged,
+    divergence_error,
+    input_kinks,
+    solve_ivp_pieces,
+)
 from .core.model import LINEAR_TIRE_A_Y
 from .core.reprs import short_repr
 from .errors import (
@@ -456,8 +462,6 @@ def _initial_states(vehicle, mans, v0, d0, a0) -> np.ndarray:
 
 def _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs, labels):
     """States (5, trace, time) of the batch, integrated as one stacked system."""
-    from scipy.integrate import solve_ivp
-
     n = v_x.shape[0]
 
     def rhs(time, x, t_a, v_a, v_s, d_a, d_s, ax):
@@ -469,25 +473,20 @@ def _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs, labe
         return DIVERGENCE_BOUND - np.max(np.abs(x[:2 * n]))
 
     event.terminal = True
-    out = np.empty((5, n, t.size))
-    out[:, :, 0] = x0.T
-    x = x0.T.ravel()
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-        sl = slice(a, b + 1)
+
+    def piece(a, b):
         span = t[b] - t[a]
-        args = (t[a], v_x[:, a], (v_x[:, b] - v_x[:, a]) / span, delta[:, a],
+        return (t[a], v_x[:, a], (v_x[:, b] - v_x[:, a]) / span, delta[:, a],
                 (delta[:, b] - delta[:, a]) / span, a_x[:, a])
-        sol = solve_ivp(rhs, (t[a], t[b]), x, method=method, t_eval=t[sl], args=args,
-                        events=event, **kwargs)
-        if not sol.success:
-            raise RuntimeError(f"solve_ivp failed: {sol.message}")
-        if sol.status == 1:
-            hit = sol.y_events[0][0].reshape(5, n)[:2]
-            i = int(np.argmax(np.max(np.abs(hit), axis=0)))
-            raise divergence_error(labels[i], float(sol.t_events[0][0]), hit[:, i])
-        out[:, :, sl] = sol.y.reshape(5, n, -1)
-        x = sol.y[:, -1]
-    return out
+
+    def diverged_trace(time, x):
+        hit = x.reshape(5, n)[:2]
+        i = int(np.argmax(np.max(np.abs(hit), axis=0)))
+        return divergence_error(labels[i], time, hit[:, i])
+
+    out = solve_ivp_pieces(rhs, t, cuts, x0.T.ravel(), piece, on_event=diverged_trace,
+                           method=method, events=event, **kwargs)
+    return out.reshape(5, n, t.size)
 
 
 def _run_control(vehicle, t, v_x, delta, a_x, x0, method, kwargs, label):

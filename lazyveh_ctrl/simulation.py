@@ -37,7 +37,6 @@ from collections.abc import Sequence
 
 import control as ct
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .core.conventions import ENGINES, PATH_OUTPUTS, PATH_STATES
 from .core.integrate import (
@@ -46,6 +45,7 @@ from .core.integrate import (
     divergence_error,
     input_kinks,
     simulate_path,
+    solve_ivp_pieces,
 )
 from .core.model import state_matrices
 from .errors import OptionError, ResultSizeError, check_option
@@ -298,20 +298,7 @@ def _rhs_factory(car):
 
 
 def _run_scipy(car, t, v_x, delta, x0, method, kwargs, label="vehicle"):
-    rhs = _rhs_factory(car)
-    out = np.empty((5, t.size))
-    out[:, 0] = x0
-    cuts = input_kinks(t, v_x, delta)
-    x = np.asarray(x0, dtype=float)
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-        sl = slice(a, b + 1)
-        sol = solve_ivp(rhs, (t[a], t[b]), x, method=method, t_eval=t[sl],
-                        args=(t[sl], v_x[sl], delta[sl]), events=diverged, **kwargs)
-        if not sol.success:
-            raise RuntimeError(f"solve_ivp failed: {sol.message}")
-        if sol.status == 1:  # the divergence event ended the run
-            raise divergence_error(label, float(sol.t_events[0][0]),
-                                    sol.y_events[0][0])
-        out[:, sl] = sol.y
-        x = sol.y[:, -1]
-    return out
+    return solve_ivp_pieces(_rhs_factory(car), t, input_kinks(t, v_x, delta), x0,
+                            lambda a, b: (t[a:b + 1], v_x[a:b + 1], delta[a:b + 1]),
+                            on_event=lambda time, x: divergence_error(label, time, x),
+                            method=method, **kwargs)

@@ -68,6 +68,7 @@ from scipy.linalg import expm
 
 from lazyveh_ctrl.core import geometry
 from lazyveh_ctrl.core.conventions import finite_or_none
+from lazyveh_ctrl.core.integrate import rk4
 from lazyveh_ctrl.core.model import lateral_acceleration, speed_coefficients, state_matrices
 from lazyveh_ctrl.errors import ManeuverError, OperatingPointError
 
@@ -208,7 +209,9 @@ def lpv_response(params, timepts, v_x, x0, *, delta=None, path_curvature=None, a
     (v_x^2\kappa_p - (P_{11}v_y + P_{12}r - a_x v_y)/v_x)/B_1`, applied at
     every stage: its zero dynamics are the plant's states under that steer.
     At a constant speed it is the inverse of
-    :func:`lazyveh_ctrl.steering.path_curvature_tf`.
+    :func:`lazyveh_ctrl.steering.path_curvature_tf`. The scheme is the
+    package's one RK4, :func:`lazyveh_ctrl.core.integrate.rk4`, on Python
+    floats.
     """
     t = np.asarray(timepts, dtype=float)
     if t.ndim != 1 or t.size < 3 or t.size % 2 == 0 or np.any(np.diff(t) <= 0):
@@ -230,28 +233,28 @@ def lpv_response(params, timepts, v_x, x0, *, delta=None, path_curvature=None, a
         raise ManeuverError(f"a_x must be finite m/s^2 with shape {t.shape}")
     vs, us, axs = v.tolist(), u.tolist(), ax.tolist()
 
-    def rhs(vy, r, j):
+    def rhs(x, j, slot):
+        vy, r = x
         vj, uj = vs[j], us[j]
         iv = 1.0 / vj
         d = (vj * vj * uj - (p00 * vy + p01 * r - axs[j] * vy) * iv) / b0 if inverse else uj
-        return (p00 * vy + p01 * r) * iv - vj * r + b0 * d, (p10 * vy + p11 * r) * iv + b1 * d, d
+        return ((p00 * vy + p01 * r) * iv - vj * r + b0 * d,
+                (p10 * vy + p11 * r) * iv + b1 * d), d
 
-    n = (t.size - 1) // 2
-    out = np.empty((3, n + 1))
-    vy, r = (float(q) for q in x0)
-    f1 = rhs(vy, r, 0)
-    out[:, 0] = vy, r, f1[2]
-    tl = t.tolist()
-    for i in range(n):
-        j = 2 * i
-        h = tl[j + 2] - tl[j]
-        f2 = rhs(vy + 0.5 * h * f1[0], r + 0.5 * h * f1[1], j + 1)
-        f3 = rhs(vy + 0.5 * h * f2[0], r + 0.5 * h * f2[1], j + 1)
-        f4 = rhs(vy + h * f3[0], r + h * f3[1], j + 2)
-        vy += h / 6.0 * (f1[0] + 2.0 * (f2[0] + f3[0]) + f4[0])
-        r += h / 6.0 * (f1[1] + 2.0 * (f2[1] + f3[1]) + f4[1])
-        f1 = rhs(vy, r, j + 2)
-        out[:, i + 1] = vy, r, f1[2]
+    def stage(x, k, c):
+        return x[0] + k[0] * c, x[1] + k[1] * c
+
+    def advance(x, k1, k2, k3, k4, h6):
+        return (((k2[0] + k3[0]) * 2.0 + k1[0] + k4[0]) * h6 + x[0],
+                ((k2[1] + k3[1]) * 2.0 + k1[1] + k4[1]) * h6 + x[1])
+
+    out = np.empty((3, (t.size + 1) // 2))
+
+    def record(n, x, d):
+        out[:, n] = x[0], x[1], d
+
+    rk4(rhs, tuple(float(q) for q in x0), (t[2::2] - t[:-2:2]).tolist(), record,
+        stage=stage, advance=advance)
     return out[0], out[1], out[2]
 
 
@@ -733,9 +736,10 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
 
     ``rows`` are the seven states (v_y, r, e_y, e_psi, e_x, cos e_psi, sin e_psi):
     a list of Python floats for one plant, an array of shape (7, n_batch) for a
-    batch. The law, the dynamics and the scheme are written once; for a batch the
-    first operation of each derivative writes into a preallocated row and the
-    stages combine whole arrays, for one plant the same operations run on floats.
+    batch. The law and the dynamics are written once, the scheme is
+    :func:`lazyveh_ctrl.core.integrate.rk4`; for a batch the first operation of each
+    derivative writes into a preallocated row and the stages combine whole arrays,
+    for one plant the same operations run on floats.
     Either way every result is the same IEEE operation on the same operands.
     ``plant_rhs(v_y, r, delta, v_x, j)``, if given, replaces eq. (1.14) by a
     plant of its own (a saturating tire), returning :math:`(\dot v_y, \dot r)`
@@ -769,9 +773,11 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         def interp(s):
             return np.interp(s, knots, values) if batch else float(np.interp(s, knots, values))
 
-    def rhs(z, j, out):
-        # derivatives of the seven states (into out for a batch) and the steer, at stage j
+    def rhs(z, j, slot):
+        # derivatives of the seven states (into a buffer of their stage's slot for a
+        # batch) and the steer, at stage j
         vy, r, ey, ep, ex, ce, se = z
+        out = bufs[slot]
         vk = vks[j]
         if varying:
             v, iv = vs[j], ivs[j]
@@ -866,21 +872,9 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
                     ((b4 + c4) * 2.0 + a4 + d4) * h6 + x4, ((b5 + c5) * 2.0 + a5 + d5) * h6 + x5,
                     ((b6 + c6) * 2.0 + a6 + d6) * h6 + x6)
 
-    m = setup.substeps
-    x = rows
-    k1, d = rhs(x, 0, bufs[0])
-    on_sample(0, x, d)
-    for i, h in enumerate(setup.steps.tolist()):
-        j = 2 * i
-        hh = 0.5 * h
-        k2, _ = rhs(stage(x, k1, hh), j + 1, bufs[1])
-        k3, _ = rhs(stage(x, k2, hh), j + 1, bufs[2])
-        k4, _ = rhs(stage(x, k3, h), j + 2, bufs[3])
-        x = advance(x, k1, k2, k3, k4, h / 6.0)
-        # the first stage of the next step is the law at the end of this one
-        k1, d = rhs(x, j + 2, bufs[0])
-        if (i + 1) % m == 0:
-            on_sample((i + 1) // m, x, d)
+    # the first stage of a step is the law at the end of the one before
+    rk4(rhs, rows, setup.steps.tolist(), on_sample, stage=stage, advance=advance,
+        substeps=setup.substeps)
 
 
 def simulate_closed_loop(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None

@@ -70,7 +70,15 @@ from lazyveh_ctrl.errors import (
     VehicleParameterError,
 )
 
-__all__ = ["DIVERGENCE_BOUND", "divergence_error", "diverged", "input_kinks", "simulate_path"]
+__all__ = [
+    "DIVERGENCE_BOUND",
+    "divergence_error",
+    "diverged",
+    "input_kinks",
+    "rk4",
+    "simulate_path",
+    "solve_ivp_pieces",
+]
 
 #: Bound on the magnitudes of v_y [m/s] and r [rad/s]: a run that passes it has diverged
 #: (above the critical speed the lateral plant is unstable) and raises
@@ -109,6 +117,132 @@ def input_kinks(t, *signals) -> np.ndarray:
         scale = max(float(np.max(np.abs(slope))), 1e-300)
         idx.update((np.nonzero(np.abs(np.diff(slope)) > 1e-12 * scale)[0] + 1).tolist())
     return np.array(sorted(idx))
+
+
+def solve_ivp_pieces(fun, t, cuts, x0, piece_args, *, on_event, method="DOP853",
+                     events=diverged, **kwargs) -> np.ndarray:
+    r""":func:`scipy.integrate.solve_ivp` restarted at every cut: the states at ``t``.
+
+    The one piecewise integrator of the ``'scipy'`` engines (the linear and
+    the nonlinear path model): inputs that are linear between samples have
+    kinks, and an integrator restarted there sees smooth inputs on every
+    piece (:func:`input_kinks`).
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(time, x, *args)``, the right-hand side.
+    t : ndarray, shape (n_t,)
+        Output times [s].
+    cuts : ndarray of int
+        Indices into ``t`` of the piece ends, increasing, from 0 to
+        ``n_t - 1`` (:func:`input_kinks`).
+    x0 : array_like, shape (n,)
+        State at ``t[0]``.
+    piece_args : callable
+        ``piece_args(a, b)``: the ``args`` of ``fun`` on the piece from
+        ``t[a]`` to ``t[b]``.
+    on_event : callable
+        ``on_event(time, x)``: the exception to raise when the terminal
+        event stops a piece (a divergence), from its time and state.
+    method : str
+        The ``solve_ivp`` method (default DOP853).
+    events : callable
+        Terminal event (default :func:`diverged`).
+    **kwargs
+        Further ``solve_ivp`` options (``rtol``, ``atol``, ``max_step``).
+
+    Returns
+    -------
+    ndarray, shape (n, n_t)
+        States at ``t``; each piece starts from the end of the one before.
+
+    Raises
+    ------
+    RuntimeError
+        ``solve_ivp`` failed.
+    """
+    from scipy.integrate import solve_ivp
+
+    x = np.asarray(x0, dtype=float)
+    out = np.empty((x.size, t.size))
+    out[:, 0] = x
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        sl = slice(a, b + 1)
+        sol = solve_ivp(fun, (t[a], t[b]), x, method=method, t_eval=t[sl],
+                        args=piece_args(a, b), events=events, **kwargs)
+        if not sol.success:
+            raise RuntimeError(f"solve_ivp failed: {sol.message}")
+        if sol.status == 1:  # the terminal event ended the piece
+            raise on_event(float(sol.t_events[0][0]), sol.y_events[0][0])
+        out[:, sl] = sol.y
+        x = sol.y[:, -1]
+    return out
+
+
+def rk4(rhs, x, steps, on_sample, *, stage, advance, substeps: int = 1):
+    r"""The classical fourth-order Runge-Kutta method on a fixed grid: the one RK4.
+
+    Every fixed-step integration of the package runs this scheme (the
+    closed-loop kernel and the LPV response of
+    :mod:`lazyveh_ctrl.core.closedloop`); what differs is the state's
+    representation (Python floats, or numpy rows written in place), given by
+    ``stage`` and ``advance``.
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(x, j, slot) -> (dx, extra)``: the derivative at stage ``j`` of
+        the stage grid (step ``i`` reads ``2 i``, ``2 i + 1`` twice and
+        ``2 i + 2``, :func:`lazyveh_ctrl.core.closedloop.stage_times`);
+        ``slot`` (0 to 3) names the stage, for a buffer of its own;
+        ``extra`` (e.g. the steer) goes to ``on_sample``.
+    x : object
+        The initial state, in the representation of ``stage``.
+    steps : sequence of float
+        Step lengths [s].
+    on_sample : callable
+        ``on_sample(n, x, extra)`` at the start and after every
+        ``substeps`` steps (output sample ``n``).
+    stage : callable
+        ``stage(x, k, c)``: :math:`x + c\,k`.
+    advance : callable
+        ``advance(x, k1, k2, k3, k4, h6)``: :math:`x + h_6\,((k_2 + k_3)
+        \cdot 2 + k_1 + k_4)`, in that order of operations.
+    substeps : int
+        Steps per output sample.
+
+    Returns
+    -------
+    object
+        The final state.
+
+    Notes
+    -----
+    .. math::
+
+        k_1 = f(t_i, x_i),\quad k_2 = f(t_i + \tfrac h2, x_i + \tfrac h2 k_1),\quad
+        k_3 = f(t_i + \tfrac h2, x_i + \tfrac h2 k_2),\quad
+        k_4 = f(t_i + h, x_i + h k_3),
+
+        x_{i+1} = x_i + \tfrac h6 (k_1 + 2 k_2 + 2 k_3 + k_4);
+
+    the first stage of a step is the last derivative of the one before.
+    """
+    k1, extra = rhs(x, 0, 0)
+    on_sample(0, x, extra)
+    for i, h in enumerate(steps):
+        j = 2 * i
+        hh = 0.5 * h
+        k2, _ = rhs(stage(x, k1, hh), j + 1, 1)
+        k3, _ = rhs(stage(x, k2, hh), j + 1, 2)
+        k4, _ = rhs(stage(x, k3, h), j + 2, 3)
+        x = advance(x, k1, k2, k3, k4, h / 6.0)
+        k1, extra = rhs(x, j + 2, 0)
+        if (i + 1) % substeps == 0:
+            on_sample((i + 1) // substeps, x, extra)
+    return x
+
 
 #: Largest internal step [s] used when ``substeps`` is None.
 MAX_STEP = 0.01
