@@ -5,9 +5,12 @@ holds, in this order, the fields named in :data:`PARAM_NAMES` (SI units:
 kg, m, m, kg m^2, N/rad, N/rad). All functions broadcast over leading axes of
 ``params`` and over ``v_x``, so one call covers many speeds and many vehicles.
 
-These are hand-written from the chapter's equations on purpose: the symbolic
-layer derives the same expressions with sympy and the tests check that both
-agree, which gives two independent code paths.
+These are hand-written from the chapter's equations on purpose, once: the
+speed-free coefficients of eqs. (1.9)-(1.12) (``_numerators``), from which the
+force coefficients, :math:`P` and :math:`B`, the state matrices and the
+lateral acceleration are built. The symbolic layer derives the same
+expressions with sympy into :mod:`lazyveh_ctrl.core.derived` and the tests
+check that both agree, which gives two independent code paths.
 """
 
 from __future__ import annotations
@@ -38,6 +41,17 @@ def _unpack(params):
     return p[..., 0], p[..., 1], p[..., 2], p[..., 3], p[..., 4], p[..., 5]
 
 
+def _numerators(params):
+    r"""The speed-free force coefficients of eqs. (1.9)-(1.12): the one hand-written set.
+
+    Returns ``m, I_z`` and :math:`(C_\beta, C_r v_x, D_\beta, D_r v_x, C_\delta,
+    D_\delta)`; every other function of this module is built from them.
+    """
+    m, a1, a2, iz, c1, c2 = _unpack(params)
+    return m, iz, (-(c1 + c2), -a1 * c1 + a2 * c2, -(a1 * c1 - a2 * c2),
+                   -(a1**2 * c1 + a2**2 * c2), c1, a1 * c1)
+
+
 def force_coefficients(params, v_x):
     r"""Force-system coefficients of eqs. (1.7)-(1.8).
 
@@ -66,15 +80,16 @@ def force_coefficients(params, v_x):
         D_\beta = -(a_1 C_{\alpha 1} - a_2 C_{\alpha 2}),\quad
         D_\delta = a_1 C_{\alpha 1}
     """
-    m, a1, a2, iz, c1, c2 = _unpack(params)
+    _, _, (c_beta, c_r, d_beta, d_r, c_delta, d_delta) = _numerators(params)
     v_x = np.asarray(v_x, dtype=float)
+    shape = np.broadcast(c_delta, v_x).shape
     return {
-        "C_r": (-a1 * c1 + a2 * c2) / v_x,
-        "C_beta": np.broadcast_to(-(c1 + c2), np.broadcast(c1, v_x).shape),
-        "C_delta": np.broadcast_to(c1, np.broadcast(c1, v_x).shape),
-        "D_r": -(a1**2 * c1 + a2**2 * c2) / v_x,
-        "D_beta": np.broadcast_to(-(a1 * c1 - a2 * c2), np.broadcast(c1, v_x).shape),
-        "D_delta": np.broadcast_to(a1 * c1, np.broadcast(c1, v_x).shape),
+        "C_r": c_r / v_x,
+        "C_beta": np.broadcast_to(c_beta, shape),
+        "C_delta": np.broadcast_to(c_delta, shape),
+        "D_r": d_r / v_x,
+        "D_beta": np.broadcast_to(d_beta, shape),
+        "D_delta": np.broadcast_to(d_delta, shape),
     }
 
 
@@ -105,9 +120,8 @@ def speed_coefficients(params):
         a speed profile) changes only the :math:`1/v_x` factor and the
         :math:`-v_x` term.
     """
-    m, a1, a2, iz, c1, c2 = _unpack(params)
-    return (-(c1 + c2) / m, (-a1 * c1 + a2 * c2) / m, -(a1 * c1 - a2 * c2) / iz,
-            -(a1**2 * c1 + a2**2 * c2) / iz, c1 / m, a1 * c1 / iz)
+    m, iz, (c_beta, c_r, d_beta, d_r, c_delta, d_delta) = _numerators(params)
+    return c_beta / m, c_r / m, d_beta / iz, d_r / iz, c_delta / m, d_delta / iz
 
 
 def state_matrices(params, v_x):
@@ -123,7 +137,8 @@ def state_matrices(params, v_x):
     Returns
     -------
     A : ndarray, shape (..., 2, 2)
-        State matrix [1/s, m/s per rad/s; rad/s per m/s... see Notes].
+        State matrix: rows :math:`\dot v_y` [m/s^2], :math:`\dot r` [rad/s^2],
+        columns ``v_y`` [m/s], ``r`` [rad/s].
     B : ndarray, shape (..., 2)
         Input column for the steer angle delta [rad].
 
@@ -136,17 +151,17 @@ def state_matrices(params, v_x):
         B = \begin{bmatrix} \frac{C_\delta}{m} \\ \frac{D_\delta}{I_z}
         \end{bmatrix}
     """
-    m, a1, a2, iz, c1, c2 = _unpack(params)
+    m, iz, (c_beta, c_r, d_beta, d_r, c_delta, d_delta) = _numerators(params)
     v_x = np.asarray(v_x, dtype=float)
     shape = np.broadcast(m, v_x).shape
     a = np.empty(shape + (2, 2))
-    a[..., 0, 0] = -(c1 + c2) / (m * v_x)
-    a[..., 0, 1] = (-a1 * c1 + a2 * c2) / (m * v_x) - v_x
-    a[..., 1, 0] = -(a1 * c1 - a2 * c2) / (iz * v_x)
-    a[..., 1, 1] = -(a1**2 * c1 + a2**2 * c2) / (iz * v_x)
+    a[..., 0, 0] = c_beta / (m * v_x)
+    a[..., 0, 1] = c_r / (m * v_x) - v_x
+    a[..., 1, 0] = d_beta / (iz * v_x)
+    a[..., 1, 1] = d_r / (iz * v_x)
     b = np.empty(shape + (2,))
-    b[..., 0] = np.broadcast_to(c1 / m, shape)
-    b[..., 1] = np.broadcast_to(a1 * c1 / iz, shape)
+    b[..., 0] = np.broadcast_to(c_delta / m, shape)
+    b[..., 1] = np.broadcast_to(d_delta / iz, shape)
     return a, b
 
 
@@ -158,6 +173,6 @@ def lateral_acceleration(params, v_x, v_y, r, delta):
         a_y = \frac{1}{m}\left(\frac{C_\beta}{v_x} v_y + C_r r
         + C_\delta \delta\right)
     """
-    m, a1, a2, iz, c1, c2 = _unpack(params)
+    m, _, (c_beta, c_r, _, _, c_delta, _) = _numerators(params)
     v_x = np.asarray(v_x, dtype=float)
-    return (-(c1 + c2) * v_y / v_x + (-a1 * c1 + a2 * c2) * r / v_x + c1 * delta) / m
+    return (c_beta * v_y / v_x + c_r * r / v_x + c_delta * delta) / m
