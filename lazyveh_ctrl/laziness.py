@@ -35,7 +35,6 @@ from scipy import optimize
 
 from .core import kinematics
 from .core.conventions import OUTPUTS, SIGNAL_UNITS, finite_or_none
-from .core.integrate import input_kinks
 from .core.model import GRAVITY, lateral_acceleration, state_matrices
 from .core.reprs import short_repr
 from .errors import (
@@ -750,14 +749,6 @@ def _template(car: Vehicle, kind: str) -> tuple[Maneuver, float]:
     return chapter_speed_ramp(car), 25.0
 
 
-def _piecewise_a_x(t, v_x) -> np.ndarray:
-    """The slope of v_x on each kink-free piece (as :func:`simulate_nonlinear` loads the axles)."""
-    cuts = input_kinks(t, v_x)
-    piece = np.minimum(np.searchsorted(t[cuts], t, side="right") - 1, cuts.size - 2)
-    slopes = (v_x[cuts[1:]] - v_x[cuts[:-1]]) / (t[cuts[1:]] - t[cuts[:-1]])
-    return slopes[piece]
-
-
 def _nonlinear_qss(car: Vehicle, t, v_x, delta, a_x, names, levels, a_y):
     """Nonlinear steady state at every (v_x, delta) of the batch, per signal (level, time)."""
     out = {n: np.empty(delta.shape) for n in names}
@@ -926,7 +917,7 @@ def laziness_limit(vehicle: Vehicle, *, tire: Tire | str | None = None,
     t = time_grid([template], step)
     v_x = np.interp(t, template.time, template.v_x)
     delta = delta_ref[:, None] * np.interp(t, template.time, unit)[None, :]
-    a_x = _piecewise_a_x(t, v_x) if car.tire.load_transfer else np.zeros_like(t)
+    a_x = template.acceleration(t) if car.tire.load_transfer else np.zeros_like(t)
     predictions = {"nonlinear": _nonlinear_qss(car, t, v_x, delta, a_x, names, fractions, a_y)}
     gains = steady_state_gains(car, v_x)                                  # (time, 5)
     predictions["linear"] = {n: gains[:, OUTPUTS.index(n)] * delta for n in names}

@@ -238,6 +238,30 @@ class Maneuver:
         t = np.asarray(timepts, dtype=float)
         return np.interp(t, self.time, self.v_x), np.interp(t, self.time, self.delta)
 
+    def acceleration(self, timepts) -> np.ndarray:
+        r"""Longitudinal acceleration :math:`a_x = \dot v_x` [m/s^2] at the given times.
+
+        The slope of the piecewise-linear speed history: on
+        ``[time[k], time[k + 1])`` the slope of segment ``k`` (so at a
+        breakpoint the later segment's), at the end ``time[-1]`` the last
+        segment's, and 0 before the start and after the end, where
+        :meth:`inputs` holds ``v_x``. This is the :math:`a_x` that loads
+        the axles of a tire with a CG height
+        (:func:`lazyveh_ctrl.nonlinear.simulate_nonlinear`, the laziness
+        limit).
+
+        Examples
+        --------
+        >>> m = Maneuver([0.0, 2.0, 4.0], [10.0, 25.0, 25.0], [0.0, 0.0, 0.0])
+        >>> m.acceleration([0.0, 1.0, 2.0, 3.0, 4.0, 5.0]).tolist()
+        [7.5, 7.5, 0.0, 0.0, 0.0, 0.0]
+        """
+        t = np.asarray(timepts, dtype=float)
+        slope = np.diff(self.v_x) / np.diff(self.time)
+        k = np.clip(np.searchsorted(self.time, t, side="right") - 1, 0, slope.size - 1)
+        inside = (t >= self.time[0]) & (t <= self.time[-1])
+        return np.where(inside, slope[k], 0.0)
+
     def timepts(self, dt: float = 0.01) -> np.ndarray:
         """Multiples of ``dt`` [s] from the start, merged with every breakpoint."""
         return time_grid([self], dt)

@@ -414,11 +414,8 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
     tire = vehicle.tire
     model, law, p = tire.model, tire.law_params(), vehicle.params
     cuts = input_kinks(t, *v_x, *delta)
-    # a_x: the slope of v_x on each kink-free piece (piecewise constant).
-    piece = np.searchsorted(t[cuts], t, side="right") - 1
-    piece = np.minimum(piece, cuts.size - 2)
-    slopes = (v_x[:, cuts[1:]] - v_x[:, cuts[:-1]]) / (t[cuts[1:]] - t[cuts[:-1]])
-    a_x = slopes[:, piece] if tire.load_transfer else np.zeros_like(v_x)
+    a_x = (np.array([m.acceleration(t) for m in mans]) if tire.load_transfer
+           else np.zeros_like(v_x))
     if tire.load_transfer:
         check_longitudinal_acceleration(p, a_x, tire.cg_height, "a_x (the slope of v_x)")
     x0 = _initial_states(vehicle, mans, v_x[:, 0], delta[:, 0], a_x[:, 0])

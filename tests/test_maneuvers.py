@@ -124,3 +124,22 @@ def test_too_fine_a_time_grid_is_refused_before_allocating(chapter_car):
                                             r"above the limit of 1e\+07; use a larger dt"):
         m.timepts(1e-9)
     assert m.timepts(1e-5).size > 8e5  # a fine grid below the limit is fine
+
+
+def test_acceleration_is_the_slope_of_the_speed_history(chapter_car):
+    # maneuver 1: 10 -> 25 m/s in 2 s (7.5 m/s^2), held, back down, held (Sect. 1.3.1)
+    m = maneuvers.chapter_speed_ramp(chapter_car)
+    t = np.array([-1.0, 0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0])
+    np.testing.assert_array_equal(
+        m.acceleration(t), [0.0, 7.5, 7.5, 0.0, 0.0, -7.5, -7.5, 0.0, 0.0, 0.0, 0.0])
+    # between breakpoints it is the difference quotient of inputs() exactly where v_x is
+    # linear; at a breakpoint the later segment's, at the end the last one's
+    odd = Maneuver([0.0, 0.3, 1.1, 2.0], [12.0, 12.9, 11.3, 11.3], [0.0] * 4)
+    np.testing.assert_allclose(odd.acceleration([0.0, 0.1, 0.3, 0.7, 1.1, 2.0]),
+                               [3.0, 3.0, -2.0, -2.0, 0.0, 0.0], rtol=1e-13)
+    h = 1e-4
+    for s in (0.15, 0.6, 1.5):
+        v0, v1 = odd.inputs([s - h, s + h])[0]
+        assert odd.acceleration(s) == pytest.approx((v1 - v0) / (2 * h), rel=1e-9)
+    ramp_end = Maneuver([0.0, 1.0], [10.0, 14.0], [0.0, 0.0])
+    assert ramp_end.acceleration(1.0) == 4.0 and ramp_end.acceleration(1.0 + 1e-9) == 0.0
