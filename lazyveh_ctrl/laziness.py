@@ -59,7 +59,7 @@ from .maneuvers import (
 )
 from .nonlinear import handling_diagram, nonlinear_steady_state, simulate_nonlinear
 from .plant import steady_state_gains
-from .simulation import simulate
+from .simulation import is_saturating, simulate
 from .tires import TIRE_MODELS, TIRE_RANGES, Tire
 from .vehicle import Vehicle
 
@@ -277,20 +277,23 @@ def _analytic_lag(t, q, offset) -> float:
 
 def compare_qss(vehicle: Vehicle, maneuver: Maneuver,
                 response: ct.TimeResponseData | None = None, *,
-                engine: str = "fast") -> QSSComparison:
+                engine: str | None = None) -> QSSComparison:
     """Compare the transient response of a maneuver with its QSS response.
 
     Parameters
     ----------
     vehicle : Vehicle
-        The car.
+        The car. If ``response`` is None it is simulated on its own plant
+        (:func:`lazyveh_ctrl.simulate`: the nonlinear one for a saturating
+        tire); the QSS is the chapter's, the linear S-gains.
     maneuver : Maneuver
         The maneuver.
     response : control.TimeResponseData, optional
         A transient response from :func:`lazyveh_ctrl.simulate` (single
         trace); simulated with ``engine`` if not given.
-    engine : str
-        Engine used when ``response`` is None.
+    engine : str, optional
+        Engine used when ``response`` is None (default :func:`lazyveh_ctrl.simulate`'s
+        for the car).
 
     Returns
     -------
@@ -403,16 +406,18 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
     """Laziness map: QSS deviation over a grid of ramp magnitude x ramp rate.
 
     Turns the qualitative claims of Figs. 1.19-1.22 into numbers. All ramps
-    of the grid run as one batch through the fast engine.
+    of the grid run as one batch through :func:`lazyveh_ctrl.simulate` (the
+    fast engine for the linear tire).
 
     Parameters
     ----------
     vehicle : Vehicle
         The car. With a saturating ``vehicle.tire`` (Fiala, Pacejka) the ramps
-        run on the nonlinear plant (:func:`lazyveh_ctrl.nonlinear.simulate_nonlinear`,
-        one stacked ``solve_ivp`` batch) and the QSS stays the chapter's, the
-        linear S-gains: the map then shows where the saturating car stops
-        being lazy. The ICR signals need the linear tire.
+        run on the nonlinear plant (:func:`lazyveh_ctrl.simulate` dispatches,
+        :func:`lazyveh_ctrl.simulation.is_saturating`: one stacked
+        ``solve_ivp`` batch) and the QSS stays the chapter's, the linear
+        S-gains: the map then shows where the saturating car stops being
+        lazy.
     kind : {'steer', 'speed'}
         Steer ramps at constant ``v_x`` from ``delta_start``, or speed ramps
         at constant ``delta`` from ``v_start``.
@@ -456,14 +461,7 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
     mags, rts = np.asarray(mags, dtype=float), np.asarray(rts, dtype=float)
     flat = [m for row in build for m in row]
     t = time_grid(flat, dt)
-    if vehicle.tire.model == "linear":
-        resp = simulate(vehicle, flat, timepts=t)
-    else:
-        from .nonlinear import simulate_nonlinear
-
-        check_option(f"output of a {vehicle.tire.model} tire", output,
-                     tuple(s for s in COMPARED_SIGNALS if s not in ("x_0", "y_0")))
-        resp = simulate_nonlinear(vehicle, flat, timepts=t, signals=[output])
+    resp = simulate(vehicle, flat, timepts=t, signals=[output])  # the car's own plant
     errors, changes = [], []
     for i, m in enumerate(flat):
         v, d = m.inputs(t)
@@ -896,7 +894,7 @@ def laziness_limit(vehicle: Vehicle, *, tire: Tire | str | None = None,
     step = check_positive("dt", dt, "s", OperatingPointError)
     car, friction = _limit_vehicle(vehicle, tire, mu)
     template, v_ref = _template(car, kind)
-    if car.tire.model == "linear":
+    if not is_saturating(car):
         a_lim, basis = friction * GRAVITY, "mu g"
     else:
         diagram = handling_diagram(car, v_ref, n=2)

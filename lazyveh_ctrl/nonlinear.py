@@ -61,6 +61,7 @@ import numpy as np
 from .core.conventions import PATH_OUTPUTS, PATH_STATES, finite_or_none
 from .core.integrate import (
     DIVERGENCE_BOUND,
+    TIGHT_SOLVE_IVP,
     diverged,
     divergence_error,
     input_kinks,
@@ -113,9 +114,6 @@ __all__ = [
 
 #: Engines of :func:`simulate_nonlinear`.
 ENGINES = ("scipy", "control")
-# DOP853 at these tolerances, restarted at the input kinks, agrees with the fast
-# engine of the linear model to ~1e-11 (the settings of lazyveh_ctrl.simulate).
-_TIGHT = {"rtol": 1e-12, "atol": 1e-13, "max_step": 0.05}
 _BEHAVIOUR_RTOL = 1e-9
 _TIRE_KEYS = {"linear": (), "fiala": ("mu",),
               "pacejka": ("mu", "C_front", "E_front", "C_rear", "E_rear")}
@@ -321,6 +319,11 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
                        signals=None) -> ct.TimeResponseData:
     r"""Simulate the nonlinear path model through a maneuver, or a batch of them.
 
+    The explicit entry of the saturating plant: :func:`lazyveh_ctrl.simulate`
+    calls it for every car with a saturating tire (and gives the same
+    signals as for a linear car); call it yourself for its ``a_x`` input and
+    to run the law of one car on the linear tire through this model.
+
     Parameters
     ----------
     vehicle : Vehicle
@@ -344,7 +347,9 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
         Integrator options (default DOP853 with ``rtol=1e-12, atol=1e-13,
         max_step=0.05``).
     signals : sequence of str, optional
-        Outputs to keep; default all of :func:`nonlinear_path_model`'s.
+        Outputs to keep, of :data:`lazyveh_ctrl.core.conventions.PATH_OUTPUTS`;
+        default all of :func:`nonlinear_path_model`'s (without the ICR, which
+        ``signals`` may name).
 
     Returns
     -------
@@ -366,7 +371,8 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
     Notes
     -----
     With load transfer the input :math:`a_x` is the slope of the speed
-    history :math:`\dot v_x`, constant between breakpoints; the
+    history :math:`\dot v_x`, constant between breakpoints
+    (:meth:`~lazyveh_ctrl.maneuvers.Maneuver.acceleration` at the samples); the
     :math:`-r v_y` of eq. (1.26) is left out, as in CommonRoad's single-track
     models, which load the axles with the acceleration input. The
     ``'control'`` engine receives :math:`a_x` as samples, linear in between,
@@ -402,11 +408,10 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
         raise TypeError("simulate_nonlinear takes one Vehicle and a Maneuver or a non-empty "
                         f"list of them, got {type(vehicle).__name__} and "
                         f"{type(maneuver).__name__}")
-    outputs = PATH_OUTPUTS[:-4]
-    names = list(outputs) if signals is None else (
+    names = list(PATH_OUTPUTS[:-4]) if signals is None else (
         [signals] if isinstance(signals, str) else list(signals))
     for n in names:
-        check_option("signals", n, outputs)
+        check_option("signals", n, PATH_OUTPUTS)
     t = time_grid(mans) if timepts is None else check_time_grid(timepts)
     sampled = [m.inputs(t) for m in mans]
     v_x = np.array([s[0] for s in sampled])
@@ -420,7 +425,7 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
         check_longitudinal_acceleration(p, a_x, tire.cg_height, "a_x (the slope of v_x)")
     x0 = _initial_states(vehicle, mans, v_x[:, 0], delta[:, 0], a_x[:, 0])
     labels = [f"{vehicle.name or 'vehicle'}: {m.name or 'maneuver'}" for m in mans]
-    kwargs = dict(_TIGHT) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
+    kwargs = dict(TIGHT_SOLVE_IVP) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
     method = kwargs.pop("method", "DOP853")
     if engine == "scipy":
         states = _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs,

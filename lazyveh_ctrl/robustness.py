@@ -212,9 +212,10 @@ def _follow_chunk(setup, params, backend) -> dict:
     """Metrics of one chunk of plants: the kernel's metrics-only mode where it applies."""
     from . import follow
     from .core.closedloop import closed_loop_metrics
+    from .simulation import is_saturating
 
     base = setup.vehicle
-    if base.tire.model != "linear":
+    if is_saturating(base):
         # every plant keeps the car's saturating tire: the kernel with its tire law, per plant
         plants = [base.replace(**dict(zip(PARAMETER_UNITS, map(float, row), strict=True)))
                   for row in params]
@@ -398,10 +399,12 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
         if unknown:
             raise TypeError(f"unknown keyword argument(s) for sweep('simulate'): "
                             f"{sorted(unknown)}")
-        if vehicle.tire.model != "linear":
+        from .simulation import is_saturating
+
+        if is_saturating(vehicle):
             raise OptionError(f"sweep('simulate', ...) runs the linear model; the vehicle's "
                               f"tire is {vehicle.tire.model}: use sweep('follow', ...) or a "
-                              "study callable with lazyveh_ctrl.simulate_nonlinear")
+                              "study callable with lazyveh_ctrl.simulate")
     if study == "follow":
         setup = _follow_setup(vehicle, study_kwargs)
         if backend == "kernel" and setup.kernel is None:

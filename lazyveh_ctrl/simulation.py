@@ -1,17 +1,29 @@
-"""Transient simulation of the path model (1.55): three engines, one result type.
+"""Transient simulation of the path model (1.55): one entry for every car, one result type.
 
 :func:`simulate` runs one or many (vehicle, maneuver) pairs and returns a
-:class:`control.TimeResponseData` with named signals. The engines are
+:class:`control.TimeResponseData` with named signals. It is the one place
+that decides which plant a car runs on (:func:`is_saturating`): the linear
+tire (1.3) gives the chapter's model, eq. (1.14); a saturating tire (Fiala,
+Pacejka) the nonlinear path model of :mod:`lazyveh_ctrl.nonlinear`, through
+:func:`lazyveh_ctrl.nonlinear.simulate_nonlinear` (the explicit entry of
+that plant, which also returns its :math:`a_x` input and the single-car
+options). Either way the result has the same signals. The engines are
 
 ``"fast"``
     our exact-discretisation kernel, :func:`lazyveh_ctrl.core.integrate.simulate_path`,
-    vectorised over the batch;
+    vectorised over the batch (linear tire only);
 ``"control"``
     :func:`control.input_output_response` on :func:`lazyveh_ctrl.path_model`
-    (the reference), at tight tolerances by default;
+    or :func:`lazyveh_ctrl.nonlinear.nonlinear_path_model` (the reference),
+    at tight tolerances by default;
 ``"scipy"``
     :func:`scipy.integrate.solve_ivp` (DOP853) on an independent right-hand
-    side, restarted at every kink of the inputs.
+    side, restarted at every kink of the inputs
+    (:func:`lazyveh_ctrl.core.integrate.solve_ivp_pieces`); a saturating
+    car's maneuvers as one stacked system.
+
+By default (``engine=None``) a linear car runs on ``"fast"``, a saturating
+one on ``"scipy"``.
 
 All three see the same inputs: the maneuver sampled at ``timepts`` and linear
 between samples (python-control's convention). The default grid contains
@@ -34,13 +46,14 @@ metrics of very many cars (no time series), use
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
 
 from .core.conventions import ENGINES, PATH_OUTPUTS, PATH_STATES
 from .core.integrate import (
     DIVERGENCE_BOUND,
+    TIGHT_SOLVE_IVP,
     diverged,
     divergence_error,
     input_kinks,
@@ -50,14 +63,14 @@ from .core.integrate import (
 from .core.model import state_matrices
 from .errors import OptionError, ResultSizeError, check_option
 from .maneuvers import Maneuver, check_time_grid, time_grid
+from .nonlinear import simulate_nonlinear
 from .plant import path_model, path_outputs, steady_state_gains_batch
 from .vehicle import Vehicle
 
-__all__ = ["CHUNK_TRACES", "MAX_BYTES", "simulate"]
+if TYPE_CHECKING:
+    import control as ct
 
-# DOP853 at rtol 1e-11 leaves ~3e-8 in v_y over a steer ramp; these settings
-# (with restarts at the input kinks) agree with the fast engine to ~1e-12.
-_TIGHT = {"rtol": 1e-12, "atol": 1e-13, "max_step": 0.05}
+__all__ = ["CHUNK_TRACES", "MAX_BYTES", "is_saturating", "simulate"]
 
 
 def _as_list(obj, kind, name):
@@ -76,22 +89,57 @@ CHUNK_TRACES = 1024
 MAX_BYTES = 2**30
 
 
-def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
+def is_saturating(vehicle: Vehicle) -> bool:
+    """Whether a car runs on the saturating plant: the one linear-or-saturating rule.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+
+    Returns
+    -------
+    bool
+        False for the linear tire law (1.3), the chapter's model: eq. (1.14)
+        in every kernel and :func:`simulate`'s fast engine. True for a
+        saturating law (``vehicle.tire`` Fiala or Pacejka): the nonlinear
+        path model (:mod:`lazyveh_ctrl.nonlinear`), whose forces and
+        :math:`a_y = (F_{y1} + F_{y2})/m` (eq. 1.10) come from the tire.
+        :func:`simulate`, :func:`lazyveh_ctrl.laziness_map`,
+        :func:`lazyveh_ctrl.compare_qss` (through :func:`simulate`) and
+        :func:`lazyveh_ctrl.follow_road` dispatch on it.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle
+    >>> from lazyveh_ctrl.tires import Tire
+    >>> car = Vehicle.from_preset("chapter")
+    >>> is_saturating(car), is_saturating(car.replace(tire=Tire("fiala", mu=0.9)))
+    (False, True)
+    """
+    return vehicle.tire.model != "linear"
+
+
+def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
              solve_ivp_kwargs: dict | None = None, signals=None,
              max_bytes: int | None = MAX_BYTES) -> ct.TimeResponseData:
-    """Simulate the path model (1.55) through maneuvers.
+    """Simulate the path model (1.55) through maneuvers, on each car's own plant.
 
     Parameters
     ----------
     vehicle : Vehicle or sequence of Vehicle
-        The car(s).
+        The car(s). A car with the linear tire runs on eq. (1.14), one with
+        a saturating tire on the nonlinear path model
+        (:func:`is_saturating`); a batch may mix them.
     maneuver : Maneuver or sequence of Maneuver
         The input histories. With sequences, vehicles and maneuvers are
         paired one to one, or one of them is broadcast to the other's length.
     timepts : array_like, optional
         Output times [s]. Default: a 0.01 s grid holding every breakpoint.
-    engine : {'fast', 'control', 'scipy'}
-        Which integrator (see the module docstring).
+    engine : {'fast', 'control', 'scipy'}, optional
+        Which integrator (see the module docstring). Default ``'fast'`` for
+        the linear tire and ``'scipy'`` for a saturating one; ``'fast'`` is
+        the linear model's only.
     solve_ivp_kwargs : dict, optional
         Options for the ``'control'`` and ``'scipy'`` engines (default
         DOP853 with ``rtol=1e-12, atol=1e-13, max_step=0.05``).
@@ -111,20 +159,26 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
         states and ``beta, a_y, kappa, x_0, y_0, X_0, Y_0`` (see
         :func:`lazyveh_ctrl.path_model`), or the ``signals`` asked for. A
         batch gives multi-trace data with arrays shaped (signal, trace,
-        time); ``resp.outputs["a_y"]`` etc. select by name.
+        time); ``resp.outputs["a_y"]`` etc. select by name. A saturating
+        car's ``a_y`` is its tire law's (eq. 1.10), its initial state the
+        nonlinear steady state (:func:`lazyveh_ctrl.nonlinear_steady_state`)
+        unless the maneuver gives ``x0``; with load transfer its axles are
+        loaded by :meth:`~lazyveh_ctrl.maneuvers.Maneuver.acceleration`
+        (:func:`~lazyveh_ctrl.nonlinear.simulate_nonlinear` also returns
+        that ``a_x`` as an input).
 
     Raises
     ------
     ManeuverError
         Bad ``timepts``.
     OptionError
-        Unknown engine or signal name.
+        Unknown engine or signal name, or ``engine='fast'`` for a car with
+        a saturating tire.
     ResultSizeError
         The result would exceed ``max_bytes``.
-    OptionError
-        A vehicle with a saturating tire (``vehicle.tire`` Fiala or Pacejka):
-        this is the linear model's simulation; the message points to
-        :func:`lazyveh_ctrl.nonlinear.simulate_nonlinear`.
+    NoSteadyStateError, CriticalSpeedError
+        A saturating car without a steady state to start from (give the
+        maneuver an ``x0``).
     DivergenceError
         ``|v_y|`` or ``|r|`` passed
         :data:`~lazyveh_ctrl.core.integrate.DIVERGENCE_BOUND` (1e3 m/s,
@@ -136,20 +190,20 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
     Examples
     --------
     >>> from lazyveh_ctrl import Vehicle, maneuvers
+    >>> from lazyveh_ctrl.tires import Tire
     >>> car = Vehicle.from_preset("chapter")
-    >>> resp = simulate(car, maneuvers.chapter_steer_ramp(car))
+    >>> ramp = maneuvers.chapter_steer_ramp(car)
+    >>> resp = simulate(car, ramp)
     >>> resp.outputs["a_y"].shape == resp.time.shape
     True
+    >>> wet = simulate(car.replace(tire=Tire("fiala", mu=0.5)), ramp)
+    >>> wet.output_labels == resp.output_labels, wet.title
+    (True, 'simulate (scipy, fiala tire)')
     """
-    check_option("engine", engine, ENGINES)
+    if engine is not None:
+        check_option("engine", engine, ENGINES)
     keep = _signal_indices(signals)
     cars, car_batch = _as_list(vehicle, Vehicle, "vehicle")
-    saturating = sorted({c.tire.model for c in cars} - {"linear"})
-    if saturating:
-        raise OptionError(
-            f"simulate runs the linear model (eq. 1.14) and the vehicle's tire is "
-            f"{saturating[0]}; simulate it with lazyveh_ctrl.simulate_nonlinear, or give "
-            "the vehicle the linear tire (dataclasses.replace(car, tire=Tire()))")
     mans, man_batch = _as_list(maneuver, Maneuver, "maneuver")
     n = max(len(cars), len(mans))
     if len(cars) not in (1, n) or len(mans) not in (1, n):
@@ -157,6 +211,12 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
                           f"got {len(cars)} and {len(mans)}")
     cars = cars * (n // len(cars))
     mans = mans * (n // len(mans))
+    saturating = [is_saturating(c) for c in cars]
+    if engine == "fast" and any(saturating):
+        model = cars[saturating.index(True)].tire.model
+        raise OptionError(
+            f"engine 'fast' is the linear tire's kernel (eq. 1.14) and the vehicle's tire is "
+            f"{model}; use engine='scipy' or 'control' (or the default, None)")
     t = time_grid(mans) if timepts is None else check_time_grid(timepts)
     light = keep is not None
     n_arrays = len(keep) if light else len(PATH_OUTPUTS) + len(PATH_STATES) + 2
@@ -167,13 +227,74 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
             f"{n_arrays} signals), above max_bytes = {max_bytes / 2**30:.3g} GiB; keep fewer "
             "signals (signals=['a_y']), raise max_bytes, or use sweep('simulate', ...) for "
             "metrics without time series")
-    params = np.array([c.params for c in cars])
-    v_x, delta = _inputs(mans, t)
-    x0 = _initial_states(cars, mans, params)
     kept = keep if light else list(range(len(PATH_OUTPUTS)))
+    v_x, delta = _inputs(mans, t)
+    labels = labels_of(cars, mans)
+    linear = [i for i in range(n) if not saturating[i]]
+    if len(linear) == n:
+        outputs, states = _simulate_linear(cars, mans, t, v_x, delta, labels, engine or "fast",
+                                           solve_ivp_kwargs, kept, light)
+        title = f"simulate ({engine or 'fast'})"
+    else:
+        outputs = np.empty((len(kept), n, t.size))
+        states = None if light else np.empty((len(PATH_STATES), n, t.size))
+        if linear:
+            sub = (_rows(v_x, linear), _rows(delta, linear))
+            out_l, states_l = _simulate_linear(
+                [cars[i] for i in linear], [mans[i] for i in linear], t, *sub,
+                [labels[i] for i in linear], engine or "fast", solve_ivp_kwargs, kept, light)
+            outputs[:, linear] = out_l
+            if states is not None:
+                states[:, linear] = states_l
+        groups: dict = {}
+        for i in range(n):
+            if saturating[i]:
+                groups.setdefault(id(cars[i]), []).append(i)
+        for idx in groups.values():
+            # one car's maneuvers as one stacked system (simulate_nonlinear)
+            resp = simulate_nonlinear(cars[idx[0]], [mans[i] for i in idx], timepts=t,
+                                      engine=engine or "scipy",
+                                      solve_ivp_kwargs=solve_ivp_kwargs,
+                                      signals=[PATH_OUTPUTS[k] for k in kept])
+            outputs[:, idx] = resp.outputs
+            if states is not None:
+                states[:, idx] = resp.states
+        models = sorted({c.tire.model for c, s in zip(cars, saturating, strict=True) if s})
+        title = (f"simulate ({engine or 'scipy'}, {', '.join(models)} tire)" if not linear
+                 else f"simulate ({engine or 'fast and scipy'}, linear and "
+                      f"{', '.join(models)} tires)")
+    multi = car_batch or man_batch
+    inputs = None if light else np.stack([v_x, delta])
+    if not multi:
+        outputs = outputs[:, 0]
+        states = None if states is None else states[:, 0]
+        inputs = None if inputs is None else inputs[:, 0]
+    import control as ct
+
+    return ct.TimeResponseData(
+        t, outputs, states, inputs, issiso=False,
+        output_labels=[PATH_OUTPUTS[i] for i in kept],
+        state_labels=None if light else list(PATH_STATES),
+        input_labels=None if light else ["v_x", "delta"], title=title,
+        sysname=labels[0] if not multi else "batch", multi_trace=multi,
+        trace_labels=labels if multi else None, plot_inputs=not light)
+
+
+def _rows(a: np.ndarray, idx: list[int]) -> np.ndarray:
+    """Rows ``idx`` of sampled inputs; one shared history stays shared (a zero stride)."""
+    if a.strides[0] == 0:
+        return np.broadcast_to(a[0], (len(idx),) + a.shape[1:])
+    return a[idx]
+
+
+def _simulate_linear(cars, mans, t, v_x, delta, labels, engine, solve_ivp_kwargs, kept,
+                     light):
+    """Outputs (kept, n, n_t) and states (5, n, n_t) or None of linear-tire cars."""
+    n = len(cars)
+    params = np.array([c.params for c in cars])
+    x0 = _initial_states(cars, mans, params)
     outputs = np.empty((len(kept), n, t.size))
     states = None if light else np.empty((len(PATH_STATES), n, t.size))
-    labels = labels_of(cars, mans)
     step = CHUNK_TRACES if engine == "fast" else 1
     for lo in range(0, n, step):
         sl = slice(lo, min(lo + step, n))
@@ -185,7 +306,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
                                       delta[0] if shared else delta[sl], x0[sl])
             _check_divergence(t, chunk, sl.start, labels)
         else:
-            kwargs = dict(_TIGHT) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
+            kwargs = dict(TIGHT_SOLVE_IVP) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
             method = kwargs.pop("method", "DOP853")
             runner = _run_control if engine == "control" else _run_scipy
             chunk = np.array([runner(cars[i], t, v_x[i], delta[i], x0[i], method, kwargs,
@@ -195,19 +316,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str = "fast",
                                       [PATH_OUTPUTS[i] for i in kept])
         if states is not None:
             states[:, sl] = chunk
-    multi = car_batch or man_batch
-    inputs = None if light else np.stack([v_x, delta])
-    if not multi:
-        outputs = outputs[:, 0]
-        states = None if states is None else states[:, 0]
-        inputs = None if inputs is None else inputs[:, 0]
-    return ct.TimeResponseData(
-        t, outputs, states, inputs, issiso=False,
-        output_labels=[PATH_OUTPUTS[i] for i in kept],
-        state_labels=None if light else list(PATH_STATES),
-        input_labels=None if light else ["v_x", "delta"], title=f"simulate ({engine})",
-        sysname=labels[0] if not multi else "batch", multi_trace=multi,
-        trace_labels=labels if multi else None, plot_inputs=not light)
+    return outputs, states
 
 
 def _signal_indices(signals) -> list[int] | None:
@@ -271,6 +380,8 @@ def _check_divergence(t, states, first: int, labels) -> None:
 
 
 def _run_control(car, t, v_x, delta, x0, method, kwargs, label="vehicle"):
+    import control as ct
+
     resp = ct.input_output_response(path_model(car), t, np.vstack([v_x, delta]), x0,
                                     solve_ivp_method=method,
                                     solve_ivp_kwargs=dict(kwargs, events=diverged))

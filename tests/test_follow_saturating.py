@@ -100,8 +100,8 @@ def test_sweeps_and_simulate_keep_the_tire():
         assert rec["max_cross_track_error"] == pytest.approx(one.max_cross_track_error,
                                                              rel=1e-12)
     m = maneuvers.chapter_steer_ramp(CAR)
-    with pytest.raises(OptionError, match="simulate_nonlinear"):
-        simulate(FIALA, m)
+    # simulate runs the saturating car on its own plant (tests/test_simulation.py)
+    assert simulate(FIALA, m).title == "simulate (scipy, fiala tire)"
     with pytest.raises(OptionError, match="runs the linear model"):
         sweep("simulate", FIALA, spread=spread, n=2, seed=3, maneuver=m)
 

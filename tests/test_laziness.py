@@ -113,7 +113,6 @@ def test_laziness_map_on_a_saturating_tire():
     import dataclasses
 
     from lazyveh_ctrl import Tire
-    from lazyveh_ctrl.errors import OptionError
 
     car = Vehicle.from_preset("chapter")
     lin = laziness_map(car)
@@ -127,8 +126,12 @@ def test_laziness_map_on_a_saturating_tire():
     # mu 0.9: the QSS of the linear S-gains misses the saturating car by more, everywhere
     assert np.all(worn.max_error > lin.max_error)
     assert np.all(worn.max_error > grippy.max_error)
-    with pytest.raises(OptionError, match="output of a fiala tire"):
-        laziness_map(dataclasses.replace(car, tire=Tire("fiala", mu=0.9)), output="x_0")
+    # the ICR signals too run on the saturating plant (simulate dispatches): the QSS's
+    # tangent point misses the worn tire's by more, everywhere
+    icr = {mu: laziness_map(dataclasses.replace(car, tire=Tire("fiala", mu=mu)),
+                            output="y_0").max_error for mu in (0.9, 3.0)}
+    assert np.all(icr[0.9] > icr[3.0]) and np.all(icr[3.0] > laziness_map(car, output="y_0")
+                                                  .max_error)
 
 
 def test_comparison_is_a_mapping_with_short_reprs(chapter_car):

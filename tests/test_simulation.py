@@ -251,3 +251,72 @@ def test_an_implausibly_stiff_car_is_refused_not_ground_through(chapter_car):
         simulate(stiff, maneuvers.chapter_speed_ramp(chapter_car))
     assert time.perf_counter() - start < 5.0
     assert integrate.MAX_INTERNAL_STEPS == 10**7
+
+
+# -- one simulate for every car (issue 17) ---------------------------------------------------
+def _fiala(car, mu=0.9, cg_height=None):
+    from lazyveh_ctrl import Tire
+
+    return car.replace(tire=Tire("fiala", mu=mu, cg_height=cg_height))
+
+
+def test_simulate_runs_a_saturating_car_on_its_own_plant(chapter_car):
+    from lazyveh_ctrl.core.conventions import PATH_OUTPUTS
+    from lazyveh_ctrl.nonlinear import simulate_nonlinear
+
+    m = maneuvers.chapter_steer_ramp(chapter_car)
+    car = _fiala(chapter_car)
+    assert simulation.is_saturating(car) and not simulation.is_saturating(chapter_car)
+    linear = simulate(chapter_car, m)
+    resp = simulate(car, m)
+    # the linear result's signals, in its order; the numbers the saturating plant's
+    assert (resp.output_labels, resp.state_labels, resp.input_labels) == (
+        linear.output_labels, linear.state_labels, linear.input_labels)
+    np.testing.assert_array_equal(resp.time, linear.time)
+    ref = simulate_nonlinear(car, m, signals=list(PATH_OUTPUTS))
+    np.testing.assert_array_equal(resp.outputs, ref.outputs)
+    np.testing.assert_array_equal(resp.states, ref.states)
+    np.testing.assert_array_equal(resp.inputs, linear.inputs)
+    # at mu 0.9 the tire saturates near 0.5 g: a_y lies below the linear tire's, by
+    # more than the engines' 1e-8
+    gap = linear.outputs[PATH_OUTPUTS.index("a_y")] - resp.outputs[PATH_OUTPUTS.index("a_y")]
+    assert gap[-1] > 0.05
+    # the ICR is that of the saturating car's own motion: at the turn radius 1/kappa
+    # (to first order in beta, eqs. 1.38, 1.41-1.42), not the linear car's
+    kappa = resp.outputs[PATH_OUTPUTS.index("kappa")]
+    y_0 = resp.outputs[PATH_OUTPUTS.index("y_0")]
+    turning = np.abs(kappa) > 1e-3
+    assert turning.sum() > 100
+    np.testing.assert_allclose(y_0[turning] * kappa[turning], 1.0, rtol=1e-3)
+    linear_y_0 = linear.outputs[PATH_OUTPUTS.index("y_0")]
+    assert np.min(np.abs(y_0[turning] - linear_y_0[turning])[-100:]) > 1.0  # m
+    control = simulate(car, m, engine="control", signals=["a_y", "r"])
+    rows = [PATH_OUTPUTS.index("a_y"), PATH_OUTPUTS.index("r")]
+    np.testing.assert_allclose(control.outputs, resp.outputs[rows], rtol=0, atol=1e-7)
+    with pytest.raises(OptionError, match="engine 'fast' is the linear tire's kernel.*fiala"):
+        simulate(car, m, engine="fast")
+
+
+def test_a_mixed_batch_runs_each_car_as_alone(chapter_car):
+    m = maneuvers.chapter_steer_ramp(chapter_car)
+    wet = _fiala(chapter_car, mu=0.6)
+    batch = simulate([chapter_car, wet, chapter_car], m, signals=["a_y", "y_0"])
+    assert batch.title == "simulate (fast and scipy, linear and fiala tires)"
+    for i, car in enumerate((chapter_car, wet, chapter_car)):
+        alone = simulate(car, m, signals=["a_y", "y_0"])
+        np.testing.assert_array_equal(batch.outputs[:, i], alone.outputs)
+
+
+def test_a_saturating_car_with_load_transfer_is_loaded_by_the_maneuvers_acceleration(
+        chapter_car):
+    from lazyveh_ctrl.nonlinear import simulate_nonlinear
+
+    m = maneuvers.chapter_speed_ramp(chapter_car)
+    car = _fiala(chapter_car, mu=1.0, cg_height=0.5)
+    resp = simulate(car, m)
+    ref = simulate_nonlinear(car, m)
+    assert resp.input_labels == ["v_x", "delta"] and ref.input_labels[2] == "a_x"
+    np.testing.assert_array_equal(ref.inputs[2], m.acceleration(ref.time))
+    np.testing.assert_array_equal(resp.states, ref.states)
+    static = simulate(_fiala(chapter_car, mu=1.0), m)
+    assert np.max(np.abs(static.states[0] - resp.states[0])) > 1e-3  # the loads move

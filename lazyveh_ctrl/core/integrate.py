@@ -72,6 +72,7 @@ from lazyveh_ctrl.errors import (
 
 __all__ = [
     "DIVERGENCE_BOUND",
+    "TIGHT_SOLVE_IVP",
     "divergence_error",
     "diverged",
     "input_kinks",
@@ -84,6 +85,12 @@ __all__ = [
 #: (above the critical speed the lateral plant is unstable) and raises
 #: DivergenceError; every engine (linear or nonlinear) stops there.
 DIVERGENCE_BOUND = 1e3
+
+
+#: Default ``solve_ivp`` options of the ``'scipy'`` and ``'control'`` engines: DOP853
+#: at rtol 1e-11 leaves ~3e-8 in v_y over a steer ramp; these (with restarts at the
+#: input kinks) agree with the fast engine to ~1e-12 on the linear model.
+TIGHT_SOLVE_IVP = {"rtol": 1e-12, "atol": 1e-13, "max_step": 0.05}
 
 
 def diverged(time, x, *args):
