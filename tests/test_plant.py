@@ -5,7 +5,7 @@ import warnings
 import control as ct
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lazyveh_ctrl import (
@@ -119,15 +119,38 @@ def test_family(chapter_car):
 
 
 @given(v=st.floats(0.5, 60), d=st.floats(-0.1, 0.1))
-def test_linear_in_delta_and_mirror(v, d):
+def test_linear_in_delta(v, d):
     car = Vehicle.from_preset("chapter")
     g = steady_state_gains(car, v)
     plant = lateral_plant(car, v)
     x = -np.linalg.solve(plant.A, plant.B[:, 0] * d)
     y = plant.C @ x + plant.D[:, 0] * d
     np.testing.assert_allclose(y, g * d, rtol=1e-10, atol=1e-14)
-    np.testing.assert_allclose(-(plant.C @ (-x) - plant.D[:, 0] * d), g * d, rtol=1e-10,
-                               atol=1e-14)
+
+
+# Mirrored in delta, the car mirrors about its X axis: these change sign, the rest stay.
+_ODD = ("v_y", "r", "Y", "psi", "beta", "a_y", "kappa", "y_0", "Y_0")
+
+
+@settings(max_examples=12)
+@given(v0=st.floats(5.0, 40.0), v1=st.floats(5.0, 40.0),
+       steer=st.lists(st.floats(-0.05, 0.05), min_size=3, max_size=3))
+def test_a_run_at_minus_delta_is_the_mirror_image(v0, v1, steer):
+    # the fast engine at a constant speed (its blocked scan) and along a ramp (its steps)
+    from lazyveh_ctrl import Maneuver, simulate
+
+    car = Vehicle.from_preset("chapter")
+    time = [0.0, 0.7, 1.5, 3.0]
+    speed = [v0, v0, v1, v1]
+    delta = np.array([0.0, *steer])
+    left = simulate(car, Maneuver(time, speed, delta))
+    right = simulate(car, Maneuver(time, speed, -delta))
+    straight = left.outputs["kappa"] == 0  # no ICR: +inf on both sides
+    for name in PATH_OUTPUTS:
+        a, b = left.outputs[name], right.outputs[name]
+        mirror = np.where(straight, a, -a) if name in _ODD else a
+        # exactly: IEEE rounding is symmetric, so every operation commutes with the sign
+        np.testing.assert_array_equal(b, mirror, err_msg=name)
 
 
 @given(v=st.floats(0.5, 80), scale=st.floats(0.5, 2.0))
