@@ -180,7 +180,7 @@ def test_divergence_and_bad_arguments():
     with pytest.raises(OptionError, match="engine"):
         simulate_nonlinear(demo, spin, engine="fast")
     with pytest.raises(OptionError, match="signals"):
-        simulate_nonlinear(demo, spin, signals=["x_0"])
+        simulate_nonlinear(demo, spin, signals=["yaw"])
     with pytest.raises(TypeError):
         simulate_nonlinear([demo], spin)
 
