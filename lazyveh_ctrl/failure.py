@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from .core.conventions import FEEDBACKS, LAWS, finite_or_none
+from .core.reprs import short_repr
 from .errors import LazyVehError, ManeuverError, check_option, check_positive
 from .feasibility import check_feasibility
 from .follow import LANE_HALF_WIDTH, follow_road
@@ -80,6 +81,10 @@ class FailureLevel:
                 "max_cross_track_error": finite_or_none(self.max_cross_track_error),
                 "lane_half_width": self.lane_half_width, "failed_at": self.failed_at,
                 "on_road_up_to": self.on_road_up_to, "predicted": self.predicted}
+
+    def __repr__(self) -> str:
+        return short_repr(self, "law", "feedback", "kind", "failed_at", "on_road_up_to",
+                          "predicted", "lane_half_width")
 
 
 def _level_run(vehicle, road, plant, kind, level, law, feedback, dt, profile_limits,

@@ -59,7 +59,38 @@ RESULTS = {
     "Continuity": (lambda: ROAD.continuity(), None),
     "Projection": (lambda: ROAD.project(np.linspace(0, 90, 10), np.linspace(0, 9, 10)), None),
     "ReproductionResult": (lambda: _reproduction(), "wall_time"),
+    "FollowResult": (lambda: _follow(), "v_x"),
+    "FollowMetrics": (lambda: _follow().metrics, None),
+    "RunSetup": (lambda: _setup(), "v_x"),
+    "FailureLevel": (lambda: _failure(), "on_road_up_to"),
 }
+
+
+def _follow():
+    from lazyveh_ctrl import follow_road
+
+    if "follow" not in _CACHE:
+        plants = [CAR, CAR.replace(mass=1100.0), CAR.replace(mass=1200.0),
+                  CAR.replace(mass=900.0), CAR.replace(mass=950.0)]
+        _CACHE["follow"] = follow_road(CAR, ROAD, 20.0, plant=plants, dt=0.05,
+                                       feedback="lqr")
+    return _CACHE["follow"]
+
+
+_CACHE = {}
+
+
+def _setup():
+    from lazyveh_ctrl.follow import prepare_follow
+
+    return prepare_follow(CAR, ROAD, 20.0)
+
+
+def _failure():
+    from lazyveh_ctrl.failure import FailureLevel
+
+    levels = np.linspace(10.0, 30.0, 41)
+    return FailureLevel("static", None, "speed", levels, 0.1 * levels, 2.0, 24.5, 24.0, 25.0)
 
 
 def _reproduction():

@@ -70,6 +70,7 @@ from lazyveh_ctrl.core import geometry
 from lazyveh_ctrl.core.conventions import finite_or_none
 from lazyveh_ctrl.core.integrate import rk4
 from lazyveh_ctrl.core.model import lateral_acceleration, speed_coefficients, state_matrices
+from lazyveh_ctrl.core.reprs import short_repr
 from lazyveh_ctrl.errors import ManeuverError, OperatingPointError
 
 __all__ = [
@@ -638,6 +639,9 @@ class FollowMetrics:
     def to_dict(self) -> dict:
         """The metrics as JSON numbers (lists, None for inf or nan)."""
         return {f.name: finite_or_none(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+    def __repr__(self) -> str:
+        return short_repr(self, *(f.name for f in dataclasses.fields(self)))
 
 
 def track_errors(pieces: geometry.Pieces, v_x, timepts, x, y, psi, *, s_ref=None):

@@ -19,6 +19,7 @@ import numpy as np
 from ..core import closedloop
 from ..core.closedloop import FollowMetrics
 from ..core.conventions import PATH_OUTPUTS, PATH_STATES, finite_or_none
+from ..core.reprs import short_repr
 from ..errors import check_positive
 from ..plant import path_outputs
 from ..vehicle import Vehicle
@@ -324,6 +325,11 @@ class FollowResult:
             "gain": None if self.gain is None else self.gain.tolist(),
             "feasible": self.feasibility.feasible, "warnings": list(self.feasibility.warnings),
         }  # fmt: skip
+
+    def __repr__(self) -> str:
+        plants = len(self.plant) if isinstance(self.plant, list) else 1
+        return short_repr(self, "vehicle", "road", "law", "feedback", "v_x",
+                          "max_cross_track_error", "rms_cross_track_error", plants=plants)
 
 
 _EXTRA_OUTPUTS = ("delta", "cross_track_error", "heading_error", "s", "s_ref", "kappa_road",

@@ -15,6 +15,7 @@ import numpy as np
 
 from .. import steering
 from ..core import closedloop
+from ..core.reprs import short_repr
 from ..errors import InfeasibleRoadError, ManeuverError, check_positive
 from ..feasibility import FeasibilityReport, check_feasibility
 from ..plant import check_speed, steady_state_gains, steady_state_gains_batch
@@ -214,6 +215,10 @@ class RunSetup:
         out[:, 2], out[:, 3] = float(x0), float(y0)
         out[:, 4] = float(self.road.heading(0.0)) + err[:, 3]
         return out
+
+    def __repr__(self) -> str:
+        return short_repr(self, "vehicle", "road", "v_x", "timepts", law=self.options.law,
+                          feedback=self.options.feedback)
 
 
 def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | None = None
