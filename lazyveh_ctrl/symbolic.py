@@ -56,6 +56,7 @@ __all__ = [
     "BicycleModel",
     "GENERATED_PATH",
     "TireLaws",
+    "chapter_form",
     "check_generated",
     "derive",
     "derive_tires",
@@ -84,7 +85,9 @@ def symbols() -> dict[str, sp.Symbol]:
         (real), the load ``F_z``, the friction ``mu``, the cornering
         stiffness ``cornering_stiffness`` (positive) and the Magic Formula's
         ``pacejka_B, pacejka_C, pacejka_D`` (positive) and ``pacejka_E``
-        (real).
+        (real); for the chapter's compact forms (:func:`chapter_form`) the
+        wheelbase ``wheelbase`` :math:`l` (positive) and the stability
+        factor ``stability_factor`` :math:`K` (real).
     """
     pos = {"positive": True}
     return {
@@ -108,6 +111,9 @@ def symbols() -> dict[str, sp.Symbol]:
         "pacejka_C": sp.Symbol("C", **pos),
         "pacejka_D": sp.Symbol("D", **pos),
         "pacejka_E": sp.Symbol("E", real=True),
+        # The chapter's shorthands: l = a1 + a2 and K of eq. (1.31).
+        "wheelbase": sp.Symbol("l", **pos),
+        "stability_factor": sp.Symbol("K", real=True),
     }
 
 
@@ -470,31 +476,46 @@ def latex(name: str) -> str:
     return sp.latex(expr, symbol_names=_latex_names())
 
 
-def substitute(expr, vehicle, v_x=None):
-    """A derived expression with a vehicle's parameters (and a speed) put in, exactly.
+def substitute(expr, vehicle, v_x=None, *, exact: bool = False):
+    r"""A derived expression with a vehicle's parameters (and a speed) put in.
 
     Parameters
     ----------
     expr : sympy.Expr or str
         An expression in the symbols of :func:`symbols`, or the name of one
-        (a key of :meth:`BicycleModel.expressions`).
+        (a key of :meth:`BicycleModel.expressions`). The chapter's shorthands
+        :math:`l` and :math:`K` (:func:`chapter_form`) are put in too.
     vehicle : Vehicle
         Its physical parameters replace ``m, a_1, a_2, I_z, C_alpha1,
-        C_alpha2``, as the exact rationals of their float values.
+        C_alpha2``.
     v_x : float, optional
         Forward speed [m/s] to put in too.
+    exact : bool, optional
+        False (default): the result as floats, a Python ``float`` when it is
+        a number (a ``complex`` where it is not real, e.g. the critical speed
+        of an understeering car), else an expression with float
+        coefficients. True: exact sympy rationals, each float put in as the
+        decimal it prints as (``1.268`` as ``317/250``), an ``int`` or a
+        sympy ``Rational`` speed as itself.
 
     Returns
     -------
-    sympy.Expr
-        What is left: an expression in ``s`` (a transfer function), in the
-        operating point ``v_y, r, delta``, or a number.
+    float, complex or sympy.Expr
+        What is left: a number, or an expression in ``s`` (a transfer
+        function) or in the operating point ``v_y, r, delta``. Either way
+        the substitution is done in exact arithmetic and, unless ``exact``,
+        rounded once at the end.
 
     Examples
     --------
     >>> from lazyveh_ctrl import Vehicle
-    >>> substitute("S_kappa", Vehicle.from_preset("chapter"), 25.0)
+    >>> car = Vehicle.from_preset("chapter")
+    >>> substitute("S_kappa", car, 25.0)  # 1/(m rad), eq. (1.66): 300/(25^2 + 750)
+    0.21818181818181817
+    >>> substitute("S_kappa", car, 25.0, exact=True)
     12/55
+    >>> substitute("S_kappa", Vehicle.from_preset("bmw-5-series"), 25.0, exact=True)
+    631750/2362119
     """
     if isinstance(expr, str):
         exprs = derive().expressions()
@@ -502,10 +523,75 @@ def substitute(expr, vehicle, v_x=None):
             raise KeyError(f"unknown expression {expr!r}; known: {', '.join(exprs)}")
         expr = exprs[expr]
     y = symbols()
-    values = {y[k]: sp.Rational(float(getattr(vehicle, k))) for k in PARAM_NAMES}
+    values = {y[k]: _decimal(getattr(vehicle, k)) for k in PARAM_NAMES}
+    values[y["wheelbase"]] = values[y["a1"]] + values[y["a2"]]
+    values[y["stability_factor"]] = derive().stability_factor.xreplace(values)
     if v_x is not None:
-        values[y["v_x"]] = sp.Rational(_speed_value(v_x))
-    return sp.cancel(sp.sympify(expr).xreplace(values))
+        speed = _speed_value(v_x)
+        exact_speed = isinstance(v_x, int | sp.Rational) and not isinstance(v_x, bool)
+        values[y["v_x"]] = sp.Rational(v_x) if exact_speed else _decimal(speed)
+    out = sp.cancel(sp.sympify(expr).xreplace(values))
+    if exact:
+        return out
+    if out.is_number:
+        value = complex(out)
+        return value.real if value.imag == 0 else value
+    return out.evalf()
+
+
+def _decimal(value: float) -> sp.Rational:
+    """The exact rational of the decimal a float prints as (``1.268`` -> 317/250)."""
+    return sp.Rational(repr(float(value)))
+
+
+def chapter_form(name: str, *, expand: bool = False) -> sp.Expr:
+    r"""A steady-state response in the chapter's compact form, with :math:`l` and :math:`K`.
+
+    Parameters
+    ----------
+    name : {"S_kappa", "S_r", "S_a"}
+        The curvature, yaw-rate or lateral-acceleration response.
+    expand : bool, optional
+        False (default): in the symbols :math:`l, K, v_x`
+        (``symbols()["wheelbase"]``, ``["stability_factor"]``, ``["v_x"]``).
+        True: with :math:`l = a_1 + a_2` and :math:`K` of eq. (1.31) put in,
+        in the vehicle parameters, as :meth:`BicycleModel.steady_state`.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Notes
+    -----
+    Eq. (1.40) divided through by :math:`l^2 C_{lpha 1} C_{lpha 2}`, whose
+    denominator is then :math:`1 + K v_x^2` by eqs. (1.28)-(1.29):
+
+    .. math::
+
+        S_\kappa = rac{1}{l\,(1 + K v_x^2)}, \qquad
+        S_r = S_\kappa v_x, \qquad S_a = S_\kappa v_x^2
+
+    (eqs. 1.40, 1.22, 1.24). The chapter's car gives eq. (1.66),
+    :math:`S_\kappa = 300/(v_x^2 + 750)`. These are written by hand; the
+    tests check that each equals the derived response.
+
+    Examples
+    --------
+    >>> chapter_form("S_kappa")
+    1/(l*(K*v_x**2 + 1))
+    >>> from lazyveh_ctrl import Vehicle
+    >>> substitute(chapter_form("S_kappa"), Vehicle.from_preset("chapter"), exact=True)
+    300/(v_x**2 + 750)
+    """
+    y = symbols()
+    v, ell, k = y["v_x"], y["wheelbase"], y["stability_factor"]
+    s_kappa = 1 / (ell * (1 + k * v**2))
+    forms = {"S_kappa": s_kappa, "S_r": s_kappa * v, "S_a": s_kappa * v**2}
+    if name not in forms:
+        raise KeyError(f"no chapter form for {name!r}; known: {', '.join(forms)}")
+    if not expand:
+        return forms[name]
+    return forms[name].xreplace({ell: y["a1"] + y["a2"], k: derive().stability_factor})
 
 
 def _speed_value(v_x) -> float:
@@ -558,7 +644,7 @@ def to_tf(name: str, vehicle, v_x):
         raise OptionError(f"name must be one of {', '.join(OUTPUTS)} (or G_<output>); "
                           f"got {name!r}")
     s = symbols()["s"]
-    expr = substitute(derive().transfer_functions[output], vehicle, v_x)
+    expr = substitute(derive().transfer_functions[output], vehicle, v_x, exact=True)
     num, den = sp.fraction(sp.cancel(expr))
     num_c = sp.Poly(num, s).all_coeffs()
     den_c = sp.Poly(den, s).all_coeffs()

@@ -1,5 +1,7 @@
 """The sympy derivation against the chapter's printed formulas (identically)."""
 
+import math
+
 import numpy as np
 import pytest
 import sympy as sp
@@ -283,15 +285,63 @@ def test_to_tf_equals_the_lateral_plant(name, output):
                                rtol=1e-12)
 
 
-def test_substitute_is_exact():
+def test_substitute_is_exact_when_asked():
     from lazyveh_ctrl import Vehicle
 
     car = Vehicle.from_preset("chapter")
-    assert symbolic.substitute("S_kappa", car, 25.0) == sp.Rational(300, 625 + 750)  # (1.66)
-    assert symbolic.substitute("tangent_speed", car) == 15                          # Sect. 1.3.2
+    s_kappa = symbolic.substitute("S_kappa", car, 25.0, exact=True)
+    assert s_kappa == sp.Rational(300, 625 + 750)                                 # (1.66)
+    assert symbolic.substitute("tangent_speed", car, exact=True) == 15              # Sect. 1.3.2
+    third = sp.Rational(1, 3)  # a sympy Rational speed goes in as itself
+    assert symbolic.substitute("S_kappa", car, third, exact=True) == 300 / (third**2 + 750)
     s = symbolic.symbols()["s"]
-    g = symbolic.substitute(symbolic.derive().transfer_functions["r"], car)
+    g = symbolic.substitute(symbolic.derive().transfer_functions["r"], car, exact=True)
     assert g.free_symbols == {s, symbolic.symbols()["v_x"]}
+    # A float goes in as the decimal it prints as: a1 = 1.268 m is 317/250 m.
+    bmw = Vehicle.from_preset("bmw-5-series")
+    exact = symbolic.substitute("S_kappa", bmw, 25.0, exact=True)
+    assert exact == symbolic.substitute(symbolic.chapter_form("S_kappa"), bmw, 25.0, exact=True)
+    assert max(len(str(exact.p)), len(str(exact.q))) <= 8
+
+
+def test_substitute_gives_floats_for_floats():
+    # The new user's call returned a 33-digit rational for the bmw-5-series.
+    from lazyveh_ctrl import Vehicle, steady_state_gains
+
+    for name in ("chapter", "bmw-5-series"):
+        car = Vehicle.from_preset(name)
+        value = symbolic.substitute("S_kappa", car, 25.0)
+        assert type(value) is float
+        assert value == pytest.approx(float(steady_state_gains(car, 25.0, "kappa")), rel=1e-14)
+    car = Vehicle.from_preset("chapter")
+    assert symbolic.substitute("S_kappa", car, 25.0) == pytest.approx(300 / (625 + 750),
+                                                                      rel=1e-15)  # (1.66)
+    v_c = symbolic.substitute("critical_speed", car)  # sqrt(-1/K): none for understeer
+    assert type(v_c) is complex and v_c == pytest.approx(1j * math.sqrt(750.0), rel=1e-14)
+    g = symbolic.substitute("G_r", car, 20.0)
+    assert g.free_symbols == {symbolic.symbols()["s"]} and g.atoms(sp.Float)
+    assert not [a for a in g.atoms(sp.Rational) if not a.is_Integer]
+
+
+@pytest.mark.parametrize("name", ["S_kappa", "S_r", "S_a"])
+def test_chapter_form_equals_the_derived_response(model, sym, name):
+    # Eq. (1.40) (and 1.22, 1.24) with the denominator 1 + K v_x^2 of (1.29).
+    form = symbolic.chapter_form(name)
+    assert form.free_symbols == {sym["wheelbase"], sym["stability_factor"], sym["v_x"]}
+    expanded = symbolic.chapter_form(name, expand=True)
+    assert sp.simplify(expanded - model.steady_state[name]) == 0
+    assert form.xreplace({sym["wheelbase"]: sym["a1"] + sym["a2"],
+                          sym["stability_factor"]: model.stability_factor}) == expanded
+    with pytest.raises(KeyError, match="S_beta"):
+        symbolic.chapter_form("S_beta")
+
+
+def test_chapter_form_of_s_kappa_is_eq_1_66_for_the_chapter_car(sym):
+    from lazyveh_ctrl import Vehicle
+
+    car = Vehicle.from_preset("chapter")
+    got = symbolic.substitute(symbolic.chapter_form("S_kappa"), car, exact=True)
+    assert sp.simplify(got - 300 / (sym["v_x"] ** 2 + 750)) == 0                 # (1.66)
 
 
 def test_latex_in_the_chapters_symbols_collected_in_s():
