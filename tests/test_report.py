@@ -148,20 +148,69 @@ def test_report_pages_reference_every_figure(quick_run):
         assert header in md and header in page
 
 
+#: A start tag as HTML writes it: attributes each after whitespace, values quoted or
+#: bare. html.parser itself is lenient (it reads ``alt='x'src='y'`` as two attributes).
+_ATTRIBUTE = r"""\s+[^\s"'>/=]+(?:\s*=\s*(?:"[^"]*"|'[^']*'|[^\s"'=<>`]+))?"""
+_START_TAG = re.compile(rf"<[a-zA-Z][a-zA-Z0-9]*((?:{_ATTRIBUTE})*)\s*/?>\Z")
+_VOID = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source",
+         "track", "wbr"}
+
+
 class _Page(HTMLParser):
-    """The structure of a report page: anchors, links, sections, contents, images."""
+    """The structure of a report page: anchors, links, sections, contents, images.
+
+    And its well-formedness: every start tag written as HTML writes it (its
+    attributes separated by whitespace, each parsed), every element closed in
+    order, every image with a non-empty ``alt`` and ``src``; ``problems`` lists
+    what is not.
+    """
 
     def __init__(self, text: str):
-        super().__init__()
+        super().__init__(convert_charrefs=True)
         self.ids, self.links, self.nav_links, self.sections, self.tables = [], [], [], [], []
         self.images, self.scripts, self.figures = [], 0, []
+        self.problems: list[str] = []
         self._open: list[tuple[str, str]] = []  # (tag, id) of the open sections, nav, a
+        self._elements: list[str] = []  # every open non-void element
         self.feed(text)
+        self.close()
+        if self._elements:
+            self.problems.append(f"unclosed at the end: {self._elements}")
 
     def _inside(self, tag):
         return [i for t, i in self._open if t == tag]
 
+    def _check_start_tag(self, tag, attrs):
+        text = self.get_starttag_text()
+        match = _START_TAG.match(text)
+        if match is None:
+            self.problems.append(f"malformed start tag {text[:80]!r}")
+        elif len(re.findall(_ATTRIBUTE, match.group(1))) != len(attrs):
+            self.problems.append(f"attributes of {text[:80]!r} not each parsed")
+        if len({k for k, _ in attrs}) != len(attrs):
+            self.problems.append(f"repeated attribute in {text[:80]!r}")
+        a = dict(attrs)
+        if tag == "img" and not (a.get("alt") and a.get("src")):
+            self.problems.append(f"img without alt or src: {text[:80]!r}")
+        if tag not in _VOID:
+            self._elements.append(tag)
+
+    def handle_endtag(self, tag):
+        if tag in _VOID:
+            self.problems.append(f"end tag of the void element {tag}")
+        elif not self._elements or self._elements[-1] != tag:
+            self.problems.append(f"</{tag}> closes {self._elements[-1:] or 'nothing'}")
+        else:
+            self._elements.pop()
+        self._close_structure(tag)
+
+    def handle_startendtag(self, tag, attrs):
+        self.handle_starttag(tag, attrs)
+        if tag not in _VOID:
+            self._elements.pop()
+
     def handle_starttag(self, tag, attrs):
+        self._check_start_tag(tag, attrs)
         a = dict(attrs)
         if "id" in a:
             self.ids.append(a["id"])
@@ -182,7 +231,7 @@ class _Page(HTMLParser):
         if tag in ("section", "nav", "a"):
             self._open.append((tag, a.get("href") if tag == "a" else a.get("id")))
 
-    def handle_endtag(self, tag):
+    def _close_structure(self, tag):
         if tag in ("section", "nav", "a"):
             for k in range(len(self._open) - 1, -1, -1):
                 if self._open[k][0] == tag:
@@ -193,6 +242,7 @@ class _Page(HTMLParser):
 def check_page(out: Path, figure_files) -> _Page:
     """``index.html`` in ``out``: anchors resolve, contents list every section, no script."""
     page = _Page((out / "index.html").read_text(encoding="utf-8"))
+    assert page.problems == []
     assert len(page.ids) == len(set(page.ids))
     assert [h for h in page.links if h.startswith("#") and h[1:] not in page.ids] == []
     # the contents list every section and every figure, in page order
@@ -231,13 +281,21 @@ def test_report_page_has_contents_and_a_section_per_part(quick_run):
 
 
 def test_the_page_check_can_fail(tmp_path):
-    """A broken anchor, a missing figure file and a script are each caught."""
+    """A broken anchor, a missing figure file, a script and malformed HTML are each caught."""
     (tmp_path / "a.png").write_bytes(b"png")
     good = ("<nav><a href='#numbers'>n</a><a href='#fig-a'>a</a></nav><section id='numbers'>"
             "<table></table></section><figure id='fig-a'><a href='a.png'>"
-            "<img src='data:image/png;base64,AA'></a></figure>")
+            "<img alt='Fig. a: it&#x27;s \"a\"' src='data:image/png;base64,AA'></a></figure>")
+    malformed = [good.replace("' src=", "'src="),  # the report's bug: no space after alt
+                 good.replace("alt='Fig. a: it&#x27;s \"a\"' ", ""),  # no alt
+                 good.replace("</a></figure>", "</figure>"),  # a left open
+                 good.replace("<table></table>", "<table></tbody>"),
+                 good.replace("<section id='numbers'>", "<section id='numbers' id='x'>")]
+    for page in malformed:
+        assert _Page(page).problems, page
+    assert _Page(good).problems == []
     for page in (good, good.replace("#fig-a'", "#fig-b'"), good.replace("a.png", "b.png"),
-                 good + "<script>1</script>"):
+                 good + "<script>1</script>", *malformed):
         (tmp_path / "index.html").write_text(page)
         if page is good:
             check_page(tmp_path, ["a.png"])

@@ -404,7 +404,7 @@ def render_html(vehicle, rows: list[TableRow] | list[StudyRow], figures: list,
             wide = " class='wide'" if width > _WIDE * height else ""
             body.append(
                 f"<figure id='{_figure_id(f)}'{wide}><a href='{esc(f.file)}' title='full size'>"
-                f"<img alt='{esc(_figure_title(f))}: {esc(f.caption)}'"
+                f"<img alt='{esc(_figure_title(f))}: {esc(f.caption)}' "
                 f"src='data:image/png;base64,{data}'></a><figcaption><b>"
                 f"{esc(_figure_title(f))}</b> (<a href='{esc(f.file)}'>{esc(f.file)}</a>): "
                 f"{esc(f.caption)}{skip}</figcaption></figure>")
