@@ -39,8 +39,9 @@ except ImportError:
     where = "serial"
 else:
     if __name__ == "__main__":
+        # ":0": the dashboard on a free port, not the default 8787 (often taken).
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                          dashboard_address=None) as cluster, Client(cluster) as client:
+                          dashboard_address=":0") as cluster, Client(cluster) as client:
             res = sweep("follow", car, spread=spread, n=200, seed=1, chunk_size=50,
                         executor=client.get_executor(), **study)
         where = "dask LocalCluster"

@@ -72,5 +72,11 @@ def test_systems_layer_never_imports_outside_layer():
 def test_import_linter_contracts():
     exe = shutil.which("lint-imports", path=str(pathlib.Path(sys.executable).parent))
     assert exe, "import-linter is part of the test extra"
-    proc = subprocess.run([exe], cwd=PACKAGE.parent, capture_output=True, text=True)
+    cache = PACKAGE.parent / ".import_linter_cache"
+    before = {p: p.stat().st_mtime_ns for p in [cache, *cache.rglob("*")] if p.exists()}
+    # --no-cache: the suite writes nothing into the source tree.
+    proc = subprocess.run([exe, "--no-cache"], cwd=PACKAGE.parent, capture_output=True,
+                          text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+    after = {p: p.stat().st_mtime_ns for p in [cache, *cache.rglob("*")] if p.exists()}
+    assert after == before, "lint-imports wrote its cache into the source tree"

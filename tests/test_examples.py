@@ -6,9 +6,12 @@ them), each in an empty working directory. The Sphinx builds of
 (``plot_gallery=0``); a docs build by hand runs them for their figures.
 """
 
+import contextlib
 import pathlib
 import runpy
+import socket
 import sys
+import warnings
 
 import matplotlib.pyplot as plt
 import pytest
@@ -20,6 +23,21 @@ def test_there_are_examples():
     assert len(EXAMPLES) >= 3
 
 
+@contextlib.contextmanager
+def _fixed_ports_taken(*ports):
+    """Hold ``ports`` (where free) so that an example binding one of them shows it."""
+    with contextlib.ExitStack() as stack:
+        for port in ports:
+            sock = stack.enter_context(socket.socket())
+            with contextlib.suppress(OSError):  # already taken: as good
+                sock.bind(("127.0.0.1", port))
+                sock.listen()
+        yield
+
+
+# An example that asks for a maneuver beyond the linear-tire limit says so and
+# catches the warning; one that leaks it is an error.
+@pytest.mark.filterwarnings("error::lazyveh_ctrl.errors.LinearTireWarning")
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
 def test_example_runs(path, tmp_path, monkeypatch):
     text = path.read_text()
@@ -28,6 +46,13 @@ def test_example_runs(path, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(sys, "argv", [str(path)])
     plt.close("all")
-    runpy.run_path(str(path), run_name="__main__")
+    # The Dask dashboard's default port 8787 taken: distributed warns "Port 8787 is
+    # already in use" unless the example asks for a free port (":0").
+    with _fixed_ports_taken(8787), warnings.catch_warnings(record=True) as seen:
+        warnings.filterwarnings("always", message="Port 8787")
+        runpy.run_path(str(path), run_name="__main__")
+    for w in seen:  # the others go on to pytest as they came
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    assert not [w for w in seen if "Port 8787" in str(w.message)], "binds port 8787"
     assert plt.get_fignums(), "a gallery example draws at least one figure"
     assert not any(tmp_path.iterdir()), "examples must not write files"

@@ -166,7 +166,7 @@ def test_bad_study_and_keywords():
 
 def test_dask_local_cluster(mc_serial):
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, \
+                                  dashboard_address=":0") as cluster, \
             distributed.Client(cluster) as client:
         res = sweep("follow", CAR, spread=SPREAD, n=6, seed=7, chunk_size=3,
                     executor=client.get_executor(), **FOLLOW)
