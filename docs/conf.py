@@ -5,7 +5,8 @@ Build (offline, warnings are errors)::
     python -m sphinx -W --keep-going -b html docs docs/_build/html
 
 Two things are generated here before Sphinx reads the sources, both into
-git-ignored folders:
+git-ignored folders of this docs folder (the tests build a copy of it, with
+``LAZYVEH_CTRL_DOCS_ROOT`` naming the checkout):
 
 * ``api/modules/`` -- one page per public module of the package, listing
   every name of its ``__all__`` (so a new module or a new public name shows
@@ -35,7 +36,11 @@ import matplotlib  # noqa: E402
 matplotlib.use("Agg")
 
 HERE = Path(__file__).resolve().parent
-ROOT = HERE.parent
+# The checkout whose package and examples are documented: the folder above this
+# one, or LAZYVEH_CTRL_DOCS_ROOT when the docs are built from a copy of docs/
+# (tests/test_docs.py builds a copy in a temporary folder, so that the files
+# generated below are not written into the source tree).
+ROOT = Path(os.environ.get("LAZYVEH_CTRL_DOCS_ROOT", HERE.parent)).resolve()
 sys.path.insert(0, str(ROOT))
 
 import lazyveh_ctrl  # noqa: E402

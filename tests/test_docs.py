@@ -12,6 +12,7 @@ import importlib
 import importlib.util
 import os
 import pkgutil
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -62,11 +63,22 @@ def _missing_docs_extra():
     return [m for m in DOCS_EXTRA if importlib.util.find_spec(m) is None]
 
 
+#: What a build generates into its source folder (docs/conf.py, sphinx-gallery).
+_GENERATED = shutil.ignore_patterns("_build", "_gallery_src", "auto_examples", "generated",
+                                    "modules", "gen_modules", "toc.rst.inc",
+                                    "reproduction_table.inc", "sg_execution_times.rst")
+
+
 def _sphinx(builder, tmp_path):
+    """Build a copy of docs/ in ``tmp_path`` (nothing is written into the source tree).
+
+    Returns the output folder and the copy, which holds the generated API pages.
+    """
     missing = _missing_docs_extra()
     assert not missing, (f"docs extra not installed (missing {', '.join(missing)}); "
                          'pip install ".[test]" installs it')
-    env = dict(os.environ, MPLBACKEND="Agg")
+    source = shutil.copytree(DOCS, tmp_path / "docs", ignore=_GENERATED)
+    env = dict(os.environ, MPLBACKEND="Agg", LAZYVEH_CTRL_DOCS_ROOT=str(ROOT))
     cmd = [
         sys.executable,
         "-m",
@@ -81,16 +93,16 @@ def _sphinx(builder, tmp_path):
         builder,
         "-d",
         str(tmp_path / "doctrees"),
-        str(DOCS),
+        str(source),
         str(tmp_path / builder),
     ]
     proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-6000:]
-    return tmp_path / builder
+    return tmp_path / builder, source
 
 
 def test_html_builds_with_warnings_as_errors(tmp_path):
-    out = _sphinx("html", tmp_path)
+    out, source = _sphinx("html", tmp_path)
     for page in (
         "index",
         "getting_started",
@@ -108,7 +120,7 @@ def test_html_builds_with_warnings_as_errors(tmp_path):
         assert (out / "auto_examples" / f"{example.stem}.html").is_file(), example.name
     # Every public name of every module is on its API page.
     for name in MODULES:
-        page = (DOCS / "api" / "modules" / f"{name}.rst").read_text(encoding="utf-8")
+        page = (source / "api" / "modules" / f"{name}.rst").read_text(encoding="utf-8")
         module = importlib.import_module(name)
         for public in getattr(module, "__all__", []):
             if _planned(module, public):
