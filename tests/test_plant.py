@@ -399,7 +399,7 @@ def test_one_critical_speed_guard_for_every_caller():
     # Every entry that needs a steady state refuses v_c with the one error type,
     # naming the argument the speed came from.
     from lazyveh_ctrl import roads, speed_profile
-    from lazyveh_ctrl.follow import failure_level  # moves with follow.py's split
+    from lazyveh_ctrl.failure import failure_level
     from lazyveh_ctrl.nonlinear import nonlinear_steady_state
 
     demo = Vehicle.from_preset("oversteer-demo")
