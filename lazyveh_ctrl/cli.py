@@ -1077,7 +1077,8 @@ def _cmd_follow(args):
             "limits": {k: finite_or_none(x) for k, x in nominal.limits.items()},
             "warnings": [_cli_words(w, nominal) for w in check_warnings]},
         "units": {"v_x": "m/s", "speed": "m/s (mean: road length / duration)",
-                  "duration": "s", "max_longitudinal_acceleration": "m/s^2",
+                  "duration": "s", "max_longitudinal_acceleration": "m/s^2 (of |a_x|)",
+                  "longitudinal_acceleration": "m/s^2 (signed: braking < 0)",
                   **_FOLLOW_METRIC_UNITS, "preview_time": "s",
                   "lane_half_width": "m", "left_road_at": {"time": "s", "s_ref": "m"},
                   "gain": "LQR gain on e_y [m], e_y_dot [m/s], e_psi [rad], e_psi_dot "
@@ -1110,7 +1111,9 @@ def _cmd_follow(args):
           f"{_limits_text(nominal.limits)}")
     rows = (("duration", out["duration"], "s"),
             ("mean speed", out["speed"]["mean"], "m/s"),
-            ("max longitudinal acceleration", out["max_longitudinal_acceleration"], "m/s^2"),
+            ("max longitudinal acceleration", out["longitudinal_acceleration"]["max"],
+             "m/s^2"),
+            ("max braking (a_x < 0)", out["longitudinal_acceleration"]["min"], "m/s^2"),
             ("max cross-track error", out["max_cross_track_error"], "m"),
             ("rms cross-track error", out["rms_cross_track_error"], "m"),
             ("final heading error", out["final_heading_error"], "rad"),

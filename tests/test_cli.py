@@ -868,3 +868,24 @@ def test_a_library_error_names_its_argument_and_the_cli_its_flag(capsys):
     code, out, _ = run(capsys, "steady-state", "--preset", "oversteer-demo", "--vx", "30",
                        "--format", "json")
     assert json.loads(out)["warnings"][0].startswith("--vx must be below the critical speed")
+
+
+def test_follow_prints_the_braking_with_its_sign(capsys):
+    from lazyveh_ctrl import roads, speed_profile
+
+    flags = ("follow", "--road", "chapter-road-2", "--speed-profile", "limit", "--ay-max",
+             "3", "--vmax", "25")
+    code, out, err = run(capsys, *flags)
+    assert code == 0, err
+    prof = speed_profile.limit(Vehicle.from_preset("chapter"), roads.chapter_road_2(),
+                               a_y_max=3.0, v_max=25.0,
+                               **{k: v for k, v in speed_profile.LONGITUDINAL_LIMITS.items()
+                                  if k != "v_max"})
+    braking = re.search(r"max braking \(a_x < 0\) +(\S+) m/s\^2", out)
+    driving = re.search(r"max longitudinal acceleration +(\S+) m/s\^2", out)
+    assert float(braking[1]) == pytest.approx(-3.0) and float(driving[1]) == pytest.approx(2.0)
+    code, out, _ = run(capsys, *flags, "--format", "json")
+    a_x = json.loads(out)["longitudinal_acceleration"]
+    a = prof.acceleration(prof.s)
+    assert a_x["min"] == pytest.approx(a.min()) and a_x["max"] == pytest.approx(a.max())
+    assert a.min() < 0 < a.max()

@@ -308,8 +308,7 @@ class FollowResult:
         tau = self.feedforward.preview_time
         if np.ndim(tau):
             tau = {"min": float(np.min(tau)), "max": float(np.max(tau))}
-        a_x = (0.0 if self.profile is None else
-               float(np.max(np.abs(self.profile.acceleration(s_ref)))))
+        a_x = np.zeros(1) if self.profile is None else self.profile.acceleration(s_ref)
         return {
             "road": self.road.name, "vehicle": self.vehicle.name,
             "plant": self.plant.name if isinstance(self.plant, Vehicle)
@@ -318,7 +317,11 @@ class FollowResult:
             "speed_profile": None if self.profile is None else self.profile.name,
             "speed": {"min": float(np.min(speed)), "max": float(np.max(speed)),
                       "mean": float(self.road.length / self.duration)},
-            "duration": self.duration, "max_longitudinal_acceleration": a_x,
+            "duration": self.duration,
+            "max_longitudinal_acceleration": float(np.max(np.abs(a_x))),
+            # signed: braking is the min, < 0
+            "longitudinal_acceleration": {"min": float(np.min(a_x)) + 0.0,
+                                          "max": float(np.max(a_x)) + 0.0},
             "law": self.law, "feedback": self.feedback or "none",
             "engine": self.engine, **metrics,
             "preview_time": tau,
