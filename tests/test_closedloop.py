@@ -182,3 +182,17 @@ def test_metrics_squeeze_and_json():
     assert m.squeezed("max_steer", False, multi_trace=False).shape == (1,)
     assert m.to_dict()["final_heading_error"] == [0.2]
     assert closedloop.ERROR_STATES == ("e_y", "e_y_dot", "e_psi", "e_psi_dot")
+
+
+def test_the_reference_ends_on_the_road():
+    # 22 (800/22) rounds to 800 + 1 ulp: past the end the road's tangent extension has no
+    # curvature, and the yaw-rate reference v_x kappa_r would drop to 0 in the last stage
+    road = roads.chapter_road_1()
+    t_end = road.length / V
+    assert V * t_end > road.length  # the case that jumped
+    t = np.linspace(0.0, t_end, 11)
+    setup = closed_loop_setup(road.pieces, V, t, np.zeros(t.size), gain=np.ones(4))
+    k_end = float(road.curvature(road.length))
+    assert k_end == 0.0125
+    np.testing.assert_array_equal(setup.yaw_rate_ref[-3:], V * k_end)
+    assert setup.s_ref[-1] == road.length and setup.road_kappa[-1] == k_end

@@ -21,6 +21,7 @@ from lazyveh_ctrl.follow import (
     follow_options,
     follow_road,
     prepare_follow,
+    road_timepts,
     run_follow,
 )
 from lazyveh_ctrl.plant import lateral_plant
@@ -479,3 +480,45 @@ def test_a_plant_runs_the_same_alone_and_in_a_batch(car, worse, short_road):
     np.testing.assert_allclose(batch.cross_track_error[-1], one.cross_track_error, rtol=0,
                                atol=1e-12)
     assert one.max_cross_track_error > 1e-4
+
+
+@pytest.mark.parametrize(("law", "feedback", "s_source"), [
+    ("static", None, "time"), ("static", "lqr", "time"), ("static", "lqr", "projection"),
+    ("preview", None, "time"), ("preview", "lqr", "time"), ("inverse", None, "time"),
+    ("inverse", "lqr", "time")])
+def test_no_steer_jump_at_the_end_of_the_road(car, law, feedback, s_source):
+    # road 1 ends on an arc: the steer settles there, and its last step is like the one
+    # before (it was 2.95 -> 0.58 deg, 236 deg/s, with LQR at 22 m/s)
+    res = follow_road(car, roads.chapter_road_1(), 22.0, law=law, feedback=feedback,
+                      s_source=s_source, check=False, dt=0.05)
+    rate = np.abs(np.diff(res.delta) / np.diff(res.time))
+    assert rate[-1] <= 2.0 * rate[-2] + 1e-9
+    assert rate[-1] < 1e-6  # rad/s: on the arc the road's curvature does not change
+    assert res.max_steer_rate == rate.max() < np.radians(1.0)
+
+
+@pytest.mark.parametrize(("road", "v_x", "dt"), [
+    (roads.chapter_road_1(), 22.0, 0.01), (roads.chapter_road_1(), 13.7, 0.05),
+    (roads.chapter_road_2(), 22.0, 0.01), (roads.chapter_road_2(), 9.1, 0.03)])
+@pytest.mark.parametrize("shift", [0.0, 0.31])
+def test_road_timepts_steps_at_most_dt(road, v_x, dt, shift):
+    t = road_timepts(road, v_x, dt, shift)
+    assert t[0] == 0.0 and t[-1] == road.length / v_x
+    assert np.all(np.diff(t) > 0)
+    assert np.max(np.diff(t)) <= dt * (1 + 1e-9)
+    # the joins (and the joins a preview time earlier) are on the grid
+    for tj in np.concatenate([road.joins / v_x, road.joins / v_x - shift]):
+        if 0 < tj < t[-1]:
+            assert np.min(np.abs(t - tj)) < 1e-9
+
+
+def test_road_timepts_along_profiles_steps_at_most_dt(car):
+    from lazyveh_ctrl import speed_profile
+
+    road = roads.chapter_road_1()
+    for prof, dt in ((speed_profile.limit(car, road, a_y_max=4.0, a_x_min=-3.0, a_x_max=2.0,
+                                          v_max=30.0), 0.02),
+                     (speed_profile.table([0.0, 400.0, 800.0], [12.0, 20.0, 15.0]), 0.05)):
+        t = road_timepts(road, prof, dt)
+        assert t[0] == 0.0 and t[-1] == float(prof.time(road.length))
+        assert np.all(np.diff(t) > 0) and np.max(np.diff(t)) <= dt * (1 + 1e-9)

@@ -359,8 +359,8 @@ class ClosedLoopSetup:
     pieces : lazyveh_ctrl.core.geometry.Pieces
         The road.
     v_x : float
-        Constant speed [m/s]; the reference point is at :math:`s_{ref} = v_x t`
-        (the first stage speed along a profile).
+        Constant speed [m/s]; the reference point is at :math:`s_{ref} = v_x t`,
+        up to the road's end :math:`L` (the first stage speed along a profile).
     speed : ndarray, shape (n_f,) or None
         Along a speed profile: :math:`v_x(t)` at the stage times [m/s], the
         plant's speed and the reference point's; None at constant speed.
@@ -498,7 +498,9 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
         raise OperatingPointError(f"v_x must be finite and > 0 m/s, got {v_x!r}")
     v = float(speeds[0]) if varying else float(speeds)
     if not varying:
-        s_f = v * tf
+        # the run ends when the reference point reaches the road's end, t_end = L/v_x; v_x
+        # t_end can round past L, where the road's tangent extension has no curvature
+        s_f = np.minimum(v * tf, pieces.s0[-1] + pieces.length[-1])
     dff = np.asarray(delta_ff, dtype=float)
     if dff.shape != t.shape:
         raise ManeuverError(f"delta_ff must have shape {t.shape}, got {dff.shape}")
