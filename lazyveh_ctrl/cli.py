@@ -755,15 +755,9 @@ def _save_figure(draw, path):
 
 def _plot_maneuver(cmp, path):
     def draw():
-        import matplotlib.pyplot as plt
-
         from .plotting.transient import plot_qss_comparison
 
-        fig, axes = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
-        for ax, name in zip(axes, ("v_y", "r", "a_y"), strict=True):
-            plot_qss_comparison(cmp, name, ax=ax)
-        fig.tight_layout()
-        return fig
+        return plot_qss_comparison(cmp, ("v_y", "r", "a_y")).figure
 
     _save_figure(draw, path)
 
@@ -1092,7 +1086,7 @@ def _cmd_follow(args):
     if args.csv:
         _write_csv(args.csv, cols)
     if args.plot:
-        _plot_follow(res, args.plot)
+        _plot_follow(res, args.plot, bound)
     if args.csv == STDOUT:
         return
     if args.format == "json":
@@ -1133,11 +1127,11 @@ def _cmd_follow(args):
         print(f"  warning (nominal road check): {w}")
 
 
-def _plot_follow(res, path):
+def _plot_follow(res, path, lane_half_width):
     def draw():
         from .plotting.roads import plot_road_following
 
-        return plot_road_following(res).figure
+        return plot_road_following(res, lane_half_width=lane_half_width).figure
 
     _save_figure(draw, path)
 

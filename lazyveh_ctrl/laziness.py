@@ -241,6 +241,28 @@ class QSSComparison(Mapping):
         """Per-signal scalar results, JSON-ready."""
         return {k: v.summary for k, v in self.items()}
 
+    def plot(self, ax=None, **kw):
+        """Draw the QSS against the transient response.
+
+        :func:`lazyveh_ctrl.plotting.plot_qss_comparison` on this result.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes or array of Axes, optional
+            Axes to draw in; default a new figure.
+        **kw
+            Passed to :func:`~lazyveh_ctrl.plotting.plot_qss_comparison`
+            (``signal``: one name or several).
+
+        Returns
+        -------
+        lazyveh_ctrl.plotting.base.PlotResult
+            A ``ct.ControlPlot``.
+        """
+        from .plotting.transient import plot_qss_comparison  # matplotlib only when drawing
+
+        return plot_qss_comparison(self, ax=ax, **kw)
+
 
 def _changes(q) -> bool:
     """Whether a QSS signal changes by more than 0.1 % of its size."""
@@ -396,6 +418,25 @@ class LazinessMap:
             "smaller_magnitude_shorter": bool(np.all(np.diff(self.deviation_time, axis=0)
                                                      >= 0)),
         }
+
+    def plot(self, ax=None, **kw):
+        """Draw the two maps (:func:`lazyveh_ctrl.plotting.plot_laziness_map`).
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes or array of Axes, optional
+            Axes to draw in; default a new figure.
+        **kw
+            Passed to :func:`~lazyveh_ctrl.plotting.plot_laziness_map`.
+
+        Returns
+        -------
+        lazyveh_ctrl.plotting.base.PlotResult
+            A ``ct.ControlPlot``.
+        """
+        from .plotting.transient import plot_laziness_map  # matplotlib only when drawing
+
+        return plot_laziness_map(self, ax=ax, **kw)
 
 
 def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[float] | None = None,
@@ -638,6 +679,27 @@ class LazinessLimit:
             "units": {"a_y_limit": "m/s^2", "v_ref": "m/s", "a_y": "m/s^2", "delta": "rad",
                       "levels": "-", "errors": "-", "thresholds": "-"},
         }
+
+    def plot(self, ax=None, **kw):
+        """Draw each prediction's error against the a_y level.
+
+        :func:`lazyveh_ctrl.plotting.plot_laziness_limit` on this result.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes or array of Axes, optional
+            Axes to draw in; default a new figure.
+        **kw
+            Passed to :func:`~lazyveh_ctrl.plotting.plot_laziness_limit` (``signals``).
+
+        Returns
+        -------
+        lazyveh_ctrl.plotting.base.PlotResult
+            A ``ct.ControlPlot``.
+        """
+        from .plotting.handling import plot_laziness_limit  # matplotlib only when drawing
+
+        return plot_laziness_limit(self, ax=ax, **kw)
 
 
 def _limit_vehicle(vehicle: Vehicle, tire, mu) -> tuple[Vehicle, float | None]:

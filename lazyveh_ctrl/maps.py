@@ -99,6 +99,25 @@ class ICRMap:
     def __repr__(self) -> str:
         return short_repr(self, "vehicle", "V", "DELTA", "x_0", "y_0")
 
+    def plot(self, ax=None, **kw):
+        """Draw the ICR map (:func:`lazyveh_ctrl.plotting.plot_icr_map`).
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes or array of Axes, optional
+            Axes to draw in; default a new figure.
+        **kw
+            Passed to :func:`~lazyveh_ctrl.plotting.plot_icr_map` (``paths``).
+
+        Returns
+        -------
+        lazyveh_ctrl.plotting.base.PlotResult
+            A ``ct.ControlPlot``.
+        """
+        from .plotting.maps import plot_icr_map  # matplotlib only when drawing
+
+        return plot_icr_map(self, ax=ax, **kw)
+
 
 @dataclasses.dataclass(frozen=True)
 class TangentPointCurve:
@@ -127,6 +146,25 @@ class TangentPointCurve:
 
     def __repr__(self) -> str:
         return short_repr(self, "vehicle", "v_x", "x_0", "tangent_speed")
+
+    def plot(self, ax=None, **kw):
+        """Draw the tangent point against speed (:func:`lazyveh_ctrl.plotting.plot_tangent_point`).
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes or array of Axes, optional
+            Axes to draw in; default a new figure.
+        **kw
+            Passed to :func:`~lazyveh_ctrl.plotting.plot_tangent_point`.
+
+        Returns
+        -------
+        lazyveh_ctrl.plotting.base.PlotResult
+            A ``ct.ControlPlot``.
+        """
+        from .plotting.maps import plot_tangent_point  # matplotlib only when drawing
+
+        return plot_tangent_point(self.vehicle, self.v_x, ax=ax, **kw)
 
 
 @dataclasses.dataclass(frozen=True)

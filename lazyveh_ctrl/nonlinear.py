@@ -987,6 +987,25 @@ class HandlingDiagram:
         return short_repr(self, "vehicle", "v_x", "a_y_limit", "limit_axle", "limit_behaviour",
                           "delta_max", "a_y_at_delta_max")
 
+    def plot(self, ax=None, **kw):
+        """Draw the handling diagram (:func:`lazyveh_ctrl.plotting.plot_handling_diagram`).
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes or array of Axes, optional
+            Axes to draw in; default a new figure.
+        **kw
+            Passed to :func:`~lazyveh_ctrl.plotting.plot_handling_diagram`.
+
+        Returns
+        -------
+        lazyveh_ctrl.plotting.base.PlotResult
+            A ``ct.ControlPlot``.
+        """
+        from .plotting.handling import plot_handling_diagram  # matplotlib only when drawing
+
+        return plot_handling_diagram(self, ax=ax, **kw)
+
 
 def handling_diagram(vehicle: Vehicle, v_x, *, a_y=None, n: int = 101,
                      a_x=0.0) -> HandlingDiagram:

@@ -13,17 +13,9 @@ OUTSIDE = {"plotting", "cli", "report"}
 
 def _imports(path, package):
     """Absolute names of the modules that ``path`` (a module of ``package``) imports."""
-    tree = ast.parse(path.read_text())
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            yield from (alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            if node.level == 0:
-                yield node.module
-                continue
-            base = package.split(".")
-            base = base[: len(base) - (node.level - 1)]
-            yield ".".join(base + ([node.module] if node.module else []))
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            yield from _imports_of(node, package)
 
 
 def core_violations(core_dir):
@@ -58,15 +50,59 @@ def test_core_check_catches_upward_imports(tmp_path):
     ]
 
 
+def outside_layer_imports(path, package="lazyveh_ctrl"):
+    """Imports of matplotlib or the outside layer in a systems-layer module.
+
+    A result's ``plot`` method may import ``lazyveh_ctrl.plotting`` inside
+    itself (python-control's ``TimeResponseData.plot``); nothing else may.
+    """
+    tree = ast.parse(path.read_text())
+    in_plot = {id(node) for fn in ast.walk(tree)
+               if isinstance(fn, ast.FunctionDef) and fn.name == "plot"
+               for node in ast.walk(fn)}
+    bad = []
+    for node in ast.walk(tree):
+        if not isinstance(node, (ast.Import, ast.ImportFrom)):
+            continue
+        for name in _imports_of(node, package):
+            parts = name.split(".")
+            deferred_plot = id(node) in in_plot and parts[:2] == ["lazyveh_ctrl", "plotting"]
+            if parts[0] == "matplotlib" or (parts[0] == "lazyveh_ctrl" and len(parts) > 1
+                                            and parts[1] in OUTSIDE and not deferred_plot):
+                bad.append(f"{path.name} imports {name}")
+    return bad
+
+
+def _imports_of(node, package):
+    if isinstance(node, ast.Import):
+        return [alias.name for alias in node.names]
+    if node.level == 0:
+        return [node.module]
+    base = package.split(".")
+    base = base[: len(base) - (node.level - 1)]
+    return [".".join(base + ([node.module] if node.module else []))]
+
+
 def test_systems_layer_never_imports_outside_layer():
     for path in PACKAGE.glob("*.py"):
         if path.stem in OUTSIDE or path.stem in {"__init__", "__main__"}:
             continue
-        for name in _imports(path, "lazyveh_ctrl"):
-            assert name.split(".")[0] != "matplotlib", f"{path.name} imports matplotlib"
-            parts = name.split(".")
-            assert not (parts[0] == "lazyveh_ctrl" and len(parts) > 1
-                        and parts[1] in OUTSIDE), f"{path.name} imports {name}"
+        assert outside_layer_imports(path) == []
+
+
+def test_outside_layer_check_allows_only_a_deferred_plot(tmp_path):
+    """The check above can fail: only a ``plot`` method may import plotting."""
+    (tmp_path / "ok.py").write_text(
+        "class R:\n    def plot(self, ax=None):\n"
+        "        from .plotting.roads import plot_road_following\n")
+    assert outside_layer_imports(tmp_path / "ok.py") == []
+    (tmp_path / "bad.py").write_text(
+        "from .plotting import base\nimport matplotlib.pyplot\n"
+        "def draw():\n    from .report import run\n"
+        "class R:\n    def plot(self):\n        import matplotlib\n")
+    assert sorted(outside_layer_imports(tmp_path / "bad.py")) == [
+        "bad.py imports lazyveh_ctrl.plotting", "bad.py imports lazyveh_ctrl.report",
+        "bad.py imports matplotlib", "bad.py imports matplotlib.pyplot"]
 
 
 def test_import_linter_contracts():

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import control as ct
-import matplotlib.pyplot as plt
 import matplotlib.ticker as mticker
 import numpy as np
 
@@ -13,7 +12,7 @@ from ..core.conventions import OUTPUTS
 from ..errors import OptionError
 from ..plant import CRITICAL_FRACTION, Handling, LateralPlantFamily, handling, steady_state_gains
 from ..vehicle import Vehicle
-from .base import PlotResult, new_axes
+from .base import PlotResult, axes_grid, new_axes, spread_labels
 
 __all__ = ["plot_bode_family", "plot_handling_diagram", "plot_laziness_limit",
            "plot_pole_locus", "plot_steady_state_responses"]
@@ -30,6 +29,9 @@ def plot_pole_locus(family: LateralPlantFamily | Vehicle, v_x=None, ax=None) -> 
     The colour scale spans the plotted speeds; labels at round speeds and an
     arrow show which way the poles move as :math:`v_x` grows, and a cross
     marks the pole at the origin at the critical speed of an oversteer car.
+    Where the poles bunch up (an oversteer car's real poles near the
+    origin) a label that would cover another moves above or below its
+    pole, with a leader line, or is left out if there is no room.
 
     Parameters
     ----------
@@ -80,17 +82,19 @@ def plot_pole_locus(family: LateralPlantFamily | Vehicle, v_x=None, ax=None) -> 
     artists["direction"] = ax.annotate(
         "", xy=(lead[k1].real, lead[k1].imag), xytext=(lead[k0].real, lead[k0].imag),
         arrowprops={"arrowstyle": "->", "color": "C3", "lw": 1.5})
+    legend = None
     if math.isfinite(h.critical_speed):
         (artists["critical"],) = ax.plot(
             [0.0], [0.0], "rx", ms=10, mew=2,
             label=f"pole at 0: $v_c$ = {h.critical_speed:.2f} m/s")
-        ax.legend(loc="best")
+        legend = ax.legend(loc="best")
     ax.axvline(0.0, color="0.6", lw=0.8)
     ax.axhline(0.0, color="0.6", lw=0.8)
     ax.set_xlabel(r"Re $s$ [1/s]")
     ax.set_ylabel(r"Im $s$ [rad/s]")
     ax.set_title(f"Pole locus over speed: {vehicle.name or 'vehicle'} "
                  f"(arrow: increasing $v_x$)", fontsize="medium")
+    spread_labels(fig, artists["labels"], avoid=[legend, artists.get("critical")])
     return PlotResult(fig, ax, artists)
 
 
@@ -114,6 +118,8 @@ def plot_bode_family(family: LateralPlantFamily | Vehicle, v_x=(10.0, 15.0, 20.0
     Returns
     -------
     PlotResult
+        python-control's lines, axes and figure; the legend (one entry
+        per speed) sits right of the magnitude panel, off the curves.
         ``artists['control']`` is python-control's ``ControlPlot``.
     """
     omega = np.geomspace(0.1, 100.0, 400) if omega is None else omega
@@ -122,13 +128,21 @@ def plot_bode_family(family: LateralPlantFamily | Vehicle, v_x=(10.0, 15.0, 20.0
     responses = fam.frequency_response(omega, output=output)
     for resp, v in zip(responses, fam.v_x, strict=True):
         resp.sysname = f"v_x = {v:g} m/s"
-    cplt = ct.bode_plot(responses, dB=False, deg=True, ax=ax, title=(
+    cplt = ct.bode_plot(responses, dB=False, deg=True, ax=ax, show_legend=False, title=(
         f"Bode family delta -> {output}: {vehicle.name or 'vehicle'}"))
-    return PlotResult(cplt.figure, cplt.axes, {"control": cplt})
+    top = cplt.axes[0, 0]
+    # python-control's legend sits inside the magnitude panel, on the curves.
+    lines = [line for line in top.get_lines() if not line.get_label().startswith("_")]
+    legend = np.full(cplt.axes.shape, None, dtype=object)
+    legend[0, 0] = top.legend(lines, [line.get_label() for line in lines], loc="upper left",
+                              bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+                              fontsize="small")
+    return PlotResult(cplt.figure, cplt.axes, {"control": cplt}, lines=cplt.lines,
+                      legend=legend)
 
 
 def plot_steady_state_responses(vehicle: Handling | Vehicle, v_x=None, outputs=OUTPUTS,
-                                axes=None) -> PlotResult:
+                                ax=None) -> PlotResult:
     """Steady-state responses S_* against speed (eqs. 1.62-1.66 for the chapter car).
 
     The characteristic speed (understeer) or critical speed (oversteer) and
@@ -140,16 +154,19 @@ def plot_steady_state_responses(vehicle: Handling | Vehicle, v_x=None, outputs=O
         The car's handling (:func:`lazyveh_ctrl.handling`, whose speeds are
         marked), or the car.
     v_x : array_like, optional
-        Speeds [m/s]; default 1-40 m/s, kept 3 % below a critical speed.
+        Speeds [m/s]; default 1-40 m/s, or 1 m/s to
+        :data:`~lazyveh_ctrl.plant.CRITICAL_FRACTION` of a critical speed.
     outputs : sequence of str
         Which responses to draw.
-    axes : sequence of matplotlib.axes.Axes, optional
-        One axes per output; default a new figure with one row each.
+    ax : array of matplotlib.axes.Axes, optional
+        One axes per output (a column); default a new figure with one row
+        each.
 
     Returns
     -------
     PlotResult
-        ``artists[name]`` is the line of each response.
+        ``axes`` has shape ``(len(outputs), 1)``; ``artists[name]`` is the
+        line of each response.
     """
     h = vehicle if isinstance(vehicle, Handling) else handling(vehicle)
     vehicle = h.vehicle
@@ -159,70 +176,105 @@ def plot_steady_state_responses(vehicle: Handling | Vehicle, v_x=None, outputs=O
         v_x = np.linspace(1.0, top, 300)
     v_x = np.asarray(v_x, dtype=float)
     gains = steady_state_gains(vehicle, v_x)
-    if axes is None:
-        fig, axes = plt.subplots(len(outputs), 1, sharex=True,
-                                 figsize=(6, 1.8 * len(outputs)), squeeze=False)
-    else:
-        axes = np.asarray(axes, dtype=object).reshape(-1, 1)
-        fig = axes[0, 0].figure
+    fig, axes = axes_grid(ax, (len(outputs), 1), sharex=True,
+                          figsize=(6, 1.8 * len(outputs)))
     artists = {}
-    for ax, name in zip(axes[:, 0], outputs, strict=True):
-        (artists[name],) = ax.plot(v_x, gains[..., OUTPUTS.index(name)], "b-")
-        ax.set_ylabel(_S_LABELS[name])
-        ax.grid(True, alpha=0.3)
+    for panel, name in zip(axes[:, 0], outputs, strict=True):
+        (artists[name],) = panel.plot(v_x, gains[..., OUTPUTS.index(name)], "b-")
+        panel.set_ylabel(_S_LABELS[name])
+        panel.grid(True, alpha=0.3)
         marks = [(h.characteristic_speed, "characteristic", "g"),
                  (h.critical_speed, "critical", "r"), (h.tangent_speed, "tangent", "m")]
         for speed, label, colour in marks:
             if speed is not None and v_x.min() <= speed <= v_x.max():  # never inf
-                ax.axvline(speed, color=colour, ls="--", lw=1, label=f"{label} {speed:.2f} m/s")
+                panel.axvline(speed, color=colour, ls="--", lw=1,
+                              label=f"{label} {speed:.2f} m/s")
     axes[0, 0].legend(loc="best", fontsize="small")
     axes[-1, 0].set_xlabel(r"$v_x$ [m/s]")
     fig.suptitle(f"Steady-state responses: {vehicle.name or 'vehicle'}")
     return PlotResult(fig, axes, artists)
 
 
-def plot_handling_diagram(diagram, axes=None) -> PlotResult:
+#: Share of the limit a_y over which the understeer gradient sets its axis: it runs
+#: off to infinity at the limit, where the saturating axle's force stops growing.
+_GRADIENT_RANGE = 0.9
+
+
+def _gradient_limits(a_y, gradient, limit, k_l):
+    """y-limits of the gradient panel: the curve below the limit's spike, and ``k_l``.
+
+    Returns ``(low, high, clipped)``; ``clipped`` says whether the curve
+    leaves the axis near the limit.
+    """
+    shown = np.isfinite(gradient)
+    if np.isfinite(limit):
+        shown &= np.abs(a_y) <= _GRADIENT_RANGE * limit
+    values = np.append(gradient[shown], k_l)
+    low, high = float(np.min(values)), float(np.max(values))
+    pad = 0.15 * max(high - low, 0.05 * max(abs(low), abs(high)), 1e-6)
+    low, high = low - pad, high + pad
+    finite = gradient[np.isfinite(gradient)]
+    clipped = bool(finite.size and (finite.max() > high or finite.min() < low))
+    return low, high, clipped
+
+
+def plot_handling_diagram(diagram, ax=None) -> PlotResult:
     r"""The handling diagram: :math:`\delta - l\kappa` and the understeer gradient over a_y.
+
+    The gradient :math:`d(\delta - l\kappa)/da_y` runs off to infinity as
+    the first axle saturates; its axis spans the curve up to 90 % of the
+    limit a_y (and the linear tire's :math:`K l`, eq. 1.31), and the legend
+    says how far the curve leaves it.
 
     Parameters
     ----------
     diagram : lazyveh_ctrl.nonlinear.HandlingDiagram
         From :func:`lazyveh_ctrl.handling_diagram`.
-    axes : pair of matplotlib.axes.Axes, optional
-        Axes for the two panels.
+    ax : array of two matplotlib.axes.Axes, optional
+        Axes of the two panels (a column).
 
     Returns
     -------
     PlotResult
-        ``artists['steer']``, ``artists['gradient']`` (lines) and
-        ``artists['limit']`` (the limit a_y, where there is one).
+        ``axes`` has shape ``(2, 1)``; ``artists['steer']``,
+        ``artists['gradient']`` (lines), ``artists['linear']`` (the line at
+        :math:`K l`) and ``artists['limit']`` (the limit a_y, where there
+        is one).
     """
-    if axes is None:
-        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(6.5, 5.5), layout="constrained")
-    fig = axes[0].figure
+    fig, axes = axes_grid(ax, (2, 1), sharex=True, figsize=(6.5, 5.5), layout="constrained")
+    steer_ax, grad_ax = axes[:, 0]
     car = diagram.vehicle
-    art = {"steer": axes[0].plot(diagram.a_y, np.degrees(diagram.delta_minus_l_kappa), "C0-",
-                                 label=r"$\delta - l\kappa$"),
-           "gradient": axes[1].plot(diagram.a_y, np.degrees(diagram.understeer_gradient),
-                                    "C1-", label="understeer gradient"),
-           "limit": []}
-    k_l = np.degrees(car.stability_factor * car.wheelbase)
-    axes[1].axhline(k_l, color="0.5", ls=":", lw=1, label=f"linear tire: K l = {k_l:.3g}")
+    a_y = np.asarray(diagram.a_y, dtype=float)
+    gradient = np.degrees(np.asarray(diagram.understeer_gradient, dtype=float))
+    k_l = math.degrees(car.stability_factor * car.wheelbase)
     limit = diagram.a_y_limit
+    low, high, clipped = _gradient_limits(a_y, gradient, limit, k_l)
+    label = "understeer gradient"
+    if clipped:
+        far = gradient[np.nanargmax(np.abs(gradient))]
+        label += f" (off the axis near the limit, to {far:.3g})"
+    unit = "deg/(m/s$^2$)"
+    art = {"steer": steer_ax.plot(a_y, np.degrees(diagram.delta_minus_l_kappa), "C0-",
+                                  label=r"$\delta - l\kappa$"),
+           "gradient": grad_ax.plot(a_y, gradient, "C1-", label=label),
+           "linear": [grad_ax.axhline(k_l, color="0.5", ls=":", lw=1,
+                                      label=f"linear tire: K l = {k_l:.3g} {unit}")],
+           "limit": []}
+    grad_ax.set_ylim(low, high)
     if np.isfinite(limit):
-        for ax in axes:
-            art["limit"].append(ax.axvline(limit, color="C3", ls="--", lw=1,
-                                           label=f"limit {limit:.3g} m/s$^2$ "
-                                                 f"({diagram.limit_behaviour})"))
-    axes[0].set_ylabel(r"$\delta - l\kappa$ [deg]")
-    axes[1].set_ylabel("gradient [deg/(m/s$^2$)]")
-    axes[1].set_xlabel(r"$a_y$ [m/s$^2$]")
-    axes[0].set_title(f"Handling diagram: {car.name or 'vehicle'} ({car.tire.model} tire)",
-                      fontsize="medium")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize="small", loc="upper left")
-    return PlotResult(fig, np.asarray(axes), art)
+        for panel in (steer_ax, grad_ax):
+            art["limit"].append(panel.axvline(limit, color="C3", ls="--", lw=1,
+                                              label=f"limit {limit:.3g} m/s$^2$ "
+                                                    f"({diagram.limit_behaviour})"))
+    steer_ax.set_ylabel(r"$\delta - l\kappa$ [deg]")
+    grad_ax.set_ylabel(f"gradient [{unit}]")
+    grad_ax.set_xlabel(r"$a_y$ [m/s$^2$]")
+    steer_ax.set_title(f"Handling diagram: {car.name or 'vehicle'} ({car.tire.model} tire)",
+                       fontsize="medium")
+    for panel in (steer_ax, grad_ax):
+        panel.grid(True, alpha=0.3)
+        panel.legend(fontsize="small", loc="upper left")
+    return PlotResult(fig, axes, art)
 
 
 _LIMIT_SIGNAL_LABELS = {"v_y": "$v_y$", "r": "$r$", "beta": r"$\beta$", "a_y": "$a_y$",
@@ -279,10 +331,7 @@ def plot_laziness_limit(result, ax=None, *, outputs=None) -> PlotResult:
     if len(result.thresholds) > len(_THRESHOLD_MARKERS):
         raise OptionError(f"plot_laziness_limit marks at most {len(_THRESHOLD_MARKERS)} "
                           f"thresholds, got {len(result.thresholds)}")
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(9.0, 4.8), layout="constrained")
-    else:
-        fig = ax.figure
+    fig, ax = new_axes(ax, figsize=(9.0, 4.8), layout="constrained")
     levels = result.levels
     art = {"lines": {}, "thresholds": [], "crossings": []}
     colours = {name: f"C{i}" for i, name in enumerate(names)}

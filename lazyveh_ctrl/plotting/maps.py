@@ -15,7 +15,7 @@ import numpy as np
 from ..core.conventions import OUTPUT_UNITS
 from ..maps import ICRMap, SteadyStateMap, tangent_point_curve
 from ..vehicle import Vehicle
-from .base import PlotResult
+from .base import PlotResult, axes_grid, new_axes
 
 __all__ = ["plot_icr_map", "plot_surface_map", "plot_tangent_point"]
 
@@ -59,10 +59,11 @@ def plot_surface_map(result: SteadyStateMap, output: str, ax=None,
     """
     z = result.surface(output)
     if ax is None:
-        fig = plt.figure()
-        ax = fig.add_subplot(projection="3d")
-    elif not hasattr(ax, "plot_surface"):
-        raise TypeError("ax must be a 3-D axes (projection='3d')")
+        ax = plt.figure().add_subplot(projection="3d")
+    else:
+        _, ax = new_axes(ax)
+        if not hasattr(ax, "plot_surface"):
+            raise TypeError("ax must be a 3-D axes (projection='3d')")
     surface = ax.plot_surface(result.V, np.degrees(result.DELTA), z, cmap="viridis",
                               alpha=0.6, linewidth=0)
     lines = []
@@ -74,8 +75,7 @@ def plot_surface_map(result: SteadyStateMap, output: str, ax=None,
     ax.set_zlabel(f"${_LABELS[output]}$ [{OUTPUT_UNITS[output]}]")
     if any(line.get_label() and not line.get_label().startswith("_") for line in lines):
         ax.legend()
-    return PlotResult(figure=ax.figure, axes=ax,
-                      artists={"surface": [surface], "trajectories": lines})
+    return PlotResult(ax.figure, ax, {"surface": [surface], "trajectories": lines})
 
 
 def _split_by_sign(values: np.ndarray) -> list[np.ndarray]:
@@ -95,8 +95,10 @@ def plot_icr_map(result: ICRMap, ax=None, paths: Iterable | None = None) -> Plot
     result : ICRMap
         From :func:`lazyveh_ctrl.maps.icr_map` on a 1-D x 1-D grid (axis 0
         speed, axis 1 steer).
-    ax : matplotlib.axes.Axes, optional
-        Axes to draw on; a new figure is made if None.
+    ax : matplotlib.axes.Axes or array of two Axes, optional
+        Axes to draw on (the map; with paths, a zoomed inset shows them at
+        their own scale), or the map's and the zoom's side by side; a new
+        figure is made if None (with paths: map and zoom panels).
     paths : iterable, optional
         Transient ICR paths, each a dict with keys ``x_0``, ``y_0`` [m] and
         optional ``label``, ``color``, or a tuple ``(x_0, y_0[, label[, color]])``.
@@ -104,17 +106,25 @@ def plot_icr_map(result: ICRMap, ax=None, paths: Iterable | None = None) -> Plot
     Returns
     -------
     PlotResult
-        Artists ``'constant_speed'``, ``'constant_steer'``, ``'paths'``,
-        ``'labels'`` (speeds and steer angles) and ``'zoom'`` (the inset
-        axes that shows the paths at their own scale, when there are paths).
+        ``axes`` is ``[[map]]`` or ``[[map, zoom]]``. Artists
+        ``'constant_speed'``, ``'constant_steer'``, ``'paths'``,
+        ``'labels'`` (speeds and steer angles), ``'zoom'`` (the axes
+        that shows the paths at their own scale, when there are paths) and
+        ``'zoom_box'`` (its box on the map and the lines to it).
     """
     zoom = None
     if ax is None and paths:
         # The transient ICR paths are small at map scale: a second panel shows them.
-        _, (ax, zoom) = plt.subplots(1, 2, figsize=(12, 5), layout="constrained",
-                                     width_ratios=(3, 2))
+        fig, grid = axes_grid(None, (1, 2), figsize=(12, 5), layout="constrained",
+                              width_ratios=(3, 2))
     elif ax is None:
-        _, ax = plt.subplots(figsize=(7, 5), layout="constrained")
+        fig, grid = axes_grid(None, (1, 1), figsize=(7, 5), layout="constrained")
+    else:
+        grid = np.atleast_1d(np.asarray(ax, dtype=object))
+        fig, grid = axes_grid(grid, (1, min(grid.size, 2)))
+    ax = grid[0, 0]
+    if grid.size == 2:
+        zoom = grid[0, 1]
     x_0, y_0 = np.atleast_2d(result.x_0), np.atleast_2d(result.y_0)
     V, DELTA = np.atleast_2d(result.V), np.atleast_2d(result.DELTA)
     speed_lines, steer_lines, labels = [], [], []
@@ -151,7 +161,7 @@ def plot_icr_map(result: ICRMap, ax=None, paths: Iterable | None = None) -> Plot
         speed_lines[0].set_label(r"constant $v_x$")
     if steer_lines:
         steer_lines[0].set_label(r"constant $\delta$ (label: $\delta$)")
-    path_lines = []
+    path_lines, indicator = [], []
     items = [_unpack(item, ("x_0", "y_0")) for item in paths or ()]
     for (px, py), style in items:
         path_lines.extend(ax.plot(py, px, lw=2, **style))
@@ -160,7 +170,7 @@ def plot_icr_map(result: ICRMap, ax=None, paths: Iterable | None = None) -> Plot
         py = np.concatenate([np.asarray(a[0][1], dtype=float) for a in items])
         ok = np.isfinite(px) & np.isfinite(py)
         if ok.any():
-            if zoom is None:  # axes given: a zoomed inset instead of a panel
+            if zoom is None:  # one axes given: a zoomed inset instead of a panel
                 zoom = ax.inset_axes([0.58, 0.06, 0.4, 0.4])
                 zoom.tick_params(labelsize=6)
             draw_map(zoom)
@@ -168,20 +178,24 @@ def plot_icr_map(result: ICRMap, ax=None, paths: Iterable | None = None) -> Plot
                 zoom.plot(qy, qx, lw=2, **{k: v for k, v in style.items() if k != "label"})
             pad_x = 0.15 * max(np.ptp(py[ok]), 1.0)
             pad_y = 0.15 * max(np.ptp(px[ok]), 0.05)
-            zoom.set_xlim(py[ok].min() - pad_x, py[ok].max() + pad_x)
-            zoom.set_ylim(px[ok].min() - pad_y, px[ok].max() + pad_y)
+            # The zoomed box stays inside the map: a box past its edge would draw
+            # the lines to the zoom above the axes, across the titles.
+            (x_lo, x_hi), (y_lo, y_hi) = ax.get_xlim(), ax.get_ylim()
+            zoom.set_xlim(max(py[ok].min() - pad_x, x_lo), min(py[ok].max() + pad_x, x_hi))
+            zoom.set_ylim(max(px[ok].min() - pad_y, y_lo), min(px[ok].max() + pad_y, y_hi))
             zoom.set_title("transient ICR paths (zoom)", fontsize="small")
             zoom.set_xlabel(r"$y_0$ [m]")
             zoom.set_ylabel(r"$x_0$ [m]")
-            ax.indicate_inset_zoom(zoom, edgecolor="0.4")
+            indicator.append(ax.indicate_inset_zoom(zoom, edgecolor="0.4"))
     ax.set_xlabel(r"$y_0$ [m]")
     ax.set_ylabel(r"$x_0$ [m]")
     ax.set_title(r"ICR map, $\delta$ = "
                  f"{np.degrees(DELTA.min()):.3g} to {np.degrees(DELTA.max()):.3g} deg")
     ax.legend(fontsize=8, loc="lower right")
-    return PlotResult(figure=ax.figure, axes=ax, artists={
+    return PlotResult(fig, grid, {
         "constant_speed": speed_lines, "constant_steer": steer_lines, "paths": path_lines,
-        "labels": labels, "zoom": [zoom] if zoom is not None and items else []})
+        "labels": labels, "zoom": [zoom] if zoom is not None and items else [],
+        "zoom_box": indicator})
 
 
 def plot_tangent_point(vehicle: Vehicle, v_x, ax=None) -> PlotResult:
@@ -206,8 +220,7 @@ def plot_tangent_point(vehicle: Vehicle, v_x, ax=None) -> PlotResult:
         (empty if the vehicle has no tangent speed).
     """
     curve = tangent_point_curve(vehicle, v_x)
-    if ax is None:
-        _, ax = plt.subplots()
+    fig, ax = new_axes(ax)
     line = ax.plot(curve.v_x, curve.x_0, color="C0", label="tangent point")
     rear = [ax.axhline(curve.rear_axle, color="gray", ls="--",
                        label=f"rear axle $-a_2$ = {curve.rear_axle:g} m")]
@@ -220,5 +233,5 @@ def plot_tangent_point(vehicle: Vehicle, v_x, ax=None) -> PlotResult:
     ax.set_xlabel(r"$v_x$ [m/s]")
     ax.set_ylabel(r"tangent point $x_0$ [m]")
     ax.legend(fontsize=8)
-    return PlotResult(figure=ax.figure, axes=ax, artists={
+    return PlotResult(fig, ax, {
         "curve": line, "rear_axle": rear, "cg": cg, "tangent_speed": marker})

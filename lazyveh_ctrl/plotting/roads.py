@@ -1,21 +1,21 @@
 """Figures of roads and road following (Figs. 1.23-1.27).
 
 Each function takes ``ax=None`` (a new figure is made when it is None) and
-returns a :class:`~lazyveh_ctrl.plotting.base.PlotResult`; none calls
-``show()``. Angles are radians in the arguments and degrees on the axes. Every
-ICR is drawn where :func:`~lazyveh_ctrl.plotting.base.drawable_icr` says.
+returns a :class:`~lazyveh_ctrl.plotting.base.PlotResult` (a
+``ct.ControlPlot``); none calls ``show()``. Angles are radians in the
+arguments and degrees on the axes. Every ICR is drawn where
+:func:`~lazyveh_ctrl.plotting.base.drawable_icr` says.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..core.geometry import fresnel_point
-from ..follow import FollowResult
-from .base import PlotResult, drawable_icr, new_axes
+from ..follow import LANE_HALF_WIDTH, FollowResult, off_road
+from .base import PlotResult, axes_grid, drawable_icr, new_axes
 
 __all__ = [
     "plot_clothoid",
@@ -79,32 +79,56 @@ def _speed_words(result) -> str:
     return f"along the speed profile {result.profile.name or '(unnamed)'}"
 
 
+def _departure(e, lane_half_width: float) -> int | None:
+    """Index of the first sample of one trace off the road (:func:`off_road`), or None."""
+    off = np.flatnonzero(off_road(e, lane_half_width))
+    return int(off[0]) if off.size else None
+
+
+def _plant_words(result, i: int | None) -> str:
+    """The law, the feedback and the plant of a run, for a title."""
+    law = f"{result.law} law" + (f" + {result.feedback}" if result.feedback else
+                                 ", no feedback")
+    plant = result.plant if i is None or not result.batch else result.plant[i]
+    model = result.vehicle.name or "(unnamed)"
+    name = plant.name or "(unnamed)"
+    if plant is result.vehicle or plant == result.vehicle:
+        return f"{law}; plant = controller model {model}"
+    return f"{law}; plant {name} ({plant.tire.model} tire), controller model {model}"
+
+
 def plot_road_following(result: FollowResult, ax=None, *, trace: int | None = None,
-                        icr: bool = True, centers: bool = True, error_ax=None,
+                        icr: bool = True, centers: bool = True,
+                        lane_half_width: float = LANE_HALF_WIDTH,
                         margin: float = 0.08) -> PlotResult:
     """Road, centres of curvature, path, global ICR and path error (Figs. 1.24-1.25).
 
     A path error of a few metres cannot be seen at the scale of a road of
     hundreds, so a second panel gives the cross-track error over arc
-    length. The map is framed on the road: the centres of curvature and the
-    ICR, which run off to infinity where the road straightens, are cut at
-    the frame instead of stretching it.
+    length, between the lane bounds. The map is framed on the road: the
+    centres of curvature and the ICR, which run off to infinity where the
+    road straightens, are cut at the frame instead of stretching it. The
+    titles name the road, the speed, the law, the feedback, the plant and
+    whether the car left the road (its cross-track error passed
+    ``lane_half_width``, or the run diverged).
 
     Parameters
     ----------
     result : FollowResult
         From :func:`lazyveh_ctrl.follow_road`.
-    ax : matplotlib.axes.Axes, optional
-        Axes of the map. Without it a new figure holds the map and, below
-        it, the error panel.
+    ax : matplotlib.axes.Axes or array of two Axes, optional
+        Axes of the map alone, or of the map and the error panel (a
+        column). Without it a new figure holds the map and, below it, the
+        error panel.
     trace : int, optional
         Which plant of a batch result (default the first).
     icr, centers : bool
         Draw the global ICR path (eqs. 1.48-1.49) and the road's centres of
         curvature (eq. 1.99).
-    error_ax : matplotlib.axes.Axes, optional
-        Axes of the cross-track error panel when ``ax`` is given (none is
-        drawn without it).
+    lane_half_width : float
+        Half-width of the lane [m]: the bounds drawn on the error panel
+        and the verdict in the title (default
+        :data:`~lazyveh_ctrl.follow.LANE_HALF_WIDTH`).
     margin : float
         Margin around the road's extent, as a fraction of its larger side
         (at least 5 m).
@@ -112,19 +136,23 @@ def plot_road_following(result: FollowResult, ax=None, *, trace: int | None = No
     Returns
     -------
     PlotResult
-        ``axes`` is the map's axes, or the array ``[map, error]`` with an
-        error panel. Artists ``'road'``, ``'path'``, ``'icr'``, ``'centers'``
-        and ``'errors'`` (the error line, if drawn).
+        ``axes`` is ``[[map]]``, or ``[[map], [error]]`` with an error
+        panel. Artists ``'road'``, ``'path'``, ``'icr'``, ``'centers'``,
+        ``'errors'`` (the error line, if drawn), ``'lane'`` (the lane
+        bounds) and ``'left_road'`` (the cross where the car left it).
     """
     smp = result.road.sample(1.0)
     pad = max(margin * max(np.ptp(smp.x), np.ptp(smp.y)), 5.0)
     if ax is None:  # the map's height from the road's aspect, the error panel below
         width, height = np.ptp(smp.x) + 2 * pad, np.ptp(smp.y) + 2 * pad
         map_h = float(np.clip(6.5 * height / width, 2.5, 7.0))
-        fig, (ax, error_ax) = plt.subplots(2, 1, figsize=(7.0, map_h + 3.2),
-                                           layout="constrained", height_ratios=(map_h + 0.6, 1.8))
+        fig, axes = axes_grid(None, (2, 1), figsize=(7.0, map_h + 3.6),
+                              layout="constrained", height_ratios=(map_h + 0.6, 1.8))
     else:
-        fig = ax.figure
+        grid = np.atleast_1d(np.asarray(ax, dtype=object))
+        fig, axes = axes_grid(grid, (min(grid.size, 2), 1))
+    ax = axes[0, 0]
+    error_ax = axes[1, 0] if axes.shape[0] == 2 else None
     i = 0 if trace is None and np.ndim(result.cross_track_error) == 2 else trace
     art = {"road": ax.plot(smp.x, smp.y, "k-", lw=2.5, alpha=0.35, label="road")}
     out = result.response.outputs
@@ -142,22 +170,33 @@ def plot_road_following(result: FollowResult, ax=None, *, trace: int | None = No
     ax.set_ylim(smp.y.min() - pad, smp.y.max() + pad)
     ax.set_xlabel("X [m]")
     ax.set_ylabel("Y [m]")
-    ax.set_title(f"{result.road.name or 'road'} {_speed_words(result)}")
+    e, s = _trace(result.cross_track_error, i), _trace(result.s, i)
+    j = _departure(e, lane_half_width)
+    verdict = (f"on the road (|error| <= {lane_half_width:g} m)" if j is None else
+               f"LEFT THE ROAD at s = {s[j]:.0f} m (|error| > {lane_half_width:g} m)")
+    title = (f"{result.road.name or 'road'} {_speed_words(result)}\n"
+             f"{_plant_words(result, i)}")
+    ax.set_title(title if error_ax is not None else f"{title}\n{verdict}", fontsize="medium")
     ax.grid(True, alpha=0.3)
     # below the map, off the road and the traces
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize="small")
-    art["errors"] = []
-    if error_ax is not None:
-        e, s = _trace(result.cross_track_error, i), _trace(result.s, i)
-        art["errors"] = error_ax.plot(s, e, "C0-", lw=1.0, label="cross-track error")
-        error_ax.axhline(0.0, color="0.6", lw=0.8)
-        error_ax.set_xlabel("arc length s [m]")
-        error_ax.set_ylabel("cross-track\nerror [m]")
-        error_ax.set_title(f"cross-track error (left +), max |error| "
-                           f"{float(np.nanmax(np.abs(e))):.3g} m", fontsize="medium")
-        error_ax.grid(True, alpha=0.3)
-        return PlotResult(fig, np.array([ax, error_ax]), art)
-    return PlotResult(fig, ax, art)
+    art["errors"], art["lane"], art["left_road"] = [], [], []
+    if error_ax is None:
+        return PlotResult(fig, axes, art)
+    art["errors"] = error_ax.plot(s, e, "C0-", lw=1.0, label="cross-track error")
+    error_ax.axhline(0.0, color="0.6", lw=0.8)
+    art["lane"] = [error_ax.axhline(sign * lane_half_width, color="C3", ls=":", lw=1)
+                   for sign in (-1, 1)]
+    if j is not None and np.isfinite(e[j]):
+        art["left_road"] = error_ax.plot(s[j], e[j], "x", color="C3", ms=9, mew=2)
+    finite = np.abs(e[np.isfinite(e)])
+    peak = f"{float(finite.max()):.3g} m" if finite.size else "nan"
+    error_ax.set_xlabel("arc length s [m]")
+    error_ax.set_ylabel("cross-track\nerror [m]")
+    error_ax.set_title(f"cross-track error (left +, dotted: the lane), max |error| {peak}:\n"
+                       f"{verdict}", fontsize="medium")
+    error_ax.grid(True, alpha=0.3)
+    return PlotResult(fig, axes, art)
 
 
 def plot_sideslip_detail(result: FollowResult, s: float | None = None, ax=None, *,
@@ -237,7 +276,7 @@ def plot_sideslip_detail(result: FollowResult, s: float | None = None, ax=None, 
     return PlotResult(fig, ax, art)
 
 
-def plot_speed_effect(results: Sequence[FollowResult], axes=None, *,
+def plot_speed_effect(results: Sequence[FollowResult], ax=None, *,
                       tangent_speed: float | None = None) -> PlotResult:
     """Side slip and ICR deviation from the road centre at several speeds (Fig. 1.27).
 
@@ -246,7 +285,8 @@ def plot_speed_effect(results: Sequence[FollowResult], axes=None, *,
     results : sequence of FollowResult
         Runs of one road at different speeds (the chapter: road 1 at 10, 15,
         20 m/s).
-    axes : sequence of two matplotlib.axes.Axes, optional
+    ax : array of two matplotlib.axes.Axes, optional
+        Axes of the side slip and the ICR deviation (a column).
     tangent_speed : float, optional
         The car's tangent speed [m/s]: the run at it (to 1e-6 relative) is
         labelled ``= v_t``.
@@ -254,12 +294,11 @@ def plot_speed_effect(results: Sequence[FollowResult], axes=None, *,
     Returns
     -------
     PlotResult
-        Artists ``'beta'`` and ``'icr_deviation'`` (one line per run).
+        ``axes`` has shape ``(2, 1)``; artists ``'beta'`` and
+        ``'icr_deviation'`` (one line per run).
     """
-    if axes is None:
-        fig, axes = plt.subplots(2, 1, sharex=True)
-    else:
-        fig = axes[0].figure
+    fig, grid = axes_grid(ax, (2, 1), sharex=True)
+    axes = grid[:, 0]
     art = {"beta": [], "icr_deviation": []}
     for res in results:
         out = res.response.outputs
@@ -282,7 +321,7 @@ def plot_speed_effect(results: Sequence[FollowResult], axes=None, *,
     for a in axes:
         a.grid(True, alpha=0.3)
     axes[0].legend(fontsize="small")  # the same runs in both panels
-    return PlotResult(fig, axes, art)
+    return PlotResult(fig, grid, art)
 
 
 def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
@@ -297,10 +336,10 @@ def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
     labels : sequence of str, optional
         Default ``law`` (``+ lqr``) and the max error.
     lane_half_width : float, optional
-        [m] A run whose error passes it has left the road
-        (:meth:`~lazyveh_ctrl.follow.FollowResult.departure`): its line stops
-        there, with a cross and "left the road at s = ..." (past that point
-        the nearest road point, and so the error, mean nothing).
+        [m] A run whose error passes it (or diverges) has left the road
+        (:func:`~lazyveh_ctrl.follow.off_road`): its line stops there, with
+        a cross and "left the road at s = ..." (past that point the nearest
+        road point, and so the error, mean nothing).
 
     Returns
     -------
@@ -317,9 +356,8 @@ def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
             e, s = e[0], s[0]
         name = labels[k] if labels is not None else (
             res.law + (f" + {res.feedback}" if res.feedback else "")
-            + f" (max {float(np.max(np.abs(e))):.3g} m)")
-        j = None if lane_half_width is None else res.departure(lane_half_width)
-        j = j[0] if isinstance(j, list) else j  # the first trace of a batch
+            + f" (max {float(np.nanmax(np.abs(e))):.3g} m)")
+        j = _departure(e, lane_half_width) if lane_half_width is not None else None
         if j is not None:
             name += f", left the road at s = {s[j]:.0f} m"
             line = ax.plot(s[:j + 1], e[:j + 1], label=name)
@@ -339,7 +377,7 @@ def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
 
 
 def plot_speed_profile(profile, road, *, a_y_max: float | None = None,
-                       results: Sequence[FollowResult] = (), axes=None) -> PlotResult:
+                       results: Sequence[FollowResult] = (), ax=None) -> PlotResult:
     r"""A speed profile over the road, its lateral-acceleration limit, and path errors.
 
     Parameters
@@ -355,19 +393,20 @@ def plot_speed_profile(profile, road, *, a_y_max: float | None = None,
     results : sequence of FollowResult, optional
         Runs along the profile (or at constant speed): their cross-track
         errors over arc length go in the lowest panel.
-    axes : sequence of matplotlib.axes.Axes, optional
-        Two axes (speed, a_y), or three with ``results`` (speed, a_y, error).
+    ax : array of matplotlib.axes.Axes, optional
+        Two axes (speed, a_y), or three with ``results`` (speed, a_y, error),
+        in a column.
 
     Returns
     -------
     PlotResult
-        Artists ``'v_x'``, ``'v_limit'``, ``'a_y'``, ``'a_y_max'``, ``'errors'``.
+        ``axes`` has shape ``(2, 1)`` or ``(3, 1)``; artists ``'v_x'``,
+        ``'v_limit'``, ``'a_y'``, ``'a_y_max'``, ``'errors'``.
     """
     rows = 3 if results else 2
-    if axes is None:
-        fig, axes = plt.subplots(rows, 1, sharex=True, figsize=(7, 2.4 * rows),
-                                 layout="constrained")
-    fig = axes[0].figure
+    fig, grid = axes_grid(ax, (rows, 1), sharex=True, figsize=(7, 2.4 * rows),
+                          layout="constrained")
+    axes = grid[:, 0]
     s = np.linspace(0.0, min(road.length, profile.length), 2001)
     v = profile(s)
     kappa = np.abs(road.evaluate(s).kappa)
@@ -401,4 +440,4 @@ def plot_speed_profile(profile, road, *, a_y_max: float | None = None,
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small", loc="best")
-    return PlotResult(fig, np.asarray(axes), art)
+    return PlotResult(fig, grid, art)

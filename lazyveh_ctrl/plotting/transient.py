@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..core.conventions import SIGNAL_UNITS
 from ..laziness import LazinessMap, QSSComparison
 from ..maneuvers import Maneuver
-from .base import PlotResult
+from .base import PlotResult, axes_grid
 
 __all__ = ["plot_laziness_map", "plot_maneuver_inputs", "plot_qss_comparison"]
 
@@ -16,7 +15,7 @@ _LABELS = {"v_y": r"$v_y$", "r": r"$r$", "a_y": r"$a_y$", "beta": r"$\beta$",
            "kappa": r"$\kappa$", "x_0": r"$x_0$", "y_0": r"$y_0$"}
 
 
-def plot_maneuver_inputs(maneuver: Maneuver, timepts=None, axes=None) -> PlotResult:
+def plot_maneuver_inputs(maneuver: Maneuver, timepts=None, ax=None) -> PlotResult:
     """Steer and speed inputs of a maneuver against time (Figs. 1.5, 1.9).
 
     Parameters
@@ -25,99 +24,126 @@ def plot_maneuver_inputs(maneuver: Maneuver, timepts=None, axes=None) -> PlotRes
         The maneuver.
     timepts : array_like, optional
         Times [s]; default the maneuver's 0.01 s grid.
-    axes : pair of matplotlib.axes.Axes, optional
-        Axes for delta and v_x.
+    ax : array of two matplotlib.axes.Axes, optional
+        Axes for delta and v_x (a column).
 
     Returns
     -------
     PlotResult
-        ``artists['delta']``, ``artists['v_x']``.
+        ``axes`` has shape ``(2, 1)``; ``artists['delta']``, ``artists['v_x']``.
     """
     t = maneuver.timepts() if timepts is None else np.asarray(timepts, dtype=float)
     v, d = maneuver.inputs(t)
-    if axes is None:
-        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(6, 4))
-    fig = axes[0].figure
-    (ld,) = axes[0].plot(t, np.degrees(d), "r-")
-    axes[0].set_ylabel(r"$\delta$ [deg]")
-    (lv,) = axes[1].plot(t, v, "b-")
-    axes[1].set_ylabel(r"$v_x$ [m/s]")
-    axes[1].set_xlabel("t [s]")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    axes[0].set_title(f"Inputs: {maneuver.description or maneuver.name}")
+    fig, axes = axes_grid(ax, (2, 1), sharex=True, figsize=(6, 4))
+    steer_ax, speed_ax = axes[:, 0]
+    (ld,) = steer_ax.plot(t, np.degrees(d), "r-")
+    steer_ax.set_ylabel(r"$\delta$ [deg]")
+    (lv,) = speed_ax.plot(t, v, "b-")
+    speed_ax.set_ylabel(r"$v_x$ [m/s]")
+    speed_ax.set_xlabel("t [s]")
+    for panel in (steer_ax, speed_ax):
+        panel.grid(True, alpha=0.3)
+    steer_ax.set_title(f"Inputs: {maneuver.description or maneuver.name}")
     return PlotResult(fig, axes, {"delta": ld, "v_x": lv})
 
 
-def plot_qss_comparison(comparison: QSSComparison, output: str = "a_y",
+def _maneuver_words(maneuver: Maneuver) -> str:
+    """The maneuver's name and description, as far as it has them."""
+    words = " - ".join(w for w in (maneuver.name, maneuver.description) if w)
+    return words or "maneuver"
+
+
+def plot_qss_comparison(comparison: QSSComparison, outputs=("v_y", "r", "a_y"),
                         ax=None) -> PlotResult:
-    """QSS against transient response of one signal, with the error.
+    """QSS against transient response of one output or several, with the error.
 
     The layout of Figs. 1.6-1.8 and 1.10-1.12: QSS and transient on the
-    left axis, the error (transient - QSS) on the same axis, dashed.
+    left axis, the error (transient - QSS) on the same axis, dashed; one
+    panel per output. A new figure is titled with the maneuver and the car.
 
     Parameters
     ----------
     comparison : QSSComparison
         From :func:`lazyveh_ctrl.compare_qss`.
-    output : str
-        ``'v_y', 'r', 'a_y', 'beta', 'kappa', 'x_0'`` or ``'y_0'``.
-    ax : matplotlib.axes.Axes, optional
-        Axes to draw in.
+    outputs : str or sequence of str
+        ``'v_y', 'r', 'a_y', 'beta', 'kappa', 'x_0'`` or ``'y_0'``, or
+        several of them (a panel each, in a column); default the
+        chapter's three, ``v_y, r, a_y``.
+    ax : matplotlib.axes.Axes or array of Axes, optional
+        Axes to draw in, one per output.
 
     Returns
     -------
     PlotResult
-        ``artists['qss']``, ``artists['transient']``, ``artists['error']``.
+        ``axes`` has shape ``(n_outputs, 1)``; ``artists['qss']``,
+        ``artists['transient']``, ``artists['error']`` (one line per
+        output each, in order).
     """
-    sc = comparison[output]
+    names = [outputs] if isinstance(outputs, str) else list(outputs)
+    made = ax is None
+    fig, axes = axes_grid(ax, (len(names), 1), sharex=True,
+                          figsize=(6.5, 0.9 + 2.6 * len(names)), layout="constrained")
     t = np.asarray(comparison.transient.time)
-    y = np.asarray(comparison.transient.outputs[output])
-    q = np.asarray(comparison.qss.outputs[output])
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(6, 3.5))
-    fig = ax.figure
-    unit = SIGNAL_UNITS[output]
-    (lq,) = ax.plot(t, q, "b--", label="QSS")
-    (lt,) = ax.plot(t, y, "r-", label="transient")
-    (le,) = ax.plot(t, sc.error, "k:", label="error (transient - QSS)")
-    ax.axhline(0.0, color="0.7", lw=0.6)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(f"{_LABELS[output]} [{unit}]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
-    ax.set_title(f"{_LABELS[output]}: max |error| {sc.max_abs_error:.3g} {unit} at "
-                 f"t = {sc.t_of_max:.2f} s")
-    return PlotResult(fig, ax, {"qss": lq, "transient": lt, "error": le})
+    art = {"qss": [], "transient": [], "error": []}
+    for panel, name in zip(axes[:, 0], names, strict=True):
+        sc = comparison[name]
+        y = np.asarray(comparison.transient.outputs[name])
+        q = np.asarray(comparison.qss.outputs[name])
+        unit = SIGNAL_UNITS[name]
+        art["qss"] += panel.plot(t, q, "b--", label="QSS")
+        art["transient"] += panel.plot(t, y, "r-", label="transient")
+        art["error"] += panel.plot(t, sc.error, "k:", label="error (transient - QSS)")
+        panel.axhline(0.0, color="0.7", lw=0.6)
+        panel.set_ylabel(f"{_LABELS[name]} [{unit}]")
+        panel.grid(True, alpha=0.3)
+        panel.legend(loc="best", fontsize="small")
+        panel.set_title(f"{_LABELS[name]}: max |error| {sc.max_abs_error:.3g} {unit} at "
+                        f"t = {sc.t_of_max:.2f} s", fontsize="medium")
+    axes[-1, 0].set_xlabel("t [s]")
+    if made:
+        car = comparison.vehicle
+        fig.suptitle(f"QSS against transient: {_maneuver_words(comparison.maneuver)}, "
+                     f"{car.name or 'vehicle'} ({car.tire.model} tire)", fontsize="medium")
+    return PlotResult(fig, axes, art)
 
 
-def plot_laziness_map(lmap: LazinessMap, axes=None) -> PlotResult:
+def _claim_words(claims: dict) -> str:
+    """The chapter's two claims (:meth:`LazinessMap.claims`) as a sentence each."""
+    rate = "is" if claims["smaller_rate_lazier"] else "is not"
+    size = "does" if claims["smaller_magnitude_shorter"] else "does not"
+    return (f"a smaller rate {rate} lazier at every magnitude; a smaller magnitude {size} "
+            "stay off the QSS for a shorter time at every rate")
+
+
+def plot_laziness_map(lmap: LazinessMap, ax=None) -> PlotResult:
     """The laziness map: max QSS deviation and deviation time over magnitude x rate.
+
+    The title says whether the chapter's two claims (Figs. 1.19-1.22,
+    :meth:`~lazyveh_ctrl.laziness.LazinessMap.claims`) hold on the map.
 
     Parameters
     ----------
     lmap : LazinessMap
         From :func:`lazyveh_ctrl.laziness_map`.
-    axes : pair of matplotlib.axes.Axes, optional
-        Axes for the two maps.
+    ax : array of two matplotlib.axes.Axes, optional
+        Axes for the two maps (a row).
 
     Returns
     -------
     PlotResult
-        ``artists['max_error']`` and ``artists['deviation_time']`` (meshes).
+        ``axes`` has shape ``(1, 2)``; ``artists['max_error']`` and
+        ``artists['deviation_time']`` (the images).
     """
-    if axes is None:
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
-    fig = axes[0].figure
+    fig, axes = axes_grid(ax, (1, 2), figsize=(11, 4.2), layout="constrained")
     steer = lmap.kind == "steer"
     mags = np.degrees(lmap.magnitudes) if steer else lmap.magnitudes
     rates = np.degrees(lmap.rates) if steer else lmap.rates
     unit = SIGNAL_UNITS[lmap.output].replace("^2", "$^2$")
     name = _LABELS[lmap.output]
     artists = {}
-    panels = ((axes[0], "max_error", f"max |error| [{unit}]",
+    panels = ((axes[0, 0], "max_error", f"max |error| [{unit}]",
                f"largest QSS error of {name}"),
-              (axes[1], "deviation_time", "deviation time [s]",
+              (axes[0, 1], "deviation_time", "deviation time [s]",
                f"time {name} stays off its QSS"))
     for ax, field, label, title in panels:
         data = getattr(lmap, field)
@@ -134,9 +160,6 @@ def plot_laziness_map(lmap: LazinessMap, axes=None) -> PlotResult:
         ax.set_xlabel("ramp rate " + ("[deg/s]" if steer else "[m/s$^2$]"))
         ax.set_ylabel("ramp magnitude " + ("[deg]" if steer else "[m/s]"))
         artists[field] = mesh
-    claims = lmap.claims()
-    fig.suptitle(f"Laziness map ({lmap.kind} ramps, {_LABELS[lmap.output]}): "
-                 f"smaller rate lazier: {claims['smaller_rate_lazier']}; "
-                 f"smaller magnitude shorter: {claims['smaller_magnitude_shorter']}",
-                 fontsize="medium")
+    fig.suptitle(f"Laziness map ({lmap.kind} ramps, {_LABELS[lmap.output]}):\n"
+                 f"{_claim_words(lmap.claims())}", fontsize="medium")
     return PlotResult(fig, axes, artists)

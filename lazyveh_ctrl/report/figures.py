@@ -211,7 +211,7 @@ def _icr(icr_map):
     from ..plotting import plot_icr_map
 
     res = plot_icr_map(icr_map)
-    _legend_below(res.axes)
+    _legend_below(res.ax)
     return res.figure
 
 
@@ -232,7 +232,7 @@ def _pair(icr_map, scenario_pairs, pair_responses, name):
         ok = np.isfinite(x0) & np.isfinite(y0)
         paths.append({"x_0": x0[ok], "y_0": y0[ok], "label": m.description, "color": col})
     res = plot_icr_map(icr_map, paths=paths)
-    _legend_below(res.axes)  # the legend's corner holds the speed labels
+    _legend_below(res.ax)  # the legend's corner holds the speed labels
     return res.figure
 
 
@@ -242,19 +242,6 @@ def _legend_below(ax, ncol: int = 2) -> None:
     if ax.get_legend() is not None:
         ax.get_legend().remove()
     ax.figure.legend(handles, labels, loc="outside lower center", ncol=ncol, fontsize=8)
-
-
-def _declutter(fig, texts) -> None:
-    """Hide each text that overlaps one shown before it (labels crowded along a line)."""
-    fig.canvas.draw()
-    renderer = fig.canvas.get_renderer()
-    shown = []
-    for text in texts:
-        box = text.get_window_extent(renderer)
-        if any(box.overlaps(other) for other in shown):
-            text.set_visible(False)
-        else:
-            shown.append(box)
 
 
 def _clothoid():
@@ -285,7 +272,7 @@ def _speed_effect(runs, handling):
     from ..plotting import plot_speed_effect
 
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
-    plot_speed_effect(list(runs), axes=axes, tangent_speed=handling.tangent_speed)
+    plot_speed_effect(list(runs), ax=axes, tangent_speed=handling.tangent_speed)
     return fig
 
 
@@ -302,9 +289,7 @@ def _pole_locus(vehicle, quick):
     h = handling(vehicle)
     top = 1.3 * h.critical_speed if math.isfinite(h.critical_speed) else 40.0
     # quick: the default range of plot_pole_locus on a coarser grid
-    res = plot_pole_locus(vehicle, np.linspace(5.0, top, 80) if quick else None)
-    _declutter(res.figure, res.artists["labels"])  # the poles crowd at high speed
-    return res.figure
+    return plot_pole_locus(vehicle, np.linspace(5.0, top, 80) if quick else None).figure
 
 
 _BODE_SPEEDS = (10.0, 15.0, 20.0, 25.0, 30.0)
@@ -362,30 +347,36 @@ def _mismatch(feedback_mismatch):
     return fig
 
 
-def _monte_carlo(quick, monte_carlo):
+def _monte_carlo(quick, monte_carlo, road2, speeds):
     import matplotlib.pyplot as plt
 
     from ..follow import LANE_HALF_WIDTH, off_road
 
     n = monte_carlo_samples(quick)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.4), layout="constrained")
     for ax, (k, e) in zip(axes, monte_carlo.items(), strict=True):
         e = np.asarray(e, dtype=float)
-        on = e[~off_road(e)]  # the distribution of the cars that stay on the road
-        if on.size:
-            ax.hist(on, bins=max(5, n // 10),
-                    color="tab:blue" if "lqr" not in k else "tab:green")
+        on = e[~off_road(e)]  # the cars that stay on the road (nan: diverged)
         left = e.size - on.size
         title = f"{k}: {on.size} of {e.size} on the road"
         if on.size:
+            ax.hist(on, bins=max(5, n // 10),
+                    color="tab:blue" if "lqr" not in k else "tab:green")
             title += f", mean {np.mean(on):.3g} m, max {np.max(on):.3g} m"
+            ax.set_xlabel("max cross-track error [m]")
+            ax.set_ylabel("plants [-]")
+            if left:
+                ax.text(0.98, 0.95, f"{left} left the road (> {LANE_HALF_WIDTH:g} m)",
+                        transform=ax.transAxes, ha="right", va="top", color="tab:red")
+        else:  # no distribution to draw: say so instead of an empty 0-1 axis
+            ax.axis("off")
+            ax.text(0.5, 0.5, f"all {e.size} plants left the road\n(max cross-track error "
+                    f"> {LANE_HALF_WIDTH:g} m, or the run diverged)", transform=ax.transAxes,
+                    ha="center", va="center", color="tab:red")
         ax.set_title(title, fontsize="medium")
-        if left:
-            ax.text(0.98, 0.95, f"{left} left the road (> {LANE_HALF_WIDTH:g} m)",
-                    transform=ax.transAxes, ha="right", va="top", color="tab:red")
-        ax.set_xlabel("max cross-track error [m]")
-        ax.set_ylabel("plants [-]")
-    fig.tight_layout()
+    fig.suptitle(f"Monte Carlo on {road2.name or 'road 2'} at {speeds.monte_carlo:.3g} m/s: "
+                 f"{n} plants around the car (seed {MC_SEED}), static law alone and with LQR",
+                 fontsize="medium")
     return fig
 
 
@@ -502,8 +493,8 @@ FIGURES: tuple[Figure, ...] = (
            "plant has C_a1 20 % high and C_a2 20 % low; static and inverse feed-forward alone "
            "and with the scheduled LQR on the path errors.", None, ("feedback_mismatch",),
            _mismatch),
-    Figure("extra_monte_carlo.png", _monte_carlo_caption, None, ("quick", "monte_carlo"),
-           _monte_carlo),
+    Figure("extra_monte_carlo.png", _monte_carlo_caption, None,
+           ("quick", "monte_carlo", "road2", "speeds"), _monte_carlo),
     Figure("extra_speed_profile.png", "Road 1 along the limit speed profile (a_y 4 m/s^2, "
            "a_x in [-3, 2] m/s^2): v_x(s) under the lateral limit, the a_y it asks for, and "
            "the cross-track error of the static law at the profile's mean speed (constant) "
