@@ -660,6 +660,28 @@ class Handling:
         return short_repr(self, "vehicle", "stability_factor", "steer_behaviour",
                           "characteristic_speed", "critical_speed", "tangent_speed")
 
+    def plot(self, ax=None, **kw):
+        """Draw the steady-state responses against speed, these speeds marked.
+
+        :func:`lazyveh_ctrl.plotting.plot_steady_state_responses` on this result.
+
+        Parameters
+        ----------
+        ax : array of matplotlib.axes.Axes, optional
+            One axes per output; default a new figure.
+        **kw
+            Passed to :func:`~lazyveh_ctrl.plotting.plot_steady_state_responses`
+            (``v_x``, ``outputs``).
+
+        Returns
+        -------
+        lazyveh_ctrl.plotting.base.PlotResult
+            A ``ct.ControlPlot``.
+        """
+        from .plotting.handling import plot_steady_state_responses  # matplotlib when drawing
+
+        return plot_steady_state_responses(self, ax=ax, **kw)
+
 
 def critical_speed_on_locus(vehicle: Vehicle, v_max: float | None = None) -> float:
     """The speed where the largest real part of the plant's poles crosses zero [m/s].

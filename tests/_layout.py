@@ -62,7 +62,7 @@ def _text_boxes(fig, renderer) -> list:
             continue
         name = f"axes {k}"
         for axis in (ax.xaxis, ax.yaxis, getattr(ax, "zaxis", None)):
-            if axis is None or not axis.get_visible():
+            if axis is None or not axis.get_visible() or not ax.axison:  # axis("off")
                 continue
             lo, hi = sorted(axis.get_view_interval())
             tol = 1e-9 * max(abs(lo), abs(hi), 1e-300)

@@ -7,7 +7,7 @@ import control as ct
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
-from _layout import _layout_problems, _overlapping_texts  # tests/ is on sys.path
+from _layout import _layout_problems, _overlapping_texts, _text_boxes  # tests/ on sys.path
 from matplotlib.lines import Line2D
 
 from lazyveh_ctrl import (
@@ -52,6 +52,15 @@ def _close_figures():
 def _renderer(fig):
     fig.canvas.draw()
     return fig.canvas.get_renderer()
+
+
+def _layout(fig) -> list:
+    """The layout problems of ``_layout`` and every text that runs off the figure."""
+    renderer = _renderer(fig)
+    box = fig.bbox.padded(1.0)
+    return _layout_problems(fig, renderer) + [
+        f"{name} runs off the figure" for name, corners in _text_boxes(fig, renderer)
+        if not all(box.contains(x, y) for x, y in corners)]
 
 
 def _small_lazy_map(rate_lazier=True, magnitude_shorter=True) -> LazinessMap:
@@ -250,6 +259,13 @@ def test_handling_diagram_plots_itself():
     assert cplt.artists["limit"][0].get_xdata()[0] == d.a_y_limit
 
 
+def test_handling_plots_its_steady_state_responses():
+    v = np.linspace(2.0, 30.0, 8)
+    cplt = handling(CAR).plot(v_x=v, outputs=("beta",))
+    np.testing.assert_allclose(cplt.lines[0, 0][0].get_ydata(),
+                               steady_state_gains(CAR, v, output="beta"))
+
+
 def test_icr_map_and_tangent_point_plot_themselves():
     m = icr_map(CAR, np.array([10.0, 20.0]), np.radians([1.0, 2.0]))
     cplt = m.plot()
@@ -272,10 +288,12 @@ def test_bode_family_legend_covers_no_curve():
     res = plot_bode_family(CAR, omega=np.geomspace(0.1, 100.0, 60))
     renderer = _renderer(res.figure)
     box = res.legend[0, 0].get_window_extent(renderer)
+    assert res.figure.bbox.containsx(box.x1) and res.figure.bbox.containsy(box.y0)  # shown
     for lines in res.lines.flat:
         for line in lines:
             xy = line.get_transform().transform(line.get_xydata())
             assert not box.count_contains(xy), line.get_label()
+    assert _layout(res.figure) == []
 
 
 def test_icr_zoom_lines_cross_no_title():
@@ -347,7 +365,7 @@ def test_follow_plot_names_plant_feedback_verdict_and_draws_the_lane(mismatch_ru
         assert "static law, no feedback" in map_ax.get_title()
         lane = [line.get_ydata()[0] for line in error_ax.get_lines()[2:4]]
         assert lane == [-bound, bound]
-        assert _layout_problems(fig, _renderer(fig)) == []
+        assert _layout(fig) == []
     assert f"on the road (|error| <= {2 * peak:g} m)" in drawn[0].axes[1].get_title()
     assert "LEFT THE ROAD at s = " in drawn[1].axes[1].get_title()
 
@@ -365,7 +383,9 @@ def test_maneuver_plot_is_titled_with_the_car_and_the_maneuver(steer_ramp_compar
     m = steer_ramp_comparison.maneuver
     assert m.name and m.name in fig.get_suptitle() and "chapter" in fig.get_suptitle()
     assert len(fig.axes) == 3
-    assert _layout_problems(fig, _renderer(fig)) == []
+    assert _layout(fig) == []
+    # one signal, as the report's Figs. 1.6-1.8: the title still fits
+    assert _layout(plot_qss_comparison(steer_ramp_comparison, "v_y").figure) == []
 
 
 def test_qss_comparison_in_given_axes_leaves_the_title_to_the_caller(steer_ramp_comparison):
@@ -387,4 +407,4 @@ def test_monte_carlo_panel_says_when_every_car_left_the_road():
     assert left.get_title().startswith("static: 0 of 20 on the road")
     assert kept.patches and kept.get_title().startswith("static + lqr: 20 of 20 on the road")
     assert f"{road.name} at {speeds.monte_carlo:.3g} m/s" in fig.get_suptitle()
-    assert _layout_problems(fig, _renderer(fig)) == []
+    assert _layout(fig) == []

@@ -17,10 +17,11 @@ from .base import PlotResult, axes_grid, new_axes, spread_labels
 __all__ = ["plot_bode_family", "plot_handling_diagram", "plot_laziness_limit",
            "plot_pole_locus", "plot_steady_state_responses"]
 
-_S_LABELS = {
-    "v_y": r"$S_y$ [m/s/rad]", "r": r"$S_r$ [1/s]", "beta": r"$S_\beta$ [-]",
-    "a_y": r"$S_a$ [m/s$^2$/rad]", "kappa": r"$S_\kappa$ [1/(m rad)]",
-}
+#: Unit of each output per radian of steer: of the S-gains and of a Bode magnitude.
+_GAIN_UNITS = {"v_y": "m/s/rad", "r": "1/s", "beta": "-", "a_y": "m/s$^2$/rad",
+               "kappa": "1/(m rad)"}
+_S_LABELS = {name: f"${symbol}$ [{_GAIN_UNITS[name]}]" for name, symbol in (
+    ("v_y", "S_y"), ("r", "S_r"), ("beta", r"S_\beta"), ("a_y", "S_a"), ("kappa", r"S_\kappa"))}
 
 
 def plot_pole_locus(family: LateralPlantFamily | Vehicle, v_x=None, ax=None) -> PlotResult:
@@ -128,17 +129,21 @@ def plot_bode_family(family: LateralPlantFamily | Vehicle, v_x=(10.0, 15.0, 20.0
     responses = fam.frequency_response(omega, output=output)
     for resp, v in zip(responses, fam.v_x, strict=True):
         resp.sysname = f"v_x = {v:g} m/s"
-    cplt = ct.bode_plot(responses, dB=False, deg=True, ax=ax, show_legend=False, title=(
-        f"Bode family delta -> {output}: {vehicle.name or 'vehicle'}"))
+    title = f"Bode family delta -> {output}: {vehicle.name or 'vehicle'}"
+    cplt = ct.bode_plot(responses, dB=False, deg=True, ax=ax, show_legend=False, title=title)
     top = cplt.axes[0, 0]
+    top.set_ylabel(f"|{output} / delta| [{_GAIN_UNITS[output]}]")
     # python-control's legend sits inside the magnitude panel, on the curves.
     lines = [line for line in top.get_lines() if not line.get_label().startswith("_")]
     legend = np.full(cplt.axes.shape, None, dtype=object)
     legend[0, 0] = top.legend(lines, [line.get_label() for line in lines], loc="upper left",
                               bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
                               fontsize="small")
-    return PlotResult(cplt.figure, cplt.axes, {"control": cplt}, lines=cplt.lines,
-                      legend=legend)
+    res = PlotResult(cplt.figure, cplt.axes, {"control": cplt}, lines=cplt.lines,
+                     legend=legend)
+    if ax is None:  # python-control's layout again, with room for the legend
+        res.set_plot_title(title)
+    return res
 
 
 def plot_steady_state_responses(vehicle: Handling | Vehicle, v_x=None, outputs=OUTPUTS,

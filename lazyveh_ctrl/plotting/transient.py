@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 
 from ..core.conventions import SIGNAL_UNITS
@@ -47,10 +49,12 @@ def plot_maneuver_inputs(maneuver: Maneuver, timepts=None, ax=None) -> PlotResul
     return PlotResult(fig, axes, {"delta": ld, "v_x": lv})
 
 
-def _maneuver_words(maneuver: Maneuver) -> str:
-    """The maneuver's name and description, as far as it has them."""
-    words = " - ".join(w for w in (maneuver.name, maneuver.description) if w)
-    return words or "maneuver"
+def _qss_title(comparison: QSSComparison) -> str:
+    """The maneuver and the car of a comparison; the description wrapped below."""
+    car, m = comparison.vehicle, comparison.maneuver
+    title = (f"QSS against transient: {m.name or 'maneuver'}, {car.name or 'vehicle'} "
+             f"({car.tire.model} tire)")
+    return title + "".join(f"\n{line}" for line in textwrap.wrap(m.description, 72))
 
 
 def plot_qss_comparison(comparison: QSSComparison, outputs=("v_y", "r", "a_y"),
@@ -101,9 +105,7 @@ def plot_qss_comparison(comparison: QSSComparison, outputs=("v_y", "r", "a_y"),
                         f"t = {sc.t_of_max:.2f} s", fontsize="medium")
     axes[-1, 0].set_xlabel("t [s]")
     if made:
-        car = comparison.vehicle
-        fig.suptitle(f"QSS against transient: {_maneuver_words(comparison.maneuver)}, "
-                     f"{car.name or 'vehicle'} ({car.tire.model} tire)", fontsize="medium")
+        fig.suptitle(_qss_title(comparison), fontsize="medium")
     return PlotResult(fig, axes, art)
 
 

@@ -299,11 +299,7 @@ def _bode(vehicle, handling):
     from ..plotting import plot_bode_family
 
     top = speed_top(handling, CHAPTER_TOP_SPEED)
-    res = plot_bode_family(vehicle, [v for v in _BODE_SPEEDS if v <= top], "r")
-    for ax in np.ravel(res.axes):
-        if ax.get_ylabel() == "Magnitude":  # |r/delta|: (rad/s) per rad
-            ax.set_ylabel("|r / delta| [1/s]")
-    return res.figure
+    return plot_bode_family(vehicle, [v for v in _BODE_SPEEDS if v <= top], "r").figure
 
 
 def _bode_caption(quick: bool, speeds: Speeds) -> str:
