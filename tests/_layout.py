@@ -67,8 +67,12 @@ def _text_boxes(fig, renderer) -> list:
             lo, hi = sorted(axis.get_view_interval())
             tol = 1e-9 * max(abs(lo), abs(hi), 1e-300)
             # the Tick objects as the draw left them (asking the axis for its labels
-            # would place them again, off their 3D positions); only those in view
-            for tick in axis.majorTicks + axis.minorTicks:
+            # would place them again, off their 3D positions); only those in view, and
+            # only as many as the locators give (the draw keeps the spare ones of an
+            # earlier draw with more ticks, undrawn, at the end of the lists)
+            drawn = (axis.majorTicks[:len(axis.get_majorticklocs())]
+                     + axis.minorTicks[:len(axis.get_minorticklocs())])
+            for tick in drawn:
                 if lo - tol <= tick.get_loc() <= hi + tol:
                     out += [(f"{name}: tick {t.get_text()!r}", _corners(t, renderer))
                             for t in (tick.label1, tick.label2) if _shown(t)]

@@ -13,6 +13,9 @@ from .base import PlotResult, axes_grid
 
 __all__ = ["plot_laziness_map", "plot_maneuver_inputs", "plot_qss_comparison"]
 
+#: Characters of a title line: a description wraps to fit a 6 in wide figure.
+_TITLE_CHARS = 64
+
 _LABELS = {"v_y": r"$v_y$", "r": r"$r$", "a_y": r"$a_y$", "beta": r"$\beta$",
            "kappa": r"$\kappa$", "x_0": r"$x_0$", "y_0": r"$y_0$"}
 
@@ -45,7 +48,8 @@ def plot_maneuver_inputs(maneuver: Maneuver, timepts=None, ax=None) -> PlotResul
     speed_ax.set_xlabel("t [s]")
     for panel in (steer_ax, speed_ax):
         panel.grid(True, alpha=0.3)
-    steer_ax.set_title(f"Inputs: {maneuver.description or maneuver.name}")
+    steer_ax.set_title(textwrap.fill(f"Inputs: {maneuver.description or maneuver.name}",
+                                     _TITLE_CHARS), fontsize="medium")
     return PlotResult(fig, axes, {"delta": ld, "v_x": lv})
 
 
@@ -54,7 +58,7 @@ def _qss_title(comparison: QSSComparison) -> str:
     car, m = comparison.vehicle, comparison.maneuver
     title = (f"QSS against transient: {m.name or 'maneuver'}, {car.name or 'vehicle'} "
              f"({car.tire.model} tire)")
-    return title + "".join(f"\n{line}" for line in textwrap.wrap(m.description, 72))
+    return title + "".join(f"\n{line}" for line in textwrap.wrap(m.description, _TITLE_CHARS))
 
 
 def plot_qss_comparison(comparison: QSSComparison, outputs=("v_y", "r", "a_y"),
