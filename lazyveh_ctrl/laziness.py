@@ -252,7 +252,7 @@ class QSSComparison(Mapping):
             Axes to draw in; default a new figure.
         **kw
             Passed to :func:`~lazyveh_ctrl.plotting.plot_qss_comparison`
-            (``signal``: one name or several).
+            (``outputs``: one name or several).
 
         Returns
         -------
@@ -690,7 +690,7 @@ class LazinessLimit:
         ax : matplotlib.axes.Axes or array of Axes, optional
             Axes to draw in; default a new figure.
         **kw
-            Passed to :func:`~lazyveh_ctrl.plotting.plot_laziness_limit` (``signals``).
+            Passed to :func:`~lazyveh_ctrl.plotting.plot_laziness_limit` (``outputs``).
 
         Returns
         -------

@@ -236,10 +236,10 @@ def test_cross_track_error_stops_where_the_car_left_the_road():
 def test_qss_comparison_plots_itself(steer_ramp_comparison):
     cmp = steer_ramp_comparison
     fig, ax = plt.subplots()
-    cplt = cmp.plot(ax=ax, signal="r")
+    cplt = cmp.plot(ax=ax, outputs="r")
     assert cplt.ax is ax
     np.testing.assert_array_equal(cplt.artists["error"][0].get_ydata(), cmp["r"].error)
-    # by default the chapter's three signals, a panel each (Figs. 1.6-1.8)
+    # by default the chapter's three outputs, a panel each (Figs. 1.6-1.8)
     assert [a.get_ylabel() for a in cmp.plot().axes[:, 0]] == [
         "$v_y$ [m/s]", "$r$ [rad/s]", "$a_y$ [m/s^2]"]
 
@@ -384,7 +384,7 @@ def test_maneuver_plot_is_titled_with_the_car_and_the_maneuver(steer_ramp_compar
     assert m.name and m.name in fig.get_suptitle() and "chapter" in fig.get_suptitle()
     assert len(fig.axes) == 3
     assert _layout(fig) == []
-    # one signal, as the report's Figs. 1.6-1.8: the title still fits
+    # one output, as the report's Figs. 1.6-1.8: the title still fits
     assert _layout(plot_qss_comparison(steer_ramp_comparison, "v_y").figure) == []
 
 
