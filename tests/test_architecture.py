@@ -116,3 +116,50 @@ def test_import_linter_contracts():
     assert proc.returncode == 0, proc.stdout + proc.stderr
     after = {p: p.stat().st_mtime_ns for p in [cache, *cache.rglob("*")] if p.exists()}
     assert after == before, "lint-imports wrote its cache into the source tree"
+
+
+#: The systems-layer modules that import python-control when they are imported
+#: (every function of theirs builds or runs its systems); docs/design.rst names
+#: them. Every other module of the systems layer imports it inside the
+#: functions that need it, so the numeric commands never pay for it.
+EAGER_CONTROL = {"steering", "laziness", "failure", "follow"}
+
+
+def _eager_imports(path, package):
+    """What a module imports when it is imported: its top-level import statements
+    (and those under a top-level ``try``/``if``), not ``if TYPE_CHECKING:`` ones
+    nor those inside functions."""
+    def walk(body):
+        for node in body:
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                for base in _imports_of(node, package):
+                    yield base
+                    if isinstance(node, ast.ImportFrom):  # "from . import steering"
+                        yield from (f"{base}.{alias.name}" for alias in node.names)
+            elif isinstance(node, ast.If) and "TYPE_CHECKING" not in ast.unparse(node.test):
+                yield from walk(node.body + node.orelse)
+            elif isinstance(node, ast.Try):
+                yield from walk(node.body)
+    return set(walk(ast.parse(path.read_text()).body))
+
+
+def test_python_control_is_imported_where_the_design_says():
+    graph = {}
+    for path in PACKAGE.rglob("*.py"):
+        parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        package = name if parts[-1] == "__init__" else name.rpartition(".")[0]
+        graph[name] = _eager_imports(path, package)
+
+    def eager(name, seen):
+        if name in seen:
+            return False
+        seen.add(name)
+        parents = [".".join(name.split(".")[:k]) for k in range(2, name.count(".") + 1)]
+        return any(dep.split(".")[0] == "control" or (dep in graph and eager(dep, seen))
+                   for dep in graph.get(name, set()) | set(parents))
+
+    top = {name.split(".")[1] for name in graph if name.count(".") >= 1}
+    systems = top - OUTSIDE - {"core", "__main__", "presets"}
+    found = {m for m in systems if eager(f"lazyveh_ctrl.{m}", set())}
+    assert found == EAGER_CONTROL
