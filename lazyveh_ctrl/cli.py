@@ -231,16 +231,12 @@ def _speed(v) -> str:
 
 _NUMBER = re.compile(r"[-+]?(?:\d[\d,]*(?:\.\d*)?|\.\d+)(?:e[-+]?\d+)?|\binf\b|\bnan\b",
                      re.IGNORECASE)
-_JUMP = re.compile(r"curvature jumps by (\S+) 1/m at the join at s = (\S+) m")
 
 
 def _summarise(messages) -> list[str]:
     """Messages once each, one line each; repeats that differ only in numbers summarised.
 
-    ``["curvature jumps by 0.002 1/m at the join at s = 1 m: ...", ...]``
-    (9,999 of them) becomes ``["9,999 joins with curvature jumps; first at
-    s = 1 m (by 0.002 1/m): ..."]``; other repeats keep their first message
-    and count the rest.
+    Repeats keep their first message and count the rest.
     """
     groups: dict[str, list[str]] = {}
     for message in messages:
@@ -249,13 +245,8 @@ def _summarise(messages) -> list[str]:
     out = []
     for lines in groups.values():
         first, n = lines[0], len(dict.fromkeys(lines))
-        jump = _JUMP.search(first)
         if n == 1:
             out.append(first)
-        elif jump:
-            rest = first[jump.end():]
-            out.append(f"{n:,} joins with curvature jumps; first at s = {jump[2]} m "
-                       f"(by {jump[1]} 1/m){rest}")
         else:
             out.append(f"{first} (and {n - 1:,} more like it)")
     return out
@@ -941,56 +932,39 @@ def _speed_words(speed) -> str:
             f"({_fmt(float(v.min()), '.4g')} to {_fmt(float(v.max()), '.4g')} m/s)")
 
 
-_ICR_INDEX = re.compile(r" at index \((\d+),?\)")
-_RAD = r"(\S+) rad"
+#: The CLI's flag of each limit of the road check (its findings name them).
+_LIMIT_FLAGS = dict(FLAGS, delta_max="--steer-max", delta_rate_max="--steer-rate-max")
 
 
-def _deg(match_text: str) -> str:
-    """A number in rad (or rad/s) as printed by the library, in deg (deg/s)."""
-    try:
-        value = float(match_text)
-    except ValueError:
-        return match_text
-    return "unbounded" if math.isinf(value) else _fmt(math.degrees(value), ".4g")
+def _finding_words(finding) -> str:
+    """One road-check finding in the CLI's words: its flags, angles in degrees."""
+    return finding.sentence(names=_LIMIT_FLAGS, degrees=True)
 
 
-def _cli_words(message: str, report=None) -> str:
-    """A feasibility message in the CLI's words: its flags, degrees, and s along the road.
-
-    The library names its arguments (``a_y_max``, ``delta_max``) in SI and
-    locates an unreachable ICR by its index among the curved samples; the
-    user gave flags in degrees and thinks in arc length s.
-    """
-    text = str(message)
-    found = _ICR_INDEX.search(text)
-    if found:
-        where = ""
-        if report is not None:
-            curved = np.asarray(report.s)[np.asarray(report.kappa) != 0.0]
-            i = int(found[1])
-            if i < curved.size:
-                where = f" at s = {_fmt(curved[i], '.6g')} m"
-        text = text[:found.start()] + where + text[found.end():]
-    lim = dict(report.limits) if report is not None else {}
-
-    def limit(name, printed):  # the exact limit if known: the message rounds it
-        return _fmt(math.degrees(lim[name]), ".4g") if name in lim else _deg(printed)
-
-    text = re.sub(r"static steer rate (\S+) rad/s exceeds delta_rate_max = (\S+) rad/s",
-                  lambda m: ("static steer rate is unbounded: the steer must step at a "
-                             "curvature jump" if _deg(m[1]) == "unbounded"
-                             else f"static steer rate {_deg(m[1])} deg/s exceeds")
-                  + f" (--steer-rate-max {limit('delta_rate_max', m[2])} deg/s)", text)
-    text = re.sub(rf"static steer {_RAD} exceeds delta_max = {_RAD}",
-                  lambda m: f"static steer {_deg(m[1])} deg exceeds --steer-max "
-                            f"{limit('delta_max', m[2])} deg", text)
-    text = re.sub(rf"delta_max = {_RAD}",
-                  lambda m: f"--steer-max {limit('delta_max', m[1])} deg", text)
-    text = re.sub(r"a_y_max = (\S+) m/s\^2", r"--ay-max \1 m/s^2", text)
-    return text
+def _finding_lines(findings) -> list[str]:
+    """The findings in the CLI's words, one line each; many curvature jumps in one line."""
+    jumps = [f for f in findings if f.quantity == "curvature_jump"]
+    lines = []
+    for f in findings:
+        if f.quantity != "curvature_jump" or len(jumps) == 1:
+            lines.append(_finding_words(f))
+        elif f is jumps[0]:
+            lines.append(f"{len(jumps):,} joins with curvature jumps; first at s = "
+                         f"{_fmt(f.s, '.6g')} m (by {_fmt(f.value, '.6g')} 1/m): the steer "
+                         "must step there")
+    return lines
 
 
-def _not_feasible(car, road, v, limits):
+def _a_y_limit_words(source: str) -> str:
+    """Where the road check's a_y limit came from, as the CLI says it."""
+    if source == "a_y_max":
+        return "--ay-max"
+    if source == "linear tire":
+        return "--ay-max, default: the linear tire's range"
+    return f"the {source}'s limit; --ay-max overrides"
+
+
+def _not_feasible(car, road, v, limits, plant=None):
     """``follow``'s refusal of an infeasible road in one line, its reasons summarised.
 
     The library's message lists every reason (a road of 10,000 joins gives
@@ -998,8 +972,8 @@ def _not_feasible(car, road, v, limits):
     """
     from .feasibility import check_feasibility
 
-    rep = check_feasibility(car, road, v, **limits)
-    reasons = "; ".join(_summarise(_cli_words(w, rep) for w in rep.warnings)) or "see road check"
+    rep = check_feasibility(car, road, v, plant=plant, **limits)
+    reasons = "; ".join(_finding_lines(rep.findings)) or "see road check"
     return _NotFeasible(
         f"nominal road check: road {_show(road.name)!s} is not feasible at {_speed_words(v)} "
         f"for the controller model {_show(car.name or '(unnamed)')}: {reasons} "
@@ -1018,8 +992,9 @@ _FOLLOW_METRIC_UNITS = {"max_cross_track_error": "m", "rms_cross_track_error": "
 _LIMIT_UNITS = {"a_y_max": "m/s^2", "delta_max": "rad", "delta_rate_max": "rad/s"}
 
 
-def _limits_text(limits: dict) -> str:
-    return (f"--ay-max {_fmt(limits['a_y_max'], '.4g')} m/s^2, --steer-max "
+def _limits_text(limits: dict, a_y_source: str) -> str:
+    return (f"a_y {_fmt(limits['a_y_max'], '.4g')} m/s^2 ({_a_y_limit_words(a_y_source)}), "
+            "--steer-max "
             f"{_fmt(math.degrees(limits['delta_max']), '.4g')} deg, --steer-rate-max "
             f"{_fmt(math.degrees(limits['delta_rate_max']), '.4g')} deg/s")
 
@@ -1045,7 +1020,7 @@ def _cmd_follow(args):
     try:
         res = follow_road(car, road, v, plant=plant, options=options)
     except InfeasibleRoadError:
-        raise _not_feasible(car, road, v, limits) from None
+        raise _not_feasible(car, road, v, limits, plant) from None
     out = res.to_dict()
     nominal = res.feasibility
     i = res.departure(bound)
@@ -1055,7 +1030,7 @@ def _cmd_follow(args):
     plant_name = (plant.name or "(unnamed)") if plant is not None else model_name
     out.pop("vehicle", None)
     feasible = bool(out.pop("feasible", nominal.feasible))
-    check_warnings = out.pop("warnings", list(nominal.warnings))
+    out.pop("warnings", None)
     out.update({
         "controller_model": model_name, "controller_model_source": _vehicle_source(args),
         "plant": plant_name,
@@ -1069,7 +1044,8 @@ def _cmd_follow(args):
         "nominal_road_check": {
             "feasible": feasible, "vehicle": model_name, "enforced": not args.no_check,
             "limits": {k: finite_or_none(x) for k, x in nominal.limits.items()},
-            "warnings": [_cli_words(w, nominal) for w in check_warnings]},
+            "a_y_limit_source": nominal.a_y_limit_source,
+            "warnings": [_finding_words(f) for f in nominal.findings]},
         "units": {"v_x": "m/s", "speed": "m/s (mean: road length / duration)",
                   "duration": "s", "max_longitudinal_acceleration": "m/s^2 (of |a_x|)",
                   "longitudinal_acceleration": "m/s^2 (signed: braking < 0)",
@@ -1102,7 +1078,7 @@ def _cmd_follow(args):
     state = "feasible" if feasible else "NOT feasible"
     enforced = "" if not args.no_check else " (not enforced: --no-check)"
     print(f"  nominal road check: {state}{enforced}, for the controller model within "
-          f"{_limits_text(nominal.limits)}")
+          f"{_limits_text(nominal.limits, nominal.a_y_limit_source)}")
     rows = (("duration", out["duration"], "s"),
             ("mean speed", out["speed"]["mean"], "m/s"),
             ("max longitudinal acceleration", out["longitudinal_acceleration"]["max"],
@@ -1123,7 +1099,7 @@ def _cmd_follow(args):
         print(f"  LEFT THE ROAD: cross-track error beyond --lane-half-width {_fmt(bound, 'g')} "
               f"m from t = {_fmt(left_at['time'], '.4g')} s (s_ref = "
               f"{_fmt(left_at['s_ref'], '.5g')} m)")
-    for w in _summarise(out["nominal_road_check"]["warnings"]):
+    for w in _finding_lines(nominal.findings):
         print(f"  warning (nominal road check): {w}")
 
 
@@ -1157,7 +1133,7 @@ def _cmd_road_check(args):
     v = _speed_from_args(args, car, road)
     rep = check_feasibility(car, road, v, **_limits(args))
     out = rep.to_dict()
-    out["warnings"] = [_cli_words(w, rep) for w in rep.warnings]
+    out["warnings"] = [_finding_words(f) for f in rep.findings]
     out["road_length"] = float(road.length)
     out["units"] = _ROAD_CHECK_UNITS
     status = 0 if rep.feasible else EXIT_NOT_FEASIBLE
@@ -1183,9 +1159,9 @@ def _cmd_road_check(args):
             else deg(rep.max_steer_rate) or no_ss)
     rows = [
         ("highest constant speed", num(rep.max_speed) or "inf (straight road)", "m/s",
-         "by --ay-max"),
+         "by the a_y limit"),
         ("max lateral acceleration", num(rep.max_lateral_acceleration), "m/s^2",
-         f"{_fmt(lim['a_y_max'], '.4g')} (--ay-max)"),
+         f"{_fmt(lim['a_y_max'], '.4g')} ({_a_y_limit_words(rep.a_y_limit_source)})"),
         ("max static steer", deg(rep.max_steer) or no_ss, "deg",
          f"{deg(lim['delta_max'])} (--steer-max)"),
         ("max static steer rate", rate, "deg/s",
@@ -1199,7 +1175,7 @@ def _cmd_road_check(args):
     print(f"  {'quantity':30s} {'value':>20s}  {'unit':6s} limit")
     for label, value, unit, limit in rows:
         print(f"  {label:30s} {value:>20s}  {unit:6s} {limit}".rstrip())
-    for w in _summarise(out["warnings"]):
+    for w in _finding_lines(rep.findings):
         print(f"  warning: {w}")
     where = "at this speed" if isinstance(v, float) else "along this speed profile"
     print(f"  feasible {where}" if rep.feasible else f"  NOT FEASIBLE {where}")

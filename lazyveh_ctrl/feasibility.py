@@ -1,18 +1,31 @@
 r"""Feasibility of a road at a constant speed, within the limits of the linear model.
 
 :func:`check_feasibility` reports whether a road can be driven at a constant
-speed within the limits of the linear model (Sect. 1.3.3-1.3.4): the
-lateral acceleration, the static steer and its rate, the curvature
-continuity of the joins, and whether the needed ICR lies in the ICR map.
-It needs numpy and the steady-state closed forms only (no python-control),
-so ``lazyveh-ctrl road check`` starts fast; :func:`lazyveh_ctrl.follow.follow_road`
-calls it before it simulates, with the limits of a :class:`Limits`.
+speed (or along a speed profile) within the limits of the linear model
+(Sect. 1.3.3-1.3.4). One small check per limit, each returning
+:class:`Finding` records (data: quantity, value, limit, unit, where):
+
+- the curvature continuity of the joins (G2) and their position gaps (G0);
+- the critical speed of an oversteer car (no steady state at or above it);
+- the lateral acceleration :math:`|a_y|` against ``a_y_max`` (given, or
+  the tire's: 0.5 g for the linear law, the saturating law's steady-state
+  limit :math:`\approx \mu g`);
+- the static steer and its rate against ``delta_max`` and ``delta_rate_max``;
+- the ICR map's speed range (:data:`ICR_V_X_RANGE`) for the needed ICR.
+
+A :class:`FeasibilityReport` holds the findings; whoever prints them renders
+them (:meth:`Finding.sentence`, which takes the printer's names for the
+limits and angles in degrees). It needs numpy and the steady-state closed
+forms only (no python-control), so ``lazyveh-ctrl road check`` starts fast;
+:func:`lazyveh_ctrl.follow.follow_road` calls it before it simulates, with
+the limits of a :class:`Limits`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -25,7 +38,13 @@ from .errors import (
     check_positive,
 )
 from .maps import inverse_icr
-from .plant import check_speed, steady_state_gains
+from .plant import (
+    CRITICAL_MARGIN,
+    check_below_critical,
+    check_speed,
+    critical_speeds,
+    steady_state_gains,
+)
 from .roads import Road
 from .speed_profile import SpeedProfile
 from .vehicle import Vehicle
@@ -34,8 +53,11 @@ __all__ = [
     "DELTA_MAX",
     "DELTA_RATE_MAX",
     "ICR_V_X_RANGE",
+    "QUANTITIES",
     "FeasibilityReport",
+    "Finding",
     "Limits",
+    "a_y_limit",
     "check_feasibility",
 ]
 
@@ -48,6 +70,131 @@ DELTA_RATE_MAX = math.radians(30.0)
 #: ``v_x_range`` of :func:`lazyveh_ctrl.inverse_icr`).
 ICR_V_X_RANGE = (1.0, 60.0)
 _G2_TOL = 1e-9
+#: Largest position gap at a join [m] (the segments are chained exactly: a
+#: larger gap is a defect of the road).
+_G0_TOL = 1e-6
+
+#: What a :class:`Finding` can be about, and its unit.
+QUANTITIES = {
+    "curvature_jump": "1/m",      # G2: |jump| at a join above the tolerance
+    "position_gap": "m",          # G0: a gap at a join
+    "critical_speed": "m/s",      # a speed not below the critical speed
+    "a_y": "m/s^2",               # required |a_y| = v_x^2 |kappa| above a_y_max
+    "steer": "rad",               # static steer above delta_max
+    "steer_rate": "rad/s",        # its rate above delta_rate_max (inf at a curvature jump)
+    "icr_speed": "m/s",           # the needed ICR's speed outside the ICR map's range
+}
+#: The saturating tire laws' a_y limit sources (:func:`a_y_limit`).
+_TIRE_SOURCES = ("fiala tire", "pacejka tire")
+
+
+@dataclasses.dataclass(frozen=True)
+class Finding:
+    r"""One limit a road passes, or one defect of its joins: data, not prose.
+
+    Attributes
+    ----------
+    quantity : str
+        A key of :data:`QUANTITIES`.
+    value : float
+        The value that passes the limit, in ``unit`` (the largest magnitude;
+        a curvature jump is signed; inf for the steer rate at a curvature
+        jump).
+    limit : float
+        The limit, in ``unit``: the critical speed for ``'critical_speed'``,
+        the bound of :data:`ICR_V_X_RANGE` passed for ``'icr_speed'``.
+    unit : str
+        SI unit of ``value`` and ``limit``.
+    s : float or None
+        Arc length [m] where it happens (where the limit is passed most);
+        None where it has no one place (the steer rate at curvature jumps:
+        see the jumps' findings).
+    segment : int or None
+        Index of the road segment holding ``s``, counted from 0 (for a join,
+        the segment that starts there).
+    speed : float or None
+        The speed there [m/s] (None for a join's defects).
+    limit_name : str or None
+        The argument of :func:`check_feasibility` that sets the limit
+        (``'a_y_max'``, ``'delta_max'``, ``'delta_rate_max'``); None for a
+        fixed limit.
+    limit_source : str or None
+        Where the a_y limit comes from (``'a_y_max'``, ``'linear tire'``,
+        ``'fiala tire'``, ``'pacejka tire'``, see :func:`a_y_limit`); None
+        for the other quantities.
+
+    Examples
+    --------
+    >>> f = Finding("steer", 0.07, 0.05, "rad", s=120.0, segment=1, speed=20.0,
+    ...             limit_name="delta_max")
+    >>> f.sentence()
+    'static steer 0.07 rad exceeds delta_max 0.05 rad at s = 120 m (segment 1), v_x = 20 m/s'
+    >>> f.sentence(names={"delta_max": "--steer-max"}, degrees=True)
+    'static steer 4.011 deg exceeds --steer-max 2.865 deg at s = 120 m (segment 1), v_x = 20 m/s'
+    """
+
+    quantity: str
+    value: float
+    limit: float
+    unit: str
+    s: float | None = None
+    segment: int | None = None
+    speed: float | None = None
+    limit_name: str | None = None
+    limit_source: str | None = None
+
+    def to_dict(self) -> dict:
+        """JSON-ready fields in SI units (inf as None) and the sentence."""
+        return {"quantity": self.quantity, "value": finite_or_none(self.value),
+                "limit": finite_or_none(self.limit), "unit": self.unit, "s": self.s,
+                "segment": self.segment, "speed": self.speed, "limit_name": self.limit_name,
+                "limit_source": self.limit_source, "sentence": self.sentence()}
+
+    def sentence(self, names: Mapping[str, str] | None = None, degrees: bool = False) -> str:
+        """The finding as one sentence.
+
+        Parameters
+        ----------
+        names : mapping, optional
+            The printer's names of the limits (``{"a_y_max": "--ay-max"}``);
+            default the argument names of :func:`check_feasibility`.
+        degrees : bool
+            Angles in deg (deg/s) instead of rad (rad/s).
+
+        Returns
+        -------
+        str
+        """
+        unit, value, limit = self.unit, self.value, self.limit
+        if degrees and unit in ("rad", "rad/s"):
+            unit, value, limit = unit.replace("rad", "deg"), math.degrees(value), \
+                math.degrees(limit)
+        name = (names or {}).get(self.limit_name, self.limit_name)
+        at = "" if self.s is None else f" at s = {self.s:.6g} m (segment {self.segment})"
+        speed = "" if self.speed is None else f", v_x = {self.speed:.4g} m/s"
+        q = self.quantity
+        if q == "curvature_jump":
+            return (f"curvature jumps by {value:.6g} 1/m at the join at s = {self.s:.6g} m: "
+                    "the steer must step there")
+        if q == "position_gap":
+            return f"position gap of {value:.3g} m at the join at s = {self.s:.6g} m"
+        if q == "critical_speed":
+            return (f"v_x = {value:.6g} m/s{at} is not below the critical speed {limit:.6g} "
+                    f"m/s by a relative {CRITICAL_MARGIN:g}: no steady state")
+        if q == "icr_speed":
+            low, high = ICR_V_X_RANGE
+            return (f"the needed ICR{at} is outside the ICR map: v_x = {value:.4g} m/s is "
+                    f"outside its speeds {low:g} to {high:g} m/s")
+        if self.limit_source in _TIRE_SOURCES:
+            bound = f"the {self.limit_source}'s limit {limit:.4g} {unit}"
+        else:
+            bound = f"{name} {limit:.4g} {unit}"
+        if q == "steer_rate" and math.isinf(value):
+            return ("static steer rate is unbounded: the steer must step at a curvature jump "
+                    f"({bound})")
+        words = {"a_y": "required |a_y| =", "steer": "static steer",
+                 "steer_rate": "static steer rate"}[q]
+        return f"{words} {value:.4g} {unit} exceeds {bound}{at}{speed}"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,10 +203,10 @@ class Limits:
 
     Attributes
     ----------
-    a_y_max : float
-        Lateral-acceleration limit [m/s^2]; default
-        :data:`lazyveh_ctrl.core.model.LINEAR_TIRE_A_Y` (0.5 g, the chapter's
-        linear-tire range).
+    a_y_max : float or None
+        Lateral-acceleration limit [m/s^2]; default None: the tire's
+        (:func:`a_y_limit`: 0.5 g, :data:`lazyveh_ctrl.core.model.LINEAR_TIRE_A_Y`,
+        for the linear law).
     delta_max : float
         Steer limit [rad]; default :data:`DELTA_MAX`.
     delta_rate_max : float
@@ -76,14 +223,53 @@ class Limits:
     3.0
     """
 
-    a_y_max: float = LINEAR_TIRE_A_Y
+    a_y_max: float | None = None
     delta_max: float = DELTA_MAX
     delta_rate_max: float = DELTA_RATE_MAX
 
     def __post_init__(self):
         for name, unit in (("a_y_max", "m/s^2"), ("delta_max", "rad"),
                            ("delta_rate_max", "rad/s")):
-            object.__setattr__(self, name, check_positive(name, getattr(self, name), unit))
+            if name != "a_y_max" or self.a_y_max is not None:
+                object.__setattr__(self, name, check_positive(name, getattr(self, name), unit))
+
+
+def a_y_limit(vehicle: Vehicle, v_x: float = ICR_V_X_RANGE[0]) -> tuple[float, str]:
+    r"""The lateral-acceleration limit of a car's tire [m/s^2], and its source.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car, with its tire law.
+    v_x : float
+        A speed [m/s] for the handling diagram (the limit does not depend on it).
+
+    Returns
+    -------
+    a_y_max : float
+        0.5 g (:data:`lazyveh_ctrl.core.model.LINEAR_TIRE_A_Y`, the chapter's
+        range of the linear model) for the linear law; for a saturating law
+        the handling diagram's :attr:`~lazyveh_ctrl.nonlinear.HandlingDiagram.a_y_limit`,
+        where the first axle reaches its peak force :math:`\mu F_z` at the
+        static loads (:math:`\mu g` with equal friction at both axles).
+    source : str
+        ``'linear tire'``, ``'fiala tire'`` or ``'pacejka tire'``.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl.tires import Tire
+    >>> car = Vehicle.from_preset("chapter")
+    >>> a_y_limit(car)
+    (4.905, 'linear tire')
+    >>> round(a_y_limit(car.replace(tire=Tire("fiala", mu=0.9)))[0], 6)   # mu g
+    8.829
+    """
+    model = vehicle.tire.model
+    if model == "linear":
+        return LINEAR_TIRE_A_Y, "linear tire"
+    from .nonlinear import handling_diagram
+
+    return float(handling_diagram(vehicle, v_x, a_y=[0.0]).a_y_limit), f"{model} tire"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,15 +299,20 @@ class FeasibilityReport:
         Maxima of the absolute values [rad, rad/s, m/s^2].
     icr_within_map : bool
         The steady-state ICR needed at every curved point is reachable in
-        the ICR map (:func:`lazyveh_ctrl.inverse_icr`) within the limits.
+        the ICR map (:func:`lazyveh_ctrl.inverse_icr`) within the limits:
+        its speed in :data:`ICR_V_X_RANGE` and no a_y or steer finding.
     curvature_continuous : bool
         No curvature jump at a join (G2).
     max_curvature_jump : float
         Largest jump [1/m].
     limits : dict
-        ``a_y_max`` [m/s^2], ``delta_max`` [rad], ``delta_rate_max`` [rad/s].
+        ``a_y_max`` [m/s^2] (the one used), ``delta_max`` [rad],
+        ``delta_rate_max`` [rad/s].
     feasible : bool
-    warnings : list of str
+        No findings.
+    findings : tuple of Finding
+        What passes a limit, in the order of the checks (joins, critical
+        speed, a_y, steer, steer rate, ICR map).
     speed_profile : str or None
         Name of the speed profile checked (None at constant speed).
     limiting_s : float
@@ -132,6 +323,9 @@ class FeasibilityReport:
         Index of the road segment holding ``limiting_s``.
     limiting_quantity : str
         Which limit that is: ``'a_y'``, ``'steer'`` or ``'steer_rate'``.
+    a_y_limit_source : str
+        Where ``limits['a_y_max']`` comes from: ``'a_y_max'`` (given), or
+        the tire of the car that drives (:func:`a_y_limit`).
     """
 
     road_name: str
@@ -151,12 +345,18 @@ class FeasibilityReport:
     max_curvature_jump: float
     limits: dict
     feasible: bool
-    warnings: list
+    findings: tuple
     speed: np.ndarray | None = None
     speed_profile: str | None = None
     limiting_s: float = 0.0
     limiting_segment: int = 0
     limiting_quantity: str = "a_y"
+    a_y_limit_source: str = "a_y_max"
+
+    @property
+    def warnings(self) -> list[str]:
+        """The findings as sentences in SI units (:meth:`Finding.sentence`)."""
+        return [f.sentence() for f in self.findings]
 
     def to_dict(self) -> dict:
         """JSON-ready summary in SI units (no arrays; inf as None)."""
@@ -171,10 +371,27 @@ class FeasibilityReport:
             "curvature_continuous": bool(self.curvature_continuous),
             "max_curvature_jump": num(self.max_curvature_jump),
             "limits": {k: num(v) for k, v in self.limits.items()},
-            "feasible": bool(self.feasible), "warnings": list(self.warnings),
+            "a_y_limit_source": self.a_y_limit_source,
+            "feasible": bool(self.feasible), "warnings": self.warnings,
+            "findings": [f.to_dict() for f in self.findings],
             "limiting_segment": {"index": self.limiting_segment, "s": num(self.limiting_s),
                                  "quantity": self.limiting_quantity},
         }  # fmt: skip
+
+
+@dataclasses.dataclass(frozen=True)
+class _Samples:
+    """The road sampled for the checks: where, how curved, how fast."""
+
+    s: np.ndarray            # arc length [m]
+    kappa: np.ndarray        # curvature [1/m]
+    kappa_prime: np.ndarray  # d kappa / ds [1/m^2] of the segment
+    segment: np.ndarray      # index of the segment holding s
+    speed: np.ndarray        # [m/s]
+
+    def where(self, i: int) -> dict:
+        return {"s": float(self.s[i]), "segment": int(self.segment[i]),
+                "speed": float(self.speed[i])}
 
 
 def _road_samples_s(road: Road, ds: float) -> np.ndarray:
@@ -184,34 +401,170 @@ def _road_samples_s(road: Road, ds: float) -> np.ndarray:
     return np.union1d(s, np.concatenate([road.joins - 1e-9, road.joins + 1e-9]))
 
 
-def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float = LINEAR_TIRE_A_Y,
+def _sample(road: Road, ds: float, speed_of_s) -> _Samples:
+    s = _road_samples_s(road, ds)
+    kappa = np.asarray(road.evaluate(s).kappa, dtype=float)
+    lengths = np.array([seg.length for seg in road.segments])
+    rate = np.array([seg.curvature_end - seg.curvature_start for seg in road.segments]) / lengths
+    segment = np.clip(np.searchsorted(np.append(0.0, np.cumsum(lengths)), s, side="right") - 1,
+                      0, len(road.segments) - 1)
+    kappa_prime = rate[segment]
+    kappa_prime[(s < 0) | (s > road.length)] = 0.0
+    return _Samples(s, kappa, kappa_prime, segment, speed_of_s(s))
+
+
+def _over_limit(quantity: str, values, limit: float, smp: _Samples, limit_name: str,
+                limit_source: str | None = None) -> list[Finding]:
+    """A finding where ``max |values|`` passes ``limit`` by more than the round-off LIMIT_RTOL."""
+    magnitude = np.abs(values)
+    peak = float(np.max(magnitude))
+    if not peak > limit * (1 + LIMIT_RTOL):
+        return []
+    return [Finding(quantity, peak, limit, QUANTITIES[quantity],
+                    **smp.where(int(np.nanargmax(magnitude))), limit_name=limit_name,
+                    limit_source=limit_source)]
+
+
+def _check_joins(cont, k_abs: float) -> list[Finding]:
+    """G2 (curvature jumps beyond a relative 1e-9 of the largest curvature) and G0 at each join."""
+    tolerance = _G2_TOL * max(k_abs, 1e-300) + 1e-12
+    out = [Finding("curvature_jump", float(jump), tolerance, "1/m", s=float(s_j),
+                   segment=i + 1)
+           for i, (s_j, jump) in enumerate(zip(cont.s, cont.curvature_jump, strict=True))
+           if abs(jump) > tolerance]
+    gaps = np.asarray(cont.position_gap, dtype=float)
+    if gaps.size and float(np.max(gaps)) > _G0_TOL:
+        i = int(np.argmax(gaps))
+        out.append(Finding("position_gap", float(gaps[i]), _G0_TOL, "m", s=float(cont.s[i]),
+                           segment=i + 1))
+    return out
+
+
+def _check_critical_speed(vehicle: Vehicle, smp: _Samples) -> list[Finding]:
+    """A finding at the highest speed if a speed is not below the critical speed."""
+    v_c = float(critical_speeds(vehicle.params))
+    try:
+        check_below_critical(smp.speed, v_c, who=f"vehicle {vehicle.name or '(unnamed)'}")
+    except CriticalSpeedError:
+        return [Finding("critical_speed", float(np.max(smp.speed)), v_c, "m/s",
+                        **smp.where(int(np.argmax(smp.speed))))]
+    return []
+
+
+def _static_steer(vehicle: Vehicle, smp: _Samples, profile: SpeedProfile | None,
+                  s_profile) -> tuple[np.ndarray, np.ndarray]:
+    r"""Static steer :math:`\kappa/S_\kappa` [rad] and its rate :math:`v_x\,d\delta/ds` [rad/s]."""
+    s_kappa = np.asarray(steady_state_gains(vehicle, smp.speed, "kappa"), dtype=float)
+    steer = smp.kappa / s_kappa
+    rate = smp.speed * smp.kappa_prime / s_kappa
+    if profile is not None:
+        # d(1/S_kappa)/dv_x by a central difference (1/S_kappa is smooth, quadratic in v_x)
+        h = 1e-4 * smp.speed
+        inv_up = 1.0 / steady_state_gains(vehicle, smp.speed + h, "kappa")
+        inv_dn = 1.0 / steady_state_gains(vehicle, smp.speed - h, "kappa")
+        a_x = np.asarray(profile.acceleration(s_profile))
+        rate = rate + smp.kappa * (inv_up - inv_dn) / (2 * h) * a_x
+    return steer, rate
+
+
+def _check_lateral_acceleration(a_y, a_y_max: float, source: str,
+                                smp: _Samples) -> list[Finding]:
+    """|a_y| = v_x^2 |kappa| within ``a_y_max`` [m/s^2]."""
+    return _over_limit("a_y", a_y, a_y_max, smp, "a_y_max", source)
+
+
+def _check_steer(steer, delta_max: float, smp: _Samples) -> list[Finding]:
+    """|static steer| within ``delta_max`` [rad]."""
+    return _over_limit("steer", steer, delta_max, smp, "delta_max")
+
+
+def _check_steer_rate(steer_rate, delta_rate_max: float, continuous: bool,
+                      smp: _Samples) -> list[Finding]:
+    """|static steer rate| within ``delta_rate_max`` [rad/s]; unbounded at a curvature jump."""
+    if not continuous:
+        return [Finding("steer_rate", math.inf, delta_rate_max, "rad/s",
+                        limit_name="delta_rate_max")]
+    return _over_limit("steer_rate", steer_rate, delta_rate_max, smp, "delta_rate_max")
+
+
+def _check_icr(vehicle: Vehicle, steer, smp: _Samples) -> list[Finding]:
+    r"""The needed ICR (eqs. 1.78-1.79) in the ICR map's speeds, at the first curved point not.
+
+    :func:`lazyveh_ctrl.inverse_icr` decides with :data:`ICR_V_X_RANGE`; the
+    a_y and steer limits are their own checks. Where it refuses, bisection on
+    the leading points finds the first point it refuses.
+    """
+    curved = np.flatnonzero(smp.kappa != 0.0)
+    if not curved.size:
+        return []
+    beta = steady_state_gains(vehicle, smp.speed[curved], "beta") * steer[curved]
+    radius = 1.0 / smp.kappa[curved]
+    x_0, y_0 = -radius * np.sin(beta), radius * np.cos(beta)
+
+    def reachable(n: int) -> bool:
+        try:
+            inverse_icr(vehicle, x_0[:n], y_0[:n], v_x_range=ICR_V_X_RANGE,
+                        a_y_max=math.inf, delta_max=math.inf)
+        except InfeasibleICRError:
+            return False
+        return True
+
+    if reachable(curved.size):
+        return []
+    ok, bad = 0, curved.size   # the first ok points are reachable, the first bad are not
+    while bad - ok > 1:
+        mid = (ok + bad) // 2
+        ok, bad = (mid, bad) if reachable(mid) else (ok, mid)
+    i = int(curved[bad - 1])
+    v = float(smp.speed[i])
+    low, high = ICR_V_X_RANGE
+    return [Finding("icr_speed", v, high if v > high else low, "m/s", **smp.where(i))]
+
+
+def _plants(vehicle: Vehicle, plant) -> list[Vehicle]:
+    if plant is None:
+        return [vehicle]
+    plants = [plant] if isinstance(plant, Vehicle) else list(plant)
+    if not plants or not all(isinstance(p, Vehicle) for p in plants):
+        raise TypeError(f"plant must be a Vehicle or a non-empty sequence of Vehicle, got "
+                        f"{plant!r}")
+    return plants
+
+
+def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float | None = None,
                       delta_max: float = DELTA_MAX, delta_rate_max: float = DELTA_RATE_MAX,
-                      ds: float = 0.5) -> FeasibilityReport:
+                      ds: float = 0.5, plant: Vehicle | Sequence[Vehicle] | None = None
+                      ) -> FeasibilityReport:
     r"""Check a road at a constant speed, or along a speed profile, against the linear model.
 
     Parameters
     ----------
     vehicle : Vehicle
-        The car.
+        The car whose linear model gives the static steer (the controller's model).
     road : Road
         The road.
     v_x : float or SpeedProfile
         Constant speed [m/s], finite and > 0, or the speed along the road.
-    a_y_max : float
-        Lateral-acceleration limit [m/s^2]; default 0.5 g (the chapter's).
+    a_y_max : float, optional
+        Lateral-acceleration limit [m/s^2]; default the tire's
+        (:func:`a_y_limit` of ``plant``: 0.5 g for the linear law, about
+        :math:`\mu g` for a saturating one; the smallest over several plants).
     delta_max : float
         Steer limit [rad]; default :data:`DELTA_MAX`.
     delta_rate_max : float
         Steer-rate limit [rad/s]; default :data:`DELTA_RATE_MAX`.
     ds : float
         Sampling step along the road [m].
+    plant : Vehicle or sequence of Vehicle, optional
+        The car(s) that drive the road, whose tire gives ``a_y_max`` when it
+        is not given; default ``vehicle``.
 
     Returns
     -------
     FeasibilityReport
         Infeasible speeds (above the critical speed, or beyond a limit) are
-        reported with ``feasible = False`` and a warning each, not raised;
-        each warning names the arc length and the road segment where the
+        reported with ``feasible = False`` and a :class:`Finding` each, not
+        raised; each names the arc length and the road segment where the
         limit is passed most, and ``limiting_segment`` the segment closest
         to a limit.
 
@@ -223,6 +576,8 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float = LIN
         A profile that ends before the road.
     LazyVehError
         If ``ds`` is not finite and > 0.
+    TypeError
+        A ``plant`` that is not a Vehicle (or a sequence of them).
 
     Notes
     -----
@@ -235,114 +590,76 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float = LIN
     :math:`\sqrt{a_{y,max}/\max|\kappa|}`. The ICR needed in steady state,
     :math:`x_0 = -R\sin\beta`, :math:`y_0 = R\cos\beta` with :math:`\beta =
     S_\beta\delta` (eqs. 1.78-1.79), must be reachable in the ICR map
-    (Fig. 1.17) with speeds in :data:`ICR_V_X_RANGE` and the limits above.
+    (Fig. 1.17) with speeds in :data:`ICR_V_X_RANGE`. A value passes its
+    limit when it exceeds it by more than the relative round-off
+    :data:`lazyveh_ctrl.core.conventions.LIMIT_RTOL`.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import roads
+    >>> car = Vehicle.from_preset("chapter")
+    >>> rep = check_feasibility(car, roads.chapter_road_1(), 20.0)
+    >>> rep.feasible, [f.quantity for f in rep.findings], rep.a_y_limit_source
+    (False, ['a_y'], 'linear tire')
+    >>> f = rep.findings[0]
+    >>> round(f.value, 3), f.limit, f.segment   # 20^2/80 m/s^2 on the arc, segment 2
+    (5.0, 4.905, 2)
     """
     profile = v_x if isinstance(v_x, SpeedProfile) else None
     limits = Limits(a_y_max, delta_max, delta_rate_max)
-    a_y_max, delta_max, delta_rate_max = limits.a_y_max, limits.delta_max, limits.delta_rate_max
     ds = check_positive("ds", ds, "m", LazyVehError)
-    s = _road_samples_s(road, ds)
-    smp = road.evaluate(s)
-    kappa = np.asarray(smp.kappa, dtype=float)
+    plants = _plants(vehicle, plant)
     if profile is None:
         v = check_speed(v_x, single=True)
-        speed = np.full(s.size, v)
-        where = ""
+        s_profile = None
+        smp = _sample(road, ds, lambda s: np.full(s.size, v))
     else:
         profile.check_covers(road)
         v = None
-        speed = np.asarray(profile(np.clip(s, 0.0, min(road.length, profile.length))))
-        where = f" along the speed profile {profile.name or '(unnamed)'}"
-    k_abs = float(np.max(np.abs(kappa)))
-    max_speed = math.sqrt(a_y_max / k_abs) if k_abs > 0 else math.inf
-    a_y = speed**2 * kappa
-    warnings_: list[str] = []
+        end = min(road.length, profile.length)
+        smp = _sample(road, ds, lambda s: np.asarray(profile(np.clip(s, 0.0, end))))
+        s_profile = np.clip(smp.s, 0.0, end)
+    if limits.a_y_max is None:
+        top = float(np.max(smp.speed))
+        a_lim, source = min((a_y_limit(p, top) for p in plants), key=lambda x: x[0])
+        limits = dataclasses.replace(limits, a_y_max=a_lim)
+    else:
+        source = "a_y_max"
+    k_abs = float(np.max(np.abs(smp.kappa)))
+    max_speed = math.sqrt(limits.a_y_max / k_abs) if k_abs > 0 else math.inf
+    a_y = smp.speed**2 * smp.kappa
     cont = road.continuity()
     jumps = np.abs(np.asarray(cont.curvature_jump, dtype=float))
-    kscale = max(k_abs, 1e-300)
-    g2 = bool(np.all(jumps <= _G2_TOL * kscale + 1e-12))
-    max_jump = float(np.max(jumps)) if jumps.size else 0.0
-    if not g2:
-        for sj, jump in zip(cont.s, cont.curvature_jump, strict=True):
-            if abs(jump) > _G2_TOL * kscale + 1e-12:
-                warnings_.append(f"curvature jumps by {float(jump):.6g} 1/m at the join at "
-                                 f"s = {float(sj):.6g} m: the steer must step there")
-    if np.any(np.asarray(cont.position_gap) > 1e-6):
-        warnings_.append(f"position gap of {float(np.max(cont.position_gap)):.3g} m at a join")
-    rate_s = np.array([seg.curvature_end - seg.curvature_start for seg in road.segments]) \
-        / np.array([seg.length for seg in road.segments])
-    seg_index = np.clip(np.searchsorted(np.append(0.0, np.cumsum(
-        [seg.length for seg in road.segments])), s, side="right") - 1, 0, len(road.segments) - 1)
-    kappa_prime = rate_s[seg_index]
-    kappa_prime[(s < 0) | (s > road.length)] = 0.0
-    try:
-        s_kappa = np.asarray(steady_state_gains(vehicle, speed, "kappa"), dtype=float)
-        steer = kappa / s_kappa
-        steer_rate = speed * kappa_prime / s_kappa
-        if profile is not None:
-            # d(1/S_kappa)/dv_x by a central difference (1/S_kappa is smooth, quadratic in v_x)
-            h = 1e-4 * speed
-            inv_up = 1.0 / steady_state_gains(vehicle, speed + h, "kappa")
-            inv_dn = 1.0 / steady_state_gains(vehicle, speed - h, "kappa")
-            a_x = np.asarray(profile.acceleration(np.clip(s, 0.0, min(road.length,
-                                                                     profile.length))))
-            steer_rate = steer_rate + kappa * (inv_up - inv_dn) / (2 * h) * a_x
-        max_steer = float(np.max(np.abs(steer)))
-        max_rate = math.inf if not g2 else float(np.max(np.abs(steer_rate)))
-    except CriticalSpeedError as e:
-        steer = np.full_like(kappa, np.nan)
-        steer_rate = np.full_like(kappa, np.nan)
+    findings = _check_joins(cont, k_abs)
+    continuous = not any(f.quantity == "curvature_jump" for f in findings)
+    critical = _check_critical_speed(vehicle, smp)
+    findings += critical
+    findings += _check_lateral_acceleration(a_y, limits.a_y_max, source, smp)
+    usage = {"a_y": np.abs(a_y) / limits.a_y_max}
+    if critical:
+        steer = steer_rate = np.full_like(smp.kappa, np.nan)
         max_steer = max_rate = math.nan
-        warnings_.append(str(e))
-
-    def at(values) -> str:
-        i = int(np.nanargmax(np.abs(values)))
-        return f" at s = {s[i]:.6g} m (segment {int(seg_index[i])})"
-
-    max_ay = float(np.max(np.abs(a_y)))
-    over_ay = max_ay > a_y_max * (1 + LIMIT_RTOL)
-    over_steer = max_steer > delta_max * (1 + LIMIT_RTOL)
-    over_rate = max_rate > delta_rate_max * (1 + LIMIT_RTOL)
-    if over_ay:
-        warnings_.append(f"required |a_y| = {max_ay:.4g} m/s^2{where} exceeds a_y_max = "
-                         f"{a_y_max:.4g} m/s^2{at(a_y)}; highest constant speed "
-                         f"{max_speed:.4g} m/s")
-    if over_steer:
-        warnings_.append(f"static steer {max_steer:.4g} rad exceeds delta_max = "
-                         f"{delta_max:.4g} rad{at(steer)}")
-    if over_rate:
-        # unbounded at a curvature jump: the jumps were named above
-        warnings_.append(f"static steer rate {max_rate:.4g} rad/s exceeds delta_rate_max = "
-                         f"{delta_rate_max:.4g} rad/s" + (at(steer_rate) if g2 else ""))
-    usage = {"a_y": np.abs(a_y) / a_y_max}
-    if math.isfinite(max_steer):
-        usage["steer"] = np.abs(steer) / delta_max
-        usage["steer_rate"] = np.abs(steer_rate) / delta_rate_max
+    else:
+        steer, steer_rate = _static_steer(vehicle, smp, profile, s_profile)
+        max_steer = float(np.max(np.abs(steer)))
+        max_rate = float(np.max(np.abs(steer_rate))) if continuous else math.inf
+        findings += _check_steer(steer, limits.delta_max, smp)
+        findings += _check_steer_rate(steer_rate, limits.delta_rate_max, continuous, smp)
+        usage["steer"] = np.abs(steer) / limits.delta_max
+        usage["steer_rate"] = np.abs(steer_rate) / limits.delta_rate_max
+        findings += _check_icr(vehicle, steer, smp)
     quantity = max(usage, key=lambda q: float(np.max(usage[q])))
     i_lim = int(np.argmax(usage[quantity]))
-    icr_ok = False
-    if math.isfinite(max_steer):
-        curved = kappa != 0.0
-        if not np.any(curved):
-            icr_ok = True
-        else:
-            beta = steady_state_gains(vehicle, speed[curved], "beta") * steer[curved]
-            radius = 1.0 / kappa[curved]
-            try:
-                inverse_icr(vehicle, -radius * np.sin(beta), radius * np.cos(beta),
-                            v_x_range=ICR_V_X_RANGE, a_y_max=a_y_max, delta_max=delta_max)
-                icr_ok = True
-            except InfeasibleICRError as e:
-                warnings_.append(f"needed ICR outside the ICR map: {e}")
-    feasible = (not over_ay and math.isfinite(max_steer) and not over_steer
-                and not over_rate and icr_ok and g2)
+    icr_ok = not critical and not any(f.quantity in ("a_y", "steer", "icr_speed")
+                                      for f in findings)
     return FeasibilityReport(
-        road_name=road.name, vehicle_name=vehicle.name, v_x=v, s=s, kappa=kappa,
+        road_name=road.name, vehicle_name=vehicle.name, v_x=v, s=smp.s, kappa=smp.kappa,
         lateral_acceleration=a_y, steer=steer, steer_rate=steer_rate, max_speed=max_speed,
-        max_steer=max_steer, max_steer_rate=max_rate, max_lateral_acceleration=max_ay,
-        icr_within_map=icr_ok, curvature_continuous=g2, max_curvature_jump=max_jump,
-        limits=dataclasses.asdict(limits),
-        feasible=bool(feasible), warnings=warnings_, speed=speed,
-        speed_profile=None if profile is None else profile.name,
-        limiting_s=float(s[i_lim]), limiting_segment=int(seg_index[i_lim]),
-        limiting_quantity=quantity)
+        max_steer=max_steer, max_steer_rate=max_rate,
+        max_lateral_acceleration=float(np.max(np.abs(a_y))), icr_within_map=icr_ok,
+        curvature_continuous=continuous,
+        max_curvature_jump=float(np.max(jumps)) if jumps.size else 0.0,
+        limits=dataclasses.asdict(limits), feasible=not findings, findings=tuple(findings),
+        speed=smp.speed, speed_profile=None if profile is None else profile.name,
+        limiting_s=float(smp.s[i_lim]), limiting_segment=int(smp.segment[i_lim]),
+        limiting_quantity=quantity, a_y_limit_source=source)

@@ -333,14 +333,15 @@ def test_road_check_table_has_units_and_rounded_values(capsys):
     assert "{" not in out and "'a_y_max'" not in out and "index (" not in out
     assert re.search(r"highest constant speed +19\.81 +m/s", out)
     assert re.search(r"max static steer +2\.745 +deg +30 \(--steer-max\)", out)
-    assert re.search(r"max lateral acceleration +5 +m/s\^2 +4\.905 \(--ay-max\)", out)
+    assert re.search(r"max lateral acceleration +5 +m/s\^2 +4\.905 \(--ay-max, default: "
+                     r"the linear tire's range\)", out)
     assert not re.search(r"\d\.\d{6,}", out)  # rounded: no raw floats
     assert out.rstrip().endswith("NOT FEASIBLE at this speed")
-    # the unreachable ICR is located by its arc length: there, y_0 = cos(beta)/kappa
-    icr = re.search(r"ICR at s = (\S+) m \(x_0 = \S+, y_0 = ([^,]+),", out)
-    assert icr, out
-    kappa = float(roads.chapter_road_1().curvature(float(icr[1])))
-    assert 1 / kappa == pytest.approx(float(icr[2]), rel=2e-3)
+    # the finding is located by its arc length: on the 80 m arc (segment 2)
+    at = re.search(r"exceeds --ay-max 4\.905 m/s\^2 at s = (\S+) m \(segment 2\)", out)
+    assert at, out
+    kappa = float(roads.chapter_road_1().curvature(float(at[1])))
+    assert kappa == pytest.approx(1 / 80, rel=1e-12)
 
 
 ROAD_WITH_A_JUMP = ('name = "jump"\n[[segments]]\ntype = "line"\nlength = 50.0\n'
@@ -457,7 +458,7 @@ def test_follow_names_model_and_plant_and_says_it_left_the_road(capsys, worn_car
     assert data["controller_model"] == "chapter" and data["plant"] == "worn"
     assert data["nominal_road_check"] | {"warnings": []} == {
         "feasible": True, "vehicle": "chapter", "enforced": True, "warnings": [],
-        "limits": data["nominal_road_check"]["limits"]}
+        "limits": data["nominal_road_check"]["limits"], "a_y_limit_source": "linear tire"}
     code, out, _ = run(capsys, *argv, "--format", "json", "--lane-half-width", "1000")
     assert code == 0 and json.loads(out)["left_road"] is False
 

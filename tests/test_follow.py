@@ -1,4 +1,4 @@
-"""follow_road and check_feasibility: engines agree, goals of issue 4, options, plots."""
+"""follow_road: engines agree, goals of issue 4, options, plots (road check: test_feasibility)."""
 
 import json
 
@@ -9,8 +9,6 @@ from scipy.integrate import solve_ivp
 
 from lazyveh_ctrl import Vehicle, roads
 from lazyveh_ctrl.errors import (
-    CurvatureDiscontinuityWarning,
-    InfeasibleRoadError,
     ManeuverError,
     OperatingPointError,
     OptionError,
@@ -226,49 +224,6 @@ def test_initial_state_on_road_in_steady_state(car):
     # at the tangent speed (15 m/s) the side slip is zero: body and course agree
     body = follow_road(car, road, 15.0, law="inverse", initial_heading="body")
     assert body.max_cross_track_error == pytest.approx(res.max_cross_track_error, abs=1e-6)
-
-
-def test_feasibility_road_2(car, road2):
-    rep = check_feasibility(car, road2, V2)
-    assert rep.feasible and rep.warnings == []
-    assert rep.max_speed == pytest.approx(np.sqrt(0.5 * 9.81 * 100.0), rel=1e-9)
-    assert rep.max_lateral_acceleration == pytest.approx(V2**2 / 100.0, rel=1e-9)
-    assert rep.curvature_continuous and rep.icr_within_map
-    json.dumps(rep.to_dict())
-    for key in ("max_speed", "max_steer", "max_steer_rate", "max_lateral_acceleration",
-                "feasible", "warnings"):
-        assert key in rep.to_dict()
-
-
-def test_feasibility_too_fast(car, road2):
-    rep = check_feasibility(car, road2, 25.0)
-    assert not rep.feasible
-    assert any("a_y" in w for w in rep.warnings)
-    with pytest.raises(InfeasibleRoadError, match="a_y"):
-        follow_road(car, road2, 25.0)
-    res = follow_road(car, road2, 25.0, check=False)
-    assert res.feasibility.feasible is False
-
-
-def test_feasibility_curvature_jump(car):
-    with pytest.warns(CurvatureDiscontinuityWarning, match="curvature jumps"):
-        road = Road([Line(50.0), Arc(100.0, 0.01)])
-    rep = check_feasibility(car, road, 15.0)
-    assert not rep.curvature_continuous and not rep.feasible
-    assert rep.max_curvature_jump == pytest.approx(0.01)
-    assert any("jumps" in w for w in rep.warnings)
-
-
-def test_feasibility_steer_rate_limit(car, road2):
-    rep = check_feasibility(car, road2, V2, delta_rate_max=1e-3)
-    assert not rep.feasible and any("rate" in w for w in rep.warnings)
-
-
-def test_feasibility_above_critical_speed():
-    over = Vehicle.from_preset("oversteer-demo")
-    road = Road([Line(100.0), Clothoid(100.0, 0.0, 1e-4), Arc(50.0, 1e-4)])
-    rep = check_feasibility(over, road, 40.0)
-    assert not rep.feasible and any("critical" in w for w in rep.warnings)
 
 
 def test_bad_arguments(car, road2):

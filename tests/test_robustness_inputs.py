@@ -227,7 +227,7 @@ NOT_FEASIBLE = [
                  ["not feasible", "9,999 joins with curvature jumps; first at s = 1 m",
                   "--no-check"], id="follow a road of 10,000 joins"),
     pytest.param(["follow", "--road", "chapter-road-1", "--vx", "20"], {},
-                 ["nominal road check", "--ay-max 4.905 m/s^2", "ICR at s = 356.5 m"],
+                 ["nominal road check", "--ay-max 4.905 m/s^2", "(segment 2)"],
                  id="follow chapter-road-1 at 20 m/s"),
     pytest.param(["follow", "--road", "chapter-road-2", "--vx", "22", "--steer-max", "2"], {},
                  ["exceeds --steer-max 2 deg"], id="follow --steer-max 2"),

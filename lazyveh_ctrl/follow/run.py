@@ -97,7 +97,8 @@ def follow_road(vehicle: Vehicle, road, v_x, *, plant: Vehicle | Sequence[Vehicl
         ``initial_heading``, ``design``, ``bryson``, ``limits``,
         ``substeps``, ``solve_ivp_kwargs``, ``squeeze``) and ``a_y_max``,
         ``delta_max``, ``delta_rate_max`` [m/s^2, rad, rad/s] for the fields
-        of its ``limits``.
+        of its ``limits`` (``a_y_max`` by default the plant's tire's:
+        :func:`lazyveh_ctrl.feasibility.a_y_limit`).
 
     Returns
     -------
@@ -129,4 +130,4 @@ def follow_road(vehicle: Vehicle, road, v_x, *, plant: Vehicle | Sequence[Vehicl
     (True, False)
     """
     opts = follow_options(options, **overrides)
-    return run_follow(prepare_follow(vehicle, road, v_x, opts), plant)
+    return run_follow(prepare_follow(vehicle, road, v_x, opts, plant), plant)

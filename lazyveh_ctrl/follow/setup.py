@@ -221,8 +221,8 @@ class RunSetup:
                           feedback=self.options.feedback)
 
 
-def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | None = None
-                   ) -> RunSetup:
+def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | None = None,
+                   plant=None) -> RunSetup:
     r"""Step 1 of :func:`follow_road`: check the road and build what every plant shares.
 
     Parameters
@@ -235,6 +235,9 @@ def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | N
         Constant speed [m/s], or the speed along the road.
     options : FollowOptions, optional
         Default ``FollowOptions()``.
+    plant : Vehicle or sequence of Vehicle, optional
+        The simulated car(s): their tire gives the check's a_y limit when
+        ``a_y_max`` is not given (:func:`check_feasibility`); default ``vehicle``.
 
     Returns
     -------
@@ -266,9 +269,9 @@ def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | N
     if not isinstance(opts, FollowOptions):
         raise TypeError(f"options must be a FollowOptions, got {type(opts).__name__}")
     if isinstance(v_x, SpeedProfile):
-        return _prepare_profile(vehicle, road, v_x, opts)
+        return _prepare_profile(vehicle, road, v_x, opts, plant)
     v = check_speed(v_x, single=True)
-    report = check_feasibility(vehicle, road, v, **dataclasses.asdict(opts.limits))
+    report = check_feasibility(vehicle, road, v, plant=plant, **dataclasses.asdict(opts.limits))
     _refuse_infeasible(opts, report, vehicle, road, f"v_x = {v:g} m/s")
     tau = steering.preview_time(vehicle, v, opts.lag) if opts.law == "preview" else 0.0
     t = _timepts(road, v, opts.dt, tau)
@@ -304,11 +307,12 @@ def _refuse_infeasible(opts, report, vehicle, road, where: str) -> None:
 
 
 def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
-                     opts: FollowOptions) -> RunSetup:
+                     opts: FollowOptions, plant) -> RunSetup:
     """:func:`prepare_follow` along a speed profile: every law on the closed-loop kernel."""
     profile.check_covers(road)
     profile.check_below_critical(vehicle)
-    report = check_feasibility(vehicle, road, profile, **dataclasses.asdict(opts.limits))
+    report = check_feasibility(vehicle, road, profile, plant=plant,
+                               **dataclasses.asdict(opts.limits))
     _refuse_infeasible(opts, report, vehicle, road,
                        f"the speed profile {profile.name or '(unnamed)'}")
     shift = 0.0
