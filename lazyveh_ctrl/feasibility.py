@@ -404,10 +404,9 @@ def _road_samples_s(road: Road, ds: float) -> np.ndarray:
 def _sample(road: Road, ds: float, speed_of_s) -> _Samples:
     s = _road_samples_s(road, ds)
     kappa = np.asarray(road.evaluate(s).kappa, dtype=float)
-    lengths = np.array([seg.length for seg in road.segments])
-    rate = np.array([seg.curvature_end - seg.curvature_start for seg in road.segments]) / lengths
-    segment = np.clip(np.searchsorted(np.append(0.0, np.cumsum(lengths)), s, side="right") - 1,
-                      0, len(road.segments) - 1)
+    rate = np.array([(seg.curvature_end - seg.curvature_start) / seg.length
+                     for seg in road.segments])
+    segment = np.asarray(road.segment_index(s))
     kappa_prime = rate[segment]
     kappa_prime[(s < 0) | (s > road.length)] = 0.0
     return _Samples(s, kappa, kappa_prime, segment, speed_of_s(s))
