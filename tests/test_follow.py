@@ -303,7 +303,7 @@ def test_an_option_given_twice_must_agree(car, short_road):
                                           "options.dt = 0.02"):
         follow_road(car, short_road, V2, dt=0.01, options=opts)
     with pytest.raises(OptionError, match="a_y_max = 3.0 conflicts with "
-                                          r"options.limits.a_y_max = 4.905"):
+                                          r"options.limits.a_y_max = None"):
         follow_options(opts, a_y_max=3.0)
     with pytest.raises(OptionError, match="a_y_max = 3.0 conflicts with limits.a_y_max = 4.0"):
         follow_options(limits=Limits(a_y_max=4.0), a_y_max=3.0)
