@@ -550,92 +550,14 @@ def _cmd_presets(args):
 
 
 # -- maneuver ------------------------------------------------------------------------
-_MANEUVER_KEYS = {"time": "s", "v_x": "m/s", "delta": "rad"}
-_MANEUVER_OPTIONAL = ("name", "description", "x0")
-
-
-def _numbers(flag: str, key: str, value, unit: str, size: int | None = None) -> list[float]:
-    """A TOML array of plain numbers (no booleans, no strings)."""
-    if not isinstance(value, list) or not all(
-            isinstance(x, int | float) and not isinstance(x, bool) for x in value):
-        raise ManeuverError(f"{flag}: [maneuver] {key}: expected an array of numbers in "
-                            f"{unit}, got {_one_line(repr(value))[:200]}")
-    if size is not None and len(value) != size:
-        raise ManeuverError(f"{flag}: [maneuver] {key}: expected {size} numbers ({unit}), "
-                            f"got {len(value)}")
-    return [float(x) for x in value]
-
-
 def _maneuver_file(flag: str, path: str):
-    """A :class:`~lazyveh_ctrl.maneuvers.Maneuver` from a TOML file's ``[maneuver]`` table.
-
-    Parameters
-    ----------
-    flag : str
-        The flag that named the file (for the messages).
-    path : str
-        The file: ``time = [...]`` [s], ``v_x = [...]`` [m/s], ``delta = [...]``
-        [rad] breakpoints, and optional ``name``, ``description`` and ``x0``
-        (``v_y`` [m/s], ``r`` [rad/s], ``X`` [m], ``Y`` [m], ``psi`` [rad]).
-
-    Returns
-    -------
-    Maneuver
-        Validated by the :class:`Maneuver` constructor.
-
-    Raises
-    ------
-    ManeuverError
-        A file that cannot be read, is not TOML, or holds a bad maneuver.
-    """
-    import tomllib
-
-    from .errors import check_regular_file
+    """``Maneuver.from_toml(path)``, its errors naming the flag."""
     from .maneuvers import Maneuver
 
-    p = Path(path)
-    check_regular_file(p, f"{flag}: maneuver file", ManeuverError)
-
-    def read(name):
-        with open(name, "rb") as fh:
-            return tomllib.loads(fh.read().decode("utf-8"))
-
     try:
-        doc = _load("maneuver", flag, path, read)
-    except tomllib.TOMLDecodeError as exc:
-        raise ManeuverError(f"{flag}: maneuver file {path!r} is not valid TOML: {exc}") from None
-    except OSError as exc:
-        raise ManeuverError(f"{flag}: maneuver file {path!r} cannot be read: "
-                            f"{exc.strerror}") from None
-    table = doc.get("maneuver")
-    if not isinstance(table, dict) or set(doc) != {"maneuver"}:
-        raise ManeuverError(f"{flag}: maneuver file {path!r} must hold one [maneuver] table "
-                            f"(and nothing else), got {sorted(doc) or 'an empty file'}")
-    unknown = sorted(set(table) - set(_MANEUVER_KEYS) - set(_MANEUVER_OPTIONAL))
-    if unknown:
-        raise ManeuverError(f"{flag}: [maneuver] has unknown keys {unknown}; allowed: "
-                            f"{', '.join([*_MANEUVER_KEYS, *_MANEUVER_OPTIONAL])}")
-    missing = [k for k in _MANEUVER_KEYS if k not in table]
-    if missing:
-        raise ManeuverError(f"{flag}: [maneuver] is missing {', '.join(missing)} (breakpoints "
-                            "of time [s], v_x [m/s] and delta [rad])")
-    values = {k: _numbers(flag, k, table[k], unit) for k, unit in _MANEUVER_KEYS.items()}
-    kw = {}
-    for key in ("name", "description"):
-        if key in table:
-            if not isinstance(table[key], str):
-                raise ManeuverError(f"{flag}: [maneuver] {key}: expected a string, got "
-                                    f"{_one_line(repr(table[key]))[:200]}")
-            kw[key] = table[key]
-    if "x0" in table:
-        kw["x0"] = _numbers(flag, "x0", table["x0"],
-                            "v_y [m/s], r [rad/s], X [m], Y [m], psi [rad]", size=5)
-    kw.setdefault("name", p.stem)
-    kw.setdefault("description", f"breakpoints from {p.name}")
-    try:
-        return Maneuver(values["time"], values["v_x"], values["delta"], **kw)
+        return Maneuver.from_toml(path)
     except ManeuverError as exc:
-        raise ManeuverError(f"{flag}: [maneuver] {exc}") from None
+        raise ManeuverError(f"{flag}: {exc}") from None
 
 
 def _cmd_maneuver(args):

@@ -127,6 +127,23 @@ def check_time_grid(values, name: str = "timepts") -> np.ndarray:
     return t
 
 
+#: The keys of a maneuver file's ``[maneuver]`` table and their units, then the optional ones.
+_FILE_KEYS = {"time": "s", "v_x": "m/s", "delta": "rad"}
+_FILE_OPTIONAL = ("name", "description", "x0")
+
+
+def _file_numbers(where: str, key: str, value, unit: str, size: int | None = None) -> list:
+    """A TOML array of plain numbers (no booleans, no strings), or ManeuverError."""
+    if not isinstance(value, list) or not all(
+            isinstance(x, int | float) and not isinstance(x, bool) for x in value):
+        raise ManeuverError(f"{where}: [maneuver] {key}: expected an array of numbers in "
+                            f"{unit}, got {repr(value)[:200]}")
+    if size is not None and len(value) != size:
+        raise ManeuverError(f"{where}: [maneuver] {key}: expected {size} numbers ({unit}), "
+                            f"got {len(value)}")
+    return [float(x) for x in value]
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Maneuver:
     """Piecewise-linear speed and steer histories.
@@ -227,6 +244,79 @@ class Maneuver:
         return cls(times, np.interp(times, pv[:, 0], pv[:, 1]),
                    np.interp(times, pd[:, 0], pd[:, 1]), x0=x0, name=name,
                    description=description)
+
+    @classmethod
+    def from_toml(cls, path) -> Maneuver:
+        """Read a maneuver file: one ``[maneuver]`` table of breakpoints (SI units).
+
+        ``time = [...]`` [s] (strictly increasing), ``v_x = [...]`` [m/s]
+        (> 0) and ``delta = [...]`` [rad], linear between the breakpoints; and
+        optionally ``name`` (default: the file's stem), ``description`` and
+        ``x0``, the initial state ``[v_y, r, X, Y, psi]`` [m/s, rad/s, m, m,
+        rad] (default: the steady state at ``time[0]``). See
+        :doc:`/file_formats`.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file (UTF-8 TOML, at most :data:`~lazyveh_ctrl.errors.MAX_FILE_BYTES`).
+
+        Returns
+        -------
+        Maneuver
+            Validated by the constructor.
+
+        Raises
+        ------
+        ManeuverError
+            A file that cannot be read, is not UTF-8 TOML, holds other tables
+            or keys, misses a key, or holds a bad maneuver; the message names
+            the file and the key.
+        """
+        import tomllib
+        from pathlib import Path
+
+        from .errors import check_regular_file
+
+        p = Path(path)
+        where = f"maneuver file {str(p)!r}"
+        check_regular_file(p, "maneuver file", ManeuverError)
+        try:
+            doc = tomllib.loads(p.read_bytes().decode("utf-8"))
+        except UnicodeDecodeError as exc:
+            raise ManeuverError(f"{where} is not UTF-8 text (byte {exc.start}); TOML files "
+                                "are UTF-8") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ManeuverError(f"{where} is not valid TOML: {exc}") from None
+        except OSError as exc:
+            raise ManeuverError(f"{where} cannot be read: {exc.strerror}") from None
+        table = doc.get("maneuver")
+        if not isinstance(table, dict) or set(doc) != {"maneuver"}:
+            raise ManeuverError(f"{where} must hold one [maneuver] table (and nothing else), "
+                                f"got {sorted(doc) or 'an empty file'}")
+        unknown = sorted(set(table) - set(_FILE_KEYS) - set(_FILE_OPTIONAL))
+        if unknown:
+            raise ManeuverError(f"{where}: [maneuver] has unknown keys {unknown}; allowed: "
+                                f"{', '.join([*_FILE_KEYS, *_FILE_OPTIONAL])}")
+        missing = [k for k in _FILE_KEYS if k not in table]
+        if missing:
+            raise ManeuverError(f"{where}: [maneuver] is missing {', '.join(missing)} "
+                                "(breakpoints of time [s], v_x [m/s] and delta [rad])")
+        values = {k: _file_numbers(where, k, table[k], unit) for k, unit in _FILE_KEYS.items()}
+        kw = {"name": p.stem, "description": f"breakpoints from {p.name}"}
+        for key in ("name", "description"):
+            if key in table:
+                if not isinstance(table[key], str):
+                    raise ManeuverError(f"{where}: [maneuver] {key}: expected a string, got "
+                                        f"{repr(table[key])[:200]}")
+                kw[key] = table[key]
+        if "x0" in table:
+            kw["x0"] = _file_numbers(where, "x0", table["x0"],
+                                     "v_y [m/s], r [rad/s], X [m], Y [m], psi [rad]", size=5)
+        try:
+            return cls(values["time"], values["v_x"], values["delta"], **kw)
+        except ManeuverError as exc:
+            raise ManeuverError(f"{where}: [maneuver] {exc}") from None
 
     @property
     def duration(self) -> float:

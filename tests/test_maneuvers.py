@@ -143,3 +143,18 @@ def test_acceleration_is_the_slope_of_the_speed_history(chapter_car):
         assert odd.acceleration(s) == pytest.approx((v1 - v0) / (2 * h), rel=1e-9)
     ramp_end = Maneuver([0.0, 1.0], [10.0, 14.0], [0.0, 0.0])
     assert ramp_end.acceleration(1.0) == 4.0 and ramp_end.acceleration(1.0 + 1e-9) == 0.0
+
+
+def test_a_maneuver_file_reads_as_the_constructor(tmp_path):
+    path = tmp_path / "ramp.toml"
+    path.write_text('[maneuver]\ntime = [0.0, 1.0, 4.0]\nv_x = [20.0, 20.0, 25.0]\n'
+                    'delta = [0.0, 0.02, 0.02]\nx0 = [0.1, 0.0, 0.0, 0.0, 0.0]\n')
+    m = Maneuver.from_toml(path)
+    ref = Maneuver([0.0, 1.0, 4.0], [20.0, 20.0, 25.0], [0.0, 0.02, 0.02],
+                   x0=[0.1, 0.0, 0.0, 0.0, 0.0])
+    assert m.name == "ramp" and m.description == "breakpoints from ramp.toml"
+    for key in ("time", "v_x", "delta", "x0"):
+        np.testing.assert_array_equal(getattr(m, key), getattr(ref, key))
+    path.write_text(path.read_text().replace("delta", "steer"))
+    with pytest.raises(ManeuverError, match=r"ramp\.toml.*unknown keys \['steer'\]"):
+        Maneuver.from_toml(path)
