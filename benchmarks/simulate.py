@@ -8,7 +8,7 @@ constant speed and on the chapter's Maneuver 1. Errors are measured against
 a DOP853 reference (rtol 1e-13, atol 1e-14, max_step 0.05 s) that restarts at
 every input kink.
 It also times a batch of 10,000 vehicles with a seeded +-20 % parameter
-spread on the 35 s maneuver, at the kernel and through ``simulate(signals=["a_y"])``
+spread on the 35 s maneuver, at the kernel and through ``simulate(outputs=["a_y"])``
 (the light result; the full result of 19 signals is refused by ``max_bytes``).
 Last, the saturating tires: ``simulate_nonlinear`` (its engines are scipy's
 ``solve_ivp``, the default, and python-control; the fast engine is the linear
@@ -113,9 +113,9 @@ def batch(car, m, n=10_000):
         simulate(cars, m)
     except ResultSizeError as exc:
         print(f"  simulate() full result: refused by max_bytes ({exc})"[:160] + "...")
-    t_batch, resp = best(lambda: simulate(cars, m, signals=["a_y"]), 1)
+    t_batch, resp = best(lambda: simulate(cars, m, outputs=["a_y"]), 1)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
-    print(f"  simulate(signals=['a_y']) -> light TimeResponseData: {t_batch:.2f} s "
+    print(f"  simulate(outputs=['a_y']) -> light TimeResponseData: {t_batch:.2f} s "
           f"({resp.outputs.nbytes / 2**30:.2f} GiB of outputs; peak RSS of this process so "
           f"far {peak:.2f} GiB)")
     return t_core

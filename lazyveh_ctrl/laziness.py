@@ -502,7 +502,7 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
     mags, rts = np.asarray(mags, dtype=float), np.asarray(rts, dtype=float)
     flat = [m for row in build for m in row]
     t = time_grid(flat, dt)
-    resp = simulate(vehicle, flat, timepts=t, signals=[output])  # the car's own plant
+    resp = simulate(vehicle, flat, timepts=t, outputs=[output])  # the car's own plant
     errors, changes = [], []
     for i, m in enumerate(flat):
         v, d = m.inputs(t)
@@ -981,7 +981,7 @@ def laziness_limit(vehicle: Vehicle, *, tire: Tire | str | None = None,
     predictions = {"nonlinear": _nonlinear_qss(car, t, v_x, delta, a_x, names, fractions, a_y)}
     gains = steady_state_gains(car, v_x)                                  # (time, 5)
     predictions["linear"] = {n: gains[:, OUTPUTS.index(n)] * delta for n in names}
-    resp = simulate_nonlinear(car, mans, timepts=t, signals=list(names),
+    resp = simulate_nonlinear(car, mans, timepts=t, outputs=list(names),
                               solve_ivp_kwargs=_LIMIT_SOLVER)
     errors = {}
     for p in QSS_PREDICTIONS:

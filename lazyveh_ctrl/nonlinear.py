@@ -199,7 +199,7 @@ def nonlinear_rhs(model: str, params, law: dict, states, v_x, delta, a_x=0.0) ->
 
 
 def nonlinear_path_outputs(model: str, params, law: dict, v_x, delta, states, a_x=0.0,
-                           signals=None) -> np.ndarray:
+                           outputs=None) -> np.ndarray:
     """Outputs of the nonlinear path model from states and inputs (numpy, vectorised).
 
     As :func:`lazyveh_ctrl.plant.path_outputs`, with the lateral acceleration
@@ -214,14 +214,14 @@ def nonlinear_path_outputs(model: str, params, law: dict, v_x, delta, states, a_
         Inputs [m/s], [rad], [m/s^2], broadcast against the state components.
     states : array_like, shape (5, ...)
         ``(v_y, r, X, Y, psi)``.
-    signals : sequence of str, optional
+    outputs : sequence of str, optional
         Names of :data:`lazyveh_ctrl.core.conventions.PATH_OUTPUTS`; default all.
 
     Returns
     -------
-    ndarray, shape (len(signals), ...)
+    ndarray, shape (len(outputs), ...)
     """
-    names = PATH_OUTPUTS if signals is None else tuple(signals)
+    names = PATH_OUTPUTS if outputs is None else tuple(outputs)
     rest = [n for n in names if n != "a_y"]
     x = np.asarray(states, dtype=float)
     p = np.asarray(params, dtype=float)
@@ -316,7 +316,7 @@ def nonlinear_path_model(vehicle: Vehicle, *, icr: bool = False,
 
 def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
                        engine: str = "scipy", solve_ivp_kwargs: dict | None = None,
-                       signals=None) -> ct.TimeResponseData:
+                       outputs=None) -> ct.TimeResponseData:
     r"""Simulate the nonlinear path model through a maneuver, or a batch of them.
 
     The explicit entry of the saturating plant: :func:`lazyveh_ctrl.simulate`
@@ -346,17 +346,17 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
     solve_ivp_kwargs : dict, optional
         Integrator options (default DOP853 with ``rtol=1e-12, atol=1e-13,
         max_step=0.05``).
-    signals : sequence of str, optional
+    outputs : sequence of str, optional
         Outputs to keep, of :data:`lazyveh_ctrl.core.conventions.PATH_OUTPUTS`;
         default all of :func:`nonlinear_path_model`'s (without the ICR, which
-        ``signals`` may name).
+        ``outputs`` may name).
 
     Returns
     -------
     control.TimeResponseData
         Inputs ``v_x, delta`` (and ``a_x`` with load transfer), states
         ``v_y, r, X, Y, psi``, outputs the states and ``beta, a_y, kappa`` (or
-        ``signals``), with ``a_y`` of the tire law. A sequence of maneuvers
+        ``outputs``), with ``a_y`` of the tire law. A sequence of maneuvers
         gives multi-trace data, arrays shaped (signal, trace, time).
 
     Raises
@@ -393,7 +393,7 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
     >>> resp.outputs["a_y"].shape == resp.time.shape
     True
     >>> twice = Maneuver([0.0, 2.0], [20.0, 20.0], [0.0, 0.04])
-    >>> simulate_nonlinear(car, [ramp, twice], signals=["a_y"]).outputs["a_y"].shape
+    >>> simulate_nonlinear(car, [ramp, twice], outputs=["a_y"]).outputs["a_y"].shape
     (2, 201)
     """
     check_option("engine", engine, ENGINES)
@@ -408,10 +408,10 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
         raise TypeError("simulate_nonlinear takes one Vehicle and a Maneuver or a non-empty "
                         f"list of them, got {type(vehicle).__name__} and "
                         f"{type(maneuver).__name__}")
-    names = list(PATH_OUTPUTS[:-4]) if signals is None else (
-        [signals] if isinstance(signals, str) else list(signals))
+    names = list(PATH_OUTPUTS[:-4]) if outputs is None else (
+        [outputs] if isinstance(outputs, str) else list(outputs))
     for n in names:
-        check_option("signals", n, PATH_OUTPUTS)
+        check_option("outputs", n, PATH_OUTPUTS)
     t = time_grid(mans) if timepts is None else check_time_grid(timepts)
     sampled = [m.inputs(t) for m in mans]
     v_x = np.array([s[0] for s in sampled])

@@ -771,7 +771,7 @@ def handling(vehicle: Vehicle) -> Handling:
 
 
 
-def path_outputs(params, v_x, delta, states, signals=None) -> np.ndarray:
+def path_outputs(params, v_x, delta, states, outputs=None) -> np.ndarray:
     """Outputs of the path model from states and inputs (numpy, vectorised).
 
     Parameters
@@ -784,18 +784,18 @@ def path_outputs(params, v_x, delta, states, signals=None) -> np.ndarray:
         Inputs [m/s], [rad], broadcast against the state components.
     states : array_like, shape (5, ...)
         ``(v_y, r, X, Y, psi)``.
-    signals : sequence of str, optional
+    outputs : sequence of str, optional
         The outputs to compute, in this order (names of :data:`PATH_OUTPUTS`);
         default all. Only what they need is computed.
 
     Returns
     -------
-    ndarray, shape (len(signals), ...)
-        :data:`PATH_OUTPUTS` (or ``signals``). Where the path curvature is
+    ndarray, shape (len(outputs), ...)
+        :data:`PATH_OUTPUTS` (or ``outputs``). Where the path curvature is
         exactly zero (straight driving has no ICR) all four ICR outputs are
         ``+inf``.
     """
-    names = PATH_OUTPUTS if signals is None else tuple(signals)
+    names = PATH_OUTPUTS if outputs is None else tuple(outputs)
     rows = {name: i for i, name in enumerate(names)}
     v_y, r, x, y, psi = np.asarray(states, dtype=float)
     p = np.asarray(params, dtype=float)

@@ -22,7 +22,7 @@ Studies
     :func:`lazyveh_ctrl.follow.run_follow` on the chunk, as one batch.
 ``"simulate"``
     :func:`lazyveh_ctrl.simulate` of one maneuver on all cars at once (a
-    light result: the signals the metrics need only).
+    light result: the outputs the metrics need only).
 callable
     ``study(vehicles, **study_kwargs)`` on a list of cars, returning one
     mapping of metrics per car (or a mapping of metric name to a sequence
@@ -246,7 +246,7 @@ def _simulate_block(params, maneuver, kw):
     from .simulation import simulate
 
     cars = [Vehicle(*row) for row in params]
-    resp = simulate(cars, maneuver, signals=["a_y", "r", "beta", "X", "Y", "psi"], **kw)
+    resp = simulate(cars, maneuver, outputs=["a_y", "r", "beta", "X", "Y", "psi"], **kw)
     t = resp.time
     v_x, delta = maneuver.inputs(t)
     a_y, r, beta, x, y, psi = np.asarray(resp.y)  # (signal, trace, time)

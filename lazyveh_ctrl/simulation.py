@@ -34,8 +34,8 @@ Large batches
 -------------
 A full result holds 19 arrays of shape (trace, time) (12 outputs, 5 states,
 2 inputs): 10,000 cars on a 35 s maneuver sampled at 0.01 s are 5.3 GB, and
-python-control copies them once more. Ask for the signals you need
-(``signals=["a_y"]``: a light result with those outputs only), and the fast
+python-control copies them once more. Ask for the outputs you need
+(``outputs=["a_y"]``: a light result with those outputs only), and the fast
 engine runs the batch in chunks of :data:`CHUNK_TRACES` traces into that
 result, so memory is bounded by the result and one chunk. ``max_bytes``
 refuses a result larger than the limit before anything is allocated. For
@@ -121,7 +121,7 @@ def is_saturating(vehicle: Vehicle) -> bool:
 
 
 def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
-             solve_ivp_kwargs: dict | None = None, signals=None,
+             solve_ivp_kwargs: dict | None = None, outputs=None,
              max_bytes: int | None = MAX_BYTES) -> ct.TimeResponseData:
     """Simulate the path model (1.55) through maneuvers, on each car's own plant.
 
@@ -143,9 +143,9 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
     solve_ivp_kwargs : dict, optional
         Options for the ``'control'`` and ``'scipy'`` engines (default
         DOP853 with ``rtol=1e-12, atol=1e-13, max_step=0.05``).
-    signals : sequence of str, optional
+    outputs : sequence of str, optional
         Outputs to keep (names of :data:`lazyveh_ctrl.core.conventions.PATH_OUTPUTS`).
-        Default: all outputs, the states and the inputs. With ``signals``
+        Default: all outputs, the states and the inputs. With ``outputs``
         the result is light: those outputs only, no states and no inputs.
         Use it for large batches (see the module docstring).
     max_bytes : int or None
@@ -157,7 +157,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
     control.TimeResponseData
         Inputs ``v_x, delta``; states ``v_y, r, X, Y, psi``; outputs the
         states and ``beta, a_y, kappa, x_0, y_0, X_0, Y_0`` (see
-        :func:`lazyveh_ctrl.path_model`), or the ``signals`` asked for. A
+        :func:`lazyveh_ctrl.path_model`), or the ``outputs`` asked for. A
         batch gives multi-trace data with arrays shaped (signal, trace,
         time); ``resp.outputs["a_y"]`` etc. select by name. A saturating
         car's ``a_y`` is its tire law's (eq. 1.10), its initial state the
@@ -202,7 +202,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
     """
     if engine is not None:
         check_option("engine", engine, ENGINES)
-    keep = _signal_indices(signals)
+    keep = _output_indices(outputs)
     cars, car_batch = _as_list(vehicle, Vehicle, "vehicle")
     mans, man_batch = _as_list(maneuver, Maneuver, "maneuver")
     n = max(len(cars), len(mans))
@@ -225,7 +225,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
         raise ResultSizeError(
             f"the result would hold {size / 2**30:.3g} GiB ({n} traces x {t.size} samples x "
             f"{n_arrays} signals), above max_bytes = {max_bytes / 2**30:.3g} GiB; keep fewer "
-            "signals (signals=['a_y']), raise max_bytes, or use sweep('simulate', ...) for "
+            "outputs (outputs=['a_y']), raise max_bytes, or use sweep('simulate', ...) for "
             "metrics without time series")
     kept = keep if light else list(range(len(PATH_OUTPUTS)))
     v_x, delta = _inputs(mans, t)
@@ -255,7 +255,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
             resp = simulate_nonlinear(cars[idx[0]], [mans[i] for i in idx], timepts=t,
                                       engine=engine or "scipy",
                                       solve_ivp_kwargs=solve_ivp_kwargs,
-                                      signals=[PATH_OUTPUTS[k] for k in kept])
+                                      outputs=[PATH_OUTPUTS[k] for k in kept])
             outputs[:, idx] = resp.outputs
             if states is not None:
                 states[:, idx] = resp.states
@@ -319,15 +319,15 @@ def _simulate_linear(cars, mans, t, v_x, delta, labels, engine, solve_ivp_kwargs
     return outputs, states
 
 
-def _signal_indices(signals) -> list[int] | None:
-    """Indices in :data:`PATH_OUTPUTS` of the signals asked for (None: all)."""
-    if signals is None:
+def _output_indices(outputs) -> list[int] | None:
+    """Indices in :data:`PATH_OUTPUTS` of the outputs asked for (None: all)."""
+    if outputs is None:
         return None
-    names = [signals] if isinstance(signals, str) else list(signals)
+    names = [outputs] if isinstance(outputs, str) else list(outputs)
     if not names:
-        raise OptionError(f"signals must name at least one of {', '.join(PATH_OUTPUTS)}")
+        raise OptionError(f"outputs must name at least one of {', '.join(PATH_OUTPUTS)}")
     for name in names:
-        check_option("signals", name, PATH_OUTPUTS)
+        check_option("outputs", name, PATH_OUTPUTS)
     return [PATH_OUTPUTS.index(name) for name in dict.fromkeys(names)]
 
 

@@ -134,19 +134,19 @@ def test_a_batch_of_maneuvers_is_the_single_runs():
     ramps = [Maneuver([0.0, 1.0, 2.5], [18.0, 18.0, 22.0], [0.0, d, d], name=f"{d}")
              for d in (0.01, 0.03)]
     ramps.append(Maneuver([0.0, 0.5, 2.5], [15.0, 15.0, 15.0], [0.02, 0.04, 0.04]))
-    batch = simulate_nonlinear(car, ramps, signals=["r", "a_y"])
+    batch = simulate_nonlinear(car, ramps, outputs=["r", "a_y"])
     assert batch.outputs["r"].shape == (3, batch.time.size)
     assert batch.trace_labels == ["cadillac-srx: 0.01", "cadillac-srx: 0.03",
                                   "cadillac-srx: maneuver"]
     for i, man in enumerate(ramps):
-        one = simulate_nonlinear(car, man, timepts=batch.time, signals=["r", "a_y"])
+        one = simulate_nonlinear(car, man, timepts=batch.time, outputs=["r", "a_y"])
         for name in ("r", "a_y"):
             scale = np.max(np.abs(one.outputs[name]))
             np.testing.assert_allclose(batch.outputs[name][i], one.outputs[name], rtol=0,
                                        atol=1e-9 * scale, err_msg=f"{i} {name}")
     # the linear law, inputs that differ only in scale: one step sequence, exactly scaled
     linear = Vehicle.from_preset("cadillac-srx")
-    scaled = simulate_nonlinear(linear, ramps[:2], signals=["v_y", "r"],
+    scaled = simulate_nonlinear(linear, ramps[:2], outputs=["v_y", "r"],
                                 solve_ivp_kwargs={"rtol": 1e-6, "atol": 1e-9})
     for name in ("v_y", "r"):
         np.testing.assert_allclose(scaled.outputs[name][1], 3 * scaled.outputs[name][0],
@@ -158,7 +158,7 @@ def test_a_batch_of_maneuvers_is_the_single_runs():
 def test_load_transfer_input_from_the_speed_history():
     car = car_with("chapter", "fiala", mu=0.9, cg_height=0.55)
     braking = Maneuver([0.0, 4.0], [25.0, 15.0], [0.01, 0.01])
-    res = simulate_nonlinear(car, braking, signals=["a_y", "r"])
+    res = simulate_nonlinear(car, braking, outputs=["a_y", "r"])
     np.testing.assert_allclose(res.inputs[2], -2.5, rtol=1e-12)
     assert res.input_labels == ["v_x", "delta", "a_x"] and res.output_labels == ["a_y", "r"]
     # the same run without a CG height loads the axles statically: a different car
@@ -179,8 +179,8 @@ def test_divergence_and_bad_arguments():
         simulate_nonlinear(demo, spin, solve_ivp_kwargs={"rtol": 1e-6})
     with pytest.raises(OptionError, match="engine"):
         simulate_nonlinear(demo, spin, engine="fast")
-    with pytest.raises(OptionError, match="signals"):
-        simulate_nonlinear(demo, spin, signals=["yaw"])
+    with pytest.raises(OptionError, match="outputs must be one of"):
+        simulate_nonlinear(demo, spin, outputs=["yaw"])
     with pytest.raises(TypeError):
         simulate_nonlinear([demo], spin)
 

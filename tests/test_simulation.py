@@ -127,10 +127,10 @@ def test_bad_calls(chapter_car):
     with pytest.raises(OptionError, match="engine must be one of 'fast', 'control', 'scipy'; "
                                           "got 'euler'"):
         simulate(chapter_car, m, engine="euler")
-    with pytest.raises(OptionError, match="signals must be one of"):
-        simulate(chapter_car, m, signals=["yaw"])
+    with pytest.raises(OptionError, match="outputs must be one of"):
+        simulate(chapter_car, m, outputs=["yaw"])
     with pytest.raises(OptionError, match="at least one"):
-        simulate(chapter_car, m, signals=[])
+        simulate(chapter_car, m, outputs=[])
     with pytest.raises(ValueError, match="equal length"):
         simulate([chapter_car] * 2, [m] * 3)
     with pytest.raises(TypeError):
@@ -152,7 +152,7 @@ def test_light_result_keeps_only_the_signals_asked(chapter_car, random_cars):
     cars = random_cars(5)
     m = maneuvers.chapter_steer_ramp(chapter_car)
     full = simulate(cars, m)
-    light = simulate(cars, m, signals=["a_y", "psi"])
+    light = simulate(cars, m, outputs=["a_y", "psi"])
     assert light.output_labels == ["a_y", "psi"]
     # No state or input arrays at all (python-control's .states property needs them).
     assert light.x is None and light.u is None
@@ -176,8 +176,8 @@ def test_too_large_a_result_is_refused_before_allocating(chapter_car):
     with pytest.raises(ResultSizeError, match=r"4.96 GiB \(10000 traces x 3501 samples x 19 "
                                               r"signals\), above max_bytes = 1 GiB"):
         simulate([chapter_car] * 10_000, m)
-    with pytest.raises(ResultSizeError, match="signals=\\['a_y'\\]"):
-        simulate([chapter_car] * 10_000, m, signals=["a_y"], max_bytes=10**8)
+    with pytest.raises(ResultSizeError, match="outputs=\\['a_y'\\]"):
+        simulate([chapter_car] * 10_000, m, outputs=["a_y"], max_bytes=10**8)
 
 
 def test_memory_is_bounded_by_the_result_and_one_chunk(chapter_car, monkeypatch):
@@ -189,7 +189,7 @@ def test_memory_is_bounded_by_the_result_and_one_chunk(chapter_car, monkeypatch)
     overhead = []
     for n in (32, 512):
         tracemalloc.start()
-        resp = simulate([chapter_car] * n, m, signals=["a_y"])
+        resp = simulate([chapter_car] * n, m, outputs=["a_y"])
         peak = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
         # python-control holds one copy of the outputs and we hold one while it copies.
@@ -273,7 +273,7 @@ def test_simulate_runs_a_saturating_car_on_its_own_plant(chapter_car):
     assert (resp.output_labels, resp.state_labels, resp.input_labels) == (
         linear.output_labels, linear.state_labels, linear.input_labels)
     np.testing.assert_array_equal(resp.time, linear.time)
-    ref = simulate_nonlinear(car, m, signals=list(PATH_OUTPUTS))
+    ref = simulate_nonlinear(car, m, outputs=list(PATH_OUTPUTS))
     np.testing.assert_array_equal(resp.outputs, ref.outputs)
     np.testing.assert_array_equal(resp.states, ref.states)
     np.testing.assert_array_equal(resp.inputs, linear.inputs)
@@ -290,7 +290,7 @@ def test_simulate_runs_a_saturating_car_on_its_own_plant(chapter_car):
     np.testing.assert_allclose(y_0[turning] * kappa[turning], 1.0, rtol=1e-3)
     linear_y_0 = linear.outputs[PATH_OUTPUTS.index("y_0")]
     assert np.min(np.abs(y_0[turning] - linear_y_0[turning])[-100:]) > 1.0  # m
-    control = simulate(car, m, engine="control", signals=["a_y", "r"])
+    control = simulate(car, m, engine="control", outputs=["a_y", "r"])
     rows = [PATH_OUTPUTS.index("a_y"), PATH_OUTPUTS.index("r")]
     np.testing.assert_allclose(control.outputs, resp.outputs[rows], rtol=0, atol=1e-7)
     with pytest.raises(OptionError, match="engine 'fast' is the linear tire's kernel.*fiala"):
@@ -300,10 +300,10 @@ def test_simulate_runs_a_saturating_car_on_its_own_plant(chapter_car):
 def test_a_mixed_batch_runs_each_car_as_alone(chapter_car):
     m = maneuvers.chapter_steer_ramp(chapter_car)
     wet = _fiala(chapter_car, mu=0.6)
-    batch = simulate([chapter_car, wet, chapter_car], m, signals=["a_y", "y_0"])
+    batch = simulate([chapter_car, wet, chapter_car], m, outputs=["a_y", "y_0"])
     assert batch.title == "simulate (fast and scipy, linear and fiala tires)"
     for i, car in enumerate((chapter_car, wet, chapter_car)):
-        alone = simulate(car, m, signals=["a_y", "y_0"])
+        alone = simulate(car, m, outputs=["a_y", "y_0"])
         np.testing.assert_array_equal(batch.outputs[:, i], alone.outputs)
 
 

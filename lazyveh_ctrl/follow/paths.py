@@ -42,7 +42,7 @@ def run_open_loop(setup: RunSetup, plants, batch: bool, params):
                 else Maneuver(t, vx, delta, x0=x0[0]))
     # only the states: the outputs are computed once, from them, in the metrics step
     resp = simulate(plants if batch else plants[0], maneuver, timepts=t, engine=opts.engine,
-                    solve_ivp_kwargs=opts.solve_ivp_kwargs, signals=list(PATH_STATES))
+                    solve_ivp_kwargs=opts.solve_ivp_kwargs, outputs=list(PATH_STATES))
     y = np.asarray(resp.y)  # (state, trace, time) for a batch
     states = np.moveaxis(y, 1, 0) if batch else y[None]
     return states, np.broadcast_to(delta, (len(plants), t.size))

@@ -372,7 +372,7 @@ def measure(setup: RunSetup, plants, batch: bool, params, states, steer) -> Foll
             a_x = setup.feedforward.a_x
             outs[PATH_OUTPUTS.index("a_y"), i] = nonlinear_path_outputs(
                 p.tire.model, params[i], p.tire.law_params(), setup.speed, steer[i],
-                states[i], a_x, signals=["a_y"])[0]
+                states[i], a_x, outputs=["a_y"])[0]
     s_proj, e, he = closedloop.track_errors(road.pieces, v, t, states[:, 2], states[:, 3],
                                             states[:, 4], s_ref=setup.s_ref)
     s_ref = np.broadcast_to(setup.s_ref, e.shape)
