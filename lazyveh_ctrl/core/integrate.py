@@ -62,7 +62,7 @@ import numpy as np
 from scipy.linalg import expm, lapack
 
 from lazyveh_ctrl.core.conventions import PARAM_NAMES
-from lazyveh_ctrl.core.model import state_matrices
+from lazyveh_ctrl.core.model import base_coefficients, state_matrices
 from lazyveh_ctrl.errors import (
     DivergenceError,
     ManeuverError,
@@ -340,9 +340,9 @@ def _substeps(p, t, vx, substeps):
         if substeps < 1:
             raise ManeuverError(f"substeps must be >= 1, got {substeps}")
         return np.full(n, int(substeps))
-    m, a1, a2, iz, c1, c2 = p.T
+    m, iz, (c_beta, _, _, d_r, _, _) = base_coefficients(p)
     # |A_11| + |A_22| = rho / v_x bounds the decay rates of eq. (1.14).
-    rho = np.max((c1 + c2) / m + (a1**2 * c1 + a2**2 * c2) / iz)
+    rho = np.max(-c_beta / m + -d_r / iz)
     v_low = np.min(np.minimum(vx[:, :-1], vx[:, 1:]), axis=0)
     h_max = np.minimum(MAX_STEP, MAX_STIFF_STEP * v_low / rho)
     steps = np.ceil(np.diff(t) / h_max * (1 - 1e-12))
@@ -534,11 +534,11 @@ def _positions(p, vx, de, h, vy, r, psi, xy0, out_x, out_y):
     :math:`\frac{h}{2}(f_0 + f_1) + \frac{h^2}{12}(f'_0 - f'_1)`, with the
     one-sided derivatives inside the step taken exactly from the ODE.
     """
-    m, a1, a2, iz, c1, c2 = (q[:, None] for q in p.T)
+    m, _, (c_beta, c_r, _, _, c_delta, _) = base_coefficients(p[:, None, :])
     # dv_y/dt of eq. (1.14)
-    dvy = (-(c1 + c2) / m / vx) * vy
-    dvy += ((a2 * c2 - a1 * c1) / m / vx - vx) * r
-    dvy += c1 / m * de
+    dvy = (c_beta / m / vx) * vy
+    dvy += (c_r / m / vx - vx) * r
+    dvy += c_delta / m * de
     cos, sin = np.cos(psi), np.sin(psi)
     fx = vx * cos
     fx -= vy * sin
@@ -734,7 +734,7 @@ def _positions_uniform(p, vx, de, h, vy, r, psi, xy0, out_x, out_y, ws):
 
     .. math:: Z_K = Z_0 - h F_0 + E_0 a_0 + h \sum_{k \le K} F_k - E_K a_K.
     """
-    m, a1, a2, iz, c1, c2 = (q[:, None] for q in p.T)
+    m, _, (c_beta, c_r, _, _, c_delta, _) = base_coefficients(p[:, None, :])
     cos, sin, hvy, fx, fy, ar, ai, tmp = (
         ws.get(k, vy.shape) for k in ("cos", "sin", "hvy", "fx", "fy", "ar", "ai", "tmp"))
     np.cos(psi, out=cos)
@@ -750,9 +750,9 @@ def _positions_uniform(p, vx, de, h, vy, r, psi, xy0, out_x, out_y, ws):
     np.multiply(r, vy, out=ar)
     ar *= -h**2 / 12.0
     ar += 0.5 * hvx
-    np.multiply(hvy, 0.5 - h * (c1 + c2) / (12.0 * m * vx), out=ai)
-    ai += np.multiply(r, h**2 / 12.0 * (a2 * c2 - a1 * c1) / (m * vx), out=tmp)
-    ai += np.multiply(de, h**2 / 12.0 * c1 / m, out=tmp)
+    np.multiply(hvy, 0.5 - h * -c_beta / (12.0 * m * vx), out=ai)
+    ai += np.multiply(r, h**2 / 12.0 * c_r / (m * vx), out=tmp)
+    ai += np.multiply(de, h**2 / 12.0 * c_delta / m, out=tmp)
     # E a, real part into out_x, imaginary part into hvy (dead)
     ea_r, ea_i = np.multiply(cos, ar, out=out_x), np.multiply(sin, ar, out=hvy)
     ea_r -= np.multiply(sin, ai, out=tmp)

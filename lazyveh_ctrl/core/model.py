@@ -6,7 +6,7 @@ kg, m, m, kg m^2, N/rad, N/rad). All functions broadcast over leading axes of
 ``params`` and over ``v_x``, so one call covers many speeds and many vehicles.
 
 These are hand-written from the chapter's equations on purpose, once: the
-speed-free coefficients of eqs. (1.9)-(1.12) (``_numerators``), from which the
+speed-free coefficients of eqs. (1.9)-(1.12) (:func:`base_coefficients`), from which the
 force coefficients, :math:`P` and :math:`B`, the state matrices and the
 lateral acceleration are built. The symbolic layer derives the same
 expressions with sympy into :mod:`lazyveh_ctrl.core.derived` and the tests
@@ -22,6 +22,7 @@ from .conventions import PARAM_NAMES  # noqa: F401 (the order of params)
 __all__ = [
     "GRAVITY",
     "LINEAR_TIRE_A_Y",
+    "base_coefficients",
     "force_coefficients",
     "lateral_acceleration",
     "speed_coefficients",
@@ -41,11 +42,23 @@ def _unpack(params):
     return p[..., 0], p[..., 1], p[..., 2], p[..., 3], p[..., 4], p[..., 5]
 
 
-def _numerators(params):
+def base_coefficients(params):
     r"""The speed-free force coefficients of eqs. (1.9)-(1.12): the one hand-written set.
 
-    Returns ``m, I_z`` and :math:`(C_\beta, C_r v_x, D_\beta, D_r v_x, C_\delta,
-    D_\delta)`; every other function of this module is built from them.
+    Parameters
+    ----------
+    params : array_like, shape (..., 6)
+        Vehicle parameters in the order of :data:`PARAM_NAMES`.
+
+    Returns
+    -------
+    m, I_z : ndarray
+        Mass [kg] and yaw inertia [kg m^2].
+    coefficients : tuple of 6 ndarray
+        :math:`(C_\beta, C_r v_x, D_\beta, D_r v_x, C_\delta, D_\delta)`
+        [N/rad, N m/rad, N m/rad, N m^2/rad, N/rad, N m/rad]: every other
+        function of this module, and the fast engine's step derivatives, are
+        built from them.
     """
     m, a1, a2, iz, c1, c2 = _unpack(params)
     return m, iz, (-(c1 + c2), -a1 * c1 + a2 * c2, -(a1 * c1 - a2 * c2),
@@ -80,7 +93,7 @@ def force_coefficients(params, v_x):
         D_\beta = -(a_1 C_{\alpha 1} - a_2 C_{\alpha 2}),\quad
         D_\delta = a_1 C_{\alpha 1}
     """
-    _, _, (c_beta, c_r, d_beta, d_r, c_delta, d_delta) = _numerators(params)
+    _, _, (c_beta, c_r, d_beta, d_r, c_delta, d_delta) = base_coefficients(params)
     v_x = np.asarray(v_x, dtype=float)
     shape = np.broadcast(c_delta, v_x).shape
     return {
@@ -120,7 +133,7 @@ def speed_coefficients(params):
         a speed profile) changes only the :math:`1/v_x` factor and the
         :math:`-v_x` term.
     """
-    m, iz, (c_beta, c_r, d_beta, d_r, c_delta, d_delta) = _numerators(params)
+    m, iz, (c_beta, c_r, d_beta, d_r, c_delta, d_delta) = base_coefficients(params)
     return c_beta / m, c_r / m, d_beta / iz, d_r / iz, c_delta / m, d_delta / iz
 
 
@@ -151,7 +164,7 @@ def state_matrices(params, v_x):
         B = \begin{bmatrix} \frac{C_\delta}{m} \\ \frac{D_\delta}{I_z}
         \end{bmatrix}
     """
-    m, iz, (c_beta, c_r, d_beta, d_r, c_delta, d_delta) = _numerators(params)
+    m, iz, (c_beta, c_r, d_beta, d_r, c_delta, d_delta) = base_coefficients(params)
     v_x = np.asarray(v_x, dtype=float)
     shape = np.broadcast(m, v_x).shape
     a = np.empty(shape + (2, 2))
@@ -173,6 +186,6 @@ def lateral_acceleration(params, v_x, v_y, r, delta):
         a_y = \frac{1}{m}\left(\frac{C_\beta}{v_x} v_y + C_r r
         + C_\delta \delta\right)
     """
-    m, _, (c_beta, c_r, _, _, c_delta, _) = _numerators(params)
+    m, _, (c_beta, c_r, _, _, c_delta, _) = base_coefficients(params)
     v_x = np.asarray(v_x, dtype=float)
     return (c_beta * v_y / v_x + c_r * r / v_x + c_delta * delta) / m

@@ -26,7 +26,7 @@ from ..core.conventions import PATH_STATES
 from ..errors import check_option
 from ..maneuvers import Maneuver
 from ..plant import vehicle_params
-from ..simulation import simulate
+from ..simulation import is_saturating, simulate
 from .setup import RunSetup
 
 __all__ = ["run_control", "run_kernel", "run_open_loop", "run_saturating"]
@@ -122,7 +122,7 @@ def run_saturating(setup: RunSetup, plants, params):
     k0 = float(setup.road.curvature(0.0))
     x0 = setup.initial_errors(params)
     for i, p in enumerate(plants):
-        if p.tire.model != "linear" and k0 != 0.0:
+        if is_saturating(p) and k0 != 0.0:
             # the saturating plant's own steady turn at kappa(0), a_y = v_x^2 kappa
             ss = nonlinear_steady_state(p, setup.v_x, a_y=setup.v_x**2 * k0, a_x=a_x[0])
             x0[i, 0], x0[i, 1] = float(ss.v_y), float(ss.r)
@@ -136,7 +136,7 @@ def run_saturating(setup: RunSetup, plants, params):
     for tire, idx in groups.items():
         rows = params[idx] if len(idx) > 1 else params[idx[0]]
         # linear-tire plants of a mixed batch: eq. (1.14) itself, as they run alone
-        rhs = None if tire.model == "linear" else _tire_rhs(tire, rows, a_x)
+        rhs = _tire_rhs(tire, rows, a_x) if is_saturating(plants[idx[0]]) else None
         x, d = closedloop.simulate_closed_loop(kernel, rows, x0[idx], plant_rhs=rhs)
         states[idx], steer[idx] = x, d
     return states, steer

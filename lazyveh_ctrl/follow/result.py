@@ -22,6 +22,7 @@ from ..core.conventions import PATH_OUTPUTS, PATH_STATES, finite_or_none
 from ..core.reprs import short_repr
 from ..errors import check_positive
 from ..plant import path_outputs
+from ..simulation import is_saturating
 from ..vehicle import Vehicle
 
 if TYPE_CHECKING:
@@ -366,7 +367,7 @@ def measure(setup: RunSetup, plants, batch: bool, params, states, steer) -> Foll
     t, v, road = setup.timepts, setup.v_x, setup.road
     outs = path_outputs(params[:, None, :], setup.speed, steer, np.moveaxis(states, 1, 0))
     for i, p in enumerate(plants):
-        if p.tire.model != "linear":  # a_y of the tire law, (F_y1 + F_y2)/m (eq. 1.10)
+        if is_saturating(p):  # a_y of the tire law, (F_y1 + F_y2)/m (eq. 1.10)
             from ..nonlinear import nonlinear_path_outputs
 
             a_x = setup.feedforward.a_x

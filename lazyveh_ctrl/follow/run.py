@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..simulation import is_saturating
 from ..vehicle import Vehicle
 from .options import FollowOptions, follow_options
 from .paths import run_control, run_kernel, run_open_loop, run_saturating
@@ -57,7 +58,7 @@ def run_follow(setup: RunSetup, plant: Vehicle | Sequence[Vehicle] | None = None
     batch, plants = _plants(plant, setup.vehicle)
     params = np.array([p.params for p in plants])
     opts = setup.options
-    if any(p.tire.model != "linear" for p in plants):
+    if any(is_saturating(p) for p in plants):
         states, steer = run_saturating(setup, plants, params)
     elif setup.kernel is None and not opts.closed_loop:
         states, steer = run_open_loop(setup, plants, batch, params)
