@@ -76,7 +76,7 @@ units:
 #: The flag of each library argument that a flag gives as is (same name, same unit):
 #: an error about the argument names the flag (:meth:`LazyVehError.named`).
 FLAGS = {"v_x": "--vx", "v_x_range": "--vx-range", "a_y_max": "--ay-max",
-         "a_x_min": "--ax-min", "a_x_max": "--ax-max", "v_max": "--vmax"}
+         "a_x_min": "--ax-min", "a_x_max": "--ax-max", "v_max": "--vmax", "engine": "--engine"}
 
 #: The library's default limits, as the help texts print them (in the flags' units).
 AY_MAX_DEFAULT = LINEAR_TIRE_A_Y  # [m/s^2], 0.5 g
@@ -227,29 +227,6 @@ def _degrees(x):
 def _speed(v) -> str:
     """A speed in m/s with at most 6 significant digits."""
     return f"{_fmt(v, '.6g')} m/s"
-
-
-_NUMBER = re.compile(r"[-+]?(?:\d[\d,]*(?:\.\d*)?|\.\d+)(?:e[-+]?\d+)?|\binf\b|\bnan\b",
-                     re.IGNORECASE)
-
-
-def _summarise(messages) -> list[str]:
-    """Messages once each, one line each; repeats that differ only in numbers summarised.
-
-    Repeats keep their first message and count the rest.
-    """
-    groups: dict[str, list[str]] = {}
-    for message in messages:
-        line = _one_line(message)
-        groups.setdefault(_NUMBER.sub("#", line), []).append(line)
-    out = []
-    for lines in groups.values():
-        first, n = lines[0], len(dict.fromkeys(lines))
-        if n == 1:
-            out.append(first)
-        else:
-            out.append(f"{first} (and {n - 1:,} more like it)")
-    return out
 
 
 class _Warnings:
@@ -563,7 +540,7 @@ def _maneuver_file(flag: str, path: str):
 def _cmd_maneuver(args):
     from . import maneuvers
     from .laziness import compare_qss
-    from .simulation import simulate
+    from .simulation import default_engine, simulate
 
     _check_series_flags(args)
     car = _vehicle_from_args(args)
@@ -573,16 +550,11 @@ def _cmd_maneuver(args):
         man.check(car)
     else:
         man = maneuvers.from_preset(args.name, car)
-    engine = args.engine or ("fast" if plant.tire.model == "linear" else "scipy")
-    if plant.tire.model == "linear":
-        resp = simulate(car, man, engine=engine)
-    else:
-        from .nonlinear import simulate_nonlinear
-
-        if engine == "fast":
-            raise OptionError(f"--engine fast is the linear model's; the {plant.tire.model} "
-                              "tire runs on --engine scipy (the default with --tire) or control")
-        resp = simulate_nonlinear(plant, man, engine=engine)
+    try:
+        resp = simulate(plant, man, engine=args.engine)
+    except OptionError as exc:
+        raise exc.named(FLAGS) from None
+    engine = args.engine or default_engine(plant)
     # the chapter's prediction: QSS by the linear S-gains of the car
     cmp = compare_qss(car, man, resp)
     x0 = man.initial_state(car)

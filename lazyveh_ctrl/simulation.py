@@ -70,7 +70,7 @@ from .vehicle import Vehicle
 if TYPE_CHECKING:
     import control as ct
 
-__all__ = ["CHUNK_TRACES", "MAX_BYTES", "is_saturating", "simulate"]
+__all__ = ["CHUNK_TRACES", "MAX_BYTES", "default_engine", "is_saturating", "simulate"]
 
 
 def _as_list(obj, kind, name):
@@ -118,6 +118,29 @@ def is_saturating(vehicle: Vehicle) -> bool:
     (False, True)
     """
     return vehicle.tire.model != "linear"
+
+
+def default_engine(vehicle: Vehicle) -> str:
+    """The engine :func:`simulate` runs a car on when given none.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+
+    Returns
+    -------
+    str
+        ``'fast'`` (the exact discretisation of eq. 1.14) for the linear tire,
+        ``'scipy'`` for a saturating one (:func:`is_saturating`).
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle
+    >>> default_engine(Vehicle.from_preset("chapter"))
+    'fast'
+    """
+    return "scipy" if is_saturating(vehicle) else "fast"
 
 
 def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
@@ -216,7 +239,8 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
         model = cars[saturating.index(True)].tire.model
         raise OptionError(
             f"engine 'fast' is the linear tire's kernel (eq. 1.14) and the vehicle's tire is "
-            f"{model}; use engine='scipy' or 'control' (or the default, None)")
+            f"{model}; use engine='scipy' or 'control' (or the default, None)",
+            argument="engine")
     t = time_grid(mans) if timepts is None else check_time_grid(timepts)
     light = keep is not None
     n_arrays = len(keep) if light else len(PATH_OUTPUTS) + len(PATH_STATES) + 2
@@ -232,9 +256,10 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
     labels = labels_of(cars, mans)
     linear = [i for i in range(n) if not saturating[i]]
     if len(linear) == n:
-        outputs, states = _simulate_linear(cars, mans, t, v_x, delta, labels, engine or "fast",
+        engine = engine or default_engine(cars[0])
+        outputs, states = _simulate_linear(cars, mans, t, v_x, delta, labels, engine,
                                            solve_ivp_kwargs, kept, light)
-        title = f"simulate ({engine or 'fast'})"
+        title = f"simulate ({engine})"
     else:
         outputs = np.empty((len(kept), n, t.size))
         states = None if light else np.empty((len(PATH_STATES), n, t.size))
@@ -242,7 +267,8 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
             sub = (_rows(v_x, linear), _rows(delta, linear))
             out_l, states_l = _simulate_linear(
                 [cars[i] for i in linear], [mans[i] for i in linear], t, *sub,
-                [labels[i] for i in linear], engine or "fast", solve_ivp_kwargs, kept, light)
+                [labels[i] for i in linear], engine or default_engine(cars[linear[0]]),
+                solve_ivp_kwargs, kept, light)
             outputs[:, linear] = out_l
             if states is not None:
                 states[:, linear] = states_l
@@ -253,7 +279,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
         for idx in groups.values():
             # one car's maneuvers as one stacked system (simulate_nonlinear)
             resp = simulate_nonlinear(cars[idx[0]], [mans[i] for i in idx], timepts=t,
-                                      engine=engine or "scipy",
+                                      engine=engine or default_engine(cars[idx[0]]),
                                       solve_ivp_kwargs=solve_ivp_kwargs,
                                       outputs=[PATH_OUTPUTS[k] for k in kept])
             outputs[:, idx] = resp.outputs

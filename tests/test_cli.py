@@ -657,7 +657,7 @@ def test_tire_flags_on_follow_and_maneuver(capsys, tmp_path):
                                                                   rel=1e-9)
     code, _, err = run(capsys, "maneuver", "--name", "chapter-steer-ramp", "--tire", "fiala",
                        "--mu", "0.9", "--engine", "fast")
-    assert code == 2 and "--engine fast is the linear model's" in err
+    assert code == 2 and "--engine 'fast' is the linear tire's kernel" in err
 
 
 # -- issue 17: one unit convention, --csv everywhere, the grid as asked for -------------
