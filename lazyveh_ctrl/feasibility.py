@@ -29,7 +29,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .core.conventions import LIMIT_RTOL, finite_or_none
+from .core.conventions import DELTA_MAX, DELTA_RATE_MAX, LIMIT_RTOL, finite_or_none
 from .core.model import LINEAR_TIRE_A_Y
 from .errors import (
     CriticalSpeedError,
@@ -37,7 +37,7 @@ from .errors import (
     LazyVehError,
     check_positive,
 )
-from .maps import inverse_icr
+from .maps import ICR_V_X_RANGE, inverse_icr
 from .plant import (
     CRITICAL_MARGIN,
     check_below_critical,
@@ -61,14 +61,6 @@ __all__ = [
     "check_feasibility",
 ]
 
-#: Default steer limit [rad]: 30 deg, a road-car steer lock (not from the chapter).
-DELTA_MAX = math.radians(30.0)
-#: Default steer-rate limit [rad/s]: 30 deg/s at the road wheels, about
-#: 500 deg/s at a 16:1 hand wheel (not from the chapter).
-DELTA_RATE_MAX = math.radians(30.0)
-#: Range of v_x of the ICR map the needed ICR must stay in [m/s] (the
-#: ``v_x_range`` of :func:`lazyveh_ctrl.inverse_icr`).
-ICR_V_X_RANGE = (1.0, 60.0)
 _G2_TOL = 1e-9
 #: Largest position gap at a join [m] (the segments are chained exactly: a
 #: larger gap is a defect of the road).

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from .core import kinematics
-from .core.conventions import LIMIT_RTOL, OUTPUTS
+from .core.conventions import DELTA_MAX, LIMIT_RTOL, OUTPUTS
 from .core.model import LINEAR_TIRE_A_Y
 from .core.reprs import short_repr
 from .errors import InfeasibleICRError, OperatingPointError, check_option
@@ -27,6 +27,7 @@ from .plant import below_critical, check_speed, critical_speeds, handling, stead
 from .vehicle import Vehicle
 
 __all__ = [
+    "ICR_V_X_RANGE",
     "ICRInverse",
     "ICRMap",
     "SteadyStateMap",
@@ -37,6 +38,9 @@ __all__ = [
     "tangent_point_curve",
 ]
 
+#: Default range of v_x of the inverse ICR [m/s]: a needed ICR whose speed
+#: falls outside it is infeasible (also the feasibility check's ICR test).
+ICR_V_X_RANGE = (1.0, 60.0)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -364,8 +368,8 @@ def _fail(mask: np.ndarray, reason: str, **values) -> None:
     raise InfeasibleICRError(f"no steady state gives the ICR{at} ({shown}): {reason}")
 
 
-def inverse_icr(vehicle: Vehicle, x_0, y_0, *, v_x_range: tuple[float, float] = (1.0, 60.0),
-                a_y_max: float = LINEAR_TIRE_A_Y, delta_max: float = math.radians(30.0)
+def inverse_icr(vehicle: Vehicle, x_0, y_0, *, v_x_range: tuple[float, float] = ICR_V_X_RANGE,
+                a_y_max: float = LINEAR_TIRE_A_Y, delta_max: float = DELTA_MAX
                 ) -> ICRInverse:
     r"""Speed and steer angle that put the steady-state ICR at (x_0, y_0).
 

@@ -13,6 +13,8 @@ import numpy as np
 
 __all__ = [
     "COEFFICIENT_NAMES",
+    "DELTA_MAX",
+    "DELTA_RATE_MAX",
     "ENGINES",
     "FEEDBACKS",
     "LIMIT_RTOL",
@@ -78,6 +80,13 @@ FEEDBACKS = (None, "lqr")
 #: ``a_y`` of exactly ``a_y_max`` computed as :math:`v_x^2\kappa` from
 #: :math:`v_x = \sqrt{a_{y,max}/\kappa}`) is within it.
 LIMIT_RTOL = 1e-9
+#: Default steer limit [rad]: 30 deg, a road-car steer lock (not from the
+#: chapter); the one default of the feasibility check, the inverse ICR, the
+#: follow options and the CLI's ``--steer-max``.
+DELTA_MAX = math.radians(30.0)
+#: Default steer-rate limit [rad/s]: 30 deg/s at the road wheels, about
+#: 500 deg/s at a 16:1 hand wheel (not from the chapter).
+DELTA_RATE_MAX = math.radians(30.0)
 
 
 def finite_or_none(x):
