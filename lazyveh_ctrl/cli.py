@@ -1238,29 +1238,13 @@ def _register_report(sub):
 # -- handling diagram (saturating tires) ---------------------------------------------
 def _car_with_tire(args, car=None):
     """The vehicle of the flags (or ``car``), its tire law changed by ``--tire`` and ``--mu``."""
-    import dataclasses
-
-    from .tires import Tire
-
     car = _vehicle_from_args(args) if car is None else car
     if args.tire is None and args.mu is None:
         return car
-    old = car.tire
-    model = args.tire or old.model
-    fields = {"model": model, "mu": args.mu if args.mu is not None else old.mu,
-              "cg_height": old.cg_height}
-    if model == "linear":
-        if args.mu is not None:
-            raise LazyVehError("--mu: the linear tire has no friction limit; give --tire "
-                               "fiala or --tire pacejka with --mu")
-        fields["mu"] = None
-    if model == "pacejka":
-        if old.model != "pacejka":
-            raise LazyVehError("--tire pacejka needs the Magic Formula shapes C and E of "
-                               "both axles: give them in the vehicle file's [tire] table")
-        fields.update({k: getattr(old, k) for k in ("C_front", "E_front", "C_rear",
-                                                     "E_rear")})
-    return dataclasses.replace(car, tire=Tire(**fields))
+    try:
+        return car.replace(tire=car.tire.with_law(args.tire, args.mu))
+    except VehicleParameterError as exc:
+        raise VehicleParameterError(f"--tire/--mu: {exc}") from None
 
 
 def _cmd_handling_diagram(args):

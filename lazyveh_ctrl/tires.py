@@ -204,6 +204,47 @@ class Tire:
                 continue
             object.__setattr__(self, name, _check_number(name, value, name[0]))
 
+    def with_law(self, model: str | None = None, mu: float | None = None) -> Tire:
+        """The same tire under another law or friction coefficient.
+
+        What the new law does not use is dropped (``mu`` for the linear law,
+        the Magic Formula factors for any law but ``'pacejka'``); what it uses
+        is kept from this tire unless given (``cg_height``, ``mu``, the
+        shapes), except the Pacejka ``B``, which a new ``mu`` changes: it is
+        derived again from the cornering stiffness.
+
+        Parameters
+        ----------
+        model : {'linear', 'fiala', 'pacejka'}, optional
+            The law; default this tire's.
+        mu : float, optional
+            Friction coefficient [-]; default this tire's.
+
+        Returns
+        -------
+        Tire
+            Validated as any :class:`Tire`: a ``mu`` given to the linear law,
+            or ``'pacejka'`` from a tire without shapes, is refused.
+
+        Examples
+        --------
+        >>> Tire("fiala", mu=0.9, cg_height=0.5).with_law(mu=0.5)
+        Tire(model='fiala', mu=0.5, cg_height=0.5, ...)
+        >>> Tire("fiala", mu=0.9).with_law("linear").mu is None
+        True
+        """
+        fields = dataclasses.asdict(self)
+        fields["model"] = self.model if model is None else model
+        if mu is not None:
+            fields["mu"] = mu
+        elif fields["model"] == "linear":
+            fields["mu"] = None
+        if fields["model"] != "pacejka":
+            fields.update(dict.fromkeys(_SHAPES))
+        elif mu is not None:
+            fields.update(B_front=None, B_rear=None)
+        return Tire(**fields)
+
     @property
     def load_transfer(self) -> bool:
         """Whether a longitudinal acceleration moves load between the axles (a CG height)."""

@@ -565,9 +565,9 @@ def test_handling_diagram_command(capsys, tmp_path):
     code, out, err = run(capsys, "handling-diagram", "--tire", "fiala", "--mu", "0.8",
                          "--plot", str(plot))
     assert code == 0 and plot.stat().st_size > 1000 and "limit a_y 7.848 m/s^2" in out
-    for argv, words in ((["--mu", "0.8"], "linear tire has no friction limit"),
-                        (["--tire", "pacejka", "--mu", "0.8"], "Magic Formula shapes"),
-                        (["--tire", "fiala"], "mu")):
+    for argv, words in ((["--mu", "0.8"], "--tire/--mu: tire mu [-] is not used by the linear"),
+                        (["--tire", "pacejka", "--mu", "0.8"], "Magic Formula shape factor"),
+                        (["--tire", "fiala"], "mu [-] (the friction coefficient")):
         code, out, err = run(capsys, "handling-diagram", *argv)
         assert code == 2 and words in err and len(err.strip().splitlines()) == 1, err
 

@@ -285,3 +285,21 @@ def test_tire_is_frozen_and_law_params():
     assert tire.law_params() == {"mu": 1.0, "shape_c": (1.3, 1.45), "shape_e": (-0.5, 0.3),
                                  "cg_height": None}
     assert Tire("fiala", mu=0.7).law_params()["shape_c"] is None
+
+
+def test_with_law_keeps_what_the_new_law_uses():
+    car = Vehicle.from_preset("chapter")
+    fiala = Tire("fiala", mu=0.9, cg_height=0.5)
+    assert fiala.with_law(mu=0.5) == Tire("fiala", mu=0.5, cg_height=0.5)
+    assert fiala.with_law("linear") == Tire(cg_height=0.5)
+    magic = dict(C_front=1.3, E_front=-0.5, C_rear=1.3, E_rear=-0.5)
+    pac = car.replace(tire=Tire("pacejka", mu=0.9, **magic)).tire  # B derived by the car
+    stated = dataclasses.replace(pac, B_front=pac.B_front or 10.0, B_rear=pac.B_rear or 10.0)
+    wet = stated.with_law(mu=0.5)
+    assert wet.B_front is None and wet.B_rear is None and wet.C_front == 1.3  # B follows mu
+    car.replace(tire=wet)  # a valid car: B derived again from the stiffness
+    assert stated.with_law("fiala") == Tire("fiala", mu=0.9)
+    with pytest.raises(VehicleParameterError, match="not used by the linear tire law"):
+        fiala.with_law("linear", mu=0.9)
+    with pytest.raises(VehicleParameterError, match="required by the pacejka tire law"):
+        fiala.with_law("pacejka")
