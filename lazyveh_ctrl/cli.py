@@ -748,7 +748,8 @@ def _road_from_arg(flag: str, value: str):
 def _add_limit_flags(p, whose: str):
     p.add_argument("--ay-max", type=_number, metavar="A",
                    help=f"lateral-acceleration limit of {whose} [m/s^2] (default: 0.5 g = "
-                        f"{AY_MAX_DEFAULT:g}, the linear-tire range)")
+                        f"{AY_MAX_DEFAULT:g}, the linear-tire range; a saturating tire's "
+                        "steady-state limit, mu g, for a car with one)")
     p.add_argument("--steer-max", type=_number, metavar="DEG",
                    help=f"steer limit of {whose} [deg] (default: "
                         f"{STEER_MAX_DEFAULT_DEG:g})")
@@ -1009,7 +1010,9 @@ def _plot_follow(res, path, lane_half_width):
 _ROAD_CHECK_UNITS = {"v_x": "m/s", "road_length": "m", "limiting_segment": {"s": "m"},
                      "max_speed": "m/s", "max_steer": "rad",
                      "max_steer_rate": "rad/s", "max_lateral_acceleration": "m/s^2",
-                     "max_curvature_jump": "1/m", "limits": _LIMIT_UNITS}
+                     "max_curvature_jump": "1/m", "limits": _LIMIT_UNITS,
+                     "findings": {"value": "its unit", "limit": "its unit", "s": "m",
+                                  "speed": "m/s"}}
 
 
 def _road_check_columns(rep) -> dict[str, tuple[np.ndarray, str]]:
@@ -1083,8 +1086,9 @@ def _register_roads(sub):
                     "(--speed-profile): the steering law uses the "
                     "controller's model (--preset/--vehicle), the simulation the plant "
                     "(--plant-vehicle, default the same car). Before it simulates, the "
-                    "nominal road check (road check, on the controller's model) must say "
-                    "feasible, unless --no-check; it says nothing about the plant.")
+                    "nominal road check (road check, on the controller's model, with the "
+                    "a_y limit of the plant's tire) must say feasible, unless --no-check; it "
+                    "says nothing else about the plant.")
     p.add_argument("--road", required=True, type=_nonempty,
                    help="chapter-road-1, chapter-road-2, s-curve or a road TOML file "
                         "(no default)")

@@ -890,3 +890,30 @@ def test_follow_prints_the_braking_with_its_sign(capsys):
     a = prof.acceleration(prof.s)
     assert a_x["min"] == pytest.approx(a.min()) and a_x["max"] == pytest.approx(a.max())
     assert a.min() < 0 < a.max()
+
+
+def test_the_road_check_takes_the_a_y_limit_of_the_plants_tire(capsys, tmp_path):
+    from lazyveh_ctrl.roads import Arc, Clothoid, Line, Road
+
+    # an arc of 50 m radius: 18 m/s needs 6.48 m/s^2, beyond 0.5 g, within mu g = 8.829
+    road = Road([Line(20.0), Clothoid(40.0, 0.0, 0.02), Arc(40.0, 0.02),
+                 Clothoid(40.0, 0.02, 0.0), Line(20.0)], name="tight")
+    path = road.write_toml(tmp_path / "tight.toml")
+    follow = ["follow", "--road", str(path), "--vx", "18"]
+    code, out, err = run(capsys, *follow)
+    assert code == 3 and "exceeds --ay-max 4.905 m/s^2" in err
+    code, out, err = run(capsys, *follow, "--tire", "fiala", "--mu", "0.9", "--format", "json")
+    assert code == 0, err
+    check = json.loads(out)["nominal_road_check"]
+    assert check["feasible"] is True and check["a_y_limit_source"] == "fiala tire"
+    assert check["limits"]["a_y_max"] == pytest.approx(0.9 * 9.81, rel=1e-12)
+    code, out, err = run(capsys, *follow, "--tire", "fiala", "--mu", "0.9", "--ay-max", "4.905")
+    assert code == 3 and "exceeds --ay-max 4.905 m/s^2" in err  # a given --ay-max wins
+    car = tmp_path / "fiala.toml"
+    car.write_text("[vehicle]\nmass = 1000.0\na1 = 1.0\na2 = 1.5\nyaw_inertia = 1650.0\n"
+                   "cornering_stiffness_front = 60000.0\ncornering_stiffness_rear = 60000.0\n"
+                   "[tire]\nmodel = \"fiala\"\nmu = 0.9\n")
+    code, out, err = run(capsys, "road", "check", str(path), "--vx", "18", "--vehicle", str(car))
+    assert code == 0, err
+    assert re.search(r"max lateral acceleration +6\.48 +m/s\^2 +8\.829 \(the fiala tire's limit",
+                     out)
