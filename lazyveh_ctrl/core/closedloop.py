@@ -243,11 +243,12 @@ def lpv_response(params, timepts, v_x, x0, *, delta=None, path_curvature=None, a
                 (p10 * vy + p11 * r) * iv + b1 * d), d
 
     def stage(x, k, c):
-        return x[0] + k[0] * c, x[1] + k[1] * c
+        (x0, x1), (k0, k1) = x, k
+        return x0 + k0 * c, x1 + k1 * c
 
     def advance(x, k1, k2, k3, k4, h6):
-        return (((k2[0] + k3[0]) * 2.0 + k1[0] + k4[0]) * h6 + x[0],
-                ((k2[1] + k3[1]) * 2.0 + k1[1] + k4[1]) * h6 + x[1])
+        (x0, x1), (a0, a1), (b0, b1), (c0, c1), (d0, d1) = x, k1, k2, k3, k4
+        return ((b0 + c0) * 2.0 + a0 + d0) * h6 + x0, ((b1 + c1) * 2.0 + a1 + d1) * h6 + x1
 
     out = np.empty((3, (t.size + 1) // 2))
 
