@@ -563,12 +563,12 @@ def chapter_form(name: str, *, expand: bool = False) -> sp.Expr:
 
     Notes
     -----
-    Eq. (1.40) divided through by :math:`l^2 C_{lpha 1} C_{lpha 2}`, whose
+    Eq. (1.40) divided through by :math:`l^2 C_{\alpha 1} C_{\alpha 2}`, whose
     denominator is then :math:`1 + K v_x^2` by eqs. (1.28)-(1.29):
 
     .. math::
 
-        S_\kappa = rac{1}{l\,(1 + K v_x^2)}, \qquad
+        S_\kappa = \frac{1}{l\,(1 + K v_x^2)}, \qquad
         S_r = S_\kappa v_x, \qquad S_a = S_\kappa v_x^2
 
     (eqs. 1.40, 1.22, 1.24). The chapter's car gives eq. (1.66),
