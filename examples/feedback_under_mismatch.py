@@ -38,7 +38,7 @@ runs += [follow_road(car, road, v_x, law="inverse", feedback="lqr", plant=worse,
                      design=design)]
 for r in runs:
     print(f"{r.law:8s} {str(r.feedback):5s} max |e| = {r.max_cross_track_error:.4g} m, "
-          f"max steer rate = {r.max_steer_rate:.4f} rad/s")
+          f"max steer rate = {r.max_delta_rate:.4f} rad/s")
 
 fig, axes = plt.subplots(2, 1, figsize=(7, 6))
 plot_cross_track_error(runs[:2], ax=axes[0]).ax.set_title("open loop: the car leaves the road")

@@ -882,8 +882,8 @@ class _NotFeasible(Exception):
 _FOLLOW_UNITS = dict(SIGNAL_UNITS, cross_track_error="m", heading_error="rad", s="m",
                      s_ref="m", kappa_road="1/m")
 _FOLLOW_METRIC_UNITS = {"max_cross_track_error": "m", "rms_cross_track_error": "m",
-                        "final_heading_error": "rad", "max_steer": "rad",
-                        "max_steer_rate": "rad/s", "max_lateral_acceleration": "m/s^2"}
+                        "final_heading_error": "rad", "max_delta": "rad",
+                        "max_delta_rate": "rad/s", "max_lateral_acceleration": "m/s^2"}
 _LIMIT_UNITS = {"a_y_max": "m/s^2", "delta_max": "rad", "delta_rate_max": "rad/s"}
 
 
@@ -941,7 +941,7 @@ def _cmd_follow(args):
             "limits": {k: finite_or_none(x) for k, x in nominal.limits.items()},
             "a_y_limit_source": nominal.a_y_limit_source,
             "warnings": [_finding_words(f) for f in nominal.findings]},
-        "units": {"v_x": "m/s", "speed": "m/s (mean: road length / duration)",
+        "units": {"v_x": "m/s", "v_x_samples": "m/s (mean: road length / duration)",
                   "duration": "s", "max_longitudinal_acceleration": "m/s^2 (of |a_x|)",
                   "longitudinal_acceleration": "m/s^2 (signed: braking < 0)",
                   **_FOLLOW_METRIC_UNITS, "preview_time": "s",
@@ -975,15 +975,15 @@ def _cmd_follow(args):
     print(f"  nominal road check: {state}{enforced}, for the controller model within "
           f"{_limits_text(nominal.limits, nominal.a_y_limit_source)}")
     rows = (("duration", out["duration"], "s"),
-            ("mean speed", out["speed"]["mean"], "m/s"),
+            ("mean speed", out["v_x_samples"]["mean"], "m/s"),
             ("max longitudinal acceleration", out["longitudinal_acceleration"]["max"],
              "m/s^2"),
             ("max braking (a_x < 0)", out["longitudinal_acceleration"]["min"], "m/s^2"),
             ("max cross-track error", out["max_cross_track_error"], "m"),
             ("rms cross-track error", out["rms_cross_track_error"], "m"),
             ("final heading error", out["final_heading_error"], "rad"),
-            ("max steer", _degrees(out["max_steer"]), "deg"),
-            ("max steer rate", _degrees(out["max_steer_rate"]), "deg/s"),
+            ("max steer", _degrees(out["max_delta"]), "deg"),
+            ("max steer rate", _degrees(out["max_delta_rate"]), "deg/s"),
             ("max lateral acceleration", out["max_lateral_acceleration"], "m/s^2"))
     for label, value, unit in rows:
         print(f"  {label:29s} {'-' if value is None else _fmt(value, '.6g')} {unit}")
@@ -1008,18 +1008,18 @@ def _plot_follow(res, path, lane_half_width):
 
 
 _ROAD_CHECK_UNITS = {"v_x": "m/s", "road_length": "m", "limiting_segment": {"s": "m"},
-                     "max_speed": "m/s", "max_steer": "rad",
-                     "max_steer_rate": "rad/s", "max_lateral_acceleration": "m/s^2",
+                     "v_x_max": "m/s", "max_delta": "rad",
+                     "max_delta_rate": "rad/s", "max_lateral_acceleration": "m/s^2",
                      "max_curvature_jump": "1/m", "limits": _LIMIT_UNITS,
                      "findings": {"value": "its unit", "limit": "its unit", "s": "m",
-                                  "speed": "m/s"}}
+                                  "v_x": "m/s"}}
 
 
 def _road_check_columns(rep) -> dict[str, tuple[np.ndarray, str]]:
     """The samples of a road check as CSV columns, in SI units."""
-    return {"s": (rep.s, "m"), "kappa": (rep.kappa, "1/m"), "v_x": (rep.speed, "m/s"),
-            "a_y": (rep.lateral_acceleration, "m/s^2"), "delta": (rep.steer, "rad"),
-            "delta_rate": (rep.steer_rate, "rad/s")}
+    return {"s": (rep.s, "m"), "kappa": (rep.kappa, "1/m"), "v_x": (rep.v_x_samples, "m/s"),
+            "a_y": (rep.lateral_acceleration, "m/s^2"), "delta": (rep.delta, "rad"),
+            "delta_rate": (rep.delta_rate, "rad/s")}
 
 
 def _cmd_road_check(args):
@@ -1052,14 +1052,14 @@ def _cmd_road_check(args):
         return None if x is None or not math.isfinite(x) else _fmt(math.degrees(x), ".4g")
 
     no_ss = "- (no steady state)"
-    rate = ("inf (curvature jump)" if math.isinf(rep.max_steer_rate)
-            else deg(rep.max_steer_rate) or no_ss)
+    rate = ("inf (curvature jump)" if math.isinf(rep.max_delta_rate)
+            else deg(rep.max_delta_rate) or no_ss)
     rows = [
-        ("highest constant speed", num(rep.max_speed) or "inf (straight road)", "m/s",
+        ("highest constant speed", num(rep.v_x_max) or "inf (straight road)", "m/s",
          "by the a_y limit"),
         ("max lateral acceleration", num(rep.max_lateral_acceleration), "m/s^2",
          f"{_fmt(lim['a_y_max'], '.4g')} ({_a_y_limit_words(rep.a_y_limit_source)})"),
-        ("max static steer", deg(rep.max_steer) or no_ss, "deg",
+        ("max static steer", deg(rep.max_delta) or no_ss, "deg",
          f"{deg(lim['delta_max'])} (--steer-max)"),
         ("max static steer rate", rate, "deg/s",
          f"{deg(lim['delta_rate_max'])} (--steer-rate-max)"),

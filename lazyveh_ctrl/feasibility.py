@@ -72,8 +72,8 @@ QUANTITIES = {
     "position_gap": "m",          # G0: a gap at a join
     "critical_speed": "m/s",      # a speed not below the critical speed
     "a_y": "m/s^2",               # required |a_y| = v_x^2 |kappa| above a_y_max
-    "steer": "rad",               # static steer above delta_max
-    "steer_rate": "rad/s",        # its rate above delta_rate_max (inf at a curvature jump)
+    "delta": "rad",               # static steer above delta_max
+    "delta_rate": "rad/s",        # its rate above delta_rate_max (inf at a curvature jump)
     "icr_speed": "m/s",           # the needed ICR's speed outside the ICR map's range
 }
 #: The saturating tire laws' a_y limit sources (:func:`a_y_limit`).
@@ -104,7 +104,7 @@ class Finding:
     segment : int or None
         Index of the road segment holding ``s``, counted from 0 (for a join,
         the segment that starts there).
-    speed : float or None
+    v_x : float or None
         The speed there [m/s] (None for a join's defects).
     limit_name : str or None
         The argument of :func:`check_feasibility` that sets the limit
@@ -117,7 +117,7 @@ class Finding:
 
     Examples
     --------
-    >>> f = Finding("steer", 0.07, 0.05, "rad", s=120.0, segment=1, speed=20.0,
+    >>> f = Finding("delta", 0.07, 0.05, "rad", s=120.0, segment=1, v_x=20.0,
     ...             limit_name="delta_max")
     >>> f.sentence()
     'static steer 0.07 rad exceeds delta_max 0.05 rad at s = 120 m (segment 1), v_x = 20 m/s'
@@ -131,7 +131,7 @@ class Finding:
     unit: str
     s: float | None = None
     segment: int | None = None
-    speed: float | None = None
+    v_x: float | None = None
     limit_name: str | None = None
     limit_source: str | None = None
 
@@ -139,7 +139,7 @@ class Finding:
         """JSON-ready fields in SI units (inf as None) and the sentence."""
         return {"quantity": self.quantity, "value": finite_or_none(self.value),
                 "limit": finite_or_none(self.limit), "unit": self.unit, "s": self.s,
-                "segment": self.segment, "speed": self.speed, "limit_name": self.limit_name,
+                "segment": self.segment, "v_x": self.v_x, "limit_name": self.limit_name,
                 "limit_source": self.limit_source, "sentence": self.sentence()}
 
     def sentence(self, names: Mapping[str, str] | None = None, degrees: bool = False) -> str:
@@ -163,7 +163,7 @@ class Finding:
                 math.degrees(limit)
         name = (names or {}).get(self.limit_name, self.limit_name)
         at = "" if self.s is None else f" at s = {self.s:.6g} m (segment {self.segment})"
-        speed = "" if self.speed is None else f", v_x = {self.speed:.4g} m/s"
+        speed = "" if self.v_x is None else f", v_x = {self.v_x:.4g} m/s"
         q = self.quantity
         if q == "curvature_jump":
             return (f"curvature jumps by {value:.6g} 1/m at the join at s = {self.s:.6g} m: "
@@ -181,11 +181,11 @@ class Finding:
             bound = f"the {self.limit_source}'s limit {limit:.4g} {unit}"
         else:
             bound = f"{name} {limit:.4g} {unit}"
-        if q == "steer_rate" and math.isinf(value):
+        if q == "delta_rate" and math.isinf(value):
             return ("static steer rate is unbounded: the steer must step at a curvature jump "
                     f"({bound})")
-        words = {"a_y": "required |a_y| =", "steer": "static steer",
-                 "steer_rate": "static steer rate"}[q]
+        words = {"a_y": "required |a_y| =", "delta": "static steer",
+                 "delta_rate": "static steer rate"}[q]
         return f"{words} {value:.4g} {unit} exceeds {bound}{at}{speed}"
 
 
@@ -272,22 +272,22 @@ class FeasibilityReport:
     ----------
     road_name, vehicle_name : str
     v_x : float or None
-        Speed [m/s]; None along a speed profile (see ``speed``).
+        Speed [m/s]; None along a speed profile (see ``v_x_samples``).
     s : ndarray
         Arc lengths sampled [m].
     kappa : ndarray
         Road curvature there [1/m].
-    speed : ndarray
+    v_x_samples : ndarray
         Speed there [m/s] (constant, or the profile's).
     lateral_acceleration : ndarray
         Required :math:`a_y = v_x^2\kappa` [m/s^2].
-    steer : ndarray
+    delta : ndarray
         Static steer :math:`\kappa/S_\kappa(v_x)` [rad] (nan above the critical speed).
-    steer_rate : ndarray
+    delta_rate : ndarray
         Its rate :math:`v_x\,d\delta/ds` [rad/s] (inf at curvature jumps).
-    max_speed : float
+    v_x_max : float
         Highest constant speed with :math:`|a_y| \le` ``a_y_max`` [m/s] (inf for a straight road).
-    max_steer, max_steer_rate, max_lateral_acceleration : float
+    max_delta, max_delta_rate, max_lateral_acceleration : float
         Maxima of the absolute values [rad, rad/s, m/s^2].
     icr_within_map : bool
         The steady-state ICR needed at every curved point is reachable in
@@ -314,7 +314,7 @@ class FeasibilityReport:
     limiting_segment : int
         Index of the road segment holding ``limiting_s``.
     limiting_quantity : str
-        Which limit that is: ``'a_y'``, ``'steer'`` or ``'steer_rate'``.
+        Which limit that is: ``'a_y'``, ``'delta'`` or ``'delta_rate'``.
     a_y_limit_source : str
         Where ``limits['a_y_max']`` comes from: ``'a_y_max'`` (given), or
         the tire of the car that drives (:func:`a_y_limit`).
@@ -326,11 +326,11 @@ class FeasibilityReport:
     s: np.ndarray
     kappa: np.ndarray
     lateral_acceleration: np.ndarray
-    steer: np.ndarray
-    steer_rate: np.ndarray
-    max_speed: float
-    max_steer: float
-    max_steer_rate: float
+    delta: np.ndarray
+    delta_rate: np.ndarray
+    v_x_max: float
+    max_delta: float
+    max_delta_rate: float
     max_lateral_acceleration: float
     icr_within_map: bool
     curvature_continuous: bool
@@ -338,7 +338,7 @@ class FeasibilityReport:
     limits: dict
     feasible: bool
     findings: tuple
-    speed: np.ndarray | None = None
+    v_x_samples: np.ndarray | None = None
     speed_profile: str | None = None
     limiting_s: float = 0.0
     limiting_segment: int = 0
@@ -356,8 +356,8 @@ class FeasibilityReport:
         return {
             "road": self.road_name, "vehicle": self.vehicle_name, "v_x": self.v_x,
             "speed_profile": self.speed_profile,
-            "max_speed": num(self.max_speed), "max_steer": num(self.max_steer),
-            "max_steer_rate": num(self.max_steer_rate),
+            "v_x_max": num(self.v_x_max), "max_delta": num(self.max_delta),
+            "max_delta_rate": num(self.max_delta_rate),
             "max_lateral_acceleration": num(self.max_lateral_acceleration),
             "icr_within_map": bool(self.icr_within_map),
             "curvature_continuous": bool(self.curvature_continuous),
@@ -379,11 +379,11 @@ class _Samples:
     kappa: np.ndarray        # curvature [1/m]
     kappa_prime: np.ndarray  # d kappa / ds [1/m^2] of the segment
     segment: np.ndarray      # index of the segment holding s
-    speed: np.ndarray        # [m/s]
+    v_x: np.ndarray          # [m/s]
 
     def where(self, i: int) -> dict:
         return {"s": float(self.s[i]), "segment": int(self.segment[i]),
-                "speed": float(self.speed[i])}
+                "v_x": float(self.v_x[i])}
 
 
 def _road_samples_s(road: Road, ds: float) -> np.ndarray:
@@ -435,24 +435,24 @@ def _check_critical_speed(vehicle: Vehicle, smp: _Samples) -> list[Finding]:
     """A finding at the highest speed if a speed is not below the critical speed."""
     v_c = float(critical_speeds(vehicle.params))
     try:
-        check_below_critical(smp.speed, v_c, who=f"vehicle {vehicle.name or '(unnamed)'}")
+        check_below_critical(smp.v_x, v_c, who=f"vehicle {vehicle.name or '(unnamed)'}")
     except CriticalSpeedError:
-        return [Finding("critical_speed", float(np.max(smp.speed)), v_c, "m/s",
-                        **smp.where(int(np.argmax(smp.speed))))]
+        return [Finding("critical_speed", float(np.max(smp.v_x)), v_c, "m/s",
+                        **smp.where(int(np.argmax(smp.v_x))))]
     return []
 
 
 def _static_steer(vehicle: Vehicle, smp: _Samples, profile: SpeedProfile | None,
                   s_profile) -> tuple[np.ndarray, np.ndarray]:
     r"""Static steer :math:`\kappa/S_\kappa` [rad] and its rate :math:`v_x\,d\delta/ds` [rad/s]."""
-    s_kappa = np.asarray(steady_state_gains(vehicle, smp.speed, "kappa"), dtype=float)
+    s_kappa = np.asarray(steady_state_gains(vehicle, smp.v_x, "kappa"), dtype=float)
     steer = smp.kappa / s_kappa
-    rate = smp.speed * smp.kappa_prime / s_kappa
+    rate = smp.v_x * smp.kappa_prime / s_kappa
     if profile is not None:
         # d(1/S_kappa)/dv_x by a central difference (1/S_kappa is smooth, quadratic in v_x)
-        h = 1e-4 * smp.speed
-        inv_up = 1.0 / steady_state_gains(vehicle, smp.speed + h, "kappa")
-        inv_dn = 1.0 / steady_state_gains(vehicle, smp.speed - h, "kappa")
+        h = 1e-4 * smp.v_x
+        inv_up = 1.0 / steady_state_gains(vehicle, smp.v_x + h, "kappa")
+        inv_dn = 1.0 / steady_state_gains(vehicle, smp.v_x - h, "kappa")
         a_x = np.asarray(profile.acceleration(s_profile))
         rate = rate + smp.kappa * (inv_up - inv_dn) / (2 * h) * a_x
     return steer, rate
@@ -466,16 +466,16 @@ def _check_lateral_acceleration(a_y, a_y_max: float, source: str,
 
 def _check_steer(steer, delta_max: float, smp: _Samples) -> list[Finding]:
     """|static steer| within ``delta_max`` [rad]."""
-    return _over_limit("steer", steer, delta_max, smp, "delta_max")
+    return _over_limit("delta", steer, delta_max, smp, "delta_max")
 
 
 def _check_steer_rate(steer_rate, delta_rate_max: float, continuous: bool,
                       smp: _Samples) -> list[Finding]:
     """|static steer rate| within ``delta_rate_max`` [rad/s]; unbounded at a curvature jump."""
     if not continuous:
-        return [Finding("steer_rate", math.inf, delta_rate_max, "rad/s",
+        return [Finding("delta_rate", math.inf, delta_rate_max, "rad/s",
                         limit_name="delta_rate_max")]
-    return _over_limit("steer_rate", steer_rate, delta_rate_max, smp, "delta_rate_max")
+    return _over_limit("delta_rate", steer_rate, delta_rate_max, smp, "delta_rate_max")
 
 
 def _check_icr(vehicle: Vehicle, steer, smp: _Samples) -> list[Finding]:
@@ -488,7 +488,7 @@ def _check_icr(vehicle: Vehicle, steer, smp: _Samples) -> list[Finding]:
     curved = np.flatnonzero(smp.kappa != 0.0)
     if not curved.size:
         return []
-    beta = steady_state_gains(vehicle, smp.speed[curved], "beta") * steer[curved]
+    beta = steady_state_gains(vehicle, smp.v_x[curved], "beta") * steer[curved]
     radius = 1.0 / smp.kappa[curved]
     x_0, y_0 = -radius * np.sin(beta), radius * np.cos(beta)
 
@@ -507,7 +507,7 @@ def _check_icr(vehicle: Vehicle, steer, smp: _Samples) -> list[Finding]:
         mid = (ok + bad) // 2
         ok, bad = (mid, bad) if reachable(mid) else (ok, mid)
     i = int(curved[bad - 1])
-    v = float(smp.speed[i])
+    v = float(smp.v_x[i])
     low, high = ICR_V_X_RANGE
     return [Finding("icr_speed", v, high if v > high else low, "m/s", **smp.where(i))]
 
@@ -611,14 +611,14 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float | Non
         smp = _sample(road, ds, lambda s: np.asarray(profile(np.clip(s, 0.0, end))))
         s_profile = np.clip(smp.s, 0.0, end)
     if limits.a_y_max is None:
-        top = float(np.max(smp.speed))
+        top = float(np.max(smp.v_x))
         a_lim, source = min((a_y_limit(p, top) for p in plants), key=lambda x: x[0])
         limits = dataclasses.replace(limits, a_y_max=a_lim)
     else:
         source = "a_y_max"
     k_abs = float(np.max(np.abs(smp.kappa)))
-    max_speed = math.sqrt(limits.a_y_max / k_abs) if k_abs > 0 else math.inf
-    a_y = smp.speed**2 * smp.kappa
+    v_x_max = math.sqrt(limits.a_y_max / k_abs) if k_abs > 0 else math.inf
+    a_y = smp.v_x**2 * smp.kappa
     cont = road.continuity()
     jumps = np.abs(np.asarray(cont.curvature_jump, dtype=float))
     findings = _check_joins(cont, k_abs)
@@ -629,28 +629,28 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float | Non
     usage = {"a_y": np.abs(a_y) / limits.a_y_max}
     if critical:
         steer = steer_rate = np.full_like(smp.kappa, np.nan)
-        max_steer = max_rate = math.nan
+        max_delta = max_rate = math.nan
     else:
         steer, steer_rate = _static_steer(vehicle, smp, profile, s_profile)
-        max_steer = float(np.max(np.abs(steer)))
+        max_delta = float(np.max(np.abs(steer)))
         max_rate = float(np.max(np.abs(steer_rate))) if continuous else math.inf
         findings += _check_steer(steer, limits.delta_max, smp)
         findings += _check_steer_rate(steer_rate, limits.delta_rate_max, continuous, smp)
-        usage["steer"] = np.abs(steer) / limits.delta_max
-        usage["steer_rate"] = np.abs(steer_rate) / limits.delta_rate_max
+        usage["delta"] = np.abs(steer) / limits.delta_max
+        usage["delta_rate"] = np.abs(steer_rate) / limits.delta_rate_max
         findings += _check_icr(vehicle, steer, smp)
     quantity = max(usage, key=lambda q: float(np.max(usage[q])))
     i_lim = int(np.argmax(usage[quantity]))
-    icr_ok = not critical and not any(f.quantity in ("a_y", "steer", "icr_speed")
+    icr_ok = not critical and not any(f.quantity in ("a_y", "delta", "icr_speed")
                                       for f in findings)
     return FeasibilityReport(
         road_name=road.name, vehicle_name=vehicle.name, v_x=v, s=smp.s, kappa=smp.kappa,
-        lateral_acceleration=a_y, steer=steer, steer_rate=steer_rate, max_speed=max_speed,
-        max_steer=max_steer, max_steer_rate=max_rate,
+        lateral_acceleration=a_y, delta=steer, delta_rate=steer_rate, v_x_max=v_x_max,
+        max_delta=max_delta, max_delta_rate=max_rate,
         max_lateral_acceleration=float(np.max(np.abs(a_y))), icr_within_map=icr_ok,
         curvature_continuous=continuous,
         max_curvature_jump=float(np.max(jumps)) if jumps.size else 0.0,
         limits=dataclasses.asdict(limits), feasible=not findings, findings=tuple(findings),
-        speed=smp.speed, speed_profile=None if profile is None else profile.name,
+        v_x_samples=smp.v_x, speed_profile=None if profile is None else profile.name,
         limiting_s=float(smp.s[i_lim]), limiting_segment=int(smp.segment[i_lim]),
         limiting_quantity=quantity, a_y_limit_source=source)

@@ -60,7 +60,7 @@ __all__ = ["BACKENDS", "FOLLOW_METRICS", "SIMULATE_METRICS", "SweepDefinitionErr
 #: Metrics of the ``"follow"`` study, the fields of
 #: :class:`lazyveh_ctrl.core.closedloop.FollowMetrics` (SI units: m, m, rad, rad, rad/s, m/s^2).
 FOLLOW_METRICS = ("max_cross_track_error", "rms_cross_track_error", "final_heading_error",
-                  "max_steer", "max_steer_rate", "max_lateral_acceleration")
+                  "max_delta", "max_delta_rate", "max_lateral_acceleration")
 #: Metrics of the ``"simulate"`` study (SI units).
 SIMULATE_METRICS = ("max_lateral_acceleration", "max_yaw_rate", "max_side_slip",
                     "final_X", "final_Y", "final_psi", "max_qss_error_a_y",

@@ -125,7 +125,7 @@ def test_follow_json_matches_library(capsys):
     assert code == 0, err
     data = json.loads(out)
     for key in ("max_cross_track_error", "rms_cross_track_error", "final_heading_error",
-                "max_steer", "max_steer_rate", "max_lateral_acceleration",
+                "max_delta", "max_delta_rate", "max_lateral_acceleration",
                 "nominal_road_check", "left_road", "units", "controller_model", "plant"):
         assert key in data
     ref = follow_road(Vehicle.from_preset("chapter"), roads.chapter_road_2(), 22.0,
@@ -158,7 +158,7 @@ def test_road_check_and_refusal(capsys):
     assert code == 3  # a completed check that says "not feasible"
     data = json.loads(out)
     assert data["feasible"] is False
-    assert data["max_speed"] == pytest.approx(np.sqrt(0.5 * 9.81 * 80.0), rel=1e-9)
+    assert data["v_x_max"] == pytest.approx(np.sqrt(0.5 * 9.81 * 80.0), rel=1e-9)
     code, out, err = run(capsys, "follow", "--road", "chapter-road-1", "--vx", "20")
     assert code == 3 and "--no-check" in err and len(err.strip().splitlines()) == 1
     assert out == "" and "nominal road check" in err
@@ -357,8 +357,8 @@ def test_road_check_steer_rate_at_a_curvature_jump(capsys, tmp_path):
     assert "None" not in out and "inf rad/s" not in out
     code, out, _ = run(capsys, "road", "check", str(path), "--vx", "15", "--format", "json")
     data = json.loads(out)
-    assert code == 3 and data["max_steer_rate"] is None
-    assert data["units"]["max_steer_rate"] == "rad/s"
+    assert code == 3 and data["max_delta_rate"] is None
+    assert data["units"]["max_delta_rate"] == "rad/s"
     assert any("unbounded" in w and "curvature jump" in w for w in data["warnings"])
     assert not any("inf" in w.split() for w in data["warnings"])
 
@@ -589,12 +589,12 @@ def test_follow_along_the_limit_profile(capsys, tmp_path):
     lib = follow_road(car, road, prof, law="inverse", feedback="lqr", a_y_max=4.0)
     assert data["max_cross_track_error"] == pytest.approx(lib.max_cross_track_error, rel=1e-12)
     assert data["duration"] == pytest.approx(float(prof.time(road.length)), rel=1e-12)
-    assert data["speed"]["max"] == pytest.approx(float(prof.v_x.max()), rel=1e-12)
+    assert data["v_x_samples"]["max"] == pytest.approx(float(prof.v_x.max()), rel=1e-12)
     assert data["max_longitudinal_acceleration"] == pytest.approx(3.0, rel=1e-9)
     assert data["units"]["duration"] == "s" and data["v_x"] is None
     assert data["nominal_road_check"]["feasible"] is True
     speed = values[:, names.index("v_x [m/s]")]
-    np.testing.assert_allclose(speed, np.asarray(lib.speed), rtol=1e-9)
+    np.testing.assert_allclose(speed, np.asarray(lib.v_x_samples), rtol=1e-9)
     assert speed.min() < speed.max()
 
 
@@ -755,9 +755,9 @@ def test_every_table_states_its_units(capsys):
     rate = re.search(r"max steer rate +(\S+) deg/s\n", out)
     code, data, _ = run(capsys, *argv, "--format", "json")
     data = json.loads(data)
-    assert data["units"]["max_steer"] == "rad"
-    assert float(steer[1]) == pytest.approx(np.degrees(data["max_steer"]), rel=1e-5)
-    assert float(rate[1]) == pytest.approx(np.degrees(data["max_steer_rate"]), rel=1e-5)
+    assert data["units"]["max_delta"] == "rad"
+    assert float(steer[1]) == pytest.approx(np.degrees(data["max_delta"]), rel=1e-5)
+    assert float(rate[1]) == pytest.approx(np.degrees(data["max_delta_rate"]), rel=1e-5)
     assert " rad\n" not in out.split("max steer", 1)[1]
 
 

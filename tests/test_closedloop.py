@@ -52,7 +52,7 @@ def _assert_metrics_equal(a, b, atol=1e-12):
 
 
 FIELDS_METRICS = ("max_cross_track_error", "rms_cross_track_error", "final_heading_error",
-                  "max_steer", "max_steer_rate", "max_lateral_acceleration")
+                  "max_delta", "max_delta_rate", "max_lateral_acceleration")
 
 
 def test_metrics_only_mode_matches_full_mode_on_road_2():
@@ -177,9 +177,9 @@ def test_metrics_squeeze_and_json():
     # trapezoid by hand: (0.3^2/2 + (0.3^2 + 0.4^2)/2) / 2
     assert m.rms_cross_track_error[0] == pytest.approx(np.sqrt((0.045 + 0.125) / 2.0),
                                                        rel=1e-15)
-    assert m.max_steer_rate[0] == pytest.approx(0.01)
-    assert m.squeezed("max_steer", None, multi_trace=False) == 0.01
-    assert m.squeezed("max_steer", False, multi_trace=False).shape == (1,)
+    assert m.max_delta_rate[0] == pytest.approx(0.01)
+    assert m.squeezed("max_delta", None, multi_trace=False) == 0.01
+    assert m.squeezed("max_delta", False, multi_trace=False).shape == (1,)
     assert m.to_dict()["final_heading_error"] == [0.2]
     assert closedloop.ERROR_STATES == ("e_y", "e_y_dot", "e_psi", "e_psi_dot")
 

@@ -74,11 +74,11 @@ def _quantities(rep):
 def test_feasibility_road_2(car, road2):
     rep = check_feasibility(car, road2, V2)
     assert rep.feasible and rep.warnings == [] and rep.findings == ()
-    assert rep.max_speed == pytest.approx(np.sqrt(0.5 * 9.81 * 100.0), rel=1e-9)
+    assert rep.v_x_max == pytest.approx(np.sqrt(0.5 * 9.81 * 100.0), rel=1e-9)
     assert rep.max_lateral_acceleration == pytest.approx(V2**2 / 100.0, rel=1e-9)
     assert rep.curvature_continuous and rep.icr_within_map
     json.dumps(rep.to_dict())
-    for key in ("max_speed", "max_steer", "max_steer_rate", "max_lateral_acceleration",
+    for key in ("v_x_max", "max_delta", "max_delta_rate", "max_lateral_acceleration",
                 "feasible", "warnings", "findings", "a_y_limit_source"):
         assert key in rep.to_dict()
 
@@ -123,7 +123,7 @@ def test_a_finding_names_quantity_value_limit_unit_and_where(car):
     f = rep.findings[0]
     assert f.value == pytest.approx(20.0**2 / 80.0, rel=1e-12)
     assert f.limit == pytest.approx(0.5 * G, rel=1e-12) and f.unit == "m/s^2"
-    assert f.segment == 2 and f.speed == 20.0 and f.limit_name == "a_y_max"
+    assert f.segment == 2 and f.v_x == 20.0 and f.limit_name == "a_y_max"
     assert float(road.curvature(f.s)) == pytest.approx(1 / 80.0, rel=1e-12)
     start = sum(seg.length for seg in road.segments[:2])
     assert start <= f.s <= start + road.segments[2].length
@@ -133,12 +133,12 @@ def test_a_finding_names_quantity_value_limit_unit_and_where(car):
 def test_findings_to_dict_is_json_and_sentences_render_flags_and_degrees(car, road2):
     rep = check_feasibility(car, road2, V2, delta_max=math.radians(2.0),
                             delta_rate_max=1e-3)
-    assert _quantities(rep) == ["steer", "steer_rate"]
+    assert _quantities(rep) == ["delta", "delta_rate"]
     data = json.loads(json.dumps(rep.to_dict(), allow_nan=False))
     steer = data["findings"][0]
     assert steer | {"s": None, "value": None} == {
-        "quantity": "steer", "value": None, "limit": pytest.approx(math.radians(2.0)),
-        "unit": "rad", "s": None, "segment": steer["segment"], "speed": V2,
+        "quantity": "delta", "value": None, "limit": pytest.approx(math.radians(2.0)),
+        "unit": "rad", "s": None, "segment": steer["segment"], "v_x": V2,
         "limit_name": "delta_max", "limit_source": None, "sentence": rep.warnings[0]}
     assert steer["value"] == pytest.approx(_static_steer(car, 0.01, V2), rel=1e-12)
     f = rep.findings[0]
@@ -151,7 +151,7 @@ def test_findings_to_dict_is_json_and_sentences_render_flags_and_degrees(car, ro
 
 def test_a_straight_road_has_no_findings_at_any_speed_within_the_map(car):
     rep = check_feasibility(car, Road([Line(200.0)]), 59.0)
-    assert rep.feasible and rep.max_speed == math.inf and rep.icr_within_map
+    assert rep.feasible and rep.v_x_max == math.inf and rep.icr_within_map
 
 
 def test_each_check_names_its_own_finding(car):
@@ -161,9 +161,9 @@ def test_each_check_names_its_own_finding(car):
     jumps = [f for f in rep.findings if f.quantity == "curvature_jump"]
     assert [(f.s, f.segment) for f in jumps] == [(50.0, 1), (100.0, 2)]
     assert [f.value for f in jumps] == [pytest.approx(0.01), pytest.approx(-0.01)]
-    rate = next(f for f in rep.findings if f.quantity == "steer_rate")
+    rate = next(f for f in rep.findings if f.quantity == "delta_rate")
     assert rate.value == math.inf and rate.s is None  # the jumps say where
-    assert rep.max_steer_rate == math.inf
+    assert rep.max_delta_rate == math.inf
 
 
 # -- each limit at (1 +- 1e-6) ---------------------------------------------------------
@@ -181,7 +181,7 @@ def test_steer_at_its_limit(car, road2, factor):
     need = _static_steer(car, 0.01, V2)
     rep = check_feasibility(car, road2, V2, delta_max=need / factor)
     assert rep.feasible is (factor < 1)
-    assert _quantities(rep) == ([] if factor < 1 else ["steer"])
+    assert _quantities(rep) == ([] if factor < 1 else ["delta"])
 
 
 @pytest.mark.parametrize("factor", [INSIDE, OUTSIDE], ids=["inside", "outside"])
@@ -192,7 +192,7 @@ def test_steer_rate_at_its_limit(car, road2, factor):
     need = _static_steer(car, rate * V2, V2)
     rep = check_feasibility(car, road2, V2, delta_rate_max=need / factor)
     assert rep.feasible is (factor < 1)
-    assert _quantities(rep) == ([] if factor < 1 else ["steer_rate"])
+    assert _quantities(rep) == ([] if factor < 1 else ["delta_rate"])
 
 
 @pytest.mark.parametrize("factor", [INSIDE, OUTSIDE], ids=["inside", "outside"])
@@ -218,7 +218,7 @@ def test_critical_speed_at_its_limit(gentle, factor):
         rep = check_feasibility(over, gentle, v)
     assert rep.feasible is (factor < 1)
     assert _quantities(rep) == ([] if factor < 1 else ["critical_speed"])
-    assert bool(np.isnan(rep.max_steer)) is (factor > 1)
+    assert bool(np.isnan(rep.max_delta)) is (factor > 1)
 
 
 @pytest.mark.parametrize("factor", [INSIDE, OUTSIDE], ids=["inside", "outside"])
@@ -233,7 +233,7 @@ def test_curvature_jump_at_its_tolerance(car, factor):
         road = Road(segments)
     rep = check_feasibility(car, road, 10.0)
     assert rep.curvature_continuous is (factor < 1)
-    assert _quantities(rep) == ([] if factor < 1 else ["curvature_jump", "steer_rate"])
+    assert _quantities(rep) == ([] if factor < 1 else ["curvature_jump", "delta_rate"])
 
 
 @pytest.mark.parametrize("factor", [INSIDE, OUTSIDE], ids=["inside", "outside"])
@@ -260,7 +260,7 @@ def test_the_tires_limit_admits_a_road_the_linear_limit_refuses(car, fiala, tigh
     assert not linear.feasible and _quantities(linear) == ["a_y"]
     saturating = check_feasibility(fiala, tight, 18.0)
     assert saturating.feasible and saturating.a_y_limit_source == "fiala tire"
-    assert saturating.max_speed == pytest.approx(math.sqrt(0.9 * G * 50.0), rel=1e-12)
+    assert saturating.v_x_max == pytest.approx(math.sqrt(0.9 * G * 50.0), rel=1e-12)
     # the controller's linear model checked with the plant's tire
     assert check_feasibility(car, tight, 18.0, plant=fiala).feasible
     # several plants: the smallest limit, here the linear one

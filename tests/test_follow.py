@@ -77,7 +77,7 @@ def test_straight_road_gives_zero_error(car):
     for law in ("static", "preview", "inverse"):
         res = follow_road(car, road, 20.0, law=law)
         assert res.max_cross_track_error < 1e-9
-        assert res.max_steer == 0.0
+        assert res.max_delta == 0.0
     res = follow_road(car, road, 20.0, law="inverse", feedback="lqr")
     assert res.max_cross_track_error < 1e-9
 
@@ -101,7 +101,7 @@ def test_goal_preview_beats_static_tenfold(car, road2):
 def test_goal_inverse_lqr_under_mismatch(car, worse, road2):
     res = follow_road(car, road2, V2, law="inverse", feedback="lqr", plant=worse)
     assert res.max_cross_track_error <= 0.1
-    assert res.max_steer_rate <= GOAL_RATE_LIMIT
+    assert res.max_delta_rate <= GOAL_RATE_LIMIT
     open_loop = follow_road(car, road2, V2, law="inverse", plant=worse)
     assert open_loop.max_cross_track_error > 10.0  # it leaves the road
 
@@ -205,8 +205,8 @@ def test_response_signals_and_dict(car, road2):
         "rms_cross_track_error": np.sqrt(np.sum(np.diff(t) * (e[1:] ** 2 + e[:-1] ** 2) / 2)
                                          / t[-1]),
         "final_heading_error": proj.heading_error[-1],
-        "max_steer": np.max(np.abs(delta)),
-        "max_steer_rate": np.max(np.abs(np.diff(delta) / np.diff(t))),
+        "max_delta": np.max(np.abs(delta)),
+        "max_delta_rate": np.max(np.abs(np.diff(delta) / np.diff(t))),
         "max_lateral_acceleration": np.max(np.abs(_a_y(car, V2, v_y, r, delta))),
     }
     for key, value in expected.items():
@@ -319,7 +319,7 @@ def test_metrics_have_one_type_for_one_plant_and_a_batch(car, worse, short_road)
     batch = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=[car, worse])
     for res, n in ((one, 1), (batch, 2)):
         for field in ("max_cross_track_error", "rms_cross_track_error", "final_heading_error",
-                      "max_steer", "max_steer_rate", "max_lateral_acceleration"):
+                      "max_delta", "max_delta_rate", "max_lateral_acceleration"):
             value = getattr(res.metrics, field)
             assert isinstance(value, np.ndarray) and value.shape == (n,), field
     # python-control's squeeze: a value for one plant by default, arrays for a batch
@@ -449,7 +449,7 @@ def test_no_steer_jump_at_the_end_of_the_road(car, law, feedback, s_source):
     rate = np.abs(np.diff(res.delta) / np.diff(res.time))
     assert rate[-1] <= 2.0 * rate[-2] + 1e-9
     assert rate[-1] < 1e-6  # rad/s: on the arc the road's curvature does not change
-    assert res.max_steer_rate == rate.max() < np.radians(1.0)
+    assert res.max_delta_rate == rate.max() < np.radians(1.0)
 
 
 @pytest.mark.parametrize(("road", "v_x", "dt"), [

@@ -53,7 +53,7 @@ def test_constant_profile_is_the_constant_speed_run(road, law, feedback):
     for name in ("cross_track_error", "X", "Y", "psi", "delta"):
         np.testing.assert_allclose(along.response.outputs[name], at_speed.response.outputs[name],
                                    rtol=0, atol=1e-9, err_msg=name)
-    np.testing.assert_allclose(along.speed, 18.0, rtol=1e-15)
+    np.testing.assert_allclose(along.v_x_samples, 18.0, rtol=1e-15)
     np.testing.assert_allclose(along.s_ref, 18.0 * along.time, rtol=1e-12, atol=1e-9)
 
 
@@ -147,12 +147,12 @@ def test_profile_run_series_and_json(limit_profile):
     assert res.time[-1] == pytest.approx(t_end, rel=1e-12)
     np.testing.assert_allclose(res.s_ref, limit_profile.arc_length(res.time), rtol=0,
                                atol=1e-9)
-    np.testing.assert_allclose(res.speed, limit_profile(res.s_ref), rtol=1e-12)
+    np.testing.assert_allclose(res.v_x_samples, limit_profile(res.s_ref), rtol=1e-12)
     d = res.to_dict()
     assert d["v_x"] is None and d["speed_profile"] == limit_profile.name
     assert d["duration"] == pytest.approx(t_end, rel=1e-12)
-    assert d["speed"]["min"] == pytest.approx(limit_profile.v_x.min(), rel=1e-9)
-    assert d["speed"]["mean"] == pytest.approx(ROAD_1.length / t_end, rel=1e-12)
+    assert d["v_x_samples"]["min"] == pytest.approx(limit_profile.v_x.min(), rel=1e-9)
+    assert d["v_x_samples"]["mean"] == pytest.approx(ROAD_1.length / t_end, rel=1e-12)
     assert d["max_longitudinal_acceleration"] == pytest.approx(3.0, rel=1e-6)
 
 
@@ -194,11 +194,11 @@ def test_feasibility_along_a_profile(limit_profile):
     assert any(f"(segment {seg})" in w for w in bad.warnings)
     # the steer rate along a profile: v_x d(kappa/S_kappa)/ds, against a difference quotient
     i = np.argsort(ok.s)
-    s, steer = ok.s[i], ok.steer[i]
+    s, steer = ok.s[i], ok.delta[i]
     inner = (s > 1.0) & (s < ROAD_1.length - 1.0)
     fd = np.gradient(steer, s) * limit_profile(s)
     mid = inner & (np.abs(np.gradient(np.gradient(steer, s), s)) < 1e-7)
-    np.testing.assert_allclose(ok.steer_rate[i][mid], fd[mid], rtol=2e-2, atol=1e-5)
+    np.testing.assert_allclose(ok.delta_rate[i][mid], fd[mid], rtol=2e-2, atol=1e-5)
 
 
 def test_bad_profiles_are_refused(limit_profile):
@@ -224,7 +224,7 @@ def test_static_law_error_is_the_lazy_drift(limit_profile):
     from scipy.integrate import cumulative_trapezoid
 
     res = follow_road(CAR, ROAD_1, limit_profile, law="static", **CHECK)
-    t, v = res.time, res.speed
+    t, v = res.time, res.v_x_samples
     delta = ROAD_1.curvature(res.s_ref) / steady_state_gains(CAR, v, "kappa")
     gains = steady_state_gains(CAR, v)
     x_ss = np.stack([gains[:, 0] * delta, gains[:, 1] * delta], axis=-1)

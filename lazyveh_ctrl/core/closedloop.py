@@ -362,7 +362,7 @@ class ClosedLoopSetup:
     v_x : float
         Constant speed [m/s]; the reference point is at :math:`s_{ref} = v_x t`,
         up to the road's end :math:`L` (the first stage speed along a profile).
-    speed : ndarray, shape (n_f,) or None
+    v_x_samples : ndarray, shape (n_f,) or None
         Along a speed profile: :math:`v_x(t)` at the stage times [m/s], the
         plant's speed and the reference point's; None at constant speed.
     gains : ndarray, shape (n_f, 4) or None
@@ -400,7 +400,7 @@ class ClosedLoopSetup:
 
     pieces: geometry.Pieces
     v_x: float
-    speed: np.ndarray | None
+    v_x_samples: np.ndarray | None
     gains: np.ndarray | None
     s_ref: np.ndarray
     timepts: np.ndarray
@@ -542,7 +542,7 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
     else:
         join_gap = np.full(s_out.size, np.inf)
     return ClosedLoopSetup(
-        pieces=pieces, v_x=v, speed=speeds if varying else None,
+        pieces=pieces, v_x=v, v_x_samples=speeds if varying else None,
         gains=k_f.copy() if varying else None, s_ref=s_out, timepts=t, substeps=m,
         steps=np.diff(tf)[::2] * 2.0, gain=k if not scheduled else k[0],
         yaw_rate_ref=v_f * kappa_f, steer_ref=steer_ref, steer_of_s=law,
@@ -567,9 +567,9 @@ class FollowMetrics:
         :math:`\sqrt{\int e^2\,dt / T}`, trapezoidal on the samples [m].
     final_heading_error : ndarray
         Heading error :math:`\psi - \theta` at the end [rad].
-    max_steer : ndarray
+    max_delta : ndarray
         :math:`\max_t |\delta|` [rad].
-    max_steer_rate : ndarray
+    max_delta_rate : ndarray
         Largest :math:`|\Delta\delta/\Delta t|` between samples (the steer is
         held linearly) [rad/s].
     max_lateral_acceleration : ndarray
@@ -579,8 +579,8 @@ class FollowMetrics:
     max_cross_track_error: np.ndarray
     rms_cross_track_error: np.ndarray
     final_heading_error: np.ndarray
-    max_steer: np.ndarray
-    max_steer_rate: np.ndarray
+    max_delta: np.ndarray
+    max_delta_rate: np.ndarray
     max_lateral_acceleration: np.ndarray
 
     def __post_init__(self):
@@ -610,8 +610,8 @@ class FollowMetrics:
             max_cross_track_error=np.max(np.abs(e), axis=-1),
             rms_cross_track_error=np.sqrt(np.trapezoid(e**2, t, axis=-1) / (t[-1] - t[0])),
             final_heading_error=he[:, -1],
-            max_steer=np.max(np.abs(d), axis=-1),
-            max_steer_rate=np.max(np.abs(np.diff(d, axis=-1) / np.diff(t)), axis=-1),
+            max_delta=np.max(np.abs(d), axis=-1),
+            max_delta_rate=np.max(np.abs(np.diff(d, axis=-1) / np.diff(t)), axis=-1),
             max_lateral_acceleration=np.max(np.abs(ay), axis=-1))
 
     def __len__(self) -> int:
@@ -754,13 +754,13 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
     """
     v = setup.v_x
     batch = isinstance(rows, np.ndarray)
-    varying = setup.speed is not None
+    varying = setup.v_x_samples is not None
     if varying:
         # A(v_x(t)) = P/v_x - [[0, v_x], [0, 0]] at every stage (core.model.speed_coefficients)
         coef = tuple(np.ascontiguousarray(q) for q in speed_coefficients(params))
         p00, p01, p10, p11, b0, b1 = coef if batch else (float(q[0]) for q in coef)
-        vs = setup.speed.tolist()
-        ivs = (1.0 / setup.speed).tolist()
+        vs = setup.v_x_samples.tolist()
+        ivs = (1.0 / setup.v_x_samples).tolist()
         gs = setup.gains.tolist()
         if batch:
             ca = np.empty((4,) + np.shape(p00))
@@ -996,13 +996,13 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
     last = t.size - 1
     one, zero = np.ones(nb), np.zeros(nb)
     # a_y = (P11 v_y + P12 r)/v_x + B1 delta (eq. 1.69): the speed enters as 1/v_x only
-    if setup.speed is None:
+    if setup.v_x_samples is None:
         ay_vy = lateral_acceleration(p, setup.v_x, one, zero, zero)
         ay_r = lateral_acceleration(p, setup.v_x, zero, one, zero)
     else:
         ay_vy1 = lateral_acceleration(p, 1.0, one, zero, zero)
         ay_r1 = lateral_acceleration(p, 1.0, zero, one, zero)
-        v_out = setup.speed[::2 * setup.substeps].tolist()
+        v_out = setup.v_x_samples[::2 * setup.substeps].tolist()
     ay_d = lateral_acceleration(p, 1.0, zero, zero, one)
     pieces = setup.pieces
     s_ref = setup.s_ref
@@ -1032,7 +1032,7 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
 
     def accumulate(n, x, d):
         vy, r, ey, ep, ex = x[:5]
-        if setup.speed is None:
+        if setup.v_x_samples is None:
             a_y = np.abs(ay_vy * vy + ay_r * r + ay_d * d)
         else:
             a_y = np.abs((ay_vy1 * vy + ay_r1 * r) / v_out[n] + ay_d * d)
@@ -1053,5 +1053,5 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
     return FollowMetrics(
         max_cross_track_error=acc["max_e"],
         rms_cross_track_error=np.sqrt(acc["sq"] / (t[-1] - t[0])),
-        final_heading_error=acc["he"], max_steer=acc["max_d"],
-        max_steer_rate=acc["max_rate"], max_lateral_acceleration=acc["max_ay"])
+        final_heading_error=acc["he"], max_delta=acc["max_d"],
+        max_delta_rate=acc["max_rate"], max_lateral_acceleration=acc["max_ay"])

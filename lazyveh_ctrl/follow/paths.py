@@ -36,7 +36,7 @@ def run_open_loop(setup: RunSetup, plants, batch: bool, params):
     """The feed-forward alone, through :func:`lazyveh_ctrl.simulate` (``setup.options.engine``)."""
     t, opts = setup.timepts, setup.options
     x0 = setup.initial_states(params)
-    vx = setup.speed
+    vx = setup.v_x_samples
     delta = setup.feedforward.delta
     maneuver = ([Maneuver(t, vx, delta, x0=x) for x in x0] if batch
                 else Maneuver(t, vx, delta, x0=x0[0]))
@@ -55,7 +55,7 @@ def run_control(setup: RunSetup, plants, params):
     method = kwargs.pop("method", "DOP853")
     # one interconnection; each plant enters as python-control params
     cl = steering.closed_loop_system(setup.vehicle, setup.road, design=setup.design)
-    u = np.vstack([setup.speed, setup.feedforward.delta, setup.error_ref])
+    u = np.vstack([setup.v_x_samples, setup.feedforward.delta, setup.error_ref])
     states, steer = [], []
     for p, x in zip(plants, setup.initial_states(params), strict=True):
         # the plant's states, then the reference point's arc length (road_errors.s_ref)

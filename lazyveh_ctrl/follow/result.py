@@ -92,7 +92,7 @@ class FollowResult:
     metrics : FollowMetrics
         One value per plant, arrays of shape (n_traces,). The properties
         ``max_cross_track_error``, ``rms_cross_track_error``,
-        ``final_heading_error``, ``max_steer``, ``max_steer_rate`` and
+        ``final_heading_error``, ``max_delta``, ``max_delta_rate`` and
         ``max_lateral_acceleration`` give them with ``options.squeeze``
         applied (one value for one plant by default).
     vehicle : Vehicle
@@ -101,7 +101,7 @@ class FollowResult:
         The simulated car(s).
     road : Road
     v_x : float or None
-        Speed [m/s]; None along a speed profile (then see ``speed``).
+        Speed [m/s]; None along a speed profile (then see ``v_x_samples``).
     options : FollowOptions
     feasibility : FeasibilityReport
     feedforward : lazyveh_ctrl.steering.FeedForward
@@ -180,7 +180,7 @@ class FollowResult:
         return self._signal("s_ref")
 
     @property
-    def speed(self) -> np.ndarray:
+    def v_x_samples(self) -> np.ndarray:
         """The plant's forward speed :math:`v_x(t)` [m/s]."""
         return self._signal("v_x")
 
@@ -282,14 +282,14 @@ class FollowResult:
         return self._metric("final_heading_error")
 
     @property
-    def max_steer(self):
+    def max_delta(self):
         """Max ``|delta|`` [rad]."""
-        return self._metric("max_steer")
+        return self._metric("max_delta")
 
     @property
-    def max_steer_rate(self):
+    def max_delta_rate(self):
         """Max ``|d delta/dt|`` of the linearly held steer [rad/s]."""
-        return self._metric("max_steer_rate")
+        return self._metric("max_delta_rate")
 
     @property
     def max_lateral_acceleration(self):
@@ -305,7 +305,7 @@ class FollowResult:
         metrics = {f.name: finite_or_none(self._metric(f.name))
                    for f in dataclasses.fields(FollowMetrics)}
         # one plant's series: the speed and the reference are the same for every plant
-        speed, s_ref = (q if q.ndim == 1 else q[0] for q in (self.speed, self.s_ref))
+        speed, s_ref = (q if q.ndim == 1 else q[0] for q in (self.v_x_samples, self.s_ref))
         tau = self.feedforward.preview_time
         if np.ndim(tau):
             tau = {"min": float(np.min(tau)), "max": float(np.max(tau))}
@@ -316,8 +316,8 @@ class FollowResult:
             else [p.name for p in self.plant],
             "v_x": self.v_x,
             "speed_profile": None if self.profile is None else self.profile.name,
-            "speed": {"min": float(np.min(speed)), "max": float(np.max(speed)),
-                      "mean": float(self.road.length / self.duration)},
+            "v_x_samples": {"min": float(np.min(speed)), "max": float(np.max(speed)),
+                              "mean": float(self.road.length / self.duration)},
             "duration": self.duration,
             "max_longitudinal_acceleration": float(np.max(np.abs(a_x))),
             # signed: braking is the min, < 0
@@ -365,19 +365,19 @@ def measure(setup: RunSetup, plants, batch: bool, params, states, steer) -> Foll
     import control as ct
 
     t, v, road = setup.timepts, setup.v_x, setup.road
-    outs = path_outputs(params[:, None, :], setup.speed, steer, np.moveaxis(states, 1, 0))
+    outs = path_outputs(params[:, None, :], setup.v_x_samples, steer, np.moveaxis(states, 1, 0))
     for i, p in enumerate(plants):
         if is_saturating(p):  # a_y of the tire law, (F_y1 + F_y2)/m (eq. 1.10)
             from ..nonlinear import nonlinear_path_outputs
 
             a_x = setup.feedforward.a_x
             outs[PATH_OUTPUTS.index("a_y"), i] = nonlinear_path_outputs(
-                p.tire.model, params[i], p.tire.law_params(), setup.speed, steer[i],
+                p.tire.model, params[i], p.tire.law_params(), setup.v_x_samples, steer[i],
                 states[i], a_x, outputs=["a_y"])[0]
     s_proj, e, he = closedloop.track_errors(road.pieces, v, t, states[:, 2], states[:, 3],
                                             states[:, 4], s_ref=setup.s_ref)
     s_ref = np.broadcast_to(setup.s_ref, e.shape)
-    speed = np.broadcast_to(setup.speed, e.shape)
+    speed = np.broadcast_to(setup.v_x_samples, e.shape)
     k_road = np.asarray(road.curvature(s_proj), dtype=float)
     metrics = FollowMetrics.from_series(t, e, he, steer, outs[PATH_OUTPUTS.index("a_y")])
     outputs = np.concatenate([outs, np.stack([steer, e, he, s_proj, s_ref, k_road, speed])])

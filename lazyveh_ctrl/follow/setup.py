@@ -140,7 +140,7 @@ class RunSetup:
         else the speed at the start).
     s_ref : ndarray
         The reference point's arc length at ``timepts`` [m].
-    speed : ndarray
+    v_x_samples : ndarray
         :math:`v_x` at ``timepts`` [m/s].
     """
 
@@ -157,7 +157,7 @@ class RunSetup:
     kernel: closedloop.ClosedLoopSetup | None
     profile: SpeedProfile | None = None
     s_ref: np.ndarray | None = None
-    speed: np.ndarray | None = None
+    v_x_samples: np.ndarray | None = None
 
     def initial_errors(self, params) -> np.ndarray:
         r"""Initial path errors ``(v_y, r, e_y, e_psi, e_x)`` of plants, shape (n, 5).
@@ -295,7 +295,7 @@ def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | N
                                                   substeps=int(opts.substeps))
     return RunSetup(vehicle=vehicle, road=road, v_x=v, options=opts, feasibility=report,
                     timepts=t, feedforward=ff, design=design, gain=gain, error_ref=eref,
-                    kernel=kernel, s_ref=v * t, speed=np.full(t.size, v))
+                    kernel=kernel, s_ref=v * t, v_x_samples=np.full(t.size, v))
 
 
 def _refuse_infeasible(opts, report, vehicle, road, where: str) -> None:
@@ -355,4 +355,4 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
     return RunSetup(vehicle=vehicle, road=road, v_x=float(ff.v_x[0]), options=opts,
                     feasibility=report, timepts=t, feedforward=ff, design=design, gain=gain,
                     error_ref=eref, kernel=kernel, profile=profile, s_ref=s_f[::every],
-                    speed=ff.v_x.copy())
+                    v_x_samples=ff.v_x.copy())
