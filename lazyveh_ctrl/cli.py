@@ -25,6 +25,8 @@ import numpy as np
 
 from . import __version__
 from .core.conventions import (
+    DELTA_MAX,
+    DELTA_RATE_MAX,
     ENGINES,
     FEEDBACKS,
     LAWS,
@@ -45,7 +47,7 @@ from .errors import (
     VehicleParameterError,
     check_positive,
 )
-from .feasibility import DELTA_MAX, DELTA_RATE_MAX
+from .maps import ICR_V_X_RANGE
 from .plant import CRITICAL_FRACTION
 from .speed_profile import LONGITUDINAL_LIMITS
 
@@ -725,7 +727,8 @@ def _register_transient(sub):
                    help="lateral ICR coordinate y_0 [m], > 0 a left turn (no default)")
     _add_vehicle_flags(p)
     p.add_argument("--vx-range", type=_number, nargs=2, metavar=("VMIN", "VMAX"),
-                   help="allowed speeds [m/s] (default: 1 60)")
+                   help="allowed speeds [m/s] (default: "
+                        f"{' '.join(f'{v:g}' for v in ICR_V_X_RANGE)})")
     p.add_argument("--ay-max", type=_number,
                    help=f"lateral-acceleration limit [m/s^2] (default: 0.5 g = "
                         f"{AY_MAX_DEFAULT:g})")

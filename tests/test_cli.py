@@ -293,16 +293,20 @@ def reloaded_cli():
 
 def test_the_cli_takes_its_defaults_from_the_library(capsys, monkeypatch, reloaded_cli):
     """Change a library default and the CLI's help and behaviour follow it."""
-    from lazyveh_ctrl import feasibility, roads, speed_profile
+    from lazyveh_ctrl import maps, roads, speed_profile
+    from lazyveh_ctrl.core import conventions
 
-    monkeypatch.setattr(feasibility, "DELTA_MAX", math.radians(12.5))
-    monkeypatch.setattr(feasibility, "DELTA_RATE_MAX", math.radians(7.25))
+    monkeypatch.setattr(conventions, "DELTA_MAX", math.radians(12.5))
+    monkeypatch.setattr(conventions, "DELTA_RATE_MAX", math.radians(7.25))
+    monkeypatch.setattr(maps, "ICR_V_X_RANGE", (2.0, 45.0))
     monkeypatch.setitem(speed_profile.LONGITUDINAL_LIMITS, "a_x_min", -1.5)
     cli = reloaded_cli()
     assert cli.main(["follow", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
     assert "[deg] (default: 12.5)" in text and "at the road wheels (default: 7.25)" in text
     assert "< 0 [m/s^2] (default: -1.5)" in text
+    assert cli.main(["icr", "--help"]) == 0
+    assert "allowed speeds [m/s] (default: 2 45)" in capsys.readouterr().out
     code, out, err = run(capsys, "road", "check", "chapter-road-1", "--speed-profile", "limit",
                          "--format", "json")
     assert code == 0, err  # the profile brakes at -1.5 m/s^2
