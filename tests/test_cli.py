@@ -281,19 +281,22 @@ def test_limit_defaults_are_the_library_defaults(capsys):
 
 
 @pytest.fixture
-def reloaded_cli():
+def reloaded_cli(monkeypatch):
     """``reload(cli)`` after the test changed a library default; the real one afterwards."""
     import importlib
 
     from lazyveh_ctrl import cli
 
     yield lambda: importlib.reload(cli)
+    monkeypatch.undo()  # the library's own defaults back before the CLI reads them again
     importlib.reload(cli)
 
 
 def test_the_cli_takes_its_defaults_from_the_library(capsys, monkeypatch, reloaded_cli):
     """Change a library default and the CLI's help and behaviour follow it."""
-    from lazyveh_ctrl import maps, roads, speed_profile
+    # every module that binds the defaults is imported before the patch, so only the CLI
+    # (reloaded) reads the patched values
+    from lazyveh_ctrl import feasibility, follow, maps, roads, speed_profile  # noqa: F401
     from lazyveh_ctrl.core import conventions
 
     monkeypatch.setattr(conventions, "DELTA_MAX", math.radians(12.5))
