@@ -31,6 +31,7 @@ import numpy as np
 
 from .core.conventions import DELTA_MAX, DELTA_RATE_MAX, LIMIT_RTOL, finite_or_none
 from .core.model import LINEAR_TIRE_A_Y
+from .core.reprs import short_repr
 from .errors import (
     CriticalSpeedError,
     InfeasibleICRError,
@@ -187,6 +188,9 @@ class Finding:
         words = {"a_y": "required |a_y| =", "delta": "static steer",
                  "delta_rate": "static steer rate"}[q]
         return f"{words} {value:.4g} {unit} exceeds {bound}{at}{speed}"
+
+    def __repr__(self) -> str:
+        return short_repr(self, "quantity", "value", "limit", "unit", "s", "segment", "v_x")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -369,6 +373,11 @@ class FeasibilityReport:
             "limiting_segment": {"index": self.limiting_segment, "s": num(self.limiting_s),
                                  "quantity": self.limiting_quantity},
         }  # fmt: skip
+
+    def __repr__(self) -> str:
+        return short_repr(self, "road_name", "vehicle_name", "v_x", "feasible",
+                          "limiting_quantity", "max_lateral_acceleration", "max_delta",
+                          "v_x_max", findings=len(self.findings))
 
 
 @dataclasses.dataclass(frozen=True)

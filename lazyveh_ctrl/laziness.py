@@ -441,7 +441,7 @@ class LazinessMap:
 
 def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[float] | None = None,
                  rates: Sequence[float] | None = None, *, output: str = "a_y",
-                 threshold: float | None = None, v_x: float = 20.0, v_start: float = 10.0,
+                 threshold: float | None = None, v_x: float = 20.0, v_x_start: float = 10.0,
                  delta: float = math.radians(2.0), delta_start: float = math.radians(1.0),
                  settle: float = 3.0, dt: float = 0.005) -> LazinessMap:
     """Laziness map: QSS deviation over a grid of ramp magnitude x ramp rate.
@@ -461,7 +461,7 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
         lazy.
     kind : {'steer', 'speed'}
         Steer ramps at constant ``v_x`` from ``delta_start``, or speed ramps
-        at constant ``delta`` from ``v_start``.
+        at constant ``delta`` from ``v_x_start``.
     magnitudes : sequence of float, optional
         Ramp sizes [rad or m/s]; default 0.25-1 deg (from 1 deg at 20 m/s) or
         3.75-15 m/s (from 10 m/s at 2 deg), which keep the chapter's car
@@ -474,7 +474,7 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
         Threshold for the deviation time [output unit]; default 1 % of the
         chapter's a_y,max (0.0491 m/s^2) for ``a_y``, else 1 % of the largest
         QSS change over the grid.
-    v_x, v_start, delta, delta_start : float
+    v_x, v_x_start, delta, delta_start : float
         Operating point [m/s], [rad].
     settle : float
         Hold after each ramp [s].
@@ -497,7 +497,7 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
     else:
         mags = np.array([3.75, 7.5, 11.25, 15.0]) if magnitudes is None else magnitudes
         rts = np.array([2.0, 4.0, A_X_MAX, 15.0]) if rates is None else rates
-        build = [[speed_ramp(vehicle, v_start, v_start + mg, mg / rt, delta, settle)
+        build = [[speed_ramp(vehicle, v_x_start, v_x_start + mg, mg / rt, delta, settle)
                   for rt in rts] for mg in mags]
     mags, rts = np.asarray(mags, dtype=float), np.asarray(rts, dtype=float)
     flat = [m for row in build for m in row]

@@ -401,7 +401,7 @@ class Maneuver:
         return short_repr(self, "name", "time", "v_x", "delta", duration=self.duration)
 
 
-def speed_ramp(vehicle: Vehicle, v_start: float, v_end: float, ramp_time: float,
+def speed_ramp(vehicle: Vehicle, v_x_start: float, v_x_end: float, ramp_time: float,
                delta: float, settle: float = 3.0, name: str = "") -> Maneuver:
     """A speed ramp at constant steer, from steady state, then held.
 
@@ -409,7 +409,7 @@ def speed_ramp(vehicle: Vehicle, v_start: float, v_end: float, ramp_time: float,
     ----------
     vehicle : Vehicle
         The car (the initial state is its steady state).
-    v_start, v_end : float
+    v_x_start, v_x_end : float
         Speeds [m/s].
     ramp_time : float
         Duration of the ramp [s].
@@ -420,9 +420,9 @@ def speed_ramp(vehicle: Vehicle, v_start: float, v_end: float, ramp_time: float,
     name : str
         Label.
     """
-    m = Maneuver([0.0, ramp_time, ramp_time + settle], [v_start, v_end, v_end],
+    m = Maneuver([0.0, ramp_time, ramp_time + settle], [v_x_start, v_x_end, v_x_end],
                  [delta] * 3, name=name,
-                 description=f"v_x {v_start:g} -> {v_end:g} m/s in {ramp_time:g} s at delta "
+                 description=f"v_x {v_x_start:g} -> {v_x_end:g} m/s in {ramp_time:g} s at delta "
                              f"{math.degrees(delta):.3g} deg")
     m.check(vehicle)
     return m

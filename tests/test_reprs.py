@@ -63,7 +63,15 @@ RESULTS = {
     "FollowMetrics": (lambda: _follow().metrics, None),
     "RunSetup": (lambda: _setup(), "v_x"),
     "FailureLevel": (lambda: _failure(), "on_road_up_to"),
+    "FeasibilityReport": (lambda: _feasibility(), "max_delta"),
+    "Finding": (lambda: _feasibility().findings[0], "limit"),
 }
+
+
+def _feasibility():
+    from lazyveh_ctrl.feasibility import check_feasibility
+
+    return check_feasibility(CAR, ROAD, 20.0, delta_max=0.01)
 
 
 def _follow():

@@ -711,7 +711,7 @@ def _laziness_map(vehicle, quick, speeds, kind):
         kw = ({"magnitudes": np.radians([1.0, 2.0]), "rates": np.radians([1.0, 4.0])}
               if kind == "steer" else {"magnitudes": _SPEED_RAMPS_QUICK, "rates": [4.0, 15.0]})
     if speeds.scale != 1.0:  # the chapter's operating points, scaled
-        kw["v_x" if kind == "steer" else "v_start"] = (speeds.maneuver_2 if kind == "steer"
+        kw["v_x" if kind == "steer" else "v_x_start"] = (speeds.maneuver_2 if kind == "steer"
                                                        else speeds.maneuver_1[0])
         if kind == "speed":
             kw["magnitudes"] = speeds.scale * (_SPEED_RAMPS_QUICK if quick else _SPEED_RAMPS)
