@@ -20,5 +20,5 @@ car = Vehicle.from_preset("chapter")
 for kind in ("steer", "speed"):
     lmap = laziness_map(car, kind)
     plot_laziness_map(lmap)
-    print(kind, lmap.claims())
+    print(kind, lmap.claims)
 plt.show()

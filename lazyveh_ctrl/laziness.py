@@ -406,6 +406,7 @@ class LazinessMap:
         return short_repr(self, "kind", "output", "magnitudes", "rates", "max_error",
                           "deviation_time", "threshold")
 
+    @property
     def claims(self) -> dict[str, bool]:
         """The chapter's two claims (Figs. 1.19-1.22), checked on the map.
 
@@ -484,7 +485,7 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
     Returns
     -------
     LazinessMap
-        The maps and the threshold; :meth:`LazinessMap.claims` checks the
+        The maps and the threshold; :attr:`LazinessMap.claims` checks the
         chapter's claims.
     """
     check_option("kind", kind, ("steer", "speed"))

@@ -89,11 +89,11 @@ def test_qss_error_shrinks_with_rate(rate):
 def test_laziness_map_claims(chapter_car):
     steer = laziness_map(chapter_car, "steer")
     assert steer.max_error.shape == (4, 4)
-    claims = steer.claims()
+    claims = steer.claims
     assert claims["smaller_rate_lazier"]
     assert claims["smaller_magnitude_shorter"]
     speed = laziness_map(chapter_car, "speed")
-    assert speed.claims()["smaller_rate_lazier"]
+    assert speed.claims["smaller_rate_lazier"]
     # Each entry of the batch map equals a single simulation.
     m = maneuvers.steer_ramp(chapter_car, 20.0, math.radians(1.0),
                              math.radians(1.0) + steer.magnitudes[1],

@@ -335,7 +335,7 @@ def test_linear_handling_diagram_keeps_its_constant_gradient_in_view():
 @pytest.mark.parametrize("rate, size", [(True, True), (False, True), (True, False)])
 def test_laziness_map_title_says_the_claims_in_words(rate, size):
     lmap = _small_lazy_map(rate, size)
-    assert lmap.claims() == {"smaller_rate_lazier": rate, "smaller_magnitude_shorter": size}
+    assert lmap.claims == {"smaller_rate_lazier": rate, "smaller_magnitude_shorter": size}
     title = plot_laziness_map(lmap).figure.get_suptitle()
     assert "True" not in title and "False" not in title
     assert ("a smaller rate is lazier" in title) == rate

@@ -114,7 +114,7 @@ def plot_qss_comparison(comparison: QSSComparison, outputs=("v_y", "r", "a_y"),
 
 
 def _claim_words(claims: dict) -> str:
-    """The chapter's two claims (:meth:`LazinessMap.claims`) as a sentence each."""
+    """The chapter's two claims (:attr:`LazinessMap.claims`) as a sentence each."""
     rate = "is" if claims["smaller_rate_lazier"] else "is not"
     size = "does" if claims["smaller_magnitude_shorter"] else "does not"
     return (f"a smaller rate {rate} lazier at every magnitude; a smaller magnitude {size} "
@@ -125,7 +125,7 @@ def plot_laziness_map(lmap: LazinessMap, ax=None) -> PlotResult:
     """The laziness map: max QSS deviation and deviation time over magnitude x rate.
 
     The title says whether the chapter's two claims (Figs. 1.19-1.22,
-    :meth:`~lazyveh_ctrl.laziness.LazinessMap.claims`) hold on the map.
+    :attr:`~lazyveh_ctrl.laziness.LazinessMap.claims`) hold on the map.
 
     Parameters
     ----------
@@ -167,5 +167,5 @@ def plot_laziness_map(lmap: LazinessMap, ax=None) -> PlotResult:
         ax.set_ylabel("ramp magnitude " + ("[deg]" if steer else "[m/s]"))
         artists[field] = mesh
     fig.suptitle(f"Laziness map ({lmap.kind} ramps, {_LABELS[lmap.output]}):\n"
-                 f"{_claim_words(lmap.claims())}", fontsize="medium")
+                 f"{_claim_words(lmap.claims)}", fontsize="medium")
     return PlotResult(fig, axes, artists)

@@ -60,7 +60,7 @@ def _laziness_map(lm) -> dict:
     steer = lm.kind == "steer"
     return {"magnitudes": lm.magnitudes, "rates": lm.rates, "output": lm.output,
             "max_error": lm.max_error, "deviation_time": lm.deviation_time,
-            "threshold": lm.threshold, "claims": lm.claims(),
+            "threshold": lm.threshold, "claims": lm.claims,
             "units": {"magnitudes": SIGNAL_UNITS["delta" if steer else "v_x"],
                       "rates": "rad/s" if steer else "m/s^2",
                       "max_error": SIGNAL_UNITS[lm.output], "deviation_time": "s"}}
