@@ -153,7 +153,11 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
     vehicle : Vehicle or sequence of Vehicle
         The car(s). A car with the linear tire runs on eq. (1.14), one with
         a saturating tire on the nonlinear path model
-        (:func:`is_saturating`); a batch may mix them.
+        (:func:`is_saturating`); a batch may mix them. The maneuvers of one
+        saturating car (one object) run as one stacked ``solve_ivp`` system
+        (:func:`~lazyveh_ctrl.nonlinear.simulate_nonlinear`), which agrees
+        with single runs to the integrator's tolerance, not to the last
+        digit (as a linear batch does to the fast engine's steps).
     maneuver : Maneuver or sequence of Maneuver
         The input histories. With sequences, vehicles and maneuvers are
         paired one to one, or one of them is broadcast to the other's length.

@@ -305,6 +305,13 @@ def test_a_mixed_batch_runs_each_car_as_alone(chapter_car):
     for i, car in enumerate((chapter_car, wet, chapter_car)):
         alone = simulate(car, m, outputs=["a_y", "y_0"])
         np.testing.assert_array_equal(batch.outputs[:, i], alone.outputs)
+    # one saturating car's maneuvers: one stacked system, as simulate_nonlinear runs them
+    from lazyveh_ctrl.nonlinear import simulate_nonlinear
+
+    half = Maneuver(m.time, m.v_x, 0.5 * m.delta)
+    both = simulate([wet, chapter_car, wet], [m, m, half], outputs=["r"])
+    ref = simulate_nonlinear(wet, [m, half], timepts=both.time, outputs=["r"])
+    np.testing.assert_array_equal(both.outputs["r"][[0, 2]], ref.outputs["r"])
 
 
 def test_a_saturating_car_with_load_transfer_is_loaded_by_the_maneuvers_acceleration(
