@@ -15,6 +15,8 @@ steady-state gains and handling need numpy alone.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import dataclasses
 import functools
 import math
@@ -57,6 +59,7 @@ __all__ = [
     "below_critical",
     "check_below_critical",
     "check_speed",
+    "validated_speeds",
     "critical_speed_on_locus",
     "critical_speeds",
     "handling",
@@ -89,8 +92,38 @@ CRITICAL_FRACTION = 0.95
 SPEED_RANGE = (1e-3, 1e3)
 
 
+#: True while a caller that has validated its speeds runs the layers below it
+#: (:func:`validated_speeds`).
+_SPEEDS_VALIDATED = contextvars.ContextVar("lazyveh_ctrl_speeds_validated", default=False)
+
+
+@contextlib.contextmanager
+def validated_speeds() -> Iterator[None]:
+    """Run a block whose speeds were validated once, at its edge: no :func:`check_speed` again.
+
+    A caller that has checked its speed (:func:`lazyveh_ctrl.follow_road`
+    does, once) runs the functions below it in this block; there
+    :func:`check_speed` converts its input and checks nothing, so the speed
+    travels down as a float or array in m/s and is validated once.
+
+    Examples
+    --------
+    >>> with validated_speeds():
+    ...     check_speed(22.0, single=True)
+    22.0
+    """
+    token = _SPEEDS_VALIDATED.set(True)
+    try:
+        yield
+    finally:
+        _SPEEDS_VALIDATED.reset(token)
+
+
 def check_speed(v_x, name: str = "v_x", *, single: bool = False):
     """Validate forward speeds: finite and within :data:`SPEED_RANGE` [m/s].
+
+    Within :func:`validated_speeds` (the caller validated them at its edge)
+    the speeds are converted only.
 
     Parameters
     ----------
@@ -113,6 +146,14 @@ def check_speed(v_x, name: str = "v_x", *, single: bool = False):
         finite, or outside :data:`SPEED_RANGE` (1e-3 to 1e3 m/s), or if
         ``single`` and ``v_x`` is not a scalar.
     """
+    if _SPEEDS_VALIDATED.get():
+        arr = np.asarray(v_x, dtype=float)
+        return float(arr) if single else arr
+    return _validate_speed(v_x, name, single)
+
+
+def _validate_speed(v_x, name: str, single: bool):
+    """:func:`check_speed`'s checks: the one place a speed is validated."""
     kind = np.asarray(v_x).dtype.kind if not isinstance(v_x, str | bytes | bool) else "U"
     if kind not in "iuf":
         raise OperatingPointError(

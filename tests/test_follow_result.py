@@ -76,3 +76,41 @@ def test_failure_level_uses_the_rule():
     assert res.left_road(0.1) and not res.left_road(10.0)
     assert fl.failed_at == 22.0 and fl.on_road_up_to == 0.0
     assert fl.max_cross_track_error[0] == res.max_cross_track_error
+
+
+@pytest.mark.parametrize("kw", [dict(law="static"), dict(law="preview", lag="yaw"),
+                                dict(law="inverse", feedback="lqr"),
+                                dict(law="static", s_source="projection", feedback="lqr")])
+def test_one_follow_road_call_validates_the_speed_once(monkeypatch, kw):
+    from lazyveh_ctrl import plant
+
+    seen = []
+    validate = plant._validate_speed
+
+    def counting(v_x, name, single):
+        seen.append(v_x)
+        return validate(v_x, name, single)
+
+    monkeypatch.setattr(plant, "_validate_speed", counting)
+    res = follow_road(CAR, SHORT, 21.3, plant=[CAR, WORN], **kw)
+    assert seen == [21.3]
+    # check_speed is called on the way down (steering, plant, feasibility), and checks
+    # nothing there; outside a follow_road call it checks again
+    assert res.feasibility.feasible
+    with pytest.raises(LazyVehError, match="v_x must be finite, between 0.001 and 1000 m/s"):
+        follow_road(CAR, SHORT, 1e4)
+    assert seen == [21.3, 1e4]
+    plant.check_speed(20.0)
+    assert seen == [21.3, 1e4, 20.0]
+
+
+def test_along_a_profile_the_profile_validated_its_speeds(monkeypatch):
+    from lazyveh_ctrl import plant, speed_profile
+
+    prof = speed_profile.table([0.0, 100.0, SHORT.length], [15.0, 18.0, 16.0])
+    seen = []
+    validate = plant._validate_speed
+    monkeypatch.setattr(plant, "_validate_speed",
+                        lambda v, name, single: seen.append(name) or validate(v, name, single))
+    follow_road(CAR, SHORT, prof, law="inverse", feedback="lqr", dt=0.05)
+    assert seen == []

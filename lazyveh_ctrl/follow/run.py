@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..plant import validated_speeds
 from ..simulation import is_saturating
 from ..vehicle import Vehicle
 from .options import FollowOptions, follow_options
@@ -58,15 +59,16 @@ def run_follow(setup: RunSetup, plant: Vehicle | Sequence[Vehicle] | None = None
     batch, plants = _plants(plant, setup.vehicle)
     params = np.array([p.params for p in plants])
     opts = setup.options
-    if any(is_saturating(p) for p in plants):
-        states, steer = run_saturating(setup, plants, params)
-    elif setup.kernel is None and not opts.closed_loop:
-        states, steer = run_open_loop(setup, plants, batch, params)
-    elif opts.engine == "fast":
-        states, steer = run_kernel(setup, plants, params)
-    else:
-        states, steer = run_control(setup, plants, params)
-    return measure(setup, plants, batch, params, states, np.asarray(steer))
+    with validated_speeds():  # by prepare_follow
+        if any(is_saturating(p) for p in plants):
+            states, steer = run_saturating(setup, plants, params)
+        elif setup.kernel is None and not opts.closed_loop:
+            states, steer = run_open_loop(setup, plants, batch, params)
+        elif opts.engine == "fast":
+            states, steer = run_kernel(setup, plants, params)
+        else:
+            states, steer = run_control(setup, plants, params)
+        return measure(setup, plants, batch, params, states, np.asarray(steer))
 
 
 def follow_road(vehicle: Vehicle, road, v_x, *, plant: Vehicle | Sequence[Vehicle] | None = None,

@@ -18,7 +18,12 @@ from ..core import closedloop
 from ..core.reprs import short_repr
 from ..errors import InfeasibleRoadError, ManeuverError, check_positive
 from ..feasibility import FeasibilityReport, check_feasibility
-from ..plant import check_speed, steady_state_gains, steady_state_gains_batch
+from ..plant import (
+    check_speed,
+    steady_state_gains,
+    steady_state_gains_batch,
+    validated_speeds,
+)
 from ..roads import Road
 from ..speed_profile import SpeedProfile
 from ..vehicle import Vehicle
@@ -269,8 +274,17 @@ def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | N
     if not isinstance(opts, FollowOptions):
         raise TypeError(f"options must be a FollowOptions, got {type(opts).__name__}")
     if isinstance(v_x, SpeedProfile):
-        return _prepare_profile(vehicle, road, v_x, opts, plant)
-    v = check_speed(v_x, single=True)
+        # its speeds were validated when it was made (SpeedProfile)
+        with validated_speeds():
+            return _prepare_profile(vehicle, road, v_x, opts, plant)
+    v = check_speed(v_x, single=True)  # the one validation of v_x on the follow path
+    with validated_speeds():
+        return _prepare_constant(vehicle, road, v, opts, plant)
+
+
+def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOptions,
+                      plant) -> RunSetup:
+    """:func:`prepare_follow` at a constant, validated speed ``v`` [m/s]."""
     report = check_feasibility(vehicle, road, v, plant=plant, **dataclasses.asdict(opts.limits))
     _refuse_infeasible(opts, report, vehicle, road, f"v_x = {v:g} m/s")
     tau = steering.preview_time(vehicle, v, opts.lag) if opts.law == "preview" else 0.0
