@@ -521,6 +521,25 @@ def _check_icr(vehicle: Vehicle, steer, smp: _Samples) -> list[Finding]:
     return [Finding("icr_speed", v, high if v > high else low, "m/s", **smp.where(i))]
 
 
+def _sample_at_speed(road: Road, v_x, profile: SpeedProfile | None, ds: float):
+    """The constant speed (None along a profile), the samples, and s clipped to the profile."""
+    if profile is None:
+        v = check_speed(v_x, single=True)
+        return v, _sample(road, ds, lambda s: np.full(s.size, v)), None
+    profile.check_covers(road)
+    end = min(road.length, profile.length)
+    smp = _sample(road, ds, lambda s: np.asarray(profile(np.clip(s, 0.0, end))))
+    return None, smp, np.clip(smp.s, 0.0, end)
+
+
+def _with_a_y_limit(limits: Limits, plants: list[Vehicle], v_x: float) -> tuple[Limits, str]:
+    """``limits`` with the a_y limit used, and its source: given, else the plants' smallest."""
+    if limits.a_y_max is not None:
+        return limits, "a_y_max"
+    a_lim, source = min((a_y_limit(p, v_x) for p in plants), key=lambda x: x[0])
+    return dataclasses.replace(limits, a_y_max=a_lim), source
+
+
 def _plants(vehicle: Vehicle, plant) -> list[Vehicle]:
     if plant is None:
         return [vehicle]
@@ -609,22 +628,8 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float | Non
     limits = Limits(a_y_max, delta_max, delta_rate_max)
     ds = check_positive("ds", ds, "m", LazyVehError)
     plants = _plants(vehicle, plant)
-    if profile is None:
-        v = check_speed(v_x, single=True)
-        s_profile = None
-        smp = _sample(road, ds, lambda s: np.full(s.size, v))
-    else:
-        profile.check_covers(road)
-        v = None
-        end = min(road.length, profile.length)
-        smp = _sample(road, ds, lambda s: np.asarray(profile(np.clip(s, 0.0, end))))
-        s_profile = np.clip(smp.s, 0.0, end)
-    if limits.a_y_max is None:
-        top = float(np.max(smp.v_x))
-        a_lim, source = min((a_y_limit(p, top) for p in plants), key=lambda x: x[0])
-        limits = dataclasses.replace(limits, a_y_max=a_lim)
-    else:
-        source = "a_y_max"
+    v, smp, s_profile = _sample_at_speed(road, v_x, profile, ds)
+    limits, source = _with_a_y_limit(limits, plants, float(np.max(smp.v_x)))
     k_abs = float(np.max(np.abs(smp.kappa)))
     v_x_max = math.sqrt(limits.a_y_max / k_abs) if k_abs > 0 else math.inf
     a_y = smp.v_x**2 * smp.kappa

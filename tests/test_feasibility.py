@@ -196,14 +196,16 @@ def test_steer_rate_at_its_limit(car, road2, factor):
 
 
 @pytest.mark.parametrize("factor", [INSIDE, OUTSIDE], ids=["inside", "outside"])
-def test_icr_map_speed_at_its_limit(car, gentle, factor):
-    top = ICR_V_X_RANGE[1]
-    rep = check_feasibility(car, gentle, top * factor)
+@pytest.mark.parametrize("bound", [0, 1], ids=["lowest", "top"])
+def test_icr_map_speed_at_its_limit(car, gentle, bound, factor):
+    limit = ICR_V_X_RANGE[bound]
+    v = limit * (factor if bound else 2 - factor)  # below the lowest speed is outside
+    rep = check_feasibility(car, gentle, v)
     assert rep.feasible is (factor < 1) and rep.icr_within_map is (factor < 1)
     assert _quantities(rep) == ([] if factor < 1 else ["icr_speed"])
     if factor > 1:
         f = rep.findings[0]
-        assert (f.value, f.limit, f.unit, f.segment) == (top * factor, top, "m/s", 1)
+        assert (f.value, f.limit, f.unit, f.segment) == (v, limit, "m/s", 1)
 
 
 @pytest.mark.parametrize("factor", [INSIDE, OUTSIDE], ids=["inside", "outside"])
