@@ -5,7 +5,7 @@ The same 10,000-car draw as ``monte_carlo.py`` (C +-20 %, m +-10 %, Iz +-10 %), 
 closed-loop kernel, twice in the same run:
 
 * along ``speed_profile.limit(car, road 1, a_y_max=4, a_x_min=-3, a_x_max=2,
-  v_max=30)``: the LPV kernel, the gains scheduled at every stage;
+  v_x_max=30)``: the LPV kernel, the gains scheduled at every stage;
 * at a constant speed equal to that profile's mean speed (road length over its
   duration), so that both runs cover the same road in the same time (with the
   road check off: that speed needs 5.1 m/s^2 on the tight arc).
@@ -29,7 +29,7 @@ from lazyveh_ctrl import Vehicle, follow_road, maneuvers, roads, speed_profile, 
 
 SPREAD = {"cornering_stiffness_front": 0.2, "cornering_stiffness_rear": 0.2, "mass": 0.1,
           "yaw_inertia": 0.1}
-LIMITS = {"a_y_max": 4.0, "a_x_min": -3.0, "a_x_max": 2.0, "v_max": 30.0}
+LIMITS = {"a_y_max": 4.0, "a_x_min": -3.0, "a_x_max": 2.0, "v_x_max": 30.0}
 
 
 def _timed_sweep(car, args, study="follow", **kw):

@@ -26,7 +26,7 @@ from lazyveh_ctrl.plotting import plot_speed_profile
 
 car = Vehicle.from_preset("chapter")
 road = roads.chapter_road_1()
-limits = {"a_y_max": 4.0, "a_x_min": -3.0, "a_x_max": 2.0, "v_max": 30.0}
+limits = {"a_y_max": 4.0, "a_x_min": -3.0, "a_x_max": 2.0, "v_x_max": 30.0}
 prof = speed_profile.limit(car, road, **limits)
 worse = car.replace(cornering_stiffness_front=1.2 * car.cornering_stiffness_front,
                     cornering_stiffness_rear=0.8 * car.cornering_stiffness_rear)

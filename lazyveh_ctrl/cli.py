@@ -78,7 +78,7 @@ units:
 #: The flag of each library argument that a flag gives as is (same name, same unit):
 #: an error about the argument names the flag (:meth:`LazyVehError.named`).
 FLAGS = {"v_x": "--vx", "v_x_range": "--vx-range", "a_y_max": "--ay-max",
-         "a_x_min": "--ax-min", "a_x_max": "--ax-max", "v_max": "--vmax", "engine": "--engine"}
+         "a_x_min": "--ax-min", "a_x_max": "--ax-max", "v_x_max": "--vmax", "engine": "--engine"}
 
 #: The library's default limits, as the help texts print them (in the flags' units).
 AY_MAX_DEFAULT = LINEAR_TIRE_A_Y  # [m/s^2], 0.5 g
@@ -791,7 +791,7 @@ def _add_speed_flags(p):
                         f"{LONGITUDINAL_LIMITS['a_x_max']:g})")
     p.add_argument("--vmax", type=_number, metavar="V",
                    help=f"top speed of --speed-profile limit [m/s] (default: "
-                        f"{LONGITUDINAL_LIMITS['v_max']:g})")
+                        f"{LONGITUDINAL_LIMITS['v_x_max']:g})")
 
 
 def _speed_from_args(args, car, road):
@@ -813,7 +813,7 @@ def _speed_from_args(args, car, road):
         return _load("speed profile", "--speed-profile", args.speed_profile,
                      speed_profile.SpeedProfile.from_toml)
     given = {"a_y_max": args.ay_max, "a_x_min": args.ax_min, "a_x_max": args.ax_max,
-             "v_max": args.vmax}
+             "v_x_max": args.vmax}
     defaults = {"a_y_max": AY_MAX_DEFAULT, **LONGITUDINAL_LIMITS}
     values = {k: defaults[k] if x is None else x for k, x in given.items()}
     try:

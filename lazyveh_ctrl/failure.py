@@ -105,7 +105,7 @@ def failure_level(vehicle: Vehicle, road: Road, levels, *, plant: Vehicle | None
                   law: str = "static", feedback: str | None = None, kind: str = "speed",
                   lane_half_width: float = LANE_HALF_WIDTH, tolerance: float = 0.1,
                   dt: float = 0.02, a_x_min: float = -3.0, a_x_max: float = 2.0,
-                  v_max: float | None = None) -> FailureLevel:
+                  v_x_max: float | None = None) -> FailureLevel:
     r"""Raise the speed, or the a_y of a speed profile, until a law drives the car off the road.
 
     Parameters
@@ -133,9 +133,9 @@ def failure_level(vehicle: Vehicle, road: Road, levels, *, plant: Vehicle | None
         down to this width [m/s or m/s^2].
     dt : float
         Output step of the runs [s].
-    a_x_min, a_x_max, v_max : float
+    a_x_min, a_x_max, v_x_max : float
         The other limits of the ``limit`` profile [m/s^2, m/s^2, m/s]
-        (``kind='a_y_max'``); ``v_max`` defaults to 40 m/s, or 95 % of an
+        (``kind='a_y_max'``); ``v_x_max`` defaults to 40 m/s, or 95 % of an
         oversteer ``vehicle``'s critical speed if lower.
 
     Returns
@@ -176,9 +176,9 @@ def failure_level(vehicle: Vehicle, road: Road, levels, *, plant: Vehicle | None
         check_below_critical(lv[-1], v_c, name="levels",
                              who=f"the controller's model {vehicle.name or '(unnamed)'}",
                              why="(the laws need its steady state)")
-    if v_max is None:
-        v_max = min(40.0, CRITICAL_FRACTION * v_c)
-    prof = {"a_x_min": a_x_min, "a_x_max": a_x_max, "v_max": v_max}
+    if v_x_max is None:
+        v_x_max = min(40.0, CRITICAL_FRACTION * v_c)
+    prof = {"a_x_min": a_x_min, "a_x_max": a_x_max, "v_x_max": v_x_max}
     run = functools.partial(_level_run, vehicle, road, plant, kind, law=law,
                             feedback=feedback, dt=dt, profile_limits=prof,
                             lane_half_width=bound)

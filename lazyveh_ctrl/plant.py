@@ -724,7 +724,7 @@ class Handling:
         return plot_steady_state_responses(self, ax=ax, **kw)
 
 
-def critical_speed_on_locus(vehicle: Vehicle, v_max: float | None = None) -> float:
+def critical_speed_on_locus(vehicle: Vehicle, v_x_max: float | None = None) -> float:
     """The speed where the largest real part of the plant's poles crosses zero [m/s].
 
     The pole-locus route to the critical speed, independent of the closed
@@ -735,7 +735,7 @@ def critical_speed_on_locus(vehicle: Vehicle, v_max: float | None = None) -> flo
     ----------
     vehicle : Vehicle
         The car.
-    v_max : float, optional
+    v_x_max : float, optional
         Top of the searched range [m/s]; default 1 km/s, or 10 times the
         closed form if that is higher.
 
@@ -750,15 +750,15 @@ def critical_speed_on_locus(vehicle: Vehicle, v_max: float | None = None) -> flo
     >>> round(critical_speed_on_locus(Vehicle.from_preset("oversteer-demo")), 6)
     27.386128
     """
-    if v_max is None:
+    if v_x_max is None:
         v_c = float(critical_speeds(vehicle.params))
-        v_max = max(1e3, 10 * v_c) if math.isfinite(v_c) else 1e3
+        v_x_max = max(1e3, 10 * v_c) if math.isfinite(v_c) else 1e3
 
     def top(v):
         a, _, _, _ = _state_space_arrays(vehicle, v)
         return np.max(np.linalg.eigvals(a).real, axis=-1)
 
-    grid = np.geomspace(0.05, v_max, 400)
+    grid = np.geomspace(0.05, v_x_max, 400)
     values = top(grid)
     sign_change = np.nonzero((values[:-1] < 0) & (values[1:] >= 0))[0]
     if sign_change.size == 0:

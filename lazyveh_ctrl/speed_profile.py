@@ -24,7 +24,7 @@ Examples
 >>> from lazyveh_ctrl import Vehicle, roads, speed_profile
 >>> car = Vehicle.from_preset("chapter")
 >>> prof = speed_profile.limit(car, roads.chapter_road_1(), a_y_max=4.0, a_x_min=-3.0,
-...                            a_x_max=2.0, v_max=30.0)
+...                            a_x_max=2.0, v_x_max=30.0)
 >>> bool(prof.v_x.max() <= 30.0), prof.interpolation
 (True, 'constant-acceleration')
 """
@@ -51,8 +51,8 @@ __all__ = ["INTERPOLATIONS", "LONGITUDINAL_LIMITS", "SpeedProfile", "constant", 
 INTERPOLATIONS = ("linear", "constant-acceleration")
 #: The package's longitudinal limits of :func:`limit` (not from the chapter): braking
 #: ``a_x_min`` = -3 m/s^2 (signed: braking is negative), driving ``a_x_max`` = 2 m/s^2
-#: and ``v_max`` = 30 m/s, the chapter's top speed. The CLI's and the report's defaults.
-LONGITUDINAL_LIMITS = {"a_x_min": -3.0, "a_x_max": 2.0, "v_max": 30.0}
+#: and ``v_x_max`` = 30 m/s, the chapter's top speed. The CLI's and the report's defaults.
+LONGITUDINAL_LIMITS = {"a_x_min": -3.0, "a_x_max": 2.0, "v_x_max": 30.0}
 # A profile that covers a road may end short of it by this relative rounding.
 _COVER_RTOL = 1e-9
 
@@ -331,20 +331,20 @@ def _limit(name: str, value, unit: str, sign: int = 1) -> float:
 
 
 def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_max: float,
-          v_max: float, ds: float | None = None) -> SpeedProfile:
+          v_x_max: float, ds: float | None = None) -> SpeedProfile:
     r"""The fastest profile within lateral and longitudinal acceleration limits.
 
     Parameters
     ----------
     vehicle : Vehicle
-        The car (an oversteer car's ``v_max`` must stay below its critical speed).
+        The car (an oversteer car's ``v_x_max`` must stay below its critical speed).
     road : Road
         The road; its exact curvature :math:`\kappa(s)` sets the lateral limit.
     a_y_max : float
         Largest :math:`|a_y| = v_x^2|\kappa(s)|` [m/s^2], > 0.
     a_x_min, a_x_max : float
         Braking (< 0) and driving (> 0) limits of :math:`a_x` [m/s^2].
-    v_max : float
+    v_x_max : float
         Top speed [m/s].
     ds : float, optional
         Knot spacing [m]; default 0.5 m (at most 1/2000 of the road), plus
@@ -360,7 +360,7 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
     Raises
     ------
     SpeedProfileError
-        A limit of the wrong sign, not finite, or a ``v_max`` at or above the
+        A limit of the wrong sign, not finite, or a ``v_x_max`` at or above the
         critical speed.
 
     Notes
@@ -380,10 +380,10 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
     a_x_max = _limit("a_x_max", a_x_max, "m/s^2")
     brake = -_limit("a_x_min", a_x_min, "m/s^2", sign=-1)
     try:
-        v_top = check_speed(v_max, "v_max", single=True)
+        v_top = check_speed(v_x_max, "v_x_max", single=True)
     except OperatingPointError as exc:
         raise SpeedProfileError(str(exc), argument=exc.argument) from None
-    check_below_critical(v_top, critical_speeds(vehicle.params), name="v_max",
+    check_below_critical(v_top, critical_speeds(vehicle.params), name="v_x_max",
                          who=f"vehicle {vehicle.name or '(unnamed)'}",
                          why="for the laws to have a steady state")
     if ds is None:
@@ -416,4 +416,4 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
         v2[i] = min(v2[i], v2[i + 1] + 2 * brake * step[i])
     return SpeedProfile(s, np.sqrt(v2), "constant-acceleration",
                         name=f"limit a_y {a_y_max:g}, a_x [{-brake:g}, {a_x_max:g}], "
-                             f"v_max {v_top:g}")
+                             f"v_x_max {v_top:g}")

@@ -315,7 +315,7 @@ def test_the_cli_takes_its_defaults_from_the_library(capsys, monkeypatch, reload
     assert code == 0, err  # the profile brakes at -1.5 m/s^2
     car, road = Vehicle.from_preset("chapter"), roads.chapter_road_1()
     prof = speed_profile.limit(car, road, a_y_max=0.5 * 9.81, a_x_min=-1.5, a_x_max=2.0,
-                               v_max=30.0)
+                               v_x_max=30.0)
     assert json.loads(out)["speed_profile"] == prof.name
 
 
@@ -592,7 +592,7 @@ def test_follow_along_the_limit_profile(capsys, tmp_path):
     names, values = _read_csv(csv)
     data = json.loads(out)
     car, road = Vehicle.from_preset("chapter"), roads.chapter_road_1()
-    prof = speed_profile.limit(car, road, a_y_max=4.0, a_x_min=-3.0, a_x_max=2.0, v_max=30.0)
+    prof = speed_profile.limit(car, road, a_y_max=4.0, a_x_min=-3.0, a_x_max=2.0, v_x_max=30.0)
     lib = follow_road(car, road, prof, law="inverse", feedback="lqr", a_y_max=4.0)
     assert data["max_cross_track_error"] == pytest.approx(lib.max_cross_track_error, rel=1e-12)
     assert data["duration"] == pytest.approx(float(prof.time(road.length)), rel=1e-12)
@@ -886,9 +886,9 @@ def test_follow_prints_the_braking_with_its_sign(capsys):
     code, out, err = run(capsys, *flags)
     assert code == 0, err
     prof = speed_profile.limit(Vehicle.from_preset("chapter"), roads.chapter_road_2(),
-                               a_y_max=3.0, v_max=25.0,
+                               a_y_max=3.0, v_x_max=25.0,
                                **{k: v for k, v in speed_profile.LONGITUDINAL_LIMITS.items()
-                                  if k != "v_max"})
+                                  if k != "v_x_max"})
     braking = re.search(r"max braking \(a_x < 0\) +(\S+) m/s\^2", out)
     driving = re.search(r"max longitudinal acceleration +(\S+) m/s\^2", out)
     assert float(braking[1]) == pytest.approx(-3.0) and float(driving[1]) == pytest.approx(2.0)

@@ -472,7 +472,7 @@ def test_road_timepts_along_profiles_steps_at_most_dt(car):
 
     road = roads.chapter_road_1()
     for prof, dt in ((speed_profile.limit(car, road, a_y_max=4.0, a_x_min=-3.0, a_x_max=2.0,
-                                          v_max=30.0), 0.02),
+                                          v_x_max=30.0), 0.02),
                      (speed_profile.table([0.0, 400.0, 800.0], [12.0, 20.0, 15.0]), 0.05)):
         t = road_timepts(road, prof, dt)
         assert t[0] == 0.0 and t[-1] == float(prof.time(road.length))

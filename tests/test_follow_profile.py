@@ -14,7 +14,7 @@ from lazyveh_ctrl.roads import Arc, Clothoid, Line, Road
 
 CAR = Vehicle.from_preset("chapter")
 ROAD_1 = roads.chapter_road_1()
-LIMITS = {"a_y_max": 4.0, "a_x_min": -3.0, "a_x_max": 2.0, "v_max": 30.0}
+LIMITS = {"a_y_max": 4.0, "a_x_min": -3.0, "a_x_max": 2.0, "v_x_max": 30.0}
 # the runs reach a_y_max to the 1 % of the profile's knots, and the transient a little more
 CHECK = {"a_y_max": 1.05 * LIMITS["a_y_max"]}
 
@@ -161,7 +161,7 @@ def test_engines_agree_along_a_profile():
     # profile that brakes into the bend and drives out of it
     road = Road([Line(10.0), Clothoid(30.0, 0.0, 0.01), Arc(40.0, 0.01),
                  Clothoid(30.0, 0.01, 0.0), Line(15.0)], name="short")
-    prof = speed_profile.limit(CAR, road, a_y_max=3.0, a_x_min=-3.0, a_x_max=2.0, v_max=25.0)
+    prof = speed_profile.limit(CAR, road, a_y_max=3.0, a_x_min=-3.0, a_x_max=2.0, v_x_max=25.0)
     worse = CAR.replace(cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
     fast = follow_road(CAR, road, prof, law="inverse", feedback="lqr", plant=worse, dt=0.02)
     ctrl = follow_road(CAR, road, prof, law="inverse", feedback="lqr", plant=worse, dt=0.02,

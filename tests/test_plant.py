@@ -407,8 +407,8 @@ def test_one_critical_speed_guard_for_every_caller():
     road = roads.Road([roads.Line(50.0)])
     calls = {
         "v_x": lambda: steady_state_gains(demo, v_c),
-        "v_max": lambda: speed_profile.limit(demo, road, a_y_max=4.0, a_x_min=-3.0,
-                                             a_x_max=2.0, v_max=v_c),
+        "v_x_max": lambda: speed_profile.limit(demo, road, a_y_max=4.0, a_x_min=-3.0,
+                                             a_x_max=2.0, v_x_max=v_c),
         "levels": lambda: failure_level(demo, road, [10.0, v_c]),
         "v_x ": lambda: nonlinear_steady_state(demo, v_c, 0.01),
     }

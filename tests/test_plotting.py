@@ -207,7 +207,7 @@ def test_speed_profile_plot_draws_the_profile_and_its_limit():
     from lazyveh_ctrl.plotting import plot_speed_profile
 
     road = roads.chapter_road_2()
-    prof = speed_profile.limit(CAR, road, a_y_max=4.0, a_x_min=-3.0, a_x_max=2.0, v_max=30.0)
+    prof = speed_profile.limit(CAR, road, a_y_max=4.0, a_x_min=-3.0, a_x_max=2.0, v_x_max=30.0)
     res = plot_speed_profile(prof, road, a_y_max=4.0)
     s, v = res.artists["v_x"][0].get_data()
     np.testing.assert_allclose(v, prof(s))

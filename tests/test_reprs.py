@@ -52,7 +52,7 @@ RESULTS = {
                     "v_x"),
     "LQRDesign": (lambda: steering.lqr_schedule(CAR), None),
     "SpeedProfile": (lambda: speed_profile.limit(CAR, ROAD, a_y_max=3.0, a_x_min=-3.0,
-                                                 a_x_max=2.0, v_max=30.0), None),
+                                                 a_x_max=2.0, v_x_max=30.0), None),
     "Maneuver": (lambda: maneuvers.chapter_speed_ramp(CAR), "duration"),
     "SweepResult": (_sweep, "seed"),
     "RoadSamples": (lambda: ROAD.evaluate(np.linspace(0.0, 900.0, 901)), None),

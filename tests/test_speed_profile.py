@@ -14,7 +14,7 @@ from lazyveh_ctrl.errors import (
 from lazyveh_ctrl.speed_profile import SpeedProfile
 
 CAR = Vehicle.from_preset("chapter")
-LIMITS = {"a_y_max": 4.0, "a_x_min": -3.0, "a_x_max": 2.0, "v_max": 30.0}
+LIMITS = {"a_y_max": 4.0, "a_x_min": -3.0, "a_x_max": 2.0, "v_x_max": 30.0}
 
 
 @pytest.fixture(scope="module", params=["chapter-road-1", "chapter-road-2", "s-curve"])
@@ -32,7 +32,7 @@ def test_limit_holds_every_limit_to_one_percent(road_and_profile):
     assert a_y.max() >= 0.999 * LIMITS["a_y_max"]
     a_x = prof.acceleration(s[:-1])
     assert a_x.min() >= 1.01 * LIMITS["a_x_min"] and a_x.max() <= 1.01 * LIMITS["a_x_max"]
-    assert v.max() <= LIMITS["v_max"] * (1 + 1e-12)
+    assert v.max() <= LIMITS["v_x_max"] * (1 + 1e-12)
 
 
 def test_limit_is_the_fastest(road_and_profile):
@@ -41,7 +41,7 @@ def test_limit_is_the_fastest(road_and_profile):
     s, v = prof.s, prof.v_x
     kappa = np.abs(road.evaluate(s).kappa)
     a = (v[1:] ** 2 - v[:-1] ** 2) / (2 * np.diff(s))
-    tight = np.isclose(v, LIMITS["v_max"], rtol=1e-9)
+    tight = np.isclose(v, LIMITS["v_x_max"], rtol=1e-9)
     # the lateral limit of a knot is the sharpest curvature of the two pieces that meet there
     kbar = np.maximum(kappa, np.maximum(np.append(kappa[1:], 0), np.append(0, kappa[:-1])))
     tight |= np.isclose(v**2 * kbar, LIMITS["a_y_max"], rtol=1e-6)
@@ -54,7 +54,7 @@ def test_limit_is_the_fastest(road_and_profile):
 def test_road_2_reaches_the_top_speed_on_its_straights():
     road = roads.chapter_road_2()
     prof = speed_profile.limit(CAR, road, **LIMITS)
-    assert prof(0.0) == pytest.approx(LIMITS["v_max"])
+    assert prof(0.0) == pytest.approx(LIMITS["v_x_max"])
     assert prof.v_x.min() == pytest.approx(np.sqrt(LIMITS["a_y_max"] * 100.0), rel=1e-6)
 
 
@@ -99,7 +99,7 @@ def test_constant_and_table():
      SpeedProfileError, "a_y_max must be finite and > 0"),
     (lambda: speed_profile.limit(Vehicle.from_preset("oversteer-demo"), roads.chapter_road_1(),
                                  **LIMITS), CriticalSpeedError,
-     "v_max must be below the critical speed 27.3861"),
+     "v_x_max must be below the critical speed 27.3861"),
 ])
 def test_bad_profiles_are_refused(make, error, words):
     with pytest.raises(error, match=words):

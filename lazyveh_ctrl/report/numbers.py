@@ -79,7 +79,7 @@ def _speed_profile(runs) -> dict:
     return {"profile": prof.to_dict(), "limits": runs["limits"],
             "mean_speed": runs["mean_speed"],
             **{k: runs[k].to_dict() for k in ("static", "inverse", "constant")},
-            "units": {"limits": "m/s^2 (a_y_max, a_x_min, a_x_max), m/s (v_max)",
+            "units": {"limits": "m/s^2 (a_y_max, a_x_min, a_x_max), m/s (v_x_max)",
                       "mean_speed": "m/s", "profile": "s [m], v_x [m/s]"}}
 
 

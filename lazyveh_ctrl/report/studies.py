@@ -871,7 +871,7 @@ def monte_carlo(vehicle, quick, road2, lqr_design, speeds):
 
 
 #: The ``limit`` speed profile of the beyond-chapter road 1 study: a_y_max [m/s^2],
-#: a_x_min, a_x_max [m/s^2], v_max [m/s] (capped below an oversteer car's critical speed).
+#: a_x_min, a_x_max [m/s^2], v_x_max [m/s] (capped below an oversteer car's critical speed).
 PROFILE_LIMITS = {"a_y_max": 4.0, **LONGITUDINAL_LIMITS}
 #: The saturating tire of the beyond-chapter laziness limit: Fiala, friction 0.9.
 LAZINESS_TIRE_MU = 0.9
@@ -890,7 +890,7 @@ def speed_profile_runs(vehicle, road1, handling):
     limits = dict(PROFILE_LIMITS)
     v_c = handling.critical_speed
     if math.isfinite(v_c):
-        limits["v_max"] = min(limits["v_max"], CRITICAL_FRACTION * v_c)
+        limits["v_x_max"] = min(limits["v_x_max"], CRITICAL_FRACTION * v_c)
     prof = speed_profile.limit(vehicle, road1, **limits)
     mean = road1.length / float(prof.time(road1.length))
     runs = {law: _follow(vehicle, road1, prof, law=law) for law in ("static", "inverse")}
