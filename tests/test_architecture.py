@@ -84,10 +84,16 @@ def _imports_of(node, package):
 
 
 def test_systems_layer_never_imports_outside_layer():
-    for path in PACKAGE.glob("*.py"):
-        if path.stem in OUTSIDE or path.stem in {"__init__", "__main__"}:
+    # every module below the outside layer, those of subpackages (follow/) too
+    checked = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        parts = path.relative_to(PACKAGE).with_suffix("").parts
+        if parts[0] in OUTSIDE | {"presets"} or parts in {("__init__",), ("__main__",)}:
             continue
-        assert outside_layer_imports(path) == []
+        package = ".".join(("lazyveh_ctrl",) + parts[:-1])
+        assert outside_layer_imports(path, package) == [], path
+        checked.append(".".join(parts))
+    assert {"follow.result", "follow.run", "failure", "plant", "core.closedloop"} <= set(checked)
 
 
 def test_outside_layer_check_allows_only_a_deferred_plot(tmp_path):
