@@ -448,7 +448,7 @@ def _feedforward_cached(vehicle: Vehicle, road: Road, v: float, t_bytes: bytes, 
 
 
 # -- feedback ---------------------------------------------------------------
-def path_error_model(vehicle: Vehicle, v_x, *, speed_state: bool = False,
+def path_error_model(vehicle: Vehicle, v_x, *, v_x_state: bool = False,
                      road_input: bool = False) -> ct.StateSpace:
     r"""Linear path-error model of the bicycle at one speed (Rajamani form).
 
@@ -458,7 +458,7 @@ def path_error_model(vehicle: Vehicle, v_x, *, speed_state: bool = False,
         The car.
     v_x : float
         Speed [m/s].
-    speed_state : bool
+    v_x_state : bool
         Append a constant state ``v_x`` (:math:`\dot v_x = 0`), so that a
         gain-scheduled controller of :func:`control.create_statefbk_iosystem`
         can schedule on it.
@@ -514,7 +514,7 @@ def path_error_model(vehicle: Vehicle, v_x, *, speed_state: bool = False,
     inputs = ["delta", "r_des"] if road_input else ["delta"]
     be = be[:, :len(inputs)]
     states = list(ERROR_STATES)
-    if speed_state:
+    if v_x_state:
         ae = np.pad(ae, ((0, 1), (0, 1)))
         be = np.pad(be, ((0, 1), (0, 0)))
         states.append("v_x")
@@ -688,7 +688,7 @@ def state_feedback(vehicle: Vehicle, design: LQRDesign | None = None, *,
     """
     design = design or lqr_schedule(vehicle)
     # only the sizes and names of this model are used: the gains carry the speed
-    full = path_error_model(vehicle, float(design.points[0]), speed_state=True)
+    full = path_error_model(vehicle, float(design.points[0]), v_x_state=True)
     ctrl, _ = ct.create_statefbk_iosystem(
         full, design.schedule, gainsched_indices=["v_x"],
         xd_labels=[f"{s}_ref" for s in full.state_labels], ud_labels=["delta_ff"],
