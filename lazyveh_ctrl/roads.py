@@ -658,6 +658,9 @@ class Road:
             raise RoadDefinitionError(f"road preset must be one of {presets()}, got {name!r}")
         return cls.from_toml(_preset_dir() / f"{name}.toml")
 
+    def __repr__(self) -> str:
+        return short_repr(self, "name", segments=len(self.segments), length=self.length)
+
 
 def _preset_dir():
     return files("lazyveh_ctrl") / "presets" / "roads"

@@ -64,6 +64,9 @@ RESULTS = {
     "RunSetup": (lambda: _setup(), "v_x"),
     "FailureLevel": (lambda: _failure(), "on_road_up_to"),
     "FeasibilityReport": (lambda: _feasibility(), "max_delta"),
+    "ClosedLoopSetup": (lambda: _setup_lqr().kernel, "substeps"),
+    "Pieces": (lambda: ROAD.pieces, None),
+    "Road": (lambda: roads.Road([roads.Line(1.0)] * 40, name="long"), "length"),
     "Finding": (lambda: _feasibility().findings[0], "limit"),
 }
 
@@ -92,6 +95,13 @@ def _setup():
     from lazyveh_ctrl.follow import prepare_follow
 
     return prepare_follow(CAR, ROAD, 20.0)
+
+
+def _setup_lqr():
+    from lazyveh_ctrl import FollowOptions
+    from lazyveh_ctrl.follow import prepare_follow
+
+    return prepare_follow(CAR, ROAD, 20.0, FollowOptions(feedback="lqr"))
 
 
 def _failure():

@@ -381,11 +381,11 @@ class ClosedLoopSetup:
         rad/rad, rad s/rad] (zeros: open loop).
     yaw_rate_ref : ndarray, shape (n_f,)
         :math:`v_x\kappa_r` at the stage times of :func:`stage_times` [rad/s].
-    steer_ref : ndarray, shape (n_f,)
+    delta_ref : ndarray, shape (n_f,)
         The part of the steer law that does not depend on the plant, at the
         stage times [rad]: :math:`\delta_{ff} + K\tilde e_{ref} + K_4 v_x
-        \kappa_r` (without :math:`\delta_{ff}` when ``steer_of_s`` is set).
-    steer_of_s : tuple of ndarray or None
+        \kappa_r` (without :math:`\delta_{ff}` when ``delta_of_s`` is set).
+    delta_of_s : tuple of ndarray or None
         ``(s_ref, kappa_ref, s_knots, delta_knots)``: the feed-forward read at
         the car's own arc length :math:`s_{ref} + e_x/(1 - \kappa_r e_y)` [m],
         linear between the knots ([m], [rad]); ``s_ref`` and ``kappa_ref`` at
@@ -408,8 +408,8 @@ class ClosedLoopSetup:
     steps: np.ndarray
     gain: np.ndarray
     yaw_rate_ref: np.ndarray
-    steer_ref: np.ndarray
-    steer_of_s: tuple | None
+    delta_ref: np.ndarray
+    delta_of_s: tuple | None
     road_x: np.ndarray
     road_y: np.ndarray
     road_heading: np.ndarray
@@ -417,9 +417,13 @@ class ClosedLoopSetup:
     road_rate: np.ndarray
     join_gap: np.ndarray
 
+    def __repr__(self) -> str:
+        return short_repr(self, "v_x", "timepts", "substeps", "gain",
+                          pieces=len(self.pieces.length))
+
 
 def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None,
-                      error_ref=None, *, steer_of_s=None, substeps: int = 2,
+                      error_ref=None, *, delta_of_s=None, substeps: int = 2,
                       arc_length=None) -> ClosedLoopSetup:
     r"""Gather what a closed-loop run on a road shares across plants.
 
@@ -444,7 +448,7 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
     error_ref : array_like, shape (4, n_t), optional
         Wanted path errors (the controller model's nominal ones), linear
         between samples; default zero.
-    steer_of_s : (array_like, array_like), optional
+    delta_of_s : (array_like, array_like), optional
         ``(s_knots, delta_knots)`` [m], [rad]: replaces ``delta_ff`` by a
         feed-forward read at the car's own arc length,
         :math:`\delta_{ff} = \delta(s_{ref} + e_x/(1 - \kappa_r e_y))`, linear
@@ -526,11 +530,11 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
         feedback_ref = np.einsum("ij,ji->i", k_f, eref) + k_f[:, 3] * v_f * kappa_f
     else:
         feedback_ref = k @ eref + k[3] * v * kappa_f
-    if steer_of_s is None:
-        steer_ref = np.interp(tf, t, dff) + feedback_ref
+    if delta_of_s is None:
+        delta_ref = np.interp(tf, t, dff) + feedback_ref
     else:
-        knots, values = (np.asarray(q, dtype=float) for q in steer_of_s)
-        steer_ref = feedback_ref
+        knots, values = (np.asarray(q, dtype=float) for q in delta_of_s)
+        delta_ref = feedback_ref
         law = (s_f, kappa_f, knots, values)
     s_out = s_f[::2 * m]
     x_out, y_out, th_out, k_out = geometry.evaluate(pieces, s_out)
@@ -545,7 +549,7 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
         pieces=pieces, v_x=v, v_x_samples=speeds if varying else None,
         gains=k_f.copy() if varying else None, s_ref=s_out, timepts=t, substeps=m,
         steps=np.diff(tf)[::2] * 2.0, gain=k if not scheduled else k[0],
-        yaw_rate_ref=v_f * kappa_f, steer_ref=steer_ref, steer_of_s=law,
+        yaw_rate_ref=v_f * kappa_f, delta_ref=delta_ref, delta_of_s=law,
         road_x=np.asarray(x_out, dtype=float), road_y=np.asarray(y_out, dtype=float),
         road_heading=np.asarray(th_out, dtype=float), road_kappa=np.asarray(k_out, dtype=float),
         road_rate=np.asarray(pieces.rate[idx], dtype=float), join_gap=join_gap)
@@ -771,8 +775,8 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         a00, a01, a10, a11, b0, b1 = coef if batch else (float(q[0]) for q in coef)
         fixed = (v, a00, a01, a10, a11, *(float(g) for g in setup.gain))
     vks = setup.yaw_rate_ref.tolist()
-    cs = setup.steer_ref.tolist()
-    law = setup.steer_of_s
+    cs = setup.delta_ref.tolist()
+    law = setup.delta_of_s
     if law is not None:
         s_f, k_f = law[0].tolist(), law[1].tolist()
         knots, values = law[2], law[3]

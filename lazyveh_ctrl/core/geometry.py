@@ -31,6 +31,8 @@ from typing import NamedTuple
 import numpy as np
 from scipy.special import fresnel
 
+from lazyveh_ctrl.core.reprs import short_repr
+
 __all__ = [
     "Pieces",
     "chain",
@@ -61,6 +63,9 @@ class Pieces(NamedTuple):
     kappa0: np.ndarray  #: start curvature [1/m]
     rate: np.ndarray  #: curvature rate dkappa/ds [1/m^2]
     length: np.ndarray  #: piece length [m]
+
+    def __repr__(self) -> str:
+        return short_repr(self, "length", n=len(self.length))
 
 
 def wrap_angle(angle):

@@ -297,15 +297,15 @@ def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOption
     if opts.closed_loop:
         eref = ff.error_reference(vehicle)
         if opts.engine == "fast":
-            steer_of_s = None
+            delta_of_s = None
             if opts.s_source == "projection":
                 s_knots = np.union1d(np.linspace(0.0, road.length, 2001), road.joins)
                 s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
                 k_knots = np.asarray(road.curvature(np.clip(s_knots + v * ff.preview_time, 0.0,
                                                             road.length)))
-                steer_of_s = (s_knots, k_knots / steering.curvature_gain(vehicle, v))
+                delta_of_s = (s_knots, k_knots / steering.curvature_gain(vehicle, v))
             kernel = closedloop.closed_loop_setup(road.pieces, v, t, ff.delta, gain, eref,
-                                                  steer_of_s=steer_of_s,
+                                                  delta_of_s=delta_of_s,
                                                   substeps=int(opts.substeps))
     return RunSetup(vehicle=vehicle, road=road, v_x=v, options=opts, feasibility=report,
                     timepts=t, feedforward=ff, design=design, gain=gain, error_ref=eref,
@@ -350,7 +350,7 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
     eref = ff.error_reference(vehicle) if opts.closed_loop else None
     kernel = None
     if opts.engine == "fast":
-        steer_of_s = None
+        delta_of_s = None
         if opts.s_source == "projection":
             s_knots = np.union1d(np.linspace(0.0, road.length, 2001), road.joins)
             tau = 0.0
@@ -362,9 +362,9 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
             d_knots = (np.asarray(road.curvature(ahead))
                        / steady_state_gains(vehicle, profile(ahead), "kappa"))
             s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
-            steer_of_s = (s_knots, np.concatenate([d_knots[:1], d_knots, d_knots[-1:]]))
+            delta_of_s = (s_knots, np.concatenate([d_knots[:1], d_knots, d_knots[-1:]]))
         kernel = closedloop.closed_loop_setup(
-            road.pieces, v_f, t, ff.delta, gains, eref, steer_of_s=steer_of_s,
+            road.pieces, v_f, t, ff.delta, gains, eref, delta_of_s=delta_of_s,
             substeps=int(opts.substeps), arc_length=s_f)
     return RunSetup(vehicle=vehicle, road=road, v_x=float(ff.v_x[0]), options=opts,
                     feasibility=report, timepts=t, feedforward=ff, design=design, gain=gain,
