@@ -114,3 +114,16 @@ def test_along_a_profile_the_profile_validated_its_speeds(monkeypatch):
                         lambda v, name, single: seen.append(name) or validate(v, name, single))
     follow_road(CAR, SHORT, prof, law="inverse", feedback="lqr", dt=0.05)
     assert seen == []
+
+
+def test_failure_level_moved_to_the_studies_and_is_still_found_in_follow():
+    import lazyveh_ctrl
+    from lazyveh_ctrl import failure, follow
+
+    for name in ("failure_level", "FailureLevel", "FAILURE_KINDS"):
+        with pytest.warns(DeprecationWarning, match=f"follow.{name} moved to "
+                                                    f"lazyveh_ctrl.failure.{name}"):
+            assert getattr(follow, name) is getattr(failure, name)
+    assert lazyveh_ctrl.failure_level is failure.failure_level
+    with pytest.raises(AttributeError, match="has no attribute 'colour'"):
+        follow.colour  # noqa: B018

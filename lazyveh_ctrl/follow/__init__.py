@@ -95,3 +95,20 @@ __all__ = [
     "road_timepts",
     "run_follow",
 ]
+
+#: Names that moved to :mod:`lazyveh_ctrl.failure` (the studies); still found here, with a
+#: DeprecationWarning, so that ``lazyveh_ctrl.follow.failure_level`` keeps working.
+_MOVED = {"failure_level": "lazyveh_ctrl.failure", "FailureLevel": "lazyveh_ctrl.failure",
+          "FAILURE_KINDS": "lazyveh_ctrl.failure"}
+
+
+def __getattr__(name: str):
+    if name in _MOVED:
+        import importlib
+        import warnings
+
+        warnings.warn(f"lazyveh_ctrl.follow.{name} moved to {_MOVED[name]}.{name}",
+                      DeprecationWarning, stacklevel=2)
+        # looked up at run time: the study sits a layer above this package
+        return getattr(importlib.import_module(_MOVED[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
