@@ -29,7 +29,7 @@ for ax, (road, v_x) in zip(axes, [(roads.chapter_road_1(), 20.0),
     ax.legend(fontsize="small")
     rep = check_feasibility(car, road, v_x)
     print(f"{road.name} at {v_x:g} m/s: feasible={rep.feasible}, "
-          f"max a_y={rep.max_lateral_acceleration:.3f} m/s^2, "
+          f"max a_y={rep.max_a_y:.3f} m/s^2, "
           f"highest speed={rep.v_x_max:.2f} m/s")
     for w in rep.warnings:
         print("   warning:", w)

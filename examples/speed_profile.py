@@ -42,5 +42,5 @@ print(f"road 1 in {runs[0].duration:.2f} s at {prof.v_x.min():.2f} to "
 for res in runs:
     name = res.law + (f" + {res.feedback} (C1 x 1.2, C2 x 0.8)" if res.feedback else "")
     print(f"{name:34s} max cross-track error {res.max_cross_track_error:.4f} m, "
-          f"max |a_y| {res.max_lateral_acceleration:.3f} m/s^2")
+          f"max |a_y| {res.max_a_y:.3f} m/s^2")
 plt.show()

@@ -886,7 +886,7 @@ _FOLLOW_UNITS = dict(SIGNAL_UNITS, cross_track_error="m", heading_error="rad", s
                      s_ref="m", kappa_road="1/m")
 _FOLLOW_METRIC_UNITS = {"max_cross_track_error": "m", "rms_cross_track_error": "m",
                         "final_heading_error": "rad", "max_delta": "rad",
-                        "max_delta_rate": "rad/s", "max_lateral_acceleration": "m/s^2"}
+                        "max_delta_rate": "rad/s", "max_a_y": "m/s^2"}
 _LIMIT_UNITS = {"a_y_max": "m/s^2", "delta_max": "rad", "delta_rate_max": "rad/s"}
 
 
@@ -987,7 +987,7 @@ def _cmd_follow(args):
             ("final heading error", out["final_heading_error"], "rad"),
             ("max steer", _degrees(out["max_delta"]), "deg"),
             ("max steer rate", _degrees(out["max_delta_rate"]), "deg/s"),
-            ("max lateral acceleration", out["max_lateral_acceleration"], "m/s^2"))
+            ("max lateral acceleration", out["max_a_y"], "m/s^2"))
     for label, value, unit in rows:
         print(f"  {label:29s} {'-' if value is None else _fmt(value, '.6g')} {unit}")
     if left_at is None:
@@ -1012,7 +1012,7 @@ def _plot_follow(res, path, lane_half_width):
 
 _ROAD_CHECK_UNITS = {"v_x": "m/s", "road_length": "m", "limiting_segment": {"s": "m"},
                      "v_x_max": "m/s", "max_delta": "rad",
-                     "max_delta_rate": "rad/s", "max_lateral_acceleration": "m/s^2",
+                     "max_delta_rate": "rad/s", "max_a_y": "m/s^2",
                      "max_curvature_jump": "1/m", "limits": _LIMIT_UNITS,
                      "findings": {"value": "its unit", "limit": "its unit", "s": "m",
                                   "v_x": "m/s"}}
@@ -1021,7 +1021,7 @@ _ROAD_CHECK_UNITS = {"v_x": "m/s", "road_length": "m", "limiting_segment": {"s":
 def _road_check_columns(rep) -> dict[str, tuple[np.ndarray, str]]:
     """The samples of a road check as CSV columns, in SI units."""
     return {"s": (rep.s, "m"), "kappa": (rep.kappa, "1/m"), "v_x": (rep.v_x_samples, "m/s"),
-            "a_y": (rep.lateral_acceleration, "m/s^2"), "delta": (rep.delta, "rad"),
+            "a_y": (rep.a_y, "m/s^2"), "delta": (rep.delta, "rad"),
             "delta_rate": (rep.delta_rate, "rad/s")}
 
 
@@ -1060,7 +1060,7 @@ def _cmd_road_check(args):
     rows = [
         ("highest constant speed", num(rep.v_x_max) or "inf (straight road)", "m/s",
          "by the a_y limit"),
-        ("max lateral acceleration", num(rep.max_lateral_acceleration), "m/s^2",
+        ("max lateral acceleration", num(rep.max_a_y), "m/s^2",
          f"{_fmt(lim['a_y_max'], '.4g')} ({_a_y_limit_words(rep.a_y_limit_source)})"),
         ("max static steer", deg(rep.max_delta) or no_ss, "deg",
          f"{deg(lim['delta_max'])} (--steer-max)"),

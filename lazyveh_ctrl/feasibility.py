@@ -283,7 +283,7 @@ class FeasibilityReport:
         Road curvature there [1/m].
     v_x_samples : ndarray
         Speed there [m/s] (constant, or the profile's).
-    lateral_acceleration : ndarray
+    a_y : ndarray
         Required :math:`a_y = v_x^2\kappa` [m/s^2].
     delta : ndarray
         Static steer :math:`\kappa/S_\kappa(v_x)` [rad] (nan above the critical speed).
@@ -291,7 +291,7 @@ class FeasibilityReport:
         Its rate :math:`v_x\,d\delta/ds` [rad/s] (inf at curvature jumps).
     v_x_max : float
         Highest constant speed with :math:`|a_y| \le` ``a_y_max`` [m/s] (inf for a straight road).
-    max_delta, max_delta_rate, max_lateral_acceleration : float
+    max_delta, max_delta_rate, max_a_y : float
         Maxima of the absolute values [rad, rad/s, m/s^2].
     icr_within_map : bool
         The steady-state ICR needed at every curved point is reachable in
@@ -329,13 +329,13 @@ class FeasibilityReport:
     v_x: float
     s: np.ndarray
     kappa: np.ndarray
-    lateral_acceleration: np.ndarray
+    a_y: np.ndarray
     delta: np.ndarray
     delta_rate: np.ndarray
     v_x_max: float
     max_delta: float
     max_delta_rate: float
-    max_lateral_acceleration: float
+    max_a_y: float
     icr_within_map: bool
     curvature_continuous: bool
     max_curvature_jump: float
@@ -362,7 +362,7 @@ class FeasibilityReport:
             "speed_profile": self.speed_profile,
             "v_x_max": num(self.v_x_max), "max_delta": num(self.max_delta),
             "max_delta_rate": num(self.max_delta_rate),
-            "max_lateral_acceleration": num(self.max_lateral_acceleration),
+            "max_a_y": num(self.max_a_y),
             "icr_within_map": bool(self.icr_within_map),
             "curvature_continuous": bool(self.curvature_continuous),
             "max_curvature_jump": num(self.max_curvature_jump),
@@ -376,7 +376,7 @@ class FeasibilityReport:
 
     def __repr__(self) -> str:
         return short_repr(self, "road_name", "vehicle_name", "v_x", "feasible",
-                          "limiting_quantity", "max_lateral_acceleration", "max_delta",
+                          "limiting_quantity", "max_a_y", "max_delta",
                           "v_x_max", findings=len(self.findings))
 
 
@@ -659,9 +659,9 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float | Non
                                       for f in findings)
     return FeasibilityReport(
         road_name=road.name, vehicle_name=vehicle.name, v_x=v, s=smp.s, kappa=smp.kappa,
-        lateral_acceleration=a_y, delta=steer, delta_rate=steer_rate, v_x_max=v_x_max,
+        a_y=a_y, delta=steer, delta_rate=steer_rate, v_x_max=v_x_max,
         max_delta=max_delta, max_delta_rate=max_rate,
-        max_lateral_acceleration=float(np.max(np.abs(a_y))), icr_within_map=icr_ok,
+        max_a_y=float(np.max(np.abs(a_y))), icr_within_map=icr_ok,
         curvature_continuous=continuous,
         max_curvature_jump=float(np.max(jumps)) if jumps.size else 0.0,
         limits=dataclasses.asdict(limits), feasible=not findings, findings=tuple(findings),

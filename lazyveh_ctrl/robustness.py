@@ -60,9 +60,9 @@ __all__ = ["BACKENDS", "FOLLOW_METRICS", "SIMULATE_METRICS", "SweepDefinitionErr
 #: Metrics of the ``"follow"`` study, the fields of
 #: :class:`lazyveh_ctrl.core.closedloop.FollowMetrics` (SI units: m, m, rad, rad, rad/s, m/s^2).
 FOLLOW_METRICS = ("max_cross_track_error", "rms_cross_track_error", "final_heading_error",
-                  "max_delta", "max_delta_rate", "max_lateral_acceleration")
+                  "max_delta", "max_delta_rate", "max_a_y")
 #: Metrics of the ``"simulate"`` study (SI units).
-SIMULATE_METRICS = ("max_lateral_acceleration", "max_yaw_rate", "max_side_slip",
+SIMULATE_METRICS = ("max_a_y", "max_yaw_rate", "max_side_slip",
                     "final_X", "final_Y", "final_psi", "max_qss_error_a_y",
                     "max_qss_error_r")
 _STUDIES = ("follow", "simulate")
@@ -256,7 +256,7 @@ def _simulate_block(params, maneuver, kw):
     below = below_critical(v_x[None, :], critical_speeds(params)[:, None])
     gains = np.where(below[..., None], gains, np.nan)
     s_r, s_a = gains[..., 1], gains[..., 3]
-    return {"max_lateral_acceleration": np.max(np.abs(a_y), axis=-1),
+    return {"max_a_y": np.max(np.abs(a_y), axis=-1),
             "max_yaw_rate": np.max(np.abs(r), axis=-1),
             "max_side_slip": np.max(np.abs(beta), axis=-1),
             # copies: views would keep the block's whole time series alive

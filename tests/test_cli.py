@@ -125,7 +125,7 @@ def test_follow_json_matches_library(capsys):
     assert code == 0, err
     data = json.loads(out)
     for key in ("max_cross_track_error", "rms_cross_track_error", "final_heading_error",
-                "max_delta", "max_delta_rate", "max_lateral_acceleration",
+                "max_delta", "max_delta_rate", "max_a_y",
                 "nominal_road_check", "left_road", "units", "controller_model", "plant"):
         assert key in data
     ref = follow_road(Vehicle.from_preset("chapter"), roads.chapter_road_2(), 22.0,

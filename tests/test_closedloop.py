@@ -52,7 +52,7 @@ def _assert_metrics_equal(a, b, atol=1e-12):
 
 
 FIELDS_METRICS = ("max_cross_track_error", "rms_cross_track_error", "final_heading_error",
-                  "max_delta", "max_delta_rate", "max_lateral_acceleration")
+                  "max_delta", "max_delta_rate", "max_a_y")
 
 
 def test_metrics_only_mode_matches_full_mode_on_road_2():

@@ -75,10 +75,10 @@ def test_feasibility_road_2(car, road2):
     rep = check_feasibility(car, road2, V2)
     assert rep.feasible and rep.warnings == [] and rep.findings == ()
     assert rep.v_x_max == pytest.approx(np.sqrt(0.5 * 9.81 * 100.0), rel=1e-9)
-    assert rep.max_lateral_acceleration == pytest.approx(V2**2 / 100.0, rel=1e-9)
+    assert rep.max_a_y == pytest.approx(V2**2 / 100.0, rel=1e-9)
     assert rep.curvature_continuous and rep.icr_within_map
     json.dumps(rep.to_dict())
-    for key in ("v_x_max", "max_delta", "max_delta_rate", "max_lateral_acceleration",
+    for key in ("v_x_max", "max_delta", "max_delta_rate", "max_a_y",
                 "feasible", "warnings", "findings", "a_y_limit_source"):
         assert key in rep.to_dict()
 

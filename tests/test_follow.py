@@ -207,7 +207,7 @@ def test_response_signals_and_dict(car, road2):
         "final_heading_error": proj.heading_error[-1],
         "max_delta": np.max(np.abs(delta)),
         "max_delta_rate": np.max(np.abs(np.diff(delta) / np.diff(t))),
-        "max_lateral_acceleration": np.max(np.abs(_a_y(car, V2, v_y, r, delta))),
+        "max_a_y": np.max(np.abs(_a_y(car, V2, v_y, r, delta))),
     }
     for key, value in expected.items():
         assert d[key] == pytest.approx(value, rel=1e-9, abs=1e-9), key
@@ -319,7 +319,7 @@ def test_metrics_have_one_type_for_one_plant_and_a_batch(car, worse, short_road)
     batch = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=[car, worse])
     for res, n in ((one, 1), (batch, 2)):
         for field in ("max_cross_track_error", "rms_cross_track_error", "final_heading_error",
-                      "max_delta", "max_delta_rate", "max_lateral_acceleration"):
+                      "max_delta", "max_delta_rate", "max_a_y"):
             value = getattr(res.metrics, field)
             assert isinstance(value, np.ndarray) and value.shape == (n,), field
     # python-control's squeeze: a value for one plant by default, arrays for a batch

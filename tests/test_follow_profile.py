@@ -128,7 +128,7 @@ def test_goals_on_road_1_at_the_limit_profile(limit_profile):
     inverse = follow_road(CAR, ROAD_1, limit_profile, law="inverse", **CHECK)
     assert inverse.max_cross_track_error <= 0.05
     # the run's |a_y| is the profile's limit (the steady state of each curvature)
-    assert abs(inverse.max_lateral_acceleration - 4.0) <= 0.02 * 4.0
+    assert abs(inverse.max_a_y - 4.0) <= 0.02 * 4.0
     worse = CAR.replace(cornering_stiffness_front=1.2 * CAR.cornering_stiffness_front,
                         cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
     closed = follow_road(CAR, ROAD_1, limit_profile, law="inverse", feedback="lqr",
@@ -182,7 +182,7 @@ def test_engines_agree_along_a_profile():
 def test_feasibility_along_a_profile(limit_profile):
     ok = check_feasibility(CAR, ROAD_1, limit_profile, **CHECK)
     assert ok.feasible and ok.v_x is None
-    np.testing.assert_allclose(ok.lateral_acceleration,
+    np.testing.assert_allclose(ok.a_y,
                                limit_profile(ok.s) ** 2 * ok.kappa, rtol=1e-12)
     assert ok.limiting_quantity == "a_y"
     fast = speed_profile.constant(30.0)
@@ -256,8 +256,8 @@ def test_monte_carlo_along_a_profile(limit_profile):
         # the metrics-only kernel against the full series of one run
         assert rec["max_cross_track_error"] == pytest.approx(one.max_cross_track_error,
                                                              rel=1e-9)
-        assert rec["max_lateral_acceleration"] == pytest.approx(
-            one.max_lateral_acceleration, rel=1e-9)
+        assert rec["max_a_y"] == pytest.approx(
+            one.max_a_y, rel=1e-9)
 
 
 def test_a_plant_runs_the_same_alone_and_in_a_batch_along_a_profile(limit_profile):

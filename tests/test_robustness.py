@@ -114,7 +114,7 @@ def test_simulate_study_matches_simulate():
         g = lateral_plant(car, v_x)
         gain = dict(zip(g.output_labels, np.ravel(ct.dcgain(g)), strict=True))
         expected = {
-            "max_lateral_acceleration": np.max(np.abs(out["a_y"])),
+            "max_a_y": np.max(np.abs(out["a_y"])),
             "max_yaw_rate": np.max(np.abs(out["r"])),
             "max_side_slip": np.max(np.abs(out["beta"])),
             "final_X": resp.states["X"][-1], "final_Y": resp.states["Y"][-1],

@@ -576,7 +576,7 @@ class FollowMetrics:
     max_delta_rate : ndarray
         Largest :math:`|\Delta\delta/\Delta t|` between samples (the steer is
         held linearly) [rad/s].
-    max_lateral_acceleration : ndarray
+    max_a_y : ndarray
         :math:`\max_t |a_y|` at the samples, eq. (1.69) [m/s^2].
     """
 
@@ -585,7 +585,7 @@ class FollowMetrics:
     final_heading_error: np.ndarray
     max_delta: np.ndarray
     max_delta_rate: np.ndarray
-    max_lateral_acceleration: np.ndarray
+    max_a_y: np.ndarray
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -616,7 +616,7 @@ class FollowMetrics:
             final_heading_error=he[:, -1],
             max_delta=np.max(np.abs(d), axis=-1),
             max_delta_rate=np.max(np.abs(np.diff(d, axis=-1) / np.diff(t)), axis=-1),
-            max_lateral_acceleration=np.max(np.abs(ay), axis=-1))
+            max_a_y=np.max(np.abs(ay), axis=-1))
 
     def __len__(self) -> int:
         return self.max_cross_track_error.size
@@ -1058,4 +1058,4 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
         max_cross_track_error=acc["max_e"],
         rms_cross_track_error=np.sqrt(acc["sq"] / (t[-1] - t[0])),
         final_heading_error=acc["he"], max_delta=acc["max_d"],
-        max_delta_rate=acc["max_rate"], max_lateral_acceleration=acc["max_ay"])
+        max_delta_rate=acc["max_rate"], max_a_y=acc["max_ay"])

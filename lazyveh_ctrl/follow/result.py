@@ -93,7 +93,7 @@ class FollowResult:
         One value per plant, arrays of shape (n_traces,). The properties
         ``max_cross_track_error``, ``rms_cross_track_error``,
         ``final_heading_error``, ``max_delta``, ``max_delta_rate`` and
-        ``max_lateral_acceleration`` give them with ``options.squeeze``
+        ``max_a_y`` give them with ``options.squeeze``
         applied (one value for one plant by default).
     vehicle : Vehicle
         The controller's model.
@@ -292,9 +292,9 @@ class FollowResult:
         return self._metric("max_delta_rate")
 
     @property
-    def max_lateral_acceleration(self):
+    def max_a_y(self):
         """Max ``|a_y|`` [m/s^2], eq. (1.69)."""
-        return self._metric("max_lateral_acceleration")
+        return self._metric("max_a_y")
 
     def to_dict(self) -> dict:
         """JSON-ready summary in SI units (metrics and settings, no series).
