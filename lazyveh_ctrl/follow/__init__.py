@@ -25,7 +25,8 @@ module of this package:
 3. :mod:`~lazyveh_ctrl.follow.result`: the trajectories measured against the
    road into a :class:`FollowResult` (the :class:`control.TimeResponseData`
    and the :class:`FollowMetrics`), with :meth:`FollowResult.left_road`, the
-   one "left the road" rule (:func:`off_road`, :data:`LANE_HALF_WIDTH`), and
+   one "left the road" rule (:func:`off_road`, :func:`departure`,
+   :data:`LANE_HALF_WIDTH`), and
    :meth:`FollowResult.plot`.
 
 The study of where a law stops following, :func:`lazyveh_ctrl.failure.failure_level`,
@@ -73,7 +74,7 @@ Conventions
 from ..core.closedloop import FollowMetrics
 from ..feasibility import Limits
 from .options import INITIAL_HEADINGS, LIMIT_KEYWORDS, S_SOURCES, FollowOptions, follow_options
-from .result import LANE_HALF_WIDTH, FollowResult, off_road
+from .result import LANE_HALF_WIDTH, FollowResult, departure, off_road
 from .run import follow_road, run_follow
 from .setup import KINK_ACCELERATION, RunSetup, prepare_follow, road_timepts
 
@@ -88,6 +89,7 @@ __all__ = [
     "FollowResult",
     "Limits",
     "RunSetup",
+    "departure",
     "follow_options",
     "follow_road",
     "off_road",

@@ -35,7 +35,7 @@ if TYPE_CHECKING:
     from .options import FollowOptions
     from .setup import RunSetup
 
-__all__ = ["LANE_HALF_WIDTH", "FollowResult", "measure", "off_road"]
+__all__ = ["LANE_HALF_WIDTH", "FollowResult", "departure", "measure", "off_road"]
 
 #: Default lane half-width [m]: a car whose cross-track error passes it has left the
 #: road (half a 3.5 m lane plus a 0.25 m margin), :meth:`FollowResult.left_road`.
@@ -72,6 +72,34 @@ def off_road(cross_track_error, lane_half_width: float = LANE_HALF_WIDTH) -> np.
     """
     w = check_positive("lane_half_width", lane_half_width, "m")
     return ~(np.abs(np.asarray(cross_track_error, dtype=float)) <= w)
+
+
+def departure(cross_track_error, lane_half_width: float = LANE_HALF_WIDTH):
+    """The first sample of a run that is off the road (:func:`off_road`).
+
+    Parameters
+    ----------
+    cross_track_error : array_like
+        Cross-track errors [m] of one run, shape (n_t,), or of a batch,
+        shape (n_traces, n_t).
+    lane_half_width : float
+        The bound [m], finite and > 0.
+
+    Returns
+    -------
+    int or None, or list of them
+        The sample index, None if the run stays on the road; a list with one
+        entry per run for a batch.
+
+    Examples
+    --------
+    >>> departure([0.5, 1.9, 2.5, 0.1]), departure([[0.1, 0.2], [0.1, float("nan")]])
+    (2, [None, 1])
+    """
+    e = np.asarray(cross_track_error, dtype=float)
+    off = np.atleast_2d(off_road(e, lane_half_width))
+    first = [int(np.argmax(row)) if row.any() else None for row in off]
+    return first if e.ndim == 2 else first[0]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -244,8 +272,7 @@ class FollowResult:
             The sample index (into ``time``, ``s``, ``s_ref``), None if the car
             stays on the road; a list with one entry per plant for a batch.
         """
-        off = np.atleast_2d(off_road(self.cross_track_error, lane_half_width))
-        first = [int(np.argmax(row)) if row.any() else None for row in off]
+        first = departure(np.atleast_2d(self.cross_track_error), lane_half_width)
         return first if self.batch else first[0]
 
     def plot(self, ax=None, **kwargs):

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..core.geometry import fresnel_point
-from ..follow import LANE_HALF_WIDTH, FollowResult, off_road
+from ..follow import LANE_HALF_WIDTH, FollowResult, departure
 from .base import PlotResult, axes_grid, drawable_icr, new_axes
 
 __all__ = [
@@ -77,12 +77,6 @@ def _speed_words(result) -> str:
     if getattr(result, "profile", None) is None:
         return f"at v_x = {result.v_x:.4g} m/s"
     return f"along the speed profile {result.profile.name or '(unnamed)'}"
-
-
-def _departure(e, lane_half_width: float) -> int | None:
-    """Index of the first sample of one trace off the road (:func:`off_road`), or None."""
-    off = np.flatnonzero(off_road(e, lane_half_width))
-    return int(off[0]) if off.size else None
 
 
 def _plant_words(result, i: int | None) -> str:
@@ -171,7 +165,7 @@ def plot_road_following(result: FollowResult, ax=None, *, trace: int | None = No
     ax.set_xlabel("X [m]")
     ax.set_ylabel("Y [m]")
     e, s = _trace(result.cross_track_error, i), _trace(result.s, i)
-    j = _departure(e, lane_half_width)
+    j = departure(e, lane_half_width)
     verdict = (f"on the road (|error| <= {lane_half_width:g} m)" if j is None else
                f"LEFT THE ROAD at s = {s[j]:.0f} m (|error| > {lane_half_width:g} m)")
     title = (f"{result.road.name or 'road'} {_speed_words(result)}\n"
@@ -357,7 +351,7 @@ def plot_cross_track_error(results: Sequence[FollowResult], ax=None, *,
         name = labels[k] if labels is not None else (
             res.law + (f" + {res.feedback}" if res.feedback else "")
             + f" (max {float(np.nanmax(np.abs(e))):.3g} m)")
-        j = _departure(e, lane_half_width) if lane_half_width is not None else None
+        j = departure(e, lane_half_width) if lane_half_width is not None else None
         if j is not None:
             name += f", left the road at s = {s[j]:.0f} m"
             line = ax.plot(s[:j + 1], e[:j + 1], label=name)
