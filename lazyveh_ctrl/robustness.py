@@ -44,7 +44,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Executor
 
 import numpy as np
@@ -73,8 +73,11 @@ _SIMULATE_KWARGS = {"maneuver", "timepts", "engine", "solve_ivp_kwargs"}
 
 
 @dataclasses.dataclass(frozen=True)
-class SweepResult:
+class SweepResult(Sequence):
     """Table of a sweep: one record per car (see :func:`sweep`).
+
+    A read-only sequence of the records (``len(res)``, ``res[0]``,
+    ``for rec in res``); :meth:`column` gives one field over all cars.
 
     Attributes
     ----------
@@ -99,6 +102,12 @@ class SweepResult:
 
     def __len__(self) -> int:
         return len(self.records)
+
+    def __getitem__(self, index):
+        return self.records[index]
+
+    def __iter__(self):
+        return iter(self.records)
 
     def column(self, name: str) -> np.ndarray:
         """One field or metric over all cars, as an array."""

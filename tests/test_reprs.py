@@ -156,3 +156,10 @@ def test_short_repr_is_capped():
     big = Big()
     text = short_repr(big, **{f"k{i}": float(i) for i in range(200)})
     assert len(text) == MAX_REPR and text.endswith("...)")
+
+
+def test_sweep_result_is_a_sequence_of_its_records():
+    res = _sweep()
+    assert len(res) == 4 and list(res) == res.records and res[0] is res.records[0]
+    assert [rec["mass"] for rec in res] == res.column("mass").tolist()
+    assert res[-1] == res.records[3] and res[1:3] == res.records[1:3]
