@@ -709,7 +709,8 @@ def road_error_system(road: Road, *, name: str = "road_errors") -> ct.NonlinearI
     Returns
     -------
     control.NonlinearIOSystem
-        Inputs ``v_y, r, X, Y, psi, v_x``; state ``s_ref`` [m], the reference
+        Inputs ``v_x, v_y, r, X, Y, psi`` (the speed first, as every system
+        of the package); state ``s_ref`` [m], the reference
         point's arc length, :math:`\dot s_{ref} = v_x` (so :math:`s_{ref} =
         v_x t` at constant speed, and the profile's :math:`s(t)` when
         ``v_x`` follows a speed profile; start it at 0); outputs
@@ -718,15 +719,15 @@ def road_error_system(road: Road, *, name: str = "road_errors") -> ct.NonlinearI
     """
 
     def updfcn(t, x, u, params):
-        return np.array([u[5]])
+        return np.array([u[0]])
 
     def outfcn(t, x, u, params):
-        v_y, r, big_x, big_y, psi, v_x = u
+        v_x, v_y, r, big_x, big_y, psi = u
         smp = road.evaluate(x[0])
         return path_errors(np.array([v_y, r, big_x, big_y, psi]), v_x,
                            (smp.x, smp.y, smp.heading, smp.kappa))
 
-    return ct.nlsys(updfcn, outfcn, inputs=["v_y", "r", "X", "Y", "psi", "v_x"],
+    return ct.nlsys(updfcn, outfcn, inputs=["v_x", "v_y", "r", "X", "Y", "psi"],
                     states=["s_ref"], outputs=list(ERROR_STATES) + ["e_x"], name=name)
 
 

@@ -454,10 +454,12 @@ def test_every_system_takes_the_speed_before_the_steer(chapter_car):
         "path_model icr": path_model(chapter_car, icr=True),
         "nonlinear_path_model": nonlinear_path_model(fiala),
         "closed_loop_system": steering.closed_loop_system(chapter_car, roads.chapter_road_2()),
+        "road_error_system": steering.road_error_system(roads.chapter_road_2()),
     }
     for name, sys in systems.items():
         assert sys.input_labels[0] == "v_x", name
-        assert sys.input_labels[1] in ("delta", "delta_ff"), name
+        if name != "road_error_system":  # the plant's outputs after the speed, no steer
+            assert sys.input_labels[1] in ("delta", "delta_ff"), name
     assert systems["nonlinear_path_model"].input_labels == ["v_x", "delta", "a_x"]
     # the same order in the numbers: u = (v_x, delta) drives the LPV plant at v_x
     u = [20.0, 0.01]
