@@ -24,11 +24,16 @@ def _stub_names():
                 names[alias.name] = node.module or alias.name
         elif isinstance(node, ast.AnnAssign):
             names[node.target.id] = None
+        elif isinstance(node, ast.Assign) and node.targets[0].id == "__all__":
+            # a literal list, as type checkers read it, equal to the package's
+            assert ast.literal_eval(node.value) == lazyveh_ctrl.__all__
+            names["__all__"] = None
     return names
 
 
 def test_stub_states_exactly_the_public_names():
     names = _stub_names()
+    assert "__all__" in names and "__version__" in names
     assert set(names) - {"__version__", "__all__"} == set(lazyveh_ctrl.__all__)
     # each name from the module that __getattr__ loads it from
     assert {n: m for n, m in names.items() if n in lazyveh_ctrl._EXPORTS} == \
