@@ -64,10 +64,10 @@ from .tires import TIRE_MODELS, TIRE_RANGES, Tire
 from .vehicle import Vehicle
 
 __all__ = [
-    "COMPARED_SIGNALS",
+    "COMPARED_OUTPUTS",
     "LIMIT_KINDS",
     "LIMIT_LEVELS",
-    "LIMIT_SIGNALS",
+    "LIMIT_OUTPUTS",
     "LIMIT_THRESHOLDS",
     "LazinessCrossing",
     "LazinessLimit",
@@ -82,8 +82,8 @@ __all__ = [
     "qss_response",
 ]
 
-#: Signals compared between transient and QSS responses.
-COMPARED_SIGNALS = ("v_y", "r", "a_y", "beta", "kappa", "x_0", "y_0")
+#: Outputs compared between transient and QSS responses.
+COMPARED_OUTPUTS = ("v_y", "r", "a_y", "beta", "kappa", "x_0", "y_0")
 _LAG_BOUND = 2.0  # s, search interval of the least-squares lag
 
 
@@ -111,7 +111,7 @@ def qss_response(vehicle: Vehicle, maneuver: Maneuver, *, timepts=None) -> ct.Ti
     Returns
     -------
     control.TimeResponseData
-        Outputs :data:`COMPARED_SIGNALS`: ``v_y = S_y delta``, ``r = S_r
+        Outputs :data:`COMPARED_OUTPUTS`: ``v_y = S_y delta``, ``r = S_r
         delta``, ``a_y = S_a delta``, ``beta = S_beta delta``, ``kappa =
         S_kappa delta`` (eqs. 1.21-1.24, 1.40) and the ICR ``x_0, y_0`` of
         eqs. (1.78)-(1.79) (infinite where delta = 0); inputs ``v_x, delta``.
@@ -120,8 +120,8 @@ def qss_response(vehicle: Vehicle, maneuver: Maneuver, *, timepts=None) -> ct.Ti
     v_x, delta = maneuver.inputs(t)
     sig = _qss_signals(vehicle, v_x, delta)
     return ct.TimeResponseData(
-        t, np.array([sig[k] for k in COMPARED_SIGNALS]), None, np.vstack([v_x, delta]),
-        issiso=False, output_labels=list(COMPARED_SIGNALS), input_labels=["v_x", "delta"],
+        t, np.array([sig[k] for k in COMPARED_OUTPUTS]), None, np.vstack([v_x, delta]),
+        issiso=False, output_labels=list(COMPARED_OUTPUTS), input_labels=["v_x", "delta"],
         title="quasi-steady state", sysname=f"{vehicle.name or 'vehicle'} QSS")
 
 
@@ -140,7 +140,7 @@ def _predicted_offsets(vehicle: Vehicle, t, v_x, delta) -> dict[str, np.ndarray]
     pred["x_0"], pred["y_0"] = kinematics.body_icr(pred["beta"], pred["kappa"])
     qss = _qss_signals(vehicle, v_x, delta)
     with np.errstate(invalid="ignore"):
-        return {k: pred[k] - qss[k] for k in COMPARED_SIGNALS}
+        return {k: pred[k] - qss[k] for k in COMPARED_OUTPUTS}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -203,7 +203,7 @@ class QSSComparison(Mapping):
 
     A read-only mapping from a signal name to its :class:`SignalComparison`
     (``cmp["r"]``, ``list(cmp)``, ``cmp.items()``), in the order of
-    :data:`COMPARED_SIGNALS`.
+    :data:`COMPARED_OUTPUTS`.
 
     Attributes
     ----------
@@ -341,10 +341,10 @@ def compare_qss(vehicle: Vehicle, maneuver: Maneuver,
     qss = qss_response(vehicle, maneuver, timepts=t)
     v_x, delta = maneuver.inputs(t)
     offsets = _predicted_offsets(vehicle, t, v_x, delta)
-    kappa_q = np.abs(qss.outputs[COMPARED_SIGNALS.index("kappa")])
+    kappa_q = np.abs(qss.outputs[COMPARED_OUTPUTS.index("kappa")])
     icr_valid = kappa_q >= 0.1 * np.max(kappa_q) if np.max(kappa_q) > 0 else kappa_q > 0
     signals = {}
-    for i, name in enumerate(COMPARED_SIGNALS):
+    for i, name in enumerate(COMPARED_OUTPUTS):
         if name not in resp.output_labels:  # a response without the ICR outputs
             continue
         y = np.asarray(resp.outputs[name], dtype=float)
@@ -470,7 +470,7 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
     rates : sequence of float, optional
         Ramp rates [rad/s or m/s^2]; default 0.5-4 deg/s or 2-15 m/s^2.
     output : str
-        The output measured, one of :data:`COMPARED_SIGNALS`.
+        The output measured, one of :data:`COMPARED_OUTPUTS`.
     threshold : float, optional
         Threshold for the deviation time [output unit]; default 1 % of the
         chapter's a_y,max (0.0491 m/s^2) for ``a_y``, else 1 % of the largest
@@ -489,7 +489,7 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
         chapter's claims.
     """
     check_option("kind", kind, ("steer", "speed"))
-    check_option("output", output, COMPARED_SIGNALS)
+    check_option("output", output, COMPARED_OUTPUTS)
     if kind == "steer":
         mags = np.radians([0.25, 0.5, 0.75, 1.0]) if magnitudes is None else magnitudes
         rts = np.radians([0.5, 1.0, 2.0, 4.0]) if rates is None else rates
@@ -527,8 +527,8 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
 #: ``'nonlinear'``, the nonlinear steady state at each instant's speed and
 #: steer (:func:`lazyveh_ctrl.nonlinear_steady_state`).
 QSS_PREDICTIONS = ("linear", "nonlinear")
-#: Signals :func:`laziness_limit` can measure.
-LIMIT_SIGNALS = ("v_y", "r", "beta", "a_y", "kappa")
+#: Outputs :func:`laziness_limit` can measure (its ``outputs=``).
+LIMIT_OUTPUTS = ("v_y", "r", "beta", "a_y", "kappa")
 #: Maneuver kinds of :func:`laziness_limit` (those of :func:`laziness_map`).
 LIMIT_KINDS = ("steer", "speed")
 #: Default a_y levels of :func:`laziness_limit`: 0.10, 0.15, ..., 0.95 of the limit.
@@ -553,7 +553,7 @@ class LazinessCrossing:
     prediction : str
         ``'linear'`` or ``'nonlinear'`` (:data:`QSS_PREDICTIONS`).
     output : str
-        An output of :data:`LIMIT_SIGNALS`, or ``'worst'`` (the largest error
+        An output of :data:`LIMIT_OUTPUTS`, or ``'worst'`` (the largest error
         of the measured outputs at each level).
     threshold : float
         Max error relative to the signal's peak [-], e.g. 0.05.
@@ -782,9 +782,9 @@ def _check_thresholds(thresholds) -> tuple:
 def _check_outputs(outputs) -> tuple:
     names = (outputs,) if isinstance(outputs, str) else tuple(outputs)
     if not names:
-        raise OptionError(f"outputs must name at least one of {', '.join(LIMIT_SIGNALS)}")
+        raise OptionError(f"outputs must name at least one of {', '.join(LIMIT_OUTPUTS)}")
     for name in names:
-        check_option("outputs", name, LIMIT_SIGNALS)
+        check_option("outputs", name, LIMIT_OUTPUTS)
     if len(set(names)) != len(names):
         raise OptionError(f"outputs must not repeat a name, got {list(names)}")
     return names
@@ -871,7 +871,7 @@ def laziness_limit(vehicle: Vehicle, *, tire: Tire | str | None = None,
     thresholds : sequence of float
         Increasing relative errors [-]; default (0.05, 0.10).
     outputs : sequence of str
-        Outputs measured, of :data:`LIMIT_SIGNALS`; default ``r, v_y, a_y``.
+        Outputs measured, of :data:`LIMIT_OUTPUTS`; default ``r, v_y, a_y``.
     dt : float
         Time step of the output grid [s] on which the errors are taken.
 
