@@ -10,14 +10,18 @@ Run:  /work/venv/bin/python benchmarks/engine_core.py [--batch 10000] [--repeat 
 
 import argparse
 import resource
+import sys
 import time
+from pathlib import Path
 
 import control as ct
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from lazyveh_ctrl.core.integrate import simulate_path
 from lazyveh_ctrl.core.model import state_matrices
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+from reference import global_frame_rhs, piecewise_dop853  # noqa: E402 - the tests' own
 
 CHAPTER = np.array([1000.0, 1.0, 1.5, 1650.0, 60000.0, 60000.0])
 
@@ -30,37 +34,11 @@ def maneuvers(dt=0.01):
         np.interp(t, [0, 5, 7, 20, 22, 35], [10, 10, 25, 25, 10, 10]), np.full(t.size, 0.035)
 
 
-def rhs(p, t, v_x, delta):
-    def f(tt, x):
-        v, d = np.interp(tt, t, v_x), np.interp(tt, t, delta)
-        a, b = state_matrices(p, v)
-        vy, r, _, _, psi = x
-        return [a[0, 0] * vy + a[0, 1] * r + b[0] * d, a[1, 0] * vy + a[1, 1] * r + b[1] * d,
-                v * np.cos(psi) - vy * np.sin(psi), v * np.sin(psi) + vy * np.cos(psi), r]
-    return f
-
-
-def dop853(p, t, v_x, delta, x0):
-    kinks = np.flatnonzero((np.abs(np.diff(v_x, 2)) > 1e-9) | (np.abs(np.diff(delta, 2)) > 1e-12))
-    edges = np.unique(np.r_[0, kinks + 1, t.size - 1])
-    out = np.empty((5, t.size))
-    out[:, 0] = x = np.asarray(x0, dtype=float)
-    f = rhs(p, t, v_x, delta)
-    for i, j in zip(edges[:-1], edges[1:], strict=True):
-        sol = solve_ivp(f, (t[i], t[j]), x, method="DOP853", rtol=1e-12, atol=1e-12,
-                        t_eval=t[i:j + 1], max_step=0.05)
-        out[:, i:j + 1], x = sol.y, sol.y[:, -1]
-    return out
-
-
 def ioresp(p, t, v_x, delta, x0):
     def update(tt, x, u, params):
-        a, b = state_matrices(p, u[0])
-        vy, r, _, _, psi = x
-        return [a[0, 0] * vy + a[0, 1] * r + b[0] * u[1], a[1, 0] * vy + a[1, 1] * r + b[1] * u[1],
-                u[0] * np.cos(psi) - vy * np.sin(psi), u[0] * np.sin(psi) + vy * np.cos(psi), r]
-    sys = ct.nlsys(update, None, inputs=["v_x", "delta"], states=5, outputs=5)
-    return ct.input_output_response(sys, t, [v_x, delta], x0).states
+        return global_frame_rhs(*state_matrices(p, u[0]), u[0], u[1], x)
+    plant = ct.nlsys(update, None, inputs=["v_x", "delta"], states=5, outputs=5)
+    return ct.input_output_response(plant, t, [v_x, delta], x0).states
 
 
 def best_of(repeat, fun, *args):
@@ -99,7 +77,7 @@ def main():
     x0 = np.zeros(5)
     for name, t, v_x, delta in maneuvers():
         t_fast, fast = best_of(20, simulate_path, CHAPTER, t, v_x, delta, x0)
-        t_ref, ref = best_of(1, dop853, CHAPTER, t, v_x, delta, x0)
+        t_ref, ref = best_of(1, piecewise_dop853, CHAPTER, t, v_x, delta, x0)
         t_ct, _ = best_of(1, ioresp, CHAPTER, t, v_x, delta, x0)
         err = np.abs(fast[0] - ref).max(axis=1)
         print(f"{name}  ({t.size} points, dt = 0.01 s)")

@@ -1,17 +1,18 @@
 """Tests of the fast engine ``lazyveh_ctrl.core.integrate``.
 
-The independent reference is scipy's DOP853 with rtol = atol = 1e-12 on the
-same piecewise-linear inputs, integrated piece by piece between the input
-breakpoints and with ``max_step = 0.05`` s: without ``max_step`` DOP853 itself
-drifts by ~1.6e-7 m/s in v_y on the speed-ramp maneuver (measured against
-rtol = 1e-13), which is larger than the tolerance checked here.
+The independent reference is ``reference.piecewise_dop853``: scipy's DOP853
+with rtol = atol = 1e-12 on the same piecewise-linear inputs, integrated piece
+by piece between the input breakpoints and with ``max_step = 0.05`` s: without
+``max_step`` DOP853 itself drifts by ~1.6e-7 m/s in v_y on the speed-ramp
+maneuver (measured against rtol = 1e-13), which is larger than the tolerance
+checked here.
 """
 
 import warnings
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+from reference import piecewise_dop853
 
 from lazyveh_ctrl.core.conventions import PATH_OUTPUTS
 from lazyveh_ctrl.core.integrate import simulate_path
@@ -27,28 +28,6 @@ from lazyveh_ctrl.plant import path_outputs
 CHAPTER = np.array([1000.0, 1.0, 1.5, 1650.0, 60000.0, 60000.0])
 RANDOM = CHAPTER * np.random.default_rng(20240531).uniform(0.8, 1.2, (2, 6))
 VEHICLES = [CHAPTER, *RANDOM]
-
-
-def reference(params, t, v_x, delta, x0):
-    """DOP853 at 1e-12 between the breakpoints of the piecewise-linear inputs."""
-
-    def rhs(tt, x):
-        v, d = np.interp(tt, t, v_x), np.interp(tt, t, delta)
-        a, b = state_matrices(params, v)
-        vy, r, _, _, psi = x
-        return [a[0, 0] * vy + a[0, 1] * r + b[0] * d, a[1, 0] * vy + a[1, 1] * r + b[1] * d,
-                v * np.cos(psi) - vy * np.sin(psi), v * np.sin(psi) + vy * np.cos(psi), r]
-
-    kinks = np.flatnonzero((np.abs(np.diff(v_x, 2)) > 1e-9) | (np.abs(np.diff(delta, 2)) > 1e-12))
-    edges = np.unique(np.r_[0, kinks + 1, t.size - 1])
-    out = np.empty((5, t.size))
-    out[:, 0] = x = np.asarray(x0, dtype=float)
-    for i, j in zip(edges[:-1], edges[1:], strict=True):
-        sol = solve_ivp(rhs, (t[i], t[j]), x, method="DOP853", rtol=1e-12, atol=1e-12,
-                        t_eval=t[i:j + 1], max_step=0.05)
-        out[:, i:j + 1] = sol.y
-        x = sol.y[:, -1]
-    return out
 
 
 def steer_ramp(dt):
@@ -71,7 +50,7 @@ def test_matches_dop853(params, maneuver, dt):
     t, v_x, delta = maneuver(dt)
     x0 = np.array([0.0, 0.0, 1.0, -2.0, 0.3])
     got = simulate_path(params, t, v_x, delta, x0)[0]
-    ref = reference(params, t, v_x, delta, x0)
+    ref = piecewise_dop853(params, t, v_x, delta, x0)
     err = np.abs(got - ref).max(axis=1)
     assert err[[0, 1]].max() <= 1e-8
     assert err[[2, 3]].max() <= 1e-7
@@ -236,7 +215,7 @@ def test_scan_batch_equals_steps_and_per_trace():
     for i, single in zip((0, 1, n - 1), singles, strict=True):
         np.testing.assert_array_less(np.abs(scan[i] - single) / scale, 1e-10)
     for i in (0, n - 1):
-        err = np.abs(scan[i] - reference(params[i], t, v_x[i], delta, x0[i])).max(axis=1)
+        err = np.abs(scan[i] - piecewise_dop853(params[i], t, v_x[i], delta, x0[i])).max(axis=1)
         assert err[[0, 1, 4]].max() <= 1e-9
         assert err[[2, 3]].max() <= 1e-8
     # one vehicle, shared inputs, batched initial states; batched steer inputs
@@ -254,5 +233,5 @@ def test_stiff_steps_stay_exact():
     t = np.linspace(0.0, 10.0, 11)
     v_x, delta = np.full(t.size, 3.0), np.deg2rad(np.clip(t - 1.0, 0.0, 2.0))
     got = simulate_path(CHAPTER, t, v_x, delta, np.zeros(5), substeps=1)[0]
-    ref = reference(CHAPTER, t, v_x, delta, np.zeros(5))
+    ref = piecewise_dop853(CHAPTER, t, v_x, delta, np.zeros(5))
     np.testing.assert_allclose(got[[0, 1, 4]], ref[[0, 1, 4]], rtol=0, atol=1e-9)
