@@ -5,6 +5,7 @@ import json
 import control as ct
 import numpy as np
 import pytest
+from reference import global_frame_rhs
 from scipy.integrate import solve_ivp
 
 from lazyveh_ctrl import Vehicle, roads
@@ -143,16 +144,14 @@ def test_projection_source_matches_an_independent_integration(car, short_road):
     s_kappa = _s_kappa(car, v)
 
     def rhs(t, x):
-        v_y, r, big_x, big_y, psi = x
+        big_x, big_y = x[2], x[3]
         ref = short_road.evaluate(v * t)
         c, s = np.cos(ref.heading), np.sin(ref.heading)
         e_x = (big_x - ref.x) * c + (big_y - ref.y) * s
         e_y = -(big_x - ref.x) * s + (big_y - ref.y) * c
         s_star = v * t + e_x / (1.0 - ref.kappa * e_y)
         delta = float(short_road.curvature(np.clip(s_star, 0.0, short_road.length))) / s_kappa
-        dvy, dr = a @ [v_y, r] + b * delta
-        return [dvy, dr, v * np.cos(psi) - v_y * np.sin(psi), v * np.sin(psi) + v_y * np.cos(psi),
-                r]
+        return global_frame_rhs(a, b, v, delta, x)
 
     t = proj.time
     sol = solve_ivp(rhs, (t[0], t[-1]), np.asarray(proj.response.states)[:, 0],
