@@ -451,14 +451,50 @@ def first_report(tmp_path_factory, quick_report):
     return folder, files
 
 
-class _Run:
-    """``lazyveh-ctrl reproduce --quick`` in a subprocess; its stderr read line by line."""
+# The run the kill tests start: ``python -m lazyveh_ctrl reproduce`` as a user types
+# it, with one stub study and stub drawings (each figure keeps its file name and is drawn
+# in milliseconds, unlike the previous report's). It stops in the figure after the first
+# ``fig_1_1*`` one (it sleeps there, halfway through its figures), so the test signals
+# it while it writes, whatever the machine's load.
+_STUB_RUN = r"""
+import dataclasses, re, runpy, signal, sys, time
 
-    def __init__(self, folder: Path, preset: str):
+import matplotlib.pyplot as plt
+
+from lazyveh_ctrl.report import figures, numbers, studies, table
+
+signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal, always
+studies.STUDIES = {"mass": studies.Study("mass", lambda vehicle: vehicle.mass, ("vehicle",),
+                                         "the mass")}
+table.ROWS = ()
+numbers.SECTIONS = (numbers.Section(("mass",), ("mass",), lambda v: v),)
+stop = 1 + next(i for i, f in enumerate(figures.FIGURES) if re.match(r"fig_1_1\d", f.file))
+
+
+def drawing(i):
+    def draw(mass):
+        if i >= stop:
+            time.sleep(60.0)
+        fig, ax = plt.subplots(figsize=(1, 1))
+        ax.plot([0, i])
+        return fig
+    return draw
+
+
+figures.FIGURES = tuple(dataclasses.replace(f, needs=("mass",), plot=drawing(i))
+                        for i, f in enumerate(figures.FIGURES))
+sys.argv = ["lazyveh-ctrl", *sys.argv[1:]]
+runpy.run_module("lazyveh_ctrl", run_name="__main__", alter_sys=True)
+"""
+
+
+class _Run:
+    """A stubbed ``lazyveh-ctrl reproduce`` in a subprocess; its stderr read line by line."""
+
+    def __init__(self, folder: Path):
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "lazyveh_ctrl", "reproduce", "--quick", "--out",
-             str(folder), "--preset", preset], stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE, text=True)
+            [sys.executable, "-c", _STUB_RUN, "reproduce", "--out", str(folder)],
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         self.lines: list[str] = []
         self._queue: queue.Queue = queue.Queue()
         threading.Thread(target=self._read, daemon=True).start()
@@ -496,7 +532,7 @@ def _staging(folder: Path) -> list[Path]:
 
 def test_sigkill_leaves_the_previous_report_byte_identical(first_report):
     folder, files = first_report
-    other = _Run(folder, "oversteer-demo")  # another car: every figure differs
+    other = _Run(folder)
     other.wait_for(r"\[\d+/\d+\] fig_1_1\d_\w+\.png")  # studies done, figures under way
     staged = [p for s in _staging(folder) for p in s.iterdir()]
     assert len(staged) >= 5  # it was writing, but not into the report
@@ -509,7 +545,7 @@ def test_sigkill_leaves_the_previous_report_byte_identical(first_report):
 
 def test_sigint_is_one_line_130_and_keeps_the_previous_report(first_report):
     folder, files = first_report
-    other = _Run(folder, "bmw-5-series")
+    other = _Run(folder)
     other.wait_for(r"\[\d+/\d+\] fig_1_1\d_\w+\.png")
     assert _staging(folder)
     other.proc.send_signal(signal.SIGINT)
@@ -523,7 +559,7 @@ def test_sigint_is_one_line_130_and_keeps_the_previous_report(first_report):
 
 def test_a_second_run_while_one_writes_exits_2(first_report, capsys):
     folder, files = first_report
-    other = _Run(folder, "cadillac-srx")
+    other = _Run(folder)
     try:
         other.wait_for(r"^reproduce: \[1/")  # it holds the lock from before its first study
         assert (folder / run.LOCK_NAME).read_text().strip() == str(other.proc.pid)
