@@ -50,9 +50,27 @@ def test_example_runs(path, tmp_path, monkeypatch):
     # already in use" unless the example asks for a free port (":0").
     with _fixed_ports_taken(8787), warnings.catch_warnings(record=True) as seen:
         warnings.filterwarnings("always", message="Port 8787")
-        runpy.run_path(str(path), run_name="__main__")
+        names = runpy.run_path(str(path), run_name="__main__")
     for w in seen:  # the others go on to pytest as they came
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     assert not [w for w in seen if "Port 8787" in str(w.message)], "binds port 8787"
     assert plt.get_fignums(), "a gallery example draws at least one figure"
     assert not any(tmp_path.iterdir()), "examples must not write files"
+    if path.name == "monte_carlo_dask.py":
+        _check_dask_records(names)
+
+
+def _check_dask_records(names):
+    """The records of the Dask example's cluster are the serial sweep's, record for record.
+
+    The suite's one Dask run (a cluster costs seconds of CPU to start): the example's
+    chunks of 50 cars pickled to worker processes and back give what one process
+    computes for them.
+    """
+    from lazyveh_ctrl import sweep
+
+    res = names["res"]
+    assert names["where"] == "dask LocalCluster"
+    serial = sweep("follow", names["car"], spread=names["spread"], n=len(res), seed=res.seed,
+                   chunk_size=50, **names["study"])
+    assert res.records == serial.records

@@ -3,7 +3,6 @@
 from concurrent.futures import ProcessPoolExecutor
 
 import control as ct
-import dask.distributed as distributed
 import numpy as np
 import pytest
 
@@ -162,15 +161,6 @@ def test_bad_study_and_keywords():
         sweep("follow", CAR, grid={"mass": [1000.0]}, v_x=22.0)
     with pytest.raises(TypeError, match="unknown"):
         sweep("follow", CAR, grid={"mass": [1000.0]}, colour="red", **FOLLOW)
-
-
-def test_dask_local_cluster(mc_serial):
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=":0") as cluster, \
-            distributed.Client(cluster) as client:
-        res = sweep("follow", CAR, spread=SPREAD, n=6, seed=7, chunk_size=3,
-                    executor=client.get_executor(), **FOLLOW)
-    assert res.records == mc_serial.records
 
 
 def test_follow_metrics_are_the_kernels():
