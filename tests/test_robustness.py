@@ -74,9 +74,11 @@ def test_open_loop_goes_through_follow_road_batch():
 
 
 def test_same_seed_same_result_across_chunks_and_processes(mc_serial):
-    other_chunks = sweep("follow", CAR, spread=SPREAD, n=6, seed=7, chunk_size=1, **FOLLOW)
+    # each chunk costs one pass of the kernel's time loop: two chunks of 3 (mc_serial has
+    # 4 + 2), then the same chunks in two worker processes, one each
+    other_chunks = sweep("follow", CAR, spread=SPREAD, n=6, seed=7, chunk_size=3, **FOLLOW)
     with ProcessPoolExecutor(max_workers=2) as ex:
-        pooled = sweep("follow", CAR, spread=SPREAD, n=6, seed=7, chunk_size=2, executor=ex,
+        pooled = sweep("follow", CAR, spread=SPREAD, n=6, seed=7, chunk_size=3, executor=ex,
                        **FOLLOW)
     assert other_chunks.records == mc_serial.records
     assert pooled.records == mc_serial.records
