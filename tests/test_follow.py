@@ -107,12 +107,17 @@ def test_goal_inverse_lqr_under_mismatch(car, worse, road2):
     assert open_loop.max_cross_track_error > 10.0  # it leaves the road
 
 
+#: Road 2's shape at half the length of ``short_road``: for python-control's engine,
+#: whose cost grows with the run's length.
+HALF_SHORT = Road([Line(10.0), Clothoid(30.0, 0.0, 0.01), Arc(40.0, 0.01),
+                   Clothoid(30.0, 0.01, 0.0), Line(15.0)], name="half short")
+
+
 def test_fast_engine_matches_control_closed_loop(car, worse):
-    # Road 2's shape at half the length. python-control's interconnect costs 5 s at
-    # rtol 1e-8 and 20 s at 1e-10, where the two agree to about 2e-9 m; at 1e-8 the
-    # reference's own error, up to about 1.5e-7 m, bounds the agreement.
-    road = Road([Line(10.0), Clothoid(30.0, 0.0, 0.01), Arc(40.0, 0.01),
-                 Clothoid(30.0, 0.01, 0.0), Line(15.0)], name="short closed loop")
+    # python-control's interconnect costs 5 s at rtol 1e-8 and 20 s at 1e-10, where the
+    # two agree to about 2e-9 m; at 1e-8 the reference's own error, up to about 1.5e-7 m,
+    # bounds the agreement.
+    road = HALF_SHORT
     fast = follow_road(car, road, V2, law="inverse", feedback="lqr", plant=worse)
     ref = follow_road(car, road, V2, law="inverse", feedback="lqr", plant=worse,
                       engine="control", solve_ivp_kwargs={"rtol": 1e-8, "atol": 1e-8})
@@ -123,9 +128,11 @@ def test_fast_engine_matches_control_closed_loop(car, worse):
 
 
 @pytest.mark.parametrize("engine", ["control", "scipy"])
-def test_open_loop_engines_agree(car, short_road, engine):
-    fast = follow_road(car, short_road, V2, law="inverse")
-    other = follow_road(car, short_road, V2, law="inverse", engine=engine)
+def test_open_loop_engines_agree(car, engine):
+    # on HALF_SHORT they agree to 8e-10 m (at python-control's tolerance 1e-10)
+    fast = follow_road(car, HALF_SHORT, V2, law="inverse")
+    assert fast.max_cross_track_error > 1e-3  # the comparison is not trivially zero
+    other = follow_road(car, HALF_SHORT, V2, law="inverse", engine=engine)
     np.testing.assert_allclose(fast.cross_track_error, other.cross_track_error, atol=1e-7)
 
 
