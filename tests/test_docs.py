@@ -7,14 +7,15 @@ build by hand::
     python -m sphinx -W --keep-going -b html docs docs/_build/html
 """
 
+import contextlib
 import doctest
 import importlib
 import importlib.util
-import os
+import io
 import pkgutil
 import shutil
-import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import pytest
@@ -69,20 +70,24 @@ _GENERATED = shutil.ignore_patterns("_build", "_gallery_src", "auto_examples", "
                                     "reproduction_table.inc", "sg_execution_times.rst")
 
 
-def _sphinx(builder, tmp_path):
+def _sphinx(builder, tmp_path, monkeypatch):
     """Build a copy of docs/ in ``tmp_path`` (nothing is written into the source tree).
 
-    Returns the output folder and the copy, which holds the generated API pages.
+    In this process (``sphinx.cmd.build.build_main``, what ``python -m sphinx`` runs),
+    which has imported the package already. Returns the output folder and the copy,
+    which holds the generated API pages.
     """
     missing = _missing_docs_extra()
     assert not missing, (f"docs extra not installed (missing {', '.join(missing)}); "
                          'pip install ".[test]" installs it')
+    from sphinx.cmd.build import build_main
+
     source = shutil.copytree(DOCS, tmp_path / "docs", ignore=_GENERATED)
-    env = dict(os.environ, MPLBACKEND="Agg", LAZYVEH_CTRL_DOCS_ROOT=str(ROOT))
-    cmd = [
-        sys.executable,
-        "-m",
-        "sphinx",
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    monkeypatch.setenv("LAZYVEH_CTRL_DOCS_ROOT", str(ROOT))
+    monkeypatch.setattr(sys, "path", list(sys.path))  # conf.py puts the checkout first
+    monkeypatch.chdir(ROOT)
+    argv = [
         "-W",
         "--keep-going",
         "-q",
@@ -96,13 +101,16 @@ def _sphinx(builder, tmp_path):
         str(source),
         str(tmp_path / builder),
     ]
-    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
-    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-6000:]
+    out, err = io.StringIO(), io.StringIO()
+    with warnings.catch_warnings(), contextlib.redirect_stdout(out), \
+            contextlib.redirect_stderr(err):
+        status = build_main(argv)
+    assert status == 0, out.getvalue()[-4000:] + err.getvalue()[-6000:]
     return tmp_path / builder, source
 
 
-def test_html_builds_with_warnings_as_errors(tmp_path):
-    out, source = _sphinx("html", tmp_path)
+def test_html_builds_with_warnings_as_errors(tmp_path, monkeypatch):
+    out, source = _sphinx("html", tmp_path, monkeypatch)
     for page in (
         "index",
         "getting_started",
