@@ -430,11 +430,12 @@ def _cmd_steady_state(args):
     else:
         speeds = np.atleast_1d(check_speed(args.vx, "--vx"))
     # the poles exist at every speed; the gains only below the critical speed
-    poles = LateralPlantFamily(car, speeds).poles()
+    family = LateralPlantFamily(car, speeds)
+    poles = family.poles()
     names = STEADY_STATE_NAMES
     rows, reasons = [], []
-    for v, p in zip(speeds, poles, strict=True):
-        row = {"v_x": float(v), "steady_state": True}
+    for v, p, stable in zip(speeds, poles, family.stable(), strict=True):
+        row = {"v_x": float(v), "steady_state": True, "stable": bool(stable)}
         try:
             g = steady_state_gains(car, float(v))
         except CriticalSpeedError as exc:
@@ -485,7 +486,7 @@ def _cmd_steady_state(args):
             gains = " ".join(_fmt(row[n], f"{w}.5g") for n, w in zip(names, widths,
                                                                       strict=True))
         else:
-            unstable = " (unstable)" if max(re_ for re_, _ in row["poles"]) >= 0 else ""
+            unstable = "" if row["stable"] else " (unstable)"
             text = f"no steady state: at or above the critical speed{unstable}"
             gains = f"{text:^{gains_width}}"
         print(f"{_fmt(row['v_x'], '10.6g')} {gains}   {pole_text}")

@@ -615,6 +615,20 @@ class LateralPlantFamily(Sequence):
         a, _, _, _ = _state_space_arrays(self.vehicle, self.v_x)
         return np.sort_complex(np.linalg.eigvals(a).astype(complex))
 
+    def stable(self) -> np.ndarray:
+        """Whether the plant is asymptotically stable at each speed, shape (n_speeds,).
+
+        Every pole in the open left half-plane; an oversteer car loses this at
+        its critical speed (eq. 1.30), where a pole reaches 0, and above it.
+
+        Examples
+        --------
+        >>> fam = LateralPlantFamily(Vehicle.from_preset("oversteer-demo"), [20.0, 30.0])
+        >>> fam.stable().tolist()
+        [True, False]
+        """
+        return np.all(self.poles().real < 0, axis=-1)
+
     def dcgain(self) -> np.ndarray:
         """DC gains by python-control, shape (n_speeds, 5), :data:`OUTPUTS` order."""
         import control as ct

@@ -924,3 +924,12 @@ def test_the_road_check_takes_the_a_y_limit_of_the_plants_tire(capsys, tmp_path)
     assert code == 0, err
     assert re.search(r"max lateral acceleration +6\.48 +m/s\^2 +8\.829 \(the fiala tire's limit",
                      out)
+
+
+def test_steady_state_rows_say_whether_the_plant_is_stable(capsys):
+    assert main(["steady-state", "--preset", "oversteer-demo", "--vx", "20", "30",
+                 "--format", "json"]) == 3
+    rows = json.loads(capsys.readouterr().out)["rows"]
+    assert [r["stable"] for r in rows] == [True, False]
+    assert main(["steady-state", "--preset", "oversteer-demo", "--vx", "30"]) == 3
+    assert "at or above the critical speed (unstable)" in capsys.readouterr().out

@@ -467,3 +467,14 @@ def test_every_system_takes_the_speed_before_the_steer(chapter_car):
     a, b = state_matrices(chapter_car.params, 20.0)
     np.testing.assert_allclose(systems["lateral_plant_lpv"].dynamics(0.0, x, u),
                                a @ x + b * 0.01, rtol=1e-12)
+
+
+def test_family_is_stable_exactly_below_the_critical_speed(random_cars):
+    # the poles' verdict against the closed form v_c = sqrt(-1/K), eq. (1.30)
+    cars = [c.replace(a1=c.a2 * 1.4) for c in random_cars(8)]
+    for car in cars:
+        v_c = handling(car).critical_speed
+        speeds = v_c * np.array([0.2, 0.9, 0.999, 1.001, 1.5])
+        np.testing.assert_array_equal(LateralPlantFamily(car, speeds).stable(),
+                                      [True, True, True, False, False])
+    assert LateralPlantFamily(Vehicle.from_preset("chapter"), [1.0, 100.0]).stable().all()
