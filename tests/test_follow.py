@@ -114,13 +114,15 @@ HALF_SHORT = Road([Line(10.0), Clothoid(30.0, 0.0, 0.01), Arc(40.0, 0.01),
 
 
 def test_fast_engine_matches_control_closed_loop(car, worse):
-    # python-control's interconnect costs 5 s at rtol 1e-8 and 20 s at 1e-10, where the
-    # two agree to about 2e-9 m; at 1e-8 the reference's own error, up to about 1.5e-7 m,
-    # bounds the agreement.
+    # python-control's interconnect costs 9 CPU-s by DOP853 at rtol 1e-8 and 20 s at
+    # 1e-10, where the two agree to about 2e-9 m. The held inputs kink at every sample,
+    # where a high order does not pay: RK45 at 1e-9 costs half of DOP853 at 1e-8, and its
+    # own error, up to about 1e-7 m (4e-8 m for DOP853 at 1e-8), bounds the agreement.
     road = HALF_SHORT
     fast = follow_road(car, road, V2, law="inverse", feedback="lqr", plant=worse)
     ref = follow_road(car, road, V2, law="inverse", feedback="lqr", plant=worse,
-                      engine="control", solve_ivp_kwargs={"rtol": 1e-8, "atol": 1e-8})
+                      engine="control",
+                      solve_ivp_kwargs={"method": "RK45", "rtol": 1e-9, "atol": 1e-9})
     np.testing.assert_allclose(fast.cross_track_error, ref.cross_track_error, rtol=0,
                                atol=3e-7)
     np.testing.assert_allclose(fast.delta, ref.delta, rtol=0, atol=3e-7)
