@@ -33,6 +33,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from collections.abc import Mapping
 
 import control as ct
 import numpy as np
@@ -66,6 +67,7 @@ __all__ = [
     "LAGS",
     "FeedForward",
     "LQRDesign",
+    "check_bryson",
     "clear_caches",
     "closed_loop_system",
     "curvature_gain",
@@ -527,9 +529,34 @@ _BRYSON_UNITS = {"e_y": "m", "e_y_dot": "m/s", "e_psi": "rad", "e_psi_dot": "rad
                  "delta": "rad"}
 
 
-def _weights(bryson):
+def check_bryson(bryson) -> dict:
+    """Validate Bryson's-rule bounds and return :data:`BRYSON` updated by them.
+
+    The one check of ``bryson=`` (the LQR designs and :class:`~lazyveh_ctrl.FollowOptions`).
+
+    Parameters
+    ----------
+    bryson : mapping or None
+        Bounds overriding :data:`BRYSON`, keys among its keys, each finite
+        and > 0 in the unit of its error state (m, m/s, rad, rad/s; ``delta``
+        in rad).
+
+    Returns
+    -------
+    dict
+        All five bounds.
+
+    Raises
+    ------
+    TypeError
+        ``bryson`` not a mapping.
+    OptionError
+        An unknown key or a bound that is not finite and > 0.
+    """
     lim = dict(BRYSON)
     if bryson is not None:
+        if not isinstance(bryson, Mapping):
+            raise TypeError(f"bryson must be a dict, got {type(bryson).__name__}")
         for key in bryson:
             check_option("bryson key", key, tuple(BRYSON))
         lim.update(bryson)
@@ -538,6 +565,11 @@ def _weights(bryson):
         if not (ok and math.isfinite(val) and val > 0):
             raise OptionError(f"bryson[{k!r}] must be finite and > 0 {_BRYSON_UNITS[k]}, "
                               f"got {val!r}")
+    return lim
+
+
+def _weights(bryson):
+    lim = check_bryson(bryson)
     q = np.diag([1.0 / lim[k] ** 2 for k in ERROR_STATES])
     return q, np.array([[1.0 / lim["delta"] ** 2]])
 

@@ -258,3 +258,17 @@ def test_cached_schedule_and_feedforward_are_fresh_copies(chapter_car):
     ff.delta[:] = 0.0
     again = steering.feedforward(chapter_car, road, 22.0, t, "inverse")
     assert np.max(np.abs(again.delta)) > 0.0
+
+
+def test_bryson_bounds_are_checked_once_for_the_design_and_the_options():
+    from lazyveh_ctrl import FollowOptions
+    from lazyveh_ctrl.errors import OptionError
+
+    for make in (lambda b: steering.check_bryson(b), lambda b: FollowOptions(bryson=b)):
+        with pytest.raises(OptionError, match="bryson key"):
+            make({"e_x": 1.0})
+        with pytest.raises(OptionError, match=r"bryson\['e_y'\] must be finite and > 0 m"):
+            make({"e_y": -0.1})
+        with pytest.raises(TypeError, match="bryson must be a dict"):
+            make([("e_y", 0.1)])
+    assert steering.check_bryson({"e_y": 0.05})["e_y"] == 0.05

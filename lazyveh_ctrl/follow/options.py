@@ -131,10 +131,7 @@ class FollowOptions:
         if self.substeps < 1:
             raise ManeuverError(f"substeps must be >= 1, got {self.substeps}")
         if self.bryson is not None:
-            if not isinstance(self.bryson, Mapping):
-                raise TypeError(f"bryson must be a dict, got {type(self.bryson).__name__}")
-            for key in self.bryson:
-                check_option("bryson key", key, tuple(steering.BRYSON))
+            steering.check_bryson(self.bryson)
             object.__setattr__(self, "bryson", dict(self.bryson))
         if self.solve_ivp_kwargs is not None:
             object.__setattr__(self, "solve_ivp_kwargs", dict(self.solve_ivp_kwargs))
