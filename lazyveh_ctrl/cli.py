@@ -25,11 +25,14 @@ import numpy as np
 
 from . import __version__
 from .core.conventions import (
+    CRITICAL_FRACTION,
     DELTA_MAX,
     DELTA_RATE_MAX,
     ENGINES,
     FEEDBACKS,
+    ICR_V_X_RANGE,
     LAWS,
+    LONGITUDINAL_LIMITS,
     PARAMETER_UNITS,
     SIGNAL_UNITS,
     STEADY_STATE_NAMES,
@@ -47,9 +50,6 @@ from .errors import (
     VehicleParameterError,
     check_positive,
 )
-from .maps import ICR_V_X_RANGE
-from .plant import CRITICAL_FRACTION
-from .speed_profile import LONGITUDINAL_LIMITS
 
 __all__ = ["EXIT_NOT_FEASIBLE", "main"]
 

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from .core import kinematics
-from .core.conventions import DELTA_MAX, LIMIT_RTOL, OUTPUTS
+from .core.conventions import DELTA_MAX, ICR_V_X_RANGE, LIMIT_RTOL, OUTPUTS
 from .core.model import LINEAR_TIRE_A_Y
 from .core.reprs import short_repr
 from .errors import InfeasibleICRError, OperatingPointError, check_option
@@ -38,9 +38,6 @@ __all__ = [
     "tangent_point_curve",
 ]
 
-#: Default range of v_x of the inverse ICR [m/s]: a needed ICR whose speed
-#: falls outside it is infeasible (also the feasibility check's ICR test).
-ICR_V_X_RANGE = (1.0, 60.0)
 
 
 @dataclasses.dataclass(frozen=True)

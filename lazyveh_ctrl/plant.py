@@ -28,6 +28,7 @@ import numpy as np
 
 from .core import derived, kinematics
 from .core.conventions import (
+    CRITICAL_FRACTION,  # noqa: F401 (its home is core.conventions; the plant's rule)
     OUTPUT_UNITS,  # noqa: F401 (re-exported for the plots)
     OUTPUTS,
     PARAM_NAMES,
@@ -83,11 +84,6 @@ _NEAR_CRITICAL = 0.02
 #: eps v_c/(2 (v_c - v_x)) in the gains: with v_x <= (1 - 1e-8) v_c that is at
 #: most 5e7 eps, about 1e-8 relative, and never inf.
 CRITICAL_MARGIN = 1e-8
-#: The one fraction of an oversteer car's critical speed up to which the
-#: studies, the plots, the CLI's default speed lists and the report run it:
-#: below it the steady-state gains are at most 1/(1 - 0.95^2), about 10 times
-#: their low-speed values, so the runs stay in the chapter's lazy regime.
-CRITICAL_FRACTION = 0.95
 #: Physical range of forward speeds [m/s], closed: 1 mm/s to 1 km/s.
 SPEED_RANGE = (1e-3, 1e3)
 

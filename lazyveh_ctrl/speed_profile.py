@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .core.conventions import LONGITUDINAL_LIMITS
 from .core.reprs import short_repr
 from .errors import OperatingPointError, SpeedProfileError, check_option
 from .plant import SPEED_RANGE, check_below_critical, check_speed, critical_speeds
@@ -49,10 +50,6 @@ __all__ = ["INTERPOLATIONS", "LONGITUDINAL_LIMITS", "SpeedProfile", "constant", 
 
 #: Interpolations between the knots of a profile.
 INTERPOLATIONS = ("linear", "constant-acceleration")
-#: The package's longitudinal limits of :func:`limit` (not from the chapter): braking
-#: ``a_x_min`` = -3 m/s^2 (signed: braking is negative), driving ``a_x_max`` = 2 m/s^2
-#: and ``v_x_max`` = 30 m/s, the chapter's top speed. The CLI's and the report's defaults.
-LONGITUDINAL_LIMITS = {"a_x_min": -3.0, "a_x_max": 2.0, "v_x_max": 30.0}
 # A profile that covers a road may end short of it by this relative rounding.
 _COVER_RTOL = 1e-9
 

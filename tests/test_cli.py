@@ -208,6 +208,8 @@ def test_lean_commands_import_no_heavy_package(argv):
     heavy = sorted(n for n in names if n.split(".")[0] in HEAVY
                    or n == "scipy.signal" or n.startswith("scipy.signal."))
     assert not heavy, f"lazyveh-ctrl {' '.join(argv)} imports {heavy}"
+    if "road" not in argv:  # no road, no Fresnel integrals: not even scipy.special (0.2 s)
+        assert "scipy" not in names, f"lazyveh-ctrl {' '.join(argv)} imports scipy"
 
 
 def test_simulating_commands_do_import_control():
@@ -301,7 +303,7 @@ def test_the_cli_takes_its_defaults_from_the_library(capsys, monkeypatch, reload
 
     monkeypatch.setattr(conventions, "DELTA_MAX", math.radians(12.5))
     monkeypatch.setattr(conventions, "DELTA_RATE_MAX", math.radians(7.25))
-    monkeypatch.setattr(maps, "ICR_V_X_RANGE", (2.0, 45.0))
+    monkeypatch.setattr(conventions, "ICR_V_X_RANGE", (2.0, 45.0))
     monkeypatch.setitem(speed_profile.LONGITUDINAL_LIMITS, "a_x_min", -1.5)
     cli = reloaded_cli()
     assert cli.main(["follow", "--help"]) == 0

@@ -13,11 +13,14 @@ import numpy as np
 
 __all__ = [
     "COEFFICIENT_NAMES",
+    "CRITICAL_FRACTION",
     "DELTA_MAX",
     "DELTA_RATE_MAX",
     "ENGINES",
     "FEEDBACKS",
+    "ICR_V_X_RANGE",
     "LIMIT_RTOL",
+    "LONGITUDINAL_LIMITS",
     "LAWS",
     "OUTPUTS",
     "OUTPUT_UNITS",
@@ -80,6 +83,19 @@ FEEDBACKS = (None, "lqr")
 #: ``a_y`` of exactly ``a_y_max`` computed as :math:`v_x^2\kappa` from
 #: :math:`v_x = \sqrt{a_{y,max}/\kappa}`) is within it.
 LIMIT_RTOL = 1e-9
+#: The one fraction of an oversteer car's critical speed up to which the
+#: studies, the plots, the CLI's default speed lists and the report run it:
+#: below it the steady-state gains are at most 1/(1 - 0.95^2), about 10 times
+#: their low-speed values, so the runs stay in the chapter's lazy regime.
+CRITICAL_FRACTION = 0.95
+#: Default range of v_x of the inverse ICR [m/s] (:func:`lazyveh_ctrl.inverse_icr`): a
+#: needed ICR whose speed falls outside it is infeasible (also the feasibility check's).
+ICR_V_X_RANGE = (1.0, 60.0)
+#: The package's longitudinal limits of :func:`lazyveh_ctrl.speed_profile.limit` (not
+#: from the chapter): braking ``a_x_min`` = -3 m/s^2 (signed: braking is negative),
+#: driving ``a_x_max`` = 2 m/s^2 and ``v_x_max`` = 30 m/s, the chapter's top speed. The
+#: CLI's and the report's defaults.
+LONGITUDINAL_LIMITS = {"a_x_min": -3.0, "a_x_max": 2.0, "v_x_max": 30.0}
 #: Default steer limit [rad]: 30 deg, a road-car steer lock (not from the
 #: chapter); the one default of the feasibility check, the inverse ICR, the
 #: follow options and the CLI's ``--steer-max``.
