@@ -238,7 +238,7 @@ class SpeedProfile:
                 f"shorter than the road {road.name or '(unnamed)'} ({road.length:.6g} m)")
 
     def check_below_critical(self, vehicle: Vehicle) -> None:
-        """Raise :class:`CriticalSpeedError` if a speed reaches the car's critical speed."""
+        """A :class:`~lazyveh_ctrl.errors.CriticalSpeedError` where v_x reaches v_c of the car."""
         check_below_critical(np.max(self.v_x), critical_speeds(vehicle.params),
                              name=f"the speed profile {self.name or '(unnamed)'}'s v_x",
                              who=f"vehicle {vehicle.name or '(unnamed)'}")

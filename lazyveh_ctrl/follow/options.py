@@ -43,8 +43,8 @@ class FollowOptions:
         :func:`lazyveh_ctrl.steering.closed_loop_system` (``feedback='lqr'``
         and ``s_source='time'`` only).
     check : bool
-        Refuse infeasible roads and speeds (:func:`check_feasibility` on the
-        controller's model).
+        Refuse infeasible roads and speeds
+        (:func:`~lazyveh_ctrl.feasibility.check_feasibility` on the controller's model).
     dt : float
         Output step [s]; join times are added to the grid.
     lag : {'path', 'yaw'}
