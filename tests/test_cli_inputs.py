@@ -258,34 +258,31 @@ def _run_cli(capsys, argv, tmp_path):
     return code, out, err
 
 
-@pytest.mark.parametrize("argv, files, words", BAD_INPUT)
-def test_bad_input_one_line_exit_2(capsys, tmp_path, argv, files, words):
-    _write_files(tmp_path, files)
-    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
-    code, out, err = _run_cli(capsys, argv, tmp_path)
+def _assert_one_line(code, out, err, status, words):
+    """Exit ``status``, nothing on stdout, one line on stderr holding ``words`` and no
+    internal name."""
     lines = err.splitlines()
-    assert code == 2, err
+    assert code == status, err
     assert len(lines) == 1, err
     for word in words:
         assert word in lines[0], (word, lines[0])
     for name in INTERNAL:
         assert name not in lines[0]
     assert out == ""
+
+
+@pytest.mark.parametrize("argv, files, words", BAD_INPUT)
+def test_bad_input_one_line_exit_2(capsys, tmp_path, argv, files, words):
+    _write_files(tmp_path, files)
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    _assert_one_line(*_run_cli(capsys, argv, tmp_path), 2, words)
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before  # no writes
 
 
 @pytest.mark.parametrize("argv, files, words", NOT_FEASIBLE)
 def test_not_feasible_one_line_exit_3(capsys, tmp_path, argv, files, words):
     _write_files(tmp_path, files)
-    code, out, err = _run_cli(capsys, argv, tmp_path)
-    lines = err.splitlines()
-    assert code == 3, err
-    assert len(lines) == 1, err
-    for word in words:
-        assert word in lines[0], (word, lines[0])
-    for name in INTERNAL:
-        assert name not in lines[0]
-    assert out == ""
+    _assert_one_line(*_run_cli(capsys, argv, tmp_path), 3, words)
 
 
 def test_one_float_step_below_the_critical_speed_has_no_steady_state(capsys, tmp_path):
