@@ -504,7 +504,7 @@ def _check_icr(vehicle: Vehicle, steer, smp: _Samples) -> list[Finding]:
     def reachable(n: int) -> bool:
         try:
             inverse_icr(vehicle, x_0[:n], y_0[:n], v_x_range=ICR_V_X_RANGE,
-                        a_y_max=math.inf, delta_max=math.inf)
+                        a_y_max=None, delta_max=None)
         except InfeasibleICRError:
             return False
         return True

@@ -14,7 +14,6 @@ otherwise they are broadcast against each other as they are.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
@@ -22,8 +21,15 @@ from .core import kinematics
 from .core.conventions import DELTA_MAX, ICR_V_X_RANGE, LIMIT_RTOL, OUTPUTS
 from .core.model import LINEAR_TIRE_A_Y
 from .core.reprs import short_repr
-from .errors import InfeasibleICRError, OperatingPointError, check_option
-from .plant import below_critical, check_speed, critical_speeds, handling, steady_state_gains
+from .errors import InfeasibleICRError, OperatingPointError, check_option, check_positive
+from .plant import (
+    below_critical,
+    check_speed,
+    critical_speeds,
+    handling,
+    near_critical,
+    steady_state_gains,
+)
 from .vehicle import Vehicle
 
 __all__ = [
@@ -356,17 +362,47 @@ def tangent_point_curve(vehicle: Vehicle, v_x, delta=None) -> TangentPointCurve:
                              front_axle=vehicle.a1)
 
 
-def _fail(mask: np.ndarray, reason: str, **values) -> None:
+def _fail(mask: np.ndarray, reason: str, *, v_c: float | None = None, **values) -> None:
+    """InfeasibleICRError for the first point of ``mask``: its values and the reason.
+
+    With ``v_c``, a point whose speed is in the near-critical band
+    (:func:`lazyveh_ctrl.plant.near_critical`) is said to be at the critical
+    speed: there the steer needed for any curvature goes to zero, whatever
+    other limit the point fails.
+    """
     if not np.any(mask):
         return
     index = tuple(int(i[0]) for i in np.nonzero(mask)) if mask.ndim else ()
     at = f" at index {index}" if index else ""
     shown = ", ".join(f"{k} = {float(np.asarray(v)[index]):.6g}" for k, v in values.items())
+    if v_c is not None:
+        v = float(np.asarray(values["v_x"])[index])
+        if near_critical(v, v_c):
+            reason += (f"; v_x is (within 2 %) at the critical speed {v_c:.6g} m/s, below "
+                       f"it by a relative {1 - v / v_c:.2g}")
     raise InfeasibleICRError(f"no steady state gives the ICR{at} ({shown}): {reason}")
 
 
+def _speed_range(v_x_range) -> tuple[float, float]:
+    """``v_x_range`` as (low, high) [m/s]: two speeds of :func:`check_speed`, low < high."""
+    try:
+        shape = () if isinstance(v_x_range, str | bytes) else np.shape(v_x_range)
+    except ValueError:  # a ragged sequence
+        shape = ()
+    if shape != (2,):
+        raise OperatingPointError(
+            f"v_x_range must be a pair (low, high) of speeds in m/s, got {v_x_range!r}",
+            argument="v_x_range")
+    low, high = (float(v) for v in check_speed(v_x_range, "v_x_range"))
+    if not low < high:
+        raise OperatingPointError(
+            f"v_x_range must be (low, high) m/s with low < high, got {v_x_range!r}",
+            argument="v_x_range")
+    return low, high
+
+
 def inverse_icr(vehicle: Vehicle, x_0, y_0, *, v_x_range: tuple[float, float] = ICR_V_X_RANGE,
-                a_y_max: float = LINEAR_TIRE_A_Y, delta_max: float = DELTA_MAX
+                a_y_max: float | None = LINEAR_TIRE_A_Y, delta_max: float | None = DELTA_MAX
                 ) -> ICRInverse:
     r"""Speed and steer angle that put the steady-state ICR at (x_0, y_0).
 
@@ -380,13 +416,15 @@ def inverse_icr(vehicle: Vehicle, x_0, y_0, *, v_x_range: tuple[float, float] = 
         Wanted body-frame ICR [m], broadcast together; ``y_0 > 0`` is a left
         turn, ``y_0 < 0`` a right turn.
     v_x_range : (float, float)
-        Allowed forward speeds, inclusive [m/s].
-    a_y_max : float
-        Largest allowed steady-state :math:`|a_y|` [m/s^2]; default 0.5 g,
-        the chapter's limit of the linear model (Sect. 1.3).
-    delta_max : float
-        Largest allowed :math:`|\delta|` [rad]; default 30 deg, a road-car
-        steer lock (not from the chapter).
+        Allowed forward speeds, inclusive [m/s]: two speeds within
+        :data:`lazyveh_ctrl.plant.SPEED_RANGE`, low < high.
+    a_y_max : float or None
+        Largest allowed steady-state :math:`|a_y|` [m/s^2], finite and > 0;
+        default 0.5 g, the chapter's limit of the linear model (Sect. 1.3).
+        None: no limit.
+    delta_max : float or None
+        Largest allowed :math:`|\delta|` [rad], finite and > 0; default 30
+        deg, a road-car steer lock (not from the chapter). None: no limit.
 
     Returns
     -------
@@ -400,9 +438,14 @@ def inverse_icr(vehicle: Vehicle, x_0, y_0, *, v_x_range: tuple[float, float] = 
         speed (tangent point behind the rear axle), a speed outside
         ``v_x_range`` or at or above the critical speed, or exceeds
         ``a_y_max`` or ``delta_max``. The message gives the reason and the
-        values of the first such point.
+        values of the first such point; one that fails a limit within 2 %
+        of the critical speed (:func:`lazyveh_ctrl.plant.near_critical`) is
+        also said to be at the critical speed.
     OperatingPointError
-        On bad limits (``v_x_range`` not ``0 < low < high``, limits not > 0).
+        On bad limits, naming the argument, its unit and the value:
+        ``v_x_range`` not a pair of speeds (:func:`lazyveh_ctrl.plant.check_speed`)
+        with low < high; ``a_y_max`` or ``delta_max`` not a finite number > 0
+        (:func:`lazyveh_ctrl.errors.check_positive`; strings are refused).
 
     Notes
     -----
@@ -429,14 +472,11 @@ def inverse_icr(vehicle: Vehicle, x_0, y_0, *, v_x_range: tuple[float, float] = 
     >>> round(sol.v_x, 9), round(float(np.degrees(sol.delta)), 9)
     (20.0, 2.0)
     """
-    low, high = (float(b) for b in v_x_range)
-    if not (math.isfinite(high) and 0 < low < high):
-        raise OperatingPointError(
-            f"v_x_range must be (low, high) m/s with 0 < low < high, got {v_x_range!r}",
-            argument="v_x_range")
-    for name, value in (("a_y_max", a_y_max), ("delta_max", delta_max)):
-        if not (value > 0):
-            raise OperatingPointError(f"{name} must be > 0, got {value!r}", argument=name)
+    low, high = _speed_range(v_x_range)
+    if a_y_max is not None:
+        a_y_max = check_positive("a_y_max", a_y_max, "m/s^2")
+    if delta_max is not None:
+        delta_max = check_positive("delta_max", delta_max, "rad")
     x, y = np.broadcast_arrays(np.asarray(x_0, dtype=float), np.asarray(y_0, dtype=float))
     _fail(~(np.isfinite(x) & np.isfinite(y)), "x_0 and y_0 must be finite m", x_0=x, y_0=y)
     _fail(y == 0, "y_0 = 0 needs |beta| = 90 deg (or R = 0)", x_0=x, y_0=y)
@@ -451,12 +491,14 @@ def inverse_icr(vehicle: Vehicle, x_0, y_0, *, v_x_range: tuple[float, float] = 
     _fail(~below_critical(v, v_c),
           f"speed at or above the critical speed {v_c:.6g} m/s", x_0=x, y_0=y, v_x=v)
     a_y = v2 * kappa
-    _fail(np.abs(a_y) > a_y_max * (1 + LIMIT_RTOL), f"|a_y| above a_y_max = {a_y_max:g} m/s^2",
-          x_0=x, y_0=y, v_x=v, a_y=a_y)
+    if a_y_max is not None:
+        _fail(np.abs(a_y) > a_y_max * (1 + LIMIT_RTOL),
+              f"|a_y| above a_y_max = {a_y_max:g} m/s^2", v_c=v_c, x_0=x, y_0=y, v_x=v, a_y=a_y)
     delta = kappa / steady_state_gains(vehicle, v, "kappa")
-    _fail(np.abs(delta) > delta_max * (1 + LIMIT_RTOL),
-          f"|delta| above delta_max = {delta_max:g} rad",
-          x_0=x, y_0=y, v_x=v, delta=delta)
+    if delta_max is not None:
+        _fail(np.abs(delta) > delta_max * (1 + LIMIT_RTOL),
+              f"|delta| above delta_max = {delta_max:g} rad",
+              v_c=v_c, x_0=x, y_0=y, v_x=v, delta=delta)
     out = {"v_x": v, "delta": delta, "a_y": a_y, "beta": beta, "kappa": kappa}
     if x.ndim == 0:
         out = {name: float(value) for name, value in out.items()}

@@ -58,6 +58,7 @@ __all__ = [
     "LateralPlantFamily",
     "SPEED_RANGE",
     "below_critical",
+    "near_critical",
     "check_below_critical",
     "check_speed",
     "validated_speeds",
@@ -280,6 +281,28 @@ def check_below_critical(v_x, v_c, *, name: str = "v_x", who="the vehicle",
         f"{CRITICAL_MARGIN:g} {why}, got {v_bad!r} m/s", argument=name)
 
 
+def near_critical(v_x, v_c) -> np.ndarray:
+    """Whether each speed is within 2 % of its critical speed (the near-critical band).
+
+    The one place of that band: :func:`steady_state_gains` warns in it
+    (:class:`~lazyveh_ctrl.errors.NearCriticalSpeedWarning`), and the
+    inverse ICR says so when a point there fails another limit.
+
+    Parameters
+    ----------
+    v_x : float or array_like
+        Forward speed(s) [m/s].
+    v_c : float or array_like
+        Critical speed(s) [m/s], ``inf`` for a car without one; broadcast.
+
+    Returns
+    -------
+    ndarray of bool
+        ``v_x > 0.98 v_c``, broadcast.
+    """
+    return np.asarray(v_x) > (1 - _NEAR_CRITICAL) * np.asarray(v_c)
+
+
 def _vehicle_label(vehicle: Vehicle) -> str:
     return f"vehicle {vehicle.name or '(unnamed)'}"
 
@@ -289,7 +312,7 @@ def _check_below_critical(vehicle: Vehicle, v_x: np.ndarray) -> None:
     if not math.isfinite(v_c):
         return
     check_below_critical(v_x, v_c, who=_vehicle_label(vehicle))
-    if np.any(v_x > (1 - _NEAR_CRITICAL) * v_c):
+    if np.any(near_critical(v_x, v_c)):
         warnings.warn(
             f"v_x = {float(np.max(v_x)):.6g} m/s is within {100 * _NEAR_CRITICAL:.0f} % of "
             f"the critical speed {v_c:.6g} m/s: steady-state gains are very large",

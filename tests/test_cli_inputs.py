@@ -89,7 +89,7 @@ BAD_INPUT = [
     pytest.param(["icr", "--x0", "0.5", "--y0", "60", "--vx-range", "5", "1"], {},
                  ["--vx-range must be", "(5.0, 1.0)"], id="icr --vx-range 5 1"),
     pytest.param(["icr", "--x0", "0.5", "--y0", "60", "--ay-max", "-1"], {},
-                 ["--ay-max must be > 0", "-1"], id="icr --ay-max -1"),
+                 ["--ay-max must be finite and > 0 m/s^2", "-1"], id="icr --ay-max -1"),
     # an empty string is refused, never a silent default
     pytest.param(["steady-state", "--vehicle", ""], {}, ["argument --vehicle", "empty"],
                  id="--vehicle ''"),

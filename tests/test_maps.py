@@ -237,7 +237,7 @@ def test_inverse_round_trip(car):
     v, delta = _draws(7)
     for k in range(v.size):
         m = maps.icr_map(car, v[k], delta[k])
-        sol = maps.inverse_icr(car, m.x_0, m.y_0, a_y_max=np.inf)
+        sol = maps.inverse_icr(car, m.x_0, m.y_0, a_y_max=None)
         assert isinstance(sol.v_x, float)
         assert sol.v_x == pytest.approx(v[k], rel=1e-10, abs=0)
         assert sol.delta == pytest.approx(delta[k], rel=1e-10, abs=0)
@@ -250,7 +250,7 @@ def test_inverse_round_trip(car):
 def test_inverse_vectorised(car):
     v, delta = _draws(11)
     m = maps.icr_map(car, v.reshape(5, 10), delta.reshape(5, 10))
-    sol = maps.inverse_icr(car, m.x_0, m.y_0, a_y_max=np.inf)
+    sol = maps.inverse_icr(car, m.x_0, m.y_0, a_y_max=None)
     assert sol.v_x.shape == (5, 10)
     np.testing.assert_allclose(sol.v_x, m.V, rtol=1e-10)
     np.testing.assert_allclose(sol.delta, m.DELTA, rtol=1e-10)
@@ -282,7 +282,7 @@ def test_inverse_agrees_with_root_finding_on_forward_map(car):
         found = optimize.root(residual, [v * 1.1, delta * 100 * 1.2],
                               method="hybr", tol=1e-13)
         assert np.max(np.abs(found.fun)) < 1e-11
-        sol = maps.inverse_icr(car, *goal, a_y_max=np.inf)
+        sol = maps.inverse_icr(car, *goal, a_y_max=None)
         assert sol.v_x == pytest.approx(found.x[0], rel=1e-8)
         assert sol.delta == pytest.approx(found.x[1] * 1e-2, rel=1e-8)
 
@@ -375,3 +375,49 @@ def test_plot_tangent_point_marks():
     assert p.artists["rear_axle"][0].get_ydata()[0] == -CHAPTER.a2
     assert p.artists["tangent_speed"][0].get_xdata()[0] == pytest.approx(15.0)
     plt.close("all")
+
+
+# -- issue 18: API errors that escape the hierarchy; the critical speed at the edge ----------
+
+@pytest.mark.parametrize(("kwargs", "words"), [
+    ({"v_x_range": "ab"}, ["v_x_range must be a pair (low, high) of speeds in m/s", "'ab'"]),
+    ({"v_x_range": ("a", "b")}, ["v_x_range must be a number", "m/s", "('a', 'b')"]),
+    ({"v_x_range": (1.0, math.inf)}, ["v_x_range must be finite, between 0.001 and 1000 m/s",
+                                      "inf"]),
+    ({"v_x_range": (5.0, 1.0)}, ["v_x_range must be (low, high) m/s with low < high",
+                                 "(5.0, 1.0)"]),
+    ({"a_y_max": "5"}, ["a_y_max must be a number in m/s^2, got '5'"]),
+    ({"a_y_max": math.inf}, ["a_y_max must be finite and > 0 m/s^2, got inf"]),
+    ({"delta_max": math.nan}, ["delta_max must be finite and > 0 rad, got nan"]),
+], ids=["v_x_range='ab'", "v_x_range=strings", "v_x_range=inf", "v_x_range=reversed",
+        "a_y_max='5'", "a_y_max=inf", "delta_max=nan"])
+def test_api_errors_that_escape_the_hierarchy_inverse_icr(kwargs, words):
+    """Issue 18: ValueError ("ab"), TypeError ("5") and inf accepted silently, before."""
+    from lazyveh_ctrl.errors import LazyVehError
+
+    with pytest.raises(LazyVehError) as info:
+        maps.inverse_icr(CHAPTER, 1.0, 50.0, **kwargs)
+    assert info.value.argument == next(iter(kwargs))
+    for word in words:
+        assert word in str(info.value), str(info.value)
+
+
+def test_inverse_icr_at_the_critical_speed_says_the_speed_is_at_the_critical_speed():
+    """Issue 18: an ICR of the critical speed that also fails a_y_max gave the a_y message only."""
+    v_c = handling(OVERSTEER).critical_speed
+    # the ICR printed to 6 digits (as the messages print it): v_x = v_c (1 - 2.6e-7),
+    # outside CRITICAL_MARGIN, so the first limit it fails is a_y_max
+    with pytest.raises(InfeasibleICRError) as info:
+        maps.inverse_icr(OVERSTEER, 6.49542, 99.7888)
+    message = str(info.value)
+    assert "|a_y| above a_y_max" in message
+    assert f"at the critical speed {v_c:.6g} m/s, below it by a relative 2.6e-07" in message
+    # the ICR of v_c itself, a_y = v_c^2 kappa = 7.5 m/s^2 > 0.5 g: the critical speed
+    kappa = 0.01
+    beta = float(kinematics.sideslip_curvature_ratio(OVERSTEER.params, v_c)) * kappa
+    with pytest.raises(InfeasibleICRError, match="speed at or above the critical speed 27.3861"):
+        maps.inverse_icr(OVERSTEER, *kinematics.body_icr(beta, kappa))
+    # far from v_c the a_y message stays alone
+    with pytest.raises(InfeasibleICRError) as info:
+        maps.inverse_icr(OVERSTEER, 1.0, 20.0)
+    assert "critical" not in str(info.value)
