@@ -39,6 +39,7 @@ from .core.model import GRAVITY, lateral_acceleration, state_matrices
 from .core.reprs import short_repr
 from .errors import (
     CriticalSpeedError,
+    LazyVehError,
     NoSteadyStateError,
     OperatingPointError,
     OptionError,
@@ -297,6 +298,19 @@ def _analytic_lag(t, q, offset) -> float:
     return float(np.median(-offset[strong] / slope[strong]))
 
 
+def _check_single_trace(response) -> None:
+    """LazyVehError unless ``response`` is a time response of one maneuver (one trace)."""
+    if not isinstance(response, ct.TimeResponseData):
+        raise LazyVehError(f"response must be a control.TimeResponseData of one maneuver "
+                           f"(from simulate), got {type(response).__name__}",
+                           argument="response")
+    if response.ntraces > 1 or np.ndim(response.outputs) != 2:
+        raise LazyVehError(
+            f"response must be a single trace (the response of one maneuver, "
+            f"simulate(vehicle, maneuver)), got a batch of {response.ntraces} trace(s)",
+            argument="response")
+
+
 def compare_qss(vehicle: Vehicle, maneuver: Maneuver,
                 response: ct.TimeResponseData | None = None, *,
                 engine: str | None = None) -> QSSComparison:
@@ -311,8 +325,9 @@ def compare_qss(vehicle: Vehicle, maneuver: Maneuver,
     maneuver : Maneuver
         The maneuver.
     response : control.TimeResponseData, optional
-        A transient response from :func:`lazyveh_ctrl.simulate` (single
-        trace); simulated with ``engine`` if not given.
+        A transient response from :func:`lazyveh_ctrl.simulate` of this one
+        maneuver (a single trace, not a batch); simulated with ``engine``
+        if not given.
     engine : str, optional
         Engine used when ``response`` is None (default :func:`lazyveh_ctrl.simulate`'s
         for the car).
@@ -328,6 +343,12 @@ def compare_qss(vehicle: Vehicle, maneuver: Maneuver,
         the rest. A signal the response does not carry (the ICR outputs of
         :func:`lazyveh_ctrl.nonlinear.simulate_nonlinear`) is left out.
 
+    Raises
+    ------
+    LazyVehError
+        If ``response`` is not a :class:`control.TimeResponseData` of one
+        trace (a batch of maneuvers is compared one trace at a time).
+
     Examples
     --------
     >>> from lazyveh_ctrl import Vehicle, maneuvers
@@ -337,6 +358,7 @@ def compare_qss(vehicle: Vehicle, maneuver: Maneuver,
     0.0945
     """
     resp = simulate(vehicle, maneuver, engine=engine) if response is None else response
+    _check_single_trace(resp)
     t = np.asarray(resp.time, dtype=float)
     qss = qss_response(vehicle, maneuver, timepts=t)
     v_x, delta = maneuver.inputs(t)
@@ -440,6 +462,18 @@ class LazinessMap:
         return plot_laziness_map(self, ax=ax, **kw)
 
 
+def _ramp_values(name: str, values, unit: str) -> np.ndarray:
+    """A non-empty 1-D sequence of finite numbers > 0 [unit], each by :func:`check_positive`."""
+    try:
+        ok = not isinstance(values, str | bytes) and np.ndim(values) == 1 and len(values) > 0
+    except (TypeError, ValueError):  # ragged, or no length
+        ok = False
+    if not ok:
+        raise OperatingPointError(f"{name} must be a non-empty 1-D sequence of numbers > 0 "
+                                  f"{unit}, got {values!r}", argument=name)
+    return np.array([check_positive(name, v, unit) for v in values])
+
+
 def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[float] | None = None,
                  rates: Sequence[float] | None = None, *, output: str = "a_y",
                  threshold: float | None = None, v_x: float = 20.0, v_x_start: float = 10.0,
@@ -464,11 +498,12 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
         Steer ramps at constant ``v_x`` from ``delta_start``, or speed ramps
         at constant ``delta`` from ``v_x_start``.
     magnitudes : sequence of float, optional
-        Ramp sizes [rad or m/s]; default 0.25-1 deg (from 1 deg at 20 m/s) or
-        3.75-15 m/s (from 10 m/s at 2 deg), which keep the chapter's car
-        within a_y <= 0.5 g.
+        Ramp sizes [rad or m/s], at least one, each finite and > 0; default
+        0.25-1 deg (from 1 deg at 20 m/s) or 3.75-15 m/s (from 10 m/s at 2
+        deg), which keep the chapter's car within a_y <= 0.5 g.
     rates : sequence of float, optional
-        Ramp rates [rad/s or m/s^2]; default 0.5-4 deg/s or 2-15 m/s^2.
+        Ramp rates [rad/s or m/s^2], at least one, each finite and > 0;
+        default 0.5-4 deg/s or 2-15 m/s^2.
     output : str
         The output measured, one of :data:`COMPARED_OUTPUTS`.
     threshold : float, optional
@@ -487,20 +522,30 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
     LazinessMap
         The maps and the threshold; :attr:`LazinessMap.claims` checks the
         chapter's claims.
+
+    Raises
+    ------
+    OperatingPointError
+        If ``magnitudes`` or ``rates`` is empty, not 1-D, or has a value
+        that is not a finite number > 0 (the message names the argument,
+        its unit and the value).
     """
     check_option("kind", kind, ("steer", "speed"))
     check_option("output", output, COMPARED_OUTPUTS)
     if kind == "steer":
-        mags = np.radians([0.25, 0.5, 0.75, 1.0]) if magnitudes is None else magnitudes
-        rts = np.radians([0.5, 1.0, 2.0, 4.0]) if rates is None else rates
+        mags = _ramp_values("magnitudes", np.radians([0.25, 0.5, 0.75, 1.0])
+                            if magnitudes is None else magnitudes, "rad")
+        rts = _ramp_values("rates", np.radians([0.5, 1.0, 2.0, 4.0])
+                           if rates is None else rates, "rad/s")
         build = [[steer_ramp(vehicle, v_x, delta_start, delta_start + mg, mg / rt, settle)
                   for rt in rts] for mg in mags]
     else:
-        mags = np.array([3.75, 7.5, 11.25, 15.0]) if magnitudes is None else magnitudes
-        rts = np.array([2.0, 4.0, A_X_MAX, 15.0]) if rates is None else rates
+        mags = _ramp_values("magnitudes", np.array([3.75, 7.5, 11.25, 15.0])
+                            if magnitudes is None else magnitudes, "m/s")
+        rts = _ramp_values("rates", np.array([2.0, 4.0, A_X_MAX, 15.0])
+                           if rates is None else rates, "m/s^2")
         build = [[speed_ramp(vehicle, v_x_start, v_x_start + mg, mg / rt, delta, settle)
                   for rt in rts] for mg in mags]
-    mags, rts = np.asarray(mags, dtype=float), np.asarray(rts, dtype=float)
     flat = [m for row in build for m in row]
     t = time_grid(flat, dt)
     resp = simulate(vehicle, flat, timepts=t, outputs=[output])  # the car's own plant

@@ -166,3 +166,41 @@ def test_laziness_map_repr_is_short(chapter_car):
     lo, hi = np.min(lmap.max_error), np.max(lmap.max_error)
     assert f"max_error=array(2x2, {lo:.4g}..{hi:.4g})" in text
     assert "kind='steer'" in text
+
+
+# -- issue 18: API errors that escape the hierarchy -------------------------------------------
+
+def test_api_errors_that_escape_the_hierarchy_compare_qss_with_a_batch_response(chapter_car):
+    """Issue 18: a batch response gave an IndexError; now a LazyVehError naming response."""
+    from lazyveh_ctrl.errors import LazyVehError
+
+    m = Maneuver([0.0, 0.2], [20.0, 20.0], [0.0, 0.01])
+    for response, words in ((simulate(chapter_car, [m, m]), "got a batch of 2 trace(s)"),
+                            (simulate(chapter_car, [m]), "got a batch of 1 trace(s)"),
+                            (np.zeros((12, 5)), "TimeResponseData of one maneuver")):
+        with pytest.raises(LazyVehError) as info:
+            compare_qss(chapter_car, m, response)
+        assert info.value.argument == "response" and words in str(info.value), info.value
+    one = compare_qss(chapter_car, m, simulate(chapter_car, m))     # one trace: compared
+    assert one["r"].error.shape == one.transient.time.shape
+
+
+@pytest.mark.parametrize(("kwargs", "words"), [
+    ({"magnitudes": []}, "magnitudes must be a non-empty 1-D sequence of numbers > 0 rad, "
+                         "got []"),
+    ({"rates": []}, "rates must be a non-empty 1-D sequence of numbers > 0 rad/s, got []"),
+    ({"magnitudes": [[0.01]]}, "magnitudes must be a non-empty 1-D sequence"),
+    ({"magnitudes": "ab"}, "magnitudes must be a non-empty 1-D sequence"),
+    ({"magnitudes": [0.01, "a"]}, "magnitudes must be a number in rad, got 'a'"),
+    ({"magnitudes": [-0.01]}, "magnitudes must be finite and > 0 rad, got -0.01"),
+    ({"kind": "speed", "rates": [math.nan]}, "rates must be finite and > 0 m/s^2, got nan"),
+], ids=["magnitudes=[]", "rates=[]", "2-D", "string", "a string value", "negative", "nan"])
+def test_api_errors_that_escape_the_hierarchy_laziness_map_magnitudes(chapter_car, kwargs,
+                                                                      words):
+    """Issue 18: magnitudes=[] gave a plain ValueError (min() of an empty sequence)."""
+    from lazyveh_ctrl.errors import LazyVehError
+
+    with pytest.raises(LazyVehError) as info:
+        laziness_map(chapter_car, **kwargs)
+    assert info.value.argument == next(k for k in kwargs if k != "kind")
+    assert words in str(info.value), str(info.value)
