@@ -506,6 +506,19 @@ def substitute(expr, vehicle, v_x=None, *, exact: bool = False):
         the substitution is done in exact arithmetic and, unless ``exact``,
         rounded once at the end.
 
+    Raises
+    ------
+    CriticalSpeedError
+        For an expression with its pole at the critical speed (the
+        steady-state responses ``S_*``, their slopes ``dG_*`` and lag times
+        ``tau_*``: the factor :math:`1 + K v_x^2` of eq. 1.40) and a speed at,
+        above or within :data:`lazyveh_ctrl.plant.CRITICAL_MARGIN` below the
+        critical speed of an oversteer car, as
+        :func:`lazyveh_ctrl.steady_state_gains` (the one guard,
+        :func:`lazyveh_ctrl.plant.check_below_critical`).
+    OperatingPointError
+        A speed that is not a finite number > 0.
+
     Examples
     --------
     >>> from lazyveh_ctrl import Vehicle
@@ -528,6 +541,8 @@ def substitute(expr, vehicle, v_x=None, *, exact: bool = False):
     values[y["stability_factor"]] = derive().stability_factor.xreplace(values)
     if v_x is not None:
         speed = _speed_value(v_x)
+        _check_pole(sp.sympify(expr).xreplace(values), values[y["stability_factor"]],
+                    vehicle, speed)
         exact_speed = isinstance(v_x, int | sp.Rational) and not isinstance(v_x, bool)
         values[y["v_x"]] = sp.Rational(v_x) if exact_speed else _decimal(speed)
     out = sp.cancel(sp.sympify(expr).xreplace(values))
@@ -537,6 +552,30 @@ def substitute(expr, vehicle, v_x=None, *, exact: bool = False):
         value = complex(out)
         return value.real if value.imag == 0 else value
     return out.evalf()
+
+
+def _check_pole(expr, k, vehicle, v_x: float) -> None:
+    r"""CriticalSpeedError if ``expr`` has its pole at v_c and ``v_x`` is not below v_c.
+
+    ``expr`` has the vehicle put in, ``k`` is its exact stability factor.
+    The steady-state responses, their slopes and lag times have the factor
+    :math:`1 + K v_x^2` in their denominator (eq. 1.40), zero at
+    :math:`v_c = \sqrt{-1/K}` (eq. 1.30): for them the one critical-speed
+    guard (:func:`lazyveh_ctrl.plant.check_below_critical`) decides, as for
+    the numeric gains. A transfer function is finite there (a pole at
+    :math:`s = 0`) and is not refused.
+    """
+    from .plant import below_critical, check_below_critical, critical_speeds
+
+    v_c = float(critical_speeds(vehicle.params))
+    if below_critical(v_x, v_c):
+        return
+    v = symbols()["v_x"]
+    _, den = sp.fraction(sp.together(expr))
+    if v not in den.free_symbols or sp.expand(den.xreplace({v: sp.sqrt(-1 / k)})) != 0:
+        return
+    check_below_critical(v_x, v_c, who=f"vehicle {vehicle.name or '(unnamed)'}",
+                         why="(the expression has its pole at the critical speed, eq. 1.30)")
 
 
 def _decimal(value: float) -> sp.Rational:

@@ -352,3 +352,30 @@ def test_latex_in_the_chapters_symbols_collected_in_s():
     assert num.index(") s") < num.index(" + ")
     assert den.startswith(r"\left(I_{z} m v_{x}^{2}\right) s^{2} + ")
     assert r"C_{\alpha 1}" in symbolic.latex("A")
+
+
+# -- issue 18: the critical speed at the edge ---------------------------------------------------
+
+def test_the_critical_speed_at_the_edge_substitute_s_kappa_at_the_pole():
+    """Issue 18: substitute("S_kappa", car, v_c) gave a rational at the pole (zoo, nan+nanj)."""
+    from lazyveh_ctrl import Vehicle, steady_state_gains
+    from lazyveh_ctrl.errors import CriticalSpeedError
+    from lazyveh_ctrl.plant import critical_speeds
+
+    demo = Vehicle.from_preset("oversteer-demo")
+    v_c = float(critical_speeds(demo.params))                  # sqrt(750) m/s, eq. (1.30)
+    for v in (v_c, np.nextafter(v_c, 0.0), np.nextafter(v_c, np.inf), 30.0):
+        for name in ("S_kappa", "tau_r", "dG_a_y"):
+            with pytest.raises(CriticalSpeedError, match="critical speed 27.3861 m/s"):
+                symbolic.substitute(name, demo, float(v))
+    # exactly at the pole in exact arithmetic: m = 1200 kg puts v_c at 25 m/s (K = -1/625)
+    car = Vehicle(1200.0, 1.5, 1.0, 1650.0, 60000.0, 60000.0)
+    assert symbolic.substitute("K", car, exact=True) == sp.Rational(-1, 625)
+    with pytest.raises(CriticalSpeedError, match="critical speed 25 m/s"):
+        symbolic.substitute("S_kappa", car, 25, exact=True)
+    # below it the two paths agree; the transfer function stays finite at v_c (pole at s = 0)
+    assert symbolic.substitute("S_kappa", demo, 20.0) == pytest.approx(
+        float(steady_state_gains(demo, 20.0, "kappa")), rel=1e-14)
+    s = symbolic.symbols()["s"]
+    _, den = sp.fraction(symbolic.substitute("G_r", car, 25, exact=True))
+    assert den.subs(s, 0) == 0 and sp.Poly(den, s).degree() == 2
