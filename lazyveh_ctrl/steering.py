@@ -50,7 +50,9 @@ from .errors import (
     check_option,
 )
 from .plant import (
+    check_below_critical,
     check_speed,
+    critical_speeds,
     lag_times,
     lateral_plant,
     params_array,
@@ -221,6 +223,11 @@ def inverse_system(vehicle: Vehicle, v_x) -> ct.StateSpace:
 
     Raises
     ------
+    CriticalSpeedError
+        At, above or within :data:`lazyveh_ctrl.plant.CRITICAL_MARGIN` of an
+        oversteer car's critical speed, where :math:`S_\kappa` has its pole
+        (the one guard, :func:`lazyveh_ctrl.plant.check_below_critical`, as
+        the static and preview laws through :func:`curvature_gain`).
     NonMinimumPhaseError
         If a zero of :math:`a_y/\delta` at this speed has real part >= 0
         (message names the speed and the zeros).
@@ -235,6 +242,9 @@ def inverse_system(vehicle: Vehicle, v_x) -> ct.StateSpace:
     True
     """
     v = check_speed(v_x, single=True)
+    check_below_critical(v, critical_speeds(vehicle.params),
+                         who=f"vehicle {vehicle.name or '(unnamed)'}",
+                         why="for the inverse feed-forward (its DC gain is 1/S_kappa, eq. 1.40)")
     inv = invert_biproper(path_curvature_tf(vehicle, v),
                           what=f"a_y/(v_x^2 delta) of vehicle {vehicle.name or '(unnamed)'} "
                                f"at v_x = {v:g} m/s")

@@ -272,3 +272,22 @@ def test_bryson_bounds_are_checked_once_for_the_design_and_the_options():
         with pytest.raises(TypeError, match="bryson must be a dict"):
             make([("e_y", 0.1)])
     assert steering.check_bryson({"e_y": 0.05})["e_y"] == 0.05
+
+
+# -- issue 18: the critical speed at the edge ---------------------------------------------------
+
+def test_the_critical_speed_at_the_edge_inverse_system_at_v_c():
+    """Issue 18: inverse_system(car, v_c) returned a StateSpace (DC gain 1/S_kappa = 0)."""
+    from lazyveh_ctrl.errors import CriticalSpeedError
+    from lazyveh_ctrl.plant import critical_speeds
+
+    demo = Vehicle.from_preset("oversteer-demo")
+    v_c = float(critical_speeds(demo.params))
+    for v in (v_c, np.nextafter(v_c, 0.0), np.nextafter(v_c, np.inf), 30.0):
+        with pytest.raises(CriticalSpeedError, match="critical speed 27.3861 m/s of vehicle "
+                                                     "oversteer-demo"):
+            steering.inverse_system(demo, float(v))
+    # below it, as before: the exact inverse, DC gain 1/S_kappa (two paths)
+    inv = steering.inverse_system(demo, 20.0)
+    assert float(ct.dcgain(inv)) * float(steady_state_gains(demo, 20.0, "kappa")) == \
+        pytest.approx(1.0, rel=1e-12)
