@@ -16,6 +16,7 @@ import json
 import math
 import os
 import re
+import stat
 import sys
 import textwrap
 import warnings
@@ -61,7 +62,8 @@ EXIT_STATUS = """\
 exit status:
   0    success
   1    internal failure (a bug: the traceback is printed; please report it)
-  2    bad input or unusable output: one line on stderr, nothing written
+  2    bad input or unusable output: one line on stderr, no file written (also a full
+       disk or a closed pipe on stdout)
   3    not feasible: a completed check says so (road check; follow unless --no-check;
        steady-state at or above the critical speed)
   130  interrupted (Ctrl-C): one line on stderr; reproduce keeps the previous report"""
@@ -150,12 +152,26 @@ def _nonempty(text: str) -> str:
 
 
 def _writable_file(text: str) -> Path:
-    """A file name to write: not empty, not a folder, in a folder that exists."""
+    """A file name to write: not empty, not a folder, in a folder that exists.
+
+    What is there already must be a regular file (replaced) or a stream that
+    takes writes (:func:`_output_kind`).
+    """
     _nonempty(text)
     path = Path(text)
-    if path.is_dir():
+    try:
+        kind = _output_kind(path)
+        parent_is_dir = path.parent.is_dir()
+    except OSError as exc:  # a name over 255 bytes, a path through a file, a loop
+        raise argparse.ArgumentTypeError(
+            f"cannot write {text!r}: {exc.strerror or exc}") from None
+    if kind == "folder":
         raise argparse.ArgumentTypeError(f"{text!r} is a folder; give a file name")
-    if not path.parent.is_dir():
+    if kind not in ("file", "stream"):
+        raise argparse.ArgumentTypeError(
+            f"cannot write {text!r}: it is a {kind}, not a file, a character device "
+            "(/dev/null, a terminal) or a FIFO")
+    if not parent_is_dir:
         raise argparse.ArgumentTypeError(
             f"the folder of {text!r} ({str(path.parent)!r}) does not exist")
     return path
@@ -174,6 +190,16 @@ def _plot_file(text: str) -> str:
         got = f"'.{path.suffix[1:]}'" if suffix else "no suffix"
         raise argparse.ArgumentTypeError(
             f"the file name {text!r} must end in an image format ({allowed}); got {got}")
+    if suffix == "pgf":  # matplotlib's PGF writer runs TeX to measure the text
+        import shutil
+
+        import matplotlib
+
+        tex = matplotlib.rcParams["pgf.texsystem"]
+        if shutil.which(tex) is None:
+            raise argparse.ArgumentTypeError(
+                f"{text!r}: a .pgf figure needs {tex} (matplotlib's pgf.texsystem), which is "
+                "not on PATH; install it or write .pdf or .svg")
     _writable_file(text)
     return text
 
@@ -284,16 +310,64 @@ def _load(kind: str, flag: str, path: str, loader):
                     "TOML files are UTF-8") from None
 
 
-def _write_staged(flag: str, path, write) -> None:
-    """``write(binary file)`` into a part file, moved into place when complete.
+#: Longest file-name stem of a part file [bytes]: the part name (stem, pid and
+#: suffix) stays within the 255 bytes a file name may have.
+_PART_STEM_BYTES = 200
 
-    An interrupted run leaves no half-written file, and a symlink at ``path``
-    is replaced rather than written through.
+
+def _output_kind(path) -> str:
+    """What an output file name is now, which decides how it is written.
+
+    ``"file"``: a regular file, or nothing yet (a dangling symlink too):
+    written to a part file and renamed into place (:func:`_write_output`).
+    ``"stream"``: a character device (``/dev/null``, a terminal) or a FIFO
+    (also ``/dev/stdout`` on a pipe): written into as it is, never replaced.
+    Otherwise what it is (``"folder"``, ``"block device"``, ``"socket"``):
+    not written.
+
+    Raises
+    ------
+    OSError
+        If the name cannot be looked up (too long, through a file, a loop).
+    """
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return "file"
+    if stat.S_ISREG(mode):
+        return "file"
+    if stat.S_ISCHR(mode) or stat.S_ISFIFO(mode):
+        return "stream"
+    if stat.S_ISDIR(mode):
+        return "folder"
+    return "block device" if stat.S_ISBLK(mode) else "socket" if stat.S_ISSOCK(mode) else \
+        "special file"
+
+
+def _write_output(flag: str, path, write) -> None:
+    """``write(binary file)`` into ``path``: a regular file atomically, a stream as it is.
+
+    A regular file (or a new one) is written to a part file beside it and
+    moved into place when complete: an interrupted run leaves no
+    half-written file, and a symlink at ``path`` is replaced rather than
+    written through. A character device or a FIFO (:func:`_output_kind`) is
+    opened and written directly: renaming over it would replace the device
+    (``/dev/null``) or leave the FIFO's reader with nothing.
     """
     target = Path(path)
-    part = target.with_name(f".{target.name}.{os.getpid()}.part")
+    stem = target.name
+    while len(os.fsencode(stem)) > _PART_STEM_BYTES:
+        stem = stem[:-1]
+    part = target.with_name(f".{stem}.{os.getpid()}.part")
     try:
         try:
+            kind = _output_kind(target)
+            if kind == "stream":
+                with os.fdopen(os.open(target, os.O_WRONLY), "wb") as fh:
+                    write(fh)
+                return
+            if kind != "file":
+                raise LazyVehError(f"{flag}: cannot write {str(path)!r}: it is a {kind}")
             with open(part, "xb") as fh:
                 write(fh)
             os.replace(part, target)
@@ -408,7 +482,7 @@ def _write_csv(path: str, columns: dict[str, tuple[np.ndarray, str]]) -> None:
     if path == STDOUT:
         sys.stdout.write(text)
         return
-    _write_staged("--csv", path, lambda fh: fh.write(text.encode()))
+    _write_output("--csv", path, lambda fh: fh.write(text.encode()))
 
 
 def _series_json(columns) -> dict:
@@ -625,8 +699,9 @@ def _cmd_maneuver(args):
 def _save_figure(draw, path):
     """Draw a figure with ``draw()`` under the Agg backend and write it to ``path``.
 
-    The file is written beside ``path`` under a temporary name and renamed
-    into place when complete (:func:`_write_staged`).
+    A regular file is written beside ``path`` under a temporary name and
+    renamed into place when complete; a device or a FIFO is written as it is
+    (:func:`_write_output`).
     """
     import matplotlib
 
@@ -635,7 +710,7 @@ def _save_figure(draw, path):
 
     fig = draw()
     try:
-        _write_staged("--plot", path, lambda fh: fig.savefig(
+        _write_output("--plot", path, lambda fh: fig.savefig(
             fh, format=Path(path).suffix[1:].lower(), dpi=120))
     finally:
         plt.close(fig)
@@ -1386,18 +1461,23 @@ def main(argv=None) -> int:
     Returns
     -------
     int
-        0 on success; 2 on bad input (one line on stderr) or a command given
-        without its sub-command (its usage on stderr); 3 when a completed
+        0 on success; 2 on bad input or when stdout cannot be written (one
+        line on stderr) or a command given without its sub-command (its usage
+        on stderr); 3 when a completed
         check says "not feasible"; 130 when interrupted (Ctrl-C; one line on
         stderr). An internal failure (a bug) raises, which Python reports
         with a traceback and status 1.
     """
-    log, command = _Warnings(), None
+    log, command, stdout = _Warnings(), None, sys.stdout
     try:
+        if stdout is None:  # started with stdout closed (``>&-``)
+            raise _StdoutError("it is closed")
+        sys.stdout = _Stdout(stdout)
         parser = _build_parser()
         try:
             args = parser.parse_args(sys.argv[1:] if argv is None else list(argv))
         except SystemExit as exc:  # --help, --version
+            sys.stdout.flush()
             return exc.code if isinstance(exc.code, int) else 0
         if args.func is None:  # no command (or ``road`` alone): the full usage
             print(args.help_parser.format_help(), end="", file=sys.stderr)
@@ -1408,26 +1488,73 @@ def main(argv=None) -> int:
             warnings.simplefilter("always", LazyVehWarning)
             warnings.showwarning = log.showwarning
             status = args.func(args) or 0
+        sys.stdout.flush()  # a full disk says so here, not at exit
         log.print()
         return status
     except _UsageError as exc:
-        print(_one_line(exc), file=sys.stderr)
-        return 2
+        return _fail(_one_line(exc), 2)
     except _NotFeasible as exc:
-        print(f"lazyveh-ctrl: {_one_line(exc)}", file=sys.stderr)
-        return EXIT_NOT_FEASIBLE
+        return _fail(f"lazyveh-ctrl: {_one_line(exc)}", EXIT_NOT_FEASIBLE)
     except LazyVehError as exc:
-        print(f"lazyveh-ctrl: error: {_one_line(exc)}", file=sys.stderr)
-        return 2
+        return _fail(f"lazyveh-ctrl: error: {_one_line(exc)}", 2)
     except KeyboardInterrupt as exc:
-        print(_interrupted(command, exc), file=sys.stderr)
-        return 130
-    except BrokenPipeError:
-        # The reader went away (``| head``): stop quietly, and keep Python's own
-        # flush at exit from reporting the broken pipe once more.
-        with contextlib.suppress(OSError, ValueError):  # no real stdout (a test's capture)
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
+        return _fail(_interrupted(command, exc), 130)
+    except _StdoutError as exc:
+        # A full disk or a reader gone (``| head``): one line, and Python's own flush
+        # at exit kept from reporting it once more.
+        # (none when closed; no file descriptor under a test's capture)
+        with contextlib.suppress(AttributeError, OSError, ValueError):
+            null = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(null, stdout.fileno())
+            os.close(null)
+        return _fail(f"lazyveh-ctrl: error: cannot write to stdout: {_one_line(exc)}", 2)
+    finally:
+        sys.stdout = stdout
+
+
+def _fail(line: str, status: int) -> int:
+    """Print ``line`` on stderr (if it can be written) and return ``status``."""
+    with contextlib.suppress(OSError, ValueError):  # stderr gone too: the status says it
+        print(line, file=sys.stderr)
+    return status
+
+
+class _StdoutError(Exception):
+    """Standard output cannot be written (closed, a full disk, a broken pipe)."""
+
+
+class _Stdout:
+    r"""Standard output during one command: what it cannot encode escaped, its errors ours.
+
+    A name the stream's encoding cannot write (``café`` on an ASCII stdout,
+    ``LANG=C`` without Python's UTF-8 mode) prints with backslash escapes
+    (``caf\xe9``), and a failed write (``ENOSPC``, ``EPIPE``) raises
+    :class:`_StdoutError`, told apart from the errors of the files a command
+    writes.
+    """
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            try:
+                return self._stream.write(text)
+            except UnicodeEncodeError:  # raised before anything is written
+                encoding = self._stream.encoding or "ascii"
+                return self._stream.write(
+                    text.encode(encoding, "backslashreplace").decode(encoding))
+        except OSError as exc:
+            raise _StdoutError(exc.strerror or str(exc)) from None
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except OSError as exc:
+            raise _StdoutError(exc.strerror or str(exc)) from None
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
 
 
 if __name__ == "__main__":  # pragma: no cover

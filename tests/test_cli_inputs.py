@@ -21,6 +21,7 @@ import queue
 import re
 import shutil
 import signal
+import stat
 import subprocess
 import sys
 import tempfile
@@ -776,3 +777,228 @@ def test_out_read_only(capsys, monkeypatch, open_tmp, where, words):
 def _fails_if_run(*values):
     raise AssertionError("a study ran before the output folder was checked")
 
+
+
+# -- issue 18: outputs that destroy or crash, start-up, messages (the CLI's side) ------
+def _fifo(path: Path) -> int:
+    """A FIFO at ``path`` with its reader open (non-blocking): a writer's open() returns."""
+    os.mkfifo(path)
+    return os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+
+
+def _drain(fd: int) -> bytes:
+    """What was written into the FIFO of :func:`_fifo` (all of it: smaller than its buffer)."""
+    chunks = []
+    with contextlib.suppress(BlockingIOError):
+        while chunk := os.read(fd, 1 << 16):
+            chunks.append(chunk)
+    os.close(fd)
+    return b"".join(chunks)
+
+
+def test_csv_and_plot_onto_a_character_device_or_a_fifo_write_into_it(capsys, tmp_path):
+    """Before: the atomic write renamed a regular file over the FIFO (its reader got
+    nothing), and over /dev/null itself when run as root."""
+    import matplotlib.pyplot as plt
+
+    argv = ["steady-state", "--vx", "20", "--csv"]
+    assert _run_cli(capsys, [*argv, str(tmp_path / "file.csv")], tmp_path)[0] == 0
+    reader = _fifo(tmp_path / "fifo.csv")
+    code, _, err = _run_cli(capsys, [*argv, str(tmp_path / "fifo.csv")], tmp_path)
+    assert code == 0, err
+    assert _drain(reader) == (tmp_path / "file.csv").read_bytes()  # what a file gets
+    reader = _fifo(tmp_path / "fifo.svg")
+    cli._save_figure(lambda: plt.subplots(figsize=(1, 1))[0], tmp_path / "fifo.svg")
+    assert _drain(reader).lstrip().startswith(b"<?xml")
+    for name in ("fifo.csv", "fifo.svg"):
+        assert stat.S_ISFIFO((tmp_path / name).lstat().st_mode), name  # still a FIFO
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fifo.csv", "fifo.svg", "file.csv"]
+    # A character device is written the same way: the writer's decision on /dev/null,
+    # which is never written (let alone renamed over) here.
+    assert stat.S_ISCHR(os.stat(os.devnull).st_mode)
+    assert cli._output_kind(os.devnull) == "stream"
+    assert cli._output_kind(tmp_path / "file.csv") == cli._output_kind(tmp_path / "new") == "file"
+    os.mknod(tmp_path / "socket", stat.S_IFSOCK | 0o600)  # neither: refused, nothing written
+    _assert_one_line(*_run_cli(capsys, [*argv, str(tmp_path / "socket")], tmp_path), 2,
+                     ["argument --csv", "socket", "not a file"])
+
+
+def test_a_file_name_over_255_bytes_is_one_line_exit_2(capsys, tmp_path):
+    """Before: OSError (ENAMETOOLONG) from _writable_file, a traceback and exit 1."""
+    limit = os.pathconf(tmp_path, "PC_NAME_MAX")  # 255 bytes on Linux file systems
+    for flag, suffix in (("--csv", ".csv"), ("--plot", ".png")):
+        name = "x" * (limit + 1 - len(suffix)) + suffix
+        argv = ["maneuver", "--name", "chapter-steer-ramp", flag, str(tmp_path / name)]
+        _assert_one_line(*_run_cli(capsys, argv, tmp_path), 2,
+                         [f"argument {flag}", "File name too long"])
+    # the control: a name of the limit (in UTF-8 bytes) is written, though a part file
+    # named after it would be longer
+    name = "\u00e9" * ((limit - 4) // 2) + ".csv"
+    assert limit - 1 <= len(os.fsencode(name)) <= limit
+    code, _, err = _run_cli(capsys, ["steady-state", "--vx", "20", "--csv",
+                                     str(tmp_path / name)], tmp_path)
+    assert code == 0, err
+    assert [p.name for p in tmp_path.iterdir()] == [name]
+    assert (tmp_path / name).read_text().startswith("v_x [m/s],")
+
+
+def test_plot_pgf_without_its_tex_is_one_line_exit_2(capsys, monkeypatch, tmp_path):
+    """Before: the run, then RuntimeError "'xelatex' not found" from savefig (exit 1)."""
+    import shutil
+
+    import matplotlib
+
+    monkeypatch.setattr(shutil, "which", lambda cmd, *args, **kwargs: None)  # no TeX here
+    tex = matplotlib.rcParams["pgf.texsystem"]
+    argv = ["maneuver", "--name", "chapter-steer-ramp", "--plot", str(tmp_path / "m.pgf")]
+    _assert_one_line(*_run_cli(capsys, argv, tmp_path), 2,
+                     ["argument --plot", f"needs {tex}", ".pdf"])
+    assert list(tmp_path.iterdir()) == []
+
+
+def _stdout_to(monkeypatch, target: str):
+    """sys.stdout on a full disk, a pipe whose reader is gone, or closed."""
+    if target == "closed":
+        monkeypatch.setattr(sys, "stdout", None)
+        return
+    if target == "full disk":
+        stream = open("/dev/full", "w")  # noqa: SIM115 (closed below)
+    else:
+        read, write = os.pipe()
+        os.close(read)
+        stream = os.fdopen(write, "w")
+    monkeypatch.setattr(sys, "stdout", stream)
+    return stream
+
+
+@pytest.mark.parametrize("target, words", [
+    ("full disk", "No space left on device"), ("closed pipe", "Broken pipe"),
+    ("closed", "it is closed")])
+@pytest.mark.parametrize("argv", [["presets"], ["road", "check", "chapter-road-2", "--vx", "20",
+                                                "--csv", "-"]], ids=["table", "csv -"])
+def test_a_full_disk_or_a_closed_pipe_on_stdout_is_one_line_exit_2(
+        capsys, monkeypatch, target, words, argv):
+    """Before: OSError (a traceback, exit 1) from print on /dev/full, and at exit from
+    Python's flush of what was buffered; nothing (exit 0) with stdout closed."""
+    stream = _stdout_to(monkeypatch, target)
+    try:
+        code = main(argv)
+    finally:
+        if stream is not None:
+            with contextlib.suppress(OSError):
+                stream.close()  # what is still buffered went to /dev/null: no error
+    err = capsys.readouterr().err
+    assert code == 2 and err.splitlines() == [
+        f"lazyveh-ctrl: error: cannot write to stdout: {words}"], err
+
+
+def test_a_full_disk_on_stdout_end_to_end(tmp_path):
+    """The process, where Python's own flush at exit would report it once more."""
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run([sys.executable, "-m", "lazyveh_ctrl", "presets"], stdout=full,
+                              stderr=subprocess.PIPE, text=True)
+    assert proc.returncode == 2
+    assert proc.stderr == "lazyveh-ctrl: error: cannot write to stdout: No space left on device\n"
+
+
+def test_a_non_ascii_vehicle_name_on_an_ascii_stdout_prints_escaped(capsys, monkeypatch,
+                                                                     tmp_path):
+    """Before: UnicodeEncodeError from print (a traceback) with stdout ASCII (LANG=C
+    without Python's UTF-8 mode)."""
+    import io
+
+    (tmp_path / "car.toml").write_text(_vehicle_toml("caf\u00e9 \u03bb"), encoding="utf-8")
+    argv = ["steady-state", "--vehicle", str(tmp_path / "car.toml"), "--vx", "20"]
+    code, out, err = _run_cli(capsys, argv, tmp_path)  # UTF-8: as is
+    assert code == 0, err
+    assert out.startswith("vehicle caf\u00e9 \u03bb: K = ")
+    raw = io.BytesIO()
+    monkeypatch.setattr(sys, "stdout", io.TextIOWrapper(raw, encoding="ascii"))
+    assert main(argv) == 0, capsys.readouterr().err
+    sys.stdout.flush()
+    text = raw.getvalue().decode("ascii")
+    assert text.startswith("vehicle caf\\xe9 \\u03bb: K = ")
+    assert text.splitlines()[1:] == out.splitlines()[1:]  # the rest as on UTF-8
+
+
+_INTERRUPT_ON_IMPORT = r'''
+import os, signal, sys
+
+
+class InterruptOn:
+    """Ctrl-C at the first import of one module, from inside an exec() of a string, as
+    when it comes while scipy's array-API shim (or a dataclass) runs one."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name == os.environ["LAZYVEH_TEST_INTERRUPT_ON"]:
+            sys.meta_path.remove(self)
+            exec("os.kill(os.getpid(), signal.SIGINT)\nwhile True: pass")
+
+
+sys.meta_path.insert(0, InterruptOn())
+'''
+
+
+def _interrupted_run(tmp_path, module: str, cmd: list[str]) -> subprocess.CompletedProcess:
+    """``cmd`` in a process whose import of ``module`` is interrupted (a sitecustomize)."""
+    (tmp_path / "sitecustomize.py").write_text(_INTERRUPT_ON_IMPORT)
+    root = Path(cli.__file__).parents[1]
+    env = dict(os.environ, LAZYVEH_TEST_INTERRUPT_ON=module,
+               PYTHONPATH=os.pathsep.join([str(tmp_path), str(root),
+                                           os.environ.get("PYTHONPATH", "")]))
+    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=60)
+
+
+def _entry_point() -> list[str]:
+    """The ``lazyveh-ctrl`` command as pip writes it from pyproject's [project.scripts]."""
+    import tomllib
+
+    pyproject = tomllib.loads((Path(cli.__file__).parents[1] / "pyproject.toml").read_text())
+    module, func = pyproject["project"]["scripts"]["lazyveh-ctrl"].split(":")
+    return [sys.executable, "-c", f"import sys; from {module} import {func}; "
+                                  f"sys.argv[0] = 'lazyveh-ctrl'; sys.exit({func}())"]
+
+
+@pytest.mark.parametrize("how", ["python -m", "entry point"])
+def test_ctrl_c_in_the_start_up_imports_is_one_line_and_130(tmp_path, how):
+    """Before: a 30-line KeyboardInterrupt traceback from the import of numpy (exit -2 or 1):
+    the CLI imported it before main() handled Ctrl-C."""
+    cmd = ([sys.executable, "-m", "lazyveh_ctrl"] if how == "python -m" else _entry_point())
+    proc = _interrupted_run(tmp_path, "numpy", [*cmd, "presets"])
+    assert (proc.returncode, proc.stderr, proc.stdout) == (
+        130, "lazyveh-ctrl: interrupted\n", "")
+
+
+def test_sigint_during_maneuver_is_one_line_and_130(tmp_path):
+    """Before: exit -2 (killed by the signal) after the line: ``python -m`` ends by SIGINT
+    once a KeyboardInterrupt has left an exec() (scipy's, as maneuver imports control)."""
+    proc = _interrupted_run(tmp_path, "control", [sys.executable, "-m", "lazyveh_ctrl",
+                                                  "maneuver", "--name", "chapter-steer-ramp"])
+    assert (proc.returncode, proc.stderr, proc.stdout) == (
+        130, "lazyveh-ctrl: interrupted\n", "")
+
+
+# one run of every command, each stopped by Ctrl-C in its body
+_EVERY_COMMAND = {
+    "_cmd_steady_state": ["steady-state"], "_cmd_presets": ["presets"],
+    "_cmd_maneuver": ["maneuver", "--name", "chapter-steer-ramp"],
+    "_cmd_icr": ["icr", "--x0", "0", "--y0", "50"],
+    "_cmd_follow": ["follow", "--road", "chapter-road-2", "--vx", "20"],
+    "_cmd_road_check": ["road", "check", "chapter-road-2", "--vx", "20"],
+    "_cmd_reproduce": ["reproduce", "--out", "{tmp}/report"],
+    "_cmd_reproduction_docs": ["reproduction-docs", "{tmp}"],
+    "_cmd_handling_diagram": ["handling-diagram"]}
+
+
+def test_ctrl_c_in_every_command_is_one_line_and_130(capsys, monkeypatch, tmp_path):
+    assert set(_EVERY_COMMAND) == {n for n in vars(cli) if n.startswith("_cmd_")}
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    for name, argv in _EVERY_COMMAND.items():
+        monkeypatch.setattr(cli, name, interrupted)
+        code, out, err = _run_cli(capsys, argv, tmp_path)
+        kept = "; previous report kept" if name == "_cmd_reproduce" else ""
+        assert (code, out, err) == (130, "", f"lazyveh-ctrl: interrupted{kept}\n"), name
+    assert list(tmp_path.iterdir()) == []
