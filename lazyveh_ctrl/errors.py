@@ -8,13 +8,16 @@ message names the argument, its unit, the value received and what is allowed.
 from __future__ import annotations
 
 import math
+import re
 
 __all__ = [
     "CriticalSpeedError",
     "MAX_FILE_BYTES",
+    "MAX_TOML_DEPTH",
     "check_option",
     "check_positive",
     "check_regular_file",
+    "read_toml",
     "CurvatureDiscontinuityWarning",
     "DivergenceError",
     "InfeasibleICRError",
@@ -94,6 +97,33 @@ class OptionError(LazyVehError):
 MAX_FILE_BYTES = 1 << 24
 
 
+#: Deepest nesting of arrays, inline tables and table headers in a TOML file read:
+#: the package's own files nest 2 deep; Python's TOML parser runs out of stack
+#: (``RecursionError``) at about 450.
+MAX_TOML_DEPTH = 64
+
+# What cannot hold a nesting bracket: comments and the four kinds of TOML string
+# (multi-line ones first; a closing delimiter may be followed by up to two quotes
+# that belong to the string).
+_TOML_NOT_BRACKETS = re.compile(
+    r'#[^\n]*'                        # a comment
+    r'|"""(?:\\.|[^\\])*?""""{0,2}'   # a multi-line basic string
+    r"|'''.*?''''{0,2}"               # a multi-line literal string
+    r'|"(?:\\.|[^"\\\n])*"'           # a basic string
+    r"|'[^'\n]*'",                    # a literal string
+    re.DOTALL)
+
+
+def _check_file_info(info, path, what: str, error) -> None:
+    import stat
+
+    if not stat.S_ISREG(info.st_mode):
+        raise error(f"{what} {str(path)!r} is not a regular file")
+    if info.st_size > MAX_FILE_BYTES:
+        raise error(f"{what} {str(path)!r} has {info.st_size:,} bytes, above the limit "
+                    f"{MAX_FILE_BYTES:,} of a TOML file here")
+
+
 def check_regular_file(path, what: str, error) -> None:
     """Raise ``error`` unless ``path`` is a regular file of at most :data:`MAX_FILE_BYTES`.
 
@@ -110,17 +140,91 @@ def check_regular_file(path, what: str, error) -> None:
         The exception class to raise (a :class:`LazyVehError`).
     """
     import os
-    import stat
 
     try:
         info = os.stat(path)
     except OSError as exc:
         raise error(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
-    if not stat.S_ISREG(info.st_mode):
-        raise error(f"{what} {str(path)!r} is not a regular file")
-    if info.st_size > MAX_FILE_BYTES:
-        raise error(f"{what} {str(path)!r} has {info.st_size:,} bytes, above the limit "
-                    f"{MAX_FILE_BYTES:,} of a TOML file here")
+    _check_file_info(info, path, what, error)
+
+
+def _toml_depth(text: str) -> tuple[int, int]:
+    """The deepest nesting of ``[``/``{`` outside strings and comments, and its line."""
+    import numpy as np
+
+    bare = _TOML_NOT_BRACKETS.sub(lambda m: "\n" * m.group().count("\n"), text)
+    codes = np.frombuffer(bare.encode("utf-8"), dtype=np.uint8)
+    step = (np.isin(codes, (ord("["), ord("{"))).astype(np.int64)
+            - np.isin(codes, (ord("]"), ord("}"))))
+    if not step.size:
+        return 0, 1
+    level = np.cumsum(step)
+    depth = level - np.minimum(np.minimum.accumulate(level), 0)  # a stray closer is no credit
+    at = int(np.argmax(depth))
+    return int(depth[at]), int(np.count_nonzero(codes[:at] == ord("\n"))) + 1
+
+
+def read_toml(path, what: str, error) -> dict:
+    """The mapping in the TOML file ``path``: every file the toolbox reads is read here.
+
+    The checks, each refused with one ``error`` naming the file: a regular
+    file (a FIFO would block forever, ``/dev/zero`` never ends) of at most
+    :data:`MAX_FILE_BYTES`, checked on the opened file too (so a file swapped
+    after the check is not read); UTF-8 text; valid TOML; nested at most
+    :data:`MAX_TOML_DEPTH` deep (deeper, Python's parser overflows its stack).
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    what : str
+        What it is, for the message (``"road file"``).
+    error : type
+        The exception class to raise (a :class:`LazyVehError`).
+
+    Returns
+    -------
+    dict
+        What :func:`tomllib.loads` returns.
+
+    Examples
+    --------
+    >>> read_toml("/dev/zero", "speed profile file", LazyVehError)
+    Traceback (most recent call last):
+    ...
+    lazyveh_ctrl.errors.LazyVehError: speed profile file '/dev/zero' is not a regular file
+    """
+    import os
+    import tomllib
+
+    check_regular_file(path, what, error)
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)
+                     | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise error(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
+    with os.fdopen(fd, "rb") as fh:
+        _check_file_info(os.fstat(fd), path, what, error)
+        try:
+            raw = fh.read(MAX_FILE_BYTES + 1)
+        except OSError as exc:
+            raise error(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
+    if len(raw) > MAX_FILE_BYTES:  # it grew after the check
+        raise error(f"{what} {str(path)!r} has more than {MAX_FILE_BYTES:,} bytes, the limit "
+                    "of a TOML file here")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"{what} {str(path)!r} is not UTF-8 text (byte {exc.start}); TOML files "
+                    "are UTF-8") from None
+    depth, line = _toml_depth(text)
+    if depth > MAX_TOML_DEPTH:
+        raise error(f"{what} {str(path)!r} nests arrays or tables {depth} deep (line {line}), "
+                    f"above the limit {MAX_TOML_DEPTH}")
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
 
 
 def check_positive(name: str, value, unit: str, error: type | None = None) -> float:

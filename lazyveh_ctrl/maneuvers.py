@@ -273,23 +273,13 @@ class Maneuver:
             or keys, misses a key, or holds a bad maneuver; the message names
             the file and the key.
         """
-        import tomllib
         from pathlib import Path
 
-        from .errors import check_regular_file
+        from .errors import read_toml
 
         p = Path(path)
         where = f"maneuver file {str(p)!r}"
-        check_regular_file(p, "maneuver file", ManeuverError)
-        try:
-            doc = tomllib.loads(p.read_bytes().decode("utf-8"))
-        except UnicodeDecodeError as exc:
-            raise ManeuverError(f"{where} is not UTF-8 text (byte {exc.start}); TOML files "
-                                "are UTF-8") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ManeuverError(f"{where} is not valid TOML: {exc}") from None
-        except OSError as exc:
-            raise ManeuverError(f"{where} cannot be read: {exc.strerror}") from None
+        doc = read_toml(p, "maneuver file", ManeuverError)
         table = doc.get("maneuver")
         if not isinstance(table, dict) or set(doc) != {"maneuver"}:
             raise ManeuverError(f"{where} must hold one [maneuver] table (and nothing else), "

@@ -29,7 +29,6 @@ from __future__ import annotations
 import json
 import math
 import numbers
-import tomllib
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -42,7 +41,7 @@ import numpy as np
 
 from .core import geometry
 from .core.reprs import short_repr
-from .errors import CurvatureDiscontinuityWarning, RoadDefinitionError, check_regular_file
+from .errors import CurvatureDiscontinuityWarning, RoadDefinitionError, read_toml
 
 __all__ = [
     "LENGTH_RANGE",
@@ -616,19 +615,7 @@ class Road:
             mistyped field, non-finite value, length <= 0 or no segments; the
             message names the file, the segment index and the field.
         """
-        path = Path(path)
-        check_regular_file(path, "road file", RoadDefinitionError)
-        try:
-            with path.open("rb") as fh:
-                data = tomllib.load(fh)
-        except tomllib.TOMLDecodeError as e:
-            raise RoadDefinitionError(f"{path}: not valid TOML: {e}") from None
-        except UnicodeDecodeError as e:
-            raise RoadDefinitionError(f"road file {str(path)!r} is not UTF-8 text (byte "
-                                      f"{e.start}); TOML files are UTF-8") from None
-        except OSError as e:
-            raise RoadDefinitionError(f"road file {str(path)!r} cannot be read: "
-                                      f"{e.strerror}") from None
+        data = read_toml(path, "road file", RoadDefinitionError)
         return cls.from_dict(data, source=str(path))
 
     def to_toml(self) -> str:

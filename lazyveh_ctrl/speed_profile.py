@@ -33,14 +33,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from .core.conventions import LONGITUDINAL_LIMITS
 from .core.reprs import short_repr
-from .errors import OperatingPointError, SpeedProfileError, check_option
+from .errors import OperatingPointError, SpeedProfileError, check_option, read_toml
 from .plant import SPEED_RANGE, check_below_critical, check_speed, critical_speeds
 from .roads import MAX_ROAD_LENGTH, Road
 from .vehicle import Vehicle
@@ -257,16 +256,7 @@ class SpeedProfile:
             knots; the message names the file.
         """
         path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise SpeedProfileError(
-                f"speed profile file {str(path)!r} cannot be read: {exc.strerror}") from None
-        except UnicodeDecodeError as exc:
-            raise SpeedProfileError(f"speed profile file {str(path)!r} is not UTF-8 text "
-                                    f"(byte {exc.start})") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise SpeedProfileError(f"{path}: not valid TOML: {exc}") from None
+        data = read_toml(path, "speed profile file", SpeedProfileError)
         table_ = data.get("profile")
         if not isinstance(table_, dict) or set(data) != {"profile"}:
             raise SpeedProfileError(f"{path}: needs exactly one [profile] table, got keys "

@@ -11,14 +11,12 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import tomllib
 from importlib import resources
-from pathlib import Path
 
 import numpy as np
 
 from .core.conventions import PARAMETER_UNITS
-from .errors import LazyVehError, VehicleParameterError, check_regular_file
+from .errors import LazyVehError, VehicleParameterError, read_toml
 from .tires import Tire
 
 __all__ = ["PARAMETER_RANGES", "Vehicle"]
@@ -268,25 +266,11 @@ class Vehicle:
             non-finite value, in either table; the message names the key, the
             table and the file.
         """
-        path = Path(path)
-        check_regular_file(path, "vehicle file", VehicleParameterError)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise VehicleParameterError(
-                f"vehicle file {str(path)!r} cannot be read: {exc.strerror}") from None
-        except UnicodeDecodeError as exc:
-            raise VehicleParameterError(
-                f"vehicle file {str(path)!r} is not UTF-8 text (byte {exc.start}); TOML files "
-                "are UTF-8") from None
-        return cls._from_toml_text(text, str(path))
+        return cls._from_toml_data(read_toml(path, "vehicle file", VehicleParameterError),
+                                   str(path))
 
     @classmethod
-    def _from_toml_text(cls, text: str, where: str) -> Vehicle:
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise VehicleParameterError(f"{where}: not valid TOML: {exc}") from None
+    def _from_toml_data(cls, data: dict, where: str) -> Vehicle:
         table = data.get("vehicle")
         if not isinstance(table, dict):
             raise VehicleParameterError(f"{where}: no [vehicle] table")
@@ -346,4 +330,5 @@ def _preset_names() -> tuple[str, ...]:
 @functools.cache
 def _preset(cls, name: str) -> Vehicle:
     res = resources.files("lazyveh_ctrl") / "presets" / "vehicles" / f"{name}.toml"
-    return cls._from_toml_text(res.read_text(encoding="utf-8"), f"preset {name!r}")
+    return cls._from_toml_data(read_toml(res, "vehicle preset", VehicleParameterError),
+                               f"preset {name!r}")

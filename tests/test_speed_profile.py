@@ -1,5 +1,9 @@
 """Speed profiles: knots, exact travel times, and the limit profile."""
 
+import contextlib
+import os
+import signal
+
 import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
@@ -125,3 +129,51 @@ def test_profile_file(tmp_path):
     path.write_text('[profile]\ns = [0.0, 100.0]\nv_x = [15.0, -1.0]\n')
     with pytest.raises(OperatingPointError, match="p.toml: v_x must be finite"):
         SpeedProfile.from_toml(path)
+
+
+# -- issue 18: profile files are read as every other file is --------------------------
+class _Hung(Exception):  # not an OSError, which the loaders would turn into a message
+    pass
+
+
+@contextlib.contextmanager
+def _at_most(seconds):
+    """Raise _Hung if the block takes longer (a FIFO read blocks forever)."""
+    def expire(signum, frame):
+        raise _Hung(f"still running after {seconds} s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def test_a_fifo_given_as_speed_profile_hangs(tmp_path, capsys):
+    """Refused as not a regular file, at once: by the library and by the CLI."""
+    from lazyveh_ctrl.cli import main
+
+    fifo = tmp_path / "p.toml"
+    os.mkfifo(fifo)
+    with _at_most(2.0), pytest.raises(SpeedProfileError, match="is not a regular file"):
+        SpeedProfile.from_toml(fifo)
+    with _at_most(2.0):
+        code = main(["road", "check", "chapter-road-2", "--speed-profile", str(fifo)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.splitlines() == [
+        f"lazyveh-ctrl: error: speed profile file {str(fifo)!r} is not a regular file"]
+
+
+def test_speed_profile_dev_zero_reads_until_memory_runs_out(tmp_path):
+    """/dev/zero is refused before it is opened, and a file above the 16 MiB cap unread."""
+    from lazyveh_ctrl.errors import MAX_FILE_BYTES
+
+    with pytest.raises(SpeedProfileError, match="'/dev/zero' is not a regular file"):
+        SpeedProfile.from_toml("/dev/zero")
+    big = tmp_path / "big.toml"
+    with open(big, "wb") as fh:  # sparse: no 16 MiB written
+        fh.truncate(MAX_FILE_BYTES + 1)
+    with pytest.raises(SpeedProfileError, match=f"has {MAX_FILE_BYTES + 1:,} bytes, above"):
+        SpeedProfile.from_toml(big)

@@ -145,3 +145,110 @@ def test_params_order_matches_core():
     car = Vehicle(**GOOD)
     assert tuple(GOOD) == PARAM_NAMES
     np.testing.assert_array_equal(car.params, [getattr(car, f) for f in PARAM_NAMES])
+
+
+# -- issue 18: one reader for every file the toolbox reads ----------------------------
+def _printed_values(path):
+    """The printed-values reader on ``path`` instead of the shipped file."""
+    from lazyveh_ctrl.report import printed
+
+    printed._data.cache_clear()
+    saved = printed._path
+    printed._path = lambda: path
+    try:
+        return printed._data()
+    finally:
+        printed._path = saved
+        printed._data.cache_clear()
+
+
+def _loaders():
+    from lazyveh_ctrl import Maneuver
+    from lazyveh_ctrl.errors import (
+        LazyVehError,
+        ManeuverError,
+        RoadDefinitionError,
+        SpeedProfileError,
+    )
+    from lazyveh_ctrl.roads import Road
+    from lazyveh_ctrl.speed_profile import SpeedProfile
+
+    return {"vehicle file": (Vehicle.from_toml, VehicleParameterError),
+            "road file": (Road.from_toml, RoadDefinitionError),
+            "speed profile file": (SpeedProfile.from_toml, SpeedProfileError),
+            "maneuver file": (Maneuver.from_toml, ManeuverError),
+            "printed-values file": (_printed_values, LazyVehError)}
+
+
+@pytest.mark.parametrize("what", ["vehicle file", "road file", "speed profile file",
+                                  "maneuver file", "printed-values file"])
+def test_deeply_nested_toml_recursion_error(tmp_path, what):
+    """A 10 KB ``a = [[[...]]]`` is one error naming the depth and the limit, in every loader."""
+    from lazyveh_ctrl.errors import MAX_TOML_DEPTH
+
+    load, error = _loaders()[what]
+    path = tmp_path / "deep.toml"
+    path.write_text("# a comment [[[\n" + "a = " + "[" * 5000 + "]" * 5000 + "\n")
+    with pytest.raises(error, match=rf"^{what} '.*deep.toml' nests arrays or tables 5000 deep "
+                                    rf"\(line 2\), above the limit {MAX_TOML_DEPTH}$"):
+        load(path)
+
+
+def test_deeply_nested_toml_is_one_line_exit_2_in_the_cli(tmp_path, capsys):
+    from lazyveh_ctrl.cli import main
+
+    path = tmp_path / "car.toml"
+    path.write_text("[vehicle]\nmass = " + "[" * 5000 + "]" * 5000 + "\n")
+    assert main(["steady-state", "--vehicle", str(path), "--vx", "20"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.splitlines() == [
+        f"lazyveh-ctrl: error: vehicle file {str(path)!r} nests arrays or tables 5000 deep "
+        "(line 2), above the limit 64"]
+
+
+def test_nesting_is_counted_outside_strings_and_comments(tmp_path):
+    """Brackets in strings and comments do not count; the limit itself is read."""
+    from lazyveh_ctrl.errors import MAX_TOML_DEPTH, LazyVehError, read_toml
+
+    path = tmp_path / "f.toml"
+    text = ("# [[[[[[[[\n"
+            'a = "[[[[\\" [[[["\n'
+            "b = '[[[[[['\n"
+            'c = """\n[[[[\\"""[[[""""\n'
+            "d = '''[[[[\n[[[[''''\n"
+            f"e = {'[' * MAX_TOML_DEPTH}1{']' * MAX_TOML_DEPTH}\n"
+            "f = {g = [1, {h = 2}]}\n")
+    path.write_text(text)
+    data = read_toml(path, "test file", LazyVehError)
+    assert data["a"] == '[[[[" [[[[' and data["b"] == "[[[[[["
+    assert data["c"] == '[[[["""[[["' and data["d"] == "[[[[\n[[[['"
+    assert data["f"] == {"g": [1, {"h": 2}]}
+    e = data["e"]
+    for _ in range(MAX_TOML_DEPTH):
+        (e,) = e
+    assert e == 1
+    path.write_text(f"e = {'[' * (MAX_TOML_DEPTH + 1)}1{']' * (MAX_TOML_DEPTH + 1)}\n")
+    with pytest.raises(LazyVehError, match=f"{MAX_TOML_DEPTH + 1} deep"):
+        read_toml(path, "test file", LazyVehError)
+    deep = f"e = {'[' * (MAX_TOML_DEPTH + 1)}1{']' * (MAX_TOML_DEPTH + 1)}\n"
+    path.write_text("]]]]\n" + deep)  # a stray closer gives no credit to later openers
+    with pytest.raises(LazyVehError, match=f"{MAX_TOML_DEPTH + 1} deep \\(line 2\\)"):
+        read_toml(path, "test file", LazyVehError)
+
+
+def test_every_file_is_read_through_the_one_reader():
+    """No module but errors.py parses TOML: every loader calls ``errors.read_toml``."""
+    import ast
+    import pathlib
+
+    import lazyveh_ctrl
+
+    root = pathlib.Path(lazyveh_ctrl.__file__).parent
+    parsers = set()
+    for path in root.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module] if isinstance(node, ast.ImportFrom) else [])
+            if "tomllib" in names:
+                parsers.add(path.relative_to(root).as_posix())
+    assert parsers == {"errors.py"}

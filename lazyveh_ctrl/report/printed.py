@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import tomllib
 from decimal import Decimal, InvalidOperation
 from importlib.resources import files
 
@@ -144,7 +143,9 @@ def agrees(kind: str, printed: str, computed: float | None) -> bool | None:
 
 @functools.cache
 def _data() -> dict:
-    return tomllib.loads(_path().read_text(encoding="utf-8"))
+    from ..errors import LazyVehError, read_toml
+
+    return read_toml(_path(), "printed-values file", LazyVehError)
 
 
 def about_tolerance() -> float:
