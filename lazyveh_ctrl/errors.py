@@ -14,6 +14,7 @@ __all__ = [
     "CriticalSpeedError",
     "MAX_FILE_BYTES",
     "MAX_TOML_DEPTH",
+    "check_numbers",
     "check_option",
     "check_positive",
     "check_regular_file",
@@ -259,6 +260,66 @@ def check_positive(name: str, value, unit: str, error: type | None = None) -> fl
     if not (math.isfinite(v) and v > 0):
         raise error(f"{name} must be finite and > 0 {unit}, got {v!r}", argument=name)
     return v
+
+
+def check_numbers(name: str, values, unit: str, error: type | None = None):
+    """``values`` as a float array, or ``error`` unless every element is a plain number.
+
+    Strings (``"0"``), booleans (``true`` read as 1) and ragged or nested
+    objects are refused, as :func:`check_positive` refuses them for one
+    number; the shape and the range are the caller's to check.
+
+    Parameters
+    ----------
+    name : str
+        The argument, as the user writes it (``"v_x"``).
+    values : array_like
+        What was given.
+    unit : str
+        Its SI unit.
+    error : type, optional
+        The exception class (a :class:`LazyVehError`); default
+        :class:`OperatingPointError`.
+
+    Returns
+    -------
+    ndarray
+        ``values`` as floats.
+
+    Examples
+    --------
+    >>> check_numbers("s", [0, 800.0], "m").tolist()
+    [0.0, 800.0]
+    >>> check_numbers("v_x", [True, True], "m/s")
+    Traceback (most recent call last):
+    ...
+    lazyveh_ctrl.errors.OperatingPointError: v_x must be numbers in m/s, got [True, True]
+    """
+    import numbers
+
+    import numpy as np
+
+    error = OperatingPointError if error is None else error
+
+    def refuse():
+        text = repr(values)
+        text = text if len(text) <= 200 else text[:200] + "..."
+        return error(f"{name} must be numbers in {unit}, got {text}", argument=name)
+
+    if isinstance(values, np.ndarray):
+        if values.dtype.kind not in "iuf":
+            raise refuse()
+        return values.astype(float)
+    if isinstance(values, str | bytes | bool):
+        raise refuse()
+    try:
+        items = np.asarray(values, dtype=object)
+    except (TypeError, ValueError):
+        raise refuse() from None
+    if not all(isinstance(x, numbers.Real) and not isinstance(x, bool | np.bool_)
+               for x in items.flat):
+        raise refuse()
+    return items.astype(float)
 
 
 def check_option(name: str, value, allowed) -> None:

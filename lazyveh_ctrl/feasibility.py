@@ -458,13 +458,19 @@ def _static_steer(vehicle: Vehicle, smp: _Samples, profile: SpeedProfile | None,
     steer = smp.kappa / s_kappa
     rate = smp.v_x * smp.kappa_prime / s_kappa
     if profile is not None:
-        # d(1/S_kappa)/dv_x by a central difference (1/S_kappa is smooth, quadratic in v_x)
-        h = 1e-4 * smp.v_x
-        inv_up = 1.0 / steady_state_gains(vehicle, smp.v_x + h, "kappa")
-        inv_dn = 1.0 / steady_state_gains(vehicle, smp.v_x - h, "kappa")
         a_x = np.asarray(profile.acceleration(s_profile))
-        rate = rate + smp.kappa * (inv_up - inv_dn) / (2 * h) * a_x
+        rate = rate + smp.kappa * _inverse_curvature_gain_slope(vehicle, smp.v_x) * a_x
     return steer, rate
+
+
+def _inverse_curvature_gain_slope(vehicle: Vehicle, v_x) -> np.ndarray:
+    r""":math:`d(1/S_\kappa)/dv_x = 2 l K v_x` [rad s], in closed form.
+
+    Eqs. (1.40) and (1.31) give :math:`1/S_\kappa = l\,(1 + K v_x^2)`, with
+    the wheelbase :math:`l = a_1 + a_2` and the stability factor :math:`K`:
+    no difference quotient, so no speed outside the one asked for.
+    """
+    return 2.0 * vehicle.wheelbase * vehicle.stability_factor * np.asarray(v_x, dtype=float)
 
 
 def _check_lateral_acceleration(a_y, a_y_max: float, source: str,
@@ -605,7 +611,8 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float | Non
     and its rate :math:`\dot\delta = v_x\,d\delta/ds`, which is
     :math:`v_x\kappa'(s)/S_\kappa` at a constant speed and gains
     :math:`v_x\kappa\,\frac{d(1/S_\kappa)}{dv_x}\frac{a_x}{v_x}` along a
-    profile (:math:`dv_x/ds = a_x/v_x`); highest constant speed
+    profile (:math:`dv_x/ds = a_x/v_x`; :math:`1/S_\kappa = l(1 + K v_x^2)` by
+    eqs. 1.31 and 1.40, so :math:`d(1/S_\kappa)/dv_x = 2lKv_x`); highest constant speed
     :math:`\sqrt{a_{y,max}/\max|\kappa|}`. The ICR needed in steady state,
     :math:`x_0 = -R\sin\beta`, :math:`y_0 = R\cos\beta` with :math:`\beta =
     S_\beta\delta` (eqs. 1.78-1.79), must be reachable in the ICR map

@@ -17,7 +17,7 @@ import numpy as np
 
 from .core.model import LINEAR_TIRE_A_Y
 from .core.reprs import short_repr
-from .errors import LinearTireWarning, ManeuverError
+from .errors import LinearTireWarning, ManeuverError, check_numbers
 from .plant import steady_state_gains
 from .vehicle import Vehicle
 
@@ -97,10 +97,7 @@ def time_grid(maneuvers, dt: float = 0.01) -> np.ndarray:
 
 
 def _as_float_array(values, name: str, unit: str) -> np.ndarray:
-    try:
-        arr = np.asarray(values, dtype=float)
-    except (TypeError, ValueError):
-        raise ManeuverError(f"{name} must be numbers in {unit}, got {values!r}") from None
+    arr = check_numbers(name, values, unit, ManeuverError)
     if arr.ndim != 1 or arr.size < 2:
         raise ManeuverError(f"{name} must be a 1-D sequence of at least 2 values in {unit}, "
                             f"got shape {arr.shape}")

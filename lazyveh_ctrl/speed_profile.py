@@ -39,7 +39,13 @@ import numpy as np
 
 from .core.conventions import LONGITUDINAL_LIMITS
 from .core.reprs import short_repr
-from .errors import OperatingPointError, SpeedProfileError, check_option, read_toml
+from .errors import (
+    OperatingPointError,
+    SpeedProfileError,
+    check_numbers,
+    check_option,
+    read_toml,
+)
 from .plant import SPEED_RANGE, check_below_critical, check_speed, critical_speeds
 from .roads import MAX_ROAD_LENGTH, Road
 from .vehicle import Vehicle
@@ -54,10 +60,7 @@ _COVER_RTOL = 1e-9
 
 
 def _knots(values, name: str, unit: str) -> np.ndarray:
-    try:
-        arr = np.asarray(values, dtype=float)
-    except (TypeError, ValueError):
-        raise SpeedProfileError(f"{name} must be numbers in {unit}, got {values!r}") from None
+    arr = check_numbers(name, values, unit, SpeedProfileError)
     if arr.ndim != 1 or arr.size < 2:
         raise SpeedProfileError(
             f"{name} must be a list of at least 2 numbers in {unit}, got shape {arr.shape}")

@@ -290,3 +290,38 @@ def test_a_finding_sentence_names_the_tires_limit(fiala, tight):
         "a_y", pytest.approx(22.0**2 / 50.0, rel=1e-12), pytest.approx(0.9 * G), "m/s^2")
     assert "the fiala tire's limit 8.829 m/s^2" in f.sentence()
     assert isinstance(f, Finding) and f.limit_source == "fiala tire"
+
+
+# -- issue 18 --------------------------------------------------------------------------
+@pytest.mark.parametrize("speeds", [(999.0, 1000.0), (0.001, 0.002)])
+def test_valid_profiles_at_the_ends_of_the_speed_range_got_1000_1(car, speeds):
+    """A profile reaching 1000 m/s or 0.001 m/s is checked, not refused at 1000.1 m/s.
+
+    Its steer rate is the closed form along a clothoid (kappa = c s) and a profile
+    linear in s: d/dt [l kappa (1 + K v^2)] = v l (kappa' (1 + K v^2) + 2 K kappa v v').
+    """
+    from lazyveh_ctrl.speed_profile import SpeedProfile
+
+    c, length = 1e-3 / 100.0, 100.0
+    road = Road([Clothoid(length, 0.0, c * length)])
+    v0, v1 = speeds
+    rep = check_feasibility(car, road, SpeedProfile([0.0, length], [v0, v1]), ds=5.0)
+    s = rep.s
+    v = v0 + (v1 - v0) * s / length
+    wheelbase, k = car.wheelbase, car.stability_factor
+    rate = v * wheelbase * (c * (1 + k * v**2) + 2 * k * (c * s) * v * (v1 - v0) / length)
+    np.testing.assert_allclose(rep.v_x_samples, v, rtol=1e-12)
+    np.testing.assert_allclose(rep.delta, _static_steer(car, c * s, v), rtol=1e-12)
+    np.testing.assert_allclose(rep.delta_rate, rate, rtol=1e-10, atol=1e-300)
+
+
+def test_road_check_vmax_1000_is_checked_not_refused(tmp_path, capsys):
+    """``--speed-profile limit --vmax 1000`` reaches 1000 m/s on a long straight: exit 0."""
+    from lazyveh_ctrl.cli import main
+
+    path = tmp_path / "straight.toml"
+    Road([Line(1000.0)], name="straight").write_toml(path)
+    code = main(["road", "check", str(path), "--speed-profile", "limit", "--vmax", "1000",
+                 "--ax-max", "1000", "--ax-min", "-1000"])
+    out, err = capsys.readouterr()
+    assert (code, err) == (0, "") and "v_x_max 1000 (1000 to 1000 m/s)" in out

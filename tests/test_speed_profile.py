@@ -177,3 +177,19 @@ def test_speed_profile_dev_zero_reads_until_memory_runs_out(tmp_path):
         fh.truncate(MAX_FILE_BYTES + 1)
     with pytest.raises(SpeedProfileError, match=f"has {MAX_FILE_BYTES + 1:,} bytes, above"):
         SpeedProfile.from_toml(big)
+
+
+@pytest.mark.parametrize(("text", "words"), [
+    ('s = ["0", "800"]\nv_x = [20.0, 20.0]', r"s must be numbers in m, got \['0', '800'\]"),
+    ("s = [0.0, 800.0]\nv_x = [true, true]", r"v_x must be numbers in m/s, got \[True, True\]"),
+    ("s = [0.0, 800.0]\nv_x = [20.0, [20.0]]", r"v_x must be numbers in m/s"),
+])
+def test_profile_files_accept_wrong_types(tmp_path, text, words):
+    """Strings and booleans are refused, in a file and in the constructor, as elsewhere."""
+    path = tmp_path / "p.toml"
+    path.write_text(f"[profile]\n{text}\n")
+    with pytest.raises(SpeedProfileError, match=f"p.toml: {words}"):
+        SpeedProfile.from_toml(path)
+    with pytest.raises(SpeedProfileError, match=f"^{words}"):
+        SpeedProfile(["0", "800"] if '"0"' in text else [0.0, 800.0],
+                     [True, True] if "true" in text else [20.0, [20.0]])

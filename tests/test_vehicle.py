@@ -238,17 +238,13 @@ def test_nesting_is_counted_outside_strings_and_comments(tmp_path):
 
 def test_every_file_is_read_through_the_one_reader():
     """No module but errors.py parses TOML: every loader calls ``errors.read_toml``."""
-    import ast
     import pathlib
+    import re
 
     import lazyveh_ctrl
 
     root = pathlib.Path(lazyveh_ctrl.__file__).parent
-    parsers = set()
-    for path in root.rglob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
-                     else [node.module] if isinstance(node, ast.ImportFrom) else [])
-            if "tomllib" in names:
-                parsers.add(path.relative_to(root).as_posix())
+    importing = re.compile(r"^\s*(?:import|from)\s+tomllib\b", re.MULTILINE)
+    parsers = {path.relative_to(root).as_posix() for path in root.rglob("*.py")
+               if importing.search(path.read_text(encoding="utf-8"))}
     assert parsers == {"errors.py"}
