@@ -478,3 +478,32 @@ def test_family_is_stable_exactly_below_the_critical_speed(random_cars):
         np.testing.assert_array_equal(LateralPlantFamily(car, speeds).stable(),
                                       [True, True, True, False, False])
     assert LateralPlantFamily(Vehicle.from_preset("chapter"), [1.0, 100.0]).stable().all()
+
+
+# -- issue 18: the critical speed at the edge ---------------------------------------------------
+
+def test_the_critical_speed_at_the_edge_handling_of_an_extreme_oversteer_car():
+    """Issue 18: handling() gave critical_speed None where the closed form was 0.0224 m/s.
+
+    The locus search starts at 0.05 m/s, above it; with the closed form as the one value
+    (critical_speeds, eq. 1.30) that goes away.
+    """
+    # the probe's car: K = m/l^2 (a2/C1 - a1/C2) = -1999.9 s^2/m^2, v_c = 0.0224 m/s; its
+    # rear stiffness 500 N/rad is below today's PARAMETER_RANGES, so it is no Vehicle
+    probe = np.array([2e5, 0.05, 0.05, 10.0, 1e7, 500.0])
+    k = probe[0] / 0.1**2 * (0.05 / 1e7 - 0.05 / 500.0)
+    assert float(critical_speeds(probe)) == pytest.approx(np.sqrt(-1 / k), rel=1e-14)
+    assert round(float(critical_speeds(probe)), 4) == 0.0224
+    with pytest.raises(VehicleParameterError, match="cornering_stiffness_rear"):
+        Vehicle(*probe)
+    # the most extreme oversteer car of the ranges: v_c = 0.1001 m/s, the closed form, which
+    # the pole locus (an independent path) confirms
+    car = Vehicle(2e5, 0.05, 0.05, 10.0, 1e7, 1e4)
+    h = handling(car)
+    assert h.steer_behaviour == "oversteer"
+    k = car.mass / car.wheelbase**2 * (car.a2 / 1e7 - car.a1 / 1e4)            # eq. (1.31)
+    assert h.critical_speed == pytest.approx(np.sqrt(-1 / k), rel=1e-14)        # eq. (1.30)
+    assert h.critical_speed == float(critical_speeds(car.params))
+    assert critical_speed_on_locus(car) == pytest.approx(h.critical_speed, rel=1e-10)
+    with pytest.raises(CriticalSpeedError, match="critical speed 0.10005 m/s"):
+        steady_state_gains(car, 0.2)
