@@ -1338,14 +1338,17 @@ def _cmd_handling_diagram(args):
     v = float(check_speed(args.vx, "--vx"))
     d = handling_diagram(car, v)
     limit = float(d.a_y_limit)
+    lib = d.to_dict()
     out = {"vehicle": car.to_dict(), "v_x": v, "tire": car.tire.model,
            "a_y": d.a_y.tolist(), "delta": d.delta.tolist(),
            "delta_minus_l_kappa": d.delta_minus_l_kappa.tolist(),
            "understeer_gradient": d.understeer_gradient.tolist(),
+           **{k: lib[k] for k in ("stable", "eigenvalues_real", "eigenvalues_imag")},
            "a_y_limit": limit if math.isfinite(limit) else None,
            "limit_behaviour": d.limit_behaviour,
            "units": {"v_x": "m/s", "a_y": "m/s^2", "delta": "rad",
                      "delta_minus_l_kappa": "rad", "understeer_gradient": "rad/(m/s^2)",
+                     "eigenvalues_real": "1/s", "eigenvalues_imag": "1/s",
                      "a_y_limit": "m/s^2"}}
     if args.plot:
         def draw():
@@ -1361,12 +1364,17 @@ def _cmd_handling_diagram(args):
           f"v_x = {_fmt(v, '.6g')} m/s")
     print(f"  limit a_y {'-' if out['a_y_limit'] is None else _fmt(limit, '.5g') + ' m/s^2'}"
           f" ({d.limit_behaviour})")
+    n_stable = int(np.sum(d.stable))
+    print(f"  stable steady states: {n_stable or 'none'} of {d.a_y.size} (stable: both "
+          "eigenvalues of the linearisation in Re < 0)" + ("" if n_stable else
+                                                          "; every one is unstable"))
     print(f"{'a_y [m/s^2]':>12} {'delta [deg]':>12} {'delta-l*kappa [deg]':>20} "
-          f"{'gradient [deg/(m/s^2)]':>23}")
+          f"{'gradient [deg/(m/s^2)]':>23} {'max Re(eig) [1/s]':>18} {'stable':>6}")
     for k in np.linspace(0, d.a_y.size - 1, min(11, d.a_y.size)).astype(int):
         print(f"{_fmt(d.a_y[k], '12.4f')} {_fmt(math.degrees(d.delta[k]), '12.4f')} "
               f"{_fmt(math.degrees(d.delta_minus_l_kappa[k]), '20.4f')} "
-              f"{_fmt(math.degrees(d.understeer_gradient[k]), '23.5f')}")
+              f"{_fmt(math.degrees(d.understeer_gradient[k]), '23.5f')} "
+              f"{_fmt(d.eigenvalues[k, 0].real, '18.4f')} {'yes' if d.stable[k] else 'no':>6}")
 
 
 def _add_tire_flags(p, whose: str):

@@ -922,7 +922,12 @@ class HandlingDiagram:
         :math:`d(\delta - l\kappa)/da_y` [rad/(m/s^2)]; :math:`K l` at small
         :math:`a_y` (eq. 1.31), positive when understeering.
     stable : ndarray of bool
-        Whether the steady state at ``v_x`` is stable.
+        Whether the steady state at ``v_x`` is stable: both ``eigenvalues``
+        in the open left half plane.
+    eigenvalues : ndarray of complex, shape (n, 2)
+        Eigenvalues [1/s] of the lateral dynamics linearised at each steady
+        state (:attr:`NonlinearSteadyState.A`, the local tire slopes), the
+        larger real part first.
     a_y_limit : float
         The largest steady-state :math:`|a_y|` [m/s^2], where the first axle
         reaches its peak force; inf for the linear law.
@@ -942,10 +947,15 @@ class HandlingDiagram:
     delta_max : float
         The largest steer with a steady state at ``v_x`` [rad]: at the
         limit, or at the fold where an oversteering car's steady state turns
-        unstable; inf for the linear law, nan at or above the small-slip
-        critical speed.
+        unstable; inf for the linear law. At, above or within
+        :data:`lazyveh_ctrl.plant.CRITICAL_MARGIN` of the small-slip critical
+        speed it is 0: the steady state is unstable from straight driving on
+        (the fold is at :math:`a_y = 0`, where it tends as :math:`v_x \to
+        v_c`), and no steer has a steady state
+        (:func:`nonlinear_steady_state` raises ``CriticalSpeedError``).
     a_y_at_delta_max : float
-        The lateral acceleration there [m/s^2].
+        The lateral acceleration there [m/s^2] (0 at or above the critical
+        speed).
     """
 
     vehicle: Vehicle
@@ -956,6 +966,7 @@ class HandlingDiagram:
     delta_minus_l_kappa: np.ndarray
     understeer_gradient: np.ndarray
     stable: np.ndarray
+    eigenvalues: np.ndarray
     a_y_limit: float
     limit_axle: str
     limit_behaviour: str
@@ -972,6 +983,8 @@ class HandlingDiagram:
             "delta_minus_l_kappa": finite_or_none(self.delta_minus_l_kappa),
             "understeer_gradient": finite_or_none(self.understeer_gradient),
             "stable": [bool(s) for s in self.stable],
+            "eigenvalues_real": finite_or_none(self.eigenvalues.real),
+            "eigenvalues_imag": finite_or_none(self.eigenvalues.imag),
             "a_y_limit": finite_or_none(self.a_y_limit), "limit_axle": self.limit_axle,
             "limit_behaviour": self.limit_behaviour,
             "delta_minus_l_kappa_at_limit": finite_or_none(self.delta_minus_l_kappa_at_limit),
@@ -979,6 +992,7 @@ class HandlingDiagram:
             "a_y_at_delta_max": finite_or_none(self.a_y_at_delta_max),
             "units": {"v_x": "m/s", "a_x": "m/s^2", "a_y": "m/s^2", "delta": "rad",
                       "delta_minus_l_kappa": "rad", "understeer_gradient": "rad/(m/s^2)",
+                      "eigenvalues_real": "1/s", "eigenvalues_imag": "1/s",
                       "a_y_limit": "m/s^2", "delta_minus_l_kappa_at_limit": "rad",
                       "delta_max": "rad", "a_y_at_delta_max": "m/s^2"},
         }
@@ -1096,12 +1110,14 @@ def handling_diagram(vehicle: Vehicle, v_x, *, a_y=None, n: int = 101,
     try:
         _critical_check(vehicle, v, a_x)
         a_top, d_top = _steer_limit(vehicle, model, law, a_x, v, a_lim)
-    except CriticalSpeedError:
-        a_top = d_top = math.nan
+    except CriticalSpeedError:  # unstable from a_y = 0 on: the fold is there
+        a_top = d_top = 0.0
+    eigenvalues = np.sort_complex(np.linalg.eigvals(ss.A))[..., ::-1]
     return HandlingDiagram(
         vehicle=vehicle, v_x=v, a_x=a_x, a_y=grid, delta=np.asarray(ss.delta),
         delta_minus_l_kappa=np.sign(grid) * (slips[..., 0] - slips[..., 1]),
-        understeer_gradient=gradient, stable=np.asarray(ss.stable), a_y_limit=a_lim,
+        understeer_gradient=gradient, stable=np.asarray(ss.stable),
+        eigenvalues=eigenvalues, a_y_limit=a_lim,
         limit_axle=axle, limit_behaviour=behaviour, delta_minus_l_kappa_at_limit=at_limit,
         delta_max=d_top, a_y_at_delta_max=a_top)
 

@@ -586,3 +586,70 @@ def test_commonroad_load_transfer_shapes_the_diagram_alike(u, behaviour, toleran
     assert np.all(sign * cr["delta_minus_l_kappa"][beyond] > 0)
     assert np.all(sign * hd.delta_minus_l_kappa[1:] > 0)
     assert np.all(np.diff(sign * cr["delta_minus_l_kappa"][beyond]) > 0)
+
+
+# -- issue 18: the handling diagram at and above the critical speed; each point's stability --
+
+def test_the_critical_speed_at_the_edge_handling_diagram_delta_max_is_finite():
+    """Issue 18: at, one float step below and above v_c the diagram gave delta_max = nan."""
+    demo = car_with("oversteer-demo", "fiala", mu=0.9)
+    v_c = handling(demo).critical_speed                      # small-slip, static loads
+    for v in (v_c, np.nextafter(v_c, 0.0), np.nextafter(v_c, np.inf), 30.0):
+        hd = handling_diagram(demo, float(v), n=5)
+        # documented: 0 at a_y = 0, the fold, where the steady state is already unstable
+        assert hd.delta_max == 0.0 and hd.a_y_at_delta_max == 0.0
+        assert not hd.stable.any()
+        assert hd.to_dict()["delta_max"] == 0.0
+        with pytest.raises(CriticalSpeedError):              # no steer has a steady state
+            nonlinear_steady_state(demo, float(v), 1e-4)
+    # and it is the limit from below: the fold's steer tends to 0 as v_x -> v_c
+    near = handling_diagram(demo, v_c * (1 - 1e-6), n=2)
+    assert 0.0 < near.delta_max < 1e-12 and 0.0 < near.a_y_at_delta_max < 1e-4
+    linear = handling_diagram(Vehicle.from_preset("oversteer-demo"), v_c, n=2)
+    assert linear.delta_max == 0.0
+    assert math.isinf(handling_diagram(Vehicle.from_preset("oversteer-demo"), 20.0,
+                                       n=2).delta_max)
+
+
+def test_handling_diagram_all_unstable_marks_each_points_stability(capsys):
+    """Issue 18: handling-diagram --preset oversteer-demo --tire fiala --mu 0.9 --vx 30
+    printed 101 steady states, all unstable, with no stability column or warning."""
+    import json
+
+    from lazyveh_ctrl.cli import main
+
+    demo = car_with("oversteer-demo", "fiala", mu=0.9)
+    sys = nonlinear_path_model(demo)
+    for v, stable in ((30.0, [False] * 3), (20.0, [True, True, False])):
+        hd = handling_diagram(demo, v, a_y=[0.0, 3.0, 7.0])
+        assert hd.stable.tolist() == stable
+        assert np.all(hd.stable == (hd.eigenvalues.real.max(axis=-1) < 0))
+        ss = nonlinear_steady_state(demo, v, a_y=hd.a_y)
+        for k in range(3):   # an independent path: python-control's Jacobian of the model
+            x0 = [ss.v_y[k], ss.r[k], 0.0, 0.0, 0.0]
+            lin = ct.linearize(sys, x0, [v, float(hd.delta[k])], eps=1e-7)
+            np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(lin.A[:2, :2])),
+                                       np.sort_complex(hd.eigenvalues[k]), rtol=1e-5)
+    argv = ["handling-diagram", "--preset", "oversteer-demo", "--tire", "fiala", "--mu",
+            "0.9", "--vx", "30"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "stable steady states: none of 101" in out and "every one is unstable" in out
+    rows = out.splitlines()[4:]
+    assert "stable" in out.splitlines()[3] and len(rows) == 11
+    assert all(row.split()[-1] == "no" and float(row.split()[-2]) > 0 for row in rows)
+    assert main([*argv, "--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["stable"] == [False] * 101 and data["units"]["eigenvalues_real"] == "1/s"
+    assert min(max(pair) for pair in data["eigenvalues_real"]) > 0
+    # the plot crosses out the unstable points, on both panels, and counts them
+    res = handling_diagram(demo, 20.0, n=11).plot()
+    marks = res.artists["unstable"]
+    assert len(marks) == 2 and marks[0].get_label() == "unstable steady state (4 of 11)"
+    np.testing.assert_array_equal(marks[0].get_xdata(),
+                                  handling_diagram(demo, 20.0, n=11).a_y[7:])
+    assert handling_diagram(car_with("chapter", "fiala", mu=0.9), 20.0, n=5).plot(
+        ).artists["unstable"] == []
+    import matplotlib.pyplot as plt
+
+    plt.close("all")

@@ -229,7 +229,8 @@ def plot_handling_diagram(diagram, ax=None) -> PlotResult:
     The gradient :math:`d(\delta - l\kappa)/da_y` runs off to infinity as
     the first axle saturates; its axis spans the curve up to 90 % of the
     limit a_y (and the linear tire's :math:`K l`, eq. 1.31), and the legend
-    says how far the curve leaves it.
+    says how far the curve leaves it. Unstable steady states are crossed
+    out on both panels, and the legend counts them.
 
     Parameters
     ----------
@@ -243,8 +244,10 @@ def plot_handling_diagram(diagram, ax=None) -> PlotResult:
     PlotResult
         ``axes`` has shape ``(2, 1)``; ``artists['steer']``,
         ``artists['gradient']`` (lines), ``artists['linear']`` (the line at
-        :math:`K l`) and ``artists['limit']`` (the limit a_y, where there
-        is one).
+        :math:`K l`), ``artists['limit']`` (the limit a_y, where there
+        is one) and ``artists['unstable']`` (crosses on both panels at the
+        unstable steady states, ``diagram.stable`` False: an eigenvalue of
+        the linearisation in Re >= 0; none if every one is stable).
     """
     fig, axes = axes_grid(ax, (2, 1), sharex=True, figsize=(6.5, 5.5), layout="constrained")
     steer_ax, grad_ax = axes[:, 0]
@@ -264,8 +267,16 @@ def plot_handling_diagram(diagram, ax=None) -> PlotResult:
            "gradient": grad_ax.plot(a_y, gradient, "C1-", label=label),
            "linear": [grad_ax.axhline(k_l, color="0.5", ls=":", lw=1,
                                       label=f"linear tire: K l = {k_l:.3g} {unit}")],
-           "limit": []}
+           "limit": [], "unstable": []}
     grad_ax.set_ylim(low, high)
+    unstable = ~np.asarray(diagram.stable, dtype=bool)
+    if unstable.any():
+        # the unstable steady states (an eigenvalue of the linearisation in Re >= 0)
+        words = f"unstable steady state ({int(unstable.sum())} of {unstable.size})"
+        for panel, y, label in ((steer_ax, np.degrees(diagram.delta_minus_l_kappa), words),
+                                (grad_ax, gradient, None)):
+            art["unstable"].extend(panel.plot(a_y[unstable], y[unstable], "x", color="C3",
+                                              ms=4, mew=1, label=label))
     if np.isfinite(limit):
         for panel in (steer_ax, grad_ax):
             art["limit"].append(panel.axvline(limit, color="C3", ls="--", lw=1,
