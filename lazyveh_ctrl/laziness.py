@@ -44,6 +44,7 @@ from .errors import (
     OperatingPointError,
     OptionError,
     VehicleParameterError,
+    check_numbers,
     check_option,
     check_positive,
 )
@@ -463,15 +464,16 @@ class LazinessMap:
 
 
 def _ramp_values(name: str, values, unit: str) -> np.ndarray:
-    """A non-empty 1-D sequence of finite numbers > 0 [unit], each by :func:`check_positive`."""
-    try:
-        ok = not isinstance(values, str | bytes) and np.ndim(values) == 1 and len(values) > 0
-    except (TypeError, ValueError):  # ragged, or no length
-        ok = False
-    if not ok:
+    """A non-empty 1-D sequence of finite numbers > 0 [unit].
+
+    Numbers by :func:`~lazyveh_ctrl.errors.check_numbers`, each finite and > 0 by
+    :func:`~lazyveh_ctrl.errors.check_positive`.
+    """
+    arr = check_numbers(name, values, unit)
+    if arr.ndim != 1 or arr.size == 0:
         raise OperatingPointError(f"{name} must be a non-empty 1-D sequence of numbers > 0 "
                                   f"{unit}, got {values!r}", argument=name)
-    return np.array([check_positive(name, v, unit) for v in values])
+    return np.array([check_positive(name, v, unit) for v in arr])
 
 
 def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[float] | None = None,

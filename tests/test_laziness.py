@@ -190,8 +190,8 @@ def test_api_errors_that_escape_the_hierarchy_compare_qss_with_a_batch_response(
                          "got []"),
     ({"rates": []}, "rates must be a non-empty 1-D sequence of numbers > 0 rad/s, got []"),
     ({"magnitudes": [[0.01]]}, "magnitudes must be a non-empty 1-D sequence"),
-    ({"magnitudes": "ab"}, "magnitudes must be a non-empty 1-D sequence"),
-    ({"magnitudes": [0.01, "a"]}, "magnitudes must be a number in rad, got 'a'"),
+    ({"magnitudes": "ab"}, "magnitudes must be numbers in rad, got 'ab'"),
+    ({"magnitudes": [0.01, "a"]}, "magnitudes must be numbers in rad, got [0.01, 'a']"),
     ({"magnitudes": [-0.01]}, "magnitudes must be finite and > 0 rad, got -0.01"),
     ({"kind": "speed", "rates": [math.nan]}, "rates must be finite and > 0 m/s^2, got nan"),
 ], ids=["magnitudes=[]", "rates=[]", "2-D", "string", "a string value", "negative", "nan"])
