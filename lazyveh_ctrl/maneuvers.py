@@ -17,14 +17,21 @@ import numpy as np
 
 from .core.model import LINEAR_TIRE_A_Y
 from .core.reprs import short_repr
-from .errors import LinearTireWarning, ManeuverError, check_numbers
-from .plant import steady_state_gains
+from .errors import (
+    LinearTireWarning,
+    ManeuverError,
+    OperatingPointError,
+    check_numbers,
+    check_positive,
+)
+from .plant import SPEED_RANGE, check_speed, steady_state_gains
 from .vehicle import Vehicle
 
 __all__ = [
     "A_X_MAX",
     "CHAPTER_A_Y_MAX",
     "MAX_SAMPLES",
+    "MIN_STEPS",
     "Maneuver",
     "chapter_merge",
     "check_time_grid",
@@ -47,6 +54,13 @@ A_X_MAX = 7.5
 
 #: Most samples of a time grid (80 MB per signal): a finer grid is refused.
 MAX_SAMPLES = 10**7
+#: Fewest steps of a time grid: a maneuver shorter than this many ``dt`` is sampled
+#: at its duration / MIN_STEPS (a 5 ms maneuver at dt = 0.01 s would have one step).
+MIN_STEPS = 10
+#: Smallest time step of a grid relative to the spacing of doubles at its times:
+#: below it, t0 + k dt rounds by more than 0.1 % of a step (near 1e14 s doubles
+#: are 0.016 s apart), and the integrators cannot step.
+_STEP_PER_SPACING = 1e3
 
 
 def time_grid(maneuvers, dt: float = 0.01) -> np.ndarray:
@@ -57,41 +71,64 @@ def time_grid(maneuvers, dt: float = 0.01) -> np.ndarray:
     maneuvers : sequence of Maneuver
         One or more maneuvers.
     dt : float
-        Step [s], finite and > 0.
+        Step [s], finite and > 0; for maneuvers that last less than
+        :data:`MIN_STEPS` steps, their duration / :data:`MIN_STEPS`.
 
     Returns
     -------
     ndarray
-        Multiples of ``dt`` from the earliest start to the latest end [s],
-        merged with every breakpoint (uniform points within 1e-9 s of a
-        breakpoint give way to it), so that inputs that are linear between
-        breakpoints are held exactly by a first-order hold.
+        Multiples of the step from the earliest start to the latest end [s],
+        merged with every breakpoint (uniform points within 1e-7 steps, at
+        most 1e-9 s, of a breakpoint give way to it), so that inputs that
+        are linear between breakpoints are held exactly by a first-order
+        hold.
 
     Raises
     ------
     ManeuverError
-        If ``dt`` is not finite and > 0, or the grid would have more than
-        :data:`MAX_SAMPLES` samples (checked before anything is allocated).
+        If ``maneuvers`` is not a non-empty sequence of :class:`Maneuver`,
+        ``dt`` is not finite and > 0, the grid would have more than
+        :data:`MAX_SAMPLES` samples (checked before anything is allocated),
+        or the times lie so far from 0 that a double cannot hold the step to
+        0.1 % (the maneuver must be shifted to start near 0).
     """
+    if isinstance(maneuvers, Maneuver):
+        maneuvers = [maneuvers]
     try:
-        step = float(dt)
-    except (TypeError, ValueError):
-        raise ManeuverError(f"dt must be a number in s, got {dt!r}") from None
-    if not (math.isfinite(step) and step > 0):
-        raise ManeuverError(f"dt must be finite and > 0 s, got {dt!r}")
-    t0 = min(float(m.time[0]) for m in maneuvers)
-    t1 = max(float(m.time[-1]) for m in maneuvers)
+        mans = list(maneuvers)
+    except TypeError:
+        mans = None
+    if not mans or not all(isinstance(m, Maneuver) for m in mans):
+        raise ManeuverError(f"maneuvers must be one or more Maneuver, got "
+                            f"{repr(maneuvers)[:200]}", argument="maneuvers")
+    step = check_positive("dt", dt, "s", ManeuverError)
+    t0 = min(float(m.time[0]) for m in mans)
+    t1 = max(float(m.time[-1]) for m in mans)
+    step = min(step, (t1 - t0) / MIN_STEPS)
     n_float = (t1 - t0) / step
     if not n_float < MAX_SAMPLES:
         raise ManeuverError(
             f"a time grid of step dt = {step:g} s over {t1 - t0:g} s would have {n_float:.3g} "
-            f"samples, above the limit of {MAX_SAMPLES:g}; use a larger dt")
+            f"samples, above the limit of {MAX_SAMPLES:g}; use a larger dt (or a shorter "
+            "maneuver)")
+    resolution = _STEP_PER_SPACING * float(np.spacing(max(abs(t0), abs(t1))))
+    if step < resolution:
+        raise ManeuverError(
+            f"time from {t0!r} to {t1!r} s cannot be sampled at steps of {step:g} s: doubles "
+            f"there are {resolution / _STEP_PER_SPACING:.3g} s apart; shift the maneuver's "
+            "time to start near 0", argument="time")
     n = int(np.floor(n_float + 1e-9))
-    breakpoints = np.concatenate([m.time for m in maneuvers])
+    breakpoints = np.concatenate([m.time for m in mans])
     grid = np.union1d(t0 + step * np.arange(n + 1), breakpoints)
     grid = grid[(grid >= t0) & (grid <= t1)]
-    keep = np.concatenate([[True], np.diff(grid) > 1e-9])
-    grid = grid[keep]
+    near = min(1e-9, 1e-7 * step)
+    # a uniform point within `near` of a breakpoint gives way to it; breakpoints all stay
+    is_break = np.isin(grid, breakpoints)
+    gap_before = np.concatenate([[np.inf], np.diff(grid)])
+    gap_after = np.concatenate([np.diff(grid), [np.inf]])
+    close_before = (gap_before <= near) & np.concatenate([[False], is_break[:-1]])
+    close_after = (gap_after <= near) & np.concatenate([is_break[1:], [False]])
+    grid = grid[is_break | ~(close_before | close_after)]
     grid[-1] = t1
     return grid
 
@@ -139,6 +176,18 @@ def _file_numbers(where: str, key: str, value, unit: str, size: int | None = Non
         raise ManeuverError(f"{where}: [maneuver] {key}: expected {size} numbers ({unit}), "
                             f"got {len(value)}")
     return [float(x) for x in value]
+
+
+def _breakpoints(name: str, pairs, unit: str) -> np.ndarray:
+    """``(t [s], value [unit])`` pairs as an (n, 2) array, n >= 1, times increasing."""
+    p = check_numbers(name, pairs, f"(t [s], {name} [{unit}]) pairs", ManeuverError)
+    if p.ndim != 2 or p.shape[0] < 1 or p.shape[1] != 2:
+        raise ManeuverError(f"{name} must be one or more (t [s], {name} [{unit}]) pairs, got "
+                            f"shape {p.shape}", argument=name)
+    if np.any(np.diff(p[:, 0]) <= 0) or not np.all(np.isfinite(p)):
+        raise ManeuverError(f"{name} breakpoint times must be finite and strictly increasing "
+                            f"[s], and values finite, got {p.tolist()}", argument=name)
+    return p
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -191,18 +240,25 @@ class Maneuver:
         if not (t.size == v.size == d.size):
             raise ManeuverError(f"time, v_x and delta must have the same length, got "
                                 f"{t.size}, {v.size}, {d.size}")
-        if np.any(v <= 0):
-            raise ManeuverError(f"v_x must be > 0 m/s everywhere, got {float(v[v <= 0][0])!r} "
-                                f"at t = {float(t[v <= 0][0])!r} s")
+        try:
+            check_speed(v, "v_x")
+        except OperatingPointError as exc:  # the one speed range, with the time named
+            low, high = SPEED_RANGE
+            i = int(np.argmax((v < low) | (v > high)))
+            raise ManeuverError(f"{exc} at t = {float(t[i])!r} s", argument="v_x") from None
+        for key in ("name", "description"):
+            if not isinstance(getattr(self, key), str):
+                raise ManeuverError(f"{key} must be a string, got {getattr(self, key)!r}",
+                                    argument=key)
         object.__setattr__(self, "time", t)
         object.__setattr__(self, "v_x", v)
         object.__setattr__(self, "delta", d)
         if self.x0 is not None:
-            x0 = np.asarray(self.x0, dtype=float)
+            what = "v_y [m/s], r [rad/s], X [m], Y [m], psi [rad]"
+            x0 = check_numbers("x0", self.x0, what, ManeuverError)
             if x0.shape != (5,) or not np.all(np.isfinite(x0)):
-                raise ManeuverError(f"x0 (the initial state) must be 5 finite values (v_y "
-                                    f"[m/s], r [rad/s], X [m], Y [m], psi [rad]), got "
-                                    f"{np.asarray(self.x0).tolist()!r}")
+                raise ManeuverError(f"x0 (the initial state) must be 5 finite values ({what}), "
+                                    f"got {x0.tolist()!r}", argument="x0")
             object.__setattr__(self, "x0", x0)
 
     @classmethod
@@ -226,14 +282,16 @@ class Maneuver:
         name, description : str
             Labels.
         """
-        pv = np.asarray(v_x, dtype=float).reshape(-1, 2)
-        pd = np.asarray(delta, dtype=float).reshape(-1, 2)
-        for label, p in (("v_x", pv), ("delta", pd)):
-            if np.any(np.diff(p[:, 0]) <= 0) or not np.all(np.isfinite(p)):
-                raise ManeuverError(f"{label} breakpoint times must be finite and strictly "
-                                    f"increasing [s], got {p[:, 0].tolist()}")
+        pv = _breakpoints("v_x", v_x, "m/s")
+        pd = _breakpoints("delta", delta, "rad")
         t0 = min(pv[0, 0], pd[0, 0])
-        t_end = max(pv[-1, 0], pd[-1, 0]) if duration is None else float(duration)
+        if duration is None:
+            t_end = max(pv[-1, 0], pd[-1, 0])
+        else:
+            t_end = float(check_numbers("duration", duration, "s", ManeuverError))
+            if not math.isfinite(t_end):
+                raise ManeuverError(f"duration must be a finite end time in s, got {t_end!r}",
+                                    argument="duration")
         times = np.union1d(np.concatenate([pv[:, 0], pd[:, 0]]), [t0, t_end])
         times = times[(times >= t0) & (times <= t_end)]
         if times.size < 2:

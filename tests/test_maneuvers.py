@@ -73,8 +73,8 @@ def test_from_breakpoints_and_grid():
 @pytest.mark.parametrize("kwargs, pattern", [
     (dict(time=[0, 1, 1], v_x=[10, 10, 10], delta=[0, 0, 0]), "strictly increasing"),
     (dict(time=[0, 2, 1], v_x=[10, 10, 10], delta=[0, 0, 0]), "strictly increasing"),
-    (dict(time=[0, 1], v_x=[10, 0], delta=[0, 0]), "v_x must be > 0 m/s"),
-    (dict(time=[0, 1], v_x=[10, -3], delta=[0, 0]), "v_x must be > 0 m/s"),
+    (dict(time=[0, 1], v_x=[10, 0], delta=[0, 0]), "v_x must be finite, between 0.001 and"),
+    (dict(time=[0, 1], v_x=[10, -3], delta=[0, 0]), "v_x must be finite, between 0.001 and"),
     (dict(time=[0, 1], v_x=[10, np.nan], delta=[0, 0]), "finite"),
     (dict(time=[0, np.inf], v_x=[10, 10], delta=[0, 0]), "finite"),
     (dict(time=[0, 1], v_x=[10, 10], delta=[0, np.inf]), "finite"),
@@ -158,3 +158,97 @@ def test_a_maneuver_file_reads_as_the_constructor(tmp_path):
     path.write_text(path.read_text().replace("delta", "steer"))
     with pytest.raises(ManeuverError, match=r"ramp\.toml.*unknown keys \['steer'\]"):
         Maneuver.from_toml(path)
+
+
+# -- issue 18 --------------------------------------------------------------------------
+def test_maneuver_accepts_a_speed_of_1e_320_m_s():
+    """The one speed range (plant.check_speed): its message, with the time, and its ends."""
+    from lazyveh_ctrl.errors import OperatingPointError
+    from lazyveh_ctrl.plant import SPEED_RANGE, check_speed
+
+    for bad in (1e-320, 0.5 * SPEED_RANGE[0], 2 * SPEED_RANGE[1]):
+        with pytest.raises(OperatingPointError) as ref:
+            check_speed(np.array([20.0, bad]))
+        with pytest.raises(ManeuverError) as got:
+            Maneuver([0.0, 1.0, 2.0], [20.0, bad, 20.0], [0.0, 0.0, 0.0])
+        assert str(got.value) == f"{ref.value} at t = 1.0 s" and got.value.argument == "v_x"
+    ends = Maneuver([0.0, 1.0], list(SPEED_RANGE), [0.0, 0.0])
+    assert ends.v_x.tolist() == list(SPEED_RANGE)
+
+
+def _maneuver_file(tmp_path, time, v_x=(20.0, 20.0), delta=(0.0, 0.01)):
+    path = tmp_path / "m.toml"
+    path.write_text(f"[maneuver]\ntime = {list(time)!r}\nv_x = {list(v_x)!r}\n"
+                    f"delta = {list(delta)!r}\n")
+    return str(path)
+
+
+@pytest.mark.parametrize("duration", [5e-3, 1e-9])
+def test_maneuver_files_a_5_ms_and_a_1e_9_s_maneuver(tmp_path, capsys, chapter_car, duration):
+    """Sampled at MIN_STEPS steps; the three engines agree; the CLI runs each (exit 0)."""
+    from lazyveh_ctrl import simulate
+    from lazyveh_ctrl.cli import main
+
+    m = Maneuver([0.0, duration], [20.0, 20.0], [0.0, 0.01])
+    grid = maneuvers.time_grid([m])
+    np.testing.assert_allclose(grid, np.linspace(0.0, duration, maneuvers.MIN_STEPS + 1),
+                               rtol=1e-12, atol=1e-9 * duration)
+    ends = {e: simulate(chapter_car, m, engine=e).states[:, -1]
+            for e in ("fast", "control", "scipy")}
+    assert np.all(ends["fast"] != 0)
+    for e in ("control", "scipy"):
+        np.testing.assert_allclose(ends[e], ends["fast"], rtol=1e-5, atol=1e-12)
+    path = _maneuver_file(tmp_path, [0.0, duration])
+    for engine in ("fast", "control", "scipy"):
+        code = main(["maneuver", "--file", path, "--engine", engine, "--format", "json"])
+        out, err = capsys.readouterr()
+        assert (code, err) == (0, ""), err
+        assert "timepts" not in out
+
+
+@pytest.mark.parametrize("engine", ["fast", "control", "scipy"])
+def test_maneuver_files_times_near_1e14_s_with_a_speed_ramp(tmp_path, capsys, engine):
+    """Refused in one line (doubles there are 0.0156 s apart), before any engine runs."""
+    from lazyveh_ctrl.cli import main
+
+    path = _maneuver_file(tmp_path, [1e14, 1e14 + 1, 1e14 + 3], [10.0, 20.0, 20.0],
+                          [0.01] * 3)
+    assert main(["maneuver", "--file", path, "--engine", engine]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.splitlines() == [
+        "lazyveh-ctrl: error: time from 100000000000000.0 to 100000000000003.0 s cannot be "
+        f"sampled at steps of 0.01 s: doubles there are {np.spacing(1e14 + 3):.3g} s apart; "
+        "shift the maneuver's time to start near 0"]
+
+
+def test_maneuver_times_far_from_0_but_resolvable_give_the_same_run(chapter_car):
+    """A speed ramp starting at 1e5 s is the one starting at 0, shifted (fast engine)."""
+    from lazyveh_ctrl import simulate
+
+    at_0 = Maneuver([0.0, 1.0, 3.0], [10.0, 20.0, 20.0], [0.01] * 3)
+    late = Maneuver(at_0.time + 1e5, at_0.v_x, at_0.delta)
+    a, b = simulate(chapter_car, at_0), simulate(chapter_car, late)
+    np.testing.assert_allclose(b.time - 1e5, a.time, atol=1e-9)
+    np.testing.assert_allclose(b.states, a.states, rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize(("make", "argument"), [
+    (lambda: Maneuver.from_breakpoints(v_x=[], delta=[(0, 0.0)]), "v_x"),
+    (lambda: Maneuver.from_breakpoints(v_x=[(0, 20.0, 1.0)], delta=[(0, 0.0)]), "v_x"),
+    (lambda: Maneuver.from_breakpoints(v_x=[0, 20.0, 1.0, 20.0], delta=[(0, 0.0)]), "v_x"),
+    (lambda: Maneuver.from_breakpoints(v_x=[(0, 20.0)], delta=[[(0, 0.0)]]), "delta"),
+    (lambda: Maneuver.from_breakpoints(v_x=[(0, 20.0)], delta=[(0, "a")]), "delta"),
+    (lambda: Maneuver.from_breakpoints(v_x=[(0, 20.0)], delta=[(0, 0.0)], duration="ab"),
+     "duration"),
+    (lambda: Maneuver([0, 1], [20, 20], [0, 0], x0="abcde"), "x0"),
+    (lambda: Maneuver([0, 1], [20, 20], [0, 0], x0=[0, 0, 0, 0, True]), "x0"),
+    (lambda: Maneuver([0, 1], [20, 20], [0, 0], name=5), "name"),
+    (lambda: Maneuver([0, 1], [20, 20], [0, 0], description=None), "description"),
+    (lambda: maneuvers.time_grid([]), "maneuvers"),
+    (lambda: maneuvers.time_grid([None]), "maneuvers"),
+])
+def test_api_errors_that_escape_the_hierarchy_maneuver(make, argument):
+    """Each bad argument is a ManeuverError (a LazyVehError) whose message starts with it."""
+    with pytest.raises(ManeuverError) as info:
+        make()
+    assert info.value.argument == argument and str(info.value).startswith(argument)
