@@ -15,6 +15,7 @@ __all__ = [
     "MAX_FILE_BYTES",
     "MAX_TOML_DEPTH",
     "check_numbers",
+    "check_memory",
     "check_option",
     "check_positive",
     "check_regular_file",
@@ -26,6 +27,7 @@ __all__ = [
     "LazyVehError",
     "LazyVehWarning",
     "LinearTireWarning",
+    "MAX_BYTES",
     "ManeuverError",
     "NearCriticalSpeedWarning",
     "NoSteadyStateError",
@@ -398,7 +400,53 @@ class DivergenceError(LazyVehError):
 
 
 class ResultSizeError(LazyVehError):
-    """A result would be larger than the memory limit asked for (``max_bytes``)."""
+    """A result would be larger than the memory limit (``max_bytes``, :data:`MAX_BYTES`)."""
+
+
+#: Default memory limit of the arrays one call allocates [bytes] (1 GiB): the one memory
+#: rule, :func:`check_memory`.
+MAX_BYTES = 2**30
+
+
+def check_memory(what: str, n_bytes: float, detail: str, *, max_bytes: int | None = None,
+                 argument: str | None = None, hint: str = "") -> None:
+    """Raise :class:`ResultSizeError` if ``what`` would take more than the memory limit.
+
+    The one memory rule: every function that allocates arrays sized by its
+    input (a time grid, road samples, a batch of results) estimates their
+    size first and calls this, before it allocates anything.
+
+    Parameters
+    ----------
+    what : str
+        What would be allocated, for the message ("the result", "the time grid").
+    n_bytes : float
+        The estimated size [bytes].
+    detail : str
+        How the size comes about ("10000 traces x 3501 samples x 19 signals").
+    max_bytes : int, optional
+        The limit [bytes]; default :data:`MAX_BYTES`.
+    argument : str, optional
+        The argument that set the limit (``"max_bytes"``), named in the
+        message; default the package's limit, ``errors.MAX_BYTES``.
+    hint : str
+        What the caller can do instead, appended to the message.
+
+    Examples
+    --------
+    >>> check_memory("the grid", 8e6, "1e6 samples x 8 B")
+    >>> check_memory("the grid", 8e12, "1e12 samples x 8 B")
+    Traceback (most recent call last):
+    ...
+    lazyveh_ctrl.errors.ResultSizeError: the grid would hold 7.45e+03 GiB (1e12 samples x 8 B),
+    above the memory limit errors.MAX_BYTES = 1 GiB
+    """
+    limit = MAX_BYTES if max_bytes is None else max_bytes
+    if n_bytes <= limit:
+        return
+    name = f"{argument} =" if argument is not None else "the memory limit errors.MAX_BYTES ="
+    raise ResultSizeError(f"{what} would hold {n_bytes / 2**30:.3g} GiB ({detail}), above "
+                          f"{name} {limit / 2**30:.3g} GiB" + (f"; {hint}" if hint else ""))
 
 
 class SpeedProfileError(LazyVehError):

@@ -395,7 +395,13 @@ class _Samples:
                 "v_x": float(self.v_x[i])}
 
 
+#: Peak memory of :func:`check_feasibility` per road sample [bytes] (tracemalloc
+#: measured 272 B at a constant speed, 296 B along a speed profile).
+_SAMPLE_BYTES = 300
+
+
 def _road_samples_s(road: Road, ds: float) -> np.ndarray:
+    road.check_sampling(ds, "the road check", _SAMPLE_BYTES)  # the memory rule, first
     n = max(2, int(math.ceil(road.length / ds)) + 1)
     s = np.union1d(np.linspace(0.0, road.length, n), road.joins)
     # both sides of each join

@@ -41,13 +41,19 @@ import numpy as np
 
 from .core import geometry
 from .core.reprs import short_repr
-from .errors import CurvatureDiscontinuityWarning, RoadDefinitionError, read_toml
+from .errors import (
+    CurvatureDiscontinuityWarning,
+    RoadDefinitionError,
+    check_memory,
+    read_toml,
+)
 
 __all__ = [
     "LENGTH_RANGE",
     "MAX_CURVATURE",
     "MAX_ROAD_LENGTH",
     "MAX_START",
+    "SAMPLE_BYTES",
     "Arc",
     "Clothoid",
     "Continuity",
@@ -71,6 +77,9 @@ MAX_ROAD_LENGTH = 1e7
 MAX_CURVATURE = 1e3
 #: Largest start coordinate magnitude [m] (1e6 km) and heading magnitude [rad].
 MAX_START = {"x": 1e9, "y": 1e9, "heading": 1e3}
+#: Peak memory of :meth:`Road.evaluate` per arc length [bytes] (tracemalloc measured
+#: 211 B: the five results and the temporaries of the pieces' closed forms).
+SAMPLE_BYTES = 220
 
 
 def _real(owner: str, field: str, value, unit: str, positive: bool = False,
@@ -465,10 +474,43 @@ class Road:
         )
 
     def sample(self, ds: float = 1.0) -> RoadSamples:
-        """Road sampled evenly from 0 to :attr:`length`, at most ``ds`` [m] apart."""
+        """Road sampled evenly from 0 to :attr:`length`, at most ``ds`` [m] apart.
+
+        Raises
+        ------
+        RoadDefinitionError
+            ``ds`` not finite and > 0.
+        ResultSizeError
+            The samples would pass the memory limit (:meth:`check_sampling`).
+        """
         ds = _real("Road.sample", "ds", ds, "m", True)
+        self.check_sampling(ds, "Road.sample")
         n = max(2, int(math.ceil(self.length / ds)) + 1)
         return self.evaluate(np.linspace(0.0, self.length, n))
+
+    def check_sampling(self, ds: float, what: str, sample_bytes: float = SAMPLE_BYTES) -> None:
+        """The memory rule on sampling this road every ``ds`` [m], before anything is allocated.
+
+        Parameters
+        ----------
+        ds : float
+            Step along the road [m], > 0.
+        what : str
+            Who samples, for the message (``"the road check"``).
+        sample_bytes : float
+            Peak bytes per sample of the caller (default :data:`SAMPLE_BYTES`,
+            :meth:`evaluate`'s).
+
+        Raises
+        ------
+        ResultSizeError
+            ``(length / ds + 1 + 3 joins) * sample_bytes`` passes the memory
+            limit (:func:`lazyveh_ctrl.errors.check_memory`).
+        """
+        n = self.length / ds + 1 + 3 * (len(self.segments) - 1)
+        check_memory(f"{what} on road {self.name!r}", n * sample_bytes,
+                     f"{n:.3g} samples every ds = {ds:g} m over {self.length:.6g} m x "
+                     f"{sample_bytes:g} B")
 
     def project(self, x, y, s_guess=None, psi=None, window: float = 30.0) -> Projection:
         """Nearest road point to points ``(x, y)`` [m].

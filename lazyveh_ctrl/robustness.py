@@ -51,11 +51,11 @@ import numpy as np
 
 from .core.conventions import PARAMETER_UNITS
 from .core.reprs import short_repr
-from .errors import OptionError, SweepDefinitionError, check_option
+from .errors import OptionError, SweepDefinitionError, check_memory, check_option
 from .vehicle import Vehicle
 
-__all__ = ["BACKENDS", "FOLLOW_METRICS", "SIMULATE_METRICS", "SweepDefinitionError",
-           "SweepResult", "sweep"]
+__all__ = ["BACKENDS", "FOLLOW_METRICS", "RECORD_ENTRY_BYTES", "SIMULATE_METRICS",
+           "SweepDefinitionError", "SweepResult", "sweep"]
 
 #: Metrics of the ``"follow"`` study, the fields of
 #: :class:`lazyveh_ctrl.core.closedloop.FollowMetrics` (SI units: m, m, rad, rad, rad/s, m/s^2).
@@ -69,6 +69,10 @@ _STUDIES = ("follow", "simulate")
 #: How the ``"follow"`` study runs (see :func:`sweep`).
 BACKENDS = ("auto", "kernel", "follow_road")
 _DEFAULT_CHUNK = 2500
+#: Memory of one entry of a car's record [bytes]: tracemalloc measured 350 B a car for
+#: records of 2 fields and 2 metrics. A sweep is refused before any car is drawn when
+#: ``n_cars * RECORD_ENTRY_BYTES * (fields + metrics)`` passes the memory limit.
+RECORD_ENTRY_BYTES = 90
 _SIMULATE_KWARGS = {"maneuver", "timepts", "engine", "solve_ivp_kwargs"}
 
 
@@ -157,7 +161,16 @@ def _check_fields(mapping, what: str) -> list[str]:
     return list(mapping)
 
 
-def _grid_values(grid) -> tuple[list[str], np.ndarray]:
+def _check_sweep_size(n_cars: int, n_fields: int, study) -> None:
+    """The memory rule on a sweep's records, before any car is drawn."""
+    n_metrics = {"follow": len(FOLLOW_METRICS)}.get(study, len(SIMULATE_METRICS))
+    entries = n_fields + n_metrics
+    check_memory("the sweep", float(n_cars) * RECORD_ENTRY_BYTES * entries,
+                 f"{n_cars:.3g} cars x {entries} record entries x {RECORD_ENTRY_BYTES} B",
+                 hint="sweep fewer cars, or in parts")
+
+
+def _grid_values(grid, study=None) -> tuple[list[str], np.ndarray]:
     fields = _check_fields(grid, "grid")
     axes = []
     for f in fields:
@@ -171,10 +184,11 @@ def _grid_values(grid) -> tuple[list[str], np.ndarray]:
             raise SweepDefinitionError(f"grid[{f!r}] must be a non-empty 1-D sequence of "
                                        f"finite values > 0 {PARAMETER_UNITS[f]}, got {grid[f]!r}")
         axes.append(vals)
+    _check_sweep_size(math.prod(a.size for a in axes), len(fields), study)
     return fields, np.array(list(itertools.product(*axes)), dtype=float)
 
 
-def _spread_values(vehicle, spread, n, seed) -> tuple[list[str], np.ndarray]:
+def _spread_values(vehicle, spread, n, seed, study=None) -> tuple[list[str], np.ndarray]:
     fields = _check_fields(spread, "spread")
     widths = []
     for f in fields:
@@ -190,6 +204,7 @@ def _spread_values(vehicle, spread, n, seed) -> tuple[list[str], np.ndarray]:
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)
                              or seed < 0):
         raise SweepDefinitionError(f"seed must be None or an int >= 0, got {seed!r}")
+    _check_sweep_size(int(n), len(fields), study)
     u = np.random.default_rng(seed).uniform(-1.0, 1.0, size=(int(n), len(fields)))
     nominal = np.array([getattr(vehicle, f) for f in fields])
     return fields, nominal * (1.0 + np.array(widths) * u)
@@ -363,6 +378,10 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
     SweepDefinitionError
         Unknown study or field, both or neither of ``grid`` and ``spread``,
         a negative or >= 1 spread, ``n < 1``, a bad ``chunk_size``.
+    ResultSizeError
+        The records of so many cars would pass the memory limit
+        (:data:`RECORD_ENTRY_BYTES`, :func:`lazyveh_ctrl.errors.check_memory`),
+        checked before any car is drawn.
     OptionError
         An unknown ``backend`` or follow option value.
     InfeasibleRoadError
@@ -394,9 +413,9 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
     if grid is not None:
         if n is not None or seed is not None:
             raise SweepDefinitionError("n and seed apply to spread=, not to grid=")
-        fields, values = _grid_values(grid)
+        fields, values = _grid_values(grid, study)
     else:
-        fields, values = _spread_values(vehicle, spread, n, seed)
+        fields, values = _spread_values(vehicle, spread, n, seed, study)
     bad = np.nonzero(~np.all(values > 0, axis=1))[0]
     if bad.size:
         raise SweepDefinitionError(f"car {int(bad[0])} has a field <= 0")

@@ -61,7 +61,7 @@ from .core.integrate import (
     solve_ivp_pieces,
 )
 from .core.model import state_matrices
-from .errors import OptionError, ResultSizeError, check_option
+from .errors import MAX_BYTES, OptionError, check_memory, check_option
 from .maneuvers import Maneuver, check_time_grid, time_grid
 from .nonlinear import simulate_nonlinear
 from .plant import path_model, path_outputs, steady_state_gains_batch
@@ -85,8 +85,6 @@ def _as_list(obj, kind, name):
 
 #: Traces per chunk of the fast engine in a large batch.
 CHUNK_TRACES = 1024
-#: Default limit of a result's size [bytes] (1 GiB).
-MAX_BYTES = 2**30
 
 
 def is_saturating(vehicle: Vehicle) -> bool:
@@ -177,7 +175,8 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
         Use it for large batches (see the module docstring).
     max_bytes : int or None
         Refuse a result larger than this [bytes], before allocating it
-        (default :data:`MAX_BYTES`, 1 GiB); None for no limit.
+        (default :data:`lazyveh_ctrl.errors.MAX_BYTES`, 1 GiB, the one memory
+        rule :func:`~lazyveh_ctrl.errors.check_memory`); None for no limit.
 
     Returns
     -------
@@ -248,13 +247,12 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
     t = time_grid(mans) if timepts is None else check_time_grid(timepts)
     light = keep is not None
     n_arrays = len(keep) if light else len(PATH_OUTPUTS) + len(PATH_STATES) + 2
-    size = 8 * n * t.size * n_arrays
-    if max_bytes is not None and size > max_bytes:
-        raise ResultSizeError(
-            f"the result would hold {size / 2**30:.3g} GiB ({n} traces x {t.size} samples x "
-            f"{n_arrays} signals), above max_bytes = {max_bytes / 2**30:.3g} GiB; keep fewer "
-            "outputs (outputs=['a_y']), raise max_bytes, or use sweep('simulate', ...) for "
-            "metrics without time series")
+    if max_bytes is not None:
+        check_memory("the result", 8 * n * t.size * n_arrays,
+                     f"{n} traces x {t.size} samples x {n_arrays} signals",
+                     max_bytes=max_bytes, argument="max_bytes",
+                     hint="keep fewer outputs (outputs=['a_y']), raise max_bytes, or use "
+                          "sweep('simulate', ...) for metrics without time series")
     kept = keep if light else list(range(len(PATH_OUTPUTS)))
     v_x, delta = _inputs(mans, t)
     labels = labels_of(cars, mans)

@@ -379,6 +379,7 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
     if ds is None:
         ds = min(0.5, road.length / 2000)
     ds = _limit("ds", ds, "m")
+    road.check_sampling(ds, "the limit speed profile")  # the memory rule, first
     n = int(math.ceil(road.length / ds))
     s = np.union1d(np.linspace(0.0, road.length, n + 1), road.joins)
     kappa = np.abs(road.evaluate(s).kappa)

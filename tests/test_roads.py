@@ -565,3 +565,73 @@ def test_vehicle_file_must_be_a_regular_file():
 
     with pytest.raises(VehicleParameterError, match="is not a regular file"):
         Vehicle.from_toml("/dev/zero")
+
+
+# -- issue 18: memory before allocation, and the Road queries' errors ------------------------
+def _ten_arcs(tmp_path, kind="arc"):
+    """A 300-byte file of ten 1e6 m segments: a 1e7 m road, inside the length cap."""
+    body = "".join(f'[[segments]]\ntype = "{kind}"\nlength = 1e6\n'
+                   + ("curvature = 1e-3\n" if kind == "arc" else "") for _ in range(10))
+    path = tmp_path / f"ten_{kind}s.toml"
+    path.write_text(f'name = "ten {kind}s"\n' + body)
+    return path
+
+
+def _cli_error(capsys, argv):
+    from lazyveh_ctrl.cli import main
+
+    code = main(argv)
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and len(err.splitlines()) == 1, (code, out, err)
+    return err
+
+
+def test_a_1e7_m_road_with_follow_no_check_dies_with_memory_error(tmp_path, capsys):
+    """Refused before the grid is made, naming the limit that was hit and the numbers."""
+    import tracemalloc
+
+    import lazyveh_ctrl.follow  # noqa: F401  (imported outside the traced span)
+
+    road = _ten_arcs(tmp_path, "line")
+    tracemalloc.start()
+    err = _cli_error(capsys, ["follow", "--road", str(road), "--vx", "20", "--no-check"])
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert "the run would hold 65.2 GiB" in err and "5e+07 samples" in err, err
+    assert "above the memory limit errors.MAX_BYTES = 1 GiB" in err, err
+    assert peak < 50e6, peak  # nothing of the 5e7-sample grid was allocated
+
+
+def test_memory_before_allocation_everywhere(tmp_path, capsys):
+    """road check (constant speed and the limit profile), follow_road's dt, Road.sample's
+    ds: each estimates its size and refuses with the limit and the number."""
+    import tracemalloc
+
+    from lazyveh_ctrl import Vehicle, follow_road
+    from lazyveh_ctrl.errors import MAX_BYTES, ResultSizeError
+    from lazyveh_ctrl.follow.setup import RUN_SAMPLE_BYTES
+
+    _cli_error(capsys, ["road", "check", "--vx", "20", str(tmp_path / "none.toml")])
+    arcs = str(_ten_arcs(tmp_path))
+    tracemalloc.start()
+    err = _cli_error(capsys, ["road", "check", arcs, "--vx", "20"])
+    assert "the road check on road 'ten arcs' would hold 5.59 GiB (2e+07 samples" in err, err
+    assert "above the memory limit errors.MAX_BYTES = 1 GiB" in err
+    err = _cli_error(capsys, ["road", "check", arcs, "--speed-profile", "limit"])
+    assert "the limit speed profile on road 'ten arcs' would hold 4.1 GiB" in err, err
+    road = roads.chapter_road_2()
+    with pytest.raises(ResultSizeError, match=r"the run would hold 566 GiB \(43.4383 s over "
+                                              r"the 955.642 m road at steps of dt = 1e-07 s"):
+        follow_road(Vehicle.from_preset("chapter"), road, 22.0, dt=1e-7)
+    with pytest.raises(ResultSizeError, match=r"Road.sample on road 'chapter-road-2' would "
+                                              r"hold 1.96e\+05 GiB \(9.56e\+11 samples"):
+        road.sample(ds=1e-9)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 50e6, peak
+    # the one limit, and the estimate against it: 566 GiB is 4.34e8 samples at 2 x 700 B
+    assert MAX_BYTES == 2**30
+    n_t = road.length / 22.0 / 1e-7 + 1 + 2 * road.joins.size
+    assert n_t * RUN_SAMPLE_BYTES * 2 / 2**30 == pytest.approx(566, rel=1e-3)
+    # just below the limit the same calls run
+    assert road.sample(ds=road.length / 1000).s.size == 1001

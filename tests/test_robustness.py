@@ -215,3 +215,27 @@ def test_simulate_sweep_memory_does_not_grow_with_the_cars(monkeypatch):
         tracemalloc.stop()
         assert len(res) == n
     assert peaks[1] < 2.0 * peaks[0], peaks
+
+
+# -- issue 18: memory before allocation; one diverging car --------------------------------------
+def test_memory_before_allocation_everywhere_sweep_n():
+    """sweep(..., n=10**12) and a 1e8-car grid are refused before any car is drawn."""
+    import tracemalloc
+
+    from lazyveh_ctrl.errors import ResultSizeError
+    from lazyveh_ctrl.robustness import RECORD_ENTRY_BYTES
+
+    car = Vehicle.from_preset("chapter")
+    m = maneuvers.chapter_steer_ramp(car)
+    tracemalloc.start()
+    with pytest.raises(ResultSizeError, match=r"the sweep would hold 7.54e\+05 GiB \(1e\+12 cars "
+                                              r"x 9 record entries x 90 B\), above the memory "
+                                              r"limit errors.MAX_BYTES = 1 GiB"):
+        sweep("simulate", car, spread={"mass": 0.1}, n=10**12, seed=1, maneuver=m)
+    with pytest.raises(ResultSizeError, match=r"1e\+08 cars x 8 record entries"):
+        sweep("follow", car, grid={"mass": [1e3] * 10**4, "a1": [1.0] * 10**4},
+              road=roads.chapter_road_2(), v_x=22.0)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 10e6, peak
+    assert 10**12 * 9 * RECORD_ENTRY_BYTES / 2**30 == pytest.approx(7.54e5, rel=1e-3)

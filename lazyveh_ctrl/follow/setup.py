@@ -16,7 +16,7 @@ import numpy as np
 from .. import steering
 from ..core import closedloop
 from ..core.reprs import short_repr
-from ..errors import InfeasibleRoadError, ManeuverError, check_positive
+from ..errors import InfeasibleRoadError, ManeuverError, check_memory, check_positive
 from ..feasibility import FeasibilityReport, check_feasibility
 from ..plant import (
     check_speed,
@@ -29,11 +29,18 @@ from ..speed_profile import SpeedProfile
 from ..vehicle import Vehicle
 from .options import FollowOptions
 
-__all__ = ["KINK_ACCELERATION", "RunSetup", "prepare_follow", "road_timepts"]
+__all__ = ["KINK_ACCELERATION", "RUN_SAMPLE_BYTES", "RunSetup", "prepare_follow",
+           "road_timepts"]
 
 #: Jump of a_x [m/s^2] at a speed-profile knot above which the knot's time is put on
 #: the time grid of a run (:func:`road_timepts`).
 KINK_ACCELERATION = 0.01
+#: Peak memory of a run per output sample [bytes], once for what the plants share and
+#: once per plant: tracemalloc measured 870 B (open loop) to 1,130 B (the closed-loop
+#: kernel) a sample for one plant, 8.7 to 11.3 kB for 16 plants. The time grid is refused
+#: before it is made when ``n_t * RUN_SAMPLE_BYTES * (1 + n_plants)`` passes the memory
+#: limit (:func:`lazyveh_ctrl.errors.check_memory`).
+RUN_SAMPLE_BYTES = 700
 
 
 def road_timepts(road: Road, v_x, dt: float = 0.01, shift: float = 0.0) -> np.ndarray:
@@ -72,6 +79,10 @@ def road_timepts(road: Road, v_x, dt: float = 0.01, shift: float = 0.0) -> np.nd
     ------
     ManeuverError
         If ``dt`` is not finite and > 0.
+    ResultSizeError
+        A run on that grid would pass the memory limit
+        (:data:`RUN_SAMPLE_BYTES`, :data:`lazyveh_ctrl.errors.MAX_BYTES`),
+        checked before the grid is made.
     SpeedProfileError
         A profile that ends before the road.
     """
@@ -83,8 +94,21 @@ def road_timepts(road: Road, v_x, dt: float = 0.01, shift: float = 0.0) -> np.nd
     return _timepts(road, v_x, dt, shift)
 
 
-def _timepts(road: Road, v_x, dt: float, shift) -> np.ndarray:
+def _check_run_size(road: Road, v_x, dt: float, n_plants: int) -> None:
+    """The memory rule on a run's time grid, before it is made (:data:`RUN_SAMPLE_BYTES`)."""
+    t_end = float(v_x.time(road.length)) if isinstance(v_x, SpeedProfile) else road.length / v_x
+    n_t = t_end / dt + 1 + 2 * road.joins.size
+    check_memory(
+        "the run", n_t * RUN_SAMPLE_BYTES * (1 + n_plants),
+        f"{t_end:.6g} s over the {road.length:.6g} m road at steps of dt = {dt:g} s: "
+        f"{n_t:.3g} samples x {RUN_SAMPLE_BYTES} B x {1 + n_plants}: the shared setup and "
+        f"{n_plants} plant{'s' if n_plants > 1 else ''}",
+        hint="follow a shorter road, or run follow_road with a larger dt")
+
+
+def _timepts(road: Road, v_x, dt: float, shift, n_plants: int = 1) -> np.ndarray:
     """:func:`road_timepts` of a validated speed [m/s] (or a profile) and step [s]."""
+    _check_run_size(road, v_x, dt, n_plants)
     if isinstance(v_x, SpeedProfile):
         t_end = float(v_x.time(road.length))
         knots = v_x.kinks(KINK_ACCELERATION)
@@ -285,10 +309,12 @@ def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | N
 def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOptions,
                       plant) -> RunSetup:
     """:func:`prepare_follow` at a constant, validated speed ``v`` [m/s]."""
+    # the run's size first: the road check samples the road too, and runs with check=False
+    _check_run_size(road, v, opts.dt, _n_plants(plant))
     report = check_feasibility(vehicle, road, v, plant=plant, **dataclasses.asdict(opts.limits))
     _refuse_infeasible(opts, report, vehicle, road, f"v_x = {v:g} m/s")
     tau = steering.preview_time(vehicle, v, opts.lag) if opts.law == "preview" else 0.0
-    t = _timepts(road, v, opts.dt, tau)
+    t = _timepts(road, v, opts.dt, tau, _n_plants(plant))
     ff = steering.feedforward(vehicle, road, v, t, opts.law, lag=opts.lag)
     design = gain = eref = kernel = None
     if opts.feedback == "lqr":
@@ -312,6 +338,16 @@ def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOption
                     kernel=kernel, s_ref=v * t, v_x_samples=np.full(t.size, v))
 
 
+def _n_plants(plant) -> int:
+    """How many plants a run simulates (``plant`` of :func:`prepare_follow`)."""
+    if plant is None or isinstance(plant, Vehicle):
+        return 1
+    try:
+        return max(1, len(plant))
+    except TypeError:  # check_feasibility says what a plant must be
+        return 1
+
+
 def _refuse_infeasible(opts, report, vehicle, road, where: str) -> None:
     if opts.check and not report.feasible:
         raise InfeasibleRoadError(
@@ -324,6 +360,7 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
                      opts: FollowOptions, plant) -> RunSetup:
     """:func:`prepare_follow` along a speed profile: every law on the closed-loop kernel."""
     profile.check_covers(road)
+    _check_run_size(road, profile, opts.dt, _n_plants(plant))
     profile.check_below_critical(vehicle)
     report = check_feasibility(vehicle, road, profile, plant=plant,
                                **dataclasses.asdict(opts.limits))
@@ -333,7 +370,7 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
     if opts.law == "preview":
         def shift(v):
             return steering.preview_time(vehicle, v, opts.lag)
-    t = _timepts(road, profile, opts.dt, shift)
+    t = _timepts(road, profile, opts.dt, shift, _n_plants(plant))
     every = 2 * int(opts.substeps)
     tf = closedloop.stage_times(t, int(opts.substeps))
     # the law held linearly between the output samples, as at a constant speed; the speed
