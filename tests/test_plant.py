@@ -432,9 +432,12 @@ def test_the_critical_comparison_is_written_once():
     root = pathlib.Path(lazyveh_ctrl.__file__).parent
     hits = []
     for path in root.rglob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text())):
-            names = {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
-            if isinstance(node, ast.Compare) and "CRITICAL_MARGIN" in names:
+        text = path.read_text()
+        if "CRITICAL_MARGIN" not in text:  # no such name, no such comparison
+            continue
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.Compare) and "CRITICAL_MARGIN" in {
+                    n.id for n in ast.walk(node) if isinstance(n, ast.Name)}:
                 hits.append((path.name, node.lineno))
     assert len(hits) == 1, hits
     assert hits[0][0] == "plant.py"

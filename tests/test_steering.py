@@ -232,7 +232,7 @@ def test_closed_loop_system_takes_the_plant_as_params(chapter_car):
     v = 22.0
     u = np.vstack([np.full(t.size, v), np.full(t.size, 0.004), np.zeros((4, t.size))])
     x0 = [0.1, 0.0, 0.0, 0.5, 0.0, 0.0]
-    kw = {"solve_ivp_method": "RK45", "solve_ivp_kwargs": {"rtol": 1e-6, "atol": 1e-8}}
+    kw = {"solve_ivp_method": "RK45", "solve_ivp_kwargs": {"rtol": 1e-3, "atol": 1e-6}}
     via_params = ct.input_output_response(nominal, t, u, x0, params=vehicle_params(worse), **kw)
     own = ct.input_output_response(built, t, u, x0, **kw)
     default = ct.input_output_response(nominal, t, u, x0, **kw)
