@@ -52,6 +52,8 @@ def pytest_collection_modifyitems(config, items):
                   if fixturedef.baseid}
         if "quick_report" in defs:
             item.add_marker(pytest.mark.xdist_group("quick_report"))
+        elif "fresh_python" in defs:  # one worker starts the servers
+            item.add_marker(pytest.mark.xdist_group("fresh_python"))
         elif "module" in scopes or "session" in scopes:
             item.add_marker(pytest.mark.xdist_group(item.module.__name__))
 
@@ -67,6 +69,21 @@ def _close_figures():
 @pytest.fixture
 def random_cars(rng):
     return lambda n, spread=0.2: random_vehicles(rng, n, spread)
+
+
+@pytest.fixture(scope="session")
+def fresh_python():
+    """Fresh interpreters for the import checks, forked from one server per preload.
+
+    See ``tests/_fresh.py``: ``fresh_python.run(code)`` is ``python -c code``,
+    ``fresh_python.cli(argv)`` is ``python -m lazyveh_ctrl argv``; each returns the
+    exit code, the output and the modules the process ended with.
+    """
+    from _fresh import FreshPython
+
+    fresh = FreshPython()
+    yield fresh
+    fresh.close()
 
 
 @pytest.fixture(scope="session")

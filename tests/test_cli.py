@@ -1,8 +1,6 @@
 import json
 import math
 import re
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -69,12 +67,12 @@ def test_bad_input_one_line_exit_2(capsys, argv, pattern):
     assert "Traceback" not in err
 
 
-def test_presets_and_module_entry(capsys):
+def test_presets_and_module_entry(capsys, fresh_python):
     code, out, _ = run(capsys, "presets")
     assert code == 0 and "cadillac-srx" in out
-    proc = subprocess.run([sys.executable, "-m", "lazyveh_ctrl", "steady-state", "--vx", "-1"],
-                          capture_output=True, text=True)
+    proc = fresh_python.cli(["steady-state", "--vx", "-1"])  # python -m lazyveh_ctrl
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "--vx" in proc.stderr
 
 
 def test_maneuver_json(capsys, tmp_path):
@@ -189,22 +187,22 @@ LEAN_CODES = {(): 2, ("steady-state", "--preset", "oversteer-demo", "--vx", "27"
               ("road", "check", "chapter-road-1", "--vx", "20", "--steer-max", "2"): 3}
 
 
-def _imported(argv, code=0):
-    """Modules a whole CLI process imports, from `python -X importtime`."""
-    proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "lazyveh_ctrl", *argv],
-                          capture_output=True, text=True)
+def _imported(fresh_python, argv, code=0):
+    """Modules a whole CLI process (`python -m lazyveh_ctrl ARGV`) has imported at its end.
+
+    A fresh process forked from a server that preloaded numpy alone (tests/_fresh.py):
+    what the server imported is among the names, so it hides no heavy import.
+    """
+    proc = fresh_python.cli(argv)
     assert proc.returncode == code, proc.stderr[-2000:]
-    names = set()
-    for line in proc.stderr.splitlines():
-        if line.startswith("import time:") and "|" in line:
-            names.add(line.rsplit("|", 1)[1].strip())
-    assert "lazyveh_ctrl.cli" in names  # the parse found the import lines
+    names = proc.modules
+    assert "lazyveh_ctrl.cli" in names  # the command ran through the CLI
     return names
 
 
 @pytest.mark.parametrize("argv", LEAN_COMMANDS, ids=lambda a: " ".join(a) or "(none)")
-def test_lean_commands_import_no_heavy_package(argv):
-    names = _imported(argv, LEAN_CODES.get(argv, 0))
+def test_lean_commands_import_no_heavy_package(fresh_python, argv):
+    names = _imported(fresh_python, argv, LEAN_CODES.get(argv, 0))
     heavy = sorted(n for n in names if n.split(".")[0] in HEAVY
                    or n == "scipy.signal" or n.startswith("scipy.signal."))
     assert not heavy, f"lazyveh-ctrl {' '.join(argv)} imports {heavy}"
@@ -212,9 +210,10 @@ def test_lean_commands_import_no_heavy_package(argv):
         assert "scipy" not in names, f"lazyveh-ctrl {' '.join(argv)} imports scipy"
 
 
-def test_simulating_commands_do_import_control():
+def test_simulating_commands_do_import_control(fresh_python):
     """The check above can fail: a command that simulates shows python-control."""
-    names = _imported(["follow", "--road", "chapter-road-2", "--vx", "22", "--law", "static"])
+    names = _imported(fresh_python,
+                      ["follow", "--road", "chapter-road-2", "--vx", "22", "--law", "static"])
     assert "control" in names and "sympy" not in names
 
 

@@ -3,8 +3,6 @@
 import ast
 import importlib
 import pkgutil
-import subprocess
-import sys
 from pathlib import Path
 
 import lazyveh_ctrl
@@ -46,8 +44,9 @@ def test_every_submodule_is_listed():
     assert found == set(lazyveh_ctrl._SUBMODULES)
 
 
-def test_every_name_and_submodule_resolves():
+def test_every_name_and_submodule_resolves(fresh_python):
     # in a fresh interpreter: the names must load from `import lazyveh_ctrl` alone
+    # (forked from one that imported python-control and numpy, nothing of the package)
     code = ("import types, lazyveh_ctrl as L\n"
             "bad = [n for n in L.__all__ if getattr(L, n) is None]\n"
             "mods = [n for n in L._SUBMODULES\n"
@@ -55,7 +54,9 @@ def test_every_name_and_submodule_resolves():
             "assert not bad and not mods, (bad, mods)\n"
             "assert L.plant is __import__('lazyveh_ctrl.plant').plant\n"
             "assert L.follow_road.__module__.startswith('lazyveh_ctrl.')\n")
-    subprocess.run([sys.executable, "-c", code], check=True)
+    proc = fresh_python.run(code, preload=("control",))
+    assert proc.returncode == 0, proc.stderr
+    assert "lazyveh_ctrl.follow" in proc.modules and "lazyveh_ctrl.report" in proc.modules
 
 
 def test_exported_names_are_their_modules_public_names():
@@ -65,7 +66,7 @@ def test_exported_names_are_their_modules_public_names():
         assert getattr(lazyveh_ctrl, name) is getattr(mod, name)
 
 
-def test_import_is_cheap_and_unknown_names_raise():
+def test_import_is_cheap_and_unknown_names_raise(fresh_python):
     code = ("import sys, lazyveh_ctrl\n"
             "heavy = {'control', 'matplotlib', 'sympy', 'scipy'} & set(sys.modules)\n"
             "assert not heavy, heavy\n"
@@ -76,4 +77,5 @@ def test_import_is_cheap_and_unknown_names_raise():
             "else:\n"
             "    raise AssertionError\n"
             "assert sorted(dir(lazyveh_ctrl)) == sorted(lazyveh_ctrl.__all__)\n")
-    subprocess.run([sys.executable, "-c", code], check=True)
+    proc = fresh_python.run(code)
+    assert proc.returncode == 0, proc.stderr

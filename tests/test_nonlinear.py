@@ -1,8 +1,6 @@
 """The nonlinear plant, its steady state and the handling diagram; CommonRoad as a peer."""
 
 import math
-import subprocess
-import sys
 
 import control as ct
 import numpy as np
@@ -400,7 +398,7 @@ def test_handling_diagram_json_and_errors():
         handling_diagram(car_with("chapter", "fiala", mu=0.5), 20.0, a_y=[1.0, 5.0])
 
 
-def test_numeric_paths_import_neither_sympy_nor_control():
+def test_numeric_paths_import_neither_sympy_nor_control(fresh_python):
     code = (
         "import sys\n"
         "from lazyveh_ctrl import Vehicle\n"
@@ -412,7 +410,8 @@ def test_numeric_paths_import_neither_sympy_nor_control():
         "assert 'sympy' not in sys.modules, 'a numeric path imported sympy'\n"
         "assert 'control' not in sys.modules, 'the steady state imported python-control'\n"
     )
-    subprocess.run([sys.executable, "-c", code], check=True)
+    proc = fresh_python.run(code)
+    assert proc.returncode == 0, proc.stderr
 
 
 # -- CommonRoad's single-track drift model as an external peer ----------------------------------

@@ -133,13 +133,11 @@ def test_latex_and_numeric():
     np.testing.assert_allclose(f(1000, 1, 1.5, 1650, 6e4, 6e4, 25.0)[3], 300 * 625 / 1375)
 
 
-def test_import_does_not_load_sympy():
-    import subprocess
-    import sys
-
+def test_import_does_not_load_sympy(fresh_python):
     code = ("import sys, lazyveh_ctrl; from lazyveh_ctrl import Vehicle; "
             "Vehicle.from_preset('chapter'); assert 'sympy' not in sys.modules")
-    subprocess.run([sys.executable, "-c", code], check=True)
+    proc = fresh_python.run(code)
+    assert proc.returncode == 0, proc.stderr
 
 
 # -- the generated numeric module (core/derived.py) against the derivation --------------
@@ -250,10 +248,7 @@ def test_generated_functions_equal_the_lambdified_expressions(model, sym, rng):
         np.testing.assert_allclose(got, ref, rtol=1e-11, atol=1e-300, err_msg=name)
 
 
-def test_numeric_paths_do_not_import_sympy():
-    import subprocess
-    import sys
-
+def test_numeric_paths_do_not_import_sympy(fresh_python):
     code = (
         "import sys\n"
         "from lazyveh_ctrl import Vehicle, handling, lateral_plant, steady_state_gains, "
@@ -264,7 +259,10 @@ def test_numeric_paths_do_not_import_sympy():
         "simulate(car, maneuvers.chapter_steer_ramp(car))\n"
         "assert 'sympy' not in sys.modules, 'a numeric path imported sympy'\n"
     )
-    subprocess.run([sys.executable, "-c", code], check=True)
+    # python-control preloaded (the simulation needs it): it is among the modules
+    # checked, so it hides no import of sympy
+    proc = fresh_python.run(code, preload=("control",))
+    assert proc.returncode == 0, proc.stderr
 
 
 @pytest.mark.parametrize("name", ["chapter", "bmw-5-series", "oversteer-demo"])

@@ -1,0 +1,136 @@
+"""Fresh interpreters for the import checks, one fork each (a test helper, not a test module).
+
+A check that a command or a code path imports no heavy package needs a process that
+has imported nothing yet. Starting ``python`` for each such check pays the
+interpreter's start-up and numpy every time, and python-control (about 1.8 CPU-s)
+for each check whose code simulates. Here a server process per preload (numpy
+alone, or numpy and python-control) starts once, imports its preload and nothing
+of lazyveh_ctrl, and forks one child per check: the child runs the check's code (or
+``python -m lazyveh_ctrl ARGV``, as ``-m`` does, through :func:`runpy.run_module`)
+from that state, records the modules it ends with, and exits through the
+interpreter's own shutdown with the exit code a process would have.
+
+The preloaded modules are in every child's ``modules``: a check that a package is
+*not* imported cannot pass because the server imported it (it would fail). A check
+that a package *is* imported must run on a server that does not preload it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+_SERVER = r"""
+import json, os, runpy, sys, traceback
+
+for name in sys.argv[1:]:
+    __import__(name)
+assert not any(m.split(".")[0] == "lazyveh_ctrl" for m in sys.modules)
+requests = os.fdopen(os.dup(0), "r")
+replies = os.fdopen(os.dup(1), "w")
+null = os.open(os.devnull, os.O_RDONLY)
+os.dup2(null, 0)
+replies.write(json.dumps(sorted(sys.modules)) + "\n")
+replies.flush()
+for line in requests:
+    request = json.loads(line)
+    pid = os.fork()
+    if pid == 0:
+        requests.close()
+        replies.close()
+        for fd, path in ((1, request["stdout"]), (2, request["stderr"])):
+            os.dup2(os.open(path, os.O_WRONLY | os.O_TRUNC), fd)
+        code = 0
+        try:
+            if request["argv"] is not None:
+                sys.argv = ["lazyveh_ctrl", *request["argv"]]
+                runpy.run_module("lazyveh_ctrl", run_name="__main__", alter_sys=True)
+            else:
+                sys.argv = ["-c"]
+                exec(compile(request["code"], "<string>", "exec"), {"__name__": "__main__"})
+        except SystemExit as exc:
+            code = exc.code
+        except BaseException:
+            traceback.print_exc()
+            code = 1
+        with open(request["modules"], "w") as f:
+            json.dump(sorted(sys.modules), f)
+        sys.exit(code)
+    _, status, usage = os.wait4(pid, 0)
+    cpu = usage.ru_utime + usage.ru_stime
+    replies.write(json.dumps([os.waitstatus_to_exitcode(status), cpu]) + "\n")
+    replies.flush()
+"""
+
+
+@dataclasses.dataclass(frozen=True)
+class Run:
+    """What one fresh process did: exit code, output, every module it had imported, CPU-s."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+    modules: frozenset
+    cpu: float
+
+
+class _Server:
+    def __init__(self, preload):
+        self.proc = subprocess.Popen([sys.executable, "-c", _SERVER, *preload],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        line = self.proc.stdout.readline()
+        if not line:
+            raise RuntimeError(f"the fresh-python server for {preload} did not start")
+        self.preloaded = frozenset(json.loads(line))
+
+    def run(self, code, argv):
+        with tempfile.TemporaryDirectory(prefix="fresh-") as tmp:
+            paths = {k: os.path.join(tmp, k) for k in ("stdout", "stderr", "modules")}
+            for path in paths.values():
+                open(path, "w").close()
+            self.proc.stdin.write(json.dumps({"code": code, "argv": argv, **paths}) + "\n")
+            self.proc.stdin.flush()
+            returncode, cpu = json.loads(self.proc.stdout.readline())
+            text = {}
+            for key, path in paths.items():
+                with open(path) as f:
+                    text[key] = f.read()
+        modules = json.loads(text["modules"]) if text["modules"] else []
+        return Run(returncode, text["stdout"], text["stderr"], frozenset(modules), cpu)
+
+    def close(self):
+        self.proc.stdin.close()
+        self.proc.wait()
+        self.proc.stdout.close()
+
+
+class FreshPython:
+    """Run code or the CLI as a fresh process would, forked from a server per preload.
+
+    ``run(code, preload=("control",))`` is ``python -c code`` with numpy and
+    python-control already imported; ``cli(argv)`` is ``python -m lazyveh_ctrl argv``.
+    numpy is always preloaded (every lazyveh_ctrl path imports it).
+    """
+
+    def __init__(self):
+        self._servers = {}
+
+    def _server(self, preload):
+        key = ("numpy", *preload)
+        if key not in self._servers:
+            self._servers[key] = _Server(key)
+        return self._servers[key]
+
+    def run(self, code, preload=()):
+        return self._server(tuple(preload)).run(code, None)
+
+    def cli(self, argv, preload=()):
+        return self._server(tuple(preload)).run(None, list(argv))
+
+    def close(self):
+        for server in self._servers.values():
+            server.close()
