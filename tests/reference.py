@@ -61,9 +61,13 @@ def piecewise_dop853(params, t, v_x, delta, x0):
         The states on ``t``.
     """
 
+    matrices = {}  # by speed: at a constant speed (a steer ramp) one evaluation serves all
+
     def rhs(tt, x):
-        v = np.interp(tt, t, v_x)
-        return global_frame_rhs(*state_matrices(params, v), v, np.interp(tt, t, delta), x)
+        v = float(np.interp(tt, t, v_x))
+        if v not in matrices:
+            matrices[v] = state_matrices(params, v)
+        return global_frame_rhs(*matrices[v], v, np.interp(tt, t, delta), x)
 
     kinks = np.flatnonzero((np.abs(np.diff(v_x, 2)) > 1e-9) | (np.abs(np.diff(delta, 2)) > 1e-12))
     edges = np.unique(np.r_[0, kinks + 1, t.size - 1])

@@ -43,14 +43,38 @@ def speed_ramp(dt):
     return t, v_x, np.full(t.size, np.deg2rad(2.0))
 
 
+@pytest.fixture(scope="module")
+def dop853_reference():
+    """``piecewise_dop853`` of a vehicle and maneuver on a grid, computed once on the finest.
+
+    The 0.1 s grid is every tenth sample of the 0.01 s one, with the same inputs and
+    breakpoints: DOP853 takes the same steps (``t_eval`` only samples its dense output),
+    so the coarse grid's reference is the fine one's every tenth column (to ~1e-13).
+    """
+    fine, cache = 0.01, {}
+
+    def reference(params, maneuver, dt, x0):
+        key = (params.tobytes(), maneuver.__name__, x0.tobytes())
+        t_fine, v_fine, delta_fine = maneuver(fine)
+        if key not in cache:
+            cache[key] = piecewise_dop853(params, t_fine, v_fine, delta_fine, x0)
+        step = round(dt / fine)
+        t, v_x, delta = maneuver(dt)
+        for fine_signal, signal in ((t_fine, t), (v_fine, v_x), (delta_fine, delta)):
+            np.testing.assert_array_equal(fine_signal[::step], signal)
+        return cache[key][:, ::step]
+
+    return reference
+
+
 @pytest.mark.parametrize("params", VEHICLES, ids=["chapter", "random0", "random1"])
 @pytest.mark.parametrize("maneuver", [steer_ramp, speed_ramp])
 @pytest.mark.parametrize("dt", [0.01, 0.1])
-def test_matches_dop853(params, maneuver, dt):
+def test_matches_dop853(params, maneuver, dt, dop853_reference):
     t, v_x, delta = maneuver(dt)
     x0 = np.array([0.0, 0.0, 1.0, -2.0, 0.3])
     got = simulate_path(params, t, v_x, delta, x0)[0]
-    ref = piecewise_dop853(params, t, v_x, delta, x0)
+    ref = dop853_reference(params, maneuver, dt, x0)
     err = np.abs(got - ref).max(axis=1)
     assert err[[0, 1]].max() <= 1e-8
     assert err[[2, 3]].max() <= 1e-7

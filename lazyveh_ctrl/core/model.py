@@ -166,15 +166,24 @@ def state_matrices(params, v_x):
     """
     m, iz, (c_beta, c_r, d_beta, d_r, c_delta, d_delta) = base_coefficients(params)
     v_x = np.asarray(v_x, dtype=float)
+    if m.ndim == 0 and v_x.ndim == 0:
+        # one vehicle at one speed (an ODE right-hand side): the same float operations
+        # on Python floats, at half the cost of numpy's 0-d arrays
+        m, iz, v = float(m), float(iz), float(v_x)
+        mv, izv = m * v, iz * v
+        return (np.array([[float(c_beta) / mv, float(c_r) / mv - v],
+                          [float(d_beta) / izv, float(d_r) / izv]]),
+                np.array([float(c_delta) / m, float(d_delta) / iz]))
     shape = np.broadcast(m, v_x).shape
+    mv, izv = m * v_x, iz * v_x
     a = np.empty(shape + (2, 2))
-    a[..., 0, 0] = c_beta / (m * v_x)
-    a[..., 0, 1] = c_r / (m * v_x) - v_x
-    a[..., 1, 0] = d_beta / (iz * v_x)
-    a[..., 1, 1] = d_r / (iz * v_x)
+    a[..., 0, 0] = c_beta / mv
+    a[..., 0, 1] = c_r / mv - v_x
+    a[..., 1, 0] = d_beta / izv
+    a[..., 1, 1] = d_r / izv
     b = np.empty(shape + (2,))
-    b[..., 0] = np.broadcast_to(c_delta / m, shape)
-    b[..., 1] = np.broadcast_to(d_delta / iz, shape)
+    b[..., 0] = c_delta / m
+    b[..., 1] = d_delta / iz
     return a, b
 
 
