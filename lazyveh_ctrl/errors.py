@@ -36,6 +36,7 @@ __all__ = [
     "OptionError",
     "ResultSizeError",
     "RoadDefinitionError",
+    "RoadQueryError",
     "SpeedProfileError",
     "SweepDefinitionError",
     "VehicleParameterError",
@@ -385,6 +386,14 @@ class InfeasibleICRError(LazyVehError):
 
 class RoadDefinitionError(LazyVehError):
     """A road definition (file or constructor) is invalid."""
+
+
+class RoadQueryError(LazyVehError):
+    """A road query (``Road.evaluate``, ``Road.project`` ...) got a bad argument.
+
+    Not real numbers, not finite or beyond ``roads.MAX_QUERY``; the message
+    names the argument.
+    """
 
 
 class InfeasibleRoadError(LazyVehError):

@@ -40,10 +40,11 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 
 from .core import geometry
-from .core.reprs import short_repr
+from .core.reprs import brief, short_repr
 from .errors import (
     CurvatureDiscontinuityWarning,
     RoadDefinitionError,
+    RoadQueryError,
     check_memory,
     read_toml,
 )
@@ -52,6 +53,7 @@ __all__ = [
     "LENGTH_RANGE",
     "MAX_CURVATURE",
     "MAX_ROAD_LENGTH",
+    "MAX_QUERY",
     "MAX_START",
     "SAMPLE_BYTES",
     "Arc",
@@ -77,6 +79,9 @@ MAX_ROAD_LENGTH = 1e7
 MAX_CURVATURE = 1e3
 #: Largest start coordinate magnitude [m] (1e6 km) and heading magnitude [rad].
 MAX_START = {"x": 1e9, "y": 1e9, "heading": 1e3}
+#: Largest magnitude of an arc length or a coordinate given to a road query [m] (1e9 km:
+#: a road lies within 1.01e9 m of the origin, and squared distances stay finite).
+MAX_QUERY = 1e12
 #: Peak memory of :meth:`Road.evaluate` per arc length [bytes] (tracemalloc measured
 #: 211 B: the five results and the temporaries of the pieces' closed forms).
 SAMPLE_BYTES = 220
@@ -313,6 +318,28 @@ def _scalar(a):
     return a[()]
 
 
+def _query(name: str, value, unit: str = "m", bound: float = MAX_QUERY) -> np.ndarray:
+    """The numbers of a query's argument as floats, or :class:`RoadQueryError` naming it.
+
+    Real numbers only (no strings, booleans or objects), finite, with magnitude at most
+    ``bound`` (:data:`MAX_QUERY`).
+    """
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError):  # a ragged sequence
+        raw = np.asarray(None)
+    if raw.dtype.kind not in "iuf":
+        raise RoadQueryError(f"{name} must be real numbers in {unit}, got {brief(value)}",
+                             argument=name)
+    a = raw.astype(float, copy=False)
+    bad = ~(np.abs(a) <= bound)
+    if bad.any():
+        where = f" at index {np.argwhere(bad)[0].tolist()}" if a.ndim else ""
+        raise RoadQueryError(f"{name} must be finite with magnitude <= {bound:g} {unit}, got "
+                             f"{float(a[bad].flat[0])!r}{where}", argument=name)
+    return a
+
+
 @dataclass(frozen=True)
 class Road:
     """A chain of segments from a start pose.
@@ -423,26 +450,34 @@ class Road:
         >>> road.segment_index([0.0, 49.9, 50.0, 150.0, 200.0]).tolist()
         [0, 0, 1, 1, 1]
         """
-        return _scalar(geometry.piece_index(self.pieces, s))
+        return _scalar(geometry.piece_index(self.pieces, _query("s", s)))
 
     def evaluate(self, s) -> RoadSamples:
-        """Position [m], heading [rad] and curvature [1/m] at arc lengths ``s`` [m]."""
-        s = np.asarray(s, dtype=float)
+        """Position [m], heading [rad] and curvature [1/m] at arc lengths ``s`` [m].
+
+        Raises
+        ------
+        RoadQueryError
+            ``s`` not real numbers, finite, within :data:`MAX_QUERY` (as for
+            every query: :meth:`position`, :meth:`heading`, :meth:`curvature`,
+            :meth:`center_of_curvature`, :meth:`segment_index`, :meth:`project`).
+        """
+        s = _query("s", s)
         x, y, th, k = geometry.evaluate(self.pieces, s)
         return RoadSamples(s, x, y, th, k)
 
     def position(self, s):
         r"""Position ``(x, y)`` [m] at arc lengths ``s`` [m], eqs. (1.80)-(1.81), (1.91)-(1.94)."""
-        x, y, _, _ = geometry.evaluate(self.pieces, s)
+        x, y, _, _ = geometry.evaluate(self.pieces, _query("s", s))
         return _scalar(x), _scalar(y)
 
     def heading(self, s):
         r"""Heading :math:`\theta` [rad, not wrapped] at ``s`` [m], eq. (1.84)."""
-        return _scalar(geometry.evaluate(self.pieces, s)[2])
+        return _scalar(geometry.evaluate(self.pieces, _query("s", s))[2])
 
     def curvature(self, s):
         r"""Curvature :math:`\kappa = 1/R` [1/m] at ``s`` [m], eq. (1.83)."""
-        return _scalar(geometry.evaluate(self.pieces, s)[3])
+        return _scalar(geometry.evaluate(self.pieces, _query("s", s))[3])
 
     def center_of_curvature(self, s):
         r"""Centre of curvature ``(x_O, y_O)`` [m] at ``s`` [m], eq. (1.99).
@@ -455,7 +490,7 @@ class Road:
         extensions) the centre is at infinity and both coordinates are
         ``nan`` there, and only there; no warning is raised.
         """
-        x, y, th, k = geometry.evaluate(self.pieces, s)
+        x, y, th, k = geometry.evaluate(self.pieces, _query("s", s))
         nz = k != 0.0
         r = np.divide(1.0, k, out=np.full(np.shape(k), np.nan), where=nz)
         return _scalar(x - r * np.sin(th)), _scalar(y + r * np.cos(th))
@@ -535,13 +570,31 @@ class Road:
             ``s`` [m], ``lateral_offset`` [m] (left of the road positive) and
             ``heading_error = wrap(psi - theta(s))`` in [-pi, pi) [rad], or
             ``None`` when ``psi`` is not given.
+
+        Raises
+        ------
+        RoadQueryError
+            ``x``, ``y``, ``s_guess`` or ``psi`` not real numbers, finite,
+            within :data:`MAX_QUERY` (m or rad), or shapes that do not broadcast.
         """
+        x, y = _query("x", x), _query("y", y)
+        shapes = [x.shape, y.shape]
+        if s_guess is not None:
+            s_guess = _query("s_guess", s_guess)
+            shapes.append(s_guess.shape)
+        if psi is not None:
+            psi = _query("psi", psi, "rad")
+            shapes.append(psi.shape)
+        try:
+            np.broadcast_shapes(*shapes)
+        except ValueError:
+            raise RoadQueryError(f"x, y (and s_guess, psi) must have shapes that broadcast, got "
+                                 f"{', '.join(map(str, shapes))}") from None
         if s_guess is None:
             ds = min(1.0, self.length / 50.0)
             s, d, th = geometry.project(self.pieces, x, y, ds=ds)
         else:
             window = _real("Road.project", "window", window, "m", True)
-            s_guess = np.asarray(s_guess, dtype=float)
             s, d, th = geometry.project(
                 self.pieces, x, y, s_guess - window, s_guess + window,
                 n_samples=max(65, int(math.ceil(2.0 * window)) + 1),

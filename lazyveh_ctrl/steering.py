@@ -38,6 +38,7 @@ from collections.abc import Mapping
 import control as ct
 import numpy as np
 
+from .core import geometry
 from .core.closedloop import ERROR_STATES, foh_response, lpv_response, path_errors, stage_times
 from .core.conventions import LAWS, OUTPUTS
 from .core.model import lateral_acceleration
@@ -765,9 +766,9 @@ def road_error_system(road: Road, *, name: str = "road_errors") -> ct.NonlinearI
 
     def outfcn(t, x, u, params):
         v_x, v_y, r, big_x, big_y, psi = u
-        smp = road.evaluate(x[0])
+        # the core's evaluation, per call of the integrator (Road.evaluate checks its input)
         return path_errors(np.array([v_y, r, big_x, big_y, psi]), v_x,
-                           (smp.x, smp.y, smp.heading, smp.kappa))
+                           geometry.evaluate(road.pieces, x[0]))
 
     return ct.nlsys(updfcn, outfcn, inputs=["v_x", "v_y", "r", "X", "Y", "psi"],
                     states=["s_ref"], outputs=list(ERROR_STATES) + ["e_x"], name=name)

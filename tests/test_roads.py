@@ -635,3 +635,40 @@ def test_memory_before_allocation_everywhere(tmp_path, capsys):
     assert n_t * RUN_SAMPLE_BYTES * 2 / 2**30 == pytest.approx(566, rel=1e-3)
     # just below the limit the same calls run
     assert road.sample(ds=road.length / 1000).s.size == 1001
+
+
+def test_api_errors_that_escape_the_hierarchy_road_queries():
+    """Road.project(1e300, 1e300) (IndexError), Road.evaluate("a") (ValueError),
+    Road.project(nan) (ValueError) and Road.evaluate(nan) (returned nan): each a
+    LazyVehError naming the argument, its unit, the value and what is allowed."""
+    from lazyveh_ctrl.errors import LazyVehError, RoadQueryError
+
+    road = roads.chapter_road_1()
+    cases = [
+        (lambda: road.project(1e300, 1e300), "x", "x must be finite with magnitude <= 1e+12 m, "
+                                                   "got 1e+300"),
+        (lambda: road.project(0.0, 1e300, s_guess=10.0), "y", "got 1e+300"),
+        (lambda: road.evaluate("a"), "s", "s must be real numbers in m, got 'a'"),
+        (lambda: road.project(math.nan, 0.0), "x", "got nan"),
+        (lambda: road.evaluate(math.nan), "s", "s must be finite with magnitude <= 1e+12 m, "
+                                                "got nan"),
+        (lambda: road.evaluate([0.0, math.inf]), "s", "got inf at index [1]"),
+        (lambda: road.curvature(True), "s", "got True"),
+        (lambda: road.position([1, "a"]), "s", "real numbers in m"),
+        (lambda: road.project(0.0, 0.0, s_guess=math.nan), "s_guess", "got nan"),
+        (lambda: road.project(0.0, 0.0, psi="north"), "psi", "real numbers in rad"),
+    ]
+    for call, argument, words in cases:
+        with pytest.raises(RoadQueryError) as info:
+            call()
+        assert isinstance(info.value, LazyVehError) and info.value.argument == argument
+        assert words in str(info.value), str(info.value)
+    with pytest.raises(RoadQueryError, match="shapes that broadcast"):
+        road.project([0.0, 1.0], [0.0, 1.0, 2.0])
+    # the limits themselves are queries: the tangent extension, the far point
+    far = road.project(1e12, 0.0)
+    assert math.isfinite(far.s) and abs(far.lateral_offset) > 9e11
+    assert float(road.evaluate(road.length + 1e3).kappa) == 0.0  # the straight end tangent
+    assert float(road.evaluate(road.length - 1.0).kappa) == pytest.approx(1 / 80)
+    # a query at one arc length shows its values (the repr of 0-d arrays)
+    assert repr(road.evaluate(5.0)).startswith("RoadSamples(s=5, x=")

@@ -52,6 +52,8 @@ def brief(value) -> str:
     if isinstance(value, str):
         return repr(value if len(value) <= _MAX_TEXT else value[:_MAX_TEXT - 3] + "...")
     if isinstance(value, np.ndarray):
+        if value.ndim == 0:  # a 0-d array (a query at one arc length) is its one value
+            return brief(value[()])
         if value.size <= _MAX_ITEMS and value.ndim <= 1:
             return "[" + ", ".join(brief(v) for v in value.tolist()) + "]"
         shape = "x".join(str(n) for n in value.shape)

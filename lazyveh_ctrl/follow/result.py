@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..core import closedloop
+from ..core import closedloop, geometry
 from ..core.closedloop import FollowMetrics
 from ..core.conventions import PATH_OUTPUTS, PATH_STATES, finite_or_none
 from ..core.reprs import short_repr
@@ -405,7 +405,9 @@ def measure(setup: RunSetup, plants, batch: bool, params, states, steer) -> Foll
                                             states[:, 4], s_ref=setup.s_ref)
     s_ref = np.broadcast_to(setup.s_ref, e.shape)
     speed = np.broadcast_to(setup.v_x_samples, e.shape)
-    k_road = np.asarray(road.curvature(s_proj), dtype=float)
+    # the core's evaluation: a run that left the road has nan foot points, which the
+    # Road's public queries refuse
+    k_road = np.asarray(geometry.evaluate(road.pieces, s_proj)[3], dtype=float)
     metrics = FollowMetrics.from_series(t, e, he, steer, outs[PATH_OUTPUTS.index("a_y")])
     outputs = np.concatenate([outs, np.stack([steer, e, he, s_proj, s_ref, k_road, speed])])
     st, inputs = np.moveaxis(states, 1, 0), steer[None]
