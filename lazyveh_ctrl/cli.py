@@ -604,14 +604,16 @@ def _cmd_presets(args):
 
 
 # -- maneuver ------------------------------------------------------------------------
-def _maneuver_file(flag: str, path: str):
-    """``Maneuver.from_toml(path)``, its errors naming the flag."""
+def _maneuver_file(flag: str, path: str, car):
+    """``Maneuver.from_toml(path)``, checked for ``car``; its errors naming the flag."""
     from .maneuvers import Maneuver
 
     try:
-        return Maneuver.from_toml(path)
-    except ManeuverError as exc:
-        raise ManeuverError(f"{flag}: {exc}") from None
+        man = Maneuver.from_toml(path)
+        man.check(car)
+    except LazyVehError as exc:  # a bad speed is the plant's OperatingPointError
+        raise type(exc)(f"{flag}: {exc}") from None
+    return man
 
 
 def _cmd_maneuver(args):
@@ -623,8 +625,7 @@ def _cmd_maneuver(args):
     car = _vehicle_from_args(args)
     plant = _car_with_tire(args, car)
     if args.file is not None:
-        man = _maneuver_file("--file", args.file)
-        man.check(car)
+        man = _maneuver_file("--file", args.file, car)
     else:
         man = maneuvers.from_preset(args.name, car)
     try:
@@ -737,8 +738,8 @@ def _cmd_icr(args):
         kw["a_y_max"] = args.ay_max
     try:
         sol = inverse_icr(car, args.x0, args.y0, **kw)
-    except LazyVehError as exc:
-        raise exc.named(FLAGS) from None
+    except LazyVehError as exc:  # icr has no steer flag: its limit is the library's
+        raise exc.named(dict(FLAGS, delta_max="the steer limit")) from None
     out = {"x_0": args.x0, "y_0": args.y0, "v_x": float(sol.v_x), "delta": float(sol.delta),
            "delta_deg": math.degrees(float(sol.delta)), "a_y": float(sol.a_y),
            "beta": float(sol.beta), "kappa": float(sol.kappa),
@@ -1492,7 +1493,8 @@ def main(argv=None) -> int:
             return 2
         command = args.command
         _check_output_flags(args)
-        with warnings.catch_warnings():
+        # numpy scalars in a message print as plain numbers (5.0, not np.float64(5.0))
+        with warnings.catch_warnings(), np.printoptions(legacy="1.25"):
             warnings.simplefilter("always", LazyVehWarning)
             warnings.showwarning = log.showwarning
             status = args.func(args) or 0

@@ -54,6 +54,10 @@ class LazyVehError(ValueError):
         The argument the message is about, as the library names it
         (``"a_y_max"``). A caller that took the value under another name (a
         CLI flag) words the message with its own through :meth:`named`.
+    mentions : tuple of str, optional
+        Other arguments the message names (a limit that a result failed:
+        ``"|a_y| above a_y_max = 0.01 m/s^2"``), each as a whole word;
+        :meth:`named` renames them too.
 
     Examples
     --------
@@ -61,17 +65,26 @@ class LazyVehError(ValueError):
     ...                    argument="a_y_max")
     >>> str(exc.named({"a_y_max": "--ay-max"}))
     '--ay-max must be finite and > 0 m/s^2, got 0.0'
+    >>> exc = LazyVehError("the ICR needs |a_y| = 4.5 m/s^2, above a_y_max = 0.01 m/s^2",
+    ...                    mentions=("a_y_max",))
+    >>> str(exc.named({"a_y_max": "--ay-max"}))
+    'the ICR needs |a_y| = 4.5 m/s^2, above --ay-max = 0.01 m/s^2'
     """
 
-    def __init__(self, *args, argument: str | None = None):
+    def __init__(self, *args, argument: str | None = None, mentions: tuple[str, ...] = ()):
         super().__init__(*args)
         if argument is not None and not str(self).startswith(argument):
             raise TypeError(f"the message of an error about {argument!r} must start with it, "
                             f"got {str(self)!r}")
+        missing = [m for m in mentions if not _word(m).search(str(self))]
+        if missing:
+            raise TypeError(f"the message must name {missing[0]!r} (mentions), "
+                            f"got {str(self)!r}")
         self.argument = argument
+        self.mentions = tuple(mentions)
 
     def named(self, names) -> LazyVehError:
-        """The same error with its argument called ``names[argument]``.
+        """The same error with its argument and mentions called as ``names`` says.
 
         Parameters
         ----------
@@ -81,13 +94,27 @@ class LazyVehError(ValueError):
         Returns
         -------
         LazyVehError
-            A new error of the same type, or this one if its argument is not
-            in ``names``.
+            A new error of the same type, or this one if neither its argument
+            nor any of its mentions is in ``names``.
         """
+        renamed = [m for m in self.mentions if m in names]
         name = names.get(self.argument) if self.argument is not None else None
-        if name is None:
+        if name is None and not renamed:
             return self
-        return type(self)(name + str(self)[len(self.argument):], argument=name)
+        text = str(self)
+        if name is not None:
+            text = name + text[len(self.argument):]
+        for mention in renamed:
+            text = _word(mention).sub(lambda _, new=names[mention]: new, text)
+        return type(self)(text, argument=self.argument if name is None else name,
+                          mentions=tuple(names.get(m, m) for m in self.mentions))
+
+
+def _word(name: str):
+    """A pattern of ``name`` as a whole word of a message (not inside another name)."""
+    import re
+
+    return re.compile(rf"(?<![\w-]){re.escape(name)}(?!\w)")
 
 
 class OptionError(LazyVehError):
@@ -405,7 +432,13 @@ class NonMinimumPhaseError(LazyVehError):
 
 
 class DivergenceError(LazyVehError):
-    """A simulation diverged (the car is above its critical speed): its states passed a bound."""
+    """A simulation's states passed the divergence bound; the message says why when known.
+
+    Near or above the critical speed the motion diverges; below it the inputs
+    were beyond the model's range (:func:`lazyveh_ctrl.plant.divergence_cause`).
+    The error keeps the trace's ``label``, the ``time`` [s] and the ``states``
+    ``(v_y, r)`` there.
+    """
 
 
 class ResultSizeError(LazyVehError):

@@ -362,7 +362,8 @@ def tangent_point_curve(vehicle: Vehicle, v_x, delta=None) -> TangentPointCurve:
                              front_axle=vehicle.a1)
 
 
-def _fail(mask: np.ndarray, reason: str, *, v_c: float | None = None, **values) -> None:
+def _fail(mask: np.ndarray, reason: str, *, v_c: float | None = None, mentions=(),
+          **values) -> None:
     """InfeasibleICRError for the first point of ``mask``: its values and the reason.
 
     With ``v_c``, a point whose speed is in the near-critical band
@@ -380,7 +381,8 @@ def _fail(mask: np.ndarray, reason: str, *, v_c: float | None = None, **values) 
         if near_critical(v, v_c):
             reason += (f"; v_x is (within 2 %) at the critical speed {v_c:.6g} m/s, below "
                        f"it by a relative {1 - v / v_c:.2g}")
-    raise InfeasibleICRError(f"no steady state gives the ICR{at} ({shown}): {reason}")
+    raise InfeasibleICRError(f"no steady state gives the ICR{at} ({shown}): {reason}",
+                             mentions=mentions)
 
 
 def _speed_range(v_x_range) -> tuple[float, float]:
@@ -483,22 +485,23 @@ def inverse_icr(vehicle: Vehicle, x_0, y_0, *, v_x_range: tuple[float, float] = 
     beta, kappa = kinematics.sideslip_curvature(x, y)
     v2 = kinematics.speed_squared_from_ratio(vehicle.params, beta / kappa)
     _fail(v2 <= 0, f"no real forward speed: the tangent point would be behind the rear "
-          f"axle x = -a2 = {-vehicle.a2:g} m", x_0=x, y_0=y, v_x_squared=v2)
+          f"axle x = -a2 = {-vehicle.a2:g} m", x_0=x, y_0=y, **{"v_x^2": v2})
     v = np.sqrt(v2)
     _fail((v < low) | (v > high), f"speed outside v_x_range = [{low:g}, {high:g}] m/s",
-          x_0=x, y_0=y, v_x=v)
+          mentions=("v_x_range",), x_0=x, y_0=y, v_x=v)
     v_c = float(critical_speeds(vehicle.params))
     _fail(~below_critical(v, v_c),
           f"speed at or above the critical speed {v_c:.6g} m/s", x_0=x, y_0=y, v_x=v)
     a_y = v2 * kappa
     if a_y_max is not None:
         _fail(np.abs(a_y) > a_y_max * (1 + LIMIT_RTOL),
-              f"|a_y| above a_y_max = {a_y_max:g} m/s^2", v_c=v_c, x_0=x, y_0=y, v_x=v, a_y=a_y)
+              f"|a_y| above a_y_max = {a_y_max:g} m/s^2", v_c=v_c, mentions=("a_y_max",),
+              x_0=x, y_0=y, v_x=v, a_y=a_y)
     delta = kappa / steady_state_gains(vehicle, v, "kappa")
     if delta_max is not None:
         _fail(np.abs(delta) > delta_max * (1 + LIMIT_RTOL),
               f"|delta| above delta_max = {delta_max:g} rad",
-              v_c=v_c, x_0=x, y_0=y, v_x=v, delta=delta)
+              v_c=v_c, mentions=("delta_max",), x_0=x, y_0=y, v_x=v, delta=delta)
     out = {"v_x": v, "delta": delta, "a_y": a_y, "beta": beta, "kappa": kappa}
     if x.ndim == 0:
         out = {name: float(value) for name, value in out.items()}

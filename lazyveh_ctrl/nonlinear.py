@@ -71,6 +71,7 @@ from .core.model import LINEAR_TIRE_A_Y
 from .core.reprs import short_repr
 from .errors import (
     CriticalSpeedError,
+    DivergenceError,
     NoSteadyStateError,
     OperatingPointError,
     VehicleParameterError,
@@ -81,6 +82,7 @@ from .plant import (
     check_below_critical,
     check_speed,
     critical_speeds,
+    explain_divergence,
     params_array,
     path_outputs,
     vehicle_params,
@@ -366,7 +368,8 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
     NoSteadyStateError, CriticalSpeedError
         No steady state to start from (give the maneuver an ``x0``).
     DivergenceError
-        ``|v_y|`` or ``|r|`` passed :data:`~lazyveh_ctrl.core.integrate.DIVERGENCE_BOUND`.
+        ``|v_y|`` or ``|r|`` passed :data:`~lazyveh_ctrl.core.integrate.DIVERGENCE_BOUND`;
+        the message gives the cause (:func:`lazyveh_ctrl.plant.divergence_cause`).
 
     Notes
     -----
@@ -427,13 +430,16 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
     labels = [f"{vehicle.name or 'vehicle'}: {m.name or 'maneuver'}" for m in mans]
     kwargs = dict(TIGHT_SOLVE_IVP) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
     method = kwargs.pop("method", "DOP853")
-    if engine == "scipy":
-        states = _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs,
-                            labels)
-    else:
-        states = np.stack([_run_control(vehicle, t, v_x[i], delta[i], a_x[i], x0[i], method,
-                                        kwargs, labels[i]) for i in range(len(mans))],
-                          axis=1)
+    try:
+        if engine == "scipy":
+            states = _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs,
+                                labels)
+        else:
+            states = np.stack([_run_control(vehicle, t, v_x[i], delta[i], a_x[i], x0[i],
+                                            method, kwargs, labels[i])
+                               for i in range(len(mans))], axis=1)
+    except DivergenceError as exc:
+        raise explain_divergence(exc, [vehicle] * len(mans), labels, t, v_x) from None
     out = nonlinear_path_outputs(model, p, law, v_x, delta, states, a_x, names)
     inputs = np.array([v_x, delta] + ([a_x] if tire.load_transfer else []))
     if not multi:

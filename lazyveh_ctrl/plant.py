@@ -41,6 +41,7 @@ from .core.model import lateral_acceleration
 from .core.reprs import short_repr
 from .errors import (
     CriticalSpeedError,
+    DivergenceError,
     NearCriticalSpeedWarning,
     OperatingPointError,
     VehicleParameterError,
@@ -59,6 +60,8 @@ __all__ = [
     "SPEED_RANGE",
     "below_critical",
     "near_critical",
+    "divergence_cause",
+    "explain_divergence",
     "check_below_critical",
     "check_speed",
     "validated_speeds",
@@ -301,6 +304,60 @@ def near_critical(v_x, v_c) -> np.ndarray:
         ``v_x > 0.98 v_c``, broadcast.
     """
     return np.asarray(v_x) > (1 - _NEAR_CRITICAL) * np.asarray(v_c)
+
+
+def divergence_cause(vehicle: Vehicle, v_x) -> str:
+    """Why a run of ``vehicle`` passed the divergence bound, for its message.
+
+    Near or above its critical speed (:func:`near_critical`, eq. 1.30) the
+    motion diverges. Below it the car is stable, and the run grew because
+    its inputs are beyond the model's range (a 1000-rad steer, a 1 mm
+    radius, a huge initial state): saying "above the critical speed" there
+    would send the user the wrong way.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car (of a saturating tire: its linear critical speed).
+    v_x : float or array_like
+        The speeds [m/s] of the run up to the time it passed the bound.
+
+    Returns
+    -------
+    str
+        The cause, in a few words with the speeds.
+    """
+    v_c = float(critical_speeds(vehicle.params))
+    v = float(np.max(v_x))
+    if near_critical(v, v_c):
+        return (f"the motion diverges: v_x reaches {v:.6g} m/s, near or above the critical "
+                f"speed {v_c:.6g} m/s of the car")
+    below = (f"below its critical speed {v_c:.6g} m/s" if math.isfinite(v_c)
+             else "it has no critical speed")
+    return (f"the car is stable there (v_x up to {v:.6g} m/s, {below}): the inputs (steer, "
+            "curvature or initial state) drive it beyond the model's range")
+
+
+def explain_divergence(error: DivergenceError, vehicles, labels, t, v_x) -> DivergenceError:
+    """``error`` with its cause (:func:`divergence_cause`), for the trace it names.
+
+    Parameters
+    ----------
+    error : DivergenceError
+        From :func:`lazyveh_ctrl.core.integrate.divergence_error`.
+    vehicles, labels : sequence
+        The car and the label of each trace.
+    t : ndarray
+        The time grid [s].
+    v_x : ndarray, shape (trace, time)
+        The speeds of each trace [m/s].
+    """
+    from .core.integrate import divergence_error
+
+    i = list(labels).index(error.label) if error.label in labels else 0
+    upto = np.asarray(v_x)[i][: int(np.searchsorted(t, error.time, side="right")) or 1]
+    return divergence_error(error.label, error.time, error.states,
+                            divergence_cause(vehicles[i], upto))
 
 
 def _vehicle_label(vehicle: Vehicle) -> str:

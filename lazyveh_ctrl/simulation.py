@@ -61,10 +61,10 @@ from .core.integrate import (
     solve_ivp_pieces,
 )
 from .core.model import state_matrices
-from .errors import MAX_BYTES, OptionError, check_memory, check_option
+from .errors import MAX_BYTES, DivergenceError, OptionError, check_memory, check_option
 from .maneuvers import Maneuver, check_time_grid, time_grid
 from .nonlinear import simulate_nonlinear
-from .plant import path_model, path_outputs, steady_state_gains_batch
+from .plant import explain_divergence, path_model, path_outputs, steady_state_gains_batch
 from .vehicle import Vehicle
 
 if TYPE_CHECKING:
@@ -208,8 +208,10 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
     DivergenceError
         ``|v_y|`` or ``|r|`` passed
         :data:`~lazyveh_ctrl.core.integrate.DIVERGENCE_BOUND` (1e3 m/s,
-        rad/s): the car is above its critical speed. The message names the
-        signal, the trace and the time.
+        rad/s). The message names the signal, the trace and the time, and
+        the cause (:func:`lazyveh_ctrl.plant.divergence_cause`): near or
+        above the critical speed, or a stable car driven beyond the model's
+        range by its inputs.
     ValueError
         Batch lengths that do not match.
 
@@ -317,7 +319,20 @@ def _rows(a: np.ndarray, idx: list[int]) -> np.ndarray:
 
 def _simulate_linear(cars, mans, t, v_x, delta, labels, engine, solve_ivp_kwargs, kept,
                      light):
-    """Outputs (kept, n, n_t) and states (5, n, n_t) or None of linear-tire cars."""
+    """Outputs (kept, n, n_t) and states (5, n, n_t) or None of linear-tire cars.
+
+    A run that passes the divergence bound raises with its cause
+    (:func:`lazyveh_ctrl.plant.explain_divergence`).
+    """
+    try:
+        return _simulate_linear_traces(cars, mans, t, v_x, delta, labels, engine,
+                                       solve_ivp_kwargs, kept, light)
+    except DivergenceError as exc:
+        raise explain_divergence(exc, cars, labels, t, v_x) from None
+
+
+def _simulate_linear_traces(cars, mans, t, v_x, delta, labels, engine, solve_ivp_kwargs, kept,
+                            light):
     n = len(cars)
     params = np.array([c.params for c in cars])
     x0 = _initial_states(cars, mans, params)

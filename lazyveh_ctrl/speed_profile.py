@@ -398,7 +398,8 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
         i = int(np.argmax(v < low))
         raise SpeedProfileError(
             f"a_y_max = {a_y_max:g} m/s^2 allows only {v[i]:.3g} m/s at s = {s[i]:.6g} m "
-            f"(curvature {kappa[i]:.6g} 1/m), below the lowest speed {low:g} m/s")
+            f"(curvature {kappa[i]:.6g} 1/m), below the lowest speed {low:g} m/s",
+            argument="a_y_max")
     step = np.diff(s)
     v2 = v**2
     for i in range(s.size - 1):                      # forward: driving limit

@@ -1004,3 +1004,81 @@ def test_ctrl_c_in_every_command_is_one_line_and_130(capsys, monkeypatch, tmp_pa
         kept = "; previous report kept" if name == "_cmd_reproduce" else ""
         assert (code, out, err) == (130, "", f"lazyveh-ctrl: interrupted{kept}\n"), name
     assert list(tmp_path.iterdir()) == []
+
+
+# Messages and types: the CLI names its flags, never a library argument the user did not
+# type, and prints numbers plainly. (argv, files, words the line holds, words it must not)
+_PROFILE = "[profile]\ns = {s}\nv_x = [20.0, 20.0, 20.0, 20.0]\n"
+NAMED_FLAGS = [
+    pytest.param(["icr", "--x0", "0", "--y0", "50", "--ay-max", "0.01"], {},
+                 ["--ay-max = 0.01 m/s^2"], ["a_y_max"], id="icr: a_y_max"),
+    pytest.param(["icr", "--x0", "1e9", "--y0", "50"], {}, ["--vx-range = [1, 60] m/s"],
+                 ["v_x_range"], id="icr: v_x_range"),
+    pytest.param(["icr", "--x0", "-1.4", "--y0", "2"], {}, ["the steer limit = 0.523599 rad"],
+                 ["delta_max"], id="icr: delta_max (no flag)"),
+    pytest.param(["icr", "--x0", "-5", "--y0", "50", "--preset", "oversteer-demo"], {},
+                 ["v_x^2 = -400.829", "no real forward speed"], ["v_x_squared"],
+                 id="icr: v_x_squared"),
+    pytest.param(["road", "check", "chapter-road-2", "--speed-profile", "limit", "--ay-max",
+                  "1e-12"], {}, ["--ay-max = 1e-12 m/s^2 allows only"], ["a_y_max"],
+                 id="speed profile limit: a_y_max"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
+                 {"m.toml": MANEUVER.replace("25.0]", "2000.0]")},
+                 ["--file: v_x must be", "got 2000.0"], [], id="maneuver file: a speed"),
+    pytest.param(["follow", "--road", "chapter-road-2", "--speed-profile", "{tmp}/p.toml"],
+                 {"p.toml": _PROFILE.format(s="[5.0, 300.0, 600.0, 1000.0]")},
+                 ["got 5.0 m"], ["np."], id="profile: a numpy scalar"),
+    pytest.param(["road", "check", "chapter-road-2", "--speed-profile", "{tmp}/p.toml"],
+                 {"p.toml": _PROFILE.format(s="[0.0, 500.0, 400.0, 1000.0]")},
+                 ["s[1] = 500.0 m and s[2] = 400.0 m"], ["np."], id="profile: numpy scalars"),
+]
+
+
+@pytest.mark.parametrize("argv, files, words, never", NAMED_FLAGS)
+def test_messages_name_the_cli_flags_and_print_plain_numbers(capsys, tmp_path, argv, files,
+                                                             words, never):
+    """Before: 'a_y_max = 0.01', 'v_x_range = [1, 60]', 'delta_max', 'v_x_squared',
+    np.float64(5.0), and a maneuver file's bad speed without its flag."""
+    _write_files(tmp_path, files)
+    code, out, err = _run_cli(capsys, argv, tmp_path)
+    _assert_one_line(code, out, err, 2, words)
+    for word in never:
+        assert word not in err, (word, err)
+
+
+def test_an_error_renames_the_arguments_it_mentions():
+    from lazyveh_ctrl.errors import InfeasibleICRError, LazyVehError
+
+    exc = InfeasibleICRError("needs |a_y| = 4.5 m/s^2, above a_y_max = 0.01 m/s^2 (a_y_max_2)",
+                             mentions=("a_y_max",))
+    named = exc.named({"a_y_max": "--ay-max", "v_x": "--vx"})
+    assert type(named) is InfeasibleICRError and named.mentions == ("--ay-max",)
+    assert str(named) == "needs |a_y| = 4.5 m/s^2, above --ay-max = 0.01 m/s^2 (a_y_max_2)"
+    assert exc.named({"v_x": "--vx"}) is exc
+    with pytest.raises(TypeError, match="must name 'v_x_range'"):
+        LazyVehError("the speed is outside the range", mentions=("v_x_range",))
+
+
+def test_the_critical_speed_hint_only_when_it_is_the_cause(capsys, tmp_path):
+    """Before: 'is v_x above the critical speed of the car?' for a stable car driven past
+    the bound by a 1000-rad steer or a 1 mm radius."""
+    from lazyveh_ctrl import Maneuver, Vehicle, simulate
+    from lazyveh_ctrl.errors import DivergenceError
+
+    _write_files(tmp_path, {
+        "steer.toml": MANEUVER.replace("0.02, 0.02]", "1000.0, 1000.0]"),
+        "tight.toml": 'name = "tight"\n[[segments]]\ntype = "arc"\nlength = 5.0\n'
+                      "curvature = 1000.0\n"})
+    stable = "the car is stable there (v_x up to 20 m/s, it has no critical speed)"
+    for argv in (["maneuver", "--file", "{tmp}/steer.toml"],
+                 ["follow", "--road", "{tmp}/tight.toml", "--vx", "20", "--no-check"]):
+        code, _, err = _run_cli(capsys, argv, tmp_path)
+        line = err.splitlines()[-1]
+        assert code == 2 and "passed 1000" in line and stable in line, err
+        assert "critical speed of the car" not in line
+    # the control: above the critical speed the hint is the cause, with both speeds
+    car = Vehicle.from_preset("oversteer-demo")
+    with pytest.raises(DivergenceError, match=r"v_y passed 1000 m/s at t = 5\.2\d* s; the "
+                       r"motion diverges: v_x reaches 40 m/s, near or above the critical "
+                       r"speed 27\.3861 m/s of the car$"):
+        simulate(car, Maneuver([0.0, 1.0, 8.0], [40.0] * 3, [0.0, 0.01, 0.01], x0=np.zeros(5)))
