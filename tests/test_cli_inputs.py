@@ -1024,7 +1024,7 @@ NAMED_FLAGS = [
                  id="speed profile limit: a_y_max"),
     pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
                  {"m.toml": MANEUVER.replace("25.0]", "2000.0]")},
-                 ["--file: v_x must be", "got 2000.0"], [], id="maneuver file: a speed"),
+                 ["--file: ", "v_x must be", "got 2000.0"], [], id="maneuver file: a speed"),
     pytest.param(["follow", "--road", "chapter-road-2", "--speed-profile", "{tmp}/p.toml"],
                  {"p.toml": _PROFILE.format(s="[5.0, 300.0, 600.0, 1000.0]")},
                  ["got 5.0 m"], ["np."], id="profile: a numpy scalar"),
