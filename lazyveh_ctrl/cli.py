@@ -33,6 +33,7 @@ from .core.conventions import (
     FEEDBACKS,
     ICR_V_X_RANGE,
     LAWS,
+    LIMIT_RANGES,
     LONGITUDINAL_LIMITS,
     PARAMETER_UNITS,
     SIGNAL_UNITS,
@@ -142,6 +143,25 @@ def _number(text: str) -> float:
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"expected a number (e.g. 20 or 1.5e3), got {text!r}") from None
+
+
+def _limit(name: str, unit: str, degrees: bool = False):
+    """The type of a limit flag: a number (:func:`_number`), finite and in ``LIMIT_RANGES``.
+
+    ``name`` is the library argument; ``degrees`` reads the flag in deg (deg/s).
+    """
+    low, high = (math.degrees(x) if degrees else x for x in LIMIT_RANGES[name])
+    words = (f"> 0 {unit} and at most {high:g} {unit}" if low == 0 else
+             f"< 0 {unit} and at least {low:g} {unit}")
+
+    def limit(text: str) -> float:
+        x = _number(text)
+        inside = low < x <= high if low == 0 else low <= x < high
+        if not (math.isfinite(x) and inside):
+            raise argparse.ArgumentTypeError(f"must be finite and {words}, got {text!r}")
+        return x
+
+    return limit
 
 
 def _nonempty(text: str) -> str:
@@ -806,7 +826,7 @@ def _register_transient(sub):
     p.add_argument("--vx-range", type=_number, nargs=2, metavar=("VMIN", "VMAX"),
                    help="allowed speeds [m/s] (default: "
                         f"{' '.join(f'{v:g}' for v in ICR_V_X_RANGE)})")
-    p.add_argument("--ay-max", type=_number,
+    p.add_argument("--ay-max", type=_limit("a_y_max", "m/s^2"),
                    help=f"lateral-acceleration limit [m/s^2] (default: 0.5 g = "
                         f"{AY_MAX_DEFAULT:g})")
     _add_format_flag(p)
@@ -826,14 +846,15 @@ def _road_from_arg(flag: str, value: str):
 
 
 def _add_limit_flags(p, whose: str):
-    p.add_argument("--ay-max", type=_number, metavar="A",
+    p.add_argument("--ay-max", type=_limit("a_y_max", "m/s^2"), metavar="A",
                    help=f"lateral-acceleration limit of {whose} [m/s^2] (default: 0.5 g = "
                         f"{AY_MAX_DEFAULT:g}, the linear-tire range; a saturating tire's "
                         "steady-state limit, mu g, for a car with one)")
-    p.add_argument("--steer-max", type=_number, metavar="DEG",
+    p.add_argument("--steer-max", type=_limit("delta_max", "deg", degrees=True), metavar="DEG",
                    help=f"steer limit of {whose} [deg] (default: "
                         f"{STEER_MAX_DEFAULT_DEG:g})")
-    p.add_argument("--steer-rate-max", type=_number, metavar="DEG_S",
+    p.add_argument("--steer-rate-max", type=_limit("delta_rate_max", "deg/s", degrees=True),
+                   metavar="DEG_S",
                    help=f"steer-rate limit of {whose} [deg/s] at the road wheels (default: "
                         f"{STEER_RATE_MAX_DEFAULT_DEG:g})")
 
@@ -860,10 +881,10 @@ def _add_speed_flags(p):
                             "within --ay-max, --ax-min, --ax-max and --vmax) or a profile "
                             "TOML file ([profile] s = [...] m, v_x = [...] m/s) (no default; "
                             "or --vx)")
-    p.add_argument("--ax-min", type=_number, metavar="A",
+    p.add_argument("--ax-min", type=_limit("a_x_min", "m/s^2"), metavar="A",
                    help=f"braking limit of --speed-profile limit, < 0 [m/s^2] (default: "
                         f"{LONGITUDINAL_LIMITS['a_x_min']:g})")
-    p.add_argument("--ax-max", type=_number, metavar="A",
+    p.add_argument("--ax-max", type=_limit("a_x_max", "m/s^2"), metavar="A",
                    help=f"driving limit of --speed-profile limit [m/s^2] (default: "
                         f"{LONGITUDINAL_LIMITS['a_x_max']:g})")
     p.add_argument("--vmax", type=_number, metavar="V",
@@ -1189,7 +1210,7 @@ def _register_roads(sub):
     p.add_argument("--no-check", action="store_true",
                    help="simulate even if the nominal road check says not feasible (default: "
                         "check, and exit 3 if not feasible)")
-    p.add_argument("--lane-half-width", type=_number, metavar="M",
+    p.add_argument("--lane-half-width", type=_limit("lane_half_width", "m"), metavar="M",
                    help="the car has left the road when its cross-track error passes this "
                         "bound [m] (default: the library's lazyveh_ctrl.follow.LANE_HALF_WIDTH, "
                         "2 m: half a 3.5 m lane + 0.25 m margin)")

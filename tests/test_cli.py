@@ -623,7 +623,7 @@ def test_road_check_along_a_profile_file(capsys, tmp_path):
 
 @pytest.mark.parametrize("argv, words", [
     (("--vx", "20", "--ax-min", "-3"), "--ax-min shape(s) --speed-profile limit"),
-    (("--speed-profile", "limit", "--ax-min", "2"), "--ax-min must be finite and < 0"),
+    (("--speed-profile", "limit", "--ax-min", "2"), "argument --ax-min: must be finite and < 0"),
     (("--speed-profile", "limit", "--vx", "20"), "not allowed with argument"),
     (("--speed-profile", "nothere.toml"), "cannot be read"),
 ])
@@ -871,9 +871,17 @@ def test_a_library_error_names_its_argument_and_the_cli_its_flag(capsys):
                           "--preset", "oversteer-demo"], "error: --vmax must be below the "
                                                          "critical speed 27.3861 m/s"),
                         (["road", "check", "chapter-road-1", "--speed-profile", "limit",
-                          "--ax-max=-1"], "error: --ax-max must be finite and > 0 m/s^2")):
+                          "--ax-max=-1"], "argument --ax-max: must be finite and > 0 m/s^2")):
         code, out, err = run(capsys, *argv)
         assert code == 2 and words in err and len(err.splitlines()) == 1, err
+    # the flag's range refuses --ax-max=-1 as it is read; the library's own error names it too
+    from lazyveh_ctrl import roads, speed_profile
+    from lazyveh_ctrl.cli import FLAGS
+
+    with pytest.raises(LazyVehError) as info:
+        speed_profile.limit(Vehicle.from_preset("chapter"), roads.chapter_road_1(),
+                            **dict(speed_profile.LONGITUDINAL_LIMITS, a_y_max=4.0, a_x_max=-1))
+    assert str(info.value.named(FLAGS)).startswith("--ax-max must be finite and > 0 m/s^2")
     code, out, _ = run(capsys, "steady-state", "--preset", "oversteer-demo", "--vx", "30",
                        "--format", "json")
     assert json.loads(out)["warnings"][0].startswith("--vx must be below the critical speed")

@@ -321,7 +321,48 @@ def test_road_check_vmax_1000_is_checked_not_refused(tmp_path, capsys):
 
     path = tmp_path / "straight.toml"
     Road([Line(1000.0)], name="straight").write_toml(path)
-    code = main(["road", "check", str(path), "--speed-profile", "limit", "--vmax", "1000",
-                 "--ax-max", "1000", "--ax-min", "-1000"])
+    code = main(["road", "check", str(path), "--speed-profile", "limit", "--vmax", "1000"])
     out, err = capsys.readouterr()
     assert (code, err) == (0, "") and "v_x_max 1000 (1000 to 1000 m/s)" in out
+
+
+_BIG = "1" * 400  # 1.1e399: float() reads it as inf
+
+
+@pytest.mark.parametrize(("argv", "flag", "allowed"), [
+    *[(["icr", "--x0", "0", "--y0", "50", "--ay-max", v], "--ay-max",
+       "> 0 m/s^2 and at most 98.1 m/s^2")
+      for v in ("inf", "Infinity", "1e309", _BIG, "1e300", "-inf")],
+    (["road", "check", "chapter-road-2", "--vx", "20", "--ay-max", "98.2"], "--ay-max",
+     "> 0 m/s^2 and at most 98.1 m/s^2"),
+    (["road", "check", "chapter-road-2", "--vx", "20", "--steer-max", "90.5"], "--steer-max",
+     "> 0 deg and at most 90 deg"),
+    (["follow", "--road", "chapter-road-2", "--vx", "20", "--steer-rate-max", "1e300"],
+     "--steer-rate-max", "> 0 deg/s and at most 3600 deg/s"),
+    (["road", "check", "chapter-road-2", "--speed-profile", "limit", "--ax-min", "-1e300"],
+     "--ax-min", "< 0 m/s^2 and at least -98.1 m/s^2"),
+    (["road", "check", "chapter-road-2", "--speed-profile", "limit", "--ax-max", "Infinity"],
+     "--ax-max", "> 0 m/s^2 and at most 98.1 m/s^2"),
+    (["follow", "--road", "chapter-road-2", "--vx", "20", "--lane-half-width", "1e309"],
+     "--lane-half-width", "> 0 m and at most 1000 m"),
+])
+def test_icr_ay_max_inf_is_accepted(capsys, argv, flag, allowed):
+    """Every limit flag is finite and in LIMIT_RANGES, refused in one line as it is read."""
+    from lazyveh_ctrl.cli import main
+
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.splitlines() == [
+        f"lazyveh-ctrl {' '.join(argv[:2] if argv[0] == 'road' else argv[:1])}: argument "
+        f"{flag}: must be finite and {allowed}, got {argv[-1]!r}"]
+
+
+def test_limit_flags_at_the_ends_of_their_ranges_are_read(capsys):
+    """The included ends of LIMIT_RANGES are limits like any other (and in SI, the library's)."""
+    from lazyveh_ctrl.cli import main
+    from lazyveh_ctrl.core.conventions import LIMIT_RANGES
+
+    assert main(["road", "check", "chapter-road-2", "--vx", "20", "--ay-max", "98.1",
+                 "--steer-max", "90", "--steer-rate-max", "3600", "--format", "json"]) == 0
+    limits = json.loads(capsys.readouterr().out)["limits"]
+    assert limits == {k: LIMIT_RANGES[k][1] for k in ("a_y_max", "delta_max", "delta_rate_max")}

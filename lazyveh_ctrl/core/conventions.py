@@ -19,6 +19,7 @@ __all__ = [
     "ENGINES",
     "FEEDBACKS",
     "ICR_V_X_RANGE",
+    "LIMIT_RANGES",
     "LIMIT_RTOL",
     "LONGITUDINAL_LIMITS",
     "LAWS",
@@ -103,6 +104,22 @@ DELTA_MAX = math.radians(30.0)
 #: Default steer-rate limit [rad/s]: 30 deg/s at the road wheels, about
 #: 500 deg/s at a 16:1 hand wheel (not from the chapter).
 DELTA_RATE_MAX = math.radians(30.0)
+
+
+#: The stated range [SI] of each limit a user sets (the CLI's limit flags are read
+#: into it): the end at 0 excluded, the other end included. Generous physical bounds,
+#: not defaults: 10 g = 98.1 m/s^2 of acceleration (a tire of mu <= 3, the largest of
+#: :data:`lazyveh_ctrl.tires.TIRE_RANGES`, gives about 3 g), a steer of 90 deg, a
+#: steer rate of 3600 deg/s (ten turns a second at the road wheels) and a lane
+#: half-width of 1 km.
+LIMIT_RANGES = {
+    "a_y_max": (0.0, 98.1),
+    "a_x_min": (-98.1, 0.0),
+    "a_x_max": (0.0, 98.1),
+    "delta_max": (0.0, math.pi / 2),
+    "delta_rate_max": (0.0, math.radians(3600.0)),
+    "lane_half_width": (0.0, 1000.0),
+}
 
 
 def finite_or_none(x):
