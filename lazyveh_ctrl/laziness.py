@@ -529,11 +529,13 @@ def laziness_map(vehicle: Vehicle, kind: str = "steer", magnitudes: Sequence[flo
     ------
     OperatingPointError
         If ``magnitudes`` or ``rates`` is empty, not 1-D, or has a value
-        that is not a finite number > 0 (the message names the argument,
-        its unit and the value).
+        that is not a finite number > 0, or ``threshold`` is not a finite
+        number > 0 (the message names the argument, its unit and the value).
     """
     check_option("kind", kind, ("steer", "speed"))
     check_option("output", output, COMPARED_OUTPUTS)
+    if threshold is not None:
+        threshold = check_positive("threshold", threshold, SIGNAL_UNITS[output])
     if kind == "steer":
         mags = _ramp_values("magnitudes", np.radians([0.25, 0.5, 0.75, 1.0])
                             if magnitudes is None else magnitudes, "rad")

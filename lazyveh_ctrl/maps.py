@@ -21,7 +21,13 @@ from .core import kinematics
 from .core.conventions import DELTA_MAX, ICR_V_X_RANGE, LIMIT_RTOL, OUTPUTS
 from .core.model import LINEAR_TIRE_A_Y
 from .core.reprs import short_repr
-from .errors import InfeasibleICRError, OperatingPointError, check_option, check_positive
+from .errors import (
+    InfeasibleICRError,
+    OperatingPointError,
+    check_numbers,
+    check_option,
+    check_positive,
+)
 from .plant import (
     below_critical,
     check_speed,
@@ -202,16 +208,19 @@ class ICRInverse:
         return short_repr(self, "v_x", "delta", "a_y", "beta", "kappa")
 
 
-def _grid(v_x, delta) -> tuple[np.ndarray, np.ndarray]:
-    v = check_speed(v_x)
-    try:
-        d = np.asarray(delta, dtype=float)
-    except (TypeError, ValueError):
-        raise OperatingPointError(
-            f"delta must be a number or array of numbers in rad, got {delta!r}") from None
+def _steers(delta) -> np.ndarray:
+    """Steer angles [rad]: numbers (:func:`~lazyveh_ctrl.errors.check_numbers`), finite."""
+    d = check_numbers("delta", delta, "rad")
     if not np.all(np.isfinite(d)):
         bad = d[~np.isfinite(d)].flat[0] if d.ndim else float(d)
-        raise OperatingPointError(f"delta must be finite rad, got {bad!r}")
+        raise OperatingPointError(f"delta must be finite rad, got {float(bad)!r}",
+                                  argument="delta")
+    return d
+
+
+def _grid(v_x, delta) -> tuple[np.ndarray, np.ndarray]:
+    v = check_speed(v_x)
+    d = _steers(delta)
     if v.ndim == 1 and d.ndim == 1:
         return np.meshgrid(v, d, indexing="ij")
     try:
@@ -356,6 +365,8 @@ def tangent_point_curve(vehicle: Vehicle, v_x, delta=None) -> TangentPointCurve:
     (array([-1.5,  0. ]), 15.0)
     """
     v = np.atleast_1d(check_speed(v_x))
+    if delta is not None:
+        delta = _steers(delta)
     h = handling(vehicle)
     return TangentPointCurve(vehicle=vehicle, v_x=v, x_0=np.asarray(h.tangent_point(v, delta)),
                              tangent_speed=h.tangent_speed, rear_axle=-vehicle.a2,
@@ -479,7 +490,12 @@ def inverse_icr(vehicle: Vehicle, x_0, y_0, *, v_x_range: tuple[float, float] = 
         a_y_max = check_positive("a_y_max", a_y_max, "m/s^2")
     if delta_max is not None:
         delta_max = check_positive("delta_max", delta_max, "rad")
-    x, y = np.broadcast_arrays(np.asarray(x_0, dtype=float), np.asarray(y_0, dtype=float))
+    x, y = check_numbers("x_0", x_0, "m"), check_numbers("y_0", y_0, "m")
+    try:
+        x, y = np.broadcast_arrays(x, y)
+    except ValueError:
+        raise OperatingPointError(f"x_0 of shape {x.shape} and y_0 of shape {y.shape} [m] must "
+                                  "broadcast to one shape", argument="x_0") from None
     _fail(~(np.isfinite(x) & np.isfinite(y)), "x_0 and y_0 must be finite m", x_0=x, y_0=y)
     _fail(y == 0, "y_0 = 0 needs |beta| = 90 deg (or R = 0)", x_0=x, y_0=y)
     beta, kappa = kinematics.sideslip_curvature(x, y)

@@ -74,6 +74,7 @@ from .errors import (
     DivergenceError,
     NoSteadyStateError,
     OperatingPointError,
+    ResultSizeError,
     VehicleParameterError,
     check_option,
 )
@@ -1056,7 +1057,10 @@ def handling_diagram(vehicle: Vehicle, v_x, *, a_y=None, n: int = 101,
     NoSteadyStateError
         An ``a_y`` at or beyond the limit.
     OperatingPointError
-        A bad speed, ``a_y``, ``a_x`` or ``n``.
+        A bad speed, ``a_y`` (also empty), ``a_x`` or ``n``.
+    ResultSizeError
+        More points (``n`` or ``a_y``) than fit the package's memory limit
+        :data:`lazyveh_ctrl.simulation.MAX_BYTES` (about 3.4 million).
 
     Notes
     -----
@@ -1091,12 +1095,15 @@ def handling_diagram(vehicle: Vehicle, v_x, *, a_y=None, n: int = 101,
     if a_y is None:
         if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 2:
             raise OperatingPointError(f"n must be an integer >= 2 (points), got {n!r}")
+        _check_diagram_size("n", int(n))
         top = LINEAR_TIRE_A_Y if not math.isfinite(a_lim) else 0.999 * a_lim
         grid = np.linspace(0.0, top, int(n))
     else:
         grid = np.atleast_1d(_as_array(a_y, "a_y", "m/s^2"))
-        if grid.ndim != 1:
-            raise OperatingPointError(f"a_y must be 1-D [m/s^2], got shape {grid.shape}")
+        if grid.ndim != 1 or grid.size == 0:
+            raise OperatingPointError(f"a_y must be 1-D with at least one value [m/s^2], got "
+                                      f"shape {grid.shape}", argument="a_y")
+        _check_diagram_size("a_y", grid.size)
     ss = nonlinear_steady_state(vehicle, v, a_y=grid, a_x=a_x)
     _, _, gradient = _branch(vehicle, model, law, a_x, np.abs(grid))
     slips = np.abs(ss.alpha)
@@ -1126,6 +1133,22 @@ def handling_diagram(vehicle: Vehicle, v_x, *, a_y=None, n: int = 101,
         eigenvalues=eigenvalues, a_y_limit=a_lim,
         limit_axle=axle, limit_behaviour=behaviour, delta_minus_l_kappa_at_limit=at_limit,
         delta_max=d_top, a_y_at_delta_max=a_top)
+
+
+#: Peak working memory of the handling diagram per point [bytes] (measured: about 292).
+_DIAGRAM_POINT_BYTES = 320
+
+
+def _check_diagram_size(name: str, points: int) -> None:
+    """ResultSizeError before allocating a diagram above the package's memory limit."""
+    from .simulation import MAX_BYTES  # simulation imports this module
+
+    size = points * _DIAGRAM_POINT_BYTES
+    if size > MAX_BYTES:
+        raise ResultSizeError(
+            f"{name} asks for {points:,} points, about {size / 2**30:.3g} GiB of working "
+            f"memory, above the limit {MAX_BYTES / 2**30:.3g} GiB (simulation.MAX_BYTES): "
+            f"give at most {MAX_BYTES // _DIAGRAM_POINT_BYTES:,} points", argument=name)
 
 
 def _sign_word(value: float, scale: float) -> str:

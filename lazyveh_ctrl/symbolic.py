@@ -489,7 +489,8 @@ def substitute(expr, vehicle, v_x=None, *, exact: bool = False):
         Its physical parameters replace ``m, a_1, a_2, I_z, C_alpha1,
         C_alpha2``.
     v_x : float, optional
-        Forward speed [m/s] to put in too.
+        Forward speed [m/s] to put in too, within
+        :data:`lazyveh_ctrl.plant.SPEED_RANGE`.
     exact : bool, optional
         False (default): the result as floats, a Python ``float`` when it is
         a number (a ``complex`` where it is not real, e.g. the critical speed
@@ -517,7 +518,8 @@ def substitute(expr, vehicle, v_x=None, *, exact: bool = False):
         :func:`lazyveh_ctrl.steady_state_gains` (the one guard,
         :func:`lazyveh_ctrl.plant.check_below_critical`).
     OperatingPointError
-        A speed that is not a finite number > 0.
+        A speed that is not one number within
+        :data:`lazyveh_ctrl.plant.SPEED_RANGE` (:func:`lazyveh_ctrl.plant.check_speed`).
 
     Examples
     --------
@@ -634,16 +636,15 @@ def chapter_form(name: str, *, expand: bool = False) -> sp.Expr:
 
 
 def _speed_value(v_x) -> float:
-    """A forward speed for a substitution: a finite number > 0 [m/s]."""
-    from .errors import OperatingPointError
+    """A forward speed for a substitution [m/s], by the one speed check (``plant.check_speed``)."""
+    from .plant import check_speed
 
-    try:
-        v = float(v_x)
-    except (TypeError, ValueError):
-        raise OperatingPointError(f"v_x must be a number in m/s, got {v_x!r}") from None
-    if isinstance(v_x, bool | str) or not (v > 0 and v < float("inf")):
-        raise OperatingPointError(f"v_x must be a finite number > 0 m/s, got {v_x!r}")
-    return v
+    if isinstance(v_x, sp.Basic):  # a sympy number: its value is checked
+        try:
+            v_x = float(v_x)
+        except TypeError:
+            pass
+    return check_speed(v_x, single=True)
 
 
 def to_tf(name: str, vehicle, v_x):

@@ -194,7 +194,10 @@ def test_api_errors_that_escape_the_hierarchy_compare_qss_with_a_batch_response(
     ({"magnitudes": [0.01, "a"]}, "magnitudes must be numbers in rad, got [0.01, 'a']"),
     ({"magnitudes": [-0.01]}, "magnitudes must be finite and > 0 rad, got -0.01"),
     ({"kind": "speed", "rates": [math.nan]}, "rates must be finite and > 0 m/s^2, got nan"),
-], ids=["magnitudes=[]", "rates=[]", "2-D", "string", "a string value", "negative", "nan"])
+    ({"threshold": "a"}, "threshold must be a number in m/s^2, got 'a'"),
+    ({"output": "r", "threshold": -1.0}, "threshold must be finite and > 0 rad/s, got -1.0"),
+], ids=["magnitudes=[]", "rates=[]", "2-D", "string", "a string value", "negative", "nan",
+        "threshold='a'", "threshold=-1"])
 def test_api_errors_that_escape_the_hierarchy_laziness_map_magnitudes(chapter_car, kwargs,
                                                                       words):
     """Issue 18: magnitudes=[] gave a plain ValueError (min() of an empty sequence)."""
@@ -202,5 +205,5 @@ def test_api_errors_that_escape_the_hierarchy_laziness_map_magnitudes(chapter_ca
 
     with pytest.raises(LazyVehError) as info:
         laziness_map(chapter_car, **kwargs)
-    assert info.value.argument == next(k for k in kwargs if k != "kind")
+    assert info.value.argument == next(k for k in kwargs if k not in ("kind", "output"))
     assert words in str(info.value), str(info.value)

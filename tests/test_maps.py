@@ -105,7 +105,7 @@ def test_straight_driving_gives_zero_surfaces():
 @pytest.mark.parametrize(("v_x", "delta", "error", "match"), [
     (0.0, 0.01, OperatingPointError, "v_x must be finite, between 0.001 and 1000 m/s"),
     (10.0, np.nan, OperatingPointError, "delta must be finite"),
-    (10.0, "left", OperatingPointError, "delta must be a number"),
+    (10.0, "left", OperatingPointError, "delta must be numbers in rad"),
     ([[10.0, 20.0]], [[0.01, 0.02, 0.03]], OperatingPointError, "broadcastable"),
 ])
 def test_map_bad_inputs(v_x, delta, error, match):
@@ -421,3 +421,21 @@ def test_inverse_icr_at_the_critical_speed_says_the_speed_is_at_the_critical_spe
     with pytest.raises(InfeasibleICRError) as info:
         maps.inverse_icr(OVERSTEER, 1.0, 20.0)
     assert "critical" not in str(info.value)
+
+
+@pytest.mark.parametrize(("call", "argument", "words"), [
+    (lambda: maps.inverse_icr(CHAPTER, "a", 50.0), "x_0", "x_0 must be numbers in m, got 'a'"),
+    (lambda: maps.inverse_icr(CHAPTER, [1.0, 2.0], [50.0, 60.0, 70.0]), "x_0",
+     "x_0 of shape (2,) and y_0 of shape (3,) [m] must broadcast"),
+    (lambda: maps.tangent_point_curve(CHAPTER, [10.0], "a"), "delta",
+     "delta must be numbers in rad, got 'a'"),
+    (lambda: maps.icr_map(CHAPTER, 10.0, True), "delta", "delta must be numbers in rad"),
+], ids=["inverse_icr x_0='a'", "inverse_icr shapes", "tangent_point_curve delta='a'",
+        "icr_map delta=True"])
+def test_api_errors_that_escape_the_hierarchy_maps_arrays(call, argument, words):
+    """The same probe on the maps' other arrays: plain ValueError before (or True as 1 rad)."""
+    from lazyveh_ctrl.errors import LazyVehError
+
+    with pytest.raises(LazyVehError) as info:
+        call()
+    assert info.value.argument == argument and words in str(info.value), str(info.value)

@@ -652,3 +652,16 @@ def test_handling_diagram_all_unstable_marks_each_points_stability(capsys):
     import matplotlib.pyplot as plt
 
     plt.close("all")
+
+
+def test_api_errors_that_escape_the_hierarchy_handling_diagram_points():
+    """n = 10**9 points ran out of memory (killed); a_y = [] gave an empty diagram."""
+    from lazyveh_ctrl.errors import ResultSizeError
+
+    car = car_with("chapter", "fiala", mu=0.9)
+    with pytest.raises(ResultSizeError, match=r"n asks for 1,000,000,000 points, about 298 GiB"
+                                              r".* give at most 3,355,443 points") as info:
+        handling_diagram(car, 20.0, n=10**9)
+    assert info.value.argument == "n"
+    with pytest.raises(OperatingPointError, match=r"a_y must be 1-D with at least one value"):
+        handling_diagram(car, 20.0, a_y=[])

@@ -377,3 +377,17 @@ def test_the_critical_speed_at_the_edge_substitute_s_kappa_at_the_pole():
     s = symbolic.symbols()["s"]
     _, den = sp.fraction(symbolic.substitute("G_r", car, 25, exact=True))
     assert den.subs(s, 0) == 0 and sp.Poly(den, s).degree() == 2
+
+
+def test_api_errors_that_escape_the_hierarchy_substitute_speed_range():
+    """substitute took any finite speed > 0 (1e300 m/s gave 0.0): the one speed range now."""
+    from lazyveh_ctrl import Vehicle
+    from lazyveh_ctrl.errors import OperatingPointError
+
+    car = Vehicle.from_preset("chapter")
+    for v in (1e300, 0.0, -1, "a", True):
+        with pytest.raises(OperatingPointError, match="v_x must be") as info:
+            symbolic.substitute("S_kappa", car, v)
+        assert info.value.argument == "v_x"
+    assert symbolic.substitute("S_kappa", car, sp.Rational(25), exact=True) == sp.Rational(12, 55)
+    assert symbolic.substitute("S_kappa", car, 1000) == pytest.approx(300 / (1000**2 + 750))
