@@ -252,3 +252,29 @@ def test_api_errors_that_escape_the_hierarchy_maneuver(make, argument):
     with pytest.raises(ManeuverError) as info:
         make()
     assert info.value.argument == argument and str(info.value).startswith(argument)
+
+
+def _zeros(obj):
+    """Every float zero in a JSON document, as its sign (+1.0 or -1.0)."""
+    if isinstance(obj, float):
+        return [math.copysign(1.0, obj)] if obj == 0 else []
+    items = obj.values() if isinstance(obj, dict) else obj if isinstance(obj, list) else []
+    return [z for v in items for z in _zeros(v)]
+
+
+@pytest.mark.parametrize("argv", [
+    ["maneuver", "--name", "chapter-steer-ramp", "--format", "json"],
+    ["icr", "--x0", "-0", "--y0", "50", "--format", "json"],
+])
+def test_negative_zero_still_appears_in_json(capsys, argv):
+    """maneuver's inputs.initial_state.v_y and icr's x_0 and beta: 0.0, never -0.0."""
+    import json
+
+    from lazyveh_ctrl.cli import main
+
+    assert main(argv) == 0
+    data = json.loads(capsys.readouterr().out)
+    zeros = {"maneuver": lambda d: d["inputs"]["initial_state"]["v_y"],
+             "icr": lambda d: (d["x_0"], d["beta"])}[argv[0]](data)
+    assert np.all(np.asarray(zeros) == 0.0)  # the values the issue found as -0.0
+    assert _zeros(data) and set(_zeros(data)) == {1.0}
