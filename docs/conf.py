@@ -8,12 +8,15 @@ Two things are generated here before Sphinx reads the sources, both into
 git-ignored folders of this docs folder (the tests build a copy of it, with
 ``LAZYVEH_CTRL_DOCS_ROOT`` naming the checkout):
 
-* ``api/modules/`` -- one page per public module of the package, listing
-  every name of its ``__all__`` (so a new module or a new public name shows
-  up in the API reference without editing the docs). Each object is
-  documented once (by autosummary, in ``api/generated/``), under its
-  shortest public name: ``lazyveh_ctrl.Vehicle``, not
-  ``lazyveh_ctrl.vehicle.Vehicle``; the module page links to it.
+* ``api/modules/`` -- one page per public module of the package: a summary
+  table of every name of its ``__all__`` (so a new module or a new public
+  name shows up in the API reference without editing the docs), then each
+  object it owns documented in full on the same page. Each object is
+  documented once, under its shortest public name: ``lazyveh_ctrl.Vehicle``
+  (on the ``lazyveh_ctrl`` page), not ``lazyveh_ctrl.vehicle.Vehicle``; its
+  home module's page links to it. One page per module, not per object: the
+  ~50 pages cost a fraction of the ~470 that one page per object made (each
+  page renders the site's navigation), and every name keeps its anchor.
 * ``_gallery_src/`` -- a copy of ``../examples`` with the gallery header
   ``gallery_header.rst``, which sphinx-gallery runs and renders into
   ``auto_examples/``.
@@ -61,7 +64,6 @@ extensions = [
     "sphinx_gallery.gen_gallery",
 ]
 
-templates_path = ["_templates"]
 exclude_patterns = [
     "_build",
     "_gallery_src",
@@ -79,11 +81,12 @@ default_role = "py:obj"
 nitpicky = False
 
 # -- autodoc / autosummary / numpydoc -----------------------------------------
-autosummary_generate = True
+autosummary_generate = False  # summary tables only: the objects are documented inline
 autosummary_imported_members = False
 autodoc_typehints = "none"  # numpydoc already states the types
 autodoc_member_order = "bysource"
 autodoc_default_options = {"exclude-members": "__init__"}
+autodoc_use_type_comments = False  # the package has none: skip parsing each function's source
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
@@ -151,7 +154,7 @@ sphinx_gallery_conf = {
 # -- API pages, generated from __all__ ---------------------------------------------
 
 API_DIR = HERE / "api" / "modules"  # module pages, written below
-STUB_DIR = HERE / "api" / "generated"  # object pages, written by autosummary
+STUB_DIR = HERE / "api" / "generated"  # object pages of older builds: removed
 
 
 def _public_modules() -> list[str]:
@@ -204,6 +207,17 @@ def _title(text: str, char: str = "=") -> str:
     return f"{text}\n{char * len(text)}\n"
 
 
+def _directive(name: str, obj) -> list[str]:
+    """The autodoc directive that documents ``obj`` on its module's page."""
+    if inspect.isclass(obj) and issubclass(obj, BaseException):
+        return [f".. autoexception:: {name}", ""]
+    if inspect.isclass(obj):
+        return [f".. autoclass:: {name}", "   :members:", "   :show-inheritance:", ""]
+    if inspect.isroutine(obj):
+        return [f".. autofunction:: {name}", ""]
+    return [f".. autodata:: {name}", ""]
+
+
 def _write_api_pages() -> list[str]:
     """Write one page per public module; return their docnames in order."""
     for folder in (API_DIR, STUB_DIR):
@@ -242,7 +256,7 @@ def _write_api_pages() -> list[str]:
             "",
         ]
         if own:
-            lines += [".. autosummary::", "   :toctree: ../generated", "   :nosignatures:", ""]
+            lines += [".. autosummary::", "   :nosignatures:", ""]
             lines += [f"   {n}" for n in own] + [""]
         if elsewhere:
             lines += [
@@ -255,6 +269,8 @@ def _write_api_pages() -> list[str]:
             lines += [f"   ~{n}" for n in elsewhere] + [""]
         if submodules:
             lines += ["Submodules: " + ", ".join(f":mod:`{m}`" for m in submodules), ""]
+        for name in own:
+            lines += _directive(name, getattr(mod, name))
         (API_DIR / f"{modname}.rst").write_text("\n".join(lines), encoding="utf-8")
         pages[modname] = f"modules/{modname}"
     _avoid_case_collisions(canonical.values())
@@ -314,3 +330,4 @@ def _write_reproduction_include() -> None:
 
 
 _write_reproduction_include()
+
