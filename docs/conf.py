@@ -331,3 +331,41 @@ def _write_reproduction_include() -> None:
 
 _write_reproduction_include()
 
+
+# -- numpydoc's template, compiled once ------------------------------------------------
+
+
+def _numpydoc_template_once() -> None:
+    """Let numpydoc compile its docstring template once per build, not once per docstring.
+
+    numpydoc's ``get_doc_object`` builds a new jinja environment and compiles
+    ``numpydoc_docstring.rst`` for each of the ~2000 docstrings and signatures
+    it processes (about a third of the build's CPU). The replacement keeps its
+    loader (the builder's template path, else numpydoc's own folder) and
+    reuses the compiled template; the rendered text is the same.
+    """
+    from numpydoc import docscrape, docscrape_sphinx, numpydoc
+
+    original = docscrape_sphinx.get_doc_object
+    templates: dict[int, object] = {}
+
+    def get_doc_object(obj, what=None, doc=None, config=None, builder=None):
+        config = {} if config is None else config
+        if id(builder) not in templates:
+            probe: dict = {}
+            original(None, what="object", doc="", config=probe, builder=builder)
+            templates[id(builder)] = probe["template"]
+        config["template"] = templates[id(builder)]
+        return docscrape.get_doc_object(
+            obj, what=what, doc=doc, config=config,
+            class_doc=docscrape_sphinx.SphinxClassDoc,
+            func_doc=docscrape_sphinx.SphinxFunctionDoc,
+            obj_doc=docscrape_sphinx.SphinxObjDoc,
+        )
+
+    numpydoc.get_doc_object = get_doc_object
+
+
+def setup(app) -> None:
+    """Sphinx's hook for conf.py, called after the extensions are set up."""
+    _numpydoc_template_once()
