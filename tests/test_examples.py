@@ -44,7 +44,10 @@ def test_example_runs(path, tmp_path, monkeypatch):
     assert text.startswith('"""'), "gallery item needs a docstring title"
     assert "\n====" in text.split('"""')[1], "gallery title must be underlined"
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(sys, "argv", [str(path)])
+    # The Dask example's workers as threads (--threads, which it documents): the same
+    # scheduler, tasks and records without starting two worker processes.
+    args = ["--threads"] if path.name == "monte_carlo_dask.py" else []
+    monkeypatch.setattr(sys, "argv", [str(path), *args])
     plt.close("all")
     # The Dask dashboard's default port 8787 taken: distributed warns "Port 8787 is
     # already in use" unless the example asks for a free port (":0").
@@ -63,14 +66,15 @@ def test_example_runs(path, tmp_path, monkeypatch):
 def _check_dask_records(names):
     """The records of the Dask example's cluster are the serial sweep's, record for record.
 
-    The suite's one Dask run (a cluster costs seconds of CPU to start): the example's
-    chunks of 50 cars pickled to worker processes and back give what one process
-    computes for them.
+    The suite's one Dask run: the example's chunks, submitted through
+    ``Client.get_executor()`` to the LocalCluster's scheduler and its two workers
+    (threads here) and gathered back, give what one process computes for them.
     """
     from lazyveh_ctrl import sweep
 
     res = names["res"]
-    assert names["where"] == "dask LocalCluster"
+    assert names["where"] == "dask LocalCluster (threads)"
+    assert len(res) == names["n_cars"] > names["chunk_size"]  # more than one task
     serial = sweep("follow", names["car"], spread=names["spread"], n=len(res), seed=res.seed,
-                   chunk_size=50, **names["study"])
+                   chunk_size=names["chunk_size"], **names["study"])
     assert res.records == serial.records
