@@ -378,8 +378,41 @@ def _write_bytes(path: Path, data: bytes) -> None:
 
 
 def _save_figure(fig, path: Path) -> None:
+    """Write ``fig`` as a PNG at :data:`_DPI`, cropped to its tight box, drawn once.
+
+    ``savefig(bbox_inches="tight")`` draws a figure twice (once to find the
+    box, once into it), and the second draw, on a new renderer, measures
+    every text again. Here the figure is drawn once, and the pixels of its
+    tight box padded by :rc:`savefig.pad_inches` are written, the pad beyond
+    the canvas in the figure's face colour: the picture of a tight save,
+    whose final draw keeps the positions of the first. A figure drawing
+    beyond its canvas is saved the usual way.
+    """
+    import matplotlib as mpl
+    import numpy as np
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    fig.set_dpi(_DPI)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    box = fig.get_tightbbox(renderer)
+    width, height = renderer.width, renderer.height
     with open(path, "xb") as fh:
-        fig.savefig(fh, format=path.suffix[1:] or "png", dpi=_DPI, bbox_inches="tight")
+        if (box.x0 * _DPI >= -0.5 and box.y0 * _DPI >= -0.5 and box.x1 * _DPI <= width + 0.5
+                and box.y1 * _DPI <= height + 0.5):
+            box = box.padded(mpl.rcParams["savefig.pad_inches"])
+            x0, x1 = (round(v * _DPI) for v in (box.x0, box.x1))
+            y0, y1 = (round(height - v * _DPI) for v in (box.y1, box.y0))  # rows from the top
+            face = np.round(255 * np.array(mpl.colors.to_rgba(fig.get_facecolor())))
+            pixels = np.empty((y1 - y0, x1 - x0, 4), dtype=np.uint8)
+            pixels[...] = face.astype(np.uint8)
+            rows, cols = slice(max(y0, 0), min(y1, height)), slice(max(x0, 0), min(x1, width))
+            pixels[rows.start - y0:rows.stop - y0, cols.start - x0:cols.stop - x0] = \
+                np.asarray(canvas.buffer_rgba())[rows, cols]
+            mpl.image.imsave(fh, pixels, format="png", origin="upper", dpi=_DPI)
+        else:
+            fig.savefig(fh, format=path.suffix[1:] or "png", dpi=_DPI, bbox_inches="tight")
         fh.flush()
         os.fsync(fh.fileno())
 
