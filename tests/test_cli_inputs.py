@@ -651,6 +651,7 @@ def test_a_stale_lock_of_a_dead_run_is_taken_over(capsys, monkeypatch, tmp_path)
     (folder / run.LOCK_NAME).write_text(f"{dead}\n")
     stale = folder / ".lazyveh-report-staging-1-dead"
     stale.mkdir()
+    (stale / run._MARK_NAME).write_text("1-dead")  # a run's staging folder, marked
     (stale / "stub_0.png").write_bytes(b"half")
     code, _, err = _reproduce(capsys, folder)
     assert code == 0, err
@@ -697,15 +698,16 @@ def test_a_run_killed_among_the_renames_is_finished_by_the_next(tmp_path):
     folder = tmp_path / "out"
     staging = folder / ".lazyveh-report-staging-7-abc"
     staging.mkdir(parents=True)
+    (staging / run._MARK_NAME).write_text("7-abc")
     for name in ("a.png", "numbers.json", "report.md"):
         (folder / name).write_text("old")
         (staging / name).write_text("new")
     os.replace(staging / "a.png", folder / "a.png")  # the kill came after the first rename
     (folder / ".lazyveh-report.swap").write_text(json.dumps(
-        {"staging": staging.name, "files": ["a.png", "numbers.json", "report.md",
-                                            "../escape"]}))
+        {"staging": staging.name, "run": "7-abc",
+         "files": ["a.png", "numbers.json", "report.md"]}))
     (folder / "notes.txt").write_text("mine")
-    run._recover(folder)
+    run._recover(folder, ["a.png", "b.png", "numbers.json", "report.md"])
     assert _snapshot(folder) == {"a.png": b"new", "numbers.json": b"new", "report.md": b"new",
                                  "notes.txt": b"mine"}
     assert sorted(p.name for p in folder.iterdir()) == ["a.png", "notes.txt", "numbers.json",
@@ -720,6 +722,64 @@ def test_sigint_during_the_renames_waits_for_them():
             done = True
     assert done
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+# issue 18, "reproduce trusts what it finds in --out": a forged journal and staging
+def _forged_out(tmp_path, staging_kind: str, journal_names: list[str]) -> tuple[Path, Path]:
+    """An --out folder with a swap journal no run wrote, built by hand; and a folder outside."""
+    folder, outside = tmp_path / "out", tmp_path / "outside"
+    folder.mkdir()
+    outside.mkdir()
+    for name in ("notes.txt", "numbers.json"):
+        (folder / name).write_text(f"user's {name}")
+        (outside / name).write_text(f"outside {name}")
+    staging = folder / ".lazyveh-report-staging-9-forged"
+    if staging_kind == "symlink":
+        staging.symlink_to(outside, target_is_directory=True)
+    else:  # a real folder, but no run's: no mark, or a mark with another run id
+        staging.mkdir()
+        (staging / "notes.txt").write_text("forged")
+        (staging / "numbers.json").write_text("forged")
+        if staging_kind == "other run":
+            (staging / run._MARK_NAME).write_text("1-another-run")
+    (folder / run._SWAP_NAME).write_text(json.dumps(
+        {"staging": staging.name, "run": "9-forged", "files": journal_names}))
+    return folder, outside
+
+
+@pytest.mark.parametrize("staging_kind, journal_names", [
+    ("symlink", ["numbers.json"]),
+    ("symlink", ["notes.txt"]),
+    ("unmarked", ["numbers.json"]),
+    ("other run", ["numbers.json"]),
+    ("other run", ["../outside/notes.txt"]),
+], ids=["staging a symlink out", "a foreign file named", "staging not a run's",
+        "staging of another run", "a path named"])
+def test_reproduce_trusts_what_it_finds_in_out_a_forged_swap_journal(
+        capsys, monkeypatch, tmp_path, staging_kind, journal_names):
+    """A forged journal: refused in one line (exit 2), nothing moved in or out of --out."""
+    _stub(monkeypatch)
+    folder, outside = _forged_out(tmp_path, staging_kind, journal_names)
+    before, beyond = _snapshot(folder), _snapshot(outside)
+    code, out, err = _reproduce(capsys, folder)
+    _assert_one_line(code, out, err, 2, [repr(str(folder)), run._SWAP_NAME,
+                                         "no run of lazyveh-ctrl wrote", "remove the journal"])
+    assert _snapshot(folder) == before and _snapshot(outside) == beyond
+    assert not (folder / run.LOCK_NAME).exists() and (folder / run._SWAP_NAME).exists()
+
+
+def test_reproduce_trusts_what_it_finds_in_out_a_user_folder_named_like_staging(
+        capsys, monkeypatch, tmp_path):
+    """A user's folder named ``.lazyveh-report-staging-*`` is not a run's: it is kept."""
+    names = _stub(monkeypatch)
+    folder = tmp_path / "out"
+    mine = folder / ".lazyveh-report-staging-my-notes"
+    mine.mkdir(parents=True)
+    (mine / "draft.txt").write_text("mine")
+    code, _, err = _reproduce(capsys, folder)
+    assert code == 0, err
+    assert (mine / "draft.txt").read_text() == "mine"
+    assert sorted(p.name for p in folder.iterdir()) == sorted([*names, mine.name])
 
 
 @contextlib.contextmanager

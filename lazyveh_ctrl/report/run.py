@@ -20,8 +20,10 @@ import dataclasses
 import errno
 import json
 import os
+import secrets
 import shutil
 import signal
+import stat
 import sys
 import tempfile
 import threading
@@ -55,6 +57,8 @@ LOCK_NAME = ".lazyveh-report.lock"
 REPORT_FILES = ("numbers.json", "report.md", "index.html")
 _STAGING_PREFIX = ".lazyveh-report-staging-"
 _SWAP_NAME = ".lazyveh-report.swap"
+# The mark of a staging folder a run made: a file holding the run's id.
+_MARK_NAME = ".lazyveh-run"
 # What a study or a figure may raise on a car for which its numerics break down
 # (``math domain error``, ``LinAlgError``, overflow): the report marks it failed.
 # LazyVehError is a ValueError too; anything else is a bug and propagates.
@@ -417,33 +421,105 @@ def _save_figure(fig, path: Path) -> None:
         os.fsync(fh.fileno())
 
 
-def _is_plain_name(name) -> bool:
-    return (isinstance(name, str) and bool(name) and Path(name).name == name
-            and not name.startswith(".") and name not in ("..", "."))
+def _new_staging(folder: Path) -> tuple[Path, str]:
+    """A private staging folder for this run inside ``folder``, marked with a new run id.
+
+    Only a folder holding the mark (:data:`_MARK_NAME`, a regular file with
+    the run id) is this toolbox's: a user's folder that merely has the
+    staging prefix in its name is never removed or read.
+    """
+    staging = Path(tempfile.mkdtemp(prefix=f"{_STAGING_PREFIX}{os.getpid()}-", dir=folder))
+    run_id = f"{os.getpid()}-{secrets.token_hex(16)}"
+    _write_bytes(staging / _MARK_NAME, run_id.encode("ascii"))
+    return staging, run_id
 
 
-def _recover(folder: Path) -> None:
+def _run_id(path: Path) -> str:
+    """The run id of a staging folder a run of this user made, or ``''`` if it is not one.
+
+    It must be a real folder (not a symlink) owned by this user, holding the
+    mark of :func:`_new_staging` as a regular file.
+    """
+    try:
+        info = path.lstat()
+        if not stat.S_ISDIR(info.st_mode) or (hasattr(os, "geteuid")
+                                               and info.st_uid != os.geteuid()):
+            return ""
+        mark = path / _MARK_NAME
+        info = mark.lstat()
+        if not stat.S_ISREG(info.st_mode) or info.st_size > 100:
+            return ""
+        return mark.read_text(encoding="ascii").strip()
+    except (OSError, ValueError):
+        return ""
+
+
+def _journal_plan(folder: Path, journal: Path, names: list[str]) -> tuple[str, list[str]]:
+    """The staging folder and files a swap journal names, if this toolbox wrote it.
+
+    A journal is trusted only if it is a regular file, names a staging folder
+    of a run of this user (:func:`_run_id`) with the run id it records, and
+    names only files of the report (``names``). Anything else (a forged
+    journal, a staging folder that is a symlink out of ``folder``) is refused.
+
+    Raises
+    ------
+    ReportOutputError
+        If the journal is not one this toolbox wrote.
+    """
+    def refuse(why: str) -> ReportOutputError:
+        return ReportOutputError(
+            f"output folder {str(folder)!r} holds a swap journal {_SWAP_NAME} that no run of "
+            f"lazyveh-ctrl wrote ({why}); check the folder and remove the journal")
+
+    if not stat.S_ISREG(journal.lstat().st_mode):
+        raise refuse("it is not a regular file")
+    try:
+        plan = json.loads(journal.read_text(encoding="utf-8"))
+        staging, run_id, files = plan["staging"], plan["run"], plan["files"]
+    except (ValueError, KeyError, TypeError):
+        raise refuse("it is not a journal") from None
+    if not (isinstance(staging, str) and staging.startswith(_STAGING_PREFIX)
+            and Path(staging).name == staging and isinstance(run_id, str) and run_id
+            and isinstance(files, list)):
+        raise refuse("it is not a journal")
+    foreign = [f for f in files if f not in names]
+    if foreign:
+        raise refuse(f"it names {_show(foreign[0])}, not a file of the report")
+    if not os.path.lexists(folder / staging):  # all moved, or never staged: nothing to do
+        return staging, []
+    if _run_id(folder / staging) != run_id:
+        raise refuse(f"its staging folder {_show(staging)} is not a folder of that run")
+    return staging, files
+
+
+def _show(name: str) -> str:
+    return repr(name) if len(name) <= 80 else repr(name[:77] + "...")
+
+
+def _recover(folder: Path, names: list[str]) -> None:
     """Finish the swap of a run killed while swapping, then remove dead runs' staging.
 
-    Called with the lock held, so every staging folder present is a dead run's.
+    Called with the lock held, so every staging folder of a run present is a
+    dead run's. ``names`` are the report's files: the only ones a journal may
+    name. Only staging folders a run made (:func:`_run_id`) are read or removed.
+
+    Raises
+    ------
+    ReportOutputError
+        If the folder holds a swap journal this toolbox did not write.
     """
     journal = folder / _SWAP_NAME
-    if journal.is_file() and not journal.is_symlink():
-        try:
-            plan = json.loads(journal.read_text(encoding="utf-8"))
-            staging, names = plan["staging"], list(plan["files"])
-        except (OSError, ValueError, KeyError, TypeError):
-            staging, names = "", []
-        if (isinstance(staging, str) and staging.startswith(_STAGING_PREFIX)
-                and Path(staging).name == staging):
-            for name in filter(_is_plain_name, names):
-                src = folder / staging / name
-                if src.is_file() and not src.is_symlink():
-                    os.replace(src, folder / name)
-            _fsync_dir(folder)
+    if os.path.lexists(journal):
+        staging, files = _journal_plan(folder, journal, names)
+        for name in files:
+            src = folder / staging / name
+            if src.is_file() and not src.is_symlink():
+                os.replace(src, folder / name)
+        _fsync_dir(folder)
         journal.unlink()
     for path in folder.glob(_STAGING_PREFIX + "*"):
-        if path.is_dir() and not path.is_symlink():
+        if _run_id(path):
             shutil.rmtree(path, ignore_errors=True)
 
 
@@ -469,7 +545,7 @@ def _sigint_deferred():
         signal.raise_signal(signal.SIGINT)
 
 
-def _swap(folder: Path, staging: Path, names: list[str]) -> None:
+def _swap(folder: Path, staging: Path, run_id: str, names: list[str]) -> None:
     """Move the finished files from ``staging`` over the report in ``folder``.
 
     Each file is replaced with :func:`os.replace` (a symlink in the folder is
@@ -477,7 +553,8 @@ def _swap(folder: Path, staging: Path, names: list[str]) -> None:
     so that a run killed in the middle of the renames is finished by the next.
     """
     plan = staging / "swap.json"
-    _write_bytes(plan, json.dumps({"staging": staging.name, "files": names}).encode())
+    _write_bytes(plan, json.dumps({"staging": staging.name, "run": run_id,
+                                   "files": names}).encode())
     with _sigint_deferred():
         os.replace(plan, folder / _SWAP_NAME)
         _fsync_dir(folder)
@@ -485,6 +562,7 @@ def _swap(folder: Path, staging: Path, names: list[str]) -> None:
             os.replace(staging / name, folder / name)
         _fsync_dir(folder)
         os.unlink(folder / _SWAP_NAME)
+    os.unlink(staging / _MARK_NAME)
     staging.rmdir()
 
 
@@ -570,7 +648,8 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
     ReportOutputError
         Before any study runs, if ``out`` is empty, a file, under a file,
         cannot be created or written, holds a folder where a report file
-        goes, or another run is writing into it; later, if a write fails
+        goes or a swap journal no run wrote, or another run is writing into
+        it; later, if a write fails
         (the previous report is then kept).
 
     Notes
@@ -584,7 +663,11 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
     killed before that leaves the previous report byte for byte; the staging
     folder of a killed run is removed by the next run. The renames are named
     in a journal first, so a run killed among them is completed by the next
-    run; a SIGINT during the renames is held until they are done.
+    run; a SIGINT during the renames is held until they are done. Each
+    staging folder is marked with its run's id: only a marked real folder of
+    this user is removed (a user's folder named like one is left alone), and
+    a journal is followed only if it names such a folder of the run that
+    wrote it and the report's own files; any other journal is refused.
 
     **Failing studies.** A study that cannot run for the vehicle (e.g. a
     speed above its critical speed) raises one of the library's bad-input
@@ -613,10 +696,9 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
         lock.acquire()
         _check_targets(folder, names)
         with _writing(folder):
-            _recover(folder)
-            staging = Path(tempfile.mkdtemp(prefix=f"{_STAGING_PREFIX}{os.getpid()}-",
-                                            dir=folder))
-        result = _run(car, quick, progress, specs, folder, staging, names, start,
+            _recover(folder, names)
+            staging, run_id = _new_staging(folder)
+        result = _run(car, quick, progress, specs, folder, staging, run_id, names, start,
                       compare_chapter)
         finished = True
         return result
@@ -630,7 +712,7 @@ def reproduce(vehicle: Vehicle | None = None, out: str | Path = "lazyveh-report"
 
 
 def _run(car: Vehicle, quick: bool, progress: bool | None, specs: tuple, folder: Path,
-         staging: Path, names: list[str], start: float,
+         staging: Path, run_id: str, names: list[str], start: float,
          compare_chapter: bool = False) -> ReproductionResult:
     """The studies, the figures and the report files of :func:`reproduce`, swapped in."""
     import matplotlib
@@ -682,7 +764,7 @@ def _run(car: Vehicle, quick: bool, progress: bool | None, specs: tuple, folder:
                 for name, text in pages.items():
                     _write_bytes(staging / name, text.encode("utf-8"))
                 _fsync_dir(staging)
-                _swap(folder, staging, names)
+                _swap(folder, staging, run_id, names)
     finally:
         stages.close()
         plt.close("all")
