@@ -492,6 +492,29 @@ def test_cli_reproduction_docs(tmp_path, capsys, monkeypatch, rows):
     assert not (tmp_path / "nowhere").exists()
 
 
+def test_reproduction_docs_writes_through_a_generated_folder_that_is_a_symlink(
+        tmp_path, capsys, monkeypatch):
+    """Issue 18: a ``_generated`` that is a symlink (or a file) is refused, nothing written."""
+    monkeypatch.setattr(report, "reproduction_table", lambda: [])
+    docs, elsewhere = tmp_path / "docs", tmp_path / "elsewhere"
+    docs.mkdir()
+    elsewhere.mkdir()
+    (elsewhere / "reproduction_table.rst").write_text("not the docs'")
+    (docs / "_generated").symlink_to(elsewhere, target_is_directory=True)
+    for what in ("a symlink", "not a folder"):
+        assert main(["reproduction-docs", str(docs)]) == 2
+        out, err = capsys.readouterr()
+        assert out == "" and len(err.splitlines()) == 1, err
+        assert f"'{docs / '_generated'}' is {what};" in err and "remove it" in err
+        assert sorted(p.name for p in docs.iterdir()) == ["_generated"]
+        assert [p.read_text() for p in elsewhere.iterdir()] == ["not the docs'"]
+        (docs / "_generated").unlink()
+        (docs / "_generated").write_text("a file")
+    (docs / "_generated").unlink()
+    assert main(["reproduction-docs", str(docs)]) == 0  # the control: a docs folder without it
+    assert (docs / "_generated" / "reproduction_table.rst").is_file()
+
+
 # -- other vehicles and failing studies --------------------------------------------------
 def test_other_vehicle_table():
     """An oversteer car: studies above its critical speed are skipped, not a crash."""

@@ -153,9 +153,24 @@ def write_docs(rows: list[TableRow], docs: Path | str) -> list[Path]:
     -------
     list of pathlib.Path
         The files written.
+
+    Raises
+    ------
+    ReportOutputError
+        If ``docs/_generated`` is a symlink or not a folder (nothing is
+        written): as :func:`~lazyveh_ctrl.report.reproduce` does with a
+        report file in ``--out``, nothing is written through a link into
+        another folder. A symlinked ``reproduction.md`` is replaced.
     """
+    from .run import ReportOutputError
+
     docs = Path(docs)
-    (docs / "_generated").mkdir(parents=True, exist_ok=True)
+    generated = docs / "_generated"
+    if generated.is_symlink() or (os.path.lexists(generated) and not generated.is_dir()):
+        what = "a symlink" if generated.is_symlink() else "not a folder"
+        raise ReportOutputError(f"{str(generated)!r} is {what}; the table is written into a "
+                                "folder _generated of the docs folder only: remove it")
+    generated.mkdir(parents=True, exist_ok=True)
     md, rst = docs / "reproduction.md", docs / "_generated" / "reproduction_table.rst"
     _write_text(md, render_markdown_page(rows))
     _write_text(rst, render_rst_table(rows))
