@@ -46,7 +46,6 @@ from .errors import (
     LazyVehError,
     LazyVehWarning,
     ManeuverError,
-    OptionError,
     RoadDefinitionError,
     SpeedProfileError,
     VehicleParameterError,
@@ -81,7 +80,8 @@ units:
 #: The flag of each library argument that a flag gives as is (same name, same unit):
 #: an error about the argument names the flag (:meth:`LazyVehError.named`).
 FLAGS = {"v_x": "--vx", "v_x_range": "--vx-range", "a_y_max": "--ay-max",
-         "a_x_min": "--ax-min", "a_x_max": "--ax-max", "v_x_max": "--vmax", "engine": "--engine"}
+         "a_x_min": "--ax-min", "a_x_max": "--ax-max", "v_x_max": "--vmax", "engine": "--engine",
+         "dt": "--dt"}
 
 #: The library's default limits, as the help texts print them (in the flags' units).
 AY_MAX_DEFAULT = LINEAR_TIRE_A_Y  # [m/s^2], 0.5 g
@@ -445,6 +445,17 @@ def _add_vehicle_flags(p, role: str = "vehicle"):
                        help=f"{role}: a vehicle TOML file (SI units; default: the preset)")
 
 
+def _add_dt_flag(p, what: str):
+    """``--dt``: the library's ``dt`` (maneuvers.time_grid's, FollowOptions'), same default."""
+    import inspect
+
+    from .maneuvers import time_grid
+
+    default = inspect.signature(time_grid).parameters["dt"].default
+    p.add_argument("--dt", type=_number, metavar="S",
+                   help=f"time step of {what} [s] (default: {default:g})")
+
+
 def _add_format_flag(p, series: bool = False):
     p.add_argument("--format", choices=("table", "json"), default="table", help=FORMAT_HELP)
     if series:
@@ -661,9 +672,10 @@ def _cmd_maneuver(args):
     else:
         man = maneuvers.from_preset(args.name, car)
     try:
-        resp = simulate(plant, man, engine=args.engine)
-    except OptionError as exc:
-        raise exc.named(FLAGS) from None
+        timepts = None if args.dt is None else maneuvers.time_grid([man], dt=args.dt)
+        resp = simulate(plant, man, engine=args.engine, timepts=timepts)
+    except LazyVehError as exc:  # (not v_x: the maneuver's, not --vx)
+        raise exc.named({k: FLAGS[k] for k in ("dt", "engine")}) from None
     engine = args.engine or default_engine(plant)
     # the chapter's prediction: QSS by the linear S-gains of the car
     cmp = compare_qss(car, man, resp)
@@ -821,6 +833,7 @@ def _register_transient(sub):
                         "input_output_response) or 'scipy' (solve_ivp) (default: fast; "
                         "scipy with a saturating --tire)")
     _add_tire_flags(p, "the simulated car; the QSS prediction stays the linear S-gains")
+    _add_dt_flag(p, "the simulation's time grid (every breakpoint is on it too)")
     _add_format_flag(p, series=True)
     _add_csv_flag(p)
     p.add_argument("--plot", metavar="FILE.png", type=_plot_file,
@@ -1023,12 +1036,15 @@ def _cmd_follow(args):
     bound = (LANE_HALF_WIDTH if args.lane_half_width is None
              else check_positive("--lane-half-width", args.lane_half_width, "m"))
     # the flags given, over the library's defaults (FollowOptions, feasibility.Limits)
-    options = follow_options(law=args.law, check=not args.no_check, **limits,
-                             feedback=None if args.feedback == "none" else args.feedback)
+    step = {} if args.dt is None else {"dt": args.dt}
     try:
+        options = follow_options(law=args.law, check=not args.no_check, **limits, **step,
+                                 feedback=None if args.feedback == "none" else args.feedback)
         res = follow_road(car, road, v, plant=plant, options=options)
     except InfeasibleRoadError:
         raise _not_feasible(car, road, v, limits, plant) from None
+    except LazyVehError as exc:  # the time step's errors name --dt
+        raise exc.named({"dt": "--dt"}) from None
     out = res.to_dict()
     nominal = res.feasibility
     i = res.departure(bound)
@@ -1226,6 +1242,7 @@ def _register_roads(sub):
                    help="the car has left the road when its cross-track error passes this "
                         "bound [m] (default: the library's lazyveh_ctrl.follow.LANE_HALF_WIDTH, "
                         "2 m: half a 3.5 m lane + 0.25 m margin)")
+    _add_dt_flag(p, "the run (every join of the road is on its grid too)")
     _add_format_flag(p, series=True)
     _add_csv_flag(p)
     p.add_argument("--plot", metavar="FILE.png", type=_plot_file,

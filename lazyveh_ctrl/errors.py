@@ -451,7 +451,8 @@ MAX_BYTES = 2**30
 
 
 def check_memory(what: str, n_bytes: float, detail: str, *, max_bytes: int | None = None,
-                 argument: str | None = None, hint: str = "") -> None:
+                 argument: str | None = None, hint: str = "", mentions: tuple[str, ...] = ()
+                 ) -> None:
     """Raise :class:`ResultSizeError` if ``what`` would take more than the memory limit.
 
     The one memory rule: every function that allocates arrays sized by its
@@ -473,6 +474,9 @@ def check_memory(what: str, n_bytes: float, detail: str, *, max_bytes: int | Non
         message; default the package's limit, ``errors.MAX_BYTES``.
     hint : str
         What the caller can do instead, appended to the message.
+    mentions : tuple of str
+        Arguments that ``detail`` or ``hint`` name (``"dt"``), for
+        :meth:`LazyVehError.named`.
 
     Examples
     --------
@@ -488,7 +492,8 @@ def check_memory(what: str, n_bytes: float, detail: str, *, max_bytes: int | Non
         return
     name = f"{argument} =" if argument is not None else "the memory limit errors.MAX_BYTES ="
     raise ResultSizeError(f"{what} would hold {n_bytes / 2**30:.3g} GiB ({detail}), above "
-                          f"{name} {limit / 2**30:.3g} GiB" + (f"; {hint}" if hint else ""))
+                          f"{name} {limit / 2**30:.3g} GiB" + (f"; {hint}" if hint else ""),
+                          mentions=mentions)
 
 
 class SpeedProfileError(LazyVehError):

@@ -110,7 +110,7 @@ def time_grid(maneuvers, dt: float = 0.01) -> np.ndarray:
         raise ManeuverError(
             f"a time grid of step dt = {step:g} s over {t1 - t0:g} s would have {n_float:.3g} "
             f"samples, above the limit of {MAX_SAMPLES:g}; use a larger dt (or a shorter "
-            "maneuver)")
+            "maneuver)", mentions=("dt",))
     resolution = _STEP_PER_SPACING * float(np.spacing(max(abs(t0), abs(t1))))
     if step < resolution:
         raise ManeuverError(

@@ -1145,3 +1145,29 @@ def test_the_critical_speed_hint_only_when_it_is_the_cause(capsys, tmp_path):
                        r"motion diverges: v_x reaches 40 m/s, near or above the critical "
                        r"speed 27\.3861 m/s of the car$"):
         simulate(car, Maneuver([0.0, 1.0, 8.0], [40.0] * 3, [0.0, 0.01, 0.01], x0=np.zeros(5)))
+
+
+def test_use_a_larger_dt_names_the_cli_dt_flag(capsys, tmp_path):
+    """Before: 'use a larger dt' (maneuver) and 'run follow_road with a larger dt' (follow),
+    with no dt flag to give; now both commands take --dt, and the messages name it."""
+    from lazyveh_ctrl.follow import FollowOptions
+
+    _write_files(tmp_path, {"long.toml": MANEUVER.replace("4.0]", "1e9]")})
+    for argv, words in (
+            (["maneuver", "--file", "{tmp}/long.toml"],
+             ["step --dt = 0.01 s", "use a larger --dt (or a shorter maneuver)"]),
+            (["follow", "--road", "chapter-road-2", "--vx", "20", "--dt", "1e-9"],
+             ["steps of --dt = 1e-09 s", "use a larger --dt"]),
+            (["maneuver", "--name", "chapter-steer-ramp", "--dt", "0"],
+             ["--dt must be finite and > 0 s, got 0.0"])):
+        code, out, err = _run_cli(capsys, argv, tmp_path)
+        _assert_one_line(code, out, err, 2, words)
+        assert not re.search(r"(?<!-)\bdt\b", err) and "follow_road" not in err, err
+    # the default step is the library's, and --dt at it changes nothing
+    argv = ["maneuver", "--name", "chapter-steer-ramp", "--format", "json", "--series"]
+    code, default, err = _run_cli(capsys, argv, tmp_path)
+    assert code == 0, err
+    assert _run_cli(capsys, [*argv, "--dt", "0.01"], tmp_path)[1] == default
+    assert main(["follow", "--help"]) == 0
+    assert FollowOptions().dt == 0.01 and "[s] (default: 0.01)" in " ".join(
+        capsys.readouterr().out.split())

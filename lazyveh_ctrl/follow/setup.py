@@ -103,7 +103,7 @@ def _check_run_size(road: Road, v_x, dt: float, n_plants: int) -> None:
         f"{t_end:.6g} s over the {road.length:.6g} m road at steps of dt = {dt:g} s: "
         f"{n_t:.3g} samples x {RUN_SAMPLE_BYTES} B x {1 + n_plants}: the shared setup and "
         f"{n_plants} plant{'s' if n_plants > 1 else ''}",
-        hint="follow a shorter road, or run follow_road with a larger dt")
+        hint="follow a shorter road, or use a larger dt", mentions=("dt",))
 
 
 def _timepts(road: Road, v_x, dt: float, shift, n_plants: int = 1) -> np.ndarray:
