@@ -267,7 +267,7 @@ def test_every_option_has_help_with_its_default_and_unit():
             else:
                 assert "default" in action.help, where  # what happens without it
             if action.type is cli._number:
-                assert re.search(r"\[(m|m/s|m/s\^2|deg|deg/s|-)\]", action.help), where
+                assert re.search(r"\[(m|m/s|m/s\^2|s|deg|deg/s|-)\]", action.help), where
     assert {"--law", "--feedback", "--format", "--engine", "--ay-max", "--steer-max",
             "--steer-rate-max", "--lane-half-width", "--csv", "--series", "--file"} <= seen
 
