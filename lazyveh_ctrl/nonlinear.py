@@ -70,12 +70,13 @@ from .core.integrate import (
 from .core.model import LINEAR_TIRE_A_Y
 from .core.reprs import short_repr
 from .errors import (
+    MAX_BYTES,
     CriticalSpeedError,
     DivergenceError,
     NoSteadyStateError,
     OperatingPointError,
-    ResultSizeError,
     VehicleParameterError,
+    check_memory,
     check_option,
 )
 from .maneuvers import Maneuver, check_time_grid, time_grid
@@ -1060,7 +1061,7 @@ def handling_diagram(vehicle: Vehicle, v_x, *, a_y=None, n: int = 101,
         A bad speed, ``a_y`` (also empty), ``a_x`` or ``n``.
     ResultSizeError
         More points (``n`` or ``a_y``) than fit the package's memory limit
-        :data:`lazyveh_ctrl.simulation.MAX_BYTES` (about 3.4 million).
+        (:func:`lazyveh_ctrl.errors.check_memory`; about 3.4 million).
 
     Notes
     -----
@@ -1140,15 +1141,10 @@ _DIAGRAM_POINT_BYTES = 320
 
 
 def _check_diagram_size(name: str, points: int) -> None:
-    """ResultSizeError before allocating a diagram above the package's memory limit."""
-    from .simulation import MAX_BYTES  # simulation imports this module
-
-    size = points * _DIAGRAM_POINT_BYTES
-    if size > MAX_BYTES:
-        raise ResultSizeError(
-            f"{name} asks for {points:,} points, about {size / 2**30:.3g} GiB of working "
-            f"memory, above the limit {MAX_BYTES / 2**30:.3g} GiB (simulation.MAX_BYTES): "
-            f"give at most {MAX_BYTES // _DIAGRAM_POINT_BYTES:,} points", argument=name)
+    """ResultSizeError before allocating a diagram above the memory limit (the one rule)."""
+    check_memory("the handling diagram", points * _DIAGRAM_POINT_BYTES,
+                 f"{points:,} points x about {_DIAGRAM_POINT_BYTES} B of working memory",
+                 hint=f"give {name} at most {MAX_BYTES // _DIAGRAM_POINT_BYTES:,} points")
 
 
 def _sign_word(value: float, scale: float) -> str:

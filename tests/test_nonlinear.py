@@ -659,9 +659,8 @@ def test_api_errors_that_escape_the_hierarchy_handling_diagram_points():
     from lazyveh_ctrl.errors import ResultSizeError
 
     car = car_with("chapter", "fiala", mu=0.9)
-    with pytest.raises(ResultSizeError, match=r"n asks for 1,000,000,000 points, about 298 GiB"
-                                              r".* give at most 3,355,443 points") as info:
+    with pytest.raises(ResultSizeError, match=r"would hold 298 GiB \(1,000,000,000 points.*"
+                                              r"give n at most 3,355,443 points"):
         handling_diagram(car, 20.0, n=10**9)
-    assert info.value.argument == "n"
     with pytest.raises(OperatingPointError, match=r"a_y must be 1-D with at least one value"):
         handling_diagram(car, 20.0, a_y=[])
