@@ -1010,8 +1010,9 @@ def _function_source(name: str, q: _Quantity) -> str:
     return "\n".join(lines) + "\n"
 
 
+@functools.cache
 def generate() -> str:
-    """Source text of :mod:`lazyveh_ctrl.core.derived` from the derivation now.
+    """Source text of :mod:`lazyveh_ctrl.core.derived` from the derivation now (cached).
 
     Returns
     -------
@@ -1095,10 +1096,16 @@ def check_generated(text: str | None = None) -> list[str]:
                             f"{len(new)}")
             continue
         for i, (old_text, expr) in enumerate(zip(stored_src[name], new, strict=True)):
-            old = sp.sympify(old_text)
-            if not _same(old, expr):
-                problems.append(f"{name}[{i}] differs from the derivation: {old} != {expr}")
+            if not _same_as_stored(old_text, expr):
+                problems.append(f"{name}[{i}] differs from the derivation: "
+                                f"{sp.sympify(old_text)} != {expr}")
     return problems
+
+
+@functools.lru_cache(maxsize=256)
+def _same_as_stored(old_text: str, expr) -> bool:
+    """:func:`_same` of a stored ``srepr`` and an expression (cached: both immutable)."""
+    return _same(sp.sympify(old_text), expr)
 
 
 def _same(a, b) -> bool:
