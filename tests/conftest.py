@@ -1,13 +1,35 @@
 import os
+import sys
 
+
+def _do_not_rewrite_hypothesis():
+    """Let hypothesis import as a plain library, without pytest's assertion rewriting.
+
+    pytest rewrites the asserts of every module of a plugin's distribution, and
+    hypothesis ships its pytest plugin: so its ~80 library modules are parsed and
+    rewritten at start-up in every process (the xdist controller and each worker), and
+    under PYTHONDONTWRITEBYTECODE never cached (about 0.8 CPU-s a process). Its own
+    internal asserts gain nothing from it; its plugin module stays rewritten. The
+    rewriting hook's marks are pytest internals: without them this does nothing.
+    """
+    for hook in sys.meta_path:
+        marked = getattr(hook, "_must_rewrite", None)
+        if isinstance(marked, set) and "hypothesis" in marked and "hypothesis" not in sys.modules:
+            marked.discard("hypothesis")
+            getattr(hook, "_marked_for_rewrite_cache", {}).clear()
+
+
+_do_not_rewrite_hypothesis()
 os.environ.setdefault("MPLBACKEND", "Agg")
+if os.environ["MPLBACKEND"].lower() != "agg" or "matplotlib" in sys.modules:
+    # matplotlib reads MPLBACKEND when imported: only another backend, or an earlier
+    # import, needs forcing (and the xdist controller never imports matplotlib)
+    import matplotlib
 
-import matplotlib  # noqa: E402
-import numpy as np  # noqa: E402
+    matplotlib.use("Agg")
+
 import pytest  # noqa: E402
 from hypothesis import settings  # noqa: E402
-
-matplotlib.use("Agg")
 
 settings.register_profile("lazyveh", derandomize=True, deadline=None, max_examples=60)
 settings.load_profile("lazyveh")
@@ -22,6 +44,8 @@ def chapter_car():
 
 @pytest.fixture
 def rng():
+    import numpy as np
+
     return np.random.default_rng(20261213)
 
 
