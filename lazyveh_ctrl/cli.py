@@ -40,6 +40,7 @@ from .core.conventions import (
     STEADY_STATE_NAMES,
     STEADY_STATE_UNITS,
     finite_or_none,
+    no_negative_zero,
 )
 from .core.model import LINEAR_TIRE_A_Y
 from .errors import (
@@ -316,18 +317,7 @@ def _json_number(x):
 
 def _print_json(obj):
     """Every command's JSON: SI numbers, no NaN, and no negative zero (-0.0 is 0.0)."""
-    print(json.dumps(_no_negative_zero(obj), indent=2, allow_nan=False))
-
-
-def _no_negative_zero(obj):
-    """``obj`` with each float ``x`` as ``x + 0.0`` (the one float that changes is -0.0)."""
-    if isinstance(obj, float):
-        return obj + 0.0
-    if isinstance(obj, dict):
-        return {k: _no_negative_zero(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_no_negative_zero(v) for v in obj]
-    return obj
+    print(json.dumps(no_negative_zero(obj), indent=2, allow_nan=False))
 
 
 # -- files ---------------------------------------------------------------------------

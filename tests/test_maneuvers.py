@@ -278,3 +278,11 @@ def test_negative_zero_still_appears_in_json(capsys, argv):
              "icr": lambda d: (d["x_0"], d["beta"])}[argv[0]](data)
     assert np.all(np.asarray(zeros) == 0.0)  # the values the issue found as -0.0
     assert _zeros(data) and set(_zeros(data)) == {1.0}
+
+
+def test_negative_zero_still_appears_in_json_numbers_json(quick_report):
+    """The report's numbers.json is written by the same rule: every zero is +0.0."""
+    import json
+
+    data = json.loads((quick_report[0].out / "numbers.json").read_text(encoding="utf-8"))
+    assert _zeros(data) and set(_zeros(data)) == {1.0}

@@ -34,6 +34,7 @@ __all__ = [
     "STEADY_STATE_NAMES",
     "STEADY_STATE_UNITS",
     "finite_or_none",
+    "no_negative_zero",
 ]
 
 #: Physical fields of a vehicle, in the order of the last axis of the core's
@@ -148,3 +149,28 @@ def finite_or_none(x):
         return [finite_or_none(v) for v in a]
     v = float(a)
     return v if math.isfinite(v) else None
+
+
+def no_negative_zero(obj):
+    """A JSON document with each float ``x`` as ``x + 0.0``: no ``-0.0`` in the output.
+
+    The one rule of every JSON the package writes (the CLI's ``--format json``
+    and the report's ``numbers.json``); the only float it changes is -0.0.
+
+    Parameters
+    ----------
+    obj : dict, list, tuple, float or other
+        The document; dicts, lists and tuples are walked (tuples become lists).
+
+    Examples
+    --------
+    >>> no_negative_zero({"v_y": -0.0, "x": [-0.0, 1.5, "a"]})
+    {'v_y': 0.0, 'x': [0.0, 1.5, 'a']}
+    """
+    if isinstance(obj, float):
+        return obj + 0.0
+    if isinstance(obj, dict):
+        return {k: no_negative_zero(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [no_negative_zero(v) for v in obj]
+    return obj

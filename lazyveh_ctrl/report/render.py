@@ -436,7 +436,7 @@ def render_html(vehicle, rows: list[TableRow] | list[StudyRow], figures: list,
 
 
 def render_json(numbers: dict) -> str:
-    """``numbers.json``: the numbers as indented JSON (no NaN or inf).
+    """``numbers.json``: the numbers as indented JSON (no NaN or inf, no -0.0).
 
     Parameters
     ----------
@@ -447,4 +447,6 @@ def render_json(numbers: dict) -> str:
     -------
     str
     """
-    return json.dumps(numbers, indent=1, allow_nan=False)
+    from ..core.conventions import no_negative_zero
+
+    return json.dumps(no_negative_zero(numbers), indent=1, allow_nan=False)
