@@ -167,11 +167,14 @@ _FILE_OPTIONAL = ("name", "description", "x0")
 
 
 def _file_numbers(where: str, key: str, value, unit: str, size: int | None = None) -> list:
-    """A TOML array of plain numbers (no booleans, no strings), or ManeuverError."""
-    if not isinstance(value, list) or not all(
-            isinstance(x, int | float) and not isinstance(x, bool) for x in value):
+    """A TOML array of plain numbers (errors.check_numbers: no booleans, no strings)."""
+    try:
+        if not isinstance(value, list):
+            raise ManeuverError("not an array")
+        check_numbers(key, value, unit, ManeuverError)
+    except ManeuverError:
         raise ManeuverError(f"{where}: [maneuver] {key}: expected an array of numbers in "
-                            f"{unit}, got {repr(value)[:200]}")
+                            f"{unit}, got {repr(value)[:200]}") from None
     if size is not None and len(value) != size:
         raise ManeuverError(f"{where}: [maneuver] {key}: expected {size} numbers ({unit}), "
                             f"got {len(value)}")
