@@ -305,7 +305,7 @@ def _check_single_trace(response) -> None:
         raise LazyVehError(f"response must be a control.TimeResponseData of one maneuver "
                            f"(from simulate), got {type(response).__name__}",
                            argument="response")
-    if response.ntraces > 1 or np.ndim(response.outputs) != 2:
+    if response.ntraces > 1 or np.ndim(response.outputs) > 2:
         raise LazyVehError(
             f"response must be a single trace (the response of one maneuver, "
             f"simulate(vehicle, maneuver)), got a batch of {response.ntraces} trace(s)",
