@@ -800,31 +800,26 @@ def _limit_vehicle(vehicle: Vehicle, tire, mu) -> tuple[Vehicle, float | None]:
 
 def _check_levels(levels) -> np.ndarray:
     text = "levels must be a 1-D increasing sequence of at least 2 fractions of the a_y limit"
-    try:
-        arr = np.asarray(levels, dtype=float)
-    except (TypeError, ValueError):
-        raise OperatingPointError(f"{text} [-], got {levels!r}") from None
-    if isinstance(levels, str | bytes) or arr.ndim != 1 or arr.size < 2:
-        raise OperatingPointError(f"{text} [-], got {levels!r}")
+    arr = check_numbers("levels", levels, "[-]")  # strings and booleans are refused
+    if arr.ndim != 1 or arr.size < 2:
+        raise OperatingPointError(f"{text} [-], got {levels!r}", argument="levels")
     bad = ~((arr > 0) & (arr < 1))
     if np.any(bad):
         raise OperatingPointError(
             f"{text}, each > 0 and < 1 [-] (at 1 and beyond there is no steady state), got "
-            f"{float(arr[bad][0])!r}")
+            f"{float(arr[bad][0])!r}", argument="levels")
     if np.any(np.diff(arr) <= 0):
-        raise OperatingPointError(f"{text}, strictly increasing [-], got {arr.tolist()}")
+        raise OperatingPointError(f"{text}, strictly increasing [-], got {arr.tolist()}",
+                                  argument="levels")
     return arr
 
 
 def _check_thresholds(thresholds) -> tuple:
     text = "thresholds must be increasing relative errors, each > 0 and < 10 [-]"
-    try:
-        arr = np.atleast_1d(np.asarray(thresholds, dtype=float))
-    except (TypeError, ValueError):
-        raise OperatingPointError(f"{text}, got {thresholds!r}") from None
-    if (isinstance(thresholds, str | bytes) or arr.ndim != 1 or arr.size == 0
+    arr = np.atleast_1d(check_numbers("thresholds", thresholds, "[-]"))
+    if (arr.ndim != 1 or arr.size == 0
             or not np.all((arr > 0) & (arr < 10)) or np.any(np.diff(arr) <= 0)):
-        raise OperatingPointError(f"{text}, got {thresholds!r}")
+        raise OperatingPointError(f"{text}, got {thresholds!r}", argument="thresholds")
     return tuple(float(x) for x in arr)
 
 

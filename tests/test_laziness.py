@@ -207,3 +207,22 @@ def test_api_errors_that_escape_the_hierarchy_laziness_map_magnitudes(chapter_ca
         laziness_map(chapter_car, **kwargs)
     assert info.value.argument == next(k for k in kwargs if k not in ("kind", "output"))
     assert words in str(info.value), str(info.value)
+
+
+@pytest.mark.parametrize(("kwargs", "argument", "words"), [
+    ({"levels": ["0.2", "0.5"]}, "levels", "levels must be numbers in [-], got ['0.2', '0.5']"),
+    ({"levels": [True, False]}, "levels", "levels must be numbers in [-], got [True, False]"),
+    ({"levels": [0.2, 1.5]}, "levels", "each > 0 and < 1 [-]"),
+    ({"thresholds": "0.1"}, "thresholds", "thresholds must be numbers in [-], got '0.1'"),
+    ({"thresholds": [0.1, 0.05]}, "thresholds", "thresholds must be increasing"),
+], ids=["levels strings", "levels booleans", "levels 1.5", "thresholds string",
+        "thresholds decreasing"])
+def test_api_errors_that_escape_the_hierarchy_laziness_limit_levels(chapter_car, kwargs,
+                                                                    argument, words):
+    """Strings and booleans were read as numbers by numpy ('0.2' as 0.2, True as 1)."""
+    from lazyveh_ctrl.errors import LazyVehError
+    from lazyveh_ctrl.laziness import laziness_limit
+
+    with pytest.raises(LazyVehError) as info:
+        laziness_limit(chapter_car, tire="fiala", mu=0.9, **kwargs)
+    assert info.value.argument == argument and words in str(info.value), str(info.value)
