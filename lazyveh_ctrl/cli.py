@@ -341,9 +341,10 @@ def _output_kind(path) -> str:
     """What an output file name is now, which decides how it is written.
 
     ``"file"``: a regular file, or nothing yet (a dangling symlink too):
-    written to a part file and renamed into place (:func:`_write_output`).
-    ``"stream"``: a character device (``/dev/null``, a terminal) or a FIFO
-    (also ``/dev/stdout`` on a pipe): written into as it is, never replaced.
+    written to a part file and renamed into place (:func:`_write_output`);
+    a symlink to one is replaced, not followed. ``"stream"``: a character
+    device (``/dev/null``, a terminal) or a FIFO, also through a symlink
+    (``/dev/stdout``): written into as it is, never replaced.
     Otherwise what it is (``"folder"``, ``"block device"``, ``"socket"``):
     not written.
 

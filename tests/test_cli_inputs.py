@@ -1000,6 +1000,7 @@ class InterruptOn:
             exec("os.kill(os.getpid(), signal.SIGINT)\nwhile True: pass")
 
 
+signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal, always
 sys.meta_path.insert(0, InterruptOn())
 '''
 
