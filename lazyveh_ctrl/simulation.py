@@ -244,8 +244,8 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
         model = cars[saturating.index(True)].tire.model
         raise OptionError(
             f"engine 'fast' is the linear tire's kernel (eq. 1.14) and the vehicle's tire is "
-            f"{model}; use engine='scipy' or 'control' (or the default, None)",
-            argument="engine")
+            f"{model}; use engine 'scipy' or 'control', or leave engine unset (the default: "
+            "scipy for a saturating tire)", argument="engine", mentions=("engine",))
     t = time_grid(mans) if timepts is None else check_time_grid(timepts)
     light = keep is not None
     n_arrays = len(keep) if light else len(PATH_OUTPUTS) + len(PATH_STATES) + 2

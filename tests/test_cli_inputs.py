@@ -1086,6 +1086,10 @@ NAMED_FLAGS = [
     pytest.param(["road", "check", "chapter-road-2", "--speed-profile", "limit", "--ay-max",
                   "1e-12"], {}, ["--ay-max = 1e-12 m/s^2 allows only"], ["a_y_max"],
                  id="speed profile limit: a_y_max"),
+    pytest.param(["maneuver", "--name", "chapter-steer-ramp", "--engine", "fast", "--tire",
+                  "fiala", "--mu", "0.9"], {},
+                 ["--engine 'fast' is", "use --engine 'scipy' or 'control', or leave --engine "
+                  "unset"], ["engine=", "None"], id="engine: the API's engine='scipy', None"),
     pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
                  {"m.toml": MANEUVER.replace("25.0]", "2000.0]")},
                  ["--file: ", "v_x must be", "got 2000.0"], [], id="maneuver file: a speed"),
