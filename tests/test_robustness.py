@@ -11,9 +11,14 @@ from lazyveh_ctrl.errors import InfeasibleRoadError, LazyVehError, OptionError
 from lazyveh_ctrl.follow import FollowOptions
 from lazyveh_ctrl.plant import lateral_plant
 from lazyveh_ctrl.robustness import FOLLOW_METRICS, SweepDefinitionError
+from lazyveh_ctrl.roads import Arc, Clothoid, Line, Road
 
 CAR = Vehicle.from_preset("chapter")
-ROAD = roads.chapter_road_2()
+#: Road 2's pieces (line, clothoids, arc at R = 100 m) on 125 m instead of 956 m: a batch
+#: of the kernel costs per time step, and every sweep runs one per chunk. The metrics-only
+#: mode on road 2 itself is tests/test_closedloop.py's.
+ROAD = Road([Line(10.0), Clothoid(30.0, 0.0, 0.01), Arc(40.0, 0.01),
+             Clothoid(30.0, 0.01, 0.0), Line(15.0)], name="road 2's pieces")
 FOLLOW = {"road": ROAD, "v_x": 22.0, "law": "inverse", "feedback": "lqr"}
 SPREAD = {"cornering_stiffness_front": 0.2, "cornering_stiffness_rear": 0.2, "mass": 0.1,
           "yaw_inertia": 0.1}
