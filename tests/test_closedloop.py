@@ -71,8 +71,9 @@ def test_metrics_only_mode_matches_full_mode_off_the_local_range():
     # open loop through the kernel (zero gain, the law read at the car's own arc length):
     # the static law leaves this road by metres, and the along-track offset passes
     # LOCAL_OFFSET_RANGE, so those samples take the exact projection
-    road = Road([Line(40.0), Clothoid(60.0, 0.0, 0.01), Arc(120.0, 0.01),
-                 Clothoid(60.0, 0.01, 0.0), Line(60.0)], name="open")
+    # LOCAL_OFFSET_RANGE (2 m) on 300 to 370 samples of 220 m, up to 2.9 and 3.9 m
+    road = Road([Line(20.0), Clothoid(40.0, 0.0, 0.01), Arc(100.0, 0.01),
+                 Clothoid(40.0, 0.01, 0.0), Line(20.0)], name="open")
     setup = prepare_follow(CAR, road, V, FollowOptions(law="static", s_source="projection"))
     params = CAR.params * np.array([[1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
                                     [1.05, 1.0, 1.0, 1.05, 1.0, 1.0]])
@@ -102,9 +103,11 @@ def test_metrics_only_mode_matches_full_mode_on_lines_and_arcs():
 
 
 def test_a_plant_gives_the_same_trajectory_alone_and_in_any_batch():
-    # one plant runs on Python floats, a batch on arrays: the same IEEE operations
-    setup = prepare_follow(CAR, roads.chapter_road_2(), V,
-                           FollowOptions(law="inverse", feedback="lqr"))
+    # one plant runs on Python floats, a batch on arrays: the same IEEE operations. Road
+    # 2's pieces over 125 m (a batch costs per time step: about 0.8 CPU-s a run on road 2)
+    road = Road([Line(10.0), Clothoid(30.0, 0.0, 0.01), Arc(40.0, 0.01),
+                 Clothoid(30.0, 0.01, 0.0), Line(15.0)], name="road 2's pieces")
+    setup = prepare_follow(CAR, road, V, FollowOptions(law="inverse", feedback="lqr"))
     params = _plants(7, 0.2, 3)
     x0 = setup.initial_errors(params)
     states, delta = simulate_closed_loop(setup.kernel, params, x0)
@@ -115,6 +118,7 @@ def test_a_plant_gives_the_same_trajectory_alone_and_in_any_batch():
     alone = closed_loop_metrics(setup.kernel, params[4:5], x0[4:5])
     for f in FIELDS_METRICS:
         assert getattr(fast, f)[4] == getattr(alone, f)[0], f
+    assert fast.max_cross_track_error[4] > 1e-4  # not trivially zero
 
 
 def test_straight_line_exact():
