@@ -113,12 +113,18 @@ HALF_SHORT = Road([Line(10.0), Clothoid(30.0, 0.0, 0.01), Arc(40.0, 0.01),
                    Clothoid(30.0, 0.01, 0.0), Line(15.0)], name="half short")
 
 
+#: The same pieces again at half the length (62.5 m): for the closed loop on python-control,
+#: whose cost is its interconnection's, about 1 ms per right-hand side.
+QUARTER_SHORT = Road([Line(5.0), Clothoid(15.0, 0.0, 0.01), Arc(20.0, 0.01),
+                      Clothoid(15.0, 0.01, 0.0), Line(7.5)], name="quarter short")
+
+
 def test_fast_engine_matches_control_closed_loop(car, worse):
     # python-control's interconnect costs 9 CPU-s by DOP853 at rtol 1e-8 and 20 s at
     # 1e-10, where the two agree to about 2e-9 m. The held inputs kink at every sample,
     # where a high order does not pay: RK45 at 1e-9 costs half of DOP853 at 1e-8, and its
     # own error, up to about 1e-7 m (4e-8 m for DOP853 at 1e-8), bounds the agreement.
-    road = HALF_SHORT
+    road = QUARTER_SHORT
     fast = follow_road(car, road, V2, law="inverse", feedback="lqr", plant=worse)
     ref = follow_road(car, road, V2, law="inverse", feedback="lqr", plant=worse,
                       engine="control",
@@ -131,10 +137,13 @@ def test_fast_engine_matches_control_closed_loop(car, worse):
 
 @pytest.mark.parametrize("engine", ["control", "scipy"])
 def test_open_loop_engines_agree(car, engine):
-    # on HALF_SHORT they agree to 8e-10 m (at python-control's tolerance 1e-10)
-    fast = follow_road(car, HALF_SHORT, V2, law="inverse")
+    # on HALF_SHORT they agree to 8e-10 m (at python-control's tolerance 1e-10), at
+    # dt = 0.01 s and at 0.05 s: the engines hold the steer alike. python-control's
+    # solve_ivp runs across the samples, where the held steer kinks: at 0.05 s it costs a
+    # quarter of its cost at 0.01 s
+    fast = follow_road(car, HALF_SHORT, V2, law="inverse", dt=0.05)
     assert fast.max_cross_track_error > 1e-3  # the comparison is not trivially zero
-    other = follow_road(car, HALF_SHORT, V2, law="inverse", engine=engine)
+    other = follow_road(car, HALF_SHORT, V2, law="inverse", engine=engine, dt=0.05)
     np.testing.assert_allclose(fast.cross_track_error, other.cross_track_error, atol=1e-7)
 
 
