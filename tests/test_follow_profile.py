@@ -25,6 +25,12 @@ def limit_profile():
     return speed_profile.limit(CAR, ROAD_1, **LIMITS)
 
 
+@pytest.fixture(scope="module")
+def static_run(limit_profile):
+    """The static law on road 1 along the limit profile: run once for three tests."""
+    return follow_road(CAR, ROAD_1, limit_profile, law="static", **CHECK)
+
+
 def test_speed_coefficients_give_the_state_matrices():
     params = np.array([CAR.params, 1.3 * CAR.params])
     p00, p01, p10, p11, b0, b1 = speed_coefficients(params)
@@ -36,8 +42,15 @@ def test_speed_coefficients_give_the_state_matrices():
         np.testing.assert_allclose(b, np.stack([b0, b1], -1), rtol=1e-15)
 
 
-@pytest.mark.parametrize("road", [roads.chapter_road_1(), roads.chapter_road_2()],
-                         ids=lambda r: r.name)
+#: The pieces of roads 1 and 2 (road 1 starts on an arc, road 2 on a clothoid and ends on
+#: a line) over 160 and 170 m instead of 800 and 956 m: the runs cost per time step.
+SHORT_1 = Road([Arc(60.0, 1.0 / 160.0), Clothoid(40.0, 1.0 / 160.0, 1.0 / 80.0),
+                Arc(60.0, 1.0 / 80.0)], name="road 1's pieces")
+SHORT_2 = Road([Clothoid(40.0, 0.0, 0.01), Arc(60.0, 0.01), Clothoid(40.0, 0.01, 0.0),
+                Line(30.0)], name="road 2's pieces")
+
+
+@pytest.mark.parametrize("road", [SHORT_1, SHORT_2], ids=["road-1-pieces", "road-2-pieces"])
 @pytest.mark.parametrize("law, feedback", [("static", None), ("preview", None),
                                            ("inverse", None), ("static", "lqr"),
                                            ("inverse", "lqr")])
@@ -66,11 +79,13 @@ def test_static_law_against_solve_ivp_on_a_table():
     reference runs from sample to sample (the held steer kinks at each one) and across
     the knots and joins (where v_x(s) and the curvature kink): converged, the same to
     1e-11 m at rtol 1e-10 and 1e-12. At dt = 0.1 s and two RK4 substeps the kernel is
-    within 9e-8 m of it (1.8e-6 m with one substep).
+    within 9e-8 m of it on road 2 (1.8e-6 m with one substep), 2.6e-7 m on road 2's
+    pieces over 170 m, whose clothoids are three times as steep (each solve_ivp from
+    sample to sample costs a millisecond or more: road 2 has 500 samples, these 100).
     """
-    road = roads.chapter_road_2()
-    prof = speed_profile.table([0.0, 150.0, 400.0, road.length + 1.0],
-                               [14.0, 22.0, 16.0, 20.0], name="table")
+    road = SHORT_2
+    prof = speed_profile.table([0.0, 40.0, 110.0, road.length + 1.0],
+                               [14.0, 18.0, 16.0, 17.0], name="table")
     res = follow_road(CAR, road, prof, law="static", dt=0.1, substeps=2)
     p = CAR.params
     t, held = res.time, np.asarray(res.delta)
@@ -137,8 +152,8 @@ def test_goals_on_road_1_at_the_limit_profile(limit_profile):
     np.testing.assert_allclose(closed.gain, k_start, rtol=1e-12)
 
 
-def test_profile_run_series_and_json(limit_profile):
-    res = follow_road(CAR, ROAD_1, limit_profile, law="static", **CHECK)
+def test_profile_run_series_and_json(limit_profile, static_run):
+    res = static_run
     t_end = float(limit_profile.time(ROAD_1.length))
     assert res.time[-1] == pytest.approx(t_end, rel=1e-12)
     np.testing.assert_allclose(res.s_ref, limit_profile.arc_length(res.time), rtol=0,
@@ -154,9 +169,9 @@ def test_profile_run_series_and_json(limit_profile):
 
 def test_engines_agree_along_a_profile():
     # a short road (python-control's interconnect costs seconds per simulated second) and a
-    # profile that brakes into the bend and drives out of it
-    road = Road([Line(10.0), Clothoid(30.0, 0.0, 0.01), Arc(40.0, 0.01),
-                 Clothoid(30.0, 0.01, 0.0), Line(15.0)], name="short")
+    # profile that brakes into the bend and drives out of it (20.5 -> 17.3 -> 19.7 m/s)
+    road = Road([Line(5.0), Clothoid(15.0, 0.0, 0.01), Arc(20.0, 0.01),
+                 Clothoid(15.0, 0.01, 0.0), Line(7.5)], name="short")
     prof = speed_profile.limit(CAR, road, a_y_max=3.0, a_x_min=-3.0, a_x_max=2.0, v_x_max=25.0)
     worse = CAR.replace(cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
     fast = follow_road(CAR, road, prof, law="inverse", feedback="lqr", plant=worse, dt=0.02)
@@ -206,7 +221,7 @@ def test_bad_profiles_are_refused(limit_profile):
         follow_road(demo, ROAD_1, speed_profile.constant(60.0), check=False)
 
 
-def test_static_law_error_is_the_lazy_drift(limit_profile):
+def test_static_law_error_is_the_lazy_drift(static_run):
     """The chapter's mechanism explains the static law's error along the profile.
 
     The car is lazy: its state is the steady state of the moment plus the
@@ -219,7 +234,7 @@ def test_static_law_error_is_the_lazy_drift(limit_profile):
     """
     from scipy.integrate import cumulative_trapezoid
 
-    res = follow_road(CAR, ROAD_1, limit_profile, law="static", **CHECK)
+    res = static_run
     t, v = res.time, res.v_x_samples
     delta = ROAD_1.curvature(res.s_ref) / steady_state_gains(CAR, v, "kappa")
     gains = steady_state_gains(CAR, v)
@@ -239,15 +254,24 @@ def test_static_law_error_is_the_lazy_drift(limit_profile):
     np.testing.assert_allclose(predicted, res.cross_track_error, rtol=0, atol=0.15 * peak)
 
 
-def test_monte_carlo_along_a_profile(limit_profile):
+@pytest.fixture(scope="module")
+def short_profile():
+    """The limit profile on road 1's pieces over 160 m: 25.3 m/s on R = 160 m, 17.9 on 80.
+
+    For the batch runs of the kernel, which cost per time step whatever the batch.
+    """
+    return speed_profile.limit(CAR, SHORT_1, **LIMITS)
+
+
+def test_monte_carlo_along_a_profile(short_profile):
     from lazyveh_ctrl import sweep
 
     spread = {"cornering_stiffness_front": 0.2, "cornering_stiffness_rear": 0.2}
-    res = sweep("follow", CAR, spread=spread, n=6, seed=7, road=ROAD_1, v_x=limit_profile,
+    res = sweep("follow", CAR, spread=spread, n=6, seed=7, road=SHORT_1, v_x=short_profile,
                 law="inverse", feedback="lqr", dt=0.02, **CHECK)
     for rec in res.records[:3]:
         plant = CAR.replace(**{f: rec[f] for f in spread})
-        one = follow_road(CAR, ROAD_1, limit_profile, law="inverse", feedback="lqr",
+        one = follow_road(CAR, SHORT_1, short_profile, law="inverse", feedback="lqr",
                           plant=plant, dt=0.02, **CHECK)
         # the metrics-only kernel against the full series of one run
         assert rec["max_cross_track_error"] == pytest.approx(one.max_cross_track_error,
@@ -256,21 +280,22 @@ def test_monte_carlo_along_a_profile(limit_profile):
             one.max_a_y, rel=1e-9)
 
 
-def test_a_plant_runs_the_same_alone_and_in_a_batch_along_a_profile(limit_profile):
+def test_a_plant_runs_the_same_alone_and_in_a_batch_along_a_profile(short_profile):
     cars = [CAR, CAR.replace(mass=1.1 * CAR.mass),
             CAR.replace(cornering_stiffness_rear=0.9 * CAR.cornering_stiffness_rear)]
-    batch = follow_road(CAR, ROAD_1, limit_profile, law="inverse", feedback="lqr", plant=cars,
-                        dt=0.02, **CHECK)
+    batch = follow_road(CAR, SHORT_1, short_profile, law="inverse", feedback="lqr",
+                        plant=cars, dt=0.02, **CHECK)
     for i, car in enumerate(cars):
-        alone = follow_road(CAR, ROAD_1, limit_profile, law="inverse", feedback="lqr",
+        alone = follow_road(CAR, SHORT_1, short_profile, law="inverse", feedback="lqr",
                             plant=car, dt=0.02, **CHECK)
         # the same IEEE operations on floats and on arrays: equal to the last bit
         np.testing.assert_array_equal(batch.cross_track_error[i], alone.cross_track_error)
     assert batch.max_cross_track_error[1] != batch.max_cross_track_error[0]
 
 
-def test_the_static_law_at_the_cars_own_arc_length_along_a_profile(limit_profile):
-    by_time = follow_road(CAR, ROAD_1, limit_profile, law="static", **CHECK)
+def test_the_static_law_at_the_cars_own_arc_length_along_a_profile(limit_profile,
+                                                                    static_run):
+    by_time = static_run
     own = follow_road(CAR, ROAD_1, limit_profile, law="static", s_source="projection",
                       **CHECK)
     # reading the road where the car is, not where the reference point is, changes the

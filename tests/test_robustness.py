@@ -6,12 +6,12 @@ import control as ct
 import numpy as np
 import pytest
 
-from lazyveh_ctrl import Vehicle, follow_road, maneuvers, roads, simulate, sweep
+from lazyveh_ctrl import Vehicle, follow_road, maneuvers, simulate, sweep
 from lazyveh_ctrl.errors import InfeasibleRoadError, LazyVehError, OptionError
 from lazyveh_ctrl.follow import FollowOptions
 from lazyveh_ctrl.plant import lateral_plant
-from lazyveh_ctrl.robustness import FOLLOW_METRICS, SweepDefinitionError
 from lazyveh_ctrl.roads import Arc, Clothoid, Line, Road
+from lazyveh_ctrl.robustness import FOLLOW_METRICS, SweepDefinitionError
 
 CAR = Vehicle.from_preset("chapter")
 #: Road 2's pieces (line, clothoids, arc at R = 100 m) on 125 m instead of 956 m: a batch
