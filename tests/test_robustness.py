@@ -6,7 +6,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from lazyveh_ctrl import Vehicle, follow_road, maneuvers, simulate, sweep
+from lazyveh_ctrl import Vehicle, follow_road, maneuvers, roads, simulate, sweep
 from lazyveh_ctrl.errors import InfeasibleRoadError, LazyVehError, OptionError
 from lazyveh_ctrl.follow import FollowOptions
 from lazyveh_ctrl.plant import lateral_plant
