@@ -31,7 +31,9 @@ __all__ = [
     "A_X_MAX",
     "CHAPTER_A_Y_MAX",
     "MAX_SAMPLES",
+    "MAX_TIME",
     "MIN_STEPS",
+    "MIN_STEP_SPACINGS",
     "Maneuver",
     "chapter_merge",
     "check_time_grid",
@@ -57,7 +59,13 @@ MAX_SAMPLES = 10**7
 #: Fewest steps of a time grid: a maneuver shorter than this many ``dt`` is sampled
 #: at its duration / MIN_STEPS (a 5 ms maneuver at dt = 0.01 s would have one step).
 MIN_STEPS = 10
-#: Smallest time step of a grid relative to the spacing of doubles at its times:
+#: Largest |time| of a time grid or a maneuver's breakpoints [s] (11.6 days): doubles
+#: there are 1.2e-10 s apart, finer than any step a car needs; near 1e14 s they are
+#: 0.016 s apart and no integrator can step.
+MAX_TIME = 1e6
+#: Smallest step of any time grid, in spacings of doubles at its largest time.
+MIN_STEP_SPACINGS = 8
+#: Smallest uniform step of a grid relative to the spacing of doubles at its times:
 #: below it, t0 + k dt rounds by more than 0.1 % of a step (near 1e14 s doubles
 #: are 0.016 s apart), and the integrators cannot step.
 _STEP_PER_SPACING = 1e3
@@ -79,9 +87,9 @@ def time_grid(maneuvers, dt: float = 0.01) -> np.ndarray:
     ndarray
         Multiples of the step from the earliest start to the latest end [s],
         merged with every breakpoint (uniform points within 1e-7 steps, at
-        most 1e-9 s, of a breakpoint give way to it), so that inputs that
-        are linear between breakpoints are held exactly by a first-order
-        hold.
+        most 1e-9 s, or within :data:`MIN_STEP_SPACINGS` spacings of doubles,
+        of a breakpoint give way to it), so that inputs that are linear
+        between breakpoints are held exactly by a first-order hold.
 
     Raises
     ------
@@ -121,7 +129,7 @@ def time_grid(maneuvers, dt: float = 0.01) -> np.ndarray:
     breakpoints = np.concatenate([m.time for m in mans])
     grid = np.union1d(t0 + step * np.arange(n + 1), breakpoints)
     grid = grid[(grid >= t0) & (grid <= t1)]
-    near = min(1e-9, 1e-7 * step)
+    near = max(min(1e-9, 1e-7 * step), _step_floor(t0, t1))
     # a uniform point within `near` of a breakpoint gives way to it; breakpoints all stay
     is_break = np.isin(grid, breakpoints)
     gap_before = np.concatenate([[np.inf], np.diff(grid)])
@@ -147,6 +155,11 @@ def _as_float_array(values, name: str, unit: str) -> np.ndarray:
 def check_time_grid(values, name: str = "timepts") -> np.ndarray:
     """Validate a time grid: 1-D, at least 2 finite times, strictly increasing [s].
 
+    Every time is within :data:`MAX_TIME` of 0 and each step at least
+    :data:`MIN_STEP_SPACINGS` spacings of doubles at the grid's largest time:
+    far from 0 (near 1e14 s doubles are 0.016 s apart) the integrators have no
+    step to take.
+
     Raises
     ------
     ManeuverError
@@ -158,7 +171,26 @@ def check_time_grid(values, name: str = "timepts") -> np.ndarray:
         i = int(np.argmax(steps <= 0))
         raise ManeuverError(f"{name} must be strictly increasing [s], got {float(t[i])!r} "
                             f"then {float(t[i + 1])!r} at index {i + 1}")
+    far = np.abs(t) > MAX_TIME
+    if np.any(far):
+        raise ManeuverError(
+            f"{name} must be within -{MAX_TIME:g} to {MAX_TIME:g} s (doubles there are "
+            f"{float(np.spacing(MAX_TIME)):.2g} s apart), got {float(t[far][0])!r} s; shift "
+            "the times to start near 0", argument=name)
+    floor = _step_floor(t[0], t[-1])
+    if np.any(steps < floor):
+        i = int(np.argmax(steps < floor))
+        raise ManeuverError(
+            f"{name} steps must be at least {floor:.3g} s ({MIN_STEP_SPACINGS} spacings of "
+            f"doubles near {max(abs(float(t[0])), abs(float(t[-1]))):g} s), got "
+            f"{float(steps[i]):.3g} s after index {i}; shift the times to start near 0",
+            argument=name)
     return t
+
+
+def _step_floor(t0: float, t1: float) -> float:
+    """The smallest step [s] of a time grid from ``t0`` to ``t1`` (check_time_grid)."""
+    return MIN_STEP_SPACINGS * float(np.spacing(max(abs(float(t0)), abs(float(t1)))))
 
 
 #: The keys of a maneuver file's ``[maneuver]`` table and their units, then the optional ones.
@@ -200,7 +232,7 @@ class Maneuver:
     Parameters
     ----------
     time : array_like
-        Breakpoint times [s], strictly increasing, starting anywhere.
+        Breakpoint times [s], strictly increasing, within :data:`MAX_TIME` of 0.
     v_x : array_like
         Forward speed at the breakpoints [m/s], each finite and > 0.
     delta : array_like
@@ -217,8 +249,10 @@ class Maneuver:
     Raises
     ------
     ManeuverError
-        Times not strictly increasing, arrays of different length, a speed
-        <= 0, or a non-finite value. Nothing is simulated then.
+        Times not strictly increasing or beyond :data:`MAX_TIME`, arrays of
+        different length, a speed outside
+        :data:`lazyveh_ctrl.plant.SPEED_RANGE`, a non-finite value, or an
+        argument of the wrong type. Nothing is simulated then.
 
     Examples
     --------

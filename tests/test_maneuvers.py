@@ -207,8 +207,11 @@ def test_maneuver_files_a_5_ms_and_a_1e_9_s_maneuver(tmp_path, capsys, chapter_c
 
 
 @pytest.mark.parametrize("engine", ["fast", "control", "scipy"])
-def test_maneuver_files_times_near_1e14_s_with_a_speed_ramp(tmp_path, capsys, engine):
-    """Refused in one line (doubles there are 0.0156 s apart), before any engine runs."""
+def test_maneuver_files_times_near_1e14_s_with_a_speed_ramp(tmp_path, capsys, chapter_car,
+                                                             engine):
+    """Refused in one line (doubles there are 0.0156 s apart), before any engine runs;
+    a grid given to simulate likewise."""
+    from lazyveh_ctrl import simulate
     from lazyveh_ctrl.cli import main
 
     path = _maneuver_file(tmp_path, [1e14, 1e14 + 1, 1e14 + 3], [10.0, 20.0, 20.0],
@@ -216,20 +219,32 @@ def test_maneuver_files_times_near_1e14_s_with_a_speed_ramp(tmp_path, capsys, en
     assert main(["maneuver", "--file", path, "--engine", engine]) == 2
     out, err = capsys.readouterr()
     assert out == "" and err.splitlines() == [
-        "lazyveh-ctrl: error: time from 100000000000000.0 to 100000000000003.0 s cannot be "
-        f"sampled at steps of 0.01 s: doubles there are {np.spacing(1e14 + 3):.3g} s apart; "
-        "shift the maneuver's time to start near 0"]
+        f"lazyveh-ctrl: error: --file: maneuver file {path!r}: [maneuver] time must be within "
+        f"-1e+06 to 1e+06 s (doubles there are {np.spacing(maneuvers.MAX_TIME):.2g} s apart), "
+        "got 100000000000000.0 s; shift the times to start near 0"]
+    m = Maneuver([0.0, 1.0, 3.0], [10.0, 20.0, 20.0], [0.01] * 3)
+    with pytest.raises(ManeuverError, match=r"^timepts must be within -1e\+06 to 1e\+06 s"):
+        simulate(chapter_car, m, timepts=[1e14, 1e14 + 16.0], engine=engine)
 
 
 def test_maneuver_times_far_from_0_but_resolvable_give_the_same_run(chapter_car):
-    """A speed ramp starting at 1e5 s is the one starting at 0, shifted (fast engine)."""
+    """A speed ramp starting at 9e5 s is the one starting at 0, shifted; a grid whose steps
+    doubles cannot hold there is refused, naming the step and the shift."""
     from lazyveh_ctrl import simulate
 
     at_0 = Maneuver([0.0, 1.0, 3.0], [10.0, 20.0, 20.0], [0.01] * 3)
-    late = Maneuver(at_0.time + 1e5, at_0.v_x, at_0.delta)
+    late = Maneuver(at_0.time + 9e5, at_0.v_x, at_0.delta)
     a, b = simulate(chapter_car, at_0), simulate(chapter_car, late)
-    np.testing.assert_allclose(b.time - 1e5, a.time, atol=1e-9)
+    np.testing.assert_allclose(b.time - 9e5, a.time, atol=1e-9)
     np.testing.assert_allclose(b.states, a.states, rtol=1e-6, atol=1e-9)
+    tiny = Maneuver([9e5, 9e5 + 1e-9], [20.0, 20.0], [0.0, 0.01])
+    with pytest.raises(ManeuverError, match=r"^time from 900000.0 to 900000.000000001 s "
+                                            r"cannot be sampled at steps of 1.04774e-10 s"
+                                            r".*start near 0$"):
+        tiny.timepts()
+    with pytest.raises(ManeuverError, match=r"^timepts steps must be at least 9.31e-10 s \(8 "
+                                            r"spacings of doubles near 900000 s\)"):
+        simulate(chapter_car, late, timepts=9e5 + 1e-10 * np.arange(3))
 
 
 @pytest.mark.parametrize(("make", "argument"), [
