@@ -51,6 +51,7 @@ from .errors import (
     SpeedProfileError,
     VehicleParameterError,
     check_positive,
+    plain_numbers,
 )
 
 __all__ = ["EXIT_NOT_FEASIBLE", "main"]
@@ -1535,7 +1536,7 @@ def main(argv=None) -> int:
         command = args.command
         _check_output_flags(args)
         # numpy scalars in a message print as plain numbers (5.0, not np.float64(5.0))
-        with warnings.catch_warnings(), np.printoptions(legacy="1.25"):
+        with warnings.catch_warnings(), plain_numbers():
             warnings.simplefilter("always", LazyVehWarning)
             warnings.showwarning = log.showwarning
             status = args.func(args) or 0

@@ -19,6 +19,8 @@ __all__ = [
     "check_option",
     "check_positive",
     "check_regular_file",
+    "plain",
+    "plain_numbers",
     "read_toml",
     "CurvatureDiscontinuityWarning",
     "DivergenceError",
@@ -115,6 +117,31 @@ def _word(name: str):
     import re
 
     return re.compile(rf"(?<![\w-]){re.escape(name)}(?!\w)")
+
+
+def plain_numbers():
+    """The context in which numpy values print as plain numbers (``5.0``, ``nan``).
+
+    numpy 2 shows a scalar as ``np.float64(5.0)``, which means nothing to
+    someone who typed 5; its 1.25 scalar repr is the plain number. The CLI
+    runs every command in it, and :func:`plain` formats one value so.
+    """
+    import numpy as np
+
+    return np.printoptions(legacy="1.25")
+
+
+def plain(value) -> str:
+    """``repr(value)`` with numpy values as plain numbers: the one format of a value in a message.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> plain(np.float64(5.0)), plain(np.float64("nan")), plain((np.int64(3), "a"))
+    ('5.0', 'nan', "(3, 'a')")
+    """
+    with plain_numbers():
+        return repr(value)
 
 
 class OptionError(LazyVehError):

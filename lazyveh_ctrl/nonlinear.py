@@ -78,6 +78,7 @@ from .errors import (
     VehicleParameterError,
     check_memory,
     check_option,
+    plain,
 )
 from .maneuvers import Maneuver, check_time_grid, time_grid
 from .plant import (
@@ -760,7 +761,7 @@ def _as_array(value, name: str, unit: str) -> np.ndarray:
         raise OperatingPointError(
             f"{name} must be a number or array in {unit}, got {value!r}") from None
     if not np.all(np.isfinite(arr)):
-        raise OperatingPointError(f"{name} must be finite {unit}, got {value!r}")
+        raise OperatingPointError(f"{name} must be finite {unit}, got {plain(value)}")
     return arr
 
 

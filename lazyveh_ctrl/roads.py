@@ -46,6 +46,7 @@ from .errors import (
     RoadDefinitionError,
     RoadQueryError,
     check_memory,
+    plain,
     read_toml,
 )
 
@@ -102,7 +103,7 @@ def _real(owner: str, field: str, value, unit: str, positive: bool = False,
     if not (math.isfinite(v) and low <= v <= high and (v > 0 or not positive)):
         allowed = (f"between {low:g} and {high:g} {unit}" if bound is not None else
                    f"finite and > 0 {unit}" if positive else f"finite {unit}")
-        raise RoadDefinitionError(f"{owner}: {field} must be {allowed}, got {value!r}")
+        raise RoadDefinitionError(f"{owner}: {field} must be {allowed}, got {plain(value)}")
     return v
 
 

@@ -44,6 +44,7 @@ from .errors import (
     SpeedProfileError,
     check_numbers,
     check_option,
+    plain,
     read_toml,
 )
 from .plant import SPEED_RANGE, check_below_critical, check_speed, critical_speeds
@@ -107,12 +108,12 @@ class SpeedProfile:
             raise SpeedProfileError(
                 f"s and v_x must have the same number of knots, got {s.size} and {v.size}")
         if s[0] != 0.0:
-            raise SpeedProfileError(f"s must start at 0 m (the road start), got {s[0]!r} m")
+            raise SpeedProfileError(f"s must start at 0 m (the road start), got {plain(s[0])} m")
         if np.any(np.diff(s) <= 0):
             i = int(np.argmax(np.diff(s) <= 0))
             raise SpeedProfileError(
-                f"s must be strictly increasing, got s[{i}] = {s[i]!r} m and "
-                f"s[{i + 1}] = {s[i + 1]!r} m")
+                f"s must be strictly increasing, got s[{i}] = {plain(s[i])} m and "
+                f"s[{i + 1}] = {plain(s[i + 1])} m")
         check_speed(v, "v_x")
         check_option("interpolation", self.interpolation, INTERPOLATIONS)
         if not isinstance(self.name, str):

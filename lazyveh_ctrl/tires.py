@@ -42,7 +42,7 @@ import numpy as np
 
 from .core import derived
 from .core.model import GRAVITY
-from .errors import OperatingPointError, VehicleParameterError, check_option
+from .errors import OperatingPointError, VehicleParameterError, check_option, plain
 
 __all__ = [
     "PACEJKA_SHAPE_RTOL",
@@ -96,7 +96,7 @@ def _check_number(name: str, value, kind: str) -> float:
             f"{label} must be a number, got {value!r} of type {type(value).__name__}")
     number = float(value)
     if not math.isfinite(number):
-        raise VehicleParameterError(f"{label} must be finite, got {value!r}")
+        raise VehicleParameterError(f"{label} must be finite, got {plain(value)}")
     if kind in ("mu", "cg_height", "B") and number <= 0:
         raise VehicleParameterError(f"{label} must be > 0, got {number!r}")
     above = number >= low if closed[0] == "[" else number > low

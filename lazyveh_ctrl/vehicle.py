@@ -16,7 +16,7 @@ from importlib import resources
 import numpy as np
 
 from .core.conventions import PARAMETER_UNITS
-from .errors import LazyVehError, VehicleParameterError, read_toml
+from .errors import LazyVehError, VehicleParameterError, plain, read_toml
 from .tires import Tire
 
 __all__ = ["PARAMETER_RANGES", "Vehicle"]
@@ -114,7 +114,7 @@ def _check_field(field: str, value) -> float:
             f"{field} must be between {low:g} and {high:g} {unit}, got an integer of "
             f"{len(str(abs(value)))} digits") from None
     if not (math.isfinite(number) and number > 0):
-        raise VehicleParameterError(f"{field} must be finite and > 0 {unit}, got {value!r}")
+        raise VehicleParameterError(f"{field} must be finite and > 0 {unit}, got {plain(value)}")
     if not (low <= number <= high):
         raise VehicleParameterError(_range_message(field, number))
     return number

@@ -1176,3 +1176,34 @@ def test_use_a_larger_dt_names_the_cli_dt_flag(capsys, tmp_path):
     assert main(["follow", "--help"]) == 0
     assert FollowOptions().dt == 0.01 and "[s] (default: 0.01)" in " ".join(
         capsys.readouterr().out.split())
+
+
+_NUMPY_VALUES = {  # a library call with a numpy value it refuses: the words of the message
+    "Vehicle": ("car.replace(mass=np.float64(-1.0))", "got -1.0"),
+    "Vehicle nan": ("car.replace(mass=np.float64('nan'))", "got nan"),
+    "SpeedProfile start": ("SpeedProfile(s=np.array([5.0, 10.0]), v_x=np.full(2, 20.0))",
+                           "got 5.0 m"),
+    "SpeedProfile order": ("SpeedProfile(s=np.array([0.0, 10.0, 5.0]), v_x=np.full(3, 20.0))",
+                           "s[1] = 10.0 m and s[2] = 5.0 m"),
+    "Line": ("roads.Line(length=np.float64(-1.0))", "got -1.0"),
+    "Tire": ("car.tire.with_law('fiala', np.float64('nan'))", "got nan"),
+    "nonlinear_steady_state": (
+        "nonlinear.nonlinear_steady_state(car, 20.0, np.float64('nan'))", "got nan"),
+}
+
+
+@pytest.mark.parametrize("case", _NUMPY_VALUES)
+def test_messages_print_numpy_values_as_plain_numbers(case):
+    """Before: np.float64(-1.0), np.float64(nan) in the library's own messages (the CLI
+    prints every message under errors.plain_numbers)."""
+    from lazyveh_ctrl import Vehicle, nonlinear, roads
+    from lazyveh_ctrl.errors import LazyVehError, plain
+    from lazyveh_ctrl.speed_profile import SpeedProfile
+
+    call, words = _NUMPY_VALUES[case]
+    names = {"np": np, "car": Vehicle.from_preset("chapter"), "roads": roads,
+             "nonlinear": nonlinear, "SpeedProfile": SpeedProfile}
+    with pytest.raises(LazyVehError) as info:
+        eval(call, names)
+    assert words in str(info.value) and "np." not in str(info.value), str(info.value)
+    assert plain((np.float64(5.0), np.array([1.0, np.nan]))) == "(5.0, array([ 1., nan]))"
