@@ -1157,7 +1157,7 @@ def test_use_a_larger_dt_names_the_cli_dt_flag(capsys, tmp_path):
     with no dt flag to give; now both commands take --dt, and the messages name it."""
     from lazyveh_ctrl.follow import FollowOptions
 
-    _write_files(tmp_path, {"long.toml": MANEUVER.replace("4.0]", "1e9]")})
+    _write_files(tmp_path, {"long.toml": MANEUVER.replace("4.0]", "5e5]")})
     for argv, words in (
             (["maneuver", "--file", "{tmp}/long.toml"],
              ["step --dt = 0.01 s", "use a larger --dt (or a shorter maneuver)"]),
