@@ -216,7 +216,11 @@ BAD_INPUT = [
                  ["[maneuver] name: expected a string"], id="--file name not a string"),
     pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
                  {"m.toml": MANEUVER.replace("4.0]", "4.0e9]")},
-                 ["samples", "above the limit"], id="--file of 4e9 s"),
+                 ["[maneuver] time", "1e+06 s", "4000000000.0 s", "near 0"],
+                 id="--file of 4e9 s"),
+    pytest.param(["maneuver", "--file", "{tmp}/m.toml"],
+                 {"m.toml": MANEUVER.replace("4.0]", "4.0e5]")},
+                 ["samples", "above the limit", "--dt"], id="--file of 4e5 s"),
     # --out: a file, under a file (read-only folders: test_out_read_only)
     pytest.param(["reproduce", "--out", "{tmp}/afile"], {"afile": "x"},
                  ["'", "afile", "is a file"], id="--out a file"),
