@@ -298,7 +298,11 @@ def test_simulate_runs_a_saturating_car_on_its_own_plant(chapter_car):
 
 
 def test_a_mixed_batch_runs_each_car_as_alone(chapter_car):
-    m = maneuvers.chapter_steer_ramp(chapter_car)
+    # equalities only: a 3 s steer ramp into the wet tire's saturation (the chapter's
+    # steer ramp is 7.7 s) serves as well
+    m = Maneuver.from_breakpoints(v_x=[(0.0, 20.0)],
+                                  delta=[(0.0, 0.0), (1.0, 0.0), (2.0, 0.05), (3.0, 0.05)],
+                                  name="3 s steer ramp")
     wet = _fiala(chapter_car, mu=0.6)
     batch = simulate([chapter_car, wet, chapter_car], m, outputs=["a_y", "y_0"])
     assert batch.title == "simulate (fast and scipy, linear and fiala tires)"
@@ -318,7 +322,10 @@ def test_a_saturating_car_with_load_transfer_is_loaded_by_the_maneuvers_accelera
         chapter_car):
     from lazyveh_ctrl.nonlinear import simulate_nonlinear
 
-    m = maneuvers.chapter_speed_ramp(chapter_car)
+    # the chapter's speed ramp up to the end of its rise and hold (4 of its 8 s): the
+    # acceleration, its step at 2 s and the loads it moves are all in it
+    full = maneuvers.chapter_speed_ramp(chapter_car)
+    m = Maneuver(full.time[:3], full.v_x[:3], full.delta[:3], name="speed ramp, 4 s")
     car = _fiala(chapter_car, mu=1.0, cg_height=0.5)
     resp = simulate(car, m)
     ref = simulate_nonlinear(car, m)
