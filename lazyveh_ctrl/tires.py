@@ -612,9 +612,31 @@ def axle_stiffness(params, a_x=0.0, cg_height=None) -> np.ndarray:
     return c * (1 + a * cg_height / (GRAVITY * arms))
 
 
+#: Static axle loads and stiffnesses by car (params' bytes and shape, a_x's shape): an
+#: ODE right-hand side asks for them at every evaluation. Read-only arrays.
+_STATIC_AXLES: dict = {}
+
+
+def _static_axles(params, a_x):
+    p = np.asarray(params, dtype=float)
+    key = (p.tobytes(), p.shape, np.shape(a_x))
+    hit = _STATIC_AXLES.get(key)
+    if hit is None:
+        hit = (axle_loads(p, a_x), axle_stiffness(p, a_x))
+        for array in hit:
+            array.flags.writeable = False
+        if len(_STATIC_AXLES) >= 1024:
+            _STATIC_AXLES.clear()
+        _STATIC_AXLES[key] = hit
+    return hit
+
+
 def _axle_args(model, params, mu, shape_c, shape_e, cg_height, a_x):
-    loads = axle_loads(params, a_x, cg_height)
-    stiffness = axle_stiffness(params, a_x, cg_height)
+    if cg_height is None:  # the loads do not depend on a_x: computed once per car
+        loads, stiffness = _static_axles(params, a_x)
+    else:
+        loads = axle_loads(params, a_x, cg_height)
+        stiffness = axle_stiffness(params, a_x, cg_height)
     c = None if shape_c is None else np.asarray(shape_c, dtype=float)
     e = None if shape_e is None else np.asarray(shape_e, dtype=float)
     if model == "pacejka" and (c is None or e is None or mu is None):
