@@ -44,6 +44,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Executor
 
@@ -51,7 +52,14 @@ import numpy as np
 
 from .core.conventions import PARAMETER_UNITS
 from .core.reprs import short_repr
-from .errors import OptionError, SweepDefinitionError, check_memory, check_option
+from .errors import (
+    DivergenceError,
+    LazyVehWarning,
+    OptionError,
+    SweepDefinitionError,
+    check_memory,
+    check_option,
+)
 from .vehicle import Vehicle
 
 __all__ = ["BACKENDS", "FOLLOW_METRICS", "RECORD_ENTRY_BYTES", "SIMULATE_METRICS",
@@ -96,6 +104,9 @@ class SweepResult(Sequence):
     summary : dict
         ``{metric: {"mean", "std", "p95", "max", "min"}}`` over the cars
         (nan values ignored).
+    failures : dict
+        ``{index: reason}`` of the cars whose study could not run (a
+        ``'simulate'`` car that diverged: its metrics are nan); empty if all ran.
     """
 
     records: list
@@ -103,6 +114,7 @@ class SweepResult(Sequence):
     metrics: tuple
     seed: int | None
     summary: dict
+    failures: dict = dataclasses.field(default_factory=dict)
 
     def __len__(self) -> int:
         return len(self.records)
@@ -131,7 +143,8 @@ class SweepResult(Sequence):
                                          columns=list(self.parameters) + list(self.metrics))
 
     def __repr__(self) -> str:
-        return short_repr(self, "parameters", "metrics", "seed", "summary", n=len(self))
+        return short_repr(self, "parameters", "metrics", "seed", "summary", n=len(self),
+                          failed=len(self.failures))
 
 
 def _summary(columns: dict) -> dict:
@@ -259,9 +272,51 @@ _SIMULATE_BLOCK = 256
 
 
 def _simulate_chunk(params, maneuver, kw):
-    parts = [_simulate_block(params[i:i + _SIMULATE_BLOCK], maneuver, kw)
-             for i in range(0, params.shape[0], _SIMULATE_BLOCK)]
-    return {k: np.concatenate([part[k] for part in parts]) for k in parts[0]}
+    """Metrics of a chunk, and ``[(index in the chunk, reason)]`` of the cars that diverged."""
+    parts, failed = [], []
+    for i in range(0, params.shape[0], _SIMULATE_BLOCK):
+        part, bad = _simulate_apart(params[i:i + _SIMULATE_BLOCK], maneuver, kw)
+        parts.append(part)
+        failed += [(i + j, why) for j, why in bad]
+    return {k: np.concatenate([part[k] for part in parts]) for k in parts[0]}, failed
+
+
+def _simulate_apart(params, maneuver, kw):
+    """A block in two batches, the cars that cannot diverge and the others.
+
+    Below their critical speed all along the maneuver cars cannot diverge; the
+    others may (:func:`_simulate_bisect`).
+    """
+    from .plant import below_critical, critical_speeds
+
+    safe = below_critical(float(np.max(maneuver.v_x)), critical_speeds(params))
+    if safe.all():
+        return _simulate_bisect(params, maneuver, kw)
+    out = {k: np.empty(params.shape[0]) for k in SIMULATE_METRICS}
+    failed = []
+    for group in (np.flatnonzero(safe), np.flatnonzero(~safe)):
+        if group.size:
+            part, bad = _simulate_bisect(params[group], maneuver, kw)
+            for k in out:
+                out[k][group] = part[k]
+            failed += [(int(group[j]), why) for j, why in bad]
+    return out, sorted(failed)
+
+
+def _simulate_bisect(params, maneuver, kw):
+    """One batch; where a car diverges, its halves, down to the cars that diverge (nan)."""
+    try:
+        return _simulate_block(params, maneuver, kw), []
+    except DivergenceError as exc:
+        if params.shape[0] == 1:
+            label = f"vehicle: {maneuver.name or 'maneuver'}: "
+            why = str(exc)[len(label):] if str(exc).startswith(label) else str(exc)
+            return {k: np.full(1, math.nan) for k in SIMULATE_METRICS}, [(0, why)]
+    half = params.shape[0] // 2
+    first, bad_1 = _simulate_bisect(params[:half], maneuver, kw)
+    second, bad_2 = _simulate_bisect(params[half:], maneuver, kw)
+    return ({k: np.concatenate([first[k], second[k]]) for k in first},
+            bad_1 + [(half + j, why) for j, why in bad_2])
 
 
 def _simulate_block(params, maneuver, kw):
@@ -293,13 +348,16 @@ def _simulate_block(params, maneuver, kw):
 # -- driver ---------------------------------------------------------------------------
 
 def _run_chunk(study, vehicle, fields, values, study_kwargs, setup, backend):
-    """One chunk: the varied cars' parameter rows -> dict of metric arrays."""
+    """One chunk: the varied cars' parameter rows -> dict of metric arrays, and failures.
+
+    The failures are ``[(index in the chunk, reason)]`` of the cars whose study failed.
+    """
     base = vehicle.params
     params = np.repeat(base[None, :], values.shape[0], axis=0)
     for k, f in enumerate(fields):
         params[:, list(PARAMETER_UNITS).index(f)] = values[:, k]
     if study == "follow":
-        return _follow_chunk(setup, params, backend)
+        return _follow_chunk(setup, params, backend), []
     if study == "simulate":
         kw = dict(study_kwargs)
         maneuver = kw.pop("maneuver")
@@ -307,13 +365,13 @@ def _run_chunk(study, vehicle, fields, values, study_kwargs, setup, backend):
     cars = _cars(vehicle, fields, values)
     got = study(cars, **study_kwargs)
     if isinstance(got, Mapping):
-        return {k: np.asarray(v) for k, v in got.items()}
+        return {k: np.asarray(v) for k, v in got.items()}, []
     got = list(got)
     if len(got) != len(cars) or not all(isinstance(g, Mapping) for g in got):
         raise SweepDefinitionError(
             f"a study callable must return one mapping of metrics per car ({len(cars)}), got "
             f"{type(got).__name__} of length {len(got)}")
-    return {k: np.array([g[k] for g in got]) for k in got[0]}
+    return {k: np.array([g[k] for g in got]) for k in got[0]}, []
 
 
 def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = None,
@@ -371,7 +429,14 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
         :data:`SIMULATE_METRICS` (``max_qss_error_*`` is the largest gap to
         the quasi-steady state :math:`G(0)\delta = -C A^{-1}B\delta + D\delta`
         at the instantaneous speed, eqs. (1.21)-(1.24); nan where the speed
-        reaches the car's critical speed).
+        reaches the car's critical speed). A ``'simulate'`` car whose run
+        diverges (:class:`~lazyveh_ctrl.errors.DivergenceError`) has nan
+        metrics and its index and reason in ``failures``; the sweep goes on.
+
+    Warns
+    -----
+    LazyVehWarning
+        How many cars diverged, and the first of them with its reason.
 
     Raises
     ------
@@ -443,10 +508,17 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
     kwargs = {} if study == "follow" else study_kwargs
     args = [(study, vehicle, fields, c, kwargs, setup, backend) for c in chunks]
     if executor is None:
-        parts = [_run_chunk(*a) for a in args]
+        done = [_run_chunk(*a) for a in args]
     else:
         futures = [executor.submit(_run_chunk, *a) for a in args]
-        parts = [f.result() for f in futures]
+        done = [f.result() for f in futures]
+    parts = [part for part, _ in done]
+    failures = {i * chunk_size + j: why for i, (_, bad) in enumerate(done) for j, why in bad}
+    if failures:
+        first = min(failures)
+        warnings.warn(f"sweep({study!r}): {len(failures)} of {values.shape[0]} cars diverged, "
+                      f"their metrics are nan (SweepResult.failures); the first, car {first}: "
+                      f"{failures[first]}", LazyVehWarning, stacklevel=2)
     metrics = tuple(parts[0])
     columns = {k: np.concatenate([np.atleast_1d(p[k]) for p in parts]) for k in metrics}
     records = []
@@ -455,4 +527,5 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
         rec.update({k: float(columns[k][i]) for k in metrics})
         records.append(rec)
     return SweepResult(records=records, parameters=tuple(fields), metrics=metrics,
-                       seed=None if grid is not None else seed, summary=_summary(columns))
+                       seed=None if grid is not None else seed, summary=_summary(columns),
+                       failures=failures)

@@ -1,5 +1,6 @@
 """sweep: records against individual follow_road calls, determinism, executors, bad input."""
 
+import math
 from concurrent.futures import ProcessPoolExecutor
 
 import control as ct
@@ -244,3 +245,40 @@ def test_memory_before_allocation_everywhere_sweep_n():
     tracemalloc.stop()
     assert peak < 10e6, peak
     assert 10**12 * 9 * RECORD_ENTRY_BYTES / 2**30 == pytest.approx(7.54e5, rel=1e-3)
+
+
+def test_one_diverging_car_aborts_a_whole_sweep_simulate():
+    """The sweep finishes: the cars above their critical speed (27.4 m/s at C_r = 3e4 N/rad)
+    are marked with their index and reason and have nan metrics; the others are as alone."""
+    import warnings
+
+    from lazyveh_ctrl.errors import LazyVehWarning
+    from lazyveh_ctrl.maneuvers import Maneuver
+
+    car = Vehicle.from_preset("chapter")
+    m = Maneuver([0.0, 1.0, 12.0], [40.0] * 3, [0.0, 0.01, 0.01], x0=np.zeros(5),
+                 name="at 40 m/s")
+    stiffness = [60000.0, 30000.0, 80000.0, 30000.0]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = sweep("simulate", car, grid={"cornering_stiffness_rear": stiffness}, maneuver=m,
+                    chunk_size=3)
+    assert len(res) == 4 and sorted(res.failures) == [1, 3]
+    from lazyveh_ctrl.errors import DivergenceError
+
+    with pytest.raises(DivergenceError) as alone:  # the car run alone says the same
+        simulate(car.replace(cornering_stiffness_rear=3e4, name="alone"), m)
+    assert str(alone.value) == "alone: at 40 m/s: " + res.failures[1]
+    for i in (1, 3):
+        assert res.failures[i].startswith("v_y passed 1000 m/s at t = 6.93 s"), res.failures[i]
+        assert all(math.isnan(res[i][k]) for k in res.metrics)
+    said = [str(w.message) for w in caught if issubclass(w.category, LazyVehWarning)]
+    assert len(said) == 1 and "2 of 4 cars diverged" in said[0] and "car 1" in said[0]
+    assert "failed=2" in repr(res)
+    # the stable cars: the same numbers as simulate of each alone (the other path)
+    for i in (0, 2):
+        alone = simulate(car.replace(cornering_stiffness_rear=stiffness[i]), m)
+        np.testing.assert_allclose(res[i]["max_a_y"], np.max(np.abs(alone.outputs["a_y"])),
+                                   rtol=1e-12)
+        np.testing.assert_allclose(res[i]["final_Y"], alone.outputs["Y"][-1], rtol=1e-12)
+    assert res.summary["max_a_y"]["max"] == max(res[0]["max_a_y"], res[2]["max_a_y"])
