@@ -61,10 +61,10 @@ import numpy as np
 from .core.conventions import PATH_OUTPUTS, PATH_STATES, finite_or_none
 from .core.integrate import (
     DIVERGENCE_BOUND,
-    TIGHT_SOLVE_IVP,
     diverged,
     divergence_error,
     input_kinks,
+    solve_ivp_options,
     solve_ivp_pieces,
 )
 from .core.model import LINEAR_TIRE_A_Y
@@ -431,8 +431,9 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
         check_longitudinal_acceleration(p, a_x, tire.cg_height, "a_x (the slope of v_x)")
     x0 = _initial_states(vehicle, mans, v_x[:, 0], delta[:, 0], a_x[:, 0])
     labels = [f"{vehicle.name or 'vehicle'}: {m.name or 'maneuver'}" for m in mans]
-    kwargs = dict(TIGHT_SOLVE_IVP) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
-    method = kwargs.pop("method", "DOP853")
+    # a stiff car (a tiny, very stiff one) on LSODA: the tire's slope at zero slip, the
+    # cornering stiffness, is its largest
+    method, kwargs = solve_ivp_options(solve_ivp_kwargs, p, v_x, t[-1] - t[0])
     try:
         if engine == "scipy":
             states = _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs,
@@ -495,6 +496,11 @@ def _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs, labe
         i = int(np.argmax(np.max(np.abs(hit), axis=0)))
         return divergence_error(labels[i], time, hit[:, i])
 
+    if method in ("Radau", "BDF") and n > 1 and "jac_sparsity" not in kwargs:
+        # the traces are independent: a block-diagonal Jacobian, 25 entries per trace
+        from scipy.sparse import csr_array, eye_array, kron
+
+        kwargs = dict(kwargs, jac_sparsity=csr_array(kron(np.ones((5, 5)), eye_array(n))))
     out = solve_ivp_pieces(rhs, t, cuts, x0.T.ravel(), piece, on_event=diverged_trace,
                            method=method, events=event, **kwargs)
     return out.reshape(5, n, t.size)

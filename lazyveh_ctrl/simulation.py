@@ -53,11 +53,11 @@ import numpy as np
 from .core.conventions import ENGINES, PATH_OUTPUTS, PATH_STATES
 from .core.integrate import (
     DIVERGENCE_BOUND,
-    TIGHT_SOLVE_IVP,
     diverged,
     divergence_error,
     input_kinks,
     simulate_path,
+    solve_ivp_options,
     solve_ivp_pieces,
 )
 from .core.model import state_matrices
@@ -167,7 +167,9 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
         the linear model's only.
     solve_ivp_kwargs : dict, optional
         Options for the ``'control'`` and ``'scipy'`` engines (default
-        DOP853 with ``rtol=1e-12, atol=1e-13, max_step=0.05``).
+        DOP853 with ``rtol=1e-12, atol=1e-13, max_step=0.05``; Radau for a
+        stiff run, and an explicit method is refused there:
+        :func:`~lazyveh_ctrl.core.integrate.solve_ivp_options`).
     outputs : sequence of str, optional
         Outputs to keep (names of :data:`lazyveh_ctrl.core.conventions.PATH_OUTPUTS`).
         Default: all outputs, the states and the inputs. With ``outputs``
@@ -349,11 +351,11 @@ def _simulate_linear_traces(cars, mans, t, v_x, delta, labels, engine, solve_ivp
                                       delta[0] if shared else delta[sl], x0[sl])
             _check_divergence(t, chunk, sl.start, labels)
         else:
-            kwargs = dict(TIGHT_SOLVE_IVP) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
-            method = kwargs.pop("method", "DOP853")
             runner = _run_control if engine == "control" else _run_scipy
-            chunk = np.array([runner(cars[i], t, v_x[i], delta[i], x0[i], method, kwargs,
-                                     labels[i]) for i in range(sl.start, sl.stop)])
+            chunk = np.array([runner(cars[i], t, v_x[i], delta[i], x0[i],
+                                     *solve_ivp_options(solve_ivp_kwargs, params[i], v_x[i],
+                                                        t[-1] - t[0]), labels[i])
+                              for i in range(sl.start, sl.stop)])
         chunk = np.moveaxis(chunk, 1, 0)                                  # (5, k, n_t)
         outputs[:, sl] = path_outputs(params[sl, None, :], v_x[sl], delta[sl], chunk,
                                       [PATH_OUTPUTS[i] for i in kept])

@@ -7,6 +7,8 @@ reference point. Both run the same integration, so they must agree to
 round-off: 1e-12 here, where the closed forms are exact to about 1e-14.
 """
 
+import math
+
 import numpy as np
 import pytest
 
@@ -200,3 +202,59 @@ def test_the_reference_ends_on_the_road():
     assert k_end == 0.0125
     np.testing.assert_array_equal(setup.yaw_rate_ref[-3:], V * k_end)
     assert setup.s_ref[-1] == road.length and setup.road_kappa[-1] == k_end
+
+
+# -- issue 18: a stiff but valid plant on the fast closed-loop kernel ------------------------
+def _tiny_stiff_car():
+    """A tiny, very stiff car inside PARAMETER_RANGES: lateral modes at ~1e4 1/s at 22 m/s."""
+    from lazyveh_ctrl.vehicle import PARAMETER_RANGES
+
+    low = {f: PARAMETER_RANGES[f][0] for f in ("mass", "a1", "a2", "yaw_inertia")}
+    high = {f: PARAMETER_RANGES[f][1] for f in ("cornering_stiffness_front",
+                                                 "cornering_stiffness_rear")}
+    return Vehicle(**low, **high, name="tiny")
+
+
+#: max |a_y| [m/s^2] of the tiny car under the chapter car's inverse + LQR law on the
+#: 12 m road below at 22 m/s, by follow_road(engine="control") with solve_ivp_kwargs=
+#: dict(method="Radau", rtol=1e-10, atol=1e-12): python-control on the interconnected
+#: closed loop, an implicit solver, 57 CPU-s (so not rerun here).
+TINY_MAX_A_Y_RADAU = 7.20235499
+
+
+def test_a_stiff_but_valid_plant_on_the_fast_closed_loop_kernel():
+    """The kernel takes as many RK4 steps as the plant's fastest mode under the feedback
+    needs (the setup knows the plant), or refuses; it never returns a blown-up run."""
+    from lazyveh_ctrl import Tire, follow_road
+
+    chapter, tiny = Vehicle.from_preset("chapter"), _tiny_stiff_car()
+    road = Road([Line(2.0), Clothoid(4.0, 0.0, 0.01), Arc(6.0, 0.01)], name="short")
+    v = 22.0
+    opts = dict(law="inverse", feedback="lqr")
+    rate = float(closedloop.fastest_rate(tiny.params, v, steering.lqr_schedule(chapter)
+                                         .gain(v))[0])
+    assert 2.0e4 < rate < 2.2e4  # the tiny car under the chapter car's LQR gain
+    res = follow_road(chapter, road, v, plant=tiny, **opts)
+    # before: every metric nan and "left the road"; now python-control's implicit solver's
+    assert res.metrics.max_a_y[0] == pytest.approx(TINY_MAX_A_Y_RADAU, rel=1e-8)
+    assert not res.left_road() and res.metrics.max_cross_track_error[0] < 0.12
+    setup = prepare_follow(chapter, road, v, FollowOptions(**opts), plant=tiny)
+    h = float(np.max(np.diff(setup.timepts)))  # 0.0099 s: 55 steps over 0.545 s
+    assert setup.kernel.substeps == math.ceil(h * rate / closedloop.RK4_STABLE_STEP)
+    assert setup.options.substeps == 2
+    # the Fiala tire is the linear one at small slips: within 3 % of it, and not the
+    # friction limit mu g = 8.83 m/s^2 that the blown-up run reported (a shorter road)
+    ramp = Road([Line(2.0), Clothoid(4.0, 0.0, 0.01), Arc(1.0, 0.01)], name="ramp")
+    lin = follow_road(chapter, ramp, v, plant=tiny, **opts).metrics.max_a_y[0]
+    fiala = follow_road(chapter, ramp, v, plant=tiny.replace(tire=Tire("fiala", mu=0.9)),
+                        **opts).metrics.max_a_y[0]
+    assert 0 < fiala < 0.9 * 9.81 and fiala == pytest.approx(lin, rel=0.03), (fiala, lin)
+    # prepared for the chapter car alone (2 substeps), the tiny plant is refused, not run
+    nominal = prepare_follow(chapter, road, v, FollowOptions(**opts))
+    assert nominal.kernel.substeps == 2
+    with pytest.raises(ManeuverError, match=r"plant 0's lateral modes under the feedback reach "
+                                            r"2\.1\de\+04 1/s: the closed-loop kernel's RK4 steps"
+                                            r" of 0\.00496 s would blow up \(stable up to "
+                                            r"9\.37e-05 s, 106 substeps\)"):
+        closedloop.closed_loop_metrics(nominal.kernel, tiny.params,
+                                       nominal.initial_errors(tiny.params))

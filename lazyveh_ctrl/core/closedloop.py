@@ -68,7 +68,7 @@ from scipy.linalg import expm
 
 from lazyveh_ctrl.core import geometry
 from lazyveh_ctrl.core.conventions import finite_or_none
-from lazyveh_ctrl.core.integrate import rk4
+from lazyveh_ctrl.core.integrate import check_internal_steps, rk4
 from lazyveh_ctrl.core.model import lateral_acceleration, speed_coefficients, state_matrices
 from lazyveh_ctrl.core.reprs import short_repr
 from lazyveh_ctrl.errors import ManeuverError, OperatingPointError
@@ -76,14 +76,18 @@ from lazyveh_ctrl.errors import ManeuverError, OperatingPointError
 __all__ = [
     "ERROR_STATES",
     "LOCAL_OFFSET_RANGE",
+    "RK4_STABLE_STEP",
     "ClosedLoopSetup",
     "FollowMetrics",
     "closed_loop_metrics",
+    "check_stable_step",
     "closed_loop_setup",
+    "fastest_rate",
     "foh_response",
     "lpv_response",
     "path_errors",
     "simulate_closed_loop",
+    "stable_substeps",
     "stage_times",
     "track_errors",
 ]
@@ -95,6 +99,12 @@ ERROR_STATES = ("e_y", "e_y_dot", "e_psi", "e_psi_dot")
 #: beyond it (and near joins, and at the end) the exact projection is used.
 LOCAL_OFFSET_RANGE = 2.0
 _JOIN_MARGIN = 0.05  # m: samples whose foot point may cross a join are projected exactly
+#: Largest RK4 step of the kernel times the fastest rate of the plant's lateral modes
+#: under the feedback (:func:`fastest_rate`) [-]: RK4 is stable to 2.785 on the negative
+#: real axis and 2.83 on the imaginary one; beyond, a run blows up.
+RK4_STABLE_STEP = 2.0
+#: Speeds of a speed profile at which :func:`fastest_rate` is probed (and its slowest).
+_RATE_PROBES = 33
 _STEP_QUANTUM = 1e-13
 
 
@@ -304,6 +314,120 @@ def path_errors(states, v_x, ref):
     e_psi = psi - th
     e_y_dot = v_x * np.sin(e_psi) + v_y * np.cos(e_psi) - v_x * k * e_x
     return np.stack(np.broadcast_arrays(e_y, e_y_dot, e_psi, r - v_x * k, e_x))
+
+
+def fastest_rate(params, v_x, gain=None) -> np.ndarray:
+    r"""The fastest rate of the plants' lateral modes under the kernel's feedback [1/s].
+
+    The largest :math:`|\lambda|` of the :math:`(v_y, r)` block of the closed
+    loop, :math:`A(v_x) - B\,[K_2, K_4]` (eq. (1.14) with the law's terms in
+    :math:`\dot e_y \approx v_y` and :math:`r`; without feedback the plant's
+    own fastest pole), at every speed given, the largest over them.
+
+    Parameters
+    ----------
+    params : array_like, shape (6,) or (n, 6)
+        Plant parameters (:data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`).
+    v_x : float or array_like, shape (n_v,)
+        Speeds [m/s], > 0.
+    gain : array_like, shape (4,) or (n_v, 4), optional
+        The feedback gain on :data:`ERROR_STATES` (at each speed); default none.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        [1/s], one per plant.
+    """
+    p = _plant_rows(params)
+    v = np.atleast_1d(np.asarray(v_x, dtype=float))
+    a, b = state_matrices(p[:, None, :], v[None, :])          # (n, n_v, 2, 2), (n, n_v, 2)
+    if gain is not None:
+        k = np.broadcast_to(np.asarray(gain, dtype=float), (v.size, 4))
+        a = a - b[..., :, None] * k[None, :, None, :][..., [1, 3]]
+    half = 0.5 * (a[..., 0, 0] + a[..., 1, 1])
+    det = a[..., 0, 0] * a[..., 1, 1] - a[..., 0, 1] * a[..., 1, 0]
+    disc = half * half - det
+    rate = np.where(disc >= 0, np.abs(half) + np.sqrt(np.abs(disc)), np.sqrt(np.abs(det)))
+    return np.max(rate, axis=1)
+
+
+def _probe(speeds, gains):
+    """The speeds (and gains) of a profile's stages at which its stiffness is probed."""
+    if np.ndim(speeds) == 0:
+        return speeds, gains
+    idx = np.union1d(np.linspace(0, speeds.size - 1, _RATE_PROBES).astype(int),
+                     [int(np.argmin(speeds))])
+    return speeds[idx], None if gains is None else np.asarray(gains)[idx]
+
+
+def stable_substeps(params, v_x, gain, timepts, substeps: int) -> int:
+    """RK4 steps per output interval for the kernel to be stable on these plants.
+
+    The smallest number, at least ``substeps``, whose steps times
+    :func:`fastest_rate` stay within :data:`RK4_STABLE_STEP`.
+
+    Parameters
+    ----------
+    params : array_like, shape (6,) or (n, 6)
+        The plants' (and the controller model's) parameters.
+    v_x : float or array_like, shape (n_f,)
+        Speed [m/s], or the speed at the stage times (:func:`stage_times`).
+    gain : array_like, shape (4,) or (n_f, 4), or None
+        The feedback gain.
+    timepts : array_like, shape (n_t,)
+        Output times [s].
+    substeps : int
+        The steps asked for, >= 1.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ManeuverError
+        More than :data:`lazyveh_ctrl.core.integrate.MAX_INTERNAL_STEPS` steps
+        (:func:`lazyveh_ctrl.core.integrate.check_internal_steps`).
+    """
+    t = _check_timepts(timepts)
+    m = _check_substeps(substeps)
+    rate = float(np.max(fastest_rate(params, *_probe(np.asarray(v_x, dtype=float), gain))))
+    h = float(np.max(np.diff(t)))
+    need = max(m, math.ceil(h * rate / RK4_STABLE_STEP * (1 - 1e-12)))
+    check_internal_steps(need * (t.size - 1.0), rate, h / need, "the closed-loop kernel")
+    return int(need)
+
+
+def check_stable_step(setup: ClosedLoopSetup, params) -> None:
+    """Refuse plants on which the kernel's RK4 steps would blow up (:data:`RK4_STABLE_STEP`).
+
+    Parameters
+    ----------
+    setup : ClosedLoopSetup
+        The run.
+    params : array_like, shape (6,) or (n, 6)
+        The plants.
+
+    Raises
+    ------
+    ManeuverError
+        A plant whose lateral modes under the feedback (:func:`fastest_rate`)
+        are too fast for the steps; the message names the plant, the rate, the
+        step and the substeps that would do.
+    """
+    speeds = setup.v_x if setup.v_x_samples is None else setup.v_x_samples
+    rate = fastest_rate(params, *_probe(speeds, setup.gain if setup.gains is None
+                                        else setup.gains))
+    h = float(np.max(setup.steps))
+    bad = np.flatnonzero(~(h * rate <= RK4_STABLE_STEP))
+    if bad.size:
+        i = int(bad[np.argmax(rate[bad])])
+        need = math.ceil(setup.substeps * h * float(rate[i]) / RK4_STABLE_STEP)
+        raise ManeuverError(
+            f"plant {i}'s lateral modes under the feedback reach {float(rate[i]):.3g} 1/s: the "
+            f"closed-loop kernel's RK4 steps of {h:.3g} s would blow up (stable up to "
+            f"{RK4_STABLE_STEP / float(rate[i]):.3g} s, {need} substeps); prepare the run "
+            "with this plant (prepare_follow's plant chooses the substeps)")
 
 
 def _check_timepts(timepts) -> np.ndarray:
@@ -756,6 +880,7 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
     plant of its own (a saturating tire), returning :math:`(\dot v_y, \dot r)`
     at stage ``j``.
     """
+    check_stable_step(setup, params)  # never a blown-up run
     v = setup.v_x
     batch = isinstance(rows, np.ndarray)
     varying = setup.v_x_samples is not None

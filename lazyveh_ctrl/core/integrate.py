@@ -72,13 +72,18 @@ from lazyveh_ctrl.errors import (
 
 __all__ = [
     "DIVERGENCE_BOUND",
+    "MAX_INTERNAL_STEPS",
     "TIGHT_SOLVE_IVP",
+    "check_internal_steps",
+    "decay_rate_bound",
     "divergence_error",
     "diverged",
     "input_kinks",
     "rk4",
     "simulate_path",
+    "solve_ivp_options",
     "solve_ivp_pieces",
+    "STIFF_RATIO",
 ]
 
 #: Bound on the magnitudes of v_y [m/s] and r [rad/s]: a run that passes it has diverged
@@ -91,6 +96,72 @@ DIVERGENCE_BOUND = 1e3
 #: at rtol 1e-11 leaves ~3e-8 in v_y over a steer ramp; these (with restarts at the
 #: input kinks) agree with the fast engine to ~1e-12 on the linear model.
 TIGHT_SOLVE_IVP = {"rtol": 1e-12, "atol": 1e-13, "max_step": 0.05}
+#: Largest ``step * rate`` (the longest step ``solve_ivp`` may take, its ``max_step`` or the
+#: run, against the fastest decay rate of the car's lateral modes, :func:`decay_rate_bound`)
+#: for an explicit method: beyond it the method's steps are bound by its stability (about
+#: 6 / rate for DOP853), not by the accuracy asked for, and a tiny, very stiff car takes
+#: minutes. Such a run is stiff: the default method becomes LSODA (it switches to its
+#: implicit BDF where the run is stiff).
+STIFF_RATIO = 100.0
+#: The explicit methods of :func:`scipy.integrate.solve_ivp`.
+_EXPLICIT = ("RK23", "RK45", "DOP853")
+
+
+def solve_ivp_options(solve_ivp_kwargs, params, v_x, duration: float) -> tuple[str, dict]:
+    """The ``solve_ivp`` method and options of a run: a stiff method for a stiff car.
+
+    The one rule of the ``'scipy'`` and ``'control'`` engines, linear and
+    saturating: a run is stiff when the longest step times the fastest decay
+    rate of the car's lateral modes (:func:`decay_rate_bound` at its lowest
+    speed; a saturating tire's slope is at most its cornering stiffness) passes
+    :data:`STIFF_RATIO`. Then the default method is ``'LSODA'`` (its implicit
+    BDF where the run is stiff; on a tiny, very stiff car it agrees with the
+    fast engine's exact discretisation to 1e-13 in :math:`v_y`), and an
+    explicit method asked for is refused with the reason instead of grinding
+    for minutes.
+
+    Parameters
+    ----------
+    solve_ivp_kwargs : dict or None
+        The caller's options (default :data:`TIGHT_SOLVE_IVP`, method DOP853).
+    params : array_like, shape (6,) or (n, 6)
+        The car(s).
+    v_x : array_like
+        The speeds of the run [m/s], > 0.
+    duration : float
+        The run's length [s].
+
+    Returns
+    -------
+    method : str
+    kwargs : dict
+        The other options.
+
+    Raises
+    ------
+    OptionError
+        An explicit method asked for on a stiff run (the message names the
+        rate, the step and their ratio).
+    """
+    from lazyveh_ctrl.errors import OptionError
+
+    kwargs = dict(TIGHT_SOLVE_IVP) if solve_ivp_kwargs is None else dict(solve_ivp_kwargs)
+    method = kwargs.pop("method", None)
+    rate = float(np.max(decay_rate_bound(params, float(np.min(v_x)))))
+    step = min(float(kwargs.get("max_step", math.inf)), float(duration))
+    ratio = rate * step
+    stiff = not ratio <= STIFF_RATIO
+    if method is None:
+        return ("LSODA" if stiff else "DOP853"), kwargs
+    if stiff and method in _EXPLICIT:
+        raise OptionError(
+            f"solve_ivp_kwargs: method {method!r} is explicit and the run is stiff: the car's "
+            f"lateral modes decay at up to {rate:.3g} 1/s against steps of up to {step:.3g} s "
+            f"(ratio {ratio:.3g}, above {STIFF_RATIO:g}), so its steps would be bound by "
+            "stability, not accuracy; use method='LSODA' (the default for such a run), "
+            "'Radau' or 'BDF'",
+            argument="solve_ivp_kwargs")
+    return method, kwargs
 
 
 def diverged(time, x, *args):
@@ -338,6 +409,58 @@ def _validate(params, timepts, v_x, delta, x0):
     return p, t, vx, de, x0, (sizes.pop() if sizes else 1)
 
 
+def decay_rate_bound(params, v_x):
+    r"""Bound on the decay rates of the lateral modes of eq. (1.14) [1/s]: :math:`\rho / v_x`.
+
+    :math:`\rho/v_x = |A_{11}| + |A_{22}|` with :math:`\rho = (C_{\alpha f} +
+    C_{\alpha r})/m + (a_1^2 C_{\alpha f} + a_2^2 C_{\alpha r})/I_z`: the
+    stiffness every fixed-step scheme must resolve, the fast engine's here
+    (:data:`MAX_STIFF_STEP`) and the closed-loop kernel's
+    (:func:`lazyveh_ctrl.core.closedloop.fastest_rate`).
+
+    Parameters
+    ----------
+    params : array_like, shape (6,) or (n, 6)
+        Vehicle parameters (:data:`~lazyveh_ctrl.core.conventions.PARAM_NAMES`).
+    v_x : float or array_like
+        Speed [m/s], > 0, broadcast against the cars.
+
+    Returns
+    -------
+    ndarray
+        [1/s], per car (and speed).
+    """
+    m, iz, (c_beta, _, _, d_r, _, _) = base_coefficients(np.asarray(params, dtype=float))
+    return (-c_beta / m + -d_r / iz) / np.asarray(v_x, dtype=float)
+
+
+def check_internal_steps(total: float, rate: float, step: float, who: str) -> None:
+    """Refuse a run of more than :data:`MAX_INTERNAL_STEPS` steps, naming the stiffness.
+
+    Parameters
+    ----------
+    total : float
+        Internal steps the run would take.
+    rate : float
+        The fastest decay rate it must resolve [1/s].
+    step : float
+        The step that needs [s].
+    who : str
+        The integrator, for the message ("the fast engine").
+
+    Raises
+    ------
+    ManeuverError
+        ``total`` above :data:`MAX_INTERNAL_STEPS`.
+    """
+    if not total <= MAX_INTERNAL_STEPS:
+        raise ManeuverError(
+            f"{who} would take {total:.3g} internal steps for this run, above the "
+            f"limit {MAX_INTERNAL_STEPS:g}: the car's yaw and side-slip modes decay at up to "
+            f"{rate:.3g} 1/s, which needs steps of {step:.3g} s; check the vehicle (its yaw "
+            "inertia against its mass and cornering stiffness)")
+
+
 def _substeps(p, t, vx, substeps):
     """Number of internal steps per interval of ``timepts``."""
     n = t.size - 1
@@ -347,20 +470,13 @@ def _substeps(p, t, vx, substeps):
         if substeps < 1:
             raise ManeuverError(f"substeps must be >= 1, got {substeps}")
         return np.full(n, int(substeps))
-    m, iz, (c_beta, _, _, d_r, _, _) = base_coefficients(p)
     # |A_11| + |A_22| = rho / v_x bounds the decay rates of eq. (1.14).
-    rho = np.max(-c_beta / m + -d_r / iz)
+    rho = float(np.max(decay_rate_bound(p, 1.0)))
     v_low = np.min(np.minimum(vx[:, :-1], vx[:, 1:]), axis=0)
     h_max = np.minimum(MAX_STEP, MAX_STIFF_STEP * v_low / rho)
     steps = np.ceil(np.diff(t) / h_max * (1 - 1e-12))
-    total = float(np.sum(steps))
-    if not total <= MAX_INTERNAL_STEPS:
-        raise ManeuverError(
-            f"the fast engine would take {total:.3g} internal steps for this run, above the "
-            f"limit {MAX_INTERNAL_STEPS:g}: the car's yaw and side-slip modes decay at up to "
-            f"{rho / float(np.min(v_low)):.3g} 1/s, which needs steps of "
-            f"{float(np.min(h_max)):.3g} s; check the vehicle (its yaw inertia against its "
-            "mass and cornering stiffness)")
+    check_internal_steps(float(np.sum(steps)), rho / float(np.min(v_low)),
+                         float(np.min(h_max)), "the fast engine")
     return np.maximum(1, steps.astype(int))
 
 

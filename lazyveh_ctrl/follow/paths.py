@@ -110,10 +110,11 @@ def run_saturating(setup: RunSetup, plants, params):
     check_option("engine with a saturating-tire plant", opts.engine, ("fast",))
     kernel = setup.kernel
     if kernel is None:  # open loop at a constant speed: the feed-forward on the kernel
-        kernel = closedloop.closed_loop_setup(setup.road.pieces, setup.v_x, setup.timepts,
-                                              setup.feedforward.delta,
-                                              substeps=int(opts.substeps))
-    tf = closedloop.stage_times(setup.timepts, int(opts.substeps))
+        kernel = closedloop.closed_loop_setup(
+            setup.road.pieces, setup.v_x, setup.timepts, setup.feedforward.delta,
+            substeps=closedloop.stable_substeps(params, setup.v_x, None, setup.timepts,
+                                                int(opts.substeps)))
+    tf = closedloop.stage_times(setup.timepts, kernel.substeps)
     a_x = [0.0] * tf.size
     if setup.profile is not None:  # a_x at every stage, for the load transfer
         prof = setup.profile

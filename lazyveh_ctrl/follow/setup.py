@@ -330,12 +330,20 @@ def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOption
                 k_knots = np.asarray(road.curvature(np.clip(s_knots + v * ff.preview_time, 0.0,
                                                             road.length)))
                 delta_of_s = (s_knots, k_knots / steering.curvature_gain(vehicle, v))
-            kernel = closedloop.closed_loop_setup(road.pieces, v, t, ff.delta, gain, eref,
-                                                  delta_of_s=delta_of_s,
-                                                  substeps=int(opts.substeps))
+            kernel = closedloop.closed_loop_setup(
+                road.pieces, v, t, ff.delta, gain, eref, delta_of_s=delta_of_s,
+                substeps=closedloop.stable_substeps(_all_params(vehicle, plant), v, gain, t,
+                                                    int(opts.substeps)))
     return RunSetup(vehicle=vehicle, road=road, v_x=v, options=opts, feasibility=report,
                     timepts=t, feedforward=ff, design=design, gain=gain, error_ref=eref,
                     kernel=kernel, s_ref=v * t, v_x_samples=np.full(t.size, v))
+
+
+def _all_params(vehicle: Vehicle, plant) -> np.ndarray:
+    """Parameters of the controller's model and of the plants, shape (n, 6)."""
+    cars = [vehicle] + ([] if plant is None else [plant] if isinstance(plant, Vehicle)
+                        else [p for p in plant if isinstance(p, Vehicle)])
+    return np.array([c.params for c in cars])
 
 
 def _n_plants(plant) -> int:
@@ -371,19 +379,26 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
         def shift(v):
             return steering.preview_time(vehicle, v, opts.lag)
     t = _timepts(road, profile, opts.dt, shift, _n_plants(plant))
-    every = 2 * int(opts.substeps)
-    tf = closedloop.stage_times(t, int(opts.substeps))
+    design = opts.design or steering.lqr_schedule(vehicle, bryson=opts.bryson) \
+        if opts.feedback == "lqr" else None
+    substeps = int(opts.substeps)
+    while True:
+        tf = closedloop.stage_times(t, substeps)
+        s_f = np.minimum(profile.arc_length(np.minimum(tf, tf[-1])), road.length)
+        v_f = np.asarray(profile(s_f), dtype=float)
+        gains = None if design is None else design.gain(v_f)
+        # as many steps as the plants' fastest modes need (closedloop.stable_substeps)
+        need = substeps if opts.engine != "fast" else closedloop.stable_substeps(
+            _all_params(vehicle, plant), v_f, gains, t, substeps)
+        if need == substeps:
+            break
+        substeps = need
+    every = 2 * substeps
+    gain = None if gains is None else gains[0]
     # the law held linearly between the output samples, as at a constant speed; the speed
     # and the scheduled gain at every stage
     ff = steering.feedforward(vehicle, road, profile, t, opts.law, lag=opts.lag,
-                              substeps=int(opts.substeps))
-    s_f = np.minimum(profile.arc_length(np.minimum(tf, tf[-1])), road.length)
-    v_f = np.asarray(profile(s_f), dtype=float)
-    design = gain = gains = None
-    if opts.feedback == "lqr":
-        design = opts.design or steering.lqr_schedule(vehicle, bryson=opts.bryson)
-        gains = design.gain(v_f)
-        gain = gains[0]
+                              substeps=substeps)
     eref = ff.error_reference(vehicle) if opts.closed_loop else None
     kernel = None
     if opts.engine == "fast":
@@ -402,7 +417,7 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
             delta_of_s = (s_knots, np.concatenate([d_knots[:1], d_knots, d_knots[-1:]]))
         kernel = closedloop.closed_loop_setup(
             road.pieces, v_f, t, ff.delta, gains, eref, delta_of_s=delta_of_s,
-            substeps=int(opts.substeps), arc_length=s_f)
+            substeps=substeps, arc_length=s_f)
     return RunSetup(vehicle=vehicle, road=road, v_x=float(ff.v_x[0]), options=opts,
                     feasibility=report, timepts=t, feedforward=ff, design=design, gain=gain,
                     error_ref=eref, kernel=kernel, profile=profile, s_ref=s_f[::every],
