@@ -220,3 +220,94 @@ def test_bad_options(tmp_path, chapter_car):
     assert not (tmp_path / "x").exists()
     with pytest.raises(OptionError, match="basis must be one of 'chapter', 'car'; got 'mine'"):
         studies.Results(chapter_car, basis="mine")
+
+
+# -- issue 18, "The own-car report for unusual but valid cars": each study or figure that
+# cannot run for such a car gives its reason (a LazyVehError, so the report marks it
+# skipped and writes the rest); tested on the study and figure functions directly.
+def _low_critical_speed_car() -> Vehicle:
+    """Oversteer, v_c about 4.7 m/s: its top speed (95 % of v_c) is below 5 and 10 m/s."""
+    return Vehicle(mass=2000.0, a1=3.0, a2=0.3, yaw_inertia=3000.0,
+                   cornering_stiffness_front=1e5, cornering_stiffness_rear=1.2e4,
+                   name="low v_c")
+
+
+def _results(car: Vehicle) -> studies.Results:
+    from lazyveh_ctrl.report import run as report_run
+
+    return studies.Results(car, True, {n: report_run._guarded(s)
+                                       for n, s in studies.STUDIES.items()}, basis="car")
+
+
+def _figure(file: str) -> figures.Figure:
+    return next(f for f in figures.FIGURES if f.file == file)
+
+
+def test_the_own_car_report_for_unusual_but_valid_cars_an_empty_icr_map():
+    """An ICR map with no speed is a reason (was IndexError); the study finds speeds."""
+    from lazyveh_ctrl.errors import LazyVehError
+    from lazyveh_ctrl.maps import icr_map
+    from lazyveh_ctrl.plotting import plot_icr_map
+    from lazyveh_ctrl.report import run as report_run
+
+    car = _low_critical_speed_car()
+    v_c = critical_speed(car)
+    assert 4.0 < v_c < 5.0 / 0.95
+    empty = icr_map(car, np.arange(5.0, 0.95 * v_c, 5.0), np.radians([1.0, 2.0]))
+    with pytest.raises(LazyVehError, match="no point to plot: 0 speeds x 2 steer angles"):
+        plot_icr_map(empty)
+    results = _results(car)
+    speeds = results["icr_map"].V[:, 0]
+    assert speeds.tolist() == pytest.approx([0.475 * v_c, 0.95 * v_c], rel=1e-9)
+    fig, skipped = report_run._draw(_figure("fig_1_17_icr_map.png"), results, [])
+    assert skipped == "" and [t.get_text() for t in fig.axes[0].texts][:2] == [
+        f"{v:g} m/s" for v in speeds]
+
+
+def test_the_own_car_report_for_unusual_but_valid_cars_bode_below_a_low_critical_speed():
+    """v_c below 10.5 m/s: the Bode family runs below it (was IndexError in ct.bode_plot)."""
+    from lazyveh_ctrl.errors import LazyVehError
+    from lazyveh_ctrl.plotting import plot_bode_family
+    from lazyveh_ctrl.report import run as report_run
+
+    car = _low_critical_speed_car()
+    with pytest.raises(LazyVehError, match="at least one speed"):
+        plot_bode_family(car, [])
+    fig, skipped = report_run._draw(_figure("extra_bode_family.png"), _results(car), [])
+    assert skipped == ""
+    labels = [line.get_label() for line in fig.axes[0].get_lines()
+              if not line.get_label().startswith("_")]
+    top = 0.95 * critical_speed(car)
+    assert labels == [f"v_x = {top * k / 6:g} m/s" for k in (2, 3, 4, 5, 6)]
+    assert figures._bode_speeds(26.0) == [10.0, 15.0, 20.0, 25.0]  # the usual ones kept
+
+
+def test_the_own_car_report_for_unusual_but_valid_cars_a_tiny_very_stiff_car():
+    """The laziness limit of a tiny, very stiff car is skipped with the reason, at once."""
+    import time
+
+    tiny = Vehicle(mass=100.0, a1=0.05, a2=0.05, yaw_inertia=10.0,
+                   cornering_stiffness_front=1e7, cornering_stiffness_rear=1e7, name="tiny")
+    start = time.process_time()
+    reason = _results(tiny).failure("laziness_limit")
+    assert time.process_time() - start < 1.0
+    # the decay-rate bound |A_11| + |A_22| of eq. (1.14) at 20 m/s, by hand
+    rate = (2e7 / 100.0 + 2 * 0.05**2 * 1e7 / 10.0) / 20.0
+    assert reason.startswith("laziness limit: the car is too stiff for the laziness limit")
+    assert f"up to {rate:.3g} 1/s at 20 m/s" in reason
+    assert f"at most {studies.LAZINESS_LIMIT_MAX_STEPS})" in reason
+    chapter = Vehicle.from_preset("chapter")
+    studies._check_not_stiff(chapter)  # the control: the chapter car runs
+
+
+def test_the_own_car_report_for_unusual_but_valid_cars_at_the_edge_of_the_ranges():
+    """A car at the edge of PARAMETER_RANGES has its speeds, so its studies run.
+
+    The corners of the Monte Carlo box around it leave the ranges; they made
+    the ``speeds`` study fail, and with it every study of the report.
+    """
+    edge = Vehicle.from_preset("chapter").replace(mass=100.0, yaw_inertia=165.0,
+                                                  name="light")
+    results = _results(edge)
+    assert results.failure("speeds") == ""
+    assert results["speeds"].monte_carlo == 22.0

@@ -9,7 +9,7 @@ import matplotlib.ticker as mticker
 import numpy as np
 
 from ..core.conventions import OUTPUTS
-from ..errors import OptionError
+from ..errors import OperatingPointError, OptionError
 from ..plant import CRITICAL_FRACTION, Handling, LateralPlantFamily, handling, steady_state_gains
 from ..vehicle import Vehicle
 from .base import PlotResult, axes_grid, new_axes, spread_labels
@@ -122,9 +122,17 @@ def plot_bode_family(family: LateralPlantFamily | Vehicle, v_x=(10.0, 15.0, 20.0
         python-control's lines, axes and figure; the legend (one entry
         per speed) sits right of the magnitude panel, off the curves.
         ``artists['control']`` is python-control's ``ControlPlot``.
+
+    Raises
+    ------
+    OperatingPointError
+        If there is no speed to draw (python-control's ``bode_plot`` needs one).
     """
     omega = np.geomspace(0.1, 100.0, 400) if omega is None else omega
     fam = family if isinstance(family, LateralPlantFamily) else LateralPlantFamily(family, v_x)
+    if np.size(fam.v_x) == 0:
+        raise OperatingPointError("v_x must hold at least one speed [m/s] for the Bode "
+                                  "family, got none")
     vehicle = fam.vehicle
     responses = fam.frequency_response(omega, output=output)
     for resp, v in zip(responses, fam.v_x, strict=True):

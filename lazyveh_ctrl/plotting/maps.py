@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..core.conventions import OUTPUT_UNITS
+from ..errors import OperatingPointError
 from ..maps import ICRMap, SteadyStateMap, tangent_point_curve
 from ..vehicle import Vehicle
 from .base import PlotResult, axes_grid, new_axes
@@ -111,7 +112,17 @@ def plot_icr_map(result: ICRMap, ax=None, paths: Iterable | None = None) -> Plot
         ``'labels'`` (speeds and steer angles), ``'zoom'`` (the axes
         that shows the paths at their own scale, when there are paths) and
         ``'zoom_box'`` (its box on the map and the lines to it).
+
+    Raises
+    ------
+    OperatingPointError
+        If the map has no speed or no steer angle, or no finite point.
     """
+    shape = np.shape(np.atleast_2d(result.y_0))
+    if 0 in shape or not np.isfinite(result.y_0).any():
+        raise OperatingPointError(
+            f"the ICR map has no point to plot: {shape[0]} speeds x {shape[1]} steer angles"
+            + ("" if 0 in shape else ", none finite"))
     zoom = None
     if ax is None and paths:
         # The transient ICR paths are small at map scale: a second panel shows them.

@@ -295,16 +295,27 @@ def _pole_locus(vehicle, quick):
 _BODE_SPEEDS = (10.0, 15.0, 20.0, 25.0, 30.0)
 
 
+def _bode_speeds(top: float) -> list[float]:
+    """The speeds of the Bode family up to ``top`` [m/s].
+
+    Those of ``_BODE_SPEEDS`` (10 to 30 m/s) up to ``top``; for an oversteer
+    car whose top speed is below 10 m/s (a critical speed below about
+    10.5 m/s), the same five speeds scaled to end at ``top``.
+    """
+    return ([v for v in _BODE_SPEEDS if v <= top]
+            or [top * v / _BODE_SPEEDS[-1] for v in _BODE_SPEEDS])
+
+
 def _bode(vehicle, handling):
     from ..plotting import plot_bode_family
 
     top = speed_top(handling, CHAPTER_TOP_SPEED)
-    return plot_bode_family(vehicle, [v for v in _BODE_SPEEDS if v <= top], "r").figure
+    return plot_bode_family(vehicle, _bode_speeds(top), "r").figure
 
 
 def _bode_caption(quick: bool, speeds: Speeds) -> str:
-    shown = [v for v in _BODE_SPEEDS if v <= speeds.top] or [_BODE_SPEEDS[0]]
-    return (f"Bode family delta -> r at {shown[0]:g}-{shown[-1]:g} m/s (python-control "
+    shown = _bode_speeds(speeds.top)
+    return (f"Bode family delta -> r at {shown[0]:.3g}-{shown[-1]:.3g} m/s (python-control "
             "bode_plot on the LPV family).")
 
 

@@ -315,15 +315,24 @@ def _lowest_critical_speed(params) -> float:
 
 
 def _spread_corners(vehicle: Vehicle) -> np.ndarray:
-    """Parameters of every corner of the Monte Carlo box (K is monotone in each)."""
+    """Parameters of every corner of the Monte Carlo box (K is monotone in each).
+
+    Plain parameter rows, not vehicles: a car at the edge of
+    :data:`~lazyveh_ctrl.vehicle.PARAMETER_RANGES` has corners outside it,
+    which only the Monte Carlo study itself refuses (the other studies run).
+    """
     from itertools import product
+
+    from ..core.conventions import PARAM_NAMES
 
     fields = list(MC_SPREAD)
     rows = []
     for signs in product((-1.0, 1.0), repeat=len(fields)):
-        car = vehicle.replace(**{f: getattr(vehicle, f) * (1 + s * MC_SPREAD[f])
-                                 for f, s in zip(fields, signs, strict=True)})
-        rows.append(car.params)
+        factors = dict(zip(fields, (1 + s * MC_SPREAD[f] for f, s in zip(fields, signs,
+                                                                       strict=True)),
+                           strict=True))
+        rows.append([p * factors.get(name, 1.0)
+                     for name, p in zip(PARAM_NAMES, vehicle.params, strict=True)])
     return np.array(rows)
 
 
@@ -693,8 +702,9 @@ def icr_map(vehicle, quick, handling):
     from ..maps import icr_map
 
     top = speed_top(handling, CHAPTER_TOP_SPEED)
-    return icr_map(vehicle, np.arange(5.0, top + 1e-9, 5.0 if quick else 2.5),
-                   np.radians(np.linspace(0.5, 3.0, 6 if quick else 11)))
+    # from 5 m/s in steps of 5 (2.5); an oversteer car with a top below 5 m/s: half and all of it
+    v_x = np.arange(5.0, top + 1e-9, 5.0 if quick else 2.5) if top >= 5.0 else [0.5 * top, top]
+    return icr_map(vehicle, v_x, np.radians(np.linspace(0.5, 3.0, 6 if quick else 11)))
 
 
 # The speed ramps of the laziness map, from the start of maneuver 1 (10 m/s in the
@@ -910,12 +920,55 @@ def laziness_map_fiala(vehicle, quick, speeds):
     return _laziness_map(fiala, quick, speeds, "steer")
 
 
+#: Most steps the laziness limit's explicit solver may need for the report to run it
+#: (about 1000 take 2 CPU-s): a stiffer car's laziness limit is skipped with the reason.
+LAZINESS_LIMIT_MAX_STEPS = 5000
+# DOP853 (laziness_limit's solver) is stable for decay rates up to about 6 / step.
+_DOP853_STABLE = 6.0
+
+
+def _check_not_stiff(vehicle) -> None:
+    """Refuse a car whose laziness limit would take the explicit solver too many steps.
+
+    The steps are at least the ramp's duration times the fastest decay rate
+    over DOP853's stability bound; the decay rates of eq. (1.14) are bounded
+    by :math:`|A_{11}| + |A_{22}|` at the ramp's speed (the bound the fast
+    engine sizes its steps by, ``core.integrate.MAX_STIFF_STEP``). A tiny,
+    very stiff car would otherwise run for many minutes.
+    """
+    from ..core.model import base_coefficients
+    from ..errors import ManeuverError
+    from ..maneuvers import chapter_steer_ramp
+
+    try:
+        ramp = chapter_steer_ramp(vehicle)  # the maneuver laziness_limit scales
+    except LazyVehError:
+        return  # laziness_limit says why
+    v_x = float(np.min(ramp.v_x))
+    m, iz, (c_beta, _, _, d_r, _, _) = base_coefficients(vehicle.params[None, :])
+    rate = float(np.max(-c_beta / m - d_r / iz)) / v_x
+    duration = float(ramp.time[-1] - ramp.time[0])
+    steps = duration * rate / _DOP853_STABLE
+    if steps > LAZINESS_LIMIT_MAX_STEPS:
+        raise ManeuverError(
+            f"the car is too stiff for the laziness limit in the report: its yaw and "
+            f"side-slip modes decay at up to {rate:.3g} 1/s at {v_x:g} m/s, so the explicit "
+            f"solver would take about {steps:.3g} steps over the {duration:.3g} s steer "
+            f"ramp (the report runs at most {LAZINESS_LIMIT_MAX_STEPS})")
+
+
 @_study("laziness limit")
 def laziness_limit(vehicle):
-    """:func:`lazyveh_ctrl.laziness_limit` of the car on the Fiala tire, maneuver 2's ramp."""
+    """:func:`lazyveh_ctrl.laziness_limit` of the car on the Fiala tire, maneuver 2's ramp.
+
+    Skipped (:class:`~lazyveh_ctrl.errors.ManeuverError`) for a car so stiff
+    that its explicit solver would take more than
+    :data:`LAZINESS_LIMIT_MAX_STEPS` steps.
+    """
     from ..laziness import laziness_limit as limit
     from ..tires import Tire
 
+    _check_not_stiff(vehicle)
     return limit(vehicle, tire=Tire("fiala", mu=LAZINESS_TIRE_MU), kind="steer")
 
 
