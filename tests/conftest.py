@@ -61,20 +61,25 @@ def random_vehicles(rng, n, spread=0.2, base=None):
     return out
 
 
+_REPORT_MODULES = {"test_report", "test_report_car"}
+
+
 def pytest_collection_modifyitems(config, items):
     """Tests that share a module- or session-scoped fixture run on one xdist worker.
 
     Each worker process computes such a fixture for itself: spread over two workers,
     the session's quick report (about 15 CPU-s) or a module's Monte Carlo would be
     computed twice. With ``--dist loadgroup`` (pyproject's addopts) the tests of one
-    ``xdist_group`` go to one worker; the others are spread one by one.
+    ``xdist_group`` go to one worker; the others are spread one by one. The report's
+    test modules join the quick report's group: their module fixtures and the chapter
+    car's studies, which the library runs once per process, are shared there.
     """
     for item in items:
         defs = getattr(getattr(item, "_fixtureinfo", None), "name2fixturedefs", {})
         # ours only (a plugin's, such as tmp_path_factory, has no baseid)
         scopes = {fixturedef.scope for chain in defs.values() for fixturedef in chain
                   if fixturedef.baseid}
-        if "quick_report" in defs:
+        if "quick_report" in defs or item.module.__name__ in _REPORT_MODULES:
             item.add_marker(pytest.mark.xdist_group("quick_report"))
         elif "fresh_python" in defs:  # one worker starts the servers
             item.add_marker(pytest.mark.xdist_group("fresh_python"))

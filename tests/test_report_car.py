@@ -311,3 +311,9 @@ def test_the_own_car_report_for_unusual_but_valid_cars_at_the_edge_of_the_ranges
     results = _results(edge)
     assert results.failure("speeds") == ""
     assert results["speeds"].monte_carlo == 22.0
+    # nor the mismatched plant of the feedback study (C_a2 -20 % below its range)
+    low = _results(_low_critical_speed_car())
+    assert low.failure("speeds") == ""
+    k = 2000.0 / 3.3**2 * (0.3 / 1.2e5 - 3.0 / 9.6e3)  # its K by hand, eq. (1.31)
+    assert low["speeds"].mismatch == pytest.approx(
+        min(low["speeds"].road2, 0.95 * math.sqrt(-1.0 / k)), rel=1e-12)

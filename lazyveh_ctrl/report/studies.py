@@ -314,26 +314,27 @@ def _lowest_critical_speed(params) -> float:
     return float(np.min(critical_speeds(params)))
 
 
-def _spread_corners(vehicle: Vehicle) -> np.ndarray:
-    """Parameters of every corner of the Monte Carlo box (K is monotone in each).
+def _scaled_params(vehicle: Vehicle, factors: dict[str, float]) -> np.ndarray:
+    """The car's parameters with some multiplied by ``factors`` (by field name).
 
-    Plain parameter rows, not vehicles: a car at the edge of
-    :data:`~lazyveh_ctrl.vehicle.PARAMETER_RANGES` has corners outside it,
-    which only the Monte Carlo study itself refuses (the other studies run).
+    Plain parameters, not a vehicle: for a car at the edge of
+    :data:`~lazyveh_ctrl.vehicle.PARAMETER_RANGES` they may lie outside it,
+    which only the study that drives such a plant refuses (the others run).
     """
-    from itertools import product
-
     from ..core.conventions import PARAM_NAMES
 
-    fields = list(MC_SPREAD)
-    rows = []
-    for signs in product((-1.0, 1.0), repeat=len(fields)):
-        factors = dict(zip(fields, (1 + s * MC_SPREAD[f] for f, s in zip(fields, signs,
-                                                                       strict=True)),
-                           strict=True))
-        rows.append([p * factors.get(name, 1.0)
+    return np.array([p * factors.get(name, 1.0)
                      for name, p in zip(PARAM_NAMES, vehicle.params, strict=True)])
-    return np.array(rows)
+
+
+def _spread_corners(vehicle: Vehicle) -> np.ndarray:
+    """Parameters of every corner of the Monte Carlo box (K is monotone in each)."""
+    from itertools import product
+
+    fields = list(MC_SPREAD)
+    return np.array([_scaled_params(vehicle, {f: 1 + s * MC_SPREAD[f]
+                                              for f, s in zip(fields, signs, strict=True)})
+                     for signs in product((-1.0, 1.0), repeat=len(fields))])
 
 
 def mismatched_plant(vehicle: Vehicle) -> Vehicle:
@@ -418,7 +419,7 @@ def car_speeds(vehicle: Vehicle, handling) -> Speeds:
                      "third, two thirds and all of the top speed.")
     road2 = scaled(ch.road2)
     mismatch = min(road2, CRITICAL_FRACTION * _lowest_critical_speed(
-        mismatched_plant(vehicle).params))
+        _scaled_params(vehicle, MISMATCH)))
     monte_carlo = min(road2, CRITICAL_FRACTION * _lowest_critical_speed(
         _spread_corners(vehicle)))
     for what, v in (("the mismatched plant of the feedback study (C_a1 +20 %, C_a2 -20 %)",

@@ -25,7 +25,6 @@ Neither table depends on ``quick``: no study they read takes it.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 from collections.abc import Callable, Mapping
 
@@ -333,8 +332,30 @@ def reproduction_table(vehicle: Vehicle | None = None) -> list[TableRow]:
     -------
     list of TableRow
     """
-    vehicle = Vehicle.from_preset("chapter") if vehicle is None else vehicle
+    if vehicle is None or vehicle == Vehicle.from_preset("chapter"):
+        return table(_chapter_results())
     return table(Results(vehicle))
+
+
+_CHAPTER_RESULTS: dict[tuple, Results] = {}
+
+
+def _chapter_results() -> Results:
+    """The chapter car's studies at the chapter's speeds, run once per process.
+
+    Shared by :func:`reproduction_table` and the chapter column of
+    :func:`study_table` (pure functions, each evaluated at most once). Kept
+    for the current set of :data:`~lazyveh_ctrl.report.studies.STUDIES`
+    only: if a study is replaced, the next call runs them anew.
+    """
+    from . import studies
+
+    key = tuple(studies.STUDIES.items())
+    if key not in _CHAPTER_RESULTS:
+        _CHAPTER_RESULTS.clear()
+        _CHAPTER_RESULTS[key] = Results(Vehicle.from_preset("chapter"),
+                                        studies=dict(studies.STUDIES))
+    return _CHAPTER_RESULTS[key]
 
 
 # -- the study table of a car ---------------------------------------------------------
@@ -591,10 +612,9 @@ def _car_values(results: Results, rows: tuple[CarRow, ...]) -> dict[str, tuple]:
     return out
 
 
-@functools.cache
 def _chapter_car_values() -> dict[str, tuple]:
     """The study-table values of the chapter's car at the chapter's speeds (one run)."""
-    return _car_values(Results(Vehicle.from_preset("chapter")), CAR_ROWS)
+    return _car_values(_chapter_results(), CAR_ROWS)
 
 
 def study_table(results: Results, compare_chapter: bool = False,
