@@ -242,13 +242,14 @@ def test_a_stiff_but_valid_plant_on_the_fast_closed_loop_kernel():
     h = float(np.max(np.diff(setup.timepts)))  # 0.0099 s: 55 steps over 0.545 s
     assert setup.kernel.substeps == math.ceil(h * rate / closedloop.RK4_STABLE_STEP)
     assert setup.options.substeps == 2
-    # the Fiala tire is the linear one at small slips: within 3 % of it, and not the
-    # friction limit mu g = 8.83 m/s^2 that the blown-up run reported (a shorter road)
-    ramp = Road([Line(2.0), Clothoid(4.0, 0.0, 0.01), Arc(1.0, 0.01)], name="ramp")
+    # the Fiala tire is the linear one at small slips: within 1 % of it, and not the
+    # friction limit mu g = 8.83 m/s^2 that the blown-up run reported (a shorter, gentler
+    # road: the tiny car's slips stay far below the sliding slip)
+    ramp = Road([Line(1.0), Clothoid(2.0, 0.0, 0.002)], name="ramp")
     lin = follow_road(chapter, ramp, v, plant=tiny, **opts).metrics.max_a_y[0]
     fiala = follow_road(chapter, ramp, v, plant=tiny.replace(tire=Tire("fiala", mu=0.9)),
                         **opts).metrics.max_a_y[0]
-    assert 0 < fiala < 0.9 * 9.81 and fiala == pytest.approx(lin, rel=0.03), (fiala, lin)
+    assert 0 < fiala < 0.9 * 9.81 and fiala == pytest.approx(lin, rel=0.01), (fiala, lin)
     # prepared for the chapter car alone (2 substeps), the tiny plant is refused, not run
     nominal = prepare_follow(chapter, road, v, FollowOptions(**opts))
     assert nominal.kernel.substeps == 2

@@ -351,10 +351,10 @@ def test_a_stiff_but_valid_car_runs_for_more_than_3_minutes():
     high = {f: PARAMETER_RANGES[f][1] for f in ("cornering_stiffness_front",
                                                  "cornering_stiffness_rear")}
     tiny = Vehicle(**low, **high, name="tiny")
-    m = Maneuver([0.0, 0.2, 0.5], [1.0] * 3, [0.0, 0.01, 0.01], name="slow steer")
+    m = Maneuver([0.0, 0.08, 0.2], [1.0] * 3, [0.0, 0.01, 0.01], name="slow steer")
     rate = float(integrate.decay_rate_bound(tiny.params, 1.0))
     assert rate == 2.05e5  # (2e7 / 100 + 2 * 0.05^2 * 1e7 / 10) / (1 m/s)
-    assert integrate.solve_ivp_options(None, tiny.params, m.v_x, 0.5)[0] == "LSODA"
+    assert integrate.solve_ivp_options(None, tiny.params, m.v_x, 0.2)[0] == "LSODA"
     chapter = Vehicle.from_preset("chapter")  # not stiff: DOP853 as before
     assert integrate.solve_ivp_options(None, chapter.params, [10.0], 35.0)[0] == "DOP853"
     exact = simulate(tiny, m, engine="fast")
@@ -365,10 +365,10 @@ def test_a_stiff_but_valid_car_runs_for_more_than_3_minutes():
         # a_y = P v_y / v_x + ...: P ~ 2e5 1/s amplifies v_y's last digits
         np.testing.assert_allclose(resp.outputs["a_y"], exact.outputs["a_y"], rtol=0, atol=5e-8)
     fiala = simulate(tiny.replace(tire=Tire("fiala", mu=0.9)), m)
-    # DOP853 took minutes on the stiff car (10 s); LSODA a fraction of a second here
-    assert time.process_time() - start < 1.0
-    # the steer is small: the Fiala car is the linear one to its slip's square
-    np.testing.assert_allclose(fiala.outputs["a_y"], exact.outputs["a_y"], rtol=0, atol=1e-5)
+    # DOP853 took minutes on the stiff car over 10 s; LSODA a fraction of a second here
+    assert time.process_time() - start < 0.5
+    # the steer is small: the Fiala car is the linear one to a relative |F| / (3 mu F_z)
+    np.testing.assert_allclose(fiala.outputs["a_y"], exact.outputs["a_y"], rtol=2e-3, atol=1e-9)
     with pytest.raises(OptionError, match=r"solve_ivp_kwargs: method 'RK45' is explicit and the "
                                           r"run is stiff: the car's lateral modes decay at up to "
                                           r"2\.05e\+05 1/s against steps of up to 0\.05 s"):

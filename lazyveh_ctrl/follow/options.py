@@ -66,7 +66,9 @@ class FollowOptions:
         ``delta_rate_max`` [m/s^2, rad, rad/s]; their defaults are those of
         :class:`~lazyveh_ctrl.feasibility.Limits`).
     substeps : int
-        RK4 steps per output step (closed loop, fast engine).
+        RK4 steps per output step (closed loop, fast engine), at least: a
+        stiffer plant gets as many as its fastest mode needs
+        (:func:`lazyveh_ctrl.core.closedloop.stable_substeps`).
     solve_ivp_kwargs : dict or None
         Options of the ``'control'`` and ``'scipy'`` engines (default DOP853,
         ``rtol=1e-10, atol=1e-10`` closed loop).
