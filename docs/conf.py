@@ -29,9 +29,12 @@ import importlib.util
 import inspect
 import os
 import pkgutil
+import re
 import shutil
 import sys
 from pathlib import Path
+
+from sphinx.pycode import ModuleAnalyzer
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 import matplotlib  # noqa: E402
@@ -57,7 +60,6 @@ version = release
 
 extensions = [
     "sphinx.ext.autodoc",
-    "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
     "sphinx.ext.doctest",
     "numpydoc",
@@ -81,8 +83,8 @@ default_role = "py:obj"
 nitpicky = False
 
 # -- autodoc / autosummary / numpydoc -----------------------------------------
-autosummary_generate = False  # summary tables only: the objects are documented inline
-autosummary_imported_members = False
+# numpydoc loads autosummary; it has nothing to generate (no object pages).
+autosummary_generate = False
 autodoc_typehints = "none"  # numpydoc already states the types
 autodoc_member_order = "bysource"
 autodoc_default_options = {"exclude-members": "__init__"}
@@ -207,6 +209,40 @@ def _title(text: str, char: str = "=") -> str:
     return f"{text}\n{char * len(text)}\n"
 
 
+def _summary(obj, attr_doc: list[str] | None) -> str:
+    """The first sentence of an object's docstring (a constant's ``#:`` comment).
+
+    What autosummary's table shows, without loading each object a second time
+    through autodoc and numpydoc (the objects are documented below the table).
+    The sentence ends at the first period followed by a space outside inline
+    markup (an even number of backquotes before it).
+    """
+    if inspect.isclass(obj) or inspect.isroutine(obj):
+        doc = inspect.getdoc(obj) or ""
+    else:
+        doc = "\n".join(attr_doc or [])
+    text = " ".join(doc.strip().split("\n\n")[0].split())
+    for match in re.finditer(r"\.(\s|$)", text):
+        head = text[: match.start() + 1]
+        if head.count("`") % 2 == 0:
+            return head
+    return text
+
+
+def _summary_table(rows: list[tuple[str, str, str]]) -> list[str]:
+    """A two-column table: each name linked to its documentation, and its summary."""
+    lines = [".. list-table::", "   :class: autosummary longtable", ""]
+    for shown, target, summary in rows:
+        lines += [f"   * - :py:obj:`{shown} <{target}>`", f"     - {summary}".rstrip()]
+    return lines + [""]
+
+
+def _resolve(dotted: str):
+    """The object a canonical name (module path, then attribute) refers to."""
+    modname, name = dotted.rsplit(".", 1)
+    return getattr(importlib.import_module(modname), name)
+
+
 def _directive(name: str, obj) -> list[str]:
     """The autodoc directive that documents ``obj`` on its module's page."""
     if inspect.isclass(obj) and issubclass(obj, BaseException):
@@ -256,43 +292,21 @@ def _write_api_pages() -> list[str]:
             "",
         ]
         if own:
-            lines += [".. autosummary::", "   :nosignatures:", ""]
-            lines += [f"   {n}" for n in own] + [""]
+            attr_docs = ModuleAnalyzer.for_module(modname).find_attr_docs()
+            lines += _summary_table(
+                [(n, f"{modname}.{n}", _summary(getattr(mod, n), attr_docs.get(("", n))))
+                 for n in own])
         if elsewhere:
-            lines += [
-                "Also public here, documented under their top-level name:",
-                "",
-                ".. autosummary::",
-                "   :nosignatures:",
-                "",
-            ]
-            lines += [f"   ~{n}" for n in elsewhere] + [""]
+            lines += ["Also public here, documented under their top-level name:", ""]
+            lines += _summary_table(
+                [(n.rsplit(".", 1)[-1], n, _summary(_resolve(n), None)) for n in elsewhere])
         if submodules:
             lines += ["Submodules: " + ", ".join(f":mod:`{m}`" for m in submodules), ""]
         for name in own:
             lines += _directive(name, getattr(mod, name))
         (API_DIR / f"{modname}.rst").write_text("\n".join(lines), encoding="utf-8")
         pages[modname] = f"modules/{modname}"
-    _avoid_case_collisions(canonical.values())
     return [pages[m] for m in modules]
-
-
-autosummary_filename_map: dict[str, str] = {}
-
-
-def _avoid_case_collisions(names) -> None:
-    """Give distinct file names to pages that differ only in case.
-
-    ``lazyveh_ctrl.handling`` (a function) and ``lazyveh_ctrl.Handling`` (its
-    result class) would overwrite each other on a case-insensitive disk.
-    """
-    seen: dict[str, str] = {}
-    for name in sorted(names):
-        key = name.lower()
-        if key in seen:
-            autosummary_filename_map[name] = f"{name}-{len(autosummary_filename_map) + 1}"
-        else:
-            seen[key] = name
 
 
 def _write_api_index(docnames: list[str]) -> None:
