@@ -243,6 +243,21 @@ def _resolve(dotted: str):
     return getattr(importlib.import_module(modname), name)
 
 
+def _data_home(name: str, obj, modules: list[str]) -> str | None:
+    """Where a re-exported constant is documented: the module whose ``#:`` comment it has.
+
+    ``plant.CRITICAL_FRACTION`` is ``core.conventions.CRITICAL_FRACTION``
+    (imported); documented on the plant's page, it would show the docstring
+    of ``float``.
+    """
+    for modname in modules:
+        mod = importlib.import_module(modname)
+        if (name in getattr(mod, "__all__", ()) and getattr(mod, name, None) is obj
+                and ("", name) in ModuleAnalyzer.for_module(modname).find_attr_docs()):
+            return f"{modname}.{name}"
+    return None
+
+
 def _directive(name: str, obj) -> list[str]:
     """The autodoc directive that documents ``obj`` on its module's page."""
     if inspect.isclass(obj) and issubclass(obj, BaseException):
@@ -269,6 +284,7 @@ def _write_api_pages() -> list[str]:
     pages: dict[str, str] = {}
     for modname in order:
         mod = importlib.import_module(modname)
+        attr_docs = ModuleAnalyzer.for_module(modname).find_attr_docs()
         own, elsewhere, submodules = [], [], []
         for name, obj in _public_names(mod):
             if inspect.ismodule(obj):
@@ -280,6 +296,9 @@ def _write_api_pages() -> list[str]:
                 continue
             if shareable:
                 canonical[id(obj)] = f"{modname}.{name}"
+            elif ("", name) not in attr_docs and (home := _data_home(name, obj, modules)):
+                elsewhere.append(home)  # a re-exported constant: its #: comment is there
+                continue
             own.append(name)
         children = sorted(m for m in modules if m.rsplit(".", 1)[0] == modname and m != modname)
         submodules = sorted(set(submodules) | set(children))
@@ -292,12 +311,11 @@ def _write_api_pages() -> list[str]:
             "",
         ]
         if own:
-            attr_docs = ModuleAnalyzer.for_module(modname).find_attr_docs()
             lines += _summary_table(
                 [(n, f"{modname}.{n}", _summary(getattr(mod, n), attr_docs.get(("", n))))
                  for n in own])
         if elsewhere:
-            lines += ["Also public here, documented under their top-level name:", ""]
+            lines += ["Also public here, documented once on another page:", ""]
             lines += _summary_table(
                 [(n.rsplit(".", 1)[-1], n, _summary(_resolve(n), None)) for n in elsewhere])
         if submodules:
