@@ -59,8 +59,8 @@ MAX_SAMPLES = 10**7
 #: Fewest steps of a time grid: a maneuver shorter than this many ``dt`` is sampled
 #: at its duration / MIN_STEPS (a 5 ms maneuver at dt = 0.01 s would have one step).
 MIN_STEPS = 10
-#: Largest |time| of a time grid or a maneuver's breakpoints [s] (11.6 days): doubles
-#: there are 1.2e-10 s apart, finer than any step a car needs; near 1e14 s they are
+#: Largest magnitude of a time in a time grid or a maneuver's breakpoints [s] (11.6 days):
+#: doubles there are 1.2e-10 s apart, finer than any step a car needs; near 1e14 s they are
 #: 0.016 s apart and no integrator can step.
 MAX_TIME = 1e6
 #: Smallest step of any time grid, in spacings of doubles at its largest time.
