@@ -54,9 +54,12 @@ def _renderer(fig):
     return fig.canvas.get_renderer()
 
 
-def _layout(fig) -> list:
-    """The layout problems of ``_layout`` and every text that runs off the figure."""
-    renderer = _renderer(fig)
+def _layout(fig, renderer=None) -> list:
+    """The layout problems of ``_layout`` and every text that runs off the figure.
+
+    ``renderer``: that of the figure's last draw, if nothing changed since (else drawn).
+    """
+    renderer = renderer or _renderer(fig)
     box = fig.bbox.padded(1.0)
     return _layout_problems(fig, renderer) + [
         f"{name} runs off the figure" for name, corners in _text_boxes(fig, renderer)
@@ -293,7 +296,7 @@ def test_bode_family_legend_covers_no_curve():
         for line in lines:
             xy = line.get_transform().transform(line.get_xydata())
             assert not box.count_contains(xy), line.get_label()
-    assert _layout(res.figure) == []
+    assert _layout(res.figure, renderer) == []  # the same draw
 
 
 def test_icr_zoom_lines_cross_no_title():
