@@ -21,7 +21,10 @@ def sym():
 
 
 def _zero(expr):
-    return sp.simplify(sp.together(expr)) == 0
+    """Whether an expression is identically 0: cancel (enough for a rational function)
+    first, simplify where it is not."""
+    expr = sp.together(expr)
+    return sp.cancel(expr) == 0 or sp.simplify(expr) == 0
 
 
 def test_coefficients_eq_1_7_1_8(model, sym):
