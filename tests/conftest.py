@@ -138,13 +138,13 @@ def quick_report(tmp_path_factory):
     layout = {}
     save = run._save_figure
 
-    def checked(fig, path):
-        def on_draw(event):  # the last draw of savefig is the one in the file
+    def checked(fig, path, *args):
+        def on_draw(event):  # the last draw is the one in the file
             layout[path.name] = _layout_problems(fig, event.renderer)
 
         cid = fig.canvas.mpl_connect("draw_event", on_draw)
         try:
-            save(fig, path)
+            save(fig, path, *args)
         finally:
             fig.canvas.mpl_disconnect(cid)
 

@@ -117,6 +117,37 @@ def test_the_layout_check_finds_overlaps_and_missing_units():
     assert not _UNIT.search("cross-track error (left +)") and _UNIT.search("beta [-]")
 
 
+def test_a_figure_is_written_as_savefig_tight_would(tmp_path):
+    """The report's one-draw PNG is the picture of ``savefig(bbox_inches="tight")``.
+
+    Both for a figure inside its canvas (cropped from the one draw) and for one
+    drawing beyond it (saved by savefig).
+    """
+    import matplotlib.pyplot as plt
+    from PIL import Image
+
+    from lazyveh_ctrl.report import run
+
+    def figure(outside):
+        fig, ax = plt.subplots(figsize=(3, 2), layout="constrained")
+        ax.plot([0, 1, 3], [0, 2, 1])
+        ax.set(title="a title", xlabel="t [s]", ylabel="y [m]")
+        if outside:
+            fig.text(1.05, 0.5, "beyond the canvas")
+        return fig
+
+    for outside in (False, True):
+        tight, once = tmp_path / f"tight{outside}.png", tmp_path / f"once{outside}.png"
+        figure(outside).savefig(tight, dpi=run._DPI, bbox_inches="tight")
+        run._save_figure(figure(outside), once, run._QUICK_PNG)
+        a, b = (np.asarray(Image.open(p).convert("L"), dtype=float) / 255 for p in (tight, once))
+        assert abs(a.shape[0] - b.shape[0]) <= 1 and abs(a.shape[1] - b.shape[1]) <= 1
+        h, w = min(a.shape[0], b.shape[0]), min(a.shape[1], b.shape[1])
+        assert np.mean(np.abs(a[:h, :w] - b[:h, :w])) < 0.02, outside
+        assert Image.open(once).info["dpi"] == Image.open(tight).info["dpi"]
+    assert b.shape[1] > 1.3 * figure(False).get_figwidth() * run._DPI  # the text beyond
+
+
 def test_numbers_json_holds_the_table_and_every_study(quick_run, rows):
     data = json.loads((quick_run.out / "numbers.json").read_text())
     assert data == quick_run.numbers

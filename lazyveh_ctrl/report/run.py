@@ -50,6 +50,8 @@ __all__ = ["LOCK_NAME", "REPORT_FILES", "FigureRecord", "ReportOutputError",
            "ReproductionResult", "reproduce"]
 
 _DPI = 90
+# zlib level of a quick run's figures (the full run's is PIL's default, 6).
+_QUICK_PNG = 1
 #: The lock file a run holds in its output folder (it holds the run's pid).
 LOCK_NAME = ".lazyveh-report.lock"
 #: The report's own files besides its figures; only these and the figures of
@@ -381,7 +383,7 @@ def _write_bytes(path: Path, data: bytes) -> None:
         os.fsync(fh.fileno())
 
 
-def _save_figure(fig, path: Path) -> None:
+def _save_figure(fig, path: Path, compress_level: int = 6) -> None:
     """Write ``fig`` as a PNG at :data:`_DPI`, cropped to its tight box, drawn once.
 
     ``savefig(bbox_inches="tight")`` draws a figure twice (once to find the
@@ -390,7 +392,9 @@ def _save_figure(fig, path: Path) -> None:
     tight box padded by :rc:`savefig.pad_inches` are written, the pad beyond
     the canvas in the figure's face colour: the picture of a tight save,
     whose final draw keeps the positions of the first. A figure drawing
-    beyond its canvas is saved the usual way.
+    beyond its canvas is saved the usual way. ``compress_level`` is zlib's
+    (PIL's default 6; a quick run writes 1: half the encoding time, files
+    about 20 % larger).
     """
     import matplotlib as mpl
     import numpy as np
@@ -414,9 +418,11 @@ def _save_figure(fig, path: Path) -> None:
             rows, cols = slice(max(y0, 0), min(y1, height)), slice(max(x0, 0), min(x1, width))
             pixels[rows.start - y0:rows.stop - y0, cols.start - x0:cols.stop - x0] = \
                 np.asarray(canvas.buffer_rgba())[rows, cols]
-            mpl.image.imsave(fh, pixels, format="png", origin="upper", dpi=_DPI)
+            mpl.image.imsave(fh, pixels, format="png", origin="upper", dpi=_DPI,
+                             pil_kwargs={"compress_level": compress_level})
         else:
-            fig.savefig(fh, format=path.suffix[1:] or "png", dpi=_DPI, bbox_inches="tight")
+            fig.savefig(fh, format=path.suffix[1:] or "png", dpi=_DPI, bbox_inches="tight",
+                        pil_kwargs={"compress_level": compress_level})
         fh.flush()
         os.fsync(fh.fileno())
 
@@ -746,7 +752,7 @@ def _run(car: Vehicle, quick: bool, progress: bool | None, specs: tuple, folder:
                 fig, skipped = _draw(spec, results, figure_log)
                 try:
                     with _writing(folder):
-                        _save_figure(fig, staging / spec.file)
+                        _save_figure(fig, staging / spec.file, _QUICK_PNG if quick else 6)
                 finally:
                     plt.close(fig)
                 figures.append(FigureRecord(spec.file, spec.caption_text(quick, speeds),
