@@ -24,6 +24,7 @@ git-ignored folders of this docs folder (the tests build a copy of it, with
 
 from __future__ import annotations
 
+import functools
 import importlib
 import importlib.util
 import inspect
@@ -398,6 +399,20 @@ def _numpydoc_template_once() -> None:
     numpydoc.get_doc_object = get_doc_object
 
 
+def _stem_each_word_once() -> None:
+    """Let the search index stem each distinct word once, not once per page.
+
+    Sphinx memoises the English stemmer within one page only, and the pages
+    share most of their words (stemming was ~6 % of the build's profile). The
+    stems, and so the search index, are the same.
+    """
+    from sphinx.search.en import SearchEnglish
+
+    if not hasattr(SearchEnglish.stem, "cache_info"):
+        SearchEnglish.stem = functools.lru_cache(maxsize=None)(SearchEnglish.stem)
+
+
 def setup(app) -> None:
     """Sphinx's hook for conf.py, called after the extensions are set up."""
     _numpydoc_template_once()
+    _stem_each_word_once()
