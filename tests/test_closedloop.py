@@ -259,3 +259,22 @@ def test_a_stiff_but_valid_plant_on_the_fast_closed_loop_kernel():
                                             r"9\.37e-05 s, 106 substeps\)"):
         closedloop.closed_loop_metrics(nominal.kernel, tiny.params,
                                        nominal.initial_errors(tiny.params))
+
+
+def test_a_stiff_but_valid_plant_on_the_fast_closed_loop_kernel_within_memory():
+    """The substeps a stiff plant needs are bounded by the memory rule before the stages are
+    made (and by the work limit, MAX_INTERNAL_STEPS, the fast engine's)."""
+    from lazyveh_ctrl.errors import ResultSizeError
+
+    tiny = _tiny_stiff_car()
+    t = np.linspace(0.0, 400.0, 40001)  # 400 s at 0.01 s
+    assert closedloop.stable_substeps(tiny.params, 22.0, None, t[:101], 2) == 46
+    # at 11 m/s the plant's fastest pole is 1.82e4 1/s: 91 substeps of 0.01 s / 91
+    rate = float(closedloop.fastest_rate(tiny.params, 11.0)[0])
+    assert math.ceil(0.01 * rate / closedloop.RK4_STABLE_STEP) == 91
+    assert (2 * 91 * 40000 + 1) * closedloop.STAGE_BYTES / 2**30 == pytest.approx(1.63, abs=5e-3)
+    with pytest.raises(ResultSizeError, match=r"the closed-loop kernel's stages would hold "
+                                              r"1\.63 GiB \(7\.28e\+06 stages x 240 B: 91 RK4 "
+                                              r"steps per sample for lateral modes at 1\.82e\+04 "
+                                              r"1/s\), above the memory limit"):
+        closedloop.stable_substeps(tiny.params, 11.0, None, t, 2)

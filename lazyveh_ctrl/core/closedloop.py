@@ -71,12 +71,13 @@ from lazyveh_ctrl.core.conventions import finite_or_none
 from lazyveh_ctrl.core.integrate import check_internal_steps, rk4
 from lazyveh_ctrl.core.model import lateral_acceleration, speed_coefficients, state_matrices
 from lazyveh_ctrl.core.reprs import short_repr
-from lazyveh_ctrl.errors import ManeuverError, OperatingPointError
+from lazyveh_ctrl.errors import ManeuverError, OperatingPointError, check_memory
 
 __all__ = [
     "ERROR_STATES",
     "LOCAL_OFFSET_RANGE",
     "RK4_STABLE_STEP",
+    "STAGE_BYTES",
     "ClosedLoopSetup",
     "FollowMetrics",
     "closed_loop_metrics",
@@ -105,6 +106,9 @@ _JOIN_MARGIN = 0.05  # m: samples whose foot point may cross a join are projecte
 RK4_STABLE_STEP = 2.0
 #: Speeds of a speed profile at which :func:`fastest_rate` is probed (and its slowest).
 _RATE_PROBES = 33
+#: Peak memory of a run per Runge-Kutta stage [bytes]: tracemalloc measured 229 B for a
+#: stiff plant on 106 substeps (the setup's stage arrays and the kernel's lists).
+STAGE_BYTES = 240
 _STEP_QUANTUM = 1e-13
 
 
@@ -385,6 +389,9 @@ def stable_substeps(params, v_x, gain, timepts, substeps: int) -> int:
 
     Raises
     ------
+    ResultSizeError
+        The stages would pass the memory limit (:data:`STAGE_BYTES` each,
+        :func:`lazyveh_ctrl.errors.check_memory`).
     ManeuverError
         More than :data:`lazyveh_ctrl.core.integrate.MAX_INTERNAL_STEPS` steps
         (:func:`lazyveh_ctrl.core.integrate.check_internal_steps`).
@@ -394,6 +401,10 @@ def stable_substeps(params, v_x, gain, timepts, substeps: int) -> int:
     rate = float(np.max(fastest_rate(params, *_probe(np.asarray(v_x, dtype=float), gain))))
     h = float(np.max(np.diff(t)))
     need = max(m, math.ceil(h * rate / RK4_STABLE_STEP * (1 - 1e-12)))
+    n_f = 2.0 * need * (t.size - 1) + 1
+    check_memory("the closed-loop kernel's stages", n_f * STAGE_BYTES,
+                 f"{n_f:.3g} stages x {STAGE_BYTES} B: {need} RK4 steps per sample for "
+                 f"lateral modes at {rate:.3g} 1/s")
     check_internal_steps(need * (t.size - 1.0), rate, h / need, "the closed-loop kernel")
     return int(need)
 
