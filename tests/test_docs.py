@@ -11,8 +11,10 @@ import contextlib
 import doctest
 import importlib
 import importlib.util
+import inspect
 import io
 import pkgutil
+import re
 import shutil
 import sys
 import warnings
@@ -126,14 +128,19 @@ def test_html_builds_with_warnings_as_errors(tmp_path, monkeypatch):
     # Every example of the gallery ran and has its page.
     for example in sorted((ROOT / "examples").glob("*.py")):
         assert (out / "auto_examples" / f"{example.stem}.html").is_file(), example.name
-    # Every public name of every module is on its API page.
+    # Every public name of every module is on its API page, and the page links it
+    # to the anchor where it is documented (one page per module, objects inline).
     for name in MODULES:
         page = (source / "api" / "modules" / f"{name}.rst").read_text(encoding="utf-8")
+        html = (out / "api" / "modules" / f"{name}.html").read_text(encoding="utf-8")
         module = importlib.import_module(name)
         for public in getattr(module, "__all__", []):
             if _planned(module, public):
                 continue
             assert public in page, f"{name}.{public} missing from the API reference"
+            if not inspect.ismodule(getattr(module, public)):
+                assert re.search(rf'href="[^"]*#lazyveh_ctrl[\w.]*\.{public}"', html), \
+                    f"{name}.{public} not linked to its documentation"
 
 
 PAGES = sorted(p.relative_to(DOCS).as_posix() for p in
