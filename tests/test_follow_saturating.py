@@ -20,8 +20,12 @@ SHORT = Road([Line(10.0), Clothoid(30.0, 0.0, 0.02), Arc(40.0, 0.02),
 
 
 def test_saturating_plant_against_solve_ivp():
-    """Independent path: nonlinear_rhs in the global frame under the same static steer."""
-    res = follow_road(CAR, SHORT, 15.0, law="static", plant=FIALA, dt=0.005)
+    """Independent path: nonlinear_rhs in the global frame under the same static steer.
+
+    DOP853 at 1e-12 piece by piece (the steer kinks at the joins). The kernel is within
+    7e-10 m of it at dt = 0.01 s (1e-10 m at 0.005 s, 1.2e-8 m at 0.02 s).
+    """
+    res = follow_road(CAR, SHORT, 15.0, law="static", plant=FIALA, dt=0.01)
     t = res.time
     delta = res.delta
     law = FIALA.tire.law_params()
@@ -34,10 +38,12 @@ def test_saturating_plant_against_solve_ivp():
     edges = np.concatenate([[0.0], cuts, [t[-1]]])
     z, out = res.response.states[:, 0], []
     for t0, t1 in zip(edges[:-1], edges[1:], strict=True):
-        pts = t[(t >= t0) & (t < t1)]
-        out.append(solve_ivp(rhs, (t0, t1), z, method="DOP853", rtol=1e-12, atol=1e-12,
-                             t_eval=pts).y)
-        z = solve_ivp(rhs, (t0, t1), z, method="DOP853", rtol=1e-12, atol=1e-12).y[:, -1]
+        # the piece's samples and its end, in one integration
+        pts = np.append(t[(t >= t0) & (t < t1)], t1)
+        y = solve_ivp(rhs, (t0, t1), z, method="DOP853", rtol=1e-12, atol=1e-12,
+                      t_eval=pts).y
+        out.append(y[:, :-1])
+        z = y[:, -1]
     ref = np.concatenate(out + [z[:, None]], axis=1)
     np.testing.assert_allclose(res.response.states, ref, rtol=0, atol=1e-7)
     # the tire law's a_y, (F_y1 + F_y2)/m, not the linear eq. (1.69)
@@ -49,8 +55,9 @@ def test_saturating_plant_against_solve_ivp():
 def test_a_grippy_tire_is_the_linear_plant_at_small_slip():
     # a_y 0.6 m/s^2 against mu g = 29 m/s^2: the Fiala deficit ~ C alpha/(3 mu F_z) < 0.5 %
     grippy = dataclasses.replace(CAR, tire=Tire("fiala", mu=3.0))
-    lin = follow_road(CAR, SHORT, 5.5, law="inverse", feedback="lqr")
-    sat = follow_road(CAR, SHORT, 5.5, law="inverse", feedback="lqr", plant=grippy)
+    # at dt = 0.02 s: the gap is the tire's, not the grid's (9.4e-5 m at 0.01 s too)
+    lin = follow_road(CAR, SHORT, 5.5, law="inverse", feedback="lqr", dt=0.02)
+    sat = follow_road(CAR, SHORT, 5.5, law="inverse", feedback="lqr", plant=grippy, dt=0.02)
     gap = np.max(np.abs(sat.cross_track_error - lin.cross_track_error))
     assert 0 < gap <= 1e-3
 
@@ -110,9 +117,10 @@ def test_saturating_plants_run_the_same_alone_and_in_a_batch():
     # a road that starts on an arc: each plant starts in its own nonlinear steady turn
     road = Road([Arc(40.0, 0.02), Clothoid(30.0, 0.02, 0.0), Line(20.0)], name="arc first")
     plants = [FIALA.replace(mass=m) for m in (900.0, 1100.0)] + [CAR]
-    batch = follow_road(CAR, road, 12.0, law="inverse", feedback="lqr", plant=plants)
+    batch = follow_road(CAR, road, 12.0, law="inverse", feedback="lqr", plant=plants, dt=0.02)
     for i, plant in enumerate(plants):
-        alone = follow_road(CAR, road, 12.0, law="inverse", feedback="lqr", plant=plant)
+        alone = follow_road(CAR, road, 12.0, law="inverse", feedback="lqr", plant=plant,
+                            dt=0.02)
         # the kernel's states to the last bit (the projection's Newton steps on the road
         # run to the batch's largest residual, so the measured error only to round-off)
         np.testing.assert_array_equal(np.asarray(batch.response.states)[:, i],
