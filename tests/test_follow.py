@@ -48,6 +48,13 @@ def road2():
 
 
 @pytest.fixture(scope="module")
+def road2_laws(car, road2):
+    """The three feed-forward laws on road 2 at 22 m/s, run once for four tests."""
+    return {law: follow_road(car, road2, V2, law=law) for law in ("static", "preview",
+                                                                 "inverse")}
+
+
+@pytest.fixture(scope="module")
 def short_road():
     # straight, clothoid into an arc and out again: the shape of road 2, 250 m
     return Road([Line(20.0), Clothoid(60.0, 0.0, 0.01), Arc(80.0, 0.01),
@@ -83,8 +90,8 @@ def test_straight_road_gives_zero_error(car):
     assert res.max_cross_track_error < 1e-9
 
 
-def test_goal_inverse_on_road_2(car, road2):
-    res = follow_road(car, road2, V2, law="inverse")
+def test_goal_inverse_on_road_2(car, road2, road2_laws):
+    res = road2_laws["inverse"]
     assert res.max_cross_track_error <= 0.05
     # the error is the model's small-angle error, not the hold: it does not shrink with dt
     fine = follow_road(car, road2, V2, law="inverse", dt=0.002)
@@ -92,9 +99,8 @@ def test_goal_inverse_on_road_2(car, road2):
     assert abs(res.final_heading_error) < 1e-6
 
 
-def test_goal_preview_beats_static_tenfold(car, road2):
-    static = follow_road(car, road2, V2, law="static")
-    preview = follow_road(car, road2, V2, law="preview")
+def test_goal_preview_beats_static_tenfold(road2_laws):
+    static, preview = road2_laws["static"], road2_laws["preview"]
     assert static.max_cross_track_error >= 10 * preview.max_cross_track_error
     assert static.max_cross_track_error > 1.0  # reported as it is (the chapter: ~1.5 m)
 
@@ -190,9 +196,9 @@ def test_batch_matches_single(car, worse, short_road):
     assert fb.max_cross_track_error[1] == pytest.approx(one.max_cross_track_error, rel=1e-9)
 
 
-def test_response_signals_and_dict(car, road2):
+def test_response_signals_and_dict(car, road2, road2_laws):
     # every signal and metric against an independent computation from the states
-    res = follow_road(car, road2, V2, law="preview")
+    res = road2_laws["preview"]
     out = res.response.outputs
     t = res.time
     v_y, r, x, y, psi = (np.asarray(res.response.states[k]) for k in ("v_y", "r", "X", "Y", "psi"))
@@ -353,7 +359,7 @@ def test_metrics_have_one_type_for_one_plant_and_a_batch(car, worse, short_road)
     assert batch.cross_track_error.shape == (2, batch.time.size)
 
 
-def test_road_plots_run_headless(car, road2):
+def test_road_plots_run_headless(car, road2, road2_laws):
     # every plotted line against an independent computation of what it shows
     import matplotlib
     from scipy.special import fresnel
@@ -402,14 +408,14 @@ def test_road_plots_run_headless(car, road2):
     theta = r1.heading(r1.project(x[j], y[j], s_guess=20.0 * res.time[j]).s)
     np.testing.assert_allclose(tip / np.hypot(*tip), [np.cos(theta), np.sin(theta)], atol=1e-9)
 
-    runs = [follow_road(car, r1, v, check=False) for v in (10.0, 15.0, 20.0)]
+    runs = [follow_road(car, r1, v, check=False) for v in (10.0, 15.0)] + [res]
     speed = rp.plot_speed_effect(runs)
     for line, run in zip(speed.artists["beta"], runs, strict=True):
         vy_run = np.asarray(run.response.states["v_y"])
         np.testing.assert_allclose(line.get_ydata(), np.degrees(vy_run / run.v_x), rtol=1e-12)
         np.testing.assert_allclose(line.get_xdata(), run.v_x * run.time, rtol=1e-12)
 
-    laws = [follow_road(car, road2, V2, law=law) for law in ("static", "preview", "inverse")]
+    laws = [road2_laws[law] for law in ("static", "preview", "inverse")]
     errors = rp.plot_cross_track_error(laws)
     for line, run in zip(errors.artists["errors"], laws, strict=True):
         st = run.response.states

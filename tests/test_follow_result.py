@@ -92,7 +92,8 @@ def test_one_follow_road_call_validates_the_speed_once(monkeypatch, kw):
         return validate(v_x, name, single)
 
     monkeypatch.setattr(plant, "_validate_speed", counting)
-    res = follow_road(CAR, SHORT, 21.3, plant=[CAR, WORN], **kw)
+    # at dt = 0.05 s: the validations counted do not depend on the grid
+    res = follow_road(CAR, SHORT, 21.3, plant=[CAR, WORN], dt=0.05, **kw)
     assert seen == [21.3]
     # check_speed is called on the way down (steering, plant, feasibility), and checks
     # nothing there; outside a follow_road call it checks again
