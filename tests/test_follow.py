@@ -9,6 +9,7 @@ from reference import global_frame_rhs
 from scipy.integrate import solve_ivp
 
 from lazyveh_ctrl import Vehicle, roads
+from lazyveh_ctrl.core import geometry
 from lazyveh_ctrl.errors import (
     ManeuverError,
     OperatingPointError,
@@ -167,14 +168,19 @@ def test_projection_source_matches_an_independent_integration(car, short_road):
     a, b = g.A, g.B[:, 0]
     s_kappa = _s_kappa(car, v)
 
+    pieces = short_road.pieces
+
     def rhs(t, x):
+        # the road's geometry by the core's evaluate (Road.evaluate's input checks cost
+        # three times the evaluation, per call of the integrator)
         big_x, big_y = x[2], x[3]
-        ref = short_road.evaluate(v * t)
-        c, s = np.cos(ref.heading), np.sin(ref.heading)
-        e_x = (big_x - ref.x) * c + (big_y - ref.y) * s
-        e_y = -(big_x - ref.x) * s + (big_y - ref.y) * c
-        s_star = v * t + e_x / (1.0 - ref.kappa * e_y)
-        delta = float(short_road.curvature(np.clip(s_star, 0.0, short_road.length))) / s_kappa
+        ref_x, ref_y, heading, kappa = geometry.evaluate(pieces, v * t)
+        c, s = np.cos(heading), np.sin(heading)
+        e_x = (big_x - ref_x) * c + (big_y - ref_y) * s
+        e_y = -(big_x - ref_x) * s + (big_y - ref_y) * c
+        s_star = v * t + e_x / (1.0 - kappa * e_y)
+        delta = float(geometry.evaluate(pieces, np.clip(s_star, 0.0, short_road.length))[3]) \
+            / s_kappa
         return global_frame_rhs(a, b, v, delta, x)
 
     t = proj.time
@@ -426,8 +432,6 @@ def test_road_plots_run_headless(car, road2, road2_laws):
 
 
 def test_newton_projection_matches_sampled_window(road2):
-    from lazyveh_ctrl.core import geometry
-
     rng = np.random.default_rng(4)
     s = np.linspace(-5.0, road2.length + 5.0, 4001)
     smp = road2.evaluate(s)

@@ -71,7 +71,8 @@ def test_saturating_plant_needs_the_fast_engine():
 def test_failure_level_of_the_lqr_is_near_the_friction_limit():
     low_mu = dataclasses.replace(CAR, tire=Tire("fiala", mu=0.4))
     kappa = 0.02
-    res = failure_level(CAR, SHORT, [8.0, 12.0, 16.0, 20.0], plant=low_mu, law="inverse",
+    # from 12 m/s (the car is on the road there; 8 m/s took a fifth of the runs' time)
+    res = failure_level(CAR, SHORT, [12.0, 16.0, 20.0], plant=low_mu, law="inverse",
                         feedback="lqr", tolerance=0.25)
     assert res.failed_at is not None and res.on_road_up_to < res.failed_at
     assert res.failed_at - res.on_road_up_to <= 0.25
