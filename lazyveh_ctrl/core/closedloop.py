@@ -317,7 +317,10 @@ def path_errors(states, v_x, ref):
     e_y = -dx * s + dy * c
     e_psi = psi - th
     e_y_dot = v_x * np.sin(e_psi) + v_y * np.cos(e_psi) - v_x * k * e_x
-    return np.stack(np.broadcast_arrays(e_y, e_y_dot, e_psi, r - v_x * k, e_x))
+    errors = (e_y, e_y_dot, e_psi, r - v_x * k, e_x)
+    if all(np.ndim(q) == 0 for q in errors):  # one point (python-control's output calls)
+        return np.array(errors, dtype=float)
+    return np.stack(np.broadcast_arrays(*errors))
 
 
 def fastest_rate(params, v_x, gain=None) -> np.ndarray:

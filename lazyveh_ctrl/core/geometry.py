@@ -128,6 +128,15 @@ def _quadrature_delta(theta0, kappa0, rate, u):
     return out
 
 
+def _fresnel_is_exact(kappa0, rate, length):
+    # the Fresnel path's round-off bound stays below _FRESNEL_LIMIT ulps of the length
+    abs_rate = np.abs(rate)
+    safe = np.where(abs_rate > 0.0, abs_rate, 1.0)
+    k_max = np.maximum(np.abs(kappa0), np.abs(kappa0 + rate * length))
+    bound = np.maximum(np.sqrt(np.pi / safe), k_max / safe * np.maximum(1.0, k_max * length))
+    return bound <= _FRESNEL_LIMIT * np.maximum(length, 1.0)
+
+
 def piece_delta(theta0, kappa0, rate, length, u, method=None):
     r"""Displacement from a piece start to local arc length ``u``, eq. (1.80)-(1.81).
 
@@ -152,12 +161,8 @@ def piece_delta(theta0, kappa0, rate, length, u, method=None):
     shape = u.shape
     theta0, kappa0, rate, length, u = (v.ravel() for v in (theta0, kappa0, rate, length, u))
     if method is None:
-        abs_rate = np.abs(rate)
-        safe = np.where(abs_rate > 0.0, abs_rate, 1.0)
-        k_max = np.maximum(np.abs(kappa0), np.abs(kappa0 + rate * length))
-        bound = np.maximum(np.sqrt(np.pi / safe), k_max / safe * np.maximum(1.0, k_max * length))
-        is_arc = abs_rate == 0.0
-        is_fresnel = ~is_arc & (bound <= _FRESNEL_LIMIT * np.maximum(length, 1.0))
+        is_arc = rate == 0.0
+        is_fresnel = ~is_arc & _fresnel_is_exact(kappa0, rate, length)
     else:
         is_arc = np.full(u.shape, method == "arc")
         is_fresnel = np.full(u.shape, method == "fresnel")
@@ -236,6 +241,8 @@ def evaluate(pieces: Pieces, s, index=None):
     """
     s = np.asarray(s, dtype=float)
     if index is None:
+        if s.ndim == 0 and np.isfinite(s):
+            return _evaluate_one(pieces, s[()])
         index = piece_index(pieces, s)
     index = np.clip(np.broadcast_to(index, s.shape), 0, pieces.s0.size - 1)
     s0, x0, y0, th0, k0, c, ln = (p[index] for p in pieces)
@@ -248,6 +255,30 @@ def evaluate(pieces: Pieces, s, index=None):
     y = y0 + dy + ext * np.sin(theta)
     kappa = np.where(ext == 0.0, k0 + c * u, 0.0)
     return x, y, theta, kappa
+
+
+def _evaluate_one(pieces, s):
+    # evaluate() at one finite arc length, bitwise the same: the same operations on numpy
+    # scalars (a Fresnel piece on arrays of one: numpy's complex scalar product rounds
+    # otherwise than its loops), without the array path's broadcasting and masks, which
+    # cost three quarters of it at one point (python-control's reference engine evaluates
+    # the road at every output call of its integrator)
+    i = min(max(int(np.searchsorted(pieces.s0, s, side="right")) - 1, 0), pieces.s0.size - 1)
+    s0, x0, y0, th0, k0, c, ln = (p[i] for p in pieces)
+    u_raw = s - s0
+    u = min(max(u_raw, 0.0), ln)
+    if c == 0.0:
+        delta = _arc_delta(th0, k0, u)
+    elif _fresnel_is_exact(k0, c, ln):
+        delta = _fresnel_delta(*(np.array([q]) for q in (th0, k0, c, u)))[0]
+    else:
+        dx, dy = piece_delta(th0, k0, c, ln, u)
+        delta = complex(dx, dy)
+    theta = th0 + u * (k0 + 0.5 * c * u)
+    ext = u_raw - u
+    x = x0 + delta.real + ext * np.cos(theta)
+    y = y0 + delta.imag + ext * np.sin(theta)
+    return x, y, theta, np.asarray(k0 + c * u if ext == 0.0 else 0.0)
 
 
 def _refine(pieces, px, py, s, lo, hi, iterations=40):
