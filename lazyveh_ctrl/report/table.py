@@ -318,9 +318,11 @@ def reproduction_table(vehicle: Vehicle | None = None) -> list[TableRow]:
     """The reproduction table alone, as :func:`~lazyveh_ctrl.report.reproduce` writes it.
 
     Only the studies the rows read run (none of them depends on ``quick``),
-    no figure is drawn. They run at the chapter's speeds, whatever the car:
-    for another car this judges it against the numbers printed for the
-    chapter's (each note says so); :func:`car_table` is the study of that
+    no figure is drawn; those of the chapter's car run once per process
+    (shared with the chapter column of :func:`study_table`). They run at the
+    chapter's speeds, whatever the car: for another car this judges it
+    against the numbers printed for the chapter's (each note says so);
+    :func:`car_table` is the study of that
     car that ``reproduce`` writes for it.
 
     Parameters
