@@ -389,9 +389,9 @@ def _save_figure(fig, path: Path, compress_level: int = 6) -> None:
     ``savefig(bbox_inches="tight")`` draws a figure twice (once to find the
     box, once into it), and the second draw, on a new renderer, measures
     every text again. Here the figure is drawn once, and the pixels of its
-    tight box padded by :rc:`savefig.pad_inches` are written, the pad beyond
-    the canvas in the figure's face colour: the picture of a tight save,
-    whose final draw keeps the positions of the first. A figure drawing
+    tight box padded by ``rcParams['savefig.pad_inches']`` are written, the
+    pad beyond the canvas in the figure's face colour: the picture of a
+    tight save, whose final draw keeps the positions of the first. A figure drawing
     beyond its canvas is saved the usual way. ``compress_level`` is zlib's
     (PIL's default 6; a quick run writes 1: half the encoding time, files
     about 20 % larger).
