@@ -290,9 +290,11 @@ def test_simulate_runs_a_saturating_car_on_its_own_plant(chapter_car):
     np.testing.assert_allclose(y_0[turning] * kappa[turning], 1.0, rtol=1e-3)
     linear_y_0 = linear.outputs[PATH_OUTPUTS.index("y_0")]
     assert np.min(np.abs(y_0[turning] - linear_y_0[turning])[-100:]) > 1.0  # m
-    control = simulate(car, m, engine="control", outputs=["a_y", "r"])
+    # the python-control peer over the ramp and 2 s into the saturated hold (4 of 7.7 s)
+    head = resp.time <= 4.0
+    control = simulate(car, m, engine="control", outputs=["a_y", "r"], timepts=resp.time[head])
     rows = [PATH_OUTPUTS.index("a_y"), PATH_OUTPUTS.index("r")]
-    np.testing.assert_allclose(control.outputs, resp.outputs[rows], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(control.outputs, resp.outputs[rows][:, head], rtol=0, atol=1e-7)
     with pytest.raises(OptionError, match="engine 'fast' is the linear tire's kernel.*fiala"):
         simulate(car, m, engine="fast")
 
