@@ -30,6 +30,31 @@ import json, os, runpy, sys, traceback
 for name in sys.argv[1:]:
     __import__(name)
 assert not any(m.split(".")[0] == "lazyveh_ctrl" for m in sys.modules)
+
+# The package's byte code, compiled once here for every child, as a .pyc would be
+# (PYTHONDONTWRITEBYTECODE leaves none): a source that differs is compiled as usual.
+import importlib.machinery, importlib.util
+
+compiled = {}
+for folder, _, files in os.walk(os.path.dirname(importlib.util.find_spec("lazyveh_ctrl").origin)):
+    for file in files:
+        if file.endswith(".py"):
+            path = os.path.join(folder, file)
+            with open(path, "rb") as f:
+                data = f.read()
+            compiled[path] = (data, compile(data, path, "exec", dont_inherit=True))
+source_to_code = importlib.machinery.SourceFileLoader.source_to_code
+
+
+def cached_source_to_code(self, data, path, *, _optimize=-1):
+    hit = compiled.get(path)
+    if hit is not None and _optimize == -1 and hit[0] == data:
+        return hit[1]
+    return source_to_code(self, data, path, _optimize=_optimize)
+
+
+importlib.machinery.SourceFileLoader.source_to_code = cached_source_to_code
+assert not any(m.split(".")[0] == "lazyveh_ctrl" for m in sys.modules)
 requests = os.fdopen(os.dup(0), "r")
 replies = os.fdopen(os.dup(1), "w")
 null = os.open(os.devnull, os.O_RDONLY)
