@@ -11,8 +11,10 @@ It also times a batch of 10,000 vehicles with a seeded +-20 % parameter
 spread on the 35 s maneuver, at the kernel and through ``simulate(outputs=["a_y"])``
 (the light result; the full result of 19 signals is refused by ``max_bytes``).
 Last, the saturating tires: ``simulate_nonlinear`` (its engines are scipy's
-``solve_ivp``, the default, and python-control; the fast engine is the linear
-model's) on the chapter's Maneuver 2 against the linear fast engine, and
+``solve_ivp``, the default, the package's RK4 on floats, ``rk4``, and
+python-control; the fast engine is the linear model's) on the chapter's
+Maneuver 2 against the linear fast engine (``rk4`` also against ``solve_ivp``
+and its position error against that DOP853 run), and
 ``follow_road`` on road 2 with a Fiala or Pacejka plant (the closed-loop RK4
 kernel with the tire law in place of eq. 1.14) against the linear plant.
 The goals are goals, not tests.
@@ -131,13 +133,19 @@ def saturating(car):
           f"{m2.name}, follow_road inverse + lqr on road 2 at 22 m/s {t_follow * 1e3:.0f} ms")
     for tire in (Tire("fiala", mu=0.9), Tire("pacejka", mu=0.9, **shape)):
         sat = dataclasses.replace(car, tire=tire)
-        t_sc, _ = best(lambda sat=sat: simulate_nonlinear(sat, m2), 3)
+        t_sc, ref = best(lambda sat=sat: simulate_nonlinear(sat, m2), 3)
+        t_rk, rk = best(lambda sat=sat: simulate_nonlinear(sat, m2, engine="rk4"), 5)
+        pos = np.max(np.hypot(rk.states[2] - ref.states[2], rk.states[3] - ref.states[3]))
         t_ct, _ = best(lambda sat=sat: simulate_nonlinear(sat, m2, engine="control"), 1)
         t_fl, _ = best(lambda sat=sat: follow_road(car, road, 22.0, law="inverse",
                                                    feedback="lqr", plant=sat), 1)
         print(f"  {tire.model:8s} simulate_nonlinear scipy {t_sc * 1e3:7.0f} ms "
               f"({t_sc / t_lin:5.0f}x the linear fast engine), control {t_ct * 1e3:7.0f} ms; "
               f"follow_road kernel {t_fl * 1e3:6.0f} ms ({t_fl / t_follow:4.1f}x linear)")
+        print(f"  {tire.model:8s} simulate_nonlinear rk4 (numpy-free RK4 on floats) "
+              f"{t_rk * 1e3:5.1f} ms = {t_rk / t_lin:4.1f}x the linear fast engine (goal <= 5x), "
+              f"{t_sc / t_rk:4.1f}x faster than scipy; {pos:.1e} m from DOP853 at 1e-12 "
+              "(goal 1e-6); bound: 4 stages a step, each a Python-level tire-law pair")
 
 
 def main():

@@ -21,7 +21,8 @@ acceleration is :math:`a_y = (F_{y1} + F_{y2})/m`, eq. (1.10).
 
 :func:`nonlinear_path_model` is the python-control system;
 :func:`simulate_nonlinear` runs it through a maneuver with
-:func:`scipy.integrate.solve_ivp` or :func:`control.input_output_response`;
+:func:`scipy.integrate.solve_ivp`, the package's RK4 or
+:func:`control.input_output_response`;
 :func:`nonlinear_steady_state` solves the steady state for a speed and a steer
 or a wanted :math:`a_y`; :func:`handling_diagram` gives
 :math:`\delta - l\kappa` and the understeer gradient against :math:`a_y`, the
@@ -118,7 +119,7 @@ __all__ = [
 ]
 
 #: Engines of :func:`simulate_nonlinear`.
-ENGINES = ("scipy", "control")
+ENGINES = ("rk4", "scipy", "control")
 _BEHAVIOUR_RTOL = 1e-9
 _TIRE_KEYS = {"linear": (), "fiala": ("mu",),
               "pacejka": ("mu", "C_front", "E_front", "C_rear", "E_rear")}
@@ -341,13 +342,24 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
         Output times [s]. Default: a 0.01 s grid holding every breakpoint of
         every maneuver. The inputs are the maneuvers sampled there and linear
         in between, as in :func:`lazyveh_ctrl.simulate`.
-    engine : {'scipy', 'control'}
+    engine : {'scipy', 'rk4', 'control'}
         :func:`scipy.integrate.solve_ivp` on :func:`nonlinear_rhs`, restarted
         at every kink of the inputs, with a batch integrated as one stacked
         system (one step sequence for all, so a batch that differs only in
         the scale of its inputs stays exactly scaled on the linear law); or
+        the package's fixed-step RK4 (:func:`lazyveh_ctrl.core.integrate.rk4`,
+        the closed-loop kernel's scheme) on Python floats with the same tire
+        law (:func:`lazyveh_ctrl.tires.float_lateral_force`), its steps from
+        the stiffness rule of the linear fast engine (at most 0.01 s and
+        :math:`h\,\rho/v_x \le 0.25`,
+        :func:`~lazyveh_ctrl.core.integrate.decay_rate_bound`): within 1e-7 m
+        of DOP853 at rtol 1e-12 on the chapter's steer ramp and on limit
+        maneuvers that saturate both axles, 10 to 30 times faster than
+        ``'scipy'``, one maneuver at a time; or
         :func:`control.input_output_response` on :func:`nonlinear_path_model`,
-        one maneuver at a time.
+        one maneuver at a time. ``'rk4'`` is not the default yet (a stiff
+        car would take many Python-level steps where ``'scipy'`` switches
+        to Radau).
     solve_ivp_kwargs : dict, optional
         Integrator options (default DOP853 with ``rtol=1e-12, atol=1e-13,
         max_step=0.05``).
@@ -383,9 +395,11 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
     models, which load the axles with the acceleration input. The
     ``'control'`` engine receives :math:`a_x` as samples, linear in between,
     so it differs from ``'scipy'`` on the sample interval before a change of
-    slope of :math:`v_x`. The fast engine of :func:`lazyveh_ctrl.simulate`
-    is for the linear model only; with the linear law this function equals
-    it to about 1e-10. In a batch the integrator controls the root mean
+    slope of :math:`v_x`; ``'rk4'`` reads the loads with the :math:`a_x` of
+    the sample interval each stage lies in, as ``'scipy'`` does. The fast
+    engine of :func:`lazyveh_ctrl.simulate` (the exact discretisation) is
+    for the linear model only; with the linear law this function equals it
+    to about 1e-10. In a batch the integrator controls the root mean
     square of the error over all traces, so pass a ``rtol`` a little
     tighter than for one trace.
 
@@ -435,7 +449,10 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
     # cornering stiffness, is its largest
     method, kwargs = solve_ivp_options(solve_ivp_kwargs, p, v_x, t[-1] - t[0])
     try:
-        if engine == "scipy":
+        if engine == "rk4":
+            states = np.stack([_run_rk4(vehicle, t, v_x[i], delta[i], a_x[i], x0[i], labels[i])
+                               for i in range(len(mans))], axis=1)
+        elif engine == "scipy":
             states = _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs,
                                 labels)
         else:
@@ -470,6 +487,94 @@ def _initial_states(vehicle, mans, v0, d0, a0) -> np.ndarray:
         ss = nonlinear_steady_state(vehicle, v0[idx], d0[idx], a_x=float(a))
         x0[idx, 0], x0[idx, 1] = ss.v_y, ss.r
     return x0
+
+
+def _run_rk4(vehicle, t, v_x, delta, a_x, x0, label):
+    """States (5, time) of one trace by the package's RK4 on Python floats (engine 'rk4').
+
+    The steps are those of the linear fast engine's stiffness rule
+    (:func:`lazyveh_ctrl.core.integrate.decay_rate_bound`, the slope at zero
+    slip being each law's largest), the same count in every sample interval;
+    the inputs are read at the stage times, exactly (linear in between), the
+    axle loads with the ``a_x`` of the interval each stage belongs to.
+    """
+    from . import tires
+    from .core.closedloop import STAGE_BYTES, stage_times
+    from .core.integrate import _substeps, rk4
+
+    p = vehicle.params
+    m = int(np.max(_substeps(p[None], t, v_x[None], None)))
+    n_f = 2.0 * m * (t.size - 1) + 1
+    check_memory("the rk4 engine's stages", n_f * STAGE_BYTES,
+                 f"{n_f:.3g} stages x {STAGE_BYTES} B: {m} RK4 steps per sample")
+    ts = stage_times(t, m)
+    vs = np.interp(ts, t, v_x).tolist()
+    ds = np.interp(ts, t, delta).tolist()
+    mass, a1, a2, iz = (float(q) for q in p[:4])
+    tire = vehicle.tire
+    force = tires.float_lateral_force(tire.model)
+    mu = tire.mu
+    c1, c2 = (None, None) if tire.shape_c is None else (float(q) for q in tire.shape_c)
+    e1, e2 = (None, None) if tire.shape_e is None else (float(q) for q in tire.shape_e)
+    if tire.load_transfer:
+        # stage j of steps starting there (slots 0-2) and of the step ending there (slot 3)
+        j = np.arange(ts.size)
+        ax = np.asarray(a_x, dtype=float)[:-1]
+        rows = [np.minimum((j // 2) // m, ax.size - 1), np.maximum(j - 1, 0) // 2 // m]
+        axle = [(tires.axle_loads(p, ax[r], tire.cg_height).tolist(),
+                 tires.axle_stiffness(p, ax[r], tire.cg_height).tolist()) for r in rows]
+    else:
+        loads = tires.axle_loads(p).tolist()
+        stiff = tires.axle_stiffness(p).tolist()
+
+    def rhs(x, j, slot):
+        vy, r, _, _, psi = x
+        vx = vs[j]
+        if tire.load_transfer:
+            (f_z1, f_z2), (k1, k2) = (q[j] for q in axle[slot == 3])
+        else:
+            (f_z1, f_z2), (k1, k2) = loads, stiff
+        # eqs. (1.2), (1.6) in small-angle form, the axle forces, eq. (1.55)
+        f1 = force((vy + a1 * r) / vx - ds[j], f_z1, mu, k1, c1, e1)
+        f2 = force((vy - a2 * r) / vx, f_z2, mu, k2, c2, e2)
+        c, s = math.cos(psi), math.sin(psi)
+        return ((f1 + f2) / mass - r * vx, (a1 * f1 - a2 * f2) / iz,
+                vx * c - vy * s, vx * s + vy * c, r), None
+
+    def stage(x, k, c):
+        x0, x1, x2, x3, x4 = x
+        k0, k1, k2, k3, k4 = k
+        return x0 + k0 * c, x1 + k1 * c, x2 + k2 * c, x3 + k3 * c, x4 + k4 * c
+
+    def advance(x, k1, k2, k3, k4, h6):  # written out: a generator costs twice as much
+        x0, x1, x2, x3, x4 = x
+        a0, a1, a2, a3, a4 = k1
+        b0, b1, b2, b3, b4 = k2
+        c0, c1, c2, c3, c4 = k3
+        d0, d1, d2, d3, d4 = k4
+        return (((b0 + c0) * 2.0 + a0 + d0) * h6 + x0, ((b1 + c1) * 2.0 + a1 + d1) * h6 + x1,
+                ((b2 + c2) * 2.0 + a2 + d2) * h6 + x2, ((b3 + c3) * 2.0 + a3 + d3) * h6 + x3,
+                ((b4 + c4) * 2.0 + a4 + d4) * h6 + x4)
+
+    out = np.empty((5, t.size))
+    last = [0]
+
+    def record(n, x, _):
+        if not (abs(x[0]) <= DIVERGENCE_BOUND and abs(x[1]) <= DIVERGENCE_BOUND):
+            raise divergence_error(label, float(t[n]), x[:2])
+        out[:, n] = x
+        last[0] = n
+
+    steps = np.repeat(np.diff(t) / m, m).tolist()
+    try:
+        rk4(rhs, tuple(float(q) for q in x0), steps, record, stage=stage, advance=advance,
+            substeps=m)
+    except (OverflowError, ValueError) as exc:  # math.cos(inf) inside a sample's steps
+        if isinstance(exc, DivergenceError):
+            raise
+        n = min(last[0] + 1, t.size - 1)
+        raise divergence_error(label, float(t[n]), (math.inf, math.inf)) from None
+    return out
 
 
 def _run_scipy(model, p, law, t, v_x, delta, a_x, cuts, x0, method, kwargs, labels):

@@ -37,6 +37,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
+import types
 
 import numpy as np
 
@@ -57,6 +59,7 @@ __all__ = [
     "axle_slopes",
     "axle_stiffness",
     "check_longitudinal_acceleration",
+    "float_lateral_force",
     "lateral_force",
     "lateral_force_slope",
     "pacejka_stiffness_factor",
@@ -404,6 +407,61 @@ def _law(what, model, alpha, F_z, mu, c_alpha, shape_c, shape_e):
     else:
         out = fun(alpha, f_safe, mu, c_safe, shape_c, shape_e)
     return np.where(lifted, 0.0, out) if np.any(lifted) else out
+
+
+def _float_sign(x):
+    return float((x > 0) - (x < 0))
+
+
+#: The numpy functions of :mod:`lazyveh_ctrl.core.derived`'s tire laws, on Python floats.
+_FLOAT_NUMPY = types.SimpleNamespace(
+    tan=math.tan, arctan=math.atan, sin=math.sin, sign=_float_sign, less=operator.lt,
+    where=lambda cond, a, b: a if cond else b, asarray=lambda x, dtype=None: x)
+_FLOAT_LAWS: dict = {}
+
+
+def float_lateral_force(model: str):
+    r"""The force law of :func:`lateral_force` on Python floats, for a fixed-step kernel.
+
+    The same generated expression (the code object of
+    :mod:`lazyveh_ctrl.core.derived`'s ``tire_force_<model>``) run with
+    :mod:`math` in place of numpy: one law, about ten times cheaper per
+    call on a single slip than the array version. A load ``F_z <= 0`` gives
+    0, as in :func:`lateral_force`.
+
+    Parameters
+    ----------
+    model : {'linear', 'fiala', 'pacejka'}
+        The law.
+
+    Returns
+    -------
+    callable
+        ``force(alpha, F_z, mu, cornering_stiffness, C, E) -> float`` [N]
+        (``mu``, ``C``, ``E`` are ignored where the law has none).
+
+    Examples
+    --------
+    >>> force = float_lateral_force("fiala")
+    >>> force(0.5, 5000.0, 0.9, 60000.0, None, None)  # sliding: -mu F_z
+    -4500.0
+    """
+    check_option("tire model", model, TIRE_MODELS)
+    law = _FLOAT_LAWS.get(model)
+    if law is None:
+        fun = getattr(derived, f"tire_force_{model}")
+        code = types.FunctionType(fun.__code__, dict(fun.__globals__, numpy=_FLOAT_NUMPY))
+        if model == "linear":
+            def law(alpha, f_z, mu, c_alpha, shape_c, shape_e):
+                return code(alpha, c_alpha)
+        elif model == "fiala":
+            def law(alpha, f_z, mu, c_alpha, shape_c, shape_e):
+                return code(alpha, f_z, mu, c_alpha) if f_z > 0 else 0.0
+        else:
+            def law(alpha, f_z, mu, c_alpha, shape_c, shape_e):
+                return code(alpha, f_z, mu, c_alpha, shape_c, shape_e) if f_z > 0 else 0.0
+        _FLOAT_LAWS[model] = law
+    return law
 
 
 def peak_force(model: str, F_z, mu):

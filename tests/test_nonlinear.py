@@ -664,3 +664,48 @@ def test_api_errors_that_escape_the_hierarchy_handling_diagram_points():
         handling_diagram(car, 20.0, n=10**9)
     with pytest.raises(OperatingPointError, match=r"a_y must be 1-D with at least one value"):
         handling_diagram(car, 20.0, a_y=[])
+
+
+# -- issue 19 item 1: the saturating plant on a fast fixed-step engine ---------------------
+@pytest.mark.parametrize("model", ["fiala", "pacejka"])
+def test_rk4_engine_against_dop853_on_the_chapter_ramp_and_a_rear_axle_limit(model):
+    """engine='rk4' (the package's RK4 on Python floats) within 1e-6 m of DOP853 at 1e-12.
+
+    The peer is the 'scipy' engine (solve_ivp DOP853, rtol 1e-12, atol 1e-13, restarted at
+    every input kink, the array tire law of core.derived): the chapter's steer ramp and a
+    limit steer step whose rear axle passes its peak slip, as one batch on a 1.5 s grid.
+    """
+    from lazyveh_ctrl.tires import axle_peak_slips
+
+    car = car_with("chapter", model, mu=0.9, **(PACEJKA if model == "pacejka" else {}))
+    limit = Maneuver([0.0, 0.3, 1.5], [20.0, 20.0, 20.0], [0.0, 0.15, 0.15], name="limit")
+    t = np.linspace(0.0, 1.5, 151)
+    mans = [maneuvers.chapter_steer_ramp(car), limit]
+    fast = simulate_nonlinear(car, mans, timepts=t, engine="rk4")
+    ref = simulate_nonlinear(car, mans, timepts=t, engine="scipy")
+    rear_slip = np.abs(ref.states[0] - car.a2 * ref.states[1]) / 20.0
+    assert np.max(rear_slip[1]) > axle_peak_slips(model, car.params,
+                                                  **car.tire.law_params())[1]
+    pos = np.hypot(fast.states[2] - ref.states[2], fast.states[3] - ref.states[3])
+    assert np.max(pos) < 1e-6
+    np.testing.assert_allclose(fast.states[:2], ref.states[:2], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(fast.outputs, ref.outputs, rtol=0, atol=1e-5)
+    assert fast.title == f"simulate_nonlinear (rk4, {model} tire)"
+
+
+def test_rk4_engine_load_transfer_and_divergence():
+    """With load transfer the axle loads follow a_x per interval; a diverging run is refused."""
+    from lazyveh_ctrl.errors import DivergenceError
+
+    car = car_with("chapter", "fiala", mu=0.9, cg_height=0.5)
+    brake = Maneuver([0.0, 0.1, 0.4, 0.6], [20.0, 20.0, 17.0, 17.0], [0.0, 0.05, 0.05, 0.05])
+    t = np.linspace(0.0, 0.6, 61)
+    fast = simulate_nonlinear(car, brake, timepts=t, engine="rk4")
+    ref = simulate_nonlinear(car, brake, timepts=t, engine="scipy")
+    np.testing.assert_array_equal(fast.inputs, ref.inputs)
+    np.testing.assert_allclose(fast.states, ref.states, rtol=0, atol=1e-6)
+    # the linear law on an oversteer car far above its critical speed grows without bound
+    demo = car_with("oversteer-demo", "linear")
+    fast_run = Maneuver([0.0, 10.0], [60.0, 60.0], [0.0, 0.0], x0=[0.1, 0.1, 0, 0, 0])
+    with pytest.raises(DivergenceError, match=r"passed 1000 .* at t = .*critical speed"):
+        simulate_nonlinear(demo, fast_run, engine="rk4")
