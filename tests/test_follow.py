@@ -115,7 +115,8 @@ def test_goal_inverse_lqr_under_mismatch(car, worse, road2):
 
 
 #: Road 2's shape at half the length of ``short_road``: for python-control's engine,
-#: whose cost grows with the run's length.
+#: whose cost grows with the run's length, and the batch runs of the kernel (a batch
+#: costs per time step, whatever its size).
 HALF_SHORT = Road([Line(10.0), Clothoid(30.0, 0.0, 0.01), Arc(40.0, 0.01),
                    Clothoid(30.0, 0.01, 0.0), Line(15.0)], name="half short")
 
@@ -192,13 +193,14 @@ def test_projection_source_matches_an_independent_integration(car, short_road):
     assert abs(time_source.max_cross_track_error - proj.max_cross_track_error) > 0.1
 
 
-def test_batch_matches_single(car, worse, short_road):
-    batch = follow_road(car, short_road, V2, law="preview", plant=[car, worse])
-    one = follow_road(car, short_road, V2, law="preview", plant=worse)
+def test_batch_matches_single(car, worse):
+    # on HALF_SHORT: the batch and the single runs cost per time step
+    batch = follow_road(car, HALF_SHORT, V2, law="preview", plant=[car, worse])
+    one = follow_road(car, HALF_SHORT, V2, law="preview", plant=worse)
     assert batch.max_cross_track_error.shape == (2,)
     assert batch.max_cross_track_error[1] == pytest.approx(one.max_cross_track_error, rel=1e-9)
-    fb = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=[car, worse])
-    one = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=worse)
+    fb = follow_road(car, HALF_SHORT, V2, law="inverse", feedback="lqr", plant=[car, worse])
+    one = follow_road(car, HALF_SHORT, V2, law="inverse", feedback="lqr", plant=worse)
     assert fb.max_cross_track_error[1] == pytest.approx(one.max_cross_track_error, rel=1e-9)
 
 
@@ -290,24 +292,24 @@ def test_bad_arguments(car, road2):
         follow_road(car, road2, V2, plant="worse")
 
 
-def test_options_are_the_keywords(car, worse, short_road):
+def test_options_are_the_keywords(car, worse):
     opts = FollowOptions(law="inverse", feedback="lqr", limits=Limits(a_y_max=4.9),
                          bryson={"e_y": 0.05})
     assert follow_options(law="inverse", feedback="lqr", a_y_max=4.9,
                           bryson={"e_y": 0.05}) == opts
-    a = follow_road(car, short_road, V2, plant=worse, options=opts)
-    b = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=worse,
+    a = follow_road(car, HALF_SHORT, V2, plant=worse, options=opts)
+    b = follow_road(car, HALF_SHORT, V2, law="inverse", feedback="lqr", plant=worse,
                     a_y_max=4.9, bryson={"e_y": 0.05})
     np.testing.assert_array_equal(a.cross_track_error, b.cross_track_error)
     assert a.options == b.options == opts
     assert a.feasibility.limits["a_y_max"] == 4.9
     # run_follow on a prepared setup is follow_road
-    c = run_follow(prepare_follow(car, short_road, V2, opts), worse)
+    c = run_follow(prepare_follow(car, HALF_SHORT, V2, opts), worse)
     np.testing.assert_array_equal(c.delta, a.delta)
     with pytest.raises(TypeError, match="unknown follow option"):
         follow_options(colour="red")
     with pytest.raises(TypeError, match="unknown follow option"):
-        follow_road(car, short_road, V2, colour="red")
+        follow_road(car, HALF_SHORT, V2, colour="red")
 
 
 def test_follow_options_is_the_one_home_of_the_defaults():
@@ -343,9 +345,9 @@ def test_an_option_given_twice_must_agree(car, short_road):
         follow_road(car, short_road, V2, "inverse")  # law is a keyword
 
 
-def test_metrics_have_one_type_for_one_plant_and_a_batch(car, worse, short_road):
-    one = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=worse)
-    batch = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=[car, worse])
+def test_metrics_have_one_type_for_one_plant_and_a_batch(car, worse):
+    one = follow_road(car, HALF_SHORT, V2, law="inverse", feedback="lqr", plant=worse)
+    batch = follow_road(car, HALF_SHORT, V2, law="inverse", feedback="lqr", plant=[car, worse])
     for res, n in ((one, 1), (batch, 2)):
         for field in ("max_cross_track_error", "rms_cross_track_error", "final_heading_error",
                       "max_delta", "max_delta_rate", "max_a_y"):
@@ -355,10 +357,10 @@ def test_metrics_have_one_type_for_one_plant_and_a_batch(car, worse, short_road)
     assert np.ndim(one.max_cross_track_error) == 0
     assert one.max_cross_track_error == one.metrics.max_cross_track_error[0]
     assert batch.max_cross_track_error.shape == (2,)
-    kept = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=worse,
+    kept = follow_road(car, HALF_SHORT, V2, law="inverse", feedback="lqr", plant=worse,
                        squeeze=False)
     np.testing.assert_array_equal(kept.max_cross_track_error, one.metrics.max_cross_track_error)
-    single = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=[worse],
+    single = follow_road(car, HALF_SHORT, V2, law="inverse", feedback="lqr", plant=[worse],
                          squeeze=True)
     assert single.max_cross_track_error == one.max_cross_track_error
     assert one.cross_track_error.shape == one.time.shape
@@ -450,12 +452,12 @@ def test_newton_projection_matches_sampled_window(road2):
     np.testing.assert_allclose(far[1], ref.lateral_offset, atol=1e-9)
 
 
-def test_a_plant_runs_the_same_alone_and_in_a_batch(car, worse, short_road):
+def test_a_plant_runs_the_same_alone_and_in_a_batch(car, worse):
     # one plant runs the kernel on Python floats, a batch on numpy arrays: the same
     # operations, so the same trajectory to the last bit
-    batch = follow_road(car, short_road, V2, law="inverse", feedback="lqr",
+    batch = follow_road(car, HALF_SHORT, V2, law="inverse", feedback="lqr",
                         plant=[car] * 9 + [worse])
-    one = follow_road(car, short_road, V2, law="inverse", feedback="lqr", plant=worse)
+    one = follow_road(car, HALF_SHORT, V2, law="inverse", feedback="lqr", plant=worse)
     np.testing.assert_array_equal(np.asarray(batch.response.states)[:, -1],
                                   np.asarray(one.response.states))
     np.testing.assert_array_equal(batch.delta[-1], one.delta)

@@ -209,13 +209,13 @@ def test_simulate_sweep_memory_does_not_grow_with_the_cars(monkeypatch):
 
     from lazyveh_ctrl import Maneuver, robustness
 
-    monkeypatch.setattr(robustness, "_SIMULATE_BLOCK", 16)
+    monkeypatch.setattr(robustness, "_SIMULATE_BLOCK", 8)
     m = Maneuver.from_breakpoints(v_x=[(0.0, 20.0)], delta=[(0, 0), (1, 0.02), (5, 0.02)])
     car = Vehicle.from_preset("chapter")
     peaks = []
-    for n in (64, 512):
+    for n in (32, 256):
         tracemalloc.start()
-        res = sweep("simulate", car, spread={"mass": 0.1}, n=n, seed=3, chunk_size=64,
+        res = sweep("simulate", car, spread={"mass": 0.1}, n=n, seed=3, chunk_size=32,
                     maneuver=m)
         peaks.append(tracemalloc.get_traced_memory()[1])
         tracemalloc.stop()
