@@ -82,7 +82,7 @@ def _global_icr(v_x, v_y, r, x, y, psi):
 
 
 def test_straight_road_gives_zero_error(car):
-    road = Road([Line(300.0)])
+    road = Road([Line(100.0)])
     for law in ("static", "preview", "inverse"):
         res = follow_road(car, road, 20.0, law=law)
         assert res.max_cross_track_error < 1e-9

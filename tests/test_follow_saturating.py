@@ -96,7 +96,7 @@ def test_failure_level_inputs():
 
 
 def test_sweeps_and_simulate_keep_the_tire():
-    from lazyveh_ctrl import maneuvers, simulate, sweep
+    from lazyveh_ctrl import Maneuver, maneuvers, simulate, sweep
 
     spread = {"cornering_stiffness_rear": 0.1}
     res = sweep("follow", FIALA, spread=spread, n=2, seed=3, road=SHORT, v_x=15.0,
@@ -108,8 +108,10 @@ def test_sweeps_and_simulate_keep_the_tire():
         assert rec["max_cross_track_error"] == pytest.approx(one.max_cross_track_error,
                                                              rel=1e-12)
     m = maneuvers.chapter_steer_ramp(CAR)
-    # simulate runs the saturating car on its own plant (tests/test_simulation.py)
-    assert simulate(FIALA, m).title == "simulate (scipy, fiala tire)"
+    # simulate runs the saturating car on its own plant (tests/test_simulation.py): on a
+    # one-second steer step here, for its title
+    step = Maneuver.from_breakpoints(v_x=[(0.0, 20.0)], delta=[(0.0, 0.0), (1.0, 0.01)])
+    assert simulate(FIALA, step).title == "simulate (scipy, fiala tire)"
     with pytest.raises(OptionError, match="runs the linear model"):
         sweep("simulate", FIALA, spread=spread, n=2, seed=3, maneuver=m)
 
