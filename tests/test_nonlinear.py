@@ -1,5 +1,6 @@
 """The nonlinear plant, its steady state and the handling diagram; CommonRoad as a peer."""
 
+import functools
 import math
 
 import control as ct
@@ -429,6 +430,7 @@ def test_numeric_paths_import_neither_sympy_nor_control(fresh_python):
 # input. As the chapter assumes the force that keeps the speed is supplied (after
 # eq. 1.14), its dv/dt is held at 0: the speed is held by a force along the velocity.
 
+@functools.cache  # its YAML files are read and parsed at each call; nothing changes them
 def _commonroad(vehicle_id):
     import importlib
 
