@@ -106,7 +106,9 @@ def fresh_python():
 
     See ``tests/_fresh.py``: ``fresh_python.run(code)`` is ``python -c code``,
     ``fresh_python.cli(argv)`` is ``python -m lazyveh_ctrl argv``; each returns the
-    exit code, the output and the modules the process ended with.
+    exit code, the output and the modules the process ended with (and ``cpu``, the
+    child's CPU-s: the servers' CPU reaches the session's RUSAGE_CHILDREN only when
+    they exit, at the session's end).
     """
     from _fresh import FreshPython
 
