@@ -11,8 +11,8 @@ It also times a batch of 10,000 vehicles with a seeded +-20 % parameter
 spread on the 35 s maneuver, at the kernel and through ``simulate(outputs=["a_y"])``
 (the light result; the full result of 19 signals is refused by ``max_bytes``).
 Last, the saturating tires: ``simulate_nonlinear`` (its engines are scipy's
-``solve_ivp``, the default, the package's RK4 on floats, ``rk4``, and
-python-control; the fast engine is the linear model's) on the chapter's
+``solve_ivp``, the package's RK4 on floats, ``rk4``, the default where the
+run is not stiff, and python-control; the fast engine is the linear model's) on the chapter's
 Maneuver 2 against the linear fast engine (``rk4`` also against ``solve_ivp``
 and its position error against that DOP853 run), and
 ``follow_road`` on road 2 with a Fiala or Pacejka plant (the closed-loop RK4
@@ -133,7 +133,7 @@ def saturating(car):
           f"{m2.name}, follow_road inverse + lqr on road 2 at 22 m/s {t_follow * 1e3:.0f} ms")
     for tire in (Tire("fiala", mu=0.9), Tire("pacejka", mu=0.9, **shape)):
         sat = dataclasses.replace(car, tire=tire)
-        t_sc, ref = best(lambda sat=sat: simulate_nonlinear(sat, m2), 3)
+        t_sc, ref = best(lambda sat=sat: simulate_nonlinear(sat, m2, engine="scipy"), 3)
         t_rk, rk = best(lambda sat=sat: simulate_nonlinear(sat, m2, engine="rk4"), 5)
         pos = np.max(np.hypot(rk.states[2] - ref.states[2], rk.states[3] - ref.states[3]))
         t_ct, _ = best(lambda sat=sat: simulate_nonlinear(sat, m2, engine="control"), 1)

@@ -668,7 +668,7 @@ def _cmd_maneuver(args):
         resp = simulate(plant, man, engine=args.engine, timepts=timepts)
     except LazyVehError as exc:  # (not v_x: the maneuver's, not --vx)
         raise exc.named({k: FLAGS[k] for k in ("dt", "engine")}) from None
-    engine = args.engine or default_engine(plant)
+    engine = args.engine or default_engine(plant, man)
     # the chapter's prediction: QSS by the linear S-gains of the car
     cmp = compare_qss(car, man, resp)
     x0 = man.initial_state(car)
@@ -822,8 +822,8 @@ def _register_transient(sub):
     p.add_argument("--engine", choices=ENGINES, default=None,
                    help="simulation engine: 'fast' (exact discretisation in numpy, the "
                         "linear tire only), 'control' (python-control "
-                        "input_output_response) or 'scipy' (solve_ivp) (default: fast; "
-                        "scipy with a saturating --tire)")
+                        "input_output_response) or 'scipy' (solve_ivp) (default: fast; with a "
+                        "saturating --tire the package's RK4, rk4, or scipy where stiff)")
     _add_tire_flags(p, "the simulated car; the QSS prediction stays the linear S-gains")
     _add_dt_flag(p, "the simulation's time grid (every breakpoint is on it too)")
     _add_format_flag(p, series=True)

@@ -321,7 +321,7 @@ def nonlinear_path_model(vehicle: Vehicle, *, icr: bool = False,
 # -- simulation ----------------------------------------------------------------------------
 
 def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
-                       engine: str = "scipy", solve_ivp_kwargs: dict | None = None,
+                       engine: str | None = None, solve_ivp_kwargs: dict | None = None,
                        outputs=None) -> ct.TimeResponseData:
     r"""Simulate the nonlinear path model through a maneuver, or a batch of them.
 
@@ -342,7 +342,9 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
         Output times [s]. Default: a 0.01 s grid holding every breakpoint of
         every maneuver. The inputs are the maneuvers sampled there and linear
         in between, as in :func:`lazyveh_ctrl.simulate`.
-    engine : {'scipy', 'rk4', 'control'}
+    engine : {'rk4', 'scipy', 'control'}, optional
+        Default :func:`lazyveh_ctrl.simulation.nonlinear_engine`: ``'rk4'``,
+        or ``'scipy'`` where the run is stiff or ``solve_ivp_kwargs`` are given.
         :func:`scipy.integrate.solve_ivp` on :func:`nonlinear_rhs`, restarted
         at every kink of the inputs, with a batch integrated as one stacked
         system (one step sequence for all, so a batch that differs only in
@@ -357,9 +359,9 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
         maneuvers that saturate both axles, 10 to 30 times faster than
         ``'scipy'``, one maneuver at a time; or
         :func:`control.input_output_response` on :func:`nonlinear_path_model`,
-        one maneuver at a time. ``'rk4'`` is not the default yet (a stiff
-        car would take many Python-level steps where ``'scipy'`` switches
-        to Radau).
+        one maneuver at a time (a stiff run, where the RK4 would take many
+        Python-level substeps, defaults to ``'scipy'``, which switches to
+        LSODA).
     solve_ivp_kwargs : dict, optional
         Integrator options (default DOP853 with ``rtol=1e-12, atol=1e-13,
         max_step=0.05``).
@@ -416,7 +418,8 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
     >>> simulate_nonlinear(car, [ramp, twice], outputs=["a_y"]).outputs["a_y"].shape
     (2, 201)
     """
-    check_option("engine", engine, ENGINES)
+    if engine is not None:
+        check_option("engine", engine, ENGINES)
     if isinstance(maneuver, Maneuver):
         mans, multi = [maneuver], False
     elif (isinstance(maneuver, list | tuple) and maneuver
@@ -443,6 +446,10 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
            else np.zeros_like(v_x))
     if tire.load_transfer:
         check_longitudinal_acceleration(p, a_x, tire.cg_height, "a_x (the slope of v_x)")
+    if engine is None:
+        from .simulation import nonlinear_engine
+
+        engine = nonlinear_engine(vehicle, mans, solve_ivp_kwargs)
     x0 = _initial_states(vehicle, mans, v_x[:, 0], delta[:, 0], a_x[:, 0])
     labels = [f"{vehicle.name or 'vehicle'}: {m.name or 'maneuver'}" for m in mans]
     # a stiff car (a tiny, very stiff one) on LSODA: the tire's slope at zero slip, the

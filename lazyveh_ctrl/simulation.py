@@ -23,7 +23,9 @@ options). Either way the result has the same signals. The engines are
     car's maneuvers as one stacked system.
 
 By default (``engine=None``) a linear car runs on ``"fast"``, a saturating
-one on ``"scipy"``.
+one on the package's RK4 on floats (``simulate_nonlinear``'s ``"rk4"``,
+within 1e-6 m of DOP853 at 1e-12), or on ``"scipy"`` where the run is stiff
+(:func:`default_engine`).
 
 All three see the same inputs: the maneuver sampled at ``timepts`` and linear
 between samples (python-control's convention). The default grid contains
@@ -70,7 +72,8 @@ from .vehicle import Vehicle
 if TYPE_CHECKING:
     import control as ct
 
-__all__ = ["CHUNK_TRACES", "MAX_BYTES", "default_engine", "is_saturating", "simulate"]
+__all__ = ["CHUNK_TRACES", "MAX_BYTES", "default_engine", "is_saturating", "nonlinear_engine",
+           "simulate"]
 
 
 def _as_list(obj, kind, name):
@@ -118,19 +121,30 @@ def is_saturating(vehicle: Vehicle) -> bool:
     return vehicle.tire.model != "linear"
 
 
-def default_engine(vehicle: Vehicle) -> str:
-    """The engine :func:`simulate` runs a car on when given none.
+def default_engine(vehicle: Vehicle, maneuver=None, solve_ivp_kwargs=None) -> str:
+    """The engine :func:`simulate` runs a car on when given none: the one dispatch rule.
 
     Parameters
     ----------
     vehicle : Vehicle
         The car.
+    maneuver : Maneuver or sequence of Maneuver, optional
+        The run, for a saturating car: how stiff it is.
+    solve_ivp_kwargs : dict, optional
+        Integrator options asked for: a saturating car then runs on ``'scipy'``.
 
     Returns
     -------
     str
-        ``'fast'`` (the exact discretisation of eq. 1.14) for the linear tire,
-        ``'scipy'`` for a saturating one (:func:`is_saturating`).
+        ``'fast'`` (the exact discretisation of eq. 1.14) for the linear tire.
+        For a saturating one (:func:`is_saturating`) ``'rk4'``
+        (:func:`~lazyveh_ctrl.nonlinear.simulate_nonlinear`'s fixed-step RK4,
+        within 1e-6 m of DOP853 at rtol 1e-12), unless the run is stiff by
+        the ``solve_ivp`` engines' rule
+        (:func:`~lazyveh_ctrl.core.integrate.solve_ivp_options`, the lowest
+        speed of the maneuvers): then ``'scipy'`` (LSODA), where the RK4
+        would take many Python-level substeps; ``'scipy'`` without a maneuver
+        or with ``solve_ivp_kwargs`` (:func:`nonlinear_engine`).
 
     Examples
     --------
@@ -138,7 +152,33 @@ def default_engine(vehicle: Vehicle) -> str:
     >>> default_engine(Vehicle.from_preset("chapter"))
     'fast'
     """
-    return "scipy" if is_saturating(vehicle) else "fast"
+    return nonlinear_engine(vehicle, maneuver, solve_ivp_kwargs) if is_saturating(vehicle) \
+        else "fast"
+
+
+def nonlinear_engine(vehicle: Vehicle, maneuver=None, solve_ivp_kwargs=None) -> str:
+    """The default engine of the nonlinear path model: :func:`default_engine`'s for its tire.
+
+    Parameters
+    ----------
+    vehicle, maneuver, solve_ivp_kwargs
+        As :func:`default_engine`.
+
+    Returns
+    -------
+    str
+        ``'rk4'``, or ``'scipy'`` for a stiff run, without a maneuver, with
+        ``solve_ivp_kwargs``, or for the linear law (through this model a
+        check against the exact fast engine, to about 1e-10, where the RK4
+        is within a few 1e-9).
+    """
+    if maneuver is None or solve_ivp_kwargs is not None or not is_saturating(vehicle):
+        return "scipy"
+    mans = [maneuver] if isinstance(maneuver, Maneuver) else list(maneuver)
+    v = np.concatenate([m.v_x for m in mans])
+    duration = max(float(m.time[-1] - m.time[0]) for m in mans)
+    method, _ = solve_ivp_options(None, vehicle.params, v, duration)
+    return "rk4" if method == "DOP853" else "scipy"
 
 
 def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
@@ -152,18 +192,21 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
         The car(s). A car with the linear tire runs on eq. (1.14), one with
         a saturating tire on the nonlinear path model
         (:func:`is_saturating`); a batch may mix them. The maneuvers of one
-        saturating car (one object) run as one stacked ``solve_ivp`` system
-        (:func:`~lazyveh_ctrl.nonlinear.simulate_nonlinear`), which agrees
-        with single runs to the integrator's tolerance, not to the last
-        digit (as a linear batch does to the fast engine's steps).
+        saturating car (one object) run in one call
+        (:func:`~lazyveh_ctrl.nonlinear.simulate_nonlinear`): on its RK4 each
+        maneuver alone, on ``'scipy'`` as one stacked ``solve_ivp`` system,
+        which agrees with single runs to the integrator's tolerance, not to
+        the last digit (as a linear batch does to the fast engine's steps).
     maneuver : Maneuver or sequence of Maneuver
         The input histories. With sequences, vehicles and maneuvers are
         paired one to one, or one of them is broadcast to the other's length.
     timepts : array_like, optional
         Output times [s]. Default: a 0.01 s grid holding every breakpoint.
     engine : {'fast', 'control', 'scipy'}, optional
-        Which integrator (see the module docstring). Default ``'fast'`` for
-        the linear tire and ``'scipy'`` for a saturating one; ``'fast'`` is
+        Which integrator (see the module docstring). Default
+        :func:`default_engine`: ``'fast'`` for the linear tire, the RK4 of
+        :func:`~lazyveh_ctrl.nonlinear.simulate_nonlinear` (``'rk4'``) for a
+        saturating one, ``'scipy'`` for a stiff saturating run; ``'fast'`` is
         the linear model's only.
     solve_ivp_kwargs : dict, optional
         Options for the ``'control'`` and ``'scipy'`` engines (default
@@ -228,7 +271,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
     True
     >>> wet = simulate(car.replace(tire=Tire("fiala", mu=0.5)), ramp)
     >>> wet.output_labels == resp.output_labels, wet.title
-    (True, 'simulate (scipy, fiala tire)')
+    (True, 'simulate (rk4, fiala tire)')
     """
     if engine is not None:
         check_option("engine", engine, ENGINES)
@@ -247,7 +290,8 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
         raise OptionError(
             f"engine 'fast' is the linear tire's kernel (eq. 1.14) and the vehicle's tire is "
             f"{model}; use engine 'scipy' or 'control', or leave engine unset (the default: "
-            "scipy for a saturating tire)", argument="engine", mentions=("engine",))
+            "rk4 or, where stiff, scipy for a saturating tire)", argument="engine",
+            mentions=("engine",))
     t = time_grid(mans) if timepts is None else check_time_grid(timepts)
     light = keep is not None
     n_arrays = len(keep) if light else len(PATH_OUTPUTS) + len(PATH_STATES) + 2
@@ -282,18 +326,22 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
         for i in range(n):
             if saturating[i]:
                 groups.setdefault(id(cars[i]), []).append(i)
+        used = set()
         for idx in groups.values():
-            # one car's maneuvers as one stacked system (simulate_nonlinear)
-            resp = simulate_nonlinear(cars[idx[0]], [mans[i] for i in idx], timepts=t,
-                                      engine=engine or default_engine(cars[idx[0]]),
+            # one car's maneuvers in one call (simulate_nonlinear)
+            group = [mans[i] for i in idx]
+            chosen = engine or default_engine(cars[idx[0]], group, solve_ivp_kwargs)
+            used.add(chosen)
+            resp = simulate_nonlinear(cars[idx[0]], group, timepts=t, engine=chosen,
                                       solve_ivp_kwargs=solve_ivp_kwargs,
                                       outputs=[PATH_OUTPUTS[k] for k in kept])
             outputs[:, idx] = resp.outputs
             if states is not None:
                 states[:, idx] = resp.states
         models = sorted({c.tire.model for c, s in zip(cars, saturating, strict=True) if s})
-        title = (f"simulate ({engine or 'scipy'}, {', '.join(models)} tire)" if not linear
-                 else f"simulate ({engine or 'fast and scipy'}, linear and "
+        names = " and ".join(sorted(used))
+        title = (f"simulate ({names}, {', '.join(models)} tire)" if not linear
+                 else f"simulate ({engine or 'fast and ' + names}, linear and "
                       f"{', '.join(models)} tires)")
     multi = car_batch or man_batch
     inputs = None if light else np.stack([v_x, delta])

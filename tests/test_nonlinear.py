@@ -711,3 +711,24 @@ def test_rk4_engine_load_transfer_and_divergence():
     fast_run = Maneuver([0.0, 10.0], [60.0, 60.0], [0.0, 0.0], x0=[0.1, 0.1, 0, 0, 0])
     with pytest.raises(DivergenceError, match=r"passed 1000 .* at t = .*critical speed"):
         simulate_nonlinear(demo, fast_run, engine="rk4")
+
+
+def test_rk4_engine_is_the_default_where_the_run_is_not_stiff():
+    """simulation.default_engine: 'rk4' for a saturating car, 'scipy' (LSODA) on a stiff run."""
+    from lazyveh_ctrl.simulation import default_engine
+    from lazyveh_ctrl.vehicle import PARAMETER_RANGES
+
+    car = car_with("chapter", "fiala", mu=0.9)
+    ramp = Maneuver([0.0, 0.2, 0.4], [20.0, 20.0, 20.0], [0.0, 0.02, 0.02])
+    assert default_engine(car, ramp) == "rk4" and default_engine(car) == "scipy"
+    assert default_engine(Vehicle.from_preset("chapter"), ramp) == "fast"
+    low = {f: PARAMETER_RANGES[f][0] for f in ("mass", "a1", "a2", "yaw_inertia")}
+    high = {f: PARAMETER_RANGES[f][1] for f in ("cornering_stiffness_front",
+                                                 "cornering_stiffness_rear")}
+    tiny = Vehicle(**low, **high).replace(tire=Tire("fiala", mu=0.9))
+    assert default_engine(tiny, ramp) == "scipy"
+    resp = simulate(car, ramp)
+    assert resp.title == "simulate (rk4, fiala tire)"
+    np.testing.assert_array_equal(
+        resp.states, simulate_nonlinear(car, ramp, engine="rk4").states)
+    assert simulate_nonlinear(car, ramp).title == "simulate_nonlinear (rk4, fiala tire)"
