@@ -58,9 +58,10 @@ FIELDS_METRICS = ("max_cross_track_error", "rms_cross_track_error", "final_headi
 
 
 def test_metrics_only_mode_matches_full_mode_on_road_2():
-    # road 2: lines, clothoids and an arc; the LQR loop under mismatch (the Monte Carlo case)
+    # road 2: lines, clothoids and an arc; the LQR loop under mismatch (the Monte Carlo
+    # case), on a 0.02 s grid (both modes run the same steps; a batch costs per step)
     setup = prepare_follow(CAR, roads.chapter_road_2(), V,
-                           FollowOptions(law="inverse", feedback="lqr"))
+                           FollowOptions(law="inverse", feedback="lqr", dt=0.02))
     params = _plants(12, 0.2, 5)
     x0 = setup.initial_errors(params)
     fast = closed_loop_metrics(setup.kernel, params, x0)

@@ -146,12 +146,12 @@ def test_fast_engine_matches_control_closed_loop(car, worse):
 @pytest.mark.parametrize("engine", ["control", "scipy"])
 def test_open_loop_engines_agree(car, engine):
     # on HALF_SHORT they agree to 8e-10 m (at python-control's tolerance 1e-10), at
-    # dt = 0.01 s and at 0.05 s: the engines hold the steer alike. python-control's
-    # solve_ivp runs across the samples, where the held steer kinks: at 0.05 s it costs a
-    # quarter of its cost at 0.01 s
-    fast = follow_road(car, HALF_SHORT, V2, law="inverse", dt=0.05)
+    # dt = 0.01, 0.05 and 0.1 s: the engines hold the steer alike. python-control's
+    # solve_ivp runs across the samples, where the held steer kinks: at 0.1 s it costs a
+    # sixth of its cost at 0.01 s
+    fast = follow_road(car, HALF_SHORT, V2, law="inverse", dt=0.1)
     assert fast.max_cross_track_error > 1e-3  # the comparison is not trivially zero
-    other = follow_road(car, HALF_SHORT, V2, law="inverse", engine=engine, dt=0.05)
+    other = follow_road(car, HALF_SHORT, V2, law="inverse", engine=engine, dt=0.1)
     np.testing.assert_allclose(fast.cross_track_error, other.cross_track_error, atol=1e-7)
 
 

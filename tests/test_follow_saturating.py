@@ -71,9 +71,11 @@ def test_saturating_plant_needs_the_fast_engine():
 def test_failure_level_of_the_lqr_is_near_the_friction_limit():
     low_mu = dataclasses.replace(CAR, tire=Tire("fiala", mu=0.4))
     kappa = 0.02
-    # from 12 m/s (the car is on the road there; 8 m/s took a fifth of the runs' time)
+    # from 12 m/s (the car is on the road there; 8 m/s took a fifth of the runs' time),
+    # at dt = 0.05 s: the same levels tried and found as at the default 0.02 s (errors
+    # within 1e-4 m of those)
     res = failure_level(CAR, SHORT, [12.0, 16.0, 20.0], plant=low_mu, law="inverse",
-                        feedback="lqr", tolerance=0.25)
+                        feedback="lqr", tolerance=0.25, dt=0.05)
     assert res.failed_at is not None and res.on_road_up_to < res.failed_at
     assert res.failed_at - res.on_road_up_to <= 0.25
     # the car leaves where the arc asks about the tires' limit, mu g
