@@ -55,9 +55,10 @@ def test_saturating_plant_against_solve_ivp():
 def test_a_grippy_tire_is_the_linear_plant_at_small_slip():
     # a_y 0.6 m/s^2 against mu g = 29 m/s^2: the Fiala deficit ~ C alpha/(3 mu F_z) < 0.5 %
     grippy = dataclasses.replace(CAR, tire=Tire("fiala", mu=3.0))
-    # at dt = 0.02 s: the gap is the tire's, not the grid's (9.4e-5 m at 0.01 s too)
-    lin = follow_road(CAR, SHORT, 5.5, law="inverse", feedback="lqr", dt=0.02)
-    sat = follow_road(CAR, SHORT, 5.5, law="inverse", feedback="lqr", plant=grippy, dt=0.02)
+    # at dt = 0.05 s: the gap is the tire's, not the grid's (9.44e-5 m at 0.01, 0.02 and
+    # 0.05 s)
+    lin = follow_road(CAR, SHORT, 5.5, law="inverse", feedback="lqr", dt=0.05)
+    sat = follow_road(CAR, SHORT, 5.5, law="inverse", feedback="lqr", plant=grippy, dt=0.05)
     gap = np.max(np.abs(sat.cross_track_error - lin.cross_track_error))
     assert 0 < gap <= 1e-3
 
@@ -102,11 +103,11 @@ def test_sweeps_and_simulate_keep_the_tire():
 
     spread = {"cornering_stiffness_rear": 0.1}
     res = sweep("follow", FIALA, spread=spread, n=2, seed=3, road=SHORT, v_x=15.0,
-                law="inverse", feedback="lqr", dt=0.02)
+                law="inverse", feedback="lqr", dt=0.05)
     for rec in res.records:
         plant = FIALA.replace(**{f: rec[f] for f in spread})  # the Fiala tire kept
         one = follow_road(FIALA, SHORT, 15.0, law="inverse", feedback="lqr", plant=plant,
-                          dt=0.02)
+                          dt=0.05)
         assert rec["max_cross_track_error"] == pytest.approx(one.max_cross_track_error,
                                                              rel=1e-12)
     m = maneuvers.chapter_steer_ramp(CAR)
@@ -122,10 +123,10 @@ def test_saturating_plants_run_the_same_alone_and_in_a_batch():
     # a road that starts on an arc: each plant starts in its own nonlinear steady turn
     road = Road([Arc(40.0, 0.02), Clothoid(30.0, 0.02, 0.0), Line(20.0)], name="arc first")
     plants = [FIALA.replace(mass=m) for m in (900.0, 1100.0)] + [CAR]
-    batch = follow_road(CAR, road, 12.0, law="inverse", feedback="lqr", plant=plants, dt=0.02)
+    batch = follow_road(CAR, road, 12.0, law="inverse", feedback="lqr", plant=plants, dt=0.05)
     for i, plant in enumerate(plants):
         alone = follow_road(CAR, road, 12.0, law="inverse", feedback="lqr", plant=plant,
-                            dt=0.02)
+                            dt=0.05)
         # the kernel's states to the last bit (the projection's Newton steps on the road
         # run to the batch's largest residual, so the measured error only to round-off)
         np.testing.assert_array_equal(np.asarray(batch.response.states)[:, i],
