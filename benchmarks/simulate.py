@@ -1,6 +1,6 @@
 """Simulation engines compared in one run.
 
-Run: python benchmarks/simulate.py
+Run: python benchmarks/simulate.py  (``--quick``: the two single-car cases only)
 
 Times ``simulate(engine="fast")``, ``ct.input_output_response`` at its default
 tolerances and ``solve_ivp`` (RK45) at rtol = atol = 1e-8, on a 35 s maneuver at
@@ -23,6 +23,7 @@ The goals are goals, not tests.
 import dataclasses
 import math
 import resource
+import sys
 import time
 
 import control as ct
@@ -62,7 +63,7 @@ def best(fn, repeat):
     return min(times), out
 
 
-def run_case(car, m):
+def run_case(car, m, goal):
     t = simulate(car, m).time
     x0 = m.initial_state(car)
     v, d = m.inputs(t)
@@ -98,6 +99,10 @@ def run_case(car, m):
           f"{t_grid * 1e3:.2f} + kernel {t_kernel * 1e3:.2f} + 12 outputs {t_out * 1e3:.2f} + "
           f"TimeResponseData and checks {rest * 1e3:.2f} ms; python-control is "
           f"{t_ct / t_kernel:.0f}x the kernel alone")
+    ratio = t_ct / t_fast
+    print(f"  issue 19 row: simulate {t_fast * 1e3:.2f} ms = {ratio:.0f}x faster than "
+          f"ct.input_output_response ({t_ct * 1e3:.0f} ms, this run); goal >= {goal}x: "
+          f"{'met' if ratio >= goal else 'NOT met'} (numpy kernel)")
 
 
 def batch(car, m, n=10_000):
@@ -152,8 +157,10 @@ def main():
     car = Vehicle.from_preset("chapter")
     m35 = constant_speed_35s()
     simulate(car, m35)  # warm the caches
-    run_case(car, m35)
-    run_case(car, maneuvers.chapter_speed_ramp(car))
+    run_case(car, m35, goal=100)
+    run_case(car, maneuvers.chapter_speed_ramp(car), goal=50)
+    if "--quick" in sys.argv:  # the two issue-19 rows of simulate() only
+        return
     batch(car, m35)
     saturating(car)
 

@@ -386,9 +386,10 @@ def _simulate_linear_traces(cars, mans, t, v_x, delta, labels, engine, solve_ivp
     n = len(cars)
     params = np.array([c.params for c in cars])
     x0 = _initial_states(cars, mans, params)
-    outputs = np.empty((len(kept), n, t.size))
-    states = None if light else np.empty((len(PATH_STATES), n, t.size))
     step = CHUNK_TRACES if engine == "fast" else 1
+    if n > step:
+        outputs = np.empty((len(kept), n, t.size))
+        states = None if light else np.empty((len(PATH_STATES), n, t.size))
     for lo in range(0, n, step):
         sl = slice(lo, min(lo + step, n))
         if engine == "fast":
@@ -405,8 +406,11 @@ def _simulate_linear_traces(cars, mans, t, v_x, delta, labels, engine, solve_ivp
                                                         t[-1] - t[0]), labels[i])
                               for i in range(sl.start, sl.stop)])
         chunk = np.moveaxis(chunk, 1, 0)                                  # (5, k, n_t)
-        outputs[:, sl] = path_outputs(params[sl, None, :], v_x[sl], delta[sl], chunk,
-                                      [PATH_OUTPUTS[i] for i in kept])
+        chunk_outputs = path_outputs(params[sl, None, :], v_x[sl], delta[sl], chunk,
+                                     [PATH_OUTPUTS[i] for i in kept])
+        if n <= step:  # one chunk: its arrays are the result (no copies)
+            return chunk_outputs, None if light else np.ascontiguousarray(chunk)
+        outputs[:, sl] = chunk_outputs
         if states is not None:
             states[:, sl] = chunk
     return outputs, states

@@ -513,11 +513,11 @@ def _step_maps(p, va, vb, h):
     Sixth-order Magnus expansion with three Gauss nodes (Blanes, Casas & Ros,
     BIT 40, 2000). ``p`` is (n, 6), ``va, vb, h`` are (n,).
     """
-    l1, l2, l3 = (_generator(p, va + c * (vb - va)) for c in _GAUSS3)
     hh = h[:, None, None]
+    if np.array_equal(va, vb):  # constant speed: the middle node is va itself
+        return _expm_structured(hh * _generator(p, va + _GAUSS3[1] * (vb - va)))
+    l1, l2, l3 = (_generator(p, va + c * (vb - va)) for c in _GAUSS3)
     al1 = hh * l2
-    if np.array_equal(va, vb):
-        return _expm_structured(al1)
     al2 = np.sqrt(15.0) / 3.0 * hh * (l3 - l1)
     al3 = 10.0 / 3.0 * hh * (l3 - 2.0 * l2 + l1)
     c1 = _comm(al1, al2)
@@ -547,13 +547,12 @@ def _expm_structured(omega, terms=18):
     small = ~big
     o2, q = o2[small], omega[small, 2, :2]
     f, g, c = omega[small, :2, 3:], omega[small, 2, 3:], omega[small, 3, 4]
-    fact = np.cumprod(np.r_[1.0, np.arange(1.0, terms + 4)])
+    fact = np.cumprod(np.r_[1.0, np.arange(1.0, terms + 4)])[:, None, None, None]
     power = np.broadcast_to(np.eye(2), o2.shape).copy()
-    phi = [power / fact[j] for j in range(4)]
+    phi = power / fact[:4]  # phi[j], j = 0..3, updated together (the same operations)
     for k in range(1, terms):
         power = power @ o2
-        for j in range(4):
-            phi[j] += power / fact[k + j]
+        phi += power / fact[k:k + 4]
     rows = np.zeros((o2.shape[0], 3, 5))
     rows[:, :2, :2] = phi[0]
     rows[:, 2, :2] = np.einsum("ni,nij->nj", q, phi[1])
@@ -741,13 +740,32 @@ def _scan_inputs(de, h, nbk, block):
     return u.reshape(-1, 2, nbk, block).transpose(0, 1, 3, 2).reshape(-1, 2 * block, nbk)
 
 
-def _scan_matrix(inputs):
-    """Inputs ``[j < i] g_(b B + j)``: (n or 1, 2 block, nbk block), columns (b, i)."""
+def _scan_matrix(inputs, out=None):
+    """Inputs ``[j < i] g_(b B + j)``: (n or 1, 2 block, nbk block), columns (b, i).
+
+    ``out``: a scratch array of that shape to fill (a :class:`_Workspace`'s).
+    """
     nu, rows, nbk = inputs.shape
     block = rows // 2
-    tri = np.tri(block, k=-1).T  # tri[j, i] = j < i
-    mat = inputs.reshape(nu, 2, block, nbk)[..., None] * tri[:, None, :]
-    return mat.reshape(nu, rows, nbk * block)
+    if out is None:
+        out = np.empty((nu, rows, nbk * block))
+    # each g times 1.0 or 0.0, with long contiguous inner loops
+    out.reshape(nu, rows, nbk, block)[...] = inputs[..., None]
+    np.multiply(out, _scan_mask(block, nbk), out=out)
+    return out
+
+
+_MASK = {}
+
+
+def _scan_mask(block, nbk):
+    """``[j < i]`` as floats at row ``(input, j)``, column ``(b, i)``; the last one kept."""
+    mask = _MASK.get((block, nbk))
+    if mask is None:
+        mask = np.tile(np.tri(block, k=-1).T, (2, nbk))  # tri[j, i] = j < i
+        _MASK.clear()
+        _MASK[block, nbk] = mask
+    return mask
 
 
 def _scan_carry(power_block, x0, whole):
@@ -792,11 +810,19 @@ class _Workspace:
     """Scratch arrays of one worker thread, reused over its chunks.
 
     Fresh memory is slow to fault in (and freed chunks go back to the system),
-    so the chunk loops draw their temporaries from here.
+    so the chunk loops draw their temporaries from here. Workspaces of at most
+    :data:`_KEEP_BYTES` go back to a module pool (:func:`_workspaces`) and
+    serve the next call too: a single car's run is otherwise dominated by
+    faulting in its scratch memory.
     """
 
     def __init__(self):
         self._bufs = {}
+
+    @property
+    def nbytes(self):
+        """Bytes held."""
+        return sum(b.nbytes for b in self._bufs.values())
 
     def get(self, name, shape, dtype=float):
         """A scratch array ``name`` of ``shape``; its previous content is garbage."""
@@ -805,6 +831,32 @@ class _Workspace:
         if buf is None or buf.size < size or buf.dtype != dtype:
             buf = self._bufs[name] = np.empty(size, dtype)
         return buf[:size].reshape(shape)
+
+
+#: Largest workspace kept for the next call [bytes], and most kept.
+_KEEP_BYTES = 1 << 23
+_KEEP_COUNT = 4
+_POOL = queue.SimpleQueue()
+#: Cores, read once (os.cpu_count reads the system each call).
+_CPUS = os.cpu_count() or 1
+
+
+def _workspaces(n):
+    """``n`` workspaces, from the module pool first."""
+    out = []
+    for _ in range(n):
+        try:
+            out.append(_POOL.get_nowait())
+        except queue.Empty:
+            out.append(_Workspace())
+    return out
+
+
+def _release(workspaces):
+    """Return small workspaces to the module pool (at most :data:`_KEEP_COUNT` kept)."""
+    for ws in workspaces:
+        if ws.nbytes <= _KEEP_BYTES and _POOL.qsize() < _KEEP_COUNT:
+            _POOL.put(ws)
 
 
 def _small_gemm(a, b, out):
@@ -893,7 +945,7 @@ def _parallel(run, n, chunk):
     if len(starts) == 1:
         run(0)
         return
-    with ThreadPoolExecutor(max_workers=min(len(starts), os.cpu_count() or 1)) as pool:
+    with ThreadPoolExecutor(max_workers=min(len(starts), _CPUS)) as pool:
         list(pool.map(run, starts))
 
 
@@ -906,17 +958,20 @@ def _simulate_scan(tab, p, vx, de, x0, h, keep, out):
     """Constant ``v_x``, uniform grid: blocked scan, vehicle-major, into ``out``."""
     nb, n_f, block = out.shape[0], de.shape[1], tab["block"]
     nbk = -(-n_f // block)
-    chunk = max(1, min(-(-nb // (os.cpu_count() or 1)), _SCAN_POINTS // (nbk * block)))
+    chunk = max(1, min(-(-nb // _CPUS), _SCAN_POINTS // (nbk * block)))
     inputs = _scan_inputs(de, h, nbk, block)  # (n or 1, 2 block, nbk)
     start = _scan_carry(tab["power_block"], x0[:, [0, 1, 4]], tab["force"] @ inputs)
-    shared = _scan_matrix(inputs) if de.shape[0] == 1 else None
+    workspaces = _workspaces(min(_CPUS, -(-nb // chunk)))
+    shared = (_scan_matrix(inputs, workspaces[0].get("shared", (1, 2 * block, nbk * block)))
+              if de.shape[0] == 1 else None)
     full = isinstance(keep, slice)
 
     def run(lo):
         hi = min(nb, lo + chunk)
         ws = pool.get()
         dc = _rows(de, lo, hi)
-        mat = shared if shared is not None else _scan_matrix(inputs[lo:hi])
+        mat = (shared if shared is not None else
+               _scan_matrix(inputs[lo:hi], ws.get("mat", (hi - lo, 2 * block, nbk * block))))
         vy, r, psi = _scan_states(_rows(tab["power"], lo, hi), _rows(tab["force"], lo, hi),
                                   start[lo:hi], mat, ws)
         vy, r, psi = vy[:, :n_f], r[:, :n_f], psi[:, :n_f]
@@ -931,15 +986,16 @@ def _simulate_scan(tab, p, vx, de, x0, h, keep, out):
         pool.put(ws)
 
     pool = queue.SimpleQueue()
-    for _ in range(os.cpu_count() or 1):
-        pool.put(_Workspace())
+    for ws in workspaces:
+        pool.put(ws)
     _parallel(run, nb, chunk)
+    _release(workspaces)
 
 
 def _simulate_steps(p, vx, de, x0, tf, keep, out):
     """General inputs: step maps and the recursion over steps, into ``out``."""
     nb, h = out.shape[0], np.diff(tf)
-    chunk = max(1, min(-(-nb // (os.cpu_count() or 1)), _CHUNK_POINTS // tf.size))
+    chunk = max(1, min(-(-nb // _CPUS), _CHUNK_POINTS // tf.size))
     full = isinstance(keep, slice)
 
     def run(lo):
