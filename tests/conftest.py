@@ -20,6 +20,13 @@ def _do_not_rewrite_hypothesis():
 
 
 _do_not_rewrite_hypothesis()
+
+# One BLAS thread per test process. pytest-xdist already runs one worker per core;
+# OpenBLAS's own threads then spin-wait for a core on every small matrix product
+# (a 4x4 expm costs about 8x the CPU time with the default threads on 2 cores).
+# Set before numpy is imported; the workers and the subprocesses inherit it.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 os.environ.setdefault("MPLBACKEND", "Agg")
 if os.environ["MPLBACKEND"].lower() != "agg" or "matplotlib" in sys.modules:
     # matplotlib reads MPLBACKEND when imported: only another backend, or an earlier
