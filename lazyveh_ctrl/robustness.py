@@ -17,9 +17,13 @@ Studies
     feed-forward, the LQR schedule). The closed loop on the fast engine then
     runs every chunk through the metrics-only mode of the closed-loop kernel,
     :func:`lazyveh_ctrl.core.closedloop.closed_loop_metrics`: no time series
-    are kept, so memory does not grow with the number of cars. Every other
-    case (open loop, ``engine="control"``, ``backend="follow_road"``) runs
-    :func:`lazyveh_ctrl.follow.run_follow` on the chunk, as one batch.
+    are kept, so memory does not grow with the number of cars. With
+    ``backend="kernel"`` an open loop at a constant speed runs there too, on
+    the same kernel with zero feedback gain
+    (:func:`lazyveh_ctrl.follow.paths.open_loop_kernel`, built once for all
+    the cars). Every other case (``backend="auto"`` in open loop at a constant
+    speed, ``engine="control"`` or ``"scipy"``, ``backend="follow_road"``)
+    runs :func:`lazyveh_ctrl.follow.run_follow` on the chunk, as one batch.
 ``"simulate"``
     :func:`lazyveh_ctrl.simulate` of one maneuver on all cars at once (a
     light result: the outputs the metrics need only).
@@ -245,7 +249,30 @@ def _follow_setup(vehicle, study_kwargs):
     return follow.prepare_follow(vehicle, road, v_x, options)
 
 
-def _follow_chunk(setup, params, backend) -> dict:
+def _follow_kernel(setup, backend, params):
+    """The kernel a sweep's chunks run in metrics-only mode, or None (:func:`run_follow`).
+
+    The run's own kernel (a closed loop, or a speed profile, on the fast engine), or
+    at a constant speed in open loop on the fast engine the zero-gain kernel of all
+    the sweep's cars (:func:`lazyveh_ctrl.follow.paths.open_loop_kernel`), built once.
+    """
+    from .follow.paths import open_loop_kernel
+    from .simulation import is_saturating
+
+    if backend == "follow_road" or is_saturating(setup.vehicle):
+        return None
+    if setup.kernel is not None:
+        return setup.kernel
+    if backend == "kernel" and setup.options.engine == "fast":  # open loop, constant speed
+        return open_loop_kernel(setup, np.vstack([setup.vehicle.params[None], params]))
+    if backend == "kernel":
+        raise SweepDefinitionError(
+            f"backend='kernel' runs the fast engine; got engine={setup.options.engine!r} "
+            "(use engine='fast', or backend='auto' or 'follow_road' for that engine)")
+    return None
+
+
+def _follow_chunk(setup, kernel, params, backend) -> dict:
     """Metrics of one chunk of plants: the kernel's metrics-only mode where it applies."""
     from . import follow
     from .core.closedloop import closed_loop_metrics
@@ -257,8 +284,8 @@ def _follow_chunk(setup, params, backend) -> dict:
         plants = [base.replace(**dict(zip(PARAMETER_UNITS, map(float, row), strict=True)))
                   for row in params]
         metrics = follow.run_follow(setup, plants).metrics
-    elif backend != "follow_road" and setup.kernel is not None:
-        metrics = closed_loop_metrics(setup.kernel, params, setup.initial_errors(params))
+    elif kernel is not None:
+        metrics = closed_loop_metrics(kernel, params, setup.initial_errors(params))
     else:
         metrics = follow.run_follow(setup, [Vehicle(*row) for row in params]).metrics
     return {k: getattr(metrics, k) for k in FOLLOW_METRICS}
@@ -347,17 +374,22 @@ def _simulate_block(params, maneuver, kw):
 
 # -- driver ---------------------------------------------------------------------------
 
+def _param_rows(vehicle, fields, values) -> np.ndarray:
+    """The cars' parameter rows, shape (n, 6): the vehicle's with the varied fields set."""
+    params = np.repeat(vehicle.params[None, :], values.shape[0], axis=0)
+    for k, f in enumerate(fields):
+        params[:, list(PARAMETER_UNITS).index(f)] = values[:, k]
+    return params
+
+
 def _run_chunk(study, vehicle, fields, values, study_kwargs, setup, backend):
     """One chunk: the varied cars' parameter rows -> dict of metric arrays, and failures.
 
     The failures are ``[(index in the chunk, reason)]`` of the cars whose study failed.
     """
-    base = vehicle.params
-    params = np.repeat(base[None, :], values.shape[0], axis=0)
-    for k, f in enumerate(fields):
-        params[:, list(PARAMETER_UNITS).index(f)] = values[:, k]
+    params = _param_rows(vehicle, fields, values)
     if study == "follow":
-        return _follow_chunk(setup, params, backend), []
+        return _follow_chunk(*setup, params, backend), []
     if study == "simulate":
         kw = dict(study_kwargs)
         maneuver = kw.pop("maneuver")
@@ -407,11 +439,18 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
         Cars per chunk (one vectorised batch), >= 1.
     backend : {'auto', 'kernel', 'follow_road'}
         For ``'follow'`` (:data:`BACKENDS`): ``'auto'`` runs the closed loop
-        on the fast engine through the kernel's metrics-only mode
+        (and every speed profile) on the fast engine through the kernel's
+        metrics-only mode
         (:func:`lazyveh_ctrl.core.closedloop.closed_loop_metrics`) and
         everything else through :func:`lazyveh_ctrl.follow.run_follow`;
-        ``'kernel'`` insists on the former, ``'follow_road'`` always takes the
-        latter (the time series, and the exact projection at every sample).
+        ``'kernel'`` runs every run of the fast engine there, the open loop
+        at a constant speed too (zero feedback gain: today's open-loop
+        trajectories to RK4's truncation error, 1e-10 relative on the
+        chapter's roads; memory does not grow with the cars; where the cars
+        leave the road its cost is their exact projection at every sample, as
+        ``run_follow``'s), and refuses another engine; ``'follow_road'``
+        always takes ``run_follow`` (the time series, and the exact
+        projection at every sample).
     **study_kwargs
         ``'follow'``: ``road``, ``v_x`` [m/s] (or a
         :class:`~lazyveh_ctrl.speed_profile.SpeedProfile`) and the option
@@ -449,6 +488,8 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
         checked before any car is drawn.
     OptionError
         An unknown ``backend`` or follow option value.
+    SweepDefinitionError
+        ``backend='kernel'`` with ``engine='control'`` or ``'scipy'``.
     InfeasibleRoadError
         ``'follow'`` on a road the nominal car cannot follow (``check=True``).
     TypeError
@@ -499,10 +540,9 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
                               f"tire is {vehicle.tire.model}: use sweep('follow', ...) or a "
                               "study callable with lazyveh_ctrl.simulate")
     if study == "follow":
-        setup = _follow_setup(vehicle, study_kwargs)
-        if backend == "kernel" and setup.kernel is None:
-            raise SweepDefinitionError("backend='kernel' needs a closed loop (feedback='lqr' "
-                                       "or s_source='projection') on engine='fast'")
+        run = _follow_setup(vehicle, study_kwargs)
+        # the chunks get the prepared run and the kernel they share (None: run_follow)
+        setup = (run, _follow_kernel(run, backend, _param_rows(vehicle, fields, values)))
     chunks = [values[i:i + chunk_size] for i in range(0, values.shape[0], chunk_size)]
     # the follow study's chunks get the prepared run, not the keywords
     kwargs = {} if study == "follow" else study_kwargs

@@ -193,9 +193,10 @@ def test_options_object_and_backends():
                                           "options.law = 'inverse'"):
         sweep("follow", CAR, grid={"mass": [900.0]}, road=ROAD, v_x=22.0, options=opts,
               law="static")
-    with pytest.raises(SweepDefinitionError, match="backend='kernel' needs a closed loop"):
+    with pytest.raises(SweepDefinitionError, match="backend='kernel' runs the fast engine; "
+                                                   "got engine='scipy'"):
         sweep("follow", CAR, grid={"mass": [900.0]}, backend="kernel", road=ROAD, v_x=22.0,
-              law="inverse")
+              law="inverse", engine="scipy")
     with pytest.raises(OptionError, match="backend must be one of 'auto', 'kernel', "
                                           "'follow_road'; got 'gpu'"):
         sweep("follow", CAR, grid={"mass": [900.0]}, backend="gpu", **FOLLOW)
@@ -282,3 +283,44 @@ def test_one_diverging_car_aborts_a_whole_sweep_simulate():
                                    rtol=1e-12)
         np.testing.assert_allclose(res[i]["final_Y"], alone.outputs["Y"][-1], rtol=1e-12)
     assert res.summary["max_a_y"]["max"] == max(res[0]["max_a_y"], res[2]["max_a_y"])
+
+
+# -- issue 19, item 3: open loop on the one kernel ------------------------------------------
+# sweep(backend="kernel") runs an open loop at a constant speed on the closed-loop kernel with
+# zero gain (follow.paths.open_loop_kernel), metrics only. Against today's open-loop path
+# (follow_road, law static, no feedback: simulate's exact first-order hold, then
+# track_errors) and against DOP853 at 1e-12 (tests/reference.py): RK4's truncation error.
+OPEN_GRID = {"cornering_stiffness_rear": [45000.0, 55000.0]}
+#: dt = 0.025 s (RK4 steps of 12.5 ms): 3.2e-9 measured against follow_road
+OPEN = {"road": ROAD, "v_x": 22.0, "law": "static", "dt": 0.025}
+OPEN_RTOL = 1e-8
+
+
+def test_open_loop_sweep_on_the_kernel_matches_follow_road_and_dop853():
+    from reference import piecewise_dop853
+
+    from lazyveh_ctrl.core.closedloop import FollowMetrics, track_errors
+    from lazyveh_ctrl.follow import prepare_follow
+
+    res = sweep("follow", CAR, grid=OPEN_GRID, backend="kernel", **OPEN)
+    chunked = sweep("follow", CAR, grid=OPEN_GRID, backend="kernel", chunk_size=1, **OPEN)
+    assert chunked.records == res.records  # a car's record does not depend on its chunk
+    plants = [CAR.replace(cornering_stiffness_rear=c)
+              for c in OPEN_GRID["cornering_stiffness_rear"]]
+    today = follow_road(CAR, ROAD, 22.0, law="static", dt=0.025, plant=plants)
+    # the first car leaves the road by 10 m (far points: the exact projection), the second
+    # stays within LOCAL_OFFSET_RANGE (the closed forms)
+    assert res[0]["max_cross_track_error"] > 3.0 > res[1]["max_cross_track_error"]
+    setup = prepare_follow(CAR, ROAD, 22.0, FollowOptions(law="static", dt=0.025))
+    t, x0 = setup.timepts, setup.initial_states(np.array([p.params for p in plants]))
+    for i, p in enumerate(plants):
+        ref = piecewise_dop853(p.params, t, np.full(t.size, 22.0), setup.feedforward.delta,
+                               x0[i])
+        _, e, he = track_errors(ROAD.pieces, 22.0, t, ref[2], ref[3], ref[4])
+        ay = today.response.outputs["a_y"][i]  # eq. (1.69) of today's states: the a_y peer
+        peer = FollowMetrics.from_series(t, e, he, setup.feedforward.delta, ay)
+        for k in FOLLOW_METRICS:
+            got = res[i][k]
+            assert got == pytest.approx(getattr(today.metrics, k)[i], rel=OPEN_RTOL,
+                                        abs=1e-12), k
+            assert got == pytest.approx(getattr(peer, k)[0], rel=OPEN_RTOL, abs=1e-12), k

@@ -95,11 +95,13 @@ __all__ = [
 
 #: Path-error states fed back, in order (Rajamani, Vehicle Dynamics and Control, Sect. 3.2).
 ERROR_STATES = ("e_y", "e_y_dot", "e_psi", "e_psi_dot")
-#: Largest along-track offset [m] for which :func:`closed_loop_metrics` measures the
-#: cross-track error by the local expansion of the road about :math:`s_{ref} = v_x t`;
-#: beyond it (and near joins, and at the end) the exact projection is used.
+#: Largest along- and cross-track offset [m] for which :func:`closed_loop_metrics`
+#: measures the cross-track error by the local expansion of the road about
+#: :math:`s_{ref} = v_x t`; beyond it (and near joins, and at the end) the exact
+#: projection is used (beyond it, that of :func:`track_errors`).
 LOCAL_OFFSET_RANGE = 2.0
 _JOIN_MARGIN = 0.05  # m: samples whose foot point may cross a join are projected exactly
+_FAR_BLOCK = 256  # samples whose far points closed_loop_metrics projects in one call
 #: Largest RK4 step of the kernel times the fastest rate of the plant's lateral modes
 #: under the feedback (:func:`fastest_rate`) [-]: RK4 is stable to 2.785 on the negative
 #: real axis and 2.83 on the imaginary one; beyond, a run blows up.
@@ -1126,9 +1128,12 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
     exact in closed form on lines and arcs (the offset from the circle,
     written without cancellation), by two Newton steps on the local
     clothoid :math:`\theta(\sigma) = \kappa\sigma + c\sigma^2/2` elsewhere,
-    and by :func:`lazyveh_ctrl.core.geometry.project_near` near joins, at the
-    end (with the heading error) and for plants whose along-track offset
-    exceeds :data:`LOCAL_OFFSET_RANGE`. :math:`a_y` is eq. (1.69)
+    and by :func:`lazyveh_ctrl.core.geometry.project_near` near joins and at
+    the end (with the heading error). A plant whose along- or cross-track
+    offset exceeds :data:`LOCAL_OFFSET_RANGE` (one that leaves the road) is
+    measured as :func:`lazyveh_ctrl.follow_road` measures it,
+    :func:`track_errors` about :math:`s_{ref}`; its samples are projected in
+    blocks of 256 samples, one call a block. :math:`a_y` is eq. (1.69)
     (:func:`lazyveh_ctrl.core.model.lateral_acceleration`), linear in
     :math:`(v_y, r, \delta)`, evaluated by its coefficients.
     """
@@ -1150,28 +1155,80 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
     pieces = setup.pieces
     s_ref = setup.s_ref
 
-    def exact(n, ex, ey, ep):
+    def local(n, ex, ey, ep):
+        # a plant within LOCAL_OFFSET_RANGE: its foot point is within a metre of s_ref + e_x
         c, s = math.cos(setup.road_heading[n]), math.sin(setup.road_heading[n])
         px = setup.road_x[n] + ex * c - ey * s
         py = setup.road_y[n] + ex * s + ey * c
         _, d, th = geometry.project_near(pieces, px, py, s_ref[n] + ex, window=1.0)
         return d, geometry.wrap_angle(ep + setup.road_heading[n] - th)
 
+    def exact(n, ex, ey, ep):
+        # a plant beyond it: follow_road's measurement (track_errors), at one sample n or
+        # at one sample per point (the far points of a block); the pose as
+        # simulate_closed_loop's
+        c, s = np.cos(setup.road_heading[n]), np.sin(setup.road_heading[n])
+        px = setup.road_x[n] + ex * c - ey * s
+        py = setup.road_y[n] + ex * s + ey * c
+        _, d, he = track_errors(pieces, None, None, px, py, setup.road_heading[n] + ep,
+                                s_ref=s_ref[n])
+        return d, he
+
+    # the far points of _FAR_BLOCK samples are projected in one call: a run whose cars
+    # leave the road costs one projection call per block, not per sample; memory stays
+    # O(n_batch) (the block's offsets)
+    block, far_pts = [], []
+
     def offset(n, ex, ey, ep):
         ax = np.abs(ex)
-        ex_max = float(np.max(ax))
-        if n == last or abs(setup.join_gap[n]) <= ex_max + _JOIN_MARGIN:
-            return exact(n, ex, ey, ep)
-        if setup.road_rate[n] == 0.0:
-            d = _arc_offset(ex, ey, setup.road_kappa[n])
-        else:
-            d = _local_offset(ex, ey, setup.road_kappa[n], setup.road_rate[n])
-        if ex_max > LOCAL_OFFSET_RANGE:
-            far = ax > LOCAL_OFFSET_RANGE
-            d[far] = exact(n, ex[far], ey[far], ep[far])[0]
+        far = (ax > LOCAL_OFFSET_RANGE) | (np.abs(ey) > LOCAL_OFFSET_RANGE)
+        if not far.any():
+            ex_max = float(np.max(ax))
+            if n == last or abs(setup.join_gap[n]) <= ex_max + _JOIN_MARGIN:
+                return local(n, ex, ey, ep)
+            if setup.road_rate[n] == 0.0:
+                return _arc_offset(ex, ey, setup.road_kappa[n]), None
+            return _local_offset(ex, ey, setup.road_kappa[n], setup.road_rate[n]), None
+        idx, near = np.flatnonzero(far), np.flatnonzero(~far)
+        d, he = np.empty(ex.size), np.empty(ex.size)
+        if n == last:  # the end, with the heading error: every plant now
+            d[idx], he[idx] = exact(n, ex[idx], ey[idx], ep[idx])
+            if near.size:
+                d[near], he[near] = local(n, ex[near], ey[near], ep[near])
+            return d, he
+        far_pts.append((len(block), idx, ex[idx], ey[idx], ep[idx]))
+        if near.size:
+            exn, eyn, epn = ex[near], ey[near], ep[near]
+            if abs(setup.join_gap[n]) <= float(np.max(ax[near])) + _JOIN_MARGIN:
+                d[near] = local(n, exn, eyn, epn)[0]
+            elif setup.road_rate[n] == 0.0:
+                d[near] = _arc_offset(exn, eyn, setup.road_kappa[n])
+            else:
+                d[near] = _local_offset(exn, eyn, setup.road_kappa[n], setup.road_rate[n])
         return d, None
 
     acc = {}
+
+    def flush():
+        # the block's far offsets, then its samples' cross-track terms in order
+        if far_pts:
+            rows, idx, ex, ey, ep = (np.concatenate([np.full(q[1].size, q[0]) for q in far_pts]),
+                                     *(np.concatenate([q[k] for q in far_pts])
+                                       for k in range(1, 5)))
+            ns = np.array([block[i][0] for i in range(len(block))])[rows]
+            d = exact(ns, ex, ey, ep)[0]
+            for i in range(len(block)):
+                sel = rows == i
+                block[i][1][idx[sel]] = d[sel]
+        for n, e_n in block:
+            if n == 0:
+                acc.update(max_e=np.abs(e_n), sq=np.zeros(nb))
+            else:
+                np.maximum(acc["max_e"], np.abs(e_n), out=acc["max_e"])
+                acc["sq"] += 0.5 * (t[n] - t[n - 1]) * (acc["e"] * acc["e"] + e_n * e_n)
+            acc["e"] = e_n
+        block.clear()
+        far_pts.clear()
 
     def accumulate(n, x, d):
         vy, r, ey, ep, ex = x[:5]
@@ -1181,16 +1238,16 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
             a_y = np.abs((ay_vy1 * vy + ay_r1 * r) / v_out[n] + ay_d * d)
         e_n, he = offset(n, ex, ey, ep)
         if n == 0:
-            acc.update(max_e=np.abs(e_n), sq=np.zeros(nb), max_d=np.abs(d),
-                       max_rate=np.zeros(nb), max_ay=a_y)
+            acc.update(max_d=np.abs(d), max_rate=np.zeros(nb), max_ay=a_y)
         else:
             dt = t[n] - t[n - 1]
             np.maximum(acc["max_d"], np.abs(d), out=acc["max_d"])
             np.maximum(acc["max_rate"], np.abs(d - acc["d"]) / dt, out=acc["max_rate"])
             np.maximum(acc["max_ay"], a_y, out=acc["max_ay"])
-            np.maximum(acc["max_e"], np.abs(e_n), out=acc["max_e"])
-            acc["sq"] += 0.5 * dt * (acc["e"] * acc["e"] + e_n * e_n)
-        acc.update(d=d, e=e_n, he=he)
+        block.append((n, e_n))
+        if len(block) == _FAR_BLOCK or n == last:
+            flush()
+        acc.update(d=d, he=he)
 
     _rk4(setup, p, rows, accumulate)
     return FollowMetrics(

@@ -11,6 +11,10 @@ applied steer, shape (n, n_t):
   :func:`lazyveh_ctrl.steering.closed_loop_system` (``engine='control'``);
 * :func:`run_saturating`: plants with a saturating tire, the kernel with the
   tire law in place of eq. (1.14).
+
+:func:`open_loop_kernel` is the kernel of an open loop at a constant speed
+(zero feedback gain): the saturating plants' open loop, and the metrics-only
+mode of an open-loop :func:`lazyveh_ctrl.sweep`.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from ..plant import vehicle_params
 from ..simulation import is_saturating, simulate
 from .setup import RunSetup
 
-__all__ = ["run_control", "run_kernel", "run_open_loop", "run_saturating"]
+__all__ = ["open_loop_kernel", "run_control", "run_kernel", "run_open_loop", "run_saturating"]
 
 
 def run_open_loop(setup: RunSetup, plants, batch: bool, params):
@@ -66,6 +70,35 @@ def run_control(setup: RunSetup, plants, params):
         states.append(np.asarray(resp.states)[:5])
         steer.append(np.asarray(resp.outputs["delta"]))
     return np.array(states), np.array(steer)
+
+
+def open_loop_kernel(setup: RunSetup, params) -> closedloop.ClosedLoopSetup:
+    """The kernel of an open loop at a constant speed: the feed-forward, zero feedback gain.
+
+    The closed-loop kernel of :mod:`lazyveh_ctrl.core.closedloop` with
+    :math:`K = 0`: the plants under ``setup.feedforward.delta`` (linear
+    between the samples, as :func:`run_open_loop` holds it), eqs. (1.14),
+    (1.52)-(1.54) in the reference point's frame. The substeps are those the
+    plants' fastest poles need (:func:`~lazyveh_ctrl.core.closedloop.stable_substeps`),
+    at least ``setup.options.substeps``. Its trajectories are
+    :func:`run_open_loop`'s up to RK4's truncation error (1e-10 m on chapter
+    road 2 at the default grid, ``tests/test_robustness.py``).
+
+    Parameters
+    ----------
+    setup : RunSetup
+        An open-loop run at a constant speed (``setup.kernel`` is None).
+    params : array_like, shape (n, 6)
+        Every plant the kernel will run (they set the substeps).
+
+    Returns
+    -------
+    lazyveh_ctrl.core.closedloop.ClosedLoopSetup
+    """
+    return closedloop.closed_loop_setup(
+        setup.road.pieces, setup.v_x, setup.timepts, setup.feedforward.delta,
+        substeps=closedloop.stable_substeps(params, setup.v_x, None, setup.timepts,
+                                            int(setup.options.substeps)))
 
 
 def _tire_rhs(tire, rows, a_x):
@@ -108,12 +141,7 @@ def run_saturating(setup: RunSetup, plants, params):
 
     opts = setup.options
     check_option("engine with a saturating-tire plant", opts.engine, ("fast",))
-    kernel = setup.kernel
-    if kernel is None:  # open loop at a constant speed: the feed-forward on the kernel
-        kernel = closedloop.closed_loop_setup(
-            setup.road.pieces, setup.v_x, setup.timepts, setup.feedforward.delta,
-            substeps=closedloop.stable_substeps(params, setup.v_x, None, setup.timepts,
-                                                int(opts.substeps)))
+    kernel = setup.kernel if setup.kernel is not None else open_loop_kernel(setup, params)
     tf = closedloop.stage_times(setup.timepts, kernel.substeps)
     a_x = [0.0] * tf.size
     if setup.profile is not None:  # a_x at every stage, for the load transfer
