@@ -13,7 +13,18 @@ to the wall time: on a machine that other work shares, it says what the sweep
 costs, and wall time on idle cores is about the parent's CPU time plus the
 largest worker's.
 
-    python benchmarks/monte_carlo.py [--n 10000] [--workers 2] [--loop 50]
+The open-loop rows (issue 19, item 3; ``--open-loop N`` cars, 0 skips them) run
+in one process, serially, the same draw of N cars four ways: the closed-loop sweep
+(inverse + LQR, the kernel's metrics-only mode), the open-loop sweep (law static,
+no feedback) on the same kernel with zero gain (``backend="kernel"``), the open-loop
+sweep through ``run_follow`` (``backend="auto"``: ``simulate``, then the exact
+projection), and a loop of single ``follow_road`` calls (static, no feedback) on the
+first ``--loop`` cars, extrapolated; each printed with its CPU time and its ratio to
+the closed-loop sweep (goal: the kernel's open loop at most 1.5x), and the share of
+the cars that leave the road by more than 2 m (their exact projection at every
+sample bounds the open-loop cost).
+
+    python benchmarks/monte_carlo.py [--n 10000] [--workers 2] [--loop 50] [--open-loop 200]
 """
 
 import argparse
@@ -49,6 +60,7 @@ def main():
     ap.add_argument("--seed", type=int, default=2024)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--loop", type=int, default=50)
+    ap.add_argument("--open-loop", type=int, default=200)
     args = ap.parse_args()
     car = Vehicle.from_preset("chapter")
     road = roads.chapter_road_2()
@@ -97,6 +109,44 @@ def main():
     print(f"peak memory: this process {mem_sweep:.0f} MiB after the sweep, "
           f"{_peak_mib(resource.RUSAGE_SELF):.0f} MiB at the end; largest worker "
           f"{_peak_mib(resource.RUSAGE_CHILDREN):.0f} MiB")
+    if args.open_loop > 0:
+        open_loop_rows(car, road, args.open_loop, args.seed, args.loop)
+
+
+def open_loop_rows(car, road, n, seed, loop):
+    """The open-loop sweep on the kernel against the closed-loop sweep, in one process."""
+    closed = {"law": "inverse", "feedback": "lqr"}
+    rows = [("closed loop, sweep (kernel, metrics only)", closed),
+            ("open loop, sweep backend='kernel' (zero gain)", {"law": "static",
+                                                               "backend": "kernel"}),
+            ("open loop, sweep backend='auto' (run_follow)", {"law": "static"})]
+    for _, kw in rows:  # warm each path once
+        sweep("follow", car, spread=SPREAD, n=2, seed=seed, road=road, v_x=22.0, **kw)
+    cpu, results = [], []
+    for _, kw in rows:
+        t0 = time.process_time()
+        results.append(sweep("follow", car, spread=SPREAD, n=n, seed=seed, road=road,
+                             v_x=22.0, **kw))
+        cpu.append(time.process_time() - t0)
+    t0 = time.process_time()
+    for rec in results[1].records[:loop]:
+        plant = car.replace(**{f: rec[f] for f in SPREAD})
+        follow_road(car, road, 22.0, law="static", plant=plant)
+    cpu.append((time.process_time() - t0) / loop * n)
+    print(f"open loop against closed loop, {n} cars, serial, CPU-s (kernel: numpy):")
+    for (label, _), c in zip(rows + [(f"open loop, loop of follow_road ({loop} cars, "
+                                      f"extrapolated)", None)], cpu, strict=True):
+        print(f"  {label:55s} {c:8.2f} s  {c / cpu[0]:6.1f}x the closed-loop sweep")
+    worst = max(abs(a[k] - b[k]) / max(abs(b[k]), 1e-300)
+                for a, b in zip(results[1].records, results[2].records, strict=True)
+                for k in a if k not in SPREAD)
+    off = np.mean(results[2].column("max_cross_track_error") > 2.0)
+    print(f"  kernel vs run_follow, largest relative difference of a metric: {worst:.2g}; "
+          f"{100 * off:.0f} % of the cars leave the road by > 2 m")
+    print(f"  goal: the kernel's open loop <= 1.5x the closed-loop sweep: "
+          f"{'met' if cpu[1] <= 1.5 * cpu[0] else 'NOT met'}"
+          + ("" if cpu[1] <= 1.5 * cpu[0] else
+             " (bound: the exact projection of the off-road cars at every sample)"))
 
 
 if __name__ == "__main__":
