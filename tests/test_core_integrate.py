@@ -259,3 +259,28 @@ def test_stiff_steps_stay_exact():
     got = simulate_path(CHAPTER, t, v_x, delta, np.zeros(5), substeps=1)[0]
     ref = piecewise_dop853(CHAPTER, t, v_x, delta, np.zeros(5))
     np.testing.assert_allclose(got[[0, 1, 4]], ref[[0, 1, 4]], rtol=0, atol=1e-9)
+
+
+def test_step_keys_and_reused_scratch_memory():
+    """Issue 19 overheads: the step-map keys are np.unique's; pooled scratch never leaks out."""
+    from lazyveh_ctrl.core.integrate import _unique_rows
+
+    rng = np.random.default_rng(19)
+    keys = np.column_stack([rng.choice([20.0, 21.5, 23.0], 300), rng.choice([20.0, 22.0], 300),
+                            rng.choice([1e11, 2e11], 300)])
+    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    got_first, got_key = _unique_rows(keys)
+    np.testing.assert_array_equal(got_first, first)
+    np.testing.assert_array_equal(got_key, inverse.ravel())
+    # a result made with pooled workspaces stays as it was after the next runs reuse them
+    t = np.linspace(0.0, 5.0, 501)
+    delta = np.deg2rad(np.clip(t - 1.0, 0.0, 1.0))
+    first_run = simulate_path(CHAPTER, t, np.full(t.size, 20.0), delta, np.zeros(5))
+    kept = first_run.copy()
+    other = simulate_path(CHAPTER, t, np.full(t.size, 25.0), -delta, np.zeros(5))
+    again = simulate_path(CHAPTER, t, np.full(t.size, 20.0), delta, np.zeros(5))
+    np.testing.assert_array_equal(first_run, kept)
+    np.testing.assert_array_equal(again, kept)
+    assert not np.array_equal(other, kept)
+    ref = piecewise_dop853(CHAPTER, t, np.full(t.size, 20.0), delta, np.zeros(5))
+    np.testing.assert_allclose(kept[0, [0, 1, 4]], ref[[0, 1, 4]], rtol=0, atol=1e-9)

@@ -574,6 +574,22 @@ def _step_maps_blocked(p, va, vb, h, block=4096):
                                       h[i:i + block]) for i in range(0, h.size, block)])
 
 
+def _unique_rows(keys):
+    """``np.unique(keys, axis=0, return_index=True, return_inverse=True)[1:]``, faster.
+
+    The same lexicographic order of the distinct rows, the first occurrence of
+    each (a stable sort) and the index of every row's distinct row; finite keys.
+    """
+    order = np.lexsort(keys.T[::-1])
+    ranked = keys[order]
+    new = np.empty(len(keys), bool)
+    new[0] = True
+    np.any(ranked[1:] != ranked[:-1], axis=1, out=new[1:])
+    key = np.empty(len(keys), np.intp)
+    key[order] = np.cumsum(new) - 1
+    return order[new], key
+
+
 def _step_table(p, vx, h):
     """Step maps of all vehicles; returns ``table`` (n_keys, 3, 5, n) and ``key`` (n_steps,).
 
@@ -584,8 +600,7 @@ def _step_table(p, vx, h):
     n = max(p.shape[0], vx.shape[0])
     hq = np.round(h / _STEP_QUANTUM)
     if vx.shape[0] == 1:
-        keys = np.column_stack([vx[0, :-1], vx[0, 1:], hq])
-        _, first, key = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+        first, key = _unique_rows(np.column_stack([vx[0, :-1], vx[0, 1:], hq]))
         nk = first.size
         maps = _step_maps_blocked(np.tile(p, (nk, 1)),  # key-major, vehicles inner
                                   np.repeat(vx[0, first], p.shape[0]),
@@ -595,8 +610,7 @@ def _step_table(p, vx, h):
         return np.ascontiguousarray(np.broadcast_to(table, table.shape[:3] + (n,))), key.ravel()
     table = np.empty((h.size, 3, 5, n))
     for j in range(n):  # one v_x row per vehicle: each has its own distinct steps
-        keys = np.column_stack([vx[j, :-1], vx[j, 1:], hq])
-        _, first, key = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+        first, key = _unique_rows(np.column_stack([vx[j, :-1], vx[j, 1:], hq]))
         pj = np.repeat(p[min(j, p.shape[0] - 1)][None], first.size, axis=0)
         maps = _step_maps_blocked(pj, vx[j, first], vx[j, first + 1], h[first])[:, :3, :]
         table[..., j] = maps[key.ravel()]
