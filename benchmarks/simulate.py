@@ -73,7 +73,7 @@ def run_case(car, m, goal):
     sys = path_model(car)
     rhs = _rhs_factory(car)
     rows = []
-    t_fast, fast = best(lambda: simulate(car, m, engine="fast").states, 20)
+    t_fast, fast = best(lambda: simulate(car, m, engine="fast").states, 200)
     rows.append(("simulate(engine='fast')", t_fast, fast))
     t_ct, ctl = best(lambda: ct.input_output_response(sys, t, np.vstack([v, d]), x0).states, 3)
     rows.append(("ct.input_output_response (default)", t_ct, ctl))
@@ -88,12 +88,13 @@ def run_case(car, m, goal):
         vel = np.max(np.abs(states[:2] - ref[:2]))
         print(f"{label:38s} {sec * 1e3:10.2f} {pos:12.2e} {vel:10.2e} {sec / t_fast:17.1f}")
     # What bounds the ratio: simulate() = grid and inputs + kernel + outputs + the
-    # TimeResponseData python-control builds (best of 20 each, same process).
+    # TimeResponseData python-control builds (best of 200 each, same process: the
+    # minimum filters a loaded machine).
     params = car.params[None]
-    t_grid, _ = best(lambda: (m.timepts(), m.inputs(t)), 20)
-    t_kernel, states = best(lambda: simulate_path(params, t, v, d, x0[None]), 20)
+    t_grid, _ = best(lambda: (m.timepts(), m.inputs(t)), 200)
+    t_kernel, states = best(lambda: simulate_path(params, t, v, d, x0[None]), 200)
     t_out, _ = best(lambda: path_outputs(params[:, None, :], v, d,
-                                         np.moveaxis(states, 1, 0)), 20)
+                                         np.moveaxis(states, 1, 0)), 200)
     rest = t_fast - t_grid - t_kernel - t_out
     print(f"  simulate(engine='fast') {t_fast * 1e3:.2f} ms = grid and inputs "
           f"{t_grid * 1e3:.2f} + kernel {t_kernel * 1e3:.2f} + 12 outputs {t_out * 1e3:.2f} + "
