@@ -142,7 +142,10 @@ def open_loop_rows(car, road, n, seed, loop):
                 for k in a if k not in SPREAD)
     off = np.mean(results[2].column("max_cross_track_error") > 2.0)
     print(f"  kernel vs run_follow, largest relative difference of a metric: {worst:.2g}; "
-          f"{100 * off:.0f} % of the cars leave the road by > 2 m")
+          f"{100 * off:.0f} % of the cars leave the road by > 2 m (the trajectories agree "
+          "to 1e-10; the cross-track error of a car 100+ m off a curved road jumps between "
+          "foot points of the projection's window, and run_follow's batch can differ from "
+          "the same car alone there)")
     print(f"  goal: the kernel's open loop <= 1.5x the closed-loop sweep: "
           f"{'met' if cpu[1] <= 1.5 * cpu[0] else 'NOT met'}"
           + ("" if cpu[1] <= 1.5 * cpu[0] else
