@@ -110,6 +110,7 @@ __all__ = [
     "HandlingDiagram",
     "NonlinearSteadyState",
     "handling_diagram",
+    "nonlinear_engine",
     "nonlinear_path_model",
     "nonlinear_path_outputs",
     "nonlinear_rhs",
@@ -320,6 +321,66 @@ def nonlinear_path_model(vehicle: Vehicle, *, icr: bool = False,
 
 # -- simulation ----------------------------------------------------------------------------
 
+def is_saturating(vehicle: Vehicle) -> bool:
+    """Whether a car runs on the saturating plant: the one linear-or-saturating rule.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+
+    Returns
+    -------
+    bool
+        False for the linear tire law (1.3), the chapter's model: eq. (1.14)
+        in every kernel and the fast engine of
+        :func:`~lazyveh_ctrl.simulation.simulate`. True for a saturating law
+        (``vehicle.tire`` Fiala or Pacejka): the nonlinear path model (this
+        module), whose forces and :math:`a_y = (F_{y1} + F_{y2})/m`
+        (eq. 1.10) come from the tire.
+        :func:`~lazyveh_ctrl.simulation.simulate` (which re-exports this),
+        :func:`lazyveh_ctrl.laziness_map`, :func:`lazyveh_ctrl.compare_qss`
+        and :func:`lazyveh_ctrl.follow_road` dispatch on it.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle
+    >>> from lazyveh_ctrl.tires import Tire
+    >>> car = Vehicle.from_preset("chapter")
+    >>> is_saturating(car), is_saturating(car.replace(tire=Tire("fiala", mu=0.9)))
+    (False, True)
+    """
+    return vehicle.tire.model != "linear"
+
+
+def nonlinear_engine(vehicle: Vehicle, maneuver=None, solve_ivp_kwargs=None) -> str:
+    """The default engine of the nonlinear path model (the saturating cars' dispatch rule).
+
+    :func:`~lazyveh_ctrl.simulation.default_engine` returns it for a saturating
+    car; :func:`simulate_nonlinear` runs it when given no ``engine``.
+
+    Parameters
+    ----------
+    vehicle, maneuver, solve_ivp_kwargs
+        As :func:`~lazyveh_ctrl.simulation.default_engine`.
+
+    Returns
+    -------
+    str
+        ``'rk4'``, or ``'scipy'`` for a stiff run, without a maneuver, with
+        ``solve_ivp_kwargs``, or for the linear law (through this model a
+        check against the exact fast engine, to about 1e-10, where the RK4
+        is within a few 1e-9).
+    """
+    if maneuver is None or solve_ivp_kwargs is not None or not is_saturating(vehicle):
+        return "scipy"
+    mans = [maneuver] if isinstance(maneuver, Maneuver) else list(maneuver)
+    v = np.concatenate([m.v_x for m in mans])
+    duration = max(float(m.time[-1] - m.time[0]) for m in mans)
+    method, _ = solve_ivp_options(None, vehicle.params, v, duration)
+    return "rk4" if method == "DOP853" else "scipy"
+
+
 def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
                        engine: str | None = None, solve_ivp_kwargs: dict | None = None,
                        outputs=None) -> ct.TimeResponseData:
@@ -343,7 +404,7 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
         every maneuver. The inputs are the maneuvers sampled there and linear
         in between, as in :func:`lazyveh_ctrl.simulate`.
     engine : {'rk4', 'scipy', 'control'}, optional
-        Default :func:`lazyveh_ctrl.simulation.nonlinear_engine`: ``'rk4'``,
+        Default :func:`nonlinear_engine`: ``'rk4'``,
         or ``'scipy'`` where the run is stiff or ``solve_ivp_kwargs`` are given.
         :func:`scipy.integrate.solve_ivp` on :func:`nonlinear_rhs`, restarted
         at every kink of the inputs, with a batch integrated as one stacked
@@ -447,8 +508,6 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
     if tire.load_transfer:
         check_longitudinal_acceleration(p, a_x, tire.cg_height, "a_x (the slope of v_x)")
     if engine is None:
-        from .simulation import nonlinear_engine
-
         engine = nonlinear_engine(vehicle, mans, solve_ivp_kwargs)
     x0 = _initial_states(vehicle, mans, v_x[:, 0], delta[:, 0], a_x[:, 0])
     labels = [f"{vehicle.name or 'vehicle'}: {m.name or 'maneuver'}" for m in mans]

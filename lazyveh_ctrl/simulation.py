@@ -65,7 +65,7 @@ from .core.integrate import (
 from .core.model import state_matrices
 from .errors import MAX_BYTES, DivergenceError, OptionError, check_memory, check_option
 from .maneuvers import Maneuver, check_time_grid, time_grid
-from .nonlinear import simulate_nonlinear
+from .nonlinear import is_saturating, nonlinear_engine, simulate_nonlinear
 from .plant import explain_divergence, path_model, path_outputs, steady_state_gains_batch
 from .vehicle import Vehicle
 
@@ -88,37 +88,6 @@ def _as_list(obj, kind, name):
 
 #: Traces per chunk of the fast engine in a large batch.
 CHUNK_TRACES = 1024
-
-
-def is_saturating(vehicle: Vehicle) -> bool:
-    """Whether a car runs on the saturating plant: the one linear-or-saturating rule.
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The car.
-
-    Returns
-    -------
-    bool
-        False for the linear tire law (1.3), the chapter's model: eq. (1.14)
-        in every kernel and :func:`simulate`'s fast engine. True for a
-        saturating law (``vehicle.tire`` Fiala or Pacejka): the nonlinear
-        path model (:mod:`lazyveh_ctrl.nonlinear`), whose forces and
-        :math:`a_y = (F_{y1} + F_{y2})/m` (eq. 1.10) come from the tire.
-        :func:`simulate`, :func:`lazyveh_ctrl.laziness_map`,
-        :func:`lazyveh_ctrl.compare_qss` (through :func:`simulate`) and
-        :func:`lazyveh_ctrl.follow_road` dispatch on it.
-
-    Examples
-    --------
-    >>> from lazyveh_ctrl import Vehicle
-    >>> from lazyveh_ctrl.tires import Tire
-    >>> car = Vehicle.from_preset("chapter")
-    >>> is_saturating(car), is_saturating(car.replace(tire=Tire("fiala", mu=0.9)))
-    (False, True)
-    """
-    return vehicle.tire.model != "linear"
 
 
 def default_engine(vehicle: Vehicle, maneuver=None, solve_ivp_kwargs=None) -> str:
@@ -154,31 +123,6 @@ def default_engine(vehicle: Vehicle, maneuver=None, solve_ivp_kwargs=None) -> st
     """
     return nonlinear_engine(vehicle, maneuver, solve_ivp_kwargs) if is_saturating(vehicle) \
         else "fast"
-
-
-def nonlinear_engine(vehicle: Vehicle, maneuver=None, solve_ivp_kwargs=None) -> str:
-    """The default engine of the nonlinear path model: :func:`default_engine`'s for its tire.
-
-    Parameters
-    ----------
-    vehicle, maneuver, solve_ivp_kwargs
-        As :func:`default_engine`.
-
-    Returns
-    -------
-    str
-        ``'rk4'``, or ``'scipy'`` for a stiff run, without a maneuver, with
-        ``solve_ivp_kwargs``, or for the linear law (through this model a
-        check against the exact fast engine, to about 1e-10, where the RK4
-        is within a few 1e-9).
-    """
-    if maneuver is None or solve_ivp_kwargs is not None or not is_saturating(vehicle):
-        return "scipy"
-    mans = [maneuver] if isinstance(maneuver, Maneuver) else list(maneuver)
-    v = np.concatenate([m.v_x for m in mans])
-    duration = max(float(m.time[-1] - m.time[0]) for m in mans)
-    method, _ = solve_ivp_options(None, vehicle.params, v, duration)
-    return "rk4" if method == "DOP853" else "scipy"
 
 
 def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
