@@ -503,9 +503,11 @@ def speed_ramp(vehicle: Vehicle, v_x_start: float, v_x_end: float, ramp_time: fl
         Label.
     """
     m = Maneuver([0.0, ramp_time, ramp_time + settle], [v_x_start, v_x_end, v_x_end],
-                 [delta] * 3, name=name,
-                 description=f"v_x {v_x_start:g} -> {v_x_end:g} m/s in {ramp_time:g} s at delta "
-                             f"{math.degrees(delta):.3g} deg")
+                 [delta] * 3, name=name)
+    # the description from the checked numbers (a string argument is refused first)
+    m = dataclasses.replace(
+        m, description=f"v_x {m.v_x[0]:g} -> {m.v_x[-1]:g} m/s in {m.time[1]:g} s at delta "
+                       f"{math.degrees(m.delta[0]):.3g} deg")
     m.check(vehicle)
     return m
 
@@ -530,10 +532,12 @@ def steer_ramp(vehicle: Vehicle, v_x: float, delta_start: float, delta_end: floa
         Label.
     """
     m = Maneuver([0.0, ramp_time, ramp_time + settle], [v_x] * 3,
-                 [delta_start, delta_end, delta_end], name=name,
-                 description=f"delta {math.degrees(delta_start):.3g} -> "
-                             f"{math.degrees(delta_end):.3g} deg in {ramp_time:g} s at "
-                             f"{v_x:g} m/s")
+                 [delta_start, delta_end, delta_end], name=name)
+    # the description from the checked numbers (a string argument is refused first)
+    m = dataclasses.replace(
+        m, description=f"delta {math.degrees(m.delta[0]):.3g} -> "
+                       f"{math.degrees(m.delta[-1]):.3g} deg in {m.time[1]:g} s at "
+                       f"{m.v_x[0]:g} m/s")
     m.check(vehicle)
     return m
 

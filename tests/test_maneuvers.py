@@ -4,8 +4,8 @@ import warnings
 import numpy as np
 import pytest
 
-from lazyveh_ctrl import Maneuver, Vehicle, maneuvers, steady_state_gains
-from lazyveh_ctrl.errors import LinearTireWarning, ManeuverError
+from lazyveh_ctrl import Maneuver, Vehicle, laziness_map, maneuvers, steady_state_gains
+from lazyveh_ctrl.errors import LazyVehError, LinearTireWarning, ManeuverError
 
 # Printed in the chapter, eqs. (1.71)-(1.75), to the printed digits.
 CHAPTER_DELTA_M1_DEG = 2.06
@@ -301,3 +301,18 @@ def test_negative_zero_still_appears_in_json_numbers_json(quick_report):
 
     data = json.loads((quick_report[0].out / "numbers.json").read_text(encoding="utf-8"))
     assert _zeros(data) and set(_zeros(data)) == {1.0}
+
+
+@pytest.mark.parametrize("make", [
+    lambda car: maneuvers.steer_ramp(car, "a", 0.0, 0.02, 2.0),
+    lambda car: maneuvers.speed_ramp(car, 10.0, "x", 2.0, 0.01),
+    lambda car: laziness_map(car, v_x="a"),
+], ids=["steer_ramp", "speed_ramp", "laziness_map"])
+def test_api_errors_that_escape_the_hierarchy_ramp_speeds(chapter_car, make):
+    """A speed that is not a number is the Maneuver's error, naming v_x and its unit.
+
+    The ramps formatted their description from the raw arguments first: a string
+    speed gave a plain ValueError of the format (issue 18).
+    """
+    with pytest.raises(LazyVehError, match=r"v_x must be numbers in m/s"):
+        make(chapter_car)
