@@ -1020,11 +1020,15 @@ def _interrupted_run(tmp_path, module: str, cmd: list[str]) -> subprocess.Comple
 
 
 def _entry_point() -> list[str]:
-    """The ``lazyveh-ctrl`` command as pip writes it from pyproject's [project.scripts]."""
-    import tomllib
+    """The ``lazyveh-ctrl`` command as pip wrote it from pyproject's [project.scripts].
 
-    pyproject = tomllib.loads((Path(cli.__file__).parents[1] / "pyproject.toml").read_text())
-    module, func = pyproject["project"]["scripts"]["lazyveh-ctrl"].split(":")
+    Read from the installed package's metadata (a wheel install has no pyproject.toml
+    beside the package).
+    """
+    from importlib.metadata import entry_points
+
+    (script,) = entry_points(group="console_scripts", name="lazyveh-ctrl")
+    module, func = script.value.split(":")
     return [sys.executable, "-c", f"import sys; from {module} import {func}; "
                                   f"sys.argv[0] = 'lazyveh-ctrl'; sys.exit({func}())"]
 
