@@ -29,6 +29,7 @@ from .core.conventions import (
     CRITICAL_FRACTION,
     DELTA_MAX,
     DELTA_RATE_MAX,
+    DT,
     ENGINES,
     FEEDBACKS,
     ICR_V_X_RANGE,
@@ -439,13 +440,8 @@ def _add_vehicle_flags(p, role: str = "vehicle"):
 
 def _add_dt_flag(p, what: str):
     """``--dt``: the library's ``dt`` (maneuvers.time_grid's, FollowOptions'), same default."""
-    import inspect
-
-    from .maneuvers import time_grid
-
-    default = inspect.signature(time_grid).parameters["dt"].default
     p.add_argument("--dt", type=_number, metavar="S",
-                   help=f"time step of {what} [s] (default: {default:g})")
+                   help=f"time step of {what} [s] (default: {DT:g})")
 
 
 def _add_format_flag(p, series: bool = False):

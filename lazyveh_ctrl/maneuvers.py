@@ -15,6 +15,7 @@ import warnings
 
 import numpy as np
 
+from .core.conventions import DT
 from .core.model import LINEAR_TIRE_A_Y
 from .core.reprs import short_repr
 from .errors import (
@@ -71,7 +72,7 @@ MIN_STEP_SPACINGS = 8
 _STEP_PER_SPACING = 1e3
 
 
-def time_grid(maneuvers, dt: float = 0.01) -> np.ndarray:
+def time_grid(maneuvers, dt: float = DT) -> np.ndarray:
     """A common time grid of step ``dt`` holding every breakpoint of every maneuver.
 
     Parameters
@@ -434,7 +435,7 @@ class Maneuver:
         inside = (t >= self.time[0]) & (t <= self.time[-1])
         return np.where(inside, slope[k], 0.0)
 
-    def timepts(self, dt: float = 0.01) -> np.ndarray:
+    def timepts(self, dt: float = DT) -> np.ndarray:
         """Multiples of ``dt`` [s] from the start, merged with every breakpoint."""
         return time_grid([self], dt)
 

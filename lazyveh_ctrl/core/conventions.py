@@ -16,6 +16,7 @@ __all__ = [
     "CRITICAL_FRACTION",
     "DELTA_MAX",
     "DELTA_RATE_MAX",
+    "DT",
     "ENGINES",
     "FEEDBACKS",
     "ICR_V_X_RANGE",
@@ -102,6 +103,9 @@ LONGITUDINAL_LIMITS = {"a_x_min": -3.0, "a_x_max": 2.0, "v_x_max": 30.0}
 #: chapter); the one default of the feasibility check, the inverse ICR, the
 #: follow options and the CLI's ``--steer-max``.
 DELTA_MAX = math.radians(30.0)
+#: Default time step [s] of a simulation grid: :func:`lazyveh_ctrl.maneuvers.time_grid`,
+#: :class:`lazyveh_ctrl.follow.FollowOptions` and the CLI's ``--dt``.
+DT = 0.01
 #: Default steer-rate limit [rad/s]: 30 deg/s at the road wheels, about
 #: 500 deg/s at a 16:1 hand wheel (not from the chapter).
 DELTA_RATE_MAX = math.radians(30.0)

@@ -13,7 +13,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from .. import steering
-from ..core.conventions import ENGINES, FEEDBACKS, LAWS
+from ..core.conventions import DT, ENGINES, FEEDBACKS, LAWS
 from ..errors import ManeuverError, OptionError, check_option, check_positive
 from ..feasibility import Limits
 
@@ -100,7 +100,7 @@ class FollowOptions:
     feedback: str | None = None
     engine: str = "fast"
     check: bool = True
-    dt: float = 0.01
+    dt: float = DT
     lag: str = "path"
     s_source: str = "time"
     initial_heading: str = "course"
