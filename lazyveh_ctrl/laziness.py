@@ -34,7 +34,7 @@ import numpy as np
 from scipy import optimize
 
 from .core import kinematics
-from .core.conventions import OUTPUTS, SIGNAL_UNITS, finite_or_none
+from .core.conventions import DT, OUTPUTS, SIGNAL_UNITS, finite_or_none
 from .core.model import GRAVITY, lateral_acceleration, state_matrices
 from .core.reprs import short_repr
 from .errors import (
@@ -878,7 +878,7 @@ def _nonlinear_qss(car: Vehicle, t, v_x, delta, a_x, names, levels, a_y):
 def laziness_limit(vehicle: Vehicle, *, tire: Tire | str | None = None,
                    mu: float | None = None, kind: str = "steer", levels=None,
                    thresholds=LIMIT_THRESHOLDS, outputs=("r", "v_y", "a_y"),
-                   dt: float = 0.01) -> LazinessLimit:
+                   dt: float = DT) -> LazinessLimit:
     r"""The laziness limit: the a_y level at which QSS predictions stop being good.
 
     The chapter's maneuver of ``kind`` is scaled to lateral accelerations

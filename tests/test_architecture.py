@@ -169,3 +169,40 @@ def test_python_control_is_imported_where_the_design_says():
     systems = top - OUTSIDE - {"core", "__main__", "presets"}
     found = {m for m in systems if eager(f"lazyveh_ctrl.{m}", set())}
     assert found == EAGER_CONTROL
+
+
+def literal_time_step_defaults(root):
+    """Functions whose ``dt`` defaults to the literal value of ``DT``, not to ``DT``.
+
+    A different step (a bisection's coarser one) is a different default and
+    is allowed; the same step written out again is the rule in two places.
+    """
+    from lazyveh_ctrl.core.conventions import DT
+
+    bad = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            args = node.args
+            positional = args.posonlyargs + args.args
+            pairs = list(zip(positional[len(positional) - len(args.defaults):],
+                             args.defaults))
+            pairs += [(a, d) for a, d in zip(args.kwonlyargs, args.kw_defaults)
+                      if d is not None]
+            bad += [f"{path.relative_to(root)}:{node.lineno} {node.name}(dt={d.value})"
+                    for a, d in pairs
+                    if a.arg == "dt" and isinstance(d, ast.Constant)
+                    and isinstance(d.value, (int, float)) and d.value == DT]
+    return bad
+
+
+def test_the_default_time_step_is_written_once(tmp_path):
+    """Every ``dt=`` default of the package at the default step is ``core.conventions.DT``.
+
+    The check itself is exercised on a file with a literal default, so it
+    cannot pass by finding nothing.
+    """
+    assert literal_time_step_defaults(PACKAGE) == []
+    (tmp_path / "m.py").write_text("def f(x, *, dt=0.01):\n    return x\n")
+    assert literal_time_step_defaults(tmp_path) == ["m.py:1 f(dt=0.01)"]

@@ -15,6 +15,7 @@ import numpy as np
 
 from .. import steering
 from ..core import closedloop
+from ..core.conventions import DT
 from ..core.reprs import short_repr
 from ..errors import InfeasibleRoadError, ManeuverError, check_memory, check_positive
 from ..feasibility import FeasibilityReport, check_feasibility
@@ -43,7 +44,7 @@ KINK_ACCELERATION = 0.01
 RUN_SAMPLE_BYTES = 700
 
 
-def road_timepts(road: Road, v_x, dt: float = 0.01, shift: float = 0.0) -> np.ndarray:
+def road_timepts(road: Road, v_x, dt: float = DT, shift: float = 0.0) -> np.ndarray:
     r"""Time grid [s] of a run: step about ``dt`` from 0 to the end of the road.
 
     At a constant speed the run lasts ``road.length / v_x`` and the grid holds
