@@ -127,17 +127,24 @@ def time_grid(maneuvers, dt: float = DT) -> np.ndarray:
             f"there are {resolution / _STEP_PER_SPACING:.3g} s apart; shift the maneuver's "
             "time to start near 0", argument="time")
     n = int(np.floor(n_float + 1e-9))
-    breakpoints = np.concatenate([m.time for m in mans])
-    grid = np.union1d(t0 + step * np.arange(n + 1), breakpoints)
-    grid = grid[(grid >= t0) & (grid <= t1)]
-    near = max(min(1e-9, 1e-7 * step), _step_floor(t0, t1))
+    uniform = t0 + step * np.arange(n + 1)  # strictly increasing, from t0
+    uniform = uniform[:np.searchsorted(uniform, t1, side="right")]
+    breaks = np.unique(np.concatenate([m.time for m in mans]))  # all in [t0, t1]
+    # the sorted union of the two (np.union1d's), merged: breakpoints not on the grid go in
+    at = np.searchsorted(uniform, breaks)
+    on = uniform[np.minimum(at, uniform.size - 1)] == breaks
+    grid = np.insert(uniform, at[~on], breaks[~on])
+    is_break = np.zeros(grid.size, bool)
+    is_break[np.searchsorted(grid, breaks)] = True
     # a uniform point within `near` of a breakpoint gives way to it; breakpoints all stay
-    is_break = np.isin(grid, breakpoints)
-    gap_before = np.concatenate([[np.inf], np.diff(grid)])
-    gap_after = np.concatenate([np.diff(grid), [np.inf]])
-    close_before = (gap_before <= near) & np.concatenate([[False], is_break[:-1]])
-    close_after = (gap_after <= near) & np.concatenate([is_break[1:], [False]])
-    grid = grid[is_break | ~(close_before | close_after)]
+    near = max(min(1e-9, 1e-7 * step), _step_floor(t0, t1))
+    close = np.diff(grid) <= near
+    drop = np.zeros(grid.size, bool)
+    drop[1:] = close & is_break[:-1]
+    drop[:-1] |= close & is_break[1:]
+    drop &= ~is_break
+    if drop.any():
+        grid = grid[~drop]
     grid[-1] = t1
     return grid
 

@@ -316,3 +316,24 @@ def test_api_errors_that_escape_the_hierarchy_ramp_speeds(chapter_car, make):
     """
     with pytest.raises(LazyVehError, match=r"v_x must be numbers in m/s"):
         make(chapter_car)
+
+
+# -- issue 19 (overheads) ----------------------------------------------------------------
+def test_time_grid_is_the_uniform_grid_merged_with_every_breakpoint():
+    """The merged grid (a searchsorted merge, not np.union1d + np.isin): every breakpoint,
+    every multiple of dt except those within 1e-9 s of a breakpoint, nothing else."""
+    rng = np.random.default_rng(19)
+    for _ in range(60):
+        times = [np.unique(np.concatenate([[0.0], np.round(rng.uniform(0, 5, 4), 2)
+                                           + rng.choice([0.0, 3e-10, -3e-10, 4e-3], 4)]))
+                 for _ in range(rng.integers(1, 3))]
+        mans = [Maneuver(t, np.full(t.size, 20.0), np.zeros(t.size)) for t in times]
+        grid = maneuvers.time_grid(mans)
+        breaks = np.unique(np.concatenate(times))
+        assert np.all(np.diff(grid) > 0) and grid[0] == breaks[0] and grid[-1] == breaks[-1]
+        assert np.all(np.isin(breaks, grid))
+        uniform = breaks[0] + 0.01 * np.arange(int(round(breaks[-1] / 0.01)) + 1)
+        gap = np.min(np.abs(uniform[:, None] - breaks[None, :]), axis=1)
+        kept = np.isin(uniform, grid)
+        assert np.all(kept | (gap <= 1e-9)) and np.all(~kept[(gap > 0) & (gap <= 1e-9)])
+        assert np.all(np.isin(grid, np.concatenate([uniform, breaks])))
