@@ -33,10 +33,14 @@ import resource
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
 
 from lazyveh_ctrl import Vehicle, follow_road, roads, steering, sweep
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from issue19_table import Row  # noqa: E402
 
 SPREAD = {"cornering_stiffness_front": 0.2, "cornering_stiffness_rear": 0.2, "mass": 0.1,
           "yaw_inertia": 0.1}
@@ -54,6 +58,55 @@ def _cpu(who) -> float:
     return use.ru_utime + use.ru_stime
 
 
+def measure(n=10_000, workers=2, loop=50, seed=2024):
+    """The timed sweep and the loop of follow_road on the same draw, in this process."""
+    car = Vehicle.from_preset("chapter")
+    road = roads.chapter_road_2()
+    kw = {"road": road, "v_x": 22.0, "law": "inverse", "feedback": "lqr"}
+    follow_road(car, road, 22.0, law="inverse", feedback="lqr")  # warm the imports
+    # the nominal setup (LQR schedule, feed-forward) is part of the timed sweep
+    steering.clear_caches()
+
+    chunk = -(-n // max(workers, 1))
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    cpu0, kids0 = time.process_time(), _cpu(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            res = sweep("follow", car, spread=SPREAD, n=n, seed=seed, executor=ex,
+                        chunk_size=chunk, **kw)
+    else:
+        res = sweep("follow", car, spread=SPREAD, n=n, seed=seed, chunk_size=chunk, **kw)
+    t_sweep = time.perf_counter() - t0
+    cpu_parent = time.process_time() - cpu0
+    cpu_workers = _cpu(resource.RUSAGE_CHILDREN) - kids0  # counted once the workers exit
+    mem_sweep = _peak_mib(resource.RUSAGE_SELF)
+
+    t0 = time.perf_counter()
+    for rec in res.records[:loop]:
+        plant = car.replace(**{f: rec[f] for f in SPREAD})
+        follow_road(car, road, 22.0, law="inverse", feedback="lqr", plant=plant)
+    t_loop = (time.perf_counter() - t0) / loop
+    return {"car": car, "road": road, "res": res, "chunk": chunk, "t_sweep": t_sweep,
+            "cpu_parent": cpu_parent, "cpu_workers": cpu_workers, "mem_sweep": mem_sweep,
+            "load": load, "t_loop": t_loop}
+
+
+def issue19_monte_carlo(quick=False):
+    """Issue 19's row: the 10,000-car Monte Carlo against a loop of follow_road."""
+    n, workers, loop = (1000, 2, 10) if quick else (10_000, 2, 50)
+    r = measure(n, workers, loop)
+    ratio = r["t_loop"] * n / r["t_sweep"]
+    met = r["t_sweep"] <= 5.0 and ratio >= 150
+    return Row("sweep('follow'), Monte Carlo, road 2, 22 m/s, inverse + LQR",
+               f"{n:,} cars, {workers} workers, loop of {loop} cars extrapolated; CPU: this "
+               f"process {r['cpu_parent']:.2f} s, workers {r['cpu_workers']:.2f} s; load "
+               f"{r['load']:.2f} at the start",
+               f"{r['t_sweep']:.2f} s", f"a loop of follow_road {r['t_loop'] * n:.0f} s", ratio,
+               "<= 5 s and >= 150x faster", met,
+               "" if met else "wall time: the parent's CPU plus the largest worker's")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=10_000)
@@ -62,43 +115,17 @@ def main():
     ap.add_argument("--loop", type=int, default=50)
     ap.add_argument("--open-loop", type=int, default=200)
     args = ap.parse_args()
-    car = Vehicle.from_preset("chapter")
-    road = roads.chapter_road_2()
-    kw = {"road": road, "v_x": 22.0, "law": "inverse", "feedback": "lqr"}
-    follow_road(car, road, 22.0, law="inverse", feedback="lqr")  # warm the imports
-    # the nominal setup (LQR schedule, feed-forward) is part of the timed sweep
-    steering.clear_caches()
-
-    chunk = -(-args.n // max(args.workers, 1))
-    cpu0, kids0 = time.process_time(), _cpu(resource.RUSAGE_CHILDREN)
-    t0 = time.perf_counter()
-    if args.workers > 1:
-        with ProcessPoolExecutor(max_workers=args.workers) as ex:
-            res = sweep("follow", car, spread=SPREAD, n=args.n, seed=args.seed,
-                        executor=ex, chunk_size=chunk, **kw)
-    else:
-        res = sweep("follow", car, spread=SPREAD, n=args.n, seed=args.seed, chunk_size=chunk,
-                    **kw)
-    t_sweep = time.perf_counter() - t0
-    cpu_parent = time.process_time() - cpu0
-    cpu_workers = _cpu(resource.RUSAGE_CHILDREN) - kids0  # counted once the workers exit
-    mem_sweep = _peak_mib(resource.RUSAGE_SELF)
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-
-    t0 = time.perf_counter()
-    for rec in res.records[:args.loop]:
-        plant = car.replace(**{f: rec[f] for f in SPREAD})
-        follow_road(car, road, 22.0, law="inverse", feedback="lqr", plant=plant)
-    t_loop = (time.perf_counter() - t0) / args.loop
-
-    print(f"sweep: {args.n} cars, {args.workers} worker(s), chunk {chunk}: {t_sweep:.2f} s "
+    r = measure(args.n, args.workers, args.loop, args.seed)
+    car, road, res, t_sweep, t_loop = r["car"], r["road"], r["res"], r["t_sweep"], r["t_loop"]
+    print(f"sweep: {args.n} cars, {args.workers} worker(s), chunk {r['chunk']}: {t_sweep:.2f} s "
           f"({1e3 * t_sweep / args.n:.3f} ms/car)")
-    per_worker = cpu_workers / max(args.workers, 1) if args.workers > 1 else 0.0
-    print(f"sweep CPU: this process {cpu_parent:.2f} s, workers {cpu_workers:.2f} s together "
-          f"({per_worker:.2f} s each); load average {load:.2f} on {os.cpu_count()} cores")
+    per_worker = r["cpu_workers"] / max(args.workers, 1) if args.workers > 1 else 0.0
+    print(f"sweep CPU: this process {r['cpu_parent']:.2f} s, workers {r['cpu_workers']:.2f} s "
+          f"together ({per_worker:.2f} s each); load average {r['load']:.2f} on "
+          f"{os.cpu_count()} cores")
     print(f"loop of follow_road: {args.loop} cars, {1e3 * t_loop:.1f} ms/car, "
           f"extrapolated to {args.n} cars: {t_loop * args.n:.0f} s")
-    print(f"ratio loop/sweep: {t_loop * args.n / t_sweep:.0f}x; goal <= 5 s: "
+    print(f"ratio loop/sweep: {t_loop * args.n / t_sweep:.0f}x (goal >= 150x); goal <= 5 s: "
           f"{'met' if t_sweep <= 5.0 else 'NOT met'}")
     print(f"{'metric':28s} {'mean':>12s} {'p95':>12s} {'max':>12s}")
     for k, s in res.summary.items():
@@ -106,7 +133,7 @@ def main():
     e = res.column("max_cross_track_error")
     print(f"cross-track error, all digits [m]: worst {float(np.max(e))!r}, "
           f"p95 {float(np.percentile(e, 95))!r}")
-    print(f"peak memory: this process {mem_sweep:.0f} MiB after the sweep, "
+    print(f"peak memory: this process {r['mem_sweep']:.0f} MiB after the sweep, "
           f"{_peak_mib(resource.RUSAGE_SELF):.0f} MiB at the end; largest worker "
           f"{_peak_mib(resource.RUSAGE_CHILDREN):.0f} MiB")
     if args.open_loop > 0:

@@ -24,7 +24,7 @@ import dataclasses
 import math
 import resource
 import sys
-import time
+from pathlib import Path
 
 import control as ct
 import numpy as np
@@ -46,21 +46,15 @@ from lazyveh_ctrl.nonlinear import simulate_nonlinear
 from lazyveh_ctrl.plant import path_outputs
 from lazyveh_ctrl.simulation import _rhs_factory, _run_scipy
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from issue19_table import best, faster  # noqa: E402
+
 
 def constant_speed_35s():
     d = math.radians(2.0)
     return Maneuver.from_breakpoints(
         v_x=[(0.0, 20.0)], delta=[(0, 0), (2, d), (10, d), (14, -d), (22, -d), (24, 0), (35, 0)],
         name="35 s slalom at 20 m/s")
-
-
-def best(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
 
 
 def run_case(car, m, goal):
@@ -88,22 +82,48 @@ def run_case(car, m, goal):
         vel = np.max(np.abs(states[:2] - ref[:2]))
         print(f"{label:38s} {sec * 1e3:10.2f} {pos:12.2e} {vel:10.2e} {sec / t_fast:17.1f}")
     # What bounds the ratio: simulate() = grid and inputs + kernel + outputs + the
-    # TimeResponseData python-control builds (best of 200 each, same process: the
-    # minimum filters a loaded machine).
-    params = car.params[None]
-    t_grid, _ = best(lambda: (m.timepts(), m.inputs(t)), 200)
-    t_kernel, states = best(lambda: simulate_path(params, t, v, d, x0[None]), 200)
-    t_out, _ = best(lambda: path_outputs(params[:, None, :], v, d,
-                                         np.moveaxis(states, 1, 0)), 200)
-    rest = t_fast - t_grid - t_kernel - t_out
-    print(f"  simulate(engine='fast') {t_fast * 1e3:.2f} ms = grid and inputs "
-          f"{t_grid * 1e3:.2f} + kernel {t_kernel * 1e3:.2f} + 12 outputs {t_out * 1e3:.2f} + "
-          f"TimeResponseData and checks {rest * 1e3:.2f} ms; python-control is "
-          f"{t_ct / t_kernel:.0f}x the kernel alone")
+    # TimeResponseData python-control builds (best of 200 each, same process).
+    _, split = parts(car, m)
+    print(f"  simulate(engine='fast') {t_fast * 1e3:.2f} ms = "
+          + " + ".join(f"{k} {v * 1e3:.2f}" for k, v in split.items())
+          + f" ms; python-control is {t_ct / split['kernel']:.0f}x the kernel alone")
     ratio = t_ct / t_fast
     print(f"  issue 19 row: simulate {t_fast * 1e3:.2f} ms = {ratio:.0f}x faster than "
           f"ct.input_output_response ({t_ct * 1e3:.0f} ms, this run); goal >= {goal}x: "
           f"{'met' if ratio >= goal else 'NOT met'} (numpy kernel)")
+
+
+def parts(car, m, repeat=200):
+    """``simulate(car, m)`` [s] and what it is made of: grid and inputs, kernel, outputs, rest."""
+    t_fast, resp = best(lambda: simulate(car, m), repeat)
+    t = resp.time
+    v, d = m.inputs(t)
+    x0 = m.initial_state(car)
+    params = car.params[None]
+    t_grid, _ = best(lambda: (m.timepts(), m.inputs(t)), repeat)
+    t_kernel, states = best(lambda: simulate_path(params, t, v, d, x0[None]), repeat)
+    t_out, _ = best(lambda: path_outputs(params[:, None, :], v, d,
+                                         np.moveaxis(states, 1, 0)), repeat)
+    return t_fast, {"grid and inputs": t_grid, "kernel": t_kernel, "12 outputs": t_out,
+                    "TimeResponseData and checks": t_fast - t_grid - t_kernel - t_out}
+
+
+def issue19_constant_speed(quick=False):
+    """Issue 19's row: simulate on the 35 s maneuver against ct.input_output_response."""
+    car = Vehicle.from_preset("chapter")
+    m = constant_speed_35s()
+    simulate(car, m)  # warm the caches
+    t = simulate(car, m).time
+    x0 = m.initial_state(car)
+    u = np.vstack(m.inputs(t))
+    sys_ = path_model(car)
+    t_ct, _ = best(lambda: ct.input_output_response(sys_, t, u, x0), 1 if quick else 3)
+    t_fast, split = parts(car, m, 50 if quick else 200)
+    where = ", ".join(f"{k} {v * 1e3:.2f}" for k, v in split.items())
+    return faster("simulate, 35 s constant-speed maneuver", f"{t.size} samples, best of "
+                  f"{50 if quick else 200} (peer best of {1 if quick else 3})", t_fast,
+                  "ct.input_output_response", t_ct, 100,
+                  f"per call [ms]: {where}; the kernel is {t_ct / split['kernel']:.0f}x the peer")
 
 
 def batch(car, m, n=10_000):
