@@ -45,6 +45,7 @@ _EXPORTS = {
     "FailureLevel": "failure",
     "Limits": "feasibility",
     "Tire": "tires",
+    "Actuator": "actuator",
     "handling_diagram": "nonlinear",
     "nonlinear_steady_state": "nonlinear",
     "nonlinear_path_model": "nonlinear",
@@ -54,10 +55,10 @@ _EXPORTS = {
 #: Every submodule, loaded on first attribute access as the names above
 #: (``lazyveh_ctrl.plant`` works after ``import lazyveh_ctrl``);
 #: tests/test_namespace.py checks that the list is the package's modules.
-_SUBMODULES = ("cli", "core", "errors", "failure", "feasibility", "follow", "laziness",
-               "maneuvers", "maps", "nonlinear", "plant", "plotting", "report", "roads",
-               "robustness", "simulation", "speed_profile", "steering", "symbolic", "tires",
-               "vehicle")
+_SUBMODULES = ("actuator", "cli", "core", "errors", "failure", "feasibility", "follow",
+               "laziness", "maneuvers", "maps", "nonlinear", "plant", "plotting", "report",
+               "roads", "robustness", "simulation", "speed_profile", "steering", "symbolic",
+               "tires", "vehicle")
 
 __all__ = sorted(_EXPORTS) + list(_SUBMODULES)
 

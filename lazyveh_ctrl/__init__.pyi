@@ -4,6 +4,7 @@ Keep it equal to ``_EXPORTS`` and ``_SUBMODULES`` in ``__init__.py``
 (tests/test_namespace.py checks it).
 """
 
+from . import actuator as actuator
 from . import cli as cli
 from . import core as core
 from . import errors as errors
@@ -25,6 +26,7 @@ from . import steering as steering
 from . import symbolic as symbolic
 from . import tires as tires
 from . import vehicle as vehicle
+from .actuator import Actuator as Actuator
 from .failure import FailureLevel as FailureLevel
 from .failure import failure_level as failure_level
 from .feasibility import (
@@ -71,6 +73,7 @@ from .vehicle import (
 
 __version__: str
 __all__ = [
+    "Actuator",
     "FailureLevel",
     "FollowOptions",
     "FollowResult",
@@ -102,6 +105,7 @@ __all__ = [
     "steady_state_gains",
     "steady_state_map",
     "sweep",
+    "actuator",
     "cli",
     "core",
     "errors",

@@ -15,6 +15,7 @@ from importlib import resources
 
 import numpy as np
 
+from .actuator import Actuator
 from .core.conventions import PARAMETER_UNITS
 from .errors import LazyVehError, VehicleParameterError, plain, read_toml
 from .tires import Tire
@@ -163,6 +164,10 @@ class Vehicle:
         keyword arguments of one); default the chapter's linear law,
         ``Tire()``. The cornering stiffnesses above are its slopes at zero
         slip, whichever the law.
+    actuator : Actuator or mapping, optional
+        The steering system between the commanded and the road-wheel steer
+        (:class:`~lazyveh_ctrl.actuator.Actuator`: delay, lag, limits, or the
+        keyword arguments of one); default the ideal ``Actuator()``.
 
     Raises
     ------
@@ -173,6 +178,9 @@ class Vehicle:
         or ``tire`` is not a Tire (or its keywords), or a stated Pacejka
         ``B`` does not give the cornering stiffness
         (:meth:`~lazyveh_ctrl.tires.Tire.check_vehicle`).
+    ActuatorError
+        ``actuator`` not an Actuator (or its keywords), or a bad field of it
+        (:class:`~lazyveh_ctrl.actuator.Actuator`).
 
     Examples
     --------
@@ -197,6 +205,7 @@ class Vehicle:
     name: str = ""
     source: str = ""
     tire: Tire = Tire()
+    actuator: Actuator = Actuator()
 
     def __post_init__(self):
         for field in PARAMETER_UNITS:
@@ -206,6 +215,7 @@ class Vehicle:
                 raise VehicleParameterError(
                     f"{field} must be a string, got {getattr(self, field)!r}")
         object.__setattr__(self, "tire", _as_tire(self.tire))
+        object.__setattr__(self, "actuator", Actuator.from_dict(self.actuator, "actuator"))
         self.tire.check_vehicle(self.params)
 
     # -- derived quantities ------------------------------------------------
@@ -235,13 +245,13 @@ class Vehicle:
 
     def replace(self, **changes) -> Vehicle:
         """Return a copy with some fields changed (validated again)."""
-        unknown = set(changes) - set(PARAMETER_UNITS) - set(_OPTIONAL) - {"tire"}
+        unknown = set(changes) - set(PARAMETER_UNITS) - set(_OPTIONAL) - {"tire", "actuator"}
         if unknown:
             raise TypeError(f"unknown Vehicle field(s): {', '.join(sorted(unknown))}")
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict:
-        """The fields as a plain dict (SI units); ``tire`` as the dict of its fields.
+        """The fields as a plain dict (SI units); ``tire``, ``actuator`` as dicts of their fields.
 
         ``Vehicle(**car.to_dict())`` is ``car`` again.
         """
@@ -257,13 +267,16 @@ class Vehicle:
         ``[tire]`` table holds the fields of :class:`~lazyveh_ctrl.tires.Tire`
         (``model``, ``mu``, ``cg_height``, ``B_front``, ``C_front``,
         ``E_front``, ``B_rear``, ``C_rear``, ``E_rear``); without it the tire
-        law is the linear one.
+        law is the linear one. An optional ``[actuator]`` table holds the
+        fields of :class:`~lazyveh_ctrl.actuator.Actuator` (``T_d`` [s],
+        ``tau_s`` [s], ``delta_max`` [rad], ``delta_rate_max`` [rad/s]);
+        without it the actuator is ideal.
 
         Raises
         ------
         VehicleParameterError
             On an unreadable file, a missing or unknown key, a wrong type or a
-            non-finite value, in either table; the message names the key, the
+            non-finite value, in any table; the message names the key, the
             table and the file.
         """
         return cls._from_toml_data(read_toml(path, "vehicle file", VehicleParameterError),
@@ -274,11 +287,11 @@ class Vehicle:
         table = data.get("vehicle")
         if not isinstance(table, dict):
             raise VehicleParameterError(f"{where}: no [vehicle] table")
-        extra = set(data) - {"vehicle", "tire"}
+        extra = set(data) - {"vehicle", "tire", "actuator"}
         if extra:
             raise VehicleParameterError(
                 f"{where}: unknown top-level key(s) {sorted(extra)}; only [vehicle] and [tire] "
-                "are allowed")
+                "tables and an [actuator] table are allowed")
         unknown = set(table) - set(PARAMETER_UNITS) - set(_OPTIONAL)
         if unknown:
             raise VehicleParameterError(
@@ -293,8 +306,14 @@ class Vehicle:
                 tire = _as_tire(data["tire"])
             except LazyVehError as exc:  # the same checks, with the file named
                 raise VehicleParameterError(f"{where}: [tire] {exc}") from None
+        actuator = Actuator()
+        if "actuator" in data:
+            try:
+                actuator = Actuator.from_dict(data["actuator"])
+            except LazyVehError as exc:  # the same checks, with the file named
+                raise VehicleParameterError(f"{where}: [actuator] {exc}") from None
         try:
-            return cls(**table, tire=tire)
+            return cls(**table, tire=tire, actuator=actuator)
         except VehicleParameterError as exc:  # the same checks, with the file named
             raise VehicleParameterError(f"{where}: [vehicle] {exc}") from None
 
