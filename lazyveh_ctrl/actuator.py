@@ -320,12 +320,9 @@ def actuator_system(actuator: Actuator, pade_order: int = PADE_ORDER, *,
 
     Examples
     --------
-    >>> import control as ct, numpy as np
     >>> act = actuator_system(Actuator(tau_s=0.1, delta_max=0.05))
-    >>> t = np.linspace(0.0, 2.0, 201)
-    >>> resp = ct.input_output_response(act, t, 0.1 * np.ones(t.size), [0.0])
-    >>> round(float(resp.outputs[-1]), 6)   # the lock, not the command
-    0.05
+    >>> act.state_labels, float(act.dynamics(0.0, [0.0], [0.1])[0])  # (lock - 0)/tau_s
+    (['delta'], 0.5)
     """
     import control as ct
 
