@@ -21,7 +21,9 @@ Studies
     ``backend="kernel"`` an open loop at a constant speed runs there too, on
     the same kernel with zero feedback gain
     (:func:`lazyveh_ctrl.follow.paths.open_loop_kernel`, built once for all
-    the cars). Every other case (``backend="auto"`` in open loop at a constant
+    the cars). A car with a saturating tire runs the same kernels with its
+    tire law for eq. (1.14) and its :math:`a_y` (eq. 1.10)
+    (:func:`lazyveh_ctrl.follow.paths.saturating_metrics`). Every other case (``backend="auto"`` in open loop at a constant
     speed, ``engine="control"`` or ``"scipy"``, ``backend="follow_road"``)
     runs :func:`lazyveh_ctrl.follow.run_follow` on the chunk, as one batch.
 ``"simulate"``
@@ -254,21 +256,24 @@ def _follow_kernel(setup, backend, params):
 
     The run's own kernel (a closed loop, or a speed profile, on the fast engine), or
     at a constant speed in open loop on the fast engine the zero-gain kernel of all
-    the sweep's cars (:func:`lazyveh_ctrl.follow.paths.open_loop_kernel`), built once.
+    the sweep's cars (:func:`lazyveh_ctrl.follow.paths.open_loop_kernel`), built once;
+    with ``backend='auto'`` an open loop at a constant speed takes ``run_follow``.
+    A car with a saturating tire runs on the same kernels, with its tire law.
     """
     from .follow.paths import open_loop_kernel
-    from .simulation import is_saturating
 
-    if backend == "follow_road" or is_saturating(setup.vehicle):
+    if backend == "follow_road":
+        return None
+    if setup.options.engine != "fast":
+        if backend == "kernel":
+            raise SweepDefinitionError(
+                f"backend='kernel' runs the fast engine; got engine={setup.options.engine!r} "
+                "(use engine='fast', or backend='auto' or 'follow_road' for that engine)")
         return None
     if setup.kernel is not None:
         return setup.kernel
-    if backend == "kernel" and setup.options.engine == "fast":  # open loop, constant speed
+    if backend == "kernel":  # open loop, constant speed
         return open_loop_kernel(setup, np.vstack([setup.vehicle.params[None], params]))
-    if backend == "kernel":
-        raise SweepDefinitionError(
-            f"backend='kernel' runs the fast engine; got engine={setup.options.engine!r} "
-            "(use engine='fast', or backend='auto' or 'follow_road' for that engine)")
     return None
 
 
@@ -276,14 +281,16 @@ def _follow_chunk(setup, kernel, params, backend) -> dict:
     """Metrics of one chunk of plants: the kernel's metrics-only mode where it applies."""
     from . import follow
     from .core.closedloop import closed_loop_metrics
+    from .follow.paths import saturating_metrics
     from .simulation import is_saturating
 
     base = setup.vehicle
     if is_saturating(base):
-        # every plant keeps the car's saturating tire: the kernel with its tire law, per plant
+        # every plant keeps the car's saturating tire: the kernel with its tire law
         plants = [base.replace(**dict(zip(PARAMETER_UNITS, map(float, row), strict=True)))
                   for row in params]
-        metrics = follow.run_follow(setup, plants).metrics
+        metrics = (saturating_metrics(setup, kernel, plants, params) if kernel is not None
+                   else follow.run_follow(setup, plants).metrics)
     elif kernel is not None:
         metrics = closed_loop_metrics(kernel, params, setup.initial_errors(params))
     else:
@@ -443,8 +450,8 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
         metrics-only mode
         (:func:`lazyveh_ctrl.core.closedloop.closed_loop_metrics`) and
         everything else through :func:`lazyveh_ctrl.follow.run_follow`;
-        ``'kernel'`` runs every run of the fast engine there, the open loop
-        at a constant speed too (zero feedback gain: today's open-loop
+        ``'kernel'`` runs every run of the fast engine there (linear or
+        saturating tire), the open loop at a constant speed too (zero feedback gain: today's open-loop
         trajectories to RK4's truncation error, 1e-10 relative on the
         chapter's roads; memory does not grow with the cars; where the cars
         leave the road its cost is their exact projection at every sample, as

@@ -52,6 +52,7 @@ __all__ = [
     "TIRE_RANGES",
     "Tire",
     "axle_forces",
+    "axle_law",
     "axle_loads",
     "axle_peak_forces",
     "axle_peak_slips",
@@ -462,6 +463,139 @@ def float_lateral_force(model: str):
                 return code(alpha, f_z, mu, c_alpha, shape_c, shape_e) if f_z > 0 else 0.0
         _FLOAT_LAWS[model] = law
     return law
+
+
+def axle_law(model: str, F_z, mu, cornering_stiffness, C=None, E=None, *,
+             floats: bool = False):
+    r"""The force law of axles whose loads are fixed: ``alpha -> F_y``, for a kernel's stages.
+
+    :func:`lateral_force` with everything that does not depend on the slip
+    computed once (a kernel calls the law at every stage with the same loads):
+
+    * Fiala: :math:`F_y = -\mu F_z\,u\,((|u| - 3)|u| + 3)` with :math:`u =
+      C_\alpha\tan\alpha/(3\mu F_z)`, the slip clipped to
+      :math:`\pm\alpha_{sl}`: the cubic reaches :math:`-\mu F_z\,\mathrm{sign}
+      \,\alpha` there (:math:`|u| = 1`) with zero slope, so the clip is the
+      sliding branch;
+    * Pacejka: :math:`F_y = D\sin(C\arctan(E(B\alpha - \arctan B\alpha) -
+      B\alpha))` with :math:`D = \mu F_z`, :math:`B = C_\alpha/(C D)`;
+    * linear: :math:`-C_\alpha\alpha`.
+
+    The same law as the generated expressions of
+    :mod:`lazyveh_ctrl.core.derived` in another order of operations: within a
+    few ulp of :func:`lateral_force` (``tests/test_tires.py``). A load
+    ``F_z <= 0`` (a lifted axle) gives 0.
+
+    Parameters
+    ----------
+    model : {'linear', 'fiala', 'pacejka'}
+        The law.
+    F_z, mu, cornering_stiffness, C, E : array_like or float
+        As :func:`lateral_force`, one value per axle (any shape; ``alpha``
+        must broadcast to it).
+    floats : bool
+        Return a law on one Python float (the arguments scalars), with
+        :mod:`math`: for a scheme that steps one trajectory on floats.
+
+    Returns
+    -------
+    callable
+        ``force(alpha) -> F_y`` [N]: an array of the arguments' shape, or a
+        float.
+
+    Examples
+    --------
+    >>> force = axle_law("fiala", 5000.0, 0.9, 60000.0, floats=True)
+    >>> force(0.5)  # sliding: -mu F_z
+    -4500.0
+    >>> bool(abs(force(0.01) - float(lateral_force("fiala", 0.01, 5000.0, 0.9, 6e4))) < 1e-9)
+    True
+    """
+    check_option("tire model", model, TIRE_MODELS)
+    if floats:
+        return _float_axle_law(model, float(F_z), mu, float(cornering_stiffness), C, E)
+    c_alpha = np.asarray(cornering_stiffness, dtype=float)
+    if model == "linear":
+        minus_c = -c_alpha
+
+        def linear(alpha):
+            return minus_c * alpha
+
+        return linear
+    f_z = np.asarray(F_z, dtype=float)
+    on = f_z > 0
+    safe = np.where(on, f_z, 1.0)
+    peak = np.asarray(mu, dtype=float) * safe
+    if model == "fiala":
+        slide = np.where(on, np.arctan(3 * peak / c_alpha), np.inf)
+        k = np.where(on, c_alpha / (3 * peak), 0.0)
+        minus_peak = np.where(on, -peak, 0.0)
+        low = -slide
+
+        def fiala(alpha):
+            u = np.maximum(alpha, low)
+            np.minimum(u, slide, out=u)  # nan stays nan
+            np.tan(u, out=u)
+            u *= k
+            w = np.abs(u)
+            w -= 3.0
+            w *= np.abs(u)
+            w += 3.0
+            w *= u
+            w *= minus_peak
+            return w
+
+        return fiala
+    shape = np.asarray(C, dtype=float)
+    curv = np.asarray(E, dtype=float)
+    b = np.where(on, c_alpha / (shape * peak), 0.0)
+    d = np.where(on, peak, 0.0)
+
+    def pacejka(alpha):
+        u = b * alpha
+        w = np.arctan(u)
+        np.subtract(u, w, out=w)
+        w *= curv
+        w -= u
+        np.arctan(w, out=w)
+        w *= shape
+        np.sin(w, out=w)
+        w *= d
+        return w
+
+    return pacejka
+
+
+def _float_axle_law(model, f_z, mu, c_alpha, shape_c, shape_e):
+    """:func:`axle_law` on one Python float (``floats=True``)."""
+    if model == "linear" or not f_z > 0:
+        minus_c = -c_alpha if model == "linear" else 0.0
+        return lambda alpha: minus_c * alpha
+    peak = float(mu) * f_z
+    tan, atan = math.tan, math.atan
+    if model == "fiala":
+        slide = math.atan(3 * peak / c_alpha)
+        k = c_alpha / (3 * peak)
+
+        def fiala(alpha):
+            if alpha > slide:
+                alpha = slide
+            elif alpha < -slide:  # nan stays nan
+                alpha = -slide
+            u = tan(alpha) * k
+            au = abs(u)
+            return -peak * (((au - 3.0) * au + 3.0) * u)
+
+        return fiala
+    shape, curv = float(shape_c), float(shape_e)
+    b = c_alpha / (shape * peak)
+    sin = math.sin
+
+    def pacejka(alpha):
+        u = b * alpha
+        return peak * sin(shape * atan(curv * (u - atan(u)) - u))
+
+    return pacejka
 
 
 def peak_force(model: str, F_z, mu):

@@ -145,3 +145,37 @@ def test_saturating_plants_run_the_same_alone_and_in_a_batch():
         d = nonlinear_rhs("fiala", plant.params, plant.tire.law_params(), x, 12.0, delta)
         np.testing.assert_allclose(d[:2], 0.0, atol=1e-9)
     assert not np.isclose(v_y0[1], v_y0[2], rtol=1e-3)  # not the linear model's state
+
+
+# -- issue 19: saturating plants in the kernel's metrics-only mode -------------------------
+
+@pytest.mark.parametrize("case", ["closed loop", "open loop", "speed profile"])
+def test_sweep_of_saturating_plants_runs_the_kernels_metrics_only_mode(case):
+    """sweep('follow') of a saturating car on the kernel's metrics-only mode
+    (closed_loop_metrics with the tire law, backend 'auto' and 'kernel') against the
+    time series of run_follow (backend 'follow_road': run_saturating, then measure):
+    the same trajectories, the metrics to round-off, a_y the tire law's."""
+    from lazyveh_ctrl import speed_profile, sweep
+    from lazyveh_ctrl.errors import SweepDefinitionError
+
+    car = FIALA
+    kw = {"law": "inverse", "feedback": "lqr"}
+    v_x = 15.0
+    if case == "open loop":
+        kw = {"law": "static", "backend": "kernel"}
+    elif case == "speed profile":  # the loads move with a_x (a CG height)
+        car = CAR.replace(tire=Tire("pacejka", mu=0.9, cg_height=0.55, C_front=1.35,
+                                    E_front=-0.5, C_rear=1.4, E_rear=0.2))
+        v_x = speed_profile.table([0.0, 50.0, SHORT.length + 1.0], [13.0, 16.0, 15.0])
+    spread = {"cornering_stiffness_rear": 0.2, "mass": 0.1}
+    fast = sweep("follow", car, spread=spread, n=2, seed=7, road=SHORT, v_x=v_x, dt=0.05, **kw)
+    kw.pop("backend", None)
+    full = sweep("follow", car, spread=spread, n=2, seed=7, road=SHORT, v_x=v_x, dt=0.05,
+                 backend="follow_road", **kw)
+    for a, b in zip(fast.records, full.records, strict=True):
+        for k in fast.metrics:
+            assert a[k] == pytest.approx(b[k], rel=1e-11, abs=1e-15), k
+    assert fast.column("max_a_y").max() > 3.0  # where the tires are well off linear
+    with pytest.raises(SweepDefinitionError, match="backend='kernel' runs the fast engine"):
+        sweep("follow", car, spread=spread, n=1, seed=7, road=SHORT, v_x=15.0, dt=0.05,
+              engine="control", backend="kernel", **kw)

@@ -303,3 +303,32 @@ def test_with_law_keeps_what_the_new_law_uses():
         fiala.with_law("linear", mu=0.9)
     with pytest.raises(VehicleParameterError, match="required by the pacejka tire law"):
         fiala.with_law("pacejka")
+
+
+# -- issue 19: the folded axle law of the kernels ------------------------------------------
+
+@pytest.mark.parametrize("model", ["linear", "fiala", "pacejka"])
+def test_axle_law_is_the_generated_law_within_a_few_ulp(model):
+    """tires.axle_law (constants folded per axle, numpy and Python floats) against
+    lateral_force (the generated expressions of core.derived): across the sliding angle,
+    beyond the Pacejka peak, on a lifted axle and for nan."""
+    rng = np.random.default_rng(19)
+    alpha = np.concatenate([rng.uniform(-0.5, 0.5, 400), np.linspace(-0.2, 0.2, 401)])
+    f_z = np.array([5886.0, 3924.0, -10.0])  # front, rear, a lifted axle
+    c_alpha = np.array([6e4, 5e4, 6e4])
+    shape = None if model != "pacejka" else np.array([1.35, 1.6, 1.35])
+    curv = None if model != "pacejka" else np.array([-0.5, 0.4, -0.5])
+    ref = tires.lateral_force(model, alpha[:, None], f_z, 0.9, c_alpha, shape, curv)
+    got = tires.axle_law(model, f_z, 0.9, c_alpha, shape, curv)(alpha[:, None])
+    scale = np.max(np.abs(ref[:, :2]))
+    np.testing.assert_allclose(got, ref, rtol=0, atol=4e-15 * scale)
+    if model == "fiala":  # it slides beyond alpha_sl: the clip is the sliding branch
+        slide = float(derived.fiala_sliding_angle(f_z[0], 0.9, c_alpha[0]))
+        assert np.any(np.abs(alpha) > slide) and np.any(np.abs(alpha) < slide)
+    for k in range(3):
+        law = tires.axle_law(model, f_z[k], 0.9, c_alpha[k], None if shape is None
+                             else shape[k], None if curv is None else curv[k], floats=True)
+        one = np.array([law(float(a)) for a in alpha[::8]])
+        np.testing.assert_allclose(one, ref[::8, k], rtol=0, atol=4e-15 * scale)
+        assert math.isnan(law(math.nan))
+    assert np.isnan(tires.axle_law(model, f_z, 0.9, c_alpha, shape, curv)(np.nan)[0])

@@ -1102,7 +1102,8 @@ def simulate_closed_loop(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None
     return states, delta
 
 
-def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
+def closed_loop_metrics(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None,
+                        plant_a_y=None) -> FollowMetrics:
     r"""The kernel of :func:`simulate_closed_loop` with the metrics only, no time series.
 
     Parameters
@@ -1113,6 +1114,14 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
         Plant parameters (:data:`lazyveh_ctrl.core.conventions.PARAM_NAMES`).
     x0 : array_like, shape (5,) or (n_batch, 5)
         Initial path errors ``(v_y, r, e_y, e_psi, e_x)``.
+    plant_rhs : callable, optional
+        A plant other than eq. (1.14), as :func:`simulate_closed_loop` takes
+        it (a saturating tire law).
+    plant_a_y : callable, optional
+        With ``plant_rhs`` (required there): ``plant_a_y(v_y, r, delta, v_x,
+        n)``, the plant's lateral acceleration [m/s^2] at output sample
+        ``n`` (a tire law's :math:`(F_{y1} + F_{y2})/m`, eq. 1.10), in place
+        of eq. (1.69).
 
     Returns
     -------
@@ -1137,6 +1146,8 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
     (:func:`lazyveh_ctrl.core.model.lateral_acceleration`), linear in
     :math:`(v_y, r, \delta)`, evaluated by its coefficients.
     """
+    if (plant_rhs is None) != (plant_a_y is None):
+        raise TypeError("closed_loop_metrics: give plant_rhs and plant_a_y together")
     p = _plant_rows(params)
     nb = p.shape[0]
     rows = np.array(_initial_rows(x0, nb))
@@ -1232,7 +1243,10 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
 
     def accumulate(n, x, d):
         vy, r, ey, ep, ex = x[:5]
-        if setup.v_x_samples is None:
+        if plant_a_y is not None:
+            speed = setup.v_x if setup.v_x_samples is None else v_out[n]
+            a_y = np.abs(plant_a_y(vy, r, d, speed, n))
+        elif setup.v_x_samples is None:
             a_y = np.abs(ay_vy * vy + ay_r * r + ay_d * d)
         else:
             a_y = np.abs((ay_vy1 * vy + ay_r1 * r) / v_out[n] + ay_d * d)
@@ -1249,7 +1263,7 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0) -> FollowMetrics:
             flush()
         acc.update(d=d, he=he)
 
-    _rk4(setup, p, rows, accumulate)
+    _rk4(setup, p, rows, accumulate, plant_rhs)
     return FollowMetrics(
         max_cross_track_error=acc["max_e"],
         rms_cross_track_error=np.sqrt(acc["sq"] / (t[-1] - t[0])),

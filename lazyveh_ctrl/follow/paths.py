@@ -33,7 +33,9 @@ from ..plant import vehicle_params
 from ..simulation import is_saturating, simulate
 from .setup import RunSetup
 
-__all__ = ["open_loop_kernel", "run_control", "run_kernel", "run_open_loop", "run_saturating"]
+__all__ = ["TirePlant", "open_loop_kernel", "run_control", "run_kernel", "run_open_loop",
+           "run_saturating", "saturating_initial_errors", "saturating_kernel",
+           "saturating_metrics"]
 
 
 def run_open_loop(setup: RunSetup, plants, batch: bool, params):
@@ -101,35 +103,114 @@ def open_loop_kernel(setup: RunSetup, params) -> closedloop.ClosedLoopSetup:
                                             int(setup.options.substeps)))
 
 
-def _tire_rhs(tire, rows, a_x):
-    r"""Eq. (1.14) with a tire law: ``(v_y, r, delta, v_x, j) -> (dv_y, dr)``.
+class TirePlant:
+    r"""Eq. (1.14) with a tire law, for the closed-loop kernel's ``plant_rhs``.
 
-    ``rows`` are the plants' parameters, shape (6,) (Python floats in and out)
-    or (n, 6) (arrays of n plants, one tire law). The axle loads and
-    stiffnesses are those of :func:`lazyveh_ctrl.tires.axle_forces`
-    (:func:`lazyveh_ctrl.nonlinear.nonlinear_rhs`), computed once per distinct
-    :math:`a_x`; the slips are eqs. (1.2), (1.6) in their small-angle form.
+    ``plant(v_y, r, delta, v_x, j) -> (dv_y/dt, dr/dt)`` at stage ``j`` of
+    :func:`lazyveh_ctrl.core.closedloop.stage_times`, and
+    :meth:`a_y` (eq. 1.10) at an output sample. ``rows`` are the plants'
+    parameters, shape (6,) (Python floats in and out) or (n, 6) (arrays of n
+    plants, one tire law). The axle loads and stiffnesses are those of
+    :func:`lazyveh_ctrl.tires.axle_forces`, one folded law
+    (:func:`lazyveh_ctrl.tires.axle_law`) per distinct :math:`a_x`; the slips
+    are eqs. (1.2), (1.6) in their small-angle form. One plant runs the same
+    IEEE operations as a batch, on arrays of one plant.
+
+    Parameters
+    ----------
+    tire : Tire
+        The law of every plant.
+    rows : ndarray, shape (6,) or (n, 6)
+        The plants' parameters.
+    a_x : sequence of float
+        Longitudinal acceleration at every stage [m/s^2] (the loads).
+    a_x_samples : sequence of float, optional
+        ... and at every output sample, for :meth:`a_y` (default 0).
     """
-    from .. import tires
 
-    rows = np.asarray(rows, dtype=float)
-    one = rows.ndim == 1
-    m, a1, a2, iz = ((float(q) for q in rows[:4]) if one else
-                     (np.ascontiguousarray(rows[:, k]) for k in range(4)))
-    model = tire.model
-    shape_c = None if tire.shape_c is None else np.asarray(tire.shape_c, dtype=float)
-    shape_e = None if tire.shape_e is None else np.asarray(tire.shape_e, dtype=float)
-    axles = {ax: (tires.axle_loads(rows, ax, tire.cg_height),
-                  tires.axle_stiffness(rows, ax, tire.cg_height)) for ax in set(a_x)}
+    def __init__(self, tire, rows, a_x, a_x_samples=None):
+        from .. import tires
 
-    def rhs(v_y, r, delta, v_x, j):
-        loads, stiffness = axles[a_x[j]]
-        alpha = np.stack([(v_y + a1 * r) / v_x - delta, (v_y - a2 * r) / v_x], axis=-1)
-        f = tires.lateral_force(model, alpha, loads, tire.mu, stiffness, shape_c, shape_e)
-        f1, f2 = f.tolist() if one else (f[:, 0], f[:, 1])
-        return (f1 + f2) / m - r * v_x, (a1 * f1 - a2 * f2) / iz
+        rows = np.asarray(rows, dtype=float)
+        self.one = one = rows.ndim == 1
+        self.m, self.a1, self.a2, self.iz = (
+            (float(q) for q in rows[:4]) if one else
+            (np.ascontiguousarray(rows[:, k]) for k in range(4)))
+        shape_c = None if tire.shape_c is None else np.asarray(tire.shape_c, dtype=float)
+        shape_e = None if tire.shape_e is None else np.asarray(tire.shape_e, dtype=float)
 
-    return rhs
+        def law(ax):
+            # the two axles as rows: shape (2,) for one plant, (2, n) for a batch
+            loads = tires.axle_loads(rows, ax, tire.cg_height).T
+            stiffness = tires.axle_stiffness(rows, ax, tire.cg_height).T
+            c = None if shape_c is None else shape_c.reshape((2,) + (1,) * (loads.ndim - 1))
+            e = None if shape_e is None else shape_e.reshape((2,) + (1,) * (loads.ndim - 1))
+            return tires.axle_law(tire.model, np.ascontiguousarray(loads), tire.mu,
+                                  np.ascontiguousarray(stiffness), c, e)
+
+        self.a_x = list(a_x)
+        self.a_x_samples = None if a_x_samples is None else list(a_x_samples)
+        self.laws = {ax: law(ax) for ax in set(self.a_x) | set(self.a_x_samples or [0.0])}
+        self.alpha = np.empty((2,) if one else (2, rows.shape[0]))
+
+    def forces(self, v_y, r, delta, v_x, ax):
+        """The axle forces ``(F_y1, F_y2)`` [N] at the loads of ``a_x = ax``."""
+        alpha = self.alpha
+        alpha[0] = (v_y + self.a1 * r) / v_x - delta
+        alpha[1] = (v_y - self.a2 * r) / v_x
+        f = self.laws[ax](alpha)
+        return f.tolist() if self.one else (f[0], f[1])
+
+    def __call__(self, v_y, r, delta, v_x, j):
+        r""":math:`(\dot v_y, \dot r)` at stage ``j`` (eq. 1.14 with the tire's forces)."""
+        f1, f2 = self.forces(v_y, r, delta, v_x, self.a_x[j])
+        return (f1 + f2) / self.m - r * v_x, (self.a1 * f1 - self.a2 * f2) / self.iz
+
+    def a_y(self, v_y, r, delta, v_x, n):
+        """:math:`a_y = (F_{y1} + F_{y2})/m` [m/s^2] at output sample ``n`` (eq. 1.10)."""
+        ax = 0.0 if self.a_x_samples is None else self.a_x_samples[n]
+        f1, f2 = self.forces(v_y, r, delta, v_x, ax)
+        return (f1 + f2) / self.m
+
+
+def _stage_a_x(setup: RunSetup, kernel) -> list:
+    """a_x at every stage of the kernel's grid [m/s^2] (the loads); 0 at a constant speed."""
+    tf = closedloop.stage_times(setup.timepts, kernel.substeps)
+    if setup.profile is None:
+        return [0.0] * tf.size
+    prof = setup.profile
+    s_f = np.minimum(prof.arc_length(tf), setup.road.length)
+    return np.asarray(prof.acceleration(s_f), dtype=float).tolist()
+
+
+def saturating_initial_errors(setup: RunSetup, plants, params, a_x0: float) -> np.ndarray:
+    r""":meth:`RunSetup.initial_errors`, each saturating plant in its own steady turn at kappa(0).
+
+    The steady turn of the nonlinear model (:func:`lazyveh_ctrl.nonlinear_steady_state`)
+    at :math:`a_y = v_x^2\kappa(0)`, with the course along the road if
+    ``initial_heading`` is ``'course'``; on a road that starts straight, the initial
+    errors of the linear plant (zero).
+    """
+    from ..nonlinear import nonlinear_steady_state
+
+    k0 = float(setup.road.curvature(0.0))
+    x0 = setup.initial_errors(params)
+    for i, p in enumerate(plants):
+        if is_saturating(p) and k0 != 0.0:
+            ss = nonlinear_steady_state(p, setup.v_x, a_y=setup.v_x**2 * k0, a_x=a_x0)
+            x0[i, 0], x0[i, 1] = float(ss.v_y), float(ss.r)
+            if setup.options.initial_heading == "course":
+                x0[i, 3] = -math.atan2(x0[i, 0], setup.v_x)
+    return x0
+
+
+def saturating_kernel(setup: RunSetup, params) -> closedloop.ClosedLoopSetup:
+    """The kernel saturating plants run on: the run's own, or :func:`open_loop_kernel`.
+
+    Refuses an engine other than ``'fast'`` (OptionError).
+    """
+    check_option("engine with a saturating-tire plant", setup.options.engine, ("fast",))
+    return setup.kernel if setup.kernel is not None else open_loop_kernel(setup, params)
 
 
 def run_saturating(setup: RunSetup, plants, params):
@@ -137,26 +218,9 @@ def run_saturating(setup: RunSetup, plants, params):
 
     The plants of one tire law run as one batch.
     """
-    from ..nonlinear import nonlinear_steady_state
-
-    opts = setup.options
-    check_option("engine with a saturating-tire plant", opts.engine, ("fast",))
-    kernel = setup.kernel if setup.kernel is not None else open_loop_kernel(setup, params)
-    tf = closedloop.stage_times(setup.timepts, kernel.substeps)
-    a_x = [0.0] * tf.size
-    if setup.profile is not None:  # a_x at every stage, for the load transfer
-        prof = setup.profile
-        s_f = np.minimum(prof.arc_length(tf), setup.road.length)
-        a_x = np.asarray(prof.acceleration(s_f), dtype=float).tolist()
-    k0 = float(setup.road.curvature(0.0))
-    x0 = setup.initial_errors(params)
-    for i, p in enumerate(plants):
-        if is_saturating(p) and k0 != 0.0:
-            # the saturating plant's own steady turn at kappa(0), a_y = v_x^2 kappa
-            ss = nonlinear_steady_state(p, setup.v_x, a_y=setup.v_x**2 * k0, a_x=a_x[0])
-            x0[i, 0], x0[i, 1] = float(ss.v_y), float(ss.r)
-            if opts.initial_heading == "course":
-                x0[i, 3] = -math.atan2(x0[i, 0], setup.v_x)
+    kernel = saturating_kernel(setup, params)
+    a_x = _stage_a_x(setup, kernel)
+    x0 = saturating_initial_errors(setup, plants, params, a_x[0])
     n_t = setup.timepts.size
     states, steer = np.empty((len(plants), 5, n_t)), np.empty((len(plants), n_t))
     groups: dict = {}
@@ -165,12 +229,43 @@ def run_saturating(setup: RunSetup, plants, params):
     for tire, idx in groups.items():
         rows = params[idx] if len(idx) > 1 else params[idx[0]]
         # linear-tire plants of a mixed batch: eq. (1.14) itself, as they run alone
-        rhs = _tire_rhs(tire, rows, a_x) if is_saturating(plants[idx[0]]) else None
+        rhs = TirePlant(tire, rows, a_x) if is_saturating(plants[idx[0]]) else None
         x, d = closedloop.simulate_closed_loop(kernel, rows, x0[idx], plant_rhs=rhs)
         states[idx], steer[idx] = x, d
     return states, steer
 
 
+def saturating_metrics(setup: RunSetup, kernel, plants, params) -> closedloop.FollowMetrics:
+    """The metrics-only mode of the kernel for plants of one saturating tire law.
+
+    :func:`lazyveh_ctrl.core.closedloop.closed_loop_metrics` with the tire law
+    (:class:`TirePlant`) for eq. (1.14) and its :math:`a_y` for eq. (1.69); the
+    initial states of :func:`run_saturating`, so the metrics are those of
+    :func:`run_saturating` and :func:`~lazyveh_ctrl.follow.result.measure` to
+    round-off.
+
+    Parameters
+    ----------
+    setup : RunSetup
+        The prepared run.
+    kernel : lazyveh_ctrl.core.closedloop.ClosedLoopSetup
+        :func:`saturating_kernel` (built once for every chunk of a sweep).
+    plants : sequence of Vehicle
+        The plants, all with one saturating tire.
+    params : ndarray, shape (n, 6)
+        Their parameters.
+
+    Returns
+    -------
+    lazyveh_ctrl.core.closedloop.FollowMetrics
+    """
+    a_x = _stage_a_x(setup, kernel)
+    x0 = saturating_initial_errors(setup, plants, params, a_x[0])
+    ax_samples = (None if setup.profile is None else
+                  np.broadcast_to(setup.feedforward.a_x, setup.timepts.shape).tolist())
+    plant = TirePlant(plants[0].tire, np.atleast_2d(params), a_x, ax_samples)
+    return closedloop.closed_loop_metrics(kernel, params, x0, plant_rhs=plant,
+                                          plant_a_y=plant.a_y)
 
 
 def run_kernel(setup: RunSetup, plants, params):
