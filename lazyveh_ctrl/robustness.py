@@ -23,8 +23,9 @@ Studies
     (:func:`lazyveh_ctrl.follow.paths.open_loop_kernel`, built once for all
     the cars). A car with a saturating tire runs the same kernels with its
     tire law for eq. (1.14) and its :math:`a_y` (eq. 1.10)
-    (:func:`lazyveh_ctrl.follow.paths.saturating_metrics`). Every other case (``backend="auto"`` in open loop at a constant
-    speed, ``engine="control"`` or ``"scipy"``, ``backend="follow_road"``)
+    (:func:`lazyveh_ctrl.follow.paths.saturating_metrics`). Every other case
+    (``backend="auto"`` in open loop at a constant speed, ``engine="control"``
+    or ``"scipy"``, ``backend="follow_road"``)
     runs :func:`lazyveh_ctrl.follow.run_follow` on the chunk, as one batch.
 ``"simulate"``
     :func:`lazyveh_ctrl.simulate` of one maneuver on all cars at once (a
@@ -451,13 +452,13 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
         (:func:`lazyveh_ctrl.core.closedloop.closed_loop_metrics`) and
         everything else through :func:`lazyveh_ctrl.follow.run_follow`;
         ``'kernel'`` runs every run of the fast engine there (linear or
-        saturating tire), the open loop at a constant speed too (zero feedback gain: today's open-loop
-        trajectories to RK4's truncation error, 1e-10 relative on the
-        chapter's roads; memory does not grow with the cars; where the cars
-        leave the road its cost is their exact projection at every sample, as
-        ``run_follow``'s), and refuses another engine; ``'follow_road'``
-        always takes ``run_follow`` (the time series, and the exact
-        projection at every sample).
+        saturating tire), the open loop at a constant speed too (zero
+        feedback gain: today's open-loop trajectories to RK4's truncation
+        error, 1e-10 relative on the chapter's roads; memory does not grow
+        with the cars; where the cars leave the road its cost is their exact
+        projection at every sample, as ``run_follow``'s), and refuses
+        another engine; ``'follow_road'`` always takes ``run_follow`` (the
+        time series, and the exact projection at every sample).
     **study_kwargs
         ``'follow'``: ``road``, ``v_x`` [m/s] (or a
         :class:`~lazyveh_ctrl.speed_profile.SpeedProfile`) and the option
