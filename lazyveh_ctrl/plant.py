@@ -940,24 +940,24 @@ def path_outputs(params, v_x, delta, states, outputs=None) -> np.ndarray:
     icr = [n for n in ("x_0", "y_0", "X_0", "Y_0") if n in rows]
     if "a_y" in rows:
         out[rows["a_y"]] = lateral_acceleration(p, v_x, v_y, r, delta)     # (1.69)
-    if "beta" in rows or icr:
-        beta = v_y / v_x                                                    # (1.19)
-        if "beta" in rows:
-            out[rows["beta"]] = beta
-    if "kappa" in rows or icr:
-        kappa = r / v_x                                                     # (1.38)
-        if "kappa" in rows:
-            out[rows["kappa"]] = kappa
+    if "beta" in rows or icr:                                               # (1.19)
+        beta = np.divide(v_y, v_x, out=out[rows["beta"], ...] if "beta" in rows else None)
+    if "kappa" in rows or icr:                                              # (1.38)
+        kappa = np.divide(r, v_x, out=out[rows["kappa"], ...] if "kappa" in rows else None)
     if icr:
+        # written into their rows (a temporary where not asked for)
+        def row(name):
+            return out[rows[name], ...] if name in rows else np.empty(shape)
+
         with np.errstate(divide="ignore", invalid="ignore"):
-            x_0, y_0 = kinematics.body_icr(beta, kappa)                     # (1.41)-(1.42)
-            values = dict(zip(("x_0", "y_0"), (x_0, y_0), strict=True))
+            x_0, y_0 = kinematics.body_icr(beta, kappa, out=(row("x_0"), row("y_0")))  # (1.41)
             if "X_0" in rows or "Y_0" in rows:                              # (1.46)-(1.47)
-                values["X_0"], values["Y_0"] = kinematics.global_icr(x_0, y_0, psi, x, y)
+                kinematics.global_icr(x_0, y_0, psi, x, y, out=(row("X_0"), row("Y_0")))
         straight = kappa == 0
-        for name in icr:
-            # Straight driving has no ICR: +inf there (never nan).
-            out[rows[name]] = np.where(straight, np.inf, values[name])
+        if straight.any():
+            for name in icr:
+                # Straight driving has no ICR: +inf there (never nan).
+                np.copyto(out[rows[name], ...], np.inf, where=straight)
     return out
 
 

@@ -284,3 +284,37 @@ def test_step_keys_and_reused_scratch_memory():
     assert not np.array_equal(other, kept)
     ref = piecewise_dop853(CHAPTER, t, np.full(t.size, 20.0), delta, np.zeros(5))
     np.testing.assert_allclose(kept[0, [0, 1, 4]], ref[[0, 1, 4]], rtol=0, atol=1e-9)
+
+
+def test_few_traces_run_one_by_one_as_alone_and_match_the_scan():
+    """Issue 19 item 4: up to eight constant-speed traces take the banded recursion one by
+    one (each bit for bit as alone, at its own speed); a ninth sends the batch to the
+    blocked scan, which agrees to round-off; the trace against DOP853; the outputs written
+    in place (``out=``) are the allocating kernels' bit for bit."""
+    from lazyveh_ctrl.core import integrate, kinematics
+
+    rng = np.random.default_rng(41)
+    t, _, delta = steer_ramp(0.01)
+    params = CHAPTER * rng.uniform(0.8, 1.2, (9, 6))
+    v_x = np.repeat(rng.uniform(8.0, 30.0, (9, 1)), t.size, axis=1)
+    x0 = rng.normal(0.0, 0.05, (9, 5))
+    few = simulate_path(params[:3], t, v_x[:3], delta, x0[:3])
+    for i in range(3):
+        np.testing.assert_array_equal(few[i], simulate_path(params[i], t, v_x[i], delta, x0[i])[0])
+    assert integrate._ONE_BY_ONE < 9
+    scan = simulate_path(params, t, v_x, delta, x0)
+    scale = np.array([1.0, 1.0, 10.0, 10.0, 1.0])[:, None]
+    np.testing.assert_array_less(np.abs(scan[:3] - few) / scale, 1e-10)
+    assert not np.array_equal(scan[:3], few)  # two different recursions
+    err = np.abs(few[0] - piecewise_dop853(params[0], t, v_x[0], delta, x0[0])).max(axis=1)
+    assert err[[0, 1, 4]].max() <= 1e-9 and err[[2, 3]].max() <= 1e-8
+    beta, kappa, psi = rng.normal(size=(3, 50))
+    kappa[::7] = 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ref = kinematics.body_icr(beta, kappa)
+        got = kinematics.body_icr(beta, kappa, out=(np.empty(50), np.empty(50)))
+    np.testing.assert_array_equal(got, ref)
+    xy = rng.normal(size=(2, 50))
+    ref = kinematics.global_icr(beta, psi, kappa, *xy)
+    got = kinematics.global_icr(beta, psi, kappa, *xy, out=(np.empty(50), np.empty(50)))
+    np.testing.assert_array_equal(got, ref)

@@ -23,10 +23,13 @@ exponentials are computed once per distinct ``(v_x start, v_x end, step)``
 and vehicle, vectorised, from Taylor series of the 2x2 block (the rest of the
 exponential follows from the block structure).
 
-*Constant* ``v_x`` *per vehicle on a uniform grid* (the usual batch): every
-step has the same map, :math:`x_{k+1} = \Phi x_k + G g_k` with
-:math:`g_k = (\delta_k, \dot\delta_k)`. The recursion runs as a blocked
-scan: within blocks of :math:`B \le 16` steps (32 for a few traces)
+*Constant* ``v_x`` *per vehicle on a uniform grid*: every step has the same
+map, :math:`x_{k+1} = \Phi x_k + G g_k` with :math:`g_k = (\delta_k,
+\dot\delta_k)`. For one trace (and each of up to eight, one by one, so that
+a small batch gives each trace as alone, bit for bit) the recursion over
+``(v_y, r)`` is one unit lower-triangular banded system (LAPACK ``dtbtrs``,
+forward substitution) and ``psi`` a running sum. A batch (the usual case)
+runs it as a blocked scan: within blocks of :math:`B \le 16` steps (32 for a few traces)
 
 .. math::
 
@@ -347,6 +350,9 @@ _SCAN_GROWTH = 1e3
 _SCAN_MAX_BLOCK = 16
 _SCAN_MAX_BLOCK_FEW = 32
 _SCAN_FEW = 32
+#: At most this many traces at constant v_x on a uniform grid run one by one
+#: (:func:`_simulate_one`, each as alone bit for bit); more take the blocked scan.
+_ONE_BY_ONE = 8
 #: Largest ``m n k`` of one matrix product in the worker threads (OpenBLAS runs
 #: smaller products on one thread).
 _GEMM_SIZE = 1 << 18
@@ -1006,6 +1012,53 @@ def _simulate_scan(tab, p, vx, de, x0, h, keep, out):
     _release(workspaces)
 
 
+def _simulate_one(p, vx, de, x0, h, keep, out):
+    r"""One trace at constant ``v_x`` on a uniform grid: the step recursion, into ``out``.
+
+    One exact step map (:func:`_step_maps`) and the recursion over the steps
+    as one unit lower-triangular banded solve (LAPACK ``dtbtrs``: forward
+    substitution, the sequential recursion's rounding) for ``(v_y, r)``, then
+    ``psi`` by a running sum and ``X, Y`` by :func:`_positions_uniform`.
+    For one trace this costs O(n_f) small operations; the blocked scan's
+    tables and its (2 block, n_f) input matrix are for batches.
+    """
+    n_f = de.shape[1]
+    step = _step_maps(p, vx[:, 0], vx[:, 0], np.array([h]))[0, :3]  # rows v_y, r, psi
+    (a00, a01, _, b00, b01), (a10, a11, _, b10, b11), (c0, c1, _, e0, e1) = step.tolist()
+    d, slope = de[0, :-1], np.diff(de[0]) / h
+    # L x = rhs with x = (v_y, r) interleaved: x_(k+1) - A x_k = B u_k; band storage
+    ab = np.zeros((4, 2 * n_f))
+    ab[0] = 1.0
+    ab[2, 0:-2:2], ab[3, 0:-2:2], ab[1, 1:-2:2], ab[2, 1:-2:2] = -a00, -a10, -a01, -a11
+    rhs = np.empty((n_f, 2))
+    rhs[0] = x0[0, :2]
+    np.multiply(d, b00, out=rhs[1:, 0])
+    rhs[1:, 0] += slope * b01
+    np.multiply(d, b10, out=rhs[1:, 1])
+    rhs[1:, 1] += slope * b11
+    sol, info = lapack.dtbtrs(ab, rhs.reshape(-1, 1), uplo="L", diag="U", overwrite_b=1)
+    if info != 0:  # pragma: no cover - a unit diagonal cannot be singular
+        raise RuntimeError(f"dtbtrs failed with info={info}")
+    vy, r = sol.reshape(n_f, 2).T
+    # psi_(k+1) = psi_k + c v_y,k + c r_k + e u_k, summed in that order
+    psi = np.empty(n_f)
+    psi[0] = x0[0, 4]
+    np.multiply(vy[:-1], c0, out=psi[1:])
+    psi[1:] += r[:-1] * c1
+    psi[1:] += d * e0
+    psi[1:] += slope * e1
+    np.cumsum(psi, out=psi)
+    vy, r, psi = np.ascontiguousarray(vy)[None], np.ascontiguousarray(r)[None], psi[None]
+    full = isinstance(keep, slice)
+    big_x, big_y = (out[:, 2], out[:, 3]) if full else np.empty((2, 1, n_f))
+    ws = _workspaces(1)
+    _positions_uniform(p, vx[:, :1], de, h, vy, r, psi, x0[:, 2:4].T, big_x, big_y, ws[0])
+    _release(ws)
+    out[:, 0], out[:, 1], out[:, 4] = vy[:, keep], r[:, keep], psi[:, keep]
+    if not full:
+        out[:, 2], out[:, 3] = big_x[:, keep], big_y[:, keep]
+
+
 def _simulate_steps(p, vx, de, x0, tf, keep, out):
     """General inputs: step maps and the recursion over steps, into ``out``."""
     nb, h = out.shape[0], np.diff(tf)
@@ -1102,6 +1155,11 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
     out = np.empty((nb, 5, t.size))
     h = _uniform_step(tf)
     tab = None
+    if h is not None and nb <= _ONE_BY_ONE and np.all(vx == vx[:, :1]):
+        for i in range(nb):  # each trace as alone, bit for bit
+            _simulate_one(*(_rows(a, i, i + 1) for a in (p, vx, de, x0)), h, keep,
+                          out[i:i + 1])
+        return out
     if h is not None and np.all(vx == vx[:, :1]):
         m = max(p.shape[0], vx.shape[0])
         tab = _scan_tables(np.broadcast_to(p, (m, 6)), np.broadcast_to(vx[:, 0], m), h,

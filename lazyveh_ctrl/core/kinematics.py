@@ -24,7 +24,7 @@ __all__ = [
 ]
 
 
-def body_icr(beta, kappa):
+def body_icr(beta, kappa, out=None):
     r"""ICR in the body frame from side-slip and curvature, eqs. (1.41)-(1.42).
 
     Parameters
@@ -33,6 +33,8 @@ def body_icr(beta, kappa):
         Side-slip angle [rad].
     kappa : array_like
         Path curvature [1/m]; ``kappa == 0`` gives a non-finite ICR.
+    out : tuple of two ndarray, optional
+        Arrays of the broadcast shape to write ``x_0, y_0`` into.
 
     Returns
     -------
@@ -49,10 +51,16 @@ def body_icr(beta, kappa):
     kappa = np.asarray(kappa, dtype=float)
     # a curvature so small that 1/kappa overflows is straight driving: inf, as kappa == 0
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        return -np.sin(beta) / kappa, np.cos(beta) / kappa
+        if out is None:
+            return -np.sin(beta) / kappa, np.cos(beta) / kappa
+        x_0, y_0 = out
+        np.negative(np.sin(beta, out=x_0), out=x_0)
+        np.divide(x_0, kappa, out=x_0)
+        np.divide(np.cos(beta, out=y_0), kappa, out=y_0)
+        return x_0, y_0
 
 
-def global_icr(x_0, y_0, psi, X_C, Y_C):
+def global_icr(x_0, y_0, psi, X_C, Y_C, out=None):
     r"""ICR in the global frame, eqs. (1.46)-(1.47).
 
     Parameters
@@ -63,6 +71,9 @@ def global_icr(x_0, y_0, psi, X_C, Y_C):
         Heading angle [rad].
     X_C, Y_C : array_like
         Global position of the mass centre [m].
+    out : tuple of two ndarray, optional
+        Arrays of the broadcast shape to write ``X_0, Y_0`` into (not
+        ``x_0`` or ``y_0`` themselves).
 
     Returns
     -------
@@ -80,7 +91,18 @@ def global_icr(x_0, y_0, psi, X_C, Y_C):
     """
     x_0, y_0, psi = (np.asarray(a, dtype=float) for a in (x_0, y_0, psi))
     c, s = np.cos(psi), np.sin(psi)
-    return x_0 * c - y_0 * s + X_C, x_0 * s + y_0 * c + Y_C
+    if out is None:
+        return x_0 * c - y_0 * s + X_C, x_0 * s + y_0 * c + Y_C
+    big_x, big_y = out
+    # the same operations in the same order, with one temporary
+    tmp = np.multiply(y_0, s)
+    np.multiply(x_0, c, out=big_x)
+    big_x -= tmp
+    big_x += X_C
+    np.multiply(x_0, s, out=big_y)
+    big_y += np.multiply(y_0, c, out=tmp)
+    big_y += Y_C
+    return big_x, big_y
 
 
 def steady_state_icr(delta, S_beta, S_kappa):
