@@ -14,6 +14,7 @@ from . import follow as follow
 from . import laziness as laziness
 from . import maneuvers as maneuvers
 from . import maps as maps
+from . import margins as margins
 from . import nonlinear as nonlinear
 from . import plant as plant
 from . import plotting as plotting
@@ -115,6 +116,7 @@ __all__ = [
     "laziness",
     "maneuvers",
     "maps",
+    "margins",
     "nonlinear",
     "plant",
     "plotting",

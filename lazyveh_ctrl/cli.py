@@ -84,7 +84,7 @@ units:
 #: an error about the argument names the flag (:meth:`LazyVehError.named`).
 FLAGS = {"v_x": "--vx", "v_x_range": "--vx-range", "a_y_max": "--ay-max",
          "a_x_min": "--ax-min", "a_x_max": "--ax-max", "v_x_max": "--vmax", "engine": "--engine",
-         "dt": "--dt"}
+         "dt": "--dt", "T_d": "--delay", "tau_s": "--lag", "pade_order": "--pade-order"}
 
 #: The library's default limits, as the help texts print them (in the flags' units).
 AY_MAX_DEFAULT = LINEAR_TIRE_A_Y  # [m/s^2], 0.5 g
@@ -1449,8 +1449,81 @@ def _register_tires(sub):
     p.set_defaults(func=_cmd_handling_diagram)
 
 
+def _actuator_from_args(car, args):
+    """The loop's actuator: the vehicle's ``[actuator]``, its delay and lag set by the flags."""
+    from .actuator import Actuator
+
+    act = car.actuator
+    changes = {k: v for k, v in (("T_d", args.delay), ("tau_s", args.lag)) if v is not None}
+    return Actuator(**{**act.to_dict(), **changes}) if changes else act
+
+
+def _cmd_margins(args):
+    from .margins import loop_margins
+    from .plant import check_speed
+    from .steering import lqr_schedule
+
+    car = _vehicle_from_args(args)
+    try:
+        speeds = np.atleast_1d(check_speed(args.vx, "--vx"))
+        act = _actuator_from_args(car, args)
+        design = lqr_schedule(car, actuator=None if args.ignore_actuator else act)
+        m = loop_margins(car, speeds, design=design, actuator=act, pade_order=args.pade_order)
+    except LazyVehError as exc:
+        raise exc.named(FLAGS) from None
+    knows = "ignores the actuator" if args.ignore_actuator else "designed with the actuator"
+    if args.format == "json":
+        _print_json({"vehicle": car.to_dict(), "law": args.law, "feedback": args.feedback,
+                     "design": knows, "actuator": act.to_dict(), **m.to_dict()})
+        return 0
+    print(f"vehicle {_vehicle_label(car, args)}: law {args.law} + {args.feedback} ({knows}); "
+          f"actuator T_d = {act.T_d:g} s, tau_s = {act.tau_s:g} s; loop broken at the "
+          f"commanded steer, delay as pade order {m.pade_order} in the gain and phase margins")
+    print(f"{'v_x [m/s]':>10} {'gain margin':>12} {'phase margin [deg]':>19} "
+          f"{'crossover [rad/s]':>18} {'delay margin [s]':>17}  stable")
+    for i, v in enumerate(m.v_x):
+        gm = "inf" if not np.isfinite(m.gain_margin[i]) else _fmt(m.gain_margin[i], ".4g")
+        print(f"{_fmt(v, '10.6g')} {gm:>12} {_fmt(m.phase_margin[i], '19.3f')} "
+              f"{_fmt(m.gain_crossover[i], '18.4g')} {_fmt(m.delay_margin[i], '17.4f')}  "
+              f"{'yes' if m.stable[i] else 'no'}")
+    print("  delay margin: the largest extra delay at the steer, beyond T_d, with the closed "
+          "loop stable (exact; < 0: unstable already)")
+    return 0
+
+
+def _register_margins(sub):
+    from .actuator import PADE_ORDER
+
+    p = sub.add_parser(
+        "margins", help="gain, phase and delay margins of the steering loop",
+        description="Gain, phase and delay margins of the LQR steering loop, linearised about "
+                    "the road and broken at the commanded steer, with the vehicle's actuator "
+                    "([actuator] table) or --delay/--lag, at each speed. The delay margin is "
+                    "the largest extra steering delay at which the closed loop stays stable.")
+    _add_vehicle_flags(p)
+    p.add_argument("--vx", type=_number, nargs="+", metavar="V",
+                   default=[5.0, 10.0, 15.0, 20.0, 25.0, 30.0],
+                   help="speeds [m/s] (default: 5 10 ... 30)")
+    p.add_argument("--law", choices=LAWS, default="inverse",
+                   help="feed-forward law; the loop is the feedback's (default: inverse)")
+    p.add_argument("--feedback", choices=("lqr",), default="lqr",
+                   help="feedback whose loop is broken (default: lqr)")
+    p.add_argument("--delay", type=_number, metavar="S",
+                   help="actuator delay T_d [s] (default: the vehicle's, 0 without [actuator])")
+    p.add_argument("--lag", type=_number, metavar="S",
+                   help="actuator lag tau_s [s] (default: the vehicle's, 0 without [actuator])")
+    p.add_argument("--ignore-actuator", action="store_true",
+                   help="the LQR designed without the actuator (default: designed with it)")
+    p.add_argument("--pade-order", type=int, default=PADE_ORDER, metavar="N",
+                   help=f"Pade order of the delay in the gain and phase margins, 1 to 10 "
+                        f"(default: {PADE_ORDER})")
+    _add_format_flag(p)
+    p.set_defaults(func=_cmd_margins)
+
+
 _COMMANDS = {"transient": _register_transient, "roads": _register_roads,
-             "report": _register_report, "tires": _register_tires}
+             "report": _register_report, "tires": _register_tires,
+             "margins": _register_margins}
 
 
 def _build_parser() -> argparse.ArgumentParser:

@@ -38,6 +38,7 @@ from collections.abc import Mapping
 import control as ct
 import numpy as np
 
+from .actuator import Actuator, check_pade_order, linear_system
 from .core import geometry
 from .core.closedloop import ERROR_STATES, foh_response, lpv_response, path_errors, stage_times
 from .core.conventions import LAWS, OUTPUTS
@@ -67,6 +68,7 @@ from .vehicle import Vehicle
 
 __all__ = [
     "ERROR_STATES",
+    "DESIGN_PADE_ORDER",
     "LAGS",
     "FeedForward",
     "LQRDesign",
@@ -81,6 +83,7 @@ __all__ = [
     "lqr_gain",
     "lqr_schedule",
     "path_curvature_tf",
+    "actuator_error_model",
     "path_error_model",
     "preview_time",
     "road_error_system",
@@ -95,6 +98,13 @@ _LAG_OUTPUT = {"path": "a_y", "yaw": "kappa"}
 #: the largest wanted e_y [m], e_y_dot [m/s], e_psi [rad], e_psi_dot [rad/s]
 #: and steer delta [rad].
 BRYSON = {"e_y": 0.02, "e_y_dot": 0.2, "e_psi": 0.02, "e_psi_dot": 0.2, "delta": 0.01}
+#: Order of the Pade approximant of the actuator's delay in the LQR's design model
+#: (:func:`actuator_error_model`): the states the controller carries as its model of
+#: the delay. 1: on the chapter car with T_d = 0.2 s, tau_s = 0.1 s, order 2 at 30 m/s
+#: and up (3 and up from 20 m/s) put the model's phase error at 17-30 rad/s into the
+#: loop (gain crossovers there, and a delay margin below 0 against the exact delay,
+#: :mod:`lazyveh_ctrl.margins`); order 1 crosses over once, at 3.7-6.4 rad/s, 5-40 m/s.
+DESIGN_PADE_ORDER = 1
 #: Default scheduling grid of the LQR gains [m/s].
 SCHEDULE_V_X = tuple(float(v) for v in np.arange(4.0, 42.0, 2.0))
 
@@ -536,6 +546,45 @@ def path_error_model(vehicle: Vehicle, v_x, *, v_x_state: bool = False,
                  name=f"path_errors_vx_{v:g}".replace(".", "p"))
 
 
+def _has_dynamics(actuator) -> bool:
+    return actuator is not None and (actuator.T_d > 0 or actuator.tau_s > 0)
+
+
+def actuator_error_model(vehicle: Vehicle, v_x, actuator: Actuator,
+                         pade_order: int = DESIGN_PADE_ORDER) -> ct.StateSpace:
+    r"""The path-error model driven through the actuator's linear part (the LQR's design model).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : float
+        Speed [m/s].
+    actuator : Actuator
+        The steering system (its limits are ignored): the delay as
+        :func:`control.pade` of ``pade_order``, then the lag.
+    pade_order : int
+        1 to 10.
+
+    Returns
+    -------
+    control.StateSpace
+        Input ``delta_cmd`` [rad]; states and outputs :data:`ERROR_STATES`
+        then the actuator's (``pade[i]``, ``delta``, those of
+        :func:`lazyveh_ctrl.actuator.linear_system`):
+        :math:`\dot e = A_e e + B_e\,\delta`, :math:`\delta = C_a x_a + D_a
+        \delta_{cmd}`, :math:`\dot x_a = A_a x_a + B_a\delta_{cmd}`.
+    """
+    err = path_error_model(vehicle, v_x)
+    act = linear_system(actuator.without_limits(), check_pade_order(pade_order))
+    n, m = err.nstates, act.nstates
+    a = np.block([[err.A, err.B @ act.C], [np.zeros((m, n)), act.A]])
+    b = np.vstack([err.B @ act.D, act.B])
+    states = list(ERROR_STATES) + list(act.state_labels)
+    return ct.ss(a, b, np.eye(n + m), np.zeros((n + m, 1)), inputs=["delta_cmd"],
+                 states=states, outputs=states, name=f"{err.name}_actuator")
+
+
 _BRYSON_UNITS = {"e_y": "m", "e_y_dot": "m/s", "e_psi": "rad", "e_psi_dot": "rad/s",
                  "delta": "rad"}
 
@@ -585,7 +634,9 @@ def _weights(bryson):
     return q, np.array([[1.0 / lim["delta"] ** 2]])
 
 
-def lqr_gain(vehicle: Vehicle, v_x, *, bryson: dict | None = None) -> np.ndarray:
+def lqr_gain(vehicle: Vehicle, v_x, *, bryson: dict | None = None,
+             actuator: Actuator | None = None,
+             pade_order: int = DESIGN_PADE_ORDER) -> np.ndarray:
     r"""LQR gain on the path errors at one speed, by :func:`control.lqr`.
 
     Parameters
@@ -599,12 +650,21 @@ def lqr_gain(vehicle: Vehicle, v_x, *, bryson: dict | None = None) -> np.ndarray
         [m], ``e_y_dot`` [m/s], ``e_psi`` [rad], ``e_psi_dot`` [rad/s],
         ``delta`` [rad]; :math:`Q = \mathrm{diag}(1/e_{max}^2)`,
         :math:`R = 1/\delta_{max}^2`.
+    actuator : Actuator, optional
+        Design on the plant with the actuator (:func:`actuator_error_model`:
+        the lag as a state, the delay as a Pade state of ``pade_order``),
+        the actuator's states unweighted in :math:`Q`. Default, or an
+        actuator without delay and lag: the path errors alone.
+    pade_order : int
+        Order of the delay's Pade approximant in the design model, 1 to 10.
 
     Returns
     -------
-    ndarray, shape (1, 4)
+    ndarray, shape (1, 4) or (1, 4 + m)
         :math:`K` with :math:`\delta_{fb} = -K e`, units rad/m, rad s/m,
-        rad/rad, rad s/rad: ``ct.lqr(path_error_model(vehicle, v_x), Q, R)[0]``.
+        rad/rad, rad s/rad: ``ct.lqr(path_error_model(vehicle, v_x), Q, R)[0]``;
+        with the actuator, its ``m`` states' gains follow (the controller's
+        model of the actuator, driven by the feedback steer).
 
     Raises
     ------
@@ -612,7 +672,12 @@ def lqr_gain(vehicle: Vehicle, v_x, *, bryson: dict | None = None) -> np.ndarray
         An unknown ``bryson`` key, or a bound that is not finite and > 0.
     """
     q, r = _weights(bryson)
-    k, _, _ = ct.lqr(path_error_model(vehicle, v_x), q, r)
+    if not _has_dynamics(actuator):
+        k, _, _ = ct.lqr(path_error_model(vehicle, v_x), q, r)
+        return np.asarray(k, dtype=float)
+    model = actuator_error_model(vehicle, v_x, actuator, pade_order)
+    m = model.nstates - q.shape[0]
+    k, _, _ = ct.lqr(model, np.pad(q, ((0, m), (0, m))), r)
     return np.asarray(k, dtype=float)
 
 
@@ -622,21 +687,44 @@ class LQRDesign:
 
     Attributes
     ----------
-    gains : ndarray, shape (n, 4)
-        Gains at the scheduling speeds (:data:`ERROR_STATES` order).
+    gains : ndarray, shape (n, 4) or (n, 4 + m)
+        Gains at the scheduling speeds (:data:`ERROR_STATES` order, then the
+        ``m`` states of the actuator's model when designed with one).
     points : ndarray, shape (n,)
         Scheduling speeds [m/s].
     bryson : dict
         The Bryson's-rule bounds used (:data:`BRYSON` updated by ``bryson=``).
+    actuator : Actuator or None
+        The actuator the design knows (:func:`actuator_error_model`), or None.
+    pade_order : int
+        The Pade order of its delay in the design model.
     """
 
     gains: np.ndarray
     points: np.ndarray
     bryson: dict
+    actuator: Actuator | None = None
+    pade_order: int = DESIGN_PADE_ORDER
+
+    @property
+    def model_states(self) -> int:
+        """How many states of the actuator's model the gains feed back (0: none)."""
+        return int(self.gains.shape[1]) - len(ERROR_STATES)
+
+    def actuator_model(self) -> ct.StateSpace | None:
+        """The controller's model of the actuator (:func:`~lazyveh_ctrl.actuator.linear_system`).
+
+        None for a design on the path errors alone.
+        """
+        if not self.model_states:
+            return None
+        return linear_system(self.actuator.without_limits(), self.pade_order,
+                             name="actuator_model")
 
     @property
     def schedule(self) -> tuple[list[np.ndarray], np.ndarray]:
         """``(gains, points)`` in python-control's ``gainsched`` format (1 x 5 gains, v_x last)."""
+        self._path_errors_only("schedule")
         return [np.append(k, 0.0)[None, :] for k in self.gains], self.points.copy()
 
     def gain(self, v_x) -> np.ndarray:
@@ -653,12 +741,18 @@ class LQRDesign:
         v = np.clip(check_speed(v_x), self.points[0], self.points[-1])
         return np.stack([np.interp(v, self.points, col) for col in self.gains.T], axis=-1)
 
+    def _path_errors_only(self, what: str) -> None:
+        if self.model_states:
+            raise OptionError(f"design with the actuator's {self.model_states} model states: "
+                              f"{what} takes a design on the path errors alone (actuator=None)")
+
     def __repr__(self) -> str:
         return short_repr(self, "points", "gains", "bryson")
 
 
-def lqr_schedule(vehicle: Vehicle, v_x=SCHEDULE_V_X, *,
-                 bryson: dict | None = None) -> LQRDesign:
+def lqr_schedule(vehicle: Vehicle, v_x=SCHEDULE_V_X, *, bryson: dict | None = None,
+                 actuator: Actuator | None = None,
+                 pade_order: int = DESIGN_PADE_ORDER) -> LQRDesign:
     """LQR gains of :func:`lqr_gain` on a grid of speeds (the gain schedule).
 
     Parameters
@@ -670,11 +764,16 @@ def lqr_schedule(vehicle: Vehicle, v_x=SCHEDULE_V_X, *,
         40 m/s every 2 m/s).
     bryson : dict, optional
         See :func:`lqr_gain`.
+    actuator : Actuator, optional
+        Design on the plant with this actuator (:func:`lqr_gain`); an
+        actuator without delay and lag designs on the path errors alone.
+    pade_order : int
+        The design model's Pade order of the delay, 1 to 10.
 
     Returns
     -------
     LQRDesign
-        A fresh copy of a design cached per ``(vehicle, v_x, bryson)``
+        A fresh copy of a design cached per ``(vehicle, v_x, bryson, actuator)``
         (all hashable: :class:`Vehicle` is a frozen dataclass), so repeated
         runs with the same controller model solve the Riccati equations once.
 
@@ -690,19 +789,27 @@ def lqr_schedule(vehicle: Vehicle, v_x=SCHEDULE_V_X, *,
         raise OperatingPointError(f"v_x must hold >= 2 increasing speeds in m/s, got "
                                   f"{pts.tolist()}")
     _weights(bryson)  # validate before the cache sees the key
+    if actuator is not None and not isinstance(actuator, Actuator):
+        raise TypeError(f"actuator must be an Actuator or None, got {type(actuator).__name__}")
+    order = check_pade_order(pade_order)
+    known = actuator.without_limits() if _has_dynamics(actuator) else None
     design = _lqr_schedule_cached(vehicle, tuple(pts.tolist()),
-                                  tuple(sorted((bryson or {}).items())))
+                                  tuple(sorted((bryson or {}).items())), known, order)
     # a fresh copy: the cached arrays must not be changed by a caller
-    return LQRDesign(design.gains.copy(), design.points.copy(), dict(design.bryson))
+    return dataclasses.replace(design, gains=design.gains.copy(), points=design.points.copy(),
+                               bryson=dict(design.bryson))
 
 
 @functools.lru_cache(maxsize=64)
-def _lqr_schedule_cached(vehicle: Vehicle, v_x: tuple, bryson: tuple) -> LQRDesign:
-    # Vehicle is a frozen dataclass (hashable); the schedule depends on these inputs only
+def _lqr_schedule_cached(vehicle: Vehicle, v_x: tuple, bryson: tuple, actuator, order: int
+                         ) -> LQRDesign:
+    # Vehicle and Actuator are frozen dataclasses (hashable); the schedule depends on these
+    # inputs only
     bounds = dict(bryson) or None
     pts = np.array(v_x)
-    gains = np.array([lqr_gain(vehicle, v, bryson=bounds)[0] for v in pts])
-    return LQRDesign(gains, pts, dict(BRYSON, **(bounds or {})))
+    gains = np.array([lqr_gain(vehicle, v, bryson=bounds, actuator=actuator,
+                               pade_order=order)[0] for v in pts])
+    return LQRDesign(gains, pts, dict(BRYSON, **(bounds or {})), actuator, order)
 
 
 def state_feedback(vehicle: Vehicle, design: LQRDesign | None = None, *,
@@ -730,6 +837,7 @@ def state_feedback(vehicle: Vehicle, design: LQRDesign | None = None, *,
         .. math:: \delta = \delta_{ff} - K(v_x)(e - e_{ref})
     """
     design = design or lqr_schedule(vehicle)
+    design._path_errors_only("state_feedback")
     # only the sizes and names of this model are used: the gains carry the speed
     full = path_error_model(vehicle, float(design.points[0]), v_x_state=True)
     ctrl, _ = ct.create_statefbk_iosystem(
@@ -884,6 +992,7 @@ def loop_transfer(vehicle: Vehicle, v_x, *, plant: Vehicle | None = None,
     """
     v = check_speed(v_x, single=True)
     design = design or lqr_schedule(vehicle)
+    design._path_errors_only("loop_transfer (lazyveh_ctrl.margins.loop_gain has the actuator)")
     err = path_error_model(plant or vehicle, v)
     k = design.gain(v)
     gain = ct.ss(np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((1, 0)), k[None, :],

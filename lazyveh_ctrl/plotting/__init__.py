@@ -27,6 +27,7 @@ _EXPORTS = {
     "plot_speed_effect": "roads",
     "plot_cross_track_error": "roads",
     "plot_speed_profile": "roads",
+    "plot_margins": "margins",
 }
 
 __all__ = sorted(_EXPORTS)
