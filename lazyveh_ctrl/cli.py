@@ -55,7 +55,7 @@ from .errors import (
     plain_numbers,
 )
 
-__all__ = ["EXIT_NOT_FEASIBLE", "main"]
+__all__ = ["EXIT_DIVERGED", "EXIT_NOT_FEASIBLE", "main"]
 
 #: Exit status of a completed check that says "not feasible".
 EXIT_NOT_FEASIBLE = 3
@@ -68,7 +68,8 @@ exit status:
   2    bad input or unusable output: one line on stderr, no file written (also a full
        disk or a closed pipe on stdout)
   3    not feasible: a completed check says so (road check; follow unless --no-check;
-       steady-state at or above the critical speed)
+       steady-state at or above the critical speed); or diverged: a run of an unstable
+       car (maneuver, follow) grew past the divergence bound, printed as its result
   130  interrupted (Ctrl-C): one line on stderr; reproduce keeps the previous report"""
 
 #: The one unit convention of every command, as ``--help`` states it.
@@ -1584,7 +1585,8 @@ def main(argv=None) -> int:
         0 on success; 2 on bad input or when stdout cannot be written (one
         line on stderr) or a command given without its sub-command (its usage
         on stderr); 3 when a completed
-        check says "not feasible"; 130 when interrupted (Ctrl-C; one line on
+        check says "not feasible", or when a run diverged (its result on
+        stdout: "diverged at t = ... s"); 130 when interrupted (Ctrl-C; one line on
         stderr). An internal failure (a bug) raises, which Python reports
         with a traceback and status 1.
     """
@@ -1608,7 +1610,7 @@ def main(argv=None) -> int:
         with warnings.catch_warnings(), plain_numbers():
             warnings.simplefilter("always", LazyVehWarning)
             warnings.showwarning = log.showwarning
-            status = args.func(args) or 0
+            status = _run_command(args)
         sys.stdout.flush()  # a full disk says so here, not at exit
         log.print()
         return status
@@ -1631,6 +1633,38 @@ def main(argv=None) -> int:
         return _fail(f"lazyveh-ctrl: error: cannot write to stdout: {_one_line(exc)}", 2)
     finally:
         sys.stdout = stdout
+
+
+#: Exit status of a run that diverged (an unstable car without feedback): its result.
+EXIT_DIVERGED = 3
+
+
+def _run_command(args) -> int:
+    """``args.func(args)``; a run that diverged is printed as its result, exit 3.
+
+    A :class:`~lazyveh_ctrl.errors.DivergenceError` is the answer (an unstable
+    car grew past the bound); an
+    :class:`~lazyveh_ctrl.errors.InputDivergenceError` is a stable car driven
+    there by bad input, which ``main`` refuses like any bad input (exit 2).
+    """
+    from .errors import DivergenceError
+
+    try:
+        return args.func(args) or 0
+    except DivergenceError as exc:
+        if isinstance(exc, LazyVehError):
+            raise
+        words = (f"diverged at t = {exc.time:.6g} s: {exc.signal} passed the divergence "
+                 f"bound {exc.bound:g} {exc.unit} ({_show(exc.label)})"
+                 + (f"; {exc.cause}" if exc.cause else ""))
+        if getattr(args, "format", None) == "json":
+            _print_json({"diverged": True, "time": exc.time, "signal": exc.signal,
+                         "bound": exc.bound, "trace": exc.label, "cause": exc.cause,
+                         "message": words,
+                         "units": {"time": "s", "bound": exc.unit}})
+        else:
+            print(words)
+        return EXIT_DIVERGED
 
 
 def _fail(line: str, status: int) -> int:

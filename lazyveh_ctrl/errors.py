@@ -26,6 +26,7 @@ __all__ = [
     "DivergenceError",
     "InfeasibleICRError",
     "InfeasibleRoadError",
+    "InputDivergenceError",
     "LazyVehError",
     "LazyVehWarning",
     "LinearTireWarning",
@@ -458,13 +459,59 @@ class NonMinimumPhaseError(LazyVehError):
     """A model inversion was asked for where the inverted system is unstable."""
 
 
-class DivergenceError(LazyVehError):
-    """A simulation's states passed the divergence bound; the message says why when known.
+class DivergenceError(ArithmeticError):
+    """A simulation's states passed the divergence bound: a result, not a bad input.
 
-    Near or above the critical speed the motion diverges; below it the inputs
-    were beyond the model's range (:func:`lazyveh_ctrl.plant.divergence_cause`).
-    The error keeps the trace's ``label``, the ``time`` [s] and the ``states``
-    ``(v_y, r)`` there.
+    An oversteer car above its critical speed (or within 2 % below it) is
+    unstable, and a run of it without feedback grows until ``|v_y|`` or
+    ``|r|`` passes :data:`lazyveh_ctrl.core.integrate.DIVERGENCE_BOUND`: the
+    inputs were valid and this is the answer, so the error is not a
+    :class:`LazyVehError` (not a :class:`ValueError`): ``except
+    LazyVehError`` does not take an unstable car's divergence for bad input.
+    It is an :class:`ArithmeticError`, Python's base of the results that
+    leave their range (:class:`OverflowError`). The CLI prints it as the
+    run's result ("diverged at t = 3.2 s") and exits 3.
+
+    A stable car driven past the bound by its inputs (a 1000-rad steer, a
+    1 mm radius) raises the subclass :class:`InputDivergenceError`, which
+    is a bad input too. ``except DivergenceError`` takes both; the cause is
+    :func:`lazyveh_ctrl.plant.divergence_cause`.
+
+    Attributes
+    ----------
+    label : str
+        The trace (``"vehicle: maneuver"``).
+    time : float
+        The first output time at which a state was past the bound [s].
+    states : tuple of float
+        ``(v_y, r)`` there [m/s, rad/s].
+    signal : str
+        The state that passed it, ``'v_y'`` or ``'r'`` (the larger).
+    bound : float
+        The bound it passed, in the signal's unit (m/s or rad/s).
+    unit : str
+        That unit.
+    cause : str
+        Why it grew, if the raiser knew the car; else ``''``.
+    """
+
+    label: str = ""
+    time: float = float("nan")
+    states: tuple = (float("nan"), float("nan"))
+    signal: str = ""
+    bound: float = float("nan")
+    unit: str = ""
+    cause: str = ""
+
+
+class InputDivergenceError(LazyVehError, DivergenceError):
+    """A stable car's run passed the divergence bound: its inputs are beyond the model's range.
+
+    Below its critical speed a car cannot diverge by itself; a steer of
+    1000 rad, a 1 mm radius or a huge initial state drove it there. Both a
+    :class:`DivergenceError` (the run passed the bound) and a bad input
+    (:class:`LazyVehError`, a :class:`ValueError`): the CLI prints it as one
+    line on stderr and exits 2.
     """
 
 

@@ -42,6 +42,7 @@ from .core.reprs import short_repr
 from .errors import (
     CriticalSpeedError,
     DivergenceError,
+    InputDivergenceError,
     NearCriticalSpeedWarning,
     OperatingPointError,
     VehicleParameterError,
@@ -327,19 +328,29 @@ def divergence_cause(vehicle: Vehicle, v_x) -> str:
     str
         The cause, in a few words with the speeds.
     """
+    return _divergence_verdict(vehicle, v_x)[1]
+
+
+def _divergence_verdict(vehicle: Vehicle, v_x) -> tuple[bool, str]:
+    """Whether the car diverges by itself (near or above v_c), and :func:`divergence_cause`."""
     v_c = float(critical_speeds(vehicle.params))
     v = float(np.max(v_x))
     if near_critical(v, v_c):
-        return (f"the motion diverges: v_x reaches {v:.6g} m/s, near or above the critical "
-                f"speed {v_c:.6g} m/s of the car")
+        return True, (f"the motion diverges: v_x reaches {v:.6g} m/s, near or above the "
+                      f"critical speed {v_c:.6g} m/s of the car")
     below = (f"below its critical speed {v_c:.6g} m/s" if math.isfinite(v_c)
              else "it has no critical speed")
-    return (f"the car is stable there (v_x up to {v:.6g} m/s, {below}): the inputs (steer, "
-            "curvature or initial state) drive it beyond the model's range")
+    return False, (f"the car is stable there (v_x up to {v:.6g} m/s, {below}): the inputs "
+                   "(steer, curvature or initial state) drive it beyond the model's range")
 
 
 def explain_divergence(error: DivergenceError, vehicles, labels, t, v_x) -> DivergenceError:
     """``error`` with its cause (:func:`divergence_cause`), for the trace it names.
+
+    Near or above its critical speed the car diverges by itself: a
+    :class:`~lazyveh_ctrl.errors.DivergenceError`, the run's result. Below
+    it the inputs drove a stable car past the bound: an
+    :class:`~lazyveh_ctrl.errors.InputDivergenceError`, also a bad input.
 
     Parameters
     ----------
@@ -356,8 +367,9 @@ def explain_divergence(error: DivergenceError, vehicles, labels, t, v_x) -> Dive
 
     i = list(labels).index(error.label) if error.label in labels else 0
     upto = np.asarray(v_x)[i][: int(np.searchsorted(t, error.time, side="right")) or 1]
-    return divergence_error(error.label, error.time, error.states,
-                            divergence_cause(vehicles[i], upto))
+    unstable, cause = _divergence_verdict(vehicles[i], upto)
+    return divergence_error(error.label, error.time, error.states, cause,
+                            kind=DivergenceError if unstable else InputDivergenceError)
 
 
 def _vehicle_label(vehicle: Vehicle) -> str:

@@ -175,22 +175,27 @@ def diverged(time, x, *args):
 diverged.terminal = True
 
 
-def divergence_error(label: str, t: float, states, cause: str | None = None
-                     ) -> DivergenceError:
+def divergence_error(label: str, t: float, states, cause: str | None = None, *,
+                     kind: type = DivergenceError) -> DivergenceError:
     """The error of a run that passed :data:`DIVERGENCE_BOUND` at time ``t`` [s].
 
     ``states`` holds ``(v_y, r)`` there; the message names the larger, and
     ``cause`` (why it grew, :func:`lazyveh_ctrl.plant.divergence_cause`) when
-    the caller knows it. The error keeps ``label``, ``time`` and ``states``,
-    so that a caller who knows the car can add the cause.
+    the caller knows it. The error keeps ``label``, ``time``, ``states``,
+    ``signal``, ``bound``, ``unit`` and ``cause``, so that a caller who knows
+    the car can add the cause; ``kind`` is its class
+    (:class:`~lazyveh_ctrl.errors.InputDivergenceError` for a stable car,
+    :func:`lazyveh_ctrl.plant.explain_divergence`).
     """
     name = "v_y" if abs(states[0]) >= abs(states[1]) else "r"
     unit = "m/s" if name == "v_y" else "rad/s"
-    error = DivergenceError(
+    error = kind(
         f"{label}: {name} passed {DIVERGENCE_BOUND:g} {unit} at t = {t:.6g} s"
         + (f"; {cause}" if cause else ""))
     error.label, error.time, error.states = label, float(t), (float(states[0]),
                                                               float(states[1]))
+    error.signal, error.bound, error.unit = name, float(DIVERGENCE_BOUND), unit
+    error.cause = cause or ""
     return error
 
 
