@@ -60,7 +60,7 @@ from .maneuvers import (
     time_grid,
 )
 from .nonlinear import handling_diagram, nonlinear_steady_state, simulate_nonlinear
-from .plant import steady_state_gains
+from .plant import below_critical, critical_speeds, steady_state_gains
 from .simulation import is_saturating, simulate
 from .tires import TIRE_MODELS, TIRE_RANGES, Tire
 from .vehicle import Vehicle
@@ -89,8 +89,19 @@ COMPARED_OUTPUTS = ("v_y", "r", "a_y", "beta", "kappa", "x_0", "y_0")
 _LAG_BOUND = 2.0  # s, search interval of the least-squares lag
 
 
+def _qss_gains(vehicle: Vehicle, v_x) -> np.ndarray:
+    """:func:`steady_state_gains` where a steady state exists; nan at and above v_c (no QSS)."""
+    v = np.asarray(v_x, dtype=float)
+    steady = below_critical(v, critical_speeds(vehicle.params))
+    if steady.all():
+        return steady_state_gains(vehicle, v)
+    out = np.full(v.shape + (len(OUTPUTS),), np.nan)
+    out[steady] = steady_state_gains(vehicle, v[steady])
+    return out
+
+
 def _qss_signals(vehicle: Vehicle, v_x, delta) -> dict[str, np.ndarray]:
-    s = steady_state_gains(vehicle, v_x)
+    s = _qss_gains(vehicle, v_x)
     out = {name: s[..., i] * delta for i, name in enumerate(("v_y", "r", "beta", "a_y",
                                                              "kappa"))}
     x_0, y_0 = kinematics.steady_state_icr(delta, s[..., 2], s[..., 4])  # (1.78)-(1.79)
@@ -117,6 +128,8 @@ def qss_response(vehicle: Vehicle, maneuver: Maneuver, *, timepts=None) -> ct.Ti
         delta``, ``a_y = S_a delta``, ``beta = S_beta delta``, ``kappa =
         S_kappa delta`` (eqs. 1.21-1.24, 1.40) and the ICR ``x_0, y_0`` of
         eqs. (1.78)-(1.79) (infinite where delta = 0); inputs ``v_x, delta``.
+        At and above an oversteer car's critical speed there is no steady
+        state (:func:`lazyveh_ctrl.plant.below_critical`): nan there.
     """
     t = time_grid([maneuver]) if timepts is None else check_time_grid(timepts)
     v_x, delta = maneuver.inputs(t)
@@ -129,7 +142,7 @@ def qss_response(vehicle: Vehicle, maneuver: Maneuver, *, timepts=None) -> ct.Ti
 
 def _predicted_offsets(vehicle: Vehicle, t, v_x, delta) -> dict[str, np.ndarray]:
     """First-order adiabatic prediction of transient minus QSS for every signal."""
-    s = steady_state_gains(vehicle, v_x)
+    s = _qss_gains(vehicle, v_x)
     xs = np.stack([s[:, 0] * delta, s[:, 1] * delta], axis=-1)       # (n, 2)
     xs_dot = np.gradient(xs, t, axis=0, edge_order=2)
     # Exact derivative where inputs are linear: use one-sided slopes per interval.

@@ -25,12 +25,20 @@ from .errors import (
     check_numbers,
     check_positive,
 )
-from .plant import SPEED_RANGE, check_speed, steady_state_gains
+from .plant import (
+    SPEED_RANGE,
+    below_critical,
+    check_below_critical,
+    check_speed,
+    critical_speeds,
+    steady_state_gains,
+)
 from .vehicle import Vehicle
 
 __all__ = [
     "A_X_MAX",
     "CHAPTER_A_Y_MAX",
+    "DEFAULT_START_NEEDS",
     "MAX_SAMPLES",
     "MAX_TIME",
     "MIN_STEPS",
@@ -233,6 +241,12 @@ def _breakpoints(name: str, pairs, unit: str) -> np.ndarray:
     return p
 
 
+#: Why a maneuver without ``x0`` needs its first speed below the critical speed (the
+#: guard's words, :func:`lazyveh_ctrl.plant.check_below_critical`).
+DEFAULT_START_NEEDS = ("for the default initial state, the steady state at time[0] (give the "
+                       "maneuver an x0 to start elsewhere: x0 = [0, 0, 0, 0, 0] is at rest)")
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Maneuver:
     """Piecewise-linear speed and steer histories.
@@ -248,7 +262,9 @@ class Maneuver:
     x0 : array_like, optional
         Initial state ``(v_y, r, X, Y, psi)`` [m/s, rad/s, m, m, rad]. By
         default the steady state at ``t = time[0]`` at the origin, heading
-        along X, as the chapter does.
+        along X, as the chapter does. An oversteer car at or above its
+        critical speed has no steady state to start from: give ``x0`` (all
+        zeros: at rest, driving straight along X) to run it there.
     name : str
         Label.
     description : str
@@ -455,6 +471,9 @@ class Maneuver:
         """
         if self.x0 is not None:
             return self.x0.copy()
+        check_below_critical(self.v_x[0], critical_speeds(vehicle.params),
+                             who=f"vehicle {vehicle.name or '(unnamed)'}",
+                             why=DEFAULT_START_NEEDS)
         s = steady_state_gains(vehicle, self.v_x[0])
         return np.array([s[0] * self.delta[0], s[1] * self.delta[0], 0.0, 0.0, 0.0])
 
@@ -471,15 +490,18 @@ class Maneuver:
         Returns
         -------
         float
-            The largest QSS ``|a_y|`` at the breakpoints [m/s^2].
+            The largest QSS ``|a_y|`` at the breakpoints [m/s^2] that have a
+            steady state (below an oversteer car's critical speed: above it
+            there is none to check; 0.0 if no breakpoint has one).
 
         Warns
         -----
         LinearTireWarning
             If that exceeds ``a_y_max`` by more than 0.5 %.
         """
-        s_a = steady_state_gains(vehicle, self.v_x, output="a_y")
-        peak = float(np.max(np.abs(s_a * self.delta)))
+        steady = below_critical(self.v_x, critical_speeds(vehicle.params))
+        s_a = steady_state_gains(vehicle, self.v_x[steady], output="a_y")
+        peak = float(np.max(np.abs(s_a * self.delta[steady]), initial=0.0))
         if peak > 1.005 * a_y_max:
             warnings.warn(
                 f"maneuver {self.name or '(unnamed)'}: quasi-steady |a_y| reaches "

@@ -64,9 +64,16 @@ from .core.integrate import (
 )
 from .core.model import state_matrices
 from .errors import MAX_BYTES, DivergenceError, OptionError, check_memory, check_option
-from .maneuvers import Maneuver, check_time_grid, time_grid
+from .maneuvers import DEFAULT_START_NEEDS, Maneuver, check_time_grid, time_grid
 from .nonlinear import is_saturating, nonlinear_engine, simulate_nonlinear
-from .plant import explain_divergence, path_model, path_outputs, steady_state_gains_batch
+from .plant import (
+    check_below_critical,
+    critical_speeds,
+    explain_divergence,
+    path_model,
+    path_outputs,
+    steady_state_gains_batch,
+)
 from .vehicle import Vehicle
 
 if TYPE_CHECKING:
@@ -395,6 +402,9 @@ def _initial_states(cars, mans, params: np.ndarray) -> np.ndarray:
     if default.any():
         v0 = np.array([m.v_x[0] for m in mans])[default]
         d0 = np.array([m.delta[0] for m in mans])[default]
+        rows = np.flatnonzero(default)
+        check_below_critical(v0, critical_speeds(params[default]), why=DEFAULT_START_NEEDS,
+                             who=lambda i: f"vehicle {cars[rows[i]].name or '(unnamed)'}")
         s = steady_state_gains_batch(params[default], v0)
         x0[default, 0] = s[:, 0] * d0
         x0[default, 1] = s[:, 1] * d0
