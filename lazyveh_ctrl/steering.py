@@ -14,7 +14,13 @@ steer history :math:`\delta(t)`; the reference point moves along the road at
     the exact dynamic inverse of the biproper transfer function from
     :math:`\delta` to the path curvature :math:`a_y/v_x^2` (eq. 1.69),
     driven by the road curvature. It is refused where its zeros are not in
-    the open left half plane (they become poles of the inverse).
+    the open left half plane (they become poles of the inverse). It needs
+    no steady state: it exists and is stable above an oversteer car's
+    critical speed too (:func:`inverse_system`).
+
+The static and preview laws steer the car's steady state (:math:`1/S_\kappa`
+and its lag), which an oversteer car has only below its critical speed
+(:data:`STEADY_STATE_LAWS`, :func:`check_law_speed`).
 
 Feedback is a linear quadratic regulator on the path errors of the bicycle
 (:func:`path_error_model`, the error-dynamics form of Rajamani, *Vehicle
@@ -52,6 +58,7 @@ from .errors import (
     check_option,
 )
 from .plant import (
+    below_critical,
     check_below_critical,
     check_speed,
     critical_speeds,
@@ -72,7 +79,9 @@ __all__ = [
     "LAGS",
     "FeedForward",
     "LQRDesign",
+    "STEADY_STATE_LAWS",
     "check_bryson",
+    "check_law_speed",
     "clear_caches",
     "closed_loop_system",
     "curvature_gain",
@@ -107,6 +116,59 @@ BRYSON = {"e_y": 0.02, "e_y_dot": 0.2, "e_psi": 0.02, "e_psi_dot": 0.2, "delta":
 DESIGN_PADE_ORDER = 1
 #: Default scheduling grid of the LQR gains [m/s].
 SCHEDULE_V_X = tuple(float(v) for v in np.arange(4.0, 42.0, 2.0))
+
+
+#: The laws that steer the steady state (1/S_kappa, eq. 1.40, and its lag): they need one,
+#: and an oversteer car has none at or above its critical speed; the inverse law needs none.
+STEADY_STATE_LAWS = ("static", "preview")
+
+
+def check_law_speed(vehicle: Vehicle, v_x, law: str) -> None:
+    r"""Refuse a law that needs a steady state at a speed that has none.
+
+    The static and preview laws (:data:`STEADY_STATE_LAWS`) steer
+    :math:`\kappa/S_\kappa` (eq. 1.40), the steady state of the road's
+    curvature, and the preview reads it a lag ahead; an oversteer car has
+    no steady state at or above its critical speed :math:`v_c` (eq. 1.30).
+    The inverse law needs none (:func:`inverse_system`) and is never refused
+    here.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model.
+    v_x : float or array_like
+        Speed(s) [m/s].
+    law : {'static', 'preview', 'inverse'}
+        The law.
+
+    Raises
+    ------
+    CriticalSpeedError
+        ``law`` needs a steady state and a speed is not below :math:`v_c`
+        (the one guard, :func:`lazyveh_ctrl.plant.check_below_critical`); the
+        message names the law and the inverse law, which runs there.
+    OptionError
+        An unknown ``law``.
+
+    Examples
+    --------
+    >>> from lazyveh_ctrl import Vehicle
+    >>> car = Vehicle.from_preset("oversteer-demo")
+    >>> check_law_speed(car, 33.0, "inverse")
+    >>> check_law_speed(car, 33.0, "static")
+    Traceback (most recent call last):
+    ...
+    lazyveh_ctrl.errors.CriticalSpeedError: v_x must be below the critical speed 27.3861 m/s
+    of vehicle oversteer-demo by a relative 1e-08 for the static law, which steers the
+    steady state ...
+    """
+    check_option("law", law, LAWS)
+    if law in STEADY_STATE_LAWS:
+        check_below_critical(
+            v_x, critical_speeds(vehicle.params), who=f"vehicle {vehicle.name or '(unnamed)'}",
+            why=f"for the {law} law, which steers the steady state (delta = kappa/S_kappa, "
+                "eq. 1.40): there is none at or above it, and the inverse law needs none")
 
 
 def curvature_gain(vehicle: Vehicle, v_x) -> float:
@@ -234,14 +296,33 @@ def inverse_system(vehicle: Vehicle, v_x) -> ct.StateSpace:
 
     Raises
     ------
-    CriticalSpeedError
-        At, above or within :data:`lazyveh_ctrl.plant.CRITICAL_MARGIN` of an
-        oversteer car's critical speed, where :math:`S_\kappa` has its pole
-        (the one guard, :func:`lazyveh_ctrl.plant.check_below_critical`, as
-        the static and preview laws through :func:`curvature_gain`).
     NonMinimumPhaseError
         If a zero of :math:`a_y/\delta` at this speed has real part >= 0
-        (message names the speed and the zeros).
+        (message names the speed and the zeros); the bicycle of eq. (1.14)
+        has none (Notes).
+
+    Notes
+    -----
+    The inverse needs no steady state, so it exists at and above an
+    oversteer car's critical speed :math:`v_c`, and it is stable there. Its
+    poles are the zeros of :math:`P(s) = a_y/(v_x^2\delta)` (eq. 1.69), not
+    its poles: from eq. (1.14) the numerator of :math:`a_y/\delta` is
+    :math:`(C_1/m)\,(s^2 + \frac{C_2 a_2 l}{I_z v_x} s + \frac{C_2 l}{I_z})`,
+    the same polynomial as the numerator of :math:`P`, whose coefficients are
+    all > 0 at every speed: both zeros lie in the open left half plane,
+    :math:`\mathrm{Re}\,z = -C_2 a_2 l/(2 I_z v_x)` and
+    :math:`|z|^2 = C_2 l/I_z`, whatever the sign of the stability factor
+    :math:`K`. The critical speed moves a pole of :math:`P`, which becomes
+    a zero of the inverse: at :math:`v_c` the inverse has a zero at
+    :math:`s = 0` (its DC gain :math:`1/S_\kappa = l(1 + K v_x^2)` is 0 there,
+    finite: no singularity), above it :math:`1/S_\kappa < 0` and the zero is
+    in the right half plane, which makes the inverse non-minimum-phase but
+    not unstable. The oversteer demo car at :math:`1.2\,v_c` (32.86 m/s):
+    plant poles -7.947 and +0.699 1/s, inverse poles (the zeros of
+    :math:`P`) :math:`-1.383 \pm 9.434j` 1/s (``tests/test_above_critical.py``).
+    Feed-forward alone cannot hold the unstable car: a model error excites
+    the plant's pole at +0.699 1/s, which grows (see
+    ``docs/tutorials/path_following.rst``); feedback holds it.
 
     Examples
     --------
@@ -253,9 +334,6 @@ def inverse_system(vehicle: Vehicle, v_x) -> ct.StateSpace:
     True
     """
     v = check_speed(v_x, single=True)
-    check_below_critical(v, critical_speeds(vehicle.params),
-                         who=f"vehicle {vehicle.name or '(unnamed)'}",
-                         why="for the inverse feed-forward (its DC gain is 1/S_kappa, eq. 1.40)")
     inv = invert_biproper(path_curvature_tf(vehicle, v),
                           what=f"a_y/(v_x^2 delta) of vehicle {vehicle.name or '(unnamed)'} "
                                f"at v_x = {v:g} m/s")
@@ -330,7 +408,12 @@ def steady_state_of_curvature(vehicle: Vehicle, v_x: float, kappa: float) -> np.
     r"""Steady state ``(v_y, r)`` of the model driving at curvature ``kappa`` [1/m].
 
     :math:`\delta = \kappa/S_\kappa`, :math:`v_y = S_y\delta`, :math:`r = v_x\kappa`.
+    At or above an oversteer car's critical speed there is none: the model
+    starts at rest, :math:`v_y = r = 0` (the start of a run there,
+    :meth:`lazyveh_ctrl.follow.RunSetup.initial_errors`).
     """
+    if not below_critical(v_x, critical_speeds(vehicle.params)):
+        return np.zeros(2)
     s = steady_state_gains(vehicle, v_x)
     delta = kappa / s[4]
     return np.array([s[0] * delta, s[1] * delta])
@@ -390,6 +473,9 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     ------
     OptionError
         An unknown ``law`` or ``lag``.
+    CriticalSpeedError
+        The static or preview law at or above an oversteer car's critical
+        speed, where there is no steady state (:func:`check_law_speed`).
     """
     check_option("law", law, LAWS)
     check_option("lag", lag, LAGS)
@@ -397,6 +483,7 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
         return _profile_feedforward(vehicle, road, v_x, np.asarray(timepts, dtype=float),
                                     law, lag, substeps)
     v = check_speed(v_x, single=True)
+    check_law_speed(vehicle, v, law)
     t = np.ascontiguousarray(timepts, dtype=float)
     ff = _feedforward_cached(vehicle, road, v, t.tobytes(), law, lag)
     # fresh arrays: the cached ones must not be changed by a caller
@@ -453,21 +540,46 @@ def _feedforward_cached(vehicle: Vehicle, road: Road, v: float, t_bytes: bytes, 
                         lag: str) -> FeedForward:
     # a pure function of hashable inputs (frozen Vehicle and Road, the grid's bytes)
     t = np.frombuffer(t_bytes, dtype=float).copy()
-    s_kappa = curvature_gain(vehicle, v)
     tau = preview_time(vehicle, v, lag) if law == "preview" else 0.0
     # the road's curvature is not known past its end: the last one is held there
     kappa = np.asarray(road.curvature(np.clip(v * (t + tau), 0.0, road.length)), dtype=float)
+    if law == "inverse" and not below_critical(v, critical_speeds(vehicle.params)):
+        return _unstable_inverse(vehicle, v, t, kappa)
     if law == "inverse":
         inv = inverse_system(vehicle, v)
         x0 = -np.linalg.solve(inv.A, inv.B[:, 0] * kappa[0])
         _, delta = foh_response(inv.A, inv.B, inv.C, inv.D, t, kappa[None], x0)
         delta = delta[0]
     else:
-        delta = kappa / s_kappa
+        delta = kappa / curvature_gain(vehicle, v)
     a, b = _matrices(vehicle, v)
     x0 = steady_state_of_curvature(vehicle, v, float(road.curvature(0.0)))
     states, _ = foh_response(a, b[:, None], np.eye(2), np.zeros((2, 1)), t, delta[None], x0)
     return FeedForward(law, v, t, delta, kappa, states[0], states[1], tau)
+
+
+def _unstable_inverse(vehicle: Vehicle, v: float, t: np.ndarray, kappa: np.ndarray
+                      ) -> FeedForward:
+    r"""The inverse law on a model at or above its critical speed: steer and nominal, from rest.
+
+    The model is unstable there, so its response to the steer held between
+    the samples grows at its unstable pole from the hold's own error (below
+    :math:`v_c` that response is the nominal). The inverse in the plant's
+    coordinates, :math:`\dot x = (A - B C/D) x + (B/D)\kappa`, :math:`\delta =
+    (\kappa - C x)/D` with :math:`\kappa_p = C x + D\delta = a_y/v_x^2`,
+    carries the model's states itself: ``x`` is the motion whose path
+    curvature is :math:`\kappa` exactly, and its poles are the zeros of
+    :math:`P` (stable: :func:`inverse_system`). It starts at rest, as the
+    plants do (no steady state), so :math:`\delta(0) = \kappa(0)/D`.
+    """
+    a, b = _matrices(vehicle, v)
+    p = vehicle.params
+    c = np.array([lateral_acceleration(p, v, 1.0, 0.0, 0.0),
+                  lateral_acceleration(p, v, 0.0, 1.0, 0.0)]) / v**2
+    d = float(lateral_acceleration(p, v, 0.0, 0.0, 1.0)) / v**2
+    states, delta = foh_response(a - np.outer(b, c) / d, b[:, None] / d, -c[None, :] / d,
+                                 np.array([[1.0 / d]]), t, kappa[None], np.zeros(2))
+    return FeedForward("inverse", v, t, delta[0], kappa, states[0], states[1], 0.0)
 
 
 # -- feedback ---------------------------------------------------------------

@@ -277,16 +277,19 @@ def test_bryson_bounds_are_checked_once_for_the_design_and_the_options():
 # -- issue 18: the critical speed at the edge ---------------------------------------------------
 
 def test_the_critical_speed_at_the_edge_inverse_system_at_v_c():
-    """Issue 18: inverse_system(car, v_c) returned a StateSpace (DC gain 1/S_kappa = 0)."""
-    from lazyveh_ctrl.errors import CriticalSpeedError
+    """Issue 18 refused inverse_system at v_c (its DC gain 1/S_kappa is 0 there); issue 20
+    item 5 decided from the zeros of a_y/(v_x^2 delta) that the inverse needs no steady
+    state: at, next to and above v_c it is the exact inverse, stable, its DC gain
+    l (1 + K v_x^2) (0 at v_c). tests/test_above_critical.py checks its poles there."""
     from lazyveh_ctrl.plant import critical_speeds
 
     demo = Vehicle.from_preset("oversteer-demo")
     v_c = float(critical_speeds(demo.params))
     for v in (v_c, np.nextafter(v_c, 0.0), np.nextafter(v_c, np.inf), 30.0):
-        with pytest.raises(CriticalSpeedError, match="critical speed 27.3861 m/s of vehicle "
-                                                     "oversteer-demo"):
-            steering.inverse_system(demo, float(v))
+        inv = steering.inverse_system(demo, float(v))
+        assert np.all(inv.poles().real < 0)
+        assert float(ct.dcgain(inv)) == pytest.approx(
+            demo.wheelbase * (1 + demo.stability_factor * float(v) ** 2), abs=1e-9)
     # below it, as before: the exact inverse, DC gain 1/S_kappa (two paths)
     inv = steering.inverse_system(demo, 20.0)
     assert float(ct.dcgain(inv)) * float(steady_state_gains(demo, 20.0, "kappa")) == \

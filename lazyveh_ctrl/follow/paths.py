@@ -44,8 +44,9 @@ def run_open_loop(setup: RunSetup, plants, batch: bool, params):
     x0 = setup.initial_states(params)
     vx = setup.v_x_samples
     delta = setup.feedforward.delta
-    maneuver = ([Maneuver(t, vx, delta, x0=x) for x in x0] if batch
-                else Maneuver(t, vx, delta, x0=x0[0]))
+    name = f"road {setup.road.name or '(unnamed)'}"  # a divergence's label names the road
+    maneuver = ([Maneuver(t, vx, delta, x0=x, name=name) for x in x0] if batch
+                else Maneuver(t, vx, delta, x0=x0[0], name=name))
     # only the states: the outputs are computed once, from them, in the metrics step
     resp = simulate(plants if batch else plants[0], maneuver, timepts=t, engine=opts.engine,
                     solve_ivp_kwargs=opts.solve_ivp_kwargs, outputs=list(PATH_STATES))

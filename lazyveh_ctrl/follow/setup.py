@@ -20,7 +20,9 @@ from ..core.reprs import short_repr
 from ..errors import InfeasibleRoadError, ManeuverError, check_memory, check_positive
 from ..feasibility import FeasibilityReport, check_feasibility
 from ..plant import (
+    below_critical,
     check_speed,
+    critical_speeds,
     steady_state_gains,
     steady_state_gains_batch,
     validated_speeds,
@@ -196,7 +198,9 @@ class RunSetup:
         :math:`\kappa_0` (eqs. (1.21), (1.40), from
         :func:`lazyveh_ctrl.plant.steady_state_gains_batch`; zero on a road
         that starts straight, at any speed), on the road, and :math:`e_\psi =
-        -\arctan(v_y/v_x)` or 0 by ``options.initial_heading``.
+        -\arctan(v_y/v_x)` or 0 by ``options.initial_heading``. A plant at or
+        above its critical speed has no steady state: it starts at rest on
+        the road, :math:`v_y = r = 0`, heading along it.
 
         Parameters
         ----------
@@ -208,19 +212,16 @@ class RunSetup:
         ndarray, shape (n, 5)
             [m/s, rad/s, m, rad, m].
 
-        Raises
-        ------
-        CriticalSpeedError
-            A plant at or above its critical speed on a road that starts curved.
         """
         p = np.atleast_2d(np.asarray(params, dtype=float))
         v = self.v_x
         k0 = float(self.road.curvature(0.0))
         out = np.zeros((p.shape[0], 5))
-        if k0 != 0.0:
-            gains = steady_state_gains_batch(p, np.full(p.shape[0], v))
+        steady = below_critical(v, critical_speeds(p))  # the others start at rest
+        if k0 != 0.0 and steady.any():
+            gains = steady_state_gains_batch(p[steady], np.full(int(steady.sum()), v))
             delta = k0 / gains[:, 4]
-            out[:, 0], out[:, 1] = gains[:, 0] * delta, gains[:, 1] * delta
+            out[steady, 0], out[steady, 1] = gains[:, 0] * delta, gains[:, 1] * delta
         if self.options.initial_heading == "course":
             out[:, 3] = -np.arctan2(out[:, 0], v)
         return out
@@ -312,6 +313,8 @@ def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOption
     """:func:`prepare_follow` at a constant, validated speed ``v`` [m/s]."""
     # the run's size first: the road check samples the road too, and runs with check=False
     _check_run_size(road, v, opts.dt, _n_plants(plant))
+    # before the road check: its "check=False to simulate anyway" must be true
+    steering.check_law_speed(vehicle, v, opts.law)
     report = check_feasibility(vehicle, road, v, plant=plant, **dataclasses.asdict(opts.limits))
     _refuse_infeasible(opts, report, vehicle, road, f"v_x = {v:g} m/s")
     tau = steering.preview_time(vehicle, v, opts.lag) if opts.law == "preview" else 0.0
