@@ -1206,7 +1206,9 @@ def _register_roads(sub):
                     "(--plant-vehicle, default the same car). Before it simulates, the "
                     "nominal road check (road check, on the controller's model, with the "
                     "a_y limit of the plant's tire) must say feasible, unless --no-check; it "
-                    "says nothing else about the plant.")
+                    "says nothing else about the plant. An unstable run without feedback "
+                    "(above an oversteer car's critical speed) ends where it diverges: "
+                    "'diverged at t = ... s', exit 3.")
     p.add_argument("--road", required=True, type=_nonempty,
                    help="chapter-road-1, chapter-road-2, s-curve or a road TOML file "
                         "(no default)")
@@ -1214,7 +1216,8 @@ def _register_roads(sub):
     p.add_argument("--law", choices=LAWS, default="static",
                    help="feed-forward steering law: 'static' delta = kappa/S_kappa (eq. 1.40), "
                         "'preview' (the same, looked ahead by the lag), 'inverse' (model "
-                        "inversion) (default: static)")
+                        "inversion; the one that runs above an oversteer car's critical "
+                        "speed, where there is no steady state) (default: static)")
     p.add_argument("--feedback", choices=[f or "none" for f in FEEDBACKS], default="none",
                    help="feedback on the path errors: 'lqr' (gain-scheduled LQR) or 'none' "
                         "(open loop) (default: none)")

@@ -286,3 +286,23 @@ def _below_critical_line(path):
     func = next(n for n in tree.body if isinstance(n, ast.FunctionDef)
                 and n.name == "below_critical")
     return next(n.lineno for n in ast.walk(func) if isinstance(n, ast.Compare))
+
+
+def test_cli_follow_the_worn_plant_through_plant_vehicle_diverges_lqr_holds_it(capsys, tmp_path):
+    """The goal's plant through --plant-vehicle: the inverse alone diverges (the run's
+    result, exit 3, at the library's time), inverse + LQR keeps it within 0.5 m."""
+    path = tmp_path / "worn.toml"
+    path.write_text("[vehicle]\n" + "".join(
+        f"{k} = {getattr(WORN, k)!r}\n" for k in ("mass", "a1", "a2", "yaw_inertia",
+                                                    "cornering_stiffness_front",
+                                                    "cornering_stiffness_rear")))
+    base = ["follow", "--preset", "oversteer-demo", "--plant-vehicle", path, "--road",
+            "chapter-road-2", "--vx", repr(V_GOAL), "--law", "inverse", "--no-check",
+            "--dt", 0.05, "--format", "json"]
+    code, out, err = _cli(capsys, base)
+    got = json.loads(out)
+    assert (code, err) == (3, "") and got["diverged"] is True
+    assert 9.0 < got["time"] < 12.0 and got["signal"] == "v_y"
+    code, out, err = _cli(capsys, [*base, "--feedback", "lqr"])
+    got = json.loads(out)
+    assert code == 0 and got["max_cross_track_error"] < 0.5 and not got["left_road"]
