@@ -592,14 +592,10 @@ class Road:
             raise RoadQueryError(f"x, y (and s_guess, psi) must have shapes that broadcast, got "
                                  f"{', '.join(map(str, shapes))}") from None
         if s_guess is None:
-            ds = min(1.0, self.length / 50.0)
-            s, d, th = geometry.project(self.pieces, x, y, ds=ds)
+            s, d, th = geometry.project(self.pieces, x, y)
         else:
             window = _real("Road.project", "window", window, "m", True)
-            s, d, th = geometry.project(
-                self.pieces, x, y, s_guess - window, s_guess + window,
-                n_samples=max(65, int(math.ceil(2.0 * window)) + 1),
-            )  # fmt: skip
+            s, d, th = geometry.project(self.pieces, x, y, s_guess - window, s_guess + window)
         err = None if psi is None else _scalar(geometry.wrap_angle(np.asarray(psi) - th))
         return Projection(_scalar(s), _scalar(d), err)
 

@@ -229,14 +229,16 @@ def test_projection_recovers_normal_offset(name, d):
     np.testing.assert_allclose(p.lateral_offset, d, atol=1e-9)
     np.testing.assert_allclose(p.heading_error, 0.1, atol=1e-12)
     # Without a guess the nearest point wins; road 1's R2 arc comes back within
-    # about 4 m of its clothoid start, so there it may lie on the other branch.
+    # about 4 m of its clothoid start (and crosses it near s = 291 m), so there it lies
+    # on the other branch, strictly nearer.
     g = road.project(px, py)
     gx, gy = road.position(g.s)
     dist = np.hypot(px - gx, py - gy)
     assert np.all(dist <= abs(d) + 1e-9)
     np.testing.assert_allclose(np.abs(g.lateral_offset), dist, atol=1e-9)
     same = np.abs(g.s - s) < 1.0
-    assert same.sum() >= len(s) - 1
+    assert same.sum() >= len(s) - 2
+    assert np.all(dist[~same] < abs(d) - 0.1)
     np.testing.assert_allclose(g.lateral_offset[same], d, atol=1e-9)
 
 
@@ -666,8 +668,13 @@ def test_api_errors_that_escape_the_hierarchy_road_queries():
     with pytest.raises(RoadQueryError, match="shapes that broadcast"):
         road.project([0.0, 1.0], [0.0, 1.0, 2.0])
     # the limits themselves are queries: the tangent extension, the far point
+    # (the nearest point of the whole road is the foot on its end tangent)
     far = road.project(1e12, 0.0)
-    assert math.isfinite(far.s) and abs(far.lateral_offset) > 9e11
+    end = road.evaluate(road.length)
+    c, s = math.cos(float(end.heading)), math.sin(float(end.heading))
+    ex, ey = 1e12 - float(end.x), -float(end.y)
+    assert far.s == pytest.approx(road.length + ex * c + ey * s, rel=1e-12)
+    assert far.lateral_offset == pytest.approx(ey * c - ex * s, rel=1e-12)
     assert float(road.evaluate(road.length + 1e3).kappa) == 0.0  # the straight end tangent
     assert float(road.evaluate(road.length - 1.0).kappa) == pytest.approx(1 / 80)
     # a query at one arc length shows its values (the repr of 0-d arrays)

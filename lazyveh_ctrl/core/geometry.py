@@ -281,36 +281,242 @@ def _evaluate_one(pieces, s):
     return x, y, theta, np.asarray(k0 + c * u if ext == 0.0 else 0.0)
 
 
-def _refine(pieces, px, py, s, lo, hi, iterations=40):
-    # Safeguarded Newton on f(s) = (P(s) - p) . T(s); f'(s) = 1 - kappa d.
+#: Clothoids are cut into sub-pieces of at most this length [m] ...
+_SUB_LENGTH = 16.0
+#: ... and this heading change [rad], for :func:`project`, at most _SUB_MAX per piece.
+_SUB_TURN = 0.25
+_SUB_MAX = 64
+#: Point-element pairs per block of :func:`project` (bounds its temporaries).
+_PAIR_BLOCK = 1 << 17
+#: Sub-intervals a clothoid interval of undecided convexity is cut into, and most cuts.
+_SPLIT = 4
+_DEPTH = 24
+#: Most Newton steps on a clothoid interval.
+_NEWTON_STEPS = 60
+#: Curvature [1/m] below which the projection takes an arc for a line.
+_LINE_KAPPA = 1e-100
+
+
+class _Elements(NamedTuple):
+    # the chain cut for the exact projection, in s order: the start tangent (a ray),
+    # every line and arc whole, every clothoid in sub-pieces, the end tangent
+    sa: np.ndarray  # start arc length [m] (-inf for the start ray)
+    sb: np.ndarray  # end arc length [m] (inf for the end ray)
+    piece: np.ndarray  # the piece evaluate() uses for it
+    clothoid: np.ndarray  # True: a clothoid sub-piece
+    base: np.ndarray  # arc length [m] of the local frame's origin: a line or arc's start
+    bx: np.ndarray  # the local frame's origin [m] (a clothoid sub-piece's start)
+    by: np.ndarray
+    bc: np.ndarray  # cos and sin of the heading there
+    bs: np.ndarray
+    kappa: np.ndarray  # curvature of a line or arc [1/m]
+    ex: np.ndarray  # a clothoid sub-piece's end [m] and the cos, sin of its heading
+    ey: np.ndarray
+    ec: np.ndarray
+    es: np.ndarray
+
+
+def _elements(pieces) -> _Elements:
+    n = pieces.s0.size
+    total = float(pieces.s0[-1] + pieces.length[-1])
+    turn = np.abs(pieces.kappa0) * pieces.length + 0.5 * np.abs(pieces.rate) * pieces.length**2
+    cuts = np.where(pieces.rate == 0.0, 1, np.clip(np.maximum(
+        np.ceil(pieces.length / _SUB_LENGTH), np.ceil(turn / _SUB_TURN)), 1, _SUB_MAX))
+    cuts = cuts.astype(int)
+    j = np.arange(cuts.sum()) - np.repeat(np.cumsum(cuts) - cuts, cuts)
+    m = np.repeat(cuts, cuts)
+    s0, ln = np.repeat(pieces.s0, cuts), np.repeat(pieces.length, cuts)
+    # a piece's last sub-piece ends where the next piece starts, to the bit
+    end = np.where(j + 1 == m, np.append(pieces.s0[1:], total)[np.repeat(np.arange(n), cuts)],
+                   s0 + (j + 1) / m * ln)
+    sa = np.concatenate(([-np.inf], s0 + j / m * ln, [total]))
+    sb = np.concatenate(([0.0], end, [np.inf]))
+    piece = np.concatenate(([0], np.repeat(np.arange(n), cuts), [n - 1]))
+    clothoid = np.concatenate(([False], np.repeat(pieces.rate != 0.0, cuts), [False]))
+    base = np.concatenate(([0.0], np.where(clothoid[1:-1], sa[1:-1], s0), [total]))
+    kappa = np.where(clothoid, 0.0, pieces.kappa0[piece])
+    kappa[[0, -1]] = 0.0
+    bx, by, bth, _ = evaluate(pieces, base, index=piece)
+    ex, ey, eth, _ = evaluate(pieces, np.where(clothoid, sb, base), index=piece)
+    return _Elements(sa, sb, piece, clothoid, base, bx, by, np.cos(bth), np.sin(bth), kappa,
+                     ex, ey, np.cos(eth), np.sin(eth))
+
+
+def _merge_best(best_g, best_s, pt, g, s):
+    # the nearest of candidates (pt ascending) into the running best, ties to the first
+    if pt.size == 0:
+        return
+    starts = np.flatnonzero(np.r_[True, pt[1:] != pt[:-1]])
+    gmin = np.minimum.reduceat(g, starts)
+    idx = np.flatnonzero(g == np.repeat(gmin, np.diff(np.r_[starts, pt.size])))
+    first = idx[np.r_[True, pt[idx[1:]] != pt[idx[:-1]]]]
+    p = pt[first]
+    better = g[first] < best_g[p]
+    best_g[p[better]] = g[first][better]
+    best_s[p[better]] = s[first][better]
+
+
+def _analytic(el, e, px, py, sa, sb):
+    # nearest point of a line or arc over [sa, sb] in closed form: the circle's nearest
+    # point when the interval holds it (g is unimodal on the circle), else an end
+    c, s = el.bc[e], el.bs[e]
+    dx, dy = px - el.bx[e], py - el.by[e]
+    xi, eta = dx * c + dy * s, dy * c - dx * s
+    k = el.kappa[e]
+    ua, ub = sa - el.base[e], sb - el.base[e]
+
+    def g(u):
+        half = 0.5 * k * u
+        chord = u * np.sinc(half / np.pi)
+        return (xi - chord * np.cos(half)) ** 2 + (eta - chord * np.sin(half)) ** 2
+
+    u = np.clip(xi, ua, ub)
+    # below _LINE_KAPPA an arc is a line to round-off (its sagitta over 1e12 m < 1e-76 m)
+    arc = np.abs(k) > _LINE_KAPPA
+    if arc.any():
+        ka = k[arc]
+        u0 = np.arctan2(ka * xi[arc], 1.0 - ka * eta[arc]) / ka
+        period = 2.0 * np.pi / np.abs(ka)
+        uc = u0 + np.ceil((ua[arc] - u0) / period) * period
+        inside = uc <= ub[arc]
+        ga, gb = g(np.where(arc, ua, 0.0))[arc], g(np.where(arc, ub, 0.0))[arc]
+        u[arc] = np.where(inside, uc, np.where(gb < ga, ub[arc], ua[arc]))
+    # an end of the interval is returned as given (a window's end to the bit)
+    return np.where(u == ua, sa, np.where(u == ub, sb, el.base[e] + u)), g(u)
+
+
+def _ends(px, py, x, y, c, s):
+    # squared distance g, slope f = g'/2 and normal offset d of points from road points
+    dx, dy = x - px, y - py
+    return dx * dx + dy * dy, dx * c + dy * s, dx * s - dy * c
+
+
+def _convexity(pieces, piece, sa, sb, a, b):
+    # -1 concave, 1 convex, 0 undecided over [sa, sb], with a = (g, f, d) at sa, b at sb.
+    # g'' = 1 - kappa d; |d'| = |kappa f| <= kappa_max r and r <= (r_a + r_b + l)/2 on the
+    # interval, so d lies within (d_a + d_b)/2 -+ kappa_max (r_a + r_b + l) l / 4: kappa d
+    # is bilinear on that box, its extremes at the corners (sign-aware: a point on the
+    # convex side gives kappa d <= 0)
+    k0, c, s0 = pieces.kappa0[piece], pieces.rate[piece], pieces.s0[piece]
+    ka, kb = k0 + c * (sa - s0), k0 + c * (sb - s0)
+    ln = sb - sa
+    ra, rb = np.sqrt(a[0]), np.sqrt(b[0])
+    spread = 0.25 * np.maximum(np.abs(ka), np.abs(kb)) * (ra + rb + ln) * ln
+    dm = 0.5 * (a[2] + b[2])
+    corners = (ka * (dm - spread), ka * (dm + spread), kb * (dm - spread), kb * (dm + spread))
+    hi, lo = np.maximum.reduce(corners), np.minimum.reduce(corners)
+    return np.where(hi < 1.0, 1, np.where(lo > 1.0, -1, 0)), 0.5 * (ra + rb - ln)
+
+
+def _newton(pieces, piece, px, py, lo, hi, fa, fb, tol):
+    # bracketed Newton on f over a convex interval with f(lo) < 0 < f(hi): one root
+    s = lo + (hi - lo) * (fa / (fa - fb))
     lo, hi = lo.copy(), hi.copy()
+    active = np.arange(s.size)
+    for _ in range(_NEWTON_STEPS):
+        sa = s[active]
+        x, y, th, k = evaluate(pieces, sa, index=piece[active])
+        _, f, d = _ends(px[active], py[active], x, y, np.cos(th), np.sin(th))
+        la = np.where(f < 0.0, sa, lo[active])
+        ha = np.where(f > 0.0, sa, hi[active])
+        lo[active], hi[active] = la, ha
+        fp = 1.0 - k * d
+        new = sa - f / np.where(fp > 0.0, fp, 1.0)
+        new = np.where((fp > 0.0) & (new >= la) & (new <= ha), new, 0.5 * (la + ha))
+        done = (np.abs(new - sa) <= tol) | (f == 0.0)
+        s[active] = np.where(f == 0.0, sa, new)
+        active = active[~done]
+        if active.size == 0:
+            break
+    x, y, _, _ = evaluate(pieces, s, index=piece)
+    return s, (x - px) ** 2 + (y - py) ** 2
+
+
+def _nearest_block(pieces, el, px, py, lo, hi, first, count, tol):
+    n = px.size
+    pt = np.repeat(np.arange(n), count)
+    e = np.repeat(first, count) + np.arange(pt.size) - np.repeat(np.cumsum(count) - count, count)
+    sa, sb = np.maximum(lo[pt], el.sa[e]), np.minimum(hi[pt], el.sb[e])
+    best_g, best_s = np.full(n, np.inf), np.zeros(n)
+    cl = el.clothoid[e]
+    an = np.flatnonzero(~cl)
+    s_an, g_an = _analytic(el, e[an], px[pt[an]], py[pt[an]], sa[an], sb[an])
+    cl = np.flatnonzero(cl)
+    if cl.size == 0:
+        _merge_best(best_g, best_s, pt[an], g_an, s_an)
+        return best_s
+    # clothoid sub-pieces: their ends (a node, or the window's end inside them)
+    q, ec = pt[cl], e[cl]
+    sa, sb = sa[cl], sb[cl]
+    wl, wh = lo[q] > el.sa[ec], hi[q] < el.sb[ec]
+    ends = {}
+    for name, s_end, inner, node in (("a", sa, wl, (el.bx, el.by, el.bc, el.bs)),
+                                     ("b", sb, wh, (el.ex, el.ey, el.ec, el.es))):
+        x, y, c, s = (v[ec] for v in node)
+        i = np.flatnonzero(inner)
+        if i.size:
+            xi, yi, th, _ = evaluate(pieces, s_end[i], index=el.piece[ec[i]])
+            x[i], y[i], c[i], s[i] = xi, yi, np.cos(th), np.sin(th)
+        ends[name] = _ends(px[q], py[q], x, y, c, s)
+    # candidates in point order: every end, then the lines' and arcs' nearest points
+    order = np.argsort(np.concatenate((pt[an], q, q)), kind="stable")
+    _merge_best(best_g, best_s, np.concatenate((pt[an], q, q))[order],
+                np.concatenate((g_an, ends["a"][0], ends["b"][0]))[order],
+                np.concatenate((s_an, sa, sb))[order])
+    piece = el.piece[ec]
+    a, b = ends["a"], ends["b"]
+    for _ in range(_DEPTH):
+        shape, bound = _convexity(pieces, piece, sa, sb, a, b)
+        keep = bound <= np.sqrt(best_g[q])
+        root = np.flatnonzero(keep & (shape == 1) & (a[1] < 0.0) & (b[1] > 0.0))
+        if root.size:
+            s_r, g_r = _newton(pieces, piece[root], px[q[root]], py[q[root]], sa[root],
+                               sb[root], a[1][root], b[1][root], tol)
+            _merge_best(best_g, best_s, q[root], g_r, s_r)
+        cut = np.flatnonzero(keep & (shape == 0) & (sb > sa))
+        if cut.size == 0:
+            break
+        # undecided: cut in _SPLIT, the new nodes are candidates too
+        q, piece = np.repeat(q[cut], _SPLIT), np.repeat(piece[cut], _SPLIT)
+        frac = np.tile(np.arange(_SPLIT + 1) / _SPLIT, cut.size).reshape(cut.size, -1)
+        grid = sa[cut, None] + (sb[cut] - sa[cut])[:, None] * frac
+        grid[:, -1] = sb[cut]
+        inner = grid[:, 1:-1].ravel()
+        x, y, th, _ = evaluate(pieces, inner, index=np.repeat(piece[::_SPLIT], _SPLIT - 1))
+        mid = _ends(px[q[::_SPLIT]].repeat(_SPLIT - 1), py[q[::_SPLIT]].repeat(_SPLIT - 1),
+                    x, y, np.cos(th), np.sin(th))
+        _merge_best(best_g, best_s, q[::_SPLIT].repeat(_SPLIT - 1), mid[0], inner)
+        nodes = [np.empty((cut.size, _SPLIT + 1)) for _ in range(3)]
+        for v, va, vb, vm in zip(nodes, a, b, mid, strict=True):
+            v[:, 0], v[:, -1] = va[cut], vb[cut]
+            v[:, 1:-1] = vm.reshape(cut.size, _SPLIT - 1)
+        a = tuple(v[:, :-1].ravel() for v in nodes)
+        b = tuple(v[:, 1:].ravel() for v in nodes)
+        sa, sb = grid[:, :-1].ravel(), grid[:, 1:].ravel()
+    return best_s
+
+
+def _nearest(pieces, px, py, lo, hi):
+    # arc length of the nearest point of the chain over [lo, hi], per point (see project)
+    el = _elements(pieces)
     total = float(pieces.s0[-1] + pieces.length[-1])
     tol = 1e-12 * max(total, 1.0)
-    for _ in range(iterations):
-        x, y, th, k = evaluate(pieces, s)
-        cos, sin = np.cos(th), np.sin(th)
-        f = (x - px) * cos + (y - py) * sin
-        d = (py - y) * cos - (px - x) * sin
-        fp = 1.0 - k * d
-        lo = np.where(f < 0.0, s, lo)
-        hi = np.where(f > 0.0, s, hi)
-        safe_fp = np.where(fp > 0.0, fp, 1.0)
-        step = np.where(fp > 0.0, -f / safe_fp, -f)
-        new = s + step
-        outside = ~((new >= lo) & (new <= hi))
-        bracketed = np.isfinite(lo) & np.isfinite(hi)
-        new = np.where(outside & bracketed, 0.5 * (lo + hi), new)
-        done = np.all(np.abs(new - s) <= tol)
-        s = new
-        if done:
-            break
-    x, y, th, _ = evaluate(pieces, s)
-    d = (py - y) * np.cos(th) - (px - x) * np.sin(th)
-    return s, d, th
+    first = np.searchsorted(el.sb, lo, side="left")
+    count = np.searchsorted(el.sa, hi, side="right") - first
+    cum = np.cumsum(count)
+    s = np.empty(px.size)
+    start = 0
+    while start < px.size:
+        done = cum[start - 1] if start else 0
+        stop = max(start + 1, int(np.searchsorted(cum, done + _PAIR_BLOCK, side="right")))
+        b = slice(start, stop)
+        s[b] = _nearest_block(pieces, el, px[b], py[b], lo[b], hi[b], first[b], count[b], tol)
+        start = stop
+    return s
 
 
-def project(pieces: Pieces, px, py, s_lo=None, s_hi=None, n_samples=65, ds=1.0):
-    """Arc length, signed lateral offset and road heading of the nearest road point.
+def project(pieces: Pieces, px, py, s_lo=None, s_hi=None):
+    r"""Arc length, signed lateral offset and road heading of the nearest road point.
 
     Parameters
     ----------
@@ -318,46 +524,54 @@ def project(pieces: Pieces, px, py, s_lo=None, s_hi=None, n_samples=65, ds=1.0):
     px, py : array_like
         Points [m].
     s_lo, s_hi : array_like, optional
-        Per-point search window [m]; sampled with ``n_samples`` points, then
-        refined. Without a window the whole chain is searched (k-d tree over
-        samples ``ds`` apart [m]).
-    n_samples : int
-        Samples per window.
-    ds : float
-        Sample spacing of the global search [m].
+        Per-point search window [m]: the nearest point of the chain over ``[s_lo,
+        s_hi]`` (an end of the window where it is nearest). Without a window the
+        whole chain with its end tangents is searched.
 
     Returns
     -------
     s, d, theta : ndarray
         Arc length [m] of the foot point, offset [m] along the left normal
         (left positive) and road heading there [rad].
-    """
-    # Imported here: road checks and evaluation need no KD-tree (a fast CLI start).
-    from scipy.spatial import cKDTree
 
+    Notes
+    -----
+    The global minimum of :math:`g(s) = |P(s) - p|^2` over the window, the
+    same for a point alone or in any batch (every operation is per point;
+    ties go to the smaller arc length). The window is cut into the chain's
+    elements: the end tangents, lines and arcs whole, clothoids in sub-pieces
+    of at most 16 m and 0.25 rad.
+
+    - On a line the foot point is the clamped orthogonal projection; on an arc
+      of curvature :math:`\kappa` from the pose :math:`(P_0, \theta_0)`, with
+      :math:`(\xi, \eta)` the point in that frame, the circle's nearest point
+      is at :math:`\kappa u = \operatorname{atan2}(\kappa\xi, 1 - \kappa\eta)`
+      (mod :math:`2\pi`), and since :math:`g` is unimodal on the circle the
+      arc's nearest point is that one if the interval holds it, else an end.
+    - On a clothoid interval :math:`g'' = 1 - \kappa d` (:math:`d` the offset
+      along the normal) is bounded from the values at the ends: :math:`|d'| =
+      |\kappa f| \le \kappa_{max} r`. Where the bound shows :math:`g` convex
+      and :math:`g'` changes sign, a bracketed Newton finds the one minimum;
+      where it shows :math:`g` concave, the minimum is an end; an interval
+      that cannot hold a point nearer than the best so far (its points lie
+      within :math:`(r_a + r_b - l)/2` of the point, an ellipse with foci at
+      its ends) is dropped; the others are cut in four, up to 24 times.
+    """
     px, py = np.broadcast_arrays(np.asarray(px, dtype=float), np.asarray(py, dtype=float))
     shape = px.shape
     px, py = px.ravel(), py.ravel()
     if s_lo is None:
-        total = float(pieces.s0[-1] + pieces.length[-1])
-        grid = np.linspace(0.0, total, max(3, int(np.ceil(total / ds)) + 1))
-        gx, gy, _, _ = evaluate(pieces, grid)
-        _, i = cKDTree(np.column_stack((gx, gy))).query(np.column_stack((px, py)))
-        s = grid[i]
-        lo = np.where(i > 0, grid[np.maximum(i - 1, 0)], -np.inf)
-        hi = np.where(i < grid.size - 1, grid[np.minimum(i + 1, grid.size - 1)], np.inf)
+        lo, hi = np.full(px.size, -np.inf), np.full(px.size, np.inf)
     else:
-        s_lo = np.broadcast_to(np.asarray(s_lo, dtype=float), shape).ravel()
-        s_hi = np.broadcast_to(np.asarray(s_hi, dtype=float), shape).ravel()
-        frac = np.linspace(0.0, 1.0, n_samples)
-        grid = s_lo[:, None] + (s_hi - s_lo)[:, None] * frac[None, :]
-        gx, gy, _, _ = evaluate(pieces, grid)
-        i = np.argmin((gx - px[:, None]) ** 2 + (gy - py[:, None]) ** 2, axis=1)
-        rows = np.arange(px.size)
-        s = grid[rows, i]
-        lo = np.where(i > 0, grid[rows, np.maximum(i - 1, 0)], -np.inf)
-        hi = np.where(i < n_samples - 1, grid[rows, np.minimum(i + 1, n_samples - 1)], np.inf)
-    s, d, th = _refine(pieces, px, py, s, lo, hi)
+        lo = np.broadcast_to(np.asarray(s_lo, dtype=float), shape).ravel()
+        hi = np.broadcast_to(np.asarray(s_hi, dtype=float), shape).ravel()
+    s = _nearest(pieces, px, py, lo, hi)
+    x, y, th, _ = evaluate(pieces, s)
+    d = (py - y) * np.cos(th) - (px - x) * np.sin(th)
+    # at a window's end the foot point is no normal foot: the offset is the distance
+    end = (s == lo) | (s == hi)
+    if end.any():
+        d[end] = np.where(d[end] < 0.0, -1.0, 1.0) * np.hypot(px[end] - x[end], py[end] - y[end])
     return s.reshape(shape), d.reshape(shape), th.reshape(shape)
 
 
@@ -370,9 +584,15 @@ def _near_block(pieces, px, py, s_guess, window, kappa_max, iterations):
     tol = 1e-12 * max(total, 1.0)
     s = s_guess.copy()
     lo, hi = s_guess - window, s_guess + window
-    active = np.arange(px.size)
+    # a foot point within the window is within the window of the guess's road point, so
+    # |d| >= r - window there: a point with (r + window) kappa_max >= 1 cannot pass the
+    # convexity test below, and goes to the exact search at once
+    x, y, _, _ = evaluate(pieces, s)
+    active = np.flatnonzero((np.hypot(px - x, py - y) + window) * kappa_max < 1.0)
     converged = np.zeros(px.size, dtype=bool)
     for _ in range(iterations):
+        if active.size == 0:
+            break
         sa, pxa, pya = s[active], px[active], py[active]
         x, y, th, k = evaluate(pieces, sa)
         cos, sin = np.cos(th), np.sin(th)
@@ -388,8 +608,6 @@ def _near_block(pieces, px, py, s_guess, window, kappa_max, iterations):
         s[active] = new
         converged[active[done]] = True
         active = active[~done]
-        if active.size == 0:
-            break
     x, y, th, _ = evaluate(pieces, s)
     d = (py - y) * np.cos(th) - (px - x) * np.sin(th)
     # The squared distance g(s) = |P(s) - p|^2 / 2 has g'' = 1 - kappa (p - P).N >=
@@ -397,12 +615,10 @@ def _near_block(pieces, px, py, s_guess, window, kappa_max, iterations):
     # that bound g is strictly convex there and the Newton root is the window's minimum.
     ok = converged & (np.abs(s - s_guess) < window - 1e-6) \
         & ((np.abs(d) + 2.0 * window) * kappa_max < 1.0)
-    bad = np.nonzero(~ok)[0]
-    n_samples = max(65, int(np.ceil(2.0 * window)) + 1)
-    for i in range(0, bad.size, _NEAR_BLOCK // n_samples):
-        b = bad[i:i + _NEAR_BLOCK // n_samples]
-        s[b], d[b], th[b] = project(pieces, px[b], py[b], s_guess[b] - window,
-                                    s_guess[b] + window, n_samples=n_samples)
+    bad = np.flatnonzero(~ok)
+    if bad.size:
+        s[bad], d[bad], th[bad] = project(pieces, px[bad], py[bad], s_guess[bad] - window,
+                                          s_guess[bad] + window)
     return s, d, th
 
 
@@ -438,8 +654,10 @@ def project_near(pieces: Pieces, px, py, s_guess, window=30.0, iterations=50):
     :math:`(|d| + 2w)\kappa_{max} < 1` (:math:`w` the window) the squared
     distance is strictly convex over the window, so the root is the window's
     nearest point, the one :func:`project` finds; a point that does not meet
-    this, does not converge or leaves the window is projected by the sampled
-    search of :func:`project` instead.
+    this, does not converge or leaves the window is projected by the exact
+    search of :func:`project` instead (at once where :math:`(r + w)\kappa_{max}
+    \ge 1`, :math:`r` the distance to the guess's road point: its foot point
+    could not pass the test).
     """
     px, py, sg = np.broadcast_arrays(np.asarray(px, dtype=float), np.asarray(py, dtype=float),
                                      np.asarray(s_guess, dtype=float))
