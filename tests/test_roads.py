@@ -679,3 +679,96 @@ def test_api_errors_that_escape_the_hierarchy_road_queries():
     assert float(road.evaluate(road.length - 1.0).kappa) == pytest.approx(1 / 80)
     # a query at one arc length shows its values (the repr of 0-d arrays)
     assert repr(road.evaluate(5.0)).startswith("RoadSamples(s=5, x=")
+
+
+# -- the exact projection (issue 19, item 3) ---------------------------------------------
+def _hard_points(road, rng, n):
+    """Points near and far (to 400 m) from random road points, and near the centres of
+    curvature of the clothoids (there g'' = 1 - kappa d is about 0: the undecided case)."""
+    s = rng.uniform(-40.0, road.length + 40.0, n)
+    smp = road.evaluate(s)
+    r = 400.0 * rng.uniform(0.0, 1.0, n) ** 2
+    a = rng.uniform(-np.pi, np.pi, n)
+    px, py = smp.x + r * np.cos(a), smp.y + r * np.sin(a)
+    k = np.asarray(smp.kappa)
+    bent = np.abs(k) > 1e-3
+    to_centre = np.where(bent, 1.0 / np.where(bent, k, 1.0), 0.0) * rng.uniform(0.98, 1.02, n)
+    i = np.flatnonzero(bent)[: n // 4]
+    px[i] = smp.x[i] - to_centre[i] * np.sin(smp.heading[i])
+    py[i] = smp.y[i] + to_centre[i] * np.cos(smp.heading[i])
+    return px, py, s
+
+
+def _dense_nearest(pieces, px, py, lo, hi, n):
+    """Squared distance to the nearest of n samples evenly over [lo, hi] (ends included)."""
+    grid = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, n)
+    gx, gy, _, _ = geometry.evaluate(pieces, grid)
+    return np.min((gx - px[:, None]) ** 2 + (gy - py[:, None]) ** 2, axis=1), grid[:, 1] - lo
+
+
+def _check_nearest(pieces, px, py, s, d, lo, hi, n):
+    # no sample nearer than the answer; the nearest sample no farther than the answer
+    # allows: at an interior minimum G = |P - p|^2 has G' = 0 and G'' = 2 (1 - kappa d) <=
+    # 2 (1 + kappa_max r), so the nearest sample (<= h/2 away) is within (h/2)^2 (1 +
+    # kappa_max (r + h)) of it; a window's end is a sample
+    x, y, _, _ = geometry.evaluate(pieces, s)
+    g = (x - px) ** 2 + (y - py) ** 2
+    g_dense, h = _dense_nearest(pieces, px, py, lo, hi, n)
+    k_max = max(np.max(np.abs(pieces.kappa0)), np.max(np.abs(pieces.kappa0 + pieces.rate
+                                                              * pieces.length)))
+    assert np.all(g <= g_dense * (1.0 + 1e-12) + 1e-18)
+    assert np.all(g_dense - g <= 0.25 * h**2 * (1.0 + k_max * (np.sqrt(g) + h)) + 1e-12 * g)
+    assert np.all((s >= lo) & (s <= hi))
+    # the offset is the distance to the foot point, signed by the side
+    np.testing.assert_allclose(np.abs(d), np.sqrt(g), rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("road", [chapter_road_1(), chapter_road_2()], ids=lambda r: r.name)
+def test_projection_is_the_nearest_point_of_the_window_against_dense_sampling(road):
+    rng = np.random.default_rng(19)
+    px, py, s_guess = _hard_points(road, rng, 100)
+    lo, hi = s_guess - 30.0, s_guess + 30.0
+    p = road.project(px, py, s_guess=s_guess)
+    _check_nearest(road.pieces, px, py, p.s, p.lateral_offset, lo, hi, 1501)
+    # the whole road, with its end tangents: points within 150 m of the road have their
+    # nearest point within 300 m of its ends
+    near = np.hypot(px - road.position(s_guess)[0], py - road.position(s_guess)[1]) < 150.0
+    g = road.project(px[near], py[near])
+    lo = np.full(near.sum(), -300.0)
+    _check_nearest(road.pieces, px[near], py[near], g.s, g.lateral_offset, lo,
+                   lo + road.length + 600.0, 6001)
+
+
+def test_projection_of_a_point_does_not_depend_on_the_batch():
+    # every operation is per point: the same bits alone, in blocks of 7, in one call
+    # (geometry.project and project_near, the kernel's and follow_road's far-off-road path)
+    road = chapter_road_2()
+    rng = np.random.default_rng(858)
+    px, py, s_guess = _hard_points(road, rng, 48)
+    for call in (lambda i: geometry.project(road.pieces, px[i], py[i], s_guess[i] - 30.0,
+                                            s_guess[i] + 30.0),
+                 lambda i: geometry.project_near(road.pieces, px[i], py[i], s_guess[i])):
+        whole = call(slice(None))
+        for step in (1, 7):
+            parts = [call(slice(i, i + step)) for i in range(0, px.size, step)]
+            for a, b in zip(whole, zip(*parts, strict=True), strict=True):
+                assert np.array_equal(a, np.concatenate(b))
+
+
+def test_projection_at_the_window_end_and_on_an_arc_in_closed_form():
+    # an arc of R = 50 m about (0, 50): the nearest point of the whole arc to a point at
+    # angle a about the centre is at arc length R (a + pi/2); with a window that ends
+    # before it, the window's end, the offset its distance
+    road = Road([Arc(150.0, 0.02)])
+    a = np.array([-1.2, -0.4, 0.3, 1.0])
+    for rho in (20.0, 130.0):  # inside the circle, and beyond it
+        px, py = rho * np.cos(a), 50.0 + rho * np.sin(a)
+        p = road.project(px, py, s_guess=50.0 * (a + np.pi / 2), window=5.0)
+        np.testing.assert_allclose(p.s, 50.0 * (a + np.pi / 2), rtol=1e-13)
+        np.testing.assert_allclose(p.lateral_offset, 50.0 - rho, rtol=1e-13)
+        end = road.project(px, py, s_guess=50.0 * (a + np.pi / 2) - 10.0, window=5.0)
+        np.testing.assert_allclose(end.s, 50.0 * (a + np.pi / 2) - 5.0, rtol=1e-13)
+        ex, ey = road.position(end.s)
+        np.testing.assert_allclose(np.abs(end.lateral_offset), np.hypot(px - ex, py - ey),
+                                   rtol=1e-13)
+        assert np.all(np.sign(end.lateral_offset) == np.sign(50.0 - rho))
