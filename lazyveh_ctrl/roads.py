@@ -559,7 +559,11 @@ class Road:
             Expected arc length [m]. The search is then restricted to
             ``[s_guess - window, s_guess + window]``, which keeps it on the
             right branch where the road comes back near itself (road 2
-            crosses itself). Without it the whole road is searched.
+            crosses itself): the nearest road point of that window (an end
+            of the window where that is nearest; the offset is then the
+            signed distance to it). Without it the whole road with its end
+            tangents is searched. Exact, and the same for a point alone or
+            in any batch (:func:`lazyveh_ctrl.core.geometry.project`).
         psi : array_like, optional
             Vehicle heading [rad]; gives ``heading_error``.
         window : float
