@@ -256,36 +256,49 @@ def test_cli_follow_the_hint_pass_no_check_is_true(capsys):
 def test_one_comparison_against_the_critical_speed():
     """Every comparison that names the critical speed (v_c, critical_speed(s), CRITICAL_*)
     is plant.below_critical's, or a named band of its own (near_critical's 2 %, the
-    CRITICAL_FRACTION of speed grids), or an identity test."""
+    CRITICAL_FRACTION of speed grids), or an identity test. Only the files with a line
+    that holds such a name and a comparison operator are parsed, and only the statements
+    on the lines that name it are walked."""
     package = pathlib.Path(__file__).parent.parent / "lazyveh_ctrl"
+    name = re.compile(r"critical|\bv_c\b|\bvc\b", re.IGNORECASE)
+    compare = re.compile(r"<|(?<!-)>|[=!]=")
     found = []
-    # only the files with a line that compares and names it are parsed (cheap)
-    name, op = r"(?:critical|\bv_c\b|\bvc\b)", r"(?:<|(?<!-)>|[=!]=)"
-    line = re.compile(rf"^.*(?:{name}.*{op}|{op}.*{name}).*$", re.IGNORECASE | re.MULTILINE)
     for path in sorted(package.rglob("*.py")):
         text = path.read_text()
-        if not line.search(text):
+        named = [(i, line) for i, line in enumerate(text.splitlines(), 1)
+                 if name.search(line)]
+        if not any(compare.search(line) for _, line in named):
             continue
-        for node in ast.walk(ast.parse(text)):
+        lines = [i for i, _ in named]
+        for node in _nodes_on(ast.parse(text), lines):
             if not isinstance(node, ast.Compare):
                 continue
             names = {n.id for n in ast.walk(node) if isinstance(n, ast.Name)} | {
                 n.attr for n in ast.walk(node) if isinstance(n, ast.Attribute)}
-            if not any("critical" in n.lower() or n in ("v_c", "vc") for n in names):
+            if not any(name.search(n) for n in names):
                 continue
             if all(isinstance(op, ast.Is | ast.IsNot) for op in node.ops):
                 continue
             if names & {"_NEAR_CRITICAL", "CRITICAL_FRACTION"}:
                 continue
             found.append(f"{path.relative_to(package)}:{node.lineno}")
-    assert found == [f"plant.py:{_below_critical_line(package / 'plant.py')}"], found
-
-
-def _below_critical_line(path):
-    tree = ast.parse(path.read_text())
+    tree = ast.parse((package / "plant.py").read_text())
     func = next(n for n in tree.body if isinstance(n, ast.FunctionDef)
                 and n.name == "below_critical")
-    return next(n.lineno for n in ast.walk(func) if isinstance(n, ast.Compare))
+    line = next(n.lineno for n in ast.walk(func) if isinstance(n, ast.Compare))
+    assert found == [f"plant.py:{line}"], found
+
+
+def _nodes_on(tree, lines):
+    """The nodes of ``tree`` whose lines hold one of ``lines`` (the rest is not walked)."""
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        yield node
+        for child in ast.iter_child_nodes(node):
+            start = getattr(child, "lineno", None)
+            if start is None or any(start <= n <= child.end_lineno for n in lines):
+                stack.append(child)
 
 
 def test_cli_follow_the_worn_plant_through_plant_vehicle_diverges_lqr_holds_it(capsys, tmp_path):
