@@ -820,7 +820,7 @@ def _register_transient(sub):
                    help="simulation engine: 'fast' (exact discretisation in numpy, the "
                         "linear tire only), 'control' (python-control "
                         "input_output_response) or 'scipy' (solve_ivp) (default: fast; with a "
-                        "saturating --tire the package's RK4, rk4, or scipy where stiff)")
+                        "saturating --tire the package's DOP853, dop853, or scipy where stiff)")
     _add_tire_flags(p, "the simulated car; the QSS prediction stays the linear S-gains")
     _add_dt_flag(p, "the simulation's time grid (every breakpoint is on it too)")
     _add_format_flag(p, series=True)

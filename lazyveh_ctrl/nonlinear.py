@@ -21,7 +21,7 @@ acceleration is :math:`a_y = (F_{y1} + F_{y2})/m`, eq. (1.10).
 
 :func:`nonlinear_path_model` is the python-control system;
 :func:`simulate_nonlinear` runs it through a maneuver with
-:func:`scipy.integrate.solve_ivp`, the package's RK4 or
+:func:`scipy.integrate.solve_ivp`, the package's DOP853 or RK4 on floats, or
 :func:`control.input_output_response`;
 :func:`nonlinear_steady_state` solves the steady state for a speed and a steer
 or a wanted :math:`a_y`; :func:`handling_diagram` gives
@@ -93,6 +93,7 @@ from .plant import (
 )
 from .tires import (
     axle_forces,
+    axle_law,
     axle_loads,
     axle_peak_forces,
     axle_slips_for_forces,
@@ -120,7 +121,7 @@ __all__ = [
 ]
 
 #: Engines of :func:`simulate_nonlinear`.
-ENGINES = ("rk4", "scipy", "control")
+ENGINES = ("dop853", "rk4", "scipy", "control")
 _BEHAVIOUR_RTOL = 1e-9
 _TIRE_KEYS = {"linear": (), "fiala": ("mu",),
               "pacejka": ("mu", "C_front", "E_front", "C_rear", "E_rear")}
@@ -239,8 +240,16 @@ def nonlinear_path_outputs(model: str, params, law: dict, v_x, delta, states, a_
         for i, name in enumerate(rest):
             out[names.index(name)] = part[i]
     if "a_y" in names:
-        forces = axle_forces(model, p, _slips(p, v_x, x[0], x[1], delta), a_x=a_x, **law)
-        out[names.index("a_y")] = (forces[..., 0] + forces[..., 1]) / p[0]
+        # the law with its constants folded per axle (tires.axle_law): a few ulp from
+        # axle_forces, and a tenth of its cost on a long run
+        slips = _slips(p, v_x, x[0], x[1], delta)
+        loads = axle_loads(p, a_x, law["cg_height"])
+        stiff = axle_stiffness(p, a_x, law["cg_height"])
+        shape_c = (None, None) if law["shape_c"] is None else law["shape_c"]
+        shape_e = (None, None) if law["shape_e"] is None else law["shape_e"]
+        f1, f2 = (axle_law(model, loads[..., i], law["mu"], stiff[..., i], shape_c[i],
+                           shape_e[i])(slips[..., i]) for i in range(2))
+        out[names.index("a_y")] = (f1 + f2) / p[0]
     return out
 
 
@@ -367,10 +376,9 @@ def nonlinear_engine(vehicle: Vehicle, maneuver=None, solve_ivp_kwargs=None) -> 
     Returns
     -------
     str
-        ``'rk4'``, or ``'scipy'`` for a stiff run, without a maneuver, with
+        ``'dop853'``, or ``'scipy'`` for a stiff run, without a maneuver, with
         ``solve_ivp_kwargs``, or for the linear law (through this model a
-        check against the exact fast engine, to about 1e-10, where the RK4
-        is within a few 1e-9).
+        check against the exact fast engine, to about 1e-10).
     """
     if maneuver is None or solve_ivp_kwargs is not None or not is_saturating(vehicle):
         return "scipy"
@@ -378,7 +386,7 @@ def nonlinear_engine(vehicle: Vehicle, maneuver=None, solve_ivp_kwargs=None) -> 
     v = np.concatenate([m.v_x for m in mans])
     duration = max(float(m.time[-1] - m.time[0]) for m in mans)
     method, _ = solve_ivp_options(None, vehicle.params, v, duration)
-    return "rk4" if method == "DOP853" else "scipy"
+    return "dop853" if method == "DOP853" else "scipy"
 
 
 def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
@@ -403,9 +411,18 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
         Output times [s]. Default: a 0.01 s grid holding every breakpoint of
         every maneuver. The inputs are the maneuvers sampled there and linear
         in between, as in :func:`lazyveh_ctrl.simulate`.
-    engine : {'rk4', 'scipy', 'control'}, optional
-        Default :func:`nonlinear_engine`: ``'rk4'``,
+    engine : {'dop853', 'rk4', 'scipy', 'control'}, optional
+        Default :func:`nonlinear_engine`: ``'dop853'``,
         or ``'scipy'`` where the run is stiff or ``solve_ivp_kwargs`` are given.
+        ``'dop853'``: the package's DOP853 on Python floats
+        (:func:`lazyveh_ctrl.core.embedded.dop853`: error-controlled steps of
+        about 0.1 s at :data:`DOP853_RTOL`, the samples from its 7th-order
+        interpolant) with the tire law folded per axle
+        (:func:`lazyveh_ctrl.tires.axle_law`), restarted at every kink of
+        the inputs: within 5e-11 m of DOP853 at rtol 1e-13 on the chapter's
+        steer ramp and 3e-8 m on limit steers that saturate the rear axle
+        and spin the car, about 3 to 4 times the linear fast engine's time,
+        one maneuver at a time.
         :func:`scipy.integrate.solve_ivp` on :func:`nonlinear_rhs`, restarted
         at every kink of the inputs, with a batch integrated as one stacked
         system (one step sequence for all, so a batch that differs only in
@@ -417,11 +434,10 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
         :math:`h\,\rho/v_x \le 0.25`,
         :func:`~lazyveh_ctrl.core.integrate.decay_rate_bound`): within 1e-7 m
         of DOP853 at rtol 1e-12 on the chapter's steer ramp and on limit
-        maneuvers that saturate both axles, 10 to 30 times faster than
-        ``'scipy'``, one maneuver at a time; or
+        maneuvers that saturate both axles, one maneuver at a time; or
         :func:`control.input_output_response` on :func:`nonlinear_path_model`,
-        one maneuver at a time (a stiff run, where the RK4 would take many
-        Python-level substeps, defaults to ``'scipy'``, which switches to
+        one maneuver at a time (a stiff run, where the explicit engines would
+        take many Python-level steps, defaults to ``'scipy'``, which switches to
         LSODA).
     solve_ivp_kwargs : dict, optional
         Integrator options (default DOP853 with ``rtol=1e-12, atol=1e-13,
@@ -458,8 +474,8 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
     models, which load the axles with the acceleration input. The
     ``'control'`` engine receives :math:`a_x` as samples, linear in between,
     so it differs from ``'scipy'`` on the sample interval before a change of
-    slope of :math:`v_x`; ``'rk4'`` reads the loads with the :math:`a_x` of
-    the sample interval each stage lies in, as ``'scipy'`` does. The fast
+    slope of :math:`v_x`; ``'dop853'`` and ``'rk4'`` read the loads with the
+    :math:`a_x` of the sample interval each stage lies in, as ``'scipy'`` does. The fast
     engine of :func:`lazyveh_ctrl.simulate` (the exact discretisation) is
     for the linear model only; with the linear law this function equals it
     to about 1e-10. In a batch the integrator controls the root mean
@@ -515,7 +531,10 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
     # cornering stiffness, is its largest
     method, kwargs = solve_ivp_options(solve_ivp_kwargs, p, v_x, t[-1] - t[0])
     try:
-        if engine == "rk4":
+        if engine == "dop853":
+            states = np.stack([_run_dop853(vehicle, t, v_x[i], delta[i], a_x[i], x0[i], cuts,
+                                           labels[i]) for i in range(len(mans))], axis=1)
+        elif engine == "rk4":
             states = np.stack([_run_rk4(vehicle, t, v_x[i], delta[i], a_x[i], x0[i], labels[i])
                                for i in range(len(mans))], axis=1)
         elif engine == "scipy":
@@ -550,6 +569,12 @@ def _initial_states(vehicle, mans, v0, d0, a0) -> np.ndarray:
         x0[i] = mans[i].x0
     for a in np.unique(a0[default]):                 # one vectorised solve per load state
         idx = np.nonzero(default & (a0 == a))[0]
+        if not np.any(d0[idx]):
+            # straight driving (what nonlinear_steady_state gives at zero steer), with its
+            # checks of the speeds, the loads and the critical speed
+            v, ax, _, _ = _setup(vehicle, v0[idx], float(a), single=False)
+            _critical_check(vehicle, float(np.max(v)), ax)
+            continue
         ss = nonlinear_steady_state(vehicle, v0[idx], d0[idx], a_x=float(a))
         x0[idx, 0], x0[idx, 1] = ss.v_y, ss.r
     return x0
@@ -640,6 +665,85 @@ def _run_rk4(vehicle, t, v_x, delta, a_x, x0, label):
             raise
         n = min(last[0] + 1, t.size - 1)
         raise divergence_error(label, float(t[n]), (math.inf, math.inf)) from None
+    return out
+
+
+#: Tolerances of the ``'dop853'`` engine: the local error of each step against
+#: ``DOP853_ATOL + DOP853_RTOL |x|`` per state ``(v_y, r, X, Y, psi)`` [m/s, rad/s, m, m,
+#: rad], the floor at 0.1 m/s, 0.01 rad/s, 1 m and 0.01 rad. Within 3e-8 m of DOP853 at
+#: rtol 1e-13 on the chapter's maneuvers and on limit steers that spin the car
+#: (``tests/test_nonlinear.py``); 1e-9 gives 2e-7 m there, 1e-11 3e-9 m at 1.2 to 1.5
+#: times the cost.
+DOP853_RTOL = 1e-10
+DOP853_ATOL = (1e-11, 1e-12, 1e-10, 1e-10, 1e-12)
+
+
+def _run_dop853(vehicle, t, v_x, delta, a_x, x0, cuts, label, rtol=None):
+    """States (5, time) of one trace by DOP853 on Python floats (engine ``'dop853'``).
+
+    :func:`lazyveh_ctrl.core.embedded.dop853` on eq. (1.55) with the tire law
+    (:func:`lazyveh_ctrl.tires.axle_law` on floats), restarted at every kink of
+    the inputs (``cuts``), which are linear in between, the loads with the
+    ``a_x`` of the piece; the samples from the method's 7th-order interpolant.
+    """
+    from . import tires
+    from .core import embedded
+
+    p = vehicle.params
+    mass, a1, a2, iz = (float(q) for q in p[:4])
+    tire = vehicle.tire
+    shape_c = (None, None) if tire.shape_c is None else tire.shape_c
+    shape_e = (None, None) if tire.shape_e is None else tire.shape_e
+    laws: dict = {}
+
+    def axle_laws(ax):
+        hit = laws.get(ax)
+        if hit is None:
+            loads = tires.axle_loads(p, ax, tire.cg_height).tolist()
+            stiff = tires.axle_stiffness(p, ax, tire.cg_height).tolist()
+            laws[ax] = hit = tuple(tires.axle_law(tire.model, loads[i], tire.mu, stiff[i],
+                                                  shape_c[i], shape_e[i], floats=True)
+                                   for i in range(2))
+        return hit
+
+    def check(time, x):
+        if not (abs(x[0]) <= DIVERGENCE_BOUND and abs(x[1]) <= DIVERGENCE_BOUND):
+            raise divergence_error(label, time, x[:2])
+
+    out = np.empty((5, t.size))
+    out[:, 0] = x0
+    x = tuple(float(q) for q in x0)
+    h = None
+    cos, sin = math.cos, math.sin
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        ta, span = float(t[a]), float(t[b] - t[a])
+        va, da = float(v_x[a]), float(delta[a])
+        vs, ds = float(v_x[b] - v_x[a]) / span, float(delta[b] - delta[a]) / span
+        front, rear = axle_laws(float(a_x[a]))
+
+        def rhs(time, vy, r, X, Y, psi, ta=ta, va=va, vs=vs, da=da, ds=ds, front=front,
+                rear=rear):
+            # inputs linear on the piece; eqs. (1.2), (1.6) small-angle, the axle forces,
+            # eq. (1.55)
+            tau = time - ta
+            vx = va + vs * tau
+            f1 = front((vy + a1 * r) / vx - (da + ds * tau))
+            f2 = rear((vy - a2 * r) / vx)
+            c, s = cos(psi), sin(psi)
+            return ((f1 + f2) / mass - r * vx, (a1 * f1 - a2 * f2) / iz,
+                    vx * c - vy * s, vx * s + vy * c, r)
+
+        try:
+            steps, x, h = embedded.dop853(rhs, ta, float(t[b]), x, h0=h, check=check,
+                                          rtol=DOP853_RTOL if rtol is None else rtol,
+                                          atol=DOP853_ATOL)
+        except (OverflowError, ValueError, ZeroDivisionError) as exc:
+            if isinstance(exc, DivergenceError):
+                raise
+            raise divergence_error(label, ta, (math.inf, math.inf)) from None
+        if b - a > 1:
+            out[:, a + 1:b] = embedded.dense_values(steps, t[a + 1:b])
+        out[:, b] = x
     return out
 
 
@@ -1042,6 +1146,8 @@ def nonlinear_steady_state(vehicle: Vehicle, v_x, delta=None, *, a_y=None,
         _, _, ug0 = _branch(vehicle, model, law, a_x, 0.0)
         return _states(vehicle, model, law, a_x, _speed_of(v, v_b),
                        d / (vehicle.wheelbase / v_b**2 + float(ug0)))
+    if v_b.size and not np.any(d):  # straight driving, a_y = 0: no limit to solve for
+        return _states(vehicle, model, law, a_x, _speed_of(v, v_b), np.zeros(d.shape))
     a_top, d_top = _steer_limits(vehicle, model, law, a_x, v_b, a_lim)
     bad = ~(np.abs(d) <= d_top)
     if np.any(bad):

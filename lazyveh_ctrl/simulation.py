@@ -23,8 +23,8 @@ options). Either way the result has the same signals. The engines are
     car's maneuvers as one stacked system.
 
 By default (``engine=None``) a linear car runs on ``"fast"``, a saturating
-one on the package's RK4 on floats (``simulate_nonlinear``'s ``"rk4"``,
-within 1e-6 m of DOP853 at 1e-12), or on ``"scipy"`` where the run is stiff
+one on the package's DOP853 on floats (``simulate_nonlinear``'s ``"dop853"``,
+within 3e-8 m of solve_ivp's DOP853 at 1e-13), or on ``"scipy"`` where the run is stiff
 (:func:`default_engine`).
 
 All three see the same inputs: the maneuver sampled at ``timepts`` and linear
@@ -113,13 +113,13 @@ def default_engine(vehicle: Vehicle, maneuver=None, solve_ivp_kwargs=None) -> st
     -------
     str
         ``'fast'`` (the exact discretisation of eq. 1.14) for the linear tire.
-        For a saturating one (:func:`is_saturating`) ``'rk4'``
-        (:func:`~lazyveh_ctrl.nonlinear.simulate_nonlinear`'s fixed-step RK4,
-        within 1e-6 m of DOP853 at rtol 1e-12), unless the run is stiff by
+        For a saturating one (:func:`is_saturating`) ``'dop853'``
+        (:func:`~lazyveh_ctrl.nonlinear.simulate_nonlinear`'s DOP853 on floats,
+        within 3e-8 m of solve_ivp's DOP853 at rtol 1e-13), unless the run is stiff by
         the ``solve_ivp`` engines' rule
         (:func:`~lazyveh_ctrl.core.integrate.solve_ivp_options`, the lowest
-        speed of the maneuvers): then ``'scipy'`` (LSODA), where the RK4
-        would take many Python-level substeps; ``'scipy'`` without a maneuver
+        speed of the maneuvers): then ``'scipy'`` (LSODA), where an explicit
+        engine would take many Python-level steps; ``'scipy'`` without a maneuver
         or with ``solve_ivp_kwargs`` (:func:`nonlinear_engine`).
 
     Examples
@@ -155,8 +155,8 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
         Output times [s]. Default: a 0.01 s grid holding every breakpoint.
     engine : {'fast', 'control', 'scipy'}, optional
         Which integrator (see the module docstring). Default
-        :func:`default_engine`: ``'fast'`` for the linear tire, the RK4 of
-        :func:`~lazyveh_ctrl.nonlinear.simulate_nonlinear` (``'rk4'``) for a
+        :func:`default_engine`: ``'fast'`` for the linear tire, the DOP853 of
+        :func:`~lazyveh_ctrl.nonlinear.simulate_nonlinear` (``'dop853'``) for a
         saturating one, ``'scipy'`` for a stiff saturating run; ``'fast'`` is
         the linear model's only.
     solve_ivp_kwargs : dict, optional
@@ -222,7 +222,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
     True
     >>> wet = simulate(car.replace(tire=Tire("fiala", mu=0.5)), ramp)
     >>> wet.output_labels == resp.output_labels, wet.title
-    (True, 'simulate (rk4, fiala tire)')
+    (True, 'simulate (dop853, fiala tire)')
     """
     if engine is not None:
         check_option("engine", engine, ENGINES)
@@ -241,7 +241,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
         raise OptionError(
             f"engine 'fast' is the linear tire's kernel (eq. 1.14) and the vehicle's tire is "
             f"{model}; use engine 'scipy' or 'control', or leave engine unset (the default: "
-            "rk4 or, where stiff, scipy for a saturating tire)", argument="engine",
+            "dop853 or, where stiff, scipy for a saturating tire)", argument="engine",
             mentions=("engine",))
     t = time_grid(mans) if timepts is None else check_time_grid(timepts)
     light = keep is not None

@@ -533,7 +533,7 @@ def axle_law(model: str, F_z, mu, cornering_stiffness, C=None, E=None, *,
         low = -slide
 
         def fiala(alpha):
-            u = np.maximum(alpha, low)
+            u = np.asarray(np.maximum(alpha, low))  # an array, also of one slip
             np.minimum(u, slide, out=u)  # nan stays nan
             np.tan(u, out=u)
             u *= k
@@ -553,7 +553,7 @@ def axle_law(model: str, F_z, mu, cornering_stiffness, C=None, E=None, *,
 
     def pacejka(alpha):
         u = b * alpha
-        w = np.arctan(u)
+        w = np.asarray(np.arctan(u))  # an array, also of one slip
         np.subtract(u, w, out=w)
         w *= curv
         w -= u

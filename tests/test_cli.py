@@ -660,7 +660,7 @@ def test_tire_flags_on_follow_and_maneuver(capsys, tmp_path):
     data = json.loads(out)
     m = maneuvers.chapter_steer_ramp(car)
     ref = compare_qss(car, m, simulate_nonlinear(fiala, m))
-    assert data["engine"] == "rk4" and data["tire"] == "fiala"
+    assert data["engine"] == "dop853" and data["tire"] == "fiala"
     assert data["signals"]["r"]["max_abs_error"] == pytest.approx(ref["r"].max_abs_error,
                                                                   rel=1e-9)
     code, _, err = run(capsys, "maneuver", "--name", "chapter-steer-ramp", "--tire", "fiala",

@@ -114,7 +114,7 @@ def test_sweeps_and_simulate_keep_the_tire():
     # simulate runs the saturating car on its own plant (tests/test_simulation.py): on a
     # one-second steer step here, for its title
     step = Maneuver.from_breakpoints(v_x=[(0.0, 20.0)], delta=[(0.0, 0.0), (1.0, 0.01)])
-    assert simulate(FIALA, step).title == "simulate (rk4, fiala tire)"
+    assert simulate(FIALA, step).title == "simulate (dop853, fiala tire)"
     with pytest.raises(OptionError, match="runs the linear model"):
         sweep("simulate", FIALA, spread=spread, n=2, seed=3, maneuver=m)
 

@@ -695,32 +695,35 @@ def test_rk4_engine_against_dop853_on_the_chapter_ramp_and_a_rear_axle_limit(mod
     assert fast.title == f"simulate_nonlinear (rk4, {model} tire)"
 
 
-def test_rk4_engine_load_transfer_and_divergence():
+@pytest.mark.parametrize("engine", ["rk4", "dop853"])
+def test_rk4_engine_load_transfer_and_divergence(engine):
     """With load transfer the axle loads follow a_x per interval; a diverging run is refused."""
     from lazyveh_ctrl.errors import DivergenceError
 
     car = car_with("chapter", "fiala", mu=0.9, cg_height=0.5)
     brake = Maneuver([0.0, 0.1, 0.4, 0.6], [20.0, 20.0, 17.0, 17.0], [0.0, 0.05, 0.05, 0.05])
     t = np.linspace(0.0, 0.6, 61)
-    fast = simulate_nonlinear(car, brake, timepts=t, engine="rk4")
+    fast = simulate_nonlinear(car, brake, timepts=t, engine=engine)
     ref = simulate_nonlinear(car, brake, timepts=t, engine="scipy")
     np.testing.assert_array_equal(fast.inputs, ref.inputs)
-    np.testing.assert_allclose(fast.states, ref.states, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(fast.states, ref.states, rtol=0,
+                               atol=1e-6 if engine == "rk4" else 1e-9)
     # the linear law on an oversteer car far above its critical speed grows without bound
     demo = car_with("oversteer-demo", "linear")
     fast_run = Maneuver([0.0, 10.0], [60.0, 60.0], [0.0, 0.0], x0=[0.1, 0.1, 0, 0, 0])
     with pytest.raises(DivergenceError, match=r"passed 1000 .* at t = .*critical speed"):
-        simulate_nonlinear(demo, fast_run, engine="rk4")
+        simulate_nonlinear(demo, fast_run, engine=engine)
 
 
 def test_rk4_engine_is_the_default_where_the_run_is_not_stiff():
-    """simulation.default_engine: 'rk4' for a saturating car, 'scipy' (LSODA) on a stiff run."""
+    """simulation.default_engine: 'dop853' for a saturating car, 'scipy' (LSODA) on a stiff
+    run."""
     from lazyveh_ctrl.simulation import default_engine
     from lazyveh_ctrl.vehicle import PARAMETER_RANGES
 
     car = car_with("chapter", "fiala", mu=0.9)
     ramp = Maneuver([0.0, 0.2, 0.4], [20.0, 20.0, 20.0], [0.0, 0.02, 0.02])
-    assert default_engine(car, ramp) == "rk4" and default_engine(car) == "scipy"
+    assert default_engine(car, ramp) == "dop853" and default_engine(car) == "scipy"
     assert default_engine(Vehicle.from_preset("chapter"), ramp) == "fast"
     low = {f: PARAMETER_RANGES[f][0] for f in ("mass", "a1", "a2", "yaw_inertia")}
     high = {f: PARAMETER_RANGES[f][1] for f in ("cornering_stiffness_front",
@@ -728,7 +731,32 @@ def test_rk4_engine_is_the_default_where_the_run_is_not_stiff():
     tiny = Vehicle(**low, **high).replace(tire=Tire("fiala", mu=0.9))
     assert default_engine(tiny, ramp) == "scipy"
     resp = simulate(car, ramp)
-    assert resp.title == "simulate (rk4, fiala tire)"
+    assert resp.title == "simulate (dop853, fiala tire)"
     np.testing.assert_array_equal(
-        resp.states, simulate_nonlinear(car, ramp, engine="rk4").states)
-    assert simulate_nonlinear(car, ramp).title == "simulate_nonlinear (rk4, fiala tire)"
+        resp.states, simulate_nonlinear(car, ramp, engine="dop853").states)
+    assert simulate_nonlinear(car, ramp).title == "simulate_nonlinear (dop853, fiala tire)"
+
+
+@pytest.mark.parametrize("model", ["fiala", "pacejka"])
+def test_dop853_engine_against_solve_ivp_on_the_chapter_ramp_and_a_spin(model):
+    """engine='dop853' (core.embedded.dop853 on floats, the folded tire law, the samples from
+    its interpolant) within 2e-8 m of solve_ivp's DOP853 at rtol 1e-12 (the 'scipy' engine,
+    the generated array law): the chapter's steer ramp over its kink at 2.7 s, and a limit
+    steer whose rear axle passes three times its peak slip and spins the car (measured
+    4e-9 m Fiala, 3e-10 m Pacejka; the RK4 engine is 2e-7 and 5e-7 m there)."""
+    from lazyveh_ctrl.tires import axle_peak_slips
+
+    car = car_with("chapter", model, mu=0.9, **(PACEJKA if model == "pacejka" else {}))
+    spin = Maneuver([0.0, 0.3, 3.0], [20.0, 20.0, 20.0], [0.0, 0.15, 0.15], name="spin")
+    t = np.linspace(0.0, 3.0, 301)
+    mans = [maneuvers.chapter_steer_ramp(car), spin]
+    fast = simulate_nonlinear(car, mans, timepts=t, engine="dop853")
+    ref = simulate_nonlinear(car, mans, timepts=t, engine="scipy")
+    rear_slip = np.abs(ref.states[0] - car.a2 * ref.states[1]) / 20.0
+    peak = axle_peak_slips(model, car.params, **car.tire.law_params())[1]
+    assert np.max(rear_slip[1]) > 2.5 * peak and np.max(np.abs(ref.states[4, 1])) > 1.5
+    pos = np.hypot(fast.states[2] - ref.states[2], fast.states[3] - ref.states[3])
+    assert np.max(pos) < 2e-8
+    np.testing.assert_allclose(fast.states[:2], ref.states[:2], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(fast.outputs, ref.outputs, rtol=0, atol=1e-7)
+    assert fast.title == f"simulate_nonlinear (dop853, {model} tire)"

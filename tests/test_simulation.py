@@ -307,7 +307,7 @@ def test_a_mixed_batch_runs_each_car_as_alone(chapter_car):
                                   name="3 s steer ramp")
     wet = _fiala(chapter_car, mu=0.6)
     batch = simulate([chapter_car, wet, chapter_car], m, outputs=["a_y", "y_0"])
-    assert batch.title == "simulate (fast and rk4, linear and fiala tires)"
+    assert batch.title == "simulate (fast and dop853, linear and fiala tires)"
     for i, car in enumerate((chapter_car, wet, chapter_car)):
         alone = simulate(car, m, outputs=["a_y", "y_0"])
         np.testing.assert_array_equal(batch.outputs[:, i], alone.outputs)
