@@ -107,6 +107,34 @@ def issue19_monte_carlo(quick=False):
                "" if met else "wall time: the parent's CPU plus the largest worker's")
 
 
+def issue19_fiala_sweep(quick=False):
+    """Issue 19's row: sweep('follow') of a Fiala car (the kernel's metrics-only mode with the
+    tire law) against the same sweep of the linear car, CPU time, one process."""
+    import dataclasses
+
+    from lazyveh_ctrl import Tire
+
+    car, road = Vehicle.from_preset("chapter"), roads.chapter_road_2()
+    sat = dataclasses.replace(car, tire=Tire("fiala", mu=0.9))
+    n = 100 if quick else 1000
+    kw = {"spread": SPREAD, "n": n, "seed": 2024, "road": road, "v_x": 22.0,
+          "law": "inverse", "feedback": "lqr", "chunk_size": n}
+    for c in (car, sat):  # warm each path once
+        sweep("follow", c, **dict(kw, n=2, chunk_size=2))
+    cpu = []
+    for c in (car, sat):
+        steering.clear_caches()  # the nominal setup is part of each timed sweep
+        t0 = time.process_time()
+        sweep("follow", c, **kw)
+        cpu.append(time.process_time() - t0)
+    ratio = cpu[1] / cpu[0]
+    return Row("sweep('follow'), Fiala plant, road 2, 22 m/s, inverse + LQR",
+               f"{n} cars, one chunk, serial, CPU-s; the kernel's metrics-only mode with the "
+               "tire law folded per axle (tires.axle_law), vectorised over the cars",
+               f"{cpu[1]:.2f} s", f"the linear car {cpu[0]:.2f} s", ratio, "<= 3x the peer",
+               ratio <= 3, "" if ratio <= 3 else "the tire law's numpy calls at every stage")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=10_000)

@@ -47,7 +47,7 @@ from lazyveh_ctrl.plant import path_outputs
 from lazyveh_ctrl.simulation import _rhs_factory, _run_scipy
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from issue19_table import best, faster  # noqa: E402
+from issue19_table import at_most, best, faster  # noqa: E402
 
 
 def constant_speed_35s():
@@ -162,6 +162,8 @@ def saturating(car):
         t_sc, ref = best(lambda sat=sat: simulate_nonlinear(sat, m2, engine="scipy"), 3)
         t_rk, rk = best(lambda sat=sat: simulate_nonlinear(sat, m2, engine="rk4"), 5)
         pos = np.max(np.hypot(rk.states[2] - ref.states[2], rk.states[3] - ref.states[3]))
+        t_dp, dp = best(lambda sat=sat: simulate_nonlinear(sat, m2, engine="dop853"), 10)
+        pos_dp = np.max(np.hypot(dp.states[2] - ref.states[2], dp.states[3] - ref.states[3]))
         t_ct, _ = best(lambda sat=sat: simulate_nonlinear(sat, m2, engine="control"), 1)
         t_fl, _ = best(lambda sat=sat: follow_road(car, road, 22.0, law="inverse",
                                                    feedback="lqr", plant=sat), 1)
@@ -172,6 +174,52 @@ def saturating(car):
               f"{t_rk * 1e3:5.1f} ms = {t_rk / t_lin:4.1f}x the linear fast engine (goal <= 5x), "
               f"{t_sc / t_rk:4.1f}x faster than scipy; {pos:.1e} m from DOP853 at 1e-12 "
               "(goal 1e-6); bound: 4 stages a step, each a Python-level tire-law pair")
+        print(f"  {tire.model:8s} simulate_nonlinear dop853 (the default: DOP853 on floats) "
+              f"{t_dp * 1e3:5.1f} ms = {t_dp / t_lin:4.1f}x the linear fast engine (goal <= "
+              f"5x), {t_sc / t_dp:4.0f}x faster than scipy; {pos_dp:.1e} m from DOP853 at 1e-12")
+
+
+def issue19_saturating(quick=False):
+    """Issue 19's row: simulate_nonlinear (default engine, dop853) against the linear fast
+    engine on the chapter steer ramp, Fiala and Pacejka, CPU time; the accuracy against
+    DOP853 at rtol 1e-12 there and on a limit steer whose rear axle passes its peak slip
+    (the car spins)."""
+    import time
+
+    from lazyveh_ctrl.tires import axle_peak_slips
+
+    shape = {"C_front": 1.3507, "E_front": -0.0074722, "C_rear": 1.3507, "E_rear": -0.0074722}
+    car = Vehicle.from_preset("chapter")
+    m2 = maneuvers.chapter_steer_ramp(car)
+    spin = Maneuver.from_breakpoints(v_x=[(0.0, 20.0)], delta=[(0.0, 0.0), (0.3, 0.15),
+                                                               (3.0, 0.15)], name="spin")
+    repeat = 20 if quick else 100
+    t_lin, _ = best(lambda: simulate(car, m2), repeat, time.process_time)
+    worst, errors, times, rear = 0.0, [], [], []
+    for tire in (Tire("fiala", mu=0.9), Tire("pacejka", mu=0.9, **shape)):
+        sat = dataclasses.replace(car, tire=tire)
+        t_sat, fast = best(lambda sat=sat: simulate_nonlinear(sat, m2), repeat,
+                           time.process_time)
+        times.append(f"{tire.model} {t_sat * 1e3:.2f} ms")
+        worst = max(worst, t_sat)
+        for m, resp in ((m2, fast), (spin, simulate_nonlinear(sat, spin))):
+            ref = simulate_nonlinear(sat, m, engine="scipy")  # DOP853 at rtol 1e-12
+            errors.append(float(np.max(np.hypot(resp.states[2] - ref.states[2],
+                                                resp.states[3] - ref.states[3]))))
+            if m is spin:
+                slip = np.abs(ref.states[0] - car.a2 * ref.states[1]) / 20.0
+                peak = axle_peak_slips(tire.model, sat.params, **tire.law_params())[1]
+                rear.append(float(np.max(slip) / peak))
+    row = at_most("simulate_nonlinear (Fiala, Pacejka; chapter steer ramp), default engine",
+                  f"{m2.name}, CPU best of {repeat}: {', '.join(times)}; engine "
+                  f"{fast.title.split('(')[1].split(',')[0]}; from DOP853 at 1e-12: ramp "
+                  f"{errors[0]:.1e} / {errors[2]:.1e} m, 3 s limit steer (rear slip "
+                  f"{rear[0]:.1f} / {rear[1]:.1f}x its peak) {errors[1]:.1e} / {errors[3]:.1e} "
+                  "m (goal 1e-6)", worst, "linear fast engine", t_lin, 5,
+                  "about 65 DOP853 steps of 15 tire-law pairs on Python floats, and the "
+                  "TimeResponseData")
+    row.met = row.met and max(errors) <= 1e-6
+    return row
 
 
 def main():
