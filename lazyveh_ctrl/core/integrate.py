@@ -65,7 +65,7 @@ import numpy as np
 from scipy.linalg import expm, lapack
 
 from lazyveh_ctrl.core.conventions import PARAM_NAMES
-from lazyveh_ctrl.core.model import base_coefficients, state_matrices
+from lazyveh_ctrl.core.model import base_coefficients, speed_coefficients, state_matrices
 from lazyveh_ctrl.errors import (
     DivergenceError,
     ManeuverError,
@@ -585,6 +585,179 @@ def _step_maps_blocked(p, va, vb, h, block=4096):
                                       h[i:i + block]) for i in range(0, h.size, block)])
 
 
+#: Highest power of the Taylor series of the step exponentials (norm <= 1: 1/18! < 2^-52).
+_TAYLOR_POWER = 17
+_INV_FACT = 1.0 / np.cumprod(np.r_[1.0, np.arange(1.0, _TAYLOR_POWER + 1)])
+#: Step maps per block of :func:`_lpv_maps` (its temporaries stay in cache).
+_LPV_BLOCK = 2048
+
+
+def _commutator(a, b):
+    """``a b - b a`` of 2x2 matrices given as 4-tuples ``(m00, m01, m10, m11)`` of arrays."""
+    a0, a1, a2, a3 = a
+    b0, b1, b2, b3 = b
+    d = a1 * b2 - a2 * b1
+    ad, bd = a0 - a3, b0 - b3
+    return d, ad * b1 - a1 * bd, a2 * bd - ad * b2, -d
+
+
+def _mv(a, v):
+    """``a v``: a 2x2 matrix (4-tuple) times a 2-vector (2-tuple)."""
+    return a[0] * v[0] + a[1] * v[1], a[2] * v[0] + a[3] * v[1]
+
+
+def _vm(q, a):
+    """``q a``: a row 2-vector times a 2x2 matrix."""
+    return q[0] * a[0] + q[1] * a[2], q[0] * a[1] + q[1] * a[3]
+
+
+def _lpv_omega(coef, va, vb, h):
+    r"""The sixth-order Magnus generator of a step of eq. (1.14) at a linearly varying speed.
+
+    The generator of :func:`_step_maps` (Blanes, Casas & Ros: three Gauss nodes) written
+    on its blocks, componentwise, with :math:`A(v) = P / v - v E` (:math:`E` the unit
+    entry (0, 1), :func:`~lazyveh_ctrl.core.model.speed_coefficients`), the steer
+    column ``b`` and the constant rows of ``psi`` and ``(delta, delta_dot)``. A
+    commutator of two generators :math:`S_i = [[M_i, 0, F_i], [q_i, 0, g_i], [0, 0,
+    c_i N]]` is :math:`([M_1, M_2],\ M_1 F_2 - M_2 F_1 + (c_2 F_1 - c_1 F_2) N,\ q_1 M_2
+    - q_2 M_1,\ q_1 F_2 - q_2 F_1 + (c_2 g_1 - c_1 g_2) N,\ 0)`; the Gauss differences
+    ``al2, al3`` have only their ``M`` block, and the steer enters by ``b`` alone.
+
+    Returns ``(M, F0, F1, q, g0, g1)``: the 2x2 block (4-tuple), the ``delta`` and
+    ``delta_dot`` columns and the ``psi`` row (2-tuples) and the ``psi`` row's two input
+    entries; the ``(delta, delta_dot)`` block is ``h N``.
+    """
+    p00, p01, p10, p11, b0, b1 = coef
+    f1, f2, f3 = (1.0 / (va + c * (vb - va)) for c in _GAUSS3)
+    v1, v2, v3 = (va + c * (vb - va) for c in _GAUSS3)
+    # al1 = h L(v2): M1 = h A(v2); al2 = X, al3 = Y (M blocks only)
+    m1 = (h * (p00 * f2), h * (p01 * f2 - v2), h * (p10 * f2), h * (p11 * f2))
+    k2, k3 = np.sqrt(15.0) / 3.0 * h, 10.0 / 3.0 * h
+    df, dv = f3 - f1, v3 - v1
+    x = (k2 * (p00 * df), k2 * (p01 * df - dv), k2 * (p10 * df), k2 * (p11 * df))
+    ddf, ddv = f3 - 2.0 * f2 + f1, v3 - 2.0 * v2 + v1
+    y = (k3 * (p00 * ddf), k3 * (p01 * ddf - ddv), k3 * (p10 * ddf), k3 * (p11 * ddf))
+    b = (b0, b1)
+    # c1 = [al1, al2] = ([M1, X], F0 = -h X b, F1 = 0, q = h X[1], g = 0)
+    c1 = _commutator(m1, x)
+    xb = _mv(x, b)
+    # W = 2 al3 + c1 and D = [al1, W]; c2 = -D / 60
+    w = tuple(2.0 * yi + ci for yi, ci in zip(y, c1, strict=True))
+    d_m = _commutator(m1, w)
+    d_f0 = tuple(-h * (u + s) for u, s in zip(_mv(m1, xb), _mv(w, b), strict=True))
+    d_f1 = (h * h * xb[0], h * h * xb[1])
+    x_row = (x[2], x[3])
+    d_q = tuple(h * (wi - u) for wi, u in zip((w[2], w[3]), _vm(x_row, m1), strict=True))
+    d_g0 = -2.0 * h * h * xb[1]
+    # T = al2 + c2, S = -20 al1 - al3 + c1 (c = -20 h)
+    t_m = tuple(xi - di / 60.0 for xi, di in zip(x, d_m, strict=True))
+    t_f0 = (d_f0[0] / -60.0, d_f0[1] / -60.0)
+    t_f1 = (d_f1[0] / -60.0, d_f1[1] / -60.0)
+    t_q = (d_q[0] / -60.0, d_q[1] / -60.0)
+    t_g0 = d_g0 / -60.0
+    s_m = tuple(-20.0 * mi - yi + ci for mi, yi, ci in zip(m1, y, c1, strict=True))
+    s_f0 = (-h * (20.0 * b0 + xb[0]), -h * (20.0 * b1 + xb[1]))
+    s_q = (h * x[2], h * x[3] - 20.0 * h)
+    # [S, T]
+    st_m = _commutator(s_m, t_m)
+    st_f0 = tuple(u - s for u, s in zip(_mv(s_m, t_f0), _mv(t_m, s_f0), strict=True))
+    st_f1 = tuple(u + 20.0 * h * s for u, s in zip(_mv(s_m, t_f1), t_f0, strict=True))
+    st_q = tuple(u - s for u, s in zip(_vm(s_q, t_m), _vm(t_q, s_m), strict=True))
+    st_g0 = (s_q[0] * t_f0[0] + s_q[1] * t_f0[1]) - (t_q[0] * s_f0[0] + t_q[1] * s_f0[1])
+    st_g1 = (s_q[0] * t_f1[0] + s_q[1] * t_f1[1]) + 20.0 * h * t_g0
+    # Omega = al1 + al3 / 12 + [S, T] / 240
+    om = tuple(mi + yi / 12.0 + si / 240.0 for mi, yi, si in zip(m1, y, st_m, strict=True))
+    f0 = (h * b0 + st_f0[0] / 240.0, h * b1 + st_f0[1] / 240.0)
+    f1 = (st_f1[0] / 240.0, st_f1[1] / 240.0)
+    q = (st_q[0] / 240.0, h + st_q[1] / 240.0)
+    return om, f0, f1, q, st_g0 / 240.0, st_g1 / 240.0
+
+
+def _structured_rows(om, f0, f1, q, g0, g1, c, out):
+    r"""Rows ``(v_y, r, psi)`` of ``expm`` of a structured generator, componentwise, into ``out``.
+
+    :func:`_expm_structured` for a 2x2 block :math:`M` of infinity norm <= 1, with
+    :math:`\varphi_j(M) = \alpha_j I + \beta_j M` (Cayley-Hamilton: :math:`M^2 = \tau M
+    - \Delta I`, trace :math:`\tau`, determinant :math:`\Delta`): :math:`\varphi_4` by
+    Horner's rule on its Taylor series (powers up to :data:`_TAYLOR_POWER` - 4), then
+    :math:`\varphi_j = M \varphi_{j+1} + I / j!`, i.e. :math:`\alpha_j = 1/j! - \Delta
+    \beta_{j+1}` and :math:`\beta_j = \alpha_{j+1} + \tau \beta_{j+1}`. ``out`` is
+    (3, 5) + the components' shape.
+    """
+    o0, o1, o2, o3 = om
+    tau, det = o0 + o3, o0 * o3 - o1 * o2
+    alpha, beta = _INV_FACT[_TAYLOR_POWER], 0.0
+    for k in range(_TAYLOR_POWER - 1, 3, -1):
+        alpha, beta = _INV_FACT[k] - beta * det, alpha + beta * tau
+    phi = [None] * 5
+    phi[4] = alpha, beta
+    for j in range(3, -1, -1):
+        alpha, beta = _INV_FACT[j] - det * beta, alpha + tau * beta
+        phi[j] = alpha, beta
+    (a0, b0), (a1, b1), (a2, b2), (a3, b3) = phi[:4]
+    mf0, mf1 = _mv(om, f0), _mv(om, f1)
+    qm = _vm(q, om)
+    out[0, 0] = a0 + b0 * o0
+    out[0, 1] = b0 * o1
+    out[1, 0] = b0 * o2
+    out[1, 1] = a0 + b0 * o3
+    out[:2, 2] = 0.0
+    out[2, 2] = 1.0
+    for i in range(2):
+        out[2, i] = a1 * q[i] + b1 * qm[i]
+        out[i, 3] = a1 * f0[i] + b1 * mf0[i]
+        out[i, 4] = (a1 * f1[i] + b1 * mf1[i]) + c * (a2 * f0[i] + b2 * mf0[i])
+    qf0, qf1 = q[0] * f0[0] + q[1] * f0[1], q[0] * f1[0] + q[1] * f1[1]
+    qmf0, qmf1 = qm[0] * f0[0] + qm[1] * f0[1], qm[0] * f1[0] + qm[1] * f1[1]
+    out[2, 3] = (a2 * qf0 + b2 * qmf0) + g0
+    out[2, 4] = (a2 * qf1 + b2 * qmf1) + g1 + c * ((a3 * qf0 + b3 * qmf0) + g0 / 2.0)
+    return out
+
+
+def _lpv_table(p, va, vb, h, out):
+    """Rows of the step maps from ``va`` to ``vb`` [m/s] over ``h`` [s] into ``out`` (N, 3, 5, c).
+
+    ``p`` is (c, 6); ``va, vb, h`` broadcast to (N, c) (steps, vehicles). The sixth-order
+    Magnus map of :func:`_step_maps` (:func:`_lpv_omega`, :func:`_structured_rows`),
+    componentwise, in blocks of about :data:`_LPV_BLOCK` maps; a step whose 2x2 block has
+    infinity norm > 1 (a stiff step) goes to scipy's ``expm``. Each map's operations do not
+    depend on the others, so a vehicle's maps are the same in a batch and alone.
+    """
+    nk, nc = out.shape[0], out.shape[3]
+    coef = [np.asarray(c, dtype=float)[None, :] for c in speed_coefficients(p)]
+    va, vb, h = (np.broadcast_to(a, (nk, nc)) for a in (va, vb, h))
+    cars = max(1, min(nc, _LPV_BLOCK))
+    keys = max(1, _LPV_BLOCK // cars)
+    for c0 in range(0, nc, cars):
+        cs = slice(c0, c0 + cars)
+        cb = [c[:, cs] if c.shape[1] > 1 else c for c in coef]
+        for k0 in range(0, nk, keys):
+            ks = slice(k0, k0 + keys)
+            hb = h[ks, cs]
+            om = _lpv_omega(cb, va[ks, cs], vb[ks, cs], hb)
+            view = out[ks, :, :, cs].transpose(1, 2, 0, 3)
+            _structured_rows(*om, hb, view)
+            o = om[0]
+            big = np.maximum(np.abs(o[0]) + np.abs(o[1]), np.abs(o[2]) + np.abs(o[3])) > 1.0
+            if np.any(big):
+                _stiff_maps(om, hb, big, view)
+
+
+def _stiff_maps(om, h, big, view):
+    """The maps of the generators ``big`` of a block of :func:`_lpv_table` by ``expm``."""
+    m, f0, f1, q, g0, g1 = om
+
+    def pick(a):
+        return np.broadcast_to(a, big.shape)[big]
+
+    gen = np.zeros((int(big.sum()), 5, 5))
+    for i in range(2):
+        gen[:, i, 0], gen[:, i, 1] = pick(m[2 * i]), pick(m[2 * i + 1])
+        gen[:, i, 3], gen[:, i, 4], gen[:, 2, i] = pick(f0[i]), pick(f1[i]), pick(q[i])
+    gen[:, 2, 3], gen[:, 2, 4], gen[:, 3, 4] = pick(g0), pick(g1), pick(h)
+    view[:, :, big] = expm(gen)[:, :3].transpose(1, 2, 0)
+
+
 def _unique_rows(keys):
     """``np.unique(keys, axis=0, return_index=True, return_inverse=True)[1:]``, faster.
 
@@ -605,26 +778,20 @@ def _step_table(p, vx, h):
     """Step maps of all vehicles; returns ``table`` (n_keys, 3, 5, n) and ``key`` (n_steps,).
 
     The map of step ``k`` for vehicle ``b`` is ``table[key[k], :, :, b]``: rows
-    ``(v_y, r, psi)``, columns ``(v_y, r, psi, delta_k, delta slope)``. Maps are
-    computed once per distinct ``(v_x start, v_x end, step)``.
+    ``(v_y, r, psi)``, columns ``(v_y, r, psi, delta_k, delta slope)``
+    (:func:`_lpv_table`). With one speed history for all vehicles, maps are
+    computed once per distinct ``(v_x start, v_x end, step)``; with one per
+    vehicle, once per step.
     """
     n = max(p.shape[0], vx.shape[0])
-    hq = np.round(h / _STEP_QUANTUM)
     if vx.shape[0] == 1:
-        first, key = _unique_rows(np.column_stack([vx[0, :-1], vx[0, 1:], hq]))
-        nk = first.size
-        maps = _step_maps_blocked(np.tile(p, (nk, 1)),  # key-major, vehicles inner
-                                  np.repeat(vx[0, first], p.shape[0]),
-                                  np.repeat(vx[0, first + 1], p.shape[0]),
-                                  np.repeat(h[first], p.shape[0]))[:, :3, :]
-        table = maps.reshape(nk, p.shape[0], 3, 5).transpose(0, 2, 3, 1)
-        return np.ascontiguousarray(np.broadcast_to(table, table.shape[:3] + (n,))), key.ravel()
+        first, key = _unique_rows(np.column_stack([vx[0, :-1], vx[0, 1:],
+                                                   np.round(h / _STEP_QUANTUM)]))
+        table = np.empty((first.size, 3, 5, n))
+        _lpv_table(p, vx[0, first, None], vx[0, first + 1, None], h[first, None], table)
+        return table, key.ravel()
     table = np.empty((h.size, 3, 5, n))
-    for j in range(n):  # one v_x row per vehicle: each has its own distinct steps
-        first, key = _unique_rows(np.column_stack([vx[j, :-1], vx[j, 1:], hq]))
-        pj = np.repeat(p[min(j, p.shape[0] - 1)][None], first.size, axis=0)
-        maps = _step_maps_blocked(pj, vx[j, first], vx[j, first + 1], h[first])[:, :3, :]
-        table[..., j] = maps[key.ravel()]
+    _lpv_table(p, vx[:, :-1].T, vx[:, 1:].T, h[:, None], table)
     return table, np.arange(h.size)
 
 
