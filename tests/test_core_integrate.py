@@ -318,3 +318,66 @@ def test_few_traces_run_one_by_one_as_alone_and_match_the_scan():
     ref = kinematics.global_icr(beta, psi, kappa, *xy)
     got = kinematics.global_icr(beta, psi, kappa, *xy, out=(np.empty(50), np.empty(50)))
     np.testing.assert_array_equal(got, ref)
+
+
+# -- issue 19 item 2: the varying-speed step maps and the batch recursion ------------------
+
+def test_lpv_maps_componentwise_equal_the_5x5_magnus_maps():
+    """The componentwise sixth-order Magnus maps (the fast engine's at a varying speed) against
+    the same scheme on 5x5 generators and scipy's expm of their Magnus generator: random cars,
+    speeds from 3 to 40 m/s ramping both ways and steps up to 0.05 s, which puts a few steps past
+    the Taylor path's norm bound (those go to expm there too)."""
+    from scipy.linalg import expm
+
+    from lazyveh_ctrl.core import integrate
+
+    rng = np.random.default_rng(192)
+    n = 80
+    params = CHAPTER * rng.uniform(0.7, 1.3, (n, 6))
+    va = rng.uniform(3.0, 40.0, n)
+    vb = np.clip(va + rng.uniform(-2.0, 2.0, n), 3.0, None)
+    vb[:20] = va[:20]  # constant-speed steps take the same code
+    h = rng.uniform(0.001, 0.05, n)
+    got = np.empty((n, 3, 5, 1))
+    for i in range(n):  # one map at a time: a vehicle alone and in a batch see the same ops
+        integrate._lpv_table(params[i:i + 1], va[i], vb[i], h[i], got[i:i + 1])
+    batch = np.empty((1, 3, 5, n))  # the cars side by side, each with its own step
+    integrate._lpv_table(params, va[None], vb[None], h[None], batch)
+    np.testing.assert_array_equal(batch[0].transpose(2, 0, 1), got[..., 0])
+    ref = integrate._step_maps(params, va, vb, h)[:, :3]
+    stiff = np.abs(ref[:, :2, :2]).sum(axis=2).max(axis=1) > 1.5
+    assert 10 <= stiff.sum() <= 40
+    np.testing.assert_allclose(got[..., 0], ref, rtol=0, atol=1e-13 * np.abs(ref).max())
+    # constant speed: the exact first-order hold, expm of h L(v_x)
+    gen = integrate._generator(params[:20], va[:20]) * h[:20, None, None]
+    np.testing.assert_allclose(got[:20, ..., 0], expm(gen)[:, :3], rtol=0, atol=1e-13)
+
+
+def test_speed_ramp_batch_is_each_car_alone_and_matches_dop853(monkeypatch):
+    """The many-trace recursion (maps made per block of steps) gives each car the same numbers
+    in batches of different sizes, bit for bit, with a shared and with per-car speed rows;
+    within 1e-10 of the banded solve of a car alone; DOP853 at 1e-12 as before (1e-12 m/s,
+    3e-9 m: the quadrature of X, Y on this steer ramp)."""
+    from lazyveh_ctrl.core import integrate
+
+    monkeypatch.setattr(integrate, "_CPUS", 1)  # one chunk: batches of >= 32 take the loop
+    rng = np.random.default_rng(1902)
+    n = 40
+    params = CHAPTER * rng.uniform(0.8, 1.2, (n, 6))
+    t, v_x, delta = speed_ramp(0.1)
+    t, v_x, delta = t[:81], v_x[:81], delta[:81] * np.linspace(0.5, 1.5, 81)  # 8 s
+    x0 = rng.normal(0.0, 0.05, (n, 5))
+    rows = np.repeat(v_x[None], n, axis=0)
+    rows[::2] *= 1.1  # per-car speed rows: every step's map is its own
+    scale = np.array([1.0, 1.0, 10.0, 10.0, 1.0])[:, None]
+    for speed in (v_x, rows):
+        whole = simulate_path(params, t, speed, delta, x0, substeps=10)
+        part = simulate_path(params[5:38], t, speed[5:38] if speed.ndim > 1 else speed, delta,
+                             x0[5:38], substeps=10)
+        np.testing.assert_array_equal(part, whole[5:38])
+        for i in (0, n - 1):
+            row = speed[i] if speed.ndim > 1 else speed
+            alone = simulate_path(params[i], t, row, delta, x0[i], substeps=10)[0]
+            np.testing.assert_array_less(np.abs(whole[i] - alone) / scale, 1e-10)
+            err = np.abs(whole[i] - piecewise_dop853(params[i], t, row, delta, x0[i])).max(axis=1)
+            assert err[[0, 1, 4]].max() <= 1e-10 and err[[2, 3]].max() <= 1e-8  # as on main

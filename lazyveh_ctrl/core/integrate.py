@@ -364,6 +364,12 @@ _GEMM_SIZE = 1 << 18
 #: Step lengths equal to this many seconds are treated as one (float noise of grids).
 _STEP_QUANTUM = 1e-13
 
+#: Fewer traces than this take the banded solve of the step recursion (one LAPACK call
+#: a trace), more the loop over time (numpy over the batch).
+_FEW_TRACES = 32
+#: Step-map entries per block of :func:`_recursion_blocks` (8 bytes each).
+_BLOCK_POINTS = 1 << 18
+
 _GAUSS3 = 0.5 + np.array([-1.0, 0.0, 1.0]) * np.sqrt(15.0) / 10.0
 
 
@@ -805,7 +811,7 @@ def _recursion(table, key, x0, de, h):
     slope = np.diff(de, axis=0) / h[:, None]
     x = np.empty((3, h.size + 1, n))
     x[:, 0] = x0
-    if n < 32:
+    if n < _FEW_TRACES:
         # few traces: unit lower-triangular banded system, LAPACK forward substitution
         coef = table[key]  # (n_steps, 3, 5, n)
         ab_t = np.zeros((n, h.size + 1, 3, 6))
@@ -824,18 +830,58 @@ def _recursion(table, key, x0, de, h):
             raise RuntimeError(f"dtbtrs failed with info={info}")
         x[:] = sol.reshape(n, h.size + 1, 3).transpose(2, 1, 0)
         return x
-    # many traces: loop over time, numpy over the batch
-    vy, r, psi = x[0, 0], x[1, 0], x[2, 0]
-    for k in range(h.size):
-        c = table[key[k]]
-        d, s = de[k], slope[k]
-        vy, r, psi = (
-            c[0, 0] * vy + c[0, 1] * r + c[0, 3] * d + c[0, 4] * s,
-            c[1, 0] * vy + c[1, 1] * r + c[1, 3] * d + c[1, 4] * s,
-            psi + c[2, 0] * vy + c[2, 1] * r + c[2, 3] * d + c[2, 4] * s,
-        )
-        x[0, k + 1], x[1, k + 1], x[2, k + 1] = vy, r, psi
-    return x
+    raise AssertionError("many traces take _recursion_blocks")  # pragma: no cover
+
+
+def _recursion_blocks(p, vx, x0, de, h, dest):
+    """:func:`_recursion` of many traces, with the step maps made per block of steps.
+
+    States ``(v_y, r, psi)`` at all grid points into ``dest``, three vehicle-major (n,
+    n_f) arrays; ``p`` is (n or 1, 6), ``vx`` (1 or n, n_f), ``de`` (n_f, n or 1). A loop
+    over time, numpy over the batch (its column writes stay in cache). The maps of a
+    shared speed history that serve several steps (its constant stretches) are made
+    once; the others for a block of about :data:`_BLOCK_POINTS` map entries at a time,
+    just before the loop needs them, so memory stays that of one block however long
+    the run.
+    """
+    n, n_s = x0.shape[1], h.size
+    slope = np.diff(de, axis=0) / h[:, None]
+    for row, start in zip(dest, x0, strict=True):
+        row[:, 0] = start
+    if vx.shape[0] == 1:
+        first, key = _unique_rows(np.column_stack([vx[0, :-1], vx[0, 1:],
+                                                   np.round(h / _STEP_QUANTUM)]))
+        key = key.ravel()
+        rep = np.flatnonzero(np.bincount(key, minlength=first.size) > 1)
+        cache = np.empty((rep.size, 3, 5, n))
+        _lpv_table(p, vx[0, first[rep], None], vx[0, first[rep] + 1, None],
+                   h[first[rep], None], cache)
+        slot = np.full(first.size, -1)
+        slot[rep] = np.arange(rep.size)
+        slot = slot[key]
+        va, vb = vx[0, :-1, None], vx[0, 1:, None]
+    else:
+        cache, slot = None, np.full(n_s, -1)
+        va, vb = vx[:, :-1].T, vx[:, 1:].T
+    size = max(1, min(n_s, _BLOCK_POINTS // (15 * n)))
+    block = np.empty((size, 3, 5, n))
+    vy, r, psi = x0
+    out_vy, out_r, out_psi = dest
+    for k0 in range(0, n_s, size):
+        k1 = min(n_s, k0 + size)
+        todo = np.flatnonzero(slot[k0:k1] < 0) + k0
+        if todo.size:
+            _lpv_table(p, va[todo], vb[todo], h[todo, None], block[:todo.size])
+        where = np.cumsum(slot[k0:k1] < 0) - 1
+        for k in range(k0, k1):
+            c = cache[slot[k]] if slot[k] >= 0 else block[where[k - k0]]
+            d, s = de[k], slope[k]
+            vy, r, psi = (
+                c[0, 0] * vy + c[0, 1] * r + c[0, 3] * d + c[0, 4] * s,
+                c[1, 0] * vy + c[1, 1] * r + c[1, 3] * d + c[1, 4] * s,
+                psi + c[2, 0] * vy + c[2, 1] * r + c[2, 3] * d + c[2, 4] * s,
+            )
+            out_vy[:, k + 1], out_r[:, k + 1], out_psi[:, k + 1] = vy, r, psi
 
 
 def _positions(p, vx, de, h, vy, r, psi, xy0, out_x, out_y):
@@ -873,6 +919,73 @@ def _positions(p, vx, de, h, vy, r, psi, xy0, out_x, out_y):
         z[:, 0] = z0
         np.cumsum(quad, axis=1, out=z[:, 1:])
         z[:, 1:] += z0[:, None]
+
+
+def _positions_lpv(p, vx, de, h, vy, r, psi, xy0, out_x, out_y, ws):
+    r"""``X, Y`` of :func:`_positions`, the same quadrature in telescoped form, in scratch.
+
+    With :math:`E = e^{i\psi}`, :math:`P = v_x + i v_y`, :math:`Q = -r v_y + i (r v_x +
+    \dot v_y)` (so :math:`\dot Z = E P` and, but for the speed's slope :math:`s_k` on
+    step :math:`k`, :math:`\ddot Z = E Q`), the steps :math:`h_k` before and after
+    point :math:`j` (:math:`h_{-1} = h_{n-1} = 0`), the Hermite sums of
+    :func:`_positions` are
+
+    .. math:: Z_K = Z_0 + \sum_{j \le K} E_j \Bigl(\frac{h_{j-1} + h_j}{2} P_j
+              + \frac{h_j^2 - h_{j-1}^2}{12} Q_j\Bigr)
+              - E_K \Bigl(\frac{h_K}{2} P_K + \frac{h_K^2}{12} Q_K\Bigr)
+              + \sum_{k < K} \frac{h_k^2}{12} s_k (E_k - E_{k+1}).
+
+    Arrays as in :func:`_positions`; scratch from ``ws`` (a :class:`_Workspace`), whose
+    reuse keeps fresh memory from being faulted in on every block.
+    """
+    m, _, (c_beta, c_r, _, _, c_delta, _) = base_coefficients(p[:, None, :])
+    before, after = np.r_[0.0, h], np.r_[h, 0.0]
+    half, twelfth, weight = 0.5 * after, after**2 / 12.0, 0.5 * (before + after)
+    cos, sin, p_r, p_i, e_r, e_i, tmp = (
+        ws.get(k, vy.shape) for k in ("cos", "sin", "p_r", "p_i", "e_r", "e_i", "tmp"))
+    np.cos(psi, out=cos)
+    np.sin(psi, out=sin)
+    # E a with a = h/2 P + h^2/12 Q (h the step after the point), Q = -r v_y + i (C_beta
+    # v_y / v_x + C_r r / v_x + C_delta delta) / m by eq. (1.14) (the r v_x of Q cancels
+    # against the -v_x r of dv_y/dt)
+    np.multiply(vy, c_beta / m, out=p_i)
+    p_i += np.multiply(r, c_r / m, out=tmp)
+    p_i /= vx
+    p_i += np.multiply(de, c_delta / m, out=tmp)
+    q_i = p_i
+    curve = np.flatnonzero(after != before)  # where (h_j^2 - h_(j-1)^2) / 12 Q enters
+    q_curve = (-(r[:, curve] * vy[:, curve]), q_i[:, curve].copy())
+    q_i *= twelfth
+    q_i += np.multiply(vy, half, out=tmp)
+    np.multiply(r, vy, out=p_r)
+    p_r *= -twelfth
+    p_r += half * vx
+    np.multiply(cos, p_r, out=e_r)
+    e_r -= np.multiply(sin, p_i, out=tmp)
+    np.multiply(sin, p_r, out=e_i)
+    e_i += np.multiply(cos, p_i, out=tmp)
+    # E P times the weights of the sum
+    wvx = weight * vx
+    np.multiply(vy, weight, out=p_i)
+    np.multiply(cos, wvx, out=out_x)
+    out_x -= np.multiply(sin, p_i, out=tmp)
+    np.multiply(sin, wvx, out=out_y)
+    out_y += np.multiply(cos, p_i, out=tmp)
+    if curve.size:
+        c = ((after**2 - before**2) / 12.0)[curve]
+        c_r, c_i = c * q_curve[0], c * q_curve[1]
+        cc, sc = cos[:, curve], sin[:, curve]
+        out_x[:, curve] += cc * c_r - sc * c_i
+        out_y[:, curve] += sc * c_r + cc * c_i
+    slope = np.diff(vx, axis=1) * (h / 12.0)  # h_k^2 / 12 s_k
+    for z, ea, e, z0 in ((out_x, e_r, cos, xy0[0]), (out_y, e_i, sin, xy0[1])):
+        np.cumsum(z, axis=1, out=z)
+        z -= ea
+        z += z0[:, None]
+        w = np.subtract(e[:, :-1], e[:, 1:], out=tmp[:, :-1])
+        w *= slope
+        np.cumsum(w, axis=1, out=w)
+        z[:, 1:] += w
 
 
 def _uniform_step(t):
@@ -1236,26 +1349,40 @@ def _simulate_steps(p, vx, de, x0, tf, keep, out):
     nb, h = out.shape[0], np.diff(tf)
     chunk = max(1, min(-(-nb // _CPUS), _CHUNK_POINTS // tf.size))
     full = isinstance(keep, slice)
+    pool = queue.SimpleQueue()
+    workspaces = _workspaces(min(_CPUS, -(-nb // chunk)))
+    for ws in workspaces:
+        pool.put(ws)
 
     def run(lo):
         hi = min(nb, lo + chunk)
+        ws = pool.get()
         pc, vc, dc, xc = (_rows(a, lo, hi) for a in (p, vx, de, x0))
-        table, key = _step_table(pc, vc, h)
-        x = _recursion(table, key, xc[:, [0, 1, 4]].T, dc.T, h)
+        o = out[lo:hi]
+        if hi - lo < _FEW_TRACES:
+            table, key = _step_table(pc, vc, h)
+            states = _recursion(table, key, xc[:, [0, 1, 4]].T, dc.T, h).transpose(0, 2, 1)
+        else:
+            states = ((o[:, 0], o[:, 1], o[:, 4]) if full else
+                      tuple(ws.get(k, (hi - lo, tf.size)) for k in ("s_vy", "s_r", "s_psi")))
+            _recursion_blocks(pc, vc, xc[:, [0, 1, 4]].T, dc.T, h, states)
         step = _QUAD_POINTS // tf.size + 1
         for b in range(0, hi - lo, step):
             # vehicle-major blocks: whole-array transposed copies thrash the cache
-            vy, r, psi = np.ascontiguousarray(x[:, :, b:b + step].transpose(0, 2, 1))
-            o = out[lo + b:lo + b + vy.shape[0]]
-            big_x, big_y = (o[:, 2], o[:, 3]) if full else np.empty((2,) + vy.shape)
-            _positions(_rows(pc, b, b + step), _rows(vc, b, b + step),
-                       _rows(dc, b, b + step), h, vy, r, psi, xc[b:b + step, 2:4].T,
-                       big_x, big_y)
-            o[:, 0], o[:, 1], o[:, 4] = vy[:, keep], r[:, keep], psi[:, keep]
+            vy, r, psi = (np.ascontiguousarray(s[b:b + step]) for s in states)
+            ob = o[b:b + vy.shape[0]]
+            big_x, big_y = ((ob[:, 2], ob[:, 3]) if full else
+                            (ws.get("big_x", vy.shape), ws.get("big_y", vy.shape)))
+            args = (_rows(pc, b, b + step), _rows(vc, b, b + step), _rows(dc, b, b + step))
+            _positions_lpv(*args, h, vy, r, psi, xc[b:b + step, 2:4].T, big_x, big_y, ws)
+            if not (full and hi - lo >= _FEW_TRACES):
+                ob[:, 0], ob[:, 1], ob[:, 4] = vy[:, keep], r[:, keep], psi[:, keep]
             if not full:
-                o[:, 2], o[:, 3] = big_x[:, keep], big_y[:, keep]
+                ob[:, 2], ob[:, 3] = big_x[:, keep], big_y[:, keep]
+        pool.put(ws)
 
     _parallel(run, nb, chunk)
+    _release(workspaces)
 
 
 def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarray:
