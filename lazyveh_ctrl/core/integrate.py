@@ -21,7 +21,10 @@ time only through ``v_x``, so at constant ``v_x`` the commutator terms vanish
 identically and the step is the exact first-order-hold discretisation. Step
 exponentials are computed once per distinct ``(v_x start, v_x end, step)``
 and vehicle, vectorised, from Taylor series of the 2x2 block (the rest of the
-exponential follows from the block structure).
+exponential follows from the block structure). At a varying speed the
+generator and its exponential are written on the blocks, componentwise over
+steps and vehicles (:math:`A(v) = P/v - v E`; :math:`\varphi_j` of the 2x2
+block by Cayley-Hamilton), so that a batch costs arithmetic, not calls.
 
 *Constant* ``v_x`` *per vehicle on a uniform grid*: every step has the same
 map, :math:`x_{k+1} = \Phi x_k + G g_k` with :math:`g_k = (\delta_k,
@@ -45,7 +48,8 @@ exceeds the bound (very stiff steps), the general recursion below is used.
 
 *Otherwise* (``v_x`` ramps, non-uniform grids) the recursion over steps is a
 unit lower-triangular banded linear system, solved by LAPACK ``dtbtrs`` for a
-few traces, and a loop over time vectorised over the batch for many.
+few traces, and a loop over time vectorised over the batch for many, whose
+step maps are made a block of steps at a time just before it needs them.
 
 The positions ``X, Y`` (eqs. 1.52-1.53) are integrated with the two-point
 Hermite (corrected trapezoidal) quadrature of order 4, whose end-point
