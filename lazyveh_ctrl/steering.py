@@ -360,7 +360,10 @@ class FeedForward:
         Curvature the law was driven with [1/m] (previewed for ``'preview'``).
     v_y, r : ndarray
         The controller model's response to ``delta`` [m/s], [rad/s], from the
-        steady state of the initial road curvature.
+        steady state of the initial road curvature. At or above an oversteer
+        model's critical speed (the inverse law) there is no steady state and
+        that response grows at the unstable pole: the inverse's own state
+        from rest, the motion whose path curvature is ``kappa_ref`` exactly.
     preview_time : float or ndarray
         :math:`\tau` [s] (0 unless ``'preview'``); along a speed profile
         :math:`\tau(v_x(t))` at ``time``.
