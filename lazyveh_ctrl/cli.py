@@ -648,6 +648,17 @@ def _maneuver_file(flag: str, path: str, car):
     return man
 
 
+def _no_qss_note(car, man) -> str:
+    """Why the QSS columns are '-' where the maneuver reaches the critical speed ('' if not)."""
+    from .plant import below_critical, critical_speeds
+
+    v_c = float(critical_speeds(car.params))
+    if np.all(below_critical(man.v_x, v_c)):
+        return ""
+    return (f"no quasi-steady state at or above the critical speed {_fmt(v_c, '.6g')} m/s of "
+            "the car (no steady state there): the QSS, its errors and lags are '-' there")
+
+
 def _cmd_maneuver(args):
     from . import maneuvers
     from .laziness import compare_qss
@@ -695,6 +706,9 @@ def _cmd_maneuver(args):
                   "lag_analytic": LAG_NOTES[2].removeprefix("lag_an: ") + "; "
                                   + LAG_NOTES[3]},
     }
+    no_qss = _no_qss_note(car, man)
+    if no_qss:
+        summary["notes"]["qss"] = no_qss
     if args.series:
         summary.update(_series_json(cols))
     if args.csv:
@@ -715,6 +729,8 @@ def _cmd_maneuver(args):
           + ", ".join(_fmt(math.degrees(d), ".4f") for d in man.delta))
     print("  v_x at breakpoints [m/s]:   " + ", ".join(_fmt(v, "g") for v in man.v_x))
     print(f"  initial state: v_y = {_fmt(x0[0], '.5f')} m/s, r = {_fmt(x0[1], '.5f')} rad/s")
+    if no_qss:
+        print(f"  {no_qss}")
     print(f"{'signal':>7} {'max|err|':>12} {'rel':>8} {'t_max [s]':>10} {'lag_ls [s]':>11} "
           f"{'lag_an [s]':>11}  unit")
 

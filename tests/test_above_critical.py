@@ -228,6 +228,12 @@ def test_cli_prints_a_divergence_as_a_result_exit_3(capsys, tmp_path):
     got = json.loads(out)
     assert code == 3 and got["diverged"] is True and got["time"] == 5.25
     assert got["bound"] == DIVERGENCE_BOUND and got["units"] == {"time": "s", "bound": "m/s"}
+    # short of the bound: the run is the result, with no QSS above v_c to compare
+    path.write_text(path.read_text().replace("8.0]", "2.0]"))
+    code, out, err = _cli(capsys, argv)
+    assert code == 0 and "no quasi-steady state at or above the critical speed 27.3861" in out
+    assert all(line.split()[1:6] == ["-"] * 5 for line in out.splitlines()
+               if line.split()[:1] in (["v_y"], ["r"], ["a_y"]))
     # without the x0: one line naming it, exit 2
     path.write_text(path.read_text().replace("x0 = [0.0, 0.0, 0.0, 0.0, 0.0]\n", ""))
     code, out, err = _cli(capsys, argv)
