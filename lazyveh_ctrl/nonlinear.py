@@ -422,7 +422,9 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
         the inputs: within 5e-11 m of DOP853 at rtol 1e-13 on the chapter's
         steer ramp and 3e-8 m on limit steers that saturate the rear axle
         and spin the car, about 3 to 4 times the linear fast engine's time,
-        one maneuver at a time.
+        one maneuver at a time (the tolerance is relative: on a 200 s run,
+        4 km, 2e-7 m). A divergence is found at the end of a step, up to
+        its length after the sample where ``'rk4'`` finds it.
         :func:`scipy.integrate.solve_ivp` on :func:`nonlinear_rhs`, restarted
         at every kink of the inputs, with a batch integrated as one stacked
         system (one step sequence for all, so a batch that differs only in
@@ -676,6 +678,8 @@ def _run_rk4(vehicle, t, v_x, delta, a_x, x0, label):
 #: times the cost.
 DOP853_RTOL = 1e-10
 DOP853_ATOL = (1e-11, 1e-12, 1e-10, 1e-10, 1e-12)
+#: Most sample intervals the ``'dop853'`` engine integrates before writing their samples.
+_DOP853_PART = 4096
 
 
 def _run_dop853(vehicle, t, v_x, delta, a_x, x0, cuts, label, rtol=None):
@@ -715,6 +719,9 @@ def _run_dop853(vehicle, t, v_x, delta, a_x, x0, cuts, label, rtol=None):
     x = tuple(float(q) for q in x0)
     h = None
     cos, sin = math.cos, math.sin
+    # a long piece in parts of at most _DOP853_PART samples: the steps' stages are kept
+    # for the interpolant until their samples are written
+    cuts = np.unique(np.concatenate([cuts, np.arange(0, t.size, _DOP853_PART)]))
     for a, b in zip(cuts[:-1], cuts[1:], strict=True):
         ta, span = float(t[a]), float(t[b] - t[a])
         va, da = float(v_x[a]), float(delta[a])

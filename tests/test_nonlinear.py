@@ -738,7 +738,7 @@ def test_rk4_engine_is_the_default_where_the_run_is_not_stiff():
 
 
 @pytest.mark.parametrize("model", ["fiala", "pacejka"])
-def test_dop853_engine_against_solve_ivp_on_the_chapter_ramp_and_a_spin(model):
+def test_dop853_engine_against_solve_ivp_on_the_chapter_ramp_and_a_spin(model, monkeypatch):
     """engine='dop853' (core.embedded.dop853 on floats, the folded tire law, the samples from
     its interpolant) within 2e-8 m of solve_ivp's DOP853 at rtol 1e-12 (the 'scipy' engine,
     the generated array law): the chapter's steer ramp over its kink at 2.7 s, and a limit
@@ -760,3 +760,11 @@ def test_dop853_engine_against_solve_ivp_on_the_chapter_ramp_and_a_spin(model):
     np.testing.assert_allclose(fast.states[:2], ref.states[:2], rtol=0, atol=1e-7)
     np.testing.assert_allclose(fast.outputs, ref.outputs, rtol=0, atol=1e-7)
     assert fast.title == f"simulate_nonlinear (dop853, {model} tire)"
+    # a long run goes in parts of _DOP853_PART samples, each restarted from the last state
+    from lazyveh_ctrl import nonlinear
+
+    monkeypatch.setattr(nonlinear, "_DOP853_PART", 37)
+    parts = simulate_nonlinear(car, mans, timepts=t, engine="dop853")
+    assert np.max(np.hypot(parts.states[2] - ref.states[2],
+                           parts.states[3] - ref.states[3])) < 2e-8
+    assert not np.array_equal(parts.states, fast.states)

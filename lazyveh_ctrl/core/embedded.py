@@ -221,7 +221,8 @@ def dop853(rhs, t0: float, t1: float, y0, *, rtol: float, atol, h0: float | None
     max_steps : int
         Most steps (accepted or rejected) before RuntimeError.
     check : callable, optional
-        ``check(t, y)`` after every accepted step (a divergence guard that raises).
+        ``check(t, y)`` after every accepted step, and on a step whose error
+        is not finite (a divergence guard that raises).
 
     Returns
     -------
@@ -274,7 +275,9 @@ def dop853(rhs, t0: float, t1: float, y0, *, rtol: float, atol, h0: float | None
             h = h_next
             rejected = False
         else:
-            h *= max(_MIN_FACTOR, _SAFETY * err**_EXPONENT)
+            if check is not None and not err < math.inf:  # nan or inf: what grew
+                check(t + h, y_new)
+            h *= max(_MIN_FACTOR, _SAFETY * err**_EXPONENT) if err < math.inf else _MIN_FACTOR
             rejected = True
     raise RuntimeError(f"dop853: more than {max_steps} steps from t = {t0:.6g} to "
                        f"{t1:.6g} s")
