@@ -534,7 +534,9 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
     method, kwargs = solve_ivp_options(solve_ivp_kwargs, p, v_x, t[-1] - t[0])
     try:
         if engine == "dop853":
-            states = np.stack([_run_dop853(vehicle, t, v_x[i], delta[i], a_x[i], x0[i], cuts,
+            # each trace restarted at its own kinks: a trace of a batch is the trace alone
+            states = np.stack([_run_dop853(vehicle, t, v_x[i], delta[i], a_x[i], x0[i],
+                                           input_kinks(t, v_x[i], delta[i]) if multi else cuts,
                                            labels[i]) for i in range(len(mans))], axis=1)
         elif engine == "rk4":
             states = np.stack([_run_rk4(vehicle, t, v_x[i], delta[i], a_x[i], x0[i], labels[i])

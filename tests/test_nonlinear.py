@@ -760,6 +760,8 @@ def test_dop853_engine_against_solve_ivp_on_the_chapter_ramp_and_a_spin(model, m
     np.testing.assert_allclose(fast.states[:2], ref.states[:2], rtol=0, atol=1e-7)
     np.testing.assert_allclose(fast.outputs, ref.outputs, rtol=0, atol=1e-7)
     assert fast.title == f"simulate_nonlinear (dop853, {model} tire)"
+    alone = simulate_nonlinear(car, spin, timepts=t, engine="dop853")
+    np.testing.assert_array_equal(fast.states[:, 1], alone.states)  # the batch's trace alone
     # a long run goes in parts of _DOP853_PART samples, each restarted from the last state
     from lazyveh_ctrl import nonlinear
 
