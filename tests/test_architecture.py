@@ -187,8 +187,8 @@ def literal_time_step_defaults(root):
             args = node.args
             positional = args.posonlyargs + args.args
             pairs = list(zip(positional[len(positional) - len(args.defaults):],
-                             args.defaults))
-            pairs += [(a, d) for a, d in zip(args.kwonlyargs, args.kw_defaults)
+                             args.defaults, strict=True))
+            pairs += [(a, d) for a, d in zip(args.kwonlyargs, args.kw_defaults, strict=True)
                       if d is not None]
             bad += [f"{path.relative_to(root)}:{node.lineno} {node.name}(dt={d.value})"
                     for a, d in pairs
