@@ -772,3 +772,21 @@ def test_projection_at_the_window_end_and_on_an_arc_in_closed_form():
         np.testing.assert_allclose(np.abs(end.lateral_offset), np.hypot(px - ex, py - ey),
                                    rtol=1e-13)
         assert np.all(np.sign(end.lateral_offset) == np.sign(50.0 - rho))
+
+
+def test_projection_in_the_road_frame_matches_the_plane():
+    # geometry.project_frame (the kernel's far-off-road cars: closed form on lines and arcs,
+    # Newton on one clothoid in the frame at s_ref) against project of the same points
+    road = chapter_road_2()
+    rng = np.random.default_rng(20)
+    s_ref = rng.uniform(-40.0, road.length + 40.0, 400)
+    e_x, e_y = rng.uniform(-300.0, 300.0, (2, 400))
+    e_y[:100] = rng.uniform(-3.0, 3.0, 100)
+    x0, y0, th0, _ = geometry.evaluate(road.pieces, s_ref)
+    px = x0 + e_x * np.cos(th0) - e_y * np.sin(th0)
+    py = y0 + e_x * np.sin(th0) + e_y * np.cos(th0)
+    ref = geometry.project(road.pieces, px, py, s_ref - 30.0, s_ref + 30.0)
+    for frame in (None, (x0, y0, th0)):
+        got = geometry.project_frame(road.pieces, s_ref, e_x, e_y, frame=frame)
+        for a, b in zip(got, ref, strict=True):
+            np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-9)

@@ -1140,9 +1140,12 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None,
     and by :func:`lazyveh_ctrl.core.geometry.project_near` near joins and at
     the end (with the heading error). A plant whose along- or cross-track
     offset exceeds :data:`LOCAL_OFFSET_RANGE` (one that leaves the road) is
-    measured as :func:`lazyveh_ctrl.follow_road` measures it,
-    :func:`track_errors` about :math:`s_{ref}`; its samples are projected in
-    blocks of 256 samples, one call a block. :math:`a_y` is eq. (1.69)
+    measured as :func:`lazyveh_ctrl.follow_road` measures it (:func:`track_errors`:
+    the nearest road point within 30 m of :math:`s_{ref}`), by
+    :func:`lazyveh_ctrl.core.geometry.project_frame` on its offsets in the road
+    frame at :math:`s_{ref}` (in closed form where that window is one line or
+    arc); its samples are projected in blocks of 256 samples, one call a
+    block. :math:`a_y` is eq. (1.69)
     (:func:`lazyveh_ctrl.core.model.lateral_acceleration`), linear in
     :math:`(v_y, r, \delta)`, evaluated by its coefficients.
     """
@@ -1175,15 +1178,14 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None,
         return d, geometry.wrap_angle(ep + setup.road_heading[n] - th)
 
     def exact(n, ex, ey, ep):
-        # a plant beyond it: follow_road's measurement (track_errors), at one sample n or
-        # at one sample per point (the far points of a block); the pose as
-        # simulate_closed_loop's
-        c, s = np.cos(setup.road_heading[n]), np.sin(setup.road_heading[n])
-        px = setup.road_x[n] + ex * c - ey * s
-        py = setup.road_y[n] + ex * s + ey * c
-        _, d, he = track_errors(pieces, None, None, px, py, setup.road_heading[n] + ep,
-                                s_ref=s_ref[n])
-        return d, he
+        # a plant beyond it: follow_road's measurement (track_errors: the nearest road
+        # point within geometry.WINDOW of s_ref), at one sample n or at one sample per
+        # point (the far points of a block), from the offsets in the road frame at s_ref
+        # (in closed form where that window is one line or arc)
+        th_n = setup.road_heading[n]
+        _, d, th = geometry.project_frame(pieces, s_ref[n], ex, ey,
+                                          frame=(setup.road_x[n], setup.road_y[n], th_n))
+        return d, geometry.wrap_angle(th_n + ep - th)
 
     # the far points of _FAR_BLOCK samples are projected in one call: a run whose cars
     # leave the road costs one projection call per block, not per sample; memory stays
@@ -1223,14 +1225,14 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None,
     def flush():
         # the block's far offsets, then its samples' cross-track terms in order
         if far_pts:
-            rows, idx, ex, ey, ep = (np.concatenate([np.full(q[1].size, q[0]) for q in far_pts]),
-                                     *(np.concatenate([q[k] for q in far_pts])
-                                       for k in range(1, 5)))
+            rows = np.concatenate([np.full(q[1].size, q[0]) for q in far_pts])
+            ex, ey, ep = (np.concatenate([q[k] for q in far_pts]) for k in range(2, 5))
             ns = np.array([block[i][0] for i in range(len(block))])[rows]
             d = exact(ns, ex, ey, ep)[0]
-            for i in range(len(block)):
-                sel = rows == i
-                block[i][1][idx[sel]] = d[sel]
+            stop = 0  # rows ascend: each sample's far points are one slice of d
+            for q in far_pts:
+                start, stop = stop, stop + q[1].size
+                block[q[0]][1][q[1]] = d[start:stop]
         for n, e_n in block:
             if n == 0:
                 acc.update(max_e=np.abs(e_n), sq=np.zeros(nb))

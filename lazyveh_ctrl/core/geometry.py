@@ -34,6 +34,7 @@ from scipy.special import fresnel
 from lazyveh_ctrl.core.reprs import short_repr
 
 __all__ = [
+    "WINDOW",
     "Pieces",
     "chain",
     "evaluate",
@@ -41,6 +42,7 @@ __all__ = [
     "piece_delta",
     "piece_index",
     "project",
+    "project_frame",
     "project_near",
     "wrap_angle",
 ]
@@ -281,6 +283,9 @@ def _evaluate_one(pieces, s):
     return x, y, theta, np.asarray(k0 + c * u if ext == 0.0 else 0.0)
 
 
+#: Default half width [m] of the search window of :func:`project_near` and
+#: :func:`project_frame` about the expected foot point.
+WINDOW = 30.0
 #: Clothoids are cut into sub-pieces of at most this length [m] ...
 _SUB_LENGTH = 16.0
 #: ... and this heading change [rad], for :func:`project`, at most _SUB_MAX per piece.
@@ -575,6 +580,174 @@ def project(pieces: Pieces, px, py, s_lo=None, s_hi=None):
     return s.reshape(shape), d.reshape(shape), th.reshape(shape)
 
 
+def _frame_spiral(pieces, piece, s_ref, ex, ey, window, tol):
+    # project_frame on one clothoid: the road about s_ref is theta(u) = kappa u + c u^2/2,
+    # its points Q(u) from the Fresnel integrals (completing the square, as
+    # _fresnel_delta); the window's convexity from its ends (_convexity): convex, the
+    # one minimum by bracketed Newton (or an end); concave, an end; undecided, nan
+    k0, c, s0 = pieces.kappa0[piece], pieces.rate[piece], pieces.s0[piece]
+    kappa = k0 + c * (s_ref - s0)
+    root = np.sqrt(np.abs(c) / np.pi)
+    w0 = kappa / c
+    s_0, c_0 = fresnel(w0 * root)
+    phi0 = -0.5 * kappa * w0
+    rc, rs, sg = np.cos(phi0) / root, np.sin(phi0) / root, np.sign(c)
+
+    def point(u, i):
+        s_1, c_1 = fresnel((u + w0[i]) * root[i])
+        dc, ds = c_1 - c_0[i], sg[i] * (s_1 - s_0[i])
+        th = u * (kappa[i] + 0.5 * c[i] * u)
+        return rc[i] * dc - rs[i] * ds, rs[i] * dc + rc[i] * ds, th
+
+    every = np.arange(ex.size)
+    a, b = (_ends(ex, ey, x, y, np.cos(th), np.sin(th))
+            for x, y, th in (point(np.full(ex.size, u), every) for u in (-window, window)))
+    shape, _ = _convexity(pieces, piece, s_ref - window, s_ref + window, a, b)
+    u = np.where(b[0] < a[0], window, -window)
+    u[shape == 0] = np.nan
+    i = np.flatnonzero((shape == 1) & (a[1] < 0.0) & (b[1] > 0.0))
+    lo, hi = np.full(i.size, -window), np.full(i.size, window)
+    ur = lo + (hi - lo) * (a[1][i] / (a[1][i] - b[1][i]))
+    active = np.arange(i.size)
+    for _ in range(_NEWTON_STEPS):
+        ua, ia = ur[active], i[active]
+        x, y, th = point(ua, ia)
+        _, f, d = _ends(ex[ia], ey[ia], x, y, np.cos(th), np.sin(th))
+        la = np.where(f < 0.0, ua, lo[active])
+        ha = np.where(f > 0.0, ua, hi[active])
+        lo[active], hi[active] = la, ha
+        fp = 1.0 - (kappa[ia] + c[ia] * ua) * d
+        new = ua - f / np.where(fp > 0.0, fp, 1.0)
+        new = np.where((fp > 0.0) & (new >= la) & (new <= ha), new, 0.5 * (la + ha))
+        done = (np.abs(new - ua) <= tol) | (f == 0.0)
+        ur[active] = np.where(f == 0.0, ua, new)
+        active = active[~done]
+        if active.size == 0:
+            break
+    u[i] = ur
+    # the foot's offset (the signed distance at a window's end) and heading
+    d, phi = np.full(u.size, np.nan), np.full(u.size, np.nan)
+    ok = np.flatnonzero(np.isfinite(u))
+    x, y, th = point(u[ok], ok)
+    g, _, d_ok = _ends(ex[ok], ey[ok], x, y, np.cos(th), np.sin(th))
+    end = np.abs(u[ok]) == window
+    d_ok[end] = np.where(d_ok[end] < 0.0, -1.0, 1.0) * np.sqrt(g[end])
+    d[ok], phi[ok] = d_ok, th
+    return u, d, phi
+
+
+def project_frame(pieces: Pieces, s_ref, e_x, e_y, window=WINDOW, frame=None):
+    r""":func:`project` of points given in the road frame at ``s_ref``, window ``s_ref -+ window``.
+
+    Parameters
+    ----------
+    pieces : Pieces
+    s_ref : array_like
+        Arc length [m] of the frame's origin, broadcast against the points.
+    e_x, e_y : array_like
+        The points along and left of the road's tangent at ``s_ref`` [m].
+    window : float
+        Half width of the search window [m].
+    frame : tuple of array_like, optional
+        ``(x, y, theta)`` of the road at ``s_ref`` as :func:`evaluate` gives
+        them (computed when not given; only where the window holds a join or
+        a clothoid).
+
+    Returns
+    -------
+    s, d, theta : ndarray
+        As :func:`project`: the nearest road point of the window.
+
+    Notes
+    -----
+    Where the window lies in one line or arc of curvature :math:`\kappa`
+    (or an end tangent), the closed form of :func:`project` in the frame at
+    ``s_ref``, with no evaluation of the road: the arc is :math:`\sigma
+    \mapsto (\sin\kappa\sigma, 1 - \cos\kappa\sigma)/\kappa`, its nearest point
+    to :math:`(e_x, e_y)` at :math:`\kappa\sigma^* = \operatorname{atan2}(\kappa e_x,
+    1 - \kappa e_y)`, that one if :math:`|\sigma^*| \le w`, else the window's end
+    nearer to it on the circle. Elsewhere the points are placed in the plane
+    and projected by :func:`project`.
+    """
+    s_ref, e_x, e_y = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (s_ref, e_x, e_y)))
+    shape = e_x.shape
+    s_ref, e_x, e_y = s_ref.ravel(), e_x.ravel(), e_y.ravel()
+    window = float(window)
+    el = _elements(pieces)
+    lo, hi = s_ref - window, s_ref + window
+    e = np.searchsorted(el.sb, lo, side="left")
+    e_hi = np.searchsorted(el.sa, hi, side="right") - 1
+    # one line or arc turning less than half a circle over the window
+    one = (e == e_hi) & ~el.clothoid[e] & (np.abs(el.kappa[e]) * window < 0.5 * np.pi)
+    s, d, th = np.empty(e_x.size), np.empty(e_x.size), np.empty(e_x.size)
+    # or one clothoid (sub-pieces are project's cut only) on its Fresnel path
+    piece = el.piece[e]
+    spiral = np.flatnonzero(~one & el.clothoid[e] & el.clothoid[e_hi] & (el.piece[e_hi] == piece))
+    if spiral.size:
+        ps = piece[spiral]
+        spiral = spiral[_fresnel_is_exact(pieces.kappa0[ps] + pieces.rate[ps] * (
+            lo[spiral] - pieces.s0[ps]), pieces.rate[ps], 2.0 * window)]
+    u_sp = np.full(e_x.size, np.nan)
+    if frame is not None:
+        frame = [np.broadcast_to(np.asarray(v, dtype=float), shape).ravel() for v in frame]
+    if spiral.size:
+        total = float(pieces.s0[-1] + pieces.length[-1])
+        u, d_sp, phi = _frame_spiral(pieces, piece[spiral], s_ref[spiral], e_x[spiral],
+                                     e_y[spiral], window, 1e-12 * max(total, 1.0))
+        u_sp[spiral] = u
+        th_sp = (evaluate(pieces, s_ref[spiral])[2] if frame is None else frame[2][spiral])
+        s[spiral] = np.where(u == window, hi[spiral],
+                             np.where(u == -window, lo[spiral], s_ref[spiral] + u))
+        d[spiral], th[spiral] = d_sp, th_sp + phi
+    rest = np.flatnonzero(~one & np.isnan(u_sp))
+    if rest.size:
+        sr = s_ref[rest]
+        if frame is None:
+            x0, y0, th0, _ = evaluate(pieces, sr)
+        else:
+            x0, y0, th0 = (v[rest] for v in frame)
+        c, sn = np.cos(th0), np.sin(th0)
+        ex, ey = e_x[rest], e_y[rest]
+        s[rest], d[rest], th[rest] = project(pieces, x0 + ex * c - ey * sn, y0 + ex * sn + ey * c,
+                                             sr - window, sr + window)
+    fast = np.flatnonzero(one)
+    if fast.size == 0:
+        return s.reshape(shape), d.reshape(shape), th.reshape(shape)
+    if fast.size == e_x.size:
+        fast = slice(None)
+    ex, ey, sr, k = e_x[fast], e_y[fast], s_ref[fast], el.kappa[e[fast]]
+    if frame is None:
+        th0 = evaluate(pieces, sr)[2]
+    else:
+        th0 = frame[2][fast]
+    u = np.clip(ex, -window, window)
+    cx, cy, sin, cos, phi = u.copy(), np.zeros(u.shape), np.zeros(u.shape), np.ones(u.shape), 0.0
+    arc = np.flatnonzero(np.abs(k) > _LINE_KAPPA)
+    if arc.size:
+        # the circle's nearest point if the window holds it, else the window's end nearer
+        # to it: the ends at -+window are (-+sin(kappa w), 1 - cos(kappa w))/kappa, so
+        # the end on the side of e_x (a tie to the smaller s)
+        ka = k[arc]
+        phi_a = np.arctan2(ka * ex[arc], 1.0 - ka * ey[arc])
+        u_a = np.where(np.abs(phi_a) <= np.abs(ka) * window, phi_a / ka,
+                       np.where(ex[arc] > 0.0, window, -window))
+        half = 0.5 * ka * u_a
+        sh, ch = np.sin(half), np.cos(half)
+        u[arc] = u_a
+        cx[arc], cy[arc] = 2.0 * sh * ch / ka, 2.0 * sh * sh / ka
+        sin[arc], cos[arc] = 2.0 * sh * ch, 1.0 - 2.0 * sh * sh
+        phi = np.zeros(u.shape)
+        phi[arc] = 2.0 * half
+    dx, dy = ex - cx, ey - cy
+    dd = dy * cos - dx * sin
+    end = np.flatnonzero(np.abs(u) == window)
+    if end.size:
+        dd[end] = np.where(dd[end] < 0.0, -1.0, 1.0) * np.hypot(dx[end], dy[end])
+    s[fast] = np.where(u == window, hi[fast], np.where(u == -window, lo[fast], sr + u))
+    d[fast], th[fast] = dd, th0 + phi
+    return s.reshape(shape), d.reshape(shape), th.reshape(shape)
+
+
 #: Points per block of :func:`project_near` (bounds its temporaries).
 _NEAR_BLOCK = 1 << 17
 
@@ -622,7 +795,7 @@ def _near_block(pieces, px, py, s_guess, window, kappa_max, iterations):
     return s, d, th
 
 
-def project_near(pieces: Pieces, px, py, s_guess, window=30.0, iterations=50):
+def project_near(pieces: Pieces, px, py, s_guess, window=WINDOW, iterations=50):
     r"""Nearest road point to points near an expected arc length, by Newton steps.
 
     Parameters
