@@ -11,10 +11,11 @@ It also times a batch of 10,000 vehicles with a seeded +-20 % parameter
 spread on the 35 s maneuver, at the kernel and through ``simulate(outputs=["a_y"])``
 (the light result; the full result of 19 signals is refused by ``max_bytes``).
 Last, the saturating tires: ``simulate_nonlinear`` (its engines are scipy's
-``solve_ivp``, the package's RK4 on floats, ``rk4``, the default where the
-run is not stiff, and python-control; the fast engine is the linear model's) on the chapter's
-Maneuver 2 against the linear fast engine (``rk4`` also against ``solve_ivp``
-and its position error against that DOP853 run), and
+``solve_ivp``, the package's DOP853 on floats, ``dop853``, the default where
+the run is not stiff, its RK4 on floats, ``rk4``, and python-control; the fast
+engine is the linear model's) on the chapter's Maneuver 2 against the linear
+fast engine (``dop853`` and ``rk4`` also against ``solve_ivp`` and their
+position error against that DOP853 run), and
 ``follow_road`` on road 2 with a Fiala or Pacejka plant (the closed-loop RK4
 kernel with the tire law in place of eq. 1.14) against the linear plant.
 The goals are goals, not tests.
