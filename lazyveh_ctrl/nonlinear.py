@@ -721,9 +721,19 @@ def _run_dop853(vehicle, t, v_x, delta, a_x, x0, cuts, label, rtol=None):
     x = tuple(float(q) for q in x0)
     h = None
     cos, sin = math.cos, math.sin
-    # a long piece in parts of at most _DOP853_PART samples: the steps' stages are kept
-    # for the interpolant until their samples are written
-    cuts = np.unique(np.concatenate([cuts, np.arange(0, t.size, _DOP853_PART)]))
+    steps = embedded.Steps()
+    written = 0  # the samples up to here are in out
+    # a long piece in parts of at most _DOP853_PART samples (one restart each)
+    cuts = np.union1d(cuts, np.arange(0, t.size, _DOP853_PART))
+
+    def write(b):
+        # the samples after `written` up to b from the collected steps' interpolants (a
+        # piece's end is the next step's start: its state exactly); b from the state
+        if b - written > 1:
+            out[:, written + 1:b] = embedded.dense_values(steps.dense(x), t[written + 1:b])
+        out[:, b] = x
+        steps.clear()
+
     for a, b in zip(cuts[:-1], cuts[1:], strict=True):
         ta, span = float(t[a]), float(t[b] - t[a])
         va, da = float(v_x[a]), float(delta[a])
@@ -743,16 +753,17 @@ def _run_dop853(vehicle, t, v_x, delta, a_x, x0, cuts, label, rtol=None):
                     vx * c - vy * s, vx * s + vy * c, r)
 
         try:
-            steps, x, h = embedded.dop853(rhs, ta, float(t[b]), x, h0=h, check=check,
-                                          rtol=DOP853_RTOL if rtol is None else rtol,
-                                          atol=DOP853_ATOL)
+            _, x, h = embedded.dop853(rhs, ta, float(t[b]), x, h0=h, check=check,
+                                      rtol=DOP853_RTOL if rtol is None else rtol,
+                                      atol=DOP853_ATOL, into=steps, dense=b - a > 1)
         except (OverflowError, ValueError, ZeroDivisionError) as exc:
             if isinstance(exc, DivergenceError):
                 raise
             raise divergence_error(label, ta, (math.inf, math.inf)) from None
-        if b - a > 1:
-            out[:, a + 1:b] = embedded.dense_values(steps, t[a + 1:b])
-        out[:, b] = x
+        # the stages wait in memory for their samples: written every _DOP853_PART samples
+        if b - written >= _DOP853_PART or b == t.size - 1:
+            write(b)
+            written = b
     return out
 
 

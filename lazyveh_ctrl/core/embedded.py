@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-__all__ = ["DenseSteps", "concatenate", "dense_values", "dop853"]
+__all__ = ["DenseSteps", "Steps", "concatenate", "dense_values", "dop853"]
 
 _C = (0.0, 0.526001519587677318785587544488e-01, 0.789002279381515978178381316732e-01,
       0.118350341907227396726757197510, 0.281649658092772603273242802490,
@@ -126,6 +126,17 @@ _SAFETY, _MIN_FACTOR, _MAX_FACTOR, _EXPONENT = 0.9, 0.2, 10.0, -1.0 / 8.0
 _STEPPERS: dict = {}
 
 
+class _Zeros(dict):
+    """The three interpolant stages of a step computed without them (zeros: finite)."""
+
+    def __missing__(self, n):
+        self[n] = value = ((0.0,) * n,) * 3
+        return value
+
+
+_NO_EXTRA = _Zeros()
+
+
 def _combination(weights: dict, comp: int) -> str:
     """``(w0*k0_c + w3*k3_c + ...)``: one component of a weighted sum of stages, as source."""
     return "(" + " + ".join(f"{w!r}*k{j}_{comp}" for j, w in weights.items()) + ")"
@@ -200,7 +211,8 @@ class DenseSteps:
 
 
 def dop853(rhs, t0: float, t1: float, y0, *, rtol: float, atol, h0: float | None = None,
-           max_steps: int = 100_000, check=None):
+           max_steps: int = 100_000, check=None, into: Steps | None = None,
+           dense: bool = True):
     r"""Integrate ``dy/dt = rhs(t, *y)`` from ``t0`` to ``t1`` by DOP853 on Python floats.
 
     Parameters
@@ -223,11 +235,18 @@ def dop853(rhs, t0: float, t1: float, y0, *, rtol: float, atol, h0: float | None
     check : callable, optional
         ``check(t, y)`` after every accepted step, and on a step whose error
         is not finite (a divergence guard that raises).
+    into : Steps, optional
+        Collect the accepted steps there (several intervals in a row, for
+        one :meth:`Steps.dense` of them all) and return None for ``steps``.
+    dense : bool
+        Compute the interpolant's three stages (False where no output time
+        lies inside a step: the interpolant is then exact only at the steps'
+        starts).
 
     Returns
     -------
-    steps : DenseSteps
-        The accepted steps and their interpolants.
+    steps : DenseSteps or None
+        The accepted steps and their interpolants (None with ``into``).
     y1 : tuple of float
         The state at ``t1``.
     h_next : float
@@ -248,7 +267,8 @@ def dop853(rhs, t0: float, t1: float, y0, *, rtol: float, atol, h0: float | None
         h0 = _initial_step(rhs, t0, y, k, span, rtol, atol)
     h = min(float(h0), span)
     t = t0
-    ts, hs, ys, stages = [], [], [], []
+    acc = Steps() if into is None else into
+    ts, hs, ys, stages = acc.t, acc.h, acc.y, acc.stages
     rejected = False
     for _ in range(max_steps):
         last = t + h >= t1
@@ -264,14 +284,14 @@ def dop853(rhs, t0: float, t1: float, y0, *, rtol: float, atol, h0: float | None
             ts.append(t)
             hs.append(h)
             ys.append(y)
-            stages.append(ks + extra(rhs, t, h, y, ks))
+            stages.append(ks + (extra(rhs, t, h, y, ks) if dense else _NO_EXTRA[n]))
             t = t1 if last else t + h
             y, k = y_new, k_new
             if check is not None:
                 check(t, y)
             h_next = h * factor
             if last:
-                return _dense(ts, hs, ys, stages, y), y, h_next
+                return (acc.dense(y) if into is None else None), y, h_next
             h = h_next
             rejected = False
         else:
@@ -300,6 +320,24 @@ def _initial_step(rhs, t0, y, k, span, rtol, atol) -> float:
     h1 = (max(1e-6, h0 * 1e-3) if d1 <= 1e-15 and d2 <= 1e-15
           else (0.01 / max(d1, d2)) ** (1.0 / 8.0))
     return min(100 * h0, h1, span)
+
+
+class Steps:
+    """Accepted steps of :func:`dop853` as they come (Python lists), for one :meth:`dense`."""
+
+    def __init__(self):
+        self.clear()
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def clear(self) -> None:
+        """Forget the steps (their samples are written)."""
+        self.t, self.h, self.y, self.stages = [], [], [], []
+
+    def dense(self, y_end) -> DenseSteps:
+        """The steps with their interpolants; ``y_end`` is the state at the last one's end."""
+        return _dense(self.t, self.h, self.y, self.stages, y_end)
 
 
 def _dense(ts, hs, ys, stages, y_end) -> DenseSteps:
