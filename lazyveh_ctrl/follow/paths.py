@@ -104,6 +104,10 @@ def open_loop_kernel(setup: RunSetup, params) -> closedloop.ClosedLoopSetup:
                                             int(setup.options.substeps)))
 
 
+#: Folded tire laws a :class:`TirePlant` keeps, one per a_x (with load transfer).
+_LAWS = 64
+
+
 class TirePlant:
     r"""Eq. (1.14) with a tire law, for the closed-loop kernel's ``plant_rhs``.
 
@@ -151,15 +155,30 @@ class TirePlant:
 
         self.a_x = list(a_x)
         self.a_x_samples = None if a_x_samples is None else list(a_x_samples)
-        self.laws = {ax: law(ax) for ax in set(self.a_x) | set(self.a_x_samples or [0.0])}
+        # without a CG height the loads, and so the law, do not depend on a_x; with one, a
+        # law per a_x met, at most _LAWS kept (a profile's a_x can take a value per stage)
+        self.make_law = law
+        self.fixed = law(0.0) if tire.cg_height is None else None
+        self.laws: dict = {}
         self.alpha = np.empty((2,) if one else (2, rows.shape[0]))
+
+    def law(self, ax):
+        """The folded law of both axles at the loads of ``a_x = ax``."""
+        if self.fixed is not None:
+            return self.fixed
+        hit = self.laws.get(ax)
+        if hit is None:
+            if len(self.laws) >= _LAWS:
+                self.laws.clear()
+            self.laws[ax] = hit = self.make_law(ax)
+        return hit
 
     def forces(self, v_y, r, delta, v_x, ax):
         """The axle forces ``(F_y1, F_y2)`` [N] at the loads of ``a_x = ax``."""
         alpha = self.alpha
         alpha[0] = (v_y + self.a1 * r) / v_x - delta
         alpha[1] = (v_y - self.a2 * r) / v_x
-        f = self.laws[ax](alpha)
+        f = self.law(ax)(alpha)
         return f.tolist() if self.one else (f[0], f[1])
 
     def __call__(self, v_y, r, delta, v_x, j):
