@@ -57,8 +57,8 @@ _EXPORTS = {
 #: tests/test_namespace.py checks that the list is the package's modules.
 _SUBMODULES = ("actuator", "cli", "core", "errors", "failure", "feasibility", "follow",
                "laziness", "maneuvers", "maps", "margins", "nonlinear", "plant", "plotting",
-               "report", "roads", "robustness", "simulation", "speed_profile", "steering",
-               "symbolic", "tires", "vehicle")
+               "proving_ground", "report", "roads", "robustness", "simulation",
+               "speed_profile", "steering", "symbolic", "tires", "vehicle")
 
 __all__ = sorted(_EXPORTS) + list(_SUBMODULES)
 

@@ -18,6 +18,7 @@ from . import margins as margins
 from . import nonlinear as nonlinear
 from . import plant as plant
 from . import plotting as plotting
+from . import proving_ground as proving_ground
 from . import report as report
 from . import roads as roads
 from . import robustness as robustness
@@ -120,6 +121,7 @@ __all__ = [
     "nonlinear",
     "plant",
     "plotting",
+    "proving_ground",
     "report",
     "roads",
     "robustness",

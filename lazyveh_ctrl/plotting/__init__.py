@@ -28,6 +28,7 @@ _EXPORTS = {
     "plot_cross_track_error": "roads",
     "plot_speed_profile": "roads",
     "plot_margins": "margins",
+    "plot_proving_ground": "proving_ground",
 }
 
 __all__ = sorted(_EXPORTS)

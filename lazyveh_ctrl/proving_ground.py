@@ -1,0 +1,449 @@
+r"""The virtual proving ground: the industry's standard handling tests, run on the model.
+
+The chapter measures how lazy a car is with its own lag
+:math:`\tau = -G'(0)/G(0)` and the QSS errors; a vehicle-dynamics engineer
+asks for the standard tests instead. Each function here runs one of them on
+the vehicle's plant (the linear tire's eq. (1.14), or the saturating plant of
+:mod:`lazyveh_ctrl.nonlinear` for a Fiala or Pacejka tire) through the
+package's engines (:func:`lazyveh_ctrl.simulate`), and returns a
+:class:`ProvingGroundResult`: its metrics (named, with units), its time
+series (``control.TimeResponseData``), the curves to draw (``.plot()``) and a
+verdict where the standard has one.
+
+* :func:`step_steer`: ISO 7401 step steer (response times, overshoots, gains,
+  the TB factor, with the chapter's :math:`\tau` beside them);
+* :func:`frequency_response`: ISO 7401 continuous sinusoidal input, the
+  closed form of ``ct.frequency_response`` and a simulated sine sweep;
+* :func:`steady_state_circle`: ISO 4138 steady-state circular driving at
+  constant radius;
+* :func:`sine_with_dwell`: FMVSS 126 (49 CFR 571.126) slowly increasing steer
+  and sine with dwell, with its verdicts.
+
+Each function's docstring states the clause it follows and the values it
+assumes; where the standard leaves a choice (speed, a_y, amplitude) it is an
+argument with the standard's default. The steer is the road-wheel steer
+:math:`\delta` of the model (the vehicle has no steering ratio): the
+standards' steering-wheel angles are a fixed ratio times it, which leaves
+every ratio and time of these tests unchanged.
+
+A test that cannot be run on the car (no steady state: above the critical
+speed, beyond the tire limit) returns a failed result with its reason, not
+an exception; bad arguments raise
+:class:`~lazyveh_ctrl.errors.OperatingPointError` naming the argument.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .core.conventions import finite_or_none
+from .errors import (
+    CriticalSpeedError,
+    DivergenceError,
+    NoSteadyStateError,
+    OperatingPointError,
+    check_option,
+    check_positive,
+)
+from .maneuvers import Maneuver, time_grid
+from .nonlinear import nonlinear_steady_state
+from .plant import below_critical, check_speed, critical_speeds, lag_times
+from .simulation import simulate
+from .vehicle import Vehicle
+
+if TYPE_CHECKING:
+    import control as ct
+
+__all__ = [
+    "FMVSS126_LIMITS",
+    "ISO7401_SPEED",
+    "TESTS",
+    "Curve",
+    "Metric",
+    "ProvingGroundResult",
+    "Verdict",
+    "run_test",
+    "step_steer",
+]
+
+#: Test speed of ISO 7401 and FMVSS 126 [m/s]: 80 km/h.
+ISO7401_SPEED = 80.0 / 3.6
+#: Standard gravity [m/s^2] (the g of "0.3 g", FMVSS 126).
+G = 9.80665
+#: Time from the start of the steer ramp to its 50 % point is half the ramp; a
+#: linear ramp rises from 10 % to 90 % of its height in 0.8 of its duration.
+_RAMP_10_90 = 0.8
+#: The limits of FMVSS 126 (49 CFR 571.126, as we read it): S5.2.1 yaw rate at
+#: 1.0 s after the end of steer <= 35 % of the first peak; S5.2.2 at 1.75 s
+#: <= 20 %; S5.2.3 lateral displacement at 1.07 s after the beginning of steer
+#: >= 1.83 m (GVWR 3500 kg or less; 1.52 m above), for amplitudes of 5A or more.
+FMVSS126_LIMITS = {"yaw_ratio_1s": 0.35, "yaw_ratio_1_75s": 0.20,
+                   "lateral_displacement": 1.83, "lateral_displacement_heavy": 1.52,
+                   "heavy_mass": 3500.0}
+
+
+@dataclasses.dataclass(frozen=True)
+class Metric:
+    """One number of a test: its value, SI unit and meaning.
+
+    Attributes
+    ----------
+    name : str
+    value : float
+        nan where the quantity does not exist (no peak, no sign change).
+    unit : str
+        SI unit (``'1'`` for a ratio).
+    description : str
+        What it is, with the clause it follows.
+    """
+
+    name: str
+    value: float
+    unit: str
+    description: str
+
+
+@dataclasses.dataclass(frozen=True)
+class Verdict:
+    """One criterion of a standard: data, rendered by whoever prints it.
+
+    Attributes
+    ----------
+    quantity : str
+        The metric it judges.
+    value : float
+        Its value, in ``unit``.
+    limit : float
+        The limit, in ``unit``.
+    unit : str
+    kind : str
+        ``'max'`` (value must be at most the limit) or ``'min'`` (at least).
+    passed : bool
+    clause : str
+        The clause of the standard.
+    where : str
+        Which run (an amplitude) or time, empty if the test has one.
+    """
+
+    quantity: str
+    value: float
+    limit: float
+    unit: str
+    kind: str
+    passed: bool
+    clause: str
+    where: str = ""
+
+
+@dataclasses.dataclass(frozen=True)
+class Curve:
+    """One line of a result's figure: ``y`` against ``x`` in panel ``panel``."""
+
+    panel: str
+    label: str
+    x: np.ndarray
+    y: np.ndarray
+    x_label: str
+    y_label: str
+
+
+@dataclasses.dataclass(frozen=True)
+class ProvingGroundResult:
+    """What a proving-ground test returns.
+
+    Attributes
+    ----------
+    test : str
+        The test's name, one of :data:`TESTS`.
+    standard : str
+        The standard and clause it follows.
+    vehicle : Vehicle
+    conditions : dict
+        The values the test assumed (speed, a_y, amplitude ...), SI.
+    metrics : dict of str to Metric
+    verdicts : tuple of Verdict
+        The standard's criteria (empty where it has none, as ISO 7401 and
+        ISO 4138, which measure and do not judge).
+    completed : bool
+        Whether the test could be run; if not, ``reason`` says why (no
+        steady state, above the critical speed) and the test counts as failed.
+    reason : str
+    response : control.TimeResponseData or None
+        The simulated run (the first one, for a test of several runs).
+    curves : tuple of Curve
+        What :meth:`plot` draws.
+    """
+
+    test: str
+    standard: str
+    vehicle: Vehicle
+    conditions: dict
+    metrics: dict
+    verdicts: tuple = ()
+    completed: bool = True
+    reason: str = ""
+    response: ct.TimeResponseData | None = None
+    curves: tuple = ()
+
+    @property
+    def passed(self) -> bool | None:
+        """False if not completed or a criterion fails; True if all pass; None without one."""
+        if not self.completed:
+            return False
+        if not self.verdicts:
+            return None
+        return all(v.passed for v in self.verdicts)
+
+    def __getitem__(self, name: str) -> float:
+        """The value of metric ``name``."""
+        return self.metrics[name].value
+
+    def to_dict(self) -> dict:
+        """Plain numbers for JSON (SI; inf and nan become None), with the units."""
+        return {
+            "test": self.test, "standard": self.standard, "vehicle": self.vehicle.name,
+            "tire": self.vehicle.tire.model, "completed": self.completed,
+            "reason": self.reason, "passed": self.passed,
+            "conditions": {k: finite_or_none(v) if not isinstance(v, str) else v
+                           for k, v in self.conditions.items()},
+            "metrics": {m.name: finite_or_none(m.value) for m in self.metrics.values()},
+            "units": {m.name: m.unit for m in self.metrics.values()},
+            "verdicts": [dict(dataclasses.asdict(v), value=finite_or_none(v.value),
+                              limit=finite_or_none(v.limit)) for v in self.verdicts],
+        }
+
+    def __repr__(self) -> str:
+        state = ("not completed" if not self.completed else
+                 {None: "no verdict", True: "passed", False: "failed"}[self.passed])
+        return f"<ProvingGroundResult {self.test} of {self.vehicle.name!r}: {state}>"
+
+    def plot(self, ax=None, **kw):
+        """Draw the test's curves (:func:`lazyveh_ctrl.plotting.plot_proving_ground`).
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes or array of Axes, optional
+            One per panel; default a new figure.
+        **kw
+            Passed to the plot function.
+
+        Returns
+        -------
+        lazyveh_ctrl.plotting.base.PlotResult
+        """
+        from .plotting.proving_ground import plot_proving_ground  # matplotlib when drawing
+
+        return plot_proving_ground(self, ax=ax, **kw)
+
+
+# -- shared pieces --------------------------------------------------------------------------
+def _check_range(name: str, value, unit: str, high: float) -> float:
+    """A finite number in (0, high] as a float, or OperatingPointError naming it."""
+    v = check_positive(name, value, unit)
+    if v > high:
+        raise OperatingPointError(f"{name} must be finite, > 0 {unit} and at most {high:g} "
+                                  f"{unit}, got {v!r}", argument=name)
+    return v
+
+
+def _not_completed(test, standard, vehicle, conditions, reason) -> ProvingGroundResult:
+    return ProvingGroundResult(test=test, standard=standard, vehicle=vehicle,
+                               conditions=conditions, metrics={}, completed=False,
+                               reason=reason)
+
+
+def _steady_state(vehicle: Vehicle, v_x: float, *, a_y=None, delta=None):
+    """The steady turn, or the reason there is none (a string)."""
+    v_c = float(critical_speeds(vehicle.params))
+    if not below_critical(v_x, v_c):
+        return f"no steady state: v_x = {v_x:.6g} m/s is at or above the critical speed " \
+               f"{v_c:.6g} m/s"
+    try:
+        ss = nonlinear_steady_state(vehicle, v_x, delta, a_y=a_y)
+    except (NoSteadyStateError, CriticalSpeedError) as exc:
+        return f"no steady state: {exc}"
+    if not bool(np.all(ss.stable)):
+        return f"no stable steady state at v_x = {v_x:.6g} m/s, a_y = {float(ss.a_y):.6g} m/s^2"
+    return ss
+
+
+def _crossing(t, y, level, start=0):
+    """First time from index ``start`` on where ``y`` reaches ``level`` (linear interpolation)."""
+    above = np.flatnonzero(y[start:] >= level)
+    if above.size == 0:
+        return math.nan
+    k = start + int(above[0])
+    if k == 0:
+        return float(t[0])
+    return float(t[k - 1] + (level - y[k - 1]) / (y[k] - y[k - 1]) * (t[k] - t[k - 1]))
+
+
+def _peak(t, y, level, start=0):
+    """Time and value of the first local maximum from ``start`` above ``level``.
+
+    Refined by a parabola through three samples; (nan, nan) when there is none
+    (no overshoot).
+    """
+    s = y[start:]
+    dy = np.diff(s)
+    down = np.flatnonzero((dy[:-1] > 0) & (dy[1:] <= 0) & (s[1:-1] > level))
+    if down.size == 0:
+        return math.nan, math.nan
+    k = start + int(down[0]) + 1
+    y0, y1, y2 = y[k - 1], y[k], y[k + 1]
+    h = t[k + 1] - t[k]
+    if not np.isclose(t[k] - t[k - 1], h, rtol=1e-6):  # at a breakpoint: the sample itself
+        return float(t[k]), float(y1)
+    den = y0 - 2 * y1 + y2
+    s_off = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+    return float(t[k] + s_off * h), float(y1 - 0.25 * (y0 - y2) * s_off)
+
+
+def _run(vehicle, maneuver, dt):
+    """The run on the grid of step ``dt`` (:func:`simulate`), or the reason it diverged."""
+    try:
+        return simulate(vehicle, maneuver, timepts=time_grid([maneuver], dt))
+    except DivergenceError as exc:
+        return f"the run diverged: {exc}"
+
+
+# -- ISO 7401 step steer ---------------------------------------------------------------------
+def step_steer(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, a_y: float = 4.0,
+               rise_time: float = 0.15, duration: float = 4.0,
+               dt: float = 0.002) -> ProvingGroundResult:
+    r"""ISO 7401 step steer: response times, overshoots, gains and the TB factor.
+
+    The car drives straight at ``v_x``; from ``t = 0.5 s`` the steer rises
+    linearly to the steer of the steady state of ``a_y``, its 10-90 % rise
+    in ``rise_time``, and is held (ISO 7401:2011, the step steer input: 80
+    km/h, steady-state :math:`a_y` 4 m/s^2, steer rise 10-90 % in 0.15 s or
+    less, as we read it).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car, with its tire law.
+    v_x : float
+        Speed [m/s]; default 80 km/h.
+    a_y : float
+        Steady-state lateral acceleration [m/s^2] that sets the steer
+        amplitude (from the steady state: :func:`lazyveh_ctrl.nonlinear_steady_state`),
+        in (0, 98.1].
+    rise_time : float
+        10-90 % rise time of the steer [s], in (0, 0.15] (the ramp lasts
+        ``rise_time / 0.8``).
+    duration : float
+        Time simulated after the start of the steer [s], in (0, 60].
+    dt : float
+        Output step [s] on which the response times are read (linear
+        interpolation; the peaks by a parabola through three samples).
+
+    Returns
+    -------
+    ProvingGroundResult
+        Metrics (the times from the 50 % point of the steer):
+        ``response_time_r``, ``response_time_a_y`` (to 90 % of the
+        steady-state value) [s]; ``peak_response_time_r``,
+        ``peak_response_time_a_y`` [s] (nan without a peak); ``overshoot_r``,
+        ``overshoot_a_y`` [1] (peak / steady state - 1, 0 without a peak);
+        ``yaw_rate_gain`` [1/s], ``lateral_acceleration_gain`` [m/s^2/rad],
+        ``sideslip`` (steady :math:`\beta`) [rad], ``tb_factor`` [s rad]
+        (peak response time of r times the steady sideslip); beside them the
+        chapter's lags ``tau_r``, ``tau_a_y`` [s] (:func:`lazyveh_ctrl.lag_times`,
+        :math:`\tau = -G'(0)/G(0)` of the small-slip linear model) and
+        ``response_time_r_first_order`` [s], what a first-order lag of time
+        constant :math:`\tau_r` gives for the same ramp (Notes). No verdict:
+        ISO 7401 measures, it does not judge.
+
+    Raises
+    ------
+    OperatingPointError
+        A bad speed, ``a_y``, ``rise_time``, ``duration`` or ``dt``.
+
+    Notes
+    -----
+    A first-order lag :math:`G(s) = G(0)/(1 + \tau s)` driven by a ramp of
+    duration :math:`T` reaches 90 % of its final value at
+    :math:`t = \tau\ln(10\,\tau(e^{T/\tau} - 1)/T)` after the start of the
+    ramp; the response time is that minus :math:`T/2`, and tends to
+    :math:`\tau\ln 10` for a true step. A car whose yaw rate responds like
+    its chapter lag (eqs. 1.44-1.47) has a response time near it.
+    """
+    test, standard = "iso7401-step", "ISO 7401:2011 step steer input (as we read it)"
+    v = float(check_speed(v_x, "v_x", single=True))
+    a = _check_range("a_y", a_y, "m/s^2", 98.1)
+    rise = _check_range("rise_time", rise_time, "s", 0.15)
+    span = _check_range("duration", duration, "s", 60.0)
+    step = _check_range("dt", dt, "s", 0.05)
+    ramp = rise / _RAMP_10_90
+    t0 = 0.5
+    cond = {"v_x": v, "a_y": a, "rise_time": rise, "ramp_time": ramp, "start": t0}
+    ss = _steady_state(vehicle, v, a_y=a)
+    if isinstance(ss, str):
+        return _not_completed(test, standard, vehicle, cond, ss)
+    d = float(ss.delta)
+    cond["delta"] = d
+    man = Maneuver.from_breakpoints(v_x=[(0.0, v)], delta=[(0.0, 0.0), (t0, 0.0),
+                                                           (t0 + ramp, d)],
+                                    duration=t0 + span, name="iso7401-step")
+    resp = _run(vehicle, man, step)
+    if isinstance(resp, str):
+        return _not_completed(test, standard, vehicle, cond, resp)
+    t = resp.time
+    t50 = t0 + 0.5 * ramp
+    start = int(np.searchsorted(t, t0))
+    metrics = {}
+
+    def add(name, value, unit, words):
+        metrics[name] = Metric(name, float(value), unit, words)
+
+    for sig, final in (("r", float(ss.r)), ("a_y", float(ss.a_y))):
+        y = resp.outputs[sig]
+        add(f"response_time_{sig}", _crossing(t, y, 0.9 * final, start) - t50, "s",
+            f"from 50 % of the steer to 90 % of the steady-state {sig}")
+        t_peak, y_peak = _peak(t, y, final, start)
+        peak = math.isfinite(t_peak)
+        add(f"peak_response_time_{sig}", t_peak - t50 if peak else math.nan, "s",
+            f"from 50 % of the steer to the first peak of {sig} above its steady state")
+        add(f"overshoot_{sig}", y_peak / final - 1 if peak else 0.0, "1",
+            f"peak {sig} / steady-state {sig} - 1")
+    add("yaw_rate_gain", float(ss.r) / d, "1/s", "steady-state r / delta")
+    add("lateral_acceleration_gain", float(ss.a_y) / d, "m/s^2/rad", "steady-state a_y / delta")
+    add("sideslip", float(ss.beta), "rad", "steady-state sideslip beta")
+    add("tb_factor", metrics["peak_response_time_r"].value * float(ss.beta), "s rad",
+        "peak response time of r x steady-state sideslip")
+    tau = lag_times(vehicle, v)
+    tau_r, tau_a = float(tau[1]), float(tau[3])
+    add("tau_r", tau_r, "s", "the chapter's lag -G'(0)/G(0) of r (eqs. 1.44-1.47)")
+    add("tau_a_y", tau_a, "s", "the chapter's lag -G'(0)/G(0) of a_y")
+    first = (tau_r * math.log(10 * tau_r * math.expm1(ramp / tau_r) / ramp) - 0.5 * ramp
+             if tau_r > 0 else math.nan)
+    add("response_time_r_first_order", first, "s",
+        "the response time of a first-order lag of time constant tau_r")
+    norm = (("delta", resp.inputs["delta"] / d), ("r", resp.outputs["r"] / float(ss.r)),
+            ("a_y", resp.outputs["a_y"] / float(ss.a_y)))
+    curves = tuple(Curve("response", f"{sig} / steady state", t, y, "t [s]",
+                         "response / steady state [-]") for sig, y in norm)
+    return ProvingGroundResult(test=test, standard=standard, vehicle=vehicle, conditions=cond,
+                               metrics=metrics, response=resp, curves=curves)
+
+
+#: The tests of :func:`run_test`, by name (the CLI's ``lazyveh-ctrl test NAME``).
+TESTS = {"iso7401-step": step_steer}
+
+
+def run_test(name: str, vehicle: Vehicle, **options) -> ProvingGroundResult:
+    """Run the test ``name`` (a key of :data:`TESTS`) with its options.
+
+    Raises
+    ------
+    OptionError
+        An unknown test name.
+    """
+    check_option("test", name, tuple(TESTS))
+    return TESTS[name](vehicle, **options)
+

@@ -1,0 +1,160 @@
+"""The virtual proving ground (issue 21): each standard test against an independent path."""
+
+import math
+
+import control as ct
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from lazyveh_ctrl import Vehicle, lateral_plant
+from lazyveh_ctrl.errors import OperatingPointError, OptionError
+from lazyveh_ctrl.proving_ground import ISO7401_SPEED, run_test, step_steer
+from lazyveh_ctrl.tires import Tire
+
+CAR = Vehicle.from_preset("chapter")
+OVERSTEER = Vehicle.from_preset("oversteer-demo")
+
+
+# -- ISO 7401 step steer ----------------------------------------------------------------------
+def ramp_response(g, t0, ramp, height):
+    """The response of ``g`` to a steer ramp from ``t0`` over ``ramp`` to ``height``, in
+    closed form: partial fractions of ``G(s)/s^2`` (no simulation).
+
+    ``G(s)/s^2 = G(0)/s^2 + G'(0)/s + sum_i c_i/(s - p_i)`` with
+    ``c_i = N(p_i)/(p_i^2 D'(p_i))`` at the (distinct) poles; its inverse is the
+    ramp response ``q(t)``, and the input is ``height/ramp (ramp(t - t0) -
+    ramp(t - t0 - ramp))``. Returns ``y(t)`` and ``y'(t)`` as functions.
+    """
+    num, den = np.poly1d(g.num[0][0]), np.poly1d(g.den[0][0])
+    num, den = num / den.coeffs[0], den / den.coeffs[0]
+    poles = den.roots
+    c = num(poles) / (poles**2 * den.deriv()(poles))
+    g0 = num(0.0) / den(0.0)
+    g1 = (num.deriv()(0.0) * den(0.0) - num(0.0) * den.deriv()(0.0)) / den(0.0) ** 2
+
+    def q(t):
+        t = np.maximum(t, 0.0)
+        return np.where(t > 0, g0 * t + g1 + np.sum(c[:, None] * np.exp(np.outer(poles, t)),
+                                                     axis=0).real, 0.0)
+
+    def dq(t):
+        t = np.maximum(t, 0.0)
+        return np.where(t > 0, g0 + np.sum((c * poles)[:, None] * np.exp(np.outer(poles, t)),
+                                           axis=0).real, 0.0)
+
+    k = height / ramp
+
+    def y(t):
+        t = np.atleast_1d(t)
+        return (k * (q(t - t0) - q(t - t0 - ramp))).reshape(np.shape(t)).squeeze()[()]
+
+    def dy(t):
+        t = np.atleast_1d(t)
+        return (k * (dq(t - t0) - dq(t - t0 - ramp))).reshape(np.shape(t)).squeeze()[()]
+
+    return y, dy
+
+
+def closed_form_times(car, v, a_y, rise):
+    """Response and peak response times of r and a_y from the closed form (brentq)."""
+    ramp, t0 = rise / 0.8, 0.5
+    plant = lateral_plant(car, v)
+    delta = a_y / float(ct.dcgain(plant["a_y", "delta"]))
+    t50 = t0 + ramp / 2
+    dense = np.linspace(t0, t0 + 4.0, 8001)
+    out = {}
+    for sig in ("r", "a_y"):
+        y, dy = ramp_response(ct.tf(plant[sig, "delta"]), t0, ramp, delta)
+        final = float(ct.dcgain(plant[sig, "delta"])) * delta
+        k = int(np.argmax(y(dense) >= 0.9 * final))
+        out[f"response_time_{sig}"] = brentq(lambda t, y=y, level=0.9 * final: y(t) - level,
+                                             dense[k - 1], dense[k], xtol=1e-12) - t50
+        slope = dy(dense)
+        down = np.flatnonzero((slope[:-1] > 0) & (slope[1:] <= 0) & (y(dense[:-1]) > final))
+        if down.size:
+            j = down[0]
+            out[f"peak_response_time_{sig}"] = brentq(dy, dense[j], dense[j + 1],
+                                                      xtol=1e-12) - t50
+        else:
+            out[f"peak_response_time_{sig}"] = math.nan
+    return out
+
+
+def test_step_steer_response_times_match_the_closed_form(random_cars):
+    """ISO 7401 response and peak response times within 1 ms of the transfer function's
+    closed-form ramp response, on 20 seeded random cars (the times read off the fast
+    engine's run, against partial fractions and brentq)."""
+    cars = [c for c in random_cars(40, spread=0.3) if c.stability_factor > 0][:20]
+    assert len(cars) == 20
+    peaks = 0
+    for car in cars:
+        res = step_steer(car)
+        ref = closed_form_times(car, ISO7401_SPEED, 4.0, 0.15)
+        for name, want in ref.items():
+            got = res[name]
+            if math.isnan(want):
+                assert math.isnan(got), (car, name)
+            else:
+                peaks += name.startswith("peak")
+                assert abs(got - want) < 1e-3, (car, name, got, want)
+    assert peaks >= 20  # the peaks were compared, not only found missing
+
+
+def test_step_steer_gains_and_tb_factor_are_the_steady_state():
+    res = step_steer(CAR)
+    g = lateral_plant(CAR, ISO7401_SPEED)
+    s_r, s_beta = (float(ct.dcgain(g[s, "delta"])) for s in ("r", "beta"))
+    assert res["yaw_rate_gain"] == pytest.approx(s_r, rel=1e-9)
+    assert res["lateral_acceleration_gain"] == pytest.approx(
+        float(ct.dcgain(g["a_y", "delta"])), rel=1e-9)
+    beta = s_beta * res.conditions["delta"]
+    assert res["sideslip"] == pytest.approx(beta, rel=1e-9)
+    assert res["tb_factor"] == pytest.approx(res["peak_response_time_r"] * beta, rel=1e-9)
+    assert res.conditions["delta"] * res["lateral_acceleration_gain"] == pytest.approx(4.0)
+    # the steer's 10-90 % rise is the 0.15 s asked for
+    t, d = res.response.time, res.response.inputs["delta"] / res.conditions["delta"]
+    rise = np.interp(0.9, d[t < 1], t[t < 1]) - np.interp(0.1, d[t < 1], t[t < 1])
+    assert rise == pytest.approx(0.15, abs=1e-9)
+    assert res.passed is None and res.verdicts == ()
+
+
+def test_step_steer_of_a_first_order_dominated_car_follows_the_chapter_lag():
+    """The oversteer demo car at 80 km/h has one slow real pole (12x slower than the
+    other); its yaw-rate response time is within 10 % of a first-order lag of time
+    constant tau_r = -G'(0)/G(0), while the chapter car (complex poles) is not
+    first-order: its response time differs from that prediction by more."""
+    poles = np.sort(np.abs(lateral_plant(OVERSTEER, ISO7401_SPEED).poles().real))
+    assert poles[1] / poles[0] > 10
+    res = step_steer(OVERSTEER)
+    assert res["response_time_r"] == pytest.approx(res["response_time_r_first_order"],
+                                                   rel=0.10)
+    g = ct.tf(lateral_plant(OVERSTEER, ISO7401_SPEED)["r", "delta"])
+    (n1, n0), (d1, d0) = g.num[0][0][-2:], g.den[0][0][-2:]
+    assert res["tau_r"] == pytest.approx(d1 / d0 - n1 / n0, rel=1e-9)  # -G'(0)/G(0)
+    chapter = step_steer(CAR)
+    assert abs(chapter["response_time_r"] / chapter["response_time_r_first_order"] - 1) > 0.05
+
+
+def test_step_steer_without_a_steady_state_is_a_failed_test():
+    wet = CAR.replace(tire=Tire("fiala", mu=0.3))
+    res = step_steer(wet)
+    assert not res.completed and res.passed is False
+    assert "no steady state" in res.reason and "limit" in res.reason
+    above = step_steer(OVERSTEER, 30.0)
+    assert not above.completed and "critical speed" in above.reason
+
+
+@pytest.mark.parametrize("kw, name", [({"a_y": 0.0}, "a_y"), ({"a_y": 200.0}, "a_y"),
+                                      ({"rise_time": 0.3}, "rise_time"),
+                                      ({"duration": -1.0}, "duration"),
+                                      ({"v_x": 0.0}, "v_x")])
+def test_step_steer_refuses_bad_arguments_by_name(kw, name):
+    with pytest.raises(OperatingPointError, match=name) as info:
+        step_steer(CAR, **kw)
+    assert info.value.argument == name
+
+
+def test_run_test_names_the_tests():
+    with pytest.raises(OptionError, match="test must be one of 'iso7401-step'"):
+        run_test("iso9999", CAR)
