@@ -127,6 +127,41 @@ def issue19_constant_speed(quick=False):
                   f"per call [ms]: {where}; the kernel is {t_ct / split['kernel']:.0f}x the peer")
 
 
+def issue19_speed_ramp(quick=False):
+    """Issue 19's row (lpv): simulate on the chapter speed ramp (varying v_x, 801 samples)
+    against ct.input_output_response, both measured against DOP853 at rtol 1e-12
+    (tests/reference.py); what simulate's time is made of."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from reference import piecewise_dop853
+
+    car = Vehicle.from_preset("chapter")
+    m = maneuvers.chapter_speed_ramp(car)
+    resp = simulate(car, m)  # warm the caches
+    t, x0 = resp.time, m.initial_state(car)
+    v, d = m.inputs(t)
+    ref = piecewise_dop853(car.params, t, v, d, x0)
+    sys_ = path_model(car)
+    t_ct, peer = best(lambda: ct.input_output_response(sys_, t, np.vstack([v, d]), x0),
+                      1 if quick else 3)
+    repeat = 50 if quick else 200
+    t_fast, split = parts(car, m, repeat)
+
+    def error(states):
+        return (float(np.max(np.abs(states[:2] - ref[:2]))),
+                float(np.max(np.hypot(states[2] - ref[2], states[3] - ref[3]))))
+
+    ours, theirs = error(resp.states), error(peer.states)
+    where = ", ".join(f"{k} {v * 1e3:.2f}" for k, v in split.items())
+    return faster("simulate, chapter speed ramp (varying v_x)",
+                  f"{t.size} samples, best of {repeat} (peer best of {1 if quick else 3}); "
+                  f"from DOP853 at 1e-12: simulate {ours[0]:.1e} m/s, {ours[1]:.1e} m (before "
+                  f"item 2: 2.5e-12, 2.4e-10), the peer {theirs[0]:.1e} m/s, {theirs[1]:.1e} m",
+                  t_fast, "ct.input_output_response", t_ct, 50,
+                  f"per call [ms]: {where}; the kernel (~400 distinct sixth-order Magnus "
+                  f"step maps, componentwise, a banded solve, the quadrature) is "
+                  f"{t_ct / split['kernel']:.0f}x the peer")
+
+
 def batch(car, m, n=10_000):
     rng = np.random.default_rng(20261213)
     params = car.params * (1 + 0.2 * rng.uniform(-1, 1, (n, 6)))

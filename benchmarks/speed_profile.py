@@ -46,6 +46,75 @@ def _timed_sweep(car, args, study="follow", **kw):
     return res, time.perf_counter() - t0
 
 
+def issue19_varying_batch(quick=False):
+    """Issue 19's row (lpv): ``simulate``'s kernel on 10,000 cars (seeded +-20 % spread) on
+    the chapter speed ramp, all five states, against the same cars at a constant speed
+    (the ramp's mean speed) on the same time grid; CPU time of both threads, best of two
+    (wall time beside it), and what the ramp's time is made of."""
+    import sys
+    import time
+    from pathlib import Path
+
+    from lazyveh_ctrl.core import integrate
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from issue19_table import at_most, best
+
+    car = Vehicle.from_preset("chapter")
+    m = maneuvers.chapter_speed_ramp(car)
+    n = 500 if quick else 10_000
+    rng = np.random.default_rng(20261213)
+    params = car.params * (1 + 0.2 * rng.uniform(-1, 1, (n, 6)))
+    t = m.timepts()
+    v, d = m.inputs(t)
+    x0 = np.zeros((n, 5))
+    v_mean = np.full(t.size, float(np.trapezoid(v, t) / (t[-1] - t[0])))
+    for speed in (v, v_mean):  # warm the caches
+        integrate.simulate_path(params[:64], t, speed, d, x0[:64])
+    times = {}
+    for name, speed in (("ramp", v), ("constant", v_mean)):
+        for clock in (time.process_time, time.perf_counter):
+            times[name, clock] = best(lambda speed=speed: integrate.simulate_path(
+                params, t, speed, d, x0), 2, clock)[0]
+    # what the ramp's CPU goes to: its step maps and the X, Y quadrature, one run
+    spent = {"step maps": 0.0, "X, Y": 0.0}
+    saved = integrate._lpv_table, integrate._positions_lpv
+
+    def timed(fn, key):
+        def run(*args):
+            t0 = time.thread_time()
+            fn(*args)
+            spent[key] += time.thread_time() - t0
+        return run
+
+    integrate._lpv_table = timed(saved[0], "step maps")
+    integrate._positions_lpv = timed(saved[1], "X, Y")
+    try:
+        total = best(lambda: integrate.simulate_path(params, t, v, d, x0), 1,
+                     time.process_time)[0]
+    finally:
+        integrate._lpv_table, integrate._positions_lpv = saved
+    steps = integrate._substeps(params, t, v[None], None)
+    grid = {k: int(np.sum(integrate._substeps(params, t, s[None], None))) + 1
+            for k, s in (("ramp", v), ("constant", v_mean))}
+    rest = total - sum(spent.values())
+    made = ", ".join(f"{k} {s / total:.0%}" for k, s in spent.items())
+    return at_most("simulate batch, varying v_x (chapter speed ramp), all states",
+                   f"{n:,} cars, {t.size} samples (kernel, {integrate._CPUS} threads), CPU-s; "
+                   f"wall {times['ramp', time.perf_counter]:.2f} s vs "
+                   f"{times['constant', time.perf_counter]:.2f} s; internal grid "
+                   f"{grid['ramp']} points on the ramp ({int(steps.max())} substeps below "
+                   f"{float(np.max(v[:-1][steps > 1])):.1f} m/s, the stiffness rule), "
+                   f"{grid['constant']} at {v_mean[0]:.2f} m/s",
+                   times["ramp", time.process_time], "the constant-speed batch",
+                   times["constant", time.process_time], 2,
+                   f"one exact step map per car and distinct step (sixth-order Magnus, "
+                   f"componentwise, ~0.2 us each) and the loop over {grid['ramp'] - 1} steps; "
+                   f"of the ramp's CPU: {made}, the loop and the rest {rest / total:.0%}; "
+                   "the constant batch is one blocked scan (matrix products)",
+                   unit_ms=False)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=10_000)
