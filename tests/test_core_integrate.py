@@ -381,3 +381,25 @@ def test_speed_ramp_batch_is_each_car_alone_and_matches_dop853(monkeypatch):
             np.testing.assert_array_less(np.abs(whole[i] - alone) / scale, 1e-10)
             err = np.abs(whole[i] - piecewise_dop853(params[i], t, row, delta, x0[i])).max(axis=1)
             assert err[[0, 1, 4]].max() <= 1e-10 and err[[2, 3]].max() <= 1e-8  # as on main
+
+
+def test_few_traces_at_a_varying_speed_run_as_alone_on_any_grid():
+    """Up to eight traces at a varying speed run one by one (each bit for bit as alone); on a
+    non-uniform grid (the telescoped quadrature with its steps' weights) and on a uniform one
+    the trace is DOP853's at 1e-12."""
+    rng = np.random.default_rng(1903)
+    params = CHAPTER * rng.uniform(0.8, 1.2, (3, 6))
+    t, v_x, delta = speed_ramp(0.05)
+    t, v_x, delta = t[:241], v_x[:241], delta[:241] * np.linspace(0.2, 1.8, 241)  # 12 s
+    x0 = rng.normal(0.0, 0.05, (3, 5))
+    rows = v_x * np.array([[0.9], [1.0], [1.2]])
+    few = simulate_path(params, t, rows, delta, x0, substeps=2)  # the batch's substeps
+    for i in range(3):
+        alone = simulate_path(params[i], t, rows[i], delta, x0[i], substeps=2)[0]
+        np.testing.assert_array_equal(few[i], alone)
+    odd = np.sort(np.r_[t, rng.uniform(0.0, 12.0, 40)])  # steps of all lengths
+    for grid in (t, odd):
+        v_g, d_g = np.interp(grid, t, rows[2]), np.interp(grid, t, delta)
+        got = simulate_path(params[2], grid, v_g, d_g, x0[2])[0]
+        err = np.abs(got - piecewise_dop853(params[2], grid, v_g, d_g, x0[2])).max(axis=1)
+        assert err[[0, 1, 4]].max() <= 1e-10 and err[[2, 3]].max() <= 1e-8

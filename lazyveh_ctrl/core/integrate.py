@@ -638,49 +638,61 @@ def _lpv_omega(coef, va, vb, h):
     entries; the ``(delta, delta_dot)`` block is ``h N``.
     """
     p00, p01, p10, p11, b0, b1 = coef
-    f1, f2, f3 = (1.0 / (va + c * (vb - va)) for c in _GAUSS3)
-    v1, v2, v3 = (va + c * (vb - va) for c in _GAUSS3)
-    # al1 = h L(v2): M1 = h A(v2); al2 = X, al3 = Y (M blocks only)
-    m1 = (h * (p00 * f2), h * (p01 * f2 - v2), h * (p10 * f2), h * (p11 * f2))
+    dvab = vb - va
+    v1, v2, v3 = (va + c * dvab for c in _GAUSS3)
+    f1, f2, f3 = 1.0 / v1, 1.0 / v2, 1.0 / v3
+    # The M blocks of al1 = h L(v2), al2 = X, al3 = Y lie in span(P, E), and [P, E] = K;
+    # the scalars (per step) go with the car's matrices (per vehicle):
+    # M1 = hf P - hv E, X = xf P - xv E, Y = yf P - yv E, C1 = [M1, X] = s1 K
+    hf, hv = h * f2, h * v2
     k2, k3 = np.sqrt(15.0) / 3.0 * h, 10.0 / 3.0 * h
-    df, dv = f3 - f1, v3 - v1
-    x = (k2 * (p00 * df), k2 * (p01 * df - dv), k2 * (p10 * df), k2 * (p11 * df))
-    ddf, ddv = f3 - 2.0 * f2 + f1, v3 - 2.0 * v2 + v1
-    y = (k3 * (p00 * ddf), k3 * (p01 * ddf - ddv), k3 * (p10 * ddf), k3 * (p11 * ddf))
-    b = (b0, b1)
-    # c1 = [al1, al2] = ([M1, X], F0 = -h X b, F1 = 0, q = h X[1], g = 0)
-    c1 = _commutator(m1, x)
-    xb = _mv(x, b)
-    # W = 2 al3 + c1 and D = [al1, W]; c2 = -D / 60
-    w = tuple(2.0 * yi + ci for yi, ci in zip(y, c1, strict=True))
+    xf, xv = k2 * (f3 - f1), k2 * (v3 - v1)
+    yf, yv = k3 * (f3 - 2.0 * f2 + f1), k3 * (v3 - 2.0 * v2 + v1)
+    s1 = hv * xf - hf * xv
+    k00, k01 = -p10, p00 - p11  # K = [[k00, k01], [0, -k00]]
+    pb0, pb1 = p00 * b0 + p01 * b1, p10 * b0 + p11 * b1  # P b; E b = (b1, 0)
+
+    def span(cp, ce, ck=None):
+        """The matrix cp P - ce E (+ ck K), componentwise."""
+        if ck is None:
+            return p00 * cp, p01 * cp - ce, p10 * cp, p11 * cp
+        return (p00 * cp + k00 * ck, p01 * cp - ce + k01 * ck, p10 * cp,
+                p11 * cp - k00 * ck)
+
+    m1 = span(hf, hv)
+    x = span(xf, xv)
+    xb = (xf * pb0 - xv * b1, xf * pb1)
+    # c1 = [al1, al2] = (s1 K, F0 = -h X b, F1 = 0, q = h X[1], g = 0);
+    # W = 2 al3 + c1 and D = [al1, W]; T = al2 - D / 60
+    w = span(2.0 * yf, 2.0 * yv, s1)
     d_m = _commutator(m1, w)
-    d_f0 = tuple(-h * (u + s) for u, s in zip(_mv(m1, xb), _mv(w, b), strict=True))
-    d_f1 = (h * h * xb[0], h * h * xb[1])
-    x_row = (x[2], x[3])
-    d_q = tuple(h * (wi - u) for wi, u in zip((w[2], w[3]), _vm(x_row, m1), strict=True))
-    d_g0 = -2.0 * h * h * xb[1]
-    # T = al2 + c2, S = -20 al1 - al3 + c1 (c = -20 h)
     t_m = tuple(xi - di / 60.0 for xi, di in zip(x, d_m, strict=True))
-    t_f0 = (d_f0[0] / -60.0, d_f0[1] / -60.0)
-    t_f1 = (d_f1[0] / -60.0, d_f1[1] / -60.0)
-    t_q = (d_q[0] / -60.0, d_q[1] / -60.0)
-    t_g0 = d_g0 / -60.0
-    s_m = tuple(-20.0 * mi - yi + ci for mi, yi, ci in zip(m1, y, c1, strict=True))
-    s_f0 = (-h * (20.0 * b0 + xb[0]), -h * (20.0 * b1 + xb[1]))
-    s_q = (h * x[2], h * x[3] - 20.0 * h)
-    # [S, T]
+    h60 = h / 60.0
+    t_f0 = tuple((u + s) * h60 for u, s in zip(_mv(m1, xb), _mv(w, (b0, b1)), strict=True))
+    hh60 = h * h60
+    t_f1 = (xb[0] * -hh60, xb[1] * -hh60)
+    t_q = tuple((u - wi) * h60 for wi, u in zip((w[2], w[3]), _vm((x[2], x[3]), m1),
+                                                  strict=True))
+    t_g0 = xb[1] * (2.0 * hh60)
+    # S = -20 al1 - al3 + c1 (c = -20 h), scaled by 1/240 so that [S, T] is Omega's term
+    s240 = 1.0 / 240.0
+    s_m = span((-20.0 * hf - yf) * s240, (-20.0 * hv - yv) * s240, s1 * s240)
+    h240 = h * s240
+    s_f0 = ((20.0 * b0 + xb[0]) * -h240, (20.0 * b1 + xb[1]) * -h240)
+    s_q = (x[2] * h240, x[3] * h240 - 20.0 * h240)
+    # [S, T] / 240
     st_m = _commutator(s_m, t_m)
     st_f0 = tuple(u - s for u, s in zip(_mv(s_m, t_f0), _mv(t_m, s_f0), strict=True))
-    st_f1 = tuple(u + 20.0 * h * s for u, s in zip(_mv(s_m, t_f1), t_f0, strict=True))
+    st_f1 = tuple(u + (20.0 * h240) * s for u, s in zip(_mv(s_m, t_f1), t_f0, strict=True))
     st_q = tuple(u - s for u, s in zip(_vm(s_q, t_m), _vm(t_q, s_m), strict=True))
     st_g0 = (s_q[0] * t_f0[0] + s_q[1] * t_f0[1]) - (t_q[0] * s_f0[0] + t_q[1] * s_f0[1])
-    st_g1 = (s_q[0] * t_f1[0] + s_q[1] * t_f1[1]) + 20.0 * h * t_g0
+    st_g1 = (s_q[0] * t_f1[0] + s_q[1] * t_f1[1]) + (20.0 * h240) * t_g0
     # Omega = al1 + al3 / 12 + [S, T] / 240
-    om = tuple(mi + yi / 12.0 + si / 240.0 for mi, yi, si in zip(m1, y, st_m, strict=True))
-    f0 = (h * b0 + st_f0[0] / 240.0, h * b1 + st_f0[1] / 240.0)
-    f1 = (st_f1[0] / 240.0, st_f1[1] / 240.0)
-    q = (st_q[0] / 240.0, h + st_q[1] / 240.0)
-    return om, f0, f1, q, st_g0 / 240.0, st_g1 / 240.0
+    om = tuple(mi + si for mi, si in zip(span(hf + yf / 12.0, hv + yv / 12.0), st_m,
+                                         strict=True))
+    f0 = (h * b0 + st_f0[0], h * b1 + st_f0[1])
+    q = (st_q[0], h + st_q[1])
+    return om, f0, st_f1, q, st_g0, st_g1
 
 
 def _structured_rows(om, f0, f1, q, g0, g1, c, out):
@@ -740,7 +752,8 @@ def _lpv_table(p, va, vb, h, out):
     keys = max(1, _LPV_BLOCK // cars)
     for c0 in range(0, nc, cars):
         cs = slice(c0, c0 + cars)
-        cb = [c[:, cs] if c.shape[1] > 1 else c for c in coef]
+        # one vehicle's coefficients as Python floats: the same products, fewer calls
+        cb = [c[:, cs] if c.shape[1] > 1 else float(c[0, 0]) for c in coef]
         for k0 in range(0, nk, keys):
             ks = slice(k0, k0 + keys)
             hb = h[ks, cs]
@@ -943,8 +956,16 @@ def _positions_lpv(p, vx, de, h, vy, r, psi, xy0, out_x, out_y, ws):
     reuse keeps fresh memory from being faulted in on every block.
     """
     m, _, (c_beta, c_r, _, _, c_delta, _) = base_coefficients(p[:, None, :])
-    before, after = np.r_[0.0, h], np.r_[h, 0.0]
-    half, twelfth, weight = 0.5 * after, after**2 / 12.0, 0.5 * (before + after)
+    # a uniform grid up to the rounding of its times (as _uniform_step): its mean step,
+    # whose sum is the run's length, and scalar weights (the sums telescope to the ends)
+    h0 = float(np.mean(h))
+    uniform = bool(np.max(np.abs(h - h0)) <= 1e-12 * h0)
+    if uniform:
+        half, twelfth, weight = 0.5 * h0, h0 * h0 / 12.0, h0
+    else:
+        before, after = np.zeros(h.size + 1), np.zeros(h.size + 1)
+        before[1:], after[:-1] = h, h
+        half, twelfth, weight = 0.5 * after, after**2 / 12.0, 0.5 * (before + after)
     cos, sin, p_r, p_i, e_r, e_i, tmp = (
         ws.get(k, vy.shape) for k in ("cos", "sin", "p_r", "p_i", "e_r", "e_i", "tmp"))
     np.cos(psi, out=cos)
@@ -957,8 +978,9 @@ def _positions_lpv(p, vx, de, h, vy, r, psi, xy0, out_x, out_y, ws):
     p_i /= vx
     p_i += np.multiply(de, c_delta / m, out=tmp)
     q_i = p_i
-    curve = np.flatnonzero(after != before)  # where (h_j^2 - h_(j-1)^2) / 12 Q enters
-    q_curve = (-(r[:, curve] * vy[:, curve]), q_i[:, curve].copy())
+    if not uniform:  # where (h_j^2 - h_(j-1)^2) / 12 Q enters
+        curve = np.flatnonzero(after != before)
+        q_curve = (-(r[:, curve] * vy[:, curve]), q_i[:, curve].copy())
     q_i *= twelfth
     q_i += np.multiply(vy, half, out=tmp)
     np.multiply(r, vy, out=p_r)
@@ -975,7 +997,12 @@ def _positions_lpv(p, vx, de, h, vy, r, psi, xy0, out_x, out_y, ws):
     out_x -= np.multiply(sin, p_i, out=tmp)
     np.multiply(sin, wvx, out=out_y)
     out_y += np.multiply(cos, p_i, out=tmp)
-    if curve.size:
+    if uniform:
+        # weights h and h^2/12 everywhere: the ends' own weights (h/2, +-h^2/12 Q) make
+        # Z_K = Z_0 - h F_0 + a_0 + h sum_(j <= K) F_j - a_K (as _positions_uniform)
+        start = (e_r[:, 0] - out_x[:, 0], e_i[:, 0] - out_y[:, 0])
+        xy0 = (xy0[0] + start[0], xy0[1] + start[1])
+    elif curve.size:
         c = ((after**2 - before**2) / 12.0)[curve]
         c_r, c_i = c * q_curve[0], c * q_curve[1]
         cc, sc = cos[:, curve], sin[:, curve]
@@ -1348,6 +1375,62 @@ def _simulate_one(p, vx, de, x0, h, keep, out):
         out[:, 2], out[:, 3] = big_x[:, keep], big_y[:, keep]
 
 
+def _simulate_lpv_one(p, vx, de, x0, tf, keep, out):
+    r"""One trace on any grid (a varying ``v_x``): its step maps and the recursion, into ``out``.
+
+    The sixth-order Magnus map of every step (:func:`_lpv_omega`,
+    :func:`_structured_rows`: one call over all steps, no look-up of distinct
+    steps), ``(v_y, r)`` by one unit lower-triangular banded solve (LAPACK
+    ``dtbtrs``, forward substitution), ``psi`` by a running sum and ``X, Y`` by
+    :func:`_positions_lpv`. ``p`` is (1, 6), ``vx, de`` (1, n_f), ``x0`` (1, 5).
+    """
+    n_f, h = tf.size, np.diff(tf)
+    va, vb = vx[0, :-1], vx[0, 1:]
+    om = _lpv_omega([float(c[0]) for c in speed_coefficients(p)], va, vb, h)
+    maps = np.empty((3, 5, n_f - 1))
+    _structured_rows(*om, h, maps)
+    o = om[0]
+    big = np.maximum(np.abs(o[0]) + np.abs(o[1]), np.abs(o[2]) + np.abs(o[3])) > 1.0
+    if np.any(big):
+        _stiff_maps(om, h, big, maps)
+    (a00, a01, _, b00, b01), (a10, a11, _, b10, b11), (c0, c1, _, e0, e1) = maps
+    d, slope = de[0, :-1], np.diff(de[0]) / h
+    # L x = rhs with x = (v_y, r) interleaved: x_(k+1) - A_k x_k = B_k u_k; band storage
+    ab = np.zeros((4, 2 * n_f))
+    ab[0] = 1.0
+    np.negative(a00, out=ab[2, 0:-2:2])
+    np.negative(a10, out=ab[3, 0:-2:2])
+    np.negative(a01, out=ab[1, 1:-2:2])
+    np.negative(a11, out=ab[2, 1:-2:2])
+    rhs = np.empty((n_f, 2))
+    rhs[0] = x0[0, :2]
+    np.multiply(d, b00, out=rhs[1:, 0])
+    rhs[1:, 0] += slope * b01
+    np.multiply(d, b10, out=rhs[1:, 1])
+    rhs[1:, 1] += slope * b11
+    sol, info = lapack.dtbtrs(ab, rhs.reshape(-1, 1), uplo="L", diag="U", overwrite_b=1)
+    if info != 0:  # pragma: no cover - a unit diagonal cannot be singular
+        raise RuntimeError(f"dtbtrs failed with info={info}")
+    vy, r = sol.reshape(n_f, 2).T
+    # psi_(k+1) = psi_k + c_k (v_y,k, r_k) + e_k u_k, summed in that order
+    psi = np.empty(n_f)
+    psi[0] = x0[0, 4]
+    np.multiply(vy[:-1], c0, out=psi[1:])
+    psi[1:] += r[:-1] * c1
+    psi[1:] += d * e0
+    psi[1:] += slope * e1
+    np.cumsum(psi, out=psi)
+    vy, r, psi = np.ascontiguousarray(vy)[None], np.ascontiguousarray(r)[None], psi[None]
+    full = isinstance(keep, slice)
+    big_x, big_y = (out[:, 2], out[:, 3]) if full else np.empty((2, 1, n_f))
+    ws = _workspaces(1)
+    _positions_lpv(p, vx, de, h, vy, r, psi, x0[:, 2:4].T, big_x, big_y, ws[0])
+    _release(ws)
+    out[:, 0], out[:, 1], out[:, 4] = vy[:, keep], r[:, keep], psi[:, keep]
+    if not full:
+        out[:, 2], out[:, 3] = big_x[:, keep], big_y[:, keep]
+
+
 def _simulate_steps(p, vx, de, x0, tf, keep, out):
     """General inputs: step maps and the recursion over steps, into ``out``."""
     nb, h = out.shape[0], np.diff(tf)
@@ -1469,6 +1552,10 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
                            tf.size, _SCAN_MAX_BLOCK if nb >= _SCAN_FEW else _SCAN_MAX_BLOCK_FEW)
     if tab is not None:
         _simulate_scan(tab, p, vx, de, x0, h, keep, out)
+    elif nb <= _ONE_BY_ONE:
+        for i in range(nb):  # each trace as alone, bit for bit
+            _simulate_lpv_one(*(_rows(a, i, i + 1) for a in (p, vx, de, x0)), tf, keep,
+                              out[i:i + 1])
     else:
         _simulate_steps(p, vx, de, x0, tf, keep, out)
     return out
