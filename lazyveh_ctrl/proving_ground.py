@@ -66,6 +66,7 @@ __all__ = [
     "Metric",
     "ProvingGroundResult",
     "Verdict",
+    "frequency_response",
     "run_test",
     "step_steer",
 ]
@@ -149,6 +150,7 @@ class Curve:
     y: np.ndarray
     x_label: str
     y_label: str
+    style: str = "-"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -432,8 +434,187 @@ def step_steer(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, a_y: float = 4.0
                                metrics=metrics, response=resp, curves=curves)
 
 
+# -- ISO 7401 frequency response ---------------------------------------------------------------
+#: Default frequencies of the simulated sine sweep [Hz] (ISO 7401's range, 1 Hz among them).
+SWEEP_FREQUENCIES = (0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.5, 2.0, 3.0)
+
+
+def _sine_run(vehicle, v, amplitude, f, settle, points):
+    """A sine steer of ``f`` [Hz] from straight driving: whole periods to settle, one to read.
+
+    Returns the response and the complex ratios output/steer of ``r`` and ``a_y`` at
+    ``f`` over the last period (the discrete Fourier coefficient of the samples), or the
+    reason the run failed.
+    """
+    period = 1.0 / f
+    n_settle = max(1, math.ceil(settle / period))
+    n_total = n_settle + 1
+    t = np.arange(n_total * points + 1) * (period / points)
+    delta = amplitude * np.sin(2 * np.pi * f * t)
+    man = Maneuver(t, np.full(t.size, v), delta, name=f"sine {f:g} Hz")
+    try:
+        resp = simulate(vehicle, man, timepts=t)
+    except DivergenceError as exc:
+        return f"the run diverged: {exc}"
+    window = slice(n_settle * points, n_total * points)  # one period, endpoint excluded
+    phasor = np.exp(-2j * np.pi * f * t[window])
+    u = np.sum(delta[window] * phasor)
+    ratios = {sig: np.sum(resp.outputs[sig][window] * phasor) / u for sig in ("r", "a_y")}
+    return resp, ratios
+
+
+def frequency_response(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, a_y: float = 4.0,
+                       frequencies=SWEEP_FREQUENCIES,
+                       points_per_period: int = 100) -> ProvingGroundResult:
+    r"""ISO 7401 frequency response: gain and phase of r and a_y, closed form and sine sweep.
+
+    ISO 7401:2011's continuous sinusoidal input (as we read it: 80 km/h, a
+    steer amplitude giving a steady-state :math:`a_y` of 4 m/s^2, frequencies
+    from 0.1 Hz up to at least 2 Hz). Two paths: the closed form
+    ``ct.frequency_response`` of the small-slip plant (eq. 1.14,
+    :func:`lazyveh_ctrl.lateral_plant`), from which the metrics are read;
+    and a simulated sweep, one sine of the steer amplitude per frequency
+    through :func:`lazyveh_ctrl.simulate` on the car's own plant (the
+    saturating one for a Fiala or Pacejka tire), settled for whole periods
+    (at least eight times the slowest decay time of the plant) and read over
+    one more period by its Fourier coefficient. On the linear tire the two
+    agree to the piecewise-linear sampling of the sine (a gain of
+    :math:`\mathrm{sinc}^2(\pi/N)` at ``N`` points per period: 3e-4 at 100);
+    on a saturating tire their difference is the tire's nonlinearity at that
+    amplitude.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    v_x : float
+        Speed [m/s]; default 80 km/h.
+    a_y : float
+        Steady-state lateral acceleration [m/s^2] of the steer amplitude
+        (:math:`\delta_0 = a_y / S_a` of the small-slip plant), in (0, 98.1].
+    frequencies : sequence of float
+        The sweep's frequencies [Hz], each in (0, 10].
+    points_per_period : int
+        Breakpoints of the sampled sine per period (8 to 1000).
+
+    Returns
+    -------
+    ProvingGroundResult
+        Metrics (closed form): ``resonance_frequency_r``,
+        ``resonance_frequency_a_y`` [Hz] (the gain's maximum; nan if the
+        gain only falls), ``peak_ratio_r``, ``peak_ratio_a_y`` [1] (gain
+        there over the steady-state gain; 1 without a resonance),
+        ``phase_lag_r_1hz``, ``phase_lag_a_y_1hz`` [rad] (minus the phase at
+        1 Hz), ``bandwidth_r``, ``bandwidth_a_y`` [Hz] (where the gain first
+        falls 3 dB below the steady-state gain; nan above 10 Hz); and
+        the sweep's ``sweep_gain_error`` [1] (largest relative difference of
+        its gains from the closed form) and ``sweep_phase_error`` [rad]
+        (largest phase difference). Curves: the closed-form gains and
+        phases, with the sweep's points. No verdict.
+
+    Raises
+    ------
+    OperatingPointError
+        A bad speed, ``a_y``, frequency or ``points_per_period``.
+    """
+    import control as ct
+    from scipy.optimize import brentq, minimize_scalar
+
+    from .plant import lateral_plant
+
+    test, standard = "iso7401-sine", "ISO 7401:2011 continuous sinusoidal input (as we read it)"
+    v = float(check_speed(v_x, "v_x", single=True))
+    a = _check_range("a_y", a_y, "m/s^2", 98.1)
+    freqs = np.atleast_1d(np.asarray(
+        [_check_range("frequencies", f, "Hz", 10.0) for f in np.atleast_1d(frequencies)]))
+    if freqs.size == 0:
+        raise OperatingPointError("frequencies must hold at least one frequency [Hz], got "
+                                  "none", argument="frequencies")
+    if (isinstance(points_per_period, bool) or not isinstance(points_per_period, int | np.integer)
+            or not 8 <= points_per_period <= 1000):
+        raise OperatingPointError(f"points_per_period must be an integer from 8 to 1000, got "
+                                  f"{points_per_period!r}", argument="points_per_period")
+    cond = {"v_x": v, "a_y": a}
+    v_c = float(critical_speeds(vehicle.params))
+    if not below_critical(v, v_c):
+        return _not_completed(test, standard, vehicle, cond,
+                              f"no steady state: v_x = {v:.6g} m/s is at or above the "
+                              f"critical speed {v_c:.6g} m/s")
+    plant = lateral_plant(vehicle, v)[["r", "a_y"], "delta"]
+    gain0 = np.asarray(ct.dcgain(plant), dtype=float).ravel()
+    amplitude = a / gain0[1]
+    cond["delta"] = amplitude
+    # one closed form on a dense grid that holds the sweep's frequencies (python-control
+    # sorts its frequencies: they are found back by value)
+    dense = np.unique(np.concatenate([np.logspace(-2, 1, 601), freqs]))
+    resp = ct.frequency_response(plant, 2 * np.pi * dense)
+    mag = resp.magnitude[:, 0] / gain0[:, None]
+    phase = np.unwrap(resp.phase[:, 0], axis=-1)
+    at = np.searchsorted(dense, freqs)
+    metrics = {}
+
+    def add(name, value, unit, words):
+        metrics[name] = Metric(name, float(value), unit, words)
+
+    def gain(sig_index, f):
+        return abs(complex(plant(2j * np.pi * f)[sig_index, 0])) / gain0[sig_index]
+
+    for i, sig in enumerate(("r", "a_y")):
+        m = mag[i]
+        k = int(np.argmax(m))
+        if 0 < k < dense.size - 1:
+            best = minimize_scalar(lambda lf, i=i: -gain(i, 10**lf), method="bounded",
+                                   bounds=(math.log10(dense[k - 1]), math.log10(dense[k + 1])),
+                                   options={"xatol": 1e-10})
+            f_res, ratio = 10**best.x, -best.fun
+        else:
+            f_res, ratio = math.nan, 1.0
+        add(f"resonance_frequency_{sig}", f_res, "Hz", f"frequency of the largest gain of {sig}")
+        add(f"peak_ratio_{sig}", ratio, "1", f"largest gain of {sig} / steady-state gain")
+        near = float(np.interp(1.0, dense, phase[i]))  # the unwrapped branch
+        exact = np.angle(complex(plant(2j * np.pi)[i, 0]) / gain0[i])
+        exact += 2 * np.pi * round((near - exact) / (2 * np.pi))
+        add(f"phase_lag_{sig}_1hz", -exact, "rad", f"minus the phase of {sig} at 1 Hz")
+        below = np.flatnonzero(m < 1 / math.sqrt(2))
+        f_bw = (brentq(lambda f, i=i: gain(i, f) - 1 / math.sqrt(2), dense[below[0] - 1],
+                       dense[below[0]], xtol=1e-12) if below.size and below[0] > 0 else math.nan)
+        add(f"bandwidth_{sig}", f_bw, "Hz", f"-3 dB bandwidth of {sig} from its steady-state gain")
+    gain_err, phase_err, shown = 0.0, 0.0, None
+    sweep = {"r": [], "a_y": []}
+    decay = float(np.min(np.abs(plant.poles().real)))
+    for j, f in enumerate(freqs):
+        run = _sine_run(vehicle, v, amplitude, float(f), 8.0 / decay, points_per_period)
+        if isinstance(run, str):
+            return _not_completed(test, standard, vehicle, cond, run)
+        out, ratios = run
+        if shown is None or abs(f - 1.0) < abs(shown[0] - 1.0):
+            shown = (f, out)
+        for i, sig in enumerate(("r", "a_y")):
+            want = mag[i, at[j]] * gain0[i] * np.exp(1j * phase[i, at[j]])
+            got = ratios[sig]
+            sweep[sig].append(got / gain0[i])
+            gain_err = max(gain_err, abs(abs(got) / abs(want) - 1))
+            phase_err = max(phase_err, abs(np.angle(got / want)))
+    add("sweep_gain_error", gain_err, "1",
+        "largest relative gain difference, sweep vs closed form")
+    add("sweep_phase_error", phase_err, "rad", "largest phase difference, sweep vs closed form")
+    curves = []
+    for i, sig in enumerate(("r", "a_y")):
+        pts = np.asarray(sweep[sig])
+        curves += [Curve("gain", f"{sig} closed form", dense, mag[i], "f [Hz]",
+                         "gain / steady-state gain [-]"),
+                   Curve("gain", f"{sig} sweep", freqs, np.abs(pts), "f [Hz]",
+                         "gain / steady-state gain [-]", "o"),
+                   Curve("phase", f"{sig} closed form", dense, np.degrees(phase[i]),
+                         "f [Hz]", "phase [deg]"),
+                   Curve("phase", f"{sig} sweep", freqs, np.degrees(np.angle(pts)), "f [Hz]",
+                         "phase [deg]", "o")]
+    cond["frequencies"] = "sweep " + ", ".join(f"{f:g}" for f in freqs) + " Hz"
+    return ProvingGroundResult(test=test, standard=standard, vehicle=vehicle, conditions=cond,
+                               metrics=metrics, response=shown[1], curves=tuple(curves))
+
+
 #: The tests of :func:`run_test`, by name (the CLI's ``lazyveh-ctrl test NAME``).
-TESTS = {"iso7401-step": step_steer}
+TESTS = {"iso7401-step": step_steer, "iso7401-sine": frequency_response}
 
 
 def run_test(name: str, vehicle: Vehicle, **options) -> ProvingGroundResult:

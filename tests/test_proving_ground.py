@@ -9,7 +9,12 @@ from scipy.optimize import brentq
 
 from lazyveh_ctrl import Vehicle, lateral_plant
 from lazyveh_ctrl.errors import OperatingPointError, OptionError
-from lazyveh_ctrl.proving_ground import ISO7401_SPEED, run_test, step_steer
+from lazyveh_ctrl.proving_ground import (
+    ISO7401_SPEED,
+    frequency_response,
+    run_test,
+    step_steer,
+)
 from lazyveh_ctrl.tires import Tire
 
 CAR = Vehicle.from_preset("chapter")
@@ -156,5 +161,49 @@ def test_step_steer_refuses_bad_arguments_by_name(kw, name):
 
 
 def test_run_test_names_the_tests():
-    with pytest.raises(OptionError, match="test must be one of 'iso7401-step'"):
+    with pytest.raises(OptionError, match="test must be one of 'iso7401-step', 'iso7401-sine'"):
         run_test("iso9999", CAR)
+
+
+# -- ISO 7401 frequency response -----------------------------------------------------------------
+@pytest.mark.parametrize("preset", ["chapter", "oversteer-demo"])
+def test_sine_sweep_agrees_with_the_closed_form(preset):
+    """The simulated sweep's gain and phase within 1 % and 1 degree of ct.frequency_response
+    over 0.1-3 Hz (measured: 3.3e-4 and 0.016 deg on the chapter car, 5.7e-4 and 0.05 deg
+    on the oversteer demo car, the piecewise-linear sine's sinc^2(pi/100))."""
+    res = frequency_response(Vehicle.from_preset(preset))
+    assert res["sweep_gain_error"] < 0.01
+    assert math.degrees(res["sweep_phase_error"]) < 1.0
+    sweep = [c for c in res.curves if c.label == "r sweep" and c.panel == "gain"][0]
+    assert sweep.x[0] == 0.1 and sweep.x[-1] == 3.0 and sweep.y.size == 9
+
+
+def test_frequency_response_metrics_from_the_transfer_function():
+    """Resonance, peak ratio, 1 Hz phase lag and -3 dB bandwidth of r against the yaw-rate
+    transfer function's polynomials evaluated with numpy (a dense grid and brentq)."""
+    res = frequency_response(CAR)
+    g = ct.tf(lateral_plant(CAR, ISO7401_SPEED)["r", "delta"])
+    num, den = g.num[0][0], g.den[0][0]
+
+    def h(f):
+        s = 2j * np.pi * np.asarray(f)
+        return np.polyval(num, s) / np.polyval(den, s) / (num[-1] / den[-1])
+
+    f = np.linspace(0.01, 5.0, 200001)
+    k = int(np.argmax(np.abs(h(f))))
+    assert res["resonance_frequency_r"] == pytest.approx(f[k], abs=5e-5)
+    assert res["peak_ratio_r"] == pytest.approx(abs(h(f[k])), rel=1e-8)
+    assert res["phase_lag_r_1hz"] == pytest.approx(-np.angle(h(1.0)), rel=1e-9)
+    bw = brentq(lambda x: abs(h(x)) - 2**-0.5, f[k], 5.0, xtol=1e-12)
+    assert res["bandwidth_r"] == pytest.approx(bw, rel=1e-8)
+    # the a_y gain of the chapter car only falls: no resonance
+    assert math.isnan(res["resonance_frequency_a_y"]) and res["peak_ratio_a_y"] == 1.0
+
+
+@pytest.mark.parametrize("kw, name", [({"frequencies": [0.5, 20.0]}, "frequencies"),
+                                      ({"frequencies": []}, "frequencies"),
+                                      ({"points_per_period": 4}, "points_per_period"),
+                                      ({"a_y": -1.0}, "a_y")])
+def test_frequency_response_refuses_bad_arguments_by_name(kw, name):
+    with pytest.raises(OperatingPointError, match=name):
+        frequency_response(CAR, **kw)

@@ -28,7 +28,7 @@ def plot_proving_ground(result, ax=None) -> PlotResult:
     art = {p: [] for p in panels}
     for c in result.curves:
         a = axes[panels.index(c.panel), 0]
-        (line,) = a.plot(c.x, c.y, label=c.label)
+        (line,) = a.plot(c.x, c.y, c.style, label=c.label)
         art[c.panel].append(line)
         a.set_xlabel(c.x_label)
         a.set_ylabel(c.y_label)
