@@ -207,9 +207,9 @@ def saturating(car):
               f"({t_sc / t_lin:5.0f}x the linear fast engine), control {t_ct * 1e3:7.0f} ms; "
               f"follow_road kernel {t_fl * 1e3:6.0f} ms ({t_fl / t_follow:4.1f}x linear)")
         print(f"  {tire.model:8s} simulate_nonlinear rk4 (numpy-free RK4 on floats) "
-              f"{t_rk * 1e3:5.1f} ms = {t_rk / t_lin:4.1f}x the linear fast engine (goal <= 5x), "
-              f"{t_sc / t_rk:4.1f}x faster than scipy; {pos:.1e} m from DOP853 at 1e-12 "
-              "(goal 1e-6); bound: 4 stages a step, each a Python-level tire-law pair")
+              f"{t_rk * 1e3:5.1f} ms = {t_rk / t_lin:4.1f}x the linear fast engine, "
+              f"{t_sc / t_rk:4.1f}x faster than scipy; {pos:.1e} m from DOP853 at 1e-12; "
+              "4 stages a 0.01 s step, each a Python-level tire-law pair")
         print(f"  {tire.model:8s} simulate_nonlinear dop853 (the default: DOP853 on floats) "
               f"{t_dp * 1e3:5.1f} ms = {t_dp / t_lin:4.1f}x the linear fast engine (goal <= "
               f"5x), {t_sc / t_dp:4.0f}x faster than scipy; {pos_dp:.1e} m from DOP853 at 1e-12")
