@@ -423,8 +423,8 @@ def simulate_nonlinear(vehicle: Vehicle, maneuver, *, timepts=None,
         steer ramp and 3e-8 m on limit steers that saturate the rear axle
         and spin the car, about 3 to 4 times the linear fast engine's time,
         one maneuver at a time (the tolerance is relative: on a 200 s run,
-        4 km, 2e-7 m). A divergence is found at the end of a step, up to
-        its length after the sample where ``'rk4'`` finds it.
+        4 km, 2e-7 m). A divergence is named at the first sample past the
+        bound, from the interpolant of the step whose end passed it.
         :func:`scipy.integrate.solve_ivp` on :func:`nonlinear_rhs`, restarted
         at every kink of the inputs, with a batch integrated as one stacked
         system (one step sequence for all, so a batch that differs only in
@@ -712,9 +712,32 @@ def _run_dop853(vehicle, t, v_x, delta, a_x, x0, cuts, label, rtol=None):
                                    for i in range(2))
         return hit
 
+    passed = [None, None]  # the last state the check passed, and its time
+
     def check(time, x):
         if not (abs(x[0]) <= DIVERGENCE_BOUND and abs(x[1]) <= DIVERGENCE_BOUND):
-            raise divergence_error(label, time, x[:2])
+            error = divergence_error(label, time, x[:2])
+            error.end_state = x
+            raise error
+        passed[:] = time, x
+
+    def first_sample_past(exc):
+        # where a step's end passed the bound: the first sample past it, from the steps'
+        # interpolants (as 'rk4' and 'scipy' find it), else the step's end
+        if not len(steps):
+            return exc
+        end = steps.t[-1] + steps.h[-1]
+        x_end = exc.end_state if exc.time == end else passed[1] if passed[0] == end else None
+        k = int(np.searchsorted(t, end, side="right"))
+        if x_end is None or k <= written + 1:
+            return exc
+        vals = embedded.dense_values(steps.dense(x_end), t[written + 1:k])
+        bad = np.flatnonzero(~((np.abs(vals[0]) <= DIVERGENCE_BOUND)
+                               & (np.abs(vals[1]) <= DIVERGENCE_BOUND)))
+        if not bad.size:
+            return exc
+        i = written + 1 + int(bad[0])
+        return divergence_error(label, float(t[i]), vals[:2, bad[0]])
 
     out = np.empty((5, t.size))
     out[:, 0] = x0
@@ -756,9 +779,9 @@ def _run_dop853(vehicle, t, v_x, delta, a_x, x0, cuts, label, rtol=None):
             _, x, h = embedded.dop853(rhs, ta, float(t[b]), x, h0=h, check=check,
                                       rtol=DOP853_RTOL if rtol is None else rtol,
                                       atol=DOP853_ATOL, into=steps, dense=b - a > 1)
-        except (OverflowError, ValueError, ZeroDivisionError) as exc:
-            if isinstance(exc, DivergenceError):
-                raise
+        except DivergenceError as exc:
+            raise first_sample_past(exc) from None
+        except (OverflowError, ValueError, ZeroDivisionError):
             raise divergence_error(label, ta, (math.inf, math.inf)) from None
         # the stages wait in memory for their samples: written every _DOP853_PART samples
         if b - written >= _DOP853_PART or b == t.size - 1:

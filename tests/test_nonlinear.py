@@ -711,8 +711,14 @@ def test_rk4_engine_load_transfer_and_divergence(engine):
     # the linear law on an oversteer car far above its critical speed grows without bound
     demo = car_with("oversteer-demo", "linear")
     fast_run = Maneuver([0.0, 10.0], [60.0, 60.0], [0.0, 0.0], x0=[0.1, 0.1, 0, 0, 0])
-    with pytest.raises(DivergenceError, match=r"passed 1000 .* at t = .*critical speed"):
+    with pytest.raises(DivergenceError, match=r"passed 1000 .* at t = .*critical speed") as got:
         simulate_nonlinear(demo, fast_run, engine=engine)
+    with pytest.raises(DivergenceError) as exact:  # solve_ivp's terminal event: the crossing
+        simulate_nonlinear(demo, fast_run, engine="scipy")
+    # named at the first sample past the bound (rk4), or at the end of the step that passed
+    # it, within one step after the crossing (dop853)
+    assert 0 <= got.value.time - exact.value.time <= (0.01 if engine == "rk4" else 0.05)
+    assert max(abs(q) for q in got.value.states) > 1e3
 
 
 def test_rk4_engine_is_the_default_where_the_run_is_not_stiff():
