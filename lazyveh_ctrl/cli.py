@@ -1011,10 +1011,13 @@ class _NotFeasible(Exception):
 
 
 _FOLLOW_UNITS = dict(SIGNAL_UNITS, cross_track_error="m", heading_error="rad", s="m",
-                     s_ref="m", kappa_road="1/m")
+                     s_ref="m", kappa_road="1/m", delta_cmd="rad")
 _FOLLOW_METRIC_UNITS = {"max_cross_track_error": "m", "rms_cross_track_error": "m",
                         "final_heading_error": "rad", "max_delta": "rad",
-                        "max_delta_rate": "rad/s", "max_a_y": "m/s^2"}
+                        "max_delta_rate": "rad/s", "max_a_y": "m/s^2",
+                        "max_delta_cmd": "rad", "time_at_delta_max": "- (fraction of the run)",
+                        "time_at_delta_rate_max": "- (fraction of the run)"}
+_ACTUATOR_UNITS = {"T_d": "s", "tau_s": "s", "delta_max": "rad", "delta_rate_max": "rad/s"}
 _LIMIT_UNITS = {"a_y_max": "m/s^2", "delta_max": "rad", "delta_rate_max": "rad/s"}
 
 
@@ -1043,13 +1046,16 @@ def _cmd_follow(args):
     # the flags given, over the library's defaults (FollowOptions, feasibility.Limits)
     step = {} if args.dt is None else {"dt": args.dt}
     try:
+        run_act = ({} if args.delay is None and args.lag is None
+                   else {"actuator": _actuator_from_args(plant or car, args)})
         options = follow_options(law=args.law, check=not args.no_check, **limits, **step,
-                                 feedback=None if args.feedback == "none" else args.feedback)
+                                 feedback=None if args.feedback == "none" else args.feedback,
+                                 compensate=not args.ignore_actuator, **run_act)
         res = follow_road(car, road, v, plant=plant, options=options)
     except InfeasibleRoadError:
         raise _not_feasible(car, road, v, limits, plant) from None
-    except LazyVehError as exc:  # the time step's errors name --dt
-        raise exc.named({"dt": "--dt"}) from None
+    except LazyVehError as exc:  # the time step's and the actuator's errors name their flags
+        raise exc.named({k: FLAGS[k] for k in ("dt", "T_d", "tau_s")}) from None
     out = res.to_dict()
     nominal = res.feasibility
     i = res.departure(bound)
@@ -1082,7 +1088,7 @@ def _cmd_follow(args):
                   "lane_half_width": "m", "left_road_at": {"time": "s", "s_ref": "m"},
                   "gain": "LQR gain on e_y [m], e_y_dot [m/s], e_psi [rad], e_psi_dot "
                           "[rad/s]: rad per unit of each",
-                  "limits": _LIMIT_UNITS},
+                  "limits": _LIMIT_UNITS, "actuator": _ACTUATOR_UNITS},
     })
     cols = _columns(res.time, [(n, res.response.outputs[n])
                                for n in res.response.output_labels], _FOLLOW_UNITS)
@@ -1119,6 +1125,18 @@ def _cmd_follow(args):
             ("max steer", _degrees(out["max_delta"]), "deg"),
             ("max steer rate", _degrees(out["max_delta_rate"]), "deg/s"),
             ("max lateral acceleration", out["max_a_y"], "m/s^2"))
+    act = out["actuator"]
+    if act is not None:  # the wheel's steer above, the law's command and the limits here
+        rows += (("max commanded steer", _degrees(out["max_delta_cmd"]), "deg"),
+                 ("time at the steer limit", 100 * out["time_at_delta_max"], "%"),
+                 ("time at the steer-rate limit", 100 * out["time_at_delta_rate_max"], "%"))
+        print(f"  actuator: delay {_fmt(act['T_d'], 'g')} s, lag {_fmt(act['tau_s'], 'g')} s"
+              + ("" if act["delta_max"] is None else
+                 f", steer limit {_fmt(_degrees(act['delta_max']), '.4g')} deg")
+              + ("" if act["delta_rate_max"] is None else
+                 f", rate limit {_fmt(_degrees(act['delta_rate_max']), '.4g')} deg/s")
+              + ("; the laws ignore it (--ignore-actuator)" if args.ignore_actuator
+                 else "; the laws know it"))
     for label, value, unit in rows:
         print(f"  {label:29s} {'-' if value is None else _fmt(value, '.6g')} {unit}")
     if left_at is None:
@@ -1251,6 +1269,15 @@ def _register_roads(sub):
                         "bound [m] (default: the library's lazyveh_ctrl.follow.LANE_HALF_WIDTH, "
                         "2 m: half a 3.5 m lane + 0.25 m margin)")
     _add_dt_flag(p, "the run (every join of the road is on its grid too)")
+    p.add_argument("--delay", type=_number, metavar="S",
+                   help="steering actuator delay T_d [s] of the run (default: the plant's "
+                        "[actuator], 0 without it)")
+    p.add_argument("--lag", type=_number, metavar="S",
+                   help="steering actuator lag tau_s [s] of the run (default: the plant's "
+                        "[actuator], 0 without it)")
+    p.add_argument("--ignore-actuator", action="store_true",
+                   help="the laws ignore the actuator's delay and lag (default: the preview "
+                        "and inverse laws and the LQR know them)")
     _add_format_flag(p, series=True)
     _add_csv_flag(p)
     p.add_argument("--plot", metavar="FILE.png", type=_plot_file,

@@ -370,6 +370,15 @@ class FeedForward:
     a_x : float or ndarray
         Longitudinal acceleration :math:`\dot v_x` at ``time`` [m/s^2] (0 at
         constant speed).
+    actuator : Actuator or None
+        The actuator the law knows (compensates); None: the ideal one.
+    wheel : ndarray or None
+        The wheel steer the known actuator makes of ``delta`` [rad] (delayed
+        and lagged), which drives ``v_y, r``; None: ``delta`` itself.
+    before : (ndarray, ndarray) or None
+        ``(times, delta)``: the law's command before the run [s], [rad], at
+        times <= 0, linear between them and held before the first: what a
+        delay reads at the start. None: ``delta[0]`` held.
     """
 
     law: str
@@ -381,6 +390,26 @@ class FeedForward:
     r: np.ndarray
     preview_time: float | np.ndarray = 0.0
     a_x: float | np.ndarray = 0.0
+    actuator: Actuator | None = None
+    wheel: np.ndarray | None = None
+    before: tuple | None = None
+
+    def command_before(self, times) -> np.ndarray:
+        """The law's command at times <= 0 [s] (``before``), as the car drove up to the run [rad].
+
+        The static and preview laws read the road (held at its start) at their
+        lookahead, the inverse law the steady state of the initial curvature,
+        and the inverse that knows the actuator its own steer ``T_d`` ahead.
+        """
+        t = np.asarray(times, dtype=float)
+        if self.before is None:
+            return np.full(t.shape, float(np.ravel(self.delta)[0]))
+        return np.interp(t, *self.before)
+
+    @property
+    def delta_wheel(self) -> np.ndarray:
+        """The model's wheel steer [rad]: ``wheel``, or ``delta`` with an ideal actuator."""
+        return self.delta if self.wheel is None else self.wheel
 
     def error_reference(self, vehicle: Vehicle) -> np.ndarray:
         r"""Nominal path errors of the model on the road, shape (4, n_t).
@@ -393,7 +422,7 @@ class FeedForward:
         a, b = (np.asarray(m) for m in _matrices(vehicle, self.v_x))
         beta = self.v_y / self.v_x
         beta_dot = (a[..., 0, 0] * self.v_y + a[..., 0, 1] * self.r
-                    + b[..., 0] * self.delta - beta * self.a_x) / self.v_x
+                    + b[..., 0] * self.delta_wheel - beta * self.a_x) / self.v_x
         z = np.zeros_like(beta)
         return np.array([z, z, -np.arctan(beta), -beta_dot / (1.0 + beta**2)])
 
@@ -423,7 +452,8 @@ def steady_state_of_curvature(vehicle: Vehicle, v_x: float, kappa: float) -> np.
 
 
 def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static", *,
-                lag: str = "path", substeps: int = 2) -> FeedForward:
+                lag: str = "path", substeps: int = 2,
+                actuator: Actuator | None = None) -> FeedForward:
     r"""Feed-forward steer of a law on a road at constant speed.
 
     Parameters
@@ -450,6 +480,13 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
         on the stage grid of ``substeps`` RK4 steps per interval of
         ``timepts`` and its midpoints, the kernel's, and sampled at
         ``timepts``.
+    actuator : Actuator, optional
+        The actuator the law knows, at a constant speed (its limits are
+        ignored): the preview law looks ahead by :math:`\tau + T_d + \tau_s`,
+        the inverse law is shifted by :math:`T_d` and passed through the
+        inverse of the lag, :math:`\delta_{cmd}(t) = \delta(t + T_d) + \tau_s
+        \dot\delta(t + T_d)`; the static law is the chapter's either way.
+        Default, or an actuator without delay and lag: the ideal one.
 
     Returns
     -------
@@ -470,29 +507,38 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     (:func:`lazyveh_ctrl.core.closedloop.lpv_response`); the nominal
     :math:`v_y, r` by RK4 on the LPV model under the steer held linearly
     between the samples, as the plant receives it. At a constant speed results are cached per
-    ``(vehicle, road, v_x, timepts, law, lag)``; a call returns fresh arrays.
+    ``(vehicle, road, v_x, timepts, law, lag, actuator)``; a call returns fresh arrays.
 
     Raises
     ------
     OptionError
-        An unknown ``law`` or ``lag``.
+        An unknown ``law`` or ``lag``; an actuator with delay or lag along a
+        speed profile.
     CriticalSpeedError
         The static or preview law at or above an oversteer car's critical
         speed, where there is no steady state (:func:`check_law_speed`).
     """
     check_option("law", law, LAWS)
     check_option("lag", lag, LAGS)
+    known = actuator if actuator is not None and (actuator.T_d > 0 or actuator.tau_s > 0) \
+        else None
+    known = None if known is None else known.without_limits()
     if isinstance(v_x, SpeedProfile):  # stage_times checks substeps
+        if known is not None:
+            raise OptionError("a law that knows an actuator's delay and lag runs at a constant "
+                              "speed; along a speed profile give actuator=None")
         return _profile_feedforward(vehicle, road, v_x, np.asarray(timepts, dtype=float),
                                     law, lag, substeps)
     v = check_speed(v_x, single=True)
     check_law_speed(vehicle, v, law)
     t = np.ascontiguousarray(timepts, dtype=float)
-    ff = _feedforward_cached(vehicle, road, v, t.tobytes(), law, lag)
+    ff = _feedforward_cached(vehicle, road, v, t.tobytes(), law, lag, known)
     # fresh arrays: the cached ones must not be changed by a caller
     return dataclasses.replace(ff, time=ff.time.copy(), delta=ff.delta.copy(),
                                kappa_ref=ff.kappa_ref.copy(), v_y=ff.v_y.copy(),
-                               r=ff.r.copy())
+                               r=ff.r.copy(), wheel=None if ff.wheel is None
+                               else ff.wheel.copy(), before=None if ff.before is None
+                               else (ff.before[0].copy(), ff.before[1].copy()))
 
 
 def _profile_feedforward(vehicle: Vehicle, road: Road, profile: SpeedProfile, t: np.ndarray,
@@ -540,25 +586,74 @@ def clear_caches() -> None:
 
 @functools.lru_cache(maxsize=32)
 def _feedforward_cached(vehicle: Vehicle, road: Road, v: float, t_bytes: bytes, law: str,
-                        lag: str) -> FeedForward:
-    # a pure function of hashable inputs (frozen Vehicle and Road, the grid's bytes)
+                        lag: str, actuator: Actuator | None = None) -> FeedForward:
+    # a pure function of hashable inputs (frozen Vehicle, Road and Actuator, the grid's bytes)
     t = np.frombuffer(t_bytes, dtype=float).copy()
+    t_d = 0.0 if actuator is None else actuator.T_d
     tau = preview_time(vehicle, v, lag) if law == "preview" else 0.0
-    # the road's curvature is not known past its end: the last one is held there
-    kappa = np.asarray(road.curvature(np.clip(v * (t + tau), 0.0, road.length)), dtype=float)
+    if law == "preview" and actuator is not None:
+        tau += actuator.total_lag  # the loop's whole lag
     if law == "inverse" and not below_critical(v, critical_speeds(vehicle.params)):
+        # above the critical speed the inverse's own state from rest (the actuator's delay
+        # and lag are not compensated there)
+        kappa = np.asarray(road.curvature(np.clip(v * t, 0.0, road.length)), dtype=float)
         return _unstable_inverse(vehicle, v, t, kappa)
     if law == "inverse":
         inv = inverse_system(vehicle, v)
-        x0 = -np.linalg.solve(inv.A, inv.B[:, 0] * kappa[0])
-        _, delta = foh_response(inv.A, inv.B, inv.C, inv.D, t, kappa[None], x0)
-        delta = delta[0]
+        # the exact inverse from the steady state of the initial curvature, on the grid and
+        # T_d later (the law that knows the delay steers T_d ahead: its steer at t reaches
+        # the wheel at t + T_d)
+        grid = t
+        if t_d > 0:  # times that round apart by less than 1 ns are one time
+            grid = np.union1d(t, t + t_d)
+            grid = grid[np.concatenate([[True], np.diff(grid) > 1e-9])]
+        k_g = np.asarray(road.curvature(np.clip(v * grid, 0.0, road.length)), dtype=float)
+        x0 = -np.linalg.solve(inv.A, inv.B[:, 0] * k_g[0])
+        xi, d_g = foh_response(inv.A, inv.B, inv.C, inv.D, grid, k_g[None], x0)
+        d_g = d_g[0]
+        if actuator is not None and actuator.tau_s > 0:
+            # through the inverse of the lag, tau_s s + 1: the steer's rate from the inverse's
+            # state equation, the curvature's on the interval after each sample
+            slope = np.diff(k_g) / np.diff(grid)
+            k_dot = np.append(slope, slope[-1:])
+            rate = (inv.C @ (inv.A @ xi + inv.B @ k_g[None]))[0] + inv.D[0, 0] * k_dot
+            d_g = d_g + actuator.tau_s * rate
+        steady = float(d_g[0]) if actuator is None or actuator.tau_s == 0 else float(
+            (inv.C @ xi[:, :1] + inv.D * k_g[0])[0, 0])
+        delta = np.interp(t + t_d, grid, d_g)
+        kappa = np.interp(t + t_d, grid, k_g)
+        # before the run: the steady steer, then (from -T_d) the steer T_d ahead, through
+        # the inverse of the lag from its first sample on
+        early = grid <= t_d
+        before = (np.append(grid[early][0] - t_d - 1e-9, grid[early] - t_d),
+                  np.append(steady, d_g[early]))
     else:
+        # the road's curvature is not known past its end: the last one is held there
+        kappa = np.asarray(road.curvature(np.clip(v * (t + tau), 0.0, road.length)),
+                           dtype=float)
         delta = kappa / curvature_gain(vehicle, v)
+        # before the run: the road read at the lookahead, held at its start
+        lead = t <= tau
+        before = (t[lead] - tau, delta[lead])
+        if before[0][-1] < 0.0:
+            before = (np.append(before[0], 0.0), np.append(before[1], delta[0]))
+    wheel = None
+    if actuator is not None:
+        # the wheel steer of the known actuator (delayed, then lagged from rest), which the
+        # model's nominal response follows
+        wheel = np.interp(t - t_d, np.concatenate([before[0][:-1], t]),
+                          np.concatenate([before[1][:-1], delta]))
+        if actuator.tau_s > 0:
+            k = 1.0 / actuator.tau_s
+            # the lag at rest at the steer long before the run
+            wheel = foh_response([[-k]], [[k]], [[1.0]], [[0.0]], t, wheel[None],
+                                 before[1][:1])[1][0]
     a, b = _matrices(vehicle, v)
     x0 = steady_state_of_curvature(vehicle, v, float(road.curvature(0.0)))
-    states, _ = foh_response(a, b[:, None], np.eye(2), np.zeros((2, 1)), t, delta[None], x0)
-    return FeedForward(law, v, t, delta, kappa, states[0], states[1], tau)
+    drive = delta if wheel is None else wheel
+    states, _ = foh_response(a, b[:, None], np.eye(2), np.zeros((2, 1)), t, drive[None], x0)
+    return FeedForward(law, v, t, delta, kappa, states[0], states[1], tau, actuator=actuator,
+                       wheel=wheel, before=before)
 
 
 def _unstable_inverse(vehicle: Vehicle, v: float, t: np.ndarray, kappa: np.ndarray

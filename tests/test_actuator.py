@@ -1,12 +1,15 @@
 """The steering actuator (issue 20): delay, lag, limits; python-control system; checks."""
 
+import json
 import math
 
 import control as ct
 import numpy as np
 import pytest
+from reference import global_frame_rhs
+from scipy.integrate import solve_ivp
 
-from lazyveh_ctrl import Vehicle, lateral_plant
+from lazyveh_ctrl import Vehicle, follow_road, lateral_plant, roads, steering
 from lazyveh_ctrl.actuator import (
     Actuator,
     ActuatorError,
@@ -16,7 +19,9 @@ from lazyveh_ctrl.actuator import (
     command_response,
     linear_system,
 )
-from lazyveh_ctrl.errors import LazyVehError, VehicleParameterError
+from lazyveh_ctrl.cli import main
+from lazyveh_ctrl.core.model import state_matrices
+from lazyveh_ctrl.errors import LazyVehError, OptionError, VehicleParameterError
 
 KW = {"solve_ivp_method": "DOP853", "solve_ivp_kwargs": {"rtol": 1e-9, "atol": 1e-12}}
 
@@ -135,3 +140,118 @@ def test_the_actuator_interconnects_with_the_plant():
     sys = ct.interconnect([act, plant], inputs=["delta_cmd"], outputs=["a_y"], check_unused=False)
     np.testing.assert_allclose(ct.dcgain(sys), ct.dcgain(plant["a_y", "delta"]), rtol=1e-10)
     assert sys.nstates == plant.nstates + 4
+
+
+# -- the actuator in the closed-loop kernel and the laws that know it -------------------
+CAR = Vehicle.from_preset("chapter")
+LAZY = Actuator(T_d=0.2, tau_s=0.1)
+#: The worn plant of issue 20's goal: C1 x 1.2, C2 x 0.8.
+WORN = CAR.replace(cornering_stiffness_front=1.2 * CAR.cornering_stiffness_front,
+                   cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
+
+
+def test_kernel_with_the_actuator_runs_a_batch_as_each_car_alone_bit_for_bit():
+    road = roads.Road.from_preset("lane-change")
+    act = Actuator(T_d=0.2, tau_s=0.1, delta_max=0.03, delta_rate_max=0.1)
+    batch = follow_road(CAR, road, 22.0, law="inverse", feedback="lqr", actuator=act,
+                        plant=[CAR, WORN], check=False)
+    for i, p in enumerate((CAR, WORN)):
+        one = follow_road(CAR, road, 22.0, law="inverse", feedback="lqr", actuator=act,
+                          plant=p, check=False)
+        for name in ("delta", "delta_cmd", "X", "Y", "psi"):
+            assert np.array_equal(batch.response.outputs[name][i], one.response.outputs[name])
+    # the limits hold in the run: the lock and the rate, and the command passes them
+    assert np.max(np.abs(batch.delta)) <= 0.03 + 1e-12
+    assert np.max(np.abs(np.diff(batch.delta)) / np.diff(batch.time)) <= 0.1 * (1 + 1e-6)
+    assert np.all(batch.max_delta_cmd > 0.03) and np.all(batch.time_at_delta_rate_max > 0.1)
+
+
+def test_the_delayed_lagged_actuator_against_solve_ivp_with_the_delayed_command_known():
+    """The kernel against DOP853 on the plant with the lag's state, to 1e-6 m.
+
+    The command of the open loop is known (the run's ``delta_cmd``, linear between
+    samples, and the law's command before the run), so its delayed value is a
+    function of time; the pieces end at its kinks.
+    """
+    road = roads.Road.from_preset("lane-change")
+    v = 15.0
+    res = follow_road(CAR, road, v, law="inverse", actuator=LAZY)
+    t = res.time
+    bt, bv = res.feedforward.before
+    tt, uu = np.concatenate([bt[:-1], t]), np.concatenate([bv[:-1], res.delta_cmd])
+    a, b = state_matrices(CAR.params, v)
+
+    def rhs(s, x):
+        u = np.interp(s - LAZY.T_d, tt, uu)
+        return global_frame_rhs(a, b, v, x[5], x) + [(u - x[5]) / LAZY.tau_s]
+
+    x = np.append(np.asarray(res.response.states)[:, 0], bv[0])  # the lag at rest
+    out = [x]
+    kinks = np.union1d(t, np.clip(tt + LAZY.T_d, 0.0, t[-1]))
+    for lo, hi in zip(kinks[:-1], kinks[1:], strict=True):
+        x = solve_ivp(rhs, (lo, hi), x, method="DOP853", rtol=1e-12, atol=1e-12).y[:, -1]
+        out.append(x)
+    ref = np.array(out)[np.searchsorted(kinks, t)]
+    assert np.max(np.abs(res.response.outputs["X"] - ref[:, 2])) < 1e-6
+    assert np.max(np.abs(res.response.outputs["Y"] - ref[:, 3])) < 1e-6
+    assert np.max(np.abs(res.delta - ref[:, 5])) < 1e-8
+
+
+def test_goals_on_chapter_road_2_at_22_m_s_with_a_lazy_actuator():
+    """Issue 20's goals: T_d = 0.2 s, tau_s = 0.1 s, no limits."""
+    road = roads.chapter_road_2()
+    ideal = follow_road(CAR, road, 22.0, law="inverse").max_cross_track_error
+    ignores = follow_road(CAR, road, 22.0, law="inverse", actuator=LAZY, compensate=False)
+    knows = follow_road(CAR, road, 22.0, law="inverse", actuator=LAZY)
+    assert ideal == pytest.approx(0.0294, abs=1e-4)  # issue 20: 0.029 m today
+    assert knows.max_cross_track_error < 2 * ideal  # measured 0.0307 m
+    assert ignores.max_cross_track_error > 100 * ideal  # measured 6.6 m: off the road
+    # the commanded steer leads the wheel's by the delay: the wheel is the ideal law's
+    np.testing.assert_allclose(knows.delta, np.interp(knows.time, *_ideal_delta(road)),
+                               atol=1e-4)
+    # inverse + LQR designed with the actuator, on the worn plant
+    design = steering.lqr_schedule(CAR, actuator=LAZY, bryson={"delta": 0.015})
+    worn = follow_road(CAR, road, 22.0, law="inverse", feedback="lqr", actuator=LAZY,
+                       design=design, plant=WORN, check=False)
+    assert worn.max_cross_track_error < 0.1  # measured 0.096 m
+
+
+def _ideal_delta(road):
+    res = follow_road(CAR, road, 22.0, law="inverse")
+    return res.time, res.delta
+
+
+def test_preview_looks_ahead_by_the_loops_whole_lag():
+    road = roads.Road.from_preset("lane-change")
+    tau = steering.preview_time(CAR, 15.0)
+    ff = steering.feedforward(CAR, road, 15.0, np.linspace(0.0, 8.0, 801), "preview",
+                              actuator=LAZY)
+    assert ff.preview_time == pytest.approx(tau + 0.3, rel=1e-12)
+    s_kappa = steering.curvature_gain(CAR, 15.0)
+    np.testing.assert_allclose(ff.delta, road.curvature(np.clip(15.0 * (ff.time + tau + 0.3),
+                                                                0.0, road.length)) / s_kappa)
+
+
+@pytest.mark.parametrize(("kwargs", "error", "text"), [
+    ({"actuator": Actuator(T_d=20.0)}, ActuatorError, "T_d must be shorter than the run"),
+    ({"actuator": LAZY, "engine": "control", "feedback": "lqr"}, OptionError,
+     "engine with an actuator must be one of 'fast'"),
+    ({"actuator": "lazy"}, TypeError, "actuator must be an Actuator or None"),
+])
+def test_follow_refuses_an_actuator_it_cannot_run(kwargs, error, text):
+    with pytest.raises(error, match=text):
+        follow_road(CAR, roads.Road.from_preset("lane-change"), 15.0, law="inverse", **kwargs)
+
+
+def test_follow_cli_with_an_actuator_prints_the_command_and_the_limits(capsys):
+    argv = ["follow", "--road", "lane-change", "--vx", "15", "--law", "inverse",
+            "--feedback", "lqr", "--delay", "0.2", "--lag", "0.1"]
+    assert main(argv + ["--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["actuator"] == LAZY.to_dict() and data["units"]["max_delta_cmd"] == "rad"
+    assert data["max_delta_cmd"] > data["max_delta"] > 0
+    assert main(argv + ["--ignore-actuator"]) == 0
+    assert "the laws ignore it (--ignore-actuator)" in capsys.readouterr().out
+    assert main(argv[:-4] + ["--delay", "-1"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "lazyveh-ctrl: error: --delay must be finite and >= 0 s, got -1.0")

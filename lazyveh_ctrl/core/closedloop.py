@@ -78,8 +78,10 @@ __all__ = [
     "LOCAL_OFFSET_RANGE",
     "RK4_STABLE_STEP",
     "STAGE_BYTES",
+    "ActuatorStages",
     "ClosedLoopSetup",
     "FollowMetrics",
+    "actuator_stages",
     "closed_loop_metrics",
     "check_stable_step",
     "closed_loop_setup",
@@ -369,7 +371,8 @@ def _probe(speeds, gains):
     return speeds[idx], None if gains is None else np.asarray(gains)[idx]
 
 
-def stable_substeps(params, v_x, gain, timepts, substeps: int) -> int:
+def stable_substeps(params, v_x, gain, timepts, substeps: int, *,
+                    actuator: ActuatorStages | None = None) -> int:
     """RK4 steps per output interval for the kernel to be stable on these plants.
 
     The smallest number, at least ``substeps``, whose steps times
@@ -387,6 +390,9 @@ def stable_substeps(params, v_x, gain, timepts, substeps: int) -> int:
         Output times [s].
     substeps : int
         The steps asked for, >= 1.
+    actuator : ActuatorStages, optional
+        Its lag and model rates count too (:meth:`ActuatorStages.fastest_rate`),
+        and no step may be longer than its delay.
 
     Returns
     -------
@@ -406,6 +412,11 @@ def stable_substeps(params, v_x, gain, timepts, substeps: int) -> int:
     rate = float(np.max(fastest_rate(params, *_probe(np.asarray(v_x, dtype=float), gain))))
     h = float(np.max(np.diff(t)))
     need = max(m, math.ceil(h * rate / RK4_STABLE_STEP * (1 - 1e-12)))
+    if actuator is not None:
+        rate = max(rate, actuator.fastest_rate())
+        need = max(need, math.ceil(h * rate / RK4_STABLE_STEP * (1 - 1e-12)))
+        if actuator.T_d > 0:
+            need = max(need, math.ceil(h / actuator.T_d * (1 - 1e-12)))
     n_f = 2.0 * need * (t.size - 1) + 1
     check_memory("the closed-loop kernel's stages", n_f * STAGE_BYTES,
                  f"{n_f:.3g} stages x {STAGE_BYTES} B: {need} RK4 steps per sample for "
@@ -434,6 +445,8 @@ def check_stable_step(setup: ClosedLoopSetup, params) -> None:
     speeds = setup.v_x if setup.v_x_samples is None else setup.v_x_samples
     rate = fastest_rate(params, *_probe(speeds, setup.gain if setup.gains is None
                                         else setup.gains))
+    if setup.actuator is not None:  # the lag and the controller's model of the actuator
+        rate = np.maximum(rate, setup.actuator.fastest_rate())
     h = float(np.max(setup.steps))
     bad = np.flatnonzero(~(h * rate <= RK4_STABLE_STEP))
     if bad.size:
@@ -492,6 +505,160 @@ def stage_times(timepts, substeps: int = 2) -> np.ndarray:
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
+class ActuatorStages:
+    r"""The steering actuator on the kernel's stage grid (:func:`actuator_stages`).
+
+    Attributes
+    ----------
+    T_d : float
+        Pure delay [s].
+    tau_s : float
+        First-order lag [s] (0: none); the lag is the kernel's eighth state.
+    delta_max, delta_rate_max : float or None
+        Angle [rad] and rate [rad/s] limits (None: none).
+    read : tuple of list or None
+        ``(i0, w0, i1, w1, pre)`` per stage: the delayed command at stage ``j``
+        is ``w0[j] H[i0[j]] + w1[j] H[i1[j]] + pre[j]``, ``H[i]`` the command at
+        the start of RK4 step ``i`` (the history, held linearly between the
+        steps' starts), ``pre[j]`` the command before the run where the delay
+        reads before it (then ``w0 = w1 = 0``; else ``pre = 0``); None without
+        a delay.
+    history : int
+        Length of the ring buffer of ``H`` (the steps the delay reaches back, + 2).
+    rest : float or None
+        The lag's state at the start [rad]: the command long before the run
+        (``before``'s); None: the delayed command at the start.
+    model : tuple of ndarray or None
+        ``(A_m, B_m, K_m)``: the controller's model of the actuator (its
+        states follow :math:`\dot x_m = A_m x_m + B_m\,\delta_{fb}`, driven
+        by the feedback steer; the law subtracts :math:`K_m x_m`); None: none.
+    feedforward : ndarray, shape (n_f,) or None
+        The feed-forward steer at the stages [rad], with ``model`` (the
+        command minus it is the feedback steer).
+    """
+
+    T_d: float
+    tau_s: float
+    delta_max: float | None
+    delta_rate_max: float | None
+    read: tuple | None
+    history: int
+    rest: float | None
+    model: tuple | None
+    feedforward: np.ndarray | None
+
+    @property
+    def extra_states(self) -> int:
+        """States the actuator adds to the kernel's seven: the lag, then the model's."""
+        return (self.tau_s > 0) + (0 if self.model is None else len(self.model[1]))
+
+    def fastest_rate(self) -> float:
+        """The fastest rate of the lag and the model's closed loop [1/s] (0: none)."""
+        rate = 1.0 / self.tau_s if self.tau_s > 0 else 0.0
+        if self.model is not None:
+            a, b, k = self.model
+            rate = max(rate, float(np.max(np.abs(np.linalg.eigvals(a - np.outer(b, k))))))
+        return rate
+
+
+def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 0.0,
+                    delta_max=None, delta_rate_max=None, model=None,
+                    delta_ff=None, before=None) -> ActuatorStages:
+    r"""The steering actuator of a closed-loop run on its stage grid.
+
+    Parameters
+    ----------
+    timepts : array_like, shape (n_t,)
+        Output times [s].
+    substeps : int
+        RK4 steps per output interval; every step must be at most ``T_d`` long.
+    T_d, tau_s : float
+        Delay and lag [s], finite and >= 0.
+    delta_max, delta_rate_max : float or None
+        Limits [rad], [rad/s].
+    model : (array_like, array_like, array_like), optional
+        ``(A_m, B_m, K_m)`` of the controller's actuator model, shapes (m, m),
+        (m,), (m,).
+    delta_ff : array_like, shape (n_t,), optional
+        The feed-forward [rad] at ``timepts`` (linear between), with ``model``.
+    before : callable, optional
+        ``before(times)``: the command at times < 0 [s] -> [rad], what the
+        delay reads before the run (the car drove up to it under the law);
+        default the first command, held.
+
+    Returns
+    -------
+    ActuatorStages
+
+    Raises
+    ------
+    ManeuverError
+        A step longer than the delay (the delayed command would be read
+        from the step being taken), or ``model`` without ``delta_ff``.
+
+    Notes
+    -----
+    At stage time :math:`t_j` the plant's wheel steer follows
+
+    .. math::
+
+        u = \delta_{cmd}(t_j - T_d),\quad u_s = \mathrm{sat}_{\delta_{max}}(u),\quad
+        \dot\delta = \mathrm{sat}_{\dot\delta_{max}}((u_s - \delta)/\tau_s)
+
+    (:math:`\delta = u_s` without a lag), the command history being the law's
+    command at each RK4 step's start, held linearly between them and equal to
+    the first one before the run; with a delay a whole number of steps long
+    the delay is exact on the grid.
+    """
+    t = _check_timepts(timepts)
+    m = _check_substeps(substeps)
+    tf = stage_times(t, m)
+    read, history = None, 2
+    if T_d > 0:
+        ts = tf[::2]
+        tr = tf - T_d
+        i0 = np.clip(np.searchsorted(ts, tr, side="right") - 1, 0, ts.size - 1)
+        nxt = np.minimum(i0 + 1, ts.size - 1)
+        span = ts[nxt] - ts[i0]
+        w = np.where((tr > ts[0]) & (span > 0), (tr - ts[i0]) / np.where(span > 0, span, 1.0),
+                     0.0)
+        # a read on a step's start (up to rounding) is that start's command alone
+        near = 1e-9
+        up = w > 1.0 - near
+        i0 = np.where(up, nxt, i0)
+        w = np.where(up | (w < near), 0.0, w)
+        i1 = np.where(w > 0, nxt, i0)
+        # stage j reads only the steps started before it: step j // 2 at its own start
+        # (the command just recorded), steps before j // 2 at its midpoint and end
+        j = np.arange(tf.size)
+        allowed = np.where(j % 2 == 1, j // 2, np.maximum(j // 2 - 1, 0))
+        if np.any(i1 > allowed):
+            raise ManeuverError(
+                f"T_d = {T_d:g} s is shorter than the kernel's RK4 step "
+                f"{float(np.max(np.diff(ts))):.3g} s: take more substeps (at least "
+                f"{math.ceil(float(np.max(np.diff(t))) / T_d)})")
+        history = int(np.max(np.arange(tf.size) // 2 - i0)) + 3
+        w0, w1 = 1.0 - w, w
+        pre = np.zeros(tf.size)
+        early = tr < ts[0]
+        if before is not None and early.any():
+            pre[early] = np.asarray(before(tr[early]), dtype=float)
+            w0, w1 = np.where(early, 0.0, w0), np.where(early, 0.0, w1)
+        read = (i0.tolist(), w0.tolist(), i1.tolist(), w1.tolist(), pre.tolist())
+    ff = None
+    if model is not None:
+        if delta_ff is None:
+            raise ManeuverError("an actuator model needs delta_ff, the feed-forward steer")
+        model = tuple(np.asarray(q, dtype=float) for q in model)
+        ff = np.interp(tf, t, np.asarray(delta_ff, dtype=float))
+    rest = None if before is None else float(np.ravel(before(np.array([-1e9])))[0])
+    return ActuatorStages(float(T_d), float(tau_s),
+                          None if delta_max is None else float(delta_max),
+                          None if delta_rate_max is None else float(delta_rate_max),
+                          read, history, rest, model, ff)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
 class ClosedLoopSetup:
     r"""What a closed-loop run shares across the plants of a batch (:func:`closed_loop_setup`).
 
@@ -536,6 +703,9 @@ class ClosedLoopSetup:
     join_gap : ndarray, shape (n_t,)
         Signed distance from :math:`s_{ref}` to the nearest join [m] (inf
         without joins).
+    actuator : ActuatorStages or None
+        The steering actuator between the law's command and the plant
+        (:func:`actuator_stages`); None: the ideal one, the plant gets the command.
     """
 
     pieces: geometry.Pieces
@@ -556,6 +726,7 @@ class ClosedLoopSetup:
     road_kappa: np.ndarray
     road_rate: np.ndarray
     join_gap: np.ndarray
+    actuator: ActuatorStages | None = None
 
     def __repr__(self) -> str:
         return short_repr(self, "v_x", "timepts", "substeps", "gain",
@@ -564,7 +735,8 @@ class ClosedLoopSetup:
 
 def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None,
                       error_ref=None, *, delta_of_s=None, substeps: int = 2,
-                      arc_length=None) -> ClosedLoopSetup:
+                      arc_length=None, actuator: ActuatorStages | None = None
+                      ) -> ClosedLoopSetup:
     r"""Gather what a closed-loop run on a road shares across plants.
 
     Parameters
@@ -599,6 +771,9 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
         Along a speed profile: the reference point's arc length
         :math:`s_{ref}(t)` at the stage times [m], with :math:`\dot s_{ref} =
         v_x(s_{ref})`.
+    actuator : ActuatorStages, optional
+        The steering actuator (:func:`actuator_stages` on the same grid);
+        default none, the plant gets the command.
 
     Returns
     -------
@@ -692,7 +867,8 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
         yaw_rate_ref=v_f * kappa_f, delta_ref=delta_ref, delta_of_s=law,
         road_x=np.asarray(x_out, dtype=float), road_y=np.asarray(y_out, dtype=float),
         road_heading=np.asarray(th_out, dtype=float), road_kappa=np.asarray(k_out, dtype=float),
-        road_rate=np.asarray(pieces.rate[idx], dtype=float), join_gap=join_gap)
+        road_rate=np.asarray(pieces.rate[idx], dtype=float), join_gap=join_gap,
+        actuator=actuator)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -873,13 +1049,15 @@ def _plant_rows(params):
     return p
 
 
-def _initial_rows(x0, nb):
+def _initial_rows(x0, nb, setup=None):
     x = np.atleast_2d(np.asarray(x0, dtype=float))
     if x.ndim != 2 or x.shape[1] != 5 or x.shape[0] not in (1, nb):
         raise ManeuverError(f"x0 must have shape (5,) or ({nb}, 5) (v_y, r, e_y, e_psi, e_x), "
                             f"got {np.shape(x0)}")
     vy, r, ey, ep, ex = (np.array(np.broadcast_to(q, (nb,))) for q in x.T)
-    return [vy, r, ey, ep, ex, np.cos(ep), np.sin(ep)]
+    # the actuator's states (the lag's, set at rest by the kernel; the model's at 0)
+    extra = 0 if setup is None or setup.actuator is None else setup.actuator.extra_states
+    return [vy, r, ey, ep, ex, np.cos(ep), np.sin(ep)] + [np.zeros(nb) for _ in range(extra)]
 
 
 def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=None) -> None:
@@ -925,10 +1103,61 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         def interp(s):
             return np.interp(s, knots, values) if batch else float(np.interp(s, knots, values))
 
+    act = setup.actuator
+    n_rows = len(rows)
+    if act is not None:
+        lag = act.tau_s > 0
+        itau = 1.0 / act.tau_s if lag else 0.0
+        dmax, rmax = act.delta_max, act.delta_rate_max
+        lag_row = 7
+        m_rows = act.extra_states - lag
+        if act.model is not None:
+            ma, mb, mk = (q.tolist() for q in act.model)
+            ffs = act.feedforward.tolist()
+        if act.read is not None:
+            r_i0, r_w0, r_i1, r_w1, r_pre = act.read
+            size = act.history
+            hist = np.empty((size,) + np.shape(rows[0])) if batch else [0.0] * size
+
+    def actuate(z, d, j, slot, out):
+        # the command d through the controller's model, the delay, the lock and the lag:
+        # the wheel steer and the command (the model's and the lag's derivatives into out)
+        if act.model is not None:
+            xm = z[7 + lag:]
+            for i in range(m_rows):
+                d = d - xm[i] * mk[i]
+            fb = d - ffs[j]  # the feedback steer drives the model
+            for i in range(m_rows):
+                acc = fb * mb[i]
+                for q in range(m_rows):
+                    acc = acc + xm[q] * ma[i][q]
+                out[7 + lag + i] = acc
+        cmd = d
+        if act.read is not None:
+            if slot == 0:
+                if batch:
+                    hist[(j // 2) % size] = d
+                else:
+                    hist[(j // 2) % size] = d
+            u = hist[r_i0[j] % size] * r_w0[j] + hist[r_i1[j] % size] * r_w1[j] + r_pre[j]
+        else:
+            u = d
+        if dmax is not None:
+            u = np.clip(u, -dmax, dmax) if batch else min(max(u, -dmax), dmax)
+        if lag:
+            wheel = z[lag_row]
+            rate = (u - wheel) * itau
+            if rmax is not None:
+                rate = np.clip(rate, -rmax, rmax) if batch else min(max(rate, -rmax), rmax)
+            out[lag_row] = rate
+        else:
+            wheel = u
+        return wheel, cmd
+
     def rhs(z, j, slot):
-        # derivatives of the seven states (into a buffer of their stage's slot for a
-        # batch) and the steer, at stage j
-        vy, r, ey, ep, ex, ce, se = z
+        # derivatives of the states (into a buffer of their stage's slot for a batch) and
+        # the steer, at stage j
+        vy, r, ey, ep, ex, ce, se = z[:7]
         out = bufs[slot]
         vk = vks[j]
         if varying:
@@ -973,6 +1202,12 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         d += cs[j]
         if law is not None:
             d += interp(s_f[j] + ex / (1.0 - k_f[j] * ey))
+        extra = d
+        if act is not None:
+            more = out if batch else [0.0] * n_rows
+            d, cmd = actuate(z, d, j, slot, more)
+            # the lag's row is overwritten by the next stage: the samples keep a copy
+            extra = (d.copy() if batch and lag else d, cmd)
         if plant_rhs is not None:
             vyd, rd = plant_rhs(vy, r, d, v, j)
             if batch:
@@ -983,7 +1218,11 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
             vyd += b0 * d
             rd += a11 * r
             rd += b1 * d
-        return (out if batch else (vyd, rd, eyd, w, exd, dce, dse)), d
+        if batch:
+            return out, extra
+        if act is not None:
+            return (vyd, rd, eyd, w, exd, dce, dse, *more[7:]), extra
+        return (vyd, rd, eyd, w, exd, dce, dse), extra
 
     if batch:
         bufs = [np.empty_like(rows) for _ in range(4)]
@@ -1002,6 +1241,16 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
             np.multiply(y, h6, out=y)
             np.add(x, y, out=x)
             return x
+    elif n_rows > 7:
+        bufs = [None] * 4
+
+        # the batch branch's operations, row by row, for the actuator's extra states
+        def stage(x, k, c):
+            return tuple(xi + ki * c for xi, ki in zip(x, k, strict=True))
+
+        def advance(x, k1, k2, k3, k4, h6):
+            return tuple(((b + c) * 2.0 + a + d) * h6 + xi
+                         for xi, a, b, c, d in zip(x, k1, k2, k3, k4, strict=True))
     else:
         bufs = [None] * 4
 
@@ -1024,13 +1273,34 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
                     ((b4 + c4) * 2.0 + a4 + d4) * h6 + x4, ((b5 + c5) * 2.0 + a5 + d5) * h6 + x5,
                     ((b6 + c6) * 2.0 + a6 + d6) * h6 + x6)
 
+    if act is not None and lag:
+        # the actuator at rest: the lag's state is the first command, delayed and locked
+        # (the command does not depend on it)
+        probe = rows.copy() if batch else list(rows)
+        _, (_, first) = rhs(probe, 0, 0)
+        first = first.copy() if batch else first
+        if act.rest is not None:  # the command long before the run
+            first = np.full(np.shape(first), act.rest) if batch else act.rest
+        elif act.read is not None:  # what the delay reads at the start
+            i0, w0, i1, w1, pre = (q[0] for q in act.read)
+            first = hist[i0 % size] * w0 + hist[i1 % size] * w1 + pre
+            first = first.copy() if batch else first
+        if dmax is not None:
+            first = np.clip(first, -dmax, dmax) if batch else min(max(first, -dmax), dmax)
+        if batch:
+            rows[lag_row] = first
+        else:
+            rows = list(rows)
+            rows[lag_row] = first
+            rows = tuple(rows)
+
     # the first stage of a step is the law at the end of the one before
     rk4(rhs, rows, setup.steps.tolist(), on_sample, stage=stage, advance=advance,
         substeps=setup.substeps)
 
 
-def simulate_closed_loop(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None
-                         ) -> tuple[np.ndarray, np.ndarray]:
+def simulate_closed_loop(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None,
+                         commands: bool = False) -> tuple[np.ndarray, ...]:
     r"""Path model (1.55) under feed-forward plus state feedback, by RK4: the time series.
 
     Parameters
@@ -1047,13 +1317,17 @@ def simulate_closed_loop(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None
         ``j`` of :func:`stage_times`: a plant other than eq. (1.14), e.g. a
         saturating tire law (:func:`lazyveh_ctrl.nonlinear.nonlinear_rhs`);
         Python floats for one plant, arrays for a batch.
+    commands : bool
+        Also return the law's command (before the actuator).
 
     Returns
     -------
     states : ndarray, shape (n_batch, 5, n_t)
         ``(v_y, r, X, Y, psi)`` at ``setup.timepts`` [m/s, rad/s, m, m, rad].
     delta : ndarray, shape (n_batch, n_t)
-        Steer applied at the samples [rad].
+        Steer applied at the samples [rad] (the wheel's, after ``setup.actuator``).
+    delta_cmd : ndarray, shape (n_batch, n_t)
+        With ``commands``: the law's command at the samples [rad].
 
     Notes
     -----
@@ -1078,27 +1352,30 @@ def simulate_closed_loop(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None
     """
     p = _plant_rows(params)
     nb = p.shape[0]
-    rows = _initial_rows(x0, nb)
+    rows = _initial_rows(x0, nb, setup)
     n_t = setup.timepts.size
     if nb == 1:
         rows = [float(q[0]) for q in rows]
-        rec = np.empty((n_t, 6))
+        rec = np.empty((n_t, 7))
     else:
         rows = np.array(rows)
-        rec = np.empty((n_t, 6, nb))
+        rec = np.empty((n_t, 7, nb))
 
     def record(n, x, d):
         row = rec[n]
         for q in range(5):
             row[q] = x[q]
-        row[5] = d
+        # the wheel steer and the command (the same without an actuator)
+        row[5], row[6] = d if isinstance(d, tuple) else (d, d)
 
     _rk4(setup, p, rows, record, plant_rhs)
     rec = rec[:, :, None] if nb == 1 else rec
-    vy, r, ey, ep, ex, delta = (np.ascontiguousarray(rec[:, q].T) for q in range(6))
+    vy, r, ey, ep, ex, delta, delta_cmd = (np.ascontiguousarray(rec[:, q].T) for q in range(7))
     c, s = np.cos(setup.road_heading), np.sin(setup.road_heading)
     states = np.stack([vy, r, setup.road_x + ex * c - ey * s, setup.road_y + ex * s + ey * c,
                        setup.road_heading + ep], axis=1)
+    if commands:
+        return states, delta, delta_cmd
     return states, delta
 
 
@@ -1153,7 +1430,7 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None,
         raise TypeError("closed_loop_metrics: give plant_rhs and plant_a_y together")
     p = _plant_rows(params)
     nb = p.shape[0]
-    rows = np.array(_initial_rows(x0, nb))
+    rows = np.array(_initial_rows(x0, nb, setup))
     t = setup.timepts
     last = t.size - 1
     one, zero = np.ones(nb), np.zeros(nb)
@@ -1244,6 +1521,8 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None,
         far_pts.clear()
 
     def accumulate(n, x, d):
+        if isinstance(d, tuple):  # the wheel steer, after the actuator
+            d = d[0]
         vy, r, ey, ep, ex = x[:5]
         if plant_a_y is not None:
             speed = setup.v_x if setup.v_x_samples is None else v_out[n]

@@ -13,6 +13,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from .. import steering
+from ..actuator import Actuator
 from ..core.conventions import DT, ENGINES, FEEDBACKS, LAWS
 from ..errors import ManeuverError, OptionError, check_option, check_positive
 from ..feasibility import Limits
@@ -76,6 +77,19 @@ class FollowOptions:
         python-control's ``squeeze`` for the metrics of :class:`FollowResult`:
         ``None`` gives one value for one plant and arrays for a sequence,
         ``True`` one value whenever there is one plant, ``False`` arrays always.
+    actuator : Actuator or None
+        The steering actuator of the run (:class:`~lazyveh_ctrl.actuator.Actuator`:
+        delay, lag, limits between the law's command and the wheel), for the
+        plants and, with ``compensate``, known to the laws; None: each car's
+        own (``plant.actuator`` simulated, ``vehicle.actuator`` known). A
+        delay or a lag runs on the fast engine at a constant speed.
+    compensate : bool
+        The laws know the actuator's delay and lag: the preview law looks ahead
+        by them too, the inverse law is shifted by :math:`T_d` and through the
+        lag, the LQR is designed on the plant with the actuator
+        (:func:`lazyveh_ctrl.steering.feedforward`,
+        :func:`lazyveh_ctrl.steering.lqr_schedule`); False: the laws of the
+        ideal actuator.
 
     Raises
     ------
@@ -110,6 +124,8 @@ class FollowOptions:
     substeps: int = 2
     solve_ivp_kwargs: Mapping | None = None
     squeeze: bool | None = None
+    actuator: Actuator | None = None
+    compensate: bool = True
 
     def __post_init__(self):
         check_option("law", self.law, LAWS)
@@ -125,6 +141,11 @@ class FollowOptions:
         if self.design is not None and not isinstance(self.design, steering.LQRDesign):
             raise TypeError(f"design must be an LQRDesign or None, got "
                             f"{type(self.design).__name__}")
+        if self.actuator is not None and not isinstance(self.actuator, Actuator):
+            raise TypeError(f"actuator must be an Actuator or None, got "
+                            f"{type(self.actuator).__name__}")
+        if not isinstance(self.compensate, bool):
+            raise TypeError(f"compensate must be a bool, got {self.compensate!r}")
         if not isinstance(self.limits, Limits):
             raise TypeError(f"limits must be a Limits, got {type(self.limits).__name__}")
         object.__setattr__(self, "dt", check_positive("dt", self.dt, "s", ManeuverError))
@@ -179,7 +200,7 @@ def follow_options(options: FollowOptions | None = None, **overrides) -> FollowO
     **overrides
         Fields of :class:`FollowOptions` (``law, feedback, engine, check, dt,
         lag, s_source, initial_heading, design, bryson, limits, substeps,
-        solve_ivp_kwargs, squeeze``) and, for the fields of its ``limits``,
+        solve_ivp_kwargs, squeeze, actuator, compensate``) and, for the fields of its ``limits``,
         ``a_y_max, delta_max, delta_rate_max`` (:data:`LIMIT_KEYWORDS`,
         [m/s^2, rad, rad/s]).
 

@@ -29,6 +29,7 @@ if TYPE_CHECKING:
     import control as ct
 
     from .. import steering
+    from ..actuator import Actuator
     from ..feasibility import FeasibilityReport
     from ..roads import Road
     from ..speed_profile import SpeedProfile
@@ -138,6 +139,9 @@ class FollowResult:
         at the start along a profile).
     profile : SpeedProfile or None
         The speed profile driven (None at constant speed).
+    actuator : Actuator or None
+        The simulated steering actuator (None: the ideal one); ``delta`` is the
+        wheel's steer, ``delta_cmd`` the law's command.
     """
 
     response: ct.TimeResponseData
@@ -151,6 +155,7 @@ class FollowResult:
     feedforward: steering.FeedForward
     gain: np.ndarray | None = None
     profile: SpeedProfile | None = None
+    actuator: Actuator | None = None
 
     # settings
     @property
@@ -194,8 +199,51 @@ class FollowResult:
 
     @property
     def delta(self) -> np.ndarray:
-        """Applied steer [rad] (linear between samples)."""
+        """Applied steer [rad] (linear between samples): the wheel's, after the actuator."""
         return self._signal("delta")
+
+    @property
+    def delta_cmd(self) -> np.ndarray:
+        """The law's commanded steer [rad], before the actuator (``delta`` when it is ideal)."""
+        return self._signal("delta_cmd")
+
+    @property
+    def max_delta_cmd(self):
+        """Largest ``|delta_cmd|`` [rad], one per plant (squeezed as the metrics)."""
+        return self._squeeze(np.max(np.abs(np.atleast_2d(self.delta_cmd)), axis=-1))
+
+    def _time_on(self, on) -> np.ndarray:
+        # the fraction of the run's time on a limit: the samples' intervals that are on it
+        dt = np.diff(self.time)
+        return np.sum(np.atleast_2d(on) * dt, axis=-1) / float(self.time[-1] - self.time[0])
+
+    @property
+    def time_at_delta_max(self):
+        """Fraction of the run with the wheel at the actuator's angle limit [-] (0: none).
+
+        The intervals between samples where ``|delta|`` is within 1e-9 rad of
+        ``actuator.delta_max`` at both ends.
+        """
+        lim = None if self.actuator is None else self.actuator.delta_max
+        d = np.abs(np.atleast_2d(self.delta))
+        if lim is None:
+            return self._squeeze(np.zeros(d.shape[0]))
+        at = d >= lim - 1e-9
+        return self._squeeze(self._time_on(at[:, 1:] & at[:, :-1]))
+
+    @property
+    def time_at_delta_rate_max(self):
+        """Fraction of the run with the wheel at the actuator's rate limit [-] (0: none).
+
+        The intervals between samples whose ``|d delta/dt|`` is within 0.1 % of
+        ``actuator.delta_rate_max``.
+        """
+        lim = None if self.actuator is None else self.actuator.delta_rate_max
+        d = np.atleast_2d(self.delta)
+        if lim is None:
+            return self._squeeze(np.zeros(d.shape[0]))
+        rate = np.abs(np.diff(d, axis=-1)) / np.diff(self.time)
+        return self._squeeze(self._time_on(rate >= lim * (1 - 1e-3)))
 
     @property
     def s(self) -> np.ndarray:
@@ -355,6 +403,10 @@ class FollowResult:
             "preview_time": tau,
             "gain": None if self.gain is None else self.gain.tolist(),
             "feasible": self.feasibility.feasible, "warnings": list(self.feasibility.warnings),
+            "actuator": None if self.actuator is None else self.actuator.to_dict(),
+            "max_delta_cmd": finite_or_none(self.max_delta_cmd),
+            "time_at_delta_max": finite_or_none(self.time_at_delta_max),
+            "time_at_delta_rate_max": finite_or_none(self.time_at_delta_rate_max),
         }  # fmt: skip
 
     def __repr__(self) -> str:
@@ -364,10 +416,17 @@ class FollowResult:
 
 
 _EXTRA_OUTPUTS = ("delta", "cross_track_error", "heading_error", "s", "s_ref", "kappa_road",
-                  "v_x")
+                  "v_x", "delta_cmd")
 
 
-def measure(setup: RunSetup, plants, batch: bool, params, states, steer) -> FollowResult:
+def _simulated(setup: RunSetup, plants):
+    """The run's simulated actuator, None when ideal (``options.actuator``, or the plants')."""
+    act = setup.options.actuator if setup.options.actuator is not None else plants[0].actuator
+    return None if act.ideal else act
+
+
+def measure(setup: RunSetup, plants, batch: bool, params, states, steer,
+            steer_cmd=None) -> FollowResult:
     """Step 3 of a run: the plants' series measured against the road, as a :class:`FollowResult`.
 
     Parameters
@@ -383,7 +442,9 @@ def measure(setup: RunSetup, plants, batch: bool, params, states, steer) -> Foll
     states : ndarray, shape (n, 5, n_t)
         ``(v_y, r, X, Y, psi)`` at ``setup.timepts`` [m/s, rad/s, m, m, rad].
     steer : ndarray, shape (n, n_t)
-        The applied steer [rad].
+        The applied steer [rad] (the wheel's).
+    steer_cmd : ndarray, shape (n, n_t), optional
+        The law's command [rad], before the actuator; default ``steer``.
 
     Returns
     -------
@@ -409,7 +470,9 @@ def measure(setup: RunSetup, plants, batch: bool, params, states, steer) -> Foll
     # Road's public queries refuse
     k_road = np.asarray(geometry.evaluate(road.pieces, s_proj)[3], dtype=float)
     metrics = FollowMetrics.from_series(t, e, he, steer, outs[PATH_OUTPUTS.index("a_y")])
-    outputs = np.concatenate([outs, np.stack([steer, e, he, s_proj, s_ref, k_road, speed])])
+    cmd = steer if steer_cmd is None else np.asarray(steer_cmd)
+    outputs = np.concatenate([outs, np.stack([steer, e, he, s_proj, s_ref, k_road, speed,
+                                              cmd])])
     st, inputs = np.moveaxis(states, 1, 0), steer[None]
     if not batch:
         outputs, st, inputs = outputs[:, 0], st[:, 0], inputs[:, 0]
@@ -428,4 +491,4 @@ def measure(setup: RunSetup, plants, batch: bool, params, states, steer) -> Foll
                         plant=plants if batch else plants[0], road=road,
                         v_x=v if setup.profile is None else None, options=opts,
                         feasibility=setup.feasibility, feedforward=setup.feedforward,
-                        gain=setup.gain, profile=setup.profile)
+                        gain=setup.gain, profile=setup.profile, actuator=_simulated(setup, plants))

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..core import closedloop
 from ..plant import validated_speeds
 from ..simulation import is_saturating
 from ..vehicle import Vehicle
@@ -60,15 +61,21 @@ def run_follow(setup: RunSetup, plant: Vehicle | Sequence[Vehicle] | None = None
     params = np.array([p.params for p in plants])
     opts = setup.options
     with validated_speeds():  # by prepare_follow
+        command = None
         if any(is_saturating(p) for p in plants):
             states, steer = run_saturating(setup, plants, params)
         elif setup.kernel is None and not opts.closed_loop:
             states, steer = run_open_loop(setup, plants, batch, params)
+        elif opts.engine == "fast" and setup.kernel.actuator is not None:
+            # the kernel with the actuator: the wheel's steer and the law's command
+            states, steer, command = closedloop.simulate_closed_loop(
+                setup.kernel, params, setup.initial_errors(params), commands=True)
         elif opts.engine == "fast":
             states, steer = run_kernel(setup, plants, params)
         else:
             states, steer = run_control(setup, plants, params)
-        return measure(setup, plants, batch, params, states, np.asarray(steer))
+        return measure(setup, plants, batch, params, states, np.asarray(steer),
+                       steer_cmd=command)
 
 
 def follow_road(vehicle: Vehicle, road, v_x, *, plant: Vehicle | Sequence[Vehicle] | None = None,

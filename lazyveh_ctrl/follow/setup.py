@@ -14,10 +14,18 @@ import math
 import numpy as np
 
 from .. import steering
+from ..actuator import check_delay_within
 from ..core import closedloop
 from ..core.conventions import DT
 from ..core.reprs import short_repr
-from ..errors import InfeasibleRoadError, ManeuverError, check_memory, check_positive
+from ..errors import (
+    InfeasibleRoadError,
+    ManeuverError,
+    OptionError,
+    check_memory,
+    check_option,
+    check_positive,
+)
 from ..feasibility import FeasibilityReport, check_feasibility
 from ..plant import (
     below_critical,
@@ -109,8 +117,14 @@ def _check_run_size(road: Road, v_x, dt: float, n_plants: int) -> None:
         hint="follow a shorter road, or use a larger dt", mentions=("dt",))
 
 
-def _timepts(road: Road, v_x, dt: float, shift, n_plants: int = 1) -> np.ndarray:
-    """:func:`road_timepts` of a validated speed [m/s] (or a profile) and step [s]."""
+def _timepts(road: Road, v_x, dt: float, shift, n_plants: int = 1,
+             delay: float = 0.0) -> np.ndarray:
+    """:func:`road_timepts` of a validated speed [m/s] (or a profile) and step [s].
+
+    ``delay`` [s] (an actuator's, at a constant speed) makes the step divide it (the
+    last step is shorter) and adds the join times and their shifted ones ``delay``
+    later: so the delayed command's kinks fall on the grid.
+    """
     _check_run_size(road, v_x, dt, n_plants)
     if isinstance(v_x, SpeedProfile):
         t_end = float(v_x.time(road.length))
@@ -128,8 +142,14 @@ def _timepts(road: Road, v_x, dt: float, shift, n_plants: int = 1) -> np.ndarray
         t_end = road.length / v
         kinks = road.joins / v
         kinks = np.concatenate([kinks, kinks - shift]) if shift else kinks
+        kinks = np.concatenate([kinks, kinks + delay]) if delay else kinks
     n = max(int(math.ceil(t_end / dt - 1e-9)), 1)
     t = np.linspace(0.0, t_end, n + 1)
+    if delay:
+        # a step that divides the delay: the delayed command's kinks (every sample, T_d
+        # later) fall on the grid, and the kernel's delay is exact
+        h = delay / math.ceil(delay / dt - 1e-9)
+        t = np.append(np.arange(int(math.ceil(t_end / h - 1e-9))) * h, t_end)
     t = np.union1d(t, kinks[(kinks > 0) & (kinks < t_end)])
     keep = np.concatenate([np.diff(t) > 1e-9, [True]])
     keep[-1] = True
@@ -317,30 +337,81 @@ def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOption
     steering.check_law_speed(vehicle, v, opts.law)
     report = check_feasibility(vehicle, road, v, plant=plant, **dataclasses.asdict(opts.limits))
     _refuse_infeasible(opts, report, vehicle, road, f"v_x = {v:g} m/s")
+    act, known = _actuators(vehicle, plant, opts)
     tau = steering.preview_time(vehicle, v, opts.lag) if opts.law == "preview" else 0.0
-    t = _timepts(road, v, opts.dt, tau, _n_plants(plant))
-    ff = steering.feedforward(vehicle, road, v, t, opts.law, lag=opts.lag)
+    # the joins' times, shifted by the law's lookahead (the loop's lag the law knows)
+    shift = (tau + (0.0 if known is None else known.total_lag) if opts.law == "preview"
+             else (0.0 if known is None or opts.law != "inverse" else known.T_d))
+    t = _timepts(road, v, opts.dt, shift, _n_plants(plant), act.T_d)
+    if not act.ideal:
+        check_delay_within(act, float(t[-1]))
+    ff = steering.feedforward(vehicle, road, v, t, opts.law, lag=opts.lag, actuator=known)
     design = gain = eref = kernel = None
     if opts.feedback == "lqr":
-        design = opts.design or steering.lqr_schedule(vehicle, bryson=opts.bryson)
+        design = opts.design or steering.lqr_schedule(vehicle, bryson=opts.bryson,
+                                                      actuator=known)
         gain = design.gain(v)
     if opts.closed_loop:
         eref = ff.error_reference(vehicle)
-        if opts.engine == "fast":
-            delta_of_s = None
-            if opts.s_source == "projection":
-                s_knots = np.union1d(np.linspace(0.0, road.length, 2001), road.joins)
-                s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
-                k_knots = np.asarray(road.curvature(np.clip(s_knots + v * ff.preview_time, 0.0,
-                                                            road.length)))
-                delta_of_s = (s_knots, k_knots / steering.curvature_gain(vehicle, v))
-            kernel = closedloop.closed_loop_setup(
-                road.pieces, v, t, ff.delta, gain, eref, delta_of_s=delta_of_s,
-                substeps=closedloop.stable_substeps(_all_params(vehicle, plant), v, gain, t,
-                                                    int(opts.substeps)))
+    if opts.engine == "fast" and (opts.closed_loop or not act.ideal):
+        delta_of_s = None
+        if opts.s_source == "projection":
+            s_knots = np.union1d(np.linspace(0.0, road.length, 2001), road.joins)
+            s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
+            k_knots = np.asarray(road.curvature(np.clip(s_knots + v * ff.preview_time, 0.0,
+                                                        road.length)))
+            delta_of_s = (s_knots, k_knots / steering.curvature_gain(vehicle, v))
+        k_e = None if gain is None else gain[:4]
+        model = None
+        if design is not None and design.model_states:
+            m = design.actuator_model()
+            model = (m.A, m.B[:, 0], gain[4:])
+        stages = None
+        if not act.ideal:
+            # the actuator's rates and delay set the substeps too
+            probe = dataclasses.replace(closedloop.actuator_stages(
+                t, 1, tau_s=act.tau_s, model=model, delta_ff=ff.delta), T_d=act.T_d)
+        substeps = closedloop.stable_substeps(_all_params(vehicle, plant), v, k_e, t,
+                                              int(opts.substeps),
+                                              actuator=None if act.ideal else probe)
+        if not act.ideal:
+            stages = closedloop.actuator_stages(
+                t, substeps, T_d=act.T_d, tau_s=act.tau_s, delta_max=act.delta_max,
+                delta_rate_max=act.delta_rate_max, model=model, delta_ff=ff.delta,
+                before=ff.command_before)
+        kernel = closedloop.closed_loop_setup(
+            road.pieces, v, t, ff.delta, k_e, eref, delta_of_s=delta_of_s,
+            substeps=substeps, actuator=stages)
     return RunSetup(vehicle=vehicle, road=road, v_x=v, options=opts, feasibility=report,
                     timepts=t, feedforward=ff, design=design, gain=gain, error_ref=eref,
                     kernel=kernel, s_ref=v * t, v_x_samples=np.full(t.size, v))
+
+
+def _actuators(vehicle: Vehicle, plant, opts: FollowOptions):
+    """The simulated actuator (one for every plant) and the one the laws know (or None).
+
+    The run's ``options.actuator``, else the plants' own (which must agree) and the
+    controller model's; the laws know it with ``options.compensate`` when it has a
+    delay or a lag. A non-ideal actuator runs on the fast engine; its controller
+    model and the car's projected arc length do not run together.
+    """
+    if opts.actuator is not None:
+        act = opts.actuator
+    else:
+        cars = [vehicle] if plant is None else [plant] if isinstance(plant, Vehicle) else [
+            p for p in plant if isinstance(p, Vehicle)] or [vehicle]
+        act = cars[0].actuator
+        if any(c.actuator != act for c in cars[1:]):
+            raise OptionError("the plants of one run share one actuator: give them the same "
+                              "actuator, or the run's actuator=")
+    known = opts.actuator if opts.actuator is not None else vehicle.actuator
+    known = known.without_limits() if opts.compensate and (known.T_d > 0 or known.tau_s > 0) \
+        else None
+    if not act.ideal:
+        check_option("engine with an actuator", opts.engine, ("fast",))
+    if known is not None and opts.feedback == "lqr":
+        check_option("s_source with a law that knows the actuator", opts.s_source, ("time",))
+    return act, known
 
 
 def _all_params(vehicle: Vehicle, plant) -> np.ndarray:
@@ -372,6 +443,10 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
                      opts: FollowOptions, plant) -> RunSetup:
     """:func:`prepare_follow` along a speed profile: every law on the closed-loop kernel."""
     profile.check_covers(road)
+    act, known = _actuators(vehicle, plant, opts)
+    if not act.ideal or known is not None:
+        raise OptionError("an actuator other than the ideal one runs at a constant speed; "
+                          "along a speed profile give the cars no [actuator]")
     _check_run_size(road, profile, opts.dt, _n_plants(plant))
     profile.check_below_critical(vehicle)
     report = check_feasibility(vehicle, road, profile, plant=plant,
