@@ -41,6 +41,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .core.conventions import finite_or_none
+from .core.model import LINEAR_TIRE_A_Y
 from .errors import (
     CriticalSpeedError,
     DivergenceError,
@@ -50,7 +51,7 @@ from .errors import (
     check_positive,
 )
 from .maneuvers import Maneuver, time_grid
-from .nonlinear import nonlinear_steady_state
+from .nonlinear import handling_diagram, nonlinear_steady_state
 from .plant import below_critical, check_speed, critical_speeds, lag_times
 from .simulation import simulate
 from .vehicle import Vehicle
@@ -68,6 +69,7 @@ __all__ = [
     "Verdict",
     "frequency_response",
     "run_test",
+    "steady_state_circle",
     "step_steer",
 ]
 
@@ -178,6 +180,8 @@ class ProvingGroundResult:
         The simulated run (the first one, for a test of several runs).
     curves : tuple of Curve
         What :meth:`plot` draws.
+    notes : tuple of str
+        What the numbers alone do not say (why a run ended).
     """
 
     test: str
@@ -190,6 +194,7 @@ class ProvingGroundResult:
     reason: str = ""
     response: ct.TimeResponseData | None = None
     curves: tuple = ()
+    notes: tuple = ()
 
     @property
     def passed(self) -> bool | None:
@@ -209,7 +214,7 @@ class ProvingGroundResult:
         return {
             "test": self.test, "standard": self.standard, "vehicle": self.vehicle.name,
             "tire": self.vehicle.tire.model, "completed": self.completed,
-            "reason": self.reason, "passed": self.passed,
+            "reason": self.reason, "passed": self.passed, "notes": list(self.notes),
             "conditions": {k: finite_or_none(v) if not isinstance(v, str) else v
                            for k, v in self.conditions.items()},
             "metrics": {m.name: finite_or_none(m.value) for m in self.metrics.values()},
@@ -613,8 +618,118 @@ def frequency_response(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, a_y: flo
                                metrics=metrics, response=shown[1], curves=tuple(curves))
 
 
+# -- ISO 4138 steady-state circular driving ----------------------------------------------------
+def steady_state_circle(vehicle: Vehicle, radius: float = 100.0, *, a_y_step: float = 0.1,
+                        a_y_max: float | None = None) -> ProvingGroundResult:
+    r"""ISO 4138 steady-state circular driving at constant radius: steer against a_y.
+
+    ISO 4138:2021's constant-radius method (as we read it: a circle of 100 m
+    by default, the speed increased in steps, the car settled on the circle
+    at each): at each step the speed :math:`v_x = \sqrt{a_y R}` gives the
+    wanted :math:`a_y` on the circle, and the steer is that of the car's
+    steady turn there (:func:`lazyveh_ctrl.nonlinear_steady_state`, the
+    linear or the saturating tire): each step settled exactly, solved
+    rather than driven. The steps go up until the car can no longer hold
+    the circle: the tire's limit :math:`a_y` (where an axle reaches its
+    peak force), a steady state that turns unstable (an oversteering
+    car's fold, or the critical speed of the linear tire), or ``a_y_max``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    radius : float
+        Circle radius [m], in (0, 10000]; the standard's default 100 m.
+    a_y_step : float
+        Step of :math:`a_y` between speed steps [m/s^2], in (0, 1].
+    a_y_max : float, optional
+        Highest :math:`a_y` [m/s^2] tried; default the tire's limit (0.5 g,
+        the chapter's range, for the linear tire).
+
+    Returns
+    -------
+    ProvingGroundResult
+        Metrics: ``understeer_gradient`` [rad/(m/s^2)], :math:`d\delta/da_y`
+        at the lowest step (central differences; at constant radius it is
+        the handling diagram's :math:`d(\delta - l\kappa)/da_y`, :math:`K l`
+        of eq. (1.31) for the linear tire); ``a_y_gradient_sign_change``
+        [m/s^2] (where :math:`d\delta/da_y` first changes sign: the car
+        turns from understeer to oversteer; nan if it does not);
+        ``a_y_held`` [m/s^2] and ``v_x_held`` [m/s], the last step held;
+        ``a_y_limit`` [m/s^2], the tire's (inf for the linear law); curves
+        of the steer and the gradient against :math:`a_y`. ``notes`` says
+        why the steps ended. No verdict: ISO 4138 measures.
+
+    Raises
+    ------
+    OperatingPointError
+        A bad ``radius``, ``a_y_step`` or ``a_y_max``.
+    """
+    test, standard = "iso4138", "ISO 4138:2021 constant-radius steady-state circular driving " \
+                                "(as we read it)"
+    r_c = _check_range("radius", radius, "m", 1e4)
+    step = _check_range("a_y_step", a_y_step, "m/s^2", 1.0)
+    top = None if a_y_max is None else _check_range("a_y_max", a_y_max, "m/s^2", 98.1)
+    diagram = handling_diagram(vehicle, 1.0, a_y=[0.0])
+    a_lim = float(diagram.a_y_limit)
+    if top is None:
+        top = a_lim if math.isfinite(a_lim) else LINEAR_TIRE_A_Y
+    cond = {"radius": r_c, "a_y_step": step, "a_y_max": top}
+    n = int(math.floor(min(top, a_lim) / step * (1 + 1e-12)))
+    a = step * np.arange(1, n + 1)
+    a = a[a < a_lim]
+    notes = []
+    if a.size < 3:
+        return _not_completed(test, standard, vehicle, cond,
+                              f"fewer than 3 steps of {step:g} m/s^2 below the limit a_y "
+                              f"{min(top, a_lim):.6g} m/s^2")
+    v = np.sqrt(a * r_c)
+    v_c = float(critical_speeds(vehicle.params))
+    ok = below_critical(v, v_c)
+    ss = nonlinear_steady_state(vehicle, v[ok], a_y=a[ok])
+    held = int(np.argmin(ss.stable)) if not np.all(ss.stable) else int(ok.sum())
+    if held < ok.size:
+        v_end = float(v[held])
+        notes.append(f"the steady state on the circle turns unstable at a_y = {a[held]:.6g} "
+                     f"m/s^2, v_x = {v_end:.6g} m/s" + (
+                         f" (the critical speed {v_c:.6g} m/s)" if v_end >= v_c * 0.999 else
+                         " (an oversteering car's fold)"))
+    elif a[-1] + step > a_lim:
+        notes.append(f"the next step passes the tire's limit a_y {a_lim:.6g} m/s^2")
+    else:
+        notes.append(f"a_y_max = {top:.6g} m/s^2 reached")
+    if held < 3:
+        return _not_completed(test, standard, vehicle, cond,
+                              "the car holds the circle for fewer than 3 steps: " + notes[0])
+    a, v, delta = a[:held], v[:held], np.asarray(ss.delta)[:held]
+    grad = np.gradient(delta, a, edge_order=2)
+    metrics = {}
+
+    def add(name, value, unit, words):
+        metrics[name] = Metric(name, float(value), unit, words)
+
+    add("understeer_gradient", grad[1], "rad/(m/s^2)",
+        f"d delta / d a_y at a_y = {a[1]:.6g} m/s^2 (K l for the linear tire)")
+    flip = np.flatnonzero(np.sign(grad[1:]) != np.sign(grad[:-1]))
+    if flip.size:
+        k = int(flip[0])
+        a_flip = float(a[k] + (a[k + 1] - a[k]) * grad[k] / (grad[k] - grad[k + 1]))
+    else:
+        a_flip = math.nan
+    add("a_y_gradient_sign_change", a_flip, "m/s^2",
+        "a_y where d delta / d a_y first changes sign (understeer to oversteer)")
+    add("a_y_held", a[-1], "m/s^2", "the largest a_y of a step held on the circle")
+    add("v_x_held", v[-1], "m/s", "its speed")
+    add("a_y_limit", a_lim, "m/s^2", "the tire's limit a_y (inf: the linear law)")
+    curves = (Curve("steer", "delta", a, np.degrees(delta), "a_y [m/s^2]", "delta [deg]"),
+              Curve("gradient", "d delta / d a_y", a, np.degrees(grad), "a_y [m/s^2]",
+                    "d delta / d a_y [deg/(m/s^2)]"))
+    return ProvingGroundResult(test=test, standard=standard, vehicle=vehicle, conditions=cond,
+                               metrics=metrics, curves=curves, notes=tuple(notes))
+
+
 #: The tests of :func:`run_test`, by name (the CLI's ``lazyveh-ctrl test NAME``).
-TESTS = {"iso7401-step": step_steer, "iso7401-sine": frequency_response}
+TESTS = {"iso7401-step": step_steer, "iso7401-sine": frequency_response,
+         "iso4138": steady_state_circle}
 
 
 def run_test(name: str, vehicle: Vehicle, **options) -> ProvingGroundResult:

@@ -9,10 +9,12 @@ from scipy.optimize import brentq
 
 from lazyveh_ctrl import Vehicle, lateral_plant
 from lazyveh_ctrl.errors import OperatingPointError, OptionError
+from lazyveh_ctrl.nonlinear import handling_diagram
 from lazyveh_ctrl.proving_ground import (
     ISO7401_SPEED,
     frequency_response,
     run_test,
+    steady_state_circle,
     step_steer,
 )
 from lazyveh_ctrl.tires import Tire
@@ -161,7 +163,7 @@ def test_step_steer_refuses_bad_arguments_by_name(kw, name):
 
 
 def test_run_test_names_the_tests():
-    with pytest.raises(OptionError, match="test must be one of 'iso7401-step', 'iso7401-sine'"):
+    with pytest.raises(OptionError, match="test must be one of 'iso7401-step', .*'iso4138'"):
         run_test("iso9999", CAR)
 
 
@@ -207,3 +209,47 @@ def test_frequency_response_metrics_from_the_transfer_function():
 def test_frequency_response_refuses_bad_arguments_by_name(kw, name):
     with pytest.raises(OperatingPointError, match=name):
         frequency_response(CAR, **kw)
+
+
+# -- ISO 4138 steady-state circular driving ---------------------------------------------------
+@pytest.mark.parametrize("preset", ["chapter", "oversteer-demo", "bmw-5-series"])
+def test_circle_gradient_of_the_linear_tire_is_k_l(preset):
+    """d delta / d a_y on the 100 m circle equals K l of eq. (1.31) to 0.1 % (measured:
+    to rounding, the linear steady state is a straight line in a_y at constant radius)."""
+    car = Vehicle.from_preset(preset)
+    res = steady_state_circle(car)
+    assert res["understeer_gradient"] == pytest.approx(car.stability_factor * car.wheelbase,
+                                                       rel=1e-3)
+    assert res["a_y_held"] == pytest.approx(4.9) and res["a_y_limit"] == math.inf
+    assert res.passed is None and "a_y_max" in res.notes[0]
+
+
+def test_circle_gradient_of_a_saturating_tire_is_the_handling_diagram():
+    """On a Fiala tire (mu 0.9) the stepped circle's gradient (central differences of the
+    steady steer) is the handling diagram's d(delta - l kappa)/d a_y (from the tire slopes)
+    within 1 % up to 0.9 of the limit a_y (measured 0.2 %), and the steps end at the limit."""
+    car = CAR.replace(tire=Tire("fiala", mu=0.9))
+    res = steady_state_circle(car)
+    curve = [c for c in res.curves if c.panel == "gradient"][0]
+    low = curve.x < 0.9 * res["a_y_limit"]
+    diagram = handling_diagram(car, 20.0, a_y=curve.x[low])
+    np.testing.assert_allclose(np.radians(curve.y[low]), diagram.understeer_gradient,
+                               rtol=0.01)
+    assert res["understeer_gradient"] == pytest.approx(diagram.understeer_gradient[1],
+                                                       rel=1e-3)
+    assert res["a_y_limit"] == pytest.approx(0.9 * 9.81) and res["a_y_held"] == 8.8
+    assert "limit" in res.notes[0]
+
+
+def test_circle_of_an_oversteer_car_ends_where_its_steady_state_turns_unstable():
+    res = steady_state_circle(OVERSTEER.replace(tire=Tire("fiala", mu=0.9)))
+    assert res["understeer_gradient"] < 0 and res["a_y_held"] < 0.6 * res["a_y_limit"]
+    assert "unstable" in res.notes[0] and "fold" in res.notes[0]
+
+
+@pytest.mark.parametrize("kw, name", [({"radius": 0.0}, "radius"),
+                                      ({"a_y_step": 2.0}, "a_y_step"),
+                                      ({"a_y_max": math.inf}, "a_y_max")])
+def test_circle_refuses_bad_arguments_by_name(kw, name):
+    with pytest.raises(OperatingPointError, match=name):
+        steady_state_circle(CAR, **kw)
