@@ -372,7 +372,7 @@ _STEP_QUANTUM = 1e-13
 #: a trace), more the loop over time (numpy over the batch).
 _FEW_TRACES = 32
 #: Step-map entries per block of :func:`_recursion_blocks` (8 bytes each).
-_BLOCK_POINTS = 1 << 18
+_BLOCK_POINTS = 1 << 21
 
 _GAUSS3 = 0.5 + np.array([-1.0, 0.0, 1.0]) * np.sqrt(15.0) / 10.0
 
@@ -598,8 +598,9 @@ def _step_maps_blocked(p, va, vb, h, block=4096):
 #: Highest power of the Taylor series of the step exponentials (norm <= 1: 1/18! < 2^-52).
 _TAYLOR_POWER = 17
 _INV_FACT = 1.0 / np.cumprod(np.r_[1.0, np.arange(1.0, _TAYLOR_POWER + 1)])
-#: Step maps per block of :func:`_lpv_maps` (its temporaries stay in cache).
-_LPV_BLOCK = 2048
+#: Step maps per block of :func:`_lpv_table`: about 60 temporaries of this many doubles
+#: stay in the last-level cache, and numpy's per-call cost is spread over enough maps.
+_LPV_BLOCK = 16384
 
 
 def _commutator(a, b):
