@@ -198,13 +198,15 @@ def open_loop_rows(car, road, n, seed, loop):
     off = np.mean(results[2].column("max_cross_track_error") > 2.0)
     print(f"  kernel vs run_follow, largest relative difference of a metric: {worst:.2g}; "
           f"{100 * off:.0f} % of the cars leave the road by > 2 m (the trajectories agree "
-          "to 1e-10; the cross-track error of a car 100+ m off a curved road jumps between "
-          "foot points of the projection's window, and run_follow's batch can differ from "
-          "the same car alone there)")
+          "to 1e-10; a car off the road is measured from the nearest road point within "
+          "30 m of s_ref, exactly and per car: core.geometry.project_frame on the kernel, "
+          "project_near in run_follow)")
     print(f"  goal: the kernel's open loop <= 1.5x the closed-loop sweep: "
           f"{'met' if cpu[1] <= 1.5 * cpu[0] else 'NOT met'}"
           + ("" if cpu[1] <= 1.5 * cpu[0] else
-             " (bound: the exact projection of the off-road cars at every sample)"))
+             " (bound: the exact projection of the off-road cars at every sample, about "
+             "0.45 us per car and sample in numpy, and the kernel's far-point bookkeeping; "
+             "with the projection free the open loop costs about 1.3x the closed loop)"))
 
 
 if __name__ == "__main__":

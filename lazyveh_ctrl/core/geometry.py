@@ -287,7 +287,7 @@ def _evaluate_one(pieces, s):
 #: :func:`project_frame` about the expected foot point.
 WINDOW = 30.0
 #: Clothoids are cut into sub-pieces of at most this length [m] ...
-_SUB_LENGTH = 16.0
+_SUB_LENGTH = 32.0
 #: ... and this heading change [rad], for :func:`project`, at most _SUB_MAX per piece.
 _SUB_TURN = 0.25
 _SUB_MAX = 64
@@ -408,9 +408,23 @@ def _convexity(pieces, piece, sa, sb, a, b):
     ra, rb = np.sqrt(a[0]), np.sqrt(b[0])
     spread = 0.25 * np.maximum(np.abs(ka), np.abs(kb)) * (ra + rb + ln) * ln
     dm = 0.5 * (a[2] + b[2])
-    corners = (ka * (dm - spread), ka * (dm + spread), kb * (dm - spread), kb * (dm + spread))
-    hi, lo = np.maximum.reduce(corners), np.minimum.reduce(corners)
+    c1, c2, c3, c4 = ka * (dm - spread), ka * (dm + spread), kb * (dm - spread), kb * (dm + spread)
+    hi = np.maximum(np.maximum(c1, c2), np.maximum(c3, c4))
+    lo = np.minimum(np.minimum(c1, c2), np.minimum(c3, c4))
     return np.where(hi < 1.0, 1, np.where(lo > 1.0, -1, 0)), 0.5 * (ra + rb - ln)
+
+
+def _on_clothoid(pieces, piece, s):
+    # evaluate(pieces, s, index=piece) for s on clothoid pieces, bitwise (the same
+    # operations on the Fresnel path), without its dispatch
+    u = np.clip(s - pieces.s0[piece], 0.0, pieces.length[piece])
+    th0, k0, c = pieces.theta0[piece], pieces.kappa0[piece], pieces.rate[piece]
+    fres = _fresnel_is_exact(k0, c, pieces.length[piece])
+    if not fres.all():
+        return evaluate(pieces, s, index=piece)
+    delta = _fresnel_delta(th0, k0, c, u)
+    return (pieces.x0[piece] + delta.real, pieces.y0[piece] + delta.imag,
+            th0 + u * (k0 + 0.5 * c * u), k0 + c * u)
 
 
 def _newton(pieces, piece, px, py, lo, hi, fa, fb, tol):
@@ -420,7 +434,7 @@ def _newton(pieces, piece, px, py, lo, hi, fa, fb, tol):
     active = np.arange(s.size)
     for _ in range(_NEWTON_STEPS):
         sa = s[active]
-        x, y, th, k = evaluate(pieces, sa, index=piece[active])
+        x, y, th, k = _on_clothoid(pieces, piece[active], sa)
         _, f, d = _ends(px[active], py[active], x, y, np.cos(th), np.sin(th))
         la = np.where(f < 0.0, sa, lo[active])
         ha = np.where(f > 0.0, sa, hi[active])
@@ -433,7 +447,7 @@ def _newton(pieces, piece, px, py, lo, hi, fa, fb, tol):
         active = active[~done]
         if active.size == 0:
             break
-    x, y, _, _ = evaluate(pieces, s, index=piece)
+    x, y, _, _ = _on_clothoid(pieces, piece, s)
     return s, (x - px) ** 2 + (y - py) ** 2
 
 
@@ -460,7 +474,7 @@ def _nearest_block(pieces, el, px, py, lo, hi, first, count, tol):
         x, y, c, s = (v[ec] for v in node)
         i = np.flatnonzero(inner)
         if i.size:
-            xi, yi, th, _ = evaluate(pieces, s_end[i], index=el.piece[ec[i]])
+            xi, yi, th, _ = _on_clothoid(pieces, el.piece[ec[i]], s_end[i])
             x[i], y[i], c[i], s[i] = xi, yi, np.cos(th), np.sin(th)
         ends[name] = _ends(px[q], py[q], x, y, c, s)
     # candidates in point order: every end, then the lines' and arcs' nearest points
@@ -471,14 +485,19 @@ def _nearest_block(pieces, el, px, py, lo, hi, first, count, tol):
     piece = el.piece[ec]
     a, b = ends["a"], ends["b"]
     for _ in range(_DEPTH):
-        shape, bound = _convexity(pieces, piece, sa, sb, a, b)
-        keep = bound <= np.sqrt(best_g[q])
-        root = np.flatnonzero(keep & (shape == 1) & (a[1] < 0.0) & (b[1] > 0.0))
+        # drop what cannot hold a nearer point, then decide the rest's convexity
+        keep = np.flatnonzero(0.5 * (np.sqrt(a[0]) + np.sqrt(b[0]) - (sb - sa))
+                              <= np.sqrt(best_g[q]))
+        if keep.size < q.size:
+            q, piece, sa, sb = q[keep], piece[keep], sa[keep], sb[keep]
+            a, b = tuple(v[keep] for v in a), tuple(v[keep] for v in b)
+        shape, _ = _convexity(pieces, piece, sa, sb, a, b)
+        root = np.flatnonzero((shape == 1) & (a[1] < 0.0) & (b[1] > 0.0))
         if root.size:
             s_r, g_r = _newton(pieces, piece[root], px[q[root]], py[q[root]], sa[root],
                                sb[root], a[1][root], b[1][root], tol)
             _merge_best(best_g, best_s, q[root], g_r, s_r)
-        cut = np.flatnonzero(keep & (shape == 0) & (sb > sa))
+        cut = np.flatnonzero((shape == 0) & (sb > sa))
         if cut.size == 0:
             break
         # undecided: cut in _SPLIT, the new nodes are candidates too
@@ -487,7 +506,7 @@ def _nearest_block(pieces, el, px, py, lo, hi, first, count, tol):
         grid = sa[cut, None] + (sb[cut] - sa[cut])[:, None] * frac
         grid[:, -1] = sb[cut]
         inner = grid[:, 1:-1].ravel()
-        x, y, th, _ = evaluate(pieces, inner, index=np.repeat(piece[::_SPLIT], _SPLIT - 1))
+        x, y, th, _ = _on_clothoid(pieces, np.repeat(piece[::_SPLIT], _SPLIT - 1), inner)
         mid = _ends(px[q[::_SPLIT]].repeat(_SPLIT - 1), py[q[::_SPLIT]].repeat(_SPLIT - 1),
                     x, y, np.cos(th), np.sin(th))
         _merge_best(best_g, best_s, q[::_SPLIT].repeat(_SPLIT - 1), mid[0], inner)
