@@ -27,17 +27,25 @@ sample bounds the open-loop cost).
     python benchmarks/monte_carlo.py [--n 10000] [--workers 2] [--loop 50] [--open-loop 200]
 """
 
-import argparse
 import os
-import resource
-import sys
-import time
-from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 
-import numpy as np
+# One BLAS thread per process, set before numpy loads unless the environment says otherwise:
+# the workers fill the cores, and OpenBLAS's idle threads spin-wait on the small products of
+# the nominal setup (the LQR schedule: 0.35 -> 0.04 CPU-s) and of the peer. Both the sweep and
+# the loop run under it; the run prints it.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from lazyveh_ctrl import Vehicle, follow_road, roads, steering, sweep
+import argparse  # noqa: E402
+import resource  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from concurrent.futures import Future, ProcessPoolExecutor  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from lazyveh_ctrl import Vehicle, follow_road, roads, steering, sweep  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from issue19_table import Row  # noqa: E402
@@ -58,6 +66,36 @@ def _cpu(who) -> float:
     return use.ru_utime + use.ru_stime
 
 
+def _timed(fn, *args):
+    """``fn(*args)`` and the CPU time [s] of this call in the worker."""
+    t0 = time.process_time()
+    out = fn(*args)
+    return out, time.process_time() - t0
+
+
+class CPUTimingExecutor:
+    """An executor that runs each task on ``inner`` and records its CPU time there.
+
+    ``sweep`` sees the tasks' own results; ``cpu`` holds one CPU time per task, in
+    the order submitted (one chunk a worker: each worker's CPU time).
+    """
+
+    def __init__(self, inner):
+        self.inner, self.cpu = inner, []
+
+    def submit(self, fn, *args):
+        outer, slot = Future(), len(self.cpu)
+        self.cpu.append(float("nan"))
+
+        def done(f):
+            out, cpu = f.result()
+            self.cpu[slot] = cpu
+            outer.set_result(out)
+
+        self.inner.submit(_timed, fn, *args).add_done_callback(done)
+        return outer
+
+
 def measure(n=10_000, workers=2, loop=50, seed=2024):
     """The timed sweep and the loop of follow_road on the same draw, in this process."""
     car = Vehicle.from_preset("chapter")
@@ -71,10 +109,13 @@ def measure(n=10_000, workers=2, loop=50, seed=2024):
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     cpu0, kids0 = time.process_time(), _cpu(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
+    chunk_cpu = []
     if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as ex:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            ex = CPUTimingExecutor(pool)
             res = sweep("follow", car, spread=SPREAD, n=n, seed=seed, executor=ex,
                         chunk_size=chunk, **kw)
+            chunk_cpu = ex.cpu
     else:
         res = sweep("follow", car, spread=SPREAD, n=n, seed=seed, chunk_size=chunk, **kw)
     t_sweep = time.perf_counter() - t0
@@ -89,7 +130,21 @@ def measure(n=10_000, workers=2, loop=50, seed=2024):
     t_loop = (time.perf_counter() - t0) / loop
     return {"car": car, "road": road, "res": res, "chunk": chunk, "t_sweep": t_sweep,
             "cpu_parent": cpu_parent, "cpu_workers": cpu_workers, "mem_sweep": mem_sweep,
-            "load": load, "t_loop": t_loop}
+            "load": load, "t_loop": t_loop, "chunk_cpu": chunk_cpu,
+            "blas": os.environ.get("OPENBLAS_NUM_THREADS", "unset")}
+
+
+def _bound(r, n):
+    """What bounds the wall time: the parent's CPU and the largest chunk's, per car."""
+    if not r["chunk_cpu"]:
+        return f"one process: {r['cpu_parent']:.2f} CPU-s, {1e3 * r['cpu_parent'] / n:.3f} ms/car"
+    worst = max(r["chunk_cpu"])
+    per_car = 1e3 * worst / r["chunk"]
+    return (f"idle-core wall time ~ the parent's CPU {r['cpu_parent']:.2f} s (setup, records) + "
+            f"the largest chunk's {worst:.2f} s = {r['cpu_parent'] + worst:.2f} s; a chunk costs "
+            f"{per_car:.3f} CPU-ms per car: the closed-loop kernel's RK4 steps, each ~170 numpy "
+            "array operations over the chunk's cars (numpy's elementwise throughput; a fixed "
+            "~0.7 s per chunk for the time loop itself)")
 
 
 def issue19_monte_carlo(quick=False):
@@ -100,11 +155,11 @@ def issue19_monte_carlo(quick=False):
     met = r["t_sweep"] <= 5.0 and ratio >= 150
     return Row("sweep('follow'), Monte Carlo, road 2, 22 m/s, inverse + LQR",
                f"{n:,} cars, {workers} workers, loop of {loop} cars extrapolated; CPU: this "
-               f"process {r['cpu_parent']:.2f} s, workers {r['cpu_workers']:.2f} s; load "
-               f"{r['load']:.2f} at the start",
+               f"process {r['cpu_parent']:.2f} s, chunks "
+               + ", ".join(f"{c:.2f}" for c in r["chunk_cpu"])
+               + f" s; load {r['load']:.2f} at the start; BLAS threads {r['blas']}",
                f"{r['t_sweep']:.2f} s", f"a loop of follow_road {r['t_loop'] * n:.0f} s", ratio,
-               "<= 5 s and >= 150x faster", met,
-               "" if met else "wall time: the parent's CPU plus the largest worker's")
+               "<= 5 s and >= 150x faster", met, "" if met else _bound(r, n))
 
 
 def issue19_fiala_sweep(quick=False):
@@ -154,7 +209,9 @@ def main():
     print(f"loop of follow_road: {args.loop} cars, {1e3 * t_loop:.1f} ms/car, "
           f"extrapolated to {args.n} cars: {t_loop * args.n:.0f} s")
     print(f"ratio loop/sweep: {t_loop * args.n / t_sweep:.0f}x (goal >= 150x); goal <= 5 s: "
-          f"{'met' if t_sweep <= 5.0 else 'NOT met'}")
+          f"{'met' if t_sweep <= 5.0 else 'NOT met'}; BLAS threads {r['blas']}")
+    print(f"chunks' CPU in the workers [s]: {', '.join(f'{c:.2f}' for c in r['chunk_cpu'])}; "
+          + _bound(r, args.n))
     print(f"{'metric':28s} {'mean':>12s} {'p95':>12s} {'max':>12s}")
     for k, s in res.summary.items():
         print(f"{k:28s} {s['mean']:12.5g} {s['p95']:12.5g} {s['max']:12.5g}")
