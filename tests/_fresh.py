@@ -8,7 +8,11 @@ alone, or numpy and python-control) starts once, imports its preload and nothing
 of lazyveh_ctrl, and forks one child per check: the child runs the check's code (or
 ``python -m lazyveh_ctrl ARGV``, as ``-m`` does, through :func:`runpy.run_module`)
 from that state, records the modules it ends with, and exits through the
-interpreter's own shutdown with the exit code a process would have.
+interpreter's own shutdown with the exit code a process would have. Before each
+fork the server moves its objects into the collector's permanent generation
+(:func:`gc.freeze`): the child's collections and its shutdown then leave the
+server's objects alone instead of writing to, and so copying, every page they are
+on (a child of the python-control server took 0.36 CPU-s to exit, now 0.07).
 
 The preloaded modules are in every child's ``modules``: a check that a package is
 *not* imported cannot pass because the server imported it (it would fail). A check
@@ -25,7 +29,7 @@ import sys
 import tempfile
 
 _SERVER = r"""
-import json, os, runpy, sys, traceback
+import gc, json, os, runpy, sys, traceback
 
 for name in sys.argv[1:]:
     __import__(name)
@@ -63,6 +67,10 @@ replies.write(json.dumps(sorted(sys.modules)) + "\n")
 replies.flush()
 for line in requests:
     request = json.loads(line)
+    # Everything the server holds into the collector's permanent generation: the
+    # child's collections (and its shutdown's) then skip those objects instead of
+    # touching, and so copying, every page of the parent they live on.
+    gc.freeze()
     pid = os.fork()
     if pid == 0:
         requests.close()
