@@ -35,11 +35,34 @@ if os.environ["MPLBACKEND"].lower() != "agg" or "matplotlib" in sys.modules:
 
     matplotlib.use("Agg")
 
+import gc  # noqa: E402
+
 import pytest  # noqa: E402
 from hypothesis import settings  # noqa: E402
 
+# The cyclic garbage collector, tuned for a test process. Python's default
+# threshold (a young collection every 700 net allocations) suits a long-lived
+# application's heap; a test process allocates millions of short-lived objects
+# (docutils' nodes, matplotlib's artists, sympy's expressions), and a young
+# collection per 10,000 of them finds the same garbage with fewer passes. The
+# generations above are unchanged. (About a quarter of the Sphinx build's CPU
+# was the collector's with the defaults.)
+gc.set_threshold(10_000, *gc.get_threshold()[1:])
+
 settings.register_profile("lazyveh", derandomize=True, deadline=None, max_examples=60)
 settings.load_profile("lazyveh")
+
+
+def pytest_collection_finish(session):
+    """Move what the collection built into the collector's permanent generation.
+
+    The modules, the test functions and their parameters live to the end of the
+    session: each full collection of the tests would otherwise walk them all again
+    (they are most of a worker's heap after collecting ~1200 tests). Collected
+    first, so no garbage is frozen; objects made later are collected as usual.
+    """
+    gc.collect()
+    gc.freeze()
 
 
 @pytest.fixture
