@@ -41,7 +41,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .core.conventions import finite_or_none
-from .core.model import LINEAR_TIRE_A_Y
+from .core.model import GRAVITY, LINEAR_TIRE_A_Y
 from .errors import (
     CriticalSpeedError,
     DivergenceError,
@@ -69,14 +69,13 @@ __all__ = [
     "Verdict",
     "frequency_response",
     "run_test",
+    "sine_with_dwell",
     "steady_state_circle",
     "step_steer",
 ]
 
 #: Test speed of ISO 7401 and FMVSS 126 [m/s]: 80 km/h.
 ISO7401_SPEED = 80.0 / 3.6
-#: Standard gravity [m/s^2] (the g of "0.3 g", FMVSS 126).
-G = 9.80665
 #: Time from the start of the steer ramp to its 50 % point is half the ramp; a
 #: linear ramp rises from 10 % to 90 % of its height in 0.8 of its duration.
 _RAMP_10_90 = 0.8
@@ -310,10 +309,10 @@ def _peak(t, y, level, start=0):
     return float(t[k] + s_off * h), float(y1 - 0.25 * (y0 - y2) * s_off)
 
 
-def _run(vehicle, maneuver, dt):
+def _run(vehicle, maneuver, dt, engine=None):
     """The run on the grid of step ``dt`` (:func:`simulate`), or the reason it diverged."""
     try:
-        return simulate(vehicle, maneuver, timepts=time_grid([maneuver], dt))
+        return simulate(vehicle, maneuver, timepts=time_grid([maneuver], dt), engine=engine)
     except DivergenceError as exc:
         return f"the run diverged: {exc}"
 
@@ -727,9 +726,237 @@ def steady_state_circle(vehicle: Vehicle, radius: float = 100.0, *, a_y_step: fl
                                metrics=metrics, curves=curves, notes=tuple(notes))
 
 
+# -- FMVSS 126 sine with dwell ------------------------------------------------------------------
+#: FMVSS 126's sine with dwell (S7.7, as we read it): frequency [Hz] and dwell [s].
+SINE_WITH_DWELL = {"frequency": 0.7, "dwell": 0.5}
+#: Hand-wheel numbers of FMVSS 126 (S7.6, S7.7) [deg, deg/s]: the slowly increasing
+#: steer's rate and end, the sine with dwell's largest amplitude and its cap.
+_HAND_WHEEL = {"rate": 13.5, "end": 270.0, "amplitude": 270.0, "cap": 300.0}
+
+
+def _dwell_steer(amplitude, t_b, f, dwell, points):
+    """Breakpoints ``(t, delta)`` of one sine with dwell from ``t_b`` (S7.7)."""
+    period = 1.0 / f
+    n1 = int(round(0.75 * points))
+    tau1 = np.linspace(0.0, 0.75 * period, n1 + 1)
+    tau2 = np.linspace(0.75 * period, period, int(round(0.25 * points)) + 1)
+    t = np.concatenate([t_b + tau1, t_b + tau2 + dwell])
+    d = np.concatenate([amplitude * np.sin(2 * np.pi * f * tau1),
+                        amplitude * np.sin(2 * np.pi * f * tau2)])
+    d[-1] = 0.0
+    return t, d
+
+
+def _first_peak_after(t, y, t_from, sign):
+    """The first extremum of ``sign * y`` after ``t_from`` (a parabola through 3 samples)."""
+    start = int(np.searchsorted(t, t_from))
+    t_p, y_p = _peak(t, sign * y, 0.0, start)
+    return t_p, sign * y_p
+
+
+def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
+                    steering_ratio: float = 16.0, steer_rate: float | None = None,
+                    multiples=None, points: int = 100, dt: float = 0.005,
+                    engine: str | None = None) -> ProvingGroundResult:
+    r"""FMVSS 126: slowly increasing steer, then the sine with dwell and its three criteria.
+
+    As we read 49 CFR 571.126:
+
+    * S7.6, slowly increasing steer: at 80 km/h the steer rises at 13.5
+      deg/s of hand wheel from 0 to 270 deg; **A** is the steer that gives
+      0.3 g, from a straight line fitted to steer against :math:`a_y`
+      between 0.1 g and 0.375 g (``g`` the package's 9.81 m/s^2).
+    * S7.7, sine with dwell: at 80 km/h a 0.7 Hz sine whose second peak is
+      held for 500 ms, then back to 0 (the end of steer, COS, 1.93 s after
+      its beginning, BOS); amplitudes from 1.5 A in steps of 0.5 A up to
+      the larger of 6.5 A and 270 deg of hand wheel (at most 300 deg).
+    * S5.2.1: the yaw rate 1.0 s after COS at most 35 % of the first peak
+      of the yaw rate after the steer changes sign; S5.2.2: 1.75 s after
+      COS at most 20 %; S5.2.3: the lateral displacement of the mass
+      centre from its initial straight path 1.07 s after BOS at least
+      1.83 m (a vehicle of 3500 kg or less; 1.52 m above, the mass standing
+      for the GVWR), for the runs of 5 A or more.
+
+    The model steers the road wheels: the regulation's hand-wheel rate and
+    angles are read through ``steering_ratio`` (the vehicle has none; A
+    and every ratio and displacement are the same for any ratio, only the
+    slow steer's rate and the 270 deg bound depend on it). The car drives
+    the model's constant speed (the regulation lets it coast).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    v_x : float
+        Speed [m/s]; default 80 km/h.
+    steering_ratio : float
+        Hand-wheel to road-wheel ratio [-] the hand-wheel numbers are read
+        through, in (0, 100].
+    steer_rate : float, optional
+        The slowly increasing steer's road-wheel rate [rad/s], in (0, 1];
+        default 13.5 deg/s of hand wheel through ``steering_ratio``.
+    multiples : sequence of float, optional
+        The sine-with-dwell amplitudes in units of A, each in (0, 20]
+        (default the regulation's series, S7.7); for a study of a few runs.
+    points : int
+        Breakpoints per period of the sampled sine (20 to 1000).
+    dt : float
+        Output step [s], in (0, 0.05]; the criteria's instants are
+        breakpoints of the steer, so they are samples.
+    engine : str, optional
+        The engine of :func:`lazyveh_ctrl.simulate` (default its own choice).
+
+    Returns
+    -------
+    ProvingGroundResult
+        Metrics: ``steer_0_3g`` (A) [rad] and, beside it, ``steer_0_3g_steady``
+        [rad], the steady-state steer of 0.3 g (:func:`lazyveh_ctrl.nonlinear_steady_state`;
+        A exceeds it by about the steer rate times the chapter's lag
+        :math:`	au_{a_y}`, eq. 1.47); ``yaw_ratio_1s``, ``yaw_ratio_1_75s``
+        [1], the largest over the runs; ``lateral_displacement`` [m], the
+        smallest over the runs of 5 A or more; ``largest_amplitude`` [rad];
+        ``runs``. Verdicts S5.2.1, S5.2.2, S5.2.3 (``where``: the run's
+        amplitude in A). ``response``: the runs (multi-trace, one per
+        amplitude).
+
+    Raises
+    ------
+    OperatingPointError
+        A bad speed, ``steering_ratio``, ``steer_rate``, ``points`` or ``dt``.
+    """
+    test, standard = "fmvss126", "FMVSS 126, 49 CFR 571.126 S5.2, S7.6, S7.7 (as we read it)"
+    v = float(check_speed(v_x, "v_x", single=True))
+    ratio = _check_range("steering_ratio", steering_ratio, "1", 100.0)
+    rate = (math.radians(_HAND_WHEEL["rate"]) / ratio if steer_rate is None else
+            _check_range("steer_rate", steer_rate, "rad/s", 1.0))
+    step = _check_range("dt", dt, "s", 0.05)
+    if isinstance(points, bool) or not isinstance(points, int | np.integer) or \
+            not 20 <= points <= 1000:
+        raise OperatingPointError(f"points must be an integer from 20 to 1000, got {points!r}",
+                                  argument="points")
+    given = None if multiples is None else np.asarray(
+        [_check_range("multiples", x, "A", 20.0) for x in np.atleast_1d(multiples)])
+    if given is not None and given.size == 0:
+        raise OperatingPointError("multiples must hold at least one amplitude [A], got none",
+                                  argument="multiples")
+    g = GRAVITY
+    cond = {"v_x": v, "steering_ratio": ratio, "steer_rate": rate}
+    ss = _steady_state(vehicle, v, a_y=0.3 * g)
+    if isinstance(ss, str):
+        return _not_completed(test, standard, vehicle, cond, f"no steer gives 0.3 g: {ss}")
+    # S7.6: the slowly increasing steer, to the hand wheel's 270 deg; it ends sooner once
+    # its steer is past 0.375 g (1.25 times the steady steer, plus the lag's lead of the
+    # steer over a_y, rate tau_a eq. 1.47): the fit reads 0.1-0.375 g only
+    end = math.radians(_HAND_WHEEL["end"]) / ratio
+    top_ss = _steady_state(vehicle, v, a_y=0.375 * g)
+    if not isinstance(top_ss, str):
+        lead = 3.0 * rate * max(float(lag_times(vehicle, v)[3]), 0.0)
+        end = min(end, 1.25 * float(top_ss.delta) + lead)
+    slow = Maneuver.from_breakpoints(v_x=[(0.0, v)], delta=[(0.0, 0.0), (end / rate, end)],
+                                     name="slowly increasing steer")
+    run = _run(vehicle, slow, 0.01, engine)
+    if isinstance(run, str):
+        return _not_completed(test, standard, vehicle, cond, f"slowly increasing steer: {run}")
+    a_y, d = run.outputs["a_y"], run.inputs["delta"]
+    rising = np.maximum.accumulate(a_y) <= a_y  # the rising part, before any fall
+    band = rising & (a_y >= 0.1 * g) & (a_y <= 0.375 * g)
+    if np.count_nonzero(band) < 3 or not np.any(rising & (a_y >= 0.375 * g)):
+        return _not_completed(test, standard, vehicle, cond,
+                              f"the slowly increasing steer does not reach 0.375 g (largest "
+                              f"a_y {float(np.max(a_y)):.4g} m/s^2)")
+    slope, intercept = np.polyfit(a_y[band], d[band], 1)
+    big_a = float(slope * 0.3 * g + intercept)
+    cond["A"] = big_a
+    # S7.7: the sine with dwell at 1.5 A, 2 A, ... up to max(6.5 A, 270 deg of hand wheel)
+    f, dwell = SINE_WITH_DWELL["frequency"], SINE_WITH_DWELL["dwell"]
+    hand = math.radians(_HAND_WHEEL["amplitude"]) / ratio
+    cap = math.radians(_HAND_WHEEL["cap"]) / ratio
+    if given is None:
+        top = max(6.5 * big_a, hand)
+        multiples = np.arange(1.5, top / big_a + 1e-9, 0.5)
+        amplitudes = np.minimum(multiples * big_a, cap)
+        if multiples[-1] * big_a < top * (1 - 1e-9):
+            amplitudes = np.append(amplitudes, min(top, cap))
+            multiples = np.append(multiples, min(top, cap) / big_a)
+        multiples = amplitudes / big_a
+    else:
+        multiples, amplitudes = given, given * big_a
+    t_b = 0.5
+    cos_t = t_b + 1.0 / f + dwell
+    checks = (t_b + 1.07, cos_t + 1.0, cos_t + 1.75)
+    mans = []
+    for amp in amplitudes:
+        t, dd = _dwell_steer(float(amp), t_b, f, dwell, points)
+        extra = np.array([checks[0]]), np.array([amp * math.sin(2 * math.pi * f * 1.07)])
+        tt = np.concatenate([[0.0], t, extra[0], checks[1:], [cos_t + 2.0]])
+        dd = np.concatenate([[0.0], dd, extra[1], [0.0, 0.0, 0.0]])
+        order = np.argsort(tt, kind="stable")
+        tt, dd = tt[order], dd[order]
+        keep = np.concatenate([[True], np.diff(tt) > 1e-12])
+        mans.append(Maneuver(tt[keep], np.full(int(keep.sum()), v), dd[keep],
+                             name=f"sine with dwell {amp:.4g} rad"))
+    try:
+        resp = simulate(vehicle, mans, timepts=time_grid(mans, step), engine=engine)
+    except DivergenceError as exc:
+        return _not_completed(test, standard, vehicle, cond, f"sine with dwell: the run "
+                                                               f"diverged: {exc}")
+    t = resp.time
+    at = [int(np.flatnonzero(np.abs(t - c) < 1e-9)[0]) for c in checks]
+    ratio_1, ratio_175, shift = [], [], []
+    curves = []
+    for k in range(amplitudes.size):
+        r = resp.outputs["r"][k]
+        _, r_peak = _first_peak_after(t, r, t_b + 0.5 / f, -1.0)
+        if not math.isfinite(r_peak):  # no peak: |r| grows on (a spin); the largest in steer
+            r_peak = float(np.min(r[(t > t_b + 0.5 / f) & (t <= cos_t)]))
+        ratio_1.append(r[at[1]] / r_peak)
+        ratio_175.append(r[at[2]] / r_peak)
+        shift.append(abs(resp.outputs["Y"][k][at[0]] - resp.outputs["Y"][k][0]))
+        curves.append(Curve("yaw rate", f"{multiples[k]:.3g} A", t - t_b, r, "t - BOS [s]",
+                            "r [rad/s]"))
+    ratio_1, ratio_175, shift = map(np.asarray, (ratio_1, ratio_175, shift))
+    curves += [Curve("ratios", "r(COS + 1 s) / peak", multiples, ratio_1, "amplitude [A]",
+                     "yaw-rate ratio [-]", "o-"),
+               Curve("ratios", "r(COS + 1.75 s) / peak", multiples, ratio_175,
+                     "amplitude [A]", "yaw-rate ratio [-]", "s-")]
+    metrics = {}
+
+    def add(name, value, unit, words):
+        metrics[name] = Metric(name, float(value), unit, words)
+
+    add("steer_0_3g", big_a, "rad", "A: the slowly increasing steer's steer of 0.3 g (S7.6)")
+    tau_a = float(lag_times(vehicle, v)[3])
+    add("steer_0_3g_qss", big_a - rate * tau_a, "rad",
+        "A less the ramp's lead rate x tau_a of the chapter's lag (eq. 1.47)")
+    add("steer_0_3g_steady", float(ss.delta), "rad", "the steady-state steer of 0.3 g")
+    i1, i2 = int(np.argmax(ratio_1)), int(np.argmax(ratio_175))
+    add("yaw_ratio_1s", ratio_1[i1], "1", "largest r(COS + 1.0 s) / first peak (S5.2.1)")
+    add("yaw_ratio_1_75s", ratio_175[i2], "1", "largest r(COS + 1.75 s) / first peak (S5.2.2)")
+    responsive = multiples >= 5.0 - 1e-9
+    heavy = vehicle.mass > FMVSS126_LIMITS["heavy_mass"]
+    y_min = FMVSS126_LIMITS["lateral_displacement_heavy" if heavy else "lateral_displacement"]
+    verdicts = [
+        Verdict("yaw_ratio_1s", ratio_1[i1], FMVSS126_LIMITS["yaw_ratio_1s"], "1", "max",
+                bool(ratio_1[i1] <= FMVSS126_LIMITS["yaw_ratio_1s"]), "S5.2.1",
+                f"{multiples[i1]:.3g} A"),
+        Verdict("yaw_ratio_1_75s", ratio_175[i2], FMVSS126_LIMITS["yaw_ratio_1_75s"], "1",
+                "max", bool(ratio_175[i2] <= FMVSS126_LIMITS["yaw_ratio_1_75s"]), "S5.2.2",
+                f"{multiples[i2]:.3g} A")]
+    if responsive.any():
+        j = int(np.flatnonzero(responsive)[np.argmin(shift[responsive])])
+        add("lateral_displacement", shift[j], "m",
+            "smallest lateral displacement 1.07 s after BOS, runs of 5 A or more (S5.2.3)")
+        verdicts.append(Verdict("lateral_displacement", shift[j], y_min, "m", "min",
+                                bool(shift[j] >= y_min), "S5.2.3", f"{multiples[j]:.3g} A"))
+    add("largest_amplitude", amplitudes[-1], "rad", "the largest sine-with-dwell amplitude")
+    add("runs", amplitudes.size, "1", "sine-with-dwell runs")
+    return ProvingGroundResult(test=test, standard=standard, vehicle=vehicle, conditions=cond,
+                               metrics=metrics, verdicts=tuple(verdicts), response=resp,
+                               curves=tuple(curves))
+
+
 #: The tests of :func:`run_test`, by name (the CLI's ``lazyveh-ctrl test NAME``).
 TESTS = {"iso7401-step": step_steer, "iso7401-sine": frequency_response,
-         "iso4138": steady_state_circle}
+         "iso4138": steady_state_circle, "fmvss126": sine_with_dwell}
 
 
 def run_test(name: str, vehicle: Vehicle, **options) -> ProvingGroundResult:

@@ -5,15 +5,17 @@ import math
 import control as ct
 import numpy as np
 import pytest
+from reference import piecewise_dop853
 from scipy.optimize import brentq
 
 from lazyveh_ctrl import Vehicle, lateral_plant
 from lazyveh_ctrl.errors import OperatingPointError, OptionError
-from lazyveh_ctrl.nonlinear import handling_diagram
+from lazyveh_ctrl.nonlinear import handling_diagram, nonlinear_steady_state
 from lazyveh_ctrl.proving_ground import (
     ISO7401_SPEED,
     frequency_response,
     run_test,
+    sine_with_dwell,
     steady_state_circle,
     step_steer,
 )
@@ -253,3 +255,89 @@ def test_circle_of_an_oversteer_car_ends_where_its_steady_state_turns_unstable()
 def test_circle_refuses_bad_arguments_by_name(kw, name):
     with pytest.raises(OperatingPointError, match=name):
         steady_state_circle(CAR, **kw)
+
+
+# -- FMVSS 126 sine with dwell ------------------------------------------------------------------
+#: 49 CFR 571.126 S5.2.1, S5.2.2, S5.2.3 (as we read them): the yaw-rate ratios' limits
+#: and the smallest lateral displacement of a vehicle of 3500 kg or less [m].
+CFR_LIMITS = {"yaw_ratio_1s": 0.35, "yaw_ratio_1_75s": 0.20, "lateral_displacement": 1.83}
+FIALA = CAR.replace(tire=Tire("fiala", mu=0.9))
+BOS, COS = 0.5, 0.5 + 1 / 0.7 + 0.5  # beginning and end of steer [s]
+
+
+def test_sine_with_dwell_of_the_linear_car_against_dop853():
+    """The 5 A run's criteria against DOP853 at 1e-12 (tests/reference.py) on the same
+    steer; the steer is the regulation's (0.7 Hz, the second peak held 500 ms)."""
+    res = sine_with_dwell(CAR, multiples=[5.0])
+    t, delta = res.response.time, res.response.inputs["delta"][0]
+    amp = 5.0 * res["steer_0_3g"]
+    dwell = (t >= BOS + 0.75 / 0.7) & (t <= BOS + 0.75 / 0.7 + 0.5)
+    np.testing.assert_allclose(delta[dwell], -amp, rtol=1e-12)
+    assert np.all(delta[t >= COS] == 0.0) and np.all(delta[t <= BOS] == 0.0)
+    ref = piecewise_dop853(CAR.params, t, np.full(t.size, ISO7401_SPEED), delta, np.zeros(5))
+    r, y = ref[1], ref[3]
+    second = (t > BOS + 0.5 / 0.7) & (t < COS)
+    peak = r[second].min()
+    assert res["yaw_ratio_1s"] == pytest.approx(np.interp(COS + 1.0, t, r) / peak, abs=1e-6)
+    assert res["yaw_ratio_1_75s"] == pytest.approx(np.interp(COS + 1.75, t, r) / peak,
+                                                   abs=1e-6)
+    assert res["lateral_displacement"] == pytest.approx(np.interp(BOS + 1.07, t, y), abs=1e-6)
+    assert {v.clause: v.limit for v in res.verdicts} == {
+        "S5.2.1": CFR_LIMITS["yaw_ratio_1s"], "S5.2.2": CFR_LIMITS["yaw_ratio_1_75s"],
+        "S5.2.3": CFR_LIMITS["lateral_displacement"]}
+    assert res.passed
+
+
+def test_sine_with_dwell_on_the_saturating_plant_against_solve_ivp():
+    """Each run's yaw-rate ratios and displacement on the Fiala plant (the default dop853
+    engine) against solve_ivp (engine 'scipy', DOP853 at 1e-12) to 1e-4 (measured 9e-10)."""
+    car = OVERSTEER.replace(tire=Tire("fiala", mu=0.9))
+    ours = sine_with_dwell(car, multiples=[5.0])
+    ivp = sine_with_dwell(car, multiples=[5.0], engine="scipy")
+    for a, b in zip(ours.curves, ivp.curves, strict=True):
+        if a.panel == "ratios":
+            assert np.all(np.abs(a.y) > 0.05)  # a yaw rate left to compare (0.22 and 0.13)
+            np.testing.assert_allclose(a.y, b.y, atol=1e-4)
+    assert ours["lateral_displacement"] == pytest.approx(ivp["lateral_displacement"], abs=1e-4)
+
+
+def test_slowly_increasing_steer_leads_the_steady_state_by_the_chapter_lag():
+    """S7.6's A exceeds the steady steer of 0.3 g by the ramp's lead, rate x tau_a
+    (eq. 1.47): on the linear car A less that lead is the steady steer to 1e-4 at the
+    regulation's rate; on a Fiala tire (mu 0.9) at a 20 times slower steer it is the
+    nonlinear steady state's to 0.5 % (measured 0.34 %; A alone 0.81 %, 11.7 % at the
+    regulation's rate)."""
+    res = sine_with_dwell(CAR, multiples=[1.5])
+    steady = 0.3 * 9.81 / float(ct.dcgain(lateral_plant(CAR, ISO7401_SPEED)["a_y", "delta"]))
+    assert res["steer_0_3g_steady"] == pytest.approx(steady, rel=1e-12)
+    assert res["steer_0_3g_qss"] == pytest.approx(steady, rel=1e-4)
+    assert res["steer_0_3g"] / steady - 1 > 0.09  # the lag, at 13.5 deg/s of hand wheel
+    slow = sine_with_dwell(FIALA, steer_rate=math.radians(13.5 / 16) / 20, multiples=[1.5])
+    target = float(nonlinear_steady_state(FIALA, ISO7401_SPEED, a_y=0.3 * 9.81).delta)
+    assert slow["steer_0_3g_qss"] == pytest.approx(target, rel=5e-3)
+
+
+def test_sine_with_dwell_verdicts_of_linear_and_saturating_cars():
+    """The linear chapter car passes all three criteria; on a Fiala tire (mu 0.9) it spins
+    at the large amplitudes (the yaw rate does not decay: S5.2.1 and S5.2.2 fail) and still
+    moves more than 1.83 m (S5.2.3 passes)."""
+    lin = sine_with_dwell(CAR)
+    assert lin.passed and len(lin.verdicts) == 3 and lin["runs"] == 20
+    sat = sine_with_dwell(FIALA)
+    failed = {v.clause for v in sat.verdicts if not v.passed}
+    assert failed == {"S5.2.1", "S5.2.2"} and sat.passed is False
+    assert sat["lateral_displacement"] > CFR_LIMITS["lateral_displacement"]
+
+
+def test_sine_with_dwell_without_0_3_g_is_a_failed_test():
+    res = sine_with_dwell(CAR.replace(tire=Tire("fiala", mu=0.25)))
+    assert not res.completed and res.passed is False and "0.3 g" in res.reason
+
+
+@pytest.mark.parametrize("kw, name", [({"steering_ratio": 0.0}, "steering_ratio"),
+                                      ({"multiples": []}, "multiples"),
+                                      ({"points": 5}, "points"),
+                                      ({"steer_rate": 3.0}, "steer_rate")])
+def test_sine_with_dwell_refuses_bad_arguments_by_name(kw, name):
+    with pytest.raises(OperatingPointError, match=name):
+        sine_with_dwell(CAR, **kw)
