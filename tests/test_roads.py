@@ -790,3 +790,23 @@ def test_projection_in_the_road_frame_matches_the_plane():
         got = geometry.project_frame(road.pieces, s_ref, e_x, e_y, frame=frame)
         for a, b in zip(got, ref, strict=True):
             np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-9)
+
+
+@settings(derandomize=True, deadline=None, max_examples=10)
+@given(road=g2_roads(), seed=st.integers(0, 2**16))
+def test_projection_on_any_road_is_the_nearest_point_of_the_window(road, seed):
+    # lines, arcs and clothoids of up to 0.05 1/m: the cut and the convexity bound hold
+    # against dense sampling, near and far, and in the road frame
+    rng = np.random.default_rng(seed)
+    px, py, s_guess = _hard_points(road, rng, 12)
+    lo, hi = s_guess - 30.0, s_guess + 30.0
+    s, d, _ = geometry.project(road.pieces, px, py, lo, hi)
+    _check_nearest(road.pieces, px, py, s, d, lo, hi, 2001)
+    x0, y0, th0, _ = geometry.evaluate(road.pieces, s_guess)
+    c, sn = np.cos(th0), np.sin(th0)
+    e_x, e_y = (px - x0) * c + (py - y0) * sn, (py - y0) * c - (px - x0) * sn
+    # (a point beyond the centre of curvature on the window's middle normal is as near
+    # to both ends: either is the answer)
+    got = geometry.project_frame(road.pieces, s_guess, e_x, e_y)
+    _check_nearest(road.pieces, px, py, got[0], got[1], lo, hi, 2001)
+    np.testing.assert_allclose(np.abs(got[1]), np.abs(d), rtol=1e-12, atol=1e-9)
