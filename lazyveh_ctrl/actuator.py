@@ -13,8 +13,12 @@ four optional parts, applied in this order:
 3. a first-order lag :math:`\tau_s` [s], :math:`\dot\delta = (u_s -
    \delta)/\tau_s` (:math:`\delta = u_s` without a lag);
 4. the rate limit :math:`\dot\delta_{max}` [rad/s] on the lag:
-   :math:`\dot\delta = \mathrm{sat}_{\dot\delta_{max}}((u_s - \delta)/\tau_s)`.
-   A rate limit acts on the lag's state, so it needs :math:`\tau_s > 0`.
+   :math:`\dot\delta = \mathrm{sat}_{\dot\delta_{max}}((u_s - \delta)/\tau_s)`;
+   without a lag the wheel follows :math:`u_s` as fast as the limit allows (in
+   the fast kernel, over each RK4 step: :math:`\delta = \delta_i +
+   \mathrm{sat}_{\dot\delta_{max}(t - t_i)}(u_s - \delta_i)`, the command itself
+   where the limit does not bind); the python-control system and
+   :func:`command_response` need a lag for it.
 
 Without limits the actuator is linear, :math:`\delta(s) = e^{-sT_d}/(\tau_s s
 + 1)\,\delta_{cmd}(s)`. python-control has no delays: :func:`actuator_system`
@@ -96,15 +100,15 @@ class Actuator:
     delta_max : float or None
         Angle limit [rad], finite and > 0; None: none.
     delta_rate_max : float or None
-        Rate limit [rad/s], finite and > 0, on the lag (needs ``tau_s > 0``);
-        None: none.
+        Rate limit [rad/s], finite and > 0, on the lag (or, without one, on
+        the wheel's follower of the command); None: none.
 
     Raises
     ------
     ActuatorError
         A value that is not a number, a negative or non-finite delay or time
-        constant, a limit <= 0 or not finite, or a rate limit without a lag;
-        the message names the field, its unit, the value and what is allowed.
+        constant, or a limit <= 0 or not finite; the message names the
+        field, its unit, the value and what is allowed.
 
     Examples
     --------
@@ -137,11 +141,6 @@ class Actuator:
                 raise ActuatorError(f"{name} must be finite and > 0 {ACTUATOR_UNITS[name]} "
                                     f"(or None: no limit), got {plain(v)}", argument=name)
             object.__setattr__(self, name, v)
-        if self.delta_rate_max is not None and self.tau_s == 0.0:
-            raise ActuatorError(
-                f"delta_rate_max = {plain(self.delta_rate_max)} rad/s limits the rate of the "
-                "lag's state: it needs a lag tau_s > 0 s, got tau_s = 0",
-                argument="delta_rate_max", mentions=("tau_s",))
 
     @classmethod
     def from_dict(cls, table, where: str = "actuator") -> Actuator:
@@ -183,12 +182,30 @@ class Actuator:
         return Actuator(self.T_d, self.tau_s)
 
     def with_limits(self, delta_max=None, delta_rate_max=None) -> Actuator:
-        """The same delay and lag with these limits [rad], [rad/s] (None: none).
+        """The same delay and lag, the tighter of its own limits and these [rad], [rad/s].
 
-        A rate limit is dropped when there is no lag to limit (``tau_s = 0``).
+        None: that limit of its own (none if it has none).
         """
-        rate = delta_rate_max if self.tau_s > 0 else None
-        return Actuator(self.T_d, self.tau_s, delta_max, rate)
+        def tighter(own, new):
+            return own if new is None else new if own is None else min(own, new)
+
+        return Actuator(self.T_d, self.tau_s, tighter(self.delta_max, delta_max),
+                        tighter(self.delta_rate_max, delta_rate_max))
+
+    def check_rate_limit_has_lag(self, what: str) -> None:
+        """Refuse a rate limit without a lag where ``what`` models the rate on the lag.
+
+        Raises
+        ------
+        ActuatorError
+            ``delta_rate_max`` given with ``tau_s = 0``.
+        """
+        if self.delta_rate_max is not None and self.tau_s == 0.0:
+            raise ActuatorError(
+                f"delta_rate_max = {plain(self.delta_rate_max)} rad/s: {what} limits the "
+                "rate of the lag's state and needs a lag tau_s > 0 s, got tau_s = 0 (the "
+                "fast kernel of follow_road runs it without)", argument="delta_rate_max",
+                mentions=("tau_s",))
 
     def to_dict(self) -> dict:
         """The fields as a plain dict [s, s, rad, rad/s]; ``Actuator(**a.to_dict()) == a``."""
@@ -316,7 +333,7 @@ def actuator_system(actuator: Actuator, pade_order: int = PADE_ORDER, *,
     Raises
     ------
     ActuatorError
-        ``pade_order`` outside 1..10.
+        ``pade_order`` outside 1..10; a rate limit without a lag.
 
     Examples
     --------
@@ -327,6 +344,7 @@ def actuator_system(actuator: Actuator, pade_order: int = PADE_ORDER, *,
     import control as ct
 
     order = check_pade_order(pade_order)
+    actuator.check_rate_limit_has_lag("the python-control actuator")
     a, b, c, d = _pade_matrices(actuator.T_d, order)
     n = a.shape[0]
     dmax, rmax, tau = actuator.delta_max, actuator.delta_rate_max, actuator.tau_s
@@ -387,6 +405,7 @@ def command_response(actuator: Actuator, timepts, delta_cmd, *, delta0=None,
     """
     from scipy.integrate import solve_ivp
 
+    actuator.check_rate_limit_has_lag("command_response")
     t = check_numbers("timepts", timepts, "s", ActuatorError)
     u = check_numbers("delta_cmd", delta_cmd, "rad", ActuatorError)
     if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0) or u.shape != t.shape:

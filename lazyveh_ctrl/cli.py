@@ -1050,7 +1050,8 @@ def _cmd_follow(args):
                    else {"actuator": _actuator_from_args(plant or car, args)})
         options = follow_options(law=args.law, check=not args.no_check, **limits, **step,
                                  feedback=None if args.feedback == "none" else args.feedback,
-                                 compensate=not args.ignore_actuator, **run_act)
+                                 compensate=not args.ignore_actuator,
+                                 actuator_limits=not args.no_actuator_limits, **run_act)
         res = follow_road(car, road, v, plant=plant, options=options)
     except InfeasibleRoadError:
         raise _not_feasible(car, road, v, limits, plant) from None
@@ -1088,7 +1089,9 @@ def _cmd_follow(args):
                   "lane_half_width": "m", "left_road_at": {"time": "s", "s_ref": "m"},
                   "gain": "LQR gain on e_y [m], e_y_dot [m/s], e_psi [rad], e_psi_dot "
                           "[rad/s]: rad per unit of each",
-                  "limits": _LIMIT_UNITS, "actuator": _ACTUATOR_UNITS},
+                  "limits": _LIMIT_UNITS, "actuator": _ACTUATOR_UNITS,
+                  "actuator_limits": "'enforced', 'not reached', 'off' or 'reached, not "
+                                     "enforced: why'"},
     })
     cols = _columns(res.time, [(n, res.response.outputs[n])
                                for n in res.response.output_labels], _FOLLOW_UNITS)
@@ -1127,6 +1130,7 @@ def _cmd_follow(args):
             ("max lateral acceleration", out["max_a_y"], "m/s^2"))
     act = out["actuator"]
     if act is not None:  # the wheel's steer above, the law's command and the limits here
+        act = dict(act)
         rows += (("max commanded steer", _degrees(out["max_delta_cmd"]), "deg"),
                  ("time at the steer limit", 100 * out["time_at_delta_max"], "%"),
                  ("time at the steer-rate limit", 100 * out["time_at_delta_rate_max"], "%"))
@@ -1139,6 +1143,11 @@ def _cmd_follow(args):
                  else "; the laws know it"))
     for label, value, unit in rows:
         print(f"  {label:29s} {'-' if value is None else _fmt(value, '.6g')} {unit}")
+    if out["actuator_limits"] == "enforced":
+        print("  ON A STEER LIMIT: the run reached --steer-max or --steer-rate-max, which "
+              "saturate the actuator (--no-actuator-limits: the ideal one)")
+    elif out["actuator_limits"].startswith("reached"):
+        print(f"  warning: the run reached a steer limit, {out['actuator_limits'][9:]}")
     if left_at is None:
         print(f"  on the road: max cross-track error within --lane-half-width "
               f"{_fmt(bound, 'g')} m")
@@ -1278,6 +1287,10 @@ def _register_roads(sub):
     p.add_argument("--ignore-actuator", action="store_true",
                    help="the laws ignore the actuator's delay and lag (default: the preview "
                         "and inverse laws and the LQR know them)")
+    p.add_argument("--no-actuator-limits", action="store_true",
+                   help="--steer-max and --steer-rate-max bound the nominal road check only, "
+                        "not the simulated steer: the old ideal actuator (default: they "
+                        "saturate the actuator in the run too)")
     _add_format_flag(p, series=True)
     _add_csv_flag(p)
     p.add_argument("--plot", metavar="FILE.png", type=_plot_file,

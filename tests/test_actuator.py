@@ -35,7 +35,6 @@ KW = {"solve_ivp_method": "DOP853", "solve_ivp_kwargs": {"rtol": 1e-9, "atol": 1
     ({"delta_max": -0.5}, "delta_max must be finite and > 0 rad"),
     ({"tau_s": 0.1, "delta_rate_max": 0}, "delta_rate_max must be finite and > 0 rad/s"),
     ({"tau_s": 0.1, "delta_rate_max": -1.0}, "got -1.0"),
-    ({"delta_rate_max": 0.5}, "delta_rate_max = 0.5 rad/s limits .* needs a lag tau_s > 0"),
     ({"T_d": "0.2"}, "T_d must be a number in s, got '0.2'"),
     ({"tau_s": True}, "tau_s must be a number in s, got True"),
 ])
@@ -43,6 +42,15 @@ def test_bad_actuator_values_name_the_value_unit_and_range(kwargs, text):
     with pytest.raises(ActuatorError, match=text) as info:
         Actuator(**kwargs)
     assert isinstance(info.value, LazyVehError) and info.value.argument in kwargs
+
+
+def test_a_rate_limit_without_a_lag_runs_on_the_kernel_only():
+    act = Actuator(delta_rate_max=0.5)
+    with pytest.raises(ActuatorError, match="delta_rate_max = 0.5 rad/s: the python-control "
+                                            "actuator .* needs a lag tau_s > 0"):
+        actuator_system(act)
+    with pytest.raises(ActuatorError, match="command_response .* needs a lag"):
+        command_response(act, [0.0, 1.0], [0.0, 1.0])
 
 
 @pytest.mark.parametrize("order", [0, 11, 2.5, True, "6"])
@@ -255,3 +263,36 @@ def test_follow_cli_with_an_actuator_prints_the_command_and_the_limits(capsys):
     assert main(argv[:-4] + ["--delay", "-1"]) == 2
     assert capsys.readouterr().err.strip() == (
         "lazyveh-ctrl: error: --delay must be finite and >= 0 s, got -1.0")
+
+
+def test_steer_max_bounds_the_simulated_steer_unless_no_actuator_limits(capsys):
+    """Issue 20: ``follow --no-check --tire fiala --mu 0.9`` printed a steer far above its
+    ``--steer-max 30 deg``; now the limit saturates the actuator in the run."""
+    argv = ["follow", "--road", "lane-change", "--vx", "30", "--law", "static", "--feedback",
+            "lqr", "--tire", "fiala", "--mu", "0.9", "--no-check", "--format", "json"]
+    assert main(argv + ["--no-actuator-limits"]) == 0
+    ideal = json.loads(capsys.readouterr().out)
+    assert math.degrees(ideal["max_delta"]) > 60 and ideal["actuator_limits"] == "off"
+    assert main(argv) == 0
+    limited = json.loads(capsys.readouterr().out)
+    assert limited["actuator_limits"] == "enforced"
+    assert math.degrees(limited["max_delta"]) == pytest.approx(30.0, abs=1e-9)
+    assert limited["actuator"]["delta_max"] == pytest.approx(math.radians(30.0))
+    # a run inside the limits is the ideal actuator's, bit for bit
+    road = roads.Road.from_preset("lane-change")
+    inside = follow_road(CAR, road, 15.0, law="inverse", feedback="lqr")
+    off = follow_road(CAR, road, 15.0, law="inverse", feedback="lqr", actuator_limits=False)
+    assert inside.actuator_limits == "not reached" and inside.actuator is None
+    assert np.array_equal(inside.delta, off.delta)
+
+
+def test_lane_change_binds_a_5_deg_s_rate_limit(capsys):
+    """The lane-change preset at 15 m/s asks for about 12 deg/s (inverse + LQR)."""
+    base = ["follow", "--road", "lane-change", "--vx", "15", "--law", "inverse", "--no-check"]
+    assert main(base + ["--feedback", "lqr", "--format", "json"]) == 0
+    free = json.loads(capsys.readouterr().out)
+    assert 11.0 < math.degrees(free["max_delta_rate"]) < 13.0  # measured 11.7 deg/s
+    for feedback in ("none", "lqr"):
+        assert main(base + ["--feedback", feedback, "--steer-rate-max", "5"]) == 0
+        out = capsys.readouterr().out
+        assert "ON A STEER LIMIT" in out and "max steer rate                5 deg/s" in out

@@ -528,6 +528,11 @@ class ActuatorStages:
     rest : float or None
         The lag's state at the start [rad]: the command long before the run
         (``before``'s); None: the delayed command at the start.
+    rate_steps : list of float or None
+        Without a lag, with a rate limit: the largest change of the wheel's
+        steer from the start of the RK4 step to each stage [rad] (the limit
+        times the time since the step's start); the wheel follows the command
+        by at most that, :math:`\delta = \delta_i + \mathrm{sat}(u_s - \delta_i)`.
     model : tuple of ndarray or None
         ``(A_m, B_m, K_m)``: the controller's model of the actuator (its
         states follow :math:`\dot x_m = A_m x_m + B_m\,\delta_{fb}`, driven
@@ -544,6 +549,7 @@ class ActuatorStages:
     read: tuple | None
     history: int
     rest: float | None
+    rate_steps: list | None
     model: tuple | None
     feedforward: np.ndarray | None
 
@@ -652,10 +658,17 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
         model = tuple(np.asarray(q, dtype=float) for q in model)
         ff = np.interp(tf, t, np.asarray(delta_ff, dtype=float))
     rest = None if before is None else float(np.ravel(before(np.array([-1e9])))[0])
+    rate_steps = None
+    if delta_rate_max is not None and tau_s == 0:
+        # the time from the start of the step each stage belongs to (the end of a step is
+        # the start of the next, measured from the step before)
+        j = np.arange(tf.size)
+        start = tf[np.maximum((j - 1) // 2, 0) * 2]
+        rate_steps = (float(delta_rate_max) * (tf - start)).tolist()
     return ActuatorStages(float(T_d), float(tau_s),
                           None if delta_max is None else float(delta_max),
                           None if delta_rate_max is None else float(delta_rate_max),
-                          read, history, rest, model, ff)
+                          read, history, rest, rate_steps, model, ff)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -1111,6 +1124,7 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         dmax, rmax = act.delta_max, act.delta_rate_max
         lag_row = 7
         m_rows = act.extra_states - lag
+        steps, start = act.rate_steps, [None]
         if act.model is not None:
             ma, mb, mk = (q.tolist() for q in act.model)
             ffs = act.feedforward.tolist()
@@ -1150,6 +1164,17 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
             if rmax is not None:
                 rate = np.clip(rate, -rmax, rmax) if batch else min(max(rate, -rmax), rmax)
             out[lag_row] = rate
+        elif steps is not None:
+            # the rate-limited follower over the step: from the wheel at its start
+            if j == 0:
+                wheel = u
+            else:
+                lim = steps[j]
+                move = u - start[0]
+                move = np.clip(move, -lim, lim) if batch else min(max(move, -lim), lim)
+                wheel = start[0] + move
+            if slot == 0:
+                start[0] = wheel
         else:
             wheel = u
         return wheel, cmd

@@ -75,7 +75,7 @@ from ..core.closedloop import FollowMetrics
 from ..feasibility import Limits
 from .options import INITIAL_HEADINGS, LIMIT_KEYWORDS, S_SOURCES, FollowOptions, follow_options
 from .result import LANE_HALF_WIDTH, FollowResult, departure, off_road
-from .run import follow_road, run_follow
+from .run import follow_road, limited_actuator, run_follow
 from .setup import KINK_ACCELERATION, RunSetup, prepare_follow, road_timepts
 
 __all__ = [
@@ -92,6 +92,7 @@ __all__ = [
     "departure",
     "follow_options",
     "follow_road",
+    "limited_actuator",
     "off_road",
     "prepare_follow",
     "road_timepts",

@@ -90,6 +90,12 @@ class FollowOptions:
         (:func:`lazyveh_ctrl.steering.feedforward`,
         :func:`lazyveh_ctrl.steering.lqr_schedule`); False: the laws of the
         ideal actuator.
+    actuator_limits : bool
+        The steer limits of ``limits`` (``delta_max``, ``delta_rate_max``) also
+        bound the simulated actuator (the tighter of them and its own), not
+        only the feasibility check: a run that reaches one runs again with the
+        limits in its actuator (:func:`lazyveh_ctrl.follow.limited_actuator`).
+        False: the actuator's own limits only (the ideal one has none).
 
     Raises
     ------
@@ -126,6 +132,7 @@ class FollowOptions:
     squeeze: bool | None = None
     actuator: Actuator | None = None
     compensate: bool = True
+    actuator_limits: bool = True
 
     def __post_init__(self):
         check_option("law", self.law, LAWS)
@@ -146,6 +153,8 @@ class FollowOptions:
                             f"{type(self.actuator).__name__}")
         if not isinstance(self.compensate, bool):
             raise TypeError(f"compensate must be a bool, got {self.compensate!r}")
+        if not isinstance(self.actuator_limits, bool):
+            raise TypeError(f"actuator_limits must be a bool, got {self.actuator_limits!r}")
         if not isinstance(self.limits, Limits):
             raise TypeError(f"limits must be a Limits, got {type(self.limits).__name__}")
         object.__setattr__(self, "dt", check_positive("dt", self.dt, "s", ManeuverError))
@@ -200,7 +209,8 @@ def follow_options(options: FollowOptions | None = None, **overrides) -> FollowO
     **overrides
         Fields of :class:`FollowOptions` (``law, feedback, engine, check, dt,
         lag, s_source, initial_heading, design, bryson, limits, substeps,
-        solve_ivp_kwargs, squeeze, actuator, compensate``) and, for the fields of its ``limits``,
+        solve_ivp_kwargs, squeeze, actuator, compensate, actuator_limits``) and,
+        for the fields of its ``limits``,
         ``a_y_max, delta_max, delta_rate_max`` (:data:`LIMIT_KEYWORDS`,
         [m/s^2, rad, rad/s]).
 

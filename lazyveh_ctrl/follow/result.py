@@ -142,6 +142,12 @@ class FollowResult:
     actuator : Actuator or None
         The simulated steering actuator (None: the ideal one); ``delta`` is the
         wheel's steer, ``delta_cmd`` the law's command.
+    actuator_limits : str
+        How the steer limits of ``options.limits`` bound the run
+        (:func:`lazyveh_ctrl.follow.limited_actuator`): ``'enforced'`` (the run
+        reached one and ran with them in the actuator), ``'not reached'``,
+        ``'off'`` (``options.actuator_limits`` False), or ``'reached, not
+        enforced: ...'`` with the reason.
     """
 
     response: ct.TimeResponseData
@@ -156,6 +162,7 @@ class FollowResult:
     gain: np.ndarray | None = None
     profile: SpeedProfile | None = None
     actuator: Actuator | None = None
+    actuator_limits: str = "not reached"
 
     # settings
     @property
@@ -404,6 +411,7 @@ class FollowResult:
             "gain": None if self.gain is None else self.gain.tolist(),
             "feasible": self.feasibility.feasible, "warnings": list(self.feasibility.warnings),
             "actuator": None if self.actuator is None else self.actuator.to_dict(),
+            "actuator_limits": self.actuator_limits,
             "max_delta_cmd": finite_or_none(self.max_delta_cmd),
             "time_at_delta_max": finite_or_none(self.time_at_delta_max),
             "time_at_delta_rate_max": finite_or_none(self.time_at_delta_rate_max),
@@ -491,4 +499,5 @@ def measure(setup: RunSetup, plants, batch: bool, params, states, steer,
                         plant=plants if batch else plants[0], road=road,
                         v_x=v if setup.profile is None else None, options=opts,
                         feasibility=setup.feasibility, feedforward=setup.feedforward,
-                        gain=setup.gain, profile=setup.profile, actuator=_simulated(setup, plants))
+                        gain=setup.gain, profile=setup.profile, actuator=_simulated(setup, plants),
+                        actuator_limits="not reached" if opts.actuator_limits else "off")

@@ -9,10 +9,12 @@ paths of :mod:`lazyveh_ctrl.follow.paths` (step 2) and measures the series
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
 
+from ..actuator import Actuator
 from ..core import closedloop
 from ..plant import validated_speeds
 from ..simulation import is_saturating
@@ -22,7 +24,7 @@ from .paths import run_control, run_kernel, run_open_loop, run_saturating
 from .result import FollowResult, measure
 from .setup import RunSetup, prepare_follow
 
-__all__ = ["follow_road", "run_follow"]
+__all__ = ["follow_road", "limited_actuator", "run_follow"]
 
 
 def _plants(plant, vehicle) -> tuple[bool, list]:
@@ -57,6 +59,61 @@ def run_follow(setup: RunSetup, plant: Vehicle | Sequence[Vehicle] | None = None
     if not isinstance(setup, RunSetup):
         raise TypeError(f"setup must be a RunSetup (prepare_follow), got "
                         f"{type(setup).__name__}")
+    result = _run(setup, plant)
+    limited = limited_actuator(setup, result)
+    if limited is None:
+        return result
+    # the limits bind: the run again with them in the actuator (exactly the first run where
+    # they would not have bound, so only a run that reaches one pays for it)
+    opts = dataclasses.replace(setup.options, actuator=limited)
+    again = prepare_follow(setup.vehicle, setup.road, setup.v_x, opts, plant)
+    return dataclasses.replace(_run(again, plant), actuator_limits="enforced")
+
+
+def limited_actuator(setup: RunSetup, result: FollowResult):
+    """The actuator with the run's steer limits, if a run reaches them; None otherwise.
+
+    The one rule of "limits enforced by default" (``FollowOptions.actuator_limits``):
+    the feasibility check's ``limits.delta_max`` and ``limits.delta_rate_max``
+    also bound the simulated actuator (the tighter of them and its own). A run
+    whose wheel steer stays 0.1 % inside both is what the limited actuator gives
+    (their clamps do not act), so it is kept; one that comes closer runs again
+    with them, at a constant speed on the fast engine (elsewhere the result says
+    why not: ``FollowResult.actuator_limits``).
+
+    Parameters
+    ----------
+    setup : RunSetup
+    result : FollowResult
+        The run on ``setup``.
+
+    Returns
+    -------
+    Actuator or None
+    """
+    opts = setup.options
+    act = result.actuator or Actuator()
+    finite = [x if x is not None and np.isfinite(x) else None
+              for x in (opts.limits.delta_max, opts.limits.delta_rate_max)]
+    limited = act.with_limits(*finite)
+    if not opts.actuator_limits or limited == act:
+        return None
+    d = np.atleast_2d(result.delta)
+    rate = np.abs(np.diff(d, axis=-1)) / np.diff(result.time)
+    near = ((limited.delta_max is not None and np.max(np.abs(d)) >= limited.delta_max * 0.999)
+            or (limited.delta_rate_max is not None
+                and np.max(rate) >= limited.delta_rate_max * 0.999))
+    if not near or not np.all(np.isfinite(d)):
+        return None
+    if setup.profile is not None or opts.engine != "fast":
+        object.__setattr__(result, "actuator_limits",
+                           "reached, not enforced: the limited actuator runs at a constant "
+                           "speed on engine 'fast'")
+        return None
+    return limited
+
+
+def _run(setup: RunSetup, plant) -> FollowResult:
     batch, plants = _plants(plant, setup.vehicle)
     params = np.array([p.params for p in plants])
     opts = setup.options
