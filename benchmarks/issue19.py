@@ -9,18 +9,26 @@ benchmark module; where that module does not define it (yet), by the provisional
 row, define ``issue19_<key>`` in the module named in ``ROWS``: nothing here
 changes. ``--quick`` runs each row on a smaller case, which the row's case column
 names (a smoke run, not the goal). The load average is printed before and after:
-ratios are measured within one run, on a machine that may be shared.
+ratios are measured within one run, on a machine that may be shared. Every row runs
+with one BLAS thread per process unless ``OPENBLAS_NUM_THREADS`` says otherwise.
 """
 
-import argparse
-import importlib
-import math
 import os
-import sys
-import time
-from pathlib import Path
 
-import numpy as np
+# One BLAS thread per process unless the environment sets it, before numpy loads (the
+# Monte Carlo row's workers fill the cores; OpenBLAS's idle threads spin-wait on small
+# products): every row and every peer run under the same setting, printed in the header.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import importlib  # noqa: E402
+import math  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from issue19_table import at_most, best, faster  # noqa: E402
