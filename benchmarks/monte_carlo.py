@@ -123,14 +123,15 @@ def measure(n=10_000, workers=2, loop=50, seed=2024):
     cpu_workers = _cpu(resource.RUSAGE_CHILDREN) - kids0  # counted once the workers exit
     mem_sweep = _peak_mib(resource.RUSAGE_SELF)
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for rec in res.records[:loop]:
         plant = car.replace(**{f: rec[f] for f in SPREAD})
         follow_road(car, road, 22.0, law="inverse", feedback="lqr", plant=plant)
     t_loop = (time.perf_counter() - t0) / loop
+    cpu_loop = (time.process_time() - c0) / loop
     return {"car": car, "road": road, "res": res, "chunk": chunk, "t_sweep": t_sweep,
             "cpu_parent": cpu_parent, "cpu_workers": cpu_workers, "mem_sweep": mem_sweep,
-            "load": load, "t_loop": t_loop, "chunk_cpu": chunk_cpu,
+            "load": load, "t_loop": t_loop, "cpu_loop": cpu_loop, "chunk_cpu": chunk_cpu,
             "blas": os.environ.get("OPENBLAS_NUM_THREADS", "unset")}
 
 
@@ -140,8 +141,10 @@ def _bound(r, n):
         return f"one process: {r['cpu_parent']:.2f} CPU-s, {1e3 * r['cpu_parent'] / n:.3f} ms/car"
     worst = max(r["chunk_cpu"])
     per_car = 1e3 * worst / r["chunk"]
+    idle = r["cpu_parent"] + worst
     return (f"idle-core wall time ~ the parent's CPU {r['cpu_parent']:.2f} s (setup, records) + "
-            f"the largest chunk's {worst:.2f} s = {r['cpu_parent'] + worst:.2f} s; a chunk costs "
+            f"the largest chunk's {worst:.2f} s = {idle:.2f} s, {r['cpu_loop'] * n / idle:.0f}x "
+            f"the loop's CPU ({1e3 * r['cpu_loop']:.1f} CPU-ms a car); a chunk costs "
             f"{per_car:.3f} CPU-ms per car: the closed-loop kernel's RK4 steps, each ~170 numpy "
             "array operations over the chunk's cars (numpy's elementwise throughput; a fixed "
             "~0.7 s per chunk for the time loop itself)")
@@ -206,7 +209,8 @@ def main():
     print(f"sweep CPU: this process {r['cpu_parent']:.2f} s, workers {r['cpu_workers']:.2f} s "
           f"together ({per_worker:.2f} s each); load average {r['load']:.2f} on "
           f"{os.cpu_count()} cores")
-    print(f"loop of follow_road: {args.loop} cars, {1e3 * t_loop:.1f} ms/car, "
+    print(f"loop of follow_road: {args.loop} cars, {1e3 * t_loop:.1f} ms/car "
+          f"({1e3 * r['cpu_loop']:.1f} CPU-ms), "
           f"extrapolated to {args.n} cars: {t_loop * args.n:.0f} s")
     print(f"ratio loop/sweep: {t_loop * args.n / t_sweep:.0f}x (goal >= 150x); goal <= 5 s: "
           f"{'met' if t_sweep <= 5.0 else 'NOT met'}; BLAS threads {r['blas']}")
