@@ -44,7 +44,7 @@ from collections.abc import Mapping
 import control as ct
 import numpy as np
 
-from .actuator import Actuator, check_pade_order, linear_system
+from .actuator import PADE_ORDER, Actuator, actuator_system, check_pade_order, linear_system
 from .core import geometry
 from .core.closedloop import ERROR_STATES, foh_response, lpv_response, path_errors, stage_times
 from .core.conventions import LAWS, OUTPUTS
@@ -1093,7 +1093,8 @@ def road_error_system(road: Road, *, name: str = "road_errors") -> ct.NonlinearI
 
 
 def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = None,
-                       design: LQRDesign | None = None) -> ct.InterconnectedSystem:
+                       design: LQRDesign | None = None, actuator: Actuator | None = None,
+                       pade_order: int = PADE_ORDER) -> ct.InterconnectedSystem:
     r"""Path model (1.55) of the plant with the path-error controller, interconnected.
 
     Parameters
@@ -1105,17 +1106,26 @@ def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = 
     plant : Vehicle, optional
         The simulated car (default ``vehicle``): the default ``params``.
     design : LQRDesign, optional
-        Gain schedule (default :func:`lqr_schedule` of ``vehicle``).
+        Gain schedule (default :func:`lqr_schedule` of ``vehicle``), on the
+        path errors alone.
+    actuator : Actuator, optional
+        The steering actuator between the controller and the plant,
+        :func:`lazyveh_ctrl.actuator.actuator_system` (its delay as
+        :func:`control.pade` of ``pade_order``); default none.
+    pade_order : int
+        1 to 10.
 
     Returns
     -------
     control.InterconnectedSystem
         Inputs ``v_x`` [m/s], ``delta_ff`` [rad] and the wanted errors
         ``e_y_ref, e_y_dot_ref, e_psi_ref, e_psi_dot_ref``; states those of
-        the plant (``plant.v_y`` ...) and the reference point's arc length
-        ``road_errors.s_ref`` [m] (:func:`road_error_system`, start it at 0);
+        the plant (``plant.v_y`` ...), the reference point's arc length
+        ``road_errors.s_ref`` [m] (:func:`road_error_system`, start it at 0)
+        and the actuator's (``actuator.pade[i]``, ``actuator.delta``);
         outputs ``v_y, r, X, Y, psi, a_y,
-        delta`` and :data:`ERROR_STATES`, ``e_x``. Drive it with
+        delta`` (the wheel's), :data:`ERROR_STATES`, ``e_x`` and
+        ``delta_cmd`` (the controller's). Drive it with
         :func:`control.input_output_response`.
 
     Notes
@@ -1152,19 +1162,25 @@ def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = 
                    outputs=list(full.state_labels) + ["a_y"], params=defaults, name="plant")
     errs = road_error_system(road)
     refs = [f"{s}_ref" for s in ERROR_STATES]
+    systems, steer = [car, errs, ctrl], [["plant.delta", "controller.delta"]]
+    if actuator is not None and not actuator.ideal:
+        systems.append(actuator_system(actuator, pade_order, name="actuator"))
+        steer = [["actuator.delta_cmd", "controller.delta"], ["plant.delta", "actuator.delta"]]
     return ct.interconnect(
-        [car, errs, ctrl],
+        systems,
         connections=[["road_errors.v_y", "plant.v_y"], ["road_errors.r", "plant.r"],
                      ["road_errors.X", "plant.X"], ["road_errors.Y", "plant.Y"],
                      ["road_errors.psi", "plant.psi"]]
                     + [[f"controller.{s}", f"road_errors.{s}"] for s in ERROR_STATES]
-                    + [["plant.delta", "controller.delta"]],
+                    + steer,
         inplist=[["plant.v_x", "road_errors.v_x", "controller.v_x", "controller.v_x_ref"],
                  "controller.delta_ff"] + [f"controller.{s}" for s in refs],
         inputs=["v_x", "delta_ff"] + refs,
         outlist=["plant.v_y", "plant.r", "plant.X", "plant.Y", "plant.psi", "plant.a_y",
-                 "controller.delta"] + [f"road_errors.{s}" for s in ERROR_STATES + ("e_x",)],
-        outputs=["v_y", "r", "X", "Y", "psi", "a_y", "delta"] + list(ERROR_STATES) + ["e_x"],
+                 "actuator.delta" if len(systems) > 3 else "controller.delta"]
+                + [f"road_errors.{s}" for s in ERROR_STATES + ("e_x",)] + ["controller.delta"],
+        outputs=["v_y", "r", "X", "Y", "psi", "a_y", "delta"] + list(ERROR_STATES)
+                + ["e_x", "delta_cmd"],
         params=defaults, name="closed_loop")
 
 

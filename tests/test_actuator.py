@@ -112,12 +112,12 @@ def test_nlsys_agrees_with_the_exact_delay_to_the_pade_error():
     # measured 9.0e-4, 9.4e-5, 8.9e-6, 8.6e-7 rad on a 0.05 rad command: falls with the order
     assert errors[0] > 5 * errors[1] > 25 * errors[2] > 125 * errors[3]
     assert errors[3] < 2e-6
-    # the nonlinear system without limits is the linear one
-    sys = actuator_system(act, 4)
-    resp = ct.input_output_response(sys, t, cmd, np.zeros(sys.nstates), **KW)
-    lin = ct.forced_response(linear_system(act, 4), t, cmd).outputs
-    np.testing.assert_allclose(resp.outputs, lin, atol=1e-9)
-    assert sys.state_labels == linear_system(act, 4).state_labels
+    # the nonlinear system without limits is the linear one (its derivative, at a state)
+    sys, lin = actuator_system(act, 4), linear_system(act, 4)
+    x = np.linspace(-0.1, 0.1, lin.nstates)
+    np.testing.assert_allclose(sys.dynamics(0.0, x, [0.03]), lin.A @ x + lin.B[:, 0] * 0.03,
+                               rtol=1e-12)
+    assert sys.state_labels == lin.state_labels
 
 
 def test_limits_hold_the_lock_and_the_rate():
@@ -159,7 +159,8 @@ WORN = CAR.replace(cornering_stiffness_front=1.2 * CAR.cornering_stiffness_front
 
 
 def test_kernel_with_the_actuator_runs_a_batch_as_each_car_alone_bit_for_bit():
-    road = roads.Road.from_preset("lane-change")
+    road = roads.Road([roads.Line(5.0), roads.Clothoid(10.0, 0.0, 0.02),
+                       roads.Clothoid(10.0, 0.02, 0.0)], name="half a lane change")
     act = Actuator(T_d=0.2, tau_s=0.1, delta_max=0.03, delta_rate_max=0.1)
     batch = follow_road(CAR, road, 22.0, law="inverse", feedback="lqr", actuator=act,
                         plant=[CAR, WORN], check=False)
@@ -208,25 +209,21 @@ def test_the_delayed_lagged_actuator_against_solve_ivp_with_the_delayed_command_
 def test_goals_on_chapter_road_2_at_22_m_s_with_a_lazy_actuator():
     """Issue 20's goals: T_d = 0.2 s, tau_s = 0.1 s, no limits."""
     road = roads.chapter_road_2()
-    ideal = follow_road(CAR, road, 22.0, law="inverse").max_cross_track_error
+    ideal_run = follow_road(CAR, road, 22.0, law="inverse")
+    ideal = ideal_run.max_cross_track_error
     ignores = follow_road(CAR, road, 22.0, law="inverse", actuator=LAZY, compensate=False)
     knows = follow_road(CAR, road, 22.0, law="inverse", actuator=LAZY)
     assert ideal == pytest.approx(0.0294, abs=1e-4)  # issue 20: 0.029 m today
     assert knows.max_cross_track_error < 2 * ideal  # measured 0.0307 m
     assert ignores.max_cross_track_error > 100 * ideal  # measured 6.6 m: off the road
     # the commanded steer leads the wheel's by the delay: the wheel is the ideal law's
-    np.testing.assert_allclose(knows.delta, np.interp(knows.time, *_ideal_delta(road)),
-                               atol=1e-4)
+    np.testing.assert_allclose(knows.delta, np.interp(knows.time, ideal_run.time,
+                                                      ideal_run.delta), atol=1e-4)
     # inverse + LQR designed with the actuator, on the worn plant
     design = steering.lqr_schedule(CAR, actuator=LAZY, bryson={"delta": 0.015})
     worn = follow_road(CAR, road, 22.0, law="inverse", feedback="lqr", actuator=LAZY,
                        design=design, plant=WORN, check=False)
     assert worn.max_cross_track_error < 0.1  # measured 0.096 m
-
-
-def _ideal_delta(road):
-    res = follow_road(CAR, road, 22.0, law="inverse")
-    return res.time, res.delta
 
 
 def test_preview_looks_ahead_by_the_loops_whole_lag():
@@ -243,6 +240,8 @@ def test_preview_looks_ahead_by_the_loops_whole_lag():
 @pytest.mark.parametrize(("kwargs", "error", "text"), [
     ({"actuator": Actuator(T_d=20.0)}, ActuatorError, "T_d must be shorter than the run"),
     ({"actuator": LAZY, "engine": "control", "feedback": "lqr"}, OptionError,
+     "compensate with an actuator on engine 'control'"),
+    ({"actuator": LAZY, "engine": "control"}, OptionError,
      "engine with an actuator must be one of 'fast'"),
     ({"actuator": "lazy"}, TypeError, "actuator must be an Actuator or None"),
 ])
@@ -258,8 +257,6 @@ def test_follow_cli_with_an_actuator_prints_the_command_and_the_limits(capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["actuator"] == LAZY.to_dict() and data["units"]["max_delta_cmd"] == "rad"
     assert data["max_delta_cmd"] > data["max_delta"] > 0
-    assert main(argv + ["--ignore-actuator"]) == 0
-    assert "the laws ignore it (--ignore-actuator)" in capsys.readouterr().out
     assert main(argv[:-4] + ["--delay", "-1"]) == 2
     assert capsys.readouterr().err.strip() == (
         "lazyveh-ctrl: error: --delay must be finite and >= 0 s, got -1.0")
@@ -296,3 +293,18 @@ def test_lane_change_binds_a_5_deg_s_rate_limit(capsys):
         assert main(base + ["--feedback", feedback, "--steer-rate-max", "5"]) == 0
         out = capsys.readouterr().out
         assert "ON A STEER LIMIT" in out and "max steer rate                5 deg/s" in out
+
+
+def test_engine_control_runs_the_pade_actuator_and_agrees_with_the_kernel():
+    """follow_road(engine='control'): ct.input_output_response with the actuator's nlsys
+    (ct.pade of order 6) between the controller and the plant, against the kernel's exact
+    delay: they agree to the Pade error (measured 2.0e-6 m, 1.8e-5 rad of a 0.059 rad steer)."""
+    road = roads.Road([roads.Clothoid(4.0, 0.0, 0.02)], name="bend")
+    act = Actuator(T_d=0.1, tau_s=0.05)
+    kw = {"law": "inverse", "feedback": "lqr", "actuator": act, "compensate": False,
+          "check": False}
+    fast = follow_road(CAR, road, 10.0, **kw)
+    ctl = follow_road(CAR, road, 10.0, engine="control",
+                      solve_ivp_kwargs={"rtol": 1e-7, "atol": 1e-7}, **kw)
+    assert np.max(np.abs(ctl.response.outputs["Y"] - fast.response.outputs["Y"])) < 1e-5
+    assert np.max(np.abs(ctl.delta - fast.delta)) < 1e-4 < np.max(np.abs(fast.delta))

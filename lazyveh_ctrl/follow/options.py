@@ -81,8 +81,12 @@ class FollowOptions:
         The steering actuator of the run (:class:`~lazyveh_ctrl.actuator.Actuator`:
         delay, lag, limits between the law's command and the wheel), for the
         plants and, with ``compensate``, known to the laws; None: each car's
-        own (``plant.actuator`` simulated, ``vehicle.actuator`` known). A
-        delay or a lag runs on the fast engine at a constant speed.
+        own (``plant.actuator`` simulated, ``vehicle.actuator`` known). It
+        runs at a constant speed on the fast engine (the delay exact), or
+        closed loop on ``engine='control'`` with ``compensate=False``
+        (:func:`lazyveh_ctrl.actuator.actuator_system` in
+        :func:`lazyveh_ctrl.steering.closed_loop_system`, the delay as a Pade
+        approximant).
     compensate : bool
         The laws know the actuator's delay and lag: the preview law looks ahead
         by them too, the inverse law is shifted by :math:`T_d` and through the

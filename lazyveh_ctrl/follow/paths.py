@@ -61,18 +61,33 @@ def run_control(setup: RunSetup, plants, params):
     kwargs = dict(setup.options.solve_ivp_kwargs or {"rtol": 1e-10, "atol": 1e-10})
     method = kwargs.pop("method", "DOP853")
     # one interconnection; each plant enters as python-control params
-    cl = steering.closed_loop_system(setup.vehicle, setup.road, design=setup.design)
+    act = setup.options.actuator if setup.options.actuator is not None else plants[0].actuator
+    cl = steering.closed_loop_system(setup.vehicle, setup.road, design=setup.design,
+                                     actuator=act)
     u = np.vstack([setup.v_x_samples, setup.feedforward.delta, setup.error_ref])
+    # the actuator at rest at the first feed-forward steer (its linear part's steady state)
+    rest = _actuator_rest(act, float(setup.feedforward.command_before([-1e9])[0]))
     states, steer = [], []
     for p, x in zip(plants, setup.initial_states(params), strict=True):
         # the plant's states, then the reference point's arc length (road_errors.s_ref)
-        resp = ct.input_output_response(cl, t, u, np.append(x, 0.0), params=vehicle_params(p),
+        resp = ct.input_output_response(cl, t, u, np.concatenate([x, [0.0], rest]),
+                                        params=vehicle_params(p),
                                         solve_ivp_method=method, solve_ivp_kwargs=kwargs)
         if not resp.success:
             raise RuntimeError(f"python-control integration failed: {resp.message}")
         states.append(np.asarray(resp.states)[:5])
         steer.append(np.asarray(resp.outputs["delta"]))
     return np.array(states), np.array(steer)
+
+
+def _actuator_rest(act, delta0: float) -> np.ndarray:
+    """The states of the python-control actuator at rest at the steer ``delta0`` [rad]."""
+    from ..actuator import linear_system
+
+    if act.ideal:
+        return np.zeros(0)
+    lin = linear_system(act.without_limits())
+    return -np.linalg.solve(lin.A, lin.B[:, 0] * delta0) if lin.nstates else np.zeros(0)
 
 
 def open_loop_kernel(setup: RunSetup, params) -> closedloop.ClosedLoopSetup:

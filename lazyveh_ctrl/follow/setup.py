@@ -407,8 +407,11 @@ def _actuators(vehicle: Vehicle, plant, opts: FollowOptions):
     known = opts.actuator if opts.actuator is not None else vehicle.actuator
     known = known.without_limits() if opts.compensate and (known.T_d > 0 or known.tau_s > 0) \
         else None
-    if not act.ideal:
+    if not act.ideal and (opts.engine != "control" or not opts.closed_loop):
         check_option("engine with an actuator", opts.engine, ("fast",))
+    if not act.ideal and opts.engine == "control" and known is not None:
+        check_option("compensate with an actuator on engine 'control' (the LQR that knows "
+                     "it carries a model of it: engine 'fast')", opts.compensate, (False,))
     if known is not None and opts.feedback == "lqr":
         check_option("s_source with a law that knows the actuator", opts.s_source, ("time",))
     return act, known
