@@ -354,13 +354,15 @@ def test_lpv_maps_componentwise_equal_the_5x5_magnus_maps():
 
 
 def test_speed_ramp_batch_is_each_car_alone_and_matches_dop853(monkeypatch):
-    """The many-trace recursion (maps made per block of steps) gives each car the same numbers
-    in batches of different sizes, bit for bit, with a shared and with per-car speed rows;
-    within 1e-10 of the banded solve of a car alone; DOP853 at 1e-12 as before (1e-12 m/s,
-    3e-9 m: the quadrature of X, Y on this steer ramp)."""
+    """Both many-trace recursions (the banded solve of all traces at once, and the loop over
+    time with the maps made per block of steps) give each car the same numbers in batches of
+    different sizes, bit for bit, with a shared and with per-car speed rows; they agree to
+    1e-10 with each other and with the one-by-one path of a car alone; DOP853 at 1e-12 as
+    before (1e-12 m/s, 3e-9 m: the quadrature of X, Y on this steer ramp)."""
     from lazyveh_ctrl.core import integrate
 
-    monkeypatch.setattr(integrate, "_CPUS", 1)  # one chunk: batches of >= 32 take the loop
+    monkeypatch.setattr(integrate, "_CPUS", 1)  # one chunk
+    banded = integrate._FEW_TRACES
     rng = np.random.default_rng(1902)
     n = 40
     params = CHAPTER * rng.uniform(0.8, 1.2, (n, 6))
@@ -371,10 +373,16 @@ def test_speed_ramp_batch_is_each_car_alone_and_matches_dop853(monkeypatch):
     rows[::2] *= 1.1  # per-car speed rows: every step's map is its own
     scale = np.array([1.0, 1.0, 10.0, 10.0, 1.0])[:, None]
     for speed in (v_x, rows):
-        whole = simulate_path(params, t, speed, delta, x0, substeps=10)
-        part = simulate_path(params[5:38], t, speed[5:38] if speed.ndim > 1 else speed, delta,
-                             x0[5:38], substeps=10)
-        np.testing.assert_array_equal(part, whole[5:38])
+        runs = []
+        for few in (banded, 32):  # the banded solve, then the loop (>= 32)
+            monkeypatch.setattr(integrate, "_FEW_TRACES", few)
+            whole = simulate_path(params, t, speed, delta, x0, substeps=10)
+            part = simulate_path(params[5:38], t, speed[5:38] if speed.ndim > 1 else speed,
+                                 delta, x0[5:38], substeps=10)
+            np.testing.assert_array_equal(part, whole[5:38])
+            runs.append(whole)
+        np.testing.assert_array_less(np.abs(runs[0] - runs[1]) / scale[None], 1e-10)
+        assert not np.array_equal(runs[0], runs[1])  # two different recursions
         for i in (0, n - 1):
             row = speed[i] if speed.ndim > 1 else speed
             alone = simulate_path(params[i], t, row, delta, x0[i], substeps=10)[0]

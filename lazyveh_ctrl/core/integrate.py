@@ -368,9 +368,11 @@ _GEMM_SIZE = 1 << 18
 #: Step lengths equal to this many seconds are treated as one (float noise of grids).
 _STEP_QUANTUM = 1e-13
 
-#: Fewer traces than this take the banded solve of the step recursion (one LAPACK call
-#: a trace), more the loop over time (numpy over the batch).
-_FEW_TRACES = 32
+#: Fewer traces than this (a chunk) take the banded solve of the step recursion
+#: (:func:`_recursion_banded`: a few calls per run, the maps of all steps in memory), more
+#: the loop over time (:func:`_recursion_blocks`: a few calls per step, numpy over the
+#: batch); the two cost the same near 300 traces of the chapter speed ramp.
+_FEW_TRACES = 256
 #: Step-map entries per block of :func:`_recursion_blocks` (8 bytes each).
 _BLOCK_POINTS = 1 << 21
 
@@ -819,40 +821,8 @@ def _step_table(p, vx, h):
     return table, np.arange(h.size)
 
 
-def _recursion(table, key, x0, de, h):
-    """States ``(v_y, r, psi)`` at all grid points, shape (3, n_f, n).
-
-    ``de`` is (n_f, n) or (n_f, 1). The ``psi`` column of every map is
-    ``(0, 0, 1)`` by structure (nothing depends on ``psi``).
-    """
-    n = x0.shape[1]
-    slope = np.diff(de, axis=0) / h[:, None]
-    x = np.empty((3, h.size + 1, n))
-    x[:, 0] = x0
-    if n < _FEW_TRACES:
-        # few traces: unit lower-triangular banded system, LAPACK forward substitution
-        coef = table[key]  # (n_steps, 3, 5, n)
-        ab_t = np.zeros((n, h.size + 1, 3, 6))
-        ab_t[..., 0] = 1.0
-        for i in range(3):
-            for j in range(2):
-                ab_t[:, :-1, j, 3 + i - j] = -coef[:, i, j].T
-        ab_t[:, :-1, 2, 3] = -1.0
-        rhs = np.empty((n, h.size + 1, 3))
-        rhs[:, 0] = x0.T
-        forcing = coef[:, :, 3] * de[:-1, None] + coef[:, :, 4] * slope[:, None]
-        rhs[:, 1:] = forcing.transpose(2, 0, 1)
-        sol, info = lapack.dtbtrs(ab_t.reshape(-1, 6).T, rhs.reshape(-1, 1),
-                                  uplo="L", diag="U", overwrite_b=1)
-        if info != 0:  # pragma: no cover - a unit diagonal cannot be singular
-            raise RuntimeError(f"dtbtrs failed with info={info}")
-        x[:] = sol.reshape(n, h.size + 1, 3).transpose(2, 1, 0)
-        return x
-    raise AssertionError("many traces take _recursion_blocks")  # pragma: no cover
-
-
 def _recursion_blocks(p, vx, x0, de, h, dest):
-    """:func:`_recursion` of many traces, with the step maps made per block of steps.
+    """The step recursion of many traces, with the step maps made per block of steps.
 
     States ``(v_y, r, psi)`` at all grid points into ``dest``, three vehicle-major (n,
     n_f) arrays; ``p`` is (n or 1, 6), ``vx`` (1 or n, n_f), ``de`` (n_f, n or 1). A loop
@@ -900,6 +870,50 @@ def _recursion_blocks(p, vx, x0, de, h, dest):
                 psi + c[2, 0] * vy + c[2, 1] * r + c[2, 3] * d + c[2, 4] * s,
             )
             out_vy[:, k + 1], out_r[:, k + 1], out_psi[:, k + 1] = vy, r, psi
+
+
+def _recursion_banded(p, vx, x0, de, h, dest):
+    """The step recursion by one banded solve: ``(v_y, r)`` of all traces at once.
+
+    The step maps of all steps (:func:`_step_table`), then the recursion of every trace
+    as one unit lower-triangular banded system (LAPACK ``dtbtrs``: forward substitution,
+    the traces' blocks uncoupled) and ``psi`` by a running sum, vectorised over the
+    traces: a few calls per run instead of a few per step. Memory is that of the maps of
+    all steps (15 doubles a step and trace).
+    """
+    n, n_s = x0.shape[1], h.size
+    table, key = _step_table(p, vx, h)
+    slope = np.diff(de, axis=0) / h[:, None]
+    d = de[:-1]
+
+    def entry(i, j):
+        return table[:, i, j][key]  # (n_s, n)
+
+    ab = np.zeros((4, n, 2 * (n_s + 1)))
+    ab[0] = 1.0
+    for row, col, i, j in ((2, 0, 0, 0), (3, 0, 1, 0), (1, 1, 0, 1), (2, 1, 1, 1)):
+        np.negative(entry(i, j).T, out=ab[row, :, col:-2:2])
+    rhs = np.empty((n, n_s + 1, 2))
+    rhs[:, 0] = x0[:2].T
+    for i in range(2):
+        force = entry(i, 3) * d
+        force += entry(i, 4) * slope
+        rhs[:, 1:, i] = force.T
+    sol, info = lapack.dtbtrs(ab.reshape(4, -1), rhs.reshape(-1, 1), uplo="L", diag="U",
+                              overwrite_b=1)
+    if info != 0:  # pragma: no cover - a unit diagonal cannot be singular
+        raise RuntimeError(f"dtbtrs failed with info={info}")
+    sol = sol.reshape(n, n_s + 1, 2)
+    out_vy, out_r, out_psi = dest
+    out_vy[...], out_r[...] = sol[:, :, 0], sol[:, :, 1]
+    # psi_(k+1) = psi_k + c_k (v_y,k, r_k) + e_k u_k, summed in that order
+    inc = entry(2, 0) * sol[:, :-1, 0].T
+    inc += entry(2, 1) * sol[:, :-1, 1].T
+    inc += entry(2, 3) * d
+    inc += entry(2, 4) * slope
+    out_psi[:, 0] = x0[2]
+    out_psi[:, 1:] = inc.T
+    np.cumsum(out_psi, axis=1, out=out_psi)
 
 
 def _positions(p, vx, de, h, vy, r, psi, xy0, out_x, out_y):
@@ -1447,13 +1461,10 @@ def _simulate_steps(p, vx, de, x0, tf, keep, out):
         ws = pool.get()
         pc, vc, dc, xc = (_rows(a, lo, hi) for a in (p, vx, de, x0))
         o = out[lo:hi]
-        if hi - lo < _FEW_TRACES:
-            table, key = _step_table(pc, vc, h)
-            states = _recursion(table, key, xc[:, [0, 1, 4]].T, dc.T, h).transpose(0, 2, 1)
-        else:
-            states = ((o[:, 0], o[:, 1], o[:, 4]) if full else
-                      tuple(ws.get(k, (hi - lo, tf.size)) for k in ("s_vy", "s_r", "s_psi")))
-            _recursion_blocks(pc, vc, xc[:, [0, 1, 4]].T, dc.T, h, states)
+        states = ((o[:, 0], o[:, 1], o[:, 4]) if full else
+                  tuple(ws.get(k, (hi - lo, tf.size)) for k in ("s_vy", "s_r", "s_psi")))
+        recursion = _recursion_banded if hi - lo < _FEW_TRACES else _recursion_blocks
+        recursion(pc, vc, xc[:, [0, 1, 4]].T, dc.T, h, states)
         step = _QUAD_POINTS // tf.size + 1
         for b in range(0, hi - lo, step):
             # vehicle-major blocks: whole-array transposed copies thrash the cache
@@ -1463,9 +1474,8 @@ def _simulate_steps(p, vx, de, x0, tf, keep, out):
                             (ws.get("big_x", vy.shape), ws.get("big_y", vy.shape)))
             args = (_rows(pc, b, b + step), _rows(vc, b, b + step), _rows(dc, b, b + step))
             _positions_lpv(*args, h, vy, r, psi, xc[b:b + step, 2:4].T, big_x, big_y, ws)
-            if not (full and hi - lo >= _FEW_TRACES):
-                ob[:, 0], ob[:, 1], ob[:, 4] = vy[:, keep], r[:, keep], psi[:, keep]
             if not full:
+                ob[:, 0], ob[:, 1], ob[:, 4] = vy[:, keep], r[:, keep], psi[:, keep]
                 ob[:, 2], ob[:, 3] = big_x[:, keep], big_y[:, keep]
         pool.put(ws)
 
