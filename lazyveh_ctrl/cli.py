@@ -1253,7 +1253,7 @@ def _register_roads(sub):
                     "(above an oversteer car's critical speed) ends where it diverges: "
                     "'diverged at t = ... s', exit 3.")
     p.add_argument("--road", required=True, type=_nonempty,
-                   help="chapter-road-1, chapter-road-2, s-curve or a road TOML file "
+                   help="chapter-road-1, chapter-road-2, s-curve, lane-change or a road TOML file "
                         "(no default)")
     _add_speed_flags(p)
     p.add_argument("--law", choices=LAWS, default="static",
@@ -1309,7 +1309,7 @@ def _register_roads(sub):
                     "curvature continuity, and the ICR map. Exit 3 if not feasible.")
     q.add_argument("file", metavar="FILE", type=_nonempty,
                    help="road TOML file or preset name (chapter-road-1, chapter-road-2, "
-                        "s-curve)")
+                        "s-curve, lane-change)")
     _add_speed_flags(q)
     _add_vehicle_flags(q)
     _add_limit_flags(q, "the check")
