@@ -37,6 +37,7 @@ from .core.conventions import (
     LIMIT_RANGES,
     LONGITUDINAL_LIMITS,
     PARAMETER_UNITS,
+    PROVING_GROUND_TESTS,
     SIGNAL_UNITS,
     STEADY_STATE_NAMES,
     STEADY_STATE_UNITS,
@@ -85,7 +86,8 @@ units:
 #: an error about the argument names the flag (:meth:`LazyVehError.named`).
 FLAGS = {"v_x": "--vx", "v_x_range": "--vx-range", "a_y_max": "--ay-max",
          "a_x_min": "--ax-min", "a_x_max": "--ax-max", "v_x_max": "--vmax", "engine": "--engine",
-         "dt": "--dt", "T_d": "--delay", "tau_s": "--lag", "pade_order": "--pade-order"}
+         "dt": "--dt", "T_d": "--delay", "tau_s": "--lag", "pade_order": "--pade-order",
+         "a_y": "--ay", "radius": "--radius", "steering_ratio": "--steering-ratio"}
 
 #: The library's default limits, as the help texts print them (in the flags' units).
 AY_MAX_DEFAULT = LINEAR_TIRE_A_Y  # [m/s^2], 0.5 g
@@ -1581,9 +1583,156 @@ def _register_margins(sub):
     p.set_defaults(func=_cmd_margins)
 
 
+# -- test: the proving ground (issue 21) ---------------------------------------------------
+#: The flags of ``test`` that set a test's own option: flag attribute -> (library
+#: argument, the tests that take it).
+_TEST_OPTIONS = {"vx": ("v_x", ("iso7401-step", "iso7401-sine", "fmvss126")),
+                 "ay": ("a_y", ("iso7401-step", "iso7401-sine")),
+                 "radius": ("radius", ("iso4138",)),
+                 "steering_ratio": ("steering_ratio", ("fmvss126",))}
+#: A table prints angles in deg: the unit of each metric that holds rad, as printed.
+_DEG_UNITS = {"rad": "deg", "s rad": "s deg", "rad/(m/s^2)": "deg/(m/s^2)"}
+
+
+def _test_table(res) -> None:
+    words = {None: "no verdict (the standard measures, it does not judge)", True: "passed",
+             False: "failed"}
+    print(f"{res.test}: {res.standard}; vehicle {_show(res.vehicle.name or 'vehicle')}, "
+          f"{res.vehicle.tire.model} tire")
+    cond = ", ".join(f"{k} = {_fmt(v, '.6g')}" if not isinstance(v, str) else v
+                     for k, v in res.conditions.items())
+    print(f"  conditions (SI): {cond}")
+    if not res.completed:
+        print(f"  result: failed, not completed: {_one_line(res.reason)}")
+        return
+    for m in res.metrics.values():
+        deg = m.unit in _DEG_UNITS
+        value = math.degrees(m.value) if deg else m.value
+        text = "-" if not math.isfinite(value) else _fmt(value, ".6g")
+        print(f"  {m.name:<28} {text:>12} {_unit(_DEG_UNITS.get(m.unit, m.unit)):<12} "
+              f"{m.description}")
+    for v in res.verdicts:
+        sign = "<=" if v.kind == "max" else ">="
+        unit = "" if v.unit == "1" else f" {v.unit}"
+        print(f"  {v.clause}: {v.quantity} {_fmt(v.value, '.4g')} {sign} {_fmt(v.limit, '.4g')}"
+              f"{unit}: {'pass' if v.passed else 'FAIL'}"
+              + (f" (worst run: {v.where})" if v.where else ""))
+    for note in res.notes:
+        print(f"  note: {_one_line(note)}")
+    print(f"  result: {words[res.passed]}")
+
+
+def _test_columns(res) -> dict:
+    """The CSV of a test: its run's time series, or its steps (ISO 4138)."""
+    resp = res.response
+    if resp is None:
+        cols = {}
+        for c in res.curves:
+            cols.setdefault("a_y", (np.asarray(c.x), "m/s^2"))
+        steer = [c for c in res.curves if c.panel == "steer"][0]
+        grad = [c for c in res.curves if c.panel == "gradient"][0]
+        cols["delta"] = (np.radians(steer.y), "rad")
+        cols["understeer_gradient"] = (np.radians(grad.y), "rad/(m/s^2)")
+        return cols
+    cols = {"time": (resp.time, "s")}
+    if resp.ntraces:
+        for k, label in enumerate(resp.trace_labels):
+            tag = label.rsplit(" ", 1)[-1]  # "vehicle: sine with dwell 1.5A"
+            cols[f"delta_{tag}"] = (resp.inputs["delta"][k], "rad")
+            cols[f"r_{tag}"] = (resp.outputs["r"][k], "rad/s")
+        return cols
+    cols["delta"] = (resp.inputs["delta"], "rad")
+    for sig in ("r", "a_y", "beta", "Y"):
+        cols[sig] = (resp.outputs[sig], SIGNAL_UNITS[sig])
+    return cols
+
+
+def _suffixed(path: str, name: str, many: bool) -> str:
+    """``path``, or with ``_NAME`` before its suffix when several tests write files."""
+    if not many or path == STDOUT:
+        return path
+    p = Path(path)
+    return str(p.with_name(f"{p.stem}_{name}{p.suffix}"))
+
+
+def _cmd_test(args):
+    from .proving_ground import run_test
+
+    names = list(PROVING_GROUND_TESTS) if args.name == "all" else [args.name]
+    many = len(names) > 1
+    if many and args.csv == STDOUT:
+        raise _UsageError("lazyveh-ctrl test: argument --csv: '-' (stdout) takes one test, "
+                          "not all; give a file name (one file per test)")
+    car = _car_with_tire(args)
+    results = []
+    for name in names:
+        options = {}
+        for flag, (arg, takers) in _TEST_OPTIONS.items():
+            value = getattr(args, flag)
+            if value is None:
+                continue
+            if name in takers:
+                options[arg] = value
+            elif not many:
+                raise _UsageError(f"lazyveh-ctrl test: argument --{flag.replace('_', '-')}: "
+                                  f"{name} takes no {arg}")
+        try:
+            results.append(run_test(name, car, **options))
+        except LazyVehError as exc:
+            raise exc.named(FLAGS) from None
+    for res in results:
+        if args.plot:
+            _save_figure(lambda res=res: res.plot().figure,
+                         _suffixed(args.plot, res.test, many))
+        if args.csv and res.completed:
+            _write_csv(_suffixed(args.csv, res.test, many), _test_columns(res))
+    failed = any(res.passed is False for res in results)
+    if args.format == "json":
+        _print_json({"vehicle": car.to_dict(), "tests": [r.to_dict() for r in results],
+                     "passed": not failed})
+    elif args.csv != STDOUT:
+        for res in results:
+            _test_table(res)
+    return EXIT_NOT_FEASIBLE if failed else 0
+
+
+def _register_test(sub):
+    p = sub.add_parser(
+        "test", help="the standard handling tests: ISO 7401, ISO 4138, FMVSS 126",
+        description="Run a standard handling test on the vehicle (its tire law, or --tire/"
+                    "--mu): iso7401-step (step steer: response times, overshoots, gains, TB "
+                    "factor, the chapter's lag), iso7401-sine (frequency response, closed form "
+                    "and sine sweep), iso4138 (steady-state circle: understeer gradient), "
+                    "fmvss126 (sine with dwell: yaw-rate ratios and lateral displacement, "
+                    "with the regulation's verdicts), or all. Exit 3 when a completed test "
+                    "fails its standard, or a test cannot be run (no steady state).")
+    p.add_argument("name", choices=(*PROVING_GROUND_TESTS, "all"), metavar="NAME",
+                   help=f"the test: {', '.join(PROVING_GROUND_TESTS)} or all")
+    _add_vehicle_flags(p)
+    _add_tire_flags(p, "the vehicle")
+    p.add_argument("--vx", type=_number, metavar="V",
+                   help="speed [m/s] (default: the standard's 80 km/h = 22.2222); "
+                        "iso7401-*, fmvss126")
+    p.add_argument("--ay", type=_number, metavar="A",
+                   help="steady-state lateral acceleration of the steer [m/s^2] (default: 4); "
+                        "iso7401-*")
+    p.add_argument("--radius", type=_number, metavar="R",
+                   help="circle radius [m] (default: 100); iso4138")
+    p.add_argument("--steering-ratio", type=_number, metavar="N",
+                   help="hand-wheel to road-wheel steering ratio [-] for the regulation's "
+                        "hand-wheel numbers (default: 16); fmvss126")
+    _add_format_flag(p)
+    p.add_argument("--plot", metavar="FILE.png", type=_plot_file,
+                   help="write the test's figure (with all: one file per test, the name "
+                        "after the stem) (default: none)")
+    _add_csv_flag(p, "the test's time series (SI units in the header; iso4138: its steps "
+                     "against a_y; with all: one file per test)")
+    p.set_defaults(func=_cmd_test)
+
+
 _COMMANDS = {"transient": _register_transient, "roads": _register_roads,
              "report": _register_report, "tires": _register_tires,
-             "margins": _register_margins}
+             "margins": _register_margins, "test": _register_test}
 
 
 def _build_parser() -> argparse.ArgumentParser:

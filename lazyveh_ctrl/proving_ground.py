@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .core.conventions import finite_or_none
+from .core.conventions import PROVING_GROUND_TESTS, finite_or_none
 from .core.model import GRAVITY, LINEAR_TIRE_A_Y
 from .errors import (
     CriticalSpeedError,
@@ -378,6 +378,14 @@ def step_steer(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, a_y: float = 4.0
     ramp; the response time is that minus :math:`T/2`, and tends to
     :math:`\tau\ln 10` for a true step. A car whose yaw rate responds like
     its chapter lag (eqs. 1.44-1.47) has a response time near it.
+
+    Examples
+    --------
+    >>> res = step_steer(Vehicle.from_preset("chapter"))
+    >>> round(res["response_time_r"], 3), round(res["overshoot_r"], 3), round(res["tau_r"], 4)
+    (0.235, 0.052, 0.0859)
+    >>> res.passed is None   # ISO 7401 has no verdict
+    True
     """
     test, standard = "iso7401-step", "ISO 7401:2011 step steer input (as we read it)"
     v = float(check_speed(v_x, "v_x", single=True))
@@ -884,7 +892,7 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
     cos_t = t_b + 1.0 / f + dwell
     checks = (t_b + 1.07, cos_t + 1.0, cos_t + 1.75)
     mans = []
-    for amp in amplitudes:
+    for amp, mult in zip(amplitudes, multiples, strict=True):
         t, dd = _dwell_steer(float(amp), t_b, f, dwell, points)
         extra = np.array([checks[0]]), np.array([amp * math.sin(2 * math.pi * f * 1.07)])
         tt = np.concatenate([[0.0], t, extra[0], checks[1:], [cos_t + 2.0]])
@@ -893,7 +901,7 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
         tt, dd = tt[order], dd[order]
         keep = np.concatenate([[True], np.diff(tt) > 1e-12])
         mans.append(Maneuver(tt[keep], np.full(int(keep.sum()), v), dd[keep],
-                             name=f"sine with dwell {amp:.4g} rad"))
+                             name=f"sine with dwell {mult:.4g}A"))
     try:
         resp = simulate(vehicle, mans, timepts=time_grid(mans, step), engine=engine)
     except DivergenceError as exc:
@@ -954,9 +962,10 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
                                curves=tuple(curves))
 
 
-#: The tests of :func:`run_test`, by name (the CLI's ``lazyveh-ctrl test NAME``).
-TESTS = {"iso7401-step": step_steer, "iso7401-sine": frequency_response,
-         "iso4138": steady_state_circle, "fmvss126": sine_with_dwell}
+#: The tests of :func:`run_test`, by name (the CLI's ``lazyveh-ctrl test NAME``), in the
+#: order of :data:`lazyveh_ctrl.core.conventions.PROVING_GROUND_TESTS`.
+TESTS = dict(zip(PROVING_GROUND_TESTS, (step_steer, frequency_response, steady_state_circle,
+                                        sine_with_dwell), strict=True))
 
 
 def run_test(name: str, vehicle: Vehicle, **options) -> ProvingGroundResult:

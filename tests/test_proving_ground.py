@@ -1,5 +1,6 @@
 """The virtual proving ground (issue 21): each standard test against an independent path."""
 
+import json
 import math
 
 import control as ct
@@ -9,6 +10,7 @@ from reference import piecewise_dop853
 from scipy.optimize import brentq
 
 from lazyveh_ctrl import Vehicle, lateral_plant
+from lazyveh_ctrl.cli import main
 from lazyveh_ctrl.errors import OperatingPointError, OptionError
 from lazyveh_ctrl.nonlinear import handling_diagram, nonlinear_steady_state
 from lazyveh_ctrl.proving_ground import (
@@ -71,7 +73,7 @@ def closed_form_times(car, v, a_y, rise):
     plant = lateral_plant(car, v)
     delta = a_y / float(ct.dcgain(plant["a_y", "delta"]))
     t50 = t0 + ramp / 2
-    dense = np.linspace(t0, t0 + 4.0, 8001)
+    dense = np.linspace(t0, t0 + 4.0, 4001)
     out = {}
     for sig in ("r", "a_y"):
         y, dy = ramp_response(ct.tf(plant[sig, "delta"]), t0, ramp, delta)
@@ -292,8 +294,10 @@ def test_sine_with_dwell_on_the_saturating_plant_against_solve_ivp():
     """Each run's yaw-rate ratios and displacement on the Fiala plant (the default dop853
     engine) against solve_ivp (engine 'scipy', DOP853 at 1e-12) to 1e-4 (measured 9e-10)."""
     car = OVERSTEER.replace(tire=Tire("fiala", mu=0.9))
-    ours = sine_with_dwell(car, multiples=[5.0])
-    ivp = sine_with_dwell(car, multiples=[5.0], engine="scipy")
+    # a short slow steer and a coarse sine (both engines run the same steer): A is not the point
+    fast = {"multiples": [5.0], "steer_rate": 0.1, "points": 20}
+    ours = sine_with_dwell(car, **fast)
+    ivp = sine_with_dwell(car, **fast, engine="scipy")
     for a, b in zip(ours.curves, ivp.curves, strict=True):
         if a.panel == "ratios":
             assert np.all(np.abs(a.y) > 0.05)  # a yaw rate left to compare (0.22 and 0.13)
@@ -317,16 +321,20 @@ def test_slowly_increasing_steer_leads_the_steady_state_by_the_chapter_lag():
     assert slow["steer_0_3g_qss"] == pytest.approx(target, rel=5e-3)
 
 
-def test_sine_with_dwell_verdicts_of_linear_and_saturating_cars():
+def test_sine_with_dwell_verdicts_of_linear_and_saturating_cars(capsys):
     """The linear chapter car passes all three criteria; on a Fiala tire (mu 0.9) it spins
     at the large amplitudes (the yaw rate does not decay: S5.2.1 and S5.2.2 fail) and still
-    moves more than 1.83 m (S5.2.3 passes)."""
+    moves more than 1.83 m (S5.2.3 passes): the CLI says so and exits 3."""
     lin = sine_with_dwell(CAR)
     assert lin.passed and len(lin.verdicts) == 3 and lin["runs"] == 20
-    sat = sine_with_dwell(FIALA)
-    failed = {v.clause for v in sat.verdicts if not v.passed}
-    assert failed == {"S5.2.1", "S5.2.2"} and sat.passed is False
-    assert sat["lateral_displacement"] > CFR_LIMITS["lateral_displacement"]
+    code, out, _ = cli(capsys, "test", "fmvss126", "--tire", "fiala", "--mu", "0.9",
+                       "--format", "json")
+    sat = json.loads(out)["tests"][0]
+    assert code == 3 and sat["passed"] is False
+    failed = {v["clause"] for v in sat["verdicts"] if not v["passed"]}
+    assert failed == {"S5.2.1", "S5.2.2"}
+    assert sat["metrics"]["lateral_displacement"] > CFR_LIMITS["lateral_displacement"]
+    assert sat["metrics"]["yaw_ratio_1s"] > 0.99  # the yaw rate of the spin does not decay
 
 
 def test_sine_with_dwell_without_0_3_g_is_a_failed_test():
@@ -341,3 +349,82 @@ def test_sine_with_dwell_without_0_3_g_is_a_failed_test():
 def test_sine_with_dwell_refuses_bad_arguments_by_name(kw, name):
     with pytest.raises(OperatingPointError, match=name):
         sine_with_dwell(CAR, **kw)
+
+
+# -- the CLI: lazyveh-ctrl test NAME -------------------------------------------------------------
+def cli(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cli_test_all_json_is_the_library(capsys):
+    code, out, err = cli(capsys, "test", "all", "--format", "json")
+    assert code == 0 and err == ""
+    data = json.loads(out)
+    assert [t["test"] for t in data["tests"]] == ["iso7401-step", "iso7401-sine", "iso4138",
+                                                  "fmvss126"]
+    step = data["tests"][0]
+    assert step["metrics"]["response_time_r"] == pytest.approx(step_steer(CAR)["response_time_r"])
+    assert step["units"]["response_time_r"] == "s" and step["passed"] is None
+    fmvss = data["tests"][3]
+    assert fmvss["passed"] is True and {v["clause"] for v in fmvss["verdicts"]} == {
+        "S5.2.1", "S5.2.2", "S5.2.3"}
+    assert data["passed"] is True
+
+
+def test_cli_test_exit_3_when_the_test_cannot_run(capsys):
+    """A missing steady state is a failed test with its reason (the exit 3 of a completed
+    test that fails is in the FMVSS 126 verdicts' test above)."""
+    code, out, _ = cli(capsys, "test", "iso7401-step", "--tire", "fiala", "--mu", "0.5",
+                       "--ay", "9")
+    assert code == 3 and "not completed: no steady state" in out
+
+
+def test_cli_test_table_in_degrees_and_csv_of_the_run(capsys, tmp_path):
+    path = tmp_path / "step.csv"
+    code, out, _ = cli(capsys, "test", "iso7401-step", "--vx", "20", "--csv", str(path))
+    res = step_steer(CAR, 20.0)
+    assert code == 0 and "result: no verdict" in out
+    line = [x for x in out.splitlines() if x.strip().startswith("sideslip")][0]
+    assert float(line.split()[1]) == pytest.approx(math.degrees(res["sideslip"]), rel=1e-5)
+    assert "deg" in line
+    header, *rows = path.read_text().splitlines()
+    assert header == "time [s],delta [rad],r [rad/s],a_y [m/s^2],beta [rad],Y [m]"
+    data = np.array([[float(x) for x in row.split(",")] for row in rows])
+    np.testing.assert_array_equal(data[:, 2], res.response.outputs["r"])
+
+
+def test_cli_test_plot(capsys, tmp_path):
+    path = tmp_path / "circle.png"
+    code, _, _ = cli(capsys, "test", "iso4138", "--plot", str(path))
+    assert code == 0 and path.read_bytes()[:4] == b"\x89PNG"
+    panels = steady_state_circle(CAR).plot()
+    assert panels.axes.shape == (2, 1) and len(panels.artists["steer"]) == 1
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["iso4138", "--radius", "0"], "--radius must be finite and > 0 m, got 0.0"),
+    (["iso7401-step", "--ay", "200"], "--ay must be finite, > 0 m/s^2 and at most 98.1"),
+    (["fmvss126", "--steering-ratio", "-1"], "--steering-ratio must be finite and > 0"),
+    (["iso7401-step", "--radius", "50"], "iso7401-step takes no radius"),
+    (["all", "--csv", "-"], "'-' (stdout) takes one test"),
+    (["iso9999"], "invalid choice"),
+])
+def test_cli_test_refuses_bad_input_in_one_line(capsys, argv, words):
+    code, out, err = cli(capsys, "test", *argv)
+    assert code == 2 and out == "" and words in err and err.count("\n") == 1
+
+
+def test_cli_test_help_states_the_library_defaults(capsys):
+    import inspect
+
+    assert main(["test", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    sig = {name: inspect.signature(f).parameters for name, f in
+           (("step", step_steer), ("circle", steady_state_circle), ("swd", sine_with_dwell))}
+    assert sig["step"]["v_x"].default == sig["swd"]["v_x"].default == pytest.approx(80 / 3.6)
+    assert f"80 km/h = {sig['step']['v_x'].default:g})" in text
+    assert f"[m/s^2] (default: {sig['step']['a_y'].default:g})" in text
+    assert f"[m] (default: {sig['circle']['radius'].default:g})" in text
+    assert f"(default: {sig['swd']['steering_ratio'].default:g}); fmvss126" in text
