@@ -599,60 +599,80 @@ def project(pieces: Pieces, px, py, s_lo=None, s_hi=None):
     return s.reshape(shape), d.reshape(shape), th.reshape(shape)
 
 
-def _frame_spiral(pieces, piece, s_ref, ex, ey, window, tol):
-    # project_frame on one clothoid: the road about s_ref is theta(u) = kappa u + c u^2/2,
-    # its points Q(u) from the Fresnel integrals (completing the square, as
-    # _fresnel_delta); the window's convexity from its ends (_convexity): convex, the
-    # one minimum by bracketed Newton (or an end); concave, an end; undecided, nan
-    k0, c, s0 = pieces.kappa0[piece], pieces.rate[piece], pieces.s0[piece]
-    kappa = k0 + c * (s_ref - s0)
-    root = np.sqrt(np.abs(c) / np.pi)
-    w0 = kappa / c
-    s_0, c_0 = fresnel(w0 * root)
-    phi0 = -0.5 * kappa * w0
-    rc, rs, sg = np.cos(phi0) / root, np.sin(phi0) / root, np.sign(c)
+def _curve_point(kappa, rate, u):
+    # point and heading of theta(u) = kappa u + rate u^2/2 from a frame's origin (heading
+    # 0): a line or arc by its chord, a clothoid by the Fresnel integrals (_fresnel_delta)
+    th = u * (kappa + 0.5 * rate * u)
+    x, y = np.empty(u.shape), np.empty(u.shape)
+    cl = rate != 0.0
+    i = np.flatnonzero(~cl)
+    if i.size:
+        half = 0.5 * kappa[i] * u[i]
+        chord = u[i] * np.sinc(half / np.pi)
+        x[i], y[i] = chord * np.cos(half), chord * np.sin(half)
+    i = np.flatnonzero(cl)
+    if i.size:
+        z = _fresnel_delta(np.zeros(i.size), kappa[i], rate[i], u[i])
+        x[i], y[i] = z.real, z.imag
+    return x, y, th
 
-    def point(u, i):
-        s_1, c_1 = fresnel((u + w0[i]) * root[i])
-        dc, ds = c_1 - c_0[i], sg[i] * (s_1 - s_0[i])
-        th = u * (kappa[i] + 0.5 * c[i] * u)
-        return rc[i] * dc - rs[i] * ds, rs[i] * dc + rc[i] * ds, th
 
-    every = np.arange(ex.size)
-    a, b = (_ends(ex, ey, x, y, np.cos(th), np.sin(th))
-            for x, y, th in (point(np.full(ex.size, u), every) for u in (-window, window)))
-    shape, _ = _convexity(pieces, piece, s_ref - window, s_ref + window, a, b)
-    u = np.where(b[0] < a[0], window, -window)
-    u[shape == 0] = np.nan
-    i = np.flatnonzero((shape == 1) & (a[1] < 0.0) & (b[1] > 0.0))
-    lo, hi = np.full(i.size, -window), np.full(i.size, window)
+def _curve_convexity(ka, kb, ln, a, b):
+    # _convexity's test with the curvatures at the ends given: -1 concave, 1 convex, 0
+    ra, rb = np.sqrt(a[0]), np.sqrt(b[0])
+    spread = 0.25 * np.maximum(np.abs(ka), np.abs(kb)) * (ra + rb + ln) * ln
+    dm = 0.5 * (a[2] + b[2])
+    c1, c2, c3, c4 = ka * (dm - spread), ka * (dm + spread), kb * (dm - spread), kb * (dm + spread)
+    hi = np.maximum(np.maximum(c1, c2), np.maximum(c3, c4))
+    lo = np.minimum(np.minimum(c1, c2), np.minimum(c3, c4))
+    return np.where(hi < 1.0, 1, np.where(lo > 1.0, -1, 0))
+
+
+def _nearest_on_curve(ex, ey, kappa, rate, ua, ub, tol):
+    # u of the nearest point to (ex, ey) of theta(u) = kappa u + rate u^2/2 over [ua, ub]
+    # (ua <= 0 <= ub; a line or arc turning less than pi each side): a line or arc in
+    # closed form; a clothoid by its convexity from the ends: convex, the one minimum by
+    # bracketed Newton (or an end); concave, an end; undecided, nan
+    a = _ends(ex, ey, *_curve_end(kappa, rate, ua))
+    b = _ends(ex, ey, *_curve_end(kappa, rate, ub))
+    u = np.where(b[0] < a[0], ub, ua)
+    cl = rate != 0.0
+    i = np.flatnonzero(~cl & (np.abs(kappa) > _LINE_KAPPA))
+    if i.size:
+        uc = np.arctan2(kappa[i] * ex[i], 1.0 - kappa[i] * ey[i]) / kappa[i]
+        u[i] = np.where((uc >= ua[i]) & (uc <= ub[i]), uc, u[i])
+    i = np.flatnonzero(~cl & (np.abs(kappa) <= _LINE_KAPPA))
+    u[i] = np.clip(ex[i], ua[i], ub[i])
+    if not cl.any():
+        return u
+    shape = _curve_convexity(kappa + rate * ua, kappa + rate * ub, ub - ua, a, b)
+    u[cl & (shape == 0)] = np.nan
+    i = np.flatnonzero(cl & (shape == 1) & (a[1] < 0.0) & (b[1] > 0.0))
+    lo, hi = ua[i].copy(), ub[i].copy()
     ur = lo + (hi - lo) * (a[1][i] / (a[1][i] - b[1][i]))
     active = np.arange(i.size)
     for _ in range(_NEWTON_STEPS):
-        ua, ia = ur[active], i[active]
-        x, y, th = point(ua, ia)
-        _, f, d = _ends(ex[ia], ey[ia], x, y, np.cos(th), np.sin(th))
-        la = np.where(f < 0.0, ua, lo[active])
-        ha = np.where(f > 0.0, ua, hi[active])
-        lo[active], hi[active] = la, ha
-        fp = 1.0 - (kappa[ia] + c[ia] * ua) * d
-        new = ua - f / np.where(fp > 0.0, fp, 1.0)
-        new = np.where((fp > 0.0) & (new >= la) & (new <= ha), new, 0.5 * (la + ha))
-        done = (np.abs(new - ua) <= tol) | (f == 0.0)
-        ur[active] = np.where(f == 0.0, ua, new)
-        active = active[~done]
         if active.size == 0:
             break
+        uu, ia = ur[active], i[active]
+        x, y, th = _curve_point(kappa[ia], rate[ia], uu)
+        _, f, d = _ends(ex[ia], ey[ia], x, y, np.cos(th), np.sin(th))
+        la = np.where(f < 0.0, uu, lo[active])
+        ha = np.where(f > 0.0, uu, hi[active])
+        lo[active], hi[active] = la, ha
+        fp = 1.0 - (kappa[ia] + rate[ia] * uu) * d
+        new = uu - f / np.where(fp > 0.0, fp, 1.0)
+        new = np.where((fp > 0.0) & (new >= la) & (new <= ha), new, 0.5 * (la + ha))
+        done = (np.abs(new - uu) <= tol) | (f == 0.0)
+        ur[active] = np.where(f == 0.0, uu, new)
+        active = active[~done]
     u[i] = ur
-    # the foot's offset (the signed distance at a window's end) and heading
-    d, phi = np.full(u.size, np.nan), np.full(u.size, np.nan)
-    ok = np.flatnonzero(np.isfinite(u))
-    x, y, th = point(u[ok], ok)
-    g, _, d_ok = _ends(ex[ok], ey[ok], x, y, np.cos(th), np.sin(th))
-    end = np.abs(u[ok]) == window
-    d_ok[end] = np.where(d_ok[end] < 0.0, -1.0, 1.0) * np.sqrt(g[end])
-    d[ok], phi[ok] = d_ok, th
-    return u, d, phi
+    return u
+
+
+def _curve_end(kappa, rate, u):
+    x, y, th = _curve_point(kappa, rate, u)
+    return x, y, np.cos(th), np.sin(th)
 
 
 def project_frame(pieces: Pieces, s_ref, e_x, e_y, window=WINDOW, frame=None):
@@ -685,8 +705,14 @@ def project_frame(pieces: Pieces, s_ref, e_x, e_y, window=WINDOW, frame=None):
     \mapsto (\sin\kappa\sigma, 1 - \cos\kappa\sigma)/\kappa`, its nearest point
     to :math:`(e_x, e_y)` at :math:`\kappa\sigma^* = \operatorname{atan2}(\kappa e_x,
     1 - \kappa e_y)`, that one if :math:`|\sigma^*| \le w`, else the window's end
-    nearer to it on the circle. Elsewhere the points are placed in the plane
-    and projected by :func:`project`.
+    on the side of :math:`e_x`. Where it lies on at most two pieces (the end
+    tangents count), each part is solved in a frame of its own (at ``s_ref``
+    on its piece, at the join on the other): a line or arc in closed form, a
+    clothoid :math:`\theta(\sigma) = \kappa\sigma + c\sigma^2/2` from the Fresnel
+    integrals with :func:`project`'s convexity bound on the whole part (a
+    bracketed Newton where convex, an end where concave), and the nearer
+    part wins. The rest (an undecided clothoid part, three pieces, a tight
+    loop) is placed in the plane and projected by :func:`project`.
     """
     s_ref, e_x, e_y = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (s_ref, e_x, e_y)))
     shape = e_x.shape
@@ -699,25 +725,73 @@ def project_frame(pieces: Pieces, s_ref, e_x, e_y, window=WINDOW, frame=None):
     # one line or arc turning less than half a circle over the window
     one = (e == e_hi) & ~el.clothoid[e] & (np.abs(el.kappa[e]) * window < 0.5 * np.pi)
     s, d, th = np.empty(e_x.size), np.empty(e_x.size), np.empty(e_x.size)
-    # or one clothoid (sub-pieces are project's cut only) on its Fresnel path
-    piece = el.piece[e]
-    spiral = np.flatnonzero(~one & el.clothoid[e] & el.clothoid[e_hi] & (el.piece[e_hi] == piece))
-    if spiral.size:
-        ps = piece[spiral]
-        spiral = spiral[_fresnel_is_exact(pieces.kappa0[ps] + pieces.rate[ps] * (
-            lo[spiral] - pieces.s0[ps]), pieces.rate[ps], 2.0 * window)]
-    u_sp = np.full(e_x.size, np.nan)
     if frame is not None:
         frame = [np.broadcast_to(np.asarray(v, dtype=float), shape).ravel() for v in frame]
-    if spiral.size:
-        total = float(pieces.s0[-1] + pieces.length[-1])
-        u, d_sp, phi = _frame_spiral(pieces, piece[spiral], s_ref[spiral], e_x[spiral],
-                                     e_y[spiral], window, 1e-12 * max(total, 1.0))
-        u_sp[spiral] = u
-        th_sp = (evaluate(pieces, s_ref[spiral])[2] if frame is None else frame[2][spiral])
-        s[spiral] = np.where(u == window, hi[spiral],
-                             np.where(u == -window, lo[spiral], s_ref[spiral] + u))
-        d[spiral], th[spiral] = d_sp, th_sp + phi
+    # else the window over at most two pieces (the end tangents count as pieces -1 and n),
+    # each solved in a frame of its own: at s_ref on s_ref's piece, at the join on the
+    # other; a clothoid on its Fresnel path, a line or arc turning less than pi each side
+    n = pieces.s0.size
+    total = float(pieces.s0[-1] + pieces.length[-1])
+    virt = np.where(e == 0, -1, np.where(e == el.sa.size - 1, n, el.piece[e]))
+    virt_hi = np.where(e_hi == 0, -1, np.where(e_hi == el.sa.size - 1, n, el.piece[e_hi]))
+    kv = np.concatenate(([0.0], pieces.kappa0, [0.0]))
+    cv = np.concatenate(([0.0], pieces.rate, [0.0]))
+    s0v = np.concatenate(([0.0], pieces.s0, [total]))
+    okv = (cv == 0.0) & (np.abs(kv) * 2.0 * window < np.pi)
+    okv[1:-1] |= (cv[1:-1] != 0.0) & _fresnel_is_exact(pieces.kappa0, pieces.rate,
+                                                        pieces.length)
+    two = np.flatnonzero(~one & (virt_hi - virt <= 1) & okv[virt + 1] & okv[virt_hi + 1])
+    u_sp = np.full(e_x.size, np.nan)
+    if two.size:
+        tol = 1e-12 * max(total, 1.0)
+        va, vb, sr, ex, ey = virt[two], virt_hi[two], s_ref[two], e_x[two], e_y[two]
+        s_j = np.where(va == vb, np.inf, s0v[vb + 1])  # the join (none: inf)
+        own = np.where(sr < s_j, va, vb) + 1
+        k_own = kv[own] + cv[own] * (sr - s0v[own])
+        w_lo, w_hi = np.full(two.size, -window), np.full(two.size, window)
+        # s_ref's part
+        a_side = sr < s_j
+        ua = np.where(a_side, w_lo, np.minimum(s_j - sr, 0.0))
+        ub = np.where(a_side, np.minimum(s_j - sr, window), w_hi)
+        u1 = _nearest_on_curve(ex, ey, k_own, cv[own], ua, ub, tol)
+        x1, y1, t1 = _curve_point(k_own, cv[own], np.where(np.isnan(u1), 0.0, u1))
+        g1 = (x1 - ex) ** 2 + (y1 - ey) ** 2
+        s1 = np.where(u1 == -window, lo[two], np.where(u1 == window, hi[two], sr + u1))
+        u_sp[two], phi, x_f, y_f = u1, t1, x1, y1
+        s_f = s1
+        j = np.flatnonzero(np.isfinite(s_j))
+        if j.size:
+            # the other part, in the frame at the join
+            jo = np.where(a_side[j], vb[j], va[j]) + 1
+            xj, yj, tj = _curve_point(k_own[j], cv[own[j]], s_j[j] - sr[j])
+            cj, sj = np.cos(tj), np.sin(tj)
+            qx = (ex[j] - xj) * cj + (ey[j] - yj) * sj
+            qy = (ey[j] - yj) * cj - (ex[j] - xj) * sj
+            k_oth = kv[jo] + cv[jo] * (s_j[j] - s0v[jo])
+            ua2 = np.where(a_side[j], 0.0, lo[two][j] - s_j[j])
+            ub2 = np.where(a_side[j], hi[two][j] - s_j[j], 0.0)
+            u2 = _nearest_on_curve(qx, qy, k_oth, cv[jo], ua2, ub2, tol)
+            x2, y2, t2 = _curve_point(k_oth, cv[jo], np.where(np.isnan(u2), 0.0, u2))
+            g2 = (x2 - qx) ** 2 + (y2 - qy) ** 2
+            # the nearer part; a tie to the smaller s
+            better = (g2 < g1[j]) | ((g2 == g1[j]) & ~a_side[j])
+            better &= np.isfinite(u1[j])
+            m = j[better]
+            b2 = np.flatnonzero(better)
+            s2 = np.where(u2 == ua2, np.where(a_side[j], s_j[j], lo[two][j]),
+                          np.where(u2 == ub2, np.where(a_side[j], hi[two][j], s_j[j]),
+                                   s_j[j] + u2))
+            s_f[m] = s2[b2]
+            phi[m] = tj[b2] + t2[b2]
+            # the foot in s_ref's frame
+            x_f[m] = xj[b2] + x2[b2] * cj[b2] - y2[b2] * sj[b2]
+            y_f[m] = yj[b2] + x2[b2] * sj[b2] + y2[b2] * cj[b2]
+            u_sp[two[j]] = np.where(np.isnan(u2), np.nan, u_sp[two[j]])
+        g_f, _, d_f = _ends(ex, ey, x_f, y_f, np.cos(phi), np.sin(phi))
+        end = (s_f == lo[two]) | (s_f == hi[two])
+        d_f[end] = np.where(d_f[end] < 0.0, -1.0, 1.0) * np.sqrt(g_f[end])
+        th0 = evaluate(pieces, sr)[2] if frame is None else frame[2][two]
+        s[two], d[two], th[two] = s_f, d_f, th0 + phi
     rest = np.flatnonzero(~one & np.isnan(u_sp))
     if rest.size:
         sr = s_ref[rest]
