@@ -12,8 +12,9 @@ closed-loop kernel, twice in the same run:
 
 It prints both wall times and their ratio (goal: the profile at most 2x the
 constant speed), the grid sizes, and the worst cross-track errors to all their
-digits. Then the varying-v_x batch of ``simulate`` (the chapter's speed ramp on
-the same draw), the case whose per-car step matrices cost the most.
+digits. Then ``sweep('simulate')`` of the same draw on the chapter's speed ramp
+against the same steer at the ramp's mean speed (the ratio: goal at most 2x), and
+``issue19_varying_batch``, issue 19's row: the kernel on all states.
 
     python benchmarks/speed_profile.py [--n 10000] [--workers 2]
 """
@@ -25,7 +26,16 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from lazyveh_ctrl import Vehicle, follow_road, maneuvers, roads, speed_profile, steering, sweep
+from lazyveh_ctrl import (
+    Maneuver,
+    Vehicle,
+    follow_road,
+    maneuvers,
+    roads,
+    speed_profile,
+    steering,
+    sweep,
+)
 
 SPREAD = {"cornering_stiffness_front": 0.2, "cornering_stiffness_rear": 0.2, "mass": 0.1,
           "yaw_inertia": 0.1}
@@ -149,8 +159,13 @@ def main():
         print(f"{name:9s} cross-track error [m]: worst {float(np.max(e))!r}, "
               f"p95 {float(np.percentile(e, 95))!r}")
     ramp = maneuvers.chapter_speed_ramp(car)
+    mean = float(np.trapezoid(ramp.v_x, ramp.time) / (ramp.time[-1] - ramp.time[0]))
+    held = Maneuver(ramp.time, np.full(ramp.time.size, mean), ramp.delta, name="held")
     _, t_s = _timed_sweep(car, args, study="simulate", maneuver=ramp)
-    print(f"simulate, varying v_x ({ramp.name}): {t_s:.2f} s ({1e3 * t_s / args.n:.3f} ms/car)")
+    _, t_h = _timed_sweep(car, args, study="simulate", maneuver=held)
+    print(f"sweep('simulate'), varying v_x ({ramp.name}): {t_s:.2f} s "
+          f"({1e3 * t_s / args.n:.3f} ms/car); the same steer at a constant {mean:.2f} m/s: "
+          f"{t_h:.2f} s; ratio {t_s / t_h:.2f}x (goal <= 2x; issue19_varying_batch: the kernel)")
 
 
 if __name__ == "__main__":
