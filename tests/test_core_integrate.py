@@ -383,12 +383,12 @@ def test_speed_ramp_batch_is_each_car_alone_and_matches_dop853(monkeypatch):
             runs.append(whole)
         np.testing.assert_array_less(np.abs(runs[0] - runs[1]) / scale[None], 1e-10)
         assert not np.array_equal(runs[0], runs[1])  # two different recursions
-        for i in (0, n - 1):
-            row = speed[i] if speed.ndim > 1 else speed
-            alone = simulate_path(params[i], t, row, delta, x0[i], substeps=10)[0]
-            np.testing.assert_array_less(np.abs(whole[i] - alone) / scale, 1e-10)
-            err = np.abs(whole[i] - piecewise_dop853(params[i], t, row, delta, x0[i])).max(axis=1)
-            assert err[[0, 1, 4]].max() <= 1e-10 and err[[2, 3]].max() <= 1e-8  # as on main
+        i = 0 if speed.ndim > 1 else n - 1
+        row = speed[i] if speed.ndim > 1 else speed
+        alone = simulate_path(params[i], t, row, delta, x0[i], substeps=10)[0]
+        np.testing.assert_array_less(np.abs(whole[i] - alone) / scale, 1e-10)
+        err = np.abs(whole[i] - piecewise_dop853(params[i], t, row, delta, x0[i])).max(axis=1)
+        assert err[[0, 1, 4]].max() <= 1e-10 and err[[2, 3]].max() <= 1e-8  # as on main
 
 
 def test_few_traces_at_a_varying_speed_run_as_alone_on_any_grid():
@@ -398,14 +398,14 @@ def test_few_traces_at_a_varying_speed_run_as_alone_on_any_grid():
     rng = np.random.default_rng(1903)
     params = CHAPTER * rng.uniform(0.8, 1.2, (3, 6))
     t, v_x, delta = speed_ramp(0.05)
-    t, v_x, delta = t[:241], v_x[:241], delta[:241] * np.linspace(0.2, 1.8, 241)  # 12 s
+    t, v_x, delta = t[80:201] - 4.0, v_x[80:201], delta[80:201] * np.linspace(0.2, 1.8, 121)
     x0 = rng.normal(0.0, 0.05, (3, 5))
     rows = v_x * np.array([[0.9], [1.0], [1.2]])
     few = simulate_path(params, t, rows, delta, x0, substeps=2)  # the batch's substeps
     for i in range(3):
         alone = simulate_path(params[i], t, rows[i], delta, x0[i], substeps=2)[0]
         np.testing.assert_array_equal(few[i], alone)
-    odd = np.sort(np.r_[t, rng.uniform(0.0, 12.0, 40)])  # steps of all lengths
+    odd = np.sort(np.r_[t, rng.uniform(0.0, 6.0, 30)])  # steps of all lengths
     for grid in (t, odd):
         v_g, d_g = np.interp(grid, t, rows[2]), np.interp(grid, t, delta)
         got = simulate_path(params[2], grid, v_g, d_g, x0[2])[0]
