@@ -546,11 +546,9 @@ def frequency_response(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, a_y: flo
         raise OperatingPointError(f"points_per_period must be an integer from 8 to 1000, got "
                                   f"{points_per_period!r}", argument="points_per_period")
     cond = {"v_x": v, "a_y": a}
-    v_c = float(critical_speeds(vehicle.params))
-    if not below_critical(v, v_c):
-        return _not_completed(test, standard, vehicle, cond,
-                              f"no steady state: v_x = {v:.6g} m/s is at or above the "
-                              f"critical speed {v_c:.6g} m/s")
+    ss = _steady_state(vehicle, v, a_y=a)  # the amplitude's a_y held in a steady turn
+    if isinstance(ss, str):
+        return _not_completed(test, standard, vehicle, cond, ss)
     plant = lateral_plant(vehicle, v)[["r", "a_y"], "delta"]
     gain0 = np.asarray(ct.dcgain(plant), dtype=float).ravel()
     amplitude = a / gain0[1]

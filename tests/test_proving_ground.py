@@ -206,6 +206,12 @@ def test_frequency_response_metrics_from_the_transfer_function():
     assert math.isnan(res["resonance_frequency_a_y"]) and res["peak_ratio_a_y"] == 1.0
 
 
+def test_frequency_response_without_a_steady_state_is_a_failed_test():
+    res = frequency_response(CAR.replace(tire=Tire("fiala", mu=0.3)))
+    assert not res.completed and "beyond the limit" in res.reason
+    assert "critical speed" in frequency_response(OVERSTEER, 30.0).reason
+
+
 @pytest.mark.parametrize("kw, name", [({"frequencies": [0.5, 20.0]}, "frequencies"),
                                       ({"frequencies": []}, "frequencies"),
                                       ({"points_per_period": 4}, "points_per_period"),
