@@ -308,3 +308,12 @@ def test_engine_control_runs_the_pade_actuator_and_agrees_with_the_kernel():
                       solve_ivp_kwargs={"rtol": 1e-7, "atol": 1e-7}, **kw)
     assert np.max(np.abs(ctl.response.outputs["Y"] - fast.response.outputs["Y"])) < 1e-5
     assert np.max(np.abs(ctl.delta - fast.delta)) < 1e-4 < np.max(np.abs(fast.delta))
+
+
+def test_a_design_that_knows_an_actuator_keeps_its_model_on_an_ideal_plant():
+    road = roads.Road.from_preset("lane-change")
+    design = steering.lqr_schedule(CAR, actuator=LAZY)
+    run = follow_road(CAR, road, 15.0, law="inverse", feedback="lqr", design=design)
+    ideal = follow_road(CAR, road, 15.0, law="inverse", feedback="lqr")
+    assert run.actuator is None and not np.array_equal(run.delta, ideal.delta)
+    assert run.max_cross_track_error < 0.05

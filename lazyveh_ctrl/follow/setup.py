@@ -366,15 +366,16 @@ def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOption
         if design is not None and design.model_states:
             m = design.actuator_model()
             model = (m.A, m.B[:, 0], gain[4:])
-        stages = None
-        if not act.ideal:
+        stages = probe = None
+        # the actuator, or the LQR's own model of one (a design that knows an actuator)
+        staged = not act.ideal or model is not None
+        if staged:
             # the actuator's rates and delay set the substeps too
             probe = dataclasses.replace(closedloop.actuator_stages(
                 t, 1, tau_s=act.tau_s, model=model, delta_ff=ff.delta), T_d=act.T_d)
         substeps = closedloop.stable_substeps(_all_params(vehicle, plant), v, k_e, t,
-                                              int(opts.substeps),
-                                              actuator=None if act.ideal else probe)
-        if not act.ideal:
+                                              int(opts.substeps), actuator=probe)
+        if staged:
             stages = closedloop.actuator_stages(
                 t, substeps, T_d=act.T_d, tau_s=act.tau_s, delta_max=act.delta_max,
                 delta_rate_max=act.delta_rate_max, model=model, delta_ff=ff.delta,
@@ -463,6 +464,9 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
     t = _timepts(road, profile, opts.dt, shift, _n_plants(plant))
     design = opts.design or steering.lqr_schedule(vehicle, bryson=opts.bryson) \
         if opts.feedback == "lqr" else None
+    if design is not None and design.model_states:
+        raise OptionError("an LQR designed with an actuator runs at a constant speed; along a "
+                          "speed profile give a design on the path errors alone")
     substeps = int(opts.substeps)
     while True:
         tf = closedloop.stage_times(t, substeps)
