@@ -92,6 +92,11 @@ def random_vehicles(rng, n, spread=0.2, base=None):
 
 
 _REPORT_MODULES = {"test_report", "test_report_car"}
+# What derives the bicycle model with sympy (``symbolic.derive``: about 1.4 CPU-s
+# the first time in a process, cached after) runs on one worker, which derives it once.
+_SYMPY_MODULES = {"test_symbolic", "test_tires"}
+_SYMPY_TESTS = {"test_example_runs[symbolic_derivation.py]",
+                "test_docstring_examples[lazyveh_ctrl.symbolic]"}
 
 
 def pytest_collection_modifyitems(config, items):
@@ -102,7 +107,8 @@ def pytest_collection_modifyitems(config, items):
     computed twice. With ``--dist loadgroup`` (pyproject's addopts) the tests of one
     ``xdist_group`` go to one worker; the others are spread one by one. The report's
     test modules join the quick report's group: their module fixtures and the chapter
-    car's studies, which the library runs once per process, are shared there.
+    car's studies, which the library runs once per process, are shared there. The
+    tests that derive the model with sympy share one worker too (a process cache).
     """
     for item in items:
         defs = getattr(getattr(item, "_fixtureinfo", None), "name2fixturedefs", {})
@@ -113,6 +119,8 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.xdist_group("quick_report"))
         elif "fresh_python" in defs:  # one worker starts the servers
             item.add_marker(pytest.mark.xdist_group("fresh_python"))
+        elif item.module.__name__ in _SYMPY_MODULES or item.name in _SYMPY_TESTS:
+            item.add_marker(pytest.mark.xdist_group("sympy"))
         elif "module" in scopes or "session" in scopes:
             item.add_marker(pytest.mark.xdist_group(item.module.__name__))
 
