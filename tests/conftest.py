@@ -53,6 +53,84 @@ settings.register_profile("lazyveh", derandomize=True, deadline=None, max_exampl
 settings.load_profile("lazyveh")
 
 
+# -- the test modules' assertion rewriting, done once for all xdist workers ------------
+# pytest rewrites the asserts of each test module it imports (about 2 CPU-s for this
+# folder) and caches the result in a .pyc, except under PYTHONDONTWRITEBYTECODE, when
+# every worker rewrites every module again. Here the controller makes one folder per
+# run (removed at its end); each worker reads a module's rewritten code from it when
+# another worker has put it there, and puts there what it rewrites. The second worker
+# starts from the other end of the list, so the two meet in the middle. The code is
+# pytest's own (its rewriter, its checked-hash .pyc format): what runs is the same.
+_SHARED_PYC = "LAZYVEH_TESTS_REWRITTEN"
+_TESTS = os.path.dirname(os.path.abspath(__file__))
+
+
+def _rewriter():
+    """pytest's rewrite module if it has what the sharing uses, else None."""
+    try:
+        from _pytest.assertion import rewrite
+    except ImportError:  # pragma: no cover - another pytest
+        return None
+    names = ("get_cache_dir", "_rewrite_test", "_write_pyc_fp", "PYC_TAIL")
+    return rewrite if all(hasattr(rewrite, n) for n in names) else None
+
+
+def _share_rewritten_modules(config, folder: str) -> None:
+    """In an xdist worker: read and write rewritten test modules in ``folder``."""
+    from pathlib import Path
+
+    rewrite = _rewriter()
+    if rewrite is None or config.getoption("assertmode") != "rewrite":
+        return
+    shared = Path(folder)
+    own_cache_dir, rewrite_test = rewrite.get_cache_dir, rewrite._rewrite_test
+
+    def ours(path) -> bool:
+        return os.path.dirname(os.path.abspath(path)) == _TESTS
+
+    def pyc(path) -> Path:
+        return shared / (Path(path).name[:-3] + rewrite.PYC_TAIL)
+
+    def cache_dir(path):
+        return shared if ours(path) else own_cache_dir(path)
+
+    def rewrite_and_share(path, config):
+        source_hash, co = rewrite_test(path, config)
+        if ours(path):  # written whole, then renamed: a reader sees all of it or none
+            part = f"{pyc(path)}.{os.getpid()}"
+            with open(part, "wb") as f:
+                rewrite._write_pyc_fp(f, source_hash, co)
+            os.replace(part, pyc(path))
+        return source_hash, co
+
+    rewrite.get_cache_dir, rewrite._rewrite_test = cache_dir, rewrite_and_share
+    if config.workerinput.get("workerid") == "gw1":
+        for path in sorted(Path(_TESTS).glob("test_*.py"), reverse=True):
+            if pyc(path).exists():  # the first worker got here from the other end
+                break
+            rewrite_and_share(path, config)
+
+
+def pytest_configure(config):
+    if hasattr(config, "workerinput"):  # an xdist worker
+        if os.environ.get(_SHARED_PYC):
+            _share_rewritten_modules(config, os.environ[_SHARED_PYC])
+    elif isinstance(workers := config.getoption("numprocesses", 0), int) and workers > 1 \
+            and sys.dont_write_bytecode and _rewriter() is not None:
+        import tempfile
+
+        os.environ[_SHARED_PYC] = config._lazyveh_pyc = tempfile.mkdtemp(prefix="lazyveh-pyc-")
+
+
+def pytest_unconfigure(config):
+    folder = getattr(config, "_lazyveh_pyc", None)
+    if folder:
+        import shutil
+
+        shutil.rmtree(folder, ignore_errors=True)
+        os.environ.pop(_SHARED_PYC, None)
+
+
 def pytest_collection_finish(session):
     """Move what the collection built into the collector's permanent generation.
 
