@@ -21,11 +21,14 @@ To run on a real Dask cluster, pass its executor::
 
     from dask.distributed import Client
     client = Client("tcp://scheduler:8786")
-    res = sweep("follow", car, spread=spread, n=10_000, seed=1,
-                executor=client.get_executor(), chunk_size=500, road=road,
+    res = sweep("follow", car, spread=spread, n=100_000, seed=1,
+                executor=client.get_executor(), chunk_size=5000, road=road,
                 v_x=22.0, law="inverse", feedback="lqr")
 
-The workers need ``lazyveh-ctrl`` installed in the same version.
+The workers need ``lazyveh-ctrl`` installed in the same version. Chunks of a
+few thousand cars: each chunk pays about 0.7 CPU-s for the kernel's time loop
+whatever its size (the tutorial "Robustness sweeps on a Dask cluster" has the
+measured costs).
 """
 
 import argparse
