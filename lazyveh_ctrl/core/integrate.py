@@ -1346,15 +1346,18 @@ def _simulate_scan(tab, p, vx, de, x0, h, keep, out):
 def _simulate_one(p, vx, de, x0, h, keep, out):
     r"""One trace at constant ``v_x`` on a uniform grid: the step recursion, into ``out``.
 
-    One exact step map (:func:`_step_maps`) and the recursion over the steps
-    as one unit lower-triangular banded solve (LAPACK ``dtbtrs``: forward
-    substitution, the sequential recursion's rounding) for ``(v_y, r)``, then
+    One exact step map (``expm`` of the generator, :func:`_generator`) and the
+    recursion over the steps as one unit lower-triangular banded solve (LAPACK
+    ``dtbtrs``: forward substitution, the sequential recursion's rounding) for
+    ``(v_y, r)``, then
     ``psi`` by a running sum and ``X, Y`` by :func:`_positions_uniform`.
     For one trace this costs O(n_f) small operations; the blocked scan's
     tables and its (2 block, n_f) input matrix are for batches.
     """
     n_f = de.shape[1]
-    step = _step_maps(p, vx[:, 0], vx[:, 0], np.array([h]))[0, :3]  # rows v_y, r, psi
+    # the exact step map expm(h L(v_x)) (the constant-speed Magnus step of _step_maps); for
+    # one 5x5 generator scipy's expm is several times cheaper than the vectorised Taylor sums
+    step = expm(h * _generator(p, vx[:, 0])[0])[:3]  # rows v_y, r, psi
     (a00, a01, _, b00, b01), (a10, a11, _, b10, b11), (c0, c1, _, e0, e1) = step.tolist()
     d, slope = de[0, :-1], np.diff(de[0]) / h
     # L x = rhs with x = (v_y, r) interleaved: x_(k+1) - A x_k = B u_k; band storage
