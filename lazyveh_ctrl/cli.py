@@ -1686,6 +1686,9 @@ def _cmd_test(args):
                          _suffixed(args.plot, res.test, many))
         if args.csv and res.completed:
             _write_csv(_suffixed(args.csv, res.test, many), _test_columns(res))
+        elif args.csv == STDOUT:  # no table to say it: the reason on stderr
+            print(f"lazyveh-ctrl: {res.test} not completed: {_one_line(res.reason)}",
+                  file=sys.stderr)
     failed = any(res.passed is False for res in results)
     if args.format == "json":
         _print_json({"vehicle": car.to_dict(), "tests": [r.to_dict() for r in results],

@@ -690,6 +690,11 @@ def steady_state_circle(vehicle: Vehicle, radius: float = 100.0, *, a_y_step: fl
     v = np.sqrt(a * r_c)
     v_c = float(critical_speeds(vehicle.params))
     ok = below_critical(v, v_c)
+    if ok.sum() < 3:
+        return _not_completed(test, standard, vehicle, cond,
+                              f"the car holds the circle for fewer than 3 steps: from a_y = "
+                              f"{a[int(ok.sum())]:.6g} m/s^2 on the speed is at or above the "
+                              f"critical speed {v_c:.6g} m/s")
     ss = nonlinear_steady_state(vehicle, v[ok], a_y=a[ok])
     held = int(np.argmin(ss.stable)) if not np.all(ss.stable) else int(ok.sum())
     if held < ok.size:

@@ -251,6 +251,18 @@ def test_circle_gradient_of_a_saturating_tire_is_the_handling_diagram():
     assert "limit" in res.notes[0]
 
 
+def test_circle_ends_at_the_critical_speed_of_the_linear_oversteer_car():
+    """On a 20 m circle the linear oversteer car reaches its critical speed (27.39 m/s) at
+    a_y = v_c^2 / R = 37.5 m/s^2: the last step held is below it; on a 400 m circle that
+    leaves fewer than 3 steps: a failed test with its reason."""
+    res = steady_state_circle(OVERSTEER, radius=20.0, a_y_max=40.0)
+    v_c = math.sqrt(-1 / OVERSTEER.stability_factor)
+    assert res["a_y_held"] == pytest.approx(37.4) and res["a_y_held"] < v_c**2 / 20.0
+    assert "critical speed" in res.notes[0]
+    few = steady_state_circle(OVERSTEER, radius=400.0, a_y_step=1.0)
+    assert not few.completed and "critical speed" in few.reason
+
+
 def test_circle_of_an_oversteer_car_ends_where_its_steady_state_turns_unstable():
     res = steady_state_circle(OVERSTEER.replace(tire=Tire("fiala", mu=0.9)))
     assert res["understeer_gradient"] < 0 and res["a_y_held"] < 0.6 * res["a_y_limit"]
