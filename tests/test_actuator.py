@@ -158,9 +158,13 @@ WORN = CAR.replace(cornering_stiffness_front=1.2 * CAR.cornering_stiffness_front
                    cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
 
 
+#: The first half of the lane-change preset: line, clothoids 0 -> 0.02 -> 0 1/m.
+HALF_LANE_CHANGE = roads.Road([roads.Line(5.0), roads.Clothoid(10.0, 0.0, 0.02),
+                               roads.Clothoid(10.0, 0.02, 0.0)], name="half a lane change")
+
+
 def test_kernel_with_the_actuator_runs_a_batch_as_each_car_alone_bit_for_bit():
-    road = roads.Road([roads.Line(5.0), roads.Clothoid(10.0, 0.0, 0.02),
-                       roads.Clothoid(10.0, 0.02, 0.0)], name="half a lane change")
+    road = HALF_LANE_CHANGE
     act = Actuator(T_d=0.2, tau_s=0.1, delta_max=0.03, delta_rate_max=0.1)
     batch = follow_road(CAR, road, 22.0, law="inverse", feedback="lqr", actuator=act,
                         plant=[CAR, WORN], check=False)
@@ -182,7 +186,7 @@ def test_the_delayed_lagged_actuator_against_solve_ivp_with_the_delayed_command_
     samples, and the law's command before the run), so its delayed value is a
     function of time; the pieces end at its kinks.
     """
-    road = roads.Road.from_preset("lane-change")
+    road = HALF_LANE_CHANGE
     v = 15.0
     res = follow_road(CAR, road, v, law="inverse", actuator=LAZY)
     t = res.time
