@@ -321,3 +321,16 @@ def test_a_design_that_knows_an_actuator_keeps_its_model_on_an_ideal_plant():
     ideal = follow_road(CAR, road, 15.0, law="inverse", feedback="lqr")
     assert run.actuator is None and not np.array_equal(run.delta, ideal.delta)
     assert run.max_cross_track_error < 0.05
+
+
+def test_steer_rate_limit_is_enforced_along_a_speed_profile_too():
+    from lazyveh_ctrl import speed_profile
+
+    prof = speed_profile.table([0.0, HALF_LANE_CHANGE.length], [15.0, 16.0])
+    kw = {"law": "inverse", "feedback": "lqr", "delta_rate_max": math.radians(5.0),
+          "check": False}
+    free = follow_road(CAR, HALF_LANE_CHANGE, prof, actuator_limits=False, **kw)
+    limited = follow_road(CAR, HALF_LANE_CHANGE, prof, **kw)
+    assert math.degrees(free.max_delta_rate) > 5.5
+    assert limited.actuator_limits == "enforced" and limited.time_at_delta_rate_max > 0
+    assert math.degrees(limited.max_delta_rate) == pytest.approx(5.0, rel=1e-9)

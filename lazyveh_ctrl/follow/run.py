@@ -66,7 +66,7 @@ def run_follow(setup: RunSetup, plant: Vehicle | Sequence[Vehicle] | None = None
     # the limits bind: the run again with them in the actuator (exactly the first run where
     # they would not have bound, so only a run that reaches one pays for it)
     opts = dataclasses.replace(setup.options, actuator=limited)
-    again = prepare_follow(setup.vehicle, setup.road, setup.v_x, opts, plant)
+    again = prepare_follow(setup.vehicle, setup.road, setup.profile or setup.v_x, opts, plant)
     return dataclasses.replace(_run(again, plant), actuator_limits="enforced")
 
 
@@ -78,8 +78,8 @@ def limited_actuator(setup: RunSetup, result: FollowResult):
     also bound the simulated actuator (the tighter of them and its own). A run
     whose wheel steer stays 0.1 % inside both is what the limited actuator gives
     (their clamps do not act), so it is kept; one that comes closer runs again
-    with them, at a constant speed on the fast engine (elsewhere the result says
-    why not: ``FollowResult.actuator_limits``).
+    with them on the fast engine (elsewhere the result says why not:
+    ``FollowResult.actuator_limits``).
 
     Parameters
     ----------
@@ -105,10 +105,10 @@ def limited_actuator(setup: RunSetup, result: FollowResult):
                 and np.max(rate) >= limited.delta_rate_max * 0.999))
     if not near or not np.all(np.isfinite(d)):
         return None
-    if setup.profile is not None or opts.engine != "fast":
+    if opts.engine != "fast" or (setup.profile is not None and (act.T_d > 0 or act.tau_s > 0)):
         object.__setattr__(result, "actuator_limits",
-                           "reached, not enforced: the limited actuator runs at a constant "
-                           "speed on engine 'fast'")
+                           "reached, not enforced: the limited actuator runs on engine 'fast' "
+                           "(with a delay or a lag, at a constant speed)")
         return None
     return limited
 

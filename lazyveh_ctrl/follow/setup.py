@@ -448,9 +448,9 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
     """:func:`prepare_follow` along a speed profile: every law on the closed-loop kernel."""
     profile.check_covers(road)
     act, known = _actuators(vehicle, plant, opts)
-    if not act.ideal or known is not None:
-        raise OptionError("an actuator other than the ideal one runs at a constant speed; "
-                          "along a speed profile give the cars no [actuator]")
+    if act.T_d > 0 or act.tau_s > 0 or known is not None:
+        raise OptionError("an actuator with a delay or a lag runs at a constant speed; along "
+                          "a speed profile give the cars an [actuator] of limits only")
     _check_run_size(road, profile, opts.dt, _n_plants(plant))
     profile.check_below_critical(vehicle)
     report = check_feasibility(vehicle, road, profile, plant=plant,
@@ -501,9 +501,12 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
                        / steady_state_gains(vehicle, profile(ahead), "kappa"))
             s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
             delta_of_s = (s_knots, np.concatenate([d_knots[:1], d_knots, d_knots[-1:]]))
+        # the steer limits alone (a lock and a rate limit) need no speed: the same stages
+        stages = None if act.ideal else closedloop.actuator_stages(
+            t, substeps, delta_max=act.delta_max, delta_rate_max=act.delta_rate_max)
         kernel = closedloop.closed_loop_setup(
             road.pieces, v_f, t, ff.delta, gains, eref, delta_of_s=delta_of_s,
-            substeps=substeps, arc_length=s_f)
+            substeps=substeps, arc_length=s_f, actuator=stages)
     return RunSetup(vehicle=vehicle, road=road, v_x=float(ff.v_x[0]), options=opts,
                     feasibility=report, timepts=t, feedforward=ff, design=design, gain=gain,
                     error_ref=eref, kernel=kernel, profile=profile, s_ref=s_f[::every],
