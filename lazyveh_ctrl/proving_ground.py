@@ -141,7 +141,7 @@ class Verdict:
     where: str = ""
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class Curve:
     """One line of a result's figure: ``y`` against ``x`` in panel ``panel``."""
 
@@ -153,8 +153,11 @@ class Curve:
     y_label: str
     style: str = "-"
 
+    def __repr__(self) -> str:
+        return f"<Curve {self.panel}: {self.label!r}, {np.size(self.x)} points>"
 
-@dataclasses.dataclass(frozen=True)
+
+@dataclasses.dataclass(frozen=True, eq=False)
 class ProvingGroundResult:
     """What a proving-ground test returns.
 

@@ -166,6 +166,14 @@ def test_step_steer_refuses_bad_arguments_by_name(kw, name):
     assert info.value.argument == name
 
 
+def test_results_print_short():
+    res = step_steer(CAR)
+    assert repr(res) == "<ProvingGroundResult iso7401-step of 'chapter': no verdict>"
+    n = res.response.time.size
+    assert repr(res.curves[1]) == f"<Curve response: 'r / steady state', {n} points>"
+    assert res.to_dict()["metrics"]["tb_factor"] == res["tb_factor"]
+
+
 def test_run_test_names_the_tests():
     with pytest.raises(OptionError, match="test must be one of 'iso7401-step', .*'iso4138'"):
         run_test("iso9999", CAR)
