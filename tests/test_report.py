@@ -30,6 +30,7 @@ import pytest
 from lazyveh_ctrl import Vehicle, lateral_plant, report, roads, simulate
 from lazyveh_ctrl.cli import main
 from lazyveh_ctrl.errors import LazyVehError
+from lazyveh_ctrl.maneuvers import A_X_MAX
 from lazyveh_ctrl.report import figures, numbers, studies, table
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
@@ -548,12 +549,22 @@ def test_reproduction_docs_writes_through_a_generated_folder_that_is_a_symlink(
 
 # -- other vehicles and failing studies --------------------------------------------------
 def test_other_vehicle_table():
-    """An oversteer car: studies above its critical speed are skipped, not a crash."""
+    """An oversteer car: a study that needs a steady state it lacks is skipped, not a crash.
+
+    Fig. 1.19's second ramp (10 -> 30 m/s) crosses this car's critical speed
+    (27.4 m/s). Since issue 20 a maneuver runs through v_c from its steady
+    start (its QSS is nan where none exists), so the pair is computed; the
+    laziness limit needs a stable steady state at every level and is skipped
+    with that reason.
+    """
     car = Vehicle.from_preset("oversteer-demo")
+    assert 10.0 < car.handling().critical_speed < 30.0
     rows = {r.key: r for r in report.reproduction_table(car)}
     pairs = rows["fig_1_19_ramp_time"]
-    assert pairs.verdict == "skipped" and pairs.computed is None
-    assert pairs.skipped.startswith("scenario pairs: ") and "critical speed" in pairs.skipped
+    assert pairs.verdict == "reproduces" and pairs.computed == 20 / A_X_MAX
+    lazy = rows["beyond_laziness_r_linear_5"]
+    assert lazy.verdict == "skipped" and lazy.computed is None
+    assert lazy.skipped.startswith("laziness limit: ") and "no stable steady state" in lazy.skipped
     assert rows["characteristic_speed"].verdict == "not computable"  # K < 0: none
     assert all(math.isfinite(r.computed) for r in rows.values() if r.computed is not None)
     assert all("for the chapter's vehicle" in r.note for r in rows.values())
