@@ -741,13 +741,19 @@ def test_projection_is_the_nearest_point_of_the_window_against_dense_sampling(ro
 
 def test_projection_of_a_point_does_not_depend_on_the_batch():
     # every operation is per point: the same bits alone, in blocks of 7, in one call
-    # (geometry.project and project_near, the kernel's and follow_road's far-off-road path)
+    # (geometry.project and project_near, follow_road's far-off-road path, and
+    # project_frame, the kernel's: so sweep records do not depend on chunk_size)
     road = chapter_road_2()
     rng = np.random.default_rng(858)
-    px, py, s_guess = _hard_points(road, rng, 48)
+    px, py, s_guess = _hard_points(road, rng, 24)
+    x0, y0, th0, _ = geometry.evaluate(road.pieces, s_guess)
+    c, sn = np.cos(th0), np.sin(th0)
+    e_x, e_y = (px - x0) * c + (py - y0) * sn, (py - y0) * c - (px - x0) * sn
     for call in (lambda i: geometry.project(road.pieces, px[i], py[i], s_guess[i] - 30.0,
                                             s_guess[i] + 30.0),
-                 lambda i: geometry.project_near(road.pieces, px[i], py[i], s_guess[i])):
+                 lambda i: geometry.project_near(road.pieces, px[i], py[i], s_guess[i]),
+                 lambda i: geometry.project_frame(road.pieces, s_guess[i], e_x[i], e_y[i],
+                                                  frame=(x0[i], y0[i], th0[i]))):
         whole = call(slice(None))
         for step in (1, 7):
             parts = [call(slice(i, i + step)) for i in range(0, px.size, step)]

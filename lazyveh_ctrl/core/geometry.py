@@ -321,7 +321,22 @@ class _Elements(NamedTuple):
     es: np.ndarray
 
 
+#: The last chains' elements (by identity; a chain's arrays are not changed in place).
+_ELEMENTS: dict = {}
+
+
 def _elements(pieces) -> _Elements:
+    hit = _ELEMENTS.get(id(pieces))
+    if hit is not None and hit[0] is pieces:
+        return hit[1]
+    el = _cut(pieces)
+    if len(_ELEMENTS) >= 8:
+        _ELEMENTS.pop(next(iter(_ELEMENTS)))
+    _ELEMENTS[id(pieces)] = (pieces, el)
+    return el
+
+
+def _cut(pieces) -> _Elements:
     n = pieces.s0.size
     total = float(pieces.s0[-1] + pieces.length[-1])
     turn = np.abs(pieces.kappa0) * pieces.length + 0.5 * np.abs(pieces.rate) * pieces.length**2
