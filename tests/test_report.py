@@ -31,6 +31,7 @@ from lazyveh_ctrl import Vehicle, lateral_plant, report, roads, simulate
 from lazyveh_ctrl.cli import main
 from lazyveh_ctrl.errors import LazyVehError
 from lazyveh_ctrl.maneuvers import A_X_MAX
+from lazyveh_ctrl.plant import critical_speeds
 from lazyveh_ctrl.report import figures, numbers, studies, table
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
@@ -558,7 +559,7 @@ def test_other_vehicle_table():
     with that reason.
     """
     car = Vehicle.from_preset("oversteer-demo")
-    assert 10.0 < car.handling().critical_speed < 30.0
+    assert 10.0 < float(critical_speeds(car.params)) < 30.0
     rows = {r.key: r for r in report.reproduction_table(car)}
     pairs = rows["fig_1_19_ramp_time"]
     assert pairs.verdict == "reproduces" and pairs.computed == 20 / A_X_MAX
