@@ -1477,9 +1477,9 @@ def _simulate_steps(p, vx, de, x0, tf, keep, out):
                             (ws.get("big_x", vy.shape), ws.get("big_y", vy.shape)))
             args = (_rows(pc, b, b + step), _rows(vc, b, b + step), _rows(dc, b, b + step))
             _positions_lpv(*args, h, vy, r, psi, xc[b:b + step, 2:4].T, big_x, big_y, ws)
-            if not full:
-                ob[:, 0], ob[:, 1], ob[:, 4] = vy[:, keep], r[:, keep], psi[:, keep]
-                ob[:, 2], ob[:, 3] = big_x[:, keep], big_y[:, keep]
+            if not full:  # the output samples of the internal grid (take: 4x a fancy index)
+                for i, row in enumerate((vy, r, big_x, big_y, psi)):
+                    np.take(row, keep, axis=1, out=ob[:, i])
         pool.put(ws)
 
     _parallel(run, nb, chunk)
