@@ -868,8 +868,9 @@ def _near_block(pieces, px, py, s_guess, window, kappa_max, iterations):
     # a foot point within the window is within the window of the guess's road point, so
     # |d| >= r - window there: a point with (r + window) kappa_max >= 1 cannot pass the
     # convexity test below, and goes to the exact search at once
-    x, y, _, _ = evaluate(pieces, s)
-    active = np.flatnonzero((np.hypot(px - x, py - y) + window) * kappa_max < 1.0)
+    x0, y0, th0, _ = evaluate(pieces, s)
+    ran = np.flatnonzero((np.hypot(px - x0, py - y0) + window) * kappa_max < 1.0)
+    active = ran
     converged = np.zeros(px.size, dtype=bool)
     for _ in range(iterations):
         if active.size == 0:
@@ -889,17 +890,23 @@ def _near_block(pieces, px, py, s_guess, window, kappa_max, iterations):
         s[active] = new
         converged[active[done]] = True
         active = active[~done]
-    x, y, th, _ = evaluate(pieces, s)
-    d = (py - y) * np.cos(th) - (px - x) * np.sin(th)
+    d, th = np.empty(px.size), np.empty(px.size)
+    x, y, th[ran], _ = evaluate(pieces, s[ran])
+    d[ran] = (py[ran] - y) * np.cos(th[ran]) - (px[ran] - x) * np.sin(th[ran])
     # The squared distance g(s) = |P(s) - p|^2 / 2 has g'' = 1 - kappa (p - P).N >=
     # 1 - kappa_max |p - P(s)|, and |p - P(s)| <= |d| + 2 window over the window: below
     # that bound g is strictly convex there and the Newton root is the window's minimum.
-    ok = converged & (np.abs(s - s_guess) < window - 1e-6) \
-        & ((np.abs(d) + 2.0 * window) * kappa_max < 1.0)
+    ok = np.zeros(px.size, dtype=bool)
+    ok[ran] = converged[ran] & (np.abs(s[ran] - s_guess[ran]) < window - 1e-6) \
+        & ((np.abs(d[ran]) + 2.0 * window) * kappa_max < 1.0)
     bad = np.flatnonzero(~ok)
     if bad.size:
-        s[bad], d[bad], th[bad] = project(pieces, px[bad], py[bad], s_guess[bad] - window,
-                                          s_guess[bad] + window)
+        # the exact search, from the points' offsets in the road frame at the guess
+        c, sn = np.cos(th0[bad]), np.sin(th0[bad])
+        dx, dy = px[bad] - x0[bad], py[bad] - y0[bad]
+        s[bad], d[bad], th[bad] = project_frame(
+            pieces, s_guess[bad], dx * c + dy * sn, dy * c - dx * sn, window,
+            frame=(x0[bad], y0[bad], th0[bad]))
     return s, d, th
 
 
@@ -936,7 +943,7 @@ def project_near(pieces: Pieces, px, py, s_guess, window=WINDOW, iterations=50):
     distance is strictly convex over the window, so the root is the window's
     nearest point, the one :func:`project` finds; a point that does not meet
     this, does not converge or leaves the window is projected by the exact
-    search of :func:`project` instead (at once where :math:`(r + w)\kappa_{max}
+    search of :func:`project_frame` instead (at once where :math:`(r + w)\kappa_{max}
     \ge 1`, :math:`r` the distance to the guess's road point: its foot point
     could not pass the test).
     """
