@@ -214,8 +214,8 @@ def main():
           f"extrapolated to {args.n} cars: {t_loop * args.n:.0f} s")
     print(f"ratio loop/sweep: {t_loop * args.n / t_sweep:.0f}x (goal >= 150x); goal <= 5 s: "
           f"{'met' if t_sweep <= 5.0 else 'NOT met'}; BLAS threads {r['blas']}")
-    print(f"chunks' CPU in the workers [s]: {', '.join(f'{c:.2f}' for c in r['chunk_cpu'])}; "
-          + _bound(r, args.n))
+    print((f"chunks' CPU in the workers [s]: {', '.join(f'{c:.2f}' for c in r['chunk_cpu'])}; "
+           if r["chunk_cpu"] else "") + _bound(r, args.n))
     print(f"{'metric':28s} {'mean':>12s} {'p95':>12s} {'max':>12s}")
     for k, s in res.summary.items():
         print(f"{k:28s} {s['mean']:12.5g} {s['p95']:12.5g} {s['max']:12.5g}")
