@@ -167,7 +167,10 @@ class Vehicle:
     actuator : Actuator or mapping, optional
         The steering system between the commanded and the road-wheel steer
         (:class:`~lazyveh_ctrl.actuator.Actuator`: delay, lag, limits, or the
-        keyword arguments of one); default the ideal ``Actuator()``.
+        keyword arguments of one); default the ideal ``Actuator()``. It acts
+        where a law commands the steer, in :func:`~lazyveh_ctrl.follow_road`
+        (and :mod:`lazyveh_ctrl.margins`); a maneuver's steer
+        (:func:`~lazyveh_ctrl.simulate`) is the road-wheel steer itself.
 
     Raises
     ------
