@@ -61,6 +61,7 @@ trajectory does not depend on the batch it runs in, to the last bit.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -1073,6 +1074,28 @@ def _initial_rows(x0, nb, setup=None):
     return [vy, r, ey, ep, ex, np.cos(ep), np.sin(ep)] + [np.zeros(nb) for _ in range(extra)]
 
 
+@functools.cache
+def _float_stage_ops(n: int):
+    """``stage`` and ``advance`` of ``n`` states on Python floats, written out.
+
+    The source is generated once per ``n`` (a loop over the rows, or a comprehension
+    over ``zip``, costs about three times as much per step); the operations are the batch
+    branch's, in its order: ``x + k c`` and ``((k2 + k3) 2 + k1 + k4) h6 + x``.
+    """
+    rows = range(n)
+    xs = ", ".join(f"x{i}" for i in rows)
+    src = (f"def stage(x, k, c):\n    {xs}, = x\n    {', '.join(f'k{i}' for i in rows)}, = k\n"
+           f"    return ({', '.join(f'x{i} + k{i} * c' for i in rows)},)\n"
+           f"def advance(x, k1, k2, k3, k4, h6):\n    {xs}, = x\n"
+           + "".join(f"    {', '.join(f'{v}{i}' for i in rows)}, = {k}\n"
+                     for v, k in zip("abcd", ("k1", "k2", "k3", "k4"), strict=True))
+           + "    return (" + ", ".join(f"((b{i} + c{i}) * 2.0 + a{i} + d{i}) * h6 + x{i}"
+                                     for i in rows) + ",)\n")
+    scope: dict = {}
+    exec(compile(src, f"<closedloop stage ops, {n} states>", "exec"), scope)
+    return scope["stage"], scope["advance"]
+
+
 def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=None) -> None:
     r"""The closed-loop RK4 kernel; ``on_sample(n, rows, delta)`` at every output sample.
 
@@ -1268,14 +1291,9 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
             return x
     elif n_rows > 7:
         bufs = [None] * 4
-
-        # the batch branch's operations, row by row, for the actuator's extra states
-        def stage(x, k, c):
-            return tuple(xi + ki * c for xi, ki in zip(x, k, strict=True))
-
-        def advance(x, k1, k2, k3, k4, h6):
-            return tuple(((b + c) * 2.0 + a + d) * h6 + xi
-                         for xi, a, b, c, d in zip(x, k1, k2, k3, k4, strict=True))
+        # the batch branch's operations, row by row, written out for the actuator's extra
+        # states too (as below for seven)
+        stage, advance = _float_stage_ops(n_rows)
     else:
         bufs = [None] * 4
 
