@@ -411,3 +411,19 @@ def test_few_traces_at_a_varying_speed_run_as_alone_on_any_grid():
         got = simulate_path(params[2], grid, v_g, d_g, x0[2])[0]
         err = np.abs(got - piecewise_dop853(params[2], grid, v_g, d_g, x0[2])).max(axis=1)
         assert err[[0, 1, 4]].max() <= 1e-10 and err[[2, 3]].max() <= 1e-8
+
+
+def test_input_kinks_ignore_the_rounding_of_a_slow_ramp_and_keep_a_real_kink():
+    """A 0.042 rad ramp over 142.6 s on a 0.01 s grid has no kink but its ends.
+
+    Rounding of its samples moves the slope by about eps |y| / dt, which
+    passed the old 1e-12-of-the-largest-slope bound at every sample; a slope
+    change of 1e-6 of the slope is still a kink.
+    """
+    from lazyveh_ctrl.core.integrate import input_kinks
+
+    t = np.linspace(0.0, 142.6, 14261)
+    ramp = np.interp(t, [0.0, 142.6], [0.0, 0.042])
+    assert input_kinks(t, ramp).tolist() == [0, t.size - 1]
+    bent = np.interp(t, [0.0, 71.3, 142.6], [0.0, 0.021, 0.042 * (1 + 1e-6)])
+    assert input_kinks(t, bent).tolist() == [0, 7130, t.size - 1]

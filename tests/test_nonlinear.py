@@ -776,3 +776,25 @@ def test_dop853_engine_against_solve_ivp_on_the_chapter_ramp_and_a_spin(model, m
     assert np.max(np.hypot(parts.states[2] - ref.states[2],
                            parts.states[3] - ref.states[3])) < 2e-8
     assert not np.array_equal(parts.states, fast.states)
+
+
+def test_dop853_engine_runs_a_slow_ramp_that_once_left_a_sliver_step():
+    """The ``'dop853'`` default on a 142.6 s ramp to 0.042 rad (Fiala, mu 0.9, 22.22 m/s).
+
+    It raised ``RuntimeError: the step fell to 9e-14 s`` at 128.26 s: the
+    inputs' kinks were found at every sample (rounding of a slow ramp), and
+    a step ending a rounding short of its piece's end left a sliver. The
+    ramp is slow, so the end state is near the quasi-steady turn at the last
+    steer: the yaw rate within 1e-3, the sideslip speed, which lags more this
+    close to the tire's limit, within 1e-2 (measured 4e-4 and 3.7e-3).
+    """
+    from lazyveh_ctrl.maneuvers import time_grid
+
+    car = Vehicle.from_preset("chapter").replace(tire=Tire("fiala", mu=0.9))
+    m = Maneuver([0.0, 142.6], [22.22, 22.22], [0.0, 0.042], name="slow-ramp")
+    res = simulate_nonlinear(car, m, timepts=time_grid([m], 0.01), engine="dop853")
+    ss = nonlinear_steady_state(car, 22.22, 0.042)
+    end = res.states[:2, -1]
+    assert np.all(np.isfinite(res.states))
+    np.testing.assert_allclose(end[1], float(ss.r), rtol=1e-3)
+    np.testing.assert_allclose(end[0], float(ss.v_y), rtol=1e-2)

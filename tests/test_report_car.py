@@ -282,15 +282,22 @@ def test_the_own_car_report_for_unusual_but_valid_cars_bode_below_a_low_critical
     assert figures._bode_speeds(26.0) == [10.0, 15.0, 20.0, 25.0]  # the usual ones kept
 
 
-def test_the_own_car_report_for_unusual_but_valid_cars_a_tiny_very_stiff_car():
-    """The laziness limit of a tiny, very stiff car is skipped with the reason, at once."""
-    import time
+def test_the_own_car_report_for_unusual_but_valid_cars_a_tiny_very_stiff_car(monkeypatch):
+    """The laziness limit of a tiny, very stiff car is skipped with the reason, at once.
 
+    "At once" is checked, not timed: the study runs no simulation of the car
+    (a spy on ``laziness.simulate_nonlinear`` and ``simulation.simulate`` counts none).
+    """
+    from lazyveh_ctrl import laziness, simulation
+
+    ran = []
+    for module, name in ((laziness, "simulate_nonlinear"), (laziness, "simulate"),
+                         (simulation, "simulate")):
+        monkeypatch.setattr(module, name, lambda *a, _n=name, **k: ran.append(_n))
     tiny = Vehicle(mass=100.0, a1=0.05, a2=0.05, yaw_inertia=10.0,
                    cornering_stiffness_front=1e7, cornering_stiffness_rear=1e7, name="tiny")
-    start = time.process_time()
     reason = _results(tiny).failure("laziness_limit")
-    assert time.process_time() - start < 1.0
+    assert ran == []
     # the decay-rate bound |A_11| + |A_22| of eq. (1.14) at 20 m/s, by hand
     rate = (2e7 / 100.0 + 2 * 0.05**2 * 1e7 / 10.0) / 20.0
     assert reason.startswith("laziness limit: the car is too stiff for the laziness limit")

@@ -339,11 +339,17 @@ def test_a_saturating_car_with_load_transfer_is_loaded_by_the_maneuvers_accelera
 
 
 # -- issue 18: a stiff but valid car on the solve_ivp engines -------------------------------
-def test_a_stiff_but_valid_car_runs_for_more_than_3_minutes():
+def test_a_stiff_but_valid_car_runs_for_more_than_3_minutes(monkeypatch):
     """maneuver --engine scipy / control / --tire fiala on a tiny, very stiff car: the
     fastest mode against the step says stiff, so LSODA runs it (an explicit method asked
-    for is refused with the reason); the fast engine's exact discretisation agrees."""
-    import time
+    for is refused with the reason); the fast engine's exact discretisation agrees.
+
+    That it does not grind is counted, not timed: every ``solve_ivp`` call of the
+    three runs is LSODA, with under 5,000 evaluations of the right-hand side in all
+    (measured 4,663); DOP853's stability bound alone would need about 1.4e5 here
+    (12 stages per step of at most ~3.5 / 2.05e5 s over 0.2 s).
+    """
+    import scipy.integrate
 
     from lazyveh_ctrl import Tire
     from lazyveh_ctrl.core import integrate
@@ -360,15 +366,23 @@ def test_a_stiff_but_valid_car_runs_for_more_than_3_minutes():
     chapter = Vehicle.from_preset("chapter")  # not stiff: DOP853 as before
     assert integrate.solve_ivp_options(None, chapter.params, [10.0], 35.0)[0] == "DOP853"
     exact = simulate(tiny, m, engine="fast")
-    start = time.process_time()
+    calls, solve_ivp = [], scipy.integrate.solve_ivp
+
+    def counted(*args, **kwargs):
+        out = solve_ivp(*args, **kwargs)
+        calls.append((kwargs.get("method"), out.nfev))
+        return out
+
+    monkeypatch.setattr(scipy.integrate, "solve_ivp", counted)
     for engine in ("scipy", "control"):
         resp = simulate(tiny, m, engine=engine)
         np.testing.assert_allclose(resp.states["v_y"], exact.states["v_y"], rtol=0, atol=1e-12)
         # a_y = P v_y / v_x + ...: P ~ 2e5 1/s amplifies v_y's last digits
         np.testing.assert_allclose(resp.outputs["a_y"], exact.outputs["a_y"], rtol=0, atol=5e-8)
     fiala = simulate(tiny.replace(tire=Tire("fiala", mu=0.9)), m)
-    # DOP853 took minutes on the stiff car over 10 s; LSODA a fraction of a second here
-    assert time.process_time() - start < 0.5
+    # DOP853 took minutes on the stiff car over 10 s; LSODA a few thousand evaluations
+    assert {method for method, _ in calls} == {"LSODA"} and len(calls) == 5, calls
+    assert sum(n for _, n in calls) < 5000, calls
     # the steer is small: the Fiala car is the linear one to a relative |F| / (3 mu F_z)
     np.testing.assert_allclose(fiala.outputs["a_y"], exact.outputs["a_y"], rtol=2e-3, atol=1e-9)
     with pytest.raises(OptionError, match=r"solve_ivp_kwargs: method 'RK45' is explicit and the "

@@ -271,8 +271,10 @@ def dop853(rhs, t0: float, t1: float, y0, *, rtol: float, atol, h0: float | None
     ts, hs, ys, stages = acc.t, acc.h, acc.y, acc.stages
     rejected = False
     for _ in range(max_steps):
-        last = t + h >= t1
-        if last:  # the last step ends on t1
+        # the last step ends on t1; one that would leave a sliver of the interval
+        # (under 1e-3 of itself, as rounding of t + h can) is stretched to t1
+        last = t + h * (1.0 + 1e-3) >= t1
+        if last:
             h = t1 - t
         if h <= 10 * abs(math.nextafter(t, math.inf) - t):
             raise RuntimeError(f"dop853: the step fell to {h:.3g} s at t = {t:.6g} s")

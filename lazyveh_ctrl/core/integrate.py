@@ -206,13 +206,21 @@ def divergence_error(label: str, t: float, states, cause: str | None = None, *,
 def input_kinks(t, *signals) -> np.ndarray:
     """Indices of the samples where piecewise-linear signals change slope, and the ends.
 
-    An integrator restarted there sees smooth inputs on every piece.
+    An integrator restarted there sees smooth inputs on every piece. A slope
+    change counts when it passes both 1e-12 of the signal's largest slope
+    and what rounding of the samples makes of a straight line: a value
+    rounded to its last bit moves the slope by ``eps |y| / dt``, which on a
+    slow ramp (0.042 rad over 142 s) passed the first bound at every sample
+    and cut the run into one piece per sample.
     """
     idx = {0, t.size - 1}
+    dt = np.diff(t)
     for y in signals:
-        slope = np.diff(y) / np.diff(t)
+        slope = np.diff(y) / dt
         scale = max(float(np.max(np.abs(slope))), 1e-300)
-        idx.update((np.nonzero(np.abs(np.diff(slope)) > 1e-12 * scale)[0] + 1).tolist())
+        rounding = 64.0 * np.finfo(float).eps * float(np.max(np.abs(y))) / float(np.min(dt))
+        bound = max(1e-12 * scale, rounding)
+        idx.update((np.nonzero(np.abs(np.diff(slope)) > bound)[0] + 1).tolist())
     return np.array(sorted(idx))
 
 
