@@ -161,7 +161,8 @@ def issue19_monte_carlo(quick=False):
                f"process {r['cpu_parent']:.2f} s, chunks "
                + ", ".join(f"{c:.2f}" for c in r["chunk_cpu"])
                + f" s; load {r['load']:.2f} at the start; BLAS threads {r['blas']}",
-               f"{r['t_sweep']:.2f} s", f"a loop of follow_road {r['t_loop'] * n:.0f} s", ratio,
+               f"{r['t_sweep']:.2f} s", f"a loop of follow_road {r['t_loop'] * n:.0f} s (wall; "
+               f"{r['cpu_loop'] * n:.0f} CPU-s)", ratio,
                "<= 5 s and >= 150x faster", met, "" if met else _bound(r, n))
 
 
