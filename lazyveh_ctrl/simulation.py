@@ -52,6 +52,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .core import derived
 from .core.conventions import ENGINES, PATH_OUTPUTS, PATH_STATES
 from .core.integrate import (
     DIVERGENCE_BOUND,
@@ -72,7 +73,6 @@ from .plant import (
     explain_divergence,
     path_model,
     path_outputs,
-    steady_state_gains_batch,
 )
 from .vehicle import Vehicle
 
@@ -405,7 +405,9 @@ def _initial_states(cars, mans, params: np.ndarray) -> np.ndarray:
         rows = np.flatnonzero(default)
         check_below_critical(v0, critical_speeds(params[default]), why=DEFAULT_START_NEEDS,
                              who=lambda i: f"vehicle {cars[rows[i]].name or '(unnamed)'}")
-        s = steady_state_gains_batch(params[default], v0)
+        # the cars are Vehicles (fields in range) and the speeds a Maneuver's: the closed
+        # form itself (steady_state_gains_batch's, without its checks of raw arrays)
+        s = derived.steady_state(*params[default].T, v0)
         x0[default, 0] = s[:, 0] * d0
         x0[default, 1] = s[:, 1] * d0
     return x0
