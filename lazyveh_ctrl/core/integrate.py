@@ -1357,10 +1357,10 @@ def _simulate_one(p, vx, de, x0, h, keep, out):
     One exact step map (``expm`` of the generator, :func:`_generator`) and the
     recursion over the steps as one unit lower-triangular banded solve (LAPACK
     ``dtbtrs``: forward substitution, the sequential recursion's rounding) for
-    ``(v_y, r)``, then
-    ``psi`` by a running sum and ``X, Y`` by :func:`_positions_uniform`.
-    For one trace this costs O(n_f) small operations; the blocked scan's
-    tables and its (2 block, n_f) input matrix are for batches.
+    ``(v_y, r)``, then ``psi`` by a running sum and ``X, Y`` by
+    :func:`_positions_uniform`. For one trace this costs O(n_f) small
+    operations; the blocked scan's tables and its (2 block, n_f) input matrix
+    are for batches.
     """
     n_f = de.shape[1]
     # the exact step map expm(h L(v_x)) (the constant-speed Magnus step of _step_maps); for
