@@ -88,6 +88,9 @@ class CPUTimingExecutor:
         self.cpu.append(float("nan"))
 
         def done(f):
+            if f.exception() is not None:  # the task's error reaches sweep, no hang
+                outer.set_exception(f.exception())
+                return
             out, cpu = f.result()
             self.cpu[slot] = cpu
             outer.set_result(out)
