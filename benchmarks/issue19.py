@@ -1,6 +1,6 @@
 """Issue 19's table in one run: every row, its measured value, its peer and the ratio.
 
-Run: python benchmarks/issue19.py [--quick] [--rows KEY,KEY]
+Run: python benchmarks/issue19.py [--quick] [--rows KEY,KEY] [--json FILE]
 
 The rows, in the issue's order (``ROWS``: key, owning module, owner). Each is
 measured by ``issue19_<key>(quick=False) -> issue19_table.Row`` in the owning
@@ -164,6 +164,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller cases (a smoke run)")
     ap.add_argument("--rows", default="", help="comma-separated keys (default all)")
+    ap.add_argument("--json", default="", help="also write the rows to this JSON file")
     args = ap.parse_args(argv)
     keys = [k for k in args.rows.split(",") if k] or [k for k, _, _ in ROWS]
     unknown = set(keys) - {k for k, _, _ in ROWS}
@@ -193,6 +194,16 @@ def main(argv=None):
         if r.bound:
             print(f"   bound: {r.bound}")
     met = sum(r.met for _, _, _, r, _ in rows)
+    if args.json:
+        import dataclasses
+        import json
+
+        with open(args.json, "w", encoding="utf-8") as f:
+            json.dump({"load_before": load0, "load_after": os.getloadavg()[0],
+                       "blas_threads": threads, "quick": args.quick,
+                       "rows": [dict(dataclasses.asdict(r), row=i, owner=owner,
+                                     provisional=provisional, seconds=sec)
+                                for i, owner, provisional, r, sec in rows]}, f, indent=1)
     print(f"\n{met} of {len(rows)} rows meet their goal; load average {load0:.2f} before, "
           f"{os.getloadavg()[0]:.2f} after")
     return 0 if math.isfinite(met) else 1
