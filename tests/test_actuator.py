@@ -334,3 +334,17 @@ def test_steer_rate_limit_is_enforced_along_a_speed_profile_too():
     assert math.degrees(free.max_delta_rate) > 5.5
     assert limited.actuator_limits == "enforced" and limited.time_at_delta_rate_max > 0
     assert math.degrees(limited.max_delta_rate) == pytest.approx(5.0, rel=1e-9)
+
+
+def test_the_metrics_only_kernel_runs_the_actuator_as_follow_road_does():
+    from lazyveh_ctrl import sweep
+
+    kw = {"road": HALF_LANE_CHANGE, "v_x": 15.0, "law": "inverse", "feedback": "lqr",
+          "actuator": LAZY}
+    spread = {"cornering_stiffness_front": 0.1, "cornering_stiffness_rear": 0.1}
+    fast = sweep("follow", CAR, spread=spread, n=3, seed=5, **kw)
+    slow = sweep("follow", CAR, spread=spread, n=3, seed=5, backend="follow_road", **kw)
+    for a, b in zip(fast.records, slow.records, strict=True):
+        assert a["max_cross_track_error"] == pytest.approx(b["max_cross_track_error"],
+                                                           rel=1e-12)
+        assert a["max_delta"] == pytest.approx(b["max_delta"], rel=1e-12)
