@@ -348,3 +348,20 @@ def test_the_metrics_only_kernel_runs_the_actuator_as_follow_road_does():
         assert a["max_cross_track_error"] == pytest.approx(b["max_cross_track_error"],
                                                            rel=1e-12)
         assert a["max_delta"] == pytest.approx(b["max_delta"], rel=1e-12)
+
+
+def test_a_delayed_lagged_actuator_along_a_constant_speed_profile_is_the_constant_speed_run():
+    from lazyveh_ctrl import speed_profile
+
+    act = Actuator(T_d=0.05, tau_s=0.05)
+    kw = {"law": "inverse", "feedback": "lqr", "actuator": act, "compensate": False}
+    prof = speed_profile.table([0.0, HALF_LANE_CHANGE.length], [15.0, 15.0])
+    along = follow_road(CAR, HALF_LANE_CHANGE, prof, **kw)
+    const = follow_road(CAR, HALF_LANE_CHANGE, 15.0, **kw)
+    for name in ("X", "Y"):
+        end = along.response.outputs[name][-1] - const.response.outputs[name][-1]
+        assert abs(end) < 1e-6
+    # the max over two grids (the profile's, and one whose step divides T_d): 6e-6 m apart
+    assert along.max_cross_track_error == pytest.approx(const.max_cross_track_error, rel=1e-3)
+    with pytest.raises(OptionError, match="along a speed profile give compensate=False"):
+        follow_road(CAR, HALF_LANE_CHANGE, prof, **{**kw, "compensate": True})

@@ -82,8 +82,8 @@ class FollowOptions:
         delay, lag, limits between the law's command and the wheel), for the
         plants and, with ``compensate``, known to the laws; None: each car's
         own (``plant.actuator`` simulated, ``vehicle.actuator`` known). It
-        runs at a constant speed on the fast engine (the delay exact; limits
-        alone also along a speed profile), or
+        runs on the fast engine (at a constant speed the delay exact on the
+        grid; along a speed profile with ``compensate=False``), or
         closed loop on ``engine='control'`` with ``compensate=False``
         (:func:`lazyveh_ctrl.actuator.actuator_system` in
         :func:`lazyveh_ctrl.steering.closed_loop_system`, the delay as a Pade

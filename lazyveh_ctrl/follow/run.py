@@ -105,10 +105,9 @@ def limited_actuator(setup: RunSetup, result: FollowResult):
                 and np.max(rate) >= limited.delta_rate_max * 0.999))
     if not near or not np.all(np.isfinite(d)):
         return None
-    if opts.engine != "fast" or (setup.profile is not None and (act.T_d > 0 or act.tau_s > 0)):
+    if opts.engine != "fast":
         object.__setattr__(result, "actuator_limits",
-                           "reached, not enforced: the limited actuator runs on engine 'fast' "
-                           "(with a delay or a lag, at a constant speed)")
+                           "reached, not enforced: the limited actuator runs on engine 'fast'")
         return None
     return limited
 

@@ -448,9 +448,10 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
     """:func:`prepare_follow` along a speed profile: every law on the closed-loop kernel."""
     profile.check_covers(road)
     act, known = _actuators(vehicle, plant, opts)
-    if act.T_d > 0 or act.tau_s > 0 or known is not None:
-        raise OptionError("an actuator with a delay or a lag runs at a constant speed; along "
-                          "a speed profile give the cars an [actuator] of limits only")
+    if known is not None:
+        raise OptionError("the laws that know an actuator's delay and lag run at a constant "
+                          "speed; along a speed profile give compensate=False "
+                          "(--ignore-actuator): the plants' actuator still runs")
     _check_run_size(road, profile, opts.dt, _n_plants(plant))
     profile.check_below_critical(vehicle)
     report = check_feasibility(vehicle, road, profile, plant=plant,
@@ -462,6 +463,8 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
         def shift(v):
             return steering.preview_time(vehicle, v, opts.lag)
     t = _timepts(road, profile, opts.dt, shift, _n_plants(plant))
+    if not act.ideal:
+        check_delay_within(act, float(t[-1]))
     design = opts.design or steering.lqr_schedule(vehicle, bryson=opts.bryson) \
         if opts.feedback == "lqr" else None
     if design is not None and design.model_states:
@@ -473,9 +476,12 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
         s_f = np.minimum(profile.arc_length(np.minimum(tf, tf[-1])), road.length)
         v_f = np.asarray(profile(s_f), dtype=float)
         gains = None if design is None else design.gain(v_f)
-        # as many steps as the plants' fastest modes need (closedloop.stable_substeps)
+        # as many steps as the plants' fastest modes (and the actuator's lag and delay)
+        # need (closedloop.stable_substeps)
+        probe = None if act.ideal else dataclasses.replace(
+            closedloop.actuator_stages(t, 1, tau_s=act.tau_s), T_d=act.T_d)
         need = substeps if opts.engine != "fast" else closedloop.stable_substeps(
-            _all_params(vehicle, plant), v_f, gains, t, substeps)
+            _all_params(vehicle, plant), v_f, gains, t, substeps, actuator=probe)
         if need == substeps:
             break
         substeps = need
@@ -501,9 +507,11 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
                        / steady_state_gains(vehicle, profile(ahead), "kappa"))
             s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
             delta_of_s = (s_knots, np.concatenate([d_knots[:1], d_knots, d_knots[-1:]]))
-        # the steer limits alone (a lock and a rate limit) need no speed: the same stages
+        # the actuator needs no speed: the same stages on this grid (whose step need not
+        # divide the delay: the delayed command's kinks may fall inside a step)
         stages = None if act.ideal else closedloop.actuator_stages(
-            t, substeps, delta_max=act.delta_max, delta_rate_max=act.delta_rate_max)
+            t, substeps, T_d=act.T_d, tau_s=act.tau_s, delta_max=act.delta_max,
+            delta_rate_max=act.delta_rate_max, before=ff.command_before)
         kernel = closedloop.closed_loop_setup(
             road.pieces, v_f, t, ff.delta, gains, eref, delta_of_s=delta_of_s,
             substeps=substeps, arc_length=s_f, actuator=stages)
