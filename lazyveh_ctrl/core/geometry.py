@@ -614,22 +614,47 @@ def project(pieces: Pieces, px, py, s_lo=None, s_hi=None):
     return s.reshape(shape), d.reshape(shape), th.reshape(shape)
 
 
-def _curve_point(kappa, rate, u):
-    # point and heading of theta(u) = kappa u + rate u^2/2 from a frame's origin (heading
-    # 0): a line or arc by its chord, a clothoid by the Fresnel integrals (_fresnel_delta)
-    th = u * (kappa + 0.5 * rate * u)
-    x, y = np.empty(u.shape), np.empty(u.shape)
-    cl = rate != 0.0
-    i = np.flatnonzero(~cl)
-    if i.size:
-        half = 0.5 * kappa[i] * u[i]
-        chord = u[i] * np.sinc(half / np.pi)
-        x[i], y[i] = chord * np.cos(half), chord * np.sin(half)
-    i = np.flatnonzero(cl)
-    if i.size:
-        z = _fresnel_delta(np.zeros(i.size), kappa[i], rate[i], u[i])
-        x[i], y[i] = z.real, z.imag
-    return x, y, th
+class _Curve:
+    # theta(u) = kappa u + rate u^2/2 from a frame's origin (heading 0), per point: a line
+    # or arc by its chord, a clothoid by the Fresnel integrals after completing the
+    # square (as _fresnel_delta), their constant part computed once
+    def __init__(self, kappa, rate):
+        self.kappa, self.rate = kappa, rate
+        self.cl = np.flatnonzero(rate != 0.0)
+        self.li = np.flatnonzero(rate == 0.0)
+        kc, c = kappa[self.cl], rate[self.cl]
+        self.root = np.sqrt(np.abs(c) / np.pi)
+        self.w0 = kc / c
+        self.s0, self.c0 = fresnel(self.w0 * self.root)
+        phi = -0.5 * kc * self.w0
+        self.rc, self.rs = np.cos(phi) / self.root, np.sin(phi) / self.root
+        self.sg = np.sign(c)
+        self.at = np.full(kappa.size, -1)
+        self.at[self.cl] = np.arange(self.cl.size)
+
+    def point(self, u, i=None):
+        # x, y, theta at u, for the points i (all when None)
+        kappa, rate = (self.kappa, self.rate) if i is None else (self.kappa[i], self.rate[i])
+        th = u * (kappa + 0.5 * rate * u)
+        x, y = np.empty(u.shape), np.empty(u.shape)
+        at = self.at if i is None else self.at[i]
+        j = np.flatnonzero(at < 0)
+        if j.size:
+            half = 0.5 * kappa[j] * u[j]
+            chord = u[j] * np.sinc(half / np.pi)
+            x[j], y[j] = chord * np.cos(half), chord * np.sin(half)
+        j = np.flatnonzero(at >= 0)
+        if j.size:
+            k = at[j]
+            s1, c1 = fresnel((u[j] + self.w0[k]) * self.root[k])
+            dc, ds = c1 - self.c0[k], self.sg[k] * (s1 - self.s0[k])
+            x[j] = self.rc[k] * dc - self.rs[k] * ds
+            y[j] = self.rs[k] * dc + self.rc[k] * ds
+        return x, y, th
+
+    def end(self, u):
+        x, y, th = self.point(u)
+        return x, y, np.cos(th), np.sin(th)
 
 
 def _curve_convexity(ka, kb, ln, a, b):
@@ -643,13 +668,14 @@ def _curve_convexity(ka, kb, ln, a, b):
     return np.where(hi < 1.0, 1, np.where(lo > 1.0, -1, 0))
 
 
-def _nearest_on_curve(ex, ey, kappa, rate, ua, ub, tol):
+def _nearest_on_curve(ex, ey, curve, ua, ub, tol):
     # u of the nearest point to (ex, ey) of theta(u) = kappa u + rate u^2/2 over [ua, ub]
     # (ua <= 0 <= ub; a line or arc turning less than pi each side): a line or arc in
     # closed form; a clothoid by its convexity from the ends: convex, the one minimum by
     # bracketed Newton (or an end); concave, an end; undecided, nan
-    a = _ends(ex, ey, *_curve_end(kappa, rate, ua))
-    b = _ends(ex, ey, *_curve_end(kappa, rate, ub))
+    kappa, rate = curve.kappa, curve.rate
+    a = _ends(ex, ey, *curve.end(ua))
+    b = _ends(ex, ey, *curve.end(ub))
     u = np.where(b[0] < a[0], ub, ua)
     cl = rate != 0.0
     i = np.flatnonzero(~cl & (np.abs(kappa) > _LINE_KAPPA))
@@ -670,7 +696,7 @@ def _nearest_on_curve(ex, ey, kappa, rate, ua, ub, tol):
         if active.size == 0:
             break
         uu, ia = ur[active], i[active]
-        x, y, th = _curve_point(kappa[ia], rate[ia], uu)
+        x, y, th = curve.point(uu, ia)
         _, f, d = _ends(ex[ia], ey[ia], x, y, np.cos(th), np.sin(th))
         la = np.where(f < 0.0, uu, lo[active])
         ha = np.where(f > 0.0, uu, hi[active])
@@ -683,11 +709,6 @@ def _nearest_on_curve(ex, ey, kappa, rate, ua, ub, tol):
         active = active[~done]
     u[i] = ur
     return u
-
-
-def _curve_end(kappa, rate, u):
-    x, y, th = _curve_point(kappa, rate, u)
-    return x, y, np.cos(th), np.sin(th)
 
 
 def project_frame(pieces: Pieces, s_ref, e_x, e_y, window=WINDOW, frame=None):
@@ -768,8 +789,9 @@ def project_frame(pieces: Pieces, s_ref, e_x, e_y, window=WINDOW, frame=None):
         a_side = sr < s_j
         ua = np.where(a_side, w_lo, np.minimum(s_j - sr, 0.0))
         ub = np.where(a_side, np.minimum(s_j - sr, window), w_hi)
-        u1 = _nearest_on_curve(ex, ey, k_own, cv[own], ua, ub, tol)
-        x1, y1, t1 = _curve_point(k_own, cv[own], np.where(np.isnan(u1), 0.0, u1))
+        c_own = _Curve(k_own, cv[own])
+        u1 = _nearest_on_curve(ex, ey, c_own, ua, ub, tol)
+        x1, y1, t1 = c_own.point(np.where(np.isnan(u1), 0.0, u1))
         g1 = (x1 - ex) ** 2 + (y1 - ey) ** 2
         s1 = np.where(u1 == -window, lo[two], np.where(u1 == window, hi[two], sr + u1))
         u_sp[two], phi, x_f, y_f = u1, t1, x1, y1
@@ -778,15 +800,16 @@ def project_frame(pieces: Pieces, s_ref, e_x, e_y, window=WINDOW, frame=None):
         if j.size:
             # the other part, in the frame at the join
             jo = np.where(a_side[j], vb[j], va[j]) + 1
-            xj, yj, tj = _curve_point(k_own[j], cv[own[j]], s_j[j] - sr[j])
+            xj, yj, tj = c_own.point(s_j[j] - sr[j], j)
             cj, sj = np.cos(tj), np.sin(tj)
             qx = (ex[j] - xj) * cj + (ey[j] - yj) * sj
             qy = (ey[j] - yj) * cj - (ex[j] - xj) * sj
             k_oth = kv[jo] + cv[jo] * (s_j[j] - s0v[jo])
             ua2 = np.where(a_side[j], 0.0, lo[two][j] - s_j[j])
             ub2 = np.where(a_side[j], hi[two][j] - s_j[j], 0.0)
-            u2 = _nearest_on_curve(qx, qy, k_oth, cv[jo], ua2, ub2, tol)
-            x2, y2, t2 = _curve_point(k_oth, cv[jo], np.where(np.isnan(u2), 0.0, u2))
+            c_oth = _Curve(k_oth, cv[jo])
+            u2 = _nearest_on_curve(qx, qy, c_oth, ua2, ub2, tol)
+            x2, y2, t2 = c_oth.point(np.where(np.isnan(u2), 0.0, u2))
             g2 = (x2 - qx) ** 2 + (y2 - qy) ** 2
             # the nearer part; a tie to the smaller s
             better = (g2 < g1[j]) | ((g2 == g1[j]) & ~a_side[j])
