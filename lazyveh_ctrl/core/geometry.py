@@ -768,19 +768,22 @@ def project_frame(pieces: Pieces, s_ref, e_x, e_y, window=WINDOW, frame=None):
     # other; a clothoid on its Fresnel path, a line or arc turning less than pi each side
     n = pieces.s0.size
     total = float(pieces.s0[-1] + pieces.length[-1])
-    virt = np.where(e == 0, -1, np.where(e == el.sa.size - 1, n, el.piece[e]))
-    virt_hi = np.where(e_hi == 0, -1, np.where(e_hi == el.sa.size - 1, n, el.piece[e_hi]))
+    other = np.flatnonzero(~one)
+    e_o, e_ho = e[other], e_hi[other]
+    virt = np.where(e_o == 0, -1, np.where(e_o == el.sa.size - 1, n, el.piece[e_o]))
+    virt_hi = np.where(e_ho == 0, -1, np.where(e_ho == el.sa.size - 1, n, el.piece[e_ho]))
     kv = np.concatenate(([0.0], pieces.kappa0, [0.0]))
     cv = np.concatenate(([0.0], pieces.rate, [0.0]))
     s0v = np.concatenate(([0.0], pieces.s0, [total]))
     okv = (cv == 0.0) & (np.abs(kv) * 2.0 * window < np.pi)
     okv[1:-1] |= (cv[1:-1] != 0.0) & _fresnel_is_exact(pieces.kappa0, pieces.rate,
                                                         pieces.length)
-    two = np.flatnonzero(~one & (virt_hi - virt <= 1) & okv[virt + 1] & okv[virt_hi + 1])
+    sel = np.flatnonzero((virt_hi - virt <= 1) & okv[virt + 1] & okv[virt_hi + 1])
+    two = other[sel]
     u_sp = np.full(e_x.size, np.nan)
     if two.size:
         tol = 1e-12 * max(total, 1.0)
-        va, vb, sr, ex, ey = virt[two], virt_hi[two], s_ref[two], e_x[two], e_y[two]
+        va, vb, sr, ex, ey = virt[sel], virt_hi[sel], s_ref[two], e_x[two], e_y[two]
         s_j = np.where(va == vb, np.inf, s0v[vb + 1])  # the join (none: inf)
         own = np.where(sr < s_j, va, vb) + 1
         k_own = kv[own] + cv[own] * (sr - s0v[own])
@@ -851,24 +854,19 @@ def project_frame(pieces: Pieces, s_ref, e_x, e_y, window=WINDOW, frame=None):
         th0 = evaluate(pieces, sr)[2]
     else:
         th0 = frame[2][fast]
-    u = np.clip(ex, -window, window)
-    cx, cy, sin, cos, phi = u.copy(), np.zeros(u.shape), np.zeros(u.shape), np.ones(u.shape), 0.0
-    arc = np.flatnonzero(np.abs(k) > _LINE_KAPPA)
-    if arc.size:
-        # the circle's nearest point if the window holds it, else the window's end nearer
-        # to it: the ends at -+window are (-+sin(kappa w), 1 - cos(kappa w))/kappa, so
-        # the end on the side of e_x (a tie to the smaller s)
-        ka = k[arc]
-        phi_a = np.arctan2(ka * ex[arc], 1.0 - ka * ey[arc])
-        u_a = np.where(np.abs(phi_a) <= np.abs(ka) * window, phi_a / ka,
-                       np.where(ex[arc] > 0.0, window, -window))
-        half = 0.5 * ka * u_a
-        sh, ch = np.sin(half), np.cos(half)
-        u[arc] = u_a
-        cx[arc], cy[arc] = 2.0 * sh * ch / ka, 2.0 * sh * sh / ka
-        sin[arc], cos[arc] = 2.0 * sh * ch, 1.0 - 2.0 * sh * sh
-        phi = np.zeros(u.shape)
-        phi[arc] = 2.0 * half
+    # the circle's nearest point if the window holds it, else the window's end nearer to
+    # it: the ends at -+window are (-+sin(kappa w), 1 - cos(kappa w))/kappa, so the end on
+    # the side of e_x (a tie to the smaller s); a line (kappa = 0) the same with u = e_x.
+    # Chord: u (sin(h)/h) (cos h, sin h), h = kappa u / 2
+    arc = np.abs(k) > _LINE_KAPPA
+    k_safe = np.where(arc, k, 1.0)
+    u = np.where(arc, np.arctan2(k * ex, 1.0 - k * ey) / k_safe, ex)
+    u = np.where(np.abs(u) <= window, u, np.where(ex > 0.0, window, -window))
+    half = 0.5 * k * u
+    sh, ch = np.sin(half), np.cos(half)
+    ratio = np.where(half == 0.0, 1.0, sh / np.where(half == 0.0, 1.0, half))
+    cx, cy = u * ratio * ch, u * ratio * sh
+    sin, cos, phi = 2.0 * sh * ch, 1.0 - 2.0 * sh * sh, 2.0 * half
     dx, dy = ex - cx, ey - cy
     dd = dy * cos - dx * sin
     end = np.flatnonzero(np.abs(u) == window)
