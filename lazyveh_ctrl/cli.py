@@ -1589,7 +1589,7 @@ def _register_margins(sub):
 _TEST_OPTIONS = {"vx": ("v_x", ("iso7401-step", "iso7401-sine", "fmvss126")),
                  "ay": ("a_y", ("iso7401-step", "iso7401-sine")),
                  "radius": ("radius", ("iso4138",)),
-                 "steering_ratio": ("steering_ratio", ("fmvss126",))}
+                 "steering_ratio": ("steering_ratio", ("iso4138", "fmvss126"))}
 #: A table prints angles in deg: the unit of each metric that holds rad, as printed.
 _DEG_UNITS = {"rad": "deg", "s rad": "s deg", "rad/(m/s^2)": "deg/(m/s^2)"}
 
@@ -1722,8 +1722,9 @@ def _register_test(sub):
     p.add_argument("--radius", type=_number, metavar="R",
                    help="circle radius [m] (default: 100); iso4138")
     p.add_argument("--steering-ratio", type=_number, metavar="N",
-                   help="hand-wheel to road-wheel steering ratio [-] for the regulation's "
-                        "hand-wheel numbers (default: 16); fmvss126")
+                   help="hand-wheel to road-wheel steering ratio [-], 1 to 50, for the "
+                        "steering-wheel angles (default: the vehicle's steering_ratio; "
+                        "fmvss126 without one: 16); iso4138, fmvss126")
     _add_format_flag(p)
     p.add_argument("--plot", metavar="FILE.png", type=_plot_file,
                    help="write the test's figure (with all: one file per test, the name "

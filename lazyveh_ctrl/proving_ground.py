@@ -22,9 +22,11 @@ verdict where the standard has one.
 Each function's docstring states the clause it follows and the values it
 assumes; where the standard leaves a choice (speed, a_y, amplitude) it is an
 argument with the standard's default. The steer is the road-wheel steer
-:math:`\delta` of the model (the vehicle has no steering ratio): the
-standards' steering-wheel angles are a fixed ratio times it, which leaves
-every ratio and time of these tests unchanged.
+:math:`\delta` of the model: the standards' steering-wheel angles are the
+vehicle's ``steering_ratio`` (an optional key of its TOML file, or the
+tests' ``steering_ratio`` argument, which overrides it) times it, which
+leaves every ratio and time of these tests unchanged; ISO 4138 adds its
+steering-wheel gradient in deg/g when a ratio is known.
 
 A test that cannot be run on the car (no steady state: above the critical
 speed, beyond the tire limit) returns a failed result with its reason, not
@@ -54,13 +56,14 @@ from .maneuvers import Maneuver, time_grid
 from .nonlinear import handling_diagram, nonlinear_steady_state
 from .plant import below_critical, check_speed, critical_speeds, lag_times
 from .simulation import simulate
-from .vehicle import Vehicle
+from .vehicle import DIMENSION_RANGES, Vehicle
 
 if TYPE_CHECKING:
     import control as ct
 
 __all__ = [
     "FMVSS126_LIMITS",
+    "DEFAULT_STEERING_RATIO",
     "ISO7401_SPEED",
     "TESTS",
     "Curve",
@@ -86,6 +89,9 @@ _RAMP_10_90 = 0.8
 FMVSS126_LIMITS = {"yaw_ratio_1s": 0.35, "yaw_ratio_1_75s": 0.20,
                    "lateral_displacement": 1.83, "lateral_displacement_heavy": 1.52,
                    "heavy_mass": 3500.0}
+#: The steering ratio FMVSS 126 reads its hand-wheel numbers through when neither the
+#: vehicle nor the call gives one [-] (a passenger car's 12 to 20).
+DEFAULT_STEERING_RATIO = 16.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -256,6 +262,23 @@ def _check_range(name: str, value, unit: str, high: float) -> float:
     if v > high:
         raise OperatingPointError(f"{name} must be finite, > 0 {unit} and at most {high:g} "
                                   f"{unit}, got {v!r}", argument=name)
+    return v
+
+
+def _steering_ratio(vehicle: Vehicle, steering_ratio) -> float | None:
+    """The ratio a test reads steering-wheel angles through: the argument, else the vehicle's.
+
+    ``None`` when neither gives one; a given argument is checked as the vehicle's key is
+    (:data:`lazyveh_ctrl.vehicle.DIMENSION_RANGES`), as an OperatingPointError naming it.
+    """
+    if steering_ratio is None:
+        return vehicle.steering_ratio
+    low, high = DIMENSION_RANGES["steering_ratio"]
+    v = check_positive("steering_ratio", steering_ratio, "1")
+    if not low <= v <= high:
+        raise OperatingPointError(f"steering_ratio must be finite and between {low:g} and "
+                                  f"{high:g} (hand wheel to road wheel), got {v!r}",
+                                  argument="steering_ratio")
     return v
 
 
@@ -628,7 +651,8 @@ def frequency_response(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, a_y: flo
 
 # -- ISO 4138 steady-state circular driving ----------------------------------------------------
 def steady_state_circle(vehicle: Vehicle, radius: float = 100.0, *, a_y_step: float = 0.1,
-                        a_y_max: float | None = None) -> ProvingGroundResult:
+                        a_y_max: float | None = None,
+                        steering_ratio: float | None = None) -> ProvingGroundResult:
     r"""ISO 4138 steady-state circular driving at constant radius: steer against a_y.
 
     ISO 4138:2021's constant-radius method (as we read it: a circle of 100 m
@@ -652,6 +676,10 @@ def steady_state_circle(vehicle: Vehicle, radius: float = 100.0, *, a_y_step: fl
     a_y_max : float, optional
         Highest :math:`a_y` [m/s^2] tried; default the tire's limit (0.5 g,
         the chapter's range, for the linear tire).
+    steering_ratio : float, optional
+        Hand-wheel to road-wheel ratio [-] of the steering-wheel gradient, in
+        [1, 50]; default the vehicle's ``steering_ratio`` (none: the gradient
+        in road-wheel steer only).
 
     Returns
     -------
@@ -663,9 +691,13 @@ def steady_state_circle(vehicle: Vehicle, radius: float = 100.0, *, a_y_step: fl
         [m/s^2] (where :math:`d\delta/da_y` first changes sign: the car
         turns from understeer to oversteer; nan if it does not);
         ``a_y_held`` [m/s^2] and ``v_x_held`` [m/s], the last step held;
-        ``a_y_limit`` [m/s^2], the tire's (inf for the linear law); curves
-        of the steer and the gradient against :math:`a_y`. ``notes`` says
-        why the steps ended. No verdict: ISO 4138 measures.
+        ``a_y_limit`` [m/s^2], the tire's (inf for the linear law); with a
+        steering ratio :math:`i_s`, ``steering_wheel_gradient`` [deg/g], the
+        standard's steering-wheel understeer gradient
+        :math:`i_s\,d\delta/da_y` in its own unit (degrees of hand wheel
+        per g of 9.81 m/s^2: the one non-SI metric, as the standard reports
+        it); curves of the steer and the gradient against :math:`a_y`.
+        ``notes`` says why the steps ended. No verdict: ISO 4138 measures.
 
     Raises
     ------
@@ -677,11 +709,14 @@ def steady_state_circle(vehicle: Vehicle, radius: float = 100.0, *, a_y_step: fl
     r_c = _check_range("radius", radius, "m", 1e4)
     step = _check_range("a_y_step", a_y_step, "m/s^2", 1.0)
     top = None if a_y_max is None else _check_range("a_y_max", a_y_max, "m/s^2", 98.1)
+    ratio = _steering_ratio(vehicle, steering_ratio)
     diagram = handling_diagram(vehicle, 1.0, a_y=[0.0])
     a_lim = float(diagram.a_y_limit)
     if top is None:
         top = a_lim if math.isfinite(a_lim) else LINEAR_TIRE_A_Y
     cond = {"radius": r_c, "a_y_step": step, "a_y_max": top}
+    if ratio is not None:
+        cond["steering_ratio"] = ratio
     n = int(math.floor(min(top, a_lim) / step * (1 + 1e-12)))
     a = step * np.arange(1, n + 1)
     a = a[a < a_lim]
@@ -722,6 +757,9 @@ def steady_state_circle(vehicle: Vehicle, radius: float = 100.0, *, a_y_step: fl
 
     add("understeer_gradient", grad[1], "rad/(m/s^2)",
         f"d delta / d a_y at a_y = {a[1]:.6g} m/s^2 (K l for the linear tire)")
+    if ratio is not None:
+        add("steering_wheel_gradient", ratio * math.degrees(grad[1]) * GRAVITY, "deg/g",
+            f"steering_ratio {ratio:g} x d delta / d a_y, in degrees of hand wheel per g")
     flip = np.flatnonzero(np.sign(grad[1:]) != np.sign(grad[:-1]))
     if flip.size:
         k = int(flip[0])
@@ -769,7 +807,7 @@ def _first_peak_after(t, y, t_from, sign):
 
 
 def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
-                    steering_ratio: float = 16.0, steer_rate: float | None = None,
+                    steering_ratio: float | None = None, steer_rate: float | None = None,
                     multiples=None, points: int = 100, dt: float = 0.005,
                     engine: str | None = None) -> ProvingGroundResult:
     r"""FMVSS 126: slowly increasing steer, then the sine with dwell and its three criteria.
@@ -792,7 +830,8 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
       for the GVWR), for the runs of 5 A or more.
 
     The model steers the road wheels: the regulation's hand-wheel rate and
-    angles are read through ``steering_ratio`` (the vehicle has none; A
+    angles are read through the steering ratio (``steering_ratio``, else
+    the vehicle's, else :data:`DEFAULT_STEERING_RATIO` with a note; A
     and every ratio and displacement are the same for any ratio, only the
     slow steer's rate and the 270 deg bound depend on it). The car drives
     the model's constant speed (the regulation lets it coast).
@@ -802,9 +841,10 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
     vehicle : Vehicle
     v_x : float
         Speed [m/s]; default 80 km/h.
-    steering_ratio : float
+    steering_ratio : float, optional
         Hand-wheel to road-wheel ratio [-] the hand-wheel numbers are read
-        through, in (0, 100].
+        through, in [1, 50]; default the vehicle's ``steering_ratio``, else
+        :data:`DEFAULT_STEERING_RATIO` (16).
     steer_rate : float, optional
         The slowly increasing steer's road-wheel rate [rad/s], in (0, 1];
         default 13.5 deg/s of hand wheel through ``steering_ratio``.
@@ -839,7 +879,13 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
     """
     test, standard = "fmvss126", "FMVSS 126, 49 CFR 571.126 S5.2, S7.6, S7.7 (as we read it)"
     v = float(check_speed(v_x, "v_x", single=True))
-    ratio = _check_range("steering_ratio", steering_ratio, "1", 100.0)
+    ratio = _steering_ratio(vehicle, steering_ratio)
+    notes = []
+    if ratio is None:
+        ratio = DEFAULT_STEERING_RATIO
+        notes.append(f"the hand-wheel numbers read through an assumed steering ratio "
+                     f"{ratio:g}: the vehicle has no steering_ratio (a key of the [vehicle] "
+                     f"table); A and the criteria do not depend on it")
     rate = (math.radians(_HAND_WHEEL["rate"]) / ratio if steer_rate is None else
             _check_range("steer_rate", steer_rate, "rad/s", 1.0))
     step = _check_range("dt", dt, "s", 0.05)
@@ -965,7 +1011,7 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
     add("runs", amplitudes.size, "1", "sine-with-dwell runs")
     return ProvingGroundResult(test=test, standard=standard, vehicle=vehicle, conditions=cond,
                                metrics=metrics, verdicts=tuple(verdicts), response=resp,
-                               curves=tuple(curves))
+                               curves=tuple(curves), notes=tuple(notes))
 
 
 #: The tests of :func:`run_test`, by name (the CLI's ``lazyveh-ctrl test NAME``), in the

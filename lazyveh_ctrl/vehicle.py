@@ -20,7 +20,7 @@ from .core.conventions import PARAMETER_UNITS
 from .errors import LazyVehError, VehicleParameterError, plain, read_toml
 from .tires import Tire
 
-__all__ = ["PARAMETER_RANGES", "Vehicle"]
+__all__ = ["DIMENSION_RANGES", "DIMENSION_UNITS", "PARAMETER_RANGES", "Vehicle"]
 
 _OPTIONAL = ("name", "source")
 #: Plausible range of each physical field, closed, in SI units: from a light
@@ -58,6 +58,33 @@ _LIKELY_UNIT_SLIPS = {
     "yaw_inertia": (("t m^2", 1e3),),
     "cornering_stiffness_front": _STIFFNESS_SLIPS,
     "cornering_stiffness_rear": _STIFFNESS_SLIPS,
+    "width": (("mm", 1e-3), ("cm", 1e-2)),
+    "front_overhang": (("mm", 1e-3), ("cm", 1e-2)),
+    "rear_overhang": (("mm", 1e-3), ("cm", 1e-2)),
+}
+
+#: The optional dimensions of a vehicle (``None`` when not given), with their SI
+#: units: what the chapter's model does not need but a standard test does (the
+#: steering-wheel angles of ISO 4138 and FMVSS 126, the footprint of ISO 3888-2).
+DIMENSION_UNITS = {
+    "steering_ratio": "1",
+    "width": "m",
+    "front_overhang": "m",
+    "rear_overhang": "m",
+}
+#: Plausible range of each optional dimension, closed, in SI units:
+#:
+#: - ``steering_ratio`` (hand wheel to road wheel) 1 (a kart) to 50 (a heavy
+#:   truck is ~20 to 30; a passenger car 12 to 20);
+#: - ``width`` 0.5 m to 4 m (a quadricycle ~1.3 m, a truck 2.55 m); a width in
+#:   mm or cm is refused;
+#: - ``front_overhang``, ``rear_overhang`` (axle to bumper) 0 m to 6 m (a bus's
+#:   rear overhang is ~3 m).
+DIMENSION_RANGES = {
+    "steering_ratio": (1.0, 50.0),
+    "width": (0.5, 4.0),
+    "front_overhang": (0.0, 6.0),
+    "rear_overhang": (0.0, 6.0),
 }
 
 
@@ -89,33 +116,38 @@ def _range_message(field: str, value: float) -> str:
     range of a road vehicle, per axle), got 80 N/rad; looks like kN/rad: did you mean
     80000 N/rad?'
     """
-    unit = PARAMETER_UNITS[field]
-    low, high = PARAMETER_RANGES[field]
+    unit = {**PARAMETER_UNITS, **DIMENSION_UNITS}[field]
+    low, high = {**PARAMETER_RANGES, **DIMENSION_RANGES}[field]
     per_axle = ", per axle" if field.startswith("cornering_stiffness") else ""
-    text = (f"{field} must be between {low:g} and {high:g} {unit} (the plausible range of "
-            f"a road vehicle{per_axle}), got {value:g} {unit}")
+    shown = "" if unit == "1" else f" {unit}"  # a ratio has no unit to print
+    text = (f"{field} must be between {low:g} and {high:g}{shown} (the plausible range of "
+            f"a road vehicle{per_axle}), got {value:g}{shown}")
     hints = [f"looks like {slip}: did you mean {value * factor:.6g} {unit}?"
-             for slip, factor in _LIKELY_UNIT_SLIPS[field] if low <= value * factor <= high]
+             for slip, factor in _LIKELY_UNIT_SLIPS.get(field, ())
+             if low <= value * factor <= high]
     return f"{text}; {' or '.join(hints)}" if hints else text
 
 
 def _check_field(field: str, value) -> float:
-    """One physical field as a float, or :class:`VehicleParameterError`."""
-    unit = PARAMETER_UNITS[field]
-    low, high = PARAMETER_RANGES[field]
+    """One physical field or dimension as a float, or :class:`VehicleParameterError`."""
+    unit = {**PARAMETER_UNITS, **DIMENSION_UNITS}[field]
+    low, high = {**PARAMETER_RANGES, **DIMENSION_RANGES}[field]
+    shown = "" if unit == "1" else f" {unit}"
     if isinstance(value, bool) or not isinstance(value, int | float | np.floating
                                                  | np.integer):
         raise VehicleParameterError(
-            f"{field} must be a number in {unit}, got {value!r} of type "
+            f"{field} must be a number{' in' + shown if shown else ''}, got {value!r} of type "
             f"{type(value).__name__}")
     try:
         number = float(value)
     except OverflowError:  # an int beyond the float range
         raise VehicleParameterError(
-            f"{field} must be between {low:g} and {high:g} {unit}, got an integer of "
+            f"{field} must be between {low:g} and {high:g}{shown}, got an integer of "
             f"{len(str(abs(value)))} digits") from None
-    if not (math.isfinite(number) and number > 0):
-        raise VehicleParameterError(f"{field} must be finite and > 0 {unit}, got {plain(value)}")
+    if not (math.isfinite(number) and (number > 0 or number == low == 0)):
+        sign = ">= 0" if low == 0 else "> 0"
+        raise VehicleParameterError(f"{field} must be finite and {sign}{shown}, got "
+                                    f"{plain(value)}")
     if not (low <= number <= high):
         raise VehicleParameterError(_range_message(field, number))
     return number
@@ -171,6 +203,16 @@ class Vehicle:
         where a law commands the steer, in :func:`~lazyveh_ctrl.follow_road`
         (and :mod:`lazyveh_ctrl.margins`); a maneuver's steer
         (:func:`~lazyveh_ctrl.simulate`) is the road-wheel steer itself.
+    steering_ratio : float, optional
+        Hand-wheel to road-wheel steering ratio [-]: the standard tests'
+        steering-wheel angles (:mod:`lazyveh_ctrl.proving_ground`).
+    width : float, optional
+        Overall width [m] (ISO 3888-2's gate widths and footprint).
+    front_overhang, rear_overhang : float, optional
+        Front axle to front bumper, rear axle to rear bumper [m] (the
+        footprint's corners). None of the four enters the chapter's model;
+        each is ``None`` unless given, and a test that needs one says so
+        (:meth:`require`).
 
     Raises
     ------
@@ -178,6 +220,8 @@ class Vehicle:
         If a physical field is not a number (bools and strings are refused),
         not finite and > 0, or outside its plausible range
         :data:`PARAMETER_RANGES`, or ``name`` or ``source`` is not a string,
+        or an optional dimension is given and not a number in its range
+        :data:`DIMENSION_RANGES`,
         or ``tire`` is not a Tire (or its keywords), or a stated Pacejka
         ``B`` does not give the cornering stiffness
         (:meth:`~lazyveh_ctrl.tires.Tire.check_vehicle`).
@@ -209,10 +253,17 @@ class Vehicle:
     source: str = ""
     tire: Tire = Tire()
     actuator: Actuator = Actuator()
+    steering_ratio: float | None = None
+    width: float | None = None
+    front_overhang: float | None = None
+    rear_overhang: float | None = None
 
     def __post_init__(self):
         for field in PARAMETER_UNITS:
             object.__setattr__(self, field, _check_field(field, getattr(self, field)))
+        for field in DIMENSION_UNITS:
+            if getattr(self, field) is not None:
+                object.__setattr__(self, field, _check_field(field, getattr(self, field)))
         for field in _OPTIONAL:
             if not isinstance(getattr(self, field), str):
                 raise VehicleParameterError(
@@ -241,6 +292,32 @@ class Vehicle:
                 * (self.a2 / self.cornering_stiffness_front
                    - self.a1 / self.cornering_stiffness_rear))
 
+    def require(self, field: str, test: str) -> float:
+        """The optional dimension ``field`` (a key of :data:`DIMENSION_UNITS`) that ``test`` needs.
+
+        Raises
+        ------
+        VehicleParameterError
+            The vehicle has no such value: the one-line message names the
+            test, the field, its unit and the TOML key that gives it.
+
+        Examples
+        --------
+        >>> Vehicle.from_preset("chapter").require("width", "iso3888-2")
+        Traceback (most recent call last):
+        ...
+        lazyveh_ctrl.errors.VehicleParameterError: iso3888-2 needs the vehicle's width [m]: \
+the vehicle 'chapter' has none; give it as width = ... in the [vehicle] table of its TOML \
+file (or Vehicle.replace(width=...))
+        """
+        value = getattr(self, field)
+        if value is None:
+            raise VehicleParameterError(
+                f"{test} needs the vehicle's {field} [{DIMENSION_UNITS[field]}]: the vehicle "
+                f"{self.name or 'given'!r} has none; give it as {field} = ... in the [vehicle] "
+                f"table of its TOML file (or Vehicle.replace({field}=...))")
+        return value
+
     @property
     def params(self) -> np.ndarray:
         """The physical fields as an array in :data:`PARAMETER_UNITS` order."""
@@ -248,7 +325,8 @@ class Vehicle:
 
     def replace(self, **changes) -> Vehicle:
         """Return a copy with some fields changed (validated again)."""
-        unknown = set(changes) - set(PARAMETER_UNITS) - set(_OPTIONAL) - {"tire", "actuator"}
+        unknown = (set(changes) - set(PARAMETER_UNITS) - set(_OPTIONAL) - set(DIMENSION_UNITS)
+                   - {"tire", "actuator"})
         if unknown:
             raise TypeError(f"unknown Vehicle field(s): {', '.join(sorted(unknown))}")
         return dataclasses.replace(self, **changes)
@@ -266,7 +344,9 @@ class Vehicle:
         """Read a vehicle from a TOML file with a ``[vehicle]`` table.
 
         The table holds exactly the physical fields of :class:`Vehicle` (SI
-        units) and, optionally, ``name`` and ``source``. An optional
+        units) and, optionally, ``name``, ``source`` and the dimensions
+        ``steering_ratio`` [-], ``width``, ``front_overhang``,
+        ``rear_overhang`` [m] (:data:`DIMENSION_RANGES`). An optional
         ``[tire]`` table holds the fields of :class:`~lazyveh_ctrl.tires.Tire`
         (``model``, ``mu``, ``cg_height``, ``B_front``, ``C_front``,
         ``E_front``, ``B_rear``, ``C_rear``, ``E_rear``); without it the tire
@@ -295,11 +375,11 @@ class Vehicle:
             raise VehicleParameterError(
                 f"{where}: unknown top-level key(s) {sorted(extra)}; only [vehicle] and [tire] "
                 "tables and an [actuator] table are allowed")
-        unknown = set(table) - set(PARAMETER_UNITS) - set(_OPTIONAL)
+        unknown = set(table) - set(PARAMETER_UNITS) - set(_OPTIONAL) - set(DIMENSION_UNITS)
         if unknown:
             raise VehicleParameterError(
                 f"{where}: unknown key(s) {sorted(unknown)} in [vehicle]; allowed: "
-                f"{', '.join(list(PARAMETER_UNITS) + list(_OPTIONAL))}")
+                f"{', '.join(list(PARAMETER_UNITS) + list(_OPTIONAL) + list(DIMENSION_UNITS))}")
         missing = [k for k in PARAMETER_UNITS if k not in table]
         if missing:
             raise VehicleParameterError(f"{where}: missing key(s) {missing} in [vehicle]")

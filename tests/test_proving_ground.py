@@ -11,9 +11,10 @@ from scipy.optimize import brentq
 
 from lazyveh_ctrl import Vehicle, lateral_plant
 from lazyveh_ctrl.cli import main
-from lazyveh_ctrl.errors import OperatingPointError, OptionError
+from lazyveh_ctrl.errors import OperatingPointError, OptionError, VehicleParameterError
 from lazyveh_ctrl.nonlinear import handling_diagram, nonlinear_steady_state
 from lazyveh_ctrl.proving_ground import (
+    DEFAULT_STEERING_RATIO,
     ISO7401_SPEED,
     frequency_response,
     run_test,
@@ -453,4 +454,73 @@ def test_cli_test_help_states_the_library_defaults(capsys):
     assert f"80 km/h = {sig['step']['v_x'].default:g})" in text
     assert f"[m/s^2] (default: {sig['step']['a_y'].default:g})" in text
     assert f"[m] (default: {sig['circle']['radius'].default:g})" in text
-    assert f"(default: {sig['swd']['steering_ratio'].default:g}); fmvss126" in text
+    assert sig["swd"]["steering_ratio"].default is None  # the vehicle's, else the default
+    assert f"fmvss126 without one: {DEFAULT_STEERING_RATIO:g}); iso4138, fmvss126" in text
+
+
+# -- the vehicle's optional dimensions and the steering-wheel angles (issue 21 leftovers) -----
+def test_vehicle_dimensions_from_toml_checked_like_the_other_fields(tmp_path):
+    """steering_ratio, width and the overhangs are optional [vehicle] keys, None unless given,
+    checked against DIMENSION_RANGES with the unit-slip hint; a test that needs one names it
+    and its TOML key."""
+    base = CAR.to_dict()
+    table = "\n".join(f"{k} = {base[k]!r}" for k in ("mass", "a1", "a2", "yaw_inertia",
+                                                    "cornering_stiffness_front",
+                                                    "cornering_stiffness_rear"))
+    path = tmp_path / "car.toml"
+    path.write_text(f"[vehicle]\nname = 'mine'\n{table}\nsteering_ratio = 15.5\nwidth = 1.8\n"
+                    "front_overhang = 0.9\nrear_overhang = 0\n")
+    car = Vehicle.from_toml(path)
+    assert (car.steering_ratio, car.width, car.front_overhang, car.rear_overhang) == (
+        15.5, 1.8, 0.9, 0.0)
+    assert Vehicle(**car.to_dict()) == car and CAR.width is None
+    assert car.params.tolist() == CAR.params.tolist()  # the model's parameters unchanged
+    path.write_text(f"[vehicle]\n{table}\nwidth = 1800\n")
+    with pytest.raises(VehicleParameterError, match=r"car.toml: \[vehicle\] width must be "
+                       r"between 0.5 and 4 m .*got 1800 m; looks like mm: did you mean 1.8 m"):
+        Vehicle.from_toml(path)
+    for kw, words in (({"rear_overhang": -0.1}, "rear_overhang must be finite and >= 0 m"),
+                      ({"steering_ratio": 0.5}, "steering_ratio must be between 1 and 50 "),
+                      ({"front_overhang": "0.9"}, "front_overhang must be a number in m")):
+        with pytest.raises(VehicleParameterError, match=words):
+            CAR.replace(**kw)
+    with pytest.raises(VehicleParameterError) as info:
+        CAR.require("front_overhang", "iso3888-2")
+    assert str(info.value).count("\n") == 0
+    assert "iso3888-2 needs the vehicle's front_overhang [m]" in str(info.value)
+    assert "front_overhang = ... in the [vehicle] table" in str(info.value)
+
+
+def test_circle_steering_wheel_gradient_in_degrees_per_g(capsys):
+    """ISO 4138's steering-wheel gradient is i_s K l in deg/g (K l of eq. 1.31 to 0.1 %), from
+    the vehicle's steering_ratio, the argument overriding it; none without a ratio."""
+    car = CAR.replace(steering_ratio=16.0)
+    res = steady_state_circle(car)
+    k_l = CAR.stability_factor * CAR.wheelbase
+    assert res["steering_wheel_gradient"] == pytest.approx(16.0 * k_l * 9.81 * 180 / math.pi,
+                                                           rel=1e-3)
+    assert res.metrics["steering_wheel_gradient"].unit == "deg/g"
+    over = steady_state_circle(car, steering_ratio=12.0)
+    assert over["steering_wheel_gradient"] / res["steering_wheel_gradient"] == pytest.approx(
+        12.0 / 16.0, rel=1e-12) and over.conditions["steering_ratio"] == 12.0
+    assert "steering_wheel_gradient" not in steady_state_circle(CAR).metrics
+    code, out, _ = cli(capsys, "test", "iso4138", "--steering-ratio", "12")
+    line = [x for x in out.splitlines() if x.strip().startswith("steering_wheel_gradient")][0]
+    assert code == 0 and float(line.split()[1]) == pytest.approx(
+        over["steering_wheel_gradient"], rel=1e-5) and line.split()[2] == "deg/g"
+    with pytest.raises(OperatingPointError, match="steering_ratio must be finite and between 1 "
+                       "and 50"):
+        steady_state_circle(CAR, steering_ratio=80.0)
+
+
+def test_sine_with_dwell_reads_the_vehicle_steering_ratio():
+    """FMVSS 126's hand-wheel rate (13.5 deg/s) goes through the vehicle's steering_ratio;
+    without one the default 16 is assumed and a note says so; A does not depend on it
+    (the slow steer's lead rate x tau_a aside, eq. 1.47)."""
+    own = sine_with_dwell(CAR.replace(steering_ratio=20.0), multiples=[1.5])
+    assert own.conditions["steering_ratio"] == 20.0 and own.notes == ()
+    assert own.conditions["steer_rate"] == pytest.approx(math.radians(13.5) / 20.0, rel=1e-15)
+    default = sine_with_dwell(CAR, multiples=[1.5])
+    assert default.conditions["steering_ratio"] == DEFAULT_STEERING_RATIO
+    assert "steering_ratio (a key of the [vehicle] table)" in default.notes[0]
+    assert own["steer_0_3g_qss"] == pytest.approx(default["steer_0_3g_qss"], rel=1e-4)
