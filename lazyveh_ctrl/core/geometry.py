@@ -640,13 +640,17 @@ class _Curve:
         at = self.at if i is None else self.at[i]
         j = np.flatnonzero(at < 0)
         if j.size:
-            half = 0.5 * kappa[j] * u[j]
-            chord = u[j] * np.sinc(half / np.pi)
-            x[j], y[j] = chord * np.cos(half), chord * np.sin(half)
+            uj = u if j.size == u.size else u[j]
+            half = 0.5 * (kappa if j.size == u.size else kappa[j]) * uj
+            sh = np.sin(half)
+            zero = half == 0.0
+            chord = uj * np.where(zero, 1.0, sh / np.where(zero, 1.0, half))
+            x[j], y[j] = chord * np.cos(half), chord * sh
         j = np.flatnonzero(at >= 0)
         if j.size:
-            k = at[j]
-            s1, c1 = fresnel((u[j] + self.w0[k]) * self.root[k])
+            k = at[j] if j.size < self.cl.size else slice(None)
+            uj = u if j.size == u.size else u[j]
+            s1, c1 = fresnel((uj + self.w0[k]) * self.root[k])
             dc, ds = c1 - self.c0[k], self.sg[k] * (s1 - self.s0[k])
             x[j] = self.rc[k] * dc - self.rs[k] * ds
             y[j] = self.rs[k] * dc + self.rc[k] * ds
