@@ -65,10 +65,13 @@ Conventions
   :math:`\psi_0 = \theta_0`, which starts the car with a course error of
   :math:`\beta_0`. On roads that start straight (road 2) both are the same.
 * Cross-track error is the signed distance of the mass centre from the
-  nearest road point (left positive), searched within 30 m of :math:`s = v_x t`
-  (the window of :meth:`lazyveh_ctrl.roads.Road.project`, solved by Newton steps
-  from :math:`v_x t`, :func:`lazyveh_ctrl.core.closedloop.track_errors`); heading
-  error is :math:`\psi - \theta` there, which includes the side slip.
+  nearest road point (left positive) within 30 m of :math:`s = v_x t` (the
+  window of :meth:`lazyveh_ctrl.roads.Road.project`, solved by Newton steps
+  from :math:`v_x t` where convexity proves the root the window's nearest
+  point, else exactly, :func:`lazyveh_ctrl.core.closedloop.track_errors`; a
+  car far off the road can have its nearest point at the window's end, and
+  its error is the distance to it); heading error is :math:`\psi - \theta`
+  there, which includes the side slip.
 """
 
 from ..core.closedloop import FollowMetrics
