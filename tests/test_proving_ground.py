@@ -524,3 +524,21 @@ def test_sine_with_dwell_reads_the_vehicle_steering_ratio():
     assert default.conditions["steering_ratio"] == DEFAULT_STEERING_RATIO
     assert "steering_ratio (a key of the [vehicle] table)" in default.notes[0]
     assert own["steer_0_3g_qss"] == pytest.approx(default["steer_0_3g_qss"], rel=1e-4)
+
+
+def test_the_sheet_section_of_the_report():
+    """reproduce's "Standard tests" section: none for the chapter's reproduction; for a car,
+    each test's metrics in a table, its criteria and result (a test that cannot run says
+    why), in the Markdown page and the HTML page's contents."""
+    from lazyveh_ctrl.report import render, studies
+
+    assert studies.standard_tests(CAR, "chapter") == ()
+    circle = steady_state_circle(CAR.replace(steering_ratio=16.0))
+    wet = step_steer(CAR.replace(tire=Tire("fiala", mu=0.3)))
+    md = "\n".join(render._sheet_markdown([circle, wet]))
+    assert f"| steering_wheel_gradient | {circle['steering_wheel_gradient']:.4g} | deg/g |" in md
+    assert "Result: failed, not completed: no steady state" in md
+    assert "Result: measured (the standard sets no limit)." in md
+    assert ("standard", "Standard tests") in render._sections([], (), [circle])
+    assert render._sections([], (), ()) == [("numbers", "The chapter's numbers"),
+                                            ("verdicts", "Verdicts")]

@@ -105,12 +105,25 @@ def test_the_report_of_another_car_judges_nothing_against_the_chapter(run):
 def test_the_page_of_a_car_has_its_speeds_after_its_numbers(run):
     page = (run.out / "index.html").read_text()
     sections = re.findall(r"<section id='([^']+)'>", page)
-    assert sections[:2] == ["numbers", "speeds"] and "verdicts" not in sections
+    assert sections[:3] == ["numbers", "speeds", "standard"] and "verdicts" not in sections
     assert "roads" in sections and "maneuvers" not in sections  # one figure, in its part
     contents = page[page.index("<nav"):page.index("</nav>")]
     assert all(f"href='#{s}'" in contents for s in sections)
     for note in run.speeds.notes:
         assert f"<li>{html.escape(note)}</li>" in page
+
+
+def test_the_report_of_a_car_has_its_standard_tests(run, oversteer):
+    """The "Standard tests" section (issue 21): the car's sheet, in numbers.json too; the
+    ISO 4138 gradient of the linear oversteer car is K l of eq. (1.31)."""
+    sheet = run.numbers["standard_tests"]
+    assert [t["test"] for t in sheet] == ["iso7401-step", "iso7401-sine", "iso4138",
+                                          "fmvss126"]
+    k_l = oversteer.stability_factor * oversteer.wheelbase
+    assert sheet[2]["metrics"]["understeer_gradient"] == pytest.approx(k_l, rel=1e-3)
+    md = (run.out / "report.md").read_text()
+    assert "## Standard tests" in md and "### fmvss126: FMVSS 126" in md
+    assert f"| understeer_gradient | {sheet[2]['metrics']['understeer_gradient']:.4g} |" in md
 
 
 def test_the_chapter_column_is_optional_and_is_the_chapter_cars_value(rows):

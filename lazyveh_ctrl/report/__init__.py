@@ -20,7 +20,9 @@ below 95 % of its critical speed, which the report says), and the table
 **quantity | this car | note** of its handling, gains, lags, maneuvers and
 road runs (:func:`car_table`), judged against nothing; with
 ``compare_chapter=True`` a column **chapter car** gives the chapter car's
-value of each row beside it.
+value of each row beside it. Its report adds a section **Standard tests**:
+the car's test sheet (:mod:`lazyveh_ctrl.proving_ground`, every test at the
+standards' defaults, with the criteria where a standard has them).
 
 The report is data over a few small parts:
 

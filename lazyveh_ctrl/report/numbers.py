@@ -136,6 +136,8 @@ SECTIONS: tuple[Section, ...] = (
     Section(("speed_profile_road1",), ("speed_profile_runs",), _speed_profile),
     Section(("laziness_limit",), ("laziness_limit",), _to_dict),
     Section(("laziness_maps", "steer_fiala"), ("laziness_map_fiala",), _laziness_map),
+    Section(("standard_tests",), ("standard_tests",),
+            lambda sheet: [res.to_dict() for res in sheet]),
 )
 
 

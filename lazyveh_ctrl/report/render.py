@@ -10,6 +10,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -243,20 +244,83 @@ def _by_part(figures: list) -> list[tuple[str, str, list]]:
     return [(anchor, title, groups[anchor]) for anchor, title in PARTS if anchor in groups]
 
 
-def _sections(rows, notes) -> list[tuple[str, str]]:
+def _sections(rows, notes, sheet=()) -> list[tuple[str, str]]:
     """``(anchor, title)`` of the sections before and after the figures' parts."""
     study = _is_study(rows)
     head = [("numbers", "The car's numbers" if study else "The chapter's numbers")]
     if study and notes:
         head.append(("speeds", "Speeds of this study"))
+    if sheet:
+        head.append(("standard", "Standard tests"))
     if not study:
         head.append(("verdicts", "Verdicts"))
     return head
 
 
+#: What the "Standard tests" section says first.
+_SHEET_INTRO = ("The car's test sheet (lazyveh_ctrl.proving_ground, `lazyveh-ctrl test all`): "
+                "each standard test at its own defaults (80 km/h, 4 m/s^2, the 100 m circle) "
+                "on the car's tire law, in SI units; a criterion is the standard's limit.")
+_SHEET_RESULT = {None: "measured (the standard sets no limit)", True: "passed",
+                 False: "failed"}
+
+
+def _sheet_parts(res) -> dict:
+    """One test of the sheet as text: title, conditions, metric cells, criteria, notes, result."""
+    def num(x):
+        return "-" if not math.isfinite(x) else f"{x:.4g}"
+
+    cond = ", ".join(f"{k} = {v if isinstance(v, str) else num(v)}"
+                     for k, v in res.conditions.items())
+    criteria = [f"{v.clause}: {v.quantity} {num(v.value)} {'<=' if v.kind == 'max' else '>='} "
+                f"{num(v.limit)}{'' if v.unit == '1' else ' ' + v.unit}: "
+                f"{'pass' if v.passed else 'fail'}" + (f" (worst run {v.where})" if v.where
+                                                        else "")
+                for v in res.verdicts]
+    result = (_SHEET_RESULT[res.passed] if res.completed else
+              f"failed, not completed: {res.reason}")
+    return {"title": f"{res.test}: {res.standard}", "conditions": f"Conditions: {cond}.",
+            "cells": [(m.name, num(m.value), m.unit, m.description)
+                      for m in res.metrics.values()],
+            "criteria": criteria, "notes": list(res.notes), "result": f"Result: {result}."}
+
+
+def _sheet_markdown(sheet) -> list[str]:
+    md = ["## Standard tests", "", _SHEET_INTRO, ""]
+    for res in sheet:
+        p = _sheet_parts(res)
+        md += [f"### {p['title']}", "", p["conditions"], ""]
+        if p["cells"]:
+            md += ["| metric | value | unit | meaning |", "|---|---|---|---|"]
+            md += [f"| {' | '.join(c.replace('|', '/') for c in cell)} |"
+                   for cell in p["cells"]] + [""]
+        if p["criteria"] or p["notes"]:
+            md += [f"- {line}" for line in p["criteria"] + p["notes"]] + [""]
+        md += [p["result"], ""]
+    return md
+
+
+def _sheet_html(sheet) -> list[str]:
+    esc = html.escape
+    out = [f"<p>{esc(_SHEET_INTRO)}</p>"]
+    for res in sheet:
+        p = _sheet_parts(res)
+        out.append(f"<h3>{esc(p['title'])}</h3><p>{esc(p['conditions'])}</p>")
+        if p["cells"]:
+            out.append("<div class='scroll'><table><thead><tr><th>metric</th><th>value</th>"
+                       "<th>unit</th><th>meaning</th></tr></thead><tbody>"
+                       + "".join("<tr>" + "".join(f"<td>{esc(c)}</td>" for c in cell)
+                                 + "</tr>" for cell in p["cells"]) + "</tbody></table></div>")
+        if p["criteria"] or p["notes"]:
+            out.append("<ul>" + "".join(f"<li>{esc(x)}</li>"
+                                        for x in p["criteria"] + p["notes"]) + "</ul>")
+        out.append(f"<p><b>{esc(p['result'])}</b></p>")
+    return out
+
+
 def render_markdown(vehicle, rows: list[TableRow] | list[StudyRow], figures: list,
                     log: list[str], quick: bool, wall_time: float, *,
-                    notes: Sequence[str] = ()) -> str:
+                    notes: Sequence[str] = (), sheet: Sequence = ()) -> str:
     """``report.md``: the table, the verdicts, the figures by part with captions, the log.
 
     Parameters
@@ -274,6 +338,9 @@ def render_markdown(vehicle, rows: list[TableRow] | list[StudyRow], figures: lis
         Seconds the run took.
     notes : sequence of str, optional
         Why the run uses its speeds (``Speeds.notes``), for a study of a car.
+    sheet : sequence of ProvingGroundResult, optional
+        The car's standard tests (:mod:`lazyveh_ctrl.proving_ground`), a
+        "Standard tests" section after the numbers (none if empty).
 
     Returns
     -------
@@ -288,6 +355,8 @@ def render_markdown(vehicle, rows: list[TableRow] | list[StudyRow], figures: lis
     md += [f"## {'The car' if study else 'The chapter'}'s numbers", "", _md_table(rows)]
     if study and notes:
         md += ["## Speeds of this study", ""] + [f"- {n}" for n in notes] + [""]
+    if sheet:
+        md += _sheet_markdown(sheet)
     if not study:
         md += ["## Verdicts", "", _verdict_lists(rows)]
     for _, title, group in _by_part(figures):
@@ -343,7 +412,7 @@ _CSS = (
 
 def render_html(vehicle, rows: list[TableRow] | list[StudyRow], figures: list,
                 log: list[str], quick: bool, wall_time: float, out: Path | str, *,
-                notes: Sequence[str] = ()) -> str:
+                notes: Sequence[str] = (), sheet: Sequence = ()) -> str:
     """``index.html``: as :func:`render_markdown`, self-contained (figures embedded).
 
     A contents list (kept in view at the side) links to each section: the
@@ -355,7 +424,7 @@ def render_html(vehicle, rows: list[TableRow] | list[StudyRow], figures: list,
 
     Parameters
     ----------
-    vehicle, rows, figures, log, quick, wall_time, notes
+    vehicle, rows, figures, log, quick, wall_time, notes, sheet
         As for :func:`render_markdown`.
     out : path
         The folder holding the figure files, which are embedded.
@@ -368,7 +437,7 @@ def render_html(vehicle, rows: list[TableRow] | list[StudyRow], figures: list,
     study = _is_study(rows)
     title = _title(vehicle, study)
     parts_ = _by_part(figures)
-    head = _sections(rows, notes)
+    head = _sections(rows, notes, sheet)
     tail = [("log", "Log")] if log else []
 
     def heading(text):
@@ -403,6 +472,8 @@ def render_html(vehicle, rows: list[TableRow] | list[StudyRow], figures: list,
             body += table
         elif anchor == "speeds":
             body.append("<ul>" + "".join(f"<li>{esc(n)}</li>" for n in notes) + "</ul>")
+        elif anchor == "standard":
+            body += _sheet_html(sheet)
         else:
             body.append("<ul>" + "".join(
                 f"<li><b>{esc(v)}</b> ({len(names)}): {esc('; '.join(names))}.</li>"

@@ -761,11 +761,13 @@ def _run(car: Vehicle, quick: bool, progress: bool | None, specs: tuple, folder:
             wall = time.perf_counter() - start
             log = numbers["log"] + figure_log
             notes = speeds.notes if basis == "car" and speeds is not None else ()
+            sheet = (results["standard_tests"] if "standard_tests" in results.studies
+                     and not results.failure("standard_tests") else ())
             pages = {"numbers.json": numbers_text,
                      "report.md": render_markdown(car, rows or car_rows, figures, log, quick,
-                                                  wall, notes=notes),
+                                                  wall, notes=notes, sheet=sheet),
                      "index.html": render_html(car, rows or car_rows, figures, log, quick, wall,
-                                               staging, notes=notes)}
+                                               staging, notes=notes, sheet=sheet)}
             with _writing(folder):
                 for name, text in pages.items():
                     _write_bytes(staging / name, text.encode("utf-8"))

@@ -958,6 +958,24 @@ def _check_not_stiff(vehicle) -> None:
             f"ramp (the report runs at most {LAZINESS_LIMIT_MAX_STEPS})")
 
 
+@_study("standard tests")
+def standard_tests(vehicle, basis):
+    """The car's test sheet: the standard tests at their defaults, for a study of a car.
+
+    Every test of :mod:`lazyveh_ctrl.proving_ground`
+    (:func:`~lazyveh_ctrl.proving_ground.run_test`); none for the chapter's
+    reproduction (``'chapter'`` basis), which the chapter's numbers judge.
+
+    A test the car cannot run (no steady state) is a result that says so, not a failure
+    of the study. About 0.3 CPU-s on the linear tire (no figure).
+    """
+    if basis == "chapter":
+        return ()
+    from ..proving_ground import TESTS, run_test
+
+    return tuple(run_test(name, vehicle) for name in TESTS)
+
+
 @_study("laziness limit")
 def laziness_limit(vehicle):
     """:func:`lazyveh_ctrl.laziness_limit` of the car on the Fiala tire, maneuver 2's ramp.
