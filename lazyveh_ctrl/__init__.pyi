@@ -16,6 +16,7 @@ from . import maneuvers as maneuvers
 from . import maps as maps
 from . import margins as margins
 from . import nonlinear as nonlinear
+from . import opendrive as opendrive
 from . import plant as plant
 from . import plotting as plotting
 from . import proving_ground as proving_ground
@@ -119,6 +120,7 @@ __all__ = [
     "maps",
     "margins",
     "nonlinear",
+    "opendrive",
     "plant",
     "plotting",
     "proving_ground",

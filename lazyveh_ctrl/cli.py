@@ -866,15 +866,69 @@ def _register_transient(sub):
 
 
 # -- roads and path following --------------------------------------------------------
-def _road_from_arg(flag: str, value: str):
+def _road_from_arg(flag: str, value: str, args=None):
+    """The road ``value`` names: a preset, a TOML file or an OpenDRIVE file.
+
+    An ``.xodr`` file is read with ``--road-id``, ``--lane``, ``--s-range`` and
+    ``--allow-gaps`` of ``args``; the import (:func:`lazyveh_ctrl.opendrive.read`)
+    is kept on ``args.imported`` for the per-segment findings.
+    """
     from . import roads
 
+    given = [f for f, k in _XODR_FLAGS.items()
+             if args is not None and getattr(args, k, None) not in (None, False)]
+    if value.lower().endswith(".xodr"):
+        from . import opendrive
+
+        s_range = getattr(args, "s_range", None)
+        try:
+            imported = opendrive.read(value, getattr(args, "road_id", None),
+                                      getattr(args, "lane", None),
+                                      None if s_range is None else tuple(s_range),
+                                      allow_gaps=bool(getattr(args, "allow_gaps", False)))
+        except LazyVehError as exc:
+            raise exc.named({"road_id": "--road-id", "lane_id": "--lane",
+                             "s_range": "--s-range"}) from None
+        if args is not None:
+            args.imported = imported
+        return imported.road
+    if given:
+        raise RoadDefinitionError(f"{given[0]} applies to an OpenDRIVE road (an .xodr "
+                                  f"file), got {flag} {value!r}")
     if value in roads.presets():
         return roads.Road.from_preset(value)
     if value.lower().endswith(".toml"):
         return _load("road", flag, value, roads.Road.from_toml)
-    raise RoadDefinitionError(f"{flag} must be a preset ({', '.join(roads.presets())}) or a "
-                              f".toml file, got {value!r}")
+    raise RoadDefinitionError(f"{flag} must be a preset ({', '.join(roads.presets())}), a "
+                              f".toml or an .xodr (OpenDRIVE) file, got {value!r}")
+
+
+#: The OpenDRIVE flags of every command that takes a road, and their attributes.
+_XODR_FLAGS = {"--road-id": "road_id", "--lane": "lane", "--s-range": "s_range",
+               "--allow-gaps": "allow_gaps"}
+
+
+def _add_xodr_flags(p):
+    g = p.add_argument_group("OpenDRIVE roads (FILE.xodr)")
+    g.add_argument("--road-id", metavar="ID", type=_nonempty,
+                   help="the OpenDRIVE road id (default: the file's one road)")
+    g.add_argument("--lane", type=int, metavar="ID",
+                   help="follow this lane's centre line: > 0 left, < 0 right of the "
+                        "reference line, 0 the centre lane (default: the reference line)")
+    g.add_argument("--s-range", type=_number, nargs=2, metavar=("S0", "S1"),
+                   help="the part of the reference line to import [m] (default: all)")
+    g.add_argument("--allow-gaps", action="store_true",
+                   help="chain the plan-view pieces across gaps and kinks above the "
+                        "tolerance (default: refuse them)")
+
+
+def _xodr_where(args, segment) -> str:
+    """`` (OpenDRIVE <spiral> geometry[2], s = 130 m)`` for an imported road's segment."""
+    imported = getattr(args, "imported", None)
+    if imported is None or segment is None:
+        return ""
+    p = imported.piece_of_segment(int(segment))
+    return f" (OpenDRIVE <{p.kind}> geometry[{p.geometry}], s = {_fmt(p.s, '.6g')} m)"
 
 
 def _add_limit_flags(p, whose: str):
@@ -1040,7 +1094,7 @@ def _cmd_follow(args):
              if args.plant_vehicle is not None else None)
     if args.tire is not None or args.mu is not None:
         plant = _car_with_tire(args, plant or car)
-    road = _road_from_arg("--road", args.road)
+    road = _road_from_arg("--road", args.road, args)
     limits = _limits(args)
     v = _speed_from_args(args, car, road)
     bound = (LANE_HALF_WIDTH if args.lane_half_width is None
@@ -1189,12 +1243,14 @@ def _cmd_road_check(args):
     from .feasibility import check_feasibility
 
     car = _vehicle_from_args(args)
-    road = _road_from_arg("FILE", args.file)
+    road = _road_from_arg("FILE", args.file, args)
     v = _speed_from_args(args, car, road)
     rep = check_feasibility(car, road, v, **_limits(args))
     out = rep.to_dict()
     out["warnings"] = [_finding_words(f) for f in rep.findings]
     out["road_length"] = float(road.length)
+    if getattr(args, "imported", None) is not None:
+        out["opendrive_pieces"] = [p._asdict() for p in args.imported.pieces]
     out["units"] = _ROAD_CHECK_UNITS
     status = 0 if rep.feasible else EXIT_NOT_FEASIBLE
     if args.csv:
@@ -1237,9 +1293,38 @@ def _cmd_road_check(args):
         print(f"  {label:30s} {value:>20s}  {unit:6s} {limit}".rstrip())
     for w in _finding_lines(rep.findings):
         print(f"  warning: {w}")
+    if getattr(args, "imported", None) is not None:
+        _print_xodr_pieces(args.imported, rep)
     where = "at this speed" if isinstance(v, float) else "along this speed profile"
     print(f"  feasible {where}" if rep.feasible else f"  NOT FEASIBLE {where}")
     return status
+
+
+def _print_xodr_pieces(imported, rep):
+    """Per OpenDRIVE piece: its geometry type, s, segments and the findings in it."""
+    print(f"  OpenDRIVE road {imported.road_id}"
+          + (f" lane {imported.lane_id}" if imported.lane_id is not None else "")
+          + f": {len(imported.pieces)} pieces, max error {_fmt(imported.max_error, '.3g')} m")
+    for p in imported.pieces:
+        found = [f for f in rep.findings
+                 if f.segment is not None and p.first <= f.segment < p.first + p.count]
+        words = "; ".join(f"{f.quantity} at s = {_fmt(f.s, '.6g')} m" if f.s is not None
+                          else f.quantity for f in found) or "ok"
+        how = "exact" if p.exact else f"{p.count} clothoids, error {_fmt(p.error, '.2g')} m"
+        print(f"    geometry[{p.geometry}] <{p.kind}> s = {_fmt(p.s, '.6g')} .. "
+              f"{_fmt(p.s_end, '.6g')} m ({how}): {words}")
+
+
+def _cmd_road_export(args):
+    road = _road_from_arg("ROAD", args.road, args)
+    if not args.to.lower().endswith(".xodr"):
+        raise RoadDefinitionError(f"--to must be an .xodr file, got {args.to!r}")
+    width = check_positive("--lane-width", args.lane_width, "m")
+    path = road.to_opendrive(args.to, lane_width=width)
+    print(f"wrote {path} (OpenDRIVE 1.6: road {_show(road.name)}, "
+          f"{len(road.segments)} geometries, {_fmt(road.length, '.6g')} m, one "
+          f"{_fmt(width, 'g')} m driving lane each way)")
+    return 0
 
 
 def _register_roads(sub):
@@ -1255,8 +1340,9 @@ def _register_roads(sub):
                     "(above an oversteer car's critical speed) ends where it diverges: "
                     "'diverged at t = ... s', exit 3.")
     p.add_argument("--road", required=True, type=_nonempty,
-                   help="chapter-road-1, chapter-road-2, s-curve, lane-change or a road TOML file "
-                        "(no default)")
+                   help="chapter-road-1, chapter-road-2, s-curve, lane-change, a road TOML file "
+                        "or an OpenDRIVE .xodr file (no default)")
+    _add_xodr_flags(p)
     _add_speed_flags(p)
     p.add_argument("--law", choices=LAWS, default="static",
                    help="feed-forward steering law: 'static' delta = kappa/S_kappa (eq. 1.40), "
@@ -1310,8 +1396,10 @@ def _register_roads(sub):
                     "the linear model: lateral acceleration, static steer and its rate, "
                     "curvature continuity, and the ICR map. Exit 3 if not feasible.")
     q.add_argument("file", metavar="FILE", type=_nonempty,
-                   help="road TOML file or preset name (chapter-road-1, chapter-road-2, "
+                   help="road TOML file, OpenDRIVE .xodr file (each piece's geometry type "
+                        "and s shown) or preset name (chapter-road-1, chapter-road-2, "
                         "s-curve, lane-change)")
+    _add_xodr_flags(q)
     _add_speed_flags(q)
     _add_vehicle_flags(q)
     _add_limit_flags(q, "the check")
@@ -1321,6 +1409,19 @@ def _register_roads(sub):
                      "the header; 'nan' steer above the critical speed, 'inf' rate at a "
                      "curvature jump")
     q.set_defaults(func=_cmd_road_check)
+    q = road_sub.add_parser(
+        "export", help="write a road as an OpenDRIVE 1.6 file",
+        description="Write a road (preset, TOML or OpenDRIVE) as OpenDRIVE 1.6: one road, "
+                    "its segments as line, arc and spiral geometries, one driving lane each "
+                    "way.")
+    q.add_argument("road", metavar="ROAD", type=_nonempty,
+                   help="preset name, road TOML file or OpenDRIVE .xodr file")
+    q.add_argument("--to", required=True, metavar="FILE.xodr", type=_nonempty,
+                   help="the OpenDRIVE file written (no default)")
+    q.add_argument("--lane-width", type=_number, default=3.5, metavar="M",
+                   help="width of each driving lane [m] (default: 3.5)")
+    _add_xodr_flags(q)
+    q.set_defaults(func=_cmd_road_export)
 
 
 # -- reproduce -----------------------------------------------------------------------

@@ -21,6 +21,7 @@ __all__ = [
     "check_regular_file",
     "plain",
     "plain_numbers",
+    "read_bytes",
     "read_toml",
     "CurvatureDiscontinuityWarning",
     "DivergenceError",
@@ -173,17 +174,21 @@ _TOML_NOT_BRACKETS = re.compile(
     re.DOTALL)
 
 
-def _check_file_info(info, path, what: str, error) -> None:
+def _a(word: str) -> str:
+    return ("an " if word[:1] in "AEIOU" else "a ") + word
+
+
+def _check_file_info(info, path, what: str, error, kind: str = "TOML") -> None:
     import stat
 
     if not stat.S_ISREG(info.st_mode):
         raise error(f"{what} {str(path)!r} is not a regular file")
     if info.st_size > MAX_FILE_BYTES:
         raise error(f"{what} {str(path)!r} has {info.st_size:,} bytes, above the limit "
-                    f"{MAX_FILE_BYTES:,} of a TOML file here")
+                    f"{MAX_FILE_BYTES:,} of {_a(kind)} file here")
 
 
-def check_regular_file(path, what: str, error) -> None:
+def check_regular_file(path, what: str, error, kind: str = "TOML") -> None:
     """Raise ``error`` unless ``path`` is a regular file of at most :data:`MAX_FILE_BYTES`.
 
     A FIFO would block a read forever and a device (``/dev/zero``) never
@@ -197,6 +202,8 @@ def check_regular_file(path, what: str, error) -> None:
         What it is, for the message (``"road file"``).
     error : type
         The exception class to raise (a :class:`LazyVehError`).
+    kind : str
+        The file format, for the message (``"TOML"``, ``"OpenDRIVE"``).
     """
     import os
 
@@ -204,7 +211,46 @@ def check_regular_file(path, what: str, error) -> None:
         info = os.stat(path)
     except OSError as exc:
         raise error(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
-    _check_file_info(info, path, what, error)
+    _check_file_info(info, path, what, error, kind)
+
+
+def read_bytes(path, what: str, error, kind: str = "TOML") -> bytes:
+    """The bytes of the regular file ``path``, at most :data:`MAX_FILE_BYTES`.
+
+    The size rule of every file the toolbox reads (:func:`read_toml`, the
+    OpenDRIVE reader): a regular file, checked before it is opened and on the
+    opened file, and read no further than the limit (a file that grew after
+    the check is refused too).
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    what : str
+        What it is, for the message (``"road file"``).
+    error : type
+        The exception class to raise (a :class:`LazyVehError`).
+    kind : str
+        The file format, for the message (``"TOML"``, ``"OpenDRIVE"``).
+    """
+    import os
+
+    check_regular_file(path, what, error, kind)
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)
+                     | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise error(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
+    with os.fdopen(fd, "rb") as fh:
+        _check_file_info(os.fstat(fd), path, what, error, kind)
+        try:
+            raw = fh.read(MAX_FILE_BYTES + 1)
+        except OSError as exc:
+            raise error(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
+    if len(raw) > MAX_FILE_BYTES:  # it grew after the check
+        raise error(f"{what} {str(path)!r} has more than {MAX_FILE_BYTES:,} bytes, the limit "
+                    f"of {_a(kind)} file here")
+    return raw
 
 
 def _toml_depth(text: str) -> tuple[int, int]:
@@ -253,24 +299,9 @@ def read_toml(path, what: str, error) -> dict:
     ...
     lazyveh_ctrl.errors.LazyVehError: speed profile file '/dev/zero' is not a regular file
     """
-    import os
     import tomllib
 
-    check_regular_file(path, what, error)
-    try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)
-                     | getattr(os, "O_CLOEXEC", 0))
-    except OSError as exc:
-        raise error(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
-    with os.fdopen(fd, "rb") as fh:
-        _check_file_info(os.fstat(fd), path, what, error)
-        try:
-            raw = fh.read(MAX_FILE_BYTES + 1)
-        except OSError as exc:
-            raise error(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
-    if len(raw) > MAX_FILE_BYTES:  # it grew after the check
-        raise error(f"{what} {str(path)!r} has more than {MAX_FILE_BYTES:,} bytes, the limit "
-                    "of a TOML file here")
+    raw = read_bytes(path, what, error)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

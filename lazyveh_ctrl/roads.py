@@ -68,6 +68,7 @@ __all__ = [
     "chapter_construction",
     "chapter_road_1",
     "chapter_road_2",
+    "from_opendrive",
     "presets",
 ]
 
@@ -728,6 +729,23 @@ class Road:
                 lines.append(f"{f} = {float(getattr(seg, f))!r}  # {unit}")
         return "\n".join(lines) + "\n"
 
+    def to_opendrive(self, path, lane_width: float = 3.5) -> Path:
+        """Write this road as an OpenDRIVE 1.6 file, one driving lane each way.
+
+        See :func:`lazyveh_ctrl.opendrive.write`; :func:`from_opendrive`
+        reads it back with the same segments and start.
+
+        Parameters
+        ----------
+        path : path-like
+            The ``.xodr`` file.
+        lane_width : float
+            Width of each lane [m], > 0 (default 3.5).
+        """
+        from . import opendrive
+
+        return opendrive.write(self, path, lane_width=lane_width)
+
     def write_toml(self, path) -> Path:
         """Write :meth:`to_toml` to ``path``; returns the path."""
         path = Path(path)
@@ -743,6 +761,34 @@ class Road:
 
     def __repr__(self) -> str:
         return short_repr(self, "name", segments=len(self.segments), length=self.length)
+
+
+def from_opendrive(path, road_id=None, lane_id=None, s_range=None, *,
+                   allow_gaps: bool = False) -> Road:
+    """The plan view of one road (or one lane's centre line) of an OpenDRIVE file.
+
+    ``line``, ``arc`` and ``spiral`` pieces exactly, ``paramPoly3`` and
+    ``poly3`` as clothoid chains within a measured error: see
+    :func:`lazyveh_ctrl.opendrive.read`, which also returns where each
+    segment comes from and the error bound.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.xodr`` file.
+    road_id : str or int, optional
+        The road's ``id`` (may be left out when the file holds one road).
+    lane_id : int, optional
+        The lane (> 0 left, < 0 right, 0 the centre lane); default the
+        reference line.
+    s_range : (float, float), optional
+        The part ``[s_start, s_end]`` of the reference line [m].
+    allow_gaps : bool
+        Chain pieces across gaps and kinks above the tolerance.
+    """
+    from . import opendrive
+
+    return opendrive.read(path, road_id, lane_id, s_range, allow_gaps=allow_gaps).road
 
 
 def _preset_dir():

@@ -1,0 +1,725 @@
+r"""OpenDRIVE (``.xodr``) roads in and out: the plan view of one road, one lane.
+
+OpenDRIVE's plan view is made of the toolbox's own pieces: ``line``, ``arc``
+and ``spiral`` (a clothoid, eqs. 1.80-1.84) are read exactly, as a
+:class:`~lazyveh_ctrl.roads.Line`, :class:`~lazyveh_ctrl.roads.Arc` or
+:class:`~lazyveh_ctrl.roads.Clothoid` with the file's length and curvatures.
+``paramPoly3`` (``pRange`` ``arcLength`` or ``normalized``) and the deprecated
+``poly3`` are chains of clothoids whose curvature matches the polynomial's
+exact curvature :math:`(u'v'' - v'u'')/(u'^2 + v'^2)^{3/2}` at their nodes,
+refined until the chain lies within :data:`APPROXIMATION_TOLERANCE` of the
+polynomial (a lane's offset curve: :data:`LANE_TOLERANCE`); the error
+measured on every piece is returned (:attr:`Imported.max_error`).
+
+A lane's centre line lies at the offset :math:`d(s)` (left positive) from the
+reference line: the ``laneOffset`` plus the widths of the lanes between, plus
+half the lane's own width. For a constant offset its curvature is
+
+.. math:: \kappa_{lane} = \frac{\kappa}{1 - d\,\kappa}
+
+(exact for lines and arcs: an arc of length :math:`L (1 - d\kappa)`), and in
+general, with :math:`a = 1 - d\kappa`, :math:`b = d'`,
+:math:`\kappa_{lane} = (a^2\kappa + a d'' + b (d'\kappa + d\kappa') + b^2\kappa)
+/ (a^2 + b^2)^{3/2}`; an offset at or beyond the radius (:math:`d\kappa \ge 1`)
+is refused. The imported road runs in the reference line's direction and its
+arc length is the lane's own (the file's ``s`` of each piece is in
+:attr:`Imported.pieces`).
+
+The XML is parsed by :mod:`xml.parsers.expat` with every DTD refused (no
+entity can be declared, so none expands: the "billion laughs" attack), from
+at most :data:`~lazyveh_ctrl.errors.MAX_FILE_BYTES` read by
+:func:`~lazyveh_ctrl.errors.read_bytes`, the rule of every file read.
+
+Examples
+--------
+>>> import tempfile, pathlib
+>>> from lazyveh_ctrl import roads
+>>> road = roads.chapter_road_1()
+>>> path = pathlib.Path(tempfile.mkdtemp()) / "road1.xodr"
+>>> _ = road.to_opendrive(path, lane_width=3.5)
+>>> back = roads.from_opendrive(path)
+>>> back.segments == road.segments and back.start == road.start
+True
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import NamedTuple
+from xml.parsers import expat
+
+import numpy as np
+
+from .core import geometry
+from .errors import RoadDefinitionError, check_positive, plain, read_bytes
+from .roads import LENGTH_RANGE, Arc, Clothoid, Line, Road, Start
+
+__all__ = [
+    "APPROXIMATION_TOLERANCE",
+    "GAP_TOLERANCE",
+    "KINK_TOLERANCE",
+    "LANE_TOLERANCE",
+    "GEOMETRY_TYPES",
+    "Imported",
+    "Piece",
+    "read",
+    "write",
+]
+
+#: Largest position gap [m] between the end of a plan-view piece and the start of
+#: the next (and between its end ``s`` and the next one's ``s``) that is read as a join.
+GAP_TOLERANCE = 1e-4
+#: Largest heading kink [rad] at a plan-view join that is read as a join.
+KINK_TOLERANCE = 1e-5
+#: Aim of the clothoid chains of the reference line's polynomials [m]: each chain is
+#: refined (subdivisions doubled) until it lies within this of the exact curve.
+APPROXIMATION_TOLERANCE = 1e-7
+#: Aim of the clothoid chains of a lane's centre line where it is no line or arc [m]
+#: (an offset clothoid's curvature is not linear: about 1 m pieces on the chapter roads).
+LANE_TOLERANCE = 1e-6
+#: Most clothoids in the chain of one piece.
+MAX_SUBDIVISIONS = 4096
+#: The plan-view geometries read (``poly3`` is deprecated in OpenDRIVE 1.6).
+GEOMETRY_TYPES = ("line", "arc", "spiral", "paramPoly3", "poly3")
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+_FILE = "OpenDRIVE file"
+
+
+class Piece(NamedTuple):
+    """One interval of the file's plan view as imported.
+
+    ``segments[first:first + count]`` of the imported road hold it.
+    """
+
+    geometry: int  #: index of the plan-view ``<geometry>`` (counted from 0)
+    kind: str  #: its OpenDRIVE type: line, arc, spiral, paramPoly3, poly3
+    s: float  #: the file's reference-line ``s`` where the piece starts [m]
+    s_end: float  #: ... and ends [m]
+    first: int  #: index of its first segment in the imported road
+    count: int  #: how many segments hold it
+    exact: bool  #: the segments are the file's piece itself (no approximation)
+    error: float  #: largest distance measured between the road and the exact curve [m]
+
+
+class Imported(NamedTuple):
+    """What :func:`read` returns: the road and where each of its segments comes from."""
+
+    road: Road  #: the imported road (the lane's centre line, its own arc length)
+    road_id: str  #: the OpenDRIVE road ``id``
+    lane_id: int | None  #: the lane (``None``: the reference line)
+    pieces: tuple[Piece, ...]  #: one per interval, in order
+    max_error: float  #: largest distance to the exact curve measured on every piece [m]
+
+    def piece_of_segment(self, index: int) -> Piece:
+        """The :class:`Piece` that holds ``road.segments[index]``."""
+        for p in self.pieces:
+            if p.first <= index < p.first + p.count:
+                return p
+        raise IndexError(index)
+
+
+# -- parsing ----------------------------------------------------------------------
+class _Refused(Exception):
+    pass
+
+
+def _parse(path) -> ET.Element:
+    """The root element of an OpenDRIVE file, parsed with every DTD refused."""
+    raw = read_bytes(path, _FILE, RoadDefinitionError, "OpenDRIVE")
+    parser = expat.ParserCreate()
+    builder = ET.TreeBuilder()
+
+    def refuse(what):
+        def handler(*args):
+            raise _Refused(f"{_FILE} {str(path)!r} declares {what} (line "
+                           f"{parser.CurrentLineNumber}): refused; an OpenDRIVE file needs no "
+                           "DTD, and a DTD's entities can expand without bound")
+        return handler
+
+    parser.StartDoctypeDeclHandler = refuse("a DTD (<!DOCTYPE>)")
+    parser.EntityDeclHandler = refuse("an entity (<!ENTITY>)")
+    parser.UnparsedEntityDeclHandler = refuse("an entity (<!ENTITY>)")
+    parser.ExternalEntityRefHandler = refuse("an external entity")
+    parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
+    parser.StartElementHandler = builder.start
+    parser.EndElementHandler = builder.end
+    parser.CharacterDataHandler = builder.data
+    try:
+        parser.Parse(raw, True)
+    except _Refused as exc:
+        raise RoadDefinitionError(str(exc)) from None
+    except expat.ExpatError as exc:
+        raise RoadDefinitionError(
+            f"{_FILE} {str(path)!r} is not XML: {expat.ErrorString(exc.code)} (line "
+            f"{exc.lineno}, column {exc.offset})") from None
+    root = builder.close()
+    if root.tag.rpartition("}")[2].rpartition(":")[2] != "OpenDRIVE":
+        raise RoadDefinitionError(f"{_FILE} {str(path)!r} is not OpenDRIVE: its root element "
+                                  f"is <{root.tag}>, expected <OpenDRIVE>")
+    return root
+
+
+def _num(el, attr: str, unit: str, where: str, default=None) -> float:
+    raw = el.get(attr)
+    if raw is None:
+        if default is not None:
+            return default
+        raise RoadDefinitionError(f"{where}: <{el.tag}> misses the attribute {attr} [{unit}]")
+    try:
+        v = float(raw)
+    except ValueError:
+        v = math.nan
+    if not math.isfinite(v):
+        raise RoadDefinitionError(f"{where}: <{el.tag}> attribute {attr} must be a finite "
+                                  f"number [{unit}], got {raw!r}")
+    return v
+
+
+class _Geometry:
+    """One plan-view piece: pose, curvature and its rate at a parameter ``t``."""
+
+    def __init__(self, index, el, where):
+        self.index = index
+        self.s = _num(el, "s", "m", where)
+        self.x = _num(el, "x", "m", where)
+        self.y = _num(el, "y", "m", where)
+        self.hdg = _num(el, "hdg", "rad", where)
+        self.length = _num(el, "length", "m", where)
+        if not self.length > 0:
+            raise RoadDefinitionError(f"{where}: <geometry> attribute length must be > 0 m, got "
+                                      f"{el.get('length')!r}")
+        kids = [k for k in el if isinstance(k.tag, str)]
+        if len(kids) != 1 or kids[0].tag not in GEOMETRY_TYPES:
+            got = ", ".join(f"<{k.tag}>" for k in kids) or "nothing"
+            raise RoadDefinitionError(
+                f"{where}: unsupported geometry {got} at s = {self.s:g} m; a <geometry> holds "
+                f"one of {', '.join(f'<{t}>' for t in GEOMETRY_TYPES)}")
+        g = kids[0]
+        self.kind = g.tag
+        self.where = f"{where} <{g.tag}>"
+        if self.kind == "line":
+            self.k0 = self.rate = 0.0
+        elif self.kind == "arc":
+            self.k0, self.rate = _num(g, "curvature", "1/m", where), 0.0
+        elif self.kind == "spiral":
+            self.k0 = _num(g, "curvStart", "1/m", where)
+            self.k1 = _num(g, "curvEnd", "1/m", where)
+            self.rate = (self.k1 - self.k0) / self.length
+        else:
+            self._poly(g, where)
+        if self.kind in ("line", "arc", "spiral"):
+            self.t_end = self.length
+            self.arc_length = self.length
+
+    def _poly(self, g, where):
+        if self.kind == "poly3":
+            cv = [_num(g, k, "m^(1-n)", where) for k in "abcd"]
+            self.cu = np.array([0.0, 1.0, 0.0, 0.0])
+            self.cv = np.array(cv)
+            # u runs to where the arc length reaches the piece's length
+            self.t_end = self.length
+            self.t_end = float(self._t_of_arc(np.array(self.length), self.length)[()])
+        else:
+            self.cu = np.array([_num(g, k + "U", "m", where, 0.0) for k in "abcd"])
+            self.cv = np.array([_num(g, k + "V", "m", where, 0.0) for k in "abcd"])
+            p_range = g.get("pRange", "arcLength")
+            if p_range not in ("arcLength", "normalized"):
+                raise RoadDefinitionError(f"{where}: <paramPoly3> attribute pRange must be "
+                                          f"arcLength or normalized, got {p_range!r}")
+            self.t_end = self.length if p_range == "arcLength" else 1.0
+        self.arc_length = float(self._arc(np.array(self.t_end))[()])
+
+    # polynomial helpers ------------------------------------------------------------
+    def _uv(self, t, order):
+        t = np.asarray(t, dtype=float)
+        out = []
+        for c in (self.cu, self.cv):
+            d = np.polynomial.polynomial.polyder(c, order) if order else c
+            out.append(np.polynomial.polynomial.polyval(t, d))
+        return out
+
+    def _arc(self, t):
+        """Arc length of a polynomial from 0 to ``t`` (8-point Gauss-Legendre, 16 panels)."""
+        t = np.asarray(t, dtype=float)
+        panels = 16
+        h = t / panels
+        nodes = (np.arange(panels)[:, None] + 0.5 * (_GL_X[None, :] + 1.0)).ravel()
+        tt = t[..., None] * nodes / panels
+        du, dv = self._uv(tt, 1)
+        return 0.5 * h * (np.hypot(du, dv) @ np.tile(_GL_W, panels))
+
+    def _t_of_arc(self, arc, total):
+        t = np.asarray(arc, dtype=float) * (self.t_end / total)
+        for _ in range(30):
+            du, dv = self._uv(t, 1)
+            step = (self._arc(t) - arc) / np.hypot(du, dv)
+            t = t - step
+            if np.all(np.abs(step) <= 1e-15 * max(1.0, self.t_end)):
+                break
+        return t
+
+    # the common interface ----------------------------------------------------------
+    def t_of_s(self, s):
+        """Parameter of the file's ``s`` (polynomials: their arc length scaled to length)."""
+        u = np.asarray(s, dtype=float) - self.s
+        if self.kind in ("line", "arc", "spiral"):
+            return u
+        return self._t_of_arc(u * (self.arc_length / self.length), self.arc_length)
+
+    def s_of_t(self, t):
+        """The file's ``s`` at parameter ``t``."""
+        if self.kind in ("line", "arc", "spiral"):
+            return self.s + np.asarray(t, dtype=float)
+        return self.s + self._arc(t) * (self.length / self.arc_length)
+
+    def eval(self, t):
+        """``x, y, theta, kappa, dkappa/ds, ds/dt`` at parameters ``t``."""
+        t = np.asarray(t, dtype=float)
+        if self.kind in ("line", "arc", "spiral"):
+            th0, k0, c = (np.full(t.shape, v) for v in (self.hdg, self.k0, self.rate))
+            dx, dy = geometry.piece_delta(th0, k0, c, np.full(t.shape, self.length), t)
+            th = self.hdg + t * (self.k0 + 0.5 * self.rate * t)
+            one = np.ones(t.shape)
+            return (self.x + dx, self.y + dy, th, self.k0 + self.rate * t,
+                    self.rate * one, one)
+        u, v = self._uv(t, 0)
+        du, dv = self._uv(t, 1)
+        ddu, ddv = self._uv(t, 2)
+        d3u, d3v = self._uv(t, 3)
+        w = np.hypot(du, dv)
+        cross = du * ddv - dv * ddu
+        k = cross / w**3
+        dw = (du * ddu + dv * ddv) / w
+        dk_dt = ((du * d3v - dv * d3u) * w - 3.0 * cross * dw) / w**4
+        ch, sh = math.cos(self.hdg), math.sin(self.hdg)
+        return (self.x + ch * u - sh * v, self.y + sh * u + ch * v,
+                self.hdg + np.arctan2(dv, du), k, dk_dt / w, w)
+
+
+class _Poly(NamedTuple):
+    s: float
+    c: tuple[float, float, float, float]
+
+
+def _polys(elements, what, where, base=0.0, s_attr="s") -> list[_Poly]:
+    out = []
+    for el in elements:
+        s = base + _num(el, s_attr, "m", where)
+        out.append(_Poly(s, tuple(_num(el, k, "m", where) for k in "abcd")))
+    out.sort(key=lambda p: p.s)
+    return out
+
+
+def _poly_eval(polys, s, nd=3):
+    """Value and first two derivatives of a piecewise cubic (zero before its first entry)."""
+    s = np.asarray(s, dtype=float)
+    out = [np.zeros(s.shape) for _ in range(nd)]
+    if not polys:
+        return out
+    starts = np.array([p.s for p in polys])
+    idx = np.searchsorted(starts, s, side="right") - 1
+    for j, p in enumerate(polys):
+        m = idx == j
+        if not m.any():
+            continue
+        u = s[m] - p.s
+        a, b, c, d = p.c
+        out[0][m] = a + u * (b + u * (c + u * d))
+        out[1][m] = b + u * (2 * c + 3 * d * u)
+        out[2][m] = 2 * c + 6 * d * u
+    return out
+
+
+class _Lanes:
+    """The offset d(s) of a lane's centre from the reference line and its s-derivatives."""
+
+    def __init__(self, road_el, lane_id, where, s_lo, s_hi):
+        lanes = road_el.find("lanes")
+        self.lane_id = lane_id
+        self.breaks = []
+        if lanes is None:
+            if lane_id not in (None, 0):
+                raise RoadDefinitionError(f"{where}: lane_id {lane_id} is not in the road: it "
+                                          "has no <lanes>", mentions=("lane_id",))
+            self.offset, self.sections = [], []
+            return
+        self.offset = _polys(lanes.findall("laneOffset"), "laneOffset", where)
+        self.breaks += [p.s for p in self.offset]
+        self.sections = []
+        sections = sorted(lanes.findall("laneSection"), key=lambda e: _num(e, "s", "m", where))
+        for i, sec in enumerate(sections):
+            s0 = _num(sec, "s", "m", where)
+            s1 = (_num(sections[i + 1], "s", "m", where) if i + 1 < len(sections)
+                  else math.inf)
+            self.breaks.append(s0)
+            if lane_id in (None, 0) or s1 <= s_lo or s0 >= s_hi:
+                self.sections.append((s0, {}))
+                continue
+            side = "left" if lane_id > 0 else "right"
+            found = {}
+            for lane in sec.iterfind(f"{side}/lane"):
+                lid = lane.get("id")
+                try:
+                    lid = int(lid)
+                except (TypeError, ValueError):
+                    raise RoadDefinitionError(f"{where}: <laneSection s={s0:g}> <lane> attribute "
+                                              f"id must be an integer, got {lid!r}") from None
+                if lane.find("border") is not None and lane.find("width") is None:
+                    raise RoadDefinitionError(
+                        f"{where}: <laneSection s={s0:g}> lane {lid}: unsupported <border> "
+                        "(lane widths are read from <width>)")
+                found[abs(lid)] = _polys(lane.findall("width"), "width", where, s0, "sOffset")
+                self.breaks += [p.s for p in found[abs(lid)]]
+            need = range(1, abs(lane_id) + 1)
+            if any(n not in found for n in need):
+                ids = sorted((n if lane_id > 0 else -n) for n in found)
+                raise RoadDefinitionError(
+                    f"{where}: lane_id must be a lane of every <laneSection> in the range, got "
+                    f"{lane_id}; the section at s = {s0:g} m has the {side} lanes {ids}",
+                    mentions=("lane_id",))
+            self.sections.append((s0, {n: found[n] for n in need}))
+
+    def eval(self, s):
+        """``d, d', d''`` at the file's ``s`` [m, -, 1/m]."""
+        s = np.asarray(s, dtype=float)
+        if self.lane_id is None:
+            z = np.zeros(s.shape)
+            return z, z, z.copy()
+        d = _poly_eval(self.offset, s)
+        if self.lane_id == 0 or not self.sections:
+            return tuple(d)
+        sign = 1.0 if self.lane_id > 0 else -1.0
+        starts = np.array([sec[0] for sec in self.sections])
+        idx = np.searchsorted(starts, s, side="right") - 1
+        for j, (_, widths) in enumerate(self.sections):
+            m = idx == j
+            if not m.any() or not widths:
+                continue
+            n = abs(self.lane_id)
+            for lane, polys in widths.items():
+                share = 0.5 if lane == n else 1.0
+                w = _poly_eval(polys, s[m])
+                for q in range(3):
+                    d[q][m] += sign * share * w[q]
+        return tuple(d)
+
+
+# -- building the road ---------------------------------------------------------------
+def _lane_curve(g, lanes, t, where):
+    """Pose, curvature and ``dS/dt`` of the lane at parameters ``t`` of geometry ``g``."""
+    x, y, th, k, dk, w = g.eval(t)
+    d, d1, d2 = lanes.eval(g.s_of_t(t))
+    a = 1.0 - d * k
+    bad = ~(a > 0.0)
+    if bad.any():
+        i = int(np.argmax(bad))
+        radius = 1.0 / k[i]
+        raise RoadDefinitionError(
+            f"{where}: lane_id {lanes.lane_id} lies at d = {float(d[i]):.6g} m from the reference "
+            f"line at s = {float(g.s_of_t(t[i])):.6g} m, beyond its radius 1/kappa = "
+            f"{radius:.6g} m (kappa_lane = kappa / (1 - d kappa) needs d kappa < 1)",
+            mentions=("lane_id",))
+    b = d1
+    h = np.hypot(a, b)
+    kl = (a * a * k + a * d2 + b * (d1 * k + d * dk) + b * b * k) / h**3
+    return (x - d * np.sin(th), y + d * np.cos(th), th + np.arctan2(b, a), kl, w * h)
+
+
+def _gl_lengths(g, lanes, t_nodes, where):
+    """Lane arc length over each interval between ``t_nodes`` (8-point Gauss-Legendre)."""
+    h = np.diff(t_nodes)
+    tt = t_nodes[:-1, None] + 0.5 * h[:, None] * (_GL_X[None, :] + 1.0)
+    speed = _lane_curve(g, lanes, tt.ravel(), where)[4].reshape(tt.shape)
+    return 0.5 * h * (speed @ _GL_W)
+
+
+def _segment(length, k0, k1):
+    if k0 == k1:
+        return Line(length) if k0 == 0.0 else Arc(length, k0)
+    return Clothoid(length, k0, k1)
+
+
+def _interval(g, lanes, ta, tb, where, reach):
+    """Segments of the lane over ``[ta, tb]`` of geometry ``g``, exact where they can be.
+
+    Returns the segments, whether exact, and check points (lane arc length from
+    ``ta``, exact x, y). ``reach`` [m]: how much road follows (its heading error
+    at the end counts as ``reach`` times the angle).
+    """
+    probe = np.linspace(ta, tb, 9)
+    d, d1, d2 = lanes.eval(g.s_of_t(probe))
+    const = not d1.any() and not d2.any() and np.all(d == d[0])
+    if const and g.kind in ("line", "arc", "spiral") and (d[0] == 0.0 or g.kind != "spiral"):
+        x, y, _, kl, sigma = _lane_curve(g, lanes, probe, where)
+        scale = float(sigma[0])  # 1 - d kappa: constant on a line or an arc
+        whole = ta == 0.0 and tb == g.t_end  # the file's numbers themselves
+        length = (g.length if whole else tb - ta) * scale
+        k0 = g.k0 + g.rate * ta
+        k1 = g.k1 if g.kind == "spiral" and tb == g.t_end else g.k0 + g.rate * tb
+        if d[0] != 0.0:
+            k0 = k1 = float(kl[0])
+        checks = ((probe - ta) * scale, x, y)
+        return [_segment(length, k0, k1)], True, checks
+    tol = APPROXIMATION_TOLERANCE if lanes.lane_id is None else LANE_TOLERANCE
+    total = float(_gl_lengths(g, lanes, np.array([ta, tb]), where)[0])
+    n = max(1, math.ceil(total / 5.0))
+    best = None
+    while True:
+        tn = np.linspace(ta, tb, n + 1)
+        h = _gl_lengths(g, lanes, tn, where)
+        X, Y, T, K, _ = _lane_curve(g, lanes, tn, where)
+        K = _heading_exact(h, T, K)
+        pieces = geometry.chain(h, K[:-1], K[1:], X[0], Y[0], T[0])
+        # check points: a quarter, a half and three quarters into each subdivision
+        tq = (tn[:-1, None] + np.diff(tn)[:, None] * np.array([0.25, 0.5, 0.75])).ravel()
+        sq = np.repeat(np.concatenate(([0.0], np.cumsum(h)[:-1])), 3)
+        sq = sq + _sub_lengths(g, lanes, tn, tq, where)
+        xq, yq, _, _, _ = _lane_curve(g, lanes, tq, where)
+        s_all = np.concatenate((sq, np.cumsum(h)))
+        x_all = np.concatenate((xq, X[1:]))
+        y_all = np.concatenate((yq, Y[1:]))
+        ex, ey, _, _ = geometry.evaluate(pieces, s_all)
+        turn = T[0] + math.fsum(0.5 * h * (K[:-1] + K[1:]))
+        # a heading error at the end moves all the road after it: count it over ``reach``
+        err = max(float(np.max(np.hypot(ex - x_all, ey - y_all))), abs(turn - T[-1]) * reach)
+        segs = [_segment(float(L), float(a), float(b)) for L, a, b in zip(h, K[:-1], K[1:],
+                                                                            strict=True)]
+        if best is None or err < best[0]:
+            best = (err, segs, (s_all, x_all, y_all))
+        if err <= tol or 2 * n > MAX_SUBDIVISIONS:
+            break
+        n *= 2
+    return best[1], False, best[2]
+
+
+def _heading_exact(h, theta, kappa):
+    r"""Node curvatures whose chain turns by the exact heading change over each piece.
+
+    Curvature linear between nodes misses the turn of piece ``i`` by the
+    trapezoid rule's error ``r_i = dtheta_i - h_i (k_i + k_(i+1)) / 2``
+    (:math:`O(h^3 \kappa'')`, the same sign piece after piece: an error growing
+    as :math:`O(h^2)` along the road). Moving the interior nodes by ``c`` with
+    ``h_i (c_i + c_(i+1)) / 2 = r_i``, ``c_0 = 0`` (the end curvatures stay
+    exact, so the joins stay G2), makes the heading exact at every node but
+    the last piece's; that piece's miss is spread evenly over the interior
+    nodes, so that the chain ends on the exact heading (what follows it starts
+    right) and every node is off by at most that miss: :math:`O(h^4)`.
+    """
+    res = np.diff(theta) - 0.5 * h * (kappa[:-1] + kappa[1:])
+    c = np.zeros(kappa.size)
+    for i in range(kappa.size - 2):
+        c[i + 1] = 2.0 * res[i] / h[i] - c[i]
+    if kappa.size > 2:  # the last piece's miss, spread over the interior nodes
+        miss = math.fsum(res) - math.fsum(0.5 * h * (c[:-1] + c[1:]))
+        c[1:-1] += miss / math.fsum(0.5 * (h[:-1] + h[1:]))
+    return kappa + c
+
+
+def _sub_lengths(g, lanes, tn, tq, where):
+    """Lane arc length from each subdivision's start to its three check points."""
+    start = np.repeat(tn[:-1], 3)
+    h = tq - start
+    tt = start[:, None] + 0.5 * h[:, None] * (_GL_X[None, :] + 1.0)
+    speed = _lane_curve(g, lanes, tt.ravel(), where)[4].reshape(tt.shape)
+    return 0.5 * h * (speed @ _GL_W)
+
+
+def _pick_road(root, road_id, path):
+    roads = root.findall("road")
+    ids = [r.get("id") for r in roads]
+    if road_id is None:
+        if len(roads) != 1:
+            raise RoadDefinitionError(
+                f"road_id must name one of the {len(roads)} roads of {_FILE} {str(path)!r} "
+                f"(ids {ids}), got None", argument="road_id")
+        return roads[0]
+    for r in roads:
+        if r.get("id") == str(road_id):
+            return r
+    raise RoadDefinitionError(f"road_id must be one of {ids} (the roads of {_FILE} "
+                              f"{str(path)!r}), got {road_id!r}", argument="road_id")
+
+
+def _check_joins(geoms, where):
+    for a, b in zip(geoms, geoms[1:], strict=False):
+        x, y, th, *_ = a.eval(np.array(a.t_end))
+        gap = math.hypot(float(x) - b.x, float(y) - b.y)
+        kink = float(geometry.wrap_angle(b.hdg - float(th)))
+        s_gap = b.s - (a.s + a.length)
+        for size, tol, unit, what in ((gap, GAP_TOLERANCE, "m", "position gap"),
+                                      (abs(s_gap), GAP_TOLERANCE, "m", "gap in s"),
+                                      (abs(kink), KINK_TOLERANCE, "rad", "heading kink")):
+            if size > tol:
+                raise RoadDefinitionError(
+                    f"{where}: {what} of {size:.3g} {unit} between geometry[{a.index}] "
+                    f"(<{a.kind}>, s = {a.s:g} m) and geometry[{b.index}] (<{b.kind}>, s = "
+                    f"{b.s:g} m) at x = {b.x:.6g} m, y = {b.y:.6g} m, above the tolerance "
+                    f"{tol:g} {unit}; pass allow_gaps=True (--allow-gaps) to chain the pieces "
+                    "anyway")
+
+
+def read(path, road_id=None, lane_id=None, s_range=None, *, allow_gaps: bool = False
+         ) -> Imported:
+    """Import the plan view of one road of an OpenDRIVE file, or one lane of it.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.xodr`` file (at most :data:`~lazyveh_ctrl.errors.MAX_FILE_BYTES`).
+    road_id : str or int, optional
+        The road's ``id``; may be left out when the file holds one road.
+    lane_id : int, optional
+        The lane whose centre line is imported: positive left of the
+        reference line, negative right, 0 the centre lane (the
+        ``laneOffset`` line). Default: the reference line itself.
+    s_range : (float, float), optional
+        The part of the reference line ``[s_start, s_end]`` [m] (the file's
+        ``s``) to import. Default: all of it.
+    allow_gaps : bool
+        Chain the pieces even where a join has a gap above
+        :data:`GAP_TOLERANCE` or a kink above :data:`KINK_TOLERANCE`
+        (default: refuse; the measured error then includes the gaps).
+
+    Returns
+    -------
+    Imported
+        The :class:`~lazyveh_ctrl.roads.Road`, the source piece of each
+        segment, and the largest distance to the exact curve measured.
+
+    Raises
+    ------
+    RoadDefinitionError
+        Not XML, a DTD or an entity, not OpenDRIVE, an unknown or missing
+        road or lane, an unsupported geometry (named with its ``s``), a gap
+        or kink (with position and size), an offset beyond the radius, a
+        file above the size limit: the message names the element, the
+        attribute, the value and what is allowed.
+    """
+    root = _parse(path)
+    road_el = _pick_road(root, road_id, path)
+    rid = road_el.get("id")
+    where = f"{_FILE} {str(path)!r} road {rid}"
+    if lane_id is not None and (isinstance(lane_id, bool) or not isinstance(lane_id, int)):
+        raise RoadDefinitionError(f"lane_id must be an integer (OpenDRIVE lane id: > 0 left, "
+                                  f"< 0 right, 0 centre), got {lane_id!r}", argument="lane_id")
+    geom_els = road_el.findall("planView/geometry")
+    if not geom_els:
+        raise RoadDefinitionError(f"{where}: <planView> holds no <geometry>")
+    geoms = [_Geometry(i, el, f"{where} geometry[{i}]") for i, el in enumerate(geom_els)]
+    geoms.sort(key=lambda g: g.s)
+    if not allow_gaps:
+        _check_joins(geoms, where)
+    s_lo, s_hi = geoms[0].s, geoms[-1].s + geoms[-1].length
+    if s_range is not None:
+        try:
+            a, b = (float(v) for v in s_range)
+        except (TypeError, ValueError):
+            raise RoadDefinitionError(f"s_range must be two numbers (s_start, s_end) [m], got "
+                                      f"{s_range!r}", argument="s_range") from None
+        if not (s_lo <= a < b <= s_hi):
+            raise RoadDefinitionError(
+                f"s_range must satisfy {s_lo:g} <= s_start < s_end <= {s_hi:g} m (the road's "
+                f"reference line), got {plain(a)}, {plain(b)}", argument="s_range")
+        s_lo, s_hi = a, b
+    lanes = _Lanes(road_el, lane_id, where, s_lo, s_hi)
+    cuts = sorted({s_lo, s_hi, *(g.s for g in geoms), *lanes.breaks})
+    cuts = [c for c in cuts if s_lo <= c <= s_hi]
+    segments, pieces, checks = [], [], []
+    start = None
+    s_road = 0.0
+    for sa, sb in zip(cuts, cuts[1:], strict=False):
+        if sb - sa < LENGTH_RANGE[0]:  # a sliver below the shortest segment: measured
+            continue
+        gi = max(i for i, g in enumerate(geoms) if g.s <= sa + 1e-12 * max(1.0, abs(sa)))
+        g = geoms[gi]
+        s_next = geoms[gi + 1].s if gi + 1 < len(geoms) else g.s + g.length
+        ta = 0.0 if sa <= g.s else float(g.t_of_s(np.array(sa)))
+        tb = g.t_end if sb >= s_next else float(g.t_of_s(np.array(sb)))
+        if start is None:
+            x0, y0, th0, *_ = _lane_curve(g, lanes, np.array([ta]), g.where)
+            start = Start(float(x0[0]), float(y0[0]), float(th0[0]))
+        segs, exact, (sc, xc, yc) = _interval(g, lanes, ta, tb, g.where, s_hi - sb)
+        pieces.append([g.index, g.kind, sa, sb, len(segments), len(segs), exact])
+        checks.append((s_road + sc, xc, yc))
+        segments += segs
+        s_road += math.fsum(s.length for s in segs)
+    name = road_el.get("name") or f"{Path(path).name} road {rid}"
+    if lane_id is not None:
+        name += f" lane {lane_id}"
+    road = Road(tuple(segments), start, name)
+    out = []
+    for p, (sc, xc, yc) in zip(pieces, checks, strict=True):
+        ex, ey = road.position(sc)
+        out.append(Piece(*p, float(np.max(np.hypot(ex - xc, ey - yc)))))
+    return Imported(road, rid, lane_id, tuple(out), max(p.error for p in out))
+
+
+# -- writing ----------------------------------------------------------------------
+def _f(v) -> str:
+    return repr(float(v))
+
+
+def write(road: Road, path, lane_width: float = 3.5, road_id: str = "1") -> Path:
+    """Write ``road`` as an OpenDRIVE 1.6 file: one road, one driving lane each way.
+
+    Parameters
+    ----------
+    road : Road
+        The road: its segments become the plan view's ``line``, ``arc`` and
+        ``spiral`` geometries, each with the pose where it starts (every
+        number written in full, so :func:`read` returns the same pieces).
+    path : path-like
+        The ``.xodr`` file written.
+    lane_width : float
+        Width of each of the two driving lanes [m], > 0 (default 3.5).
+    road_id : str
+        The road's ``id`` (default ``"1"``).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    lane_width = check_positive("lane_width", lane_width, "m", RoadDefinitionError)
+    p = road.pieces
+    root = ET.Element("OpenDRIVE")
+    ET.SubElement(root, "header", revMajor="1", revMinor="6", name=road.name,
+                  version="1.0", vendor="lazyveh-ctrl")
+    r = ET.SubElement(root, "road", name=road.name, length=_f(road.length), id=str(road_id),
+                      junction="-1")
+    ET.SubElement(r, "link")
+    ET.SubElement(r, "type", s="0.0", type="rural")
+    plan = ET.SubElement(r, "planView")
+    for i, seg in enumerate(road.segments):
+        geo = ET.SubElement(plan, "geometry", s=_f(p.s0[i]), x=_f(p.x0[i]), y=_f(p.y0[i]),
+                            hdg=_f(p.theta0[i]), length=_f(seg.length))
+        if seg.kind == "line":
+            ET.SubElement(geo, "line")
+        elif seg.kind == "arc":
+            ET.SubElement(geo, "arc", curvature=_f(seg.curvature))
+        else:
+            ET.SubElement(geo, "spiral", curvStart=_f(seg.curvature_start),
+                          curvEnd=_f(seg.curvature_end))
+    ET.SubElement(r, "elevationProfile")
+    ET.SubElement(r, "lateralProfile")
+    lanes = ET.SubElement(r, "lanes")
+    ET.SubElement(lanes, "laneOffset", s="0.0", a="0.0", b="0.0", c="0.0", d="0.0")
+    sec = ET.SubElement(lanes, "laneSection", s="0.0")
+    for side, lid, mark in (("left", "1", "solid"), ("center", "0", "broken"),
+                            ("right", "-1", "solid")):
+        group = ET.SubElement(sec, side)
+        lane = ET.SubElement(group, "lane", id=lid, type="driving" if lid != "0" else "none",
+                             level="false")
+        ET.SubElement(lane, "link")
+        if lid != "0":
+            ET.SubElement(lane, "width", sOffset="0.0", a=_f(lane_width), b="0.0", c="0.0",
+                          d="0.0")
+        ET.SubElement(lane, "roadMark", sOffset="0.0", type=mark, weight="standard",
+                      color="standard", width="0.12", laneChange="none" if lid != "0" else
+                      "both")
+    ET.indent(root)
+    path = Path(path)
+    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+    return path
