@@ -816,3 +816,13 @@ def test_projection_on_any_road_is_the_nearest_point_of_the_window(road, seed):
     got = geometry.project_frame(road.pieces, s_guess, e_x, e_y)
     _check_nearest(road.pieces, px, py, got[0], got[1], lo, hi, 2001)
     np.testing.assert_allclose(np.abs(got[1]), np.abs(d), rtol=1e-12, atol=1e-9)
+
+
+def test_projection_where_the_distance_is_flat_along_a_long_stretch():
+    # near the centre of a clothoid of tiny rate every interval stays undecided; the cut
+    # goes on with a few per point, so the search stays cheap and still nearest
+    road = Road([Clothoid(300.0, 0.01, 0.01 + 3e-7)])
+    px, py = np.array([0.0, 1.0]), np.array([100.0, 99.0])
+    g = road.project(px, py)
+    _check_nearest(road.pieces, px, py, g.s, g.lateral_offset, np.full(2, -10.0),
+                   np.full(2, 310.0), 6001)

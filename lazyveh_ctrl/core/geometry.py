@@ -296,6 +296,8 @@ _PAIR_BLOCK = 1 << 17
 #: Sub-intervals a clothoid interval of undecided convexity is cut into, and most cuts.
 _SPLIT = 4
 _DEPTH = 24
+#: Most undecided intervals a point carries from one cut to the next.
+_MAX_OPEN = 16
 #: Most Newton steps on a clothoid interval.
 _NEWTON_STEPS = 60
 #: Curvature [1/m] below which the projection takes an arc for a line.
@@ -515,6 +517,15 @@ def _nearest_block(pieces, el, px, py, lo, hi, first, count, tol):
         cut = np.flatnonzero((shape == 0) & (sb > sa))
         if cut.size == 0:
             break
+        if cut.size > _MAX_OPEN:
+            # a point where g is flat over a long stretch (near the centre of a clothoid
+            # of tiny rate) keeps every cut undecided: go on with its _MAX_OPEN intervals
+            # of least lower bound (ties to the smaller s), so the work stays bounded
+            lb = 0.5 * (np.sqrt(a[0][cut]) + np.sqrt(b[0][cut]) - (sb[cut] - sa[cut]))
+            order = np.lexsort((sa[cut], lb, q[cut]))
+            qs = q[cut][order]
+            rank = np.arange(qs.size) - np.searchsorted(qs, qs, side="left")
+            cut = np.sort(cut[order[rank < _MAX_OPEN]])
         # undecided: cut in _SPLIT, the new nodes are candidates too
         q, piece = np.repeat(q[cut], _SPLIT), np.repeat(piece[cut], _SPLIT)
         frac = np.tile(np.arange(_SPLIT + 1) / _SPLIT, cut.size).reshape(cut.size, -1)
