@@ -381,6 +381,8 @@ _STEP_QUANTUM = 1e-13
 #: the loop over time (:func:`_recursion_blocks`: a few calls per step, numpy over the
 #: batch); the two cost the same near 300 traces of the chapter speed ramp.
 _FEW_TRACES = 256
+#: Most trace-steps of the banded solve (its maps: 15 doubles each, 31 MB at the most).
+_BANDED_POINTS = 1 << 18
 #: Step-map entries per block of :func:`_recursion_blocks` (8 bytes each).
 _BLOCK_POINTS = 1 << 21
 
@@ -1474,7 +1476,8 @@ def _simulate_steps(p, vx, de, x0, tf, keep, out):
         o = out[lo:hi]
         states = ((o[:, 0], o[:, 1], o[:, 4]) if full else
                   tuple(ws.get(k, (hi - lo, tf.size)) for k in ("s_vy", "s_r", "s_psi")))
-        recursion = _recursion_banded if hi - lo < _FEW_TRACES else _recursion_blocks
+        few = hi - lo < _FEW_TRACES and (hi - lo) * h.size <= _BANDED_POINTS
+        recursion = _recursion_banded if few else _recursion_blocks
         recursion(pc, vc, xc[:, [0, 1, 4]].T, dc.T, h, states)
         step = _QUAD_POINTS // tf.size + 1
         for b in range(0, hi - lo, step):
