@@ -739,7 +739,7 @@ def steady_state_circle(vehicle: Vehicle, radius: float = 100.0, *, a_y_step: fl
         v_end = float(v[held])
         notes.append(f"the steady state on the circle turns unstable at a_y = {a[held]:.6g} "
                      f"m/s^2, v_x = {v_end:.6g} m/s" + (
-                         f" (the critical speed {v_c:.6g} m/s)" if v_end >= v_c * 0.999 else
+                         f" (the critical speed {v_c:.6g} m/s)" if not ok[held] else
                          " (an oversteering car's fold)"))
     elif a[-1] + step > a_lim:
         notes.append(f"the next step passes the tire's limit a_y {a_lim:.6g} m/s^2")
