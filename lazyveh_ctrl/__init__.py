@@ -56,9 +56,9 @@ _EXPORTS = {
 #: (``lazyveh_ctrl.plant`` works after ``import lazyveh_ctrl``);
 #: tests/test_namespace.py checks that the list is the package's modules.
 _SUBMODULES = ("actuator", "cli", "core", "errors", "failure", "feasibility", "follow",
-               "laziness", "maneuvers", "maps", "margins", "nonlinear", "opendrive", "plant",
-               "plotting", "proving_ground", "report", "roads", "robustness", "simulation",
-               "speed_profile", "steering", "symbolic", "tires", "vehicle")
+               "identify", "laziness", "maneuvers", "maps", "margins", "nonlinear", "opendrive",
+               "plant", "plotting", "proving_ground", "report", "roads", "robustness",
+               "simulation", "speed_profile", "steering", "symbolic", "tires", "vehicle")
 
 __all__ = sorted(_EXPORTS) + list(_SUBMODULES)
 

@@ -11,6 +11,7 @@ from . import errors as errors
 from . import failure as failure
 from . import feasibility as feasibility
 from . import follow as follow
+from . import identify as identify
 from . import laziness as laziness
 from . import maneuvers as maneuvers
 from . import maps as maps
@@ -115,6 +116,7 @@ __all__ = [
     "failure",
     "feasibility",
     "follow",
+    "identify",
     "laziness",
     "maneuvers",
     "maps",

@@ -1835,9 +1835,108 @@ def _register_test(sub):
     p.set_defaults(func=_cmd_test)
 
 
+# -- identify ------------------------------------------------------------------------
+#: The flag of each argument of lazyveh_ctrl.identify that ``identify`` gives as is.
+IDENTIFY_FLAGS = dict(FLAGS, qss_fraction="--qss-fraction", max_nfev="--max-nfev", fit="--fit",
+                      level="--level")
+
+
+def _print_identification(ident) -> None:
+    pct = f"{ident.level:.0%}"
+    print(f"  {ident.method} fit ({ident.dof} degrees of freedom):")
+    print(f"  {'parameter':<15} {'estimate':>13} {'std err':>10}  {pct + ' interval':<29} unit")
+    for n, v, se, lo, hi, u, d in zip(ident.names, ident.values, ident.stderr, ident.low,
+                                      ident.high, ident.units, ident.determined, strict=True):
+        interval = f"{_fmt(lo, '.6g')} .. {_fmt(hi, '.6g')}"
+        print(f"  {n:<15} {_fmt(v, '13.6g')} {_fmt(se, '10.3g')}  {interval:<29} {u}"
+              f"{'' if d else '  (not determined)'}")
+    print(f"  verdict: {ident.verdict}")
+    print("  residual rms: " + ", ".join(f"{k} {_fmt(v, '.4g')}" for k, v in
+                                         ident.residual_rms.items()))
+
+
+def _cmd_identify(args):
+    from . import identify
+
+    prior = _vehicle_from_args(args)
+    try:
+        log = identify.read_log(args.log, nan="drop" if args.drop_nan else "refuse")
+        steady = transient = None
+        ratio = args.steering_ratio
+        if args.method in ("steady", "both"):
+            steady = identify.fit_steady_state(log, prior, qss_fraction=args.qss_fraction,
+                                               steering_ratio=ratio, level=args.level)
+            if ratio is None and "steering_ratio" in steady.names:
+                ratio = steady["steering_ratio"]
+        if args.method in ("transient", "both"):
+            transient = identify.fit_transient(log, prior, fit=args.fit, steering_ratio=ratio,
+                                               level=args.level, max_nfev=args.max_nfev)
+    except LazyVehError as exc:
+        raise exc.named(IDENTIFY_FLAGS) from None
+    final = transient or steady
+    if args.out:
+        text = identify.vehicle_toml(final)
+        _write_output("--out", args.out, lambda fh: fh.write(text.encode()))
+    if args.format == "json":
+        _print_json({"log": log.source, "samples": int(log.time.size),
+                     "dropped_rows": log.dropped,
+                     "steady": None if steady is None else steady.to_dict(),
+                     "transient": None if transient is None else transient.to_dict(),
+                     "out": None if args.out is None else str(args.out)})
+        return
+    print(f"identify {_show(args.log)}: {log.time.size} samples"
+          + (f" ({log.dropped} rows with non-finite values dropped)" if log.dropped else "")
+          + f", prior {_vehicle_label(prior, args)}")
+    for ident in (steady, transient):
+        if ident is not None:
+            _print_identification(ident)
+    if args.out:
+        print(f"  wrote {_show(args.out)}: the {final.method} fit's vehicle")
+
+
+def _register_identify(sub):
+    from .identify import FIT_PARAMETERS
+
+    p = sub.add_parser(
+        "identify", help="identify a car from a drive log: a vehicle file with intervals",
+        description="Fit the car to a drive log (CSV: 'time [s],v_x [m/s],delta [rad],"
+                    "r [rad/s]' and optionally 'a_y [m/s^2]', 'v_y [m/s]', 'beta [rad]'; or "
+                    "'steering_wheel_angle [rad]' for delta; the headers maneuver --csv and "
+                    "follow --csv write): steady (ISO 4138 data reduction on the quasi-steady "
+                    "parts: K, the steer offset, the steering ratio), transient (output-error "
+                    "fit of C1, C2 ... on the fast engine) or both; estimates with standard "
+                    "errors, intervals and an identifiability verdict.",
+        epilog=f"{UNITS_HELP}\n\n{EXIT_STATUS}")
+    p.add_argument("log", metavar="LOG.csv", type=_nonempty, help="the drive log (CSV)")
+    _add_vehicle_flags(p, "prior vehicle (geometry, mass, start values)")
+    p.add_argument("--method", choices=("steady", "transient", "both"), default="both",
+                   help="which fit (default: both; the vehicle file is the transient's)")
+    p.add_argument("--fit", default="C1,C2", metavar="P,Q,...",
+                   help="parameters of the transient fit, comma-separated, of "
+                        f"{', '.join(FIT_PARAMETERS)} (default: C1,C2)")
+    p.add_argument("--steering-ratio", type=_number, metavar="N",
+                   help="steering ratio [-] of a steering_wheel_angle log (default: estimated "
+                        "by the steady fit)")
+    p.add_argument("--qss-fraction", type=_number, default=0.01, metavar="F",
+                   help="a sample is quasi-steady where the prior's transient yaw rate is "
+                        "within F of its peak QSS (default: 0.01)")
+    p.add_argument("--level", type=_number, default=0.95, metavar="L",
+                   help="confidence level of the intervals (default: 0.95)")
+    p.add_argument("--max-nfev", type=int, default=30, metavar="N",
+                   help="most evaluations of the transient fit (default: 30)")
+    p.add_argument("--drop-nan", action="store_true",
+                   help="drop rows with a non-finite value (default: refuse the log)")
+    p.add_argument("--out", metavar="CAR.toml", type=_writable_file,
+                   help="write the identified vehicle file, estimates in a comment block "
+                        "(default: none)")
+    _add_format_flag(p)
+    p.set_defaults(func=_cmd_identify)
+
+
 _COMMANDS = {"transient": _register_transient, "roads": _register_roads,
              "report": _register_report, "tires": _register_tires,
-             "margins": _register_margins, "test": _register_test}
+             "margins": _register_margins, "test": _register_test,
+             "identify": _register_identify}
 
 
 def _build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,1110 @@
+"""Identification of a car from a drive log: a vehicle file with honest uncertainty.
+
+Three steps, each a function:
+
+:func:`read_log`
+    A CSV drive log (or a mapping of the same columns, such as a pandas
+    DataFrame) with ``time [s]``, ``v_x [m/s]``, ``delta [rad]`` (the
+    road-wheel steer; or ``steering_wheel_angle [rad]``), ``r [rad/s]`` and
+    optionally ``a_y [m/s^2]``, ``v_y [m/s]``, ``beta [rad]``. The headers
+    are the ones ``lazyveh-ctrl maneuver --csv`` and ``follow --csv`` write,
+    so the toolbox's own output reads back; other columns are ignored.
+:func:`fit_steady_state`
+    The ISO 4138 data reduction: on the quasi-steady parts of the log (the
+    chapter's laziness: where the prior car's transient is within
+    ``qss_fraction`` of its quasi-steady state), a linear regression of the
+    steer on the path curvature and the lateral acceleration gives the
+    understeer gradient, hence the stability factor K (eq. 1.31), and the
+    steer offset; with a steering-wheel log also the steering ratio, which
+    only a spread of speeds separates from K.
+:func:`fit_transient`
+    An output-error fit of the linear plant (1.14) to the log's yaw rate
+    (and lateral acceleration, side slip where logged) with
+    :func:`scipy.optimize.least_squares` on the fast engine
+    (:func:`lazyveh_ctrl.simulate`): C1, C2 and optionally I_z, a steer
+    offset and the steering ratio, with the Jacobian from central finite
+    differences (one batch run) and the parameter covariance from it.
+    :func:`variational_sensitivities` solves the variational equations on
+    an independent integrator, to check those differences.
+
+Both fits return an :class:`Identification`: estimates, standard errors, 95 %
+intervals, the correlation matrix, a plain-words identifiability verdict, and
+the identified :class:`~lazyveh_ctrl.Vehicle`; :func:`vehicle_toml` writes it
+as a vehicle file with the estimates in a comment block.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .errors import LazyVehError, check_option, plain, read_bytes
+from .vehicle import PARAMETER_RANGES, Vehicle
+
+__all__ = [
+    "CORRELATION_LIMIT",
+    "DriveLog",
+    "DriveLogError",
+    "FIT_PARAMETERS",
+    "Identification",
+    "IdentificationError",
+    "LOG_UNITS",
+    "fit_steady_state",
+    "fit_transient",
+    "read_log",
+    "variational_sensitivities",
+    "vehicle_toml",
+]
+
+#: The columns of a drive log and their SI units, as ``maneuver --csv`` writes them.
+LOG_UNITS = {"time": "s", "v_x": "m/s", "delta": "rad", "steering_wheel_angle": "rad",
+             "r": "rad/s", "a_y": "m/s^2", "v_y": "m/s", "beta": "rad"}
+#: Columns a log may leave out (``delta`` or ``steering_wheel_angle``: one of them).
+OPTIONAL_COLUMNS = ("a_y", "v_y", "beta")
+#: Fewest samples of a log.
+MIN_SAMPLES = 20
+#: Lowest forward speed of a log [m/s]: below it the bicycle model's slip angles
+#: (v_y / v_x) are not small and the curvature r / v_x is noise.
+MIN_SPEED = 1.0
+#: Largest plausible road-wheel steer [rad] (57 deg): a log above it is in degrees.
+MAX_ROAD_STEER = 1.0
+#: Largest plausible steering-wheel angle [rad] (two turns): a log above it is in degrees.
+MAX_WHEEL_ANGLE = 4 * math.pi
+#: Least peak lateral acceleration v_x r of a log with something to fit [m/s^2].
+MIN_TURN_A_Y = 0.1
+#: |correlation| of two estimates above which the log does not separate them.
+CORRELATION_LIMIT = 0.99
+#: Relative standard error above which an estimate counts as not determined.
+RELATIVE_ERROR_LIMIT = 0.25
+
+#: The parameters :func:`fit_transient` can fit: the Vehicle field (None: not a
+#: field) and the unit of each.
+FIT_PARAMETERS = {
+    "C1": ("cornering_stiffness_front", "N/rad"),
+    "C2": ("cornering_stiffness_rear", "N/rad"),
+    "I_z": ("yaw_inertia", "kg m^2"),
+    "delta_0": (None, "rad"),
+    "steering_ratio": (None, "1"),
+}
+#: Plausible steering ratios (steering-wheel angle per road-wheel steer).
+STEERING_RATIO_RANGE = (1.0, 100.0)
+
+
+class DriveLogError(LazyVehError):
+    """A drive log that cannot be used: a missing, non-monotonic or non-finite column ..."""
+
+
+class IdentificationError(LazyVehError):
+    """A log with nothing to fit, or a fit that did not converge (no vehicle is returned)."""
+
+
+# -- the log ------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class DriveLog:
+    """A checked drive log: SI arrays on one strictly increasing time grid.
+
+    Attributes
+    ----------
+    time : ndarray
+        Sample times [s].
+    v_x : ndarray
+        Forward speed [m/s], >= :data:`MIN_SPEED`.
+    r : ndarray
+        Yaw rate [rad/s].
+    delta : ndarray or None
+        Road-wheel steer [rad].
+    steering_wheel_angle : ndarray or None
+        Steering-wheel angle [rad] (when ``delta`` is not logged).
+    a_y, v_y, beta : ndarray or None
+        Lateral acceleration [m/s^2], lateral velocity [m/s], side slip [rad],
+        where logged.
+    source : str
+        Where it was read from.
+    dropped : int
+        Rows with a non-finite value that were dropped (``nan="drop"``).
+    """
+
+    time: np.ndarray
+    v_x: np.ndarray
+    r: np.ndarray
+    delta: np.ndarray | None = None
+    steering_wheel_angle: np.ndarray | None = None
+    a_y: np.ndarray | None = None
+    v_y: np.ndarray | None = None
+    beta: np.ndarray | None = None
+    source: str = ""
+    dropped: int = 0
+
+    @property
+    def measured(self) -> dict[str, np.ndarray]:
+        """The logged outputs a fit compares: ``r``; ``a_y``, ``v_y`` (or ``beta``) if logged."""
+        out = {"r": self.r}
+        if self.a_y is not None:
+            out["a_y"] = self.a_y
+        if self.v_y is not None:
+            out["v_y"] = self.v_y
+        elif self.beta is not None:
+            out["beta"] = self.beta
+        return out
+
+    def road_steer(self, steering_ratio: float | None = None, delta_0: float = 0.0):
+        """The road-wheel steer [rad]: ``delta - delta_0``, or the wheel angle / ratio - delta_0.
+
+        Raises
+        ------
+        IdentificationError
+            A steering-wheel log without ``steering_ratio``.
+        """
+        if self.delta is not None:
+            return self.delta - delta_0
+        if steering_ratio is None:
+            raise IdentificationError(
+                "steering_ratio is needed for a log of steering_wheel_angle [rad] (no delta "
+                "column): give it, or estimate it with fit_steady_state or by fitting "
+                "'steering_ratio'", argument="steering_ratio")
+        return self.steering_wheel_angle / steering_ratio - delta_0
+
+
+def _header_name(text: str) -> tuple[str, str | None]:
+    """``name [unit]`` -> (name, unit); a bare name -> (name, None)."""
+    text = text.strip()
+    if text.endswith("]") and "[" in text:
+        name, _, unit = text[:-1].partition("[")
+        return name.strip(), unit.strip()
+    return text, None
+
+
+def _columns_from_csv(path) -> tuple[dict[str, tuple[str | None, object]], str]:
+    import io
+
+    where = f"drive log {str(path)!r}"
+    raw = read_bytes(path, "drive log", DriveLogError, "CSV")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise DriveLogError(f"{where} is not UTF-8 text (byte {exc.start}); a drive log is "
+                            "UTF-8 (or ASCII) CSV") from None
+    head, _, body = text.partition("\n")
+    if not head.strip():
+        raise DriveLogError(f"{where} has no header line ('time [s],v_x [m/s],...')")
+    names = [_header_name(h) for h in head.rstrip("\r").split(",")]
+    wanted = {n: i for i, (n, _) in enumerate(names) if n in LOG_UNITS}
+    if not body.strip():
+        raise DriveLogError(f"{where} has a header and no rows")
+    try:
+        data = np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2,
+                          usecols=sorted(wanted.values()) or None, dtype=float)
+    except ValueError as exc:
+        raise DriveLogError(f"{where}: a value that is not a number ({exc}); every value of "
+                            f"the columns {', '.join(wanted)} must be a number") from None
+    at = {i: k for k, i in enumerate(sorted(wanted.values()))}
+    return {n: (names[i][1], data[:, at[i]]) for n, i in wanted.items()}, where
+
+
+def _columns_from_mapping(data) -> tuple[dict, str]:
+    cols = {}
+    for key in list(data.keys()):
+        name, unit = _header_name(str(key))
+        if name in LOG_UNITS:
+            cols[name] = (unit if unit is not None else LOG_UNITS[name], data[key])
+    return cols, "drive log (mapping)"
+
+
+def read_log(source, *, nan: str = "refuse") -> DriveLog:
+    """Read and check a drive log.
+
+    Parameters
+    ----------
+    source : path-like or mapping
+        A CSV file whose header names each column with its unit
+        (``time [s],v_x [m/s],delta [rad],r [rad/s],...``, as ``lazyveh-ctrl
+        maneuver --csv`` writes), or a mapping (a dict, a pandas DataFrame)
+        of the same columns, keyed ``"r [rad/s]"`` or ``"r"`` (SI units).
+        Columns not in :data:`LOG_UNITS` are ignored. The file goes through
+        the size rule of every file read (a regular file of at most
+        :data:`~lazyveh_ctrl.errors.MAX_FILE_BYTES`: :func:`lazyveh_ctrl.errors.read_bytes`),
+        and must be UTF-8.
+    nan : {'refuse', 'drop'}
+        What a row with a non-finite value in a used column does: refused
+        (default), or dropped, the count kept in :attr:`DriveLog.dropped`.
+
+    Returns
+    -------
+    DriveLog
+
+    Raises
+    ------
+    DriveLogError
+        One line naming the column: a missing column (``time``, ``v_x``,
+        ``r``, and ``delta`` or ``steering_wheel_angle``), a unit other than
+        the SI one of :data:`LOG_UNITS`, a value that is not a number, a
+        non-finite value (with ``nan='refuse'``), times not strictly
+        increasing, fewer than :data:`MIN_SAMPLES` samples, a speed below
+        :data:`MIN_SPEED`, or a steer too large to be in radians (a log in
+        degrees: :data:`MAX_ROAD_STEER`, :data:`MAX_WHEEL_ANGLE`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(0.0, 1.0, 0.01)
+    >>> log = read_log({"time [s]": t, "v_x [m/s]": 20 + 0 * t, "delta [rad]": 0.01 + 0 * t,
+    ...                 "r [rad/s]": 0.07 + 0 * t})
+    >>> log.time.size, sorted(log.measured)
+    (100, ['r'])
+    >>> read_log({"time": t, "v_x": 20 + 0 * t, "delta": 0 * t})
+    Traceback (most recent call last):
+    ...
+    lazyveh_ctrl.identify.DriveLogError: drive log (mapping): no column 'r [rad/s]' (the yaw rate)
+    """
+    check_option("nan", nan, ("refuse", "drop"))
+    if isinstance(source, dict) or hasattr(source, "keys"):
+        cols, where = _columns_from_mapping(source)
+    else:
+        cols, where = _columns_from_csv(source)
+    what = {"time": "the sample times", "v_x": "the forward speed", "r": "the yaw rate"}
+    for name in ("time", "v_x", "r"):
+        if name not in cols:
+            raise DriveLogError(f"{where}: no column '{name} [{LOG_UNITS[name]}]' ({what[name]})")
+    if "delta" not in cols and "steering_wheel_angle" not in cols:
+        raise DriveLogError(f"{where}: no column 'delta [rad]' (the road-wheel steer) nor "
+                            "'steering_wheel_angle [rad]'")
+    if "delta" in cols:
+        cols.pop("steering_wheel_angle", None)
+    arrays = {}
+    for name, (unit, values) in cols.items():
+        if unit != LOG_UNITS[name]:
+            raise DriveLogError(f"{where}: column {name} is in [{unit}]; it must be in "
+                                f"[{LOG_UNITS[name]}] (SI units, as the toolbox writes them)")
+        try:
+            arr = np.asarray(values, dtype=float)
+        except (TypeError, ValueError):
+            raise DriveLogError(f"{where}: column {name} [{unit}] must be numbers") from None
+        if arr.ndim != 1:
+            raise DriveLogError(f"{where}: column {name} [{unit}] must be one value per row, "
+                                f"got shape {arr.shape}")
+        arrays[name] = arr
+    sizes = {a.size for a in arrays.values()}
+    if len(sizes) != 1:
+        raise DriveLogError(f"{where}: the columns have different lengths "
+                            f"{ {n: a.size for n, a in arrays.items()} }")
+    bad = np.zeros(arrays["time"].size, dtype=bool)
+    for name, arr in arrays.items():
+        row = ~np.isfinite(arr)
+        if nan == "refuse" and row.any():
+            i = int(np.argmax(row))
+            raise DriveLogError(
+                f"{where}: column {name} [{LOG_UNITS[name]}] has {int(row.sum())} non-finite "
+                f"value(s), the first {plain(arr[i])} in row {i + 1}; clean the log or read it "
+                "with nan='drop' (--drop-nan) to drop those rows")
+        bad |= row
+    if bad.any():
+        arrays = {n: a[~bad] for n, a in arrays.items()}
+    t = arrays["time"]
+    if t.size < MIN_SAMPLES:
+        raise DriveLogError(f"{where}: {t.size} samples, fewer than the {MIN_SAMPLES} a fit "
+                            "needs" + (f" ({int(bad.sum())} non-finite rows dropped)"
+                                       if bad.any() else ""))
+    step = np.diff(t)
+    if np.any(step <= 0):
+        i = int(np.argmax(step <= 0))
+        raise DriveLogError(f"{where}: column time [s] must be strictly increasing, got "
+                            f"{plain(t[i])} then {plain(t[i + 1])} (row {i + 2})")
+    v = arrays["v_x"]
+    if np.any(v < MIN_SPEED):
+        i = int(np.argmax(v < MIN_SPEED))
+        raise DriveLogError(
+            f"{where}: column v_x [m/s] must be >= {MIN_SPEED:g} m/s (the bicycle model needs "
+            f"the car moving), got {plain(v[i])} at time {plain(t[i])} s; cut the log to where "
+            "the car drives")
+    for name, limit in (("delta", MAX_ROAD_STEER), ("steering_wheel_angle", MAX_WHEEL_ANGLE)):
+        if name in arrays:
+            peak = float(np.max(np.abs(arrays[name])))
+            if peak > limit:
+                raise DriveLogError(
+                    f"{where}: column {name} [rad] reaches {peak:.4g} rad "
+                    f"({math.degrees(peak):.4g} deg), beyond any car (at most {limit:.4g} "
+                    f"rad); it looks like degrees: {peak:.4g} deg is "
+                    f"{math.radians(peak):.4g} rad")
+    return DriveLog(**arrays, source=where, dropped=int(bad.sum()))
+
+
+def _check_turning(log: DriveLog) -> None:
+    """Refuse a log of straight driving: nothing to fit (not the prior returned)."""
+    peak = float(np.max(np.abs(log.v_x * log.r)))
+    if peak < MIN_TURN_A_Y:
+        raise IdentificationError(
+            f"{log.source}: nothing to fit: the log is straight driving (peak v_x r = "
+            f"{peak:.3g} m/s^2, below {MIN_TURN_A_Y:g} m/s^2); drive turns (a steer ramp, "
+            "a sine) at several speeds")
+
+
+# -- results ----------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class Identification:
+    """Estimates of a fit, their uncertainty, and the identified car.
+
+    Attributes
+    ----------
+    method : str
+        ``'steady'`` (:func:`fit_steady_state`) or ``'transient'`` (:func:`fit_transient`).
+    names : tuple of str
+        The estimated parameters.
+    values, stderr : ndarray
+        Estimates and their standard errors, in :attr:`units`.
+    low, high : ndarray
+        The ``level`` confidence interval of each (Student t with :attr:`dof`).
+    units : tuple of str
+    correlation : ndarray, shape (p, p)
+        Correlation matrix of the estimates (nan where not determined).
+    level : float
+        Confidence level of the intervals.
+    dof : int
+        Residual degrees of freedom (samples used - parameters).
+    vehicle : Vehicle or None
+        The identified car (the prior's other fields); None where the fit
+        gives no plausible car (``notes['no_vehicle']`` says why).
+    prior : Vehicle
+        The car the fit started from.
+    determined : tuple of bool
+        Whether the log determines each estimate (:attr:`verdict` says why not).
+    verdict : str
+        The identifiability verdict, in plain words.
+    residual_rms : dict
+        RMS of (log - fitted model) per compared signal, in its unit.
+    notes : dict
+        What else the fit reports (samples used, cost, evaluations, derived values).
+    """
+
+    method: str
+    names: tuple
+    values: np.ndarray
+    stderr: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    units: tuple
+    correlation: np.ndarray
+    level: float
+    dof: int
+    vehicle: Vehicle
+    prior: Vehicle
+    determined: tuple
+    verdict: str
+    residual_rms: dict
+    notes: dict
+
+    def __getitem__(self, name: str) -> float:
+        return float(self.values[self.names.index(name)])
+
+    def interval(self, name: str) -> tuple[float, float]:
+        """The confidence interval of ``name`` (in its unit)."""
+        i = self.names.index(name)
+        return float(self.low[i]), float(self.high[i])
+
+    def to_dict(self) -> dict:
+        """A JSON-ready dict (SI units, None where not finite)."""
+        from .core.conventions import finite_or_none
+
+        return {
+            "method": self.method, "level": self.level, "dof": self.dof,
+            "estimates": {n: {"value": finite_or_none(float(v)),
+                              "stderr": finite_or_none(float(s)),
+                              "low": finite_or_none(float(lo)),
+                              "high": finite_or_none(float(hi)),
+                              "unit": u, "determined": bool(d)}
+                          for n, v, s, lo, hi, u, d in zip(
+                              self.names, self.values, self.stderr, self.low, self.high,
+                              self.units, self.determined, strict=True)},
+            "correlation": finite_or_none(self.correlation),
+            "verdict": self.verdict, "residual_rms": self.residual_rms,
+            "vehicle": None if self.vehicle is None else {
+                k: v for k, v in self.vehicle.to_dict().items() if k not in ("tire", "actuator")},
+            "notes": self.notes,
+        }
+
+    def __repr__(self) -> str:
+        rows = ", ".join(f"{n}={v:.6g}+-{s:.2g}" for n, v, s in
+                         zip(self.names, self.values, self.stderr, strict=True))
+        return f"<Identification {self.method}: {rows}>"
+
+
+def _uncertainty(jac: np.ndarray, resid: np.ndarray, level: float):
+    """Standard errors, correlation and the t factor from a (weighted) Jacobian.
+
+    ``cov = s^2 (J^T J)^-1`` with ``s^2 = |e|^2 / (N - p)`` (the residual
+    variance); directions the data does not see (a singular value below
+    1e-10 of the largest) get an infinite standard error.
+    """
+    from scipy import stats
+
+    n, p = jac.shape
+    dof = max(n - p, 1)
+    s2 = float(resid @ resid) / dof
+    _, sv, vt = np.linalg.svd(jac, full_matrices=False)
+    blind = sv <= 1e-10 * sv[0]
+    with np.errstate(divide="ignore"):
+        inv = np.where(blind, np.inf, 1.0 / np.where(blind, 1.0, sv) ** 2)
+    if blind.any():
+        cov = np.full((p, p), np.nan)
+        seen = ~np.any(np.abs(vt[blind]) > 1e-8, axis=0)
+        good = vt[~blind]
+        sub = (good.T * inv[~blind]) @ good * s2
+        np.fill_diagonal(cov, np.inf)
+        cov[np.ix_(seen, seen)] = sub[np.ix_(seen, seen)]
+    else:
+        cov = (vt.T * inv) @ vt * s2
+    stderr = np.sqrt(np.diag(cov))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(stderr, stderr)
+    corr[~np.isfinite(corr)] = np.nan
+    np.fill_diagonal(corr, 1.0)
+    return stderr, corr, float(stats.t.ppf(0.5 + level / 2, dof)), dof, cov
+
+
+def _verdict(names, values, stderr, corr, log: DriveLog) -> tuple[tuple, str]:
+    """Which estimates the log determines, and why not, in plain words."""
+    p = len(names)
+    rel = np.abs(stderr) / np.maximum(np.abs(values), 1e-300)
+    scaled = {"delta_0"}  # an offset near 0 has no relative error: absolute 1 mrad
+    ok = [bool(np.isfinite(stderr[i]) and (stderr[i] < 1e-3 if names[i] in scaled
+                                           else rel[i] < RELATIVE_ERROR_LIMIT))
+          for i in range(p)]
+    pairs = [(names[i], names[j], float(corr[i, j])) for i in range(p) for j in range(i + 1, p)
+             if not np.isfinite(corr[i, j]) or abs(corr[i, j]) > CORRELATION_LIMIT]
+    for a, b, _ in pairs:
+        ok[names.index(a)] = ok[names.index(b)] = False
+    good = [n for n, o in zip(names, ok, strict=True) if o]
+    text = []
+    if good:
+        text.append(f"{' and '.join(good) if len(good) < 3 else ', '.join(good)} "
+                    f"{'is' if len(good) == 1 else 'are'} determined")
+    v_lo, v_hi = float(np.min(log.v_x)), float(np.max(log.v_x))
+    one_speed = v_hi < 1.2 * v_lo
+    for a, b, c in pairs:
+        why = (f"{a} and {b} are not separated (correlation {c:+.4f})" if np.isfinite(c)
+               else f"{a} and {b} are not separated (the log does not see them apart)")
+        if "steering_ratio" in (a, b) and one_speed:
+            # at one speed the curvature r / v_x and a_y = v_x r are proportional
+            why += (f": your log is at one speed (v_x {v_lo:.3g} to {v_hi:.3g} m/s); drive "
+                    "at 10, 20 and 30 m/s")
+        elif "steering_ratio" in (a, b):
+            why += "; drive a wider spread of speeds (10, 20 and 30 m/s)"
+        else:
+            why += ("; drive a wider range of lateral accelerations (a slowly increasing "
+                    "steer, or circles of several radii) and of speeds")
+        text.append(why)
+    for n, o in zip(names, ok, strict=True):
+        if not o and not any(n in (a, b) for a, b, _ in pairs):
+            text.append(f"{n} is not determined (standard error {stderr[names.index(n)]:.3g}); "
+                        "drive larger steer inputs or a longer log")
+    return tuple(ok), "; ".join(text)
+
+
+def _identification(method, names, values, jac, resid, level, log, vehicle, prior, rms,
+                    notes, units) -> Identification:
+    stderr, corr, tfac, dof, _ = _uncertainty(jac, resid, level)
+    determined, verdict = _verdict(names, values, stderr, corr, log)
+    return Identification(method, tuple(names), np.asarray(values, dtype=float), stderr,
+                          values - tfac * stderr, values + tfac * stderr, tuple(units), corr,
+                          level, dof, vehicle, prior, determined, verdict, rms, notes)
+
+
+def _check_level(level) -> float:
+    from .errors import check_positive
+
+    level = check_positive("level", level, "1", IdentificationError)
+    if not level < 1:
+        raise IdentificationError(f"level must be in (0, 1), got {level!r}", argument="level")
+    return level
+
+
+# -- steady state (ISO 4138) --------------------------------------------------------------
+def _quasi_steady(log: DriveLog, vehicle: Vehicle, steer, qss_fraction: float) -> np.ndarray:
+    """The samples where the prior car's transient yaw rate is within a fraction of its QSS."""
+    from .laziness import qss_response
+    from .maneuvers import Maneuver
+    from .simulation import simulate
+
+    man = Maneuver(log.time, log.v_x, steer, name="drive log")
+    sim = np.ravel(simulate(vehicle, man, timepts=log.time, outputs=["r"],
+                            engine="fast").outputs)
+    qss = qss_response(vehicle, man, timepts=log.time).outputs[1]
+    return np.abs(sim - qss) <= qss_fraction * np.max(np.abs(qss))
+
+
+def _windows(t, qs, average: float) -> list[np.ndarray]:
+    """Consecutive stretches of ``average`` s within the runs of quasi-steady samples."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], qs.astype(np.int8), [0]])))
+    out = []
+    for a, b in zip(edges[::2], edges[1::2], strict=True):
+        k = int((t[b - 1] - t[a]) // average) if b - a > 1 else 0
+        out.extend(np.array_split(np.arange(a, b), k) if k else [])
+    return out
+
+
+def fit_steady_state(log: DriveLog, vehicle: Vehicle, *, qss_fraction: float = 0.01,
+                     average: float = 1.0, steering_ratio: float | None = None,
+                     level: float = 0.95) -> Identification:
+    r"""The understeer gradient, K and the steer offset from the quasi-steady parts of a log.
+
+    The ISO 4138 data reduction on the log itself: in a steady turn
+    (eqs. 1.31, 1.40) the road-wheel steer is
+
+    .. math:: \delta = \delta_0 + l\,\frac{r}{v_x} + U\,v_x r,\qquad U = l K,
+
+    the Ackermann steer :math:`l/R` plus the understeer gradient times the
+    lateral acceleration :math:`a_y = v_x r`, plus an offset. A linear
+    least-squares fit of :math:`\delta - l r / v_x` on :math:`(1, l v_x r)`
+    gives :math:`\delta_0` and K. As ISO 4138 averages each steady state, the
+    regression runs on averages over stretches of ``average`` seconds of
+    quasi-steady samples: the yaw rate's noise is on both sides (in
+    :math:`l r / v_x` and in :math:`v_x r`), which biases a per-sample fit
+    by :math:`-\sigma_r^2 / \mathrm{var}(v_x r)` (3 % on a 2 mrad/s noise);
+    the average divides that by the samples in it. The intervals are from the
+    scatter of the stretches about the line, so they hold what is left of
+    the lag too. With a steering-wheel log of unknown
+    ratio :math:`i_s` the wheel angle is :math:`i_s \delta`, and the fit of
+    :math:`(1, r/v_x, v_x r)` gives :math:`i_s = c_1 / l`, :math:`K = c_2 /
+    c_1`; the two columns are proportional at one speed, so only a spread of
+    speeds separates the ratio from K (the verdict says so).
+
+    Quasi-steady are the samples where the prior car, driven through the
+    log's inputs, has a yaw rate within ``qss_fraction`` of its peak
+    quasi-steady yaw rate of the quasi-steady state (the chapter's laziness,
+    ``rel`` of :func:`lazyveh_ctrl.compare_qss`): the prior's lag times
+    decide, and they change little with its stiffnesses.
+
+    With a logged side slip (``v_y`` or ``beta``), the steady slip
+    :math:`\beta = a_2 r / v_x - m a_1 v_x r / (l C_2)` gives C2 too
+    (a second regression); then K gives C1. Without it the identified car
+    keeps the prior's C2 and takes K on C1.
+
+    Parameters
+    ----------
+    log : DriveLog
+    vehicle : Vehicle
+        The prior car: its geometry (l, a1, a2, m) is known, its
+        stiffnesses are the starting guess.
+    qss_fraction : float
+        The laziness bound of a quasi-steady sample (default 0.01).
+    average : float
+        Length of the stretches of quasi-steady samples averaged into one
+        steady point [s] (default 1.0); a run shorter than it is not used.
+    steering_ratio : float, optional
+        A steering-wheel log's known ratio; None fits it.
+    level : float
+        Confidence level of the intervals (default 0.95).
+
+    Returns
+    -------
+    Identification
+        ``names`` ``('K', 'delta_0')``, with ``'steering_ratio'`` for a
+        steering-wheel log of unknown ratio, with ``'C2'`` where the slip is
+        logged; ``notes`` hold the understeer gradient [rad/(m/s^2)] and
+        [deg/g], and the quasi-steady samples used.
+
+    Raises
+    ------
+    IdentificationError
+        Straight driving only, or too few quasi-steady stretches (an
+        identified car outside the plausible ranges is no error: its
+        ``vehicle`` is None, and :func:`vehicle_toml` refuses it).
+    """
+    from .core.model import GRAVITY
+    from .errors import check_positive
+
+    qss_fraction = check_positive("qss_fraction", qss_fraction, "1", IdentificationError)
+    average = check_positive("average", average, "s", IdentificationError)
+    level = _check_level(level)
+    fit_ratio = log.delta is None and steering_ratio is None
+    if steering_ratio is not None:
+        steering_ratio = check_positive("steering_ratio", steering_ratio, "1",
+                                        IdentificationError)
+    steer = log.delta if log.delta is not None else (
+        log.steering_wheel_angle / (steering_ratio or 1.0))  # the selection is scale-free
+    _check_turning(log)
+    qs = _quasi_steady(log, vehicle, steer, qss_fraction)
+    windows = _windows(log.time, qs, average)
+    n_par = 3 if fit_ratio else 2
+    if len(windows) < n_par + 2:
+        raise IdentificationError(
+            f"{log.source}: {len(windows)} quasi-steady stretches of {average:g} s (transient "
+            f"within qss_fraction = {qss_fraction:g} of the QSS), fewer than the {n_par + 2} "
+            "the fit needs; hold the steer longer (ISO 4138: steady circles) or raise "
+            "qss_fraction", mentions=("qss_fraction",))
+    v = log.v_x
+    ell = vehicle.wheelbase
+
+    def mean(x):
+        return np.array([np.mean(x[w]) for w in windows])
+
+    # averages of the regressors per stretch (ISO 4138 averages each steady point): the
+    # noise of r sits on both sides of the regression, and an average takes its bias
+    # (-sigma_r^2 / var(v_x r), a few % per sample) down by the samples averaged
+    kappa, a_y = mean(log.r / v), mean(v * log.r)
+    if fit_ratio:
+        y = mean(log.steering_wheel_angle)
+        X = np.column_stack([np.ones_like(kappa), kappa, a_y])
+    else:
+        y = mean(steer) - ell * kappa
+        X = np.column_stack([np.ones_like(kappa), ell * a_y])
+    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+    resid = y - X @ coef
+    if fit_ratio:
+        # (c0, c1, c2) -> (K, delta_0, i_s): the delta method through the map's Jacobian
+        c0, c1, c2 = coef
+        values = np.array([c2 / c1, c0 / c1 * ell, c1 / ell])
+        dmap = np.array([[0.0, -c2 / c1**2, 1 / c1],
+                         [ell / c1, -c0 * ell / c1**2, 0.0],
+                         [0.0, 1 / ell, 0.0]])
+        jac = X @ np.linalg.pinv(dmap)
+        names, units = ["K", "delta_0", "steering_ratio"], ["s^2/m^2", "rad", "1"]
+    else:
+        values = np.array([coef[1], coef[0]])
+        jac = X[:, ::-1]
+        names, units = ["K", "delta_0"], ["s^2/m^2", "rad"]
+    K = float(values[0])
+    slip = log.v_y / log.v_x if log.v_y is not None else log.beta
+    c2 = vehicle.cornering_stiffness_rear
+    notes = {"log": log.source, "quasi_steady_samples": int(qs.sum()),
+             "stretches": len(windows), "average": average, "samples": int(log.time.size),
+             "qss_fraction": qss_fraction,
+             "understeer_gradient": K * ell, "understeer_gradient_unit": "rad/(m/s^2)",
+             "understeer_gradient_deg_per_g": math.degrees(K * ell) * GRAVITY}
+    steer_resid = {"steer": float(np.sqrt(np.mean(resid**2)))}
+    if slip is not None:
+        yb = mean(slip) - vehicle.a2 * kappa
+        Xb = np.column_stack([np.ones_like(kappa), a_y])
+        cb, *_ = np.linalg.lstsq(Xb, yb, rcond=None)
+        rb = yb - Xb @ cb
+        if cb[1] >= 0:
+            raise IdentificationError(
+                f"{log.source}: the steady side slip does not fall with a_y (slope "
+                f"{cb[1]:.3g} rad/(m/s^2)): no positive C2 gives it; check the sign of the "
+                "v_y or beta column")
+        c2 = -vehicle.mass * vehicle.a1 / (ell * cb[1])
+        # C2 = -m a1 / (l b): its Jacobian column, on its own regression (independent noise)
+        sb, _, tb, _, _ = _uncertainty(Xb, rb, level)
+        se_c2 = abs(c2 / cb[1]) * sb[1]
+        notes["C2_from_side_slip"] = True
+        steer_resid["slip"] = float(np.sqrt(np.mean(rb**2)))
+    c1_den = K * ell**2 / vehicle.mass + vehicle.a1 / c2
+    car, why = _steady_car(log, vehicle, c1_den, c2)
+    if car is None:
+        notes["no_vehicle"] = why
+    ident = _identification("steady", names, values, jac, resid, level, log, car, vehicle,
+                            steer_resid, notes, units)
+    if slip is None:
+        return ident
+    return _with_estimate(ident, "C2", c2, se_c2, tb, "N/rad", log)
+
+
+def _identified_labels(log: DriveLog, prior: Vehicle) -> dict:
+    return {"name": f"{prior.name or 'vehicle'}-identified",
+            "source": f"identified from {log.source} (lazyveh_ctrl.identify), prior "
+                      f"{prior.name or 'vehicle'}"}
+
+
+def _steady_car(log, vehicle, c1_den, c2) -> tuple[Vehicle | None, str]:
+    """The car of a steady fit, or None and why there is none."""
+    from .errors import VehicleParameterError
+
+    if not c1_den > 0:
+        return None, (f"the fitted K with C2 = {c2:.6g} N/rad needs a negative front "
+                      "stiffness: the log is not of this car's geometry (a1, a2, mass), or "
+                      "does not determine K")
+    try:
+        return vehicle.replace(cornering_stiffness_front=vehicle.a2 / c1_den,
+                               cornering_stiffness_rear=c2,
+                               **_identified_labels(log, vehicle)), ""
+    except VehicleParameterError as exc:
+        return None, f"the identified car is not plausible: {exc}"
+
+
+def _with_estimate(ident: Identification, name, value, se, tfac, unit, log) -> Identification:
+    p = len(ident.names) + 1
+    corr = np.eye(p)
+    corr[:-1, :-1] = ident.correlation
+    names = ident.names + (name,)
+    values = np.append(ident.values, value)
+    stderr = np.append(ident.stderr, se)
+    determined, verdict = _verdict(names, values, stderr, corr, log)
+    return dataclasses.replace(
+        ident, names=names, values=values, stderr=stderr,
+        low=np.append(ident.low, value - tfac * se), high=np.append(ident.high, value + tfac * se),
+        units=ident.units + (unit,), correlation=corr, determined=determined, verdict=verdict)
+
+
+# -- transient (output error) ---------------------------------------------------------
+def _check_fit_names(fit, log: DriveLog, steering_ratio) -> tuple[str, ...]:
+    if isinstance(fit, str):
+        fit = [f.strip() for f in fit.split(",") if f.strip()]
+    names = tuple(fit)
+    for n in names:
+        check_option("fit", n, FIT_PARAMETERS)
+    if not names or len(set(names)) != len(names):
+        raise IdentificationError(f"fit must name distinct parameters of "
+                                  f"{', '.join(FIT_PARAMETERS)}, got {list(names)!r}",
+                                  argument="fit")
+    if "steering_ratio" in names and log.delta is not None:
+        raise IdentificationError("fit: 'steering_ratio' needs a steering_wheel_angle log; this "
+                                  "log has the road-wheel delta", argument="fit")
+    if log.delta is None and steering_ratio is None and "steering_ratio" not in names:
+        raise IdentificationError(
+            "steering_ratio is needed for a log of steering_wheel_angle [rad]: give it or add "
+            "'steering_ratio' to fit", argument="steering_ratio")
+    return names
+
+
+class _Model:
+    """The log's outputs of the plant at parameter vectors: batches on the fast engine."""
+
+    def __init__(self, log: DriveLog, prior: Vehicle, names, steering_ratio):
+        self.log, self.prior, self.names = log, prior, names
+        self.ratio = steering_ratio
+        self.signals = tuple(log.measured)
+        self.y = np.array([log.measured[s] for s in self.signals])
+        # the noise of each signal from its second differences (white noise: var 6 s^2),
+        # robust (MAD) against the kinks of the signal itself
+        d2 = np.diff(self.y, 2, axis=1)
+        mad = np.median(np.abs(d2 - np.median(d2, axis=1, keepdims=True)), axis=1)
+        floor = 1e-9 * np.max(np.abs(self.y), axis=1) + 1e-15
+        self.sigma = np.maximum(1.4826 * mad / math.sqrt(6.0), floor)
+
+    def start(self):
+        out = []
+        for n in self.names:
+            field = FIT_PARAMETERS[n][0]
+            out.append(getattr(self.prior, field) if field else
+                       (self.ratio or 16.0) if n == "steering_ratio" else 0.0)
+        return np.array(out, dtype=float)
+
+    def scale(self):
+        return np.array([1e-3 if n == "delta_0" else 1.0 for n in self.names]) * np.where(
+            self.start() != 0, np.abs(self.start()), 1.0)
+
+    def bounds(self):
+        lo, hi = [], []
+        for n in self.names:
+            field = FIT_PARAMETERS[n][0]
+            a, b = (PARAMETER_RANGES[field] if field else STEERING_RATIO_RANGE
+                    if n == "steering_ratio" else (-MAX_ROAD_STEER / 4, MAX_ROAD_STEER / 4))
+            lo.append(a)
+            hi.append(b)
+        return np.array(lo), np.array(hi)
+
+    def split(self, theta):
+        fields = {FIT_PARAMETERS[n][0]: float(x) for n, x in zip(self.names, theta, strict=True)
+                  if FIT_PARAMETERS[n][0]}
+        extra = {n: float(x) for n, x in zip(self.names, theta, strict=True)
+                 if not FIT_PARAMETERS[n][0]}
+        return fields, extra.get("delta_0", 0.0), extra.get("steering_ratio", self.ratio)
+
+    def car(self, theta) -> Vehicle:
+        fields, _, _ = self.split(theta)
+        return self.prior.replace(**fields)
+
+    def steer(self, theta):
+        _, delta_0, ratio = self.split(theta)
+        return self.log.road_steer(ratio, delta_0)
+
+    def run(self, thetas) -> np.ndarray:
+        """Outputs (batch, signal, time) at each row of ``thetas``."""
+        from .errors import DivergenceError
+        from .maneuvers import Maneuver
+        from .simulation import simulate
+
+        cars = [self.car(th) for th in thetas]
+        if any(FIT_PARAMETERS[n][0] is None for n in self.names):
+            mans = [Maneuver(self.log.time, self.log.v_x, self.steer(th)) for th in thetas]
+        else:
+            mans = [Maneuver(self.log.time, self.log.v_x, self.steer(thetas[0]))]
+        try:
+            resp = simulate(cars, mans, timepts=self.log.time, engine="fast",
+                            outputs=list(self.signals))
+        except (LazyVehError, DivergenceError) as exc:
+            raise IdentificationError(
+                f"{self.log.source}: the fit reached a car the plant cannot run "
+                f"({self._text(thetas[0])}): {exc}") from None
+        return np.moveaxis(np.asarray(resp.outputs), 0, 1)
+
+    def _text(self, theta) -> str:
+        return ", ".join(f"{n} = {x:.6g}" for n, x in zip(self.names, theta, strict=True))
+
+    def residual(self, out) -> np.ndarray:
+        return ((out - self.y) / self.sigma[:, None]).ravel()
+
+    def steps(self, theta):
+        return np.where(np.array(self.names) == "delta_0", 1e-7, 1e-6 * np.abs(theta))
+
+    def jacobian(self, theta) -> np.ndarray:
+        """d(weighted residual)/d(theta) by central differences, in one batch run."""
+        h = self.steps(theta)
+        rows = [theta]
+        for i in range(theta.size):
+            for s in (1.0, -1.0):
+                th = theta.copy()
+                th[i] += s * h[i]
+                rows.append(th)
+        out = self.run(np.array(rows))
+        self._last = (theta.copy(), out[0])
+        cols = [(out[1 + 2 * i] - out[2 + 2 * i]) / (2 * h[i]) / self.sigma[:, None]
+                for i in range(theta.size)]
+        return np.column_stack([c.ravel() for c in cols])
+
+    def sensitivities(self, theta) -> np.ndarray:
+        """d(outputs)/d(theta), shape (p, signal, time), unweighted (for the check)."""
+        return self.jacobian(theta).T.reshape(theta.size, len(self.signals), -1) \
+            * self.sigma[None, :, None]
+
+
+def fit_transient(log: DriveLog, vehicle: Vehicle, *, fit=("C1", "C2"),
+                  steering_ratio: float | None = None, level: float = 0.95,
+                  max_nfev: int = 30) -> Identification:
+    r"""Output-error fit of the linear plant (1.14) to a log: C1, C2 and more, with intervals.
+
+    The log's ``v_x(t)`` and steer drive the plant on the fast engine
+    (:func:`lazyveh_ctrl.simulate`, linear between samples, from the steady
+    state at the first sample); :func:`scipy.optimize.least_squares` (TRF,
+    within the plausible ranges) minimises the sum over the logged signals
+    (``r``, and ``a_y``, ``v_y`` or ``beta``) of the squared residuals, each
+    signal weighted by its noise level (estimated from its second
+    differences, a robust MAD). The Jacobian is from central differences
+    (relative step 1e-6; all 2p perturbed cars in one batch run), checked
+    against the variational equations by :func:`variational_sensitivities`.
+
+    The covariance of the estimates is :math:`s^2 (J^T J)^{-1}` with the
+    residual variance :math:`s^2 = |e|^2 / (N - p)`; the intervals are
+    Student t at ``level``.
+
+    Parameters
+    ----------
+    log : DriveLog
+    vehicle : Vehicle
+        The prior car: the starting point, and every field not fitted.
+    fit : sequence of str or str
+        Names of :data:`FIT_PARAMETERS` (``"C1,C2"`` as one string too):
+        ``C1``, ``C2`` [N/rad], ``I_z`` [kg m^2], ``delta_0`` [rad] (the
+        steer at which the car drives straight), ``steering_ratio`` (a
+        steering-wheel log).
+    steering_ratio : float, optional
+        A steering-wheel log's ratio (its start value if fitted; default 16).
+    level : float
+        Confidence level (default 0.95).
+    max_nfev : int
+        Most residual evaluations of the fit (default 30).
+
+    Returns
+    -------
+    Identification
+        ``notes`` hold the cost, the evaluations, the signals compared and
+        their noise levels.
+
+    Raises
+    ------
+    IdentificationError
+        Straight driving only; a fit that did not converge within
+        ``max_nfev`` (the message gives the last cost; no vehicle); a
+        parameter vector the plant cannot run (above the critical speed).
+    """
+    from scipy.optimize import least_squares
+
+    level = _check_level(level)
+    names = _check_fit_names(fit, log, steering_ratio)
+    if steering_ratio is not None:
+        from .errors import check_positive
+
+        steering_ratio = check_positive("steering_ratio", steering_ratio, "1",
+                                        IdentificationError)
+    if isinstance(max_nfev, bool) or not isinstance(max_nfev, int) or max_nfev < 1:
+        raise IdentificationError(f"max_nfev must be an integer >= 1, got {max_nfev!r}",
+                                  argument="max_nfev")
+    model = _Model(log, vehicle, names, steering_ratio)
+    _check_turning(log)
+
+    def fun(theta):
+        last = getattr(model, "_last", None)
+        if last is not None and np.array_equal(last[0], theta):
+            return model.residual(last[1])
+        return model.residual(model.run(theta[None])[0])
+
+    lo, hi = model.bounds()
+    x0 = np.clip(model.start(), lo, hi)
+    res = least_squares(fun, x0, jac=lambda th: model.jacobian(th), bounds=(lo, hi),
+                        x_scale=model.scale(), method="trf", max_nfev=max_nfev,
+                        xtol=1e-10, ftol=1e-12, gtol=1e-10)
+    if res.status <= 0:
+        raise IdentificationError(
+            f"{log.source}: the transient fit did not converge in {res.nfev} evaluations "
+            f"(max_nfev = {max_nfev}; last cost {res.cost:.6g}: {res.message}); no vehicle "
+            "is returned: fit fewer parameters or give a closer prior", mentions=("max_nfev",))
+    theta = res.x
+    jac = model.jacobian(theta)
+    out = model.run(theta[None])[0]
+    resid = model.residual(out)
+    rms = {s: float(np.sqrt(np.mean((out[k] - model.y[k]) ** 2)))
+           for k, s in enumerate(model.signals)}
+    notes = {"log": log.source, "cost": float(0.5 * resid @ resid), "nfev": int(res.nfev),
+             "njev": int(res.njev),
+             "signals": list(model.signals),
+             "noise": dict(zip(model.signals, model.sigma.tolist(), strict=True)),
+             "samples": int(log.time.size), "at_bound": [n for n, a in
+                                                        zip(names, res.active_mask, strict=True)
+                                                        if a]}
+    try:
+        car = model.car(theta).replace(**_identified_labels(log, vehicle))
+    except LazyVehError as exc:
+        raise IdentificationError(f"{log.source}: the identified car is not plausible: "
+                                  f"{exc}") from None
+    units = [FIT_PARAMETERS[n][1] for n in names]
+    return _identification("transient", names, theta, jac, resid, level, log, car, vehicle,
+                           rms, notes, units)
+
+
+def variational_sensitivities(log: DriveLog, vehicle: Vehicle, fit=("C1", "C2"), *,
+                              steering_ratio: float | None = None, rtol: float = 1e-10
+                              ) -> dict[str, np.ndarray]:
+    r"""d(outputs)/d(parameters) from the variational equations, and from finite differences.
+
+    For the plant :math:`\dot x = A(p, v_x) x + B(p, v_x) \delta` (eq. 1.14)
+    the sensitivity :math:`S_i = \partial x / \partial p_i` obeys
+
+    .. math:: \dot S_i = A S_i + \frac{\partial A}{\partial p_i} x
+              + \frac{\partial B}{\partial p_i} \delta + B \frac{\partial \delta}{\partial p_i},
+
+    from the sensitivity of the initial steady state :math:`x_0 = -A^{-1} B
+    \delta(0)`. Integrated here with :func:`scipy.integrate.solve_ivp`
+    (DOP853, restarted at the inputs' kinks), independent of the fast
+    engine; the matrix derivatives by central differences of
+    :func:`lazyveh_ctrl.core.model.state_matrices` (exact for C1, C2, which
+    enter linearly). The outputs' sensitivities follow from eq. (1.69)
+    (``a_y``) and :math:`\beta = v_y / v_x`.
+
+    Returns
+    -------
+    dict
+        ``"variational"`` and ``"finite_difference"`` (the fit's Jacobian),
+        each of shape (parameter, signal, time) in the signals' units per
+        the parameters' units, and ``"signals"``.
+    """
+    from .core.integrate import input_kinks, solve_ivp_pieces
+    from .core.model import lateral_acceleration, state_matrices
+
+    names = _check_fit_names(fit, log, steering_ratio)
+    model = _Model(log, vehicle, names, steering_ratio)
+    theta = model.start()
+    h = model.steps(theta)
+    p = theta.size
+    t, v = log.time, log.v_x
+    steer = model.steer(theta)
+    dsteer = []
+    for i in range(p):
+        up, dn = theta.copy(), theta.copy()
+        up[i] += h[i]
+        dn[i] -= h[i]
+        dsteer.append((model.steer(up) - model.steer(dn)) / (2 * h[i]))
+    params = model.car(theta).params
+    dparams = []
+    for i in range(p):
+        up, dn = theta.copy(), theta.copy()
+        up[i] += h[i]
+        dn[i] -= h[i]
+        dparams.append((model.car(up).params - model.car(dn).params) / (2 * h[i]))
+
+    # the parameter rows p +- h_i dp_i, for the matrix derivatives by central differences
+    shifted = np.concatenate([params + h[:, None] * np.array(dparams),
+                              params - h[:, None] * np.array(dparams)])
+
+    def derivatives(vv):
+        """A, B and dA/dp_i, dB/dp_i at the speed ``vv``."""
+        a, b = state_matrices(params, vv)
+        sa, sb = state_matrices(shifted, vv)
+        return (a, b, (sa[:p] - sa[p:]) / (2 * h[:, None, None]),
+                (sb[:p] - sb[p:]) / (2 * h[:, None]))
+
+    def rhs(time, z, tk, vk, dk, dsk):
+        a, b, da, db = derivatives(np.interp(time, tk, vk))
+        d = np.interp(time, tk, dk)
+        dd = np.array([np.interp(time, tk, row) for row in dsk])
+        x, s = z[:2], z[2:].reshape(p, 2)
+        ds_ = s @ a.T + da @ x + db * d + np.outer(dd, b)
+        return np.concatenate([a @ x + b * d, ds_.ravel()])
+
+    a0, b0, da0, db0 = derivatives(v[0])
+    x0 = -np.linalg.solve(a0, b0 * steer[0])
+    z0 = [x0] + [-np.linalg.solve(a0, da0[i] @ x0 + db0[i] * steer[0] + b0 * dsteer[i][0])
+                 for i in range(p)]
+    ds = np.array(dsteer)
+    z = solve_ivp_pieces(rhs, t, input_kinks(t, v, steer, *ds), np.concatenate(z0),
+                         lambda a, b: (t[a:b + 1], v[a:b + 1], steer[a:b + 1], ds[:, a:b + 1]),
+                         on_event=lambda time, x: RuntimeError(f"diverged at {time}"),
+                         events=None, rtol=rtol, atol=1e-14)
+    x = z[:2]
+    var = np.empty((p, len(model.signals), t.size))
+    for i in range(p):
+        s = z[2 + 2 * i: 4 + 2 * i]
+        pu, pd = params + h[i] * dparams[i], params - h[i] * dparams[i]
+        for k, sig in enumerate(model.signals):
+            if sig == "r":
+                var[i, k] = s[1]
+            elif sig == "v_y":
+                var[i, k] = s[0]
+            elif sig == "beta":
+                var[i, k] = s[0] / v
+            else:  # a_y, eq. (1.69): linear in (v_y, r, delta)
+                direct = (lateral_acceleration(pu, v, x[0], x[1], steer)
+                          - lateral_acceleration(pd, v, x[0], x[1], steer)) / (2 * h[i])
+                var[i, k] = direct + lateral_acceleration(params, v, s[0], s[1], ds[i])
+    return {"variational": var, "finite_difference": model.sensitivities(theta),
+            "signals": model.signals}
+
+
+# -- the vehicle file -------------------------------------------------------------------
+def _toml_string(text: str) -> str:
+    import json
+
+    return json.dumps(text, ensure_ascii=False)
+
+
+def vehicle_toml(ident: Identification) -> str:
+    """The identified car as a vehicle file (docs/file_formats.rst), estimates in comments.
+
+    The file holds the ``[vehicle]`` table (and the prior's ``[tire]`` and
+    ``[actuator]`` tables if they are not the defaults), so that
+    :meth:`lazyveh_ctrl.Vehicle.from_toml` reads it back as
+    :attr:`Identification.vehicle`; a comment block above it lists each
+    estimate with its standard error, interval and verdict.
+    """
+    from .actuator import Actuator
+    from .core.conventions import PARAMETER_UNITS
+    from .tires import Tire
+
+    car = ident.vehicle
+    if car is None:
+        raise IdentificationError(f"{ident.notes['log']}: no vehicle file: "
+                                  f"{ident.notes['no_vehicle']}; verdict: {ident.verdict}")
+    pct = f"{ident.level:.0%}"
+    lines = [f"# Identified by lazyveh_ctrl.identify ({ident.method} fit) from "
+             f"{ident.notes['log']}",
+             f"# estimate, standard error and {pct} interval (dof {ident.dof}):"]
+    for n, val, se, lo, hi, u, d in zip(ident.names, ident.values, ident.stderr, ident.low,
+                                        ident.high, ident.units, ident.determined, strict=True):
+        lines.append(f"#   {n} = {val:.6g} {u} +- {se:.3g} ({pct}: {lo:.6g} .. {hi:.6g})"
+                     f"{'' if d else '  NOT DETERMINED'}")
+    lines.append(f"# verdict: {ident.verdict}")
+    lines.append("[vehicle]")
+    for key in ("name", "source"):
+        if getattr(car, key):
+            lines.append(f"{key} = {_toml_string(getattr(car, key))}")
+    for field, unit in PARAMETER_UNITS.items():
+        lines.append(f"{field} = {float(getattr(car, field))!r}  # {unit}")
+    for table, obj, default in (("tire", car.tire, Tire()), ("actuator", car.actuator,
+                                                             Actuator())):
+        if obj != default:
+            lines.append(f"[{table}]")
+            for key, val in dataclasses.asdict(obj).items():
+                if val is None:
+                    continue
+                lines.append(f"{key} = {_toml_string(val) if isinstance(val, str) else repr(val)}")
+    return "\n".join(lines) + "\n"

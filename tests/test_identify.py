@@ -1,0 +1,263 @@
+"""Identification from a drive log (lazyveh_ctrl.identify, issue 22).
+
+The logs are synthetic: the toolbox's own simulation of a car whose
+stiffnesses differ from the prior's, with seeded noise; the truth must be
+inside the stated intervals, and a log that cannot separate two parameters
+must say so.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from lazyveh_ctrl import Vehicle, identify, simulate
+from lazyveh_ctrl.cli import main
+from lazyveh_ctrl.identify import DriveLogError, IdentificationError, read_log
+from lazyveh_ctrl.maneuvers import Maneuver
+
+CHAPTER = Vehicle.from_preset("chapter")
+#: The car that "drove" the synthetic logs: not the prior.
+TRUE = CHAPTER.replace(cornering_stiffness_front=55000.0, cornering_stiffness_rear=70000.0)
+
+
+def synthetic_log(car, speeds, *, duration=30.0, dt=0.05, seed=0, r_noise=2e-3,
+                  a_y_noise=5e-2, quantum=None, knot=0.5, steer=None, offset=0.0):
+    """A log of ``car`` on the fast engine: speed blocks, a random sine steer, white noise.
+
+    The steer is piecewise linear on ``knot`` (a multiple of ``dt``), so that the
+    log's samples, linear between them, are the input the car saw (no model
+    error but the noise, and ``quantum`` [rad] rounding of the logged steer).
+    """
+    rng = np.random.default_rng(seed)
+    tk = np.arange(0.0, duration + knot / 2, knot)
+    seg = np.minimum((tk / duration * len(speeds)).astype(int), len(speeds) - 1)
+    vk = np.asarray(speeds, dtype=float)[seg]
+    dk = (0.03 * np.sin(2 * np.pi * tk / 4.0) + 0.01 * rng.standard_normal(tk.size)
+          if steer is None else steer(tk))
+    t = np.arange(0.0, duration + dt / 2, dt)
+    resp = simulate(car, Maneuver(tk, vk, dk), timepts=t, outputs=["r", "a_y", "v_y"])
+    d = np.interp(t, tk, dk) + offset
+    if quantum is not None:
+        d = np.round(d / quantum) * quantum
+    return {"time [s]": t, "v_x [m/s]": np.interp(t, tk, vk), "delta [rad]": d,
+            "r [rad/s]": resp.outputs[0] + r_noise * rng.standard_normal(t.size),
+            "a_y [m/s^2]": resp.outputs[1] + a_y_noise * rng.standard_normal(t.size),
+            "v_y [m/s]": resp.outputs[2]}
+
+
+def _csv(path, cols):
+    from lazyveh_ctrl.cli import _csv_text
+
+    path.write_text(_csv_text({k.split(" [")[0]: (np.asarray(v), k.split(" [")[1][:-1])
+                               for k, v in cols.items()}))
+    return path
+
+
+# -- the log format ----------------------------------------------------------------------
+def test_maneuver_csv_round_trip_identifies_its_car(capsys, tmp_path):
+    """The toolbox's own output reads back and identifies the car that wrote it (1e-6)."""
+    path = tmp_path / "ramp.csv"
+    assert main(["maneuver", "--name", "chapter-speed-ramp", "--csv", str(path)]) == 0
+    capsys.readouterr()
+    log = read_log(path)
+    assert sorted(log.measured) == ["a_y", "r", "v_y"] and log.delta is not None
+    prior = CHAPTER.replace(cornering_stiffness_front=50000.0, cornering_stiffness_rear=75000.0)
+    fit = identify.fit_transient(log, prior)
+    np.testing.assert_allclose(fit.values, [60000.0, 60000.0], rtol=1e-6)
+    assert fit.determined == (True, True) and fit.verdict == "C1 and C2 are determined"
+
+
+def test_follow_csv_header_reads_back(tmp_path):
+    """``follow --csv`` puts delta, v_x after the outputs and adds columns: read by name."""
+    names = ["time", "v_y", "r", "X", "beta", "a_y", "kappa", "x_0", "delta",
+             "cross_track_error", "v_x", "delta_cmd"]
+    units = {"time": "s", "v_y": "m/s", "r": "rad/s", "X": "m", "beta": "rad",
+             "a_y": "m/s^2", "kappa": "1/m", "x_0": "m", "delta": "rad",
+             "cross_track_error": "m", "v_x": "m/s", "delta_cmd": "rad"}
+    from lazyveh_ctrl.cli import _csv_text
+
+    t = np.arange(30) * 0.1
+    vals = {n: np.full(t.size, float(i)) for i, n in enumerate(names)}
+    vals.update(time=t, v_x=np.full(t.size, 20.0), delta=0.01 * t, x_0=np.full(t.size, np.inf))
+    path = tmp_path / "follow.csv"
+    path.write_text(_csv_text({n: (vals[n], units[n]) for n in names}))
+    log = read_log(path)
+    np.testing.assert_array_equal(log.delta, 0.01 * t)
+    np.testing.assert_array_equal(log.r, vals["r"])  # x_0's inf is not a used column
+    assert log.beta is not None and sorted(log.measured) == ["a_y", "r", "v_y"]
+
+
+def _base_log(n=40):
+    t = np.arange(n) / 20
+    return {"time [s]": t, "v_x [m/s]": np.full(n, 20.0), "delta [rad]": 0.02 * np.sin(t),
+            "r [rad/s]": 0.1 * np.sin(t)}
+
+
+@pytest.mark.parametrize("change, words", [
+    (lambda c: c.pop("r [rad/s]"), "no column 'r [rad/s]' (the yaw rate)"),
+    (lambda c: c.pop("delta [rad]"), "no column 'delta [rad]'"),
+    (lambda c: c.__setitem__("r [deg/s]", c.pop("r [rad/s]")),
+     "column r is in [deg/s]; it must be in [rad/s]"),
+    (lambda c: c["time [s]"].__setitem__(7, 0.0),
+     "column time [s] must be strictly increasing, got 0.3 then 0.0 (row 8)"),
+    (lambda c: c["r [rad/s]"].__setitem__(3, np.nan),
+     "column r [rad/s] has 1 non-finite value(s), the first nan in row 4"),
+    (lambda c: c["v_x [m/s]"].__setitem__(5, 0.0), "column v_x [m/s] must be >= 1 m/s"),
+    (lambda c: c.__setitem__("delta [rad]", np.degrees(c["delta [rad]"]) * 3),
+     "looks like degrees"),
+    (lambda c: [c.__setitem__(k, v[:10]) for k, v in list(c.items())],
+     "10 samples, fewer than the 20"),
+])
+def test_bad_logs_one_line_naming_the_column(tmp_path, change, words):
+    cols = _base_log()
+    change(cols)
+    with pytest.raises(DriveLogError) as info:
+        read_log(cols)
+    assert words in str(info.value) and "\n" not in str(info.value)
+    # the same from a CSV file, the file named
+    path = tmp_path / "bad.csv"
+    _csv(path, cols)
+    with pytest.raises(DriveLogError, match=f"drive log {str(path)!r}"):
+        read_log(path)
+
+
+def test_nan_rows_dropped_with_a_count_and_files_checked(tmp_path, monkeypatch):
+    cols = _base_log()
+    cols["r [rad/s]"][[3, 9]] = np.nan
+    log = read_log(cols, nan="drop")
+    assert log.dropped == 2 and log.time.size == 38 and np.all(np.isfinite(log.r))
+    bad = tmp_path / "text.csv"
+    bad.write_text("time [s],v_x [m/s],delta [rad],r [rad/s]\n0,20,abc,0\n")
+    with pytest.raises(DriveLogError, match="not a number"):
+        read_log(bad)
+    import lazyveh_ctrl.errors as errors
+
+    monkeypatch.setattr(errors, "MAX_FILE_BYTES", 64)
+    with pytest.raises(DriveLogError, match="above the limit 64 of a CSV file"):
+        read_log(_csv(tmp_path / "big.csv", _base_log()))
+    with pytest.raises(DriveLogError, match="is not a regular file"):
+        read_log(tmp_path)
+
+
+# -- steady state (ISO 4138) ----------------------------------------------------------
+def _steps(tk):
+    """Steer steps held for 3 s, each ramped in 0.5 s: six levels, repeated every 21 s."""
+    levels = np.array([0.005, 0.01, 0.02, 0.03, -0.015, 0.025])
+    k = (tk // 3.5).astype(int)
+    i = k % levels.size
+    ramp = np.clip((tk - 3.5 * k) / 0.5, 0, 1)
+    return np.where(k > 0, levels[i - 1], 0.0) * (1 - ramp) + levels[i] * ramp
+
+
+def test_steady_state_recovers_K_offset_and_C2_within_intervals():
+    log = read_log(synthetic_log(TRUE, [12, 20, 28], duration=63.0, steer=_steps,
+                                 offset=0.002, seed=3))
+    fit = identify.fit_steady_state(log, CHAPTER)
+    assert fit.names == ("K", "delta_0", "C2")
+    for name, truth in (("K", TRUE.stability_factor), ("delta_0", 0.002),
+                        ("C2", TRUE.cornering_stiffness_rear)):
+        lo, hi = fit.interval(name)
+        assert lo <= truth <= hi, (name, truth, lo, hi)
+    # the vehicle: C2 from the steady side slip, then K gives C1 (eq. 1.31)
+    assert fit.vehicle.stability_factor == pytest.approx(fit["K"], rel=1e-12)
+    assert fit.vehicle.cornering_stiffness_front == pytest.approx(55000.0, rel=0.02)
+    assert fit.notes["understeer_gradient"] == pytest.approx(fit["K"] * CHAPTER.wheelbase)
+
+
+def _wheel_log(speeds, ratio=15.0, seed=1):
+    cols = synthetic_log(TRUE, speeds, duration=21.0 * len(speeds), steer=_steps, seed=seed)
+    cols["steering_wheel_angle [rad]"] = ratio * cols.pop("delta [rad]")
+    del cols["v_y [m/s]"]
+    return read_log(cols)
+
+
+def test_steering_ratio_one_speed_is_not_separated_from_K():
+    """At one speed r/v_x and v_x r are proportional: the ratio and K correlate > 0.99."""
+    fit = identify.fit_steady_state(_wheel_log([19.6, 20.0, 20.4]), CHAPTER)
+    k, s = fit.names.index("K"), fit.names.index("steering_ratio")
+    assert abs(fit.correlation[k, s]) > 0.99
+    assert not fit.determined[k] and not fit.determined[s]
+    assert "your log is at one speed" in fit.verdict and "10, 20 and 30 m/s" in fit.verdict
+    # 5 and 30 m/s: -0.66 (10, 20, 30 m/s: -0.86; the issue's goal of 0.5 is not reached
+    # with a free steer offset: K = c2 / c1 takes the ratio's error c1)
+    spread = identify.fit_steady_state(_wheel_log([5, 30]), CHAPTER)
+    assert abs(spread.correlation[k, s]) < 0.7
+    assert spread.determined == (True, True, True)
+    for name, truth in (("K", TRUE.stability_factor), ("steering_ratio", 15.0)):
+        lo, hi = spread.interval(name)
+        assert lo <= truth <= hi, (name, truth, lo, hi)
+
+
+def test_straight_driving_has_nothing_to_fit():
+    cols = synthetic_log(TRUE, [20], duration=5.0, steer=lambda tk: 0 * tk)
+    log = read_log(cols)
+    for fit in (identify.fit_steady_state, identify.fit_transient):
+        with pytest.raises(IdentificationError, match="nothing to fit: the log is straight"):
+            fit(log, CHAPTER)
+
+
+# -- transient (output error) ---------------------------------------------------------
+def test_transient_fit_noise_and_quantisation():
+    """10-30 m/s, white noise on r and a_y, 0.1 deg steer quantisation: C1, C2 within 2 %."""
+    log = read_log(synthetic_log(TRUE, [10, 20, 30], seed=4, quantum=math.radians(0.1)))
+    fit = identify.fit_transient(log, CHAPTER)
+    np.testing.assert_allclose(fit.values, [55000.0, 70000.0], rtol=0.02)
+    assert fit.verdict == "C1 and C2 are determined"
+    # without the quantisation the errors are the noise's: the truth inside the intervals
+    clean = identify.fit_transient(read_log(synthetic_log(TRUE, [10, 20, 30], seed=4)),
+                                   CHAPTER)
+    assert np.all((clean.low <= [55000.0, 70000.0]) & ([55000.0, 70000.0] <= clean.high))
+    assert clean.notes["noise"]["r"] == pytest.approx(2e-3, rel=0.15)
+    assert abs(clean.correlation[0, 1]) < 0.99
+
+
+def test_finite_differences_match_the_variational_equations():
+    log = read_log(synthetic_log(TRUE, [15, 25], duration=6.0, r_noise=0, a_y_noise=0,
+                                 knot=1.0, offset=0.001))
+    sens = identify.variational_sensitivities(log, CHAPTER, ("C1", "C2", "I_z", "delta_0"))
+    var, fd = sens["variational"], sens["finite_difference"]
+    assert sens["signals"] == ("r", "a_y", "v_y")
+    scale = np.max(np.abs(var), axis=2, keepdims=True)
+    assert np.max(np.abs(fd - var) / scale) < 1e-7
+
+
+def test_transient_fit_that_does_not_converge_says_so():
+    log = read_log(synthetic_log(TRUE, [10, 20, 30], duration=8.0, seed=5))
+    with pytest.raises(IdentificationError, match=r"did not converge in 1 evaluations "
+                                                  r"\(max_nfev = 1; last cost [0-9.e+]+"):
+        identify.fit_transient(log, CHAPTER, max_nfev=1)
+    with pytest.raises(IdentificationError, match="fit: 'steering_ratio' needs"):
+        identify.fit_transient(log, CHAPTER, fit="C1,steering_ratio")
+
+
+# -- the vehicle file and the CLI ---------------------------------------------------------
+def test_cli_identify_writes_a_vehicle_file_every_command_reads(capsys, tmp_path):
+    log = _csv(tmp_path / "drive.csv", synthetic_log(TRUE, [10, 20, 30], seed=6))
+    out = tmp_path / "car.toml"
+    code = main(["identify", str(log), "--method", "transient", "--out", str(out),
+                 "--format", "json"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    data = json.loads(captured.out)
+    est = data["transient"]["estimates"]
+    car = Vehicle.from_toml(out)
+    assert car.cornering_stiffness_front == est["C1"]["value"]
+    assert car.cornering_stiffness_rear == est["C2"]["value"]
+    assert est["C1"]["low"] <= 55000.0 <= est["C1"]["high"]
+    text = out.read_text()
+    assert "#   C1 = " in text and "# verdict: C1 and C2 are determined" in text
+    assert car.mass == CHAPTER.mass and car.name == "chapter-identified"
+    code = main(["steady-state", "--vehicle", str(out), "--vx", "20", "--format", "json"])
+    assert code == 0 and json.loads(capsys.readouterr().out)["rows"]
+
+
+def test_cli_identify_bad_input_one_line(capsys, tmp_path):
+    path = _csv(tmp_path / "short.csv", {k: v[:10] for k, v in _base_log().items()})
+    assert main(["identify", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "fewer than the 20" in err
+    path = _csv(tmp_path / "ok.csv", synthetic_log(TRUE, [20], duration=4.0))
+    assert main(["identify", str(path), "--qss-fraction", "0"]) == 2
+    assert "--qss-fraction must be finite and > 0" in capsys.readouterr().err
