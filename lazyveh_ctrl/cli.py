@@ -1918,10 +1918,10 @@ def _register_identify(sub):
                    help="steering ratio [-] of a steering_wheel_angle log (default: estimated "
                         "by the steady fit)")
     p.add_argument("--qss-fraction", type=_number, default=0.01, metavar="F",
-                   help="a sample is quasi-steady where the prior's transient yaw rate is "
-                        "within F of its peak QSS (default: 0.01)")
+                   help="fraction [-]: a sample is quasi-steady where the prior's transient "
+                        "yaw rate is within F of its peak QSS (default: 0.01)")
     p.add_argument("--level", type=_number, default=0.95, metavar="L",
-                   help="confidence level of the intervals (default: 0.95)")
+                   help="confidence level of the intervals [-] (default: 0.95)")
     p.add_argument("--max-nfev", type=int, default=30, metavar="N",
                    help="most evaluations of the transient fit (default: 30)")
     p.add_argument("--drop-nan", action="store_true",
