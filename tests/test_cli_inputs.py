@@ -1062,7 +1062,8 @@ _EVERY_COMMAND = {
     "_cmd_reproduce": ["reproduce", "--out", "{tmp}/report"],
     "_cmd_reproduction_docs": ["reproduction-docs", "{tmp}"],
     "_cmd_handling_diagram": ["handling-diagram"], "_cmd_margins": ["margins", "--vx", "20"],
-    "_cmd_test": ["test", "iso4138"], "_cmd_identify": ["identify", "drive.csv"]}
+    "_cmd_test": ["test", "iso4138"], "_cmd_identify": ["identify", "drive.csv"],
+    "_cmd_road_export": ["road", "export", "chapter-road-2", "--to", "{tmp}/road.xodr"]}
 
 
 def test_ctrl_c_in_every_command_is_one_line_and_130(capsys, monkeypatch, tmp_path):
