@@ -365,3 +365,16 @@ def test_a_delayed_lagged_actuator_along_a_constant_speed_profile_is_the_constan
     assert along.max_cross_track_error == pytest.approx(const.max_cross_track_error, rel=1e-3)
     with pytest.raises(OptionError, match="along a speed profile give compensate=False"):
         follow_road(CAR, HALF_LANE_CHANGE, prof, **{**kw, "compensate": True})
+
+
+def test_a_loop_the_delay_destabilises_diverges_with_the_time_and_the_bound(capsys):
+    """The LQR that ignores T_d = 0.2 s, tau_s = 0.1 s is unstable at 22 m/s (its delay
+    margin is below 0, test_margins): the run stops at the divergence bound, exit 3."""
+    from lazyveh_ctrl.errors import DivergenceError
+
+    with pytest.raises(DivergenceError, match=r"v_y passed the divergence bound|passed 1000"):
+        follow_road(CAR, roads.chapter_road_2(), 22.0, law="inverse", feedback="lqr",
+                    actuator=LAZY, compensate=False)
+    code = main(["follow", "--road", "chapter-road-2", "--vx", "22", "--law", "inverse",
+                 "--feedback", "lqr", "--delay", "0.2", "--lag", "0.1", "--ignore-actuator"])
+    assert code == 3 and "diverged at t = 6.1 s" in capsys.readouterr().out

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..actuator import Actuator
 from ..core import closedloop
+from ..core.integrate import DIVERGENCE_BOUND, divergence_error
 from ..plant import validated_speeds
 from ..simulation import is_saturating
 from ..vehicle import Vehicle
@@ -112,6 +113,27 @@ def limited_actuator(setup: RunSetup, result: FollowResult):
     return limited
 
 
+def _check_diverged(setup: RunSetup, plants, states) -> None:
+    """DivergenceError where a plant's ``v_y`` or ``r`` passed the divergence bound.
+
+    A loop that a delay or a lag destabilises grows without bound (the
+    margins of :mod:`lazyveh_ctrl.margins` say when): the run stops being
+    measured there, as :func:`lazyveh_ctrl.simulate` stops.
+    """
+    lateral = np.abs(states[:, :2, :])
+    bad = ~(lateral <= DIVERGENCE_BOUND)  # nan and inf too
+    if not bad.any():
+        return
+    hit = bad.any(axis=1)
+    first = np.where(hit.any(axis=1), hit.argmax(axis=1), hit.shape[1])
+    i = int(np.argmin(first))
+    k = int(first[i])
+    raise divergence_error(
+        plants[i].name or f"plant {i}", float(setup.timepts[k]), states[i, :2, k],
+        "the steering loop with the actuator is unstable (lazyveh-ctrl margins: the delay "
+        "margin of its design)")
+
+
 def _run(setup: RunSetup, plant) -> FollowResult:
     batch, plants = _plants(plant, setup.vehicle)
     params = np.array([p.params for p in plants])
@@ -126,6 +148,7 @@ def _run(setup: RunSetup, plant) -> FollowResult:
             # the kernel with the actuator: the wheel's steer and the law's command
             states, steer, command = closedloop.simulate_closed_loop(
                 setup.kernel, params, setup.initial_errors(params), commands=True)
+            _check_diverged(setup, plants, states)
         elif opts.engine == "fast":
             states, steer = run_kernel(setup, plants, params)
         else:
