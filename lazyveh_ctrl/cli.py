@@ -1687,7 +1687,7 @@ def _register_margins(sub):
 # -- test: the proving ground (issue 21) ---------------------------------------------------
 #: The flags of ``test`` that set a test's own option: flag attribute -> (library
 #: argument, the tests that take it).
-_TEST_OPTIONS = {"vx": ("v_x", ("iso7401-step", "iso7401-sine", "fmvss126")),
+_TEST_OPTIONS = {"vx": ("v_x", ("iso7401-step", "iso7401-sine", "iso3888-2", "fmvss126")),
                  "ay": ("a_y", ("iso7401-step", "iso7401-sine")),
                  "radius": ("radius", ("iso4138",)),
                  "steering_ratio": ("steering_ratio", ("iso4138", "fmvss126"))}
@@ -1757,14 +1757,20 @@ def _suffixed(path: str, name: str, many: bool) -> str:
 
 
 def _cmd_test(args):
-    from .proving_ground import run_test
+    from .proving_ground import missing, run_test
 
     names = list(PROVING_GROUND_TESTS) if args.name == "all" else [args.name]
+    car = _car_with_tire(args)
+    skipped = {}
+    if args.name == "all":  # a test that needs a dimension the car lacks: said, not run
+        for name in [n for n in names if missing(n, car)]:
+            names.remove(name)
+            skipped[name] = (f"the vehicle has no {', '.join(missing(name, car))} (keys of "
+                             "the [vehicle] table)")
     many = len(names) > 1
     if many and args.csv == STDOUT:
         raise _UsageError("lazyveh-ctrl test: argument --csv: '-' (stdout) takes one test, "
                           "not all; give a file name (one file per test)")
-    car = _car_with_tire(args)
     results = []
     for name in names:
         options = {}
@@ -1793,20 +1799,25 @@ def _cmd_test(args):
     failed = any(res.passed is False for res in results)
     if args.format == "json":
         _print_json({"vehicle": car.to_dict(), "tests": [r.to_dict() for r in results],
-                     "passed": not failed})
+                     "skipped": skipped, "passed": not failed})
     elif args.csv != STDOUT:
         for res in results:
             _test_table(res)
+        for name, why in skipped.items():
+            print(f"{name}: skipped: {why}")
     return EXIT_NOT_FEASIBLE if failed else 0
 
 
 def _register_test(sub):
     p = sub.add_parser(
-        "test", help="the standard handling tests: ISO 7401, ISO 4138, FMVSS 126",
+        "test", help="the standard handling tests: ISO 7401, ISO 4138, ISO 3888-2, FMVSS 126",
         description="Run a standard handling test on the vehicle (its tire law, or --tire/"
                     "--mu): iso7401-step (step steer: response times, overshoots, gains, TB "
                     "factor, the chapter's lag), iso7401-sine (frequency response, closed form "
                     "and sine sweep), iso4138 (steady-state circle: understeer gradient), "
+                    "iso3888-2 (double lane change: the footprint through the cones, the "
+                    "highest passing entry speed; needs the [vehicle] keys width, "
+                    "front_overhang, rear_overhang; all skips it without them), "
                     "fmvss126 (sine with dwell: yaw-rate ratios and lateral displacement, "
                     "with the regulation's verdicts), or all. Exit 3 when a completed test "
                     "fails its standard, or a test cannot be run (no steady state).")
@@ -1816,7 +1827,7 @@ def _register_test(sub):
     _add_tire_flags(p, "the vehicle")
     p.add_argument("--vx", type=_number, metavar="V",
                    help="speed [m/s] (default: the standard's 80 km/h = 22.2222); "
-                        "iso7401-*, fmvss126")
+                        "iso7401-*, iso3888-2 (entry speed), fmvss126")
     p.add_argument("--ay", type=_number, metavar="A",
                    help="steady-state lateral acceleration of the steer [m/s^2] (default: 4); "
                         "iso7401-*")

@@ -16,6 +16,8 @@ verdict where the standard has one.
   closed form of ``ct.frequency_response`` and a simulated sine sweep;
 * :func:`steady_state_circle`: ISO 4138 steady-state circular driving at
   constant radius;
+* :func:`obstacle_avoidance`: ISO 3888-2 severe double lane change, the
+  footprint through the cone gates (needs the vehicle's width and overhangs);
 * :func:`sine_with_dwell`: FMVSS 126 (49 CFR 571.126) slowly increasing steer
   and sine with dwell, with its verdicts.
 
@@ -63,6 +65,8 @@ if TYPE_CHECKING:
 
 __all__ = [
     "FMVSS126_LIMITS",
+    "ISO3888_2_SECTIONS",
+    "NEEDS",
     "DEFAULT_STEERING_RATIO",
     "ISO7401_SPEED",
     "TESTS",
@@ -71,6 +75,10 @@ __all__ = [
     "ProvingGroundResult",
     "Verdict",
     "frequency_response",
+    "iso3888_2_gates",
+    "iso3888_2_road",
+    "missing",
+    "obstacle_avoidance",
     "run_test",
     "sine_with_dwell",
     "steady_state_circle",
@@ -1014,10 +1022,342 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
                                curves=tuple(curves), notes=tuple(notes))
 
 
+# -- ISO 3888-2 obstacle avoidance ------------------------------------------------------------
+#: The track of ISO 3888-2:2011, Table 1 (as we read it; cross-checked with Project
+#: Chrono's ``demo_VEH_HMMWV_DoubleLaneChange.cpp``): per section its length [m] and its
+#: width as ``(factor, add)`` of the vehicle width W [m] (``None``: a gap without cones),
+#: 61 m in all. Section 3 lies 1 m to the left of section 1 (the gap between the lane
+#: edges); section 5 (3 m wide) is aligned with section 1's right edge.
+ISO3888_2_SECTIONS = ((12.0, (1.1, 0.25)), (13.5, None), (11.0, (1.0, 1.0)), (12.5, None),
+                      (12.0, (0.0, 3.0)))
+#: Lateral gap between section 1's left edge and section 3's right edge [m].
+ISO3888_2_OFFSET = 1.0
+#: Straight driving before section 1 and after section 5 in the run [m].
+_APPROACH, _EXIT = 20.0, 20.0
+
+
+def iso3888_2_gates(width: float) -> tuple:
+    """The gates of ISO 3888-2 for a vehicle of ``width`` [m] (:data:`ISO3888_2_SECTIONS`).
+
+    Returns
+    -------
+    tuple of (x_start, x_end, y_right, y_left)
+        Each coned section [m]: from section 1's entry along the track, and its
+        right and left edge (y to the left, section 1 centred on y = 0).
+    """
+    (l1, (f1, c1)), (l2, _), (l3, (f3, c3)), (l4, _), (l5, (f5, c5)) = ISO3888_2_SECTIONS
+    w1, w3, w5 = f1 * width + c1, f3 * width + c3, f5 * width + c5
+    x3 = l1 + l2
+    x5 = x3 + l3 + l4
+    return ((0.0, l1, -w1 / 2, w1 / 2),
+            (x3, x3 + l3, w1 / 2 + ISO3888_2_OFFSET, w1 / 2 + ISO3888_2_OFFSET + w3),
+            (x5, x5 + l5, -w1 / 2, -w1 / 2 + w5))
+
+
+def _s_curve(shift: float, length: float):
+    """Three clothoids 0 -> k -> -k -> 0 whose chord is ``length`` along x and ``shift`` across.
+
+    The unit S of arc length 1 and peak curvature theta has its end at
+    (h(theta), g(theta)); the S of ``length`` is that scaled, so theta solves
+    g/h = shift/length (brentq) and the arc length is length / h(theta).
+    """
+    from scipy.optimize import brentq
+
+    from .roads import Clothoid, Line, Road
+
+    if shift == 0.0:
+        return (Line(length),)
+
+    def end(theta):
+        unit = Road((Clothoid(0.25, 0.0, theta), Clothoid(0.5, theta, -theta),
+                     Clothoid(0.25, -theta, 0.0)))
+        x, y = unit.position(1.0)
+        return float(x), float(y)
+
+    ratio = abs(shift) / length
+    # the unit S's peak heading is theta / 4: up to 1 rad at theta = 4 (a chord ratio ~0.23)
+    theta = math.copysign(brentq(lambda th: end(th)[1] / end(th)[0] - ratio, 0.0, 4.0,
+                                 xtol=1e-13), shift)
+    arc = length / end(theta)[0]
+    k = theta / arc
+    return (Clothoid(0.25 * arc, 0.0, k), Clothoid(0.5 * arc, k, -k),
+            Clothoid(0.25 * arc, -k, 0.0))
+
+
+#: The share of a gate's margin (half its width less half the car's) the path's S-curves
+#: use inside a gate: the rest is left to the footprint's yaw and the tracking error.
+_MARGIN_SHARE = 0.5
+
+
+def _s_share(fraction: float) -> float:
+    """Where the small-angle unit S (:func:`_s_curve`) has moved ``fraction`` of its shift.
+
+    Its offset over the shift is 16 s^3 / 3 on the first quarter, and the S is point
+    symmetric about its middle; solved by brentq on [0, 0.5].
+    """
+    from scipy.optimize import brentq
+
+    def f(u):
+        if u <= 0.25:
+            return 16.0 * u**3 / 3.0
+        w = u - 0.25  # heading theta/8 + theta (w - 2 w^2), integrated; theta = 8 h
+        return 1.0 / 12.0 + 8.0 * (w / 8.0 + w**2 / 2.0 - 2.0 * w**3 / 3.0)
+
+    return brentq(lambda u: f(u) - fraction, 0.0, 0.5, xtol=1e-14)
+
+
+def iso3888_2_road(width: float):
+    """The path through the gates of ISO 3888-2 (:func:`iso3888_2_gates`) for a car of ``width``.
+
+    Lines along each coned section's centre line, joined by clothoid S-curves
+    (:func:`_s_curve`, from one centre line to the next) that begin inside the gate
+    they leave and end inside the gate they enter, where the path has moved off the
+    centre line by :data:`_MARGIN_SHARE` of that gate's margin (half its width less
+    half the car's): the longest S that keeps the path so near the centre lines
+    within the gates, and so the lowest curvature of this family. The second S starts
+    no sooner than the first ends. A straight of 20 m before and after.
+
+    Returns
+    -------
+    Road
+        Starting 20 m before section 1 (x = 0 at its entry).
+    """
+    from .roads import Line, Road, Start
+
+    gates = iso3888_2_gates(width)
+    centre = [(g[2] + g[3]) / 2 for g in gates]
+    margin = [_MARGIN_SHARE * ((g[3] - g[2]) - width) / 2 for g in gates]
+    spans = []
+    for a, b in ((0, 1), (1, 2)):
+        shift = centre[b] - centre[a]
+        fa, fb = (_s_share(m / abs(shift)) for m in (margin[a], margin[b]))
+        length = (gates[b][0] - gates[a][1]) / (1.0 - fa - fb)
+        spans.append([gates[a][1] - fa * length, gates[b][0] + fb * length, shift])
+    spans[1][0] = max(spans[1][0], spans[0][1])
+    (x0, x1, h1), (x2, x3, h2) = spans
+    segments = [Line(_APPROACH + x0), *_s_curve(h1, x1 - x0)]
+    if x2 > x1:
+        segments.append(Line(x2 - x1))
+    segments += [*_s_curve(h2, x3 - x2), Line(gates[2][1] - x3 + _EXIT)]
+    return Road(tuple(segments), Start(-_APPROACH, centre[0], 0.0), name="iso3888-2")
+
+
+def _corners(vehicle: Vehicle):
+    """Body coordinates of the footprint's corners [m]: (name, forward, left)."""
+    w = vehicle.require("width", "iso3888-2")
+    front = vehicle.a1 + vehicle.require("front_overhang", "iso3888-2")
+    rear = -(vehicle.a2 + vehicle.require("rear_overhang", "iso3888-2"))
+    return (("front left", front, w / 2), ("front right", front, -w / 2),
+            ("rear left", rear, w / 2), ("rear right", rear, -w / 2))
+
+
+def _clearance(vehicle, gates, response):
+    """The smallest clearance of the footprint to a gate's edge over the run.
+
+    The footprint is a rectangle; against a gate's straight edges its nearest points
+    are its corners inside the gate and the points where its sides cross the gate's
+    entry and exit lines (the first and last cones). Returns (clearance [m], time [s],
+    x [m], where, gate number 1..3); a negative clearance is outside the gate (a cone
+    hit). The footprint between the gates is free; a run whose state is not finite
+    counts as outside.
+    """
+    t = response.time
+    big_x, big_y, psi = (np.asarray(response.outputs[k], dtype=float) for k in ("X", "Y", "psi"))
+    if not (np.all(np.isfinite(big_x)) and np.all(np.isfinite(big_y))):
+        k = int(np.argmin(np.isfinite(big_x) & np.isfinite(big_y)))
+        return (-math.inf, float(t[k]), math.nan, "the whole car (the run diverged)", 0)
+    c, s_ = np.cos(psi), np.sin(psi)
+    corners = [(name, big_x + fwd * c - left * s_, big_y + fwd * s_ + left * c)
+               for name, fwd, left in _corners(vehicle)]
+    sides = ((0, 1), (2, 3), (0, 2), (1, 3))  # front, rear, left, right
+    best = (math.inf, math.nan, math.nan, "", 0)
+
+    def keep(margin, inside, xs, name, n):
+        nonlocal best
+        margin = np.where(inside, margin, math.inf)
+        k = int(np.argmin(margin))
+        if margin[k] < best[0]:
+            best = (float(margin[k]), float(t[k]), float(xs[k]), name, n)
+
+    for n, (x0, x1, lo, hi) in enumerate(gates, start=1):
+        for name, xc, yc in corners:
+            keep(np.minimum(yc - lo, hi - yc), (xc >= x0) & (xc <= x1), xc, f"{name} corner", n)
+        for i, j in sides:
+            (na, xa, ya), (nb, xb, yb) = corners[i], corners[j]
+            for edge in (x0, x1):
+                span = (np.minimum(xa, xb) <= edge) & (np.maximum(xa, xb) >= edge) & (xa != xb)
+                u = np.where(span, (edge - xa) / np.where(xa != xb, xb - xa, 1.0), 0.0)
+                y = ya + u * (yb - ya)
+                keep(np.minimum(y - lo, hi - y), span, np.full(t.size, edge),
+                     f"side {na}-{nb} at the gate's {'entry' if edge == x0 else 'exit'}", n)
+    return best
+
+
+def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str = "inverse",
+                       feedback: str | None = "lqr", plant: Vehicle | None = None,
+                       find_max_speed: bool = True, speed_range=(5.0, 40.0),
+                       tolerance: float = 0.1, dt: float = 0.01) -> ProvingGroundResult:
+    r"""ISO 3888-2 obstacle avoidance (severe double lane change): the footprint through the gates.
+
+    As we read ISO 3888-2:2011 (Table 1, Figure 1): five sections of 12,
+    13.5, 11, 12.5 and 12 m (61 m); section 1 is :math:`1.1W + 0.25` m wide,
+    section 3 :math:`W + 1` m, 1 m to the left of section 1's left edge,
+    section 5 3 m, aligned with section 1's right edge, for the vehicle's
+    width :math:`W`; sections 2 and 4 have no cones
+    (:data:`ISO3888_2_SECTIONS`, :func:`iso3888_2_gates`; cross-checked with
+    Project Chrono's ISO 3888-2 track). The track limits are taken as the
+    straight lines through the cones' bases (the standard's cones are
+    tangent to them). The standard's driver releases the throttle at
+    section 1; the model keeps the entry speed ``v_x``.
+
+    The driver is a law of :func:`lazyveh_ctrl.follow_road` (feed-forward
+    ``law`` and ``feedback``, with the vehicle's actuator) on a path laid
+    through the gates: lines along each coned section's centre joined
+    across the gaps by clothoid S-curves (:func:`iso3888_2_road`), a
+    20 m straight before and after. The run passes when no corner of the
+    footprint (:math:`a_1` plus the front overhang ahead of the mass
+    centre, :math:`a_2` plus the rear overhang behind, :math:`\pm W/2`)
+    leaves a gate while it is in it; the clearance is the smallest distance
+    of a corner to a gate edge (negative: outside).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car: its ``width``, ``front_overhang`` and ``rear_overhang`` are
+        needed (optional TOML keys); the controller's model.
+    v_x : float
+        Entry speed [m/s]; default 80 km/h.
+    law, feedback : str
+        As :func:`lazyveh_ctrl.follow_road` (default inverse + LQR).
+    plant : Vehicle, optional
+        The simulated car (a saturating tire, another car); default
+        ``vehicle``. Its footprint is ``vehicle``'s.
+    find_max_speed : bool
+        Also find the highest entry speed that passes, by bisection on
+        ``speed_range`` to ``tolerance`` (as :func:`lazyveh_ctrl.failure_level`
+        does: passing is assumed to hold below a passing speed).
+    speed_range : (float, float)
+        Lowest and highest entry speed of the bisection [m/s].
+    tolerance : float
+        Bisection width [m/s].
+    dt : float
+        Output step [s], in (0, 0.05] (0.22 m of travel at 80 km/h and 0.01 s).
+
+    Returns
+    -------
+    ProvingGroundResult
+        Metrics ``clearance`` [m] (smallest, negative when a cone is hit),
+        ``clearance_time`` [s], ``clearance_x`` [m] (along the track from
+        section 1's entry), ``clearance_gate`` (1, 2, 3: sections 1, 3, 5),
+        the gates' ``gate_width_1``, ``gate_width_3``, ``gate_width_5`` [m]
+        and, with ``find_max_speed``, ``max_passing_speed`` [m/s] (nan if the
+        lowest speed fails). Verdict: the clearance at least 0 m ("ISO
+        3888-2 4.1"). ``notes`` names the corner of the smallest clearance.
+
+    Raises
+    ------
+    VehicleParameterError
+        The vehicle has no ``width``, ``front_overhang`` or ``rear_overhang``
+        (the message names the TOML key).
+    OperatingPointError
+        A bad speed, speed range, tolerance or dt.
+    """
+    from .follow import follow_road
+
+    test, standard = "iso3888-2", "ISO 3888-2:2011 obstacle avoidance, Table 1 (as we read it)"
+    width = vehicle.require("width", "iso3888-2")
+    _corners(vehicle)  # the overhangs, before anything runs
+    v = float(check_speed(v_x, "v_x", single=True))
+    step = _check_range("dt", dt, "s", 0.05)
+    tol = _check_range("tolerance", tolerance, "m/s", 10.0)
+    lo, hi = (float(check_speed(x, "speed_range", single=True)) for x in speed_range)
+    if not lo < hi:
+        raise OperatingPointError(f"speed_range must be (low, high) with low < high m/s, got "
+                                  f"{tuple(speed_range)!r}", argument="speed_range")
+    gates = iso3888_2_gates(width)
+    road = iso3888_2_road(width)
+    cond = {"v_x": v, "width": width, "law": law, "feedback": str(feedback)}
+
+    def drive(speed):
+        try:
+            res = follow_road(vehicle, road, speed, law=law, feedback=feedback, plant=plant,
+                              check=False, dt=step)
+        except (DivergenceError, CriticalSpeedError, NoSteadyStateError) as exc:
+            return None, f"{exc}"
+        return res, _clearance(vehicle, gates, res.response)
+
+    res, found = drive(v)
+    if res is None:
+        return _not_completed(test, standard, vehicle, cond, f"the run at {v:.6g} m/s: {found}")
+    clearance, t_min, x_min, corner, gate = found
+    metrics = {}
+
+    def add(name, value, unit, words):
+        metrics[name] = Metric(name, float(value), unit, words)
+
+    add("clearance", clearance, "m", "smallest distance of a footprint corner to a gate edge "
+        "(negative: outside)")
+    add("clearance_time", t_min, "s", "when")
+    add("clearance_x", x_min, "m", "where, along the track from section 1's entry")
+    add("clearance_gate", gate, "1", "in which gate (1, 2, 3: sections 1, 3, 5)")
+    for n, g in zip((1, 3, 5), gates, strict=True):
+        add(f"gate_width_{n}", g[3] - g[2], "m", f"the width of section {n} (Table 1)")
+    notes = [f"smallest clearance {clearance:.3g} m: the {corner} at x = {x_min:.4g} m, "
+             f"gate {gate}"]
+    if find_max_speed:
+        def passes(speed):
+            got = drive(speed)[1]
+            return not isinstance(got, str) and got[0] >= 0.0
+
+        if not passes(lo):
+            top = math.nan
+            notes.append(f"fails already at the lowest entry speed {lo:g} m/s")
+        elif passes(hi):
+            top = hi
+            notes.append(f"passes up to the highest entry speed tried, {hi:g} m/s")
+        else:
+            while hi - lo > tol:
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if passes(mid) else (lo, mid)
+            top = lo
+        add("max_passing_speed", top, "m/s", f"highest entry speed that passes (bisection to "
+            f"{tol:g} m/s)")
+    verdict = Verdict("clearance", clearance, 0.0, "m", "min", bool(clearance >= 0.0),
+                      "ISO 3888-2 4.1", f"{corner}, gate {gate}")
+    curves = []
+    t = res.time
+    big_x, big_y, psi = (np.asarray(res.response.outputs[k]) for k in ("X", "Y", "psi"))
+    curves.append(Curve("track", "mass centre", big_x, big_y, "x [m]", "y [m]"))
+    for name, fwd, left in _corners(vehicle):
+        curves.append(Curve("track", name, big_x + fwd * np.cos(psi) - left * np.sin(psi),
+                            big_y + fwd * np.sin(psi) + left * np.cos(psi), "x [m]", "y [m]",
+                            ":"))
+    for n, (x0, x1, y_lo, y_hi) in enumerate(gates, start=1):
+        for edge in (y_lo, y_hi):
+            curves.append(Curve("track", f"gate {n}", np.array([x0, x1]), np.array([edge, edge]),
+                                "x [m]", "y [m]", "k-"))
+    curves.append(Curve("steer", "delta", t, np.degrees(res.delta), "t [s]", "delta [deg]"))
+    return ProvingGroundResult(test=test, standard=standard, vehicle=vehicle, conditions=cond,
+                               metrics=metrics, verdicts=(verdict,), response=res.response,
+                               curves=tuple(curves), notes=tuple(notes))
+
+
 #: The tests of :func:`run_test`, by name (the CLI's ``lazyveh-ctrl test NAME``), in the
 #: order of :data:`lazyveh_ctrl.core.conventions.PROVING_GROUND_TESTS`.
 TESTS = dict(zip(PROVING_GROUND_TESTS, (step_steer, frequency_response, steady_state_circle,
-                                        sine_with_dwell), strict=True))
+                                        obstacle_avoidance, sine_with_dwell), strict=True))
+
+
+#: The optional vehicle dimensions each test needs (:meth:`Vehicle.require`).
+NEEDS = {"iso3888-2": ("width", "front_overhang", "rear_overhang")}
+
+
+def missing(name: str, vehicle: Vehicle) -> tuple:
+    """The dimensions test ``name`` needs that ``vehicle`` lacks (empty: it can run).
+
+    ``lazyveh-ctrl test all`` and the report's sheet skip such a test, saying so.
+    """
+    return tuple(k for k in NEEDS.get(name, ()) if getattr(vehicle, k) is None)
 
 
 def run_test(name: str, vehicle: Vehicle, **options) -> ProvingGroundResult:

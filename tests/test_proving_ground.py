@@ -17,6 +17,7 @@ from lazyveh_ctrl.proving_ground import (
     DEFAULT_STEERING_RATIO,
     ISO7401_SPEED,
     frequency_response,
+    obstacle_avoidance,
     run_test,
     sine_with_dwell,
     steady_state_circle,
@@ -398,6 +399,8 @@ def test_cli_test_all_json_is_the_library(capsys):
     assert fmvss["passed"] is True and {v["clause"] for v in fmvss["verdicts"]} == {
         "S5.2.1", "S5.2.2", "S5.2.3"}
     assert data["passed"] is True
+    assert data["skipped"] == {"iso3888-2": "the vehicle has no width, front_overhang, "
+                                            "rear_overhang (keys of the [vehicle] table)"}
 
 
 def test_cli_test_exit_3_when_the_test_cannot_run(capsys):
@@ -542,3 +545,82 @@ def test_the_sheet_section_of_the_report():
     assert ("standard", "Standard tests") in render._sections([], (), [circle])
     assert render._sections([], (), ()) == [("numbers", "The chapter's numbers"),
                                             ("verdicts", "Verdicts")]
+
+
+# -- ISO 3888-2 obstacle avoidance ------------------------------------------------------------
+#: ISO 3888-2:2011 Table 1 (as we read it; Project Chrono's ISO 3888-2 track agrees): the
+#: sections' lengths [m] and the coned ones' widths for a car of width W [m].
+TABLE_1 = {"lengths": (12.0, 13.5, 11.0, 12.5, 12.0), "total": 61.0, "offset": 1.0,
+           "widths": (lambda w: 1.1 * w + 0.25, lambda w: w + 1.0, lambda w: 3.0)}
+SIZED = CAR.replace(width=1.8, front_overhang=0.9, rear_overhang=0.9)
+
+
+@pytest.mark.parametrize("width", [1.6, 1.8, 2.1])
+def test_iso3888_2_gates_are_the_standards_table(width):
+    from lazyveh_ctrl.proving_ground import iso3888_2_gates, iso3888_2_road
+
+    gates = iso3888_2_gates(width)
+    ends = np.cumsum((0.0,) + TABLE_1["lengths"])
+    assert ends[-1] == TABLE_1["total"]
+    assert [(g[0], g[1]) for g in gates] == [(ends[0], ends[1]), (ends[2], ends[3]),
+                                             (ends[4], ends[5])]
+    w1, w3, w5 = (f(width) for f in TABLE_1["widths"])
+    np.testing.assert_allclose([g[3] - g[2] for g in gates], [w1, w3, w5], rtol=1e-15)
+    assert gates[1][2] - gates[0][3] == pytest.approx(TABLE_1["offset"], rel=1e-14)
+    assert gates[2][2] == gates[0][2]  # section 5 on section 1's right edge
+    # the path is G2 (clothoids) and leaves straight along section 5's centre line
+    road = iso3888_2_road(width)
+    assert np.max(np.abs(road.continuity().curvature_jump)) < 1e-12
+    x, y = road.position(road.length)
+    assert float(road.heading(road.length)) == pytest.approx(0.0, abs=1e-12)
+    assert float(y) == pytest.approx((gates[2][2] + gates[2][3]) / 2, abs=1e-9)
+    assert float(x) == pytest.approx(TABLE_1["total"] + 20.0, abs=1e-6)
+
+
+def footprint_clearance(car, gates, response, n=1001):
+    """Independent path: the footprint's outline sampled densely (complex rotation), the
+    smallest distance of an outline point inside a gate's x-range to its edges."""
+    out = response.outputs
+    z = out["X"] + 1j * out["Y"]
+    rot = np.exp(1j * out["psi"])
+    f, r, h = car.a1 + car.front_overhang, -(car.a2 + car.rear_overhang), car.width / 2
+    u = np.linspace(0.0, 1.0, n)
+    outline = np.concatenate([f + 1j * h * (1 - 2 * u), r + 1j * h * (1 - 2 * u),
+                              r + (f - r) * u + 1j * h, r + (f - r) * u - 1j * h])
+    pts = z[:, None] + rot[:, None] * outline[None, :]
+    best = math.inf
+    for x0, x1, lo, hi in gates:
+        inside = (pts.real >= x0) & (pts.real <= x1)
+        margin = np.minimum(pts.imag - lo, hi - pts.imag)
+        best = min(best, float(np.min(np.where(inside, margin, math.inf))))
+    return best
+
+
+def test_iso3888_2_chapter_car_passes_a_low_mu_oversteer_car_fails():
+    """The chapter car (inverse + LQR, linear tire) passes at 12 m/s: its clearance is the
+    densely sampled footprint's to 1 mm; the highest passing entry speed by bisection is
+    a speed that passes, and the bisection's upper speed fails. The oversteer car on a
+    Fiala tire of mu 0.3 fails at 80 km/h (it spins out of the track)."""
+    from lazyveh_ctrl.proving_ground import iso3888_2_gates
+
+    res = obstacle_avoidance(SIZED, 12.0, speed_range=(10.0, 16.0), tolerance=3.0)
+    assert res.passed and 0 < res["clearance"] < 0.215  # inside gate 1's 0.215 m margin
+    assert res["clearance"] == pytest.approx(
+        footprint_clearance(SIZED, iso3888_2_gates(1.8), res.response), abs=1e-3)
+    assert res["max_passing_speed"] == 13.0  # 10 passes, 16 fails, 13 passes
+    assert obstacle_avoidance(SIZED, 16.0, find_max_speed=False)["clearance"] < 0
+    wet = OVERSTEER.replace(width=1.8, front_overhang=0.9, rear_overhang=0.9)
+    spin = obstacle_avoidance(wet, plant=wet.replace(tire=Tire("fiala", mu=0.3)),
+                              find_max_speed=False)
+    assert spin.passed is False and spin["clearance"] < -1.0
+    assert [v.clause for v in spin.verdicts] == ["ISO 3888-2 4.1"]
+
+
+def test_iso3888_2_needs_the_footprint_and_all_skips_it(capsys):
+    with pytest.raises(VehicleParameterError, match="iso3888-2 needs the vehicle's width"):
+        obstacle_avoidance(CAR)
+    with pytest.raises(VehicleParameterError, match="rear_overhang = ... in the \\[vehicle\\]"):
+        obstacle_avoidance(CAR.replace(width=1.8, front_overhang=0.9))
+    code, out, err = cli(capsys, "test", "iso3888-2")
+    assert code == 2 and out == "" and "width = ... in the [vehicle] table" in err
+    assert err.count("\n") == 1

@@ -82,7 +82,7 @@ LAWS = ("static", "preview", "inverse")
 #: Feedback designs of :func:`lazyveh_ctrl.follow_road` (None: open loop).
 FEEDBACKS = (None, "lqr")
 #: The standard tests of :mod:`lazyveh_ctrl.proving_ground` (``lazyveh-ctrl test NAME``).
-PROVING_GROUND_TESTS = ("iso7401-step", "iso7401-sine", "iso4138", "fmvss126")
+PROVING_GROUND_TESTS = ("iso7401-step", "iso7401-sine", "iso4138", "iso3888-2", "fmvss126")
 
 
 #: Relative round-off allowed at a limit: a value that is at its limit (an

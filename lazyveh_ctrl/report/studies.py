@@ -964,16 +964,17 @@ def standard_tests(vehicle, basis):
 
     Every test of :mod:`lazyveh_ctrl.proving_ground`
     (:func:`~lazyveh_ctrl.proving_ground.run_test`); none for the chapter's
-    reproduction (``'chapter'`` basis), which the chapter's numbers judge.
+    reproduction (``'chapter'`` basis), which the chapter's numbers judge. A test
+    that needs a dimension the car lacks (ISO 3888-2: width, overhangs) is left out.
 
     A test the car cannot run (no steady state) is a result that says so, not a failure
     of the study. About 0.3 CPU-s on the linear tire (no figure).
     """
     if basis == "chapter":
         return ()
-    from ..proving_ground import TESTS, run_test
+    from ..proving_ground import TESTS, missing, run_test
 
-    return tuple(run_test(name, vehicle) for name in TESTS)
+    return tuple(run_test(name, vehicle) for name in TESTS if not missing(name, vehicle))
 
 
 @_study("laziness limit")
