@@ -74,7 +74,7 @@ def test_vehicle_carries_an_actuator_table(tmp_path):
     assert lazy.actuator == Actuator(0.2, 0.1) and Vehicle(**lazy.to_dict()) == lazy
     assert lazy != car and hash(lazy) != hash(car)
     body = "\n".join(f"{k} = {v!r}" for k, v in car.to_dict().items()
-                     if k not in ("tire", "actuator"))
+                     if k not in ("tire", "actuator") and v is not None)
     path = tmp_path / "car.toml"
     path.write_text(f"[vehicle]\n{body}\n[actuator]\nT_d = 0.2\ntau_s = 0.1\n"
                     "delta_max = 0.5\ndelta_rate_max = 0.7\n")
