@@ -51,8 +51,10 @@ __all__ = [
     "Identification",
     "IdentificationError",
     "LOG_UNITS",
+    "PLAN_NOISE",
     "fit_steady_state",
     "fit_transient",
+    "plan_experiment",
     "read_log",
     "variational_sensitivities",
     "vehicle_toml",
@@ -78,6 +80,9 @@ MIN_TURN_A_Y = 0.1
 CORRELATION_LIMIT = 0.99
 #: Relative standard error above which an estimate counts as not determined.
 RELATIVE_ERROR_LIMIT = 0.25
+#: Relative standard error within which two estimates correlated above
+#: :data:`CORRELATION_LIMIT` still count as separated (each pinned down).
+SEPARATED_ERROR = 0.02
 
 #: The parameters :func:`fit_transient` can fit: the Vehicle field (None: not a
 #: field) and the unit of each.
@@ -470,8 +475,13 @@ def _verdict(names, values, stderr, corr, log: DriveLog) -> tuple[tuple, str]:
     ok = [bool(np.isfinite(stderr[i]) and (stderr[i] < 1e-3 if names[i] in scaled
                                            else rel[i] < RELATIVE_ERROR_LIMIT))
           for i in range(p)]
+    # a pair correlated above the limit is not separated unless both are still pinned
+    # within SEPARATED_ERROR (an offset: of 10 mrad)
+    pinned = np.where([n in scaled for n in names], np.abs(stderr) / 1e-2, rel) \
+        < SEPARATED_ERROR
     pairs = [(names[i], names[j], float(corr[i, j])) for i in range(p) for j in range(i + 1, p)
-             if not np.isfinite(corr[i, j]) or abs(corr[i, j]) > CORRELATION_LIMIT]
+             if not np.isfinite(corr[i, j])
+             or (abs(corr[i, j]) > CORRELATION_LIMIT and not (pinned[i] and pinned[j]))]
     for a, b, _ in pairs:
         ok[names.index(a)] = ok[names.index(b)] = False
     good = [n for n, o in zip(names, ok, strict=True) if o]
@@ -1058,6 +1068,102 @@ def variational_sensitivities(log: DriveLog, vehicle: Vehicle, fit=("C1", "C2"),
                 var[i, k] = direct + lateral_acceleration(params, v, s[0], s[1], ds[i])
     return {"variational": var, "finite_difference": model.sensitivities(theta),
             "signals": model.signals}
+
+
+#: Noise levels :func:`plan_experiment` assumes by default (one standard deviation
+#: of white noise per sample): a yaw-rate gyro of 0.1 deg/s, an accelerometer of
+#: 0.05 m/s^2.
+PLAN_NOISE = {"r": math.radians(0.1), "a_y": 0.05}
+
+
+def plan_experiment(vehicle: Vehicle, maneuvers, *, fit=("C1", "C2"), noise=None,
+                    dt: float = 0.05, steering_ratio: float | None = None,
+                    level: float = 0.95) -> Identification:
+    r"""The intervals a transient fit would give from a planned drive, before driving it.
+
+    The Fisher information of the output-error model at the prior car:
+    each maneuver is simulated on a ``dt`` grid, the Jacobian of the
+    weighted outputs is taken as :func:`fit_transient` takes it (central
+    differences on the fast engine), and the expected covariance is
+    :math:`(\sum_k J_k^T J_k)^{-1}` with each signal weighted by its noise
+    level (the Cramer-Rao bound of an unbiased fit). A parameter pair the
+    drive cannot separate shows as a correlation near 1 and a verdict
+    saying so.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The prior car (the expected truth).
+    maneuvers : Maneuver or sequence of Maneuver
+        The candidate drive (:class:`lazyveh_ctrl.maneuvers.Maneuver`: speed
+        and steer histories).
+    fit : sequence of str or str
+        As :func:`fit_transient`.
+    noise : dict, optional
+        One standard deviation of the white noise on each logged signal
+        (``{"r": ..., "a_y": ...}``, SI units; ``v_y`` or ``beta`` too);
+        the signals named are the ones logged. Default :data:`PLAN_NOISE`.
+    dt : float
+        Sample time of the log [s] (default 0.05).
+    steering_ratio : float, optional
+        With ``'steering_ratio'`` in ``fit``: the log holds the
+        steering-wheel angle, this ratio times the steer (default 16).
+    level : float
+        Confidence level of the expected intervals.
+
+    Returns
+    -------
+    Identification
+        ``method`` ``'plan'``: ``values`` the prior's, ``stderr`` and the
+        intervals expected, the expected correlation and verdict;
+        ``notes['samples']``.
+    """
+    from .errors import check_positive
+    from .maneuvers import Maneuver
+    from .simulation import simulate
+
+    level = _check_level(level)
+    dt = check_positive("dt", dt, "s", IdentificationError)
+    noise = dict(PLAN_NOISE if noise is None else noise)
+    for name, sigma in noise.items():
+        if name not in ("r", "a_y", "v_y", "beta"):
+            raise IdentificationError(f"noise must name logged signals of r, a_y, v_y, beta; "
+                                      f"got {name!r}", argument="noise")
+        check_positive(f"noise[{name!r}]", sigma, LOG_UNITS[name], IdentificationError)
+    if "r" not in noise:
+        raise IdentificationError("noise must give the yaw rate's, 'r' [rad/s] (every log "
+                                  "holds it)", argument="noise")
+    mans = [maneuvers] if isinstance(maneuvers, Maneuver) else list(maneuvers)
+    wheel = "steering_ratio" in (fit.split(",") if isinstance(fit, str) else fit)
+    ratio = (steering_ratio or 16.0) if wheel else None
+    blocks, speeds, n = [], [], 0
+    names = None
+    for man in mans:
+        t = np.arange(man.time[0], man.time[-1] + dt / 2, dt)
+        run = simulate(vehicle, man, timepts=t, outputs=["r", "a_y", "v_y", "beta"])
+        out = dict(zip(("r", "a_y", "v_y", "beta"), run.outputs, strict=True))
+        v_x, delta = man.inputs(t)
+        log = DriveLog(time=t, v_x=v_x, r=out["r"],
+                       delta=None if wheel else delta,
+                       steering_wheel_angle=ratio * delta if wheel else None,
+                       **{k: out[k] for k in ("a_y", "v_y", "beta") if k in noise},
+                       source="planned drive")
+        names = _check_fit_names(fit, log, ratio)
+        model = _Model(log, vehicle, names, ratio)
+        model.sigma = np.array([noise[s] for s in model.signals], dtype=float)
+        blocks.append(model.jacobian(model.start()))
+        speeds.append(v_x)
+        n += t.size
+    jac = np.vstack(blocks)
+    values = _Model(log, vehicle, names, ratio).start()
+    # s^2 = 1: the weights are the noise levels themselves (resid of unit variance)
+    resid = np.ones(jac.shape[0]) * math.sqrt(max(jac.shape[0] - jac.shape[1], 1)
+                                              / jac.shape[0])
+    drive = DriveLog(time=np.arange(n, dtype=float), v_x=np.concatenate(speeds),
+                     r=np.zeros(n), delta=np.zeros(n), source="planned drive")
+    return _identification("plan", names, values, jac, resid, level, drive, vehicle, vehicle,
+                           {}, {"log": "planned drive", "samples": n, "noise": noise},
+                           [FIT_PARAMETERS[k][1] for k in names])
 
 
 # -- the vehicle file -------------------------------------------------------------------

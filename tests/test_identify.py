@@ -23,7 +23,8 @@ TRUE = CHAPTER.replace(cornering_stiffness_front=55000.0, cornering_stiffness_re
 
 
 def synthetic_log(car, speeds, *, duration=30.0, dt=0.05, seed=0, r_noise=2e-3,
-                  a_y_noise=5e-2, quantum=None, knot=0.5, steer=None, offset=0.0):
+                  a_y_noise=5e-2, v_y_noise=None, quantum=None, knot=0.5, steer=None,
+                  offset=0.0):
     """A log of ``car`` on the fast engine: speed blocks, a random sine steer, white noise.
 
     The steer is piecewise linear on ``knot`` (a multiple of ``dt``), so that the
@@ -41,10 +42,12 @@ def synthetic_log(car, speeds, *, duration=30.0, dt=0.05, seed=0, r_noise=2e-3,
     d = np.interp(t, tk, dk) + offset
     if quantum is not None:
         d = np.round(d / quantum) * quantum
-    return {"time [s]": t, "v_x [m/s]": np.interp(t, tk, vk), "delta [rad]": d,
+    cols = {"time [s]": t, "v_x [m/s]": np.interp(t, tk, vk), "delta [rad]": d,
             "r [rad/s]": resp.outputs[0] + r_noise * rng.standard_normal(t.size),
-            "a_y [m/s^2]": resp.outputs[1] + a_y_noise * rng.standard_normal(t.size),
-            "v_y [m/s]": resp.outputs[2]}
+            "a_y [m/s^2]": resp.outputs[1] + a_y_noise * rng.standard_normal(t.size)}
+    if v_y_noise is not None:  # a logged side slip (an optical sensor)
+        cols["v_y [m/s]"] = resp.outputs[2] + v_y_noise * rng.standard_normal(t.size)
+    return cols
 
 
 def _csv(path, cols):
@@ -153,7 +156,7 @@ def _steps(tk):
 
 def test_steady_state_recovers_K_offset_and_C2_within_intervals():
     log = read_log(synthetic_log(TRUE, [12, 20, 28], duration=63.0, steer=_steps,
-                                 offset=0.002, seed=3))
+                                 offset=0.002, seed=3, v_y_noise=5e-3))
     fit = identify.fit_steady_state(log, CHAPTER)
     assert fit.names == ("K", "delta_0", "C2")
     for name, truth in (("K", TRUE.stability_factor), ("delta_0", 0.002),
@@ -169,7 +172,6 @@ def test_steady_state_recovers_K_offset_and_C2_within_intervals():
 def _wheel_log(speeds, ratio=15.0, seed=1):
     cols = synthetic_log(TRUE, speeds, duration=21.0 * len(speeds), steer=_steps, seed=seed)
     cols["steering_wheel_angle [rad]"] = ratio * cols.pop("delta [rad]")
-    del cols["v_y [m/s]"]
     return read_log(cols)
 
 
@@ -218,7 +220,7 @@ def test_finite_differences_match_the_variational_equations():
                                  knot=1.0, offset=0.001))
     sens = identify.variational_sensitivities(log, CHAPTER, ("C1", "C2", "I_z", "delta_0"))
     var, fd = sens["variational"], sens["finite_difference"]
-    assert sens["signals"] == ("r", "a_y", "v_y")
+    assert sens["signals"] == ("r", "a_y")
     scale = np.max(np.abs(var), axis=2, keepdims=True)
     assert np.max(np.abs(fd - var) / scale) < 1e-7
 
@@ -261,3 +263,30 @@ def test_cli_identify_bad_input_one_line(capsys, tmp_path):
     path = _csv(tmp_path / "ok.csv", synthetic_log(TRUE, [20], duration=4.0))
     assert main(["identify", str(path), "--qss-fraction", "0"]) == 2
     assert "--qss-fraction must be finite and > 0" in capsys.readouterr().err
+
+
+# -- the experiment planner -------------------------------------------------------------
+def test_planned_intervals_are_the_fits_intervals():
+    """The Fisher information at the truth predicts the fit's standard errors (Cramer-Rao)."""
+    rng = np.random.default_rng(7)
+    tk = np.arange(0.0, 30.25, 0.5)
+    vk = np.array([10.0, 20.0, 30.0])[np.minimum((tk / 10).astype(int), 2)]
+    dk = 0.03 * np.sin(2 * np.pi * tk / 4.0) + 0.01 * rng.standard_normal(tk.size)
+    plan = identify.plan_experiment(TRUE, Maneuver(tk, vk, dk),
+                                    noise={"r": 2e-3, "a_y": 5e-2})
+    fit = identify.fit_transient(read_log(synthetic_log(TRUE, [10, 20, 30], seed=7)), CHAPTER)
+    np.testing.assert_allclose(plan.stderr, fit.stderr, rtol=0.15)
+    assert plan.method == "plan" and plan.verdict == "C1 and C2 are determined"
+
+
+def test_planner_says_which_drive_separates_the_steering_ratio():
+    def sine(v, duration):
+        tk = np.arange(0.0, duration + 0.25, 0.5)
+        return Maneuver(tk, np.full(tk.size, float(v)), 0.03 * np.sin(2 * np.pi * tk / 4))
+
+    fit = ("C1", "C2", "steering_ratio")
+    one = identify.plan_experiment(CHAPTER, [sine(20, 30)], fit=fit)
+    three = identify.plan_experiment(CHAPTER, [sine(v, 10) for v in (10, 20, 30)], fit=fit)
+    s = fit.index("steering_ratio")
+    assert three.stderr[s] < one.stderr[s] / 2
+    assert np.max(np.abs(three.correlation[s, :s])) < np.max(np.abs(one.correlation[s, :s]))
