@@ -1157,7 +1157,7 @@ def _clearance(vehicle, gates, response):
     The footprint is a rectangle; against a gate's straight edges its nearest points
     are its corners inside the gate and the points where its sides cross the gate's
     entry and exit lines (the first and last cones). Returns (clearance [m], time [s],
-    x [m], where, gate number 1..3); a negative clearance is outside the gate (a cone
+    x [m], where, section number 1, 3 or 5); a negative clearance is outside the gate (a cone
     hit). The footprint between the gates is free; a run whose state is not finite
     counts as outside.
     """
@@ -1169,7 +1169,7 @@ def _clearance(vehicle, gates, response):
     c, s_ = np.cos(psi), np.sin(psi)
     corners = [(name, big_x + fwd * c - left * s_, big_y + fwd * s_ + left * c)
                for name, fwd, left in _corners(vehicle)]
-    sides = ((0, 1), (2, 3), (0, 2), (1, 3))  # front, rear, left, right
+    sides = ((0, 1, "front"), (2, 3, "rear"), (0, 2, "left side"), (1, 3, "right side"))
     best = (math.inf, math.nan, math.nan, "", 0)
 
     def keep(margin, inside, xs, name, n):
@@ -1179,17 +1179,17 @@ def _clearance(vehicle, gates, response):
         if margin[k] < best[0]:
             best = (float(margin[k]), float(t[k]), float(xs[k]), name, n)
 
-    for n, (x0, x1, lo, hi) in enumerate(gates, start=1):
+    for n, (x0, x1, lo, hi) in zip((1, 3, 5), gates, strict=True):
         for name, xc, yc in corners:
             keep(np.minimum(yc - lo, hi - yc), (xc >= x0) & (xc <= x1), xc, f"{name} corner", n)
-        for i, j in sides:
-            (na, xa, ya), (nb, xb, yb) = corners[i], corners[j]
+        for i, j, side in sides:
+            (_, xa, ya), (_, xb, yb) = corners[i], corners[j]
             for edge in (x0, x1):
                 span = (np.minimum(xa, xb) <= edge) & (np.maximum(xa, xb) >= edge) & (xa != xb)
                 u = np.where(span, (edge - xa) / np.where(xa != xb, xb - xa, 1.0), 0.0)
                 y = ya + u * (yb - ya)
                 keep(np.minimum(y - lo, hi - y), span, np.full(t.size, edge),
-                     f"side {na}-{nb} at the gate's {'entry' if edge == x0 else 'exit'}", n)
+                     f"{side} at the section's {'entry' if edge == x0 else 'exit'} cone", n)
     return best
 
 
@@ -1248,7 +1248,7 @@ def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str
     ProvingGroundResult
         Metrics ``clearance`` [m] (smallest, negative when a cone is hit),
         ``clearance_time`` [s], ``clearance_x`` [m] (along the track from
-        section 1's entry), ``clearance_gate`` (1, 2, 3: sections 1, 3, 5),
+        section 1's entry), ``clearance_section`` (1, 3 or 5),
         the gates' ``gate_width_1``, ``gate_width_3``, ``gate_width_5`` [m]
         and, with ``find_max_speed``, ``max_passing_speed`` [m/s] (nan if the
         lowest speed fails). Verdict: the clearance at least 0 m ("ISO
@@ -1299,11 +1299,11 @@ def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str
         "(negative: outside)")
     add("clearance_time", t_min, "s", "when")
     add("clearance_x", x_min, "m", "where, along the track from section 1's entry")
-    add("clearance_gate", gate, "1", "in which gate (1, 2, 3: sections 1, 3, 5)")
+    add("clearance_section", gate, "1", "in which coned section (1, 3 or 5)")
     for n, g in zip((1, 3, 5), gates, strict=True):
         add(f"gate_width_{n}", g[3] - g[2], "m", f"the width of section {n} (Table 1)")
     notes = [f"smallest clearance {clearance:.3g} m: the {corner} at x = {x_min:.4g} m, "
-             f"gate {gate}"]
+             f"section {gate}"]
     if find_max_speed:
         def passes(speed):
             got = drive(speed)[1]
@@ -1323,7 +1323,7 @@ def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str
         add("max_passing_speed", top, "m/s", f"highest entry speed that passes (bisection to "
             f"{tol:g} m/s)")
     verdict = Verdict("clearance", clearance, 0.0, "m", "min", bool(clearance >= 0.0),
-                      "ISO 3888-2 4.1", f"{corner}, gate {gate}")
+                      "ISO 3888-2 4.1", f"{corner}, section {gate}")
     curves = []
     t = res.time
     big_x, big_y, psi = (np.asarray(res.response.outputs[k]) for k in ("X", "Y", "psi"))
@@ -1332,9 +1332,9 @@ def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str
         curves.append(Curve("track", name, big_x + fwd * np.cos(psi) - left * np.sin(psi),
                             big_y + fwd * np.sin(psi) + left * np.cos(psi), "x [m]", "y [m]",
                             ":"))
-    for n, (x0, x1, y_lo, y_hi) in enumerate(gates, start=1):
-        for edge in (y_lo, y_hi):
-            curves.append(Curve("track", f"gate {n}", np.array([x0, x1]), np.array([edge, edge]),
+    for n, (x0, x1, y_lo, y_hi) in zip((1, 3, 5), gates, strict=True):
+        for label, edge in (("cones" if n == 1 else "_cones", y_lo), ("_cones", y_hi)):
+            curves.append(Curve("track", label, np.array([x0, x1]), np.array([edge, edge]),
                                 "x [m]", "y [m]", "k-"))
     curves.append(Curve("steer", "delta", t, np.degrees(res.delta), "t [s]", "delta [deg]"))
     return ProvingGroundResult(test=test, standard=standard, vehicle=vehicle, conditions=cond,
