@@ -44,6 +44,7 @@ True
 
 from __future__ import annotations
 
+import bisect
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -321,10 +322,9 @@ def _poly_eval(polys, s, nd=3):
         return out
     starts = np.array([p.s for p in polys])
     idx = np.searchsorted(starts, s, side="right") - 1
-    for j, p in enumerate(polys):
+    for j in np.unique(idx[idx >= 0]):  # only the entries the points fall in
+        p = polys[j]
         m = idx == j
-        if not m.any():
-            continue
         u = s[m] - p.s
         a, b, c, d = p.c
         out[0][m] = a + u * (b + u * (c + u * d))
@@ -394,9 +394,10 @@ class _Lanes:
         sign = 1.0 if self.lane_id > 0 else -1.0
         starts = np.array([sec[0] for sec in self.sections])
         idx = np.searchsorted(starts, s, side="right") - 1
-        for j, (_, widths) in enumerate(self.sections):
+        for j in np.unique(idx[idx >= 0]):
+            widths = self.sections[j][1]
             m = idx == j
-            if not m.any() or not widths:
+            if not widths:
                 continue
             n = abs(self.lane_id)
             for lane, polys in widths.items():
@@ -543,15 +544,44 @@ def _pick_road(root, road_id, path):
                               f"{str(path)!r}), got {road_id!r}", argument="road_id")
 
 
-def _check_joins(geoms, where):
-    for a, b in zip(geoms, geoms[1:], strict=False):
-        x, y, th, *_ = a.eval(np.array(a.t_end))
-        gap = math.hypot(float(x) - b.x, float(y) - b.y)
-        kink = float(geometry.wrap_angle(b.hdg - float(th)))
-        s_gap = b.s - (a.s + a.length)
-        for size, tol, unit, what in ((gap, GAP_TOLERANCE, "m", "position gap"),
-                                      (abs(s_gap), GAP_TOLERANCE, "m", "gap in s"),
-                                      (abs(kink), KINK_TOLERANCE, "rad", "heading kink")):
+_EXACT = ("line", "arc", "spiral")
+
+
+def _file_pieces(geoms) -> geometry.Pieces:
+    """The file's lines, arcs and spirals from their own poses, as the core evaluates them.
+
+    A polynomial's entry is a placeholder (a line) that is never evaluated.
+    """
+    rows = [(g.s, g.x, g.y, g.hdg, g.k0, g.rate, g.length) if g.kind in _EXACT else
+            (g.s, g.x, g.y, g.hdg, 0.0, 0.0, g.length) for g in geoms]
+    return geometry.Pieces(*(np.array(c, dtype=float) for c in zip(*rows, strict=True)))
+
+
+def _ends(geoms, file_pieces):
+    """End pose ``x, y, theta`` of every geometry (the exact ones in one batch)."""
+    n = len(geoms)
+    idx = np.arange(n)
+    x, y, th, _ = geometry.evaluate(file_pieces, file_pieces.s0 + file_pieces.length, index=idx)
+    for i, g in enumerate(geoms):
+        if g.kind not in _EXACT:
+            x[i], y[i], th[i], *_ = (float(v) for v in g.eval(np.array(g.t_end)))
+    return x, y, th
+
+
+def _check_joins(geoms, file_pieces, where):
+    if len(geoms) < 2:
+        return
+    x, y, th = _ends(geoms, file_pieces)
+    nxt = file_pieces
+    gap = np.hypot(x[:-1] - nxt.x0[1:], y[:-1] - nxt.y0[1:])
+    kink = np.abs(geometry.wrap_angle(nxt.theta0[1:] - th[:-1]))
+    s_gap = np.abs(nxt.s0[1:] - (nxt.s0[:-1] + nxt.length[:-1]))
+    bad = (gap > GAP_TOLERANCE) | (s_gap > GAP_TOLERANCE) | (kink > KINK_TOLERANCE)
+    for i in np.flatnonzero(bad)[:1]:
+        a, b = geoms[i], geoms[i + 1]
+        for size, tol, unit, what in ((gap[i], GAP_TOLERANCE, "m", "position gap"),
+                                      (s_gap[i], GAP_TOLERANCE, "m", "gap in s"),
+                                      (kink[i], KINK_TOLERANCE, "rad", "heading kink")):
             if size > tol:
                 raise RoadDefinitionError(
                     f"{where}: {what} of {size:.3g} {unit} between geometry[{a.index}] "
@@ -610,8 +640,9 @@ def read(path, road_id=None, lane_id=None, s_range=None, *, allow_gaps: bool = F
         raise RoadDefinitionError(f"{where}: <planView> holds no <geometry>")
     geoms = [_Geometry(i, el, f"{where} geometry[{i}]") for i, el in enumerate(geom_els)]
     geoms.sort(key=lambda g: g.s)
+    file_pieces = _file_pieces(geoms)
     if not allow_gaps:
-        _check_joins(geoms, where)
+        _check_joins(geoms, file_pieces, where)
     s_lo, s_hi = geoms[0].s, geoms[-1].s + geoms[-1].length
     if s_range is not None:
         try:
@@ -627,13 +658,14 @@ def read(path, road_id=None, lane_id=None, s_range=None, *, allow_gaps: bool = F
     lanes = _Lanes(road_el, lane_id, where, s_lo, s_hi)
     cuts = sorted({s_lo, s_hi, *(g.s for g in geoms), *lanes.breaks})
     cuts = [c for c in cuts if s_lo <= c <= s_hi]
+    g_starts = [g.s for g in geoms]
     segments, pieces, checks = [], [], []
     start = None
     s_road = 0.0
     for sa, sb in zip(cuts, cuts[1:], strict=False):
         if sb - sa < LENGTH_RANGE[0]:  # a sliver below the shortest segment: measured
             continue
-        gi = max(i for i, g in enumerate(geoms) if g.s <= sa + 1e-12 * max(1.0, abs(sa)))
+        gi = max(0, bisect.bisect_right(g_starts, sa + 1e-12 * max(1.0, abs(sa))) - 1)
         g = geoms[gi]
         s_next = geoms[gi + 1].s if gi + 1 < len(geoms) else g.s + g.length
         ta = 0.0 if sa <= g.s else float(g.t_of_s(np.array(sa)))
@@ -641,20 +673,41 @@ def read(path, road_id=None, lane_id=None, s_range=None, *, allow_gaps: bool = F
         if start is None:
             x0, y0, th0, *_ = _lane_curve(g, lanes, np.array([ta]), g.where)
             start = Start(float(x0[0]), float(y0[0]), float(th0[0]))
-        segs, exact, (sc, xc, yc) = _interval(g, lanes, ta, tb, g.where, s_hi - sb)
+        if lane_id is None and g.kind in _EXACT:  # the file's piece itself
+            length = g.length if ta == 0.0 and tb == g.t_end else tb - ta
+            k1 = g.k1 if g.kind == "spiral" and tb == g.t_end else g.k0 + g.rate * tb
+            segs = [_segment(length, g.k0 + g.rate * ta, k1)]
+            u = np.array([0.0, 0.5, 1.0]) * length
+            exact, check = True, (s_road + u, g.s + ta + u, gi)
+        else:
+            segs, exact, (sc, xc, yc) = _interval(g, lanes, ta, tb, g.where, s_hi - sb)
+            check = (s_road + sc, xc, yc)
         pieces.append([g.index, g.kind, sa, sb, len(segments), len(segs), exact])
-        checks.append((s_road + sc, xc, yc))
+        checks.append(check)
         segments += segs
         s_road += math.fsum(s.length for s in segs)
     name = road_el.get("name") or f"{Path(path).name} road {rid}"
     if lane_id is not None:
         name += f" lane {lane_id}"
     road = Road(tuple(segments), start, name)
-    out = []
-    for p, (sc, xc, yc) in zip(pieces, checks, strict=True):
-        ex, ey = road.position(sc)
-        out.append(Piece(*p, float(np.max(np.hypot(ex - xc, ey - yc)))))
-    return Imported(road, rid, lane_id, tuple(out), max(p.error for p in out))
+    # every check point in one batch: the road there against the exact curve
+    sizes = [len(c[0]) for c in checks]
+    s_all = np.concatenate([c[0] for c in checks])
+    xs, ys = np.empty(s_all.size), np.empty(s_all.size)
+    at = np.cumsum([0, *sizes])
+    on_file = [i for i, c in enumerate(checks) if isinstance(c[2], int)]
+    if on_file:
+        rows = np.concatenate([np.arange(at[i], at[i + 1]) for i in on_file])
+        s_file = np.concatenate([checks[i][1] for i in on_file])
+        index = np.concatenate([np.full(sizes[i], checks[i][2]) for i in on_file])
+        xs[rows], ys[rows], _, _ = geometry.evaluate(file_pieces, s_file, index=index)
+    for i, c in enumerate(checks):
+        if not isinstance(c[2], int):
+            xs[at[i]:at[i + 1]], ys[at[i]:at[i + 1]] = c[1], c[2]
+    ex, ey = road.position(s_all)
+    dist = np.maximum.reduceat(np.hypot(ex - xs, ey - ys), at[:-1])
+    out = tuple(Piece(*p, float(e)) for p, e in zip(pieces, dist, strict=True))
+    return Imported(road, rid, lane_id, out, max(p.error for p in out))
 
 
 # -- writing ----------------------------------------------------------------------

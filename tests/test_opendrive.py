@@ -4,6 +4,7 @@ The peers (pyxodr, scenariogeneration with pyclothoids) are imported inside the 
 that need them: their import costs ~0.5 CPU-s.
 """
 
+import contextlib
 import math
 import re
 
@@ -12,7 +13,7 @@ import pytest
 from scipy.integrate import quad
 
 from lazyveh_ctrl import errors, opendrive, roads
-from lazyveh_ctrl.errors import RoadDefinitionError
+from lazyveh_ctrl.errors import CurvatureDiscontinuityWarning, RoadDefinitionError
 from lazyveh_ctrl.roads import Arc, Clothoid, Line, Road, Start
 
 HEAD = '<?xml version="1.0"?>\n<OpenDRIVE><header revMajor="1" revMinor="6"/>'
@@ -72,9 +73,11 @@ def test_export_is_opendrive_16_with_a_lane_each_way(tmp_path):
 
 def test_lane_centre_of_an_arc_keeps_the_circle(tmp_path):
     # lane 1 (d = 1.75 m left) of an R = 100 m left arc: a circle of R - d about the same centre
-    road = Road([Line(30.0), Arc(150.0, 0.01), Line(30.0)], Start(1.0, 2.0, 0.3))
+    with pytest.warns(CurvatureDiscontinuityWarning):  # line -> arc, as the reference line
+        road = Road([Line(30.0), Arc(150.0, 0.01), Line(30.0)], Start(1.0, 2.0, 0.3))
     path = road.to_opendrive(tmp_path / "r.xodr", lane_width=3.5)
-    lane = opendrive.read(path, lane_id=1)
+    with pytest.warns(CurvatureDiscontinuityWarning, match="lane 1"):
+        lane = opendrive.read(path, lane_id=1)
     assert [p.exact for p in lane.pieces] == [True] * 3
     arc = lane.road.segments[1]
     assert arc.length == pytest.approx(150.0 * (1.0 - 1.75 * 0.01), rel=1e-14)
@@ -82,7 +85,8 @@ def test_lane_centre_of_an_arc_keeps_the_circle(tmp_path):
     s = np.linspace(lane.road.joins[0], lane.road.joins[1], 50)
     x, y = lane.road.position(s)
     np.testing.assert_allclose(np.hypot(x - xc, y - yc), 100.0 - 1.75, rtol=0, atol=1e-9)
-    right = opendrive.read(path, lane_id=-1).road
+    with pytest.warns(CurvatureDiscontinuityWarning, match="lane -1"):
+        right = opendrive.read(path, lane_id=-1).road
     assert right.segments[1].curvature == pytest.approx(1.0 / (100.0 + 1.75), rel=1e-14)
 
 
@@ -95,7 +99,11 @@ def test_lane_centre_lies_at_its_offset(tmp_path, lane_id, width, offset):
     path = ref.to_opendrive(tmp_path / "r.xodr")
     text = path.read_text().split("<lanes>")[0] + _lanes(width, offset) + "</road></OpenDRIVE>"
     path.write_text(text)
-    imp = opendrive.read(path, lane_id=lane_id)
+    # a widening lane bends where the reference line's curvature starts to change
+    # (kappa_lane holds d' d kappa'): its curvature jumps there, and the road says so
+    with (pytest.warns(CurvatureDiscontinuityWarning) if lane_id == 2 else
+          contextlib.nullcontext()):
+        imp = opendrive.read(path, lane_id=lane_id)
     lane = imp.road
     s = np.linspace(0.0, lane.length, 400)
     x, y = lane.position(s)
@@ -141,7 +149,7 @@ def _poly_truth(cu, cv, p_end, hdg, x0, y0, n=7):
     du, dv, ddu, ddv = P.polyder(cu), P.polyder(cv), P.polyder(cu, 2), P.polyder(cv, 2)
     ps = np.linspace(0.0, p_end, n)
     arc = np.array([quad(lambda q: math.hypot(P.polyval(q, du), P.polyval(q, dv)), 0.0, p,
-                         epsabs=1e-14, epsrel=1e-14)[0] for p in ps])
+                         epsabs=1e-13, epsrel=1e-13, limit=200)[0] for p in ps])
     u, v = P.polyval(ps, cu), P.polyval(ps, cv)
     x = x0 + math.cos(hdg) * u - math.sin(hdg) * v
     y = y0 + math.sin(hdg) * u + math.cos(hdg) * v
@@ -175,7 +183,7 @@ def test_param_poly3_against_its_polynomial(tmp_path, p_range):
 def test_poly3_against_its_polynomial(tmp_path):
     cv = np.array([0.0, 0.0, 2e-3, -2e-5])
     arc_end = quad(lambda u: math.hypot(1.0, cv[1] + 2 * cv[2] * u + 3 * cv[3] * u * u),
-                   0.0, 30.0, epsabs=1e-14)[0]
+                   0.0, 30.0, epsabs=1e-13, epsrel=1e-13, limit=200)[0]
     path = _file(tmp_path, f'<geometry s="0" x="0" y="0" hdg="0" length="{arc_end!r}"><poly3 '
                            f'a="0" b="0" c="{float(cv[2])!r}" d="{float(cv[3])!r}"/></geometry>')
     imp = opendrive.read(path)
@@ -201,11 +209,11 @@ def test_file_written_by_scenariogeneration(tmp_path):
 
     path = tmp_path / "sg.xodr"
     _sg_write(path, [xodr.Line(50), xodr.Spiral(0.0, 0.02, 40), xodr.Arc(0.02, 60),
-                     xodr.Spiral(0.02, -0.01, 40), xodr.Line(50)])
+                     xodr.Spiral(0.02, 0.0, 30), xodr.Line(50)])
     imp = opendrive.read(path)
     assert [p.kind for p in imp.pieces] == ["line", "spiral", "arc", "spiral", "line"]
     assert imp.road.segments[1:4] == (Clothoid(40.0, 0.0, 0.02), Arc(60.0, 0.02),
-                                      Clothoid(40.0, 0.02, -0.01))
+                                      Clothoid(30.0, 0.02, 0.0))
     # the peer's own clothoid evaluation (pyclothoids), from the poses the peer wrote
     import xml.etree.ElementTree as ET
 
@@ -231,7 +239,8 @@ def test_param_poly3_written_by_scenariogeneration(tmp_path):
     peer = _sg_write(path, [xodr.Line(20), xodr.ParamPoly3(0, 30, 0, -2, 0, 0, 6, -2,
                                                              prange="normalized"),
                             xodr.Line(20)])
-    imp = opendrive.read(path)
+    with pytest.warns(CurvatureDiscontinuityWarning):  # the polynomial starts curved
+        imp = opendrive.read(path)
     assert [p.kind for p in imp.pieces] == ["line", "paramPoly3", "line"]
     # the peer's arc length of the polynomial and the pose where it says it ends
     poly = peer.planview._raw_geometries[1]
@@ -247,6 +256,14 @@ def test_param_poly3_written_by_scenariogeneration(tmp_path):
     # within the chain's aim: APPROXIMATION_TOLERANCE / (the 20 m that follow)
     assert imp.road.heading(end) == pytest.approx(float(g3.get("hdg")), abs=1e-7 / 20.0)
     assert line.length == 20
+    # and pyxodr's sampled polyline of the same file lies on the imported road
+    from pyxodr.road_objects.network import RoadNetwork
+
+    (other,) = RoadNetwork(str(path), resolution=0.5).get_roads()
+    ref = other.reference_line
+    proj = imp.road.project(ref[:, 0], ref[:, 1])
+    assert np.max(np.abs(proj.lateral_offset)) < 0.01
+    assert proj.s[-1] == pytest.approx(imp.road.length, abs=0.01)
 
 
 def test_pyxodr_reads_the_exported_roads(tmp_path):
