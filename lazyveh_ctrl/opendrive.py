@@ -292,9 +292,10 @@ class _Geometry:
         d3u, d3v = self._uv(t, 3)
         w = np.hypot(du, dv)
         cross = du * ddv - dv * ddu
-        k = cross / w**3
-        dw = (du * ddu + dv * ddv) / w
-        dk_dt = ((du * d3v - dv * d3u) * w - 3.0 * cross * dw) / w**4
+        with np.errstate(divide="raise", invalid="raise"):  # a cusp: no tangent
+            k = cross / w**3
+            dw = (du * ddu + dv * ddv) / w
+            dk_dt = ((du * d3v - dv * d3u) * w - 3.0 * cross * dw) / w**4
         ch, sh = math.cos(self.hdg), math.sin(self.hdg)
         return (self.x + ch * u - sh * v, self.y + sh * u + ch * v,
                 self.hdg + np.arctan2(dv, du), k, dk_dt / w, w)
@@ -591,6 +592,18 @@ def _check_joins(geoms, file_pieces, where):
                     "anyway")
 
 
+def _build(g, gi, lanes, lane_id, ta, tb, s_road, reach):
+    """Segments of ``[ta, tb]`` of geometry ``g`` and their check points."""
+    if lane_id is None and g.kind in _EXACT:  # the file's piece itself
+        length = g.length if ta == 0.0 and tb == g.t_end else tb - ta
+        k1 = g.k1 if g.kind == "spiral" and tb == g.t_end else g.k0 + g.rate * tb
+        segs = [_segment(length, g.k0 + g.rate * ta, k1)]
+        u = np.array([0.0, 0.5, 1.0]) * length
+        return segs, True, (s_road + u, g.s + ta + u, gi)
+    segs, exact, (sc, xc, yc) = _interval(g, lanes, ta, tb, g.where, reach)
+    return segs, exact, (s_road + sc, xc, yc)
+
+
 def read(path, road_id=None, lane_id=None, s_range=None, *, allow_gaps: bool = False
          ) -> Imported:
     """Import the plan view of one road of an OpenDRIVE file, or one lane of it.
@@ -670,18 +683,19 @@ def read(path, road_id=None, lane_id=None, s_range=None, *, allow_gaps: bool = F
         s_next = geoms[gi + 1].s if gi + 1 < len(geoms) else g.s + g.length
         ta = 0.0 if sa <= g.s else float(g.t_of_s(np.array(sa)))
         tb = g.t_end if sb >= s_next else float(g.t_of_s(np.array(sb)))
-        if start is None:
-            x0, y0, th0, *_ = _lane_curve(g, lanes, np.array([ta]), g.where)
-            start = Start(float(x0[0]), float(y0[0]), float(th0[0]))
-        if lane_id is None and g.kind in _EXACT:  # the file's piece itself
-            length = g.length if ta == 0.0 and tb == g.t_end else tb - ta
-            k1 = g.k1 if g.kind == "spiral" and tb == g.t_end else g.k0 + g.rate * tb
-            segs = [_segment(length, g.k0 + g.rate * ta, k1)]
-            u = np.array([0.0, 0.5, 1.0]) * length
-            exact, check = True, (s_road + u, g.s + ta + u, gi)
-        else:
-            segs, exact, (sc, xc, yc) = _interval(g, lanes, ta, tb, g.where, s_hi - sb)
-            check = (s_road + sc, xc, yc)
+        try:
+            if start is None:
+                x0, y0, th0, *_ = _lane_curve(g, lanes, np.array([ta]), g.where)
+                start = Start(float(x0[0]), float(y0[0]), float(th0[0]))
+            segs, exact, check = _build(g, gi, lanes, lane_id, ta, tb, s_road, s_hi - sb)
+        except FloatingPointError:  # a polynomial's zero tangent (_Geometry.eval)
+            raise RoadDefinitionError(
+                f"{g.where}: the curve has no tangent somewhere in s = {sa:g} .. {sb:g} m "
+                "(a cusp: u' = v' = 0); a plan-view curve must be regular") from None
+        except RoadDefinitionError as exc:
+            if str(exc).startswith(_FILE):
+                raise
+            raise RoadDefinitionError(f"{g.where} at s = {sa:g} .. {sb:g} m: {exc}") from None
         pieces.append([g.index, g.kind, sa, sb, len(segments), len(segs), exact])
         checks.append(check)
         segments += segs

@@ -314,6 +314,17 @@ def test_bad_files_are_refused_with_one_line(tmp_path, monkeypatch):
     with pytest.raises(RoadDefinitionError, match=r"lane_id must be a lane of every <lane"
                                                   r"Section> .* got -2; .* right lanes \[-1\]"):
         opendrive.read(p, lane_id=-2)
+    p = _file(tmp_path, '<geometry s="0" x="0" y="0" hdg="0" length="10"><paramPoly3 aU="0" '
+                        'bU="0" cU="1" dU="0" aV="0" bV="0" cV="0" dV="1" pRange="normalized"/>'
+                        "</geometry>")
+    with pytest.raises(RoadDefinitionError, match=r"<paramPoly3>: the curve has no tangent "
+                                                  r"somewhere in s = 0 \.\. 10 m \(a cusp"):
+        opendrive.read(p)
+    p = _file(tmp_path, '<geometry s="0" x="0" y="0" hdg="0" length="1"><arc curvature="5e3"/>'
+                        "</geometry>")
+    with pytest.raises(RoadDefinitionError, match=r"geometry\[0\] <arc> at s = 0 \.\. 1 m: Arc: "
+                                                  r"curvature must be between -1000 and 1000"):
+        opendrive.read(p)
     monkeypatch.setattr(errors, "MAX_FILE_BYTES", 100)
     with pytest.raises(RoadDefinitionError, match=r"above the limit 100 of an OpenDRIVE file"):
         opendrive.read(p)
