@@ -1888,6 +1888,8 @@ def _cmd_identify(args):
     if args.out:
         text = identify.vehicle_toml(final)
         _write_output("--out", args.out, lambda fh: fh.write(text.encode()))
+    if args.plot:
+        _save_figure(lambda: final.plot(log).figure, args.plot)
     if args.format == "json":
         _print_json({"log": log.source, "samples": int(log.time.size),
                      "dropped_rows": log.dropped,
@@ -1940,6 +1942,9 @@ def _register_identify(sub):
     p.add_argument("--out", metavar="CAR.toml", type=_writable_file,
                    help="write the identified vehicle file, estimates in a comment block "
                         "(default: none)")
+    p.add_argument("--plot", metavar="FILE.png", type=_plot_file,
+                   help="write the log against the fitted and the prior model, and the "
+                        "residuals (png, pdf, svg ...) (default: none)")
     _add_format_flag(p)
     p.set_defaults(func=_cmd_identify)
 

@@ -54,6 +54,7 @@ __all__ = [
     "PLAN_NOISE",
     "fit_steady_state",
     "fit_transient",
+    "model_outputs",
     "plan_experiment",
     "read_log",
     "variational_sensitivities",
@@ -427,6 +428,26 @@ class Identification:
                 k: v for k, v in self.vehicle.to_dict().items() if k not in ("tire", "actuator")},
             "notes": self.notes,
         }
+
+    def plot(self, log: DriveLog, ax=None):
+        """The log against the fitted and the prior model, and the residuals.
+
+        See :func:`lazyveh_ctrl.plotting.identify.plot_fit`.
+        """
+        from .plotting.identify import plot_fit
+
+        if self.vehicle is None:
+            raise IdentificationError(f"{self.notes['log']}: no fitted model to draw: "
+                                      f"{self.notes['no_vehicle']}")
+        return plot_fit(self, log, ax=ax)
+
+    def model_inputs(self) -> dict:
+        """The steer offset and steering ratio of the fitted model (for :func:`model_outputs`)."""
+        out = {"delta_0": 0.0, "steering_ratio": self.notes.get("steering_ratio")}
+        for name in ("delta_0", "steering_ratio"):
+            if name in self.names and self.method == "transient":
+                out[name] = self[name]
+        return out
 
     def __repr__(self) -> str:
         rows = ", ".join(f"{n}={v:.6g}+-{s:.2g}" for n, v, s in
@@ -955,7 +976,8 @@ def fit_transient(log: DriveLog, vehicle: Vehicle, *, fit=("C1", "C2"),
     resid = model.residual(out)
     rms = {s: float(np.sqrt(np.mean((out[k] - model.y[k]) ** 2)))
            for k, s in enumerate(model.signals)}
-    notes = {"log": log.source, "cost": float(0.5 * resid @ resid), "nfev": int(res.nfev),
+    notes = {"log": log.source, "steering_ratio": steering_ratio,
+             "cost": float(0.5 * resid @ resid), "nfev": int(res.nfev),
              "njev": int(res.njev),
              "signals": list(model.signals),
              "noise": dict(zip(model.signals, model.sigma.tolist(), strict=True)),
@@ -1068,6 +1090,23 @@ def variational_sensitivities(log: DriveLog, vehicle: Vehicle, fit=("C1", "C2"),
                 var[i, k] = direct + lateral_acceleration(params, v, s[0], s[1], ds[i])
     return {"variational": var, "finite_difference": model.sensitivities(theta),
             "signals": model.signals}
+
+
+def model_outputs(log: DriveLog, vehicle: Vehicle, *, steering_ratio: float | None = None,
+                  delta_0: float = 0.0) -> dict[str, np.ndarray]:
+    """The logged signals (:attr:`DriveLog.measured`) of ``vehicle`` driven through the log.
+
+    The fast engine on the log's speed and road-wheel steer
+    (:meth:`DriveLog.road_steer`), from the steady state at the first sample,
+    as :func:`fit_transient` runs it.
+    """
+    from .maneuvers import Maneuver
+    from .simulation import simulate
+
+    man = Maneuver(log.time, log.v_x, log.road_steer(steering_ratio, delta_0))
+    names = list(log.measured)
+    out = simulate(vehicle, man, timepts=log.time, outputs=names, engine="fast").outputs
+    return dict(zip(names, np.atleast_2d(out), strict=True))
 
 
 #: Noise levels :func:`plan_experiment` assumes by default (one standard deviation

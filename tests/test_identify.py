@@ -290,3 +290,26 @@ def test_planner_says_which_drive_separates_the_steering_ratio():
     s = fit.index("steering_ratio")
     assert three.stderr[s] < one.stderr[s] / 2
     assert np.max(np.abs(three.correlation[s, :s])) < np.max(np.abs(one.correlation[s, :s]))
+
+
+def test_fit_plot_draws_the_log_the_fit_and_the_residuals():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    log = read_log(synthetic_log(TRUE, [10, 20, 30], duration=12.0, seed=8))
+    fit = identify.fit_transient(log, CHAPTER)
+    res = fit.plot(log)
+    try:
+        assert len(res.artists["residual"]) == 2  # r and a_y
+        for k, name in enumerate(("r", "a_y")):
+            resid = res.artists["residual"][k].get_ydata()
+            # the residual drawn is the fit's own: its RMS is the one the fit reports
+            assert np.sqrt(np.mean(resid**2)) == pytest.approx(fit.residual_rms[name],
+                                                               rel=1e-9)
+            prior = res.artists["prior"][k].get_ydata()
+            assert np.sqrt(np.mean((log.measured[name] - prior) ** 2)) > 1.2 * np.sqrt(
+                np.mean(resid**2))  # the prior fits worse
+    finally:
+        plt.close(res.figure)

@@ -29,6 +29,7 @@ _EXPORTS = {
     "plot_speed_profile": "roads",
     "plot_margins": "margins",
     "plot_proving_ground": "proving_ground",
+    "plot_fit": "identify",
 }
 
 __all__ = sorted(_EXPORTS)
