@@ -310,6 +310,13 @@ def test_bad_files_are_refused_with_one_line(tmp_path, monkeypatch):
     assert opendrive.read(p, allow_gaps=True).max_error == pytest.approx(0.01, rel=1e-6)
     with pytest.raises(RoadDefinitionError, match=r"road_id must be one of \['7'\]"):
         opendrive.read(p, road_id=3)
+    two = tmp_path / "two.xodr"
+    two.write_text(p.read_text().replace("</road>", '</road><road id="8"><planView>'
+                                         f"{line}</planView></road>"))
+    with pytest.raises(RoadDefinitionError, match=r"road_id must name one of the 2 roads .* "
+                                                  r"\(ids \['7', '8'\]\), got None"):
+        opendrive.read(two)
+    assert opendrive.read(two, road_id="8").road_id == "8"
     p = _file(tmp_path, line, lanes=_lanes())
     with pytest.raises(RoadDefinitionError, match=r"lane_id must be a lane of every <lane"
                                                   r"Section> .* got -2; .* right lanes \[-1\]"):
