@@ -72,24 +72,18 @@ def test_maneuver_csv_round_trip_identifies_its_car(capsys, tmp_path):
     assert fit.determined == (True, True) and fit.verdict == "C1 and C2 are determined"
 
 
-def test_follow_csv_header_reads_back(tmp_path):
-    """``follow --csv`` puts delta, v_x after the outputs and adds columns: read by name."""
-    names = ["time", "v_y", "r", "X", "beta", "a_y", "kappa", "x_0", "delta",
-             "cross_track_error", "v_x", "delta_cmd"]
-    units = {"time": "s", "v_y": "m/s", "r": "rad/s", "X": "m", "beta": "rad",
-             "a_y": "m/s^2", "kappa": "1/m", "x_0": "m", "delta": "rad",
-             "cross_track_error": "m", "v_x": "m/s", "delta_cmd": "rad"}
-    from lazyveh_ctrl.cli import _csv_text
-
-    t = np.arange(30) * 0.1
-    vals = {n: np.full(t.size, float(i)) for i, n in enumerate(names)}
-    vals.update(time=t, v_x=np.full(t.size, 20.0), delta=0.01 * t, x_0=np.full(t.size, np.inf))
+def test_follow_csv_round_trip_identifies_its_car(capsys, tmp_path):
+    """``follow --csv`` puts delta, v_x after the outputs, with more columns: read by name."""
     path = tmp_path / "follow.csv"
-    path.write_text(_csv_text({n: (vals[n], units[n]) for n in names}))
+    assert main(["follow", "--road", "s-curve", "--vx", "20", "--dt", "0.05", "--csv",
+                 str(path)]) == 0
+    capsys.readouterr()
+    assert path.read_text().startswith("time [s],v_y [m/s],r [rad/s],X [m]")
     log = read_log(path)
-    np.testing.assert_array_equal(log.delta, 0.01 * t)
-    np.testing.assert_array_equal(log.r, vals["r"])  # x_0's inf is not a used column
     assert log.beta is not None and sorted(log.measured) == ["a_y", "r", "v_y"]
+    prior = CHAPTER.replace(cornering_stiffness_front=50000.0, cornering_stiffness_rear=75000.0)
+    fit = identify.fit_transient(log, prior)
+    np.testing.assert_allclose(fit.values, [60000.0, 60000.0], rtol=1e-6)
 
 
 def _base_log(n=40):
@@ -313,3 +307,16 @@ def test_fit_plot_draws_the_log_the_fit_and_the_residuals():
                 np.mean(resid**2))  # the prior fits worse
     finally:
         plt.close(res.figure)
+
+
+def test_transient_fit_of_a_steering_wheel_log_with_its_ratio():
+    cols = synthetic_log(TRUE, [10, 20, 30], seed=9)
+    cols["steering_wheel_angle [rad]"] = 15.0 * cols.pop("delta [rad]")
+    log = read_log(cols)
+    with pytest.raises(IdentificationError, match="steering_ratio is needed"):
+        identify.fit_transient(log, CHAPTER)
+    fit = identify.fit_transient(log, CHAPTER, fit="C1,C2,steering_ratio", steering_ratio=14.0)
+    for name, truth in (("C1", 55000.0), ("C2", 70000.0), ("steering_ratio", 15.0)):
+        lo, hi = fit.interval(name)
+        assert lo <= truth <= hi, (name, truth, lo, hi)
+    assert fit.determined == (True, True, True)
