@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .core.conventions import PROVING_GROUND_TESTS, finite_or_none
+from .core.conventions import DT, PROVING_GROUND_TESTS, finite_or_none
 from .core.model import GRAVITY, LINEAR_TIRE_A_Y
 from .errors import (
     CriticalSpeedError,
@@ -1196,7 +1196,7 @@ def _clearance(vehicle, gates, response):
 def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str = "inverse",
                        feedback: str | None = "lqr", plant: Vehicle | None = None,
                        find_max_speed: bool = True, speed_range=(5.0, 40.0),
-                       tolerance: float = 0.1, dt: float = 0.01) -> ProvingGroundResult:
+                       tolerance: float = 0.1, dt: float = DT) -> ProvingGroundResult:
     r"""ISO 3888-2 obstacle avoidance (severe double lane change): the footprint through the gates.
 
     As we read ISO 3888-2:2011 (Table 1, Figure 1): five sections of 12,
