@@ -22,8 +22,9 @@ Three steps, each a function:
     (and lateral acceleration, side slip where logged) with
     :func:`scipy.optimize.least_squares` on the fast engine
     (:func:`lazyveh_ctrl.simulate`): C1, C2 and optionally I_z, a steer
-    offset and the steering ratio, with the Jacobian from central finite
-    differences (one batch run) and the parameter covariance from it.
+    offset, the steering ratio and the steering system's delay T_d, with the
+    Jacobian from central finite differences (one batch run) and the
+    parameter covariance from it.
     :func:`variational_sensitivities` solves the variational equations on
     an independent integrator, to check those differences.
 
@@ -93,7 +94,10 @@ FIT_PARAMETERS = {
     "I_z": ("yaw_inertia", "kg m^2"),
     "delta_0": (None, "rad"),
     "steering_ratio": (None, "1"),
+    "T_d": (None, "s"),
 }
+#: Largest actuator delay a fit tries [s].
+MAX_DELAY = 1.0
 #: Plausible steering ratios (steering-wheel angle per road-wheel steer).
 STEERING_RATIO_RANGE = (1.0, 100.0)
 
@@ -155,14 +159,21 @@ class DriveLog:
             out["beta"] = self.beta
         return out
 
-    def road_steer(self, steering_ratio: float | None = None, delta_0: float = 0.0):
+    def road_steer(self, steering_ratio: float | None = None, delta_0: float = 0.0,
+                   T_d: float = 0.0):
         """The road-wheel steer [rad]: ``delta - delta_0``, or the wheel angle / ratio - delta_0.
+
+        With an actuator delay ``T_d`` [s] the wheels follow the logged steer
+        ``T_d`` late (linear between samples, the first sample held before it).
 
         Raises
         ------
         IdentificationError
             A steering-wheel log without ``steering_ratio``.
         """
+        if T_d:
+            late = self.time - T_d
+            return np.interp(late, self.time, self.road_steer(steering_ratio, delta_0))
         if self.delta is not None:
             return self.delta - delta_0
         if steering_ratio is None:
@@ -443,8 +454,8 @@ class Identification:
 
     def model_inputs(self) -> dict:
         """The steer offset and steering ratio of the fitted model (for :func:`model_outputs`)."""
-        out = {"delta_0": 0.0, "steering_ratio": self.notes.get("steering_ratio")}
-        for name in ("delta_0", "steering_ratio"):
+        out = {"delta_0": 0.0, "steering_ratio": self.notes.get("steering_ratio"), "T_d": 0.0}
+        for name in ("delta_0", "steering_ratio", "T_d"):
             if name in self.names and self.method == "transient":
                 out[name] = self[name]
         return out
@@ -808,19 +819,22 @@ class _Model:
         for n in self.names:
             field = FIT_PARAMETERS[n][0]
             out.append(getattr(self.prior, field) if field else
-                       (self.ratio or 16.0) if n == "steering_ratio" else 0.0)
+                       (self.ratio or 16.0) if n == "steering_ratio" else
+                       self.prior.actuator.T_d if n == "T_d" else 0.0)
         return np.array(out, dtype=float)
 
     def scale(self):
-        return np.array([1e-3 if n == "delta_0" else 1.0 for n in self.names]) * np.where(
-            self.start() != 0, np.abs(self.start()), 1.0)
+        absolute = {"delta_0": 1e-3, "T_d": 1e-2}  # offsets start at 0
+        return np.array([absolute[n] if n in absolute else abs(x)
+                         for n, x in zip(self.names, self.start(), strict=True)])
 
     def bounds(self):
         lo, hi = [], []
         for n in self.names:
             field = FIT_PARAMETERS[n][0]
             a, b = (PARAMETER_RANGES[field] if field else STEERING_RATIO_RANGE
-                    if n == "steering_ratio" else (-MAX_ROAD_STEER / 4, MAX_ROAD_STEER / 4))
+                    if n == "steering_ratio" else (0.0, MAX_DELAY) if n == "T_d"
+                    else (-MAX_ROAD_STEER / 4, MAX_ROAD_STEER / 4))
             lo.append(a)
             hi.append(b)
         return np.array(lo), np.array(hi)
@@ -830,15 +844,20 @@ class _Model:
                   if FIT_PARAMETERS[n][0]}
         extra = {n: float(x) for n, x in zip(self.names, theta, strict=True)
                  if not FIT_PARAMETERS[n][0]}
-        return fields, extra.get("delta_0", 0.0), extra.get("steering_ratio", self.ratio)
+        return fields, extra.get("delta_0", 0.0), extra.get("steering_ratio", self.ratio), \
+            extra.get("T_d", 0.0)
 
     def car(self, theta) -> Vehicle:
-        fields, _, _ = self.split(theta)
-        return self.prior.replace(**fields)
+        fields, _, _, T_d = self.split(theta)
+        car = self.prior.replace(**fields)
+        if "T_d" in self.names:
+            # (a difference step below 0 shifts the steer only: the run has no actuator)
+            car = car.replace(actuator=dataclasses.replace(car.actuator, T_d=max(T_d, 0.0)))
+        return car
 
     def steer(self, theta):
-        _, delta_0, ratio = self.split(theta)
-        return self.log.road_steer(ratio, delta_0)
+        _, delta_0, ratio, T_d = self.split(theta)
+        return self.log.road_steer(ratio, delta_0, T_d)
 
     def run(self, thetas) -> np.ndarray:
         """Outputs (batch, signal, time) at each row of ``thetas``."""
@@ -867,7 +886,10 @@ class _Model:
         return ((out - self.y) / self.sigma[:, None]).ravel()
 
     def steps(self, theta):
-        return np.where(np.array(self.names) == "delta_0", 1e-7, 1e-6 * np.abs(theta))
+        names = np.array(self.names)
+        # T_d: far below a sample, so that the delayed steer stays on one linear piece
+        return np.where(names == "delta_0", 1e-7, np.where(names == "T_d", 1e-6,
+                                                            1e-6 * np.abs(theta)))
 
     def jacobian(self, theta) -> np.ndarray:
         """d(weighted residual)/d(theta) by central differences, in one batch run."""
@@ -918,7 +940,10 @@ def fit_transient(log: DriveLog, vehicle: Vehicle, *, fit=("C1", "C2"),
         Names of :data:`FIT_PARAMETERS` (``"C1,C2"`` as one string too):
         ``C1``, ``C2`` [N/rad], ``I_z`` [kg m^2], ``delta_0`` [rad] (the
         steer at which the car drives straight), ``steering_ratio`` (a
-        steering-wheel log).
+        steering-wheel log), ``T_d`` [s] (the steering system's delay: the
+        wheels follow the logged steer ``T_d`` late, within 0 to
+        :data:`MAX_DELAY`; the identified car carries it in its
+        :class:`~lazyveh_ctrl.actuator.Actuator`).
     steering_ratio : float, optional
         A steering-wheel log's ratio (its start value if fitted; default 16).
     level : float
@@ -1093,7 +1118,7 @@ def variational_sensitivities(log: DriveLog, vehicle: Vehicle, fit=("C1", "C2"),
 
 
 def model_outputs(log: DriveLog, vehicle: Vehicle, *, steering_ratio: float | None = None,
-                  delta_0: float = 0.0) -> dict[str, np.ndarray]:
+                  delta_0: float = 0.0, T_d: float = 0.0) -> dict[str, np.ndarray]:
     """The logged signals (:attr:`DriveLog.measured`) of ``vehicle`` driven through the log.
 
     The fast engine on the log's speed and road-wheel steer
@@ -1103,7 +1128,7 @@ def model_outputs(log: DriveLog, vehicle: Vehicle, *, steering_ratio: float | No
     from .maneuvers import Maneuver
     from .simulation import simulate
 
-    man = Maneuver(log.time, log.v_x, log.road_steer(steering_ratio, delta_0))
+    man = Maneuver(log.time, log.v_x, log.road_steer(steering_ratio, delta_0, T_d))
     names = list(log.measured)
     out = simulate(vehicle, man, timepts=log.time, outputs=names, engine="fast").outputs
     return dict(zip(names, np.atleast_2d(out), strict=True))

@@ -24,7 +24,7 @@ TRUE = CHAPTER.replace(cornering_stiffness_front=55000.0, cornering_stiffness_re
 
 def synthetic_log(car, speeds, *, duration=30.0, dt=0.05, seed=0, r_noise=2e-3,
                   a_y_noise=5e-2, v_y_noise=None, quantum=None, knot=0.5, steer=None,
-                  offset=0.0):
+                  offset=0.0, delay=0.0):
     """A log of ``car`` on the fast engine: speed blocks, a random sine steer, white noise.
 
     The steer is piecewise linear on ``knot`` (a multiple of ``dt``), so that the
@@ -38,7 +38,10 @@ def synthetic_log(car, speeds, *, duration=30.0, dt=0.05, seed=0, r_noise=2e-3,
     dk = (0.03 * np.sin(2 * np.pi * tk / 4.0) + 0.01 * rng.standard_normal(tk.size)
           if steer is None else steer(tk))
     t = np.arange(0.0, duration + dt / 2, dt)
-    resp = simulate(car, Maneuver(tk, vk, dk), timepts=t, outputs=["r", "a_y", "v_y"])
+    man = Maneuver(tk, vk, dk)
+    if delay:  # the wheels follow the logged steer `delay` (a multiple of dt) late
+        man = Maneuver(t, np.interp(t, tk, vk), np.interp(t - delay, tk, dk))
+    resp = simulate(car, man, timepts=t, outputs=["r", "a_y", "v_y"])
     d = np.interp(t, tk, dk) + offset
     if quantum is not None:
         d = np.round(d / quantum) * quantum
@@ -320,3 +323,16 @@ def test_transient_fit_of_a_steering_wheel_log_with_its_ratio():
         lo, hi = fit.interval(name)
         assert lo <= truth <= hi, (name, truth, lo, hi)
     assert fit.determined == (True, True, True)
+
+
+def test_transient_fit_of_the_steering_delay(tmp_path):
+    """A car whose wheels follow the logged steer 0.1 s late (a multiple of the knots)."""
+    log = read_log(synthetic_log(TRUE, [10, 20, 30], seed=10, delay=0.1))
+    fit = identify.fit_transient(log, CHAPTER, fit=("C1", "C2", "T_d"))
+    for name, truth in (("C1", 55000.0), ("C2", 70000.0), ("T_d", 0.1)):
+        lo, hi = fit.interval(name)
+        assert lo <= truth <= hi, (name, truth, lo, hi)
+    assert fit.vehicle.actuator.T_d == fit["T_d"]
+    path = tmp_path / "car.toml"
+    path.write_text(identify.vehicle_toml(fit))
+    assert Vehicle.from_toml(path) == fit.vehicle  # the [actuator] table reads back
