@@ -78,7 +78,7 @@ MAX_ROAD_STEER = 1.0
 MAX_WHEEL_ANGLE = 4 * math.pi
 #: Least peak lateral acceleration v_x r of a log with something to fit [m/s^2].
 MIN_TURN_A_Y = 0.1
-#: |correlation| of two estimates above which the log does not separate them.
+#: Absolute correlation of two estimates above which the log does not separate them.
 CORRELATION_LIMIT = 0.99
 #: Relative standard error above which an estimate counts as not determined.
 RELATIVE_ERROR_LIMIT = 0.25
