@@ -1,6 +1,6 @@
 """
-An OpenDRIVE road: written by scenariogeneration, followed in its right lane
-===========================================================================
+An OpenDRIVE road, followed in its right lane
+=============================================
 
 OpenDRIVE's plan view is made of the toolbox's own pieces. Here the
 ``scenariogeneration`` package writes a road (a line, a spiral into a
