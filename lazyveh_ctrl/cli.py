@@ -1879,8 +1879,13 @@ def _cmd_identify(args):
                                                steering_ratio=ratio, level=args.level)
             if ratio is None and "steering_ratio" in steady.names:
                 ratio = steady["steering_ratio"]
+        fit = args.fit
+        if log.delta is None and args.steering_ratio is None and "steering_ratio" not in fit:
+            # an estimated ratio is the transient fit's start, fitted with the rest: its
+            # error then shows in the stiffnesses' intervals instead of biasing them
+            fit += ",steering_ratio"
         if args.method in ("transient", "both"):
-            transient = identify.fit_transient(log, prior, fit=args.fit, steering_ratio=ratio,
+            transient = identify.fit_transient(log, prior, fit=fit, steering_ratio=ratio,
                                                level=args.level, max_nfev=args.max_nfev)
     except LazyVehError as exc:
         raise exc.named(IDENTIFY_FLAGS) from None
@@ -1929,7 +1934,7 @@ def _register_identify(sub):
                         f"{', '.join(FIT_PARAMETERS)} (default: C1,C2)")
     p.add_argument("--steering-ratio", type=_number, metavar="N",
                    help="steering ratio [-] of a steering_wheel_angle log (default: estimated "
-                        "by the steady fit)")
+                        "by the steady fit, then fitted with the transient fit's parameters)")
     p.add_argument("--qss-fraction", type=_number, default=0.01, metavar="F",
                    help="fraction [-]: a sample is quasi-steady where the prior's transient "
                         "yaw rate is within F of its peak QSS (default: 0.01)")

@@ -336,3 +336,16 @@ def test_transient_fit_of_the_steering_delay(tmp_path):
     path = tmp_path / "car.toml"
     path.write_text(identify.vehicle_toml(fit))
     assert Vehicle.from_toml(path) == fit.vehicle  # the [actuator] table reads back
+
+
+def test_cli_fits_an_estimated_steering_ratio_with_the_stiffnesses(capsys, tmp_path):
+    """At one speed the steady ratio is uncertain: fixed, it would bias C1 by 7 %."""
+    cols = synthetic_log(TRUE, [19.6, 20.0, 20.4], duration=63.0, steer=_steps, seed=1)
+    cols["steering_wheel_angle [rad]"] = 15.0 * cols.pop("delta [rad]")
+    path = _csv(tmp_path / "wheel.csv", cols)
+    assert main(["identify", str(path), "--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert not data["steady"]["estimates"]["steering_ratio"]["determined"]
+    est = data["transient"]["estimates"]
+    for name, truth in (("C1", 55000.0), ("C2", 70000.0), ("steering_ratio", 15.0)):
+        assert est[name]["low"] <= truth <= est[name]["high"], name
