@@ -1884,6 +1884,10 @@ def _cmd_identify(args):
             # an estimated ratio is the transient fit's start, fitted with the rest: its
             # error then shows in the stiffnesses' intervals instead of biasing them
             fit += ",steering_ratio"
+        if steady is not None and "delta_0" not in fit:
+            low, high = steady.interval("delta_0")
+            if not low <= 0.0 <= high:  # an offset the log shows: fitted, not ignored
+                fit += ",delta_0"
         if args.method in ("transient", "both"):
             transient = identify.fit_transient(log, prior, fit=fit, steering_ratio=ratio,
                                                level=args.level, max_nfev=args.max_nfev)
@@ -1931,7 +1935,8 @@ def _register_identify(sub):
                    help="which fit (default: both; the vehicle file is the transient's)")
     p.add_argument("--fit", default="C1,C2", metavar="P,Q,...",
                    help="parameters of the transient fit, comma-separated, of "
-                        f"{', '.join(FIT_PARAMETERS)} (default: C1,C2)")
+                        f"{', '.join(FIT_PARAMETERS)} (default: C1,C2; with --method both "
+                        "also delta_0 where the steady fit's interval excludes 0)")
     p.add_argument("--steering-ratio", type=_number, metavar="N",
                    help="steering ratio [-] of a steering_wheel_angle log (default: estimated "
                         "by the steady fit, then fitted with the transient fit's parameters)")

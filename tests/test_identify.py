@@ -349,3 +349,14 @@ def test_cli_fits_an_estimated_steering_ratio_with_the_stiffnesses(capsys, tmp_p
     est = data["transient"]["estimates"]
     for name, truth in (("C1", 55000.0), ("C2", 70000.0), ("steering_ratio", 15.0)):
         assert est[name]["low"] <= truth <= est[name]["high"], name
+
+
+def test_cli_both_fits_the_steer_offset_the_steady_fit_found(capsys, tmp_path):
+    path = _csv(tmp_path / "offset.csv", synthetic_log(TRUE, [12, 20, 28], duration=63.0,
+                                                       steer=_steps, offset=0.002, seed=3))
+    assert main(["identify", str(path), "--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["steady"]["estimates"]["delta_0"]["low"] > 0
+    est = data["transient"]["estimates"]
+    for name, truth in (("C1", 55000.0), ("C2", 70000.0), ("delta_0", 0.002)):
+        assert est[name]["low"] <= truth <= est[name]["high"], name
