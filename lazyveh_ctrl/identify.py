@@ -989,7 +989,7 @@ def fit_transient(log: DriveLog, vehicle: Vehicle, *, fit=("C1", "C2"),
     x0 = np.clip(model.start(), lo, hi)
     res = least_squares(fun, x0, jac=lambda th: model.jacobian(th), bounds=(lo, hi),
                         x_scale=model.scale(), method="trf", max_nfev=max_nfev,
-                        xtol=1e-10, ftol=1e-12, gtol=1e-10)
+                        xtol=1e-9, ftol=1e-10, gtol=1e-9)
     if res.status <= 0:
         raise IdentificationError(
             f"{log.source}: the transient fit did not converge in {res.nfev} evaluations "

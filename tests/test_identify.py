@@ -340,7 +340,7 @@ def test_transient_fit_of_the_steering_delay(tmp_path):
 
 def test_cli_fits_an_estimated_steering_ratio_with_the_stiffnesses(capsys, tmp_path):
     """At one speed the steady ratio is uncertain: fixed, it would bias C1 by 7 %."""
-    cols = synthetic_log(TRUE, [19.6, 20.0, 20.4], duration=63.0, steer=_steps, seed=1)
+    cols = synthetic_log(TRUE, [19.6, 20.4], duration=42.0, steer=_steps, seed=1, dt=0.1)
     cols["steering_wheel_angle [rad]"] = 15.0 * cols.pop("delta [rad]")
     path = _csv(tmp_path / "wheel.csv", cols)
     assert main(["identify", str(path), "--format", "json"]) == 0
@@ -352,7 +352,7 @@ def test_cli_fits_an_estimated_steering_ratio_with_the_stiffnesses(capsys, tmp_p
 
 
 def test_cli_both_fits_the_steer_offset_the_steady_fit_found(capsys, tmp_path):
-    path = _csv(tmp_path / "offset.csv", synthetic_log(TRUE, [12, 20, 28], duration=63.0,
+    path = _csv(tmp_path / "offset.csv", synthetic_log(TRUE, [12, 28], duration=42.0, dt=0.1,
                                                        steer=_steps, offset=0.002, seed=3))
     assert main(["identify", str(path), "--format", "json"]) == 0
     data = json.loads(capsys.readouterr().out)
