@@ -181,7 +181,7 @@ def pytest_collection_modifyitems(config, items):
     """Tests that share a module- or session-scoped fixture run on one xdist worker.
 
     Each worker process computes such a fixture for itself: spread over two workers,
-    the session's quick report (about 15 CPU-s) or a module's Monte Carlo would be
+    the session's quick report (about 8 CPU-s) or a module's Monte Carlo would be
     computed twice. With ``--dist loadgroup`` (pyproject's addopts) the tests of one
     ``xdist_group`` go to one worker; the others are spread one by one. The report's
     test modules join the quick report's group: their module fixtures and the chapter

@@ -1,8 +1,8 @@
 """Tests for ``lazyveh_ctrl.report`` and ``lazyveh-ctrl reproduce``.
 
-One quick reproduction runs per module (about 10 s), with the layout of each
-figure checked as it is saved, and the table once more on its own;
-everything else runs on stubs. The report of another car is tested in
+The session's one quick reproduction (``quick_report`` in tests/conftest.py, about
+8 CPU-s) runs with the layout of each figure checked as it is saved, and the table
+once more on its own; everything else runs on stubs. The report of another car is tested in
 ``tests/test_report_car.py``.
 
 The printed values come from the report's data file
