@@ -1353,6 +1353,47 @@ def _simulate_scan(tab, p, vx, de, x0, h, keep, out):
     _release(workspaces)
 
 
+def _banded_recursion(maps, de, h, x0):
+    r"""``(v_y, r, psi)`` of one trace from its step maps, as one banded solve and a sum.
+
+    ``maps`` are the rows ``v_y, r, psi`` of the step maps, ``(a0, a1, _,
+    b0, b1)`` each: one map (floats, constant speed) or one per step (arrays
+    of ``n_f - 1``, a varying speed). ``x_(k+1) - A_k x_k = B_k u_k`` for
+    ``x = (v_y, r)`` interleaved is a unit lower-triangular banded system
+    (LAPACK ``dtbtrs``: forward substitution, the sequential recursion's
+    rounding); ``psi_(k+1) = psi_k + c_k (v_y,k, r_k) + e_k u_k`` is summed in
+    that order. ``de`` is (1, n_f), ``h`` the step(s), ``x0`` (1, 5).
+    Returns three (1, n_f) arrays.
+    """
+    (a00, a01, _, b00, b01), (a10, a11, _, b10, b11), (c0, c1, _, e0, e1) = maps
+    n_f = de.shape[1]
+    d, slope = de[0, :-1], np.diff(de[0]) / h
+    ab = np.zeros((4, 2 * n_f))
+    ab[0] = 1.0
+    np.negative(a00, out=ab[2, 0:-2:2])
+    np.negative(a10, out=ab[3, 0:-2:2])
+    np.negative(a01, out=ab[1, 1:-2:2])
+    np.negative(a11, out=ab[2, 1:-2:2])
+    rhs = np.empty((n_f, 2))
+    rhs[0] = x0[0, :2]
+    np.multiply(d, b00, out=rhs[1:, 0])
+    rhs[1:, 0] += slope * b01
+    np.multiply(d, b10, out=rhs[1:, 1])
+    rhs[1:, 1] += slope * b11
+    sol, info = lapack.dtbtrs(ab, rhs.reshape(-1, 1), uplo="L", diag="U", overwrite_b=1)
+    if info != 0:  # pragma: no cover - a unit diagonal cannot be singular
+        raise RuntimeError(f"dtbtrs failed with info={info}")
+    vy, r = sol.reshape(n_f, 2).T
+    psi = np.empty(n_f)
+    psi[0] = x0[0, 4]
+    np.multiply(vy[:-1], c0, out=psi[1:])
+    psi[1:] += r[:-1] * c1
+    psi[1:] += d * e0
+    psi[1:] += slope * e1
+    np.cumsum(psi, out=psi)
+    return np.ascontiguousarray(vy)[None], np.ascontiguousarray(r)[None], psi[None]
+
+
 def _simulate_one(p, vx, de, x0, h, keep, out):
     r"""One trace at constant ``v_x`` on a uniform grid: the step recursion, into ``out``.
 
@@ -1368,31 +1409,7 @@ def _simulate_one(p, vx, de, x0, h, keep, out):
     # the exact step map expm(h L(v_x)) (the constant-speed Magnus step of _step_maps); for
     # one 5x5 generator scipy's expm is several times cheaper than the vectorised Taylor sums
     step = expm(h * _generator(p, vx[:, 0])[0])[:3]  # rows v_y, r, psi
-    (a00, a01, _, b00, b01), (a10, a11, _, b10, b11), (c0, c1, _, e0, e1) = step.tolist()
-    d, slope = de[0, :-1], np.diff(de[0]) / h
-    # L x = rhs with x = (v_y, r) interleaved: x_(k+1) - A x_k = B u_k; band storage
-    ab = np.zeros((4, 2 * n_f))
-    ab[0] = 1.0
-    ab[2, 0:-2:2], ab[3, 0:-2:2], ab[1, 1:-2:2], ab[2, 1:-2:2] = -a00, -a10, -a01, -a11
-    rhs = np.empty((n_f, 2))
-    rhs[0] = x0[0, :2]
-    np.multiply(d, b00, out=rhs[1:, 0])
-    rhs[1:, 0] += slope * b01
-    np.multiply(d, b10, out=rhs[1:, 1])
-    rhs[1:, 1] += slope * b11
-    sol, info = lapack.dtbtrs(ab, rhs.reshape(-1, 1), uplo="L", diag="U", overwrite_b=1)
-    if info != 0:  # pragma: no cover - a unit diagonal cannot be singular
-        raise RuntimeError(f"dtbtrs failed with info={info}")
-    vy, r = sol.reshape(n_f, 2).T
-    # psi_(k+1) = psi_k + c v_y,k + c r_k + e u_k, summed in that order
-    psi = np.empty(n_f)
-    psi[0] = x0[0, 4]
-    np.multiply(vy[:-1], c0, out=psi[1:])
-    psi[1:] += r[:-1] * c1
-    psi[1:] += d * e0
-    psi[1:] += slope * e1
-    np.cumsum(psi, out=psi)
-    vy, r, psi = np.ascontiguousarray(vy)[None], np.ascontiguousarray(r)[None], psi[None]
+    vy, r, psi = _banded_recursion(step.tolist(), de, h, x0)
     full = isinstance(keep, slice)
     big_x, big_y = (out[:, 2], out[:, 3]) if full else np.empty((2, 1, n_f))
     ws = _workspaces(1)
@@ -1421,34 +1438,7 @@ def _simulate_lpv_one(p, vx, de, x0, tf, keep, out):
     big = np.maximum(np.abs(o[0]) + np.abs(o[1]), np.abs(o[2]) + np.abs(o[3])) > 1.0
     if np.any(big):
         _stiff_maps(om, h, big, maps)
-    (a00, a01, _, b00, b01), (a10, a11, _, b10, b11), (c0, c1, _, e0, e1) = maps
-    d, slope = de[0, :-1], np.diff(de[0]) / h
-    # L x = rhs with x = (v_y, r) interleaved: x_(k+1) - A_k x_k = B_k u_k; band storage
-    ab = np.zeros((4, 2 * n_f))
-    ab[0] = 1.0
-    np.negative(a00, out=ab[2, 0:-2:2])
-    np.negative(a10, out=ab[3, 0:-2:2])
-    np.negative(a01, out=ab[1, 1:-2:2])
-    np.negative(a11, out=ab[2, 1:-2:2])
-    rhs = np.empty((n_f, 2))
-    rhs[0] = x0[0, :2]
-    np.multiply(d, b00, out=rhs[1:, 0])
-    rhs[1:, 0] += slope * b01
-    np.multiply(d, b10, out=rhs[1:, 1])
-    rhs[1:, 1] += slope * b11
-    sol, info = lapack.dtbtrs(ab, rhs.reshape(-1, 1), uplo="L", diag="U", overwrite_b=1)
-    if info != 0:  # pragma: no cover - a unit diagonal cannot be singular
-        raise RuntimeError(f"dtbtrs failed with info={info}")
-    vy, r = sol.reshape(n_f, 2).T
-    # psi_(k+1) = psi_k + c_k (v_y,k, r_k) + e_k u_k, summed in that order
-    psi = np.empty(n_f)
-    psi[0] = x0[0, 4]
-    np.multiply(vy[:-1], c0, out=psi[1:])
-    psi[1:] += r[:-1] * c1
-    psi[1:] += d * e0
-    psi[1:] += slope * e1
-    np.cumsum(psi, out=psi)
-    vy, r, psi = np.ascontiguousarray(vy)[None], np.ascontiguousarray(r)[None], psi[None]
+    vy, r, psi = _banded_recursion(maps, de, h, x0)
     full = isinstance(keep, slice)
     big_x, big_y = (out[:, 2], out[:, 3]) if full else np.empty((2, 1, n_f))
     ws = _workspaces(1)
