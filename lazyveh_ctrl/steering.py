@@ -93,6 +93,7 @@ __all__ = [
     "lqr_schedule",
     "path_curvature_tf",
     "actuator_error_model",
+    "anti_windup",
     "path_error_model",
     "preview_time",
     "road_error_system",
@@ -114,6 +115,12 @@ BRYSON = {"e_y": 0.02, "e_y_dot": 0.2, "e_psi": 0.02, "e_psi_dot": 0.2, "delta":
 #: loop (gain crossovers there, and a delay margin below 0 against the exact delay,
 #: :mod:`lazyveh_ctrl.margins`); order 1 crosses over once, at 3.7-6.4 rad/s, 5-40 m/s.
 DESIGN_PADE_ORDER = 1
+#: The anti-windup loop's Bryson steer bound relative to the LQR's (:func:`anti_windup`):
+#: a low-gain LQR (steer weight 10^4 times the LQR's). On the ``lane-change`` road at
+#: 15 m/s with a 5 deg/s rate limit, inverse + LQR's max cross-track error against the
+#: bound: 0.1 -> 7.45 m, 0.032 -> 1.70 m, 0.01 -> 1.61 m, 0.0032 -> 1.83 m (1: none,
+#: 22.3 m; the open-loop inverse law 3.60 m, the static one 1.54 m).
+WINDUP_STEER_BOUND = 0.01
 #: Default scheduling grid of the LQR gains [m/s].
 SCHEDULE_V_X = tuple(float(v) for v in np.arange(4.0, 42.0, 2.0))
 
@@ -889,6 +896,50 @@ def lqr_gain(vehicle: Vehicle, v_x, *, bryson: dict | None = None,
     m = model.nstates - q.shape[0]
     k, _, _ = ct.lqr(model, np.pad(q, ((0, m), (0, m))), r)
     return np.asarray(k, dtype=float)
+
+
+def anti_windup(vehicle: Vehicle, v_x, gain, *, bryson: dict | None = None):
+    r"""The model-recovery anti-windup of an LQR on a limited actuator (Zaccarian and Teel).
+
+    A limited actuator (a steer lock, a rate limit) delivers :math:`\delta \ne
+    \delta_{cmd}`; a static feedback that keeps steering on the path errors
+    this caused winds its command far past what the wheel reaches (the
+    ``lane-change`` road at 15 m/s with a 5 deg/s rate limit: 855 deg, and
+    the car leaves the road). The compensator is a copy of the path-error
+    model (:func:`path_error_model`) driven by what the limits took,
+    :math:`\dot x_w = A_e x_w + B_e(\delta - \delta_{cmd}) - B_e K_{aw} x_w`:
+    the LQR steers on :math:`e - x_w` (the errors of the loop the limits would
+    not have touched) and the low-gain :math:`K_{aw}` brings :math:`x_w` back,
+    :math:`\delta_{cmd} = \delta_{ff} - K(e - x_w) - K_{aw} x_w`. Off the
+    limits :math:`x_w = 0` and the law is the LQR's, to the bit.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model.
+    v_x : float
+        Speed [m/s].
+    gain : array_like, shape (4,)
+        The LQR gain :math:`K` on :data:`ERROR_STATES`.
+    bryson : dict, optional
+        The LQR's Bryson bounds (:func:`lqr_gain`); :math:`K_{aw}` is the LQR
+        of the same :math:`Q` with the steer bound scaled by
+        :data:`WINDUP_STEER_BOUND` (a low-gain design: the slower the
+        compensator's loop, the less it asks of the saturated actuator).
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(A_e - B_e K_aw, B_e, K_aw - K)``, shapes (4, 4), (4,), (4,): the
+        ``windup`` of :func:`lazyveh_ctrl.core.closedloop.actuator_stages`.
+    """
+    lim = check_bryson(bryson)
+    lim["delta"] = lim["delta"] * WINDUP_STEER_BOUND
+    q, r = _weights(lim)
+    err = path_error_model(vehicle, v_x)
+    k_aw = np.asarray(ct.lqr(err, q, r)[0], dtype=float)[0]
+    b = np.asarray(err.B[:, 0], dtype=float)
+    return err.A - np.outer(b, k_aw), b, k_aw - np.asarray(gain, dtype=float)[:4]
 
 
 @dataclasses.dataclass(frozen=True)

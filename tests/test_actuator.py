@@ -277,7 +277,8 @@ def test_steer_max_bounds_the_simulated_steer_unless_no_actuator_limits(capsys):
     assert main(argv) == 0
     limited = json.loads(capsys.readouterr().out)
     assert limited["actuator_limits"] == "enforced"
-    assert math.degrees(limited["max_delta"]) == pytest.approx(30.0, abs=1e-9)
+    # the lock bounds the wheel (the anti-windup keeps the LQR's command off it: 23.2 deg)
+    assert math.degrees(limited["max_delta"]) <= 30.0 + 1e-9
     assert limited["actuator"]["delta_max"] == pytest.approx(math.radians(30.0))
     # a run inside the limits is the ideal actuator's, bit for bit
     road = roads.Road.from_preset("lane-change")
@@ -378,3 +379,48 @@ def test_a_loop_the_delay_destabilises_diverges_with_the_time_and_the_bound(caps
     code = main(["follow", "--road", "chapter-road-2", "--vx", "22", "--law", "inverse",
                  "--feedback", "lqr", "--delay", "0.2", "--lag", "0.1", "--ignore-actuator"])
     assert code == 3 and "diverged at t = 6.1 s" in capsys.readouterr().out
+
+
+# --- the LQR's anti-windup on a limited actuator (issue 20 leftovers, helper loop) ---
+
+def _lane_change_limited(plant=None, act=None, feedback="lqr", road=None):
+    road = road or roads.Road.from_preset("lane-change")
+    act = act or Actuator(delta_max=math.radians(30.0), delta_rate_max=math.radians(5.0))
+    return follow_road(CAR, road, 15.0, law="inverse", feedback=feedback, actuator=act,
+                       check=False, plant=plant)
+
+
+def test_the_anti_windup_keeps_the_limited_lqr_on_the_lane_change(monkeypatch):
+    """On the lane change at 15 m/s with a 5 deg/s rate limit the LQR wound its command up
+    to 855 deg and left the road (22.3 m); with the model-recovery anti-windup it does at
+    least as well as the open-loop law, its command inside the lock."""
+    lqr = _lane_change_limited()
+    open_loop = _lane_change_limited(feedback=None)
+    assert lqr.time_at_delta_rate_max > 0.25  # the limit binds (31.8 %)
+    # measured 1.61 m against the open loop's 3.60 m (and the static law's 1.54 m)
+    assert lqr.max_cross_track_error <= open_loop.max_cross_track_error
+    assert not lqr.left_road()
+    assert lqr.max_delta_cmd <= math.radians(30.0)  # 5.5 deg
+    # without it (the compensator's gain the LQR's own: x_w drops out of the law)
+    monkeypatch.setattr(steering, "WINDUP_STEER_BOUND", 1.0)
+    wound = _lane_change_limited()
+    assert wound.left_road() and wound.max_delta_cmd > math.radians(300.0)
+
+
+def test_the_anti_windup_runs_a_batch_as_each_car_alone_and_is_silent_off_the_limits(
+        monkeypatch):
+    half = HALF_LANE_CHANGE
+    both = _lane_change_limited(plant=[CAR, WORN], road=half)
+    for i, car in enumerate((CAR, WORN)):
+        alone = _lane_change_limited(plant=car, road=half)
+        assert alone.time_at_delta_rate_max > 0.25
+        assert np.array_equal(both.delta_cmd[i], np.ravel(alone.delta_cmd))
+        assert np.array_equal(both.response.states[:, i], np.squeeze(alone.response.states))
+    # limits the run never reaches: the compensator's states stay 0 and the run is the
+    # one without it, bit for bit
+    wide = Actuator(delta_max=1.0, delta_rate_max=10.0)
+    quiet = _lane_change_limited(act=wide, road=half)
+    monkeypatch.setattr(steering, "anti_windup", lambda *a, **k: None)
+    plain_run = _lane_change_limited(act=wide, road=half)
+    assert np.array_equal(quiet.delta_cmd, plain_run.delta_cmd)
+    assert np.array_equal(quiet.response.states, plain_run.response.states)

@@ -541,6 +541,9 @@ class ActuatorStages:
     feedforward : ndarray, shape (n_f,) or None
         The feed-forward steer at the stages [rad], with ``model`` (the
         command minus it is the feedback steer).
+    windup : tuple of ndarray or None
+        ``(A_w, B_w, K_w)``: the anti-windup compensator of the limits
+        (:func:`actuator_stages`' ``windup``); None: none.
     """
 
     T_d: float
@@ -553,24 +556,28 @@ class ActuatorStages:
     rate_steps: list | None
     model: tuple | None
     feedforward: np.ndarray | None
+    windup: tuple | None = None
 
     @property
     def extra_states(self) -> int:
-        """States the actuator adds to the kernel's seven: the lag, then the model's."""
-        return (self.tau_s > 0) + (0 if self.model is None else len(self.model[1]))
+        """States the actuator adds to the kernel's seven: the lag, the model's, the windup's."""
+        return ((self.tau_s > 0) + (0 if self.model is None else len(self.model[1]))
+                + (0 if self.windup is None else len(self.windup[1])))
 
     def fastest_rate(self) -> float:
-        """The fastest rate of the lag and the model's closed loop [1/s] (0: none)."""
+        """The fastest rate of the lag, the model's and the anti-windup's loops [1/s] (0: none)."""
         rate = 1.0 / self.tau_s if self.tau_s > 0 else 0.0
         if self.model is not None:
             a, b, k = self.model
             rate = max(rate, float(np.max(np.abs(np.linalg.eigvals(a - np.outer(b, k))))))
+        if self.windup is not None:
+            rate = max(rate, float(np.max(np.abs(np.linalg.eigvals(self.windup[0])))))
         return rate
 
 
 def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 0.0,
                     delta_max=None, delta_rate_max=None, model=None,
-                    delta_ff=None, before=None) -> ActuatorStages:
+                    delta_ff=None, before=None, windup=None) -> ActuatorStages:
     r"""The steering actuator of a closed-loop run on its stage grid.
 
     Parameters
@@ -592,6 +599,17 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
         ``before(times)``: the command at times < 0 [s] -> [rad], what the
         delay reads before the run (the car drove up to it under the law);
         default the first command, held.
+    windup : (array_like, array_like, array_like), optional
+        ``(A_w, B_w, K_w)``, shapes (4, 4), (4,), (4,): the model-recovery
+        anti-windup of the limits (Zaccarian and Teel), for an actuator
+        without delay and lag and a feedback on the path errors alone. Its
+        states :math:`x_w` (:data:`ERROR_STATES`' units) follow :math:`\dot x_w
+        = A_w x_w + B_w (\delta - \delta_{cmd})`, driven by what the limits
+        took from the command (0, to the bit, where they do not bind), and the
+        law adds :math:`-K_w x_w`: with :math:`A_w = A_e - B_e K_{aw}`,
+        :math:`K_w = K_{aw} - K`, the feedback :math:`K` sees :math:`e - x_w`,
+        the path errors the unlimited loop would have had, and
+        :math:`K_{aw}` steers the difference back (:func:`anti_windup`).
 
     Returns
     -------
@@ -601,7 +619,8 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
     ------
     ManeuverError
         A step longer than the delay (the delayed command would be read
-        from the step being taken), or ``model`` without ``delta_ff``.
+        from the step being taken), ``model`` without ``delta_ff``, or
+        ``windup`` with a delay, a lag or ``model``.
 
     Notes
     -----
@@ -666,10 +685,15 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
         j = np.arange(tf.size)
         start = tf[np.maximum((j - 1) // 2, 0) * 2]
         rate_steps = (float(delta_rate_max) * (tf - start)).tolist()
+    if windup is not None:
+        if T_d > 0 or tau_s > 0 or model is not None:
+            raise ManeuverError("the anti-windup compensator takes an actuator without delay "
+                                "and lag and a feedback on the path errors alone")
+        windup = tuple(np.asarray(q, dtype=float) for q in windup)
     return ActuatorStages(float(T_d), float(tau_s),
                           None if delta_max is None else float(delta_max),
                           None if delta_rate_max is None else float(delta_rate_max),
-                          read, history, rest, rate_steps, model, ff)
+                          read, history, rest, rate_steps, model, ff, windup)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -1151,6 +1175,11 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         if act.model is not None:
             ma, mb, mk = (q.tolist() for q in act.model)
             ffs = act.feedforward.tolist()
+        wind = act.windup
+        if wind is not None:
+            m_rows -= len(wind[1])
+            wa, wb, wk = (q.tolist() for q in wind)
+            w_row = 7 + lag + m_rows
         if act.read is not None:
             r_i0, r_w0, r_i1, r_w1, r_pre = act.read
             size = act.history
@@ -1158,7 +1187,12 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
 
     def actuate(z, d, j, slot, out):
         # the command d through the controller's model, the delay, the lock and the lag:
-        # the wheel steer and the command (the model's and the lag's derivatives into out)
+        # the wheel steer and the command (the model's, the lag's and the anti-windup's
+        # derivatives into out)
+        if wind is not None:
+            xw = z[w_row:w_row + 4]
+            for i in range(4):
+                d = d - xw[i] * wk[i]
         if act.model is not None:
             xm = z[7 + lag:]
             for i in range(m_rows):
@@ -1180,7 +1214,11 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         else:
             u = d
         if dmax is not None:
-            u = np.clip(u, -dmax, dmax) if batch else min(max(u, -dmax), dmax)
+            ul = np.clip(u, -dmax, dmax) if batch else min(max(u, -dmax), dmax)
+            short = ul - u  # what the lock took (0.0 where it does not bind)
+            u = ul
+        else:
+            short = 0.0
         if lag:
             wheel = z[lag_row]
             rate = (u - wheel) * itau
@@ -1193,13 +1231,21 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
                 wheel = u
             else:
                 lim = steps[j]
-                move = u - start[0]
-                move = np.clip(move, -lim, lim) if batch else min(max(move, -lim), lim)
+                want = u - start[0]
+                move = np.clip(want, -lim, lim) if batch else min(max(want, -lim), lim)
+                short = short + (move - want)  # and the rate limit
                 wheel = start[0] + move
             if slot == 0:
                 start[0] = wheel
         else:
             wheel = u
+        if wind is not None:
+            # x_w' = A_w x_w + B_w (delta - delta_cmd): 0 to the bit off the limits
+            for i in range(4):
+                acc = short * wb[i]
+                for q in range(4):
+                    acc = acc + xw[q] * wa[i][q]
+                out[w_row + i] = acc
         return wheel, cmd
 
     def rhs(z, j, slot):

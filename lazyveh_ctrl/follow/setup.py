@@ -376,10 +376,14 @@ def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOption
         substeps = closedloop.stable_substeps(_all_params(vehicle, plant), v, k_e, t,
                                               int(opts.substeps), actuator=probe)
         if staged:
+            windup = None
+            if (k_e is not None and model is None and not act.linear and act.T_d == 0
+                    and act.tau_s == 0):
+                windup = steering.anti_windup(vehicle, v, k_e, bryson=design.bryson)
             stages = closedloop.actuator_stages(
                 t, substeps, T_d=act.T_d, tau_s=act.tau_s, delta_max=act.delta_max,
                 delta_rate_max=act.delta_rate_max, model=model, delta_ff=ff.delta,
-                before=ff.command_before)
+                before=ff.command_before, windup=windup)
         kernel = closedloop.closed_loop_setup(
             road.pieces, v, t, ff.delta, k_e, eref, delta_of_s=delta_of_s,
             substeps=substeps, actuator=stages)
