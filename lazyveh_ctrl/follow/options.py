@@ -34,8 +34,10 @@ class FollowOptions:
     law : {'static', 'preview', 'inverse'}
         Feed-forward law (:mod:`lazyveh_ctrl.steering`); ``'static'`` is the
         chapter's :math:`\delta = \kappa(s)/S_\kappa(v_x)`, eq. (1.40).
-    feedback : {None, 'lqr'}
-        Add gain-scheduled LQR feedback on the path errors.
+    feedback : {None, 'lqr', 'mpc'}
+        Add gain-scheduled LQR feedback on the path errors, or the constrained
+        MPC of :mod:`lazyveh_ctrl.mpc` (one linear plant at a constant speed, on
+        the MPC's own discrete-time loop; ``engine='fast'`` only).
     engine : {'fast', 'control', 'scipy'}
         Open loop: the engine of :func:`lazyveh_ctrl.simulate`. Closed loop
         (``feedback='lqr'`` or ``s_source='projection'``): ``'fast'`` is the
@@ -95,6 +97,9 @@ class FollowOptions:
         (:func:`lazyveh_ctrl.steering.feedforward`,
         :func:`lazyveh_ctrl.steering.lqr_schedule`); False: the laws of the
         ideal actuator.
+    mpc : MPCOptions or None
+        Settings of ``feedback='mpc'`` (:class:`lazyveh_ctrl.mpc.MPCOptions`;
+        None: its defaults).
     actuator_limits : bool
         The steer limits of ``limits`` (``delta_max``, ``delta_rate_max``) also
         bound the simulated actuator (the tighter of them and its own), not
@@ -138,10 +143,16 @@ class FollowOptions:
     actuator: Actuator | None = None
     compensate: bool = True
     actuator_limits: bool = True
+    mpc: object = None
 
     def __post_init__(self):
         check_option("law", self.law, LAWS)
-        check_option("feedback", self.feedback, FEEDBACKS)
+        check_option("feedback", self.feedback, FEEDBACKS + ("mpc",))
+        if self.mpc is not None:
+            check_option("feedback with mpc options", self.feedback, ("mpc",))
+        if self.feedback == "mpc":
+            check_option("engine with feedback 'mpc'", self.engine, ("fast",))
+            check_option("s_source with feedback 'mpc'", self.s_source, ("time",))
         check_option("engine", self.engine, ENGINES)
         check_option("lag", self.lag, steering.LAGS)
         check_option("s_source", self.s_source, S_SOURCES)
@@ -214,7 +225,7 @@ def follow_options(options: FollowOptions | None = None, **overrides) -> FollowO
     **overrides
         Fields of :class:`FollowOptions` (``law, feedback, engine, check, dt,
         lag, s_source, initial_heading, design, bryson, limits, substeps,
-        solve_ivp_kwargs, squeeze, actuator, compensate, actuator_limits``) and,
+        solve_ivp_kwargs, squeeze, actuator, compensate, actuator_limits, mpc``) and,
         for the fields of its ``limits``,
         ``a_y_max, delta_max, delta_rate_max`` (:data:`LIMIT_KEYWORDS`,
         [m/s^2, rad, rad/s]).

@@ -148,6 +148,9 @@ class FollowResult:
         reached one and ran with them in the actuator), ``'not reached'``,
         ``'off'`` (``options.actuator_limits`` False), or ``'reached, not
         enforced: ...'`` with the reason.
+    mpc : MPCReport or None
+        ``feedback='mpc'``: solve times, iterations, fallbacks and slack
+        (:class:`lazyveh_ctrl.mpc.MPCReport`).
     """
 
     response: ct.TimeResponseData
@@ -163,6 +166,7 @@ class FollowResult:
     profile: SpeedProfile | None = None
     actuator: Actuator | None = None
     actuator_limits: str = "not reached"
+    mpc: object = None
 
     # settings
     @property

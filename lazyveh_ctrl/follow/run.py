@@ -183,7 +183,7 @@ def follow_road(vehicle: Vehicle, road, v_x, *, plant: Vehicle | Sequence[Vehicl
     **overrides
         Options as keywords: the fields of :class:`FollowOptions` (``law``,
         ``feedback``, ``engine``, ``check``, ``dt``, ``lag``, ``s_source``,
-        ``initial_heading``, ``design``, ``bryson``, ``limits``,
+        ``initial_heading``, ``design``, ``bryson``, ``limits``, ``mpc``,
         ``substeps``, ``solve_ivp_kwargs``, ``squeeze``) and ``a_y_max``,
         ``delta_max``, ``delta_rate_max`` [m/s^2, rad, rad/s] for the fields
         of its ``limits`` (``a_y_max`` by default the plant's tire's:
@@ -219,4 +219,8 @@ def follow_road(vehicle: Vehicle, road, v_x, *, plant: Vehicle | Sequence[Vehicl
     (True, False)
     """
     opts = follow_options(options, **overrides)
+    if opts.feedback == "mpc":  # its own discrete-time loop (the kernel hosts no optimiser)
+        from ..mpc import follow_mpc
+
+        return follow_mpc(vehicle, road, v_x, opts, plant)
     return run_follow(prepare_follow(vehicle, road, v_x, opts, plant), plant)

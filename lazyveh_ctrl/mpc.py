@@ -1,0 +1,641 @@
+r"""Constrained model-predictive steering on the path-error model, solved by OSQP.
+
+:func:`follow_mpc` (``follow_road(..., feedback="mpc", mpc=MPCOptions(...))``)
+drives one linear plant along a road at a constant speed with a linear MPC
+around the chosen feed-forward (static, preview or inverse, Sect. 1.3.4):
+the MPC only corrects the small error the lazy feed-forward leaves.
+
+The prediction model, at the MPC step :math:`\Delta t`: the path-error model
+of :func:`lazyveh_ctrl.steering.path_error_model` (Rajamani's eq. (2.45) from
+eq. (1.14)), driven by the wheel steer; the wheel follows the command
+through the actuator's first-order lag :math:`\tau_s` (a state) and its delay
+:math:`T_d` (an integer number of steps: a shift register of past rates,
+exact on the grid). The decision variable is the command's *rate*
+:math:`w_k`, held over a step, so the command is piecewise linear: its
+angle at the samples and its rate are hard bounds that hold at every
+instant, and the model is the exact discretisation (matrix exponential) of
+that hold. Every variable is the deviation from the feed-forward's nominal
+response (:meth:`lazyveh_ctrl.steering.FeedForward.error_reference`), so at a
+constant speed the model is time-invariant and only the bounds change from
+step to step.
+
+The QP over :math:`z = (x_0..x_N, w_0..w_{N-1}, s^{lane}_1..s^{lane}_N,
+s^{a_y}_1..s^{a_y}_N)`:
+
+.. math::
+
+    \min \tfrac12\sum_{k<N} (x_k^T Q x_k + r_w w_k^2) + \tfrac12 x_N^T P x_N
+    + \sum_k (\tfrac12\rho_2 s_k^2 + \rho_1 s_k)
+
+with :math:`P` the DARE solution of :math:`(A_d, B_d, Q, r_w)` (so without
+active constraints the first move is the discrete LQR's), subject to the
+dynamics, :math:`|\delta_{cmd}| \le \delta_{max}`, :math:`|\dot\delta_{cmd}|
+\le \dot\delta_{max}` (hard), and :math:`|e_y| \le e_{max} + s^{lane}`,
+:math:`|a_y| \le a_{y,max} + s^{a_y}` (soft; :math:`a_y = \dot v_y + v_x r`
+of eq. (1.14), linear in the state). OSQP solves it; the problem is set up
+once and each step only ``update(l=..., u=...)`` and a warm start from the
+shifted previous solution. A step OSQP does not solve falls back to the
+shifted previous plan, and the :class:`MPCReport` counts it.
+
+The plant runs in a discrete-time loop at the MPC's step (the fast
+closed-loop kernel of :mod:`lazyveh_ctrl.core.closedloop` cannot host an
+optimiser): RK4 on eq. (1.14) and the pose kinematics of the reference
+frame, with the actuator's lag and delay, between the MPC's samples.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Mapping
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+
+from . import steering
+from .actuator import Actuator
+from .core.model import state_matrices
+from .errors import OptionError, check_positive
+from .vehicle import Vehicle
+
+__all__ = ["MAX_HORIZON", "MPCController", "MPCOptions", "MPCReport", "WEIGHT_KEYS",
+           "follow_mpc", "prediction_model"]
+
+#: Largest horizon [steps] :class:`MPCOptions` accepts (the QP grows linearly in it).
+MAX_HORIZON = 500
+#: Keys of ``MPCOptions.weights``: Bryson's-rule bounds, :data:`lazyveh_ctrl.steering.BRYSON`
+#: and ``delta_rate`` [rad/s] for the command's rate.
+WEIGHT_KEYS = tuple(steering.BRYSON) + ("delta_rate",)
+_WEIGHT_UNITS = {"e_y": "m", "e_y_dot": "m/s", "e_psi": "rad", "e_psi_dot": "rad/s",
+                 "delta": "rad", "delta_rate": "rad/s"}
+#: Default Bryson bound on the command's rate [rad/s]: large, so the rate is nearly free
+#: in the cost and the LQR's weights dominate.
+DELTA_RATE_BOUND = 1.0
+#: Slack below which a soft constraint counts as held [m or m/s^2].
+SLACK_TOL = 1e-6
+
+
+@dataclasses.dataclass(frozen=True)
+class MPCOptions:
+    r"""Settings of the constrained MPC (:func:`follow_mpc`).
+
+    Attributes
+    ----------
+    horizon : int
+        Prediction horizon :math:`N` [steps], 1 to :data:`MAX_HORIZON`.
+    dt : float
+        MPC step :math:`\Delta t` [s], finite and > 0; the run's output grid.
+        An actuator delay must be a whole number of steps.
+    weights : dict or None
+        Bryson's-rule bounds overriding :data:`lazyveh_ctrl.steering.BRYSON`
+        (``e_y`` [m], ``e_y_dot`` [m/s], ``e_psi`` [rad], ``e_psi_dot``
+        [rad/s], ``delta`` [rad], on the command) and ``delta_rate`` [rad/s]
+        (default :data:`DELTA_RATE_BOUND`): :math:`Q = \mathrm{diag}(1/b^2)`,
+        :math:`r_w = 1/b_{rate}^2`.
+    lane_half_width : float
+        Soft bound on :math:`|e_y|` [m].
+    a_y_max : float or None
+        Soft bound on the model's :math:`|a_y|` [m/s^2]; None: the run's
+        ``limits.a_y_max`` or the plant tire's (:func:`lazyveh_ctrl.feasibility.a_y_limit`).
+    slack_weight : float
+        :math:`\rho_2` (quadratic) and :math:`\rho_1 = \rho_2/10` (linear)
+        penalty on the slacks, > 0.
+    eps : float
+        OSQP's ``eps_abs`` and ``eps_rel``, > 0.
+    max_iter : int
+        OSQP's iteration limit per step, >= 1.
+    polish : bool
+        OSQP's solution polishing.
+
+    Raises
+    ------
+    OptionError
+        A horizon out of range, a dt, bound or weight that is not finite
+        and > 0, an unknown weight key.
+
+    Examples
+    --------
+    >>> MPCOptions(horizon=20, dt=0.05).horizon
+    20
+    >>> MPCOptions(horizon=0)
+    Traceback (most recent call last):
+    ...
+    lazyveh_ctrl.errors.OptionError: horizon must be an integer 1 to 500 MPC steps, got 0
+    """
+
+    horizon: int = 50
+    dt: float = 0.05
+    weights: Mapping | None = None
+    lane_half_width: float = 2.0
+    a_y_max: float | None = None
+    slack_weight: float = 1e4
+    eps: float = 1e-5
+    max_iter: int = 4000
+    polish: bool = True
+
+    def __post_init__(self):
+        n = self.horizon
+        if (isinstance(n, bool) or not isinstance(n, int | np.integer)
+                or not 1 <= n <= MAX_HORIZON):
+            raise OptionError(f"horizon must be an integer 1 to {MAX_HORIZON} MPC steps, "
+                              f"got {n!r}", argument="horizon")
+        object.__setattr__(self, "dt", check_positive("mpc dt", self.dt, "s", OptionError))
+        for name in ("lane_half_width", "slack_weight", "eps"):
+            object.__setattr__(self, name, check_positive(
+                f"mpc {name}", getattr(self, name), "m" if name == "lane_half_width" else "",
+                OptionError))
+        if self.a_y_max is not None:
+            object.__setattr__(self, "a_y_max", check_positive(
+                "mpc a_y_max", self.a_y_max, "m/s^2", OptionError))
+        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) \
+                or self.max_iter < 1:
+            raise OptionError(f"max_iter must be an integer >= 1 (OSQP), got {self.max_iter!r}",
+                              argument="max_iter")
+        if not isinstance(self.polish, bool):
+            raise TypeError(f"mpc polish must be a bool, got {self.polish!r}")
+        object.__setattr__(self, "weights", self.bounds())
+
+    def bounds(self) -> dict:
+        """The six Bryson bounds: ``steering.BRYSON``, ``delta_rate``, ``weights``."""
+        out = dict(steering.BRYSON, delta_rate=DELTA_RATE_BOUND)
+        if self.weights is None:
+            return out
+        if not isinstance(self.weights, Mapping):
+            raise TypeError(f"mpc weights must be a dict, got {type(self.weights).__name__}")
+        for key, val in self.weights.items():
+            if key not in WEIGHT_KEYS:
+                raise OptionError(f"weights key must be one of {', '.join(WEIGHT_KEYS)}; "
+                                  f"got {key!r}", argument="weights")
+            ok = not isinstance(val, bool) and isinstance(val, int | float | np.number)
+            if not (ok and math.isfinite(val) and val > 0):
+                raise OptionError(f"weights[{key!r}] (a Bryson bound) must be finite and "
+                                  f"> 0 {_WEIGHT_UNITS[key]}, got {val!r}", argument="weights")
+            out[key] = float(val)
+        return out
+
+
+@dataclasses.dataclass(frozen=True)
+class PredictionModel:
+    r"""The MPC's discrete model (deviations from the feed-forward): see :func:`prediction_model`.
+
+    Attributes
+    ----------
+    A, B : ndarray
+        :math:`x_{k+1} = A x_k + B w_k`.
+    Q : ndarray
+        State weight.
+    r_w : float
+        Rate weight.
+    states : list of str
+        ``e_y, e_y_dot, e_psi, e_psi_dot`` then ``wheel`` (a lag), ``cmd_delayed``, and
+        with a delay ``rate[1]..rate[d]`` (the past rates, last first).
+    cmd_row : ndarray
+        The command as a function of the state: the delayed command plus
+        :math:`\Delta t` times the rates since.
+    i_wheel, i_delayed : int
+        Indices of the wheel steer and the delayed command.
+    delay_steps : int
+        :math:`T_d/\Delta t`.
+    a_y_row : ndarray
+        :math:`a_y` deviation per state [m/s^2 per unit].
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    Q: np.ndarray
+    r_w: float
+    states: list
+    cmd_row: np.ndarray
+    i_wheel: int
+    i_delayed: int
+    delay_steps: int
+    a_y_row: np.ndarray
+
+
+def _delay_steps(actuator: Actuator | None, dt: float) -> int:
+    t_d = 0.0 if actuator is None else actuator.T_d
+    d = round(t_d / dt)
+    if abs(d * dt - t_d) > 1e-9 * max(1.0, t_d):
+        raise OptionError(f"mpc dt = {dt:g} s must divide the actuator's delay T_d = "
+                          f"{t_d:g} s (the delay is a whole number of MPC steps)",
+                          argument="mpc dt")
+    return int(d)
+
+
+def prediction_model(vehicle: Vehicle, v_x: float, options: MPCOptions,
+                     actuator: Actuator | None = None) -> PredictionModel:
+    r"""The MPC's discrete model at one speed: path errors, actuator, the command's rate.
+
+    Continuous states :math:`(e, \delta_w, c_d)`: the path errors of
+    :func:`lazyveh_ctrl.steering.path_error_model` driven by the wheel
+    steer :math:`\delta_w`, the lag :math:`\dot\delta_w = (c_d -
+    \delta_w)/\tau_s` (absent when :math:`\tau_s = 0`: then :math:`\delta_w =
+    c_d`), the delayed command :math:`\dot c_d = w_{k-d}`, discretised exactly
+    (matrix exponential) for a rate held over the step. With a delay of
+    :math:`d` steps the command :math:`c` and the past rates follow as a shift
+    register.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model.
+    v_x : float
+        Speed [m/s].
+    options : MPCOptions
+    actuator : Actuator, optional
+        Its delay and lag (its limits are the run's bounds, not the model).
+
+    Returns
+    -------
+    PredictionModel
+    """
+    dt = options.dt
+    d = _delay_steps(actuator, dt)
+    tau = 0.0 if actuator is None else actuator.tau_s
+    err = steering.path_error_model(vehicle, v_x)
+    lag = tau > 0
+    nc = 4 + lag + 1
+    ac = np.zeros((nc, nc))
+    ac[:4, :4] = err.A
+    i_wheel, i_del = (4, 5) if lag else (4, 4)
+    ac[:4, i_wheel] += err.B[:, 0]
+    if lag:
+        ac[4, 4], ac[4, 5] = -1.0 / tau, 1.0 / tau
+    bc = np.zeros(nc)
+    bc[i_del] = 1.0
+    big = np.zeros((nc + 1, nc + 1))
+    big[:nc, :nc], big[:nc, nc] = ac, bc
+    phi = scipy.linalg.expm(big * dt)
+    ad_c, bd_c = phi[:nc, :nc], phi[:nc, nc]
+    states = list(steering.ERROR_STATES) + (["wheel"] if lag else []) + ["cmd_delayed"]
+    a, b = np.zeros((nc + d, nc + d)), np.zeros(nc + d)
+    a[:nc, :nc] = ad_c
+    cmd_row = np.zeros(nc + d)
+    cmd_row[i_del] = 1.0
+    if d == 0:
+        b[:nc] = bd_c
+    else:  # the command is the delayed one plus the d rates since: no state of its own
+        a[:nc, nc + d - 1] = bd_c  # the rate d steps ago drives the delayed command
+        b[nc] = 1.0
+        for j in range(1, d):
+            a[nc + j, nc + j - 1] = 1.0
+        cmd_row[nc:] = dt
+        states += [f"rate[{j}]" for j in range(1, d + 1)]
+    lim = options.weights
+    q = np.zeros((a.shape[0],) * 2)
+    q[:4, :4] = np.diag([1.0 / lim[k] ** 2 for k in steering.ERROR_STATES])
+    q += np.outer(cmd_row, cmd_row) / lim["delta"] ** 2
+    mat_a, mat_b = state_matrices(vehicle.params, v_x)
+    row = np.zeros(a.shape[0])  # a_y = A00 v_y + (A01 + v_x) r + B0 delta_w, eq. (1.14)
+    row[1], row[2], row[3] = mat_a[0, 0], -mat_a[0, 0] * v_x, mat_a[0, 1] + v_x
+    row[i_wheel] += mat_b[0]
+    return PredictionModel(A=a, B=b.reshape(-1, 1), Q=q, r_w=1.0 / lim["delta_rate"] ** 2,
+                           states=states, cmd_row=cmd_row, i_wheel=i_wheel, i_delayed=i_del,
+                           delay_steps=d, a_y_row=row)
+
+
+@dataclasses.dataclass(frozen=True)
+class MPCReport:
+    """What the MPC did in a run: solve times, iterations, fallbacks, slack used.
+
+    Attributes
+    ----------
+    solve_times : ndarray
+        Wall time of each step's update, warm start and solve [s].
+    iterations : ndarray
+        OSQP's iterations per step.
+    fallbacks : list of tuple
+        ``(t [s], status)`` of each step OSQP did not solve: the shifted previous
+        plan was applied.
+    slack : list of tuple
+        ``(t [s], constraint, largest slack)`` of each step whose plan
+        slackened a soft bound (``'lane'`` [m], ``'a_y'`` [m/s^2]) by more than
+        :data:`SLACK_TOL`.
+    """
+
+    solve_times: np.ndarray
+    iterations: np.ndarray
+    fallbacks: list
+    slack: list
+
+    @property
+    def median(self) -> float:
+        """Median solve time [s]."""
+        return float(np.median(self.solve_times))
+
+    @property
+    def p99(self) -> float:
+        """99th percentile solve time [s]."""
+        return float(np.percentile(self.solve_times, 99))
+
+    @property
+    def max(self) -> float:
+        """Largest solve time [s]."""
+        return float(np.max(self.solve_times))
+
+    def summary(self) -> str:
+        """One line: solve times, iterations, fallbacks and slack."""
+        return (f"{self.solve_times.size} MPC steps: solve median {self.median * 1e3:.3g} ms, "
+                f"p99 {self.p99 * 1e3:.3g} ms, max {self.max * 1e3:.3g} ms; iterations "
+                f"median {np.median(self.iterations):.0f}, max {int(self.iterations.max())}; "
+                f"{len(self.fallbacks)} not converged (shifted previous plan applied); "
+                f"{len(self.slack)} with slack")
+
+    def __repr__(self) -> str:
+        return f"MPCReport({self.summary()})"
+
+
+class MPCController:
+    """The QP of the MPC, set up once in OSQP and updated in place each step.
+
+    Parameters
+    ----------
+    model : PredictionModel
+    options : MPCOptions
+    delta_max, delta_rate_max : float
+        Hard bounds on the command [rad] and its rate [rad/s] (inf: none).
+    a_y_max : float
+        Soft bound on the model's :math:`|a_y|` [m/s^2] (inf: none).
+    """
+
+    def __init__(self, model: PredictionModel, options: MPCOptions, delta_max: float,
+                 delta_rate_max: float, a_y_max: float):
+        import osqp
+
+        self.model, self.options = model, options
+        self.bounds = (float(delta_max), float(delta_rate_max), float(a_y_max))
+        n, nx = options.horizon, model.A.shape[0]
+        self.n, self.nx = n, nx
+        p_term = scipy.linalg.solve_discrete_are(model.A, model.B, model.Q,
+                                                 np.array([[model.r_w]]))
+        self.p_terminal = p_term
+        rho = options.slack_weight
+        self.i_w = (n + 1) * nx
+        self.i_sl = self.i_w + n
+        self.i_sa = self.i_sl + n
+        nz = self.i_sa + n
+        p = sp.block_diag([sp.kron(sp.eye(n), model.Q), p_term, model.r_w * sp.eye(n),
+                           rho * sp.eye(2 * n)], format="csc")
+        q = np.zeros(nz)
+        q[self.i_sl:] = rho / 10.0
+        self.A = self._constraints()
+        self.l, self.u = self._bounds(np.zeros(nx), np.zeros(n + 1), np.zeros(n + 1),
+                                      np.zeros(n + 1))
+        self.solver_p, self.q = sp.triu(p, format="csc"), q
+        self.solver = osqp.OSQP()
+        self.solver.setup(self.solver_p, q, self.A, self.l, self.u,
+                          eps_abs=options.eps, eps_rel=options.eps, max_iter=options.max_iter,
+                          polishing=options.polish, warm_starting=True, verbose=False)
+        self.solved = osqp.SolverStatus.OSQP_SOLVED
+        self.plan = None  # the last solution z
+
+    def _constraints(self) -> sp.csc_matrix:
+        """Rows: x_0, dynamics, command, rate, lane (2), lane slack, a_y (2), a_y slack."""
+        m, n, nx = self.model, self.n, self.nx
+        dyn = sp.hstack([sp.kron(sp.eye(n + 1), -sp.eye(nx))
+                         + sp.kron(sp.eye(n + 1, k=-1), m.A),
+                         sp.vstack([sp.csc_matrix((nx, n)), sp.kron(sp.eye(n), m.B)]),
+                         sp.csc_matrix(((n + 1) * nx, 2 * n))])
+        # pick x_k[i] for k = 1..N
+        sel = sp.hstack([sp.csc_matrix((n, 1)), sp.eye(n)])
+
+        def state_rows(row):
+            return sp.hstack([sp.kron(sel, sp.csr_matrix(row)), sp.csc_matrix((n, 3 * n))])
+
+        e_cmd = m.cmd_row
+        e_y = np.zeros(nx)
+        e_y[0] = 1.0
+        zx, i_n = sp.csc_matrix((n, self.i_w)), sp.eye(n)
+        z_n = sp.csc_matrix((n, n))
+        rate = sp.hstack([zx, i_n, z_n, z_n])
+        s_l, s_a = sp.hstack([zx, z_n, i_n, z_n]), sp.hstack([zx, z_n, z_n, i_n])
+        lane = state_rows(e_y)
+        ay = state_rows(m.a_y_row)
+        return sp.vstack([dyn, state_rows(e_cmd), rate, lane - s_l, lane + s_l, s_l,
+                          ay - s_a, ay + s_a, s_a], format="csc")
+
+    def _bounds(self, x0, cmd_ref, rate_ref, a_y_ref):
+        """l, u for the deviation state ``x0`` and the references at steps 0..N."""
+        n, nx = self.n, self.nx
+        dmax, rmax, amax = self.bounds
+        lane = self.options.lane_half_width
+        eq = np.zeros((n + 1) * nx)
+        eq[:nx] = -x0
+        inf = np.full(n, np.inf)
+        zero = np.zeros(n)
+        lo = np.concatenate([eq, -dmax - cmd_ref[1:], -rmax - rate_ref[:n], -inf,
+                             np.full(n, -lane), zero, -inf, -amax - a_y_ref[1:], zero])
+        hi = np.concatenate([eq, dmax - cmd_ref[1:], rmax - rate_ref[:n], np.full(n, lane),
+                             inf, inf, amax - a_y_ref[1:], inf, inf])
+        return lo, hi
+
+    def step(self, x0, cmd_ref, rate_ref, a_y_ref):
+        """Solve for deviation state ``x0`` and references at steps 0..N.
+
+        Returns
+        -------
+        w0 : float
+            The first rate deviation [rad/s] (the plan's, or the shifted previous
+            plan's when OSQP does not solve).
+        info : tuple
+            ``(seconds, iterations, status or None, largest lane slack, largest a_y slack)``.
+        """
+        t0 = time.perf_counter()
+        self.l, self.u = self._bounds(np.asarray(x0, dtype=float), cmd_ref, rate_ref, a_y_ref)
+        self.solver.update(l=self.l, u=self.u)
+        if self.plan is not None:
+            self.solver.warm_start(x=self._shifted(self.plan))
+        res = self.solver.solve(raise_error=False)
+        elapsed = time.perf_counter() - t0
+        ok = res.info.status_val == self.solved and np.all(np.isfinite(res.x))
+        if ok:
+            self.plan, self.duals = np.array(res.x), np.array(res.y)
+            z = self.plan
+            status = None
+        else:
+            status = res.info.status
+            z = self.plan = (self._shifted(self.plan) if self.plan is not None
+                             else np.zeros(self.i_sa + self.n))
+        n = self.n
+        return (float(z[self.i_w]),
+                (elapsed, int(res.info.iter), status,
+                 float(z[self.i_sl:self.i_sl + n].max()), float(z[self.i_sa:].max())))
+
+    def _shifted(self, z):
+        """The plan one step on: every block shifted, the last stage extrapolated."""
+        n, nx = self.n, self.nx
+        out = np.empty_like(z)
+        xs = z[:self.i_w].reshape(n + 1, nx)
+        out[:self.i_w] = np.vstack([xs[1:], self.model.A @ xs[-1]]).ravel()
+        for i0 in (self.i_w, self.i_sl, self.i_sa):
+            blk = z[i0:i0 + n]
+            out[i0:i0 + n] = np.append(blk[1:], 0.0)
+        return out
+
+
+def _plant_rhs(a, b, v, tau):
+    def rhs(y, c_del):
+        vy, r, _, _, psi, wl = y
+        wheel = wl if tau > 0 else c_del
+        return np.array([a[0, 0] * vy + a[0, 1] * r + b[0] * wheel,
+                         a[1, 0] * vy + a[1, 1] * r + b[1] * wheel,
+                         v * math.cos(psi) - vy * math.sin(psi),
+                         v * math.sin(psi) + vy * math.cos(psi),
+                         r,
+                         (c_del - wl) / tau if tau > 0 else 0.0])
+    return rhs
+
+
+def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = None):
+    r"""A road-following run with the MPC as feedback (``follow_road(..., feedback='mpc')``).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model (feed-forward and prediction model).
+    road : Road
+    v_x : float
+        Constant speed [m/s].
+    options : FollowOptions
+        With ``feedback='mpc'``; ``options.mpc`` (default ``MPCOptions()``).
+        ``options.limits``' ``delta_max``, ``delta_rate_max`` (and the actuator's,
+        the tighter) are the hard bounds on the command; ``a_y_max`` the soft
+        one unless ``MPCOptions.a_y_max`` is given.
+    plant : Vehicle, optional
+        The simulated car (linear tire); default ``vehicle``.
+
+    Returns
+    -------
+    FollowResult
+        On the MPC's grid :math:`t_k = k\Delta t`, with ``mpc`` the
+        :class:`MPCReport`.
+
+    Raises
+    ------
+    OptionError
+        A speed profile, a plant sequence or a saturating plant (not
+        supported), an actuator delay that is not a whole number of steps.
+    """
+    from .feasibility import a_y_limit
+    from .follow.result import measure
+    from .follow.setup import prepare_follow
+    from .simulation import is_saturating
+    from .speed_profile import SpeedProfile
+
+    opts = options
+    mpc = opts.mpc if opts.mpc is not None else MPCOptions()
+    if not isinstance(mpc, MPCOptions):
+        raise TypeError(f"mpc must be an MPCOptions or None, got {type(mpc).__name__}")
+    if isinstance(v_x, SpeedProfile):
+        raise OptionError("v_x must be a constant speed with feedback 'mpc'; got a speed "
+                          "profile", argument="v_x")
+    plant = plant or vehicle
+    if not isinstance(plant, Vehicle) or is_saturating(plant):
+        raise OptionError("plant must be one Vehicle with a linear tire with feedback "
+                          f"'mpc'; got {plant!r}", argument="plant")
+    base = dataclasses.replace(opts, feedback=None, mpc=None, dt=mpc.dt)
+    setup = prepare_follow(vehicle, road, v_x, base, plant)
+    v = setup.v_x
+    act = opts.actuator if opts.actuator is not None else plant.actuator
+    known = act if opts.compensate and (act.T_d > 0 or act.tau_s > 0) else None
+    dt, n = mpc.dt, mpc.horizon
+    t_end = road.length / v
+    n_t = int(math.floor(t_end / dt + 1e-9)) + 1
+    t = np.arange(n_t) * dt
+    ff = steering.feedforward(vehicle, road, v, t, opts.law, lag=opts.lag, actuator=known)
+    mat_a, mat_b = state_matrices(vehicle.params, v)
+    a_y_ff = (mat_a[0, 0] * ff.v_y + (mat_a[0, 1] + v) * ff.r + mat_b[0] * ff.delta_wheel)
+
+    def held(series):  # the horizon reaches past the road's end: the last value held
+        series = np.asarray(series, dtype=float)
+        return np.concatenate([series, np.repeat(series[..., -1:], n + 1, axis=-1)], axis=-1)
+
+    cmd_ref, e_ref, a_y_ref = held(ff.delta), held(ff.error_reference(vehicle)), held(a_y_ff)
+    wheel_ref = held(ff.delta_wheel)
+    rate_ref = np.append(np.diff(cmd_ref) / dt, 0.0)
+    model = prediction_model(vehicle, v, mpc, act if not act.ideal else None)
+    lim = opts.limits
+    dmax = min(x for x in (lim.delta_max, act.delta_max, np.inf) if x is not None)
+    rmax = min(x for x in (lim.delta_rate_max, act.delta_rate_max, np.inf) if x is not None)
+    amax = mpc.a_y_max or lim.a_y_max or a_y_limit(plant)[0]
+    ctrl = MPCController(model, mpc, dmax if opts.actuator_limits else np.inf,
+                         rmax if opts.actuator_limits else np.inf, amax)
+
+    pa, pb = state_matrices(plant.params, v)
+    tau, d = act.tau_s, model.delay_steps
+    rhs = _plant_rhs(pa, pb, v, tau)
+    m = max(int(math.ceil(dt / 0.005 - 1e-9)), 1)
+    h = dt / m
+    y = np.empty(6)
+    y[:5] = setup.initial_states(np.array([plant.params]))[0]
+    y[5] = cmd_ref[0]
+    states = np.empty((5, n_t))
+    wheel = np.empty(n_t)
+    cmd = np.empty(n_t)
+    rates = np.zeros(n_t)
+    cmd[0] = cmd_ref[0]
+    times, iters, fallbacks, slack = [], [], [], []
+    for k in range(n_t):
+        states[:, k] = y[:5]
+        kd = k - d
+        c_del = cmd[kd] if kd >= 0 else cmd[0]
+        wheel[k] = y[5] if tau > 0 else c_del
+        if k == n_t - 1:
+            break
+        # the deviation state from the plant's path errors (projection) and the history
+        s_p, e_y, e_psi = _errors(road, y, v, t[k])
+        kappa = float(road.curvature(min(max(s_p, 0.0), road.length)))
+        e_dot = v * math.sin(e_psi) + y[0] * math.cos(e_psi)
+        x = np.zeros(model.A.shape[0])
+        x[:4] = np.array([e_y, e_dot, e_psi, y[1] - v * kappa]) - e_ref[:, k]
+        ref_del = cmd_ref[kd] if kd >= 0 else cmd_ref[0]
+        if tau > 0:
+            x[model.i_wheel] = y[5] - wheel_ref[k]
+        x[model.i_delayed] = c_del - ref_del
+        for j in range(1, d + 1):
+            i = model.i_delayed + j
+            x[i] = (rates[k - j] - rate_ref[k - j]) if k - j >= 0 else 0.0
+        w_dev, (sec, it, status, sl, sa) = ctrl.step(x, cmd_ref[k:k + n + 1],
+                                                     rate_ref[k:k + n + 1],
+                                                     a_y_ref[k:k + n + 1])
+        times.append(sec)
+        iters.append(it)
+        if status is not None:
+            fallbacks.append((float(t[k]), status))
+        for kind, val in (("lane", sl), ("a_y", sa)):
+            if val > SLACK_TOL:
+                slack.append((float(t[k]), kind, val))
+        # the hard rate bound exactly (OSQP holds it to its tolerance, about eps),
+        # and the angle bound on the next sample, so both hold at every instant
+        dmax_c, rmax_c = ctrl.bounds[0], ctrl.bounds[1]
+        lo = max(-rmax_c, (-dmax_c - cmd[k]) / dt)
+        hi = min(rmax_c, (dmax_c - cmd[k]) / dt)
+        rates[k] = min(max(rate_ref[k] + w_dev, lo), hi) if lo <= hi else rate_ref[k] + w_dev
+        cmd[k + 1] = cmd[k] + dt * rates[k]
+        w_del = rates[kd] if kd >= 0 else 0.0
+        for i in range(m):  # RK4, the delayed command a ramp over the step
+            t0 = i * h
+            c0, c1, c2 = (c_del + w_del * s for s in (t0, t0 + h / 2, t0 + h))
+            k1 = rhs(y, c0)
+            k2 = rhs(y + h / 2 * k1, c1)
+            k3 = rhs(y + h / 2 * k2, c1)
+            k4 = rhs(y + h * k3, c2)
+            y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    grid = dataclasses.replace(setup, timepts=t, feedforward=ff, s_ref=v * t,
+                               v_x_samples=np.full(n_t, v), options=opts)
+    result = measure(grid, [plant], False, np.array([plant.params]), states[None],
+                     wheel[None], steer_cmd=cmd[None])
+    report = MPCReport(solve_times=np.array(times), iterations=np.array(iters),
+                       fallbacks=fallbacks, slack=slack)
+    return dataclasses.replace(result, mpc=report)
+
+
+def _errors(road, y, v, t):
+    """Arc length, cross-track and heading error of the plant state ``y`` [m, m, rad]."""
+    from .core import closedloop
+
+    s, e, he = closedloop.track_errors(road.pieces, v, np.array([t]), np.array([y[2]]),
+                                       np.array([y[3]]), np.array([y[4]]))
+    return float(s[0]), float(e[0]), float(he[0])

@@ -1,0 +1,130 @@
+"""The constrained MPC of lazyveh_ctrl.mpc (issue 23): LQR limit, a dense QP peer, limits."""
+
+import control as ct
+import numpy as np
+import pytest
+
+from lazyveh_ctrl import Vehicle, follow_road, roads
+from lazyveh_ctrl.actuator import Actuator
+from lazyveh_ctrl.errors import LazyVehError, OptionError
+from lazyveh_ctrl.mpc import MPCController, MPCOptions, prediction_model
+
+CAR = Vehicle.from_preset("chapter")
+#: The first half of the lane-change preset (tests/test_actuator.py): 25 m, 1.7 s at 15 m/s.
+HALF_LANE_CHANGE = roads.Road([roads.Line(5.0), roads.Clothoid(10.0, 0.0, 0.02),
+                               roads.Clothoid(10.0, 0.02, 0.0)], name="half a lane change")
+
+
+def _controller(act, n, eps=1e-10, **bounds):
+    opts = MPCOptions(horizon=n, dt=0.05, lane_half_width=100.0, eps=eps, max_iter=100000)
+    model = prediction_model(CAR, 20.0, opts, act)
+    b = {"delta_max": np.inf, "delta_rate_max": np.inf, "a_y_max": np.inf} | bounds
+    return model, MPCController(model, opts, b["delta_max"], b["delta_rate_max"], b["a_y_max"])
+
+
+@pytest.mark.parametrize("act", [None, Actuator(T_d=0.1, tau_s=0.1)])
+def test_unconstrained_first_move_is_the_discrete_lqr(act):
+    model, ctrl = _controller(act, 20)
+    # the LQR's weights (Bryson's rule, steering.BRYSON) on the model, the gain by
+    # python-control's DARE: the horizon's terminal cost makes the first move stationary
+    k, _, _ = ct.dlqr(model.A, model.B, model.Q, model.r_w)
+    rng = np.random.default_rng(23)
+    x0 = rng.normal(size=model.A.shape[0]) * 0.01
+    zeros = np.zeros(21)
+    w0, info = ctrl.step(x0, zeros, zeros, zeros)
+    assert info[2] is None
+    assert w0 == pytest.approx(float(-(k @ x0)[0]), abs=1e-6)
+
+
+def test_osqp_solution_is_the_dense_solvers_on_a_qp_with_a_binding_rate():
+    model, ctrl = _controller(Actuator(tau_s=0.1), 8, delta_rate_max=0.05, a_y_max=3.0)
+    x0 = np.zeros(model.A.shape[0])
+    x0[0], x0[2] = 0.3, -0.02
+    refs = np.zeros(9)
+    w0, info = ctrl.step(x0, refs, refs, refs)
+    assert info[2] is None and abs(w0) == pytest.approx(0.05, abs=1e-8)  # the rate binds
+    # the same QP by a dense KKT solve on the rows OSQP found active (its duals y != 0);
+    # the dense solution is the QP's optimum if it is feasible and its multipliers have
+    # the right signs (a convex QP: KKT conditions suffice), checked below
+    p = ctrl.solver_p.toarray()
+    p = p + np.triu(p, 1).T
+    a, lo, hi, q = ctrl.A.toarray(), ctrl.l, ctrl.u, ctrl.q
+    y = ctrl.duals
+    act = (lo == hi) | (np.abs(y) > 1e-7)
+    b = np.where(y[act] > 0, hi[act], lo[act])
+    b = np.where(lo[act] == hi[act], lo[act], b)
+    na, nz = int(act.sum()), p.shape[0]
+    kkt = np.block([[p, a[act].T], [a[act], np.zeros((na, na))]])
+    sol = np.linalg.lstsq(kkt, np.concatenate([-q, b]), rcond=None)[0]
+    z, lam = sol[:nz], sol[nz:]
+    assert np.all(a @ z >= lo - 1e-7) and np.all(a @ z <= hi + 1e-7)  # primal feasible
+    upper = (y[act] > 0) & (lo[act] != hi[act])
+    lower = (y[act] < 0) & (lo[act] != hi[act])
+    assert np.all(lam[upper] >= -1e-7) and np.all(lam[lower] <= 1e-7)  # dual feasible
+    np.testing.assert_allclose(p @ z + q + a[act].T @ lam, 0.0, atol=1e-6)  # stationary
+    assert ctrl.plan[ctrl.i_w] == pytest.approx(z[ctrl.i_w], abs=1e-6)
+    np.testing.assert_allclose(ctrl.plan, z, atol=1e-6)
+
+
+def test_a_binding_rate_limit_holds_in_the_simulated_steer_and_the_car_stays_close():
+    rate = np.deg2rad(5.0)
+    res = follow_road(CAR, HALF_LANE_CHANGE, 15.0, law="inverse", feedback="mpc",
+                      delta_rate_max=rate, check=False, mpc=MPCOptions(horizon=20, dt=0.05))
+    d = res.delta
+    steps = np.abs(np.diff(d)) / np.diff(res.time)
+    assert steps.max() <= rate * (1 + 1e-12) and steps.max() >= 0.999 * rate  # it binds
+    rep = res.mpc
+    assert rep.solve_times.size == res.time.size - 1 and rep.iterations.min() >= 1
+    assert rep.median <= rep.p99 <= rep.max
+    # the same road through the same limited actuator with inverse + LQR
+    lqr = follow_road(CAR, HALF_LANE_CHANGE, 15.0, law="inverse", feedback="lqr",
+                      delta_rate_max=rate, check=False)
+    assert lqr.actuator_limits == "enforced"
+    assert res.max_cross_track_error < 0.5 * lqr.max_cross_track_error
+
+
+def test_mpc_follows_a_short_road_as_closely_as_inverse_plus_lqr():
+    road = roads.Road([roads.Line(10.0), roads.Clothoid(30.0, 0.0, 0.01),
+                       roads.Arc(20.0, 0.01)], name="short")
+    worn = CAR.replace(cornering_stiffness_front=1.2 * CAR.cornering_stiffness_front,
+                       cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
+    res = follow_road(CAR, road, 20.0, law="inverse", feedback="mpc", plant=worn,
+                      mpc=MPCOptions(horizon=20, dt=0.05))
+    lqr = follow_road(CAR, road, 20.0, law="inverse", feedback="lqr", plant=worn)
+    # measured 0.0166 m at dt = 0.05 s (inverse + LQR on the continuous kernel: 0.0065 m;
+    # the MPC samples the errors every 50 ms and ramps the steer in between)
+    assert res.max_cross_track_error < 0.02
+    assert lqr.max_cross_track_error < res.max_cross_track_error < 3 * lqr.max_cross_track_error
+    assert not res.mpc.fallbacks and not res.mpc.slack
+
+
+@pytest.mark.parametrize(("kwargs", "text"), [
+    ({"horizon": 0}, "horizon must be an integer 1 to 500 MPC steps, got 0"),
+    ({"horizon": 501}, "got 501"),
+    ({"horizon": 2.5}, "got 2.5"),
+    ({"dt": -0.1}, "mpc dt must be finite and > 0 s, got -0.1"),
+    ({"weights": {"e_y": -1.0}}, r"weights\['e_y'\] \(a Bryson bound\) must be finite "
+                                 "and > 0 m, got -1.0"),
+    ({"weights": {"speed": 1.0}}, "weights key must be one of"),
+])
+def test_bad_mpc_options_are_one_line_errors(kwargs, text):
+    with pytest.raises(OptionError, match=text) as err:
+        MPCOptions(**kwargs)
+    assert isinstance(err.value, LazyVehError) and "\n" not in str(err.value)
+
+
+def test_a_delay_that_is_not_a_whole_number_of_steps_is_refused():
+    with pytest.raises(OptionError, match="mpc dt = 0.03 s must divide the actuator's delay"):
+        prediction_model(CAR, 20.0, MPCOptions(dt=0.03), Actuator(T_d=0.1))
+
+
+def test_follow_refuses_what_the_mpc_does_not_run():
+    road = HALF_LANE_CHANGE
+    with pytest.raises(OptionError, match="engine with feedback 'mpc' must be one of 'fast'"):
+        follow_road(CAR, road, 15.0, feedback="mpc", engine="control")
+    with pytest.raises(OptionError, match="feedback with mpc options must be one of 'mpc'"):
+        follow_road(CAR, road, 15.0, feedback="lqr", mpc=MPCOptions())
+    with pytest.raises(OptionError, match="plant must be one Vehicle with a linear tire"):
+        follow_road(CAR, road, 15.0, feedback="mpc", plant=[CAR, CAR])
+    with pytest.raises(TypeError, match="mpc must be an MPCOptions or None, got dict"):
+        follow_road(CAR, road, 15.0, feedback="mpc", mpc={"horizon": 5})
