@@ -56,8 +56,8 @@ _EXPORTS = {
 #: (``lazyveh_ctrl.plant`` works after ``import lazyveh_ctrl``);
 #: tests/test_namespace.py checks that the list is the package's modules.
 _SUBMODULES = ("actuator", "cli", "core", "errors", "failure", "feasibility", "follow",
-               "identify", "laziness", "maneuvers", "maps", "margins", "nonlinear", "opendrive",
-               "plant", "plotting", "proving_ground", "report", "roads", "robustness",
+               "identify", "laziness", "maneuvers", "maps", "margins", "mpc", "nonlinear",
+               "opendrive", "plant", "plotting", "proving_ground", "report", "roads", "robustness",
                "simulation", "speed_profile", "steering", "symbolic", "tires", "vehicle")
 
 __all__ = sorted(_EXPORTS) + list(_SUBMODULES)

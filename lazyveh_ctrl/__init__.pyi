@@ -16,6 +16,7 @@ from . import laziness as laziness
 from . import maneuvers as maneuvers
 from . import maps as maps
 from . import margins as margins
+from . import mpc as mpc
 from . import nonlinear as nonlinear
 from . import opendrive as opendrive
 from . import plant as plant
@@ -121,6 +122,7 @@ __all__ = [
     "maneuvers",
     "maps",
     "margins",
+    "mpc",
     "nonlinear",
     "opendrive",
     "plant",
