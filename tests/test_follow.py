@@ -261,7 +261,7 @@ def test_bad_arguments(car, road2):
     with pytest.raises(OptionError, match="law must be one of 'static', 'preview', 'inverse'; "
                                           "got 'magic'"):
         follow_road(car, road2, V2, law="magic")
-    with pytest.raises(OptionError, match="feedback must be one of None, 'lqr'; got 'pid'"):
+    with pytest.raises(OptionError, match="feedback must be one of None, 'lqr', 'mpc'; got 'pid'"):
         follow_road(car, road2, V2, feedback="pid")
     with pytest.raises(OptionError, match="engine must be one of"):
         follow_road(car, road2, V2, engine="euler")
