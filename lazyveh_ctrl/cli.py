@@ -49,6 +49,7 @@ from .errors import (
     LazyVehError,
     LazyVehWarning,
     ManeuverError,
+    OptionError,
     RoadDefinitionError,
     SpeedProfileError,
     VehicleParameterError,
@@ -1084,6 +1085,24 @@ def _limits_text(limits: dict, a_y_source: str) -> str:
             f"{_fmt(math.degrees(limits['delta_rate_max']), '.4g')} deg/s")
 
 
+#: The MPC's flags (``lazyveh-ctrl follow --feedback mpc``): its errors name them.
+_MPC_FLAGS = {"horizon": "--horizon", "mpc dt": "--mpc-dt"}
+
+
+def _mpc_options(args) -> dict:
+    """``mpc=MPCOptions(...)`` of ``--horizon``, ``--mpc-dt`` (with ``--feedback mpc`` only)."""
+    given = {k: v for k, v in (("horizon", args.horizon), ("dt", args.mpc_dt)) if v is not None}
+    if args.feedback != "mpc":
+        if given:
+            flag = "--horizon" if "horizon" in given else "--mpc-dt"
+            raise OptionError(f"{flag} needs --feedback mpc, got --feedback {args.feedback}",
+                              argument=flag)
+        return {}
+    from .mpc import MPCOptions
+
+    return {"mpc": MPCOptions(**given)}
+
+
 def _cmd_follow(args):
     from .errors import InfeasibleRoadError
     from .follow import LANE_HALF_WIDTH, follow_options, follow_road
@@ -1104,15 +1123,17 @@ def _cmd_follow(args):
     try:
         run_act = ({} if args.delay is None and args.lag is None
                    else {"actuator": _actuator_from_args(plant or car, args)})
+        mpc = _mpc_options(args)
         options = follow_options(law=args.law, check=not args.no_check, **limits, **step,
                                  feedback=None if args.feedback == "none" else args.feedback,
                                  compensate=not args.ignore_actuator,
-                                 actuator_limits=not args.no_actuator_limits, **run_act)
+                                 actuator_limits=not args.no_actuator_limits, **run_act, **mpc)
         res = follow_road(car, road, v, plant=plant, options=options)
     except InfeasibleRoadError:
         raise _not_feasible(car, road, v, limits, plant) from None
     except LazyVehError as exc:  # the time step's and the actuator's errors name their flags
-        raise exc.named({k: FLAGS[k] for k in ("dt", "T_d", "tau_s")}) from None
+        raise exc.named({**{k: FLAGS[k] for k in ("dt", "T_d", "tau_s")},
+                         **_MPC_FLAGS}) from None
     out = res.to_dict()
     nominal = res.feasibility
     i = res.departure(bound)
@@ -1149,6 +1170,9 @@ def _cmd_follow(args):
                   "actuator_limits": "'enforced', 'not reached', 'off' or 'reached, not "
                                      "enforced: why'"},
     })
+    if res.mpc is not None:
+        out["mpc"] = res.mpc.to_dict()
+        out["units"]["mpc"] = res.mpc.UNITS
     cols = _columns(res.time, [(n, res.response.outputs[n])
                                for n in res.response.output_labels], _FOLLOW_UNITS)
     if args.series:
@@ -1164,6 +1188,8 @@ def _cmd_follow(args):
         return
     print(f"road {_show(road.name or args.road)} at {_speed_words(v)}, law {args.law}, "
           f"feedback {args.feedback}")
+    if res.mpc is not None:
+        print(f"  MPC: {res.mpc.summary()}")
     print(f"  controller model   {_show(model_name)} ({_vehicle_source(args)}): the "
           "feed-forward and the LQR use it")
     print(f"  plant (simulated)  {_show(plant_name)}: "
@@ -1349,9 +1375,17 @@ def _register_roads(sub):
                         "'preview' (the same, looked ahead by the lag), 'inverse' (model "
                         "inversion; the one that runs above an oversteer car's critical "
                         "speed, where there is no steady state) (default: static)")
-    p.add_argument("--feedback", choices=[f or "none" for f in FEEDBACKS], default="none",
-                   help="feedback on the path errors: 'lqr' (gain-scheduled LQR) or 'none' "
-                        "(open loop) (default: none)")
+    p.add_argument("--feedback", choices=[f or "none" for f in FEEDBACKS] + ["mpc"],
+                   default="none",
+                   help="feedback on the path errors: 'lqr' (gain-scheduled LQR), 'mpc' "
+                        "(constrained MPC by OSQP: hard steer angle and rate, soft lane and "
+                        "a_y; one linear plant at a constant speed) or 'none' (open loop) "
+                        "(default: none)")
+    p.add_argument("--horizon", type=int, default=None, metavar="N",
+                   help="--feedback mpc: prediction horizon in MPC steps (default: 50)")
+    p.add_argument("--mpc-dt", type=_number, default=None, metavar="S",
+                   help="--feedback mpc: the MPC's step [s], the run's output grid "
+                        "(default: 0.05)")
     _add_vehicle_flags(p, role="controller's model")
     p.add_argument("--plant-vehicle", metavar="FILE.toml", type=_nonempty,
                    help="simulate this car instead of the controller's model (default: the "

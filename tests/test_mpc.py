@@ -1,11 +1,14 @@
 """The constrained MPC of lazyveh_ctrl.mpc (issue 23): LQR limit, a dense QP peer, limits."""
 
+import json
+
 import control as ct
 import numpy as np
 import pytest
 
 from lazyveh_ctrl import Vehicle, follow_road, roads
 from lazyveh_ctrl.actuator import Actuator
+from lazyveh_ctrl.cli import main
 from lazyveh_ctrl.errors import LazyVehError, OptionError
 from lazyveh_ctrl.mpc import MPCController, MPCOptions, prediction_model
 
@@ -128,3 +131,24 @@ def test_follow_refuses_what_the_mpc_does_not_run():
         follow_road(CAR, road, 15.0, feedback="mpc", plant=[CAR, CAR])
     with pytest.raises(TypeError, match="mpc must be an MPCOptions or None, got dict"):
         follow_road(CAR, road, 15.0, feedback="mpc", mpc={"horizon": 5})
+
+
+def test_follow_cli_runs_the_mpc_and_reports_its_solves(capsys):
+    argv = ["follow", "--road", "lane-change", "--vx", "15", "--law", "inverse",
+            "--feedback", "mpc", "--horizon", "10", "--mpc-dt", "0.1"]
+    assert main(argv + ["--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    rep = data["mpc"]
+    # 130 m at 15 m/s on a 0.1 s grid: 87 samples (the last whole step at 8.6 s), a solve
+    # before each step
+    assert rep["steps"] == 86 and data["feedback"] == "mpc" and data["duration"] == 8.6
+    assert rep["solve_time"]["median"] <= rep["solve_time"]["max"]
+    assert data["max_cross_track_error"] < 0.01 and not rep["fallbacks"]  # measured 0.0029 m
+    for flags, text in ((["--horizon", "0"], "--horizon must be an integer 1 to 500"),
+                        (["--mpc-dt", "-1"], "--mpc-dt must be finite and > 0 s, got -1.0")):
+        assert main(argv[:-4] + flags) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith(f"lazyveh-ctrl: error: {text}") and "\n" not in err
+    assert main(argv[:7] + ["--feedback", "lqr", "--horizon", "20"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "lazyveh-ctrl: error: --horizon needs --feedback mpc, got --feedback lqr")
