@@ -578,10 +578,6 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
     ctrl = MPCController(model, mpc, dmax if opts.actuator_limits else np.inf,
                          rmax if opts.actuator_limits else np.inf, amax)
 
-    # the reference point's pose at s = v_x t: the errors the LQR kernel feeds back
-    s_grid = np.minimum(v * t, road.length)
-    ref_pose = np.array([*np.asarray(road.position(s_grid)), np.asarray(road.heading(s_grid)),
-                         np.asarray(road.curvature(s_grid))], dtype=float)
     pa, pb = state_matrices(plant.params, v)
     tau, d = act.tau_s, model.delay_steps
     rhs = _plant_rhs(pa, pb, v, tau)
@@ -604,8 +600,15 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
         if k == n_t - 1:
             break
         # the deviation state from the plant's path errors (projection) and the history
+        # the path errors at the car's foot point on the road (its projection): against the
+        # reference point at v_x t, as the LQR kernel measures, the along-track drift of a
+        # worn plant in the curves enters the MPC's model, which has no e_x (road 2 at
+        # 22 m/s, worn plant: 42 mm against 20 mm by the projection)
+        s_p, e_y, e_psi = _errors(road, y, v, t[k])
+        kappa = float(road.curvature(min(max(s_p, 0.0), road.length)))
+        e_dot = v * math.sin(e_psi) + y[0] * math.cos(e_psi)
         x = np.zeros(model.A.shape[0])
-        x[:4] = closedloop.path_errors(y[:5], v, ref_pose[:, k])[:4] - e_ref[:, k]
+        x[:4] = np.array([e_y, e_dot, e_psi, y[1] - v * kappa]) - e_ref[:, k]
         ref_del = cmd_ref[kd] if kd >= 0 else cmd_ref[0]
         if tau > 0:
             x[model.i_wheel] = y[5] - wheel_ref[k]
@@ -646,3 +649,10 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
     report = MPCReport(solve_times=np.array(times), iterations=np.array(iters),
                        fallbacks=fallbacks, slack=slack)
     return dataclasses.replace(result, mpc=report)
+
+
+def _errors(road, y, v, t):
+    """Arc length, cross-track and heading error of the plant state ``y`` [m, m, rad]."""
+    s, e, he = closedloop.track_errors(road.pieces, v, np.array([t]), np.array([y[2]]),
+                                       np.array([y[3]]), np.array([y[4]]))
+    return float(s[0]), float(e[0]), float(he[0])
