@@ -83,12 +83,17 @@ def loop_gain(vehicle: Vehicle, v_x, *, design: LQRDesign | None = None,
     k = design.gain(v)
     err = path_error_model(plant, v)
     kg = ct.ss(err.A, err.B, k[None, :4], 0.0)
+    if design.integral:
+        # the integral action: the state int e_y dt, its gain last
+        a = np.block([[err.A, np.zeros((4, 1))], [np.eye(1, 5)[:, :4], np.zeros((1, 1))]])
+        kg = ct.ss(a, np.vstack([err.B, [[0.0]]]), np.append(k[:4], k[-1])[None, :], 0.0)
     if act.tau_s > 0:
         kg = kg * ct.ss(-1.0 / act.tau_s, 1.0 / act.tau_s, 1.0, 0.0)
     model = design.actuator_model()
     if model is not None:
         # the controller's own model of the actuator, driven by its feedback steer
-        kg = ct.feedback(ct.ss([], [], [], 1.0), ct.ss(model.A, model.B, k[None, 4:], 0.0)) * kg
+        kg = ct.feedback(ct.ss([], [], [], 1.0),
+                         ct.ss(model.A, model.B, k[None, 4:4 + design.model_states], 0.0)) * kg
     return ct.ss(kg.A, kg.B, kg.C, kg.D, inputs=["delta_cmd"], outputs=["delta_fb"],
                  name=f"loop_vx_{v:g}".replace(".", "p"))
 

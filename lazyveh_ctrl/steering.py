@@ -94,6 +94,7 @@ __all__ = [
     "path_curvature_tf",
     "actuator_error_model",
     "anti_windup",
+    "INTEGRAL_TIME",
     "path_error_model",
     "preview_time",
     "road_error_system",
@@ -121,6 +122,10 @@ DESIGN_PADE_ORDER = 1
 #: bound: 0.1 -> 7.45 m, 0.032 -> 1.70 m, 0.01 -> 1.61 m, 0.0032 -> 1.83 m (1: none,
 #: 22.3 m; the open-loop inverse law 3.60 m, the static one 1.54 m).
 WINDUP_STEER_BOUND = 0.01
+#: Bryson's bound on the integral of the cross-track error of an LQR with integral action
+#: (``lqr_gain(..., integral=True)``), in units of ``BRYSON["e_y"]`` times this time [s]:
+#: the largest wanted e_y held for one second.
+INTEGRAL_TIME = 1.0
 #: Default scheduling grid of the LQR gains [m/s].
 SCHEDULE_V_X = tuple(float(v) for v in np.arange(4.0, 42.0, 2.0))
 
@@ -853,7 +858,7 @@ def _weights(bryson):
 
 def lqr_gain(vehicle: Vehicle, v_x, *, bryson: dict | None = None,
              actuator: Actuator | None = None,
-             pade_order: int = DESIGN_PADE_ORDER) -> np.ndarray:
+             pade_order: int = DESIGN_PADE_ORDER, integral: bool = False) -> np.ndarray:
     r"""LQR gain on the path errors at one speed, by :func:`control.lqr`.
 
     Parameters
@@ -874,10 +879,16 @@ def lqr_gain(vehicle: Vehicle, v_x, *, bryson: dict | None = None,
         actuator without delay and lag: the path errors alone.
     pade_order : int
         Order of the delay's Pade approximant in the design model, 1 to 10.
+    integral : bool
+        Add integral action: the state :math:`\int e_y\,dt` [m s] last,
+        weighted by Bryson's bound ``bryson["e_y"]`` x :data:`INTEGRAL_TIME`.
+        A model error (a worn car) steers the arcs off by a steady offset that
+        a static feedback on the path errors leaves standing; the integral
+        removes it.
 
     Returns
     -------
-    ndarray, shape (1, 4) or (1, 4 + m)
+    ndarray, shape (1, 4), (1, 4 + m) or with ``integral`` one more
         :math:`K` with :math:`\delta_{fb} = -K e`, units rad/m, rad s/m,
         rad/rad, rad s/rad: ``ct.lqr(path_error_model(vehicle, v_x), Q, R)[0]``;
         with the actuator, its ``m`` states' gains follow (the controller's
@@ -889,12 +900,20 @@ def lqr_gain(vehicle: Vehicle, v_x, *, bryson: dict | None = None,
         An unknown ``bryson`` key, or a bound that is not finite and > 0.
     """
     q, r = _weights(bryson)
-    if not _has_dynamics(actuator):
+    if not _has_dynamics(actuator) and not integral:
         k, _, _ = ct.lqr(path_error_model(vehicle, v_x), q, r)
         return np.asarray(k, dtype=float)
-    model = actuator_error_model(vehicle, v_x, actuator, pade_order)
+    model = (actuator_error_model(vehicle, v_x, actuator, pade_order)
+             if _has_dynamics(actuator) else path_error_model(vehicle, v_x))
     m = model.nstates - q.shape[0]
-    k, _, _ = ct.lqr(model, np.pad(q, ((0, m), (0, m))), r)
+    a, b, q = model.A, model.B, np.pad(q, ((0, m), (0, m)))
+    if integral:
+        n = a.shape[0]
+        a = np.block([[a, np.zeros((n, 1))], [np.eye(1, n + 1)[:, :n], np.zeros((1, 1))]])
+        b = np.vstack([b, [[0.0]]])
+        q = np.pad(q, ((0, 1), (0, 1)))
+        q[n, n] = 1.0 / (check_bryson(bryson)["e_y"] * INTEGRAL_TIME) ** 2
+    k, _, _ = ct.lqr(a, b, q, r)
     return np.asarray(k, dtype=float)
 
 
@@ -944,7 +963,7 @@ def anti_windup(vehicle: Vehicle, v_x, gain, *, bryson: dict | None = None):
 
 @dataclasses.dataclass(frozen=True)
 class LQRDesign:
-    """A gain schedule of path-error LQR gains over speed.
+    r"""A gain schedule of path-error LQR gains over speed.
 
     Attributes
     ----------
@@ -959,6 +978,9 @@ class LQRDesign:
         The actuator the design knows (:func:`actuator_error_model`), or None.
     pade_order : int
         The Pade order of its delay in the design model.
+    integral : bool
+        Whether the last gain is on :math:`\int e_y\,dt` (integral action,
+        :func:`lqr_gain`).
     """
 
     gains: np.ndarray
@@ -966,11 +988,23 @@ class LQRDesign:
     bryson: dict
     actuator: Actuator | None = None
     pade_order: int = DESIGN_PADE_ORDER
+    integral: bool = False
 
     @property
     def model_states(self) -> int:
         """How many states of the actuator's model the gains feed back (0: none)."""
-        return int(self.gains.shape[1]) - len(ERROR_STATES)
+        return int(self.gains.shape[1]) - len(ERROR_STATES) - int(self.integral)
+
+    def refuse_integral(self, what: str) -> None:
+        """Raise :class:`OptionError` for a design with integral action where ``what`` has none.
+
+        The fast closed-loop kernel at a constant speed and the margins carry the
+        integral; ``what`` does not.
+        """
+        if self.integral:
+            raise OptionError(f"a design with integral action (integral=True): {what} runs "
+                              "the LQR on the path errors without it; run it on engine "
+                              "'fast' at a constant speed")
 
     def actuator_model(self) -> ct.StateSpace | None:
         """The controller's model of the actuator (:func:`~lazyveh_ctrl.actuator.linear_system`).
@@ -1003,6 +1037,7 @@ class LQRDesign:
         return np.stack([np.interp(v, self.points, col) for col in self.gains.T], axis=-1)
 
     def _path_errors_only(self, what: str) -> None:
+        self.refuse_integral(what)
         if self.model_states:
             raise OptionError(f"design with the actuator's {self.model_states} model states: "
                               f"{what} takes a design on the path errors alone (actuator=None)")
@@ -1013,7 +1048,7 @@ class LQRDesign:
 
 def lqr_schedule(vehicle: Vehicle, v_x=SCHEDULE_V_X, *, bryson: dict | None = None,
                  actuator: Actuator | None = None,
-                 pade_order: int = DESIGN_PADE_ORDER) -> LQRDesign:
+                 pade_order: int = DESIGN_PADE_ORDER, integral: bool = False) -> LQRDesign:
     """LQR gains of :func:`lqr_gain` on a grid of speeds (the gain schedule).
 
     Parameters
@@ -1030,6 +1065,8 @@ def lqr_schedule(vehicle: Vehicle, v_x=SCHEDULE_V_X, *, bryson: dict | None = No
         actuator without delay and lag designs on the path errors alone.
     pade_order : int
         The design model's Pade order of the delay, 1 to 10.
+    integral : bool
+        Integral action on the cross-track error (:func:`lqr_gain`).
 
     Returns
     -------
@@ -1054,23 +1091,25 @@ def lqr_schedule(vehicle: Vehicle, v_x=SCHEDULE_V_X, *, bryson: dict | None = No
         raise TypeError(f"actuator must be an Actuator or None, got {type(actuator).__name__}")
     order = check_pade_order(pade_order)
     known = actuator.without_limits() if _has_dynamics(actuator) else None
+    if not isinstance(integral, bool):
+        raise TypeError(f"integral must be a bool, got {type(integral).__name__}")
     design = _lqr_schedule_cached(vehicle, tuple(pts.tolist()),
-                                  tuple(sorted((bryson or {}).items())), known, order)
+                                  tuple(sorted((bryson or {}).items())), known, order, integral)
     # a fresh copy: the cached arrays must not be changed by a caller
     return dataclasses.replace(design, gains=design.gains.copy(), points=design.points.copy(),
                                bryson=dict(design.bryson))
 
 
 @functools.lru_cache(maxsize=64)
-def _lqr_schedule_cached(vehicle: Vehicle, v_x: tuple, bryson: tuple, actuator, order: int
-                         ) -> LQRDesign:
+def _lqr_schedule_cached(vehicle: Vehicle, v_x: tuple, bryson: tuple, actuator, order: int,
+                         integral: bool = False) -> LQRDesign:
     # Vehicle and Actuator are frozen dataclasses (hashable); the schedule depends on these
     # inputs only
     bounds = dict(bryson) or None
     pts = np.array(v_x)
     gains = np.array([lqr_gain(vehicle, v, bryson=bounds, actuator=actuator,
-                               pade_order=order)[0] for v in pts])
-    return LQRDesign(gains, pts, dict(BRYSON, **(bounds or {})), actuator, order)
+                               pade_order=order, integral=integral)[0] for v in pts])
+    return LQRDesign(gains, pts, dict(BRYSON, **(bounds or {})), actuator, order, integral)
 
 
 def state_feedback(vehicle: Vehicle, design: LQRDesign | None = None, *,

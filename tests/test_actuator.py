@@ -223,11 +223,8 @@ def test_goals_on_chapter_road_2_at_22_m_s_with_a_lazy_actuator():
     # the commanded steer leads the wheel's by the delay: the wheel is the ideal law's
     np.testing.assert_allclose(knows.delta, np.interp(knows.time, ideal_run.time,
                                                       ideal_run.delta), atol=1e-4)
-    # inverse + LQR designed with the actuator, on the worn plant
-    design = steering.lqr_schedule(CAR, actuator=LAZY, bryson={"delta": 0.015})
-    worn = follow_road(CAR, road, 22.0, law="inverse", feedback="lqr", actuator=LAZY,
-                       design=design, plant=WORN, check=False)
-    assert worn.max_cross_track_error < 0.1  # measured 0.096 m
+    # inverse + LQR designed with the actuator, on the worn plant: the goal's test below
+    # (with integral action; the tuned weights bryson={"delta": 0.015} gave 0.096 m)
 
 
 def test_preview_looks_ahead_by_the_loops_whole_lag():
@@ -424,3 +421,45 @@ def test_the_anti_windup_runs_a_batch_as_each_car_alone_and_is_silent_off_the_li
     plain_run = _lane_change_limited(act=wide, road=half)
     assert np.array_equal(quiet.delta_cmd, plain_run.delta_cmd)
     assert np.array_equal(quiet.response.states, plain_run.response.states)
+
+
+# --- the worn plant's goal: integral action (issue 20 leftovers, helper loop) ---
+
+def test_goal_worn_plant_inverse_and_lqr_with_integral_action_within_0_1_m():
+    """Chapter car, road 2 at 22 m/s, T_d 0.2 s, tau_s 0.1 s, plant C1 x 1.2, C2 x 0.8: the
+    design with the actuator leaves the arc's offset standing (0.122 m, decaying slowly);
+    with the integral of the cross-track error (Bryson: e_y's bound for 1 s) 0.024 m."""
+    road = roads.chapter_road_2()
+    runs = [follow_road(CAR, road, 22.0, law="inverse", feedback="lqr", actuator=LAZY,
+                        design=steering.lqr_schedule(CAR, actuator=LAZY, integral=integral),
+                        plant=WORN, check=False) for integral in (False, True)]
+    static, integral = (r.max_cross_track_error for r in runs)
+    assert static > 0.1  # 0.122 m
+    assert integral < 0.1  # 0.0239 m
+    assert not runs[1].left_road() and abs(runs[1].final_heading_error) < 1e-3
+    # its loop is stable with margin to spare at the run's speed (the margins carry the
+    # integral): 0.043 s at 20 m/s
+    design = runs[1].options.design
+    assert design.integral and design.gains.shape[1] == 4 + 2 + 1
+    from lazyveh_ctrl.margins import loop_margins
+    assert 0.0 < float(loop_margins(CAR, 22.0, design=design, actuator=LAZY).delay_margin[0])
+
+
+def test_integral_action_runs_a_batch_as_each_car_alone_and_holds_on_a_limit():
+    act = Actuator(T_d=0.2, tau_s=0.1, delta_max=0.03, delta_rate_max=0.1)
+    design = steering.lqr_schedule(CAR, actuator=act, integral=True)
+    kw = {"law": "inverse", "feedback": "lqr", "actuator": act, "design": design,
+          "check": False}
+    batch = follow_road(CAR, HALF_LANE_CHANGE, 22.0, plant=[CAR, WORN], **kw)
+    for i, p in enumerate((CAR, WORN)):
+        one = follow_road(CAR, HALF_LANE_CHANGE, 22.0, plant=p, **kw)
+        for name in ("delta", "delta_cmd", "X", "Y"):
+            assert np.array_equal(batch.response.outputs[name][i], one.response.outputs[name])
+    assert np.all(batch.time_at_delta_rate_max > 0.1)
+    # the paths without the integral refuse it, naming it
+    with pytest.raises(OptionError, match="integral action"):
+        follow_road(CAR, HALF_LANE_CHANGE, 22.0, law="inverse", feedback="lqr",
+                    design=steering.lqr_schedule(CAR, integral=True), engine="control",
+                    check=False)
+    with pytest.raises(OptionError, match="integral action"):
+        _ = design.schedule

@@ -544,6 +544,9 @@ class ActuatorStages:
     windup : tuple of ndarray or None
         ``(A_w, B_w, K_w)``: the anti-windup compensator of the limits
         (:func:`actuator_stages`' ``windup``); None: none.
+    integral : tuple or None
+        ``(k_i, e_y_ref)``: the LQR's integral action (:func:`actuator_stages`'
+        ``integral``); None: none.
     """
 
     T_d: float
@@ -557,12 +560,14 @@ class ActuatorStages:
     model: tuple | None
     feedforward: np.ndarray | None
     windup: tuple | None = None
+    integral: tuple | None = None
 
     @property
     def extra_states(self) -> int:
-        """States the actuator adds to the kernel's seven: the lag, the model's, the windup's."""
+        """States added to the kernel's seven: the lag, the model's, the windup's, the integral."""
         return ((self.tau_s > 0) + (0 if self.model is None else len(self.model[1]))
-                + (0 if self.windup is None else len(self.windup[1])))
+                + (0 if self.windup is None else len(self.windup[1]))
+                + (self.integral is not None))
 
     def fastest_rate(self) -> float:
         """The fastest rate of the lag, the model's and the anti-windup's loops [1/s] (0: none)."""
@@ -577,7 +582,8 @@ class ActuatorStages:
 
 def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 0.0,
                     delta_max=None, delta_rate_max=None, model=None,
-                    delta_ff=None, before=None, windup=None) -> ActuatorStages:
+                    delta_ff=None, before=None, windup=None, integral=None
+                    ) -> ActuatorStages:
     r"""The steering actuator of a closed-loop run on its stage grid.
 
     Parameters
@@ -609,7 +615,14 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
         law adds :math:`-K_w x_w`: with :math:`A_w = A_e - B_e K_{aw}`,
         :math:`K_w = K_{aw} - K`, the feedback :math:`K` sees :math:`e - x_w`,
         the path errors the unlimited loop would have had, and
-        :math:`K_{aw}` steers the difference back (:func:`anti_windup`).
+        :math:`K_{aw}` steers the difference back
+        (:func:`lazyveh_ctrl.steering.anti_windup`).
+    integral : (float, array_like), optional
+        ``(k_i, e_y_ref)``: integral action, the gain [rad/(m s)] on the state
+        :math:`x_i = \int (e_y - e_{y,ref})\,dt` [m s] (the last state), and
+        the nominal cross-track error at ``timepts`` [m] (linear between);
+        the law adds :math:`-k_i x_i`. While a limit binds the integral is
+        held (conditional integration).
 
     Returns
     -------
@@ -690,10 +703,12 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
             raise ManeuverError("the anti-windup compensator takes an actuator without delay "
                                 "and lag and a feedback on the path errors alone")
         windup = tuple(np.asarray(q, dtype=float) for q in windup)
+    if integral is not None:
+        integral = (float(integral[0]), np.interp(tf, t, np.asarray(integral[1], dtype=float)))
     return ActuatorStages(float(T_d), float(tau_s),
                           None if delta_max is None else float(delta_max),
                           None if delta_rate_max is None else float(delta_rate_max),
-                          read, history, rest, rate_steps, model, ff, windup)
+                          read, history, rest, rate_steps, model, ff, windup, integral)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -1175,7 +1190,11 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         if act.model is not None:
             ma, mb, mk = (q.tolist() for q in act.model)
             ffs = act.feedforward.tolist()
-        wind = act.windup
+        wind, integ = act.windup, act.integral
+        if integ is not None:
+            m_rows -= 1
+            ki, erys = integ[0], integ[1].tolist()
+            i_row = 7 + act.extra_states - 1
         if wind is not None:
             m_rows -= len(wind[1])
             wa, wb, wk = (q.tolist() for q in wind)
@@ -1189,6 +1208,8 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         # the command d through the controller's model, the delay, the lock and the lag:
         # the wheel steer and the command (the model's, the lag's and the anti-windup's
         # derivatives into out)
+        if integ is not None:
+            d = d - z[i_row] * ki
         if wind is not None:
             xw = z[w_row:w_row + 4]
             for i in range(4):
@@ -1223,7 +1244,10 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
             wheel = z[lag_row]
             rate = (u - wheel) * itau
             if rmax is not None:
+                free = rate
                 rate = np.clip(rate, -rmax, rmax) if batch else min(max(rate, -rmax), rmax)
+                if integ is not None:
+                    short = short + (rate - free)
             out[lag_row] = rate
         elif steps is not None:
             # the rate-limited follower over the step: from the wheel at its start
@@ -1246,6 +1270,13 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
                 for q in range(4):
                     acc = acc + xw[q] * wa[i][q]
                 out[w_row + i] = acc
+        if integ is not None:
+            # the integral of the cross-track error, held while a limit binds (conditional
+            # integration: no windup of the integral either)
+            e = z[2] - erys[j]
+            if dmax is not None or rmax is not None:
+                e = np.where(short == 0.0, e, 0.0) if batch else (e if short == 0.0 else 0.0)
+            out[i_row] = e
         return wheel, cmd
 
     def rhs(z, j, slot):

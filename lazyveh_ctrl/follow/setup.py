@@ -362,13 +362,15 @@ def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOption
                                                         road.length)))
             delta_of_s = (s_knots, k_knots / steering.curvature_gain(vehicle, v))
         k_e = None if gain is None else gain[:4]
-        model = None
+        model = integral = None
         if design is not None and design.model_states:
             m = design.actuator_model()
-            model = (m.A, m.B[:, 0], gain[4:])
+            model = (m.A, m.B[:, 0], gain[4:4 + design.model_states])
+        if design is not None and design.integral:  # the LQR's integral action
+            integral = (float(gain[-1]), eref[0])
         stages = probe = None
         # the actuator, or the LQR's own model of one (a design that knows an actuator)
-        staged = not act.ideal or model is not None
+        staged = not act.ideal or model is not None or integral is not None
         if staged:
             # the actuator's rates and delay set the substeps too
             probe = dataclasses.replace(closedloop.actuator_stages(
@@ -383,7 +385,7 @@ def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOption
             stages = closedloop.actuator_stages(
                 t, substeps, T_d=act.T_d, tau_s=act.tau_s, delta_max=act.delta_max,
                 delta_rate_max=act.delta_rate_max, model=model, delta_ff=ff.delta,
-                before=ff.command_before, windup=windup)
+                before=ff.command_before, windup=windup, integral=integral)
         kernel = closedloop.closed_loop_setup(
             road.pieces, v, t, ff.delta, k_e, eref, delta_of_s=delta_of_s,
             substeps=substeps, actuator=stages)
@@ -474,6 +476,8 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
     if design is not None and design.model_states:
         raise OptionError("an LQR designed with an actuator runs at a constant speed; along a "
                           "speed profile give a design on the path errors alone")
+    if design is not None:
+        design.refuse_integral("a speed profile")
     substeps = int(opts.substeps)
     while True:
         tf = closedloop.stage_times(t, substeps)
