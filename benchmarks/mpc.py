@@ -13,8 +13,12 @@ Rows (each with its peer, inverse + LQR on the fast closed-loop kernel, in the s
    (goal: MPC at most half), the largest steer rate against the limit.
 
     python benchmarks/mpc.py [--horizon 50] [--dt 0.05]
-
-Not here yet: the peer ``ct.create_mpc_iosystem`` on the same QP at N = 20.
+3. the same QP two ways at N = 20 (chapter car, 20 m/s, dt 0.05 s, ideal actuator, from
+   e_y = 0.3 m, e_psi = -0.02 rad with the rate bound 0.05 rad/s binding): OSQP
+   (:class:`lazyveh_ctrl.mpc.MPCController`, a fresh setup + solve, and a re-solve) against
+   python-control's ``control.optimal.solve_ocp`` (the optimiser under
+   ``ct.create_mpc_iosystem``: scipy SLSQP on the inputs) with the same cost, terminal
+   cost and input bound; goal >= 100x faster, cost within 1 %.
 """
 
 import argparse
@@ -25,7 +29,7 @@ import warnings
 import numpy as np
 
 from lazyveh_ctrl import Vehicle, follow_road, roads
-from lazyveh_ctrl.mpc import MPCOptions
+from lazyveh_ctrl.mpc import MPCController, MPCOptions, prediction_model
 
 CAR = Vehicle.from_preset("chapter")
 WORN = CAR.replace(cornering_stiffness_front=1.2 * CAR.cornering_stiffness_front,
@@ -72,6 +76,53 @@ def main(argv=None):
     print(f"  largest steer rate / limit: MPC {mpc.max_delta_rate / rate:.12f}, LQR "
           f"{lqr.max_delta_rate / rate:.12f} (its actuator: {lqr.actuator_limits}); "
           f"not converged at t = {[round(t, 2) for t, _ in mpc.mpc.fallbacks]}")
+
+    peer()
+
+
+def peer(n=20, dt=0.05, rmax=0.05, reps=20):
+    """Row 3: the same QP by OSQP and by python-control's ``solve_ocp``."""
+    import control as ct
+    import control.optimal as opt
+
+    o = MPCOptions(horizon=n, dt=dt, lane_half_width=100.0)
+    m = prediction_model(CAR, 20.0, o)
+    x0 = np.zeros(m.A.shape[0])
+    x0[0], x0[2] = 0.3, -0.02
+    z = np.zeros(n + 1)
+    t0 = time.perf_counter()
+    for _ in range(reps):
+        ctrl = MPCController(m, o, np.inf, rmax, np.inf)
+        ctrl.step(x0, z, z, z)
+    t_fresh = (time.perf_counter() - t0) / reps
+    t0 = time.perf_counter()
+    for _ in range(reps):
+        ctrl.step(x0, z, z, z)
+    t_again = (time.perf_counter() - t0) / reps
+    w_osqp = ctrl.plan[ctrl.i_w:ctrl.i_w + n]
+
+    def cost(w):
+        x, j = x0.copy(), 0.0
+        for k in range(n):
+            j += x @ m.Q @ x + m.r_w * w[k] ** 2
+            x = m.A @ x + m.B[:, 0] * w[k]
+        return j + x @ ctrl.p_terminal @ x
+
+    sys = ct.ss(m.A, m.B, np.eye(m.A.shape[0]), 0, dt)
+    t0 = time.perf_counter()
+    res = opt.solve_ocp(sys, np.arange(n + 1) * dt, x0,
+                        opt.quadratic_cost(sys, m.Q, np.array([[m.r_w]])),
+                        [opt.input_range_constraint(sys, [-rmax], [rmax])],
+                        terminal_cost=opt.quadratic_cost(sys, ctrl.p_terminal, None),
+                        print_summary=False)
+    t_ct = time.perf_counter() - t0
+    w_ct = np.asarray(res.inputs)[0, :n]
+    print(f"same QP at N = {n}: OSQP fresh setup + solve {t_fresh * 1e3:.3f} ms, re-solve "
+          f"{t_again * 1e3:.3f} ms; control.optimal.solve_ocp {t_ct * 1e3:.0f} ms "
+          f"(success {res.success}): {t_ct / t_fresh:.0f}x / {t_ct / t_again:.0f}x; cost "
+          f"OSQP {cost(w_osqp):.9g}, python-control {cost(w_ct):.9g} "
+          f"({cost(w_ct) / cost(w_osqp) - 1:+.2e}); its largest |rate| - bound "
+          f"{np.abs(w_ct).max() - rmax:+.1e} rad/s, OSQP's {np.abs(w_osqp).max() - rmax:+.1e}")
 
 
 if __name__ == "__main__":
