@@ -61,8 +61,8 @@ from .core.model import state_matrices
 from .errors import OptionError, check_positive
 from .vehicle import Vehicle
 
-__all__ = ["MAX_HORIZON", "MPCController", "MPCOptions", "MPCReport", "WEIGHT_KEYS",
-           "follow_mpc", "prediction_model"]
+__all__ = ["MAX_HORIZON", "MPCController", "MPCOptions", "MPCReport", "PredictionModel",
+           "WEIGHT_KEYS", "follow_mpc", "prediction_model"]
 
 #: Largest horizon [steps] :class:`MPCOptions` accepts (the QP grows linearly in it).
 MAX_HORIZON = 500
