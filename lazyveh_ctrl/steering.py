@@ -917,7 +917,8 @@ def lqr_gain(vehicle: Vehicle, v_x, *, bryson: dict | None = None,
     return np.asarray(k, dtype=float)
 
 
-def anti_windup(vehicle: Vehicle, v_x, gain, *, bryson: dict | None = None):
+def anti_windup(vehicle: Vehicle, v_x, gain, *, bryson: dict | None = None,
+                tau_s: float = 0.0):
     r"""The model-recovery anti-windup of an LQR on a limited actuator (Zaccarian and Teel).
 
     A limited actuator (a steer lock, a rate limit) delivers :math:`\delta \ne
@@ -930,7 +931,10 @@ def anti_windup(vehicle: Vehicle, v_x, gain, *, bryson: dict | None = None):
     the LQR steers on :math:`e - x_w` (the errors of the loop the limits would
     not have touched) and the low-gain :math:`K_{aw}` brings :math:`x_w` back,
     :math:`\delta_{cmd} = \delta_{ff} - K(e - x_w) - K_{aw} x_w`. Off the
-    limits :math:`x_w = 0` and the law is the LQR's, to the bit.
+    limits :math:`x_w = 0` and the law is the LQR's, to the bit. The fast
+    kernel runs it at a constant speed for an actuator without delay (a delay
+    before the limits is not compensated: the command it winds up reaches the
+    wheel only :math:`T_d` later, which this copy of the model does not hold).
 
     Parameters
     ----------
@@ -945,20 +949,35 @@ def anti_windup(vehicle: Vehicle, v_x, gain, *, bryson: dict | None = None):
         of the same :math:`Q` with the steer bound scaled by
         :data:`WINDUP_STEER_BOUND` (a low-gain design: the slower the
         compensator's loop, the less it asks of the saturated actuator).
+    tau_s : float
+        The actuator's lag [s] (0: none). With a lag the limits take from the
+        lag's rate: the compensator copies the path errors and the lag (five
+        states, the lag's last), driven on the lag's row by the rate the limits
+        took, and the LQR (on the path errors) sees :math:`e - x_w`.
 
     Returns
     -------
     tuple of ndarray
-        ``(A_e - B_e K_aw, B_e, K_aw - K)``, shapes (4, 4), (4,), (4,): the
-        ``windup`` of :func:`lazyveh_ctrl.core.closedloop.actuator_stages`.
+        ``(A - B K_aw, E, K_aw - K, K_aw)``, shapes (n, n), (n,), (n,), (n,),
+        n = 4 (5 with a lag): the ``windup`` of
+        :func:`lazyveh_ctrl.core.closedloop.actuator_stages`. With a design
+        that knows the lag, its model of the actuator keeps running on the
+        LQR's own output (the loop without limits); ``K`` is its gain on the
+        path errors.
     """
     lim = check_bryson(bryson)
     lim["delta"] = lim["delta"] * WINDUP_STEER_BOUND
     q, r = _weights(lim)
     err = path_error_model(vehicle, v_x)
-    k_aw = np.asarray(ct.lqr(err, q, r)[0], dtype=float)[0]
-    b = np.asarray(err.B[:, 0], dtype=float)
-    return err.A - np.outer(b, k_aw), b, k_aw - np.asarray(gain, dtype=float)[:4]
+    a, b = err.A, np.asarray(err.B, dtype=float)
+    k = np.asarray(gain, dtype=float)[:4]
+    e = b[:, 0].copy()
+    if tau_s > 0:
+        a = np.block([[a, b], [np.zeros((1, 4)), -np.ones((1, 1)) / tau_s]])
+        b = np.vstack([np.zeros((4, 1)), [[1.0 / tau_s]]])
+        q, k, e = np.pad(q, ((0, 1), (0, 1))), np.append(k, 0.0), np.eye(1, 5, 4)[0]
+    k_aw = np.asarray(ct.lqr(a, b, q, r)[0], dtype=float)[0]
+    return a - np.outer(b[:, 0], k_aw), e, k_aw - k, k_aw
 
 
 @dataclasses.dataclass(frozen=True)

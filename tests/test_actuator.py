@@ -404,6 +404,23 @@ def test_the_anti_windup_keeps_the_limited_lqr_on_the_lane_change(monkeypatch):
     assert wound.left_road() and wound.max_delta_cmd > math.radians(300.0)
 
 
+def test_the_anti_windup_with_a_lag_and_the_lqr_that_knows_it():
+    """A lag of 0.1 s before the 5 deg/s rate limit: the LQR designed with the lag (its
+    model of the actuator runs on its own output) wound up to 618 deg and left the road
+    (29.9 m); now 0.610 m, as the open loop's 0.611 m. The compensator copies the lag."""
+    act = Actuator(tau_s=0.1, delta_max=math.radians(30.0), delta_rate_max=math.radians(5.0))
+    lqr = _lane_change_limited(act=act)
+    open_loop = _lane_change_limited(act=act, feedback=None)
+    assert lqr.time_at_delta_rate_max > 0.2
+    assert lqr.max_cross_track_error <= open_loop.max_cross_track_error
+    assert lqr.max_delta_cmd <= math.radians(30.0)  # 5.6 deg
+    assert np.size(lqr.gain) == 4 + 1  # the LQR knows the lag (one model state)
+    half = HALF_LANE_CHANGE
+    both = _lane_change_limited(plant=[CAR, WORN], road=half, act=act)
+    alone = _lane_change_limited(plant=WORN, road=half, act=act)
+    assert np.array_equal(both.delta_cmd[1], np.ravel(alone.delta_cmd))
+
+
 def test_the_anti_windup_runs_a_batch_as_each_car_alone_and_is_silent_off_the_limits(
         monkeypatch):
     half = HALF_LANE_CHANGE

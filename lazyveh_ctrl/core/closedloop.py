@@ -605,18 +605,19 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
         ``before(times)``: the command at times < 0 [s] -> [rad], what the
         delay reads before the run (the car drove up to it under the law);
         default the first command, held.
-    windup : (array_like, array_like, array_like), optional
-        ``(A_w, B_w, K_w)``, shapes (4, 4), (4,), (4,): the model-recovery
-        anti-windup of the limits (Zaccarian and Teel), for an actuator
-        without delay and lag and a feedback on the path errors alone. Its
-        states :math:`x_w` (:data:`ERROR_STATES`' units) follow :math:`\dot x_w
-        = A_w x_w + B_w (\delta - \delta_{cmd})`, driven by what the limits
-        took from the command (0, to the bit, where they do not bind), and the
-        law adds :math:`-K_w x_w`: with :math:`A_w = A_e - B_e K_{aw}`,
-        :math:`K_w = K_{aw} - K`, the feedback :math:`K` sees :math:`e - x_w`,
-        the path errors the unlimited loop would have had, and
-        :math:`K_{aw}` steers the difference back
-        (:func:`lazyveh_ctrl.steering.anti_windup`).
+    windup : tuple of array_like, optional
+        ``(A_w, B_w, K_w[, K_aw])``, shapes (n, n), (n,), (n,), (n,), n = 4
+        (5 with a lag): the model-recovery anti-windup of the limits
+        (Zaccarian and Teel), for an actuator without delay. Its states
+        :math:`x_w` (:data:`ERROR_STATES`' units, then the lag's) follow
+        :math:`\dot x_w = A_w x_w + B_w q`, driven by what the limits took
+        (:math:`q = \delta - \delta_{cmd}` without a lag, the lag's rate
+        with one: 0, to the bit, where they do not bind), and the law adds
+        :math:`-K_w x_w`: with :math:`A_w = A - B K_{aw}`, :math:`K_w = K_{aw}
+        - K`, the feedback :math:`K` sees :math:`e - x_w`, the path errors the
+        unlimited loop would have had, and :math:`K_{aw}` steers the
+        difference back (:func:`lazyveh_ctrl.steering.anti_windup`). With
+        ``model`` the model's input leaves :math:`-K_{aw} x_w` out.
     integral : (float, array_like), optional
         ``(k_i, e_y_ref)``: integral action, the gain [rad/(m s)] on the state
         :math:`x_i = \int (e_y - e_{y,ref})\,dt` [m s] (the last state), and
@@ -633,7 +634,7 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
     ManeuverError
         A step longer than the delay (the delayed command would be read
         from the step being taken), ``model`` without ``delta_ff``, or
-        ``windup`` with a delay, a lag or ``model``.
+        ``windup`` with a delay, or with ``model`` and without ``K_aw``.
 
     Notes
     -----
@@ -699,9 +700,9 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
         start = tf[np.maximum((j - 1) // 2, 0) * 2]
         rate_steps = (float(delta_rate_max) * (tf - start)).tolist()
     if windup is not None:
-        if T_d > 0 or tau_s > 0 or model is not None:
+        if T_d > 0 or (model is not None and len(windup) < 4):
             raise ManeuverError("the anti-windup compensator takes an actuator without delay "
-                                "and lag and a feedback on the path errors alone")
+                                "(and K_aw with the controller's actuator model)")
         windup = tuple(np.asarray(q, dtype=float) for q in windup)
     if integral is not None:
         integral = (float(integral[0]), np.interp(tf, t, np.asarray(integral[1], dtype=float)))
@@ -1197,8 +1198,10 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
             i_row = 7 + act.extra_states - 1
         if wind is not None:
             m_rows -= len(wind[1])
-            wa, wb, wk = (q.tolist() for q in wind)
-            w_row = 7 + lag + m_rows
+            wa, wb, wk = (q.tolist() for q in wind[:3])
+            w_row, n_w = 7 + lag + m_rows, len(wb)
+            # with the controller's model of the actuator: K_aw, kept out of the model's input
+            waw = wind[3].tolist() if len(wind) > 3 and act.model is not None else None
         if act.read is not None:
             r_i0, r_w0, r_i1, r_w1, r_pre = act.read
             size = act.history
@@ -1211,14 +1214,19 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         if integ is not None:
             d = d - z[i_row] * ki
         if wind is not None:
-            xw = z[w_row:w_row + 4]
-            for i in range(4):
+            xw = z[w_row:w_row + n_w]
+            for i in range(n_w):
                 d = d - xw[i] * wk[i]
         if act.model is not None:
             xm = z[7 + lag:]
             for i in range(m_rows):
                 d = d - xm[i] * mk[i]
             fb = d - ffs[j]  # the feedback steer drives the model
+            if wind is not None and waw is not None:
+                # the controller's own output (its model runs as in the loop the limits would
+                # not have touched), without the compensator's -K_aw x_w
+                for i in range(n_w):
+                    fb = fb + xw[i] * waw[i]
             for i in range(m_rows):
                 acc = fb * mb[i]
                 for q in range(m_rows):
@@ -1243,11 +1251,14 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         if lag:
             wheel = z[lag_row]
             rate = (u - wheel) * itau
+            took = 0.0
             if rmax is not None:
                 free = rate
                 rate = np.clip(rate, -rmax, rmax) if batch else min(max(rate, -rmax), rmax)
-                if integ is not None:
-                    short = short + (rate - free)
+                took = rate - free
+            if wind is not None or integ is not None:
+                # what the limits took from the lag's rate [rad/s] (0.0 where none binds)
+                short = short * itau + took
             out[lag_row] = rate
         elif steps is not None:
             # the rate-limited follower over the step: from the wheel at its start
@@ -1264,10 +1275,10 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         else:
             wheel = u
         if wind is not None:
-            # x_w' = A_w x_w + B_w (delta - delta_cmd): 0 to the bit off the limits
-            for i in range(4):
+            # x_w' = A_w x_w + B_w (what the limits took): 0 to the bit off the limits
+            for i in range(n_w):
                 acc = short * wb[i]
-                for q in range(4):
+                for q in range(n_w):
                     acc = acc + xw[q] * wa[i][q]
                 out[w_row + i] = acc
         if integ is not None:
