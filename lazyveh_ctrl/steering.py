@@ -918,7 +918,7 @@ def lqr_gain(vehicle: Vehicle, v_x, *, bryson: dict | None = None,
 
 
 def anti_windup(vehicle: Vehicle, v_x, gain, *, bryson: dict | None = None,
-                tau_s: float = 0.0):
+                tau_s: float = 0.0, T_d: float = 0.0):
     r"""The model-recovery anti-windup of an LQR on a limited actuator (Zaccarian and Teel).
 
     A limited actuator (a steer lock, a rate limit) delivers :math:`\delta \ne
@@ -932,9 +932,7 @@ def anti_windup(vehicle: Vehicle, v_x, gain, *, bryson: dict | None = None,
     not have touched) and the low-gain :math:`K_{aw}` brings :math:`x_w` back,
     :math:`\delta_{cmd} = \delta_{ff} - K(e - x_w) - K_{aw} x_w`. Off the
     limits :math:`x_w = 0` and the law is the LQR's, to the bit. The fast
-    kernel runs it at a constant speed for an actuator without delay (a delay
-    before the limits is not compensated: the command it winds up reaches the
-    wheel only :math:`T_d` later, which this copy of the model does not hold).
+    kernel runs it at a constant speed.
 
     Parameters
     ----------
@@ -954,6 +952,10 @@ def anti_windup(vehicle: Vehicle, v_x, gain, *, bryson: dict | None = None,
         lag's rate: the compensator copies the path errors and the lag (five
         states, the lag's last), driven on the lag's row by the rate the limits
         took, and the LQR (on the path errors) sees :math:`e - x_w`.
+    T_d : float
+        The actuator's delay [s] (0: none): the compensator's own command
+        reaches its copy :math:`T_d` late, as the real command does; a fifth
+        ``B`` is returned and ``A`` is the open loop's.
 
     Returns
     -------
@@ -977,6 +979,8 @@ def anti_windup(vehicle: Vehicle, v_x, gain, *, bryson: dict | None = None,
         b = np.vstack([np.zeros((4, 1)), [[1.0 / tau_s]]])
         q, k, e = np.pad(q, ((0, 1), (0, 1))), np.append(k, 0.0), np.eye(1, 5, 4)[0]
     k_aw = np.asarray(ct.lqr(a, b, q, r)[0], dtype=float)[0]
+    if T_d > 0:
+        return a, e, k_aw - k, k_aw, b[:, 0].copy()
     return a - np.outer(b[:, 0], k_aw), e, k_aw - k, k_aw
 
 

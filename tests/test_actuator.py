@@ -421,6 +421,19 @@ def test_the_anti_windup_with_a_lag_and_the_lqr_that_knows_it():
     assert np.array_equal(both.delta_cmd[1], np.ravel(alone.delta_cmd))
 
 
+def test_the_anti_windup_with_a_delay_before_the_limits():
+    """T_d = 0.1 s, tau_s = 0.1 s, 5 deg/s: the LQR that knows them wound up to 377 deg
+    (30.6 m); the compensator's own command reaches its copy of the plant T_d late, as the
+    real one does: 0.582 m against the open loop's 0.930 m."""
+    act = Actuator(T_d=0.1, tau_s=0.1, delta_max=math.radians(30.0),
+                   delta_rate_max=math.radians(5.0))
+    lqr = _lane_change_limited(act=act)
+    open_loop = _lane_change_limited(act=act, feedback=None)
+    assert lqr.time_at_delta_rate_max > 0.2
+    assert lqr.max_cross_track_error <= open_loop.max_cross_track_error
+    assert lqr.max_delta_cmd <= math.radians(30.0)  # 5.3 deg
+
+
 def test_the_anti_windup_runs_a_batch_as_each_car_alone_and_is_silent_off_the_limits(
         monkeypatch):
     half = HALF_LANE_CHANGE

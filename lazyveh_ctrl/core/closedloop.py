@@ -617,7 +617,10 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
         - K`, the feedback :math:`K` sees :math:`e - x_w`, the path errors the
         unlimited loop would have had, and :math:`K_{aw}` steers the
         difference back (:func:`lazyveh_ctrl.steering.anti_windup`). With
-        ``model`` the model's input leaves :math:`-K_{aw} x_w` out.
+        ``model`` the model's input leaves :math:`-K_{aw} x_w` out. With a
+        delay, a fifth ``B_d``: :math:`A_w = A` and the copy gets its own
+        command :math:`T_d` late, :math:`\dot x_w = A x_w + B_d\,v(t - T_d) +
+        B_w q`, :math:`v = -K_{aw} x_w` (its own history on the grid).
     integral : (float, array_like), optional
         ``(k_i, e_y_ref)``: integral action, the gain [rad/(m s)] on the state
         :math:`x_i = \int (e_y - e_{y,ref})\,dt` [m s] (the last state), and
@@ -700,10 +703,13 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
         start = tf[np.maximum((j - 1) // 2, 0) * 2]
         rate_steps = (float(delta_rate_max) * (tf - start)).tolist()
     if windup is not None:
-        if T_d > 0 or (model is not None and len(windup) < 4):
-            raise ManeuverError("the anti-windup compensator takes an actuator without delay "
-                                "(and K_aw with the controller's actuator model)")
-        windup = tuple(np.asarray(q, dtype=float) for q in windup)
+        if len(windup) < 4 and (model is not None or T_d > 0):
+            raise ManeuverError("the anti-windup compensator needs K_aw with the controller's "
+                                "actuator model or a delay")
+        if T_d > 0 and (len(windup) < 5 or windup[4] is None):
+            raise ManeuverError("the anti-windup compensator with a delay needs B_d, the input "
+                                "of its copy of the plant")
+        windup = tuple(None if q is None else np.asarray(q, dtype=float) for q in windup)
     if integral is not None:
         integral = (float(integral[0]), np.interp(tf, t, np.asarray(integral[1], dtype=float)))
     return ActuatorStages(float(T_d), float(tau_s),
@@ -1202,10 +1208,17 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
             w_row, n_w = 7 + lag + m_rows, len(wb)
             # with the controller's model of the actuator: K_aw, kept out of the model's input
             waw = wind[3].tolist() if len(wind) > 3 and act.model is not None else None
+            # with a delay: the compensator's own command -K_aw x_w reaches its copy of the
+            # plant T_d late, read from its own history as the command is
+            wdel = len(wind) > 4 and wind[4] is not None and act.read is not None
+            if wdel:
+                wbd, wkaw = wind[4].tolist(), wind[3].tolist()
         if act.read is not None:
             r_i0, r_w0, r_i1, r_w1, r_pre = act.read
             size = act.history
             hist = np.empty((size,) + np.shape(rows[0])) if batch else [0.0] * size
+            if wind is not None and wdel:
+                hist_w = np.empty((size,) + np.shape(rows[0])) if batch else [0.0] * size
 
     def actuate(z, d, j, slot, out):
         # the command d through the controller's model, the delay, the lock and the lag:
@@ -1275,11 +1288,21 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         else:
             wheel = u
         if wind is not None:
-            # x_w' = A_w x_w + B_w (what the limits took): 0 to the bit off the limits
+            if wdel:
+                v1 = xw[0] * -wkaw[0]
+                for i in range(1, n_w):
+                    v1 = v1 - xw[i] * wkaw[i]
+                if slot == 0:
+                    hist_w[(j // 2) % size] = v1
+                u_w = hist_w[r_i0[j] % size] * r_w0[j] + hist_w[r_i1[j] % size] * r_w1[j]
+            # x_w' = A_w x_w + B_w (what the limits took) [+ B_d (-K_aw x_w)(t - T_d)]: 0 to
+            # the bit off the limits
             for i in range(n_w):
                 acc = short * wb[i]
                 for q in range(n_w):
                     acc = acc + xw[q] * wa[i][q]
+                if wdel:
+                    acc = acc + u_w * wbd[i]
                 out[w_row + i] = acc
         if integ is not None:
             # the integral of the cross-track error, held while a limit binds (conditional

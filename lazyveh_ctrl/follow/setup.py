@@ -379,10 +379,10 @@ def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOption
                                               int(opts.substeps), actuator=probe)
         if staged:
             windup = None
-            if k_e is not None and not act.linear and act.T_d == 0 and (
+            if k_e is not None and not act.linear and (
                     model is None or known == act.without_limits()):
                 windup = steering.anti_windup(vehicle, v, k_e, bryson=design.bryson,
-                                              tau_s=act.tau_s)
+                                              tau_s=act.tau_s, T_d=act.T_d)
             stages = closedloop.actuator_stages(
                 t, substeps, T_d=act.T_d, tau_s=act.tau_s, delta_max=act.delta_max,
                 delta_rate_max=act.delta_rate_max, model=model, delta_ff=ff.delta,
