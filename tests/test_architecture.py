@@ -128,7 +128,7 @@ def test_import_linter_contracts():
 #: (every function of theirs builds or runs its systems); docs/design.rst names
 #: them. Every other module of the systems layer imports it inside the
 #: functions that need it, so the numeric commands never pay for it.
-EAGER_CONTROL = {"steering", "laziness", "failure", "follow", "margins"}
+EAGER_CONTROL = {"steering", "laziness", "failure", "follow", "margins", "mpc"}
 
 
 def _eager_imports(path, package):
