@@ -719,9 +719,18 @@ def test_a_run_killed_among_the_renames_is_finished_by_the_next(tmp_path):
 
 
 def test_sigint_during_the_renames_waits_for_them():
+    """A SIGINT inside the renames is held back and raised, saying so, after them.
+
+    The signal is raised in this (the main) thread with ``signal.raise_signal``:
+    ``os.kill`` of the own pid may land on another thread of a worker that has
+    some (CI once saw it not arrive within the block), and the handler before
+    the block is the default one, as in a terminal.
+    """
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    done = False
     with pytest.raises(KeyboardInterrupt, match="the new report was written"):
         with run._sigint_deferred():
-            os.kill(os.getpid(), signal.SIGINT)
+            signal.raise_signal(signal.SIGINT)
             time.sleep(0.01)
             done = True
     assert done
