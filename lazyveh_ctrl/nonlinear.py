@@ -74,6 +74,7 @@ from .errors import (
     MAX_BYTES,
     CriticalSpeedError,
     DivergenceError,
+    ManeuverError,
     NoSteadyStateError,
     OperatingPointError,
     VehicleParameterError,
@@ -783,6 +784,10 @@ def _run_dop853(vehicle, t, v_x, delta, a_x, x0, cuts, label, rtol=None):
             raise first_sample_past(exc) from None
         except (OverflowError, ValueError, ZeroDivisionError):
             raise divergence_error(label, ta, (math.inf, math.inf)) from None
+        except RuntimeError as exc:  # the step control gave up (max steps, step collapse)
+            raise ManeuverError(f"{label}: the 'dop853' engine stopped: {exc}; "
+                                f"engine='scipy' runs it with solve_ivp's own step "
+                                f"control") from None
         # the stages wait in memory for their samples: written every _DOP853_PART samples
         if b - written >= _DOP853_PART or b == t.size - 1:
             write(b)

@@ -16,6 +16,7 @@ from lazyveh_ctrl.core.model import GRAVITY
 from lazyveh_ctrl.errors import (
     CriticalSpeedError,
     DivergenceError,
+    ManeuverError,
     NoSteadyStateError,
     OperatingPointError,
     OptionError,
@@ -798,3 +799,22 @@ def test_dop853_engine_runs_a_slow_ramp_that_once_left_a_sliver_step():
     assert np.all(np.isfinite(res.states))
     np.testing.assert_allclose(end[1], float(ss.r), rtol=1e-3)
     np.testing.assert_allclose(end[0], float(ss.v_y), rtol=1e-2)
+
+
+def test_dop853_engine_that_gives_up_is_a_maneuver_error_naming_the_way_out(monkeypatch):
+    """The step control giving up (max steps, a collapsed step) is one package error.
+
+    A bare ``RuntimeError`` of ``core.embedded.dop853`` would reach the CLI as a
+    traceback; the run's error names the engine and ``engine='scipy'``.
+    """
+    from lazyveh_ctrl.core import embedded
+
+    def gives_up(*args, **kwargs):
+        raise RuntimeError("dop853: the step fell to 9e-14 s at t = 1 s")
+
+    monkeypatch.setattr(embedded, "dop853", gives_up)
+    car = Vehicle.from_preset("chapter").replace(tire=Tire("fiala", mu=0.9))
+    m = Maneuver([0.0, 1.0], [20.0, 20.0], [0.0, 0.01], name="short")
+    with pytest.raises(ManeuverError, match=r"short.*the 'dop853' engine stopped: dop853: "
+                                                r"the step fell .*engine='scipy'"):
+        simulate_nonlinear(car, m, engine="dop853")
