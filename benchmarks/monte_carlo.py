@@ -169,6 +169,31 @@ def issue19_monte_carlo(quick=False):
                "<= 5 s and >= 150x faster", met, "" if met else _bound(r, n))
 
 
+def issue19_open_loop(quick=False):
+    """Issue 19's row: sweep('follow') open loop (static law, no feedback) on the kernel
+    against the same sweep with inverse + LQR, CPU time, one process."""
+    n = 100 if quick else 1000
+    car, road = Vehicle.from_preset("chapter"), roads.chapter_road_2()
+    kw = {"spread": SPREAD, "n": n, "seed": 2024, "road": road, "v_x": 22.0}
+    cases = ({"law": "inverse", "feedback": "lqr"}, {"law": "static", "backend": "kernel"})
+    for case in cases:  # warm each path once
+        sweep("follow", car, **dict(kw, n=2), **case)
+    cpu = []
+    for case in cases:
+        t0 = time.process_time()
+        sweep("follow", car, **kw, **case)
+        cpu.append(time.process_time() - t0)
+    ratio = cpu[1] / cpu[0]
+    return Row("sweep('follow'), static law, no feedback (open loop, kernel)",
+               f"{n} cars, road 2, 22 m/s, one process, CPU-s", f"{cpu[1]:.2f} s",
+               f"the same sweep with inverse + LQR {cpu[0]:.2f} s", ratio, "<= 1.5x the peer",
+               ratio <= 1.5, "" if ratio <= 1.5 else
+               "every car ends 100-350 m off the road: the exact projection of ~3.8M "
+               "far-off-road samples (0.2-1.2 us each, core.geometry.project_frame) and the "
+               "kernel's far-point bookkeeping (1.27x with the projection stubbed out); "
+               "numpy's per-point cost, a compiled kernel's job")
+
+
 def issue19_fiala_sweep(quick=False):
     """Issue 19's row: sweep('follow') of a Fiala car (the kernel's metrics-only mode with the
     tire law) against the same sweep of the linear car, CPU time, one process."""
