@@ -28,6 +28,7 @@ __all__ = [
     "InfeasibleICRError",
     "InfeasibleRoadError",
     "InputDivergenceError",
+    "KernelUnavailableError",
     "LazyVehError",
     "LazyVehWarning",
     "LinearTireWarning",
@@ -150,6 +151,14 @@ class OptionError(LazyVehError):
     """A bad option value (a law, feedback, engine, signal or weight name).
 
     The message names the option, the value received and the allowed set.
+    """
+
+
+class KernelUnavailableError(OptionError):
+    """A compiled kernel was asked for (``kernel="numba"``) and cannot be imported here.
+
+    Raised by :func:`lazyveh_ctrl.core.accel.check_kernel`; the message says
+    how to install the ``[fast]`` extra.
     """
 
 
