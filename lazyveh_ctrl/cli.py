@@ -1085,6 +1085,8 @@ def _limits_text(limits: dict, a_y_source: str) -> str:
             f"{_fmt(math.degrees(limits['delta_rate_max']), '.4g')} deg/s")
 
 
+#: The flags of the LQR's integral action (``follow --feedback lqr --integral``).
+_INTEGRAL_FLAGS = {"integral": "--integral", "feedback": "--feedback"}
 #: The MPC's flags (``lazyveh-ctrl follow --feedback mpc``): its errors name them.
 _MPC_FLAGS = {"horizon": "--horizon", "mpc dt": "--mpc-dt"}
 
@@ -1126,14 +1128,14 @@ def _cmd_follow(args):
         mpc = _mpc_options(args)
         options = follow_options(law=args.law, check=not args.no_check, **limits, **step,
                                  feedback=None if args.feedback == "none" else args.feedback,
-                                 compensate=not args.ignore_actuator,
+                                 compensate=not args.ignore_actuator, integral=args.integral,
                                  actuator_limits=not args.no_actuator_limits, **run_act, **mpc)
         res = follow_road(car, road, v, plant=plant, options=options)
     except InfeasibleRoadError:
         raise _not_feasible(car, road, v, limits, plant) from None
     except LazyVehError as exc:  # the time step's and the actuator's errors name their flags
         raise exc.named({**{k: FLAGS[k] for k in ("dt", "T_d", "tau_s")},
-                         **_MPC_FLAGS}) from None
+                         **_MPC_FLAGS, **_INTEGRAL_FLAGS}) from None
     out = res.to_dict()
     nominal = res.feasibility
     i = res.departure(bound)
@@ -1223,6 +1225,8 @@ def _cmd_follow(args):
                  f", rate limit {_fmt(_degrees(act['delta_rate_max']), '.4g')} deg/s")
               + ("; the laws ignore it (--ignore-actuator)" if args.ignore_actuator
                  else "; the laws know it"))
+    if args.integral:
+        print("  LQR with integral action on the cross-track error (--integral)")
     for label, value, unit in rows:
         print(f"  {label:29s} {'-' if value is None else _fmt(value, '.6g')} {unit}")
     if out["actuator_limits"] == "enforced":
@@ -1409,6 +1413,10 @@ def _register_roads(sub):
     p.add_argument("--ignore-actuator", action="store_true",
                    help="the laws ignore the actuator's delay and lag (default: the preview "
                         "and inverse laws and the LQR know them)")
+    p.add_argument("--integral", action="store_true",
+                   help="--feedback lqr: add integral action on the cross-track error (it "
+                        "removes the offset a model error leaves on an arc; at a constant "
+                        "speed) (default: none)")
     p.add_argument("--no-actuator-limits", action="store_true",
                    help="--steer-max and --steer-rate-max bound the nominal road check only, "
                         "not the simulated steer: the old ideal actuator (default: they "
@@ -1664,11 +1672,13 @@ def _cmd_margins(args):
     try:
         speeds = np.atleast_1d(check_speed(args.vx, "--vx"))
         act = _actuator_from_args(car, args)
-        design = lqr_schedule(car, actuator=None if args.ignore_actuator else act)
+        design = lqr_schedule(car, actuator=None if args.ignore_actuator else act,
+                              integral=args.integral)
         m = loop_margins(car, speeds, design=design, actuator=act, pade_order=args.pade_order)
     except LazyVehError as exc:
         raise exc.named(FLAGS) from None
     knows = "ignores the actuator" if args.ignore_actuator else "designed with the actuator"
+    knows += ", with integral action" if args.integral else ""
     if args.format == "json":
         _print_json({"vehicle": car.to_dict(), "law": args.law, "feedback": args.feedback,
                      "design": knows, "actuator": act.to_dict(), **m.to_dict()})
@@ -1711,6 +1721,9 @@ def _register_margins(sub):
                    help="actuator lag tau_s [s] (default: the vehicle's, 0 without [actuator])")
     p.add_argument("--ignore-actuator", action="store_true",
                    help="the LQR designed without the actuator (default: designed with it)")
+    p.add_argument("--integral", action="store_true",
+                   help="the LQR with integral action on the cross-track error (default: "
+                        "none)")
     p.add_argument("--pade-order", type=int, default=PADE_ORDER, metavar="N",
                    help=f"Pade order of the delay in the gain and phase margins, 1 to 10 "
                         f"(default: {PADE_ORDER})")

@@ -493,3 +493,41 @@ def test_integral_action_runs_a_batch_as_each_car_alone_and_holds_on_a_limit():
                     check=False)
     with pytest.raises(OptionError, match="integral action"):
         _ = design.schedule
+
+
+def test_integral_flag_runs_the_lqr_with_integral_action(capsys):
+    """``follow --integral``: the design of ``lqr_schedule(integral=True)``, bit for bit;
+    ``margins --integral``: its margins. Without ``--feedback lqr`` one line, exit 2."""
+    road = roads.Road.from_preset("lane-change")
+    argv = ["follow", "--road", "lane-change", "--vx", "15", "--law", "inverse", "--feedback",
+            "lqr", "--format", "json"]
+    assert main(argv + ["--integral"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    design = steering.lqr_schedule(CAR, integral=True)
+    lib = follow_road(CAR, road, 15.0, law="inverse", feedback="lqr", design=design)
+    assert out["integral"] and lib.to_dict()["integral"]
+    assert out["max_cross_track_error"] == lib.max_cross_track_error
+    assert out["gain"] == lib.gain.tolist() and len(out["gain"]) == 5
+    # the option: the default design with integral action, the same run
+    opt = follow_road(CAR, road, 15.0, law="inverse", feedback="lqr", integral=True)
+    assert np.array_equal(opt.delta, lib.delta)
+    plain_run = follow_road(CAR, road, 15.0, law="inverse", feedback="lqr")
+    assert not plain_run.to_dict()["integral"] and not np.array_equal(plain_run.delta, lib.delta)
+    assert main(argv[:-4] + ["--integral"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "lazyveh-ctrl: error: --integral needs --feedback 'lqr' (integral action is the LQR's, "
+        "on the cross-track error), got --feedback None")
+    with pytest.raises(OptionError, match="integral=True with a design without integral"):
+        follow_road(CAR, road, 15.0, law="inverse", feedback="lqr", integral=True,
+                    design=steering.lqr_schedule(CAR))
+    from lazyveh_ctrl.margins import loop_margins
+
+    assert main(["margins", "--vx", "20", "--delay", "0.2", "--lag", "0.1", "--integral",
+                 "--format", "json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    act = Actuator(T_d=0.2, tau_s=0.1)
+    ref = loop_margins(CAR, 20.0, design=steering.lqr_schedule(CAR, actuator=act,
+                                                              integral=True), actuator=act)
+    assert got["delay_margin"][0] == pytest.approx(float(ref.delay_margin[0]), rel=1e-12)
+    assert "integral action" in got["design"]
+    assert 0.0 < got["delay_margin"][0] < 0.06  # 0.043 s: the integral costs delay margin

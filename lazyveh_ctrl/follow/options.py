@@ -106,6 +106,13 @@ class FollowOptions:
         only the feasibility check: a run that reaches one runs again with the
         limits in its actuator (:func:`lazyveh_ctrl.follow.limited_actuator`).
         False: the actuator's own limits only (the ideal one has none).
+    integral : bool
+        The default LQR design has integral action on the cross-track error
+        (:func:`lazyveh_ctrl.steering.lqr_schedule` ``integral=True``: the
+        state :math:`\int e_y\,dt`, which removes the steady offset a model
+        error leaves on an arc), at a constant speed on ``engine='fast'``;
+        ``feedback='lqr'`` only. A ``design`` given carries its own: with
+        ``integral=True`` it must have integral action.
 
     Raises
     ------
@@ -144,6 +151,7 @@ class FollowOptions:
     compensate: bool = True
     actuator_limits: bool = True
     mpc: object = None
+    integral: bool = False
 
     def __post_init__(self):
         check_option("law", self.law, LAWS)
@@ -171,6 +179,16 @@ class FollowOptions:
             raise TypeError(f"compensate must be a bool, got {self.compensate!r}")
         if not isinstance(self.actuator_limits, bool):
             raise TypeError(f"actuator_limits must be a bool, got {self.actuator_limits!r}")
+        if not isinstance(self.integral, bool):
+            raise TypeError(f"integral must be a bool, got {self.integral!r}")
+        if self.integral and self.feedback != "lqr":
+            raise OptionError(f"integral needs feedback 'lqr' (integral action is the LQR's, "
+                              f"on the cross-track error), got feedback {self.feedback!r}",
+                              argument="integral", mentions=("feedback",))
+        if self.integral and self.design is not None and not self.design.integral:
+            raise OptionError("integral=True with a design without integral action: give "
+                              "design=lqr_schedule(..., integral=True), or no design",
+                              argument="integral", mentions=("design",))
         if not isinstance(self.limits, Limits):
             raise TypeError(f"limits must be a Limits, got {type(self.limits).__name__}")
         object.__setattr__(self, "dt", check_positive("dt", self.dt, "s", ManeuverError))
@@ -225,7 +243,8 @@ def follow_options(options: FollowOptions | None = None, **overrides) -> FollowO
     **overrides
         Fields of :class:`FollowOptions` (``law, feedback, engine, check, dt,
         lag, s_source, initial_heading, design, bryson, limits, substeps,
-        solve_ivp_kwargs, squeeze, actuator, compensate, actuator_limits, mpc``) and,
+        solve_ivp_kwargs, squeeze, actuator, compensate, actuator_limits, mpc,
+        integral``) and,
         for the fields of its ``limits``,
         ``a_y_max, delta_max, delta_rate_max`` (:data:`LIMIT_KEYWORDS`,
         [m/s^2, rad, rad/s]).

@@ -411,6 +411,9 @@ class FollowResult:
                                           "max": float(np.max(a_x)) + 0.0},
             "law": self.law, "feedback": self.feedback or "none",
             "engine": self.engine, **metrics,
+            # the LQR's integral action on the cross-track error (FollowOptions.integral)
+            "integral": bool(self.options.integral or (self.options.design is not None
+                                                       and self.options.design.integral)),
             "preview_time": tau,
             "gain": None if self.gain is None else self.gain.tolist(),
             "feasible": self.feasibility.feasible, "warnings": list(self.feasibility.warnings),

@@ -349,7 +349,7 @@ def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOption
     design = gain = eref = kernel = None
     if opts.feedback == "lqr":
         design = opts.design or steering.lqr_schedule(vehicle, bryson=opts.bryson,
-                                                      actuator=known)
+                                                      actuator=known, integral=opts.integral)
         gain = design.gain(v)
     if opts.closed_loop:
         eref = ff.error_reference(vehicle)
@@ -472,7 +472,8 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
     t = _timepts(road, profile, opts.dt, shift, _n_plants(plant))
     if not act.ideal:
         check_delay_within(act, float(t[-1]))
-    design = opts.design or steering.lqr_schedule(vehicle, bryson=opts.bryson) \
+    design = opts.design or steering.lqr_schedule(vehicle, bryson=opts.bryson,
+                                                  integral=opts.integral) \
         if opts.feedback == "lqr" else None
     if design is not None and design.model_states:
         raise OptionError("an LQR designed with an actuator runs at a constant speed; along a "
