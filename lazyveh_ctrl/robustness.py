@@ -23,7 +23,11 @@ Studies
     (:func:`lazyveh_ctrl.follow.paths.open_loop_kernel`, built once for all
     the cars). A car with a saturating tire runs the same kernels with its
     tire law for eq. (1.14) and its :math:`a_y` (eq. 1.10)
-    (:func:`lazyveh_ctrl.follow.paths.saturating_metrics`). Every other case
+    (:func:`lazyveh_ctrl.follow.paths.saturating_metrics`). The steer limits
+    bound the simulated actuator as in ``follow_road`` (``actuator_limits``):
+    the cars whose steer reaches one run again, in the same mode, on the run
+    prepared with the limits in its actuator, and ``SweepResult.limited`` lists
+    them. Every other case
     (``backend="auto"`` in open loop at a constant speed, ``engine="control"``
     or ``"scipy"``, ``backend="follow_road"``)
     runs :func:`lazyveh_ctrl.follow.run_follow` on the chunk, as one batch.
@@ -114,6 +118,12 @@ class SweepResult(Sequence):
     failures : dict
         ``{index: reason}`` of the cars whose study could not run (a
         ``'simulate'`` car that diverged: its metrics are nan); empty if all ran.
+    limited : tuple of int
+        The indices of the ``'follow'`` cars whose run reached a steer limit
+        (``limits.delta_max``, ``limits.delta_rate_max``) and whose record is
+        that of the run with the limits in the actuator, as
+        :func:`lazyveh_ctrl.follow_road` enforces them by default
+        (``actuator_limits=False``: none).
     """
 
     records: list
@@ -122,6 +132,7 @@ class SweepResult(Sequence):
     seed: int | None
     summary: dict
     failures: dict = dataclasses.field(default_factory=dict)
+    limited: tuple = ()
 
     def __len__(self) -> int:
         return len(self.records)
@@ -151,7 +162,7 @@ class SweepResult(Sequence):
 
     def __repr__(self) -> str:
         return short_repr(self, "parameters", "metrics", "seed", "summary", n=len(self),
-                          failed=len(self.failures))
+                          failed=len(self.failures), limited=len(self.limited))
 
 
 def _summary(columns: dict) -> dict:
@@ -278,9 +289,33 @@ def _follow_kernel(setup, backend, params):
     return None
 
 
-def _follow_chunk(setup, kernel, params, backend) -> dict:
-    """Metrics of one chunk of plants: the kernel's metrics-only mode where it applies."""
+def _follow_limited(setup, kernel):
+    """The run with the steer limits in its actuator, and its kernel; None where none apply.
+
+    Prepared once in the parent, as the run itself (:func:`_follow_setup`): the chunks
+    run again on it the cars that reach a limit (:func:`lazyveh_ctrl.follow.run.run_limits`,
+    the rule of :func:`lazyveh_ctrl.follow.limited_actuator`). A chunk that takes
+    ``run_follow`` enforces the limits there.
+    """
+    import dataclasses
+
     from . import follow
+    from .follow.run import run_limits
+
+    if kernel is None:
+        return None
+    opts = setup.options
+    act = opts.actuator if opts.actuator is not None else setup.vehicle.actuator
+    limited = run_limits(setup, act)
+    if limited is None:
+        return None
+    again = follow.prepare_follow(setup.vehicle, setup.road, setup.profile or setup.v_x,
+                                  dataclasses.replace(opts, actuator=limited))
+    return again, limited
+
+
+def _follow_metrics(setup, kernel, params):
+    """The kernel's metrics of plants (rows ``params``), linear or with the car's tire."""
     from .core.closedloop import closed_loop_metrics
     from .follow.paths import saturating_metrics
     from .simulation import is_saturating
@@ -290,13 +325,45 @@ def _follow_chunk(setup, kernel, params, backend) -> dict:
         # every plant keeps the car's saturating tire: the kernel with its tire law
         plants = [base.replace(**dict(zip(PARAMETER_UNITS, map(float, row), strict=True)))
                   for row in params]
-        metrics = (saturating_metrics(setup, kernel, plants, params) if kernel is not None
-                   else follow.run_follow(setup, plants).metrics)
-    elif kernel is not None:
-        metrics = closed_loop_metrics(kernel, params, setup.initial_errors(params))
-    else:
-        metrics = follow.run_follow(setup, [Vehicle(*row) for row in params]).metrics
-    return {k: getattr(metrics, k) for k in FOLLOW_METRICS}
+        return saturating_metrics(setup, kernel, plants, params)
+    return closed_loop_metrics(kernel, params, setup.initial_errors(params))
+
+
+def _follow_chunk(setup, kernel, limited, params, backend) -> tuple[dict, list]:
+    """Metrics of one chunk of plants: the kernel's metrics-only mode where it applies.
+
+    Also the indices of the cars that reached a steer limit and ran again with it
+    (``limited``: :func:`_follow_limited`); each car's record is then that of
+    :func:`lazyveh_ctrl.follow_road` on it alone.
+    """
+    from . import follow
+    from .follow.run import reaches_limits
+    from .simulation import is_saturating
+
+    base = setup.vehicle
+    if kernel is None:
+        plants = ([base.replace(**dict(zip(PARAMETER_UNITS, map(float, row), strict=True)))
+                   for row in params] if is_saturating(base) else
+                  [Vehicle(*row) for row in params])
+        res = follow.run_follow(setup, plants)  # which enforces the limits itself
+        metrics = res.metrics
+        on = (np.flatnonzero(reaches_limits(res.actuator, metrics.max_delta,
+                                            metrics.max_delta_rate)).tolist()
+              if res.actuator_limits == "enforced" else [])
+        return {k: getattr(metrics, k) for k in FOLLOW_METRICS}, on
+    metrics = _follow_metrics(setup, kernel, params)
+    out = {k: getattr(metrics, k) for k in FOLLOW_METRICS}
+    if limited is None:
+        return out, []
+    (again, act) = limited
+    near = np.flatnonzero(reaches_limits(act, metrics.max_delta, metrics.max_delta_rate))
+    if near.size:
+        # the cars on a limit, again with it (a batch runs each car as alone, bit for bit)
+        redo = _follow_metrics(again, again.kernel, params[near])
+        for k in FOLLOW_METRICS:
+            out[k] = out[k].copy()
+            out[k][near] = getattr(redo, k)
+    return out, near.tolist()
 
 
 # -- the simulate study ---------------------------------------------------------------
@@ -397,21 +464,22 @@ def _run_chunk(study, vehicle, fields, values, study_kwargs, setup, backend):
     """
     params = _param_rows(vehicle, fields, values)
     if study == "follow":
-        return _follow_chunk(*setup, params, backend), []
+        part, limited = _follow_chunk(*setup, params, backend)
+        return part, [], limited
     if study == "simulate":
         kw = dict(study_kwargs)
         maneuver = kw.pop("maneuver")
-        return _simulate_chunk(params, maneuver, kw)
+        return (*_simulate_chunk(params, maneuver, kw), [])
     cars = _cars(vehicle, fields, values)
     got = study(cars, **study_kwargs)
     if isinstance(got, Mapping):
-        return {k: np.asarray(v) for k, v in got.items()}, []
+        return {k: np.asarray(v) for k, v in got.items()}, [], []
     got = list(got)
     if len(got) != len(cars) or not all(isinstance(g, Mapping) for g in got):
         raise SweepDefinitionError(
             f"a study callable must return one mapping of metrics per car ({len(cars)}), got "
             f"{type(got).__name__} of length {len(got)}")
-    return {k: np.array([g[k] for g in got]) for k in got[0]}, []
+    return {k: np.array([g[k] for g in got]) for k in got[0]}, [], []
 
 
 def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = None,
@@ -550,7 +618,9 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
     if study == "follow":
         run = _follow_setup(vehicle, study_kwargs)
         # the chunks get the prepared run and the kernel they share (None: run_follow)
-        setup = (run, _follow_kernel(run, backend, _param_rows(vehicle, fields, values)))
+        kernel = _follow_kernel(run, backend, _param_rows(vehicle, fields, values))
+        # and the run with the steer limits in its actuator, for the cars that reach one
+        setup = (run, kernel, _follow_limited(run, kernel))
     chunks = [values[i:i + chunk_size] for i in range(0, values.shape[0], chunk_size)]
     # the follow study's chunks get the prepared run, not the keywords
     kwargs = {} if study == "follow" else study_kwargs
@@ -560,8 +630,9 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
     else:
         futures = [executor.submit(_run_chunk, *a) for a in args]
         done = [f.result() for f in futures]
-    parts = [part for part, _ in done]
-    failures = {i * chunk_size + j: why for i, (_, bad) in enumerate(done) for j, why in bad}
+    parts = [part for part, _, _ in done]
+    failures = {i * chunk_size + j: why for i, (_, bad, _) in enumerate(done) for j, why in bad}
+    limited = tuple(i * chunk_size + j for i, (_, _, on) in enumerate(done) for j in on)
     if failures:
         first = min(failures)
         warnings.warn(f"sweep({study!r}): {len(failures)} of {values.shape[0]} cars diverged, "
@@ -576,4 +647,4 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
         records.append(rec)
     return SweepResult(records=records, parameters=tuple(fields), metrics=metrics,
                        seed=None if grid is not None else seed, summary=_summary(columns),
-                       failures=failures)
+                       failures=failures, limited=limited)

@@ -324,3 +324,31 @@ def test_open_loop_sweep_on_the_kernel_matches_follow_road_and_dop853():
             assert got == pytest.approx(getattr(today.metrics, k)[i], rel=OPEN_RTOL,
                                         abs=1e-12), k
             assert got == pytest.approx(getattr(peer, k)[0], rel=OPEN_RTOL, abs=1e-12), k
+
+
+def test_sweep_records_enforce_the_steer_limits_as_follow_road_does():
+    """Issue 20: the steer limits bound the simulated actuator in ``sweep`` records too (they
+    were enforced in ``follow_road`` only). The lane change's first half at 15 m/s asks for
+    10.8-13.6 deg/s on these cars; a limit of 12.2 deg/s binds on three of six."""
+    half = Road([Line(5.0), Clothoid(10.0, 0.0, 0.02), Clothoid(10.0, 0.02, 0.0)],
+                name="half a lane change")
+    spread = {"cornering_stiffness_front": 0.3, "cornering_stiffness_rear": 0.3}
+    kw = {"road": half, "v_x": 15.0, "law": "inverse", "feedback": "lqr", "check": False}
+    limit = math.radians(12.2)
+    free = sweep("follow", CAR, spread=spread, n=6, seed=3, actuator_limits=False,
+                 delta_rate_max=limit, **kw)
+    res = sweep("follow", CAR, spread=spread, n=6, seed=3, delta_rate_max=limit, **kw)
+    over = np.flatnonzero(free.column("max_delta_rate") > limit)
+    assert free.limited == () and res.limited == tuple(over) and 0 < over.size < 6
+    assert np.all(res.column("max_delta_rate") <= limit * (1 + 1e-9))
+    plants = [CAR.replace(**{f: rec[f] for f in spread}) for rec in res.records]
+    batch = follow_road(CAR, half, 15.0, law="inverse", feedback="lqr", check=False,
+                        plant=plants, delta_rate_max=limit)
+    assert batch.actuator_limits == "enforced"
+    for k in FOLLOW_METRICS:
+        np.testing.assert_allclose(res.column(k), getattr(batch, k), rtol=1e-12, atol=1e-13,
+                                   err_msg=k)
+    # the cars that stay inside the limit keep the record of the run without it, to the bit
+    inside = np.setdiff1d(np.arange(6), over)
+    for k in FOLLOW_METRICS:
+        assert np.array_equal(res.column(k)[inside], free.column(k)[inside])

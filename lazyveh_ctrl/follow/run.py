@@ -25,7 +25,7 @@ from .paths import run_control, run_kernel, run_open_loop, run_saturating
 from .result import FollowResult, measure
 from .setup import RunSetup, prepare_follow
 
-__all__ = ["follow_road", "limited_actuator", "run_follow"]
+__all__ = ["follow_road", "limited_actuator", "reaches_limits", "run_follow", "run_limits"]
 
 
 def _plants(plant, vehicle) -> tuple[bool, list]:
@@ -71,16 +71,71 @@ def run_follow(setup: RunSetup, plant: Vehicle | Sequence[Vehicle] | None = None
     return dataclasses.replace(_run(again, plant), actuator_limits="enforced")
 
 
+def run_limits(setup: RunSetup, actuator: Actuator | None = None) -> Actuator | None:
+    """The simulated actuator with the run's steer limits, or None where they add none.
+
+    The feasibility check's ``limits.delta_max`` and ``limits.delta_rate_max``
+    also bound the simulated actuator (the tighter of them and its own), unless
+    ``FollowOptions.actuator_limits`` is False.
+
+    Parameters
+    ----------
+    setup : RunSetup
+    actuator : Actuator, optional
+        The simulated actuator; default the ideal one.
+
+    Returns
+    -------
+    Actuator or None
+        None: the limits are off, infinite, or no tighter than the actuator's own.
+    """
+    opts = setup.options
+    act = actuator or Actuator()
+    finite = [x if x is not None and np.isfinite(x) else None
+              for x in (opts.limits.delta_max, opts.limits.delta_rate_max)]
+    limited = act.with_limits(*finite)
+    if not opts.actuator_limits or limited == act:
+        return None
+    return limited
+
+
+def reaches_limits(limited: Actuator, max_delta, max_delta_rate) -> np.ndarray:
+    """Which runs come within 0.1 % of a steer limit of ``limited``: the one rule.
+
+    Parameters
+    ----------
+    limited : Actuator
+        The actuator with the limits (:func:`run_limits`).
+    max_delta, max_delta_rate : array_like, shape (n,)
+        Each run's largest wheel steer [rad] and steer rate between samples [rad/s]
+        (:class:`~lazyveh_ctrl.follow.FollowMetrics`).
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+        False for a run that stays 0.1 % inside both (the limited actuator's
+        clamps would not act: it is that run already) or whose steer is not finite.
+    """
+    md = np.atleast_1d(np.asarray(max_delta, dtype=float))
+    mr = np.atleast_1d(np.asarray(max_delta_rate, dtype=float))
+    near = np.zeros(md.shape, dtype=bool)
+    if limited.delta_max is not None:
+        near |= md >= limited.delta_max * 0.999
+    if limited.delta_rate_max is not None:
+        near |= mr >= limited.delta_rate_max * 0.999
+    return near & np.isfinite(md) & np.isfinite(mr)
+
+
 def limited_actuator(setup: RunSetup, result: FollowResult):
     """The actuator with the run's steer limits, if a run reaches them; None otherwise.
 
-    The one rule of "limits enforced by default" (``FollowOptions.actuator_limits``):
-    the feasibility check's ``limits.delta_max`` and ``limits.delta_rate_max``
-    also bound the simulated actuator (the tighter of them and its own). A run
-    whose wheel steer stays 0.1 % inside both is what the limited actuator gives
-    (their clamps do not act), so it is kept; one that comes closer runs again
-    with them on the fast engine (elsewhere the result says why not:
-    ``FollowResult.actuator_limits``).
+    The rule of "limits enforced by default" (``FollowOptions.actuator_limits``,
+    :func:`run_limits`, :func:`reaches_limits`): a run whose wheel steer stays
+    0.1 % inside both limits is what the limited actuator gives (their clamps
+    do not act), so it is kept; one that comes closer runs again with them on
+    the fast engine (elsewhere the result says why not:
+    ``FollowResult.actuator_limits``). :func:`lazyveh_ctrl.sweep` applies the
+    same rule to each car of its records.
 
     Parameters
     ----------
@@ -92,21 +147,15 @@ def limited_actuator(setup: RunSetup, result: FollowResult):
     -------
     Actuator or None
     """
-    opts = setup.options
-    act = result.actuator or Actuator()
-    finite = [x if x is not None and np.isfinite(x) else None
-              for x in (opts.limits.delta_max, opts.limits.delta_rate_max)]
-    limited = act.with_limits(*finite)
-    if not opts.actuator_limits or limited == act:
+    limited = run_limits(setup, result.actuator)
+    if limited is None:
         return None
     d = np.atleast_2d(result.delta)
-    rate = np.abs(np.diff(d, axis=-1)) / np.diff(result.time)
-    near = ((limited.delta_max is not None and np.max(np.abs(d)) >= limited.delta_max * 0.999)
-            or (limited.delta_rate_max is not None
-                and np.max(rate) >= limited.delta_rate_max * 0.999))
-    if not near or not np.all(np.isfinite(d)):
+    rate = np.max(np.abs(np.diff(d, axis=-1)) / np.diff(result.time), axis=-1)
+    if not reaches_limits(limited, np.max(np.abs(d), axis=-1), rate).any() \
+            or not np.all(np.isfinite(d)):
         return None
-    if opts.engine != "fast":
+    if setup.options.engine != "fast":
         object.__setattr__(result, "actuator_limits",
                            "reached, not enforced: the limited actuator runs on engine 'fast'")
         return None
