@@ -289,17 +289,40 @@ def _follow_kernel(setup, backend, params):
     return None
 
 
-def _follow_limited(setup, kernel):
-    """The run with the steer limits in its actuator, and its kernel; None where none apply.
+class _Limited:
+    """The run with the steer limits in its actuator, prepared when a chunk first needs it.
 
-    Prepared once in the parent, as the run itself (:func:`_follow_setup`): the chunks
-    run again on it the cars that reach a limit (:func:`lazyveh_ctrl.follow.run.run_limits`,
-    the rule of :func:`lazyveh_ctrl.follow.limited_actuator`). A chunk that takes
-    ``run_follow`` enforces the limits there.
+    Most sweeps never reach a limit: the run is prepared (``prepare_follow``) only for a
+    chunk with a car on one, once per process (serially once for all the chunks).
     """
-    import dataclasses
 
-    from . import follow
+    def __init__(self, setup, actuator):
+        self.setup, self.actuator, self._again = setup, actuator, None
+
+    def again(self):
+        import dataclasses
+
+        from . import follow
+
+        if self._again is None:
+            s = self.setup
+            self._again = follow.prepare_follow(
+                s.vehicle, s.road, s.profile or s.v_x,
+                dataclasses.replace(s.options, actuator=self.actuator))
+        return self._again
+
+    def __getstate__(self):  # a chunk in another process prepares its own
+        return {"setup": self.setup, "actuator": self.actuator, "_again": None}
+
+
+def _follow_limited(setup, kernel):
+    """The limited run of the kernel's chunks (:class:`_Limited`); None where none applies.
+
+    The chunks run again on it the cars that reach a limit
+    (:func:`lazyveh_ctrl.follow.run.run_limits`, the rule of
+    :func:`lazyveh_ctrl.follow.limited_actuator`). A chunk that takes ``run_follow``
+    enforces the limits there.
+    """
     from .follow.run import run_limits
 
     if kernel is None:
@@ -307,11 +330,7 @@ def _follow_limited(setup, kernel):
     opts = setup.options
     act = opts.actuator if opts.actuator is not None else setup.vehicle.actuator
     limited = run_limits(setup, act)
-    if limited is None:
-        return None
-    again = follow.prepare_follow(setup.vehicle, setup.road, setup.profile or setup.v_x,
-                                  dataclasses.replace(opts, actuator=limited))
-    return again, limited
+    return None if limited is None else _Limited(setup, limited)
 
 
 def _follow_metrics(setup, kernel, params):
@@ -355,10 +374,11 @@ def _follow_chunk(setup, kernel, limited, params, backend) -> tuple[dict, list]:
     out = {k: getattr(metrics, k) for k in FOLLOW_METRICS}
     if limited is None:
         return out, []
-    (again, act) = limited
-    near = np.flatnonzero(reaches_limits(act, metrics.max_delta, metrics.max_delta_rate))
+    near = np.flatnonzero(reaches_limits(limited.actuator, metrics.max_delta,
+                                         metrics.max_delta_rate))
     if near.size:
         # the cars on a limit, again with it (a batch runs each car as alone, bit for bit)
+        again = limited.again()
         redo = _follow_metrics(again, again.kernel, params[near])
         for k in FOLLOW_METRICS:
             out[k] = out[k].copy()
