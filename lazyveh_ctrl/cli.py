@@ -32,6 +32,7 @@ from .core.conventions import (
     DT,
     ENGINES,
     FEEDBACKS,
+    FMVSS126_A_FROM,
     ICR_V_X_RANGE,
     LAWS,
     LIMIT_RANGES,
@@ -1737,7 +1738,8 @@ def _register_margins(sub):
 _TEST_OPTIONS = {"vx": ("v_x", ("iso7401-step", "iso7401-sine", "iso3888-2", "fmvss126")),
                  "ay": ("a_y", ("iso7401-step", "iso7401-sine")),
                  "radius": ("radius", ("iso4138",)),
-                 "steering_ratio": ("steering_ratio", ("iso4138", "fmvss126"))}
+                 "steering_ratio": ("steering_ratio", ("iso4138", "fmvss126")),
+                 "a_from": ("a_from", ("fmvss126",))}
 #: A table prints angles in deg: the unit of each metric that holds rad, as printed.
 _DEG_UNITS = {"rad": "deg", "s rad": "s deg", "rad/(m/s^2)": "deg/(m/s^2)"}
 
@@ -1884,6 +1886,10 @@ def _register_test(sub):
                    help="hand-wheel to road-wheel steering ratio [-], 1 to 50, for the "
                         "steering-wheel angles (default: the vehicle's steering_ratio; "
                         "fmvss126 without one: 16); iso4138, fmvss126")
+    p.add_argument("--a-from", choices=FMVSS126_A_FROM,
+                   help="the steer A the sine-with-dwell amplitudes are multiples of: ramp, "
+                        "the regulation's regression on the slowly increasing steer, or "
+                        "steady, the steady-state steer of 0.3 g (default: ramp); fmvss126")
     _add_format_flag(p)
     p.add_argument("--plot", metavar="FILE.png", type=_plot_file,
                    help="write the test's figure (with all: one file per test, the name "

@@ -44,8 +44,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .core.conventions import DT, PROVING_GROUND_TESTS, finite_or_none
-from .core.model import GRAVITY, LINEAR_TIRE_A_Y
+from .core.conventions import DT, FMVSS126_A_FROM, PROVING_GROUND_TESTS, finite_or_none
+from .core.model import GRAVITY, LINEAR_TIRE_A_Y, state_matrices
 from .errors import (
     CriticalSpeedError,
     DivergenceError,
@@ -65,6 +65,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "FMVSS126_LIMITS",
+    "A_FROM",
     "ISO3888_2_SECTIONS",
     "NEEDS",
     "DEFAULT_STEERING_RATIO",
@@ -90,10 +91,10 @@ ISO7401_SPEED = 80.0 / 3.6
 #: Time from the start of the steer ramp to its 50 % point is half the ramp; a
 #: linear ramp rises from 10 % to 90 % of its height in 0.8 of its duration.
 _RAMP_10_90 = 0.8
-#: The limits of FMVSS 126 (49 CFR 571.126, as we read it): S5.2.1 yaw rate at
-#: 1.0 s after the end of steer <= 35 % of the first peak; S5.2.2 at 1.75 s
-#: <= 20 %; S5.2.3 lateral displacement at 1.07 s after the beginning of steer
-#: >= 1.83 m (GVWR 3500 kg or less; 1.52 m above), for amplitudes of 5A or more.
+#: The limits of FMVSS 126 (49 CFR 571.126; the sources read are in :func:`sine_with_dwell`):
+#: S5.2.1 yaw rate 1.0 s after the completion of steer (COS) <= 35 % of the first peak;
+#: S5.2.2 at 1.75 s <= 20 %; S5.2.3 lateral displacement 1.07 s after the beginning of
+#: steer (BOS) >= 1.83 m (GVWR 3500 kg or less; 1.52 m above), for amplitudes of 5A or more.
 FMVSS126_LIMITS = {"yaw_ratio_1s": 0.35, "yaw_ratio_1_75s": 0.20,
                    "lateral_displacement": 1.83, "lateral_displacement_heavy": 1.52,
                    "heavy_mass": 3500.0}
@@ -787,11 +788,19 @@ def steady_state_circle(vehicle: Vehicle, radius: float = 100.0, *, a_y_step: fl
 
 
 # -- FMVSS 126 sine with dwell ------------------------------------------------------------------
-#: FMVSS 126's sine with dwell (S7.7, as we read it): frequency [Hz] and dwell [s].
+#: FMVSS 126's sine with dwell (S7.7): frequency [Hz] and dwell [s].
 SINE_WITH_DWELL = {"frequency": 0.7, "dwell": 0.5}
-#: Hand-wheel numbers of FMVSS 126 (S7.6, S7.7) [deg, deg/s]: the slowly increasing
-#: steer's rate and end, the sine with dwell's largest amplitude and its cap.
-_HAND_WHEEL = {"rate": 13.5, "end": 270.0, "amplitude": 270.0, "cap": 300.0}
+#: Hand-wheel numbers of FMVSS 126 [deg, deg/s]: the slowly increasing steer's rate and
+#: end (S7.6), the sine with dwell's largest amplitude and its cap (S7.7.4), and the
+#: hand-wheel angle whose first crossing is the beginning of steer, BOS (S7.11.6).
+_HAND_WHEEL = {"rate": 13.5, "end": 270.0, "amplitude": 270.0, "cap": 300.0, "bos": 5.0}
+#: Where A comes from (:func:`sine_with_dwell`'s ``a_from``): the regression on the slowly
+#: increasing steer (S7.6.1, the regulation's procedure), or the steady state of 0.3 g.
+A_FROM = FMVSS126_A_FROM
+#: The slowly increasing steer is taken as quasi-steady (its lead over the steady steer is
+#: rate x tau_a, eq. 1.47) when its slowest mode has decayed to exp(-3), 5 %, by the time
+#: the regression's band begins (0.1 g).
+_QUASI_STEADY_DECAYS = 3.0
 
 
 def _dwell_steer(amplitude, t_b, f, dwell, points):
@@ -807,6 +816,36 @@ def _dwell_steer(amplitude, t_b, f, dwell, points):
     return t, d
 
 
+def _beginning_of_steer(t, d, threshold):
+    """S7.11.6: the first time the steer ``d`` (breakpoints, linear between) reaches ``threshold``.
+
+    ``None`` when it never does (an amplitude below the threshold).
+    """
+    k = np.flatnonzero(d >= threshold)
+    if k.size == 0:
+        return None
+    k = int(k[0])
+    if k == 0:
+        return float(t[0])
+    return float(t[k - 1] + (threshold - d[k - 1]) / (d[k] - d[k - 1]) * (t[k] - t[k - 1]))
+
+
+def _lateral_displacement(t, v, v_y, psi, big_y, i0, i1):
+    r"""S5.2.3, S7.11.9: :math:`\iint a_y\,dt` from sample ``i0`` (BOS) to ``i1``.
+
+    The lateral velocity :math:`\int a_y\,dt = v_y + v_x\psi` (constant :math:`v_x`:
+    :math:`a_y = \dot v_y + v_x r`) is zeroed at BOS, and so is its integral. That
+    integral is the engine's :math:`Y` (the exact quadrature of
+    :math:`v_x\sin\psi + v_y\cos\psi`) plus the trapezoidal integral of the small
+    difference :math:`v_x(\psi - \sin\psi) + v_y(1 - \cos\psi)`, of third order in
+    :math:`\psi`.
+    """
+    span = slice(i0, i1 + 1)
+    rest = v * (psi[span] - np.sin(psi[span])) + v_y[span] * (1.0 - np.cos(psi[span]))
+    return float(big_y[i1] - big_y[i0] + np.trapezoid(rest, t[span])
+                 - (v_y[i0] + v * psi[i0]) * (t[i1] - t[i0]))
+
+
 def _first_peak_after(t, y, t_from, sign):
     """The first extremum of ``sign * y`` after ``t_from`` (a parabola through 3 samples)."""
     start = int(np.searchsorted(t, t_from))
@@ -816,33 +855,51 @@ def _first_peak_after(t, y, t_from, sign):
 
 def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
                     steering_ratio: float | None = None, steer_rate: float | None = None,
-                    multiples=None, points: int = 100, dt: float = 0.005,
-                    engine: str | None = None) -> ProvingGroundResult:
+                    a_from: str = "ramp", multiples=None, points: int = 100,
+                    dt: float = 0.005, engine: str | None = None) -> ProvingGroundResult:
     r"""FMVSS 126: slowly increasing steer, then the sine with dwell and its three criteria.
 
-    As we read 49 CFR 571.126:
+    49 CFR 571.126, with the clause of GB/T 30677-2014 [2]_ that says the same
+    in brackets (the CFR's text itself could not be read here [1]_):
 
-    * S7.6, slowly increasing steer: at 80 km/h the steer rises at 13.5
-      deg/s of hand wheel from 0 to 270 deg; **A** is the steer that gives
-      0.3 g, from a straight line fitted to steer against :math:`a_y`
-      between 0.1 g and 0.375 g (``g`` the package's 9.81 m/s^2).
-    * S7.7, sine with dwell: at 80 km/h a 0.7 Hz sine whose second peak is
-      held for 500 ms, then back to 0 (the end of steer, COS, 1.93 s after
-      its beginning, BOS); amplitudes from 1.5 A in steps of 0.5 A up to
-      the larger of 6.5 A and 270 deg of hand wheel (at most 300 deg).
-    * S5.2.1: the yaw rate 1.0 s after COS at most 35 % of the first peak
-      of the yaw rate after the steer changes sign; S5.2.2: 1.75 s after
-      COS at most 20 %; S5.2.3: the lateral displacement of the mass
-      centre from its initial straight path 1.07 s after BOS at least
-      1.83 m (a vehicle of 3500 kg or less; 1.52 m above, the mass standing
-      for the GVWR), for the runs of 5 A or more.
+    * S7.6 [7.6.1], slowly increasing steer: at 80 km/h the hand wheel turns
+      at 13.5 deg/s until about 0.5 g (here: to 270 deg, or sooner once the
+      fit's band is covered). S7.6.1 [7.6.2]: **A** is the steering-wheel
+      angle that produces 0.3 g, by linear regression of the run; here a
+      straight line of steer against :math:`a_y` fitted between 0.1 g and
+      0.375 g (that band is ours: neither text read names one; ``g`` is the
+      package's 9.81 m/s^2). The regulation averages six runs, both
+      directions, to 0.1 deg: the model is mirror symmetric, one run serves.
+    * S7.7 [7.7.3-7.7.6], sine with dwell: at 80 km/h a 0.7 Hz sine whose
+      second peak is held for 500 ms, then back to 0; amplitudes from 1.5 A
+      in steps of 0.5 A up to the larger of 6.5 A and 270 deg of hand wheel
+      (300 deg when 6.5 A is more than that; no run above the last).
+    * S7.11.6 [7.10.7]: the beginning of steer (BOS) is the first instant
+      the hand-wheel angle reaches 5 deg (interpolated); S7.11.7 [7.10.8]:
+      the completion of steer (COS) is when it is back to zero.
+    * S5.2.1 [5.1.2]: the yaw rate 1.0 s after COS at most 35 % of the
+      first yaw-rate peak after the steer changes sign; S5.2.2 [5.1.3]:
+      1.75 s after COS at most 20 %; S7.11.8 [7.10.9]: that peak is the
+      first local one the steer's reversal produces.
+    * S5.2.3 [5.1.4-5.1.6, 7.10.10]: the lateral displacement 1.07 s after
+      BOS at least 1.83 m (a vehicle of 3500 kg or less; 1.52 m above, the
+      mass standing for the GVWR), for the runs of 5 A or more (S5.2: "but
+      limited as provided in S7.7.4": a last run held to 300 deg counts
+      when 6.5 A is more); it is the
+      double integral of the lateral acceleration at the mass centre from
+      BOS, the lateral velocity and the displacement zeroed there
+      (:math:`\iint a_y\,dt`, not the offset :math:`Y` from the straight
+      path, from which it differs at third order in :math:`\psi`).
 
-    The model steers the road wheels: the regulation's hand-wheel rate and
-    angles are read through the steering ratio (``steering_ratio``, else
-    the vehicle's, else :data:`DEFAULT_STEERING_RATIO` with a note; A
-    and every ratio and displacement are the same for any ratio, only the
-    slow steer's rate and the 270 deg bound depend on it). The car drives
-    the model's constant speed (the regulation lets it coast).
+    The model's data need no filtering (S7.11.1-S7.11.3's filters are
+    phaseless) or zeroing, and its car drives the model's constant speed
+    (the regulation's coasts).
+
+    The regulation's hand-wheel angles are read through the steering ratio
+    (``steering_ratio``, else the vehicle's, else
+    :data:`DEFAULT_STEERING_RATIO` with a note). A and every ratio are the
+    same for any ratio at a given road-wheel steer rate; the 13.5 deg/s, the
+    270 and 300 deg bounds and the 5 deg of BOS depend on it.
 
     Parameters
     ----------
@@ -856,44 +913,82 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
     steer_rate : float, optional
         The slowly increasing steer's road-wheel rate [rad/s], in (0, 1];
         default 13.5 deg/s of hand wheel through ``steering_ratio``.
+    a_from : {'ramp', 'steady'}
+        The A the amplitudes are multiples of: ``'ramp'`` (default), S7.6.1's
+        regression on the slowly increasing steer, which lags the steady state
+        (see Notes); ``'steady'``, the steer of the steady 0.3 g turn
+        (:func:`lazyveh_ctrl.nonlinear_steady_state`), what the ramp measures
+        when it is slow enough.
     multiples : sequence of float, optional
         The sine-with-dwell amplitudes in units of A, each in (0, 20]
         (default the regulation's series, S7.7); for a study of a few runs.
     points : int
         Breakpoints per period of the sampled sine (20 to 1000).
     dt : float
-        Output step [s], in (0, 0.05]; the criteria's instants are
-        breakpoints of the steer, so they are samples.
+        Output step [s], in (0, 0.05]; BOS, BOS + 1.07 s, COS + 1 s and
+        COS + 1.75 s are breakpoints of the steer, so they are samples.
     engine : str, optional
         The engine of :func:`lazyveh_ctrl.simulate` (default its own choice).
 
     Returns
     -------
     ProvingGroundResult
-        Metrics: ``steer_0_3g`` (A) [rad] and, beside it, ``steer_0_3g_steady``
-        [rad], the steady-state steer of 0.3 g (:func:`lazyveh_ctrl.nonlinear_steady_state`;
-        A exceeds it by about the steer rate times the chapter's lag
-        :math:`	au_{a_y}`, eq. 1.47); ``yaw_ratio_1s``, ``yaw_ratio_1_75s``
-        [1], the largest over the runs; ``lateral_displacement`` [m], the
-        smallest over the runs of 5 A or more; ``largest_amplitude`` [rad];
-        ``runs``. Verdicts S5.2.1, S5.2.2, S5.2.3 (``where``: the run's
-        amplitude in A). ``response``: the runs (multi-trace, one per
-        amplitude).
+        Metrics: ``steer_0_3g`` [rad], A from the slowly increasing steer;
+        ``steer_0_3g_steady`` [rad], the steady-state steer of 0.3 g;
+        ``steer_0_3g_qss`` [rad], A less the ramp's lead rate x
+        :math:`\tau_{a_y}` (nan when the ramp is not quasi-steady, Notes);
+        ``yaw_ratio_1s``, ``yaw_ratio_1_75s`` [1], the largest over the
+        runs; ``lateral_displacement`` [m], the smallest over the runs of 5 A
+        or more; ``largest_amplitude`` [rad]; ``runs``. Conditions: ``A``,
+        the one used, and ``a_from``. Verdicts S5.2.1, S5.2.2, S5.2.3
+        (``where``: the run's amplitude in A). ``response``: the runs
+        (multi-trace, one per amplitude).
 
     Raises
     ------
     OperatingPointError
         A bad speed, ``steering_ratio``, ``steer_rate``, ``points`` or ``dt``.
+    OptionError
+        An ``a_from`` not in :data:`A_FROM`.
+
+    Notes
+    -----
+    The slowly increasing steer leads :math:`a_y` by the chapter's lag: after
+    its transient the ramp's :math:`a_y` is the steady one of the steer
+    :math:`\delta - \dot\delta\,\tau_{a_y}` (eq. 1.47), so A exceeds the
+    steady steer by about :math:`\dot\delta\,\tau_{a_y}`: 10 % for the chapter
+    car at 13.5 deg/s and a ratio of 16. A car whose slowest mode has not
+    decayed (:data:`_QUASI_STEADY_DECAYS` decay times) before the ramp reaches
+    0.1 g is not quasi-steady at all: the oversteer demo near its critical
+    speed gets an A three times its steady steer, and with it amplitudes that
+    move it past 1.83 m; from the steady A (``a_from='steady'``) it fails
+    S5.2.3. A regulation that scales its test by a measured A lets a lazy
+    car scale its own test up.
+
+    References
+    ----------
+    .. [1] 49 CFR 571.126, FMVSS No. 126, Electronic stability control
+       systems for light vehicles: S5.2, S7.6, S7.7, S7.11. The stored
+       copies searched here (ecfr.io, law.cornell.edu, the GPO's 2007
+       edition) give only their beginning; the clause numbers and values
+       above are as two public notes quoting the eCFR give them, and as
+       GB/T 30677-2014 states them.
+    .. [2] GB/T 30677-2014, Performance requirements and testing methods for
+       electronic stability control system (ESC) for light vehicles (ACEA
+       translation, April 2015), modified from UN GTR No. 8 (which carries
+       FMVSS 126's test): 5.1.1-5.1.6, 7.6, 7.7, 7.10. It states A at
+       3.0 m/s^2 where FMVSS 126 says 0.3 g.
     """
-    test, standard = "fmvss126", "FMVSS 126, 49 CFR 571.126 S5.2, S7.6, S7.7 (as we read it)"
+    test, standard = "fmvss126", "FMVSS 126, 49 CFR 571.126 S5.2, S7.6, S7.7, S7.11"
     v = float(check_speed(v_x, "v_x", single=True))
     ratio = _steering_ratio(vehicle, steering_ratio)
+    check_option("a_from", a_from, A_FROM)
     notes = []
     if ratio is None:
         ratio = DEFAULT_STEERING_RATIO
         notes.append(f"the hand-wheel numbers read through an assumed steering ratio "
                      f"{ratio:g}: the vehicle has no steering_ratio (a key of the [vehicle] "
-                     f"table); A and the criteria do not depend on it")
+                     f"table); A and the yaw-rate ratios do not depend on it")
     rate = (math.radians(_HAND_WHEEL["rate"]) / ratio if steer_rate is None else
             _check_range("steer_rate", steer_rate, "rad/s", 1.0))
     step = _check_range("dt", dt, "s", 0.05)
@@ -907,7 +1002,7 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
         raise OperatingPointError("multiples must hold at least one amplitude [A], got none",
                                   argument="multiples")
     g = GRAVITY
-    cond = {"v_x": v, "steering_ratio": ratio, "steer_rate": rate}
+    cond = {"v_x": v, "steering_ratio": ratio, "steer_rate": rate, "a_from": a_from}
     ss = _steady_state(vehicle, v, a_y=0.3 * g)
     if isinstance(ss, str):
         return _not_completed(test, standard, vehicle, cond, f"no steer gives 0.3 g: {ss}")
@@ -916,8 +1011,9 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
     # steer over a_y, rate tau_a eq. 1.47): the fit reads 0.1-0.375 g only
     end = math.radians(_HAND_WHEEL["end"]) / ratio
     top_ss = _steady_state(vehicle, v, a_y=0.375 * g)
+    tau_a = float(lag_times(vehicle, v)[3])
     if not isinstance(top_ss, str):
-        lead = 3.0 * rate * max(float(lag_times(vehicle, v)[3]), 0.0)
+        lead = 3.0 * rate * max(tau_a, 0.0)
         end = min(end, 1.25 * float(top_ss.delta) + lead)
     slow = Maneuver.from_breakpoints(v_x=[(0.0, v)], delta=[(0.0, 0.0), (end / rate, end)],
                                      name="slowly increasing steer")
@@ -932,31 +1028,49 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
                               f"the slowly increasing steer does not reach 0.375 g (largest "
                               f"a_y {float(np.max(a_y)):.4g} m/s^2)")
     slope, intercept = np.polyfit(a_y[band], d[band], 1)
-    big_a = float(slope * 0.3 * g + intercept)
+    ramp_a = float(slope * 0.3 * g + intercept)
+    # quasi-steady when the slowest mode of the small-slip plant has decayed by the band
+    decay = float(np.min(np.abs(np.linalg.eigvals(state_matrices(vehicle.params, v)[0]).real)))
+    t_band = float(run.time[np.flatnonzero(band)[0]])
+    quasi_steady = decay * t_band >= _QUASI_STEADY_DECAYS
+    if not quasi_steady:
+        notes.append(f"the slowly increasing steer is not quasi-steady for this car: its "
+                     f"slowest mode decays in {1 / decay:.3g} s and the ramp reaches 0.1 g "
+                     f"{t_band:.3g} s after it starts; its A is {ramp_a / float(ss.delta):.3g} "
+                     f"times the steady steer of 0.3 g (a_from='steady' takes the steady one)")
+    big_a = ramp_a if a_from == "ramp" else float(ss.delta)
     cond["A"] = big_a
-    # S7.7: the sine with dwell at 1.5 A, 2 A, ... up to max(6.5 A, 270 deg of hand wheel)
+    # S7.7: the sine with dwell at 1.5 A, 2 A, ... up to max(6.5 A, 270 deg of hand wheel),
+    # or 300 deg when 6.5 A is more; no run above the last (S7.7.2-S7.7.4)
     f, dwell = SINE_WITH_DWELL["frequency"], SINE_WITH_DWELL["dwell"]
     hand = math.radians(_HAND_WHEEL["amplitude"]) / ratio
     cap = math.radians(_HAND_WHEEL["cap"]) / ratio
+    capped = 6.5 * big_a > cap * (1 + 1e-12)
     if given is None:
-        top = max(6.5 * big_a, hand)
-        multiples = np.arange(1.5, top / big_a + 1e-9, 0.5)
-        amplitudes = np.minimum(multiples * big_a, cap)
-        if multiples[-1] * big_a < top * (1 - 1e-9):
-            amplitudes = np.append(amplitudes, min(top, cap))
-            multiples = np.append(multiples, min(top, cap) / big_a)
+        top = cap if capped else max(6.5 * big_a, hand)
+        multiples = np.arange(1.5, top / big_a * (1 + 1e-12), 0.5)
+        amplitudes = multiples * big_a
+        if amplitudes[-1] < top * (1 - 1e-9):
+            amplitudes = np.append(amplitudes, top)
         multiples = amplitudes / big_a
     else:
         multiples, amplitudes = given, given * big_a
-    t_b = 0.5
+    t_b = 0.5  # the steer starts; BOS is where it reaches 5 deg of hand wheel
     cos_t = t_b + 1.0 / f + dwell
-    checks = (t_b + 1.07, cos_t + 1.0, cos_t + 1.75)
-    mans = []
+    threshold = math.radians(_HAND_WHEEL["bos"]) / ratio
+    mans, bos = [], []
     for amp, mult in zip(amplitudes, multiples, strict=True):
         t, dd = _dwell_steer(float(amp), t_b, f, dwell, points)
-        extra = np.array([checks[0]]), np.array([amp * math.sin(2 * math.pi * f * 1.07)])
-        tt = np.concatenate([[0.0], t, extra[0], checks[1:], [cos_t + 2.0]])
-        dd = np.concatenate([[0.0], dd, extra[1], [0.0, 0.0, 0.0]])
+        b = _beginning_of_steer(t, dd, threshold)
+        if b is None:
+            b = t_b
+            notes.append(f"the run of {mult:.3g} A stays below the {_HAND_WHEEL['bos']:g} deg "
+                         f"of hand wheel that mark BOS: its BOS is taken at the start of steer")
+        bos.append(b)
+        # BOS and BOS + 1.07 s as breakpoints on the sampled sine (the steer unchanged)
+        marks = np.array([b, b + 1.07])
+        tt = np.concatenate([[0.0], t, marks, [cos_t + 1.0, cos_t + 1.75, cos_t + 2.0]])
+        dd = np.concatenate([[0.0], dd, np.interp(marks, t, dd), [0.0, 0.0, 0.0]])
         order = np.argsort(tt, kind="stable")
         tt, dd = tt[order], dd[order]
         keep = np.concatenate([[True], np.diff(tt) > 1e-12])
@@ -968,7 +1082,11 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
         return _not_completed(test, standard, vehicle, cond, f"sine with dwell: the run "
                                                                f"diverged: {exc}")
     t = resp.time
-    at = [int(np.flatnonzero(np.abs(t - c) < 1e-9)[0]) for c in checks]
+
+    def sample(c):
+        return int(np.argmin(np.abs(t - c)))
+
+    at_1, at_175 = sample(cos_t + 1.0), sample(cos_t + 1.75)
     ratio_1, ratio_175, shift = [], [], []
     curves = []
     for k in range(amplitudes.size):
@@ -976,11 +1094,13 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
         _, r_peak = _first_peak_after(t, r, t_b + 0.5 / f, -1.0)
         if not math.isfinite(r_peak):  # no peak: |r| grows on (a spin); the largest in steer
             r_peak = float(np.min(r[(t > t_b + 0.5 / f) & (t <= cos_t)]))
-        ratio_1.append(r[at[1]] / r_peak)
-        ratio_175.append(r[at[2]] / r_peak)
-        shift.append(abs(resp.outputs["Y"][k][at[0]] - resp.outputs["Y"][k][0]))
-        curves.append(Curve("yaw rate", f"{multiples[k]:.3g} A", t - t_b, r, "t - BOS [s]",
-                            "r [rad/s]"))
+        ratio_1.append(r[at_1] / r_peak)
+        ratio_175.append(r[at_175] / r_peak)
+        out = resp.outputs
+        shift.append(abs(_lateral_displacement(t, v, out["v_y"][k], out["psi"][k], out["Y"][k],
+                                               sample(bos[k]), sample(bos[k] + 1.07))))
+        curves.append(Curve("yaw rate", f"{multiples[k]:.3g} A", t - t_b, r,
+                            "t - start of steer [s]", "r [rad/s]"))
     ratio_1, ratio_175, shift = map(np.asarray, (ratio_1, ratio_175, shift))
     curves += [Curve("ratios", "r(COS + 1 s) / peak", multiples, ratio_1, "amplitude [A]",
                      "yaw-rate ratio [-]", "o-"),
@@ -991,15 +1111,17 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
     def add(name, value, unit, words):
         metrics[name] = Metric(name, float(value), unit, words)
 
-    add("steer_0_3g", big_a, "rad", "A: the slowly increasing steer's steer of 0.3 g (S7.6)")
-    tau_a = float(lag_times(vehicle, v)[3])
-    add("steer_0_3g_qss", big_a - rate * tau_a, "rad",
-        "A less the ramp's lead rate x tau_a of the chapter's lag (eq. 1.47)")
+    add("steer_0_3g", ramp_a, "rad", "A: the slowly increasing steer's steer of 0.3 g (S7.6.1)")
+    add("steer_0_3g_qss", ramp_a - rate * tau_a if quasi_steady else math.nan, "rad",
+        "A less the ramp's lead rate x tau_a of the chapter's lag (eq. 1.47); nan: the ramp "
+        "is not quasi-steady")
     add("steer_0_3g_steady", float(ss.delta), "rad", "the steady-state steer of 0.3 g")
     i1, i2 = int(np.argmax(ratio_1)), int(np.argmax(ratio_175))
     add("yaw_ratio_1s", ratio_1[i1], "1", "largest r(COS + 1.0 s) / first peak (S5.2.1)")
     add("yaw_ratio_1_75s", ratio_175[i2], "1", "largest r(COS + 1.75 s) / first peak (S5.2.2)")
-    responsive = multiples >= 5.0 - 1e-9
+    # S5.2: the runs commanded at 5 A or more, "limited as provided in S7.7.4": a final run
+    # held to 300 deg stands for them when 6.5 A is more
+    responsive = (multiples >= 5.0 - 1e-9) | (capped & (amplitudes >= cap * (1 - 1e-12)))
     heavy = vehicle.mass > FMVSS126_LIMITS["heavy_mass"]
     y_min = FMVSS126_LIMITS["lateral_displacement_heavy" if heavy else "lateral_displacement"]
     verdicts = [
@@ -1012,7 +1134,7 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
     if responsive.any():
         j = int(np.flatnonzero(responsive)[np.argmin(shift[responsive])])
         add("lateral_displacement", shift[j], "m",
-            "smallest lateral displacement 1.07 s after BOS, runs of 5 A or more (S5.2.3)")
+            "smallest double integral of a_y 1.07 s after BOS, runs of 5 A or more (S5.2.3)")
         verdicts.append(Verdict("lateral_displacement", shift[j], y_min, "m", "min",
                                 bool(shift[j] >= y_min), "S5.2.3", f"{multiples[j]:.3g} A"))
     add("largest_amplitude", amplitudes[-1], "rad", "the largest sine-with-dwell amplitude")

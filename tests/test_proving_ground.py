@@ -288,8 +288,9 @@ def test_circle_refuses_bad_arguments_by_name(kw, name):
 
 
 # -- FMVSS 126 sine with dwell ------------------------------------------------------------------
-#: 49 CFR 571.126 S5.2.1, S5.2.2, S5.2.3 (as we read them): the yaw-rate ratios' limits
-#: and the smallest lateral displacement of a vehicle of 3500 kg or less [m].
+#: 49 CFR 571.126 S5.2.1, S5.2.2, S5.2.3 (GB/T 30677-2014 5.1.2-5.1.4 states the same): the
+#: yaw-rate ratios' limits and the smallest lateral displacement of a vehicle of 3500 kg or
+#: less [m].
 CFR_LIMITS = {"yaw_ratio_1s": 0.35, "yaw_ratio_1_75s": 0.20, "lateral_displacement": 1.83}
 FIALA = CAR.replace(tire=Tire("fiala", mu=0.9))
 BOS, COS = 0.5, 0.5 + 1 / 0.7 + 0.5  # beginning and end of steer [s]
@@ -297,21 +298,39 @@ BOS, COS = 0.5, 0.5 + 1 / 0.7 + 0.5  # beginning and end of steer [s]
 
 def test_sine_with_dwell_of_the_linear_car_against_dop853():
     """The 5 A run's criteria against DOP853 at 1e-12 (tests/reference.py) on the same
-    steer; the steer is the regulation's (0.7 Hz, the second peak held 500 ms)."""
+    steer; the steer is the regulation's (0.7 Hz, the second peak held 500 ms), BOS where
+    it reaches 5 deg of hand wheel (S7.11.6), the displacement the double integral of a_y
+    from BOS (S7.11.9): here of a_y = dv_y/dt + v_x r, whose first integral is
+    v_y + v_x psi, by Simpson's rule on a grid 8 times finer."""
+    from scipy.integrate import simpson
+
     res = sine_with_dwell(CAR, multiples=[5.0])
     t, delta = res.response.time, res.response.inputs["delta"][0]
     amp = 5.0 * res["steer_0_3g"]
     dwell = (t >= BOS + 0.75 / 0.7) & (t <= BOS + 0.75 / 0.7 + 0.5)
     np.testing.assert_allclose(delta[dwell], -amp, rtol=1e-12)
     assert np.all(delta[t >= COS] == 0.0) and np.all(delta[t <= BOS] == 0.0)
-    ref = piecewise_dop853(CAR.params, t, np.full(t.size, ISO7401_SPEED), delta, np.zeros(5))
-    r, y = ref[1], ref[3]
+    bos = brentq(lambda s: np.interp(s, t, delta) - math.radians(5.0) / 16, BOS, BOS + 0.1)
+    assert bos - BOS == pytest.approx(math.asin(math.radians(5.0) / 16 / amp) / (2 * math.pi
+                                                                            * 0.7), rel=1e-3)
+    # each output step cut in 8 (uniform within it, so the steer's kinks stay the only ones)
+    grid = np.append((t[:-1, None] + np.diff(t)[:, None] * np.arange(8) / 8).ravel(), t[-1])
+    fine = grid[(grid >= bos - 1e-12) & (grid <= bos + 1.07 + 1e-12)]
+    assert fine[0] == pytest.approx(bos, abs=1e-12) and fine.size > 1500
+    ref = piecewise_dop853(CAR.params, grid, np.full(grid.size, ISO7401_SPEED),
+                           np.interp(grid, t, delta), np.zeros(5))
+    r = np.interp(t, grid, ref[1])
     second = (t > BOS + 0.5 / 0.7) & (t < COS)
     peak = r[second].min()
     assert res["yaw_ratio_1s"] == pytest.approx(np.interp(COS + 1.0, t, r) / peak, abs=1e-6)
     assert res["yaw_ratio_1_75s"] == pytest.approx(np.interp(COS + 1.75, t, r) / peak,
                                                    abs=1e-6)
-    assert res["lateral_displacement"] == pytest.approx(np.interp(BOS + 1.07, t, y), abs=1e-6)
+    lateral_velocity = np.interp(fine, grid, ref[0] + ISO7401_SPEED * ref[4])
+    shift = simpson(lateral_velocity - lateral_velocity[0], x=fine)
+    assert res["lateral_displacement"] == pytest.approx(shift, abs=1e-6)
+    # the offset from the straight path differs at third order in psi (here 2 cm)
+    offset = np.interp(fine[-1], grid, ref[3]) - np.interp(bos, grid, ref[3])
+    assert 1e-3 < shift - offset < 0.05
     assert {v.clause: v.limit for v in res.verdicts} == {
         "S5.2.1": CFR_LIMITS["yaw_ratio_1s"], "S5.2.2": CFR_LIMITS["yaw_ratio_1_75s"],
         "S5.2.3": CFR_LIMITS["lateral_displacement"]}
@@ -347,6 +366,68 @@ def test_slowly_increasing_steer_leads_the_steady_state_by_the_chapter_lag():
     slow = sine_with_dwell(FIALA, steer_rate=math.radians(13.5 / 16) / 20, multiples=[1.5])
     target = float(nonlinear_steady_state(FIALA, ISO7401_SPEED, a_y=0.3 * 9.81).delta)
     assert slow["steer_0_3g_qss"] == pytest.approx(target, rel=5e-3)
+
+
+def ramp_a_closed_form(car, rate, duration, dt=0.01):
+    """S7.6.1's A of the small-slip plant from its ramp response in partial fractions
+    (no simulation): a_y = rate (D t + sum r_i (e^(p_i t) - 1 - p_i t) / p_i^2), the
+    line of steer against a_y fitted on the rising samples between 0.1 g and 0.375 g."""
+    from scipy.signal import residue, ss2tf
+
+    plant = lateral_plant(car, ISO7401_SPEED)["a_y", "delta"]
+    num, den = ss2tf(plant.A, plant.B, plant.C, plant.D)
+    res, poles, direct = residue(num[0], den)
+    t = np.arange(0.0, duration, dt)
+    pt = poles[:, None] * t
+    a_y = rate * (direct[0] * t + np.sum(res[:, None] * (np.exp(pt) - 1 - pt)
+                                         / poles[:, None] ** 2, axis=0)).real
+    band = (a_y >= 0.1 * 9.81) & (a_y <= 0.375 * 9.81)
+    slope, intercept = np.polyfit(a_y[band], rate * t[band], 1)
+    return slope * 0.3 * 9.81 + intercept
+
+
+def test_slowly_increasing_steer_that_is_not_quasi_steady():
+    """The oversteer demo at 80 km/h (0.81 of its critical speed): its slowest mode decays
+    in 1.03 s, longer than the ramp takes to 0.1 g, so the first-order lead rate x tau_a
+    does not hold (it would give a negative steer): steer_0_3g_qss is nan and a note says
+    why. A is the regression on the closed-form ramp response (partial fractions) to
+    1e-6, three times the steady steer; amplitudes from that A move the car past 1.83 m
+    at 5 A, from the steady A (a_from='steady') it fails S5.2.3 (1.31 m)."""
+    rate = math.radians(13.5) / 16
+    ramp = sine_with_dwell(OVERSTEER, multiples=[5.0])
+    assert math.isnan(ramp["steer_0_3g_qss"])
+    assert any("not quasi-steady" in n for n in ramp.notes)
+    assert ramp["steer_0_3g"] == pytest.approx(ramp_a_closed_form(OVERSTEER, rate, 3.0),
+                                               rel=1e-6)
+    steady = 0.3 * 9.81 / float(ct.dcgain(lateral_plant(OVERSTEER, ISO7401_SPEED)["a_y",
+                                                                                 "delta"]))
+    assert ramp["steer_0_3g_steady"] == pytest.approx(steady, rel=1e-12)
+    assert ramp["steer_0_3g"] / steady > 2.5
+    assert ramp.conditions["A"] == ramp["steer_0_3g"] and ramp.passed
+    low = sine_with_dwell(OVERSTEER, multiples=[5.0], a_from="steady")
+    assert low.conditions["A"] == pytest.approx(steady, rel=1e-12)
+    assert {v.clause: v.passed for v in low.verdicts} == {"S5.2.1": True, "S5.2.2": True,
+                                                          "S5.2.3": False}
+    assert 1.0 < low["lateral_displacement"] < CFR_LIMITS["lateral_displacement"]
+
+
+def test_sine_with_dwell_amplitudes_end_at_300_deg():
+    """S7.7.2-S7.7.4: from 1.5 A in steps of 0.5 A to the larger of 6.5 A and 270 deg of
+    hand wheel, or to 300 deg when 6.5 A is more, no run above the last; the last run
+    held to 300 deg stands for the runs of 5 A or more (S5.2). At a ratio of 50 the
+    chapter car's A is 73 deg: 1.5 A ... 4 A, then 300 deg."""
+    res = sine_with_dwell(CAR, steering_ratio=50)
+    a_hw = math.degrees(res.conditions["A"]) * 50
+    hand = np.degrees(np.max(np.abs(res.response.inputs["delta"]), axis=1)) * 50
+    assert 6.5 * a_hw > 300 and 5 * a_hw > 300
+    want = [*np.arange(1.5, 300 / a_hw, 0.5) * a_hw, 300.0]
+    np.testing.assert_allclose(hand, want, rtol=1e-9)
+    assert [v.clause for v in res.verdicts] == ["S5.2.1", "S5.2.2", "S5.2.3"]
+    assert res.verdicts[2].where == f"{300 / a_hw:.3g} A"
+    lin = sine_with_dwell(CAR)  # ratio 16: 6.5 A is 162 deg, the series goes on to 270
+    hand = np.degrees(np.max(np.abs(lin.response.inputs["delta"]), axis=1)) * 16
+    assert hand[-1] == pytest.approx(270.0, rel=1e-12) and np.all(np.diff(hand) > 0)
+    assert hand[-2] == pytest.approx(10.5 * math.degrees(lin.conditions["A"]) * 16, rel=1e-12)
 
 
 def test_sine_with_dwell_verdicts_of_linear_and_saturating_cars(capsys):
@@ -438,6 +519,8 @@ def test_cli_test_plot(capsys, tmp_path):
     (["iso7401-step", "--ay", "200"], "--ay must be finite, > 0 m/s^2 and at most 98.1"),
     (["fmvss126", "--steering-ratio", "-1"], "--steering-ratio must be finite and > 0"),
     (["iso7401-step", "--radius", "50"], "iso7401-step takes no radius"),
+    (["iso4138", "--a-from", "steady"], "iso4138 takes no a_from"),
+    (["fmvss126", "--a-from", "measured"], "invalid choice: 'measured'"),
     (["all", "--csv", "-"], "'-' (stdout) takes one test"),
     (["iso9999"], "invalid choice"),
 ])
@@ -459,6 +542,7 @@ def test_cli_test_help_states_the_library_defaults(capsys):
     assert f"[m] (default: {sig['circle']['radius'].default:g})" in text
     assert sig["swd"]["steering_ratio"].default is None  # the vehicle's, else the default
     assert f"fmvss126 without one: {DEFAULT_STEERING_RATIO:g}); iso4138, fmvss126" in text
+    assert f"(default: {sig['swd']['a_from'].default}); fmvss126" in text
 
 
 # -- the vehicle's optional dimensions and the steering-wheel angles (issue 21 leftovers) -----

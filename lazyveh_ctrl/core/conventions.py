@@ -30,6 +30,7 @@ __all__ = [
     "PARAM_NAMES",
     "PATH_OUTPUTS",
     "PATH_STATES",
+    "FMVSS126_A_FROM",
     "PROVING_GROUND_TESTS",
     "SIGNAL_UNITS",
     "STATES",
@@ -83,6 +84,9 @@ LAWS = ("static", "preview", "inverse")
 FEEDBACKS = (None, "lqr")
 #: The standard tests of :mod:`lazyveh_ctrl.proving_ground` (``lazyveh-ctrl test NAME``).
 PROVING_GROUND_TESTS = ("iso7401-step", "iso7401-sine", "iso4138", "iso3888-2", "fmvss126")
+#: Where FMVSS 126's A comes from (:func:`lazyveh_ctrl.proving_ground.sine_with_dwell`'s
+#: ``a_from``, ``lazyveh-ctrl test fmvss126 --a-from``).
+FMVSS126_A_FROM = ("ramp", "steady")
 
 
 #: Relative round-off allowed at a limit: a value that is at its limit (an
