@@ -37,6 +37,22 @@ once and each step only ``update(l=..., u=...)`` and a warm start from the
 shifted previous solution. A step OSQP does not solve falls back to the
 shifted previous plan, and the :class:`MPCReport` counts it.
 
+Offset-free (:attr:`MPCOptions.disturbance_time`): a plant that is not the
+model (a worn car, C1 x 1.2, C2 x 0.8) needs a steer the model does not
+predict, and a proportional law (the LQR, or this MPC trusting its model)
+answers with a standing error in the arcs. The MPC's own is about 3x the
+LQR's: its discrete gain on :math:`e_y`, relative to its weight on the
+command, is 0.31 against the LQR's 0.5 at 22 m/s (road 2, worn plant: 19.7
+against 6.5 mm). So the MPC estimates the model's error as a constant
+disturbance :math:`d` on the four path errors, the one-step prediction error
+:math:`x_k - A x_{k-1} - B w_{k-1}` filtered at the time constant
+:math:`\tau_d`, predicts with :math:`x_{k+1} = A x_k + B w_k + B_d d`, and
+weights the distance to the model's equilibrium :math:`x_s` with that
+disturbance at :math:`e_y = 0` (Pannocchia and Rawlings' offset-free MPC:
+:math:`d` has as many components as the measured errors). A limit the MPC
+knows (a saturated rate) is in its prediction, so the estimate does not wind
+up on it.
+
 The plant runs in a discrete-time loop at the MPC's step (the fast
 closed-loop kernel of :mod:`lazyveh_ctrl.core.closedloop` cannot host an
 optimiser): RK4 on eq. (1.14) and the pose kinematics of the reference
@@ -61,8 +77,8 @@ from .core.model import state_matrices
 from .errors import OptionError, check_positive
 from .vehicle import Vehicle
 
-__all__ = ["MAX_HORIZON", "MPCController", "MPCOptions", "MPCReport", "PredictionModel",
-           "WEIGHT_KEYS", "follow_mpc", "prediction_model"]
+__all__ = ["DISTURBANCE_TIME", "MAX_HORIZON", "MPCController", "MPCOptions", "MPCReport",
+           "PredictionModel", "WEIGHT_KEYS", "follow_mpc", "prediction_model"]
 
 #: Largest horizon [steps] :class:`MPCOptions` accepts (the QP grows linearly in it).
 MAX_HORIZON = 500
@@ -74,6 +90,9 @@ _WEIGHT_UNITS = {"e_y": "m", "e_y_dot": "m/s", "e_psi": "rad", "e_psi_dot": "rad
 #: Default Bryson bound on the command's rate [rad/s]: large, so the rate is nearly free
 #: in the cost and the LQR's weights dominate.
 DELTA_RATE_BOUND = 1.0
+#: Default time constant of the offset-free disturbance estimate [s]
+#: (:attr:`MPCOptions.disturbance_time`).
+DISTURBANCE_TIME = 0.2
 #: Slack below which a soft constraint counts as held [m or m/s^2].
 SLACK_TOL = 1e-6
 
@@ -109,6 +128,12 @@ class MPCOptions:
         OSQP's iteration limit per step, >= 1.
     polish : bool
         OSQP's solution polishing.
+    disturbance_time : float or None
+        Time constant [s] of the offset-free estimate of the model's error
+        (:class:`MPCController`'s ``d``: the one-step prediction error of the
+        four path errors, filtered with :math:`\lambda = 1 - e^{-\Delta t/\tau}`),
+        finite and > 0; None: no estimate (the MPC trusts its model, and a
+        worn plant keeps a standing cross-track error in the arcs).
 
     Raises
     ------
@@ -135,6 +160,7 @@ class MPCOptions:
     eps: float = 1e-5
     max_iter: int = 4000
     polish: bool = True
+    disturbance_time: float | None = DISTURBANCE_TIME
 
     def __post_init__(self):
         n = self.horizon
@@ -154,6 +180,9 @@ class MPCOptions:
                 or self.max_iter < 1:
             raise OptionError(f"max_iter must be an integer >= 1 (OSQP), got {self.max_iter!r}",
                               argument="max_iter")
+        if self.disturbance_time is not None:
+            object.__setattr__(self, "disturbance_time", check_positive(
+                "mpc disturbance_time", self.disturbance_time, "s", OptionError))
         if not isinstance(self.polish, bool):
             raise TypeError(f"mpc polish must be a bool, got {self.polish!r}")
         object.__setattr__(self, "weights", self.bounds())
@@ -405,6 +434,13 @@ class MPCController:
                           polishing=options.polish, warm_starting=True, verbose=False)
         self.solved = osqp.SolverStatus.OSQP_SOLVED
         self.plan = None  # the last solution z
+        # the offset-free target: x_s = A x_s + B_d d (w_s = 0) with e_y(x_s) = 0, least
+        # squares (exact at a steady state of the loop, where x itself solves it)
+        n_err = len(steering.ERROR_STATES)
+        self.b_d = np.eye(nx)[:, :n_err]
+        sel = np.zeros((1, nx))
+        sel[0, 0] = 1.0
+        self.target = np.linalg.pinv(np.vstack([np.eye(nx) - model.A, sel]))[:, :nx] @ self.b_d
 
     def _constraints(self) -> sp.csc_matrix:
         """Rows: x_0, dynamics, command, rate, lane (2), lane slack, a_y (2), a_y slack."""
@@ -431,13 +467,15 @@ class MPCController:
         return sp.vstack([dyn, state_rows(e_cmd), rate, lane - s_l, lane + s_l, s_l,
                           ay - s_a, ay + s_a, s_a], format="csc")
 
-    def _bounds(self, x0, cmd_ref, rate_ref, a_y_ref):
-        """l, u for the deviation state ``x0`` and the references at steps 0..N."""
+    def _bounds(self, x0, cmd_ref, rate_ref, a_y_ref, d=None):
+        """l, u for the deviation state ``x0``, the references at steps 0..N, disturbance ``d``."""
         n, nx = self.n, self.nx
         dmax, rmax, amax = self.bounds
         lane = self.options.lane_half_width
         eq = np.zeros((n + 1) * nx)
         eq[:nx] = -x0
+        if d is not None:
+            eq[nx:] = np.tile(-(self.b_d @ d), n)
         inf = np.full(n, np.inf)
         zero = np.zeros(n)
         lo = np.concatenate([eq, -dmax - cmd_ref[1:], -rmax - rate_ref[:n], -inf,
@@ -446,8 +484,21 @@ class MPCController:
                              inf, inf, amax - a_y_ref[1:], inf, inf])
         return lo, hi
 
-    def step(self, x0, cmd_ref, rate_ref, a_y_ref):
-        """Solve for deviation state ``x0`` and references at steps 0..N.
+    def step(self, x0, cmd_ref, rate_ref, a_y_ref, d=None):
+        r"""Solve for deviation state ``x0`` and references at steps 0..N.
+
+        Parameters
+        ----------
+        x0 : array_like
+            The deviation state now.
+        cmd_ref, rate_ref, a_y_ref : array_like
+            The feed-forward's command [rad], rate [rad/s] and :math:`a_y`
+            [m/s^2] at steps 0..N.
+        d : array_like, optional
+            The estimated model error of the four path errors per step (offset-free
+            MPC): the prediction is :math:`x_{k+1} = A x_k + B w_k + B_d d`, and the
+            cost is on :math:`x_k - x_s` with :math:`x_s` the model's equilibrium
+            with this disturbance at :math:`e_y = 0` (:attr:`target`).
 
         Returns
         -------
@@ -458,8 +509,16 @@ class MPCController:
             ``(seconds, iterations, status or None, largest lane slack, largest a_y slack)``.
         """
         t0 = time.perf_counter()
-        self.l, self.u = self._bounds(np.asarray(x0, dtype=float), cmd_ref, rate_ref, a_y_ref)
-        self.solver.update(l=self.l, u=self.u)
+        self.l, self.u = self._bounds(np.asarray(x0, dtype=float), cmd_ref, rate_ref, a_y_ref,
+                                      d)
+        if d is None:
+            self.solver.update(l=self.l, u=self.u)
+        else:
+            x_s = self.target @ d
+            q = self.q.copy()
+            q[:self.i_w - self.nx] = np.tile(-(self.model.Q @ x_s), self.n)
+            q[self.i_w - self.nx:self.i_w] = -(self.p_terminal @ x_s)
+            self.solver.update(q=q, l=self.l, u=self.u)
         if self.plan is not None:
             self.solver.warm_start(x=self._shifted(self.plan))
         res = self.solver.solve(raise_error=False)
@@ -592,6 +651,9 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
     rates = np.zeros(n_t)
     cmd[0] = cmd_ref[0]
     times, iters, fallbacks, slack = [], [], [], []
+    dist = None if mpc.disturbance_time is None else np.zeros(4)
+    lam = 0.0 if dist is None else -math.expm1(-dt / mpc.disturbance_time)
+    x_prev, w_prev = None, 0.0
     for k in range(n_t):
         states[:, k] = y[:5]
         kd = k - d
@@ -616,9 +678,12 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
         for j in range(1, d + 1):
             i = model.i_delayed + j
             x[i] = (rates[k - j] - rate_ref[k - j]) if k - j >= 0 else 0.0
+        if dist is not None and x_prev is not None:  # the model's one-step error, filtered
+            miss = x - model.A @ x_prev - model.B[:, 0] * w_prev
+            dist += lam * (miss[:4] - dist)
         w_dev, (sec, it, status, sl, sa) = ctrl.step(x, cmd_ref[k:k + n + 1],
                                                      rate_ref[k:k + n + 1],
-                                                     a_y_ref[k:k + n + 1])
+                                                     a_y_ref[k:k + n + 1], dist)
         times.append(sec)
         iters.append(it)
         if status is not None:
@@ -633,6 +698,7 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
         hi = min(rmax_c, (dmax_c - cmd[k]) / dt)
         rates[k] = min(max(rate_ref[k] + w_dev, lo), hi) if lo <= hi else rate_ref[k] + w_dev
         cmd[k + 1] = cmd[k] + dt * rates[k]
+        x_prev, w_prev = x, rates[k] - rate_ref[k]
         w_del = rates[kd] if kd >= 0 else 0.0
         for i in range(m):  # RK4, the delayed command a ramp over the step
             t0 = i * h

@@ -86,19 +86,29 @@ def test_a_binding_rate_limit_holds_in_the_simulated_steer_and_the_car_stays_clo
     assert res.max_cross_track_error < 0.5 * lqr.max_cross_track_error
 
 
-def test_mpc_follows_a_short_road_as_closely_as_inverse_plus_lqr():
+def test_mpc_on_a_worn_plant_is_offset_free_and_not_worse_than_inverse_plus_lqr():
+    # 3 s of arc after the clothoid: long enough for the standing error to show
     road = roads.Road([roads.Line(10.0), roads.Clothoid(30.0, 0.0, 0.01),
-                       roads.Arc(20.0, 0.01)], name="short")
+                       roads.Arc(60.0, 0.01)], name="short")
     worn = CAR.replace(cornering_stiffness_front=1.2 * CAR.cornering_stiffness_front,
                        cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
+    lqr = follow_road(CAR, road, 20.0, law="inverse", feedback="lqr", plant=worn)
     res = follow_road(CAR, road, 20.0, law="inverse", feedback="mpc", plant=worn,
                       mpc=MPCOptions(horizon=20, dt=0.05))
-    lqr = follow_road(CAR, road, 20.0, law="inverse", feedback="lqr", plant=worn)
-    # measured 0.0166 m at dt = 0.05 s (inverse + LQR on the continuous kernel: 0.0065 m;
-    # the MPC samples the errors every 50 ms and ramps the steer in between)
-    assert res.max_cross_track_error < 0.02
-    assert lqr.max_cross_track_error < res.max_cross_track_error < 3 * lqr.max_cross_track_error
+    # the goal where nothing binds: at most 1.2 x inverse + LQR + 1 mm (measured
+    # 1.36 mm against 6.51 mm)
+    assert res.max_cross_track_error <= 1.2 * lqr.max_cross_track_error + 1e-3
     assert not res.mpc.fallbacks and not res.mpc.slack
+    # offset-free: in the arc the estimated model error takes the cross-track error to 0
+    # (measured 5e-7 m at the end), where the proportional LQR keeps 6.0 mm
+    e = res.response.outputs["cross_track_error"]
+    assert abs(e[-1]) < 1e-5 and lqr.response.outputs["cross_track_error"][-1] > 5e-3
+    # without the estimate the MPC trusts its model: the standing error of a proportional
+    # law, larger than the LQR's (its discrete gain on e_y is 0.31 against the LQR's 0.5):
+    # measured 16.4 mm at the end
+    trusting = follow_road(CAR, road, 20.0, law="inverse", feedback="mpc", plant=worn,
+                           mpc=MPCOptions(horizon=20, dt=0.05, disturbance_time=None))
+    assert trusting.response.outputs["cross_track_error"][-1] > 2 * lqr.max_cross_track_error
 
 
 @pytest.mark.parametrize(("kwargs", "text"), [
@@ -109,6 +119,7 @@ def test_mpc_follows_a_short_road_as_closely_as_inverse_plus_lqr():
     ({"weights": {"e_y": -1.0}}, r"weights\['e_y'\] \(a Bryson bound\) must be finite "
                                  "and > 0 m, got -1.0"),
     ({"weights": {"speed": 1.0}}, "weights key must be one of"),
+    ({"disturbance_time": 0.0}, "mpc disturbance_time must be finite and > 0 s, got 0.0"),
 ])
 def test_bad_mpc_options_are_one_line_errors(kwargs, text):
     with pytest.raises(OptionError, match=text) as err:
