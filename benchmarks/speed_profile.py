@@ -88,7 +88,7 @@ def issue19_varying_batch(quick=False):
                 params, t, speed, d, x0), 2, clock)[0]
     # what the ramp's CPU goes to: its step maps and the X, Y quadrature, one run
     spent = {"step maps": 0.0, "X, Y": 0.0}
-    saved = integrate._lpv_table, integrate._positions_lpv
+    saved = integrate._lpv_table, integrate._positions_lpv6
 
     def timed(fn, key):
         def run(*args):
@@ -98,28 +98,31 @@ def issue19_varying_batch(quick=False):
         return run
 
     integrate._lpv_table = timed(saved[0], "step maps")
-    integrate._positions_lpv = timed(saved[1], "X, Y")
+    integrate._positions_lpv6 = timed(saved[1], "X, Y")
     try:
         total = best(lambda: integrate.simulate_path(params, t, v, d, x0), 1,
                      time.process_time)[0]
     finally:
-        integrate._lpv_table, integrate._positions_lpv = saved
-    steps = integrate._substeps(params, t, v[None], None)
-    grid = {k: int(np.sum(integrate._substeps(params, t, s[None], None))) + 1
+        integrate._lpv_table, integrate._positions_lpv6 = saved
+    stiff = {"ramp": integrate.MAX_STIFF_STEP_LPV, "constant": integrate.MAX_STIFF_STEP}
+    steps = integrate._substeps(params, t, v[None], None, stiff["ramp"])
+    grid = {k: int(np.sum(integrate._substeps(params, t, s[None], None, stiff[k]))) + 1
             for k, s in (("ramp", v), ("constant", v_mean))}
+    sub = (f"{int(steps.max())} substeps below {float(np.max(v[:-1][steps > 1])):.1f} m/s, "
+           "the stiffness rule" if steps.max() > 1 else "the samples: no substeps")
     rest = total - sum(spent.values())
     made = ", ".join(f"{k} {s / total:.0%}" for k, s in spent.items())
     return at_most("simulate batch, varying v_x (chapter speed ramp), all states",
                    f"{n:,} cars, {t.size} samples (kernel, {integrate._CPUS} threads), CPU-s; "
                    f"wall {times['ramp', time.perf_counter]:.2f} s vs "
                    f"{times['constant', time.perf_counter]:.2f} s; internal grid "
-                   f"{grid['ramp']} points on the ramp ({int(steps.max())} substeps below "
-                   f"{float(np.max(v[:-1][steps > 1])):.1f} m/s, the stiffness rule), "
+                   f"{grid['ramp']} points on the ramp ({sub}), "
                    f"{grid['constant']} at {v_mean[0]:.2f} m/s",
                    times["ramp", time.process_time], "the constant-speed batch",
                    times["constant", time.process_time], 2,
                    f"one exact step map per car and distinct step (sixth-order Magnus, "
-                   f"componentwise, ~0.2 us each) and the loop over {grid['ramp'] - 1} steps; "
+                   f"componentwise, ~0.2 us each), the loop over {grid['ramp'] - 1} steps "
+                   "and the order-6 quadrature of X, Y; "
                    f"of the ramp's CPU: {made}, the loop and the rest {rest / total:.0%}; "
                    "the constant batch is one blocked scan (matrix products)",
                    unit_ms=False)

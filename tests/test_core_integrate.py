@@ -79,6 +79,11 @@ def test_matches_dop853(params, maneuver, dt, dop853_reference):
     assert err[[0, 1]].max() <= 1e-8
     assert err[[2, 3]].max() <= 1e-7
     assert err[4] <= 1e-8
+    if maneuver is speed_ramp:
+        # a varying speed: X, Y by the order-6 quadrature on the samples themselves (seen
+        # 4e-12 to 1.5e-11 m; the order-4 one with the stiffness substeps 2e-10 to 7e-9 m)
+        assert err[[2, 3]].max() <= 5e-11
+        assert err[[0, 1, 4]].max() <= 1e-11
 
 
 @pytest.mark.parametrize("maneuver", [steer_ramp, speed_ramp])
@@ -388,7 +393,8 @@ def test_speed_ramp_batch_is_each_car_alone_and_matches_dop853(monkeypatch):
         alone = simulate_path(params[i], t, row, delta, x0[i], substeps=10)[0]
         np.testing.assert_array_less(np.abs(whole[i] - alone) / scale, 1e-10)
         err = np.abs(whole[i] - piecewise_dop853(params[i], t, row, delta, x0[i])).max(axis=1)
-        assert err[[0, 1, 4]].max() <= 1e-10 and err[[2, 3]].max() <= 1e-8  # as on main
+        # X, Y: 1e-8 m with the order-4 quadrature, seen 3e-13 m with the order-6 one
+        assert err[[0, 1, 4]].max() <= 1e-10 and err[[2, 3]].max() <= 5e-12
 
 
 def test_few_traces_at_a_varying_speed_run_as_alone_on_any_grid():
@@ -410,7 +416,8 @@ def test_few_traces_at_a_varying_speed_run_as_alone_on_any_grid():
         v_g, d_g = np.interp(grid, t, rows[2]), np.interp(grid, t, delta)
         got = simulate_path(params[2], grid, v_g, d_g, x0[2])[0]
         err = np.abs(got - piecewise_dop853(params[2], grid, v_g, d_g, x0[2])).max(axis=1)
-        assert err[[0, 1, 4]].max() <= 1e-10 and err[[2, 3]].max() <= 1e-8
+        # X, Y: 1e-8 m with the order-4 quadrature, seen 2.3e-13 m with the order-6 one
+        assert err[[0, 1, 4]].max() <= 1e-10 and err[[2, 3]].max() <= 5e-12
 
 
 def test_input_kinks_ignore_the_rounding_of_a_slow_ramp_and_keep_a_real_kink():

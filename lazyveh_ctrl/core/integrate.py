@@ -55,7 +55,13 @@ The positions ``X, Y`` (eqs. 1.52-1.53) are integrated with the two-point
 Hermite (corrected trapezoidal) quadrature of order 4, whose end-point
 derivatives follow exactly from the ODE; at constant ``v_x`` and a uniform
 step its sums telescope to one cumulative sum of :math:`\dot X + i \dot Y`
-and an end-point term. Batches run in vehicle-major chunks on all cores.
+and an end-point term. Where the speed varies they take the two-point Hermite
+quadrature of order 6 (first and second derivatives from the ODE,
+:func:`_positions_lpv6`), whose smaller error lets the internal steps be the
+samples themselves up to a twice larger stiffness bound
+(:data:`MAX_STIFF_STEP_LPV`): on the chapter's speed ramp 1e-11 m from DOP853
+instead of 2e-10 to 7e-9 m, on 801 points instead of 1133. Batches run in
+vehicle-major chunks on all cores.
 """
 
 from __future__ import annotations
@@ -353,6 +359,12 @@ def rk4(rhs, x, steps, on_sample, *, stage, advance, substeps: int = 1):
 MAX_STEP = 0.01
 #: Largest ``h (|A_11| + |A_22|)`` used when ``substeps`` is None (stiffness bound).
 MAX_STIFF_STEP = 0.25
+#: The same bound where the speed varies: there ``X, Y`` take the order-6 quadrature
+#: (:func:`_positions_lpv6`), whose error bound for a mode of rate lambda,
+#: ``(h lambda)^6 / 100800``, is at 0.5 still 35x below the order-4 one at
+#: :data:`MAX_STIFF_STEP`, ``(h lambda)^4 / 720`` (the Magnus steps are exact at a
+#: constant speed and sixth order along a ramp).
+MAX_STIFF_STEP_LPV = 0.5
 #: Most internal steps of one trace: a stiffer car (or a finer grid) is refused.
 MAX_INTERNAL_STEPS = 10**7
 #: Grid points per batch chunk of the recursion (24 bytes each) and of the quadrature.
@@ -494,8 +506,8 @@ def check_internal_steps(total: float, rate: float, step: float, who: str) -> No
             "inertia against its mass and cornering stiffness)")
 
 
-def _substeps(p, t, vx, substeps):
-    """Number of internal steps per interval of ``timepts``."""
+def _substeps(p, t, vx, substeps, stiff_step=MAX_STIFF_STEP):
+    """Number of internal steps per interval of ``timepts`` (``h rho / v <= stiff_step``)."""
     n = t.size - 1
     if substeps is not None:
         if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer):
@@ -506,7 +518,7 @@ def _substeps(p, t, vx, substeps):
     # |A_11| + |A_22| = rho / v_x bounds the decay rates of eq. (1.14).
     rho = float(np.max(decay_rate_bound(p, 1.0)))
     v_low = np.min(np.minimum(vx[:, :-1], vx[:, 1:]), axis=0)
-    h_max = np.minimum(MAX_STEP, MAX_STIFF_STEP * v_low / rho)
+    h_max = np.minimum(MAX_STEP, stiff_step * v_low / rho)
     steps = np.ceil(np.diff(t) / h_max * (1 - 1e-12))
     check_internal_steps(float(np.sum(steps)), rho / float(np.min(v_low)),
                          float(np.min(h_max)), "the fast engine")
@@ -1044,6 +1056,126 @@ def _positions_lpv(p, vx, de, h, vy, r, psi, xy0, out_x, out_y, ws):
         z[:, 1:] += w
 
 
+def _positions_lpv6(p, vx, de, h, vy, r, psi, xy0, out_x, out_y, ws):
+    r"""``X, Y`` of eqs. (1.52)-(1.53) by the two-point Hermite quadrature of order 6.
+
+    The step integral of :math:`f = \dot Z = \dot X + i \dot Y = E P` (:math:`E =
+    e^{i\psi}`, :math:`P = v_x + i v_y`) is
+
+    .. math:: \int_{t_k}^{t_{k+1}} f\,dt = \frac{h}{2}(f_0 + f_1)
+              + \frac{h^2}{10}(f'_0 - f'_1) + \frac{h^3}{120}(f''_0 + f''_1)
+              - \frac{h^7}{100800} f^{(6)}(\xi),
+
+    with :math:`f' = E(i r P + \dot P)` and :math:`f'' = E(-r^2 P + 2 i r \dot P + i
+    \dot r P + \ddot P)` taken exactly from eq. (1.14) inside the step (one-sided at its
+    ends: the slopes :math:`s_v, s_\delta` of the inputs are the step's). With
+    :math:`\dot v_y = u / v_x - v_x r + b_1 \delta`, :math:`u = P_{11} v_y + P_{12} r`
+    (:func:`~lazyveh_ctrl.core.model.speed_coefficients`) and
+    :math:`\ddot v_y = G + s_v H + b_1 s_\delta`, every end value is a part without the
+    slopes (summed over the points, the sums telescoping as in :func:`_positions_lpv`)
+    plus the slopes times :math:`E`, :math:`i E (2 r + H)` and :math:`i b_1 E` (summed
+    per step). Against order 4 (:func:`_positions`) the error falls from
+    :math:`(h\lambda)^4 / 720` to :math:`(h\lambda)^6 / 100800` of a mode of rate
+    :math:`\lambda`, which lets a varying speed keep its samples as steps
+    (:data:`MAX_STIFF_STEP_LPV`). Arrays as in :func:`_positions`; scratch from ``ws``.
+    """
+    p00, p01, p10, p11, b0, b1 = (np.asarray(c)[:, None] for c in speed_coefficients(p))
+    n_f = vy.shape[1]
+    before, after = np.zeros(n_f), np.zeros(n_f)
+    before[1:], after[:-1] = h, h
+    w_f, a_f = 0.5 * (before + after), 0.5 * after
+    w_s, a_s = (before**3 + after**3) / 120.0, after**3 / 120.0
+    a_d = after**2 / 10.0
+    u, vy1, r1, g, c1, c2, cos, sin, tmp = (
+        ws.get(k, vy.shape) for k in ("u", "vy1", "r1", "g", "c1", "c2", "cos", "sin", "tmp"))
+    inv = 1.0 / vx
+    # u, dv_y/dt, dr/dt of eq. (1.14)
+    np.multiply(p00, vy, out=u)
+    u += np.multiply(p01, r, out=tmp)
+    np.multiply(u, inv, out=vy1)
+    vy1 -= np.multiply(vx, r, out=tmp)
+    vy1 += np.multiply(b0, de, out=tmp)
+    np.multiply(p10, vy, out=r1)
+    r1 += np.multiply(p11, r, out=tmp)
+    r1 *= inv
+    r1 += np.multiply(b1, de, out=tmp)
+    # G = (P_11 dv_y + P_12 dr) / v_x - v_x dr; H = -(u / v_x^2 + r), into u
+    np.multiply(p00, vy1, out=g)
+    g += np.multiply(p01, r1, out=tmp)
+    g *= inv
+    g -= np.multiply(vx, r1, out=tmp)
+    u *= inv
+    u *= inv
+    u += r
+    # f'' without the slopes: E (c1 + i c2), c1 = -(r^2 v_x + 2 r dv_y + dr v_y),
+    # c2 = dr v_x + G - r^2 v_y
+    np.multiply(r, vx, out=c1)
+    c1 += np.multiply(vy1, 2.0, out=tmp)
+    c1 *= r
+    c1 += np.multiply(r1, vy, out=tmp)
+    c1 *= -1.0
+    np.multiply(r1, vx, out=c2)
+    c2 += g
+    np.multiply(r, r, out=tmp)
+    tmp *= vy
+    c2 -= tmp
+    np.cos(psi, out=cos)
+    np.sin(psi, out=sin)
+    # the slopes' parts, per step: s_v (h^2/10 (E_k - E_k+1) + h^3/120 i (J_k + J_k+1)) +
+    # s_delta h^3/120 i b_1 (E_k + E_k+1), J = E (2 r + H) = E (2 r - u)
+    sv, sd = np.diff(vx, axis=1) / h, np.diff(de, axis=1) / h
+    active = np.flatnonzero(np.any(sv != 0.0, axis=0) | np.any(sd != 0.0, axis=0))
+    if active.size:
+        k0, k1 = active, active + 1
+        q = 2.0 * r[:, k0] - u[:, k0], 2.0 * r[:, k1] - u[:, k1]
+        h2, h3 = (h[active] ** 2 / 10.0), (h[active] ** 3 / 120.0)
+        svk, sdk = sv[:, active] * h2, sd[:, active] * (h3 * b0)
+        sv3 = sv[:, active] * h3
+        jx = cos[:, k0] * q[0] + cos[:, k1] * q[1]
+        jy = sin[:, k0] * q[0] + sin[:, k1] * q[1]
+        t_x = svk * (cos[:, k0] - cos[:, k1]) - sv3 * jy - sdk * (sin[:, k0] + sin[:, k1])
+        t_y = svk * (sin[:, k0] - sin[:, k1]) + sv3 * jx + sdk * (cos[:, k0] + cos[:, k1])
+    # the sum over the points: E (w_f P + w_s (c1 + i c2)) (+ w_d D where the steps change)
+    # minus the last point's own share, E (a_f P + a_s (c1 + i c2) + a_d D), with
+    # D = E (-r v_y + i (r v_x + dv_y)) the slope-free part of f'
+    d_r = np.multiply(r, vy, out=g)
+    d_r *= -1.0
+    d_i = np.multiply(r, vx, out=u)
+    d_i += vy1
+    e_r, e_i = vy1, r1
+    np.multiply(c1, a_s, out=e_r)
+    e_r += a_f * vx
+    e_r += np.multiply(d_r, a_d, out=tmp)
+    np.multiply(c2, a_s, out=e_i)
+    e_i += np.multiply(vy, a_f, out=tmp)
+    e_i += np.multiply(d_i, a_d, out=tmp)
+    c1 *= w_s
+    c1 += w_f * vx
+    c2 *= w_s
+    c2 += np.multiply(vy, w_f, out=tmp)
+    w_d = (after**2 - before**2) / 10.0
+    curve = np.flatnonzero(w_d != 0.0)
+    c1[:, curve] += w_d[curve] * d_r[:, curve]
+    c2[:, curve] += w_d[curve] * d_i[:, curve]
+    np.multiply(cos, c1, out=out_x)
+    out_x -= np.multiply(sin, c2, out=tmp)
+    np.multiply(sin, c1, out=out_y)
+    out_y += np.multiply(cos, c2, out=tmp)
+    for z, z0 in ((out_x, xy0[0]), (out_y, xy0[1])):
+        np.cumsum(z, axis=1, out=z)
+        z += z0[:, None]
+    out_x -= np.multiply(cos, e_r, out=tmp)
+    out_x += np.multiply(sin, e_i, out=tmp)
+    out_y -= np.multiply(sin, e_r, out=tmp)
+    out_y -= np.multiply(cos, e_i, out=tmp)
+    if active.size:
+        for z, t_z in ((out_x, t_x), (out_y, t_y)):
+            step = np.zeros((vy.shape[0], n_f - 1))
+            step[:, active] = t_z
+            np.cumsum(step, axis=1, out=step)
+            z[:, 1:] += step
+
+
 def _uniform_step(t):
     """Step of ``t`` if it is uniform up to rounding, else None."""
     h = (t[-1] - t[0]) / (t.size - 1)
@@ -1420,13 +1552,14 @@ def _simulate_one(p, vx, de, x0, h, keep, out):
         out[:, 2], out[:, 3] = big_x[:, keep], big_y[:, keep]
 
 
-def _simulate_lpv_one(p, vx, de, x0, tf, keep, out):
+def _simulate_lpv_one(p, vx, de, x0, tf, keep, out, positions=None):
     r"""One trace on any grid (a varying ``v_x``): its step maps and the recursion, into ``out``.
 
     The sixth-order Magnus map of every step (:func:`_lpv_omega`,
     :func:`_structured_rows`: one call over all steps, no look-up of distinct
     steps), ``(v_y, r)`` by one unit lower-triangular banded solve (LAPACK
     ``dtbtrs``, forward substitution), ``psi`` by a running sum and ``X, Y`` by
+    ``positions``: :func:`_positions_lpv6` where the speed varies, else (None)
     :func:`_positions_lpv`. ``p`` is (1, 6), ``vx, de`` (1, n_f), ``x0`` (1, 5).
     """
     n_f, h = tf.size, np.diff(tf)
@@ -1442,15 +1575,19 @@ def _simulate_lpv_one(p, vx, de, x0, tf, keep, out):
     full = isinstance(keep, slice)
     big_x, big_y = (out[:, 2], out[:, 3]) if full else np.empty((2, 1, n_f))
     ws = _workspaces(1)
-    _positions_lpv(p, vx, de, h, vy, r, psi, x0[:, 2:4].T, big_x, big_y, ws[0])
+    (positions or _positions_lpv)(p, vx, de, h, vy, r, psi, x0[:, 2:4].T, big_x, big_y, ws[0])
     _release(ws)
     out[:, 0], out[:, 1], out[:, 4] = vy[:, keep], r[:, keep], psi[:, keep]
     if not full:
         out[:, 2], out[:, 3] = big_x[:, keep], big_y[:, keep]
 
 
-def _simulate_steps(p, vx, de, x0, tf, keep, out):
-    """General inputs: step maps and the recursion over steps, into ``out``."""
+def _simulate_steps(p, vx, de, x0, tf, keep, out, positions=None):
+    """General inputs: step maps and the recursion over steps, into ``out``.
+
+    ``positions`` as in :func:`_simulate_lpv_one`.
+    """
+    positions = positions or _positions_lpv
     nb, h = out.shape[0], np.diff(tf)
     chunk = max(1, min(-(-nb // _CPUS), _CHUNK_POINTS // tf.size))
     full = isinstance(keep, slice)
@@ -1477,7 +1614,7 @@ def _simulate_steps(p, vx, de, x0, tf, keep, out):
             big_x, big_y = ((ob[:, 2], ob[:, 3]) if full else
                             (ws.get("big_x", vy.shape), ws.get("big_y", vy.shape)))
             args = (_rows(pc, b, b + step), _rows(vc, b, b + step), _rows(dc, b, b + step))
-            _positions_lpv(*args, h, vy, r, psi, xc[b:b + step, 2:4].T, big_x, big_y, ws)
+            positions(*args, h, vy, r, psi, xc[b:b + step, 2:4].T, big_x, big_y, ws)
             if not full:  # the output samples of the internal grid (take: 4x a fancy index)
                 for i, row in enumerate((vy, r, big_x, big_y, psi)):
                     np.take(row, keep, axis=1, out=ob[:, i])
@@ -1506,8 +1643,9 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
         Internal steps per interval of ``timepts``. By default chosen per
         interval so that the internal step is at most :data:`MAX_STEP` s and at
         most ``MAX_STIFF_STEP / (|A_11| + |A_22|)`` for the stiffest vehicle of
-        the batch (so a batch may take finer steps than each trace alone; the
-        results then differ at the 1e-9 level, not more).
+        the batch (:data:`MAX_STIFF_STEP_LPV` where the speed varies), so a
+        batch may take finer steps than each trace alone; the results then
+        differ at the 1e-9 level, not more.
 
     Returns
     -------
@@ -1535,7 +1673,8 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
     At constant ``v_x`` the ``(v_y, r, psi)`` steps are exact; with ``v_x``
     ramping they are sixth-order Magnus steps. Against ``solve_ivp`` (DOP853,
     tolerances 1e-12) the errors are below 1e-9 in ``v_y, r`` and 1e-8 m in
-    ``X, Y`` over 700 m of travel (see ``tests/test_core_integrate.py``).
+    ``X, Y`` over 700 m of travel, and below 1e-11 and 5e-11 m where the
+    speed varies (the order-6 quadrature; see ``tests/test_core_integrate.py``).
 
     Examples
     --------
@@ -1551,17 +1690,20 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
     p, t, vx, de, x0, nb = _validate(params, timepts, v_x, delta, x0)
     if vx.shape[0] > 1 and np.all(vx == vx[0]):
         vx = vx[:1]  # one speed profile: share the step maps over the batch
-    tf, (vx, de), keep = _refine(t, _substeps(p, t, vx, substeps), (vx, de))
+    varying = not np.all(vx == vx[:, :1])
+    positions = _positions_lpv6 if varying else None
+    stiff = MAX_STIFF_STEP_LPV if varying else MAX_STIFF_STEP
+    tf, (vx, de), keep = _refine(t, _substeps(p, t, vx, substeps, stiff), (vx, de))
     x0 = np.broadcast_to(x0, (nb, 5))
     out = np.empty((nb, 5, t.size))
     h = _uniform_step(tf)
     tab = None
-    if h is not None and nb <= _ONE_BY_ONE and np.all(vx == vx[:, :1]):
+    if h is not None and nb <= _ONE_BY_ONE and not varying:
         for i in range(nb):  # each trace as alone, bit for bit
             _simulate_one(*(_rows(a, i, i + 1) for a in (p, vx, de, x0)), h, keep,
                           out[i:i + 1])
         return out
-    if h is not None and np.all(vx == vx[:, :1]):
+    if h is not None and not varying:
         m = max(p.shape[0], vx.shape[0])
         tab = _scan_tables(np.broadcast_to(p, (m, 6)), np.broadcast_to(vx[:, 0], m), h,
                            tf.size, _SCAN_MAX_BLOCK if nb >= _SCAN_FEW else _SCAN_MAX_BLOCK_FEW)
@@ -1570,7 +1712,7 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
     elif nb <= _ONE_BY_ONE:
         for i in range(nb):  # each trace as alone, bit for bit
             _simulate_lpv_one(*(_rows(a, i, i + 1) for a in (p, vx, de, x0)), tf, keep,
-                              out[i:i + 1])
+                              out[i:i + 1], positions)
     else:
-        _simulate_steps(p, vx, de, x0, tf, keep, out)
+        _simulate_steps(p, vx, de, x0, tf, keep, out, positions)
     return out
