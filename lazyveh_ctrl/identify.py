@@ -57,6 +57,7 @@ __all__ = [
     "fit_transient",
     "model_outputs",
     "plan_experiment",
+    "ratio_correlation_bound",
     "read_log",
     "variational_sensitivities",
     "vehicle_toml",
@@ -82,6 +83,9 @@ MIN_TURN_A_Y = 0.1
 CORRELATION_LIMIT = 0.99
 #: Relative standard error above which an estimate counts as not determined.
 RELATIVE_ERROR_LIMIT = 0.25
+#: The correlation of K and the steering ratio below which the verdict's advice aims
+#: (:func:`ratio_correlation_bound`).
+RATIO_CORRELATION_GOAL = 0.5
 #: Relative standard error within which two estimates correlated above
 #: :data:`CORRELATION_LIMIT` still count as separated (each pinned down).
 SEPARATED_ERROR = 0.02
@@ -357,6 +361,92 @@ def _check_turning(log: DriveLog) -> None:
             "a sine) at several speeds")
 
 
+def _speed_weight(K: float, v):
+    """:math:`u = v^2 / (1 + K v^2)`: a steady point's K-sensitivity per ratio-sensitivity."""
+    return v * v / (1.0 + K * v * v)
+
+
+def ratio_correlation_bound(vehicle: Vehicle, v_low: float, v_high: float,
+                            goal: float = RATIO_CORRELATION_GOAL) -> dict:
+    r"""The least correlation of K and the steering ratio steady turns at two speeds can give.
+
+    In a steady turn (eq. 1.31) the steering-wheel angle is :math:`\theta =
+    i_s (\delta_0 + l\kappa + l K a_y)`, with :math:`\delta = l \kappa (1 + K
+    v_x^2)` the road-wheel steer. A steady point's sensitivities are
+    :math:`\partial\theta/\partial i_s = \delta` and
+    :math:`\partial\theta/\partial K = i_s l a_y = i_s \delta u` with
+
+    .. math:: u = \frac{l a_y}{\delta} = \frac{v_x^2}{1 + K v_x^2},
+
+    so the Fisher information of a log of steady points (left and right
+    turns alike, so that the offset :math:`\delta_0` is apart) gives
+    :math:`\mathrm{corr}(K, i_s) = -E_w[u] / \sqrt{E_w[u^2]}`, the
+    weights :math:`w \propto n \delta^2` (points times squared steer at each
+    speed). Its magnitude is least for two speeds at the ends of the range,
+    with the share :math:`u_{lo} / (u_{lo} + u_{hi})` of the weight at the
+    high one:
+
+    .. math:: |\mathrm{corr}(K, i_s)| \ge \frac{2 s}{1 + s^2},\qquad
+              s = \sqrt{u(v_{high}) / u(v_{low})},
+
+    reached with as many steady points at each speed and :math:`s` times the
+    road-wheel steer at the low one (the same yaw rate, for a neutral car).
+    The ratio is measured by the kinematic part :math:`l\kappa` of the steer,
+    which only slow turns show apart from the understeer part: speeds 10 to
+    30 m/s cannot bring the correlation below 0.6 (a neutral car; an
+    understeering car's :math:`u` spreads less), and 0.5 needs
+    :math:`s > 2 + \sqrt 3`. Noise on the yaw rate instead of the wheel
+    angle changes the weights, not the bound.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car (its K, eq. 1.31).
+    v_low, v_high : float
+        The lowest and highest speed of the drive [m/s], ``v_low <= v_high``,
+        below the critical speed.
+    goal : float
+        A correlation to reach, in (0, 1) (default :data:`RATIO_CORRELATION_GOAL`).
+
+    Returns
+    -------
+    dict
+        ``correlation`` (the bound), ``steer_ratio`` (the road-wheel steer at
+        ``v_low`` per steer at ``v_high`` that reaches it, as many points at
+        each), ``high_share`` (the weight at ``v_high``), and ``v_low_goal``
+        [m/s]: the highest low speed with which ``v_high`` reaches ``goal``.
+
+    Examples
+    --------
+    >>> car = Vehicle.from_preset("chapter")
+    >>> round(ratio_correlation_bound(car, 10.0, 30.0)["correlation"], 3)
+    0.764
+    >>> b = ratio_correlation_bound(car, 3.0, 30.0)
+    >>> round(b["correlation"], 3), round(b["v_low_goal"], 2)
+    (0.289, 5.53)
+    """
+    from .errors import check_positive
+    from .plant import check_below_critical, critical_speeds
+
+    v_low = check_positive("v_low", v_low, "m/s", IdentificationError)
+    v_high = check_positive("v_high", v_high, "m/s", IdentificationError)
+    goal = check_positive("goal", goal, "1", IdentificationError)
+    if not goal < 1:
+        raise IdentificationError(f"goal must be in (0, 1), got {goal!r}", argument="goal")
+    if v_low > v_high:
+        raise IdentificationError(f"v_low must be <= v_high = {v_high:g} m/s, got {v_low!r} "
+                                  "m/s", argument="v_low")
+    check_below_critical(v_high, float(critical_speeds(vehicle.params)), name="v_high")
+    K = vehicle.stability_factor
+    u_lo, u_hi = _speed_weight(K, v_low), _speed_weight(K, v_high)
+    s = math.sqrt(u_hi / u_lo)
+    need = (1.0 + math.sqrt(1.0 - goal * goal)) / goal  # 2 s / (1 + s^2) = goal
+    u_goal = u_hi / need**2
+    return {"correlation": 2.0 * s / (1.0 + s * s), "steer_ratio": s,
+            "high_share": u_lo / (u_lo + u_hi),
+            "v_low_goal": math.sqrt(u_goal / (1.0 - K * u_goal))}
+
+
 # -- results ----------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True)
 class Identification:
@@ -413,6 +503,24 @@ class Identification:
 
     def __getitem__(self, name: str) -> float:
         return float(self.values[self.names.index(name)])
+
+    @property
+    def multiple_correlation(self) -> np.ndarray:
+        """Each estimate's correlation with the best linear combination of the others."""
+        return _multiple_correlation(self.correlation)
+
+    @property
+    def ratio_correlation(self) -> float:
+        """The steering ratio's correlation with the other estimates (nan: no ratio fitted).
+
+        Its :attr:`multiple_correlation`: with the best linear combination of
+        the stiffness (K, or C1 and C2) and the offset; above 0.99 for a log
+        at one speed, and for a steady fit never below
+        :func:`ratio_correlation_bound` of the log's speeds.
+        """
+        if "steering_ratio" not in self.names:
+            return math.nan
+        return float(self.multiple_correlation[self.names.index("steering_ratio")])
 
     def interval(self, name: str) -> tuple[float, float]:
         """The confidence interval of ``name`` (in its unit)."""
@@ -499,8 +607,60 @@ def _uncertainty(jac: np.ndarray, resid: np.ndarray, level: float):
     return stderr, corr, float(stats.t.ppf(0.5 + level / 2, dof)), dof, cov
 
 
-def _verdict(names, values, stderr, corr, log: DriveLog) -> tuple[tuple, str]:
-    """Which estimates the log determines, and why not, in plain words."""
+def _multiple_correlation(corr: np.ndarray) -> np.ndarray:
+    """Each estimate's correlation with the best linear combination of the others.
+
+    :math:`R_i^2 = 1 - 1 / (C^{-1})_{ii}` of the correlation matrix :math:`C`
+    (nan where a row is not finite): a pair of estimates may each correlate
+    little with a third while their combination (K of C1 and C2) trades
+    against it.
+    """
+    p = corr.shape[0]
+    out = np.full(p, np.nan)
+    good = np.all(np.isfinite(corr), axis=1)
+    if p < 2 or good.sum() < 2:
+        return out
+    sub = corr[np.ix_(good, good)]
+    try:
+        inv_diag = np.diag(np.linalg.inv(sub))
+    except np.linalg.LinAlgError:
+        inv_diag = np.full(sub.shape[0], np.inf)
+    with np.errstate(divide="ignore"):
+        out[good] = np.sqrt(np.clip(1.0 - 1.0 / inv_diag, 0.0, 1.0))
+    return out
+
+
+def _ratio_advice(log: DriveLog, vehicle: Vehicle | None, one_speed: bool) -> str:
+    """What drive separates the steering ratio from K (:func:`ratio_correlation_bound`)."""
+    v_lo, v_hi = float(np.min(log.v_x)), float(np.max(log.v_x))
+    top = max(v_hi, 30.0)
+    try:
+        goal = ratio_correlation_bound(vehicle, min(v_lo, top), top)
+        here = ratio_correlation_bound(vehicle, v_lo, v_hi)["correlation"]
+    except (LazyVehError, TypeError, AttributeError):
+        return "drive steady turns at walking pace (5 m/s) as well as fast ones"
+    slow = (f"drive steady turns, left and right, at {goal['v_low_goal']:.2g} m/s or slower "
+            f"as well as at {top:.3g} m/s (the slow ones with about "
+            f"{2 + math.sqrt(3):.2g} times the road-wheel steer)")
+    if one_speed:
+        at = (f"{v_lo:.3g} m/s" if f"{v_lo:.3g}" == f"{v_hi:.3g}"
+              else f"{v_lo:.3g} to {v_hi:.3g} m/s")
+        return f"your log is at one speed (v_x {at}); " + slow
+    if v_lo <= goal["v_low_goal"] and v_hi >= top:
+        return (f"the log's speeds ({v_lo:.3g} to {v_hi:.3g} m/s) allow a correlation of "
+                f"{here:.2f}: give the slow turns more of the drive (longer, or more steer)")
+    return (f"no steady turns at the log's speeds ({v_lo:.3g} to {v_hi:.3g} m/s) get its "
+            f"correlation below {here:.2f}; " + slow)
+
+
+def _verdict(names, values, stderr, corr, log: DriveLog, vehicle: Vehicle | None = None,
+             prior: Vehicle | None = None) -> tuple[tuple, str]:
+    """Which estimates the log determines, and why not, in plain words.
+
+    The K of ``vehicle`` (the identified car), or of the ``prior`` where the
+    log does not determine the stiffness, sizes the advice for the steering
+    ratio (:func:`ratio_correlation_bound`).
+    """
     p = len(names)
     rel = np.abs(stderr) / np.maximum(np.abs(values), 1e-300)
     scaled = {"delta_0"}  # an offset near 0 has no relative error: absolute 1 mrad
@@ -516,7 +676,15 @@ def _verdict(names, values, stderr, corr, log: DriveLog) -> tuple[tuple, str]:
              or (abs(corr[i, j]) > CORRELATION_LIMIT and not (pinned[i] and pinned[j]))]
     for a, b, _ in pairs:
         ok[names.index(a)] = ok[names.index(b)] = False
+    multiple = _multiple_correlation(corr)
+    tied = [i for i in range(p) if p > 2 and multiple[i] > CORRELATION_LIMIT and not pinned[i]
+            and not any(names[i] in (a, b) for a, b, _ in pairs)]
+    for i in tied:
+        ok[i] = False
     good = [n for n, o in zip(names, ok, strict=True) if o]
+    stiff = [n for n in names if n in ("K", "C1", "C2")]
+    if vehicle is None or not all(n in good for n in stiff):
+        vehicle = prior if prior is not None else vehicle
     text = []
     if good:
         text.append(f"{' and '.join(good) if len(good) < 3 else ', '.join(good)} "
@@ -526,18 +694,28 @@ def _verdict(names, values, stderr, corr, log: DriveLog) -> tuple[tuple, str]:
     for a, b, c in pairs:
         why = (f"{a} and {b} are not separated (correlation {c:+.4f})" if np.isfinite(c)
                else f"{a} and {b} are not separated (the log does not see them apart)")
-        if "steering_ratio" in (a, b) and one_speed:
+        if "steering_ratio" in (a, b):
             # at one speed the curvature r / v_x and a_y = v_x r are proportional
-            why += (f": your log is at one speed (v_x {v_lo:.3g} to {v_hi:.3g} m/s); drive "
-                    "at 10, 20 and 30 m/s")
-        elif "steering_ratio" in (a, b):
-            why += "; drive a wider spread of speeds (10, 20 and 30 m/s)"
+            why += (": " if one_speed else "; ") + _ratio_advice(log, vehicle, one_speed)
         else:
             why += ("; drive a wider range of lateral accelerations (a slowly increasing "
                     "steer, or circles of several radii) and of speeds")
         text.append(why)
+    for i in tied:
+        others = [n for n in names if n != names[i]]
+        them = " and ".join(others) if len(others) < 3 else ", ".join(others)
+        why = (f"{names[i]} is not separated from {them} (multiple correlation "
+               f"{multiple[i]:.4f}: a combination of them trades against it)")
+        if names[i] == "steering_ratio":
+            why += (": " if one_speed else "; ") + _ratio_advice(log, vehicle, one_speed)
+        text.append(why)
+    ratio = multiple[names.index("steering_ratio")] if "steering_ratio" in names else 0.0
+    if "steering_ratio" in good and ratio > RATIO_CORRELATION_GOAL:
+        text.append(f"steering_ratio still correlates {ratio:.2f} with the other estimates "
+                    "(the stiffness); to separate them better, "
+                    + _ratio_advice(log, vehicle, one_speed))
     for n, o in zip(names, ok, strict=True):
-        if not o and not any(n in (a, b) for a, b, _ in pairs):
+        if not o and not any(n in (a, b) for a, b, _ in pairs) and names.index(n) not in tied:
             text.append(f"{n} is not determined (standard error {stderr[names.index(n)]:.3g}); "
                         "drive larger steer inputs or a longer log")
     return tuple(ok), "; ".join(text)
@@ -546,7 +724,7 @@ def _verdict(names, values, stderr, corr, log: DriveLog) -> tuple[tuple, str]:
 def _identification(method, names, values, jac, resid, level, log, vehicle, prior, rms,
                     notes, units) -> Identification:
     stderr, corr, tfac, dof, _ = _uncertainty(jac, resid, level)
-    determined, verdict = _verdict(names, values, stderr, corr, log)
+    determined, verdict = _verdict(names, values, stderr, corr, log, vehicle, prior)
     return Identification(method, tuple(names), np.asarray(values, dtype=float), stderr,
                           values - tfac * stderr, values + tfac * stderr, tuple(units), corr,
                           level, dof, vehicle, prior, determined, verdict, rms, notes)
@@ -771,7 +949,8 @@ def _with_estimate(ident: Identification, name, value, se, tfac, unit, log) -> I
     names = ident.names + (name,)
     values = np.append(ident.values, value)
     stderr = np.append(ident.stderr, se)
-    determined, verdict = _verdict(names, values, stderr, corr, log)
+    determined, verdict = _verdict(names, values, stderr, corr, log, ident.vehicle,
+                                   ident.prior)
     return dataclasses.replace(
         ident, names=names, values=values, stderr=stderr,
         low=np.append(ident.low, value - tfac * se), high=np.append(ident.high, value + tfac * se),

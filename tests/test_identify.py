@@ -166,27 +166,66 @@ def test_steady_state_recovers_K_offset_and_C2_within_intervals():
     assert fit.notes["understeer_gradient"] == pytest.approx(fit["K"] * CHAPTER.wheelbase)
 
 
-def _wheel_log(speeds, ratio=15.0, seed=1):
-    cols = synthetic_log(TRUE, speeds, duration=21.0 * len(speeds), steer=_steps, seed=seed)
+def _wheel_log(speeds, ratio=15.0, seed=1, steer=_steps, slow_scale=1.0):
+    """A steering-wheel log of steer steps at each speed in turn; the first ``slow_scale`` x."""
+    duration = 21.0 * len(speeds)
+
+    def scaled(tk):
+        first = tk < duration / len(speeds)
+        return steer(tk) * np.where(first, slow_scale, 1.0)
+
+    cols = synthetic_log(TRUE, speeds, duration=duration, steer=scaled, seed=seed)
     cols["steering_wheel_angle [rad]"] = ratio * cols.pop("delta [rad]")
     return read_log(cols)
+
+
+def _symmetric_steps(tk):
+    """:func:`_steps` with left and right turns alike (the offset apart from K and the ratio)."""
+    levels = np.array([0.01, -0.01, 0.03, -0.03, 0.02, -0.02])
+    k = (tk // 3.5).astype(int)
+    i = k % levels.size
+    ramp = np.clip((tk - 3.5 * k) / 0.5, 0, 1)
+    return np.where(k > 0, levels[i - 1], 0.0) * (1 - ramp) + levels[i] * ramp
 
 
 def test_steering_ratio_one_speed_is_not_separated_from_K():
     """At one speed r/v_x and v_x r are proportional: the ratio and K correlate > 0.99."""
     fit = identify.fit_steady_state(_wheel_log([19.6, 20.0, 20.4]), CHAPTER)
     k, s = fit.names.index("K"), fit.names.index("steering_ratio")
-    assert abs(fit.correlation[k, s]) > 0.99
+    assert abs(fit.correlation[k, s]) > 0.99 and fit.ratio_correlation > 0.99
     assert not fit.determined[k] and not fit.determined[s]
-    assert "your log is at one speed" in fit.verdict and "10, 20 and 30 m/s" in fit.verdict
-    # 5 and 30 m/s: -0.66 (10, 20, 30 m/s: -0.86; the issue's goal of 0.5 is not reached
-    # with a free steer offset: K = c2 / c1 takes the ratio's error c1)
-    spread = identify.fit_steady_state(_wheel_log([5, 30]), CHAPTER)
-    assert abs(spread.correlation[k, s]) < 0.7
-    assert spread.determined == (True, True, True)
+    assert "your log is at one speed" in fit.verdict
+    # the advice is the closed form's: the slow speed that reaches a correlation of 0.5
+    slow = identify.ratio_correlation_bound(fit.prior, 19.6, 30.0)["v_low_goal"]
+    assert f"at {slow:.2g} m/s or slower as well as at 30 m/s" in fit.verdict
+
+
+@pytest.mark.parametrize("v_low", [3.0, 5.0, 10.0])
+def test_spread_speeds_reach_the_closed_form_ratio_correlation(v_low):
+    """Steady turns at two speeds, the slow ones with the bound's steer: |corr| = 2s/(1+s^2).
+
+    The regression's covariance (the steady fit) against the closed form of
+    ratio_correlation_bound; 3 and 30 m/s bring the ratio's correlation with
+    K (and the offset) below 0.5, 10 and 30 m/s cannot (0.81 for this car).
+    """
+    bound = identify.ratio_correlation_bound(TRUE, v_low, 30.0)
+    fit = identify.fit_steady_state(_wheel_log([v_low, 30.0], steer=_symmetric_steps,
+                                               slow_scale=bound["steer_ratio"]), CHAPTER)
+    k, s = fit.names.index("K"), fit.names.index("steering_ratio")
+    assert fit.ratio_correlation == pytest.approx(bound["correlation"], abs=0.01)
+    assert abs(fit.correlation[k, s]) == pytest.approx(bound["correlation"], abs=0.01)
     for name, truth in (("K", TRUE.stability_factor), ("steering_ratio", 15.0)):
-        lo, hi = spread.interval(name)
+        lo, hi = fit.interval(name)
         assert lo <= truth <= hi, (name, truth, lo, hi)
+    if v_low == 3.0:
+        assert fit.ratio_correlation < 0.5 and fit.verdict == (
+            "K, delta_0, steering_ratio are determined")
+    else:
+        assert fit.ratio_correlation > 0.5 and "still correlates" in fit.verdict
+    # the same speeds with the same steer at both: farther from the bound, never below it
+    plain = identify.fit_steady_state(_wheel_log([v_low, 30.0], steer=_symmetric_steps),
+                                      CHAPTER)
+    assert plain.ratio_correlation > bound["correlation"] + 0.03
 
 
 def test_straight_driving_has_nothing_to_fit():
@@ -277,9 +316,9 @@ def test_planned_intervals_are_the_fits_intervals():
 
 
 def test_planner_says_which_drive_separates_the_steering_ratio():
-    def sine(v, duration):
+    def sine(v, duration, amp=0.03):
         tk = np.arange(0.0, duration + 0.25, 0.5)
-        return Maneuver(tk, np.full(tk.size, float(v)), 0.03 * np.sin(2 * np.pi * tk / 4))
+        return Maneuver(tk, np.full(tk.size, float(v)), amp * np.sin(2 * np.pi * tk / 4))
 
     fit = ("C1", "C2", "steering_ratio")
     one = identify.plan_experiment(CHAPTER, [sine(20, 30)], fit=fit)
@@ -287,6 +326,16 @@ def test_planner_says_which_drive_separates_the_steering_ratio():
     s = fit.index("steering_ratio")
     assert three.stderr[s] < one.stderr[s] / 2
     assert np.max(np.abs(three.correlation[s, :s])) < np.max(np.abs(one.correlation[s, :s]))
+    # with C1 and C2 (their combination K) against the ratio: one speed > 0.99; 10-30 m/s
+    # no lower than the steady bound; slow tight turns (3 m/s, more of the drive) below 0.5
+    bound = identify.ratio_correlation_bound(CHAPTER, 3.0, 30.0)
+    assert one.ratio_correlation > 0.99 and "your log is at one speed (v_x 20 m/s)" in one.verdict
+    assert three.ratio_correlation > identify.ratio_correlation_bound(CHAPTER, 10.0, 30.0)[
+        "correlation"] and "still correlates" in three.verdict
+    spread = identify.plan_experiment(
+        CHAPTER, [sine(3, 20, amp=0.06 * bound["steer_ratio"]), sine(30, 10)], fit=fit)
+    assert bound["correlation"] < spread.ratio_correlation < 0.5
+    assert spread.verdict == "C1, C2, steering_ratio are determined"
 
 
 def test_fit_plot_draws_the_log_the_fit_and_the_residuals():
