@@ -531,3 +531,73 @@ def test_integral_flag_runs_the_lqr_with_integral_action(capsys):
     assert got["delay_margin"][0] == pytest.approx(float(ref.delay_margin[0]), rel=1e-12)
     assert "integral action" in got["design"]
     assert 0.0 < got["delay_margin"][0] < 0.06  # 0.043 s: the integral costs delay margin
+
+
+
+def test_the_anti_windup_states_against_solve_ivp():
+    """An independent engine for the anti-windup (issue 20 leftovers): DOP853 on the plant in
+    the global frame, the lag with its lock and rate limit, the LQR's model of the lag and
+    the compensator's five states, the path errors from the pose and the road's reference
+    point at v_x t (the kernel integrates them in the road's frame), piece by piece between
+    the samples (the feed-forward is linear in between). Lane change's first half at
+    15 m/s, tau_s 0.1 s, 5 deg/s: the limit binds 75 % of the run and the compensator's
+    states reach 0.49 m/s. The kernel converges to it: at its default two RK4 steps per
+    0.02 s sample 1.9e-4 m (a clamp switching inside a step costs RK4 its order), at eight
+    2.4e-7 m, 4.6e-8 rad in the wheel steer and 2.6e-8 rad in the command (which holds
+    -K_w x_w: the compensator's states)."""
+    from lazyveh_ctrl.core import geometry
+    from lazyveh_ctrl.follow import follow_options, prepare_follow, run_follow
+
+    act = Actuator(tau_s=0.1, delta_max=math.radians(30.0), delta_rate_max=math.radians(5.0))
+    road, v = HALF_LANE_CHANGE, 15.0
+    runs = []
+    for substeps in (2, 8):
+        setup = prepare_follow(CAR, road, v, follow_options(
+            law="inverse", feedback="lqr", actuator=act, check=False, dt=0.02,
+            substeps=substeps))
+        runs.append(run_follow(setup))
+    stages = setup.kernel.actuator
+    (aw, bw, kw, kaw), (am, bm, km) = stages.windup, stages.model
+    assert stages.read is None and runs[1].time_at_delta_rate_max > 0.7
+    t, ff, eref = setup.timepts, setup.feedforward.delta, setup.error_ref
+    gain = setup.gain[:4]
+    a, b = state_matrices(CAR.params, v)
+    tau, dmax, rmax = act.tau_s, act.delta_max, act.delta_rate_max
+    n_m = len(bm)
+
+    def parts(s, x, k):
+        vy, r, px, py, psi, wheel = x[:6]
+        xm, xw = x[6:6 + n_m], x[6 + n_m:]
+        rx, ry, th, kr = (float(q) for q in geometry.evaluate(road.pieces,
+                                                                min(v * s, road.length)))
+        dx, dy = px - rx, py - ry
+        ex, ey = dx * math.cos(th) + dy * math.sin(th), -dx * math.sin(th) + dy * math.cos(th)
+        xd, yd = v * math.cos(psi) - vy * math.sin(psi), v * math.sin(psi) + vy * math.cos(psi)
+        eyd = -xd * math.sin(th) + yd * math.cos(th) - v * kr * ex
+        e = np.array([ey, eyd, math.remainder(psi - th, 2 * math.pi), r - v * kr])
+        w = (s - t[k]) / (t[k + 1] - t[k])
+        d_ff = ff[k] * (1 - w) + ff[k + 1] * w
+        cmd = d_ff - gain @ (e - eref[:, k] * (1 - w) - eref[:, k + 1] * w) - kw @ xw - km @ xm
+        fb = cmd - d_ff + kaw @ xw  # the LQR's own output drives its model of the lag
+        u = min(max(cmd, -dmax), dmax)
+        free = (u - wheel) / tau
+        rate = min(max(free, -rmax), rmax)
+        took = (u - cmd) / tau + (rate - free)  # what the limits took from the lag's rate
+        return [*global_frame_rhs(a, b, v, wheel, x), rate, *(am @ xm + bm * fb),
+                *(aw @ xw + bw * took)], cmd
+
+    x = np.concatenate([np.asarray(runs[0].response.states)[:, 0], np.zeros(1 + n_m + 5)])
+    ref, cmd = [x], []
+    for k in range(t.size - 1):
+        cmd.append(parts(t[k], x, k)[1])
+        x = solve_ivp(lambda s, y, k=k: parts(s, y, k)[0], (t[k], t[k + 1]), x,
+                      method="DOP853", rtol=1e-10, atol=1e-12).y[:, -1]
+        ref.append(x)
+    ref = np.array(ref).T
+    cmd.append(parts(t[-1], x, t.size - 2)[1])
+    assert np.max(np.abs(ref[6 + n_m:])) > 0.3  # the compensator acted
+    errors = [max(np.max(np.abs(run.response.outputs[n] - ref[i])) for i, n in
+                  ((2, "X"), (3, "Y"))) for run in runs]
+    assert errors[0] < 5e-4 and errors[1] < 2e-6 and errors[0] > 30 * errors[1]
+    assert np.max(np.abs(runs[1].delta - ref[5])) < 2e-7
+    assert np.max(np.abs(runs[1].delta_cmd - cmd)) < 2e-7
