@@ -9,7 +9,9 @@ speed (or along a speed profile) within the limits of the linear model
 - the critical speed of an oversteer car (no steady state at or above it);
 - the lateral acceleration :math:`|a_y|` against ``a_y_max`` (given, or
   the tire's: 0.5 g for the linear law, the saturating law's steady-state
-  limit :math:`\approx \mu g`);
+  limit :math:`\approx \mu g`), relative to the road plane: on a banked
+  road (:class:`lazyveh_ctrl.roads.Bank`) :math:`a_y = v_x^2\kappa +
+  g\sin\phi`, what the tires must give;
 - the static steer and its rate against ``delta_max`` and ``delta_rate_max``;
 - the ICR map's speed range (:data:`ICR_V_X_RANGE`) for the needed ICR.
 
@@ -30,7 +32,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from .core.conventions import DELTA_MAX, DELTA_RATE_MAX, LIMIT_RTOL, finite_or_none
-from .core.model import LINEAR_TIRE_A_Y
+from .core.model import GRAVITY, LINEAR_TIRE_A_Y
 from .core.reprs import short_repr
 from .errors import (
     CriticalSpeedError,
@@ -44,6 +46,7 @@ from .plant import (
     check_below_critical,
     check_speed,
     critical_speeds,
+    roll_gains,
     steady_state_gains,
 )
 from .roads import Road
@@ -72,7 +75,7 @@ QUANTITIES = {
     "curvature_jump": "1/m",      # G2: |jump| at a join above the tolerance
     "position_gap": "m",          # G0: a gap at a join
     "critical_speed": "m/s",      # a speed not below the critical speed
-    "a_y": "m/s^2",               # required |a_y| = v_x^2 |kappa| above a_y_max
+    "a_y": "m/s^2",               # required |a_y| = |v_x^2 kappa + g sin(phi)| above a_y_max
     "delta": "rad",               # static steer above delta_max
     "delta_rate": "rad/s",        # its rate above delta_rate_max (inf at a curvature jump)
     "icr_speed": "m/s",           # the needed ICR's speed outside the ICR map's range
@@ -284,19 +287,27 @@ class FeasibilityReport:
     v_x_samples : ndarray
         Speed there [m/s] (constant, or the profile's).
     a_y : ndarray
-        Required :math:`a_y = v_x^2\kappa` [m/s^2].
+        Required :math:`a_y = v_x^2\kappa + g\sin\phi` [m/s^2]: relative to
+        the road plane, what the tires must give (:math:`v_x^2\kappa` on a
+        flat road).
     delta : ndarray
-        Static steer :math:`\kappa/S_\kappa(v_x)` [rad] (nan above the critical speed).
+        Static steer :math:`\kappa/S_\kappa(v_x)` [rad] (nan above the critical
+        speed); on a banked road the steady state's on the rolled road,
+        :func:`lazyveh_ctrl.plant.steady_state_steer`.
     delta_rate : ndarray
         Its rate :math:`v_x\,d\delta/ds` [rad/s] (inf at curvature jumps).
     v_x_max : float
-        Highest constant speed with :math:`|a_y| \le` ``a_y_max`` [m/s] (inf for a straight road).
+        Highest constant speed with :math:`|a_y| \le` ``a_y_max`` [m/s] at
+        every curved point (inf for a straight road; 0 where the bank alone
+        asks more than the limit of a curve).
     max_delta, max_delta_rate, max_a_y : float
         Maxima of the absolute values [rad, rad/s, m/s^2].
     icr_within_map : bool
         The steady-state ICR needed at every curved point is reachable in
         the ICR map (:func:`lazyveh_ctrl.inverse_icr`) within the limits:
         its speed in :data:`ICR_V_X_RANGE` and no a_y or steer finding.
+        The map is the flat road's: on a banked road it is not checked
+        (False, and no finding).
     curvature_continuous : bool
         No curvature jump at a join (G2).
     max_curvature_jump : float
@@ -322,6 +333,8 @@ class FeasibilityReport:
     a_y_limit_source : str
         Where ``limits['a_y_max']`` comes from: ``'a_y_max'`` (given), or
         the tire of the car that drives (:func:`a_y_limit`).
+    phi : ndarray or None
+        The road roll at ``s`` [rad] on a banked road (None on a flat one).
     """
 
     road_name: str
@@ -348,6 +361,7 @@ class FeasibilityReport:
     limiting_segment: int = 0
     limiting_quantity: str = "a_y"
     a_y_limit_source: str = "a_y_max"
+    phi: np.ndarray | None = None
 
     @property
     def warnings(self) -> list[str]:
@@ -389,6 +403,8 @@ class _Samples:
     kappa_prime: np.ndarray  # d kappa / ds [1/m^2] of the segment
     segment: np.ndarray      # index of the segment holding s
     v_x: np.ndarray          # [m/s]
+    phi: np.ndarray | None = None        # road roll [rad] (None: flat road)
+    phi_prime: np.ndarray | None = None  # d phi / ds [rad/m]
 
     def where(self, i: int) -> dict:
         return {"s": float(self.s[i]), "segment": int(self.segment[i]),
@@ -403,9 +419,13 @@ _SAMPLE_BYTES = 300
 def _road_samples_s(road: Road, ds: float) -> np.ndarray:
     road.check_sampling(ds, "the road check", _SAMPLE_BYTES)  # the memory rule, first
     n = max(2, int(math.ceil(road.length / ds)) + 1)
-    s = np.union1d(np.linspace(0.0, road.length, n), road.joins)
+    breaks = road.joins
+    if road.banked:  # the roll's records too: its slope may jump there
+        starts = np.array(road.bank.s)
+        breaks = np.union1d(breaks, starts[(starts > 0.0) & (starts < road.length)])
+    s = np.union1d(np.linspace(0.0, road.length, n), breaks)
     # both sides of each join
-    return np.union1d(s, np.concatenate([road.joins - 1e-9, road.joins + 1e-9]))
+    return np.union1d(s, np.concatenate([breaks - 1e-9, breaks + 1e-9]))
 
 
 def _sample(road: Road, ds: float, speed_of_s) -> _Samples:
@@ -416,7 +436,10 @@ def _sample(road: Road, ds: float, speed_of_s) -> _Samples:
     segment = np.asarray(road.segment_index(s))
     kappa_prime = rate[segment]
     kappa_prime[(s < 0) | (s > road.length)] = 0.0
-    return _Samples(s, kappa, kappa_prime, segment, speed_of_s(s))
+    if not road.banked:
+        return _Samples(s, kappa, kappa_prime, segment, speed_of_s(s))
+    phi, phi_prime = road.bank.evaluate(s, road.length)
+    return _Samples(s, kappa, kappa_prime, segment, speed_of_s(s), phi, phi_prime)
 
 
 def _over_limit(quantity: str, values, limit: float, smp: _Samples, limit_name: str,
@@ -466,6 +489,12 @@ def _static_steer(vehicle: Vehicle, smp: _Samples, profile: SpeedProfile | None,
     if profile is not None:
         a_x = np.asarray(profile.acceleration(s_profile))
         rate = rate + smp.kappa * _inverse_curvature_gain_slope(vehicle, smp.v_x) * a_x
+    if smp.phi is not None:
+        # the roll acts as a steer K l g sin(phi) (plant.roll_gains): independent of the
+        # speed, so its rate is v_x K l g cos(phi) phi'
+        shift = -np.asarray(roll_gains(vehicle, smp.v_x, "kappa"), dtype=float) / s_kappa
+        steer = steer + shift * np.sin(smp.phi)
+        rate = rate + smp.v_x * shift * np.cos(smp.phi) * smp.phi_prime
     return steer, rate
 
 
@@ -613,8 +642,13 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float | Non
     Notes
     -----
     Required :math:`a_y = v_x^2\kappa(s)` (Sect. 1.3.4, :math:`a_c \approx
-    v_x^2/R`); static steer :math:`\delta = \kappa/S_\kappa(v_x)` (eq. 1.40)
-    and its rate :math:`\dot\delta = v_x\,d\delta/ds`, which is
+    v_x^2/R`), on a banked road relative to the road plane, :math:`a_y =
+    v_x^2\kappa + g\sin\phi(s)`, and its static steer
+    :math:`\kappa/S_\kappa + K l g\sin\phi` (the steady state on the rolled
+    road, :func:`lazyveh_ctrl.plant.steady_state_steer`) with the rate term
+    :math:`v_x K l g\cos\phi\,\phi'(s)`; static steer
+    :math:`\delta = \kappa/S_\kappa(v_x)` (eq. 1.40) and its rate
+    :math:`\dot\delta = v_x\,d\delta/ds`, which is
     :math:`v_x\kappa'(s)/S_\kappa` at a constant speed and gains
     :math:`v_x\kappa\,\frac{d(1/S_\kappa)}{dv_x}\frac{a_x}{v_x}` along a
     profile (:math:`dv_x/ds = a_x/v_x`; :math:`1/S_\kappa = l(1 + K v_x^2)` by
@@ -646,6 +680,14 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float | Non
     k_abs = float(np.max(np.abs(smp.kappa)))
     v_x_max = math.sqrt(limits.a_y_max / k_abs) if k_abs > 0 else math.inf
     a_y = smp.v_x**2 * smp.kappa
+    if smp.phi is not None:
+        # relative to the road plane: gravity along it takes part of the turn (or adds)
+        a_y = a_y + GRAVITY * np.sin(smp.phi)
+        curved = smp.kappa != 0.0
+        if curved.any():
+            room = (limits.a_y_max - GRAVITY * np.sin(smp.phi[curved])
+                    * np.sign(smp.kappa[curved])) / np.abs(smp.kappa[curved])
+            v_x_max = math.sqrt(max(0.0, float(np.min(room))))
     cont = road.continuity()
     jumps = np.abs(np.asarray(cont.curvature_jump, dtype=float))
     findings = _check_joins(cont, k_abs)
@@ -665,11 +707,12 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float | Non
         findings += _check_steer_rate(steer_rate, limits.delta_rate_max, continuous, smp)
         usage["delta"] = np.abs(steer) / limits.delta_max
         usage["delta_rate"] = np.abs(steer_rate) / limits.delta_rate_max
-        findings += _check_icr(vehicle, steer, smp)
+        if smp.phi is None:  # the ICR map is the flat road's (Fig. 1.17)
+            findings += _check_icr(vehicle, steer, smp)
     quantity = max(usage, key=lambda q: float(np.max(usage[q])))
     i_lim = int(np.argmax(usage[quantity]))
-    icr_ok = not critical and not any(f.quantity in ("a_y", "delta", "icr_speed")
-                                      for f in findings)
+    icr_ok = not critical and smp.phi is None and not any(
+        f.quantity in ("a_y", "delta", "icr_speed") for f in findings)
     return FeasibilityReport(
         road_name=road.name, vehicle_name=vehicle.name, v_x=v, s=smp.s, kappa=smp.kappa,
         a_y=a_y, delta=steer, delta_rate=steer_rate, v_x_max=v_x_max,
@@ -680,4 +723,4 @@ def check_feasibility(vehicle: Vehicle, road: Road, v_x, *, a_y_max: float | Non
         limits=dataclasses.asdict(limits), feasible=not findings, findings=tuple(findings),
         v_x_samples=smp.v_x, speed_profile=None if profile is None else profile.name,
         limiting_s=float(smp.s[i_lim]), limiting_segment=int(smp.segment[i_lim]),
-        limiting_quantity=quantity, a_y_limit_source=source)
+        limiting_quantity=quantity, a_y_limit_source=source, phi=smp.phi)

@@ -25,6 +25,11 @@ is refused. The imported road runs in the reference line's direction and its
 arc length is the lane's own (the file's ``s`` of each piece is in
 :attr:`Imported.pieces`).
 
+The ``<lateralProfile>``'s ``<superelevation>`` records become the road roll
+(:class:`~lazyveh_ctrl.roads.Bank`, OpenDRIVE's sign: positive falls to the
+right) in the imported road's own arc length, and :func:`write` writes them
+back; ``<crossfall>`` and a ``<shape>`` that is not flat are refused.
+
 The XML is parsed by :mod:`xml.parsers.expat` with every DTD refused (no
 entity can be declared, so none expands: the "billion laughs" attack), from
 at most :data:`~lazyveh_ctrl.errors.MAX_FILE_BYTES` read by
@@ -55,7 +60,7 @@ import numpy as np
 
 from .core import geometry
 from .errors import RoadDefinitionError, check_positive, plain, read_bytes
-from .roads import LENGTH_RANGE, Arc, Clothoid, Line, Road, Start
+from .roads import LENGTH_RANGE, Arc, Bank, Clothoid, Line, Road, Start
 
 __all__ = [
     "APPROXIMATION_TOLERANCE",
@@ -447,9 +452,10 @@ def _segment(length, k0, k1):
 def _interval(g, lanes, ta, tb, where, reach):
     """Segments of the lane over ``[ta, tb]`` of geometry ``g``, exact where they can be.
 
-    Returns the segments, whether exact, and check points (lane arc length from
-    ``ta``, exact x, y). ``reach`` [m]: how much road follows (its heading error
-    at the end counts as ``reach`` times the angle).
+    Returns the segments, whether exact, check points (lane arc length from
+    ``ta``, exact x, y) and nodes (lane arc length from ``ta``, the file's
+    ``s``: the road roll's map). ``reach`` [m]: how much road follows (its
+    heading error at the end counts as ``reach`` times the angle).
     """
     probe = np.linspace(ta, tb, 9)
     d, d1, d2 = lanes.eval(g.s_of_t(probe))
@@ -464,7 +470,8 @@ def _interval(g, lanes, ta, tb, where, reach):
         if d[0] != 0.0:
             k0 = k1 = float(kl[0])
         checks = ((probe - ta) * scale, x, y)
-        return [_segment(length, k0, k1)], True, checks
+        nodes = (np.array([0.0, length]), g.s_of_t(np.array([ta, tb])))
+        return [_segment(length, k0, k1)], True, checks, nodes
     tol = APPROXIMATION_TOLERANCE if lanes.lane_id is None else LANE_TOLERANCE
     total = float(_gl_lengths(g, lanes, np.array([ta, tb]), where)[0])
     n = max(1, math.ceil(total / 5.0))
@@ -490,11 +497,12 @@ def _interval(g, lanes, ta, tb, where, reach):
         segs = [_segment(float(L), float(a), float(b)) for L, a, b in zip(h, K[:-1], K[1:],
                                                                             strict=True)]
         if best is None or err < best[0]:
-            best = (err, segs, (s_all, x_all, y_all))
+            best = (err, segs, (s_all, x_all, y_all), tn, h)
         if err <= tol or 2 * n > MAX_SUBDIVISIONS:
             break
         n *= 2
-    return best[1], False, best[2]
+    nodes = (np.concatenate([[0.0], np.cumsum(best[4])]), g.s_of_t(best[3]))
+    return best[1], False, best[2], nodes
 
 
 def _heading_exact(h, theta, kappa):
@@ -599,9 +607,9 @@ def _build(g, gi, lanes, lane_id, ta, tb, s_road, reach):
         k1 = g.k1 if g.kind == "spiral" and tb == g.t_end else g.k0 + g.rate * tb
         segs = [_segment(length, g.k0 + g.rate * ta, k1)]
         u = np.array([0.0, 0.5, 1.0]) * length
-        return segs, True, (s_road + u, g.s + ta + u, gi)
-    segs, exact, (sc, xc, yc) = _interval(g, lanes, ta, tb, g.where, reach)
-    return segs, exact, (s_road + sc, xc, yc)
+        return segs, True, (s_road + u, g.s + ta + u, gi), None
+    segs, exact, (sc, xc, yc), (n_lane, n_file) = _interval(g, lanes, ta, tb, g.where, reach)
+    return segs, exact, (s_road + sc, xc, yc), (s_road + n_lane, n_file)
 
 
 def read(path, road_id=None, lane_id=None, s_range=None, *, allow_gaps: bool = False
@@ -672,7 +680,7 @@ def read(path, road_id=None, lane_id=None, s_range=None, *, allow_gaps: bool = F
     cuts = sorted({s_lo, s_hi, *(g.s for g in geoms), *lanes.breaks})
     cuts = [c for c in cuts if s_lo <= c <= s_hi]
     g_starts = [g.s for g in geoms]
-    segments, pieces, checks = [], [], []
+    segments, pieces, checks, spans = [], [], [], []
     start = None
     s_road = 0.0
     for sa, sb in zip(cuts, cuts[1:], strict=False):
@@ -687,7 +695,8 @@ def read(path, road_id=None, lane_id=None, s_range=None, *, allow_gaps: bool = F
             if start is None:
                 x0, y0, th0, *_ = _lane_curve(g, lanes, np.array([ta]), g.where)
                 start = Start(float(x0[0]), float(y0[0]), float(th0[0]))
-            segs, exact, check = _build(g, gi, lanes, lane_id, ta, tb, s_road, s_hi - sb)
+            segs, exact, check, nodes = _build(g, gi, lanes, lane_id, ta, tb, s_road,
+                                               s_hi - sb)
         except FloatingPointError:  # a polynomial's zero tangent (_Geometry.eval)
             raise RoadDefinitionError(
                 f"{g.where}: the curve has no tangent somewhere in s = {sa:g} .. {sb:g} m "
@@ -699,11 +708,16 @@ def read(path, road_id=None, lane_id=None, s_range=None, *, allow_gaps: bool = F
         pieces.append([g.index, g.kind, sa, sb, len(segments), len(segs), exact])
         checks.append(check)
         segments += segs
+        if nodes is not None:  # the lane's arc length against the file's s, node by node
+            spans += zip(nodes[1][:-1], nodes[1][1:], nodes[0][:-1], nodes[0][1:], strict=True)
         s_road += math.fsum(s.length for s in segs)
     name = road_el.get("name") or f"{Path(path).name} road {rid}"
     if lane_id is not None:
         name += f" lane {lane_id}"
-    road = Road(tuple(segments), start, name)
+    if lane_id is None:  # the reference line's arc length is the file's s
+        spans = [(s_lo, s_hi, 0.0, s_hi - s_lo)]
+    bank = _bank(_superelevation(road_el, where), spans, s_road, where)
+    road = Road(tuple(segments), start, name, bank)
     # every check point in one batch: the road there against the exact curve
     sizes = [len(c[0]) for c in checks]
     s_all = np.concatenate([c[0] for c in checks])
@@ -722,6 +736,81 @@ def read(path, road_id=None, lane_id=None, s_range=None, *, allow_gaps: bool = F
     dist = np.maximum.reduceat(np.hypot(ex - xs, ey - ys), at[:-1])
     out = tuple(Piece(*p, float(e)) for p, e in zip(pieces, dist, strict=True))
     return Imported(road, rid, lane_id, out, max(p.error for p in out))
+
+
+# -- the road roll ------------------------------------------------------------------
+def _superelevation(road_el, where) -> list[_Poly]:
+    """The ``<lateralProfile>``'s ``<superelevation>`` records, sorted by ``s``.
+
+    ``<crossfall>`` (OpenDRIVE 1.4, one side's fall) and a ``<shape>`` that is not
+    flat would change the roll under a lane in ways the road roll does not hold:
+    refused, named with their ``s``, never ignored.
+    """
+    profile = road_el.find("lateralProfile")
+    if profile is None:
+        return []
+    for tag in ("crossfall", "shape"):
+        for el in profile.iterfind(tag):
+            coeffs = [_num(el, k, "m", f"{where} <lateralProfile> <{tag}>", 0.0) for k in "abcd"]
+            if tag == "crossfall" or any(coeffs):
+                s = el.get("s")
+                raise RoadDefinitionError(
+                    f"{where}: <lateralProfile> <{tag} s={s}> is not supported (the road roll "
+                    "is read from <superelevation>, a roll of the whole cross section)")
+    out = []
+    units = {"a": "rad", "b": "rad/m", "c": "rad/m^2", "d": "rad/m^3"}
+    for el in profile.iterfind("superelevation"):
+        w = f"{where} <lateralProfile> <superelevation>"
+        s = _num(el, "s", "m", w)
+        out.append(_Poly(s, tuple(_num(el, k, u, w) for k, u in units.items())))
+    out.sort(key=lambda p: p.s)
+    return out
+
+
+def _bank(records, spans, length: float, where) -> Bank | None:
+    r"""The imported road's :class:`~lazyveh_ctrl.roads.Bank` from the file's records.
+
+    ``spans`` maps the file's ``s`` to the road's: ``(s_a, s_b, r_a, r_b)``,
+    affine in between (the reference line: :math:`r = s - s_a`, exact; a
+    lane: its own arc length, exact on lines and arcs). A record in force at
+    a span's start is re-expanded there,
+    :math:`\phi(r) = P(u_0 + \lambda (r - r_a))`, :math:`\lambda = (s_b - s_a)/(r_b - r_a)`:
+    the same cubic, its coefficients scaled by powers of :math:`\lambda`.
+    """
+    if not records or all(not any(p.c) for p in records):
+        return None
+    starts = [p.s for p in records]
+    rows = []
+    for sa, sb, ra, rb in spans:
+        lam = (sb - sa) / (rb - ra)
+        inside = [sa] + [s for s in starts if sa < s < sb]
+        for sigma in inside:
+            j = bisect.bisect_right(starts, sigma + 1e-12 * max(1.0, abs(sigma))) - 1
+            r = ra + (sigma - sa) / lam if sigma > sa else ra
+            if j < 0:
+                rows.append((r, 0.0, 0.0, 0.0, 0.0))
+                continue
+            a, b, c, d = records[j].c
+            u = max(sigma - records[j].s, 0.0)
+            rows.append((r, a + u * (b + u * (c + u * d)), lam * (b + u * (2 * c + 3 * d * u)),
+                         lam**2 * (c + 3 * d * u), lam**3 * d))
+    rows = [row for row in rows if row[0] < length]
+    # a record equal to the one before it, continued, is that one (the reference line's
+    # records stay the file's)
+    keep = [rows[0]]
+    for row in rows[1:]:
+        prev = keep[-1]
+        u = row[0] - prev[0]
+        cont = (prev[1] + u * (prev[2] + u * (prev[3] + u * prev[4])),
+                prev[2] + u * (2 * prev[3] + 3 * prev[4] * u), prev[3] + 3 * prev[4] * u,
+                prev[4])
+        if not all(abs(x - y) <= 1e-15 * (1 + abs(y)) for x, y in zip(cont, row[1:],
+                                                                       strict=True)):
+            keep.append(row)
+    try:
+        return Bank(*zip(*keep, strict=True))
+    except RoadDefinitionError as exc:
+        raise RoadDefinitionError(f"{where}: <superelevation>: {exc}") from None
 
 
 # -- writing ----------------------------------------------------------------------
@@ -770,7 +859,12 @@ def write(road: Road, path, lane_width: float = 3.5, road_id: str = "1") -> Path
             ET.SubElement(geo, "spiral", curvStart=_f(seg.curvature_start),
                           curvEnd=_f(seg.curvature_end))
     ET.SubElement(r, "elevationProfile")
-    ET.SubElement(r, "lateralProfile")
+    lateral = ET.SubElement(r, "lateralProfile")
+    if road.bank is not None:  # the road roll, OpenDRIVE's sign and records
+        for row in zip(road.bank.s, road.bank.a, road.bank.b, road.bank.c, road.bank.d,
+                       strict=True):
+            ET.SubElement(lateral, "superelevation", **dict(zip("sabcd", map(_f, row),
+                                                                strict=True)))
     lanes = ET.SubElement(r, "lanes")
     ET.SubElement(lanes, "laneOffset", s="0.0", a="0.0", b="0.0", c="0.0", d="0.0")
     sec = ET.SubElement(lanes, "laneSection", s="0.0")

@@ -37,7 +37,7 @@ from .core.conventions import (
     SIGNAL_UNITS,  # noqa: F401 (re-exported for the studies)
     STATES,
 )
-from .core.model import lateral_acceleration
+from .core.model import GRAVITY, lateral_acceleration
 from .core.reprs import short_repr
 from .errors import (
     CriticalSpeedError,
@@ -75,7 +75,10 @@ __all__ = [
     "path_model",
     "params_array",
     "path_outputs",
+    "ROLL_INPUT",
+    "roll_gains",
     "steady_state_derivative",
+    "steady_state_steer",
     "steady_state_gains",
     "steady_state_gains_batch",
     "vehicle_params",
@@ -91,6 +94,9 @@ _NEAR_CRITICAL = 0.02
 CRITICAL_MARGIN = 1e-8
 #: Physical range of forward speeds [m/s], closed: 1 mm/s to 1 km/s.
 SPEED_RANGE = (1e-3, 1e3)
+#: Name of the road-roll input :math:`\phi` [rad] of the plants that take it
+#: (``road_roll=True``; sign convention of :class:`lazyveh_ctrl.roads.Bank`).
+ROLL_INPUT = "phi"
 
 
 #: True while a caller that has validated its speeds runs the layers below it
@@ -525,6 +531,108 @@ def steady_state_gains_batch(params, v_x) -> np.ndarray:
     return derived.steady_state(*p.T, v)
 
 
+def _roll_kernel(params, v) -> np.ndarray:
+    """Outputs of the steady state per unit sin(phi): ``C (-A^-1 E)``, ``E = (-g, 0)``."""
+    a, _, c, _ = derived.state_space(*np.moveaxis(np.asarray(params, dtype=float), -1, 0), v)
+    det = a[..., 0, 0] * a[..., 1, 1] - a[..., 0, 1] * a[..., 1, 0]
+    x = GRAVITY * np.stack([a[..., 1, 1], -a[..., 1, 0]], axis=-1) / det[..., None]
+    return np.einsum("...ij,...j->...i", c, x)
+
+
+def roll_gains(vehicle: Vehicle, v_x, output: str | None = None) -> np.ndarray:
+    r"""Steady-state responses to the road roll, per unit :math:`\sin\phi`.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : float or array_like
+        Forward speed(s) [m/s].
+    output : str, optional
+        One of ``'v_y', 'r', 'beta', 'a_y', 'kappa'`` to get that gain alone.
+
+    Returns
+    -------
+    ndarray
+        Shape ``np.shape(v_x) + (5,)`` in :data:`OUTPUTS` order [m/s, rad/s,
+        rad, m/s^2, 1/m per unit sin(phi)], or ``np.shape(v_x)`` with
+        ``output``. The steady state at steer :math:`\delta` on a road rolled
+        by :math:`\phi` is ``steady_state_gains * delta + roll_gains * sin(phi)``.
+
+    Raises
+    ------
+    OperatingPointError, CriticalSpeedError
+        As :func:`steady_state_gains`.
+
+    Notes
+    -----
+    The roll enters eq. (1.14) as gravity along the road plane,
+    :math:`\dot v_y = \ldots - g\sin\phi` (:func:`path_model`): its input
+    column is :math:`E = (-g, 0)^T` per unit :math:`\sin\phi`, and the
+    steady state is :math:`x = -A^{-1} E \sin\phi`, read through the outputs
+    :math:`C` (the output ``a_y`` is the tires' force over the mass, what an
+    accelerometer in the road plane reads: :math:`\dot v_y + r v_x +
+    g\sin\phi`). For the yaw rate and the curvature the roll acts as a steer
+    :math:`-K l g\sin\phi` (eq. 1.31's :math:`K`): ``roll_gains[..., 4] ==
+    -K l g S_kappa``. Equals ``ct.dcgain`` of ``lateral_plant(...,
+    road_roll=True)``'s ``phi`` column.
+
+    Examples
+    --------
+    >>> car = Vehicle.from_preset("chapter")
+    >>> round(float(roll_gains(car, 20.0, "a_y")), 6)   # g / (1 + K v_x^2)
+    6.397826
+    """
+    v = check_speed(v_x)
+    _check_below_critical(vehicle, v)
+    gains = _roll_kernel(vehicle.params, v)
+    if output is None:
+        return gains
+    return gains[..., _output_index(output)]
+
+
+def steady_state_steer(vehicle: Vehicle, v_x, kappa, phi=0.0) -> np.ndarray:
+    r"""The steer of the steady state at path curvature ``kappa`` on a road rolled by ``phi``.
+
+    The static law: :math:`\delta = (\kappa - S^\phi_\kappa \sin\phi)/S_\kappa`
+    (eq. 1.40 with the roll's curvature gain of :func:`roll_gains`), which is
+    :math:`\delta = l\kappa + K l\,(v_x^2\kappa + g\sin\phi)`: the
+    kinematic steer :math:`l\kappa` plus the understeer gradient times the
+    lateral acceleration relative to the road plane. On a banked arc at the
+    speed whose :math:`a_y` the bank cancels (:math:`v_x^2\kappa = -g\sin\phi`)
+    the steer is the kinematic :math:`l\kappa`.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    v_x : float or array_like
+        Speed(s) [m/s], below the critical speed.
+    kappa, phi : float or array_like
+        Path curvature [1/m] and road roll [rad] (:class:`lazyveh_ctrl.roads.Bank`'s sign),
+        broadcast against ``v_x``.
+
+    Returns
+    -------
+    ndarray
+        Steer [rad].
+
+    Examples
+    --------
+    >>> car = Vehicle.from_preset("chapter")
+    >>> k, v = 0.01, 20.0
+    >>> phi = math.asin(-v**2 * k / 9.81)        # the bank that cancels a_y
+    >>> bool(abs(float(steady_state_steer(car, v, k, phi)) - car.wheelbase * k) < 1e-15)
+    True
+    """
+    s_kappa = steady_state_gains(vehicle, v_x, "kappa")
+    phi = np.asarray(phi, dtype=float)
+    if not phi.any():
+        return np.asarray(kappa, dtype=float) / s_kappa
+    return (np.asarray(kappa, dtype=float)
+            - roll_gains(vehicle, v_x, "kappa") * np.sin(phi)) / s_kappa
+
+
 def _check_params_rows(params) -> np.ndarray:
     """Rows of vehicle parameters as floats, each field in PARAMETER_RANGES, or an error."""
     try:
@@ -554,8 +662,9 @@ def _state_space_arrays(vehicle: Vehicle, v_x: float):
     return derived.state_space(*vehicle.params, v_x)
 
 
-def lateral_plant(vehicle: Vehicle, v_x: float, *, name: str | None = None) -> ct.StateSpace:
-    """Linear bicycle model at one forward speed, eq. (1.14).
+def lateral_plant(vehicle: Vehicle, v_x: float, *, road_roll: bool = False,
+                  name: str | None = None) -> ct.StateSpace:
+    r"""Linear bicycle model at one forward speed, eq. (1.14).
 
     Parameters
     ----------
@@ -564,14 +673,20 @@ def lateral_plant(vehicle: Vehicle, v_x: float, *, name: str | None = None) -> c
     v_x : float
         Forward speed [m/s], finite and > 0. Speeds above the critical speed
         are allowed: the plant is then unstable.
+    road_roll : bool
+        Add the road-roll input ``phi`` [rad] (:data:`ROLL_INPUT`) after
+        ``delta``: gravity along the road plane, linearised on a flat road,
+        :math:`\dot v_y \mathrel{+}= -g\phi` (the column of :func:`path_model`'s
+        :math:`-g\sin\phi` at :math:`\phi = 0`; ``ct.dcgain`` of it is
+        :func:`roll_gains`).
     name : str, optional
         System name (default from the vehicle name and speed).
 
     Returns
     -------
     control.StateSpace
-        Input ``delta`` [rad]; states ``v_y`` [m/s], ``r`` [rad/s]; outputs
-        ``v_y, r, beta, a_y, kappa`` (eqs. 1.19, 1.70, 1.38).
+        Input ``delta`` [rad] (and ``phi`` [rad]); states ``v_y`` [m/s], ``r`` [rad/s];
+        outputs ``v_y, r, beta, a_y, kappa`` (eqs. 1.19, 1.70, 1.38).
 
     Examples
     --------
@@ -591,7 +706,12 @@ def lateral_plant(vehicle: Vehicle, v_x: float, *, name: str | None = None) -> c
             "grid use LateralPlantFamily(vehicle, v_x), the LPV family")
     v = float(v)
     a, b, c, d = _state_space_arrays(vehicle, v)
-    return ct.ss(a, b, c, d, inputs=["delta"], states=list(STATES), outputs=list(OUTPUTS),
+    inputs = ["delta"]
+    if road_roll:
+        b = np.column_stack([b, [-GRAVITY, 0.0]])
+        d = np.column_stack([d, np.zeros(d.shape[0])])
+        inputs.append(ROLL_INPUT)
+    return ct.ss(a, b, c, d, inputs=inputs, states=list(STATES), outputs=list(OUTPUTS),
                  name=name or _system_name(vehicle, v))
 
 
@@ -605,13 +725,17 @@ def _system_name(vehicle: Vehicle, v_x: float) -> str:
     return label.replace(".", "p")
 
 
-def lateral_plant_lpv(vehicle: Vehicle, *, name: str | None = None) -> ct.NonlinearIOSystem:
+def lateral_plant_lpv(vehicle: Vehicle, *, road_roll: bool = False,
+                      name: str | None = None) -> ct.NonlinearIOSystem:
     r"""The lateral plant as one LPV system, with v_x a scheduling input.
 
     Parameters
     ----------
     vehicle : Vehicle
         The car.
+    road_roll : bool
+        Add the road-roll input ``phi`` [rad] last: :math:`\dot v_y
+        \mathrel{+}= -g\sin\phi` (as :func:`path_model`).
     name : str, optional
         System name (default ``"<vehicle> LPV"``).
 
@@ -638,13 +762,17 @@ def lateral_plant_lpv(vehicle: Vehicle, *, name: str | None = None) -> ct.Nonlin
 
     def updfcn(t, x, u, params):
         a, b, _, _ = derived.state_space(*params_array(params), u[0])
-        return a @ x + b[:, 0] * u[1]
+        dx = a @ x + b[:, 0] * u[1]
+        if road_roll:
+            dx[0] -= GRAVITY * math.sin(u[2])
+        return dx
 
     def outfcn(t, x, u, params):
         _, _, c, d = derived.state_space(*params_array(params), u[0])
         return c @ x + d[:, 0] * u[1]
 
-    return ct.nlsys(updfcn, outfcn, inputs=["v_x", "delta"], states=list(STATES),
+    inputs = ["v_x", "delta"] + ([ROLL_INPUT] if road_roll else [])
+    return ct.nlsys(updfcn, outfcn, inputs=inputs, states=list(STATES),
                     outputs=list(OUTPUTS), params=vehicle_params(vehicle),
                     name=name or f"{vehicle.name or 'vehicle'} LPV")
 
@@ -973,7 +1101,7 @@ def path_outputs(params, v_x, delta, states, outputs=None) -> np.ndarray:
     return out
 
 
-def path_model(vehicle: Vehicle, *, icr: bool = False,
+def path_model(vehicle: Vehicle, *, icr: bool = False, road_roll: bool = False,
                name: str | None = None) -> ct.NonlinearIOSystem:
     r"""The 5-state path model of eq. (1.55) as a python-control system.
 
@@ -988,16 +1116,28 @@ def path_model(vehicle: Vehicle, *, icr: bool = False,
         ``ct.linearize`` cannot carry (0 * inf is nan); so they are off by
         default, and every output is then finite for every finite state and
         every input with ``v_x > 0``.
+    road_roll : bool
+        Add the road-roll input ``phi`` [rad] (:data:`ROLL_INPUT`) after
+        ``delta``: the roll of the road under the car about its forward
+        axis, positive where the road falls to the right
+        (:class:`lazyveh_ctrl.roads.Bank`: OpenDRIVE's superelevation, and
+        the sign of openpilot's ``VehicleModel`` road roll). Gravity along the
+        road plane adds :math:`-g\sin\phi` to :math:`\dot v_y` (the car's
+        heading relative to the road is taken as small, and the tires' loads
+        as :math:`m g`: the linear tire does not see :math:`\cos\phi`).
     name : str, optional
         System name.
 
     Returns
     -------
     control.NonlinearIOSystem
-        Inputs ``v_x`` [m/s], ``delta`` [rad]; states ``v_y, r, X, Y, psi``;
-        outputs the states plus ``beta`` (1.19), ``a_y`` (1.69), ``kappa``
-        (1.38) and, with ``icr``, ``x_0, y_0, X_0, Y_0``. The lateral
-        coefficients use the instantaneous ``v_x``.
+        Inputs ``v_x`` [m/s], ``delta`` [rad] (and ``phi`` [rad]); states
+        ``v_y, r, X, Y, psi``; outputs the states plus ``beta`` (1.19),
+        ``a_y`` (1.69: the tires' lateral force over the mass, which on a
+        banked road is :math:`\dot v_y + r v_x + g\sin\phi`, the lateral
+        acceleration relative to the road plane), ``kappa`` (1.38) and, with
+        ``icr``, ``x_0, y_0, X_0, Y_0``. The lateral coefficients use the
+        instantaneous ``v_x``.
 
     Notes
     -----
@@ -1033,11 +1173,12 @@ def path_model(vehicle: Vehicle, *, icr: bool = False,
     from .core.model import state_matrices
 
     def updfcn(t, x, u, params):
-        v_x, delta = u
+        v_x, delta = u[0], u[1]
         a, b = state_matrices(params_array(params), v_x)
         v_y, r, _, _, psi = x
         c, s = math.cos(psi), math.sin(psi)
-        return np.array([a[0, 0] * v_y + a[0, 1] * r + b[0] * delta,
+        roll = GRAVITY * math.sin(u[2]) if road_roll else 0.0
+        return np.array([a[0, 0] * v_y + a[0, 1] * r + b[0] * delta - roll,
                          a[1, 0] * v_y + a[1, 1] * r + b[1] * delta,
                          v_x * c - v_y * s, v_x * s + v_y * c, r])
 
@@ -1046,7 +1187,8 @@ def path_model(vehicle: Vehicle, *, icr: bool = False,
     def outfcn(t, x, u, params):
         return path_outputs(params_array(params), u[0], u[1], x, outputs)
 
-    return ct.nlsys(updfcn, outfcn, inputs=["v_x", "delta"], states=list(PATH_STATES),
+    inputs = ["v_x", "delta"] + ([ROLL_INPUT] if road_roll else [])
+    return ct.nlsys(updfcn, outfcn, inputs=inputs, states=list(PATH_STATES),
                     outputs=list(outputs), params=vehicle_params(vehicle),
                     name=name or f"{vehicle.name or 'vehicle'}_path".replace(".", "p"))
 

@@ -43,6 +43,7 @@ from .core import geometry
 from .core.reprs import brief, short_repr
 from .errors import (
     CurvatureDiscontinuityWarning,
+    OptionError,
     RoadDefinitionError,
     RoadQueryError,
     check_memory,
@@ -57,7 +58,9 @@ __all__ = [
     "MAX_QUERY",
     "MAX_START",
     "SAMPLE_BYTES",
+    "MAX_BANK",
     "Arc",
+    "Bank",
     "Clothoid",
     "Continuity",
     "Line",
@@ -84,6 +87,9 @@ MAX_START = {"x": 1e9, "y": 1e9, "heading": 1e3}
 #: Largest magnitude of an arc length or a coordinate given to a road query [m] (1e9 km:
 #: a road lies within 1.01e9 m of the origin, and squared distances stay finite).
 MAX_QUERY = 1e12
+#: Largest road roll magnitude [rad] anywhere on a road (45 degrees; the steepest
+#: banked race-track turns are about 33 degrees, road superelevation below 12 %).
+MAX_BANK = math.pi / 4
 #: Peak memory of :meth:`Road.evaluate` per arc length [bytes] (tracemalloc measured
 #: 211 B: the five results and the temporaries of the pieces' closed forms).
 SAMPLE_BYTES = 220
@@ -255,6 +261,128 @@ class Clothoid:
         return Start(float(x), float(y), float(theta))
 
 
+@dataclass(frozen=True)
+class Bank:
+    r"""Road roll :math:`\phi(s)` [rad]: a piecewise cubic in the arc length.
+
+    The road's cross section is rolled by :math:`\phi` about its forward
+    direction, as OpenDRIVE's ``<superelevation>``: record ``i`` holds from
+    ``s[i]`` to the next record (the last one to the road's end),
+
+    .. math:: \phi(s) = a_i + b_i u + c_i u^2 + d_i u^3,\qquad u = s - s_i,
+
+    and the road is flat (:math:`\phi = 0`) before the first record. Before
+    the road's start and past its end (where the road continues along its
+    end tangents) the roll at the end is held.
+
+    **Sign convention** (OpenDRIVE's, and openpilot's road roll): a positive
+    :math:`\phi` is a right-hand rotation about the forward axis, the road
+    *falling to the right* (its left edge higher). Gravity then pulls a car
+    to its right, :math:`\dot v_y \mathrel{+}= -g\sin\phi`
+    (:func:`lazyveh_ctrl.path_model`); a left turn (:math:`\kappa > 0`) is
+    banked into the curve with :math:`\phi < 0`, a right turn with
+    :math:`\phi > 0`.
+
+    Parameters
+    ----------
+    s : sequence of float
+        Start of each record [m], strictly increasing, >= 0.
+    a, b, c, d : sequence of float
+        The cubic's coefficients [rad, rad/m, rad/m^2, rad/m^3], one per
+        record, finite.
+
+    Examples
+    --------
+    >>> Bank.constant(-0.1).s, Bank.constant(-0.1).a
+    ((0.0,), (-0.1,))
+    """
+
+    s: tuple[float, ...]
+    a: tuple[float, ...]
+    b: tuple[float, ...]
+    c: tuple[float, ...]
+    d: tuple[float, ...]
+
+    def __post_init__(self):
+        units = {"s": "m", "a": "rad", "b": "rad/m", "c": "rad/m^2", "d": "rad/m^3"}
+        n = None
+        for f, unit in units.items():
+            try:
+                values = tuple(getattr(self, f))
+            except TypeError:
+                raise RoadDefinitionError(
+                    f"Bank: {f} must be a sequence of real numbers [{unit}], got "
+                    f"{getattr(self, f)!r}") from None
+            bound = (0.0, MAX_ROAD_LENGTH) if f == "s" else None
+            values = tuple(_real("Bank", f"{f}[{i}]", v, unit, bound=bound)
+                           for i, v in enumerate(values))
+            if n is None:
+                n = len(values)
+                if n == 0:
+                    raise RoadDefinitionError("Bank: s must hold at least one record, got 0")
+            elif len(values) != n:
+                raise RoadDefinitionError(
+                    f"Bank: {f} must hold one value per record ({n}, as s), got {len(values)}")
+            object.__setattr__(self, f, values)
+        bad = [i for i in range(1, n) if not self.s[i] > self.s[i - 1]]
+        if bad:
+            i = bad[0]
+            raise RoadDefinitionError(
+                f"Bank: s must be strictly increasing [m], got s[{i}] = {self.s[i]!r} after "
+                f"s[{i - 1}] = {self.s[i - 1]!r}")
+
+    @classmethod
+    def constant(cls, phi: float) -> Bank:
+        """A road rolled by ``phi`` [rad] all along."""
+        return cls((0.0,), (phi,), (0.0,), (0.0,), (0.0,))
+
+    @property
+    def flat(self) -> bool:
+        """Every coefficient is zero: no roll anywhere."""
+        return not any(any(getattr(self, f)) for f in "abcd")
+
+    def evaluate(self, s, length: float) -> tuple[np.ndarray, np.ndarray]:
+        r"""Roll :math:`\phi` [rad] and its slope :math:`d\phi/ds` [rad/m] at ``s`` [m].
+
+        ``length`` [m] is the road's: outside ``[0, length]`` the roll at the
+        nearer end is held (slope 0).
+        """
+        s = np.asarray(s, dtype=float)
+        q = np.clip(s, 0.0, length)
+        idx = np.searchsorted(np.array(self.s), q, side="right") - 1
+        j = np.maximum(idx, 0)
+        a, b, c, d = (np.array(getattr(self, f))[j] for f in "abcd")
+        u = q - np.array(self.s)[j]
+        phi = a + u * (b + u * (c + u * d))
+        slope = b + u * (2.0 * c + 3.0 * d * u)
+        before = idx < 0
+        phi = np.where(before, 0.0, phi)
+        slope = np.where(before | (s < 0.0) | (s > length), 0.0, slope)
+        return phi, slope
+
+    def max_abs(self, length: float) -> tuple[float, float]:
+        r"""The largest :math:`|\phi|` on ``[0, length]`` [rad] and an ``s`` [m] where it is.
+
+        Exact: each cubic at the ends of its interval and where its slope is zero.
+        """
+        best, where = 0.0, 0.0
+        ends = list(self.s[1:]) + [length]
+        for i, (s0, s1) in enumerate(zip(self.s, ends, strict=True)):
+            if s0 >= length:
+                break
+            s1 = min(s1, length)
+            a, b, c, d = self.a[i], self.b[i], self.c[i], self.d[i]
+            cand = [0.0, s1 - s0]
+            roots = np.roots([3.0 * d, 2.0 * c, b]) if (d or c) else []
+            cand += [float(r.real) for r in roots
+                     if abs(r.imag) <= 1e-12 * (1 + abs(r)) and 0.0 < r.real < s1 - s0]
+            for u in cand:
+                v = abs(a + u * (b + u * (c + u * d)))
+                if v > best:
+                    best, where = v, s0 + u
+        return best, where
+
+
 Segment = Line | Arc | Clothoid
 _SEGMENT_TYPES = {cls.kind: cls for cls in (Line, Arc, Clothoid)}
 _SEGMENT_FIELDS = {
@@ -354,6 +482,10 @@ class Road:
         Pose of the road start.
     name : str
         Label.
+    bank : Bank, optional
+        The road roll phi(s) [rad] (:class:`Bank`: its sign convention and
+        OpenDRIVE's ``<superelevation>``); default flat. Its records start
+        before the road's end, and ``|phi| <=`` :data:`MAX_BANK`.
 
     Warns
     -----
@@ -366,6 +498,7 @@ class Road:
     segments: tuple[Segment, ...]
     start: Start = Start()
     name: str = ""
+    bank: Bank | None = None
 
     def __post_init__(self):
         try:
@@ -391,6 +524,8 @@ class Road:
             raise RoadDefinitionError(
                 f"Road: the segments add up to {total:.6g} m, above the longest road "
                 f"{MAX_ROAD_LENGTH:g} m")
+        if self.bank is not None:
+            self._check_bank(total)
         kmax = max(max(abs(g.curvature_start), abs(g.curvature_end)) for g in segments)
         ends = np.array([g.curvature_end for g in segments[:-1]])
         starts = np.array([g.curvature_start for g in segments[1:]])
@@ -407,6 +542,74 @@ class Road:
                 CurvatureDiscontinuityWarning,
                 stacklevel=3,
             )
+
+    def _check_bank(self, total: float) -> None:
+        bank = self.bank
+        if not isinstance(bank, Bank):
+            raise RoadDefinitionError(f"Road: bank must be a Bank or None, got {bank!r}")
+        if not bank.s[-1] < total:
+            raise RoadDefinitionError(
+                f"Road: bank records must start before the road's end {total:.6g} m, got "
+                f"s = {bank.s[-1]!r} m")
+        peak, where = bank.max_abs(total)
+        if not peak <= MAX_BANK:
+            raise RoadDefinitionError(
+                f"Road: bank |phi| must be at most {MAX_BANK:.6g} rad (45 deg) on the road, got "
+                f"{peak:.6g} rad at s = {where:.6g} m")
+
+    # -- road roll --------------------------------------------------------
+    @property
+    def banked(self) -> bool:
+        """The road rolls somewhere (a :class:`Bank` with a non-zero coefficient)."""
+        return self.bank is not None and not self.bank.flat
+
+    def roll(self, s):
+        r"""Road roll :math:`\phi` [rad] at arc lengths ``s`` [m] (0 on a flat road).
+
+        The sign convention is :class:`Bank`'s (positive: the road falls to
+        the right); the end values are held outside ``[0, length]``.
+
+        Examples
+        --------
+        >>> road = Road([Arc(100.0, 0.01)], bank=Bank.constant(-0.05))
+        >>> float(road.roll(50.0))
+        -0.05
+        """
+        s = _query("s", s)
+        if self.bank is None:
+            return _scalar(np.zeros(s.shape))
+        return _scalar(self.bank.evaluate(s, self.length)[0])
+
+    def roll_slope(self, s):
+        r"""Slope :math:`d\phi/ds` of the road roll [rad/m] at ``s`` [m] (0 outside the road)."""
+        s = _query("s", s)
+        if self.bank is None:
+            return _scalar(np.zeros(s.shape))
+        return _scalar(self.bank.evaluate(s, self.length)[1])
+
+    def check_flat(self, what: str, takes: str = "") -> None:
+        """The one refusal of a banked road by whatever does not take road roll.
+
+        Parameters
+        ----------
+        what : str
+            Who refuses (``"follow_road(engine='control')"``), for the message.
+        takes : str
+            What does take road roll, for the message (optional).
+
+        Raises
+        ------
+        OptionError
+            The road is :attr:`banked`: the message names ``what``, the road,
+            its largest roll and where, and ``takes``.
+        """
+        if not self.banked:
+            return
+        peak, where = self.bank.max_abs(self.length)
+        also = f"; road roll is taken by {takes}" if takes else ""
+        raise OptionError(
+            f"{what} does not take road roll: road {self.name!r} is banked (|phi| up to "
+            f"{peak:.6g} rad at s = {where:.6g} m){also}")
 
     # -- geometry ---------------------------------------------------------
     @cached_property
@@ -610,11 +813,11 @@ class Road:
         """Road from the mapping of a TOML road file (see :meth:`from_toml`)."""
         if not isinstance(data, Mapping):
             raise RoadDefinitionError(f"{source}: a road must be a table, got {data!r}")
-        unknown = set(data) - {"name", "start", "segments"}
+        unknown = set(data) - {"name", "start", "segments", "bank"}
         if unknown:
             raise RoadDefinitionError(
                 f"{source}: unknown top-level key(s) {sorted(unknown)}; "
-                "allowed: name, start, segments"
+                "allowed: name, start, segments, bank"
             )
         name = data.get("name", "")
         if not isinstance(name, str):
@@ -637,10 +840,14 @@ class Road:
                 f"{source}: [[segments]] must hold at least one segment, got {segs_data!r}"
             )
         segments = []
+        seg_banks = {}
         for i, sd in enumerate(segs_data):
             where = f"{source}: segments[{i}]"
             if not isinstance(sd, Mapping):
                 raise RoadDefinitionError(f"{where}: must be a table, got {sd!r}")
+            if "bank" in sd:
+                seg_banks[i] = _segment_bank(where, sd["bank"])
+                sd = {k: v for k, v in sd.items() if k != "bank"}
             kind = sd.get("type")
             if not isinstance(kind, str) or kind not in _SEGMENT_TYPES:
                 raise RoadDefinitionError(
@@ -661,7 +868,7 @@ class Road:
                 also = " (or radius [m] instead of curvature)" if "curvature" in fields else ""
                 raise RoadDefinitionError(
                     f"{where} ({kind}): unknown key(s) {sorted(unknown)}; "
-                    f"allowed: type, {', '.join(fields)}{also}"
+                    f"allowed: type, {', '.join(fields)}, bank{also}"
                 )
             missing = [f for f in fields if f not in sd]
             if missing:
@@ -674,11 +881,17 @@ class Road:
                 segments.append(make(**{f: sd[f] for f in fields}))
             except RoadDefinitionError as e:
                 raise RoadDefinitionError(f"{where}: {e}") from None
-        return cls(tuple(segments), start, name)
+        bank = _bank_from_data(source, data.get("bank"), seg_banks, segments)
+        try:
+            return cls(tuple(segments), start, name, bank)
+        except RoadDefinitionError as e:
+            if bank is None:
+                raise
+            raise RoadDefinitionError(f"{source}: {e}") from None
 
     @classmethod
     def from_toml(cls, path) -> Road:
-        """Read a road file.
+        r"""Read a road file.
 
         Format (units: m, rad, 1/m)::
 
@@ -699,6 +912,16 @@ class Road:
             type = "arc"
             length = 120.0
             curvature = 0.01     # or: radius = 100.0 (m, negative turns right)
+            bank = -0.05         # optional road roll [rad], or [start, end]
+
+        A segment's optional ``bank`` is the road roll :math:`\phi` [rad]
+        along it (:class:`Bank`: positive falls to the right, so a left turn
+        is banked into the curve with a negative roll): one number, or
+        ``[start, end]`` for a roll linear in the arc length (a
+        superelevation run-off, e.g. along a clothoid); segments without it
+        are flat. Instead, ``[[bank]]`` tables give OpenDRIVE's records
+        (keys ``s`` [m], ``a`` [rad], ``b`` [rad/m], ``c`` [rad/m^2], ``d``
+        [rad/m^3]); this is what :meth:`to_toml` writes.
 
         An arc takes exactly one of ``curvature`` [1/m] and ``radius`` [m],
         both signed: positive turns left, negative turns right
@@ -727,6 +950,12 @@ class Road:
             lines += ["", "[[segments]]", f'type = "{seg.kind}"']
             for f, unit in _SEGMENT_FIELDS[seg.kind].items():
                 lines.append(f"{f} = {float(getattr(seg, f))!r}  # {unit}")
+        if self.bank is not None:
+            units = {"s": "m", "a": "rad", "b": "rad/m", "c": "rad/m^2", "d": "rad/m^3"}
+            for i in range(len(self.bank.s)):
+                lines += ["", "[[bank]]"]
+                lines += [f"{f} = {float(getattr(self.bank, f)[i])!r}  # {unit}"
+                          for f, unit in units.items()]
         return "\n".join(lines) + "\n"
 
     def to_opendrive(self, path, lane_width: float = 3.5) -> Path:
@@ -760,7 +989,51 @@ class Road:
         return cls.from_toml(_preset_dir() / f"{name}.toml")
 
     def __repr__(self) -> str:
-        return short_repr(self, "name", segments=len(self.segments), length=self.length)
+        extra = {"banked": True} if self.banked else {}
+        return short_repr(self, "name", segments=len(self.segments), length=self.length, **extra)
+
+
+def _segment_bank(where: str, value) -> tuple[float, float]:
+    """A segment's ``bank``: one roll [rad], or ``[start, end]`` (linear along it)."""
+    pair = list(value) if isinstance(value, list) else [value, value]
+    if len(pair) != 2:
+        raise RoadDefinitionError(
+            f"{where}: bank must be a roll [rad] or [start, end] [rad], got {value!r}")
+    return tuple(_real(where, "bank", v, "rad") for v in pair)
+
+
+def _bank_from_data(source: str, records, seg_banks: dict, segments) -> Bank | None:
+    """The road's :class:`Bank` from ``[[bank]]`` records or the segments' ``bank`` keys."""
+    if records is not None and seg_banks:
+        raise RoadDefinitionError(
+            f"{source}: give the road roll either as [[bank]] records or as the segments' "
+            f"bank keys, got both ([[bank]] and segments{sorted(seg_banks)})")
+    if seg_banks:
+        s0 = np.concatenate([[0.0], np.cumsum([g.length for g in segments])[:-1]])
+        rows = [(float(s0[i]), *seg_banks.get(i, (0.0, 0.0)), g.length)
+                for i, g in enumerate(segments)]
+        return Bank(tuple(r[0] for r in rows), tuple(r[1] for r in rows),
+                    tuple((r[2] - r[1]) / r[3] for r in rows), (0.0,) * len(rows),
+                    (0.0,) * len(rows))
+    if records is None:
+        return None
+    if not isinstance(records, list) or not records:
+        raise RoadDefinitionError(
+            f"{source}: [[bank]] must hold at least one record (s, a, b, c, d), got {records!r}")
+    fields = ("s", "a", "b", "c", "d")
+    for i, rec in enumerate(records):
+        where = f"{source}: bank[{i}]"
+        if not isinstance(rec, Mapping):
+            raise RoadDefinitionError(f"{where}: must be a table, got {rec!r}")
+        unknown, missing = set(rec) - set(fields), [f for f in fields if f not in rec]
+        if unknown or missing:
+            raise RoadDefinitionError(
+                f"{where}: needs exactly the keys s [m], a [rad], b [rad/m], c [rad/m^2], "
+                f"d [rad/m^3]; unknown {sorted(unknown)}, missing {missing}")
+    try:
+        return Bank(*(tuple(rec[f] for rec in records) for f in fields))
+    except RoadDefinitionError as e:
+        raise RoadDefinitionError(f"{source}: [[bank]]: {e}") from None
 
 
 def from_opendrive(path, road_id=None, lane_id=None, s_range=None, *,

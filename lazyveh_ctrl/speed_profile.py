@@ -353,6 +353,9 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
     SpeedProfileError
         A limit of the wrong sign, not finite, or a ``v_x_max`` at or above the
         critical speed.
+    OptionError
+        A banked road (:meth:`lazyveh_ctrl.roads.Road.check_flat`): its lateral
+        limit would need the roll, which this profile does not count.
 
     Notes
     -----
@@ -367,6 +370,8 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
     :math:`v_i^2 \le v_{i+1}^2 - 2 a_{x,min}\Delta s`. At a curvature jump the
     larger curvature of the two sides limits the join.
     """
+    road.check_flat("speed_profile.limit", takes="the static and preview laws at a constant "
+                    "speed (follow_road)")
     a_y_max = _limit("a_y_max", a_y_max, "m/s^2")
     a_x_max = _limit("a_x_max", a_x_max, "m/s^2")
     brake = -_limit("a_x_min", a_x_min, "m/s^2", sign=-1)

@@ -48,7 +48,7 @@ from .actuator import PADE_ORDER, Actuator, actuator_system, check_pade_order, l
 from .core import geometry
 from .core.closedloop import ERROR_STATES, foh_response, lpv_response, path_errors, stage_times
 from .core.conventions import LAWS, OUTPUTS
-from .core.model import lateral_acceleration
+from .core.model import GRAVITY, lateral_acceleration
 from .core.reprs import short_repr
 from .errors import (
     LazyVehError,
@@ -66,7 +66,9 @@ from .plant import (
     lateral_plant,
     params_array,
     path_model,
+    roll_gains,
     steady_state_gains,
+    steady_state_steer,
     vehicle_params,
 )
 from .roads import Road
@@ -133,6 +135,9 @@ SCHEDULE_V_X = tuple(float(v) for v in np.arange(4.0, 42.0, 2.0))
 #: The laws that steer the steady state (1/S_kappa, eq. 1.40, and its lag): they need one,
 #: and an oversteer car has none at or above its critical speed; the inverse law needs none.
 STEADY_STATE_LAWS = ("static", "preview")
+#: What of the laws takes a banked road (:meth:`lazyveh_ctrl.roads.Road.check_flat`): the
+#: steady state on the rolled road, :func:`lazyveh_ctrl.plant.steady_state_steer`.
+_BANKED_LAWS = "the static and preview laws at a constant speed"
 
 
 def check_law_speed(vehicle: Vehicle, v_x, law: str) -> None:
@@ -391,6 +396,10 @@ class FeedForward:
         ``(times, delta)``: the law's command before the run [s], [rad], at
         times <= 0, linear between them and held before the first: what a
         delay reads at the start. None: ``delta[0]`` held.
+    roll : ndarray or None
+        The road roll :math:`\phi` under the reference point at ``time``
+        [rad] on a banked road (:meth:`lazyveh_ctrl.roads.Road.roll`), which
+        drives ``v_y, r`` with the steer; None on a flat road.
     """
 
     law: str
@@ -405,6 +414,7 @@ class FeedForward:
     actuator: Actuator | None = None
     wheel: np.ndarray | None = None
     before: tuple | None = None
+    roll: np.ndarray | None = None
 
     def command_before(self, times) -> np.ndarray:
         """The law's command at times <= 0 [s] (``before``), as the car drove up to the run [rad].
@@ -435,6 +445,8 @@ class FeedForward:
         beta = self.v_y / self.v_x
         beta_dot = (a[..., 0, 0] * self.v_y + a[..., 0, 1] * self.r
                     + b[..., 0] * self.delta_wheel - beta * self.a_x) / self.v_x
+        if self.roll is not None:  # gravity along the banked road plane
+            beta_dot = beta_dot - GRAVITY * np.sin(self.roll) / self.v_x
         z = np.zeros_like(beta)
         return np.array([z, z, -np.arctan(beta), -beta_dot / (1.0 + beta**2)])
 
@@ -448,10 +460,14 @@ def _matrices(vehicle: Vehicle, v_x: float):
     return state_matrices(vehicle.params, v_x)
 
 
-def steady_state_of_curvature(vehicle: Vehicle, v_x: float, kappa: float) -> np.ndarray:
+def steady_state_of_curvature(vehicle: Vehicle, v_x: float, kappa: float,
+                              phi: float = 0.0) -> np.ndarray:
     r"""Steady state ``(v_y, r)`` of the model driving at curvature ``kappa`` [1/m].
 
-    :math:`\delta = \kappa/S_\kappa`, :math:`v_y = S_y\delta`, :math:`r = v_x\kappa`.
+    :math:`\delta = \kappa/S_\kappa`, :math:`v_y = S_y\delta`, :math:`r = v_x\kappa`;
+    on a road rolled by ``phi`` [rad] the steer of
+    :func:`lazyveh_ctrl.plant.steady_state_steer` and
+    :math:`v_y = S_y\delta + S^\phi_y\sin\phi` (:func:`lazyveh_ctrl.plant.roll_gains`).
     At or above an oversteer car's critical speed there is none: the model
     starts at rest, :math:`v_y = r = 0` (the start of a run there,
     :meth:`lazyveh_ctrl.follow.RunSetup.initial_errors`).
@@ -459,8 +475,12 @@ def steady_state_of_curvature(vehicle: Vehicle, v_x: float, kappa: float) -> np.
     if not below_critical(v_x, critical_speeds(vehicle.params)):
         return np.zeros(2)
     s = steady_state_gains(vehicle, v_x)
-    delta = kappa / s[4]
-    return np.array([s[0] * delta, s[1] * delta])
+    if phi == 0.0:
+        delta = kappa / s[4]
+        return np.array([s[0] * delta, s[1] * delta])
+    delta = float(steady_state_steer(vehicle, v_x, kappa, phi))
+    g = roll_gains(vehicle, v_x) * math.sin(phi)
+    return np.array([s[0] * delta + g[0], s[1] * delta + g[1]])
 
 
 def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static", *,
@@ -511,7 +531,14 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     :math:`\delta = P^{-1}(s)\,\kappa(v_x t)` with :math:`P` of
     :func:`path_curvature_tf`, integrated exactly for the piecewise-linear
     :math:`\kappa(v_x t)` (:func:`lazyveh_ctrl.core.closedloop.foh_response`)
-    from its steady state at :math:`\kappa(0)`. Along a speed profile:
+    from its steady state at :math:`\kappa(0)`. On a banked road
+    (:attr:`lazyveh_ctrl.roads.Road.banked`) the static and preview laws
+    steer the steady state on the road rolled by :math:`\phi` where they read
+    it, :math:`\delta = l\kappa + K l (v_x^2\kappa + g\sin\phi)`
+    (:func:`lazyveh_ctrl.plant.steady_state_steer`), and the nominal
+    :math:`v_y, r` take gravity along the road plane under the reference
+    point (``roll``); the inverse law and every law along a speed profile
+    refuse a banked road. Along a speed profile:
     static :math:`\kappa(s(t))/S_\kappa(v_x(t))`; preview
     :math:`\kappa(s(t + \tau))/S_\kappa(v_x(t + \tau))` with :math:`\tau =
     \tau(v_x(t))`; inverse, the exact inverse of the LPV dynamics from
@@ -529,9 +556,15 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     CriticalSpeedError
         The static or preview law at or above an oversteer car's critical
         speed, where there is no steady state (:func:`check_law_speed`).
+    OptionError
+        A banked road with the inverse law or along a speed profile
+        (:meth:`lazyveh_ctrl.roads.Road.check_flat`).
     """
     check_option("law", law, LAWS)
     check_option("lag", lag, LAGS)
+    if law == "inverse" or isinstance(v_x, SpeedProfile):
+        road.check_flat(f"the {law} law along a speed profile" if isinstance(v_x, SpeedProfile)
+                        else "the inverse law", takes=_BANKED_LAWS)
     known = actuator if actuator is not None and (actuator.T_d > 0 or actuator.tau_s > 0) \
         else None
     known = None if known is None else known.without_limits()
@@ -550,7 +583,8 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
                                kappa_ref=ff.kappa_ref.copy(), v_y=ff.v_y.copy(),
                                r=ff.r.copy(), wheel=None if ff.wheel is None
                                else ff.wheel.copy(), before=None if ff.before is None
-                               else (ff.before[0].copy(), ff.before[1].copy()))
+                               else (ff.before[0].copy(), ff.before[1].copy()),
+                               roll=None if ff.roll is None else ff.roll.copy())
 
 
 def _profile_feedforward(vehicle: Vehicle, road: Road, profile: SpeedProfile, t: np.ndarray,
@@ -641,9 +675,12 @@ def _feedforward_cached(vehicle: Vehicle, road: Road, v: float, t_bytes: bytes, 
                   np.append(steady, d_g[early]))
     else:
         # the road's curvature is not known past its end: the last one is held there
-        kappa = np.asarray(road.curvature(np.clip(v * (t + tau), 0.0, road.length)),
-                           dtype=float)
-        delta = kappa / curvature_gain(vehicle, v)
+        ahead = np.clip(v * (t + tau), 0.0, road.length)
+        kappa = np.asarray(road.curvature(ahead), dtype=float)
+        if road.banked:  # the steady state on the road rolled where the law reads it
+            delta = steady_state_steer(vehicle, v, kappa, road.roll(ahead))
+        else:
+            delta = kappa / curvature_gain(vehicle, v)
         # before the run: the road read at the lookahead, held at its start
         lead = t <= tau
         before = (t[lead] - tau, delta[lead])
@@ -661,11 +698,22 @@ def _feedforward_cached(vehicle: Vehicle, road: Road, v: float, t_bytes: bytes, 
             wheel = foh_response([[-k]], [[k]], [[1.0]], [[0.0]], t, wheel[None],
                                  before[1][:1])[1][0]
     a, b = _matrices(vehicle, v)
-    x0 = steady_state_of_curvature(vehicle, v, float(road.curvature(0.0)))
-    drive = delta if wheel is None else wheel
-    states, _ = foh_response(a, b[:, None], np.eye(2), np.zeros((2, 1)), t, drive[None], x0)
+    roll = None
+    if road.banked:
+        # the road under the reference point rolls: gravity along its plane drives the
+        # model too (sin(phi) linear between the samples, as the steer)
+        roll = np.asarray(road.roll(v * t), dtype=float)
+        x0 = steady_state_of_curvature(vehicle, v, float(road.curvature(0.0)), float(roll[0]))
+        drive = np.vstack([delta if wheel is None else wheel, np.sin(roll)])
+        states, _ = foh_response(a, np.column_stack([b, [-GRAVITY, 0.0]]), np.eye(2),
+                                 np.zeros((2, 2)), t, drive, x0)
+    else:
+        x0 = steady_state_of_curvature(vehicle, v, float(road.curvature(0.0)))
+        drive = delta if wheel is None else wheel
+        states, _ = foh_response(a, b[:, None], np.eye(2), np.zeros((2, 1)), t, drive[None],
+                                 x0)
     return FeedForward(law, v, t, delta, kappa, states[0], states[1], tau, actuator=actuator,
-                       wheel=wheel, before=before)
+                       wheel=wheel, before=before, roll=roll)
 
 
 def _unstable_inverse(vehicle: Vehicle, v: float, t: np.ndarray, kappa: np.ndarray

@@ -11,8 +11,11 @@ from scipy.integrate import solve_ivp
 
 from lazyveh_ctrl.core.model import state_matrices
 
+#: Standard gravity [m/s^2] of the road roll's term, written here once for the tests.
+GRAVITY = 9.81
 
-def global_frame_rhs(a, b, v_x, delta, state):
+
+def global_frame_rhs(a, b, v_x, delta, state, phi=0.0):
     """The linear bicycle with its pose in the global frame, eq. (1.55).
 
     Parameters
@@ -26,6 +29,9 @@ def global_frame_rhs(a, b, v_x, delta, state):
         Steer angle [rad].
     state : array_like
         ``(v_y, r, X, Y, psi)`` [m/s, rad/s, m, m, rad]; further entries are ignored.
+    phi : float
+        Road roll [rad], positive where the road falls to the right: gravity
+        along the road plane, ``-g sin(phi)`` on ``dv_y``.
 
     Returns
     -------
@@ -34,12 +40,12 @@ def global_frame_rhs(a, b, v_x, delta, state):
         (1.52)-(1.54) for the pose.
     """
     v_y, r, _, _, psi = state[:5]
-    return [a[0][0] * v_y + a[0][1] * r + b[0] * delta,
+    return [a[0][0] * v_y + a[0][1] * r + b[0] * delta - GRAVITY * np.sin(phi),
             a[1][0] * v_y + a[1][1] * r + b[1] * delta,
             v_x * np.cos(psi) - v_y * np.sin(psi), v_x * np.sin(psi) + v_y * np.cos(psi), r]
 
 
-def piecewise_dop853(params, t, v_x, delta, x0):
+def piecewise_dop853(params, t, v_x, delta, x0, phi=None):
     """Eq. (1.55) under piecewise-linear ``v_x(t)`` and ``delta(t)``, by DOP853 at 1e-12.
 
     Integrated piece by piece between the breakpoints of the inputs (where their
@@ -54,6 +60,8 @@ def piecewise_dop853(params, t, v_x, delta, x0):
         The time grid [s] and the inputs on it [m/s, rad].
     x0 : array_like
         Initial ``(v_y, r, X, Y, psi)``.
+    phi : ndarray, optional
+        Road roll on ``t`` [rad], linear between the samples (default flat).
 
     Returns
     -------
@@ -67,9 +75,12 @@ def piecewise_dop853(params, t, v_x, delta, x0):
         v = float(np.interp(tt, t, v_x))
         if v not in matrices:
             matrices[v] = state_matrices(params, v)
-        return global_frame_rhs(*matrices[v], v, np.interp(tt, t, delta), x)
+        roll = 0.0 if phi is None else np.interp(tt, t, phi)
+        return global_frame_rhs(*matrices[v], v, np.interp(tt, t, delta), x, roll)
 
-    kinks = np.flatnonzero((np.abs(np.diff(v_x, 2)) > 1e-9) | (np.abs(np.diff(delta, 2)) > 1e-12))
+    kinks = np.flatnonzero((np.abs(np.diff(v_x, 2)) > 1e-9) | (np.abs(np.diff(delta, 2)) > 1e-12)
+                           | (np.abs(np.diff(np.zeros_like(t) if phi is None else phi, 2))
+                              > 1e-12))
     edges = np.unique(np.r_[0, kinks + 1, t.size - 1])
     out = np.empty((5, t.size))
     out[:, 0] = x = np.asarray(x0, dtype=float)

@@ -389,7 +389,7 @@ def test_an_arc_in_a_file_takes_its_signed_radius(tmp_path):
      ("radius = inf", r"radius must be finite"),
      ('radius = "100"', r"radius must be a real number \[m\]"),
      ("", r"missing field\(s\) \['curvature'\] \[1/m\] \(or radius \[m\]\)"),
-     ("radius = 100.0\nfoo = 1", r"unknown key.*foo.*allowed: type, length, radius$")],
+     ("radius = 100.0\nfoo = 1", r"unknown key.*foo.*allowed: type, length, radius, bank$")],
 )  # fmt: skip
 def test_an_arc_needs_exactly_one_of_curvature_and_radius(tmp_path, arc, match):
     path = tmp_path / "bad-road.toml"

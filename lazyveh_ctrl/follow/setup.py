@@ -319,6 +319,8 @@ def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | N
     opts = FollowOptions() if options is None else options
     if not isinstance(opts, FollowOptions):
         raise TypeError(f"options must be a FollowOptions, got {type(opts).__name__}")
+    road.check_flat("follow_road", takes="the plants (plant.path_model(road_roll=True)), "
+                    "the static law and check_feasibility")
     if isinstance(v_x, SpeedProfile):
         # its speeds were validated when it was made (SpeedProfile)
         with validated_speeds():

@@ -1,0 +1,314 @@
+"""Banked roads: the road roll phi(s) from TOML and OpenDRIVE to the plant (issue 24 item 2).
+
+The sign convention is OpenDRIVE's superelevation (positive: the road falls to
+the right), the plant's term ``-g sin(phi)`` on ``dv_y``. The independent paths:
+the steady state of the banked bicycle from its force and moment balance (a
+closed form written here), ``ct.dcgain`` of the linear plant, DOP853 on the
+chapter's equations (``tests/reference.py``) and scenariogeneration's own
+evaluation of the superelevation it wrote.
+"""
+
+import dataclasses
+import math
+import tomllib
+
+import control as ct
+import numpy as np
+import pytest
+from reference import GRAVITY, piecewise_dop853
+
+from lazyveh_ctrl import Vehicle, opendrive, plant, roads, steering
+from lazyveh_ctrl.errors import OptionError, RoadDefinitionError
+from lazyveh_ctrl.feasibility import check_feasibility
+from lazyveh_ctrl.roads import Arc, Bank, Clothoid, Line, Road
+
+CAR = Vehicle.from_preset("chapter")
+K80 = 1.0 / 80.0
+
+
+def _banked_arc(v=20.0, kappa=K80, ramp=40.0):
+    """Line, clothoid and arc, the roll ramped along the clothoid to the bank that cancels a_y."""
+    phi = math.asin(-v**2 * kappa / GRAVITY)
+    bank = Bank((0.0, 20.0, 20.0 + ramp), (0.0, 0.0, phi), (0.0, phi / ramp, 0.0),
+                (0.0,) * 3, (0.0,) * 3)
+    return Road((Line(20.0), Clothoid(ramp, 0.0, kappa), Arc(100.0, kappa)), name="banked",
+                bank=bank), phi
+
+
+def _random_cars(n, seed):
+    rng = np.random.default_rng(seed)
+    return [dataclasses.replace(CAR, mass=rng.uniform(900, 2500), a1=rng.uniform(0.9, 1.6),
+                                a2=rng.uniform(1.0, 1.8), yaw_inertia=rng.uniform(1200, 4500),
+                                cornering_stiffness_front=rng.uniform(4e4, 1.2e5),
+                                cornering_stiffness_rear=rng.uniform(4e4, 1.2e5))
+            for _ in range(n)]
+
+
+def _closed_form(car, v, kappa, phi):
+    """Steady state of the banked bicycle from the force and moment balance, by hand.
+
+    m v r = F1 + F2 - m g sin(phi), a1 F1 = a2 F2 with r = v kappa; the slips
+    alpha_i = -F_i / C_i give v_y (rear) and delta (front).
+    """
+    m, a1, a2, c1, c2 = (car.mass, car.a1, car.a2, car.cornering_stiffness_front,
+                         car.cornering_stiffness_rear)
+    l = a1 + a2  # noqa: E741
+    r = v * kappa
+    a_plane = v**2 * kappa + GRAVITY * math.sin(phi)  # what the tires give, over m
+    f1, f2 = m * a_plane * a2 / l, m * a_plane * a1 / l
+    v_y = a2 * r - v * f2 / c2
+    delta = (v_y + a1 * r) / v + f1 / c1
+    return delta, v_y, r, a_plane
+
+
+# -- the road roll on a road -------------------------------------------------
+def test_toml_bank_keys_and_records_round_trip(tmp_path):
+    text = """
+name = "banked"
+[[segments]]
+type = "line"
+length = 20.0
+[[segments]]
+type = "clothoid"
+length = 40.0
+curvature_start = 0.0
+curvature_end = 0.0125
+bank = [0.0, -0.05]
+[[segments]]
+type = "arc"
+length = 100.0
+radius = 80.0
+bank = -0.05
+"""
+    road = Road.from_dict(tomllib.loads(text))
+    assert road.banked and road.bank.s == (0.0, 20.0, 60.0)
+    np.testing.assert_array_equal(road.roll([-5.0, 10.0, 40.0, 60.0, 100.0, 500.0]),
+                                  [0.0, 0.0, -0.025, -0.05, -0.05, -0.05])
+    assert road.roll_slope(40.0) == pytest.approx(-0.05 / 40.0, rel=1e-15)
+    path = road.write_toml(tmp_path / "banked.toml")
+    assert Road.from_toml(path) == road  # [[bank]] records, every digit
+    flat = Road.from_dict(tomllib.loads(text.replace("bank = [0.0, -0.05]", "").replace(
+        "bank = -0.05", "")))
+    assert not flat.banked and flat.bank is None and float(flat.roll(50.0)) == 0.0
+
+
+@pytest.mark.parametrize("extra, match", [
+    ("\n[[bank]]\ns = 0.0\na = 0.1\nb = 0.0\nc = 0.0\nd = 0.0\n", r"either as \[\[bank\]\]"),
+    ("", None),
+])
+def test_toml_bank_refusals(extra, match):
+    base = '[[segments]]\ntype = "line"\nlength = 10.0\nbank = 0.1\n'
+    if match is None:
+        assert Road.from_dict(tomllib.loads(base)).roll(5.0) == 0.1
+        return
+    with pytest.raises(RoadDefinitionError, match=match):
+        Road.from_dict(tomllib.loads(base + extra))
+
+
+@pytest.mark.parametrize("bank, match", [
+    (Bank.constant(0.8), r"bank \|phi\| must be at most 0.785398 rad .*got 0.8 rad at s = 0 m"),
+    # a cubic whose peak is inside its record, not at its ends: phi(50) = 2 - 1 rad
+    (Bank((0.0,), (0.0,), (0.04,), (-4e-4,), (0.0,)), r"got 1 rad at s = 50 m"),
+    (Bank((0.0, 200.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)),
+     r"must start before the road's end 100 m, got s = 200.0"),
+])
+def test_road_refuses_a_bank_too_steep_or_beyond_its_end(bank, match):
+    with pytest.raises(RoadDefinitionError, match=match):
+        Road((Line(100.0),), bank=bank)
+
+
+@pytest.mark.parametrize("fields, match", [
+    ({"s": (0.0, 0.0)}, r"s must be strictly increasing"),
+    ({"a": (0.0, math.nan)}, r"a\[1\] must be finite rad, got nan"),
+    ({"d": (0.0,)}, r"d must hold one value per record \(2, as s\), got 1"),
+    ({"s": (-1.0, 0.0)}, r"s\[0\] must be between 0 and 1e\+07 m"),
+])
+def test_bank_validation_names_the_field(fields, match):
+    good = dict(s=(0.0, 10.0), a=(0.0, 0.1), b=(0.0, 0.0), c=(0.0, 0.0), d=(0.0, 0.0))
+    with pytest.raises(RoadDefinitionError, match=match):
+        Bank(**{**good, **fields})
+
+
+# -- OpenDRIVE <superelevation> ---------------------------------------------------
+def _road2_banked():
+    r = roads.chapter_road_2()
+    j = r.joins
+    phi = -0.08
+    bank = Bank((0.0, j[0], j[1], j[2]), (0.0, phi, phi, 0.0),
+                (phi / j[0], 0.0, -phi / (j[2] - j[1]), 0.0), (0.0,) * 4, (0.0, 0.0, 0.0, 1e-9))
+    return dataclasses.replace(r, bank=bank)
+
+
+def test_opendrive_superelevation_round_trip_lanes_and_range(tmp_path):
+    road = _road2_banked()
+    path = road.to_opendrive(tmp_path / "banked.xodr")
+    back = roads.from_opendrive(path)
+    assert back.bank == road.bank and back.segments == road.segments
+    # a lane's centre line rolls as the cross section under it (its own arc length)
+    for lane in (-1, 1):
+        lane_road = roads.from_opendrive(path, lane_id=lane)
+        s = np.linspace(0.0, lane_road.length, 801)
+        x, y = lane_road.position(s)
+        ref = road.project(x, y, s_guess=s * road.length / lane_road.length)
+        assert np.max(np.abs(lane_road.roll(s) - road.roll(ref.s))) < 1e-6
+    # a range of the reference line: the roll shifted by its start
+    part = roads.from_opendrive(path, s_range=(100.0, 600.0))
+    s = np.linspace(0.0, 500.0, 101)
+    np.testing.assert_allclose(part.roll(s), road.roll(s + 100.0), rtol=0, atol=1e-15)
+
+
+def test_superelevation_written_by_scenariogeneration(tmp_path):
+    from scenariogeneration import xodr
+
+    peer = xodr.create_road([xodr.Line(30), xodr.Spiral(0.0, 0.02, 40), xodr.Arc(0.02, 60)],
+                            id=1, left_lanes=1, right_lanes=1, lane_width=3.5)
+    peer.add_superelevation(0.0, 0.0, 0.0, 0.0, 0.0)
+    peer.add_superelevation(30.0, 0.0, -0.002, 0.0, 1e-7)
+    peer.add_superelevation(70.0, -0.0736, 0.0, 0.0, 0.0)
+    odr = xodr.OpenDrive("peer")
+    odr.add_road(peer)
+    odr.adjust_roads_and_lanes()
+    path = tmp_path / "sg.xodr"
+    odr.write_xml(str(path))
+    road = roads.from_opendrive(path)
+    s = np.linspace(0.0, 129.9, 300)
+    theirs = np.array([peer.lateralprofile.eval_superelevation_at_s(v) for v in s])
+    np.testing.assert_allclose(road.roll(s), theirs, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("profile, match", [
+    ('<crossfall side="both" s="0" a="0.02" b="0" c="0" d="0"/>', r"<crossfall s=0> is not sup"),
+    ('<shape s="0" t="-3" a="0" b="0.02" c="0" d="0"/>', r"<shape s=0> is not supported"),
+    ('<superelevation s="0" a="x" b="0" c="0" d="0"/>', r"attribute a must be a finite number "
+                                                        r"\[rad\], got 'x'"),
+    ('<superelevation s="0" a="0.9" b="0" c="0" d="0"/>', r"<superelevation>: Bank.*|Road: bank"),
+])
+def test_opendrive_lateral_profiles_not_taken_are_refused(tmp_path, profile, match):
+    path = roads.chapter_road_1().to_opendrive(tmp_path / "r.xodr")
+    text = path.read_text().replace("<lateralProfile />", f"<lateralProfile>{profile}"
+                                                          "</lateralProfile>")
+    assert profile in text
+    path.write_text(text)
+    with pytest.raises(RoadDefinitionError, match=match):
+        opendrive.read(path)
+
+
+# -- the steady state on a banked road -------------------------------------------
+def test_banked_steady_state_against_its_closed_form():
+    cars = _random_cars(4, 2412) + [CAR]
+    for car in cars:
+        for v, kappa, phi in [(8.0, 0.02, -0.1), (20.0, K80, 0.05), (27.0, -0.004, 0.12),
+                              (15.0, 0.0, -0.07)]:
+            if not plant.below_critical(v, plant.critical_speeds(car.params)):
+                continue
+            delta, v_y, r, a_plane = _closed_form(car, v, kappa, phi)
+            got = float(plant.steady_state_steer(car, v, kappa, phi))
+            assert got == pytest.approx(delta, rel=1e-9, abs=1e-15)
+            # the outputs: gains times the steer plus the roll gains times sin(phi)
+            out = (plant.steady_state_gains(car, v) * got
+                   + plant.roll_gains(car, v) * math.sin(phi))
+            np.testing.assert_allclose(out, [v_y, r, v_y / v, a_plane, kappa], rtol=1e-9,
+                                       atol=1e-13)
+            # ct.dcgain of the linear plant's phi column is the roll gains
+            g = ct.dcgain(plant.lateral_plant(car, v, road_roll=True))
+            np.testing.assert_allclose(g[:, 1], plant.roll_gains(car, v), rtol=1e-10)
+
+
+def test_at_the_speed_whose_a_y_the_bank_cancels_the_steady_steer_is_kinematic():
+    for car in _random_cars(3, 7) + [CAR]:
+        for v, kappa in [(12.0, 0.02), (20.0, K80), (25.0, -0.01)]:
+            phi = math.asin(-v**2 * kappa / GRAVITY)
+            delta = float(plant.steady_state_steer(car, v, kappa, phi))
+            assert delta == pytest.approx(car.wheelbase * kappa, rel=1e-12)
+            assert float(plant.roll_gains(car, v, "a_y")) * math.sin(phi) + float(
+                plant.steady_state_gains(car, v, "a_y")) * delta == pytest.approx(0.0, abs=1e-12)
+
+
+def test_path_model_with_road_roll_against_dop853():
+    """ct.input_output_response on path_model(road_roll=True) against DOP853 on eq. (1.55)."""
+    t = np.linspace(0.0, 1.5, 76)
+    v = np.full(t.size, 18.0)
+    delta = np.interp(t, [0.0, 0.3, 1.5], [0.0, 0.02, 0.02])
+    phi = np.interp(t, [0.0, 0.6, 1.0, 1.5], [0.0, -0.1, -0.1, 0.05])
+    x0 = np.array([0.1, 0.02, 1.0, -2.0, 0.3])
+    sys = plant.path_model(CAR, road_roll=True)
+    assert sys.input_labels == ["v_x", "delta", "phi"]
+    resp = ct.input_output_response(sys, t, [v, delta, phi], x0,
+                                    solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-10})
+    ref = piecewise_dop853(CAR.params, t, v, delta, x0, phi=phi)
+    np.testing.assert_allclose(resp.states, ref, rtol=0, atol=2e-8)
+    # the a_y output is the tires' force over m: dv_y/dt + r v_x + g sin(phi)
+    a_y = resp.outputs[resp.output_labels.index("a_y")]
+    a, b = _matrices(CAR, 18.0)
+    dv_y = a[0, 0] * ref[0] + a[0, 1] * ref[1] + b[0] * delta - GRAVITY * np.sin(phi)
+    np.testing.assert_allclose(a_y, dv_y + ref[1] * 18.0 + GRAVITY * np.sin(phi), atol=1e-7)
+    # the LPV plant takes the same term
+    lpv = plant.lateral_plant_lpv(CAR, road_roll=True)
+    r2 = ct.input_output_response(lpv, t, [v, delta, phi], x0[:2],
+                                  solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-10})
+    np.testing.assert_allclose(r2.states, ref[:2], rtol=0, atol=2e-8)
+
+
+def _matrices(car, v):
+    from lazyveh_ctrl.core.model import state_matrices
+
+    return state_matrices(car.params, v)
+
+
+# -- the static law and the road check ----------------------------------------------
+def test_static_law_compensates_the_bank_and_its_nominal_takes_it():
+    road, phi = _banked_arc()
+    v = 20.0
+    t = np.linspace(0.0, road.length / v, 801)
+    ff = steering.feedforward(CAR, road, v, t, "static")
+    # on the arc, at the speed whose a_y the bank cancels: the kinematic steer l kappa
+    on_arc = v * t >= 60.0
+    np.testing.assert_allclose(ff.delta[on_arc], CAR.wheelbase * K80, rtol=1e-12)
+    # the nominal response settles on the banked steady state (closed form)
+    delta, v_y, r, _ = _closed_form(CAR, v, K80, phi)
+    assert ff.v_y[-1] == pytest.approx(v_y, rel=1e-6) and ff.r[-1] == pytest.approx(r, rel=1e-6)
+    np.testing.assert_allclose(ff.roll, road.roll(v * t), rtol=0, atol=0)
+    # on the flat road the same law steers kappa / S_kappa, unchanged
+    flat = steering.feedforward(CAR, dataclasses.replace(road, bank=None), v, t, "static")
+    assert flat.roll is None
+    assert flat.delta[-1] == pytest.approx(K80 / float(plant.steady_state_gains(CAR, v, "kappa")),
+                                           rel=1e-15)
+    with pytest.raises(OptionError, match=r"the inverse law does not take road roll: road "
+                                          r"'banked' is banked \(\|phi\| up to 0.5348.* rad at "
+                                          r"s = 60 m\); road roll is taken by the static and "
+                                          r"preview laws"):
+        steering.feedforward(CAR, road, v, t, "inverse")
+
+
+def test_road_check_counts_a_y_relative_to_the_road_plane():
+    road, phi = _banked_arc()
+    rep = check_feasibility(CAR, road, 20.0)
+    flat = check_feasibility(CAR, dataclasses.replace(road, bank=None), 20.0)
+    assert not flat.feasible and [f.quantity for f in flat.findings] == ["a_y"]
+    assert rep.feasible and rep.findings == ()
+    on_arc = rep.s > 60.0
+    np.testing.assert_allclose(rep.a_y[on_arc], 0.0, atol=1e-12)
+    np.testing.assert_allclose(rep.delta[on_arc], CAR.wheelbase * K80, rtol=1e-12)
+    # the highest speed: |v^2 kappa + g sin(phi)| <= 4.905 on the arc
+    assert rep.v_x_max == pytest.approx(math.sqrt((4.905 - GRAVITY * math.sin(phi)) / K80),
+                                        rel=1e-12)
+    # the steer rate on the ramp: v d(delta)/ds of the closed form, by a central difference
+    s0, h = 40.0, 1e-4
+    d = [_closed_form(CAR, 20.0, K80 * (s - 20.0) / 40.0, float(road.roll(s)))[0]
+         for s in (s0 - h, s0 + h)]
+    i = int(np.argmin(np.abs(rep.s - s0)))
+    assert rep.delta_rate[i] == pytest.approx(20.0 * (d[1] - d[0]) / (2 * h), rel=1e-6)
+    # a bank the wrong way round asks the tires for more
+    adverse = dataclasses.replace(road, bank=Bank.constant(-phi))
+    bad = check_feasibility(CAR, adverse, 20.0)
+    assert bad.max_a_y == pytest.approx(20.0**2 * K80 - GRAVITY * math.sin(phi), rel=1e-12)
+
+
+def test_what_does_not_take_road_roll_refuses_a_banked_road():
+    from lazyveh_ctrl import follow_road, speed_profile
+
+    road, _ = _banked_arc()
+    with pytest.raises(OptionError, match=r"follow_road does not take road roll: road 'banked'"):
+        follow_road(CAR, road, 20.0, law="static", feedback="lqr")
+    with pytest.raises(OptionError, match=r"speed_profile.limit does not take road roll"):
+        speed_profile.limit(CAR, road, a_y_max=4.0, a_x_min=-2.0, a_x_max=1.0, v_x_max=25.0)
