@@ -434,3 +434,29 @@ def test_input_kinks_ignore_the_rounding_of_a_slow_ramp_and_keep_a_real_kink():
     assert input_kinks(t, ramp).tolist() == [0, t.size - 1]
     bent = np.interp(t, [0.0, 71.3, 142.6], [0.0, 0.021, 0.042 * (1 + 1e-6)])
     assert input_kinks(t, bent).tolist() == [0, 7130, t.size - 1]
+
+
+def test_banded_recursion_of_exactly_eight_traces_on_a_long_grid_is_each_alone():
+    """8 traces, 6000 steps at a varying speed: each trace bit for bit as alone.
+
+    numpy 2.4.6's ``np.negative(x.T, out=strided)`` wrote wrong values for an
+    input of 8 columns and >~ 5000 rows (n = 1..64: only 8), which made the
+    banded solve of a chunk of 8 cars wrong (96 m in Y after 60 s: 16 cars on
+    2 CPUs); checked against DOP853 too.
+    """
+    from lazyveh_ctrl.core import integrate
+
+    t = np.linspace(0.0, 60.0, 6001)
+    v_x = np.interp(t, [0.0, 20.0, 20.5, 40.0, 40.5, 60.0], [10, 10, 20, 20, 30, 30])
+    delta = 0.03 * np.sin(2 * np.pi * t / 4.0)
+    params = np.tile([1000.0, 1.0, 1.5, 1650.0, 6e4, 6e4], (8, 1))
+    params[:, 4] *= 1 + 1e-3 * np.arange(8)
+    h = np.diff(t)
+    dest = tuple(np.empty((8, t.size)) for _ in range(3))
+    integrate._recursion_banded(params, v_x[None], np.zeros((3, 8)), delta[:, None], h, dest)
+    for i in (0, 7):
+        alone = tuple(np.empty((1, t.size)) for _ in range(3))
+        integrate._recursion_banded(params[i:i + 1], v_x[None], np.zeros((3, 1)),
+                                    delta[:, None], h, alone)
+        for got, ref in zip(dest, alone, strict=True):
+            np.testing.assert_array_equal(got[i], ref[0])

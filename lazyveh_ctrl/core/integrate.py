@@ -914,7 +914,9 @@ def _recursion_banded(p, vx, x0, de, h, dest):
     ab = np.zeros((4, n, 2 * (n_s + 1)))
     ab[0] = 1.0
     for row, col, i, j in ((2, 0, 0, 0), (3, 0, 1, 0), (1, 1, 0, 1), (2, 1, 1, 1)):
-        np.negative(entry(i, j).T, out=ab[row, :, col:-2:2])
+        # not np.negative(..., out=ab[...]): numpy 2.4.6 writes wrong values into this
+        # strided view from a transposed (n_s, 8) input (exactly 8 traces, n_s >~ 5000)
+        ab[row, :, col:-2:2] = -entry(i, j).T
     rhs = np.empty((n, n_s + 1, 2))
     rhs[:, 0] = x0[:2].T
     for i in range(2):
