@@ -36,15 +36,23 @@ WORN = CAR.replace(cornering_stiffness_front=1.2 * CAR.cornering_stiffness_front
                    cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
 
 
-def _row(name, mpc, lqr, cpu):
+def _row(name, mpc, lqr, cpu, goal=None):
     rep = mpc.mpc
+    c = rep.cpu()
+    ratio = mpc.max_cross_track_error / lqr.max_cross_track_error
+    verdict = ""
+    if goal is not None:
+        bound = goal(lqr.max_cross_track_error)
+        verdict = (f"  goal <= {bound * 1e3:.2f} mm: "
+                   f"{'met' if mpc.max_cross_track_error <= bound else 'NOT met'}")
     print(f"{name:34s} MPC {mpc.max_cross_track_error * 1e3:8.2f} mm  LQR "
-          f"{lqr.max_cross_track_error * 1e3:9.2f} mm  ratio "
-          f"{mpc.max_cross_track_error / lqr.max_cross_track_error:6.2f}  solve median "
-          f"{rep.median * 1e3:.3f} p99 {rep.p99 * 1e3:.3f} max {rep.max * 1e3:.3f} ms  iter "
-          f"median {np.median(rep.iterations):.0f} max {rep.iterations.max()}  not converged "
-          f"{len(rep.fallbacks)}/{rep.solve_times.size}  slack {len(rep.slack)}  "
-          f"run {cpu:.2f} CPU-s")
+          f"{lqr.max_cross_track_error * 1e3:9.2f} mm  ratio {ratio:6.2f}{verdict}\n"
+          f"{'':34s} solve wall median {rep.median * 1e3:.3f} p99 {rep.p99 * 1e3:.3f} max "
+          f"{rep.max * 1e3:.3f} ms; CPU median {c['median'] * 1e3:.3f} p99 "
+          f"{c['p99'] * 1e3:.3f} max {c['max'] * 1e3:.3f} ms; iter median "
+          f"{np.median(rep.iterations):.0f} max {rep.iterations.max()}; completed "
+          f"{len(rep.completed)}, not converged {len(rep.fallbacks)}/{rep.solve_times.size}; "
+          f"slack {len(rep.slack)}; run {cpu:.2f} CPU-s")
 
 
 def main(argv=None):
@@ -63,7 +71,8 @@ def main(argv=None):
                               plant=plant)
             cpu = time.process_time() - t0
             lqr = follow_road(CAR, road, v, law="inverse", feedback="lqr", plant=plant)
-            _row(f"{road.name} {v:g} m/s {tag}", mpc, lqr, cpu)
+            _row(f"{road.name} {v:g} m/s {tag}", mpc, lqr, cpu,
+                 goal=lambda e: 1.2 * e + 1e-3)
     rate = np.deg2rad(5.0)
     road = roads.Road.from_preset("lane-change")
     t0 = time.process_time()
@@ -72,7 +81,7 @@ def main(argv=None):
     cpu = time.process_time() - t0
     lqr = follow_road(CAR, road, 15.0, law="inverse", feedback="lqr", delta_rate_max=rate,
                       check=False)
-    _row("lane-change 15 m/s, 5 deg/s", mpc, lqr, cpu)
+    _row("lane-change 15 m/s, 5 deg/s", mpc, lqr, cpu, goal=lambda e: 0.5 * e)
     print(f"  largest steer rate / limit: MPC {mpc.max_delta_rate / rate:.12f}, LQR "
           f"{lqr.max_delta_rate / rate:.12f} (its actuator: {lqr.actuator_limits}); "
           f"not converged at t = {[round(t, 2) for t, _ in mpc.mpc.fallbacks]}")

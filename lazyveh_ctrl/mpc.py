@@ -34,8 +34,13 @@ dynamics, :math:`|\delta_{cmd}| \le \delta_{max}`, :math:`|\dot\delta_{cmd}|
 :math:`|a_y| \le a_{y,max} + s^{a_y}` (soft; :math:`a_y = \dot v_y + v_x r`
 of eq. (1.14), linear in the state). OSQP solves it; the problem is set up
 once and each step only ``update(l=..., u=...)`` and a warm start from the
-shifted previous solution. A step OSQP does not solve falls back to the
-shifted previous plan, and the :class:`MPCReport` counts it.
+shifted previous solution (primal and dual). Where a bound is active nearly
+all along the horizon (the rate-limited lane change) ADMM converges slowly:
+OSQP's iterate at ``max_iter`` is then finished by an active-set step on the
+KKT system (:meth:`MPCController.complete`), accepted only where the KKT
+conditions certify it as the QP's optimum (before: 17 of 173 steps of that
+lane change fell back). A step neither solves falls back to the shifted
+previous plan, and the :class:`MPCReport` counts both.
 
 Offset-free (:attr:`MPCOptions.disturbance_time`): a plant that is not the
 model (a worn car, C1 x 1.2, C2 x 0.8) needs a steer the model does not
@@ -65,6 +70,7 @@ import dataclasses
 import math
 import time
 from collections.abc import Mapping
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -78,7 +84,7 @@ from .errors import OptionError, check_positive
 from .vehicle import Vehicle
 
 __all__ = ["DISTURBANCE_TIME", "MAX_HORIZON", "MPCController", "MPCOptions", "MPCReport",
-           "PredictionModel", "WEIGHT_KEYS", "follow_mpc", "prediction_model"]
+           "PredictionModel", "StepInfo", "WEIGHT_KEYS", "follow_mpc", "prediction_model"]
 
 #: Largest horizon [steps] :class:`MPCOptions` accepts (the QP grows linearly in it).
 MAX_HORIZON = 500
@@ -93,6 +99,11 @@ DELTA_RATE_BOUND = 1.0
 #: Default time constant of the offset-free disturbance estimate [s]
 #: (:attr:`MPCOptions.disturbance_time`).
 DISTURBANCE_TIME = 0.2
+#: Tolerance of the KKT conditions that certify :meth:`MPCController.complete`'s solution
+#: (primal feasibility relative to the bound's size, multiplier signs, stationarity).
+KKT_TOL = 1e-7
+#: Active-set rounds of :meth:`MPCController.complete`.
+COMPLETION_ROUNDS = 10
 #: Slack below which a soft constraint counts as held [m or m/s^2].
 SLACK_TOL = 1e-6
 
@@ -158,7 +169,7 @@ class MPCOptions:
     a_y_max: float | None = None
     slack_weight: float = 1e4
     eps: float = 1e-5
-    max_iter: int = 4000
+    max_iter: int = 1000
     polish: bool = True
     disturbance_time: float | None = DISTURBANCE_TIME
 
@@ -343,12 +354,21 @@ class MPCReport:
         ``(t [s], constraint, largest slack)`` of each step whose plan
         slackened a soft bound (``'lane'`` [m], ``'a_y'`` [m/s^2]) by more than
         :data:`SLACK_TOL`.
+    cpu_times : ndarray or None
+        The process's CPU time of the same [s] (on a shared machine the wall
+        time includes waiting for a core).
+    completed : list of float
+        Times [s] of the steps OSQP left unconverged at ``max_iter`` whose
+        iterate :meth:`MPCController.complete` finished (the KKT conditions
+        hold): solved, not fallbacks.
     """
 
     solve_times: np.ndarray
     iterations: np.ndarray
     fallbacks: list
     slack: list
+    completed: list = dataclasses.field(default_factory=list)
+    cpu_times: np.ndarray | None = None
 
     @property
     def median(self) -> float:
@@ -365,30 +385,67 @@ class MPCReport:
         """Largest solve time [s]."""
         return float(np.max(self.solve_times))
 
+    def cpu(self) -> dict:
+        """Median, p99 and max of :attr:`cpu_times` [s] (empty without them)."""
+        if self.cpu_times is None or not self.cpu_times.size:
+            return {}
+        c = self.cpu_times
+        return {"median": float(np.median(c)), "p99": float(np.percentile(c, 99)),
+                "max": float(c.max())}
+
     #: Units of :meth:`to_dict`.
     UNITS = {"steps": "MPC steps", "solve_time": "s (wall: update, warm start, solve)",
+             "solve_cpu": "s (the process's CPU time of the same)",
              "iterations": "OSQP iterations", "fallbacks": "[t s, OSQP status]",
-             "slack": "[t s, constraint, largest slack m or m/s^2]"}
+             "slack": "[t s, constraint, largest slack m or m/s^2]",
+             "completed": "t s (OSQP's iterate finished by the KKT active set)"}
 
     def to_dict(self) -> dict:
         """Plain numbers: steps, solve-time median/p99/max, iterations, fallbacks, slack."""
         return {"steps": int(self.solve_times.size),
                 "solve_time": {"median": self.median, "p99": self.p99, "max": self.max},
+                "solve_cpu": self.cpu(),
                 "iterations": {"median": float(np.median(self.iterations)),
                                "max": int(self.iterations.max())},
                 "fallbacks": [list(f) for f in self.fallbacks],
-                "slack": [list(x) for x in self.slack]}
+                "slack": [list(x) for x in self.slack],
+                "completed": list(self.completed)}
 
     def summary(self) -> str:
         """One line: solve times, iterations, fallbacks and slack."""
         return (f"{self.solve_times.size} MPC steps: solve median {self.median * 1e3:.3g} ms, "
-                f"p99 {self.p99 * 1e3:.3g} ms, max {self.max * 1e3:.3g} ms; iterations "
+                f"p99 {self.p99 * 1e3:.3g} ms, max {self.max * 1e3:.3g} ms{self._cpu_text()}; "
+                "iterations "
                 f"median {np.median(self.iterations):.0f}, max {int(self.iterations.max())}; "
+                f"{len(self.completed)} finished by the KKT active set, "
                 f"{len(self.fallbacks)} not converged (shifted previous plan applied); "
                 f"{len(self.slack)} with slack")
 
+    def _cpu_text(self) -> str:
+        c = self.cpu()
+        return (f" (CPU median {c['median'] * 1e3:.3g} ms, p99 {c['p99'] * 1e3:.3g} ms)"
+                if c else "")
+
     def __repr__(self) -> str:
         return f"MPCReport({self.summary()})"
+
+
+class StepInfo(NamedTuple):
+    """What one :meth:`MPCController.step` did."""
+
+    #: Wall time of the update, warm start, solve (and completion) [s].
+    seconds: float
+    #: The process's CPU time of the same [s].
+    cpu_seconds: float
+    #: OSQP's iterations.
+    iterations: int
+    #: None when solved; else OSQP's status (and why the completion failed).
+    status: str | None
+    #: Largest lane slack [m] and a_y slack [m/s^2] of the plan applied.
+    lane_slack: float
+    a_y_slack: float
+    #: Whether :meth:`MPCController.complete` finished OSQP's iterate.
+    completed: bool
 
 
 class MPCController:
@@ -505,10 +562,10 @@ class MPCController:
         w0 : float
             The first rate deviation [rad/s] (the plan's, or the shifted previous
             plan's when OSQP does not solve).
-        info : tuple
-            ``(seconds, iterations, status or None, largest lane slack, largest a_y slack)``.
+        info : StepInfo
+            Times, iterations, status, slack used, whether :meth:`complete` finished it.
         """
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         self.l, self.u = self._bounds(np.asarray(x0, dtype=float), cmd_ref, rate_ref, a_y_ref,
                                       d)
         if d is None:
@@ -520,22 +577,131 @@ class MPCController:
             q[self.i_w - self.nx:self.i_w] = -(self.p_terminal @ x_s)
             self.solver.update(q=q, l=self.l, u=self.u)
         if self.plan is not None:
-            self.solver.warm_start(x=self._shifted(self.plan))
+            self.solver.warm_start(x=self._shifted(self.plan), y=self._shifted_duals(self.duals))
         res = self.solver.solve(raise_error=False)
-        elapsed = time.perf_counter() - t0
         ok = res.info.status_val == self.solved and np.all(np.isfinite(res.x))
+        completed = False
+        self.why = None
         if ok:
             self.plan, self.duals = np.array(res.x), np.array(res.y)
+        elif np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.y)):
+            done = self.complete(res.x, res.y)
+            if done is not None:
+                ok = completed = True
+                self.plan, self.duals = done
+        elapsed, cpu = time.perf_counter() - t0, time.process_time() - c0
+        if ok:
             z = self.plan
             status = None
         else:
-            status = res.info.status
+            status = res.info.status if self.why is None else f"{res.info.status}; {self.why}"
             z = self.plan = (self._shifted(self.plan) if self.plan is not None
                              else np.zeros(self.i_sa + self.n))
         n = self.n
-        return (float(z[self.i_w]),
-                (elapsed, int(res.info.iter), status,
-                 float(z[self.i_sl:self.i_sl + n].max()), float(z[self.i_sa:].max())))
+        return float(z[self.i_w]), StepInfo(
+            elapsed, cpu, int(res.info.iter), status, float(z[self.i_sl:self.i_sl + n].max()),
+            float(z[self.i_sa:].max()), completed)
+
+    def complete(self, z, y, *, max_changes: int = COMPLETION_ROUNDS):
+        r"""The QP's solution from an unconverged OSQP iterate, certified by the KKT conditions.
+
+        A primal-dual active-set step, OSQP's own polish carried on: the rows
+        the iterate has at a bound or with a multiplier (``|y| > 1e-9``) are
+        taken as active, the equality-constrained QP on them is solved (its
+        KKT system, regularised by :math:`10^{-9}` and refined), and rows that
+        the solution violates are added and rows with a multiplier of the
+        wrong sign dropped, at most ``max_changes`` times. A solution is
+        returned only when it satisfies the KKT conditions of the convex QP:
+        stationarity (by the solve), primal feasibility and the multipliers'
+        signs to :data:`KKT_TOL` (relative to the bound's size), so it is the
+        QP's optimum.
+
+        Parameters
+        ----------
+        z, y : ndarray
+            OSQP's primal and dual iterate.
+        max_changes : int
+            Active-set rounds.
+
+        Returns
+        -------
+        tuple of ndarray or None
+            ``(z, y)`` (OSQP's sign convention: y > 0 at an upper bound), or None.
+        """
+        import scipy.sparse.linalg as spl
+
+        lo, hi = self.l, self.u
+        p, a = self._kkt_parts()
+        eq = lo == hi
+        ax = a @ z
+        up = ~eq & ((y > 1e-9) | (ax >= hi - 1e-9))
+        down = ~eq & ~up & ((y < -1e-9) | (ax <= lo + 1e-9))
+        nz, reg = p.shape[0], 1e-9
+        for _ in range(max_changes):
+            act = eq | up | down
+            a_act = a[act]
+            b = np.where(up, hi, lo)[act]
+            kkt = sp.bmat([[p, a_act.T], [a_act, None]], format="csc")
+            rhs = np.concatenate([-self.q, b])
+            # Ruiz-equilibrated (the weights span 1 to 1e5: unscaled, the regularisation
+            # flips a multiplier's sign), regularised, refined to the unregularised system
+            scale = np.ones(kkt.shape[0])
+            eqd = kkt
+            for _ in range(5):
+                r = np.sqrt(abs(eqd).max(axis=1).toarray().ravel())
+                r[r == 0] = 1.0
+                eqd = (sp.diags(1.0 / r) @ eqd @ sp.diags(1.0 / r)).tocsc()
+                scale /= r
+            shift = sp.diags(np.concatenate([np.full(nz, reg), np.full(b.size, -reg)]))
+            try:
+                lu = spl.splu((eqd + shift).tocsc())
+            except RuntimeError:  # singular even regularised
+                self.why = "singular KKT system"
+                return None
+            sol = scale * lu.solve(scale * rhs)
+            for _ in range(3):
+                sol = sol + scale * lu.solve(scale * (rhs - kkt @ sol))
+            if not np.all(np.isfinite(sol)):
+                self.why = "KKT solve not finite"
+                return None
+            z_new = sol[:nz]
+            lam = np.zeros(a.shape[0])
+            lam[act] = sol[nz:]
+            ax = a @ z_new
+            tol_hi = KKT_TOL * np.maximum(1.0, np.abs(np.where(np.isfinite(hi), hi, 0.0)))
+            tol_lo = KKT_TOL * np.maximum(1.0, np.abs(np.where(np.isfinite(lo), lo, 0.0)))
+            over, under = ~act & (ax > hi + tol_hi), ~act & (ax < lo - tol_lo)
+            tol_dual = KKT_TOL * max(1.0, np.abs(lam).max())
+            wrong_up, wrong_down = up & (lam < -tol_dual), down & (lam > tol_dual)
+            if not (over.any() or under.any() or wrong_up.any() or wrong_down.any()):
+                stationary = p @ z_new + self.q + a.T @ lam
+                if np.abs(stationary).max() > KKT_TOL * max(1.0, np.abs(self.q).max(),
+                                                            np.abs(p @ z_new).max()):
+                    self.why = (f"not stationary ({np.abs(stationary).max():.1e}: the active "
+                                "rows are dependent)")
+                    return None
+                return z_new, lam
+            up = (up & ~wrong_up) | over
+            down = (down & ~wrong_down) | under
+        self.why = f"active set not settled in {max_changes} rounds"
+        return None
+
+    def _kkt_parts(self):
+        """P (full, symmetric) and A (CSR) for :meth:`complete`, built once."""
+        if getattr(self, "_kkt", None) is None:
+            p = self.solver_p
+            self._kkt = ((p + sp.triu(p, 1).T).tocsc(), self.A.tocsr())
+        return self._kkt
+
+    def _shifted_duals(self, y):
+        """The multipliers one step on, block by block (the last stage's repeated)."""
+        n, nx = self.n, self.nx
+        out = np.empty_like(y)
+        nd = (n + 1) * nx
+        out[:nd - nx], out[nd - nx:nd] = y[nx:nd], y[nd - nx:nd]
+        for i0 in range(nd, y.size, n):
+            out[i0:i0 + n - 1], out[i0 + n - 1] = y[i0 + 1:i0 + n], y[i0 + n - 1]
+        return out
 
     def _shifted(self, z):
         """The plan one step on: every block shifted, the last stage extrapolated."""
@@ -650,7 +816,7 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
     cmd = np.empty(n_t)
     rates = np.zeros(n_t)
     cmd[0] = cmd_ref[0]
-    times, iters, fallbacks, slack = [], [], [], []
+    times, cpu_times, iters, fallbacks, slack, completed = [], [], [], [], [], []
     dist = None if mpc.disturbance_time is None else np.zeros(4)
     lam = 0.0 if dist is None else -math.expm1(-dt / mpc.disturbance_time)
     x_prev, w_prev = None, 0.0
@@ -681,14 +847,16 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
         if dist is not None and x_prev is not None:  # the model's one-step error, filtered
             miss = x - model.A @ x_prev - model.B[:, 0] * w_prev
             dist += lam * (miss[:4] - dist)
-        w_dev, (sec, it, status, sl, sa) = ctrl.step(x, cmd_ref[k:k + n + 1],
-                                                     rate_ref[k:k + n + 1],
-                                                     a_y_ref[k:k + n + 1], dist)
-        times.append(sec)
-        iters.append(it)
-        if status is not None:
-            fallbacks.append((float(t[k]), status))
-        for kind, val in (("lane", sl), ("a_y", sa)):
+        w_dev, info = ctrl.step(x, cmd_ref[k:k + n + 1], rate_ref[k:k + n + 1],
+                                a_y_ref[k:k + n + 1], dist)
+        times.append(info.seconds)
+        cpu_times.append(info.cpu_seconds)
+        iters.append(info.iterations)
+        if info.status is not None:
+            fallbacks.append((float(t[k]), info.status))
+        if info.completed:
+            completed.append(float(t[k]))
+        for kind, val in (("lane", info.lane_slack), ("a_y", info.a_y_slack)):
             if val > SLACK_TOL:
                 slack.append((float(t[k]), kind, val))
         # the hard rate bound exactly (OSQP holds it to its tolerance, about eps),
@@ -713,7 +881,8 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
     result = measure(grid, [plant], False, np.array([plant.params]), states[None],
                      wheel[None], steer_cmd=cmd[None])
     report = MPCReport(solve_times=np.array(times), iterations=np.array(iters),
-                       fallbacks=fallbacks, slack=slack)
+                       fallbacks=fallbacks, slack=slack, completed=completed,
+                       cpu_times=np.array(cpu_times))
     return dataclasses.replace(result, mpc=report)
 
 

@@ -35,7 +35,7 @@ def test_unconstrained_first_move_is_the_discrete_lqr(act):
     x0 = rng.normal(size=model.A.shape[0]) * 0.01
     zeros = np.zeros(21)
     w0, info = ctrl.step(x0, zeros, zeros, zeros)
-    assert info[2] is None
+    assert info.status is None
     assert w0 == pytest.approx(float(-(k @ x0)[0]), abs=1e-6)
 
 
@@ -45,7 +45,7 @@ def test_osqp_solution_is_the_dense_solvers_on_a_qp_with_a_binding_rate():
     x0[0], x0[2] = 0.3, -0.02
     refs = np.zeros(9)
     w0, info = ctrl.step(x0, refs, refs, refs)
-    assert info[2] is None and abs(w0) == pytest.approx(0.05, abs=1e-8)  # the rate binds
+    assert info.status is None and abs(w0) == pytest.approx(0.05, abs=1e-8)  # the rate binds
     # the same QP by a dense KKT solve on the rows OSQP found active (its duals y != 0);
     # the dense solution is the QP's optimum if it is feasible and its multipliers have
     # the right signs (a convex QP: KKT conditions suffice), checked below
@@ -69,6 +69,27 @@ def test_osqp_solution_is_the_dense_solvers_on_a_qp_with_a_binding_rate():
     np.testing.assert_allclose(ctrl.plan, z, atol=1e-6)
 
 
+def test_the_completion_of_an_unconverged_osqp_iterate_is_the_qps_solution():
+    # the binding-rate QP above, OSQP stopped after 25 iterations: its iterate is not the
+    # solution; the active-set completion from it equals OSQP run to 1e-10 (whose
+    # solution the dense KKT solve above certifies)
+    model, exact = _controller(Actuator(tau_s=0.1), 8, delta_rate_max=0.05, a_y_max=3.0)
+    opts = MPCOptions(horizon=8, dt=0.05, lane_half_width=100.0, eps=1e-10, max_iter=25)
+    short = MPCController(model, opts, np.inf, 0.05, 3.0)
+    x0 = np.zeros(model.A.shape[0])
+    x0[0], x0[2] = 0.3, -0.02
+    refs = np.zeros(9)
+    _, info = exact.step(x0, refs, refs, refs)
+    assert info.status is None and not info.completed
+    _, info = short.step(x0, refs, refs, refs)
+    assert info.iterations == 25 and info.completed and info.status is None
+    np.testing.assert_allclose(short.plan, exact.plan, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(short.duals, exact.duals, rtol=1e-6, atol=1e-6)
+    # an iterate that is far off: no certificate, so None (the caller falls back)
+    assert short.complete(np.zeros_like(short.plan) + 1e3, np.zeros_like(short.duals),
+                          max_changes=1) is None
+
+
 def test_a_binding_rate_limit_holds_in_the_simulated_steer_and_the_car_stays_close():
     rate = np.deg2rad(5.0)
     res = follow_road(CAR, HALF_LANE_CHANGE, 15.0, law="inverse", feedback="mpc",
@@ -79,6 +100,10 @@ def test_a_binding_rate_limit_holds_in_the_simulated_steer_and_the_car_stays_clo
     rep = res.mpc
     assert rep.solve_times.size == res.time.size - 1 and rep.iterations.min() >= 1
     assert rep.median <= rep.p99 <= rep.max
+    assert rep.cpu_times.size == rep.solve_times.size
+    # OSQP stops at max_iter on 11 of the 33 steps (a rate bound active nearly all along
+    # the horizon); the active-set completion finishes each of them, so none falls back
+    assert len(rep.completed) >= 5 and not rep.fallbacks
     # the same road through the same limited actuator with inverse + LQR
     lqr = follow_road(CAR, HALF_LANE_CHANGE, 15.0, law="inverse", feedback="lqr",
                       delta_rate_max=rate, check=False)
