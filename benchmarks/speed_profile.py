@@ -56,16 +56,25 @@ def _timed_sweep(car, args, study="follow", **kw):
     return res, time.perf_counter() - t0
 
 
-def issue19_varying_batch(quick=False):
+def issue19_varying_batch(quick=False, kernel=None):
     """Issue 19's row (lpv): ``simulate``'s kernel on 10,000 cars (seeded +-20 % spread) on
     the chapter speed ramp, all five states, against the same cars at a constant speed
     (the ramp's mean speed) on the same time grid; CPU time of both threads, best of two
-    (wall time beside it), and what the ramp's time is made of."""
+    (wall time beside it), the ramp on both kernels (the row's value is ``kernel``'s; the
+    constant speed has one path, the blocked scan, on both), their agreement, and what
+    the numpy ramp's time is made of. ``kernel`` None: numba where it is installed."""
     import sys
     import time
     from pathlib import Path
 
-    from lazyveh_ctrl.core import integrate
+    from lazyveh_ctrl.core import accel, integrate
+    from lazyveh_ctrl.errors import KernelUnavailableError
+
+    if kernel is None:
+        try:
+            kernel = accel.check_kernel("numba")
+        except KernelUnavailableError:
+            kernel = "numpy"
 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from issue19_table import at_most, best
@@ -79,14 +88,22 @@ def issue19_varying_batch(quick=False):
     v, d = m.inputs(t)
     x0 = np.zeros((n, 5))
     v_mean = np.full(t.size, float(np.trapezoid(v, t) / (t[-1] - t[0])))
-    for speed in (v, v_mean):  # warm the caches
-        integrate.simulate_path(params[:64], t, speed, d, x0[:64])
-    times = {}
-    for name, speed in (("ramp", v), ("constant", v_mean)):
+    kernels = ("numpy", "numba") if kernel == "numba" else ("numpy",)
+    runs = [("ramp", v, k) for k in kernels] + [("constant", v_mean, "numpy")]
+    for _, speed, k in runs:  # warm the caches (and compile, or load numba's cache)
+        integrate.simulate_path(params[:64], t, speed, d, x0[:64], kernel=k)
+    times, results = {}, {}
+    for name, speed, k in runs:
         for clock in (time.process_time, time.perf_counter):
-            times[name, clock] = best(lambda speed=speed: integrate.simulate_path(
-                params, t, speed, d, x0), 2, clock)[0]
-    # what the ramp's CPU goes to: its step maps and the X, Y quadrature, one run
+            times[name, k, clock], results[name, k] = best(
+                lambda speed=speed, k=k: integrate.simulate_path(params, t, speed, d, x0,
+                                                                 kernel=k), 2, clock)
+    agree = ""
+    if kernel == "numba":
+        a, b = results["ramp", "numpy"], results["ramp", "numba"]
+        rel = np.max(np.abs(a - b), axis=(0, 2)) / np.max(np.abs(a), axis=(0, 2))
+        agree = f"; numba against numpy: {float(rel.max()):.1e} relative (worst state)"
+    # what the numpy ramp's CPU goes to: its step maps and the X, Y quadrature, one run
     spent = {"step maps": 0.0, "X, Y": 0.0}
     saved = integrate._lpv_table, integrate._positions_lpv6
 
@@ -112,20 +129,24 @@ def issue19_varying_batch(quick=False):
            "the stiffness rule" if steps.max() > 1 else "the samples: no substeps")
     rest = total - sum(spent.values())
     made = ", ".join(f"{k} {s / total:.0%}" for k, s in spent.items())
+    cpu, wall = time.process_time, time.perf_counter
+    peer = times["constant", "numpy", cpu]
+    numpy_ramp = times["ramp", "numpy", cpu]
     return at_most("simulate batch, varying v_x (chapter speed ramp), all states",
-                   f"{n:,} cars, {t.size} samples (kernel, {integrate._CPUS} threads), CPU-s; "
-                   f"wall {times['ramp', time.perf_counter]:.2f} s vs "
-                   f"{times['constant', time.perf_counter]:.2f} s; internal grid "
-                   f"{grid['ramp']} points on the ramp ({sub}), "
+                   f"{n:,} cars, {t.size} samples ({integrate._CPUS} threads), CPU-s; "
+                   f"ramp on {kernel} {times['ramp', kernel, cpu]:.2f} s (wall "
+                   f"{times['ramp', kernel, wall]:.2f} s), on numpy {numpy_ramp:.2f} s = "
+                   f"{numpy_ramp / peer:.1f}x (wall {times['ramp', 'numpy', wall]:.2f} s); "
+                   f"constant wall {times['constant', 'numpy', wall]:.2f} s{agree}; "
+                   f"internal grid {grid['ramp']} points on the ramp ({sub}), "
                    f"{grid['constant']} at {v_mean[0]:.2f} m/s",
-                   times["ramp", time.process_time], "the constant-speed batch",
-                   times["constant", time.process_time], 2,
-                   f"one exact step map per car and distinct step (sixth-order Magnus, "
-                   f"componentwise, ~0.2 us each), the loop over {grid['ramp'] - 1} steps "
-                   "and the order-6 quadrature of X, Y; "
-                   f"of the ramp's CPU: {made}, the loop and the rest {rest / total:.0%}; "
+                   times["ramp", kernel, cpu], "the constant-speed batch (blocked scan)", peer,
+                   2, f"numpy: one exact step map per car and distinct step (sixth-order "
+                   f"Magnus, componentwise, ~0.2 us each), the loop over {grid['ramp'] - 1} "
+                   f"steps and the order-6 quadrature of X, Y, each a pass over memory; of "
+                   f"the numpy ramp's CPU: {made}, the loop and the rest {rest / total:.0%}; "
                    "the constant batch is one blocked scan (matrix products)",
-                   unit_ms=False)
+                   unit_ms=False, kernel=accel.kernel_label(kernel))
 
 
 def main():

@@ -460,3 +460,59 @@ def test_banded_recursion_of_exactly_eight_traces_on_a_long_grid_is_each_alone()
                                     delta[:, None], h, alone)
         for got, ref in zip(dest, alone, strict=True):
             np.testing.assert_array_equal(got[i], ref[0])
+
+
+# -- issue 19 row 6: the varying-speed path on the compiled kernel (kernel="numba") -----------
+
+def test_numba_kernel_agrees_with_numpy_and_gives_each_car_as_alone():
+    """kernel='numba' (core/integrate_numba.py) against the numpy kernel, the reference, to
+    1e-12 of each state's scale: shared and per-car speed rows, a varying steer, a grid of
+    odd steps with substeps; each car bit for bit in a part of the batch and alone; a car with
+    a step too stiff for the Taylor series is the numpy kernel's car alone, bit for bit; a
+    constant speed is the numpy kernel's run (one path); a bad kernel is refused."""
+    from lazyveh_ctrl.core import integrate
+    from lazyveh_ctrl.errors import OptionError
+
+    rng = np.random.default_rng(1904)
+    n = 10
+    params = CHAPTER * rng.uniform(0.8, 1.2, (n, 6))
+    t, v_x, delta = speed_ramp(0.02)
+    t, v_x = t[200:501] - 4.0, v_x[200:501]  # 1 s at 10 m/s, the ramp to 25, 3 s held
+    delta = delta[200:501] * np.linspace(0.2, 1.8, t.size)
+    x0 = rng.normal(0.0, 0.05, (n, 5))
+    rows = v_x * rng.uniform(0.9, 1.2, (n, 1))
+
+    def close(got, ref):
+        np.testing.assert_array_less(np.abs(got - ref).max(axis=(0, 2)),
+                                     1e-12 * np.abs(ref).max(axis=(0, 2)))
+        assert not np.array_equal(got, ref)  # two kernels
+
+    for speed in (v_x, rows):
+        ref = simulate_path(params, t, speed, delta, x0, substeps=2)
+        got = simulate_path(params, t, speed, delta, x0, substeps=2, kernel="numba")
+        close(got, ref)
+        part = simulate_path(params[3:9], t, speed if speed.ndim == 1 else speed[3:9], delta,
+                             x0[3:9], substeps=2, kernel="numba")
+        np.testing.assert_array_equal(part, got[3:9])
+    alone = simulate_path(params[5], t, v_x, delta, x0[5], substeps=2, kernel="numba")
+    shared = simulate_path(params, t, v_x, delta, x0, substeps=2, kernel="numba")
+    np.testing.assert_array_equal(alone[0], shared[5])
+    odd = np.sort(np.r_[t[::5], rng.uniform(0.0, 6.0, 30)])
+    v_o, d_o = np.interp(odd, t, v_x), np.interp(odd, t, delta)
+    close(simulate_path(params, odd, v_o, d_o, x0, kernel="numba"),
+          simulate_path(params, odd, v_o, d_o, x0))
+    # a car 20x stiffer: its steps of 0.02 s are past the Taylor series' norm bound
+    stiff = params.copy()
+    stiff[4, [0, 3]] *= 0.05
+    got = simulate_path(stiff, t, v_x, delta, x0, substeps=1, kernel="numba")
+    for i in (4, 6):
+        np.testing.assert_array_equal(
+            got[i], simulate_path(stiff[i], t, v_x, delta, x0[i], substeps=1)[0] if i == 4 else
+            simulate_path(stiff[i], t, v_x, delta, x0[i], substeps=1, kernel="numba")[0])
+    assert np.abs(got[4, 1]).max() > 0.0
+    held = np.full(t.size, 20.0)
+    np.testing.assert_array_equal(simulate_path(params, t, held, delta, x0, kernel="numba"),
+                                  simulate_path(params, t, held, delta, x0))
+    with pytest.raises(OptionError, match="^kernel must be one of 'numpy', 'numba'; got 'cuda'"):
+        simulate_path(params, t, v_x, delta, x0, kernel="cuda")
+    assert integrate.MAX_STIFF_STEP_LPV == 2 * integrate.MAX_STIFF_STEP

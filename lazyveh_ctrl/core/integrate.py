@@ -74,6 +74,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from scipy.linalg import expm, lapack
 
+from lazyveh_ctrl.core.accel import check_kernel
 from lazyveh_ctrl.core.conventions import PARAM_NAMES
 from lazyveh_ctrl.core.model import base_coefficients, speed_coefficients, state_matrices
 from lazyveh_ctrl.errors import (
@@ -1626,7 +1627,43 @@ def _simulate_steps(p, vx, de, x0, tf, keep, out, positions=None):
     _release(workspaces)
 
 
-def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarray:
+def _simulate_numba(p, vx, de, x0, tf, keep, out):
+    """A varying speed on the compiled kernel (:mod:`~lazyveh_ctrl.core.integrate_numba`).
+
+    The maps of a shared speed history are made per distinct step (as
+    :func:`_step_table`), per car; cars in chunks on all cores (the kernel releases the
+    GIL). A car with a step too stiff for the kernel's Taylor series runs alone on the
+    numpy kernel (:func:`_simulate_lpv_one`, scipy's ``expm``), in a batch as alone.
+    """
+    from lazyveh_ctrl.core import integrate_numba
+
+    nb, h = out.shape[0], np.diff(tf)
+    coef = np.ascontiguousarray(np.column_stack(speed_coefficients(p)))
+    if vx.shape[0] == 1:
+        first, key = _unique_rows(np.column_stack([vx[0, :-1], vx[0, 1:],
+                                                   np.round(h / _STEP_QUANTUM)]))
+        key = key.ravel()
+    else:
+        first = key = np.arange(h.size)
+    points = np.arange(tf.size) if isinstance(keep, slice) else np.asarray(keep)
+    x0 = np.ascontiguousarray(x0)
+    vx, de = np.ascontiguousarray(vx), np.ascontiguousarray(de)
+    # a few chunks per core (cars cost alike), each worth a thread
+    chunk = max(1, -(-nb // (4 * _CPUS)), _QUAD_POINTS // tf.size)
+
+    def run(lo):
+        hi = min(nb, lo + chunk)
+        stiff = integrate_numba.varying_batch(coef, vx, de, h, x0, first, key, points,
+                                              _INV_FACT, out, lo, hi)
+        for i in np.flatnonzero(stiff) + lo:
+            _simulate_lpv_one(*(_rows(a, i, i + 1) for a in (p, vx, de, x0)), tf, keep,
+                              out[i:i + 1], _positions_lpv6)
+
+    _parallel(run, nb, chunk)
+
+
+def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None,
+                  kernel: str = "numpy") -> np.ndarray:
     r"""Simulate the path-augmented bicycle model, eq. (1.55).
 
     Parameters
@@ -1648,6 +1685,14 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
         the batch (:data:`MAX_STIFF_STEP_LPV` where the speed varies), so a
         batch may take finer steps than each trace alone; the results then
         differ at the 1e-9 level, not more.
+    kernel : {"numpy", "numba"}
+        ``"numba"`` (the ``[fast]`` extra, :mod:`lazyveh_ctrl.core.accel`) runs a
+        varying speed on the compiled twin
+        (:mod:`~lazyveh_ctrl.core.integrate_numba`: the same maps and quadrature,
+        each car in one loop), which agrees with the numpy kernel (the default and
+        the reference) to about 1e-14 relative and gives each car the same numbers
+        in any batch and alone. A constant speed has no compiled twin: both
+        kernels run it the same way (the blocked scan is matrix products).
 
     Returns
     -------
@@ -1662,6 +1707,9 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
         ``v_x <= 0``.
     VehicleParameterError
         Parameters non-finite or <= 0.
+    OptionError
+        ``kernel`` not one of :data:`~lazyveh_ctrl.core.accel.KERNELS`, or
+        ``"numba"`` without numba (:class:`~lazyveh_ctrl.errors.KernelUnavailableError`).
 
     Notes
     -----
@@ -1689,6 +1737,7 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
     >>> x.shape, np.round(x[0, 2], 9).tolist()
     ((1, 5, 3), [0.0, 20.0, 40.0])
     """
+    check_kernel(kernel)
     p, t, vx, de, x0, nb = _validate(params, timepts, v_x, delta, x0)
     if vx.shape[0] > 1 and np.all(vx == vx[0]):
         vx = vx[:1]  # one speed profile: share the step maps over the batch
@@ -1711,6 +1760,8 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None) -> np.ndarr
                            tf.size, _SCAN_MAX_BLOCK if nb >= _SCAN_FEW else _SCAN_MAX_BLOCK_FEW)
     if tab is not None:
         _simulate_scan(tab, p, vx, de, x0, h, keep, out)
+    elif varying and kernel == "numba":
+        _simulate_numba(p, vx, de, x0, tf, keep, out)
     elif nb <= _ONE_BY_ONE:
         for i in range(nb):  # each trace as alone, bit for bit
             _simulate_lpv_one(*(_rows(a, i, i + 1) for a in (p, vx, de, x0)), tf, keep,
