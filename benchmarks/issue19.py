@@ -1,6 +1,6 @@
 """Issue 19's table in one run: every row, its measured value, its peer and the ratio.
 
-Run: python benchmarks/issue19.py [--quick] [--rows KEY,KEY] [--json FILE]
+Run: python benchmarks/issue19.py [--quick] [--rows KEY,KEY] [--kernel numpy|numba] [--json FILE]
 
 The rows, in the issue's order (``ROWS``: key, owning module, owner). Each is
 measured by ``issue19_<key>(quick=False) -> issue19_table.Row`` in the owning
@@ -9,7 +9,10 @@ named in ``ROWS``: nothing here changes. ``--quick`` runs each row on a smaller
 case, which the row's case column names (a smoke run, not the goal). The load
 average is printed before and after: ratios are measured within one run, on a
 machine that may be shared. Every row runs with one BLAS thread per process unless
-``OPENBLAS_NUM_THREADS`` says otherwise.
+``OPENBLAS_NUM_THREADS`` says otherwise. ``--kernel numba`` runs the rows whose function
+takes ``kernel=`` on the compiled kernel (the ``[fast]`` extra,
+``lazyveh_ctrl.core.accel``); every row prints the kernel it ran (default numpy, the
+library's default).
 """
 
 import os
@@ -22,6 +25,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import importlib  # noqa: E402
+import inspect  # noqa: E402
 import math  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
@@ -40,10 +44,12 @@ ROWS = [
     ("monte_carlo", "monte_carlo", "ovh"),
 ]
 
-def _row(key, module, quick):
+def _row(key, module, quick, kernel):
     fn = getattr(importlib.import_module(module), f"issue19_{key}", None)
     if fn is None:
         raise SystemExit(f"no measurement for row {key!r} (define issue19_{key} in {module}.py)")
+    if "kernel" in inspect.signature(fn).parameters:
+        return fn(quick=quick, kernel=kernel)
     return fn(quick=quick)
 
 
@@ -52,6 +58,8 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="smaller cases (a smoke run)")
     ap.add_argument("--rows", default="", help="comma-separated keys (default all)")
     ap.add_argument("--json", default="", help="also write the rows to this JSON file")
+    ap.add_argument("--kernel", choices=("numpy", "numba"), default="numpy",
+                    help="the kernel of the rows that take one (numba: the [fast] extra)")
     args = ap.parse_args(argv)
     keys = [k for k in args.rows.split(",") if k] or [k for k, _, _ in ROWS]
     unknown = set(keys) - {k for k, _, _ in ROWS}
@@ -60,13 +68,14 @@ def main(argv=None):
     load0 = os.getloadavg()[0]
     threads = os.environ.get("OPENBLAS_NUM_THREADS", "unset")
     print(f"issue 19, every row in one run{' (quick: smaller cases)' if args.quick else ''}; "
-          f"{os.cpu_count()} cores, load average {load0:.2f}, OPENBLAS_NUM_THREADS {threads}")
+          f"{os.cpu_count()} cores, load average {load0:.2f}, OPENBLAS_NUM_THREADS {threads}; "
+          f"--kernel {args.kernel}")
     rows = []
     for i, (key, module, owner) in enumerate(ROWS, 1):
         if key not in keys:
             continue
         t0 = time.perf_counter()
-        row = _row(key, module, args.quick)
+        row = _row(key, module, args.quick, args.kernel)
         rows.append((i, owner, row, time.perf_counter() - t0))
         print(f"  row {i} ({key}) measured in {rows[-1][-1]:.0f} s", flush=True)
     width = max(len(r.path) for _, _, r, _ in rows)

@@ -46,6 +46,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from lazyveh_ctrl import Vehicle, follow_road, roads, steering, sweep  # noqa: E402
+from lazyveh_ctrl.core.accel import KERNELS, kernel_label  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from issue19_table import Row  # noqa: E402
@@ -99,12 +100,19 @@ class CPUTimingExecutor:
         return outer
 
 
-def measure(n=10_000, workers=2, loop=50, seed=2024):
-    """The timed sweep and the loop of follow_road on the same draw, in this process."""
+def measure(n=10_000, workers=2, loop=50, seed=2024, kernel="numpy"):
+    """The timed sweep and the loop of follow_road on the same draw, in this process.
+
+    ``kernel``: the sweep's (``sweep(kernel=)``); a compiled one is compiled (or loaded
+    from numba's cache) by a warm-up sweep of 2 cars here, before the workers fork.
+    """
     car = Vehicle.from_preset("chapter")
     road = roads.chapter_road_2()
-    kw = {"road": road, "v_x": 22.0, "law": "inverse", "feedback": "lqr"}
+    kw = {"road": road, "v_x": 22.0, "law": "inverse", "feedback": "lqr", "kernel": kernel}
     follow_road(car, road, 22.0, law="inverse", feedback="lqr")  # warm the imports
+    t0 = time.process_time()
+    sweep("follow", car, spread=SPREAD, n=2, seed=seed, **kw)  # and the kernel
+    warm = time.process_time() - t0
     # the nominal setup (LQR schedule, feed-forward) is part of the timed sweep
     steering.clear_caches()
 
@@ -135,11 +143,14 @@ def measure(n=10_000, workers=2, loop=50, seed=2024):
     return {"car": car, "road": road, "res": res, "chunk": chunk, "t_sweep": t_sweep,
             "cpu_parent": cpu_parent, "cpu_workers": cpu_workers, "mem_sweep": mem_sweep,
             "load": load, "t_loop": t_loop, "cpu_loop": cpu_loop, "chunk_cpu": chunk_cpu,
-            "blas": os.environ.get("OPENBLAS_NUM_THREADS", "unset")}
+            "blas": os.environ.get("OPENBLAS_NUM_THREADS", "unset"), "warm": warm,
+            "kernel": kernel_label(kernel)}
 
 
 def _bound(r, n):
     """What bounds the wall time: the parent's CPU and the largest chunk's, per car."""
+    if r["kernel"].startswith("numba"):
+        return _bound_compiled(r, n)
     if not r["chunk_cpu"]:
         return f"one process: {r['cpu_parent']:.2f} CPU-s, {1e3 * r['cpu_parent'] / n:.3f} ms/car"
     worst = max(r["chunk_cpu"])
@@ -153,28 +164,38 @@ def _bound(r, n):
             "~0.7 s per chunk for the time loop itself)")
 
 
-def issue19_monte_carlo(quick=False):
+def _bound_compiled(r, n):
+    """What bounds the wall time on the compiled kernel."""
+    worst = max(r["chunk_cpu"]) if r["chunk_cpu"] else r["cpu_parent"]
+    return (f"idle-core wall time ~ the parent's CPU {r['cpu_parent']:.2f} s (the nominal "
+            f"setup, the records) + the largest chunk's {worst:.2f} s; a chunk costs "
+            f"{1e3 * worst / r['chunk']:.3f} CPU-ms per car ({r['kernel']}: the RK4 steps in "
+            "vector lanes, the cross-track error's cos and sin on the clothoids per car)")
+
+
+def issue19_monte_carlo(quick=False, kernel="numpy"):
     """Issue 19's row: the 10,000-car Monte Carlo against a loop of follow_road."""
     n, workers, loop = (1000, 2, 10) if quick else (10_000, 2, 50)
-    r = measure(n, workers, loop)
+    r = measure(n, workers, loop, kernel=kernel)
     ratio = r["t_loop"] * n / r["t_sweep"]
     met = r["t_sweep"] <= 5.0 and ratio >= 150
     return Row("sweep('follow'), Monte Carlo, road 2, 22 m/s, inverse + LQR",
                f"{n:,} cars, {workers} workers, loop of {loop} cars extrapolated; CPU: this "
                f"process {r['cpu_parent']:.2f} s, chunks "
                + ", ".join(f"{c:.2f}" for c in r["chunk_cpu"])
-               + f" s; load {r['load']:.2f} at the start; BLAS threads {r['blas']}",
+               + f" s; load {r['load']:.2f} at the start; BLAS threads {r['blas']}; the kernel "
+               f"warmed in this process first ({r['warm']:.2f} CPU-s), the workers forked",
                f"{r['t_sweep']:.2f} s", f"a loop of follow_road {r['t_loop'] * n:.0f} s (wall; "
                f"{r['cpu_loop'] * n:.0f} CPU-s)", ratio,
-               "<= 5 s and >= 150x faster", met, "" if met else _bound(r, n))
+               "<= 5 s and >= 150x faster", met, "" if met else _bound(r, n), r["kernel"])
 
 
-def issue19_open_loop(quick=False):
+def issue19_open_loop(quick=False, kernel="numpy"):
     """Issue 19's row: sweep('follow') open loop (static law, no feedback) on the kernel
     against the same sweep with inverse + LQR, CPU time, one process."""
     n = 100 if quick else 1000
     car, road = Vehicle.from_preset("chapter"), roads.chapter_road_2()
-    kw = {"spread": SPREAD, "n": n, "seed": 2024, "road": road, "v_x": 22.0}
+    kw = {"spread": SPREAD, "n": n, "seed": 2024, "road": road, "v_x": 22.0, "kernel": kernel}
     cases = ({"law": "inverse", "feedback": "lqr"}, {"law": "static", "backend": "kernel"})
     for case in cases:  # warm each path once
         sweep("follow", car, **dict(kw, n=2), **case)
@@ -184,6 +205,14 @@ def issue19_open_loop(quick=False):
         sweep("follow", car, **kw, **case)
         cpu.append(time.process_time() - t0)
     ratio = cpu[1] / cpu[0]
+    if kernel != "numpy":
+        return Row("sweep('follow'), static law, no feedback (open loop, kernel)",
+                   f"{n} cars, road 2, 22 m/s, one process, CPU-s", f"{cpu[1]:.2f} s",
+                   f"the same sweep with inverse + LQR {cpu[0]:.2f} s", ratio,
+                   "<= 1.5x the peer", ratio <= 1.5, "" if ratio <= 1.5 else
+                   "the cars off the road on a window with a clothoid or a join: their exact "
+                   "projection by numpy (core.geometry.project_frame), a block at a time",
+                   kernel_label(kernel))
     return Row("sweep('follow'), static law, no feedback (open loop, kernel)",
                f"{n} cars, road 2, 22 m/s, one process, CPU-s", f"{cpu[1]:.2f} s",
                f"the same sweep with inverse + LQR {cpu[0]:.2f} s", ratio, "<= 1.5x the peer",
@@ -229,10 +258,13 @@ def main():
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--loop", type=int, default=50)
     ap.add_argument("--open-loop", type=int, default=200)
+    ap.add_argument("--kernel", choices=KERNELS, default="numpy",
+                    help="sweep(kernel=): numpy (the default) or numba (the [fast] extra)")
     args = ap.parse_args()
-    r = measure(args.n, args.workers, args.loop, args.seed)
+    r = measure(args.n, args.workers, args.loop, args.seed, args.kernel)
     car, road, res, t_sweep, t_loop = r["car"], r["road"], r["res"], r["t_sweep"], r["t_loop"]
-    print(f"sweep: {args.n} cars, {args.workers} worker(s), chunk {r['chunk']}: {t_sweep:.2f} s "
+    print(f"sweep: {args.n} cars, {args.workers} worker(s), chunk {r['chunk']}, kernel "
+          f"{r['kernel']} (warmed first, {r['warm']:.2f} CPU-s): {t_sweep:.2f} s "
           f"({1e3 * t_sweep / args.n:.3f} ms/car)")
     per_worker = r["cpu_workers"] / max(args.workers, 1) if args.workers > 1 else 0.0
     print(f"sweep CPU: this process {r['cpu_parent']:.2f} s, workers {r['cpu_workers']:.2f} s "
@@ -255,15 +287,16 @@ def main():
           f"{_peak_mib(resource.RUSAGE_SELF):.0f} MiB at the end; largest worker "
           f"{_peak_mib(resource.RUSAGE_CHILDREN):.0f} MiB")
     if args.open_loop > 0:
-        open_loop_rows(car, road, args.open_loop, args.seed, args.loop)
+        open_loop_rows(car, road, args.open_loop, args.seed, args.loop, args.kernel)
 
 
-def open_loop_rows(car, road, n, seed, loop):
+def open_loop_rows(car, road, n, seed, loop, kernel="numpy"):
     """The open-loop sweep on the kernel against the closed-loop sweep, in one process."""
-    closed = {"law": "inverse", "feedback": "lqr"}
+    closed = {"law": "inverse", "feedback": "lqr", "kernel": kernel}
     rows = [("closed loop, sweep (kernel, metrics only)", closed),
             ("open loop, sweep backend='kernel' (zero gain)", {"law": "static",
-                                                               "backend": "kernel"}),
+                                                               "backend": "kernel",
+                                                               "kernel": kernel}),
             ("open loop, sweep backend='auto' (run_follow)", {"law": "static"})]
     for _, kw in rows:  # warm each path once
         sweep("follow", car, spread=SPREAD, n=2, seed=seed, road=road, v_x=22.0, **kw)
@@ -278,7 +311,8 @@ def open_loop_rows(car, road, n, seed, loop):
         plant = car.replace(**{f: rec[f] for f in SPREAD})
         follow_road(car, road, 22.0, law="static", plant=plant)
     cpu.append((time.process_time() - t0) / loop * n)
-    print(f"open loop against closed loop, {n} cars, serial, CPU-s (kernel: numpy):")
+    print(f"open loop against closed loop, {n} cars, serial, CPU-s (kernel: "
+          f"{kernel_label(kernel)}; run_follow and follow_road: numpy):")
     for (label, _), c in zip(rows + [(f"open loop, loop of follow_road ({loop} cars, "
                                       f"extrapolated)", None)], cpu, strict=True):
         print(f"  {label:55s} {c:8.2f} s  {c / cpu[0]:6.1f}x the closed-loop sweep")

@@ -61,6 +61,7 @@ from concurrent.futures import Executor
 
 import numpy as np
 
+from .core.accel import DEFAULT_KERNEL, check_kernel
 from .core.conventions import PARAMETER_UNITS
 from .core.reprs import short_repr
 from .errors import (
@@ -333,8 +334,12 @@ def _follow_limited(setup, kernel):
     return None if limited is None else _Limited(setup, limited)
 
 
-def _follow_metrics(setup, kernel, params):
-    """The kernel's metrics of plants (rows ``params``), linear or with the car's tire."""
+def _follow_metrics(setup, kernel, params, compiled=DEFAULT_KERNEL):
+    """The kernel's metrics of plants (rows ``params``), linear or with the car's tire.
+
+    ``compiled``: the implementation of the linear plant's kernel (``kernel=`` of
+    :func:`sweep`, :mod:`lazyveh_ctrl.core.accel`).
+    """
     from .core.closedloop import closed_loop_metrics
     from .follow.paths import saturating_metrics
     from .simulation import is_saturating
@@ -345,15 +350,17 @@ def _follow_metrics(setup, kernel, params):
         plants = [base.replace(**dict(zip(PARAMETER_UNITS, map(float, row), strict=True)))
                   for row in params]
         return saturating_metrics(setup, kernel, plants, params)
-    return closed_loop_metrics(kernel, params, setup.initial_errors(params))
+    return closed_loop_metrics(kernel, params, setup.initial_errors(params), kernel=compiled)
 
 
-def _follow_chunk(setup, kernel, limited, params, backend) -> tuple[dict, list]:
+def _follow_chunk(setup, kernel, limited, compiled, params, backend) -> tuple[dict, list]:
     """Metrics of one chunk of plants: the kernel's metrics-only mode where it applies.
 
     Also the indices of the cars that reached a steer limit and ran again with it
     (``limited``: :func:`_follow_limited`); each car's record is then that of
-    :func:`lazyveh_ctrl.follow_road` on it alone.
+    :func:`lazyveh_ctrl.follow_road` on it alone. ``compiled`` is :func:`sweep`'s
+    ``kernel=``; the cars run again with the limits take the numpy kernel (the
+    compiled one has no actuator).
     """
     from . import follow
     from .follow.run import reaches_limits
@@ -370,7 +377,7 @@ def _follow_chunk(setup, kernel, limited, params, backend) -> tuple[dict, list]:
                                             metrics.max_delta_rate)).tolist()
               if res.actuator_limits == "enforced" else [])
         return {k: getattr(metrics, k) for k in FOLLOW_METRICS}, on
-    metrics = _follow_metrics(setup, kernel, params)
+    metrics = _follow_metrics(setup, kernel, params, compiled)
     out = {k: getattr(metrics, k) for k in FOLLOW_METRICS}
     if limited is None:
         return out, []
@@ -505,7 +512,7 @@ def _run_chunk(study, vehicle, fields, values, study_kwargs, setup, backend):
 def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = None,
           spread: Mapping | None = None, n: int | None = None, seed: int | None = None,
           executor: Executor | None = None, chunk_size: int = _DEFAULT_CHUNK,
-          backend: str = "auto", **study_kwargs) -> SweepResult:
+          backend: str = "auto", kernel: str = DEFAULT_KERNEL, **study_kwargs) -> SweepResult:
     r"""Run a study over a parameter grid or a seeded Monte Carlo spread of a car.
 
     Parameters
@@ -547,6 +554,13 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
         projection at every sample, as ``run_follow``'s), and refuses
         another engine; ``'follow_road'`` always takes ``run_follow`` (the
         time series, and the exact projection at every sample).
+    kernel : {'numpy', 'numba'}
+        For ``'follow'`` on the kernel's metrics-only mode: the numpy kernel
+        (the reference and the default) or its compiled twin (the ``[fast]``
+        extra, :mod:`lazyveh_ctrl.core.accel`; the same records to
+        round-off, 1e-12), which runs the linear plant at a constant speed
+        with the ideal actuator; the cars that reach a steer limit run again
+        with it on the numpy kernel.
     **study_kwargs
         ``'follow'``: ``road``, ``v_x`` [m/s] (or a
         :class:`~lazyveh_ctrl.speed_profile.SpeedProfile`) and the option
@@ -583,7 +597,11 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
         (:data:`RECORD_ENTRY_BYTES`, :func:`lazyveh_ctrl.errors.check_memory`),
         checked before any car is drawn.
     OptionError
-        An unknown ``backend`` or follow option value.
+        An unknown ``backend``, ``kernel`` or follow option value;
+        ``kernel='numba'`` on a sweep its kernel does not run (the message
+        says why).
+    KernelUnavailableError
+        ``kernel='numba'`` without numba (``pip install "lazyveh-ctrl[fast]"``).
     SweepDefinitionError
         ``backend='kernel'`` with ``engine='control'`` or ``'scipy'``.
     InfeasibleRoadError
@@ -606,6 +624,10 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
     if not isinstance(vehicle, Vehicle):
         raise TypeError(f"vehicle must be a Vehicle, got {type(vehicle).__name__}")
     check_option("backend", backend, BACKENDS)
+    check_kernel(kernel)
+    if kernel != DEFAULT_KERNEL and study != "follow":
+        raise OptionError(f"kernel={kernel!r} runs sweep('follow', ...)'s kernel; "
+                          f"got study {study!r}", argument="kernel")
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, int | np.integer) \
             or chunk_size < 1:
         raise SweepDefinitionError(f"chunk_size must be an int >= 1, got {chunk_size!r}")
@@ -638,9 +660,19 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
     if study == "follow":
         run = _follow_setup(vehicle, study_kwargs)
         # the chunks get the prepared run and the kernel they share (None: run_follow)
-        kernel = _follow_kernel(run, backend, _param_rows(vehicle, fields, values))
+        shared = _follow_kernel(run, backend, _param_rows(vehicle, fields, values))
+        if kernel != DEFAULT_KERNEL:
+            if shared is None:
+                raise OptionError(
+                    f"kernel={kernel!r} runs the kernel's metrics-only mode; this sweep takes "
+                    "run_follow (for an open loop give backend='kernel', with engine='fast')",
+                    argument="kernel")
+            from .core.closedloop import check_compiled
+            from .simulation import is_saturating
+
+            check_compiled(shared, kernel, plant_rhs=True if is_saturating(vehicle) else None)
         # and the run with the steer limits in its actuator, for the cars that reach one
-        setup = (run, kernel, _follow_limited(run, kernel))
+        setup = (run, shared, _follow_limited(run, shared), kernel)
     chunks = [values[i:i + chunk_size] for i in range(0, values.shape[0], chunk_size)]
     # the follow study's chunks get the prepared run, not the keywords
     kwargs = {} if study == "follow" else study_kwargs

@@ -35,6 +35,9 @@ def test_numba_not_installed_is_one_clear_error(monkeypatch):
 
 
 def test_numba_cache_is_never_in_the_source_tree(monkeypatch, tmp_path):
+    # numba reads NUMBA_CACHE_DIR again before each compilation: set it first, so that
+    # monkeypatch restores it (and no later compilation in this process writes in-tree)
+    accel.numba_module()
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     default = pathlib.Path(accel.cache_dir()).resolve()
     assert not default.is_relative_to(PACKAGE.parent.resolve())
@@ -47,3 +50,122 @@ def test_numba_cache_is_never_in_the_source_tree(monkeypatch, tmp_path):
     assert os.environ["NUMBA_CACHE_DIR"] == str(tmp_path)
     assert accel.kernel_label("numba") == f"numba {numba.__version__}"
     assert accel.kernel_label("numpy").startswith("numpy ")
+
+
+# -- the compiled twin of the closed-loop kernel (kernel="numba") ----------------------
+# Every test that runs it uses the module fixture `twin`: they share one xdist worker
+# (tests/conftest.py groups a module fixture's tests), which compiles the kernels once
+# per run (or loads them from numba's cache, core.accel.cache_dir).
+
+import numpy as np  # noqa: E402
+
+from lazyveh_ctrl import Vehicle, roads, sweep  # noqa: E402
+from lazyveh_ctrl.core import closedloop, geometry  # noqa: E402
+
+CAR = Vehicle.from_preset("chapter")
+GAIN = (0.5, 0.082, 1.56, 0.139)  # about the chapter car's LQR at 22 m/s
+SPREAD = {"cornering_stiffness_front": 0.2, "cornering_stiffness_rear": 0.2, "mass": 0.1,
+          "yaw_inertia": 0.1}
+
+
+def _cars(n, seed):
+    rng = np.random.default_rng(seed)
+    p = np.repeat(CAR.params[None], n, axis=0)
+    p[:, 4:6] *= rng.uniform(0.8, 1.2, (n, 2))
+    p[:, [0, 3]] *= rng.uniform(0.9, 1.1, (n, 2))
+    return p
+
+
+@pytest.fixture(scope="module")
+def twin():
+    """A short road (a line, a clothoid, an arc: joins, a local clothoid expansion and
+    windows of one line or arc for the cars off the road), closed and open loop."""
+    pieces = geometry.chain([100.0, 30.0, 100.0], [0.0, 0.0, 0.005], [0.0, 0.005, 0.005])
+    v = 23.0
+    t = np.linspace(0.0, 230.0 / v, 251)
+    s = geometry.evaluate(pieces, v * t)
+    ff = CAR.params[1:3].sum() * s[3]  # the kinematic steer l kappa
+    closed = closedloop.closed_loop_setup(pieces, v, t, ff, GAIN)
+    # without feedback and with a steer 0.02 rad off, the cars leave the road (> 2 m)
+    opened = closedloop.closed_loop_setup(pieces, v, t, ff + 0.02)
+    params = _cars(11, 5)  # two tiles of 8 cars, the second padded
+    x0 = np.zeros((11, 5))
+    x0[:, 2] = np.linspace(-0.05, 0.05, 11)  # initial cross-track errors [m]
+    yield closed, opened, params, x0
+
+
+def _agree(a, b):
+    for name in closedloop.FollowMetrics.__dataclass_fields__:
+        np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=1e-12, atol=1e-12,
+                                   err_msg=name)
+
+
+def test_compiled_kernel_agrees_with_numpy_to_1e12(twin):
+    closed, opened, params, x0 = twin
+    for setup in (closed, opened):
+        numpy_ = closedloop.closed_loop_metrics(setup, params, x0)
+        numba_ = closedloop.closed_loop_metrics(setup, params, x0, kernel="numba")
+        _agree(numpy_, numba_)
+    # the open loop's cars left the road, on windows of one line or arc and on others
+    e = numba_.max_cross_track_error
+    assert np.all(e > 2.0 * closedloop.LOCAL_OFFSET_RANGE), e
+    arc = geometry.window_arc(opened.pieces, opened.s_ref)
+    assert 0 < np.isnan(arc).sum() < arc.size
+    # the closed loop stayed within the local range, across both joins
+    assert np.all(closedloop.closed_loop_metrics(closed, params, x0, kernel="numba")
+                  .max_cross_track_error < closedloop.LOCAL_OFFSET_RANGE)
+
+
+def test_compiled_kernel_runs_each_car_as_alone(twin):
+    closed, opened, params, x0 = twin
+    for setup in (closed, opened):
+        batch = closedloop.closed_loop_metrics(setup, params, x0, kernel="numba")
+        for i in (0, 10):
+            one = closedloop.closed_loop_metrics(setup, params[i], x0[i], kernel="numba")
+            for name in closedloop.FollowMetrics.__dataclass_fields__:
+                assert getattr(one, name)[0] == getattr(batch, name)[i], name
+
+
+def test_compiled_kernel_refuses_what_it_does_not_run(twin):
+    closed, _, params, x0 = twin
+    act = closedloop.actuator_stages(closed.timepts, closed.substeps, T_d=0.02)
+    lagged = closedloop.closed_loop_setup(closed.pieces, closed.v_x, closed.timepts,
+                                          np.zeros(closed.timepts.size), GAIN, actuator=act)
+    with pytest.raises(OptionError, match=r"^kernel='numba' runs the linear plant at a "
+                       r"constant speed with the ideal actuator; this run has a steering "
+                       r"actuator: use kernel='numpy'$"):
+        closedloop.closed_loop_metrics(lagged, params, x0, kernel="numba")
+    with pytest.raises(OptionError, match="this run has a saturating plant"):
+        closedloop.check_compiled(closed, "numba", plant_rhs=lambda *a: a)
+    with pytest.raises(OptionError, match=r"^kernel must be one of"):
+        closedloop.closed_loop_metrics(closed, params, x0, kernel="fortran")
+
+
+def test_sweep_on_the_compiled_kernel(twin):
+    road = roads.Road((roads.Line(40.0), roads.Clothoid(20.0, 0.0, 0.005), roads.Arc(40.0, 0.005)),
+                      roads.Start(0.0, 0.0, 0.0), "short")
+    kw = {"spread": SPREAD, "n": 3, "seed": 7, "road": road, "v_x": 22.0}
+    ref = sweep("follow", CAR, **kw, law="inverse", feedback="lqr")
+    got = sweep("follow", CAR, **kw, law="inverse", feedback="lqr", kernel="numba")
+    assert got.parameters == ref.parameters and got.metrics == ref.metrics
+    for a, b in zip(ref.records, got.records, strict=True):
+        np.testing.assert_allclose([b[k] for k in a], [a[k] for k in a], rtol=1e-12, atol=1e-12)
+    with pytest.raises(OptionError, match=r"^kernel='numba' runs the kernel's metrics-only "
+                       r"mode; this sweep takes run_follow"):
+        sweep("follow", CAR, **kw, law="static", kernel="numba")
+    with pytest.raises(OptionError, match=r"^kernel='numba' runs sweep\('follow', \.\.\.\)'s"):
+        sweep("simulate", CAR, spread=SPREAD, n=2, seed=1, maneuver=None, kernel="numba")
+    # numba's cache is in its folder, never beside the source
+    assert not [p for p in PACKAGE.rglob("*") if p.suffix in (".nbi", ".nbc")]
+
+
+def test_no_numba_at_import(fresh_python):
+    """No JIT at import: the package and the kernels' modules do not import numba (nor
+    does a lean CLI command: tests/test_cli.py's HEAVY has numba, so the CLI start-up
+    goal holds with the extra installed)."""
+    run = fresh_python.run("import lazyveh_ctrl\nfrom lazyveh_ctrl import sweep\n"
+                           "from lazyveh_ctrl.core import accel, closedloop\n"
+                           "accel.check_kernel('numpy')\n")
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "lazyveh_ctrl.core.closedloop" in run.modules
+    assert not [m for m in run.modules if m.split(".")[0] in ("numba", "llvmlite")]

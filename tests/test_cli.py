@@ -169,7 +169,7 @@ def test_road_check_and_refusal(capsys):
     assert code == 2 and "Traceback" not in err
 
 
-HEAVY = ("control", "matplotlib", "sympy")  # and scipy.signal
+HEAVY = ("control", "matplotlib", "sympy", "numba")  # and scipy.signal
 LEAN_COMMANDS = [
     ("--help",),
     ("presets",),

@@ -68,11 +68,12 @@ import numpy as np
 from scipy.linalg import expm
 
 from lazyveh_ctrl.core import geometry
+from lazyveh_ctrl.core.accel import DEFAULT_KERNEL, check_kernel
 from lazyveh_ctrl.core.conventions import finite_or_none
 from lazyveh_ctrl.core.integrate import check_internal_steps, rk4
 from lazyveh_ctrl.core.model import lateral_acceleration, speed_coefficients, state_matrices
 from lazyveh_ctrl.core.reprs import short_repr
-from lazyveh_ctrl.errors import ManeuverError, OperatingPointError, check_memory
+from lazyveh_ctrl.errors import ManeuverError, OperatingPointError, OptionError, check_memory
 
 __all__ = [
     "ERROR_STATES",
@@ -84,11 +85,14 @@ __all__ = [
     "FollowMetrics",
     "actuator_stages",
     "closed_loop_metrics",
+    "check_compiled",
     "check_stable_step",
     "closed_loop_setup",
     "fastest_rate",
+    "far_errors",
     "foh_response",
     "lpv_response",
+    "near_errors",
     "path_errors",
     "simulate_closed_loop",
     "stable_substeps",
@@ -1533,8 +1537,114 @@ def simulate_closed_loop(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None,
     return states, delta
 
 
+def near_errors(setup: ClosedLoopSetup, n, e_x, e_y, e_psi):
+    """Cross-track and heading errors of plants near the road at output sample(s) ``n``.
+
+    A plant within :data:`LOCAL_OFFSET_RANGE` of the reference point: its foot
+    point is within a metre of :math:`s_{ref} + e_x`, found by
+    :func:`lazyveh_ctrl.core.geometry.project_near` (near joins and at the
+    end, where the local expansion of :func:`closed_loop_metrics` does not hold).
+
+    Parameters
+    ----------
+    setup : ClosedLoopSetup
+        The run.
+    n : int or ndarray of int
+        Output sample of each point.
+    e_x, e_y, e_psi : ndarray
+        The plants' offsets [m] and heading errors [rad] in the frame of the
+        reference point.
+
+    Returns
+    -------
+    d, heading_error : ndarray
+        Signed cross-track error [m] and heading error [rad].
+    """
+    th_n = setup.road_heading[n]
+    if np.ndim(n) == 0:  # one sample: Python's floats (the batch's numbers to the bit)
+        c, s = math.cos(th_n), math.sin(th_n)
+    else:
+        c, s = np.cos(th_n), np.sin(th_n)
+    px = setup.road_x[n] + e_x * c - e_y * s
+    py = setup.road_y[n] + e_x * s + e_y * c
+    _, d, th = geometry.project_near(setup.pieces, px, py, setup.s_ref[n] + e_x, window=1.0)
+    return d, geometry.wrap_angle(e_psi + th_n - th)
+
+
+def far_errors(setup: ClosedLoopSetup, n, e_x, e_y, e_psi):
+    """Cross-track and heading errors of plants off the road at output sample(s) ``n``.
+
+    A plant beyond :data:`LOCAL_OFFSET_RANGE`: ``follow_road``'s measurement
+    (:func:`track_errors`: the nearest road point within
+    :data:`lazyveh_ctrl.core.geometry.WINDOW` of :math:`s_{ref}`), from the
+    offsets in the road frame at :math:`s_{ref}`
+    (:func:`lazyveh_ctrl.core.geometry.project_frame`, in closed form where
+    that window is one line or arc).
+
+    Parameters
+    ----------
+    setup : ClosedLoopSetup
+        The run.
+    n : int or ndarray of int
+        Output sample of each point.
+    e_x, e_y, e_psi : ndarray
+        The plants' offsets [m] and heading errors [rad] in the frame of the
+        reference point.
+
+    Returns
+    -------
+    d, heading_error : ndarray
+        Signed cross-track error [m] and heading error [rad].
+    """
+    th_n = setup.road_heading[n]
+    _, d, th = geometry.project_frame(setup.pieces, setup.s_ref[n], e_x, e_y,
+                                      frame=(setup.road_x[n], setup.road_y[n], th_n))
+    return d, geometry.wrap_angle(th_n + e_psi - th)
+
+
+def check_compiled(setup: ClosedLoopSetup, kernel, plant_rhs=None) -> str:
+    """Check a ``kernel=`` choice for a run of :func:`closed_loop_metrics`.
+
+    Parameters
+    ----------
+    setup : ClosedLoopSetup
+        The run.
+    kernel : {"numpy", "numba"}
+        The kernel asked for (:func:`lazyveh_ctrl.core.accel.check_kernel`).
+    plant_rhs : callable, optional
+        The run's plant other than eq. (1.14), if any.
+
+    Returns
+    -------
+    str
+        ``kernel``.
+
+    Raises
+    ------
+    OptionError
+        An unknown ``kernel``, or ``"numba"`` on a run its compiled twin
+        does not run: it runs the linear plant (1.14) at a constant speed
+        with the ideal actuator and a feed-forward in time (the message names
+        what the run has instead).
+    KernelUnavailableError
+        ``"numba"`` without numba.
+    """
+    check_kernel(kernel)
+    if kernel == "numba":
+        why = ("a saturating plant" if plant_rhs is not None else
+               "a speed profile" if setup.v_x_samples is not None else
+               "a steering actuator" if setup.actuator is not None else
+               "a feed-forward read at the car's arc length" if setup.delta_of_s is not None
+               else "")
+        if why:
+            raise OptionError(f"kernel='numba' runs the linear plant at a constant speed with "
+                              f"the ideal actuator; this run has {why}: use kernel='numpy'",
+                              argument="kernel")
+    return kernel
+
+
 def closed_loop_metrics(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None,
-                        plant_a_y=None) -> FollowMetrics:
+                        plant_a_y=None, kernel: str = DEFAULT_KERNEL) -> FollowMetrics:
     r"""The kernel of :func:`simulate_closed_loop` with the metrics only, no time series.
 
     Parameters
@@ -1553,6 +1663,12 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None,
         n)``, the plant's lateral acceleration [m/s^2] at output sample
         ``n`` (a tire law's :math:`(F_{y1} + F_{y2})/m`, eq. 1.10), in place
         of eq. (1.69).
+    kernel : {"numpy", "numba"}
+        The numpy kernel (the reference and the default), or its compiled
+        twin (the ``[fast]`` extra, :mod:`lazyveh_ctrl.core.accel`), which
+        agrees with it to round-off (``tests/test_accel.py``: 1e-12) and
+        runs the linear plant at a constant speed with the ideal actuator
+        and a time-based feed-forward.
 
     Returns
     -------
@@ -1560,6 +1676,14 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None,
         One value per plant; the same as :meth:`FollowMetrics.from_series`
         of :func:`simulate_closed_loop` and :func:`track_errors` to round-off
         (``tests/test_follow.py`` checks 1e-12).
+
+    Raises
+    ------
+    OptionError
+        An unknown ``kernel``, or ``kernel="numba"`` on a run it does not run
+        (the message says what the run has).
+    KernelUnavailableError
+        ``kernel="numba"`` without numba installed.
 
     Notes
     -----
@@ -1582,6 +1706,10 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None,
     """
     if (plant_rhs is None) != (plant_a_y is None):
         raise TypeError("closed_loop_metrics: give plant_rhs and plant_a_y together")
+    if check_compiled(setup, kernel, plant_rhs) == "numba":
+        from lazyveh_ctrl.core import _closedloop_numba
+
+        return _closedloop_numba.closed_loop_metrics(setup, params, x0)
     p = _plant_rows(params)
     nb = p.shape[0]
     rows = np.array(_initial_rows(x0, nb, setup))
@@ -1597,26 +1725,12 @@ def closed_loop_metrics(setup: ClosedLoopSetup, params, x0, *, plant_rhs=None,
         ay_r1 = lateral_acceleration(p, 1.0, zero, one, zero)
         v_out = setup.v_x_samples[::2 * setup.substeps].tolist()
     ay_d = lateral_acceleration(p, 1.0, zero, zero, one)
-    pieces = setup.pieces
-    s_ref = setup.s_ref
 
     def local(n, ex, ey, ep):
-        # a plant within LOCAL_OFFSET_RANGE: its foot point is within a metre of s_ref + e_x
-        c, s = math.cos(setup.road_heading[n]), math.sin(setup.road_heading[n])
-        px = setup.road_x[n] + ex * c - ey * s
-        py = setup.road_y[n] + ex * s + ey * c
-        _, d, th = geometry.project_near(pieces, px, py, s_ref[n] + ex, window=1.0)
-        return d, geometry.wrap_angle(ep + setup.road_heading[n] - th)
+        return near_errors(setup, n, ex, ey, ep)
 
     def exact(n, ex, ey, ep):
-        # a plant beyond it: follow_road's measurement (track_errors: the nearest road
-        # point within geometry.WINDOW of s_ref), at one sample n or at one sample per
-        # point (the far points of a block), from the offsets in the road frame at s_ref
-        # (in closed form where that window is one line or arc)
-        th_n = setup.road_heading[n]
-        _, d, th = geometry.project_frame(pieces, s_ref[n], ex, ey,
-                                          frame=(setup.road_x[n], setup.road_y[n], th_n))
-        return d, geometry.wrap_angle(th_n + ep - th)
+        return far_errors(setup, n, ex, ey, ep)
 
     # the far points of _FAR_BLOCK samples are projected in one call: a run whose cars
     # leave the road costs one projection call per block, not per sample; memory stays

@@ -44,6 +44,7 @@ __all__ = [
     "project",
     "project_frame",
     "project_near",
+    "window_arc",
     "wrap_angle",
 ]
 
@@ -726,6 +727,46 @@ def _nearest_on_curve(ex, ey, curve, ua, ub, tol):
     return u
 
 
+def _one_arc(el, lo, hi, window):
+    # the first and last elements of the windows [lo, hi], and where they are one line or
+    # arc turning less than half a circle over the window (project_frame's closed form)
+    e = np.searchsorted(el.sb, lo, side="left")
+    e_hi = np.searchsorted(el.sa, hi, side="right") - 1
+    return e, e_hi, (e == e_hi) & ~el.clothoid[e] & (np.abs(el.kappa[e]) * window < 0.5 * np.pi)
+
+
+def window_arc(pieces: Pieces, s_ref, window=WINDOW) -> np.ndarray:
+    r"""Curvature of each window :math:`s_{ref} \mp w` that :func:`project_frame` solves exactly.
+
+    Parameters
+    ----------
+    pieces : Pieces
+    s_ref : array_like
+        Arc lengths of the windows' centres [m].
+    window : float
+        Half width of the windows [m].
+
+    Returns
+    -------
+    ndarray
+        The curvature [1/m] of the one line or arc (or end tangent) that holds
+        each window and turns less than half a circle over it, nan where the
+        window holds a join or a clothoid (there :func:`project_frame` takes
+        its general path).
+
+    Examples
+    --------
+    >>> line = chain([100.0], [0.0], [0.0])
+    >>> window_arc(line, [50.0]).tolist()
+    [0.0]
+    """
+    s_ref = np.asarray(s_ref, dtype=float)
+    window = float(window)
+    el = _elements(pieces)
+    e, _, one = _one_arc(el, s_ref - window, s_ref + window, window)
+    return np.where(one, el.kappa[e], np.nan)
+
+
 def project_frame(pieces: Pieces, s_ref, e_x, e_y, window=WINDOW, frame=None):
     r""":func:`project` of points given in the road frame at ``s_ref``, window ``s_ref -+ window``.
 
@@ -771,10 +812,7 @@ def project_frame(pieces: Pieces, s_ref, e_x, e_y, window=WINDOW, frame=None):
     window = float(window)
     el = _elements(pieces)
     lo, hi = s_ref - window, s_ref + window
-    e = np.searchsorted(el.sb, lo, side="left")
-    e_hi = np.searchsorted(el.sa, hi, side="right") - 1
-    # one line or arc turning less than half a circle over the window
-    one = (e == e_hi) & ~el.clothoid[e] & (np.abs(el.kappa[e]) * window < 0.5 * np.pi)
+    e, e_hi, one = _one_arc(el, lo, hi, window)
     s, d, th = np.empty(e_x.size), np.empty(e_x.size), np.empty(e_x.size)
     if frame is not None:
         frame = [np.broadcast_to(np.asarray(v, dtype=float), shape).ravel() for v in frame]
