@@ -84,7 +84,8 @@ from .errors import OptionError, check_positive
 from .vehicle import Vehicle
 
 __all__ = ["DISTURBANCE_TIME", "MAX_HORIZON", "MPCController", "MPCOptions", "MPCReport",
-           "PredictionModel", "StepInfo", "WEIGHT_KEYS", "follow_mpc", "prediction_model"]
+           "MPCRun", "PredictionModel", "StepInfo", "WEIGHT_KEYS", "follow_mpc",
+           "prediction_model"]
 
 #: Largest horizon [steps] :class:`MPCOptions` accepts (the QP grows linearly in it).
 MAX_HORIZON = 500
@@ -884,6 +885,42 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
                        fallbacks=fallbacks, slack=slack, completed=completed,
                        cpu_times=np.array(cpu_times))
     return dataclasses.replace(result, mpc=report)
+
+
+@dataclasses.dataclass(frozen=True)
+class MPCRun:
+    """A ``sweep('follow', ..., feedback='mpc')`` run: the MPC drives each car alone.
+
+    The kernel's batch cannot host an optimiser, so each car is one
+    :func:`follow_mpc` (each record is that of ``follow_road`` on the car).
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+        The controller's model.
+    road : Road
+    v_x : float
+        Speed [m/s].
+    options : FollowOptions
+        With ``feedback='mpc'``.
+    """
+
+    vehicle: Vehicle
+    road: object
+    v_x: float
+    options: object
+    #: No closed-loop kernel (``sweep``'s dispatch reads it).
+    kernel = None
+
+    def metrics(self, params, names) -> dict:
+        """Metric arrays ``names`` of the cars with parameter rows ``params``."""
+        out = {k: np.empty(len(params)) for k in names}
+        for i, row in enumerate(params):
+            res = follow_mpc(self.vehicle, self.road, self.v_x, self.options,
+                             Vehicle(*map(float, row)))
+            for k in names:
+                out[k][i] = float(getattr(res.metrics, k)[0])
+        return out
 
 
 def _errors(road, y, v, t):

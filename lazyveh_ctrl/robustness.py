@@ -261,6 +261,10 @@ def _follow_setup(vehicle, study_kwargs):
         raise TypeError(f"sweep('follow', ...) needs the keyword argument(s) {missing}")
     road, v_x = kw.pop("road"), kw.pop("v_x")
     options = follow.follow_options(kw.pop("options", None), **kw)
+    if options.feedback == "mpc":  # each car its own MPC run (mpc.MPCRun)
+        from .mpc import MPCRun
+
+        return MPCRun(vehicle, road, v_x, options)
     return follow.prepare_follow(vehicle, road, v_x, options)
 
 
@@ -277,6 +281,9 @@ def _follow_kernel(setup, backend, params):
 
     if backend == "follow_road":
         return None
+    if setup.options.feedback == "mpc" and backend == "kernel":
+        raise SweepDefinitionError("backend='kernel' cannot host the MPC's optimiser; got "
+                                   "feedback='mpc' (use backend='auto' or 'follow_road')")
     if setup.options.engine != "fast":
         if backend == "kernel":
             raise SweepDefinitionError(
@@ -367,6 +374,8 @@ def _follow_chunk(setup, kernel, limited, compiled, params, backend) -> tuple[di
     from .simulation import is_saturating
 
     base = setup.vehicle
+    if hasattr(setup, "metrics"):  # feedback='mpc': mpc.MPCRun, the limits hard in its QP
+        return setup.metrics(params, FOLLOW_METRICS), []
     if kernel is None:
         plants = ([base.replace(**dict(zip(PARAMETER_UNITS, map(float, row), strict=True)))
                    for row in params] if is_saturating(base) else
@@ -553,7 +562,9 @@ def sweep(study: str | Callable, vehicle: Vehicle, *, grid: Mapping | None = Non
         with the cars; where the cars leave the road its cost is their exact
         projection at every sample, as ``run_follow``'s), and refuses
         another engine; ``'follow_road'`` always takes ``run_follow`` (the
-        time series, and the exact projection at every sample).
+        time series, and the exact projection at every sample). With
+        ``feedback='mpc'`` each car is one run of the MPC
+        (:class:`lazyveh_ctrl.mpc.MPCRun`; ``'kernel'`` is refused).
     kernel : {'numpy', 'numba'}
         For ``'follow'`` on the kernel's metrics-only mode: the numpy kernel
         (the reference and the default) or its compiled twin (the ``[fast]``

@@ -6,10 +6,10 @@ import control as ct
 import numpy as np
 import pytest
 
-from lazyveh_ctrl import Vehicle, follow_road, roads
+from lazyveh_ctrl import Vehicle, follow_road, roads, sweep
 from lazyveh_ctrl.actuator import Actuator
 from lazyveh_ctrl.cli import main
-from lazyveh_ctrl.errors import LazyVehError, OptionError
+from lazyveh_ctrl.errors import LazyVehError, OptionError, SweepDefinitionError
 from lazyveh_ctrl.mpc import MPCController, MPCOptions, prediction_model
 
 CAR = Vehicle.from_preset("chapter")
@@ -188,3 +188,20 @@ def test_follow_cli_runs_the_mpc_and_reports_its_solves(capsys):
     assert main(argv[:7] + ["--feedback", "lqr", "--horizon", "20"]) == 2
     assert capsys.readouterr().err.strip() == (
         "lazyveh-ctrl: error: --horizon needs --feedback mpc, got --feedback lqr")
+
+
+def test_sweep_follow_with_the_mpc_runs_each_car_as_follow_road_does():
+    road = roads.Road([roads.Line(10.0), roads.Clothoid(20.0, 0.0, 0.01)], name="short")
+    opts = MPCOptions(horizon=10, dt=0.05)
+    kw = {"road": road, "v_x": 20.0, "law": "inverse", "feedback": "mpc", "mpc": opts}
+    res = sweep("follow", CAR, spread={"cornering_stiffness_rear": 0.2}, n=2, seed=1, **kw)
+    for rec in res.records:
+        plant = CAR.replace(cornering_stiffness_rear=rec["cornering_stiffness_rear"])
+        one = follow_road(CAR, road, 20.0, law="inverse", feedback="mpc", mpc=opts,
+                          plant=plant)
+        assert rec["max_cross_track_error"] == one.max_cross_track_error
+        assert rec["max_delta_rate"] == one.max_delta_rate and rec["max_a_y"] == one.max_a_y
+    assert len({rec["max_cross_track_error"] for rec in res.records}) == 2
+    with pytest.raises(SweepDefinitionError, match="backend='kernel' cannot host the MPC"):
+        sweep("follow", CAR, spread={"cornering_stiffness_rear": 0.2}, n=2, seed=1,
+              backend="kernel", **kw)
