@@ -22,9 +22,9 @@ Three steps, each a function:
     (and lateral acceleration, side slip where logged) with
     :func:`scipy.optimize.least_squares` on the fast engine
     (:func:`lazyveh_ctrl.simulate`): C1, C2 and optionally I_z, a steer
-    offset, the steering ratio and the steering system's delay T_d, with the
-    Jacobian from central finite differences (one batch run) and the
-    parameter covariance from it.
+    offset, the steering ratio and the steering system's delay T_d and lag
+    tau_s, with the Jacobian from central finite differences (one batch run)
+    and the parameter covariance from it.
     :func:`variational_sensitivities` solves the variational equations on
     an independent integrator, to check those differences.
 
@@ -99,9 +99,12 @@ FIT_PARAMETERS = {
     "delta_0": (None, "rad"),
     "steering_ratio": (None, "1"),
     "T_d": (None, "s"),
+    "tau_s": (None, "s"),
 }
 #: Largest actuator delay a fit tries [s].
 MAX_DELAY = 1.0
+#: Largest actuator lag (time constant) a fit tries [s].
+MAX_LAG = 1.0
 #: Plausible steering ratios (steering-wheel angle per road-wheel steer).
 STEERING_RATIO_RANGE = (1.0, 100.0)
 
@@ -164,17 +167,21 @@ class DriveLog:
         return out
 
     def road_steer(self, steering_ratio: float | None = None, delta_0: float = 0.0,
-                   T_d: float = 0.0):
+                   T_d: float = 0.0, tau_s: float = 0.0):
         """The road-wheel steer [rad]: ``delta - delta_0``, or the wheel angle / ratio - delta_0.
 
         With an actuator delay ``T_d`` [s] the wheels follow the logged steer
-        ``T_d`` late (linear between samples, the first sample held before it).
+        ``T_d`` late (linear between samples, the first sample held before it);
+        with a lag ``tau_s`` [s] > 0, through the first-order lag of "The
+        steering system" (:func:`lagged`, exact at the samples).
 
         Raises
         ------
         IdentificationError
             A steering-wheel log without ``steering_ratio``.
         """
+        if tau_s > 0:
+            return lagged(self.time, self.road_steer(steering_ratio, delta_0, T_d), tau_s)
         if T_d:
             late = self.time - T_d
             return np.interp(late, self.time, self.road_steer(steering_ratio, delta_0))
@@ -186,6 +193,50 @@ class DriveLog:
                 "column): give it, or estimate it with fit_steady_state or by fitting "
                 "'steering_ratio'", argument="steering_ratio")
         return self.steering_wheel_angle / steering_ratio - delta_0
+
+
+def lagged(timepts, u, tau_s: float) -> np.ndarray:
+    r"""A first-order lag of a signal linear between samples, exact at the samples.
+
+    The steering system's lag :math:`\tau_s \dot\delta = u - \delta`
+    (:mod:`lazyveh_ctrl.actuator`), from rest (:math:`\delta = u` at the
+    first sample). On a piece of slope :math:`s_k` and length :math:`h_k`,
+    :math:`z = \delta - u` obeys :math:`z_{k+1} = e_k z_k + (e_k - 1)
+    \tau_s s_k` with :math:`e_k = e^{-h_k / \tau_s}`: one recursion, a
+    linear filter on a uniform grid (:func:`scipy.signal.lfilter`).
+
+    Parameters
+    ----------
+    timepts : ndarray, shape (n,)
+        Strictly increasing times [s].
+    u : ndarray, shape (n,)
+        The lag's input at ``timepts``, linear between them.
+    tau_s : float
+        The time constant [s]; <= 0 returns ``u`` (no lag).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The lag's output at ``timepts``.
+    """
+    u = np.asarray(u, dtype=float)
+    if not tau_s > 0:
+        return u
+    h = np.diff(timepts)
+    e = np.exp(-h / tau_s)
+    c = (e - 1.0) * tau_s * (np.diff(u) / h)
+    z = np.empty_like(u)
+    z[0] = 0.0
+    if np.ptp(h) <= 1e-9 * h[0]:
+        from scipy.signal import lfilter
+
+        z[1:] = lfilter([1.0], [1.0, -float(np.mean(e))], c)
+    else:
+        zk = 0.0
+        for k, (ek, ck) in enumerate(zip(e.tolist(), c.tolist(), strict=True)):
+            zk = ek * zk + ck
+            z[k + 1] = zk
+    return u + z
 
 
 def _header_name(text: str) -> tuple[str, str | None]:
@@ -562,8 +613,9 @@ class Identification:
 
     def model_inputs(self) -> dict:
         """The steer offset and steering ratio of the fitted model (for :func:`model_outputs`)."""
-        out = {"delta_0": 0.0, "steering_ratio": self.notes.get("steering_ratio"), "T_d": 0.0}
-        for name in ("delta_0", "steering_ratio", "T_d"):
+        out = {"delta_0": 0.0, "steering_ratio": self.notes.get("steering_ratio"), "T_d": 0.0,
+               "tau_s": 0.0}
+        for name in ("delta_0", "steering_ratio", "T_d", "tau_s"):
             if name in self.names and self.method == "transient":
                 out[name] = self[name]
         return out
@@ -663,14 +715,17 @@ def _verdict(names, values, stderr, corr, log: DriveLog, vehicle: Vehicle | None
     """
     p = len(names)
     rel = np.abs(stderr) / np.maximum(np.abs(values), 1e-300)
-    scaled = {"delta_0"}  # an offset near 0 has no relative error: absolute 1 mrad
-    ok = [bool(np.isfinite(stderr[i]) and (stderr[i] < 1e-3 if names[i] in scaled
+    # an offset, a delay or a lag near 0 has no relative error: the absolute standard
+    # error that determines it, and the scale it is pinned within SEPARATED_ERROR of
+    scaled = {"delta_0": (1e-3, 1e-2), "T_d": (1e-2, 0.1), "tau_s": (1e-2, 0.1)}
+    ok = [bool(np.isfinite(stderr[i]) and (stderr[i] < scaled[names[i]][0]
+                                           if names[i] in scaled
                                            else rel[i] < RELATIVE_ERROR_LIMIT))
           for i in range(p)]
     # a pair correlated above the limit is not separated unless both are still pinned
     # within SEPARATED_ERROR (an offset: of 10 mrad)
-    pinned = np.where([n in scaled for n in names], np.abs(stderr) / 1e-2, rel) \
-        < SEPARATED_ERROR
+    pinned = np.array([abs(stderr[i]) / scaled[n][1] if n in scaled else rel[i]
+                       for i, n in enumerate(names)]) < SEPARATED_ERROR
     pairs = [(names[i], names[j], float(corr[i, j])) for i in range(p) for j in range(i + 1, p)
              if not np.isfinite(corr[i, j])
              or (abs(corr[i, j]) > CORRELATION_LIMIT and not (pinned[i] and pinned[j]))]
@@ -992,6 +1047,7 @@ class _Model:
         mad = np.median(np.abs(d2 - np.median(d2, axis=1, keepdims=True)), axis=1)
         floor = 1e-9 * np.max(np.abs(self.y), axis=1) + 1e-15
         self.sigma = np.maximum(1.4826 * mad / math.sqrt(6.0), floor)
+        self._outputs, self._jac = {}, None  # the last runs and Jacobian, by theta
 
     def start(self):
         out = []
@@ -999,11 +1055,12 @@ class _Model:
             field = FIT_PARAMETERS[n][0]
             out.append(getattr(self.prior, field) if field else
                        (self.ratio or 16.0) if n == "steering_ratio" else
-                       self.prior.actuator.T_d if n == "T_d" else 0.0)
+                       self.prior.actuator.T_d if n == "T_d" else
+                       self.prior.actuator.tau_s if n == "tau_s" else 0.0)
         return np.array(out, dtype=float)
 
     def scale(self):
-        absolute = {"delta_0": 1e-3, "T_d": 1e-2}  # offsets start at 0
+        absolute = {"delta_0": 1e-3, "T_d": 1e-2, "tau_s": 1e-2}  # these start at 0
         return np.array([absolute[n] if n in absolute else abs(x)
                          for n, x in zip(self.names, self.start(), strict=True)])
 
@@ -1013,6 +1070,7 @@ class _Model:
             field = FIT_PARAMETERS[n][0]
             a, b = (PARAMETER_RANGES[field] if field else STEERING_RATIO_RANGE
                     if n == "steering_ratio" else (0.0, MAX_DELAY) if n == "T_d"
+                    else (0.0, MAX_LAG) if n == "tau_s"
                     else (-MAX_ROAD_STEER / 4, MAX_ROAD_STEER / 4))
             lo.append(a)
             hi.append(b)
@@ -1023,20 +1081,21 @@ class _Model:
                   if FIT_PARAMETERS[n][0]}
         extra = {n: float(x) for n, x in zip(self.names, theta, strict=True)
                  if not FIT_PARAMETERS[n][0]}
-        return fields, extra.get("delta_0", 0.0), extra.get("steering_ratio", self.ratio), \
-            extra.get("T_d", 0.0)
+        return fields, {"delta_0": extra.get("delta_0", 0.0),
+                        "steering_ratio": extra.get("steering_ratio", self.ratio),
+                        "T_d": extra.get("T_d", 0.0), "tau_s": extra.get("tau_s", 0.0)}
 
     def car(self, theta) -> Vehicle:
-        fields, _, _, T_d = self.split(theta)
+        fields, extra = self.split(theta)
         car = self.prior.replace(**fields)
-        if "T_d" in self.names:
-            # (a difference step below 0 shifts the steer only: the run has no actuator)
-            car = car.replace(actuator=dataclasses.replace(car.actuator, T_d=max(T_d, 0.0)))
+        # (a difference step below 0 shifts the steer only: the run has no actuator)
+        act = {k: max(extra[k], 0.0) for k in ("T_d", "tau_s") if k in self.names}
+        if act:
+            car = car.replace(actuator=dataclasses.replace(car.actuator, **act))
         return car
 
     def steer(self, theta):
-        _, delta_0, ratio, T_d = self.split(theta)
-        return self.log.road_steer(ratio, delta_0, T_d)
+        return self.log.road_steer(**self.split(theta)[1])
 
     def run(self, thetas) -> np.ndarray:
         """Outputs (batch, signal, time) at each row of ``thetas``."""
@@ -1067,23 +1126,50 @@ class _Model:
     def steps(self, theta):
         names = np.array(self.names)
         # T_d: far below a sample, so that the delayed steer stays on one linear piece
-        return np.where(names == "delta_0", 1e-7, np.where(names == "T_d", 1e-6,
-                                                            1e-6 * np.abs(theta)))
+        return np.where(names == "delta_0", 1e-7, np.where(
+            (names == "T_d") | (names == "tau_s"), 1e-6, 1e-6 * np.abs(theta)))
+
+    def output(self, theta) -> np.ndarray:
+        """Outputs (signal, time) at ``theta``: one run, or the last run at that ``theta``."""
+        key = np.asarray(theta, dtype=float).tobytes()
+        if key not in self._outputs:
+            if len(self._outputs) >= 4:
+                self._outputs.pop(next(iter(self._outputs)))
+            self._outputs[key] = self.run(np.asarray(theta, dtype=float)[None])[0]
+        return self._outputs[key]
 
     def jacobian(self, theta) -> np.ndarray:
-        """d(weighted residual)/d(theta) by central differences, in one batch run."""
+        """d(weighted residual)/d(theta) by finite differences, in one batch run.
+
+        Central differences; a parameter whose backward step would cross its
+        lower bound 0 (a lag ``tau_s`` near 0: no lag below it) takes the
+        one-sided second-order difference :math:`(-3 f_0 + 4 f_1 - f_2) / 2h`.
+        The unperturbed run is the one the residual made at ``theta`` (or one
+        more), and the Jacobian at a ``theta`` seen last is not computed again.
+        """
+        theta = np.asarray(theta, dtype=float)
+        key = theta.tobytes()
+        if self._jac is not None and self._jac[0] == key:
+            return self._jac[1]
         h = self.steps(theta)
-        rows = [theta]
+        lower = self.bounds()[0]
+        forward = (np.array([n == "tau_s" for n in self.names]) & (theta - h < lower))
+        rows = []
         for i in range(theta.size):
-            for s in (1.0, -1.0):
+            for s in ((1.0, 2.0) if forward[i] else (1.0, -1.0)):
                 th = theta.copy()
                 th[i] += s * h[i]
                 rows.append(th)
         out = self.run(np.array(rows))
-        self._last = (theta.copy(), out[0])
-        cols = [(out[1 + 2 * i] - out[2 + 2 * i]) / (2 * h[i]) / self.sigma[:, None]
-                for i in range(theta.size)]
-        return np.column_stack([c.ravel() for c in cols])
+        center = self.output(theta)
+        cols = []
+        for i in range(theta.size):
+            f1, f2 = out[2 * i], out[2 * i + 1]
+            d = (4.0 * f1 - 3.0 * center - f2) if forward[i] else (f1 - f2)
+            cols.append(d / (2 * h[i]) / self.sigma[:, None])
+        jac = np.column_stack([c.ravel() for c in cols])
+        self._jac = (key, jac)
+        return jac
 
     def sensitivities(self, theta) -> np.ndarray:
         """d(outputs)/d(theta), shape (p, signal, time), unweighted (for the check)."""
@@ -1121,8 +1207,14 @@ def fit_transient(log: DriveLog, vehicle: Vehicle, *, fit=("C1", "C2"),
         steer at which the car drives straight), ``steering_ratio`` (a
         steering-wheel log), ``T_d`` [s] (the steering system's delay: the
         wheels follow the logged steer ``T_d`` late, within 0 to
-        :data:`MAX_DELAY`; the identified car carries it in its
-        :class:`~lazyveh_ctrl.actuator.Actuator`).
+        :data:`MAX_DELAY`), ``tau_s`` [s] (its first-order lag, within 0 to
+        :data:`MAX_LAG`: the wheels follow the logged steer through
+        :func:`lagged`, exact at the samples and linear between them); the
+        identified car carries both in its
+        :class:`~lazyveh_ctrl.actuator.Actuator`. The log's steer is taken
+        as the command of the prior's actuator only for what is fitted: an
+        unfitted delay or lag is 0 (the log's ``delta`` is the road-wheel
+        steer).
     steering_ratio : float, optional
         A steering-wheel log's ratio (its start value if fitted; default 16).
     level : float
@@ -1159,10 +1251,7 @@ def fit_transient(log: DriveLog, vehicle: Vehicle, *, fit=("C1", "C2"),
     _check_turning(log)
 
     def fun(theta):
-        last = getattr(model, "_last", None)
-        if last is not None and np.array_equal(last[0], theta):
-            return model.residual(last[1])
-        return model.residual(model.run(theta[None])[0])
+        return model.residual(model.output(theta))
 
     lo, hi = model.bounds()
     x0 = np.clip(model.start(), lo, hi)
@@ -1176,7 +1265,7 @@ def fit_transient(log: DriveLog, vehicle: Vehicle, *, fit=("C1", "C2"),
             "is returned: fit fewer parameters or give a closer prior", mentions=("max_nfev",))
     theta = res.x
     jac = model.jacobian(theta)
-    out = model.run(theta[None])[0]
+    out = model.output(theta)
     resid = model.residual(out)
     rms = {s: float(np.sqrt(np.mean((out[k] - model.y[k]) ** 2)))
            for k, s in enumerate(model.signals)}
@@ -1297,7 +1386,8 @@ def variational_sensitivities(log: DriveLog, vehicle: Vehicle, fit=("C1", "C2"),
 
 
 def model_outputs(log: DriveLog, vehicle: Vehicle, *, steering_ratio: float | None = None,
-                  delta_0: float = 0.0, T_d: float = 0.0) -> dict[str, np.ndarray]:
+                  delta_0: float = 0.0, T_d: float = 0.0,
+                  tau_s: float = 0.0) -> dict[str, np.ndarray]:
     """The logged signals (:attr:`DriveLog.measured`) of ``vehicle`` driven through the log.
 
     The fast engine on the log's speed and road-wheel steer
@@ -1307,7 +1397,7 @@ def model_outputs(log: DriveLog, vehicle: Vehicle, *, steering_ratio: float | No
     from .maneuvers import Maneuver
     from .simulation import simulate
 
-    man = Maneuver(log.time, log.v_x, log.road_steer(steering_ratio, delta_0, T_d))
+    man = Maneuver(log.time, log.v_x, log.road_steer(steering_ratio, delta_0, T_d, tau_s))
     names = list(log.measured)
     out = simulate(vehicle, man, timepts=log.time, outputs=names, engine="fast").outputs
     return dict(zip(names, np.atleast_2d(out), strict=True))

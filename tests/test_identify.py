@@ -24,7 +24,7 @@ TRUE = CHAPTER.replace(cornering_stiffness_front=55000.0, cornering_stiffness_re
 
 def synthetic_log(car, speeds, *, duration=30.0, dt=0.05, seed=0, r_noise=2e-3,
                   a_y_noise=5e-2, v_y_noise=None, quantum=None, knot=0.5, steer=None,
-                  offset=0.0, delay=0.0):
+                  offset=0.0, delay=0.0, lag=0.0):
     """A log of ``car`` on the fast engine: speed blocks, a random sine steer, white noise.
 
     The steer is piecewise linear on ``knot`` (a multiple of ``dt``), so that the
@@ -41,6 +41,19 @@ def synthetic_log(car, speeds, *, duration=30.0, dt=0.05, seed=0, r_noise=2e-3,
     man = Maneuver(tk, vk, dk)
     if delay:  # the wheels follow the logged steer `delay` (a multiple of dt) late
         man = Maneuver(t, np.interp(t, tk, vk), np.interp(t - delay, tk, dk))
+    if lag:  # ... through a first-order lag: solve_ivp's, piece by piece, on a 10x finer grid
+        from scipy.integrate import solve_ivp
+
+        fine = np.arange(0.0, duration + dt / 20, dt / 10)
+        wheel, x = np.empty(fine.size), [dk[0]]
+        for a, b in zip(tk[:-1], tk[1:], strict=True):
+            inside = (fine >= a) & (fine < b)
+            sol = solve_ivp(lambda s, y: (np.interp(s, tk, dk) - y) / lag, (a, b), x,
+                            method="DOP853", rtol=1e-10, atol=1e-13,
+                            t_eval=np.r_[fine[inside], b])
+            wheel[inside], x = sol.y[0, :-1], sol.y[:, -1]
+        wheel[fine >= tk[-1]] = x[0]
+        man = Maneuver(fine, np.interp(fine, tk, vk), wheel)
     resp = simulate(car, man, timepts=t, outputs=["r", "a_y", "v_y"])
     d = np.interp(t, tk, dk) + offset
     if quantum is not None:
@@ -385,6 +398,44 @@ def test_transient_fit_of_the_steering_delay(tmp_path):
     path = tmp_path / "car.toml"
     path.write_text(identify.vehicle_toml(fit))
     assert Vehicle.from_toml(path) == fit.vehicle  # the [actuator] table reads back
+
+
+def test_lag_is_exact_at_the_samples_of_a_piecewise_linear_steer():
+    """identify.lagged (a recursion, lfilter) against solve_ivp (actuator.command_response)."""
+    from lazyveh_ctrl.actuator import Actuator, command_response
+
+    rng = np.random.default_rng(11)
+    t = np.arange(0.0, 3.0, 0.05)
+    u = np.cumsum(rng.normal(0.0, 0.01, t.size))
+    ref = command_response(Actuator(tau_s=0.08), t, u)
+    np.testing.assert_allclose(identify.lagged(t, u, 0.08), ref, rtol=0, atol=1e-11)
+    odd = np.sort(rng.uniform(0.0, 3.0, 40))  # steps of all lengths: the loop
+    np.testing.assert_allclose(identify.lagged(odd, np.interp(odd, t, u), 0.08),
+                               command_response(Actuator(tau_s=0.08), odd,
+                                                np.interp(odd, t, u)), rtol=0, atol=1e-11)
+    assert identify.lagged(t, u, 0.0) is not None and np.array_equal(
+        identify.lagged(t, u, 0.0), u)
+
+
+def test_transient_fit_of_the_steering_lag(tmp_path):
+    """Wheels 0.08 s behind the logged steer (a first-order lag): C1, C2, tau_s inside."""
+    log = read_log(synthetic_log(TRUE, [10, 20, 30], duration=15.0, seed=12, lag=0.08))
+    fit = identify.fit_transient(log, CHAPTER, fit="C1,C2,tau_s")
+    for name, truth in (("C1", 55000.0), ("C2", 70000.0), ("tau_s", 0.08)):
+        lo, hi = fit.interval(name)
+        assert lo <= truth <= hi, (name, truth, lo, hi)
+    assert fit.determined == (True, True, True)
+    assert fit.vehicle.actuator.tau_s == fit["tau_s"]
+    path = tmp_path / "car.toml"
+    path.write_text(identify.vehicle_toml(fit))
+    assert Vehicle.from_toml(path) == fit.vehicle
+    # a car without a lag: the fit starts at the bound 0 (one-sided differences there)
+    # and stays within its interval of 0
+    none = identify.fit_transient(read_log(synthetic_log(TRUE, [10, 20, 30], duration=15.0,
+                                                         seed=12)), CHAPTER, fit="C1,C2,tau_s")
+    assert none.interval("tau_s")[0] <= 0.0 <= none.interval("tau_s")[1] + 1e-12
+    assert none.verdict == "C1, C2, tau_s are determined" and none.notes["at_bound"] == [
+        "tau_s"]
 
 
 def test_cli_fits_an_estimated_steering_ratio_with_the_stiffnesses(capsys, tmp_path):
