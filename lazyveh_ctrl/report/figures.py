@@ -403,6 +403,12 @@ def _laziness_limit(laziness_limit):
     return plot_laziness_limit(laziness_limit).figure
 
 
+def _loop_margins(steering_loop):
+    from ..plotting.margins import plot_margins
+
+    return plot_margins(steering_loop["margins"]).figure
+
+
 def _monte_carlo_caption(quick: bool, speeds: Speeds) -> str:
     return (f"Monte Carlo ({monte_carlo_samples(quick)} plants, seed {MC_SEED}, "
             "lazyveh_ctrl.robustness.sweep): max cross-track error on road 2 at "
@@ -516,4 +522,10 @@ FIGURES: tuple[Figure, ...] = (
            "Fiala tire (mu 0.9), predicted by the linear S-gains and by the nonlinear "
            "steady state; the 5 % and 10 % crossings.", None, ("laziness_limit",),
            _laziness_limit),
+    Figure("extra_steering_loop_margins.png", "The steering loop is lazy too: phase margin and "
+           "delay margin T_max (the largest extra steering delay with the loop stable) of the "
+           "inverse + LQR loop against v_x, on the ideal actuator and on one with T_d = 0.2 s "
+           "and tau_s = 0.1 s, the LQR designed with it, and with integral action (the LQR "
+           "that ignores it is unstable there: a negative delay margin).", None,
+           ("steering_loop",), _loop_margins),
 )

@@ -83,6 +83,22 @@ def _speed_profile(runs) -> dict:
                       "mean_speed": "m/s", "profile": "s [m], v_x [m/s]"}}
 
 
+def _steering_loop(loop) -> dict:
+    # the units once, by kind (a "v_x" key holds speeds only, wherever it is in the file)
+    margins = {label: {k: v for k, v in m.to_dict().items() if k != "units"}
+               for label, m in loop["margins"].items()}
+    return {**{k: v for k, v in loop.items() if k != "margins"}, "margins": margins,
+            "units": {"speeds": "m/s (v_x, worn_v_x, lane_change_v_x, margin_speed and the "
+                                "margins' v_x)",
+                      "lane_change_rate_limit": "rad/s", "lane_change_lqr_max_delta_cmd": "rad",
+                      "lane_change_lqr_time_on_limit": "- (fraction of the run)",
+                      "cross-track errors": "m (inverse_*, worn_lqr*, lane_change_open_loop, "
+                                            "lane_change_lqr)",
+                      "margins": "gain_margin -, phase_margin deg, gain_crossover rad/s, "
+                                 "delay_margin s, T_d s",
+                      "delay_margin_ignores": "s"}}
+
+
 def _by_speed(values: dict) -> dict:
     """A mapping keyed by speed [m/s] with the speeds as JSON keys (``'10'``)."""
     return {f"{v:g}": x for v, x in values.items()}
@@ -136,6 +152,11 @@ SECTIONS: tuple[Section, ...] = (
     Section(("speed_profile_road1",), ("speed_profile_runs",), _speed_profile),
     Section(("laziness_limit",), ("laziness_limit",), _to_dict),
     Section(("laziness_maps", "steer_fiala"), ("laziness_map_fiala",), _laziness_map),
+    Section(("steering_loop",), ("steering_loop",), _steering_loop),
+    Section(("above_critical",), ("above_critical",),
+            lambda a: None if a is None else {
+                **a, "units": {"speeds": "m/s (critical_speed, v_x)", "inverse_lqr": "m",
+                               "open_loop_divergence_time": "s"}}),
     Section(("standard_tests",), ("standard_tests",),
             lambda sheet: [res.to_dict() for res in sheet]),
 )

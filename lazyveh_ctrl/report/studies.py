@@ -28,6 +28,7 @@ of its critical speed (and of that of every varied plant it drives).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import inspect
 import math
 import warnings
@@ -991,5 +992,136 @@ def laziness_limit(vehicle):
     _check_not_stiff(vehicle)
     return limit(vehicle, tire=Tire("fiala", mu=LAZINESS_TIRE_MU), kind="steer")
 
+
+
+# -- the steering loop (issue 20): a lazy actuator, its limits, margins, above v_c ------
+
+#: The lazy actuator of the steering-loop study (issue 20's goals): delay 0.2 s, lag 0.1 s.
+LOOP_ACTUATOR = {"T_d": 0.2, "tau_s": 0.1}
+#: The lane change of the steering-loop study: the ``lane-change`` preset at 15 m/s
+#: (times the speeds' scale) with a rate limit of 5 deg/s [m/s, rad/s].
+LANE_CHANGE_SPEED = 15.0
+LANE_CHANGE_RATE_LIMIT = math.radians(5.0)
+#: Speeds of the steering loop's margins [m/s] (times the speeds' scale); the table's
+#: delay margins are at the second.
+LOOP_MARGIN_SPEEDS = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
+#: The worn-plant runs, the law that ignores the actuator and the run above the critical
+#: speed are sampled every 0.05 s (their max errors agree with 0.01 s to 3 digits); the
+#: others at the default step, which the compensated law and the rate limit need (0.0307 m
+#: and 1.61 m; 0.0374 m and 1.53 m at 0.05 s).
+LOOP_COARSE_DT = 0.05
+#: The run above the critical speed: at this factor on the oversteer car's v_c [-].
+ABOVE_CRITICAL_FACTOR = 1.2
+
+
+@functools.lru_cache(maxsize=4)
+def _steering_loop(vehicle, v_road, v_worn, scale):
+    # a pure function of the car and two speeds, cached per process: the table of the
+    # same car in several runs of the report (and its tests) drives it once
+    from .. import roads, steering
+    from ..actuator import Actuator
+    from ..feasibility import Limits
+    from ..margins import loop_margins
+
+    road2, lane = roads.chapter_road_2(), roads.Road.from_preset("lane-change")
+    lazy = Actuator(**LOOP_ACTUATOR)
+    worn = mismatched_plant(vehicle)
+    ignores = _follow(vehicle, road2, v_road, law="inverse", actuator=lazy, compensate=False,
+                      dt=LOOP_COARSE_DT)
+    knows = _follow(vehicle, road2, v_road, law="inverse", actuator=lazy)
+    worn_runs = {integral: _follow(vehicle, road2, v_worn, law="inverse", feedback="lqr",
+                                   actuator=lazy, plant=worn, integral=integral,
+                                   dt=LOOP_COARSE_DT) for integral in (False, True)}
+    v_lane = LANE_CHANGE_SPEED * scale
+    # the run that --steer-rate-max 5 enforces (the default steer limit too), at once
+    limited = Actuator(delta_max=Limits().delta_max, delta_rate_max=LANE_CHANGE_RATE_LIMIT)
+    lane_runs = {fb: _follow(vehicle, lane, v_lane, law="inverse", feedback=fb,
+                             actuator=limited) for fb in (None, "lqr")}
+    speeds = tuple(v * scale for v in LOOP_MARGIN_SPEEDS)
+    margins = {
+        "ideal actuator": loop_margins(vehicle, speeds, actuator=Actuator()),
+        "lazy, LQR knows it": loop_margins(vehicle, speeds, actuator=lazy),
+        "lazy, LQR knows it + integral": loop_margins(
+            vehicle, speeds, actuator=lazy,
+            design=steering.lqr_schedule(vehicle, actuator=lazy, integral=True)),
+    }
+    ignored = loop_margins(vehicle, speeds[3], actuator=lazy,
+                           design=steering.lqr_schedule(vehicle))
+    return {"v_x": v_road, "actuator": lazy.to_dict(),
+            "inverse_ignores": ignores.max_cross_track_error,
+            "inverse_compensated": knows.max_cross_track_error,
+            "worn_plant": worn.to_dict(), "worn_v_x": v_worn,
+            "worn_lqr": worn_runs[False].max_cross_track_error,
+            "worn_lqr_integral": worn_runs[True].max_cross_track_error,
+            "lane_change_v_x": v_lane, "lane_change_rate_limit": LANE_CHANGE_RATE_LIMIT,
+            "lane_change_open_loop": lane_runs[None].max_cross_track_error,
+            "lane_change_lqr": lane_runs["lqr"].max_cross_track_error,
+            "lane_change_lqr_time_on_limit": lane_runs["lqr"].time_at_delta_rate_max,
+            "lane_change_lqr_max_delta_cmd": lane_runs["lqr"].max_delta_cmd,
+            "margin_speed": speeds[3],
+            "delay_margin_ignores": float(ignored.delay_margin[0]),
+            "margins": margins}
+
+
+@_study("the steering loop with a lazy actuator")
+def steering_loop(vehicle, speeds, road2, feedforward_laws):
+    """Issue 20's goals on the car: a lazy actuator, its rate limit, the loop's margins.
+
+    Road 2 at ``speeds.road2`` with the actuator of :data:`LOOP_ACTUATOR`: the
+    inverse law on the ideal actuator (``feedforward_laws``' run), ignoring the
+    lazy one and compensating it;
+    inverse + LQR designed with it on the worn plant (:func:`mismatched_plant`),
+    proportional and with integral action, at ``speeds.mismatch``. The ``lane-change`` preset at
+    :data:`LANE_CHANGE_SPEED` (times ``speeds.scale``) with a 5 deg/s rate limit,
+    inverse law alone and with the LQR (its anti-windup). The margins of the
+    inverse + LQR loop at :data:`LOOP_MARGIN_SPEEDS` (times the scale): the ideal
+    actuator, and the lazy one with the LQR that knows it, and knows it with
+    integral action (and the delay margin of the LQR that ignores it at the
+    fourth speed). Cached per process (a pure function of the car and the
+    speeds): about 1 CPU-s.
+    """
+    ideal = feedforward_laws[road2.name]["inverse"]
+    return {**_steering_loop(vehicle, float(speeds.road2), float(speeds.mismatch),
+                             float(speeds.scale)),
+            "inverse_ideal": ideal.max_cross_track_error}
+
+
+@functools.lru_cache(maxsize=2)
+def _above_critical(car):
+    from .. import roads
+    from ..errors import DivergenceError
+    from ..plant import critical_speeds
+
+    road2 = roads.chapter_road_2()
+    v_c = float(critical_speeds(car.params))
+    v = ABOVE_CRITICAL_FACTOR * v_c
+    held = _follow(car, road2, v, law="inverse", feedback="lqr", dt=LOOP_COARSE_DT)
+    off = car.replace(cornering_stiffness_rear=0.98 * car.cornering_stiffness_rear)
+    try:
+        _follow(car, road2, v, law="inverse", plant=off, dt=LOOP_COARSE_DT)
+        diverged = math.nan
+    except DivergenceError as exc:
+        diverged = exc.time
+    return {"vehicle": car.name, "critical_speed": v_c, "v_x": v,
+            "inverse_lqr": held.max_cross_track_error,
+            "open_loop_plant": off.to_dict(), "open_loop_divergence_time": diverged}
+
+
+@_study("above the critical speed")
+def above_critical(vehicle, handling, basis):
+    """An oversteer car at :data:`ABOVE_CRITICAL_FACTOR` x its critical speed on road 2.
+
+    The car if it oversteers, else the ``oversteer-demo`` preset. Inverse + LQR
+    (the inverse law needs no steady state), and the inverse law alone on a plant
+    2 % off the model (C_a2 x 0.98), which diverges: the time it passes the
+    divergence bound [s] (nan if it does not). Cached per process. None for a
+    study of a car (``'car'`` basis), whose every run stays below
+    :data:`~lazyveh_ctrl.plant.CRITICAL_FRACTION` of its critical speed.
+    """
+    if basis == "car":
+        return None
+    car = vehicle if math.isfinite(handling.critical_speed) else Vehicle.from_preset(
+        "oversteer-demo")
+    return _above_critical(car)
 
 del _kind

@@ -204,7 +204,15 @@ def _profile_error(run: str):
     return lambda runs: runs[run].max_cross_track_error
 
 
-#: Beyond the chapter: road 1 along a speed profile, and where the car stops being lazy.
+def _delay_margin(label: str):
+    def read(loop):  # at the study's margin speed (20 m/s on the chapter's)
+        m = loop["margins"][label]
+        return float(m.delay_margin[list(m.v_x).index(loop["margin_speed"])])
+    return read
+
+
+#: Beyond the chapter: road 1 along a speed profile, where the car stops being lazy, and
+#: the steering loop with a lazy actuator (issue 20).
 _BEYOND_ROWS = (
     Row("beyond_profile_static_max_error", "speed_profile_runs", _profile_error("static")),
     Row("beyond_profile_inverse_max_error", "speed_profile_runs", _profile_error("inverse")),
@@ -215,6 +223,18 @@ _BEYOND_ROWS = (
     Row("beyond_laziness_r_linear_5", "laziness_limit", _crossing("linear", 0.05)),
     Row("beyond_laziness_r_linear_10", "laziness_limit", _crossing("linear", 0.10)),
     Row("beyond_laziness_r_nonlinear_5", "laziness_limit", _crossing("nonlinear", 0.05)),
+    *(Row(f"beyond_loop_{k}", "steering_loop", k) for k in (
+        "inverse_ideal", "inverse_ignores", "inverse_compensated", "worn_lqr",
+        "worn_lqr_integral", "lane_change_open_loop", "lane_change_lqr",
+        "lane_change_lqr_time_on_limit")),
+    Row("beyond_loop_delay_margin_ideal", "steering_loop", _delay_margin("ideal actuator")),
+    Row("beyond_loop_delay_margin_ignores", "steering_loop", "delay_margin_ignores"),
+    Row("beyond_loop_delay_margin_knows", "steering_loop", _delay_margin("lazy, LQR knows it")),
+    Row("beyond_loop_delay_margin_integral", "steering_loop",
+        _delay_margin("lazy, LQR knows it + integral")),
+    Row("beyond_above_critical_inverse_lqr", "above_critical", "inverse_lqr"),
+    Row("beyond_above_critical_divergence_time", "above_critical",
+        "open_loop_divergence_time"),
 )
 
 
