@@ -77,6 +77,7 @@ __all__ = [
     "path_outputs",
     "ROLL_INPUT",
     "roll_gains",
+    "roll_gains_batch",
     "steady_state_derivative",
     "steady_state_steer",
     "steady_state_gains",
@@ -589,6 +590,17 @@ def roll_gains(vehicle: Vehicle, v_x, output: str | None = None) -> np.ndarray:
     if output is None:
         return gains
     return gains[..., _output_index(output)]
+
+
+def roll_gains_batch(params, v_x) -> np.ndarray:
+    """:func:`roll_gains` of many vehicles at once, one speed each: shape (n, 5).
+
+    As :func:`steady_state_gains_batch` (the same checks of ``params`` and ``v_x``).
+    """
+    p = _check_params_rows(params)
+    v = np.broadcast_to(check_speed(v_x), p.shape[:1])
+    check_below_critical(v, critical_speeds(p), who=lambda i: f"vehicle {i}")
+    return _roll_kernel(p, v)
 
 
 def steady_state_steer(vehicle: Vehicle, v_x, kappa, phi=0.0) -> np.ndarray:

@@ -26,6 +26,7 @@ Examples
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 import numbers
@@ -359,6 +360,18 @@ class Bank:
         phi = np.where(before, 0.0, phi)
         slope = np.where(before | (s < 0.0) | (s > length), 0.0, slope)
         return phi, slope
+
+    def at(self, s: float, length: float) -> float:
+        r""":math:`\phi` [rad] at one arc length ``s`` [m], on Python floats (an ODE's call).
+
+        The same operations as :meth:`evaluate` at one point.
+        """
+        q = min(max(s, 0.0), length)
+        i = bisect.bisect_right(self.s, q) - 1
+        if i < 0:
+            return 0.0
+        u = q - self.s[i]
+        return self.a[i] + u * (self.b[i] + u * (self.c[i] + u * self.d[i]))
 
     def max_abs(self, length: float) -> tuple[float, float]:
         r"""The largest :math:`|\phi|` on ``[0, length]`` [rad] and an ``s`` [m] where it is.

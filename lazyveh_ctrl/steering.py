@@ -58,6 +58,7 @@ from .errors import (
     check_option,
 )
 from .plant import (
+    ROLL_INPUT,
     below_critical,
     check_below_critical,
     check_speed,
@@ -1237,8 +1238,13 @@ def road_error_system(road: Road, *, name: str = "road_errors") -> ct.NonlinearI
         v_x t` at constant speed, and the profile's :math:`s(t)` when
         ``v_x`` follows a speed profile; start it at 0); outputs
         :data:`ERROR_STATES` and ``e_x`` (along-track) from
-        :func:`lazyveh_ctrl.core.closedloop.path_errors`.
+        :func:`lazyveh_ctrl.core.closedloop.path_errors`; on a banked road
+        (:attr:`lazyveh_ctrl.roads.Road.banked`) also ``phi``, the road roll
+        under the reference point [rad] (:meth:`lazyveh_ctrl.roads.Road.roll`
+        at ``s_ref``), for the plant's road-roll input.
     """
+    bank = road.bank if road.banked else None
+    length = road.length
 
     def updfcn(t, x, u, params):
         return np.array([u[0]])
@@ -1246,11 +1252,15 @@ def road_error_system(road: Road, *, name: str = "road_errors") -> ct.NonlinearI
     def outfcn(t, x, u, params):
         v_x, v_y, r, big_x, big_y, psi = u
         # the core's evaluation, per call of the integrator (Road.evaluate checks its input)
-        return path_errors(np.array([v_y, r, big_x, big_y, psi]), v_x,
+        errs = path_errors(np.array([v_y, r, big_x, big_y, psi]), v_x,
                            geometry.evaluate(road.pieces, x[0]))
+        if bank is None:
+            return errs
+        return np.append(errs, bank.at(float(x[0]), length))
 
+    outputs = list(ERROR_STATES) + ["e_x"] + ([ROLL_INPUT] if bank is not None else [])
     return ct.nlsys(updfcn, outfcn, inputs=["v_x", "v_y", "r", "X", "Y", "psi"],
-                    states=["s_ref"], outputs=list(ERROR_STATES) + ["e_x"], name=name)
+                    states=["s_ref"], outputs=outputs, name=name)
 
 
 def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = None,
@@ -1263,7 +1273,9 @@ def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = 
     vehicle : Vehicle
         The controller's model (the gains).
     road : Road
-        The road.
+        The road. On a banked road (:attr:`lazyveh_ctrl.roads.Road.banked`)
+        the plant is ``path_model(plant, road_roll=True)`` and takes the road
+        roll under the reference point from ``road_errors.phi``.
     plant : Vehicle, optional
         The simulated car (default ``vehicle``): the default ``params``.
     design : LQRDesign, optional
@@ -1311,7 +1323,8 @@ def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = 
     """
     plant = plant or vehicle
     ctrl = state_feedback(vehicle, design)
-    full = path_model(plant)
+    banked = road.banked
+    full = path_model(plant, road_roll=banked)
     defaults = vehicle_params(plant)
 
     def outfcn(t, x, u, params):
@@ -1319,9 +1332,12 @@ def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = 
         # interconnection's algebraic solver cannot carry: keep states and a_y
         return np.append(x, lateral_acceleration(params_array(params), u[0], x[0], x[1], u[1]))
 
-    car = ct.nlsys(full.updfcn, outfcn, inputs=["v_x", "delta"], states=list(full.state_labels),
+    car = ct.nlsys(full.updfcn, outfcn, inputs=list(full.input_labels),
+                   states=list(full.state_labels),
                    outputs=list(full.state_labels) + ["a_y"], params=defaults, name="plant")
     errs = road_error_system(road)
+    # on a banked road the plant's roll is the road's under the reference point
+    roll = [[f"plant.{ROLL_INPUT}", f"road_errors.{ROLL_INPUT}"]] if banked else []
     refs = [f"{s}_ref" for s in ERROR_STATES]
     systems, steer = [car, errs, ctrl], [["plant.delta", "controller.delta"]]
     if actuator is not None and not actuator.ideal:
@@ -1333,7 +1349,7 @@ def closed_loop_system(vehicle: Vehicle, road: Road, *, plant: Vehicle | None = 
                      ["road_errors.X", "plant.X"], ["road_errors.Y", "plant.Y"],
                      ["road_errors.psi", "plant.psi"]]
                     + [[f"controller.{s}", f"road_errors.{s}"] for s in ERROR_STATES]
-                    + steer,
+                    + steer + roll,
         inplist=[["plant.v_x", "road_errors.v_x", "controller.v_x", "controller.v_x_ref"],
                  "controller.delta_ff"] + [f"controller.{s}" for s in refs],
         inputs=["v_x", "delta_ff"] + refs,

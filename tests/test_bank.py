@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from reference import GRAVITY, piecewise_dop853
 
-from lazyveh_ctrl import Vehicle, opendrive, plant, roads, steering
+from lazyveh_ctrl import Vehicle, follow_road, opendrive, plant, roads, steering
 from lazyveh_ctrl.errors import OptionError, RoadDefinitionError
 from lazyveh_ctrl.feasibility import check_feasibility
 from lazyveh_ctrl.roads import Arc, Bank, Clothoid, Line, Road
@@ -304,11 +304,79 @@ def test_road_check_counts_a_y_relative_to_the_road_plane():
     assert bad.max_a_y == pytest.approx(20.0**2 * K80 - GRAVITY * math.sin(phi), rel=1e-12)
 
 
-def test_what_does_not_take_road_roll_refuses_a_banked_road():
-    from lazyveh_ctrl import follow_road, speed_profile
+# -- following a banked road ------------------------------------------------------
+def test_open_loop_on_a_banked_road_against_dop853():
+    """The kernel's plant takes -g sin(phi(s_ref)): against DOP853 on eq. (1.55) with the roll."""
+    road, _ = _banked_arc()
+    res = follow_road(CAR, road, 20.0, law="static", feedback=None)
+    t = res.time
+    x0 = np.array([0.0, 0.0, *road.position(0.0), 0.0])
+    ref = piecewise_dop853(CAR.params, t, np.full(t.size, 20.0), res.delta, x0,
+                           phi=road.roll(20.0 * t))
+    got = np.asarray(res.response.states)
+    assert np.max(np.abs(got[:4] - ref[:4])) < 5e-9 and np.max(np.abs(got[4] - ref[4])) < 1e-10
+    # the bank matters: the same steer on the flat road ends metres away
+    flat = piecewise_dop853(CAR.params, t, np.full(t.size, 20.0), res.delta, x0)
+    assert np.hypot(*(flat[2:4, -1] - ref[2:4, -1])) > 1.0
+
+
+def test_a_car_in_its_banked_steady_turn_stays_on_the_road():
+    """Starting on a banked arc: the steady turn on the rolled road, held by the static law."""
+    road = Road((Arc(60.0, 0.01),), name="banked arc", bank=Bank.constant(-0.04))
+    res = follow_road(CAR, road, 18.0, law="static", feedback="lqr")
+    # as close as on the flat arc (3.7e-5 m there: the CG's path is not the chapter's
+    # kappa = r / v_x exactly, eq. 1.38), the steer and a_y those of the closed form
+    assert res.max_cross_track_error < 2e-5
+    delta, v_y, _, a_plane = _closed_form(CAR, 18.0, 0.01, -0.04)
+    np.testing.assert_allclose(res.delta, delta, rtol=1e-5)
+    assert res.delta[0] == pytest.approx(delta, rel=1e-12)  # it starts in the steady turn
+    assert res.max_a_y == pytest.approx(abs(a_plane), rel=1e-5)  # relative to the road plane
+
+
+def test_python_control_closed_loop_takes_the_road_roll():
+    """closed_loop_system on a banked road: the plant's dv_y/dt gains -g sin(phi(s_ref))."""
+    road, _ = _banked_arc()
+    flat = dataclasses.replace(road, bank=None)
+    banked_sys = steering.closed_loop_system(CAR, road)
+    flat_sys = steering.closed_loop_system(CAR, flat)
+    rng = np.random.default_rng(24)
+    for s_ref in (10.0, 40.0, 90.0, 500.0):
+        x = np.concatenate([rng.normal(size=2) * 0.1, [*road.position(s_ref)], [0.0], [s_ref]])
+        x[4] = float(road.heading(s_ref))
+        u = np.concatenate([[20.0, 0.01], rng.normal(size=4) * 0.01])
+        diff = banked_sys.dynamics(0.0, x, u) - flat_sys.dynamics(0.0, x, u)
+        want = np.zeros(x.size)
+        want[0] = -GRAVITY * math.sin(float(road.roll(s_ref)))
+        np.testing.assert_allclose(diff, want, rtol=1e-14, atol=1e-15)
+        np.testing.assert_array_equal(banked_sys.output(0.0, x, u), flat_sys.output(0.0, x, u))
+
+
+@pytest.mark.parametrize("options, match", [
+    (dict(feedback="lqr", law="inverse"), r"the inverse law does not take road roll"),
+    (dict(feedback=None, engine="scipy"), r"follow_road\(engine='scipy'\) in open loop does "
+                                          r"not take road roll"),
+    (dict(feedback="mpc"), r"follow_road\(feedback='mpc'\) does not take road roll"),
+    (dict(feedback="lqr", plant="fiala"), r"a plant with a saturating tire does not take"),
+    (dict(feedback="lqr", v_x="profile"), r"follow_road along a speed profile does not take"),
+])
+def test_what_does_not_take_road_roll_refuses_a_banked_road(options, match):
+    from lazyveh_ctrl import Tire
+    from lazyveh_ctrl.speed_profile import SpeedProfile
 
     road, _ = _banked_arc()
-    with pytest.raises(OptionError, match=r"follow_road does not take road roll: road 'banked'"):
-        follow_road(CAR, road, 20.0, law="static", feedback="lqr")
+    kw = dict(options)
+    v = kw.pop("v_x", 20.0)
+    if v == "profile":
+        v = SpeedProfile([0.0, road.length], [20.0, 20.0])
+    if kw.get("plant") == "fiala":
+        kw["plant"] = dataclasses.replace(CAR, tire=Tire("fiala", mu=0.9))
+    with pytest.raises(OptionError, match=match + r".*road roll is taken by"):
+        follow_road(CAR, road, v, law=kw.pop("law", "static"), **kw)
+
+
+def test_speed_profile_limit_refuses_a_banked_road():
+    from lazyveh_ctrl import speed_profile
+
+    road, _ = _banked_arc()
     with pytest.raises(OptionError, match=r"speed_profile.limit does not take road roll"):
         speed_profile.limit(CAR, road, a_y_max=4.0, a_x_min=-2.0, a_x_max=1.0, v_x_max=25.0)

@@ -35,7 +35,9 @@ centre :math:`(e_x, e_y)`, the heading error :math:`e_\psi = \psi -
     \dot e_y = v_x\sin e_\psi + v_y\cos e_\psi - v_x\kappa_r e_x,\qquad
     \dot e_\psi = r - v_x\kappa_r,
 
-exactly, with eq. (1.14) for :math:`(v_y, r)`. :math:`\cos e_\psi` and
+exactly, with eq. (1.14) for :math:`(v_y, r)` (on a banked road plus gravity
+along its plane, :math:`-g\sin\phi(s_{ref})` on :math:`\dot v_y`, the road
+roll under the reference point at each stage). :math:`\cos e_\psi` and
 :math:`\sin e_\psi` are carried as two more states with their exact
 derivatives :math:`\mp(\sin, \cos)\,\dot e_\psi`, so that no Runge-Kutta
 stage needs trigonometry. The steer law is
@@ -71,7 +73,12 @@ from lazyveh_ctrl.core import geometry
 from lazyveh_ctrl.core.accel import DEFAULT_KERNEL, check_kernel
 from lazyveh_ctrl.core.conventions import finite_or_none
 from lazyveh_ctrl.core.integrate import check_internal_steps, rk4
-from lazyveh_ctrl.core.model import lateral_acceleration, speed_coefficients, state_matrices
+from lazyveh_ctrl.core.model import (
+    GRAVITY,
+    lateral_acceleration,
+    speed_coefficients,
+    state_matrices,
+)
 from lazyveh_ctrl.core.reprs import short_repr
 from lazyveh_ctrl.errors import ManeuverError, OperatingPointError, OptionError, check_memory
 
@@ -770,6 +777,9 @@ class ClosedLoopSetup:
     actuator : ActuatorStages or None
         The steering actuator between the law's command and the plant
         (:func:`actuator_stages`); None: the ideal one, the plant gets the command.
+    gravity_roll : ndarray, shape (n_f,), or None
+        On a banked road, :math:`g\sin\phi(s_{ref})` at the stage times
+        [m/s^2]: subtracted from :math:`\dot v_y`; None on a flat road.
     """
 
     pieces: geometry.Pieces
@@ -791,6 +801,7 @@ class ClosedLoopSetup:
     road_rate: np.ndarray
     join_gap: np.ndarray
     actuator: ActuatorStages | None = None
+    gravity_roll: np.ndarray | None = None
 
     def __repr__(self) -> str:
         return short_repr(self, "v_x", "timepts", "substeps", "gain",
@@ -799,8 +810,8 @@ class ClosedLoopSetup:
 
 def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None,
                       error_ref=None, *, delta_of_s=None, substeps: int = 2,
-                      arc_length=None, actuator: ActuatorStages | None = None
-                      ) -> ClosedLoopSetup:
+                      arc_length=None, actuator: ActuatorStages | None = None,
+                      roll=None) -> ClosedLoopSetup:
     r"""Gather what a closed-loop run on a road shares across plants.
 
     Parameters
@@ -838,6 +849,10 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
     actuator : ActuatorStages, optional
         The steering actuator (:func:`actuator_stages` on the same grid);
         default none, the plant gets the command.
+    roll : callable, optional
+        ``roll(s) -> phi``: the road roll [rad] at arc lengths [m]
+        (:meth:`lazyveh_ctrl.roads.Road.roll`), read under the reference point
+        at every stage; default a flat road.
 
     Returns
     -------
@@ -932,7 +947,9 @@ def closed_loop_setup(pieces: geometry.Pieces, v_x, timepts, delta_ff, gain=None
         road_x=np.asarray(x_out, dtype=float), road_y=np.asarray(y_out, dtype=float),
         road_heading=np.asarray(th_out, dtype=float), road_kappa=np.asarray(k_out, dtype=float),
         road_rate=np.asarray(pieces.rate[idx], dtype=float), join_gap=join_gap,
-        actuator=actuator)
+        actuator=actuator,
+        gravity_roll=None if roll is None else GRAVITY * np.sin(np.asarray(roll(s_f),
+                                                                            dtype=float)))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -1181,6 +1198,7 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         fixed = (v, a00, a01, a10, a11, *(float(g) for g in setup.gain))
     vks = setup.yaw_rate_ref.tolist()
     cs = setup.delta_ref.tolist()
+    grs = None if setup.gravity_roll is None else setup.gravity_roll.tolist()
     law = setup.delta_of_s
     if law is not None:
         s_f, k_f = law[0].tolist(), law[1].tolist()
@@ -1381,6 +1399,11 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
             vyd += b0 * d
             rd += a11 * r
             rd += b1 * d
+        if grs is not None:  # gravity along the banked road plane
+            if batch:
+                out[0] -= grs[j]
+            else:
+                vyd = vyd - grs[j]
         if batch:
             return out, extra
         if act is not None:

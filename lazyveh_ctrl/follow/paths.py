@@ -116,7 +116,8 @@ def open_loop_kernel(setup: RunSetup, params) -> closedloop.ClosedLoopSetup:
     return closedloop.closed_loop_setup(
         setup.road.pieces, setup.v_x, setup.timepts, setup.feedforward.delta,
         substeps=closedloop.stable_substeps(params, setup.v_x, None, setup.timepts,
-                                            int(setup.options.substeps)))
+                                            int(setup.options.substeps)),
+        roll=setup.road.roll if setup.road.banked else None)
 
 
 #: Folded tire laws a :class:`TirePlant` keeps, one per a_x (with load transfer).

@@ -31,14 +31,22 @@ from ..plant import (
     below_critical,
     check_speed,
     critical_speeds,
+    roll_gains_batch,
     steady_state_gains,
     steady_state_gains_batch,
+    steady_state_steer,
     validated_speeds,
 )
 from ..roads import Road
+from ..simulation import is_saturating
 from ..speed_profile import SpeedProfile
 from ..vehicle import Vehicle
 from .options import FollowOptions
+
+#: What of follow_road takes a banked road (Road.check_flat's message).
+_BANKED_RUNS = ("follow_road at a constant speed with the static or preview law and a "
+                "linear-tire plant: in closed loop on engines 'fast' (the kernel) and "
+                "'control', in open loop on 'fast'")
 
 __all__ = ["KINK_ACCELERATION", "RUN_SAMPLE_BYTES", "RunSetup", "prepare_follow",
            "road_timepts"]
@@ -217,7 +225,9 @@ class RunSetup:
         The plant's steady state of the initial road curvature
         :math:`\kappa_0` (eqs. (1.21), (1.40), from
         :func:`lazyveh_ctrl.plant.steady_state_gains_batch`; zero on a road
-        that starts straight, at any speed), on the road, and :math:`e_\psi =
+        that starts straight, at any speed; on a road that starts rolled by
+        :math:`\phi_0` the steady turn there, with
+        :func:`lazyveh_ctrl.plant.roll_gains_batch`), on the road, and :math:`e_\psi =
         -\arctan(v_y/v_x)` or 0 by ``options.initial_heading``. A plant at or
         above its critical speed has no steady state: it starts at rest on
         the road, :math:`v_y = r = 0`, heading along it.
@@ -236,12 +246,20 @@ class RunSetup:
         p = np.atleast_2d(np.asarray(params, dtype=float))
         v = self.v_x
         k0 = float(self.road.curvature(0.0))
+        phi0 = float(self.road.roll(0.0))
         out = np.zeros((p.shape[0], 5))
         steady = below_critical(v, critical_speeds(p))  # the others start at rest
-        if k0 != 0.0 and steady.any():
-            gains = steady_state_gains_batch(p[steady], np.full(int(steady.sum()), v))
-            delta = k0 / gains[:, 4]
-            out[steady, 0], out[steady, 1] = gains[:, 0] * delta, gains[:, 1] * delta
+        if (k0 != 0.0 or phi0 != 0.0) and steady.any():
+            speeds = np.full(int(steady.sum()), v)
+            gains = steady_state_gains_batch(p[steady], speeds)
+            if phi0 == 0.0:
+                delta = k0 / gains[:, 4]
+                out[steady, 0], out[steady, 1] = gains[:, 0] * delta, gains[:, 1] * delta
+            else:  # the steady turn on the rolled road (plant.steady_state_steer)
+                roll = roll_gains_batch(p[steady], speeds) * math.sin(phi0)
+                delta = (k0 - roll[:, 4]) / gains[:, 4]
+                out[steady, 0] = gains[:, 0] * delta + roll[:, 0]
+                out[steady, 1] = gains[:, 1] * delta + roll[:, 1]
         if self.options.initial_heading == "course":
             out[:, 3] = -np.arctan2(out[:, 0], v)
         return out
@@ -319,8 +337,18 @@ def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | N
     opts = FollowOptions() if options is None else options
     if not isinstance(opts, FollowOptions):
         raise TypeError(f"options must be a FollowOptions, got {type(opts).__name__}")
-    road.check_flat("follow_road", takes="the plants (plant.path_model(road_roll=True)), "
-                    "the static law and check_feasibility")
+    if road.banked:
+        # what takes the road roll: the kernel (every run on engine 'fast') and the
+        # python-control closed loop; the laws at a constant speed (steering.feedforward)
+        if isinstance(v_x, SpeedProfile):
+            road.check_flat("follow_road along a speed profile", takes=_BANKED_RUNS)
+        if not opts.closed_loop and opts.engine != "fast":
+            road.check_flat(f"follow_road(engine={opts.engine!r}) in open loop",
+                            takes=_BANKED_RUNS)
+        cars = [vehicle] if plant is None else [plant] if isinstance(plant, Vehicle) else plant
+        if any(isinstance(c, Vehicle) and is_saturating(c) for c in cars):
+            # its steady turn and its tire loads are the flat road's
+            road.check_flat("a plant with a saturating tire", takes=_BANKED_RUNS)
     if isinstance(v_x, SpeedProfile):
         # its speeds were validated when it was made (SpeedProfile)
         with validated_speeds():
@@ -355,14 +383,16 @@ def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOption
         gain = design.gain(v)
     if opts.closed_loop:
         eref = ff.error_reference(vehicle)
-    if opts.engine == "fast" and (opts.closed_loop or not act.ideal):
+    if opts.engine == "fast" and (opts.closed_loop or not act.ideal or road.banked):
         delta_of_s = None
         if opts.s_source == "projection":
             s_knots = np.union1d(np.linspace(0.0, road.length, 2001), road.joins)
             s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
-            k_knots = np.asarray(road.curvature(np.clip(s_knots + v * ff.preview_time, 0.0,
-                                                        road.length)))
-            delta_of_s = (s_knots, k_knots / steering.curvature_gain(vehicle, v))
+            ahead = np.clip(s_knots + v * ff.preview_time, 0.0, road.length)
+            k_knots = np.asarray(road.curvature(ahead))
+            delta_of_s = (s_knots, k_knots / steering.curvature_gain(vehicle, v)
+                          if not road.banked else  # the law's steer on the rolled road
+                          steady_state_steer(vehicle, v, k_knots, road.roll(ahead)))
         k_e = None if gain is None else gain[:4]
         model = integral = None
         if design is not None and design.model_states:
@@ -391,7 +421,7 @@ def _prepare_constant(vehicle: Vehicle, road: Road, v: float, opts: FollowOption
                 before=ff.command_before, windup=windup, integral=integral)
         kernel = closedloop.closed_loop_setup(
             road.pieces, v, t, ff.delta, k_e, eref, delta_of_s=delta_of_s,
-            substeps=substeps, actuator=stages)
+            substeps=substeps, actuator=stages, roll=road.roll if road.banked else None)
     return RunSetup(vehicle=vehicle, road=road, v_x=v, options=opts, feasibility=report,
                     timepts=t, feedforward=ff, design=design, gain=gain, error_ref=eref,
                     kernel=kernel, s_ref=v * t, v_x_samples=np.full(t.size, v))
