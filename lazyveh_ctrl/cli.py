@@ -1902,7 +1902,8 @@ def _register_test(sub):
 # -- identify ------------------------------------------------------------------------
 #: The flag of each argument of lazyveh_ctrl.identify that ``identify`` gives as is.
 IDENTIFY_FLAGS = dict(FLAGS, qss_fraction="--qss-fraction", max_nfev="--max-nfev", fit="--fit",
-                      level="--level")
+                      level="--level", speeds="--plan", steer="--plan-steer",
+                      duration="--plan-duration", period="--plan-period", dt="--plan-dt")
 
 
 def _print_identification(ident) -> None:
@@ -1915,14 +1916,63 @@ def _print_identification(ident) -> None:
         print(f"  {n:<15} {_fmt(v, '13.6g')} {_fmt(se, '10.3g')}  {interval:<29} {u}"
               f"{'' if d else '  (not determined)'}")
     print(f"  verdict: {ident.verdict}")
-    print("  residual rms: " + ", ".join(f"{k} {_fmt(v, '.4g')}" for k, v in
-                                         ident.residual_rms.items()))
+    if ident.residual_rms:
+        print("  residual rms: " + ", ".join(f"{k} {_fmt(v, '.4g')}" for k, v in
+                                             ident.residual_rms.items()))
+
+
+def _cmd_identify_plan(args, prior):
+    """``identify --plan V ...``: the expected intervals of a drive before driving it."""
+    import math
+
+    from . import identify
+
+    if args.log is not None:
+        raise _UsageError("lazyveh-ctrl identify: give LOG.csv or --plan, not both")
+    fit = args.fit
+    try:
+        drive = identify.planned_drive(args.plan, steer=[math.radians(a) for a in
+                                                         args.plan_steer],
+                                       duration=args.plan_duration, period=args.plan_period)
+        plan = identify.plan_experiment(prior, drive, fit=fit, dt=args.plan_dt,
+                                        steering_ratio=args.steering_ratio, level=args.level)
+    except LazyVehError as exc:
+        raise exc.named(IDENTIFY_FLAGS) from None
+    if args.format == "json":
+        _print_json({"plan": [{"v_x": float(m.v_x[0]), "steer": float(np.max(m.delta)),
+                               "duration": float(m.time[-1])} for m in drive],
+                     "identification": plan.to_dict(),
+                     "ratio_correlation": _finite(plan.ratio_correlation)})
+        return
+    legs = ", ".join(f"{a:g} deg for {d:g} s at {v:g} m/s" for v, a, d in zip(
+        args.plan, args.plan_steer * (len(args.plan) if len(args.plan_steer) == 1 else 1),
+        args.plan_duration * (len(args.plan) if len(args.plan_duration) == 1 else 1),
+        strict=True))
+    print(f"identify --plan: steer sines of {legs} (period {args.plan_period:g} s, sampled "
+          f"every {args.plan_dt:g} s), prior {_vehicle_label(prior, args)}: what a transient "
+          "fit would give (the Fisher information at the prior)")
+    _print_identification(plan)
+    if "ratio_correlation_bound" in plan.notes:
+        print(f"  steering ratio against the stiffness: correlation {plan.ratio_correlation:.3f}"
+              f" expected; steady turns at these speeds allow "
+              f"{plan.notes['ratio_correlation_bound']:.3f} at the least")
+
+
+def _finite(x):
+    import math
+
+    return float(x) if math.isfinite(x) else None
 
 
 def _cmd_identify(args):
     from . import identify
 
     prior = _vehicle_from_args(args)
+    if args.plan is not None:
+        return _cmd_identify_plan(args, prior)
+    if args.log is None:
+        raise _UsageError("lazyveh-ctrl identify: give LOG.csv (a drive log to fit) or "
+                          "--plan V ... (a drive to plan)")
     try:
         log = identify.read_log(args.log, nan="drop" if args.drop_nan else "refuse")
         steady = transient = None
@@ -1982,7 +2032,8 @@ def _register_identify(sub):
                     "fit of C1, C2 ... on the fast engine) or both; estimates with standard "
                     "errors, intervals and an identifiability verdict.",
         epilog=f"{UNITS_HELP}\n\n{EXIT_STATUS}")
-    p.add_argument("log", metavar="LOG.csv", type=_nonempty, help="the drive log (CSV)")
+    p.add_argument("log", metavar="LOG.csv", type=_nonempty, nargs="?",
+                   help="the drive log (CSV); or --plan")
     _add_vehicle_flags(p, "prior vehicle (geometry, mass, start values)")
     p.add_argument("--method", choices=("steady", "transient", "both"), default="both",
                    help="which fit (default: both; the vehicle file is the transient's)")
@@ -2008,6 +2059,23 @@ def _register_identify(sub):
     p.add_argument("--plot", metavar="FILE.png", type=_plot_file,
                    help="write the log against the fitted and the prior model, and the "
                         "residuals (png, pdf, svg ...) (default: none)")
+    plan = p.add_argument_group(
+        "plan a drive (instead of LOG.csv)",
+        "the intervals, correlations and verdict a transient fit (--fit) would give from a "
+        "drive of steer sines at these speeds, before driving it: the Fisher information "
+        "at the prior, noise 0.1 deg/s on r and 0.05 m/s^2 on a_y")
+    plan.add_argument("--plan", type=_number, nargs="+", metavar="V",
+                      help="the drive's speeds [m/s], one sine each (default: none, fit LOG)")
+    plan.add_argument("--plan-steer", type=_number, nargs="+", metavar="DEG", default=[1.7],
+                      help="road-wheel steer amplitude [deg] at each speed, or one for all "
+                           "(default: 1.7; slow turns need more to separate the steering "
+                           "ratio)")
+    plan.add_argument("--plan-duration", type=_number, nargs="+", metavar="S", default=[20.0],
+                      help="time at each speed [s], or one for all (default: 20)")
+    plan.add_argument("--plan-period", type=_number, metavar="S", default=4.0,
+                      help="period of the steer sine [s] (default: 4)")
+    plan.add_argument("--plan-dt", type=_number, metavar="S", default=0.05,
+                      help="sample time of the planned log [s] (default: 0.05)")
     _add_format_flag(p)
     p.set_defaults(func=_cmd_identify)
 

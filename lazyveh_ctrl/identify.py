@@ -57,6 +57,7 @@ __all__ = [
     "fit_transient",
     "model_outputs",
     "plan_experiment",
+    "planned_drive",
     "ratio_correlation_bound",
     "read_log",
     "variational_sensitivities",
@@ -1409,6 +1410,70 @@ def model_outputs(log: DriveLog, vehicle: Vehicle, *, steering_ratio: float | No
 PLAN_NOISE = {"r": math.radians(0.1), "a_y": 0.05}
 
 
+def planned_drive(speeds, *, steer=0.03, duration=20.0, period: float = 4.0,
+                  knot: float = 0.25) -> list:
+    r"""A candidate drive for :func:`plan_experiment`: a steer sine at each speed in turn.
+
+    Left and right turns alike (the offset apart from the rest), at constant
+    speed, one :class:`~lazyveh_ctrl.maneuvers.Maneuver` per speed.
+
+    Parameters
+    ----------
+    speeds : sequence of float
+        The speeds [m/s], each > 0.
+    steer : float or sequence of float
+        Road-wheel steer amplitude at each speed [rad] (one value: all), > 0
+        and at most :data:`MAX_ROAD_STEER`; slow turns need more
+        (:func:`ratio_correlation_bound`).
+    duration : float or sequence of float
+        Time at each speed [s] (one value: all), > 0.
+    period : float
+        Period of the sine [s], > 0.
+    knot : float
+        Sample time of the steer [s] (linear between samples), > 0.
+
+    Returns
+    -------
+    list of Maneuver
+
+    Examples
+    --------
+    >>> drive = planned_drive([3.0, 30.0], steer=[0.2, 0.03], duration=[20.0, 10.0])
+    >>> [(float(m.v_x[0]), round(float(m.delta.max()), 3)) for m in drive]
+    [(3.0, 0.2), (30.0, 0.03)]
+    """
+    from .errors import check_positive
+    from .maneuvers import Maneuver
+
+    speeds = [check_positive("speeds", v, "m/s", IdentificationError)
+              for v in np.atleast_1d(np.asarray(speeds, dtype=float)).tolist()]
+    if not speeds:
+        raise IdentificationError("speeds must name at least one speed [m/s], got none",
+                                  argument="speeds")
+
+    def each(name, value, unit):
+        vals = np.atleast_1d(np.asarray(value, dtype=float)).tolist()
+        if len(vals) not in (1, len(speeds)):
+            raise IdentificationError(f"{name} must be one value or one per speed "
+                                      f"({len(speeds)}), got {len(vals)}", argument=name)
+        vals = [check_positive(name, x, unit, IdentificationError) for x in vals]
+        return vals * len(speeds) if len(vals) == 1 else vals
+
+    steers, durations = each("steer", steer, "rad"), each("duration", duration, "s")
+    for a in steers:
+        if a > MAX_ROAD_STEER:
+            raise IdentificationError(f"steer must be at most {MAX_ROAD_STEER:g} rad (a "
+                                      f"road-wheel steer), got {a!r} rad", argument="steer")
+    period = check_positive("period", period, "s", IdentificationError)
+    knot = check_positive("knot", knot, "s", IdentificationError)
+    out = []
+    for v, a, d in zip(speeds, steers, durations, strict=True):
+        tk = np.arange(0.0, d + knot / 2, knot)
+        out.append(Maneuver(tk, np.full(tk.size, v), a * np.sin(2 * np.pi * tk / period),
+                            name=f"sine {a:g} rad at {v:g} m/s"))
+    return out
+
+
 def plan_experiment(vehicle: Vehicle, maneuvers, *, fit=("C1", "C2"), noise=None,
                     dt: float = 0.05, steering_ratio: float | None = None,
                     level: float = 0.95) -> Identification:
@@ -1449,7 +1514,9 @@ def plan_experiment(vehicle: Vehicle, maneuvers, *, fit=("C1", "C2"), noise=None
     Identification
         ``method`` ``'plan'``: ``values`` the prior's, ``stderr`` and the
         intervals expected, the expected correlation and verdict;
-        ``notes['samples']``.
+        ``notes['samples']``, and with the steering ratio fitted
+        ``notes['ratio_correlation_bound']`` (:func:`ratio_correlation_bound`
+        of the drive's lowest and highest speed).
     """
     from .errors import check_positive
     from .maneuvers import Maneuver
@@ -1494,9 +1561,13 @@ def plan_experiment(vehicle: Vehicle, maneuvers, *, fit=("C1", "C2"), noise=None
                                               / jac.shape[0])
     drive = DriveLog(time=np.arange(n, dtype=float), v_x=np.concatenate(speeds),
                      r=np.zeros(n), delta=np.zeros(n), source="planned drive")
+    notes = {"log": "planned drive", "samples": n, "noise": noise}
+    if "steering_ratio" in names:
+        v_all = np.concatenate(speeds)
+        notes["ratio_correlation_bound"] = ratio_correlation_bound(
+            vehicle, float(np.min(v_all)), float(np.max(v_all)))["correlation"]
     return _identification("plan", names, values, jac, resid, level, drive, vehicle, vehicle,
-                           {}, {"log": "planned drive", "samples": n, "noise": noise},
-                           [FIT_PARAMETERS[k][1] for k in names])
+                           {}, notes, [FIT_PARAMETERS[k][1] for k in names])
 
 
 # -- the vehicle file -------------------------------------------------------------------

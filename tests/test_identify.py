@@ -460,3 +460,33 @@ def test_cli_both_fits_the_steer_offset_the_steady_fit_found(capsys, tmp_path):
     est = data["transient"]["estimates"]
     for name, truth in (("C1", 55000.0), ("C2", 70000.0), ("delta_0", 0.002)):
         assert est[name]["low"] <= truth <= est[name]["high"], name
+
+
+def test_cli_plans_a_drive_before_driving_it(capsys, tmp_path):
+    """``identify --plan``: the planner's intervals of steer sines at the speeds given."""
+    fit = ("C1", "C2", "steering_ratio")
+    drive = identify.planned_drive([3.0, 30.0], steer=[math.radians(6.8), math.radians(1.7)],
+                                   duration=[20.0, 10.0])
+    plan = identify.plan_experiment(CHAPTER, drive, fit=fit)
+    assert main(["identify", "--preset", "chapter", "--plan", "3", "30", "--plan-steer",
+                 "6.8", "1.7", "--plan-duration", "20", "10", "--fit", ",".join(fit),
+                 "--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    est = data["identification"]["estimates"]
+    np.testing.assert_allclose([est[n]["stderr"] for n in fit], plan.stderr, rtol=1e-12)
+    assert data["ratio_correlation"] == pytest.approx(plan.ratio_correlation, rel=1e-12)
+    assert [leg["v_x"] for leg in data["plan"]] == [3.0, 30.0]
+    assert main(["identify", "--plan", "20", "--plan-duration", "30", "--fit",
+                 ",".join(fit)]) == 0
+    out = capsys.readouterr().out
+    assert "steer sines of 1.7 deg for 30 s at 20 m/s" in out
+    assert "your log is at one speed (v_x 20 m/s)" in out
+    assert "steering ratio against the stiffness: correlation 0.99" in out
+    for argv, words in ((["--plan", "20", "0"], "--plan must be finite and > 0 m/s, got 0.0"),
+                        (["--plan", "10", "--plan-steer", "1", "2"],
+                         "--plan-steer must be one value or one per speed (1), got 2"),
+                        ([str(tmp_path / "x.csv"), "--plan", "10"], "LOG.csv or --plan, not both"),
+                        ([], "give LOG.csv (a drive log to fit) or --plan")):
+        assert main(["identify", *argv]) == 2
+        err = capsys.readouterr().err
+        assert words in err and err.count("\n") == 1, err
