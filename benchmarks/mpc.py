@@ -16,20 +16,27 @@ Rows (each with its peer, inverse + LQR on the fast closed-loop kernel, in the s
 3. the same QP two ways at N = 20 (chapter car, 20 m/s, dt 0.05 s, ideal actuator, from
    e_y = 0.3 m, e_psi = -0.02 rad with the rate bound 0.05 rad/s binding): OSQP
    (:class:`lazyveh_ctrl.mpc.MPCController`, a fresh setup + solve, and a re-solve) against
-   python-control's ``control.optimal.solve_ocp`` (the optimiser under
-   ``ct.create_mpc_iosystem``: scipy SLSQP on the inputs) with the same cost, terminal
-   cost and input bound; goal >= 100x faster, cost within 1 %.
+   python-control's ``ct.create_mpc_iosystem`` (scipy SLSQP on the inputs) with the same
+   cost, terminal cost and input bound: its output cold (from a zero plan) against a
+   fresh OSQP setup + solve, and warm (from its own plan) against a warm step of a closed
+   loop; CPU time; goal >= 100x faster, cost within 1 %.
 """
 
-import argparse
 import os
-import time
-import warnings
 
-import numpy as np
+# One BLAS thread unless the environment sets it, before numpy loads (OpenBLAS's idle
+# threads spin-wait on the small products of the setup: the DARE 1.4 -> 14 CPU-ms).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from lazyveh_ctrl import Vehicle, follow_road, roads
-from lazyveh_ctrl.mpc import MPCController, MPCOptions, prediction_model
+import argparse  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from lazyveh_ctrl import Vehicle, follow_road, roads  # noqa: E402
+from lazyveh_ctrl.mpc import MPCController, MPCOptions, prediction_model  # noqa: E402
 
 CAR = Vehicle.from_preset("chapter")
 WORN = CAR.replace(cornering_stiffness_front=1.2 * CAR.cornering_stiffness_front,
@@ -62,8 +69,9 @@ def main(argv=None):
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore", DeprecationWarning)
     opts = MPCOptions(horizon=args.horizon, dt=args.dt)
-    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; N = "
-          f"{opts.horizon}, dt = {opts.dt:g} s")
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores, "
+          f"OPENBLAS_NUM_THREADS {os.environ['OPENBLAS_NUM_THREADS']}; N = {opts.horizon}, "
+          f"dt = {opts.dt:g} s")
     for road, v in ((roads.chapter_road_1(), 18.0), (roads.chapter_road_2(), 22.0)):
         for plant, tag in ((CAR, "model"), (WORN, "worn")):
             t0 = time.process_time()
@@ -90,25 +98,29 @@ def main(argv=None):
 
 
 def peer(n=20, dt=0.05, rmax=0.05, reps=20):
-    """Row 3: the same QP by OSQP and by python-control's ``solve_ocp``."""
+    """Row 3: the same QP by OSQP and by python-control's ``create_mpc_iosystem``."""
     import control as ct
     import control.optimal as opt
 
     o = MPCOptions(horizon=n, dt=dt, lane_half_width=100.0)
     m = prediction_model(CAR, 20.0, o)
-    x0 = np.zeros(m.A.shape[0])
+    nx = m.A.shape[0]
+    x0 = np.zeros(nx)
     x0[0], x0[2] = 0.3, -0.02
     z = np.zeros(n + 1)
-    t0 = time.perf_counter()
-    for _ in range(reps):
+    cold = []
+    for _ in range(reps):  # a fresh setup (DARE, sparse QP, OSQP factorisation) + solve
+        t0 = time.process_time()
         ctrl = MPCController(m, o, np.inf, rmax, np.inf)
         ctrl.step(x0, z, z, z)
-    t_fresh = (time.perf_counter() - t0) / reps
-    t0 = time.perf_counter()
+        cold.append(time.process_time() - t0)
+    w_osqp = ctrl.plan[ctrl.i_w:ctrl.i_w + n].copy()
+    warm, x = [], x0.copy()  # the steps of a closed loop on the model, warm-started
+    ctrl = MPCController(m, o, np.inf, rmax, np.inf)
     for _ in range(reps):
-        ctrl.step(x0, z, z, z)
-    t_again = (time.perf_counter() - t0) / reps
-    w_osqp = ctrl.plan[ctrl.i_w:ctrl.i_w + n]
+        w0, info = ctrl.step(x, z, z, z)
+        warm.append(info.cpu_seconds)
+        x = m.A @ x + m.B[:, 0] * w0
 
     def cost(w):
         x, j = x0.copy(), 0.0
@@ -117,21 +129,28 @@ def peer(n=20, dt=0.05, rmax=0.05, reps=20):
             x = m.A @ x + m.B[:, 0] * w[k]
         return j + x @ ctrl.p_terminal @ x
 
-    sys = ct.ss(m.A, m.B, np.eye(m.A.shape[0]), 0, dt)
-    t0 = time.perf_counter()
-    res = opt.solve_ocp(sys, np.arange(n + 1) * dt, x0,
-                        opt.quadratic_cost(sys, m.Q, np.array([[m.r_w]])),
-                        [opt.input_range_constraint(sys, [-rmax], [rmax])],
-                        terminal_cost=opt.quadratic_cost(sys, ctrl.p_terminal, None),
-                        print_summary=False)
-    t_ct = time.perf_counter() - t0
-    w_ct = np.asarray(res.inputs)[0, :n]
-    print(f"same QP at N = {n}: OSQP fresh setup + solve {t_fresh * 1e3:.3f} ms, re-solve "
-          f"{t_again * 1e3:.3f} ms; control.optimal.solve_ocp {t_ct * 1e3:.0f} ms "
-          f"(success {res.success}): {t_ct / t_fresh:.0f}x / {t_ct / t_again:.0f}x; cost "
-          f"OSQP {cost(w_osqp):.9g}, python-control {cost(w_ct):.9g} "
-          f"({cost(w_ct) / cost(w_osqp) - 1:+.2e}); its largest |rate| - bound "
-          f"{np.abs(w_ct).max() - rmax:+.1e} rad/s, OSQP's {np.abs(w_osqp).max() - rmax:+.1e}")
+    sys = ct.ss(m.A, m.B, np.eye(nx), 0, dt)
+    pc = opt.create_mpc_iosystem(
+        sys, np.arange(n + 1) * dt, opt.quadratic_cost(sys, m.Q, np.array([[m.r_w]])),
+        [opt.input_range_constraint(sys, [-rmax], [rmax])],
+        terminal_cost=opt.quadratic_cost(sys, ctrl.p_terminal, None))
+    t0 = time.process_time()
+    pc_w0 = pc.output(0.0, np.zeros(pc.nstates), x0)[0]
+    t_cold = time.process_time() - t0
+    plan = pc.dynamics(0.0, np.zeros(pc.nstates), x0)  # its plan: the inputs at N+1 points
+    t0 = time.process_time()
+    pc.output(0.0, plan, x0)  # warm: from its own solution
+    t_warm = time.process_time() - t0
+    w_ct = np.asarray(plan)[:n]
+    c_cold, c_warm = float(np.median(cold)), float(np.median(warm))
+    print(f"same QP at N = {n} (CPU time): OSQP fresh setup + solve {c_cold * 1e3:.3f} ms, "
+          f"warm closed-loop step median {c_warm * 1e3:.3f} ms; ct.create_mpc_iosystem's "
+          f"output cold {t_cold * 1e3:.0f} ms, warm from its own plan {t_warm * 1e3:.0f} ms: "
+          f"{t_cold / c_cold:.0f}x cold, {t_warm / c_warm:.0f}x warm (goal >= 100x)")
+    print(f"  cost OSQP {cost(w_osqp):.9g}, python-control {cost(w_ct):.9g} "
+          f"({cost(w_ct) / cost(w_osqp) - 1:+.2e}, goal within 1 %); first move "
+          f"{w_osqp[0]:+.6f} / {pc_w0:+.6f} rad/s; largest |rate| - bound: python-control "
+          f"{np.abs(w_ct).max() - rmax:+.1e}, OSQP {np.abs(w_osqp).max() - rmax:+.1e} rad/s")
 
 
 if __name__ == "__main__":

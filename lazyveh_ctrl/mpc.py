@@ -478,8 +478,9 @@ class MPCController:
         self.i_sl = self.i_w + n
         self.i_sa = self.i_sl + n
         nz = self.i_sa + n
-        p = sp.block_diag([sp.kron(sp.eye(n), model.Q), p_term, model.r_w * sp.eye(n),
-                           rho * sp.eye(2 * n)], format="csc")
+        p = sp.block_diag([sp.kron(sp.eye(n, format="csr"), model.Q), p_term,
+                           sp.diags(np.concatenate([np.full(n, model.r_w),
+                                                    np.full(2 * n, rho)]))], format="csc")
         q = np.zeros(nz)
         q[self.i_sl:] = rho / 10.0
         self.A = self._constraints()
@@ -501,29 +502,53 @@ class MPCController:
         self.target = np.linalg.pinv(np.vstack([np.eye(nx) - model.A, sel]))[:, :nx] @ self.b_d
 
     def _constraints(self) -> sp.csc_matrix:
-        """Rows: x_0, dynamics, command, rate, lane (2), lane slack, a_y (2), a_y slack."""
+        """Rows: x_0, dynamics, command, rate, lane (2), lane slack, a_y (2), a_y slack.
+
+        Built from index arrays (sparse ``kron``/``hstack`` cost 10 ms at N = 20). The
+        blocks that depend on the speed, :math:`A_k`, :math:`B_k` and the :math:`a_y`
+        rows, are stored dense (zeros included), so :meth:`set_stages` can write them
+        with OSQP's ``update(Ax=)`` into the same sparsity pattern; ``self.slots``
+        maps each block to its places in the CSC data.
+        """
         m, n, nx = self.model, self.n, self.nx
-        dyn = sp.hstack([sp.kron(sp.eye(n + 1), -sp.eye(nx))
-                         + sp.kron(sp.eye(n + 1, k=-1), m.A),
-                         sp.vstack([sp.csc_matrix((nx, n)), sp.kron(sp.eye(n), m.B)]),
-                         sp.csc_matrix(((n + 1) * nx, 2 * n))])
-        # pick x_k[i] for k = 1..N
-        sel = sp.hstack([sp.csc_matrix((n, 1)), sp.eye(n)])
+        parts, slots = [], {}
 
-        def state_rows(row):
-            return sp.hstack([sp.kron(sel, sp.csr_matrix(row)), sp.csc_matrix((n, 3 * n))])
+        def put(name, r, c, v):
+            r, c = np.broadcast_arrays(np.asarray(r), np.asarray(c))
+            start = sum(p[0].size for p in parts)
+            parts.append((r.ravel(), c.ravel(), np.broadcast_to(v, r.shape).ravel()))
+            slots[name] = (start, r.size)
 
-        e_cmd = m.cmd_row
-        e_y = np.zeros(nx)
-        e_y[0] = 1.0
-        zx, i_n = sp.csc_matrix((n, self.i_w)), sp.eye(n)
-        z_n = sp.csc_matrix((n, n))
-        rate = sp.hstack([zx, i_n, z_n, z_n])
-        s_l, s_a = sp.hstack([zx, z_n, i_n, z_n]), sp.hstack([zx, z_n, z_n, i_n])
-        lane = state_rows(e_y)
-        ay = state_rows(m.a_y_row)
-        return sp.vstack([dyn, state_rows(e_cmd), rate, lane - s_l, lane + s_l, s_l,
-                          ay - s_a, ay + s_a, s_a], format="csc")
+        k = np.arange(1, n + 1)[:, None, None]  # stages 1..N
+        i, j = np.arange(nx)[None, :, None], np.arange(nx)[None, None, :]
+        diag = np.arange((n + 1) * nx)
+        put("eye", diag, diag, -1.0)
+        put("A", k * nx + i, (k - 1) * nx + j, np.broadcast_to(m.A, (n, nx, nx)))
+        put("B", k[:, :, 0] * nx + i[:, :, 0], self.i_w + k[:, :, 0] - 1,
+            np.broadcast_to(m.B[:, 0], (n, nx)))
+        row0 = (n + 1) * nx
+        kk = np.arange(n)
+        cols_x = (kk[:, None] + 1) * nx + np.arange(nx)[None, :]  # x_{k+1}
+        nzc = np.flatnonzero(m.cmd_row)
+        put("cmd", row0 + kk[:, None], cols_x[:, nzc], m.cmd_row[nzc])
+        put("rate", row0 + n + kk, self.i_w + kk, 1.0)
+        for b, sign in ((2, -1.0), (3, 1.0)):
+            put(f"lane{b}", row0 + b * n + kk, cols_x[:, 0], 1.0)
+            put(f"lane_slack{b}", row0 + b * n + kk, self.i_sl + kk, sign)
+        put("sl", row0 + 4 * n + kk, self.i_sl + kk, 1.0)
+        for b, sign in ((5, -1.0), (6, 1.0)):
+            put(f"a_y{b}", row0 + b * n + kk[:, None], cols_x, m.a_y_row[None, :])
+            put(f"a_y_slack{b}", row0 + b * n + kk, self.i_sa + kk, sign)
+        put("sa", row0 + 7 * n + kk, self.i_sa + kk, 1.0)
+        r, c, v = (np.concatenate(x) for x in zip(*parts, strict=True))
+        shape = (row0 + 8 * n, self.i_sa + n)
+        mat = sp.csc_matrix((v.astype(float), (r, c)), shape=shape)
+        # where each entry landed in the CSC data (no (row, col) pair repeats)
+        ids = sp.csc_matrix((np.arange(1, r.size + 1, dtype=float), (r, c)), shape=shape)
+        self.csc_index = np.empty(r.size, dtype=np.intp)
+        self.csc_index[ids.data.astype(np.intp) - 1] = np.arange(r.size)
+        self.slots = slots
+        return mat
 
     def _bounds(self, x0, cmd_ref, rate_ref, a_y_ref, d=None):
         """l, u for the deviation state ``x0``, the references at steps 0..N, disturbance ``d``."""
@@ -602,6 +627,60 @@ class MPCController:
         return float(z[self.i_w]), StepInfo(
             elapsed, cpu, int(res.info.iter), status, float(z[self.i_sl:self.i_sl + n].max()),
             float(z[self.i_sa:].max()), completed)
+
+    def iosystem(self, *, name: str = "mpc"):
+        r"""The MPC as a discrete-time python-control system, to ``ct.interconnect``.
+
+        The form of ``ct.create_mpc_iosystem``: the inputs are the model's
+        states (:attr:`PredictionModel.states`, deviations from the
+        feed-forward), the output ``w`` [rad/s] is the first move, the
+        command's rate (the model's input), and the states ``w[0]..w[N-1]``
+        are the last plan's moves; ``dt`` is the MPC's step. The references
+        are zero (a regulator in deviation coordinates), so the hard bounds
+        are on the deviations. Each step is one warm-started OSQP solve of
+        :meth:`step` (the output and the update of a step share it).
+
+        Returns
+        -------
+        control.NonlinearIOSystem
+
+        Examples
+        --------
+        >>> import control as ct, numpy as np
+        >>> from lazyveh_ctrl import Vehicle
+        >>> from lazyveh_ctrl.mpc import MPCController, MPCOptions, prediction_model
+        >>> opts = MPCOptions(horizon=10, dt=0.05)
+        >>> model = prediction_model(Vehicle.from_preset("chapter"), 20.0, opts)
+        >>> mpc = MPCController(model, opts, np.inf, 0.1, np.inf).iosystem()
+        >>> plant = ct.ss(model.A, model.B, np.eye(5), 0, 0.05, inputs="w",
+        ...               outputs=model.states, states=model.states, name="errors")
+        >>> loop = ct.interconnect([plant, mpc], inputs=[], outputs=model.states + ["w"])
+        >>> x0 = np.array([0.1, 0, 0, 0, 0] + [0] * 10)
+        >>> res = ct.input_output_response(loop, np.arange(40) * 0.05, 0, x0)
+        >>> bool(np.abs(res.outputs[-1]).max() <= 0.1 + 1e-9), bool(abs(res.outputs[0, -1]) < 0.01)
+        (True, True)
+        """
+        import control as ct
+
+        n, zeros = self.n, np.zeros(self.n + 1)
+        last = {}
+
+        def solve(t, u):
+            key = (float(t), np.asarray(u, dtype=float).tobytes())
+            if key not in last:
+                last.clear()
+                w0, _ = self.step(np.asarray(u, dtype=float), zeros, zeros, zeros)
+                last[key] = (w0, self.plan[self.i_w:self.i_w + n].copy())
+            return last[key]
+
+        def update(t, x, u, params):
+            return solve(t, u)[1]
+
+        def output(t, x, u, params):
+            return np.array([solve(t, u)[0]])
+
+        return ct.nlsys(update, output, inputs=list(self.model.states), outputs=["w"],
+                        states=[f"w[{k}]" for k in range(n)], dt=self.options.dt, name=name)
 
     def complete(self, z, y, *, max_changes: int = COMPLETION_ROUNDS):
         r"""The QP's solution from an unconverged OSQP iterate, certified by the KKT conditions.

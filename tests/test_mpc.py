@@ -205,3 +205,36 @@ def test_sweep_follow_with_the_mpc_runs_each_car_as_follow_road_does():
     with pytest.raises(SweepDefinitionError, match="backend='kernel' cannot host the MPC"):
         sweep("follow", CAR, spread={"cornering_stiffness_rear": 0.2}, n=2, seed=1,
               backend="kernel", **kw)
+
+
+def test_the_mpc_as_a_python_control_system_in_a_loop_is_the_discrete_lqr_unconstrained():
+    model, ctrl = _controller(Actuator(T_d=0.1, tau_s=0.1), 20)
+    mpc = ctrl.iosystem()
+    nx = model.A.shape[0]
+    plant = ct.ss(model.A, model.B, np.eye(nx), 0, 0.05, inputs="w", outputs=model.states,
+                  states=model.states, name="errors")
+    loop = ct.interconnect([plant, mpc], inputs=[], outputs=model.states + ["w"])
+    rng = np.random.default_rng(7)
+    x0 = rng.normal(size=nx) * 0.01
+    t = np.arange(15) * 0.05
+    res = ct.input_output_response(loop, t, 0, np.concatenate([x0, np.zeros(20)]))
+    # the independent path: the closed loop of python-control's discrete LQR gain
+    k, _, _ = ct.dlqr(model.A, model.B, model.Q, model.r_w)
+    x, expect = x0, []
+    for _ in t:
+        expect.append(np.append(x, -(k @ x)[0]))
+        x = (model.A - model.B @ k) @ x
+    np.testing.assert_allclose(res.outputs.T, np.array(expect), rtol=0, atol=1e-6)
+    assert np.abs(res.outputs[0]).max() > 1e-3  # it moves
+
+
+def test_the_mpc_system_holds_its_rate_bound_in_an_interconnected_loop():
+    model, ctrl = _controller(None, 20, delta_rate_max=0.05)
+    loop = ct.interconnect([ct.ss(model.A, model.B, np.eye(5), 0, 0.05, inputs="w",
+                                  outputs=model.states, states=model.states),
+                            ctrl.iosystem()], inputs=[], outputs=model.states + ["w"])
+    x0 = np.zeros(25)
+    x0[0] = 0.3
+    res = ct.input_output_response(loop, np.arange(30) * 0.05, 0, x0)
+    w = res.outputs[-1]
+    assert np.abs(w).max() <= 0.05 + 1e-9 and np.sum(np.abs(w) > 0.05 - 1e-7) >= 3
