@@ -56,25 +56,18 @@ def _timed_sweep(car, args, study="follow", **kw):
     return res, time.perf_counter() - t0
 
 
-def issue19_varying_batch(quick=False, kernel=None):
+def issue19_varying_batch(quick=False, kernel="numpy"):
     """Issue 19's row (lpv): ``simulate``'s kernel on 10,000 cars (seeded +-20 % spread) on
     the chapter speed ramp, all five states, against the same cars at a constant speed
     (the ramp's mean speed) on the same time grid; CPU time of both threads, best of two
     (wall time beside it), the ramp on both kernels (the row's value is ``kernel``'s; the
     constant speed has one path, the blocked scan, on both), their agreement, and what
-    the numpy ramp's time is made of. ``kernel`` None: numba where it is installed."""
+    the numpy ramp's time is made of (``python benchmarks/issue19.py --kernel numba``)."""
     import sys
     import time
     from pathlib import Path
 
     from lazyveh_ctrl.core import accel, integrate
-    from lazyveh_ctrl.errors import KernelUnavailableError
-
-    if kernel is None:
-        try:
-            kernel = accel.check_kernel("numba")
-        except KernelUnavailableError:
-            kernel = "numpy"
 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from issue19_table import at_most, best
@@ -135,8 +128,10 @@ def issue19_varying_batch(quick=False, kernel=None):
     return at_most("simulate batch, varying v_x (chapter speed ramp), all states",
                    f"{n:,} cars, {t.size} samples ({integrate._CPUS} threads), CPU-s; "
                    f"ramp on {kernel} {times['ramp', kernel, cpu]:.2f} s (wall "
-                   f"{times['ramp', kernel, wall]:.2f} s), on numpy {numpy_ramp:.2f} s = "
-                   f"{numpy_ramp / peer:.1f}x (wall {times['ramp', 'numpy', wall]:.2f} s); "
+                   f"{times['ramp', kernel, wall]:.2f} s)"
+                   + (f", on numpy {numpy_ramp:.2f} s = {numpy_ramp / peer:.1f}x (wall "
+                      f"{times['ramp', 'numpy', wall]:.2f} s); " if kernel != "numpy" else "; ")
+                   + 
                    f"constant wall {times['constant', 'numpy', wall]:.2f} s{agree}; "
                    f"internal grid {grid['ramp']} points on the ramp ({sub}), "
                    f"{grid['constant']} at {v_mean[0]:.2f} m/s",

@@ -53,6 +53,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .core import derived
+from .core.accel import DEFAULT_KERNEL, check_kernel
 from .core.conventions import ENGINES, PATH_OUTPUTS, PATH_STATES
 from .core.integrate import (
     DIVERGENCE_BOUND,
@@ -134,7 +135,8 @@ def default_engine(vehicle: Vehicle, maneuver=None, solve_ivp_kwargs=None) -> st
 
 def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
              solve_ivp_kwargs: dict | None = None, outputs=None,
-             max_bytes: int | None = MAX_BYTES) -> ct.TimeResponseData:
+             max_bytes: int | None = MAX_BYTES, kernel: str = DEFAULT_KERNEL
+             ) -> ct.TimeResponseData:
     """Simulate the path model (1.55) through maneuvers, on each car's own plant.
 
     Parameters
@@ -173,6 +175,12 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
         Refuse a result larger than this [bytes], before allocating it
         (default :data:`lazyveh_ctrl.errors.MAX_BYTES`, 1 GiB, the one memory
         rule :func:`~lazyveh_ctrl.errors.check_memory`); None for no limit.
+    kernel : {'numpy', 'numba'}
+        The fast engine's kernel (:mod:`lazyveh_ctrl.core.accel`): ``'numba'``
+        (the ``[fast]`` extra) runs a varying speed on the compiled twin of the
+        numpy kernel (the default and the reference), which agrees with it to
+        about 1e-14 relative (:func:`~lazyveh_ctrl.core.integrate.simulate_path`).
+        Only engine ``'fast'`` has one.
 
     Returns
     -------
@@ -194,8 +202,10 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
     ManeuverError
         Bad ``timepts``.
     OptionError
-        Unknown engine or signal name, or ``engine='fast'`` for a car with
-        a saturating tire.
+        Unknown engine, kernel or signal name, ``engine='fast'`` for a car with
+        a saturating tire, or ``kernel='numba'`` for another engine.
+    KernelUnavailableError
+        ``kernel='numba'`` without numba (``pip install "lazyveh-ctrl[fast]"``).
     ResultSizeError
         The result would exceed ``max_bytes``.
     NoSteadyStateError, CriticalSpeedError
@@ -226,6 +236,7 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
     """
     if engine is not None:
         check_option("engine", engine, ENGINES)
+    check_kernel(kernel)
     keep = _output_indices(outputs)
     cars, car_batch = _as_list(vehicle, Vehicle, "vehicle")
     mans, man_batch = _as_list(maneuver, Maneuver, "maneuver")
@@ -256,11 +267,17 @@ def simulate(vehicle, maneuver, *, timepts=None, engine: str | None = None,
     v_x, delta = _inputs(mans, t)
     labels = labels_of(cars, mans)
     linear = [i for i in range(n) if not saturating[i]]
+    if kernel != DEFAULT_KERNEL and (len(linear) < n or (engine or "fast") != "fast"):
+        why = (f"the vehicle's tire is {cars[saturating.index(True)].tire.model}"
+               if len(linear) < n else f"got engine {engine!r}")
+        raise OptionError(f"kernel={kernel!r} is a kernel of engine 'fast' (the linear "
+                          f"tire's); {why}",
+                          argument="kernel", mentions=("engine",))
     if len(linear) == n:
         engine = engine or default_engine(cars[0])
         outputs, states = _simulate_linear(cars, mans, t, v_x, delta, labels, engine,
-                                           solve_ivp_kwargs, kept, light)
-        title = f"simulate ({engine})"
+                                           solve_ivp_kwargs, kept, light, kernel)
+        title = f"simulate ({engine}{'' if kernel == DEFAULT_KERNEL else ', ' + kernel})"
     else:
         outputs = np.empty((len(kept), n, t.size))
         states = None if light else np.empty((len(PATH_STATES), n, t.size))
@@ -319,7 +336,7 @@ def _rows(a: np.ndarray, idx: list[int]) -> np.ndarray:
 
 
 def _simulate_linear(cars, mans, t, v_x, delta, labels, engine, solve_ivp_kwargs, kept,
-                     light):
+                     light, kernel=DEFAULT_KERNEL):
     """Outputs (kept, n, n_t) and states (5, n, n_t) or None of linear-tire cars.
 
     A run that passes the divergence bound raises with its cause
@@ -327,13 +344,13 @@ def _simulate_linear(cars, mans, t, v_x, delta, labels, engine, solve_ivp_kwargs
     """
     try:
         return _simulate_linear_traces(cars, mans, t, v_x, delta, labels, engine,
-                                       solve_ivp_kwargs, kept, light)
+                                       solve_ivp_kwargs, kept, light, kernel)
     except DivergenceError as exc:
         raise explain_divergence(exc, cars, labels, t, v_x) from None
 
 
 def _simulate_linear_traces(cars, mans, t, v_x, delta, labels, engine, solve_ivp_kwargs, kept,
-                            light):
+                            light, kernel=DEFAULT_KERNEL):
     n = len(cars)
     params = np.array([c.params for c in cars])
     x0 = _initial_states(cars, mans, params)
@@ -348,7 +365,7 @@ def _simulate_linear_traces(cars, mans, t, v_x, delta, labels, engine, solve_ivp
             shared = v_x.strides[0] == 0 and delta.strides[0] == 0
             with np.errstate(over="ignore", invalid="ignore"):  # checked just below
                 chunk = simulate_path(params[sl], t, v_x[0] if shared else v_x[sl],
-                                      delta[0] if shared else delta[sl], x0[sl])
+                                      delta[0] if shared else delta[sl], x0[sl], kernel=kernel)
             _check_divergence(t, chunk, sl.start, labels)
         else:
             runner = _run_control if engine == "control" else _run_scipy

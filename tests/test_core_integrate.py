@@ -516,3 +516,28 @@ def test_numba_kernel_agrees_with_numpy_and_gives_each_car_as_alone():
     with pytest.raises(OptionError, match="^kernel must be one of 'numpy', 'numba'; got 'cuda'"):
         simulate_path(params, t, v_x, delta, x0, kernel="cuda")
     assert integrate.MAX_STIFF_STEP_LPV == 2 * integrate.MAX_STIFF_STEP
+
+
+def test_simulate_takes_the_kernel_of_its_fast_engine_only():
+    """simulate(kernel='numba') on the chapter speed ramp: every output within 1e-12 of its
+    scale of the numpy kernel's, for a car alone and a small batch; another engine and a
+    saturating tire refuse the kernel, naming it and the engine."""
+    from lazyveh_ctrl import Vehicle, maneuvers, simulate
+    from lazyveh_ctrl.errors import OptionError
+    from lazyveh_ctrl.tires import Tire
+
+    car = Vehicle.from_preset("chapter")
+    ramp = maneuvers.chapter_speed_ramp(car)
+    cars = [car, car.replace(mass=1100.0), car.replace(yaw_inertia=1500.0)]
+    for who in (car, cars):
+        ref, got = simulate(who, ramp), simulate(who, ramp, kernel="numba")
+        assert got.title == "simulate (fast, numba)" and ref.title == "simulate (fast)"
+        for name in ref.output_labels:
+            scale = np.abs(ref.outputs[name]).max()
+            np.testing.assert_array_less(np.abs(got.outputs[name] - ref.outputs[name]),
+                                         1e-12 * scale + 1e-300, err_msg=name)
+    with pytest.raises(OptionError, match=r"^kernel='numba' is a kernel of engine 'fast' \(the "
+                                          r"linear tire's\); got engine 'scipy'$"):
+        simulate(car, ramp, engine="scipy", kernel="numba")
+    with pytest.raises(OptionError, match="the vehicle's tire is fiala$"):
+        simulate(car.replace(tire=Tire("fiala", mu=0.9)), ramp, kernel="numba")
