@@ -1257,7 +1257,7 @@ def _plot_follow(res, path, lane_half_width):
 
 _ROAD_CHECK_UNITS = {"v_x": "m/s", "road_length": "m", "limiting_segment": {"s": "m"},
                      "v_x_max": "m/s", "max_delta": "rad",
-                     "max_delta_rate": "rad/s", "max_a_y": "m/s^2",
+                     "max_delta_rate": "rad/s", "max_a_y": "m/s^2", "max_phi": "rad",
                      "max_curvature_jump": "1/m", "limits": _LIMIT_UNITS,
                      "findings": {"value": "its unit", "limit": "its unit", "s": "m",
                                   "v_x": "m/s"}}
@@ -1313,12 +1313,16 @@ def _cmd_road_check(args):
          f"{deg(lim['delta_max'])} (--steer-max)"),
         ("max static steer rate", rate, "deg/s",
          f"{deg(lim['delta_rate_max'])} (--steer-rate-max)"),
-        ("needed ICR within the ICR map", "yes" if rep.icr_within_map else "no", "", ""),
+        ("needed ICR within the ICR map", "yes" if rep.icr_within_map else
+         "- (banked road)" if rep.phi is not None else "no", "", ""),
         ("curvature continuous (G2)", "yes" if rep.curvature_continuous else "no", "", ""),
         ("max curvature jump", num(rep.max_curvature_jump), "1/m", ""),
         (f"closest to a limit ({rep.limiting_quantity})",
          f"s = {_fmt(rep.limiting_s, '.6g')}", "m", f"segment {rep.limiting_segment}"),
     ]
+    if rep.phi is not None:  # a banked road: a_y is relative to the road plane
+        rows[1] = ("max a_y (road plane)", *rows[1][1:])
+        rows.insert(2, ("max road roll |phi|", deg(rep.max_phi), "deg", ""))
     print(f"  {'quantity':30s} {'value':>20s}  {'unit':6s} limit")
     for label, value, unit, limit in rows:
         print(f"  {label:30s} {value:>20s}  {unit:6s} {limit}".rstrip())

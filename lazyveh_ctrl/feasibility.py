@@ -364,6 +364,11 @@ class FeasibilityReport:
     phi: np.ndarray | None = None
 
     @property
+    def max_phi(self) -> float:
+        """Largest road roll magnitude at the samples [rad] (0 on a flat road)."""
+        return 0.0 if self.phi is None else float(np.max(np.abs(self.phi)))
+
+    @property
     def warnings(self) -> list[str]:
         """The findings as sentences in SI units (:meth:`Finding.sentence`)."""
         return [f.sentence() for f in self.findings]
@@ -377,6 +382,7 @@ class FeasibilityReport:
             "v_x_max": num(self.v_x_max), "max_delta": num(self.max_delta),
             "max_delta_rate": num(self.max_delta_rate),
             "max_a_y": num(self.max_a_y),
+            "max_phi": self.max_phi,
             "icr_within_map": bool(self.icr_within_map),
             "curvature_continuous": bool(self.curvature_continuous),
             "max_curvature_jump": num(self.max_curvature_jump),

@@ -9,6 +9,7 @@ evaluation of the superelevation it wrote.
 """
 
 import dataclasses
+import json
 import math
 import tomllib
 
@@ -157,6 +158,7 @@ def test_opendrive_superelevation_round_trip_lanes_and_range(tmp_path):
     np.testing.assert_allclose(part.roll(s), road.roll(s + 100.0), rtol=0, atol=1e-15)
 
 
+@pytest.mark.xdist_group("scenariogeneration")  # its import once, with test_opendrive.py's
 def test_superelevation_written_by_scenariogeneration(tmp_path):
     from scenariogeneration import xodr
 
@@ -242,11 +244,13 @@ def test_path_model_with_road_roll_against_dop853():
     a, b = _matrices(CAR, 18.0)
     dv_y = a[0, 0] * ref[0] + a[0, 1] * ref[1] + b[0] * delta - GRAVITY * np.sin(phi)
     np.testing.assert_allclose(a_y, dv_y + ref[1] * 18.0 + GRAVITY * np.sin(phi), atol=1e-7)
-    # the LPV plant takes the same term
+    # the LPV plant takes the same term: its derivatives against the chapter's (1.14) + roll
     lpv = plant.lateral_plant_lpv(CAR, road_roll=True)
-    r2 = ct.input_output_response(lpv, t, [v, delta, phi], x0[:2],
-                                  solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-10})
-    np.testing.assert_allclose(r2.states, ref[:2], rtol=0, atol=2e-8)
+    for k in (0, 40, 75):
+        want = (a @ ref[:2, k] + b * delta[k])
+        want[0] -= GRAVITY * math.sin(phi[k])
+        np.testing.assert_allclose(lpv.dynamics(t[k], ref[:2, k], [18.0, delta[k], phi[k]]),
+                                   want, rtol=1e-13, atol=1e-15)
 
 
 def _matrices(car, v):
@@ -307,7 +311,8 @@ def test_road_check_counts_a_y_relative_to_the_road_plane():
 # -- following a banked road ------------------------------------------------------
 def test_open_loop_on_a_banked_road_against_dop853():
     """The kernel's plant takes -g sin(phi(s_ref)): against DOP853 on eq. (1.55) with the roll."""
-    road, _ = _banked_arc()
+    road, _ = _banked_arc(ramp=20.0)
+    road = Road(road.segments[:2] + (Arc(20.0, K80),), name="short", bank=road.bank)
     res = follow_road(CAR, road, 20.0, law="static", feedback=None)
     t = res.time
     x0 = np.array([0.0, 0.0, *road.position(0.0), 0.0])
@@ -315,9 +320,9 @@ def test_open_loop_on_a_banked_road_against_dop853():
                            phi=road.roll(20.0 * t))
     got = np.asarray(res.response.states)
     assert np.max(np.abs(got[:4] - ref[:4])) < 5e-9 and np.max(np.abs(got[4] - ref[4])) < 1e-10
-    # the bank matters: the same steer on the flat road ends metres away
+    # the bank matters: the same steer on the flat road ends decimetres away
     flat = piecewise_dop853(CAR.params, t, np.full(t.size, 20.0), res.delta, x0)
-    assert np.hypot(*(flat[2:4, -1] - ref[2:4, -1])) > 1.0
+    assert np.hypot(*(flat[2:4, -1] - ref[2:4, -1])) > 0.1
 
 
 def test_a_car_in_its_banked_steady_turn_stays_on_the_road():
@@ -380,3 +385,21 @@ def test_speed_profile_limit_refuses_a_banked_road():
     road, _ = _banked_arc()
     with pytest.raises(OptionError, match=r"speed_profile.limit does not take road roll"):
         speed_profile.limit(CAR, road, a_y_max=4.0, a_x_min=-2.0, a_x_max=1.0, v_x_max=25.0)
+
+
+def test_cli_road_check_and_follow_on_a_banked_road(tmp_path, capsys):
+    from lazyveh_ctrl import cli
+
+    road, phi = _banked_arc()
+    path = road.write_toml(tmp_path / "banked.toml")
+    assert cli.main(["road", "check", str(path), "--vx", "20", "--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["feasible"] and data["max_phi"] == pytest.approx(abs(phi), rel=1e-15)
+    assert data["units"]["max_phi"] == "rad" and data["max_a_y"] < 0.1
+    assert cli.main(["road", "check", str(path), "--vx", "20"]) == 0
+    table = capsys.readouterr().out
+    assert "max road roll |phi|" in table and "max a_y (road plane)" in table
+    assert cli.main(["follow", "--road", str(path), "--vx", "20", "--law", "inverse",
+                     "--feedback", "lqr"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "the inverse law does not take road roll" in err

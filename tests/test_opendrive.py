@@ -203,6 +203,8 @@ def _sg_write(path, geoms):
     return road
 
 
+# the peer's import (0.33 CPU-s) once per run: its tests on one worker (test_bank.py's too)
+@pytest.mark.xdist_group("scenariogeneration")
 def test_file_written_by_scenariogeneration(tmp_path):
     import pyclothoids
     from scenariogeneration import xodr
@@ -232,6 +234,7 @@ def test_file_written_by_scenariogeneration(tmp_path):
         assert np.max(np.abs(imp.road.curvature(s0 + u[:-1]) - pk[:-1])) < 1e-9
 
 
+@pytest.mark.xdist_group("scenariogeneration")
 def test_param_poly3_written_by_scenariogeneration(tmp_path):
     from scenariogeneration import xodr
 
