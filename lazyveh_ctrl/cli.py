@@ -34,6 +34,7 @@ from .core.conventions import (
     FEEDBACKS,
     FMVSS126_A_FROM,
     ICR_V_X_RANGE,
+    ISO3888_2_PATHS,
     LAWS,
     LIMIT_RANGES,
     LONGITUDINAL_LIMITS,
@@ -1743,7 +1744,8 @@ _TEST_OPTIONS = {"vx": ("v_x", ("iso7401-step", "iso7401-sine", "iso3888-2", "fm
                  "ay": ("a_y", ("iso7401-step", "iso7401-sine")),
                  "radius": ("radius", ("iso4138",)),
                  "steering_ratio": ("steering_ratio", ("iso4138", "fmvss126")),
-                 "a_from": ("a_from", ("fmvss126",))}
+                 "a_from": ("a_from", ("fmvss126",)),
+                 "path": ("path", ("iso3888-2",))}
 #: A table prints angles in deg: the unit of each metric that holds rad, as printed.
 _DEG_UNITS = {"rad": "deg", "s rad": "s deg", "rad/(m/s^2)": "deg/(m/s^2)"}
 
@@ -1890,6 +1892,10 @@ def _register_test(sub):
                    help="hand-wheel to road-wheel steering ratio [-], 1 to 50, for the "
                         "steering-wheel angles (default: the vehicle's steering_ratio; "
                         "fmvss126 without one: 16); iso4138, fmvss126")
+    p.add_argument("--path", choices=ISO3888_2_PATHS,
+                   help="the path through the cones: best, the line that asks the least of "
+                        "the car at its speed, or s-curves along the lanes' centre lines "
+                        "(default: best); iso3888-2")
     p.add_argument("--a-from", choices=FMVSS126_A_FROM,
                    help="the steer A the sine-with-dwell amplitudes are multiples of: ramp, "
                         "the regulation's regression on the slowly increasing steer, or "

@@ -17,7 +17,8 @@ verdict where the standard has one.
 * :func:`steady_state_circle`: ISO 4138 steady-state circular driving at
   constant radius;
 * :func:`obstacle_avoidance`: ISO 3888-2 severe double lane change, the
-  footprint through the cone gates (needs the vehicle's width and overhangs);
+  footprint through the cone gates on the car's best line
+  (:func:`iso3888_2_best_road`; needs the vehicle's width and overhangs);
 * :func:`sine_with_dwell`: FMVSS 126 (49 CFR 571.126) slowly increasing steer
   and sine with dwell, with its verdicts.
 
@@ -44,7 +45,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .core.conventions import DT, FMVSS126_A_FROM, PROVING_GROUND_TESTS, finite_or_none
+from .core.conventions import (
+    DELTA_RATE_MAX,
+    DT,
+    FMVSS126_A_FROM,
+    ISO3888_2_PATHS,
+    PROVING_GROUND_TESTS,
+    finite_or_none,
+)
 from .core.model import GRAVITY, LINEAR_TIRE_A_Y, state_matrices
 from .errors import (
     CriticalSpeedError,
@@ -66,6 +74,8 @@ if TYPE_CHECKING:
 __all__ = [
     "FMVSS126_LIMITS",
     "A_FROM",
+    "BEST_LINE_MARGIN",
+    "ISO3888_2_PATHS",
     "ISO3888_2_SECTIONS",
     "NEEDS",
     "DEFAULT_STEERING_RATIO",
@@ -76,6 +86,7 @@ __all__ = [
     "ProvingGroundResult",
     "Verdict",
     "frequency_response",
+    "iso3888_2_best_road",
     "iso3888_2_gates",
     "iso3888_2_road",
     "missing",
@@ -1264,6 +1275,176 @@ def iso3888_2_road(width: float):
     return Road(tuple(segments), Start(-_APPROACH, centre[0], 0.0), name="iso3888-2")
 
 
+#: Clearance the best line keeps from every gate edge with the footprint its design
+#: predicts [m]: what is left for the tracking error and the small-angle design.
+BEST_LINE_MARGIN = 0.05
+#: The best line's curvature is piecewise linear in arc length (clothoids) between knots
+#: this far apart [m], from 10 m before section 1 to 13 m after section 5; the design
+#: reads it every ``_BEST_STEP`` of arc length [m].
+_BEST_KNOT_SPACING, _BEST_STEP = 2.0, 0.1
+_BEST_BEFORE, _BEST_AFTER = 10.0, 13.0
+#: Stations per gate (its first and last cones among them) at which the footprint's
+#: corners and the middles of its long sides are kept inside; linear programmes solved,
+#: the first in small angles, each next linearised about the last one's line.
+_BEST_STATIONS, _BEST_PASSES = 9, 2
+
+
+def iso3888_2_best_road(vehicle: Vehicle, v_x: float, *, plant: Vehicle | None = None,
+                        margin: float = BEST_LINE_MARGIN):
+    r"""The best line through the gates of ISO 3888-2 for ``vehicle`` at ``v_x``.
+
+    The path a test driver looks for, the one that asks the least of the car:
+    a linear programme (HiGHS) on the curvatures at knots 2 m apart (the
+    curvature linear between them: clothoids, a G2 road) and the lateral
+    position of the straight approach, that minimises the peak use of the
+    car,
+
+    .. math::
+
+        u = \max_t \max\left(\frac{|\dot\delta(t)|}{\dot\delta_{max}},
+        \frac{v_x^2|\kappa|}{a_{y,max}}\right),
+
+    the steer rate that the inverse law (the exact inverse of the small-slip
+    plant of ``vehicle``, eq. 1.14: :math:`a_y = v_x^2\kappa` on the path)
+    asks against the steer-rate limit (the plant's actuator's, at most
+    :data:`~lazyveh_ctrl.core.conventions.DELTA_RATE_MAX`, as
+    :func:`lazyveh_ctrl.follow_road` enforces), and for a saturating tire the
+    lateral acceleration against the tire's limit
+    (:func:`lazyveh_ctrl.feasibility.a_y_limit`; the linear tire has none).
+    The footprint is laid on the path with the yaw
+    :math:`\psi = \theta - \beta` of that inverse run, and its corners and the
+    middles of its long sides keep ``margin`` from every gate edge at nine
+    stations per gate; the heading is back to zero 13 m after section 5.
+    The programme is linear in the knot curvatures: solved once in small
+    angles, then once more with the path and the footprint linearised about
+    that line; the verdict of :func:`obstacle_avoidance` is the exact
+    simulation's. The design ignores the actuator's delay and lag.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The controller's model, with ``width`` and the overhangs.
+    v_x : float
+        Entry speed [m/s].
+    plant : Vehicle, optional
+        The simulated car, whose limits the line spares; default ``vehicle``.
+    margin : float
+        Clearance kept from the gate edges [m], in [0, 0.2].
+
+    Returns
+    -------
+    road : Road or None
+        Starting 20 m before section 1 (None: the programme has no solution,
+        the gates cannot be kept with ``margin``).
+    use : float
+        The line's peak use of the car :math:`u` [-] (above 1 the car cannot
+        follow it without reaching a limit).
+
+    Raises
+    ------
+    VehicleParameterError
+        The vehicle has no ``width``, ``front_overhang`` or ``rear_overhang``.
+    OperatingPointError
+        A bad speed or margin.
+    """
+    from scipy.linalg import expm
+    from scipy.optimize import linprog
+
+    from .feasibility import a_y_limit
+    from .roads import Clothoid, Line, Road, Start
+
+    corners = _corners(vehicle)
+    v = float(check_speed(v_x, "v_x", single=True))
+    if isinstance(margin, bool) or not isinstance(margin, int | float) or \
+            not (math.isfinite(margin) and 0.0 <= margin <= 0.2):
+        raise OperatingPointError(f"margin must be finite and between 0 and 0.2 m, got "
+                                  f"{margin!r}", argument="margin")
+    plant = vehicle if plant is None else plant
+    width = vehicle.width
+    front, rear = corners[0][1], corners[2][1]
+    gates = iso3888_2_gates(width)
+    # the inverse law on eq. (1.14): delta = (a_y - C x) / D, x' = A x + B delta
+    a_mat, b_vec = state_matrices(vehicle.params, v)
+    c_vec = a_mat[0] + np.array([0.0, v])
+    d = float(b_vec[0])
+    a_inv, b_inv = a_mat - np.outer(b_vec, c_vec) / d, b_vec / d
+    knots = _APPROACH + np.arange(-_BEST_BEFORE, gates[2][1] + _BEST_AFTER + 1e-9,
+                                  _BEST_KNOT_SPACING)
+    s = np.arange(0.0, knots[-1] + _BEST_STEP / 2, _BEST_STEP)
+    n_s, n_k = s.size, knots.size - 2  # the first and last knot: zero curvature
+    phi = np.stack([np.interp(s, knots, np.eye(n_k + 2)[j + 1]) for j in range(n_k)], axis=1)
+
+    def integral(m):
+        out = np.zeros_like(m)
+        out[1:] = np.cumsum(0.5 * (m[1:] + m[:-1]) * _BEST_STEP, axis=0)
+        return out
+
+    theta = integral(phi)  # heading per unit knot curvature
+    step = _BEST_STEP / v
+    a_d = expm(a_inv * step)
+    b_d = np.linalg.solve(a_inv, a_d - np.eye(2)) @ b_inv
+    a_y = v**2 * phi
+    states = np.zeros((n_s, 2, n_k))
+    for k in range(1, n_s):  # the inverse run, the input held at each step's mean
+        states[k] = a_d @ states[k - 1] + np.outer(b_d, 0.5 * (a_y[k] + a_y[k - 1]))
+    slope = np.gradient(phi, _BEST_STEP, axis=0)
+    rate = (-(c_vec / d) @ np.einsum("ij,kjn->kin", a_inv, states)
+            - float((c_vec / d) @ b_inv) * a_y + v**3 * slope / d)
+    psi = theta - states[:, 0, :] / v
+    rate_max = DELTA_RATE_MAX
+    own = plant.actuator.delta_rate_max
+    if own is not None and math.isfinite(own):
+        rate_max = min(rate_max, float(own))
+    a_max = a_y_limit(plant, v)[0] if plant.tire.model != "linear" else math.inf
+    n_v = n_k + 2  # y0, the knot curvatures, the use
+    uses = []
+    for use in (rate[::2] / rate_max, v**2 * np.eye(n_k) / a_max):
+        row = np.column_stack([np.zeros(len(use)), use, -np.ones(len(use))])
+        uses += [row, np.column_stack([row[:, :1], -row[:, 1:-1], row[:, -1:]])]
+    cost = np.zeros(n_v)
+    cost[-1] = 1.0
+    index = np.arange(n_s, dtype=float)
+    theta_1 = psi_1 = np.zeros(n_s)  # the first pass in small angles
+    for _ in range(_BEST_PASSES):
+        # y and the footprint linearised about the last pass's heading and yaw
+        cos_1, sin_1 = np.cos(theta_1), np.sin(theta_1)
+        lateral = integral(cos_1[:, None] * theta)
+        lateral_0 = integral((sin_1 - cos_1 * theta_1)[:, None])[:, 0]
+        x_path = -_APPROACH + integral(cos_1[:, None])[:, 0]
+        cp, sp = np.cos(psi_1), np.sin(psi_1)
+        rows, bounds = [], []
+        for f in (rear, 0.5 * (rear + front), front):
+            for left in (width / 2, -width / 2):
+                gain = (f * cp - left * sp)[:, None]
+                fixed = lateral_0 + f * (sp - cp * psi_1) + left * (cp + sp * psi_1)
+                x_body = x_path + f * cp - left * sp
+                for x0, x1, lo, hi in gates:
+                    w = np.interp(np.linspace(x0, x1, _BEST_STATIONS), x_body, index)
+                    i = np.minimum(w.astype(int), n_s - 2)
+                    u = w - i
+                    y = ((1 - u)[:, None] * (lateral[i] + gain[i] * psi[i])
+                         + u[:, None] * (lateral[i + 1] + gain[i + 1] * psi[i + 1]))
+                    y_fixed = (1 - u) * fixed[i] + u * fixed[i + 1]
+                    row = np.column_stack([np.ones(w.size), y, np.zeros(w.size)])
+                    rows += [row, -row]
+                    bounds += [hi - margin - y_fixed, y_fixed - lo - margin]
+        lp = linprog(cost, A_ub=np.vstack(rows + uses),
+                     b_ub=np.concatenate(bounds + [np.zeros(len(r)) for r in uses]),
+                     A_eq=np.concatenate([[0.0], theta[-1], [0.0]])[None, :], b_eq=[0.0],
+                     bounds=[(None, None)] * (n_v - 1) + [(0.0, None)], method="highs")
+        if lp.status != 0:
+            return None, math.nan
+        theta_1, psi_1 = theta @ lp.x[1:-1], psi @ lp.x[1:-1]
+    kappa = np.concatenate([[0.0], lp.x[1:-1], [0.0]])
+    segments = [Line(float(knots[0]))]
+    segments += [Clothoid(float(b - a), float(ka), float(kb)) for a, b, ka, kb in
+                 zip(knots[:-1], knots[1:], kappa[:-1], kappa[1:], strict=True)]
+    segments.append(Line(_EXIT + _BEST_AFTER))
+    road = Road(tuple(segments), Start(-_APPROACH, float(lp.x[0]), 0.0),
+                name="iso3888-2 best line")
+    return road, float(lp.x[-1])
+
+
 def _corners(vehicle: Vehicle):
     """Body coordinates of the footprint's corners [m]: (name, forward, left)."""
     w = vehicle.require("width", "iso3888-2")
@@ -1317,6 +1498,7 @@ def _clearance(vehicle, gates, response):
 
 def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str = "inverse",
                        feedback: str | None = "lqr", plant: Vehicle | None = None,
+                       path: str = "best", margin: float = BEST_LINE_MARGIN,
                        find_max_speed: bool = True, speed_range=(5.0, 40.0),
                        tolerance: float = 0.1, dt: float = DT) -> ProvingGroundResult:
     r"""ISO 3888-2 obstacle avoidance (severe double lane change): the footprint through the gates.
@@ -1333,10 +1515,15 @@ def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str
     section 1; the model keeps the entry speed ``v_x``.
 
     The driver is a law of :func:`lazyveh_ctrl.follow_road` (feed-forward
-    ``law`` and ``feedback``, with the vehicle's actuator) on a path laid
-    through the gates: lines along each coned section's centre joined
-    across the gaps by clothoid S-curves (:func:`iso3888_2_road`), a
-    20 m straight before and after. The run passes when no corner of the
+    ``law`` and ``feedback``, with the vehicle's actuator and the steer
+    limits it enforces) on a path laid through the gates: by default the
+    best line for the car at the entry speed (:func:`iso3888_2_best_road`:
+    the one that asks the least steer rate, and on a saturating tire the
+    least lateral acceleration), so that the verdict is the car's and not
+    the path's; or (``path='s-curves'``) lines along each coned section's
+    centre joined across the gaps by clothoid S-curves
+    (:func:`iso3888_2_road`); a 20 m straight before and after. The run
+    passes when no corner of the
     footprint (:math:`a_1` plus the front overhang ahead of the mass
     centre, :math:`a_2` plus the rear overhang behind, :math:`\pm W/2`)
     leaves a gate while it is in it; the clearance is the smallest distance
@@ -1354,6 +1541,11 @@ def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str
     plant : Vehicle, optional
         The simulated car (a saturating tire, another car); default
         ``vehicle``. Its footprint is ``vehicle``'s.
+    path : {'best', 's-curves'}
+        The path driven (:data:`ISO3888_2_PATHS`); the best line is designed
+        anew for every speed run.
+    margin : float
+        The best line's clearance from the gate edges [m], in [0, 0.2].
     find_max_speed : bool
         Also find the highest entry speed that passes, by bisection on
         ``speed_range`` to ``tolerance`` (as :func:`lazyveh_ctrl.failure_level`
@@ -1371,10 +1563,14 @@ def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str
         Metrics ``clearance`` [m] (smallest, negative when a cone is hit),
         ``clearance_time`` [s], ``clearance_x`` [m] (along the track from
         section 1's entry), ``clearance_section`` (1, 3 or 5),
-        the gates' ``gate_width_1``, ``gate_width_3``, ``gate_width_5`` [m]
-        and, with ``find_max_speed``, ``max_passing_speed`` [m/s] (nan if the
-        lowest speed fails). Verdict: the clearance at least 0 m ("ISO
-        3888-2 4.1"). ``notes`` names the corner of the smallest clearance.
+        the gates' ``gate_width_1``, ``gate_width_3``, ``gate_width_5`` [m],
+        ``time_at_steer_rate_limit`` [s] (how long the run's steer was on
+        its rate limit), ``path_use`` [1] (the best line's peak use of the
+        car, :func:`iso3888_2_best_road`; nan on the S-curves) and, with
+        ``find_max_speed``, ``max_passing_speed`` [m/s] (nan if the lowest
+        speed fails). Verdict: the clearance at least 0 m ("ISO 3888-2
+        4.1"). ``notes`` names the corner of the smallest clearance, and what
+        bounds the highest passing speed.
 
     Raises
     ------
@@ -1382,7 +1578,9 @@ def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str
         The vehicle has no ``width``, ``front_overhang`` or ``rear_overhang``
         (the message names the TOML key).
     OperatingPointError
-        A bad speed, speed range, tolerance or dt.
+        A bad speed, speed range, tolerance, margin or dt.
+    OptionError
+        A ``path`` not in :data:`ISO3888_2_PATHS`.
     """
     from .follow import follow_road
 
@@ -1396,19 +1594,28 @@ def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str
     if not lo < hi:
         raise OperatingPointError(f"speed_range must be (low, high) with low < high m/s, got "
                                   f"{tuple(speed_range)!r}", argument="speed_range")
+    check_option("path", path, ISO3888_2_PATHS)
+    if path == "best":
+        iso3888_2_best_road(vehicle, v, margin=margin, plant=plant)  # the margin, at once
     gates = iso3888_2_gates(width)
-    road = iso3888_2_road(width)
-    cond = {"v_x": v, "width": width, "law": law, "feedback": str(feedback)}
+    fixed = iso3888_2_road(width)
+    cond = {"v_x": v, "width": width, "law": law, "feedback": str(feedback), "path": path}
+    notes = []
 
     def drive(speed):
+        road, use = fixed, math.nan
+        if path == "best":
+            road, use = iso3888_2_best_road(vehicle, speed, margin=margin, plant=plant)
+            if road is None:
+                return None, f"no line keeps {margin:g} m from the gate edges", use
         try:
             res = follow_road(vehicle, road, speed, law=law, feedback=feedback, plant=plant,
                               check=False, dt=step)
         except (DivergenceError, CriticalSpeedError, NoSteadyStateError) as exc:
-            return None, f"{exc}"
-        return res, _clearance(vehicle, gates, res.response)
+            return None, f"{exc}", use
+        return res, _clearance(vehicle, gates, res.response), use
 
-    res, found = drive(v)
+    res, found, use = drive(v)
     if res is None:
         return _not_completed(test, standard, vehicle, cond, f"the run at {v:.6g} m/s: {found}")
     clearance, t_min, x_min, corner, gate = found
@@ -1424,12 +1631,20 @@ def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str
     add("clearance_section", gate, "1", "in which coned section (1, 3 or 5)")
     for n, g in zip((1, 3, 5), gates, strict=True):
         add(f"gate_width_{n}", g[3] - g[2], "m", f"the width of section {n} (Table 1)")
-    notes = [f"smallest clearance {clearance:.3g} m: the {corner} at x = {x_min:.4g} m, "
-             f"section {gate}"]
+    add("time_at_steer_rate_limit", res.time_at_delta_rate_max, "s",
+        "time the steer was on its rate limit")
+    add("path_use", use, "1", "the best line's peak use of the car (steer rate, tire)")
+    notes.append(f"smallest clearance {clearance:.3g} m: the {corner} at x = {x_min:.4g} m, "
+                 f"section {gate}")
     if find_max_speed:
+        failed = {}
+
         def passes(speed):
-            got = drive(speed)[1]
-            return not isinstance(got, str) and got[0] >= 0.0
+            run, got, use_at = drive(speed)
+            ok = not isinstance(got, str) and got[0] >= 0.0
+            if not ok:
+                failed[speed] = (run, use_at)
+            return ok
 
         if not passes(lo):
             top = math.nan
@@ -1442,6 +1657,13 @@ def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str
                 mid = 0.5 * (lo + hi)
                 lo, hi = (mid, hi) if passes(mid) else (lo, mid)
             top = lo
+            run, use_at = failed[hi]
+            why = (f"its steer is on the rate limit for {run.time_at_delta_rate_max:.3g} s"
+                   if run is not None and run.time_at_delta_rate_max > 0 else
+                   "it never reaches the steer-rate limit")
+            if math.isfinite(use_at):
+                why += f"; the best line asks {use_at:.3g} of the car"
+            notes.append(f"fails from {hi:.4g} m/s: {why}")
         add("max_passing_speed", top, "m/s", f"highest entry speed that passes (bisection to "
             f"{tol:g} m/s)")
     verdict = Verdict("clearance", clearance, 0.0, "m", "min", bool(clearance >= 0.0),

@@ -520,6 +520,7 @@ def test_cli_test_plot(capsys, tmp_path):
     (["fmvss126", "--steering-ratio", "-1"], "--steering-ratio must be finite and > 0"),
     (["iso7401-step", "--radius", "50"], "iso7401-step takes no radius"),
     (["iso4138", "--a-from", "steady"], "iso4138 takes no a_from"),
+    (["fmvss126", "--path", "best"], "fmvss126 takes no path"),
     (["fmvss126", "--a-from", "measured"], "invalid choice: 'measured'"),
     (["all", "--csv", "-"], "'-' (stdout) takes one test"),
     (["iso9999"], "invalid choice"),
@@ -543,6 +544,8 @@ def test_cli_test_help_states_the_library_defaults(capsys):
     assert sig["swd"]["steering_ratio"].default is None  # the vehicle's, else the default
     assert f"fmvss126 without one: {DEFAULT_STEERING_RATIO:g}); iso4138, fmvss126" in text
     assert f"(default: {sig['swd']['a_from'].default}); fmvss126" in text
+    path = inspect.signature(obstacle_avoidance).parameters["path"].default
+    assert f"(default: {path}); iso3888-2" in text
 
 
 # -- the vehicle's optional dimensions and the steering-wheel angles (issue 21 leftovers) -----
@@ -681,21 +684,25 @@ def footprint_clearance(car, gates, response, n=1001):
 
 
 def test_iso3888_2_chapter_car_passes_a_low_mu_oversteer_car_fails():
-    """The chapter car (inverse + LQR, linear tire) passes at 12 m/s: its clearance is the
-    densely sampled footprint's to 1 mm; the highest passing entry speed by bisection is
-    a speed that passes, and the bisection's upper speed fails. The oversteer car on a
-    Fiala tire of mu 0.3 fails at 80 km/h (it spins out of the track)."""
+    """On the S-curves the chapter car (inverse + LQR, linear tire) passes at 12 m/s: its
+    clearance is the densely sampled footprint's to 1 mm; the highest passing entry speed
+    by bisection is a speed that passes, and the bisection's upper speed fails, on the
+    steer-rate limit (the note says so). The oversteer car on a Fiala tire of mu 0.3
+    fails at 80 km/h (it spins out of the track)."""
     from lazyveh_ctrl.proving_ground import iso3888_2_gates
 
-    res = obstacle_avoidance(SIZED, 12.0, speed_range=(10.0, 16.0), tolerance=3.0)
+    res = obstacle_avoidance(SIZED, 12.0, path="s-curves", speed_range=(10.0, 16.0),
+                             tolerance=3.0)
     assert res.passed and 0 < res["clearance"] < 0.215  # inside gate 1's 0.215 m margin
     assert res["clearance"] == pytest.approx(
         footprint_clearance(SIZED, iso3888_2_gates(1.8), res.response), abs=1e-3)
     assert res["max_passing_speed"] == 13.0  # 10 passes, 16 fails, 13 passes
-    assert obstacle_avoidance(SIZED, 16.0, find_max_speed=False)["clearance"] < 0
+    assert math.isnan(res["path_use"]) and res.conditions["path"] == "s-curves"
+    assert any(n.startswith("fails from 16 m/s: its steer is on the rate limit for")
+               for n in res.notes)
     wet = OVERSTEER.replace(width=1.8, front_overhang=0.9, rear_overhang=0.9)
     spin = obstacle_avoidance(wet, plant=wet.replace(tire=Tire("fiala", mu=0.3)),
-                              find_max_speed=False)
+                              path="s-curves", find_max_speed=False)
     assert spin.passed is False and spin["clearance"] < -1.0
     assert [v.clause for v in spin.verdicts] == ["ISO 3888-2 4.1"]
 
@@ -708,3 +715,32 @@ def test_iso3888_2_needs_the_footprint_and_all_skips_it(capsys):
     code, out, err = cli(capsys, "test", "iso3888-2")
     assert code == 2 and out == "" and "width = ... in the [vehicle] table" in err
     assert err.count("\n") == 1
+
+
+def test_iso3888_2_best_line_is_the_cars():
+    """The best line (iso3888_2_best_road) at 20 m/s, where the S-curves fail from 16 m/s:
+    a G2 road that leaves straight; the peak steer rate its linear programme predicts (the
+    inverse law on eq. 1.14) is the simulated run's (follow_road's kernel, with the LQR)
+    to 5 % (measured 2.5 %); the chapter car passes on it without reaching the steer-rate
+    limit, its clearance the densely sampled footprint's to 1 mm and inside the design's
+    5 cm margin."""
+    from lazyveh_ctrl.proving_ground import (
+        BEST_LINE_MARGIN,
+        iso3888_2_best_road,
+        iso3888_2_gates,
+    )
+
+    road, use = iso3888_2_best_road(SIZED, 20.0)
+    assert np.max(np.abs(road.continuity().curvature_jump)) < 1e-12
+    assert float(road.heading(road.length)) == pytest.approx(0.0, abs=1e-12)
+    res = obstacle_avoidance(SIZED, 20.0, find_max_speed=False)
+    assert res.conditions["path"] == "best" and res["path_use"] == use
+    t, delta = res.response.time, res.response.outputs["delta"]
+    peak_rate = np.max(np.abs(np.diff(delta) / np.diff(t)))
+    assert peak_rate / math.radians(30.0) == pytest.approx(use, rel=0.05)
+    assert use < 1 and res["time_at_steer_rate_limit"] == 0.0
+    assert res.passed and 0 < res["clearance"] < BEST_LINE_MARGIN
+    assert res["clearance"] == pytest.approx(
+        footprint_clearance(SIZED, iso3888_2_gates(1.8), res.response), abs=1e-3)
+    with pytest.raises(OperatingPointError, match="margin must be finite and between 0"):
+        obstacle_avoidance(SIZED, 20.0, margin=0.5)

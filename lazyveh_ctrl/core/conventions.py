@@ -31,6 +31,7 @@ __all__ = [
     "PATH_OUTPUTS",
     "PATH_STATES",
     "FMVSS126_A_FROM",
+    "ISO3888_2_PATHS",
     "PROVING_GROUND_TESTS",
     "SIGNAL_UNITS",
     "STATES",
@@ -87,6 +88,9 @@ PROVING_GROUND_TESTS = ("iso7401-step", "iso7401-sine", "iso4138", "iso3888-2", 
 #: Where FMVSS 126's A comes from (:func:`lazyveh_ctrl.proving_ground.sine_with_dwell`'s
 #: ``a_from``, ``lazyveh-ctrl test fmvss126 --a-from``).
 FMVSS126_A_FROM = ("ramp", "steady")
+#: The paths of the ISO 3888-2 test (:func:`lazyveh_ctrl.proving_ground.obstacle_avoidance`'s
+#: ``path``, ``lazyveh-ctrl test iso3888-2 --path``).
+ISO3888_2_PATHS = ("best", "s-curves")
 
 
 #: Relative round-off allowed at a limit: a value that is at its limit (an
