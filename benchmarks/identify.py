@@ -10,14 +10,18 @@ engine, white noise of 0.1 deg/s on r and 0.05 m/s^2 on a_y:
    and C2 cover the truth (goal 90-99 %: calibrated, not only narrow), without the
    quantisation (the noise the covariance models) and with it (an error in the input,
    which the output-error covariance does not hold: the coverage drops);
-3. a car nobody here wrote: CommonRoad's single-track drift model (``vehiclemodels``
+3. the steering ratio against K: steering-wheel logs of steady turns at 3, 5 or 10 and
+   30 m/s, the slow ones with the closed form's steer: the steady fit's correlation
+   against ``identify.ratio_correlation_bound`` (goal below 0.5 with spread speeds);
+4. a car nobody here wrote: CommonRoad's single-track drift model (``vehiclemodels``
    ``vehicle_dynamics_std``, BMW 320i parameter set 2, Pacejka tires with wheel spin and
-   combined slip, speed held as in the chapter) driven through steer steps at 10, 20 and
-   30 m/s: the understeer gradient of the steady fit against the slope of that model's
-   own handling diagram at small a_y (its steady states solved directly), and the
-   transient fit's yaw-rate RMS against the log's. Its tires make it neutral at small slip
-   (one tire set, stiffness proportional to load), so the gradients are compared in
-   deg/g, not relative.
+   combined slip, speed held as in the chapter; ``tests/reference.py``) driven through
+   steer steps to a_y up to 1 m/s^2 at 10, 20 and 30 m/s: the understeer gradient of the
+   steady fit against the slope of that model's own handling diagram at small a_y (its
+   steady states solved directly), and the transient fit's yaw-rate RMS against the
+   log's. As it comes its tires make it neutral at small slip (stiffness proportional to
+   load: no relative comparison); on its rear-wheel drive torque (cruising against a
+   resistance of 1 m/s^2) it has a gradient of its own, +0.25 deg/g.
 
     python benchmarks/identify.py [--n 100] [--minutes 10] [--no-commonroad]
 """
@@ -25,12 +29,15 @@ engine, white noise of 0.1 deg/s on r and 0.05 m/s^2 on a_y:
 import argparse
 import math
 import os
+import sys
 import time
 
 import numpy as np
 
-from lazyveh_ctrl import Vehicle, identify, simulate
-from lazyveh_ctrl.maneuvers import Maneuver
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
+
+from lazyveh_ctrl import Vehicle, identify, simulate  # noqa: E402
+from lazyveh_ctrl.maneuvers import Maneuver  # noqa: E402
 
 PRIOR = Vehicle.from_preset("chapter")
 TRUE = PRIOR.replace(cornering_stiffness_front=55000.0, cornering_stiffness_rear=70000.0)
@@ -67,89 +74,69 @@ def coverage(n, quantum):
     return hits / n, np.max(np.abs(errors), axis=0), cpu / n
 
 
-def commonroad_log():
-    """CommonRoad vehicle 2 through steer steps (0.5 s ramps, 3 s holds) at 10, 20, 30 m/s."""
-    from scipy.integrate import solve_ivp
-    from vehiclemodels.init_std import init_std
+def commonroad_row():
+    """CommonRoad's drift model at 10, 20, 30 m/s: neutral as it comes, and on its drive torque."""
+    from reference import commonroad_handling_slope, commonroad_steer_steps
     from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
-    from vehiclemodels.vehicle_dynamics_std import vehicle_dynamics_std
+
+    from lazyveh_ctrl.core.model import GRAVITY
 
     p = parameters_vehicle2()
-    levels, hold, ramp, dt = [0.0, 0.01, 0.02, -0.01, 0.015, 0.005, 0.0], 3.0, 0.5, 0.05
-
-    def rhs(t, y, rate):
-        f = vehicle_dynamics_std(list(y), [rate, 0.0], p)
-        f[3] = 0.0  # the speed held (the chapter's assumption after eq. 1.14)
-        return f
-
-    times, states, offset = [], [], 0.0
-    for v0 in (10.0, 20.0, 30.0):
-        x = init_std([0.0, 0.0, 0.0, v0, 0.0, 0.0, 0.0], p)
-        t0 = 0.0
-        for k in range(len(levels) - 1):
-            for length, rate in ((ramp, (levels[k + 1] - levels[k]) / ramp), (hold, 0.0)):
-                te = t0 + np.arange(0.0, length - 1e-9, dt)
-                sol = solve_ivp(rhs, (t0, t0 + length), x, method="LSODA", args=(rate,),
-                                t_eval=np.append(te, t0 + length), rtol=1e-8, atol=1e-10)
-                times.append(offset + sol.t[:-1])
-                states.append(sol.y[:, :-1])
-                x, t0 = sol.y[:, -1], t0 + length
-        offset += t0
-    y = np.concatenate(states, axis=1)
-    v, beta = y[3], y[6]
-    log = identify.read_log({"time": np.concatenate(times), "v_x": v * np.cos(beta),
-                             "delta": y[2], "r": y[5], "beta": beta})
-    return p, log
-
-
-def commonroad_slope(p, v0, a_y=(0.25, 0.5, 1.0, 1.5)):
-    """The slope d(delta - l kappa)/d a_y of CommonRoad's own steady states at v0."""
-    from scipy.optimize import root
-    from vehiclemodels.vehicle_dynamics_std import vehicle_dynamics_std
-
-    from lazyveh_ctrl.core.model import GRAVITY
-
-    ell, scale = p.a + p.b, p.I_y_w / (p.m * GRAVITY * p.R_w)
-    pts = []
-    for a in a_y:
-        def residual(z, a=a):
-            beta, delta, w_f, w_r = z
-            f = vehicle_dynamics_std([0, 0, delta, v0, 0, a / v0, beta, w_f, w_r], [0, 0], p)
-            return [f[6], f[5], f[7] * scale, f[8] * scale]
-
-        beta, delta = root(residual, [0.0, 0.01, v0 / p.R_w, v0 / p.R_w], method="hybr",
-                           options={"xtol": 1e-13}).x[:2]
-        v_x = v0 * np.cos(beta)
-        pts.append((a / v0 * v_x, delta - ell * a / v0 / v_x))
-    pts = np.array(pts)
-    return np.polyfit(pts[:, 0], pts[:, 1], 1)[0]
-
-
-def commonroad_row():
-    from lazyveh_ctrl.core.model import GRAVITY
-
-    t0 = time.process_time()
-    p, log = commonroad_log()
-    cpu_log = time.process_time() - t0
     ell = p.a + p.b
     loads = np.array([p.m * GRAVITY * p.b, p.m * GRAVITY * p.a]) / ell
     c_lin = -p.tire.p_ky1 * loads  # its tires' slopes at zero slip
     prior = Vehicle(p.m, p.a, p.b, p.I_z, 0.8 * c_lin[0], 1.2 * c_lin[1], name="guess")
-    t0 = time.process_time()
-    steady = identify.fit_steady_state(log, prior)
-    transient = identify.fit_transient(log, prior)
-    cpu_fit = time.process_time() - t0
     deg_g = math.degrees(1.0) * GRAVITY
-    slopes = [commonroad_slope(p, v) for v in (10.0, 20.0, 30.0)]
-    u, se = steady.notes["understeer_gradient"], steady.stderr[0] * ell
-    print(f"CommonRoad vehicle 2 (BMW 320i), {log.time.size} samples at 10/20/30 m/s, log "
-          f"{cpu_log:.2f} CPU-s: steady understeer gradient {u * deg_g:+.4f} +- "
-          f"{se * deg_g:.4f} deg/g; CommonRoad's own slope at a_y 0.25-1.5 m/s^2 "
-          + ", ".join(f"{s * deg_g:+.4f}" for s in slopes) + " deg/g (10, 20, 30 m/s); "
-          f"transient C1 {transient['C1']:.6g}, C2 {transient['C2']:.6g} N/rad (its tires' "
-          f"zero-slip slopes {c_lin[0]:.6g}, {c_lin[1]:.6g}), yaw-rate RMS residual "
-          f"{transient.residual_rms['r']:.3g} rad/s of a log RMS "
-          f"{np.sqrt(np.mean(log.r**2)):.3g}; fits {cpu_fit:.2f} CPU-s")
+    speeds = (10.0, 20.0, 30.0)
+    for a_x, why in ((0.0, "as it comes: tire stiffness proportional to load, neutral"),
+                     (1.0, "on its rear-wheel drive torque against a resistance of 1 m/s^2")):
+        t0 = time.process_time()
+        log = identify.read_log(commonroad_steer_steps(
+            p, speeds, (0.0, 0.5, 1.0, -0.5, 0.75, 0.25, -1.0, 0.0), a_x=a_x))
+        cpu_log = time.process_time() - t0
+        t0 = time.process_time()
+        steady = identify.fit_steady_state(log, prior)
+        transient = identify.fit_transient(log, prior)
+        cpu_fit = time.process_time() - t0
+        slopes = np.array([commonroad_handling_slope(p, v, a_x=a_x) for v in speeds])
+        u, se = steady.notes["understeer_gradient"], steady.stderr[0] * ell
+        rel = (f"{u / slopes.mean() - 1:+.2%} of their mean [goal: within 5 %]"
+               if abs(slopes.mean()) > 20 * se else "no relative comparison: K ~ 0")
+        print(f"CommonRoad vehicle 2 (BMW 320i) {why}; {log.time.size} samples at 10/20/30 "
+              f"m/s, a_y up to 1 m/s^2, log {cpu_log:.2f} CPU-s: steady understeer gradient "
+              f"{u * deg_g:+.4f} +- {se * deg_g:.4f} deg/g; CommonRoad's own slope at a_y "
+              "0.1-1 m/s^2 " + ", ".join(f"{x * deg_g:+.4f}" for x in slopes)
+              + f" deg/g (10, 20, 30 m/s): {rel}; transient C1 {transient['C1']:.6g}, C2 "
+              f"{transient['C2']:.6g} N/rad (its tires' zero-slip slopes {c_lin[0]:.6g}, "
+              f"{c_lin[1]:.6g}), yaw-rate RMS residual {transient.residual_rms['r']:.3g} rad/s "
+              f"= {transient.residual_rms['r'] / np.sqrt(np.mean(log.r**2)):.1%} of the log's; "
+              f"fits {cpu_fit:.2f} CPU-s")
+
+
+def ratio_rows():
+    """The steering ratio against K: the steady fit at two speeds against the closed form."""
+    rng_steps = np.array([0.01, -0.01, 0.03, -0.03, 0.02, -0.02])
+    for v_low in (3.0, 5.0, 10.0):
+        bound = identify.ratio_correlation_bound(TRUE, v_low, 30.0)
+        tk = np.arange(0.0, 42.0 + 0.25, 0.5)
+        k = (tk // 3.5).astype(int)
+        ramp = np.clip((tk - 3.5 * k) / 0.5, 0, 1)
+        steps = np.where(k > 0, rng_steps[(k - 1) % 6], 0.0) * (1 - ramp) + rng_steps[k % 6] * ramp
+        steer = steps * np.where(tk < 21.0, bound["steer_ratio"], 1.0)
+        vk = np.where(tk < 21.0, v_low, 30.0)
+        t = np.arange(0.0, 42.0 + 0.025, 0.05)
+        run = simulate(TRUE, Maneuver(tk, vk, steer), timepts=t, outputs=["r", "a_y"])
+        rng = np.random.default_rng(1)
+        log = identify.read_log({
+            "time": t, "v_x": np.interp(t, tk, vk),
+            "steering_wheel_angle": 15.0 * np.interp(t, tk, steer),
+            "r": run.outputs[0] + identify.PLAN_NOISE["r"] * rng.standard_normal(t.size),
+            "a_y": run.outputs[1] + identify.PLAN_NOISE["a_y"] * rng.standard_normal(t.size)})
+        fit = identify.fit_steady_state(log, PRIOR)
+        print(f"steering ratio, steady turns at {v_low:g} and 30 m/s (the slow ones "
+              f"{bound['steer_ratio']:.2f}x the steer): correlation with K and the offset "
+              f"{fit.ratio_correlation:.3f}, closed form 2s/(1+s^2) {bound['correlation']:.3f} "
+              "[goal: below 0.5 with spread speeds]")
 
 
 def main(argv=None):
@@ -176,6 +163,7 @@ def main(argv=None):
         print(f"{args.n} seeded 60 s logs, {label}: 95 % intervals cover C1 in "
               f"{cover[0]:.0%}, C2 in {cover[1]:.0%} [goal 90-99 %]; worst error "
               f"C1 {worst[0]:.2%}, C2 {worst[1]:.2%}; {per:.3f} CPU-s per fit")
+    ratio_rows()
     if not args.no_commonroad:
         commonroad_row()
 

@@ -90,3 +90,74 @@ def piecewise_dop853(params, t, v_x, delta, x0, phi=None):
         out[:, i:j + 1] = sol.y
         x = sol.y[:, -1]
     return out
+
+
+# -- CommonRoad's single-track drift model through steer steps (identification, issue 22) --
+def commonroad_steer_steps(p, speeds, a_y_levels, *, a_x=0.0, hold=3.0, ramp=0.5, dt=0.05):
+    """A drive log of CommonRoad's ``vehicle_dynamics_std`` (parameter set ``p``), SI columns.
+
+    At each speed in turn, steer steps to the kinematic steer ``l a_y / v^2`` of each
+    level of ``a_y_levels`` [m/s^2] (ramped in ``ramp`` s, held ``hold`` s), by LSODA
+    at rtol 1e-8. The speed is held (its dv/dt set to 0, as the chapter assumes after
+    eq. 1.14) while the model's longitudinal-acceleration input is ``a_x`` [m/s^2]:
+    with ``a_x > 0`` its rear-wheel drive torque ``m R_w a_x`` (the set's T_se = 0), as
+    when cruising against a resistance ``m a_x`` along the velocity (a grade, drag).
+    Returns the columns of a log (``time, v_x, delta, r, beta``) for ``identify.read_log``.
+    """
+    from vehiclemodels.init_std import init_std
+    from vehiclemodels.vehicle_dynamics_std import vehicle_dynamics_std
+
+    ell = p.a + p.b
+
+    def rhs(t, y, rate):
+        f = vehicle_dynamics_std(list(y), [rate, a_x], p)
+        f[3] = 0.0
+        return f
+
+    times, states, offset = [], [], 0.0
+    for v0 in speeds:
+        levels = [ell * a / v0**2 for a in a_y_levels]
+        x = init_std([0.0, 0.0, levels[0], v0, 0.0, 0.0, 0.0], p)
+        t0 = 0.0
+        for k in range(len(levels) - 1):
+            for length, rate in ((ramp, (levels[k + 1] - levels[k]) / ramp), (hold, 0.0)):
+                te = t0 + np.arange(0.0, length - 1e-9, dt)
+                sol = solve_ivp(rhs, (t0, t0 + length), x, method="LSODA", args=(rate,),
+                                t_eval=np.append(te, t0 + length), rtol=1e-8, atol=1e-10)
+                times.append(offset + sol.t[:-1])
+                states.append(sol.y[:, :-1])
+                x, t0 = sol.y[:, -1], t0 + length
+        offset += t0
+    y = np.concatenate(states, axis=1)
+    v, beta = y[3], y[6]
+    return {"time": np.concatenate(times), "v_x": v * np.cos(beta), "delta": y[2], "r": y[5],
+            "beta": beta}
+
+
+def commonroad_handling_slope(p, v0, *, a_x=0.0, a_y=(0.1, 0.25, 0.5, 1.0)):
+    """The understeer gradient d(delta - l kappa)/d a_y [rad/(m/s^2)] of CommonRoad's std model.
+
+    The slope of its own handling diagram at small ``a_y`` [m/s^2]: its steady states
+    at the speed ``v0`` [m/s] (side slip, steer and the two wheel speeds with every
+    derivative 0, by ``scipy.optimize.root``), with the longitudinal input ``a_x`` of
+    :func:`commonroad_steer_steps`, and a line through them.
+    """
+    from scipy.optimize import root
+    from vehiclemodels.vehicle_dynamics_std import vehicle_dynamics_std
+
+    ell, scale = p.a + p.b, p.I_y_w / (p.m * 9.81 * p.R_w)
+    pts = []
+    for a in a_y:
+        def residual(z, a=a):
+            beta, delta, w_f, w_r = z
+            f = vehicle_dynamics_std([0, 0, delta, v0, 0, a / v0, beta, w_f, w_r], [0, a_x], p)
+            return [f[6], f[5], f[7] * scale, f[8] * scale]
+
+        sol = root(residual, [0.0, 0.01, v0 / p.R_w, v0 / p.R_w], method="hybr",
+                   options={"xtol": 1e-13})
+        assert sol.success, sol.message
+        beta, delta = sol.x[:2]
+        v_x = v0 * np.cos(beta)
+        pts.append((a / v0 * v_x, delta - ell * a / v0 / v_x))
+    pts = np.array(pts)
+    return float(np.polyfit(pts[:, 0], pts[:, 1], 1)[0])

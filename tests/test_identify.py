@@ -490,3 +490,34 @@ def test_cli_plans_a_drive_before_driving_it(capsys, tmp_path):
         assert main(["identify", *argv]) == 2
         err = capsys.readouterr().err
         assert words in err and err.count("\n") == 1, err
+
+
+def test_a_car_nobody_here_wrote_commonroad_with_a_drive_torque():
+    """CommonRoad's drift model (BMW 320i set) cruising on its rear-wheel drive torque.
+
+    Its tires' cornering stiffness is proportional to the axle load, which makes
+    it neutral at small a_y (K = 0: nothing to compare); the drive torque of a
+    resistance of 1 m/s^2 (T_se = 0: rear) gives it a gradient of +0.25 deg/g of
+    its own (the drive force along the body against the resistance along the
+    velocity). The steady fit's K within 5 % of that slope (measured +1.6 %); the
+    transient fit's yaw rate within 10 % RMS of the log's (measured 6 %: that
+    force sits at the mass centre, where C1 and C2 cannot put it).
+    """
+    from reference import commonroad_handling_slope, commonroad_steer_steps
+    from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
+
+    from lazyveh_ctrl.core.model import GRAVITY
+
+    p = parameters_vehicle2()
+    log = read_log(commonroad_steer_steps(p, [20.0], (0.0, 0.5, 1.0, -0.5, -1.0), a_x=1.0,
+                                          hold=2.5))
+    slope = commonroad_handling_slope(p, 20.0, a_x=1.0)
+    loads = p.m * GRAVITY * np.array([p.b, p.a]) / (p.a + p.b)
+    prior = Vehicle(p.m, p.a, p.b, p.I_z, -0.8 * p.tire.p_ky1 * loads[0],
+                    -1.2 * p.tire.p_ky1 * loads[1], name="guess")
+    steady = identify.fit_steady_state(log, prior)
+    u = steady.notes["understeer_gradient"]
+    assert abs(slope) > 20 * steady.stderr[0] * prior.wheelbase  # clearly non-zero
+    assert u == pytest.approx(slope, rel=0.05)
+    transient = identify.fit_transient(log, prior)
+    assert transient.residual_rms["r"] < 0.1 * np.sqrt(np.mean(log.r**2))
