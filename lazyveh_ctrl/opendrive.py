@@ -13,7 +13,9 @@ measured on every piece is returned (:attr:`Imported.max_error`).
 
 A lane's centre line lies at the offset :math:`d(s)` (left positive) from the
 reference line: the ``laneOffset`` plus the widths of the lanes between, plus
-half the lane's own width. For a constant offset its curvature is
+half the lane's own width; a lane given by its outer ``<border>`` (its ``t``
+from the reference line) lies halfway between the edge inside it and that
+border (ASAM: a lane with both takes its widths). For a constant offset its curvature is
 
 .. math:: \kappa_{lane} = \frac{\kappa}{1 - d\,\kappa}
 
@@ -373,12 +375,12 @@ class _Lanes:
                 except (TypeError, ValueError):
                     raise RoadDefinitionError(f"{where}: <laneSection s={s0:g}> <lane> attribute "
                                               f"id must be an integer, got {lid!r}") from None
-                if lane.find("border") is not None and lane.find("width") is None:
-                    raise RoadDefinitionError(
-                        f"{where}: <laneSection s={s0:g}> lane {lid}: unsupported <border> "
-                        "(lane widths are read from <width>)")
-                found[abs(lid)] = _polys(lane.findall("width"), "width", where, s0, "sOffset")
-                self.breaks += [p.s for p in found[abs(lid)]]
+                # ASAM: a lane with <width> and <border> takes the widths
+                kind = "width" if lane.find("width") is not None or lane.find(
+                    "border") is None else "border"
+                polys = _polys(lane.findall(kind), kind, where, s0, "sOffset")
+                found[abs(lid)] = (kind, polys)
+                self.breaks += [p.s for p in polys]
             need = range(1, abs(lane_id) + 1)
             if any(n not in found for n in need):
                 ids = sorted((n if lane_id > 0 else -n) for n in found)
@@ -401,16 +403,29 @@ class _Lanes:
         starts = np.array([sec[0] for sec in self.sections])
         idx = np.searchsorted(starts, s, side="right") - 1
         for j in np.unique(idx[idx >= 0]):
-            widths = self.sections[j][1]
+            lanes = self.sections[j][1]
             m = idx == j
-            if not widths:
+            if not lanes:
                 continue
             n = abs(self.lane_id)
-            for lane, polys in widths.items():
-                share = 0.5 if lane == n else 1.0
+            if all(kind == "width" for kind, _ in lanes.values()):
+                for lane, (_, polys) in lanes.items():
+                    share = 0.5 if lane == n else 1.0
+                    w = _poly_eval(polys, s[m])
+                    for q in range(3):
+                        d[q][m] += sign * share * w[q]
+                continue
+            # lanes by their outer borders (t from the reference line, left positive), or
+            # by widths from the edge inside them: the centre halfway between its edges
+            inner = [d[q][m] for q in range(3)]
+            for lane in range(1, n + 1):
+                kind, polys = lanes[lane]
                 w = _poly_eval(polys, s[m])
-                for q in range(3):
-                    d[q][m] += sign * share * w[q]
+                outer = [inner[q] + sign * w[q] for q in range(3)] if kind == "width" else w
+                if lane == n:
+                    for q in range(3):
+                        d[q][m] = 0.5 * (inner[q] + outer[q])
+                inner = outer
         return tuple(d)
 
 

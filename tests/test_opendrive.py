@@ -392,3 +392,39 @@ def test_cli_bad_opendrive_input_is_one_line_exit_2(tmp_path, capsys):
     assert rc == 2 and "--lane applies to an OpenDRIVE road" in err
     rc, _, err = _cli(capsys, "road", "export", "s-curve", "--to", str(tmp_path / "x.toml"))
     assert rc == 2 and "--to must be an .xodr file" in err
+
+
+def _border_lanes(offset="0.3 0.002 0 0"):
+    """Lanes 1, 2 and -1 by their outer borders (t from the reference line, left positive)."""
+    lo = "".join(f'{k}="{v}" ' for k, v in zip("abcd", offset.split(), strict=True))
+    return (f'<lanes><laneOffset s="0" {lo}/><laneSection s="0"><left>'
+            '<lane id="2" type="driving"><border sOffset="0" a="6.8" b="0.004" c="0" d="0"/>'
+            '</lane><lane id="1" type="driving"><border sOffset="0" a="3.8" b="0.002" c="0" '
+            'd="0"/></lane></left><center><lane id="0" type="none"/></center><right>'
+            '<lane id="-1" type="driving"><border sOffset="0" a="-3.2" b="0.002" c="1e-6" '
+            'd="0"/></lane></right></laneSection></lanes>')
+
+
+def _width_lanes(offset="0.3 0.002 0 0"):
+    """The same lanes by their widths: the distance between a lane's edges."""
+    lo = "".join(f'{k}="{v}" ' for k, v in zip("abcd", offset.split(), strict=True))
+    return (f'<lanes><laneOffset s="0" {lo}/><laneSection s="0"><left>'
+            '<lane id="2" type="driving"><width sOffset="0" a="3.0" b="0.002" c="0" d="0"/>'
+            '</lane><lane id="1" type="driving"><width sOffset="0" a="3.5" b="0" c="0" '
+            'd="0"/></lane></left><center><lane id="0" type="none"/></center><right>'
+            '<lane id="-1" type="driving"><width sOffset="0" a="3.5" b="0" c="-1e-6" d="0"/>'
+            '</lane></right></laneSection></lanes>')
+
+
+@pytest.mark.parametrize("lane_id", [1, 2, -1])
+def test_border_lanes_are_the_lanes_their_widths_describe(tmp_path, lane_id):
+    """A lane given by its outer <border> is the lane whose <width> spans its two edges."""
+    body = ('<geometry s="0" x="0" y="0" hdg="0.2" length="40"><line/></geometry>'
+            '<geometry s="40" x="39.20266311" y="7.94677323" hdg="0.2" length="60">'
+            '<arc curvature="0.01"/></geometry>')
+    by_border = opendrive.read(_file(tmp_path, body, "b.xodr", _border_lanes()), lane_id=lane_id)
+    by_width = opendrive.read(_file(tmp_path, body, "w.xodr", _width_lanes()), lane_id=lane_id)
+    s = np.linspace(0.0, by_width.road.length, 41)
+    assert by_border.road.length == pytest.approx(by_width.road.length, rel=1e-12)
+    for a, b in zip(by_border.road.evaluate(s)[1:], by_width.road.evaluate(s)[1:], strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
