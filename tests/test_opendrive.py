@@ -416,12 +416,14 @@ def _width_lanes(offset="0.3 0.002 0 0"):
             '</lane></right></laneSection></lanes>')
 
 
+# the sloped offset meets the spiral's curvature rate at the join: both lanes warn alike
+@pytest.mark.filterwarnings("ignore::lazyveh_ctrl.errors.CurvatureDiscontinuityWarning")
 @pytest.mark.parametrize("lane_id", [1, 2, -1])
 def test_border_lanes_are_the_lanes_their_widths_describe(tmp_path, lane_id):
     """A lane given by its outer <border> is the lane whose <width> spans its two edges."""
     body = ('<geometry s="0" x="0" y="0" hdg="0.2" length="40"><line/></geometry>'
-            '<geometry s="40" x="39.20266311" y="7.94677323" hdg="0.2" length="60">'
-            '<arc curvature="0.01"/></geometry>')
+            '<geometry s="40" x="39.20266311" y="7.94677323" hdg="0.2" length="30">'
+            '<spiral curvStart="0" curvEnd="0.01"/></geometry>')
     by_border = opendrive.read(_file(tmp_path, body, "b.xodr", _border_lanes()), lane_id=lane_id)
     by_width = opendrive.read(_file(tmp_path, body, "w.xodr", _width_lanes()), lane_id=lane_id)
     s = np.linspace(0.0, by_width.road.length, 41)
