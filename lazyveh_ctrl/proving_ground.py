@@ -1671,6 +1671,9 @@ def obstacle_avoidance(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *, law: str
     curves = []
     t = res.time
     big_x, big_y, psi = (np.asarray(res.response.outputs[k]) for k in ("X", "Y", "psi"))
+    line = res.road.position(np.linspace(0.0, res.road.length, 801))
+    curves.append(Curve("track", f"path ({path})", np.asarray(line[0]), np.asarray(line[1]),
+                        "x [m]", "y [m]", "--"))
     curves.append(Curve("track", "mass centre", big_x, big_y, "x [m]", "y [m]"))
     for name, fwd, left in _corners(vehicle):
         curves.append(Curve("track", name, big_x + fwd * np.cos(psi) - left * np.sin(psi),

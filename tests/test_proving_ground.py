@@ -339,7 +339,8 @@ def test_sine_with_dwell_of_the_linear_car_against_dop853():
 
 def test_sine_with_dwell_on_the_saturating_plant_against_solve_ivp():
     """Each run's yaw-rate ratios and displacement on the Fiala plant (the default dop853
-    engine) against solve_ivp (engine 'scipy', DOP853 at 1e-12) to 1e-4 (measured 9e-10)."""
+    engine) against solve_ivp (engine 'scipy', DOP853 at 1e-12) to 1e-4 (measured 9e-10),
+    and A to 1e-9."""
     car = OVERSTEER.replace(tire=Tire("fiala", mu=0.9))
     # a short slow steer and a coarse sine (both engines run the same steer): A is not the point
     fast = {"multiples": [5.0], "steer_rate": 0.1, "points": 20}
@@ -350,6 +351,8 @@ def test_sine_with_dwell_on_the_saturating_plant_against_solve_ivp():
             assert np.all(np.abs(a.y) > 0.05)  # a yaw rate left to compare (0.22 and 0.13)
             np.testing.assert_allclose(a.y, b.y, atol=1e-4)
     assert ours["lateral_displacement"] == pytest.approx(ivp["lateral_displacement"], abs=1e-4)
+    # S7.6.1's A, the regression on the slow steer, on both engines (measured 1e-13)
+    assert ours["steer_0_3g"] == pytest.approx(ivp["steer_0_3g"], rel=1e-9)
 
 
 def test_slowly_increasing_steer_leads_the_steady_state_by_the_chapter_lag():
