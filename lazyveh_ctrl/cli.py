@@ -1421,8 +1421,7 @@ def _register_roads(sub):
                         "and inverse laws and the LQR know them)")
     p.add_argument("--integral", action="store_true",
                    help="--feedback lqr: add integral action on the cross-track error (it "
-                        "removes the offset a model error leaves on an arc; at a constant "
-                        "speed) (default: none)")
+                        "removes the offset a model error leaves on an arc) (default: none)")
     p.add_argument("--no-actuator-limits", action="store_true",
                    help="--steer-max and --steer-rate-max bound the nominal road check only, "
                         "not the simulated steer: the old ideal actuator (default: they "

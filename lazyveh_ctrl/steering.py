@@ -514,12 +514,13 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
         ``timepts`` and its midpoints, the kernel's, and sampled at
         ``timepts``.
     actuator : Actuator, optional
-        The actuator the law knows, at a constant speed (its limits are
-        ignored): the preview law looks ahead by :math:`\tau + T_d + \tau_s`,
-        the inverse law is shifted by :math:`T_d` and passed through the
-        inverse of the lag, :math:`\delta_{cmd}(t) = \delta(t + T_d) + \tau_s
-        \dot\delta(t + T_d)`; the static law is the chapter's either way.
-        Default, or an actuator without delay and lag: the ideal one.
+        The actuator the law knows (its limits are ignored): the preview law
+        looks ahead by :math:`\tau + T_d + \tau_s`, the inverse law is shifted
+        by :math:`T_d` and passed through the inverse of the lag,
+        :math:`\delta_{cmd}(t) = \delta(t + T_d) + \tau_s \dot\delta(t + T_d)`;
+        the static law is the chapter's either way. At a constant speed or
+        along a speed profile (see the Notes). Default, or an actuator without
+        delay and lag: the ideal one.
 
     Returns
     -------
@@ -546,14 +547,19 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     :math:`\delta` to the path curvature :math:`(a_y - \beta a_x)/v_x^2`
     (:func:`lazyveh_ctrl.core.closedloop.lpv_response`); the nominal
     :math:`v_y, r` by RK4 on the LPV model under the steer held linearly
-    between the samples, as the plant receives it. At a constant speed results are cached per
+    between the samples, as the plant receives it; with a known actuator the
+    preview law looks ahead by :math:`\tau(v_x(t)) + T_d + \tau_s` and the
+    inverse law is the LPV inverse's steer :math:`\delta_w` read :math:`T_d`
+    ahead through the lag's inverse, :math:`\delta_{cmd}(t) = \delta_w(t + T_d)
+    + \tau_s\dot\delta_w(t + T_d)` (the rate by second-order differences on the
+    stage grid; past the road's end the speed and the curvature are held). At a
+    constant speed results are cached per
     ``(vehicle, road, v_x, timepts, law, lag, actuator)``; a call returns fresh arrays.
 
     Raises
     ------
     OptionError
-        An unknown ``law`` or ``lag``; an actuator with delay or lag along a
-        speed profile.
+        An unknown ``law`` or ``lag``.
     CriticalSpeedError
         The static or preview law at or above an oversteer car's critical
         speed, where there is no steady state (:func:`check_law_speed`).
@@ -570,11 +576,8 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
         else None
     known = None if known is None else known.without_limits()
     if isinstance(v_x, SpeedProfile):  # stage_times checks substeps
-        if known is not None:
-            raise OptionError("a law that knows an actuator's delay and lag runs at a constant "
-                              "speed; along a speed profile give actuator=None")
         return _profile_feedforward(vehicle, road, v_x, np.asarray(timepts, dtype=float),
-                                    law, lag, substeps)
+                                    law, lag, substeps, known)
     v = check_speed(v_x, single=True)
     check_law_speed(vehicle, v, law)
     t = np.ascontiguousarray(timepts, dtype=float)
@@ -589,10 +592,11 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
 
 
 def _profile_feedforward(vehicle: Vehicle, road: Road, profile: SpeedProfile, t: np.ndarray,
-                         law: str, lag: str, substeps: int) -> FeedForward:
+                         law: str, lag: str, substeps: int,
+                         actuator: Actuator | None = None) -> FeedForward:
     # the law on the kernel's stage grid and its midpoints (RK4 reads every input at its own
     # stages), sampled at t; the nominal response to that steer held linearly between the
-    # samples, as the plant receives it
+    # samples, as the plant receives it (through the known actuator)
     m = int(substeps)
     tq = stage_times(stage_times(t, m), 1)
     end = float(profile.time(road.length))
@@ -603,22 +607,91 @@ def _profile_feedforward(vehicle: Vehicle, road: Road, profile: SpeedProfile, t:
     a_q = np.asarray(profile.acceleration(s_q), dtype=float)
     x0 = steady_state_of_curvature(vehicle, float(v_q[0]), float(kappa_q[0]))
     tau = preview_time(vehicle, v_q, lag) if law == "preview" else np.zeros_like(tq)
+    if law == "preview" and actuator is not None:
+        tau = tau + actuator.total_lag  # the loop's whole lag
     every = 4 * m  # t = tq[::4 m]
-    if law == "inverse":
+    before = None
+    if law == "inverse" and actuator is None:
         # the exact inverse of the LPV path-curvature dynamics along v_x(t)
         _, _, delta = lpv_response(vehicle.params, tq, v_q, x0, path_curvature=kappa_q,
                                    a_x=a_q)
         delta, kappa_ref = delta[::every // 2], kappa_q[::every]
+    elif law == "inverse":
+        delta, kappa_ref, before = _profile_inverse_ahead(vehicle, road, profile, t, m, end,
+                                                          x0, actuator)
     else:
         # read the road where the reference point will be a lag later (held past the end)
         s_ahead = np.minimum(profile.arc_length(np.minimum(tq + tau, end)), road.length)
         k_ahead = np.asarray(road.curvature(s_ahead), dtype=float)
         d_q = k_ahead / steady_state_gains(vehicle, np.asarray(profile(s_ahead)), "kappa")
         delta, kappa_ref = d_q[::every], k_ahead[::every]
-    v_y, r, _ = lpv_response(vehicle.params, tq, v_q, x0, delta=np.interp(tq, t, delta))
+        if law == "preview" and actuator is not None:
+            # before the run, at tq - tau(0) in [-tau(0), 0]: the road at the lookahead, where
+            # the reference point is at tq in [0, tau(0)] (as at a constant speed)
+            lead = tq <= tau[0]
+            ahead = kappa_q[lead] / steady_state_gains(vehicle, v_q[lead], "kappa")
+            before = (tq[lead] - tau[0], ahead)
+            if before[0][-1] < 0.0:
+                before = (np.append(before[0], 0.0), np.append(before[1], delta[0]))
+    wheel = None
+    if actuator is not None:
+        wheel = _known_wheel(actuator, t, delta, before)
+    v_y, r, _ = lpv_response(vehicle.params, tq, v_q, x0,
+                             delta=np.interp(tq, t, delta if wheel is None else wheel))
     return FeedForward(law, v_q[::every].copy(), t.copy(), delta.copy(), kappa_ref.copy(),
                        v_y[::every // 2].copy(), r[::every // 2].copy(),
-                       tau[::every].copy() if law == "preview" else 0.0, a_q[::every].copy())
+                       tau[::every].copy() if law == "preview" else 0.0, a_q[::every].copy(),
+                       actuator=actuator, wheel=wheel, before=before)
+
+
+def _profile_inverse_ahead(vehicle: Vehicle, road: Road, profile: SpeedProfile, t: np.ndarray,
+                           m: int, end: float, x0, actuator: Actuator):
+    """The LPV inverse's steer read ``T_d`` ahead through the lag's inverse, at ``t``.
+
+    Returns the command at ``t`` [rad], the curvature it steers for (``T_d``
+    ahead) [1/m] and the command before the run (``FeedForward.before``).
+    """
+    t_d = actuator.T_d
+    h = float(t[-1] - t[-2])
+    # the grid T_d past the end, the speed and the curvature held there (a_x = 0)
+    extra = np.arange(1, math.ceil(t_d / h - 1e-9) + 2) * h if t_d > 0 else np.array([h])
+    t_ext = np.concatenate([t, t[-1] + extra])
+    tq = stage_times(stage_times(t_ext, m), 1)
+    past = tq > end
+    tq_in = np.minimum(tq, end)
+    s_q = np.minimum(profile.arc_length(tq_in), road.length)
+    v_q = np.asarray(profile(s_q), dtype=float)
+    kappa_q = np.asarray(road.curvature(s_q), dtype=float)
+    a_q = np.where(past, 0.0, np.asarray(profile.acceleration(s_q), dtype=float))
+    _, _, d_w = lpv_response(vehicle.params, tq, v_q, x0, path_curvature=kappa_q, a_x=a_q)
+    g = tq[::2]  # lpv_response's steer is on the stage grid
+    cmd = d_w + actuator.tau_s * np.gradient(d_w, g) if actuator.tau_s > 0 else d_w
+    delta = np.interp(t + t_d, g, cmd)
+    kappa_ref = np.interp(t + t_d, tq, kappa_q)
+    # before the run: the steady steer, then (from -T_d) the steer T_d ahead
+    early = g <= t_d
+    steady = float(d_w[0])
+    before = (np.append(g[early][0] - t_d - 1e-9, g[early] - t_d),
+              np.append(steady, cmd[early]))
+    return delta, kappa_ref, before
+
+
+def _known_wheel(actuator: Actuator, t: np.ndarray, delta: np.ndarray, before) -> np.ndarray:
+    """The wheel steer the known actuator makes of the command ``delta`` at ``t`` [rad].
+
+    Delayed (the command before the run from ``before``, else the first one held),
+    then lagged from rest at the command long before the run; exact for the
+    command linear between the samples.
+    """
+    if before is None:
+        before = (np.array([-1e-9, 0.0]), np.array([delta[0], delta[0]]))
+    wheel = np.interp(t - actuator.T_d, np.concatenate([before[0][:-1], t]),
+                      np.concatenate([before[1][:-1], delta]))
+    if actuator.tau_s > 0:
+        k = 1.0 / actuator.tau_s
+        wheel = foh_response([[-k]], [[k]], [[1.0]], [[0.0]], t, wheel[None],
+                             before[1][:1])[1][0]
+    return wheel
 
 
 def clear_caches() -> None:
@@ -676,28 +749,21 @@ def _feedforward_cached(vehicle: Vehicle, road: Road, v: float, t_bytes: bytes, 
                   np.append(steady, d_g[early]))
     else:
         # the road's curvature is not known past its end: the last one is held there
-        ahead = np.clip(v * (t + tau), 0.0, road.length)
-        kappa = np.asarray(road.curvature(ahead), dtype=float)
-        if road.banked:  # the steady state on the road rolled where the law reads it
-            delta = steady_state_steer(vehicle, v, kappa, road.roll(ahead))
-        else:
-            delta = kappa / curvature_gain(vehicle, v)
-        # before the run: the road read at the lookahead, held at its start
+        def law_at(s):  # the steady state on the road rolled where the law reads it
+            k = np.asarray(road.curvature(s), dtype=float)
+            return (steady_state_steer(vehicle, v, k, road.roll(s)) if road.banked
+                    else k / curvature_gain(vehicle, v)), k
+
+        delta, kappa = law_at(np.clip(v * (t + tau), 0.0, road.length))
+        # before the run, at t - tau in [-tau, 0]: the road read at the lookahead, which is
+        # where the reference point is at t in [0, tau] (and its start before -tau)
         lead = t <= tau
-        before = (t[lead] - tau, delta[lead])
+        before = (t[lead] - tau, law_at(np.clip(v * t[lead], 0.0, road.length))[0])
         if before[0][-1] < 0.0:
             before = (np.append(before[0], 0.0), np.append(before[1], delta[0]))
-    wheel = None
-    if actuator is not None:
-        # the wheel steer of the known actuator (delayed, then lagged from rest), which the
-        # model's nominal response follows
-        wheel = np.interp(t - t_d, np.concatenate([before[0][:-1], t]),
-                          np.concatenate([before[1][:-1], delta]))
-        if actuator.tau_s > 0:
-            k = 1.0 / actuator.tau_s
-            # the lag at rest at the steer long before the run
-            wheel = foh_response([[-k]], [[k]], [[1.0]], [[0.0]], t, wheel[None],
-                                 before[1][:1])[1][0]
+    # the wheel steer of the known actuator (delayed, then lagged from rest), which the
+    # model's nominal response follows
+    wheel = None if actuator is None else _known_wheel(actuator, t, delta, before)
     a, b = _matrices(vehicle, v)
     roll = None
     if road.banked:
@@ -1070,13 +1136,13 @@ class LQRDesign:
     def refuse_integral(self, what: str) -> None:
         """Raise :class:`OptionError` for a design with integral action where ``what`` has none.
 
-        The fast closed-loop kernel at a constant speed and the margins carry the
-        integral; ``what`` does not.
+        The fast closed-loop kernel (at a constant speed and along a speed profile)
+        and the margins carry the integral; ``what`` does not.
         """
         if self.integral:
             raise OptionError(f"a design with integral action (integral=True): {what} runs "
                               "the LQR on the path errors without it; run it on engine "
-                              "'fast' at a constant speed")
+                              "'fast'")
 
     def actuator_model(self) -> ct.StateSpace | None:
         """The controller's model of the actuator (:func:`~lazyveh_ctrl.actuator.linear_system`).

@@ -361,8 +361,7 @@ def test_a_delayed_lagged_actuator_along_a_constant_speed_profile_is_the_constan
         assert abs(end) < 1e-6
     # the max over two grids (the profile's, and one whose step divides T_d): 6e-6 m apart
     assert along.max_cross_track_error == pytest.approx(const.max_cross_track_error, rel=1e-3)
-    with pytest.raises(OptionError, match="along a speed profile give compensate=False"):
-        follow_road(CAR, HALF_LANE_CHANGE, prof, **{**kw, "compensate": True})
+    # the laws that know the actuator run along a speed profile too (test_follow_profile.py)
 
 
 def test_a_loop_the_delay_destabilises_diverges_with_the_time_and_the_bound(capsys):

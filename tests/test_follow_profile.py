@@ -303,3 +303,46 @@ def test_the_static_law_at_the_cars_own_arc_length_along_a_profile(limit_profile
     assert 0.5 * by_time.max_cross_track_error <= own.max_cross_track_error \
         <= 1.5 * by_time.max_cross_track_error
     assert not np.array_equal(own.delta, by_time.delta)
+
+
+# --- the laws that know the actuator, along a speed profile (issue 20 leftovers) ---
+
+def test_the_laws_that_know_the_actuator_run_along_a_speed_profile():
+    """Compensation, the LQR designed with the actuator and its integral action along a speed
+    profile (they ran at a constant speed only). On a constant-speed profile they are the
+    constant-speed runs (whose inverse is the LTI one, exact on a grid that divides T_d): the
+    preview law to 1e-5 m; the inverse + LQR with integral action on the worn plant to 5 mm
+    (the lag's inverse reads the LPV inverse's rate by differences, which round its kinks).
+    On a speed ramp the compensated inverse stays within 5 mm where the one that ignores the
+    actuator is 0.9 m off, and a batch runs each car as alone, to the bit."""
+    from lazyveh_ctrl.actuator import Actuator
+
+    car = Vehicle.from_preset("chapter")
+    worn = car.replace(cornering_stiffness_front=1.2 * car.cornering_stiffness_front,
+                       cornering_stiffness_rear=0.8 * car.cornering_stiffness_rear)
+    road = Road([Line(5.0), Clothoid(10.0, 0.0, 0.02), Clothoid(10.0, 0.02, 0.0)],
+                name="half a lane change")
+    lazy = Actuator(T_d=0.2, tau_s=0.1)
+    flat = speed_profile.table([0.0, road.length], [15.0, 15.0])
+    for kw, tol in (({"law": "preview"}, 1e-5),
+                    ({"law": "inverse", "feedback": "lqr", "plant": worn, "integral": True},
+                     5e-3)):
+        const = follow_road(car, road, 15.0, actuator=lazy, check=False, **kw)
+        along = follow_road(car, road, flat, actuator=lazy, check=False, **kw)
+        for name in ("X", "Y"):
+            assert abs(along.response.outputs[name][-1] - const.response.outputs[name][-1]) < tol
+        assert along.max_cross_track_error == pytest.approx(const.max_cross_track_error,
+                                                            abs=tol)
+    assert np.size(along.gain) == 4 + 2 + 1  # the lag's and the Pade delay's states, the integral
+    ramp = speed_profile.table([0.0, road.length], [12.0, 18.0])
+    ignores = follow_road(car, road, ramp, law="inverse", actuator=lazy, compensate=False,
+                          check=False)
+    knows = follow_road(car, road, ramp, law="inverse", actuator=lazy, check=False)
+    assert ignores.max_cross_track_error > 0.5  # 0.90 m
+    assert knows.max_cross_track_error < 5e-3  # 2.5 mm (the ideal actuator's: 1e-5 m)
+    kw = {"law": "inverse", "feedback": "lqr", "actuator": lazy, "integral": True,
+          "check": False}
+    both = follow_road(car, road, ramp, plant=[car, worn], **kw)
+    alone = follow_road(car, road, ramp, plant=worn, **kw)
+    assert np.array_equal(both.delta_cmd[1], np.ravel(alone.delta_cmd))
+    assert np.array_equal(both.response.outputs["Y"][1], alone.response.outputs["Y"])

@@ -548,7 +548,8 @@ class ActuatorStages:
     model : tuple of ndarray or None
         ``(A_m, B_m, K_m)``: the controller's model of the actuator (its
         states follow :math:`\dot x_m = A_m x_m + B_m\,\delta_{fb}`, driven
-        by the feedback steer; the law subtracts :math:`K_m x_m`); None: none.
+        by the feedback steer; the law subtracts :math:`K_m x_m`; ``K_m`` of
+        shape (m,), or (n_f, m) per stage along a speed profile); None: none.
     feedforward : ndarray, shape (n_f,) or None
         The feed-forward steer at the stages [rad], with ``model`` (the
         command minus it is the feedback steer).
@@ -556,8 +557,8 @@ class ActuatorStages:
         ``(A_w, B_w, K_w)``: the anti-windup compensator of the limits
         (:func:`actuator_stages`' ``windup``); None: none.
     integral : tuple or None
-        ``(k_i, e_y_ref)``: the LQR's integral action (:func:`actuator_stages`'
-        ``integral``); None: none.
+        ``(k_i, e_y_ref)``: the LQR's integral action at the stages, shapes (n_f,)
+        (:func:`actuator_stages`' ``integral``); None: none.
     """
 
     T_d: float
@@ -585,7 +586,9 @@ class ActuatorStages:
         rate = 1.0 / self.tau_s if self.tau_s > 0 else 0.0
         if self.model is not None:
             a, b, k = self.model
-            rate = max(rate, float(np.max(np.abs(np.linalg.eigvals(a - np.outer(b, k))))))
+            # gains per stage along a speed profile: probed at most 50 of them
+            for kj in np.atleast_2d(k)[::max(1, np.atleast_2d(k).shape[0] // 50)]:
+                rate = max(rate, float(np.max(np.abs(np.linalg.eigvals(a - np.outer(b, kj))))))
         if self.windup is not None:
             rate = max(rate, float(np.max(np.abs(np.linalg.eigvals(self.windup[0])))))
         return rate
@@ -609,7 +612,8 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
         Limits [rad], [rad/s].
     model : (array_like, array_like, array_like), optional
         ``(A_m, B_m, K_m)`` of the controller's actuator model, shapes (m, m),
-        (m,), (m,).
+        (m,), (m,); along a speed profile ``K_m`` at the stages, (n_f, m) (the
+        scheduled gain).
     delta_ff : array_like, shape (n_t,), optional
         The feed-forward [rad] at ``timepts`` (linear between), with ``model``.
     before : callable, optional
@@ -632,8 +636,9 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
         delay, a fifth ``B_d``: :math:`A_w = A` and the copy gets its own
         command :math:`T_d` late, :math:`\dot x_w = A x_w + B_d\,v(t - T_d) +
         B_w q`, :math:`v = -K_{aw} x_w` (its own history on the grid).
-    integral : (float, array_like), optional
-        ``(k_i, e_y_ref)``: integral action, the gain [rad/(m s)] on the state
+    integral : (float or array_like, array_like), optional
+        ``(k_i, e_y_ref)``: integral action, the gain [rad/(m s)] (or its
+        values at the stages, shape (n_f,), along a speed profile) on the state
         :math:`x_i = \int (e_y - e_{y,ref})\,dt` [m s] (the last state), and
         the nominal cross-track error at ``timepts`` [m] (linear between);
         the law adds :math:`-k_i x_i`. While a limit binds the integral is
@@ -704,6 +709,9 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
         if delta_ff is None:
             raise ManeuverError("an actuator model needs delta_ff, the feed-forward steer")
         model = tuple(np.asarray(q, dtype=float) for q in model)
+        if model[2].ndim == 2 and model[2].shape[0] != tf.size:
+            raise ManeuverError(f"the model's gains per stage must have {tf.size} rows, got "
+                                f"{model[2].shape[0]}")
         ff = np.interp(tf, t, np.asarray(delta_ff, dtype=float))
     rest = None if before is None else float(np.ravel(before(np.array([-1e9])))[0])
     rate_steps = None
@@ -722,7 +730,12 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
                                 "of its copy of the plant")
         windup = tuple(None if q is None else np.asarray(q, dtype=float) for q in windup)
     if integral is not None:
-        integral = (float(integral[0]), np.interp(tf, t, np.asarray(integral[1], dtype=float)))
+        k_i = np.asarray(integral[0], dtype=float)
+        k_i = np.full(tf.size, float(k_i)) if k_i.ndim == 0 else k_i
+        if k_i.shape != tf.shape:
+            raise ManeuverError(f"the integral gain must be one number or one per stage "
+                                f"{tf.shape}, got {k_i.shape}")
+        integral = (k_i, np.interp(tf, t, np.asarray(integral[1], dtype=float)))
     return ActuatorStages(float(T_d), float(tau_s),
                           None if delta_max is None else float(delta_max),
                           None if delta_rate_max is None else float(delta_rate_max),
@@ -1218,11 +1231,13 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         steps, start = act.rate_steps, [None]
         if act.model is not None:
             ma, mb, mk = (q.tolist() for q in act.model)
+            # the model's gains per stage (a speed profile's schedule), or one set
+            mks = mk if act.model[2].ndim == 2 else None
             ffs = act.feedforward.tolist()
         wind, integ = act.windup, act.integral
         if integ is not None:
             m_rows -= 1
-            ki, erys = integ[0], integ[1].tolist()
+            kis, erys = integ[0].tolist(), integ[1].tolist()
             i_row = 7 + act.extra_states - 1
         if wind is not None:
             m_rows -= len(wind[1])
@@ -1247,15 +1262,16 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
         # the wheel steer and the command (the model's, the lag's and the anti-windup's
         # derivatives into out)
         if integ is not None:
-            d = d - z[i_row] * ki
+            d = d - z[i_row] * kis[j]
         if wind is not None:
             xw = z[w_row:w_row + n_w]
             for i in range(n_w):
                 d = d - xw[i] * wk[i]
         if act.model is not None:
             xm = z[7 + lag:]
+            mkj = mk if mks is None else mks[j]
             for i in range(m_rows):
-                d = d - xm[i] * mk[i]
+                d = d - xm[i] * mkj[i]
             fb = d - ffs[j]  # the feedback steer drives the model
             if wind is not None and waw is not None:
                 # the controller's own output (its model runs as in the loop the limits would

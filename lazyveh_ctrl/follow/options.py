@@ -85,7 +85,8 @@ class FollowOptions:
         plants and, with ``compensate``, known to the laws; None: each car's
         own (``plant.actuator`` simulated, ``vehicle.actuator`` known). It
         runs on the fast engine (at a constant speed the delay exact on the
-        grid; along a speed profile with ``compensate=False``), or
+        grid; along a speed profile the laws that know it scheduled on the
+        speed, the LQR's anti-windup at a constant speed only), or
         closed loop on ``engine='control'`` with ``compensate=False``
         (:func:`lazyveh_ctrl.actuator.actuator_system` in
         :func:`lazyveh_ctrl.steering.closed_loop_system`, the delay as a Pade
@@ -110,7 +111,8 @@ class FollowOptions:
         The default LQR design has integral action on the cross-track error
         (:func:`lazyveh_ctrl.steering.lqr_schedule` ``integral=True``: the
         state :math:`\int e_y\,dt`, which removes the steady offset a model
-        error leaves on an arc), at a constant speed on ``engine='fast'``;
+        error leaves on an arc), on ``engine='fast'`` (along a speed profile
+        its gain scheduled on the speed);
         ``feedback='lqr'`` only. A ``design`` given carries its own: with
         ``integral=True`` it must have integral action.
 

@@ -487,10 +487,6 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
     """:func:`prepare_follow` along a speed profile: every law on the closed-loop kernel."""
     profile.check_covers(road)
     act, known = _actuators(vehicle, plant, opts)
-    if known is not None:
-        raise OptionError("the laws that know an actuator's delay and lag run at a constant "
-                          "speed; along a speed profile give compensate=False "
-                          "(--ignore-actuator): the plants' actuator still runs")
     _check_run_size(road, profile, opts.dt, _n_plants(plant))
     profile.check_below_critical(vehicle)
     report = check_feasibility(vehicle, road, profile, plant=plant,
@@ -498,41 +494,47 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
     _refuse_infeasible(opts, report, vehicle, road,
                        f"the speed profile {profile.name or '(unnamed)'}")
     shift = 0.0
-    if opts.law == "preview":
+    lead = 0.0 if known is None else known.total_lag if opts.law == "preview" else \
+        known.T_d if opts.law == "inverse" else 0.0
+    if opts.law == "preview" or lead:
+        # the times the law's lookahead passes a join (the loop's lag the law knows too)
         def shift(v):
-            return steering.preview_time(vehicle, v, opts.lag)
+            tau = steering.preview_time(vehicle, v, opts.lag) if opts.law == "preview" else 0.0
+            return tau + lead
     t = _timepts(road, profile, opts.dt, shift, _n_plants(plant))
     if not act.ideal:
         check_delay_within(act, float(t[-1]))
-    design = opts.design or steering.lqr_schedule(vehicle, bryson=opts.bryson,
+    design = opts.design or steering.lqr_schedule(vehicle, bryson=opts.bryson, actuator=known,
                                                   integral=opts.integral) \
         if opts.feedback == "lqr" else None
-    if design is not None and design.model_states:
-        raise OptionError("an LQR designed with an actuator runs at a constant speed; along a "
-                          "speed profile give a design on the path errors alone")
-    if design is not None:
-        design.refuse_integral("a speed profile")
+    n_m = 0 if design is None else design.model_states
+    model_ss = None if not n_m else design.actuator_model()
     substeps = int(opts.substeps)
     while True:
         tf = closedloop.stage_times(t, substeps)
         s_f = np.minimum(profile.arc_length(np.minimum(tf, tf[-1])), road.length)
         v_f = np.asarray(profile(s_f), dtype=float)
-        gains = None if design is None else design.gain(v_f)
-        # as many steps as the plants' fastest modes (and the actuator's lag and delay)
-        # need (closedloop.stable_substeps)
-        probe = None if act.ideal else dataclasses.replace(
-            closedloop.actuator_stages(t, 1, tau_s=act.tau_s), T_d=act.T_d)
+        # the scheduled gain at every stage: the path errors', the LQR's model of the
+        # actuator's and the integral's
+        full = None if design is None else design.gain(v_f)
+        gains = None if full is None else full[:, :4]
+        model = None if not n_m else (model_ss.A, model_ss.B[:, 0], full[:, 4:4 + n_m])
+        # as many steps as the plants' fastest modes (and the actuator's lag and delay, and
+        # the LQR's model of it) need (closedloop.stable_substeps)
+        probe = None if act.ideal and model is None else dataclasses.replace(
+            closedloop.actuator_stages(t, substeps, tau_s=act.tau_s, model=model,
+                                       delta_ff=np.zeros(t.size)), T_d=act.T_d)
         need = substeps if opts.engine != "fast" else closedloop.stable_substeps(
             _all_params(vehicle, plant), v_f, gains, t, substeps, actuator=probe)
         if need == substeps:
             break
         substeps = need
     every = 2 * substeps
-    gain = None if gains is None else gains[0]
+    gain = None if full is None else full[0]
     # the law held linearly between the output samples, as at a constant speed; the speed
     # and the scheduled gain at every stage
     ff = steering.feedforward(vehicle, road, profile, t, opts.law, lag=opts.lag,
-                              substeps=substeps)
+                              substeps=substeps, actuator=known)
     eref = ff.error_reference(vehicle) if opts.closed_loop else None
     kernel = None
     if opts.engine == "fast":
@@ -550,10 +552,15 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
             s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
             delta_of_s = (s_knots, np.concatenate([d_knots[:1], d_knots, d_knots[-1:]]))
         # the actuator needs no speed: the same stages on this grid (whose step need not
-        # divide the delay: the delayed command's kinks may fall inside a step)
-        stages = None if act.ideal else closedloop.actuator_stages(
-            t, substeps, T_d=act.T_d, tau_s=act.tau_s, delta_max=act.delta_max,
-            delta_rate_max=act.delta_rate_max, before=ff.command_before)
+        # divide the delay: the delayed command's kinks may fall inside a step); the LQR's
+        # model of it and its integral action with their gains at every stage (the
+        # anti-windup runs at a constant speed)
+        integral = None if design is None or not design.integral else (full[:, -1], eref[0])
+        stages = None if act.ideal and model is None and integral is None else \
+            closedloop.actuator_stages(
+                t, substeps, T_d=act.T_d, tau_s=act.tau_s, delta_max=act.delta_max,
+                delta_rate_max=act.delta_rate_max, model=model, delta_ff=ff.delta,
+                before=ff.command_before, integral=integral)
         kernel = closedloop.closed_loop_setup(
             road.pieces, v_f, t, ff.delta, gains, eref, delta_of_s=delta_of_s,
             substeps=substeps, arc_length=s_f, actuator=stages)
