@@ -981,9 +981,11 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
     .. [1] 49 CFR 571.126, FMVSS No. 126, Electronic stability control
        systems for light vehicles: S5.2, S7.6, S7.7, S7.11. The stored
        copies searched here (ecfr.io, law.cornell.edu, the GPO's 2007
-       edition) give only their beginning; the clause numbers and values
-       above are as two public notes quoting the eCFR give them, and as
-       GB/T 30677-2014 states them.
+       edition) give only their beginning. Every value above is as
+       GB/T 30677-2014 states it and as two public notes quoting the eCFR
+       give it; the clause numbers S5.2.1-S5.2.3 and S7.11.8 are theirs, the
+       other S7.6, S7.7 and S7.11 numbers are ours, from GB/T 30677's order
+       (its 7.10.9 is S7.11.8).
     .. [2] GB/T 30677-2014, Performance requirements and testing methods for
        electronic stability control system (ESC) for light vehicles (ACEA
        translation, April 2015), modified from UN GTR No. 8 (which carries
