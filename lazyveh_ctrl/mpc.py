@@ -1,7 +1,8 @@
 r"""Constrained model-predictive steering on the path-error model, solved by OSQP.
 
 :func:`follow_mpc` (``follow_road(..., feedback="mpc", mpc=MPCOptions(...))``)
-drives one linear plant along a road at a constant speed with a linear MPC
+drives one linear plant along a road, at a constant speed or along a
+:class:`~lazyveh_ctrl.speed_profile.SpeedProfile`, with a linear MPC
 around the chosen feed-forward (static, preview or inverse, Sect. 1.3.4):
 the MPC only corrects the small error the lazy feed-forward leaves.
 
@@ -17,7 +18,12 @@ instant, and the model is the exact discretisation (matrix exponential) of
 that hold. Every variable is the deviation from the feed-forward's nominal
 response (:meth:`lazyveh_ctrl.steering.FeedForward.error_reference`), so at a
 constant speed the model is time-invariant and only the bounds change from
-step to step.
+step to step. Along a speed profile the prediction is time-varying: stage
+:math:`k` of the horizon is the model at the profile's speed at
+:math:`t + k\Delta t` (one stacked matrix exponential for the run), written
+into the QP's sparsity pattern each step (:meth:`MPCController.schedule`,
+OSQP's ``update(Ax=, Px=)``), with the terminal cost the DARE's at the
+horizon's last speed (to :data:`TERMINAL_SPEED_STEP`).
 
 The QP over :math:`z = (x_0..x_N, w_0..w_{N-1}, s^{lane}_1..s^{lane}_N,
 s^{a_y}_1..s^{a_y}_N)`:
@@ -105,6 +111,8 @@ DISTURBANCE_TIME = 0.2
 KKT_TOL = 1e-7
 #: Active-set rounds of :meth:`MPCController.complete`.
 COMPLETION_ROUNDS = 10
+#: Speed step [m/s] of the terminal costs along a speed profile (a DARE per step).
+TERMINAL_SPEED_STEP = 0.5
 #: Slack below which a soft constraint counts as held [m or m/s^2].
 SLACK_TOL = 1e-6
 
@@ -266,8 +274,26 @@ def _delay_steps(actuator: Actuator | None, dt: float) -> int:
     return int(d)
 
 
+def _continuous(vehicle: Vehicle, v_x: float, tau: float) -> np.ndarray:
+    """The continuous model's ``[[A, b], [0, 0]]`` (path errors, lag, delayed command)."""
+    err = steering.path_error_model(vehicle, v_x)
+    lag = tau > 0
+    nc = 4 + lag + 1
+    ac = np.zeros((nc, nc))
+    ac[:4, :4] = err.A
+    i_wheel, i_del = (4, 5) if lag else (4, 4)
+    ac[:4, i_wheel] += err.B[:, 0]
+    if lag:
+        ac[4, 4], ac[4, 5] = -1.0 / tau, 1.0 / tau
+    big = np.zeros((nc + 1, nc + 1))
+    big[:nc, :nc] = ac
+    big[i_del, nc] = 1.0
+    return big
+
+
 def prediction_model(vehicle: Vehicle, v_x: float, options: MPCOptions,
-                     actuator: Actuator | None = None) -> PredictionModel:
+                     actuator: Actuator | None = None, *,
+                     phi: np.ndarray | None = None) -> PredictionModel:
     r"""The MPC's discrete model at one speed: path errors, actuator, the command's rate.
 
     Continuous states :math:`(e, \delta_w, c_d)`: the path errors of
@@ -288,6 +314,9 @@ def prediction_model(vehicle: Vehicle, v_x: float, options: MPCOptions,
     options : MPCOptions
     actuator : Actuator, optional
         Its delay and lag (its limits are the run's bounds, not the model).
+    phi : ndarray, optional
+        The matrix exponential of the continuous model times the step, if
+        computed already (a speed profile's models take one stacked ``expm``).
 
     Returns
     -------
@@ -296,20 +325,11 @@ def prediction_model(vehicle: Vehicle, v_x: float, options: MPCOptions,
     dt = options.dt
     d = _delay_steps(actuator, dt)
     tau = 0.0 if actuator is None else actuator.tau_s
-    err = steering.path_error_model(vehicle, v_x)
     lag = tau > 0
     nc = 4 + lag + 1
-    ac = np.zeros((nc, nc))
-    ac[:4, :4] = err.A
     i_wheel, i_del = (4, 5) if lag else (4, 4)
-    ac[:4, i_wheel] += err.B[:, 0]
-    if lag:
-        ac[4, 4], ac[4, 5] = -1.0 / tau, 1.0 / tau
-    bc = np.zeros(nc)
-    bc[i_del] = 1.0
-    big = np.zeros((nc + 1, nc + 1))
-    big[:nc, :nc], big[:nc, nc] = ac, bc
-    phi = scipy.linalg.expm(big * dt)
+    if phi is None:
+        phi = scipy.linalg.expm(_continuous(vehicle, v_x, tau) * dt)
     ad_c, bd_c = phi[:nc, :nc], phi[:nc, nc]
     states = list(steering.ERROR_STATES) + (["wheel"] if lag else []) + ["cmd_delayed"]
     a, b = np.zeros((nc + d, nc + d)), np.zeros(nc + d)
@@ -478,15 +498,27 @@ class MPCController:
         self.i_sl = self.i_w + n
         self.i_sa = self.i_sl + n
         nz = self.i_sa + n
-        p = sp.block_diag([sp.kron(sp.eye(n, format="csr"), model.Q), p_term,
-                           sp.diags(np.concatenate([np.full(n, model.r_w),
-                                                    np.full(2 * n, rho)]))], format="csc")
+        # the cost's upper triangle from index arrays; the terminal block's CSC slots kept
+        # for schedule()'s update(Px=)
+        iu, ju = np.triu_indices(nx)
+        k = np.arange(n)[:, None]
+        diag = self.i_w + np.arange(3 * n)
+        rows = np.concatenate([(k * nx + iu).ravel(), n * nx + iu, diag])
+        cols = np.concatenate([(k * nx + ju).ravel(), n * nx + ju, diag])
+        vals = np.concatenate([np.tile(model.Q[iu, ju], n), p_term[iu, ju],
+                               np.full(n, model.r_w), np.full(2 * n, rho)])
+        p_upper = sp.csc_matrix((vals, (rows, cols)), shape=(nz, nz))
+        ids = sp.csc_matrix((np.arange(1.0, rows.size + 1), (rows, cols)), shape=(nz, nz))
+        at = np.empty(rows.size, dtype=np.intp)
+        at[ids.data.astype(np.intp) - 1] = np.arange(rows.size)
+        self.p_slot = at[n * iu.size:(n + 1) * iu.size]
+        self._triu = (iu, ju)
         q = np.zeros(nz)
         q[self.i_sl:] = rho / 10.0
         self.A = self._constraints()
         self.l, self.u = self._bounds(np.zeros(nx), np.zeros(n + 1), np.zeros(n + 1),
                                       np.zeros(n + 1))
-        self.solver_p, self.q = sp.triu(p, format="csc"), q
+        self.solver_p, self.q = p_upper, q
         self.solver = osqp.OSQP()
         self.solver.setup(self.solver_p, q, self.A, self.l, self.u,
                           eps_abs=options.eps, eps_rel=options.eps, max_iter=options.max_iter,
@@ -497,9 +529,45 @@ class MPCController:
         # squares (exact at a steady state of the loop, where x itself solves it)
         n_err = len(steering.ERROR_STATES)
         self.b_d = np.eye(nx)[:, :n_err]
+        self.target = self._target(model.A)
+
+    def _target(self, a):
+        """The map d -> x_s of the offset-free target at the model ``a``."""
+        nx = self.nx
         sel = np.zeros((1, nx))
         sel[0, 0] = 1.0
-        self.target = np.linalg.pinv(np.vstack([np.eye(nx) - model.A, sel]))[:, :nx] @ self.b_d
+        return np.linalg.pinv(np.vstack([np.eye(nx) - a, sel]))[:, :nx] @ self.b_d
+
+    def schedule(self, models, p_terminal) -> None:
+        r"""Set the horizon's stages to the models of a speed profile (an LTV prediction).
+
+        Stage :math:`k` (0..N-1) predicts :math:`x_{k+1} = A_k x_k + B_k w_k` with
+        ``models[k]``, the :math:`a_y` row of :math:`x_k` (1..N) is ``models[k]``'s,
+        and the terminal cost is ``p_terminal``; the matrices are written into the
+        QP's sparsity pattern (OSQP's ``update(Ax=, Px=)``), not rebuilt. The
+        offset-free target follows ``models[0]``.
+
+        Parameters
+        ----------
+        models : sequence of PredictionModel
+            N + 1 models (the same states, delay and weights as the controller's).
+        p_terminal : ndarray
+            Terminal cost matrix.
+        """
+        n = self.n
+        a = np.stack([m.A for m in models[:n]])
+        b = np.stack([m.B[:, 0] for m in models[:n]])
+        ay = np.stack([m.a_y_row for m in models[1:n + 1]])
+        data = self.A.data
+        for name, vals in (("A", a), ("B", b), ("a_y5", ay), ("a_y6", ay)):
+            start, count = self.slots[name]
+            data[self.csc_index[start:start + count]] = vals.ravel()
+        self.solver_p.data[self.p_slot] = p_terminal[self._triu]
+        self.p_terminal = p_terminal
+        self.solver.update(Px=self.solver_p.data, Ax=data)
+        self.model = models[0]
+        self.target = self._target(models[0].A)
+        self._kkt = None
 
     def _constraints(self) -> sp.csc_matrix:
         """Rows: x_0, dynamics, command, rate, lane (2), lane slack, a_y (2), a_y slack.
@@ -666,9 +734,13 @@ class MPCController:
         last = {}
 
         def solve(t, u):
-            key = (float(t), np.asarray(u, dtype=float).tobytes())
-            if key not in last:
+            # python-control evaluates a step's output for trial inputs too (resolving the
+            # interconnection): each (t, u) is solved once, the cache kept for one t
+            key = np.asarray(u, dtype=float).tobytes()
+            if last.get("t") != float(t):
                 last.clear()
+                last["t"] = float(t)
+            if key not in last:
                 w0, _ = self.step(np.asarray(u, dtype=float), zeros, zeros, zeros)
                 last[key] = (w0, self.plan[self.i_w:self.i_w + n].copy())
             return last[key]
@@ -816,8 +888,8 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
     vehicle : Vehicle
         The controller's model (feed-forward and prediction model).
     road : Road
-    v_x : float
-        Constant speed [m/s].
+    v_x : float or SpeedProfile
+        Constant speed [m/s], or the speed along the road.
     options : FollowOptions
         With ``feedback='mpc'``; ``options.mpc`` (default ``MPCOptions()``).
         ``options.limits``' ``delta_max``, ``delta_rate_max`` (and the actuator's,
@@ -835,8 +907,9 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
     Raises
     ------
     OptionError
-        A speed profile, a plant sequence or a saturating plant (not
-        supported), an actuator delay that is not a whole number of steps.
+        A plant sequence or a saturating plant (not supported), an actuator
+        delay that is not a whole number of steps, a banked road (no road
+        roll in the MPC's loop).
     """
     from .feasibility import a_y_limit
     from .follow.result import measure
@@ -848,25 +921,31 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
     mpc = opts.mpc if opts.mpc is not None else MPCOptions()
     if not isinstance(mpc, MPCOptions):
         raise TypeError(f"mpc must be an MPCOptions or None, got {type(mpc).__name__}")
-    if isinstance(v_x, SpeedProfile):
-        raise OptionError("v_x must be a constant speed with feedback 'mpc'; got a speed "
-                          "profile", argument="v_x")
+    profile = v_x if isinstance(v_x, SpeedProfile) else None
+    road.check_flat("follow_road(feedback='mpc')")
     plant = plant or vehicle
     if not isinstance(plant, Vehicle) or is_saturating(plant):
         raise OptionError("plant must be one Vehicle with a linear tire with feedback "
                           f"'mpc'; got {plant!r}", argument="plant")
     base = dataclasses.replace(opts, feedback=None, mpc=None, dt=mpc.dt)
     setup = prepare_follow(vehicle, road, v_x, base, plant)
-    v = setup.v_x
     act = opts.actuator if opts.actuator is not None else plant.actuator
     known = act if opts.compensate and (act.T_d > 0 or act.tau_s > 0) else None
     dt, n = mpc.dt, mpc.horizon
-    t_end = road.length / v
-    n_t = int(math.floor(t_end / dt + 1e-9)) + 1
-    t = np.arange(n_t) * dt
-    ff = steering.feedforward(vehicle, road, v, t, opts.law, lag=opts.lag, actuator=known)
-    mat_a, mat_b = state_matrices(vehicle.params, v)
-    a_y_ff = (mat_a[0, 0] * ff.v_y + (mat_a[0, 1] + v) * ff.r + mat_b[0] * ff.delta_wheel)
+    if profile is None:
+        v = setup.v_x
+        n_t = int(math.floor(road.length / v / dt + 1e-9)) + 1
+        t = np.arange(n_t) * dt
+        s_ref, v_t = v * t, np.full(n_t, v)
+    else:
+        n_t = int(math.floor(float(profile.time(road.length)) / dt + 1e-9)) + 1
+        t = np.arange(n_t) * dt
+        s_ref = np.minimum(profile.arc_length(t), road.length)
+        v_t = np.asarray(profile(s_ref), dtype=float)
+    ff = steering.feedforward(vehicle, road, v_x, t, opts.law, lag=opts.lag, actuator=known)
+    mat_a, mat_b = state_matrices(vehicle.params, v_t)
+    a_y_ff = (mat_a[..., 0, 0] * ff.v_y + (mat_a[..., 0, 1] + v_t) * ff.r
+              + mat_b[..., 0] * ff.delta_wheel)
 
     def held(series):  # the horizon reaches past the road's end: the last value held
         series = np.asarray(series, dtype=float)
@@ -875,7 +954,8 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
     cmd_ref, e_ref, a_y_ref = held(ff.delta), held(ff.error_reference(vehicle)), held(a_y_ff)
     wheel_ref = held(ff.delta_wheel)
     rate_ref = np.append(np.diff(cmd_ref) / dt, 0.0)
-    model = prediction_model(vehicle, v, mpc, act if not act.ideal else None)
+    known_act = act if not act.ideal else None
+    model = prediction_model(vehicle, float(v_t[0]), mpc, known_act)
     lim = opts.limits
     dmax = min(x for x in (lim.delta_max, act.delta_max, np.inf) if x is not None)
     rmax = min(x for x in (lim.delta_rate_max, act.delta_rate_max, np.inf) if x is not None)
@@ -883,11 +963,21 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
     ctrl = MPCController(model, mpc, dmax if opts.actuator_limits else np.inf,
                          rmax if opts.actuator_limits else np.inf, amax)
 
-    pa, pb = state_matrices(plant.params, v)
     tau, d = act.tau_s, model.delay_steps
-    rhs = _plant_rhs(pa, pb, v, tau)
     m = max(int(math.ceil(dt / 0.005 - 1e-9)), 1)
     h = dt / m
+    if profile is None:
+        pa, pb = state_matrices(plant.params, v)
+        rhs = _plant_rhs(pa, pb, v, tau)
+        models = None
+    else:
+        models, stage = _profile_models(vehicle, held(v_t), mpc, known_act)
+        # the plant's speed and matrices at every RK4 stage of every step
+        t_stage = (t[:-1, None, None] + h * np.arange(m)[None, :, None]
+                   + np.array([0.0, h / 2, h])[None, None, :])
+        v_stage = np.asarray(profile(np.minimum(profile.arc_length(t_stage), road.length)),
+                             dtype=float)
+        a_stage, b_stage = state_matrices(plant.params, v_stage)
     y = np.empty(6)
     y[:5] = setup.initial_states(np.array([plant.params]))[0]
     y[5] = cmd_ref[0]
@@ -912,9 +1002,12 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
         # reference point at v_x t, as the LQR kernel measures, the along-track drift of a
         # worn plant in the curves enters the MPC's model, which has no e_x (road 2 at
         # 22 m/s, worn plant: 42 mm against 20 mm by the projection)
-        s_p, e_y, e_psi = _errors(road, y, v, t[k])
+        v = v_t[k]
+        s_p, e_y, e_psi = _errors(road, y, v, t[k], s_ref[k])
         kappa = float(road.curvature(min(max(s_p, 0.0), road.length)))
         e_dot = v * math.sin(e_psi) + y[0] * math.cos(e_psi)
+        if models is not None:  # the horizon's stages at the profile's speeds
+            ctrl.schedule(models[k:k + n + 1], stage(float(v_t[min(k + n, n_t - 1)])))
         x = np.zeros(model.A.shape[0])
         x[:4] = np.array([e_y, e_dot, e_psi, y[1] - v * kappa]) - e_ref[:, k]
         ref_del = cmd_ref[kd] if kd >= 0 else cmd_ref[0]
@@ -925,7 +1018,8 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
             i = model.i_delayed + j
             x[i] = (rates[k - j] - rate_ref[k - j]) if k - j >= 0 else 0.0
         if dist is not None and x_prev is not None:  # the model's one-step error, filtered
-            miss = x - model.A @ x_prev - model.B[:, 0] * w_prev
+            prev = model if models is None else models[k - 1]
+            miss = x - prev.A @ x_prev - prev.B[:, 0] * w_prev
             dist += lam * (miss[:4] - dist)
         w_dev, info = ctrl.step(x, cmd_ref[k:k + n + 1], rate_ref[k:k + n + 1],
                                 a_y_ref[k:k + n + 1], dist)
@@ -951,13 +1045,18 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
         for i in range(m):  # RK4, the delayed command a ramp over the step
             t0 = i * h
             c0, c1, c2 = (c_del + w_del * s for s in (t0, t0 + h / 2, t0 + h))
-            k1 = rhs(y, c0)
-            k2 = rhs(y + h / 2 * k1, c1)
-            k3 = rhs(y + h / 2 * k2, c1)
-            k4 = rhs(y + h * k3, c2)
+            if models is None:
+                f0 = f1 = f2 = rhs
+            else:  # the plant's matrices and speed at the stage's time
+                f0, f1, f2 = (_plant_rhs(a_stage[k, i, j], b_stage[k, i, j],
+                                         float(v_stage[k, i, j]), tau) for j in range(3))
+            k1 = f0(y, c0)
+            k2 = f1(y + h / 2 * k1, c1)
+            k3 = f1(y + h / 2 * k2, c1)
+            k4 = f2(y + h * k3, c2)
             y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    grid = dataclasses.replace(setup, timepts=t, feedforward=ff, s_ref=v * t,
-                               v_x_samples=np.full(n_t, v), options=opts)
+    grid = dataclasses.replace(setup, timepts=t, feedforward=ff, s_ref=s_ref,
+                               v_x_samples=v_t, options=opts)
     result = measure(grid, [plant], False, np.array([plant.params]), states[None],
                      wheel[None], steer_cmd=cmd[None])
     report = MPCReport(solve_times=np.array(times), iterations=np.array(iters),
@@ -1002,8 +1101,41 @@ class MPCRun:
         return out
 
 
-def _errors(road, y, v, t):
+def _profile_models(vehicle, speeds, options, actuator):
+    """Prediction models at ``speeds`` (one per distinct speed) and the terminal costs.
+
+    The terminal cost is the DARE's at the horizon's last speed rounded to
+    :data:`TERMINAL_SPEED_STEP` (one DARE per rounded speed).
+    """
+    tau = 0.0 if actuator is None else actuator.tau_s
+    distinct = np.unique(np.asarray(speeds, dtype=float))
+    phis = scipy.linalg.expm(np.stack([_continuous(vehicle, float(v), tau)
+                                       for v in distinct]) * options.dt)
+    cache = {float(v): prediction_model(vehicle, float(v), options, actuator, phi=phi)
+             for v, phi in zip(distinct, phis, strict=True)}
+
+    def model_at(v):
+        if v not in cache:
+            cache[v] = prediction_model(vehicle, v, options, actuator)
+        return cache[v]
+
+    models = [cache[float(v)] for v in speeds]
+    terminal = {}
+
+    def stage(v):
+        key = max(round(v / TERMINAL_SPEED_STEP), 1) * TERMINAL_SPEED_STEP
+        if key not in terminal:
+            mdl = model_at(float(key))
+            terminal[key] = scipy.linalg.solve_discrete_are(mdl.A, mdl.B, mdl.Q,
+                                                            np.array([[mdl.r_w]]))
+        return terminal[key]
+
+    return models, stage
+
+
+def _errors(road, y, v, t, s_ref):
     """Arc length, cross-track and heading error of the plant state ``y`` [m, m, rad]."""
     s, e, he = closedloop.track_errors(road.pieces, v, np.array([t]), np.array([y[2]]),
-                                       np.array([y[3]]), np.array([y[4]]))
+                                       np.array([y[3]]), np.array([y[4]]),
+                                       s_ref=np.array([s_ref]))
     return float(s[0]), float(e[0]), float(he[0])

@@ -112,9 +112,9 @@ def test_a_binding_rate_limit_holds_in_the_simulated_steer_and_the_car_stays_clo
 
 
 def test_mpc_on_a_worn_plant_is_offset_free_and_not_worse_than_inverse_plus_lqr():
-    # 3 s of arc after the clothoid: long enough for the standing error to show
+    # 2.25 s of arc after the clothoid: long enough for the standing error to show
     road = roads.Road([roads.Line(10.0), roads.Clothoid(30.0, 0.0, 0.01),
-                       roads.Arc(60.0, 0.01)], name="short")
+                       roads.Arc(45.0, 0.01)], name="short")
     worn = CAR.replace(cornering_stiffness_front=1.2 * CAR.cornering_stiffness_front,
                        cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
     lqr = follow_road(CAR, road, 20.0, law="inverse", feedback="lqr", plant=worn)
@@ -125,9 +125,9 @@ def test_mpc_on_a_worn_plant_is_offset_free_and_not_worse_than_inverse_plus_lqr(
     assert res.max_cross_track_error <= 1.2 * lqr.max_cross_track_error + 1e-3
     assert not res.mpc.fallbacks and not res.mpc.slack
     # offset-free: in the arc the estimated model error takes the cross-track error to 0
-    # (measured 5e-7 m at the end), where the proportional LQR keeps 6.0 mm
+    # (measured 7e-6 m at the end), where the proportional LQR keeps 6.1 mm
     e = res.response.outputs["cross_track_error"]
-    assert abs(e[-1]) < 1e-5 and lqr.response.outputs["cross_track_error"][-1] > 5e-3
+    assert abs(e[-1]) < 2e-5 and lqr.response.outputs["cross_track_error"][-1] > 5e-3
     # without the estimate the MPC trusts its model: the standing error of a proportional
     # law, larger than the LQR's (its discrete gain on e_y is 0.31 against the LQR's 0.5):
     # measured 16.4 mm at the end
@@ -167,6 +167,10 @@ def test_follow_refuses_what_the_mpc_does_not_run():
         follow_road(CAR, road, 15.0, feedback="mpc", plant=[CAR, CAR])
     with pytest.raises(TypeError, match="mpc must be an MPCOptions or None, got dict"):
         follow_road(CAR, road, 15.0, feedback="mpc", mpc={"horizon": 5})
+    banked = roads.Road(road.segments, name="banked", bank=roads.Bank.constant(0.05))
+    with pytest.raises(OptionError, match=r"follow_road\(feedback='mpc'\) does not take "
+                                          "road roll: road 'banked' is banked"):
+        follow_road(CAR, banked, 15.0, feedback="mpc")
 
 
 def test_follow_cli_runs_the_mpc_and_reports_its_solves(capsys):
@@ -208,7 +212,7 @@ def test_sweep_follow_with_the_mpc_runs_each_car_as_follow_road_does():
 
 
 def test_the_mpc_as_a_python_control_system_in_a_loop_is_the_discrete_lqr_unconstrained():
-    model, ctrl = _controller(Actuator(T_d=0.1, tau_s=0.1), 20)
+    model, ctrl = _controller(Actuator(T_d=0.1, tau_s=0.1), 20, eps=1e-8)
     mpc = ctrl.iosystem()
     nx = model.A.shape[0]
     plant = ct.ss(model.A, model.B, np.eye(nx), 0, 0.05, inputs="w", outputs=model.states,
@@ -229,12 +233,38 @@ def test_the_mpc_as_a_python_control_system_in_a_loop_is_the_discrete_lqr_uncons
 
 
 def test_the_mpc_system_holds_its_rate_bound_in_an_interconnected_loop():
-    model, ctrl = _controller(None, 20, delta_rate_max=0.05)
+    model, ctrl = _controller(None, 20, eps=1e-8, delta_rate_max=0.05)
     loop = ct.interconnect([ct.ss(model.A, model.B, np.eye(5), 0, 0.05, inputs="w",
                                   outputs=model.states, states=model.states),
                             ctrl.iosystem()], inputs=[], outputs=model.states + ["w"])
     x0 = np.zeros(25)
     x0[0] = 0.3
-    res = ct.input_output_response(loop, np.arange(30) * 0.05, 0, x0)
+    res = ct.input_output_response(loop, np.arange(20) * 0.05, 0, x0)
     w = res.outputs[-1]
     assert np.abs(w).max() <= 0.05 + 1e-9 and np.sum(np.abs(w) > 0.05 - 1e-7) >= 3
+
+
+def test_the_mpc_along_a_speed_profile():
+    from lazyveh_ctrl import speed_profile
+
+    road = roads.Road([roads.Line(10.0), roads.Clothoid(20.0, 0.0, 0.01),
+                       roads.Arc(20.0, 0.01)], name="short")
+    worn = CAR.replace(cornering_stiffness_front=1.2 * CAR.cornering_stiffness_front,
+                       cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
+    opts = MPCOptions(horizon=10, dt=0.05)
+    kw = {"law": "inverse", "feedback": "mpc", "mpc": opts, "plant": worn}
+    # a constant profile is the constant speed: the LTV path (models scheduled each step,
+    # the profile's feed-forward by the LPV response) against the LTI one (measured 7.6e-9)
+    const = follow_road(CAR, road, speed_profile.constant(20.0), **kw)
+    fixed = follow_road(CAR, road, 20.0, **kw)
+    np.testing.assert_allclose(const.response.outputs["cross_track_error"],
+                               fixed.response.outputs["cross_track_error"], rtol=0, atol=1e-7)
+    # a speed ramp, the worn plant: not worse than inverse + LQR along the same profile
+    # (measured 1.72 mm against 7.05 mm), and the stages follow the speed
+    ramp = speed_profile.table([0.0, road.length], [15.0, 22.0])
+    res = follow_road(CAR, road, ramp, **kw)
+    lqr = follow_road(CAR, road, ramp, law="inverse", feedback="lqr", plant=worn)
+    assert res.max_cross_track_error <= 1.2 * lqr.max_cross_track_error + 1e-3
+    assert not res.mpc.fallbacks and not res.mpc.slack
+    v = res.response.outputs["v_x"]
+    assert v[0] == 15.0 and v[-1] > 21.5

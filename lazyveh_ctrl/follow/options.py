@@ -36,8 +36,8 @@ class FollowOptions:
         chapter's :math:`\delta = \kappa(s)/S_\kappa(v_x)`, eq. (1.40).
     feedback : {None, 'lqr', 'mpc'}
         Add gain-scheduled LQR feedback on the path errors, or the constrained
-        MPC of :mod:`lazyveh_ctrl.mpc` (one linear plant at a constant speed, on
-        the MPC's own discrete-time loop; ``engine='fast'`` only).
+        MPC of :mod:`lazyveh_ctrl.mpc` (one linear plant, at a constant speed or
+        along a profile, on the MPC's own discrete-time loop; ``engine='fast'`` only).
     engine : {'fast', 'control', 'scipy'}
         Open loop: the engine of :func:`lazyveh_ctrl.simulate`. Closed loop
         (``feedback='lqr'`` or ``s_source='projection'``): ``'fast'`` is the
