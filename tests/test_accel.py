@@ -169,3 +169,36 @@ def test_no_numba_at_import(fresh_python):
     assert run.returncode == 0, run.stderr[-2000:]
     assert "lazyveh_ctrl.core.closedloop" in run.modules
     assert not [m for m in run.modules if m.split(".")[0] in ("numba", "llvmlite")]
+
+
+def test_compiled_projection_of_far_points_is_project_frames(twin):
+    """The compiled kernel's projection of a car off the road (a window of one line or arc,
+    or two pieces with a clothoid: its ends, the convexity bound, the bracketed Newton on
+    scipy's Fresnel integrals) against core.geometry.project_frame, on chapter road 2."""
+    from lazyveh_ctrl.core import _closedloop_numba as twin_kernel
+
+    pieces = roads.chapter_road_2().pieces
+    rng = np.random.default_rng(19)
+    s_ref = rng.uniform(-40.0, 1000.0, 400)
+    w = geometry.frame_windows(pieces, s_ref)
+    assert set(np.unique(w[0])) == {0.0, 1.0}  # one line or arc, and two pieces
+    r, phi = rng.uniform(2.0, 400.0, s_ref.size), rng.uniform(-np.pi, np.pi, s_ref.size)
+    ex, ey = r * np.cos(phi), r * np.sin(phi)
+    ref = geometry.project_frame(pieces, s_ref, ex, ey)[1]
+    scratch = np.empty(2)
+    got = np.array([twin_kernel._window_offset(ex[i], ey[i], w[8, i], geometry.WINDOW)
+                    if w[0, i] == 0.0 else
+                    twin_kernel._two_offset(ex[i], ey[i], w[:, i], geometry.WINDOW, scratch)
+                    for i in range(s_ref.size)])
+    done = np.isfinite(got)  # nan: undecided, left to numpy (project_frame itself)
+    assert done.mean() > 0.9
+    np.testing.assert_allclose(got[done], ref[done], rtol=1e-12, atol=1e-12)
+    # the lanes' shortcut where the answer is a window's end (nan: the above decides)
+    ends = twin_kernel._window_ends(w[8], geometry.WINDOW)
+    lanes = np.array([twin_kernel._far_one(ex[i], ey[i], w[8, i], geometry.WINDOW, ends[:, i])
+                      if w[0, i] == 0.0 else
+                      twin_kernel._far_two(ex[i], ey[i], w[:, i], geometry.WINDOW)
+                      for i in range(s_ref.size)])
+    short = np.isfinite(lanes)
+    assert 0.5 < short.mean() < done.mean()  # some nearest points are inside a window
+    np.testing.assert_allclose(lanes[short], ref[short], rtol=1e-12, atol=1e-12)

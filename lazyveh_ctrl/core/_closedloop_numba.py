@@ -11,11 +11,14 @@ integrate.rk4`: the first stage of a step is the last derivative of the one
 before) and metrics, each operation in the numpy kernel's order, one car at
 a time inside a loop over the cars of a batch, so a car's metrics do not
 depend on its batch. What differs is where the cross-track error of a sample
-is measured: in the compiled loop wherever the numpy kernel uses a closed
-form (the arc offset, the local clothoid expansion, the closed-form projection
-of a car off the road onto a window that is one line or arc), and otherwise
-(near a join, at the last sample, a far car whose window holds a clothoid or
-a join) by the numpy kernel's own functions
+is measured: in the compiled loop wherever it is a closed form or the exact
+projection of :func:`lazyveh_ctrl.core.geometry.project_frame` on two pieces
+(the arc offset, the local clothoid expansion, a car off the road on a window
+of one line or arc, or of two pieces: their ends, the convexity bound and the
+bracketed Newton on scipy's Fresnel integrals, from the windows'
+:func:`~lazyveh_ctrl.core.geometry.frame_windows`), and otherwise (near a
+join, at the last sample, a far car where the convexity bound does not decide)
+by the numpy kernel's own functions
 (:func:`~lazyveh_ctrl.core.closedloop.near_errors`,
 :func:`~lazyveh_ctrl.core.closedloop.far_errors`) on the points the compiled
 loop hands back, a block of samples at a time. The choice is made per car
@@ -41,6 +44,35 @@ from lazyveh_ctrl.core.model import lateral_acceleration, state_matrices
 
 numba = numba_module()
 
+from llvmlite import binding as _llvm  # noqa: E402
+from numba.core import cgutils as _cgutils  # noqa: E402
+from numba.extending import get_cython_function_address as _cython_address  # noqa: E402
+
+# scipy's Fresnel integrals (the function scipy.special.fresnel runs, so the same numbers),
+# called by symbol name: the compiled code refers to it by name and stays cacheable
+_llvm.add_symbol("lazyveh_ctrl_fresnel",
+                 _cython_address("scipy.special.cython_special", "__pyx_fuse_1fresnel"))
+_ptr = numba.types.CPointer(numba.types.float64)
+_fresnel_c = numba.types.ExternalFunction(
+    "lazyveh_ctrl_fresnel", numba.types.void(numba.types.float64, _ptr, _ptr))
+
+
+@numba.extending.intrinsic
+def _item_ptr(typingctx, arr, idx):
+    # the address of arr[idx]
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(signature.args[0])(context, builder, args[0])
+        return _cgutils.get_item_pointer(context, builder, signature.args[0], ary, [args[1]])
+
+    return _ptr(arr, idx), codegen
+
+# The compiled functions read geometry.frame_windows' rows by position: these.
+if [geometry.FRAME_WINDOW_ROWS.index(k) for k in (
+        "kind", "lo", "ua1", "kappa1", "ax1", "bx1", "xj", "ua2", "kappa2", "ax2", "bx2",
+        "pa_c", "root1", "root2", "tol")] != [0, 1, 6, 8, 10, 14, 18, 23, 25, 27, 31, 35, 39,
+                                              46, 53]:
+    raise ImportError("core.geometry.FRAME_WINDOW_ROWS changed: update _closedloop_numba")
+
 #: Entries of the buffer of points handed back per block of samples (bounds its memory:
 #: 5 arrays of 8 bytes each, about 10 MB).
 _DEFER_POINTS = 1 << 18
@@ -48,6 +80,7 @@ _DEFER_POINTS = 1 << 18
 _BLOCK_SAMPLES = 256
 
 _LINE_KAPPA = 1e-100  # as core.geometry's: below it an arc is a line
+_NEWTON_STEPS = 60  # as core.geometry's: most Newton steps on a clothoid interval
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -132,6 +165,140 @@ def _window_offset(ex, ey, k, window):
     if abs(u) == window:
         dd = (-1.0 if dd < 0.0 else 1.0) * math.hypot(dx, dy)
     return dd
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _ends(px, py, x, y, c, s):
+    # geometry._ends: squared distance, slope g'/2 and normal offset from a road point
+    dx, dy = x - px, y - py
+    return dx * dx + dy * dy, dx * c + dy * s, dx * s - dy * c
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _point(u, kappa, rate, cc, scratch):
+    # geometry._Curve.point at u: x, y, theta; cc = (root, w0, s0, c0, rc, rs, sg) of a
+    # clothoid (the Fresnel integrals), a line or arc by its chord
+    th = u * (kappa + 0.5 * rate * u)
+    if rate == 0.0:
+        half = 0.5 * kappa * u
+        sh = math.sin(half)
+        chord = u * (1.0 if half == 0.0 else sh / half)
+        return chord * math.cos(half), chord * sh, th
+    root, w0, s0, c0, rc, rs, sg = cc
+    _fresnel_c((u + w0) * root, _item_ptr(scratch, 0), _item_ptr(scratch, 1))
+    dc, ds = scratch[1] - c0, sg * (scratch[0] - s0)
+    return rc * dc - rs * ds, rs * dc + rc * ds, th
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _part(ex, ey, ua, ub, kappa, rate, ax, ay, ac, as_, bx, by, bc, bs, cc, tol, scratch):
+    # geometry._nearest_on_curve for one point off the road: u, its point (x, y, theta),
+    # and which end it is (0: ua, 1: ub, 2: inside); u nan where the convexity bound does
+    # not decide (numpy's project then takes it)
+    ga, fa, da = _ends(ex, ey, ax, ay, ac, as_)
+    gb, fb, db = _ends(ex, ey, bx, by, bc, bs)
+    at = 1 if gb < ga else 0
+    u = ub if at == 1 else ua
+    if rate == 0.0:
+        if abs(kappa) > _LINE_KAPPA:
+            uc = math.atan2(kappa * ex, 1.0 - kappa * ey) / kappa
+            if uc >= ua and uc <= ub:
+                u, at = uc, 2
+        else:
+            uc = min(max(ex, ua), ub)
+            if uc != u:
+                u, at = uc, 2
+    else:
+        # geometry._curve_convexity
+        ka, kb, ln = kappa + rate * ua, kappa + rate * ub, ub - ua
+        ra, rb = math.sqrt(ga), math.sqrt(gb)
+        spread = 0.25 * max(abs(ka), abs(kb)) * (ra + rb + ln) * ln
+        dm = 0.5 * (da + db)
+        c1, c2, c3, c4 = ka * (dm - spread), ka * (dm + spread), kb * (dm - spread), kb * (
+            dm + spread)
+        hi = max(max(c1, c2), max(c3, c4))
+        lo = min(min(c1, c2), min(c3, c4))
+        if not hi < 1.0 and not lo > 1.0:
+            return np.nan, 0.0, 0.0, 0.0, 2
+        if hi < 1.0 and fa < 0.0 and fb > 0.0:
+            # convex with the minimum inside: bracketed Newton from the secant's root
+            lo_, hi_ = ua, ub
+            ur = lo_ + (hi_ - lo_) * (fa / (fa - fb))
+            for _ in range(_NEWTON_STEPS):
+                uu = ur
+                x, y, th = _point(uu, kappa, rate, cc, scratch)
+                _, f, d = _ends(ex, ey, x, y, math.cos(th), math.sin(th))
+                la = uu if f < 0.0 else lo_
+                ha = uu if f > 0.0 else hi_
+                lo_, hi_ = la, ha
+                fp = 1.0 - (kappa + rate * uu) * d
+                new = uu - f / (fp if fp > 0.0 else 1.0)
+                if not (fp > 0.0 and new >= la and new <= ha):
+                    new = 0.5 * (la + ha)
+                done = abs(new - uu) <= tol or f == 0.0
+                ur = uu if f == 0.0 else new
+                if done:
+                    break
+            u, at = ur, 2
+    if at == 0:
+        return u, ax, ay, u * (kappa + 0.5 * rate * u), 0
+    if at == 1:
+        return u, bx, by, u * (kappa + 0.5 * rate * u), 1
+    x, y, th = _point(u, kappa, rate, cc, scratch)
+    return u, x, y, th, 2
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _two_offset(ex, ey, w, window, scratch):
+    # geometry.project_frame's two-piece path for one point, on frame_windows' column w:
+    # the signed distance, nan where numpy must decide
+    lo, hi, sr, s_j, a_side = w[1], w[2], w[3], w[4], w[5] != 0.0
+    tol = w[53]
+    u1, x1, y1, t1, at1 = _part(ex, ey, w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13],
+                                w[14], w[15], w[16], w[17],
+                                (w[39], w[40], w[41], w[42], w[43], w[44], w[45]), tol, scratch)
+    if math.isnan(u1):
+        return np.nan
+    g1 = (x1 - ex) * (x1 - ex) + (y1 - ey) * (y1 - ey)
+    s_f = lo if u1 == -window else (hi if u1 == window else sr + u1)
+    x_f, y_f = x1, y1
+    if at1 == 0:
+        cp, sp = w[12], w[13]
+    elif at1 == 1:
+        cp, sp = w[16], w[17]
+    else:
+        cp, sp = math.cos(t1), math.sin(t1)
+    if math.isfinite(s_j):
+        xj, yj, cj, sj, tj = w[18], w[19], w[20], w[21], w[22]
+        qx = (ex - xj) * cj + (ey - yj) * sj
+        qy = (ey - yj) * cj - (ex - xj) * sj
+        ua2, ub2 = w[23], w[24]
+        u2, x2, y2, t2, at2 = _part(qx, qy, ua2, ub2, w[25], w[26], w[27], w[28], w[29],
+                                    w[30], w[31], w[32], w[33], w[34],
+                                    (w[46], w[47], w[48], w[49], w[50], w[51], w[52]), tol,
+                                    scratch)
+        if math.isnan(u2):
+            return np.nan
+        g2 = (x2 - qx) * (x2 - qx) + (y2 - qy) * (y2 - qy)
+        if g2 < g1 or (g2 == g1 and not a_side):
+            if u2 == ua2:
+                s_f = s_j if a_side else lo
+            elif u2 == ub2:
+                s_f = hi if a_side else s_j
+            else:
+                s_f = s_j + u2
+            if at2 == 0:
+                cp, sp = w[35], w[36]
+            elif at2 == 1:
+                cp, sp = w[37], w[38]
+            else:
+                cp, sp = math.cos(tj + t2), math.sin(tj + t2)
+            x_f = xj + x2 * cj - y2 * sj
+            y_f = yj + x2 * sj + y2 * cj
+    g_f, _, d_f = _ends(ex, ey, x_f, y_f, cp, sp)
+    if s_f == lo or s_f == hi:
+        d_f = (-1.0 if d_f < 0.0 else 1.0) * math.sqrt(g_f)
+    return d_f
 
 
 # The batch in tiles of _W cars, each tile _R rows of _W values in one flat array: the
@@ -246,21 +413,110 @@ def _sample(S, tiles, dt, weight, kappa, rate, join_gap, local_range, join_margi
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _handed(S, nb, m, weight, arc, local_range, window, every, defer, nd):
-    # The flagged cars of sample m: a far car on a window that is one line or arc in closed
-    # form, here (not at the last sample, `every`: its heading errors come from numpy); the
-    # others into defer (sample, car, e_x, e_y, e_psi) after entry nd. Returns the count.
+def _end_part(ex, ey, ua, ub, kappa, rate, ax, ay, ac, as_, bx, by, bc, bs):
+    # _part where its answer is an end of [ua, ub]: which end (0 or 1) and its squared
+    # distance, or -1 where it may be inside (a line's or arc's foot, a convex clothoid's
+    # minimum) or the convexity bound does not decide: those take _part itself
+    ga, fa, da = _ends(ex, ey, ax, ay, ac, as_)
+    gb, fb, db = _ends(ex, ey, bx, by, bc, bs)
+    ka, kb, ln = kappa + rate * ua, kappa + rate * ub, ub - ua
+    spread = 0.25 * max(abs(ka), abs(kb)) * (math.sqrt(ga) + math.sqrt(gb) + ln) * ln
+    dm = 0.5 * (da + db)
+    c1, c2, c3, c4 = ka * (dm - spread), ka * (dm + spread), kb * (dm - spread), kb * (
+        dm + spread)
+    hi = max(max(c1, c2), max(c3, c4))
+    lo = min(min(c1, c2), min(c3, c4))
+    clothoid = rate != 0.0
+    inside = (fa < 0.0) & (fb > 0.0) & ((hi < 1.0) | ~clothoid)
+    undecided = clothoid & ~(hi < 1.0) & ~(lo > 1.0)
+    at = 1 if gb < ga else 0
+    at = -1 if inside | undecided else at
+    return at, gb if at == 1 else ga
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _far_two(ex, ey, w, window):
+    # _two_offset where both parts' answers are ends: no trigonometry, no Fresnel
+    # integral; nan where _two_offset must decide
+    lo, hi, sr, s_j, a_side = w[1], w[2], w[3], w[4], w[5] != 0.0
+    at1, g1 = _end_part(ex, ey, w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13], w[14],
+                        w[15], w[16], w[17])
+    u1 = w[7] if at1 == 1 else w[6]
+    s_f = lo if u1 == -window else (hi if u1 == window else sr + u1)
+    x_f, y_f = (w[14], w[15]) if at1 == 1 else (w[10], w[11])
+    cp, sp = (w[16], w[17]) if at1 == 1 else (w[12], w[13])
+    ok = at1 >= 0
+    if math.isfinite(s_j):
+        xj, yj, cj, sj = w[18], w[19], w[20], w[21]
+        qx = (ex - xj) * cj + (ey - yj) * sj
+        qy = (ey - yj) * cj - (ex - xj) * sj
+        at2, g2 = _end_part(qx, qy, w[23], w[24], w[25], w[26], w[27], w[28], w[29], w[30],
+                            w[31], w[32], w[33], w[34])
+        ok = ok & (at2 >= 0)
+        if (g2 < g1) | ((g2 == g1) & ~a_side):
+            if at2 == 0:
+                s_f = s_j if a_side else lo
+                x2, y2, cp, sp = w[27], w[28], w[35], w[36]
+            else:
+                s_f = hi if a_side else s_j
+                x2, y2, cp, sp = w[31], w[32], w[37], w[38]
+            x_f = xj + x2 * cj - y2 * sj
+            y_f = yj + x2 * sj + y2 * cj
+    g_f, _, d_f = _ends(ex, ey, x_f, y_f, cp, sp)
+    if (s_f == lo) | (s_f == hi):
+        d_f = (-1.0 if d_f < 0.0 else 1.0) * math.sqrt(g_f)
+    return d_f if ok else np.nan
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _far_one(ex, ey, k, window, ends):
+    # _window_offset where the answer is an end of the window (the side of e_x), from its
+    # poses (ends: tan(|k| w), then x, y, sin, cos of the chord's end at +w and -w); nan
+    # where the circle's (a line's) nearest point may be inside
+    x = 1.0 - k * ey
+    arc = abs(k) > _LINE_KAPPA
+    inside = (x > 0.0) & (abs(k * ex) <= x * ends[0]) if arc else abs(ex) <= window
+    plus = ex > 0.0
+    cx = ends[1] if plus else ends[5]
+    cy = ends[2] if plus else ends[6]
+    sin = ends[3] if plus else ends[7]
+    cos = ends[4] if plus else ends[8]
+    dx, dy = ex - cx, ey - cy
+    dd = dy * cos - dx * sin
+    dd = (-1.0 if dd < 0.0 else 1.0) * math.sqrt(dx * dx + dy * dy)
+    return np.nan if inside else dd
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _handed(S, nb, m, weight, w, ends, local_range, window, every, defer, nd):
+    # The flagged cars of sample m: a far car here, on its window (geometry.frame_windows'
+    # column w: one line or arc in closed form; two pieces by their ends, the convexity
+    # bound and the bracketed Newton), but not at the last sample (`every`: its heading
+    # errors come from numpy); the others into defer (sample, car, e_x, e_y, e_psi) after
+    # entry nd. Returns the count.
+    kind = w[0]
+    scratch = np.empty(2)
     for q in range(nb):
         o = (q // _W) * (_R * _W) + q % _W
         if S[o + _FLAG * _W] == 0.0:
             continue
         ey, ep, ex = S[o + 2 * _W], S[o + 3 * _W], S[o + 4 * _W]
         far = abs(ex) > local_range or abs(ey) > local_range
-        if far and not every and not math.isnan(arc):
-            e = _window_offset(ex, ey, arc, window)
-            S[o + _MAX_E * _W] = _max(S[o + _MAX_E * _W], abs(e))
-            S[o + _SQ * _W] += weight * (e * e)
-            continue
+        if far and not every and kind != 2.0:
+            # the nearest point a window's end (most cars far off the road): no
+            # trigonometry; else the whole path
+            if kind == 0.0:
+                e = _far_one(ex, ey, w[8], window, ends)
+                if math.isnan(e):
+                    e = _window_offset(ex, ey, w[8], window)
+            else:
+                e = _far_two(ex, ey, w, window)
+                if math.isnan(e):
+                    e = _two_offset(ex, ey, w, window, scratch)
+            if not math.isnan(e):
+                S[o + _MAX_E * _W] = _max(S[o + _MAX_E * _W], abs(e))
+                S[o + _SQ * _W] += weight * (e * e)
+                continue
         defer[0, nd] = m
         defer[1, nd] = q
         defer[2, nd] = ex
@@ -271,7 +527,7 @@ def _handed(S, nb, m, weight, arc, local_range, window, every, defer, nd):
 
 
 def _run_block(S, tiles, nb, n0, n1, substeps, steps, v, vks, cs, g, t, weight, kappa, rate,
-               join_gap, arc, defer):
+               join_gap, windows, ends, defer):
     """Output samples n0 + 1 .. n1 (and n0 when it is 0): the steps and the metrics.
 
     The points handed to numpy go to ``defer``; their count is returned. The loop over
@@ -289,7 +545,8 @@ def _run_block(S, tiles, nb, n0, n1, substeps, steps, v, vks, cs, g, t, weight, 
         every = m == last
         if _sample(S, tiles, dt, weight[m], kappa[m], rate[m], join_gap[m], reach, margin,
                    every):
-            nd = _handed(S, nb, m, weight[m], arc[m], reach, window, every, defer, nd)
+            nd = _handed(S, nb, m, weight[m], windows[:, m], ends[:, m], reach, window, every,
+                         defer, nd)
     return nd
 
 
@@ -308,6 +565,21 @@ def _first_stage(S, tiles, v, vk, c, g):
                 S[o + (_K + i) * _W] = k[i]
             S[o + _D * _W] = k[7]
             S[o + _DP * _W] = k[7]
+
+
+def _window_ends(kappa, window):
+    """The poses of the ends of windows of one line or arc of curvature ``kappa``.
+
+    tan(|kappa| w), then x, y and the sin, cos of the heading of the chord's end at +w and
+    at -w, as geometry.project_frame computes them.
+    """
+    rows = [np.tan(np.minimum(np.abs(kappa) * window, 0.5 * np.pi))]
+    for u in (window, -window):
+        half = 0.5 * kappa * u
+        sh, ch = np.sin(half), np.cos(half)
+        ratio = np.where(half == 0.0, 1.0, sh / np.where(half == 0.0, 1.0, half))
+        rows += [u * ratio * ch, u * ratio * sh, 2.0 * sh * ch, 1.0 - 2.0 * sh * sh]
+    return np.ascontiguousarray(np.nan_to_num(np.array(rows), nan=0.0))
 
 
 def closed_loop_metrics(setup, params, x0) -> closedloop.FollowMetrics:
@@ -333,7 +605,8 @@ def closed_loop_metrics(setup, params, x0) -> closedloop.FollowMetrics:
     t = setup.timepts
     dts = np.diff(t)
     weight = 0.5 * (np.append(dts, 0.0) + np.append(0.0, dts))  # the trapezoidal rule's
-    arc = geometry.window_arc(setup.pieces, setup.s_ref)
+    windows = np.ascontiguousarray(geometry.frame_windows(setup.pieces, setup.s_ref))
+    ends = _window_ends(windows[8], geometry.WINDOW)
     vks, cs, steps = setup.yaw_rate_ref, setup.delta_ref, setup.steps
     block = max(1, min(_BLOCK_SAMPLES, _DEFER_POINTS // nb))
     defer = np.empty((5, nb * (block + 1)))
@@ -343,7 +616,8 @@ def closed_loop_metrics(setup, params, x0) -> closedloop.FollowMetrics:
     for n0 in range(0, last, block):
         n1 = min(n0 + block, last)
         nd = _run_block(S, tiles, nb, n0, n1, setup.substeps, steps, v, vks, cs, g, t, weight,
-                        setup.road_kappa, setup.road_rate, setup.join_gap, arc, defer)
+                        setup.road_kappa, setup.road_rate, setup.join_gap, windows, ends,
+                        defer)
         if nd:
             got = _measure(setup, defer[:, :nd], weight, S, nb, last)
             final = final if got is None else got

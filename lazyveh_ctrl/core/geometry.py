@@ -34,10 +34,12 @@ from scipy.special import fresnel
 from lazyveh_ctrl.core.reprs import short_repr
 
 __all__ = [
+    "FRAME_WINDOW_ROWS",
     "WINDOW",
     "Pieces",
     "chain",
     "evaluate",
+    "frame_windows",
     "fresnel_point",
     "piece_delta",
     "piece_index",
@@ -765,6 +767,130 @@ def window_arc(pieces: Pieces, s_ref, window=WINDOW) -> np.ndarray:
     el = _elements(pieces)
     e, _, one = _one_arc(el, s_ref - window, s_ref + window, window)
     return np.where(one, el.kappa[e], np.nan)
+
+
+#: Rows of :func:`frame_windows`' table, in order.
+FRAME_WINDOW_ROWS = (
+    "kind", "lo", "hi", "s_ref", "s_join", "a_side",
+    # s_ref's part: u in [ua, ub] of theta(u) = kappa u + rate u^2/2 in the frame at s_ref,
+    # its ends' x, y, cos, sin
+    "ua1", "ub1", "kappa1", "rate1", "ax1", "ay1", "ac1", "as1", "bx1", "by1", "bc1", "bs1",
+    # the join's pose in that frame, and the other part in the frame at the join, with the
+    # cos and sin of the road's heading at its ends in s_ref's frame
+    "xj", "yj", "cj", "sj", "tj",
+    "ua2", "ub2", "kappa2", "rate2", "ax2", "ay2", "ac2", "as2", "bx2", "by2", "bc2", "bs2",
+    "pa_c", "pa_s", "pb_c", "pb_s",
+    # each part's clothoid from the Fresnel integrals (_Curve's constants; nan on a line or
+    # arc), and the Newton steps' tolerance [m]
+    "root1", "w01", "fs1", "fc1", "rc1", "rs1", "sg1",
+    "root2", "w02", "fs2", "fc2", "rc2", "rs2", "sg2", "tol",
+)
+
+
+def _curve_rows(curve, suffix):
+    # _Curve's clothoid constants, one entry per window (nan on a line or arc)
+    rows = {}
+    for name, attr in (("root", "root"), ("w0", "w0"), ("fs", "s0"), ("fc", "c0"),
+                       ("rc", "rc"), ("rs", "rs"), ("sg", "sg")):
+        full = np.full(curve.kappa.size, np.nan)
+        full[curve.cl] = getattr(curve, attr)
+        rows[name + suffix] = full
+    return rows
+
+
+def frame_windows(pieces: Pieces, s_ref, window=WINDOW) -> np.ndarray:
+    r"""The windows :math:`s_{ref} \mp w` of :func:`project_frame`, one column each.
+
+    What :func:`project_frame` computes for a window before it looks at the
+    points: whether it is one line or arc (``kind`` 0: its curvature in
+    ``kappa1``), at most two pieces each solved in a frame of its own (``kind``
+    1), or neither (``kind`` 2); for ``kind`` 1 each part's curve and the
+    poses at its ends (with the same functions as :func:`project_frame`, so
+    the same numbers). A compiled kernel projects its points on them
+    (``core/_closedloop_numba.py``); ``tests/test_accel.py`` checks it against
+    :func:`project_frame`.
+
+    Parameters
+    ----------
+    pieces : Pieces
+    s_ref : array_like, shape (n,)
+        Arc lengths of the windows' centres [m].
+    window : float
+        Half width of the windows [m].
+
+    Returns
+    -------
+    ndarray, shape (len(FRAME_WINDOW_ROWS), n)
+        The rows of :data:`FRAME_WINDOW_ROWS` (nan where they do not apply;
+        ``s_join`` inf without a join).
+    """
+    sr_all = np.atleast_1d(np.asarray(s_ref, dtype=float))
+    window = float(window)
+    rows = {k: i for i, k in enumerate(FRAME_WINDOW_ROWS)}
+    out = np.full((len(FRAME_WINDOW_ROWS), sr_all.size), np.nan)
+    el = _elements(pieces)
+    lo_all, hi_all = sr_all - window, sr_all + window
+    e, e_hi, one = _one_arc(el, lo_all, hi_all, window)
+    out[rows["kind"]] = 2.0
+    out[rows["kind"], one] = 0.0
+    out[rows["kappa1"], one] = el.kappa[e[one]]
+    n = pieces.s0.size
+    total = float(pieces.s0[-1] + pieces.length[-1])
+    other = np.flatnonzero(~one)
+    e_o, e_ho = e[other], e_hi[other]
+    virt = np.where(e_o == 0, -1, np.where(e_o == el.sa.size - 1, n, el.piece[e_o]))
+    virt_hi = np.where(e_ho == 0, -1, np.where(e_ho == el.sa.size - 1, n, el.piece[e_ho]))
+    kv = np.concatenate(([0.0], pieces.kappa0, [0.0]))
+    cv = np.concatenate(([0.0], pieces.rate, [0.0]))
+    s0v = np.concatenate(([0.0], pieces.s0, [total]))
+    okv = (cv == 0.0) & (np.abs(kv) * 2.0 * window < np.pi)
+    okv[1:-1] |= (cv[1:-1] != 0.0) & _fresnel_is_exact(pieces.kappa0, pieces.rate,
+                                                        pieces.length)
+    sel = np.flatnonzero((virt_hi - virt <= 1) & okv[virt + 1] & okv[virt_hi + 1])
+    two = other[sel]
+    if two.size == 0:
+        return out
+    # project_frame's two-piece path, its per-window half
+    va, vb, sr = virt[sel], virt_hi[sel], sr_all[two]
+    lo, hi = lo_all[two], hi_all[two]
+    s_j = np.where(va == vb, np.inf, s0v[vb + 1])
+    own = np.where(sr < s_j, va, vb) + 1
+    k_own = kv[own] + cv[own] * (sr - s0v[own])
+    a_side = sr < s_j
+    ua = np.where(a_side, -window, np.minimum(s_j - sr, 0.0))
+    ub = np.where(a_side, np.minimum(s_j - sr, window), window)
+    c_own = _Curve(k_own, cv[own])
+    put = {"kind": np.ones(two.size), "lo": lo, "hi": hi, "s_ref": sr, "s_join": s_j,
+           "a_side": a_side.astype(float), "ua1": ua, "ub1": ub, "kappa1": k_own,
+           "rate1": cv[own]}
+    put.update(zip(("ax1", "ay1", "ac1", "as1"), c_own.end(ua), strict=True))
+    put.update(zip(("bx1", "by1", "bc1", "bs1"), c_own.end(ub), strict=True))
+    put.update(_curve_rows(c_own, "1"))
+    put["tol"] = np.full(two.size, 1e-12 * max(total, 1.0))
+    j = np.flatnonzero(np.isfinite(s_j))
+    if j.size:
+        jo = np.where(a_side[j], vb[j], va[j]) + 1
+        xj, yj, tj = c_own.point(s_j[j] - sr[j], j)
+        k_oth = kv[jo] + cv[jo] * (s_j[j] - s0v[jo])
+        ua2 = np.where(a_side[j], 0.0, lo[j] - s_j[j])
+        ub2 = np.where(a_side[j], hi[j] - s_j[j], 0.0)
+        c_oth = _Curve(k_oth, cv[jo])
+        ends = (c_oth.end(ua2), c_oth.end(ub2))
+        phi = [tj + c_oth.point(u)[2] for u in (ua2, ub2)]
+        more = {"xj": xj, "yj": yj, "cj": np.cos(tj), "sj": np.sin(tj), "tj": tj,
+                "ua2": ua2, "ub2": ub2, "kappa2": k_oth, "rate2": cv[jo],
+                "pa_c": np.cos(phi[0]), "pa_s": np.sin(phi[0]),
+                "pb_c": np.cos(phi[1]), "pb_s": np.sin(phi[1])}
+        more.update(zip(("ax2", "ay2", "ac2", "as2"), ends[0], strict=True))
+        more.update(zip(("bx2", "by2", "bc2", "bs2"), ends[1], strict=True))
+        more.update(_curve_rows(c_oth, "2"))
+        for k, v in more.items():
+            full = np.full(two.size, np.nan)
+            full[j] = v
+            put[k] = full
+    for k, v in put.items():
+        out[rows[k], two] = v
+    return out
 
 
 def project_frame(pieces: Pieces, s_ref, e_x, e_y, window=WINDOW, frame=None):
