@@ -23,8 +23,8 @@ Three steps, each a function:
     :func:`scipy.optimize.least_squares` on the fast engine
     (:func:`lazyveh_ctrl.simulate`): C1, C2 and optionally I_z, a steer
     offset, the steering ratio and the steering system's delay T_d and lag
-    tau_s, with the Jacobian from central finite differences (one batch run)
-    and the parameter covariance from it.
+    tau_s, with the Jacobian from finite differences (one batch run; central
+    at the solution) and the parameter covariance from it.
     :func:`variational_sensitivities` solves the variational equations on
     an independent integrator, to check those differences.
 
@@ -1139,34 +1139,39 @@ class _Model:
             self._outputs[key] = self.run(np.asarray(theta, dtype=float)[None])[0]
         return self._outputs[key]
 
-    def jacobian(self, theta) -> np.ndarray:
+    def jacobian(self, theta, central: bool = True) -> np.ndarray:
         """d(weighted residual)/d(theta) by finite differences, in one batch run.
 
         Central differences; a parameter whose backward step would cross its
         lower bound 0 (a lag ``tau_s`` near 0: no lag below it) takes the
         one-sided second-order difference :math:`(-3 f_0 + 4 f_1 - f_2) / 2h`.
-        The unperturbed run is the one the residual made at ``theta`` (or one
-        more), and the Jacobian at a ``theta`` seen last is not computed again.
+        ``central=False``: forward differences :math:`(f_1 - f_0) / h` (half the
+        runs; the fit's steps, whose Jacobian only steers the iteration). The
+        unperturbed run is the one the residual made at ``theta`` (or one more),
+        and the Jacobian at a ``theta`` seen last is not computed again.
         """
         theta = np.asarray(theta, dtype=float)
-        key = theta.tobytes()
+        key = (theta.tobytes(), central)
         if self._jac is not None and self._jac[0] == key:
             return self._jac[1]
         h = self.steps(theta)
         lower = self.bounds()[0]
-        forward = (np.array([n == "tau_s" for n in self.names]) & (theta - h < lower))
+        one_sided = (np.array([n == "tau_s" for n in self.names]) & (theta - h < lower))
+        pattern = [(1.0,) if not central else (1.0, 2.0) if one_sided[i] else (1.0, -1.0)
+                   for i in range(theta.size)]
         rows = []
-        for i in range(theta.size):
-            for s in ((1.0, 2.0) if forward[i] else (1.0, -1.0)):
+        for i, steps in enumerate(pattern):
+            for s in steps:
                 th = theta.copy()
                 th[i] += s * h[i]
                 rows.append(th)
-        out = self.run(np.array(rows))
+        out = iter(self.run(np.array(rows)))
         center = self.output(theta)
         cols = []
-        for i in range(theta.size):
-            f1, f2 = out[2 * i], out[2 * i + 1]
-            d = (4.0 * f1 - 3.0 * center - f2) if forward[i] else (f1 - f2)
+        for i, steps in enumerate(pattern):
+            f = [next(out) for _ in steps]
+            d = ((f[0] - center) * 2.0 if len(f) == 1 else
+                 (4.0 * f[0] - 3.0 * center - f[1]) if one_sided[i] else f[0] - f[1])
             cols.append(d / (2 * h[i]) / self.sigma[:, None])
         jac = np.column_stack([c.ravel() for c in cols])
         self._jac = (key, jac)
@@ -1189,9 +1194,11 @@ def fit_transient(log: DriveLog, vehicle: Vehicle, *, fit=("C1", "C2"),
     within the plausible ranges) minimises the sum over the logged signals
     (``r``, and ``a_y``, ``v_y`` or ``beta``) of the squared residuals, each
     signal weighted by its noise level (estimated from its second
-    differences, a robust MAD). The Jacobian is from central differences
-    (relative step 1e-6; all 2p perturbed cars in one batch run), checked
-    against the variational equations by :func:`variational_sensitivities`.
+    differences, a robust MAD). The Jacobian is from finite differences
+    (relative step 1e-6, the perturbed cars in one batch run): forward ones
+    to steer the iteration (p runs), central ones at the solution for the
+    covariance (2p runs), checked against the variational equations by
+    :func:`variational_sensitivities`.
 
     The covariance of the estimates is :math:`s^2 (J^T J)^{-1}` with the
     residual variance :math:`s^2 = |e|^2 / (N - p)`; the intervals are
@@ -1256,7 +1263,8 @@ def fit_transient(log: DriveLog, vehicle: Vehicle, *, fit=("C1", "C2"),
 
     lo, hi = model.bounds()
     x0 = np.clip(model.start(), lo, hi)
-    res = least_squares(fun, x0, jac=lambda th: model.jacobian(th), bounds=(lo, hi),
+    res = least_squares(fun, x0, jac=lambda th: model.jacobian(th, central=False),
+                        bounds=(lo, hi),
                         x_scale=model.scale(), method="trf", max_nfev=max_nfev,
                         xtol=1e-9, ftol=1e-10, gtol=1e-9)
     if res.status <= 0:
