@@ -798,7 +798,7 @@ def _bank(records, spans, length: float, where) -> Bank | None:
     rows = []
     for sa, sb, ra, rb in spans:
         lam = (sb - sa) / (rb - ra)
-        inside = [sa] + [s for s in starts if sa < s < sb]
+        inside = [sa] + starts[bisect.bisect_right(starts, sa):bisect.bisect_left(starts, sb)]
         for sigma in inside:
             j = bisect.bisect_right(starts, sigma + 1e-12 * max(1.0, abs(sigma))) - 1
             r = ra + (sigma - sa) / lam if sigma > sa else ra

@@ -416,3 +416,19 @@ def test_the_compiled_kernel_refuses_a_banked_road():
     with pytest.raises(OptionError, match=r"kernel='numba' .*this run has a banked road"):
         closedloop.check_compiled(setup.kernel, "numba")
     assert closedloop.check_compiled(setup.kernel, "numpy") == "numpy"
+
+
+def test_metrics_only_kernel_on_a_banked_road_is_follow_roads():
+    """The kernel's metrics-only mode (what sweep('follow') runs) takes the roll too."""
+    from lazyveh_ctrl.core import closedloop
+    from lazyveh_ctrl.follow import FollowOptions, prepare_follow
+
+    road, _ = _banked_arc(ramp=20.0)
+    road = Road(road.segments[:2] + (Arc(20.0, K80),), name="short", bank=road.bank)
+    car = dataclasses.replace(CAR, mass=1400.0)
+    setup = prepare_follow(CAR, road, 20.0, FollowOptions(law="static", feedback="lqr"), car)
+    got = closedloop.closed_loop_metrics(setup.kernel, car.params,
+                                         setup.initial_errors(car.params)[0])
+    ref = follow_road(CAR, road, 20.0, law="static", feedback="lqr", plant=car)
+    np.testing.assert_allclose(got.max_cross_track_error, ref.max_cross_track_error, rtol=1e-12)
+    np.testing.assert_allclose(got.max_a_y, ref.max_a_y, rtol=1e-12)
