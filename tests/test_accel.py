@@ -76,18 +76,23 @@ def _cars(n, seed):
     return p
 
 
-@pytest.fixture(scope="module")
-def twin():
-    """A short road (a line, a clothoid, an arc: joins, a local clothoid expansion and
-    windows of one line or arc for the cars off the road), closed and open loop."""
+def _setups(roll=None):
     pieces = geometry.chain([100.0, 30.0, 100.0], [0.0, 0.0, 0.005], [0.0, 0.005, 0.005])
     v = 23.0
     t = np.linspace(0.0, 230.0 / v, 251)
     s = geometry.evaluate(pieces, v * t)
     ff = CAR.params[1:3].sum() * s[3]  # the kinematic steer l kappa
-    closed = closedloop.closed_loop_setup(pieces, v, t, ff, GAIN)
+    closed = closedloop.closed_loop_setup(pieces, v, t, ff, GAIN, roll=roll)
     # without feedback and with a steer 0.02 rad off, the cars leave the road (> 2 m)
-    opened = closedloop.closed_loop_setup(pieces, v, t, ff + 0.02)
+    opened = closedloop.closed_loop_setup(pieces, v, t, ff + 0.02, roll=roll)
+    return closed, opened
+
+
+@pytest.fixture(scope="module")
+def twin():
+    """A short road (a line, a clothoid, an arc: joins, a local clothoid expansion and
+    windows of one line or arc for the cars off the road), closed and open loop."""
+    closed, opened = _setups()
     params = _cars(11, 5)  # two tiles of 8 cars, the second padded
     x0 = np.zeros((11, 5))
     x0[:, 2] = np.linspace(-0.05, 0.05, 11)  # initial cross-track errors [m]
@@ -202,3 +207,20 @@ def test_compiled_projection_of_far_points_is_project_frames(twin):
     short = np.isfinite(lanes)
     assert 0.5 < short.mean() < done.mean()  # some nearest points are inside a window
     np.testing.assert_allclose(lanes[short], ref[short], rtol=1e-12, atol=1e-12)
+
+
+def test_compiled_kernel_takes_the_road_roll(twin):
+    """On a banked road the twin subtracts g sin(phi) from dv_y as the numpy kernel does
+    (the roll is never ignored: the flat road's metrics differ)."""
+    import dataclasses
+
+    _, _, params, x0 = twin
+    for banked in _setups(roll=lambda s: np.where(s > 100.0, 0.06, 0.0)):
+        assert banked.gravity_roll is not None
+        numpy_ = closedloop.closed_loop_metrics(banked, params, x0)
+        numba_ = closedloop.closed_loop_metrics(banked, params, x0, kernel="numba")
+        _agree(numpy_, numba_)
+        level = closedloop.closed_loop_metrics(dataclasses.replace(banked, gravity_roll=None),
+                                               params, x0, kernel="numba")
+        assert np.all(np.abs(level.max_cross_track_error - numba_.max_cross_track_error)
+                      > 1e-3)

@@ -405,19 +405,6 @@ def test_cli_road_check_and_follow_on_a_banked_road(tmp_path, capsys):
     assert err.count("\n") == 0 and "the inverse law does not take road roll" in err
 
 
-def test_the_compiled_kernel_refuses_a_banked_road():
-    """kernel='numba' (its twin has no road roll) names the banked road instead of ignoring it."""
-    from lazyveh_ctrl.core import closedloop
-    from lazyveh_ctrl.follow import FollowOptions, prepare_follow
-
-    road, _ = _banked_arc()
-    setup = prepare_follow(CAR, road, 20.0, FollowOptions(law="static", feedback="lqr"))
-    assert setup.kernel.gravity_roll is not None
-    with pytest.raises(OptionError, match=r"kernel='numba' .*this run has a banked road"):
-        closedloop.check_compiled(setup.kernel, "numba")
-    assert closedloop.check_compiled(setup.kernel, "numpy") == "numpy"
-
-
 def test_metrics_only_kernel_on_a_banked_road_is_follow_roads():
     """The kernel's metrics-only mode (what sweep('follow') runs) takes the roll too."""
     from lazyveh_ctrl.core import closedloop

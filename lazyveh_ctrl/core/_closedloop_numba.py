@@ -29,7 +29,9 @@ the metrics agree with the numpy kernel's to round-off
 
 It runs the linear plant (1.14) at a constant speed with the ideal
 actuator and a time-based feed-forward (the sweeps' and the Monte Carlo's
-runs); :func:`~lazyveh_ctrl.core.closedloop.check_compiled` refuses another.
+runs), on flat and banked roads (the road roll's :math:`-g\sin\phi` on
+:math:`\dot v_y` as the numpy kernel takes it);
+:func:`~lazyveh_ctrl.core.closedloop.check_compiled` refuses another.
 """
 
 from __future__ import annotations
@@ -84,9 +86,10 @@ _NEWTON_STEPS = 60  # as core.geometry's: most Newton steps on a clothoid interv
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _rhs(vy, r, ey, ep, ex, ce, se, vk, c, v, pa, g):
+def _rhs(vy, r, ey, ep, ex, ce, se, vk, c, gr, v, pa, g):
     # closedloop._rk4's rhs, constant speed, no actuator: its operations in its order;
-    # pa = (a00, a01, a10, a11, b0, b1), g the gain
+    # pa = (a00, a01, a10, a11, b0, b1), g the gain, gr = g sin(phi) of the road roll (0.0
+    # on a flat road: subtracting it changes no bit)
     a00, a01, a10, a11, b0, b1 = pa
     g0, g1, g2, g3 = g
     w = r - vk
@@ -111,6 +114,7 @@ def _rhs(vy, r, ey, ep, ex, ce, se, vk, c, v, pa, g):
     vyd += b0 * d
     rd += a11 * r
     rd += b1 * d
+    vyd = vyd - gr
     return vyd, rd, eyd, w, exd, dce, dse, d
 
 
@@ -317,7 +321,7 @@ _R = 31
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _steps(S, tiles, i0, i1, steps, v, vks, cs, g):
+def _steps(S, tiles, i0, i1, steps, v, vks, cs, grs, g):
     # RK4 steps i0 .. i1 - 1 of every car (rk4's scheme and closedloop._rk4's law)
     for i in range(i0, i1):
         j = 2 * i
@@ -325,6 +329,7 @@ def _steps(S, tiles, i0, i1, steps, v, vks, cs, g):
         hh = 0.5 * h
         h6 = h / 6.0
         vk1, c1, vk2, c2 = vks[j + 1], cs[j + 1], vks[j + 2], cs[j + 2]
+        gr1, gr2 = grs[j + 1], grs[j + 2]
         for t in range(tiles):
             b = t * (_R * _W)
             for lane in range(_W):
@@ -339,13 +344,13 @@ def _steps(S, tiles, i0, i1, steps, v, vks, cs, g):
                       S[c + 5 * _W])
                 r0, r1, r2, r3, r4, r5, r6, _ = _rhs(
                     p0 * hh + x0, p1 * hh + x1, p2 * hh + x2, p3 * hh + x3, p4 * hh + x4,
-                    p5 * hh + x5, p6 * hh + x6, vk1, c1, v, pa, g)
+                    p5 * hh + x5, p6 * hh + x6, vk1, c1, gr1, v, pa, g)
                 s0, s1, s2, s3, s4, s5, s6, _ = _rhs(
                     r0 * hh + x0, r1 * hh + x1, r2 * hh + x2, r3 * hh + x3, r4 * hh + x4,
-                    r5 * hh + x5, r6 * hh + x6, vk1, c1, v, pa, g)
+                    r5 * hh + x5, r6 * hh + x6, vk1, c1, gr1, v, pa, g)
                 u0, u1, u2, u3, u4, u5, u6, _ = _rhs(
                     s0 * h + x0, s1 * h + x1, s2 * h + x2, s3 * h + x3, s4 * h + x4,
-                    s5 * h + x5, s6 * h + x6, vk2, c2, v, pa, g)
+                    s5 * h + x5, s6 * h + x6, vk2, c2, gr2, v, pa, g)
                 x0 = ((r0 + s0) * 2.0 + p0 + u0) * h6 + x0
                 x1 = ((r1 + s1) * 2.0 + p1 + u1) * h6 + x1
                 x2 = ((r2 + s2) * 2.0 + p2 + u2) * h6 + x2
@@ -353,8 +358,8 @@ def _steps(S, tiles, i0, i1, steps, v, vks, cs, g):
                 x4 = ((r4 + s4) * 2.0 + p4 + u4) * h6 + x4
                 x5 = ((r5 + s5) * 2.0 + p5 + u5) * h6 + x5
                 x6 = ((r6 + s6) * 2.0 + p6 + u6) * h6 + x6
-                q0, q1, q2, q3, q4, q5, q6, d = _rhs(x0, x1, x2, x3, x4, x5, x6, vk2, c2, v,
-                                                     pa, g)
+                q0, q1, q2, q3, q4, q5, q6, d = _rhs(x0, x1, x2, x3, x4, x5, x6, vk2, c2, gr2,
+                                                     v, pa, g)
                 S[o], S[o + _W], S[o + 2 * _W], S[o + 3 * _W] = x0, x1, x2, x3
                 S[o + 4 * _W], S[o + 5 * _W], S[o + 6 * _W] = x4, x5, x6
                 S[k], S[k + _W], S[k + 2 * _W], S[k + 3 * _W] = q0, q1, q2, q3
@@ -526,8 +531,8 @@ def _handed(S, nb, m, weight, w, ends, local_range, window, every, defer, nd):
     return nd
 
 
-def _run_block(S, tiles, nb, n0, n1, substeps, steps, v, vks, cs, g, t, weight, kappa, rate,
-               join_gap, windows, ends, defer):
+def _run_block(S, tiles, nb, n0, n1, substeps, steps, v, vks, cs, grs, g, t, weight, kappa,
+               rate, join_gap, windows, ends, defer):
     """Output samples n0 + 1 .. n1 (and n0 when it is 0): the steps and the metrics.
 
     The points handed to numpy go to ``defer``; their count is returned. The loop over
@@ -539,7 +544,7 @@ def _run_block(S, tiles, nb, n0, n1, substeps, steps, v, vks, cs, g, t, weight, 
     reach, margin, window = closedloop.LOCAL_OFFSET_RANGE, closedloop._JOIN_MARGIN, geometry.WINDOW
     for n in range(n0 - 1 if n0 == 0 else n0, n1):
         if n >= n0:
-            _steps(S, tiles, n * substeps, (n + 1) * substeps, steps, v, vks, cs, g)
+            _steps(S, tiles, n * substeps, (n + 1) * substeps, steps, v, vks, cs, grs, g)
         m = n + 1
         dt = t[m] - t[m - 1] if m > 0 else np.inf
         every = m == last
@@ -551,7 +556,7 @@ def _run_block(S, tiles, nb, n0, n1, substeps, steps, v, vks, cs, g, t, weight, 
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _first_stage(S, tiles, v, vk, c, g):
+def _first_stage(S, tiles, v, vk, c, gr, g):
     # rk4's first k1 and the steer at stage 0
     for t in range(tiles):
         b = t * (_R * _W)
@@ -560,7 +565,7 @@ def _first_stage(S, tiles, v, vk, c, g):
             pa = (S[o + _C * _W], S[o + (_C + 1) * _W], S[o + (_C + 2) * _W],
                   S[o + (_C + 3) * _W], S[o + (_C + 4) * _W], S[o + (_C + 5) * _W])
             k = _rhs(S[o], S[o + _W], S[o + 2 * _W], S[o + 3 * _W], S[o + 4 * _W],
-                     S[o + 5 * _W], S[o + 6 * _W], vk, c, v, pa, g)
+                     S[o + 5 * _W], S[o + 6 * _W], vk, c, gr, v, pa, g)
             for i in range(7):
                 S[o + (_K + i) * _W] = k[i]
             S[o + _D * _W] = k[7]
@@ -610,12 +615,14 @@ def closed_loop_metrics(setup, params, x0) -> closedloop.FollowMetrics:
     vks, cs, steps = setup.yaw_rate_ref, setup.delta_ref, setup.steps
     block = max(1, min(_BLOCK_SAMPLES, _DEFER_POINTS // nb))
     defer = np.empty((5, nb * (block + 1)))
-    _first_stage(S, tiles, v, float(vks[0]), float(cs[0]), g)
+    grs = (np.zeros(vks.size) if setup.gravity_roll is None
+           else np.ascontiguousarray(setup.gravity_roll, dtype=float))
+    _first_stage(S, tiles, v, float(vks[0]), float(cs[0]), float(grs[0]), g)
     last = t.size - 1
     final = None
     for n0 in range(0, last, block):
         n1 = min(n0 + block, last)
-        nd = _run_block(S, tiles, nb, n0, n1, setup.substeps, steps, v, vks, cs, g, t, weight,
+        nd = _run_block(S, tiles, nb, n0, n1, setup.substeps, steps, v, vks, cs, grs, g, t, weight,
                         setup.road_kappa, setup.road_rate, setup.join_gap, windows, ends,
                         defer)
         if nd:

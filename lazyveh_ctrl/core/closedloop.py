@@ -1674,7 +1674,6 @@ def check_compiled(setup: ClosedLoopSetup, kernel, plant_rhs=None) -> str:
                "a speed profile" if setup.v_x_samples is not None else
                "a steering actuator" if setup.actuator is not None else
                "a feed-forward read at the car's arc length" if setup.delta_of_s is not None
-               else "a banked road (the road roll)" if setup.gravity_roll is not None
                else "")
         if why:
             raise OptionError(f"kernel='numba' runs the linear plant at a constant speed with "
