@@ -1047,16 +1047,20 @@ def anti_windup(vehicle: Vehicle, v_x, gain, *, bryson: dict | None = None,
     not have touched) and the low-gain :math:`K_{aw}` brings :math:`x_w` back,
     :math:`\delta_{cmd} = \delta_{ff} - K(e - x_w) - K_{aw} x_w`. Off the
     limits :math:`x_w = 0` and the law is the LQR's, to the bit. The fast
-    kernel runs it at a constant speed.
+    kernel runs it, at a constant speed and along a speed profile.
 
     Parameters
     ----------
     vehicle : Vehicle
         The controller's model.
-    v_x : float
-        Speed [m/s].
-    gain : array_like, shape (4,)
-        The LQR gain :math:`K` on :data:`ERROR_STATES`.
+    v_x : float or array_like, shape (n_f,)
+        Speed [m/s]; or the speeds at the stages of a run along a speed
+        profile: then :math:`K_{aw}` is scheduled as the LQR's gains are (the
+        LQR at :data:`SCHEDULE_V_X`, linear between), :math:`A(v_x)` is the
+        path-error model's at every stage, and ``A``, ``K_aw - K`` and
+        ``K_aw`` are returned per stage.
+    gain : array_like, shape (4,) or (n_f, 4)
+        The LQR gain :math:`K` on :data:`ERROR_STATES` (at every stage).
     bryson : dict, optional
         The LQR's Bryson bounds (:func:`lqr_gain`); :math:`K_{aw}` is the LQR
         of the same :math:`Q` with the steer bound scaled by
@@ -1084,6 +1088,18 @@ def anti_windup(vehicle: Vehicle, v_x, gain, *, bryson: dict | None = None,
     """
     lim = check_bryson(bryson)
     lim["delta"] = lim["delta"] * WINDUP_STEER_BOUND
+    if np.ndim(v_x):
+        return _anti_windup_stages(vehicle, np.asarray(v_x, dtype=float), gain, lim,
+                                   float(tau_s), float(T_d))
+    a, b, q, r, k, e = _windup_model(vehicle, v_x, gain, lim, tau_s)
+    k_aw = np.asarray(ct.lqr(a, b, q, r)[0], dtype=float)[0]
+    if T_d > 0:
+        return a, e, k_aw - k, k_aw, b[:, 0].copy()
+    return a - np.outer(b[:, 0], k_aw), e, k_aw - k, k_aw
+
+
+def _windup_model(vehicle: Vehicle, v_x, gain, lim: dict, tau_s: float):
+    """The compensator's copy of the plant at one speed: ``A, B, Q, R``, the LQR's K, ``B_w``."""
     q, r = _weights(lim)
     err = path_error_model(vehicle, v_x)
     a, b = err.A, np.asarray(err.B, dtype=float)
@@ -1093,10 +1109,45 @@ def anti_windup(vehicle: Vehicle, v_x, gain, *, bryson: dict | None = None,
         a = np.block([[a, b], [np.zeros((1, 4)), -np.ones((1, 1)) / tau_s]])
         b = np.vstack([np.zeros((4, 1)), [[1.0 / tau_s]]])
         q, k, e = np.pad(q, ((0, 1), (0, 1))), np.append(k, 0.0), np.eye(1, 5, 4)[0]
-    k_aw = np.asarray(ct.lqr(a, b, q, r)[0], dtype=float)[0]
+    return a, b, q, r, k, e
+
+
+@functools.lru_cache(maxsize=16)
+def _windup_schedule(vehicle: Vehicle, lim: tuple, tau_s: float) -> np.ndarray:
+    # K_aw at the scheduling speeds: a pure function of frozen inputs
+    out = []
+    for v in SCHEDULE_V_X:
+        a, b, q, r, _, _ = _windup_model(vehicle, v, np.zeros(4), dict(lim), tau_s)
+        out.append(np.asarray(ct.lqr(a, b, q, r)[0], dtype=float)[0])
+    return np.array(out)
+
+
+def _anti_windup_stages(vehicle: Vehicle, v: np.ndarray, gain, lim: dict, tau_s: float,
+                        T_d: float):
+    """:func:`anti_windup` at every stage of a speed profile (``v`` [m/s], gains (n_f, 4))."""
+    pts = np.array(SCHEDULE_V_X)
+    k_pts = _windup_schedule(vehicle, tuple(sorted(lim.items())), tau_s)
+    vc = np.clip(v, pts[0], pts[-1])
+    k_aw = np.stack([np.interp(vc, pts, col) for col in k_pts.T], axis=-1)
+    # the path-error model's A(v_x) at every stage (path_error_model's, vectorised)
+    a2, b2 = _matrices(vehicle, v)
+    a = np.zeros((v.size, 4, 4))
+    a[:, 0, 1] = a[:, 2, 3] = 1.0
+    a[:, 1, 1], a[:, 1, 2], a[:, 1, 3] = a2[:, 0, 0], -a2[:, 0, 0] * v, a2[:, 0, 1] + v
+    a[:, 3, 1], a[:, 3, 2], a[:, 3, 3] = a2[:, 1, 0], -a2[:, 1, 0] * v, a2[:, 1, 1]
+    b = np.array([0.0, b2[0, 0], 0.0, b2[0, 1]])  # B does not depend on the speed
+    k = np.asarray(gain, dtype=float)[:, :4]
+    e = b.copy()
+    if tau_s > 0:
+        a = np.concatenate([np.concatenate([a, np.broadcast_to(b[:, None], (v.size, 4, 1))],
+                                           axis=2),
+                            np.broadcast_to(np.append(np.zeros(4), -1.0 / tau_s),
+                                            (v.size, 1, 5))], axis=1)
+        b = np.append(np.zeros(4), 1.0 / tau_s)
+        k, e = np.pad(k, ((0, 0), (0, 1))), np.eye(1, 5, 4)[0]
     if T_d > 0:
-        return a, e, k_aw - k, k_aw, b[:, 0].copy()
-    return a - np.outer(b[:, 0], k_aw), e, k_aw - k, k_aw
+        return a, e, k_aw - k, k_aw, b
+    return a - b[None, :, None] * k_aw[:, None, :], e, k_aw - k, k_aw
 
 
 @dataclasses.dataclass(frozen=True)

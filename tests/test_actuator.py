@@ -600,3 +600,31 @@ def test_the_anti_windup_states_against_solve_ivp():
     assert errors[0] < 5e-4 and errors[1] < 2e-6 and errors[0] > 30 * errors[1]
     assert np.max(np.abs(runs[1].delta - ref[5])) < 2e-7
     assert np.max(np.abs(runs[1].delta_cmd - cmd)) < 2e-7
+
+
+def test_the_anti_windup_along_a_speed_profile(monkeypatch):
+    """The anti-windup scheduled on the speed (K_aw at SCHEDULE_V_X, linear between; A(v_x) at
+    every stage), as the LQR's gains are: along a profile the limited LQR wound up to 738 deg
+    and left the road (17.2 m on the lane change, 14 -> 18 m/s, 5 deg/s); now 1.99 m with its
+    command at 6 deg, against the open loop's 4.80 m. On a constant profile at a scheduling
+    speed it is the constant-speed run (3e-12 m)."""
+    from lazyveh_ctrl import speed_profile
+
+    act = Actuator(delta_max=math.radians(30.0), delta_rate_max=math.radians(5.0))
+    kw = {"law": "inverse", "actuator": act, "check": False}
+    half = HALF_LANE_CHANGE
+    const = follow_road(CAR, half, 16.0, feedback="lqr", **kw)
+    flat = follow_road(CAR, half, speed_profile.table([0.0, half.length], [16.0, 16.0]),
+                       feedback="lqr", **kw)
+    assert const.time_at_delta_rate_max > 0.5
+    for name in ("X", "Y"):
+        assert abs(flat.response.outputs[name][-1] - const.response.outputs[name][-1]) < 1e-9
+    lane = roads.Road.from_preset("lane-change")
+    ramp = speed_profile.table([0.0, lane.length], [14.0, 18.0])
+    held = follow_road(CAR, lane, ramp, feedback="lqr", **kw)
+    open_loop = follow_road(CAR, lane, ramp, **kw)
+    assert held.max_cross_track_error <= open_loop.max_cross_track_error  # 1.99 <= 4.80 m
+    assert not held.left_road() and held.max_delta_cmd <= math.radians(30.0)
+    monkeypatch.setattr(steering, "WINDUP_STEER_BOUND", 1.0)  # x_w drops out of the law
+    wound = follow_road(CAR, lane, ramp, feedback="lqr", **kw)
+    assert wound.left_road() and wound.max_delta_cmd > math.radians(300.0)

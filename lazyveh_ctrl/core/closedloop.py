@@ -589,8 +589,10 @@ class ActuatorStages:
             # gains per stage along a speed profile: probed at most 50 of them
             for kj in np.atleast_2d(k)[::max(1, np.atleast_2d(k).shape[0] // 50)]:
                 rate = max(rate, float(np.max(np.abs(np.linalg.eigvals(a - np.outer(b, kj))))))
-        if self.windup is not None:
-            rate = max(rate, float(np.max(np.abs(np.linalg.eigvals(self.windup[0])))))
+        if self.windup is not None:  # (a stack of them along a speed profile)
+            aw = self.windup[0]
+            aw = aw[::max(1, aw.shape[0] // 50)] if aw.ndim == 3 else aw
+            rate = max(rate, float(np.max(np.abs(np.linalg.eigvals(aw)))))
         return rate
 
 
@@ -622,7 +624,9 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
         default the first command, held.
     windup : tuple of array_like, optional
         ``(A_w, B_w, K_w[, K_aw])``, shapes (n, n), (n,), (n,), (n,), n = 4
-        (5 with a lag): the model-recovery anti-windup of the limits
+        (5 with a lag; along a speed profile ``A_w``, ``K_w`` and ``K_aw`` at
+        every stage, (n_f, n, n) and (n_f, n)): the model-recovery anti-windup
+        of the limits
         (Zaccarian and Teel), for an actuator without delay. Its states
         :math:`x_w` (:data:`ERROR_STATES`' units, then the lag's) follow
         :math:`\dot x_w = A_w x_w + B_w q`, driven by what the limits took
@@ -729,6 +733,9 @@ def actuator_stages(timepts, substeps: int, *, T_d: float = 0.0, tau_s: float = 
             raise ManeuverError("the anti-windup compensator with a delay needs B_d, the input "
                                 "of its copy of the plant")
         windup = tuple(None if q is None else np.asarray(q, dtype=float) for q in windup)
+        if windup[0].ndim == 3 and windup[0].shape[0] != tf.size:
+            raise ManeuverError(f"the anti-windup's matrices per stage must be {tf.size}, got "
+                                f"{windup[0].shape[0]}")
     if integral is not None:
         k_i = np.asarray(integral[0], dtype=float)
         k_i = np.full(tf.size, float(k_i)) if k_i.ndim == 0 else k_i
@@ -1243,6 +1250,8 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
             m_rows -= len(wind[1])
             wa, wb, wk = (q.tolist() for q in wind[:3])
             w_row, n_w = 7 + lag + m_rows, len(wb)
+            # along a speed profile A_w, K_w and K_aw at every stage (the schedule's)
+            w_staged = wind[0].ndim == 3
             # with the controller's model of the actuator: K_aw, kept out of the model's input
             waw = wind[3].tolist() if len(wind) > 3 and act.model is not None else None
             # with a delay: the compensator's own command -K_aw x_w reaches its copy of the
@@ -1265,8 +1274,9 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
             d = d - z[i_row] * kis[j]
         if wind is not None:
             xw = z[w_row:w_row + n_w]
+            wkj = wk[j] if w_staged else wk
             for i in range(n_w):
-                d = d - xw[i] * wk[i]
+                d = d - xw[i] * wkj[i]
         if act.model is not None:
             xm = z[7 + lag:]
             mkj = mk if mks is None else mks[j]
@@ -1276,8 +1286,9 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
             if wind is not None and waw is not None:
                 # the controller's own output (its model runs as in the loop the limits would
                 # not have touched), without the compensator's -K_aw x_w
+                wawj = waw[j] if w_staged else waw
                 for i in range(n_w):
-                    fb = fb + xw[i] * waw[i]
+                    fb = fb + xw[i] * wawj[i]
             for i in range(m_rows):
                 acc = fb * mb[i]
                 for q in range(m_rows):
@@ -1327,18 +1338,20 @@ def _rk4(setup: ClosedLoopSetup, params: np.ndarray, rows, on_sample, plant_rhs=
             wheel = u
         if wind is not None:
             if wdel:
-                v1 = xw[0] * -wkaw[0]
+                wkawj = wkaw[j] if w_staged else wkaw
+                v1 = xw[0] * -wkawj[0]
                 for i in range(1, n_w):
-                    v1 = v1 - xw[i] * wkaw[i]
+                    v1 = v1 - xw[i] * wkawj[i]
                 if slot == 0:
                     hist_w[(j // 2) % size] = v1
                 u_w = hist_w[r_i0[j] % size] * r_w0[j] + hist_w[r_i1[j] % size] * r_w1[j]
             # x_w' = A_w x_w + B_w (what the limits took) [+ B_d (-K_aw x_w)(t - T_d)]: 0 to
             # the bit off the limits
+            waj = wa[j] if w_staged else wa
             for i in range(n_w):
                 acc = short * wb[i]
                 for q in range(n_w):
-                    acc = acc + xw[q] * wa[i][q]
+                    acc = acc + xw[q] * waj[i][q]
                 if wdel:
                     acc = acc + u_w * wbd[i]
                 out[w_row + i] = acc

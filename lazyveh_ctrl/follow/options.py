@@ -85,8 +85,8 @@ class FollowOptions:
         plants and, with ``compensate``, known to the laws; None: each car's
         own (``plant.actuator`` simulated, ``vehicle.actuator`` known). It
         runs on the fast engine (at a constant speed the delay exact on the
-        grid; along a speed profile the laws that know it scheduled on the
-        speed, the LQR's anti-windup at a constant speed only), or
+        grid; along a speed profile the laws that know it and the LQR's
+        anti-windup scheduled on the speed), or
         closed loop on ``engine='control'`` with ``compensate=False``
         (:func:`lazyveh_ctrl.actuator.actuator_system` in
         :func:`lazyveh_ctrl.steering.closed_loop_system`, the delay as a Pade

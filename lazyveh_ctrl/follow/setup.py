@@ -553,14 +553,20 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
             delta_of_s = (s_knots, np.concatenate([d_knots[:1], d_knots, d_knots[-1:]]))
         # the actuator needs no speed: the same stages on this grid (whose step need not
         # divide the delay: the delayed command's kinks may fall inside a step); the LQR's
-        # model of it and its integral action with their gains at every stage (the
-        # anti-windup runs at a constant speed)
+        # model of it, its integral action and its anti-windup with their gains at every
+        # stage
         integral = None if design is None or not design.integral else (full[:, -1], eref[0])
+        windup = None
+        if gains is not None and not act.linear and (
+                model is None or known == act.without_limits()):
+            # the anti-windup scheduled on the speed, as the LQR's gains
+            windup = steering.anti_windup(vehicle, v_f, gains, bryson=design.bryson,
+                                          tau_s=act.tau_s, T_d=act.T_d)
         stages = None if act.ideal and model is None and integral is None else \
             closedloop.actuator_stages(
                 t, substeps, T_d=act.T_d, tau_s=act.tau_s, delta_max=act.delta_max,
                 delta_rate_max=act.delta_rate_max, model=model, delta_ff=ff.delta,
-                before=ff.command_before, integral=integral)
+                before=ff.command_before, windup=windup, integral=integral)
         kernel = closedloop.closed_loop_setup(
             road.pieces, v_f, t, ff.delta, gains, eref, delta_of_s=delta_of_s,
             substeps=substeps, arc_length=s_f, actuator=stages)
