@@ -870,8 +870,8 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
                     dt: float = 0.005, engine: str | None = None) -> ProvingGroundResult:
     r"""FMVSS 126: slowly increasing steer, then the sine with dwell and its three criteria.
 
-    49 CFR 571.126, with the clause of GB/T 30677-2014 [2]_ that says the same
-    in brackets (the CFR's text itself could not be read here [1]_):
+    49 CFR 571.126, with the clause of GB/T 30677-2014 that says the same in
+    brackets (the CFR's text itself could not be read here; Notes, Sources):
 
     * S7.6 [7.6.1], slowly increasing steer: at 80 km/h the hand wheel turns
       at 13.5 deg/s until about 0.5 g (here: to 270 deg, or sooner once the
@@ -969,28 +969,24 @@ def sine_with_dwell(vehicle: Vehicle, v_x: float = ISO7401_SPEED, *,
     :math:`\delta - \dot\delta\,\tau_{a_y}` (eq. 1.47), so A exceeds the
     steady steer by about :math:`\dot\delta\,\tau_{a_y}`: 10 % for the chapter
     car at 13.5 deg/s and a ratio of 16. A car whose slowest mode has not
-    decayed (:data:`_QUASI_STEADY_DECAYS` decay times) before the ramp reaches
+    decayed (by three decay times) before the ramp reaches
     0.1 g is not quasi-steady at all: the oversteer demo near its critical
     speed gets an A three times its steady steer, and with it amplitudes that
     move it past 1.83 m; from the steady A (``a_from='steady'``) it fails
     S5.2.3. A regulation that scales its test by a measured A lets a lazy
     car scale its own test up.
 
-    References
-    ----------
-    .. [1] 49 CFR 571.126, FMVSS No. 126, Electronic stability control
-       systems for light vehicles: S5.2, S7.6, S7.7, S7.11. The stored
-       copies searched here (ecfr.io, law.cornell.edu, the GPO's 2007
-       edition) give only their beginning. Every value above is as
-       GB/T 30677-2014 states it and as two public notes quoting the eCFR
-       give it; the clause numbers S5.2.1-S5.2.3 and S7.11.8 are theirs, the
-       other S7.6, S7.7 and S7.11 numbers are ours, from GB/T 30677's order
-       (its 7.10.9 is S7.11.8).
-    .. [2] GB/T 30677-2014, Performance requirements and testing methods for
-       electronic stability control system (ESC) for light vehicles (ACEA
-       translation, April 2015), modified from UN GTR No. 8 (which carries
-       FMVSS 126's test): 5.1.1-5.1.6, 7.6, 7.7, 7.10. It states A at
-       3.0 m/s^2 where FMVSS 126 says 0.3 g.
+    Sources. 49 CFR 571.126, FMVSS No. 126, Electronic stability control
+    systems for light vehicles (S5.2, S7.6, S7.7, S7.11): the stored copies
+    searched here (ecfr.io, law.cornell.edu, the GPO's 2007 edition) give only
+    their beginning. Every value above is as GB/T 30677-2014, Performance
+    requirements and testing methods for electronic stability control system
+    (ESC) for light vehicles (ACEA translation, April 2015; 5.1.1-5.1.6, 7.6,
+    7.7, 7.10), states it, and as two public notes quoting the eCFR give it.
+    GB/T 30677 is modified from UN GTR No. 8, which carries FMVSS 126's test,
+    and states A at 3.0 m/s^2 where FMVSS 126 says 0.3 g. The clause numbers
+    S5.2.1-S5.2.3 and S7.11.8 are the notes'; the other S7.6, S7.7 and S7.11
+    numbers are ours, from GB/T 30677's order (its 7.10.9 is S7.11.8).
     """
     test, standard = "fmvss126", "FMVSS 126, 49 CFR 571.126 S5.2, S7.6, S7.7, S7.11"
     v = float(check_speed(v_x, "v_x", single=True))
