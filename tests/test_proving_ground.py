@@ -328,9 +328,9 @@ def test_sine_with_dwell_of_the_linear_car_against_dop853():
     lateral_velocity = np.interp(fine, grid, ref[0] + ISO7401_SPEED * ref[4])
     shift = simpson(lateral_velocity - lateral_velocity[0], x=fine)
     assert res["lateral_displacement"] == pytest.approx(shift, abs=1e-6)
-    # the offset from the straight path differs at third order in psi (here 2 cm)
+    # the offset from the straight path differs at third order in psi (here 3.1 cm)
     offset = np.interp(fine[-1], grid, ref[3]) - np.interp(bos, grid, ref[3])
-    assert 1e-3 < shift - offset < 0.05
+    assert 0.02 < shift - offset < 0.05
     assert {v.clause: v.limit for v in res.verdicts} == {
         "S5.2.1": CFR_LIMITS["yaw_ratio_1s"], "S5.2.2": CFR_LIMITS["yaw_ratio_1_75s"],
         "S5.2.3": CFR_LIMITS["lateral_displacement"]}
