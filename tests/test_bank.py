@@ -375,7 +375,9 @@ def test_what_does_not_take_road_roll_refuses_a_banked_road(options, match):
         v = SpeedProfile([0.0, road.length], [20.0, 20.0])
     if kw.get("plant") == "fiala":
         kw["plant"] = dataclasses.replace(CAR, tire=Tire("fiala", mu=0.9))
-    with pytest.raises(OptionError, match=match + r".*road roll is taken by"):
+    # every refusal names what takes the road roll, but the MPC's own (mpc.follow_mpc)
+    takes = "" if kw.get("feedback") == "mpc" else r".*road roll is taken by"
+    with pytest.raises(OptionError, match=match + takes):
         follow_road(CAR, road, v, law=kw.pop("law", "static"), **kw)
 
 

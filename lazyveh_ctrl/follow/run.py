@@ -271,8 +271,5 @@ def follow_road(vehicle: Vehicle, road, v_x, *, plant: Vehicle | Sequence[Vehicl
     if opts.feedback == "mpc":  # its own discrete-time loop (the kernel hosts no optimiser)
         from ..mpc import follow_mpc
 
-        if getattr(road, "banked", False):  # its plant is the flat road's
-            road.check_flat("follow_road(feedback='mpc')",
-                            takes="the feedbacks None and 'lqr' (the kernel, engine 'control')")
         return follow_mpc(vehicle, road, v_x, opts, plant)
     return run_follow(prepare_follow(vehicle, road, v_x, opts, plant), plant)
