@@ -147,7 +147,11 @@ class MPCOptions:
     max_iter : int
         OSQP's iteration limit per step, >= 1.
     polish : bool
-        OSQP's solution polishing.
+        OSQP's solution polishing: an extra KKT solve each step, about half of
+        a step's time at N = 50 (road 2, 22 m/s: median 1.1 -> 0.5 ms), for
+        moves that differ by 1e-7 rad/s; off by default (the loop clips the
+        rate to its hard bound exactly, and :meth:`MPCController.complete`
+        finishes what OSQP leaves unconverged).
     disturbance_time : float or None
         Time constant [s] of the offset-free estimate of the model's error
         (:class:`MPCController`'s ``d``: the one-step prediction error of the
@@ -179,7 +183,7 @@ class MPCOptions:
     slack_weight: float = 1e4
     eps: float = 1e-5
     max_iter: int = 1000
-    polish: bool = True
+    polish: bool = False
     disturbance_time: float | None = DISTURBANCE_TIME
 
     def __post_init__(self):
@@ -619,20 +623,29 @@ class MPCController:
         return mat
 
     def _bounds(self, x0, cmd_ref, rate_ref, a_y_ref, d=None):
-        """l, u for the deviation state ``x0``, the references at steps 0..N, disturbance ``d``."""
+        """l, u for the deviation state ``x0``, the references at steps 0..N, disturbance ``d``.
+
+        The two arrays are the controller's own, rewritten in place each step where
+        they change (the equalities, the command, rate and a_y rows).
+        """
         n, nx = self.n, self.nx
+        nd = (n + 1) * nx
         dmax, rmax, amax = self.bounds
-        lane = self.options.lane_half_width
-        eq = np.zeros((n + 1) * nx)
-        eq[:nx] = -x0
-        if d is not None:
-            eq[nx:] = np.tile(-(self.b_d @ d), n)
-        inf = np.full(n, np.inf)
-        zero = np.zeros(n)
-        lo = np.concatenate([eq, -dmax - cmd_ref[1:], -rmax - rate_ref[:n], -inf,
-                             np.full(n, -lane), zero, -inf, -amax - a_y_ref[1:], zero])
-        hi = np.concatenate([eq, dmax - cmd_ref[1:], rmax - rate_ref[:n], np.full(n, lane),
-                             inf, inf, amax - a_y_ref[1:], inf, inf])
+        if getattr(self, "_lu", None) is None:
+            lane = self.options.lane_half_width
+            inf, zero = np.full(n, np.inf), np.zeros(n)
+            self._lu = (np.concatenate([np.zeros(nd + 2 * n), -inf, np.full(n, -lane), zero,
+                                        -inf, zero, zero]),
+                        np.concatenate([np.zeros(nd + 2 * n), np.full(n, lane), inf, inf,
+                                        zero, inf, inf]))
+        lo, hi = self._lu
+        lo[:nx] = hi[:nx] = -np.asarray(x0, dtype=float)
+        lo[nx:nd] = hi[nx:nd] = 0.0 if d is None else np.tile(-(self.b_d @ d), n)
+        cmd, rate, a_y = cmd_ref[1:], rate_ref[:n], a_y_ref[1:]
+        lo[nd:nd + n], hi[nd:nd + n] = -dmax - cmd, dmax - cmd
+        lo[nd + n:nd + 2 * n], hi[nd + n:nd + 2 * n] = -rmax - rate, rmax - rate
+        hi[nd + 5 * n:nd + 6 * n] = amax - a_y
+        lo[nd + 6 * n:nd + 7 * n] = -amax - a_y
         return lo, hi
 
     def step(self, x0, cmd_ref, rate_ref, a_y_ref, d=None):
@@ -696,6 +709,18 @@ class MPCController:
             elapsed, cpu, int(res.info.iter), status, float(z[self.i_sl:self.i_sl + n].max()),
             float(z[self.i_sa:].max()), completed)
 
+    def clip_rate(self, rate: float, cmd: float) -> float:
+        """A command rate [rad/s] within the hard bounds exactly (OSQP holds them to eps).
+
+        The rate bound, and the angle bound at the step's end for the command
+        ``cmd`` [rad] now; where they conflict (the command already beyond its
+        bound) ``rate`` as it is.
+        """
+        dmax, rmax, _ = self.bounds
+        dt = self.options.dt
+        lo, hi = max(-rmax, (-dmax - cmd) / dt), min(rmax, (dmax - cmd) / dt)
+        return min(max(rate, lo), hi) if lo <= hi else rate
+
     def iosystem(self, *, name: str = "mpc"):
         r"""The MPC as a discrete-time python-control system, to ``ct.interconnect``.
 
@@ -705,7 +730,8 @@ class MPCController:
         command's rate (the model's input), and the states ``w[0]..w[N-1]``
         are the last plan's moves; ``dt`` is the MPC's step. The references
         are zero (a regulator in deviation coordinates), so the hard bounds
-        are on the deviations. Each step is one warm-started OSQP solve of
+        are on the deviations, and the move is clipped to them exactly
+        (:meth:`clip_rate`). Each step is one warm-started OSQP solve of
         :meth:`step` (the output and the update of a step share it).
 
         Returns
@@ -741,8 +767,10 @@ class MPCController:
                 last.clear()
                 last["t"] = float(t)
             if key not in last:
-                w0, _ = self.step(np.asarray(u, dtype=float), zeros, zeros, zeros)
-                last[key] = (w0, self.plan[self.i_w:self.i_w + n].copy())
+                x = np.asarray(u, dtype=float)
+                w0, _ = self.step(x, zeros, zeros, zeros)
+                last[key] = (self.clip_rate(w0, float(self.model.cmd_row @ x)),
+                             self.plan[self.i_w:self.i_w + n].copy())
             return last[key]
 
         def update(t, x, u, params):
@@ -851,19 +879,18 @@ class MPCController:
         out = np.empty_like(y)
         nd = (n + 1) * nx
         out[:nd - nx], out[nd - nx:nd] = y[nx:nd], y[nd - nx:nd]
-        for i0 in range(nd, y.size, n):
-            out[i0:i0 + n - 1], out[i0 + n - 1] = y[i0 + 1:i0 + n], y[i0 + n - 1]
+        rows, shifted = y[nd:].reshape(-1, n), out[nd:].reshape(-1, n)
+        shifted[:, :-1], shifted[:, -1] = rows[:, 1:], rows[:, -1]
         return out
 
     def _shifted(self, z):
         """The plan one step on: every block shifted, the last stage extrapolated."""
-        n, nx = self.n, self.nx
+        nx, iw = self.nx, self.i_w
         out = np.empty_like(z)
-        xs = z[:self.i_w].reshape(n + 1, nx)
-        out[:self.i_w] = np.vstack([xs[1:], self.model.A @ xs[-1]]).ravel()
-        for i0 in (self.i_w, self.i_sl, self.i_sa):
-            blk = z[i0:i0 + n]
-            out[i0:i0 + n] = np.append(blk[1:], 0.0)
+        out[:iw - nx] = z[nx:iw]
+        out[iw - nx:iw] = self.model.A @ z[iw - nx:iw]
+        rows, shifted = z[iw:].reshape(3, self.n), out[iw:].reshape(3, self.n)
+        shifted[:, :-1], shifted[:, -1] = rows[:, 1:], 0.0
         return out
 
 
@@ -1035,10 +1062,7 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
                 slack.append((float(t[k]), kind, val))
         # the hard rate bound exactly (OSQP holds it to its tolerance, about eps),
         # and the angle bound on the next sample, so both hold at every instant
-        dmax_c, rmax_c = ctrl.bounds[0], ctrl.bounds[1]
-        lo = max(-rmax_c, (-dmax_c - cmd[k]) / dt)
-        hi = min(rmax_c, (dmax_c - cmd[k]) / dt)
-        rates[k] = min(max(rate_ref[k] + w_dev, lo), hi) if lo <= hi else rate_ref[k] + w_dev
+        rates[k] = ctrl.clip_rate(rate_ref[k] + w_dev, cmd[k])
         cmd[k + 1] = cmd[k] + dt * rates[k]
         x_prev, w_prev = x, rates[k] - rate_ref[k]
         w_del = rates[kd] if kd >= 0 else 0.0
