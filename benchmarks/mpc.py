@@ -8,18 +8,22 @@ Rows (each with its peer, inverse + LQR on the fast closed-loop kernel, in the s
    1.2 x + 1 mm where nothing binds), and the OSQP solve time per step (wall, update +
    warm start + solve: median, p99, max; goal median <= 1 ms, p99 <= 5 ms at N = 50),
    iterations, steps not converged;
-2. the ``lane-change`` road at 15 m/s with the steer rate limited to 5 deg/s (binding:
+2. road 2 along a speed ramp 18 -> 24 m/s (the LTV prediction), both plants, the same
+   goal;
+3. the ``lane-change`` road at 15 m/s with the steer rate limited to 5 deg/s (binding:
    inverse + LQR asks for about 12), ``check=False``: the max cross-track error of both
-   (goal: MPC at most half), the largest steer rate against the limit.
-
-    python benchmarks/mpc.py [--horizon 50] [--dt 0.05]
-3. the same QP two ways at N = 20 (chapter car, 20 m/s, dt 0.05 s, ideal actuator, from
+   (goal: MPC at most half), the largest steer rate against the limit;
+4. the same QP two ways at N = 20 (chapter car, 20 m/s, dt 0.05 s, ideal actuator, from
    e_y = 0.3 m, e_psi = -0.02 rad with the rate bound 0.05 rad/s binding): OSQP
    (:class:`lazyveh_ctrl.mpc.MPCController`, a fresh setup + solve, and a re-solve) against
    python-control's ``ct.create_mpc_iosystem`` (scipy SLSQP on the inputs) with the same
    cost, terminal cost and input bound: its output cold (from a zero plan) against a
    fresh OSQP setup + solve, and warm (from its own plan) against a warm step of a closed
    loop; CPU time; goal >= 100x faster, cost within 1 %.
+
+The speed goal's line pools the steps of rows 1 (median and p99, wall and CPU).
+
+    python benchmarks/mpc.py [--horizon 50] [--dt 0.05]
 """
 
 import os
@@ -35,7 +39,7 @@ import warnings  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from lazyveh_ctrl import Vehicle, follow_road, roads  # noqa: E402
+from lazyveh_ctrl import Vehicle, follow_road, roads, speed_profile  # noqa: E402
 from lazyveh_ctrl.mpc import MPCController, MPCOptions, prediction_model  # noqa: E402
 
 CAR = Vehicle.from_preset("chapter")
@@ -72,6 +76,7 @@ def main(argv=None):
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores, "
           f"OPENBLAS_NUM_THREADS {os.environ['OPENBLAS_NUM_THREADS']}; N = {opts.horizon}, "
           f"dt = {opts.dt:g} s")
+    pooled = []
     for road, v in ((roads.chapter_road_1(), 18.0), (roads.chapter_road_2(), 22.0)):
         for plant, tag in ((CAR, "model"), (WORN, "worn")):
             t0 = time.process_time()
@@ -81,6 +86,26 @@ def main(argv=None):
             lqr = follow_road(CAR, road, v, law="inverse", feedback="lqr", plant=plant)
             _row(f"{road.name} {v:g} m/s {tag}", mpc, lqr, cpu,
                  goal=lambda e: 1.2 * e + 1e-3)
+            pooled.append(mpc.mpc)
+    wall = np.concatenate([r.solve_times for r in pooled])
+    cpu_steps = np.concatenate([r.cpu_times for r in pooled])
+    verdict = []
+    for what, x in (("wall", wall), ("CPU", cpu_steps)):
+        med, p99 = np.median(x), np.percentile(x, 99)
+        ok = med <= 1e-3 and p99 <= 5e-3
+        verdict.append(f"{what} median {med * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms: "
+                       f"{'met' if ok else 'NOT met'}")
+    print(f"speed goal at N = {opts.horizon} (median <= 1 ms, p99 <= 5 ms; {wall.size} "
+          f"steps of rows 1): " + "; ".join(verdict))
+    road = roads.chapter_road_2()
+    ramp = speed_profile.table([0.0, road.length], [18.0, 24.0], name="18 -> 24 m/s")
+    for plant, tag in ((CAR, "model"), (WORN, "worn")):
+        t0 = time.process_time()
+        mpc = follow_road(CAR, road, ramp, law="inverse", feedback="mpc", mpc=opts,
+                          plant=plant)
+        cpu = time.process_time() - t0
+        lqr = follow_road(CAR, road, ramp, law="inverse", feedback="lqr", plant=plant)
+        _row(f"{road.name} 18 -> 24 m/s {tag}", mpc, lqr, cpu, goal=lambda e: 1.2 * e + 1e-3)
     rate = np.deg2rad(5.0)
     road = roads.Road.from_preset("lane-change")
     t0 = time.process_time()
