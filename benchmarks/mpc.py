@@ -17,9 +17,10 @@ Rows (each with its peer, inverse + LQR on the fast closed-loop kernel, in the s
    e_y = 0.3 m, e_psi = -0.02 rad with the rate bound 0.05 rad/s binding): OSQP
    (:class:`lazyveh_ctrl.mpc.MPCController`, a fresh setup + solve, and a re-solve) against
    python-control's ``ct.create_mpc_iosystem`` (scipy SLSQP on the inputs) with the same
-   cost, terminal cost and input bound: its output cold (from a zero plan) against a
-   fresh OSQP setup + solve, and warm (from its own plan) against a warm step of a closed
-   loop; CPU time; goal >= 100x faster, cost within 1 %.
+   cost, terminal cost and input bound, each problem built first: its output cold (from a
+   zero plan) against OSQP's cold solve (also with OSQP's setup added), and warm (from
+   its own plan) against a warm step of a closed loop; CPU time; goal >= 100x faster,
+   cost within 1 %.
 
 The speed goal's line pools the steps of rows 1 (median and p99, wall and CPU).
 
@@ -133,12 +134,14 @@ def peer(n=20, dt=0.05, rmax=0.05, reps=20):
     x0 = np.zeros(nx)
     x0[0], x0[2] = 0.3, -0.02
     z = np.zeros(n + 1)
-    cold = []
-    for _ in range(reps):  # a fresh setup (DARE, sparse QP, OSQP factorisation) + solve
+    setup, cold = [], []
+    for _ in range(reps):  # a fresh setup (DARE, sparse QP, OSQP factorisation), a cold solve
         t0 = time.process_time()
         ctrl = MPCController(m, o, np.inf, rmax, np.inf)
+        t1 = time.process_time()
         ctrl.step(x0, z, z, z)
-        cold.append(time.process_time() - t0)
+        setup.append(t1 - t0)
+        cold.append(time.process_time() - t1)
     w_osqp = ctrl.plan[ctrl.i_w:ctrl.i_w + n].copy()
     warm, x = [], x0.copy()  # the steps of a closed loop on the model, warm-started
     ctrl = MPCController(m, o, np.inf, rmax, np.inf)
@@ -167,11 +170,14 @@ def peer(n=20, dt=0.05, rmax=0.05, reps=20):
     pc.output(0.0, plan, x0)  # warm: from its own solution
     t_warm = time.process_time() - t0
     w_ct = np.asarray(plan)[:n]
-    c_cold, c_warm = float(np.median(cold)), float(np.median(warm))
-    print(f"same QP at N = {n} (CPU time): OSQP fresh setup + solve {c_cold * 1e3:.3f} ms, "
-          f"warm closed-loop step median {c_warm * 1e3:.3f} ms; ct.create_mpc_iosystem's "
-          f"output cold {t_cold * 1e3:.0f} ms, warm from its own plan {t_warm * 1e3:.0f} ms: "
-          f"{t_cold / c_cold:.0f}x cold, {t_warm / c_warm:.0f}x warm (goal >= 100x)")
+    c_setup, c_cold = float(np.median(setup)), float(np.median(cold))
+    c_warm = float(np.median(warm))
+    print(f"same QP at N = {n} (CPU time): OSQP setup {c_setup * 1e3:.3f} ms, then a cold "
+          f"solve {c_cold * 1e3:.3f} ms, a warm closed-loop step median {c_warm * 1e3:.3f} ms; "
+          f"ct.create_mpc_iosystem's output (its problem built) cold {t_cold * 1e3:.0f} ms, "
+          f"warm from its own plan {t_warm * 1e3:.0f} ms: {t_cold / c_cold:.0f}x cold, "
+          f"{t_warm / c_warm:.0f}x warm, {t_cold / (c_setup + c_cold):.0f}x cold with our "
+          "setup (goal >= 100x)")
     print(f"  cost OSQP {cost(w_osqp):.9g}, python-control {cost(w_ct):.9g} "
           f"({cost(w_ct) / cost(w_osqp) - 1:+.2e}, goal within 1 %); first move "
           f"{w_osqp[0]:+.6f} / {pc_w0:+.6f} rad/s; largest |rate| - bound: python-control "
