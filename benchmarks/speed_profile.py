@@ -114,12 +114,13 @@ def issue19_varying_batch(quick=False, kernel="numpy"):
                      time.process_time)[0]
     finally:
         integrate._lpv_table, integrate._positions_lpv6 = saved
-    stiff = {"ramp": integrate.MAX_STIFF_STEP_LPV, "constant": integrate.MAX_STIFF_STEP}
+    stiff = {"ramp": integrate._stiff_bounds(v[None]), "constant": integrate.MAX_STIFF_STEP}
     steps = integrate._substeps(params, t, v[None], None, stiff["ramp"])
     grid = {k: int(np.sum(integrate._substeps(params, t, s[None], None, stiff[k]))) + 1
             for k, s in (("ramp", v), ("constant", v_mean))}
-    sub = (f"{int(steps.max())} substeps below {float(np.max(v[:-1][steps > 1])):.1f} m/s, "
-           "the stiffness rule" if steps.max() > 1 else "the samples: no substeps")
+    sub = (f"{int(steps.max())} substeps on the ramps below "
+           f"{float(np.max(v[:-1][steps > 1])):.1f} m/s, the Magnus steps' stiffness rule; "
+           "none where the speed is held" if steps.max() > 1 else "the samples: no substeps")
     rest = total - sum(spent.values())
     made = ", ".join(f"{k} {s / total:.0%}" for k, s in spent.items())
     cpu, wall = time.process_time, time.perf_counter

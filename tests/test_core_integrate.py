@@ -80,8 +80,9 @@ def test_matches_dop853(params, maneuver, dt, dop853_reference):
     assert err[[2, 3]].max() <= 1e-7
     assert err[4] <= 1e-8
     if maneuver is speed_ramp:
-        # a varying speed: X, Y by the order-6 quadrature on the samples themselves (seen
-        # 4e-12 to 1.5e-11 m; the order-4 one with the stiffness substeps 2e-10 to 7e-9 m)
+        # a varying speed: X, Y by the order-6 quadrature, no substeps where the speed is
+        # held (seen 4e-12 to 1.5e-11 m; the order-4 one with the stiffness substeps 2e-10
+        # to 7e-9 m); v_y, r, psi as before (the Magnus steps where it changes keep theirs)
         assert err[[2, 3]].max() <= 5e-11
         assert err[[0, 1, 4]].max() <= 1e-11
 
@@ -470,7 +471,6 @@ def test_numba_kernel_agrees_with_numpy_and_gives_each_car_as_alone():
     odd steps with substeps; each car bit for bit in a part of the batch and alone; a car with
     a step too stiff for the Taylor series is the numpy kernel's car alone, bit for bit; a
     constant speed is the numpy kernel's run (one path); a bad kernel is refused."""
-    from lazyveh_ctrl.core import integrate
     from lazyveh_ctrl.errors import OptionError
 
     rng = np.random.default_rng(1904)
@@ -515,7 +515,6 @@ def test_numba_kernel_agrees_with_numpy_and_gives_each_car_as_alone():
                                   simulate_path(params, t, held, delta, x0))
     with pytest.raises(OptionError, match="^kernel must be one of 'numpy', 'numba'; got 'cuda'"):
         simulate_path(params, t, v_x, delta, x0, kernel="cuda")
-    assert integrate.MAX_STIFF_STEP_LPV == 2 * integrate.MAX_STIFF_STEP
 
 
 def test_simulate_takes_the_kernel_of_its_fast_engine_only():
@@ -541,3 +540,26 @@ def test_simulate_takes_the_kernel_of_its_fast_engine_only():
         simulate(car, ramp, engine="scipy", kernel="numba")
     with pytest.raises(OptionError, match="the vehicle's tire is fiala$"):
         simulate(car.replace(tire=Tire("fiala", mu=0.9)), ramp, kernel="numba")
+
+
+def test_varying_speed_keeps_the_magnus_steps_and_refines_only_where_the_speed_changes():
+    """3 -> 6 m/s, held, -> 4 m/s under a steer sine (h rho / v up to 0.8 at 0.01 s): against
+    DOP853, v_y, r and psi as accurate as with the constant-speed step rule everywhere
+    (seen 2.2e-12, 1.4e-14: the same steps where the speed changes); with the twice larger
+    bound of the held stretch everywhere they were 9.7e-12 and 2.0e-13, and X, Y with the
+    order-4 quadrature 1e-9 m (now 1.9e-12 m). The default grid is coarser than the
+    constant-speed rule's only on the held stretch."""
+    from lazyveh_ctrl.core import integrate
+
+    t = np.round(np.arange(0.0, 4.0001, 0.01), 10)
+    v_x = np.interp(t, [0.0, 1.5, 2.5, 4.0], [3.0, 6.0, 6.0, 4.0])
+    delta = 0.05 * np.sin(2 * np.pi * t / 1.5)
+    got = simulate_path(CHAPTER, t, v_x, delta, np.zeros(5))[0]
+    err = np.abs(got - piecewise_dop853(CHAPTER, t, v_x, delta, np.zeros(5))).max(axis=1)
+    assert err[[0, 1]].max() <= 4e-12 and err[4] <= 5e-14 and err[[2, 3]].max() <= 1e-11
+    fine = integrate._substeps(CHAPTER[None], t, v_x[None], None, integrate.MAX_STIFF_STEP)
+    steps = integrate._substeps(CHAPTER[None], t, v_x[None], None,
+                                integrate._stiff_bounds(v_x[None]))
+    held = np.diff(v_x) == 0.0
+    np.testing.assert_array_equal(steps[~held], fine[~held])
+    assert np.all(steps[held] < fine[held])

@@ -58,10 +58,12 @@ step its sums telescope to one cumulative sum of :math:`\dot X + i \dot Y`
 and an end-point term. Where the speed varies they take the two-point Hermite
 quadrature of order 6 (first and second derivatives from the ODE,
 :func:`_positions_lpv6`), whose smaller error lets the internal steps be the
-samples themselves up to a twice larger stiffness bound
-(:data:`MAX_STIFF_STEP_LPV`): on the chapter's speed ramp 1e-11 m from DOP853
-instead of 2e-10 to 7e-9 m, on 801 points instead of 1133. Batches run in
-vehicle-major chunks on all cores.
+samples themselves up to a twice larger stiffness bound on the intervals of
+constant speed (:data:`MAX_STIFF_STEP_LPV`; the Magnus steps where the speed
+changes keep theirs): on the chapter's speed ramp 1e-11 m from DOP853 instead
+of 2e-10 to 7e-9 m, and on 935 points instead of 1133 for a batch whose
+stiffest car needs substeps at 10 m/s. Batches run in vehicle-major chunks on
+all cores.
 """
 
 from __future__ import annotations
@@ -360,11 +362,12 @@ def rk4(rhs, x, steps, on_sample, *, stage, advance, substeps: int = 1):
 MAX_STEP = 0.01
 #: Largest ``h (|A_11| + |A_22|)`` used when ``substeps`` is None (stiffness bound).
 MAX_STIFF_STEP = 0.25
-#: The same bound where the speed varies: there ``X, Y`` take the order-6 quadrature
-#: (:func:`_positions_lpv6`), whose error bound for a mode of rate lambda,
-#: ``(h lambda)^6 / 100800``, is at 0.5 still 35x below the order-4 one at
-#: :data:`MAX_STIFF_STEP`, ``(h lambda)^4 / 720`` (the Magnus steps are exact at a
-#: constant speed and sixth order along a ramp).
+#: The same bound on the intervals of constant speed of a run whose speed varies: there
+#: ``X, Y`` take the order-6 quadrature (:func:`_positions_lpv6`), whose error bound for
+#: a mode of rate lambda, ``(h lambda)^6 / 100800``, is at 0.5 still 35x below the
+#: order-4 one at :data:`MAX_STIFF_STEP`, ``(h lambda)^4 / 720``, and the step maps are
+#: exact. Where the speed changes the sixth-order Magnus steps keep
+#: :data:`MAX_STIFF_STEP` (:func:`_stiff_bounds`).
 MAX_STIFF_STEP_LPV = 0.5
 #: Most internal steps of one trace: a stiffer car (or a finer grid) is refused.
 MAX_INTERNAL_STEPS = 10**7
@@ -524,6 +527,17 @@ def _substeps(p, t, vx, substeps, stiff_step=MAX_STIFF_STEP):
     check_internal_steps(float(np.sum(steps)), rho / float(np.min(v_low)),
                          float(np.min(h_max)), "the fast engine")
     return np.maximum(1, steps.astype(int))
+
+
+def _stiff_bounds(vx):
+    """The bound on ``h rho / v`` of each interval of a run whose speed varies, (n_t - 1,).
+
+    :data:`MAX_STIFF_STEP` where any car's speed changes on the interval (its Magnus
+    steps), :data:`MAX_STIFF_STEP_LPV` where every car's is constant (exact maps; the
+    order-6 quadrature of ``X, Y``).
+    """
+    changes = np.any(vx[:, 1:] != vx[:, :-1], axis=0)
+    return np.where(changes, MAX_STIFF_STEP, MAX_STIFF_STEP_LPV)
 
 
 def _refine(t, m, samples):
@@ -1682,7 +1696,8 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None,
         Internal steps per interval of ``timepts``. By default chosen per
         interval so that the internal step is at most :data:`MAX_STEP` s and at
         most ``MAX_STIFF_STEP / (|A_11| + |A_22|)`` for the stiffest vehicle of
-        the batch (:data:`MAX_STIFF_STEP_LPV` where the speed varies), so a
+        the batch (:data:`MAX_STIFF_STEP_LPV` on the intervals of constant
+        speed of a run whose speed varies), so a
         batch may take finer steps than each trace alone; the results then
         differ at the 1e-9 level, not more.
     kernel : {"numpy", "numba"}
@@ -1743,7 +1758,7 @@ def simulate_path(params, timepts, v_x, delta, x0, *, substeps=None,
         vx = vx[:1]  # one speed profile: share the step maps over the batch
     varying = not np.all(vx == vx[:, :1])
     positions = _positions_lpv6 if varying else None
-    stiff = MAX_STIFF_STEP_LPV if varying else MAX_STIFF_STEP
+    stiff = _stiff_bounds(vx) if varying else MAX_STIFF_STEP
     tf, (vx, de), keep = _refine(t, _substeps(p, t, vx, substeps, stiff), (vx, de))
     x0 = np.broadcast_to(x0, (nb, 5))
     out = np.empty((nb, 5, t.size))
