@@ -61,7 +61,7 @@ quadrature of order 6 (first and second derivatives from the ODE,
 samples themselves up to a twice larger stiffness bound on the intervals of
 constant speed (:data:`MAX_STIFF_STEP_LPV`; the Magnus steps where the speed
 changes keep theirs): on the chapter's speed ramp 1e-11 m from DOP853 instead
-of 2e-10 to 7e-9 m, and on 935 points instead of 1133 for a batch whose
+of 2e-10 to 7e-9 m, and on 933 points instead of 1133 for a batch whose
 stiffest car needs substeps at 10 m/s. Batches run in vehicle-major chunks on
 all cores.
 """
