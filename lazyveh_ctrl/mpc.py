@@ -182,7 +182,7 @@ class MPCOptions:
     a_y_max: float | None = None
     slack_weight: float = 1e4
     eps: float = 1e-5
-    max_iter: int = 1000
+    max_iter: int = 300
     polish: bool = False
     disturbance_time: float | None = DISTURBANCE_TIME
 
@@ -676,12 +676,14 @@ class MPCController:
         self.l, self.u = self._bounds(np.asarray(x0, dtype=float), cmd_ref, rate_ref, a_y_ref,
                                       d)
         if d is None:
+            self.q_now = self.q
             self.solver.update(l=self.l, u=self.u)
         else:
             x_s = self.target @ d
             q = self.q.copy()
             q[:self.i_w - self.nx] = np.tile(-(self.model.Q @ x_s), self.n)
             q[self.i_w - self.nx:self.i_w] = -(self.p_terminal @ x_s)
+            self.q_now = q  # the step's QP, which complete() finishes
             self.solver.update(q=q, l=self.l, u=self.u)
         if self.plan is not None:
             self.solver.warm_start(x=self._shifted(self.plan), y=self._shifted_duals(self.duals))
@@ -812,6 +814,8 @@ class MPCController:
 
         lo, hi = self.l, self.u
         p, a = self._kkt_parts()
+        q = getattr(self, "q_now", self.q)
+        p_coo = p.tocoo()
         eq = lo == hi
         ax = a @ z
         up = ~eq & ((y > 1e-9) | (ax >= hi - 1e-9))
@@ -821,26 +825,41 @@ class MPCController:
             act = eq | up | down
             a_act = a[act]
             b = np.where(up, hi, lo)[act]
-            kkt = sp.bmat([[p, a_act.T], [a_act, None]], format="csc")
-            rhs = np.concatenate([-self.q, b])
+            a_coo = a_act.tocoo()
+            m_act = b.size
+            # the KKT matrix [[P, A^T], [A, 0]] as triplets
+            rows = np.concatenate([p_coo.row, a_coo.col, nz + a_coo.row])
+            cols = np.concatenate([p_coo.col, nz + a_coo.row, a_coo.col])
+            vals = np.concatenate([p_coo.data, a_coo.data, a_coo.data])
+            rhs = np.concatenate([-q, b])
+
+            def kkt_times(x, a_act=a_act):
+                return np.concatenate([p @ x[:nz] + a_act.T @ x[nz:], a_act @ x[:nz]])
+
             # Ruiz-equilibrated (the weights span 1 to 1e5: unscaled, the regularisation
             # flips a multiplier's sign), regularised, refined to the unregularised system
-            scale = np.ones(kkt.shape[0])
-            eqd = kkt
+            size = nz + m_act
+            scale = np.ones(size)
+            scaled = np.abs(vals)
             for _ in range(5):
-                r = np.sqrt(abs(eqd).max(axis=1).toarray().ravel())
-                r[r == 0] = 1.0
-                eqd = (sp.diags(1.0 / r) @ eqd @ sp.diags(1.0 / r)).tocsc()
+                r = np.zeros(size)
+                np.maximum.at(r, rows, scaled)
+                r = np.sqrt(np.where(r > 0, r, 1.0))
                 scale /= r
-            shift = sp.diags(np.concatenate([np.full(nz, reg), np.full(b.size, -reg)]))
+                scaled = scaled / (r[rows] * r[cols])
+            diag = np.arange(size)
+            kkt = sp.csc_matrix((np.concatenate([vals * scale[rows] * scale[cols],
+                                                 np.where(diag < nz, reg, -reg)]),
+                                 (np.concatenate([rows, diag]), np.concatenate([cols, diag]))),
+                                shape=(size, size))
             try:
-                lu = spl.splu((eqd + shift).tocsc())
+                lu = spl.splu(kkt)
             except RuntimeError:  # singular even regularised
                 self.why = "singular KKT system"
                 return None
             sol = scale * lu.solve(scale * rhs)
             for _ in range(3):
-                sol = sol + scale * lu.solve(scale * (rhs - kkt @ sol))
+                sol = sol + scale * lu.solve(scale * (rhs - kkt_times(sol)))
             if not np.all(np.isfinite(sol)):
                 self.why = "KKT solve not finite"
                 return None
@@ -854,8 +873,8 @@ class MPCController:
             tol_dual = KKT_TOL * max(1.0, np.abs(lam).max())
             wrong_up, wrong_down = up & (lam < -tol_dual), down & (lam > tol_dual)
             if not (over.any() or under.any() or wrong_up.any() or wrong_down.any()):
-                stationary = p @ z_new + self.q + a.T @ lam
-                if np.abs(stationary).max() > KKT_TOL * max(1.0, np.abs(self.q).max(),
+                stationary = p @ z_new + q + a.T @ lam
+                if np.abs(stationary).max() > KKT_TOL * max(1.0, np.abs(q).max(),
                                                             np.abs(p @ z_new).max()):
                     self.why = (f"not stationary ({np.abs(stationary).max():.1e}: the active "
                                 "rows are dependent)")

@@ -85,6 +85,13 @@ def test_the_completion_of_an_unconverged_osqp_iterate_is_the_qps_solution():
     assert info.iterations == 25 and info.completed and info.status is None
     np.testing.assert_allclose(short.plan, exact.plan, rtol=0, atol=1e-8)
     np.testing.assert_allclose(short.duals, exact.duals, rtol=1e-6, atol=1e-6)
+    # the same with an offset-free disturbance estimate (its own linear cost and equalities)
+    d = np.array([1e-3, -2e-3, 5e-4, 1e-3])
+    _, info = exact.step(x0, refs, refs, refs, d)
+    assert info.status is None and not info.completed
+    _, info = short.step(x0, refs, refs, refs, d)
+    assert info.completed and info.status is None
+    np.testing.assert_allclose(short.plan, exact.plan, rtol=0, atol=1e-8)
     # an iterate that is far off: no certificate, so None (the caller falls back)
     assert short.complete(np.zeros_like(short.plan) + 1e3, np.zeros_like(short.duals),
                           max_changes=1) is None
