@@ -138,7 +138,8 @@ SCHEDULE_V_X = tuple(float(v) for v in np.arange(4.0, 42.0, 2.0))
 STEADY_STATE_LAWS = ("static", "preview")
 #: What of the laws takes a banked road (:meth:`lazyveh_ctrl.roads.Road.check_flat`): the
 #: steady state on the rolled road, :func:`lazyveh_ctrl.plant.steady_state_steer`.
-_BANKED_LAWS = "the static and preview laws at a constant speed"
+_BANKED_LAWS = ("the static, preview and inverse laws at a constant speed (the inverse "
+                "without an actuator it knows)")
 
 
 def check_law_speed(vehicle: Vehicle, v_x, law: str) -> None:
@@ -539,8 +540,10 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     it, :math:`\delta = l\kappa + K l (v_x^2\kappa + g\sin\phi)`
     (:func:`lazyveh_ctrl.plant.steady_state_steer`), and the nominal
     :math:`v_y, r` take gravity along the road plane under the reference
-    point (``roll``); the inverse law and every law along a speed profile
-    refuse a banked road. Along a speed profile:
+    point (``roll``); the inverse law makes the model's own path curvature
+    :math:`(\dot v_y + r v_x)/v_x^2` the road's, with the roll a known input;
+    the inverse that knows an actuator and every
+    law along a speed profile refuse a banked road. Along a speed profile:
     static :math:`\kappa(s(t))/S_\kappa(v_x(t))`; preview
     :math:`\kappa(s(t + \tau))/S_\kappa(v_x(t + \tau))` with :math:`\tau =
     \tau(v_x(t))`; inverse, the exact inverse of the LPV dynamics from
@@ -564,14 +567,14 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
         The static or preview law at or above an oversteer car's critical
         speed, where there is no steady state (:func:`check_law_speed`).
     OptionError
-        A banked road with the inverse law or along a speed profile
+        A banked road along a speed profile, or with the inverse law that knows an
+        actuator
         (:meth:`lazyveh_ctrl.roads.Road.check_flat`).
     """
     check_option("law", law, LAWS)
     check_option("lag", lag, LAGS)
-    if law == "inverse" or isinstance(v_x, SpeedProfile):
-        road.check_flat(f"the {law} law along a speed profile" if isinstance(v_x, SpeedProfile)
-                        else "the inverse law", takes=_BANKED_LAWS)
+    if isinstance(v_x, SpeedProfile):
+        road.check_flat(f"the {law} law along a speed profile", takes=_BANKED_LAWS)
     known = actuator if actuator is not None and (actuator.T_d > 0 or actuator.tau_s > 0) \
         else None
     known = None if known is None else known.without_limits()
@@ -713,12 +716,17 @@ def _feedforward_cached(vehicle: Vehicle, road: Road, v: float, t_bytes: bytes, 
     tau = preview_time(vehicle, v, lag) if law == "preview" else 0.0
     if law == "preview" and actuator is not None:
         tau += actuator.total_lag  # the loop's whole lag
-    if law == "inverse" and not below_critical(v, critical_speeds(vehicle.params)):
+    if law == "inverse" and road.banked:
+        if actuator is not None:
+            road.check_flat("the inverse law that knows an actuator", takes=_BANKED_LAWS)
+        delta, kappa = _banked_inverse(vehicle, road, v, t)
+        before = (np.array([-1e-9, 0.0]), np.array([delta[0], delta[0]]))
+    elif law == "inverse" and not below_critical(v, critical_speeds(vehicle.params)):
         # above the critical speed the inverse's own state from rest (the actuator's delay
         # and lag are not compensated there)
         kappa = np.asarray(road.curvature(np.clip(v * t, 0.0, road.length)), dtype=float)
         return _unstable_inverse(vehicle, v, t, kappa)
-    if law == "inverse":
+    elif law == "inverse":
         inv = inverse_system(vehicle, v)
         # the exact inverse from the steady state of the initial curvature, on the grid and
         # T_d later (the law that knows the delay steers T_d ahead: its steer at t reaches
@@ -781,6 +789,36 @@ def _feedforward_cached(vehicle: Vehicle, road: Road, v: float, t_bytes: bytes, 
                                  x0)
     return FeedForward(law, v, t, delta, kappa, states[0], states[1], tau, actuator=actuator,
                        wheel=wheel, before=before, roll=roll)
+
+
+def _banked_inverse(vehicle: Vehicle, road: Road, v: float, t: np.ndarray):
+    r"""The inverse law on a banked road: the steer whose path curvature is the road's.
+
+    In the plant's coordinates (as :func:`_unstable_inverse`), with the roll a
+    known input: the car's own path curvature is :math:`\kappa_p = (\dot v_y +
+    r v_x)/v_x^2 = C x + D\delta - (g/v_x^2)\sin\phi` (``C, D`` of the tires'
+    :math:`a_y/v_x^2`, eq. 1.69), so :math:`\delta = (\kappa - C x +
+    (g/v_x^2)\sin\phi)/D` and :math:`\dot x = (A - BC/D) x + (B/D)\kappa +
+    (B g/(v_x^2 D) + E)\sin\phi`, :math:`E = (-g, 0)`, both inputs linear
+    between the samples. It starts from the steady turn on the rolled road at
+    :math:`(\kappa(0), \phi(0))` (its own equilibrium), at rest at or above an
+    oversteer model's critical speed. Returns the steer [rad] and the curvature
+    [1/m] at ``t``.
+    """
+    a, b = _matrices(vehicle, v)
+    p = vehicle.params
+    c = np.array([lateral_acceleration(p, v, 1.0, 0.0, 0.0),
+                  lateral_acceleration(p, v, 0.0, 1.0, 0.0)]) / v**2
+    d = float(lateral_acceleration(p, v, 0.0, 0.0, 1.0)) / v**2
+    g = GRAVITY / v**2
+    kappa = np.asarray(road.curvature(np.clip(v * t, 0.0, road.length)), dtype=float)
+    phi = np.asarray(road.roll(v * t), dtype=float)
+    x0 = steady_state_of_curvature(vehicle, v, float(kappa[0]), float(phi[0]))
+    b_i = np.column_stack([b / d, b * (g / d) + np.array([-GRAVITY, 0.0])])
+    _, delta = foh_response(a - np.outer(b, c) / d, b_i, -c[None, :] / d,
+                            np.array([[1.0 / d, g / d]]), t, np.vstack([kappa, np.sin(phi)]),
+                            x0)
+    return delta[0], kappa
 
 
 def _unstable_inverse(vehicle: Vehicle, v: float, t: np.ndarray, kappa: np.ndarray

@@ -19,6 +19,7 @@ import pytest
 from reference import GRAVITY, piecewise_dop853
 
 from lazyveh_ctrl import Vehicle, follow_road, opendrive, plant, roads, steering
+from lazyveh_ctrl.core.model import lateral_acceleration
 from lazyveh_ctrl.errors import OptionError, RoadDefinitionError
 from lazyveh_ctrl.feasibility import check_feasibility
 from lazyveh_ctrl.roads import Arc, Bank, Clothoid, Line, Road
@@ -277,11 +278,19 @@ def test_static_law_compensates_the_bank_and_its_nominal_takes_it():
     assert flat.roll is None
     assert flat.delta[-1] == pytest.approx(K80 / float(plant.steady_state_gains(CAR, v, "kappa")),
                                            rel=1e-15)
-    with pytest.raises(OptionError, match=r"the inverse law does not take road roll: road "
-                                          r"'banked' is banked \(\|phi\| up to 0.5348.* rad at "
-                                          r"s = 60 m\); road roll is taken by the static and "
-                                          r"preview laws"):
-        steering.feedforward(CAR, road, v, t, "inverse")
+
+    # the inverse law: the model's own path curvature, (a_y - g sin(phi)) / v^2 with a_y the
+    # tires' force over m, is the road's (its nominal under the steer held linearly)
+    # (the hold's error falls as dt^2: 1.1e-7 1/m at dt = 0.01 s, 4.3e-9 at 0.002 s)
+    fine = np.linspace(0.0, road.length / v, 4001)
+    inv = steering.feedforward(CAR, road, v, fine, "inverse")
+    a_y = lateral_acceleration(CAR.params, v, inv.v_y, inv.r, inv.delta)
+    kappa_path = (a_y - GRAVITY * np.sin(inv.roll)) / v**2
+    np.testing.assert_allclose(kappa_path, road.curvature(v * fine), rtol=0, atol=1e-8)
+    assert inv.delta[-1] == pytest.approx(CAR.wheelbase * K80, rel=1e-6)  # kinematic again
+    # the flat road's inverse on this road would steer for a_y = v^2 kappa
+    flat_inv = steering.feedforward(CAR, dataclasses.replace(road, bank=None), v, t, "inverse")
+    assert flat_inv.delta[-1] > 1.4 * inv.delta[-1]
 
 
 def test_road_check_counts_a_y_relative_to_the_road_plane():
@@ -357,7 +366,8 @@ def test_python_control_closed_loop_takes_the_road_roll():
 
 
 @pytest.mark.parametrize("options, match", [
-    (dict(feedback="lqr", law="inverse"), r"the inverse law does not take road roll"),
+    (dict(feedback="lqr", law="inverse", actuator="lag"),
+     r"the inverse law that knows an actuator does not take road roll"),
     (dict(feedback=None, engine="scipy"), r"follow_road\(engine='scipy'\) in open loop does "
                                           r"not take road roll"),
     (dict(feedback="mpc"), r"follow_road\(feedback='mpc'\) does not take road roll"),
@@ -373,6 +383,10 @@ def test_what_does_not_take_road_roll_refuses_a_banked_road(options, match):
     v = kw.pop("v_x", 20.0)
     if v == "profile":
         v = SpeedProfile([0.0, road.length], [20.0, 20.0])
+    if kw.get("actuator") == "lag":
+        from lazyveh_ctrl.actuator import Actuator
+
+        kw["actuator"] = Actuator(tau_s=0.1)
     if kw.get("plant") == "fiala":
         kw["plant"] = dataclasses.replace(CAR, tire=Tire("fiala", mu=0.9))
     # every refusal names what takes the road roll, but the MPC's own (mpc.follow_mpc)
@@ -402,9 +416,12 @@ def test_cli_road_check_and_follow_on_a_banked_road(tmp_path, capsys):
     table = capsys.readouterr().out
     assert "max road roll |phi|" in table and "max a_y (road plane)" in table
     assert cli.main(["follow", "--road", str(path), "--vx", "20", "--law", "inverse",
-                     "--feedback", "lqr"]) == 2
+                     "--feedback", "lqr", "--format", "json"]) == 0
+    assert json.loads(capsys.readouterr().out)["max_cross_track_error"] < 1e-3
+    assert cli.main(["follow", "--road", str(path), "--speed-profile", "limit", "--ay-max", "4",
+                     "--ax-min", "-3", "--ax-max", "2", "--vmax", "25", "--law", "static"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "the inverse law does not take road roll" in err
+    assert err.count("\n") == 0 and "speed_profile.limit does not take road roll" in err
 
 
 def test_metrics_only_kernel_on_a_banked_road_is_follow_roads():

@@ -44,8 +44,8 @@ from ..vehicle import Vehicle
 from .options import FollowOptions
 
 #: What of follow_road takes a banked road (Road.check_flat's message).
-_BANKED_RUNS = ("follow_road at a constant speed with the static or preview law and a "
-                "linear-tire plant: in closed loop on engines 'fast' (the kernel) and "
+_BANKED_RUNS = ("follow_road at a constant speed with the static, preview or inverse law "
+                "and a linear-tire plant: in closed loop on engines 'fast' (the kernel) and "
                 "'control', in open loop on 'fast'")
 
 __all__ = ["KINK_ACCELERATION", "RUN_SAMPLE_BYTES", "RunSetup", "prepare_follow",
