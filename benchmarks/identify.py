@@ -9,7 +9,8 @@ engine, white noise of 0.1 deg/s on r and 0.05 m/s^2 on a_y:
 2. ``--n`` seeded 60 s logs (default 100) at 0.05 s: how often the 95 % intervals of C1
    and C2 cover the truth (goal 90-99 %: calibrated, not only narrow), without the
    quantisation (the noise the covariance models) and with it (an error in the input,
-   which the output-error covariance does not hold: the coverage drops);
+   seen through the car: autocorrelated residuals, for which the fit takes the
+   Newey-West covariance);
 3. the steering ratio against K: steering-wheel logs of steady turns at 3, 5 or 10 and
    30 m/s, the slow ones with the closed form's steer: the steady fit's correlation
    against ``identify.ratio_correlation_bound`` (goal below 0.5 with spread speeds);
@@ -63,7 +64,7 @@ def synthetic_log(seed, duration, dt, quantum=None):
 
 
 def coverage(n, quantum):
-    hits, errors, cpu = np.zeros(2), [], 0.0
+    hits, errors, cpu, hac = np.zeros(2), [], 0.0, 0
     for seed in range(n):
         log = synthetic_log(seed, 60.0, 0.05, quantum)
         t0 = time.process_time()
@@ -71,7 +72,8 @@ def coverage(n, quantum):
         cpu += time.process_time() - t0
         hits += (fit.low <= TRUTH) & (TRUTH <= fit.high)
         errors.append(fit.values / TRUTH - 1)
-    return hits / n, np.max(np.abs(errors), axis=0), cpu / n
+        hac += fit.notes["covariance"] != "white"
+    return hits / n, np.max(np.abs(errors), axis=0), cpu / n, hac
 
 
 def commonroad_row():
@@ -159,10 +161,11 @@ def main(argv=None):
           f"C1 {fit.values[0]:.6g} ({err[0]:+.3%}), C2 {fit.values[1]:.6g} ({err[1]:+.3%}) "
           f"[goal: within 2 %]; {fit.notes['nfev']} evaluations, {cpu:.2f} CPU-s")
     for label, q in (("white noise only", None), ("+ 0.1 deg quantisation", quantum)):
-        cover, worst, per = coverage(args.n, q)
+        cover, worst, per, hac = coverage(args.n, q)
         print(f"{args.n} seeded 60 s logs, {label}: 95 % intervals cover C1 in "
               f"{cover[0]:.0%}, C2 in {cover[1]:.0%} [goal 90-99 %]; worst error "
-              f"C1 {worst[0]:.2%}, C2 {worst[1]:.2%}; {per:.3f} CPU-s per fit")
+              f"C1 {worst[0]:.2%}, C2 {worst[1]:.2%}; {per:.3f} CPU-s per fit; Newey-West "
+              f"covariance in {hac} of them")
     ratio_rows()
     if not args.no_commonroad:
         commonroad_row()

@@ -45,6 +45,7 @@ from .errors import LazyVehError, check_option, plain, read_bytes
 from .vehicle import PARAMETER_RANGES, Vehicle
 
 __all__ = [
+    "AUTOCORRELATION_SIGMAS",
     "CORRELATION_LIMIT",
     "DriveLog",
     "DriveLogError",
@@ -629,12 +630,50 @@ class Identification:
         return f"<Identification {self.method}: {rows}>"
 
 
-def _uncertainty(jac: np.ndarray, resid: np.ndarray, level: float):
-    """Standard errors, correlation and the t factor from a (weighted) Jacobian.
+#: Lag-1 autocorrelation of a signal's residuals, in units of its white-noise spread
+#: 1/sqrt(N), above which :func:`fit_transient` takes the Newey-West covariance.
+AUTOCORRELATION_SIGMAS = 4.0
+
+
+def _autocorrelation(resid: np.ndarray, signals: int) -> np.ndarray:
+    """Lag-1 autocorrelation of each signal's residuals (``resid`` signal-major)."""
+    e = resid.reshape(signals, -1)
+    e = e - e.mean(axis=1, keepdims=True)
+    den = np.maximum(np.sum(e * e, axis=1), 1e-300)
+    return np.sum(e[:, 1:] * e[:, :-1], axis=1) / den
+
+
+def _newey_west(jac: np.ndarray, resid: np.ndarray, signals: int) -> np.ndarray:
+    r"""The score matrix :math:`\Omega` of autocorrelated residuals (Newey-West, Bartlett).
+
+    The scores of each sample, :math:`g_t = \sum_s J_{st} e_{st}` over the
+    signals (which share the input's errors), and :math:`\Omega = \sum_{|k|
+    \le L} (1 - |k| / (L + 1)) \sum_t g_t g_{t+k}^T` with the bandwidth
+    :math:`L = \lceil 4 (N / 100)^{2/9} \rceil` of Newey and West (1994).
+    """
+    p = jac.shape[1]
+    g = (jac * resid[:, None]).reshape(signals, -1, p).sum(axis=0)
+    n = g.shape[0]
+    lags = min(n - 1, math.ceil(4.0 * (n / 100.0) ** (2.0 / 9.0)))
+    omega = g.T @ g
+    for k in range(1, lags + 1):
+        cross = g[k:].T @ g[:-k]
+        omega += (1.0 - k / (lags + 1.0)) * (cross + cross.T)
+    return omega
+
+
+def _uncertainty(jac: np.ndarray, resid: np.ndarray, level: float, signals: int = 0):
+    r"""Standard errors, correlation and the t factor from a (weighted) Jacobian.
 
     ``cov = s^2 (J^T J)^-1`` with ``s^2 = |e|^2 / (N - p)`` (the residual
     variance); directions the data does not see (a singular value below
-    1e-10 of the largest) get an infinite standard error.
+    1e-10 of the largest) get an infinite standard error. With ``signals``
+    (an output-error fit's residuals, signal-major) whose lag-1
+    autocorrelation exceeds :data:`AUTOCORRELATION_SIGMAS` / sqrt(N) for a
+    signal (errors the white-noise model does not hold: a quantised steer,
+    a model error), the sandwich :math:`(J^T J)^{-1} \Omega (J^T J)^{-1}`
+    with :func:`_newey_west`'s :math:`\Omega` instead, scaled by
+    :math:`N / (N - p)`. Returns the covariance's name last.
     """
     from scipy import stats
 
@@ -645,7 +684,15 @@ def _uncertainty(jac: np.ndarray, resid: np.ndarray, level: float):
     blind = sv <= 1e-10 * sv[0]
     with np.errstate(divide="ignore"):
         inv = np.where(blind, np.inf, 1.0 / np.where(blind, 1.0, sv) ** 2)
-    if blind.any():
+    kind = "white"
+    if signals and not blind.any():
+        rho = _autocorrelation(resid, signals)
+        if np.max(rho) > AUTOCORRELATION_SIGMAS / math.sqrt(n / signals):
+            kind = f"newey-west (residual lag-1 autocorrelation up to {np.max(rho):.3g})"
+    if kind != "white":
+        bread = (vt.T * inv) @ vt
+        cov = bread @ _newey_west(jac, resid, signals) @ bread * (n / dof)
+    elif blind.any():
         cov = np.full((p, p), np.nan)
         seen = ~np.any(np.abs(vt[blind]) > 1e-8, axis=0)
         good = vt[~blind]
@@ -659,7 +706,7 @@ def _uncertainty(jac: np.ndarray, resid: np.ndarray, level: float):
         corr = cov / np.outer(stderr, stderr)
     corr[~np.isfinite(corr)] = np.nan
     np.fill_diagonal(corr, 1.0)
-    return stderr, corr, float(stats.t.ppf(0.5 + level / 2, dof)), dof, cov
+    return stderr, corr, float(stats.t.ppf(0.5 + level / 2, dof)), dof, cov, kind
 
 
 def _multiple_correlation(corr: np.ndarray) -> np.ndarray:
@@ -780,8 +827,10 @@ def _verdict(names, values, stderr, corr, log: DriveLog, vehicle: Vehicle | None
 
 
 def _identification(method, names, values, jac, resid, level, log, vehicle, prior, rms,
-                    notes, units) -> Identification:
-    stderr, corr, tfac, dof, _ = _uncertainty(jac, resid, level)
+                    notes, units, signals: int = 0) -> Identification:
+    stderr, corr, tfac, dof, _, kind = _uncertainty(jac, resid, level, signals)
+    if signals:
+        notes = dict(notes, covariance=kind)
     determined, verdict = _verdict(names, values, stderr, corr, log, vehicle, prior)
     return Identification(method, tuple(names), np.asarray(values, dtype=float), stderr,
                           values - tfac * stderr, values + tfac * stderr, tuple(units), corr,
@@ -963,7 +1012,7 @@ def fit_steady_state(log: DriveLog, vehicle: Vehicle, *, qss_fraction: float = 0
                 "v_y or beta column")
         c2 = -vehicle.mass * vehicle.a1 / (ell * cb[1])
         # C2 = -m a1 / (l b): its Jacobian column, on its own regression (independent noise)
-        sb, _, tb, _, _ = _uncertainty(Xb, rb, level)
+        sb, _, tb, _, _, _ = _uncertainty(Xb, rb, level)
         se_c2 = abs(c2 / cb[1]) * sb[1]
         notes["C2_from_side_slip"] = True
         steer_resid["slip"] = float(np.sqrt(np.mean(rb**2)))
@@ -1203,8 +1252,11 @@ def fit_transient(log: DriveLog, vehicle: Vehicle, *, fit=("C1", "C2"),
     :func:`variational_sensitivities`.
 
     The covariance of the estimates is :math:`s^2 (J^T J)^{-1}` with the
-    residual variance :math:`s^2 = |e|^2 / (N - p)`; the intervals are
-    Student t at ``level``.
+    residual variance :math:`s^2 = |e|^2 / (N - p)`; where a signal's
+    residuals are autocorrelated (lag 1 above
+    :data:`AUTOCORRELATION_SIGMAS` / sqrt(N): a quantised steer, a model
+    error) the Newey-West sandwich instead (``notes['covariance']`` names
+    it). The intervals are Student t at ``level``.
 
     Parameters
     ----------
@@ -1295,7 +1347,7 @@ def fit_transient(log: DriveLog, vehicle: Vehicle, *, fit=("C1", "C2"),
                                   f"{exc}") from None
     units = [FIT_PARAMETERS[n][1] for n in names]
     return _identification("transient", names, theta, jac, resid, level, log, car, vehicle,
-                           rms, notes, units)
+                           rms, notes, units, signals=len(model.signals))
 
 
 def variational_sensitivities(log: DriveLog, vehicle: Vehicle, fit=("C1", "C2"), *,

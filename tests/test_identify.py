@@ -251,14 +251,24 @@ def test_straight_driving_has_nothing_to_fit():
 
 # -- transient (output error) ---------------------------------------------------------
 def test_transient_fit_noise_and_quantisation():
-    """10-30 m/s, white noise on r and a_y, 0.1 deg steer quantisation: C1, C2 within 2 %."""
-    log = read_log(synthetic_log(TRUE, [10, 20, 30], seed=4, quantum=math.radians(0.1)))
+    """10-30 m/s, white noise on r and a_y, 0.1 deg steer quantisation: C1, C2 within 2 %.
+
+    The quantisation is an error in the input, seen through the car: the
+    residuals are autocorrelated (lag 1: 0.18 here), and the covariance is
+    Newey-West's (over 100 seeded logs in benchmarks/identify.py the 95 %
+    intervals then cover C1, C2 in 96 % and 92 %; the white-noise one: 90 %, 88 %).
+    """
+    log = read_log(synthetic_log(TRUE, [10, 20, 30], duration=60.0, seed=4,
+                                 quantum=math.radians(0.1), r_noise=math.radians(0.1)))
     fit = identify.fit_transient(log, CHAPTER)
     np.testing.assert_allclose(fit.values, [55000.0, 70000.0], rtol=0.02)
     assert fit.verdict == "C1 and C2 are determined"
+    assert fit.notes["covariance"].startswith("newey-west (residual lag-1 autocorrelation")
+    assert np.all((fit.low <= [55000.0, 70000.0]) & ([55000.0, 70000.0] <= fit.high))
     # without the quantisation the errors are the noise's: the truth inside the intervals
     clean = identify.fit_transient(read_log(synthetic_log(TRUE, [10, 20, 30], seed=4)),
                                    CHAPTER)
+    assert clean.notes["covariance"] == "white"
     assert np.all((clean.low <= [55000.0, 70000.0]) & ([55000.0, 70000.0] <= clean.high))
     assert clean.notes["noise"]["r"] == pytest.approx(2e-3, rel=0.15)
     assert abs(clean.correlation[0, 1]) < 0.99
