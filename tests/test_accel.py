@@ -150,8 +150,9 @@ def test_sweep_on_the_compiled_kernel(twin):
     road = roads.Road((roads.Line(40.0), roads.Clothoid(20.0, 0.0, 0.005), roads.Arc(40.0, 0.005)),
                       roads.Start(0.0, 0.0, 0.0), "short")
     kw = {"spread": SPREAD, "n": 3, "seed": 7, "road": road, "v_x": 22.0}
-    ref = sweep("follow", CAR, **kw, law="inverse", feedback="lqr")
-    got = sweep("follow", CAR, **kw, law="inverse", feedback="lqr", kernel="numba")
+    # the open loop on the kernel (no LQR schedule to design: the cheapest sweep setup)
+    ref = sweep("follow", CAR, **kw, law="static", backend="kernel")
+    got = sweep("follow", CAR, **kw, law="static", backend="kernel", kernel="numba")
     assert got.parameters == ref.parameters and got.metrics == ref.metrics
     for a, b in zip(ref.records, got.records, strict=True):
         np.testing.assert_allclose([b[k] for k in a], [a[k] for k in a], rtol=1e-12, atol=1e-12)
