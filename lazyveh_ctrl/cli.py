@@ -1394,8 +1394,8 @@ def _register_roads(sub):
     p.add_argument("--horizon", type=int, default=None, metavar="N",
                    help="--feedback mpc: prediction horizon in MPC steps (default: 50)")
     p.add_argument("--mpc-dt", type=_number, default=None, metavar="S",
-                   help="--feedback mpc: the MPC's step [s], the run's output grid "
-                        "(default: 0.05)")
+                   help="--feedback mpc: the MPC's step [s], a whole number of --dt "
+                        "steps (default: 0.05)")
     _add_vehicle_flags(p, role="controller's model")
     p.add_argument("--plant-vehicle", metavar="FILE.toml", type=_nonempty,
                    help="simulate this car instead of the controller's model (default: the "

@@ -126,7 +126,8 @@ class MPCOptions:
     horizon : int
         Prediction horizon :math:`N` [steps], 1 to :data:`MAX_HORIZON`.
     dt : float
-        MPC step :math:`\Delta t` [s], finite and > 0; the run's output grid.
+        MPC step :math:`\Delta t` [s], finite and > 0, a whole number of the
+        run's steps (``FollowOptions.dt``, the plant's samples).
         An actuator delay must be a whole number of steps.
     weights : dict or None
         Bryson's-rule bounds overriding :data:`lazyveh_ctrl.steering.BRYSON`
@@ -947,7 +948,9 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
     Returns
     -------
     FollowResult
-        On the MPC's grid :math:`t_k = k\Delta t`, with ``mpc`` the
+        On the run's grid (``options.dt``, a whole number of samples per MPC
+        step :math:`\Delta t`: the plant between the MPC's moves, the command a
+        ramp), with ``mpc`` the
         :class:`MPCReport`.
 
     Raises
@@ -978,6 +981,7 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
     act = opts.actuator if opts.actuator is not None else plant.actuator
     known = act if opts.compensate and (act.T_d > 0 or act.tau_s > 0) else None
     dt, n = mpc.dt, mpc.horizon
+    ratio = _output_steps(dt, opts.dt)
     if profile is None:
         v = setup.v_x
         n_t = int(math.floor(road.length / v / dt + 1e-9)) + 1
@@ -1010,7 +1014,9 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
                          rmax if opts.actuator_limits else np.inf, amax)
 
     tau, d = act.tau_s, model.delay_steps
-    m = max(int(math.ceil(dt / 0.005 - 1e-9)), 1)
+    # RK4 steps of at most 5 ms, a whole number per output step of the run's dt
+    m_out = max(int(math.ceil(opts.dt / 0.005 - 1e-9)), 1)
+    m = ratio * m_out
     h = dt / m
     if profile is None:
         pa, pb = state_matrices(plant.params, v)
@@ -1027,8 +1033,10 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
     y = np.empty(6)
     y[:5] = setup.initial_states(np.array([plant.params]))[0]
     y[5] = cmd_ref[0]
-    states = np.empty((5, n_t))
-    wheel = np.empty(n_t)
+    n_out = (n_t - 1) * ratio + 1
+    states = np.empty((5, n_out))  # on the run's grid, every ratio-th sample an MPC step
+    wheel = np.empty(n_out)
+    command = np.empty(n_out)
     cmd = np.empty(n_t)
     rates = np.zeros(n_t)
     cmd[0] = cmd_ref[0]
@@ -1037,10 +1045,11 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
     lam = 0.0 if dist is None else -math.expm1(-dt / mpc.disturbance_time)
     x_prev, w_prev = None, 0.0
     for k in range(n_t):
-        states[:, k] = y[:5]
+        states[:, k * ratio] = y[:5]
         kd = k - d
         c_del = cmd[kd] if kd >= 0 else cmd[0]
-        wheel[k] = y[5] if tau > 0 else c_del
+        wheel[k * ratio] = y[5] if tau > 0 else c_del
+        command[k * ratio] = cmd[k]
         if k == n_t - 1:
             break
         # the deviation state from the plant's path errors (projection) and the history
@@ -1098,10 +1107,27 @@ def follow_mpc(vehicle: Vehicle, road, v_x, options, plant: Vehicle | None = Non
             k3 = f1(y + h / 2 * k2, c1)
             k4 = f2(y + h * k3, c2)
             y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    grid = dataclasses.replace(setup, timepts=t, feedforward=ff, s_ref=s_ref,
-                               v_x_samples=v_t, options=opts)
+            j = i + 1
+            if j % m_out == 0 and j < m:  # an output sample inside the MPC step
+                o = k * ratio + j // m_out
+                states[:, o] = y[:5]
+                wheel[o] = y[5] if tau > 0 else c_del + w_del * j * h
+                command[o] = cmd[k] + rates[k] * j * h
+    if ratio == 1:
+        t_out, ff_out, s_out, v_out = t, ff, s_ref, v_t
+    else:  # the run's grid: the feed-forward and the reference point there
+        t_out = np.arange(n_out) * opts.dt
+        ff_out = steering.feedforward(vehicle, road, v_x, t_out, opts.law, lag=opts.lag,
+                                      actuator=known)
+        if profile is None:
+            s_out, v_out = v * t_out, np.full(n_out, v)
+        else:
+            s_out = np.minimum(profile.arc_length(t_out), road.length)
+            v_out = np.asarray(profile(s_out), dtype=float)
+    grid = dataclasses.replace(setup, timepts=t_out, feedforward=ff_out, s_ref=s_out,
+                               v_x_samples=v_out, options=opts)
     result = measure(grid, [plant], False, np.array([plant.params]), states[None],
-                     wheel[None], steer_cmd=cmd[None])
+                     wheel[None], steer_cmd=command[None])
     report = MPCReport(solve_times=np.array(times), iterations=np.array(iters),
                        fallbacks=fallbacks, slack=slack, completed=completed,
                        cpu_times=np.array(cpu_times))
@@ -1142,6 +1168,16 @@ class MPCRun:
             for k in names:
                 out[k][i] = float(getattr(res.metrics, k)[0])
         return out
+
+
+def _output_steps(mpc_dt: float, dt: float) -> int:
+    """Output steps ``dt`` [s] per MPC step ``mpc_dt`` [s], or :class:`OptionError`."""
+    r = round(mpc_dt / dt)
+    if r < 1 or abs(r * dt - mpc_dt) > 1e-9 * mpc_dt:
+        raise OptionError(f"mpc dt = {mpc_dt:g} s must be a whole number of the run's "
+                          f"steps dt = {dt:g} s (the plant's samples between the MPC's)",
+                          argument="mpc dt")
+    return int(r)
 
 
 def _profile_models(vehicle, speeds, options, actuator):

@@ -105,7 +105,8 @@ def test_a_binding_rate_limit_holds_in_the_simulated_steer_and_the_car_stays_clo
     steps = np.abs(np.diff(d)) / np.diff(res.time)
     assert steps.max() <= rate * (1 + 1e-12) and steps.max() >= 0.999 * rate  # it binds
     rep = res.mpc
-    assert rep.solve_times.size == res.time.size - 1 and rep.iterations.min() >= 1
+    # the run's grid (dt 0.01 s) has five samples per MPC step (0.05 s)
+    assert rep.solve_times.size == (res.time.size - 1) / 5 and rep.iterations.min() >= 1
     assert rep.median <= rep.p99 <= rep.max
     assert rep.cpu_times.size == rep.solve_times.size
     # OSQP stops at max_iter on 11 of the 33 steps (a rate bound active nearly all along
@@ -162,6 +163,29 @@ def test_bad_mpc_options_are_one_line_errors(kwargs, text):
 def test_a_delay_that_is_not_a_whole_number_of_steps_is_refused():
     with pytest.raises(OptionError, match="mpc dt = 0.03 s must divide the actuator's delay"):
         prediction_model(CAR, 20.0, MPCOptions(dt=0.03), Actuator(T_d=0.1))
+
+
+def test_an_mpc_step_that_is_not_a_whole_number_of_the_runs_steps_is_refused():
+    with pytest.raises(OptionError, match="mpc dt = 0.025 s must be a whole number of the "
+                                          "run's steps dt = 0.01 s"):
+        follow_road(CAR, HALF_LANE_CHANGE, 15.0, feedback="mpc", mpc=MPCOptions(dt=0.025))
+
+
+def test_the_run_between_the_mpc_steps_is_the_plant_on_the_runs_grid():
+    # dt = 0.01 s samples the plant between the MPC's 0.05 s steps: the same run (the
+    # RK4 steps are the same), its MPC-step samples those of the run at dt = 0.05 to
+    # rounding (measured 1e-16), and the command a ramp between them
+    kw = {"law": "inverse", "feedback": "mpc", "mpc": MPCOptions(horizon=10, dt=0.05),
+          "delta_rate_max": np.deg2rad(5.0), "check": False}
+    fine = follow_road(CAR, HALF_LANE_CHANGE, 15.0, dt=0.01, **kw)
+    coarse = follow_road(CAR, HALF_LANE_CHANGE, 15.0, dt=0.05, **kw)
+    assert fine.time.size == 5 * (coarse.time.size - 1) + 1
+    for name in ("cross_track_error", "v_y", "r", "X", "Y"):
+        np.testing.assert_allclose(fine.response.outputs[name][::5],
+                                   coarse.response.outputs[name], rtol=0, atol=1e-12)
+    cmd = fine.delta_cmd if fine.delta_cmd is not None else fine.delta
+    np.testing.assert_allclose(cmd[2::5], 0.6 * cmd[0:-5:5] + 0.4 * cmd[5::5], atol=1e-15)
+    assert fine.max_cross_track_error >= coarse.max_cross_track_error
 
 
 def test_follow_refuses_what_the_mpc_does_not_run():
