@@ -1940,10 +1940,16 @@ def _cmd_identify_plan(args, prior):
         raise _UsageError("lazyveh-ctrl identify: give LOG.csv or --plan, not both")
     fit = args.fit
     try:
-        drive = identify.planned_drive(args.plan, steer=[math.radians(a) for a in
-                                                         args.plan_steer],
-                                       duration=args.plan_duration, period=args.plan_period)
-        plan = identify.plan_experiment(prior, drive, fit=fit, dt=args.plan_dt,
+        # degrees at the edge: checked as given, then converted
+        steer = [math.radians(check_positive("--plan-steer", a, "deg"))
+                 for a in args.plan_steer]
+        drive = identify.planned_drive(args.plan, steer=steer, duration=args.plan_duration,
+                                       period=args.plan_period)
+        noise = {"r": math.radians(check_positive("--plan-noise-r", args.plan_noise_r,
+                                                  "deg/s"))}
+        if args.plan_noise_a_y != 0:  # 0: the planned log has no a_y
+            noise["a_y"] = check_positive("--plan-noise-a-y", args.plan_noise_a_y, "m/s^2")
+        plan = identify.plan_experiment(prior, drive, fit=fit, dt=args.plan_dt, noise=noise,
                                         steering_ratio=args.steering_ratio, level=args.level)
     except LazyVehError as exc:
         raise exc.named(IDENTIFY_FLAGS) from None
@@ -2072,7 +2078,7 @@ def _register_identify(sub):
         "plan a drive (instead of LOG.csv)",
         "the intervals, correlations and verdict a transient fit (--fit) would give from a "
         "drive of steer sines at these speeds, before driving it: the Fisher information "
-        "at the prior, noise 0.1 deg/s on r and 0.05 m/s^2 on a_y")
+        "at the prior, with the noise of --plan-noise-r and --plan-noise-a-y")
     plan.add_argument("--plan", type=_number, nargs="+", metavar="V",
                       help="the drive's speeds [m/s], one sine each (default: none, fit LOG)")
     plan.add_argument("--plan-steer", type=_number, nargs="+", metavar="DEG", default=[1.7],
@@ -2085,6 +2091,12 @@ def _register_identify(sub):
                       help="period of the steer sine [s] (default: 4)")
     plan.add_argument("--plan-dt", type=_number, metavar="S", default=0.05,
                       help="sample time of the planned log [s] (default: 0.05)")
+    plan.add_argument("--plan-noise-r", type=_number, metavar="DEG/S", default=0.1,
+                      help="white noise (one standard deviation) of the logged yaw rate "
+                           "[deg/s] (default: 0.1)")
+    plan.add_argument("--plan-noise-a-y", type=_number, metavar="A", default=0.05,
+                      help="white noise of the logged lateral acceleration [m/s^2]; 0: the "
+                           "log has no a_y (default: 0.05)")
     _add_format_flag(p)
     p.set_defaults(func=_cmd_identify)
 

@@ -1524,8 +1524,10 @@ def planned_drive(speeds, *, steer=0.03, duration=20.0, period: float = 4.0,
     steers, durations = each("steer", steer, "rad"), each("duration", duration, "s")
     for a in steers:
         if a > MAX_ROAD_STEER:
-            raise IdentificationError(f"steer must be at most {MAX_ROAD_STEER:g} rad (a "
-                                      f"road-wheel steer), got {a!r} rad", argument="steer")
+            raise IdentificationError(
+                f"steer must be at most {MAX_ROAD_STEER:g} rad ({math.degrees(MAX_ROAD_STEER):.4g}"
+                f" deg: a road-wheel steer), got {a:.6g} rad ({math.degrees(a):.6g} deg)",
+                argument="steer")
     period = check_positive("period", period, "s", IdentificationError)
     knot = check_positive("knot", knot, "s", IdentificationError)
     out = []

@@ -486,6 +486,13 @@ def test_cli_plans_a_drive_before_driving_it(capsys, tmp_path):
     np.testing.assert_allclose([est[n]["stderr"] for n in fit], plan.stderr, rtol=1e-12)
     assert data["ratio_correlation"] == pytest.approx(plan.ratio_correlation, rel=1e-12)
     assert [leg["v_x"] for leg in data["plan"]] == [3.0, 30.0]
+    # the noise flags: a gyro of 0.2 deg/s and no accelerometer
+    quiet = identify.plan_experiment(CHAPTER, drive, fit=fit, noise={"r": math.radians(0.2)})
+    assert main(["identify", "--plan", "3", "30", "--plan-steer", "6.8", "1.7",
+                 "--plan-duration", "20", "10", "--fit", ",".join(fit), "--plan-noise-r", "0.2",
+                 "--plan-noise-a-y", "0", "--format", "json"]) == 0
+    est = json.loads(capsys.readouterr().out)["identification"]["estimates"]
+    np.testing.assert_allclose([est[n]["stderr"] for n in fit], quiet.stderr, rtol=1e-12)
     assert main(["identify", "--plan", "20", "--plan-duration", "30", "--fit",
                  ",".join(fit)]) == 0
     out = capsys.readouterr().out
@@ -496,7 +503,14 @@ def test_cli_plans_a_drive_before_driving_it(capsys, tmp_path):
                         (["--plan", "10", "--plan-steer", "1", "2"],
                          "--plan-steer must be one value or one per speed (1), got 2"),
                         ([str(tmp_path / "x.csv"), "--plan", "10"], "LOG.csv or --plan, not both"),
-                        ([], "give LOG.csv (a drive log to fit) or --plan")):
+                        ([], "give LOG.csv (a drive log to fit) or --plan"),
+                        (["--plan", "10", "--plan-steer", "-2"],
+                         "--plan-steer must be finite and > 0 deg, got -2.0"),
+                        (["--plan", "10", "--plan-steer", "100"],
+                         "--plan-steer must be at most 1 rad (57.3 deg: a road-wheel steer), "
+                         "got 1.74533 rad (100 deg)"),
+                        (["--plan", "10", "--plan-noise-r", "0"],
+                         "--plan-noise-r must be finite and > 0 deg/s, got 0.0")):
         assert main(["identify", *argv]) == 2
         err = capsys.readouterr().err
         assert words in err and err.count("\n") == 1, err
