@@ -321,6 +321,24 @@ def _limit(name: str, value, unit: str, sign: int = 1) -> float:
     return v
 
 
+def _banked_room(road: Road, s: np.ndarray, a_y_max: float) -> np.ndarray:
+    """``a_y_max - g sin(phi) sign(kappa)`` at the knots, the least of each and its neighbours."""
+    from .core.model import GRAVITY
+
+    lean = GRAVITY * np.sin(np.asarray(road.roll(s), dtype=float))
+    bad = np.abs(lean) > a_y_max
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise SpeedProfileError(
+            f"a_y_max = {a_y_max:g} m/s^2 is below the road's own g sin(phi) = "
+            f"{abs(float(lean[i])):.4g} m/s^2 at s = {s[i]:.6g} m (bank "
+            f"{float(road.roll(s[i])):.4g} rad): a car slow enough would slide down it",
+            argument="a_y_max")
+    sign = np.sign(np.asarray(road.curvature(s), dtype=float))
+    room = np.where(sign != 0.0, a_y_max - lean * sign, a_y_max - np.abs(lean))
+    return np.minimum(room, np.minimum(np.append(room[1:], np.inf), np.append(np.inf, room[:-1])))
+
+
 def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_max: float,
           v_x_max: float, ds: float | None = None) -> SpeedProfile:
     r"""The fastest profile within lateral and longitudinal acceleration limits.
@@ -332,7 +350,8 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
     road : Road
         The road; its exact curvature :math:`\kappa(s)` sets the lateral limit.
     a_y_max : float
-        Largest :math:`|a_y| = v_x^2|\kappa(s)|` [m/s^2], > 0.
+        Largest :math:`|a_y| = v_x^2|\kappa(s)|` [m/s^2], > 0 (on a banked road
+        :math:`|v_x^2\kappa + g\sin\phi|`, relative to the road plane).
     a_x_min, a_x_max : float
         Braking (< 0) and driving (> 0) limits of :math:`a_x` [m/s^2].
     v_x_max : float
@@ -353,9 +372,6 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
     SpeedProfileError
         A limit of the wrong sign, not finite, or a ``v_x_max`` at or above the
         critical speed.
-    OptionError
-        A banked road (:meth:`lazyveh_ctrl.roads.Road.check_flat`): its lateral
-        limit would need the roll, which this profile does not count.
 
     Notes
     -----
@@ -365,13 +381,16 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
     both :math:`v^2` and :math:`|\kappa|` are linear in :math:`s`, so
     :math:`v^2|\kappa| \le \max(v_i^2, v_{i+1}^2)\bar\kappa \le a_{y,max}`;
     the cost is the curvature change over one piece, below 1 % of the speed
-    at the default spacing); forward,
+    at the default spacing). On a banked road (:class:`lazyveh_ctrl.roads.Bank`)
+    :math:`|a_y| = |v^2\kappa + g\sin\phi|`, relative to the road plane:
+    :math:`a_{y,max}` becomes :math:`a_{y,max} - g\sin\phi\,\mathrm{sign}\,\kappa`
+    (more room where the bank leans into the curve), the smallest of the
+    knot's and its neighbours'; a bank whose :math:`g|\sin\phi|` alone passes
+    :math:`a_{y,max}` is refused (a slow car would slide down it); forward,
     :math:`v_{i+1}^2 \le v_i^2 + 2 a_{x,max}\Delta s`; backward,
     :math:`v_i^2 \le v_{i+1}^2 - 2 a_{x,min}\Delta s`. At a curvature jump the
     larger curvature of the two sides limits the join.
     """
-    road.check_flat("speed_profile.limit", takes="the static and preview laws at a constant "
-                    "speed (follow_road)")
     a_y_max = _limit("a_y_max", a_y_max, "m/s^2")
     a_x_max = _limit("a_x_max", a_x_max, "m/s^2")
     brake = -_limit("a_x_min", a_x_min, "m/s^2", sign=-1)
@@ -396,8 +415,11 @@ def limit(vehicle: Vehicle, road: Road, *, a_y_max: float, a_x_min: float, a_x_m
     # the largest |kappa| of the two pieces that meet at a knot: |kappa| is linear on a
     # piece and v^2 too, so v_i^2 max|kappa| <= a_y_max bounds v^2 |kappa| on the whole piece
     kappa = np.maximum(kappa, np.maximum(np.append(kappa[1:], 0.0), np.append(0.0, kappa[:-1])))
+    room = a_y_max
+    if road.banked:
+        room = _banked_room(road, s, a_y_max)
     with np.errstate(divide="ignore"):
-        v_lat = np.sqrt(a_y_max / kappa)
+        v_lat = np.sqrt(room / kappa)
     v = np.minimum(v_top, v_lat)
     low = SPEED_RANGE[0]
     if np.any(v < low):

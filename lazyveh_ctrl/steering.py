@@ -138,8 +138,8 @@ SCHEDULE_V_X = tuple(float(v) for v in np.arange(4.0, 42.0, 2.0))
 STEADY_STATE_LAWS = ("static", "preview")
 #: What of the laws takes a banked road (:meth:`lazyveh_ctrl.roads.Road.check_flat`): the
 #: steady state on the rolled road, :func:`lazyveh_ctrl.plant.steady_state_steer`.
-_BANKED_LAWS = ("the static, preview and inverse laws at a constant speed (the inverse "
-                "without an actuator it knows)")
+_BANKED_LAWS = ("the static, preview and inverse laws (the inverse, and any law along a "
+                "speed profile, without an actuator it knows)")
 
 
 def check_law_speed(vehicle: Vehicle, v_x, law: str) -> None:
@@ -542,8 +542,10 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
     :math:`v_y, r` take gravity along the road plane under the reference
     point (``roll``); the inverse law makes the model's own path curvature
     :math:`(\dot v_y + r v_x)/v_x^2` the road's, with the roll a known input;
-    the inverse that knows an actuator and every
-    law along a speed profile refuse a banked road. Along a speed profile:
+    along a speed profile the same laws on :math:`v_x(t)` take the roll (the
+    LPV response and inverse with :math:`g\sin\phi` at every stage); the
+    inverse that knows an actuator, and every law that knows one along a
+    speed profile, refuse a banked road. Along a speed profile:
     static :math:`\kappa(s(t))/S_\kappa(v_x(t))`; preview
     :math:`\kappa(s(t + \tau))/S_\kappa(v_x(t + \tau))` with :math:`\tau =
     \tau(v_x(t))`; inverse, the exact inverse of the LPV dynamics from
@@ -567,14 +569,12 @@ def feedforward(vehicle: Vehicle, road: Road, v_x, timepts, law: str = "static",
         The static or preview law at or above an oversteer car's critical
         speed, where there is no steady state (:func:`check_law_speed`).
     OptionError
-        A banked road along a speed profile, or with the inverse law that knows an
-        actuator
+        A banked road with the inverse law that knows an actuator, or with any
+        law that knows one along a speed profile
         (:meth:`lazyveh_ctrl.roads.Road.check_flat`).
     """
     check_option("law", law, LAWS)
     check_option("lag", lag, LAGS)
-    if isinstance(v_x, SpeedProfile):
-        road.check_flat(f"the {law} law along a speed profile", takes=_BANKED_LAWS)
     known = actuator if actuator is not None and (actuator.T_d > 0 or actuator.tau_s > 0) \
         else None
     known = None if known is None else known.without_limits()
@@ -608,7 +608,15 @@ def _profile_feedforward(vehicle: Vehicle, road: Road, profile: SpeedProfile, t:
     v_q = np.asarray(profile(s_q), dtype=float)
     kappa_q = np.asarray(road.curvature(s_q), dtype=float)
     a_q = np.asarray(profile.acceleration(s_q), dtype=float)
-    x0 = steady_state_of_curvature(vehicle, float(v_q[0]), float(kappa_q[0]))
+    roll_q = gr_q = None
+    if road.banked:  # the road under the reference point rolls (every stage)
+        if actuator is not None:
+            road.check_flat("a law that knows an actuator along a speed profile",
+                            takes=_BANKED_LAWS)
+        roll_q = np.asarray(road.roll(s_q), dtype=float)
+        gr_q = GRAVITY * np.sin(roll_q)
+    x0 = steady_state_of_curvature(vehicle, float(v_q[0]), float(kappa_q[0]),
+                                   0.0 if roll_q is None else float(roll_q[0]))
     tau = preview_time(vehicle, v_q, lag) if law == "preview" else np.zeros_like(tq)
     if law == "preview" and actuator is not None:
         tau = tau + actuator.total_lag  # the loop's whole lag
@@ -617,7 +625,7 @@ def _profile_feedforward(vehicle: Vehicle, road: Road, profile: SpeedProfile, t:
     if law == "inverse" and actuator is None:
         # the exact inverse of the LPV path-curvature dynamics along v_x(t)
         _, _, delta = lpv_response(vehicle.params, tq, v_q, x0, path_curvature=kappa_q,
-                                   a_x=a_q)
+                                   a_x=a_q, gravity_roll=gr_q)
         delta, kappa_ref = delta[::every // 2], kappa_q[::every]
     elif law == "inverse":
         delta, kappa_ref, before = _profile_inverse_ahead(vehicle, road, profile, t, m, end,
@@ -626,7 +634,11 @@ def _profile_feedforward(vehicle: Vehicle, road: Road, profile: SpeedProfile, t:
         # read the road where the reference point will be a lag later (held past the end)
         s_ahead = np.minimum(profile.arc_length(np.minimum(tq + tau, end)), road.length)
         k_ahead = np.asarray(road.curvature(s_ahead), dtype=float)
-        d_q = k_ahead / steady_state_gains(vehicle, np.asarray(profile(s_ahead)), "kappa")
+        if road.banked:  # the steady state on the road rolled where the law reads it
+            d_q = steady_state_steer(vehicle, np.asarray(profile(s_ahead)), k_ahead,
+                                     road.roll(s_ahead))
+        else:
+            d_q = k_ahead / steady_state_gains(vehicle, np.asarray(profile(s_ahead)), "kappa")
         delta, kappa_ref = d_q[::every], k_ahead[::every]
         if law == "preview" and actuator is not None:
             # before the run, at tq - tau(0) in [-tau(0), 0]: the road at the lookahead, where
@@ -640,11 +652,13 @@ def _profile_feedforward(vehicle: Vehicle, road: Road, profile: SpeedProfile, t:
     if actuator is not None:
         wheel = _known_wheel(actuator, t, delta, before)
     v_y, r, _ = lpv_response(vehicle.params, tq, v_q, x0,
-                             delta=np.interp(tq, t, delta if wheel is None else wheel))
+                             delta=np.interp(tq, t, delta if wheel is None else wheel),
+                             gravity_roll=gr_q)
     return FeedForward(law, v_q[::every].copy(), t.copy(), delta.copy(), kappa_ref.copy(),
                        v_y[::every // 2].copy(), r[::every // 2].copy(),
                        tau[::every].copy() if law == "preview" else 0.0, a_q[::every].copy(),
-                       actuator=actuator, wheel=wheel, before=before)
+                       actuator=actuator, wheel=wheel, before=before,
+                       roll=None if roll_q is None else roll_q[::every].copy())
 
 
 def _profile_inverse_ahead(vehicle: Vehicle, road: Road, profile: SpeedProfile, t: np.ndarray,

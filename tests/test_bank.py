@@ -372,7 +372,8 @@ def test_python_control_closed_loop_takes_the_road_roll():
                                           r"not take road roll"),
     (dict(feedback="mpc"), r"follow_road\(feedback='mpc'\) does not take road roll"),
     (dict(feedback="lqr", plant="fiala"), r"a plant with a saturating tire does not take"),
-    (dict(feedback="lqr", v_x="profile"), r"follow_road along a speed profile does not take"),
+    (dict(feedback="lqr", v_x="profile", actuator="lag"),
+     r"a law that knows an actuator along a speed profile does not take road roll"),
 ])
 def test_what_does_not_take_road_roll_refuses_a_banked_road(options, match):
     from lazyveh_ctrl import Tire
@@ -395,12 +396,36 @@ def test_what_does_not_take_road_roll_refuses_a_banked_road(options, match):
         follow_road(CAR, road, v, law=kw.pop("law", "static"), **kw)
 
 
-def test_speed_profile_limit_refuses_a_banked_road():
-    from lazyveh_ctrl import speed_profile
+def _mild_bank():
+    """The banked arc with a 0.1 rad bank, ramped along the clothoid."""
+    bank = Bank((0.0, 20.0, 60.0), (0.0, 0.0, -0.1), (0.0, -0.1 / 40.0, 0.0), (0.0,) * 3,
+                (0.0,) * 3)
+    return Road((Line(20.0), Clothoid(40.0, 0.0, K80), Arc(100.0, K80)), name="mild",
+                bank=bank)
 
-    road, _ = _banked_arc()
-    with pytest.raises(OptionError, match=r"speed_profile.limit does not take road roll"):
-        speed_profile.limit(CAR, road, a_y_max=4.0, a_x_min=-2.0, a_x_max=1.0, v_x_max=25.0)
+
+def test_limit_profile_and_following_it_on_a_banked_road():
+    from lazyveh_ctrl import speed_profile
+    from lazyveh_ctrl.errors import SpeedProfileError
+
+    road = _mild_bank()
+    prof = speed_profile.limit(CAR, road, a_y_max=4.0, a_x_min=-2.0, a_x_max=1.0, v_x_max=30.0)
+    # on the arc: v^2 kappa + g sin(phi) = a_y_max, the bank leaning into the curve
+    assert float(prof(150.0)) == pytest.approx(
+        math.sqrt((4.0 + GRAVITY * math.sin(0.1)) / K80), rel=1e-12)
+    rep = check_feasibility(CAR, road, prof, a_y_max=4.0)
+    assert rep.feasible and rep.max_a_y <= 4.0 * (1 + 1e-9)
+    res = follow_road(CAR, road, prof, law="inverse", feedback="lqr")
+    assert res.max_cross_track_error < 5e-4  # 0.14 mm
+    # the law's own model: its path curvature (a_y - g sin(phi) - beta a_x) / v^2 is the road's
+    ff = res.feedforward
+    a_y = lateral_acceleration(CAR.params, ff.v_x, ff.v_y, ff.r, ff.delta)
+    kappa_path = (a_y - GRAVITY * np.sin(ff.roll) - ff.v_y / ff.v_x * ff.a_x) / ff.v_x**2
+    np.testing.assert_allclose(kappa_path, road.curvature(res.s_ref), rtol=0, atol=1e-6)
+    with pytest.raises(SpeedProfileError, match=r"a_y_max = 0.5 m/s\^2 is below the road's own "
+                                                r"g sin\(phi\) = 0.5001 m/s\^2 at s = 40.4 m "
+                                                r"\(bank -0.051 rad\): a car slow enough"):
+        speed_profile.limit(CAR, road, a_y_max=0.5, a_x_min=-2.0, a_x_max=1.0, v_x_max=30.0)
 
 
 def test_cli_road_check_and_follow_on_a_banked_road(tmp_path, capsys):
@@ -418,10 +443,10 @@ def test_cli_road_check_and_follow_on_a_banked_road(tmp_path, capsys):
     assert cli.main(["follow", "--road", str(path), "--vx", "20", "--law", "inverse",
                      "--feedback", "lqr", "--format", "json"]) == 0
     assert json.loads(capsys.readouterr().out)["max_cross_track_error"] < 1e-3
-    assert cli.main(["follow", "--road", str(path), "--speed-profile", "limit", "--ay-max", "4",
-                     "--ax-min", "-3", "--ax-max", "2", "--vmax", "25", "--law", "static"]) == 2
+    assert cli.main(["follow", "--road", str(path), "--vx", "20", "--law", "static",
+                     "--tire", "fiala", "--mu", "0.9"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "speed_profile.limit does not take road roll" in err
+    assert err.count("\n") == 0 and "saturating tire does not take road roll" in err
 
 
 def test_metrics_only_kernel_on_a_banked_road_is_follow_roads():

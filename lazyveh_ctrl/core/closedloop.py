@@ -193,7 +193,8 @@ def foh_response(a, b, c, d, timepts, u, x0):
     return x, c @ x + d @ u
 
 
-def lpv_response(params, timepts, v_x, x0, *, delta=None, path_curvature=None, a_x=None):
+def lpv_response(params, timepts, v_x, x0, *, delta=None, path_curvature=None, a_x=None,
+                 gravity_roll=None):
     r"""Response of the LPV bicycle (1.14) along a speed history, forced or inverted, by RK4.
 
     Parameters
@@ -216,6 +217,10 @@ def lpv_response(params, timepts, v_x, x0, *, delta=None, path_curvature=None, a
     a_x : array_like, shape (2 n + 1,), optional
         :math:`\dot v_x` at ``timepts`` [m/s^2] (default 0), for the path
         curvature of a changing speed.
+    gravity_roll : array_like, shape (2 n + 1,), optional
+        On a banked road :math:`g\sin\phi` at ``timepts`` [m/s^2]: subtracted
+        from :math:`\dot v_y` (and so from the path curvature's
+        :math:`a_y`, the tires' force over the mass); default a flat road.
 
     Returns
     -------
@@ -263,14 +268,29 @@ def lpv_response(params, timepts, v_x, x0, *, delta=None, path_curvature=None, a
     if ax.shape != t.shape or not np.all(np.isfinite(ax)):
         raise ManeuverError(f"a_x must be finite m/s^2 with shape {t.shape}")
     vs, us, axs = v.tolist(), u.tolist(), ax.tolist()
+    if gravity_roll is not None:
+        gr = np.asarray(gravity_roll, dtype=float)
+        if gr.shape != t.shape or not np.all(np.isfinite(gr)):
+            raise ManeuverError(f"gravity_roll must be finite m/s^2 with shape {t.shape}")
+        grs = gr.tolist()
 
-    def rhs(x, j, slot):
-        vy, r = x
-        vj, uj = vs[j], us[j]
-        iv = 1.0 / vj
-        d = (vj * vj * uj - (p00 * vy + p01 * r - axs[j] * vy) * iv) / b0 if inverse else uj
-        return ((p00 * vy + p01 * r) * iv - vj * r + b0 * d,
-                (p10 * vy + p11 * r) * iv + b1 * d), d
+        def rhs(x, j, slot):
+            # the same law and plant with gravity along the banked road plane
+            vy, r = x
+            vj, uj = vs[j], us[j]
+            iv = 1.0 / vj
+            d = ((vj * vj * uj + grs[j] - (p00 * vy + p01 * r - axs[j] * vy) * iv) / b0
+                 if inverse else uj)
+            return ((p00 * vy + p01 * r) * iv - vj * r + b0 * d - grs[j],
+                    (p10 * vy + p11 * r) * iv + b1 * d), d
+    else:
+        def rhs(x, j, slot):
+            vy, r = x
+            vj, uj = vs[j], us[j]
+            iv = 1.0 / vj
+            d = (vj * vj * uj - (p00 * vy + p01 * r - axs[j] * vy) * iv) / b0 if inverse else uj
+            return ((p00 * vy + p01 * r) * iv - vj * r + b0 * d,
+                    (p10 * vy + p11 * r) * iv + b1 * d), d
 
     def stage(x, k, c):
         (x0, x1), (k0, k1) = x, k

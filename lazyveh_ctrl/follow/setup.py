@@ -44,9 +44,9 @@ from ..vehicle import Vehicle
 from .options import FollowOptions
 
 #: What of follow_road takes a banked road (Road.check_flat's message).
-_BANKED_RUNS = ("follow_road at a constant speed with the static, preview or inverse law "
-                "and a linear-tire plant: in closed loop on engines 'fast' (the kernel) and "
-                "'control', in open loop on 'fast'")
+_BANKED_RUNS = ("follow_road with the static, preview or inverse law and a linear-tire "
+                "plant, at a constant speed or along a speed profile: in closed loop on "
+                "engines 'fast' (the kernel) and 'control', in open loop on 'fast'")
 
 __all__ = ["KINK_ACCELERATION", "RUN_SAMPLE_BYTES", "RunSetup", "prepare_follow",
            "road_timepts"]
@@ -339,9 +339,7 @@ def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | N
         raise TypeError(f"options must be a FollowOptions, got {type(opts).__name__}")
     if road.banked:
         # what takes the road roll: the kernel (every run on engine 'fast') and the
-        # python-control closed loop; the laws at a constant speed (steering.feedforward)
-        if isinstance(v_x, SpeedProfile):
-            road.check_flat("follow_road along a speed profile", takes=_BANKED_RUNS)
+        # python-control closed loop; the laws (steering.feedforward)
         if not opts.closed_loop and opts.engine != "fast":
             road.check_flat(f"follow_road(engine={opts.engine!r}) in open loop",
                             takes=_BANKED_RUNS)
@@ -548,7 +546,10 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
             ahead = np.minimum(profile.arc_length(np.minimum(profile.time(s_knots) + tau, end)),
                                road.length)
             d_knots = (np.asarray(road.curvature(ahead))
-                       / steady_state_gains(vehicle, profile(ahead), "kappa"))
+                       / steady_state_gains(vehicle, profile(ahead), "kappa")
+                       if not road.banked else  # the law's steer on the rolled road
+                       steady_state_steer(vehicle, profile(ahead), road.curvature(ahead),
+                                          road.roll(ahead)))
             s_knots = np.concatenate([[-1e6], s_knots, [road.length + 1e6]])
             delta_of_s = (s_knots, np.concatenate([d_knots[:1], d_knots, d_knots[-1:]]))
         # the actuator needs no speed: the same stages on this grid (whose step need not
@@ -569,7 +570,8 @@ def _prepare_profile(vehicle: Vehicle, road: Road, profile: SpeedProfile,
                 before=ff.command_before, windup=windup, integral=integral)
         kernel = closedloop.closed_loop_setup(
             road.pieces, v_f, t, ff.delta, gains, eref, delta_of_s=delta_of_s,
-            substeps=substeps, arc_length=s_f, actuator=stages)
+            substeps=substeps, arc_length=s_f, actuator=stages,
+            roll=road.roll if road.banked else None)
     return RunSetup(vehicle=vehicle, road=road, v_x=float(ff.v_x[0]), options=opts,
                     feasibility=report, timepts=t, feedforward=ff, design=design, gain=gain,
                     error_ref=eref, kernel=kernel, profile=profile, s_ref=s_f[::every],
