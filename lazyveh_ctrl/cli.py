@@ -1266,9 +1266,12 @@ _ROAD_CHECK_UNITS = {"v_x": "m/s", "road_length": "m", "limiting_segment": {"s":
 
 def _road_check_columns(rep) -> dict[str, tuple[np.ndarray, str]]:
     """The samples of a road check as CSV columns, in SI units."""
-    return {"s": (rep.s, "m"), "kappa": (rep.kappa, "1/m"), "v_x": (rep.v_x_samples, "m/s"),
+    cols = {"s": (rep.s, "m"), "kappa": (rep.kappa, "1/m"), "v_x": (rep.v_x_samples, "m/s"),
             "a_y": (rep.a_y, "m/s^2"), "delta": (rep.delta, "rad"),
             "delta_rate": (rep.delta_rate, "rad/s")}
+    if rep.phi is not None:  # a banked road: its roll (a_y is relative to the road plane)
+        cols["phi"] = (rep.phi, "rad")
+    return cols
 
 
 def _cmd_road_check(args):

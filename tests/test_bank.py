@@ -440,6 +440,11 @@ def test_cli_road_check_and_follow_on_a_banked_road(tmp_path, capsys):
     assert cli.main(["road", "check", str(path), "--vx", "20"]) == 0
     table = capsys.readouterr().out
     assert "max road roll |phi|" in table and "max a_y (road plane)" in table
+    csv = tmp_path / "check.csv"
+    assert cli.main(["road", "check", str(path), "--vx", "20", "--csv", str(csv)]) == 0
+    capsys.readouterr()
+    header = csv.read_text().splitlines()[0]
+    assert header.split(",")[-1].startswith("phi")
     assert cli.main(["follow", "--road", str(path), "--vx", "20", "--law", "inverse",
                      "--feedback", "lqr", "--format", "json"]) == 0
     assert json.loads(capsys.readouterr().out)["max_cross_track_error"] < 1e-3
