@@ -1933,7 +1933,7 @@ def _print_identification(ident) -> None:
                                              ident.residual_rms.items()))
 
 
-def _cmd_identify_plan(args, prior):
+def _identify_plan(args, prior):
     """``identify --plan V ...``: the expected intervals of a drive before driving it."""
     import math
 
@@ -1987,7 +1987,7 @@ def _cmd_identify(args):
 
     prior = _vehicle_from_args(args)
     if args.plan is not None:
-        return _cmd_identify_plan(args, prior)
+        return _identify_plan(args, prior)
     if args.log is None:
         raise _UsageError("lazyveh-ctrl identify: give LOG.csv (a drive log to fit) or "
                           "--plan V ... (a drive to plan)")
