@@ -211,11 +211,11 @@ def issue19_open_loop(quick=False, kernel="numpy"):
                    f"the same sweep with inverse + LQR {cpu[0]:.2f} s", ratio,
                    "<= 1.5x the peer", ratio <= 1.5, "" if ratio <= 1.5 else
                    "every car ends 100-350 m off the road, so every sample of every car is "
-                   "projected exactly: in the compiled loop (~70 ns a point, one car at a "
-                   "time: not in vector lanes, the two-piece windows' branches), except the "
-                   "~1 % of points near a clothoid's centre of curvature where the convexity "
-                   "bound does not decide, which numpy's general project takes (~6 us each, "
-                   "about a third of the open loop's CPU)",
+                   "projected exactly on its +-30 m window (4.3M points): in the compiled "
+                   "loop one car at a time (~60 ns a point under load: the window's ends, "
+                   "the convexity bound, Newton or cuts on the clothoids; not in vector "
+                   "lanes, the two-piece windows' branches), against ~25 ns a car and "
+                   "sample for the closed loop's whole step in vector lanes",
                    kernel_label(kernel))
     return Row("sweep('follow'), static law, no feedback (open loop, kernel)",
                f"{n} cars, road 2, 22 m/s, one process, CPU-s", f"{cpu[1]:.2f} s",

@@ -191,13 +191,14 @@ def test_compiled_projection_of_far_points_is_project_frames(twin):
     r, phi = rng.uniform(2.0, 400.0, s_ref.size), rng.uniform(-np.pi, np.pi, s_ref.size)
     ex, ey = r * np.cos(phi), r * np.sin(phi)
     ref = geometry.project_frame(pieces, s_ref, ex, ey)[1]
-    scratch = np.empty(2)
+    scratch, stack = np.empty(2), np.empty((9, twin_kernel._STACK))
     got = np.array([twin_kernel._window_offset(ex[i], ey[i], w[8, i], geometry.WINDOW)
                     if w[0, i] == 0.0 else
-                    twin_kernel._two_offset(ex[i], ey[i], w[:, i], geometry.WINDOW, scratch)
+                    twin_kernel._two_offset(ex[i], ey[i], w[:, i], geometry.WINDOW, scratch,
+                                            stack)
                     for i in range(s_ref.size)])
-    done = np.isfinite(got)  # nan: undecided, left to numpy (project_frame itself)
-    assert done.mean() > 0.9
+    done = np.isfinite(got)  # nan: left to numpy (none here: the cuts decide every point)
+    assert done.all()
     np.testing.assert_allclose(got[done], ref[done], rtol=1e-12, atol=1e-12)
     # the lanes' shortcut where the answer is a window's end (nan: the above decides)
     ends = twin_kernel._window_ends(w[8], geometry.WINDOW)

@@ -15,10 +15,11 @@ is measured: in the compiled loop wherever it is a closed form or the exact
 projection of :func:`lazyveh_ctrl.core.geometry.project_frame` on two pieces
 (the arc offset, the local clothoid expansion, a car off the road on a window
 of one line or arc, or of two pieces: their ends, the convexity bound and the
-bracketed Newton on scipy's Fresnel integrals, from the windows'
-:func:`~lazyveh_ctrl.core.geometry.frame_windows`), and otherwise (near a
-join, at the last sample, a far car where the convexity bound does not decide)
-by the numpy kernel's own functions
+bracketed Newton on scipy's Fresnel integrals, and where that bound does not
+decide the cuts of :func:`~lazyveh_ctrl.core.geometry.project`, from the
+windows' :func:`~lazyveh_ctrl.core.geometry.frame_windows`), and otherwise
+(near a join, at the last sample, a window of three pieces) by the numpy
+kernel's own functions
 (:func:`~lazyveh_ctrl.core.closedloop.near_errors`,
 :func:`~lazyveh_ctrl.core.closedloop.far_errors`) on the points the compiled
 loop hands back, a block of samples at a time. The choice is made per car
@@ -83,6 +84,8 @@ _BLOCK_SAMPLES = 256
 
 _LINE_KAPPA = 1e-100  # as core.geometry's: below it an arc is a line
 _NEWTON_STEPS = 60  # as core.geometry's: most Newton steps on a clothoid interval
+_SPLIT, _DEPTH = 4, 24  # as core.geometry's: pieces an undecided interval is cut into, cuts
+_STACK = 64  # most intervals open at once in _split
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -195,10 +198,94 @@ def _point(u, kappa, rate, cc, scratch):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _part(ex, ey, ua, ub, kappa, rate, ax, ay, ac, as_, bx, by, bc, bs, cc, tol, scratch):
+def _shape(ka, kb, ln, ga, gb, da, db):
+    # geometry._curve_convexity: 1 convex, -1 concave, 0 undecided
+    spread = 0.25 * max(abs(ka), abs(kb)) * (math.sqrt(ga) + math.sqrt(gb) + ln) * ln
+    dm = 0.5 * (da + db)
+    c1, c2, c3, c4 = ka * (dm - spread), ka * (dm + spread), kb * (dm - spread), kb * (
+        dm + spread)
+    hi = max(max(c1, c2), max(c3, c4))
+    lo = min(min(c1, c2), min(c3, c4))
+    return 1 if hi < 1.0 else (-1 if lo > 1.0 else 0)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _newton(ex, ey, lo_, hi_, fa, fb, kappa, rate, cc, tol, scratch):
+    # geometry._nearest_on_curve's bracketed Newton on a convex clothoid interval whose
+    # slope goes from fa < 0 to fb > 0, from the secant's root
+    ur = lo_ + (hi_ - lo_) * (fa / (fa - fb))
+    for _ in range(_NEWTON_STEPS):
+        uu = ur
+        x, y, th = _point(uu, kappa, rate, cc, scratch)
+        _, f, d = _ends(ex, ey, x, y, math.cos(th), math.sin(th))
+        la = uu if f < 0.0 else lo_
+        ha = uu if f > 0.0 else hi_
+        lo_, hi_ = la, ha
+        fp = 1.0 - (kappa + rate * uu) * d
+        new = uu - f / (fp if fp > 0.0 else 1.0)
+        if not (fp > 0.0 and new >= la and new <= ha):
+            new = 0.5 * (la + ha)
+        done = abs(new - uu) <= tol or f == 0.0
+        ur = uu if f == 0.0 else new
+        if done:
+            break
+    return ur
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _split(ex, ey, ua, ub, kappa, rate, a, b, cc, tol, scratch, stack):
+    # The nearest point of a clothoid part whose convexity bound does not decide: the part
+    # cut in _SPLIT pieces (up to _DEPTH times, at most stack's columns open), each decided
+    # one concave (its ends) or convex (its ends, or the bracketed Newton where its slope
+    # changes sign), a piece that cannot hold a nearer point dropped, as geometry.project
+    # cuts its sub-pieces: the least squared distance of all; nan if the stack fills
+    best_g, best_u = (b[0], ub) if b[0] < a[0] else (a[0], ua)
+    cap = stack.shape[1]
+    stack[0, 0], stack[1, 0], stack[8, 0] = ua, ub, 0.0
+    stack[2, 0], stack[3, 0], stack[4, 0] = a[0], a[1], a[2]
+    stack[5, 0], stack[6, 0], stack[7, 0] = b[0], b[1], b[2]
+    top = 1
+    while top > 0:
+        top -= 1
+        u0, u1, depth = stack[0, top], stack[1, top], stack[8, top]
+        g0, f0, d0 = stack[2, top], stack[3, top], stack[4, top]
+        g1, f1, d1 = stack[5, top], stack[6, top], stack[7, top]
+        if not 0.5 * (math.sqrt(g0) + math.sqrt(g1) - (u1 - u0)) <= math.sqrt(best_g):
+            continue  # no point of it is nearer (geometry._nearest_block drops it too)
+        shape = _shape(kappa + rate * u0, kappa + rate * u1, u1 - u0, g0, g1, d0, d1)
+        if shape == 1 and f0 < 0.0 and f1 > 0.0:
+            u = _newton(ex, ey, u0, u1, f0, f1, kappa, rate, cc, tol, scratch)
+            x, y, _ = _point(u, kappa, rate, cc, scratch)
+            g = (x - ex) * (x - ex) + (y - ey) * (y - ey)
+            if g < best_g:
+                best_g, best_u = g, u
+        elif shape == 0 and depth < _DEPTH:  # at the last cut its ends stand for it
+            if top + _SPLIT > cap:
+                return np.nan
+            gp, fp, dp, up = g0, f0, d0, u0
+            for k in range(1, _SPLIT + 1):
+                uk = u1 if k == _SPLIT else u0 + (u1 - u0) * (k / _SPLIT)
+                if k == _SPLIT:
+                    gk, fk, dk = g1, f1, d1
+                else:
+                    x, y, th = _point(uk, kappa, rate, cc, scratch)
+                    gk, fk, dk = _ends(ex, ey, x, y, math.cos(th), math.sin(th))
+                    if gk < best_g:
+                        best_g, best_u = gk, uk
+                stack[0, top], stack[1, top], stack[8, top] = up, uk, depth + 1.0
+                stack[2, top], stack[3, top], stack[4, top] = gp, fp, dp
+                stack[5, top], stack[6, top], stack[7, top] = gk, fk, dk
+                top += 1
+                gp, fp, dp, up = gk, fk, dk, uk
+    return best_u
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _part(ex, ey, ua, ub, kappa, rate, ax, ay, ac, as_, bx, by, bc, bs, cc, tol, scratch,
+          stack):
     # geometry._nearest_on_curve for one point off the road: u, its point (x, y, theta),
-    # and which end it is (0: ua, 1: ub, 2: inside); u nan where the convexity bound does
-    # not decide (numpy's project then takes it)
+    # and which end it is (0: ua, 1: ub, 2: inside); where the convexity bound does not
+    # decide, the part cut in pieces (_split); u nan where even they do not
     ga, fa, da = _ends(ex, ey, ax, ay, ac, as_)
     gb, fb, db = _ends(ex, ey, bx, by, bc, bs)
     at = 1 if gb < ga else 0
@@ -213,37 +300,15 @@ def _part(ex, ey, ua, ub, kappa, rate, ax, ay, ac, as_, bx, by, bc, bs, cc, tol,
             if uc != u:
                 u, at = uc, 2
     else:
-        # geometry._curve_convexity
-        ka, kb, ln = kappa + rate * ua, kappa + rate * ub, ub - ua
-        ra, rb = math.sqrt(ga), math.sqrt(gb)
-        spread = 0.25 * max(abs(ka), abs(kb)) * (ra + rb + ln) * ln
-        dm = 0.5 * (da + db)
-        c1, c2, c3, c4 = ka * (dm - spread), ka * (dm + spread), kb * (dm - spread), kb * (
-            dm + spread)
-        hi = max(max(c1, c2), max(c3, c4))
-        lo = min(min(c1, c2), min(c3, c4))
-        if not hi < 1.0 and not lo > 1.0:
-            return np.nan, 0.0, 0.0, 0.0, 2
-        if hi < 1.0 and fa < 0.0 and fb > 0.0:
-            # convex with the minimum inside: bracketed Newton from the secant's root
-            lo_, hi_ = ua, ub
-            ur = lo_ + (hi_ - lo_) * (fa / (fa - fb))
-            for _ in range(_NEWTON_STEPS):
-                uu = ur
-                x, y, th = _point(uu, kappa, rate, cc, scratch)
-                _, f, d = _ends(ex, ey, x, y, math.cos(th), math.sin(th))
-                la = uu if f < 0.0 else lo_
-                ha = uu if f > 0.0 else hi_
-                lo_, hi_ = la, ha
-                fp = 1.0 - (kappa + rate * uu) * d
-                new = uu - f / (fp if fp > 0.0 else 1.0)
-                if not (fp > 0.0 and new >= la and new <= ha):
-                    new = 0.5 * (la + ha)
-                done = abs(new - uu) <= tol or f == 0.0
-                ur = uu if f == 0.0 else new
-                if done:
-                    break
-            u, at = ur, 2
+        shape = _shape(kappa + rate * ua, kappa + rate * ub, ub - ua, ga, gb, da, db)
+        if shape == 0:
+            u = _split(ex, ey, ua, ub, kappa, rate, (ga, fa, da), (gb, fb, db), cc, tol,
+                       scratch, stack)
+            if math.isnan(u):
+                return np.nan, 0.0, 0.0, 0.0, 2
+            at = 0 if u == ua else (1 if u == ub else 2)
+        elif shape == 1 and fa < 0.0 and fb > 0.0:
+            u, at = _newton(ex, ey, ua, ub, fa, fb, kappa, rate, cc, tol, scratch), 2
     if at == 0:
         return u, ax, ay, u * (kappa + 0.5 * rate * u), 0
     if at == 1:
@@ -253,14 +318,15 @@ def _part(ex, ey, ua, ub, kappa, rate, ax, ay, ac, as_, bx, by, bc, bs, cc, tol,
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _two_offset(ex, ey, w, window, scratch):
+def _two_offset(ex, ey, w, window, scratch, stack):
     # geometry.project_frame's two-piece path for one point, on frame_windows' column w:
     # the signed distance, nan where numpy must decide
     lo, hi, sr, s_j, a_side = w[1], w[2], w[3], w[4], w[5] != 0.0
     tol = w[53]
     u1, x1, y1, t1, at1 = _part(ex, ey, w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13],
                                 w[14], w[15], w[16], w[17],
-                                (w[39], w[40], w[41], w[42], w[43], w[44], w[45]), tol, scratch)
+                                (w[39], w[40], w[41], w[42], w[43], w[44], w[45]), tol, scratch,
+                                stack)
     if math.isnan(u1):
         return np.nan
     g1 = (x1 - ex) * (x1 - ex) + (y1 - ey) * (y1 - ey)
@@ -280,7 +346,7 @@ def _two_offset(ex, ey, w, window, scratch):
         u2, x2, y2, t2, at2 = _part(qx, qy, ua2, ub2, w[25], w[26], w[27], w[28], w[29],
                                     w[30], w[31], w[32], w[33], w[34],
                                     (w[46], w[47], w[48], w[49], w[50], w[51], w[52]), tol,
-                                    scratch)
+                                    scratch, stack)
         if math.isnan(u2):
             return np.nan
         g2 = (x2 - qx) * (x2 - qx) + (y2 - qy) * (y2 - qy)
@@ -501,6 +567,7 @@ def _handed(S, nb, m, weight, w, ends, local_range, window, every, defer, nd):
     # entry nd. Returns the count.
     kind = w[0]
     scratch = np.empty(2)
+    stack = np.empty((9, _STACK))
     for q in range(nb):
         o = (q // _W) * (_R * _W) + q % _W
         if S[o + _FLAG * _W] == 0.0:
@@ -517,7 +584,7 @@ def _handed(S, nb, m, weight, w, ends, local_range, window, every, defer, nd):
             else:
                 e = _far_two(ex, ey, w, window)
                 if math.isnan(e):
-                    e = _two_offset(ex, ey, w, window, scratch)
+                    e = _two_offset(ex, ey, w, window, scratch, stack)
             if not math.isnan(e):
                 S[o + _MAX_E * _W] = _max(S[o + _MAX_E * _W], abs(e))
                 S[o + _SQ * _W] += weight * (e * e)
