@@ -109,8 +109,12 @@ DISTURBANCE_TIME = 0.2
 #: Tolerance of the KKT conditions that certify :meth:`MPCController.complete`'s solution
 #: (primal feasibility relative to the bound's size, multiplier signs, stationarity).
 KKT_TOL = 1e-7
+#: OSQP runs of ``max_iter`` iterations a step may take, each going on from the last
+#: iterate, while :meth:`MPCController.complete` cannot certify one (a cold start with a
+#: bound active nearly all along the horizon takes about 550 iterations).
+SOLVE_ATTEMPTS = 3
 #: Active-set rounds of :meth:`MPCController.complete`.
-COMPLETION_ROUNDS = 10
+COMPLETION_ROUNDS = 4
 #: Speed step [m/s] of the terminal costs along a speed profile (a DARE per step).
 TERMINAL_SPEED_STEP = 0.5
 #: Slack below which a soft constraint counts as held [m or m/s^2].
@@ -529,7 +533,9 @@ class MPCController:
                           eps_abs=options.eps, eps_rel=options.eps, max_iter=options.max_iter,
                           polishing=options.polish, warm_starting=True, verbose=False)
         self.solved = osqp.SolverStatus.OSQP_SOLVED
-        self.plan = None  # the last solution z
+        self.unfinished = (osqp.SolverStatus.OSQP_MAX_ITER_REACHED,
+                           osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+        self.plan = self.duals = None  # the last solution z and its multipliers
         # the offset-free target: x_s = A x_s + B_d d (w_s = 0) with e_y(x_s) = 0, least
         # squares (exact at a steady state of the loop, where x itself solves it)
         n_err = len(steering.ERROR_STATES)
@@ -687,18 +693,30 @@ class MPCController:
             self.q_now = q  # the step's QP, which complete() finishes
             self.solver.update(q=q, l=self.l, u=self.u)
         if self.plan is not None:
-            self.solver.warm_start(x=self._shifted(self.plan), y=self._shifted_duals(self.duals))
-        res = self.solver.solve(raise_error=False)
-        ok = res.info.status_val == self.solved and np.all(np.isfinite(res.x))
-        completed = False
-        self.why = None
-        if ok:
-            self.plan, self.duals = np.array(res.x), np.array(res.y)
-        elif np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.y)):
+            if self.duals is None:
+                self.solver.warm_start(x=self._shifted(self.plan))
+            else:
+                self.solver.warm_start(x=self._shifted(self.plan),
+                                       y=self._shifted_duals(self.duals))
+        completed, iterations = False, 0
+        for _ in range(SOLVE_ATTEMPTS):  # OSQP goes on from its own iterate (warm_starting)
+            res = self.solver.solve(raise_error=False)
+            iterations += int(res.info.iter)
+            ok = res.info.status_val == self.solved and np.all(np.isfinite(res.x))
+            self.why = None
+            if ok:
+                self.plan, self.duals = np.array(res.x), np.array(res.y)
+                break
+            if not (np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.y))) \
+                    or res.info.status_val not in self.unfinished:
+                break  # infeasible, or not finite: nothing to finish
             done = self.complete(res.x, res.y)
             if done is not None:
                 ok = completed = True
                 self.plan, self.duals = done
+                break
+            if res.info.status_val != self.unfinished[0]:
+                break  # only an iteration limit is worth going on from
         elapsed, cpu = time.perf_counter() - t0, time.process_time() - c0
         if ok:
             z = self.plan
@@ -709,7 +727,7 @@ class MPCController:
                              else np.zeros(self.i_sa + self.n))
         n = self.n
         return float(z[self.i_w]), StepInfo(
-            elapsed, cpu, int(res.info.iter), status, float(z[self.i_sl:self.i_sl + n].max()),
+            elapsed, cpu, iterations, status, float(z[self.i_sl:self.i_sl + n].max()),
             float(z[self.i_sa:].max()), completed)
 
     def clip_rate(self, rate: float, cmd: float) -> float:
@@ -822,7 +840,13 @@ class MPCController:
         up = ~eq & ((y > 1e-9) | (ax >= hi - 1e-9))
         down = ~eq & ~up & ((y < -1e-9) | (ax <= lo + 1e-9))
         nz, reg = p.shape[0], 1e-9
+        seen = set()
         for _ in range(max_changes):
+            key = up.tobytes() + down.tobytes()
+            if key in seen:  # the active set cycles: no certificate from this iterate
+                self.why = "the active set cycles"
+                return None
+            seen.add(key)
             act = eq | up | down
             a_act = a[act]
             b = np.where(up, hi, lo)[act]

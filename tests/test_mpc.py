@@ -299,3 +299,18 @@ def test_the_mpc_along_a_speed_profile():
     assert not res.mpc.fallbacks and not res.mpc.slack
     v = res.response.outputs["v_x"]
     assert v[0] == 15.0 and v[-1] > 21.5
+
+
+def test_a_cold_start_the_completion_cannot_finish_goes_on_with_osqp():
+    # from a 0.3 m offset with the rate bound active nearly all along the horizon, OSQP
+    # stops at max_iter and the active set does not settle from that rough iterate; OSQP
+    # goes on from it (measured: solved after 550 iterations), so no fallback
+    opts = MPCOptions(horizon=20, dt=0.05, lane_half_width=100.0)
+    model = prediction_model(CAR, 20.0, opts)
+    ctrl = MPCController(model, opts, np.inf, 0.05, np.inf)
+    x0 = np.zeros(model.A.shape[0])
+    x0[0], x0[2] = 0.3, -0.02
+    refs = np.zeros(21)
+    w0, info = ctrl.step(x0, refs, refs, refs)
+    assert info.status is None and info.iterations > opts.max_iter
+    assert w0 == pytest.approx(-0.05, abs=1e-4)
