@@ -156,6 +156,44 @@ sphinx_gallery_conf = {
 
 # -- API pages, generated from __all__ ---------------------------------------------
 
+
+def _definitions_when_asked() -> None:
+    """Let Sphinx's module analyzer find where each definition lies only when asked.
+
+    ``ModuleAnalyzer`` parses each documented module twice: once from its syntax
+    tree (attribute docs, annotations, the source order of the members: what
+    autodoc reads) and once token by token (the line range of each class and
+    function). Only ``find_tags`` returns the second, for ``literalinclude
+    :pyobject:`` and viewcode, neither of which this site uses; the token pass was
+    about a tenth of the build's CPU. Here it runs on a module's first
+    ``find_tags`` call, with the same result.
+    """
+    from sphinx.pycode import ModuleAnalyzer, parser
+
+    if getattr(parser.Parser.parse, "_lazyveh", False):
+        return
+
+    def parse(self) -> None:
+        self.parse_comments()  # self.definitions stays {} until find_tags
+
+    def find_tags(self):
+        self.analyze()
+        if not getattr(self, "_lazyveh_tags", False):
+            found = parser.Parser(self.code)
+            found.parse_definition()
+            self.tags, self._lazyveh_tags = found.definitions, True
+        return self.tags
+
+    parse._lazyveh = True
+    parser.Parser.parse = parse
+    ModuleAnalyzer.find_tags = find_tags
+
+
+# Before the API pages below, whose ModuleAnalyzer calls parse every module (and keep
+# the parse in Sphinx's cache for the build): patched in setup(), it came too late.
+_definitions_when_asked()
+
+
 API_DIR = HERE / "api" / "modules"  # module pages, written below
 STUB_DIR = HERE / "api" / "generated"  # object pages of older builds: removed
 
@@ -412,40 +450,7 @@ def _stem_each_word_once() -> None:
         SearchEnglish.stem = functools.lru_cache(maxsize=None)(SearchEnglish.stem)
 
 
-def _definitions_when_asked() -> None:
-    """Let Sphinx's module analyzer find where each definition lies only when asked.
-
-    ``ModuleAnalyzer`` parses each documented module twice: once from its syntax
-    tree (attribute docs, annotations, the source order of the members: what
-    autodoc reads) and once token by token (the line range of each class and
-    function). Only ``find_tags`` returns the second, for ``literalinclude
-    :pyobject:`` and viewcode, neither of which this site uses; the token pass was
-    about a tenth of the build's CPU. Here it runs on a module's first
-    ``find_tags`` call, with the same result.
-    """
-    from sphinx.pycode import ModuleAnalyzer, parser
-
-    if getattr(parser.Parser.parse, "_lazyveh", False):
-        return
-
-    def parse(self) -> None:
-        self.parse_comments()  # self.definitions stays {} until find_tags
-
-    def find_tags(self):
-        self.analyze()
-        if not getattr(self, "_lazyveh_tags", False):
-            found = parser.Parser(self.code)
-            found.parse_definition()
-            self.tags, self._lazyveh_tags = found.definitions, True
-        return self.tags
-
-    parse._lazyveh = True
-    parser.Parser.parse = parse
-    ModuleAnalyzer.find_tags = find_tags
-
-
 def setup(app) -> None:
     """Sphinx's hook for conf.py, called after the extensions are set up."""
     _numpydoc_template_once()
     _stem_each_word_once()
-    _definitions_when_asked()
