@@ -72,6 +72,26 @@ _GENERATED = shutil.ignore_patterns("_build", "_gallery_src", "auto_examples", "
                                     "reproduction_table.inc", "sg_execution_times.rst")
 
 
+@contextlib.contextmanager
+def _young_collections_only():
+    """The cyclic collector's young generation only, for the length of a build.
+
+    The build keeps every page's environment alive to its end, so the middle and
+    old generations' passes (24 and 2 of them in one build) walk a growing heap that is
+    mostly live, while the young passes free docutils' short-lived cycles. Measured
+    on one build: collector 2.6 -> 0.8 CPU-s, peak RSS 311 -> 335 MB. The usual
+    thresholds come back after it, and with them the next full pass.
+    """
+    import gc
+
+    thresholds = gc.get_threshold()
+    gc.set_threshold(thresholds[0], 1000, 1000)
+    try:
+        yield
+    finally:
+        gc.set_threshold(*thresholds)
+
+
 def _sphinx(builder, tmp_path, monkeypatch):
     """Build a copy of docs/ in ``tmp_path`` (nothing is written into the source tree).
 
@@ -105,7 +125,7 @@ def _sphinx(builder, tmp_path, monkeypatch):
     ]
     out, err = io.StringIO(), io.StringIO()
     with warnings.catch_warnings(), contextlib.redirect_stdout(out), \
-            contextlib.redirect_stderr(err):
+            contextlib.redirect_stderr(err), _young_collections_only():
         status = build_main(argv)
     assert status == 0, out.getvalue()[-4000:] + err.getvalue()[-6000:]
     return tmp_path / builder, source
