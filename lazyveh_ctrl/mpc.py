@@ -114,7 +114,7 @@ KKT_TOL = 1e-7
 #: bound active nearly all along the horizon takes about 550 iterations).
 SOLVE_ATTEMPTS = 3
 #: Active-set rounds of :meth:`MPCController.complete`.
-COMPLETION_ROUNDS = 4
+COMPLETION_ROUNDS = 10
 #: Speed step [m/s] of the terminal costs along a speed profile (a DARE per step).
 TERMINAL_SPEED_STEP = 0.5
 #: Slack below which a soft constraint counts as held [m or m/s^2].
