@@ -59,10 +59,11 @@ def _timed_sweep(car, args, study="follow", **kw):
 def issue19_varying_batch(quick=False, kernel="numpy"):
     """Issue 19's row (lpv): ``simulate``'s kernel on 10,000 cars (seeded +-20 % spread) on
     the chapter speed ramp, all five states, against the same cars at a constant speed
-    (the ramp's mean speed) on the same time grid; CPU time of both threads, best of two
-    (wall time beside it), the ramp on both kernels (the row's value is ``kernel``'s; the
-    constant speed has one path, the blocked scan, on both), their agreement, and what
-    the numpy ramp's time is made of (``python benchmarks/issue19.py --kernel numba``)."""
+    (the ramp's mean speed) on the same time grid; CPU time of both threads, the least of
+    three rounds that run each case in turn (wall time beside it), the ramp on both
+    kernels (the row's value is ``kernel``'s; the constant speed has one path, the
+    blocked scan, on both), their agreement, and what the numpy ramp's time is made of
+    (``python benchmarks/issue19.py --kernel numba``)."""
     import sys
     import time
     from pathlib import Path
@@ -85,12 +86,16 @@ def issue19_varying_batch(quick=False, kernel="numpy"):
     runs = [("ramp", v, k) for k in kernels] + [("constant", v_mean, "numpy")]
     for _, speed, k in runs:  # warm the caches (and compile, or load numba's cache)
         integrate.simulate_path(params[:64], t, speed, d, x0[:64], kernel=k)
+    # the runs in turn, three rounds, the least CPU and wall time of each: a load that
+    # comes and goes meets every run alike (back to back, it met one more than another)
     times, results = {}, {}
-    for name, speed, k in runs:
-        for clock in (time.process_time, time.perf_counter):
-            times[name, k, clock], results[name, k] = best(
-                lambda speed=speed, k=k: integrate.simulate_path(params, t, speed, d, x0,
-                                                                 kernel=k), 2, clock)
+    for _ in range(3):
+        for name, speed, k in runs:
+            c0, w0 = time.process_time(), time.perf_counter()
+            results[name, k] = integrate.simulate_path(params, t, speed, d, x0, kernel=k)
+            cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+            for clock, spent in ((time.process_time, cpu), (time.perf_counter, wall)):
+                times[name, k, clock] = min(times.get((name, k, clock), np.inf), spent)
     agree = ""
     if kernel == "numba":
         a, b = results["ramp", "numpy"], results["ramp", "numba"]
