@@ -699,7 +699,8 @@ class MPCController:
                 self.solver.warm_start(x=self._shifted(self.plan),
                                        y=self._shifted_duals(self.duals))
         completed, iterations = False, 0
-        for _ in range(SOLVE_ATTEMPTS):  # OSQP goes on from its own iterate (warm_starting)
+        cold = self.plan is None
+        for attempt in range(SOLVE_ATTEMPTS):  # OSQP goes on from its iterate (warm_starting)
             res = self.solver.solve(raise_error=False)
             iterations += int(res.info.iter)
             ok = res.info.status_val == self.solved and np.all(np.isfinite(res.x))
@@ -710,6 +711,8 @@ class MPCController:
             if not (np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.y))) \
                     or res.info.status_val not in self.unfinished:
                 break  # infeasible, or not finite: nothing to finish
+            if cold and attempt == 0 and res.info.status_val == self.unfinished[0]:
+                continue  # a cold start's first iterate is too rough for the active set
             done = self.complete(res.x, res.y)
             if done is not None:
                 ok = completed = True

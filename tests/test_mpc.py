@@ -81,6 +81,8 @@ def test_the_completion_of_an_unconverged_osqp_iterate_is_the_qps_solution():
     refs = np.zeros(9)
     _, info = exact.step(x0, refs, refs, refs)
     assert info.status is None and not info.completed
+    short.step(0.5 * x0, refs, refs, refs)  # a plan to warm-start from (a cold start's
+    # first iterate goes on with OSQP instead: test_a_cold_start_..._goes_on_with_osqp)
     _, info = short.step(x0, refs, refs, refs)
     assert info.iterations == 25 and info.completed and info.status is None
     np.testing.assert_allclose(short.plan, exact.plan, rtol=0, atol=1e-8)
