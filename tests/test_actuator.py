@@ -628,3 +628,42 @@ def test_the_anti_windup_along_a_speed_profile(monkeypatch):
     monkeypatch.setattr(steering, "WINDUP_STEER_BOUND", 1.0)  # x_w drops out of the law
     wound = follow_road(CAR, lane, ramp, feedback="lqr", **kw)
     assert wound.left_road() and wound.max_delta_cmd > math.radians(300.0)
+
+
+@pytest.mark.parametrize("law", ["static", "preview", "inverse"])
+def test_no_run_prints_a_steer_above_steer_max_unless_no_actuator_limits(law, tmp_path, capsys):
+    """Issue 20's Done means: ``--steer-max`` bounds the simulated steer. Every law with
+    every feedback (none, LQR, MPC) on half the lane change at 15 m/s, which asks for
+    3.7-4.4 deg: with ``--steer-max 2`` the printed max steer is at most 2 deg and the run
+    says it is on the limit (the MPC holds the limit in its own constraints and said
+    'not reached' before); ``--no-actuator-limits`` prints the steer above it."""
+    road = HALF_LANE_CHANGE.write_toml(tmp_path / "half.toml")
+    argv = ["follow", "--road", str(road), "--vx", "15", "--law", law, "--no-check",
+            "--steer-max", "2"]
+
+    def max_steer(out):
+        line = next(x for x in out.splitlines() if x.strip().startswith("max steer "))
+        return float(line.split()[2])
+
+    for feedback in ("none", "lqr", "mpc"):
+        assert main(argv + ["--feedback", feedback]) == 0
+        out = capsys.readouterr().out
+        assert max_steer(out) <= 2.0 and "ON A STEER LIMIT" in out, (feedback, out)
+        assert float(next(x for x in out.splitlines() if "time at the steer limit" in x)
+                     .split()[-2]) > 10.0  # % of the run (36-55 % measured)
+    assert main(argv + ["--feedback", "none", "--no-actuator-limits"]) == 0
+    out = capsys.readouterr().out
+    assert max_steer(out) > 3.0 and "ON A STEER LIMIT" not in out
+
+
+def test_sweep_records_keep_the_steer_within_steer_max():
+    """The sweep's records bound the steer as follow_road does (every car on the lock)."""
+    from lazyveh_ctrl import sweep
+
+    lock = math.radians(2.0)
+    res = sweep("follow", CAR, road=HALF_LANE_CHANGE, v_x=15.0, law="inverse", feedback="lqr",
+                delta_max=lock, check=False, spread={"cornering_stiffness_front": 0.1}, n=3,
+                seed=1)
+    assert res.limited == (0, 1, 2)
+    # every car reached the lock without it (SweepResult.limited) and ran again on it
+    assert all(rec["max_delta"] <= lock for rec in res.records)

@@ -105,7 +105,8 @@ class FollowOptions:
         The steer limits of ``limits`` (``delta_max``, ``delta_rate_max``) also
         bound the simulated actuator (the tighter of them and its own), not
         only the feasibility check: a run that reaches one runs again with the
-        limits in its actuator (:func:`lazyveh_ctrl.follow.limited_actuator`).
+        limits in its actuator (:func:`lazyveh_ctrl.follow.limited_actuator`;
+        ``feedback='mpc'`` holds them as hard bounds of its optimisation).
         False: the actuator's own limits only (the ideal one has none).
     integral : bool
         The default LQR design has integral action on the cross-track error

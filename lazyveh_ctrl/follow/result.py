@@ -145,7 +145,8 @@ class FollowResult:
     actuator_limits : str
         How the steer limits of ``options.limits`` bound the run
         (:func:`lazyveh_ctrl.follow.limited_actuator`): ``'enforced'`` (the run
-        reached one and ran with them in the actuator), ``'not reached'``,
+        reached one and ran with them in the actuator; ``feedback='mpc'``, whose
+        constraints hold them: it reached one), ``'not reached'``,
         ``'off'`` (``options.actuator_limits`` False), or ``'reached, not
         enforced: ...'`` with the reason.
     mpc : MPCReport or None

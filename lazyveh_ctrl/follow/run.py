@@ -89,7 +89,11 @@ def run_limits(setup: RunSetup, actuator: Actuator | None = None) -> Actuator | 
     Actuator or None
         None: the limits are off, infinite, or no tighter than the actuator's own.
     """
-    opts = setup.options
+    return _option_limits(setup.options, actuator)
+
+
+def _option_limits(opts: FollowOptions, actuator: Actuator | None) -> Actuator | None:
+    # run_limits on the options alone (follow_mpc builds no RunSetup)
     act = actuator or Actuator()
     finite = [x if x is not None and np.isfinite(x) else None
               for x in (opts.limits.delta_max, opts.limits.delta_rate_max)]
@@ -97,6 +101,40 @@ def run_limits(setup: RunSetup, actuator: Actuator | None = None) -> Actuator | 
     if not opts.actuator_limits or limited == act:
         return None
     return limited
+
+
+def _on_limits(limited: Actuator, result: FollowResult) -> bool:
+    # reaches_limits on a result's wheel steer (all finite)
+    d = np.atleast_2d(result.delta)
+    rate = np.max(np.abs(np.diff(d, axis=-1)) / np.diff(result.time), axis=-1)
+    return bool(reaches_limits(limited, np.max(np.abs(d), axis=-1), rate).any()
+                and np.all(np.isfinite(d)))
+
+
+def _mpc_limits(opts: FollowOptions, result: FollowResult) -> FollowResult:
+    """The MPC's run says so when it sits on a steer limit.
+
+    ``feedback='mpc'`` holds ``limits.delta_max`` and ``limits.delta_rate_max``
+    (with ``FollowOptions.actuator_limits``) as hard bounds of its own
+    optimisation, so its command never passes them and no second run is
+    needed; a run that reaches one (:func:`reaches_limits`) carries the limited
+    actuator, so that its ``time_at_delta_max`` and ``time_at_delta_rate_max``
+    count the time on them, and ``actuator_limits = 'enforced'``.
+
+    Parameters
+    ----------
+    opts : FollowOptions
+    result : FollowResult
+        The run of :func:`lazyveh_ctrl.mpc.follow_mpc`.
+
+    Returns
+    -------
+    FollowResult
+    """
+    limited = _option_limits(opts, result.actuator)
+    if limited is None or not _on_limits(limited, result):
+        return result
+    return dataclasses.replace(result, actuator=limited, actuator_limits="enforced")
 
 
 def reaches_limits(limited: Actuator, max_delta, max_delta_rate) -> np.ndarray:
@@ -148,12 +186,7 @@ def limited_actuator(setup: RunSetup, result: FollowResult):
     Actuator or None
     """
     limited = run_limits(setup, result.actuator)
-    if limited is None:
-        return None
-    d = np.atleast_2d(result.delta)
-    rate = np.max(np.abs(np.diff(d, axis=-1)) / np.diff(result.time), axis=-1)
-    if not reaches_limits(limited, np.max(np.abs(d), axis=-1), rate).any() \
-            or not np.all(np.isfinite(d)):
+    if limited is None or not _on_limits(limited, result):
         return None
     if setup.options.engine != "fast":
         object.__setattr__(result, "actuator_limits",
@@ -271,5 +304,5 @@ def follow_road(vehicle: Vehicle, road, v_x, *, plant: Vehicle | Sequence[Vehicl
     if opts.feedback == "mpc":  # its own discrete-time loop (the kernel hosts no optimiser)
         from ..mpc import follow_mpc
 
-        return follow_mpc(vehicle, road, v_x, opts, plant)
+        return _mpc_limits(opts, follow_mpc(vehicle, road, v_x, opts, plant))
     return run_follow(prepare_follow(vehicle, road, v_x, opts, plant), plant)
