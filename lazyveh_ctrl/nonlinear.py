@@ -68,7 +68,7 @@ from .core.integrate import (
     solve_ivp_options,
     solve_ivp_pieces,
 )
-from .core.model import LINEAR_TIRE_A_Y
+from .core.model import GRAVITY, LINEAR_TIRE_A_Y
 from .core.reprs import short_repr
 from .errors import (
     MAX_BYTES,
@@ -117,6 +117,7 @@ __all__ = [
     "nonlinear_path_outputs",
     "nonlinear_rhs",
     "nonlinear_steady_state",
+    "nonlinear_steady_turn_banked",
     "simulate_nonlinear",
     "tire_params",
 ]
@@ -175,7 +176,8 @@ def _slips(p, v_x, v_y, r, delta):
                                         (v_y - p[2] * r) / v_x), axis=-1)
 
 
-def nonlinear_rhs(model: str, params, law: dict, states, v_x, delta, a_x=0.0) -> np.ndarray:
+def nonlinear_rhs(model: str, params, law: dict, states, v_x, delta, a_x=0.0,
+                  phi=None) -> np.ndarray:
     r"""Right-hand side of the nonlinear path model (numpy, vectorised).
 
     Parameters
@@ -191,6 +193,13 @@ def nonlinear_rhs(model: str, params, law: dict, states, v_x, delta, a_x=0.0) ->
         ``(v_y, r, X, Y, psi)``.
     v_x, delta, a_x : array_like
         Inputs [m/s], [rad], [m/s^2].
+    phi : array_like, optional
+        Road roll [rad], positive where the road falls to the right
+        (:class:`lazyveh_ctrl.roads.Bank`): gravity along the road plane,
+        :math:`-g\sin\phi` on :math:`\dot v_y` (eq. 1.12 with the roll, as
+        the linear ``path_model(road_roll=True)``). The tire loads stay the
+        flat road's (:math:`F_z \cos\phi` is taken as :math:`F_z`: a relative
+        error of :math:`\phi^2/2`, 0.5 % at 0.1 rad). Default: flat.
 
     Returns
     -------
@@ -202,7 +211,8 @@ def nonlinear_rhs(model: str, params, law: dict, states, v_x, delta, a_x=0.0) ->
     forces = axle_forces(model, p, _slips(p, v_x, v_y, r, delta), a_x=a_x, **law)
     f1, f2 = forces[..., 0], forces[..., 1]
     c, s = np.cos(psi), np.sin(psi)
-    return np.array([(f1 + f2) / p[0] - r * v_x,
+    roll = 0.0 if phi is None else GRAVITY * np.sin(phi)
+    return np.array([(f1 + f2) / p[0] - r * v_x - roll,
                      (p[1] * f1 - p[2] * f2) / p[3],
                      v_x * c - v_y * s, v_x * s + v_y * c, r * np.ones_like(c)])
 
@@ -1209,6 +1219,62 @@ def nonlinear_steady_state(vehicle: Vehicle, v_x, delta=None, *, a_y=None,
             f"limit: the largest steer with a steady state is {top_d:.6g} rad, {where}")
     magnitude = _solve_steer(vehicle, model, law, a_x, v_b, np.abs(d), a_top, d_top, a_lim)
     return _states(vehicle, model, law, a_x, _speed_of(v, v_b), np.sign(d) * magnitude)
+
+
+def nonlinear_steady_turn_banked(vehicle: Vehicle, v_x: float, kappa: float, phi: float,
+                                 a_x: float = 0.0) -> tuple[float, float, float]:
+    r"""The steady turn of the nonlinear model on a path of curvature kappa, on a rolled road.
+
+    At :math:`r = v_x\kappa` the tires carry :math:`a_{y} = v_x^2\kappa +
+    g\sin\phi` (the lateral acceleration relative to the road plane, eq. 1.12
+    with :math:`-m g\sin\phi`, :func:`nonlinear_rhs`'s ``phi``), split
+    between the axles by the moment balance as on a flat road: the slips are
+    those of :func:`nonlinear_steady_state` at that :math:`a_y`, and the
+    kinematics of eqs. (1.2), (1.6) give :math:`v_y = v_x\alpha_2 + a_2 r`
+    and :math:`\delta = l\kappa + \alpha_2 - \alpha_1`. The tire loads
+    are the flat road's (as :func:`nonlinear_rhs`).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car, with its tire law.
+    v_x : float
+        Forward speed [m/s].
+    kappa : float
+        Path curvature [1/m].
+    phi : float
+        Road roll [rad], positive where the road falls to the right.
+    a_x : float
+        Longitudinal acceleration of the loads [m/s^2] (default 0).
+
+    Returns
+    -------
+    (v_y, r, delta) : tuple of float
+        [m/s], [rad/s], [rad].
+
+    Raises
+    ------
+    NoSteadyStateError
+        Where the tires' :math:`|a_y|` is at or beyond the limit.
+
+    Examples
+    --------
+    >>> import math
+    >>> from lazyveh_ctrl import Vehicle
+    >>> from lazyveh_ctrl.tires import Tire
+    >>> car = Vehicle.from_preset("chapter").replace(tire=Tire("fiala", mu=0.9))
+    >>> v_y, r, delta = nonlinear_steady_turn_banked(car, 20.0, 0.01, math.asin(-4.0 / 9.81))
+    >>> round(r, 12), round(delta - car.wheelbase * 0.01, 12)  # no tire force: kinematic
+    (0.2, 0.0)
+    """
+    v, k, roll = (float(q) for q in (v_x, kappa, phi))
+    a_tire = v * v * k + GRAVITY * math.sin(roll)
+    ss = nonlinear_steady_state(vehicle, v, a_y=a_tire, a_x=a_x)
+    alpha = np.asarray(ss.alpha, dtype=float)
+    r = v * k
+    a2 = float(vehicle.params[2])
+    return (v * float(alpha[1]) + a2 * r, r,
+            vehicle.wheelbase * k + float(alpha[1]) - float(alpha[0]))
 
 
 def _broadcast(v, values, name: str) -> tuple[np.ndarray, np.ndarray]:

@@ -371,12 +371,10 @@ def test_python_control_closed_loop_takes_the_road_roll():
     (dict(feedback=None, engine="scipy"), r"follow_road\(engine='scipy'\) in open loop does "
                                           r"not take road roll"),
     (dict(feedback="mpc"), r"follow_road\(feedback='mpc'\) does not take road roll"),
-    (dict(feedback="lqr", plant="fiala"), r"a plant with a saturating tire does not take"),
     (dict(feedback="lqr", v_x="profile", actuator="lag"),
      r"a law that knows an actuator along a speed profile does not take road roll"),
 ])
 def test_what_does_not_take_road_roll_refuses_a_banked_road(options, match):
-    from lazyveh_ctrl import Tire
     from lazyveh_ctrl.speed_profile import SpeedProfile
 
     road, _ = _banked_arc()
@@ -388,8 +386,6 @@ def test_what_does_not_take_road_roll_refuses_a_banked_road(options, match):
         from lazyveh_ctrl.actuator import Actuator
 
         kw["actuator"] = Actuator(tau_s=0.1)
-    if kw.get("plant") == "fiala":
-        kw["plant"] = dataclasses.replace(CAR, tire=Tire("fiala", mu=0.9))
     # every refusal names what takes the road roll, but the MPC's own (mpc.follow_mpc)
     takes = "" if kw.get("feedback") == "mpc" else r".*road roll is taken by"
     with pytest.raises(OptionError, match=match + takes):
@@ -448,10 +444,16 @@ def test_cli_road_check_and_follow_on_a_banked_road(tmp_path, capsys):
     assert cli.main(["follow", "--road", str(path), "--vx", "20", "--law", "inverse",
                      "--feedback", "lqr", "--format", "json"]) == 0
     assert json.loads(capsys.readouterr().out)["max_cross_track_error"] < 1e-3
+    # a saturating tire takes the roll too (it was refused before): the library's run
     assert cli.main(["follow", "--road", str(path), "--vx", "20", "--law", "static",
-                     "--tire", "fiala", "--mu", "0.9"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "saturating tire does not take road roll" in err
+                     "--feedback", "lqr", "--tire", "fiala", "--mu", "0.9",
+                     "--format", "json"]) == 0
+    from lazyveh_ctrl import Tire
+
+    lib = follow_road(dataclasses.replace(CAR, tire=Tire("fiala", mu=0.9)), road, 20.0,
+                      law="static", feedback="lqr")
+    got = json.loads(capsys.readouterr().out)
+    assert got["max_cross_track_error"] == pytest.approx(lib.max_cross_track_error, rel=1e-12)
 
 
 def test_metrics_only_kernel_on_a_banked_road_is_follow_roads():
@@ -468,3 +470,94 @@ def test_metrics_only_kernel_on_a_banked_road_is_follow_roads():
     ref = follow_road(CAR, road, 20.0, law="static", feedback="lqr", plant=car)
     np.testing.assert_allclose(got.max_cross_track_error, ref.max_cross_track_error, rtol=1e-12)
     np.testing.assert_allclose(got.max_a_y, ref.max_a_y, rtol=1e-12)
+
+
+# -- the saturating tire on a banked road (nonlinear.py's road roll) ------------------------
+def _saturating(model="fiala"):
+    from lazyveh_ctrl import Tire
+
+    tire = (Tire("fiala", mu=0.9) if model == "fiala" else
+            Tire("pacejka", mu=1.0, C_front=1.3, E_front=-0.5, C_rear=1.45, E_rear=0.3))
+    return dataclasses.replace(CAR, tire=tire)
+
+
+@pytest.mark.parametrize("model", ["fiala", "pacejka"])
+def test_banked_nonlinear_steady_turn_against_a_root_solve(model):
+    """nonlinear_steady_turn_banked against fsolve on nonlinear_rhs(phi=) at r = v kappa."""
+    from scipy.optimize import fsolve
+
+    from lazyveh_ctrl.nonlinear import nonlinear_rhs, nonlinear_steady_turn_banked
+
+    car = _saturating(model)
+    law = car.tire.law_params()
+    for v, kappa, phi in ((20.0, 0.02, 0.05), (15.0, -0.03, 0.08), (25.0, 0.008, -0.1)):
+        def balance(x, v=v, kappa=kappa, phi=phi):
+            states = np.array([x[0], v * kappa, 0.0, 0.0, 0.0])
+            return nonlinear_rhs(model, car.params, law, states, v, x[1], phi=phi)[:2]
+
+        # a start from the flat road's linear steady state: an independent path
+        root, info, ok, msg = fsolve(balance, [0.0, car.wheelbase * kappa], xtol=1e-13,
+                                     full_output=True)
+        assert np.max(np.abs(info["fvec"])) < 1e-9, msg
+        v_y, r, delta = nonlinear_steady_turn_banked(car, v, kappa, phi)
+        assert r == v * kappa
+        np.testing.assert_allclose([v_y, delta], root, rtol=0, atol=1e-9)
+        # the bank matters: the flat road's steady turn is far from it
+        flat = fsolve(lambda x, v=v, kappa=kappa: balance(x, v, kappa, 0.0), root, xtol=1e-13)
+        assert abs(flat[1] - delta) > 1e-3
+    # at the speed whose a_y the bank cancels: no tire force, the kinematic steer l kappa
+    v_y, r, delta = nonlinear_steady_turn_banked(car, 20.0, 0.01, math.asin(-4.0 / GRAVITY))
+    assert delta == pytest.approx(car.wheelbase * 0.01, abs=1e-15)
+    assert v_y == pytest.approx(car.a2 * r, abs=1e-15)
+
+
+def test_saturating_plant_on_a_banked_road_against_dop853():
+    """The kernel's saturating path takes -g sin(phi(s_ref)): against DOP853 on nonlinear_rhs."""
+    from scipy.integrate import solve_ivp
+
+    from lazyveh_ctrl.nonlinear import nonlinear_rhs
+
+    car = _saturating()
+    law = car.tire.law_params()
+    phi1 = math.asin(-0.5 * 20.0**2 * K80 / GRAVITY)  # half the a_y the bank cancels
+    bank = Bank((0.0, 5.0, 15.0), (0.0, 0.0, phi1), (0.0, phi1 / 10.0, 0.0), (0.0,) * 3,
+                (0.0,) * 3)
+    road = Road((Line(5.0), Clothoid(10.0, 0.0, K80), Arc(10.0, K80)), name="short", bank=bank)
+    res = follow_road(CAR, road, 20.0, law="static", feedback=None, plant=car)
+    t = res.time
+    x0 = np.array([0.0, 0.0, *road.position(0.0), 0.0])
+
+    phi = road.roll(20.0 * t)  # linear in s between the samples (the ramp's record)
+
+    def rhs(tt, x):
+        return nonlinear_rhs("fiala", car.params, law, x, 20.0, float(np.interp(tt, t, res.delta)),
+                             phi=float(np.interp(tt, t, phi)))
+
+    # one piece: the steer interpolated kinks at every sample anyway
+    ref = solve_ivp(rhs, (t[0], t[-1]), x0, method="DOP853", rtol=1e-10, atol=1e-12,
+                    t_eval=t).y
+    got = np.asarray(res.response.states)
+    # the kernel's RK4 (3.8e-9 m, 1.6e-10 rad measured)
+    assert np.max(np.abs(got[:4] - ref[:4])) < 1e-8 and np.max(np.abs(got[4] - ref[4])) < 1e-9
+    # the bank matters: the same run on the flat road ends 0.22 m away
+    flat = follow_road(CAR, dataclasses.replace(road, bank=None), 20.0, law="static",
+                       feedback=None, plant=car)
+    assert np.hypot(*(np.asarray(flat.response.states)[2:4, -1] - ref[2:4, -1])) > 0.1
+
+
+def test_saturating_plant_in_its_banked_steady_turn():
+    """On a banked arc: the Fiala plant starts and stays in its banked steady turn."""
+    from lazyveh_ctrl.nonlinear import nonlinear_steady_turn_banked
+
+    car = _saturating()
+    road = Road((Arc(60.0, 0.01),), name="banked arc", bank=Bank.constant(-0.04))
+    res = follow_road(CAR, road, 18.0, law="static", feedback="lqr", plant=car)
+    v_y, r, delta = nonlinear_steady_turn_banked(car, 18.0, 0.01, -0.04)
+    states = np.asarray(res.response.states)
+    assert (states[0, 0], states[1, 0]) == (v_y, r)  # it starts in the steady turn
+    # the linear law's steer is corrected by the LQR to the plant's own banked steady steer
+    assert res.delta[-1] == pytest.approx(delta, rel=1e-4)
+    assert abs(res.delta[-1] - delta) < 0.1 * abs(res.delta[0] - delta)
+    # a_y relative to the road plane, the tires' v^2 kappa + g sin(phi), once settled
+    a_y = np.asarray(res.response.outputs)[res.response.output_labels.index("a_y")]
+    assert a_y[-1] == pytest.approx(18.0**2 * 0.01 + GRAVITY * math.sin(-0.04), rel=1e-4)

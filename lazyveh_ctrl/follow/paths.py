@@ -224,15 +224,22 @@ def saturating_initial_errors(setup: RunSetup, plants, params, a_x0: float) -> n
 
     The steady turn of the nonlinear model (:func:`lazyveh_ctrl.nonlinear_steady_state`)
     at :math:`a_y = v_x^2\kappa(0)`, with the course along the road if
-    ``initial_heading`` is ``'course'``; on a road that starts straight, the initial
-    errors of the linear plant (zero).
+    ``initial_heading`` is ``'course'``; on a banked road the steady turn on the
+    rolled road (:func:`lazyveh_ctrl.nonlinear.nonlinear_steady_turn_banked`, the
+    tires' :math:`a_y = v_x^2\kappa(0) + g\sin\phi(0)`); on a road that starts
+    straight and flat, the initial errors of the linear plant (zero).
     """
-    from ..nonlinear import nonlinear_steady_state
+    from ..nonlinear import nonlinear_steady_state, nonlinear_steady_turn_banked
 
     k0 = float(setup.road.curvature(0.0))
+    phi0 = float(setup.road.roll(0.0)) if setup.road.banked else 0.0
     x0 = setup.initial_errors(params)
     for i, p in enumerate(plants):
-        if is_saturating(p) and k0 != 0.0:
+        if is_saturating(p) and phi0 != 0.0:
+            x0[i, 0], x0[i, 1], _ = nonlinear_steady_turn_banked(p, setup.v_x, k0, phi0, a_x0)
+            if setup.options.initial_heading == "course":
+                x0[i, 3] = -math.atan2(x0[i, 0], setup.v_x)
+        elif is_saturating(p) and k0 != 0.0:
             ss = nonlinear_steady_state(p, setup.v_x, a_y=setup.v_x**2 * k0, a_x=a_x0)
             x0[i, 0], x0[i, 1] = float(ss.v_y), float(ss.r)
             if setup.options.initial_heading == "course":

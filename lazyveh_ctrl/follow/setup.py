@@ -38,15 +38,14 @@ from ..plant import (
     validated_speeds,
 )
 from ..roads import Road
-from ..simulation import is_saturating
 from ..speed_profile import SpeedProfile
 from ..vehicle import Vehicle
 from .options import FollowOptions
 
 #: What of follow_road takes a banked road (Road.check_flat's message).
-_BANKED_RUNS = ("follow_road with the static, preview or inverse law and a linear-tire "
-                "plant, at a constant speed or along a speed profile: in closed loop on "
-                "engines 'fast' (the kernel) and 'control', in open loop on 'fast'")
+_BANKED_RUNS = ("follow_road with the static, preview or inverse law, at a constant speed "
+                "or along a speed profile: in closed loop on engines 'fast' (the kernel, "
+                "linear and saturating tire plants) and 'control', in open loop on 'fast'")
 
 __all__ = ["KINK_ACCELERATION", "RUN_SAMPLE_BYTES", "RunSetup", "prepare_follow",
            "road_timepts"]
@@ -343,10 +342,6 @@ def prepare_follow(vehicle: Vehicle, road: Road, v_x, options: FollowOptions | N
         if not opts.closed_loop and opts.engine != "fast":
             road.check_flat(f"follow_road(engine={opts.engine!r}) in open loop",
                             takes=_BANKED_RUNS)
-        cars = [vehicle] if plant is None else [plant] if isinstance(plant, Vehicle) else plant
-        if any(isinstance(c, Vehicle) and is_saturating(c) for c in cars):
-            # its steady turn and its tire loads are the flat road's
-            road.check_flat("a plant with a saturating tire", takes=_BANKED_RUNS)
     if isinstance(v_x, SpeedProfile):
         # its speeds were validated when it was made (SpeedProfile)
         with validated_speeds():
