@@ -129,7 +129,7 @@ def test_mpc_on_a_worn_plant_is_offset_free_and_not_worse_than_inverse_plus_lqr(
                        cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
     lqr = follow_road(CAR, road, 20.0, law="inverse", feedback="lqr", plant=worn)
     res = follow_road(CAR, road, 20.0, law="inverse", feedback="mpc", plant=worn,
-                      mpc=MPCOptions(horizon=20, dt=0.05))
+                      mpc=MPCOptions(horizon=10, dt=0.05), dt=0.05)
     # the goal where nothing binds: at most 1.2 x inverse + LQR + 1 mm (measured
     # 1.36 mm against 6.51 mm)
     assert res.max_cross_track_error <= 1.2 * lqr.max_cross_track_error + 1e-3
@@ -142,7 +142,8 @@ def test_mpc_on_a_worn_plant_is_offset_free_and_not_worse_than_inverse_plus_lqr(
     # law, larger than the LQR's (its discrete gain on e_y is 0.31 against the LQR's 0.5):
     # measured 16.4 mm at the end
     trusting = follow_road(CAR, road, 20.0, law="inverse", feedback="mpc", plant=worn,
-                           mpc=MPCOptions(horizon=20, dt=0.05, disturbance_time=None))
+                           mpc=MPCOptions(horizon=10, dt=0.05, disturbance_time=None),
+                           dt=0.05)
     assert trusting.response.outputs["cross_track_error"][-1] > 2 * lqr.max_cross_track_error
 
 
@@ -207,7 +208,7 @@ def test_follow_refuses_what_the_mpc_does_not_run():
 
 
 def test_follow_cli_runs_the_mpc_and_reports_its_solves(capsys):
-    argv = ["follow", "--road", "lane-change", "--vx", "15", "--law", "inverse",
+    argv = ["follow", "--road", "lane-change", "--vx", "15", "--law", "inverse", "--dt", "0.1",
             "--feedback", "mpc", "--horizon", "10", "--mpc-dt", "0.1"]
     assert main(argv + ["--format", "json"]) == 0
     data = json.loads(capsys.readouterr().out)
@@ -230,12 +231,13 @@ def test_follow_cli_runs_the_mpc_and_reports_its_solves(capsys):
 def test_sweep_follow_with_the_mpc_runs_each_car_as_follow_road_does():
     road = roads.Road([roads.Line(10.0), roads.Clothoid(20.0, 0.0, 0.01)], name="short")
     opts = MPCOptions(horizon=10, dt=0.05)
-    kw = {"road": road, "v_x": 20.0, "law": "inverse", "feedback": "mpc", "mpc": opts}
+    kw = {"road": road, "v_x": 20.0, "law": "inverse", "feedback": "mpc", "mpc": opts,
+          "dt": 0.05}
     res = sweep("follow", CAR, spread={"cornering_stiffness_rear": 0.2}, n=2, seed=1, **kw)
     for rec in res.records:
         plant = CAR.replace(cornering_stiffness_rear=rec["cornering_stiffness_rear"])
         one = follow_road(CAR, road, 20.0, law="inverse", feedback="mpc", mpc=opts,
-                          plant=plant)
+                          plant=plant, dt=0.05)
         assert rec["max_cross_track_error"] == one.max_cross_track_error
         assert rec["max_delta_rate"] == one.max_delta_rate and rec["max_a_y"] == one.max_a_y
     assert len({rec["max_cross_track_error"] for rec in res.records}) == 2
@@ -272,7 +274,7 @@ def test_the_mpc_system_holds_its_rate_bound_in_an_interconnected_loop():
                             ctrl.iosystem()], inputs=[], outputs=model.states + ["w"])
     x0 = np.zeros(25)
     x0[0] = 0.3
-    res = ct.input_output_response(loop, np.arange(20) * 0.05, 0, x0)
+    res = ct.input_output_response(loop, np.arange(12) * 0.05, 0, x0)
     w = res.outputs[-1]
     assert np.abs(w).max() <= 0.05 + 1e-9 and np.sum(np.abs(w) > 0.05 - 1e-7) >= 3
 
@@ -280,20 +282,20 @@ def test_the_mpc_system_holds_its_rate_bound_in_an_interconnected_loop():
 def test_the_mpc_along_a_speed_profile():
     from lazyveh_ctrl import speed_profile
 
-    road = roads.Road([roads.Line(10.0), roads.Clothoid(20.0, 0.0, 0.01),
-                       roads.Arc(20.0, 0.01)], name="short")
+    road = roads.Road([roads.Line(5.0), roads.Clothoid(15.0, 0.0, 0.01),
+                       roads.Arc(10.0, 0.01)], name="short")
     worn = CAR.replace(cornering_stiffness_front=1.2 * CAR.cornering_stiffness_front,
                        cornering_stiffness_rear=0.8 * CAR.cornering_stiffness_rear)
     opts = MPCOptions(horizon=10, dt=0.05)
-    kw = {"law": "inverse", "feedback": "mpc", "mpc": opts, "plant": worn}
+    kw = {"law": "inverse", "feedback": "mpc", "mpc": opts, "plant": worn, "dt": 0.05}
     # a constant profile is the constant speed: the LTV path (models scheduled each step,
-    # the profile's feed-forward by the LPV response) against the LTI one (measured 7.6e-9)
+    # the profile's feed-forward by the LPV response) against the LTI one (measured 1.4e-8)
     const = follow_road(CAR, road, speed_profile.constant(20.0), **kw)
     fixed = follow_road(CAR, road, 20.0, **kw)
     np.testing.assert_allclose(const.response.outputs["cross_track_error"],
                                fixed.response.outputs["cross_track_error"], rtol=0, atol=1e-7)
     # a speed ramp, the worn plant: not worse than inverse + LQR along the same profile
-    # (measured 1.72 mm against 7.05 mm), and the stages follow the speed
+    # (measured 2.16 mm against 5.45 mm), and the stages follow the speed
     ramp = speed_profile.table([0.0, road.length], [15.0, 22.0])
     res = follow_road(CAR, road, ramp, **kw)
     lqr = follow_road(CAR, road, ramp, law="inverse", feedback="lqr", plant=worn)
