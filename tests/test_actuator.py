@@ -667,3 +667,34 @@ def test_sweep_records_keep_the_steer_within_steer_max():
     assert res.limited == (0, 1, 2)
     # every car reached the lock without it (SweepResult.limited) and ran again on it
     assert all(rec["max_delta"] <= lock for rec in res.records)
+
+
+def test_the_tutorials_lane_change_table_is_the_reproduce_rows():
+    """docs/tutorials/steering_loop.rst's table of every law on the 5 deg/s lane change: its
+    limited errors and times on the limit are the ``reproduce`` rows to their printed digits
+    (docs/reproduction.md, which tests/test_report.py keeps equal to the computed rows)."""
+    from pathlib import Path
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    tut = (docs / "tutorials" / "steering_loop.rst").read_text(encoding="utf-8")
+    table = tut[tut.index("law      feedback  error [m]"):]
+    table = {tuple(line.split()[:2]): line.split()[2:4]
+             for line in table.splitlines()[2:11]}
+    md = [line for line in (docs / "reproduction.md").read_text(encoding="utf-8").splitlines()
+          if line.startswith("| Beyond the chapter")]
+
+    def row(text, after=0):  # the computed cell of the row naming text (or the one after)
+        i = next(i for i, line in enumerate(md) if text in line)
+        return float(md[i + after].split(" | ")[2].split()[0])
+
+    for law in ("static", "preview", "inverse"):
+        for fb in ("none", "lqr"):
+            name = {"none": f"{law} law alone",
+                    "lqr": f"{law} law + LQR"}[fb] if law != "inverse" else {
+                "none": "steer-rate limit, inverse law alone",
+                "lqr": "the same, inverse + LQR"}[fb]
+            err, on = (float(x) for x in table[law, fb])
+            assert row(name) == pytest.approx(err, abs=0.005 + 1e-12), (law, fb)
+            frac = (row("inverse law's open-loop run") if (law, fb) == ("inverse", "none")
+                    else row(name, after=1))
+            assert 100 * frac == pytest.approx(on, abs=0.05 + 1e-9), (law, fb)

@@ -91,9 +91,9 @@ def _steering_loop(loop) -> dict:
             "units": {"speeds": "m/s (v_x, worn_v_x, lane_change_v_x, margin_speed and the "
                                 "margins' v_x)",
                       "lane_change_rate_limit": "rad/s", "lane_change_lqr_max_delta_cmd": "rad",
-                      "lane_change_lqr_time_on_limit": "- (fraction of the run)",
-                      "cross-track errors": "m (inverse_*, worn_lqr*, lane_change_open_loop, "
-                                            "lane_change_lqr)",
+                      "lane_change_*_time_on_limit": "- (fraction of the run)",
+                      "cross-track errors": "m (inverse_*, worn_lqr*, the other "
+                                            "lane_change_*)",
                       "margins": "gain_margin -, phase_margin deg, gain_crossover rad/s, "
                                  "delay_margin s, T_d s",
                       "delay_margin_ignores": "s"}}

@@ -1002,6 +1002,8 @@ LOOP_ACTUATOR = {"T_d": 0.2, "tau_s": 0.1}
 #: (times the speeds' scale) with a rate limit of 5 deg/s [m/s, rad/s].
 LANE_CHANGE_SPEED = 15.0
 LANE_CHANGE_RATE_LIMIT = math.radians(5.0)
+#: The feed-forward laws of the lane change, each alone and with the LQR.
+LANE_CHANGE_LAWS = ("static", "preview", "inverse")
 #: Speeds of the steering loop's margins [m/s] (times the speeds' scale); the table's
 #: delay margins are at the second.
 LOOP_MARGIN_SPEEDS = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
@@ -1035,8 +1037,10 @@ def _steering_loop(vehicle, v_road, v_worn, scale):
     v_lane = LANE_CHANGE_SPEED * scale
     # the run that --steer-rate-max 5 enforces (the default steer limit too), at once
     limited = Actuator(delta_max=Limits().delta_max, delta_rate_max=LANE_CHANGE_RATE_LIMIT)
-    lane_runs = {fb: _follow(vehicle, lane, v_lane, law="inverse", feedback=fb,
-                             actuator=limited) for fb in (None, "lqr")}
+    # every feed-forward law, alone and with the LQR (the MPC's runs are in its tutorial)
+    lanes = {(law, fb): _follow(vehicle, lane, v_lane, law=law, feedback=fb, actuator=limited)
+             for law in LANE_CHANGE_LAWS for fb in (None, "lqr")}
+    lane_runs = {fb: lanes["inverse", fb] for fb in (None, "lqr")}
     speeds = tuple(v * scale for v in LOOP_MARGIN_SPEEDS)
     margins = {
         "ideal actuator": loop_margins(vehicle, speeds, actuator=Actuator()),
@@ -1058,6 +1062,11 @@ def _steering_loop(vehicle, v_road, v_worn, scale):
             "lane_change_lqr": lane_runs["lqr"].max_cross_track_error,
             "lane_change_lqr_time_on_limit": lane_runs["lqr"].time_at_delta_rate_max,
             "lane_change_lqr_max_delta_cmd": lane_runs["lqr"].max_delta_cmd,
+            **{f"lane_change_{law}_{'lqr' if fb else 'open_loop'}{part}": getattr(run, attr)
+               for (law, fb), run in lanes.items() if law != "inverse"
+               for part, attr in (("", "max_cross_track_error"),
+                                  ("_time_on_limit", "time_at_delta_rate_max"))},
+            "lane_change_open_loop_time_on_limit": lane_runs[None].time_at_delta_rate_max,
             "margin_speed": speeds[3],
             "delay_margin_ignores": float(ignored.delay_margin[0]),
             "margins": margins}
@@ -1073,7 +1082,8 @@ def steering_loop(vehicle, speeds, road2, feedforward_laws):
     inverse + LQR designed with it on the worn plant (:func:`mismatched_plant`),
     proportional and with integral action, at ``speeds.mismatch``. The ``lane-change`` preset at
     :data:`LANE_CHANGE_SPEED` (times ``speeds.scale``) with a 5 deg/s rate limit,
-    inverse law alone and with the LQR (its anti-windup). The margins of the
+    each law of :data:`LANE_CHANGE_LAWS` alone and with the LQR (its anti-windup):
+    the error and the fraction of the run on the limit. The margins of the
     inverse + LQR loop at :data:`LOOP_MARGIN_SPEEDS` (times the scale): the ideal
     actuator, and the lazy one with the LQR that knows it, and knows it with
     integral action (and the delay margin of the LQR that ignores it at the

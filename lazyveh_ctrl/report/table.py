@@ -226,7 +226,9 @@ _BEYOND_ROWS = (
     *(Row(f"beyond_loop_{k}", "steering_loop", k) for k in (
         "inverse_ideal", "inverse_ignores", "inverse_compensated", "worn_lqr",
         "worn_lqr_integral", "lane_change_open_loop", "lane_change_lqr",
-        "lane_change_lqr_time_on_limit")),
+        "lane_change_lqr_time_on_limit", "lane_change_open_loop_time_on_limit",
+        *(f"lane_change_{law}_{fb}{part}" for law in ("static", "preview")
+          for fb in ("open_loop", "lqr") for part in ("", "_time_on_limit")))),
     Row("beyond_loop_delay_margin_ideal", "steering_loop", _delay_margin("ideal actuator")),
     Row("beyond_loop_delay_margin_ignores", "steering_loop", "delay_margin_ignores"),
     Row("beyond_loop_delay_margin_knows", "steering_loop", _delay_margin("lazy, LQR knows it")),
