@@ -1140,18 +1140,32 @@ def _positions_lpv6(p, vx, de, h, vy, r, psi, xy0, out_x, out_y, ws):
     np.sin(psi, out=sin)
     # the slopes' parts, per step: s_v (h^2/10 (E_k - E_k+1) + h^3/120 i (J_k + J_k+1)) +
     # s_delta h^3/120 i b_1 (E_k + E_k+1), J = E (2 r + H) = E (2 r - u)
+    # (on every step, as views: a step of constant inputs adds zeros)
     sv, sd = np.diff(vx, axis=1) / h, np.diff(de, axis=1) / h
-    active = np.flatnonzero(np.any(sv != 0.0, axis=0) | np.any(sd != 0.0, axis=0))
-    if active.size:
-        k0, k1 = active, active + 1
-        q = 2.0 * r[:, k0] - u[:, k0], 2.0 * r[:, k1] - u[:, k1]
-        h2, h3 = (h[active] ** 2 / 10.0), (h[active] ** 3 / 120.0)
-        svk, sdk = sv[:, active] * h2, sd[:, active] * (h3 * b0)
-        sv3 = sv[:, active] * h3
-        jx = cos[:, k0] * q[0] + cos[:, k1] * q[1]
-        jy = sin[:, k0] * q[0] + sin[:, k1] * q[1]
-        t_x = svk * (cos[:, k0] - cos[:, k1]) - sv3 * jy - sdk * (sin[:, k0] + sin[:, k1])
-        t_y = svk * (sin[:, k0] - sin[:, k1]) + sv3 * jx + sdk * (cos[:, k0] + cos[:, k1])
+    h2, h3 = h**2 / 10.0, h**3 / 120.0
+    svk, sdk, sv3 = sv * h2, sd * (h3 * b0), sv * h3
+    steps = (vy.shape[0], n_f - 1)
+    t_x, t_y, t_1 = (ws.get(k, steps) for k in ("t_x", "t_y", "t_1"))
+    q, jx, jy = (ws.get(k, vy.shape) for k in ("q", "jx", "jy"))
+    np.multiply(r, 2.0, out=q)
+    q -= u
+    np.multiply(cos, q, out=jx)
+    np.multiply(sin, q, out=jy)
+    for out, e, other, j, sign in ((t_x, cos, sin, jy, -1.0), (t_y, sin, cos, jx, 1.0)):
+        np.subtract(e[:, :-1], e[:, 1:], out=out)
+        out *= svk
+        np.add(j[:, :-1], j[:, 1:], out=t_1)
+        t_1 *= sv3
+        if sign < 0:
+            out -= t_1
+        else:
+            out += t_1
+        np.add(other[:, :-1], other[:, 1:], out=t_1)
+        t_1 *= sdk
+        if sign < 0:
+            out -= t_1
+        else:
+            out += t_1
     # the sum over the points: E (w_f P + w_s (c1 + i c2)) (+ w_d D where the steps change)
     # minus the last point's own share, E (a_f P + a_s (c1 + i c2) + a_d D), with
     # D = E (-r v_y + i (r v_x + dv_y)) the slope-free part of f'
@@ -1185,12 +1199,9 @@ def _positions_lpv6(p, vx, de, h, vy, r, psi, xy0, out_x, out_y, ws):
     out_x += np.multiply(sin, e_i, out=tmp)
     out_y -= np.multiply(sin, e_r, out=tmp)
     out_y -= np.multiply(cos, e_i, out=tmp)
-    if active.size:
-        for z, t_z in ((out_x, t_x), (out_y, t_y)):
-            step = np.zeros((vy.shape[0], n_f - 1))
-            step[:, active] = t_z
-            np.cumsum(step, axis=1, out=step)
-            z[:, 1:] += step
+    for z, t_z in ((out_x, t_x), (out_y, t_y)):
+        np.cumsum(t_z, axis=1, out=t_z)
+        z[:, 1:] += t_z
 
 
 def _uniform_step(t):
