@@ -450,7 +450,57 @@ def _stem_each_word_once() -> None:
         SearchEnglish.stem = functools.lru_cache(maxsize=None)(SearchEnglish.stem)
 
 
+def _transitions_made_once() -> None:
+    """Let docutils make each state class's transition table once, not once per state object.
+
+    Every nested list parse (about 5,000 in one build) builds a state machine of
+    all ~28 reStructuredText states, and each state makes its transitions from
+    their names: looks up and checks each pattern, takes its bound method, names
+    the next state (about a seventh of the instructions of building a machine,
+    callgrind). Here a class's names, patterns and next states are made once,
+    and each new state object gets them with its own bound methods, as
+    ``State.make_transition`` gives them.
+    """
+    from docutils import statemachine
+
+    make = statemachine.State.make_transitions
+    if getattr(make, "_lazyveh", False):
+        return
+    made: dict = {}
+
+    def make_transitions(self, name_list):
+        key = (type(self), id(name_list))
+        hit = made.get(key)
+        if hit is None or hit[0] is not name_list or hit[1] != tuple(name_list):
+            names, transitions = make(self, name_list)
+            made[key] = (name_list, tuple(name_list), tuple(names),
+                         tuple((n, p, s) for n, (p, _, s) in transitions.items()))
+            return names, transitions
+        return list(hit[2]), {n: (p, getattr(self, n), s) for n, p, s in hit[3]}
+
+    make_transitions._lazyveh = True
+    statemachine.State.make_transitions = make_transitions
+
+
+def _debug_messages_dropped_early(verbosity: int) -> None:
+    """Let Sphinx drop its debug messages at the logger when no handler would show them.
+
+    Sphinx sets its logger to DEBUG and lets each handler filter by the
+    verbosity, so every ``logger.debug`` (about 13,000 in one build, one per
+    event emitted) makes a log record that no handler writes below ``-vv``.
+    """
+    import logging
+
+    from sphinx.util.logging import NAMESPACE, VERBOSITY_MAP
+
+    if verbosity < 2:  # -vv and more show them: the logger stays at DEBUG
+        logging.getLogger(NAMESPACE).setLevel(VERBOSITY_MAP[max(verbosity, 0)])
+
+
+
 def setup(app) -> None:
     """Sphinx's hook for conf.py, called after the extensions are set up."""
     _numpydoc_template_once()
     _stem_each_word_once()
+    _transitions_made_once()
+    _debug_messages_dropped_early(app.verbosity)
