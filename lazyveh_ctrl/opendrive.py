@@ -430,32 +430,89 @@ class _Lanes:
 
 
 # -- building the road ---------------------------------------------------------------
-def _lane_curve(g, lanes, t, where):
-    """Pose, curvature and ``dS/dt`` of the lane at parameters ``t`` of geometry ``g``."""
-    x, y, th, k, dk, w = g.eval(t)
-    d, d1, d2 = lanes.eval(g.s_of_t(t))
+def _lane_curve(g, lanes, t):
+    """:func:`_lane_curves` at parameters ``t`` of one geometry ``g``."""
+    return _lane_curves([(g, t)], lanes)[0]
+
+
+def _lane_curves(items, lanes):
+    """:func:`_lane_curve` of several geometries at once: ``items`` ``[(g, t), ...]``.
+
+    The same operations element by element as one call per item (the lines,
+    arcs and spirals in one :func:`~lazyveh_ctrl.core.geometry.piece_delta`,
+    the offsets in one :meth:`_Lanes.eval`), so a long road's lane pays
+    numpy's per-call cost once per refinement round, not once per piece.
+    Returns per item the lane's ``x, y, theta, kappa, dS/dt`` and the offset's
+    ``d, d', d''``.
+    """
+    sizes = [t.size for _, t in items]
+    at = np.cumsum([0, *sizes])
+    t = np.concatenate([q for _, q in items]) if items else np.empty(0)
+    exact = np.repeat([g.kind in _EXACT for g, _ in items], sizes)
+    cols = np.repeat(np.array([(g.x, g.y, g.hdg, g.k0, g.rate, g.length, g.s)
+                               if g.kind in _EXACT else (0.0,) * 7 for g, _ in items]
+                              ).reshape(-1, 7), sizes, axis=0).T
+    x0, y0, hdg, k0, rate, length, s0 = (c[exact] for c in cols)
+    te = t[exact]
+    x, y, th, k, dk, w = (np.empty(t.size) for _ in range(6))
+    dx, dy = geometry.piece_delta(hdg, k0, rate, length, te)
+    x[exact], y[exact] = x0 + dx, y0 + dy
+    th[exact] = hdg + te * (k0 + 0.5 * rate * te)
+    k[exact], dk[exact], w[exact] = k0 + rate * te, rate, 1.0
+    s_file = np.empty(t.size)
+    s_file[exact] = s0 + te
+    for i, (g, q) in enumerate(items):
+        if g.kind not in _EXACT:
+            sl = slice(at[i], at[i + 1])
+            x[sl], y[sl], th[sl], k[sl], dk[sl], w[sl] = g.eval(q)
+            s_file[sl] = g.s_of_t(q)
+    d, d1, d2 = lanes.eval(s_file)
     a = 1.0 - d * k
     bad = ~(a > 0.0)
     if bad.any():
-        i = int(np.argmax(bad))
-        radius = 1.0 / k[i]
+        j = int(np.argmax(bad))
+        g = items[int(np.searchsorted(at, j, side="right")) - 1][0]
+        radius = 1.0 / k[j]
         raise RoadDefinitionError(
-            f"{where}: lane_id {lanes.lane_id} lies at d = {float(d[i]):.6g} m from the reference "
-            f"line at s = {float(g.s_of_t(t[i])):.6g} m, beyond its radius 1/kappa = "
+            f"{g.where}: lane_id {lanes.lane_id} lies at d = {float(d[j]):.6g} m from the "
+            f"reference line at s = {float(s_file[j]):.6g} m, beyond its radius 1/kappa = "
             f"{radius:.6g} m (kappa_lane = kappa / (1 - d kappa) needs d kappa < 1)",
             mentions=("lane_id",))
     b = d1
     h = np.hypot(a, b)
     kl = (a * a * k + a * d2 + b * (d1 * k + d * dk) + b * b * k) / h**3
-    return (x - d * np.sin(th), y + d * np.cos(th), th + np.arctan2(b, a), kl, w * h)
+    out = (x - d * np.sin(th), y + d * np.cos(th), th + np.arctan2(b, a), kl, w * h, d, d1, d2)
+    return [tuple(q[at[i]:at[i + 1]] for q in out) for i in range(len(items))]
 
 
-def _gl_lengths(g, lanes, t_nodes, where):
-    """Lane arc length over each interval between ``t_nodes`` (8-point Gauss-Legendre)."""
-    h = np.diff(t_nodes)
-    tt = t_nodes[:-1, None] + 0.5 * h[:, None] * (_GL_X[None, :] + 1.0)
-    speed = _lane_curve(g, lanes, tt.ravel(), where)[4].reshape(tt.shape)
-    return 0.5 * h * (speed @ _GL_W)
+def _drive(tasks, lanes):
+    """Run :func:`_interval` generators in lockstep, their lane-curve requests batched.
+
+    Each generator yields a list of ``(g, t)`` and receives their lane curves
+    (:func:`_lane_curves`); what it returns is its result, in ``tasks``' order.
+    """
+    gens = [_interval(*task) for task in tasks]
+    out = [None] * len(gens)
+    asks = {}
+    for i, gen in enumerate(gens):
+        try:
+            asks[i] = next(gen)
+        except StopIteration as stop:
+            out[i] = stop.value
+    while asks:
+        keys = list(asks)
+        flat = [item for i in keys for item in asks[i]]
+        got = _lane_curves(flat, lanes)
+        asks_next, at = {}, 0
+        for i in keys:
+            n = len(asks[i])
+            try:
+                asks_next[i] = gens[i].send(got[at:at + n])
+            except StopIteration as stop:
+                out[i] = stop.value
+            at += n
+        asks = asks_next
+    return out
 
 
 def _segment(length, k0, k1):
@@ -464,19 +521,22 @@ def _segment(length, k0, k1):
     return Clothoid(length, k0, k1)
 
 
-def _interval(g, lanes, ta, tb, where, reach):
+def _interval(g, lanes, ta, tb, reach):
     """Segments of the lane over ``[ta, tb]`` of geometry ``g``, exact where they can be.
 
-    Returns the segments, whether exact, check points (lane arc length from
-    ``ta``, exact x, y) and nodes (lane arc length from ``ta``, the file's
-    ``s``: the road roll's map). ``reach`` [m]: how much road follows (its
-    heading error at the end counts as ``reach`` times the angle).
+    A generator (run by :func:`_drive`): it yields the lane curves it needs,
+    a list of ``(g, t)``, and returns the segments, whether exact, check
+    points (lane arc length from ``ta``, exact x, y) and nodes (lane arc
+    length from ``ta``, the file's ``s``: the road roll's map). ``reach``
+    [m]: how much road follows (its heading error at the end counts as
+    ``reach`` times the angle).
     """
     probe = np.linspace(ta, tb, 9)
-    d, d1, d2 = lanes.eval(g.s_of_t(probe))
-    const = not d1.any() and not d2.any() and np.all(d == d[0])
-    if const and g.kind in ("line", "arc", "spiral") and (d[0] == 0.0 or g.kind != "spiral"):
-        x, y, _, kl, sigma = _lane_curve(g, lanes, probe, where)
+    const = False
+    if g.kind in _EXACT:
+        ((x, y, _, kl, sigma, d, d1, d2),) = yield [(g, probe)]
+        const = not d1.any() and not d2.any() and np.all(d == d[0])
+    if const and (d[0] == 0.0 or g.kind != "spiral"):
         scale = float(sigma[0])  # 1 - d kappa: constant on a line or an arc
         whole = ta == 0.0 and tb == g.t_end  # the file's numbers themselves
         length = (g.length if whole else tb - ta) * scale
@@ -488,20 +548,25 @@ def _interval(g, lanes, ta, tb, where, reach):
         nodes = (np.array([0.0, length]), g.s_of_t(np.array([ta, tb])))
         return [_segment(length, k0, k1)], True, checks, nodes
     tol = APPROXIMATION_TOLERANCE if lanes.lane_id is None else LANE_TOLERANCE
-    total = float(_gl_lengths(g, lanes, np.array([ta, tb]), where)[0])
+    t_nodes = np.array([ta, tb])
+    ((*_, speed, _, _, _),) = yield [(g, _gl_nodes(t_nodes).ravel())]
+    total = float(_gl_sum(t_nodes, speed)[0])
     n = max(1, math.ceil(total / 5.0))
     best = None
     while True:
         tn = np.linspace(ta, tb, n + 1)
-        h = _gl_lengths(g, lanes, tn, where)
-        X, Y, T, K, _ = _lane_curve(g, lanes, tn, where)
-        K = _heading_exact(h, T, K)
-        pieces = geometry.chain(h, K[:-1], K[1:], X[0], Y[0], T[0])
         # check points: a quarter, a half and three quarters into each subdivision
         tq = (tn[:-1, None] + np.diff(tn)[:, None] * np.array([0.25, 0.5, 0.75])).ravel()
+        start = np.repeat(tn[:-1], 3)
+        (gl, nodes, sub, quarter) = yield [(g, _gl_nodes(tn).ravel()), (g, tn),
+                                           (g, _gl_nodes(start, tq).ravel()), (g, tq)]
+        h = _gl_sum(tn, gl[4])
+        X, Y, T, K = nodes[:4]
+        K = _heading_exact(h, T, K)
+        pieces = geometry.chain(h, K[:-1], K[1:], X[0], Y[0], T[0])
         sq = np.repeat(np.concatenate(([0.0], np.cumsum(h)[:-1])), 3)
-        sq = sq + _sub_lengths(g, lanes, tn, tq, where)
-        xq, yq, _, _, _ = _lane_curve(g, lanes, tq, where)
+        sq = sq + _gl_sum(start, sub[4], tq)
+        xq, yq = quarter[:2]
         s_all = np.concatenate((sq, np.cumsum(h)))
         x_all = np.concatenate((xq, X[1:]))
         y_all = np.concatenate((yq, Y[1:]))
@@ -518,6 +583,22 @@ def _interval(g, lanes, ta, tb, where, reach):
         n *= 2
     nodes = (np.concatenate([[0.0], np.cumsum(best[4])]), g.s_of_t(best[3]))
     return best[1], False, best[2], nodes
+
+
+def _gl_nodes(t_start, t_end=None):
+    """8-point Gauss-Legendre nodes over each interval: between ``t_start`` and ``t_end``.
+
+    ``t_end`` omitted: between consecutive ``t_start`` (one interval fewer).
+    """
+    a, b = (t_start[:-1], t_start[1:]) if t_end is None else (t_start, t_end)
+    h = b - a if t_end is not None else np.diff(t_start)
+    return a[:, None] + 0.5 * h[:, None] * (_GL_X[None, :] + 1.0)
+
+
+def _gl_sum(t_start, speed, t_end=None):
+    """Lane arc length over each interval of :func:`_gl_nodes` from ``dS/dt`` at its nodes."""
+    h = np.diff(t_start) if t_end is None else t_end - t_start
+    return 0.5 * h * (speed.reshape(h.size, _GL_X.size) @ _GL_W)
 
 
 def _heading_exact(h, theta, kappa):
@@ -541,15 +622,6 @@ def _heading_exact(h, theta, kappa):
         miss = math.fsum(res) - math.fsum(0.5 * h * (c[:-1] + c[1:]))
         c[1:-1] += miss / math.fsum(0.5 * (h[:-1] + h[1:]))
     return kappa + c
-
-
-def _sub_lengths(g, lanes, tn, tq, where):
-    """Lane arc length from each subdivision's start to its three check points."""
-    start = np.repeat(tn[:-1], 3)
-    h = tq - start
-    tt = start[:, None] + 0.5 * h[:, None] * (_GL_X[None, :] + 1.0)
-    speed = _lane_curve(g, lanes, tt.ravel(), where)[4].reshape(tt.shape)
-    return 0.5 * h * (speed @ _GL_W)
 
 
 def _pick_road(root, road_id, path):
@@ -615,16 +687,29 @@ def _check_joins(geoms, file_pieces, where):
                     "anyway")
 
 
-def _build(g, gi, lanes, lane_id, ta, tb, s_road, reach):
-    """Segments of ``[ta, tb]`` of geometry ``g`` and their check points."""
-    if lane_id is None and g.kind in _EXACT:  # the file's piece itself
-        length = g.length if ta == 0.0 and tb == g.t_end else tb - ta
-        k1 = g.k1 if g.kind == "spiral" and tb == g.t_end else g.k0 + g.rate * tb
-        segs = [_segment(length, g.k0 + g.rate * ta, k1)]
-        u = np.array([0.0, 0.5, 1.0]) * length
-        return segs, True, (s_road + u, g.s + ta + u, gi), None
-    segs, exact, (sc, xc, yc), (n_lane, n_file) = _interval(g, lanes, ta, tb, g.where, reach)
-    return segs, exact, (s_road + sc, xc, yc), (s_road + n_lane, n_file)
+def _file_piece(g, gi, ta, tb):
+    """The reference line's own line, arc or spiral over ``[ta, tb]`` and its check points."""
+    length = g.length if ta == 0.0 and tb == g.t_end else tb - ta
+    k1 = g.k1 if g.kind == "spiral" and tb == g.t_end else g.k0 + g.rate * tb
+    segs = [_segment(length, g.k0 + g.rate * ta, k1)]
+    u = np.array([0.0, 0.5, 1.0]) * length
+    return segs, True, (u, g.s + ta + u, gi), None
+
+
+def _cut_error(g, sa, sb, exc):
+    """The error of the cut ``[sa, sb]`` of geometry ``g`` that raised ``exc``."""
+    if isinstance(exc, FloatingPointError):  # a polynomial's zero tangent (_Geometry.eval)
+        return RoadDefinitionError(
+            f"{g.where}: the curve has no tangent somewhere in s = {sa:g} .. {sb:g} m "
+            "(a cusp: u' = v' = 0); a plan-view curve must be regular")
+    if str(exc).startswith(_FILE):
+        return exc
+    return RoadDefinitionError(f"{g.where} at s = {sa:g} .. {sb:g} m: {exc}")
+
+
+def _start(g, lanes, ta):
+    x0, y0, th0, *_ = _lane_curve(g, lanes, np.array([ta]))
+    return Start(float(x0[0]), float(y0[0]), float(th0[0]))
 
 
 def read(path, road_id=None, lane_id=None, s_range=None, *, allow_gaps: bool = False
@@ -695,9 +780,7 @@ def read(path, road_id=None, lane_id=None, s_range=None, *, allow_gaps: bool = F
     cuts = sorted({s_lo, s_hi, *(g.s for g in geoms), *lanes.breaks})
     cuts = [c for c in cuts if s_lo <= c <= s_hi]
     g_starts = [g.s for g in geoms]
-    segments, pieces, checks, spans = [], [], [], []
-    start = None
-    s_road = 0.0
+    work = []  # per cut: geometry, its index, s and t at both ends, the road after it
     for sa, sb in zip(cuts, cuts[1:], strict=False):
         if sb - sa < LENGTH_RANGE[0]:  # a sliver below the shortest segment: measured
             continue
@@ -706,25 +789,39 @@ def read(path, road_id=None, lane_id=None, s_range=None, *, allow_gaps: bool = F
         s_next = geoms[gi + 1].s if gi + 1 < len(geoms) else g.s + g.length
         ta = 0.0 if sa <= g.s else float(g.t_of_s(np.array(sa)))
         tb = g.t_end if sb >= s_next else float(g.t_of_s(np.array(sb)))
+        work.append((g, gi, sa, sb, ta, tb, s_hi - sb))
+    own = [lane_id is None and w[0].kind in _EXACT for w in work]
+    tasks = [(g, lanes, ta, tb, reach) for (g, _, _, _, ta, tb, reach), o in
+             zip(work, own, strict=True) if not o]
+    try:  # every cut's lane curves batched, round by round
+        start = _start(work[0][0], lanes, work[0][4]) if work else None
+        built = iter(_drive(tasks, lanes))
+    except (FloatingPointError, RoadDefinitionError):
+        # one cut at a time, in order, to name the first that fails
+        for k, (g, _, sa, sb, ta, tb, reach) in enumerate(work):
+            try:
+                if k == 0:
+                    _start(g, lanes, ta)
+                if not own[k]:
+                    _drive([(g, lanes, ta, tb, reach)], lanes)
+            except (FloatingPointError, RoadDefinitionError) as exc:
+                raise _cut_error(g, sa, sb, exc) from None
+        raise
+    segments, pieces, checks, spans = [], [], [], []
+    s_road = 0.0
+    for (g, gi, sa, sb, ta, tb, _), o in zip(work, own, strict=True):
         try:
-            if start is None:
-                x0, y0, th0, *_ = _lane_curve(g, lanes, np.array([ta]), g.where)
-                start = Start(float(x0[0]), float(y0[0]), float(th0[0]))
-            segs, exact, check, nodes = _build(g, gi, lanes, lane_id, ta, tb, s_road,
-                                               s_hi - sb)
-        except FloatingPointError:  # a polynomial's zero tangent (_Geometry.eval)
-            raise RoadDefinitionError(
-                f"{g.where}: the curve has no tangent somewhere in s = {sa:g} .. {sb:g} m "
-                "(a cusp: u' = v' = 0); a plan-view curve must be regular") from None
+            segs, exact, (sc, xc, yc), nodes = (_file_piece(g, gi, ta, tb) if o else
+                                                 next(built))
         except RoadDefinitionError as exc:
-            if str(exc).startswith(_FILE):
-                raise
-            raise RoadDefinitionError(f"{g.where} at s = {sa:g} .. {sb:g} m: {exc}") from None
+            raise _cut_error(g, sa, sb, exc) from None
         pieces.append([g.index, g.kind, sa, sb, len(segments), len(segs), exact])
-        checks.append(check)
+        checks.append((s_road + sc, xc, yc))
         segments += segs
         if nodes is not None:  # the lane's arc length against the file's s, node by node
-            spans += zip(nodes[1][:-1], nodes[1][1:], nodes[0][:-1], nodes[0][1:], strict=True)
+            n_lane, n_file = nodes
+            spans += zip(n_file[:-1], n_file[1:], (s_road + n_lane)[:-1],
+                         (s_road + n_lane)[1:], strict=True)
         s_road += math.fsum(s.length for s in segs)
     name = road_el.get("name") or f"{Path(path).name} road {rid}"
     if lane_id is not None:

@@ -430,3 +430,86 @@ def test_border_lanes_are_the_lanes_their_widths_describe(tmp_path, lane_id):
     assert by_border.road.length == pytest.approx(by_width.road.length, rel=1e-12)
     for a, b in zip(by_border.road.evaluate(s)[1:], by_width.road.evaluate(s)[1:], strict=True):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
+
+
+# -- long roads: the lane's pieces refined in one batch (opendrive._drive) ------------------
+def _long_road_file(tmp_path, n=4):
+    """Lines, spirals, arcs, a paramPoly3 in each block; a lane whose width varies."""
+    body, s, x, y, h = [], 0.0, 0.0, 0.0, 0.0
+    for i in range(n):
+        k = 0.01 if i % 2 else -0.012
+        road = Road((Line(8.0), Clothoid(12.0, 0.0, k), Arc(10.0, k), Clothoid(12.0, k, 0.0)),
+                    Start(x, y, h))
+        for seg, p in zip(road.segments, road.pieces.s0, strict=True):
+            px, py = road.position(p)
+            hd = float(road.heading(p))
+            kind = ("<line/>" if isinstance(seg, Line) else
+                    f'<arc curvature="{seg.curvature!r}"/>' if isinstance(seg, Arc) else
+                    f'<spiral curvStart="{seg.curvature_start!r}" '
+                    f'curvEnd="{seg.curvature_end!r}"/>')
+            body.append(f'<geometry s="{s + float(p)!r}" x="{float(px)!r}" y="{float(py)!r}" '
+                        f'hdg="{hd!r}" length="{seg.length!r}">{kind}</geometry>')
+        s += road.length
+        x, y = (float(v) for v in road.position(road.length))
+        h = float(road.heading(road.length))
+        # a paramPoly3 on the tangent: u = t, v = c t^2 over 10 m of u (normalized)
+        c = 1e-3
+        body.append(f'<geometry s="{s!r}" x="{x!r}" y="{y!r}" hdg="{h!r}" length="{{L{i}}}">'
+                    f'<paramPoly3 aU="0" bU="10.0" cU="0" dU="0" aV="0" bV="0" cV="{c * 100!r}" '
+                    'dV="0" pRange="normalized"/></geometry>')
+        q = 2 * c * 10.0  # the arc length of (t, c t^2), closed form
+        arc = (q * math.hypot(1.0, q) + math.asinh(q)) / (4 * c)
+        body[-1] = body[-1].replace(f"{{L{i}}}", repr(arc))
+        x += math.cos(h) * 10.0 - math.sin(h) * c * 100
+        y += math.sin(h) * 10.0 + math.cos(h) * c * 100
+        h += math.atan(2 * c * 10.0)
+        s += arc
+    lanes = ('<lanes><laneSection s="0"><left><lane id="1" type="driving"><width sOffset="0" '
+             'a="3.5" b="0" c="0" d="0"/></lane></left><center><lane id="0" type="none"/>'
+             '</center><right><lane id="-1" type="driving"><width sOffset="0" a="3.5" '
+             'b="1e-3" c="-1e-6" d="0"/></lane></right></laneSection></lanes>')
+    return _file(tmp_path, "".join(body), "long.xodr", lanes)
+
+
+# the parabolas start with a curvature 2 c after the lines: the joins warn
+@pytest.mark.filterwarnings("ignore::lazyveh_ctrl.errors.CurvatureDiscontinuityWarning")
+@pytest.mark.parametrize("lane_id", [None, -1])
+def test_a_long_roads_lane_batched_is_the_lane_piece_by_piece(tmp_path, monkeypatch, lane_id):
+    """Every piece's refinement in one batch gives the pieces one at a time gives, bit for bit."""
+    path = _long_road_file(tmp_path)
+    batched = opendrive.read(path, lane_id=lane_id)
+
+    def one_at_a_time(tasks, lanes, drive=opendrive._drive):
+        return [drive([task], lanes)[0] for task in tasks]
+
+    monkeypatch.setattr(opendrive, "_drive", one_at_a_time)
+    alone = opendrive.read(path, lane_id=lane_id)
+    assert batched.road.segments == alone.road.segments and batched.road.start == alone.road.start
+    assert batched.pieces == alone.pieces and batched.road.bank == alone.road.bank
+    s = np.linspace(0.0, alone.road.length, 401)
+    for a, b in zip(batched.road.evaluate(s), alone.road.evaluate(s), strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+    kinds = {p.kind for p in batched.pieces}
+    assert kinds == {"line", "arc", "spiral", "paramPoly3"}
+    assert lane_id is None or not all(p.exact for p in batched.pieces)
+
+
+def test_chain_is_the_pieces_added_one_at_a_time():
+    """geometry.chain (one batch of deltas, running sums) against piece by piece, bit for bit."""
+    from lazyveh_ctrl.core import geometry
+
+    rng = np.random.default_rng(24)
+    n = 60
+    length = rng.uniform(0.01, 200.0, n)
+    k0 = rng.uniform(-0.05, 0.05, n)
+    k1 = np.where(rng.random(n) < 0.3, k0, rng.uniform(-0.05, 0.05, n))
+    k1[::7] = k0[::7] + 1e-10  # nearly arcs: the quadrature path, its panels piece by piece
+    got = geometry.chain(length, k0, k1, 3.0, -1.0, 0.7)
+    x, y, th = 3.0, -1.0, 0.7
+    for i in range(n):
+        assert (got.x0[i], got.y0[i], got.theta0[i]) == (x, y, th)
+        rate = 0.0 if k1[i] == k0[i] else (k1[i] - k0[i]) / length[i]
+        dx, dy = geometry.piece_delta(th, k0[i], rate, length[i], length[i])
+        x, y = x + float(dx), y + float(dy)
+        th = th + length[i] * 0.5 * (k0[i] + k1[i])
+    assert got.length.size == n and geometry.chain([], [], []).length.size == 0

@@ -203,14 +203,22 @@ def chain(length, kappa_start, kappa_end, x0=0.0, y0=0.0, theta0=0.0) -> Pieces:
     k0 = np.asarray(kappa_start, dtype=float)
     k1 = np.asarray(kappa_end, dtype=float)
     rate = np.where(k1 == k0, 0.0, (k1 - k0) / length)
-    n = length.size
-    xs, ys, ths = np.empty(n), np.empty(n), np.empty(n)
-    x, y, th = float(x0), float(y0), float(theta0)
-    for i in range(n):
-        xs[i], ys[i], ths[i] = x, y, th
-        dx, dy = piece_delta(th, k0[i], rate[i], length[i], length[i])
-        x, y = x + float(dx), y + float(dy)
-        th = th + length[i] * 0.5 * (k0[i] + k1[i])
+    # the start poses are running sums, added in order as piece by piece (np.cumsum adds
+    # left to right), and every piece's delta is elementwise but the quadrature's, whose
+    # panels follow the largest turn of its batch: those pieces one at a time, so the
+    # chain is bit for bit the piece-by-piece one at numpy's cost per call once
+    ths = np.cumsum(np.concatenate(([float(theta0)], (length * 0.5 * (k0 + k1))[:-1])))
+    dx, dy = np.empty(length.size), np.empty(length.size)
+    quad = (rate != 0.0) & ~_fresnel_is_exact(k0, rate, length)
+    rest = ~quad
+    dx[rest], dy[rest] = piece_delta(ths[rest], k0[rest], rate[rest], length[rest],
+                                     length[rest])
+    for i in np.flatnonzero(quad):
+        dx[i], dy[i] = (float(q) for q in piece_delta(ths[i], k0[i], rate[i], length[i],
+                                                       length[i]))
+    xs = np.cumsum(np.concatenate(([float(x0)], dx[:-1])))
+    ys = np.cumsum(np.concatenate(([float(y0)], dy[:-1])))
+    ths, xs, ys = ths[:length.size], xs[:length.size], ys[:length.size]  # none for no piece
     s0 = np.concatenate(([0.0], np.cumsum(length)[:-1]))
     return Pieces(s0, xs, ys, ths, k0, rate, length)
 
