@@ -681,7 +681,7 @@ def test_cli_reproduce(monkeypatch, capsys, quick_run):
     assert lines[0].startswith(f"wrote {len(quick_run.figures)} figures, numbers.json, report.md "
                                f"and index.html to "
                                f"{quick_run.out} in ")
-    assert lines[1] == "  reproduces: 45, misprint: 4, computed only: 25, does not reproduce: 7"
+    assert lines[1] == "  reproduces: 45, misprint: 4, computed only: 34, does not reproduce: 7"
     rows = [line for line in lines[3:] if not line.startswith("  ")]  # long names wrap
     assert len(rows) == len(quick_run.rows)
     assert rows[0].split()[-1] == "reproduces" and "S_a1 at v_x = 25 m/s" in rows[0]
