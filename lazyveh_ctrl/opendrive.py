@@ -574,15 +574,15 @@ def _interval(g, lanes, ta, tb, reach):
         turn = T[0] + math.fsum(0.5 * h * (K[:-1] + K[1:]))
         # a heading error at the end moves all the road after it: count it over ``reach``
         err = max(float(np.max(np.hypot(ex - x_all, ey - y_all))), abs(turn - T[-1]) * reach)
-        segs = [_segment(float(L), float(a), float(b)) for L, a, b in zip(h, K[:-1], K[1:],
-                                                                            strict=True)]
         if best is None or err < best[0]:
-            best = (err, segs, (s_all, x_all, y_all), tn, h)
+            best = (err, K, (s_all, x_all, y_all), tn, h)
         if err <= tol or 2 * n > MAX_SUBDIVISIONS:
             break
         n *= 2
-    nodes = (np.concatenate([[0.0], np.cumsum(best[4])]), g.s_of_t(best[3]))
-    return best[1], False, best[2], nodes
+    _, K, checks, tn, h = best
+    segs = [_segment(float(L), float(a), float(b)) for L, a, b in zip(h, K[:-1], K[1:],
+                                                                        strict=True)]
+    return segs, False, checks, (np.concatenate([[0.0], np.cumsum(h)]), g.s_of_t(tn))
 
 
 def _gl_nodes(t_start, t_end=None):
