@@ -445,9 +445,11 @@ def _lane_curves(items, lanes):
     Returns per item the lane's ``x, y, theta, kappa, dS/dt`` and the offset's
     ``d, d', d''``.
     """
+    if not items:
+        return []
     sizes = [t.size for _, t in items]
     at = np.cumsum([0, *sizes])
-    t = np.concatenate([q for _, q in items]) if items else np.empty(0)
+    t = np.concatenate([q for _, q in items])
     exact = np.repeat([g.kind in _EXACT for g, _ in items], sizes)
     cols = np.repeat(np.array([(g.x, g.y, g.hdg, g.k0, g.rate, g.length, g.s)
                                if g.kind in _EXACT else (0.0,) * 7 for g, _ in items]
@@ -485,11 +487,21 @@ def _lane_curves(items, lanes):
     return [tuple(q[at[i]:at[i + 1]] for q in out) for i in range(len(items))]
 
 
-def _drive(tasks, lanes):
-    """Run :func:`_interval` generators in lockstep, their lane-curve requests batched.
+class _ChainAsk(NamedTuple):
+    """A request of :func:`_interval`: ``chain`` (:func:`geometry.chain`'s arguments) at ``s``."""
 
-    Each generator yields a list of ``(g, t)`` and receives their lane curves
-    (:func:`_lane_curves`); what it returns is its result, in ``tasks``' order.
+    chain: tuple
+    s: np.ndarray
+
+
+def _drive(tasks, lanes):
+    """Run :func:`_interval` generators in lockstep, their requests batched.
+
+    Each generator yields a list of ``(g, t)``, receiving their lane curves
+    (:func:`_lane_curves`), or of :class:`_ChainAsk`, receiving the chains'
+    ``x, y`` at their points (:func:`geometry.chains`,
+    :func:`geometry.evaluate_chains`: bit for bit one chain at a time); what
+    it returns is its result, in ``tasks``' order.
     """
     gens = [_interval(*task) for task in tasks]
     out = [None] * len(gens)
@@ -502,7 +514,13 @@ def _drive(tasks, lanes):
     while asks:
         keys = list(asks)
         flat = [item for i in keys for item in asks[i]]
-        got = _lane_curves(flat, lanes)
+        ask_chain = [isinstance(item, _ChainAsk) for item in flat]
+        curves = iter(_lane_curves([q for q, c in zip(flat, ask_chain, strict=True) if not c],
+                                   lanes))
+        asked = [q for q, c in zip(flat, ask_chain, strict=True) if c]
+        points = iter(geometry.evaluate_chains(geometry.chains([q.chain for q in asked]),
+                                               [q.s for q in asked]))
+        got = [next(points) if c else next(curves) for c in ask_chain]
         asks_next, at = {}, 0
         for i in keys:
             n = len(asks[i])
@@ -525,7 +543,7 @@ def _interval(g, lanes, ta, tb, reach):
     """Segments of the lane over ``[ta, tb]`` of geometry ``g``, exact where they can be.
 
     A generator (run by :func:`_drive`): it yields the lane curves it needs,
-    a list of ``(g, t)``, and returns the segments, whether exact, check
+    a list of ``(g, t)``, and its chains to check, and returns the segments, whether exact, check
     points (lane arc length from ``ta``, exact x, y) and nodes (lane arc
     length from ``ta``, the file's ``s``: the road roll's map). ``reach``
     [m]: how much road follows (its heading error at the end counts as
@@ -563,14 +581,14 @@ def _interval(g, lanes, ta, tb, reach):
         h = _gl_sum(tn, gl[4])
         X, Y, T, K = nodes[:4]
         K = _heading_exact(h, T, K)
-        pieces = geometry.chain(h, K[:-1], K[1:], X[0], Y[0], T[0])
         sq = np.repeat(np.concatenate(([0.0], np.cumsum(h)[:-1])), 3)
         sq = sq + _gl_sum(start, sub[4], tq)
         xq, yq = quarter[:2]
         s_all = np.concatenate((sq, np.cumsum(h)))
         x_all = np.concatenate((xq, X[1:]))
         y_all = np.concatenate((yq, Y[1:]))
-        ex, ey, _, _ = geometry.evaluate(pieces, s_all)
+        # the chain of the round, at the check points
+        ((ex, ey),) = yield [_ChainAsk((h, K[:-1], K[1:], X[0], Y[0], T[0]), s_all)]
         turn = T[0] + math.fsum(0.5 * h * (K[:-1] + K[1:]))
         # a heading error at the end moves all the road after it: count it over ``reach``
         err = max(float(np.max(np.hypot(ex - x_all, ey - y_all))), abs(turn - T[-1]) * reach)

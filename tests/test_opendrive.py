@@ -495,7 +495,10 @@ def test_a_long_roads_lane_batched_is_the_lane_piece_by_piece(tmp_path, monkeypa
 
 
 def test_chain_is_the_pieces_added_one_at_a_time():
-    """geometry.chain (one batch of deltas, running sums) against piece by piece, bit for bit."""
+    """geometry.chain(s) (one batch of deltas, running sums) against piece by piece, bit for bit.
+
+    And geometry.evaluate_chains on several chains against evaluate on each, bit for bit.
+    """
     from lazyveh_ctrl.core import geometry
 
     rng = np.random.default_rng(24)
@@ -513,3 +516,16 @@ def test_chain_is_the_pieces_added_one_at_a_time():
         x, y = x + float(dx), y + float(dy)
         th = th + length[i] * 0.5 * (k0[i] + k1[i])
     assert got.length.size == n and geometry.chain([], [], []).length.size == 0
+    # several chains at once (the lane import's batch), and their points: each as alone
+    items = [(length[a:b], k0[a:b], k1[a:b], 1.0 * a, -2.0, 0.1 * a)
+             for a, b in ((0, 25), (25, 26), (26, 60))]
+    many = geometry.chains(items)
+    s_each = [np.linspace(-5.0, p.s0[-1] + p.length[-1] + 5.0, 301) for p in many]
+    points = geometry.evaluate_chains(many, s_each)
+    for item, p, q, (x, y) in zip(items, many, s_each, points, strict=True):
+        alone = geometry.chain(*item)
+        for a, b in zip(p, alone, strict=True):
+            np.testing.assert_array_equal(a, b)
+        ex, ey, _, _ = geometry.evaluate(alone, q)
+        np.testing.assert_array_equal(x, ex)
+        np.testing.assert_array_equal(y, ey)

@@ -38,7 +38,9 @@ __all__ = [
     "WINDOW",
     "Pieces",
     "chain",
+    "chains",
     "evaluate",
+    "evaluate_chains",
     "frame_windows",
     "fresnel_point",
     "piece_delta",
@@ -199,28 +201,79 @@ def chain(length, kappa_start, kappa_end, x0=0.0, y0=0.0, theta0=0.0) -> Pieces:
     -------
     Pieces
     """
-    length = np.asarray(length, dtype=float)
-    k0 = np.asarray(kappa_start, dtype=float)
-    k1 = np.asarray(kappa_end, dtype=float)
-    rate = np.where(k1 == k0, 0.0, (k1 - k0) / length)
-    # the start poses are running sums, added in order as piece by piece (np.cumsum adds
-    # left to right), and every piece's delta is elementwise but the quadrature's, whose
-    # panels follow the largest turn of its batch: those pieces one at a time, so the
-    # chain is bit for bit the piece-by-piece one at numpy's cost per call once
-    ths = np.cumsum(np.concatenate(([float(theta0)], (length * 0.5 * (k0 + k1))[:-1])))
+    return chains([(length, kappa_start, kappa_end, x0, y0, theta0)])[0]
+
+
+def _is_quadrature(kappa0, rate, length):
+    """The pieces :func:`piece_delta` integrates by quadrature (its panels: its batch's)."""
+    return (rate != 0.0) & ~_fresnel_is_exact(kappa0, rate, length)
+
+
+def chains(items) -> list[Pieces]:
+    """:func:`chain` of several chains at once, each bit for bit as alone.
+
+    ``items``: ``(length, kappa_start, kappa_end, x0, y0, theta0)`` per chain.
+    The start poses are running sums, added left to right as piece by piece
+    (``np.cumsum``); every piece's delta is elementwise, so all chains' line,
+    arc and Fresnel pieces go through one :func:`piece_delta`, but the
+    quadrature's, whose panels follow the largest turn of its batch: those
+    one piece at a time, as the piece-by-piece chain did.
+    """
+    cols = []
+    for length, k0, k1, x0, y0, theta0 in items:
+        length = np.asarray(length, dtype=float)
+        k0 = np.asarray(k0, dtype=float)
+        k1 = np.asarray(k1, dtype=float)
+        rate = np.where(k1 == k0, 0.0, (k1 - k0) / length)
+        ths = np.cumsum(np.concatenate(([float(theta0)], (length * 0.5 * (k0 + k1))[:-1])))
+        cols.append((length, k0, rate, ths[:length.size], float(x0), float(y0)))
+    if not cols:
+        return []
+    length, k0, rate, ths = (np.concatenate([c[q] for c in cols]) for q in range(4))
     dx, dy = np.empty(length.size), np.empty(length.size)
-    quad = (rate != 0.0) & ~_fresnel_is_exact(k0, rate, length)
+    quad = _is_quadrature(k0, rate, length)
     rest = ~quad
     dx[rest], dy[rest] = piece_delta(ths[rest], k0[rest], rate[rest], length[rest],
                                      length[rest])
     for i in np.flatnonzero(quad):
         dx[i], dy[i] = (float(q) for q in piece_delta(ths[i], k0[i], rate[i], length[i],
                                                        length[i]))
-    xs = np.cumsum(np.concatenate(([float(x0)], dx[:-1])))
-    ys = np.cumsum(np.concatenate(([float(y0)], dy[:-1])))
-    ths, xs, ys = ths[:length.size], xs[:length.size], ys[:length.size]  # none for no piece
-    s0 = np.concatenate(([0.0], np.cumsum(length)[:-1]))
-    return Pieces(s0, xs, ys, ths, k0, rate, length)
+    out, at = [], 0
+    for ln, kk, rr, th, x0, y0 in cols:
+        n = ln.size
+        xs = np.cumsum(np.concatenate(([x0], dx[at:at + n - 1])))[:n]
+        ys = np.cumsum(np.concatenate(([y0], dy[at:at + n - 1])))[:n]
+        s0 = np.concatenate(([0.0], np.cumsum(ln)[:-1]))
+        out.append(Pieces(s0, xs, ys, th, kk, rr, ln))
+        at += n
+    return out
+
+
+def evaluate_chains(chained, s_each):
+    """``x, y`` of :func:`evaluate` on several chains at once, each bit for bit as alone.
+
+    ``chained``: a list of :class:`Pieces`; ``s_each``: the arc lengths of each
+    (1-d arrays). All points but the quadrature pieces' (see :func:`chains`)
+    in one :func:`evaluate`; those chain by chain.
+    """
+    if not chained:
+        return []
+    big = Pieces(*(np.concatenate(col) for col in zip(*chained, strict=True)))
+    sizes = [p.length.size for p in chained]
+    offsets = np.cumsum([0, *sizes[:-1]])
+    s = np.concatenate([np.asarray(q, dtype=float) for q in s_each])
+    index = np.concatenate([piece_index(p, q) + o for p, q, o in
+                            zip(chained, s_each, offsets, strict=True)])
+    owner = np.repeat(np.arange(len(chained)), [np.size(q) for q in s_each])
+    quad = _is_quadrature(big.kappa0[index], big.rate[index], big.length[index])
+    x, y = np.empty(s.size), np.empty(s.size)
+    rest = ~quad
+    x[rest], y[rest], _, _ = evaluate(big, s[rest], index=index[rest])
+    for k in np.unique(owner[quad]):
+        m = quad & (owner == k)
+        x[m], y[m], _, _ = evaluate(big, s[m], index=index[m])
+    at = np.cumsum([0, *(np.size(q) for q in s_each)])
+    return [(x[at[k]:at[k + 1]], y[at[k]:at[k + 1]]) for k in range(len(chained))]
 
 
 def piece_index(pieces: Pieces, s):
