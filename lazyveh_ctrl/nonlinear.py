@@ -84,6 +84,7 @@ from .errors import (
 )
 from .maneuvers import Maneuver, check_time_grid, time_grid
 from .plant import (
+    ROLL_INPUT,
     check_below_critical,
     check_speed,
     critical_speeds,
@@ -264,7 +265,7 @@ def nonlinear_path_outputs(model: str, params, law: dict, v_x, delta, states, a_
     return out
 
 
-def nonlinear_path_model(vehicle: Vehicle, *, icr: bool = False,
+def nonlinear_path_model(vehicle: Vehicle, *, icr: bool = False, road_roll: bool = False,
                          name: str | None = None) -> ct.NonlinearIOSystem:
     r"""The path model (1.55) with the vehicle's tire law, as a python-control system.
 
@@ -275,6 +276,13 @@ def nonlinear_path_model(vehicle: Vehicle, *, icr: bool = False,
     icr : bool
         Also output the ICR ``x_0, y_0, X_0, Y_0`` (see
         :func:`lazyveh_ctrl.path_model`).
+    road_roll : bool
+        Add the road-roll input ``phi`` [rad]
+        (:data:`lazyveh_ctrl.plant.ROLL_INPUT`) after ``delta``, as
+        ``path_model(road_roll=True)``: :math:`-g\sin\phi` on
+        :math:`\dot v_y` (:func:`nonlinear_rhs`'s ``phi``; the tire loads
+        stay the flat road's). ``a_y`` stays the tires' force over the mass,
+        relative to the road plane.
     name : str, optional
         System name.
 
@@ -282,9 +290,10 @@ def nonlinear_path_model(vehicle: Vehicle, *, icr: bool = False,
     -------
     control.NonlinearIOSystem
         The signals of :func:`lazyveh_ctrl.path_model`: inputs ``v_x`` [m/s],
-        ``delta`` [rad] and, if the tire has a ``cg_height`` (load transfer),
-        ``a_x`` [m/s^2]; states ``v_y, r, X, Y, psi``; outputs the states,
-        ``beta, a_y, kappa`` (and the ICR). ``params`` are the vehicle's
+        ``delta`` [rad], ``phi`` [rad] with ``road_roll`` and, if the tire has
+        a ``cg_height`` (load transfer), ``a_x`` [m/s^2]; states ``v_y, r, X,
+        Y, psi``; outputs the states, ``beta, a_y, kappa`` (and the ICR).
+        ``params`` are the vehicle's
         (:func:`lazyveh_ctrl.plant.vehicle_params`) and its tire's
         (:func:`tire_params`); the update and output functions read every one
         from ``params`` (no defaults), so ``params={"mu": 0.5}`` in
@@ -318,16 +327,18 @@ def nonlinear_path_model(vehicle: Vehicle, *, icr: bool = False,
 
     model = vehicle.tire.model
     transfer = vehicle.tire.load_transfer
-    inputs = ["v_x", "delta"] + (["a_x"] if transfer else [])
+    inputs = (["v_x", "delta"] + ([ROLL_INPUT] if road_roll else []) +
+              (["a_x"] if transfer else []))
     outputs = PATH_OUTPUTS if icr else PATH_OUTPUTS[:-4]
+    at = 3 if road_roll else 2  # a_x's input
 
     def updfcn(t, x, u, params):
-        a_x = u[2] if transfer else 0.0
+        a_x = u[at] if transfer else 0.0
         return nonlinear_rhs(model, params_array(params), _law_kwargs(model, transfer, params),
-                             x, u[0], u[1], a_x)
+                             x, u[0], u[1], a_x, phi=u[2] if road_roll else None)
 
     def outfcn(t, x, u, params):
-        a_x = u[2] if transfer else 0.0
+        a_x = u[at] if transfer else 0.0
         return nonlinear_path_outputs(model, params_array(params),
                                       _law_kwargs(model, transfer, params), u[0], u[1], x,
                                       a_x, outputs)

@@ -561,3 +561,36 @@ def test_saturating_plant_in_its_banked_steady_turn():
     # a_y relative to the road plane, the tires' v^2 kappa + g sin(phi), once settled
     a_y = np.asarray(res.response.outputs)[res.response.output_labels.index("a_y")]
     assert a_y[-1] == pytest.approx(18.0**2 * 0.01 + GRAVITY * math.sin(-0.04), rel=1e-4)
+
+
+@pytest.mark.parametrize("cg_height", [None, 0.55])
+def test_nonlinear_path_model_takes_the_road_roll(cg_height):
+    """nonlinear_path_model(road_roll=True): -g sin(phi) on dv_y, its banked steady turn still.
+
+    ct.input_output_response from the banked steady turn (by the root of the
+    balance, nonlinear_steady_turn_banked) holds v_y and r; the flat road's
+    dynamics differ by exactly -g sin(phi) in dv_y.
+    """
+    from lazyveh_ctrl import Tire
+    from lazyveh_ctrl.nonlinear import nonlinear_path_model, nonlinear_steady_turn_banked
+
+    car = dataclasses.replace(CAR, tire=Tire("fiala", mu=0.9, cg_height=cg_height))
+    banked = nonlinear_path_model(car, road_roll=True)
+    flat = nonlinear_path_model(car)
+    extra = [0.0] if cg_height is not None else []
+    assert banked.input_labels == ["v_x", "delta", "phi"] + (["a_x"] if extra else [])
+    v, kappa, phi = 20.0, 0.02, 0.06
+    v_y, r, delta = nonlinear_steady_turn_banked(car, v, kappa, phi)
+    x = np.array([v_y, r, 0.0, 0.0, 0.3])
+    diff = banked.dynamics(0.0, x, [v, delta, phi, *extra]) - flat.dynamics(0.0, x,
+                                                                             [v, delta, *extra])
+    np.testing.assert_array_equal(diff[1:], 0.0)
+    assert diff[0] == pytest.approx(-GRAVITY * math.sin(phi), rel=1e-14)
+    t = np.linspace(0.0, 1.0, 11)
+    u = np.array([np.full(t.size, q) for q in (v, delta, phi, *extra)])
+    res = ct.input_output_response(banked, t, u, x, solve_ivp_method="DOP853",
+                                   solve_ivp_kwargs=dict(rtol=1e-12, atol=1e-12))
+    np.testing.assert_allclose(res.states[0], v_y, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(res.states[1], r, rtol=0, atol=1e-10)
+    a_y = res.outputs[res.output_labels.index("a_y")]
+    np.testing.assert_allclose(a_y, v**2 * kappa + GRAVITY * math.sin(phi), rtol=1e-9)
