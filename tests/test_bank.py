@@ -594,3 +594,20 @@ def test_nonlinear_path_model_takes_the_road_roll(cg_height):
     np.testing.assert_allclose(res.states[1], r, rtol=0, atol=1e-10)
     a_y = res.outputs[res.output_labels.index("a_y")]
     np.testing.assert_allclose(a_y, v**2 * kappa + GRAVITY * math.sin(phi), rtol=1e-9)
+
+
+def test_sweep_of_a_saturating_car_on_a_banked_road_is_follow_roads():
+    """sweep('follow') (the kernel's metrics-only mode with the tire law) on a banked road."""
+    from lazyveh_ctrl import sweep
+
+    car = _saturating()
+    road, _ = _banked_arc(ramp=20.0)
+    road = Road(road.segments[:2] + (Arc(20.0, K80),), name="short", bank=road.bank)
+    masses = [1400.0, 1600.0]
+    res = sweep("follow", car, grid={"mass": masses}, road=road, v_x=20.0, law="static",
+                feedback="lqr")
+    plants = [dataclasses.replace(car, mass=m) for m in masses]
+    runs = follow_road(car, road, 20.0, law="static", feedback="lqr", plant=plants)
+    got = [r["max_cross_track_error"] for r in res.records]
+    np.testing.assert_allclose(got, runs.max_cross_track_error, rtol=1e-12)
+    assert got[0] != got[1]  # each plant its own run
