@@ -226,3 +226,25 @@ def test_compiled_kernel_takes_the_road_roll(twin):
                                                params, x0, kernel="numba")
         assert np.all(np.abs(level.max_cross_track_error - numba_.max_cross_track_error)
                       > 1e-3)
+
+
+def test_each_compiled_function_is_compiled_once(twin):
+    """One specialisation per compiled function, whatever the caller passes (one car or a
+    strided batch, lists, a banked road): each compile costs the suite CPU on a fresh
+    cache (CI). The Python-called loop functions have theirs; a function only compiled
+    code calls has at most one (none when its callers came from numba's cache)."""
+    from numba.core.registry import CPUDispatcher
+
+    from lazyveh_ctrl.core import _closedloop_numba as twin_kernel
+
+    closed, opened, params, x0 = twin
+    banked = _setups(roll=lambda s: np.where(s > 100.0, 0.06, 0.0))
+    for setup in (closed, opened, *banked):
+        for p, x in ((params[::3], x0[::3]), (params[0], list(x0[0])), (params, x0)):
+            closedloop.closed_loop_metrics(setup, p, x, kernel="numba")
+    compiled = {name: len(f.signatures) for name, f in vars(twin_kernel).items()
+                if isinstance(f, CPUDispatcher)}
+    assert len(compiled) >= 15
+    loops = ("_first_stage", "_steps", "_sample", "_handed")
+    assert {name: compiled[name] for name in loops} == dict.fromkeys(loops, 1)
+    assert max(compiled.values()) == 1, compiled

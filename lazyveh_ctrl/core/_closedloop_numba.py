@@ -69,6 +69,12 @@ def _item_ptr(typingctx, arr, idx):
 
     return _ptr(arr, idx), codegen
 
+# The compiled functions: those only other compiled functions call have no wrapper for
+# Python's calls (no_cpython_wrapper), and none a C callback's: less to compile.
+_outer = numba.njit(cache=True, error_model="numpy", no_cfunc_wrapper=True)
+_inner = numba.njit(cache=True, error_model="numpy", no_cfunc_wrapper=True,
+                    no_cpython_wrapper=True)
+
 # The compiled functions read geometry.frame_windows' rows by position: these.
 if [geometry.FRAME_WINDOW_ROWS.index(k) for k in (
         "kind", "lo", "ua1", "kappa1", "ax1", "bx1", "xj", "ua2", "kappa2", "ax2", "bx2",
@@ -88,7 +94,7 @@ _SPLIT, _DEPTH = 4, 24  # as core.geometry's: pieces an undecided interval is cu
 _STACK = 64  # most intervals open at once in _split
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_inner
 def _rhs(vy, r, ey, ep, ex, ce, se, vk, c, gr, v, pa, g):
     # closedloop._rk4's rhs, constant speed, no actuator: its operations in its order;
     # pa = (a00, a01, a10, a11, b0, b1), g the gain, gr = g sin(phi) of the road roll (0.0
@@ -121,7 +127,7 @@ def _rhs(vy, r, ey, ep, ex, ce, se, vk, c, gr, v, pa, g):
     return vyd, rd, eyd, w, exd, dce, dse, d
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_inner
 def _local_offset(e_x, e_y, kappa, rate):
     # closedloop._local_offset on floats
     s = e_x
@@ -143,7 +149,7 @@ def _local_offset(e_x, e_y, kappa, rate):
     return d
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_inner
 def _arc_offset(e_x, e_y, kappa):
     # closedloop._arc_offset on floats
     ke = kappa * e_x
@@ -151,7 +157,7 @@ def _arc_offset(e_x, e_y, kappa):
     return (2.0 * e_y - kappa * (e_x * e_x + e_y * e_y)) / (1.0 + math.sqrt(ke * ke + q * q))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_outer
 def _window_offset(ex, ey, k, window):
     # geometry.project_frame's closed form on a window that is one line or arc of
     # curvature k: the circle's nearest point if the window holds it, else its end on the
@@ -174,14 +180,14 @@ def _window_offset(ex, ey, k, window):
     return dd
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_inner
 def _ends(px, py, x, y, c, s):
     # geometry._ends: squared distance, slope g'/2 and normal offset from a road point
     dx, dy = x - px, y - py
     return dx * dx + dy * dy, dx * c + dy * s, dx * s - dy * c
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_inner
 def _point(u, kappa, rate, cc, scratch):
     # geometry._Curve.point at u: x, y, theta; cc = (root, w0, s0, c0, rc, rs, sg) of a
     # clothoid (the Fresnel integrals), a line or arc by its chord
@@ -197,7 +203,7 @@ def _point(u, kappa, rate, cc, scratch):
     return rc * dc - rs * ds, rs * dc + rc * ds, th
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_inner
 def _shape(ka, kb, ln, ga, gb, da, db):
     # geometry._curve_convexity: 1 convex, -1 concave, 0 undecided
     spread = 0.25 * max(abs(ka), abs(kb)) * (math.sqrt(ga) + math.sqrt(gb) + ln) * ln
@@ -209,7 +215,7 @@ def _shape(ka, kb, ln, ga, gb, da, db):
     return 1 if hi < 1.0 else (-1 if lo > 1.0 else 0)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_inner
 def _newton(ex, ey, lo_, hi_, fa, fb, kappa, rate, cc, tol, scratch):
     # geometry._nearest_on_curve's bracketed Newton on a convex clothoid interval whose
     # slope goes from fa < 0 to fb > 0, from the secant's root
@@ -232,7 +238,7 @@ def _newton(ex, ey, lo_, hi_, fa, fb, kappa, rate, cc, tol, scratch):
     return ur
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_inner
 def _split(ex, ey, ua, ub, kappa, rate, a, b, cc, tol, scratch, stack):
     # The nearest point of a clothoid part whose convexity bound does not decide: the part
     # cut in _SPLIT pieces (up to _DEPTH times, at most stack's columns open), each decided
@@ -280,7 +286,7 @@ def _split(ex, ey, ua, ub, kappa, rate, a, b, cc, tol, scratch, stack):
     return best_u
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_inner
 def _part(ex, ey, ua, ub, kappa, rate, ax, ay, ac, as_, bx, by, bc, bs, cc, tol, scratch,
           stack):
     # geometry._nearest_on_curve for one point off the road: u, its point (x, y, theta),
@@ -317,7 +323,7 @@ def _part(ex, ey, ua, ub, kappa, rate, ax, ay, ac, as_, bx, by, bc, bs, cc, tol,
     return u, x, y, th, 2
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_outer
 def _two_offset(ex, ey, w, window, scratch, stack):
     # geometry.project_frame's two-piece path for one point, on frame_windows' column w:
     # the signed distance, nan where numpy must decide
@@ -386,7 +392,7 @@ _FLAG = 30  # 1.0: the sample's cross-track error is measured outside the lane l
 _R = 31
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_outer
 def _steps(S, tiles, i0, i1, steps, v, vks, cs, grs, g):
     # RK4 steps i0 .. i1 - 1 of every car (rk4's scheme and closedloop._rk4's law)
     for i in range(i0, i1):
@@ -433,15 +439,16 @@ def _steps(S, tiles, i0, i1, steps, v, vks, cs, grs, g):
                 S[o + _D * _W] = d
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@_inner
 def _max(acc, value):
     # np.maximum's: nan propagates (a select, which the lanes vectorise)
     return acc if (acc >= value) | (acc != acc) else value
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def _lane(S, o, dt, weight, kappa, rate, join_gap, local_range, join_margin, every, clothoid):
-    # one car's metrics at an output sample; whether it is flagged
+@_inner
+def _lane(S, o, dt, join_gap, local_range, join_margin, every):
+    # one car's metrics at an output sample but the cross-track error's; whether it is
+    # flagged (its error is then measured by _handed)
     vy, r, ey, ex = S[o], S[o + _W], S[o + 2 * _W], S[o + 4 * _W]
     d = S[o + _D * _W]
     a_y = abs(S[o + _AY * _W] * vy + S[o + (_AY + 1) * _W] * r + S[o + (_AY + 2) * _W] * d)
@@ -451,39 +458,47 @@ def _lane(S, o, dt, weight, kappa, rate, join_gap, local_range, join_margin, eve
     S[o + _DP * _W] = d
     flag = (every | (abs(ex) > local_range) | (abs(ey) > local_range)
             | (abs(join_gap) <= abs(ex) + join_margin))
-    if clothoid:
-        e = _local_offset(ex, ey, kappa, rate)
-    else:
-        e = _arc_offset(ex, ey, kappa)
-    e = 0.0 if flag else e
-    S[o + _MAX_E * _W] = _max(S[o + _MAX_E * _W], abs(e))
-    S[o + _SQ * _W] += weight * (e * e)
     S[o + _FLAG * _W] = 1.0 if flag else 0.0
     return flag
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_inner
+def _lane_error(S, o, weight, flag, e):
+    # the cross-track error e of a car that is not flagged into its metrics
+    e = 0.0 if flag else e
+    S[o + _MAX_E * _W] = _max(S[o + _MAX_E * _W], abs(e))
+    S[o + _SQ * _W] += weight * (e * e)
+
+
+@_outer
 def _sample(S, tiles, dt, weight, kappa, rate, join_gap, local_range, join_margin, every):
     # The metrics at an output sample, in the lanes (the accumulators start at 0, the
     # previous steer at the first's, dt = inf at the first sample); returns how many cars
     # are flagged: every car when `every` (the last sample), else those off the road or
     # near a join, whose cross-track error _handed measures. On an arc or line the
-    # lanes vectorise; on a clothoid the local expansion's cos and sin are calls.
+    # lanes vectorise; on a clothoid the local expansion's cos and sin are calls. (Two
+    # loops, not one with a flag: one specialisation of each function, and the arc's loop
+    # has no branch to a call.)
     flagged = 0
     if rate == 0.0:
         for t in range(tiles):
             for lane in range(_W):
-                flagged += _lane(S, t * (_R * _W) + lane, dt, weight, kappa, rate, join_gap,
-                                 local_range, join_margin, every, False)
+                o = t * (_R * _W) + lane
+                flag = _lane(S, o, dt, join_gap, local_range, join_margin, every)
+                _lane_error(S, o, weight, flag, _arc_offset(S[o + 4 * _W], S[o + 2 * _W], kappa))
+                flagged += flag
     else:
         for t in range(tiles):
             for lane in range(_W):
-                flagged += _lane(S, t * (_R * _W) + lane, dt, weight, kappa, rate, join_gap,
-                                 local_range, join_margin, every, True)
+                o = t * (_R * _W) + lane
+                flag = _lane(S, o, dt, join_gap, local_range, join_margin, every)
+                _lane_error(S, o, weight, flag,
+                            _local_offset(S[o + 4 * _W], S[o + 2 * _W], kappa, rate))
+                flagged += flag
     return flagged
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_inner
 def _end_part(ex, ey, ua, ub, kappa, rate, ax, ay, ac, as_, bx, by, bc, bs):
     # _part where its answer is an end of [ua, ub]: which end (0 or 1) and its squared
     # distance, or -1 where it may be inside (a line's or arc's foot, a convex clothoid's
@@ -505,7 +520,7 @@ def _end_part(ex, ey, ua, ub, kappa, rate, ax, ay, ac, as_, bx, by, bc, bs):
     return at, gb if at == 1 else ga
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_outer
 def _far_two(ex, ey, w, window):
     # _two_offset where both parts' answers are ends: no trigonometry, no Fresnel
     # integral; nan where _two_offset must decide
@@ -539,7 +554,7 @@ def _far_two(ex, ey, w, window):
     return d_f if ok else np.nan
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_outer
 def _far_one(ex, ey, k, window, ends):
     # _window_offset where the answer is an end of the window (the side of e_x), from its
     # poses (ends: tan(|k| w), then x, y, sin, cos of the chord's end at +w and -w); nan
@@ -558,16 +573,15 @@ def _far_one(ex, ey, k, window, ends):
     return np.nan if inside else dd
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _handed(S, nb, m, weight, w, ends, local_range, window, every, defer, nd):
+@_outer
+def _handed(S, nb, m, weight, w, ends, local_range, window, every, defer, nd, scratch,
+            stack):
     # The flagged cars of sample m: a far car here, on its window (geometry.frame_windows'
     # column w: one line or arc in closed form; two pieces by their ends, the convexity
     # bound and the bracketed Newton), but not at the last sample (`every`: its heading
     # errors come from numpy); the others into defer (sample, car, e_x, e_y, e_psi) after
     # entry nd. Returns the count.
     kind = w[0]
-    scratch = np.empty(2)
-    stack = np.empty((9, _STACK))
     for q in range(nb):
         o = (q // _W) * (_R * _W) + q % _W
         if S[o + _FLAG * _W] == 0.0:
@@ -609,6 +623,8 @@ def _run_block(S, tiles, nb, n0, n1, substeps, steps, v, vks, cs, grs, g, t, wei
     last = t.size - 1
     nd = 0
     reach, margin, window = closedloop.LOCAL_OFFSET_RANGE, closedloop._JOIN_MARGIN, geometry.WINDOW
+    scratch, stack = np.empty(2), np.empty((9, _STACK))  # _handed's (allocated here: no
+    # np.empty to compile)
     for n in range(n0 - 1 if n0 == 0 else n0, n1):
         if n >= n0:
             _steps(S, tiles, n * substeps, (n + 1) * substeps, steps, v, vks, cs, grs, g)
@@ -618,11 +634,11 @@ def _run_block(S, tiles, nb, n0, n1, substeps, steps, v, vks, cs, grs, g, t, wei
         if _sample(S, tiles, dt, weight[m], kappa[m], rate[m], join_gap[m], reach, margin,
                    every):
             nd = _handed(S, nb, m, weight[m], windows[:, m], ends[:, m], reach, window, every,
-                         defer, nd)
+                         defer, nd, scratch, stack)
     return nd
 
 
-@numba.njit(cache=True, error_model="numpy")
+@_outer
 def _first_stage(S, tiles, v, vk, c, gr, g):
     # rk4's first k1 and the steer at stage 0
     for t in range(tiles):
