@@ -175,6 +175,11 @@ _REPORT_MODULES = {"test_report", "test_report_car"}
 _SYMPY_MODULES = {"test_symbolic", "test_tires"}
 _SYMPY_TESTS = {"test_example_runs[symbolic_derivation.py]",
                 "test_docstring_examples[lazyveh_ctrl.symbolic]"}
+# What runs the numba kernels (kernel="numba") runs on one worker, which imports numba
+# and starts its compiler once (about 0.4 CPU-s a process), compiling each kernel once.
+_NUMBA_MODULES = {"test_accel"}
+_NUMBA_TESTS = {"test_numba_kernel_agrees_with_numpy_and_gives_each_car_as_alone",
+                "test_simulate_takes_the_kernel_of_its_fast_engine_only"}
 
 
 def pytest_collection_modifyitems(config, items):
@@ -186,7 +191,8 @@ def pytest_collection_modifyitems(config, items):
     ``xdist_group`` go to one worker; the others are spread one by one. The report's
     test modules join the quick report's group: their module fixtures and the chapter
     car's studies, which the library runs once per process, are shared there. The
-    tests that derive the model with sympy share one worker too (a process cache).
+    tests that derive the model with sympy share one worker too (a process cache). So
+    do the tests that run the numba kernels (one numba import and compiler start).
     """
     for item in items:
         defs = getattr(getattr(item, "_fixtureinfo", None), "name2fixturedefs", {})
@@ -199,6 +205,8 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.xdist_group("fresh_python"))
         elif item.module.__name__ in _SYMPY_MODULES or item.name in _SYMPY_TESTS:
             item.add_marker(pytest.mark.xdist_group("sympy"))
+        elif item.module.__name__ in _NUMBA_MODULES or item.name in _NUMBA_TESTS:
+            item.add_marker(pytest.mark.xdist_group("numba"))
         elif "module" in scopes or "session" in scopes:
             item.add_marker(pytest.mark.xdist_group(item.module.__name__))
 

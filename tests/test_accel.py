@@ -230,7 +230,7 @@ def test_compiled_kernel_takes_the_road_roll(twin):
 
 def test_each_compiled_function_is_compiled_once(twin):
     """One specialisation per compiled function, whatever the caller passes (one car or a
-    strided batch, lists, a banked road): each compile costs the suite CPU on a fresh
+    strided batch, lists): each compile costs the suite CPU on a fresh
     cache (CI). The Python-called loop functions have theirs; a function only compiled
     code calls has at most one (none when its callers came from numba's cache)."""
     from numba.core.registry import CPUDispatcher
@@ -238,9 +238,8 @@ def test_each_compiled_function_is_compiled_once(twin):
     from lazyveh_ctrl.core import _closedloop_numba as twin_kernel
 
     closed, opened, params, x0 = twin
-    banked = _setups(roll=lambda s: np.where(s > 100.0, 0.06, 0.0))
-    for setup in (closed, opened, *banked):
-        for p, x in ((params[::3], x0[::3]), (params[0], list(x0[0])), (params, x0)):
+    for setup in (closed, opened):  # (the module's other tests: full batches, banked roads)
+        for p, x in ((params[::3], x0[::3]), (params[0], list(x0[0]))):
             closedloop.closed_loop_metrics(setup, p, x, kernel="numba")
     compiled = {name: len(f.signatures) for name, f in vars(twin_kernel).items()
                 if isinstance(f, CPUDispatcher)}
