@@ -211,9 +211,13 @@ def test_lean_commands_import_no_heavy_package(fresh_python, argv):
 
 
 def test_simulating_commands_do_import_control(fresh_python):
-    """The check above can fail: a command that simulates shows python-control."""
-    names = _imported(fresh_python,
-                      ["follow", "--road", "chapter-road-2", "--vx", "22", "--law", "static"])
+    """The check above can fail: a command that simulates shows python-control.
+
+    The chapter's steer ramp (``maneuver``), the cheapest simulating command: 0.35
+    CPU-s less than the 32 s of ``follow`` on road 2 (mostly python-control's
+    import, which the check is about, either way).
+    """
+    names = _imported(fresh_python, ["maneuver", "--name", "chapter-steer-ramp"])
     assert "control" in names and "sympy" not in names
 
 
