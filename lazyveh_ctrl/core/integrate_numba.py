@@ -30,20 +30,25 @@ numba = numba_module()
 
 __all__ = ["varying_batch"]
 
+# A function only compiled code calls has no Python or C wrapper, and none is numba-IR
+# inlined (retyped at each call site; LLVM inlines them): less to compile on a fresh cache.
+_inner = numba.njit(cache=True, nogil=True, error_model="numpy", no_cfunc_wrapper=True,
+                    no_cpython_wrapper=True)
+
 _R15 = math.sqrt(15.0)
 _G0, _G2 = 0.5 - _R15 / 10.0, 0.5 + _R15 / 10.0
 #: 1 / k! for k <= 17 (integrate._INV_FACT, the Taylor series of the step exponentials).
 _INV_FACT = 1.0 / np.cumprod(np.r_[1.0, np.arange(1.0, 18.0)])
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@_inner
 def _comm(a0, a1, a2, a3, b0, b1, b2, b3):
     d = a1 * b2 - a2 * b1
     ad, bd = a0 - a3, b0 - b3
     return d, ad * b1 - a1 * bd, a2 * bd - ad * b2, -d
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@_inner
 def _step_map(c, va, vb, h, inv_fact, out):
     """Rows ``(v_y, r, psi)`` of one step map into ``out`` (12,); False if the step is stiff.
 
@@ -130,7 +135,7 @@ def _step_map(c, va, vb, h, inv_fact, out):
     return True
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@_inner
 def _point(c, v, d, vy, r, psi):
     """The quadrature's values at one point: f, the slope-free f' and f'', E and J."""
     p00, p01, p10, p11, b0, b1 = c[0], c[1], c[2], c[3], c[4], c[5]
@@ -148,7 +153,6 @@ def _point(c, v, d, vy, r, psi):
             co * c1 - si * c2, si * c1 + co * c2, co, si, co * q, si * q)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
 def varying_batch(coef, vx, de, h, x0, first, key, keep, inv_fact, out, lo, hi):
     """Cars ``lo:hi`` of a batch at a varying speed into ``out`` (n, 5, n_t).
 
@@ -160,9 +164,17 @@ def varying_batch(coef, vx, de, h, x0, first, key, keep, inv_fact, out, lo, hi):
     (its generator's 2x2 block of infinity norm > 1): that car is left for the numpy
     kernel (scipy's ``expm``).
     """
-    n_s, n_keys = h.size, first.size
-    maps = np.empty((n_keys, 12))
+    maps = np.empty((first.size, 12))
     stiff = np.zeros(hi - lo, dtype=np.bool_)
+    _varying_batch(coef, vx, de, h, x0, first, key, keep, inv_fact, out, lo, hi, maps, stiff)
+    return stiff
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
+def _varying_batch(coef, vx, de, h, x0, first, key, keep, inv_fact, out, lo, hi, maps, stiff):
+    # varying_batch's loop; maps (n_keys, 12) and stiff (hi - lo,) are its scratch and
+    # answer (allocated by the caller: no np.empty to compile)
+    n_s, n_keys = h.size, first.size
     for i in range(lo, hi):
         c = coef[i if coef.shape[0] > 1 else 0]
         v = vx[i if vx.shape[0] > 1 else 0]
@@ -204,4 +216,3 @@ def varying_batch(coef, vx, de, h, x0, first, key, keep, inv_fact, out, lo, hi):
                 out[i, 0, s], out[i, 1, s], out[i, 2, s] = vy, r, zx
                 out[i, 3, s], out[i, 4, s] = zy, psi
                 s += 1
-    return stiff
