@@ -247,3 +247,21 @@ def test_each_compiled_function_is_compiled_once(twin):
     loops = ("_first_stage", "_steps", "_sample", "_handed")
     assert {name: compiled[name] for name in loops} == dict.fromkeys(loops, 1)
     assert max(compiled.values()) == 1, compiled
+
+
+def test_the_varying_speed_twin_is_compiled_once():
+    """core/integrate_numba's loop has one specialisation for simulate's and simulate_path's
+    calls (simulate hands it read-only speed and steer rows, simulate_path writeable ones:
+    each kind was a compile of its own, 1.7 CPU-s on a fresh cache)."""
+    from lazyveh_ctrl import maneuvers, simulate
+    from lazyveh_ctrl.core import integrate_numba
+    from lazyveh_ctrl.core.integrate import simulate_path
+
+    ramp = maneuvers.chapter_speed_ramp(CAR)
+    got = simulate(CAR, ramp, kernel="numba")
+    t = np.asarray(got.time)[:101]
+    v_x = 10.0 + 0.5 * t
+    path = simulate_path(_cars(3, 2), t, v_x * np.array([[1.0], [1.1], [0.9]]),
+                         0.01 * np.sin(t), np.zeros((3, 5)), kernel="numba")
+    assert np.isfinite(path).all() and np.isfinite(got.outputs["v_y"]).all()
+    assert len(integrate_numba._varying_batch.signatures) == 1

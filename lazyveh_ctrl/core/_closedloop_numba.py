@@ -655,6 +655,12 @@ def _first_stage(S, tiles, v, vk, c, gr, g):
             S[o + _DP * _W] = k[7]
 
 
+def _read_only(a):
+    view = np.ascontiguousarray(a, dtype=float).view()
+    view.flags.writeable = False
+    return view
+
+
 def _window_ends(kappa, window):
     """The poses of the ends of windows of one line or arc of curvature ``kappa``.
 
@@ -700,6 +706,9 @@ def closed_loop_metrics(setup, params, x0) -> closedloop.FollowMetrics:
     defer = np.empty((5, nb * (block + 1)))
     grs = (np.zeros(vks.size) if setup.gravity_roll is None
            else np.ascontiguousarray(setup.gravity_roll, dtype=float))
+    # the setup's rows as C-contiguous read-only float views (a copy only where they are
+    # not): numba types each layout, dtype and writeable flag apart, each a compile of _steps
+    vks, cs, steps, grs = (_read_only(a) for a in (vks, cs, steps, grs))
     _first_stage(S, tiles, v, float(vks[0]), float(cs[0]), float(grs[0]), g)
     last = t.size - 1
     final = None

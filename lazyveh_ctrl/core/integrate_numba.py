@@ -166,8 +166,17 @@ def varying_batch(coef, vx, de, h, x0, first, key, keep, inv_fact, out, lo, hi):
     """
     maps = np.empty((first.size, 12))
     stiff = np.zeros(hi - lo, dtype=np.bool_)
-    _varying_batch(coef, vx, de, h, x0, first, key, keep, inv_fact, out, lo, hi, maps, stiff)
+    # the inputs as read-only views (no copy), whatever the caller's flags: numba types a
+    # read-only array apart from a writeable one, and each kind would compile again
+    _varying_batch(*(_read_only(a) for a in (coef, vx, de, h, x0, first, key, keep, inv_fact)),
+                   out, lo, hi, maps, stiff)
     return stiff
+
+
+def _read_only(a):
+    view = a.view()
+    view.flags.writeable = False
+    return view
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
