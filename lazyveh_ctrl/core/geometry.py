@@ -859,6 +859,34 @@ def _curve_rows(curve, suffix):
     return rows
 
 
+def _two_piece_windows(pieces: Pieces, el, e, e_hi, one, window: float):
+    """The windows of :func:`project_frame` (and :func:`frame_windows`) over two pieces.
+
+    The windows that are not one line or arc (``~one``) and lie on at most two
+    pieces, the end tangents counting as pieces -1 and n, each a line, an arc
+    turning less than pi over the window or a clothoid whose Fresnel path is
+    exact. Returns the road's length, the pieces at the windows' two ends
+    (``virt``, ``virt_hi``, shifted by one into the padded per-piece arrays
+    ``kv``, ``cv``, ``s0v``: curvature, rate, start), the selection ``sel`` of
+    the windows ``~one`` and those windows' indices ``two``.
+    """
+    n = pieces.s0.size
+    total = float(pieces.s0[-1] + pieces.length[-1])
+    other = np.flatnonzero(~one)
+    e_o, e_ho = e[other], e_hi[other]
+    virt = np.where(e_o == 0, -1, np.where(e_o == el.sa.size - 1, n, el.piece[e_o]))
+    virt_hi = np.where(e_ho == 0, -1, np.where(e_ho == el.sa.size - 1, n, el.piece[e_ho]))
+    kv = np.concatenate(([0.0], pieces.kappa0, [0.0]))
+    cv = np.concatenate(([0.0], pieces.rate, [0.0]))
+    s0v = np.concatenate(([0.0], pieces.s0, [total]))
+    okv = (cv == 0.0) & (np.abs(kv) * 2.0 * window < np.pi)
+    okv[1:-1] |= (cv[1:-1] != 0.0) & _fresnel_is_exact(pieces.kappa0, pieces.rate,
+                                                        pieces.length)
+    sel = np.flatnonzero((virt_hi - virt <= 1) & okv[virt + 1] & okv[virt_hi + 1])
+    two = other[sel]
+    return total, virt, virt_hi, kv, cv, s0v, sel, two
+
+
 def frame_windows(pieces: Pieces, s_ref, window=WINDOW) -> np.ndarray:
     r"""The windows :math:`s_{ref} \mp w` of :func:`project_frame`, one column each.
 
@@ -895,20 +923,8 @@ def frame_windows(pieces: Pieces, s_ref, window=WINDOW) -> np.ndarray:
     out[rows["kind"]] = 2.0
     out[rows["kind"], one] = 0.0
     out[rows["kappa1"], one] = el.kappa[e[one]]
-    n = pieces.s0.size
-    total = float(pieces.s0[-1] + pieces.length[-1])
-    other = np.flatnonzero(~one)
-    e_o, e_ho = e[other], e_hi[other]
-    virt = np.where(e_o == 0, -1, np.where(e_o == el.sa.size - 1, n, el.piece[e_o]))
-    virt_hi = np.where(e_ho == 0, -1, np.where(e_ho == el.sa.size - 1, n, el.piece[e_ho]))
-    kv = np.concatenate(([0.0], pieces.kappa0, [0.0]))
-    cv = np.concatenate(([0.0], pieces.rate, [0.0]))
-    s0v = np.concatenate(([0.0], pieces.s0, [total]))
-    okv = (cv == 0.0) & (np.abs(kv) * 2.0 * window < np.pi)
-    okv[1:-1] |= (cv[1:-1] != 0.0) & _fresnel_is_exact(pieces.kappa0, pieces.rate,
-                                                        pieces.length)
-    sel = np.flatnonzero((virt_hi - virt <= 1) & okv[virt + 1] & okv[virt_hi + 1])
-    two = other[sel]
+    total, virt, virt_hi, kv, cv, s0v, sel, two = _two_piece_windows(pieces, el, e, e_hi,
+                                                                      one, window)
     if two.size == 0:
         return out
     # project_frame's two-piece path, its per-window half
@@ -1006,20 +1022,8 @@ def project_frame(pieces: Pieces, s_ref, e_x, e_y, window=WINDOW, frame=None):
     # else the window over at most two pieces (the end tangents count as pieces -1 and n),
     # each solved in a frame of its own: at s_ref on s_ref's piece, at the join on the
     # other; a clothoid on its Fresnel path, a line or arc turning less than pi each side
-    n = pieces.s0.size
-    total = float(pieces.s0[-1] + pieces.length[-1])
-    other = np.flatnonzero(~one)
-    e_o, e_ho = e[other], e_hi[other]
-    virt = np.where(e_o == 0, -1, np.where(e_o == el.sa.size - 1, n, el.piece[e_o]))
-    virt_hi = np.where(e_ho == 0, -1, np.where(e_ho == el.sa.size - 1, n, el.piece[e_ho]))
-    kv = np.concatenate(([0.0], pieces.kappa0, [0.0]))
-    cv = np.concatenate(([0.0], pieces.rate, [0.0]))
-    s0v = np.concatenate(([0.0], pieces.s0, [total]))
-    okv = (cv == 0.0) & (np.abs(kv) * 2.0 * window < np.pi)
-    okv[1:-1] |= (cv[1:-1] != 0.0) & _fresnel_is_exact(pieces.kappa0, pieces.rate,
-                                                        pieces.length)
-    sel = np.flatnonzero((virt_hi - virt <= 1) & okv[virt + 1] & okv[virt_hi + 1])
-    two = other[sel]
+    total, virt, virt_hi, kv, cv, s0v, sel, two = _two_piece_windows(pieces, el, e, e_hi,
+                                                                      one, window)
     u_sp = np.full(e_x.size, np.nan)
     if two.size:
         tol = 1e-12 * max(total, 1.0)
